@@ -1,0 +1,24 @@
+# Finds Debian's packages. OpenCV comes as separate -dev packages per module, which ship no
+# CMake config, so each module is found as a plain library.
+find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
+
+find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+add_library(probetool_opencv INTERFACE)
+target_include_directories(probetool_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
+foreach(module core imgproc imgcodecs calib3d videoio photo)
+  find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  target_link_libraries(probetool_opencv INTERFACE ${OPENCV_${module}_LIBRARY})
+endforeach()
+
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)
+
+find_path(MRCAL_INCLUDE_DIR mrcal/mrcal.h REQUIRED)
+find_library(MRCAL_LIBRARY mrcal REQUIRED)
+add_library(probetool_mrcal INTERFACE)
+target_include_directories(probetool_mrcal SYSTEM INTERFACE ${MRCAL_INCLUDE_DIR}/mrcal)
+target_link_libraries(probetool_mrcal INTERFACE ${MRCAL_LIBRARY})
+
+find_package(OpenEXR REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(nlohmann_json REQUIRED)

@@ -1,0 +1,57 @@
+using System.CommandLine;
+
+namespace ProbeTool.Cli;
+
+/// <summary>Runs a command's body with the tool's error and cancellation conventions.</summary>
+internal static class CommandRunner
+{
+    /// <summary>
+    /// Runs <paramref name="body"/>. User errors (bad input, native argument/IO/format/not-found
+    /// errors) print one "error: ..." line and give exit code 2; with --verbose the stack trace
+    /// follows. Ctrl+C cancels the token and gives 130.
+    /// </summary>
+    public static int Run(ParseResult parse, Func<CancellationToken, int> body)
+    {
+        bool verbose = parse.GetValue(GlobalOptions.Verbose);
+        using var cts = new CancellationTokenSource();
+        ConsoleCancelEventHandler onCancel = (_, e) =>
+        {
+            if (!cts.IsCancellationRequested)
+            {
+                e.Cancel = true; // first Ctrl+C: stop cleanly; a second one kills the process
+                cts.Cancel();
+            }
+        };
+        Console.CancelKeyPress += onCancel;
+        try
+        {
+            return body(cts.Token);
+        }
+        catch (Exception e)
+        {
+            var (code, message) = Classify(e);
+            Console.Error.WriteLine(message);
+            if (verbose)
+                Console.Error.WriteLine(e.ToString());
+            else if (code == ExitCodes.Failure)
+                Console.Error.WriteLine("(run with --verbose for the stack trace)");
+            return code;
+        }
+        finally
+        {
+            Console.CancelKeyPress -= onCancel;
+        }
+    }
+
+    private static (int code, string message) Classify(Exception e) => e switch
+    {
+        UserErrorException u => (ExitCodes.UserError, $"error: {u.Message}"),
+        OperationCanceledException => (ExitCodes.Cancelled, "cancelled"),
+        OperationCanceledByUserException => (ExitCodes.Cancelled, "cancelled"),
+        ProbeToolInternalException p => (ExitCodes.Failure, $"internal error in libprobetool: {p.Message}"),
+        ProbeToolException p => (ExitCodes.UserError, $"error: {p.Message}"),
+        ProbeToolVersionException v => (ExitCodes.Failure, $"error: {v.Message}"),
+        DllNotFoundException d => (ExitCodes.Failure, $"error: {d.Message}"),
+        _ => (ExitCodes.Failure, $"internal error: {e.GetType().Name}: {e.Message}"),
+    };
+}

@@ -1,0 +1,324 @@
+// Raw layer: one LibraryImport per function of native/include/probetool/probetool.h and blittable
+// mirrors of its structs. Field names follow the C header; nothing here checks statuses (see
+// Status.Check) or owns memory beyond what the SafeHandles do.
+using System.Runtime.CompilerServices;
+using System.Runtime.InteropServices;
+
+namespace ProbeTool.Interop;
+
+/// <summary>pt_status.</summary>
+internal enum PtStatus : int
+{
+    Ok = 0,
+    InvalidArgument = 1,
+    IO = 2,
+    Format = 3,
+    BufferTooSmall = 4,
+    NotFound = 5,
+    Cancelled = 6,
+    Internal = 7,
+}
+
+/// <summary>pt_pixel_type.</summary>
+internal enum PtPixelType : int
+{
+    U8 = 0,
+    F32 = 1,
+}
+
+/// <summary>pt_response_kind.</summary>
+internal enum PtResponseKind : int
+{
+    Linear = 0,
+    Srgb = 1,
+    Gamma = 2,
+}
+
+/// <summary>pt_image_info (16 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtImageInfo
+{
+    public int width;
+    public int height;
+    public int channels;
+    public PtPixelType type;
+}
+
+/// <summary>pt_load_report (40 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtLoadReport
+{
+    public uint struct_size;
+    public long negative_count;
+    public long nan_count;
+    public long inf_count;
+    public double most_negative;
+
+    public static PtLoadReport Create() => new() { struct_size = (uint)Unsafe.SizeOf<PtLoadReport>() };
+}
+
+/// <summary>pt_camera_desc (656 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtCameraDesc
+{
+    public const int LensmodelNameCapacity = 128; // PT_LENSMODEL_NAME_CAPACITY
+    public const int MaxIntrinsics = 64;          // PT_MAX_INTRINSICS
+
+    public uint struct_size;
+    public fixed byte lensmodel[LensmodelNameCapacity];
+    public int num_intrinsics;
+    public fixed double intrinsics[MaxIntrinsics];
+    public int width;
+    public int height;
+}
+
+/// <summary>pt_pose (96 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtPose
+{
+    public fixed double rotation[9];
+    public fixed double translation_m[3];
+}
+
+/// <summary>pt_rig (104 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtRig
+{
+    public const int FamilyNameCapacity = 32; // PT_FAMILY_NAME_CAPACITY
+
+    public uint struct_size;
+    public fixed byte marker_family[FamilyNameCapacity];
+    public int marker_id;
+    public double marker_size_m;
+    public fixed double sphere_center_m[3];
+    public double sphere_radius_m;
+    public fixed double sphere_reflectance[3];
+}
+
+/// <summary>pt_response (16 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtResponse
+{
+    public PtResponseKind kind;
+    public double gamma;
+}
+
+/// <summary>pt_studio_options (224 bytes). <c>hdri_path</c> is a borrowed NUL-terminated UTF-8 string.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtStudioOptions
+{
+    public uint struct_size;
+    public byte* hdri_path;
+    public double env_rotation_deg;
+    public double env_scale;
+    public PtRig rig;
+    public fixed double table_albedo[3];
+    public double table_half_extent_m;
+    public double sphere_fresnel;
+    public double gain;
+    public PtResponse response;
+    public double noise_sigma;
+    public double shot_noise;
+    public int supersampling;
+    public int threads;
+}
+
+/// <summary>pt_sequence_options (136 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtSequenceOptions
+{
+    public const int MaxExposures = 8;
+
+    public uint struct_size;
+    public int frame_count;
+    public double fps;
+    public fixed double exposures_s[MaxExposures];
+    public int exposure_count;
+    public double orbit_radius_m;
+    public double orbit_height_m;
+    public double orbit_start_deg;
+    public double orbit_sweep_deg;
+    public ulong seed;
+    public int truth_env_height;
+}
+
+/// <summary>pt_unwrap_options (48 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtUnwrapOptions
+{
+    public uint struct_size;
+    public int env_height;
+    public PtResponse response;
+    public double exposure_s;
+    public double gain;
+    public double min_cos_incidence;
+}
+
+/// <summary>
+/// Every function of probetool.h. Strings cross as UTF-8. Functions returning <c>const char*</c>
+/// return a raw pointer (the native side owns it; it must not be freed by the marshaller).
+/// </summary>
+internal static unsafe partial class NativeMethods
+{
+    /// <summary>The library name the resolver (<see cref="NativeLibraryResolver"/>) answers for.</summary>
+    public const string LibraryName = "probetool";
+
+    static NativeMethods() => NativeLibraryResolver.Install();
+
+    // ------------------------------------------------------------ version and errors
+    [LibraryImport(LibraryName)]
+    public static partial void pt_version(int* major, int* minor, int* patch);
+
+    [LibraryImport(LibraryName)]
+    public static partial byte* pt_last_error();
+
+    [LibraryImport(LibraryName)]
+    public static partial byte* pt_status_name(PtStatus status);
+
+    // ------------------------------------------------------------ images
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_image_create(int width, int height, int channels, PtPixelType type,
+                                                   out ImageHandle image);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_image_load(string path, PtLoadReport* report, out ImageHandle image);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_image_save(ImageHandle image, string path, int exr_float32);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_image_destroy(nint image);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_image_get_info(ImageHandle image, out PtImageInfo info);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_image_read_pixels(ImageHandle image, void* buffer, nuint capacity_bytes);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_image_write_pixels(ImageHandle image, void* buffer, nuint size_bytes);
+
+    // ------------------------------------------------------------ camera models
+    [LibraryImport(LibraryName)]
+    public static partial void pt_camera_desc_defaults(PtCameraDesc* desc);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_camera_create(PtCameraDesc* desc, out CameraHandle camera);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_camera_load(string path, out CameraHandle camera);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_camera_save(CameraHandle camera, string path);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_camera_destroy(nint camera);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_camera_describe(CameraHandle camera, PtCameraDesc* desc);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_camera_project(CameraHandle camera, double* points, nuint n,
+                                                     double* pixels_out, nuint pixels_capacity);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_camera_unproject(CameraHandle camera, double* pixels, nuint n,
+                                                       double* rays_out, nuint rays_capacity);
+
+    // ------------------------------------------------------------ poses, rigs
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_pose_look_at(double* eye_m, double* target_m, double* up, PtPose* pose);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_rig_defaults(PtRig* rig);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_rig_load(string path, PtRig* rig);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_rig_save(PtRig* rig, string path);
+
+    // ------------------------------------------------------------ synthetic studio
+    [LibraryImport(LibraryName)]
+    public static partial void pt_studio_options_defaults(PtStudioOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_create(PtStudioOptions* options, CameraHandle camera,
+                                                    out StudioHandle studio);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_studio_destroy(nint studio);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_render(StudioHandle studio, PtPose* T_cm, double exposure_s,
+                                                    ulong seed, out ImageHandle frame);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_truth_environment(StudioHandle studio, int height, out ImageHandle env);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_dominant_light(StudioHandle studio, double* direction_out,
+                                                            double* irradiance_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_sequence_options_defaults(PtSequenceOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_studio_write_sequence(
+        StudioHandle studio, PtSequenceOptions* options, string out_dir,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user);
+
+    // ------------------------------------------------------------ unwrap
+    [LibraryImport(LibraryName)]
+    public static partial void pt_unwrap_options_defaults(PtUnwrapOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_unwrap(ImageHandle frame, CameraHandle camera, PtRig* rig, PtPose* T_cm,
+                                             PtUnwrapOptions* options, out ImageHandle env,
+                                             out ImageHandle confidence);
+
+    /// <summary>pt_unwrap with <c>confidence_out</c> = NULL.</summary>
+    [LibraryImport(LibraryName, EntryPoint = "pt_unwrap")]
+    public static partial PtStatus pt_unwrap_no_confidence(ImageHandle frame, CameraHandle camera, PtRig* rig,
+                                                           PtPose* T_cm, PtUnwrapOptions* options,
+                                                           out ImageHandle env, nint confidence_null);
+
+    // ------------------------------------------------------------ lighting
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_sh9_project(ImageHandle env, ImageHandle weights, double* coeffs_out);
+
+    /// <summary>pt_sh9_project with <c>weights</c> = NULL.</summary>
+    [LibraryImport(LibraryName, EntryPoint = "pt_sh9_project")]
+    public static partial PtStatus pt_sh9_project_unweighted(ImageHandle env, nint weights_null, double* coeffs_out);
+
+    // ------------------------------------------------------------ helpers
+
+    /// <summary>A native NUL-terminated UTF-8 string (borrowed), "" for NULL.</summary>
+    public static string FromUtf8(byte* s) => s == null ? "" : Marshal.PtrToStringUTF8((nint)s) ?? "";
+
+    /// <summary>pt_last_error() as a managed string.</summary>
+    public static string LastError() => FromUtf8(pt_last_error());
+
+    /// <summary>pt_status_name(status) as a managed string.</summary>
+    public static string StatusName(PtStatus status) => FromUtf8(pt_status_name(status));
+
+    /// <summary>Reads a fixed char buffer up to its first NUL.</summary>
+    public static string ReadFixedString(byte* buffer, int capacity)
+    {
+        var span = new ReadOnlySpan<byte>(buffer, capacity);
+        int n = span.IndexOf((byte)0);
+        return System.Text.Encoding.UTF8.GetString(n < 0 ? span : span[..n]);
+    }
+
+    /// <summary>Writes <paramref name="value"/> into a fixed char buffer, NUL-terminated.</summary>
+    /// <exception cref="ArgumentException">The UTF-8 form does not fit with its NUL.</exception>
+    public static void WriteFixedString(byte* buffer, int capacity, string value, string what)
+    {
+        var span = new Span<byte>(buffer, capacity);
+        span.Clear();
+        int needed = System.Text.Encoding.UTF8.GetByteCount(value);
+        if (needed >= capacity)
+            throw new ArgumentException($"{what} \"{value}\" is {needed} bytes in UTF-8; at most {capacity - 1} fit.", what);
+        System.Text.Encoding.UTF8.GetBytes(value, span);
+    }
+}

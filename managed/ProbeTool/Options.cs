@@ -1,0 +1,193 @@
+using ProbeTool.Interop;
+
+namespace ProbeTool;
+
+/// <summary>
+/// How the synthetic studio renders (<c>pt_studio_options</c>). Properties left unset take the
+/// plugin's defaults (<c>pt_studio_options_defaults</c>).
+/// </summary>
+public sealed record StudioOptions
+{
+    private static PtStudioOptions? s_native;
+    private static PtStudioOptions D => s_native ??= NativeDefaults.Studio();
+
+    /// <summary>Equirectangular EXR used as the world (rows map to the DESIGN convention: row 0 = zenith +z).</summary>
+    public string? HdriPath { get; init; } = HdriOf(D);
+
+    /// <summary>Rotation of the HDRI about +z, degrees.</summary>
+    public double EnvRotationDeg { get; init; } = D.env_rotation_deg;
+
+    /// <summary>Multiplies the HDRI's radiance.</summary>
+    public double EnvScale { get; init; } = D.env_scale;
+
+    /// <summary>The tag and the sphere.</summary>
+    public Rig Rig { get; init; } = Rig.FromNative(D.rig);
+
+    /// <summary>Linear RGB albedo of the Lambertian table in the plane z = 0.</summary>
+    public Rgb TableAlbedo { get; init; } = AlbedoOf(D);
+
+    /// <summary>Half edge of the square table around the tag, metres.</summary>
+    public double TableHalfExtentM { get; init; } = D.table_half_extent_m;
+
+    /// <summary>0: constant sphere reflectance; 1: Schlick rim toward 1.</summary>
+    public double SphereFresnel { get; init; } = D.sphere_fresnel;
+
+    /// <summary>Sensor gain: a pixel reads L x exposure x gain before the response curve and clipping.</summary>
+    public double Gain { get; init; } = D.gain;
+
+    /// <summary>Camera response applied to the linear value.</summary>
+    public Response Response { get; init; } = Response.FromNative(D.response);
+
+    /// <summary>Read noise, standard deviation in linear [0,1] units.</summary>
+    public double NoiseSigma { get; init; } = D.noise_sigma;
+
+    /// <summary>Shot noise: variance = ShotNoise x linear value.</summary>
+    public double ShotNoise { get; init; } = D.shot_noise;
+
+    /// <summary>n x n rays per pixel, 1..4.</summary>
+    public int Supersampling { get; init; } = D.supersampling;
+
+    /// <summary>Worker threads; 0 uses all cores.</summary>
+    public int Threads { get; init; } = D.threads;
+
+    private static unsafe string? HdriOf(PtStudioOptions o) => o.hdri_path == null ? null : NativeMethods.FromUtf8(o.hdri_path);
+    private static unsafe Rgb AlbedoOf(PtStudioOptions o) => Rgb.From(o.table_albedo);
+
+    /// <summary>Fills the native struct; <paramref name="hdriUtf8"/> must stay pinned for the call (null for NULL).</summary>
+    internal unsafe PtStudioOptions ToNative(byte* hdriUtf8)
+    {
+        var o = NativeDefaults.Studio();
+        o.struct_size = (uint)sizeof(PtStudioOptions);
+        o.hdri_path = hdriUtf8;
+        o.env_rotation_deg = EnvRotationDeg;
+        o.env_scale = EnvScale;
+        o.rig = (Rig ?? new Rig()).ToNative();
+        TableAlbedo.CopyTo(o.table_albedo);
+        o.table_half_extent_m = TableHalfExtentM;
+        o.sphere_fresnel = SphereFresnel;
+        o.gain = Gain;
+        o.response = Response.ToNative();
+        o.noise_sigma = NoiseSigma;
+        o.shot_noise = ShotNoise;
+        o.supersampling = Supersampling;
+        o.threads = Threads;
+        return o;
+    }
+}
+
+/// <summary>
+/// A sequence rendered on an orbit (<c>pt_sequence_options</c>). Properties left unset take the
+/// plugin's defaults (<c>pt_sequence_options_defaults</c>).
+/// </summary>
+public sealed record SequenceOptions
+{
+    /// <summary>Most exposures in one cycle.</summary>
+    public const int MaxExposures = PtSequenceOptions.MaxExposures;
+
+    private static PtSequenceOptions? s_native;
+    private static PtSequenceOptions D => s_native ??= NativeDefaults.Sequence();
+
+    /// <summary>Number of frames.</summary>
+    public int FrameCount { get; init; } = D.frame_count;
+
+    /// <summary>Frames per second (timestamps in frames.json).</summary>
+    public double Fps { get; init; } = D.fps;
+
+    /// <summary>Exposure cycle, seconds: frame i uses ExposuresS[i % count]. 1 to 8 values.</summary>
+    public IReadOnlyList<double> ExposuresS { get; init; } = ExposuresOf(D);
+
+    /// <summary>Radius of the camera orbit around the rig's midpoint, metres.</summary>
+    public double OrbitRadiusM { get; init; } = D.orbit_radius_m;
+
+    /// <summary>Height of the camera orbit above the table, metres.</summary>
+    public double OrbitHeightM { get; init; } = D.orbit_height_m;
+
+    /// <summary>Azimuth of the first frame, degrees.</summary>
+    public double OrbitStartDeg { get; init; } = D.orbit_start_deg;
+
+    /// <summary>Azimuth swept over the sequence, degrees.</summary>
+    public double OrbitSweepDeg { get; init; } = D.orbit_sweep_deg;
+
+    /// <summary>Seed of the noise.</summary>
+    public ulong Seed { get; init; } = D.seed;
+
+    /// <summary>Rows of truth/env.exr.</summary>
+    public int TruthEnvHeight { get; init; } = D.truth_env_height;
+
+    private static unsafe double[] ExposuresOf(PtSequenceOptions o)
+    {
+        int n = Math.Clamp(o.exposure_count, 0, MaxExposures);
+        var e = new double[n];
+        for (int i = 0; i < n; i++)
+            e[i] = o.exposures_s[i];
+        return e;
+    }
+
+    internal unsafe PtSequenceOptions ToNative()
+    {
+        var exposures = ExposuresS ?? [];
+        if (exposures.Count > MaxExposures)
+            throw new ArgumentException($"{exposures.Count} exposures given; at most {MaxExposures} fit", nameof(ExposuresS));
+        var o = NativeDefaults.Sequence();
+        o.struct_size = (uint)sizeof(PtSequenceOptions);
+        o.frame_count = FrameCount;
+        o.fps = Fps;
+        for (int i = 0; i < MaxExposures; i++)
+            o.exposures_s[i] = i < exposures.Count ? exposures[i] : 0;
+        o.exposure_count = exposures.Count;
+        o.orbit_radius_m = OrbitRadiusM;
+        o.orbit_height_m = OrbitHeightM;
+        o.orbit_start_deg = OrbitStartDeg;
+        o.orbit_sweep_deg = OrbitSweepDeg;
+        o.seed = Seed;
+        o.truth_env_height = TruthEnvHeight;
+        return o;
+    }
+
+    /// <summary>Equal when every value, each exposure included, is equal.</summary>
+    public bool Equals(SequenceOptions? other) =>
+        other is not null && FrameCount == other.FrameCount && Fps == other.Fps &&
+        (ExposuresS ?? []).SequenceEqual(other.ExposuresS ?? []) && OrbitRadiusM == other.OrbitRadiusM &&
+        OrbitHeightM == other.OrbitHeightM && OrbitStartDeg == other.OrbitStartDeg &&
+        OrbitSweepDeg == other.OrbitSweepDeg && Seed == other.Seed && TruthEnvHeight == other.TruthEnvHeight;
+
+    /// <inheritdoc/>
+    public override int GetHashCode() => HashCode.Combine(FrameCount, Fps, OrbitRadiusM, OrbitHeightM, Seed, TruthEnvHeight);
+}
+
+/// <summary>
+/// How <see cref="Unwrap.Run"/> turns a frame into an environment map (<c>pt_unwrap_options</c>).
+/// Properties left unset take the plugin's defaults (<c>pt_unwrap_options_defaults</c>).
+/// </summary>
+public sealed record UnwrapOptions
+{
+    private static PtUnwrapOptions? s_native;
+    private static PtUnwrapOptions D => s_native ??= NativeDefaults.Unwrap();
+
+    /// <summary>Rows of the output map (width = 2 x height).</summary>
+    public int EnvHeight { get; init; } = D.env_height;
+
+    /// <summary>Camera response whose inverse is applied to the frame's codes before sampling.</summary>
+    public Response Response { get; init; } = Response.FromNative(D.response);
+
+    /// <summary>Exposure time of the frame, seconds (the linear value is divided by ExposureS x Gain).</summary>
+    public double ExposureS { get; init; } = D.exposure_s;
+
+    /// <summary>Sensor gain of the frame.</summary>
+    public double Gain { get; init; } = D.gain;
+
+    /// <summary>Texels whose view ray meets the sphere more grazing than this cosine get no confidence.</summary>
+    public double MinCosIncidence { get; init; } = D.min_cos_incidence;
+
+    internal unsafe PtUnwrapOptions ToNative()
+    {
+        var o = NativeDefaults.Unwrap();
+        o.struct_size = (uint)sizeof(PtUnwrapOptions);
+        o.env_height = EnvHeight;
+        o.response = Response.ToNative();
+        o.exposure_s = ExposureS;
+        o.gain = Gain;
+        o.min_cos_incidence = MinCosIncidence;
+        return o;
+    }
+}

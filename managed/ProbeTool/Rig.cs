@@ -1,0 +1,151 @@
+using ProbeTool.Interop;
+
+namespace ProbeTool;
+
+/// <summary>
+/// The physical rig: the AprilTag and the sphere beside it (<c>pt_rig</c>, stored as rig.json,
+/// docs/formats.md#rigjson). Positions are in the marker frame M, metres.
+/// </summary>
+/// <remarks>
+/// A plain value: properties left unset take the plugin's defaults (<c>pt_rig_defaults</c>:
+/// tag36h11 #0 of 0.10 m; a 0.03 m ball at (0.12, 0, 0.05)).
+/// </remarks>
+public sealed record Rig
+{
+    private static PtRig? s_native; // pt_rig_defaults, fetched on first use (benign race)
+    private static unsafe PtRig D => s_native ??= NativeDefaults.Rig();
+
+    /// <summary>libapriltag family name, "tag36h11" (at most 31 UTF-8 bytes).</summary>
+    public string MarkerFamily { get; init; } = FamilyOf(D);
+
+    /// <summary>The tag's id in its family.</summary>
+    public int MarkerId { get; init; } = D.marker_id;
+
+    /// <summary>Edge of the tag's black square, metres.</summary>
+    public double MarkerSizeM { get; init; } = D.marker_size_m;
+
+    /// <summary>Centre of the sphere in the marker frame, metres.</summary>
+    public Vec3 SphereCenterM { get; init; } = CenterOf(D);
+
+    /// <summary>Radius of the sphere, metres.</summary>
+    public double SphereRadiusM { get; init; } = D.sphere_radius_m;
+
+    /// <summary>Linear RGB reflectance of the sphere at normal incidence.</summary>
+    public Rgb SphereReflectance { get; init; } = ReflectanceOf(D);
+
+    /// <summary>A rig with the plugin's defaults; change it with <c>with { ... }</c>.</summary>
+    public Rig() { }
+
+    /// <summary>The plugin's default rig (<c>pt_rig_defaults</c>).</summary>
+    public static Rig Defaults() => new();
+
+    /// <summary>Reads a rig.json file.</summary>
+    /// <exception cref="ProbeToolIOException">The file cannot be read.</exception>
+    /// <exception cref="ProbeToolFormatException">A field is missing or wrong (the message names it).</exception>
+    public static unsafe Rig Load(string path)
+    {
+        ArgumentNullException.ThrowIfNull(path);
+        var r = new PtRig { struct_size = (uint)sizeof(PtRig) };
+        Status.Check(NativeMethods.pt_rig_load(path, &r));
+        return FromNative(r);
+    }
+
+    /// <summary>Writes a rig.json file.</summary>
+    /// <exception cref="ProbeToolIOException">The file cannot be written.</exception>
+    /// <exception cref="ProbeToolArgumentException">A value is out of range (the message names the field).</exception>
+    public unsafe void Save(string path)
+    {
+        ArgumentNullException.ThrowIfNull(path);
+        var r = ToNative();
+        Status.Check(NativeMethods.pt_rig_save(&r, path));
+    }
+
+    private static unsafe string FamilyOf(PtRig r) => NativeMethods.ReadFixedString(r.marker_family, PtRig.FamilyNameCapacity);
+    private static unsafe Vec3 CenterOf(PtRig r) => Vec3.From(r.sphere_center_m);
+    private static unsafe Rgb ReflectanceOf(PtRig r) => Rgb.From(r.sphere_reflectance);
+
+    internal static Rig FromNative(PtRig r) => new()
+    {
+        MarkerFamily = FamilyOf(r),
+        MarkerId = r.marker_id,
+        MarkerSizeM = r.marker_size_m,
+        SphereCenterM = CenterOf(r),
+        SphereRadiusM = r.sphere_radius_m,
+        SphereReflectance = ReflectanceOf(r),
+    };
+
+    internal unsafe PtRig ToNative()
+    {
+        var r = NativeDefaults.Rig();
+        r.struct_size = (uint)sizeof(PtRig);
+        NativeMethods.WriteFixedString(r.marker_family, PtRig.FamilyNameCapacity, MarkerFamily ?? "", nameof(MarkerFamily));
+        r.marker_id = MarkerId;
+        r.marker_size_m = MarkerSizeM;
+        SphereCenterM.CopyTo(r.sphere_center_m);
+        r.sphere_radius_m = SphereRadiusM;
+        SphereReflectance.CopyTo(r.sphere_reflectance);
+        return r;
+    }
+}
+
+/// <summary>Kind of camera response curve (<c>pt_response_kind</c>).</summary>
+public enum ResponseKind
+{
+    /// <summary>code = linear.</summary>
+    Linear = 0,
+    /// <summary>The sRGB transfer curve.</summary>
+    Srgb = 1,
+    /// <summary>code = linear^(1/gamma).</summary>
+    Gamma = 2,
+}
+
+/// <summary>Camera response: linear sensor value in [0,1] to code in [0,1] (<c>pt_response</c>).</summary>
+/// <param name="Kind">The curve.</param>
+/// <param name="GammaValue">The exponent of <see cref="ResponseKind.Gamma"/> (ignored by the others).</param>
+public readonly record struct Response(ResponseKind Kind, double GammaValue = 2.2)
+{
+    /// <summary>code = linear.</summary>
+    public static Response Linear => new(ResponseKind.Linear, 1);
+
+    /// <summary>The sRGB curve.</summary>
+    public static Response Srgb => new(ResponseKind.Srgb, 2.2);
+
+    /// <summary>code = linear^(1/gamma).</summary>
+    public static Response Gamma(double gamma) => new(ResponseKind.Gamma, gamma);
+
+    internal PtResponse ToNative() => new() { kind = (PtResponseKind)Kind, gamma = GammaValue };
+
+    internal static Response FromNative(PtResponse r) => new((ResponseKind)r.kind, r.gamma);
+}
+
+/// <summary>The native *_defaults() functions, as filled structs.</summary>
+internal static unsafe class NativeDefaults
+{
+    public static PtRig Rig()
+    {
+        var r = new PtRig();
+        NativeMethods.pt_rig_defaults(&r);
+        return r;
+    }
+
+    public static PtStudioOptions Studio()
+    {
+        var o = new PtStudioOptions();
+        NativeMethods.pt_studio_options_defaults(&o);
+        return o;
+    }
+
+    public static PtSequenceOptions Sequence()
+    {
+        var o = new PtSequenceOptions();
+        NativeMethods.pt_sequence_options_defaults(&o);
+        return o;
+    }
+
+    public static PtUnwrapOptions Unwrap()
+    {
+        var o = new PtUnwrapOptions();
+        NativeMethods.pt_unwrap_options_defaults(&o);
+        return o;
+    }
+}

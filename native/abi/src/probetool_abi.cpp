@@ -1,0 +1,517 @@
+// The C ABI: each function converts its arguments, calls the stages, and turns every
+// exception into a pt_status plus a thread-local message. Nothing throws past this file.
+#include "probetool/probetool.h"
+
+#include "camera/camera_model.hpp"
+#include "core/error.hpp"
+#include "core/rig.hpp"
+#include "imageio/imageio.hpp"
+#include "lighting/sh.hpp"
+#include "studio/studio.hpp"
+#include "unwrap/unwrap.hpp"
+
+#include <cstring>
+#include <new>
+#include <string>
+
+struct pt_image { cv::Mat mat; };
+struct pt_camera { pt::CameraModel model; };
+struct pt_studio { pt::Studio studio; };
+
+namespace {
+
+thread_local std::string g_last_error;
+
+template <typename F>
+pt_status guarded(F&& body) {
+    try {
+        body();
+        g_last_error.clear();
+        return PT_OK;
+    } catch (const pt::Error& e) {
+        g_last_error = e.what();
+        return static_cast<pt_status>(e.status());
+    } catch (const cv::Exception& e) {
+        g_last_error = std::string("OpenCV: ") + e.what();
+        return PT_ERROR_INTERNAL;
+    } catch (const std::bad_alloc&) {
+        g_last_error = "out of memory";
+        return PT_ERROR_INTERNAL;
+    } catch (const std::exception& e) {
+        g_last_error = e.what();
+        return PT_ERROR_INTERNAL;
+    } catch (...) {
+        g_last_error = "unknown C++ exception";
+        return PT_ERROR_INTERNAL;
+    }
+}
+
+void need(const void* p, const char* name) {
+    if (!p) pt::fail(pt::Status::InvalidArgument, std::string(name) + ": NULL");
+}
+
+template <typename T>
+void need_struct(const T* p, const char* name) {
+    need(p, name);
+    if (p->struct_size < sizeof(uint32_t) || p->struct_size > sizeof(T))
+        pt::fail(pt::Status::InvalidArgument, std::string(name) + ".struct_size: " + std::to_string(p->struct_size) +
+                                                  " is not a size this library knows (set it to sizeof)");
+}
+
+// Copies a possibly older, smaller caller struct over the defaults.
+template <typename T>
+T read_struct(const T* p, void (*defaults)(T*)) {
+    T out;
+    defaults(&out);
+    std::memcpy(&out, p, p->struct_size);
+    return out;
+}
+
+int channels_to_cv(int32_t channels, pt_pixel_type type) {
+    const int depth = type == PT_PIXEL_U8 ? CV_8U : CV_32F;
+    return CV_MAKETYPE(depth, channels);
+}
+
+pt::Response to_response(const pt_response& r) {
+    pt::Response out;
+    if (r.kind < PT_RESPONSE_LINEAR || r.kind > PT_RESPONSE_GAMMA) pt::fail(pt::Status::InvalidArgument, "response.kind: unknown");
+    out.kind = static_cast<pt::Response::Kind>(r.kind);
+    out.gamma = r.gamma;
+    if (out.kind == pt::Response::Kind::Gamma && !(r.gamma > 0.1 && r.gamma < 10))
+        pt::fail(pt::Status::InvalidArgument, "response.gamma: must be in (0.1, 10)");
+    return out;
+}
+
+pt::Rig to_rig(const pt_rig& r) {
+    pt::Rig rig;
+    rig.marker_family = std::string(r.marker_family, strnlen(r.marker_family, PT_FAMILY_NAME_CAPACITY));
+    rig.marker_id = r.marker_id;
+    rig.marker_size_m = r.marker_size_m;
+    rig.sphere_center_m = pt::Vec3(r.sphere_center_m[0], r.sphere_center_m[1], r.sphere_center_m[2]);
+    rig.sphere_radius_m = r.sphere_radius_m;
+    rig.sphere_reflectance = pt::Vec3(r.sphere_reflectance[0], r.sphere_reflectance[1], r.sphere_reflectance[2]);
+    rig.validate("rig");
+    return rig;
+}
+
+void from_rig(const pt::Rig& rig, pt_rig* out) {
+    std::memset(out, 0, sizeof *out);
+    out->struct_size = sizeof *out;
+    if (rig.marker_family.size() >= PT_FAMILY_NAME_CAPACITY) pt::fail(pt::Status::Format, "marker.family: name too long");
+    std::memcpy(out->marker_family, rig.marker_family.c_str(), rig.marker_family.size() + 1);
+    out->marker_id = rig.marker_id;
+    out->marker_size_m = rig.marker_size_m;
+    for (int i = 0; i < 3; ++i) {
+        out->sphere_center_m[i] = rig.sphere_center_m[i];
+        out->sphere_reflectance[i] = rig.sphere_reflectance[i];
+    }
+    out->sphere_radius_m = rig.sphere_radius_m;
+}
+
+pt::Pose to_pose(const pt_pose* p) {
+    need(p, "pose");
+    pt::Pose pose;
+    for (int i = 0; i < 9; ++i) pose.R.val[i] = p->rotation[i];
+    for (int i = 0; i < 3; ++i) pose.t[i] = p->translation_m[i];
+    for (double v : pose.R.val)
+        if (!std::isfinite(v)) pt::fail(pt::Status::InvalidArgument, "pose.rotation: not finite");
+    const pt::Mat3 should_be_eye = pose.R * pose.R.t();
+    if (cv::norm(should_be_eye - pt::Mat3::eye()) > 1e-6 || cv::determinant(pose.R) < 0)
+        pt::fail(pt::Status::InvalidArgument, "pose.rotation: not a rotation matrix (R R^T != I or det < 0)");
+    return pose;
+}
+
+void from_pose(const pt::Pose& p, pt_pose* out) {
+    for (int i = 0; i < 9; ++i) out->rotation[i] = p.R.val[i];
+    for (int i = 0; i < 3; ++i) out->translation_m[i] = p.t[i];
+}
+
+size_t byte_size(const cv::Mat& m) { return m.total() * m.elemSize(); }
+
+}  // namespace
+
+extern "C" {
+
+PT_API void pt_version(int* major, int* minor, int* patch) {
+    if (major) *major = PT_VERSION_MAJOR;
+    if (minor) *minor = PT_VERSION_MINOR;
+    if (patch) *patch = PT_VERSION_PATCH;
+}
+
+PT_API const char* pt_last_error(void) { return g_last_error.c_str(); }
+
+PT_API const char* pt_status_name(pt_status s) {
+    switch (s) {
+    case PT_OK: return "PT_OK";
+    case PT_ERROR_INVALID_ARGUMENT: return "PT_ERROR_INVALID_ARGUMENT";
+    case PT_ERROR_IO: return "PT_ERROR_IO";
+    case PT_ERROR_FORMAT: return "PT_ERROR_FORMAT";
+    case PT_ERROR_BUFFER_TOO_SMALL: return "PT_ERROR_BUFFER_TOO_SMALL";
+    case PT_ERROR_NOT_FOUND: return "PT_ERROR_NOT_FOUND";
+    case PT_ERROR_CANCELLED: return "PT_ERROR_CANCELLED";
+    case PT_ERROR_INTERNAL: return "PT_ERROR_INTERNAL";
+    }
+    return "PT_ERROR_UNKNOWN";
+}
+
+/* ---------------------------------------------------------------- images */
+
+PT_API pt_status pt_image_create(int32_t width, int32_t height, int32_t channels, pt_pixel_type type, pt_image** out) {
+    return guarded([&] {
+        need(out, "out");
+        pt::require(width > 0 && height > 0 && width <= 65536 && height <= 65536, "width, height: must be 1..65536");
+        pt::require(channels == 1 || channels == 3 || channels == 4, "channels: must be 1, 3 or 4");
+        pt::require(type == PT_PIXEL_U8 || type == PT_PIXEL_F32, "type: must be PT_PIXEL_U8 or PT_PIXEL_F32");
+        *out = new pt_image{cv::Mat(height, width, channels_to_cv(channels, type), cv::Scalar::all(0))};
+    });
+}
+
+PT_API pt_status pt_image_load(const char* path, pt_load_report* report, pt_image** out) {
+    return guarded([&] {
+        need(path, "path");
+        need(out, "out");
+        if (report) need_struct(report, "report");
+        pt::LoadReport r;
+        cv::Mat m = pt::load_image(path, &r);
+        if (report) {
+            const uint32_t size = report->struct_size;
+            pt_load_report full{sizeof(pt_load_report), r.negative_count, r.nan_count, r.inf_count, r.most_negative};
+            std::memcpy(report, &full, size);
+            report->struct_size = size;
+        }
+        *out = new pt_image{std::move(m)};
+    });
+}
+
+PT_API pt_status pt_image_save(const pt_image* image, const char* path, int exr_float32) {
+    return guarded([&] {
+        need(image, "image");
+        need(path, "path");
+        pt::save_image(image->mat, path, exr_float32 != 0);
+    });
+}
+
+PT_API void pt_image_destroy(pt_image* image) { delete image; }
+
+PT_API pt_status pt_image_get_info(const pt_image* image, pt_image_info* out) {
+    return guarded([&] {
+        need(image, "image");
+        need(out, "out");
+        out->width = image->mat.cols;
+        out->height = image->mat.rows;
+        out->channels = image->mat.channels();
+        out->type = image->mat.depth() == CV_8U ? PT_PIXEL_U8 : PT_PIXEL_F32;
+    });
+}
+
+PT_API pt_status pt_image_read_pixels(const pt_image* image, void* buffer, size_t capacity) {
+    return guarded([&] {
+        need(image, "image");
+        need(buffer, "buffer");
+        const size_t n = byte_size(image->mat);
+        if (capacity < n) pt::fail(pt::Status::BufferTooSmall, "buffer: needs " + std::to_string(n) + " bytes, has " + std::to_string(capacity));
+        const cv::Mat m = image->mat.isContinuous() ? image->mat : image->mat.clone();
+        std::memcpy(buffer, m.data, n);
+    });
+}
+
+PT_API pt_status pt_image_write_pixels(pt_image* image, const void* buffer, size_t size) {
+    return guarded([&] {
+        need(image, "image");
+        need(buffer, "buffer");
+        const size_t n = byte_size(image->mat);
+        if (size != n) pt::fail(pt::Status::InvalidArgument, "size_bytes: the image holds " + std::to_string(n) + " bytes, got " + std::to_string(size));
+        std::memcpy(image->mat.data, buffer, n);
+    });
+}
+
+/* ---------------------------------------------------------------- cameras */
+
+PT_API void pt_camera_desc_defaults(pt_camera_desc* d) {
+    if (!d) return;
+    std::memset(d, 0, sizeof *d);
+    d->struct_size = sizeof *d;
+    const pt::CameraModel m = pt::CameraModel::pinhole_from_fov(1280, 720, 60);
+    std::strcpy(d->lensmodel, m.lensmodel().c_str());
+    d->num_intrinsics = static_cast<int32_t>(m.intrinsics().size());
+    for (size_t i = 0; i < m.intrinsics().size(); ++i) d->intrinsics[i] = m.intrinsics()[i];
+    d->width = m.width();
+    d->height = m.height();
+}
+
+PT_API pt_status pt_camera_create(const pt_camera_desc* desc, pt_camera** out) {
+    return guarded([&] {
+        need_struct(desc, "desc");
+        need(out, "out");
+        const pt_camera_desc d = read_struct(desc, pt_camera_desc_defaults);
+        pt::require(d.num_intrinsics > 0 && d.num_intrinsics <= PT_MAX_INTRINSICS, "desc.num_intrinsics: must be 1..64");
+        const std::string name(d.lensmodel, strnlen(d.lensmodel, PT_LENSMODEL_NAME_CAPACITY));
+        *out = new pt_camera{pt::CameraModel(name, std::vector<double>(d.intrinsics, d.intrinsics + d.num_intrinsics), d.width, d.height)};
+    });
+}
+
+PT_API pt_status pt_camera_load(const char* path, pt_camera** out) {
+    return guarded([&] {
+        need(path, "path");
+        need(out, "out");
+        *out = new pt_camera{pt::CameraModel::load(path)};
+    });
+}
+
+PT_API pt_status pt_camera_save(const pt_camera* camera, const char* path) {
+    return guarded([&] {
+        need(camera, "camera");
+        need(path, "path");
+        camera->model.save(path);
+    });
+}
+
+PT_API void pt_camera_destroy(pt_camera* camera) { delete camera; }
+
+PT_API pt_status pt_camera_describe(const pt_camera* camera, pt_camera_desc* out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(out, "out");
+        const auto& m = camera->model;
+        pt::require(m.lensmodel().size() < PT_LENSMODEL_NAME_CAPACITY && m.intrinsics().size() <= PT_MAX_INTRINSICS,
+                    "camera: lens model too large for pt_camera_desc");
+        pt_camera_desc d;
+        std::memset(&d, 0, sizeof d);
+        d.struct_size = out->struct_size;
+        std::strcpy(d.lensmodel, m.lensmodel().c_str());
+        d.num_intrinsics = static_cast<int32_t>(m.intrinsics().size());
+        for (size_t i = 0; i < m.intrinsics().size(); ++i) d.intrinsics[i] = m.intrinsics()[i];
+        d.width = m.width();
+        d.height = m.height();
+        std::memcpy(out, &d, out->struct_size);
+    });
+}
+
+PT_API pt_status pt_camera_project(const pt_camera* camera, const double* points, size_t n, double* pixels, size_t capacity) {
+    return guarded([&] {
+        need(camera, "camera");
+        need(points, "points");
+        need(pixels, "pixels_out");
+        if (capacity < 2 * n) pt::fail(pt::Status::BufferTooSmall, "pixels_out: needs " + std::to_string(2 * n) + " doubles");
+        std::vector<pt::Vec3> p(n);
+        for (size_t i = 0; i < n; ++i) p[i] = pt::Vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+        std::vector<cv::Point2d> q(n);
+        camera->model.project(p.data(), n, q.data());
+        for (size_t i = 0; i < n; ++i) {
+            const bool front = p[i][2] > 0;
+            pixels[2 * i] = front ? q[i].x : NAN;
+            pixels[2 * i + 1] = front ? q[i].y : NAN;
+        }
+    });
+}
+
+PT_API pt_status pt_camera_unproject(const pt_camera* camera, const double* pixels, size_t n, double* rays, size_t capacity) {
+    return guarded([&] {
+        need(camera, "camera");
+        need(pixels, "pixels");
+        need(rays, "rays_out");
+        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "rays_out: needs " + std::to_string(3 * n) + " doubles");
+        std::vector<cv::Point2d> q(n);
+        for (size_t i = 0; i < n; ++i) q[i] = {pixels[2 * i], pixels[2 * i + 1]};
+        std::vector<pt::Vec3> v(n);
+        camera->model.unproject(q.data(), n, v.data());
+        for (size_t i = 0; i < n; ++i)
+            for (int c = 0; c < 3; ++c) rays[3 * i + c] = v[i][c];
+    });
+}
+
+/* ---------------------------------------------------------------- poses and rigs */
+
+PT_API pt_status pt_pose_look_at(const double eye[3], const double target[3], const double up[3], pt_pose* out) {
+    return guarded([&] {
+        need(eye, "eye_m");
+        need(target, "target_m");
+        need(up, "up");
+        need(out, "out");
+        from_pose(pt::look_at({eye[0], eye[1], eye[2]}, {target[0], target[1], target[2]}, {up[0], up[1], up[2]}), out);
+    });
+}
+
+PT_API void pt_rig_defaults(pt_rig* rig) {
+    if (rig) from_rig(pt::Rig(), rig);
+}
+
+PT_API pt_status pt_rig_load(const char* path, pt_rig* out) {
+    return guarded([&] {
+        need(path, "path");
+        need(out, "out");
+        from_rig(pt::load_rig(path), out);
+    });
+}
+
+PT_API pt_status pt_rig_save(const pt_rig* rig, const char* path) {
+    return guarded([&] {
+        need_struct(rig, "rig");
+        need(path, "path");
+        pt::save_rig(to_rig(read_struct(rig, pt_rig_defaults)), path);
+    });
+}
+
+/* ---------------------------------------------------------------- studio */
+
+PT_API void pt_studio_options_defaults(pt_studio_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::StudioOptions d;
+    o->hdri_path = nullptr;
+    o->env_rotation_deg = d.env_rotation_deg;
+    o->env_scale = d.env_scale;
+    pt_rig_defaults(&o->rig);
+    for (int i = 0; i < 3; ++i) o->table_albedo[i] = d.table_albedo[i];
+    o->table_half_extent_m = d.table_half_extent_m;
+    o->sphere_fresnel = d.sphere_fresnel;
+    o->gain = d.gain;
+    o->response = {static_cast<pt_response_kind>(d.response.kind), d.response.gamma};
+    o->noise_sigma = d.noise_sigma;
+    o->shot_noise = d.shot_noise;
+    o->supersampling = d.supersampling;
+    o->threads = d.threads;
+}
+
+PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_camera* camera, pt_studio** out) {
+    return guarded([&] {
+        need_struct(options, "options");
+        need(camera, "camera");
+        need(out, "out");
+        const pt_studio_options o = read_struct(options, pt_studio_options_defaults);
+        need(o.hdri_path, "options.hdri_path");
+        pt::StudioOptions s;
+        s.hdri_path = o.hdri_path;
+        s.env_rotation_deg = o.env_rotation_deg;
+        s.env_scale = o.env_scale;
+        s.rig = to_rig(o.rig);
+        s.table_albedo = pt::Vec3(o.table_albedo[0], o.table_albedo[1], o.table_albedo[2]);
+        s.table_half_extent_m = o.table_half_extent_m;
+        s.sphere_fresnel = o.sphere_fresnel;
+        s.gain = o.gain;
+        s.response = to_response(o.response);
+        s.noise_sigma = o.noise_sigma;
+        s.shot_noise = o.shot_noise;
+        s.supersampling = o.supersampling;
+        s.threads = o.threads;
+        *out = new pt_studio{pt::Studio(s, camera->model)};
+    });
+}
+
+PT_API void pt_studio_destroy(pt_studio* studio) { delete studio; }
+
+PT_API pt_status pt_studio_render(const pt_studio* studio, const pt_pose* T_cm, double exposure_s, uint64_t seed, pt_image** frame_out) {
+    return guarded([&] {
+        need(studio, "studio");
+        need(frame_out, "frame_out");
+        const pt::Pose pose = to_pose(T_cm);
+        *frame_out = new pt_image{studio->studio.render(pose, exposure_s, seed)};
+    });
+}
+
+PT_API pt_status pt_studio_truth_environment(const pt_studio* studio, int32_t height, pt_image** env_out) {
+    return guarded([&] {
+        need(studio, "studio");
+        need(env_out, "env_out");
+        *env_out = new pt_image{studio->studio.truth_environment(height)};
+    });
+}
+
+PT_API pt_status pt_studio_dominant_light(const pt_studio* studio, double direction[3], double irradiance[3]) {
+    return guarded([&] {
+        need(studio, "studio");
+        const pt::DominantLight l = studio->studio.dominant_light();
+        for (int i = 0; i < 3; ++i) {
+            if (direction) direction[i] = l.direction[i];
+            if (irradiance) irradiance[i] = l.irradiance[i];
+        }
+    });
+}
+
+PT_API void pt_sequence_options_defaults(pt_sequence_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::SequenceOptions d;
+    o->frame_count = d.frame_count;
+    o->fps = d.fps;
+    o->exposure_count = 0;  // 0: the studio's suggested exposure
+    o->orbit_radius_m = d.orbit_radius_m;
+    o->orbit_height_m = d.orbit_height_m;
+    o->orbit_start_deg = d.orbit_start_deg;
+    o->orbit_sweep_deg = d.orbit_sweep_deg;
+    o->seed = d.seed;
+    o->truth_env_height = d.truth_env_height;
+}
+
+PT_API pt_status pt_studio_write_sequence(const pt_studio* studio, const pt_sequence_options* options, const char* out_dir,
+                                          pt_progress_fn progress, void* user) {
+    return guarded([&] {
+        need(studio, "studio");
+        need_struct(options, "options");
+        need(out_dir, "out_dir");
+        const pt_sequence_options o = read_struct(options, pt_sequence_options_defaults);
+        pt::require(o.exposure_count >= 0 && o.exposure_count <= 8, "options.exposure_count: must be 0..8");
+        pt::SequenceOptions s;
+        s.frame_count = o.frame_count;
+        s.fps = o.fps;
+        s.exposures_s.assign(o.exposures_s, o.exposures_s + o.exposure_count);
+        s.orbit_radius_m = o.orbit_radius_m;
+        s.orbit_height_m = o.orbit_height_m;
+        s.orbit_start_deg = o.orbit_start_deg;
+        s.orbit_sweep_deg = o.orbit_sweep_deg;
+        s.seed = o.seed;
+        s.truth_env_height = o.truth_env_height;
+        pt::write_sequence(studio->studio, s, out_dir, [&](double f, const char* stage) {
+            return !progress || progress(user, f, stage) == 0;
+        });
+    });
+}
+
+/* ---------------------------------------------------------------- unwrap and lighting */
+
+PT_API void pt_unwrap_options_defaults(pt_unwrap_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::UnwrapOptions d;
+    o->env_height = d.env_height;
+    o->response = {static_cast<pt_response_kind>(d.response.kind), d.response.gamma};
+    o->exposure_s = d.exposure_s;
+    o->gain = d.gain;
+    o->min_cos_incidence = d.min_cos_incidence;
+}
+
+PT_API pt_status pt_unwrap(const pt_image* frame, const pt_camera* camera, const pt_rig* rig, const pt_pose* T_cm,
+                           const pt_unwrap_options* options, pt_image** env_out, pt_image** confidence_out) {
+    return guarded([&] {
+        need(frame, "frame");
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need_struct(options, "options");
+        need(env_out, "env_out");
+        const pt_unwrap_options o = read_struct(options, pt_unwrap_options_defaults);
+        pt::UnwrapOptions u;
+        u.env_height = o.env_height;
+        u.response = to_response(o.response);
+        u.exposure_s = o.exposure_s;
+        u.gain = o.gain;
+        u.min_cos_incidence = o.min_cos_incidence;
+        pt::UnwrapResult r = pt::unwrap(frame->mat, camera->model, to_rig(read_struct(rig, pt_rig_defaults)), to_pose(T_cm), u);
+        *env_out = new pt_image{std::move(r.env)};
+        if (confidence_out) *confidence_out = new pt_image{std::move(r.confidence)};
+    });
+}
+
+PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights, double coeffs[27]) {
+    return guarded([&] {
+        need(env, "env");
+        need(coeffs, "coeffs_out");
+        const pt::Sh9 sh = pt::sh9_project(env->mat, weights ? weights->mat : cv::Mat());
+        for (int k = 0; k < 9; ++k)
+            for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = sh[k][c];
+    });
+}
+
+}  // extern "C"

@@ -1,0 +1,130 @@
+#include "camera/camera_model.hpp"
+#include "core/error.hpp"
+
+extern "C" {
+#include <mrcal.h>
+}
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+
+namespace pt {
+namespace {
+
+const mrcal_lensmodel_t& as_model(const std::shared_ptr<const void>& p) {
+    return *static_cast<const mrcal_lensmodel_t*>(p.get());
+}
+
+}  // namespace
+
+CameraModel::CameraModel(const std::string& lensmodel, std::vector<double> intrinsics, int width, int height)
+    : lensmodel_name_(lensmodel), intrinsics_(std::move(intrinsics)), width_(width), height_(height) {
+    auto model = std::make_shared<mrcal_lensmodel_t>();
+    if (!mrcal_lensmodel_from_name(model.get(), lensmodel.c_str()))
+        fail(Status::InvalidArgument, "lensmodel: '" + lensmodel + "' is not an mrcal lens model name (e.g. LENSMODEL_OPENCV8)");
+    const int n = mrcal_lensmodel_num_params(model.get());
+    if (static_cast<int>(intrinsics_.size()) != n)
+        fail(Status::InvalidArgument, "intrinsics: " + lensmodel + " takes " + std::to_string(n) + " values, got " +
+                                          std::to_string(intrinsics_.size()));
+    if (width <= 0 || height <= 0) fail(Status::InvalidArgument, "imagersize: width and height must be positive");
+    for (double v : intrinsics_)
+        if (!std::isfinite(v)) fail(Status::InvalidArgument, "intrinsics: a value is not finite");
+    if (mrcal_lensmodel_metadata(model.get()).has_core && (intrinsics_[0] <= 0 || intrinsics_[1] <= 0))
+        fail(Status::InvalidArgument, "intrinsics: fx and fy must be positive");
+    lensmodel_ = model;
+}
+
+CameraModel CameraModel::pinhole_from_fov(int width, int height, double horizontal_fov_deg) {
+    require(horizontal_fov_deg > 1 && horizontal_fov_deg < 179, "fov: horizontal field of view must be in (1, 179) degrees");
+    const double f = 0.5 * width / std::tan(0.5 * deg2rad(horizontal_fov_deg));
+    return CameraModel("LENSMODEL_PINHOLE", {f, f, (width - 1) * 0.5, (height - 1) * 0.5}, width, height);
+}
+
+CameraModel CameraModel::load(const std::string& path) {
+    if (!std::ifstream(path).good()) fail(Status::IO, path + ": cannot open camera model");
+    mrcal_cameramodel_t* m = mrcal_read_cameramodel_file(path.c_str());
+    if (!m) fail(Status::Format, path + ": not a valid mrcal .cameramodel (mrcal's parser refused it; see its message on stderr)");
+    char name[256];
+    if (!mrcal_lensmodel_name(name, sizeof name, &m->lensmodel)) {
+        mrcal_free_cameramodel(&m);
+        fail(Status::Format, path + ": lensmodel has no name mrcal knows");
+    }
+    const int n = mrcal_lensmodel_num_params(&m->lensmodel);
+    std::vector<double> intrinsics(m->intrinsics, m->intrinsics + n);
+    const int w = static_cast<int>(m->imagersize[0]), h = static_cast<int>(m->imagersize[1]);
+    mrcal_free_cameramodel(&m);
+    try {
+        return CameraModel(name, intrinsics, w, h);
+    } catch (const Error& e) {
+        fail(Status::Format, path + ": " + e.what());
+    }
+}
+
+void CameraModel::save(const std::string& path) const {
+    const size_t n = intrinsics_.size();
+    auto* m = static_cast<mrcal_cameramodel_t*>(std::calloc(1, sizeof(mrcal_cameramodel_t) + n * sizeof(double)));
+    if (!m) fail(Status::Internal, "out of memory");
+    m->lensmodel = as_model(lensmodel_);
+    m->imagersize[0] = width_;
+    m->imagersize[1] = height_;
+    std::memcpy(m->intrinsics, intrinsics_.data(), n * sizeof(double));
+    const bool ok = mrcal_write_cameramodel_file(path.c_str(), m);
+    std::free(m);
+    if (!ok) fail(Status::IO, path + ": cannot write camera model");
+}
+
+void CameraModel::project(const Vec3* points, size_t n, cv::Point2d* pixels) const {
+    static_assert(sizeof(Vec3) == sizeof(mrcal_point3_t) && sizeof(cv::Point2d) == sizeof(mrcal_point2_t), "layouts");
+    if (n == 0) return;
+    if (!mrcal_project(reinterpret_cast<mrcal_point2_t*>(pixels), nullptr, nullptr,
+                       reinterpret_cast<const mrcal_point3_t*>(points), static_cast<int>(n), &as_model(lensmodel_),
+                       intrinsics_.data()))
+        fail(Status::Internal, "mrcal_project failed for " + lensmodel_name_);
+}
+
+cv::Point2d CameraModel::project(const Vec3& p) const {
+    cv::Point2d q;
+    project(&p, 1, &q);
+    return q;
+}
+
+void CameraModel::unproject(const cv::Point2d* pixels, size_t n, Vec3* rays) const {
+    if (n == 0) return;
+    if (!mrcal_unproject(reinterpret_cast<mrcal_point3_t*>(rays), reinterpret_cast<const mrcal_point2_t*>(pixels),
+                         static_cast<int>(n), &as_model(lensmodel_), intrinsics_.data()))
+        fail(Status::Internal, "mrcal_unproject failed for " + lensmodel_name_);
+    for (size_t i = 0; i < n; ++i) rays[i] = normalized(rays[i]);
+}
+
+Vec3 CameraModel::unproject(const cv::Point2d& q) const {
+    Vec3 v;
+    unproject(&q, 1, &v);
+    return v;
+}
+
+RayGrid::RayGrid(const CameraModel& camera, int step_px) : step_(step_px), origin_(-2.0 * step_px) {
+    require(step_px >= 1, "RayGrid: step must be >= 1");
+    cols_ = static_cast<int>(std::ceil((camera.width() - origin_ * 2) / step_)) + 2;
+    rows_ = static_cast<int>(std::ceil((camera.height() - origin_ * 2) / step_)) + 2;
+    std::vector<cv::Point2d> q(static_cast<size_t>(cols_) * rows_);
+    for (int r = 0; r < rows_; ++r)
+        for (int c = 0; c < cols_; ++c) q[r * cols_ + c] = {origin_ + c * step_, origin_ + r * step_};
+    std::vector<Vec3> v(q.size());
+    camera.unproject(q.data(), q.size(), v.data());
+    rays_.assign(v.begin(), v.end());
+}
+
+Vec3 RayGrid::ray(double x, double y) const {
+    const double gx = std::clamp((x - origin_) / step_, 0.0, cols_ - 1.001);
+    const double gy = std::clamp((y - origin_) / step_, 0.0, rows_ - 1.001);
+    const int c = static_cast<int>(gx), r = static_cast<int>(gy);
+    const float fx = static_cast<float>(gx - c), fy = static_cast<float>(gy - r);
+    const cv::Vec3f* a = &rays_[r * cols_ + c];
+    const cv::Vec3f* b = a + cols_;
+    const cv::Vec3f v = (a[0] * (1 - fx) + a[1] * fx) * (1 - fy) + (b[0] * (1 - fx) + b[1] * fx) * fy;
+    return normalized(Vec3(v[0], v[1], v[2]));
+}
+
+}  // namespace pt

@@ -1,0 +1,23 @@
+#pragma once
+// The physical rig: an AprilTag and a sphere at a fixed place beside it (rig.json, see
+// docs/formats.md). Lengths in metres, in the marker frame.
+#include "core/math.hpp"
+#include <string>
+
+namespace pt {
+
+struct Rig {
+    std::string marker_family = "tag36h11";
+    int marker_id = 0;
+    double marker_size_m = 0.10;  // edge of the black square
+    Vec3 sphere_center_m = Vec3(0.12, 0.0, 0.05);
+    double sphere_radius_m = 0.03;
+    Vec3 sphere_reflectance = Vec3(0.8, 0.8, 0.8);  // linear RGB at normal incidence
+
+    void validate(const std::string& where) const;  // throws naming the field
+};
+
+Rig load_rig(const std::string& path);
+void save_rig(const Rig& rig, const std::string& path);
+
+}  // namespace pt

@@ -1,0 +1,45 @@
+#include "core/rig.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
+
+#include <fstream>
+
+namespace pt {
+
+void Rig::validate(const std::string& where) const {
+    auto bad = [&](const std::string& field, const std::string& why) { fail(Status::Format, where + ": " + field + " " + why); };
+    if (marker_family.empty()) bad("marker.family", "is empty");
+    if (marker_id < 0) bad("marker.id", "must be >= 0");
+    if (!(marker_size_m > 0 && marker_size_m < 10)) bad("marker.size_m", "must be in (0, 10) metres");
+    if (!(sphere_radius_m > 0 && sphere_radius_m < 10)) bad("sphere.radius_m", "must be in (0, 10) metres");
+    for (int i = 0; i < 3; ++i) {
+        if (!std::isfinite(sphere_center_m[i])) bad("sphere.center_m", "must be finite");
+        if (!(sphere_reflectance[i] > 0 && sphere_reflectance[i] <= 1)) bad("sphere.reflectance", "must be in (0, 1]");
+    }
+}
+
+Rig load_rig(const std::string& path) {
+    const nlohmann::json j = read_json_file(path);
+    Rig rig;
+    JsonReader r(path, j);
+    rig.marker_family = r.string("marker.family");
+    rig.marker_id = r.integer("marker.id");
+    rig.marker_size_m = r.number("marker.size_m");
+    rig.sphere_center_m = r.vec3("sphere.center_m");
+    rig.sphere_radius_m = r.number("sphere.radius_m");
+    rig.sphere_reflectance = r.has("sphere.reflectance") ? r.vec3("sphere.reflectance") : Rig().sphere_reflectance;
+    rig.validate(path);
+    return rig;
+}
+
+void save_rig(const Rig& rig, const std::string& path) {
+    rig.validate(path);
+    nlohmann::json j;
+    j["marker"] = {{"family", rig.marker_family}, {"id", rig.marker_id}, {"size_m", rig.marker_size_m}};
+    j["sphere"] = {{"center_m", {rig.sphere_center_m[0], rig.sphere_center_m[1], rig.sphere_center_m[2]}},
+                   {"radius_m", rig.sphere_radius_m},
+                   {"reflectance", {rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]}}};
+    write_json_file(j, path);
+}
+
+}  // namespace pt

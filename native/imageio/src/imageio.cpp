@@ -1,0 +1,177 @@
+#include "imageio/imageio.hpp"
+#include "core/error.hpp"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+#include <ImathBox.h>
+#include <half.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace pt {
+namespace {
+
+bool has_extension(const std::string& path, const std::string& ext) {
+    if (path.size() < ext.size()) return false;
+    std::string tail = path.substr(path.size() - ext.size());
+    std::transform(tail.begin(), tail.end(), tail.begin(), ::tolower);
+    return tail == ext;
+}
+
+cv::Mat load_exr(const std::string& path) {
+    try {
+        Imf::InputFile file(path.c_str());
+        const Imath::Box2i dw = file.header().dataWindow();
+        const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
+        const Imf::ChannelList& channels = file.header().channels();
+        const bool rgb = channels.findChannel("R") || channels.findChannel("G") || channels.findChannel("B");
+        const bool grey = !rgb && channels.findChannel("Y");
+        if (!rgb && !grey) fail(Status::Format, path + ": no R, G, B or Y channel in the EXR header");
+        cv::Mat out(height, width, grey ? CV_32FC1 : CV_32FC3, cv::Scalar::all(0));
+        const int nc = out.channels();
+        const size_t xs = sizeof(float) * nc, ys = xs * width;
+        // The frame buffer's origin is shifted so that the data window lands at (0,0).
+        char* base = reinterpret_cast<char*>(out.ptr<float>()) - (dw.min.x * xs + dw.min.y * ys);
+        Imf::FrameBuffer fb;
+        if (grey) {
+            fb.insert("Y", Imf::Slice(Imf::FLOAT, base, xs, ys, 1, 1, 0.0));
+        } else {
+            const char* names[3] = {"R", "G", "B"};
+            for (int c = 0; c < 3; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, 0.0));
+        }
+        file.setFrameBuffer(fb);
+        file.readPixels(dw.min.y, dw.max.y);
+        return out;
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        fail(Status::IO, path + ": cannot read EXR: " + e.what());
+    }
+}
+
+void save_exr(const cv::Mat& image, const std::string& path, bool float32,
+              const std::map<std::string, std::string>& attributes) {
+    const int nc = image.channels();
+    require(image.depth() == CV_32F && (nc == 1 || nc == 3 || nc == 4), path + ": EXR needs a float image of 1, 3 or 4 channels");
+    cv::Mat img = image.isContinuous() ? image : image.clone();
+    // Half floats cannot hold what does not fit: refuse rather than write Inf.
+    const float limit = float32 ? std::numeric_limits<float>::max() : 65504.0f;
+    for (int y = 0; y < img.rows; ++y) {
+        const float* p = img.ptr<float>(y);
+        for (int i = 0; i < img.cols * nc; ++i) {
+            if (!std::isfinite(p[i]) || std::fabs(p[i]) > limit)
+                fail(Status::InvalidArgument, path + ": pixel (" + std::to_string(i / nc) + "," + std::to_string(y) +
+                                                  ") holds " + std::to_string(p[i]) + ", which the EXR cannot store");
+        }
+    }
+    try {
+        Imf::Header header(img.cols, img.rows);
+        header.compression() = Imf::ZIP_COMPRESSION;
+        for (const auto& [k, v] : attributes) header.insert(k, Imf::StringAttribute(v));
+        const Imf::PixelType type = float32 ? Imf::FLOAT : Imf::HALF;
+        const char* names4[4] = {"R", "G", "B", "A"};
+        const char* names1[1] = {"Y"};
+        const char** names = nc == 1 ? names1 : names4;
+        for (int c = 0; c < nc; ++c) header.channels().insert(names[c], Imf::Channel(type));
+        Imf::OutputFile file(path.c_str(), header);
+        Imf::FrameBuffer fb;
+        std::vector<half> halves;
+        if (float32) {
+            char* base = reinterpret_cast<char*>(img.ptr<float>());
+            for (int c = 0; c < nc; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), sizeof(float) * nc, sizeof(float) * nc * img.cols));
+        } else {
+            halves.resize(static_cast<size_t>(img.total()) * nc);
+            const float* src = img.ptr<float>();
+            for (size_t i = 0; i < halves.size(); ++i) halves[i] = half(src[i]);
+            char* base = reinterpret_cast<char*>(halves.data());
+            for (int c = 0; c < nc; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::HALF, base + c * sizeof(half), sizeof(half) * nc, sizeof(half) * nc * img.cols));
+        }
+        file.setFrameBuffer(fb);
+        file.writePixels(img.rows);
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        fail(Status::IO, path + ": cannot write EXR: " + e.what());
+    }
+}
+
+}  // namespace
+
+void sanitize_hdr(cv::Mat& image, LoadReport& report) {
+    CV_Assert(image.depth() == CV_32F);
+    const int n = image.cols * image.channels();
+    for (int y = 0; y < image.rows; ++y) {
+        float* p = image.ptr<float>(y);
+        for (int i = 0; i < n; ++i) {
+            const float v = p[i];
+            if (std::isnan(v)) {
+                ++report.nan_count;
+                p[i] = 0;
+            } else if (std::isinf(v)) {
+                ++report.inf_count;
+                p[i] = v > 0 ? 65504.0f : 0.0f;
+            } else if (v < 0) {
+                ++report.negative_count;
+                report.most_negative = std::min(report.most_negative, static_cast<double>(v));
+                p[i] = 0;
+            }
+        }
+    }
+}
+
+cv::Mat load_image(const std::string& path, LoadReport* report) {
+    if (has_extension(path, ".exr")) {
+        cv::Mat img = load_exr(path);
+        LoadReport local;
+        sanitize_hdr(img, report ? *report : local);
+        return img;
+    }
+    cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
+    if (img.empty()) fail(Status::IO, path + ": cannot read image (missing, or not a format OpenCV reads)");
+    if (img.depth() != CV_8U) fail(Status::Format, path + ": only 8-bit images are read here (this one has " + std::to_string(8 * img.elemSize1()) + " bits per channel)");
+    if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
+    else if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2RGBA);
+    return img;
+}
+
+void save_image(const cv::Mat& image, const std::string& path, bool exr_float32,
+                const std::map<std::string, std::string>& attributes) {
+    require(!image.empty(), path + ": nothing to save (empty image)");
+    if (has_extension(path, ".exr")) return save_exr(image, path, exr_float32, attributes);
+    require(image.depth() == CV_8U, path + ": PNG/JPEG need an 8-bit image");
+    cv::Mat bgr;
+    if (image.channels() == 3) cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
+    else if (image.channels() == 4) cv::cvtColor(image, bgr, cv::COLOR_RGBA2BGRA);
+    else bgr = image;
+    bool ok = false;
+    try {
+        ok = cv::imwrite(path, bgr);
+    } catch (const cv::Exception& e) {
+        fail(Status::IO, path + ": cannot write image: " + e.what());
+    }
+    if (!ok) fail(Status::IO, path + ": cannot write image (folder missing or unknown extension)");
+}
+
+std::map<std::string, std::string> read_exr_attributes(const std::string& path) {
+    std::map<std::string, std::string> out;
+    try {
+        Imf::InputFile file(path.c_str());
+        for (auto it = file.header().begin(); it != file.header().end(); ++it)
+            if (const auto* s = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) out[it.name()] = s->value();
+    } catch (const std::exception& e) {
+        fail(Status::IO, path + ": cannot read EXR header: " + e.what());
+    }
+    return out;
+}
+
+}  // namespace pt

@@ -1,0 +1,123 @@
+#include "unwrap/unwrap.hpp"
+#include "core/envmap.hpp"
+#include "core/error.hpp"
+#include "core/parallel.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pt {
+
+bool mirror_normal(const Vec3& C, const Vec3& S, double r, const Vec3& d, Vec3& n, double& cos_i) {
+    const Vec3 a = C - S;
+    const double D = cv::norm(a);
+    const Vec3 ah = a / D;
+    // In-plane basis: ah, and e perpendicular to it toward d.
+    Vec3 e = d - ah * d.dot(ah);
+    const double en = cv::norm(e);
+    const double gamma = std::atan2(en, d.dot(ah));  // angle of d from ah, in [0, pi]
+    if (en < 1e-12) {
+        if (gamma > kPi / 2) return false;  // straight behind the sphere: blind
+        n = ah;                             // straight back to the camera
+        cos_i = 1;
+        return true;
+    }
+    e /= en;
+    // n(phi) = cos(phi) ah + sin(phi) e. Toward the camera from that point: angle psi(phi)
+    // = atan2(-r sin phi, D - r cos phi). Mirror law: phi - psi = gamma - phi.
+    auto f = [&](double phi) { return 2 * phi - std::atan2(-r * std::sin(phi), D - r * std::cos(phi)) - gamma; };
+    double lo = 0, hi = gamma / 2;  // f(lo) <= 0 <= f(hi)
+    double phi = hi;
+    for (int it = 0; it < 50; ++it) {
+        const double fv = f(phi);
+        if (std::fabs(fv) < 1e-13) break;
+        if (fv > 0) hi = phi; else lo = phi;
+        // d psi / d phi for the Newton step
+        const double s = std::sin(phi), c = std::cos(phi);
+        const double den = (D - r * c) * (D - r * c) + r * r * s * s;
+        const double dpsi = (-r * c * (D - r * c) + r * s * r * s) / den;
+        double next = phi - fv / (2 - dpsi);
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (std::fabs(next - phi) < 1e-15) break;
+        phi = next;
+    }
+    n = ah * std::cos(phi) + e * std::sin(phi);
+    cos_i = std::cos(gamma - phi);
+    return cos_i > 0;
+}
+
+UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T,
+                    const UnwrapOptions& o) {
+    require(frame.type() == CV_8UC3, "frame: must be 8-bit RGB");
+    require(frame.cols == camera.width() && frame.rows == camera.height(),
+            "frame: " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + " does not match the camera's imager " +
+                std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+    require(o.env_height >= 2 && o.env_height <= 4096, "env_height: must be 2..4096");
+    require(o.exposure_s > 0 && o.gain > 0, "exposure_s and gain: must be > 0");
+    require(o.min_cos_incidence >= 0 && o.min_cos_incidence < 1, "min_cos_incidence: must be in [0, 1)");
+    rig.validate("rig");
+
+    const int H = o.env_height, W = 2 * H;
+    const Vec3 C = T.camera_center_m();
+    const Vec3 S = rig.sphere_center_m;
+    const double r = rig.sphere_radius_m;
+    const double dist = cv::norm(C - S);
+    require(dist > r * 1.001, "pose: the camera is inside the sphere");
+
+    // Linearise before interpolating: small bright sources would be lost otherwise.
+    const auto lut = o.response.inverse_lut();
+    const float scale = static_cast<float>(1.0 / (o.exposure_s * o.gain));
+    cv::Mat linear(frame.size(), CV_32FC3);
+    for (int y = 0; y < frame.rows; ++y) {
+        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(y);
+        cv::Vec3f* d = linear.ptr<cv::Vec3f>(y);
+        for (int x = 0; x < frame.cols; ++x)
+            for (int c = 0; c < 3; ++c) d[x][c] = lut[s[x][c]] * scale / static_cast<float>(rig.sphere_reflectance[c]);
+    }
+    // One image pixel reflects into a solid angle (2 t / (f r))^2 (t: distance to the point).
+    const double f = camera.focal_length_px();
+    const double cos_full = std::min(1.0, o.min_cos_incidence + 0.15);
+
+    UnwrapResult res{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0))};
+    parallel_for(H, o.threads, [&](int v0, int v1) {
+        std::vector<Vec3> pts(W);
+        std::vector<cv::Point2d> q(W);
+        std::vector<float> weight(W);
+        for (int v = v0; v < v1; ++v) {
+            const double texel_omega = envmap_texel_solid_angle(v, W, H);
+            for (int u = 0; u < W; ++u) {
+                const Vec3 d = envmap_direction(u, v, W, H);
+                Vec3 n;
+                double cos_i = 0;
+                weight[u] = 0;
+                pts[u] = T.to_camera(S + Vec3(0, 0, 1) * r);  // any valid point for projection
+                if (!mirror_normal(C, S, r, d, n, cos_i) || cos_i <= o.min_cos_incidence) continue;
+                const Vec3 P = S + n * r;
+                pts[u] = T.to_camera(P);
+                if (pts[u][2] <= 0) continue;
+                const double t = cv::norm(P - C);
+                const double pixel_omega = std::pow(2 * t / (f * r), 2);
+                const double density = std::min(1.0, texel_omega / pixel_omega);
+                const double grazing = std::clamp((cos_i - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
+                weight[u] = static_cast<float>(density * grazing);
+            }
+            camera.project(pts.data(), W, q.data());
+            cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
+            float* conf_row = res.confidence.ptr<float>(v);
+            for (int u = 0; u < W; ++u) {
+                if (weight[u] <= 0) continue;
+                const double x = q[u].x, y = q[u].y;
+                if (!(x >= 0 && y >= 0 && x <= frame.cols - 1.0 && y <= frame.rows - 1.0)) continue;
+                const int x0 = std::min(static_cast<int>(x), frame.cols - 2), y0 = std::min(static_cast<int>(y), frame.rows - 2);
+                const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+                const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
+                const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
+                env_row[u] = (r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy;
+                conf_row[u] = weight[u];
+            }
+        }
+    });
+    return res;
+}
+
+}  // namespace pt
