@@ -82,19 +82,22 @@ Studio::Studio(const StudioOptions& options, const CameraModel& camera)
 
 cv::Vec3f Studio::environment(const Vec3& d, double footprint_rad) const { return pyramid_->sample(d, footprint_rad); }
 
-cv::Vec3f Studio::table_radiance(const Vec3& x, double /*footprint_m*/) const {
-    const Rig& rig = options_.rig;
-    // Albedo: the printed tag, cell by cell, else the table.
-    Vec3 albedo = options_.table_albedo;
-    const double cell = rig.marker_size_m / tag_.black_cells;
+Vec3 Studio::table_albedo(const Vec3& x) const {
+    // The printed tag, cell by cell, else the table.
+    const double cell = options_.rig.marker_size_m / tag_.black_cells;
     const double half = 0.5 * cell * tag_.cells.cols;
     if (std::fabs(x[0]) < half && std::fabs(x[1]) < half) {
         const int col = std::clamp(static_cast<int>((x[0] + half) / cell), 0, tag_.cells.cols - 1);
         const int row = std::clamp(static_cast<int>((half - x[1]) / cell), 0, tag_.cells.rows - 1);
         const double a = tag_.cells.at<uint8_t>(row, col) ? 0.85 : 0.03;
-        albedo = Vec3(a, a, a);
+        return Vec3(a, a, a);
     }
+    return options_.table_albedo;
+}
+
+cv::Vec3d Studio::table_irradiance_at(const Vec3& x) const {
     // Irradiance minus the cap of sky the sphere covers, at that cap's mean radiance.
+    const Rig& rig = options_.rig;
     cv::Vec3d e = table_irradiance_rgb_;
     const Vec3 w = rig.sphere_center_m - x;
     const double dist = cv::norm(w);
@@ -105,9 +108,8 @@ cv::Vec3f Studio::table_radiance(const Vec3& x, double /*footprint_m*/) const {
         const cv::Vec3f l = environment(c, std::sqrt(omega));
         e -= cv::Vec3d(l[0], l[1], l[2]) * (omega * std::max(0.0, c[2]));
     }
-    cv::Vec3f out;
-    for (int i = 0; i < 3; ++i) out[i] = static_cast<float>(std::max(0.0, albedo[i] * e[i] / kPi));
-    return out;
+    for (int i = 0; i < 3; ++i) e[i] = std::max(0.0, e[i]);
+    return e;
 }
 
 cv::Mat Studio::render_radiance(const Pose& T) const {
@@ -128,6 +130,9 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
             cv::Vec3f* row = out.ptr<cv::Vec3f>(y);
             for (int x = 0; x < W; ++x) {
                 cv::Vec3f acc(0, 0, 0);
+                // The table's irradiance varies slowly: once per pixel, the albedo per ray.
+                bool have_irradiance = false;
+                cv::Vec3d table_e;
                 for (int sy = 0; sy < ss; ++sy)
                     for (int sx = 0; sx < ss; ++sx) {
                         const double qx = x + (sx + 0.5) / ss - 0.5, qy = y + (sy + 0.5) / ss - 0.5;
@@ -154,7 +159,9 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
                             const double t = -C[2] / dir[2];
                             const Vec3 X = C + dir * t;
                             if (std::fabs(X[0]) < half_table && std::fabs(X[1]) < half_table) {
-                                acc += table_radiance(X, t * delta);
+                                if (!have_irradiance) table_e = table_irradiance_at(X), have_irradiance = true;
+                                const Vec3 a = table_albedo(X);
+                                for (int c = 0; c < 3; ++c) acc[c] += static_cast<float>(a[c] * table_e[c] / kPi);
                                 continue;
                             }
                         }

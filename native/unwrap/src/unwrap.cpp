@@ -77,6 +77,9 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
     // One image pixel reflects into a solid angle (2 t / (f r))^2 (t: distance to the point).
     const double f = camera.focal_length_px();
     const double cos_full = std::min(1.0, o.min_cos_incidence + 0.15);
+    // Pixels within about a pixel of the silhouette mix sphere and background (antialiasing
+    // and the bilinear sample): none within 1.5 px of the silhouette, full from 2.5 px in.
+    const double apparent_radius = std::asin(r / dist);
 
     UnwrapResult res{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0))};
     parallel_for(H, o.threads, [&](int v0, int v1) {
@@ -99,7 +102,9 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
                 const double pixel_omega = std::pow(2 * t / (f * r), 2);
                 const double density = std::min(1.0, texel_omega / pixel_omega);
                 const double grazing = std::clamp((cos_i - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
-                weight[u] = static_cast<float>(density * grazing);
+                const double rim_px = f * (apparent_radius - angle_between(P - C, S - C));
+                const double edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
+                weight[u] = static_cast<float>(density * grazing * edge);
             }
             camera.project(pts.data(), W, q.data());
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);

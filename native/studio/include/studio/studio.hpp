@@ -63,7 +63,8 @@ public:
 
 private:
     cv::Vec3f environment(const Vec3& d_m, double footprint_rad) const;
-    cv::Vec3f table_radiance(const Vec3& x_m, double footprint_m) const;
+    Vec3 table_albedo(const Vec3& x_m) const;
+    cv::Vec3d table_irradiance_at(const Vec3& x_m) const;
 
     StudioOptions options_;
     CameraModel camera_;

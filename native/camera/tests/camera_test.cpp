@@ -1,0 +1,80 @@
+#include "camera/camera_model.hpp"
+#include "core/error.hpp"
+#include "fixtures.hpp"
+
+#include <opencv2/calib3d.hpp>
+#include <gtest/gtest.h>
+#include <cstdio>
+#include <fstream>
+#include <random>
+
+using namespace pt;
+
+static CameraModel opencv8_camera() {
+    return CameraModel("LENSMODEL_OPENCV8",
+                       {1050, 1045, 641.5, 358.2, -0.21, 0.08, 0.0007, -0.0004, -0.012, 0.03, -0.01, 0.005}, 1280, 720);
+}
+
+TEST(CameraModel, ProjectionAgreesWithOpenCv) {
+    const CameraModel cam = opencv8_camera();
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    std::vector<cv::Point3d> pts;
+    for (int i = 0; i < 200; ++i) pts.emplace_back(u(rng), u(rng) * 0.6, 1.0);
+    std::vector<cv::Point2d> ocv;
+    const auto& k = cam.intrinsics();
+    const cv::Matx33d K(k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1);
+    cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K, std::vector<double>(k.begin() + 4, k.end()), ocv);
+    for (size_t i = 0; i < pts.size(); ++i) {
+        const cv::Point2d q = cam.project(Vec3(pts[i].x, pts[i].y, pts[i].z));
+        EXPECT_NEAR(q.x, ocv[i].x, 1e-6);
+        EXPECT_NEAR(q.y, ocv[i].y, 1e-6);
+    }
+}
+
+TEST(CameraModel, RayGridReprojectsWithinAHundredthOfAPixel) {
+    const CameraModel cam = opencv8_camera();
+    const RayGrid grid(cam);
+    double worst = 0;
+    for (double y = -0.5; y < 720; y += 13.37)
+        for (double x = -0.5; x < 1280; x += 11.11) {
+            const cv::Point2d q = cam.project(grid.ray(x, y));
+            worst = std::max(worst, std::hypot(q.x - x, q.y - y));
+        }
+    EXPECT_LT(worst, 0.01);
+}
+
+TEST(CameraModel, SaveLoadRoundTripAndMrcalReadsIt) {
+    const std::string path = fixtures::scratch("cameramodel") + "/cam.cameramodel";
+    const CameraModel cam = opencv8_camera();
+    cam.save(path);
+    const CameraModel back = CameraModel::load(path);
+    EXPECT_EQ(back.lensmodel(), "LENSMODEL_OPENCV8");
+    EXPECT_EQ(back.width(), 1280);
+    ASSERT_EQ(back.intrinsics().size(), cam.intrinsics().size());
+    for (size_t i = 0; i < cam.intrinsics().size(); ++i) EXPECT_DOUBLE_EQ(back.intrinsics()[i], cam.intrinsics()[i]);
+    // mrcal's own Python tools read the file (Debian's python3-mrcal).
+    const std::string cmd = "/usr/bin/python3 -c \"import mrcal,sys; m=mrcal.cameramodel('" + path +
+                            "'); l,i=m.intrinsics(); sys.exit(0 if l=='LENSMODEL_OPENCV8' and abs(i[0]-1050)<1e-9 else 3)\"";
+    EXPECT_EQ(std::system(cmd.c_str()), 0);
+}
+
+TEST(CameraModel, BadInputIsAClearError) {
+    EXPECT_THROW(CameraModel("LENSMODEL_NOPE", {1, 1, 1, 1}, 10, 10), Error);
+    try {
+        CameraModel("LENSMODEL_OPENCV4", {1, 1, 1, 1}, 10, 10);
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("takes 8 values"), std::string::npos) << e.what();
+    }
+    const std::string dir = fixtures::scratch("cameramodel-bad");
+    std::ofstream(dir + "/bad.cameramodel") << "{ 'lensmodel': 'LENSMODEL_PINHOLE', 'intrinsics': [1,2] }";
+    try {
+        CameraModel::load(dir + "/bad.cameramodel");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::Format);
+        EXPECT_NE(std::string(e.what()).find("bad.cameramodel"), std::string::npos);
+    }
+    EXPECT_THROW(CameraModel::load(dir + "/missing.cameramodel"), Error);
+}

@@ -1,0 +1,47 @@
+#include "core/error.hpp"
+#include "core/rig.hpp"
+#include "fixtures.hpp"
+
+#include <fstream>
+#include <gtest/gtest.h>
+
+using namespace pt;
+
+TEST(Rig, SaveLoadRoundTrip) {
+    const std::string path = fixtures::scratch("rig") + "/rig.json";
+    Rig rig;
+    rig.marker_id = 7;
+    rig.sphere_center_m = Vec3(0.1, -0.02, 0.04);
+    save_rig(rig, path);
+    const Rig back = load_rig(path);
+    EXPECT_EQ(back.marker_family, "tag36h11");
+    EXPECT_EQ(back.marker_id, 7);
+    EXPECT_EQ(back.sphere_center_m, rig.sphere_center_m);
+}
+
+TEST(Rig, ErrorsNameTheFileAndTheField) {
+    const std::string path = fixtures::scratch("rig-bad") + "/rig.json";
+    std::ofstream(path) << R"({"marker":{"family":"tag36h11","id":0,"size_m":"big"},"sphere":{"center_m":[0,0,0.05],"radius_m":0.03}})";
+    try {
+        load_rig(path);
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::Format);
+        EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
+        EXPECT_NE(std::string(e.what()).find("marker.size_m"), std::string::npos) << e.what();
+    }
+    std::ofstream(path) << "{ not json";
+    EXPECT_THROW(load_rig(path), Error);
+    EXPECT_THROW(load_rig(path + ".missing"), Error);
+}
+
+TEST(Pose, LookAtPutsTheTargetOnTheOpticalAxis) {
+    const Pose p = look_at(Vec3(0.5, -0.3, 0.4), Vec3(0.05, 0, 0), Vec3(0, 0, 1));
+    const Vec3 t = p.to_camera(Vec3(0.05, 0, 0));
+    EXPECT_NEAR(t[0], 0, 1e-12);
+    EXPECT_NEAR(t[1], 0, 1e-12);
+    EXPECT_GT(t[2], 0);
+    // World up (+z) points up the image (-y in OpenCV's camera).
+    EXPECT_LT((p.R * Vec3(0, 0, 1))[1], 0);
+    EXPECT_NEAR(cv::norm(p.camera_center_m() - Vec3(0.5, -0.3, 0.4)), 0, 1e-12);
+}

@@ -1,0 +1,155 @@
+#include "core/envmap.hpp"
+#include "imageio/imageio.hpp"
+#include "lighting/sh.hpp"
+#include "studio/studio.hpp"
+#include "fixtures.hpp"
+#include "unwrap/unwrap.hpp"
+
+#include <gtest/gtest.h>
+#include <algorithm>
+#include <random>
+
+using namespace pt;
+
+TEST(Unwrap, MirrorNormalObeysTheLawOfReflection) {
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g;
+    int solved = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double r = 0.02 + 0.02 * std::abs(g(rng));
+        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * (r * 1.5 + std::abs(g(rng)));
+        const Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        Vec3 n;
+        double cos_i;
+        if (!mirror_normal(C, S, r, d, n, cos_i)) continue;
+        ++solved;
+        const Vec3 P = S + n * r;
+        const Vec3 v = normalized(P - C);
+        const Vec3 reflected = v - n * (2 * v.dot(n));
+        EXPECT_LT(angle_between(reflected, d), 1e-9);
+        EXPECT_NEAR(cos_i, -v.dot(n), 1e-9);
+    }
+    EXPECT_GT(solved, 1900);
+}
+
+namespace {
+
+struct Capture {
+    cv::Mat frame;
+    UnwrapResult result;
+    cv::Mat truth;
+    Studio* studio;
+};
+
+StudioOptions sunset_options() {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    return o;
+}
+
+UnwrapResult unwrap_frame(const Studio& studio, const Pose& pose, double exposure, int height, uint64_t seed = 3) {
+    const cv::Mat frame = studio.render(pose, exposure, seed);
+    UnwrapOptions u;
+    u.env_height = height;
+    u.exposure_s = exposure;
+    u.response = studio.options().response;
+    return unwrap(frame, studio.camera(), studio.options().rig, pose, u);
+}
+
+}  // namespace
+
+TEST(Unwrap, WhiteFurnaceGivesConstantRadiance) {
+    const std::string hdri = fixtures::scratch("unwrap-furnace") + "/white.exr";
+    save_image(cv::Mat(64, 128, CV_32FC3, cv::Scalar::all(2.0)), hdri, true);
+    StudioOptions o;
+    o.hdri_path = hdri;
+    o.noise_sigma = o.shot_noise = 0;
+    o.response.kind = Response::Kind::Linear;
+    const Studio studio(o, CameraModel::pinhole_from_fov(640, 480, 50));
+    const Pose pose = orbit_poses(o.rig, SequenceOptions())[0];
+    const double exposure = 0.25;  // 2.0 * 0.8 * 0.25 = 0.4 linear: no clipping
+    const UnwrapResult r = unwrap_frame(studio, pose, exposure, 64);
+    int covered = 0;
+    for (int v = 0; v < 64; ++v)
+        for (int u = 0; u < 128; ++u) {
+            if (r.confidence.at<float>(v, u) <= 0) continue;
+            ++covered;
+            // 8-bit quantisation of 0.4: half a code in 102 is 0.5%.
+            EXPECT_NEAR(r.env.at<cv::Vec3f>(v, u)[0], 2.0, 0.02) << u << "," << v;
+        }
+    EXPECT_GT(covered, 64 * 128 * 0.8);
+}
+
+TEST(Unwrap, StudioFrameAgainstTheTruth) {
+    // Radiance error over the directions the sphere shows well (confidence >= 0.5 of its
+    // best), texels not clipped. Tolerances: median 5%, 95th percentile 35% (edges of bright
+    // objects move by a fraction of a texel between the box-filtered truth and the frame).
+    const Studio studio(sunset_options(), CameraModel("LENSMODEL_OPENCV5",
+                                                      {1000, 1000, 639.5, 359.5, -0.12, 0.05, 0.0005, -0.0003, -0.01}, 1280, 720));
+    const Pose pose = orbit_poses(studio.options().rig, SequenceOptions())[0];
+    const double exposure = studio.suggested_exposure();
+    const int H = 64;
+    const UnwrapResult r = unwrap_frame(studio, pose, exposure, H);
+    const cv::Mat truth = studio.truth_environment(H);
+    double best = 0;
+    cv::minMaxLoc(r.confidence, nullptr, &best);
+    std::vector<double> rel;
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < 2 * H; ++u) {
+            if (r.confidence.at<float>(v, u) < 0.5 * best) continue;
+            const double t = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u)));
+            if (t * exposure * 0.8 > 0.9) continue;  // clipped in the frame
+            const double got = luminance(cv::Vec3d(r.env.at<cv::Vec3f>(v, u)));
+            rel.push_back(std::abs(got - t) / std::max(t, 1e-6));
+        }
+    ASSERT_GT(rel.size(), 1000u);
+    std::sort(rel.begin(), rel.end());
+    const double median = rel[rel.size() / 2], p95 = rel[rel.size() * 95 / 100];
+    RecordProperty("median_relative_error", std::to_string(median));
+    RecordProperty("p95_relative_error", std::to_string(p95));
+    std::printf("unwrap vs truth: %zu texels, median %.4f, p95 %.4f\n", rel.size(), median, p95);
+    EXPECT_LT(median, 0.05);
+    EXPECT_LT(p95, 0.35);
+}
+
+// Energy (luminance x solid angle) within a cone around a direction.
+static double cone_energy(const cv::Mat& env, const Vec3& axis, double cone_deg) {
+    double e = 0;
+    const double c = std::cos(deg2rad(cone_deg));
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u)
+            if (envmap_direction(u, v, env.cols, env.rows).dot(axis) >= c)
+                e += luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) * envmap_texel_solid_angle(v, env.cols, env.rows);
+    return e;
+}
+
+TEST(Unwrap, SunDirectionAndEnergyMatchTheHdri) {
+    // A short exposure keeps the sun unclipped. Then the unwrapped sun must sit where the
+    // HDRI's is (tolerance 0.5 deg) and carry its energy (tolerance 10%): the studio's
+    // footprint filtering must not lose a sun smaller than a pixel's footprint.
+    const Studio studio(sunset_options(), CameraModel::pinhole_from_fov(1280, 720, 60));
+    const DominantLight truth = studio.dominant_light();
+    // Look from where the sun's reflection is well inside the sphere: camera opposite the sun.
+    const Vec3 S = studio.options().rig.sphere_center_m;
+    const Vec3 toward = normalized(Vec3(truth.direction[0], truth.direction[1], 0));
+    const Vec3 eye = S + normalized(toward + Vec3(0, 0, 0.6)) * 0.5;
+    const Pose pose = look_at(eye, S, Vec3(0, 0, 1));
+    double peak = 0;
+    cv::minMaxLoc(studio.truth_environment(512).reshape(1), nullptr, &peak);
+    const double exposure = 0.8 / (peak * 0.8);
+    const UnwrapResult r = unwrap_frame(studio, pose, exposure, 256);
+    const DominantLight got = find_dominant_light(r.env);
+    const double err_deg = rad2deg(angle_between(got.direction, truth.direction));
+    // The sun's energy: a 3 degree cone around it, minus the same cone's sky at 6..9 degrees.
+    const cv::Mat truth_env = studio.truth_environment(256);
+    auto sun_energy = [&](const cv::Mat& env) {
+        const double ring = (cone_energy(env, truth.direction, 9) - cone_energy(env, truth.direction, 6)) /
+                            (std::cos(deg2rad(6)) - std::cos(deg2rad(9)));
+        return cone_energy(env, truth.direction, 3) - ring * (1 - std::cos(deg2rad(3)));
+    };
+    const double ratio = sun_energy(r.env) / sun_energy(truth_env);
+    std::printf("sun: direction error %.3f deg, energy ratio %.3f\n", err_deg, ratio);
+    EXPECT_LT(err_deg, 0.5);
+    EXPECT_NEAR(ratio, 1.0, 0.10);
+}
