@@ -1,0 +1,37 @@
+# ProbeTool: `make demo` and `make test` do all the set-up on a fresh Debian 12 machine
+# with the .NET SDK (apt packages, NuGet restore, CMake, Xvfb).
+BUILD      ?= build
+CONFIG     ?= Release
+DEMO_OUT   ?= out/demo
+STAMP      := $(BUILD)/.deps-installed
+
+.PHONY: all deps native managed test demo bench clean
+
+all: native managed
+
+# Installs missing Debian packages; the stamp makes a warm run skip even the check.
+$(STAMP): scripts/install-deps.sh
+	@scripts/install-deps.sh
+	@mkdir -p $(BUILD) && touch $@
+
+deps: $(STAMP)
+
+native: deps
+	@cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=$(CONFIG) > $(BUILD)/cmake-configure.log || { cat $(BUILD)/cmake-configure.log; exit 1; }
+	@cmake --build $(BUILD) -j2 -- --no-print-directory
+
+managed: deps native
+	@dotnet build ProbeTool.sln -c $(CONFIG) --nologo -v q -clp:ErrorsOnly
+
+test: native managed
+	@scripts/test.sh
+
+demo: native managed
+	@./probetool demo --out $(DEMO_OUT)
+
+clean:
+	rm -rf $(BUILD) out
+	dotnet clean ProbeTool.sln -v q --nologo > /dev/null 2>&1 || true
+
+bench: native
+	@$(BUILD)/native/pt_bench --benchmark_time_unit=ms

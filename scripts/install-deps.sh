@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs what ProbeTool needs from Debian's packages, only what is missing, so a warm
+# machine skips it. OpenCV comes by module, not the whole of libopencv-dev.
+set -euo pipefail
+
+packages=(
+  build-essential cmake pkg-config
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
+  libopencv-videoio-dev libopencv-photo-dev
+  libapriltag-dev libceres-dev libmrcal-dev mrcal libopenexr-dev nlohmann-json3-dev
+  libglfw3 libglfw3-dev libgl1-mesa-dri xvfb xauth
+  libgtest-dev libbenchmark-dev
+  blender-data
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${#missing[@]} Debian packages: ${missing[*]}"
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  $sudo apt-get update -qq
+  $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" > /tmp/probetool-apt.log 2>&1 || {
+    echo "install-deps: apt-get failed; the last lines of /tmp/probetool-apt.log:" >&2
+    tail -20 /tmp/probetool-apt.log >&2
+    exit 1
+  }
+fi
+
+command -v dotnet > /dev/null || { echo "install-deps: the .NET SDK (dotnet) is not on PATH; install it first" >&2; exit 1; }
