@@ -33,7 +33,7 @@ internal static class CommandRunner
             Console.Error.WriteLine(message);
             if (verbose)
                 Console.Error.WriteLine(e.ToString());
-            else if (code == ExitCodes.Failure)
+            else if (code == ExitCodes.Failure && e is not (ProbeToolVersionException or DllNotFoundException))
                 Console.Error.WriteLine("(run with --verbose for the stack trace)");
             return code;
         }

@@ -26,6 +26,9 @@ public sealed class GlContext : IDisposable
 
     internal bool IsAlive => window != 0;
 
+    /// <summary>How many contexts hold GLFW initialised (for tests that need it terminated).</summary>
+    internal static int LiveCount { get { lock (InitLock) return initCount; } }
+
     /// <summary>The native GLFWwindow* (for callers that drive their own event loop).</summary>
     public nint WindowHandle => window;
 

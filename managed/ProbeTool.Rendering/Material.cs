@@ -68,7 +68,7 @@ public enum FilmResponse
 /// </summary>
 /// <param name="Exposure">Scale from scene radiance to linear film value (radiance 1/Exposure saturates).</param>
 /// <param name="Response">Response curve.</param>
-/// <param name="Gamma">Exponent for <see cref="FilmResponse.Gamma"/> (code = x^(1/Gamma)); ignored otherwise.</param>
+/// <param name="Gamma">Exponent for <see cref="FilmResponse.Gamma"/> (code = x^(1/Gamma); values &lt;= 0 act as 1); ignored otherwise.</param>
 public readonly record struct Film(float Exposure = 1f, FilmResponse Response = FilmResponse.Srgb, float Gamma = 2.2f)
 {
     /// <summary>Linear response with exposure k.</summary>

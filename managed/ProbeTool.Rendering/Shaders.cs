@@ -77,17 +77,24 @@ internal static class Shaders
             return max(e, vec3(0.0)); // SH ringing can go negative; light cannot
         }
 
-        // Equirect lookup of direction d (in M). atan() jumps from 1 to 0 at phi = 0, which
-        // would make the screen-space derivatives, and so the mip level, explode along the seam:
-        // take the derivatives of whichever of u and u+0.5 is continuous here.
+        // Equirect lookup of direction d (in M), filtered to the pixel's footprint.
+        // atan() jumps from 1 to 0 at phi = 0, which would make the screen-space derivatives, and
+        // so the mip level, explode along the seam: take the derivatives of whichever of u and
+        // u+0.5 is continuous here. Near the poles a texel in u spans only sin(theta) of its
+        // width in angle, so scale du by sin(theta) to keep the footprint's true angular size
+        // (else the poles blur to the map's average).
         vec3 environment(vec3 d) {
             float u = fract(atan(d.y, d.x) / (2.0 * PI));
-            float v = acos(clamp(d.z, -1.0, 1.0)) / PI;
+            float cosTheta = clamp(d.z, -1.0, 1.0);
+            float v = acos(cosTheta) / PI;
+            float sinTheta = sqrt(max(1.0 - cosTheta * cosTheta, 0.0));
             float u2 = fract(u + 0.5);
             float dux = dFdx(u), duy = dFdy(u);
             float du2x = dFdx(u2), du2y = dFdy(u2);
             if (abs(du2x) < abs(dux)) dux = du2x;
             if (abs(du2y) < abs(duy)) duy = du2y;
+            dux *= sinTheta;
+            duy *= sinTheta;
             return textureGrad(uEnv, vec2(u, v), vec2(dux, dFdx(v)), vec2(duy, dFdy(v))).rgb;
         }
 

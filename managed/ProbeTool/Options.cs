@@ -8,8 +8,9 @@ namespace ProbeTool;
 /// </summary>
 public sealed record StudioOptions
 {
-    private static PtStudioOptions? s_native;
-    private static PtStudioOptions D => s_native ??= NativeDefaults.Studio();
+    // The native defaults, fetched on first use; a failed load is not cached (PublicationOnly).
+    private static readonly Lazy<PtStudioOptions> s_native = new(NativeDefaults.Studio, LazyThreadSafetyMode.PublicationOnly);
+    private static PtStudioOptions D => s_native.Value;
 
     /// <summary>Equirectangular EXR used as the world (rows map to the DESIGN convention: row 0 = zenith +z).</summary>
     public string? HdriPath { get; init; } = HdriOf(D);
@@ -84,8 +85,9 @@ public sealed record SequenceOptions
     /// <summary>Most exposures in one cycle.</summary>
     public const int MaxExposures = PtSequenceOptions.MaxExposures;
 
-    private static PtSequenceOptions? s_native;
-    private static PtSequenceOptions D => s_native ??= NativeDefaults.Sequence();
+    // The native defaults, fetched on first use; a failed load is not cached (PublicationOnly).
+    private static readonly Lazy<PtSequenceOptions> s_native = new(NativeDefaults.Sequence, LazyThreadSafetyMode.PublicationOnly);
+    private static PtSequenceOptions D => s_native.Value;
 
     /// <summary>Number of frames.</summary>
     public int FrameCount { get; init; } = D.frame_count;
@@ -161,8 +163,9 @@ public sealed record SequenceOptions
 /// </summary>
 public sealed record UnwrapOptions
 {
-    private static PtUnwrapOptions? s_native;
-    private static PtUnwrapOptions D => s_native ??= NativeDefaults.Unwrap();
+    // The native defaults, fetched on first use; a failed load is not cached (PublicationOnly).
+    private static readonly Lazy<PtUnwrapOptions> s_native = new(NativeDefaults.Unwrap, LazyThreadSafetyMode.PublicationOnly);
+    private static PtUnwrapOptions D => s_native.Value;
 
     /// <summary>Rows of the output map (width = 2 x height).</summary>
     public int EnvHeight { get; init; } = D.env_height;

@@ -12,8 +12,9 @@ namespace ProbeTool;
 /// </remarks>
 public sealed record Rig
 {
-    private static PtRig? s_native; // pt_rig_defaults, fetched on first use (benign race)
-    private static unsafe PtRig D => s_native ??= NativeDefaults.Rig();
+    // The native defaults, fetched on first use; a failed load is not cached (PublicationOnly).
+    private static readonly Lazy<PtRig> s_native = new(NativeDefaults.Rig, LazyThreadSafetyMode.PublicationOnly);
+    private static PtRig D => s_native.Value;
 
     /// <summary>libapriltag family name, "tag36h11" (at most 31 UTF-8 bytes).</summary>
     public string MarkerFamily { get; init; } = FamilyOf(D);

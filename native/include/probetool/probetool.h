@@ -138,7 +138,8 @@ PT_API void pt_camera_desc_defaults(pt_camera_desc* desc); /* 1280x720 pinhole, 
 PT_API pt_status pt_camera_create(const pt_camera_desc* desc, pt_camera** out);
 /* Reads an mrcal .cameramodel file (mrcal's own parser). */
 PT_API pt_status pt_camera_load(const char* path, pt_camera** out);
-/* Writes an mrcal .cameramodel file that mrcal's tools read (extrinsics identity). */
+/* Writes an mrcal .cameramodel file that mrcal's tools read, at full double precision
+ * (extrinsics identity). */
 PT_API pt_status pt_camera_save(const pt_camera* camera, const char* path);
 PT_API void pt_camera_destroy(pt_camera* camera);
 PT_API pt_status pt_camera_describe(const pt_camera* camera, pt_camera_desc* out);

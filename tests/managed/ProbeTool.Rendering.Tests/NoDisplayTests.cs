@@ -18,6 +18,7 @@ public partial class NoDisplayTests
     [Test]
     public void MissingDisplayGivesRenderingExceptionWithGlfwText()
     {
+        Assume.That(GlContext.LiveCount, Is.EqualTo(0), "GLFW must be terminated to re-read DISPLAY");
         string? display = Environment.GetEnvironmentVariable("DISPLAY");
         UnsetEnv("DISPLAY");
         UnsetEnv("WAYLAND_DISPLAY");

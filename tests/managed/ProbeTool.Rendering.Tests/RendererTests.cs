@@ -84,54 +84,104 @@ public class RendererTests
         Assert.That(rgb[0], Is.EqualTo(0), "no background: uncovered pixels are black");
     }
 
-    [Test]
-    public void MarkerPointsProjectLikeOpenCvPinholeAndBackgroundShowsThrough()
+    // Intrinsics and an oblique pose (camera above and to the side of the tag) for projection tests.
+    private const int PW = 640, PH = 480;
+    private const double Fx = 821.5, Fy = 790.25, Cx = 342.3, Cy = 217.8;
+    private static readonly Vector3[] ProjectionPoints =
+        [new(0, 0, 0), new(0.08f, -0.05f, 0.03f), new(-0.1f, 0.12f, 0.0f), new(0.15f, 0.1f, 0.05f)];
+
+    private IblRenderer MakeProjectionRenderer(out double[] R, out double[] t)
     {
-        const int w = 320, h = 240;
-        const double fx = 410.5, fy = 395.25, cx = 171.3, cy = 108.8;
-        using var r = new IblRenderer(context, w, h);
-        r.SetCamera(fx, fy, cx, cy, w, h, 0.05, 5);
-        // An oblique, non-trivial pose: camera above and to the side of the tag.
-        var (R, t) = Scene.LookAt(new Vector3(0.25f, -0.35f, 0.4f), new Vector3(0.02f, 0.01f, 0), Vector3.UnitZ);
+        var r = new IblRenderer(context, PW, PH);
+        r.SetCamera(Fx, Fy, Cx, Cy, PW, PH, 0.05, 5);
+        (R, t) = Scene.LookAt(new Vector3(0.25f, -0.35f, 0.4f), new Vector3(0.02f, 0.01f, 0), Vector3.UnitZ);
         r.SetPose(R, t);
         r.SetIrradianceSH(Scene.ConstantSh());
         r.Film = Film.Linear(1f);
+        return r;
+    }
 
-        var background = new byte[w * h * 3];
-        var rng = new Random(7);
-        rng.NextBytes(background);
-        r.SetBackground(background, w, h);
+    private static (double X, double Y) Centroid(IEnumerable<(int X, int Y)> pixels)
+    {
+        var list = pixels.ToList();
+        return (list.Average(p => p.X), list.Average(p => p.Y));
+    }
 
-        var ball = Mesh.Sphere(0.002f, 24, 12);
-        Vector3[] points = [new(0, 0, 0), new(0.08f, -0.05f, 0.03f), new(-0.1f, 0.12f, 0.0f), new(0.15f, 0.1f, 0.05f)];
-        var rgbNames = new List<byte[]>();
-        foreach (Vector3 p in points)
+    [Test]
+    public void MarkerPointsProjectLikeOpenCvPinholeAndBackgroundShowsThrough()
+    {
+        using var r = MakeProjectionRenderer(out double[] R, out double[] t);
+        var background = new byte[PW * PH * 3];
+        new Random(7).NextBytes(background);
+        r.SetBackground(background, PW, PH);
+
+        var ball = Mesh.Sphere(0.003f, 24, 12); // 3.5 to 6 px radius: its image centre is the projected point
+        foreach (Vector3 p in ProjectionPoints)
         {
             r.ClearObjects();
             r.AddObject(ball, Matrix4x4.CreateTranslation(p), Material.DiffuseOf(Vector3.One));
             float[] linear = r.RenderLinear();
-            var covered = Scene.Covered(linear, w, h).ToList();
-            Assert.That(covered, Has.Count.GreaterThan(5), $"point {p} should be visible");
-            double mx = covered.Average(c => c.X), my = covered.Average(c => c.Y);
+            var covered = Scene.Covered(linear, PW, PH).ToList();
+            Assert.That(covered, Has.Count.GreaterThan(30), $"point {p} should be visible");
+            var (mx, my) = Centroid(covered.Select(c => (c.X, c.Y)));
 
             // OpenCV projectPoints without distortion.
             double xc = R[0] * p.X + R[1] * p.Y + R[2] * p.Z + t[0];
             double yc = R[3] * p.X + R[4] * p.Y + R[5] * p.Z + t[1];
             double zc = R[6] * p.X + R[7] * p.Y + R[8] * p.Z + t[2];
-            double u = fx * xc / zc + cx, v = fy * yc / zc + cy;
+            double u = Fx * xc / zc + Cx, v = Fy * yc / zc + Cy;
+            TestContext.Out.WriteLine($"{p}: rendered ({mx:F3}, {my:F3}) pinhole ({u:F3}, {v:F3}) from {covered.Count} px");
             Assert.That(mx, Is.EqualTo(u).Within(0.5), $"u of {p}");
             Assert.That(my, Is.EqualTo(v).Within(0.5), $"v of {p}");
 
             byte[] rgb = r.RenderRgb();
-            for (int i = 0; i < w * h; i++)
+            for (int i = 0; i < PW * PH; i++)
             {
                 bool isCovered = linear[4 * i + 3] > 0.5f;
                 for (int c = 0; c < 3; c++)
                     if (isCovered) Assert.That(rgb[3 * i + c], Is.EqualTo(255), "white furnace object at exposure 1 saturates");
                     else if (rgb[3 * i + c] != background[3 * i + c])
-                        Assert.Fail($"background changed at pixel ({i % w},{i / w}) channel {c}: {rgb[3 * i + c]} vs {background[3 * i + c]}");
+                        Assert.Fail($"background changed at pixel ({i % PW},{i / PW}) channel {c}: {rgb[3 * i + c]} vs {background[3 * i + c]}");
             }
-            if (p == points[1]) Png.Save("projection_over_noise.png", rgb, w, h);
+            if (p == ProjectionPoints[1]) Png.Save("projection_over_noise.png", rgb, PW, PH);
+        }
+    }
+
+    [Test]
+    public void CoverageMatchesAPinholeRayCastToATenthOfAPixel()
+    {
+        // A 1 cm ball: its silhouette's centroid is not the projected centre under perspective,
+        // so compare against the pixels whose OpenCV pinhole ray (through the pixel centre) hits
+        // the exact sphere. A half-pixel slip in the conventions moves the centroid by 0.5 px.
+        using var r = MakeProjectionRenderer(out double[] R, out double[] t);
+        const double radius = 0.01;
+        var ball = Mesh.Sphere((float)radius, 128, 64);
+        double[] eye = [0, 0, 0];
+        for (int i = 0; i < 3; i++) eye[i] = -(R[i] * t[0] + R[3 + i] * t[1] + R[6 + i] * t[2]);
+        foreach (Vector3 p in ProjectionPoints)
+        {
+            r.ClearObjects();
+            r.AddObject(ball, Matrix4x4.CreateTranslation(p), Material.DiffuseOf(Vector3.One));
+            var rendered = Scene.Covered(r.RenderLinear(), PW, PH).Select(c => (c.X, c.Y)).ToList();
+            var expected = new List<(int X, int Y)>();
+            for (int y = 0; y < PH; y++)
+                for (int x = 0; x < PW; x++)
+                {
+                    double dx = (x - Cx) / Fx, dy = (y - Cy) / Fy; // camera ray (dx, dy, 1)
+                    double[] d = [R[0] * dx + R[3] * dy + R[6], R[1] * dx + R[4] * dy + R[7], R[2] * dx + R[5] * dy + R[8]];
+                    double[] oc = [eye[0] - p.X, eye[1] - p.Y, eye[2] - p.Z];
+                    double a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                    double b = oc[0] * d[0] + oc[1] * d[1] + oc[2] * d[2];
+                    double c = oc[0] * oc[0] + oc[1] * oc[1] + oc[2] * oc[2] - radius * radius;
+                    if (b * b - a * c > 0) expected.Add((x, y));
+                }
+            var (rx, ry) = Centroid(rendered);
+            var (ex, ey) = Centroid(expected);
+            int mismatched = rendered.Except(expected).Count() + expected.Except(rendered).Count();
+            TestContext.Out.WriteLine($"{p}: rendered ({rx:F3}, {ry:F3}) ray cast ({ex:F3}, {ey:F3}), {expected.Count} px, {mismatched} differ");
+            Assert.That(rx, Is.EqualTo(ex).Within(0.1), $"u of {p}");
+            Assert.That(ry, Is.EqualTo(ey).Within(0.1), $"v of {p}");
+            Assert.That(mismatched, Is.LessThan(0.02 * expected.Count), "only rim pixels may differ");
         }
     }
 
@@ -206,10 +256,11 @@ public class RendererTests
     }
 
     [Test]
-    public void MirrorReflectsTheAnalyticDirectionAcrossTheSeam([Values(0f, 90f, 180f, 270f)] float cameraAzimuthDeg)
+    public void MirrorReflectsTheAnalyticDirectionAcrossTheSeam([Values(3f, 90f, 180f, 270f)] float cameraAzimuthDeg)
     {
         // env(d) = (d + 1) / 2 is smooth, so filtering barely changes it; the camera at azimuth 0
-        // looks at the reflection of +x in the middle of the ball: the u = 0/1 seam.
+        // looks at the reflection of +x near the middle of the ball: the u = 0/1 seam (3 degrees off,
+        // so the seam does not fall between two 2x2 derivative quads).
         float a = cameraAzimuthDeg * MathF.PI / 180;
         var eye = new Vector3(0.6f * MathF.Cos(a), 0.6f * MathF.Sin(a), 0.15f);
         using var r = MakeRenderer(eye);
@@ -223,6 +274,7 @@ public class RendererTests
         double f = 200, pcx = (W - 1) / 2.0, pcy = (H - 1) / 2.0;
         int tested = 0;
         float worst = 0;
+        (int, int) worstAt = default;
         foreach (var (x, y, c) in Scene.Covered(linear, W, H))
         {
             // Back-project the pixel centre into M: ray from the eye along R^T K^-1 (x, y, 1).
@@ -235,11 +287,12 @@ public class RendererTests
             Vector3 n = hit / radius;
             if (Vector3.Dot(n, -dir) < 0.5f) continue; // grazing rim: large footprint, heavy filtering
             Vector3 expected = (Vector3.Reflect(dir, n) + Vector3.One) / 2;
-            worst = MathF.Max(worst, (c - expected).Length());
+            float error = (c - expected).Length();
+            if (error > worst) { worst = error; worstAt = (x, y); }
             tested++;
         }
         Assert.That(tested, Is.GreaterThan(1000));
-        Assert.That(worst, Is.LessThan(0.03f), "reflected direction error");
+        Assert.That(worst, Is.LessThan(0.03f), $"reflected direction error, worst at pixel {worstAt}");
     }
 
     [Test]
@@ -247,7 +300,8 @@ public class RendererTests
     {
         using var r = MakeRenderer(new Vector3(0, -0.5f, 0));
         r.SetIrradianceSH(Scene.ConstantSh());
-        // 8x8 decal: top half red, bottom half sRGB code 188 grey (linear ~0.5).
+        // 8x8 decal: top half red, bottom half sRGB code 188 grey (linear ~0.5). Rows within
+        // 12 px of the equator are skipped: bilinear filtering blends the two halves there.
         var decal = new byte[8 * 8 * 3];
         for (int y = 0; y < 8; y++)
             for (int x = 0; x < 8; x++)
@@ -261,8 +315,8 @@ public class RendererTests
         Png.SaveLinear("decal.png", linear, W, H);
         double cyImg = (H - 1) / 2.0;
         var covered = Scene.Covered(linear, W, H).ToList();
-        var upper = covered.Where(p => p.Y < cyImg - 8 && p.Y > cyImg - 25 && Math.Abs(p.X - W / 2) < 10).ToList();
-        var lower = covered.Where(p => p.Y > cyImg + 8 && p.Y < cyImg + 25 && Math.Abs(p.X - W / 2) < 10).ToList();
+        var upper = covered.Where(p => p.Y < cyImg - 12 && p.Y > cyImg - 25 && Math.Abs(p.X - W / 2) < 10).ToList();
+        var lower = covered.Where(p => p.Y > cyImg + 12 && p.Y < cyImg + 25 && Math.Abs(p.X - W / 2) < 10).ToList();
         Assert.That(upper, Is.Not.Empty);
         Assert.That(lower, Is.Not.Empty);
         Assert.That(upper.All(p => p.Rgb.X > 0.99f && p.Rgb.Y < 0.01f), "north side red");

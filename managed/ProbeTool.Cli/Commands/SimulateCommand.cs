@@ -1,0 +1,122 @@
+using System.CommandLine;
+using System.Diagnostics;
+
+namespace ProbeTool.Cli.Commands;
+
+/// <summary>
+/// <c>probetool simulate</c>: renders a synthetic sequence (frames, camera, rig and ground truth)
+/// from an HDRI with the native studio.
+/// </summary>
+internal sealed class SimulateCommand : ICliCommand
+{
+    public const string DefaultHdri = "/usr/share/blender/datafiles/studiolights/world/sunset.exr";
+
+    private readonly Option<string> _hdri = new("--hdri")
+    {
+        Description = "Equirectangular EXR lighting the scene.",
+        HelpName = "PATH",
+        DefaultValueFactory = _ => DefaultHdri,
+    };
+    private readonly Option<string> _out = new("--out") { Description = "Output directory (created if missing).", HelpName = "DIR", Required = true };
+    private readonly Option<int> _frames = new("--frames") { Description = "Number of frames [default: the plugin's].", HelpName = "N" };
+    private readonly Option<int> _width = new("--width") { Description = "Image width, pixels [default: the plugin's camera].", HelpName = "W" };
+    private readonly Option<int> _height = new("--height") { Description = "Image height, pixels [default: the plugin's camera].", HelpName = "H" };
+    private readonly Option<double> _fov = new("--fov-deg") { Description = "Horizontal field of view, degrees [default: the plugin's camera].", HelpName = "F" };
+    private readonly Option<string?> _lensmodel = new("--lensmodel")
+    {
+        Description = "mrcal lens model (LENSMODEL_OPENCV8 or OPENCV8) [default: PINHOLE, or OPENCV4/5/8/12 by the number of --distortion terms].",
+        HelpName = "NAME",
+    };
+    private readonly Option<string?> _distortion = new("--distortion") { Description = "Distortion terms in mrcal/OpenCV order, comma-separated.", HelpName = "k1,k2,..." };
+    private readonly Option<string?> _exposure = new("--exposure-s") { Description = "Exposure cycle, seconds, comma-separated (at most 8).", HelpName = "T[,T2,...]" };
+    private readonly Option<double> _noise = new("--noise-sigma") { Description = "Read noise, std-dev in linear [0,1] units.", HelpName = "S" };
+    private readonly Option<int> _supersampling = new("--supersampling") { Description = "n x n rays per pixel (1..4).", HelpName = "N" };
+    private readonly Option<ulong> _seed = new("--seed") { Description = "Seed of the noise.", HelpName = "N" };
+    private readonly Option<double> _orbitRadius = new("--orbit-radius-m") { Description = "Radius of the camera orbit around the rig, metres.", HelpName = "R" };
+    private readonly Option<double> _orbitHeight = new("--orbit-height-m") { Description = "Height of the camera orbit, metres.", HelpName = "H" };
+    private readonly Option<double> _orbitSweep = new("--orbit-sweep-deg") { Description = "Azimuth swept over the sequence, degrees.", HelpName = "D" };
+    private readonly Option<string?> _rig = new("--rig") { Description = "rig.json of the tag and sphere [default: the plugin's rig].", HelpName = "rig.json" };
+
+    public Command Build()
+    {
+        var command = new Command("simulate", "Render a synthetic sequence of the rig under an HDRI, with its ground truth.");
+        foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
+                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitSweep, _rig })
+            command.Options.Add(o);
+        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
+        return command;
+    }
+
+    private int Execute(ParseResult parse, CancellationToken token)
+    {
+        string hdri = Inputs.ExistingFile("--hdri", parse.GetValue(_hdri)!);
+        string outDir = Path.GetFullPath(parse.GetValue(_out)!);
+
+        // Camera: pinhole from the field of view, with distortion if given.
+        var defaults = CameraDescription.Defaults();
+        int width = Inputs.Given(parse, _width) ?? defaults.Width;
+        int height = Inputs.Given(parse, _height) ?? defaults.Height;
+        Inputs.Require(width > 0, $"--width {width}: must be > 0");
+        Inputs.Require(height > 0, $"--height {height}: must be > 0");
+        double fov = Inputs.Given(parse, _fov) ?? defaults.HorizontalFovDeg;
+        Inputs.Require(fov > 0 && fov < 180, $"--fov-deg {Inputs.F(fov)}: must be in (0, 180)");
+        string? distortionText = parse.GetValue(_distortion);
+        double[] distortion = distortionText is null ? [] : Inputs.NumberList("--distortion", distortionText);
+        string? lensmodel = parse.GetValue(_lensmodel);
+        if (lensmodel is null && distortion.Length > 0 && distortion.Length is not (4 or 5 or 8 or 12))
+            throw new UserErrorException($"--distortion: {distortion.Length} terms match no OpenCV lens model (4, 5, 8 or 12); give --lensmodel");
+        var cameraDesc = CameraDescription.FromFov(width, height, fov, lensmodel, distortion);
+        using var camera = Inputs.Native("camera (--width/--height/--fov-deg/--lensmodel/--distortion)", () => CameraModel.Create(cameraDesc));
+
+        // Studio.
+        var studioOptions = new StudioOptions { HdriPath = hdri };
+        string? rigPath = parse.GetValue(_rig);
+        if (rigPath is not null)
+            studioOptions = studioOptions with { Rig = Inputs.Load("--rig", rigPath, Rig.Load) };
+        if (Inputs.Given(parse, _noise) is double noise)
+            studioOptions = studioOptions with { NoiseSigma = noise };
+        if (Inputs.Given(parse, _supersampling) is int ss)
+            studioOptions = studioOptions with { Supersampling = ss };
+        var createWatch = Stopwatch.StartNew();
+        using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig)",
+                                         () => Studio.Create(studioOptions, camera));
+        createWatch.Stop();
+
+        // Sequence.
+        var seq = new SequenceOptions();
+        if (Inputs.Given(parse, _frames) is int frames)
+            seq = seq with { FrameCount = frames };
+        if (parse.GetValue(_exposure) is string exposureText)
+        {
+            var exposures = Inputs.NumberList("--exposure-s", exposureText);
+            Inputs.Require(exposures.Length <= SequenceOptions.MaxExposures,
+                           $"--exposure-s: {exposures.Length} exposures given, at most {SequenceOptions.MaxExposures}");
+            seq = seq with { ExposuresS = exposures };
+        }
+        if (Inputs.Given(parse, _seed) is ulong seed)
+            seq = seq with { Seed = seed };
+        if (Inputs.Given(parse, _orbitRadius) is double radius)
+            seq = seq with { OrbitRadiusM = radius };
+        if (Inputs.Given(parse, _orbitHeight) is double oh)
+            seq = seq with { OrbitHeightM = oh };
+        if (Inputs.Given(parse, _orbitSweep) is double sweep)
+            seq = seq with { OrbitSweepDeg = sweep };
+        Inputs.Require(seq.FrameCount > 0, $"--frames {seq.FrameCount}: must be > 0");
+
+        var watch = Stopwatch.StartNew();
+        ProgressDisplay.Run("simulate", progress =>
+            Inputs.Native("sequence (--frames, --exposure-s, --orbit-*, --out)",
+                          () => { studio.WriteSequence(seq, outDir, progress, token); return 0; }));
+        watch.Stop();
+
+        Console.WriteLine($"frames:      {seq.FrameCount} ({width}x{height}, {cameraDesc.LensModel}, h-fov {Inputs.F(fov, "0.##")} deg)");
+        Console.WriteLine($"hdri:        {hdri}");
+        Console.WriteLine(seq.ExposuresS.Count == 0
+            ? "exposures:   the studio's suggestion (see frames.json)"
+            : $"exposures:   {string.Join(", ", seq.ExposuresS.Select(e => Inputs.F(e)))} s");
+        Console.WriteLine($"time:        {Inputs.F(watch.Elapsed.TotalMilliseconds / seq.FrameCount, "0.0")} ms per frame " +
+                          $"({Inputs.F(watch.Elapsed.TotalSeconds, "0.00")} s total, studio setup {Inputs.F(createWatch.Elapsed.TotalMilliseconds, "0")} ms)");
+        Console.WriteLine($"output:      {outDir}");
+        return ExitCodes.Ok;
+    }
+}

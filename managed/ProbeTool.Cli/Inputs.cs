@@ -1,0 +1,75 @@
+using System.Globalization;
+
+namespace ProbeTool.Cli;
+
+/// <summary>Checks and reads user input, turning every failure into a <see cref="UserErrorException"/> that names the option and file.</summary>
+internal static class Inputs
+{
+    /// <summary>The full path of an existing file, or a user error naming <paramref name="option"/>.</summary>
+    public static string ExistingFile(string option, string path)
+    {
+        string full = Path.GetFullPath(path);
+        if (Directory.Exists(full))
+            throw new UserErrorException($"{option} {path}: is a directory, a file is needed");
+        if (!File.Exists(full))
+            throw new UserErrorException($"{option} {path}: file not found");
+        return full;
+    }
+
+    /// <summary>Runs a loader; a native user-level error becomes a user error naming the option and file.</summary>
+    public static T Load<T>(string option, string path, Func<string, T> load)
+    {
+        string full = ExistingFile(option, path);
+        try
+        {
+            return load(full);
+        }
+        catch (ProbeToolException e) when (e is not ProbeToolInternalException)
+        {
+            // The native message usually names the file already: do not say it twice.
+            bool named = e.Message.Contains(full, StringComparison.Ordinal) || e.Message.Contains(path, StringComparison.Ordinal);
+            throw new UserErrorException(named ? $"{option}: {e.Message}" : $"{option} {path}: {e.Message}", e);
+        }
+    }
+
+    /// <summary>Runs a native call whose failure is the user's (an option value out of range), naming the option.</summary>
+    public static T Native<T>(string what, Func<T> call)
+    {
+        try
+        {
+            return call();
+        }
+        catch (ProbeToolException e) when (e is ProbeToolArgumentException or ProbeToolFormatException or ProbeToolIOException)
+        {
+            throw new UserErrorException($"{what}: {e.Message}", e);
+        }
+    }
+
+    /// <summary>"1,2.5,3e-3" as numbers (invariant culture), or a user error naming the option.</summary>
+    public static double[] NumberList(string option, string text)
+    {
+        var parts = text.Split(',', StringSplitOptions.TrimEntries);
+        var values = new double[parts.Length];
+        for (int i = 0; i < parts.Length; i++)
+        {
+            if (!double.TryParse(parts[i], NumberStyles.Float, CultureInfo.InvariantCulture, out values[i]) ||
+                !double.IsFinite(values[i]))
+                throw new UserErrorException($"{option} \"{text}\": item {i + 1} (\"{parts[i]}\") is not a number");
+        }
+        return values;
+    }
+
+    /// <summary>The option's value when the user gave it, null when it was left out.</summary>
+    public static T? Given<T>(System.CommandLine.ParseResult parse, System.CommandLine.Option<T> option) where T : struct =>
+        parse.GetResult(option) is { Implicit: false } ? parse.GetValue(option) : null;
+
+    /// <summary>A user error unless <paramref name="ok"/>.</summary>
+    public static void Require(bool ok, string message)
+    {
+        if (!ok)
+            throw new UserErrorException(message);
+    }
+
+    /// <summary>Formats a number for output (invariant culture).</summary>
+    public static string F(double v, string format = "G6") => v.ToString(format, CultureInfo.InvariantCulture);
+}
