@@ -26,8 +26,10 @@ managed: deps native
 test: native managed
 	@scripts/test.sh
 
+# Without a display the demo's hidden GL window runs on Xvfb.
 demo: native managed
-	@./probetool demo --out $(DEMO_OUT)
+	@if [ -n "$$DISPLAY" ]; then ./probetool demo --out $(DEMO_OUT); \
+	 else xvfb-run -a -s "-screen 0 1920x1080x24" ./probetool demo --out $(DEMO_OUT); fi
 
 clean:
 	rm -rf $(BUILD) out

@@ -33,7 +33,7 @@ internal static class CommandRunner
             Console.Error.WriteLine(message);
             if (verbose)
                 Console.Error.WriteLine(e.ToString());
-            else if (code == ExitCodes.Failure && e is not (ProbeToolVersionException or DllNotFoundException))
+            else if (code == ExitCodes.Failure && e is not (ProbeToolVersionException or DllNotFoundException or ProbeTool.Rendering.RenderingException))
                 Console.Error.WriteLine("(run with --verbose for the stack trace)");
             return code;
         }
@@ -52,6 +52,7 @@ internal static class CommandRunner
         ProbeToolException p => (ExitCodes.UserError, $"error: {p.Message}"),
         ProbeToolVersionException v => (ExitCodes.Failure, $"error: {v.Message}"),
         DllNotFoundException d => (ExitCodes.Failure, $"error: {d.Message}"),
+        ProbeTool.Rendering.RenderingException r => (ExitCodes.Failure, $"error: {r.Message}"),
         _ => (ExitCodes.Failure, $"internal error: {e.GetType().Name}: {e.Message}"),
     };
 }

@@ -153,3 +153,48 @@ TEST(Unwrap, SunDirectionAndEnergyMatchTheHdri) {
     EXPECT_LT(err_deg, 0.5);
     EXPECT_NEAR(ratio, 1.0, 0.10);
 }
+
+TEST(Unwrap, DirectionCodedEnvironmentGivesPerTexelDirectionError) {
+    // The environment's colour encodes its direction: L(d) = 0.5 + 0.4 d (per channel x, y, z).
+    // Decoding the unwrapped colour gives the direction the unwrap actually sampled, so the
+    // angle to the texel's own direction is the unwrap's direction error at every texel the
+    // sphere shows well. Lens: OPENCV5. Noise off, 8-bit codes on. Tolerances (8-bit
+    // quantisation of a colour that changes 0.4 per radian gives ~0.3 deg): median 0.5 deg,
+    // 95th percentile 1.5 deg.
+    const int H = 64;
+    const std::string hdri = fixtures::scratch("unwrap-coded") + "/coded.exr";
+    cv::Mat coded(256, 512, CV_32FC3);
+    for (int v = 0; v < coded.rows; ++v)
+        for (int u = 0; u < coded.cols; ++u) {
+            const Vec3 d = envmap_direction(u, v, coded.cols, coded.rows);
+            coded.at<cv::Vec3f>(v, u) = cv::Vec3f(0.5 + 0.4 * d[0], 0.5 + 0.4 * d[1], 0.5 + 0.4 * d[2]);
+        }
+    save_image(coded, hdri, true);
+    StudioOptions o;
+    o.hdri_path = hdri;
+    o.noise_sigma = o.shot_noise = 0;
+    o.rig.sphere_reflectance = Vec3(1, 1, 1);
+    const Studio studio(o, CameraModel("LENSMODEL_OPENCV5",
+                                       {1000, 1000, 639.5, 359.5, -0.12, 0.05, 0.0005, -0.0003, -0.01}, 1280, 720));
+    const Pose pose = orbit_poses(o.rig, SequenceOptions())[0];
+    const double exposure = 1.0;  // linear values up to 0.9: no clipping
+    const UnwrapResult r = unwrap_frame(studio, pose, exposure, H);
+    double best = 0;
+    cv::minMaxLoc(r.confidence, nullptr, &best);
+    std::vector<double> err;
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < 2 * H; ++u) {
+            if (r.confidence.at<float>(v, u) < 0.5 * best) continue;
+            const cv::Vec3f c = r.env.at<cv::Vec3f>(v, u);
+            const Vec3 sampled = normalized(Vec3((c[0] - 0.5) / 0.4, (c[1] - 0.5) / 0.4, (c[2] - 0.5) / 0.4));
+            err.push_back(rad2deg(angle_between(sampled, envmap_direction(u, v, 2 * H, H))));
+        }
+    ASSERT_GT(err.size(), 1000u);
+    std::sort(err.begin(), err.end());
+    const double median = err[err.size() / 2], p95 = err[err.size() * 95 / 100];
+    RecordProperty("median_direction_error_deg", std::to_string(median));
+    RecordProperty("p95_direction_error_deg", std::to_string(p95));
+    std::printf("unwrap direction error: %zu texels, median %.3f deg, p95 %.3f deg\n", err.size(), median, p95);
+    EXPECT_LT(median, 0.5);
+    EXPECT_LT(p95, 1.5);
+}

@@ -1,0 +1,59 @@
+using System.CommandLine;
+using ProbeTool.Cli.Demo;
+
+namespace ProbeTool.Cli.Commands;
+
+/// <summary>
+/// <c>probetool demo</c>: the main job on the embedded default. Renders studio frames of the rig
+/// under a real HDRI, unwraps frame 0 with its true pose and lights a virtual object with it.
+/// </summary>
+internal sealed class DemoCommand : ICliCommand
+{
+    private readonly Option<string> _out = new("--out")
+    {
+        Description = "Output directory (created if missing).", HelpName = "DIR", DefaultValueFactory = _ => "out/demo",
+    };
+    private readonly Option<string> _hdri = new("--hdri")
+    {
+        Description = "Equirectangular EXR lighting the studio.", HelpName = "PATH", DefaultValueFactory = _ => SimulateCommand.DefaultHdri,
+    };
+    private readonly Option<int> _frames = new("--frames") { Description = "Studio frames to render.", HelpName = "N", DefaultValueFactory = _ => 8 };
+    private readonly Option<int> _width = new("--width") { Description = "Camera width, pixels.", HelpName = "W", DefaultValueFactory = _ => 1280 };
+    private readonly Option<int> _height = new("--height") { Description = "Camera height, pixels.", HelpName = "H", DefaultValueFactory = _ => 720 };
+    private readonly Option<int> _envHeight = new("--env-height") { Description = "Rows of the world map (width 2 x rows).", HelpName = "H", DefaultValueFactory = _ => 128 };
+
+    public Command Build()
+    {
+        var command = new Command("demo",
+            "Run the main job on the embedded default: studio frames -> exact unwrap -> a lit virtual object over the frame.");
+        foreach (Option o in new Option[] { _out, _hdri, _frames, _width, _height, _envHeight })
+            command.Options.Add(o);
+        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
+        return command;
+    }
+
+    private int Execute(ParseResult parse, CancellationToken token)
+    {
+        var settings = new FirstLitFrameSettings(
+            Inputs.ExistingFile("--hdri", parse.GetValue(_hdri)!), parse.GetValue(_width), parse.GetValue(_height),
+            parse.GetValue(_frames), parse.GetValue(_envHeight));
+        Inputs.Require(settings.Width >= 16 && settings.Height >= 16, $"--width/--height {settings.Width}x{settings.Height}: must be at least 16x16");
+        Inputs.Require(settings.Frames >= 1, $"--frames {settings.Frames}: must be >= 1");
+        Inputs.Require(settings.EnvHeight is >= 8 and <= 4096, $"--env-height {settings.EnvHeight}: must be in 8..4096");
+        string outDir = Path.GetFullPath(parse.GetValue(_out)!);
+
+        FirstLitFrameResult? r = null;
+        ProgressDisplay.Run("demo", progress => r = FirstLitFrame.Run(settings, outDir, progress, token));
+
+        Console.WriteLine($"frames:      {settings.Frames} studio frames {settings.Width}x{settings.Height} of {Path.GetFileName(settings.Hdri)} " +
+                          $"in {r!.FramesDir} ({Inputs.F(r.StudioMsPerFrame, "0")} ms per frame)");
+        Console.WriteLine($"unwrap:      frame 0 with its true pose -> {r.EnvPath} ({2 * settings.EnvHeight}x{settings.EnvHeight}, " +
+                          $"{Inputs.F(r.UnwrapMs, "0.0")} ms) and {Path.GetFileName(r.ConfidencePath)}");
+        Console.WriteLine($"vs truth:    relative radiance error median {Inputs.F(r.MedianRelativeError, "0.000")}, " +
+                          $"p95 {Inputs.F(r.P95RelativeError, "0.000")} over the {r.CoveredTexels} texels the sphere shows");
+        Console.WriteLine($"lit frames:  {string.Join(", ", r.LitPaths.Values.Select(Path.GetFileName))} " +
+                          $"({Inputs.F(r.RenderMsPerImage, "0")} ms each on {r.GlRenderer})");
+        Console.WriteLine($"output:      {outDir}");
+        return ExitCodes.Ok;
+    }
+}

@@ -1,0 +1,151 @@
+using System.Diagnostics;
+using System.Numerics;
+using ProbeTool.Rendering;
+
+namespace ProbeTool.Cli.Demo;
+
+/// <summary>What the first lit frame is made from.</summary>
+/// <param name="Hdri">Equirect EXR that lights the studio.</param>
+/// <param name="Width">Camera width, pixels.</param>
+/// <param name="Height">Camera height, pixels.</param>
+/// <param name="Frames">Studio frames rendered on the orbit (frame 0 is lit).</param>
+/// <param name="EnvHeight">Rows of the unwrapped world map (width 2 x rows).</param>
+/// <param name="Seed">Seed of the sensor noise.</param>
+internal sealed record FirstLitFrameSettings(string Hdri, int Width = 1280, int Height = 720, int Frames = 8,
+                                             int EnvHeight = 128, ulong Seed = 1);
+
+/// <summary>What <see cref="FirstLitFrame.Run"/> wrote and measured.</summary>
+internal sealed record FirstLitFrameResult(
+    string FramesDir, string EnvPath, string ConfidencePath, IReadOnlyDictionary<string, string> LitPaths,
+    double StudioMsPerFrame, double UnwrapMs, double RenderMsPerImage,
+    int CoveredTexels, double MedianRelativeError, double P95RelativeError, string GlRenderer);
+
+/// <summary>
+/// The foundation's end-to-end job: studio frames of the rig under a real HDRI, the sphere of
+/// frame 0 unwrapped with its true pose into the world map, and a virtual object lit by that
+/// map (diffuse through SH9, mirror through the map, and both) composited over frame 0.
+/// </summary>
+internal static class FirstLitFrame
+{
+    /// <summary>The material modes rendered, with the file stem of each.</summary>
+    public static readonly (string Name, MaterialMode Mode)[] Modes =
+    [
+        ("lit_diffuse", MaterialMode.Diffuse), ("lit_mirror", MaterialMode.Mirror), ("lit_combined", MaterialMode.Combined),
+    ];
+
+    /// <summary>
+    /// Runs the job into <paramref name="outDir"/>: frames/ (the studio sequence with its truth),
+    /// env.exr, confidence.exr and one PNG per entry of <see cref="Modes"/>.
+    /// </summary>
+    public static FirstLitFrameResult Run(FirstLitFrameSettings s, string outDir,
+                                          IProgress<(double Fraction, string Stage)> progress, CancellationToken token)
+    {
+        Directory.CreateDirectory(outDir);
+        string framesDir = Path.Combine(outDir, "frames");
+
+        // 1. The studio: a pinhole camera (the renderer below is pinhole too) orbiting the rig.
+        var cameraDesc = CameraDescription.FromFov(s.Width, s.Height, 60);
+        using var camera = CameraModel.Create(cameraDesc);
+        var studioOptions = new StudioOptions { HdriPath = s.Hdri };
+        using var studio = Studio.Create(studioOptions, camera);
+        var sequence = new SequenceOptions { FrameCount = s.Frames, Seed = s.Seed };
+        var watch = Stopwatch.StartNew();
+        studio.WriteSequence(sequence, framesDir, new StageProgress(progress, 0.0, 0.8, "studio"), token);
+        double studioMs = watch.Elapsed.TotalMilliseconds / s.Frames;
+
+        // 2. Frame 0, its exposure and its true pose, as a user's files would give them.
+        var frames = FramesFile.Load("frames.json", Path.Combine(framesDir, "frames.json"));
+        var poses = PosesFile.Load("poses.json", Path.Combine(framesDir, "truth", "poses.json"));
+        var first = frames[0];
+        var pose = poses[0].Pose;
+        using var frame = NativeImage.Load(Path.Combine(framesDir, first.File));
+        var rig = Rig.Load(Path.Combine(framesDir, "rig.json"));
+
+        // 3. The exact unwrap into the world map, scored against the studio's truth.
+        progress.Report((0.8, "unwrap"));
+        watch.Restart();
+        var unwrapOptions = new UnwrapOptions
+        {
+            EnvHeight = s.EnvHeight, ExposureS = first.ExposureS, Gain = first.Gain, Response = studioOptions.Response,
+        };
+        var (env, confidence) = Unwrap.Run(frame, camera, rig, pose, unwrapOptions);
+        double unwrapMs = watch.Elapsed.TotalMilliseconds;
+        using var _env = env;
+        using var _confidence = confidence;
+        string envPath = Path.Combine(outDir, "env.exr"), confidencePath = Path.Combine(outDir, "confidence.exr");
+        env.Save(envPath);
+        confidence.Save(confidencePath);
+        using var truth = studio.TruthEnvironment(s.EnvHeight);
+        var (covered, median, p95) = RelativeError(env.ReadFloats(), truth.ReadFloats(), confidence.ReadFloats());
+
+        // 4. A virtual sphere on the table, lit by the map and filmed like frame 0.
+        progress.Report((0.85, "render"));
+        float[] sh9 = SphericalHarmonics.ProjectFloat(env, confidence);
+        using var gl = new GlContext(s.Width, s.Height);
+        using var renderer = new IblRenderer(gl, s.Width, s.Height);
+        renderer.SetBackground(frame.ReadBytes(), frame.Width, frame.Height);
+        renderer.SetEnvironment(env.ReadFloats(), env.Width, env.Height);
+        renderer.SetIrradianceSH(sh9);
+        renderer.SetCamera(cameraDesc.Fx, cameraDesc.Fy, cameraDesc.Cx, cameraDesc.Cy, s.Width, s.Height, 0.01, 100);
+        renderer.SetPose(pose.Rotation, pose.Translation);
+        renderer.Film = FilmOf(studioOptions.Response, first.ExposureS * first.Gain);
+        const float objectRadius = 0.035f;
+        var mesh = Mesh.Sphere(objectRadius);
+        // Resting on the table on the far side of the tag from the chrome ball.
+        var place = Matrix4x4.CreateTranslation(-(float)rig.SphereCenterM.X, 0.02f, objectRadius);
+        var paths = new Dictionary<string, string>();
+        watch.Restart();
+        foreach (var (name, mode) in Modes)
+        {
+            token.ThrowIfCancellationRequested();
+            renderer.ClearObjects();
+            renderer.AddObject(mesh, place, new Material { Mode = mode, Albedo = new Vector3(0.8f), Reflectance = new Vector3(0.9f) });
+            byte[] rgb = renderer.RenderRgb();
+            using var image = NativeImage.Create(s.Width, s.Height, 3, PixelType.U8);
+            image.WriteBytes(rgb);
+            string path = Path.Combine(outDir, name + ".png");
+            image.Save(path);
+            paths[name] = path;
+        }
+        double renderMs = watch.Elapsed.TotalMilliseconds / Modes.Length;
+        progress.Report((1.0, "done"));
+        return new FirstLitFrameResult(framesDir, envPath, confidencePath, paths, studioMs, unwrapMs, renderMs,
+                                       covered, median, p95, gl.Renderer);
+    }
+
+    /// <summary>
+    /// Relative luminance error |L - L_true| / L_true over the texels the sphere shows
+    /// (confidence &gt; 0): their count, median and 95th percentile.
+    /// </summary>
+    public static (int Count, double Median, double P95) RelativeError(float[] env, float[] truth, float[] confidence)
+    {
+        var errors = new List<double>();
+        for (int i = 0; i < confidence.Length; i++)
+        {
+            if (confidence[i] <= 0) continue;
+            double l = Luminance(env, i), t = Luminance(truth, i);
+            if (t > 0) errors.Add(Math.Abs(l - t) / t);
+        }
+        if (errors.Count == 0) return (0, double.NaN, double.NaN);
+        errors.Sort();
+        return (errors.Count, errors[errors.Count / 2], errors[Math.Min(errors.Count - 1, (int)(0.95 * errors.Count))]);
+    }
+
+    /// <summary>The renderer's film for a camera of this response at this exposure x gain.</summary>
+    public static Film FilmOf(Response response, double exposureTimesGain) => response.Kind switch
+    {
+        ResponseKind.Linear => Film.Linear((float)exposureTimesGain),
+        ResponseKind.Gamma => Film.PowerLaw((float)exposureTimesGain, (float)response.GammaValue),
+        _ => Film.Srgb((float)exposureTimesGain),
+    };
+
+    private static double Luminance(float[] rgb, int texel) =>
+        0.2126 * rgb[3 * texel] + 0.7152 * rgb[3 * texel + 1] + 0.0722 * rgb[3 * texel + 2];
+
+    /// <summary>Maps a sub-task's progress [0,1] into [from, to] of the whole job.</summary>
+    private sealed class StageProgress(IProgress<(double, string)> outer, double from, double to, string stage)
+        : IProgress<(double, string)>
+    {
+        public void Report((double, string) value) => outer.Report((from + (to - from) * value.Item1, $"{stage}: {value.Item2}"));
+    }
+}

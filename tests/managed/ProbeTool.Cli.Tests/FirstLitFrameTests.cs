@@ -1,0 +1,85 @@
+using ProbeTool.Cli.Demo;
+
+namespace ProbeTool.Cli.Tests;
+
+/// <summary>The demo's end-to-end job, scored against the studio's truth and a golden image.</summary>
+[TestFixture]
+public class FirstLitFrameTests
+{
+    private const string Sunset = "/usr/share/blender/datafiles/studiolights/world/sunset.exr";
+    private const string GoldenName = "first_lit_frame_320x180.png";
+    private static readonly FirstLitFrameSettings Small = new(Sunset, Width: 320, Height: 180, Frames: 1, EnvHeight: 64);
+
+    private string _dir = "";
+    private FirstLitFrameResult _result = null!;
+
+    [OneTimeSetUp]
+    public void RunTheJob()
+    {
+        _dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "first-lit-frame");
+        if (Directory.Exists(_dir)) Directory.Delete(_dir, true);
+        _result = FirstLitFrame.Run(Small, _dir, new Progress<(double, string)>(), CancellationToken.None);
+    }
+
+    [Test]
+    public void WritesEveryPromisedFile()
+    {
+        foreach (string f in new[] { "env.exr", "confidence.exr", "lit_diffuse.png", "lit_mirror.png", "lit_combined.png",
+                                     "frames/frames.json", "frames/frame_00000.png", "frames/truth/env.exr" })
+            Assert.That(File.Exists(Path.Combine(_dir, f)), Is.True, f);
+    }
+
+    [Test]
+    public void UnwrapMatchesTheTruth()
+    {
+        // A 320x180 frame shows the sphere at ~25 px radius: tolerances are looser than the
+        // native 1280x720 test (median 0.03 there). Median within 8 %, p95 within 60 %.
+        Assert.That(_result.CoveredTexels, Is.GreaterThan(500));
+        Assert.That(_result.MedianRelativeError, Is.LessThan(0.08));
+        Assert.That(_result.P95RelativeError, Is.LessThan(0.6));
+    }
+
+    [Test]
+    public void TheObjectChangesTheFrame()
+    {
+        using var frame = NativeImage.Load(Path.Combine(_dir, "frames", "frame_00000.png"));
+        using var lit = NativeImage.Load(_result.LitPaths["lit_combined"]);
+        byte[] a = frame.ReadBytes(), b = lit.ReadBytes();
+        int changed = 0;
+        for (int i = 0; i < a.Length; i += 3)
+            if (Math.Abs(a[i] - b[i]) + Math.Abs(a[i + 1] - b[i + 1]) + Math.Abs(a[i + 2] - b[i + 2]) > 30) changed++;
+        // The virtual sphere (r = 3.5 cm) covers some hundreds of pixels at this size, not the whole frame.
+        Assert.That(changed, Is.InRange(200, a.Length / 3 / 10));
+    }
+
+    /// <summary>
+    /// Golden image with an epsilon: a channel may differ by 4 codes anywhere (Mesa versions,
+    /// float order); at most 0.5 % of the pixels may differ by more. Regenerate with
+    /// PROBETOOL_UPDATE_GOLDEN=1 after a deliberate change, and look at the new image.
+    /// </summary>
+    [Test]
+    public void CombinedFrameMatchesTheGolden()
+    {
+        string golden = Path.Combine(TestContext.CurrentContext.TestDirectory, "golden", GoldenName);
+        if (Environment.GetEnvironmentVariable("PROBETOOL_UPDATE_GOLDEN") == "1")
+        {
+            string source = Path.GetFullPath(Path.Combine(TestContext.CurrentContext.TestDirectory, "../../../golden", GoldenName));
+            File.Copy(_result.LitPaths["lit_combined"], source, true);
+            Assert.Pass($"golden rewritten: {source}");
+        }
+        Assert.That(File.Exists(golden), Is.True, $"{golden} is missing: run with PROBETOOL_UPDATE_GOLDEN=1");
+        using var expected = NativeImage.Load(golden);
+        using var actual = NativeImage.Load(_result.LitPaths["lit_combined"]);
+        Assert.That((actual.Width, actual.Height), Is.EqualTo((expected.Width, expected.Height)));
+        byte[] e = expected.ReadBytes(), a = actual.ReadBytes();
+        int beyond = 0, worst = 0;
+        for (int i = 0; i < e.Length; i += 3)
+        {
+            int d = Math.Max(Math.Abs(e[i] - a[i]), Math.Max(Math.Abs(e[i + 1] - a[i + 1]), Math.Abs(e[i + 2] - a[i + 2])));
+            worst = Math.Max(worst, d);
+            if (d > 4) beyond++;
+        }
+        double fraction = beyond / (e.Length / 3.0);
+        Assert.That(fraction, Is.LessThanOrEqualTo(0.005), $"{beyond} pixels differ by more than 4 codes (worst {worst})");
+    }
+}
