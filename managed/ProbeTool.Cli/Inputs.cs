@@ -16,6 +16,27 @@ internal static class Inputs
         return full;
     }
 
+    /// <summary>Parses a JSON file (comments and trailing commas allowed), or a user error naming the option, file and line.</summary>
+    public static System.Text.Json.JsonDocument Json(string option, string path)
+    {
+        string full = ExistingFile(option, path);
+        try
+        {
+            return System.Text.Json.JsonDocument.Parse(File.ReadAllBytes(full), new System.Text.Json.JsonDocumentOptions
+            {
+                AllowTrailingCommas = true, CommentHandling = System.Text.Json.JsonCommentHandling.Skip,
+            });
+        }
+        catch (System.Text.Json.JsonException e)
+        {
+            throw new UserErrorException($"{option} {path}: not valid JSON (line {e.LineNumber + 1}, byte {e.BytePositionInLine + 1}): {e.Message}", e);
+        }
+        catch (IOException e)
+        {
+            throw new UserErrorException($"{option} {path}: cannot be read: {e.Message}", e);
+        }
+    }
+
     /// <summary>Runs a loader; a native user-level error becomes a user error naming the option and file.</summary>
     public static T Load<T>(string option, string path, Func<string, T> load)
     {

@@ -13,21 +13,7 @@ internal static class PosesFile
     /// <summary>Reads every entry; any problem is a user error naming the file and the field ("poses[3].R_cm").</summary>
     public static IReadOnlyList<PoseEntry> Load(string option, string path)
     {
-        string full = Inputs.ExistingFile(option, path);
-        JsonDocument doc;
-        try
-        {
-            doc = JsonDocument.Parse(File.ReadAllBytes(full), new JsonDocumentOptions { AllowTrailingCommas = true, CommentHandling = JsonCommentHandling.Skip });
-        }
-        catch (JsonException e)
-        {
-            throw new UserErrorException($"{option} {path}: not valid JSON (line {e.LineNumber + 1}, byte {e.BytePositionInLine + 1}): {e.Message}", e);
-        }
-        catch (IOException e)
-        {
-            throw new UserErrorException($"{option} {path}: cannot be read: {e.Message}", e);
-        }
-        using (doc)
+        using (JsonDocument doc = Inputs.Json(option, path))
         {
             string Where(string field) => $"{option} {path}: field {field}";
             if (doc.RootElement.ValueKind != JsonValueKind.Object || !doc.RootElement.TryGetProperty("poses", out var poses))
