@@ -37,6 +37,8 @@ probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
+probetool_stage(capture SOURCES capture/src/capture.cpp
+  DEPS pt_core pt_imageio pt_camera pt_studio)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
@@ -52,7 +54,7 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
-  foreach(stage core imageio camera lighting studio unwrap)
+  foreach(stage core imageio camera lighting studio unwrap capture)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)

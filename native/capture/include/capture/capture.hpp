@@ -1,0 +1,109 @@
+#pragma once
+// Frame sources, one interface for all: a folder of images with frames.json, a video file, a
+// V4L2 camera and the synthetic studio filmed from a moving camera. ThreadedSource runs any
+// of them on its own thread.
+#include "core/math.hpp"
+#include "core/response.hpp"
+#include "studio/studio.hpp"
+
+#include <opencv2/core.hpp>
+#include <condition_variable>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace pt {
+
+struct Frame {
+    cv::Mat image;             // CV_8UC3, RGB
+    double timestamp_s = 0;    // capture time, seconds from the source's first frame
+    double exposure_s = 0;     // exposure time; 0 when the source cannot tell
+    double gain = 1;           // linear sensor gain
+    int64_t index = 0;         // 0, 1, 2, ... in capture order (gaps show dropped frames)
+    std::optional<Pose> truth_T_cm;  // the studio's (or truth/poses.json's) pose, if known
+};
+
+class FrameSource {
+public:
+    virtual ~FrameSource() = default;
+    // The next frame; false at the end of a finite source. Throws pt::Error on a bad frame.
+    virtual bool read(Frame& out) = 0;
+    // The camera's response curve if the source knows it (frames.json, the studio).
+    virtual std::optional<Response> response() const { return std::nullopt; }
+    // Live sources (camera, studio) drop frames when the reader lags; files never do.
+    virtual bool live() const { return false; }
+    virtual std::string describe() const = 0;
+};
+
+// frames.json in `folder` (docs/formats.md). truth/poses.json beside it, if present, gives
+// each frame's true pose (matched by file name).
+std::unique_ptr<FrameSource> open_folder(const std::string& folder);
+// Any file cv::VideoCapture reads. Timestamps from CAP_PROP_POS_MSEC; the container does not
+// carry the exposure, so every frame gets `exposure_s` (0: unknown).
+std::unique_ptr<FrameSource> open_video(const std::string& path, double exposure_s);
+
+struct CameraCaptureOptions {
+    int width = 0, height = 0;  // 0: the driver's default
+    double fps = 0;
+    double exposure_s = 0;      // > 0: auto exposure off, this exposure (where the driver allows)
+    double gain = -1;           // >= 0: this gain in the driver's units
+};
+// V4L2 device N (/dev/videoN). Throws pt::Error(NotFound) when there is no such device.
+std::unique_ptr<FrameSource> open_camera(int device, const CameraCaptureOptions& options);
+
+struct StudioSourceOptions {
+    SequenceOptions orbit;      // frame_count, fps, orbit, exposure cycle, seed
+    bool loop = false;          // restart the orbit after the last frame (a live stream)
+};
+// The studio filmed along an orbit; each frame carries its true pose.
+std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& options);
+
+// What parse_source_spec needs beside the string.
+struct SourceSpecOptions {
+    CameraCaptureOptions camera;
+    double video_exposure_s = 0;
+    // studio:<hdri>: the camera model, rig and orbit to film with.
+    std::optional<CameraModel> studio_camera;  // default: 640x480 pinhole, 60 deg
+    Rig studio_rig;
+    StudioSourceOptions studio;
+};
+
+// "camera:N", "studio:<hdri name in Blender's studiolights, or an .exr path>", a folder
+// (with frames.json) or a video file. Throws pt::Error naming the spec.
+std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSpecOptions& options);
+
+// Captures on its own thread into a one-frame mailbox. Live sources: the newest frame wins
+// when the reader lags (dropped() counts what was overwritten). Files: the capture thread
+// waits for the reader, so no frame is lost. stop() (or the destructor) joins the thread.
+class ThreadedSource : public FrameSource {
+public:
+    explicit ThreadedSource(std::unique_ptr<FrameSource> source);
+    ~ThreadedSource() override;
+    bool read(Frame& out) override;  // blocks; rethrows the capture thread's error
+    std::optional<Response> response() const override { return response_; }
+    bool live() const override { return live_; }
+    std::string describe() const override { return description_; }
+    void stop();
+    int64_t dropped() const;
+
+private:
+    void run();
+    std::unique_ptr<FrameSource> source_;
+    std::optional<Response> response_;
+    bool live_;
+    std::string description_;
+    mutable std::mutex mutex_;
+    std::condition_variable changed_;
+    std::optional<Frame> slot_;
+    bool finished_ = false, stopping_ = false;
+    std::exception_ptr error_;
+    int64_t dropped_ = 0;
+    std::thread thread_;
+};
+
+}  // namespace pt

@@ -1,0 +1,330 @@
+#include "capture/capture.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
+#include "imageio/imageio.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <chrono>
+#include <filesystem>
+#include <map>
+
+namespace pt {
+namespace fs = std::filesystem;
+namespace {
+
+// Every source hands out 8-bit RGB.
+cv::Mat to_rgb8(const cv::Mat& m, const std::string& where) {
+    if (m.empty()) fail(Status::Format, where + ": empty image");
+    if (m.depth() != CV_8U) fail(Status::Format, where + ": must be an 8-bit image");
+    cv::Mat out;
+    if (m.channels() == 3) return m;
+    if (m.channels() == 1) cv::cvtColor(m, out, cv::COLOR_GRAY2RGB);
+    else if (m.channels() == 4) cv::cvtColor(m, out, cv::COLOR_RGBA2RGB);
+    else fail(Status::Format, where + ": must have 1, 3 or 4 channels");
+    return out;
+}
+
+Response parse_response(const JsonReader& r) {
+    Response out;
+    const std::string kind = r.string("response.kind");
+    if (kind == "linear") out.kind = Response::Kind::Linear;
+    else if (kind == "srgb") out.kind = Response::Kind::Srgb;
+    else if (kind == "gamma") {
+        out.kind = Response::Kind::Gamma;
+        out.gamma = r.number("response.gamma");
+        if (!(out.gamma > 0.1 && out.gamma < 10)) fail(Status::Format, r.file() + ": response.gamma must be in (0.1, 10)");
+    } else fail(Status::Format, r.file() + ": response.kind must be \"linear\", \"srgb\" or \"gamma\", not \"" + kind + "\"");
+    return out;
+}
+
+class FolderSource : public FrameSource {
+public:
+    explicit FolderSource(const std::string& folder) : folder_(folder) {
+        const std::string list = (fs::path(folder) / "frames.json").string();
+        if (!fs::exists(list)) fail(Status::NotFound, folder + ": no frames.json in this folder");
+        const nlohmann::json j = read_json_file(list);
+        const JsonReader r(list, j);
+        const auto& frames = r.at("frames");
+        if (!frames.is_array() || frames.empty()) fail(Status::Format, list + ": frames must be a non-empty array");
+        if (r.has("response")) response_ = parse_response(r);
+        double last_t = -1e300;
+        for (size_t i = 0; i < frames.size(); ++i) {
+            const JsonReader e(list + ": frames[" + std::to_string(i) + "]", frames[i]);
+            Entry entry;
+            entry.file = e.string("file");
+            entry.exposure_s = e.number("exposure_s");
+            if (!(entry.exposure_s > 0)) fail(Status::Format, e.file() + ": exposure_s must be > 0");
+            entry.gain = e.has("gain") ? e.number("gain") : 1.0;
+            if (!(entry.gain > 0)) fail(Status::Format, e.file() + ": gain must be > 0");
+            entry.timestamp_s = e.number("timestamp_s");
+            if (entry.timestamp_s < last_t) fail(Status::Format, e.file() + ": timestamp_s must not decrease");
+            last_t = entry.timestamp_s;
+            entries_.push_back(entry);
+        }
+        // The studio's truth, when the folder came from `probetool simulate`.
+        const std::string poses = (fs::path(folder) / "truth" / "poses.json").string();
+        if (fs::exists(poses)) {
+            const nlohmann::json pj = read_json_file(poses);
+            const JsonReader pr(poses, pj);
+            std::map<std::string, Pose> by_file;
+            const auto& list_p = pr.at("poses");
+            if (!list_p.is_array()) fail(Status::Format, poses + ": poses must be an array");
+            for (size_t i = 0; i < list_p.size(); ++i) {
+                const JsonReader e(poses + ": poses[" + std::to_string(i) + "]", list_p[i]);
+                Pose p;
+                const auto R = e.numbers("R_cm", 9);
+                const auto t = e.numbers("t_cm_m", 3);
+                for (int k = 0; k < 9; ++k) p.R.val[k] = R[k];
+                p.t = Vec3(t[0], t[1], t[2]);
+                by_file[e.string("file")] = p;
+            }
+            for (auto& entry : entries_) {
+                const auto it = by_file.find(entry.file);
+                if (it != by_file.end()) entry.truth = it->second;
+            }
+        }
+    }
+
+    bool read(Frame& out) override {
+        if (next_ >= entries_.size()) return false;
+        const Entry& e = entries_[next_];
+        const std::string path = (fs::path(folder_) / e.file).string();
+        out.image = to_rgb8(load_image(path), path);
+        out.timestamp_s = e.timestamp_s - entries_[0].timestamp_s;
+        out.exposure_s = e.exposure_s;
+        out.gain = e.gain;
+        out.index = static_cast<int64_t>(next_++);
+        out.truth_T_cm = e.truth;
+        return true;
+    }
+    std::optional<Response> response() const override { return response_; }
+    std::string describe() const override { return folder_ + " (" + std::to_string(entries_.size()) + " frames)"; }
+
+private:
+    struct Entry {
+        std::string file;
+        double exposure_s = 0, gain = 1, timestamp_s = 0;
+        std::optional<Pose> truth;
+    };
+    std::string folder_;
+    std::vector<Entry> entries_;
+    std::optional<Response> response_;
+    size_t next_ = 0;
+};
+
+class VideoSource : public FrameSource {
+public:
+    VideoSource(const std::string& path, double exposure_s) : path_(path), exposure_s_(exposure_s) {
+        if (!fs::exists(path)) fail(Status::NotFound, path + ": no such video file");
+        if (!capture_.open(path) || !capture_.isOpened())
+            fail(Status::Format, path + ": OpenCV cannot open this video (unknown container or codec)");
+    }
+    bool read(Frame& out) override {
+        cv::Mat bgr;
+        if (!capture_.read(bgr) || bgr.empty()) return false;
+        cv::Mat rgb;
+        if (bgr.channels() == 3) cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+        else rgb = to_rgb8(bgr, path_);
+        out.image = rgb;
+        out.timestamp_s = capture_.get(cv::CAP_PROP_POS_MSEC) / 1000.0;
+        out.exposure_s = exposure_s_;
+        out.gain = 1;
+        out.index = index_++;
+        out.truth_T_cm.reset();
+        return true;
+    }
+    std::string describe() const override { return path_; }
+
+private:
+    std::string path_;
+    double exposure_s_;
+    cv::VideoCapture capture_;
+    int64_t index_ = 0;
+};
+
+class CameraSource : public FrameSource {
+public:
+    CameraSource(int device, const CameraCaptureOptions& o) : name_("camera:" + std::to_string(device)) {
+        const std::string node = "/dev/video" + std::to_string(device);
+        if (!fs::exists(node)) fail(Status::NotFound, name_ + ": no such device (" + node + " does not exist)");
+        if (!capture_.open(device, cv::CAP_V4L2) || !capture_.isOpened())
+            fail(Status::IO, name_ + ": " + node + " exists but V4L2 cannot open it (busy, or not a capture device)");
+        if (o.width > 0) capture_.set(cv::CAP_PROP_FRAME_WIDTH, o.width);
+        if (o.height > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, o.height);
+        if (o.fps > 0) capture_.set(cv::CAP_PROP_FPS, o.fps);
+        if (o.exposure_s > 0) {
+            // V4L2: auto exposure "manual" is 1; exposure_absolute counts 100 us. Drivers that
+            // refuse keep auto exposure, and the frames then report the exposure they read back.
+            capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, 1);
+            manual_exposure_ = capture_.set(cv::CAP_PROP_EXPOSURE, o.exposure_s * 1e4);
+        }
+        if (o.gain >= 0) capture_.set(cv::CAP_PROP_GAIN, o.gain);
+        start_ = std::chrono::steady_clock::now();
+    }
+    bool read(Frame& out) override {
+        cv::Mat bgr;
+        if (!capture_.read(bgr) || bgr.empty()) fail(Status::IO, name_ + ": the device stopped delivering frames");
+        cv::cvtColor(to_rgb8(bgr, name_), out.image, cv::COLOR_BGR2RGB);
+        out.timestamp_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+        const double e = capture_.get(cv::CAP_PROP_EXPOSURE);
+        out.exposure_s = manual_exposure_ && e > 0 ? e * 1e-4 : 0;
+        out.gain = 1;
+        out.index = index_++;
+        out.truth_T_cm.reset();
+        return true;
+    }
+    bool live() const override { return true; }
+    std::string describe() const override { return name_; }
+
+private:
+    std::string name_;
+    cv::VideoCapture capture_;
+    bool manual_exposure_ = false;
+    std::chrono::steady_clock::time_point start_;
+    int64_t index_ = 0;
+};
+
+class StudioSource : public FrameSource {
+public:
+    StudioSource(std::shared_ptr<const Studio> studio, const StudioSourceOptions& o)
+        : studio_(std::move(studio)), options_(o), poses_(orbit_poses(studio_->options().rig, o.orbit)) {
+        require(o.orbit.fps > 0, "studio source: fps must be > 0");
+        exposures_ = o.orbit.exposures_s;
+        for (double& e : exposures_)
+            if (!(e > 0)) e = studio_->suggested_exposure();
+        if (exposures_.empty()) exposures_.push_back(studio_->suggested_exposure());
+    }
+    bool read(Frame& out) override {
+        const int64_t n = static_cast<int64_t>(poses_.size());
+        if (index_ >= n && !options_.loop) return false;
+        // A loop runs the orbit back and forth so that the camera never jumps.
+        const int64_t period = std::max<int64_t>(1, 2 * n - 2);
+        int64_t k = index_ % (options_.loop ? period : n);
+        if (k >= n) k = period - k;
+        out.truth_T_cm = poses_[static_cast<size_t>(k)];
+        out.exposure_s = exposures_[static_cast<size_t>(index_) % exposures_.size()];
+        out.gain = studio_->options().gain;
+        out.image = studio_->render(*out.truth_T_cm, out.exposure_s, options_.orbit.seed * 1000003ull + static_cast<uint64_t>(index_));
+        out.timestamp_s = index_ / options_.orbit.fps;
+        out.index = index_++;
+        return true;
+    }
+    std::optional<Response> response() const override { return studio_->options().response; }
+    bool live() const override { return true; }
+    std::string describe() const override { return "studio:" + studio_->options().hdri_path; }
+
+private:
+    std::shared_ptr<const Studio> studio_;
+    StudioSourceOptions options_;
+    std::vector<Pose> poses_;
+    std::vector<double> exposures_;
+    int64_t index_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<FrameSource> open_folder(const std::string& folder) { return std::make_unique<FolderSource>(folder); }
+std::unique_ptr<FrameSource> open_video(const std::string& path, double exposure_s) {
+    require(exposure_s >= 0, "video exposure_s: must be >= 0");
+    return std::make_unique<VideoSource>(path, exposure_s);
+}
+std::unique_ptr<FrameSource> open_camera(int device, const CameraCaptureOptions& o) {
+    require(device >= 0, "camera: device number must be >= 0");
+    return std::make_unique<CameraSource>(device, o);
+}
+std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& o) {
+    require(studio != nullptr, "studio source: no studio");
+    return std::make_unique<StudioSource>(std::move(studio), o);
+}
+
+std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSpecOptions& o) {
+    if (spec.empty()) fail(Status::InvalidArgument, "source: empty (give camera:N, studio:HDRI, a folder or a video file)");
+    if (spec.rfind("camera:", 0) == 0) {
+        const std::string n = spec.substr(7);
+        size_t used = 0;
+        int device = -1;
+        try {
+            device = std::stoi(n, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (n.empty() || used != n.size() || device < 0)
+            fail(Status::InvalidArgument, "source \"" + spec + "\": camera:N needs a device number N >= 0");
+        return open_camera(device, o.camera);
+    }
+    if (spec.rfind("studio:", 0) == 0) {
+        std::string hdri = spec.substr(7);
+        if (hdri.empty()) fail(Status::InvalidArgument, "source \"" + spec + "\": studio: needs an HDRI name or an .exr path");
+        if (hdri.find('/') == std::string::npos && hdri.find('.') == std::string::npos)
+            hdri = "/usr/share/blender/datafiles/studiolights/world/" + hdri + ".exr";
+        if (!fs::exists(hdri)) fail(Status::NotFound, "source \"" + spec + "\": " + hdri + ": no such HDRI");
+        StudioOptions so;
+        so.hdri_path = hdri;
+        so.rig = o.studio_rig;
+        const CameraModel camera = o.studio_camera ? *o.studio_camera : CameraModel::pinhole_from_fov(640, 480, 60);
+        return open_studio(std::make_shared<Studio>(so, camera), o.studio);
+    }
+    std::error_code ec;
+    if (fs::is_directory(spec, ec)) return open_folder(spec);
+    if (fs::is_regular_file(spec, ec)) return open_video(spec, o.video_exposure_s);
+    fail(Status::NotFound, "source \"" + spec + "\": no such folder or file (give camera:N, studio:HDRI, a folder or a video file)");
+}
+
+ThreadedSource::ThreadedSource(std::unique_ptr<FrameSource> source)
+    : source_(std::move(source)), response_(source_->response()), live_(source_->live()), description_(source_->describe()) {
+    thread_ = std::thread([this] { run(); });
+}
+
+ThreadedSource::~ThreadedSource() { stop(); }
+
+void ThreadedSource::run() {
+    try {
+        for (;;) {
+            Frame f;
+            if (!source_->read(f)) break;
+            std::unique_lock<std::mutex> lock(mutex_);
+            // Files wait for the reader; live sources overwrite an unread frame.
+            if (!live_) changed_.wait(lock, [&] { return !slot_ || stopping_; });
+            if (stopping_) break;
+            if (slot_) ++dropped_;
+            slot_ = std::move(f);
+            changed_.notify_all();
+        }
+    } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        error_ = std::current_exception();
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    finished_ = true;
+    changed_.notify_all();
+}
+
+bool ThreadedSource::read(Frame& out) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return slot_ || finished_; });
+    if (slot_) {
+        out = std::move(*slot_);
+        slot_.reset();
+        changed_.notify_all();
+        return true;
+    }
+    if (error_) std::rethrow_exception(error_);
+    return false;
+}
+
+void ThreadedSource::stop() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stopping_ = true;
+        changed_.notify_all();
+    }
+    if (thread_.joinable()) thread_.join();
+}
+
+int64_t ThreadedSource::dropped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return dropped_;
+}
+
+}  // namespace pt
