@@ -39,6 +39,9 @@ probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
 probetool_stage(capture SOURCES capture/src/capture.cpp
   DEPS pt_core pt_imageio pt_camera pt_studio)
+probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
+  probe/src/stages_pending.cpp
+  DEPS pt_core pt_camera pt_unwrap pt_studio)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
@@ -54,7 +57,7 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
-  foreach(stage core imageio camera lighting studio unwrap capture)
+  foreach(stage core imageio camera lighting studio unwrap capture probe)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)

@@ -1,0 +1,87 @@
+#pragma once
+// The world map over time: each frame's unwrap is blended in by its confidence, with a
+// half-life, so that a camera moving around the ball fills the blind cone behind it while
+// the map still follows a changing scene.
+//
+// Per texel: W <- a W + c and S <- a S + c L, a = 0.5^(1 / half_life_frames), env = S / W,
+// confidence = min(1, W). A texel seen with the same confidence every frame forgets an old
+// value by the factor a per frame.
+//
+// How fast a switched-off light disappears, with the defaults (half-life 8 frames,
+// refresh after 3 frames):
+// - A change the refresh detects - the median relative change of the texels both maps hold
+//   with confidence >= 0.5 above 35 %, or their energy changing by more than 50 % (a sun or a
+//   dominant lamp switched off) - drops the history: the old light is gone from the map on
+//   the 3rd changed frame (the two before are held back, not blended: they could be an
+//   occluder passing in front of the ball).
+// - A small light below those thresholds fades with the half-life: to 50 % of its old
+//   radiance after 8 frames and to 10 % after ceil(log 0.1 / log a) = 27 frames (0.9 s at
+//   30 Hz), for texels seen at steady confidence.
+// Both figures are tested against the studio (accumulator_test.cpp).
+#include "unwrap/unwrap.hpp"
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace pt {
+
+struct AccumulatorOptions {
+    double half_life_frames = 8;
+    double compare_min_confidence = 0.5;  // texels compared must be this sure in both maps
+    int min_compare_texels = 64;          // fewer in common: no comparison (accept the frame)
+    double refresh_median_change = 0.35;  // median of |L_new - L_old| / L_old (luminance)
+    double refresh_energy_change = 0.5;   // |E_new - E_old| / max(E_new, E_old), solid-angle weighted
+    int refresh_frames = 3;               // consecutive changed frames, agreeing with each other
+
+    void validate() const;
+    // Frames after which a texel keeps `fraction` of an old value: log(fraction) / log(a).
+    double frames_to_fade(double fraction) const;
+};
+
+// How a frame's unwrap differs from the map, over the texels both hold with confidence.
+struct MapChange {
+    int texels = 0;              // compared
+    bool comparable = false;     // texels >= min_compare_texels
+    double median_change = 0;    // median relative luminance change
+    double energy_change = 0;    // relative change of the solid-angle weighted luminance sum
+    bool large = false;          // above either refresh threshold
+};
+
+enum class AccumulateOutcome {
+    Blended = 0,    // the frame is in the map
+    Held = 1,       // a large change: held back until it persists (or is an occluder passing)
+    Refreshed = 2,  // the change persisted: history dropped, the map is the held frames
+};
+
+class WorldAccumulator {
+public:
+    WorldAccumulator(int env_height, const AccumulatorOptions& options = AccumulatorOptions());
+
+    // Compares, then blends, holds or refreshes (see AccumulateOutcome).
+    AccumulateOutcome submit(const UnwrapResult& frame, MapChange* change = nullptr);
+    // The plain blend (no change test).
+    void blend(const UnwrapResult& frame);
+    MapChange compare(const UnwrapResult& frame) const;
+    void reset();
+
+    cv::Mat environment() const;  // CV_32FC3, 0 where nothing was seen
+    cv::Mat confidence() const;   // CV_32F, min(1, W)
+    // Solid-angle weighted mean of confidence() over the sphere of directions, [0, 1].
+    double mean_confidence() const;
+    int64_t frames_blended() const { return frames_; }
+    int held_frames() const { return static_cast<int>(held_.size()); }
+    int height() const { return weight_.rows; }
+    const AccumulatorOptions& options() const { return options_; }
+
+private:
+    MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& env_b, const cv::Mat& conf_b) const;
+    AccumulatorOptions options_;
+    double decay_;
+    cv::Mat sum_;     // CV_32FC3, sum of c L
+    cv::Mat weight_;  // CV_32F, sum of c
+    std::vector<double> row_omega_;
+    std::vector<UnwrapResult> held_;
+    int64_t frames_ = 0;
+};
+
+}  // namespace pt

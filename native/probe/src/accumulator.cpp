@@ -1,0 +1,149 @@
+#include "probe/accumulator.hpp"
+#include "core/envmap.hpp"
+#include "core/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace pt {
+namespace {
+
+float luma(const cv::Vec3f& c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
+
+}  // namespace
+
+void AccumulatorOptions::validate() const {
+    require(half_life_frames > 0 && std::isfinite(half_life_frames), "accumulator.half_life_frames: must be > 0");
+    require(compare_min_confidence > 0 && compare_min_confidence <= 1, "accumulator.compare_min_confidence: must be in (0, 1]");
+    require(min_compare_texels >= 1, "accumulator.min_compare_texels: must be >= 1");
+    require(refresh_median_change > 0, "accumulator.refresh_median_change: must be > 0");
+    require(refresh_energy_change > 0, "accumulator.refresh_energy_change: must be > 0");
+    require(refresh_frames >= 1 && refresh_frames <= 64, "accumulator.refresh_frames: must be 1..64");
+}
+
+double AccumulatorOptions::frames_to_fade(double fraction) const {
+    return std::log(fraction) / std::log(std::pow(0.5, 1.0 / half_life_frames));
+}
+
+WorldAccumulator::WorldAccumulator(int env_height, const AccumulatorOptions& options)
+    : options_(options), decay_(std::pow(0.5, 1.0 / options.half_life_frames)) {
+    options_.validate();
+    require(env_height >= 2 && env_height <= 4096, "env_height: must be 2..4096");
+    sum_ = cv::Mat(env_height, 2 * env_height, CV_32FC3, cv::Scalar::all(0));
+    weight_ = cv::Mat(env_height, 2 * env_height, CV_32F, cv::Scalar(0));
+    for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, 2 * env_height, env_height));
+}
+
+void WorldAccumulator::reset() {
+    sum_.setTo(cv::Scalar::all(0));
+    weight_.setTo(cv::Scalar(0));
+    held_.clear();
+    frames_ = 0;
+}
+
+void WorldAccumulator::blend(const UnwrapResult& f) {
+    require(f.env.size() == sum_.size() && f.env.type() == CV_32FC3 && f.confidence.size() == weight_.size() &&
+                f.confidence.type() == CV_32F,
+            "accumulator: the frame's map is not " + std::to_string(sum_.cols) + "x" + std::to_string(sum_.rows));
+    const float a = static_cast<float>(decay_);
+    for (int v = 0; v < sum_.rows; ++v) {
+        cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
+        float* w = weight_.ptr<float>(v);
+        const cv::Vec3f* e = f.env.ptr<cv::Vec3f>(v);
+        const float* c = f.confidence.ptr<float>(v);
+        for (int u = 0; u < sum_.cols; ++u) {
+            s[u] = s[u] * a + e[u] * c[u];
+            w[u] = w[u] * a + c[u];
+        }
+    }
+    ++frames_;
+}
+
+MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& env_b,
+                                         const cv::Mat& conf_b) const {
+    // env_a/conf_a: the reference (W for the map); env_b/conf_b: the newcomer.
+    MapChange out;
+    std::vector<float> la, lb;
+    std::vector<double> omega;
+    const float cmin = static_cast<float>(options_.compare_min_confidence);
+    for (int v = 0; v < env_a.rows; ++v) {
+        const cv::Vec3f* ea = env_a.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* eb = env_b.ptr<cv::Vec3f>(v);
+        const float* ca = conf_a.ptr<float>(v);
+        const float* cb = conf_b.ptr<float>(v);
+        for (int u = 0; u < env_a.cols; ++u) {
+            if (ca[u] < cmin || cb[u] < cmin) continue;
+            la.push_back(luma(ea[u]));
+            lb.push_back(luma(eb[u]));
+            omega.push_back(row_omega_[v]);
+        }
+    }
+    out.texels = static_cast<int>(la.size());
+    out.comparable = out.texels >= options_.min_compare_texels;
+    if (!out.comparable) return out;
+    // Relative change against the old value, floored at 5 % of the old median so that
+    // noise in black texels does not count as change.
+    std::vector<float> sorted = la;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double floor = 0.05 * sorted[sorted.size() / 2] + 1e-9;
+    std::vector<float> rel(la.size());
+    double ea_sum = 0, eb_sum = 0;
+    for (size_t i = 0; i < la.size(); ++i) {
+        rel[i] = static_cast<float>(std::fabs(lb[i] - la[i]) / std::max<double>(la[i], floor));
+        ea_sum += la[i] * omega[i];
+        eb_sum += lb[i] * omega[i];
+    }
+    std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
+    out.median_change = rel[rel.size() / 2];
+    out.energy_change = std::fabs(eb_sum - ea_sum) / std::max({ea_sum, eb_sum, 1e-12});
+    out.large = out.median_change > options_.refresh_median_change || out.energy_change > options_.refresh_energy_change;
+    return out;
+}
+
+MapChange WorldAccumulator::compare(const UnwrapResult& f) const {
+    return compare_maps(environment(), confidence(), f.env, f.confidence);
+}
+
+AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change) {
+    const MapChange c = compare(f);
+    if (change) *change = c;
+    if (!c.comparable || !c.large) {
+        held_.clear();
+        blend(f);
+        return AccumulateOutcome::Blended;
+    }
+    // A large change counts only while the held frames agree with each other; an occluder
+    // that moves, or flicker, starts the count again.
+    if (!held_.empty() && compare_maps(held_.back().env, held_.back().confidence, f.env, f.confidence).large) held_.clear();
+    held_.push_back(UnwrapResult{f.env.clone(), f.confidence.clone()});
+    if (static_cast<int>(held_.size()) < options_.refresh_frames) return AccumulateOutcome::Held;
+    std::vector<UnwrapResult> frames = std::move(held_);
+    reset();
+    for (const auto& h : frames) blend(h);
+    return AccumulateOutcome::Refreshed;
+}
+
+cv::Mat WorldAccumulator::environment() const {
+    cv::Mat env(sum_.size(), CV_32FC3, cv::Scalar::all(0));
+    for (int v = 0; v < sum_.rows; ++v) {
+        const cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
+        const float* w = weight_.ptr<float>(v);
+        cv::Vec3f* e = env.ptr<cv::Vec3f>(v);
+        for (int u = 0; u < sum_.cols; ++u)
+            if (w[u] > 1e-6f) e[u] = s[u] / w[u];
+    }
+    return env;
+}
+
+cv::Mat WorldAccumulator::confidence() const { return cv::min(weight_, 1.0); }
+
+double WorldAccumulator::mean_confidence() const {
+    double sum = 0;
+    for (int v = 0; v < weight_.rows; ++v) {
+        const float* w = weight_.ptr<float>(v);
+        for (int u = 0; u < weight_.cols; ++u) sum += std::min(1.0f, w[u]) * row_omega_[v];
+    }
+    return sum / (4 * kPi);
+}
+
+}  // namespace pt

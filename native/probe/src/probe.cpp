@@ -1,0 +1,266 @@
+#include "probe/probe.hpp"
+#include "core/error.hpp"
+#include "probe/sphere_map.hpp"
+#include "studio/studio.hpp"
+#include "unwrap/unwrap.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace pt {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+bool inside(const cv::Point2d& p, const cv::Size& s, double margin) {
+    return p.x >= margin && p.y >= margin && p.x <= s.width - 1 - margin && p.y <= s.height - 1 - margin;
+}
+
+cv::Rect bounds(const std::vector<cv::Point2d>& pts, const cv::Size& s, int pad) {
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (const auto& p : pts) {
+        x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    }
+    if (pts.empty() || !(x1 >= x0)) return {};
+    const cv::Rect r(cv::Point(static_cast<int>(std::floor(x0)) - pad, static_cast<int>(std::floor(y0)) - pad),
+                     cv::Point(static_cast<int>(std::ceil(x1)) + pad + 1, static_cast<int>(std::ceil(y1)) + pad + 1));
+    return r & cv::Rect(0, 0, s.width, s.height);
+}
+
+}  // namespace
+
+const char* probe_state_name(ProbeState s) {
+    switch (s) {
+    case ProbeState::Tracking: return "tracking";
+    case ProbeState::MarkerLost: return "marker_lost";
+    case ProbeState::MarkerPartial: return "marker_partial";
+    case ProbeState::SpherePartlyOutOfFrame: return "sphere_partly_out_of_frame";
+    case ProbeState::SphereOutOfFrame: return "sphere_out_of_frame";
+    case ProbeState::SphereHidden: return "sphere_hidden";
+    case ProbeState::Blurred: return "blurred";
+    case ProbeState::TooDark: return "too_dark";
+    case ProbeState::TooBright: return "too_bright";
+    }
+    return "unknown";
+}
+
+void ProbeOptions::validate() const {
+    require(env_height >= 2 && env_height <= 4096, "probe.env_height: must be 2..4096");
+    require(min_cos_incidence >= 0 && min_cos_incidence < 1, "probe.min_cos_incidence: must be in [0, 1)");
+    require(threads >= 0, "probe.threads: must be >= 0");
+    accumulator.validate();
+    require(min_pattern_match > 0.5 && min_pattern_match <= 1, "probe.min_pattern_match: must be in (0.5, 1]");
+    require(min_pattern_contrast >= 0 && min_pattern_contrast <= 255, "probe.min_pattern_contrast: must be 0..255");
+    require(max_dark_fraction > 0 && max_dark_fraction <= 1, "probe.max_dark_fraction: must be in (0, 1]");
+    require(max_bright_fraction > 0 && max_bright_fraction <= 1, "probe.max_bright_fraction: must be in (0, 1]");
+    require(dark_code >= 0 && dark_code < bright_code && bright_code <= 255, "probe.dark_code, bright_code: need 0 <= dark < bright <= 255");
+    require(max_blur_ratio > 0 && max_blur_ratio <= 1, "probe.max_blur_ratio: must be in (0, 1]");
+    require(edge_margin_px >= 0, "probe.edge_margin_px: must be >= 0");
+}
+
+double blur_ratio(const cv::Mat& grey, const cv::Rect& region) {
+    const cv::Rect r = region & cv::Rect(0, 0, grey.cols, grey.rows);
+    if (r.width < 8 || r.height < 8) return 0;
+    cv::Mat f, g, lap_f, lap_g;
+    grey(r).convertTo(f, CV_32F);
+    cv::GaussianBlur(f, g, cv::Size(0, 0), 1.0);
+    cv::Laplacian(f, lap_f, CV_32F);
+    cv::Laplacian(g, lap_g, CV_32F);
+    // The border rows of a crop see replicated pixels: leave them out.
+    const cv::Rect in(2, 2, r.width - 4, r.height - 4);
+    cv::Scalar m, sf, sg;
+    cv::meanStdDev(lap_f(in), m, sf);
+    cv::meanStdDev(lap_g(in), m, sg);
+    if (sf[0] < 1e-6) return 1;
+    return (sg[0] * sg[0]) / (sf[0] * sf[0]);
+}
+
+Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& options, MarkerFn marker, SphereFn sphere)
+    : camera_(camera), rig_(rig), options_(options), accumulator_(options.env_height, options.accumulator) {
+    options_.validate();
+    rig_.validate("rig");
+    marker_ = marker ? std::move(marker) : default_marker_stage(camera_, rig_);
+    sphere_ = sphere ? std::move(sphere) : default_sphere_stage(camera_, rig_, options_);
+    const TagPattern tag = make_tag_pattern(rig_.marker_family, rig_.marker_id);
+    const int border = (tag.cells.cols - tag.black_cells) / 2;
+    pattern_ = tag.cells(cv::Rect(border, border, tag.black_cells, tag.black_cells)).clone();
+}
+
+void Probe::reset() {
+    accumulator_.reset();
+    last_good_ = ProbeResult();
+    have_good_ = false;
+}
+
+ProbeState Probe::marker_failure(const cv::Mat& grey, ProbeResult& r) const {
+    if (!have_good_) return ProbeState::MarkerLost;
+    // Where the last good pose puts the tag's cells: does the printed pattern still show?
+    const int n = pattern_.cols;
+    const double cell = rig_.marker_size_m / n, half = 0.5 * rig_.marker_size_m;
+    std::vector<Vec3> pts;
+    for (int row = 0; row < n; ++row)
+        for (int col = 0; col < n; ++col)
+            pts.push_back(last_good_.pose.to_camera(Vec3(-half + (col + 0.5) * cell, half - (row + 0.5) * cell, 0)));
+    std::vector<cv::Point2d> q(pts.size());
+    camera_.project(pts.data(), pts.size(), q.data());
+    std::vector<int> values, expected;
+    std::vector<cv::Point2d> seen;
+    for (size_t i = 0; i < q.size(); ++i) {
+        if (pts[i][2] <= 0 || !inside(q[i], grey.size(), 0)) continue;
+        values.push_back(grey.at<uint8_t>(static_cast<int>(std::lround(q[i].y)), static_cast<int>(std::lround(q[i].x))));
+        expected.push_back(pattern_.at<uint8_t>(static_cast<int>(i) / n, static_cast<int>(i) % n));
+        seen.push_back(q[i]);
+    }
+    if (values.size() < q.size() / 2) return ProbeState::MarkerLost;
+    std::vector<int> sorted = values;
+    std::sort(sorted.begin(), sorted.end());
+    const int lo = sorted[sorted.size() / 10], hi = sorted[sorted.size() * 9 / 10];
+    if (hi - lo < options_.min_pattern_contrast) return ProbeState::MarkerLost;
+    const double threshold = 0.5 * (lo + hi);
+    int match = 0;
+    for (size_t i = 0; i < values.size(); ++i) match += (values[i] > threshold) == (expected[i] != 0);
+    r.pattern_match = static_cast<double>(match) / values.size();
+    if (r.pattern_match < options_.min_pattern_match) return ProbeState::MarkerLost;
+    r.blur_ratio = blur_ratio(grey, bounds(seen, grey.size(), 4));
+    return r.blur_ratio > options_.max_blur_ratio ? ProbeState::Blurred : ProbeState::MarkerPartial;
+}
+
+ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposure_s, double gain) {
+    const auto t_start = Clock::now();
+    require(rgb.type() == CV_8UC3, "frame: must be 8-bit RGB");
+    require(rgb.cols == camera_.width() && rgb.rows == camera_.height(),
+            "frame: " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) + " does not match the camera's imager " +
+                std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+    require(std::isfinite(timestamp_s), "timestamp_s: must be finite");
+    require(exposure_s >= 0 && std::isfinite(exposure_s), "exposure_s: must be >= 0 (0: unknown, taken as 1)");
+    require(gain > 0 && std::isfinite(gain), "gain: must be > 0");
+
+    ProbeResult r;
+    r.index = frames_++;
+    r.timestamp_s = timestamp_s;
+    const auto finish = [&](ProbeState state) {
+        r.state = state;
+        if (r.updated) {
+            have_good_ = true;
+            last_good_ = r;
+        }
+        if (have_good_) {
+            r.age_frames = r.index - last_good_.index;
+            r.age_s = timestamp_s - last_good_.timestamp_s;
+            r.confidence = accumulator_.mean_confidence() * std::pow(0.5, r.age_frames / options_.accumulator.half_life_frames);
+        }
+        r.timings.total_ms = ms_since(t_start);
+        if (r.updated) last_good_ = r;
+        return r;
+    };
+
+    cv::Mat grey;
+    auto t = Clock::now();
+    cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+    const MarkerReading mk = marker_(rgb);
+    const double marker_ms = ms_since(t);
+    // The tracker's own split when it has one; colour conversion counts as tracking.
+    r.timings.pose_ms = mk.pose_ms;
+    r.timings.track_ms = std::max(0.0, marker_ms - mk.pose_ms);
+
+    t = Clock::now();
+    if (!mk.found) {
+        const ProbeState s = marker_failure(grey, r);
+        r.timings.checks_ms = ms_since(t);
+        return finish(s);
+    }
+    const cv::Size size = rgb.size();
+    bool corners_inside = true;
+    for (const auto& c : mk.corners_px) corners_inside = corners_inside && inside(c, size, options_.edge_margin_px);
+    r.pose = mk.pose;
+    r.pose_valid = true;
+    if (!corners_inside || mk.hamming > 0) {
+        r.timings.checks_ms = ms_since(t);
+        return finish(ProbeState::MarkerPartial);
+    }
+
+    t = Clock::now();
+    const SphereReading sp = sphere_(rgb, mk.pose);
+    r.timings.sphere_ms = ms_since(t);
+    r.sphere_center_px = sp.center_px;
+    r.sphere_radius_px = sp.radius_px;
+    r.sphere_center_c = sp.center_c;
+    r.sphere_refined = sp.refined;
+
+    t = Clock::now();
+    size_t in_frame = 0;
+    for (const auto& p : sp.outline_px) in_frame += inside(p, size, options_.edge_margin_px);
+    if (!sp.valid || in_frame == 0) {
+        r.timings.checks_ms = ms_since(t);
+        return finish(ProbeState::SphereOutOfFrame);
+    }
+    if (in_frame < sp.outline_px.size()) {
+        r.timings.checks_ms = ms_since(t);
+        return finish(ProbeState::SpherePartlyOutOfFrame);
+    }
+    // Exposure over the silhouette's pixels.
+    const cv::Rect box = bounds(sp.outline_px, size, 0);
+    cv::Mat mask(box.size(), CV_8U, cv::Scalar(0));
+    std::vector<cv::Point> poly;
+    for (const auto& p : sp.outline_px) poly.emplace_back(static_cast<int>(std::lround(p.x)) - box.x, static_cast<int>(std::lround(p.y)) - box.y);
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255));
+    int64_t count = 0, dark = 0, bright = 0;
+    for (int y = 0; y < box.height; ++y) {
+        const cv::Vec3b* px = rgb.ptr<cv::Vec3b>(box.y + y) + box.x;
+        const uint8_t* m = mask.ptr<uint8_t>(y);
+        for (int x = 0; x < box.width; ++x) {
+            if (!m[x]) continue;
+            const int v = std::max({px[x][0], px[x][1], px[x][2]});
+            ++count;
+            dark += v <= options_.dark_code;
+            bright += v >= options_.bright_code;
+        }
+    }
+    r.dark_fraction = count ? static_cast<double>(dark) / count : 0;
+    r.bright_fraction = count ? static_cast<double>(bright) / count : 0;
+    if (r.dark_fraction > options_.max_dark_fraction) {
+        r.timings.checks_ms = ms_since(t);
+        return finish(ProbeState::TooDark);
+    }
+    if (r.bright_fraction > options_.max_bright_fraction) {
+        r.timings.checks_ms = ms_since(t);
+        return finish(ProbeState::TooBright);
+    }
+    const std::vector<cv::Point2d> corners(mk.corners_px.begin(), mk.corners_px.end());
+    r.blur_ratio = blur_ratio(grey, bounds(corners, size, 4));
+    r.timings.checks_ms = ms_since(t);
+    if (r.blur_ratio > options_.max_blur_ratio) return finish(ProbeState::Blurred);
+
+    // Unwrap about the refined centre: the rig's sphere moved to where the image says it is.
+    t = Clock::now();
+    Rig rig = rig_;
+    rig.sphere_center_m = mk.pose.R.t() * (sp.center_c - mk.pose.t);
+    UnwrapOptions u;
+    u.env_height = options_.env_height;
+    u.response = options_.response;
+    u.exposure_s = exposure_s > 0 ? exposure_s : 1.0;
+    u.gain = gain;
+    u.min_cos_incidence = options_.min_cos_incidence;
+    u.threads = options_.threads;
+    const UnwrapResult un = unwrap(rgb, camera_, rig, mk.pose, u);
+    r.timings.unwrap_ms = ms_since(t);
+
+    t = Clock::now();
+    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change);
+    r.timings.accumulate_ms = ms_since(t);
+    if (outcome == AccumulateOutcome::Held) return finish(ProbeState::SphereHidden);
+    r.updated = true;
+    r.refreshed = outcome == AccumulateOutcome::Refreshed;
+    return finish(ProbeState::Tracking);
+}
+
+cv::Mat Probe::view_sphere_map(int size) const {
+    require(have_good_, "view_sphere_map: the probe has no map yet");
+    const Vec3 S = last_good_.pose.R.t() * (last_good_.sphere_center_c - last_good_.pose.t);
+    return pt::view_sphere_map(accumulator_.environment(), last_good_.pose, S, size);
+}
+
+}  // namespace pt
