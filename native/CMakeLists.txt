@@ -37,12 +37,17 @@ probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
+probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp
+  DEPS pt_core pt_camera PkgConfig::APRILTAG)
+probetool_stage(sphere SOURCES sphere/src/sphere.cpp
+  DEPS pt_core pt_camera)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
 target_include_directories(probetool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
-target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap)
+target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap pt_marker
+  pt_sphere)
 target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native
@@ -52,11 +57,13 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
-  foreach(stage core imageio camera lighting studio unwrap)
+  foreach(stage core imageio camera lighting studio unwrap marker sphere)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)
   target_link_libraries(pt_lighting_tests PRIVATE pt_imageio)
+  target_link_libraries(pt_marker_tests PRIVATE pt_studio)
+  target_link_libraries(pt_sphere_tests PRIVATE pt_studio pt_marker)
   # The ABI suite links the shipped library only, as a user would.
   add_executable(pt_abi_tests abi/tests/abi_test.cpp)
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)
@@ -68,4 +75,7 @@ if(PROBETOOL_BENCHMARKS)
   add_executable(pt_bench bench/studio_unwrap_bench.cpp)
   target_include_directories(pt_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
   target_link_libraries(pt_bench PRIVATE pt_studio pt_unwrap benchmark::benchmark)
+  add_executable(pt_marker_bench bench/marker_bench.cpp)
+  target_include_directories(pt_marker_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
+  target_link_libraries(pt_marker_bench PRIVATE pt_studio pt_marker pt_sphere benchmark::benchmark)
 endif()

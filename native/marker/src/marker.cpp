@@ -1,0 +1,348 @@
+#include "marker/marker.hpp"
+#include "core/error.hpp"
+#include "marker/tag_family.hpp"
+
+extern "C" {
+#include <apriltag/common/zarray.h>
+}
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace pt {
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+Mat3 rodrigues(const Vec3& w) {
+    Mat3 R;
+    cv::Rodrigues(w, R);
+    return R;
+}
+
+Vec3 rodrigues(const Mat3& R) {
+    Vec3 w;
+    cv::Rodrigues(R, w);
+    return w;
+}
+
+// Residuals (projected - observed), 2 per point.
+void residuals(const CameraModel& camera, const Vec3* X, const cv::Point2d* q, size_t n, const Pose& pose, double* r) {
+    Vec3 xc[16];
+    cv::Point2d p[16];
+    for (size_t k = 0; k < n; k += 16) {
+        const size_t m = std::min<size_t>(16, n - k);
+        for (size_t i = 0; i < m; ++i) xc[i] = pose.to_camera(X[k + i]);
+        camera.project(xc, m, p);
+        for (size_t i = 0; i < m; ++i) {
+            r[2 * (k + i)] = p[i].x - q[k + i].x;
+            r[2 * (k + i) + 1] = p[i].y - q[k + i].y;
+        }
+    }
+}
+
+// The pose moved by a 6-vector: rotation increment (left, camera frame) then translation.
+Pose perturbed(const Pose& p, const double* d) {
+    Pose out;
+    out.R = rodrigues(Vec3(d[0], d[1], d[2])) * p.R;
+    out.t = p.t + Vec3(d[3], d[4], d[5]);
+    return out;
+}
+
+}  // namespace
+
+std::array<Vec3, 4> marker_corners_m(double s) {
+    const double h = 0.5 * s;
+    return {Vec3(-h, -h, 0), Vec3(h, -h, 0), Vec3(h, h, 0), Vec3(-h, h, 0)};
+}
+
+void MarkerOptions::validate() const {
+    require(decimation >= 1 && decimation <= 16, "marker.decimation: must be in [1, 16]");
+    require(sigma >= 0 && sigma <= 10, "marker.sigma: must be in [0, 10] pixels");
+    require(threads >= 1 && threads <= 64, "marker.threads: must be 1..64");
+    require(decode_sharpening >= 0 && decode_sharpening <= 10, "marker.decode_sharpening: must be in [0, 10]");
+    require(max_hamming >= 0 && max_hamming <= 2, "marker.max_hamming: must be 0..2");
+    require(roi_margin >= 0 && roi_margin <= 10, "marker.roi_margin: must be in [0, 10]");
+    require(roi_min_margin_px >= 0, "marker.roi_min_margin_px: must be >= 0");
+    require(roi_max_fraction > 0 && roi_max_fraction <= 1, "marker.roi_max_fraction: must be in (0, 1]");
+    require(refine_iterations >= 0 && refine_iterations <= 100, "marker.refine_iterations: must be 0..100");
+    require(smoothing_alpha > 0 && smoothing_alpha <= 1, "marker.smoothing_alpha: must be in (0, 1]");
+    require(reset_translation_m > 0 && reset_rotation_deg > 0, "marker.reset_translation_m, reset_rotation_deg: must be > 0");
+}
+
+double rotation_error_deg(const Mat3& a, const Mat3& b) { return rad2deg(cv::norm(rodrigues(Mat3(a.t() * b)))); }
+
+double reprojection_rms(const CameraModel& camera, const Vec3* X, const cv::Point2d* q, size_t n, const Pose& pose) {
+    std::vector<double> r(2 * n);
+    residuals(camera, X, q, n, pose, r.data());
+    double s = 0;
+    for (double v : r) s += v * v;
+    return std::sqrt(s / static_cast<double>(n));
+}
+
+double refine_pose(const CameraModel& camera, const Vec3* X, const cv::Point2d* q, size_t n, Pose& pose, int iterations) {
+    require(n >= 3, "refine_pose: needs at least 3 points");
+    const size_t m = 2 * n;
+    std::vector<double> r(m), rp(m), rm(m), J(m * 6);
+    auto cost_of = [&](const Pose& p, std::vector<double>& out) {
+        residuals(camera, X, q, n, p, out.data());
+        double c = 0;
+        for (double v : out) c += v * v;
+        return c;
+    };
+    double cost = cost_of(pose, r);
+    double lambda = 1e-6;
+    for (int it = 0; it < iterations; ++it) {
+        // Central differences: the model's projection is smooth and cheap for a few points.
+        const double h[6] = {1e-6, 1e-6, 1e-6, 1e-7, 1e-7, 1e-7};
+        for (int j = 0; j < 6; ++j) {
+            double d[6] = {0, 0, 0, 0, 0, 0};
+            d[j] = h[j];
+            cost_of(perturbed(pose, d), rp);
+            d[j] = -h[j];
+            cost_of(perturbed(pose, d), rm);
+            for (size_t i = 0; i < m; ++i) J[i * 6 + j] = (rp[i] - rm[i]) / (2 * h[j]);
+        }
+        cv::Matx66d A = cv::Matx66d::zeros();
+        cv::Vec6d g(0, 0, 0, 0, 0, 0);
+        for (size_t i = 0; i < m; ++i)
+            for (int a = 0; a < 6; ++a) {
+                g[a] += J[i * 6 + a] * r[i];
+                for (int b = 0; b < 6; ++b) A(a, b) += J[i * 6 + a] * J[i * 6 + b];
+            }
+        bool improved = false;
+        for (int tries = 0; tries < 8 && !improved; ++tries) {
+            cv::Matx66d Ad = A;
+            for (int a = 0; a < 6; ++a) Ad(a, a) += lambda * (A(a, a) + 1e-12);
+            cv::Vec6d step;
+            if (!cv::solve(Ad, -g, step, cv::DECOMP_CHOLESKY)) break;
+            const Pose candidate = perturbed(pose, step.val);
+            const double c = cost_of(candidate, rp);
+            if (std::isfinite(c) && c <= cost) {
+                const double gain = cost - c;
+                pose = candidate;
+                r.swap(rp);
+                cost = c;
+                lambda = std::max(1e-9, lambda * 0.1);
+                improved = true;
+                if (gain < 1e-14 + 1e-12 * cost) it = iterations;  // converged
+            } else {
+                lambda *= 10;
+            }
+        }
+        if (!improved) break;
+    }
+    return std::sqrt(cost / static_cast<double>(n));
+}
+
+PoseSolution solve_marker_pose(const CameraModel& camera, const Corners& corners, double size_m, const Pose* previous,
+                               int refine_iterations) {
+    require(size_m > 0, "marker.size_m: must be > 0");
+    const std::array<Vec3, 4> X = marker_corners_m(size_m);
+    // Distortion removed through the model: normalized coordinates x/z, y/z of each ray.
+    std::array<Vec3, 4> rays;
+    camera.unproject(corners.data(), 4, rays.data());
+    std::vector<cv::Point2d> normalized_px(4);
+    for (int i = 0; i < 4; ++i) {
+        if (!(rays[i][2] > 1e-9)) fail(Status::NotFound, "marker pose: a corner's ray points behind the camera");
+        normalized_px[i] = {rays[i][0] / rays[i][2], rays[i][1] / rays[i][2]};
+    }
+    std::vector<cv::Point3d> object(X.begin(), X.end());
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::solvePnPGeneric(object, normalized_px, cv::Matx33d::eye(), cv::noArray(), rvecs, tvecs, false, cv::SOLVEPNP_IPPE);
+
+    struct Candidate {
+        Pose pose;
+        double rms;
+    };
+    std::vector<Candidate> c;
+    for (size_t k = 0; k < rvecs.size(); ++k) {
+        Candidate cand;
+        cand.pose.R = rodrigues(Vec3(rvecs[k].ptr<double>()));
+        cand.pose.t = Vec3(tvecs[k].ptr<double>());
+        bool in_front = true;
+        for (const Vec3& x : X) in_front = in_front && cand.pose.to_camera(x)[2] > 0;
+        if (!in_front) continue;
+        cand.rms = refine_pose(camera, X.data(), corners.data(), 4, cand.pose, refine_iterations);
+        if (std::isfinite(cand.rms)) c.push_back(cand);
+    }
+    if (c.empty()) fail(Status::NotFound, "marker pose: no planar solution puts the tag in front of the camera");
+    // Refinement can carry the mirrored start into the same minimum: then there is one.
+    if (c.size() == 2 && rotation_error_deg(c[0].pose.R, c[1].pose.R) < 0.5) {
+        if (c[1].rms < c[0].rms) std::swap(c[0], c[1]);
+        c.pop_back();
+    }
+
+    size_t best = 0;
+    if (c.size() == 2 && c[1].rms < c[0].rms) best = 1;
+    PoseSolution out;
+    if (c.size() == 2 && previous) {
+        // The solution nearer the previous rotation, unless it fits the corners clearly worse
+        // (then the previous pose is stale: the image decides).
+        const size_t near = rotation_error_deg(c[0].pose.R, previous->R) <= rotation_error_deg(c[1].pose.R, previous->R) ? 0 : 1;
+        if (c[near].rms <= 2 * c[1 - near].rms + 0.5) {
+            out.chosen_by_previous = true;
+            best = near;
+        }
+    }
+    out.pose = c[best].pose;
+    out.rms_px = c[best].rms;
+    const size_t other = c.size() == 2 ? 1 - best : best;
+    out.alternative = c[other].pose;
+    out.alternative_rms_px = c.size() == 2 ? c[other].rms : std::numeric_limits<double>::infinity();
+    return out;
+}
+
+PoseFilter::PoseFilter(double alpha, double reset_translation_m, double reset_rotation_deg)
+    : alpha_(alpha), reset_t_(reset_translation_m), reset_r_(reset_rotation_deg) {}
+
+Pose PoseFilter::update(const Pose& z, bool* reset) {
+    const bool jump = !have_ || cv::norm(z.t - state_.t) > reset_t_ || rotation_error_deg(state_.R, z.R) > reset_r_;
+    if (reset) *reset = jump;
+    if (jump) {
+        state_ = z;
+        have_ = true;
+        return state_;
+    }
+    // Rotation: along the geodesic in the tangent space at the state.
+    state_.R = state_.R * rodrigues(Vec3(rodrigues(Mat3(state_.R.t() * z.R)) * alpha_));
+    state_.t += (z.t - state_.t) * alpha_;
+    return state_;
+}
+
+// libapriltag's detector with the rig's family; owns both.
+struct MarkerTracker::Detector {
+    std::shared_ptr<apriltag_family_t> family;
+    apriltag_detector_t* td = nullptr;
+    ~Detector() {
+        if (td) apriltag_detector_destroy(td);
+    }
+};
+
+MarkerTracker::MarkerTracker(const CameraModel& camera, const Rig& rig, const MarkerOptions& options)
+    : camera_(camera),
+      rig_(rig),
+      options_(options),
+      detector_(std::make_unique<Detector>()),
+      filter_(options.smoothing_alpha, options.reset_translation_m, options.reset_rotation_deg) {
+    rig_.validate("rig");
+    options_.validate();
+    detector_->family = make_tag_family(rig_.marker_family);
+    if (static_cast<uint32_t>(rig_.marker_id) >= detector_->family->ncodes)
+        fail(Status::InvalidArgument, "marker.id: " + std::to_string(rig_.marker_id) + " is not in " + rig_.marker_family +
+                                          " (0.." + std::to_string(detector_->family->ncodes - 1) + ")");
+    detector_->td = apriltag_detector_create();
+    if (!detector_->td) fail(Status::Internal, "apriltag_detector_create failed");
+    apriltag_detector_add_family_bits(detector_->td, detector_->family.get(), options_.max_hamming);
+    detector_->td->quad_decimate = options_.decimation;
+    detector_->td->quad_sigma = options_.sigma;
+    detector_->td->nthreads = options_.threads;
+    detector_->td->refine_edges = options_.refine_edges;
+    detector_->td->decode_sharpening = options_.decode_sharpening;
+}
+
+MarkerTracker::~MarkerTracker() = default;
+
+void MarkerTracker::reset() {
+    have_last_ = false;
+    filter_.clear();
+}
+
+bool MarkerTracker::detect(const cv::Mat& grey, const cv::Rect& region_in, Corners& corners, int* hamming,
+                           double* decision_margin) {
+    require(grey.type() == CV_8UC1, "marker detect: frame must be 8-bit grey");
+    const cv::Rect full(0, 0, grey.cols, grey.rows);
+    const cv::Rect region = region_in.empty() ? full : (region_in & full);
+    if (region.width < 8 || region.height < 8) return false;
+    cv::Mat view = grey(region);
+    // libapriltag blurs in place when it does not decimate: never blur the caller's frame.
+    if (options_.sigma != 0 && options_.decimation <= 1) view = view.clone();
+    image_u8_t img{view.cols, view.rows, static_cast<int32_t>(view.step), view.data};
+    zarray_t* found = apriltag_detector_detect(detector_->td, &img);
+    if (!found) fail(Status::Internal, "apriltag_detector_detect failed");
+    const apriltag_detection_t* best = nullptr;
+    for (int i = 0; i < zarray_size(found); ++i) {
+        apriltag_detection_t* d = nullptr;
+        zarray_get(found, i, &d);
+        if (d->id == rig_.marker_id && (!best || d->decision_margin > best->decision_margin)) best = d;
+    }
+    if (best) {
+        // libapriltag: pixel centres at +0.5; ProbeTool (mrcal): at integers.
+        for (int i = 0; i < 4; ++i) corners[i] = {best->p[i][0] - 0.5 + region.x, best->p[i][1] - 0.5 + region.y};
+        if (hamming) *hamming = best->hamming;
+        if (decision_margin) *decision_margin = best->decision_margin;
+    }
+    apriltag_detections_destroy(found);
+    return best != nullptr;
+}
+
+MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
+    require(frame.depth() == CV_8U && (frame.channels() == 1 || frame.channels() == 3 || frame.channels() == 4),
+            "frame: must be 8-bit grey, RGB or RGBA");
+    require(frame.cols == camera_.width() && frame.rows == camera_.height(),
+            "frame: " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + " is not the camera's " +
+                std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+    const auto t0 = std::chrono::steady_clock::now();
+    cv::Mat grey;
+    if (frame.channels() == 1)
+        grey = frame;
+    else
+        cv::cvtColor(frame, grey, frame.channels() == 3 ? cv::COLOR_RGB2GRAY : cv::COLOR_RGBA2GRAY);
+
+    MarkerObservation obs;
+    const cv::Rect full(0, 0, grey.cols, grey.rows);
+    bool searched_crop = false;
+    if (options_.tracking && have_last_) {
+        cv::Rect2d box = cv::boundingRect(std::vector<cv::Point2f>(last_corners_.begin(), last_corners_.end()));
+        const double mx = std::max<double>(options_.roi_min_margin_px, options_.roi_margin * box.width);
+        const double my = std::max<double>(options_.roi_min_margin_px, options_.roi_margin * box.height);
+        const cv::Rect crop = cv::Rect(cv::Point(static_cast<int>(std::floor(box.x - mx)), static_cast<int>(std::floor(box.y - my))),
+                                       cv::Point(static_cast<int>(std::ceil(box.x + box.width + mx)),
+                                                 static_cast<int>(std::ceil(box.y + box.height + my)))) &
+                              full;
+        if (crop.area() > 0 && crop.area() < options_.roi_max_fraction * full.area()) {
+            searched_crop = true;
+            obs.search_region = crop;
+            obs.found = obs.tracked = detect(grey, crop, obs.corners_px, &obs.hamming, &obs.decision_margin);
+        }
+    }
+    if (!obs.found) {
+        obs.fell_back = searched_crop;
+        obs.search_region = full;
+        obs.found = detect(grey, full, obs.corners_px, &obs.hamming, &obs.decision_margin);
+    }
+    obs.detect_ms = ms_since(t0);
+    if (!obs.found) {
+        reset();
+        return obs;
+    }
+
+    const auto t1 = std::chrono::steady_clock::now();
+    PoseSolution s;
+    try {
+        s = solve_marker_pose(camera_, obs.corners_px, rig_.marker_size_m, have_last_ ? &last_pose_ : nullptr,
+                              options_.refine_iterations);
+    } catch (const Error& e) {
+        if (e.status() != Status::NotFound) throw;
+        obs.found = false;
+        reset();
+        obs.pose_ms = ms_since(t1);
+        return obs;
+    }
+    obs.pose_raw = s.pose;
+    obs.reprojection_rms_px = s.rms_px;
+    obs.alternative_rms_px = s.alternative_rms_px;
+    obs.pose = filter_.update(s.pose, &obs.filter_reset);
+    obs.pose_ms = ms_since(t1);
+    have_last_ = true;
+    last_corners_ = obs.corners_px;
+    last_pose_ = s.pose;
+    return obs;
+}
+
+}  // namespace pt

@@ -1,0 +1,202 @@
+// Marker tracking and pose against the studio's truth.
+#include "core/error.hpp"
+#include "fixtures.hpp"
+#include "marker/marker.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+#include <random>
+
+using namespace pt;
+
+namespace {
+
+CameraModel lens(const std::string& name, int w = 640, int h = 480) {
+    const double f = 0.8 * w, cx = (w - 1) / 2.0 + 3.5, cy = (h - 1) / 2.0 - 2.5;
+    if (name == "OPENCV5") return CameraModel("LENSMODEL_OPENCV5", {f, f * 1.002, cx, cy, -0.12, 0.05, 0.0005, -0.0003, -0.01}, w, h);
+    if (name == "OPENCV8")
+        return CameraModel("LENSMODEL_OPENCV8", {f, f, cx, cy, 0.3, -0.08, 0.0004, 0.0002, 0.01, 0.55, -0.05, 0.02}, w, h);
+    return CameraModel("LENSMODEL_PINHOLE", {f, f, cx, cy}, w, h);
+}
+
+StudioOptions studio_options() {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    return o;
+}
+
+// A camera on the table's front side looking at a point near the tag.
+Pose view(double azimuth_deg, double elevation_deg, double distance_m, const Vec3& target = Vec3(0.03, 0, 0)) {
+    const double a = deg2rad(azimuth_deg), e = deg2rad(elevation_deg);
+    const Vec3 eye = target + Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)) * distance_m;
+    return look_at(eye, target, Vec3(0, 0, 1));
+}
+
+double translation_error_mm(const Pose& a, const Pose& b) { return 1000 * cv::norm(a.t - b.t); }
+
+}  // namespace
+
+TEST(Marker, CornerOrderIsTheMarkerFramesAndMatchesTheStudio) {
+    // libapriltag's p[0..3] against the truth projection of marker_corners_m: at full
+    // resolution corners land within 0.5 px of the truth (the studio's edges are
+    // antialiased by 2x2 supersampling; noise 0.002), in the documented order (a wrong
+    // order is off by the tag's width, ~100 px).
+    const CameraModel cam = lens("PINHOLE");
+    const Studio studio(studio_options(), cam);
+    MarkerOptions mo;
+    mo.decimation = 1;
+    MarkerTracker tracker(cam, studio.options().rig, mo);
+    for (double az : {-90.0, -30.0, 60.0, 180.0}) {  // the tag seen from four sides
+        const Pose truth = view(az, 55, 0.45);
+        const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 11);
+        const MarkerObservation obs = tracker.track(frame);
+        tracker.reset();
+        ASSERT_TRUE(obs.found) << az;
+        const auto X = marker_corners_m(studio.options().rig.marker_size_m);
+        cv::Point2d mean(0, 0);
+        for (int i = 0; i < 4; ++i) {
+            const cv::Point2d q = cam.project(truth.to_camera(X[i]));
+            EXPECT_LT(cv::norm(obs.corners_px[i] - q), 0.5) << "azimuth " << az << " corner " << i;
+            mean += (obs.corners_px[i] - q) * 0.25;
+        }
+        // No half-pixel convention offset left (it would show as a common shift of ~0.5 px).
+        EXPECT_LT(cv::norm(mean), 0.15) << az;
+    }
+}
+
+TEST(Marker, PoseIsAccurateForEveryLensModel) {
+    // Tolerances at 0.45-0.6 m, 640x480, f = 512 px (tag ~90-120 px wide), decimation 2 with
+    // edge refinement: rotation 0.6 deg, translation 3 mm. A wrong corner order or a
+    // distortion not removed gives degrees and centimetres.
+    for (const char* model : {"PINHOLE", "OPENCV5", "OPENCV8"}) {
+        const CameraModel cam = lens(model);
+        const Studio studio(studio_options(), cam);
+        MarkerTracker tracker(cam, studio.options().rig);
+        int k = 0;
+        for (const Pose& truth : {view(-100, 50, 0.5), view(-130, 35, 0.6, Vec3(0.08, 0.03, 0)), view(-150, 70, 0.45)}) {
+            const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 20 + k++);
+            const MarkerObservation obs = tracker.track(frame);
+            tracker.reset();
+            ASSERT_TRUE(obs.found) << model << " pose " << k;
+            EXPECT_LT(rotation_error_deg(obs.pose_raw.R, truth.R), 0.6) << model << " pose " << k;
+            EXPECT_LT(translation_error_mm(obs.pose_raw, truth), 3.0) << model << " pose " << k;
+            EXPECT_LT(obs.reprojection_rms_px, 0.5) << model << " pose " << k;
+        }
+    }
+}
+
+TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
+    // A tag seen almost face-on from far (~50 px wide): the two planar solutions fit 0.3 px
+    // noisy corners about equally, so the lower error alone sometimes keeps the mirrored
+    // pose. With the previous pose (here the last frame's truth) the kept solution must be
+    // the one nearer the truth every time.
+    const CameraModel cam = lens("OPENCV5");
+    const double size = 0.1;
+    const Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
+    const auto X = marker_corners_m(size);
+    std::mt19937 rng(3);
+    std::normal_distribution<double> noise(0, 0.3);
+    int lower_error_wrong = 0, trials = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+        Corners q;
+        for (int i = 0; i < 4; ++i) q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(noise(rng), noise(rng));
+        const PoseSolution blind = solve_marker_pose(cam, q, size);
+        if (!std::isfinite(blind.alternative_rms_px)) continue;  // IPPE kept one solution only
+        ++trials;
+        if (rotation_error_deg(blind.pose.R, truth.R) > rotation_error_deg(blind.alternative.R, truth.R)) ++lower_error_wrong;
+        const PoseSolution guided = solve_marker_pose(cam, q, size, &truth);
+        EXPECT_TRUE(guided.chosen_by_previous);
+        EXPECT_LT(rotation_error_deg(guided.pose.R, truth.R), rotation_error_deg(guided.alternative.R, truth.R)) << trial;
+    }
+    EXPECT_GT(trials, 40);
+    EXPECT_GT(lower_error_wrong, 0) << "the case is not ambiguous: the test proves nothing";
+}
+
+TEST(Marker, TrackingFollowsTheTagAndFallsBackToTheFullFrame) {
+    const CameraModel cam = lens("OPENCV5");
+    const Studio studio(studio_options(), cam);
+    MarkerTracker tracker(cam, studio.options().rig);
+    const double ex = studio.suggested_exposure();
+    const cv::Rect full(0, 0, cam.width(), cam.height());
+
+    const Pose p0 = view(-90, 50, 0.5);
+    const MarkerObservation a = tracker.track(studio.render(p0, ex, 1));
+    ASSERT_TRUE(a.found);
+    EXPECT_FALSE(a.tracked);  // nothing to track yet: full frame
+    EXPECT_EQ(a.search_region, full);
+
+    // A small motion (a few degrees of orbit): found inside the crop.
+    const Pose p1 = view(-84, 52, 0.49);
+    const MarkerObservation b = tracker.track(studio.render(p1, ex, 2));
+    ASSERT_TRUE(b.found);
+    EXPECT_TRUE(b.tracked);
+    EXPECT_FALSE(b.fell_back);
+    EXPECT_LT(b.search_region.area(), full.area() / 2);
+    EXPECT_LT(rotation_error_deg(b.pose_raw.R, p1.R), 0.6);
+    EXPECT_LT(translation_error_mm(b.pose_raw, p1), 3.0);
+
+    // A jump that puts the tag outside the crop: the crop misses, the full frame finds it.
+    const Pose p2 = view(-90, 50, 0.5, Vec3(-0.12, 0.07, 0));
+    const MarkerObservation c = tracker.track(studio.render(p2, ex, 3));
+    ASSERT_TRUE(c.found);
+    EXPECT_FALSE(c.tracked);
+    EXPECT_TRUE(c.fell_back);
+    EXPECT_LT(translation_error_mm(c.pose_raw, p2), 3.0);
+    EXPECT_TRUE(c.filter_reset);  // a jump: the filter restarts at the measurement
+    EXPECT_LT(translation_error_mm(c.pose, p2), 3.0);
+}
+
+TEST(Marker, NoTagIsNotFoundNotAnError) {
+    const CameraModel cam = lens("PINHOLE");
+    const Studio studio(studio_options(), cam);
+    MarkerTracker tracker(cam, studio.options().rig);
+    // Looking at the sky, and a blank frame.
+    const Pose sky = look_at(Vec3(0, -0.5, 0.3), Vec3(0, 0.5, 0.8), Vec3(0, 0, 1));
+    MarkerObservation o = tracker.track(studio.render(sky, studio.suggested_exposure(), 4));
+    EXPECT_FALSE(o.found);
+    o = tracker.track(cv::Mat(cam.height(), cam.width(), CV_8UC1, cv::Scalar(128)));
+    EXPECT_FALSE(o.found);
+    // After a loss the tracker searches the full frame again and finds the tag.
+    const Pose p = view(-90, 50, 0.5);
+    o = tracker.track(studio.render(p, studio.suggested_exposure(), 5));
+    EXPECT_TRUE(o.found);
+    EXPECT_FALSE(o.fell_back);
+    // Wrong input is an error naming what is wrong.
+    EXPECT_THROW(tracker.track(cv::Mat(10, 10, CV_8UC1)), Error);
+    EXPECT_THROW(tracker.track(cv::Mat(cam.height(), cam.width(), CV_32FC1)), Error);
+    Rig bad = studio.options().rig;
+    bad.marker_family = "tag99h9";
+    EXPECT_THROW(MarkerTracker(cam, bad), Error);
+    MarkerOptions mo;
+    mo.decimation = 0;
+    EXPECT_THROW(MarkerTracker(cam, studio.options().rig, mo), Error);
+}
+
+TEST(Marker, SmoothingLagIsWhatTheHeaderStates) {
+    // Constant velocity along x: an exponential filter lags (1 - alpha) / alpha frames.
+    for (double alpha : {0.3, 0.6, 1.0}) {
+        PoseFilter f(alpha, 1.0, 30.0);
+        const double v = 0.001;  // m per frame
+        Pose out;
+        for (int i = 0; i < 200; ++i) {
+            Pose z;
+            z.t = Vec3(v * i, 0, 0.5);
+            z.R = Mat3(1, 0, 0, 0, std::cos(0.002 * i), -std::sin(0.002 * i), 0, std::sin(0.002 * i), std::cos(0.002 * i));
+            out = f.update(z);
+        }
+        const double lag_frames = (v * 199 - out.t[0]) / v;
+        EXPECT_NEAR(lag_frames, (1 - alpha) / alpha, 1e-3) << alpha;
+        const double rot_lag = (0.002 * 199 - std::atan2(out.R(2, 1), out.R(2, 2))) / 0.002;
+        EXPECT_NEAR(rot_lag, (1 - alpha) / alpha, 1e-3) << alpha;
+    }
+    // A jump resets to the measurement.
+    PoseFilter f(0.5, 0.03, 8.0);
+    Pose a, b;
+    a.t = Vec3(0, 0, 0.5);
+    b.t = Vec3(0.1, 0, 0.5);
+    f.update(a);
+    bool reset = false;
+    const Pose out = f.update(b, &reset);
+    EXPECT_TRUE(reset);
+    EXPECT_LT(cv::norm(out.t - b.t), 1e-12);
+}

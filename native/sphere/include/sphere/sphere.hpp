@@ -1,0 +1,88 @@
+#pragma once
+// Where the mirror ball is in a frame: its centre in the camera from the tag's pose
+// (S_c = R S_m + t), its exact silhouette through the lens model, and a per-frame
+// refinement of the centre that fits that silhouette to the ball's edge in the image.
+//
+// The silhouette of a sphere seen from the camera centre is the cone of rays tangent to
+// it; they touch the sphere on a circle. Sampling that circle in 3D and projecting the
+// points through CameraModel::project gives the conic of the perspective image, then
+// distorted by any mrcal lens model - exact, not the paper's camera-facing square.
+//
+// Why refine: the sphere sits ~0.1 m from the tag's centre, so a rotation error of the tag
+// pose of 0.5 deg moves it by ~1 mm - several times what the same error moves the tag.
+// The edge of the ball is searched along the normals of the predicted outline (sub-pixel:
+// parabola through the gradient maximum of the linearised image), outliers are rejected
+// (Huber then Tukey weights, scale from the MAD), and the 3 coordinates of the centre
+// (radius known) are solved by Gauss-Newton so that the projected outline passes through
+// the edge points, in two passes (the second searches a narrower band around the first
+// fit). Guards keep the predicted centre when the fit is not to be trusted.
+#include "camera/camera_model.hpp"
+#include "core/math.hpp"
+#include "core/response.hpp"
+#include "core/rig.hpp"
+
+#include <vector>
+
+namespace pt {
+
+struct SphereOutline {
+    Vec3 center_c = Vec3(0, 0, 0);
+    bool valid = false;              // camera outside the sphere and the whole silhouette in front
+    cv::Point2d center_px;           // projection of the centre (not the silhouette's middle)
+    cv::Point2d outline_center_px;   // centroid of the silhouette's area
+    double radius_px = 0;            // equivalent radius: sqrt(silhouette area / pi)
+    cv::Rect2d bounds_px;            // bounding box of the silhouette
+    bool inside_frame = false;       // silhouette fully inside the image
+    std::vector<cv::Point2d> outline_px;  // `samples` points, evenly spaced on the tangent circle
+};
+
+// Silhouette of a sphere of `radius_m` centred at `center_c` (camera frame).
+SphereOutline sphere_outline(const CameraModel& camera, const Vec3& center_c, double radius_m, int samples = 96);
+
+struct SphereOptions {
+    bool refine = true;
+    int samples = 96;              // outline points (and edge searches)
+    double search_px = 8;          // first pass: edge searched within +-search_px of the outline
+    double second_search_px = 3;   // second pass, around the first fit
+    int iterations = 8;            // Gauss-Newton iterations per pass
+    Response response;             // the frame's response: the edge is found in linear values
+    // Guards: keep the predicted centre (refined = false) when fewer than
+    // max(min_edge_points, min_edge_fraction x samples) inlier edges remain, when the
+    // correction exceeds max_correction_radii x the radius, or when the inlier RMS distance
+    // of the edges to the fitted outline exceeds max_rms_px.
+    int min_edge_points = 16;
+    double min_edge_fraction = 0.35;
+    double max_correction_radii = 0.5;
+    double max_rms_px = 1.0;
+
+    void validate() const;
+};
+
+enum class SphereFit {
+    NotRequested = 0,      // refine = false
+    Refined = 1,
+    OutOfView = 2,         // silhouette behind the camera or off the image: nothing to fit
+    TooFewEdges = 3,
+    CorrectionTooLarge = 4,
+    PoorFit = 5,
+};
+const char* sphere_fit_name(SphereFit fit);
+
+struct SphereResult {
+    Vec3 center_c = Vec3(0, 0, 0);            // the answer: refined if `refined`, else predicted
+    Vec3 predicted_center_c = Vec3(0, 0, 0);  // R S_m + t
+    SphereOutline outline;                    // silhouette of center_c
+    bool refined = false;
+    SphereFit fit = SphereFit::NotRequested;  // why (not) refined
+    int edge_points = 0;                      // edges found in the last pass
+    int inliers = 0;                          // edges kept by the robust fit
+    double fit_rms_px = 0;                    // inlier RMS distance edge - outline, pixels
+    double correction_m = 0;                  // |refined - predicted| (also when rejected)
+};
+
+// The sphere of `rig` seen at pose T_cm in `frame` (8-bit grey, RGB or RGBA, the camera's
+// size). Never throws for a sphere that is absent or unfit: `fit` says so.
+SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Rig& rig, const cv::Mat& frame,
+                           const SphereOptions& options = SphereOptions());
+
+}  // namespace pt

@@ -1,0 +1,101 @@
+// Sphere silhouette and centre refinement against the studio's truth.
+#include "core/error.hpp"
+#include "fixtures.hpp"
+#include "marker/marker.hpp"
+#include "sphere/sphere.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
+using namespace pt;
+
+namespace {
+
+CameraModel lens(const std::string& name, int w = 640, int h = 480) {
+    const double f = 0.8 * w, cx = (w - 1) / 2.0 + 3.5, cy = (h - 1) / 2.0 - 2.5;
+    if (name == "OPENCV5") return CameraModel("LENSMODEL_OPENCV5", {f, f * 1.002, cx, cy, -0.12, 0.05, 0.0005, -0.0003, -0.01}, w, h);
+    if (name == "OPENCV8")
+        return CameraModel("LENSMODEL_OPENCV8", {f, f, cx, cy, 0.3, -0.08, 0.0004, 0.0002, 0.01, 0.55, -0.05, 0.02}, w, h);
+    return CameraModel("LENSMODEL_PINHOLE", {f, f, cx, cy}, w, h);
+}
+
+Pose view(double azimuth_deg, double elevation_deg, double distance_m, const Vec3& target = Vec3(0.06, 0, 0.02)) {
+    const double a = deg2rad(azimuth_deg), e = deg2rad(elevation_deg);
+    const Vec3 eye = target + Vec3(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e)) * distance_m;
+    return look_at(eye, target, Vec3(0, 0, 1));
+}
+
+// The pose with the tag rotated by `deg` about an axis in its plane (through its centre):
+// the error a tag pose really has, which moves the sphere far more than the tag.
+Pose tilted(const Pose& p, double deg, const Vec3& axis_m) {
+    Mat3 dR;
+    cv::Rodrigues(normalized(axis_m) * deg2rad(deg), dR);
+    Pose out = p;
+    out.R = p.R * dR;
+    return out;
+}
+
+}  // namespace
+
+TEST(Sphere, OutlineIsTheTangentConeForEveryLensModel) {
+    // Each outline pixel unprojects to a ray tangent to the sphere (1e-6 rad: mrcal's
+    // unprojection solve), and the silhouette's area matches the cone for the pinhole.
+    for (const char* model : {"PINHOLE", "OPENCV5", "OPENCV8"}) {
+        const CameraModel cam = lens(model);
+        const Vec3 S(0.05, -0.03, 0.4);
+        const double r = 0.03;
+        const SphereOutline o = sphere_outline(cam, S, r, 64);
+        ASSERT_TRUE(o.valid);
+        EXPECT_TRUE(o.inside_frame);
+        std::vector<Vec3> rays(o.outline_px.size());
+        cam.unproject(o.outline_px.data(), o.outline_px.size(), rays.data());
+        const double half_angle = std::asin(r / cv::norm(S));
+        for (const Vec3& ray : rays) EXPECT_NEAR(angle_between(ray, S), half_angle, 1e-6) << model;
+        if (std::string(model) == "PINHOLE") {
+            // Perspective: an ellipse with semi-axes a = f sin(al) cos(al) / (cos^2 th - sin^2 al)
+            // and b = f sin(al) / sqrt(cos^2 th - sin^2 al) (al: half-angle, th: angle off
+            // the axis); the 64-gon's equivalent radius is sqrt(a b) within 0.2%.
+            const double th = angle_between(S, Vec3(0, 0, 1)), al = half_angle;
+            const double k = std::cos(th) * std::cos(th) - std::sin(al) * std::sin(al), f = cam.intrinsics()[0];
+            const double a = f * std::sin(al) * std::cos(al) / k, b = f * std::sin(al) / std::sqrt(k);
+            EXPECT_NEAR(o.radius_px, std::sqrt(a * b), 0.002 * o.radius_px);
+        }
+    }
+    // The camera inside the sphere, or the sphere behind it: no outline, no exception.
+    EXPECT_FALSE(sphere_outline(lens("PINHOLE"), Vec3(0, 0, 0.01), 0.03).valid);
+    EXPECT_FALSE(sphere_outline(lens("PINHOLE"), Vec3(0, 0, -0.5), 0.03).valid);
+}
+
+TEST(Sphere, GuardsKeepThePredictionAndSayWhy) {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    const CameraModel cam = lens("PINHOLE");
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    const Pose truth = view(-100, 40, 0.45);
+    const Vec3 S_pred = truth.to_camera(rig.sphere_center_m);
+    // A blank frame has no edges.
+    const SphereResult blank = locate_sphere(cam, truth, rig, cv::Mat(cam.height(), cam.width(), CV_8UC3, cv::Scalar::all(90)));
+    EXPECT_FALSE(blank.refined);
+    EXPECT_EQ(blank.fit, SphereFit::TooFewEdges);
+    EXPECT_EQ(blank.center_c, S_pred);
+    // A correction larger than allowed is refused.
+    const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 9);
+    SphereOptions strict;
+    strict.max_correction_radii = 0.001;  // 0.03 mm
+    const SphereResult r = locate_sphere(cam, tilted(truth, 1.0, Vec3(1, 0, 0)), rig, frame, strict);
+    EXPECT_FALSE(r.refined);
+    EXPECT_EQ(r.fit, SphereFit::CorrectionTooLarge);
+    EXPECT_GT(r.correction_m, 0.001 * rig.sphere_radius_m);
+    // The sphere behind the camera.
+    const Pose away = look_at(Vec3(0.06, -0.5, 0.1), Vec3(0.06, -1.5, 0.1), Vec3(0, 0, 1));
+    const SphereResult behind = locate_sphere(cam, away, rig, frame);
+    EXPECT_EQ(behind.fit, SphereFit::OutOfView);
+    EXPECT_FALSE(behind.outline.valid);
+    // Bad input is an error, not a crash.
+    EXPECT_THROW(locate_sphere(cam, truth, rig, cv::Mat(10, 10, CV_8UC3)), Error);
+    SphereOptions bad;
+    bad.samples = 2;
+    EXPECT_THROW(locate_sphere(cam, truth, rig, frame, bad), Error);
+}
