@@ -1,5 +1,6 @@
 #include "probe/probe.hpp"
 #include "core/error.hpp"
+#include "marker/marker.hpp"
 #include "probe/sphere_map.hpp"
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
@@ -57,25 +58,54 @@ void ProbeOptions::validate() const {
     require(max_dark_fraction > 0 && max_dark_fraction <= 1, "probe.max_dark_fraction: must be in (0, 1]");
     require(max_bright_fraction > 0 && max_bright_fraction <= 1, "probe.max_bright_fraction: must be in (0, 1]");
     require(dark_code >= 0 && dark_code < bright_code && bright_code <= 255, "probe.dark_code, bright_code: need 0 <= dark < bright <= 255");
-    require(max_blur_ratio > 0 && max_blur_ratio <= 1, "probe.max_blur_ratio: must be in (0, 1]");
+    require(max_edge_width_px > 0, "probe.max_edge_width_px: must be > 0");
     require(edge_margin_px >= 0, "probe.edge_margin_px: must be >= 0");
 }
 
-double blur_ratio(const cv::Mat& grey, const cv::Rect& region) {
-    const cv::Rect r = region & cv::Rect(0, 0, grey.cols, grey.rows);
-    if (r.width < 8 || r.height < 8) return 0;
-    cv::Mat f, g, lap_f, lap_g;
-    grey(r).convertTo(f, CV_32F);
-    cv::GaussianBlur(f, g, cv::Size(0, 0), 1.0);
-    cv::Laplacian(f, lap_f, CV_32F);
-    cv::Laplacian(g, lap_g, CV_32F);
-    // The border rows of a crop see replicated pixels: leave them out.
-    const cv::Rect in(2, 2, r.width - 4, r.height - 4);
-    cv::Scalar m, sf, sg;
-    cv::meanStdDev(lap_f(in), m, sf);
-    cv::meanStdDev(lap_g(in), m, sg);
-    if (sf[0] < 1e-6) return 1;
-    return (sg[0] * sg[0]) / (sf[0] * sf[0]);
+double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& c, double cell_px) {
+    const cv::Point2d mid = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+    const double reach = std::clamp(0.9 * cell_px, 2.0, 8.0), step = 0.25;
+    auto at = [&](const cv::Point2d& p) {  // bilinear, clamped to the frame
+        const double x = std::clamp(p.x, 0.0, grey.cols - 1.001), y = std::clamp(p.y, 0.0, grey.rows - 1.001);
+        const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+        const double fx = x - x0, fy = y - y0;
+        const uint8_t* r0 = grey.ptr<uint8_t>(y0);
+        const uint8_t* r1 = grey.ptr<uint8_t>(std::min(y0 + 1, grey.rows - 1));
+        const int x1 = std::min(x0 + 1, grey.cols - 1);
+        return (r0[x0] * (1 - fx) + r0[x1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x1] * fx) * fy;
+    };
+    double widest = 0;
+    std::vector<double> profile;
+    for (int k = 0; k < 4; ++k) {
+        const cv::Point2d a = c[k], b = c[(k + 1) % 4];
+        cv::Point2d n(-(b - a).y, (b - a).x);
+        n *= 1.0 / std::max(1e-9, cv::norm(n));
+        if (n.dot(0.5 * (a + b) - mid) < 0) n = -n;  // outward: from the black border to the white one
+        std::vector<double> widths;
+        for (int j = 1; j <= 7; ++j) {
+            const cv::Point2d p = a + (b - a) * (0.125 * j);
+            profile.clear();
+            for (double s = -reach; s <= reach + 1e-9; s += step) profile.push_back(at(p + n * s));
+            const auto [lo_it, hi_it] = std::minmax_element(profile.begin(), profile.end());
+            const double lo = *lo_it, hi = *hi_it;
+            if (hi - lo < 12) continue;  // no contrast here (occluded, flat)
+            // Outermost crossings of the 10 % and 90 % levels, interpolated.
+            auto cross = [&](double level, bool first_above) {
+                for (size_t i = 1; i < profile.size(); ++i)
+                    if ((profile[i] >= level) == first_above && (profile[i - 1] >= level) != first_above) {
+                        const double t = (level - profile[i - 1]) / (profile[i] - profile[i - 1]);
+                        return (static_cast<double>(i) - 1 + t) * step;
+                    }
+                return -1.0;
+            };
+            const double s10 = cross(lo + 0.1 * (hi - lo), true), s90 = cross(lo + 0.9 * (hi - lo), true);
+            if (s10 >= 0 && s90 >= s10) widths.push_back(s90 - s10);
+        }
+        if (widths.size() < 3) continue;
+        std::nth_element(widths.begin(), widths.begin() + widths.size() / 2, widths.end());
+        widest = std::max(widest, widths[widths.size() / 2]);
+    }
+    return widest;
 }
 
 Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& options, MarkerFn marker, SphereFn sphere)
@@ -107,12 +137,10 @@ ProbeState Probe::marker_failure(const cv::Mat& grey, ProbeResult& r) const {
     std::vector<cv::Point2d> q(pts.size());
     camera_.project(pts.data(), pts.size(), q.data());
     std::vector<int> values, expected;
-    std::vector<cv::Point2d> seen;
     for (size_t i = 0; i < q.size(); ++i) {
         if (pts[i][2] <= 0 || !inside(q[i], grey.size(), 0)) continue;
         values.push_back(grey.at<uint8_t>(static_cast<int>(std::lround(q[i].y)), static_cast<int>(std::lround(q[i].x))));
         expected.push_back(pattern_.at<uint8_t>(static_cast<int>(i) / n, static_cast<int>(i) % n));
-        seen.push_back(q[i]);
     }
     if (values.size() < q.size() / 2) return ProbeState::MarkerLost;
     std::vector<int> sorted = values;
@@ -124,8 +152,11 @@ ProbeState Probe::marker_failure(const cv::Mat& grey, ProbeResult& r) const {
     for (size_t i = 0; i < values.size(); ++i) match += (values[i] > threshold) == (expected[i] != 0);
     r.pattern_match = static_cast<double>(match) / values.size();
     if (r.pattern_match < options_.min_pattern_match) return ProbeState::MarkerLost;
-    r.blur_ratio = blur_ratio(grey, bounds(seen, grey.size(), 4));
-    return r.blur_ratio > options_.max_blur_ratio ? ProbeState::Blurred : ProbeState::MarkerPartial;
+    std::array<cv::Point2d, 4> corners;
+    const auto corners_m = marker_corners_m(rig_.marker_size_m);
+    for (int k = 0; k < 4; ++k) corners[k] = camera_.project(last_good_.pose.to_camera(corners_m[k]));
+    r.edge_width_px = tag_edge_width_px(grey, corners, cv::norm(corners[1] - corners[0]) / n);
+    return r.edge_width_px > options_.max_edge_width_px ? ProbeState::Blurred : ProbeState::MarkerPartial;
 }
 
 ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposure_s, double gain) {
@@ -229,10 +260,9 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
         r.timings.checks_ms = ms_since(t);
         return finish(ProbeState::TooBright);
     }
-    const std::vector<cv::Point2d> corners(mk.corners_px.begin(), mk.corners_px.end());
-    r.blur_ratio = blur_ratio(grey, bounds(corners, size, 4));
+    r.edge_width_px = tag_edge_width_px(grey, mk.corners_px, cv::norm(mk.corners_px[1] - mk.corners_px[0]) / pattern_.cols);
     r.timings.checks_ms = ms_since(t);
-    if (r.blur_ratio > options_.max_blur_ratio) return finish(ProbeState::Blurred);
+    if (r.edge_width_px > options_.max_edge_width_px) return finish(ProbeState::Blurred);
 
     // Unwrap about the refined centre: the rig's sphere moved to where the image says it is.
     t = Clock::now();

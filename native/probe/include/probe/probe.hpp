@@ -13,12 +13,15 @@
 //               bits (hamming > 0) or corners at the frame's edge: partly hidden.
 //   sphere      its silhouette (through the lens model) entirely off the image: out of frame;
 //               partly off: partly out of frame.
-//   exposure    more than max_dark_fraction of the sphere's pixels black (max channel <=
-//               dark_code): too dark; more than max_bright_fraction saturated (>= bright_code):
-//               too bright.
-//   blur        the tag's re-blur ratio var(Lap(G1 * I)) / var(Lap(I)) above max_blur_ratio
-//               (a sharp edge loses most of its Laplacian to a 1 px Gaussian, a blurred one
-//               little): blurred.
+//   exposure    more than max_dark_fraction of the sphere's pixels nearly black (max channel
+//               <= dark_code, where 8-bit steps exceed ~8 % of the value): too dark; more than
+//               max_bright_fraction saturated (>= bright_code): too bright.
+//   blur        the width of the tag's outer edges: 10-90 % rise distance of intensity
+//               profiles across each edge (median of 7 per edge, the widest edge counts, so
+//               motion along one axis shows). Sharp studio edges measure ~1 px; a Gaussian of
+//               sigma s gives 2.56 s. Above max_edge_width_px: blurred. (A variance of the
+//               Laplacian was tried first: on 8-bit noisy frames the noise dominates it once
+//               the edges soften, and it fell again for stronger blur.)
 //   change      the unwrap differs from the map beyond the refresh thresholds: the ball is
 //               hidden (held back; after refresh_frames agreeing frames it is taken as a
 //               change of the scene and the history is dropped - see accumulator.hpp).
@@ -79,10 +82,10 @@ struct ProbeOptions {
     double min_pattern_match = 0.75;
     int min_pattern_contrast = 40;   // codes between the tag's dark and light cells
     double max_dark_fraction = 0.6;
-    int dark_code = 8;
+    int dark_code = 16;
     double max_bright_fraction = 0.6;
     int bright_code = 250;
-    double max_blur_ratio = 0.6;
+    double max_edge_width_px = 3.0;  // ~ a Gaussian blur of sigma 1.2 px
     double edge_margin_px = 1;       // corners and silhouette must be this far inside the image
     bool refine_sphere = true;       // the sphere stage's refinement
 
@@ -106,7 +109,7 @@ struct ProbeResult {
     Vec3 sphere_center_c = Vec3(0, 0, 0);
     bool sphere_refined = false;
     // Measures behind the checks (0 when not reached).
-    double pattern_match = 0, dark_fraction = 0, bright_fraction = 0, blur_ratio = 0;
+    double pattern_match = 0, dark_fraction = 0, bright_fraction = 0, edge_width_px = 0;
     MapChange change;
     // Since the last frame that went into the map (-1 / 0 before the first).
     int64_t age_frames = -1;
@@ -154,7 +157,9 @@ private:
 MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig);
 SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 
-// Re-blur ratio of a grey region (see the checks above); 1 for a flat region.
-double blur_ratio(const cv::Mat& grey, const cv::Rect& region);
+// Width (10-90 % rise, pixels) of the widest outer edge of a tag whose black square has
+// these corners (any order around the square) in a grey frame; `cell_px` bounds the
+// profiles to the tag's white border. 0 when no edge had contrast.
+double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& corners, double cell_px);
 
 }  // namespace pt
