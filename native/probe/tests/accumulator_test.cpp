@@ -116,3 +116,79 @@ TEST(Accumulator, OrbitFillsTheBlindCone) {
     std::printf("accumulated orbit vs truth: %zu texels, median %.4f\n", rel.size(), rel[rel.size() / 2]);
     EXPECT_LT(rel[rel.size() / 2], 0.10);
 }
+TEST(Accumulator, SmallChangeFadesWithTheHalfLife) {
+    // env_scale 1 -> 0.8 stays below the refresh thresholds: the half-life alone acts.
+    const Pose pose = orbit_poses(Rig(), SequenceOptions())[0];
+    const double exposure = suggested_exposure("interior") * 0.7;  // no clipping either way
+    const UnwrapResult a = film_and_unwrap("interior", 1.0, exposure, pose, kH);
+    const UnwrapResult b = film_and_unwrap("interior", 0.8, exposure, pose, kH);
+    WorldAccumulator acc(kH);
+    for (int i = 0; i < 120; ++i) ASSERT_EQ(acc.submit(a), AccumulateOutcome::Blended);
+    const double la = mean_over(a.env, a.confidence), lb = mean_over(b.env, a.confidence);
+    int frames_to_10 = -1, frames_to_50 = -1;
+    for (int n = 1; n <= 60 && frames_to_10 < 0; ++n) {
+        MapChange change;
+        ASSERT_EQ(acc.submit(b, &change), AccumulateOutcome::Blended) << "frame " << n << " median " << change.median_change;
+        const double old_fraction = (mean_over(acc.environment(), a.confidence) - lb) / (la - lb);
+        if (frames_to_50 < 0 && old_fraction <= 0.5) frames_to_50 = n;
+        if (old_fraction <= 0.1) frames_to_10 = n;
+    }
+    // The header's figures: 8 and 27 frames (exact blend: +-1 frame for noise at the edges).
+    EXPECT_NEAR(frames_to_50, 8, 1);
+    EXPECT_NEAR(frames_to_10, 27, 1);
+    EXPECT_NEAR(AccumulatorOptions().frames_to_fade(0.1), 26.6, 0.05);
+}
+
+TEST(Accumulator, LargeChangeRefreshesOnTheThirdFrame) {
+    // A dimmer scene (env_scale 0.25) and another HDRI: both drop the history on the 3rd
+    // changed frame and the map then shows the new scene only.
+    const Pose pose = orbit_poses(Rig(), SequenceOptions())[0];
+    const double exposure = suggested_exposure("city");
+    const UnwrapResult a = film_and_unwrap("city", 1.0, exposure, pose, kH);
+    for (const auto& [hdri, scale] : {std::pair<std::string, double>{"city", 0.25}, {"forest", 1.0}}) {
+        const UnwrapResult b = film_and_unwrap(hdri, scale, exposure, pose, kH);
+        WorldAccumulator acc(kH);
+        for (int i = 0; i < 30; ++i) acc.submit(a);
+        int shown = -1;
+        for (int n = 1; n <= 10 && shown < 0; ++n) {
+            const AccumulateOutcome out = acc.submit(b);
+            if (out == AccumulateOutcome::Refreshed) shown = n;
+            else EXPECT_EQ(out, AccumulateOutcome::Held) << hdri;
+        }
+        EXPECT_EQ(shown, 3) << hdri;
+        const double want = mean_over(b.env, b.confidence);
+        EXPECT_NEAR(mean_over(acc.environment(), b.confidence), want, 1e-3 * want) << hdri;
+        EXPECT_EQ(acc.frames_blended(), 3);
+    }
+}
+
+TEST(Accumulator, APassingOccluderIsHeldBackNotBlended) {
+    WorldAccumulator acc(kH);
+    for (int i = 0; i < 20; ++i) acc.submit(constant_map(1.0f, 1.0f));
+    const cv::Mat before = acc.environment();
+    EXPECT_EQ(acc.submit(constant_map(0.1f, 1.0f)), AccumulateOutcome::Held);
+    EXPECT_EQ(acc.submit(constant_map(0.1f, 1.0f)), AccumulateOutcome::Held);
+    EXPECT_EQ(cv::norm(acc.environment(), before, cv::NORM_INF), 0);
+    EXPECT_EQ(acc.submit(constant_map(1.0f, 1.0f)), AccumulateOutcome::Blended);  // it went away
+    EXPECT_EQ(acc.held_frames(), 0);
+    // Flicker (frames that disagree with each other) restarts the count.
+    EXPECT_EQ(acc.submit(constant_map(0.1f, 1.0f)), AccumulateOutcome::Held);
+    EXPECT_EQ(acc.submit(constant_map(3.0f, 1.0f)), AccumulateOutcome::Held);
+    EXPECT_EQ(acc.held_frames(), 1);
+}
+
+TEST(Accumulator, ASunSwitchedOffRefreshesByItsEnergy) {
+    // 1 % of the texels hold a sun 1000 x the sky: switching it off leaves the median change
+    // at 0 but removes ~90 % of the energy, which the refresh catches on the 3rd frame.
+    UnwrapResult on = constant_map(1.0f, 1.0f), off = constant_map(1.0f, 1.0f);
+    on.env(cv::Rect(10, 3, 4, 5)).setTo(cv::Scalar::all(1000.0));
+    WorldAccumulator acc(kH);
+    for (int i = 0; i < 20; ++i) acc.submit(on);
+    MapChange change;
+    EXPECT_EQ(acc.submit(off, &change), AccumulateOutcome::Held);
+    EXPECT_EQ(change.median_change, 0);
+    EXPECT_GT(change.energy_change, 0.5);
+    EXPECT_EQ(acc.submit(off), AccumulateOutcome::Held);
+    EXPECT_EQ(acc.submit(off), AccumulateOutcome::Refreshed);
+    EXPECT_FLOAT_EQ(acc.environment().at<cv::Vec3f>(5, 11)[0], 1.0f);
+}
