@@ -61,26 +61,27 @@ std::vector<cv::Point2d> outward_normals(const std::vector<cv::Point2d>& p) {
     return normals;
 }
 
-// Bilinear sample of the linearised luminance (channel mean) of an 8-bit frame.
+// Bilinear sample of the linearised RGB (grey: one channel) of an 8-bit frame.
 class LinearSampler {
 public:
-    LinearSampler(const cv::Mat& frame, const Response& response) : f_(frame), lut_(response.inverse_lut()) {}
+    LinearSampler(const cv::Mat& frame, const Response& response)
+        : f_(frame), channels_(std::min(3, frame.channels())), lut_(response.inverse_lut()) {}
     bool inside(double x, double y) const { return x >= 0 && y >= 0 && x <= f_.cols - 1.001 && y <= f_.rows - 1.001; }
-    double operator()(double x, double y) const {
+    int channels() const { return channels_; }
+    void operator()(double x, double y, double* out) const {
         const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
         const double fx = x - x0, fy = y - y0;
-        return (at(x0, y0) * (1 - fx) + at(x0 + 1, y0) * fx) * (1 - fy) + (at(x0, y0 + 1) * (1 - fx) + at(x0 + 1, y0 + 1) * fx) * fy;
+        const double w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+        const int step = f_.channels();
+        const uint8_t* p[4] = {f_.ptr<uint8_t>(y0) + x0 * step, f_.ptr<uint8_t>(y0) + (x0 + 1) * step,
+                               f_.ptr<uint8_t>(y0 + 1) + x0 * step, f_.ptr<uint8_t>(y0 + 1) + (x0 + 1) * step};
+        for (int c = 0; c < channels_; ++c)
+            out[c] = w[0] * lut_[p[0][c]] + w[1] * lut_[p[1][c]] + w[2] * lut_[p[2][c]] + w[3] * lut_[p[3][c]];
     }
 
 private:
-    double at(int x, int y) const {
-        const uint8_t* p = f_.ptr<uint8_t>(y) + x * f_.channels();
-        const int c = std::min(3, f_.channels());
-        double s = 0;
-        for (int k = 0; k < c; ++k) s += lut_[p[k]];
-        return s / c;
-    }
     const cv::Mat& f_;
+    int channels_;
     std::array<float, 256> lut_;
 };
 
@@ -89,34 +90,51 @@ struct Edge {
     cv::Point2d point;  // sub-pixel edge, pixels
 };
 
-// The edge along each normal: the maximum of |d luminance / ds| within +-range, refined by a
-// parabola through it and its neighbours. Three parallel profiles (tangential offsets -1, 0,
-// +1 px) are averaged against noise.
+// The ball's rim along each normal. The profile's gradient is the norm of the colour
+// gradient (the rim can match the background in brightness and not in colour). Mirrored
+// detail crowds just inside the rim, often sharper than the rim itself, so the rim is the
+// OUTERMOST local maximum within +-range that reaches a third of the profile's strongest,
+// refined by a parabola through it and its neighbours. Three parallel profiles (tangential
+// offsets -1, 0, +1 px) are averaged against noise.
 std::vector<Edge> find_edges(const LinearSampler& img, const std::vector<cv::Point2d>& outline, double range) {
     const std::vector<cv::Point2d> normals = outward_normals(outline);
-    const int half = static_cast<int>(std::ceil(range)) + 1;
-    std::vector<double> prof(2 * half + 1), grad(2 * half + 1);
+    const int half = static_cast<int>(std::ceil(range)) + 1, len = 2 * half + 1, nc = img.channels();
+    std::vector<double> prof(len * 3), grad(len);
     std::vector<Edge> edges;
     std::vector<double> peaks;
     for (size_t i = 0; i < outline.size(); ++i) {
         const cv::Point2d n = normals[i], t(-n.y, n.x);
         bool ok = true;
-        for (int k = -half; k <= half && ok; ++k) {
-            double s = 0;
+        for (int k = 0; k < len && ok; ++k) {
+            double* v = &prof[k * 3];
+            v[0] = v[1] = v[2] = 0;
             for (int o = -1; o <= 1 && ok; ++o) {
-                const cv::Point2d q = outline[i] + n * k + t * o;
-                if (!img.inside(q.x, q.y)) ok = false;
-                else s += img(q.x, q.y);
+                const cv::Point2d q = outline[i] + n * (k - half) + t * o;
+                if (!img.inside(q.x, q.y)) {
+                    ok = false;
+                    break;
+                }
+                double s[3];
+                img(q.x, q.y, s);
+                for (int c = 0; c < nc; ++c) v[c] += s[c];
             }
-            prof[k + half] = s;
         }
         if (!ok) continue;
-        int best = -1;
-        for (int k = 1; k < 2 * half; ++k) {
-            grad[k] = std::fabs(prof[k + 1] - prof[k - 1]);
-            if (std::fabs(k - half) <= range && (best < 0 || grad[k] > grad[best])) best = k;
+        double strongest = 0;
+        for (int k = 1; k < len - 1; ++k) {
+            double g2 = 0;
+            for (int c = 0; c < nc; ++c) g2 += std::pow(prof[(k + 1) * 3 + c] - prof[(k - 1) * 3 + c], 2);
+            grad[k] = std::sqrt(g2);
+            if (std::abs(k - half) <= range) strongest = std::max(strongest, grad[k]);
         }
-        if (best <= 1 || best >= 2 * half - 1) continue;  // the maximum must be interior
+        if (!(strongest > 0)) continue;
+        int best = -1;
+        for (int k = len - 3; k >= 2; --k)  // outward first
+            if (std::abs(k - half) <= range && grad[k] >= grad[k - 1] && grad[k] > grad[k + 1] && grad[k] >= strongest / 3) {
+                best = k;
+                break;
+            }
+        if (best < 0) continue;
         const double a = grad[best - 1], b = grad[best], c = grad[best + 1];
         const double den = a - 2 * b + c;
         const double off = den < 0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
@@ -130,7 +148,7 @@ std::vector<Edge> find_edges(const LinearSampler& img, const std::vector<cv::Poi
         const double typical = sorted[sorted.size() / 2];
         std::vector<Edge> kept;
         for (size_t k = 0; k < edges.size(); ++k)
-            if (peaks[k] >= 0.2 * typical && peaks[k] > 0) kept.push_back(edges[k]);
+            if (peaks[k] >= 0.1 * typical) kept.push_back(edges[k]);
         edges.swap(kept);
     }
     return edges;
@@ -144,17 +162,21 @@ double median_of(std::vector<double> v) {
 
 struct FitResult {
     Vec3 S;
+    std::vector<uint8_t> inlier;
     int inliers = 0;
     double rms_px = 0;
     bool ok = false;
 };
 
 // Gauss-Newton with robust weights on the signed normal distances of the edges to the
-// outline projected from centre S. 3 parameters; central differences through the model.
+// outline projected from centre S; central differences through the model. The centre moves
+// across the line of sight (2 parameters) and, with fit_depth, along it (3).
 FitResult fit_center(const CameraModel& camera, const Vec3& S0, double r, const Vec3& hint, int n,
-                     const std::vector<Edge>& edges, int iterations) {
+                     const std::vector<Edge>& edges, int iterations, bool fit_depth) {
     FitResult out;
     out.S = S0;
+    const double distance = cv::norm(S0);
+    const int np = fit_depth ? 3 : 2;
     const size_t m = edges.size();
     std::vector<cv::Point2d> o;
     auto distances = [&](const Vec3& S, std::vector<double>& d) {
@@ -165,14 +187,14 @@ FitResult fit_center(const CameraModel& camera, const Vec3& S0, double r, const 
         return true;
     };
     std::vector<double> res, rp, rm, w(m);
-    std::vector<cv::Vec3d> J(m);
+    std::vector<cv::Vec3d> J(m, cv::Vec3d(0, 0, 0));
     if (!distances(out.S, res)) return out;
     double sigma = 1;
     for (int it = 0; it < iterations; ++it) {
-        // Scale from the MAD, floored at a quarter pixel (noise-free frames have MAD ~ 0).
+        // Scale from the MAD, floored at a tenth of a pixel (noise-free frames have MAD ~ 0).
         std::vector<double> a(m);
         for (size_t k = 0; k < m; ++k) a[k] = std::fabs(res[k]);
-        sigma = std::max(0.25, 1.4826 * median_of(a));
+        sigma = std::max(0.1, 1.4826 * median_of(a));
         for (size_t k = 0; k < m; ++k) {
             const double u = res[k] / sigma;
             if (it < 3) {
@@ -182,12 +204,12 @@ FitResult fit_center(const CameraModel& camera, const Vec3& S0, double r, const 
                 w[k] = std::fabs(v) < 1 ? (1 - v * v) * (1 - v * v) : 0.0;
             }
         }
-        const double h = 1e-6 * cv::norm(out.S);
-        for (int j = 0; j < 3; ++j) {
-            Vec3 dp = out.S, dm = out.S;
-            dp[j] += h;
-            dm[j] -= h;
-            if (!distances(dp, rp) || !distances(dm, rm)) return out;
+        Vec3 basis[3];
+        basis[2] = normalized(out.S);
+        perpendicular_basis(basis[2], hint, basis[0], basis[1]);
+        const double h = 1e-6 * distance;
+        for (int j = 0; j < np; ++j) {
+            if (!distances(out.S + basis[j] * h, rp) || !distances(out.S - basis[j] * h, rm)) return out;
             for (size_t k = 0; k < m; ++k) J[k][j] = (rp[k] - rm[k]) / (2 * h);
         }
         cv::Matx33d A = cv::Matx33d::zeros();
@@ -196,16 +218,20 @@ FitResult fit_center(const CameraModel& camera, const Vec3& S0, double r, const 
             A += w[k] * (J[k] * J[k].t());
             g += w[k] * res[k] * J[k];
         }
+        if (!fit_depth) A(2, 2) = 1;  // the unused parameter: zero step
         cv::Vec3d step;
         if (!cv::solve(A, -g, step, cv::DECOMP_CHOLESKY)) return out;
-        out.S += Vec3(step);
+        Vec3 S = out.S + basis[0] * step[0] + basis[1] * step[1] + basis[2] * step[2];
+        if (!fit_depth) S = normalized(S) * distance;
+        out.S = S;
         if (!distances(out.S, res)) return out;
-        if (cv::norm(step) < 1e-9 * cv::norm(out.S) && it >= 3) break;
+        if (cv::norm(step) < 1e-9 * distance && it >= 3) break;
     }
     double ss = 0;
     int count = 0;
+    out.inlier.assign(m, 0);
     for (size_t k = 0; k < m; ++k)
-        if (std::fabs(res[k]) < 3 * sigma) ss += res[k] * res[k], ++count;
+        if (std::fabs(res[k]) < 3 * sigma) ss += res[k] * res[k], ++count, out.inlier[k] = 1;
     out.inliers = count;
     out.rms_px = count ? std::sqrt(ss / count) : 0;
     out.ok = std::isfinite(out.S[0]) && std::isfinite(out.S[1]) && std::isfinite(out.S[2]);
@@ -298,7 +324,10 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
             res.fit = SphereFit::TooFewEdges;
             return res;
         }
-        fit = fit_center(camera, S, r, hint, options.samples, edges, options.iterations);
+        fit = fit_center(camera, S, r, hint, options.samples, edges, options.iterations, options.fit_depth);
+        res.edges_px.clear();
+        for (const Edge& e : edges) res.edges_px.push_back(e.point);
+        res.edge_inlier = fit.inlier;
         res.inliers = fit.inliers;
         res.fit_rms_px = fit.rms_px;
         if (!fit.ok || !project_outline(camera, fit.S, r, hint, options.samples, outline)) {

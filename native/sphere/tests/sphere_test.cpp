@@ -36,6 +36,12 @@ Pose tilted(const Pose& p, double deg, const Vec3& axis_m) {
     return out;
 }
 
+// Length of the part of an error e across the line of sight to S.
+double lateral(const Vec3& e, const Vec3& S) {
+    const Vec3 u = normalized(S);
+    return cv::norm(e - u * e.dot(u));
+}
+
 }  // namespace
 
 TEST(Sphere, OutlineIsTheTangentConeForEveryLensModel) {
@@ -65,6 +71,68 @@ TEST(Sphere, OutlineIsTheTangentConeForEveryLensModel) {
     // The camera inside the sphere, or the sphere behind it: no outline, no exception.
     EXPECT_FALSE(sphere_outline(lens("PINHOLE"), Vec3(0, 0, 0.01), 0.03).valid);
     EXPECT_FALSE(sphere_outline(lens("PINHOLE"), Vec3(0, 0, -0.5), 0.03).valid);
+}
+
+TEST(Sphere, RefinementCorrectsATiltedTagPose) {
+    // The tag pose tilted by 1.5 deg moves the predicted sphere by ~1.5 mm, mostly across
+    // the line of sight (1.5-3 px). The edge fit must bring that lateral error below 0.35 mm
+    // (~0.35 px at 0.5 m, f = 512 px; measured 0.003-0.25 mm) and below 30% of the
+    // unrefined one, and reduce the
+    // total error; the distance along the line of sight is the pose's (fit_depth = false).
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    for (const char* model : {"PINHOLE", "OPENCV5", "OPENCV8"}) {
+        const CameraModel cam = lens(model);
+        const Studio studio(so, cam);
+        const Rig& rig = studio.options().rig;
+        int k = 0;
+        for (const Pose& truth : {view(-100, 40, 0.45), view(-60, 25, 0.5)}) {
+            const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 40 + k);
+            const Vec3 S_true = truth.to_camera(rig.sphere_center_m);
+            const Pose wrong = tilted(truth, 1.5, k == 0 ? Vec3(1, 0.3, 0) : Vec3(-0.2, 1, 0));
+            SphereOptions off;
+            off.refine = false;
+            const SphereResult before = locate_sphere(cam, wrong, rig, frame, off);
+            const SphereResult after = locate_sphere(cam, wrong, rig, frame);
+            EXPECT_EQ(before.fit, SphereFit::NotRequested);
+            ASSERT_TRUE(after.refined) << model << " " << k << ": " << sphere_fit_name(after.fit);
+            const double e0 = 1000 * lateral(before.center_c - S_true, S_true), e1 = 1000 * lateral(after.center_c - S_true, S_true);
+            EXPECT_GT(e0, 1.0) << model;  // the perturbation is real
+            EXPECT_LT(e1, 0.35) << model << " pose " << k << " before " << e0 << " mm";
+            EXPECT_LT(e1, 0.3 * e0) << model << " pose " << k;
+            EXPECT_LT(cv::norm(after.center_c - S_true), cv::norm(before.center_c - S_true)) << model << " pose " << k;
+            EXPECT_LT(after.fit_rms_px, 0.3) << model;
+            ++k;
+        }
+    }
+}
+
+TEST(Sphere, RefinementImprovesTheTrackedPose) {
+    // From the tracker's own pose: the refined centre's lateral error below 0.25 mm and not
+    // worse than the unrefined one; the reported silhouette centre and radius within 0.3 px
+    // of the truth silhouette's.
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("sunset");
+    const CameraModel cam = lens("OPENCV5");
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    MarkerTracker tracker(cam, rig);
+    const Pose truth = view(-80, 45, 0.5);
+    const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 7);
+    const MarkerObservation obs = tracker.track(frame);
+    ASSERT_TRUE(obs.found);
+    SphereOptions off;
+    off.refine = false;
+    const Vec3 S_true = truth.to_camera(rig.sphere_center_m);
+    const double e0 = 1000 * lateral(locate_sphere(cam, obs.pose_raw, rig, frame, off).center_c - S_true, S_true);
+    const SphereResult r = locate_sphere(cam, obs.pose_raw, rig, frame);
+    ASSERT_TRUE(r.refined) << sphere_fit_name(r.fit);
+    const double e1 = 1000 * lateral(r.center_c - S_true, S_true);
+    EXPECT_LT(e1, 0.25) << "unrefined " << e0;
+    EXPECT_LE(e1, e0 + 0.02);
+    const SphereOutline t = sphere_outline(cam, S_true, rig.sphere_radius_m);
+    EXPECT_LT(cv::norm(r.outline.outline_center_px - t.outline_center_px), 0.3);
+    EXPECT_NEAR(r.outline.radius_px, t.radius_px, 0.3);
 }
 
 TEST(Sphere, GuardsKeepThePredictionAndSayWhy) {

@@ -12,10 +12,11 @@
 // pose of 0.5 deg moves it by ~1 mm - several times what the same error moves the tag.
 // The edge of the ball is searched along the normals of the predicted outline (sub-pixel:
 // parabola through the gradient maximum of the linearised image), outliers are rejected
-// (Huber then Tukey weights, scale from the MAD), and the 3 coordinates of the centre
-// (radius known) are solved by Gauss-Newton so that the projected outline passes through
-// the edge points, in two passes (the second searches a narrower band around the first
-// fit). Guards keep the predicted centre when the fit is not to be trusted.
+// (Huber then Tukey weights, scale from the MAD), and the centre (radius known) is solved by
+// Gauss-Newton so that the projected outline passes through the edge points - across the
+// line of sight, and along it too with SphereOptions::fit_depth - in two passes (the second
+// searches a narrower band around the first fit). Guards keep the predicted centre when the
+// fit is not to be trusted.
 #include "camera/camera_model.hpp"
 #include "core/math.hpp"
 #include "core/response.hpp"
@@ -45,6 +46,12 @@ struct SphereOptions {
     double search_px = 8;          // first pass: edge searched within +-search_px of the outline
     double second_search_px = 3;   // second pass, around the first fit
     int iterations = 8;            // Gauss-Newton iterations per pass
+    // The silhouette fixes the centre's direction well (f / distance pixels per metre of
+    // lateral motion) but its distance poorly (radius_px / distance px per metre: 0.1 px of
+    // rim bias is 1.5 mm at 0.5 m for a 3 cm ball), worse than the tag pose's distance.
+    // So by default the refinement moves the centre across the line of sight only and keeps
+    // the pose's distance; fit_depth = true solves all 3 coordinates from the silhouette.
+    bool fit_depth = false;
     Response response;             // the frame's response: the edge is found in linear values
     // Guards: keep the predicted centre (refined = false) when fewer than
     // max(min_edge_points, min_edge_fraction x samples) inlier edges remain, when the
@@ -78,6 +85,8 @@ struct SphereResult {
     int inliers = 0;                          // edges kept by the robust fit
     double fit_rms_px = 0;                    // inlier RMS distance edge - outline, pixels
     double correction_m = 0;                  // |refined - predicted| (also when rejected)
+    std::vector<cv::Point2d> edges_px;        // edge points of the last pass (for display)
+    std::vector<uint8_t> edge_inlier;         // 1 if the robust fit kept edges_px[i]
 };
 
 // The sphere of `rig` seen at pose T_cm in `frame` (8-bit grey, RGB or RGBA, the camera's
