@@ -117,3 +117,83 @@ TEST(Abi, UnwrapRefusesANonRotation) {
     pt_image_destroy(frame);
     pt_camera_destroy(cam);
 }
+
+TEST(Abi, MarkerTrackerAndSphereLocateAgainstTheStudio) {
+    pt_camera_desc desc;
+    pt_camera_desc_defaults(&desc);
+    std::strcpy(desc.lensmodel, "LENSMODEL_OPENCV5");
+    desc.num_intrinsics = 9;
+    const double intr[9] = {512, 512, 322, 237, -0.12, 0.05, 0.0005, -0.0003, -0.01};
+    std::memcpy(desc.intrinsics, intr, sizeof intr);
+    desc.width = 640;
+    desc.height = 480;
+    pt_camera* cam = nullptr;
+    ASSERT_EQ(pt_camera_create(&desc, &cam), PT_OK) << pt_last_error();
+    pt_studio_options so;
+    pt_studio_options_defaults(&so);
+    const std::string hdri = pt::fixtures::hdri("courtyard");
+    so.hdri_path = hdri.c_str();
+    pt_studio* studio = nullptr;
+    ASSERT_EQ(pt_studio_create(&so, cam, &studio), PT_OK) << pt_last_error();
+    const double eye[3] = {0.06, -0.35, 0.33}, target[3] = {0.06, 0, 0.02}, up[3] = {0, 0, 1};
+    pt_pose truth;
+    ASSERT_EQ(pt_pose_look_at(eye, target, up, &truth), PT_OK);
+    pt_image* frame = nullptr;
+    // 0.85 s: what Studio::suggested_exposure gives for this HDRI (a white sheet at ~0.5).
+    ASSERT_EQ(pt_studio_render(studio, &truth, 0.85, 1, &frame), PT_OK) << pt_last_error();
+
+    pt_marker_tracker* tracker = nullptr;
+    EXPECT_EQ(pt_marker_tracker_create(cam, &so.rig, nullptr, nullptr), PT_ERROR_INVALID_ARGUMENT);
+    ASSERT_EQ(pt_marker_tracker_create(cam, &so.rig, nullptr, &tracker), PT_OK) << pt_last_error();
+    pt_marker_result m{};
+    m.struct_size = sizeof m;
+    ASSERT_EQ(pt_marker_tracker_track(tracker, frame, &m), PT_OK) << pt_last_error();
+    ASSERT_TRUE(m.found);
+    // Within the stage's own tolerances (marker_test.cpp): 3 mm.
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.pose_raw.translation_m[i], truth.translation_m[i], 0.003);
+    EXPECT_LT(m.reprojection_rms_px, 0.5);
+
+    pt_sphere_result s{};
+    s.struct_size = sizeof s;
+    ASSERT_EQ(pt_sphere_locate(cam, &m.pose_raw, &so.rig, frame, nullptr, &s), PT_OK) << pt_last_error();
+    EXPECT_TRUE(s.valid);
+    EXPECT_TRUE(s.refined) << s.fit;
+    EXPECT_EQ(s.fit, PT_SPHERE_REFINED);
+    // The true centre: R S_m + t; the refined one within 2 mm (the pose's distance error
+    // stays, the refinement removes the lateral one).
+    for (int i = 0; i < 3; ++i) {
+        double c = truth.translation_m[i];
+        for (int j = 0; j < 3; ++j) c += truth.rotation[3 * i + j] * so.rig.sphere_center_m[j];
+        EXPECT_NEAR(s.center_c_m[i], c, 0.002);
+    }
+    EXPECT_GT(s.radius_px, 10);
+
+    // No tag: PT_OK and found = 0; a frame of the wrong size: an error naming the frame.
+    pt_image* blank = nullptr;
+    ASSERT_EQ(pt_image_create(640, 480, 3, PT_PIXEL_U8, &blank), PT_OK);
+    ASSERT_EQ(pt_marker_tracker_track(tracker, blank, &m), PT_OK);
+    EXPECT_FALSE(m.found);
+    pt_sphere_options off;
+    pt_sphere_options_defaults(&off);
+    ASSERT_EQ(pt_sphere_locate(cam, &truth, &so.rig, blank, &off, &s), PT_OK);
+    EXPECT_FALSE(s.refined);
+    EXPECT_EQ(s.fit, PT_SPHERE_TOO_FEW_EDGES);
+    pt_image* small = nullptr;
+    ASSERT_EQ(pt_image_create(64, 48, 3, PT_PIXEL_U8, &small), PT_OK);
+    EXPECT_EQ(pt_marker_tracker_track(tracker, small, &m), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("frame"), std::string::npos);
+    pt_marker_options mo;
+    pt_marker_options_defaults(&mo);
+    mo.decimation = 0;
+    pt_marker_tracker* bad = nullptr;
+    EXPECT_EQ(pt_marker_tracker_create(cam, &so.rig, &mo, &bad), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("decimation"), std::string::npos);
+    EXPECT_EQ(bad, nullptr);
+    pt_marker_tracker_destroy(nullptr);
+    pt_marker_tracker_destroy(tracker);
+    pt_image_destroy(small);
+    pt_image_destroy(blank);
+    pt_image_destroy(frame);
+    pt_studio_destroy(studio);
+    pt_camera_destroy(cam);
+}

@@ -285,6 +285,124 @@ PT_API pt_status pt_unwrap(const pt_image* frame, const pt_camera* camera, const
 PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights,
                                 double coeffs_out[27]);
 
+/* ---- marker and sphere */
+
+/* Follows the rig's AprilTag (libapriltag) frame after frame and gives its pose T_cm.
+ * Corner order everywhere: 0 = (-s/2,-s/2,0) bottom-left, 1 = (+s/2,-s/2,0) bottom-right,
+ * 2 = (+s/2,+s/2,0) top-right, 3 = (-s/2,+s/2,0) top-left in the marker frame (s = edge of
+ * the black square). Pixel coordinates: integer values at pixel centres (mrcal's). */
+typedef struct pt_marker_tracker pt_marker_tracker;
+
+typedef struct pt_marker_options {
+    uint32_t struct_size;
+    /* libapriltag's detector */
+    float decimation;          /* quad_decimate, [1, 16]: quads found at 1/decimation resolution */
+    float sigma;               /* quad_sigma, pixels of Gaussian blur before segmentation */
+    int32_t threads;           /* nthreads, 1..64 */
+    int32_t refine_edges;      /* nonzero: snap decimated quads to full-resolution edges */
+    double decode_sharpening;
+    int32_t max_hamming;       /* bit errors corrected, 0..2 */
+    /* tracking mode: search a crop around the last corners (expanded on every side by
+     * roi_margin x their bounding box, at least roi_min_margin_px) before the full frame;
+     * crops above roi_max_fraction of the frame are skipped for the full frame */
+    int32_t tracking;
+    double roi_margin;
+    int32_t roi_min_margin_px;
+    double roi_max_fraction;
+    int32_t refine_iterations; /* Gauss-Newton on the corner reprojection error, 0..100 */
+    /* exponential pose smoothing, alpha in (0,1]: lag (1 - alpha) / alpha frames at constant
+     * velocity (1: off); jumps above these reset the filter */
+    double smoothing_alpha;
+    double reset_translation_m;
+    double reset_rotation_deg;
+} pt_marker_options;
+
+PT_API void pt_marker_options_defaults(pt_marker_options* options);
+/* A tracker for `rig`'s tag (family, id, size) seen by `camera` (copied). `options` may be
+ * NULL (defaults). */
+PT_API pt_status pt_marker_tracker_create(const pt_camera* camera, const pt_rig* rig,
+                                          const pt_marker_options* options,
+                                          pt_marker_tracker** out);
+PT_API void pt_marker_tracker_destroy(pt_marker_tracker* tracker);
+/* Forgets the last corners, pose and filter state (the next frame is searched in full). */
+PT_API pt_status pt_marker_tracker_reset(pt_marker_tracker* tracker);
+
+typedef struct pt_marker_result {
+    uint32_t struct_size;
+    int32_t found;             /* 0: the tag is not in this frame; the rest is then 0 */
+    int32_t tracked;           /* found inside the tracking crop */
+    int32_t fell_back;         /* the crop missed and the full frame was searched */
+    int32_t search_region[4];  /* x, y, width, height of the last region searched, pixels */
+    double corners_px[8];      /* corner i at (corners_px[2i], corners_px[2i+1]), order above */
+    pt_pose pose;              /* smoothed: for rendering */
+    pt_pose pose_raw;          /* refined, unsmoothed: for measuring */
+    double reprojection_rms_px;
+    double alternative_rms_px; /* the other planar solution's error; +inf if there is none */
+    int32_t hamming;
+    double decision_margin;
+    int32_t filter_reset;      /* the smoothing restarted at this frame's pose */
+    double detect_ms, pose_ms; /* time of the two steps */
+} pt_marker_result;
+
+/* Tracks one frame (8-bit, 1, 3 or 4 channels, the camera's size). A frame without the tag
+ * is not an error: PT_OK with out->found = 0. `out->struct_size` must be set; fields past it
+ * are not written. Not thread-safe per tracker (it keeps the last pose). */
+PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_image* frame,
+                                         pt_marker_result* out);
+
+typedef struct pt_sphere_options {
+    uint32_t struct_size;
+    int32_t refine;            /* nonzero: fit the silhouette to the ball's edge in the frame */
+    int32_t samples;           /* outline points and edge searches, 8..4096 */
+    double search_px;          /* first pass: edge searched within +-search_px of the outline */
+    double second_search_px;   /* second pass around the first fit (0: one pass) */
+    int32_t iterations;        /* Gauss-Newton iterations per pass */
+    int32_t fit_depth;         /* nonzero: also move the centre along the line of sight (the
+                                  silhouette's distance is weak; default 0 keeps the pose's) */
+    pt_response response;      /* the frame's response: edges are found in linear values */
+    /* guards: below these the predicted centre is kept (refined = 0) */
+    int32_t min_edge_points;
+    double min_edge_fraction;
+    double max_correction_radii; /* largest accepted correction, in sphere radii */
+    double max_rms_px;           /* largest accepted inlier RMS edge-outline distance */
+} pt_sphere_options;
+
+PT_API void pt_sphere_options_defaults(pt_sphere_options* options);
+
+typedef enum pt_sphere_fit {
+    PT_SPHERE_NOT_REQUESTED = 0,
+    PT_SPHERE_REFINED = 1,
+    PT_SPHERE_OUT_OF_VIEW = 2,          /* silhouette behind the camera or off the image */
+    PT_SPHERE_TOO_FEW_EDGES = 3,
+    PT_SPHERE_CORRECTION_TOO_LARGE = 4,
+    PT_SPHERE_POOR_FIT = 5
+} pt_sphere_fit;
+
+typedef struct pt_sphere_result {
+    uint32_t struct_size;
+    double center_c_m[3];           /* the centre in the camera frame: refined if refined */
+    double predicted_center_c_m[3]; /* R S_m + t from the pose alone */
+    double center_px[2];            /* centroid of the silhouette (what a crop centres on) */
+    double projected_center_px[2];  /* projection of the 3D centre (not the silhouette's middle) */
+    double radius_px;               /* equivalent radius: sqrt(silhouette area / pi) */
+    double bounds_px[4];            /* x, y, width, height of the silhouette */
+    int32_t valid;                  /* 0: camera inside the sphere or sphere behind it */
+    int32_t inside_frame;           /* the whole silhouette is inside the image */
+    int32_t refined;
+    pt_sphere_fit fit;              /* why (not) refined */
+    int32_t edge_points, inliers;
+    double fit_rms_px;
+    double correction_m;            /* |refined - predicted|, also when refused */
+} pt_sphere_result;
+
+/* The rig's sphere seen at pose T_cm in `frame` (8-bit, 1, 3 or 4 channels, the camera's
+ * size): its exact silhouette through the lens model and, with options->refine, the centre
+ * fitted to the ball's edge. `options` may be NULL (defaults: refine on). A sphere absent
+ * or not fittable is not an error: see `fit`. `out->struct_size` must be set. */
+PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, const pt_rig* rig,
+                                  const pt_image* frame, const pt_sphere_options* options,
+                                  pt_sphere_result* out);
+
 #ifdef __cplusplus
 }
 #endif
