@@ -52,7 +52,7 @@ add_library(probetool SHARED abi/src/probetool_abi.cpp)
 target_include_directories(probetool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
 target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap pt_marker
-  pt_sphere)
+  pt_sphere pt_capture pt_probe)
 target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native

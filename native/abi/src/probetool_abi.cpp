@@ -3,16 +3,20 @@
 #include "probetool/probetool.h"
 
 #include "camera/camera_model.hpp"
+#include "capture/capture.hpp"
 #include "core/error.hpp"
 #include "core/rig.hpp"
 #include "imageio/imageio.hpp"
 #include "lighting/sh.hpp"
 #include "marker/marker.hpp"
+#include "probe/probe.hpp"
+#include "probe/sphere_map.hpp"
 #include "sphere/sphere.hpp"
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
 #include <cstring>
+#include <memory>
 #include <new>
 #include <string>
 
@@ -20,6 +24,8 @@ struct pt_image { cv::Mat mat; };
 struct pt_camera { pt::CameraModel model; };
 struct pt_studio { pt::Studio studio; };
 struct pt_marker_tracker { pt::MarkerTracker tracker; };
+struct pt_probe { pt::Probe probe; };
+struct pt_source { std::unique_ptr<pt::FrameSource> source; pt::ThreadedSource* threaded = nullptr; };
 
 namespace {
 
@@ -692,5 +698,239 @@ PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, 
         std::memcpy(out, &r, out->struct_size);
     });
 }
+
+/* ---------------------------------------------------------------- probe */
+
+PT_API const char* pt_probe_state_name(pt_probe_state state) {
+    if (state < PT_PROBE_TRACKING || state > PT_PROBE_TOO_BRIGHT) return "unknown";
+    return pt::probe_state_name(static_cast<pt::ProbeState>(state));
+}
+
+PT_API void pt_probe_options_defaults(pt_probe_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::ProbeOptions d;
+    o->env_height = d.env_height;
+    o->response = {static_cast<pt_response_kind>(d.response.kind), d.response.gamma};
+    o->min_cos_incidence = d.min_cos_incidence;
+    o->threads = d.threads;
+    o->half_life_frames = d.accumulator.half_life_frames;
+    o->refresh_median_change = d.accumulator.refresh_median_change;
+    o->refresh_energy_change = d.accumulator.refresh_energy_change;
+    o->refresh_frames = d.accumulator.refresh_frames;
+    o->max_edge_width_px = d.max_edge_width_px;
+    o->max_dark_fraction = d.max_dark_fraction;
+    o->dark_code = d.dark_code;
+    o->max_bright_fraction = d.max_bright_fraction;
+    o->bright_code = d.bright_code;
+    o->min_pattern_match = d.min_pattern_match;
+    o->refine_sphere = d.refine_sphere ? 1 : 0;
+}
+
+PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options, pt_probe** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        pt_probe_options o;
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_probe_options_defaults);
+        } else {
+            pt_probe_options_defaults(&o);
+        }
+        pt::ProbeOptions p;
+        p.env_height = o.env_height;
+        p.response = to_response(o.response);
+        p.min_cos_incidence = o.min_cos_incidence;
+        p.threads = o.threads;
+        p.accumulator.half_life_frames = o.half_life_frames;
+        p.accumulator.refresh_median_change = o.refresh_median_change;
+        p.accumulator.refresh_energy_change = o.refresh_energy_change;
+        p.accumulator.refresh_frames = o.refresh_frames;
+        p.max_edge_width_px = o.max_edge_width_px;
+        p.max_dark_fraction = o.max_dark_fraction;
+        p.dark_code = o.dark_code;
+        p.max_bright_fraction = o.max_bright_fraction;
+        p.bright_code = o.bright_code;
+        p.min_pattern_match = o.min_pattern_match;
+        p.refine_sphere = o.refine_sphere != 0;
+        *out = new pt_probe{pt::Probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p)};
+    });
+}
+
+PT_API void pt_probe_destroy(pt_probe* probe) { delete probe; }
+
+PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double timestamp_s, double exposure_s, double gain,
+                                  pt_probe_result* out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(frame, "frame");
+        need_struct(out, "out");
+        const pt::ProbeResult res = probe->probe.process(frame->mat, timestamp_s, exposure_s, gain);
+        pt_probe_result r;
+        std::memset(&r, 0, sizeof r);
+        r.struct_size = out->struct_size;
+        r.index = res.index;
+        r.timestamp_s = res.timestamp_s;
+        r.state = static_cast<pt_probe_state>(res.state);
+        r.updated = res.updated;
+        r.refreshed = res.refreshed;
+        r.pose_valid = res.pose_valid;
+        if (res.pose_valid) from_pose(res.pose, &r.pose);
+        r.sphere_center_px[0] = res.sphere_center_px.x;
+        r.sphere_center_px[1] = res.sphere_center_px.y;
+        r.sphere_radius_px = res.sphere_radius_px;
+        for (int i = 0; i < 3; ++i) r.sphere_center_c_m[i] = res.sphere_center_c[i];
+        r.sphere_refined = res.sphere_refined;
+        r.age_frames = res.age_frames;
+        r.age_s = res.age_s;
+        r.confidence = res.confidence;
+        r.pattern_match = res.pattern_match;
+        r.dark_fraction = res.dark_fraction;
+        r.bright_fraction = res.bright_fraction;
+        r.edge_width_px = res.edge_width_px;
+        r.median_change = res.change.median_change;
+        r.energy_change = res.change.energy_change;
+        const pt::ProbeTimings& t = res.timings;
+        r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms};
+        std::memcpy(out, &r, out->struct_size);
+    });
+}
+
+PT_API pt_status pt_probe_environment(const pt_probe* probe, pt_image** env_out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(env_out, "env_out");
+        *env_out = new pt_image{probe->probe.environment()};
+    });
+}
+
+PT_API pt_status pt_probe_confidence(const pt_probe* probe, pt_image** confidence_out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(confidence_out, "confidence_out");
+        *confidence_out = new pt_image{probe->probe.confidence()};
+    });
+}
+
+PT_API pt_status pt_probe_sphere_map(const pt_probe* probe, int32_t size, pt_image** map_out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(map_out, "map_out");
+        if (!probe->probe.has_map()) pt::fail(pt::Status::NotFound, "probe: no good frame yet, no map to view");
+        *map_out = new pt_image{probe->probe.view_sphere_map(size)};
+    });
+}
+
+PT_API pt_status pt_probe_reset(pt_probe* probe) {
+    return guarded([&] {
+        need(probe, "probe");
+        probe->probe.reset();
+    });
+}
+
+/* ---------------------------------------------------------------- sources */
+
+PT_API void pt_source_options_defaults(pt_source_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    o->exposure_s = 0;
+    o->gain = -1;
+    o->fps = 30;
+    o->studio_camera = nullptr;
+    pt_rig_defaults(&o->studio_rig);
+    o->studio_frame_count = pt::SequenceOptions().frame_count;
+    o->studio_loop = 0;
+    o->threaded = 1;
+}
+
+PT_API pt_status pt_source_open(const char* spec, const pt_source_options* options, pt_source** out) {
+    return guarded([&] {
+        need(spec, "spec");
+        need(out, "out");
+        pt_source_options o;
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_source_options_defaults);
+        } else {
+            pt_source_options_defaults(&o);
+        }
+        pt::require(o.fps > 0, "options.fps: must be > 0");
+        pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
+        pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
+        pt::SourceSpecOptions so;
+        so.camera.width = o.width;
+        so.camera.height = o.height;
+        so.camera.fps = o.fps;
+        so.camera.exposure_s = o.exposure_s;
+        so.camera.gain = o.gain;
+        so.video_exposure_s = o.exposure_s;
+        if (o.studio_camera) so.studio_camera = o.studio_camera->model;
+        so.studio_rig = to_rig(o.studio_rig);
+        so.studio.orbit.frame_count = o.studio_frame_count;
+        so.studio.orbit.fps = o.fps;
+        so.studio.loop = o.studio_loop != 0;
+        auto source = pt::open_source(spec, so);
+        auto handle = std::make_unique<pt_source>();
+        if (o.threaded) {
+            auto threaded = std::make_unique<pt::ThreadedSource>(std::move(source));
+            handle->threaded = threaded.get();
+            handle->source = std::move(threaded);
+        } else {
+            handle->source = std::move(source);
+        }
+        *out = handle.release();
+    });
+}
+
+PT_API pt_status pt_source_read(pt_source* source, pt_image** frame_out, pt_frame_info* info) {
+    return guarded([&] {
+        need(source, "source");
+        need(frame_out, "frame_out");
+        if (info) need_struct(info, "info");
+        pt::Frame f;
+        if (!source->source->read(f)) {
+            *frame_out = nullptr;
+            return;
+        }
+        if (info) {
+            pt_frame_info i;
+            std::memset(&i, 0, sizeof i);
+            i.struct_size = info->struct_size;
+            i.index = f.index;
+            i.timestamp_s = f.timestamp_s;
+            i.exposure_s = f.exposure_s;
+            i.gain = f.gain;
+            i.has_truth = f.truth_T_cm.has_value();
+            if (f.truth_T_cm) from_pose(*f.truth_T_cm, &i.truth_T_cm);
+            std::memcpy(info, &i, info->struct_size);
+        }
+        *frame_out = new pt_image{std::move(f.image)};
+    });
+}
+
+PT_API pt_status pt_source_response(const pt_source* source, pt_response* out, int32_t* known) {
+    return guarded([&] {
+        need(source, "source");
+        need(out, "out");
+        need(known, "known");
+        const auto r = source->source->response();
+        *known = r.has_value();
+        if (r) *out = {static_cast<pt_response_kind>(r->kind), r->gamma};
+    });
+}
+
+PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out) {
+    return guarded([&] {
+        need(source, "source");
+        need(out, "out");
+        *out = source->threaded ? source->threaded->dropped() : 0;
+    });
+}
+
+PT_API void pt_source_close(pt_source* source) { delete source; }
 
 }  // extern "C"

@@ -3,6 +3,9 @@
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -196,4 +199,134 @@ TEST(Abi, MarkerTrackerAndSphereLocateAgainstTheStudio) {
     pt_image_destroy(frame);
     pt_studio_destroy(studio);
     pt_camera_destroy(cam);
+}
+
+/* ---- probe */
+
+TEST(Abi, ProbeOnAStudioSourceTracksAndFillsTheMap) {
+    // The studio as a live source, the probe on its frames: every frame tracked, the pose
+    // within 1 deg / 5 mm of the source's truth, a map with confidence.
+    pt_camera_desc desc;
+    pt_camera_desc_defaults(&desc);
+    desc.intrinsics[0] = desc.intrinsics[1] = 554.3;  // 640x480, 60 deg
+    desc.intrinsics[2] = 319.5;
+    desc.intrinsics[3] = 239.5;
+    desc.width = 640;
+    desc.height = 480;
+    pt_camera* camera = nullptr;
+    ASSERT_EQ(pt_camera_create(&desc, &camera), PT_OK) << pt_last_error();
+    pt_source_options so;
+    pt_source_options_defaults(&so);
+    so.studio_camera = camera;
+    so.studio_frame_count = 3;
+    pt_source* source = nullptr;
+    ASSERT_EQ(pt_source_open("studio:interior", &so, &source), PT_OK) << pt_last_error();
+    pt_response response{};
+    int32_t known = 0;
+    ASSERT_EQ(pt_source_response(source, &response, &known), PT_OK);
+    EXPECT_EQ(known, 1);
+
+    pt_probe_options po;
+    pt_probe_options_defaults(&po);
+    po.env_height = 32;
+    po.response = response;
+    pt_rig rig;
+    pt_rig_defaults(&rig);
+    pt_probe* probe = nullptr;
+    ASSERT_EQ(pt_probe_create(camera, &rig, &po, &probe), PT_OK) << pt_last_error();
+    pt_image* map = nullptr;
+    EXPECT_EQ(pt_probe_sphere_map(probe, 32, &map), PT_ERROR_NOT_FOUND);
+
+    int frames = 0;
+    for (;;) {
+        pt_image* frame = nullptr;
+        pt_frame_info info;
+        info.struct_size = sizeof info;
+        ASSERT_EQ(pt_source_read(source, &frame, &info), PT_OK) << pt_last_error();
+        if (!frame) break;
+        ASSERT_EQ(info.has_truth, 1);
+        pt_probe_result r;
+        r.struct_size = sizeof r;
+        ASSERT_EQ(pt_probe_process(probe, frame, info.timestamp_s, info.exposure_s, info.gain, &r), PT_OK) << pt_last_error();
+        EXPECT_EQ(r.state, PT_PROBE_TRACKING) << pt_probe_state_name(r.state);
+        EXPECT_EQ(r.updated, 1);
+        double dt = 0, trace = 0;
+        for (int i = 0; i < 3; ++i) dt += std::pow(r.pose.translation_m[i] - info.truth_T_cm.translation_m[i], 2);
+        for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) trace += r.pose.rotation[3 * i + k] * info.truth_T_cm.rotation[3 * i + k];
+        EXPECT_LT(std::sqrt(dt), 0.005);
+        EXPECT_GT(trace, 1 + 2 * std::cos(1.0 * 3.14159265 / 180));  // rotation error < 1 deg
+        EXPECT_GT(r.sphere_radius_px, 10);
+        EXPECT_GT(r.timings.total_ms, 0);
+        pt_image_destroy(frame);
+        ++frames;
+    }
+    EXPECT_EQ(frames, 3);
+
+    pt_image *env = nullptr, *conf = nullptr;
+    ASSERT_EQ(pt_probe_environment(probe, &env), PT_OK);
+    ASSERT_EQ(pt_probe_confidence(probe, &conf), PT_OK);
+    pt_image_info ei{}, ci{};
+    pt_image_get_info(env, &ei);
+    pt_image_get_info(conf, &ci);
+    EXPECT_EQ(ei.width, 64);
+    EXPECT_EQ(ei.channels, 3);
+    EXPECT_EQ(ci.channels, 1);
+    std::vector<float> w(64 * 32);
+    ASSERT_EQ(pt_image_read_pixels(conf, w.data(), w.size() * 4), PT_OK);
+    EXPECT_GT(std::count_if(w.begin(), w.end(), [](float x) { return x > 0.5f; }), 300);
+    ASSERT_EQ(pt_probe_sphere_map(probe, 32, &map), PT_OK) << pt_last_error();
+    pt_image_destroy(map);
+    pt_image_destroy(env);
+    pt_image_destroy(conf);
+    pt_probe_destroy(probe);
+    pt_source_close(source);
+    pt_camera_destroy(camera);
+}
+
+TEST(Abi, ProbeAndSourceErrors) {
+    pt_probe_destroy(nullptr);
+    pt_source_close(nullptr);
+    pt_source* source = nullptr;
+    EXPECT_EQ(pt_source_open("camera:7", nullptr, &source), PT_ERROR_NOT_FOUND);
+    EXPECT_NE(std::string(pt_last_error()).find("camera:7: no such device"), std::string::npos) << pt_last_error();
+    EXPECT_EQ(source, nullptr);
+    EXPECT_EQ(pt_source_open("/no/such/folder", nullptr, &source), PT_ERROR_NOT_FOUND);
+    EXPECT_EQ(pt_source_open(nullptr, nullptr, &source), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_STREQ(pt_probe_state_name(PT_PROBE_BLURRED), "blurred");
+    EXPECT_STREQ(pt_probe_state_name(static_cast<pt_probe_state>(99)), "unknown");
+
+    pt_camera_desc desc;
+    pt_camera_desc_defaults(&desc);
+    pt_camera* camera = nullptr;
+    ASSERT_EQ(pt_camera_create(&desc, &camera), PT_OK);
+    pt_rig rig;
+    pt_rig_defaults(&rig);
+    pt_probe_options po;
+    pt_probe_options_defaults(&po);
+    po.half_life_frames = -1;
+    pt_probe* probe = nullptr;
+    EXPECT_EQ(pt_probe_create(camera, &rig, &po, &probe), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("half_life_frames"), std::string::npos) << pt_last_error();
+    ASSERT_EQ(pt_probe_create(camera, &rig, nullptr, &probe), PT_OK) << pt_last_error();
+    pt_image* small = nullptr;
+    ASSERT_EQ(pt_image_create(64, 48, 3, PT_PIXEL_U8, &small), PT_OK);
+    pt_probe_result r;
+    r.struct_size = sizeof r;
+    EXPECT_EQ(pt_probe_process(probe, small, 0, 0.01, 1, &r), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("does not match"), std::string::npos) << pt_last_error();
+    // An older caller's smaller result struct gets only its fields.
+    pt_image* black = nullptr;
+    ASSERT_EQ(pt_image_create(1280, 720, 3, PT_PIXEL_U8, &black), PT_OK);
+    pt_probe_result older;
+    std::memset(&older, 0xab, sizeof older);
+    older.struct_size = offsetof(pt_probe_result, pose_valid);
+    ASSERT_EQ(pt_probe_process(probe, black, 0, 0.01, 1, &older), PT_OK) << pt_last_error();
+    EXPECT_EQ(older.state, PT_PROBE_MARKER_LOST);
+    EXPECT_EQ(older.struct_size, offsetof(pt_probe_result, pose_valid));
+    EXPECT_EQ(reinterpret_cast<unsigned char*>(&older)[offsetof(pt_probe_result, pose_valid)], 0xab);
+    pt_image_destroy(black);
+    pt_image_destroy(small);
+    pt_probe_destroy(probe);
+    pt_camera_destroy(camera);
 }

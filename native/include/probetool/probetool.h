@@ -403,6 +403,135 @@ PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, 
                                   const pt_image* frame, const pt_sphere_options* options,
                                   pt_sphere_result* out);
 
+/* ---- probe */
+
+/* The live probe: per frame, track the tag, pose, locate and refine the sphere, check the
+ * frame, unwrap it with that pose and blend it into the world map (half-life in frames,
+ * refreshed when a large change persists). A frame that fails a check leaves the map as it
+ * was; the result says why (pt_probe_state), how old the map is and how sure it is. */
+typedef struct pt_probe pt_probe;
+
+typedef enum pt_probe_state {
+    PT_PROBE_TRACKING = 0,                  /* the frame went into the map */
+    PT_PROBE_MARKER_LOST = 1,
+    PT_PROBE_MARKER_PARTIAL = 2,            /* the tag is partly hidden or cut by the frame's edge */
+    PT_PROBE_SPHERE_PARTLY_OUT_OF_FRAME = 3,
+    PT_PROBE_SPHERE_OUT_OF_FRAME = 4,
+    PT_PROBE_SPHERE_HIDDEN = 5,             /* the ball does not look like the map: held back */
+    PT_PROBE_BLURRED = 6,
+    PT_PROBE_TOO_DARK = 7,
+    PT_PROBE_TOO_BRIGHT = 8
+} pt_probe_state;
+
+/* "tracking", "marker_lost", ... (the names frames.jsonl uses). Static, never NULL. */
+PT_API const char* pt_probe_state_name(pt_probe_state state);
+
+typedef struct pt_probe_options {
+    uint32_t struct_size;
+    int32_t env_height;            /* rows of the world map (width 2 x height); 128 */
+    pt_response response;          /* of the frames' codes; sRGB */
+    double min_cos_incidence;      /* unwrap: more grazing texels get no confidence; 0.1 */
+    int32_t threads;               /* unwrap threads, 0: all cores; 1 */
+    double half_life_frames;       /* a texel's weight halves in this many good frames; 8 */
+    double refresh_median_change;  /* large change: median relative luminance change; 0.35 */
+    double refresh_energy_change;  /* ... or relative energy change; 0.5 */
+    int32_t refresh_frames;        /* agreeing changed frames before the history is dropped; 3 */
+    double max_edge_width_px;      /* tag edge 10-90 % width above this: blurred; 3 */
+    double max_dark_fraction;      /* sphere pixels <= dark_code above this fraction: too dark; 0.6 */
+    int32_t dark_code;             /* 16 */
+    double max_bright_fraction;    /* sphere pixels >= bright_code above this fraction: too bright; 0.6 */
+    int32_t bright_code;           /* 250 */
+    double min_pattern_match;      /* tag not found but this much of its pattern shows: partial; 0.75 */
+    int32_t refine_sphere;         /* fit the sphere's edge each frame; 1 */
+} pt_probe_options;
+
+PT_API void pt_probe_options_defaults(pt_probe_options* options);
+
+typedef struct pt_probe_timings {
+    double track_ms, pose_ms, sphere_ms, checks_ms, unwrap_ms, accumulate_ms, total_ms;
+} pt_probe_timings;
+
+typedef struct pt_probe_result {
+    uint32_t struct_size;
+    int64_t index;                 /* frames processed before this one */
+    double timestamp_s;
+    pt_probe_state state;
+    int32_t updated;               /* the map took this frame */
+    int32_t refreshed;             /* ... and dropped its history for it */
+    int32_t pose_valid;            /* pose and sphere below are this frame's (else zero) */
+    pt_pose pose;                  /* T_cm of this frame */
+    double sphere_center_px[2];    /* projection of the sphere's centre, pixels */
+    double sphere_radius_px;       /* equivalent radius of its silhouette, pixels */
+    double sphere_center_c_m[3];   /* refined centre in the camera frame, metres */
+    int32_t sphere_refined;
+    int64_t age_frames;            /* frames since the last update, -1 before the first */
+    double age_s;                  /* seconds since the last update */
+    double confidence;             /* map coverage x 0.5^(age / half-life), [0, 1] */
+    double pattern_match, dark_fraction, bright_fraction, edge_width_px; /* the checks' measures */
+    double median_change, energy_change; /* of this frame's unwrap against the map */
+    pt_probe_timings timings;
+} pt_probe_result;
+
+/* `camera` and `rig` are copied; `options` may be NULL (defaults). The tag is tracked with
+ * the rig's family and id. One probe per video stream; not thread-safe. */
+PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig,
+                                 const pt_probe_options* options, pt_probe** out);
+PT_API void pt_probe_destroy(pt_probe* probe);
+/* One frame: 8-bit RGB of the camera's size, captured at timestamp_s with exposure_s
+ * (seconds; 0: unknown, taken as 1) and gain (1: unity). A failed check is not an error:
+ * see out->state. `out->struct_size` must be set. */
+PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double timestamp_s,
+                                  double exposure_s, double gain, pt_probe_result* out);
+/* Copies of the world map (float RGB, linear radiance, 0 where never seen) and its
+ * confidence (float, 1 channel, [0, 1]); the caller owns them. */
+PT_API pt_status pt_probe_environment(const pt_probe* probe, pt_image** env_out);
+PT_API pt_status pt_probe_confidence(const pt_probe* probe, pt_image** confidence_out);
+/* The paper's view-space sphere map (size x size, float RGB) from the last good camera
+ * direction, filled from the world map. PT_ERROR_NOT_FOUND before the first good frame. */
+PT_API pt_status pt_probe_sphere_map(const pt_probe* probe, int32_t size, pt_image** map_out);
+/* Drops the map and the last good state (the tracker keeps running). */
+PT_API pt_status pt_probe_reset(pt_probe* probe);
+
+/* Frame sources: "camera:N" (V4L2), "studio:<HDRI name or .exr path>" (the synthetic studio
+ * filmed along an orbit), a folder holding frames.json, or a video file. */
+typedef struct pt_source pt_source;
+
+typedef struct pt_source_options {
+    uint32_t struct_size;
+    double exposure_s;             /* camera: > 0 sets it with auto exposure off; video: what
+                                      the frames report (0: unknown) */
+    double gain;                   /* camera: >= 0 sets it (driver units); -1 */
+    int32_t width, height;         /* camera: requested size, 0: the driver's */
+    double fps;                    /* camera: requested rate; studio: timestamps; 30 */
+    const pt_camera* studio_camera; /* studio: the camera filming (copied); NULL: 640x480, 60 deg */
+    pt_rig studio_rig;             /* studio: the rig filmed */
+    int32_t studio_frame_count;    /* studio: frames along the orbit; 12 */
+    int32_t studio_loop;           /* studio: run the orbit back and forth without end; 0 */
+    int32_t threaded;              /* capture on its own thread; live sources then keep only
+                                      the newest frame when the reader lags; 1 */
+} pt_source_options;
+
+PT_API void pt_source_options_defaults(pt_source_options* options);
+
+typedef struct pt_frame_info {
+    uint32_t struct_size;
+    int64_t index;                 /* capture order; gaps are dropped frames */
+    double timestamp_s, exposure_s, gain;
+    int32_t has_truth;             /* the studio (or truth/poses.json) knows the pose */
+    pt_pose truth_T_cm;
+} pt_frame_info;
+
+/* `options` may be NULL. PT_ERROR_NOT_FOUND for a missing device, file or HDRI. */
+PT_API pt_status pt_source_open(const char* spec, const pt_source_options* options, pt_source** out);
+/* The next frame (8-bit RGB, caller owns). At the end of a finite source: PT_OK with
+ * *frame_out = NULL. `info` may be NULL. Blocks until a frame is there. */
+PT_API pt_status pt_source_read(pt_source* source, pt_image** frame_out, pt_frame_info* info);
+/* The response curve the source declares (frames.json, the studio); *known = 0 if none. */
+PT_API pt_status pt_source_response(const pt_source* source, pt_response* out, int32_t* known);
+/* Frames overwritten unread so far (threaded live sources; else 0). */
+PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out);
+PT_API void pt_source_close(pt_source* source);
+
 #ifdef __cplusplus
 }
 #endif
