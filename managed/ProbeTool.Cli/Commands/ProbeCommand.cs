@@ -1,0 +1,213 @@
+using System.CommandLine;
+using System.Diagnostics;
+using System.Text.Json;
+
+namespace ProbeTool.Cli.Commands;
+
+/// <summary>
+/// <c>probetool probe</c>: runs the live probe on a source (folder with frames.json, video,
+/// camera:N, studio:HDRI) and writes the world map, its confidence and one JSON line per frame
+/// (docs/formats.md#framesjsonl).
+/// </summary>
+internal sealed class ProbeCommand : ICliCommand
+{
+    private readonly Option<string> _input = new("--input")
+    {
+        Description = "Frames: a folder with frames.json, a video file, camera:N, or studio:HDRI (a Blender studiolight name or an .exr).",
+        HelpName = "SRC",
+        Required = true,
+    };
+    private readonly Option<string> _camera = new("--camera") { Description = "mrcal camera model of the frames (studio: the camera filming).", HelpName = "FILE.cameramodel", Required = true };
+    private readonly Option<string> _rig = new("--rig") { Description = "rig.json of the tag and sphere.", HelpName = "rig.json", Required = true };
+    private readonly Option<string> _out = new("--out") { Description = "Output folder: env.exr, confidence.exr, frames.jsonl.", HelpName = "DIR", Required = true };
+    private readonly Option<int> _maxFrames = new("--max-frames") { Description = "Stop after N frames [default: the source's end; studio: 12].", HelpName = "N" };
+    private readonly Option<int> _height = new("--height") { Description = "Rows of the world map (width 2 x height) [default: the plugin's].", HelpName = "H" };
+    private readonly Option<double> _halfLife = new("--half-life") { Description = "Frames in which a texel's weight halves [default: the plugin's].", HelpName = "FRAMES" };
+    private readonly Option<double> _exposure = new("--exposure-s") { Description = "Video: the frames' exposure; camera: set it (auto exposure off).", HelpName = "T" };
+
+    public Command Build()
+    {
+        var command = new Command("probe", "Run the live light probe on a source and write its world map.");
+        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _maxFrames, _height, _halfLife, _exposure })
+            command.Options.Add(o);
+        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
+        return command;
+    }
+
+    private int Execute(ParseResult parse, CancellationToken token)
+    {
+        string input = parse.GetValue(_input)!;
+        using var camera = Inputs.Load("--camera", parse.GetValue(_camera)!, CameraModel.Load);
+        var rig = Inputs.Load("--rig", parse.GetValue(_rig)!, Rig.Load);
+        int? maxFrames = Inputs.Given(parse, _maxFrames);
+        Inputs.Require(maxFrames is null or > 0, $"--max-frames {maxFrames}: must be > 0");
+        bool studio = input.StartsWith("studio:", StringComparison.Ordinal);
+
+        var sourceOptions = new SourceOptions { StudioCamera = camera, StudioRig = rig, StudioFrameCount = maxFrames ?? 12 };
+        if (Inputs.Given(parse, _exposure) is double exposure)
+        {
+            Inputs.Require(exposure > 0, $"--exposure-s {Inputs.F(exposure)}: must be > 0 seconds");
+            sourceOptions = sourceOptions with { ExposureS = exposure };
+        }
+        // The folder's frame count drives the progress bar when it is known.
+        int? total = maxFrames ?? (studio ? 12 : null);
+        if (Directory.Exists(input) && File.Exists(Path.Combine(input, "frames.json")))
+            total = Math.Min(total ?? int.MaxValue, CountFrames(Path.Combine(input, "frames.json")));
+
+        using var source = OpenSource(input, sourceOptions);
+        var options = new ProbeOptions { Response = source.Response ?? Response.Srgb, Threads = 0 };
+        if (Inputs.Given(parse, _height) is int height)
+        {
+            Inputs.Require(height >= 2, $"--height {height}: must be at least 2 rows");
+            options = options with { EnvHeight = height };
+        }
+        if (Inputs.Given(parse, _halfLife) is double halfLife)
+        {
+            Inputs.Require(halfLife > 0, $"--half-life {Inputs.F(halfLife)}: must be > 0 frames");
+            options = options with { HalfLifeFrames = halfLife };
+        }
+        using var probe = Inputs.Native("probe (--camera, --rig, --height, --half-life)", () => Probe.Create(camera, rig, options));
+
+        string outDir = Path.GetFullPath(parse.GetValue(_out)!);
+        Directory.CreateDirectory(outDir);
+        string jsonl = Path.Combine(outDir, "frames.jsonl");
+        var states = new Dictionary<string, int>();
+        var totals = new List<double>();
+        int frames = 0;
+        var watch = Stopwatch.StartNew();
+        using (var writer = new StreamWriter(jsonl))
+        {
+            ProgressDisplay.Run("probe", progress =>
+            {
+                while (maxFrames is null || frames < maxFrames)
+                {
+                    token.ThrowIfCancellationRequested();
+                    FrameInfo info;
+                    NativeImage? frame;
+                    try
+                    {
+                        frame = source.Read(out info);
+                    }
+                    catch (ProbeToolException e) when (e is not ProbeToolInternalException)
+                    {
+                        throw new UserErrorException($"--input {input}: frame {frames}: {e.Message}", e);
+                    }
+                    if (frame is null)
+                        break;
+                    ProbeResult r;
+                    using (frame)
+                        r = Inputs.Native($"--input {input}: frame {frames}", () => probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain));
+                    writer.WriteLine(FrameLine(r, info));
+                    states[r.StateName] = states.GetValueOrDefault(r.StateName) + 1;
+                    totals.Add(r.Timings.TotalMs);
+                    frames++;
+                    double fraction = total is int t && t > 0 ? (double)frames / t : 0;
+                    progress.Report((fraction, $"frame {frames}{(total is int n ? $"/{n}" : "")} {r.StateName}"));
+                }
+            });
+        }
+        watch.Stop();
+        Inputs.Require(frames > 0, $"--input {input}: no frames");
+
+        using (var env = probe.Environment())
+            Inputs.Native($"--out {outDir}", () => { env.Save(Path.Combine(outDir, "env.exr")); return 0; });
+        float[] weights;
+        using (var conf = probe.Confidence())
+        {
+            Inputs.Native($"--out {outDir}", () => { conf.Save(Path.Combine(outDir, "confidence.exr")); return 0; });
+            weights = conf.ReadFloats();
+        }
+
+        totals.Sort();
+        int tracked = states.GetValueOrDefault("tracking");
+        double covered = weights.Count(w => w > 0) / (double)Math.Max(1, weights.Length);
+        Console.WriteLine($"input:       {input} ({frames} frames, {source.Dropped} dropped)");
+        Console.WriteLine($"states:      {string.Join(", ", states.OrderByDescending(kv => kv.Value).Select(kv => $"{kv.Key} {kv.Value}"))}");
+        Console.WriteLine($"outputs:     {Path.Combine(outDir, "env.exr")}, confidence.exr, frames.jsonl");
+        Console.WriteLine($"probe: {frames} frames, {tracked} tracked ({Inputs.F(100.0 * tracked / frames, "0")} %), " +
+                          $"map coverage {Inputs.F(100 * covered, "0.0")} %, median {Inputs.F(totals[totals.Count / 2], "0.0")} ms/frame, " +
+                          $"{Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");
+        return ExitCodes.Ok;
+    }
+
+    private static FrameSource OpenSource(string input, SourceOptions options)
+    {
+        try
+        {
+            return FrameSource.Open(input, options);
+        }
+        catch (ProbeToolException e) when (e is not ProbeToolInternalException)
+        {
+            throw new UserErrorException($"--input {input}: {e.Message}", e);
+        }
+    }
+
+    private static int CountFrames(string framesJson)
+    {
+        try
+        {
+            using var doc = JsonDocument.Parse(File.ReadAllText(framesJson));
+            return doc.RootElement.TryGetProperty("frames", out var f) && f.ValueKind == JsonValueKind.Array ? f.GetArrayLength() : 0;
+        }
+        catch (JsonException)
+        {
+            return 0; // the native reader reports the error with its field
+        }
+    }
+
+    private static string FrameLine(ProbeResult r, FrameInfo info)
+    {
+        using var ms = new MemoryStream();
+        using (var w = new Utf8JsonWriter(ms))
+        {
+            w.WriteStartObject();
+            w.WriteNumber("index", info.Index);
+            w.WriteNumber("timestamp_s", info.TimestampS);
+            w.WriteNumber("exposure_s", info.ExposureS);
+            w.WriteString("state", r.StateName);
+            w.WriteBoolean("updated", r.Updated);
+            w.WriteBoolean("refreshed", r.Refreshed);
+            w.WriteNumber("age_frames", r.AgeFrames);
+            w.WriteNumber("age_s", r.AgeS);
+            w.WriteNumber("confidence", r.Confidence);
+            if (r.PoseValid)
+            {
+                w.WriteStartObject("pose");
+                w.WriteStartArray("R_cm");
+                foreach (double v in r.Pose.Rotation) w.WriteNumberValue(v);
+                w.WriteEndArray();
+                w.WriteStartArray("t_cm_m");
+                foreach (double v in r.Pose.Translation) w.WriteNumberValue(v);
+                w.WriteEndArray();
+                w.WriteEndObject();
+            }
+            else
+                w.WriteNull("pose");
+            if (r.SphereRadiusPx > 0)
+            {
+                w.WriteStartObject("sphere");
+                w.WriteStartArray("center_px");
+                w.WriteNumberValue(r.SphereCenterPx.X);
+                w.WriteNumberValue(r.SphereCenterPx.Y);
+                w.WriteEndArray();
+                w.WriteNumber("radius_px", r.SphereRadiusPx);
+                w.WriteBoolean("refined", r.SphereRefined);
+                w.WriteEndObject();
+            }
+            else
+                w.WriteNull("sphere");
+            var t = r.Timings;
+            w.WriteStartObject("timings_ms");
+            w.WriteNumber("track", t.TrackMs);
+            w.WriteNumber("pose", t.PoseMs);
+            w.WriteNumber("sphere", t.SphereMs);
+            w.WriteNumber("checks", t.ChecksMs);
+            w.WriteNumber("unwrap", t.UnwrapMs);
+            w.WriteNumber("accumulate", t.AccumulateMs);
+            w.WriteNumber("total", t.TotalMs);
+            w.WriteEndObject();
+            w.WriteEndObject();
+        }
+        return System.Text.Encoding.UTF8.GetString(ms.ToArray());
+    }
+}

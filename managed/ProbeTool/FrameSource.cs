@@ -1,0 +1,142 @@
+using ProbeTool.Interop;
+
+namespace ProbeTool;
+
+/// <summary>How <see cref="FrameSource.Open"/> opens a source (<c>pt_source_options</c>); unset properties take the plugin's defaults.</summary>
+public sealed record SourceOptions
+{
+    /// <summary>Camera: &gt; 0 sets the exposure (s) with auto exposure off; video: the exposure the frames report (0: unknown).</summary>
+    public double ExposureS { get; init; }
+    /// <summary>Camera: &gt;= 0 sets the gain (driver units); -1 leaves it.</summary>
+    public double Gain { get; init; } = -1;
+    /// <summary>Camera: requested size (0: the driver's).</summary>
+    public int Width { get; init; }
+    /// <inheritdoc cref="Width"/>
+    public int Height { get; init; }
+    /// <summary>Camera: requested rate; studio: the timestamps' rate.</summary>
+    public double Fps { get; init; } = 30;
+    /// <summary>Studio: the camera filming (null: 640x480, 60 deg).</summary>
+    public CameraModel? StudioCamera { get; init; }
+    /// <summary>Studio: the rig filmed.</summary>
+    public Rig StudioRig { get; init; } = new();
+    /// <summary>Studio: frames along the orbit.</summary>
+    public int StudioFrameCount { get; init; } = 12;
+    /// <summary>Studio: run the orbit back and forth without end.</summary>
+    public bool StudioLoop { get; init; }
+    /// <summary>Capture on its own thread; live sources then keep only the newest frame when the reader lags.</summary>
+    public bool Threaded { get; init; } = true;
+}
+
+/// <summary>What a source says about a frame (<c>pt_frame_info</c>).</summary>
+/// <param name="Index">Capture order; gaps are dropped frames.</param>
+/// <param name="TimestampS">Capture time, seconds from the first frame.</param>
+/// <param name="ExposureS">Exposure time, seconds (0: unknown).</param>
+/// <param name="Gain">Linear sensor gain.</param>
+/// <param name="TruthPose">The studio's (or truth/poses.json's) T_cm, when known.</param>
+public readonly record struct FrameInfo(long Index, double TimestampS, double ExposureS, double Gain, Pose? TruthPose);
+
+/// <summary>
+/// Frames from a camera ("camera:N"), the synthetic studio ("studio:HDRI"), a folder with
+/// frames.json or a video file (<c>pt_source</c>). Disposing stops the capture thread.
+/// </summary>
+public sealed class FrameSource : IDisposable
+{
+    private readonly SourceHandle _handle;
+
+    private FrameSource(SourceHandle handle, string spec)
+    {
+        _handle = handle;
+        Spec = spec;
+    }
+
+    /// <summary>The string the source was opened with.</summary>
+    public string Spec { get; }
+
+    private SourceHandle Handle
+    {
+        get
+        {
+            ObjectDisposedException.ThrowIf(_handle.IsClosed, this);
+            return _handle;
+        }
+    }
+
+    /// <summary>Opens a source.</summary>
+    /// <exception cref="NotFoundException">No such device, folder, file or HDRI.</exception>
+    /// <exception cref="ProbeToolFormatException">frames.json or the video cannot be read (the message names the field).</exception>
+    public static unsafe FrameSource Open(string spec, SourceOptions? options = null)
+    {
+        ArgumentNullException.ThrowIfNull(spec);
+        options ??= new SourceOptions();
+        var o = new PtSourceOptions();
+        NativeMethods.pt_source_options_defaults(&o);
+        o.struct_size = (uint)sizeof(PtSourceOptions);
+        o.exposure_s = options.ExposureS;
+        o.gain = options.Gain;
+        o.width = options.Width;
+        o.height = options.Height;
+        o.fps = options.Fps;
+        o.studio_rig = options.StudioRig.ToNative();
+        o.studio_frame_count = options.StudioFrameCount;
+        o.studio_loop = options.StudioLoop ? 1 : 0;
+        o.threaded = options.Threaded ? 1 : 0;
+        bool added = false;
+        var camera = options.StudioCamera?.Handle;
+        try
+        {
+            if (camera is not null)
+            {
+                camera.DangerousAddRef(ref added);
+                o.studio_camera = camera.DangerousGetHandle();
+            }
+            Status.Check(NativeMethods.pt_source_open(spec, &o, out var h));
+            return new FrameSource(h, spec);
+        }
+        finally
+        {
+            if (added)
+                camera!.DangerousRelease();
+        }
+    }
+
+    /// <summary>The next frame (8-bit RGB, the caller owns it), or null at the end of a finite source. Blocks until one is there.</summary>
+    public unsafe NativeImage? Read(out FrameInfo info)
+    {
+        var i = new PtFrameInfo { struct_size = (uint)sizeof(PtFrameInfo) };
+        Status.Check(NativeMethods.pt_source_read(Handle, out var h, &i));
+        if (h.IsInvalid)
+        {
+            h.Dispose();
+            info = default;
+            return null;
+        }
+        info = new FrameInfo(i.index, i.timestamp_s, i.exposure_s, i.gain, i.has_truth != 0 ? Pose.FromNative(i.truth_T_cm) : null);
+        return NativeImage.Adopt(h);
+    }
+
+    /// <summary>The response curve the source declares (frames.json, the studio), or null.</summary>
+    public unsafe Response? Response
+    {
+        get
+        {
+            PtResponse r;
+            int known;
+            Status.Check(NativeMethods.pt_source_response(Handle, &r, &known));
+            return known != 0 ? ProbeTool.Response.FromNative(r) : null;
+        }
+    }
+
+    /// <summary>Frames overwritten unread so far (threaded live sources).</summary>
+    public unsafe long Dropped
+    {
+        get
+        {
+            long d;
+            Status.Check(NativeMethods.pt_source_dropped(Handle, &d));
+            return d;
+        }
+    }
+
+    /// <inheritdoc/>
+    public void Dispose() => _handle.Dispose();
+}

@@ -1,0 +1,257 @@
+using ProbeTool.Interop;
+
+namespace ProbeTool;
+
+/// <summary>What the probe made of a frame (<c>pt_probe_state</c>).</summary>
+public enum ProbeState
+{
+    /// <summary>The frame went into the map.</summary>
+    Tracking = 0,
+    /// <summary>The tag is not in the frame.</summary>
+    MarkerLost = 1,
+    /// <summary>The tag is partly hidden or cut by the frame's edge.</summary>
+    MarkerPartial = 2,
+    /// <summary>Part of the sphere's silhouette is off the image.</summary>
+    SpherePartlyOutOfFrame = 3,
+    /// <summary>The sphere is off the image.</summary>
+    SphereOutOfFrame = 4,
+    /// <summary>The ball does not look like the map: an occluder, or a change being confirmed (held back).</summary>
+    SphereHidden = 5,
+    /// <summary>The tag's edges are blurred (motion or focus).</summary>
+    Blurred = 6,
+    /// <summary>Most of the sphere is black.</summary>
+    TooDark = 7,
+    /// <summary>Most of the sphere is saturated.</summary>
+    TooBright = 8,
+}
+
+/// <summary>How long each stage of a frame took, milliseconds.</summary>
+public readonly record struct ProbeTimings(double TrackMs, double PoseMs, double SphereMs, double ChecksMs, double UnwrapMs,
+                                           double AccumulateMs, double TotalMs);
+
+/// <summary>The probe's answer for one frame (<c>pt_probe_result</c>).</summary>
+public sealed record ProbeResult
+{
+    /// <summary>Frames processed before this one.</summary>
+    public long Index { get; init; }
+    /// <summary>The frame's capture time, seconds.</summary>
+    public double TimestampS { get; init; }
+    /// <summary>What the probe made of the frame.</summary>
+    public ProbeState State { get; init; }
+    /// <summary>The name frames.jsonl uses ("tracking", "marker_lost", ...).</summary>
+    public string StateName { get; init; } = "";
+    /// <summary>The map took this frame.</summary>
+    public bool Updated { get; init; }
+    /// <summary>The map dropped its history for this frame (a change of scene).</summary>
+    public bool Refreshed { get; init; }
+    /// <summary>True when <see cref="Pose"/> and the sphere are this frame's.</summary>
+    public bool PoseValid { get; init; }
+    /// <summary>T_cm of this frame (marker to camera).</summary>
+    public Pose Pose { get; init; }
+    /// <summary>Projection of the sphere's centre, pixels (x, y).</summary>
+    public (double X, double Y) SphereCenterPx { get; init; }
+    /// <summary>Equivalent radius of the sphere's silhouette, pixels.</summary>
+    public double SphereRadiusPx { get; init; }
+    /// <summary>Refined sphere centre in the camera frame, metres.</summary>
+    public Vec3 SphereCenterCameraM { get; init; }
+    /// <summary>The sphere's centre was refined from its edge in this frame.</summary>
+    public bool SphereRefined { get; init; }
+    /// <summary>Frames since the last update (-1 before the first).</summary>
+    public long AgeFrames { get; init; }
+    /// <summary>Seconds since the last update.</summary>
+    public double AgeS { get; init; }
+    /// <summary>Map coverage times 0.5^(age / half-life), in [0, 1].</summary>
+    public double Confidence { get; init; }
+    /// <summary>The checks' measures: pattern match of a lost tag, dark and saturated fractions of the sphere, the tag's edge width (px).</summary>
+    public double PatternMatch { get; init; }
+    /// <inheritdoc cref="PatternMatch"/>
+    public double DarkFraction { get; init; }
+    /// <inheritdoc cref="PatternMatch"/>
+    public double BrightFraction { get; init; }
+    /// <inheritdoc cref="PatternMatch"/>
+    public double EdgeWidthPx { get; init; }
+    /// <summary>This frame's unwrap against the map: median relative change and relative energy change.</summary>
+    public double MedianChange { get; init; }
+    /// <inheritdoc cref="MedianChange"/>
+    public double EnergyChange { get; init; }
+    /// <summary>Time of each stage.</summary>
+    public ProbeTimings Timings { get; init; }
+
+    internal static unsafe ProbeResult FromNative(in PtProbeResult r) => new()
+    {
+        Index = r.index,
+        TimestampS = r.timestamp_s,
+        State = (ProbeState)r.state,
+        StateName = NativeMethods.FromUtf8(NativeMethods.pt_probe_state_name(r.state)),
+        Updated = r.updated != 0,
+        Refreshed = r.refreshed != 0,
+        PoseValid = r.pose_valid != 0,
+        Pose = r.pose_valid != 0 ? Pose.FromNative(r.pose) : Pose.Identity,
+        SphereCenterPx = (r.sphere_center_px[0], r.sphere_center_px[1]),
+        SphereRadiusPx = r.sphere_radius_px,
+        SphereCenterCameraM = new Vec3(r.sphere_center_c_m[0], r.sphere_center_c_m[1], r.sphere_center_c_m[2]),
+        SphereRefined = r.sphere_refined != 0,
+        AgeFrames = r.age_frames,
+        AgeS = r.age_s,
+        Confidence = r.confidence,
+        PatternMatch = r.pattern_match,
+        DarkFraction = r.dark_fraction,
+        BrightFraction = r.bright_fraction,
+        EdgeWidthPx = r.edge_width_px,
+        MedianChange = r.median_change,
+        EnergyChange = r.energy_change,
+        Timings = new ProbeTimings(r.timings.track_ms, r.timings.pose_ms, r.timings.sphere_ms, r.timings.checks_ms,
+                                   r.timings.unwrap_ms, r.timings.accumulate_ms, r.timings.total_ms),
+    };
+}
+
+/// <summary>
+/// How the probe works (<c>pt_probe_options</c>); unset properties take the plugin's defaults.
+/// </summary>
+public sealed record ProbeOptions
+{
+    private static readonly Lazy<PtProbeOptions> s_native = new(Defaults, LazyThreadSafetyMode.PublicationOnly);
+    private static PtProbeOptions D => s_native.Value;
+
+    /// <summary>Rows of the world map (width 2 x height).</summary>
+    public int EnvHeight { get; init; } = D.env_height;
+    /// <summary>Response curve of the frames' codes.</summary>
+    public Response Response { get; init; } = Response.FromNative(D.response);
+    /// <summary>Unwrap: texels more grazing than this cosine get no confidence.</summary>
+    public double MinCosIncidence { get; init; } = D.min_cos_incidence;
+    /// <summary>Unwrap threads (0: all cores).</summary>
+    public int Threads { get; init; } = D.threads;
+    /// <summary>A texel's weight halves in this many good frames.</summary>
+    public double HalfLifeFrames { get; init; } = D.half_life_frames;
+    /// <summary>Large change: median relative luminance change above this.</summary>
+    public double RefreshMedianChange { get; init; } = D.refresh_median_change;
+    /// <summary>Large change: relative energy change above this.</summary>
+    public double RefreshEnergyChange { get; init; } = D.refresh_energy_change;
+    /// <summary>Agreeing changed frames before the history is dropped.</summary>
+    public int RefreshFrames { get; init; } = D.refresh_frames;
+    /// <summary>Tag edge width (10-90 %, pixels) above which a frame is blurred.</summary>
+    public double MaxEdgeWidthPx { get; init; } = D.max_edge_width_px;
+    /// <summary>Too dark: more than this fraction of the sphere at or below <see cref="DarkCode"/>.</summary>
+    public double MaxDarkFraction { get; init; } = D.max_dark_fraction;
+    /// <inheritdoc cref="MaxDarkFraction"/>
+    public int DarkCode { get; init; } = D.dark_code;
+    /// <summary>Too bright: more than this fraction of the sphere at or above <see cref="BrightCode"/>.</summary>
+    public double MaxBrightFraction { get; init; } = D.max_bright_fraction;
+    /// <inheritdoc cref="MaxBrightFraction"/>
+    public int BrightCode { get; init; } = D.bright_code;
+    /// <summary>A tag not found but with this much of its pattern showing is partly hidden (else lost).</summary>
+    public double MinPatternMatch { get; init; } = D.min_pattern_match;
+    /// <summary>Fit the sphere's edge every frame.</summary>
+    public bool RefineSphere { get; init; } = D.refine_sphere != 0;
+
+    private static unsafe PtProbeOptions Defaults()
+    {
+        var o = new PtProbeOptions();
+        NativeMethods.pt_probe_options_defaults(&o);
+        return o;
+    }
+
+    internal unsafe PtProbeOptions ToNative()
+    {
+        var o = Defaults();
+        o.struct_size = (uint)sizeof(PtProbeOptions);
+        o.env_height = EnvHeight;
+        o.response = Response.ToNative();
+        o.min_cos_incidence = MinCosIncidence;
+        o.threads = Threads;
+        o.half_life_frames = HalfLifeFrames;
+        o.refresh_median_change = RefreshMedianChange;
+        o.refresh_energy_change = RefreshEnergyChange;
+        o.refresh_frames = RefreshFrames;
+        o.max_edge_width_px = MaxEdgeWidthPx;
+        o.max_dark_fraction = MaxDarkFraction;
+        o.dark_code = DarkCode;
+        o.max_bright_fraction = MaxBrightFraction;
+        o.bright_code = BrightCode;
+        o.min_pattern_match = MinPatternMatch;
+        o.refine_sphere = RefineSphere ? 1 : 0;
+        return o;
+    }
+}
+
+/// <summary>
+/// The live light probe (<c>pt_probe</c>): per frame it tracks the tag, poses, locates the
+/// sphere, checks the frame, unwraps and blends it into a world environment map. A frame that
+/// fails a check leaves the map untouched; <see cref="ProbeResult.State"/> says why.
+/// </summary>
+/// <remarks>One probe per video stream. Not thread-safe: serialise calls.</remarks>
+public sealed class Probe : IDisposable
+{
+    private readonly ProbeHandle _handle;
+
+    private Probe(ProbeHandle handle, ProbeOptions options)
+    {
+        _handle = handle;
+        Options = options;
+    }
+
+    /// <summary>The options the probe was created with.</summary>
+    public ProbeOptions Options { get; }
+
+    private ProbeHandle Handle
+    {
+        get
+        {
+            ObjectDisposedException.ThrowIf(_handle.IsClosed, this);
+            return _handle;
+        }
+    }
+
+    /// <summary>A probe for frames of <paramref name="camera"/> filming <paramref name="rig"/>; both are copied.</summary>
+    /// <exception cref="ProbeToolArgumentException">An option is out of range (the message names it).</exception>
+    public static unsafe Probe Create(CameraModel camera, Rig rig, ProbeOptions? options = null)
+    {
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        options ??= new ProbeOptions();
+        var r = rig.ToNative();
+        var o = options.ToNative();
+        Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
+        return new Probe(h, options);
+    }
+
+    /// <summary>
+    /// One frame: 8-bit RGB of the camera's size, its capture time (s), exposure (s; 0: unknown)
+    /// and gain (1: unity). A failed check is not an exception: see the result's state.
+    /// </summary>
+    public unsafe ProbeResult Process(NativeImage frame, double timestampS, double exposureS, double gain = 1)
+    {
+        ArgumentNullException.ThrowIfNull(frame);
+        var r = new PtProbeResult { struct_size = (uint)sizeof(PtProbeResult) };
+        Status.Check(NativeMethods.pt_probe_process(Handle, frame.Handle, timestampS, exposureS, gain, &r));
+        return ProbeResult.FromNative(r);
+    }
+
+    /// <summary>A copy of the world map: float RGB, linear radiance, 0 where never seen. The caller owns it.</summary>
+    public NativeImage Environment()
+    {
+        Status.Check(NativeMethods.pt_probe_environment(Handle, out var h));
+        return NativeImage.Adopt(h);
+    }
+
+    /// <summary>A copy of the map's confidence: float, 1 channel, [0, 1]. The caller owns it.</summary>
+    public NativeImage Confidence()
+    {
+        Status.Check(NativeMethods.pt_probe_confidence(Handle, out var h));
+        return NativeImage.Adopt(h);
+    }
+
+    /// <summary>The paper's view-space sphere map (size x size, float RGB) from the last good camera direction.</summary>
+    /// <exception cref="NotFoundException">No good frame yet.</exception>
+    public NativeImage SphereMap(int size)
+    {
+        Status.Check(NativeMethods.pt_probe_sphere_map(Handle, size, out var h));
+        return NativeImage.Adopt(h);
+    }
+
+    /// <summary>Drops the map and the last good state.</summary>
+    public void Reset() => Status.Check(NativeMethods.pt_probe_reset(Handle));
+
+    /// <inheritdoc/>
+    public void Dispose() => _handle.Dispose();
+}
