@@ -1,0 +1,147 @@
+// The live probe end to end, one thread, at three frame sizes: median time of each stage per
+// frame and its ratio to the 8 ms target (a tracked 1280x720 frame, four times the paper's
+// 30 Hz), with the tracker's full-frame search as the baseline measured in the same run, and
+// the accuracy reached against the studio's truth (pose, sphere centre, map).
+#include "core/envmap.hpp"
+#include "fixtures.hpp"
+#include "marker/marker.hpp"
+#include "probe/probe.hpp"
+#include "sphere/sphere.hpp"
+#include "studio/studio.hpp"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core/utility.hpp>
+#include <algorithm>
+#include <map>
+
+using namespace pt;
+
+namespace {
+
+constexpr double kTargetMs = 8.0;
+
+// Frames along a slow orbit (1 degree a frame), played back and forth so the tracker never
+// sees a jump; rendered once per size.
+struct Clip {
+    std::unique_ptr<Studio> studio;
+    std::vector<Pose> poses;
+    std::vector<cv::Mat> frames;
+    double exposure = 0;
+};
+
+const Clip& clip_for(int width, int height) {
+    static std::map<std::pair<int, int>, Clip> cache;
+    Clip& c = cache[{width, height}];
+    if (!c.studio) {
+        StudioOptions o;
+        o.hdri_path = fixtures::hdri("interior");
+        o.supersampling = 1;
+        c.studio = std::make_unique<Studio>(o, CameraModel::pinhole_from_fov(width, height, 60));
+        SequenceOptions s;
+        s.frame_count = 6;
+        s.orbit_sweep_deg = 5;
+        c.poses = orbit_poses(o.rig, s);
+        c.exposure = c.studio->suggested_exposure();
+        for (size_t i = 0; i < c.poses.size(); ++i) c.frames.push_back(c.studio->render(c.poses[i], c.exposure, 100 + i));
+    }
+    return c;
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+// args: width, height, env_height, tracking (1: search around the last tag first; 0: full frame)
+void BM_Probe(benchmark::State& state) {
+    const int width = static_cast<int>(state.range(0)), height = static_cast<int>(state.range(1));
+    const Clip& clip = clip_for(width, height);
+    const Rig& rig = clip.studio->options().rig;
+    const CameraModel& camera = clip.studio->camera();
+    ProbeOptions po;
+    po.env_height = static_cast<int>(state.range(2));
+    po.threads = 1;
+    MarkerOptions mo;
+    mo.tracking = state.range(3) != 0;
+    mo.threads = 1;
+    auto tracker = std::make_shared<MarkerTracker>(camera, rig, mo);
+    MarkerFn marker = [tracker](const cv::Mat& rgb) {
+        const MarkerObservation o = tracker->track(rgb);
+        MarkerReading r;
+        r.found = o.found;
+        r.pose = o.pose_raw;
+        r.corners_px = o.corners_px;
+        r.hamming = o.hamming;
+        r.detect_ms = o.detect_ms;
+        r.pose_ms = o.pose_ms;
+        return r;
+    };
+    Probe probe(camera, rig, po, marker);
+
+    std::vector<double> track, pose, sphere, checks, unwrap_ms, accumulate, total, rot_deg, t_mm, centre_px;
+    size_t k = 0;
+    int64_t tracked = 0, n = 0;
+    const size_t period = 2 * clip.frames.size() - 2;
+    for (auto _ : state) {
+        size_t i = k++ % period;
+        if (i >= clip.frames.size()) i = period - i;
+        const ProbeResult r = probe.process(clip.frames[i], n / 30.0, clip.exposure);
+        ++n;
+        state.PauseTiming();
+        track.push_back(r.timings.track_ms);
+        pose.push_back(r.timings.pose_ms);
+        sphere.push_back(r.timings.sphere_ms);
+        checks.push_back(r.timings.checks_ms);
+        unwrap_ms.push_back(r.timings.unwrap_ms);
+        accumulate.push_back(r.timings.accumulate_ms);
+        total.push_back(r.timings.total_ms);
+        if (r.state == ProbeState::Tracking) {
+            ++tracked;
+            const Pose& truth = clip.poses[i];
+            rot_deg.push_back(rotation_error_deg(r.pose.R, truth.R));
+            t_mm.push_back(1000 * cv::norm(r.pose.t - truth.t));
+            centre_px.push_back(cv::norm(r.sphere_center_px - camera.project(truth.to_camera(rig.sphere_center_m))));
+        }
+        state.ResumeTiming();
+    }
+    // The map against the truth: median relative luminance error over confident, unclipped texels.
+    const cv::Mat truth = clip.studio->truth_environment(po.env_height), env = probe.environment(), conf = probe.confidence();
+    std::vector<double> rel;
+    for (int v = 0; v < truth.rows; ++v)
+        for (int u = 0; u < truth.cols; ++u) {
+            const double t = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u)));
+            if (conf.at<float>(v, u) < 0.5f || t * clip.exposure * 0.8 > 0.9 || t <= 0) continue;
+            rel.push_back(std::abs(luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) - t) / t);
+        }
+    state.counters["track_ms"] = median(track);
+    state.counters["pose_ms"] = median(pose);
+    state.counters["sphere_ms"] = median(sphere);
+    state.counters["checks_ms"] = median(checks);
+    state.counters["unwrap_ms"] = median(unwrap_ms);
+    state.counters["accum_ms"] = median(accumulate);
+    state.counters["total_ms"] = median(total);
+    state.counters["x_target"] = median(total) / kTargetMs;
+    state.counters["tracked"] = n ? static_cast<double>(tracked) / n : 0;
+    state.counters["rot_deg"] = median(rot_deg);
+    state.counters["t_mm"] = median(t_mm);
+    state.counters["centre_px"] = median(centre_px);
+    state.counters["env_err"] = median(rel);
+    state.SetLabel(std::to_string(width) + "x" + std::to_string(height) + " env " + std::to_string(2 * po.env_height) + "x" +
+                   std::to_string(po.env_height) + (mo.tracking ? " tracking" : " full-frame"));
+}
+BENCHMARK(BM_Probe)
+    ->Args({640, 480, 128, 1})->Args({1280, 720, 128, 1})->Args({1920, 1080, 128, 1})
+    ->Args({1280, 720, 128, 0})->Args({1280, 720, 64, 1})->Args({1280, 720, 256, 1})
+    ->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    cv::setNumThreads(1);  // one core: OpenCV's own threads off too
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}
