@@ -66,8 +66,8 @@ void BM_Probe(benchmark::State& state) {
     mo.tracking = state.range(3) != 0;
     mo.threads = 1;
     auto tracker = std::make_shared<MarkerTracker>(camera, rig, mo);
-    MarkerFn marker = [tracker](const cv::Mat& rgb) {
-        const MarkerObservation o = tracker->track(rgb);
+    MarkerFn marker = [tracker](const cv::Mat& grey) {
+        const MarkerObservation o = tracker->track(grey);
         MarkerReading r;
         r.found = o.found;
         r.pose = o.pose_raw;

@@ -172,15 +172,13 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     ProbeResult r;
     r.index = frames_++;
     r.timestamp_s = timestamp_s;
+    // Every exit goes through here: the state, the age of the map and the last good frame.
     const auto finish = [&](ProbeState state) {
         r.state = state;
-        if (r.updated) {
-            have_good_ = true;
-            last_good_ = r;
-        }
+        if (r.updated) have_good_ = true;
         if (have_good_) {
-            r.age_frames = r.index - last_good_.index;
-            r.age_s = timestamp_s - last_good_.timestamp_s;
+            r.age_frames = r.updated ? 0 : r.index - last_good_.index;
+            r.age_s = r.updated ? 0 : timestamp_s - last_good_.timestamp_s;
             r.confidence = accumulator_.mean_confidence() * std::pow(0.5, r.age_frames / options_.accumulator.half_life_frames);
         }
         r.timings.total_ms = ms_since(t_start);
@@ -191,7 +189,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     cv::Mat grey;
     auto t = Clock::now();
     cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
-    const MarkerReading mk = marker_(rgb);
+    const MarkerReading mk = marker_(grey);
     const double marker_ms = ms_since(t);
     // The tracker's own split when it has one; colour conversion counts as tracking.
     r.timings.pose_ms = mk.pose_ms;

@@ -11,8 +11,8 @@ namespace pt {
 MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig) {
     // std::function needs a copyable callable; the tracker is shared by the copies.
     auto tracker = std::make_shared<MarkerTracker>(camera, rig);
-    return [tracker](const cv::Mat& rgb) {
-        const MarkerObservation o = tracker->track(rgb);
+    return [tracker](const cv::Mat& grey) {
+        const MarkerObservation o = tracker->track(grey);
         MarkerReading r;
         r.found = o.found;
         r.pose = o.pose_raw;  // measurement, not the smoothed pose: the unwrap wants no lag

@@ -60,7 +60,8 @@ struct MarkerReading {
     int hamming = 0;
     double detect_ms = 0, pose_ms = 0;
 };
-using MarkerFn = std::function<MarkerReading(const cv::Mat& rgb)>;
+// Called with the frame in grey (CV_8UC1, converted once for every stage that needs it).
+using MarkerFn = std::function<MarkerReading(const cv::Mat& grey)>;
 
 // What the sphere stage gives for a frame and a pose.
 struct SphereReading {
