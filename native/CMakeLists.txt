@@ -32,14 +32,14 @@ probetool_stage(camera SOURCES camera/src/camera_model.cpp
   DEPS pt_core probetool_mrcal)
 probetool_stage(lighting SOURCES lighting/src/sh.cpp
   DEPS pt_core)
-probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
-  studio/src/sequence.cpp
-  DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)
-probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
-  DEPS pt_core pt_camera)
 probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp
   DEPS pt_core pt_camera PkgConfig::APRILTAG)
 probetool_stage(sphere SOURCES sphere/src/sphere.cpp
+  DEPS pt_core pt_camera)
+probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
+  studio/src/sequence.cpp
+  DEPS pt_core pt_imageio pt_camera pt_lighting pt_marker PkgConfig::APRILTAG)
+probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
 
 # The shipped plugin: the C ABI over the stages.
