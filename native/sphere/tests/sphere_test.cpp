@@ -135,6 +135,36 @@ TEST(Sphere, RefinementImprovesTheTrackedPose) {
     EXPECT_NEAR(r.outline.radius_px, t.radius_px, 0.3);
 }
 
+TEST(Sphere, PartlyOutOfFrameIsRefinedFromTheVisibleRim) {
+    // The ball cut by the right image border (28% and 44% of its width outside):
+    // the visible edges still fix the centre across the line of sight (0.35 mm as above),
+    // or the guard keeps the prediction - never a wrong "refined".
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    const CameraModel cam = lens("PINHOLE");
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    int cut = 0, refined = 0;
+    for (double tx : {-0.13, -0.15}) {
+        const Pose truth = view(-90, 40, 0.45, Vec3(tx, 0, 0.02));
+        const Vec3 S_true = truth.to_camera(rig.sphere_center_m);
+        const SphereOutline t = sphere_outline(cam, S_true, rig.sphere_radius_m);
+        ASSERT_TRUE(t.valid);
+        if (t.inside_frame) continue;
+        ++cut;
+        const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 60);
+        const SphereResult r = locate_sphere(cam, tilted(truth, 1.0, Vec3(1, 0, 0)), rig, frame);
+        if (r.refined) {
+            ++refined;
+            EXPECT_LT(1000 * lateral(r.center_c - S_true, S_true), 0.35) << tx << " edges " << r.edge_points;
+        } else {
+            EXPECT_EQ(r.center_c, r.predicted_center_c);
+        }
+    }
+    EXPECT_GT(cut, 0) << "no pose cut the sphere: the test proves nothing";
+    EXPECT_GT(refined, 0);
+}
+
 TEST(Sphere, GuardsKeepThePredictionAndSayWhy) {
     StudioOptions so;
     so.hdri_path = fixtures::hdri("courtyard");
