@@ -138,7 +138,8 @@ internal sealed class ProbeCommand : ICliCommand
         }
         catch (ProbeToolException e) when (e is not ProbeToolInternalException)
         {
-            throw new UserErrorException($"--input {input}: {e.Message}", e);
+            // The native message names the source already: do not say it twice.
+            throw new UserErrorException(e.Message.Contains(input, StringComparison.Ordinal) ? $"--input: {e.Message}" : $"--input {input}: {e.Message}", e);
         }
     }
 
