@@ -176,3 +176,19 @@ TEST(Capture, ThreadedFileSourceLosesNothingAndStopsCleanly) {
     ASSERT_TRUE(early.read(f));
     early.stop();
 }
+
+TEST(Capture, ThreadedSourceHandsOnTheCaptureThreadsError) {
+    // The second frame's file is missing: the first frame arrives, then the error, on the
+    // reader's thread, naming the file.
+    const auto studio = small_studio();
+    const std::string dir = fixtures::scratch("capture-threaded-error");
+    SequenceOptions s;
+    s.frame_count = 2;
+    s.truth_env_height = 16;
+    write_sequence(*studio, s, dir, nullptr);
+    fs::remove(fs::path(dir) / "frame_00001.png");
+    ThreadedSource src(open_folder(dir));
+    Frame f;
+    ASSERT_TRUE(src.read(f));
+    EXPECT_NE(error_of([&] { src.read(f); }).find("frame_00001.png"), std::string::npos);
+}

@@ -89,17 +89,26 @@ double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& 
             const auto [lo_it, hi_it] = std::minmax_element(profile.begin(), profile.end());
             const double lo = *lo_it, hi = *hi_it;
             if (hi - lo < 12) continue;  // no contrast here (occluded, flat)
-            // Outermost crossings of the 10 % and 90 % levels, interpolated.
-            auto cross = [&](double level, bool first_above) {
-                for (size_t i = 1; i < profile.size(); ++i)
-                    if ((profile[i] >= level) == first_above && (profile[i - 1] >= level) != first_above) {
-                        const double t = (level - profile[i - 1]) / (profile[i] - profile[i - 1]);
-                        return (static_cast<double>(i) - 1 + t) * step;
+            // From the 50 % crossing nearest the edge's predicted place, walk inward to the
+            // 10 % level and outward to the 90 % level (interpolated): noise in the flat
+            // parts further away does not count.
+            const double l10 = lo + 0.1 * (hi - lo), l50 = 0.5 * (lo + hi), l90 = lo + 0.9 * (hi - lo);
+            const int mid_i = static_cast<int>(profile.size() / 2);
+            int i50 = -1;
+            for (int d = 0; d < mid_i && i50 < 0; ++d)
+                for (int i : {mid_i + d, mid_i - d})
+                    if (i >= 1 && i < static_cast<int>(profile.size()) && profile[i - 1] < l50 && profile[i] >= l50) {
+                        i50 = i;
+                        break;
                     }
-                return -1.0;
-            };
-            const double s10 = cross(lo + 0.1 * (hi - lo), true), s90 = cross(lo + 0.9 * (hi - lo), true);
-            if (s10 >= 0 && s90 >= s10) widths.push_back(s90 - s10);
+            if (i50 < 0) continue;
+            int a10 = i50 - 1, a90 = i50;
+            while (a10 > 0 && profile[a10] > l10) --a10;
+            while (a90 + 1 < static_cast<int>(profile.size()) && profile[a90] < l90) ++a90;
+            if (profile[a10] > l10 || profile[a90] < l90) continue;  // the edge runs past the window
+            const double s10 = (a10 + (l10 - profile[a10]) / (profile[a10 + 1] - profile[a10])) * step;
+            const double s90 = (a90 - 1 + (l90 - profile[a90 - 1]) / (profile[a90] - profile[a90 - 1])) * step;
+            if (s90 >= s10) widths.push_back(s90 - s10);
         }
         if (widths.size() < 3) continue;
         std::nth_element(widths.begin(), widths.begin() + widths.size() / 2, widths.end());

@@ -249,3 +249,64 @@ TEST(Probe, EdgeWidthMeasuresBlur) {
     }
     std::printf("\n");
 }
+
+TEST(Probe, ALightSwitchedOffShowsOnTheThirdFrame) {
+    // The whole scene dims to a quarter (env_scale 0.25) at the same exposure: two frames are
+    // held back as "sphere hidden", the third refreshes the map, which then reads a quarter
+    // of what it read (accumulator.hpp's figure, through the whole pipeline).
+    Scene s;
+    for (int i = 0; i < 3; ++i) ASSERT_EQ(s.feed(s.film(s.poses[0])).state, ProbeState::Tracking);
+    const cv::Mat before = s.probe->environment(), conf = s.probe->confidence();
+    StudioOptions dim = s.studio->options();
+    dim.env_scale = 0.25;
+    const Studio dark(dim, s.studio->camera());
+    const int refresh = s.probe->options().accumulator.refresh_frames;
+    for (int n = 1; n <= refresh; ++n) {
+        const ProbeResult r = s.feed(dark.render(s.poses[0], s.exposure, 40 + n));
+        if (n < refresh) {
+            EXPECT_EQ(r.state, ProbeState::SphereHidden) << n << ": " << probe_state_name(r.state);
+            EXPECT_FALSE(r.updated);
+        } else {
+            EXPECT_EQ(r.state, ProbeState::Tracking) << probe_state_name(r.state);
+            EXPECT_TRUE(r.refreshed);
+            EXPECT_EQ(r.age_frames, 0);
+        }
+    }
+    // Texel by texel (confident, not clipped before), the map now reads a quarter of what it
+    // read: median ratio within 10 % (8-bit codes of a 4x dimmer ball).
+    const cv::Mat after = s.probe->environment();
+    std::vector<double> ratio;
+    for (int v = 0; v < before.rows; ++v)
+        for (int u = 0; u < before.cols; ++u) {
+            const double b = before.at<cv::Vec3f>(v, u)[1];
+            if (conf.at<float>(v, u) < 0.5f || b <= 0 || b * s.exposure * 0.8 > 0.9) continue;
+            ratio.push_back(after.at<cv::Vec3f>(v, u)[1] / b);
+        }
+    ASSERT_GT(ratio.size(), 200u);
+    std::nth_element(ratio.begin(), ratio.begin() + ratio.size() / 2, ratio.end());
+    EXPECT_NEAR(ratio[ratio.size() / 2], 0.25, 0.025);
+}
+
+TEST(Probe, TracksThroughADistortedLens) {
+    // An OPENCV5 lens (barrel distortion): the tag, the sphere's silhouette and the unwrap all
+    // go through the model. Sphere centre within 1.5 px of the truth's projection.
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.supersampling = 1;
+    const CameraModel cam("LENSMODEL_OPENCV5", {520, 520, 319.5, 239.5, -0.15, 0.04, 0.0005, -0.0003, -0.005}, 640, 480);
+    const Studio studio(o, cam);
+    ProbeOptions po;
+    po.env_height = 32;
+    Probe probe(cam, o.rig, po);
+    SequenceOptions seq;
+    seq.frame_count = 3;
+    int k = 0;
+    for (const Pose& p : orbit_poses(o.rig, seq)) {
+        const ProbeResult r = probe.process(studio.render(p, studio.suggested_exposure(), 7 + k), k / 30.0, studio.suggested_exposure());
+        ++k;
+        ASSERT_EQ(r.state, ProbeState::Tracking) << probe_state_name(r.state);
+        EXPECT_LT(cv::norm(r.sphere_center_px - cam.project(p.to_camera(o.rig.sphere_center_m))), 1.5);
+        EXPECT_LT(rotation_error_deg(r.pose.R, p.R), 1.0);
+    }
+    EXPECT_GT(probe.accumulator().mean_confidence(), 0.3);
+}
