@@ -538,6 +538,10 @@ PT_API void pt_marker_options_defaults(pt_marker_options* o) {
     o->smoothing_alpha = d.smoothing_alpha;
     o->reset_translation_m = d.reset_translation_m;
     o->reset_rotation_deg = d.reset_rotation_deg;
+    o->edge_refine = d.edge_refine;
+    o->response = {static_cast<pt_response_kind>(d.response.kind), d.response.gamma};
+    o->edge_samples = d.edge_samples;
+    o->edge_search_px = d.edge_search_px;
 }
 
 PT_API pt_status pt_marker_tracker_create(const pt_camera* camera, const pt_rig* rig, const pt_marker_options* options,
@@ -568,6 +572,10 @@ PT_API pt_status pt_marker_tracker_create(const pt_camera* camera, const pt_rig*
         m.smoothing_alpha = o.smoothing_alpha;
         m.reset_translation_m = o.reset_translation_m;
         m.reset_rotation_deg = o.reset_rotation_deg;
+        m.edge_refine = o.edge_refine != 0;
+        m.response = to_response(o.response);
+        m.edge_samples = o.edge_samples;
+        m.edge_search_px = o.edge_search_px;
         *out = new pt_marker_tracker{pt::MarkerTracker(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), m)};
     });
 }
@@ -611,6 +619,8 @@ PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_im
             r.hamming = obs.hamming;
             r.decision_margin = obs.decision_margin;
             r.filter_reset = obs.filter_reset;
+            r.edge_points = obs.edge_points;
+            r.edge_rms_px = obs.edge_rms_px;
         }
         std::memcpy(out, &r, out->struct_size);
     });

@@ -149,9 +149,10 @@ TEST(Abi, MarkerTrackerAndSphereLocateAgainstTheStudio) {
     m.struct_size = sizeof m;
     ASSERT_EQ(pt_marker_tracker_track(tracker, frame, &m), PT_OK) << pt_last_error();
     ASSERT_TRUE(m.found);
-    // Within the stage's own tolerances (marker_test.cpp): 3 mm.
-    for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.pose_raw.translation_m[i], truth.translation_m[i], 0.003);
+    // Within the stage's own tolerances (marker_test.cpp): 0.8 mm.
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.pose_raw.translation_m[i], truth.translation_m[i], 0.0008);
     EXPECT_LT(m.reprojection_rms_px, 0.5);
+    EXPECT_EQ(m.edge_points, 40);
 
     pt_sphere_result s{};
     s.struct_size = sizeof s;
@@ -159,12 +160,12 @@ TEST(Abi, MarkerTrackerAndSphereLocateAgainstTheStudio) {
     EXPECT_TRUE(s.valid);
     EXPECT_TRUE(s.refined) << s.fit;
     EXPECT_EQ(s.fit, PT_SPHERE_REFINED);
-    // The true centre: R S_m + t; the refined one within 2 mm (the pose's distance error
+    // The true centre: R S_m + t; the refined one within 1 mm (the pose's distance error
     // stays, the refinement removes the lateral one).
     for (int i = 0; i < 3; ++i) {
         double c = truth.translation_m[i];
         for (int j = 0; j < 3; ++j) c += truth.rotation[3 * i + j] * so.rig.sphere_center_m[j];
-        EXPECT_NEAR(s.center_c_m[i], c, 0.002);
+        EXPECT_NEAR(s.center_c_m[i], c, 0.001);
     }
     EXPECT_GT(s.radius_px, 10);
 

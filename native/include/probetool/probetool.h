@@ -315,6 +315,12 @@ typedef struct pt_marker_options {
     double smoothing_alpha;
     double reset_translation_m;
     double reset_rotation_deg;
+    /* edge refinement: the pose refined on the black square's edges found in linear values
+     * (the response inverted), which removes the bias a gamma curve gives 8-bit corners */
+    int32_t edge_refine;
+    pt_response response;      /* the frame's response curve */
+    int32_t edge_samples;      /* points per edge, 2..64 */
+    double edge_search_px;     /* search window, [1, 20], capped at 0.45 of a tag cell */
 } pt_marker_options;
 
 PT_API void pt_marker_options_defaults(pt_marker_options* options);
@@ -336,12 +342,14 @@ typedef struct pt_marker_result {
     double corners_px[8];      /* corner i at (corners_px[2i], corners_px[2i+1]), order above */
     pt_pose pose;              /* smoothed: for rendering */
     pt_pose pose_raw;          /* refined, unsmoothed: for measuring */
-    double reprojection_rms_px;
+    double reprojection_rms_px; /* libapriltag's corners vs the corner-fitted pose */
     double alternative_rms_px; /* the other planar solution's error; +inf if there is none */
     int32_t hamming;
     double decision_margin;
     int32_t filter_reset;      /* the smoothing restarted at this frame's pose */
     double detect_ms, pose_ms; /* time of the two steps */
+    int32_t edge_points;       /* edge points the pose was refined on (0: corners only) */
+    double edge_rms_px;        /* their RMS distance to the projected edges */
 } pt_marker_result;
 
 /* Tracks one frame (8-bit, 1, 3 or 4 channels, the camera's size). A frame without the tag

@@ -1,4 +1,5 @@
 #include "marker/marker.hpp"
+#include "core/edge_search.hpp"
 #include "core/error.hpp"
 #include "marker/tag_family.hpp"
 
@@ -9,6 +10,7 @@ extern "C" {
 #include <opencv2/imgproc.hpp>
 
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <limits>
 
@@ -71,6 +73,8 @@ void MarkerOptions::validate() const {
     require(roi_min_margin_px >= 0, "marker.roi_min_margin_px: must be >= 0");
     require(roi_max_fraction > 0 && roi_max_fraction <= 1, "marker.roi_max_fraction: must be in (0, 1]");
     require(refine_iterations >= 0 && refine_iterations <= 100, "marker.refine_iterations: must be 0..100");
+    require(edge_samples >= 2 && edge_samples <= 64, "marker.edge_samples: must be 2..64");
+    require(edge_search_px >= 1 && edge_search_px <= 20, "marker.edge_search_px: must be in [1, 20]");
     require(smoothing_alpha > 0 && smoothing_alpha <= 1, "marker.smoothing_alpha: must be in (0, 1]");
     require(reset_translation_m > 0 && reset_rotation_deg > 0, "marker.reset_translation_m, reset_rotation_deg: must be > 0");
 }
@@ -85,20 +89,21 @@ double reprojection_rms(const CameraModel& camera, const Vec3* X, const cv::Poin
     return std::sqrt(s / static_cast<double>(n));
 }
 
-double refine_pose(const CameraModel& camera, const Vec3* X, const cv::Point2d* q, size_t n, Pose& pose, int iterations) {
-    require(n >= 3, "refine_pose: needs at least 3 points");
-    const size_t m = 2 * n;
+// Levenberg-Marquardt on the 6 pose parameters for m residuals f(pose); central-difference
+// Jacobian (projections through the lens model are smooth and cheap). Returns the final
+// sum of squares.
+double minimise_pose(const std::function<bool(const Pose&, double*)>& f, size_t m, Pose& pose, int iterations) {
     std::vector<double> r(m), rp(m), rm(m), J(m * 6);
     auto cost_of = [&](const Pose& p, std::vector<double>& out) {
-        residuals(camera, X, q, n, p, out.data());
+        if (!f(p, out.data())) return std::numeric_limits<double>::infinity();
         double c = 0;
         for (double v : out) c += v * v;
         return c;
     };
     double cost = cost_of(pose, r);
+    if (!std::isfinite(cost)) return cost;
     double lambda = 1e-6;
     for (int it = 0; it < iterations; ++it) {
-        // Central differences: the model's projection is smooth and cheap for a few points.
         const double h[6] = {1e-6, 1e-6, 1e-6, 1e-7, 1e-7, 1e-7};
         for (int j = 0; j < 6; ++j) {
             double d[6] = {0, 0, 0, 0, 0, 0};
@@ -115,7 +120,7 @@ double refine_pose(const CameraModel& camera, const Vec3* X, const cv::Point2d* 
                 g[a] += J[i * 6 + a] * r[i];
                 for (int b = 0; b < 6; ++b) A(a, b) += J[i * 6 + a] * J[i * 6 + b];
             }
-        bool improved = false;
+        bool improved = false, converged = false;
         for (int tries = 0; tries < 8 && !improved; ++tries) {
             cv::Matx66d Ad = A;
             for (int a = 0; a < 6; ++a) Ad(a, a) += lambda * (A(a, a) + 1e-12);
@@ -124,20 +129,112 @@ double refine_pose(const CameraModel& camera, const Vec3* X, const cv::Point2d* 
             const Pose candidate = perturbed(pose, step.val);
             const double c = cost_of(candidate, rp);
             if (std::isfinite(c) && c <= cost) {
-                const double gain = cost - c;
+                converged = cost - c < 1e-14 + 1e-12 * cost;
                 pose = candidate;
                 r.swap(rp);
                 cost = c;
                 lambda = std::max(1e-9, lambda * 0.1);
                 improved = true;
-                if (gain < 1e-14 + 1e-12 * cost) it = iterations;  // converged
             } else {
                 lambda *= 10;
             }
         }
-        if (!improved) break;
+        if (!improved || converged) break;
     }
+    return cost;
+}
+
+double refine_pose(const CameraModel& camera, const Vec3* X, const cv::Point2d* q, size_t n, Pose& pose, int iterations) {
+    require(n >= 3, "refine_pose: needs at least 3 points");
+    const double cost = minimise_pose(
+        [&](const Pose& p, double* r) {
+            residuals(camera, X, q, n, p, r);
+            return true;
+        },
+        2 * n, pose, iterations);
     return std::sqrt(cost / static_cast<double>(n));
+}
+
+int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double size_m, const Response& response,
+                         int samples_per_edge, double search_px, int iterations, Pose& pose, double* rms_px) {
+    require(samples_per_edge >= 2 && samples_per_edge <= 64, "marker.edge_samples: must be 2..64");
+    const LinearImage img(frame, response);
+    const std::array<Vec3, 4> X = marker_corners_m(size_m);
+    // Points along each edge (clear of the corners, where two edges blur together), their
+    // projections and outward image normals, and the edge found along each normal.
+    std::vector<Vec3> P;
+    std::vector<cv::Point2d> normals, edges;
+    int edges_used = 0;
+    for (int j = 0; j < 4; ++j) {
+        const Vec3 a = X[j], b = X[(j + 1) % 4];
+        const Vec3 out = normalized((a + b) * 0.5);  // in the tag's plane, away from its centre
+        int found = 0;
+        for (int k = 0; k < samples_per_edge; ++k) {
+            const Vec3 Pm = a + (b - a) * (0.15 + 0.7 * (k + 0.5) / samples_per_edge);
+            const Vec3 pts[3] = {pose.to_camera(Pm), pose.to_camera(Pm + (b - a) * 1e-3), pose.to_camera(Pm + out * 1e-3 * size_m)};
+            if (pts[0][2] <= 0) continue;
+            cv::Point2d q[3];
+            camera.project(pts, 3, q);
+            cv::Point2d t = q[1] - q[0];
+            const double tl = std::hypot(t.x, t.y);
+            if (!(tl > 0)) continue;
+            t *= 1.0 / tl;
+            cv::Point2d n(-t.y, t.x);
+            if (n.dot(q[2] - q[0]) < 0) n = -n;
+            EdgeHit hit;
+            if (!find_edge(img, q[0], n, search_px, EdgePick::Strongest, hit)) continue;
+            P.push_back(Pm);
+            normals.push_back(n);
+            edges.push_back(q[0] + n * hit.offset);
+            ++found;
+        }
+        if (found >= 3) ++edges_used;
+    }
+    if (edges_used < 3) return 0;
+    const size_t m = P.size();
+    std::vector<double> w(m, 1.0);
+    std::vector<Vec3> Pc(m);
+    std::vector<cv::Point2d> q(m);
+    auto distances = [&](const Pose& p, double* r) {
+        for (size_t k = 0; k < m; ++k) Pc[k] = p.to_camera(P[k]);
+        camera.project(Pc.data(), m, q.data());
+        for (size_t k = 0; k < m; ++k) r[k] = normals[k].dot(q[k] - edges[k]);
+        return true;
+    };
+    // Huber weights (scale from the MAD) against edge samples spoiled by an occluder or a
+    // highlight; each round re-weights and refines.
+    Pose refined = pose;
+    std::vector<double> r(m);
+    double sigma = 0.05;
+    for (int round = 0; round < 3; ++round) {
+        distances(refined, r.data());
+        std::vector<double> a(m);
+        for (size_t k = 0; k < m; ++k) a[k] = std::fabs(r[k]);
+        std::nth_element(a.begin(), a.begin() + m / 2, a.end());
+        sigma = std::max(0.05, 1.4826 * a[m / 2]);
+        for (size_t k = 0; k < m; ++k) w[k] = std::fabs(r[k]) <= 1.345 * sigma ? 1.0 : 1.345 * sigma / std::fabs(r[k]);
+        minimise_pose(
+            [&](const Pose& p, double* res) {
+                distances(p, res);
+                for (size_t k = 0; k < m; ++k) res[k] *= std::sqrt(w[k]);
+                return true;
+            },
+            m, refined, iterations);
+    }
+    // Guard: the edges correct the corners' bias (tenths of a pixel), not their detection.
+    std::array<Vec3, 4> c0, c1;
+    for (int i = 0; i < 4; ++i) c0[i] = pose.to_camera(X[i]), c1[i] = refined.to_camera(X[i]);
+    std::array<cv::Point2d, 4> q0, q1;
+    camera.project(c0.data(), 4, q0.data());
+    camera.project(c1.data(), 4, q1.data());
+    for (int i = 0; i < 4; ++i)
+        if (!(cv::norm(q0[i] - q1[i]) < 2.0)) return 0;
+    distances(refined, r.data());
+    double ss = 0;
+    for (double v : r) ss += v * v;
+    if (rms_px) *rms_px = std::sqrt(ss / m);
+    pose = refined;
+    return static_cast<int>(m);
 }
 
 PoseSolution solve_marker_pose(const CameraModel& camera, const Corners& corners, double size_m, const Pose* previous,
@@ -333,6 +430,15 @@ MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
         reset();
         obs.pose_ms = ms_since(t1);
         return obs;
+    }
+    if (options_.edge_refine) {
+        // The window stays inside the black border cell on either side of the edge.
+        double side = 0;
+        for (int i = 0; i < 4; ++i) side += 0.25 * cv::norm(obs.corners_px[i] - obs.corners_px[(i + 1) % 4]);
+        const double cell = side / detector_->family->width_at_border;
+        const double range = std::max(1.0, std::min(options_.edge_search_px, 0.45 * cell));
+        obs.edge_points = refine_pose_on_edges(camera_, frame, rig_.marker_size_m, options_.response, options_.edge_samples,
+                                               range, options_.refine_iterations, s.pose, &obs.edge_rms_px);
     }
     obs.pose_raw = s.pose;
     obs.reprojection_rms_px = s.rms_px;

@@ -65,9 +65,10 @@ TEST(Marker, CornerOrderIsTheMarkerFramesAndMatchesTheStudio) {
 }
 
 TEST(Marker, PoseIsAccurateForEveryLensModel) {
-    // Tolerances at 0.45-0.6 m, 640x480, f = 512 px (tag ~90-120 px wide), decimation 2 with
-    // edge refinement: rotation 0.6 deg, translation 3 mm. A wrong corner order or a
-    // distortion not removed gives degrees and centimetres.
+    // Tolerances at 0.45-0.6 m, 640x480, f = 512 px (tag ~90-120 px wide), decimation 2,
+    // pose refined on the edges: rotation 0.3 deg, translation 0.8 mm (measured: 0.02-0.13
+    // deg, 0.04-0.38 mm). A wrong corner order or a distortion not removed gives degrees
+    // and centimetres.
     for (const char* model : {"PINHOLE", "OPENCV5", "OPENCV8"}) {
         const CameraModel cam = lens(model);
         const Studio studio(studio_options(), cam);
@@ -78,9 +79,44 @@ TEST(Marker, PoseIsAccurateForEveryLensModel) {
             const MarkerObservation obs = tracker.track(frame);
             tracker.reset();
             ASSERT_TRUE(obs.found) << model << " pose " << k;
-            EXPECT_LT(rotation_error_deg(obs.pose_raw.R, truth.R), 0.6) << model << " pose " << k;
-            EXPECT_LT(translation_error_mm(obs.pose_raw, truth), 3.0) << model << " pose " << k;
+            EXPECT_LT(rotation_error_deg(obs.pose_raw.R, truth.R), 0.3) << model << " pose " << k;
+            EXPECT_LT(translation_error_mm(obs.pose_raw, truth), 0.8) << model << " pose " << k;
             EXPECT_LT(obs.reprojection_rms_px, 0.5) << model << " pose " << k;
+            EXPECT_EQ(obs.edge_points, 40) << model << " pose " << k;  // 4 edges x 10
+            EXPECT_LT(obs.edge_rms_px, 0.2) << model << " pose " << k;
+        }
+    }
+}
+
+TEST(Marker, EdgeRefinementRemovesTheResponseBias) {
+    // libapriltag's corners on sRGB codes sit inside the square (the tag looks farther):
+    // from corners alone the depth is off by millimetres, from the linear edges by less
+    // than 0.8 mm and less than half as much. With a linear camera and the response set to
+    // match, the edges are as good: the response given is the one used.
+    const CameraModel cam = lens("OPENCV5");
+    for (const Response::Kind kind : {Response::Kind::Srgb, Response::Kind::Linear}) {
+        StudioOptions so = studio_options();
+        so.response.kind = kind;
+        const Studio studio(so, cam);
+        MarkerOptions corners_only, edges;
+        corners_only.edge_refine = false;
+        corners_only.response = edges.response = so.response;
+        MarkerTracker a(cam, so.rig, corners_only), b(cam, so.rig, edges);
+        double err_corners = 0, err_edges = 0;
+        int k = 0;
+        for (const Pose& truth : {view(-100, 40, 0.65), view(-70, 30, 0.7), view(-120, 55, 0.6)}) {
+            const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 70 + k++);
+            const MarkerObservation oa = a.track(frame), ob = b.track(frame);
+            a.reset();
+            b.reset();
+            ASSERT_TRUE(oa.found && ob.found);
+            err_corners += translation_error_mm(oa.pose_raw, truth) / 3;
+            err_edges += translation_error_mm(ob.pose_raw, truth) / 3;
+        }
+        EXPECT_LT(err_edges, 0.8) << static_cast<int>(kind) << " corners only: " << err_corners << " mm";
+        if (kind == Response::Kind::Srgb) {
+            EXPECT_GT(err_corners, 1.0);  // the bias is real
+            EXPECT_LT(err_edges, 0.5 * err_corners);
         }
     }
 }
@@ -132,8 +168,8 @@ TEST(Marker, TrackingFollowsTheTagAndFallsBackToTheFullFrame) {
     EXPECT_TRUE(b.tracked);
     EXPECT_FALSE(b.fell_back);
     EXPECT_LT(b.search_region.area(), full.area() / 2);
-    EXPECT_LT(rotation_error_deg(b.pose_raw.R, p1.R), 0.6);
-    EXPECT_LT(translation_error_mm(b.pose_raw, p1), 3.0);
+    EXPECT_LT(rotation_error_deg(b.pose_raw.R, p1.R), 0.3);  // as PoseIsAccurateForEveryLensModel
+    EXPECT_LT(translation_error_mm(b.pose_raw, p1), 0.8);
 
     // A jump that puts the tag outside the crop: the crop misses, the full frame finds it.
     const Pose p2 = view(-90, 50, 0.5, Vec3(-0.12, 0.07, 0));
@@ -141,9 +177,9 @@ TEST(Marker, TrackingFollowsTheTagAndFallsBackToTheFullFrame) {
     ASSERT_TRUE(c.found);
     EXPECT_FALSE(c.tracked);
     EXPECT_TRUE(c.fell_back);
-    EXPECT_LT(translation_error_mm(c.pose_raw, p2), 3.0);
+    EXPECT_LT(translation_error_mm(c.pose_raw, p2), 0.8);
     EXPECT_TRUE(c.filter_reset);  // a jump: the filter restarts at the measurement
-    EXPECT_LT(translation_error_mm(c.pose, p2), 3.0);
+    EXPECT_LT(translation_error_mm(c.pose, p2), 0.8);
 }
 
 TEST(Marker, NoTagIsNotFoundNotAnError) {

@@ -1,4 +1,5 @@
 #include "sphere/sphere.hpp"
+#include "core/edge_search.hpp"
 #include "core/error.hpp"
 
 #include <algorithm>
@@ -61,85 +62,23 @@ std::vector<cv::Point2d> outward_normals(const std::vector<cv::Point2d>& p) {
     return normals;
 }
 
-// Bilinear sample of the linearised RGB (grey: one channel) of an 8-bit frame.
-class LinearSampler {
-public:
-    LinearSampler(const cv::Mat& frame, const Response& response)
-        : f_(frame), channels_(std::min(3, frame.channels())), lut_(response.inverse_lut()) {}
-    bool inside(double x, double y) const { return x >= 0 && y >= 0 && x <= f_.cols - 1.001 && y <= f_.rows - 1.001; }
-    int channels() const { return channels_; }
-    void operator()(double x, double y, double* out) const {
-        const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-        const double fx = x - x0, fy = y - y0;
-        const double w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-        const int step = f_.channels();
-        const uint8_t* p[4] = {f_.ptr<uint8_t>(y0) + x0 * step, f_.ptr<uint8_t>(y0) + (x0 + 1) * step,
-                               f_.ptr<uint8_t>(y0 + 1) + x0 * step, f_.ptr<uint8_t>(y0 + 1) + (x0 + 1) * step};
-        for (int c = 0; c < channels_; ++c)
-            out[c] = w[0] * lut_[p[0][c]] + w[1] * lut_[p[1][c]] + w[2] * lut_[p[2][c]] + w[3] * lut_[p[3][c]];
-    }
-
-private:
-    const cv::Mat& f_;
-    int channels_;
-    std::array<float, 256> lut_;
-};
-
 struct Edge {
     int index;          // outline sample
     cv::Point2d point;  // sub-pixel edge, pixels
 };
 
-// The ball's rim along each normal. The profile's gradient is the norm of the colour
-// gradient (the rim can match the background in brightness and not in colour). Mirrored
-// detail crowds just inside the rim, often sharper than the rim itself, so the rim is the
-// OUTERMOST local maximum within +-range that reaches a third of the profile's strongest,
-// refined by a parabola through it and its neighbours. Three parallel profiles (tangential
-// offsets -1, 0, +1 px) are averaged against noise.
-std::vector<Edge> find_edges(const LinearSampler& img, const std::vector<cv::Point2d>& outline, double range) {
+// The ball's rim along each normal of the outline. Mirrored detail crowds just inside the
+// rim, often sharper than the rim itself (which can match the background in brightness,
+// not in colour), so the rim is the outermost strong colour edge (EdgePick::Outermost).
+std::vector<Edge> find_edges(const LinearImage& img, const std::vector<cv::Point2d>& outline, double range) {
     const std::vector<cv::Point2d> normals = outward_normals(outline);
-    const int half = static_cast<int>(std::ceil(range)) + 1, len = 2 * half + 1, nc = img.channels();
-    std::vector<double> prof(len * 3), grad(len);
     std::vector<Edge> edges;
     std::vector<double> peaks;
     for (size_t i = 0; i < outline.size(); ++i) {
-        const cv::Point2d n = normals[i], t(-n.y, n.x);
-        bool ok = true;
-        for (int k = 0; k < len && ok; ++k) {
-            double* v = &prof[k * 3];
-            v[0] = v[1] = v[2] = 0;
-            for (int o = -1; o <= 1 && ok; ++o) {
-                const cv::Point2d q = outline[i] + n * (k - half) + t * o;
-                if (!img.inside(q.x, q.y)) {
-                    ok = false;
-                    break;
-                }
-                double s[3];
-                img(q.x, q.y, s);
-                for (int c = 0; c < nc; ++c) v[c] += s[c];
-            }
-        }
-        if (!ok) continue;
-        double strongest = 0;
-        for (int k = 1; k < len - 1; ++k) {
-            double g2 = 0;
-            for (int c = 0; c < nc; ++c) g2 += std::pow(prof[(k + 1) * 3 + c] - prof[(k - 1) * 3 + c], 2);
-            grad[k] = std::sqrt(g2);
-            if (std::abs(k - half) <= range) strongest = std::max(strongest, grad[k]);
-        }
-        if (!(strongest > 0)) continue;
-        int best = -1;
-        for (int k = len - 3; k >= 2; --k)  // outward first
-            if (std::abs(k - half) <= range && grad[k] >= grad[k - 1] && grad[k] > grad[k + 1] && grad[k] >= strongest / 3) {
-                best = k;
-                break;
-            }
-        if (best < 0) continue;
-        const double a = grad[best - 1], b = grad[best], c = grad[best + 1];
-        const double den = a - 2 * b + c;
-        const double off = den < 0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
-        edges.push_back({static_cast<int>(i), outline[i] + n * (best - half + off)});
-        peaks.push_back(b);
+        EdgeHit hit;
+        if (!find_edge(img, outline[i], normals[i], range, EdgePick::Outermost, hit)) continue;
+        edges.push_back({static_cast<int>(i), outline[i] + normals[i] * hit.offset});
+        peaks.push_back(hit.strength);
     }
     // Edges much weaker than the typical one are noise, not the ball's rim.
     if (!peaks.empty()) {
@@ -310,7 +249,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
         res.fit = SphereFit::OutOfView;
         return res;
     }
-    const LinearSampler img(frame, options.response);
+    const LinearImage img(frame, options.response);
     const Vec3 hint(1, 0, 0);  // the camera x axis: never near a visible centre direction
     const int need = std::max(options.min_edge_points, static_cast<int>(std::ceil(options.min_edge_fraction * options.samples)));
     Vec3 S = res.center_c;

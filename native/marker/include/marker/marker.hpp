@@ -16,6 +16,7 @@
 // all speak mrcal's convention.
 #include "camera/camera_model.hpp"
 #include "core/math.hpp"
+#include "core/response.hpp"
 #include "core/rig.hpp"
 
 #include <array>
@@ -50,6 +51,16 @@ struct MarkerOptions {
     // Pose refinement: Gauss-Newton on the 6 pose parameters minimising the corner
     // reprojection error through CameraModel::project (distortion included).
     int refine_iterations = 10;
+
+    // Edge refinement: the pose is refined once more on the black square's four edges,
+    // found in linear values (the response inverted, core/edge_search.hpp). libapriltag
+    // works on 8-bit codes, where a gamma curve moves an antialiased edge toward the dark
+    // side: with sRGB its corners sit 0.1-0.2 px inside the square, the tag looks smaller
+    // and farther, 2-3 mm of depth at 0.65 m (640x480). The edges remove that bias.
+    bool edge_refine = true;
+    Response response;           // the frame's response curve (sRGB by default)
+    int edge_samples = 10;       // points per edge
+    double edge_search_px = 2.5; // search window (capped at 0.45 of a tag cell)
 
     // Temporal smoothing: exponential smoothing of translation and of rotation in the
     // tangent space, x_s <- x_s + alpha (x - x_s). For a marker moving at constant velocity
@@ -104,6 +115,14 @@ private:
     Pose state_;
 };
 
+// Refines `pose` on the tag's black-square edges in `frame` (8-bit, 1/3/4 channels): edge
+// points searched along the projected edges' normals within +-search_px in linear values,
+// then Gauss-Newton with Huber weights on their distances to the projected edges through
+// the lens model. Returns the number of edge points used, 0 if fewer than 3 edges had 3
+// points or the result moved a corner by 2 px or more (then `pose` is left untouched).
+int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double size_m, const Response& response,
+                         int samples_per_edge, double search_px, int iterations, Pose& pose, double* rms_px = nullptr);
+
 // Rotation angle between two rotations (degrees) and translation distance (metres).
 double rotation_error_deg(const Mat3& a, const Mat3& b);
 
@@ -112,13 +131,15 @@ struct MarkerObservation {
     bool tracked = false;     // found inside the tracking crop
     bool fell_back = false;   // the crop missed, the full frame was searched
     cv::Rect search_region;   // the region the tag was (last) searched in, pixels
-    Corners corners_px{};     // order above, mrcal pixel convention
+    Corners corners_px{};     // libapriltag's, order above, mrcal pixel convention
     int hamming = 0;
     double decision_margin = 0;
     Pose pose;                // smoothed (use for rendering)
     Pose pose_raw;            // refined, unsmoothed (use for measurement)
-    double reprojection_rms_px = 0;
+    double reprojection_rms_px = 0; // corners (libapriltag's) vs the corner-fitted pose
     double alternative_rms_px = 0;  // the other planar solution's error (+inf: none)
+    int edge_points = 0;            // edge points the pose was refined on (0: corners only)
+    double edge_rms_px = 0;         // their RMS distance to the projected edges
     bool filter_reset = false;
     double detect_ms = 0, pose_ms = 0;
 };

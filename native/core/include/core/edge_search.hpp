@@ -1,0 +1,45 @@
+#pragma once
+// Sub-pixel edges along a line, in linear values: the response is inverted per 8-bit code
+// before interpolating (DESIGN.md: an antialiased edge filmed through a gamma curve has its
+// 50% code away from the geometric edge - toward the dark side by ~0.2 px for sRGB - while
+// the gradient maximum of the linear values is on it).
+#include "core/response.hpp"
+
+#include <opencv2/core.hpp>
+#include <array>
+
+namespace pt {
+
+// Bilinear samples of an 8-bit frame (1, 3 or 4 channels; alpha ignored) in linear values.
+class LinearImage {
+public:
+    LinearImage(const cv::Mat& frame_u8, const Response& response);
+    int channels() const { return channels_; }
+    bool inside(double x, double y) const { return x >= 0 && y >= 0 && x <= max_x_ && y <= max_y_; }
+    // channels() values at (x, y), which must be inside().
+    void sample(double x, double y, double* out) const;
+
+private:
+    cv::Mat frame_;
+    int channels_;
+    double max_x_, max_y_;
+    std::array<float, 256> lut_;
+};
+
+enum class EdgePick {
+    Strongest,  // the largest gradient in the window
+    Outermost,  // the farthest along +normal of the local maxima reaching 1/3 of the largest
+};
+
+struct EdgeHit {
+    double offset = 0;    // along the normal from the start point, pixels
+    double strength = 0;  // norm of the colour gradient there (linear units per 2 px, x3 lines)
+};
+
+// The edge crossed by p + s n, |s| <= range (n unit): maximum of the colour gradient's norm
+// on three parallel profiles (tangential offsets -1, 0, +1 px) averaged against noise,
+// refined by a parabola. False if the window leaves the image or holds no interior maximum.
+bool find_edge(const LinearImage& image, const cv::Point2d& p, const cv::Point2d& n, double range, EdgePick pick,
+               EdgeHit& hit);
+
+}  // namespace pt
