@@ -10,9 +10,11 @@
 #include "probe/probe.hpp"
 #include "sphere/sphere.hpp"
 #include "studio/studio.hpp"
+#include "unwrap/unwrap.hpp"
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <ctime>
 #include <map>
@@ -148,6 +150,45 @@ BENCHMARK(BM_Probe)
     ->Args({640, 480, 128, 1})->Args({1280, 720, 128, 1})->Args({1920, 1080, 128, 1})
     ->Args({1280, 720, 128, 0})->Args({1280, 720, 64, 1})->Args({1280, 720, 256, 1})
     ->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
+
+// The stages one by one on the same 1280x720 frames, for their CPU time (the column
+// "CPU"): what BM_Probe's wall-clock stage counters cannot give on a shared machine.
+// arg: 0 grey conversion, 1 track (tracking), 2 track (full frame), 3 sphere, 4 unwrap, 5 accumulate
+void BM_Stage(benchmark::State& state) {
+    const Clip& clip = clip_for(1280, 720);
+    const Rig& rig = clip.studio->options().rig;
+    const CameraModel& camera = clip.studio->camera();
+    const int stage = static_cast<int>(state.range(0));
+    std::vector<cv::Mat> grey(clip.frames.size());
+    for (size_t i = 0; i < grey.size(); ++i) cv::cvtColor(clip.frames[i], grey[i], cv::COLOR_RGB2GRAY);
+    MarkerOptions mo;
+    mo.tracking = stage != 2;
+    MarkerTracker tracker(camera, rig, mo);
+    UnwrapOptions u;
+    u.env_height = 128;
+    u.exposure_s = clip.exposure;
+    u.threads = 1;
+    const UnwrapResult un = unwrap(clip.frames[0], camera, rig, clip.poses[0], u);
+    WorldAccumulator acc(128);
+    const size_t period = 2 * clip.frames.size() - 2;
+    size_t k = 0;
+    cv::Mat g;
+    for (auto _ : state) {
+        size_t i = k++ % period;
+        if (i >= clip.frames.size()) i = period - i;
+        switch (stage) {
+        case 0: cv::cvtColor(clip.frames[i], g, cv::COLOR_RGB2GRAY); break;
+        case 1: case 2: benchmark::DoNotOptimize(tracker.track(grey[i])); break;
+        case 3: benchmark::DoNotOptimize(locate_sphere(camera, clip.poses[i], rig, clip.frames[i])); break;
+        case 4: benchmark::DoNotOptimize(unwrap(clip.frames[i], camera, rig, clip.poses[i], u)); break;
+        case 5: acc.submit(un); break;
+        }
+    }
+    static const char* names[] = {"grey conversion", "track (tracking)", "track (full frame)", "sphere locate+refine",
+                                  "unwrap env 256x128", "accumulate env 256x128"};
+    state.SetLabel(std::string("1280x720 ") + names[stage]);
+}
+BENCHMARK(BM_Stage)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 
