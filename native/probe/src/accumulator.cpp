@@ -115,7 +115,10 @@ AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* cha
     // A large change counts only while the held frames agree with each other; an occluder
     // that moves, or flicker, starts the count again.
     if (!held_.empty() && compare_maps(held_.back().env, held_.back().confidence, f.env, f.confidence).large) held_.clear();
-    held_.push_back(UnwrapResult{f.env.clone(), f.confidence.clone()});
+    UnwrapResult held;
+    held.env = f.env.clone();
+    held.confidence = f.confidence.clone();
+    held_.push_back(std::move(held));
     if (static_cast<int>(held_.size()) < options_.refresh_frames) return AccumulateOutcome::Held;
     std::vector<UnwrapResult> frames = std::move(held_);
     reset();
