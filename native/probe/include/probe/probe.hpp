@@ -25,8 +25,9 @@
 //   change      the unwrap differs from the map beyond the refresh thresholds: the ball is
 //               hidden (held back; after refresh_frames agreeing frames it is taken as a
 //               change of the scene and the history is dropped - see accumulator.hpp).
-//               Limitation: an occluder held still in front of the ball for that long is
-//               taken for the scene.
+//               Limitations: an occluder held still in front of the ball for that long is
+//               taken for the scene; before the map holds a frame there is nothing to compare
+//               with, so the first good frame is taken as it is.
 #include "camera/camera_model.hpp"
 #include "core/rig.hpp"
 #include "probe/accumulator.hpp"
