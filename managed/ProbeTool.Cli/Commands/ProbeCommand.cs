@@ -79,9 +79,10 @@ internal sealed class ProbeCommand : ICliCommand
         {
             ProgressDisplay.Run("probe", progress =>
             {
-                while (maxFrames is null || frames < maxFrames)
+                // Ctrl+C ends the run like the end of the source: a live camera stops this way,
+                // and the map so far is still written.
+                while ((maxFrames is null || frames < maxFrames) && !token.IsCancellationRequested)
                 {
-                    token.ThrowIfCancellationRequested();
                     FrameInfo info;
                     NativeImage? frame;
                     try
@@ -102,7 +103,7 @@ internal sealed class ProbeCommand : ICliCommand
                     totals.Add(r.Timings.TotalMs);
                     frames++;
                     double fraction = total is int t && t > 0 ? (double)frames / t : 0;
-                    progress.Report((fraction, $"frame {frames}{(total is int n ? $"/{n}" : "")} {r.StateName}"));
+                    progress.Report((fraction, r.StateName));
                 }
             });
         }
@@ -127,7 +128,7 @@ internal sealed class ProbeCommand : ICliCommand
         Console.WriteLine($"probe: {frames} frames, {tracked} tracked ({Inputs.F(100.0 * tracked / frames, "0")} %), " +
                           $"map coverage {Inputs.F(100 * covered, "0.0")} %, median {Inputs.F(totals[totals.Count / 2], "0.0")} ms/frame, " +
                           $"{Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");
-        return ExitCodes.Ok;
+        return token.IsCancellationRequested ? ExitCodes.Cancelled : ExitCodes.Ok;
     }
 
     private static FrameSource OpenSource(string input, SourceOptions options)
