@@ -153,7 +153,9 @@ BENCHMARK(BM_Probe)
 
 // The stages one by one on the same 1280x720 frames, for their CPU time (the column
 // "CPU"): what BM_Probe's wall-clock stage counters cannot give on a shared machine.
-// arg: 0 grey conversion, 1 track (tracking), 2 track (full frame), 3 sphere, 4 unwrap, 5 accumulate
+// arg: 0 grey conversion, 1 track (tracking), 2 track (full frame), 3 sphere, 4 unwrap, 5 accumulate,
+// and the parts of the unwrap: 6 mirror_normal for every texel, 7 the frame's linearisation
+// (a LUT over every pixel, as unwrap does it), 8 projecting every texel's sphere point (mrcal).
 void BM_Stage(benchmark::State& state) {
     const Clip& clip = clip_for(1280, 720);
     const Rig& rig = clip.studio->options().rig;
@@ -170,6 +172,12 @@ void BM_Stage(benchmark::State& state) {
     u.threads = 1;
     const UnwrapResult un = unwrap(clip.frames[0], camera, rig, clip.poses[0], u);
     WorldAccumulator acc(128);
+    const auto lut = Response().inverse_lut();
+    std::vector<Vec3> sphere_points;
+    for (int v = 0; v < 128; ++v)
+        for (int uu = 0; uu < 256; ++uu)
+            sphere_points.push_back(clip.poses[0].to_camera(rig.sphere_center_m + envmap_direction(uu, v, 256, 128) * rig.sphere_radius_m));
+    std::vector<cv::Point2d> pixels(sphere_points.size());
     const size_t period = 2 * clip.frames.size() - 2;
     size_t k = 0;
     cv::Mat g;
@@ -182,13 +190,38 @@ void BM_Stage(benchmark::State& state) {
         case 3: benchmark::DoNotOptimize(locate_sphere(camera, clip.poses[i], rig, clip.frames[i])); break;
         case 4: benchmark::DoNotOptimize(unwrap(clip.frames[i], camera, rig, clip.poses[i], u)); break;
         case 5: acc.submit(un); break;
+        case 6: {
+            const Vec3 C = clip.poses[i].camera_center_m();
+            double sum = 0;
+            for (int v = 0; v < 128; ++v)
+                for (int uu = 0; uu < 256; ++uu) {
+                    Vec3 n;
+                    double ci;
+                    if (mirror_normal(C, rig.sphere_center_m, rig.sphere_radius_m, envmap_direction(uu, v, 256, 128), n, ci)) sum += ci;
+                }
+            benchmark::DoNotOptimize(sum);
+            break;
+        }
+        case 7: {
+            cv::Mat linear(clip.frames[i].size(), CV_32FC3);
+            for (int y = 0; y < linear.rows; ++y) {
+                const cv::Vec3b* src = clip.frames[i].ptr<cv::Vec3b>(y);
+                cv::Vec3f* dst = linear.ptr<cv::Vec3f>(y);
+                for (int x = 0; x < linear.cols; ++x)
+                    for (int c = 0; c < 3; ++c) dst[x][c] = lut[src[x][c]] * 1.25f;
+            }
+            benchmark::DoNotOptimize(linear.data);
+            break;
+        }
+        case 8: camera.project(sphere_points.data(), sphere_points.size(), pixels.data()); break;
         }
     }
     static const char* names[] = {"grey conversion", "track (tracking)", "track (full frame)", "sphere locate+refine",
-                                  "unwrap env 256x128", "accumulate env 256x128"};
+                                  "unwrap env 256x128", "accumulate env 256x128", "unwrap part: mirror_normal x 32768",
+                                  "unwrap part: linearise the frame", "unwrap part: project 32768 points"};
     state.SetLabel(std::string("1280x720 ") + names[stage]);
 }
-BENCHMARK(BM_Stage)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_Stage)->DenseRange(0, 8)->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 
