@@ -3,6 +3,9 @@
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -116,4 +119,215 @@ TEST(Abi, UnwrapRefusesANonRotation) {
     EXPECT_EQ(env, nullptr);
     pt_image_destroy(frame);
     pt_camera_destroy(cam);
+}
+
+TEST(Abi, MarkerTrackerAndSphereLocateAgainstTheStudio) {
+    pt_camera_desc desc;
+    pt_camera_desc_defaults(&desc);
+    std::strcpy(desc.lensmodel, "LENSMODEL_OPENCV5");
+    desc.num_intrinsics = 9;
+    const double intr[9] = {512, 512, 322, 237, -0.12, 0.05, 0.0005, -0.0003, -0.01};
+    std::memcpy(desc.intrinsics, intr, sizeof intr);
+    desc.width = 640;
+    desc.height = 480;
+    pt_camera* cam = nullptr;
+    ASSERT_EQ(pt_camera_create(&desc, &cam), PT_OK) << pt_last_error();
+    pt_studio_options so;
+    pt_studio_options_defaults(&so);
+    const std::string hdri = pt::fixtures::hdri("courtyard");
+    so.hdri_path = hdri.c_str();
+    pt_studio* studio = nullptr;
+    ASSERT_EQ(pt_studio_create(&so, cam, &studio), PT_OK) << pt_last_error();
+    const double eye[3] = {0.06, -0.35, 0.33}, target[3] = {0.06, 0, 0.02}, up[3] = {0, 0, 1};
+    pt_pose truth;
+    ASSERT_EQ(pt_pose_look_at(eye, target, up, &truth), PT_OK);
+    pt_image* frame = nullptr;
+    // 0.85 s: what Studio::suggested_exposure gives for this HDRI (a white sheet at ~0.5).
+    ASSERT_EQ(pt_studio_render(studio, &truth, 0.85, 1, &frame), PT_OK) << pt_last_error();
+
+    pt_marker_tracker* tracker = nullptr;
+    EXPECT_EQ(pt_marker_tracker_create(cam, &so.rig, nullptr, nullptr), PT_ERROR_INVALID_ARGUMENT);
+    ASSERT_EQ(pt_marker_tracker_create(cam, &so.rig, nullptr, &tracker), PT_OK) << pt_last_error();
+    pt_marker_result m{};
+    m.struct_size = sizeof m;
+    ASSERT_EQ(pt_marker_tracker_track(tracker, frame, &m), PT_OK) << pt_last_error();
+    ASSERT_TRUE(m.found);
+    // Within the stage's own tolerances (marker_test.cpp): 0.8 mm.
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(m.pose_raw.translation_m[i], truth.translation_m[i], 0.0008);
+    EXPECT_LT(m.reprojection_rms_px, 0.5);
+    EXPECT_EQ(m.edge_points, 40);
+
+    pt_sphere_result s{};
+    s.struct_size = sizeof s;
+    ASSERT_EQ(pt_sphere_locate(cam, &m.pose_raw, &so.rig, frame, nullptr, &s), PT_OK) << pt_last_error();
+    EXPECT_TRUE(s.valid);
+    EXPECT_TRUE(s.refined) << s.fit;
+    EXPECT_EQ(s.fit, PT_SPHERE_REFINED);
+    // The true centre: R S_m + t; the refined one within 1 mm (the pose's distance error
+    // stays, the refinement removes the lateral one).
+    for (int i = 0; i < 3; ++i) {
+        double c = truth.translation_m[i];
+        for (int j = 0; j < 3; ++j) c += truth.rotation[3 * i + j] * so.rig.sphere_center_m[j];
+        EXPECT_NEAR(s.center_c_m[i], c, 0.001);
+    }
+    EXPECT_GT(s.radius_px, 10);
+
+    // No tag: PT_OK and found = 0; a frame of the wrong size: an error naming the frame.
+    pt_image* blank = nullptr;
+    ASSERT_EQ(pt_image_create(640, 480, 3, PT_PIXEL_U8, &blank), PT_OK);
+    ASSERT_EQ(pt_marker_tracker_track(tracker, blank, &m), PT_OK);
+    EXPECT_FALSE(m.found);
+    pt_sphere_options off;
+    pt_sphere_options_defaults(&off);
+    ASSERT_EQ(pt_sphere_locate(cam, &truth, &so.rig, blank, &off, &s), PT_OK);
+    EXPECT_FALSE(s.refined);
+    EXPECT_EQ(s.fit, PT_SPHERE_TOO_FEW_EDGES);
+    pt_image* small = nullptr;
+    ASSERT_EQ(pt_image_create(64, 48, 3, PT_PIXEL_U8, &small), PT_OK);
+    EXPECT_EQ(pt_marker_tracker_track(tracker, small, &m), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("frame"), std::string::npos);
+    pt_marker_options mo;
+    pt_marker_options_defaults(&mo);
+    mo.decimation = 0;
+    pt_marker_tracker* bad = nullptr;
+    EXPECT_EQ(pt_marker_tracker_create(cam, &so.rig, &mo, &bad), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("decimation"), std::string::npos);
+    EXPECT_EQ(bad, nullptr);
+    pt_marker_tracker_destroy(nullptr);
+    pt_marker_tracker_destroy(tracker);
+    pt_image_destroy(small);
+    pt_image_destroy(blank);
+    pt_image_destroy(frame);
+    pt_studio_destroy(studio);
+    pt_camera_destroy(cam);
+}
+
+/* ---- probe */
+
+TEST(Abi, ProbeOnAStudioSourceTracksAndFillsTheMap) {
+    // The studio as a live source, the probe on its frames: every frame tracked, the pose
+    // within 1 deg / 5 mm of the source's truth, a map with confidence.
+    pt_camera_desc desc;
+    pt_camera_desc_defaults(&desc);
+    desc.intrinsics[0] = desc.intrinsics[1] = 554.3;  // 640x480, 60 deg
+    desc.intrinsics[2] = 319.5;
+    desc.intrinsics[3] = 239.5;
+    desc.width = 640;
+    desc.height = 480;
+    pt_camera* camera = nullptr;
+    ASSERT_EQ(pt_camera_create(&desc, &camera), PT_OK) << pt_last_error();
+    pt_source_options so;
+    pt_source_options_defaults(&so);
+    so.studio_camera = camera;
+    so.studio_frame_count = 3;
+    pt_source* source = nullptr;
+    ASSERT_EQ(pt_source_open("studio:interior", &so, &source), PT_OK) << pt_last_error();
+    pt_response response{};
+    int32_t known = 0;
+    ASSERT_EQ(pt_source_response(source, &response, &known), PT_OK);
+    EXPECT_EQ(known, 1);
+
+    pt_probe_options po;
+    pt_probe_options_defaults(&po);
+    po.env_height = 32;
+    po.response = response;
+    pt_rig rig;
+    pt_rig_defaults(&rig);
+    pt_probe* probe = nullptr;
+    ASSERT_EQ(pt_probe_create(camera, &rig, &po, &probe), PT_OK) << pt_last_error();
+    pt_image* map = nullptr;
+    EXPECT_EQ(pt_probe_sphere_map(probe, 32, &map), PT_ERROR_NOT_FOUND);
+
+    int frames = 0;
+    for (;;) {
+        pt_image* frame = nullptr;
+        pt_frame_info info;
+        info.struct_size = sizeof info;
+        ASSERT_EQ(pt_source_read(source, &frame, &info), PT_OK) << pt_last_error();
+        if (!frame) break;
+        ASSERT_EQ(info.has_truth, 1);
+        pt_probe_result r;
+        r.struct_size = sizeof r;
+        ASSERT_EQ(pt_probe_process(probe, frame, info.timestamp_s, info.exposure_s, info.gain, &r), PT_OK) << pt_last_error();
+        EXPECT_EQ(r.state, PT_PROBE_TRACKING) << pt_probe_state_name(r.state);
+        EXPECT_EQ(r.updated, 1);
+        double dt = 0, trace = 0;
+        for (int i = 0; i < 3; ++i) dt += std::pow(r.pose.translation_m[i] - info.truth_T_cm.translation_m[i], 2);
+        for (int i = 0; i < 3; ++i)
+            for (int k = 0; k < 3; ++k) trace += r.pose.rotation[3 * i + k] * info.truth_T_cm.rotation[3 * i + k];
+        EXPECT_LT(std::sqrt(dt), 0.005);
+        EXPECT_GT(trace, 1 + 2 * std::cos(1.0 * 3.14159265 / 180));  // rotation error < 1 deg
+        EXPECT_GT(r.sphere_radius_px, 10);
+        EXPECT_GT(r.timings.total_ms, 0);
+        pt_image_destroy(frame);
+        ++frames;
+    }
+    EXPECT_EQ(frames, 3);
+
+    pt_image *env = nullptr, *conf = nullptr;
+    ASSERT_EQ(pt_probe_environment(probe, &env), PT_OK);
+    ASSERT_EQ(pt_probe_confidence(probe, &conf), PT_OK);
+    pt_image_info ei{}, ci{};
+    pt_image_get_info(env, &ei);
+    pt_image_get_info(conf, &ci);
+    EXPECT_EQ(ei.width, 64);
+    EXPECT_EQ(ei.channels, 3);
+    EXPECT_EQ(ci.channels, 1);
+    std::vector<float> w(64 * 32);
+    ASSERT_EQ(pt_image_read_pixels(conf, w.data(), w.size() * 4), PT_OK);
+    EXPECT_GT(std::count_if(w.begin(), w.end(), [](float x) { return x > 0.5f; }), 300);
+    ASSERT_EQ(pt_probe_sphere_map(probe, 32, &map), PT_OK) << pt_last_error();
+    pt_image_destroy(map);
+    pt_image_destroy(env);
+    pt_image_destroy(conf);
+    pt_probe_destroy(probe);
+    pt_source_close(source);
+    pt_camera_destroy(camera);
+}
+
+TEST(Abi, ProbeAndSourceErrors) {
+    pt_probe_destroy(nullptr);
+    pt_source_close(nullptr);
+    pt_source* source = nullptr;
+    EXPECT_EQ(pt_source_open("camera:7", nullptr, &source), PT_ERROR_NOT_FOUND);
+    EXPECT_NE(std::string(pt_last_error()).find("camera:7: no such device"), std::string::npos) << pt_last_error();
+    EXPECT_EQ(source, nullptr);
+    EXPECT_EQ(pt_source_open("/no/such/folder", nullptr, &source), PT_ERROR_NOT_FOUND);
+    EXPECT_EQ(pt_source_open(nullptr, nullptr, &source), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_STREQ(pt_probe_state_name(PT_PROBE_BLURRED), "blurred");
+    EXPECT_STREQ(pt_probe_state_name(static_cast<pt_probe_state>(99)), "unknown");
+
+    pt_camera_desc desc;
+    pt_camera_desc_defaults(&desc);
+    pt_camera* camera = nullptr;
+    ASSERT_EQ(pt_camera_create(&desc, &camera), PT_OK);
+    pt_rig rig;
+    pt_rig_defaults(&rig);
+    pt_probe_options po;
+    pt_probe_options_defaults(&po);
+    po.half_life_frames = -1;
+    pt_probe* probe = nullptr;
+    EXPECT_EQ(pt_probe_create(camera, &rig, &po, &probe), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("half_life_frames"), std::string::npos) << pt_last_error();
+    ASSERT_EQ(pt_probe_create(camera, &rig, nullptr, &probe), PT_OK) << pt_last_error();
+    pt_image* small = nullptr;
+    ASSERT_EQ(pt_image_create(64, 48, 3, PT_PIXEL_U8, &small), PT_OK);
+    pt_probe_result r;
+    r.struct_size = sizeof r;
+    EXPECT_EQ(pt_probe_process(probe, small, 0, 0.01, 1, &r), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("does not match"), std::string::npos) << pt_last_error();
+    // An older caller's smaller result struct gets only its fields.
+    pt_image* black = nullptr;
+    ASSERT_EQ(pt_image_create(1280, 720, 3, PT_PIXEL_U8, &black), PT_OK);
+    pt_probe_result older;
+    std::memset(&older, 0xab, sizeof older);
+    older.struct_size = offsetof(pt_probe_result, pose_valid);
+    ASSERT_EQ(pt_probe_process(probe, black, 0, 0.01, 1, &older), PT_OK) << pt_last_error();
+    EXPECT_EQ(older.state, PT_PROBE_MARKER_LOST);
+    EXPECT_EQ(older.struct_size, offsetof(pt_probe_result, pose_valid));
+    EXPECT_EQ(reinterpret_cast<unsigned char*>(&older)[offsetof(pt_probe_result, pose_valid)], 0xab);
+    pt_image_destroy(black);
+    pt_image_destroy(small);
+    pt_probe_destroy(probe);
+    pt_camera_destroy(camera);
 }

@@ -285,6 +285,261 @@ PT_API pt_status pt_unwrap(const pt_image* frame, const pt_camera* camera, const
 PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights,
                                 double coeffs_out[27]);
 
+/* ---- marker and sphere */
+
+/* Follows the rig's AprilTag (libapriltag) frame after frame and gives its pose T_cm.
+ * Corner order everywhere: 0 = (-s/2,-s/2,0) bottom-left, 1 = (+s/2,-s/2,0) bottom-right,
+ * 2 = (+s/2,+s/2,0) top-right, 3 = (-s/2,+s/2,0) top-left in the marker frame (s = edge of
+ * the black square). Pixel coordinates: integer values at pixel centres (mrcal's). */
+typedef struct pt_marker_tracker pt_marker_tracker;
+
+typedef struct pt_marker_options {
+    uint32_t struct_size;
+    /* libapriltag's detector */
+    float decimation;          /* quad_decimate, [1, 16]: quads found at 1/decimation resolution */
+    float sigma;               /* quad_sigma, pixels of Gaussian blur before segmentation */
+    int32_t threads;           /* nthreads, 1..64 */
+    int32_t refine_edges;      /* nonzero: snap decimated quads to full-resolution edges */
+    double decode_sharpening;
+    int32_t max_hamming;       /* bit errors corrected, 0..2 */
+    /* tracking mode: search a crop around the last corners (expanded on every side by
+     * roi_margin x their bounding box, at least roi_min_margin_px) before the full frame;
+     * crops above roi_max_fraction of the frame are skipped for the full frame */
+    int32_t tracking;
+    double roi_margin;
+    int32_t roi_min_margin_px;
+    double roi_max_fraction;
+    int32_t refine_iterations; /* Gauss-Newton on the corner reprojection error, 0..100 */
+    /* exponential pose smoothing, alpha in (0,1]: lag (1 - alpha) / alpha frames at constant
+     * velocity (1: off); jumps above these reset the filter */
+    double smoothing_alpha;
+    double reset_translation_m;
+    double reset_rotation_deg;
+    /* edge refinement: the pose refined on the black square's edges found in linear values
+     * (the response inverted), which removes the bias a gamma curve gives 8-bit corners */
+    int32_t edge_refine;
+    pt_response response;      /* the frame's response curve */
+    int32_t edge_samples;      /* points per edge, 2..64 */
+    double edge_search_px;     /* search window, [1, 20], capped at 0.45 of a tag cell */
+} pt_marker_options;
+
+PT_API void pt_marker_options_defaults(pt_marker_options* options);
+/* A tracker for `rig`'s tag (family, id, size) seen by `camera` (copied). `options` may be
+ * NULL (defaults). */
+PT_API pt_status pt_marker_tracker_create(const pt_camera* camera, const pt_rig* rig,
+                                          const pt_marker_options* options,
+                                          pt_marker_tracker** out);
+PT_API void pt_marker_tracker_destroy(pt_marker_tracker* tracker);
+/* Forgets the last corners, pose and filter state (the next frame is searched in full). */
+PT_API pt_status pt_marker_tracker_reset(pt_marker_tracker* tracker);
+
+typedef struct pt_marker_result {
+    uint32_t struct_size;
+    int32_t found;             /* 0: the tag is not in this frame; the rest is then 0 */
+    int32_t tracked;           /* found inside the tracking crop */
+    int32_t fell_back;         /* the crop missed and the full frame was searched */
+    int32_t search_region[4];  /* x, y, width, height of the last region searched, pixels */
+    double corners_px[8];      /* corner i at (corners_px[2i], corners_px[2i+1]), order above */
+    pt_pose pose;              /* smoothed: for rendering */
+    pt_pose pose_raw;          /* refined, unsmoothed: for measuring */
+    double reprojection_rms_px; /* libapriltag's corners vs the corner-fitted pose */
+    double alternative_rms_px; /* the other planar solution's error; +inf if there is none */
+    int32_t hamming;
+    double decision_margin;
+    int32_t filter_reset;      /* the smoothing restarted at this frame's pose */
+    double detect_ms, pose_ms; /* time of the two steps */
+    int32_t edge_points;       /* edge points the pose was refined on (0: corners only) */
+    double edge_rms_px;        /* their RMS distance to the projected edges */
+} pt_marker_result;
+
+/* Tracks one frame (8-bit, 1, 3 or 4 channels, the camera's size). A frame without the tag
+ * is not an error: PT_OK with out->found = 0. `out->struct_size` must be set; fields past it
+ * are not written. Not thread-safe per tracker (it keeps the last pose). */
+PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_image* frame,
+                                         pt_marker_result* out);
+
+typedef struct pt_sphere_options {
+    uint32_t struct_size;
+    int32_t refine;            /* nonzero: fit the silhouette to the ball's edge in the frame */
+    int32_t samples;           /* outline points and edge searches, 8..4096 */
+    double search_px;          /* first pass: edge searched within +-search_px of the outline */
+    double second_search_px;   /* second pass around the first fit (0: one pass) */
+    int32_t iterations;        /* Gauss-Newton iterations per pass */
+    int32_t fit_depth;         /* nonzero: also move the centre along the line of sight (the
+                                  silhouette's distance is weak; default 0 keeps the pose's) */
+    pt_response response;      /* the frame's response: edges are found in linear values */
+    /* guards: below these the predicted centre is kept (refined = 0) */
+    int32_t min_edge_points;
+    double min_edge_fraction;
+    double max_correction_radii; /* largest accepted correction, in sphere radii */
+    double max_rms_px;           /* largest accepted inlier RMS edge-outline distance */
+} pt_sphere_options;
+
+PT_API void pt_sphere_options_defaults(pt_sphere_options* options);
+
+typedef enum pt_sphere_fit {
+    PT_SPHERE_NOT_REQUESTED = 0,
+    PT_SPHERE_REFINED = 1,
+    PT_SPHERE_OUT_OF_VIEW = 2,          /* silhouette behind the camera or off the image */
+    PT_SPHERE_TOO_FEW_EDGES = 3,
+    PT_SPHERE_CORRECTION_TOO_LARGE = 4,
+    PT_SPHERE_POOR_FIT = 5
+} pt_sphere_fit;
+
+typedef struct pt_sphere_result {
+    uint32_t struct_size;
+    double center_c_m[3];           /* the centre in the camera frame: refined if refined */
+    double predicted_center_c_m[3]; /* R S_m + t from the pose alone */
+    double center_px[2];            /* centroid of the silhouette (what a crop centres on) */
+    double projected_center_px[2];  /* projection of the 3D centre (not the silhouette's middle) */
+    double radius_px;               /* equivalent radius: sqrt(silhouette area / pi) */
+    double bounds_px[4];            /* x, y, width, height of the silhouette */
+    int32_t valid;                  /* 0: camera inside the sphere or sphere behind it */
+    int32_t inside_frame;           /* the whole silhouette is inside the image */
+    int32_t refined;
+    pt_sphere_fit fit;              /* why (not) refined */
+    int32_t edge_points, inliers;
+    double fit_rms_px;
+    double correction_m;            /* |refined - predicted|, also when refused */
+} pt_sphere_result;
+
+/* The rig's sphere seen at pose T_cm in `frame` (8-bit, 1, 3 or 4 channels, the camera's
+ * size): its exact silhouette through the lens model and, with options->refine, the centre
+ * fitted to the ball's edge. `options` may be NULL (defaults: refine on). A sphere absent
+ * or not fittable is not an error: see `fit`. `out->struct_size` must be set. */
+PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, const pt_rig* rig,
+                                  const pt_image* frame, const pt_sphere_options* options,
+                                  pt_sphere_result* out);
+
+/* ---- probe */
+
+/* The live probe: per frame, track the tag, pose, locate and refine the sphere, check the
+ * frame, unwrap it with that pose and blend it into the world map (half-life in frames,
+ * refreshed when a large change persists). A frame that fails a check leaves the map as it
+ * was; the result says why (pt_probe_state), how old the map is and how sure it is. */
+typedef struct pt_probe pt_probe;
+
+typedef enum pt_probe_state {
+    PT_PROBE_TRACKING = 0,                  /* the frame went into the map */
+    PT_PROBE_MARKER_LOST = 1,
+    PT_PROBE_MARKER_PARTIAL = 2,            /* the tag is partly hidden or cut by the frame's edge */
+    PT_PROBE_SPHERE_PARTLY_OUT_OF_FRAME = 3,
+    PT_PROBE_SPHERE_OUT_OF_FRAME = 4,
+    PT_PROBE_SPHERE_HIDDEN = 5,             /* the ball does not look like the map: held back */
+    PT_PROBE_BLURRED = 6,
+    PT_PROBE_TOO_DARK = 7,
+    PT_PROBE_TOO_BRIGHT = 8
+} pt_probe_state;
+
+/* "tracking", "marker_lost", ... (the names frames.jsonl uses). Static, never NULL. */
+PT_API const char* pt_probe_state_name(pt_probe_state state);
+
+typedef struct pt_probe_options {
+    uint32_t struct_size;
+    int32_t env_height;            /* rows of the world map (width 2 x height); 128 */
+    pt_response response;          /* of the frames' codes; sRGB */
+    double min_cos_incidence;      /* unwrap: more grazing texels get no confidence; 0.1 */
+    int32_t threads;               /* unwrap threads, 0: all cores; 1 */
+    double half_life_frames;       /* a texel's weight halves in this many good frames; 8 */
+    double refresh_median_change;  /* large change: median relative luminance change; 0.35 */
+    double refresh_energy_change;  /* ... or relative energy change; 0.5 */
+    int32_t refresh_frames;        /* agreeing changed frames before the history is dropped; 3 */
+    double max_edge_width_px;      /* tag edge 10-90 % width above this: blurred; 3 */
+    double max_dark_fraction;      /* sphere pixels <= dark_code above this fraction: too dark; 0.6 */
+    int32_t dark_code;             /* 16 */
+    double max_bright_fraction;    /* sphere pixels >= bright_code above this fraction: too bright; 0.6 */
+    int32_t bright_code;           /* 250 */
+    double min_pattern_match;      /* tag not found but this much of its pattern shows: partial; 0.75 */
+    int32_t refine_sphere;         /* fit the sphere's edge each frame; 1 */
+} pt_probe_options;
+
+PT_API void pt_probe_options_defaults(pt_probe_options* options);
+
+typedef struct pt_probe_timings {
+    double track_ms, pose_ms, sphere_ms, checks_ms, unwrap_ms, accumulate_ms, total_ms;
+} pt_probe_timings;
+
+typedef struct pt_probe_result {
+    uint32_t struct_size;
+    int64_t index;                 /* frames processed before this one */
+    double timestamp_s;
+    pt_probe_state state;
+    int32_t updated;               /* the map took this frame */
+    int32_t refreshed;             /* ... and dropped its history for it */
+    int32_t pose_valid;            /* pose and sphere below are this frame's (else zero) */
+    pt_pose pose;                  /* T_cm of this frame */
+    double sphere_center_px[2];    /* projection of the sphere's centre, pixels */
+    double sphere_radius_px;       /* equivalent radius of its silhouette, pixels */
+    double sphere_center_c_m[3];   /* refined centre in the camera frame, metres */
+    int32_t sphere_refined;
+    int64_t age_frames;            /* frames since the last update, -1 before the first */
+    double age_s;                  /* seconds since the last update */
+    double confidence;             /* map coverage x 0.5^(age / half-life), [0, 1] */
+    double pattern_match, dark_fraction, bright_fraction, edge_width_px; /* the checks' measures */
+    double median_change, energy_change; /* of this frame's unwrap against the map */
+    pt_probe_timings timings;
+} pt_probe_result;
+
+/* `camera` and `rig` are copied; `options` may be NULL (defaults). The tag is tracked with
+ * the rig's family and id. One probe per video stream; not thread-safe. */
+PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig,
+                                 const pt_probe_options* options, pt_probe** out);
+PT_API void pt_probe_destroy(pt_probe* probe);
+/* One frame: 8-bit RGB of the camera's size, captured at timestamp_s with exposure_s
+ * (seconds; 0: unknown, taken as 1) and gain (1: unity). A failed check is not an error:
+ * see out->state. `out->struct_size` must be set. */
+PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double timestamp_s,
+                                  double exposure_s, double gain, pt_probe_result* out);
+/* Copies of the world map (float RGB, linear radiance, 0 where never seen) and its
+ * confidence (float, 1 channel, [0, 1]); the caller owns them. */
+PT_API pt_status pt_probe_environment(const pt_probe* probe, pt_image** env_out);
+PT_API pt_status pt_probe_confidence(const pt_probe* probe, pt_image** confidence_out);
+/* The paper's view-space sphere map (size x size, float RGB) from the last good camera
+ * direction, filled from the world map. PT_ERROR_NOT_FOUND before the first good frame. */
+PT_API pt_status pt_probe_sphere_map(const pt_probe* probe, int32_t size, pt_image** map_out);
+/* Drops the map and the last good state (the tracker keeps running). */
+PT_API pt_status pt_probe_reset(pt_probe* probe);
+
+/* Frame sources: "camera:N" (V4L2), "studio:<HDRI name or .exr path>" (the synthetic studio
+ * filmed along an orbit), a folder holding frames.json, or a video file. */
+typedef struct pt_source pt_source;
+
+typedef struct pt_source_options {
+    uint32_t struct_size;
+    double exposure_s;             /* camera: > 0 sets it with auto exposure off; video: what
+                                      the frames report (0: unknown) */
+    double gain;                   /* camera: >= 0 sets it (driver units); -1 */
+    int32_t width, height;         /* camera: requested size, 0: the driver's */
+    double fps;                    /* camera: requested rate; studio: timestamps; 30 */
+    const pt_camera* studio_camera; /* studio: the camera filming (copied); NULL: 640x480, 60 deg */
+    pt_rig studio_rig;             /* studio: the rig filmed */
+    int32_t studio_frame_count;    /* studio: frames along the orbit; 12 */
+    int32_t studio_loop;           /* studio: run the orbit back and forth without end; 0 */
+    int32_t threaded;              /* capture on its own thread; live sources then keep only
+                                      the newest frame when the reader lags; 1 */
+} pt_source_options;
+
+PT_API void pt_source_options_defaults(pt_source_options* options);
+
+typedef struct pt_frame_info {
+    uint32_t struct_size;
+    int64_t index;                 /* capture order; gaps are dropped frames */
+    double timestamp_s, exposure_s, gain;
+    int32_t has_truth;             /* the studio (or truth/poses.json) knows the pose */
+    pt_pose truth_T_cm;
+} pt_frame_info;
+
+/* `options` may be NULL. PT_ERROR_NOT_FOUND for a missing device, file or HDRI. */
+PT_API pt_status pt_source_open(const char* spec, const pt_source_options* options, pt_source** out);
+/* The next frame (8-bit RGB, caller owns). At the end of a finite source: PT_OK with
+ * *frame_out = NULL. `info` may be NULL. Blocks until a frame is there. */
+PT_API pt_status pt_source_read(pt_source* source, pt_image** frame_out, pt_frame_info* info);
+/* The response curve the source declares (frames.json, the studio); *known = 0 if none. */
+PT_API pt_status pt_source_response(const pt_source* source, pt_response* out, int32_t* known);
+/* Frames overwritten unread so far (threaded live sources; else 0). */
+PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out);
+PT_API void pt_source_close(pt_source* source);
+
 #ifdef __cplusplus
 }
 #endif
