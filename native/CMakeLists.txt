@@ -30,8 +30,10 @@ probetool_stage(imageio SOURCES imageio/src/imageio.cpp
   DEPS pt_core OpenEXR::OpenEXR)
 probetool_stage(camera SOURCES camera/src/camera_model.cpp
   DEPS pt_core probetool_mrcal)
-probetool_stage(lighting SOURCES lighting/src/sh.cpp
+probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp
   DEPS pt_core)
+# The filter loops are written to vectorise; -O3 lets GCC do it.
+target_compile_options(pt_lighting PRIVATE -O3)
 probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
   studio/src/sequence.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)

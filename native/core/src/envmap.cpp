@@ -59,7 +59,10 @@ EnvPyramid::EnvPyramid(const cv::Mat& env) {
 }
 
 cv::Vec3f EnvPyramid::sample_level(const Vec3& d, int level) const {
-    const cv::Mat& m = levels_[std::clamp(level, 0, levels() - 1)];
+    return envmap_bilinear(levels_[std::clamp(level, 0, levels() - 1)], d);
+}
+
+cv::Vec3f envmap_bilinear(const cv::Mat& m, const Vec3& d) {
     const cv::Point2d t = envmap_texel(d, m.cols, m.rows);
     const double x = t.x - 0.5, y = std::clamp(t.y - 0.5, 0.0, m.rows - 1.0);
     const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));

@@ -13,6 +13,8 @@ Vec3 envmap_direction(double u, double v, int width, int height);
 cv::Point2d envmap_texel(const Vec3& d, int width, int height);
 // Solid angle of one texel of row v, steradians.
 double envmap_texel_solid_angle(int v, int width, int height);
+// Bilinear sample of a map at direction d (wraps in azimuth, clamps at the poles).
+cv::Vec3f envmap_bilinear(const cv::Mat& env, const Vec3& d);
 // Solid-angle weighted downsample of a map to `height` rows (an exact box filter when the
 // sizes divide).
 cv::Mat envmap_resample(const cv::Mat& env, int height);
