@@ -97,6 +97,8 @@ void check_env(const cv::Mat& env, const char* who) {
 
 }  // namespace
 
+static cv::Mat sh_map(const ShCoeffs& sh, int height, bool irradiance);
+
 std::array<double, 9> sh9_basis(const Vec3& d) {
     const double x = d[0], y = d[1], z = d[2];
     return {0.282095,
@@ -221,7 +223,10 @@ cv::Vec3d sh_irradiance(const ShCoeffs& sh, const Vec3& n) {
     return e;
 }
 
-cv::Mat sh_irradiance_map(const ShCoeffs& sh, int height) {
+cv::Mat sh_irradiance_map(const ShCoeffs& sh, int height) { return sh_map(sh, height, true); }
+cv::Mat sh_radiance_map(const ShCoeffs& sh, int height) { return sh_map(sh, height, false); }
+
+static cv::Mat sh_map(const ShCoeffs& sh, int height, bool irradiance) {
     require(height >= 1, "sh_irradiance_map: height must be >= 1");
     require(sh.order >= 0 && sh.order <= kMaxShOrder && int(sh.c.size()) == sh_count(sh.order),
             "sh_irradiance_map: coefficients do not match their order");
@@ -235,7 +240,7 @@ cv::Mat sh_irradiance_map(const ShCoeffs& sh, int height) {
         std::fill(a.begin(), a.end(), 0.0f);
         const double* p = &t->plm[size_t(v) * np];
         for (int l = 0; l <= sh.order; ++l) {
-            const double A = sh_cosine_lobe(l);
+            const double A = irradiance ? sh_cosine_lobe(l) : 1.0;
             if (A == 0) continue;
             for (int m = -l; m <= l; ++m)
                 for (int c = 0; c < 3; ++c)

@@ -43,6 +43,8 @@ cv::Vec3d sh_irradiance(const ShCoeffs& sh, const Vec3& n);
 cv::Vec3d sh_radiance(const ShCoeffs& sh, const Vec3& d);
 // The irradiance map (equirect, `height` rows) of the coefficients, row by row.
 cv::Mat sh_irradiance_map(const ShCoeffs& sh, int height);
+// The radiance the coefficients reconstruct, as a map.
+cv::Mat sh_radiance_map(const ShCoeffs& sh, int height);
 
 // The coefficients of the same function in a rotated frame: out(R d) = in(d).
 ShCoeffs sh_rotate(const ShCoeffs& sh, const Mat3& R);

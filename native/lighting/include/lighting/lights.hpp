@@ -1,0 +1,91 @@
+#pragma once
+// Light sources from a world map (paper section 4.2.1), their energy split from the ambient
+// residual, and identities that stay stable over frames.
+#include "core/math.hpp"
+#include "lighting/sh.hpp"
+
+#include <opencv2/core.hpp>
+#include <vector>
+
+namespace pt {
+
+struct Light {
+    int id = -1;                   // stable id from LightTracker; -1 from a single extraction
+    Vec3 direction{0, 0, 1};       // unit, marker frame M, toward the light
+    cv::Vec3d rgb{0, 0, 0};        // irradiance it gives a surface facing it: sum (L - fill) omega
+    double solid_angle_sr = 0;     // the texels it took from the map
+    double angular_radius_deg = 0; // of a disc of that solid angle (sets shadow softness)
+    double confidence = 0;         // [0,1]: share of its texels' energy above the ambient fill,
+                                   // times their mean map confidence when weights are given
+    bool clipped = false;          // a texel of it was clipped: rgb is a lower bound
+};
+
+enum class LightMethod {
+    Paper,      // max-filter downscale, threshold, connected clusters (the paper)
+    MedianCut,  // Debevec's median cut: 2^levels regions of equal energy, one light each
+    Adaptive,   // lights added while each explains min_share of what the SH9 ambient cannot
+};
+
+struct LightOptions {
+    LightMethod method = LightMethod::Adaptive;
+    int max_lights = 8;
+    // Paper: rows of the max-filtered map, and the threshold as a fraction of its brightest texel.
+    int paper_height = 32;
+    double paper_threshold = 0.25;
+    // Median cut: 2^levels lights.
+    int median_cut_levels = 4;
+    // Adaptive: stop when the next light adds less than min_share of the energy above the
+    // ambient of the whole map; a light is the connected texels around a peak that are
+    // brighter than region_fraction x the peak and 2 x the ambient, within max_radius_deg.
+    double min_share = 0.05;
+    double region_fraction = 0.05;
+    double max_radius_deg = 15;
+    // Clipping: texels where clip_mask != 0 (CV_8U or CV_32F, map size), or whose luminance
+    // is >= clip_threshold (0: off), mark their light as clipped.
+    cv::Mat clip_mask;
+    double clip_threshold = 0;
+    // Optional per-texel confidence (CV_32F, map size, [0,1]).
+    cv::Mat weights;
+};
+
+struct LightExtraction {
+    std::vector<Light> lights;  // sorted by luminance of rgb, brightest first
+    cv::Mat ambient;            // the map with the lights' texels replaced by their fill
+    Sh9 sh9, ambient_sh9;       // of the whole map and of the ambient
+    double explained_share = 0; // of the energy above the whole map's SH9 ambient
+};
+
+LightExtraction extract_lights(const cv::Mat& env, const LightOptions& options = {});
+
+// Irradiance at normal n of lights treated as directional: sum rgb max(0, n.d).
+cv::Vec3d lights_irradiance(const std::vector<Light>& lights, const Vec3& n);
+
+// Identities over frames: greedy matching by angle, exponential smoothing, hysteresis.
+struct TrackerOptions {
+    double match_deg = 8;    // a detection within this angle of a track continues it
+    double smoothing = 0.25; // weight of the new detection in the running mean
+    int appear_frames = 3;   // consecutive detections before a light is reported
+    int vanish_frames = 3;   // consecutive misses before a reported light is dropped
+};
+
+class LightTracker {
+public:
+    explicit LightTracker(const TrackerOptions& options = {});
+    // Feeds one frame's detections; returns the reported lights with stable ids (sorted by
+    // luminance). A light that misses a frame is still reported, unchanged, until it has
+    // missed vanish_frames frames in a row.
+    std::vector<Light> update(const std::vector<Light>& detections);
+    void reset();
+
+private:
+    struct Track {
+        Light light;
+        int hits = 0, misses = 0;
+        bool reported = false;
+    };
+    TrackerOptions options_;
+    std::vector<Track> tracks_;
+    int next_id_ = 1;
+};
+
+}  // namespace pt
