@@ -65,9 +65,10 @@ LightingFrame lighting_from_json(const nlohmann::json& j, const std::string& fil
         if (!a.is_array() || a.size() != 9) fail(Status::Format, file + ": " + field + " must be an array of 9 [r, g, b] triples");
         Sh9& sh = std::string(field) == "sh9" ? f.sh9 : f.ambient_sh9;
         for (int k = 0; k < 9; ++k) {
-            const JsonReader item(file, nlohmann::json{{"c", a[k]}});
-            const auto v = item.numbers("c", 3);
-            sh[k] = cv::Vec3d(v[0], v[1], v[2]);
+            const auto& c = a[k];
+            const bool ok = c.is_array() && c.size() == 3 && c[0].is_number() && c[1].is_number() && c[2].is_number();
+            if (!ok) fail(Status::Format, file + ": " + field + "[" + std::to_string(k) + "] must be 3 numbers");
+            sh[k] = cv::Vec3d(c[0].get<double>(), c[1].get<double>(), c[2].get<double>());
         }
     }
     const auto& lights = r.at("lights");

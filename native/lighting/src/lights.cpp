@@ -53,7 +53,8 @@ cv::Vec3d ring_fill(const cv::Mat& env, const Grid& g, const cv::Mat& labels, co
     double rho = 0;
     for (const auto& p : texels) rho = std::max(rho, angle_between(centre, g.d(p.x, p.y)));
     const double texel = kPi / g.H, outer = rho + std::max(3 * texel, 0.5 * rho);
-    const double theta_c = std::acos(std::clamp(centre[2], -1.0, 1.0)), cos_inner = std::cos(rho), cos_outer = std::cos(outer);
+    const double theta_c = std::acos(std::clamp(centre[2], -1.0, 1.0)), cos_inner = std::cos(rho + 1e-6),  // the region's own edge stays out
+                  cos_outer = std::cos(outer);
     const int v0 = std::max(0, int((theta_c - outer) / kPi * g.H) - 1), v1 = std::min(g.H - 1, int((theta_c + outer) / kPi * g.H) + 1);
     cv::Vec3d sum(0, 0, 0);
     double w = 0;

@@ -1,0 +1,262 @@
+// Light extraction, energy split, stable ids over frames and lighting.json.
+#include "core/envmap.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
+#include "imageio/imageio.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/lights.hpp"
+#include "lighting/prefilter.hpp"
+#include "fixtures.hpp"
+
+#include <gtest/gtest.h>
+#include <fstream>
+#include <map>
+#include <random>
+
+using namespace pt;
+
+namespace {
+const cv::Mat& full_hdri(const std::string& name) {
+    static std::map<std::string, cv::Mat> cache;
+    cv::Mat& m = cache[name];
+    if (m.empty()) m = load_image(fixtures::hdri(name));
+    return m;
+}
+
+// A grey map with discs of known radiance: the truth is exact.
+struct Planted {
+    cv::Mat env;
+    std::vector<Vec3> dirs;
+    std::vector<double> energy;  // luminance x solid angle above the background
+};
+Planted planted() {
+    Planted p;
+    p.env = cv::Mat(128, 256, CV_32FC3, cv::Scalar::all(0.2));
+    p.dirs = {normalized(Vec3(0.4, -0.3, 0.8)), normalized(Vec3(-0.7, 0.5, 0.2))};
+    const double radiance[2] = {800, 300}, radius = deg2rad(3);
+    p.energy.assign(2, 0);
+    for (int v = 0; v < p.env.rows; ++v)
+        for (int u = 0; u < p.env.cols; ++u)
+            for (int i = 0; i < 2; ++i)
+                if (angle_between(envmap_direction(u, v, 256, 128), p.dirs[i]) < radius) {
+                    p.env.at<cv::Vec3f>(v, u) = cv::Vec3f::all(float(radiance[i]));
+                    p.energy[i] += (radiance[i] - 0.2) * envmap_texel_solid_angle(v, 256, 128);
+                }
+    return p;
+}
+
+double deg_between(const Vec3& a, const Vec3& b) { return rad2deg(angle_between(a, b)); }
+}  // namespace
+
+TEST(Lights, EachMethodFindsPlantedLights) {
+    const Planted p = planted();
+    for (LightMethod m : {LightMethod::Paper, LightMethod::MedianCut, LightMethod::Adaptive}) {
+        LightOptions o;
+        o.method = m;
+        const LightExtraction x = extract_lights(p.env, o);
+        ASSERT_GE(x.lights.size(), 2u) << int(m);
+        for (size_t i = 1; i < x.lights.size(); ++i) EXPECT_GE(luminance(x.lights[i - 1].rgb), luminance(x.lights[i].rgb));
+        if (m == LightMethod::MedianCut) {
+            // Median cut spends most of its regions on the two discs: its brightest light lies
+            // on the brighter disc (within the disc's 3 degree radius).
+            EXPECT_LT(deg_between(x.lights[0].direction, p.dirs[0]), 3.0);
+            continue;
+        }
+        // Paper: the centre of a 32-row max-filtered cluster, within one small texel (5.6 deg).
+        // Adaptive: the full-resolution centroid, within 0.5 deg (the disc's own texel
+        // centres are off its centre by up to 0.4 deg at 1.4 deg texels); energy above the ring fill
+        // within 2% of the planted energy; extent within 15% of the disc's.
+        const double tol_deg = m == LightMethod::Paper ? 5.6 : 0.5;
+        for (int i = 0; i < 2; ++i) {
+            EXPECT_LT(deg_between(x.lights[i].direction, p.dirs[i]), tol_deg) << int(m) << " " << i;
+            EXPECT_NEAR(luminance(x.lights[i].rgb), p.energy[i], (m == LightMethod::Paper ? 0.05 : 0.02) * p.energy[i]) << int(m);
+            EXPECT_GT(x.lights[i].confidence, 0.9);
+            EXPECT_FALSE(x.lights[i].clipped);
+            if (m == LightMethod::Adaptive) EXPECT_NEAR(x.lights[i].angular_radius_deg, 3.0, 0.45);
+        }
+        if (m == LightMethod::Adaptive) EXPECT_EQ(x.lights.size(), 2u);  // nothing else explains 5%
+    }
+}
+
+TEST(Lights, ClipThresholdAndMaskMarkClippedLights) {
+    const Planted p = planted();
+    LightOptions o;
+    o.clip_threshold = 500;  // only the 800 disc reaches it
+    LightExtraction x = extract_lights(p.env, o);
+    ASSERT_EQ(x.lights.size(), 2u);
+    EXPECT_TRUE(x.lights[0].clipped);
+    EXPECT_FALSE(x.lights[1].clipped);
+    o.clip_threshold = 0;
+    o.clip_mask = cv::Mat(p.env.size(), CV_8U, cv::Scalar(0));
+    const cv::Point2d t = envmap_texel(p.dirs[1], 256, 128);
+    o.clip_mask.at<uint8_t>(int(t.y), int(t.x)) = 255;
+    x = extract_lights(p.env, o);
+    EXPECT_FALSE(x.lights[0].clipped);
+    EXPECT_TRUE(x.lights[1].clipped);
+}
+
+TEST(Lights, BadInputIsAnErrorAndNanIsIgnored) {
+    EXPECT_THROW(extract_lights(cv::Mat(16, 16, CV_32FC3)), Error);
+    LightOptions o;
+    o.clip_mask = cv::Mat(3, 3, CV_8U);
+    EXPECT_THROW(extract_lights(cv::Mat(16, 32, CV_32FC3, cv::Scalar::all(1)), o), Error);
+    Planted p = planted();
+    p.env.at<cv::Vec3f>(5, 5) = cv::Vec3f(NAN, NAN, NAN);
+    const LightExtraction x = extract_lights(p.env);
+    ASSERT_EQ(x.lights.size(), 2u);
+    for (const Light& l : x.lights) EXPECT_TRUE(std::isfinite(l.rgb[0]) && std::isfinite(l.direction[0]));
+    EXPECT_TRUE(std::isfinite(x.ambient_sh9[0][0]));
+}
+
+// Truth: the HDRI's brightest cluster centroid at full resolution (find_dominant_light, what
+// the studio reports). The extraction runs on the map at 512x256. Target 0.5 degrees on the
+// HDRIs with a sun; forest's sun is scattered by leaves and the two cluster definitions
+// (4 degree cone vs connected region) disagree by 0.57 degrees there, so 1 degree.
+TEST(Lights, DominantLightWithinHalfADegreeOnTheSunHdris) {
+    for (const char* name : {"city", "night", "sunrise", "sunset", "forest"}) {
+        const DominantLight truth = find_dominant_light(full_hdri(name));
+        const LightExtraction x = extract_lights(envmap_resample(full_hdri(name), 256));
+        ASSERT_FALSE(x.lights.empty()) << name;
+        EXPECT_LT(deg_between(x.lights[0].direction, truth.direction), std::string(name) == "forest" ? 1.0 : 0.5) << name;
+        EXPECT_NEAR(luminance(x.lights[0].rgb), luminance(truth.irradiance), 0.25 * luminance(truth.irradiance)) << name;
+    }
+}
+
+// Lights (directional, rgb at their centroid) plus the ambient's irradiance against the
+// whole map's, brute force at 64 rows, on all eight HDRIs at 512x256. The rgb is energy above
+// the fill, so energy is conserved exactly; what remains is the point approximation.
+// Stated tolerance: adaptive 1.5% mean, 6% worst; paper 2.5% mean, 10% worst (of the mean).
+TEST(EnergySplit, LightsPlusAmbientGiveTheWholeMapsIrradiance) {
+    for (const char* name : fixtures::kHdris) {
+        const cv::Mat env = envmap_resample(full_hdri(name), 256);
+        const cv::Mat ref = irradiance_brute_force(envmap_resample(env, 64), 16);
+        for (LightMethod m : {LightMethod::Adaptive, LightMethod::Paper}) {
+            LightOptions o;
+            o.method = m;
+            const LightExtraction x = extract_lights(env, o);
+            cv::Mat sum = irradiance_brute_force(envmap_resample(x.ambient, 64), 16);
+            for (int v = 0; v < sum.rows; ++v)
+                for (int u = 0; u < sum.cols; ++u) {
+                    const cv::Vec3d e = lights_irradiance(x.lights, envmap_direction(u, v, sum.cols, sum.rows));
+                    sum.at<cv::Vec3f>(v, u) += cv::Vec3f(float(e[0]), float(e[1]), float(e[2]));
+                }
+            const MapError e = map_error(sum, ref);
+            const bool adaptive = m == LightMethod::Adaptive;
+            EXPECT_LT(e.mean, adaptive ? 0.015 : 0.025) << name << " " << int(m);
+            EXPECT_LT(e.max, adaptive ? 0.06 : 0.10) << name << " " << int(m);
+        }
+    }
+}
+
+namespace {
+// A static scene with sensor noise: the truth map times (1 + 2% Gaussian) plus a read noise
+// of 0.2% of the mean radiance, per texel, per frame.
+cv::Mat noisy(const cv::Mat& truth, std::mt19937& rng) {
+    std::normal_distribution<float> n(0, 1);
+    const float read = 0.002f * float(cv::mean(truth)[1]);
+    cv::Mat out = truth.clone();
+    for (auto it = out.begin<cv::Vec3f>(); it != out.end<cv::Vec3f>(); ++it)
+        for (int c = 0; c < 3; ++c) (*it)[c] = std::max(0.0f, (*it)[c] * (1 + 0.02f * n(rng)) + read * n(rng));
+    return out;
+}
+}  // namespace
+
+// 60 frames of the city at 256x128: zero id changes and jitter (largest angle of a reported
+// direction from its mean) under 0.1 degrees. Then the sun is switched off (the sun and its
+// glow, 8 degrees around it, scaled to 0): it must be gone within vanish_frames (3) frames, and nothing takes
+// its id.
+TEST(LightTracker, StaticNoisyScenesKeepIdsAndAnOffLightVanishes) {
+    const cv::Mat truth = envmap_resample(full_hdri("city"), 128);
+    std::mt19937 rng(7);
+    LightTracker tracker;
+    std::map<int, std::vector<Vec3>> seen;
+    int sun_id = -1, id_changes = 0;
+    for (int f = 0; f < 60; ++f) {
+        const std::vector<Light> lights = tracker.update(extract_lights(noisy(truth, rng)).lights);
+        if (f < 2) {
+            EXPECT_TRUE(lights.empty());  // appear_frames = 3
+            continue;
+        }
+        ASSERT_FALSE(lights.empty()) << f;
+        if (sun_id < 0) sun_id = lights[0].id;
+        id_changes += lights[0].id != sun_id;
+        for (const Light& l : lights) seen[l.id].push_back(l.direction);
+    }
+    EXPECT_EQ(id_changes, 0);
+    for (const auto& [id, dirs] : seen) {
+        Vec3 mean(0, 0, 0);
+        for (const Vec3& d : dirs) mean += d;
+        mean = normalized(mean);
+        double jitter = 0;
+        for (const Vec3& d : dirs) jitter = std::max(jitter, deg_between(d, mean));
+        EXPECT_LT(jitter, 0.1) << "light " << id;
+    }
+    // Switch the sun off.
+    const Vec3 sun = normalized(seen[sun_id].back());
+    cv::Mat off = truth.clone();
+    for (int v = 0; v < off.rows; ++v)
+        for (int u = 0; u < off.cols; ++u)
+            if (deg_between(envmap_direction(u, v, off.cols, off.rows), sun) < 8) off.at<cv::Vec3f>(v, u) = cv::Vec3f(0, 0, 0);
+    int gone_after = -1;
+    for (int f = 1; f <= 10; ++f) {
+        const std::vector<Light> lights = tracker.update(extract_lights(noisy(off, rng)).lights);
+        bool present = false;
+        for (const Light& l : lights) present = present || l.id == sun_id || deg_between(l.direction, sun) < 3;
+        if (!present && gone_after < 0) gone_after = f;
+        if (gone_after > 0) EXPECT_FALSE(present) << f;
+    }
+    EXPECT_GE(gone_after, 1);
+    EXPECT_LE(gone_after, 3);
+}
+
+TEST(LightingJson, RoundTripSortedWithTheArLayout) {
+    const LightExtraction x = extract_lights(planted().env);
+    LightingFrame f;
+    f.sh9 = x.sh9;
+    f.ambient_sh9 = x.ambient_sh9;
+    f.lights = {x.lights[1], x.lights[0]};  // unsorted on purpose
+    f.lights[0].id = 7, f.lights[1].id = 3;
+    const std::string path = fixtures::scratch("lighting-json") + "/lighting.json";
+    write_lighting_json(f, path);
+    const nlohmann::json j = read_json_file(path);
+    ASSERT_EQ(j["lights"].size(), 2u);
+    EXPECT_EQ(j["lights"][0]["id"], 3);  // the brighter first
+    EXPECT_EQ(j["sh9"].size(), 9u);
+    EXPECT_EQ(j["ar"]["spherical_harmonics"].size(), 27u);
+    const LightingFrame back = read_lighting_json(path);
+    EXPECT_NEAR(back.lights[0].direction.dot(x.lights[0].direction), 1, 1e-12);
+    EXPECT_NEAR(back.sh9[4][1], x.sh9[4][1], 1e-12);
+    // The AR layout is the ambient in the y-up frame: same radiance along mapped directions.
+    const ArLightEstimate ar = ar_light_estimate(back);
+    ShCoeffs yup;
+    yup.order = 2;
+    for (int k = 0; k < 9; ++k) yup.c.push_back(cv::Vec3d(ar.sh[3 * k], ar.sh[3 * k + 1], ar.sh[3 * k + 2]));
+    for (const Vec3& d : {Vec3(0, 0, 1), normalized(Vec3(1, -1, 0.3))})
+        EXPECT_NEAR(sh_radiance(yup, marker_to_y_up() * d)[0], sh_radiance(from_sh9(back.ambient_sh9), d)[0], 1e-4);
+    EXPECT_NEAR((marker_to_y_up() * x.lights[0].direction).dot(ar.main_light_direction), 1, 1e-9);
+    EXPECT_NEAR(ar.main_light_direction[1], x.lights[0].direction[2], 1e-9);  // M's up is y
+}
+
+TEST(LightingJson, ErrorsNameTheFileAndTheField) {
+    const std::string dir = fixtures::scratch("lighting-json-bad");
+    std::ofstream(dir + "/l.json") << R"({"sh9": [], "ambient_sh9": [], "lights": []})";
+    try {
+        read_lighting_json(dir + "/l.json");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("l.json: sh9"), std::string::npos) << e.what();
+    }
+    LightingFrame f;
+    f.lights.resize(1);
+    f.lights[0].id = 1;
+    write_lighting_json(f, dir + "/ok.json");
+    nlohmann::json j = read_json_file(dir + "/ok.json");
+    j["lights"][0]["direction"] = {0, 0};
+    write_json_file(j, dir + "/bad.json");
+    try {
+        read_lighting_json(dir + "/bad.json");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("lights[0]: direction"), std::string::npos) << e.what();
+    }
+}
