@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 #include <cstring>
+#include <cmath>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <thread>
 #include <vector>
@@ -116,4 +118,139 @@ TEST(Abi, UnwrapRefusesANonRotation) {
     EXPECT_EQ(env, nullptr);
     pt_image_destroy(frame);
     pt_camera_destroy(cam);
+}
+
+// ---- lighting
+
+namespace {
+// A 128x64 map of radiance 0.1 with a 4 degree disc of radiance 1000 toward `sun`.
+pt_image* planted_env(const double sun[3]) {
+    const int W = 128, H = 64;
+    std::vector<float> px(size_t(W) * H * 3, 0.1f);
+    for (int v = 0; v < H; ++v)
+        for (int u = 0; u < W; ++u) {
+            const double t = 3.14159265358979 * (v + 0.5) / H, p = 2 * 3.14159265358979 * (u + 0.5) / W;
+            const double c = std::sin(t) * std::cos(p) * sun[0] + std::sin(t) * std::sin(p) * sun[1] + std::cos(t) * sun[2];
+            if (c > std::cos(4 * 3.14159265358979 / 180))
+                for (int k = 0; k < 3; ++k) px[(size_t(v) * W + u) * 3 + k] = 1000.0f;
+        }
+    pt_image* img = nullptr;
+    EXPECT_EQ(pt_image_create(W, H, 3, PT_PIXEL_F32, &img), PT_OK);
+    EXPECT_EQ(pt_image_write_pixels(img, px.data(), px.size() * 4), PT_OK);
+    return img;
+}
+}  // namespace
+
+TEST(AbiLighting, ExtractsThePlantedLightAndChecksCapacity) {
+    const double sun[3] = {0.6, 0.0, 0.8};
+    pt_image* env = planted_env(sun);
+    pt_light_options o;
+    pt_light_options_defaults(&o);
+    pt_light lights[8];
+    size_t count = 99;
+    double ambient[27];
+    ASSERT_EQ(pt_extract_lights(env, nullptr, nullptr, &o, lights, 8, &count, ambient), PT_OK) << pt_last_error();
+    ASSERT_EQ(count, 1u);
+    // The disc's texel-centre centroid at 2.8 degree texels: within 1 degree.
+    const double dot = lights[0].direction[0] * sun[0] + lights[0].direction[1] * sun[1] + lights[0].direction[2] * sun[2];
+    EXPECT_GT(dot, std::cos(1.0 * 3.14159265358979 / 180));
+    EXPECT_EQ(lights[0].id, -1);
+    EXPECT_EQ(lights[0].clipped, 0);
+    EXPECT_NEAR(ambient[1], 0.1 * 2 * std::sqrt(3.14159265358979), 0.01);  // the ambient is the 0.1 background
+    // Too small a buffer: status, message with the size needed, count untouched.
+    size_t untouched = 42;
+    EXPECT_EQ(pt_extract_lights(env, nullptr, nullptr, &o, lights, 0, &untouched, nullptr), PT_ERROR_BUFFER_TOO_SMALL);
+    EXPECT_NE(std::string(pt_last_error()).find("needs 1"), std::string::npos) << pt_last_error();
+    EXPECT_EQ(untouched, 42u);
+    o.method = static_cast<pt_light_method>(7);
+    EXPECT_EQ(pt_extract_lights(env, nullptr, nullptr, &o, lights, 8, &count, nullptr), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(pt_extract_lights(env, nullptr, nullptr, nullptr, lights, 8, &count, nullptr), PT_ERROR_INVALID_ARGUMENT);
+    pt_image_destroy(env);
+}
+
+TEST(AbiLighting, TrackerReportsAfterThreeFramesWithAStableId) {
+    pt_light_tracker_options o;
+    pt_light_tracker_options_defaults(&o);
+    pt_light_tracker* tracker = nullptr;
+    ASSERT_EQ(pt_light_tracker_create(&o, &tracker), PT_OK);
+    pt_light det{};
+    det.id = -1;
+    det.direction[2] = 1;
+    det.rgb[0] = det.rgb[1] = det.rgb[2] = 2;
+    pt_light out[4];
+    size_t n = 0;
+    for (int f = 0; f < 2; ++f) {
+        ASSERT_EQ(pt_light_tracker_update(tracker, &det, 1, out, 4, &n), PT_OK);
+        EXPECT_EQ(n, 0u);  // appear_frames = 3
+    }
+    ASSERT_EQ(pt_light_tracker_update(tracker, &det, 1, out, 4, &n), PT_OK);
+    ASSERT_EQ(n, 1u);
+    const int id = out[0].id;
+    EXPECT_GE(id, 1);
+    ASSERT_EQ(pt_light_tracker_update(tracker, &det, 1, out, 4, &n), PT_OK);
+    EXPECT_EQ(out[0].id, id);
+    det.direction[2] = 2;  // not a unit vector
+    EXPECT_EQ(pt_light_tracker_update(tracker, &det, 1, out, 4, &n), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("lights[0].direction"), std::string::npos) << pt_last_error();
+    pt_light_tracker_destroy(tracker);
+    pt_light_tracker_destroy(nullptr);
+}
+
+TEST(AbiLighting, WritesLightingJsonAndTheArLayout) {
+    const std::string dir = pt::fixtures::scratch("abi-lighting");
+    double sh[27] = {0}, amb[27] = {0};
+    sh[0] = sh[1] = sh[2] = 1;
+    amb[0] = amb[1] = amb[2] = 0.5;
+    pt_light l{};
+    l.id = 4;
+    l.direction[1] = 1;
+    l.rgb[0] = 3;
+    ASSERT_EQ(pt_lighting_write_json((dir + "/lighting.json").c_str(), sh, amb, &l, 1), PT_OK) << pt_last_error();
+    std::ifstream in(dir + "/lighting.json");
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("\"ambient_sh9\""), std::string::npos);
+    EXPECT_NE(text.find("\"angular_radius_deg\""), std::string::npos);
+    float ar[27];
+    double d[3], i[3];
+    ASSERT_EQ(pt_lighting_ar_estimate(amb, &l, ar, d, i), PT_OK);
+    EXPECT_NEAR(ar[0], 0.5f, 1e-5);               // the constant term does not rotate
+    EXPECT_NEAR(d[2], -1, 1e-9);                  // +y of M is -z of the y-up frame
+    EXPECT_EQ(i[0], 3);
+    EXPECT_EQ(pt_lighting_write_json((dir + "/x.json").c_str(), nullptr, amb, &l, 1), PT_ERROR_INVALID_ARGUMENT);
+}
+
+TEST(AbiLighting, GlossyChainAndIrradianceMapPassTheWhiteFurnace) {
+    pt_image* env = nullptr;
+    ASSERT_EQ(pt_image_create(128, 64, 3, PT_PIXEL_F32, &env), PT_OK);
+    std::vector<float> px(128 * 64 * 3, 2.0f);
+    ASSERT_EQ(pt_image_write_pixels(env, px.data(), px.size() * 4), PT_OK);
+    const double n[2] = {16, 256};
+    pt_prefilter_chain* chain = nullptr;
+    ASSERT_EQ(pt_prefilter_chain_create(64, PT_LOBE_PHONG, n, 2, &chain), PT_OK) << pt_last_error();
+    pt_image* levels[2] = {nullptr, nullptr};
+    EXPECT_EQ(pt_prefilter_chain_apply(chain, env, levels, 1), PT_ERROR_INVALID_ARGUMENT);
+    ASSERT_EQ(pt_prefilter_chain_apply(chain, env, levels, 2), PT_OK) << pt_last_error();
+    for (size_t k = 0; k < 2; ++k) {
+        int32_t h = 0;
+        ASSERT_EQ(pt_prefilter_chain_level_height(chain, k, &h), PT_OK);
+        pt_image_info info{};
+        ASSERT_EQ(pt_image_get_info(levels[k], &info), PT_OK);
+        EXPECT_EQ(info.height, h);
+        std::vector<float> out(size_t(info.width) * info.height * 3);
+        ASSERT_EQ(pt_image_read_pixels(levels[k], out.data(), out.size() * 4), PT_OK);
+        for (float x : out) EXPECT_NEAR(x, 2.0f, 1e-3f);  // a normalised lobe returns L
+        pt_image_destroy(levels[k]);
+    }
+    pt_prefilter_chain_destroy(chain);
+    pt_prefilter_chain_destroy(nullptr);
+    const double bad[1] = {0};
+    EXPECT_EQ(pt_prefilter_chain_create(64, PT_LOBE_GGX, bad, 1, &chain), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_EQ(pt_prefilter_chain_create(48, PT_LOBE_PHONG, n, 2, &chain), PT_ERROR_INVALID_ARGUMENT);
+    pt_image* irr = nullptr;
+    ASSERT_EQ(pt_irradiance_map(env, 2, 8, &irr), PT_OK);
+    std::vector<float> e(16 * 8 * 3);
+    ASSERT_EQ(pt_image_read_pixels(irr, e.data(), e.size() * 4), PT_OK);
+    for (float x : e) EXPECT_NEAR(x, 2 * 3.14159265f, 0.01f);  // pi L, 64-row quadrature
+    pt_image_destroy(irr);
+    pt_image_destroy(env);
 }

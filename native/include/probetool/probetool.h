@@ -285,6 +285,100 @@ PT_API pt_status pt_unwrap(const pt_image* frame, const pt_camera* camera, const
 PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights,
                                 double coeffs_out[27]);
 
+/* ---- lighting */
+
+/* Light sources of an environment map (docs/formats.md#lightingjson for the meaning of each
+ * field). */
+typedef enum pt_light_method {
+    PT_LIGHT_METHOD_PAPER = 0,      /* max-filter downscale, threshold, connected clusters */
+    PT_LIGHT_METHOD_MEDIAN_CUT = 1, /* Debevec's median cut: 2^median_cut_levels regions */
+    PT_LIGHT_METHOD_ADAPTIVE = 2    /* lights while each explains min_share of the energy
+                                       above the SH9 ambient (default) */
+} pt_light_method;
+
+typedef struct pt_light {
+    int32_t id;                /* stable id from a tracker; -1 from a single extraction */
+    double direction[3];       /* unit vector in M toward the light */
+    double rgb[3];             /* irradiance it gives a surface facing it (radiance x sr) */
+    double solid_angle_sr;     /* texels it took from the map */
+    double angular_radius_deg; /* of a disc of that solid angle (shadow softness) */
+    double confidence;         /* [0,1] */
+    int32_t clipped;           /* nonzero: one of its texels clipped, rgb is a lower bound */
+} pt_light;
+
+typedef struct pt_light_options {
+    uint32_t struct_size;
+    pt_light_method method;
+    int32_t max_lights;        /* 0..256 */
+    int32_t paper_height;      /* rows of the paper's max-filtered map */
+    double paper_threshold;    /* (0,1], fraction of its brightest texel */
+    int32_t median_cut_levels; /* 0..10 */
+    double min_share;          /* (0,1], adaptive stopping share */
+    double region_fraction;    /* adaptive: region = texels >= this x the peak ... */
+    double max_radius_deg;     /* ... within this angle of it */
+    double clip_threshold;     /* luminance at or above which a texel counts as clipped; 0 off */
+} pt_light_options;
+
+PT_API void pt_light_options_defaults(pt_light_options* options);
+/* Extracts lights from `env` (float RGB equirect, width 2 x height). `clip_mask` (1 channel,
+ * U8 or F32, same size, nonzero = clipped) and `weights` (1 channel F32 confidence in [0,1])
+ * may be NULL. Writes up to `capacity` lights, brightest first, to `lights_out` and their
+ * number to `count_out`; more lights than capacity is PT_ERROR_BUFFER_TOO_SMALL (set
+ * capacity >= max_lights, or >= 2^median_cut_levels for median cut). `ambient_sh9_out` (may
+ * be NULL) receives the SH9 of the map with the lights removed, layout of pt_sh9_project. */
+PT_API pt_status pt_extract_lights(const pt_image* env, const pt_image* clip_mask, const pt_image* weights,
+                                   const pt_light_options* options, pt_light* lights_out, size_t capacity,
+                                   size_t* count_out, double ambient_sh9_out[27]);
+
+/* Stable light ids over frames: matching by angle, smoothing, hysteresis. */
+typedef struct pt_light_tracker pt_light_tracker;
+typedef struct pt_light_tracker_options {
+    uint32_t struct_size;
+    double match_deg;      /* a detection this close to a light continues it */
+    double smoothing;      /* (0,1], weight of the new detection */
+    int32_t appear_frames; /* detections in a row before a light is reported */
+    int32_t vanish_frames; /* misses in a row before a reported light is dropped */
+} pt_light_tracker_options;
+
+PT_API void pt_light_tracker_options_defaults(pt_light_tracker_options* options);
+PT_API pt_status pt_light_tracker_create(const pt_light_tracker_options* options, pt_light_tracker** out);
+PT_API void pt_light_tracker_destroy(pt_light_tracker* tracker);
+/* Feeds one frame's detections (`count` may be 0, then `detections` may be NULL); writes the
+ * reported lights with their ids to `lights_out` (capacity as for pt_extract_lights). */
+PT_API pt_status pt_light_tracker_update(pt_light_tracker* tracker, const pt_light* detections, size_t count,
+                                         pt_light* lights_out, size_t capacity, size_t* count_out);
+
+/* Writes DIR/lighting.json (docs/formats.md#lightingjson): `sh9` and `ambient_sh9` as from
+ * pt_sh9_project, the lights sorted by luminance, and the ARCore/WebXR layout. */
+PT_API pt_status pt_lighting_write_json(const char* path, const double sh9[27], const double ambient_sh9[27],
+                                        const pt_light* lights, size_t count);
+/* The ARCore/WebXR layout: the ambient's 27 SH floats in the y-up frame (x, z_M, -y_M), and
+ * the main light's direction in that frame and rgb (0 if `main_light` is NULL). */
+PT_API pt_status pt_lighting_ar_estimate(const double ambient_sh9[27], const pt_light* main_light,
+                                         float sh_out[27], double direction_out[3], double intensity_out[3]);
+
+/* Irradiance map (float RGB, `height` rows) of `env` from SH of `order` (0..8). */
+PT_API pt_status pt_irradiance_map(const pt_image* env, int32_t order, int32_t height, pt_image** out);
+
+/* A glossy prefiltered chain: one level per lobe, each an equirect map at its own
+ * resolution (low for wide lobes). The tables are built once here; apply is the per-frame
+ * cost. The handle is read-only after creation: apply may run on several threads. */
+typedef enum pt_lobe_kind {
+    PT_LOBE_PHONG = 0, /* parameter: shininess n >= 0, normalised cos^n around R */
+    PT_LOBE_GGX = 1    /* parameter: roughness in (0,1], split-sum prefiltered radiance */
+} pt_lobe_kind;
+typedef struct pt_prefilter_chain pt_prefilter_chain;
+/* env_height: rows of the maps it will filter (a power of two >= 4). */
+PT_API pt_status pt_prefilter_chain_create(int32_t env_height, pt_lobe_kind kind, const double* parameters,
+                                           size_t count, pt_prefilter_chain** out);
+PT_API void pt_prefilter_chain_destroy(pt_prefilter_chain* chain);
+/* Rows of level i (width 2 x rows). */
+PT_API pt_status pt_prefilter_chain_level_height(const pt_prefilter_chain* chain, size_t level, int32_t* height_out);
+/* Filters `env` into `count` new images (caller destroys each); `count` must equal the
+ * chain's number of lobes. */
+PT_API pt_status pt_prefilter_chain_apply(const pt_prefilter_chain* chain, const pt_image* env,
+                                          pt_image** levels_out, size_t count);
+
 #ifdef __cplusplus
 }
 #endif
