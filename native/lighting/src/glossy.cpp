@@ -69,12 +69,13 @@ double Lobe::width_rad() const {
 }
 
 double Lobe::support_rad() const {
-    // The last angle where the weight is still 1e-3 of the peak (lobes fall monotonically).
-    const double peak = weight(1.0);
+    // The last angle where the weight is still 1e-3 of the peak (1e-4 for GGX, whose long
+    // tail holds more energy); lobes fall monotonically.
+    const double peak = weight(1.0), cut = kind == Kind::Phong ? 1e-3 : 1e-4;
     double last = 0;
     for (int i = 1; i <= 2000; ++i) {
         const double a = kPi / 2 * i / 2000;
-        if (weight(std::cos(a)) >= 1e-3 * peak) last = a;
+        if (weight(std::cos(a)) >= cut * peak) last = a;
     }
     return std::min(kPi / 2, last + kPi / 4000);
 }
@@ -181,11 +182,83 @@ struct PrefilterChain::Level {
     int pyramid_index = 0;
     int out_h = 0, out_w = 0, src_h = 0, src_w = 0;
     std::vector<int> g;                  // per output row: width divisor
+    std::vector<double> row_sum;         // per output row: sum of w omega (the normaliser)
+    Lobe lobe;
+    double support = 0;
     std::vector<std::vector<Tap>> rows;  // per output row, weights normalised
     std::vector<Run> runs;
     std::vector<std::pair<int, int>> decimations;  // (source row, f) needed
     size_t buf_size = 0;
 };
+
+namespace {
+struct HotTexel {
+    int row, col;
+    cv::Vec3f radiance;  // the texel's value in its level
+    cv::Vec3d energy;    // radiance x solid angle
+    Vec3 direction;      // energy centroid at the finest level
+};
+
+// The brightest texels of level `index` that each hold at least `share` of the map's energy.
+std::vector<HotTexel> hot_texels(const EnvPyramid& pyramid, int index, int max_count, double share) {
+    std::vector<HotTexel> hot;
+    if (max_count <= 0) return hot;
+    const cv::Mat& m = pyramid.level(index);
+    const double total = luminance(cv::Vec3d(cv::sum(pyramid.level(pyramid.levels() - 1))[0], cv::sum(pyramid.level(pyramid.levels() - 1))[1],
+                                             cv::sum(pyramid.level(pyramid.levels() - 1))[2])) * 4 * kPi / pyramid.level(pyramid.levels() - 1).total();
+    if (total <= 0) return hot;
+    for (int v = 0; v < m.rows; ++v) {
+        const double omega = envmap_texel_solid_angle(v, m.cols, m.rows);
+        const cv::Vec3f* row = m.ptr<cv::Vec3f>(v);
+        for (int u = 0; u < m.cols; ++u) {
+            const cv::Vec3d e = cv::Vec3d(row[u][0], row[u][1], row[u][2]) * omega;
+            if (luminance(e) >= share * total) hot.push_back({v, u, row[u], e, Vec3()});
+        }
+    }
+    std::sort(hot.begin(), hot.end(), [](const HotTexel& a, const HotTexel& b) { return luminance(a.energy) > luminance(b.energy); });
+    if (int(hot.size()) > max_count) hot.resize(max_count);
+    const cv::Mat& fine = pyramid.level(0);
+    const int f = fine.rows / m.rows;
+    for (HotTexel& h : hot) {
+        Vec3 c(0, 0, 0);
+        for (int v = h.row * f; v < (h.row + 1) * f; ++v) {
+            const double omega = envmap_texel_solid_angle(v, fine.cols, fine.rows);
+            for (int u = h.col * f; u < (h.col + 1) * f; ++u) {
+                const cv::Vec3f L = fine.at<cv::Vec3f>(v, u);
+                c += envmap_direction(u, v, fine.cols, fine.rows) * (luminance(cv::Vec3d(L[0], L[1], L[2])) * omega);
+            }
+        }
+        h.direction = cv::norm(c) > 0 ? normalized(c) : envmap_direction(h.col, h.row, m.cols, m.rows);
+    }
+    return hot;
+}
+}  // namespace
+
+// Adds a point of `energy` at direction d to a level, with the rows' own normalisers.
+void PrefilterChain::add_point(cv::Mat& level, const Level& L, const Vec3& d, const cv::Vec3d& energy) {
+    const double theta = std::acos(std::clamp(d[2], -1.0, 1.0)), cos_support = std::cos(L.support);
+    const int v0 = std::max(0, int((theta - L.support) / kPi * L.out_h) - 1);
+    const int v1 = std::min(L.out_h - 1, int((theta + L.support) / kPi * L.out_h) + 1);
+    const double phi = std::atan2(d[1], d[0]);
+    for (int v = v0; v <= v1; ++v) {
+        cv::Vec3f* row = level.ptr<cv::Vec3f>(v);
+        // Only the columns whose azimuth can be within the support: cos(dphi) >= this.
+        const double tv = kPi * (v + 0.5) / L.out_h;
+        const double den = std::sin(tv) * std::sin(theta);
+        const double need = den > 1e-12 ? (cos_support - std::cos(tv) * std::cos(theta)) / den : -2;
+        if (need > 1) continue;
+        const double half = need <= -1 ? kPi : std::acos(need);
+        const int span = std::min(L.out_w, int(std::ceil(half / (2 * kPi) * L.out_w)) + 1);
+        const int centre = int(std::floor((phi < 0 ? phi + 2 * kPi : phi) / (2 * kPi) * L.out_w));
+        for (int k = -span; k <= span && k - (-span) < L.out_w; ++k) {
+            const int u = ((centre + k) % L.out_w + L.out_w) % L.out_w;
+            const double c = envmap_direction(u, v, L.out_w, L.out_h).dot(d);
+            if (c < cos_support) continue;
+            const cv::Vec3d add = energy * (L.lobe.weight(c) / L.row_sum[v]);
+            row[u] += cv::Vec3f(float(add[0]), float(add[1]), float(add[2]));
+        }
+    }
+}
 
 PrefilterChain::PrefilterChain(int env_height, std::vector<Lobe> lobes, const ChainOptions& options)
     : env_height_(env_height), lobes_(std::move(lobes)), options_(options) {
@@ -212,6 +285,9 @@ PrefilterChain::PrefilterChain(int env_height, std::vector<Lobe> lobes, const Ch
         const int k = L->src_w / L->out_w;
         L->rows.resize(L->out_h);
         L->g.resize(L->out_h);
+        L->row_sum.resize(L->out_h);
+        L->lobe = lobe;
+        L->support = support;
         std::map<RunKey, int> run_index;
         std::set<std::pair<int, int>> decimations;
         const double cos_support = std::cos(support);
@@ -254,6 +330,7 @@ PrefilterChain::PrefilterChain(int env_height, std::vector<Lobe> lobes, const Ch
             }
             require(sum > 0, "PrefilterChain: a lobe found no texel (lobe too narrow for the map)");
             for (Tap& t : taps) t.w = float(t.w / sum);
+            L->row_sum[v] = sum;
         }
         for (Run& run : L->runs) {
             run.length = L->out_w / run.key.g + 2 * run.pad;
@@ -299,6 +376,14 @@ std::vector<cv::Mat> PrefilterChain::apply(const EnvPyramid& pyramid) const {
             for (int c = 0; c < L.src_w; ++c) d[c / f] += s[c];
             for (auto& x : d) x *= 1.0f / f;
         }
+        // Hot texels (a sun, a lamp) hold much of the energy in less than a texel: where in
+        // the texel it lies moves the result by up to the lobe's slope x half a texel. Their
+        // energy leaves the texel and comes back at its centroid from the finest level.
+        const std::vector<HotTexel> hot = hot_texels(pyramid, L.pyramid_index, options_.hot_texels, options_.hot_share);
+        for (const HotTexel& h : hot) {
+            for (auto& [key, d] : decimated)
+                if (key.first == h.row) d[h.col / key.second] -= h.radiance * (1.0f / key.second);
+        }
         buf.resize(L.buf_size);
         for (const Run& run : L.runs) {
             const std::vector<cv::Vec3f>& d = decimated[{run.key.row, run.key.f}];
@@ -337,6 +422,7 @@ std::vector<cv::Mat> PrefilterChain::apply(const EnvPyramid& pyramid) const {
                 }
             }
         });
+        for (const HotTexel& h : hot) add_point(level, L, h.direction, h.energy);
         out.push_back(level);
     }
     return out;

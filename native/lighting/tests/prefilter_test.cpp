@@ -148,9 +148,9 @@ TEST(ShIrradiance, OrderForABudgetIsTheLowestThatMeetsIt) {
 }
 
 // The chain against the brute force over a finer map (2x the chain's finest source), at
-// each level's texel centres. Tolerance 2% mean error (of the mean) per level on a map with
-// a sun (sunset). The interior's lamp is brighter per texel than any sun here and smaller
-// than a source texel: its sub-texel position costs up to 3.5% (n = 16), so 4% there.
+// each level's texel centres. Tolerance 2% mean error (of the mean) per level, on a map with
+// a sun (sunset) and on the interior, whose lamp is brighter per texel than any sun here:
+// without the hot-texel points its sub-texel position alone cost 3.5% at n = 16.
 TEST(GlossyChain, PhongLevelsMatchBruteForce) {
     for (const char* name : {"sunset", "interior"}) {
         const cv::Mat& env = hdri(name, 64);
@@ -162,7 +162,7 @@ TEST(GlossyChain, PhongLevelsMatchBruteForce) {
         for (size_t i = 0; i < lobes.size(); ++i) {
             ASSERT_EQ(levels[i].rows, chain.level_height(int(i)));
             const MapError e = map_error(levels[i], prefilter_brute_force(env, lobes[i], levels[i].rows));
-            EXPECT_LT(e.mean, std::string(name) == "sunset" ? 0.02 : 0.04) << name << " n=" << lobes[i].param;
+            EXPECT_LT(e.mean, 0.02) << name << " n=" << lobes[i].param;
         }
     }
 }
@@ -174,9 +174,9 @@ TEST(GlossyChain, GgxLevelsMatchBruteForce) {
     const PrefilterChain chain(64, default_ggx_lobes(), o);
     const auto levels = chain.apply(env);
     for (size_t i = 0; i < levels.size(); ++i) {
-        // The chain drops the tail below 1e-3 of the peak: 3% mean error allowed.
+        // The chain drops the tail below 1e-4 of the peak: 1.5% mean error allowed.
         const MapError e = map_error(levels[i], prefilter_brute_force(env, chain.lobes()[i], levels[i].rows));
-        EXPECT_LT(e.mean, 0.03) << "roughness " << chain.lobes()[i].param;
+        EXPECT_LT(e.mean, 0.015) << "roughness " << chain.lobes()[i].param;
     }
 }
 

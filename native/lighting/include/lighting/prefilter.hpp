@@ -47,7 +47,7 @@ struct Lobe {
     double param = 64;  // Phong shininess n, or GGX roughness (alpha = roughness^2)
     double weight(double cos_angle) const;
     double width_rad() const;    // about one standard deviation of the lobe
-    double support_rad() const;  // weights beyond it are < 1e-3 of the peak and dropped
+    double support_rad() const;  // weights beyond it are < 1e-3 (GGX 1e-4) of the peak: dropped
 };
 Lobe phong_lobe(double shininess);  // cos^n, normalised (n+1)/(2 pi)
 // Split-sum prefiltered radiance with n = v = R: weight D_ggx(h) (n.l), h = (R + l)/|R + l|.
@@ -67,9 +67,13 @@ cv::Mat radial_blur_3axis(const cv::Mat& env, const Lobe& lobe, int steps = 16);
 // built once per (input size, lobes); apply() only multiplies and adds.
 struct ChainOptions {
     double out_texels_per_width = 1.0;  // output texel ~ width / this
-    double src_texels_per_width = 1.5;  // source texel <= width / this
-    int min_src_height = 64;
-    int max_out_height = 128;
+    double src_texels_per_width = 1.25;  // source texel <= width / this
+    int min_src_height = 32;
+    int max_out_height = 64;
+    // Texels holding >= hot_share of the map's energy (at most hot_texels of them) are
+    // filtered as points at their energy centroid from the finest level.
+    int hot_texels = 16;
+    double hot_share = 0.002;
     int threads = 1;
 };
 class PrefilterChain {
@@ -86,6 +90,7 @@ public:
 
 private:
     struct Level;
+    static void add_point(cv::Mat& level, const Level& L, const Vec3& d, const cv::Vec3d& energy);
     int env_height_;
     std::vector<Lobe> lobes_;
     ChainOptions options_;
