@@ -199,3 +199,21 @@ TEST(GlossyChain, RefusesBadInput) {
     EXPECT_THROW(sh_project(cv::Mat(16, 16, CV_32FC3), 2), Error);
     EXPECT_THROW(sh_project(cv::Mat(16, 32, CV_32FC3), 9), Error);
 }
+
+// "Model no more than a scene needs": the SH order each HDRI needs for 1% mean irradiance
+// error (64-row maps, brute force at 16 rows), for the whole map and for its ambient after
+// light extraction. Printed for the report; asserted: each choice meets the budget (or is the
+// highest order), and the ambient never needs more bands than the whole map.
+TEST(ShIrradiance, OrderEachHdriNeedsWithAndWithoutItsLights) {
+    for (const char* name : fixtures::kHdris) {
+        const cv::Mat& env = hdri(name, 64);
+        const ShOrderChoice whole = sh_order_for_budget(env, irradiance_brute_force(env, 16), 0.01);
+        const cv::Mat ambient = envmap_resample(extract_lights(hdri(name, 256)).ambient, 64);
+        const ShOrderChoice amb = sh_order_for_budget(ambient, irradiance_brute_force(ambient, 16), 0.01);
+        std::printf("[ order ] %-9s whole map: l=%d (%.2f%% mean, %.2f%% max)  ambient: l=%d (%.2f%% mean, %.2f%% max)\n", name,
+                    whole.order, 100 * whole.error.mean, 100 * whole.error.max, amb.order, 100 * amb.error.mean, 100 * amb.error.max);
+        EXPECT_TRUE(whole.met || whole.order == kMaxShOrder) << name;
+        EXPECT_TRUE(amb.met || amb.order == kMaxShOrder) << name;
+        EXPECT_LE(amb.order, whole.order) << name;
+    }
+}
