@@ -34,6 +34,35 @@ internal enum PtResponseKind : int
     Gamma = 2,
 }
 
+/// <summary>pt_light (88 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtLight
+{
+    public int id;
+    public fixed double direction[3];
+    public fixed double rgb[3];
+    public double solid_angle_sr;
+    public double angular_radius_deg;
+    public double confidence;
+    public int clipped;
+}
+
+/// <summary>pt_light_options.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtLightOptions
+{
+    public uint struct_size;
+    public int method;
+    public int max_lights;
+    public int paper_height;
+    public double paper_threshold;
+    public int median_cut_levels;
+    public double min_share;
+    public double region_fraction;
+    public double max_radius_deg;
+    public double clip_threshold;
+}
+
 /// <summary>pt_image_info (16 bytes).</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal struct PtImageInfo
@@ -290,6 +319,15 @@ internal static unsafe partial class NativeMethods
     /// <summary>pt_sh9_project with <c>weights</c> = NULL.</summary>
     [LibraryImport(LibraryName, EntryPoint = "pt_sh9_project")]
     public static partial PtStatus pt_sh9_project_unweighted(ImageHandle env, nint weights_null, double* coeffs_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_light_options_defaults(PtLightOptions* options);
+
+    /// <summary>pt_extract_lights with <c>clip_mask</c> and <c>weights</c> = NULL.</summary>
+    [LibraryImport(LibraryName, EntryPoint = "pt_extract_lights")]
+    public static partial PtStatus pt_extract_lights_plain(ImageHandle env, nint clip_mask_null, nint weights_null,
+                                                           PtLightOptions* options, PtLight* lights_out, nuint capacity,
+                                                           nuint* count_out, double* ambient_sh9_out);
 
     // ------------------------------------------------------------ helpers
 

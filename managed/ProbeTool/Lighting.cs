@@ -1,0 +1,66 @@
+using ProbeTool.Interop;
+
+namespace ProbeTool;
+
+/// <summary>How <see cref="Lighting.ExtractLights"/> finds lights (<c>pt_light_method</c>).</summary>
+public enum LightMethod
+{
+    /// <summary>The paper's: max-filter downscale, threshold, connected clusters.</summary>
+    Paper = 0,
+    /// <summary>Debevec's median cut: 2^levels regions of equal energy, one light each.</summary>
+    MedianCut = 1,
+    /// <summary>Lights added while each explains a share of the energy above the SH9 ambient.</summary>
+    Adaptive = 2,
+}
+
+/// <summary>A light of the environment (<c>pt_light</c>, docs/formats.md#lightingjson).</summary>
+/// <param name="Id">Stable id from a tracker; -1 from a single extraction.</param>
+/// <param name="Direction">Unit vector in the marker frame M toward the light.</param>
+/// <param name="Rgb">Irradiance the light gives a surface facing it (radiance x steradians).</param>
+/// <param name="SolidAngleSr">Solid angle of its texels, steradians.</param>
+/// <param name="AngularRadiusDeg">Radius of a disc of that solid angle (shadow softness), degrees.</param>
+/// <param name="Confidence">[0,1]: share of its energy above the ambient, times the map's confidence.</param>
+/// <param name="Clipped">A texel of it was clipped: <paramref name="Rgb"/> is a lower bound.</param>
+public readonly record struct Light(int Id, Vec3 Direction, Rgb Rgb, double SolidAngleSr, double AngularRadiusDeg,
+                                    double Confidence, bool Clipped);
+
+/// <summary>The lights of a map and the SH9 of what is left (the ambient).</summary>
+/// <param name="Lights">Brightest first.</param>
+/// <param name="AmbientSh9">27 radiance coefficients of the ambient, layout of <see cref="SphericalHarmonics.Project"/>.</param>
+public sealed record LightExtraction(IReadOnlyList<Light> Lights, double[] AmbientSh9);
+
+/// <summary>Light sources from environment maps.</summary>
+public static class Lighting
+{
+    /// <summary>
+    /// Extracts up to <paramref name="maxLights"/> lights from an environment map (equirect in M,
+    /// RGB float). Median cut gives 2^4 regions, so it needs <paramref name="maxLights"/> &gt;= 16
+    /// to keep them all; fewer keeps the brightest.
+    /// </summary>
+    public static unsafe LightExtraction ExtractLights(NativeImage env, LightMethod method = LightMethod.Adaptive, int maxLights = 8)
+    {
+        ArgumentNullException.ThrowIfNull(env);
+        ArgumentOutOfRangeException.ThrowIfNegative(maxLights);
+        PtLightOptions o;
+        NativeMethods.pt_light_options_defaults(&o);
+        o.method = (int)method;
+        o.max_lights = maxLights;
+        var lights = new PtLight[Math.Max(1, maxLights)];
+        var ambient = new double[SphericalHarmonics.CoefficientCount];
+        nuint count = 0;
+        fixed (PtLight* pl = lights)
+        fixed (double* pa = ambient)
+        {
+            Status.Check(NativeMethods.pt_extract_lights_plain(env.Handle, 0, 0, &o, pl, (nuint)lights.Length, &count, pa));
+        }
+        var result = new List<Light>((int)count);
+        for (int i = 0; i < (int)count; ++i)
+        {
+            ref PtLight l = ref lights[i];
+            fixed (double* d = l.direction)
+            fixed (double* c = l.rgb)
+                result.Add(new Light(l.id, Vec3.From(d), Rgb.From(c), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0));
+        }
+        return new LightExtraction(result, ambient);
+    }
+}
