@@ -59,7 +59,7 @@ if(PROBETOOL_TESTS)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)
-  target_link_libraries(pt_lighting_tests PRIVATE pt_imageio)
+  target_link_libraries(pt_lighting_tests PRIVATE pt_imageio pt_studio pt_unwrap)
   # The ABI suite links the shipped library only, as a user would.
   add_executable(pt_abi_tests abi/tests/abi_test.cpp)
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)

@@ -12,18 +12,23 @@ namespace {
 
 double lum(const cv::Vec3f& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
 
-// Per-texel geometry of a map, shared by the methods.
+// Geometry of a map, shared by the methods: per-row solid angle and polar trig, per-column
+// azimuth trig (directions are rebuilt from them, not stored per texel).
 struct Grid {
     int W, H;
-    std::vector<double> omega;  // per row
-    std::vector<Vec3> dir;      // per texel
-    Grid(int w, int h) : W(w), H(h), omega(h), dir(size_t(w) * h) {
+    std::vector<double> omega, sin_t, cos_t, cos_p, sin_p;
+    Grid(int w, int h) : W(w), H(h), omega(h), sin_t(h), cos_t(h), cos_p(w), sin_p(w) {
         for (int v = 0; v < h; ++v) {
             omega[v] = envmap_texel_solid_angle(v, w, h);
-            for (int u = 0; u < w; ++u) dir[size_t(v) * w + u] = envmap_direction(u, v, w, h);
+            const double t = kPi * (v + 0.5) / h;
+            sin_t[v] = std::sin(t), cos_t[v] = std::cos(t);
+        }
+        for (int u = 0; u < w; ++u) {
+            const double p = 2 * kPi * (u + 0.5) / w;
+            cos_p[u] = std::cos(p), sin_p[u] = std::sin(p);
         }
     }
-    const Vec3& d(int u, int v) const { return dir[size_t(v) * W + u]; }
+    Vec3 d(int u, int v) const { return {sin_t[v] * cos_p[u], sin_t[v] * sin_p[u], cos_t[v]}; }
 };
 
 // The 8 neighbours of a texel on the sphere: azimuth wraps, and across a pole the row

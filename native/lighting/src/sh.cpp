@@ -247,10 +247,15 @@ static cv::Mat sh_map(const ShCoeffs& sh, int height, bool irradiance) {
                     a[3 * trig_term(m) + c] += static_cast<float>(A * p[plm_index(l, std::abs(m))] * sh.c[sh_index(l, m)][c]);
         }
         float* o = out.ptr<float>(v);
-        for (int i = 0; i < 3 * W; ++i) {
-            float e = 0;
-            for (int k = 0; k < terms; ++k) e += a[3 * k + i % 3] * t->trig3[size_t(k) * 3 * W + i];
-            o[i] = e;
+        std::fill(o, o + 3 * W, 0.0f);
+        for (int k = 0; k < terms; ++k) {
+            const float a0 = a[3 * k], a1 = a[3 * k + 1], a2 = a[3 * k + 2];
+            const float* trig = &t->trig3[size_t(k) * 3 * W];
+            for (int i = 0; i < 3 * W; i += 3) {
+                o[i] += a0 * trig[i];
+                o[i + 1] += a1 * trig[i + 1];
+                o[i + 2] += a2 * trig[i + 2];
+            }
         }
     }
     return out;

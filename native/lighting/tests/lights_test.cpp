@@ -6,6 +6,8 @@
 #include "lighting/lighting_json.hpp"
 #include "lighting/lights.hpp"
 #include "lighting/prefilter.hpp"
+#include "studio/studio.hpp"
+#include "unwrap/unwrap.hpp"
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
@@ -259,4 +261,29 @@ TEST(LightingJson, ErrorsNameTheFileAndTheField) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("lights[0]: direction"), std::string::npos) << e.what();
     }
+}
+
+// On a studio capture: the city rendered at 1/100 of the suggested exposure (the sun does
+// not clip: what an HDR merge of brackets gives), unwrapped at 256x128, lights extracted with
+// the unwrap's confidence as weights. Truth: the studio's dominant light. Measured 0.04 deg;
+// tolerance 0.5 deg. (At the suggested exposure the sun clips in 8 bits and no light
+// explains 5% of the map: the HDR stage has to come first.)
+TEST(Lights, DominantLightOfAStudioCapture) {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("city");
+    const Studio studio(so, CameraModel("LENSMODEL_OPENCV5", {1000, 1000, 639.5, 359.5, -0.12, 0.05, 0.0005, -0.0003, -0.01}, 1280, 720));
+    const Pose pose = orbit_poses(studio.options().rig, SequenceOptions())[0];
+    const double exposure = studio.suggested_exposure() * 0.01;
+    UnwrapOptions u;
+    u.env_height = 128;
+    u.exposure_s = exposure;
+    u.response = studio.options().response;
+    const UnwrapResult r = unwrap(studio.render(pose, exposure, 3), studio.camera(), studio.options().rig, pose, u);
+    LightOptions o;
+    o.weights = r.confidence;
+    o.clip_threshold = 0.98 / (exposure * studio.options().gain * 0.8);  // code 250 through the 0.8 mirror
+    const LightExtraction x = extract_lights(r.env, o);
+    ASSERT_FALSE(x.lights.empty());
+    EXPECT_LT(deg_between(x.lights[0].direction, studio.dominant_light().direction), 0.5);
+    EXPECT_FALSE(x.lights[0].clipped);
 }
