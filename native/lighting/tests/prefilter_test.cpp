@@ -8,6 +8,9 @@
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <algorithm>
+#include <cstdio>
 #include <map>
 
 using namespace pt;
@@ -215,5 +218,61 @@ TEST(ShIrradiance, OrderEachHdriNeedsWithAndWithoutItsLights) {
         EXPECT_TRUE(whole.met || whole.order == kMaxShOrder) << name;
         EXPECT_TRUE(amb.met || amb.order == kMaxShOrder) << name;
         EXPECT_LE(amb.order, whole.order) << name;
+    }
+}
+
+// The sharp levels (n = 256 and 1024, 64 rows out from 64- and 128-row sources) against the
+// brute-force sum over the whole 256x128 map, at 400 texels: 300 spread over the map and 100
+// around each map's brightest texel, where the lobe's slope makes errors largest. Tolerance
+// 2% mean error relative to the mean of the sampled references, on a sun map and the interior.
+TEST(GlossyChain, SharpPhongLevelsMatchBruteForceAtSampledTexels) {
+    for (const char* name : {"sunrise", "interior"}) {
+        const cv::Mat& env = hdri(name, 128);
+        const std::vector<Lobe> lobes = {phong_lobe(256), phong_lobe(1024)};
+        const PrefilterChain chain(128, lobes);
+        const auto levels = chain.apply(env);
+        cv::Point peak;
+        cv::Mat lum;
+        cv::cvtColor(env, lum, cv::COLOR_RGB2GRAY);
+        cv::minMaxLoc(lum, nullptr, nullptr, nullptr, &peak);
+        const Vec3 sun = envmap_direction(peak.x, peak.y, env.cols, env.rows);
+        std::vector<Vec3> dirs;
+        std::vector<double> omegas;
+        std::vector<cv::Vec3d> radiance;
+        for (int v = 0; v < env.rows; ++v)
+            for (int u = 0; u < env.cols; ++u) {
+                dirs.push_back(envmap_direction(u, v, env.cols, env.rows));
+                omegas.push_back(envmap_texel_solid_angle(v, env.cols, env.rows));
+                const cv::Vec3f L = env.at<cv::Vec3f>(v, u);
+                radiance.emplace_back(L[0], L[1], L[2]);
+            }
+        for (size_t i = 0; i < lobes.size(); ++i) {
+            const cv::Mat& m = levels[i];
+            std::vector<cv::Point> texels;
+            for (int k = 0; k < 300; ++k) texels.push_back({(k * 37) % m.cols, (k * 11) % m.rows});
+            const cv::Point2d s = envmap_texel(sun, m.cols, m.rows);
+            for (int k = 0; k < 100; ++k)
+                texels.push_back({((int(s.x) + k % 10 - 5) % m.cols + m.cols) % m.cols, std::clamp(int(s.y) + k / 10 - 5, 0, m.rows - 1)});
+            double sum_ref = 0, sum_err = 0;
+            for (const cv::Point& t : texels) {
+                const Vec3 n = envmap_direction(t.x, t.y, m.cols, m.rows);
+                cv::Vec3d acc(0, 0, 0);
+                double sw = 0;
+                for (size_t k = 0; k < dirs.size(); ++k) {
+                    const double c = n.dot(dirs[k]);
+                    if (c <= 0) continue;
+                    const double w = lobes[i].weight(c) * omegas[k];
+                    acc += radiance[k] * w;
+                    sw += w;
+                }
+                const double ref = luminance(acc / sw);
+                const cv::Vec3f got = m.at<cv::Vec3f>(t.y, t.x);
+                sum_ref += ref;
+                sum_err += std::abs(luminance({got[0], got[1], got[2]}) - ref);
+            }
+            EXPECT_LT(sum_err / sum_ref, 0.02) << name << " n=" << lobes[i].param;
+            std::printf("[ sharp ] %-9s n=%-5g %dx%d from %d rows: %.2f%% mean error at sampled texels\n", name, lobes[i].param, m.cols, m.rows,
+                        chain.source_height(int(i)), 100 * sum_err / sum_ref);
+        }
     }
 }
