@@ -686,6 +686,18 @@ PT_API pt_status pt_lighting_write_json(const char* path, const double sh9[27], 
     });
 }
 
+PT_API pt_status pt_lighting_append_jsonl(const char* path, double timestamp_s, const double sh9[27], const double ambient_sh9[27],
+                                          const pt_light* lights, size_t count) {
+    return guarded([&] {
+        need(path, "path");
+        pt::LightingFrame f;
+        f.sh9 = to_sh9(sh9, "sh9");
+        f.ambient_sh9 = to_sh9(ambient_sh9, "ambient_sh9");
+        f.lights = to_lights(lights, count);
+        pt::append_lighting_jsonl(f, timestamp_s, path);
+    });
+}
+
 PT_API pt_status pt_lighting_ar_estimate(const double ambient_sh9[27], const pt_light* main_light, float sh_out[27], double direction_out[3],
                                          double intensity_out[3]) {
     return guarded([&] {

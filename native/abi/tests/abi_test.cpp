@@ -217,6 +217,15 @@ TEST(AbiLighting, WritesLightingJsonAndTheArLayout) {
     EXPECT_NEAR(d[2], -1, 1e-9);                  // +y of M is -z of the y-up frame
     EXPECT_EQ(i[0], 3);
     EXPECT_EQ(pt_lighting_write_json((dir + "/x.json").c_str(), nullptr, amb, &l, 1), PT_ERROR_INVALID_ARGUMENT);
+    // The history: one line per call.
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(pt_lighting_append_jsonl((dir + "/frames.jsonl").c_str(), k / 30.0, sh, amb, &l, 1), PT_OK);
+    std::ifstream hist(dir + "/frames.jsonl");
+    int lines = 0;
+    for (std::string line; std::getline(hist, line);) {
+        EXPECT_NE(line.find("\"timestamp_s\""), std::string::npos);
+        ++lines;
+    }
+    EXPECT_EQ(lines, 3);
 }
 
 TEST(AbiLighting, GlossyChainAndIrradianceMapPassTheWhiteFurnace) {

@@ -352,6 +352,10 @@ PT_API pt_status pt_light_tracker_update(pt_light_tracker* tracker, const pt_lig
  * pt_sh9_project, the lights sorted by luminance, and the ARCore/WebXR layout. */
 PT_API pt_status pt_lighting_write_json(const char* path, const double sh9[27], const double ambient_sh9[27],
                                         const pt_light* lights, size_t count);
+/* Appends the same object plus "timestamp_s" as one line to a JSON Lines history (such as
+ * DIR/frames.jsonl); the file is created if missing. */
+PT_API pt_status pt_lighting_append_jsonl(const char* path, double timestamp_s, const double sh9[27],
+                                          const double ambient_sh9[27], const pt_light* lights, size_t count);
 /* The ARCore/WebXR layout: the ambient's 27 SH floats in the y-up frame (x, z_M, -y_M), and
  * the main light's direction in that frame and rgb (0 if `main_light` is NULL). */
 PT_API pt_status pt_lighting_ar_estimate(const double ambient_sh9[27], const pt_light* main_light,

@@ -2,6 +2,9 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 
+#include <cmath>
+#include <fstream>
+
 namespace pt {
 
 Mat3 marker_to_y_up() { return Mat3(1, 0, 0, 0, 0, 1, 0, -1, 0); }
@@ -92,6 +95,16 @@ LightingFrame lighting_from_json(const nlohmann::json& j, const std::string& fil
 }
 
 void write_lighting_json(const LightingFrame& frame, const std::string& path) { write_json_file(lighting_to_json(frame), path); }
+
+void append_lighting_jsonl(const LightingFrame& frame, double timestamp_s, const std::string& path) {
+    require(std::isfinite(timestamp_s), "frames.jsonl: timestamp_s must be finite");
+    nlohmann::json j = lighting_to_json(frame);
+    j["timestamp_s"] = timestamp_s;
+    std::ofstream out(path, std::ios::app);
+    if (!out) fail(Status::IO, path + ": cannot append");
+    out << j.dump() << "\n";
+    if (!out) fail(Status::IO, path + ": write failed");
+}
 
 LightingFrame read_lighting_json(const std::string& path) { return lighting_from_json(read_json_file(path), path); }
 

@@ -30,6 +30,9 @@ nlohmann::json lighting_to_json(const LightingFrame& frame);
 // Reads what lighting_to_json wrote; errors name the file and the field.
 LightingFrame lighting_from_json(const nlohmann::json& j, const std::string& file);
 void write_lighting_json(const LightingFrame& frame, const std::string& path);
+// Appends the frame as one line (the lighting.json object plus "timestamp_s") to a JSON
+// Lines history such as DIR/frames.jsonl.
+void append_lighting_jsonl(const LightingFrame& frame, double timestamp_s, const std::string& path);
 LightingFrame read_lighting_json(const std::string& path);
 
 }  // namespace pt
