@@ -11,6 +11,7 @@
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <random>
@@ -120,6 +121,8 @@ TEST(Lights, DominantLightWithinHalfADegreeOnTheSunHdris) {
         const LightExtraction x = extract_lights(envmap_resample(full_hdri(name), 256));
         ASSERT_FALSE(x.lights.empty()) << name;
         EXPECT_LT(deg_between(x.lights[0].direction, truth.direction), std::string(name) == "forest" ? 1.0 : 0.5) << name;
+        std::printf("[ sun ] %-8s %.3f deg, rgb %.3g vs %.3g, radius %.2f deg\n", name, deg_between(x.lights[0].direction, truth.direction),
+                    luminance(x.lights[0].rgb), luminance(truth.irradiance), x.lights[0].angular_radius_deg);
         EXPECT_NEAR(luminance(x.lights[0].rgb), luminance(truth.irradiance), 0.25 * luminance(truth.irradiance)) << name;
     }
 }
@@ -144,6 +147,8 @@ TEST(EnergySplit, LightsPlusAmbientGiveTheWholeMapsIrradiance) {
                 }
             const MapError e = map_error(sum, ref);
             const bool adaptive = m == LightMethod::Adaptive;
+            std::printf("[ split ] %-9s %-8s %zu lights, explained %.0f%%: mean %.2f%%, max %.2f%%\n", name, adaptive ? "adaptive" : "paper",
+                        x.lights.size(), 100 * x.explained_share, 100 * e.mean, 100 * e.max);
             EXPECT_LT(e.mean, adaptive ? 0.015 : 0.025) << name << " " << int(m);
             EXPECT_LT(e.max, adaptive ? 0.06 : 0.10) << name << " " << int(m);
         }
@@ -192,6 +197,7 @@ TEST(LightTracker, StaticNoisyScenesKeepIdsAndAnOffLightVanishes) {
         double jitter = 0;
         for (const Vec3& d : dirs) jitter = std::max(jitter, deg_between(d, mean));
         EXPECT_LT(jitter, 0.1) << "light " << id;
+        std::printf("[ track ] light %d: %zu frames, jitter %.4f deg\n", id, dirs.size(), jitter);
     }
     // Switch the sun off.
     const Vec3 sun = normalized(seen[sun_id].back());
@@ -207,6 +213,7 @@ TEST(LightTracker, StaticNoisyScenesKeepIdsAndAnOffLightVanishes) {
         if (!present && gone_after < 0) gone_after = f;
         if (gone_after > 0) EXPECT_FALSE(present) << f;
     }
+    std::printf("[ track ] %d id changes; the switched-off sun gone after %d frames\n", id_changes, gone_after);
     EXPECT_GE(gone_after, 1);
     EXPECT_LE(gone_after, 3);
 }
@@ -285,5 +292,6 @@ TEST(Lights, DominantLightOfAStudioCapture) {
     const LightExtraction x = extract_lights(r.env, o);
     ASSERT_FALSE(x.lights.empty());
     EXPECT_LT(deg_between(x.lights[0].direction, studio.dominant_light().direction), 0.5);
+    std::printf("[ sun ] studio capture of city: %.3f deg\n", deg_between(x.lights[0].direction, studio.dominant_light().direction));
     EXPECT_FALSE(x.lights[0].clipped);
 }
