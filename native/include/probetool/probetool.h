@@ -323,9 +323,10 @@ PT_API void pt_light_options_defaults(pt_light_options* options);
 /* Extracts lights from `env` (float RGB equirect, width 2 x height). `clip_mask` (1 channel,
  * U8 or F32, same size, nonzero = clipped) and `weights` (1 channel F32 confidence in [0,1])
  * may be NULL. Writes up to `capacity` lights, brightest first, to `lights_out` and their
- * number to `count_out`; more lights than capacity is PT_ERROR_BUFFER_TOO_SMALL (set
- * capacity >= max_lights, or >= 2^median_cut_levels for median cut). `ambient_sh9_out` (may
- * be NULL) receives the SH9 of the map with the lights removed, layout of pt_sh9_project. */
+ * number to `count_out`; more lights than capacity is PT_ERROR_BUFFER_TOO_SMALL (at most
+ * max_lights are returned, so capacity >= max_lights always suffices; median cut's regions
+ * beyond max_lights go back into the ambient). `ambient_sh9_out` (may be NULL) receives the
+ * SH9 of the map with the lights removed, layout of pt_sh9_project. Reentrant. */
 PT_API pt_status pt_extract_lights(const pt_image* env, const pt_image* clip_mask, const pt_image* weights,
                                    const pt_light_options* options, pt_light* lights_out, size_t capacity,
                                    size_t* count_out, double ambient_sh9_out[27]);
