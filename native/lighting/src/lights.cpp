@@ -227,29 +227,44 @@ void median_cut(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
     }
 }
 
-// Energy above an ambient radiance map.
-double excess_energy(const cv::Mat& env, const cv::Mat& amb, const Grid& g) {
+// Luminance of an SH9 ambient: smooth (l <= 2), so evaluated on at most 64 rows and read
+// at the nearest small texel.
+struct AmbientLum {
+    cv::Mat small;  // CV_32F
+    int W, H;
+    AmbientLum(const Sh9& sh, int w, int h) : W(w), H(h) {
+        const cv::Mat rgb = sh_radiance_map(from_sh9(sh), std::min(h, 64));
+        small.create(rgb.size(), CV_32F);
+        for (int v = 0; v < rgb.rows; ++v)
+            for (int u = 0; u < rgb.cols; ++u) small.at<float>(v, u) = float(lum(rgb.at<cv::Vec3f>(v, u)));
+    }
+    double at(int u, int v) const { return small.at<float>(v * small.rows / H, u * small.cols / W); }
+};
+
+// Energy above an ambient.
+double excess_energy(const cv::Mat& env, const AmbientLum& amb, const Grid& g) {
     double e = 0;
     for (int v = 0; v < env.rows; ++v)
-        for (int u = 0; u < env.cols; ++u) e += std::max(0.0, lum(env.at<cv::Vec3f>(v, u)) - lum(amb.at<cv::Vec3f>(v, u))) * g.omega[v];
+        for (int u = 0; u < env.cols; ++u) e += std::max(0.0, lum(env.at<cv::Vec3f>(v, u)) - amb.at(u, v)) * g.omega[v];
     return e;
 }
 
 // ---- (c) adaptive: lights while each explains enough of what the SH9 ambient cannot
 double adaptive(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& ambient, const LightOptions& o, std::vector<Light>& lights) {
-    const double total = excess_energy(env, sh_radiance_map(from_sh9(sh9_project(env)), env.rows), g);
+    const double total = excess_energy(env, AmbientLum(sh9_project(env), env.cols, env.rows), g);
     if (total <= 0) return 0;
+    cv::Mat seen(env.size(), CV_8U, cv::Scalar(0));
     const double cos_max = std::cos(deg2rad(o.max_radius_deg));
     double explained = 0;
     while (int(lights.size()) < o.max_lights) {
-        const cv::Mat amb = sh_radiance_map(from_sh9(sh9_project(ambient)), env.rows);
+        const AmbientLum amb(sh9_project(ambient), env.cols, env.rows);
         // The brightest texel above the ambient that no light has taken.
         double best = 0;
         cv::Point peak(-1, -1);
         for (int v = 0; v < env.rows; ++v)
             for (int u = 0; u < env.cols; ++u) {
                 if (labels.at<int>(v, u)) continue;
-                const double x = lum(ambient.at<cv::Vec3f>(v, u)) - lum(amb.at<cv::Vec3f>(v, u));
+                const double x = lum(ambient.at<cv::Vec3f>(v, u)) - amb.at(u, v);
                 if (x > best) best = x, peak = {u, v};
             }
         if (peak.x < 0) break;
@@ -257,11 +272,10 @@ double adaptive(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
         const Vec3 pd = g.d(peak.x, peak.y);
         auto inside = [&](int u, int v) {
             const double l = lum(ambient.at<cv::Vec3f>(v, u));
-            return !labels.at<int>(v, u) && l >= o.region_fraction * peak_lum && l >= 2 * lum(amb.at<cv::Vec3f>(v, u)) &&
+            return !labels.at<int>(v, u) && l >= o.region_fraction * peak_lum && l >= 2 * amb.at(u, v) &&
                    pd.dot(g.d(u, v)) >= cos_max;
         };
         std::vector<cv::Point> texels, stack{peak};
-        cv::Mat seen(env.size(), CV_8U, cv::Scalar(0));
         seen.at<uint8_t>(peak.y, peak.x) = 1;
         while (!stack.empty()) {
             const cv::Point p = stack.back();
@@ -273,6 +287,7 @@ double adaptive(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
                 stack.push_back({nu, nv});
             });
         }
+        for (const auto& p : texels) seen.at<uint8_t>(p.y, p.x) = 0;
         // Measure before committing: a light that explains too little ends the search.
         Vec3 centre(0, 0, 0);
         for (const auto& p : texels) centre += g.d(p.x, p.y) * (lum(ambient.at<cv::Vec3f>(p.y, p.x)) * g.omega[p.y]);
@@ -281,7 +296,7 @@ double adaptive(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
         const double share = luminance(light.rgb) / total;
         if (share < o.min_share) break;
         explained += share;
-        add_region(ambient.clone(), g, labels, ambient, texels, o, lights);
+        add_region(ambient, g, labels, ambient, texels, o, lights);  // reads all before it writes
     }
     return explained;
 }
@@ -326,7 +341,7 @@ LightExtraction extract_lights(const cv::Mat& env, const LightOptions& o) {
                 if (dropped[labels.at<int>(v, u)]) out.ambient.at<cv::Vec3f>(v, u) = clean.at<cv::Vec3f>(v, u);
     out.lights = std::move(kept);
     if (o.method != LightMethod::Adaptive) {
-        const double total = excess_energy(clean, sh_radiance_map(from_sh9(out.sh9), env.rows), g);
+        const double total = excess_energy(clean, AmbientLum(out.sh9, env.cols, env.rows), g);
         double e = 0;
         for (const Light& l : out.lights) e += luminance(l.rgb);
         out.explained_share = total > 0 ? e / total : 0;
