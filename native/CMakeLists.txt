@@ -30,12 +30,15 @@ probetool_stage(imageio SOURCES imageio/src/imageio.cpp
   DEPS pt_core OpenEXR::OpenEXR)
 probetool_stage(camera SOURCES camera/src/camera_model.cpp
   DEPS pt_core probetool_mrcal)
-probetool_stage(lighting SOURCES lighting/src/sh.cpp
+probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp
+  lighting/src/lights.cpp lighting/src/lighting_json.cpp
   DEPS pt_core)
 probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp
   DEPS pt_core pt_camera PkgConfig::APRILTAG)
 probetool_stage(sphere SOURCES sphere/src/sphere.cpp
   DEPS pt_core pt_camera)
+# The filter loops are written to vectorise; -O3 lets GCC do it.
+target_compile_options(pt_lighting PRIVATE -O3)
 probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
   studio/src/sequence.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting pt_marker PkgConfig::APRILTAG)
@@ -66,9 +69,9 @@ if(PROBETOOL_TESTS)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)
-  target_link_libraries(pt_lighting_tests PRIVATE pt_imageio)
   target_link_libraries(pt_marker_tests PRIVATE pt_studio)
   target_link_libraries(pt_sphere_tests PRIVATE pt_studio pt_marker)
+  target_link_libraries(pt_lighting_tests PRIVATE pt_imageio pt_studio pt_unwrap)
   # The ABI suite links the shipped library only, as a user would.
   add_executable(pt_abi_tests abi/tests/abi_test.cpp)
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)
@@ -86,4 +89,7 @@ if(PROBETOOL_BENCHMARKS)
   add_executable(pt_probe_bench bench/probe_bench.cpp)
   target_include_directories(pt_probe_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
   target_link_libraries(pt_probe_bench PRIVATE pt_probe pt_studio benchmark::benchmark)
+  add_executable(pt_lighting_bench bench/lighting_bench.cpp)
+  target_include_directories(pt_lighting_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
+  target_link_libraries(pt_lighting_bench PRIVATE pt_lighting pt_imageio benchmark::benchmark)
 endif()
