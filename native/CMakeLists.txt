@@ -33,10 +33,12 @@ probetool_stage(camera SOURCES camera/src/camera_model.cpp
 probetool_stage(lighting SOURCES lighting/src/sh.cpp
   DEPS pt_core)
 probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
-  studio/src/sequence.cpp
+  studio/src/sequence.cpp studio/src/board.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
+probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp
+  DEPS pt_core pt_camera probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
@@ -52,11 +54,12 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
-  foreach(stage core imageio camera lighting studio unwrap)
+  foreach(stage core imageio camera lighting studio unwrap calibration)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)
   target_link_libraries(pt_lighting_tests PRIVATE pt_imageio)
+  target_link_libraries(pt_calibration_tests PRIVATE pt_studio)
   # The ABI suite links the shipped library only, as a user would.
   add_executable(pt_abi_tests abi/tests/abi_test.cpp)
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)

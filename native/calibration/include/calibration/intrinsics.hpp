@@ -1,0 +1,82 @@
+#pragma once
+// Camera intrinsics from chessboard views: corners with OpenCV's sector-based detector, the
+// solve with mrcal's C API (mrcal_optimize), OpenCV's calibrateCamera as the baseline on the
+// same corners, and lens-model selection by cross-validation.
+#include "camera/camera_model.hpp"
+#include "core/board.hpp"
+
+#include <string>
+#include <vector>
+
+namespace pt {
+
+// One image's chessboard corners, in the board's order (core/board.hpp), pixels.
+struct BoardView {
+    std::string name;  // the image file, for messages and the report
+    std::vector<cv::Point2d> corners;
+};
+
+// Sub-pixel corners of the whole board in one 8-bit image (grey or colour), with
+// cv::findChessboardCornersSB. Throws pt::Error(NotFound) naming `name` when the board is
+// not found whole.
+BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const std::string& name);
+
+struct IntrinsicsOptions {
+    // An mrcal lens model name (LENSMODEL_PINHOLE, _OPENCV4, _OPENCV5, _OPENCV8,
+    // _SPLINED_STEREOGRAPHIC_order=3_Nx=..._Ny=..._fov_x_deg=...) or "auto".
+    std::string lensmodel = "LENSMODEL_OPENCV5";
+    bool reject_outliers = true;   // mrcal's outlier rejection
+    int folds = 4;                 // cross-validation folds for "auto"
+    double auto_tolerance = 0.05;  // "auto" keeps the simplest model within 5% of the best held-out RMS
+    bool opencv_baseline = true;
+};
+
+struct ViewResidual {
+    std::string name;
+    double rms_px = 0;  // inliers of this view
+    int outliers = 0;
+    Pose T_cb;          // the board's solved pose
+};
+
+struct ModelCandidate {
+    std::string lensmodel;
+    double fit_rms_px = 0;      // on all views
+    double heldout_rms_px = 0;  // on views left out, poses re-solved with the intrinsics fixed
+    double center_sigma_px = 0; // projection uncertainty at the image centre
+};
+
+struct ProjectionUncertainty {
+    cv::Point2d pixel;
+    double sigma_px = 0;  // 1-sigma along the worst image direction
+};
+
+struct OpenCvBaseline {
+    std::string flags;  // the model OpenCV fitted, in mrcal's name
+    double rms_px = 0;  // as cv::calibrateCamera returns it
+    std::vector<double> intrinsics;  // fx fy cx cy k1 k2 p1 p2 [k3 [k4 k5 k6]]
+    double time_s = 0;
+};
+
+struct IntrinsicsResult {
+    CameraModel camera = CameraModel("LENSMODEL_PINHOLE", {1, 1, 0, 0}, 1, 1);
+    double rms_px = 0;          // sqrt(mean squared 2D error per inlier point), OpenCV's definition
+    double rms_all_px = 0;      // the same over all points, outliers included
+    int points = 0, outliers = 0;
+    double sigma_px = 0;        // noise estimate per coordinate, from the residuals
+    std::vector<ViewResidual> views;
+    std::vector<ModelCandidate> candidates;  // filled by "auto"
+    std::string selection;      // why this model (one sentence)
+    std::vector<ProjectionUncertainty> uncertainty;  // centre, then the four corners
+    std::string uncertainty_method;
+    double time_s = 0;          // the whole mrcal calibration of the chosen model (seed included)
+    OpenCvBaseline opencv;
+};
+
+// Calibrates one camera from >= 3 views of the board. Throws pt::Error naming the problem.
+IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const Chessboard& board, int width,
+                                      int height, const IntrinsicsOptions& options = {});
+
+// report.json (docs/formats.md).
+void write_intrinsics_report(const IntrinsicsResult& result, const Chessboard& board, const std::string& path);
+
+}  // namespace pt

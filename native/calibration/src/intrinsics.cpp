@@ -1,0 +1,482 @@
+#include "calibration/intrinsics.hpp"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+extern "C" {
+#include <mrcal.h>
+#include <suitesparse/cholmod.h>
+}
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+
+namespace pt {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+mrcal_lensmodel_t lensmodel_of(const std::string& name) {
+    mrcal_lensmodel_t m;
+    if (!mrcal_lensmodel_from_name(&m, name.c_str()))
+        fail(Status::InvalidArgument, "lensmodel: '" + name + "' is not an mrcal lens model name");
+    return m;
+}
+
+Pose pose_of(const mrcal_pose_t& p) {
+    Pose T;
+    cv::Rodrigues(cv::Vec3d(p.r.x, p.r.y, p.r.z), T.R);
+    T.t = Vec3(p.t.x, p.t.y, p.t.z);
+    return T;
+}
+
+// The board's pose from corners and (already solved) intrinsics: corners unprojected through
+// the lens model to normalised pinhole coordinates, then OpenCV's PnP.
+mrcal_pose_t pose_seed(const CameraModel& camera, const Chessboard& board, const BoardView& v) {
+    std::vector<Vec3> rays(v.corners.size());
+    camera.unproject(v.corners.data(), v.corners.size(), rays.data());
+    std::vector<cv::Point2d> normalised;
+    std::vector<cv::Point3d> object;
+    for (size_t i = 0; i < rays.size(); ++i) {
+        if (rays[i][2] <= 1e-6) continue;
+        normalised.emplace_back(rays[i][0] / rays[i][2], rays[i][1] / rays[i][2]);
+        const Vec3 b = board.corner(static_cast<int>(i));
+        object.emplace_back(b[0], b[1], b[2]);
+    }
+    require(normalised.size() >= 4, v.name + ": too few corners in front of the camera to place the board");
+    cv::Vec3d r, t;
+    cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), r, t, false, cv::SOLVEPNP_ITERATIVE);
+    mrcal_pose_t p;
+    p.r = {{r[0], r[1], r[2]}};
+    p.t = {{t[0], t[1], t[2]}};
+    return p;
+}
+
+// One mrcal problem: one camera at the reference, one frame per view.
+struct Solve {
+    std::string lensmodel_name;
+    mrcal_lensmodel_t lensmodel;
+    std::vector<double> intrinsics;
+    std::vector<mrcal_pose_t> frames;
+    std::vector<mrcal_point3_t> pool;  // (views, rows, cols): x, y, weight (< 0: outlier)
+    std::vector<mrcal_observation_board_t> observations;
+    int imagersize[2];
+};
+
+Solve make_solve(const std::vector<BoardView>& views, const std::string& lensmodel, int width, int height) {
+    Solve s;
+    s.lensmodel_name = lensmodel;
+    s.lensmodel = lensmodel_of(lensmodel);
+    s.imagersize[0] = width;
+    s.imagersize[1] = height;
+    for (size_t i = 0; i < views.size(); ++i) {
+        mrcal_observation_board_t o;
+        o.icam.intrinsics = 0;
+        o.icam.extrinsics = -1;  // the camera is the reference frame
+        o.iframe = static_cast<int>(i);
+        s.observations.push_back(o);
+        for (const cv::Point2d& q : views[i].corners) s.pool.push_back({{q.x, q.y, 1.0}});
+    }
+    return s;
+}
+
+mrcal_problem_selections_t selections(bool core, bool distortions, bool frames, bool regularize, bool outliers) {
+    mrcal_problem_selections_t p{};
+    p.do_optimize_intrinsics_core = core;
+    p.do_optimize_intrinsics_distortions = distortions;
+    p.do_optimize_extrinsics = false;
+    p.do_optimize_frames = frames;
+    p.do_optimize_calobject_warp = false;
+    p.do_apply_regularization = regularize;
+    p.do_apply_outlier_rejection = outliers;
+    return p;
+}
+
+bool is_splined(const mrcal_lensmodel_t& m) { return m.type == MRCAL_LENSMODEL_SPLINED_STEREOGRAPHIC; }
+
+void run(Solve& s, const Chessboard& board, mrcal_problem_selections_t sel) {
+    const mrcal_problem_constants_t constants{-1.0, -1.0};
+    const int n = static_cast<int>(s.frames.size());
+    const mrcal_stats_t st = mrcal_optimize(nullptr, 0, nullptr, 0, s.intrinsics.data(), nullptr, s.frames.data(), nullptr,
+                                            nullptr, 1, 0, n, 0, 0, s.observations.data(), nullptr, n, 0, s.pool.data(),
+                                            &s.lensmodel, s.imagersize, sel, &constants, board.square_m, board.cols,
+                                            board.rows, false, false);
+    if (!(st.rms_reproj_error__pixels >= 0) || !std::isfinite(st.rms_reproj_error__pixels))
+        fail(Status::Internal, "mrcal_optimize failed for " + s.lensmodel_name + " (see mrcal's message on stderr)");
+    for (double v : s.intrinsics)
+        if (!std::isfinite(v)) fail(Status::Internal, "mrcal_optimize returned non-finite intrinsics for " + s.lensmodel_name);
+}
+
+// The whole calibration of one model: a pinhole seed (OpenCV's closed form from the
+// homographies, then PnP per view), mrcal on the core and poses, then on everything with
+// outlier rejection.
+Solve calibrate(const std::vector<BoardView>& views, const Chessboard& board, const std::string& lensmodel, int width,
+                int height, bool reject_outliers) {
+    Solve s = make_solve(views, lensmodel, width, height);
+    std::vector<std::vector<cv::Point3f>> object(views.size());
+    std::vector<std::vector<cv::Point2f>> image(views.size());
+    for (size_t v = 0; v < views.size(); ++v)
+        for (int i = 0; i < board.corner_count(); ++i) {
+            const Vec3 b = board.corner(i);
+            object[v].emplace_back(static_cast<float>(b[0]), static_cast<float>(b[1]), 0.f);
+            image[v].emplace_back(views[v].corners[i]);
+        }
+    const cv::Mat K = cv::initCameraMatrix2D(object, image, cv::Size(width, height), 1.0);
+    const double f = 0.5 * (K.at<double>(0, 0) + K.at<double>(1, 1));
+    require(std::isfinite(f) && f > 0, "intrinsics: no focal length fits these views (are the boards all parallel?)");
+    const CameraModel seed("LENSMODEL_PINHOLE", {f, f, (width - 1) * 0.5, (height - 1) * 0.5}, width, height);
+    for (const BoardView& v : views) s.frames.push_back(pose_seed(seed, board, v));
+
+    s.intrinsics.assign(mrcal_lensmodel_num_params(&s.lensmodel), 0.0);
+    // The splined model's core is stereographic; near the axis its focal length is the pinhole one.
+    s.intrinsics[0] = s.intrinsics[1] = f;
+    s.intrinsics[2] = (width - 1) * 0.5;
+    s.intrinsics[3] = (height - 1) * 0.5;
+    const bool splined = is_splined(s.lensmodel);
+    // Regularisation only where the model needs it (the spline's unobserved knots); it
+    // would bias the parametric models' distortion toward zero.
+    run(s, board, selections(!splined, splined, true, splined, false));
+    run(s, board, selections(!splined, true, true, splined, reject_outliers));
+    return s;
+}
+
+// Per-point squared errors of a solve (NaN for outliers).
+std::vector<double> squared_errors(const Solve& s, const Chessboard& board) {
+    const CameraModel cam(s.lensmodel_name, s.intrinsics, s.imagersize[0], s.imagersize[1]);
+    const int N = board.corner_count();
+    std::vector<double> e(s.pool.size());
+    std::vector<Vec3> p(N);
+    std::vector<cv::Point2d> q(N);
+    for (size_t v = 0; v < s.frames.size(); ++v) {
+        const Pose T = pose_of(s.frames[v]);
+        for (int i = 0; i < N; ++i) p[i] = T.to_camera(board.corner(i));
+        cam.project(p.data(), N, q.data());
+        for (int i = 0; i < N; ++i) {
+            const mrcal_point3_t& o = s.pool[v * N + i];
+            const double dx = q[i].x - o.x, dy = q[i].y - o.y;
+            e[v * N + i] = o.z < 0 ? std::nan("") : dx * dx + dy * dy;
+        }
+    }
+    return e;
+}
+
+// RMS on views the intrinsics never saw: each view's pose solved with the intrinsics fixed.
+double heldout_sum_squares(const Solve& fitted, const std::vector<BoardView>& views, const Chessboard& board,
+                           int* count) {
+    const CameraModel cam(fitted.lensmodel_name, fitted.intrinsics, fitted.imagersize[0], fitted.imagersize[1]);
+    Solve s = make_solve(views, fitted.lensmodel_name, fitted.imagersize[0], fitted.imagersize[1]);
+    s.intrinsics = fitted.intrinsics;
+    for (const BoardView& v : views) s.frames.push_back(pose_seed(cam, board, v));
+    run(s, board, selections(false, false, true, false, true));
+    double sum = 0;
+    for (double e : squared_errors(s, board))
+        if (!std::isnan(e)) sum += e, ++*count;
+    return sum;
+}
+
+// Marginal covariance of the intrinsics, sigma^2 (J^T J)^-1, from mrcal's own Jacobian at
+// the optimum (frames free, so their correlation with the intrinsics is included).
+cv::Mat intrinsics_covariance(const Solve& s, const Chessboard& board, double sigma, bool regularize) {
+    const int n = static_cast<int>(s.frames.size());
+    const mrcal_problem_selections_t sel = selections(!is_splined(s.lensmodel), true, true, regularize, false);
+    const int Nstate = mrcal_num_states(1, 0, n, 0, 0, n, sel, &s.lensmodel);
+    const int Nmeas = mrcal_num_measurements(n, 0, board.cols, board.rows, 1, 0, n, 0, 0, sel, &s.lensmodel);
+    const int Nnz = _mrcal_num_j_nonzero(n, 0, board.cols, board.rows, 1, 0, n, 0, 0, s.observations.data(), nullptr,
+                                         sel, &s.lensmodel);
+    std::vector<double> b(Nstate), x(Nmeas), Jx(Nnz);
+    std::vector<int> Jp(Nmeas + 1), Ji(Nnz);
+    cholmod_sparse Jt{};
+    Jt.nrow = Nstate;
+    Jt.ncol = Nmeas;
+    Jt.nzmax = Nnz;
+    Jt.p = Jp.data();
+    Jt.i = Ji.data();
+    Jt.x = Jx.data();
+    Jt.stype = 0;
+    Jt.itype = CHOLMOD_INT;
+    Jt.xtype = CHOLMOD_REAL;
+    Jt.dtype = CHOLMOD_DOUBLE;
+    Jt.sorted = 1;
+    Jt.packed = 1;
+    const mrcal_problem_constants_t constants{-1.0, -1.0};
+    if (!mrcal_optimizer_callback(b.data(), Nstate * static_cast<int>(sizeof(double)), x.data(),
+                                  Nmeas * static_cast<int>(sizeof(double)), &Jt, s.intrinsics.data(), nullptr, s.frames.data(),
+                                  nullptr, nullptr, 1, 0, n, 0, 0, s.observations.data(), nullptr, n, 0, s.pool.data(),
+                                  &s.lensmodel, s.imagersize, sel, &constants, board.square_m, board.cols, board.rows,
+                                  false))
+        fail(Status::Internal, "mrcal_optimizer_callback failed");
+    cv::Mat JtJ = cv::Mat::zeros(Nstate, Nstate, CV_64F);
+    for (int m = 0; m < Nmeas; ++m)
+        for (int a = Jp[m]; a < Jp[m + 1]; ++a)
+            for (int c = Jp[m]; c < Jp[m + 1]; ++c) JtJ.at<double>(Ji[a], Ji[c]) += Jx[a] * Jx[c];
+    cv::Mat inv;
+    cv::invert(JtJ, inv, cv::DECOMP_SVD);
+    // The Jacobian is in mrcal's packed (unitless) state; unpacking scales each variable.
+    std::vector<double> scale(Nstate, 1.0);
+    mrcal_unpack_solver_state_vector(scale.data(), 1, 0, n, 0, 0, sel, &s.lensmodel);
+    const int i0 = mrcal_state_index_intrinsics(0, 1, 0, n, 0, 0, n, sel, &s.lensmodel);
+    const int Ni = mrcal_num_states_intrinsics(1, sel, &s.lensmodel);
+    const int Nall = mrcal_lensmodel_num_params(&s.lensmodel);
+    const int skip = Nall - Ni;  // the splined model's core is not in the state
+    cv::Mat C = cv::Mat::zeros(Nall, Nall, CV_64F);
+    for (int r = 0; r < Ni; ++r)
+        for (int c = 0; c < Ni; ++c)
+            C.at<double>(skip + r, skip + c) =
+                sigma * sigma * inv.at<double>(i0 + r, i0 + c) * scale[i0 + r] * scale[i0 + c];
+    return C;
+}
+
+double projection_sigma(const Solve& s, const cv::Mat& C, const cv::Point2d& q) {
+    const CameraModel cam(s.lensmodel_name, s.intrinsics, s.imagersize[0], s.imagersize[1]);
+    const Vec3 v = cam.unproject(q);
+    const int N = mrcal_lensmodel_num_params(&s.lensmodel);
+    std::vector<double> G(2 * N);
+    mrcal_point2_t out;
+    mrcal_point3_t dq_dp[2];
+    const mrcal_point3_t p{{v[0], v[1], v[2]}};
+    if (!mrcal_project(&out, dq_dp, G.data(), &p, 1, &s.lensmodel, s.intrinsics.data()))
+        fail(Status::Internal, "mrcal_project failed");
+    const cv::Mat g(2, N, CV_64F, G.data());
+    const cv::Mat S = g * C * g.t();
+    cv::Mat ev;
+    cv::eigen(S, ev);
+    return std::sqrt(std::max(0.0, ev.at<double>(0)));
+}
+
+struct Evaluated {
+    Solve solve;
+    double rms = 0, rms_all = 0, sigma = 0;
+    int inliers = 0;
+};
+
+Evaluated evaluate(Solve s, const Chessboard& board, const std::vector<BoardView>& views) {
+    Evaluated e;
+    const std::vector<double> err = squared_errors(s, board);
+    double sum = 0;
+    for (double x : err)
+        if (!std::isnan(x)) sum += x, ++e.inliers;
+    require(e.inliers > 0, "intrinsics: every point was rejected as an outlier");
+    e.rms = std::sqrt(sum / e.inliers);
+    // All points, outliers included, at the solved parameters.
+    Solve all = s;
+    for (auto& o : all.pool) o.z = 1.0;
+    double sum_all = 0;
+    for (double x : squared_errors(all, board)) sum_all += x;
+    e.rms_all = std::sqrt(sum_all / err.size());
+    const int nstate = mrcal_lensmodel_num_params(&s.lensmodel) + 6 * static_cast<int>(views.size());
+    e.sigma = std::sqrt(sum / std::max(1, 2 * e.inliers - nstate));
+    e.solve = std::move(s);
+    return e;
+}
+
+std::vector<double> opencv_intrinsics(const cv::Mat& K, const cv::Mat& dist, int nd) {
+    std::vector<double> v{K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2)};
+    for (int i = 0; i < nd; ++i) v.push_back(dist.at<double>(i));
+    return v;
+}
+
+OpenCvBaseline opencv_baseline(const std::vector<BoardView>& views, const Chessboard& board, int width, int height,
+                               const std::string& lensmodel) {
+    OpenCvBaseline b;
+    int flags = 0, nd = 0;
+    if (lensmodel == "LENSMODEL_PINHOLE") {
+        flags = cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K1 | cv::CALIB_FIX_K2 | cv::CALIB_FIX_K3;
+        b.flags = "LENSMODEL_PINHOLE";
+    } else if (lensmodel == "LENSMODEL_OPENCV4") {
+        flags = cv::CALIB_FIX_K3, nd = 4;
+        b.flags = lensmodel;
+    } else if (lensmodel == "LENSMODEL_OPENCV5") {
+        nd = 5;
+        b.flags = lensmodel;
+    } else {  // OPENCV8, and the closest OpenCV has to a splined model
+        flags = cv::CALIB_RATIONAL_MODEL, nd = 8;
+        b.flags = "LENSMODEL_OPENCV8";
+    }
+    std::vector<std::vector<cv::Point3f>> object(views.size());
+    std::vector<std::vector<cv::Point2f>> image(views.size());
+    for (size_t v = 0; v < views.size(); ++v)
+        for (int i = 0; i < board.corner_count(); ++i) {
+            const Vec3 p = board.corner(i);
+            object[v].emplace_back(static_cast<float>(p[0]), static_cast<float>(p[1]), 0.f);
+            image[v].emplace_back(views[v].corners[i]);
+        }
+    cv::Mat K, dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    const auto t0 = Clock::now();
+    b.rms_px = cv::calibrateCamera(object, image, cv::Size(width, height), K, dist, rvecs, tvecs, flags,
+                                   cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, DBL_EPSILON));
+    b.time_s = seconds_since(t0);
+    b.intrinsics = opencv_intrinsics(K, dist, nd);
+    return b;
+}
+
+// The parametric candidates of "auto", simplest first.
+const std::vector<std::string> kAutoModels = {"LENSMODEL_PINHOLE", "LENSMODEL_OPENCV4", "LENSMODEL_OPENCV5",
+                                              "LENSMODEL_OPENCV8"};
+
+}  // namespace
+
+BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const std::string& name) {
+    require(!image.empty(), name + ": empty image");
+    cv::Mat grey;
+    if (image.channels() == 3)
+        cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+    else if (image.channels() == 4)
+        cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+    else
+        grey = image;
+    if (grey.depth() != CV_8U) fail(Status::InvalidArgument, name + ": chessboard images must be 8-bit");
+    std::vector<cv::Point2f> corners;
+    const bool found = cv::findChessboardCornersSB(grey, cv::Size(board.cols, board.rows), corners,
+                                                   cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
+    if (!found || static_cast<int>(corners.size()) != board.corner_count())
+        fail(Status::NotFound, name + ": no whole " + std::to_string(board.cols) + "x" + std::to_string(board.rows) +
+                                   " chessboard (inner corners) found; the whole board must be in view and sharp");
+    BoardView v;
+    v.name = name;
+    v.corners.assign(corners.begin(), corners.end());
+    return v;
+}
+
+IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const Chessboard& board, int width,
+                                      int height, const IntrinsicsOptions& options) {
+    board.validate("board");
+    require(width > 0 && height > 0, "intrinsics: image size must be positive");
+    require(views.size() >= 3, "intrinsics: " + std::to_string(views.size()) +
+                                   " board views; capture at least 3 (10-20 recommended), tilted and spread over the image");
+    for (const BoardView& v : views) {
+        require(static_cast<int>(v.corners.size()) == board.corner_count(),
+                v.name + ": " + std::to_string(v.corners.size()) + " corners, the board has " +
+                    std::to_string(board.corner_count()));
+        for (const auto& q : v.corners) require(std::isfinite(q.x) && std::isfinite(q.y), v.name + ": a corner is not finite");
+    }
+
+    IntrinsicsResult result;
+    std::string chosen = options.lensmodel;
+    if (options.lensmodel == "auto") {
+        const int folds = std::min<int>(options.folds, static_cast<int>(views.size()));
+        require(folds >= 2 && views.size() >= 6, "intrinsics: --lensmodel auto needs at least 6 views to cross-validate");
+        double best = INFINITY;
+        for (const std::string& model : kAutoModels) {
+            ModelCandidate c;
+            c.lensmodel = model;
+            double sum = 0;
+            int count = 0;
+            for (int k = 0; k < folds; ++k) {
+                std::vector<BoardView> fit, held;
+                for (size_t i = 0; i < views.size(); ++i) (static_cast<int>(i) % folds == k ? held : fit).push_back(views[i]);
+                const Solve s = calibrate(fit, board, model, width, height, options.reject_outliers);
+                sum += heldout_sum_squares(s, held, board, &count);
+            }
+            c.heldout_rms_px = std::sqrt(sum / std::max(1, count));
+            const Evaluated e = evaluate(calibrate(views, board, model, width, height, options.reject_outliers), board, views);
+            c.fit_rms_px = e.rms;
+            const cv::Mat C = intrinsics_covariance(e.solve, board, e.sigma, false);
+            c.center_sigma_px = projection_sigma(e.solve, C, {(width - 1) * 0.5, (height - 1) * 0.5});
+            best = std::min(best, c.heldout_rms_px);
+            result.candidates.push_back(c);
+        }
+        for (const ModelCandidate& c : result.candidates)
+            if (c.heldout_rms_px <= best * (1 + options.auto_tolerance)) {
+                chosen = c.lensmodel;
+                char why[400];
+                std::snprintf(why, sizeof why,
+                              "%s is the simplest model whose held-out RMS (%.4f px, %d-fold cross-validation) is "
+                              "within %.0f%% of the best (%.4f px)",
+                              c.lensmodel.c_str(), c.heldout_rms_px, folds, 100 * options.auto_tolerance, best);
+                result.selection = why;
+                break;
+            }
+    } else {
+        lensmodel_of(chosen);
+        result.selection = "requested";
+    }
+
+    const auto t0 = Clock::now();
+    const Evaluated e = evaluate(calibrate(views, board, chosen, width, height, options.reject_outliers), board, views);
+    result.time_s = seconds_since(t0);
+    const Solve& s = e.solve;
+    result.camera = CameraModel(chosen, s.intrinsics, width, height);
+    result.rms_px = e.rms;
+    result.rms_all_px = e.rms_all;
+    result.sigma_px = e.sigma;
+    result.points = static_cast<int>(s.pool.size());
+    result.outliers = result.points - e.inliers;
+    const std::vector<double> err = squared_errors(s, board);
+    const int N = board.corner_count();
+    for (size_t v = 0; v < views.size(); ++v) {
+        ViewResidual r;
+        r.name = views[v].name;
+        r.T_cb = pose_of(s.frames[v]);
+        double sum = 0;
+        int n = 0;
+        for (int i = 0; i < N; ++i)
+            if (std::isnan(err[v * N + i]))
+                ++r.outliers;
+            else
+                sum += err[v * N + i], ++n;
+        r.rms_px = n ? std::sqrt(sum / n) : 0;
+        result.views.push_back(r);
+    }
+
+    const bool splined = is_splined(s.lensmodel);
+    const cv::Mat C = intrinsics_covariance(s, board, e.sigma, splined);
+    const double w = width - 1, h = height - 1, m = 0.05;  // corners inset by 5%
+    for (const cv::Point2d q : {cv::Point2d(0.5 * w, 0.5 * h), cv::Point2d(m * w, m * h), cv::Point2d((1 - m) * w, m * h),
+                                cv::Point2d(m * w, (1 - m) * h), cv::Point2d((1 - m) * w, (1 - m) * h)})
+        result.uncertainty.push_back({q, projection_sigma(s, C, q)});
+    result.uncertainty_method =
+        "sigma^2 (J^T J)^-1 from mrcal's Jacobian at the optimum, marginalised over the board poses, propagated "
+        "to the projection of the ray through each pixel held fixed in the camera frame (not mrcal's "
+        "reference-frame-aware method); sigma estimated from the inlier residuals";
+
+    if (options.opencv_baseline) result.opencv = opencv_baseline(views, board, width, height, chosen);
+    return result;
+}
+
+void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board, const std::string& path) {
+    using nlohmann::json;
+    json j;
+    j["lensmodel"] = r.camera.lensmodel();
+    j["intrinsics"] = r.camera.intrinsics();
+    j["imagersize"] = {r.camera.width(), r.camera.height()};
+    j["board"] = {{"cols", board.cols}, {"rows", board.rows}, {"square_m", board.square_m}};
+    j["rms_px"] = r.rms_px;
+    j["rms_all_points_px"] = r.rms_all_px;
+    j["noise_sigma_px"] = r.sigma_px;
+    j["points"] = r.points;
+    j["outliers"] = r.outliers;
+    j["selection"] = r.selection;
+    j["solve_time_s"] = r.time_s;
+    for (const auto& v : r.views) {
+        std::vector<double> R(v.T_cb.R.val, v.T_cb.R.val + 9);
+        j["views"].push_back({{"file", v.name}, {"rms_px", v.rms_px}, {"outliers", v.outliers}, {"R_cb", R},
+                              {"t_cb_m", {v.T_cb.t[0], v.T_cb.t[1], v.T_cb.t[2]}}});
+    }
+    j["candidates"] = json::array();
+    for (const auto& c : r.candidates)
+        j["candidates"].push_back({{"lensmodel", c.lensmodel}, {"fit_rms_px", c.fit_rms_px},
+                                   {"heldout_rms_px", c.heldout_rms_px}, {"center_sigma_px", c.center_sigma_px}});
+    for (const auto& u : r.uncertainty)
+        j["uncertainty"]["points"].push_back({{"pixel", {u.pixel.x, u.pixel.y}}, {"sigma_px", u.sigma_px}});
+    j["uncertainty"]["method"] = r.uncertainty_method;
+    if (!r.opencv.intrinsics.empty()) {
+        std::vector<double> diff;
+        const auto& a = r.camera.intrinsics();
+        for (size_t i = 0; i < std::min(a.size(), r.opencv.intrinsics.size()); ++i) diff.push_back(a[i] - r.opencv.intrinsics[i]);
+        j["opencv"] = {{"lensmodel", r.opencv.flags},       {"rms_px", r.opencv.rms_px},
+                       {"intrinsics", r.opencv.intrinsics}, {"time_s", r.opencv.time_s},
+                       {"intrinsics_minus_opencv", diff},   {"rms_ratio_mrcal_over_opencv", r.rms_all_px / r.opencv.rms_px}};
+    }
+    std::ofstream f(path);
+    if (!f) fail(Status::IO, path + ": cannot write report");
+    f << j.dump(2) << "\n";
+    if (!f) fail(Status::IO, path + ": write failed");
+}
+
+}  // namespace pt
