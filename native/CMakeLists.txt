@@ -37,7 +37,7 @@ probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
-probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp
+probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   DEPS pt_core pt_camera probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json)
 
 # The shipped plugin: the C ABI over the stages.

@@ -1,0 +1,86 @@
+#pragma once
+// The sphere's centre in the marker frame M and its radius, from views of the tag and the
+// sphere: one Ceres problem over the centre, the radius and every view's marker pose, with
+// the tag corners and the sphere's silhouette edge points as observations.
+#include "camera/camera_model.hpp"
+
+#include <string>
+#include <vector>
+
+namespace pt {
+
+// The marker pose T_cm from points of M seen at pixels, through the lens model (pixels
+// unprojected exactly, then OpenCV's PnP on the normalised coordinates).
+Pose pose_from_points(const CameraModel& camera, const std::vector<Vec3>& points_m, const std::vector<cv::Point2d>& pixels,
+                      const std::string& where);
+
+// The tag's four corners in M (marker_size_m the black square's edge), in libapriltag's
+// detection order for the printed image: bottom-left, bottom-right, top-right, top-left
+// as seen from the front (x right, y up).
+std::vector<Vec3> tag_corners_m(double marker_size_m);
+
+struct SphereView {
+    std::string name;
+    std::vector<Vec3> tag_points_m;       // points of M (the tag's corners) ...
+    std::vector<cv::Point2d> tag_pixels;  // ... and where they are seen
+    std::vector<cv::Point2d> edge_pixels; // points of the sphere's silhouette, sub-pixel
+};
+
+// The sphere's outline in one view: `count` points of the exactly projected silhouette (the
+// tangent cone from the camera centre, through the lens model), with the outward normal of
+// the outline at each point. Empty when the camera is inside the sphere.
+struct Outline {
+    std::vector<cv::Point2d> points, normals;
+    double radius_px = 0;  // angular radius times the focal length
+};
+Outline sphere_outline(const CameraModel& camera, const Pose& T_cm, const Vec3& center_m, double radius_m, int count);
+
+// Sub-pixel silhouette points in an 8-bit image: the strongest intensity step along each
+// normal of the predicted outline, within +-search_px, refined by a parabola. Points with
+// too weak a step are dropped.
+std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
+                                           const Vec3& center_m, double radius_m, int count = 90, double search_px = 6);
+
+struct SphereOptions {
+    double radius_m = 0;      // > 0: known (fixed) radius; 0: solved
+    double radius_guess_m = 0; // > 0: the first guess uses it; 0: from the views' cone axes
+    double loss_px = 1.0;     // Huber loss scale, pixels
+    int min_views = 3;
+    double min_spread_deg = 20;  // directions from the sphere to the cameras
+    double min_radius_px = 15;
+    std::vector<int> holdout;  // views left out of the fit and used to validate it
+};
+
+struct SphereFirstGuess {
+    Vec3 center_m;
+    double radius_m = 0;
+    std::vector<Pose> poses;
+};
+
+// Poses from the tags; centre from the views' silhouette cones (each cone fitted linearly to
+// the unprojected edge rays, the axes intersected in M); radius known or from the cones.
+// With a known radius, one view suffices.
+SphereFirstGuess guess_sphere(const CameraModel& camera, const std::vector<SphereView>& views, double radius_m);
+
+struct SphereResult {
+    Vec3 center_m;
+    double radius_m = 0;
+    Vec3 center_sigma_mm;      // 1-sigma per axis of M, from ceres::Covariance scaled by the residuals' variance
+    double radius_sigma_mm = 0;
+    std::vector<Pose> poses;   // T_cm of every view (held-out views: from their tag alone)
+    double tag_rms_px = 0, edge_rms_px = 0;  // fitted views
+    double heldout_edge_rms_px = -1;         // views left out (< 0: none)
+    std::vector<double> view_edge_rms_px;
+    double spread_deg = 0;
+    double time_s = 0;
+    std::string summary;       // Ceres' brief report
+    SphereFirstGuess first_guess;
+};
+
+// Throws pt::Error with what to capture next when the data cannot determine the sphere.
+SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& views,
+                              const SphereOptions& options = {});
+
+void write_sphere_report(const SphereResult& result, const std::vector<SphereView>& views, const std::string& path);
+
+}  // namespace pt

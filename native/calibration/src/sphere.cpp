@@ -1,0 +1,482 @@
+#include "calibration/sphere.hpp"
+#include "calibration/sphere_costs.hpp"
+#include "core/error.hpp"
+
+#include <ceres/rotation.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+extern "C" {
+#include <mrcal.h>
+}
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+
+namespace pt {
+namespace {
+
+struct PoseParams {
+    double v[6];  // angle-axis, translation
+};
+
+PoseParams params_of(const Pose& T) {
+    cv::Vec3d r;
+    cv::Rodrigues(T.R, r);
+    return {{r[0], r[1], r[2], T.t[0], T.t[1], T.t[2]}};
+}
+
+Pose pose_of(const PoseParams& p) {
+    Pose T;
+    cv::Rodrigues(cv::Vec3d(p.v[0], p.v[1], p.v[2]), T.R);
+    T.t = Vec3(p.v[3], p.v[4], p.v[5]);
+    return T;
+}
+
+class TagCost : public ceres::SizedCostFunction<2, 6> {
+public:
+    TagCost(const CameraModel& camera, const Vec3& X, const cv::Point2d& q)
+        : intrinsics_(camera.intrinsics()), X_(X), q_(q) {
+        if (!mrcal_lensmodel_from_name(&model_, camera.lensmodel().c_str()))
+            fail(Status::InvalidArgument, "lensmodel: " + camera.lensmodel());
+    }
+
+    bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
+        using J = ceres::Jet<double, 6>;
+        J r[3], X[3], Xc[3];
+        for (int k = 0; k < 3; ++k) {
+            r[k] = J(p[0][k], k);
+            X[k] = J(X_[k]);
+        }
+        ceres::AngleAxisRotatePoint(r, X, Xc);
+        for (int k = 0; k < 3; ++k) Xc[k] += J(p[0][3 + k], 3 + k);
+        if (!(Xc[2].a > 1e-9)) return false;  // behind the camera: reject the step
+        const mrcal_point3_t pc{{Xc[0].a, Xc[1].a, Xc[2].a}};
+        mrcal_point2_t q;
+        mrcal_point3_t dq_dp[2];
+        if (!mrcal_project(&q, dq_dp, nullptr, &pc, 1, &model_, intrinsics_.data())) return false;
+        residuals[0] = q.x - q_.x;
+        residuals[1] = q.y - q_.y;
+        if (jacobians && jacobians[0])
+            for (int i = 0; i < 2; ++i)
+                for (int j = 0; j < 6; ++j)
+                    jacobians[0][i * 6 + j] =
+                        dq_dp[i].xyz[0] * Xc[0].v[j] + dq_dp[i].xyz[1] * Xc[1].v[j] + dq_dp[i].xyz[2] * Xc[2].v[j];
+        return true;
+    }
+
+private:
+    mrcal_lensmodel_t model_;
+    std::vector<double> intrinsics_;
+    Vec3 X_;
+    cv::Point2d q_;
+};
+
+struct EdgeCost {
+    Vec3 ray;  // unit, camera frame
+    double focal;
+
+    template <typename T>
+    bool operator()(const T* pose, const T* center, const T* radius, T* residual) const {
+        T S[3];
+        ceres::AngleAxisRotatePoint(pose, center, S);
+        for (int k = 0; k < 3; ++k) S[k] += pose[3 + k];
+        const T d = ceres::sqrt(S[0] * S[0] + S[1] * S[1] + S[2] * S[2]);
+        if (!(radius[0] < d)) return false;  // camera inside the sphere
+        const T cx = T(ray[1]) * S[2] - T(ray[2]) * S[1];
+        const T cy = T(ray[2]) * S[0] - T(ray[0]) * S[2];
+        const T cz = T(ray[0]) * S[1] - T(ray[1]) * S[0];
+        const T angle = ceres::atan2(ceres::sqrt(cx * cx + cy * cy + cz * cz), T(ray[0]) * S[0] + T(ray[1]) * S[1] + T(ray[2]) * S[2]);
+        residual[0] = T(focal) * (angle - ceres::asin(radius[0] / d));
+        return true;
+    }
+};
+
+// Cone through unit rays: rays . w = 1 in least squares; axis w/|w|, cos(half angle) 1/|w|.
+bool fit_cone(const std::vector<Vec3>& rays, Vec3* axis, double* half_angle) {
+    cv::Mat A(static_cast<int>(rays.size()), 3, CV_64F), b(static_cast<int>(rays.size()), 1, CV_64F, cv::Scalar(1));
+    for (size_t i = 0; i < rays.size(); ++i)
+        for (int k = 0; k < 3; ++k) A.at<double>(static_cast<int>(i), k) = rays[i][k];
+    cv::Mat w;
+    if (!cv::solve(A, b, w, cv::DECOMP_SVD)) return false;
+    const Vec3 v(w.at<double>(0), w.at<double>(1), w.at<double>(2));
+    const double n = cv::norm(v);
+    if (!(n > 1.0)) return false;
+    *axis = v / n;
+    *half_angle = std::acos(1.0 / n);
+    return true;
+}
+
+std::vector<Vec3> unproject_all(const CameraModel& camera, const std::vector<cv::Point2d>& q) {
+    std::vector<Vec3> rays(q.size());
+    camera.unproject(q.data(), q.size(), rays.data());
+    return rays;
+}
+
+void check_view(const SphereView& v) {
+    require(v.tag_points_m.size() == v.tag_pixels.size(),
+            v.name + ": tag_points_m and tag_pixels differ in length");
+    require(v.tag_points_m.size() >= 4, v.name + ": fewer than 4 tag corners; the whole tag must be detected");
+    require(v.edge_pixels.size() >= 8, v.name + ": " + std::to_string(v.edge_pixels.size()) +
+                                           " silhouette points; the sphere's outline must be visible all round (>= 8 points)");
+    for (const auto& q : v.tag_pixels) require(std::isfinite(q.x) && std::isfinite(q.y), v.name + ": a tag pixel is not finite");
+    for (const auto& q : v.edge_pixels) require(std::isfinite(q.x) && std::isfinite(q.y), v.name + ": an edge pixel is not finite");
+}
+
+double rms(const std::vector<double>& r) {
+    double s = 0;
+    for (double x : r) s += x * x;
+    return r.empty() ? 0 : std::sqrt(s / r.size());
+}
+
+}  // namespace
+
+namespace sphere_costs {
+
+ceres::CostFunction* tag(const CameraModel& camera, const Vec3& point_m, const cv::Point2d& pixel) {
+    return new TagCost(camera, point_m, pixel);
+}
+
+ceres::CostFunction* edge(const CameraModel& camera, const cv::Point2d& pixel) {
+    return new ceres::AutoDiffCostFunction<EdgeCost, 1, 6, 3, 1>(new EdgeCost{camera.unproject(pixel), camera.focal_length_px()});
+}
+
+}  // namespace sphere_costs
+
+Pose pose_from_points(const CameraModel& camera, const std::vector<Vec3>& points_m, const std::vector<cv::Point2d>& pixels,
+                      const std::string& where) {
+    require(points_m.size() == pixels.size() && points_m.size() >= 4, where + ": need >= 4 point correspondences for a pose");
+    const std::vector<Vec3> rays = unproject_all(camera, pixels);
+    std::vector<cv::Point2d> normalised;
+    std::vector<cv::Point3d> object;
+    for (size_t i = 0; i < rays.size(); ++i) {
+        if (rays[i][2] <= 1e-6) continue;
+        normalised.emplace_back(rays[i][0] / rays[i][2], rays[i][1] / rays[i][2]);
+        object.emplace_back(points_m[i][0], points_m[i][1], points_m[i][2]);
+    }
+    require(normalised.size() >= 4, where + ": too few points in front of the camera for a pose");
+    cv::Vec3d r, t;
+    const bool planar = [&] {
+        cv::Mat m(static_cast<int>(object.size()), 3, CV_64F, object.data());
+        cv::Mat z = m.col(2);
+        double lo, hi;
+        cv::minMaxLoc(z, &lo, &hi);
+        return hi - lo < 1e-12;
+    }();
+    if (planar && object.size() == 4)
+        cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), r, t, false, cv::SOLVEPNP_IPPE);
+    cv::solvePnP(object, normalised, cv::Matx33d::eye(), cv::noArray(), r, t, planar && object.size() == 4,
+                 cv::SOLVEPNP_ITERATIVE);
+    Pose T;
+    cv::Rodrigues(r, T.R);
+    T.t = t;
+    for (double v : {r[0], r[1], r[2], t[0], t[1], t[2]}) require(std::isfinite(v), where + ": no pose fits the points");
+    return T;
+}
+
+std::vector<Vec3> tag_corners_m(double s) {
+    const double h = 0.5 * s;
+    return {Vec3(-h, -h, 0), Vec3(h, -h, 0), Vec3(h, h, 0), Vec3(-h, h, 0)};
+}
+
+Outline sphere_outline(const CameraModel& camera, const Pose& T_cm, const Vec3& center_m, double radius_m, int count) {
+    Outline o;
+    const Vec3 S = T_cm.to_camera(center_m);
+    const double d = cv::norm(S);
+    if (!(d > radius_m) || count <= 0) return o;
+    const Vec3 a = S / d;
+    const Vec3 u = normalized(a.cross(std::abs(a[0]) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0)));
+    const Vec3 w = a.cross(u);
+    const double alpha = std::asin(radius_m / d), eps = 1e-3;
+    std::vector<Vec3> rays;
+    for (int k = 0; k < count; ++k) {
+        const double phi = 2 * kPi * k / count;
+        const Vec3 side = std::cos(phi) * u + std::sin(phi) * w;
+        rays.push_back(std::cos(alpha) * a + std::sin(alpha) * side);
+        rays.push_back(std::cos(alpha + eps) * a + std::sin(alpha + eps) * side);
+    }
+    std::vector<cv::Point2d> q(rays.size());
+    camera.project(rays.data(), rays.size(), q.data());
+    for (int k = 0; k < count; ++k) {
+        o.points.push_back(q[2 * k]);
+        const cv::Point2d n = q[2 * k + 1] - q[2 * k];
+        o.normals.push_back(n * (1.0 / std::max(1e-12, cv::norm(n))));
+    }
+    o.radius_px = alpha * camera.focal_length_px();
+    return o;
+}
+
+std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
+                                           const Vec3& center_m, double radius_m, int count, double search_px) {
+    require(!image.empty() && image.depth() == CV_8U, "find_sphere_edges: an 8-bit image is required");
+    cv::Mat grey, f;
+    if (image.channels() == 3)
+        cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
+    else
+        grey = image;
+    grey.convertTo(f, CV_32F);
+    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.0);
+    const Outline o = sphere_outline(camera, T_cm, center_m, radius_m, count);
+    std::vector<cv::Point2d> found;
+    const double step = 0.25;
+    const int n = static_cast<int>(2 * search_px / step) + 1;
+    std::vector<float> s(n);
+    for (size_t k = 0; k < o.points.size(); ++k) {
+        bool inside = true;
+        for (int i = 0; i < n && inside; ++i) {
+            const cv::Point2d p = o.points[k] + o.normals[k] * (-search_px + i * step);
+            if (p.x < 1 || p.y < 1 || p.x > f.cols - 2 || p.y > f.rows - 2) inside = false;
+            else {
+                cv::Mat px;
+                cv::getRectSubPix(f, cv::Size(1, 1), cv::Point2f(static_cast<float>(p.x), static_cast<float>(p.y)), px);
+                s[i] = px.at<float>(0);
+            }
+        }
+        if (!inside) continue;
+        int best = -1;
+        double g_best = 0;
+        for (int i = 1; i + 1 < n; ++i) {
+            const double g = std::abs(s[i + 1] - s[i - 1]) / (2 * step);
+            if (g > g_best) g_best = g, best = i;
+        }
+        if (best < 2 || best > n - 3 || g_best < 4.0) continue;  // no clear step (codes per pixel)
+        const double gm = std::abs(s[best] - s[best - 2]), g0 = std::abs(s[best + 1] - s[best - 1]),
+                     gp = std::abs(s[best + 2] - s[best]);
+        const double den = gm - 2 * g0 + gp;
+        const double off = std::abs(den) > 1e-9 ? 0.5 * (gm - gp) / den : 0.0;
+        found.push_back(o.points[k] + o.normals[k] * (-search_px + (best + std::clamp(off, -0.5, 0.5)) * step));
+    }
+    return found;
+}
+
+SphereFirstGuess guess_sphere(const CameraModel& camera, const std::vector<SphereView>& views, double radius_m) {
+    require(!views.empty(), "sphere: no views");
+    SphereFirstGuess g;
+    Mat3 A = Mat3::zeros();
+    Vec3 b(0, 0, 0), sum(0, 0, 0);
+    std::vector<Vec3> centers, axes;
+    std::vector<double> alphas;
+    for (const SphereView& v : views) {
+        check_view(v);
+        const Pose T = pose_from_points(camera, v.tag_points_m, v.tag_pixels, v.name);
+        g.poses.push_back(T);
+        Vec3 axis;
+        double alpha;
+        if (!fit_cone(unproject_all(camera, v.edge_pixels), &axis, &alpha))
+            fail(Status::InvalidArgument, v.name + ": the silhouette points do not lie on a circle-like outline");
+        const Vec3 C = T.camera_center_m(), a = T.direction_to_marker(axis);
+        centers.push_back(C);
+        axes.push_back(a);
+        alphas.push_back(alpha);
+        const Mat3 P = Mat3::eye() - Mat3(a[0] * a[0], a[0] * a[1], a[0] * a[2], a[1] * a[0], a[1] * a[1], a[1] * a[2],
+                                          a[2] * a[0], a[2] * a[1], a[2] * a[2]);
+        A += P;
+        b += P * C;
+        if (radius_m > 0) sum += C + a * (radius_m / std::sin(alpha));
+    }
+    if (radius_m > 0) {
+        g.center_m = sum / static_cast<double>(views.size());
+        g.radius_m = radius_m;
+        return g;
+    }
+    require(views.size() >= 2, "sphere: with an unknown radius the first guess needs 2 views from different directions");
+    require(cv::determinant(A) > 1e-6, "sphere: the views' lines of sight to the sphere are parallel; view it from other directions");
+    g.center_m = A.inv() * b;
+    double r = 0;
+    for (size_t i = 0; i < centers.size(); ++i) r += cv::norm(g.center_m - centers[i]) * std::sin(alphas[i]);
+    g.radius_m = r / centers.size();
+    return g;
+}
+
+SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& all, const SphereOptions& options) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<SphereView> fit, held;
+    std::vector<int> fit_index, held_index;
+    for (int i = 0; i < static_cast<int>(all.size()); ++i) {
+        check_view(all[i]);
+        const bool out = std::find(options.holdout.begin(), options.holdout.end(), i) != options.holdout.end();
+        (out ? held : fit).push_back(all[i]);
+        (out ? held_index : fit_index).push_back(i);
+    }
+    if (static_cast<int>(fit.size()) < options.min_views)
+        fail(Status::InvalidArgument,
+             "sphere: " + std::to_string(fit.size()) + " views to fit; capture at least " +
+                 std::to_string(options.min_views - static_cast<int>(fit.size())) +
+                 " more, each seeing the whole tag and the whole sphere, from directions at least " +
+                 std::to_string(static_cast<int>(options.min_spread_deg)) + " degrees apart");
+    SphereResult result;
+    const double known = options.radius_m;
+    result.first_guess = guess_sphere(camera, fit, known > 0 ? known : options.radius_guess_m);
+    const SphereFirstGuess& g = result.first_guess;
+    require(g.radius_m > 0 && std::isfinite(g.radius_m) && std::isfinite(g.center_m[0]),
+            "sphere: no first guess fits the silhouettes; check the tag and the outline points");
+
+    // Refuse what cannot determine the sphere, saying what to capture.
+    std::vector<Vec3> dirs;
+    for (size_t i = 0; i < fit.size(); ++i) {
+        const Vec3 S = g.poses[i].to_camera(g.center_m);
+        const double rpx = std::asin(std::min(1.0, g.radius_m / cv::norm(S))) * camera.focal_length_px();
+        if (rpx < options.min_radius_px) {
+            char m[300];
+            std::snprintf(m, sizeof m, "%s: the sphere is %.1f px in radius, need >= %.0f: move the camera closer", fit[i].name.c_str(),
+                          rpx, options.min_radius_px);
+            fail(Status::InvalidArgument, m);
+        }
+        dirs.push_back(normalized(g.poses[i].camera_center_m() - g.center_m));
+    }
+    for (size_t i = 0; i < dirs.size(); ++i)
+        for (size_t j = i + 1; j < dirs.size(); ++j) result.spread_deg = std::max(result.spread_deg, rad2deg(angle_between(dirs[i], dirs[j])));
+    if (result.spread_deg < options.min_spread_deg) {
+        char m[300];
+        std::snprintf(m, sizeof m,
+                      "sphere: the views see the sphere from directions only %.1f degrees apart; capture views from "
+                      "directions at least %.0f degrees apart (walk around the sphere, or change the height)",
+                      result.spread_deg, options.min_spread_deg);
+        fail(Status::InvalidArgument, m);
+    }
+
+    std::vector<PoseParams> poses;
+    for (const Pose& T : g.poses) poses.push_back(params_of(T));
+    double center[3] = {g.center_m[0], g.center_m[1], g.center_m[2]};
+    double radius = g.radius_m;
+    ceres::Problem problem;
+    const double loss = options.loss_px;
+    std::vector<std::pair<int, ceres::ResidualBlockId>> tag_blocks, edge_blocks;
+    for (size_t i = 0; i < fit.size(); ++i) {
+        for (size_t k = 0; k < fit[i].tag_pixels.size(); ++k)
+            tag_blocks.push_back({static_cast<int>(i), problem.AddResidualBlock(sphere_costs::tag(camera, fit[i].tag_points_m[k], fit[i].tag_pixels[k]),
+                                                                               new ceres::HuberLoss(loss), poses[i].v)});
+        for (const cv::Point2d& q : fit[i].edge_pixels)
+            edge_blocks.push_back({static_cast<int>(i), problem.AddResidualBlock(sphere_costs::edge(camera, q), new ceres::HuberLoss(loss),
+                                                                                poses[i].v, center, &radius)});
+    }
+    if (known > 0)
+        problem.SetParameterBlockConstant(&radius);
+    else
+        problem.SetParameterLowerBound(&radius, 0, 1e-4);
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    so.max_num_iterations = 100;
+    so.function_tolerance = 1e-12;
+    so.parameter_tolerance = 1e-12;
+    so.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    result.summary = summary.BriefReport();
+    if (!summary.IsSolutionUsable()) fail(Status::Internal, "sphere: Ceres found no solution: " + result.summary);
+
+    result.center_m = Vec3(center[0], center[1], center[2]);
+    result.radius_m = radius;
+    // Plain residuals (no loss) for the statistics.
+    auto residuals_of = [&](const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks, std::vector<double>* per_view) {
+        std::vector<double> out;
+        for (const auto& b : blocks) {
+            double r[2];
+            double cost;
+            problem.EvaluateResidualBlock(b.second, false, &cost, r, nullptr);
+            const int n = problem.GetCostFunctionForResidualBlock(b.second)->num_residuals();
+            for (int k = 0; k < n; ++k) {
+                out.push_back(r[k]);
+                if (per_view) (*per_view)[b.first] += r[k] * r[k];
+            }
+        }
+        return out;
+    };
+    const std::vector<double> rt = residuals_of(tag_blocks, nullptr);
+    std::vector<double> per_view(fit.size(), 0.0);
+    const std::vector<double> re = residuals_of(edge_blocks, &per_view);
+    result.tag_rms_px = std::sqrt(2.0) * rms(rt);  // per 2D point
+    result.edge_rms_px = rms(re);
+
+    // 1-sigma: Ceres' covariance for unit-variance residuals, scaled by the reduced chi-square.
+    const int nres = static_cast<int>(rt.size() + re.size());
+    const int npar = static_cast<int>(6 * fit.size() + 3 + (known > 0 ? 0 : 1));
+    double chi2 = 0;
+    for (double x : rt) chi2 += x * x;
+    for (double x : re) chi2 += x * x;
+    const double s2 = chi2 / std::max(1, nres - npar);
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance cov(co);
+    std::vector<std::pair<const double*, const double*>> blocks = {{center, center}};
+    if (known <= 0) blocks.push_back({&radius, &radius});
+    if (cov.Compute(blocks, &problem)) {
+        double c[9];
+        cov.GetCovarianceBlock(center, center, c);
+        for (int k = 0; k < 3; ++k) result.center_sigma_mm[k] = 1e3 * std::sqrt(std::max(0.0, c[4 * k] * s2));
+        if (known <= 0) {
+            double rr;
+            cov.GetCovarianceBlock(&radius, &radius, &rr);
+            result.radius_sigma_mm = 1e3 * std::sqrt(std::max(0.0, rr * s2));
+        }
+    } else {
+        result.center_sigma_mm = Vec3(-1, -1, -1);
+        result.radius_sigma_mm = -1;
+    }
+
+    // Every view's pose, and the held-out views scored against the fitted sphere: each pose
+    // from its own tag only, so the sphere had no say in it.
+    result.poses.resize(all.size());
+    result.view_edge_rms_px.assign(all.size(), 0.0);
+    for (size_t i = 0; i < fit.size(); ++i) {
+        result.poses[fit_index[i]] = pose_of(poses[i]);
+        result.view_edge_rms_px[fit_index[i]] = std::sqrt(per_view[i] / fit[i].edge_pixels.size());
+    }
+    if (!held.empty()) {
+        double sum = 0;
+        int count = 0;
+        for (size_t i = 0; i < held.size(); ++i) {
+            PoseParams p = params_of(pose_from_points(camera, held[i].tag_points_m, held[i].tag_pixels, held[i].name));
+            ceres::Problem pp;
+            for (size_t k = 0; k < held[i].tag_pixels.size(); ++k)
+                pp.AddResidualBlock(sphere_costs::tag(camera, held[i].tag_points_m[k], held[i].tag_pixels[k]),
+                                    new ceres::HuberLoss(loss), p.v);
+            ceres::Solver::Summary ps;
+            ceres::Solve(so, &pp, &ps);
+            double s = 0;
+            for (const cv::Point2d& q : held[i].edge_pixels) {
+                EdgeCost e{camera.unproject(q), camera.focal_length_px()};
+                double r = 0;
+                e(p.v, center, &radius, &r);
+                s += r * r;
+            }
+            result.poses[held_index[i]] = pose_of(p);
+            result.view_edge_rms_px[held_index[i]] = std::sqrt(s / held[i].edge_pixels.size());
+            sum += s;
+            count += static_cast<int>(held[i].edge_pixels.size());
+        }
+        result.heldout_edge_rms_px = std::sqrt(sum / count);
+    }
+    result.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return result;
+}
+
+void write_sphere_report(const SphereResult& r, const std::vector<SphereView>& views, const std::string& path) {
+    using nlohmann::json;
+    json j;
+    j["sphere"] = {{"center_m", {r.center_m[0], r.center_m[1], r.center_m[2]}},
+                   {"radius_m", r.radius_m},
+                   {"center_sigma_mm", {r.center_sigma_mm[0], r.center_sigma_mm[1], r.center_sigma_mm[2]}},
+                   {"radius_sigma_mm", r.radius_sigma_mm}};
+    j["first_guess"] = {{"center_m", {r.first_guess.center_m[0], r.first_guess.center_m[1], r.first_guess.center_m[2]}},
+                        {"radius_m", r.first_guess.radius_m}};
+    j["tag_rms_px"] = r.tag_rms_px;
+    j["edge_rms_px"] = r.edge_rms_px;
+    j["heldout_edge_rms_px"] = r.heldout_edge_rms_px;
+    j["spread_deg"] = r.spread_deg;
+    j["solve_time_s"] = r.time_s;
+    j["ceres"] = r.summary;
+    for (size_t i = 0; i < views.size() && i < r.poses.size(); ++i) {
+        std::vector<double> R(r.poses[i].R.val, r.poses[i].R.val + 9);
+        j["views"].push_back({{"name", views[i].name}, {"edge_rms_px", r.view_edge_rms_px[i]}, {"R_cm", R},
+                              {"t_cm_m", {r.poses[i].t[0], r.poses[i].t[1], r.poses[i].t[2]}}});
+    }
+    std::ofstream f(path);
+    if (!f) fail(Status::IO, path + ": cannot write report");
+    f << j.dump(2) << "\n";
+    if (!f) fail(Status::IO, path + ": write failed");
+}
+
+}  // namespace pt

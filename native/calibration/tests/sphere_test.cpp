@@ -1,0 +1,186 @@
+// The sphere's centre and radius against the truth: tag corners and silhouette points
+// generated from the true geometry through a distorted lens, with Gaussian noise.
+#include "calibration/sphere.hpp"
+#include "calibration/sphere_costs.hpp"
+#include "core/error.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <random>
+
+using namespace pt;
+
+namespace {
+
+const CameraModel kCamera("LENSMODEL_OPENCV5", {610, 605, 322, 238, -0.2, 0.08, 0.0005, -0.0003, -0.01}, 640, 480);
+const Vec3 kCenter(0.12, 0.01, 0.05);
+const double kRadius = 0.03, kMarker = 0.10;
+
+// Cameras on an arc around the rig, looking at the middle of tag and sphere.
+std::vector<Pose> arc(int n, double sweep_deg, double distance = 0.45) {
+    std::vector<Pose> poses;
+    for (int i = 0; i < n; ++i) {
+        const double az = deg2rad(-90 - 0.5 * sweep_deg + sweep_deg * (n > 1 ? double(i) / (n - 1) : 0.5));
+        const double el = deg2rad(35 + std::min(15.0, 0.25 * sweep_deg) * std::sin(1.7 * i));
+        const Vec3 eye = Vec3(0.06, 0, 0.02) + distance * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        poses.push_back(look_at(eye, Vec3(0.06, 0, 0.02), Vec3(0, 0, 1)));
+    }
+    return poses;
+}
+
+// The truth's observations: projected tag corners and points of the exact silhouette (the
+// tangent cone, built here independently of the solver's code), each with noise.
+SphereView observe(const Pose& T, double noise_px, uint64_t seed, int edges = 60) {
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n(0, noise_px);
+    SphereView v;
+    v.name = "view" + std::to_string(seed);
+    v.tag_points_m = tag_corners_m(kMarker);
+    for (const Vec3& p : v.tag_points_m) v.tag_pixels.push_back(kCamera.project(T.to_camera(p)) + cv::Point2d(n(rng), n(rng)));
+    const Vec3 S = T.to_camera(kCenter);
+    const Vec3 a = normalized(S);
+    const Vec3 u = normalized(a.cross(Vec3(0, 1, 0))), w = a.cross(u);
+    const double alpha = std::asin(kRadius / cv::norm(S));
+    for (int k = 0; k < edges; ++k) {
+        const double phi = 2 * kPi * (k + 0.3) / edges;
+        const Vec3 ray = std::cos(alpha) * a + std::sin(alpha) * (std::cos(phi) * u + std::sin(phi) * w);
+        v.edge_pixels.push_back(kCamera.project(ray) + cv::Point2d(n(rng), n(rng)));
+    }
+    return v;
+}
+
+std::vector<SphereView> observe_all(const std::vector<Pose>& poses, double noise_px, uint64_t seed) {
+    std::vector<SphereView> views;
+    for (size_t i = 0; i < poses.size(); ++i) views.push_back(observe(poses[i], noise_px, seed * 1000 + i));
+    return views;
+}
+
+}  // namespace
+
+TEST(Sphere, CentreWithinHalfMillimetreFromEightViews) {
+    const std::vector<SphereView> views = observe_all(arc(8, 100), 0.3, 1);
+    const SphereResult r = calibrate_sphere(kCamera, views);
+    // The target: centre within 0.5 mm with 8 views at 0.3 px noise.
+    EXPECT_LT(cv::norm(r.center_m - kCenter) * 1e3, 0.5) << r.center_m;
+    EXPECT_LT(std::abs(r.radius_m - kRadius) * 1e3, 0.3);  // radius within 0.3 mm
+    // Residuals are the noise: 0.3 px per coordinate (edge: along the normal), 20% slack.
+    EXPECT_NEAR(r.edge_rms_px, 0.3, 0.06);
+    // Tag corners: 4 per view fit 6 pose parameters, so their residual is well under the noise.
+    EXPECT_LT(r.tag_rms_px, 0.3 * std::sqrt(2.0));
+    // The reported 1-sigma is honest: the error is within 4 sigma per axis, and sigma is small.
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_GT(r.center_sigma_mm[k], 0);
+        EXPECT_LT(r.center_sigma_mm[k], 0.5);
+        EXPECT_LT(std::abs(r.center_m[k] - kCenter[k]) * 1e3, 4 * r.center_sigma_mm[k] + 0.02) << k;
+    }
+    EXPECT_GT(r.radius_sigma_mm, 0);
+}
+
+TEST(Sphere, FirstGuessFromOneViewWithKnownRadiusAndFromConesWithout) {
+    const std::vector<SphereView> views = observe_all(arc(4, 90), 0.3, 2);
+    const SphereFirstGuess one = guess_sphere(kCamera, {views[0]}, kRadius);
+    EXPECT_LT(cv::norm(one.center_m - kCenter), 0.005);  // within 5 mm: a start, not the answer
+    const SphereFirstGuess cones = guess_sphere(kCamera, views, 0);
+    EXPECT_LT(cv::norm(cones.center_m - kCenter), 0.005);
+    EXPECT_NEAR(cones.radius_m, kRadius, 0.002);
+}
+
+TEST(Sphere, KnownRadiusIsKeptAndHeldOutViewsValidate) {
+    const std::vector<SphereView> views = observe_all(arc(10, 120), 0.3, 3);
+    SphereOptions o;
+    o.radius_m = kRadius;
+    o.holdout = {2, 7};
+    const SphereResult r = calibrate_sphere(kCamera, views, o);
+    EXPECT_EQ(r.radius_m, kRadius);
+    EXPECT_LT(cv::norm(r.center_m - kCenter) * 1e3, 0.5);
+    // The held-out silhouettes fit as well as the noise allows (0.3 px, plus pose error from 4 corners).
+    EXPECT_GT(r.heldout_edge_rms_px, 0.2);
+    EXPECT_LT(r.heldout_edge_rms_px, 0.6);
+    // A wrong sphere shows up on held-out views.
+    SphereOptions bad = o;
+    bad.radius_m = kRadius * 1.1;
+    EXPECT_GT(calibrate_sphere(kCamera, views, bad).heldout_edge_rms_px, 2 * r.heldout_edge_rms_px);
+}
+
+TEST(Sphere, RobustToOutlyingEdgePoints) {
+    std::vector<SphereView> views = observe_all(arc(8, 100), 0.3, 4);
+    for (int i = 0; i < 8; ++i) views[i].edge_pixels[(i * 7) % 60] += cv::Point2d(6, -5);  // edge finder mistakes
+    const SphereResult r = calibrate_sphere(kCamera, views);
+    EXPECT_LT(cv::norm(r.center_m - kCenter) * 1e3, 0.6);  // Huber keeps the centre within 0.6 mm
+}
+
+TEST(Sphere, DerivativesMatchNumericDifferences) {
+    const Pose T = arc(3, 60)[1];
+    const SphereView v = observe(T, 0.0, 5);
+    cv::Vec3d r;
+    cv::Rodrigues(T.R, r);
+    double pose[6] = {r[0] + 0.01, r[1] - 0.02, r[2], T.t[0] + 0.003, T.t[1], T.t[2] - 0.004};
+    double center[3] = {kCenter[0] + 0.002, kCenter[1], kCenter[2] - 0.001};
+    double radius = kRadius * 1.02;
+    // Central differences, step 1e-7 in each parameter (radians, metres): truncation and
+    // round-off both near 1e-6 of the derivative; 1e-4 relative (plus 1e-3 absolute) passes
+    // a right Jacobian and fails a wrong one.
+    auto check = [](ceres::CostFunction& f, std::vector<double*> blocks) {
+        const auto& sizes = f.parameter_block_sizes();
+        const int m = f.num_residuals();
+        std::vector<std::vector<double>> J(blocks.size());
+        std::vector<double*> Jp;
+        for (size_t b = 0; b < blocks.size(); ++b) J[b].resize(m * sizes[b]), Jp.push_back(J[b].data());
+        std::vector<double> r0(m), rp(m), rm(m);
+        ASSERT_TRUE(f.Evaluate(blocks.data(), r0.data(), Jp.data()));
+        for (size_t b = 0; b < blocks.size(); ++b)
+            for (int c = 0; c < sizes[b]; ++c) {
+                const double x = blocks[b][c], h = 1e-7;
+                blocks[b][c] = x + h;
+                f.Evaluate(blocks.data(), rp.data(), nullptr);
+                blocks[b][c] = x - h;
+                f.Evaluate(blocks.data(), rm.data(), nullptr);
+                blocks[b][c] = x;
+                for (int i = 0; i < m; ++i) {
+                    const double num = (rp[i] - rm[i]) / (2 * h), ana = J[b][i * sizes[b] + c];
+                    EXPECT_NEAR(ana, num, 1e-4 * std::abs(num) + 1e-3) << "block " << b << " col " << c << " row " << i;
+                }
+            }
+    };
+    for (int k = 0; k < 4; ++k) {
+        std::unique_ptr<ceres::CostFunction> tag(sphere_costs::tag(kCamera, v.tag_points_m[k], v.tag_pixels[k]));
+        check(*tag, {pose});
+    }
+    for (int k = 0; k < 60; k += 13) {
+        std::unique_ptr<ceres::CostFunction> edge(sphere_costs::edge(kCamera, v.edge_pixels[k]));
+        check(*edge, {pose, center, &radius});
+    }
+}
+
+TEST(Sphere, DegenerateDataIsRefusedWithWhatToCapture) {
+    auto message = [](const std::vector<SphereView>& views, const SphereOptions& o = {}) {
+        try {
+            calibrate_sphere(kCamera, views, o);
+        } catch (const Error& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    // Too few views.
+    EXPECT_NE(message(observe_all(arc(2, 90), 0.3, 6)).find("capture at least 1 more"), std::string::npos);
+    // Too little spread of directions.
+    EXPECT_NE(message(observe_all(arc(5, 8), 0.3, 7)).find("degrees apart"), std::string::npos);
+    // Sphere too small in the image: cameras 3 m away.
+    EXPECT_NE(message(observe_all(arc(5, 90, 3.0), 0.3, 8)).find("move the camera closer"), std::string::npos);
+    // Malformed input names the view.
+    std::vector<SphereView> views = observe_all(arc(4, 90), 0.3, 9);
+    views[1].edge_pixels.resize(3);
+    EXPECT_NE(message(views).find("view9001"), std::string::npos);
+}
+
+TEST(Sphere, OutlineIsTheProjectedTangentCone) {
+    const Pose T = arc(3, 60)[0];
+    const Outline o = sphere_outline(kCamera, T, kCenter, kRadius, 36);
+    ASSERT_EQ(o.points.size(), 36u);
+    // Each outline pixel's ray is tangent to the sphere: distance from the centre = radius.
+    const Vec3 S = T.to_camera(kCenter);
+    for (const auto& q : o.points) {
+        const Vec3 ray = kCamera.unproject(q);
+        EXPECT_NEAR(cv::norm(S - ray * ray.dot(S)), kRadius, 1e-7);
+    }
+}
