@@ -235,13 +235,17 @@ std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraMod
             }
         }
         if (!inside) continue;
+        // The silhouette is the outermost strong step: a mirror shows sharp edges inside its
+        // rim too (reflections), so take the first local maximum of the gradient, from
+        // outside in, that reaches half the strongest one.
+        std::vector<double> g(n, 0.0);
+        double g_max = 0;
+        for (int i = 1; i + 1 < n; ++i) g_max = std::max(g_max, g[i] = std::abs(s[i + 1] - s[i - 1]) / (2 * step));
+        if (g_max < 4.0) continue;  // no clear step (codes per pixel)
         int best = -1;
-        double g_best = 0;
-        for (int i = 1; i + 1 < n; ++i) {
-            const double g = std::abs(s[i + 1] - s[i - 1]) / (2 * step);
-            if (g > g_best) g_best = g, best = i;
-        }
-        if (best < 2 || best > n - 3 || g_best < 4.0) continue;  // no clear step (codes per pixel)
+        for (int i = n - 2; i >= 1 && best < 0; --i)
+            if (g[i] >= 0.5 * g_max && g[i] >= g[i - 1] && g[i] >= g[i + 1]) best = i;
+        if (best < 2 || best > n - 3) continue;
         const double gm = std::abs(s[best] - s[best - 2]), g0 = std::abs(s[best + 1] - s[best - 1]),
                      gp = std::abs(s[best + 2] - s[best]);
         const double den = gm - 2 * g0 + gp;

@@ -1,0 +1,42 @@
+#pragma once
+// The sphere calibration from image files: the tag detected with libapriltag, its pose,
+// the silhouette searched along the predicted outline, then calibrate_sphere.
+#include "calibration/sphere.hpp"
+#include "core/rig.hpp"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pt {
+
+// The tag's four corners (tag_corners_m order) in an 8-bit image, with libapriltag at full
+// resolution. Minimal: the marker tracker (native/marker) is the place for anything more.
+// Returns false when the rig's tag is not seen.
+bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Point2d>* corners);
+
+struct SphereFramesOptions {
+    SphereOptions solve;
+    int edge_points = 90;
+    double first_search_px = 20;  // around the outline of the nominal rig
+    double search_px = 4;         // around the first guess's outline
+};
+
+struct SphereFramesResult {
+    SphereResult sphere;
+    std::vector<SphereView> views;
+    std::vector<std::string> files;     // of the views used, in order
+    std::vector<std::string> rejected;  // "file: why"
+};
+
+// `nominal` gives the tag and a rough sphere (the rig as printed and placed; a hand guess is
+// enough: the silhouette is searched around it). progress(fraction, stage) returns false to
+// cancel.
+SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& image_paths, const CameraModel& camera,
+                                           const Rig& nominal, const SphereFramesOptions& options,
+                                           const std::function<bool(double, const char*)>& progress = {});
+
+// The PNG and JPEG files of a folder, sorted by name. Throws naming the folder if none.
+std::vector<std::string> list_images(const std::string& dir);
+
+}  // namespace pt

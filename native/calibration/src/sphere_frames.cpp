@@ -1,0 +1,122 @@
+#include "calibration/sphere_frames.hpp"
+#include "core/error.hpp"
+#include "imageio/imageio.hpp"
+
+#include <opencv2/imgproc.hpp>
+
+extern "C" {
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+}
+
+#include <algorithm>
+#include <filesystem>
+
+namespace pt {
+
+bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Point2d>* corners) {
+    if (rig.marker_family != "tag36h11")
+        fail(Status::InvalidArgument, "marker.family: calibration detects tag36h11 only until the marker tracker is wired in");
+    cv::Mat grey;
+    if (image.channels() == 3)
+        cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
+    else
+        grey = image;
+    require(grey.depth() == CV_8U, "detect_tag_corners: 8-bit image required");
+    if (!grey.isContinuous()) grey = grey.clone();
+    apriltag_family_t* fam = tag36h11_create();
+    apriltag_detector_t* det = apriltag_detector_create();
+    apriltag_detector_add_family_bits(det, fam, 1);
+    det->quad_decimate = 1.0f;  // full resolution: sub-pixel corners
+    det->nthreads = 1;
+    image_u8_t img{grey.cols, grey.rows, static_cast<int32_t>(grey.step), grey.data};
+    zarray_t* found = apriltag_detector_detect(det, &img);
+    bool ok = false;
+    for (int i = 0; i < zarray_size(found) && !ok; ++i) {
+        apriltag_detection_t* d = nullptr;
+        zarray_get(found, i, &d);
+        if (d->id != rig.marker_id) continue;
+        corners->clear();
+        // libapriltag puts pixel centres at +0.5 (measured against the studio's truth: its
+        // corners sit (0.5, 0.5) px off); mrcal and OpenCV put them at integers.
+        for (int k = 0; k < 4; ++k) corners->emplace_back(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
+        ok = true;
+    }
+    apriltag_detections_destroy(found);
+    apriltag_detector_destroy(det);
+    tag36h11_destroy(fam);
+    return ok;
+}
+
+std::vector<std::string> list_images(const std::string& dir) {
+    namespace fs = std::filesystem;
+    if (!fs::is_directory(dir)) fail(Status::IO, dir + ": not a folder");
+    std::vector<std::string> files;
+    for (const auto& e : fs::directory_iterator(dir)) {
+        std::string ext = e.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+        if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg")) files.push_back(e.path().string());
+    }
+    std::sort(files.begin(), files.end());
+    if (files.empty()) fail(Status::NotFound, dir + ": no .png or .jpg images");
+    return files;
+}
+
+SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths, const CameraModel& camera,
+                                           const Rig& nominal, const SphereFramesOptions& options,
+                                           const std::function<bool(double, const char*)>& progress) {
+    nominal.validate("rig");
+    SphereFramesResult out;
+    std::vector<cv::Mat> images;
+    std::vector<Pose> poses;
+    auto step = [&](double f, const char* stage) {
+        if (progress && !progress(f, stage)) fail(Status::Cancelled, "sphere calibration cancelled");
+    };
+    for (size_t i = 0; i < paths.size(); ++i) {
+        step(0.6 * i / paths.size(), "detecting tag and silhouette");
+        const cv::Mat img = load_image(paths[i]);
+        if (img.depth() != CV_8U) {
+            out.rejected.push_back(paths[i] + ": not an 8-bit image");
+            continue;
+        }
+        if (img.cols != camera.width() || img.rows != camera.height()) {
+            out.rejected.push_back(paths[i] + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                                   ", the camera model is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+            continue;
+        }
+        std::vector<cv::Point2d> corners;
+        if (!detect_tag_corners(img, nominal, &corners)) {
+            out.rejected.push_back(paths[i] + ": tag " + nominal.marker_family + " #" + std::to_string(nominal.marker_id) + " not found");
+            continue;
+        }
+        SphereView v;
+        v.name = std::filesystem::path(paths[i]).filename().string();
+        v.tag_points_m = tag_corners_m(nominal.marker_size_m);
+        v.tag_pixels = corners;
+        const Pose T = pose_from_points(camera, v.tag_points_m, v.tag_pixels, paths[i]);
+        v.edge_pixels = find_sphere_edges(img, camera, T, nominal.sphere_center_m, nominal.sphere_radius_m, options.edge_points,
+                                          options.first_search_px);
+        if (static_cast<int>(v.edge_pixels.size()) < options.edge_points / 3) {
+            out.rejected.push_back(paths[i] + ": the sphere's outline was not found near the rig's nominal sphere");
+            continue;
+        }
+        out.views.push_back(v);
+        out.files.push_back(paths[i]);
+        images.push_back(img);
+        poses.push_back(T);
+    }
+    require(!out.views.empty(), "sphere: no image shows both the tag and the sphere's outline");
+    // Search again, close to the outline of the first guess, then solve.
+    step(0.7, "first guess");
+    const double r0 = options.solve.radius_m > 0 ? options.solve.radius_m : options.solve.radius_guess_m;
+    const SphereFirstGuess g = guess_sphere(camera, out.views, out.views.size() >= 2 ? r0 : nominal.sphere_radius_m);
+    for (size_t i = 0; i < out.views.size(); ++i)
+        out.views[i].edge_pixels =
+            find_sphere_edges(images[i], camera, g.poses[i], g.center_m, g.radius_m, options.edge_points, options.search_px);
+    step(0.8, "solving");
+    out.sphere = calibrate_sphere(camera, out.views, options.solve);
+    step(1.0, "done");
+    return out;
+}
+
+}  // namespace pt
