@@ -1,0 +1,111 @@
+// Calibration accuracy and speed against the number of views and the corner noise, on
+// synthetic data with known truth, with OpenCV's calibrateCamera on the same corners as the
+// baseline. Prints medians over seeds (a table, not Google Benchmark: each cell is an
+// accuracy and a time of the same solve).
+//   pt_calibration_bench [seeds]
+#include "calibration/intrinsics.hpp"
+#include "calibration/sphere.hpp"
+#include "studio/board.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+using namespace pt;
+
+namespace {
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+const Chessboard kBoard{10, 7, 0.03};
+const CameraModel kTruth("LENSMODEL_OPENCV5", {620, 615, 322, 236, -0.28, 0.12, 0.0008, -0.0005, -0.06}, 640, 480);
+
+void intrinsics_table(int seeds) {
+    std::printf("## Intrinsics (truth LENSMODEL_OPENCV5 640x480, board 10x7, medians over %d seeds)\n\n", seeds);
+    std::printf("| views | noise px | mrcal rms px | OpenCV rms px | rms ratio | |df| px | |dc| px | mrcal ms | OpenCV ms | time ratio |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (int views : {3, 5, 8, 12})
+        for (double noise : {0.1, 0.3, 1.0}) {
+            std::vector<double> rms, cv_rms, ratio, df, dc, t, cv_t, tr;
+            for (int s = 0; s < seeds; ++s) {
+                const uint64_t seed = 1000 * views + 10 * s + static_cast<int>(noise * 10);
+                const std::vector<Pose> poses = board_poses(kTruth, kBoard, views, seed);
+                std::vector<BoardView> obs;
+                for (int i = 0; i < views; ++i) obs.push_back({"v", project_board(kTruth, kBoard, poses[i], noise, seed * 31 + i)});
+                IntrinsicsOptions o;
+                o.lensmodel = "LENSMODEL_OPENCV5";
+                o.reject_outliers = false;  // OpenCV has none: the same problem on both sides
+                const IntrinsicsResult r = calibrate_intrinsics(obs, kBoard, 640, 480, o);
+                const auto& k = r.camera.intrinsics();
+                const auto& g = kTruth.intrinsics();
+                rms.push_back(r.rms_all_px);
+                cv_rms.push_back(r.opencv.rms_px);
+                ratio.push_back(r.rms_all_px / r.opencv.rms_px);
+                df.push_back(std::hypot(k[0] - g[0], k[1] - g[1]));
+                dc.push_back(std::hypot(k[2] - g[2], k[3] - g[3]));
+                t.push_back(1e3 * r.time_s);
+                cv_t.push_back(1e3 * r.opencv.time_s);
+                tr.push_back(r.time_s / r.opencv.time_s);
+            }
+            std::printf("| %d | %.1f | %.4f | %.4f | %.4f | %.2f | %.2f | %.1f | %.1f | %.2f |\n", views, noise, median(rms),
+                        median(cv_rms), median(ratio), median(df), median(dc), median(t), median(cv_t), median(tr));
+        }
+    std::printf("\n");
+}
+
+void sphere_table(int seeds) {
+    const CameraModel cam("LENSMODEL_OPENCV5", {610, 605, 322, 238, -0.2, 0.08, 0.0005, -0.0003, -0.01}, 640, 480);
+    const Vec3 center(0.12, 0.01, 0.05);
+    const double radius = 0.03;
+    std::printf("## Sphere centre and radius (Ceres; tag 0.10 m, sphere r = 30 mm at 0.45 m, 60 edge points a view, "
+                "medians over %d seeds)\n\n",
+                seeds);
+    std::printf("| views | noise px | centre error mm | radius error mm | reported 1-sigma mm (max axis) | first-guess error mm | solve ms |\n");
+    std::printf("|---|---|---|---|---|---|---|\n");
+    for (int views : {3, 5, 8, 12})
+        for (double noise : {0.1, 0.3, 1.0}) {
+            std::vector<double> ec, er, sig, eg, t;
+            for (int s = 0; s < seeds; ++s) {
+                std::mt19937_64 rng(77 * views + s + static_cast<int>(100 * noise));
+                std::normal_distribution<double> n(0, noise);
+                std::vector<SphereView> obs;
+                for (int i = 0; i < views; ++i) {
+                    const double az = deg2rad(-140 + 100.0 * i / (views - 1)), el = deg2rad(35 + 15 * std::sin(1.7 * i + s));
+                    const Vec3 target(0.06, 0, 0.02);
+                    const Pose T = look_at(target + 0.45 * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)),
+                                           target, Vec3(0, 0, 1));
+                    SphereView v;
+                    v.name = "v" + std::to_string(i);
+                    v.tag_points_m = tag_corners_m(0.10);
+                    for (const Vec3& p : v.tag_points_m) v.tag_pixels.push_back(cam.project(T.to_camera(p)) + cv::Point2d(n(rng), n(rng)));
+                    for (const cv::Point2d& q : sphere_outline(cam, T, center, radius, 60).points)
+                        v.edge_pixels.push_back(q + cv::Point2d(n(rng), n(rng)));
+                    obs.push_back(v);
+                }
+                const SphereResult r = calibrate_sphere(cam, obs);
+                ec.push_back(1e3 * cv::norm(r.center_m - center));
+                er.push_back(1e3 * std::abs(r.radius_m - radius));
+                sig.push_back(std::max({r.center_sigma_mm[0], r.center_sigma_mm[1], r.center_sigma_mm[2]}));
+                eg.push_back(1e3 * cv::norm(r.first_guess.center_m - center));
+                t.push_back(1e3 * r.time_s);
+            }
+            std::printf("| %d | %.1f | %.3f | %.3f | %.3f | %.2f | %.1f |\n", views, noise, median(ec), median(er), median(sig),
+                        median(eg), median(t));
+        }
+    std::printf("\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int seeds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
+    intrinsics_table(seeds);
+    sphere_table(seeds);
+    return 0;
+}
