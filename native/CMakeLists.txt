@@ -45,7 +45,7 @@ probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/s
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
 target_include_directories(probetool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
-target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap)
+target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap pt_calibration)
 target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native

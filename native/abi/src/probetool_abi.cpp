@@ -2,6 +2,8 @@
 // exception into a pt_status plus a thread-local message. Nothing throws past this file.
 #include "probetool/probetool.h"
 
+#include "calibration/intrinsics.hpp"
+#include "calibration/sphere_frames.hpp"
 #include "camera/camera_model.hpp"
 #include "core/error.hpp"
 #include "core/rig.hpp"
@@ -511,6 +513,156 @@ PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights, do
         const pt::Sh9 sh = pt::sh9_project(env->mat, weights ? weights->mat : cv::Mat());
         for (int k = 0; k < 9; ++k)
             for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = sh[k][c];
+    });
+}
+
+/* ---- calibration */
+
+PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    o->lensmodel = nullptr;
+    o->reject_outliers = 1;
+    o->folds = 4;
+    o->auto_tolerance = 0.05;
+    o->opencv_baseline = 1;
+}
+
+PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t image_count, const char* board,
+                                     const pt_calibrate_camera_options* options, const char* camera_out_path,
+                                     const char* report_path, pt_progress_fn progress, void* user,
+                                     pt_calibrate_camera_result* result_out) {
+    return guarded([&] {
+        need(image_paths, "image_paths");
+        need(board, "board");
+        need_struct(options, "options");
+        need(camera_out_path, "camera_out_path");
+        std::vector<std::string> paths;
+        for (size_t i = 0; i < image_count; ++i) {
+            need(image_paths[i], "image_paths[i]");
+            paths.emplace_back(image_paths[i]);
+        }
+        const pt_calibrate_camera_options o = read_struct(options, pt_calibrate_camera_options_defaults);
+        pt::IntrinsicsOptions io;
+        io.lensmodel = o.lensmodel ? o.lensmodel : "LENSMODEL_OPENCV5";
+        io.reject_outliers = o.reject_outliers != 0;
+        io.folds = o.folds;
+        io.auto_tolerance = o.auto_tolerance;
+        io.opencv_baseline = o.opencv_baseline != 0;
+        if (!(io.folds >= 2 && io.folds <= 20)) pt::fail(pt::Status::InvalidArgument, "options.folds: must be in 2..20");
+        if (!(io.auto_tolerance >= 0 && io.auto_tolerance < 1))
+            pt::fail(pt::Status::InvalidArgument, "options.auto_tolerance: must be in [0, 1)");
+        const pt::Chessboard b = pt::parse_chessboard(board);
+        const pt::IntrinsicsResult r = pt::calibrate_camera_files(paths, b, io, [&](double f, const char* stage) {
+            return !progress || progress(user, f, stage) == 0;
+        });
+        r.camera.save(camera_out_path);
+        if (report_path) pt::write_intrinsics_report(r, b, report_path);
+        if (result_out) {
+            pt_calibrate_camera_result out{};
+            out.struct_size = sizeof out;
+            std::snprintf(out.lensmodel, sizeof out.lensmodel, "%s", r.camera.lensmodel().c_str());
+            out.views_used = static_cast<int32_t>(r.views.size());
+            out.views_rejected = static_cast<int32_t>(r.rejected.size());
+            out.points = r.points;
+            out.outliers = r.outliers;
+            out.rms_px = r.rms_px;
+            out.rms_all_px = r.rms_all_px;
+            out.opencv_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv.rms_px;
+            out.time_s = r.time_s;
+            out.opencv_time_s = r.opencv.time_s;
+            out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
+            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
+            if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
+            std::memcpy(result_out, &out, n);
+            result_out->struct_size = n;
+        }
+    });
+}
+
+PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::SphereOptions d;
+    o->radius_m = d.radius_m;
+    o->loss_px = d.loss_px;
+    o->min_views = d.min_views;
+    o->min_spread_deg = d.min_spread_deg;
+    o->min_radius_px = d.min_radius_px;
+    o->holdout_every = 0;
+}
+
+PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t image_count, const pt_camera* camera,
+                                     const pt_rig* nominal, const pt_calibrate_sphere_options* options,
+                                     const char* report_path, pt_progress_fn progress, void* user, pt_rig* rig_out,
+                                     pt_calibrate_sphere_result* result_out) {
+    return guarded([&] {
+        need(image_paths, "image_paths");
+        need(camera, "camera");
+        need_struct(nominal, "nominal");
+        need_struct(options, "options");
+        need(rig_out, "rig_out");
+        std::vector<std::string> paths;
+        for (size_t i = 0; i < image_count; ++i) {
+            need(image_paths[i], "image_paths[i]");
+            paths.emplace_back(image_paths[i]);
+        }
+        if (paths.empty()) pt::fail(pt::Status::InvalidArgument, "image_paths: no images given");
+        const pt_calibrate_sphere_options o = read_struct(options, pt_calibrate_sphere_options_defaults);
+        if (!(o.radius_m >= 0 && std::isfinite(o.radius_m))) pt::fail(pt::Status::InvalidArgument, "options.radius_m: must be >= 0");
+        if (!(o.loss_px > 0)) pt::fail(pt::Status::InvalidArgument, "options.loss_px: must be > 0");
+        if (o.min_views < 2) pt::fail(pt::Status::InvalidArgument, "options.min_views: must be >= 2");
+        pt::Rig rig = to_rig(read_struct(nominal, pt_rig_defaults));
+        pt::SphereFramesOptions so;
+        so.solve.radius_m = o.radius_m;
+        so.solve.loss_px = o.loss_px;
+        so.solve.min_views = o.min_views;
+        so.solve.min_spread_deg = o.min_spread_deg;
+        so.solve.min_radius_px = o.min_radius_px;
+        pt::SphereFramesResult r;
+        if (o.holdout_every > 0) {
+            // Which views are usable is known only after detection: detect, then hold out.
+            r = pt::calibrate_sphere_frames(paths, camera->model, rig, so, [&](double f, const char* stage) {
+                return !progress || progress(user, 0.5 * f, stage) == 0;
+            });
+            for (int i = o.holdout_every - 1; i < static_cast<int>(r.views.size()); i += o.holdout_every) so.solve.holdout.push_back(i);
+            const std::vector<std::string> rejected = r.rejected;
+            r = pt::calibrate_sphere_frames(r.files, camera->model, rig, so, [&](double f, const char* stage) {
+                return !progress || progress(user, 0.5 + 0.5 * f, stage) == 0;
+            });
+            r.rejected = rejected;
+        } else {
+            r = pt::calibrate_sphere_frames(paths, camera->model, rig, so, [&](double f, const char* stage) {
+                return !progress || progress(user, f, stage) == 0;
+            });
+        }
+        if (report_path) pt::write_sphere_report(r.sphere, r.views, report_path, r.rejected);
+        rig.sphere_center_m = r.sphere.center_m;
+        rig.sphere_radius_m = r.sphere.radius_m;
+        from_rig(rig, rig_out);
+        if (result_out) {
+            pt_calibrate_sphere_result out{};
+            out.struct_size = sizeof out;
+            for (int k = 0; k < 3; ++k) {
+                out.center_m[k] = r.sphere.center_m[k];
+                out.center_sigma_mm[k] = r.sphere.center_sigma_mm[k];
+            }
+            out.radius_m = r.sphere.radius_m;
+            out.radius_sigma_mm = r.sphere.radius_sigma_mm;
+            out.tag_rms_px = r.sphere.tag_rms_px;
+            out.edge_rms_px = r.sphere.edge_rms_px;
+            out.heldout_edge_rms_px = r.sphere.heldout_edge_rms_px;
+            out.spread_deg = r.sphere.spread_deg;
+            out.time_s = r.sphere.time_s;
+            out.views_used = static_cast<int32_t>(r.views.size());
+            out.views_rejected = static_cast<int32_t>(r.rejected.size());
+            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
+            if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
+            std::memcpy(result_out, &out, n);
+            result_out->struct_size = n;
+        }
     });
 }
 

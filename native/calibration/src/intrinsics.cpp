@@ -1,4 +1,5 @@
 #include "calibration/intrinsics.hpp"
+#include "imageio/imageio.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -439,6 +440,47 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
     return result;
 }
 
+IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
+                                        const IntrinsicsOptions& options,
+                                        const std::function<bool(double, const char*)>& progress) {
+    board.validate("board");
+    require(!paths.empty(), "images: no files given");
+    std::vector<BoardView> views;
+    std::vector<std::string> rejected;
+    int width = 0, height = 0;
+    for (size_t i = 0; i < paths.size(); ++i) {
+        if (progress && !progress(0.8 * i / paths.size(), "detecting corners")) fail(Status::Cancelled, "calibration cancelled");
+        const cv::Mat img = load_image(paths[i]);
+        if (img.depth() != CV_8U) {
+            rejected.push_back(paths[i] + ": not an 8-bit image");
+            continue;
+        }
+        if (width == 0) width = img.cols, height = img.rows;
+        if (img.cols != width || img.rows != height) {
+            rejected.push_back(paths[i] + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the first image is " +
+                               std::to_string(width) + "x" + std::to_string(height));
+            continue;
+        }
+        try {
+            views.push_back(detect_chessboard(img, board, paths[i]));
+        } catch (const Error& e) {
+            if (e.status() != Status::NotFound) throw;
+            rejected.push_back(e.what());
+        }
+    }
+    if (views.size() < 3) {
+        std::string why;
+        for (const auto& r : rejected) why += "\n  " + r;
+        fail(Status::NotFound, "images: the board was found in " + std::to_string(views.size()) + " of " +
+                                   std::to_string(paths.size()) + " images, at least 3 are needed" + why);
+    }
+    if (progress && !progress(0.8, "solving")) fail(Status::Cancelled, "calibration cancelled");
+    IntrinsicsResult r = calibrate_intrinsics(views, board, width, height, options);
+    r.rejected = rejected;
+    if (progress) progress(1.0, "done");
+    return r;
+}
+
 void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board, const std::string& path) {
     using nlohmann::json;
     json j;
@@ -453,6 +495,7 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
     j["outliers"] = r.outliers;
     j["selection"] = r.selection;
     j["solve_time_s"] = r.time_s;
+    j["rejected"] = r.rejected;
     for (const auto& v : r.views) {
         std::vector<double> R(v.T_cb.R.val, v.T_cb.R.val + 9);
         j["views"].push_back({{"file", v.name}, {"rms_px", v.rms_px}, {"outliers", v.outliers}, {"R_cb", R},
@@ -468,7 +511,8 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
     if (!r.opencv.intrinsics.empty()) {
         std::vector<double> diff;
         const auto& a = r.camera.intrinsics();
-        for (size_t i = 0; i < std::min(a.size(), r.opencv.intrinsics.size()); ++i) diff.push_back(a[i] - r.opencv.intrinsics[i]);
+        const size_t n = r.opencv.flags == r.camera.lensmodel() ? a.size() : 4;  // other models: the core only
+        for (size_t i = 0; i < std::min(n, r.opencv.intrinsics.size()); ++i) diff.push_back(a[i] - r.opencv.intrinsics[i]);
         j["opencv"] = {{"lensmodel", r.opencv.flags},       {"rms_px", r.opencv.rms_px},
                        {"intrinsics", r.opencv.intrinsics}, {"time_s", r.opencv.time_s},
                        {"intrinsics_minus_opencv", diff},   {"rms_ratio_mrcal_over_opencv", r.rms_all_px / r.opencv.rms_px}};

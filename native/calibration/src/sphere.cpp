@@ -457,7 +457,8 @@ SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<Spher
     return result;
 }
 
-void write_sphere_report(const SphereResult& r, const std::vector<SphereView>& views, const std::string& path) {
+void write_sphere_report(const SphereResult& r, const std::vector<SphereView>& views, const std::string& path,
+                         const std::vector<std::string>& rejected) {
     using nlohmann::json;
     json j;
     j["sphere"] = {{"center_m", {r.center_m[0], r.center_m[1], r.center_m[2]}},
@@ -472,6 +473,7 @@ void write_sphere_report(const SphereResult& r, const std::vector<SphereView>& v
     j["spread_deg"] = r.spread_deg;
     j["solve_time_s"] = r.time_s;
     j["ceres"] = r.summary;
+    j["rejected"] = rejected;
     for (size_t i = 0; i < views.size() && i < r.poses.size(); ++i) {
         std::vector<double> R(r.poses[i].R.val, r.poses[i].R.val + 9);
         j["views"].push_back({{"name", views[i].name}, {"edge_rms_px", r.view_edge_rms_px[i]}, {"R_cm", R},

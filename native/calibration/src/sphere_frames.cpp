@@ -48,20 +48,6 @@ bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Po
     return ok;
 }
 
-std::vector<std::string> list_images(const std::string& dir) {
-    namespace fs = std::filesystem;
-    if (!fs::is_directory(dir)) fail(Status::IO, dir + ": not a folder");
-    std::vector<std::string> files;
-    for (const auto& e : fs::directory_iterator(dir)) {
-        std::string ext = e.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-        if (e.is_regular_file() && (ext == ".png" || ext == ".jpg" || ext == ".jpeg")) files.push_back(e.path().string());
-    }
-    std::sort(files.begin(), files.end());
-    if (files.empty()) fail(Status::NotFound, dir + ": no .png or .jpg images");
-    return files;
-}
-
 SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths, const CameraModel& camera,
                                            const Rig& nominal, const SphereFramesOptions& options,
                                            const std::function<bool(double, const char*)>& progress) {

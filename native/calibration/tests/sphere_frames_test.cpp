@@ -59,5 +59,4 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     EXPECT_LT(cv::norm(r.sphere.center_m - o.rig.sphere_center_m) * 1e3, 1.0) << r.sphere.center_m;
     EXPECT_NEAR(r.sphere.radius_m, o.rig.sphere_radius_m, 0.0005);
     EXPECT_LT(r.sphere.edge_rms_px, 1.0);  // edge points of an 8-bit render, within a pixel
-    EXPECT_EQ(list_images(dir).size(), 8u);
 }

@@ -285,6 +285,84 @@ PT_API pt_status pt_unwrap(const pt_image* frame, const pt_camera* camera, const
 PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights,
                                 double coeffs_out[27]);
 
+/* ---------------------------------------------------------------- calibration */
+
+/* Camera intrinsics from chessboard photos: corners with OpenCV's sector-based detector
+ * (sub-pixel), the solve with mrcal (mrcal_optimize, outlier rejection), OpenCV's
+ * calibrateCamera on the same corners as the baseline. */
+typedef struct pt_calibrate_camera_options {
+    uint32_t struct_size;
+    const char* lensmodel;   /* "auto" or an mrcal name (LENSMODEL_PINHOLE, _OPENCV4, _OPENCV5,
+                                _OPENCV8, _SPLINED_STEREOGRAPHIC_order=3_Nx=.._Ny=.._fov_x_deg=..);
+                                NULL: "LENSMODEL_OPENCV5". Copied during the call. */
+    int32_t reject_outliers; /* nonzero: mrcal's outlier rejection (default 1) */
+    int32_t folds;           /* cross-validation folds of "auto" (default 4) */
+    double auto_tolerance;   /* "auto" keeps the simplest model within this fraction of the best
+                                held-out RMS (default 0.05) */
+    int32_t opencv_baseline; /* nonzero: also run cv::calibrateCamera (default 1) */
+} pt_calibrate_camera_options;
+
+typedef struct pt_calibrate_camera_result {
+    uint32_t struct_size;
+    char lensmodel[PT_LENSMODEL_NAME_CAPACITY]; /* the model solved (chosen, with "auto") */
+    int32_t views_used, views_rejected;
+    int32_t points, outliers;
+    double rms_px;           /* sqrt(mean squared 2D reprojection error) over inlier points */
+    double rms_all_px;       /* the same over all points (OpenCV's definition, comparable) */
+    double opencv_rms_px;    /* cv::calibrateCamera's RMS on the same corners, < 0 if not run */
+    double time_s, opencv_time_s;
+    double center_sigma_px;  /* projection uncertainty (1-sigma) at the image centre */
+} pt_calibrate_camera_result;
+
+PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* options);
+/* Calibrates from `image_count` 8-bit images (paths, UTF-8). `board` is
+ * "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres). Images without the whole board
+ * are skipped and listed, with the reason, in the report; fewer than 3 usable images is
+ * PT_ERROR_NOT_FOUND. Writes the mrcal .cameramodel to `camera_out_path` and, unless NULL,
+ * report.json to `report_path` (docs/formats.md). `result_out` may be NULL. */
+PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t image_count,
+                                     const char* board, const pt_calibrate_camera_options* options,
+                                     const char* camera_out_path, const char* report_path,
+                                     pt_progress_fn progress, void* progress_user,
+                                     pt_calibrate_camera_result* result_out);
+
+/* The sphere's centre in M and its radius from photos of the tag and the sphere from several
+ * directions (a Ceres problem over the sphere and every view's marker pose; tag corners and
+ * silhouette edge points as observations, Huber loss). */
+typedef struct pt_calibrate_sphere_options {
+    uint32_t struct_size;
+    double radius_m;        /* > 0: the radius is known and kept; 0: solved (default) */
+    double loss_px;         /* Huber scale, pixels (default 1) */
+    int32_t min_views;      /* refuse fewer views (default 3) */
+    double min_spread_deg;  /* refuse views whose directions to the sphere span less (default 20) */
+    double min_radius_px;   /* refuse views where the sphere is smaller (default 15) */
+    int32_t holdout_every;  /* > 0: every n-th usable view is left out and validates (default 0) */
+} pt_calibrate_sphere_options;
+
+typedef struct pt_calibrate_sphere_result {
+    uint32_t struct_size;
+    double center_m[3], radius_m;
+    double center_sigma_mm[3], radius_sigma_mm; /* 1-sigma; radius 0 when it was given */
+    double tag_rms_px, edge_rms_px;
+    double heldout_edge_rms_px;                 /* < 0: no view held out */
+    double spread_deg, time_s;
+    int32_t views_used, views_rejected;
+} pt_calibrate_sphere_result;
+
+PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* options);
+/* `nominal` gives the tag (family, id, size) and a rough sphere to search the silhouette
+ * around (a hand guess within about a centimetre). Images where the tag or the outline is not
+ * found are skipped and listed in the report. Data that cannot determine the sphere (too few
+ * views, too little spread, sphere too small) is PT_ERROR_INVALID_ARGUMENT with a message
+ * saying what to capture. `rig_out` receives `nominal` with the sphere's centre and radius
+ * replaced; `report_path` and `result_out` may be NULL. */
+PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t image_count,
+                                     const pt_camera* camera, const pt_rig* nominal,
+                                     const pt_calibrate_sphere_options* options,
+                                     const char* report_path, pt_progress_fn progress,
+                                     void* progress_user, pt_rig* rig_out,
+                                     pt_calibrate_sphere_result* result_out);
+
 #ifdef __cplusplus
 }
 #endif

@@ -5,6 +5,7 @@
 #include "camera/camera_model.hpp"
 #include "core/board.hpp"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -70,11 +71,19 @@ struct IntrinsicsResult {
     std::string uncertainty_method;
     double time_s = 0;          // the whole mrcal calibration of the chosen model (seed included)
     OpenCvBaseline opencv;
+    std::vector<std::string> rejected;  // "file: why", from calibrate_camera_files
 };
 
 // Calibrates one camera from >= 3 views of the board. Throws pt::Error naming the problem.
 IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const Chessboard& board, int width,
                                       int height, const IntrinsicsOptions& options = {});
+
+// From image files: the board detected in each (files without it are skipped and listed in
+// `rejected`), the image size from the first image, then calibrate_intrinsics.
+// progress(fraction, stage) returns false to cancel.
+IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
+                                        const IntrinsicsOptions& options = {},
+                                        const std::function<bool(double, const char*)>& progress = {});
 
 // report.json (docs/formats.md).
 void write_intrinsics_report(const IntrinsicsResult& result, const Chessboard& board, const std::string& path);

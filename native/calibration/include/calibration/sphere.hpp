@@ -81,6 +81,8 @@ struct SphereResult {
 SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& views,
                               const SphereOptions& options = {});
 
-void write_sphere_report(const SphereResult& result, const std::vector<SphereView>& views, const std::string& path);
+// report.json of the sphere (docs/formats.md); `rejected` lists "file: why".
+void write_sphere_report(const SphereResult& result, const std::vector<SphereView>& views, const std::string& path,
+                         const std::vector<std::string>& rejected = {});
 
 }  // namespace pt

@@ -36,7 +36,4 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& image
                                            const Rig& nominal, const SphereFramesOptions& options,
                                            const std::function<bool(double, const char*)>& progress = {});
 
-// The PNG and JPEG files of a folder, sorted by name. Throws naming the folder if none.
-std::vector<std::string> list_images(const std::string& dir);
-
 }  // namespace pt
