@@ -158,7 +158,7 @@ public sealed class Studio : IDisposable
         throw error;
     }
 
-    private sealed class ProgressContext(IProgress<(double, string)>? progress, Func<double, string, bool>? callback,
+    internal sealed class ProgressContext(IProgress<(double, string)>? progress, Func<double, string, bool>? callback,
                                          CancellationToken token)
     {
         public readonly IProgress<(double, string)>? Progress = progress;
@@ -169,7 +169,7 @@ public sealed class Studio : IDisposable
     }
 
     [UnmanagedCallersOnly(CallConvs = [typeof(CallConvCdecl)])]
-    private static unsafe int OnProgress(void* user, double fraction, byte* stage)
+    internal static unsafe int OnProgress(void* user, double fraction, byte* stage)
     {
         ProgressContext? ctx = null;
         try

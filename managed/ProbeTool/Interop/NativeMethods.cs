@@ -154,6 +154,56 @@ internal struct PtUnwrapOptions
     public double min_cos_incidence;
 }
 
+/// <summary>pt_calibrate_camera_options (40 bytes). <c>lensmodel</c> is a borrowed NUL-terminated UTF-8 string.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtCalibrateCameraOptions
+{
+    public uint struct_size;
+    public byte* lensmodel;
+    public int reject_outliers;
+    public int folds;
+    public double auto_tolerance;
+    public int opencv_baseline;
+}
+
+/// <summary>pt_calibrate_camera_result (200 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtCalibrateCameraResult
+{
+    public uint struct_size;
+    public fixed byte lensmodel[PtCameraDesc.LensmodelNameCapacity];
+    public int views_used, views_rejected;
+    public int points, outliers;
+    public double rms_px, rms_all_px, opencv_rms_px, time_s, opencv_time_s, center_sigma_px;
+}
+
+/// <summary>pt_calibrate_sphere_options (56 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtCalibrateSphereOptions
+{
+    public uint struct_size;
+    public double radius_m;
+    public double loss_px;
+    public int min_views;
+    public double min_spread_deg;
+    public double min_radius_px;
+    public int holdout_every;
+}
+
+/// <summary>pt_calibrate_sphere_result (136 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtCalibrateSphereResult
+{
+    public uint struct_size;
+    public fixed double center_m[3];
+    public double radius_m;
+    public fixed double center_sigma_mm[3];
+    public double radius_sigma_mm;
+    public double tag_rms_px, edge_rms_px, heldout_edge_rms_px, spread_deg, time_s;
+    public int views_used, views_rejected;
+}
+
+
 /// <summary>
 /// Every function of probetool.h. Strings cross as UTF-8. Functions returning <c>const char*</c>
 /// return a raw pointer (the native side owns it; it must not be freed by the marshaller).
@@ -267,6 +317,27 @@ internal static unsafe partial class NativeMethods
     public static partial PtStatus pt_studio_write_sequence(
         StudioHandle studio, PtSequenceOptions* options, string out_dir,
         delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user);
+
+    // ------------------------------------------------------------ calibration
+    [LibraryImport(LibraryName)]
+    public static partial void pt_calibrate_camera_options_defaults(PtCalibrateCameraOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_calibrate_camera(
+        byte** image_paths, nuint image_count, byte* board, PtCalibrateCameraOptions* options,
+        byte* camera_out_path, byte* report_path,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user,
+        PtCalibrateCameraResult* result_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_calibrate_sphere_options_defaults(PtCalibrateSphereOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_calibrate_sphere(
+        byte** image_paths, nuint image_count, CameraHandle camera, PtRig* nominal,
+        PtCalibrateSphereOptions* options, byte* report_path,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user,
+        PtRig* rig_out, PtCalibrateSphereResult* result_out);
 
     // ------------------------------------------------------------ unwrap
     [LibraryImport(LibraryName)]

@@ -1,0 +1,83 @@
+using System.CommandLine;
+using System.Globalization;
+
+namespace ProbeTool.Cli.Commands;
+
+/// <summary>
+/// <c>probetool calibrate camera</c>: intrinsics and lens model from chessboard photos (mrcal),
+/// with OpenCV's calibrateCamera on the same corners as the baseline.
+/// </summary>
+internal sealed class CalibrateCameraCommand : ICliCommand
+{
+    private readonly Option<string[]> _images = new("--images")
+    {
+        Description = "Chessboard photos: files or globs (quote them: \"shots/*.png\").",
+        HelpName = "GLOB",
+        Required = true,
+        AllowMultipleArgumentsPerToken = true,
+    };
+    private readonly Option<string> _board = new("--board")
+    {
+        Description = "chessboard:COLSxROWS:SQUARE_M, inner corners and the square's edge in metres (e.g. chessboard:9x6:0.025).",
+        HelpName = "SPEC",
+        Required = true,
+    };
+    private readonly Option<string> _out = new("--out") { Description = "The mrcal camera model to write.", HelpName = "cam.cameramodel", Required = true };
+    private readonly Option<string> _lensmodel = new("--lensmodel")
+    {
+        Description = "auto (the simplest model cross-validation supports) or an mrcal name: LENSMODEL_PINHOLE, _OPENCV4, _OPENCV5, _OPENCV8, _SPLINED_STEREOGRAPHIC_order=3_Nx=16_Ny=12_fov_x_deg=100.",
+        HelpName = "auto|NAME",
+        DefaultValueFactory = _ => "LENSMODEL_OPENCV5",
+    };
+    private readonly Option<string?> _report = new("--report") { Description = "Folder for report.json and report.md.", HelpName = "DIR" };
+
+    public Command Build()
+    {
+        var command = new Command("camera", "Calibrate the camera's intrinsics from chessboard photos (mrcal; OpenCV as the baseline).");
+        foreach (Option o in new Option[] { _images, _board, _out, _lensmodel, _report })
+            command.Options.Add(o);
+        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
+        return command;
+    }
+
+    private int Execute(ParseResult parse, CancellationToken token)
+    {
+        var files = CalibrateCommand.ExpandFiles("--images", parse.GetValue(_images)!);
+        string board = parse.GetValue(_board)!;
+        string outPath = Path.GetFullPath(parse.GetValue(_out)!);
+        string? reportDir = parse.GetValue(_report) is string r ? Path.GetFullPath(r) : null;
+        if (reportDir is not null)
+            Directory.CreateDirectory(reportDir);
+        string? reportJson = reportDir is null ? null : Path.Combine(reportDir, "report.json");
+        var options = new CameraCalibrationOptions { LensModel = parse.GetValue(_lensmodel)! };
+
+        CameraCalibrationResult? result = null;
+        ProgressDisplay.Run("calibrate camera", progress =>
+            result = Inputs.Native("calibrate camera (--images, --board, --lensmodel, --out)",
+                                   () => Calibration.CalibrateCamera(files, board, outPath, reportJson, options, progress, token)));
+        var res = result!;
+        string F(double v, string f = "0.0000") => Inputs.F(v, f);
+        var lines = new List<string>
+        {
+            $"lens model:  {res.LensModel}",
+            $"views:       {res.ViewsUsed} used, {res.ViewsRejected} without the whole board (see the report)",
+            $"rms:         {F(res.RmsPx)} px over {res.Points - res.Outliers} inlier corners ({res.Outliers} outliers); all corners {F(res.RmsAllPx)} px",
+            res.OpenCvRmsPx >= 0
+                ? $"opencv:      {F(res.OpenCvRmsPx)} px (cv::calibrateCamera, same corners); mrcal/opencv {F(res.RmsAllPx / res.OpenCvRmsPx)}"
+                : "opencv:      not run",
+            $"time:        mrcal {F(1e3 * res.TimeS, "0.0")} ms, opencv {F(1e3 * res.OpenCvTimeS, "0.0")} ms",
+            $"uncertainty: {F(res.CenterSigmaPx, "0.000")} px (1-sigma projection at the image centre)",
+            $"output:      {outPath}",
+        };
+        foreach (string line in lines)
+            Console.WriteLine(line);
+        if (reportDir is not null)
+        {
+            File.WriteAllText(Path.Combine(reportDir, "report.md"),
+                "# Camera calibration\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
+                "\n\nPer-view residuals, outliers, model candidates and the uncertainty at the corners: report.json.\n");
+            Console.WriteLine($"report:      {reportDir}");
+        }
+        return ExitCodes.Ok;
+    }
+}

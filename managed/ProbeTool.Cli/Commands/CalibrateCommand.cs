@@ -1,0 +1,57 @@
+using System.CommandLine;
+
+namespace ProbeTool.Cli.Commands;
+
+/// <summary>
+/// <c>probetool calibrate</c>: the parent of the calibration commands. Each subcommand is a
+/// class of its own implementing <see cref="ICliCommand"/>; to add one, list it in
+/// <see cref="Subcommands"/>.
+/// </summary>
+internal sealed class CalibrateCommand : ICliCommand
+{
+    private static ICliCommand[] Subcommands =>
+    [
+        new CalibrateCameraCommand(),
+        new CalibrateSphereCommand(),
+    ];
+
+    public Command Build()
+    {
+        var command = new Command("calibrate", "Calibrate the camera (intrinsics, lens model) and the rig (the sphere's offset and radius).");
+        foreach (var sub in Subcommands)
+            command.Subcommands.Add(sub.Build());
+        return command;
+    }
+
+    /// <summary>The files a list of paths and globs ("dir/*.png") names, sorted, or a user error naming the option.</summary>
+    internal static List<string> ExpandFiles(string option, IEnumerable<string> items)
+    {
+        var files = new List<string>();
+        foreach (string item in items)
+        {
+            string name = Path.GetFileName(item);
+            if (name.IndexOfAny(['*', '?']) >= 0)
+            {
+                string dir = Path.GetDirectoryName(item) is { Length: > 0 } d ? d : ".";
+                Inputs.Require(Directory.Exists(dir), $"{option} {item}: folder {dir} not found");
+                var matches = Directory.GetFiles(dir, name).Select(Path.GetFullPath).Order(StringComparer.Ordinal).ToList();
+                Inputs.Require(matches.Count > 0, $"{option} {item}: no file matches");
+                files.AddRange(matches);
+            }
+            else
+                files.Add(Inputs.ExistingFile(option, item));
+        }
+        return files;
+    }
+
+    /// <summary>The .png and .jpg files of a folder, sorted by name.</summary>
+    internal static List<string> ImagesIn(string option, string dir)
+    {
+        Inputs.Require(Directory.Exists(dir), $"{option} {dir}: folder not found");
+        var files = Directory.GetFiles(dir)
+            .Where(f => Path.GetExtension(f).ToLowerInvariant() is ".png" or ".jpg" or ".jpeg")
+            .Select(Path.GetFullPath).Order(StringComparer.Ordinal).ToList();
+        Inputs.Require(files.Count > 0, $"{option} {dir}: no .png or .jpg images");
+        return files;
+    }
+}

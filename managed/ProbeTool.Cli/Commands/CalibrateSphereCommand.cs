@@ -1,0 +1,87 @@
+using System.CommandLine;
+
+namespace ProbeTool.Cli.Commands;
+
+/// <summary>
+/// <c>probetool calibrate sphere</c>: the sphere's centre in the marker frame and its radius from
+/// photos of the tag and the sphere from several directions (Ceres), written into rig.json.
+/// </summary>
+internal sealed class CalibrateSphereCommand : ICliCommand
+{
+    private readonly Option<string> _input = new("--input") { Description = "Folder of photos (.png, .jpg) of the tag and the sphere.", HelpName = "DIR", Required = true };
+    private readonly Option<string> _camera = new("--camera") { Description = "mrcal camera model of the photos.", HelpName = "cam.cameramodel", Required = true };
+    private readonly Option<string> _rig = new("--rig")
+    {
+        Description = "rig.json: the tag, and the sphere roughly where it is (within about a centimetre).",
+        HelpName = "rig.json",
+        Required = true,
+    };
+    private readonly Option<string> _out = new("--out") { Description = "rig.json to write, with the calibrated sphere (may be the --rig file).", HelpName = "rig.json", Required = true };
+    private readonly Option<string?> _report = new("--report") { Description = "Folder for report.json and report.md.", HelpName = "DIR" };
+    private readonly Option<double> _radius = new("--radius-m") { Description = "The sphere's radius when known, metres [default: solved].", HelpName = "R" };
+    private readonly Option<int> _holdout = new("--holdout-every") { Description = "Leave every n-th view out of the fit to validate it [default: none].", HelpName = "N" };
+
+    public Command Build()
+    {
+        var command = new Command("sphere", "Calibrate the sphere's offset from the tag and its radius (Ceres).");
+        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _report, _radius, _holdout })
+            command.Options.Add(o);
+        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
+        return command;
+    }
+
+    private int Execute(ParseResult parse, CancellationToken token)
+    {
+        var files = CalibrateCommand.ImagesIn("--input", parse.GetValue(_input)!);
+        using var camera = Inputs.Load("--camera", parse.GetValue(_camera)!, CameraModel.Load);
+        var rig = Inputs.Load("--rig", parse.GetValue(_rig)!, Rig.Load);
+        var options = new SphereCalibrationOptions();
+        if (Inputs.Given(parse, _radius) is double radius)
+        {
+            Inputs.Require(radius > 0, $"--radius-m {Inputs.F(radius)}: must be > 0 metres");
+            options = options with { RadiusM = radius };
+        }
+        if (Inputs.Given(parse, _holdout) is int every)
+        {
+            Inputs.Require(every >= 2, $"--holdout-every {every}: must be >= 2");
+            options = options with { HoldoutEvery = every };
+        }
+        string outPath = Path.GetFullPath(parse.GetValue(_out)!);
+        string? reportDir = parse.GetValue(_report) is string r ? Path.GetFullPath(r) : null;
+        if (reportDir is not null)
+            Directory.CreateDirectory(reportDir);
+        string? reportJson = reportDir is null ? null : Path.Combine(reportDir, "report.json");
+
+        SphereCalibrationResult? result = null;
+        ProgressDisplay.Run("calibrate sphere", progress =>
+            result = Inputs.Native("calibrate sphere (--input, --camera, --rig)",
+                                   () => Calibration.CalibrateSphere(files, camera, rig, reportJson, options, progress, token)));
+        var res = result!;
+        Inputs.Native($"--out {outPath}", () => { res.Rig.Save(outPath); return 0; });
+        string F(double v, string f = "0.000") => Inputs.F(v, f);
+        var c = res.CenterM;
+        var s = res.CenterSigmaMm;
+        var lines = new List<string>
+        {
+            $"centre:      ({F(1e3 * c.X, "0.00")}, {F(1e3 * c.Y, "0.00")}, {F(1e3 * c.Z, "0.00")}) mm in the marker frame, 1-sigma ({F(s.X)}, {F(s.Y)}, {F(s.Z)}) mm",
+            options.RadiusM > 0
+                ? $"radius:      {F(1e3 * res.RadiusM, "0.00")} mm (given)"
+                : $"radius:      {F(1e3 * res.RadiusM, "0.00")} mm, 1-sigma {F(res.RadiusSigmaMm)} mm",
+            $"views:       {res.ViewsUsed} used, {res.ViewsRejected} skipped (see the report); directions span {F(res.SpreadDeg, "0.0")} deg",
+            $"residuals:   tag {F(res.TagRmsPx)} px, silhouette {F(res.EdgeRmsPx)} px" +
+                (res.HeldoutEdgeRmsPx >= 0 ? $", held-out silhouette {F(res.HeldoutEdgeRmsPx)} px" : ""),
+            $"time:        {F(1e3 * res.TimeS, "0.0")} ms (solve)",
+            $"output:      {outPath}",
+        };
+        foreach (string line in lines)
+            Console.WriteLine(line);
+        if (reportDir is not null)
+        {
+            File.WriteAllText(Path.Combine(reportDir, "report.md"),
+                "# Sphere calibration\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
+                "\n\nPer-view poses and silhouette residuals, the first guess: report.json.\n");
+            Console.WriteLine($"report:      {reportDir}");
+        }
+        return ExitCodes.Ok;
+    }
+}

@@ -1,0 +1,215 @@
+using System.Runtime.CompilerServices;
+using System.Runtime.ExceptionServices;
+using System.Runtime.InteropServices;
+using System.Text;
+using ProbeTool.Interop;
+
+namespace ProbeTool;
+
+/// <summary>Options of <see cref="Calibration.CalibrateCamera"/>.</summary>
+public sealed record CameraCalibrationOptions
+{
+    /// <summary>"auto" (the simplest of PINHOLE, OPENCV4, OPENCV5, OPENCV8 that cross-validation supports) or an mrcal lens model name.</summary>
+    public string LensModel { get; init; } = "LENSMODEL_OPENCV5";
+    /// <summary>mrcal's outlier rejection.</summary>
+    public bool RejectOutliers { get; init; } = true;
+    /// <summary>Cross-validation folds of "auto".</summary>
+    public int Folds { get; init; } = 4;
+    /// <summary>"auto" keeps the simplest model whose held-out RMS is within this fraction of the best.</summary>
+    public double AutoTolerance { get; init; } = 0.05;
+    /// <summary>Also run OpenCV's calibrateCamera on the same corners.</summary>
+    public bool OpenCvBaseline { get; init; } = true;
+}
+
+/// <summary>What <see cref="Calibration.CalibrateCamera"/> found (report.json holds the rest).</summary>
+/// <param name="LensModel">The mrcal lens model solved (the chosen one with "auto").</param>
+/// <param name="ViewsUsed">Images whose board was used.</param>
+/// <param name="ViewsRejected">Images skipped (no whole board; report.json says why).</param>
+/// <param name="Points">Corners used.</param>
+/// <param name="Outliers">Corners mrcal rejected as outliers.</param>
+/// <param name="TimeS">Seconds of the mrcal calibration of the chosen model.</param>
+/// <param name="OpenCvTimeS">Seconds of cv::calibrateCamera on the same corners.</param>
+/// <param name="RmsPx">sqrt(mean squared 2D reprojection error) over inlier points, pixels.</param>
+/// <param name="RmsAllPx">The same over all points: OpenCV's definition, comparable with <paramref name="OpenCvRmsPx"/>.</param>
+/// <param name="OpenCvRmsPx">cv::calibrateCamera's RMS on the same corners; negative when not run.</param>
+/// <param name="CenterSigmaPx">Projection uncertainty (1-sigma) at the image centre, pixels.</param>
+public sealed record CameraCalibrationResult(
+    string LensModel, int ViewsUsed, int ViewsRejected, int Points, int Outliers,
+    double RmsPx, double RmsAllPx, double OpenCvRmsPx, double TimeS, double OpenCvTimeS, double CenterSigmaPx);
+
+/// <summary>Options of <see cref="Calibration.CalibrateSphere"/>.</summary>
+public sealed record SphereCalibrationOptions
+{
+    /// <summary>&gt; 0: the sphere's radius is known (metres) and kept; 0: solved.</summary>
+    public double RadiusM { get; init; }
+    /// <summary>Huber loss scale, pixels.</summary>
+    public double LossPx { get; init; } = 1.0;
+    /// <summary>Fewer usable views are refused.</summary>
+    public int MinViews { get; init; } = 3;
+    /// <summary>Views whose directions to the sphere span less are refused, degrees.</summary>
+    public double MinSpreadDeg { get; init; } = 20;
+    /// <summary>Views where the sphere is smaller are refused, pixels of radius.</summary>
+    public double MinRadiusPx { get; init; } = 15;
+    /// <summary>&gt; 0: every n-th usable view is left out of the fit and validates it.</summary>
+    public int HoldoutEvery { get; init; }
+}
+
+/// <summary>What <see cref="Calibration.CalibrateSphere"/> found.</summary>
+/// <param name="Rig">The nominal rig with the sphere's centre and radius replaced.</param>
+/// <param name="CenterM">The sphere's centre in the marker frame, metres.</param>
+/// <param name="RadiusM">The sphere's radius, metres.</param>
+/// <param name="RadiusSigmaMm">1-sigma of the radius, millimetres (0 when it was given).</param>
+/// <param name="TagRmsPx">RMS of the tag corners (2D), pixels.</param>
+/// <param name="EdgeRmsPx">RMS of the silhouette points across the outline, pixels.</param>
+/// <param name="SpreadDeg">Largest angle between two views' directions from the sphere, degrees.</param>
+/// <param name="TimeS">Seconds of the solve.</param>
+/// <param name="ViewsUsed">Images used.</param>
+/// <param name="ViewsRejected">Images skipped (tag or outline not found; the report says why).</param>
+/// <param name="CenterSigmaMm">1-sigma of the centre per axis of M, millimetres.</param>
+/// <param name="HeldoutEdgeRmsPx">Silhouette RMS on held-out views, pixels; negative when none was held out.</param>
+public sealed record SphereCalibrationResult(
+    Rig Rig, Vec3 CenterM, double RadiusM, Vec3 CenterSigmaMm, double RadiusSigmaMm,
+    double TagRmsPx, double EdgeRmsPx, double HeldoutEdgeRmsPx, double SpreadDeg, double TimeS,
+    int ViewsUsed, int ViewsRejected);
+
+/// <summary>Camera intrinsics (mrcal) and the sphere's offset and radius (Ceres), from image files.</summary>
+/// <remarks>Each call is independent and may run on any thread; progress is reported on the calling thread.</remarks>
+public static class Calibration
+{
+    /// <summary>
+    /// Calibrates a camera from chessboard photos. <paramref name="board"/> is
+    /// "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres). Images without the whole board are
+    /// skipped (listed in the report). Writes the mrcal .cameramodel and, unless null, report.json.
+    /// </summary>
+    /// <exception cref="NotFoundException">Fewer than 3 images show the board (the message lists why per file).</exception>
+    /// <exception cref="ProbeToolArgumentException">A bad board spec or option (the message names it).</exception>
+    public static unsafe CameraCalibrationResult CalibrateCamera(
+        IReadOnlyList<string> images, string board, string cameraOutPath, string? reportPath = null,
+        CameraCalibrationOptions? options = null, IProgress<(double Fraction, string Stage)>? progress = null,
+        CancellationToken cancellationToken = default)
+    {
+        ArgumentNullException.ThrowIfNull(images);
+        ArgumentNullException.ThrowIfNull(board);
+        ArgumentNullException.ThrowIfNull(cameraOutPath);
+        options ??= new CameraCalibrationOptions();
+        cancellationToken.ThrowIfCancellationRequested();
+        var o = new PtCalibrateCameraOptions();
+        NativeMethods.pt_calibrate_camera_options_defaults(&o);
+        o.reject_outliers = options.RejectOutliers ? 1 : 0;
+        o.folds = options.Folds;
+        o.auto_tolerance = options.AutoTolerance;
+        o.opencv_baseline = options.OpenCvBaseline ? 1 : 0;
+        var r = new PtCalibrateCameraResult { struct_size = (uint)sizeof(PtCalibrateCameraResult) };
+        using var paths = new Utf8Array(images);
+        fixed (byte* pb = Utf8(board), pl = Utf8(options.LensModel), pc = Utf8(cameraOutPath), pr = Utf8(reportPath))
+        {
+            o.lensmodel = pl;
+            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
+            var gch = GCHandle.Alloc(ctx);
+            PtStatus status;
+            try
+            {
+                status = NativeMethods.pt_calibrate_camera(paths.Pointers, (nuint)images.Count, pb, &o, pc, pr,
+                                                           &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &r);
+            }
+            finally
+            {
+                gch.Free();
+            }
+            Check(status, ctx, cancellationToken);
+        }
+        return new CameraCalibrationResult(
+            NativeMethods.ReadFixedString(r.lensmodel, PtCameraDesc.LensmodelNameCapacity), r.views_used, r.views_rejected,
+            r.points, r.outliers, r.rms_px, r.rms_all_px, r.opencv_rms_px, r.time_s, r.opencv_time_s, r.center_sigma_px);
+    }
+
+    /// <summary>
+    /// Calibrates the sphere's centre (in the marker frame) and radius from photos of the tag and
+    /// the sphere from several directions. <paramref name="nominal"/> gives the tag and a rough
+    /// sphere (within about a centimetre) to search the silhouette around.
+    /// </summary>
+    /// <exception cref="ProbeToolArgumentException">The views cannot determine the sphere: the message says what to capture.</exception>
+    public static unsafe SphereCalibrationResult CalibrateSphere(
+        IReadOnlyList<string> images, CameraModel camera, Rig nominal, string? reportPath = null,
+        SphereCalibrationOptions? options = null, IProgress<(double Fraction, string Stage)>? progress = null,
+        CancellationToken cancellationToken = default)
+    {
+        ArgumentNullException.ThrowIfNull(images);
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(nominal);
+        options ??= new SphereCalibrationOptions();
+        cancellationToken.ThrowIfCancellationRequested();
+        var o = new PtCalibrateSphereOptions();
+        NativeMethods.pt_calibrate_sphere_options_defaults(&o);
+        o.radius_m = options.RadiusM;
+        o.loss_px = options.LossPx;
+        o.min_views = options.MinViews;
+        o.min_spread_deg = options.MinSpreadDeg;
+        o.min_radius_px = options.MinRadiusPx;
+        o.holdout_every = options.HoldoutEvery;
+        var rig = nominal.ToNative();
+        var outRig = new PtRig { struct_size = (uint)sizeof(PtRig) };
+        var r = new PtCalibrateSphereResult { struct_size = (uint)sizeof(PtCalibrateSphereResult) };
+        using var paths = new Utf8Array(images);
+        fixed (byte* pr = Utf8(reportPath))
+        {
+            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
+            var gch = GCHandle.Alloc(ctx);
+            PtStatus status;
+            try
+            {
+                status = NativeMethods.pt_calibrate_sphere(paths.Pointers, (nuint)images.Count, camera.Handle, &rig, &o, pr,
+                                                           &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &outRig, &r);
+            }
+            finally
+            {
+                gch.Free();
+            }
+            Check(status, ctx, cancellationToken);
+        }
+        return new SphereCalibrationResult(
+            Rig.FromNative(outRig), Vec3.From(r.center_m), r.radius_m, Vec3.From(r.center_sigma_mm), r.radius_sigma_mm,
+            r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected);
+    }
+
+    private static byte[]? Utf8(string? s) => s is null ? null : Encoding.UTF8.GetBytes(s + "\0");
+
+    private static void Check(PtStatus status, Studio.ProgressContext ctx, CancellationToken token)
+    {
+        if (status == PtStatus.Ok)
+            return;
+        string message = NativeMethods.LastError();
+        if (ctx.Error is not null)
+            ExceptionDispatchInfo.Throw(ctx.Error);
+        var error = ProbeToolException.FromStatus((ProbeToolStatus)status, message);
+        if (status == PtStatus.Cancelled && ctx.CancelledByToken)
+            throw new OperationCanceledException("calibration was cancelled", error, token);
+        throw error;
+    }
+
+    /// <summary>NUL-terminated UTF-8 copies of strings in native memory, as a char** array.</summary>
+    private sealed unsafe class Utf8Array : IDisposable
+    {
+        private readonly nint[] _strings;
+        private readonly nint _array;
+
+        public Utf8Array(IReadOnlyList<string> items)
+        {
+            _strings = new nint[items.Count];
+            for (int i = 0; i < items.Count; i++)
+                _strings[i] = Marshal.StringToCoTaskMemUTF8(items[i] ?? throw new ArgumentException($"images[{i}] is null", nameof(items)));
+            _array = Marshal.AllocCoTaskMem(Math.Max(1, items.Count) * sizeof(nint));
+            for (int i = 0; i < items.Count; i++)
+                ((nint*)_array)[i] = _strings[i];
+        }
+
+        public byte** Pointers => (byte**)_array;
+
+        public void Dispose()
+        {
+            foreach (nint s in _strings)
+                Marshal.FreeCoTaskMem(s);
+            Marshal.FreeCoTaskMem(_array);
+        }
+    }
+}
