@@ -160,3 +160,17 @@ TEST(Intrinsics, MissingBoardIsReportedPerFile) {
     EXPECT_THROW(parse_chessboard("chessboard:9x:0.02"), Error);
     EXPECT_EQ(parse_chessboard("chessboard:9x6:0.025").cols, 9);
 }
+
+TEST(Intrinsics, SplinedModelFitsToTheNoise) {
+    // A wide lens fitted with mrcal's splined stereographic model (core fixed, knots solved,
+    // mrcal's regularisation on): the residual is the noise, and no worse than OpenCV's
+    // 8-term rational model on the same corners.
+    const CameraModel truth("LENSMODEL_OPENCV5", {420, 420, 322, 236, -0.25, 0.06, 0.0008, -0.0005, -0.01}, 640, 480);
+    IntrinsicsOptions o;
+    o.lensmodel = "LENSMODEL_SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=90";
+    const IntrinsicsResult r = calibrate_intrinsics(synthetic_views(truth, 20, 0.3, 3), kBoard, 640, 480, o);
+    EXPECT_NEAR(r.rms_px, 0.3 * std::sqrt(2.0), 0.03);  // within 7% of the noise
+    EXPECT_EQ(r.opencv.flags, "LENSMODEL_OPENCV8");
+    EXPECT_LE(r.rms_all_px, r.opencv.rms_px * 1.001);
+    EXPECT_EQ(r.camera.lensmodel(), o.lensmodel);
+}
