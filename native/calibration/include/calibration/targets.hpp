@@ -1,0 +1,16 @@
+#pragma once
+// Printable targets at exact physical size: the chessboard, and the marker with the sphere's
+// footprint (where it touches the table), as SVG (millimetre units) and PNG (at `dpi`).
+#include "core/board.hpp"
+#include "core/rig.hpp"
+
+#include <string>
+#include <vector>
+
+namespace pt {
+
+// Writes chessboard.svg, chessboard_<dpi>dpi.png, marker.svg, marker_<dpi>dpi.png into
+// `out_dir` (created if missing) and returns their paths.
+std::vector<std::string> write_targets(const std::string& out_dir, const Chessboard& board, const Rig& rig, double dpi = 300);
+
+}  // namespace pt

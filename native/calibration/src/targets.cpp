@@ -1,0 +1,118 @@
+#include "calibration/targets.hpp"
+#include "core/error.hpp"
+#include "imageio/imageio.hpp"
+#include "studio/studio.hpp"  // make_tag_pattern: the tag as libapriltag prints it
+
+#include <opencv2/imgproc.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+namespace pt {
+namespace {
+
+// A page of black rectangles and circle outlines in millimetres, written as SVG and PNG from
+// the same list, so both print at the same size.
+struct Page {
+    double width_mm, height_mm;
+    std::vector<cv::Rect2d> boxes;                  // filled black, mm, y down
+    std::vector<std::pair<cv::Point2d, double>> circles;  // outlines: centre, radius (mm)
+    std::vector<std::pair<cv::Point2d, cv::Point2d>> lines;
+    std::string caption;
+
+    void save(const std::string& svg, const std::string& png, double dpi) const {
+        std::ofstream f(svg);
+        if (!f) fail(Status::IO, svg + ": cannot write");
+        char head[300];
+        std::snprintf(head, sizeof head,
+                      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.3fmm\" height=\"%.3fmm\" viewBox=\"0 0 %.3f %.3f\">\n",
+                      width_mm, height_mm, width_mm, height_mm);
+        f << head << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+        for (const auto& b : boxes)
+            f << "<rect x=\"" << b.x << "\" y=\"" << b.y << "\" width=\"" << b.width << "\" height=\"" << b.height << "\" fill=\"black\"/>\n";
+        for (const auto& c : circles)
+            f << "<circle cx=\"" << c.first.x << "\" cy=\"" << c.first.y << "\" r=\"" << c.second
+              << "\" fill=\"none\" stroke=\"black\" stroke-width=\"0.3\"/>\n";
+        for (const auto& l : lines)
+            f << "<line x1=\"" << l.first.x << "\" y1=\"" << l.first.y << "\" x2=\"" << l.second.x << "\" y2=\"" << l.second.y
+              << "\" stroke=\"black\" stroke-width=\"0.3\"/>\n";
+        f << "<text x=\"2\" y=\"" << height_mm - 2 << "\" font-size=\"3\" font-family=\"sans-serif\">" << caption << "</text>\n</svg>\n";
+        if (!f) fail(Status::IO, svg + ": write failed");
+        const double px = dpi / 25.4;
+        cv::Mat img(static_cast<int>(std::lround(height_mm * px)), static_cast<int>(std::lround(width_mm * px)), CV_8U, cv::Scalar(255));
+        for (const auto& b : boxes)
+            cv::rectangle(img, cv::Point(static_cast<int>(std::lround(b.x * px)), static_cast<int>(std::lround(b.y * px))),
+                          cv::Point(static_cast<int>(std::lround((b.x + b.width) * px)) - 1,
+                                    static_cast<int>(std::lround((b.y + b.height) * px)) - 1),
+                          cv::Scalar(0), cv::FILLED);
+        const int stroke = std::max(1, static_cast<int>(std::lround(0.3 * px)));
+        for (const auto& c : circles)
+            cv::circle(img, c.first * px, static_cast<int>(std::lround(c.second * px)), cv::Scalar(0), stroke, cv::LINE_AA);
+        for (const auto& l : lines) cv::line(img, l.first * px, l.second * px, cv::Scalar(0), stroke, cv::LINE_AA);
+        cv::putText(img, caption, cv::Point(static_cast<int>(2 * px), static_cast<int>((height_mm - 2) * px)), cv::FONT_HERSHEY_SIMPLEX,
+                    0.12 * px, cv::Scalar(0), std::max(1, stroke / 2), cv::LINE_AA);
+        save_image(img, png);
+    }
+};
+
+}  // namespace
+
+std::vector<std::string> write_targets(const std::string& out_dir, const Chessboard& board, const Rig& rig, double dpi) {
+    board.validate("board");
+    rig.validate("rig");
+    require(dpi >= 72 && dpi <= 2400, "dpi: must be in [72, 2400]");
+    std::filesystem::create_directories(out_dir);
+    const std::string d = std::to_string(static_cast<int>(std::lround(dpi)));
+    std::vector<std::string> files;
+
+    // The chessboard: (cols + 1) x (rows + 1) squares, a one-square white margin, and room for the caption.
+    {
+        const double s = board.square_m * 1e3;
+        Page p{(board.cols + 3) * s, (board.rows + 3) * s + 6, {}, {}, {}, {}};
+        for (int r = 0; r <= board.rows; ++r)
+            for (int c = 0; c <= board.cols; ++c)
+                if ((r + c) % 2 == 0) p.boxes.emplace_back((c + 1) * s, (r + 1) * s, s, s);
+        char cap[160];
+        std::snprintf(cap, sizeof cap, "chessboard:%dx%d:%g (inner corners; square %.2f mm) - print at 100%%", board.cols, board.rows,
+                      board.square_m, s);
+        p.caption = cap;
+        files.push_back(out_dir + "/chessboard.svg");
+        files.push_back(out_dir + "/chessboard_" + d + "dpi.png");
+        p.save(files[0], files[1], dpi);
+    }
+
+    // The marker as libapriltag prints it (white border included), and the sphere's footprint:
+    // the circle it covers on the table, with a cross where it touches (x, y of its centre).
+    {
+        const TagPattern tag = make_tag_pattern(rig.marker_family, rig.marker_id);
+        const double cell = rig.marker_size_m * 1e3 / tag.black_cells;
+        const double half = 0.5 * cell * tag.cells.cols;
+        const double r = rig.sphere_radius_m * 1e3;
+        const double sx = rig.sphere_center_m[0] * 1e3, sy = rig.sphere_center_m[1] * 1e3;
+        const double margin = 10;
+        const double x0 = std::min(-half, sx - r) - margin, x1 = std::max(half, sx + r) + margin;
+        const double y0 = std::min(-half, sy - r) - margin, y1 = std::max(half, sy + r) + margin;
+        Page p{x1 - x0, y1 - y0 + 6, {}, {}, {}, {}};
+        auto at = [&](double x, double y) { return cv::Point2d(x - x0, y1 - y); };  // M (y up) to the page (y down)
+        for (int row = 0; row < tag.cells.rows; ++row)
+            for (int col = 0; col < tag.cells.cols; ++col)
+                if (!tag.cells.at<uint8_t>(row, col)) {
+                    const cv::Point2d tl = at(-half + col * cell, half - row * cell);
+                    p.boxes.emplace_back(tl.x, tl.y, cell, cell);
+                }
+        p.circles.push_back({at(sx, sy), r});
+        p.lines.push_back({at(sx - 3, sy), at(sx + 3, sy)});
+        p.lines.push_back({at(sx, sy - 3), at(sx, sy + 3)});
+        char cap[200];
+        std::snprintf(cap, sizeof cap, "%s #%d, black square %.1f mm; sphere r %.1f mm at (%.1f, %.1f) mm - print at 100%%",
+                      rig.marker_family.c_str(), rig.marker_id, rig.marker_size_m * 1e3, r, sx, sy);
+        p.caption = cap;
+        files.push_back(out_dir + "/marker.svg");
+        files.push_back(out_dir + "/marker_" + d + "dpi.png");
+        p.save(files[2], files[3], dpi);
+    }
+    return files;
+}
+
+}  // namespace pt

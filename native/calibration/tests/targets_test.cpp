@@ -1,0 +1,41 @@
+// Printed targets: exact physical size, and the printed patterns are what the detectors find.
+#include "calibration/intrinsics.hpp"
+#include "calibration/sphere_frames.hpp"
+#include "calibration/targets.hpp"
+#include "fixtures.hpp"
+#include "imageio/imageio.hpp"
+
+#include <gtest/gtest.h>
+#include <fstream>
+#include <sstream>
+
+using namespace pt;
+
+TEST(Targets, ChessboardAndMarkerAtExactSizeAndDetectable) {
+    const std::string dir = fixtures::scratch("calibration-targets");
+    const Chessboard board{9, 6, 0.025};
+    const Rig rig;
+    const std::vector<std::string> files = write_targets(dir, board, rig, 75);
+    ASSERT_EQ(files.size(), 4u);
+    // SVG in millimetres: (cols + 3) squares across.
+    std::ifstream svg(files[0]);
+    std::stringstream ss;
+    ss << svg.rdbuf();
+    EXPECT_NE(ss.str().find("width=\"300.000mm\""), std::string::npos) << ss.str().substr(0, 200);
+    // PNG at 75 dpi: 300 mm = 885.8 px.
+    const cv::Mat png = load_image(files[1]);
+    EXPECT_EQ(png.cols, 886);
+    // The printed board is found whole; a row of corners spans 8 squares (200 mm = 590.6 px at
+    // 75 dpi) within a pixel (square edges are rounded to whole pixels).
+    const BoardView v = detect_chessboard(png, board, files[1]);
+    EXPECT_NEAR(cv::norm(v.corners[8] - v.corners[0]), 0.2 / 0.0254 * 75, 1.0);
+    // The marker page: the tag is detected, its black square is marker.size_m across.
+    const cv::Mat marker = load_image(files[3]);
+    std::vector<cv::Point2d> corners;
+    ASSERT_TRUE(detect_tag_corners(marker, rig, &corners));
+    // Within 1.5 px of 295.3 px (cell edges rounded to whole pixels, the detector's own error).
+    EXPECT_NEAR(cv::norm(corners[1] - corners[0]), rig.marker_size_m / 0.0254 * 75, 1.5);
+    // Corner order: bottom-left, bottom-right (x right), top-right (y up on the page = image up).
+    EXPECT_GT(corners[1].x, corners[0].x);
+    EXPECT_LT(corners[2].y, corners[1].y);
+}
