@@ -10,6 +10,7 @@ ICliCommand[] commands =
     new SimulateCommand(),
     new UnwrapCommand(),
     new CalibrateCommand(),
+    new TargetsCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

@@ -172,6 +172,20 @@ public static class Calibration
             r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected);
     }
 
+    /// <summary>
+    /// Writes printable targets at exact size into <paramref name="outDir"/>: chessboard.svg and
+    /// chessboard_&lt;dpi&gt;dpi.png for <paramref name="board"/>, marker.svg and marker_&lt;dpi&gt;dpi.png
+    /// with the rig's tag and the sphere's footprint. SVG sizes are in millimetres; print at 100%.
+    /// </summary>
+    public static unsafe void WriteTargets(string outDir, string board, Rig rig, double dpi = 300)
+    {
+        ArgumentNullException.ThrowIfNull(outDir);
+        ArgumentNullException.ThrowIfNull(board);
+        ArgumentNullException.ThrowIfNull(rig);
+        var r = rig.ToNative();
+        Status.Check(NativeMethods.pt_write_targets(outDir, board, &r, dpi));
+    }
+
     private static byte[]? Utf8(string? s) => s is null ? null : Encoding.UTF8.GetBytes(s + "\0");
 
     private static void Check(PtStatus status, Studio.ProgressContext ctx, CancellationToken token)

@@ -339,6 +339,9 @@ internal static unsafe partial class NativeMethods
         delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user,
         PtRig* rig_out, PtCalibrateSphereResult* result_out);
 
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_write_targets(string out_dir, string board, PtRig* rig, double dpi);
+
     // ------------------------------------------------------------ unwrap
     [LibraryImport(LibraryName)]
     public static partial void pt_unwrap_options_defaults(PtUnwrapOptions* options);

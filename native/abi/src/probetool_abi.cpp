@@ -4,6 +4,7 @@
 
 #include "calibration/intrinsics.hpp"
 #include "calibration/sphere_frames.hpp"
+#include "calibration/targets.hpp"
 #include "camera/camera_model.hpp"
 #include "core/error.hpp"
 #include "core/rig.hpp"
@@ -663,6 +664,15 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
             std::memcpy(result_out, &out, n);
             result_out->struct_size = n;
         }
+    });
+}
+
+PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const pt_rig* rig, double dpi) {
+    return guarded([&] {
+        need(out_dir, "out_dir");
+        need(board, "board");
+        need_struct(rig, "rig");
+        pt::write_targets(out_dir, pt::parse_chessboard(board), to_rig(read_struct(rig, pt_rig_defaults)), dpi);
     });
 }
 

@@ -363,6 +363,12 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
                                      void* progress_user, pt_rig* rig_out,
                                      pt_calibrate_sphere_result* result_out);
 
+/* Printable targets at exact size into `out_dir` (created if missing): chessboard.svg and
+ * chessboard_<dpi>dpi.png for `board` ("chessboard:COLSxROWS:SQUARE_M"), marker.svg and
+ * marker_<dpi>dpi.png with the rig's tag (libapriltag's image, white border included) and the
+ * sphere's footprint on the table. SVG sizes are in millimetres; print at 100%. */
+PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const pt_rig* rig, double dpi);
+
 #ifdef __cplusplus
 }
 #endif
