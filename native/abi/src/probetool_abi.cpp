@@ -14,6 +14,7 @@
 #include "unwrap/unwrap.hpp"
 
 #include <cstring>
+#include <filesystem>
 #include <new>
 #include <string>
 
@@ -559,7 +560,10 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
             return !progress || progress(user, f, stage) == 0;
         });
         r.camera.save(camera_out_path);
-        if (report_path) pt::write_intrinsics_report(r, b, report_path);
+        if (report_path) {
+            pt::write_intrinsics_report(r, b, report_path);
+            pt::write_intrinsics_plots(r, std::filesystem::path(report_path).parent_path().string());
+        }
         if (result_out) {
             pt_calibrate_camera_result out{};
             out.struct_size = sizeof out;
@@ -639,7 +643,10 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
                 return !progress || progress(user, f, stage) == 0;
             });
         }
-        if (report_path) pt::write_sphere_report(r.sphere, r.views, report_path, r.rejected);
+        if (report_path) {
+            pt::write_sphere_report(r.sphere, r.views, report_path, r.rejected);
+            pt::write_sphere_plots(r, camera->model, std::filesystem::path(report_path).parent_path().string());
+        }
         rig.sphere_center_m = r.sphere.center_m;
         rig.sphere_radius_m = r.sphere.radius_m;
         from_rig(rig, rig_out);

@@ -105,4 +105,25 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     return out;
 }
 
+std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const CameraModel& camera, const std::string& dir) {
+    std::vector<std::string> files;
+    for (size_t i = 0; i < r.views.size() && i < r.files.size(); ++i) {
+        cv::Mat img = load_image(r.files[i]);
+        if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
+        const Outline o = sphere_outline(camera, r.sphere.poses[i], r.sphere.center_m, r.sphere.radius_m, 180);
+        std::vector<cv::Point> poly;
+        for (const auto& q : o.points) poly.emplace_back(cvRound(q.x * 16), cvRound(q.y * 16));
+        cv::polylines(img, poly, true, cv::Scalar(255, 40, 40), 1, cv::LINE_AA, 4);
+        for (const auto& q : r.views[i].edge_pixels) cv::circle(img, q, 1, cv::Scalar(40, 220, 40), cv::FILLED, cv::LINE_AA);
+        for (const auto& q : r.views[i].tag_pixels) cv::drawMarker(img, q, cv::Scalar(40, 80, 255), cv::MARKER_CROSS, 9, 1, cv::LINE_AA);
+        char caption[200];
+        std::snprintf(caption, sizeof caption, "%s: silhouette rms %.3f px", r.views[i].name.c_str(),
+                      i < r.sphere.view_edge_rms_px.size() ? r.sphere.view_edge_rms_px[i] : -1.0);
+        cv::putText(img, caption, cv::Point(8, img.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+        files.push_back(dir + "/outline_" + std::filesystem::path(r.files[i]).stem().string() + ".png");
+        save_image(img, files.back());
+    }
+    return files;
+}
+
 }  // namespace pt

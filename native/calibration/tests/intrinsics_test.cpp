@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -79,6 +80,19 @@ TEST(Intrinsics, OutliersAreRejected) {
     EXPECT_GE(r.views[2].outliers, 1);
     EXPECT_GE(r.views[7].outliers, 1);
     EXPECT_NEAR(r.rms_px, 0.3 * std::sqrt(2.0), 0.06);
+    // The planted corners are among the outliers, and their residuals are large.
+    EXPECT_TRUE(r.views[2].outlier[5]);
+    EXPECT_GT(cv::norm(r.views[2].residuals[5]), 10);
+    // The per-corner residuals are the ones the RMS is made of.
+    double sum = 0;
+    int n = 0;
+    for (const auto& v : r.views)
+        for (size_t i = 0; i < v.residuals.size(); ++i)
+            if (!v.outlier[i]) sum += v.residuals[i].dot(v.residuals[i]), ++n;
+    EXPECT_NEAR(std::sqrt(sum / n), r.rms_px, 1e-9);
+    const std::vector<std::string> plots = write_intrinsics_plots(r, fixtures::scratch("calibration-plots"));
+    ASSERT_EQ(plots.size(), 2u);
+    for (const auto& f : plots) EXPECT_TRUE(std::filesystem::exists(f)) << f;
 }
 
 TEST(Intrinsics, AutoPicksTheTrueModelsComplexity) {

@@ -58,5 +58,7 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     // Rendered frames (8-bit, noise, 2x2 supersampling): centre within 1 mm, radius 0.5 mm.
     EXPECT_LT(cv::norm(r.sphere.center_m - o.rig.sphere_center_m) * 1e3, 1.0) << r.sphere.center_m;
     EXPECT_NEAR(r.sphere.radius_m, o.rig.sphere_radius_m, 0.0005);
-    EXPECT_LT(r.sphere.edge_rms_px, 1.0);  // edge points of an 8-bit render, within a pixel
+    EXPECT_LT(r.sphere.edge_rms_px, 1.0);
+    const std::vector<std::string> plots = write_sphere_plots(r, cam, dir);
+    EXPECT_EQ(plots.size(), r.views.size());  // edge points of an 8-bit render, within a pixel
 }

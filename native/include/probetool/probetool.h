@@ -319,7 +319,8 @@ PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* op
  * "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres). Images without the whole board
  * are skipped and listed, with the reason, in the report; fewer than 3 usable images is
  * PT_ERROR_NOT_FOUND. Writes the mrcal .cameramodel to `camera_out_path` and, unless NULL,
- * report.json to `report_path` (docs/formats.md). `result_out` may be NULL. */
+ * report.json to `report_path` (docs/formats.md) with residuals.png and per_view_rms.png in
+ * the same folder. `result_out` may be NULL. */
 PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t image_count,
                                      const char* board, const pt_calibrate_camera_options* options,
                                      const char* camera_out_path, const char* report_path,
@@ -355,7 +356,8 @@ PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* op
  * found are skipped and listed in the report. Data that cannot determine the sphere (too few
  * views, too little spread, sphere too small) is PT_ERROR_INVALID_ARGUMENT with a message
  * saying what to capture. `rig_out` receives `nominal` with the sphere's centre and radius
- * replaced; `report_path` and `result_out` may be NULL. */
+ * replaced; `report_path` and `result_out` may be NULL. With a report, outline_<image>.png
+ * beside it draws the solved outline over each photo. */
 PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t image_count,
                                      const pt_camera* camera, const pt_rig* nominal,
                                      const pt_calibrate_sphere_options* options,

@@ -37,6 +37,8 @@ struct ViewResidual {
     double rms_px = 0;  // inliers of this view
     int outliers = 0;
     Pose T_cb;          // the board's solved pose
+    std::vector<cv::Point2d> corners, residuals;  // observed corners, projection minus observation (px)
+    std::vector<uint8_t> outlier;                 // 1 where mrcal rejected the corner
 };
 
 struct ModelCandidate {
@@ -84,6 +86,10 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
 IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
                                         const IntrinsicsOptions& options = {},
                                         const std::function<bool(double, const char*)>& progress = {});
+
+// Plots beside the report: residuals.png (every corner's residual vector, magnified, over the
+// image; outliers red) and per_view_rms.png (a bar per view). Returns the files written.
+std::vector<std::string> write_intrinsics_plots(const IntrinsicsResult& result, const std::string& dir);
 
 // report.json (docs/formats.md).
 void write_intrinsics_report(const IntrinsicsResult& result, const Chessboard& board, const std::string& path);

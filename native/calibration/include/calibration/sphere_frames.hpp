@@ -36,4 +36,8 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& image
                                            const Rig& nominal, const SphereFramesOptions& options,
                                            const std::function<bool(double, const char*)>& progress = {});
 
+// outline_<file>.png per view in `dir`: the photo with the solved sphere's exact outline (red),
+// the silhouette points used (green) and the tag corners (blue). Returns the files written.
+std::vector<std::string> write_sphere_plots(const SphereFramesResult& result, const CameraModel& camera, const std::string& dir);
+
 }  // namespace pt
