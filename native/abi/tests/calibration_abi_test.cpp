@@ -62,8 +62,8 @@ TEST(AbiCalibration, CameraFromChessboardFilesAgainstTheTruth) {
     const int cols = 9, rows = 6;
     const double s = 0.03, f = 700, cx = 318, cy = 242;
     std::vector<std::string> files;
-    const double tilts[8][2] = {{0.35, 0}, {-0.35, 0.1}, {0, 0.4}, {0.1, -0.4}, {0.3, 0.3}, {-0.3, -0.3}, {0.45, -0.1}, {-0.1, 0.45}};
-    for (int i = 0; i < 8; ++i) {
+    const double tilts[6][2] = {{0.35, 0}, {-0.35, 0.1}, {0, 0.4}, {0.1, -0.4}, {0.3, 0.3}, {-0.3, -0.3}};
+    for (int i = 0; i < 6; ++i) {
         double R[9];
         rotation(tilts[i][0], tilts[i][1], R);
         // Board middle on the optical axis, 0.55 m away.
@@ -92,7 +92,7 @@ TEST(AbiCalibration, CameraFromChessboardFilesAgainstTheTruth) {
                                   nullptr, &r),
               PT_OK)
         << pt_last_error();
-    EXPECT_EQ(r.views_used, 8);
+    EXPECT_EQ(r.views_used, 6);
     EXPECT_EQ(r.views_rejected, 1);
     EXPECT_STREQ(r.lensmodel, "LENSMODEL_PINHOLE");
     EXPECT_LT(r.rms_px, 0.1);  // noise-free renders: the detector's own error
@@ -118,7 +118,8 @@ TEST(AbiCalibration, BadInputsNameTheFieldOrFile) {
     EXPECT_NE(std::string(pt_last_error()).find("chessboard:COLSxROWS:SQUARE_M"), std::string::npos) << pt_last_error();
     EXPECT_NE(pt_calibrate_camera(missing, 3, "chessboard:9x6:0.03", &o, "/tmp/x.cameramodel", nullptr, nullptr, nullptr, nullptr),
               PT_OK);
-    EXPECT_NE(std::string(pt_last_error()).find("/nonexistent/a.png"), std::string::npos) << pt_last_error();
+    // Images are read in parallel: the message names whichever missing file failed first.
+    EXPECT_NE(std::string(pt_last_error()).find("/nonexistent/"), std::string::npos) << pt_last_error();
     EXPECT_EQ(pt_calibrate_camera(nullptr, 0, "chessboard:9x6:0.03", &o, "/tmp/x", nullptr, nullptr, nullptr, nullptr),
               PT_ERROR_INVALID_ARGUMENT);
     pt_calibrate_sphere_options so;

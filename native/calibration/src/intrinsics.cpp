@@ -1,4 +1,5 @@
 #include "calibration/intrinsics.hpp"
+#include "core/parallel.hpp"
 #include "imageio/imageio.hpp"
 
 #include <nlohmann/json.hpp>
@@ -15,6 +16,8 @@ extern "C" {
 #include <cmath>
 #include <fstream>
 #include <numeric>
+#include <optional>
+#include <thread>
 
 namespace pt {
 namespace {
@@ -454,28 +457,48 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
                                         const std::function<bool(double, const char*)>& progress) {
     board.validate("board");
     require(!paths.empty(), "images: no files given");
+    // Detection is the slow part (about 0.3 s an image): batches of images run in parallel,
+    // progress is reported between batches on the calling thread.
+    struct Found {
+        std::optional<BoardView> view;
+        std::string why;
+        int width = 0, height = 0;
+    };
+    std::vector<Found> found(paths.size());
+    const int batch = std::max(1u, std::thread::hardware_concurrency());
+    for (size_t b0 = 0; b0 < paths.size(); b0 += batch) {
+        if (progress && !progress(0.8 * b0 / paths.size(), "detecting corners")) fail(Status::Cancelled, "calibration cancelled");
+        const int n = static_cast<int>(std::min<size_t>(batch, paths.size() - b0));
+        parallel_for(n, n, [&](int i0, int i1) {
+            for (int i = i0; i < i1; ++i) {
+                Found& f = found[b0 + i];
+                const std::string& path = paths[b0 + i];
+                const cv::Mat img = load_image(path);
+                f.width = img.cols, f.height = img.rows;
+                if (img.depth() != CV_8U) {
+                    f.why = path + ": not an 8-bit image";
+                    continue;
+                }
+                try {
+                    f.view = detect_chessboard(img, board, path);
+                } catch (const Error& e) {
+                    if (e.status() != Status::NotFound) throw;
+                    f.why = e.what();
+                }
+            }
+        });
+    }
     std::vector<BoardView> views;
     std::vector<std::string> rejected;
-    int width = 0, height = 0;
-    for (size_t i = 0; i < paths.size(); ++i) {
-        if (progress && !progress(0.8 * i / paths.size(), "detecting corners")) fail(Status::Cancelled, "calibration cancelled");
-        const cv::Mat img = load_image(paths[i]);
-        if (img.depth() != CV_8U) {
-            rejected.push_back(paths[i] + ": not an 8-bit image");
-            continue;
-        }
-        if (width == 0) width = img.cols, height = img.rows;
-        if (img.cols != width || img.rows != height) {
-            rejected.push_back(paths[i] + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + ", the first image is " +
-                               std::to_string(width) + "x" + std::to_string(height));
-            continue;
-        }
-        try {
-            views.push_back(detect_chessboard(img, board, paths[i]));
-        } catch (const Error& e) {
-            if (e.status() != Status::NotFound) throw;
-            rejected.push_back(e.what());
-        }
+    const int width = found[0].width, height = found[0].height;
+    for (size_t i = 0; i < found.size(); ++i) {
+        if (found[i].width != width || found[i].height != height)
+            rejected.push_back(paths[i] + ": " + std::to_string(found[i].width) + "x" + std::to_string(found[i].height) +
+                               ", the first image is " + std::to_string(width) + "x" + std::to_string(height));
+        else if (found[i].view)
+            views.push_back(*found[i].view);
+        else
+            rejected.push_back(found[i].why);
     }
     if (views.size() < 3) {
         std::string why;

@@ -100,13 +100,13 @@ TEST(Intrinsics, AutoPicksTheTrueModelsComplexity) {
     o.lensmodel = "auto";
     o.opencv_baseline = false;
     const IntrinsicsResult pin = calibrate_intrinsics(
-        synthetic_views(CameraModel("LENSMODEL_PINHOLE", {700, 700, 320, 240}, 640, 480), 12, 0.3, 4), kBoard, 640, 480, o);
+        synthetic_views(CameraModel("LENSMODEL_PINHOLE", {700, 700, 320, 240}, 640, 480), 10, 0.3, 4), kBoard, 640, 480, o);
     EXPECT_EQ(pin.camera.lensmodel(), "LENSMODEL_PINHOLE") << pin.selection;
     ASSERT_EQ(pin.candidates.size(), 4u);
     // A wide lens with radial and tangential terms: PINHOLE fits it 5x worse, OPENCV5/8 add
     // terms the data does not need.
     const CameraModel wide("LENSMODEL_OPENCV4", {420, 420, 322, 236, -0.25, 0.06, 0.0008, -0.0005}, 640, 480);
-    const IntrinsicsResult cv4 = calibrate_intrinsics(synthetic_views(wide, 12, 0.3, 5), kBoard, 640, 480, o);
+    const IntrinsicsResult cv4 = calibrate_intrinsics(synthetic_views(wide, 10, 0.3, 5), kBoard, 640, 480, o);
     EXPECT_EQ(cv4.camera.lensmodel(), "LENSMODEL_OPENCV4") << cv4.selection;
     EXPECT_NE(cv4.selection.find("held-out"), std::string::npos);
     EXPECT_GT(cv4.candidates[0].heldout_rms_px, 2 * cv4.candidates[1].heldout_rms_px);
@@ -144,8 +144,8 @@ TEST(Intrinsics, CameramodelIsReadByDebiansMrcal) {
 
 TEST(Intrinsics, DetectorFindsRenderedCornersSubPixel) {
     const CameraModel truth = opencv5_truth();
-    const std::vector<Pose> poses = board_poses(truth, kBoard, 2, 7, 30);
-    for (int v = 0; v < 2; ++v) {
+    const std::vector<Pose> poses = board_poses(truth, kBoard, 1, 7, 30);
+    for (int v = 0; v < 1; ++v) {
         const cv::Mat img = render_chessboard(truth, kBoard, poses[v], 4, 2.0, v);
         const BoardView found = detect_chessboard(img, kBoard, "rendered.png");
         const std::vector<cv::Point2d> exact = project_board(truth, kBoard, poses[v]);

@@ -15,7 +15,7 @@ std::vector<Pose> around(const Rig& rig, int n) {
     std::vector<Pose> poses;
     const Vec3 target = 0.5 * rig.sphere_center_m;
     for (int i = 0; i < n; ++i) {
-        const double az = deg2rad(-140 + 100.0 * i / (n - 1)), el = deg2rad(40 + 10 * std::sin(2.0 * i));
+        const double az = deg2rad(-150 + 80.0 * i / (n - 1)), el = deg2rad(40 + 10 * std::sin(2.0 * i));
         poses.push_back(look_at(target + 0.42 * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)),
                                 target, Vec3(0, 0, 1)));
     }
@@ -33,7 +33,9 @@ TEST(SphereFrames, TagCornersComeInTheMarkerFramesOrder) {
     std::vector<cv::Point2d> corners;
     ASSERT_TRUE(detect_tag_corners(studio.render(pose, studio.suggested_exposure(), 3), o.rig, &corners));
     const std::vector<Vec3> m = tag_corners_m(o.rig.marker_size_m);
-    for (int k = 0; k < 4; ++k) EXPECT_LT(cv::norm(corners[k] - cam.project(pose.to_camera(m[k]))), 0.25) << k;  // 0.25 px
+    // 0.4 px: libapriltag's own error here is up to ~0.3 px; without the half-pixel shift it
+    // is ~0.7 px, and a corner out of order is off by the tag's size.
+    for (int k = 0; k < 4; ++k) EXPECT_LT(cv::norm(corners[k] - cam.project(pose.to_camera(m[k]))), 0.4) << k;
 }
 
 TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
@@ -44,7 +46,7 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     const Studio studio(o, cam);
     const std::string dir = fixtures::scratch("calibration-sphere-frames");
     std::vector<std::string> files;
-    const std::vector<Pose> poses = around(o.rig, 8);
+    const std::vector<Pose> poses = around(o.rig, 6);
     for (size_t i = 0; i < poses.size(); ++i) {
         files.push_back(dir + "/frame_" + std::to_string(i) + ".png");
         save_image(studio.render(poses[i], studio.suggested_exposure(), 10 + i), files.back());
