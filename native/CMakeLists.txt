@@ -38,7 +38,7 @@ probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
-  calibration/src/sphere_frames.cpp calibration/src/targets.cpp
+  calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
   DEPS pt_core pt_camera pt_imageio pt_studio probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json PkgConfig::APRILTAG)
 
 # The shipped plugin: the C ABI over the stages.

@@ -1,0 +1,67 @@
+// Mirror reflectance from the tag's reflection, on frames traced here with a known
+// reflectance: the white border directly, and in the mirror.
+#include "calibration/reflectance.hpp"
+#include "core/error.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+
+using namespace pt;
+
+namespace {
+
+// Table at z = 0 with the printed tag (white 0.85, black 0.03 times `paper` radiance), an
+// environment of constant radiance above, and the sphere mirroring them with `rho`.
+cv::Mat trace(const CameraModel& cam, const Pose& T, const Rig& rig, const Vec3& rho, const Vec3& paper) {
+    const TagPattern tag = make_tag_pattern(rig.marker_family, rig.marker_id);
+    const double cell = rig.marker_size_m / tag.black_cells, half = 0.5 * cell * tag.cells.cols;
+    auto table = [&](const Vec3& p) -> Vec3 {
+        const int col = static_cast<int>(std::floor((p[0] + half) / cell)), row = static_cast<int>(std::floor((half - p[1]) / cell));
+        if (col < 0 || row < 0 || col >= tag.cells.cols || row >= tag.cells.rows) return 0.4 * paper;
+        return (tag.cells.at<uint8_t>(row, col) ? 0.85 : 0.03) * paper;
+    };
+    const Vec3 sky(2.0, 2.2, 2.5);
+    const RayGrid rays(cam, 1);
+    const Vec3 C = T.camera_center_m();
+    cv::Mat img(cam.height(), cam.width(), CV_32FC3);
+    for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+            Vec3 d = T.direction_to_marker(rays.ray(x, y)), o = C, L;
+            Vec3 weight(1, 1, 1), hit;
+            if (ray_sphere(C, d, rig.sphere_center_m, rig.sphere_radius_m, &hit)) {
+                const Vec3 n = normalized(hit - rig.sphere_center_m);
+                d = d - 2 * d.dot(n) * n;
+                o = hit;
+                weight = rho;
+            }
+            L = d[2] < 0 ? table(o + (-o[2] / d[2]) * d) : sky;
+            img.at<cv::Vec3f>(y, x) = cv::Vec3f(weight[0] * L[0], weight[1] * L[1], weight[2] * L[2]);
+        }
+    return img;
+}
+
+}  // namespace
+
+TEST(Reflectance, FromTheTagsWhiteBorderDirectAndMirrored) {
+    const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
+    Rig rig;
+    rig.sphere_center_m = Vec3(0.12, 0, 0.03);  // resting on the table
+    const Vec3 rho(0.62, 0.58, 0.55), paper(1.0, 0.9, 0.8);
+    std::vector<cv::Mat> frames;
+    std::vector<Pose> poses;
+    for (double az : {-160.0, -130.0}) {
+        // Low over the tag, looking at the sphere: the tag's reflection is large in it.
+        const double a = deg2rad(az);
+        const Vec3 eye = rig.sphere_center_m + 0.3 * Vec3(std::cos(a) * 0.9, std::sin(a) * 0.9, 0.45);
+        poses.push_back(look_at(eye, Vec3(0.06, 0, 0.02), Vec3(0, 0, 1)));
+        frames.push_back(trace(cam, poses.back(), rig, rho, paper));
+    }
+    const ReflectanceResult r = estimate_reflectance(frames, cam, poses, rig);
+    EXPECT_GT(r.mirror_pixels, 20);
+    // Within 2% per channel: only pixels well inside the border count, so the rest is the
+    // 2-pixel ray grid's interpolation at the ring's edges.
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.reflectance[c], rho[c], 0.02 * rho[c]) << c;
+    // Seen from high above, the reflection of the border is too small: refused, with advice.
+    const Pose top = look_at(Vec3(0.06, -0.05, 0.8), Vec3(0.06, 0, 0), Vec3(0, 1, 0));
+    EXPECT_THROW(estimate_reflectance({trace(cam, top, rig, rho, paper)}, cam, {top}, rig), Error);
+}
