@@ -5,6 +5,7 @@
 //   pt_calibration_bench [seeds]
 #include "calibration/intrinsics.hpp"
 #include "calibration/sphere.hpp"
+#include "core/error.hpp"
 #include "studio/board.hpp"
 
 #include <algorithm>
@@ -101,11 +102,39 @@ void sphere_table(int seeds) {
     std::printf("\n");
 }
 
+// The whole chain on rendered images (4x4 supersampled, 2 codes of noise): corners detected
+// by findChessboardCornersSB, then mrcal and OpenCV on the same corners.
+void rendered_table() {
+    std::printf("## Rendered chessboard views (truth OPENCV5, 12 views, detector corners)\n\n");
+    std::printf("| model | mrcal rms_px (inliers) | outliers | mrcal rms all points | OpenCV rms px | rms_px / OpenCV | |df| px | |dc| px | mrcal ms | OpenCV ms |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    const std::vector<Pose> poses = board_poses(kTruth, kBoard, 12, 99, 35);
+    std::vector<BoardView> views;
+    for (size_t i = 0; i < poses.size(); ++i) {
+        try {
+            views.push_back(detect_chessboard(render_chessboard(kTruth, kBoard, poses[i], 4, 2.0, i), kBoard, "r" + std::to_string(i)));
+        } catch (const Error&) {
+        }
+    }
+    for (const char* model : {"LENSMODEL_OPENCV5", "auto"}) {
+        IntrinsicsOptions o;
+        o.lensmodel = model;
+        const IntrinsicsResult r = calibrate_intrinsics(views, kBoard, 640, 480, o);
+        const auto& k = r.camera.intrinsics();
+        const auto& g = kTruth.intrinsics();
+        std::printf("| %s -> %s (%zu views) | %.4f | %d | %.4f | %.4f | %.4f | %.2f | %.2f | %.1f | %.1f |\n", model,
+                    r.camera.lensmodel().c_str(), views.size(), r.rms_px, r.outliers, r.rms_all_px, r.opencv.rms_px,
+                    r.rms_px / r.opencv.rms_px, std::hypot(k[0] - g[0], k[1] - g[1]),
+                    std::hypot(k[2] - g[2], k[3] - g[3]), 1e3 * r.time_s, 1e3 * r.opencv.time_s);
+    }
+    std::printf("\n");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     const int seeds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
     intrinsics_table(seeds);
     sphere_table(seeds);
+    rendered_table();
     return 0;
 }
