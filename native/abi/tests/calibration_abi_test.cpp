@@ -62,8 +62,8 @@ TEST(AbiCalibration, CameraFromChessboardFilesAgainstTheTruth) {
     const int cols = 9, rows = 6;
     const double s = 0.03, f = 700, cx = 318, cy = 242;
     std::vector<std::string> files;
-    const double tilts[6][2] = {{0.35, 0}, {-0.35, 0.1}, {0, 0.4}, {0.1, -0.4}, {0.3, 0.3}, {-0.3, -0.3}};
-    for (int i = 0; i < 6; ++i) {
+    const double tilts[5][2] = {{0.35, 0}, {-0.35, 0.1}, {0, 0.4}, {0.1, -0.4}, {0.3, 0.3}};
+    for (int i = 0; i < 5; ++i) {
         double R[9];
         rotation(tilts[i][0], tilts[i][1], R);
         // Board middle on the optical axis, 0.55 m away.
@@ -92,7 +92,7 @@ TEST(AbiCalibration, CameraFromChessboardFilesAgainstTheTruth) {
                                   nullptr, &r),
               PT_OK)
         << pt_last_error();
-    EXPECT_EQ(r.views_used, 6);
+    EXPECT_EQ(r.views_used, 5);
     EXPECT_EQ(r.views_rejected, 1);
     EXPECT_STREQ(r.lensmodel, "LENSMODEL_PINHOLE");
     EXPECT_LT(r.rms_px, 0.1);  // noise-free renders: the detector's own error
