@@ -24,7 +24,7 @@ function(probetool_stage_tests name)
 endfunction()
 
 probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/response.cpp
-  core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp
+  core/src/json.cpp core/src/rig.cpp core/src/pose.cpp
   DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json)
 probetool_stage(imageio SOURCES imageio/src/imageio.cpp
   DEPS pt_core OpenEXR::OpenEXR)
@@ -33,14 +33,14 @@ probetool_stage(camera SOURCES camera/src/camera_model.cpp
 probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp
   lighting/src/lights.cpp lighting/src/lighting_json.cpp
   DEPS pt_core)
+# The filter loops are written to vectorise; -O3 lets GCC do it.
+target_compile_options(pt_lighting PRIVATE -O3)
 probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp
   DEPS pt_core pt_camera PkgConfig::APRILTAG)
 probetool_stage(sphere SOURCES sphere/src/sphere.cpp
   DEPS pt_core pt_camera)
-# The filter loops are written to vectorise; -O3 lets GCC do it.
-target_compile_options(pt_lighting PRIVATE -O3)
 probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
-  studio/src/sequence.cpp
+  studio/src/sequence.cpp studio/src/board.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting pt_marker PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
@@ -49,13 +49,18 @@ probetool_stage(capture SOURCES capture/src/capture.cpp
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
   probe/src/stages.cpp
   DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere)
+probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
+  calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
+  DEPS pt_core pt_camera pt_imageio pt_studio probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json
+  PkgConfig::APRILTAG)
+set(PROBETOOL_STAGES core imageio camera lighting marker sphere studio unwrap capture probe calibration)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
 target_include_directories(probetool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
-target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap pt_marker
-  pt_sphere pt_capture pt_probe)
+list(TRANSFORM PROBETOOL_STAGES PREPEND pt_ OUTPUT_VARIABLE stage_libraries)
+target_link_libraries(probetool PRIVATE ${stage_libraries})
 target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native
@@ -65,31 +70,33 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
-  foreach(stage core imageio camera lighting studio unwrap marker sphere capture probe)
+  foreach(stage ${PROBETOOL_STAGES})
     probetool_stage_tests(${stage})
   endforeach()
+  # Suites that film their cases with the studio.
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)
+  target_link_libraries(pt_lighting_tests PRIVATE pt_imageio pt_studio pt_unwrap)
   target_link_libraries(pt_marker_tests PRIVATE pt_studio)
   target_link_libraries(pt_sphere_tests PRIVATE pt_studio pt_marker)
-  target_link_libraries(pt_lighting_tests PRIVATE pt_imageio pt_studio pt_unwrap)
+  target_link_libraries(pt_calibration_tests PRIVATE pt_studio)
   # The ABI suite links the shipped library only, as a user would.
-  add_executable(pt_abi_tests abi/tests/abi_test.cpp)
+  file(GLOB abi_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/abi/tests/*_test.cpp)
+  add_executable(pt_abi_tests ${abi_test_sources})
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)
   gtest_discover_tests(pt_abi_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endif()
 
 if(PROBETOOL_BENCHMARKS)
   find_package(benchmark REQUIRED)
-  add_executable(pt_bench bench/studio_unwrap_bench.cpp)
-  target_include_directories(pt_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
-  target_link_libraries(pt_bench PRIVATE pt_studio pt_unwrap benchmark::benchmark)
-  add_executable(pt_marker_bench bench/marker_bench.cpp)
-  target_include_directories(pt_marker_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
-  target_link_libraries(pt_marker_bench PRIVATE pt_studio pt_marker pt_sphere benchmark::benchmark)
-  add_executable(pt_probe_bench bench/probe_bench.cpp)
-  target_include_directories(pt_probe_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
-  target_link_libraries(pt_probe_bench PRIVATE pt_probe pt_studio benchmark::benchmark)
-  add_executable(pt_lighting_bench bench/lighting_bench.cpp)
-  target_include_directories(pt_lighting_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
-  target_link_libraries(pt_lighting_bench PRIVATE pt_lighting pt_imageio benchmark::benchmark)
+  # A Google Benchmark program over some stages (native/bench/<source>).
+  function(probetool_bench name source)
+    add_executable(${name} bench/${source})
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
+    target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark)
+  endfunction()
+  probetool_bench(pt_bench studio_unwrap_bench.cpp pt_studio pt_unwrap)
+  probetool_bench(pt_marker_bench marker_bench.cpp pt_studio pt_marker pt_sphere)
+  probetool_bench(pt_probe_bench probe_bench.cpp pt_probe pt_studio)
+  probetool_bench(pt_lighting_bench lighting_bench.cpp pt_lighting pt_imageio)
+  probetool_bench(pt_calibration_bench calibration_bench.cpp pt_calibration pt_studio)
 endif()

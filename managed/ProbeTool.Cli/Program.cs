@@ -11,6 +11,8 @@ ICliCommand[] commands =
     new UnwrapCommand(),
     new DemoCommand(),
     new ProbeCommand(),
+    new CalibrateCommand(),
+    new TargetsCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");
