@@ -24,7 +24,7 @@ function(probetool_stage_tests name)
 endfunction()
 
 probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/response.cpp
-  core/src/json.cpp core/src/rig.cpp core/src/pose.cpp
+  core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp
   DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json)
 probetool_stage(imageio SOURCES imageio/src/imageio.cpp
   DEPS pt_core OpenEXR::OpenEXR)

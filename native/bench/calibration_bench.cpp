@@ -89,7 +89,7 @@ void sphere_table(int seeds) {
                         v.edge_pixels.push_back(q + cv::Point2d(n(rng), n(rng)));
                     obs.push_back(v);
                 }
-                const SphereResult r = calibrate_sphere(cam, obs);
+                const SphereCalibrationResult r = calibrate_sphere(cam, obs);
                 ec.push_back(1e3 * cv::norm(r.center_m - center));
                 er.push_back(1e3 * std::abs(r.radius_m - radius));
                 sig.push_back(std::max({r.center_sigma_mm[0], r.center_sigma_mm[1], r.center_sigma_mm[2]}));

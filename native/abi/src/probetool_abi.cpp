@@ -22,8 +22,8 @@
 #include "unwrap/unwrap.hpp"
 
 #include <cstring>
-#include <memory>
 #include <filesystem>
+#include <memory>
 #include <new>
 #include <string>
 
@@ -642,75 +642,6 @@ PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_im
 }
 
 PT_API void pt_sphere_options_defaults(pt_sphere_options* o) {
-/* ---- calibration */
-
-PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* o) {
-    if (!o) return;
-    std::memset(o, 0, sizeof *o);
-    o->struct_size = sizeof *o;
-    o->lensmodel = nullptr;
-    o->reject_outliers = 1;
-    o->folds = 4;
-    o->auto_tolerance = 0.05;
-    o->opencv_baseline = 1;
-}
-
-PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t image_count, const char* board,
-                                     const pt_calibrate_camera_options* options, const char* camera_out_path,
-                                     const char* report_path, pt_progress_fn progress, void* user,
-                                     pt_calibrate_camera_result* result_out) {
-    return guarded([&] {
-        need(image_paths, "image_paths");
-        need(board, "board");
-        need_struct(options, "options");
-        need(camera_out_path, "camera_out_path");
-        std::vector<std::string> paths;
-        for (size_t i = 0; i < image_count; ++i) {
-            need(image_paths[i], "image_paths[i]");
-            paths.emplace_back(image_paths[i]);
-        }
-        const pt_calibrate_camera_options o = read_struct(options, pt_calibrate_camera_options_defaults);
-        pt::IntrinsicsOptions io;
-        io.lensmodel = o.lensmodel ? o.lensmodel : "LENSMODEL_OPENCV5";
-        io.reject_outliers = o.reject_outliers != 0;
-        io.folds = o.folds;
-        io.auto_tolerance = o.auto_tolerance;
-        io.opencv_baseline = o.opencv_baseline != 0;
-        if (!(io.folds >= 2 && io.folds <= 20)) pt::fail(pt::Status::InvalidArgument, "options.folds: must be in 2..20");
-        if (!(io.auto_tolerance >= 0 && io.auto_tolerance < 1))
-            pt::fail(pt::Status::InvalidArgument, "options.auto_tolerance: must be in [0, 1)");
-        const pt::Chessboard b = pt::parse_chessboard(board);
-        const pt::IntrinsicsResult r = pt::calibrate_camera_files(paths, b, io, [&](double f, const char* stage) {
-            return !progress || progress(user, f, stage) == 0;
-        });
-        r.camera.save(camera_out_path);
-        if (report_path) {
-            pt::write_intrinsics_report(r, b, report_path);
-            pt::write_intrinsics_plots(r, std::filesystem::path(report_path).parent_path().string());
-        }
-        if (result_out) {
-            pt_calibrate_camera_result out{};
-            out.struct_size = sizeof out;
-            std::snprintf(out.lensmodel, sizeof out.lensmodel, "%s", r.camera.lensmodel().c_str());
-            out.views_used = static_cast<int32_t>(r.views.size());
-            out.views_rejected = static_cast<int32_t>(r.rejected.size());
-            out.points = r.points;
-            out.outliers = r.outliers;
-            out.rms_px = r.rms_px;
-            out.rms_all_px = r.rms_all_px;
-            out.opencv_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv.rms_px;
-            out.time_s = r.time_s;
-            out.opencv_time_s = r.opencv.time_s;
-            out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
-            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
-            if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
-            std::memcpy(result_out, &out, n);
-            result_out->struct_size = n;
-        }
-    });
-}
-
-PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* o) {
     if (!o) return;
     std::memset(o, 0, sizeof *o);
     o->struct_size = sizeof *o;
@@ -1021,6 +952,7 @@ PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out) {
 
 PT_API void pt_source_close(pt_source* source) { delete source; }
 
+
 /* ---------------------------------------------------------------- lighting */
 
 namespace {
@@ -1265,6 +1197,83 @@ PT_API pt_status pt_prefilter_chain_apply(const pt_prefilter_chain* chain, const
         std::vector<std::unique_ptr<pt_image>> images;
         for (auto& m : maps) images.push_back(std::make_unique<pt_image>(pt_image{std::move(m)}));
         for (size_t i = 0; i < count; ++i) levels_out[i] = images[i].release();
+    });
+}
+
+
+/* ---- calibration */
+
+PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    o->lensmodel = nullptr;
+    o->reject_outliers = 1;
+    o->folds = 4;
+    o->auto_tolerance = 0.05;
+    o->opencv_baseline = 1;
+}
+
+PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t image_count, const char* board,
+                                     const pt_calibrate_camera_options* options, const char* camera_out_path,
+                                     const char* report_path, pt_progress_fn progress, void* user,
+                                     pt_calibrate_camera_result* result_out) {
+    return guarded([&] {
+        need(image_paths, "image_paths");
+        need(board, "board");
+        need_struct(options, "options");
+        need(camera_out_path, "camera_out_path");
+        std::vector<std::string> paths;
+        for (size_t i = 0; i < image_count; ++i) {
+            need(image_paths[i], "image_paths[i]");
+            paths.emplace_back(image_paths[i]);
+        }
+        const pt_calibrate_camera_options o = read_struct(options, pt_calibrate_camera_options_defaults);
+        pt::IntrinsicsOptions io;
+        io.lensmodel = o.lensmodel ? o.lensmodel : "LENSMODEL_OPENCV5";
+        io.reject_outliers = o.reject_outliers != 0;
+        io.folds = o.folds;
+        io.auto_tolerance = o.auto_tolerance;
+        io.opencv_baseline = o.opencv_baseline != 0;
+        if (!(io.folds >= 2 && io.folds <= 20)) pt::fail(pt::Status::InvalidArgument, "options.folds: must be in 2..20");
+        if (!(io.auto_tolerance >= 0 && io.auto_tolerance < 1))
+            pt::fail(pt::Status::InvalidArgument, "options.auto_tolerance: must be in [0, 1)");
+        const pt::Chessboard b = pt::parse_chessboard(board);
+        const pt::IntrinsicsResult r = pt::calibrate_camera_files(paths, b, io, [&](double f, const char* stage) {
+            return !progress || progress(user, f, stage) == 0;
+        });
+        r.camera.save(camera_out_path);
+        if (report_path) {
+            pt::write_intrinsics_report(r, b, report_path);
+            pt::write_intrinsics_plots(r, std::filesystem::path(report_path).parent_path().string());
+        }
+        if (result_out) {
+            pt_calibrate_camera_result out{};
+            out.struct_size = sizeof out;
+            std::snprintf(out.lensmodel, sizeof out.lensmodel, "%s", r.camera.lensmodel().c_str());
+            out.views_used = static_cast<int32_t>(r.views.size());
+            out.views_rejected = static_cast<int32_t>(r.rejected.size());
+            out.points = r.points;
+            out.outliers = r.outliers;
+            out.rms_px = r.rms_px;
+            out.rms_all_px = r.rms_all_px;
+            out.opencv_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv.rms_px;
+            out.time_s = r.time_s;
+            out.opencv_time_s = r.opencv.time_s;
+            out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
+            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
+            if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
+            std::memcpy(result_out, &out, n);
+            result_out->struct_size = n;
+        }
+    });
+}
+
+PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::SphereCalibrationOptions d;
     o->radius_m = d.radius_m;
     o->loss_px = d.loss_px;
     o->min_views = d.min_views;
@@ -1358,4 +1367,3 @@ PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const 
 }
 
 }  // extern "C"
-

@@ -1,14 +1,14 @@
 // The C ABI as a user sees it: only probetool.h, statuses and messages.
 #include "probetool/probetool.h"
+
 #include "fixtures.hpp"
 
-#include <gtest/gtest.h>
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <cmath>
 #include <fstream>
+#include <gtest/gtest.h>
 #include <iterator>
 #include <string>
 #include <thread>
@@ -332,6 +332,9 @@ TEST(Abi, ProbeAndSourceErrors) {
     pt_image_destroy(small);
     pt_probe_destroy(probe);
     pt_camera_destroy(camera);
+}
+
+
 // ---- lighting
 
 namespace {

@@ -294,7 +294,7 @@ SphereFirstGuess guess_sphere(const CameraModel& camera, const std::vector<Spher
     return g;
 }
 
-SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& all, const SphereOptions& options) {
+SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& all, const SphereCalibrationOptions& options) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<SphereView> fit, held;
     std::vector<int> fit_index, held_index;
@@ -310,7 +310,7 @@ SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<Spher
                  std::to_string(options.min_views - static_cast<int>(fit.size())) +
                  " more, each seeing the whole tag and the whole sphere, from directions at least " +
                  std::to_string(static_cast<int>(options.min_spread_deg)) + " degrees apart");
-    SphereResult result;
+    SphereCalibrationResult result;
     const double known = options.radius_m;
     result.first_guess = guess_sphere(camera, fit, known > 0 ? known : options.radius_guess_m);
     const SphereFirstGuess& g = result.first_guess;
@@ -457,7 +457,7 @@ SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<Spher
     return result;
 }
 
-void write_sphere_report(const SphereResult& r, const std::vector<SphereView>& views, const std::string& path,
+void write_sphere_report(const SphereCalibrationResult& r, const std::vector<SphereView>& views, const std::string& path,
                          const std::vector<std::string>& rejected) {
     using nlohmann::json;
     json j;

@@ -59,7 +59,7 @@ std::vector<SphereView> observe_all(const std::vector<Pose>& poses, double noise
 
 TEST(Sphere, CentreWithinHalfMillimetreFromEightViews) {
     const std::vector<SphereView> views = observe_all(arc(8, 100), 0.3, 1);
-    const SphereResult r = calibrate_sphere(kCamera, views);
+    const SphereCalibrationResult r = calibrate_sphere(kCamera, views);
     // The target: centre within 0.5 mm with 8 views at 0.3 px noise.
     EXPECT_LT(cv::norm(r.center_m - kCenter) * 1e3, 0.5) << r.center_m;
     EXPECT_LT(std::abs(r.radius_m - kRadius) * 1e3, 0.3);  // radius within 0.3 mm
@@ -87,17 +87,17 @@ TEST(Sphere, FirstGuessFromOneViewWithKnownRadiusAndFromConesWithout) {
 
 TEST(Sphere, KnownRadiusIsKeptAndHeldOutViewsValidate) {
     const std::vector<SphereView> views = observe_all(arc(10, 120), 0.3, 3);
-    SphereOptions o;
+    SphereCalibrationOptions o;
     o.radius_m = kRadius;
     o.holdout = {2, 7};
-    const SphereResult r = calibrate_sphere(kCamera, views, o);
+    const SphereCalibrationResult r = calibrate_sphere(kCamera, views, o);
     EXPECT_EQ(r.radius_m, kRadius);
     EXPECT_LT(cv::norm(r.center_m - kCenter) * 1e3, 0.5);
     // The held-out silhouettes fit as well as the noise allows (0.3 px, plus pose error from 4 corners).
     EXPECT_GT(r.heldout_edge_rms_px, 0.2);
     EXPECT_LT(r.heldout_edge_rms_px, 0.6);
     // A wrong sphere shows up on held-out views.
-    SphereOptions bad = o;
+    SphereCalibrationOptions bad = o;
     bad.radius_m = kRadius * 1.1;
     EXPECT_GT(calibrate_sphere(kCamera, views, bad).heldout_edge_rms_px, 2 * r.heldout_edge_rms_px);
 }
@@ -105,7 +105,7 @@ TEST(Sphere, KnownRadiusIsKeptAndHeldOutViewsValidate) {
 TEST(Sphere, RobustToOutlyingEdgePoints) {
     std::vector<SphereView> views = observe_all(arc(8, 100), 0.3, 4);
     for (int i = 0; i < 8; ++i) views[i].edge_pixels[(i * 7) % 60] += cv::Point2d(6, -5);  // edge finder mistakes
-    const SphereResult r = calibrate_sphere(kCamera, views);
+    const SphereCalibrationResult r = calibrate_sphere(kCamera, views);
     EXPECT_LT(cv::norm(r.center_m - kCenter) * 1e3, 0.6);  // Huber keeps the centre within 0.6 mm
 }
 
@@ -153,7 +153,7 @@ TEST(Sphere, DerivativesMatchNumericDifferences) {
 }
 
 TEST(Sphere, DegenerateDataIsRefusedWithWhatToCapture) {
-    auto message = [](const std::vector<SphereView>& views, const SphereOptions& o = {}) {
+    auto message = [](const std::vector<SphereView>& views, const SphereCalibrationOptions& o = {}) {
         try {
             calibrate_sphere(kCamera, views, o);
         } catch (const Error& e) {

@@ -28,6 +28,7 @@
 #ifndef PROBETOOL_H
 #define PROBETOOL_H
 
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -539,6 +540,8 @@ PT_API pt_status pt_source_response(const pt_source* source, pt_response* out, i
 /* Frames overwritten unread so far (threaded live sources; else 0). */
 PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out);
 PT_API void pt_source_close(pt_source* source);
+
+
 /* ---- lighting */
 
 /* Light sources of an environment map (docs/formats.md#lightingjson for the meaning of each
@@ -637,6 +640,8 @@ PT_API pt_status pt_prefilter_chain_level_height(const pt_prefilter_chain* chain
  * chain's number of lobes. */
 PT_API pt_status pt_prefilter_chain_apply(const pt_prefilter_chain* chain, const pt_image* env,
                                           pt_image** levels_out, size_t count);
+
+
 /* ---------------------------------------------------------------- calibration */
 
 /* Camera intrinsics from chessboard photos: corners with OpenCV's sector-based detector

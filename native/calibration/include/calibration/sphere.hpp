@@ -41,7 +41,7 @@ Outline sphere_outline(const CameraModel& camera, const Pose& T_cm, const Vec3& 
 std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
                                            const Vec3& center_m, double radius_m, int count = 90, double search_px = 6);
 
-struct SphereOptions {
+struct SphereCalibrationOptions {
     double radius_m = 0;      // > 0: known (fixed) radius; 0: solved
     double radius_guess_m = 0; // > 0: the first guess uses it; 0: from the views' cone axes
     double loss_px = 1.0;     // Huber loss scale, pixels
@@ -62,7 +62,7 @@ struct SphereFirstGuess {
 // With a known radius, one view suffices.
 SphereFirstGuess guess_sphere(const CameraModel& camera, const std::vector<SphereView>& views, double radius_m);
 
-struct SphereResult {
+struct SphereCalibrationResult {
     Vec3 center_m;
     double radius_m = 0;
     Vec3 center_sigma_mm;      // 1-sigma per axis of M, from ceres::Covariance scaled by the residuals' variance
@@ -78,11 +78,11 @@ struct SphereResult {
 };
 
 // Throws pt::Error with what to capture next when the data cannot determine the sphere.
-SphereResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& views,
-                              const SphereOptions& options = {});
+SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::vector<SphereView>& views,
+                              const SphereCalibrationOptions& options = {});
 
 // report.json of the sphere (docs/formats.md); `rejected` lists "file: why".
-void write_sphere_report(const SphereResult& result, const std::vector<SphereView>& views, const std::string& path,
+void write_sphere_report(const SphereCalibrationResult& result, const std::vector<SphereView>& views, const std::string& path,
                          const std::vector<std::string>& rejected = {});
 
 }  // namespace pt

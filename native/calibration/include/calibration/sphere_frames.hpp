@@ -16,14 +16,14 @@ namespace pt {
 bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Point2d>* corners);
 
 struct SphereFramesOptions {
-    SphereOptions solve;
+    SphereCalibrationOptions solve;
     int edge_points = 90;
     double first_search_px = 20;  // around the outline of the nominal rig
     double search_px = 4;         // around the first guess's outline
 };
 
 struct SphereFramesResult {
-    SphereResult sphere;
+    SphereCalibrationResult sphere;
     std::vector<SphereView> views;
     std::vector<std::string> files;     // of the views used, in order
     std::vector<std::string> rejected;  // "file: why"
