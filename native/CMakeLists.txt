@@ -37,12 +37,14 @@ probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
   DEPS pt_core pt_imageio pt_camera pt_lighting PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
+probetool_stage(hdr SOURCES hdr/src/calibrate.cpp hdr/src/merge.cpp hdr/src/clipped.cpp hdr/src/io.cpp
+  DEPS pt_core pt_imageio pt_camera pt_unwrap pt_lighting probetool_opencv)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
 target_include_directories(probetool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
-target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap)
+target_link_libraries(probetool PRIVATE pt_core pt_imageio pt_camera pt_lighting pt_studio pt_unwrap pt_hdr)
 target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native
@@ -52,11 +54,12 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
-  foreach(stage core imageio camera lighting studio unwrap)
+  foreach(stage core imageio camera lighting studio unwrap hdr)
     probetool_stage_tests(${stage})
   endforeach()
   target_link_libraries(pt_unwrap_tests PRIVATE pt_studio pt_lighting)
   target_link_libraries(pt_lighting_tests PRIVATE pt_imageio)
+  target_link_libraries(pt_hdr_tests PRIVATE pt_studio)
   # The ABI suite links the shipped library only, as a user would.
   add_executable(pt_abi_tests abi/tests/abi_test.cpp)
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)

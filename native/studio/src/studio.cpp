@@ -188,7 +188,7 @@ cv::Mat Studio::film(const cv::Mat& radiance, double exposure_s, uint64_t seed) 
                     double v = src[x][c] * k;
                     const double sigma = std::sqrt(options_.noise_sigma * options_.noise_sigma + options_.shot_noise * std::max(0.0, v));
                     if (sigma > 0) v += sigma * gaussian(state);
-                    const double code = options_.response.to_code(v);
+                    const double code = options_.response.to_code(v, c);
                     dst[x][c] = static_cast<uint8_t>(std::lround(code * 255.0));
                 }
             }

@@ -4,6 +4,8 @@
 #include "core/parallel.hpp"
 
 #include <algorithm>
+#include <array>
+#include <vector>
 #include <cmath>
 
 namespace pt {
@@ -46,9 +48,39 @@ bool mirror_normal(const Vec3& C, const Vec3& S, double r, const Vec3& d, Vec3& 
     return cos_i > 0;
 }
 
-UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T,
-                    const UnwrapOptions& o) {
-    require(frame.type() == CV_8UC3, "frame: must be 8-bit RGB");
+cv::Rect sphere_roi(const CameraModel& camera, const Rig& rig, const Pose& T, const cv::Size& size) {
+    // Project points of the sphere's outline cone, plus a margin for the lens and bilinear taps.
+    const Vec3 C = T.camera_center_m(), S = rig.sphere_center_m;
+    const double r = rig.sphere_radius_m, D = cv::norm(C - S);
+    const Vec3 a = (C - S) / D;
+    Vec3 e1 = a.cross(std::fabs(a[2]) < 0.9 ? Vec3(0, 0, 1) : Vec3(1, 0, 0));
+    e1 = normalized(e1);
+    const Vec3 e2 = a.cross(e1);
+    // The silhouette circle: points where the view ray grazes the sphere.
+    const double h = r * r / D, rho = r * std::sqrt(std::max(0.0, 1 - (r / D) * (r / D)));
+    std::vector<Vec3> pts;
+    for (int k = 0; k < 32; ++k) {
+        const double ang = 2 * kPi * k / 32;
+        pts.push_back(T.to_camera(S + a * h + (e1 * std::cos(ang) + e2 * std::sin(ang)) * (rho * 1.1)));
+    }
+    pts.push_back(T.to_camera(S));
+    for (const Vec3& p : pts)
+        if (p[2] <= 0) return cv::Rect(0, 0, size.width, size.height);  // behind the camera: all
+    std::vector<cv::Point2d> q(pts.size());
+    camera.project(pts.data(), pts.size(), q.data());
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (const auto& p : q) {
+        if (!std::isfinite(p.x) || !std::isfinite(p.y)) return cv::Rect(0, 0, size.width, size.height);
+        x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+    }
+    const cv::Rect box(cv::Point(static_cast<int>(std::floor(x0)) - 4, static_cast<int>(std::floor(y0)) - 4),
+                       cv::Point(static_cast<int>(std::ceil(x1)) + 5, static_cast<int>(std::ceil(y1)) + 5));
+    return box & cv::Rect(0, 0, size.width, size.height);
+}
+
+namespace {
+
+void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T, const UnwrapOptions& o) {
     require(frame.cols == camera.width() && frame.rows == camera.height(),
             "frame: " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + " does not match the camera's imager " +
                 std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
@@ -56,24 +88,19 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
     require(o.exposure_s > 0 && o.gain > 0, "exposure_s and gain: must be > 0");
     require(o.min_cos_incidence >= 0 && o.min_cos_incidence < 1, "min_cos_incidence: must be in [0, 1)");
     rig.validate("rig");
+    require(cv::norm(T.camera_center_m() - rig.sphere_center_m) > rig.sphere_radius_m * 1.001, "pose: the camera is inside the sphere");
+}
 
+// The exact unwrap of a linear image (radiance already divided by the reflectance).
+// `codes` (the 8-bit frame, may be null) gives code_min/code_max.
+UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const CameraModel& camera, const Rig& rig,
+                           const Pose& T, const UnwrapOptions& o) {
     const int H = o.env_height, W = 2 * H;
     const Vec3 C = T.camera_center_m();
     const Vec3 S = rig.sphere_center_m;
     const double r = rig.sphere_radius_m;
     const double dist = cv::norm(C - S);
-    require(dist > r * 1.001, "pose: the camera is inside the sphere");
-
-    // Linearise before interpolating: small bright sources would be lost otherwise.
-    const auto lut = o.response.inverse_lut();
-    const float scale = static_cast<float>(1.0 / (o.exposure_s * o.gain));
-    cv::Mat linear(frame.size(), CV_32FC3);
-    for (int y = 0; y < frame.rows; ++y) {
-        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(y);
-        cv::Vec3f* d = linear.ptr<cv::Vec3f>(y);
-        for (int x = 0; x < frame.cols; ++x)
-            for (int c = 0; c < 3; ++c) d[x][c] = lut[s[x][c]] * scale / static_cast<float>(rig.sphere_reflectance[c]);
-    }
+    const cv::Mat& frame = linear;
     // One image pixel reflects into a solid angle (2 t / (f r))^2 (t: distance to the point).
     const double f = camera.focal_length_px();
     const double cos_full = std::min(1.0, o.min_cos_incidence + 0.15);
@@ -81,7 +108,11 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
     // and the bilinear sample): none within 1.5 px of the silhouette, full from 2.5 px in.
     const double apparent_radius = std::asin(r / dist);
 
-    UnwrapResult res{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0))};
+    UnwrapResult res{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0)), {}, {}};
+    if (codes) {
+        res.code_min = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
+        res.code_max = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
+    }
     parallel_for(H, o.threads, [&](int v0, int v1) {
         std::vector<Vec3> pts(W);
         std::vector<cv::Point2d> q(W);
@@ -119,10 +150,58 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
                 env_row[u] = (r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy;
                 conf_row[u] = weight[u];
+                if (codes) {
+                    // The four codes the bilinear sample mixed: a clipped or black tap taints it.
+                    const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0);
+                    const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + 1);
+                    cv::Vec3b& lo = res.code_min.at<cv::Vec3b>(v, u);
+                    cv::Vec3b& hi = res.code_max.at<cv::Vec3b>(v, u);
+                    for (int c = 0; c < 3; ++c) {
+                        const uint8_t a = c0[x0][c], b = c0[x0 + 1][c], e = c1[x0][c], g = c1[x0 + 1][c];
+                        lo[c] = std::min(std::min(a, b), std::min(e, g));
+                        hi[c] = std::max(std::max(a, b), std::max(e, g));
+                    }
+                }
             }
         }
     });
     return res;
+}
+
+}  // namespace
+
+UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T,
+                    const UnwrapOptions& o) {
+    require(frame.type() == CV_8UC3, "frame: must be 8-bit RGB");
+    check_inputs(frame, camera, rig, T, o);
+    // Linearise before interpolating: small bright sources would be lost otherwise.
+    // Only the sphere's bounding box of the frame is read, so only it is linearised.
+    const cv::Rect roi = sphere_roi(camera, rig, T, frame.size());
+    std::array<std::array<float, 256>, 3> lut;
+    for (int c = 0; c < 3; ++c) {
+        lut[c] = o.response.inverse_lut(c);
+        const float k = static_cast<float>(1.0 / (o.exposure_s * o.gain * rig.sphere_reflectance[c]));
+        for (float& v : lut[c]) v *= k;
+    }
+    cv::Mat linear(frame.size(), CV_32FC3, cv::Scalar::all(0));
+    for (int y = roi.y; y < roi.y + roi.height; ++y) {
+        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(y);
+        cv::Vec3f* d = linear.ptr<cv::Vec3f>(y);
+        for (int x = roi.x; x < roi.x + roi.width; ++x)
+            for (int c = 0; c < 3; ++c) d[x][c] = lut[c][s[x][c]];
+    }
+    return sample_sphere(linear, o.want_codes ? &frame : nullptr, camera, rig, T, o);
+}
+
+UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera, const Rig& rig, const Pose& T,
+                             const UnwrapOptions& o) {
+    require(radiance.type() == CV_32FC3, "radiance: must be float RGB");
+    check_inputs(radiance, camera, rig, T, o);
+    const cv::Vec3f k(static_cast<float>(1 / rig.sphere_reflectance[0]), static_cast<float>(1 / rig.sphere_reflectance[1]),
+                      static_cast<float>(1 / rig.sphere_reflectance[2]));
+    cv::Mat linear;
+    cv::multiply(radiance, cv::Scalar(k[0], k[1], k[2]), linear);
+    return sample_sphere(linear, nullptr, camera, rig, T, o);
 }
 
 }  // namespace pt

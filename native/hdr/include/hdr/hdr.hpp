@@ -1,0 +1,137 @@
+#pragma once
+// HDR from exposure brackets: response-curve calibration (Debevec and Malik), merging into
+// linear radiance in image space (static camera) and in the world map's direction space
+// (moving camera), clipped lights and their recovery from the sphere's shadow on the table.
+//
+// Radiance unit (docs/conventions.md#radiance, docs/formats.md#responsejson): a pixel of
+// exposure t seconds and gain g reads the linear sensor value L * t * g, full scale 1 (the
+// code 255), before the response curve. So L = inverse_response(code) / (t * g), and maps
+// merged from any exposures agree.
+#include "camera/camera_model.hpp"
+#include "core/json.hpp"
+#include "core/response.hpp"
+#include "core/rig.hpp"
+
+#include <algorithm>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace pt {
+
+// One frame of a bracket: 8-bit RGB and how it was taken.
+struct Exposure {
+    cv::Mat frame;  // CV_8UC3
+    double exposure_s = 0;
+    double gain = 1;
+};
+
+// Debevec and Malik's hat over [low, high]: 0 at and beyond the ends, peak in the middle.
+inline float hat_weight(int code, int low, int high) {
+    const int w = std::min(code - low, high - code);
+    return w > 0 ? static_cast<float>(w) : 0.0f;
+}
+
+// ---------------------------------------------------------------- calibration
+struct CalibrationOptions {
+    double smoothness = 256;   // weight of the second-difference term against the data
+    int bins = 32;             // code bins that the sample pixels are spread over
+    int samples_per_bin = 12;  // per bin and per frame of the bracket
+    int max_local_contrast = 12;  // sample pixels whose 3x3 code range is at most this
+    uint64_t seed = 1;
+};
+
+struct CalibrationReport {
+    int samples[3] = {0, 0, 0};         // sample pixels used per channel
+    double rms_log_residual[3] = {0, 0, 0};  // weighted rms of g(z) - ln(E t g), per channel
+};
+
+// Recovers g = ln(inverse response) per channel from a static bracket (>= 2 exposures of one
+// scene), as a Kind::Table response normalised so that code 255 (full scale) reads 1.
+Response calibrate_response(const std::vector<Exposure>& bracket, const CalibrationOptions& options = {},
+                            CalibrationReport* report = nullptr);
+
+// response.json (docs/formats.md#responsejson). `provenance` is stored as is under "made_by".
+void save_response(const Response& response, const std::string& path, const nlohmann::json& made_by = {});
+Response load_response(const std::string& path);
+
+// ---------------------------------------------------------------- brackets on disk
+// A folder with frames.json (docs/formats.md#framesjson) and its frames.
+struct FrameFolder {
+    std::string dir;
+    std::vector<std::string> files;
+    std::vector<Exposure> frames;
+    bool has_response = false;  // frames.json named the response
+    Response response;          // else sRGB
+};
+FrameFolder load_frame_folder(const std::string& dir);
+
+// ---------------------------------------------------------------- merging
+struct MergeOptions {
+    int low_code = 5;     // samples at or below are near-black: excluded
+    int high_code = 250;  // samples at or above are clipped: excluded
+    int threads = 1;
+};
+
+struct MergeResult {
+    cv::Mat radiance;  // CV_32FC3; where clipped, the lower bound from the shortest exposure
+    cv::Mat clipped;   // CV_8UC1, bit c set where channel c clipped at every exposure
+    cv::Mat weight;    // CV_32FC3, sum of the weights used (0: no valid sample)
+};
+
+// Static camera: per pixel and channel, the hat-weighted mean of inverse(code) / (t g).
+MergeResult merge_image(const std::vector<Exposure>& bracket, const Response& response, const MergeOptions& options = {});
+
+struct DirectionMergeOptions {
+    int env_height = 128;
+    double min_cos_incidence = 0.1;
+    MergeOptions merge;
+};
+
+struct DirectionMergeResult {
+    cv::Mat env;         // CV_32FC3 world map, radiance; where clipped, a lower bound
+    cv::Mat confidence;  // CV_32F, the largest unwrap confidence among the frames
+    cv::Mat clipped;     // CV_8UC1, bit c set where channel c clipped in every frame that saw it
+};
+
+// Moving camera: each frame unwrapped at its own pose (linearised with the response before
+// interpolation), then merged texel by texel with weight confidence x hat(code).
+DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, const std::vector<Pose>& poses,
+                                      const CameraModel& camera, const Rig& rig, const Response& response,
+                                      const DirectionMergeOptions& options = {});
+
+// ---------------------------------------------------------------- clipped lights
+struct ClippedLight {
+    Vec3 direction;               // unit, in M: luminance-weighted centroid of the clipped texels
+    double solid_angle_sr = 0;    // of the clipped texels
+    int texels = 0;
+    cv::Vec3d radiance_lower_bound;    // smallest per-texel bound of the region
+    cv::Vec3d irradiance_lower_bound;  // sum of bound x solid angle: the light gives at least this
+};
+
+// Connected regions (8-neighbours, wrapping in azimuth) of texels clipped in any channel,
+// brightest bound first.
+std::vector<ClippedLight> find_clipped_lights(const cv::Mat& env, const cv::Mat& clipped, const cv::Mat& confidence);
+
+// The clipped light recovered from the sphere's shadow on the Lambertian table:
+// with K the irradiance of the unclipped sky on the table, C_x the sky the sphere hides at a
+// table point x and rho = L(shadow) / L(lit), the light gives the table
+// X = (K - C_shadow) / rho - K + C_lit, and facing it X / cos(zenith). Albedo cancels.
+struct ShadowRecovery {
+    bool ok = false;
+    std::string why;              // when not ok
+    cv::Vec3d irradiance;         // of the light alone on a surface facing it
+    double ratio = 0;             // luminance of shadow / lit
+    cv::Point2d shadow_px, lit_px;
+};
+ShadowRecovery recover_from_shadow(const ClippedLight& light, const DirectionMergeResult& env, const MergeResult& image,
+                                   const CameraModel& camera, const Rig& rig, const Pose& T_cm);
+
+// ---------------------------------------------------------------- EXR metadata
+// Header attributes describing a merge: probetool.exposures_s, probetool.gains,
+// probetool.response (the response.json text), probetool.radiance_unit.
+std::map<std::string, std::string> hdr_attributes(const std::vector<Exposure>& bracket, const Response& response);
+
+std::string response_kind_name(const Response& response);
+
+}  // namespace pt

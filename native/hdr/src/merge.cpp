@@ -1,0 +1,152 @@
+// Merging a bracket into linear radiance: in image space (static camera) and in the world
+// map's direction space (each frame unwrapped at its own pose, so motion does not ghost).
+#include "hdr/hdr.hpp"
+#include "core/error.hpp"
+#include "core/parallel.hpp"
+#include "unwrap/unwrap.hpp"
+
+#include <cmath>
+
+namespace pt {
+namespace {
+
+void check(const std::vector<Exposure>& bracket, const MergeOptions& o) {
+    require(!bracket.empty(), "bracket: empty");
+    require(o.low_code >= 0 && o.high_code <= 255 && o.low_code + 2 < o.high_code, "merge: need 0 <= low_code < high_code - 2 <= 253");
+    for (size_t j = 0; j < bracket.size(); ++j) {
+        const std::string at = "bracket[" + std::to_string(j) + "]";
+        require(bracket[j].frame.type() == CV_8UC3, at + ".frame: must be 8-bit RGB");
+        require(bracket[j].frame.size() == bracket[0].frame.size(), at + ".frame: size differs from the first frame's");
+        require(bracket[j].exposure_s > 0 && std::isfinite(bracket[j].exposure_s), at + ".exposure_s: must be > 0");
+        require(bracket[j].gain > 0 && std::isfinite(bracket[j].gain), at + ".gain: must be > 0");
+    }
+}
+
+}  // namespace
+
+MergeResult merge_image(const std::vector<Exposure>& bracket, const Response& response, const MergeOptions& o) {
+    check(bracket, o);
+    const int P = static_cast<int>(bracket.size());
+    // Per frame and channel: radiance of each code; one weight table for all.
+    std::vector<std::array<std::array<float, 256>, 3>> value(P);
+    for (int j = 0; j < P; ++j)
+        for (int c = 0; c < 3; ++c) {
+            value[j][c] = response.inverse_lut(c);
+            const float k = static_cast<float>(1.0 / (bracket[j].exposure_s * bracket[j].gain));
+            for (float& v : value[j][c]) v *= k;
+        }
+    std::array<float, 256> weight{};
+    for (int z = 0; z < 256; ++z) weight[z] = hat_weight(z, o.low_code, o.high_code);
+    // Which frame is the shortest (the clipped bound) and the longest (the near-black value).
+    int shortest = 0, longest = 0;
+    for (int j = 1; j < P; ++j) {
+        const double k = bracket[j].exposure_s * bracket[j].gain;
+        if (k < bracket[shortest].exposure_s * bracket[shortest].gain) shortest = j;
+        if (k > bracket[longest].exposure_s * bracket[longest].gain) longest = j;
+    }
+    const cv::Size size = bracket[0].frame.size();
+    MergeResult r{cv::Mat(size, CV_32FC3), cv::Mat(size, CV_8UC1), cv::Mat(size, CV_32FC3)};
+    parallel_for(size.height, o.threads, [&](int y0, int y1) {
+        std::vector<const cv::Vec3b*> rows(P);
+        for (int y = y0; y < y1; ++y) {
+            for (int j = 0; j < P; ++j) rows[j] = bracket[j].frame.ptr<cv::Vec3b>(y);
+            cv::Vec3f* out = r.radiance.ptr<cv::Vec3f>(y);
+            cv::Vec3f* wout = r.weight.ptr<cv::Vec3f>(y);
+            uint8_t* clip = r.clipped.ptr<uint8_t>(y);
+            for (int x = 0; x < size.width; ++x) {
+                uint8_t bits = 0;
+                for (int c = 0; c < 3; ++c) {
+                    float sw = 0, sv = 0;
+                    for (int j = 0; j < P; ++j) {
+                        const uint8_t z = rows[j][x][c];
+                        sw += weight[z];
+                        sv += weight[z] * value[j][c][z];
+                    }
+                    if (sw > 0) {
+                        out[x][c] = sv / sw;
+                    } else {
+                        const uint8_t zs = rows[shortest][x][c];
+                        if (zs >= o.high_code) {
+                            bits |= static_cast<uint8_t>(1u << c);
+                            out[x][c] = value[shortest][c][zs];  // at least this bright
+                        } else {
+                            out[x][c] = value[longest][c][rows[longest][x][c]];  // black: the best guess
+                        }
+                    }
+                    wout[x][c] = sw;
+                }
+                clip[x] = bits;
+            }
+        }
+    });
+    return r;
+}
+
+DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, const std::vector<Pose>& poses,
+                                      const CameraModel& camera, const Rig& rig, const Response& response,
+                                      const DirectionMergeOptions& o) {
+    check(bracket, o.merge);
+    require(poses.size() == bracket.size(), "poses: " + std::to_string(poses.size()) + " poses for " +
+                                                std::to_string(bracket.size()) + " frames");
+    const int H = o.env_height, W = 2 * H;
+    cv::Mat sum(H, W, CV_32FC3, cv::Scalar::all(0)), wsum(H, W, CV_32FC3, cv::Scalar::all(0));
+    cv::Mat bound(H, W, CV_32FC3, cv::Scalar::all(0)), clipped_seen(H, W, CV_8UC1, cv::Scalar(0));
+    DirectionMergeResult r{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0)),
+                           cv::Mat(H, W, CV_8UC1, cv::Scalar(0))};
+    const MergeOptions& m = o.merge;
+    for (size_t j = 0; j < bracket.size(); ++j) {
+        UnwrapOptions u;
+        u.env_height = H;
+        u.response = response;
+        u.exposure_s = bracket[j].exposure_s;
+        u.gain = bracket[j].gain;
+        u.min_cos_incidence = o.min_cos_incidence;
+        u.threads = m.threads;
+        u.want_codes = true;
+        const UnwrapResult f = unwrap(bracket[j].frame, camera, rig, poses[j], u);
+        for (int v = 0; v < H; ++v) {
+            const float* conf = f.confidence.ptr<float>(v);
+            const cv::Vec3f* env = f.env.ptr<cv::Vec3f>(v);
+            const cv::Vec3b* lo = f.code_min.ptr<cv::Vec3b>(v);
+            const cv::Vec3b* hi = f.code_max.ptr<cv::Vec3b>(v);
+            cv::Vec3f* s = sum.ptr<cv::Vec3f>(v);
+            cv::Vec3f* ws = wsum.ptr<cv::Vec3f>(v);
+            cv::Vec3f* b = bound.ptr<cv::Vec3f>(v);
+            uint8_t* seen = clipped_seen.ptr<uint8_t>(v);
+            float* best = r.confidence.ptr<float>(v);
+            for (int x = 0; x < W; ++x) {
+                if (conf[x] <= 0) continue;
+                best[x] = std::max(best[x], conf[x]);
+                for (int c = 0; c < 3; ++c) {
+                    // The hat of the worst of the four taps: a clipped or black tap excludes it.
+                    const float w = std::min(hat_weight(lo[x][c], m.low_code, m.high_code), hat_weight(hi[x][c], m.low_code, m.high_code));
+                    if (w > 0) {
+                        s[x][c] += conf[x] * w * env[x][c];
+                        ws[x][c] += conf[x] * w;
+                    } else if (hi[x][c] >= m.high_code) {
+                        seen[x] |= static_cast<uint8_t>(1u << c);
+                        b[x][c] = std::max(b[x][c], env[x][c]);  // clipped taps read low: a bound
+                    }
+                }
+            }
+        }
+    }
+    for (int v = 0; v < H; ++v)
+        for (int x = 0; x < W; ++x) {
+            const cv::Vec3f& s = sum.at<cv::Vec3f>(v, x);
+            const cv::Vec3f& ws = wsum.at<cv::Vec3f>(v, x);
+            cv::Vec3f& e = r.env.at<cv::Vec3f>(v, x);
+            uint8_t bits = 0;
+            for (int c = 0; c < 3; ++c) {
+                if (ws[c] > 0) e[c] = s[c] / ws[c];
+                else if (clipped_seen.at<uint8_t>(v, x) & (1u << c)) {
+                    e[c] = bound.at<cv::Vec3f>(v, x)[c];
+                    bits |= static_cast<uint8_t>(1u << c);
+                }
+            }
+            r.clipped.at<uint8_t>(v, x) = bits;
+        }
+    return r;
+}
+
+}  // namespace pt
