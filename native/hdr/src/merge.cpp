@@ -35,8 +35,13 @@ MergeResult merge_image(const std::vector<Exposure>& bracket, const Response& re
             const float k = static_cast<float>(1.0 / (bracket[j].exposure_s * bracket[j].gain));
             for (float& v : value[j][c]) v *= k;
         }
-    std::array<float, 256> weight{};
-    for (int z = 0; z < 256; ++z) weight[z] = hat_weight(z, o.low_code, o.high_code);
+    // Per frame: the hat, times the exposure when asked (a longer exposure collects more light,
+    // so its radiance estimate is less noisy: weight ~ t g is the shot-noise optimum).
+    std::vector<std::array<float, 256>> weight(P);
+    for (int j = 0; j < P; ++j)
+        for (int z = 0; z < 256; ++z)
+            weight[j][z] = hat_weight(z, o.low_code, o.high_code) *
+                           static_cast<float>(o.exposure_weighting ? bracket[j].exposure_s * bracket[j].gain : 1.0);
     // Which frame is the shortest (the clipped bound) and the longest (the near-black value).
     int shortest = 0, longest = 0;
     for (int j = 1; j < P; ++j) {
@@ -59,8 +64,8 @@ MergeResult merge_image(const std::vector<Exposure>& bracket, const Response& re
                     float sw = 0, sv = 0;
                     for (int j = 0; j < P; ++j) {
                         const uint8_t z = rows[j][x][c];
-                        sw += weight[z];
-                        sv += weight[z] * value[j][c][z];
+                        sw += weight[j][z];
+                        sv += weight[j][z] * value[j][c][z];
                     }
                     if (sw > 0) {
                         out[x][c] = sv / sw;
@@ -104,6 +109,7 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
         u.threads = m.threads;
         u.want_codes = true;
         const UnwrapResult f = unwrap(bracket[j].frame, camera, rig, poses[j], u);
+        const float tw = static_cast<float>(m.exposure_weighting ? bracket[j].exposure_s * bracket[j].gain : 1.0);
         for (int v = 0; v < H; ++v) {
             const float* conf = f.confidence.ptr<float>(v);
             const cv::Vec3f* env = f.env.ptr<cv::Vec3f>(v);
@@ -119,7 +125,7 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
                 best[x] = std::max(best[x], conf[x]);
                 for (int c = 0; c < 3; ++c) {
                     // The hat of the worst of the four taps: a clipped or black tap excludes it.
-                    const float w = std::min(hat_weight(lo[x][c], m.low_code, m.high_code), hat_weight(hi[x][c], m.low_code, m.high_code));
+                    const float w = std::min(hat_weight(lo[x][c], m.low_code, m.high_code), hat_weight(hi[x][c], m.low_code, m.high_code)) * tw;
                     if (w > 0) {
                         s[x][c] += conf[x] * w * env[x][c];
                         ws[x][c] += conf[x] * w;

@@ -7,6 +7,7 @@
 #include "imageio/imageio.hpp"
 #include "lighting/sh.hpp"
 #include "studio/studio.hpp"
+#include "unwrap/unwrap.hpp"
 
 #include <opencv2/photo.hpp>
 #include <gtest/gtest.h>
@@ -36,7 +37,6 @@ Scene make_scene(const std::string& hdri, Response response, const std::vector<d
     o.response = response;
     o.supersampling = 1;
     o.env_rotation_deg = rotation_deg;
-    if (getenv("NONOISE")) o.noise_sigma = o.shot_noise = 0;
     Scene s;
     s.studio = std::make_unique<Studio>(o, CameraModel::pinhole_from_fov(width, height, 60));
     s.pose = orbit_poses(o.rig, SequenceOptions())[0];
@@ -54,6 +54,39 @@ Response kind(Response::Kind k, double gamma = 2.2) {
     return r;
 }
 
+// Pixels well inside the sphere's silhouette (not within 3% of its radius of the rim).
+cv::Mat sphere_mask(const Scene& s) {
+    const CameraModel& cam = s.studio->camera();
+    const RayGrid rays(cam);
+    const Rig& rig = s.studio->options().rig;
+    const Vec3 C = s.pose.camera_center_m();
+    cv::Mat mask(cam.height(), cam.width(), CV_8U, cv::Scalar(0));
+    for (int y = 0; y < mask.rows; ++y)
+        for (int x = 0; x < mask.cols; ++x) {
+            const Vec3 d = s.pose.R.t() * rays.ray(x, y);
+            const Vec3 w = rig.sphere_center_m - C;
+            if (w.dot(d) > 0 && cv::norm(w - d * w.dot(d)) < 0.97 * rig.sphere_radius_m) mask.at<uint8_t>(y, x) = 255;
+        }
+    return mask;
+}
+
+// Relative radiance errors |merged / truth - 1| per channel over the mask, leaving out
+// clipped channels (their value is a bound, tested separately) and truth below `floor`.
+std::vector<double> radiance_errors(const cv::Mat& merged, const cv::Mat& truth, const cv::Mat& mask,
+                                    const cv::Mat& clipped = cv::Mat(), double floor = 0) {
+    std::vector<double> err;
+    for (int y = 0; y < merged.rows; ++y)
+        for (int x = 0; x < merged.cols; ++x) {
+            if (!mask.empty() && !mask.at<uint8_t>(y, x)) continue;
+            const cv::Vec3f a = merged.at<cv::Vec3f>(y, x), t = truth.at<cv::Vec3f>(y, x);
+            for (int c = 0; c < 3; ++c) {
+                if (!clipped.empty() && (clipped.at<uint8_t>(y, x) & (1 << c))) continue;
+                if (t[c] > floor) err.push_back(std::fabs(a[c] / t[c] - 1));
+            }
+        }
+    return err;
+}
+
 double percentile(std::vector<double> v, double p) {
     if (v.empty()) return NAN;
     std::sort(v.begin(), v.end());
@@ -63,6 +96,8 @@ double percentile(std::vector<double> v, double p) {
 // Relative error of a curve (linear value per code) against the truth over codes 10..245,
 // after the best common scale in the log domain (shape) or as is (absolute).
 double curve_error(const std::array<float, 256>& curve, const Response& truth, bool fit_scale, int channel = 0) {
+    for (int z = 32; z <= 245; ++z)
+        if (!(curve[z] > 0) || !std::isfinite(curve[z])) return NAN;  // OpenCV's Robertson can give NaN
     double log_ratio = 0;
     int n = 0;
     for (int z = 32; z <= 245; ++z, ++n) log_ratio += std::log(curve[z] / truth.to_linear(z / 255.0, channel));
@@ -74,13 +109,16 @@ double curve_error(const std::array<float, 256>& curve, const Response& truth, b
 
 }  // namespace
 
+
 TEST(HdrCalibration, RecoversTheStudiosCurves) {
+    // Tolerances: the worst relative error over codes 32..245 (linear above ~7x the read noise)
+    // is below 30% with the full-scale convention alone (no fit to the truth), and the shape
+    // (after the best scale) is no worse than OpenCV's CalibrateDebevec on the same frames.
     for (const Response truth : {kind(Response::Kind::Srgb), kind(Response::Kind::Gamma, 2.2)}) {
-        const Scene s = make_scene("interior", truth, kStops);
+        const Scene s = make_scene("interior", truth, kStops, 480, 270);
         CalibrationReport report;
         const Response r = calibrate_response(s.bracket, {}, &report);
         ASSERT_EQ(r.kind, Response::Kind::Table);
-        // OpenCV's two calibrations on the same frames.
         std::vector<cv::Mat> images;
         std::vector<float> times;
         for (const auto& e : s.bracket) images.push_back(e.frame), times.push_back(static_cast<float>(e.exposure_s));
@@ -92,23 +130,309 @@ TEST(HdrCalibration, RecoversTheStudiosCurves) {
             for (int z = 0; z < 256; ++z) d[z] = deb.at<cv::Vec3f>(z)[c], b[z] = rob.at<cv::Vec3f>(z)[c];
             const double ours_abs = curve_error(r.table[c], truth, false), ours = curve_error(r.table[c], truth, true);
             const double cv_deb = curve_error(d, truth, true), cv_rob = curve_error(b, truth, true);
-            std::printf("%s c%d: ours abs %.4f shape %.4f | cv debevec %.4f robertson %.4f | rms %.4f, %d samples\n",
-                        truth.kind == Response::Kind::Srgb ? "srgb" : "gamma2.2", c, ours_abs, ours, cv_deb, cv_rob,
+            std::printf("%s channel %d: worst rel. error ours %.3f (shape %.3f), OpenCV Debevec shape %.3f, Robertson shape %.3f; "
+                        "rms log residual %.3f, %d samples\n",
+                        truth.kind == Response::Kind::Srgb ? "srgb" : "gamma 2.2", c, ours_abs, ours, cv_deb, cv_rob,
                         report.rms_log_residual[c], report.samples[c]);
+            EXPECT_LT(ours_abs, 0.30);
+            EXPECT_LE(ours, cv_deb);
+            EXPECT_NEAR(r.table[c][255], 1.0f, 1e-6f);
         }
     }
 }
 
-TEST(HdrMerge, ImageSpaceMatchesTheTruth) {
+TEST(HdrCalibration, RefusesBadBrackets) {
+    EXPECT_THROW(calibrate_response({}), Error);
+    const cv::Mat flat(64, 64, CV_8UC3, cv::Scalar::all(255));
+    EXPECT_THROW(calibrate_response({{flat, 0.01, 1}, {flat, 0.02, 1}}), Error);  // all clipped
+    EXPECT_THROW(calibrate_response({{flat, 0.01, 1}, {flat, -1, 1}}), Error);
+    EXPECT_THROW(calibrate_response({{flat, 0.01, 1}, {cv::Mat(32, 32, CV_8UC3), 0.02, 1}}), Error);
+}
+
+TEST(HdrMerge, ImageSpaceMatchesTheTruthInTheSphere) {
+    // Tolerances: median relative error < 3%, 95th percentile < 12% over the sphere's unclipped
+    // channels (noise of one 8-bit sample is ~4% at mid codes; the merge averages 2-3).
     const Scene s = make_scene("sunset", kind(Response::Kind::Srgb), kStops);
+    const cv::Mat mask = sphere_mask(s);
+    ASSERT_GT(cv::countNonZero(mask), 1000);
     const MergeResult m = merge_image(s.bracket, kind(Response::Kind::Srgb));
-    std::vector<double> err;
-    for (int y = 0; y < m.radiance.rows; ++y)
-        for (int x = 0; x < m.radiance.cols; ++x) {
-            if (m.clipped.at<uint8_t>(y, x)) continue;
-            const cv::Vec3f a = m.radiance.at<cv::Vec3f>(y, x), t = s.radiance.at<cv::Vec3f>(y, x);
+    // Only radiance the bracket can measure: >= 0.02 linear (10x the read noise) at its longest.
+    const double floor = 0.02 / s.bracket.back().exposure_s;
+    const auto err = radiance_errors(m.radiance, s.radiance, mask, m.clipped, floor);
+    // OpenCV's MergeDebevec with the true curve, for comparison.
+    std::vector<cv::Mat> images;
+    std::vector<float> times;
+    for (const auto& e : s.bracket) images.push_back(e.frame), times.push_back(static_cast<float>(e.exposure_s));
+    cv::Mat curve(256, 1, CV_32FC3), cvm;
+    const auto lut = kind(Response::Kind::Srgb).inverse_lut();
+    for (int z = 0; z < 256; ++z) curve.at<cv::Vec3f>(z) = cv::Vec3f(lut[z], lut[z], lut[z]);
+    cv::createMergeDebevec()->process(images, cvm, times, curve);
+    const auto cv_err = radiance_errors(cvm, s.radiance, mask, m.clipped, floor);
+    std::printf("sphere: ours median %.4f p95 %.4f; OpenCV MergeDebevec median %.4f p95 %.4f\n", percentile(err, 0.5),
+                percentile(err, 0.95), percentile(cv_err, 0.5), percentile(cv_err, 0.95));
+    EXPECT_LT(percentile(err, 0.5), 0.03);
+    EXPECT_LT(percentile(err, 0.95), 0.12);
+    EXPECT_LE(percentile(err, 0.5), percentile(cv_err, 0.5));
+}
+
+TEST(HdrMerge, CalibratedCurveMergesAsWellAsTheTrueOne) {
+    // Tolerance: with the curve calibrated from the same frames, the median error in the
+    // sphere stays below 8% (the curve's own error at mid codes is a few %).
+    const Scene s = make_scene("sunset", kind(Response::Kind::Gamma, 2.2), kStops);
+    const Response r = calibrate_response(s.bracket);
+    const MergeResult m = merge_image(s.bracket, r);
+    const auto err = radiance_errors(m.radiance, s.radiance, sphere_mask(s), m.clipped, 0.02 / s.bracket.back().exposure_s);
+    std::printf("calibrated curve: median %.4f p95 %.4f\n", percentile(err, 0.5), percentile(err, 0.95));
+    EXPECT_LT(percentile(err, 0.5), 0.08);
+}
+
+TEST(HdrMerge, DifferentExposuresGiveTheSameRadiance) {
+    // Absolute scale: two brackets two stops apart agree (median ratio within 2%) wherever both
+    // measured a pixel.
+    const Scene s = make_scene("courtyard", kind(Response::Kind::Srgb), {1.0 / 16, 1.0 / 4, 1.0, 4.0});
+    const MergeResult a = merge_image({s.bracket[0], s.bracket[1]}, kind(Response::Kind::Srgb));
+    const MergeResult b = merge_image({s.bracket[2], s.bracket[3]}, kind(Response::Kind::Srgb));
+    std::vector<double> ratio;
+    for (int y = 0; y < a.radiance.rows; ++y)
+        for (int x = 0; x < a.radiance.cols; ++x)
             for (int c = 0; c < 3; ++c)
-                if (t[c] > 0) err.push_back(std::fabs(a[c] / t[c] - 1));
+                if (a.weight.at<cv::Vec3f>(y, x)[c] > 0 && b.weight.at<cv::Vec3f>(y, x)[c] > 0)
+                    ratio.push_back(a.radiance.at<cv::Vec3f>(y, x)[c] / b.radiance.at<cv::Vec3f>(y, x)[c]);
+    ASSERT_GT(ratio.size(), 1000u);
+    EXPECT_NEAR(percentile(ratio, 0.5), 1.0, 0.02);
+}
+
+TEST(HdrMerge, ClippedPixelsAreMarkedWithALowerBound) {
+    const Scene s = make_scene("city", kind(Response::Kind::Srgb), {1.0 / 4, 1.0});
+    const MergeResult m = merge_image(s.bracket, kind(Response::Kind::Srgb));
+    int clipped = 0;
+    for (int y = 0; y < m.radiance.rows; ++y)
+        for (int x = 0; x < m.radiance.cols; ++x)
+            for (int c = 0; c < 3; ++c)
+                if (m.clipped.at<uint8_t>(y, x) & (1 << c)) {
+                    ++clipped;
+                    // A bound: never above the truth (beyond the read noise).
+                    EXPECT_LE(m.radiance.at<cv::Vec3f>(y, x)[c], s.radiance.at<cv::Vec3f>(y, x)[c] * 1.05 + 0.01);
+                    EXPECT_EQ(m.weight.at<cv::Vec3f>(y, x)[c], 0.0f);
+                }
+    EXPECT_GT(clipped, 0);
+}
+
+namespace {
+
+// A moving bracket: the camera sweeps `sweep_deg` while the exposure steps through `stops`.
+struct MovingBracket {
+    std::unique_ptr<Studio> studio;
+    std::vector<Exposure> bracket;
+    std::vector<Pose> poses;
+    std::vector<cv::Mat> radiance;
+};
+
+MovingBracket moving_bracket(const std::string& hdri, const std::vector<double>& stops, double sweep_deg, int width = 640,
+                             int height = 360) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri(hdri);
+    o.supersampling = 1;
+    MovingBracket m;
+    m.studio = std::make_unique<Studio>(o, CameraModel::pinhole_from_fov(width, height, 60));
+    SequenceOptions seq;
+    seq.frame_count = static_cast<int>(stops.size());
+    seq.orbit_sweep_deg = sweep_deg;
+    m.poses = orbit_poses(o.rig, seq);
+    const double t0 = m.studio->suggested_exposure();
+    for (size_t i = 0; i < stops.size(); ++i) {
+        m.radiance.push_back(m.studio->render_radiance(m.poses[i]));
+        m.bracket.push_back({m.studio->film(m.radiance.back(), t0 * stops[i], 21 + i), t0 * stops[i], 1.0});
+    }
+    return m;
+}
+
+// Relative error of a map against the truth over texels of confidence >= half the best,
+// unclipped, truth above `floor`.
+std::vector<double> map_errors(const cv::Mat& env, const cv::Mat& conf, const cv::Mat& clipped, const cv::Mat& truth,
+                               double floor) {
+    std::vector<double> err;
+    double best = 0;
+    cv::minMaxLoc(conf, nullptr, &best);
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u) {
+            if (conf.at<float>(v, u) < 0.5 * best || (!clipped.empty() && clipped.at<uint8_t>(v, u))) continue;
+            for (int c = 0; c < 3; ++c) {
+                const float t = truth.at<cv::Vec3f>(v, u)[c];
+                if (t > floor) err.push_back(std::fabs(env.at<cv::Vec3f>(v, u)[c] / t - 1));
+            }
         }
-    std::printf("image merge rel err median %.4f p95 %.4f clipped %d\n", percentile(err, 0.5), percentile(err, 0.95), cv::countNonZero(m.clipped));
+    return err;
+}
+
+}  // namespace
+
+TEST(HdrMerge, DirectionSpaceDoesNotGhost) {
+    // A 12 degree sweep over 4 exposures. Merging in image space and unwrapping at the middle
+    // pose mixes different parts of the sphere; merging the unwrapped maps does not.
+    // Tolerances: direction-space median error < 10% (point samples of a 640x360 frame against
+    // the box-filtered truth), within 1.25x of the same bracket without motion, and below the
+    // image-space merge's (median and 95th percentile).
+    const MovingBracket m = moving_bracket("sunset", {1.0 / 16, 1.0 / 4, 1.0, 4.0}, 12);
+    const Rig& rig = m.studio->options().rig;
+    const Response srgb = kind(Response::Kind::Srgb);
+    DirectionMergeOptions d;
+    d.env_height = 64;
+    const DirectionMergeResult dm = merge_directions(m.bracket, m.poses, m.studio->camera(), rig, srgb, d);
+    const cv::Mat truth = m.studio->truth_environment(64);
+    const double floor = 0.02 / m.bracket.back().exposure_s;  // measurable by the bracket
+    const auto dir_err = map_errors(dm.env, dm.confidence, dm.clipped, truth, floor);
+    // The same exposures without motion: what the unwrap itself costs.
+    std::vector<Exposure> still_bracket = m.bracket;
+    const cv::Mat still_radiance = m.studio->render_radiance(m.poses[2]);
+    for (size_t i = 0; i < still_bracket.size(); ++i) still_bracket[i].frame = m.studio->film(still_radiance, m.bracket[i].exposure_s, 31 + i);
+    const DirectionMergeResult still = merge_directions(still_bracket, std::vector<Pose>(4, m.poses[2]), m.studio->camera(), rig, srgb, d);
+    const auto still_err = map_errors(still.env, still.confidence, still.clipped, truth, floor);
+    std::printf("static: median %.4f p95 %.4f\n", percentile(still_err, 0.5), percentile(still_err, 0.95));
+
+    const MergeResult im = merge_image(m.bracket, srgb);
+    UnwrapOptions u;
+    u.env_height = 64;
+    const UnwrapResult iu = unwrap_radiance(im.radiance, m.studio->camera(), rig, m.poses[2], u);
+    const auto img_err = map_errors(iu.env, iu.confidence, cv::Mat(), truth, floor);
+    std::printf("moving bracket: direction space median %.4f p95 %.4f; image space median %.4f p95 %.4f\n",
+                percentile(dir_err, 0.5), percentile(dir_err, 0.95), percentile(img_err, 0.5), percentile(img_err, 0.95));
+    ASSERT_GT(dir_err.size(), 1000u);
+    EXPECT_LT(percentile(dir_err, 0.5), 0.10);
+    EXPECT_LT(percentile(dir_err, 0.5), 1.25 * percentile(still_err, 0.5));  // motion costs (almost) nothing
+    EXPECT_LT(percentile(dir_err, 0.5), percentile(img_err, 0.5));
+    EXPECT_LT(percentile(dir_err, 0.95), percentile(img_err, 0.95));
+}
+
+namespace {
+
+// A static bracket of the city HDRI whose sun clips even at the shortest exposure.
+struct SunScene {
+    Scene scene;
+    DirectionMergeResult env;
+    MergeResult image;
+    std::vector<ClippedLight> lights;
+};
+
+SunScene sun_scene() {
+    SunScene s{make_scene("city", kind(Response::Kind::Srgb), {1.0 / 16, 1.0 / 4, 1.0, 4.0}, 960, 540), {}, {}, {}};
+    const std::vector<Pose> poses(s.scene.bracket.size(), s.scene.pose);
+    DirectionMergeOptions d;
+    d.env_height = 128;
+    const Response srgb = kind(Response::Kind::Srgb);
+    s.env = merge_directions(s.scene.bracket, poses, s.scene.studio->camera(), s.scene.studio->options().rig, srgb, d);
+    s.image = merge_image(s.scene.bracket, srgb);
+    s.lights = find_clipped_lights(s.env.env, s.env.clipped, s.env.confidence);
+    return s;
+}
+
+}  // namespace
+
+TEST(HdrClipped, SunIsFoundWithAProvableLowerBound) {
+    // Tolerances: the brightest clipped region lies within 3 degrees of the true sun, and its
+    // bound does not exceed the sun's true irradiance.
+    const SunScene s = sun_scene();
+    ASSERT_FALSE(s.lights.empty());
+    const DominantLight truth = s.scene.studio->dominant_light();
+    const ClippedLight& sun = s.lights[0];
+    std::printf("clipped lights: %zu; sun %.2f deg off, bound %.4g of true irradiance %.4g (%d texels)\n", s.lights.size(),
+                rad2deg(angle_between(sun.direction, truth.direction)), luminance(sun.irradiance_lower_bound),
+                luminance(truth.irradiance), sun.texels);
+    EXPECT_LT(rad2deg(angle_between(sun.direction, truth.direction)), 3.0);
+    EXPECT_GT(luminance(sun.irradiance_lower_bound), 0);
+    EXPECT_LE(luminance(sun.irradiance_lower_bound), luminance(truth.irradiance));
+}
+
+TEST(HdrClipped, SunRecoveredFromTheTableShadow) {
+    // Tolerance: the sun's irradiance from the ratio of shadowed to lit table is within 25% of
+    // the studio's dominant light (which counts the sun's halo within 4 degrees too).
+    const SunScene s = sun_scene();
+    ASSERT_FALSE(s.lights.empty());
+    const ShadowRecovery r = recover_from_shadow(s.lights[0], s.env, s.image, s.scene.studio->camera(),
+                                                 s.scene.studio->options().rig, s.scene.pose);
+    ASSERT_TRUE(r.ok) << r.why;
+    const DominantLight truth = s.scene.studio->dominant_light();
+    std::printf("shadow: ratio %.3f at (%.0f,%.0f) vs lit (%.0f,%.0f); sun irradiance %.4g, truth %.4g, bound %.4g\n", r.ratio,
+                r.shadow_px.x, r.shadow_px.y, r.lit_px.x, r.lit_px.y, luminance(r.irradiance), luminance(truth.irradiance),
+                luminance(s.lights[0].irradiance_lower_bound));
+    EXPECT_NEAR(luminance(r.irradiance) / luminance(truth.irradiance), 1.0, 0.25);
+    EXPECT_GE(luminance(r.irradiance), luminance(s.lights[0].irradiance_lower_bound));
+}
+
+TEST(HdrIo, ResponseJsonRoundTrip) {
+    const std::string dir = fixtures::scratch("hdr-response");
+    Response r = kind(Response::Kind::Gamma, 2.2);
+    r.kind = Response::Kind::Table;
+    r.table = {kind(Response::Kind::Srgb).inverse_lut(), kind(Response::Kind::Gamma, 2.2).inverse_lut(),
+               kind(Response::Kind::Linear).inverse_lut()};
+    r.table[0][0] = r.table[2][0] = 0;
+    save_response(r, dir + "/response.json", {{"method", "test"}});
+    const Response back = load_response(dir + "/response.json");
+    ASSERT_EQ(back.kind, Response::Kind::Table);
+    for (int c = 0; c < 3; ++c)
+        for (int z = 0; z < 256; ++z) EXPECT_FLOAT_EQ(back.table[c][z], r.table[c][z]);
+    // Forward and inverse agree on a table.
+    EXPECT_NEAR(back.to_code(back.to_linear(100 / 255.0, 1), 1), 100 / 255.0, 1e-6);
+}
+
+TEST(HdrIo, ResponseJsonErrorsNameTheField) {
+    const std::string dir = fixtures::scratch("hdr-response-bad");
+    auto expect_message = [&](const std::string& text, const std::string& needle) {
+        std::ofstream(dir + "/r.json") << text;
+        try {
+            load_response(dir + "/r.json");
+            ADD_FAILURE() << "no error for " << text;
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("r.json"), std::string::npos) << e.what();
+        }
+    };
+    expect_message("{\"linear\": [[1,2],[3],[4]]}", "linear[0]");
+    expect_message("{\"kind\": \"log\"}", "kind");
+    expect_message("{\"kind\": \"gamma\"}", "gamma");
+    expect_message("[1, 2", "not valid JSON");
+    std::string decreasing = "{\"linear\": [";
+    for (int c = 0; c < 3; ++c) {
+        decreasing += c ? ",[" : "[";
+        for (int z = 0; z < 256; ++z) decreasing += (z ? "," : "") + std::to_string(z == 7 ? 0.0 : z / 255.0);
+        decreasing += "]";
+    }
+    expect_message(decreasing + "]}", "linear[0][7]");
+}
+
+TEST(HdrIo, FrameFolderErrorsNameTheField) {
+    const std::string dir = fixtures::scratch("hdr-folder");
+    EXPECT_THROW(load_frame_folder(dir), Error);  // no frames.json
+    save_image(cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(100)), dir + "/a.png");
+    std::ofstream(dir + "/frames.json") << R"({"frames": [{"file": "a.png", "exposure_s": -1}]})";
+    try {
+        load_frame_folder(dir);
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("frames[0].exposure_s"), std::string::npos) << e.what();
+    }
+    std::ofstream(dir + "/frames.json") << R"({"frames": [{"file": "a.png", "exposure_s": 0.01, "gain": 2}], "response": {"kind": "gamma", "gamma": 2.2}})";
+    const FrameFolder f = load_frame_folder(dir);
+    ASSERT_EQ(f.frames.size(), 1u);
+    EXPECT_EQ(f.frames[0].gain, 2.0);
+    EXPECT_TRUE(f.has_response);
+    EXPECT_EQ(f.response.kind, Response::Kind::Gamma);
+}
+
+TEST(HdrIo, MergedExrCarriesExposuresAndResponse) {
+    const std::string dir = fixtures::scratch("hdr-exr");
+    const std::vector<Exposure> bracket = {{cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(60)), 0.01, 1},
+                                           {cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(120)), 0.04, 2}};
+    const Response srgb = kind(Response::Kind::Srgb);
+    const MergeResult m = merge_image(bracket, srgb);
+    save_image(m.radiance, dir + "/merged.exr", true, hdr_attributes(bracket, srgb));
+    const auto attrs = read_exr_attributes(dir + "/merged.exr");
+    ASSERT_TRUE(attrs.count("probetool.exposures_s"));
+    EXPECT_EQ(attrs.at("probetool.exposures_s"), "0.01,0.04");
+    EXPECT_EQ(attrs.at("probetool.gains"), "1,2");
+    // The stored response parses back to the curve used.
+    const std::string rpath = dir + "/r.json";
+    std::ofstream(rpath) << attrs.at("probetool.response");
+    const Response back = load_response(rpath);
+    EXPECT_NEAR(back.to_linear(0.5), srgb.to_linear(0.5), 1e-5);  // float32 table
 }

@@ -70,6 +70,7 @@ FrameFolder load_frame_folder(const std::string& dir);
 struct MergeOptions {
     int low_code = 5;     // samples at or below are near-black: excluded
     int high_code = 250;  // samples at or above are clipped: excluded
+    bool exposure_weighting = true;  // hat x (t g): longer exposures are less noisy
     int threads = 1;
 };
 
@@ -79,7 +80,8 @@ struct MergeResult {
     cv::Mat weight;    // CV_32FC3, sum of the weights used (0: no valid sample)
 };
 
-// Static camera: per pixel and channel, the hat-weighted mean of inverse(code) / (t g).
+// Static camera: per pixel and channel, the weighted mean of inverse(code) / (t g) with
+// weight hat(code) (x t g with exposure_weighting).
 MergeResult merge_image(const std::vector<Exposure>& bracket, const Response& response, const MergeOptions& options = {});
 
 struct DirectionMergeOptions {
