@@ -61,7 +61,7 @@ if(PROBETOOL_TESTS)
   target_link_libraries(pt_lighting_tests PRIVATE pt_imageio)
   target_link_libraries(pt_hdr_tests PRIVATE pt_studio)
   # The ABI suite links the shipped library only, as a user would.
-  add_executable(pt_abi_tests abi/tests/abi_test.cpp)
+  add_executable(pt_abi_tests abi/tests/abi_test.cpp abi/tests/hdr_abi_test.cpp)
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)
   gtest_discover_tests(pt_abi_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endif()

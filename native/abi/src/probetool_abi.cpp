@@ -5,6 +5,7 @@
 #include "camera/camera_model.hpp"
 #include "core/error.hpp"
 #include "core/rig.hpp"
+#include "hdr/hdr.hpp"
 #include "imageio/imageio.hpp"
 #include "lighting/sh.hpp"
 #include "studio/studio.hpp"
@@ -511,6 +512,148 @@ PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights, do
         const pt::Sh9 sh = pt::sh9_project(env->mat, weights ? weights->mat : cv::Mat());
         for (int k = 0; k < 9; ++k)
             for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = sh[k][c];
+    });
+}
+
+
+/* ---------------------------------------------------------------- hdr */
+
+PT_API void pt_hdr_calibrate_options_defaults(pt_hdr_calibrate_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::CalibrationOptions d;
+    o->smoothness = d.smoothness;
+    o->bins = d.bins;
+    o->samples_per_bin = d.samples_per_bin;
+    o->seed = d.seed;
+}
+
+PT_API pt_status pt_hdr_calibrate_response(const char* frames_dir, const pt_hdr_calibrate_options* options,
+                                           const char* response_out, pt_hdr_calibration_report* report) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(response_out, "response_out");
+        if (report) need_struct(report, "report");
+        pt_hdr_calibrate_options o;
+        pt_hdr_calibrate_options_defaults(&o);
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_hdr_calibrate_options_defaults);
+        }
+        pt::CalibrationOptions c;
+        c.smoothness = o.smoothness;
+        c.bins = o.bins;
+        c.samples_per_bin = o.samples_per_bin;
+        c.seed = o.seed;
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        pt::CalibrationReport r;
+        const pt::Response response = pt::calibrate_response(folder.frames, c, &r);
+        nlohmann::json exposures = nlohmann::json::array();
+        for (const auto& f : folder.frames) exposures.push_back({{"exposure_s", f.exposure_s}, {"gain", f.gain}});
+        pt::save_response(response, response_out,
+                          {{"method", "debevec-malik"},
+                           {"frames_json", folder.dir + "/frames.json"},
+                           {"exposures", exposures},
+                           {"smoothness", c.smoothness},
+                           {"samples", {r.samples[0], r.samples[1], r.samples[2]}},
+                           {"rms_log_residual", {r.rms_log_residual[0], r.rms_log_residual[1], r.rms_log_residual[2]}}});
+        if (report) {
+            const uint32_t size = report->struct_size;
+            pt_hdr_calibration_report out{};
+            out.struct_size = size;
+            out.frame_count = static_cast<int32_t>(folder.frames.size());
+            for (int i = 0; i < 3; ++i) out.samples[i] = r.samples[i], out.rms_log_residual[i] = r.rms_log_residual[i];
+            std::memcpy(report, &out, size);
+        }
+    });
+}
+
+PT_API pt_status pt_hdr_response_load(const char* path, float* linear_out, size_t capacity) {
+    return guarded([&] {
+        need(path, "path");
+        need(linear_out, "linear_out");
+        if (capacity < 768) pt::fail(pt::Status::BufferTooSmall, "linear_out: needs 768 floats (3 x 256), capacity " + std::to_string(capacity));
+        const pt::Response r = pt::load_response(path);
+        for (int c = 0; c < 3; ++c) {
+            const auto lut = r.inverse_lut(c);
+            std::memcpy(linear_out + 256 * c, lut.data(), 256 * sizeof(float));
+        }
+    });
+}
+
+PT_API void pt_hdr_merge_options_defaults(pt_hdr_merge_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::MergeOptions d;
+    o->low_code = d.low_code;
+    o->high_code = d.high_code;
+    o->exposure_weighting = d.exposure_weighting ? 1 : 0;
+    o->threads = d.threads;
+}
+
+PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path, const pt_hdr_merge_options* options,
+                              const char* exr_out, const char* clipped_out, pt_hdr_merge_report* report) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(exr_out, "exr_out");
+        if (report) need_struct(report, "report");
+        pt_hdr_merge_options o;
+        pt_hdr_merge_options_defaults(&o);
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_hdr_merge_options_defaults);
+        }
+        pt::require(o.threads >= 0, "options.threads: must be >= 0");
+        pt::MergeOptions m;
+        m.low_code = o.low_code;
+        m.high_code = o.high_code;
+        m.exposure_weighting = o.exposure_weighting != 0;
+        m.threads = o.threads;
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        pt::Response response;  // sRGB unless told
+        pt_hdr_response_source source = PT_HDR_RESPONSE_ASSUMED_SRGB;
+        if (response_path) {
+            response = pt::load_response(response_path);
+            source = PT_HDR_RESPONSE_FILE;
+        } else if (folder.has_response) {
+            response = folder.response;
+            source = PT_HDR_RESPONSE_FRAMES_JSON;
+        }
+        const pt::MergeResult r = pt::merge_image(folder.frames, response, m);
+        pt::save_image(r.radiance, exr_out, true, pt::hdr_attributes(folder.frames, response));
+        if (clipped_out) {
+            cv::Mat bits;
+            r.clipped.convertTo(bits, CV_32F);
+            pt::save_image(bits, clipped_out, false, {{"probetool.meaning", "bit c (1 R, 2 G, 4 B) set: channel c clipped at every exposure"}});
+        }
+        if (report) {
+            const uint32_t size = report->struct_size;
+            pt_hdr_merge_report out{};
+            out.struct_size = size;
+            out.frame_count = static_cast<int32_t>(folder.frames.size());
+            out.response_source = source;
+            out.min_exposure_s = out.max_exposure_s = folder.frames[0].exposure_s;
+            for (const auto& f : folder.frames) {
+                out.min_exposure_s = std::min(out.min_exposure_s, f.exposure_s);
+                out.max_exposure_s = std::max(out.max_exposure_s, f.exposure_s);
+            }
+            out.clipped_pixels = cv::countNonZero(r.clipped);
+            cv::Mat w1;
+            cv::extractChannel(r.weight, w1, 0);
+            cv::Mat none = (w1 <= 0);
+            for (int c = 1; c < 3; ++c) {
+                cv::extractChannel(r.weight, w1, c);
+                none |= (w1 <= 0);
+            }
+            none &= (r.clipped == 0);
+            out.unmeasured_pixels = cv::countNonZero(none);
+            double mx = 0;
+            cv::minMaxLoc(r.radiance.reshape(1), nullptr, &mx);
+            out.max_radiance = mx;
+            std::memcpy(report, &out, size);
+        }
     });
 }
 

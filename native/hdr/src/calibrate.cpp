@@ -26,12 +26,13 @@ void check_bracket(const std::vector<Exposure>& bracket, size_t min_frames) {
 }
 
 // Pixels spread over the code range of every frame: for each frame and each code bin, a few
-// random pixels of that bin whose 3x3 neighbourhood is smooth (so noise, not edges, dominates).
+// random pixels of that bin whose 3x3 neighbourhood is smooth (so noise, not edges, dominates);
+// a bin with too few smooth pixels takes its least busy ones, so the whole range is covered.
 std::vector<cv::Point> select_samples(const std::vector<Exposure>& bracket, int channel, const CalibrationOptions& o) {
     const cv::Size size = bracket[0].frame.size();
     std::mt19937_64 rng(o.seed * 977 + static_cast<uint64_t>(channel));
     std::vector<cv::Point> picked;
-    std::vector<std::vector<cv::Point>> bins(o.bins);
+    std::vector<std::vector<std::pair<int, cv::Point>>> bins(o.bins);  // (3x3 range, pixel)
     const int stride = std::max(1, static_cast<int>(std::sqrt(size.area() / 40000.0)));  // ~40k candidates
     for (const Exposure& e : bracket) {
         for (auto& b : bins) b.clear();
@@ -46,12 +47,12 @@ std::vector<cv::Point> select_samples(const std::vector<Exposure>& bracket, int 
                         const int z = e.frame.at<cv::Vec3b>(y + dy, x + dx)[channel];
                         lo = std::min(lo, z), hi = std::max(hi, z), sum += z;
                     }
-                if (hi - lo > o.max_local_contrast) continue;
-                bins[std::min(o.bins - 1, (sum / 8) * o.bins / 256)].push_back({x, y});
+                bins[std::min(o.bins - 1, (sum / 8) * o.bins / 256)].push_back({std::max(hi - lo, o.max_local_contrast), {x, y}});
             }
         for (auto& b : bins) {
             std::shuffle(b.begin(), b.end(), rng);
-            for (int k = 0; k < std::min<int>(o.samples_per_bin, static_cast<int>(b.size())); ++k) picked.push_back(b[k]);
+            std::stable_sort(b.begin(), b.end(), [](const auto& p, const auto& q) { return p.first < q.first; });
+            for (int k = 0; k < std::min<int>(o.samples_per_bin, static_cast<int>(b.size())); ++k) picked.push_back(b[k].second);
         }
     }
     std::sort(picked.begin(), picked.end(), [](const cv::Point& a, const cv::Point& b) { return a.y != b.y ? a.y < b.y : a.x < b.x; });

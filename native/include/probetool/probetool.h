@@ -285,6 +285,73 @@ PT_API pt_status pt_unwrap(const pt_image* frame, const pt_camera* camera, const
 PT_API pt_status pt_sh9_project(const pt_image* env, const pt_image* weights,
                                 double coeffs_out[27]);
 
+/* ---- hdr */
+
+/* HDR from exposure brackets (docs/formats.md#responsejson, #merged-exr). A folder of frames
+ * is a frames.json (docs/formats.md#framesjson) and its 8-bit RGB frames. */
+
+typedef struct pt_hdr_calibrate_options {
+    uint32_t struct_size;
+    double smoothness;       /* weight of the curve's second differences against the data */
+    int32_t bins;            /* code bins the sample pixels are spread over (4..256) */
+    int32_t samples_per_bin; /* per bin and per frame */
+    uint64_t seed;           /* sample selection */
+} pt_hdr_calibrate_options;
+
+typedef struct pt_hdr_calibration_report {
+    uint32_t struct_size;
+    int32_t frame_count;
+    int32_t samples[3];          /* sample pixels used per channel R, G, B */
+    double rms_log_residual[3];  /* weighted rms of ln f^-1(code) - ln(E t g), per channel */
+} pt_hdr_calibration_report;
+
+PT_API void pt_hdr_calibrate_options_defaults(pt_hdr_calibrate_options* options);
+/* Recovers the camera's response per channel from the static bracket in `frames_dir`
+ * (Debevec and Malik's least squares, hat weights, smoothness term) and writes it to
+ * `response_out` as response.json: 256 linear values per channel, code 255 = 1. `options` and
+ * `report` may be NULL. Needs >= 2 frames of one static scene at different exposures. */
+PT_API pt_status pt_hdr_calibrate_response(const char* frames_dir, const pt_hdr_calibrate_options* options,
+                                           const char* response_out, pt_hdr_calibration_report* report);
+
+/* Reads a response.json (or a parametric {"kind": ...} one) as 3 x 256 linear values,
+ * channel-major (linear_out[256 * c + code]). */
+PT_API pt_status pt_hdr_response_load(const char* path, float* linear_out, size_t capacity);
+
+typedef struct pt_hdr_merge_options {
+    uint32_t struct_size;
+    int32_t low_code;           /* codes <= low_code are near-black: excluded (default 5) */
+    int32_t high_code;          /* codes >= high_code are clipped: excluded (default 250) */
+    int32_t exposure_weighting; /* nonzero: weight hat(code) x exposure x gain (default 1) */
+    int32_t threads;            /* 0: all cores; default 1 */
+} pt_hdr_merge_options;
+
+typedef enum pt_hdr_response_source {
+    PT_HDR_RESPONSE_FILE = 0,        /* the response file given */
+    PT_HDR_RESPONSE_FRAMES_JSON = 1, /* frames.json's "response" */
+    PT_HDR_RESPONSE_ASSUMED_SRGB = 2 /* neither: the sRGB curve was assumed */
+} pt_hdr_response_source;
+
+typedef struct pt_hdr_merge_report {
+    uint32_t struct_size;
+    int32_t frame_count;
+    pt_hdr_response_source response_source;
+    double min_exposure_s, max_exposure_s;
+    int64_t clipped_pixels;    /* pixels clipped in some channel at every exposure */
+    int64_t unmeasured_pixels; /* pixels near-black in some channel at every exposure */
+    double max_radiance;       /* largest merged value (a lower bound where clipped) */
+} pt_hdr_merge_report;
+
+PT_API void pt_hdr_merge_options_defaults(pt_hdr_merge_options* options);
+/* Merges the static bracket in `frames_dir` into linear radiance (unit of
+ * docs/conventions.md#radiance) and writes it as a float RGB EXR to `exr_out` with the header
+ * attributes probetool.exposures_s, probetool.gains, probetool.response and
+ * probetool.radiance_unit. `response_path` may be NULL: frames.json's response, else sRGB
+ * (the report says which). `clipped_out` (may be NULL) gets a 1-channel EXR: bit c (1, 2, 4)
+ * set where channel c clipped at every exposure (the radiance there is a lower bound).
+ * `options` and `report` may be NULL. */
+PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path, const pt_hdr_merge_options* options,
+                              const char* exr_out, const char* clipped_out, pt_hdr_merge_report* report);
+
 #ifdef __cplusplus
 }
 #endif

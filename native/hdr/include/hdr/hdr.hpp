@@ -37,7 +37,7 @@ struct CalibrationOptions {
     double smoothness = 256;   // weight of the second-difference term against the data
     int bins = 32;             // code bins that the sample pixels are spread over
     int samples_per_bin = 12;  // per bin and per frame of the bracket
-    int max_local_contrast = 12;  // sample pixels whose 3x3 code range is at most this
+    int max_local_contrast = 12;  // 3x3 code ranges up to this count as smooth (preferred)
     uint64_t seed = 1;
 };
 
