@@ -16,6 +16,19 @@ internal static class Inputs
         return full;
     }
 
+    /// <summary>The full path of an existing folder holding frames.json, or a user error naming <paramref name="option"/>.</summary>
+    public static string ExistingFolderWithFramesJson(string option, string path)
+    {
+        string full = Path.GetFullPath(path);
+        if (File.Exists(full))
+            throw new UserErrorException($"{option} {path}: is a file, a folder with frames.json is needed");
+        if (!Directory.Exists(full))
+            throw new UserErrorException($"{option} {path}: folder not found");
+        if (!File.Exists(Path.Combine(full, "frames.json")))
+            throw new UserErrorException($"{option} {path}: has no frames.json (docs/formats.md#framesjson)");
+        return full;
+    }
+
     /// <summary>Runs a loader; a native user-level error becomes a user error naming the option and file.</summary>
     public static T Load<T>(string option, string path, Func<string, T> load)
     {

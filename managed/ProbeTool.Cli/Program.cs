@@ -9,6 +9,8 @@ ICliCommand[] commands =
     new VersionCommand(),
     new SimulateCommand(),
     new UnwrapCommand(),
+    new CalibrateCommand(),
+    new MergeCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

@@ -154,6 +154,52 @@ internal struct PtUnwrapOptions
     public double min_cos_incidence;
 }
 
+/// <summary>pt_hdr_calibrate_options (32 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrCalibrateOptions
+{
+    public uint struct_size;
+    public double smoothness;
+    public int bins;
+    public int samples_per_bin;
+    public ulong seed;
+}
+
+/// <summary>pt_hdr_calibration_report (48 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtHdrCalibrationReport
+{
+    public uint struct_size;
+    public int frame_count;
+    public fixed int samples[3];
+    public fixed double rms_log_residual[3];
+}
+
+/// <summary>pt_hdr_merge_options (20 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrMergeOptions
+{
+    public uint struct_size;
+    public int low_code;
+    public int high_code;
+    public int exposure_weighting;
+    public int threads;
+}
+
+/// <summary>pt_hdr_merge_report (56 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrMergeReport
+{
+    public uint struct_size;
+    public int frame_count;
+    public int response_source;
+    public double min_exposure_s;
+    public double max_exposure_s;
+    public long clipped_pixels;
+    public long unmeasured_pixels;
+    public double max_radiance;
+}
+
 /// <summary>
 /// Every function of probetool.h. Strings cross as UTF-8. Functions returning <c>const char*</c>
 /// return a raw pointer (the native side owns it; it must not be freed by the marshaller).
@@ -290,6 +336,24 @@ internal static unsafe partial class NativeMethods
     /// <summary>pt_sh9_project with <c>weights</c> = NULL.</summary>
     [LibraryImport(LibraryName, EntryPoint = "pt_sh9_project")]
     public static partial PtStatus pt_sh9_project_unweighted(ImageHandle env, nint weights_null, double* coeffs_out);
+
+    // ------------------------------------------------------------ hdr
+    [LibraryImport(LibraryName)]
+    public static partial void pt_hdr_calibrate_options_defaults(PtHdrCalibrateOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_calibrate_response(string frames_dir, PtHdrCalibrateOptions* options,
+                                                             string response_out, PtHdrCalibrationReport* report);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_response_load(string path, float* linear_out, nuint capacity);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_hdr_merge_options_defaults(PtHdrMergeOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_merge(string frames_dir, string? response_path, PtHdrMergeOptions* options,
+                                                string exr_out, string? clipped_out, PtHdrMergeReport* report);
 
     // ------------------------------------------------------------ helpers
 
