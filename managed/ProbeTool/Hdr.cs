@@ -49,6 +49,19 @@ public sealed record HdrMergeOptions
 public sealed record HdrMergeReport(int FrameCount, ResponseSource ResponseSource, double MinExposureS, double MaxExposureS,
                                     long ClippedPixels, long UnmeasuredPixels, double MaxRadiance);
 
+/// <summary>A light clipped even at the shortest exposure (<c>pt_hdr_clipped_light</c>).</summary>
+/// <param name="Direction">Unit direction toward it, marker frame M.</param>
+/// <param name="SolidAngleSr">Solid angle of its clipped texels.</param>
+/// <param name="IrradianceLowerBound">RGB irradiance it gives a surface facing it, at least.</param>
+/// <param name="IrradianceRecovered">RGB estimate from the sphere's shadow on the table, or null.</param>
+/// <param name="WhyNotRecovered">Why there is no estimate ("" when there is).</param>
+public sealed record ClippedLight(Vec3 Direction, double SolidAngleSr, Rgb IrradianceLowerBound, Rgb? IrradianceRecovered,
+                                  string WhyNotRecovered);
+
+/// <summary>What a direction-space merge did (<c>pt_hdr_direction_merge_report</c>).</summary>
+public sealed record DirectionMergeReport(int FrameCount, ResponseSource ResponseSource, bool StaticCamera, double Coverage,
+                                          long ClippedTexels, int ClippedLightCount, IReadOnlyList<ClippedLight> ClippedLights);
+
 /// <summary>
 /// HDR from exposure brackets: the camera's response curve from a static bracket, and the
 /// merge of a bracket into linear radiance (docs/formats.md#responsejson, #merged-exr). A folder
@@ -120,5 +133,48 @@ public static class Hdr
         Status.Check(NativeMethods.pt_hdr_merge(framesDir, responsePath, &o, exrOut, clippedOut, &r));
         return new HdrMergeReport(r.frame_count, (ResponseSource)r.response_source, r.min_exposure_s, r.max_exposure_s,
                                   r.clipped_pixels, r.unmeasured_pixels, r.max_radiance);
+    }
+
+    /// <summary>
+    /// Merges the bracket in <paramref name="framesDir"/> in the world map's direction space: each
+    /// frame unwrapped at its own pose (<paramref name="poses"/>[i] for frames.json's frame i), so a
+    /// moving camera does not ghost. Writes the map (and its confidence) as EXR and reports the
+    /// lights that clipped at every exposure, with a lower bound and, for a static camera, the
+    /// estimate from the sphere's shadow on the table.
+    /// </summary>
+    public static unsafe DirectionMergeReport MergeDirections(string framesDir, CameraModel camera, Rig rig, IReadOnlyList<Pose> poses,
+                                                              string envOut, string? confidenceOut = null, string? responsePath = null,
+                                                              int? envHeight = null)
+    {
+        ArgumentNullException.ThrowIfNull(framesDir);
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        ArgumentNullException.ThrowIfNull(poses);
+        ArgumentNullException.ThrowIfNull(envOut);
+        var o = new PtHdrDirectionMergeOptions();
+        NativeMethods.pt_hdr_direction_merge_options_defaults(&o);
+        if (envHeight is int h) o.env_height = h;
+        var r = rig.ToNative();
+        var p = new PtPose[poses.Count];
+        for (int i = 0; i < p.Length; i++)
+            p[i] = poses[i].ToNative();
+        var report = new PtHdrDirectionMergeReport { struct_size = (uint)sizeof(PtHdrDirectionMergeReport) };
+        fixed (PtPose* pp = p)
+            Status.Check(NativeMethods.pt_hdr_merge_directions(framesDir, responsePath, camera.Handle, &r, pp, (nuint)p.Length, &o,
+                                                               envOut, confidenceOut, &report));
+        var lights = new List<ClippedLight>();
+        for (int k = 0; k < Math.Min(report.clipped_light_count, PtHdrDirectionMergeReport.MaxClippedLights); k++)
+        {
+            ref var l = ref report.clipped_lights[k];
+            Rgb? recovered = l.recovered != 0 ? new Rgb(l.irradiance_recovered[0], l.irradiance_recovered[1], l.irradiance_recovered[2]) : null;
+            string why;
+            fixed (byte* w = l.why_not_recovered)
+                why = NativeMethods.ReadFixedString(w, PtHdrClippedLight.WhyCapacity);
+            lights.Add(new ClippedLight(new Vec3(l.direction[0], l.direction[1], l.direction[2]), l.solid_angle_sr,
+                                        new Rgb(l.irradiance_lower_bound[0], l.irradiance_lower_bound[1], l.irradiance_lower_bound[2]),
+                                        recovered, why));
+        }
+        return new DirectionMergeReport(report.frame_count, (ResponseSource)report.response_source, report.static_camera != 0,
+                                        report.coverage, report.clipped_texels, report.clipped_light_count, lights);
     }
 }

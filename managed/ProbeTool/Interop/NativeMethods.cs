@@ -200,6 +200,51 @@ internal struct PtHdrMergeReport
     public double max_radiance;
 }
 
+/// <summary>pt_hdr_clipped_light (240 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtHdrClippedLight
+{
+    public const int WhyCapacity = 128; // PT_HDR_WHY_CAPACITY
+    public fixed double direction[3];
+    public double solid_angle_sr;
+    public int texels;
+    public fixed double irradiance_lower_bound[3];
+    public int recovered;
+    public fixed double irradiance_recovered[3];
+    public fixed byte why_not_recovered[WhyCapacity];
+}
+
+/// <summary>pt_hdr_direction_merge_options (40 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrDirectionMergeOptions
+{
+    public uint struct_size;
+    public int env_height;
+    public double min_cos_incidence;
+    public PtHdrMergeOptions merge;
+}
+
+/// <summary>pt_hdr_direction_merge_report.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrDirectionMergeReport
+{
+    public const int MaxClippedLights = 8; // PT_HDR_MAX_CLIPPED_LIGHTS
+    public uint struct_size;
+    public int frame_count;
+    public int response_source;
+    public int static_camera;
+    public double coverage;
+    public long clipped_texels;
+    public int clipped_light_count;
+    public ClippedLights clipped_lights;
+
+    [InlineArray(MaxClippedLights)]
+    public struct ClippedLights
+    {
+        private PtHdrClippedLight _first;
+    }
+}
+
 /// <summary>
 /// Every function of probetool.h. Strings cross as UTF-8. Functions returning <c>const char*</c>
 /// return a raw pointer (the native side owns it; it must not be freed by the marshaller).
@@ -354,6 +399,15 @@ internal static unsafe partial class NativeMethods
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
     public static partial PtStatus pt_hdr_merge(string frames_dir, string? response_path, PtHdrMergeOptions* options,
                                                 string exr_out, string? clipped_out, PtHdrMergeReport* report);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_hdr_direction_merge_options_defaults(PtHdrDirectionMergeOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_merge_directions(string frames_dir, string? response_path, CameraHandle camera,
+                                                           PtRig* rig, PtPose* poses, nuint pose_count,
+                                                           PtHdrDirectionMergeOptions* options, string env_out,
+                                                           string? confidence_out, PtHdrDirectionMergeReport* report);
 
     // ------------------------------------------------------------ helpers
 

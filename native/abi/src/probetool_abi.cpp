@@ -11,7 +11,9 @@
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <cstdio>
 #include <cstring>
+#include <memory>
 #include <new>
 #include <string>
 
@@ -593,6 +595,34 @@ PT_API void pt_hdr_merge_options_defaults(pt_hdr_merge_options* o) {
     o->threads = d.threads;
 }
 
+namespace {
+
+// The response of a merge: the file given, else frames.json's, else sRGB.
+pt::Response choose_response(const pt::FrameFolder& folder, const char* response_path, pt_hdr_response_source& source) {
+    if (response_path) {
+        source = PT_HDR_RESPONSE_FILE;
+        return pt::load_response(response_path);
+    }
+    if (folder.has_response) {
+        source = PT_HDR_RESPONSE_FRAMES_JSON;
+        return folder.response;
+    }
+    source = PT_HDR_RESPONSE_ASSUMED_SRGB;
+    return pt::Response();  // sRGB
+}
+
+pt::MergeOptions to_merge_options(const pt_hdr_merge_options& o) {
+    pt::require(o.threads >= 0, "options.threads: must be >= 0");
+    pt::MergeOptions m;
+    m.low_code = o.low_code;
+    m.high_code = o.high_code;
+    m.exposure_weighting = o.exposure_weighting != 0;
+    m.threads = o.threads;
+    return m;
+}
+
+}  // namespace
+
 PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path, const pt_hdr_merge_options* options,
                               const char* exr_out, const char* clipped_out, pt_hdr_merge_report* report) {
     return guarded([&] {
@@ -605,22 +635,10 @@ PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path,
             need_struct(options, "options");
             o = read_struct(options, pt_hdr_merge_options_defaults);
         }
-        pt::require(o.threads >= 0, "options.threads: must be >= 0");
-        pt::MergeOptions m;
-        m.low_code = o.low_code;
-        m.high_code = o.high_code;
-        m.exposure_weighting = o.exposure_weighting != 0;
-        m.threads = o.threads;
+        const pt::MergeOptions m = to_merge_options(o);
         const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
-        pt::Response response;  // sRGB unless told
-        pt_hdr_response_source source = PT_HDR_RESPONSE_ASSUMED_SRGB;
-        if (response_path) {
-            response = pt::load_response(response_path);
-            source = PT_HDR_RESPONSE_FILE;
-        } else if (folder.has_response) {
-            response = folder.response;
-            source = PT_HDR_RESPONSE_FRAMES_JSON;
-        }
+        pt_hdr_response_source source;
+        const pt::Response response = choose_response(folder, response_path, source);
         const pt::MergeResult r = pt::merge_image(folder.frames, response, m);
         pt::save_image(r.radiance, exr_out, true, pt::hdr_attributes(folder.frames, response));
         if (clipped_out) {
@@ -654,6 +672,93 @@ PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path,
             out.max_radiance = mx;
             std::memcpy(report, &out, size);
         }
+    });
+}
+
+
+PT_API void pt_hdr_direction_merge_options_defaults(pt_hdr_direction_merge_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::DirectionMergeOptions d;
+    o->env_height = d.env_height;
+    o->min_cos_incidence = d.min_cos_incidence;
+    pt_hdr_merge_options_defaults(&o->merge);
+}
+
+PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* response_path, const pt_camera* camera,
+                                         const pt_rig* rig, const pt_pose* poses, size_t pose_count,
+                                         const pt_hdr_direction_merge_options* options, const char* env_out,
+                                         const char* confidence_out, pt_hdr_direction_merge_report* report) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(poses, "poses");
+        need(env_out, "env_out");
+        if (report) need_struct(report, "report");
+        pt_hdr_direction_merge_options o;
+        pt_hdr_direction_merge_options_defaults(&o);
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_hdr_direction_merge_options_defaults);
+        }
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        if (pose_count != folder.frames.size())
+            pt::fail(pt::Status::InvalidArgument, "pose_count: " + std::to_string(pose_count) + " poses for the " +
+                                                      std::to_string(folder.frames.size()) + " frames of " + folder.dir + "/frames.json");
+        std::vector<pt::Pose> T;
+        for (size_t i = 0; i < pose_count; ++i) T.push_back(to_pose(&poses[i]));
+        pt_hdr_response_source source;
+        const pt::Response response = choose_response(folder, response_path, source);
+        pt::DirectionMergeOptions d;
+        d.env_height = o.env_height;
+        d.min_cos_incidence = o.min_cos_incidence;
+        d.merge = to_merge_options(o.merge);
+        const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+        const pt::DirectionMergeResult m = pt::merge_directions(folder.frames, T, camera->model, r, response, d);
+        auto attributes = pt::hdr_attributes(folder.frames, response);
+        attributes["probetool.frame"] = "M";
+        pt::save_image(m.env, env_out, true, attributes);
+        if (confidence_out) pt::save_image(m.confidence, confidence_out, false, {{"probetool.frame", "M"}});
+        if (!report) return;
+        bool still = true;
+        for (const pt::Pose& p : T) still = still && cv::norm(p.R - T[0].R) < 1e-9 && cv::norm(p.t - T[0].t) < 1e-9;
+        const auto lights = pt::find_clipped_lights(m.env, m.clipped, m.confidence);
+        pt::MergeResult image;
+        if (still && !lights.empty()) image = pt::merge_image(folder.frames, response, d.merge);
+        const uint32_t size = report->struct_size;
+        auto out = std::make_unique<pt_hdr_direction_merge_report>();
+        std::memset(out.get(), 0, sizeof *out);
+        out->struct_size = size;
+        out->frame_count = static_cast<int32_t>(folder.frames.size());
+        out->response_source = source;
+        out->static_camera = still ? 1 : 0;
+        out->coverage = cv::countNonZero(m.confidence > 0) / static_cast<double>(m.confidence.total());
+        out->clipped_texels = cv::countNonZero(m.clipped);
+        out->clipped_light_count = static_cast<int32_t>(lights.size());
+        for (size_t k = 0; k < lights.size() && k < PT_HDR_MAX_CLIPPED_LIGHTS; ++k) {
+            pt_hdr_clipped_light& l = out->clipped_lights[k];
+            for (int i = 0; i < 3; ++i) {
+                l.direction[i] = lights[k].direction[i];
+                l.irradiance_lower_bound[i] = lights[k].irradiance_lower_bound[i];
+            }
+            l.solid_angle_sr = lights[k].solid_angle_sr;
+            l.texels = lights[k].texels;
+            std::string why = "the camera moved during the bracket: no image of the table to compare";
+            if (still) {
+                const pt::ShadowRecovery s = pt::recover_from_shadow(lights[k], m, image, camera->model, r, T[0]);
+                if (s.ok) {
+                    l.recovered = 1;
+                    for (int i = 0; i < 3; ++i) l.irradiance_recovered[i] = s.irradiance[i];
+                    why.clear();
+                } else {
+                    why = s.why;
+                }
+            }
+            std::snprintf(l.why_not_recovered, PT_HDR_WHY_CAPACITY, "%s", why.c_str());
+        }
+        std::memcpy(report, out.get(), size);
     });
 }
 

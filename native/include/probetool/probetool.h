@@ -352,6 +352,53 @@ PT_API void pt_hdr_merge_options_defaults(pt_hdr_merge_options* options);
 PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path, const pt_hdr_merge_options* options,
                               const char* exr_out, const char* clipped_out, pt_hdr_merge_report* report);
 
+#define PT_HDR_MAX_CLIPPED_LIGHTS 8
+#define PT_HDR_WHY_CAPACITY 128
+
+/* A light that clipped even at the shortest exposure (every frame that saw it). */
+typedef struct pt_hdr_clipped_light {
+    double direction[3];              /* unit, in M: centroid of its clipped texels */
+    double solid_angle_sr;            /* of its clipped texels */
+    int32_t texels;
+    double irradiance_lower_bound[3]; /* RGB: the light gives a surface facing it at least this */
+    int32_t recovered;                /* nonzero: irradiance_recovered holds the estimate */
+    double irradiance_recovered[3];   /* RGB, from the sphere's shadow on the table */
+    char why_not_recovered[PT_HDR_WHY_CAPACITY]; /* "" when recovered; NUL-terminated */
+} pt_hdr_clipped_light;
+
+typedef struct pt_hdr_direction_merge_options {
+    uint32_t struct_size;
+    int32_t env_height;          /* rows of the world map (width 2 x height), default 128 */
+    double min_cos_incidence;    /* as pt_unwrap_options */
+    pt_hdr_merge_options merge;  /* codes excluded, weighting, threads */
+} pt_hdr_direction_merge_options;
+
+typedef struct pt_hdr_direction_merge_report {
+    uint32_t struct_size;
+    int32_t frame_count;
+    pt_hdr_response_source response_source;
+    int32_t static_camera;       /* nonzero: all poses equal (the table shadow was tried) */
+    double coverage;             /* fraction of texels with confidence > 0 */
+    int64_t clipped_texels;      /* texels clipped in some channel in every frame that saw them */
+    int32_t clipped_light_count; /* all found; the first PT_HDR_MAX_CLIPPED_LIGHTS are listed */
+    pt_hdr_clipped_light clipped_lights[PT_HDR_MAX_CLIPPED_LIGHTS]; /* brightest bound first */
+} pt_hdr_direction_merge_report;
+
+PT_API void pt_hdr_direction_merge_options_defaults(pt_hdr_direction_merge_options* options);
+/* Merges the bracket in `frames_dir` in the world map's direction space: each frame unwrapped
+ * at its own pose (poses[i] = T_cm of frames.json's frame i, `pose_count` = its number of
+ * frames), linearised with the response before interpolation, then merged texel by texel with
+ * weight confidence x hat(code) x exposure x gain, so a camera moving between exposures does
+ * not ghost. Writes the map (float RGB EXR, attributes as pt_hdr_merge plus probetool.frame =
+ * M) to `env_out`, and its confidence (1 channel) to `confidence_out` (may be NULL). Lights
+ * clipped at every exposure are reported with a lower bound and, for a static camera whose
+ * frames show the sphere's shadow on the table, recovered from it. `response_path`, `options`
+ * and `report` may be NULL. */
+PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* response_path, const pt_camera* camera,
+                                         const pt_rig* rig, const pt_pose* poses, size_t pose_count,
+                                         const pt_hdr_direction_merge_options* options, const char* env_out,
+                                         const char* confidence_out, pt_hdr_direction_merge_report* report);
+
 #ifdef __cplusplus
 }
 #endif

@@ -143,4 +143,33 @@ public class HdrTests
         Assert.That(code, Is.EqualTo(2));
         Assert.That(err, Does.Contain("--response").And.Contain("file not found"));
     }
+
+    [Test]
+    public void CliMergeInDirectionSpace()
+    {
+        using var tmp = new TestSupport.TempDir();
+        string env = tmp.File("env.exr");
+        var (code, stdout, err) = RunCli("merge", "--directions", "--input", Bracket, "--out", env, "--env-height", "32",
+                                         "--confidence", tmp.File("conf.exr"));
+        Assert.That(code, Is.EqualTo(0), err);
+        Assert.That(stdout, Does.Contain("static camera").And.Contain("direction space"));
+        using (var map = NativeImage.Load(env))
+            Assert.That((map.Width, map.Height), Is.EqualTo((64, 32)));
+        (code, _, err) = RunCli("merge", "--directions", "--input", Bracket, "--out", env, "--pose", tmp.File("none.json"));
+        Assert.That(code, Is.EqualTo(2));
+        Assert.That(err, Does.Contain("--pose"));
+        (code, _, err) = RunCli("merge", "--input", Bracket, "--out", env, "--env-height", "32");
+        Assert.That(code, Is.EqualTo(2));
+        Assert.That(err, Does.Contain("only with --directions"));
+    }
+
+    [Test]
+    public void MergeDirectionsNeedsOnePosePerFrame()
+    {
+        using var camera = CameraModel.Load(Path.Combine(Bracket, "camera.cameramodel"));
+        var rig = Rig.Load(Path.Combine(Bracket, "rig.json"));
+        var pose = Pose.LookAt(new Vec3(0.3, -0.4, 0.3), new Vec3(0.06, 0, 0), new Vec3(0, 0, 1));
+        var e = Assert.Throws<ProbeToolArgumentException>(() => Hdr.MergeDirections(Bracket, camera, rig, [pose, pose], _dir.File("e.exr")));
+        Assert.That(e!.Message, Does.Contain("pose_count"));
+    }
 }
