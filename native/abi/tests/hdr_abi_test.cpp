@@ -3,7 +3,12 @@
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <fstream>
+#include <algorithm>
 #include <cmath>
+#include <memory>
+#include <vector>
 #include <filesystem>
 #include <string>
 
@@ -72,6 +77,42 @@ TEST(AbiHdr, CalibrateThenMergeAFolder) {
     // Without a response file: frames.json names the studio's.
     ASSERT_EQ(pt_hdr_merge(dir.c_str(), nullptr, nullptr, merged.c_str(), nullptr, &mr), PT_OK) << pt_last_error();
     EXPECT_EQ(mr.response_source, PT_HDR_RESPONSE_FRAMES_JSON);
+
+    // Direction space, with the true poses the studio wrote.
+    pt_camera* cam = nullptr;
+    ASSERT_EQ(pt_camera_load((dir + "/camera.cameramodel").c_str(), &cam), PT_OK) << pt_last_error();
+    pt_rig rig;
+    rig.struct_size = sizeof rig;
+    ASSERT_EQ(pt_rig_load((dir + "/rig.json").c_str(), &rig), PT_OK) << pt_last_error();
+    std::vector<pt_pose> poses;
+    const nlohmann::json truth = nlohmann::json::parse(std::ifstream(dir + "/truth/poses.json"));
+    for (const auto& p : truth["poses"]) {
+        pt_pose pose;
+        for (int i = 0; i < 9; ++i) pose.rotation[i] = p["R_cm"][i].get<double>();
+        for (int i = 0; i < 3; ++i) pose.translation_m[i] = p["t_cm_m"][i].get<double>();
+        poses.push_back(pose);
+    }
+    ASSERT_EQ(poses.size(), 4u);
+    pt_hdr_direction_merge_options dopt;
+    pt_hdr_direction_merge_options_defaults(&dopt);
+    dopt.env_height = 32;
+    auto dr = std::make_unique<pt_hdr_direction_merge_report>();
+    dr->struct_size = sizeof *dr;
+    const std::string env = dir + "/env.exr";
+    ASSERT_EQ(pt_hdr_merge_directions(dir.c_str(), response.c_str(), cam, &rig, poses.data(), poses.size(), &dopt, env.c_str(), nullptr,
+                                      dr.get()),
+              PT_OK)
+        << pt_last_error();
+    EXPECT_EQ(dr->frame_count, 4);
+    EXPECT_TRUE(dr->static_camera);
+    EXPECT_GT(dr->coverage, 0.5);
+    for (int k = 0; k < std::min(dr->clipped_light_count, PT_HDR_MAX_CLIPPED_LIGHTS); ++k)
+        EXPECT_TRUE(dr->clipped_lights[k].recovered || dr->clipped_lights[k].why_not_recovered[0] != 0);
+    // One pose too few is refused, naming the count.
+    EXPECT_EQ(pt_hdr_merge_directions(dir.c_str(), nullptr, cam, &rig, poses.data(), 3, nullptr, env.c_str(), nullptr, nullptr),
+              PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("pose_count"), std::string::npos) << pt_last_error();
+    pt_camera_destroy(cam);
 }
 
 TEST(AbiHdr, ErrorsNameTheFolderAndField) {
