@@ -35,3 +35,4 @@ clean:
 
 bench: native
 	@$(BUILD)/native/pt_bench --benchmark_time_unit=ms
+	@$(BUILD)/native/pt_hdr_bench --benchmark_time_unit=ms
