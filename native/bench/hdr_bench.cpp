@@ -164,6 +164,37 @@ void accuracy_tables() {
     std::printf("%-40s %10.4f %10.4f\n", "ours image space, then unwrap", pct(e_ours, 0.5), pct(e_ours, 0.95));
     std::printf("%-40s %10.4f %10.4f\n", "OpenCV MergeDebevec, then unwrap", pct(e_deb, 0.5), pct(e_deb, 0.95));
 
+    // The same exposures while the camera sweeps 12 degrees: image-space merges ghost.
+    {
+        SequenceOptions seq;
+        seq.frame_count = static_cast<int>(kStops.size());
+        seq.orbit_sweep_deg = 12;
+        const std::vector<Pose> poses = orbit_poses(b.studio->options().rig, seq);
+        std::vector<Exposure> moving;
+        std::vector<cv::Mat> images;
+        for (size_t i = 0; i < kStops.size(); ++i) {
+            moving.push_back({b.studio->film(b.studio->render_radiance(poses[i]), b.bracket[i].exposure_s, 201 + i), b.bracket[i].exposure_s, 1.0});
+            images.push_back(moving.back().frame);
+        }
+        DirectionMergeOptions d;
+        d.env_height = kEnvHeight;
+        d.merge = single_thread();
+        const DirectionMergeResult mm = merge_directions(moving, poses, b.studio->camera(), b.studio->options().rig, b.response, d);
+        const auto m_dir = map_errors(b, mm.env, mm.confidence);
+        const Pose& mid = poses[poses.size() / 2];
+        const UnwrapResult mo = unwrap_radiance(merge_image(moving, b.response, single_thread()).radiance, b.studio->camera(),
+                                                b.studio->options().rig, mid, u);
+        const auto m_ours = map_errors(b, mo.env, mo.confidence);
+        cv::Mat mdeb;
+        cv::createMergeDebevec()->process(images, mdeb, b.times, b.cv_curve);
+        const UnwrapResult md = unwrap_radiance(mdeb, b.studio->camera(), b.studio->options().rig, mid, u);
+        const auto m_deb = map_errors(b, md.env, md.confidence);
+        std::printf("moving camera (12 deg sweep over the bracket):\n");
+        std::printf("%-40s %10.4f %10.4f\n", "ours, direction space", pct(m_dir, 0.5), pct(m_dir, 0.95));
+        std::printf("%-40s %10.4f %10.4f\n", "ours image space, unwrap at mid pose", pct(m_ours, 0.5), pct(m_ours, 0.95));
+        std::printf("%-40s %10.4f %10.4f\n", "OpenCV MergeDebevec, unwrap at mid pose", pct(m_deb, 0.5), pct(m_deb, 0.95));
+    }
+
     std::printf("\n== LDR only (one exposure, the studio's suggestion) against HDR (the 5-exposure bracket, direction space) ==\n");
     std::printf("light = the dominant light's irradiance; sky = irradiance of the upper hemisphere on the table;\n"
                 "shadow = the light's share of the table's irradiance (how dark the sphere's shadow is). got / truth:\n");
@@ -297,7 +328,7 @@ void BM_OpenCvCalibrateRobertson(benchmark::State& state) {
     cv::Mat out;
     for (auto _ : state) c->process(b.images, out, b.times);
 }
-BENCHMARK(BM_OpenCvCalibrateRobertson)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_OpenCvCalibrateRobertson)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 

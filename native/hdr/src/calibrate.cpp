@@ -6,7 +6,6 @@
 #include "core/error.hpp"
 
 #include <cmath>
-#include <numeric>
 #include <random>
 
 namespace pt {
