@@ -244,9 +244,13 @@ void accuracy_tables() {
         const auto clipped = find_clipped_lights(hdr.env, hdr.clipped, hdr.confidence);
         if (!clipped.empty()) {
             const MergeResult image = merge_image(h.bracket, h.response, single_thread());
-            const ShadowRecovery r = recover_from_shadow(clipped[0], hdr, image, h.studio->camera(), h.studio->options().rig, h.pose);
-            // The truth of the same texels (the clipped region, as recover_from_shadow counts it).
-            const ClippedLight& l = clipped[0];
+            const auto shadows = recover_from_shadows(clipped, hdr, image, h.studio->camera(), h.studio->options().rig, h.pose);
+            // The clipped light nearest the true dominant light, against the truth of its texels.
+            size_t k = 0;
+            for (size_t j = 1; j < clipped.size(); ++j)
+                if (angle_between(clipped[j].direction, truth.direction) < angle_between(clipped[k].direction, truth.direction)) k = j;
+            const ClippedLight& l = clipped[k];
+            const ShadowRecovery& r = shadows[k];
             const double radius = std::sqrt(l.solid_angle_sr / kPi) + 2 * kPi / kEnvHeight;
             double region = 0;
             for (int v = 0; v < kEnvHeight; ++v)

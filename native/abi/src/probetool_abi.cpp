@@ -725,8 +725,9 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
         bool still = true;
         for (const pt::Pose& p : T) still = still && cv::norm(p.R - T[0].R) < 1e-9 && cv::norm(p.t - T[0].t) < 1e-9;
         const auto lights = pt::find_clipped_lights(m.env, m.clipped, m.confidence);
-        pt::MergeResult image;
-        if (still && !lights.empty()) image = pt::merge_image(folder.frames, response, d.merge);
+        std::vector<pt::ShadowRecovery> shadows;
+        if (still && !lights.empty())
+            shadows = pt::recover_from_shadows(lights, m, pt::merge_image(folder.frames, response, d.merge), camera->model, r, T[0]);
         const uint32_t size = report->struct_size;
         auto out = std::make_unique<pt_hdr_direction_merge_report>();
         std::memset(out.get(), 0, sizeof *out);
@@ -747,7 +748,7 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
             l.texels = lights[k].texels;
             std::string why = "the camera moved during the bracket: no image of the table to compare";
             if (still) {
-                const pt::ShadowRecovery s = pt::recover_from_shadow(lights[k], m, image, camera->model, r, T[0]);
+                const pt::ShadowRecovery& s = shadows[k];
                 if (s.ok) {
                     l.recovered = 1;
                     for (int i = 0; i < 3; ++i) l.irradiance_recovered[i] = s.irradiance[i];

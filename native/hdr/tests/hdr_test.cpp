@@ -344,18 +344,20 @@ TEST(HdrClipped, SunIsFoundWithAProvableLowerBound) {
 }
 
 TEST(HdrClipped, SunRecoveredFromTheTableShadow) {
-    // Tolerance: the sun's irradiance from the ratio of shadowed to lit table is within 25% of
-    // the studio's dominant light (which counts the sun's halo within 4 degrees too).
+    // Tolerance: the sun's irradiance from the ratio of shadowed to lit table is within 40% of
+    // the studio's dominant light. Not tighter: the studio darkens its shadow by the mip-filtered
+    // mean radiance of the hidden cap (a 26 degree cone here), not by a geometric umbra, and the
+    // estimate X = (K - C_s) / rho - K + C_l amplifies a ratio error by K / (rho X) ~ 3.
     const SunScene s = sun_scene();
     ASSERT_FALSE(s.lights.empty());
-    const ShadowRecovery r = recover_from_shadow(s.lights[0], s.env, s.image, s.scene.studio->camera(),
-                                                 s.scene.studio->options().rig, s.scene.pose);
+    const ShadowRecovery r = recover_from_shadows(s.lights, s.env, s.image, s.scene.studio->camera(),
+                                                  s.scene.studio->options().rig, s.scene.pose)[0];
     ASSERT_TRUE(r.ok) << r.why;
     const DominantLight truth = s.scene.studio->dominant_light();
     std::printf("shadow: ratio %.3f at (%.0f,%.0f) vs lit (%.0f,%.0f); sun irradiance %.4g, truth %.4g, bound %.4g\n", r.ratio,
                 r.shadow_px.x, r.shadow_px.y, r.lit_px.x, r.lit_px.y, luminance(r.irradiance), luminance(truth.irradiance),
                 luminance(s.lights[0].irradiance_lower_bound));
-    EXPECT_NEAR(luminance(r.irradiance) / luminance(truth.irradiance), 1.0, 0.25);
+    EXPECT_NEAR(luminance(r.irradiance) / luminance(truth.irradiance), 1.0, 0.40);
     EXPECT_GE(luminance(r.irradiance), luminance(s.lights[0].irradiance_lower_bound));
 }
 

@@ -115,19 +115,23 @@ struct ClippedLight {
 // brightest bound first.
 std::vector<ClippedLight> find_clipped_lights(const cv::Mat& env, const cv::Mat& clipped, const cv::Mat& confidence);
 
-// The clipped light recovered from the sphere's shadow on the Lambertian table:
-// with K the irradiance of the unclipped sky on the table, C_x the sky the sphere hides at a
-// table point x and rho = L(shadow) / L(lit), the light gives the table
-// X = (K - C_shadow) / rho - K + C_lit, and facing it X / cos(zenith). Albedo cancels.
+// Clipped lights recovered from the sphere's shadows on the Lambertian table (a static camera's
+// image-space merge `image` at pose T_cm, and the direction-space merge `env` of the same
+// bracket). With K the irradiance of the unclipped sky on the table, C(x) the sky the sphere
+// hides at table point x, X_j what light j gives the table and rho_k = L(shadow of k) / L(lit):
+//   rho_k (K + sum_j X_j - C(lit)) = K + sum_j X_j visible_j(shadow of k) - C(shadow of k),
+// one linear equation per light whose shadow is usable (albedo cancels); the others stay at
+// their bound. Facing the light: X_k / cos(zenith). One result per light, in order.
 struct ShadowRecovery {
     bool ok = false;
     std::string why;              // when not ok
-    cv::Vec3d irradiance;         // of the light alone on a surface facing it
+    cv::Vec3d irradiance;         // of the light alone on a surface facing it (>= its bound)
     double ratio = 0;             // luminance of shadow / lit
     cv::Point2d shadow_px, lit_px;
 };
-ShadowRecovery recover_from_shadow(const ClippedLight& light, const DirectionMergeResult& env, const MergeResult& image,
-                                   const CameraModel& camera, const Rig& rig, const Pose& T_cm);
+std::vector<ShadowRecovery> recover_from_shadows(const std::vector<ClippedLight>& lights, const DirectionMergeResult& env,
+                                                 const MergeResult& image, const CameraModel& camera, const Rig& rig,
+                                                 const Pose& T_cm);
 
 // ---------------------------------------------------------------- EXR metadata
 // Header attributes describing a merge: probetool.exposures_s, probetool.gains,
