@@ -39,3 +39,4 @@ bench: native
 	@$(BUILD)/native/pt_bench --benchmark_time_unit=ms
 	@$(BUILD)/native/pt_probe_bench --benchmark_counters_tabular=true
 	@$(BUILD)/native/pt_lighting_bench
+	@$(BUILD)/native/pt_hdr_bench --benchmark_time_unit=ms

@@ -13,6 +13,7 @@ ICliCommand[] commands =
     new ProbeCommand(),
     new CalibrateCommand(),
     new TargetsCommand(),
+    new MergeCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

@@ -232,6 +232,96 @@ internal unsafe struct PtCalibrateSphereResult
     public int views_used, views_rejected;
 }
 
+/// <summary>pt_hdr_calibrate_options (32 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrCalibrateOptions
+{
+    public uint struct_size;
+    public double smoothness;
+    public int bins;
+    public int samples_per_bin;
+    public ulong seed;
+}
+
+/// <summary>pt_hdr_calibration_report (48 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtHdrCalibrationReport
+{
+    public uint struct_size;
+    public int frame_count;
+    public fixed int samples[3];
+    public fixed double rms_log_residual[3];
+}
+
+/// <summary>pt_hdr_merge_options (20 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrMergeOptions
+{
+    public uint struct_size;
+    public int low_code;
+    public int high_code;
+    public int exposure_weighting;
+    public int threads;
+}
+
+/// <summary>pt_hdr_merge_report (56 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrMergeReport
+{
+    public uint struct_size;
+    public int frame_count;
+    public int response_source;
+    public double min_exposure_s;
+    public double max_exposure_s;
+    public long clipped_pixels;
+    public long unmeasured_pixels;
+    public double max_radiance;
+}
+
+/// <summary>pt_hdr_clipped_light (240 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtHdrClippedLight
+{
+    public const int WhyCapacity = 128; // PT_HDR_WHY_CAPACITY
+    public fixed double direction[3];
+    public double solid_angle_sr;
+    public int texels;
+    public fixed double irradiance_lower_bound[3];
+    public int recovered;
+    public fixed double irradiance_recovered[3];
+    public fixed byte why_not_recovered[WhyCapacity];
+}
+
+/// <summary>pt_hdr_direction_merge_options (40 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrDirectionMergeOptions
+{
+    public uint struct_size;
+    public int env_height;
+    public double min_cos_incidence;
+    public PtHdrMergeOptions merge;
+}
+
+/// <summary>pt_hdr_direction_merge_report.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtHdrDirectionMergeReport
+{
+    public const int MaxClippedLights = 8; // PT_HDR_MAX_CLIPPED_LIGHTS
+    public uint struct_size;
+    public int frame_count;
+    public int response_source;
+    public int static_camera;
+    public double coverage;
+    public long clipped_texels;
+    public int clipped_light_count;
+    public ClippedLights clipped_lights;
+
+    [InlineArray(MaxClippedLights)]
+    public struct ClippedLights
+    {
+        private PtHdrClippedLight _first;
+    }
+}
 
 /// <summary>
 /// Every function of probetool.h. Strings cross as UTF-8. Functions returning <c>const char*</c>
@@ -402,6 +492,32 @@ internal static unsafe partial class NativeMethods
     public static partial PtStatus pt_extract_lights_plain(ImageHandle env, nint clip_mask_null, nint weights_null,
                                                            PtLightOptions* options, PtLight* lights_out, nuint capacity,
                                                            nuint* count_out, double* ambient_sh9_out);
+    // ------------------------------------------------------------ hdr
+    [LibraryImport(LibraryName)]
+    public static partial void pt_hdr_calibrate_options_defaults(PtHdrCalibrateOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_calibrate_response(string frames_dir, PtHdrCalibrateOptions* options,
+                                                             string response_out, PtHdrCalibrationReport* report);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_response_load(string path, float* linear_out, nuint capacity);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_hdr_merge_options_defaults(PtHdrMergeOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_merge(string frames_dir, string? response_path, PtHdrMergeOptions* options,
+                                                string exr_out, string? clipped_out, PtHdrMergeReport* report);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_hdr_direction_merge_options_defaults(PtHdrDirectionMergeOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_hdr_merge_directions(string frames_dir, string? response_path, CameraHandle camera,
+                                                           PtRig* rig, PtPose* poses, nuint pose_count,
+                                                           PtHdrDirectionMergeOptions* options, string env_out,
+                                                           string? confidence_out, PtHdrDirectionMergeReport* report);
 
     // ------------------------------------------------------------ helpers
 

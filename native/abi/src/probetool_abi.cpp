@@ -9,6 +9,7 @@
 #include "capture/capture.hpp"
 #include "core/error.hpp"
 #include "core/rig.hpp"
+#include "hdr/hdr.hpp"
 #include "imageio/imageio.hpp"
 #include "lighting/lighting_json.hpp"
 #include "lighting/lights.hpp"
@@ -21,6 +22,7 @@
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <memory>
@@ -1363,6 +1365,253 @@ PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const 
         need(board, "board");
         need_struct(rig, "rig");
         pt::write_targets(out_dir, pt::parse_chessboard(board), to_rig(read_struct(rig, pt_rig_defaults)), dpi);
+    });
+}
+
+
+
+/* ---------------------------------------------------------------- hdr */
+
+PT_API void pt_hdr_calibrate_options_defaults(pt_hdr_calibrate_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::CalibrationOptions d;
+    o->smoothness = d.smoothness;
+    o->bins = d.bins;
+    o->samples_per_bin = d.samples_per_bin;
+    o->seed = d.seed;
+}
+
+PT_API pt_status pt_hdr_calibrate_response(const char* frames_dir, const pt_hdr_calibrate_options* options,
+                                           const char* response_out, pt_hdr_calibration_report* report) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(response_out, "response_out");
+        if (report) need_struct(report, "report");
+        pt_hdr_calibrate_options o;
+        pt_hdr_calibrate_options_defaults(&o);
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_hdr_calibrate_options_defaults);
+        }
+        pt::CalibrationOptions c;
+        c.smoothness = o.smoothness;
+        c.bins = o.bins;
+        c.samples_per_bin = o.samples_per_bin;
+        c.seed = o.seed;
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        pt::CalibrationReport r;
+        const pt::Response response = pt::calibrate_response(folder.frames, c, &r);
+        nlohmann::json exposures = nlohmann::json::array();
+        for (const auto& f : folder.frames) exposures.push_back({{"exposure_s", f.exposure_s}, {"gain", f.gain}});
+        pt::save_response(response, response_out,
+                          {{"method", "debevec-malik"},
+                           {"frames_json", folder.dir + "/frames.json"},
+                           {"exposures", exposures},
+                           {"smoothness", c.smoothness},
+                           {"samples", {r.samples[0], r.samples[1], r.samples[2]}},
+                           {"rms_log_residual", {r.rms_log_residual[0], r.rms_log_residual[1], r.rms_log_residual[2]}}});
+        if (report) {
+            const uint32_t size = report->struct_size;
+            pt_hdr_calibration_report out{};
+            out.struct_size = size;
+            out.frame_count = static_cast<int32_t>(folder.frames.size());
+            for (int i = 0; i < 3; ++i) out.samples[i] = r.samples[i], out.rms_log_residual[i] = r.rms_log_residual[i];
+            std::memcpy(report, &out, size);
+        }
+    });
+}
+
+PT_API pt_status pt_hdr_response_load(const char* path, float* linear_out, size_t capacity) {
+    return guarded([&] {
+        need(path, "path");
+        need(linear_out, "linear_out");
+        if (capacity < 768) pt::fail(pt::Status::BufferTooSmall, "linear_out: needs 768 floats (3 x 256), capacity " + std::to_string(capacity));
+        const pt::Response r = pt::load_response(path);
+        for (int c = 0; c < 3; ++c) {
+            const auto lut = r.inverse_lut(c);
+            std::memcpy(linear_out + 256 * c, lut.data(), 256 * sizeof(float));
+        }
+    });
+}
+
+PT_API void pt_hdr_merge_options_defaults(pt_hdr_merge_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::MergeOptions d;
+    o->low_code = d.low_code;
+    o->high_code = d.high_code;
+    o->exposure_weighting = d.exposure_weighting ? 1 : 0;
+    o->threads = d.threads;
+}
+
+namespace {
+
+// The response of a merge: the file given, else frames.json's, else sRGB.
+pt::Response choose_response(const pt::FrameFolder& folder, const char* response_path, pt_hdr_response_source& source) {
+    if (response_path) {
+        source = PT_HDR_RESPONSE_FILE;
+        return pt::load_response(response_path);
+    }
+    if (folder.has_response) {
+        source = PT_HDR_RESPONSE_FRAMES_JSON;
+        return folder.response;
+    }
+    source = PT_HDR_RESPONSE_ASSUMED_SRGB;
+    return pt::Response();  // sRGB
+}
+
+pt::MergeOptions to_merge_options(const pt_hdr_merge_options& o) {
+    pt::require(o.threads >= 0, "options.threads: must be >= 0");
+    pt::MergeOptions m;
+    m.low_code = o.low_code;
+    m.high_code = o.high_code;
+    m.exposure_weighting = o.exposure_weighting != 0;
+    m.threads = o.threads;
+    return m;
+}
+
+}  // namespace
+
+PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path, const pt_hdr_merge_options* options,
+                              const char* exr_out, const char* clipped_out, pt_hdr_merge_report* report) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(exr_out, "exr_out");
+        if (report) need_struct(report, "report");
+        pt_hdr_merge_options o;
+        pt_hdr_merge_options_defaults(&o);
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_hdr_merge_options_defaults);
+        }
+        const pt::MergeOptions m = to_merge_options(o);
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        pt_hdr_response_source source;
+        const pt::Response response = choose_response(folder, response_path, source);
+        const pt::MergeResult r = pt::merge_image(folder.frames, response, m);
+        pt::save_image(r.radiance, exr_out, true, pt::hdr_attributes(folder.frames, response));
+        if (clipped_out) {
+            cv::Mat bits;
+            r.clipped.convertTo(bits, CV_32F);
+            pt::save_image(bits, clipped_out, false, {{"probetool.meaning", "bit c (1 R, 2 G, 4 B) set: channel c clipped at every exposure"}});
+        }
+        if (report) {
+            const uint32_t size = report->struct_size;
+            pt_hdr_merge_report out{};
+            out.struct_size = size;
+            out.frame_count = static_cast<int32_t>(folder.frames.size());
+            out.response_source = source;
+            out.min_exposure_s = out.max_exposure_s = folder.frames[0].exposure_s;
+            for (const auto& f : folder.frames) {
+                out.min_exposure_s = std::min(out.min_exposure_s, f.exposure_s);
+                out.max_exposure_s = std::max(out.max_exposure_s, f.exposure_s);
+            }
+            out.clipped_pixels = cv::countNonZero(r.clipped);
+            cv::Mat w1;
+            cv::extractChannel(r.weight, w1, 0);
+            cv::Mat none = (w1 <= 0);
+            for (int c = 1; c < 3; ++c) {
+                cv::extractChannel(r.weight, w1, c);
+                none |= (w1 <= 0);
+            }
+            none &= (r.clipped == 0);
+            out.unmeasured_pixels = cv::countNonZero(none);
+            double mx = 0;
+            cv::minMaxLoc(r.radiance.reshape(1), nullptr, &mx);
+            out.max_radiance = mx;
+            std::memcpy(report, &out, size);
+        }
+    });
+}
+
+
+PT_API void pt_hdr_direction_merge_options_defaults(pt_hdr_direction_merge_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::DirectionMergeOptions d;
+    o->env_height = d.env_height;
+    o->min_cos_incidence = d.min_cos_incidence;
+    pt_hdr_merge_options_defaults(&o->merge);
+}
+
+PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* response_path, const pt_camera* camera,
+                                         const pt_rig* rig, const pt_pose* poses, size_t pose_count,
+                                         const pt_hdr_direction_merge_options* options, const char* env_out,
+                                         const char* confidence_out, pt_hdr_direction_merge_report* report) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(poses, "poses");
+        need(env_out, "env_out");
+        if (report) need_struct(report, "report");
+        pt_hdr_direction_merge_options o;
+        pt_hdr_direction_merge_options_defaults(&o);
+        if (options) {
+            need_struct(options, "options");
+            o = read_struct(options, pt_hdr_direction_merge_options_defaults);
+        }
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        if (pose_count != folder.frames.size())
+            pt::fail(pt::Status::InvalidArgument, "pose_count: " + std::to_string(pose_count) + " poses for the " +
+                                                      std::to_string(folder.frames.size()) + " frames of " + folder.dir + "/frames.json");
+        std::vector<pt::Pose> T;
+        for (size_t i = 0; i < pose_count; ++i) T.push_back(to_pose(&poses[i]));
+        pt_hdr_response_source source;
+        const pt::Response response = choose_response(folder, response_path, source);
+        pt::DirectionMergeOptions d;
+        d.env_height = o.env_height;
+        d.min_cos_incidence = o.min_cos_incidence;
+        d.merge = to_merge_options(o.merge);
+        const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+        const pt::DirectionMergeResult m = pt::merge_directions(folder.frames, T, camera->model, r, response, d);
+        auto attributes = pt::hdr_attributes(folder.frames, response);
+        attributes["probetool.frame"] = "M";
+        pt::save_image(m.env, env_out, true, attributes);
+        if (confidence_out) pt::save_image(m.confidence, confidence_out, false, {{"probetool.frame", "M"}});
+        if (!report) return;
+        bool still = true;
+        for (const pt::Pose& p : T) still = still && cv::norm(p.R - T[0].R) < 1e-9 && cv::norm(p.t - T[0].t) < 1e-9;
+        const auto lights = pt::find_clipped_lights(m.env, m.clipped, m.confidence);
+        std::vector<pt::ShadowRecovery> shadows;
+        if (still && !lights.empty())
+            shadows = pt::recover_from_shadows(lights, m, pt::merge_image(folder.frames, response, d.merge), camera->model, r, T[0]);
+        const uint32_t size = report->struct_size;
+        auto out = std::make_unique<pt_hdr_direction_merge_report>();
+        std::memset(out.get(), 0, sizeof *out);
+        out->struct_size = size;
+        out->frame_count = static_cast<int32_t>(folder.frames.size());
+        out->response_source = source;
+        out->static_camera = still ? 1 : 0;
+        out->coverage = cv::countNonZero(m.confidence > 0) / static_cast<double>(m.confidence.total());
+        out->clipped_texels = cv::countNonZero(m.clipped);
+        out->clipped_light_count = static_cast<int32_t>(lights.size());
+        for (size_t k = 0; k < lights.size() && k < PT_HDR_MAX_CLIPPED_LIGHTS; ++k) {
+            pt_hdr_clipped_light& l = out->clipped_lights[k];
+            for (int i = 0; i < 3; ++i) {
+                l.direction[i] = lights[k].direction[i];
+                l.irradiance_lower_bound[i] = lights[k].irradiance_lower_bound[i];
+            }
+            l.solid_angle_sr = lights[k].solid_angle_sr;
+            l.texels = lights[k].texels;
+            std::string why = "the camera moved during the bracket: no image of the table to compare";
+            if (still) {
+                const pt::ShadowRecovery& s = shadows[k];
+                if (s.ok) {
+                    l.recovered = 1;
+                    for (int i = 0; i < 3; ++i) l.irradiance_recovered[i] = s.irradiance[i];
+                    why.clear();
+                } else {
+                    why = s.why;
+                }
+            }
+            std::snprintf(l.why_not_recovered, PT_HDR_WHY_CAPACITY, "%s", why.c_str());
+        }
+        std::memcpy(report, out.get(), size);
     });
 }
 

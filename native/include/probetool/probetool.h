@@ -728,6 +728,121 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
  * sphere's footprint on the table. SVG sizes are in millimetres; print at 100%. */
 PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const pt_rig* rig, double dpi);
 
+
+/* ---- hdr */
+
+/* HDR from exposure brackets (docs/formats.md#responsejson, #merged-exr). A folder of frames
+ * is a frames.json (docs/formats.md#framesjson) and its 8-bit RGB frames. */
+
+typedef struct pt_hdr_calibrate_options {
+    uint32_t struct_size;
+    double smoothness;       /* weight of the curve's second differences against the data */
+    int32_t bins;            /* code bins the sample pixels are spread over (4..256) */
+    int32_t samples_per_bin; /* per bin and per frame */
+    uint64_t seed;           /* sample selection */
+} pt_hdr_calibrate_options;
+
+typedef struct pt_hdr_calibration_report {
+    uint32_t struct_size;
+    int32_t frame_count;
+    int32_t samples[3];          /* sample pixels used per channel R, G, B */
+    double rms_log_residual[3];  /* weighted rms of ln f^-1(code) - ln(E t g), per channel */
+} pt_hdr_calibration_report;
+
+PT_API void pt_hdr_calibrate_options_defaults(pt_hdr_calibrate_options* options);
+/* Recovers the camera's response per channel from the static bracket in `frames_dir`
+ * (Debevec and Malik's least squares, hat weights, smoothness term) and writes it to
+ * `response_out` as response.json: 256 linear values per channel, code 255 = 1. `options` and
+ * `report` may be NULL. Needs >= 2 frames of one static scene at different exposures. */
+PT_API pt_status pt_hdr_calibrate_response(const char* frames_dir, const pt_hdr_calibrate_options* options,
+                                           const char* response_out, pt_hdr_calibration_report* report);
+
+/* Reads a response.json (or a parametric {"kind": ...} one) as 3 x 256 linear values,
+ * channel-major (linear_out[256 * c + code]). */
+PT_API pt_status pt_hdr_response_load(const char* path, float* linear_out, size_t capacity);
+
+typedef struct pt_hdr_merge_options {
+    uint32_t struct_size;
+    int32_t low_code;           /* codes <= low_code are near-black: excluded (default 5) */
+    int32_t high_code;          /* codes >= high_code are clipped: excluded (default 250) */
+    int32_t exposure_weighting; /* nonzero: weight hat(code) x exposure x gain (default 1) */
+    int32_t threads;            /* 0: all cores; default 1 */
+} pt_hdr_merge_options;
+
+typedef enum pt_hdr_response_source {
+    PT_HDR_RESPONSE_FILE = 0,        /* the response file given */
+    PT_HDR_RESPONSE_FRAMES_JSON = 1, /* frames.json's "response" */
+    PT_HDR_RESPONSE_ASSUMED_SRGB = 2 /* neither: the sRGB curve was assumed */
+} pt_hdr_response_source;
+
+typedef struct pt_hdr_merge_report {
+    uint32_t struct_size;
+    int32_t frame_count;
+    pt_hdr_response_source response_source;
+    double min_exposure_s, max_exposure_s;
+    int64_t clipped_pixels;    /* pixels clipped in some channel at every exposure */
+    int64_t unmeasured_pixels; /* pixels near-black in some channel at every exposure */
+    double max_radiance;       /* largest merged value (a lower bound where clipped) */
+} pt_hdr_merge_report;
+
+PT_API void pt_hdr_merge_options_defaults(pt_hdr_merge_options* options);
+/* Merges the static bracket in `frames_dir` into linear radiance (unit of
+ * docs/conventions.md#radiance) and writes it as a float RGB EXR to `exr_out` with the header
+ * attributes probetool.exposures_s, probetool.gains, probetool.response and
+ * probetool.radiance_unit. `response_path` may be NULL: frames.json's response, else sRGB
+ * (the report says which). `clipped_out` (may be NULL) gets a 1-channel EXR: bit c (1, 2, 4)
+ * set where channel c clipped at every exposure (the radiance there is a lower bound).
+ * `options` and `report` may be NULL. */
+PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path, const pt_hdr_merge_options* options,
+                              const char* exr_out, const char* clipped_out, pt_hdr_merge_report* report);
+
+#define PT_HDR_MAX_CLIPPED_LIGHTS 8
+#define PT_HDR_WHY_CAPACITY 128
+
+/* A light that clipped even at the shortest exposure (every frame that saw it). */
+typedef struct pt_hdr_clipped_light {
+    double direction[3];              /* unit, in M: centroid of its clipped texels */
+    double solid_angle_sr;            /* of its clipped texels */
+    int32_t texels;
+    double irradiance_lower_bound[3]; /* RGB: the light gives a surface facing it at least this */
+    int32_t recovered;                /* nonzero: irradiance_recovered holds the estimate */
+    double irradiance_recovered[3];   /* RGB, from the sphere's shadow on the table */
+    char why_not_recovered[PT_HDR_WHY_CAPACITY]; /* "" when recovered; NUL-terminated */
+} pt_hdr_clipped_light;
+
+typedef struct pt_hdr_direction_merge_options {
+    uint32_t struct_size;
+    int32_t env_height;          /* rows of the world map (width 2 x height), default 128 */
+    double min_cos_incidence;    /* as pt_unwrap_options */
+    pt_hdr_merge_options merge;  /* codes excluded, weighting, threads */
+} pt_hdr_direction_merge_options;
+
+typedef struct pt_hdr_direction_merge_report {
+    uint32_t struct_size;
+    int32_t frame_count;
+    pt_hdr_response_source response_source;
+    int32_t static_camera;       /* nonzero: all poses equal (the table shadow was tried) */
+    double coverage;             /* fraction of texels with confidence > 0 */
+    int64_t clipped_texels;      /* texels clipped in some channel in every frame that saw them */
+    int32_t clipped_light_count; /* all found; the first PT_HDR_MAX_CLIPPED_LIGHTS are listed */
+    pt_hdr_clipped_light clipped_lights[PT_HDR_MAX_CLIPPED_LIGHTS]; /* brightest bound first */
+} pt_hdr_direction_merge_report;
+
+PT_API void pt_hdr_direction_merge_options_defaults(pt_hdr_direction_merge_options* options);
+/* Merges the bracket in `frames_dir` in the world map's direction space: each frame unwrapped
+ * at its own pose (poses[i] = T_cm of frames.json's frame i, `pose_count` = its number of
+ * frames), linearised with the response before interpolation, then merged texel by texel with
+ * weight confidence x hat(code) x exposure x gain, so a camera moving between exposures does
+ * not ghost. Writes the map (float RGB EXR, attributes as pt_hdr_merge plus probetool.frame =
+ * M) to `env_out`, and its confidence (1 channel) to `confidence_out` (may be NULL). Lights
+ * clipped at every exposure are reported with a lower bound and, for a static camera whose
+ * frames show the sphere's shadow on the table, recovered from it. `response_path`, `options`
+ * and `report` may be NULL. */
+PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* response_path, const pt_camera* camera,
+                                         const pt_rig* rig, const pt_pose* poses, size_t pose_count,
+                                         const pt_hdr_direction_merge_options* options, const char* env_out,
+                                         const char* confidence_out, pt_hdr_direction_merge_report* report);
+
 #ifdef __cplusplus
 }
 #endif
