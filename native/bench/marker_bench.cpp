@@ -3,7 +3,8 @@
 // nthreads = 1. The baseline is libapriltag's own apriltag_detector_detect on the same grey
 // full frame. Each benchmark carries its accuracy against the studio's truth as counters,
 // measured once over the orbit's frames (not timed):
-//   rot_deg, trans_mm   tag pose error (raw, unsmoothed), median over the frames
+//   rot_deg, trans_mm   tag pose error (raw, unsmoothed, refined on the edges unless the
+//                       label says corners only), median over the frames
 //   sphere_mm, sphere_lat_mm, sphere_px
 //                       sphere centre error (3D, across the line of sight, and of the
 //                       silhouette centre in pixels), refined unless the name says NoRefine
@@ -18,6 +19,7 @@ extern "C" {
 #include <apriltag/common/zarray.h>
 }
 #include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -61,8 +63,9 @@ const Scene& scene(int width, int height) {
     return s;
 }
 
-MarkerOptions marker_options(double decimation, bool tracking) {
+MarkerOptions marker_options(double decimation, bool tracking, bool edges = true) {
     MarkerOptions m;
+    m.edge_refine = edges;
     m.decimation = static_cast<float>(decimation);
     m.threads = 1;
     m.tracking = tracking;
@@ -75,10 +78,10 @@ double median(std::vector<double> v) {
 }
 
 // Accuracy of one detector setting over the scene's frames, as benchmark counters.
-void accuracy(benchmark::State& state, const Scene& s, double decimation, bool refine) {
+void accuracy(benchmark::State& state, const Scene& s, double decimation, bool refine, bool edges = true) {
     const Rig& rig = s.studio->options().rig;
     const CameraModel& cam = s.studio->camera();
-    MarkerTracker tracker(cam, rig, marker_options(decimation, true));
+    MarkerTracker tracker(cam, rig, marker_options(decimation, true, edges));
     SphereOptions so;
     so.refine = refine;
     std::vector<double> rot, trans, smm, slat, spx;
@@ -173,6 +176,53 @@ void BM_PoseSolve(benchmark::State& state) {
     state.SetLabel("1280x720 from detected corners");
 }
 
+// The sphere from a tag pose tilted by 1 degree about the tag's x axis (a typical rotation
+// error of a small or far tag): what the silhouette refinement is for. Accuracy counters
+// here are of this tilted pose (not the tracker's): not refined (0), refined across the
+// line of sight (1, the default), refined in 3D with fit_depth (2).
+void BM_SphereTilted(benchmark::State& state) {
+    const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+    const bool refine = state.range(2) != 0;
+    const Scene& s = scene(w, h);
+    const Rig& rig = s.studio->options().rig;
+    const CameraModel& cam = s.studio->camera();
+    Mat3 dR;
+    cv::Rodrigues(Vec3(deg2rad(1.0), 0, 0), dR);
+    SphereOptions so;
+    so.refine = refine;
+    so.fit_depth = state.range(2) == 2;
+    std::vector<Pose> tilted(kFrames);
+    for (int i = 0; i < kFrames; ++i) tilted[i] = s.poses[i], tilted[i].R = s.poses[i].R * dR;
+    for (auto _ : state) benchmark::DoNotOptimize(locate_sphere(cam, tilted[0], rig, s.frames[0], so));
+    std::vector<double> smm, slat, spx;
+    for (int i = 0; i < kFrames; ++i) {
+        const SphereResult r = locate_sphere(cam, tilted[i], rig, s.frames[i], so);
+        const Vec3 S = s.poses[i].to_camera(rig.sphere_center_m), e = r.center_c - S, u = normalized(S);
+        smm.push_back(1000 * cv::norm(e));
+        slat.push_back(1000 * cv::norm(e - u * e.dot(u)));
+        spx.push_back(cv::norm(r.outline.outline_center_px - sphere_outline(cam, S, rig.sphere_radius_m).outline_center_px));
+    }
+    state.counters["sphere_mm"] = median(smm);
+    state.counters["sphere_lat_mm"] = median(slat);
+    state.counters["sphere_px"] = median(spx);
+    state.SetLabel(std::to_string(w) + "x" + std::to_string(h) +
+                   (so.fit_depth ? " tilted 1 deg, refined with fit_depth" : refine ? " tilted 1 deg, refined" : " tilted 1 deg, NoRefine"));
+}
+
+// The pose refined on the tag's edges in linear values (after the corner pose).
+void BM_EdgeRefine(benchmark::State& state) {
+    const Scene& s = scene(1280, 720);
+    const Rig& rig = s.studio->options().rig;
+    MarkerTracker tracker(s.studio->camera(), rig, marker_options(2, false, false));
+    const MarkerObservation o = tracker.track(s.frames[0]);
+    for (auto _ : state) {
+        Pose p = o.pose_raw;
+        benchmark::DoNotOptimize(refine_pose_on_edges(s.studio->camera(), s.frames[0], rig.marker_size_m, Response(), 10, 2.5, 10, p));
+    }
+    accuracy(state, s, 2, true);
+    state.SetLabel("1280x720, 40 edge points");
+}
+
 // Sphere: predicted silhouette only, or with the edge refinement.
 void BM_SphereLocate(benchmark::State& state) {
     const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
@@ -187,13 +237,14 @@ void BM_SphereLocate(benchmark::State& state) {
     state.SetLabel(std::to_string(w) + "x" + std::to_string(h) + (refine ? " refined" : " NoRefine"));
 }
 
-// The target: one tracked frame end to end (track + sphere locate with refinement).
+// The target: one tracked frame end to end (track + sphere locate with refinement); the
+// 4th argument: 1 pose refined on the edges, 0 corners only.
 void BM_TrackedFrame(benchmark::State& state) {
     const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
     const double dec = static_cast<double>(state.range(2));
     const Scene& s = scene(w, h);
     const Rig& rig = s.studio->options().rig;
-    MarkerTracker tracker(s.studio->camera(), rig, marker_options(dec, true));
+    MarkerTracker tracker(s.studio->camera(), rig, marker_options(dec, true, state.range(3) != 0));
     tracker.track(s.frames[0]);
     int i = 1;
     for (auto _ : state) {
@@ -201,8 +252,8 @@ void BM_TrackedFrame(benchmark::State& state) {
         if (o.found) benchmark::DoNotOptimize(locate_sphere(s.studio->camera(), o.pose_raw, rig, s.frames[i]));
         i ^= 1;
     }
-    accuracy(state, s, dec, true);
-    state.SetLabel(label(w, h, dec) + " track+sphere");
+    accuracy(state, s, dec, true, state.range(3) != 0);
+    state.SetLabel(label(w, h, dec) + (state.range(3) ? " track+sphere" : " track+sphere, corners only"));
 }
 
 void sizes_decimations(benchmark::internal::Benchmark* b) {
@@ -220,10 +271,20 @@ BENCHMARK(BM_AprilTagDetect)->Apply(sizes_decimations)->Unit(benchmark::kMillise
 BENCHMARK(BM_DetectFullFrame)->Apply(sizes_decimations)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Track)->Apply(sizes_decimations_tracking)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PoseSolve)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EdgeRefine)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SphereLocate)->Args({640, 480, 0})->Args({640, 480, 1})->Args({1280, 720, 0})->Args({1280, 720, 1})
     ->Args({1920, 1080, 0})->Args({1920, 1080, 1})->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_TrackedFrame)->Apply(sizes_decimations)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SphereTilted)->ArgsProduct({{640}, {480}, {0, 1, 2}})->ArgsProduct({{1280}, {720}, {0, 1, 2}})
+    ->ArgsProduct({{1920}, {1080}, {0, 1, 2}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_TrackedFrame)->Apply(sizes_decimations_tracking)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+    cv::setNumThreads(1);  // one core: OpenCV's own threads off too (grey conversion)
+    benchmark::Initialize(&argc, argv);
+    if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+    benchmark::RunSpecifiedBenchmarks();
+    benchmark::Shutdown();
+    return 0;
+}

@@ -385,14 +385,20 @@ MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
             "frame: " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + " is not the camera's " +
                 std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
     const auto t0 = std::chrono::steady_clock::now();
-    cv::Mat grey;
-    if (frame.channels() == 1)
-        grey = frame;
-    else
-        cv::cvtColor(frame, grey, frame.channels() == 3 ? cv::COLOR_RGB2GRAY : cv::COLOR_RGBA2GRAY);
+    // Grey of a region only: in tracking mode the rest of the frame is never converted.
+    auto detect_in = [&](const cv::Rect& r, MarkerObservation& o) {
+        cv::Mat grey;
+        if (frame.channels() == 1)
+            grey = frame(r);
+        else
+            cv::cvtColor(frame(r), grey, frame.channels() == 3 ? cv::COLOR_RGB2GRAY : cv::COLOR_RGBA2GRAY);
+        if (!detect(grey, cv::Rect(), o.corners_px, &o.hamming, &o.decision_margin)) return false;
+        for (auto& c : o.corners_px) c += cv::Point2d(r.x, r.y);
+        return true;
+    };
 
     MarkerObservation obs;
-    const cv::Rect full(0, 0, grey.cols, grey.rows);
+    const cv::Rect full(0, 0, frame.cols, frame.rows);
     bool searched_crop = false;
     if (options_.tracking && have_last_) {
         cv::Rect2d box = cv::boundingRect(std::vector<cv::Point2f>(last_corners_.begin(), last_corners_.end()));
@@ -402,16 +408,16 @@ MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
                                        cv::Point(static_cast<int>(std::ceil(box.x + box.width + mx)),
                                                  static_cast<int>(std::ceil(box.y + box.height + my)))) &
                               full;
-        if (crop.area() > 0 && crop.area() < options_.roi_max_fraction * full.area()) {
+        if (crop.width >= 8 && crop.height >= 8 && crop.area() < options_.roi_max_fraction * full.area()) {
             searched_crop = true;
             obs.search_region = crop;
-            obs.found = obs.tracked = detect(grey, crop, obs.corners_px, &obs.hamming, &obs.decision_margin);
+            obs.found = obs.tracked = detect_in(crop, obs);
         }
     }
     if (!obs.found) {
         obs.fell_back = searched_crop;
         obs.search_region = full;
-        obs.found = detect(grey, full, obs.corners_px, &obs.hamming, &obs.decision_margin);
+        obs.found = detect_in(full, obs);
     }
     obs.detect_ms = ms_since(t0);
     if (!obs.found) {
