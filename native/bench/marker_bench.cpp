@@ -9,6 +9,8 @@
 //                       sphere centre error (3D, across the line of sight, and of the
 //                       silhouette centre in pixels), refined unless the name says NoRefine
 // Run: build/native/pt_marker_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// The machine is shared: compare CPU times (single-threaded work), not wall times. The
+// figures measured are summarised in marker/marker.hpp and sphere/sphere.hpp.
 #include "fixtures.hpp"
 #include "marker/marker.hpp"
 #include "marker/tag_family.hpp"

@@ -14,6 +14,16 @@
 // Pixel convention: mrcal's (integer coordinates at pixel centres). libapriltag puts pixel
 // centres at +0.5; the tracker subtracts that half pixel, so corners, poses and the C ABI
 // all speak mrcal's convention.
+//
+// Measured (pt_marker_bench, studio orbit at ~0.65 m, OPENCV5 lens, 65 deg h-FOV, one core,
+// CPU-time medians on this shared 2-core machine), decimation 2:
+//   size        full frame   tracked   libapriltag alone   pose error (raw)
+//   640x480        9.5 ms    0.77 ms        11.1 ms        0.07 deg 0.44 mm
+//   1280x720      30.7 ms    2.1 ms         39.6 ms        0.04 deg 0.09 mm
+//   1920x1080     74.1 ms    5.7 ms         86.3 ms        0.01 deg 0.09 mm
+// (track(): grey conversion, detection, corner pose 0.10 ms, edge refinement 0.18 ms).
+// Corners alone (edge_refine = false) leave 2.5 / 0.8 / 0.7 mm of depth error from the sRGB
+// corner bias. Decimation 1 / 4 at 1280x720, tracked: 8.5 / 0.66 ms, 0.05 deg 0.07 / 0.12 mm.
 #include "camera/camera_model.hpp"
 #include "core/math.hpp"
 #include "core/response.hpp"

@@ -17,6 +17,15 @@
 // line of sight, and along it too with SphereOptions::fit_depth - in two passes (the second
 // searches a narrower band around the first fit). Guards keep the predicted centre when the
 // fit is not to be trusted.
+//
+// Measured (pt_marker_bench, one core, CPU medians): the silhouette alone 3-4 us, with the
+// refinement 0.4-0.55 ms. From a tag pose tilted by 1 deg (0.87 mm of centre error, 0.5 mm
+// of it across the line of sight), the lateral error after refinement is 0.21 / 0.055 /
+// 0.021 mm at 640x480 / 1280x720 / 1920x1080 (silhouette centre 0.17 / 0.09 / 0.05 px, from
+// 0.4 / 0.8 / 1.2 px); the 3D error stays 0.73-0.76 mm (the pose's distance is kept). With
+// fit_depth it is 1.84 / 0.20 / 0.38 mm: the silhouette's distance only pays off on large
+// balls. From the tracker's edge-refined pose the centre is already within 0.07-0.4 mm and
+// the refinement changes it by hundredths of a millimetre.
 #include "camera/camera_model.hpp"
 #include "core/math.hpp"
 #include "core/response.hpp"
