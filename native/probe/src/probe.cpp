@@ -121,7 +121,7 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
     : camera_(camera), rig_(rig), options_(options), accumulator_(options.env_height, options.accumulator) {
     options_.validate();
     rig_.validate("rig");
-    marker_ = marker ? std::move(marker) : default_marker_stage(camera_, rig_);
+    marker_ = marker ? std::move(marker) : default_marker_stage(camera_, rig_, options_);
     sphere_ = sphere ? std::move(sphere) : default_sphere_stage(camera_, rig_, options_);
     const TagPattern tag = make_tag_pattern(rig_.marker_family, rig_.marker_id);
     const int border = (tag.cells.cols - tag.black_cells) / 2;
@@ -198,7 +198,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     cv::Mat grey;
     auto t = Clock::now();
     cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
-    const MarkerReading mk = marker_(grey);
+    const MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
     const double marker_ms = ms_since(t);
     // The tracker's own split when it has one; colour conversion counts as tracking.
     r.timings.pose_ms = mk.pose_ms;

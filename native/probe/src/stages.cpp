@@ -8,11 +8,14 @@
 
 namespace pt {
 
-MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig) {
+MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options) {
+    // The edge refinement linearises the frame: it needs the camera's response.
+    MarkerOptions mo;
+    mo.response = options.response;
     // std::function needs a copyable callable; the tracker is shared by the copies.
-    auto tracker = std::make_shared<MarkerTracker>(camera, rig);
-    return [tracker](const cv::Mat& grey) {
-        const MarkerObservation o = tracker->track(grey);
+    auto tracker = std::make_shared<MarkerTracker>(camera, rig, mo);
+    return [tracker](const cv::Mat& rgb) {
+        const MarkerObservation o = tracker->track(rgb);
         MarkerReading r;
         r.found = o.found;
         r.pose = o.pose_raw;  // measurement, not the smoothed pose: the unwrap wants no lag

@@ -61,8 +61,8 @@ struct MarkerReading {
     int hamming = 0;
     double detect_ms = 0, pose_ms = 0;
 };
-// Called with the frame in grey (CV_8UC1, converted once for every stage that needs it).
-using MarkerFn = std::function<MarkerReading(const cv::Mat& grey)>;
+// Called with the camera frame (8-bit RGB); the built-in tracker converts only its search crop.
+using MarkerFn = std::function<MarkerReading(const cv::Mat& rgb)>;
 
 // What the sphere stage gives for a frame and a pose.
 struct SphereReading {
@@ -156,7 +156,7 @@ private:
 };
 
 // The built-in stages, as the function objects above.
-MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig);
+MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 
 // Width (10-90 % rise, pixels) of the widest outer edge of a tag whose black square has
