@@ -3,6 +3,8 @@ using Silk.NET.OpenGL;
 
 namespace ProbeTool.Rendering;
 
+using PixelType = Silk.NET.OpenGL.PixelType;
+
 /// <summary>
 /// Renders virtual objects lit by image-based lighting over the camera frame, offscreen, into a
 /// framebuffer of the camera's size. Frames: marker frame M (world, metres, +z up out of the tag)
@@ -15,11 +17,20 @@ public sealed unsafe class IblRenderer : IDisposable
     private readonly GL gl;
     private readonly ShaderProgram objectProgram;
     private readonly ShaderProgram backgroundProgram;
+    private readonly ShaderProgram groundProgram;
+    private readonly ShaderProgram depthProgram;
     private readonly uint emptyVao; // core profile needs a VAO bound even for attribute-less draws
     private readonly uint envTexture;
     private readonly uint backgroundTexture;
+    private readonly uint sphereMirrorTexture, sphereDiffuseTexture;
+    private readonly uint compareSampler, depthSampler; // one shadow texture, read both ways
+    private uint shadowTexture, shadowFbo;
+    private int shadowLayers, shadowSize;
     private bool hasBackground;
     private readonly float[] sh = new float[27];
+    private int envWidth = 2, envLevels;
+    private readonly List<ProbeTool.Light> lights = new();
+    private readonly float[] disk = MakeDisk(Shaders.DiskTaps);
 
     private double fx, fy, cx, cy, near, far;
     private readonly double[] rotation = [1, 0, 0, 0, 1, 0, 0, 0, 1];
@@ -30,15 +41,37 @@ public sealed unsafe class IblRenderer : IDisposable
     private readonly Dictionary<Mesh, GpuMesh> meshes = new(ReferenceEqualityComparer.Instance);
     private bool disposed;
 
-    private const int EnvUnit = 0, DecalUnit = 1, BackgroundUnit = 2;
+    private const int EnvUnit = 0, DecalUnit = 1, BackgroundUnit = 2, ShadowCmpUnit = 3, ShadowDepthUnit = 4,
+                      SphereMirrorUnit = 5, SphereDiffuseUnit = 6;
 
     /// <summary>Render width in pixels (set by the constructor or <see cref="SetCamera"/>).</summary>
     public int Width { get; private set; }
     /// <summary>Render height in pixels (set by the constructor or <see cref="SetCamera"/>).</summary>
     public int Height { get; private set; }
 
-    /// <summary>Film applied to the virtual objects in <see cref="RenderRgb"/> (not to the background).</summary>
+    /// <summary>
+    /// The real camera's film: applied to the virtual objects in <see cref="RenderRgb"/>, and inverted on the
+    /// background to composite the shadows in linear space (the exposure cancels there).
+    /// </summary>
     public Film Film { get; set; } = Film.Srgb(1f);
+
+    /// <summary>Shadow method, how many lights get a map, map size.</summary>
+    public ShadowSettings Shadows { get; set; } = new();
+
+    /// <summary>The real table (z = 0 in M) that receives the objects' shadows by differential compositing.</summary>
+    public GroundPlane Ground { get; set; } = new();
+
+    /// <summary>Image-based (default), the paper's sphere maps, or plain Blinn-Phong.</summary>
+    public LightingModel Lighting { get; set; } = LightingModel.ImageBased;
+
+    /// <summary>When true, each render waits for the GPU after every pass and records <see cref="LastTimings"/>.</summary>
+    public bool MeasurePasses { get; set; }
+
+    /// <summary>Per-pass wall times of the last render, when <see cref="MeasurePasses"/> is on.</summary>
+    public PassTimings LastTimings { get; private set; }
+
+    /// <summary>The lights set by <see cref="SetLights"/>.</summary>
+    public IReadOnlyList<ProbeTool.Light> Lights => lights;
 
     /// <summary>
     /// Creates the renderer's GL resources on <paramref name="context"/>. Until told otherwise the
@@ -55,24 +88,55 @@ public sealed unsafe class IblRenderer : IDisposable
         gl = context.Gl;
         SetCamera(width, width, (width - 1) / 2.0, (height - 1) / 2.0, width, height, 0.01, 100);
 
-        objectProgram = new ShaderProgram(gl, "object", Shaders.ObjectVertex, Shaders.ObjectFragment);
+        var built = new List<ShaderProgram>();
         try
         {
-            backgroundProgram = new ShaderProgram(gl, "background", Shaders.BackgroundVertex, Shaders.BackgroundFragment);
+            built.Add(objectProgram = new ShaderProgram(gl, "object", Shaders.ObjectVertex, Shaders.ObjectFragment));
+            built.Add(backgroundProgram = new ShaderProgram(gl, "background", Shaders.FullScreenVertex, Shaders.BackgroundFragment));
+            built.Add(groundProgram = new ShaderProgram(gl, "ground", Shaders.FullScreenVertex, Shaders.GroundFragment));
+            built.Add(depthProgram = new ShaderProgram(gl, "depth", Shaders.DepthVertex, Shaders.DepthFragment));
         }
-        catch { objectProgram.Dispose(); throw; }
+        catch { foreach (var b in built) b.Dispose(); throw; }
 
         gl.UseProgram(objectProgram.Handle);
         gl.Uniform1(objectProgram.Loc("uEnv"), EnvUnit);
         gl.Uniform1(objectProgram.Loc("uDecal"), DecalUnit);
+        gl.Uniform1(objectProgram.Loc("uSphereMirror"), SphereMirrorUnit);
+        gl.Uniform1(objectProgram.Loc("uSphereDiffuse"), SphereDiffuseUnit);
+        foreach (var p in new[] { objectProgram, groundProgram })
+        {
+            gl.UseProgram(p.Handle);
+            gl.Uniform1(p.Loc("uShadowCmp"), ShadowCmpUnit);
+            gl.Uniform1(p.Loc("uShadowDepth"), ShadowDepthUnit);
+            fixed (float* d = disk) gl.Uniform2(p.Loc("uDisk"), (uint)Shaders.DiskTaps, d);
+        }
         gl.UseProgram(backgroundProgram.Handle);
         gl.Uniform1(backgroundProgram.Loc("uBackground"), BackgroundUnit);
+        gl.UseProgram(groundProgram.Handle);
+        gl.Uniform1(groundProgram.Loc("uBackground"), BackgroundUnit);
         gl.UseProgram(0);
 
         emptyVao = gl.GenVertexArray();
         envTexture = gl.GenTexture();
         backgroundTexture = gl.GenTexture();
+        sphereMirrorTexture = gl.GenTexture();
+        sphereDiffuseTexture = gl.GenTexture();
+        compareSampler = gl.GenSampler();
+        gl.SamplerParameter(compareSampler, SamplerParameterI.MinFilter, (int)TextureMinFilter.Linear);
+        gl.SamplerParameter(compareSampler, SamplerParameterI.MagFilter, (int)TextureMagFilter.Linear);
+        gl.SamplerParameter(compareSampler, SamplerParameterI.CompareMode, (int)GLEnum.CompareRefToTexture);
+        gl.SamplerParameter(compareSampler, SamplerParameterI.CompareFunc, (int)GLEnum.Lequal);
+        depthSampler = gl.GenSampler();
+        gl.SamplerParameter(depthSampler, SamplerParameterI.MinFilter, (int)TextureMinFilter.Nearest);
+        gl.SamplerParameter(depthSampler, SamplerParameterI.MagFilter, (int)TextureMagFilter.Nearest);
+        foreach (uint smp in new[] { compareSampler, depthSampler })
+        {
+            gl.SamplerParameter(smp, SamplerParameterI.WrapS, (int)GLEnum.ClampToEdge);
+            gl.SamplerParameter(smp, SamplerParameterI.WrapT, (int)GLEnum.ClampToEdge);
+        }
         SetEnvironment(new float[6], 2, 1);
+        float[] black = new float[3];
+        SetSphereMaps(black, black, 1);
         CheckError("creating the renderer");
     }
 
@@ -130,7 +194,51 @@ public sealed unsafe class IblRenderer : IDisposable
                 PixelFormat.Rgb, PixelType.Float, p);
         SetSampling(TextureMinFilter.LinearMipmapLinear, GLEnum.Repeat, GLEnum.ClampToEdge);
         gl.GenerateMipmap(TextureTarget.Texture2D);
+        envWidth = width;
+        envLevels = (int)Math.Floor(Math.Log2(width));
         CheckError("uploading the environment");
+    }
+
+    /// <summary>
+    /// Sets the lights that cast shadows (up to 8; the first <see cref="ShadowSettings.MaxLights"/> get a
+    /// shadow map). They must be part of the environment and SH already (as extracted lights are): a
+    /// shadow removes the occluded light's share of the irradiance; it adds no light.
+    /// </summary>
+    public void SetLights(IEnumerable<ProbeTool.Light> newLights)
+    {
+        var list = newLights.ToList();
+        if (list.Count > Shaders.MaxLights) throw new ArgumentException($"at most {Shaders.MaxLights} lights, got {list.Count}");
+        foreach (var l in list)
+        {
+            if (!(l.Direction.Length > 0) || !double.IsFinite(l.Direction.Length)) throw new ArgumentException("light direction must be a finite non-zero vector");
+            if (!(l.AngularRadiusDeg >= 0 && l.AngularRadiusDeg < 45)) throw new ArgumentException($"angular radius {l.AngularRadiusDeg} deg must be in [0, 45)");
+        }
+        lights.Clear();
+        lights.AddRange(list);
+    }
+
+    /// <summary>
+    /// Sets the paper's view-space sphere maps, used by <see cref="LightingModel.SphereMap"/>: square RGB float
+    /// images of a mirror ball as the camera sees it (orthographic, OpenCV camera axes, row 0 = top).
+    /// <paramref name="mirror"/> holds radiance (looked up with the reflected eye vector), <paramref name="diffuse"/>
+    /// holds irradiance / pi (looked up with the view-space normal). See <see cref="SphereMaps"/>.
+    /// </summary>
+    public void SetSphereMaps(float[] mirror, float[] diffuse, int size)
+    {
+        ArgumentOutOfRangeException.ThrowIfLessThan(size, 1);
+        if (mirror.Length != size * size * 3 || diffuse.Length != size * size * 3)
+            throw new ArgumentException($"sphere maps need {size * size * 3} floats each");
+        Begin();
+        foreach (var (tex, data) in new[] { (sphereMirrorTexture, mirror), (sphereDiffuseTexture, diffuse) })
+        {
+            gl.BindTexture(TextureTarget.Texture2D, tex);
+            gl.PixelStore(PixelStoreParameter.UnpackAlignment, 4);
+            fixed (float* p = data)
+                gl.TexImage2D(TextureTarget.Texture2D, 0, InternalFormat.Rgb32f, (uint)size, (uint)size, 0,
+                    PixelFormat.Rgb, PixelType.Float, p);
+            SetSampling(TextureMinFilter.Linear, GLEnum.ClampToEdge, GLEnum.ClampToEdge);
+        }
+        CheckError("uploading the sphere maps");
     }
 
     /// <summary>
@@ -236,9 +344,11 @@ public sealed unsafe class IblRenderer : IDisposable
         ldrTarget ??= new RenderTarget(gl, Width, Height, InternalFormat.Rgba8);
         Draw(ldrTarget, applyFilm: true, drawBackground: hasBackground);
         var rows = new byte[Width * Height * 3];
+        long t0 = Stamp();
         gl.PixelStore(PixelStoreParameter.PackAlignment, 1);
         fixed (byte* p = rows)
             gl.ReadPixels(0, 0, (uint)Width, (uint)Height, PixelFormat.Rgb, PixelType.UnsignedByte, p);
+        if (MeasurePasses) LastTimings = LastTimings with { ReadbackMs = Ms(t0, Stamp()) };
         CheckError("rendering RGB");
         return FlipRows(rows, Width * 3, Height);
     }
@@ -262,6 +372,32 @@ public sealed unsafe class IblRenderer : IDisposable
     }
 
     /// <summary>
+    /// Renders the ground's shadow ratio (shadowed / unshadowed irradiance of the z = 0 plane, the factor
+    /// that differential compositing applies to the camera pixels) without the objects in front:
+    /// Width * Height floats, row 0 = top; -1 where the pixel's ray misses the ground square.
+    /// </summary>
+    public float[] RenderGroundRatio()
+    {
+        Begin();
+        hdrTarget ??= new RenderTarget(gl, Width, Height, InternalFormat.Rgba32f);
+        RenderShadowMaps();
+        gl.BindFramebuffer(FramebufferTarget.Framebuffer, hdrTarget.Fbo);
+        gl.Viewport(0, 0, (uint)Width, (uint)Height);
+        gl.ClearColor(-1, -1, -1, -1);
+        gl.Clear(ClearBufferMask.ColorBufferBit | ClearBufferMask.DepthBufferBit);
+        DrawGround(ratioOnly: true);
+        var rgba = new float[Width * Height * 4];
+        gl.PixelStore(PixelStoreParameter.PackAlignment, 4);
+        fixed (float* p = rgba)
+            gl.ReadPixels(0, 0, (uint)Width, (uint)Height, PixelFormat.Rgba, PixelType.Float, p);
+        CheckError("rendering the ground ratio");
+        var flipped = FlipRows(rgba, Width * 4, Height);
+        var ratio = new float[Width * Height];
+        for (int i = 0; i < ratio.Length; i++) ratio[i] = flipped[4 * i];
+        return ratio;
+    }
+
+    /// <summary>
     /// Copies the last <see cref="RenderRgb"/> frame to the context's window, scaled to its
     /// framebuffer, and swaps buffers (for visible, interactive windows).
     /// </summary>
@@ -279,6 +415,9 @@ public sealed unsafe class IblRenderer : IDisposable
 
     private void Draw(RenderTarget target, bool applyFilm, bool drawBackground)
     {
+        long t0 = Stamp();
+        RenderShadowMaps();
+        long t1 = Stamp();
         gl.BindFramebuffer(FramebufferTarget.Framebuffer, target.Fbo);
         gl.Viewport(0, 0, (uint)Width, (uint)Height);
         gl.ClearColor(0, 0, 0, applyFilm ? 1 : 0);
@@ -296,6 +435,10 @@ public sealed unsafe class IblRenderer : IDisposable
             gl.BindVertexArray(emptyVao);
             gl.DrawArrays(PrimitiveType.Triangles, 0, 3);
         }
+        long t2 = Stamp();
+        // Differential compositing: only where the table receives a shadow can the ratio differ from 1.
+        if (drawBackground && Ground.Enabled && ActiveShadowCount > 0) DrawGround(ratioOnly: false);
+        long t3 = Stamp();
 
         gl.Enable(EnableCap.DepthTest);
         gl.DepthFunc(DepthFunction.Less);
@@ -304,13 +447,21 @@ public sealed unsafe class IblRenderer : IDisposable
         float[] viewProj = ViewProjection();
         fixed (float* m = viewProj) gl.UniformMatrix4(p.Loc("uViewProj"), 1, false, m);
         gl.Uniform3(p.Loc("uCameraPosM"), CameraPositionInMarker());
-        fixed (float* s = sh) gl.Uniform3(p.Loc("uSh"), 9, s);
+        SetCommonUniforms(p);
         gl.Uniform1(p.Loc("uApplyFilm"), applyFilm ? 1 : 0);
         gl.Uniform1(p.Loc("uExposure"), Film.Exposure);
-        gl.Uniform1(p.Loc("uResponse"), (int)Film.Response);
-        gl.Uniform1(p.Loc("uInvGamma"), Film.Gamma > 0 ? 1f / Film.Gamma : 1f);
+        gl.Uniform1(p.Loc("uLighting"), (int)Lighting);
+        gl.Uniform1(p.Loc("uEnvLevels"), (float)envLevels);
+        gl.Uniform1(p.Loc("uEnvWidth"), (float)envWidth);
+        float[] mToCam = [.. rotation.Select(v => (float)v)]; // row-major R read as column-major = R^T... transpose below
+        float[] rColumnMajor = [mToCam[0], mToCam[3], mToCam[6], mToCam[1], mToCam[4], mToCam[7], mToCam[2], mToCam[5], mToCam[8]];
+        fixed (float* r = rColumnMajor) gl.UniformMatrix3(p.Loc("uMToCam"), 1, false, r);
         gl.ActiveTexture(TextureUnit.Texture0 + EnvUnit);
         gl.BindTexture(TextureTarget.Texture2D, envTexture);
+        gl.ActiveTexture(TextureUnit.Texture0 + SphereMirrorUnit);
+        gl.BindTexture(TextureTarget.Texture2D, sphereMirrorTexture);
+        gl.ActiveTexture(TextureUnit.Texture0 + SphereDiffuseUnit);
+        gl.BindTexture(TextureTarget.Texture2D, sphereDiffuseTexture);
 
         foreach (var o in objects)
         {
@@ -318,10 +469,15 @@ public sealed unsafe class IblRenderer : IDisposable
             // A System.Numerics matrix in memory order is the column-major column-vector matrix GL wants.
             gl.UniformMatrix4(p.Loc("uModel"), 1, false, &model.M11);
             fixed (float* n = o.NormalMatrix) gl.UniformMatrix3(p.Loc("uNormalMatrix"), 1, false, n);
-            gl.Uniform1(p.Loc("uMode"), (int)o.Material.Mode);
-            gl.Uniform3(p.Loc("uAlbedo"), o.Material.Albedo);
-            gl.Uniform3(p.Loc("uReflectance"), o.Material.Reflectance);
+            var mat = o.Material;
+            gl.Uniform1(p.Loc("uMode"), (int)mat.Mode);
+            gl.Uniform3(p.Loc("uAlbedo"), mat.Albedo);
+            gl.Uniform3(p.Loc("uReflectance"), mat.Reflectance);
+            gl.Uniform1(p.Loc("uShininess"), Math.Max(mat.Shininess, 1f));
+            gl.Uniform1(p.Loc("uRoughness"), Math.Clamp(mat.Roughness, 0f, 1f));
+            gl.Uniform1(p.Loc("uMetallic"), Math.Clamp(mat.Metallic, 0f, 1f));
             gl.Uniform1(p.Loc("uHasDecal"), o.DecalTexture != 0 ? 1 : 0);
+            gl.Uniform1(p.Loc("uDecalBlend"), mat.Decal is { Blend: DecalBlend.Mix } ? 1 : 0);
             gl.ActiveTexture(TextureUnit.Texture0 + DecalUnit);
             gl.BindTexture(TextureTarget.Texture2D, o.DecalTexture);
             gl.BindVertexArray(o.Mesh.Vao);
@@ -330,6 +486,198 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.BindVertexArray(0);
         gl.UseProgram(0);
         gl.ReadBuffer(ReadBufferMode.ColorAttachment0);
+        long t4 = Stamp();
+        if (MeasurePasses)
+            LastTimings = new PassTimings(Ms(t1, t2), Ms(t0, t1), Ms(t3, t4), Ms(t2, t3), 0);
+    }
+
+    private int ActiveShadowCount =>
+        Shadows.Method == ShadowMethod.None || objects.Count == 0 ? 0 : Math.Min(Math.Clamp(Shadows.MaxLights, 0, Shaders.MaxLights), lights.Count);
+
+    /// <summary>Lights, shadow maps and film response: what the object and ground programs share.</summary>
+    private void SetCommonUniforms(ShaderProgram p)
+    {
+        fixed (float* s = sh) gl.Uniform3(p.Loc("uSh"), 9, s);
+        int count = lights.Count, shadowed = ActiveShadowCount;
+        var dir = new float[3 * Shaders.MaxLights];
+        var irr = new float[3 * Shaders.MaxLights];
+        var tan = new float[Shaders.MaxLights];
+        var pcf = new float[Shaders.MaxLights];
+        var span = new float[Shaders.MaxLights];
+        var matrices = new float[16 * Shaders.MaxLights];
+        for (int i = 0; i < count; i++)
+        {
+            var l = lights[i];
+            var d = Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z));
+            (dir[3 * i], dir[3 * i + 1], dir[3 * i + 2]) = (d.X, d.Y, d.Z);
+            (irr[3 * i], irr[3 * i + 1], irr[3 * i + 2]) = ((float)l.Irradiance.R, (float)l.Irradiance.G, (float)l.Irradiance.B);
+            tan[i] = (float)Math.Tan(l.AngularRadiusDeg * Math.PI / 180);
+            if (i < shadowed)
+            {
+                Array.Copy(LightMatrix(d), 0, matrices, 16 * i, 16);
+                span[i] = 2 * casterRadius;
+                // A fixed kernel: the penumbra of a blocker one caster radius above the receiver.
+                pcf[i] = Math.Max(tan[i] / 2, 1f / shadowSize);
+            }
+        }
+        gl.Uniform1(p.Loc("uLightCount"), count);
+        gl.Uniform1(p.Loc("uShadowCount"), shadowed);
+        gl.Uniform1(p.Loc("uShadowMethod"), shadowed > 0 ? (int)Shadows.Method : 0);
+        gl.Uniform1(p.Loc("uTexel"), shadowSize > 0 ? 1f / shadowSize : 0f);
+        fixed (float* x = dir) gl.Uniform3(p.Loc("uLightDir"), Shaders.MaxLights, x);
+        fixed (float* x = irr) gl.Uniform3(p.Loc("uLightIrr"), Shaders.MaxLights, x);
+        fixed (float* x = tan) gl.Uniform1(p.Loc("uLightTan"), Shaders.MaxLights, x);
+        fixed (float* x = pcf) gl.Uniform1(p.Loc("uPcfRadius"), Shaders.MaxLights, x);
+        fixed (float* x = span) gl.Uniform1(p.Loc("uLightSpan"), Shaders.MaxLights, x);
+        fixed (float* x = matrices) gl.UniformMatrix4(p.Loc("uLightMatrix"), Shaders.MaxLights, false, x);
+        gl.Uniform1(p.Loc("uResponse"), (int)Film.Response);
+        gl.Uniform1(p.Loc("uInvGamma"), Film.Gamma > 0 ? 1f / Film.Gamma : 1f);
+        gl.ActiveTexture(TextureUnit.Texture0 + ShadowCmpUnit);
+        gl.BindTexture(TextureTarget.Texture2DArray, shadowTexture);
+        gl.BindSampler(ShadowCmpUnit, compareSampler);
+        gl.ActiveTexture(TextureUnit.Texture0 + ShadowDepthUnit);
+        gl.BindTexture(TextureTarget.Texture2DArray, shadowTexture);
+        gl.BindSampler(ShadowDepthUnit, depthSampler);
+    }
+
+    private Vector3 casterCenter;
+    private float casterRadius = 1;
+
+    /// <summary>
+    /// M -> the light's orthographic clip space, column-major: the casters' bounding sphere (centre c,
+    /// radius R) fills [-1,1]^2, and depth runs from c + R d (z = -1, toward the light) to c - R d.
+    /// </summary>
+    private float[] LightMatrix(Vector3 d)
+    {
+        Vector3 helper = MathF.Abs(d.Z) < 0.9f ? Vector3.UnitZ : Vector3.UnitX;
+        Vector3 x = Vector3.Normalize(Vector3.Cross(helper, d)), y = Vector3.Cross(d, x);
+        float r = casterRadius;
+        Vector3 c = casterCenter;
+        float[] rows =
+        [
+            x.X / r, x.Y / r, x.Z / r, -Vector3.Dot(c, x) / r,
+            y.X / r, y.Y / r, y.Z / r, -Vector3.Dot(c, y) / r,
+            -d.X / r, -d.Y / r, -d.Z / r, Vector3.Dot(c, d) / r,
+            0, 0, 0, 1,
+        ];
+        var colMajor = new float[16];
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) colMajor[4 * j + i] = rows[4 * i + j];
+        return colMajor;
+    }
+
+    /// <summary>One depth map per shadowed light, of the objects only (the table casts nothing).</summary>
+    private void RenderShadowMaps()
+    {
+        int count = ActiveShadowCount;
+        int layers = Math.Max(1, Math.Min(Math.Clamp(Shadows.MaxLights, 1, Shaders.MaxLights), Shaders.MaxLights));
+        int size = Math.Clamp(Shadows.MapSize, 16, 8192);
+        if (shadowTexture == 0 || layers != shadowLayers || size != shadowSize)
+        {
+            if (shadowTexture != 0) { gl.DeleteTexture(shadowTexture); gl.DeleteFramebuffer(shadowFbo); }
+            shadowTexture = gl.GenTexture();
+            gl.BindTexture(TextureTarget.Texture2DArray, shadowTexture);
+            // 24-bit fixed point: GL clamps the reference depth to [0,1], so receivers beyond the
+            // casters' far side still compare correctly against the cleared 1.0.
+            gl.TexImage3D(TextureTarget.Texture2DArray, 0, InternalFormat.DepthComponent24, (uint)size, (uint)size, (uint)layers, 0,
+                PixelFormat.DepthComponent, PixelType.UnsignedInt, null);
+            gl.TexParameter(TextureTarget.Texture2DArray, TextureParameterName.TextureMinFilter, (int)TextureMinFilter.Nearest);
+            gl.TexParameter(TextureTarget.Texture2DArray, TextureParameterName.TextureMagFilter, (int)TextureMagFilter.Nearest);
+            shadowFbo = gl.GenFramebuffer();
+            (shadowLayers, shadowSize) = (layers, size);
+        }
+        if (count == 0) return;
+
+        // Bounding sphere of all casters (box of their spheres).
+        Vector3 lo = new(float.MaxValue), hi = new(float.MinValue);
+        foreach (var o in objects)
+        {
+            Vector3 c = Vector3.Transform(o.Mesh.Center, o.Model);
+            float scale = MathF.Sqrt(MathF.Max(new Vector3(o.Model.M11, o.Model.M12, o.Model.M13).LengthSquared(),
+                MathF.Max(new Vector3(o.Model.M21, o.Model.M22, o.Model.M23).LengthSquared(), new Vector3(o.Model.M31, o.Model.M32, o.Model.M33).LengthSquared())));
+            Vector3 r = new(o.Mesh.Radius * scale);
+            lo = Vector3.Min(lo, c - r);
+            hi = Vector3.Max(hi, c + r);
+        }
+        casterCenter = (lo + hi) / 2;
+        casterRadius = MathF.Max((hi - lo).Length() / 2, 1e-4f);
+
+        gl.BindFramebuffer(FramebufferTarget.Framebuffer, shadowFbo);
+        gl.DrawBuffer(DrawBufferMode.None);
+        gl.ReadBuffer(ReadBufferMode.None);
+        gl.Viewport(0, 0, (uint)size, (uint)size);
+        gl.Enable(EnableCap.DepthTest);
+        gl.DepthFunc(DepthFunction.Less);
+        gl.Disable(EnableCap.CullFace);
+        gl.Enable(EnableCap.PolygonOffsetFill);
+        gl.PolygonOffset(1.5f, 2f); // slope-scaled bias against acne
+        gl.UseProgram(depthProgram.Handle);
+        for (int i = 0; i < count; i++)
+        {
+            gl.FramebufferTextureLayer(FramebufferTarget.Framebuffer, FramebufferAttachment.DepthAttachment, shadowTexture, 0, i);
+            gl.Clear(ClearBufferMask.DepthBufferBit);
+            var l = lights[i];
+            float[] m = LightMatrix(Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z)));
+            fixed (float* pm = m) gl.UniformMatrix4(depthProgram.Loc("uLightMatrix"), 1, false, pm);
+            foreach (var o in objects)
+            {
+                Matrix4x4 model = o.Model;
+                gl.UniformMatrix4(depthProgram.Loc("uModel"), 1, false, &model.M11);
+                gl.BindVertexArray(o.Mesh.Vao);
+                gl.DrawElements(PrimitiveType.Triangles, (uint)o.Mesh.IndexCount, DrawElementsType.UnsignedInt, null);
+            }
+        }
+        gl.Disable(EnableCap.PolygonOffsetFill);
+        gl.BindVertexArray(0);
+        gl.DrawBuffer(DrawBufferMode.ColorAttachment0);
+        gl.BindFramebuffer(FramebufferTarget.Framebuffer, 0);
+        CheckError("rendering the shadow maps");
+    }
+
+    /// <summary>Full-screen pass over the ground: composite (ratio x linearised background) or the ratio itself.</summary>
+    private void DrawGround(bool ratioOnly)
+    {
+        gl.Disable(EnableCap.DepthTest);
+        var p = groundProgram;
+        gl.UseProgram(p.Handle);
+        SetCommonUniforms(p);
+        gl.Uniform2(p.Loc("uViewport"), (float)Width, Height);
+        gl.Uniform4(p.Loc("uIntrinsics"), (float)fx, (float)fy, (float)cx, (float)cy);
+        float[] rt = [.. rotation.Select(v => (float)v)]; // row-major R = column-major R^T
+        fixed (float* r = rt) gl.UniformMatrix3(p.Loc("uCamToM"), 1, false, r);
+        gl.Uniform3(p.Loc("uCameraPosM"), CameraPositionInMarker());
+        gl.Uniform1(p.Loc("uHalfExtent"), Ground.HalfExtentM);
+        gl.Uniform1(p.Loc("uRatioOnly"), ratioOnly ? 1 : 0);
+        gl.Uniform1(p.Loc("uDirectOnly"), Lighting == LightingModel.BlinnPhong ? 1 : 0);
+        gl.ActiveTexture(TextureUnit.Texture0 + BackgroundUnit);
+        gl.BindTexture(TextureTarget.Texture2D, backgroundTexture);
+        gl.BindVertexArray(emptyVao);
+        gl.DrawArrays(PrimitiveType.Triangles, 0, 3);
+        gl.BindVertexArray(0);
+        gl.UseProgram(0);
+    }
+
+    private long Stamp()
+    {
+        if (!MeasurePasses) return 0;
+        gl.Finish();
+        return System.Diagnostics.Stopwatch.GetTimestamp();
+    }
+
+    private static double Ms(long a, long b) => (b - a) * 1000.0 / System.Diagnostics.Stopwatch.Frequency;
+
+    /// <summary>Vogel spiral: n points uniform in area over the unit disk, as (x, y) pairs.</summary>
+    private static float[] MakeDisk(int n)
+    {
+        var d = new float[2 * n];
+        double golden = Math.PI * (3 - Math.Sqrt(5));
+        for (int k = 0; k < n; k++)
+        {
+            double r = Math.Sqrt((k + 0.5) / n), a = k * golden;
+            d[2 * k] = (float)(r * Math.Cos(a));
+            d[2 * k + 1] = (float)(r * Math.Sin(a));
+        }
+        return d;
     }
 
     /// <summary>
@@ -379,10 +727,16 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.BindTexture(TextureTarget.Texture2D, tex);
         gl.PixelStore(PixelStoreParameter.UnpackAlignment, 1);
         // Rows go up top-first, so texture t = 0 is the image's top; flip to OBJ's v-up convention.
-        byte[] bottomUp = FlipRows(d.Rgb, d.Width * 3, d.Height);
+        var rgba = new byte[d.Width * d.Height * 4];
+        for (int i = 0; i < d.Width * d.Height; i++)
+        {
+            rgba[4 * i] = d.Rgb[3 * i]; rgba[4 * i + 1] = d.Rgb[3 * i + 1]; rgba[4 * i + 2] = d.Rgb[3 * i + 2];
+            rgba[4 * i + 3] = d.Alpha is null ? (byte)255 : d.Alpha[i];
+        }
+        byte[] bottomUp = FlipRows(rgba, d.Width * 4, d.Height);
         fixed (byte* p = bottomUp)
-            gl.TexImage2D(TextureTarget.Texture2D, 0, d.IsSrgb ? InternalFormat.Srgb8 : InternalFormat.Rgb8,
-                (uint)d.Width, (uint)d.Height, 0, PixelFormat.Rgb, PixelType.UnsignedByte, p);
+            gl.TexImage2D(TextureTarget.Texture2D, 0, d.IsSrgb ? InternalFormat.Srgb8Alpha8 : InternalFormat.Rgba8,
+                (uint)d.Width, (uint)d.Height, 0, PixelFormat.Rgba, PixelType.UnsignedByte, p);
         SetSampling(TextureMinFilter.LinearMipmapLinear, GLEnum.Repeat, GLEnum.Repeat);
         gl.GenerateMipmap(TextureTarget.Texture2D);
         return tex;
@@ -427,12 +781,22 @@ public sealed unsafe class IblRenderer : IDisposable
             hdrTarget?.Dispose();
             objectProgram.Dispose();
             backgroundProgram.Dispose();
+            groundProgram.Dispose();
+            depthProgram.Dispose();
             gl.DeleteVertexArray(emptyVao);
             gl.DeleteTexture(envTexture);
             gl.DeleteTexture(backgroundTexture);
+            gl.DeleteTexture(sphereMirrorTexture);
+            gl.DeleteTexture(sphereDiffuseTexture);
+            gl.DeleteSampler(compareSampler);
+            gl.DeleteSampler(depthSampler);
+            if (shadowTexture != 0) { gl.DeleteTexture(shadowTexture); gl.DeleteFramebuffer(shadowFbo); }
         }
         disposed = true;
     }
+
+    /// <summary>The objects currently added, with their materials (for hosts that re-create scenes).</summary>
+    public int ObjectCount => objects.Count;
 
     private sealed record SceneObject(GpuMesh Mesh, Matrix4x4 Model, float[] NormalMatrix, Material Material, uint DecalTexture);
 
@@ -443,11 +807,18 @@ public sealed unsafe class IblRenderer : IDisposable
         public uint Vao { get; }
         private readonly uint vbo, ebo;
         public int IndexCount { get; }
+        /// <summary>Bounding sphere in the model frame (box centre, farthest vertex).</summary>
+        public Vector3 Center { get; }
+        public float Radius { get; }
 
         public GpuMesh(GL gl, Mesh mesh)
         {
             this.gl = gl;
             int n = mesh.Positions.Count;
+            Vector3 lo = new(float.MaxValue), hi = new(float.MinValue);
+            foreach (var v in mesh.Positions) { lo = Vector3.Min(lo, v); hi = Vector3.Max(hi, v); }
+            Center = (lo + hi) / 2;
+            Radius = mesh.Positions.Count == 0 ? 0 : mesh.Positions.Max(v => Vector3.Distance(v, Center));
             var vertices = new float[n * 8];
             for (int i = 0; i < n; i++)
             {
@@ -527,4 +898,16 @@ public sealed unsafe class IblRenderer : IDisposable
             gl.DeleteRenderbuffer(depth);
         }
     }
+}
+
+/// <summary>Wall time per pass of one render, milliseconds (each pass waited for with glFinish).</summary>
+/// <param name="BackgroundMs">Drawing the camera frame.</param>
+/// <param name="ShadowsMs">Depth maps of the casters, one per shadowed light.</param>
+/// <param name="ObjectsMs">Shading the virtual objects (their shadow lookups included).</param>
+/// <param name="CompositeMs">Differential compositing of the table's shadows into the camera frame.</param>
+/// <param name="ReadbackMs">Reading the frame back to the CPU (RenderRgb only).</param>
+public readonly record struct PassTimings(double BackgroundMs, double ShadowsMs, double ObjectsMs, double CompositeMs, double ReadbackMs)
+{
+    /// <summary>Sum of the passes.</summary>
+    public double TotalMs => BackgroundMs + ShadowsMs + ObjectsMs + CompositeMs + ReadbackMs;
 }

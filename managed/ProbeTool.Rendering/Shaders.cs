@@ -3,8 +3,11 @@ namespace ProbeTool.Rendering;
 /// <summary>GLSL 330 core sources. Frames: "M" = marker frame (world), see DESIGN.md.</summary>
 internal static class Shaders
 {
+    public const int MaxLights = 8;
+    public const int DiskTaps = 32;
+
     // Full-screen triangle from gl_VertexID; needs no vertex buffer.
-    public const string BackgroundVertex = """
+    public const string FullScreenVertex = """
         #version 330 core
         void main() {
             vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
@@ -22,6 +25,138 @@ internal static class Shaders
         void main() {
             vec2 uv = vec2(gl_FragCoord.x / uViewport.x, 1.0 - gl_FragCoord.y / uViewport.y);
             fragColor = vec4(texture(uBackground, uv).rgb, 1.0);
+        }
+        """;
+
+    // Shared by the objects and the ground: film, SH irradiance, shadow visibility.
+    private const string Common = """
+        const float PI = 3.14159265358979;
+        const int MAX_LIGHTS = 8;
+        const int TAPS = 32;
+        uniform vec3 uSh[9];          // radiance SH9, RGB, in M
+        uniform int uLightCount;
+        uniform int uShadowCount;     // the first uShadowCount lights have a shadow map
+        uniform vec3 uLightDir[MAX_LIGHTS];    // toward the light, M
+        uniform vec3 uLightIrr[MAX_LIGHTS];    // irradiance facing the light
+        uniform float uLightTan[MAX_LIGHTS];   // tan(angular radius)
+        uniform mat4 uLightMatrix[MAX_LIGHTS]; // M -> light's orthographic clip space
+        uniform float uLightSpan[MAX_LIGHTS];  // metres per unit of shadow uv and of depth [0,1]
+        uniform float uPcfRadius[MAX_LIGHTS];  // PCF kernel radius, shadow uv units
+        uniform int uShadowMethod;    // 0 none, 1 PCF, 2 PCSS
+        uniform float uTexel;         // 1 / shadow map size
+        uniform vec2 uDisk[TAPS];     // Vogel disk, unit radius, uniform in area
+        uniform sampler2DArrayShadow uShadowCmp;
+        uniform sampler2DArray uShadowDepth;
+        uniform int uResponse;        // 0 linear, 1 sRGB, 2 gamma
+        uniform float uInvGamma;
+
+        // Ramamoorthi & Hanrahan: E(n) = sum_l A_l sum_m L_lm Y_lm(n).
+        vec3 shIrradiance(vec3 n) {
+            const float A0 = PI, A1 = 2.0 * PI / 3.0, A2 = PI / 4.0;
+            vec3 e = A0 * 0.282095 * uSh[0];
+            e += A1 * 0.488603 * (n.y * uSh[1] + n.z * uSh[2] + n.x * uSh[3]);
+            e += A2 * (1.092548 * (n.x * n.y * uSh[4] + n.y * n.z * uSh[5] + n.x * n.z * uSh[7])
+                     + 0.315392 * (3.0 * n.z * n.z - 1.0) * uSh[6]
+                     + 0.546274 * (n.x * n.x - n.y * n.y) * uSh[8]);
+            return max(e, vec3(0.0)); // SH ringing can go negative; light cannot
+        }
+
+        // Fraction of the shadow map's kernel (radius in uv) that sees the light, hardware 2x2 PCF per tap.
+        float pcf(int i, vec2 uv, float zr, float radius) {
+            float sum = 0.0;
+            for (int k = 0; k < TAPS; ++k)
+                sum += texture(uShadowCmp, vec4(uv + uDisk[k] * radius, float(i), zr));
+            return sum / float(TAPS);
+        }
+
+        // Visibility of light i from point p (normal n), 1 = fully lit. Shadow uv and depth share one
+        // metric scale (uLightSpan), so lateral offsets are depth differences times tan(radius).
+        float visibility(int i, vec3 p, vec3 n) {
+            if (uShadowMethod == 0 || i >= uShadowCount) return 1.0;
+            vec3 d = uLightDir[i];
+            float c = dot(n, d);
+            // Normal offset of ~1.5 texels, more at grazing light: hides acne without detaching contacts.
+            vec3 q = p + n * (uTexel * uLightSpan[i] * (0.5 + 1.5 * sqrt(max(1.0 - c * c, 0.0))));
+            vec3 s = (uLightMatrix[i] * vec4(q, 1.0)).xyz * 0.5 + 0.5;
+            if (any(lessThan(s.xy, vec2(0.0))) || any(greaterThan(s.xy, vec2(1.0)))) return 1.0;
+            float zr = s.z - uTexel;
+            if (uShadowMethod == 1) return pcf(i, s.xy, zr, uPcfRadius[i]);
+            // PCSS: a blocker at depth zb seen through the light's disk shadows a disk of radius
+            // (zr - zb) tan(a) around s; search where blockers could be (zb >= 0).
+            float tanA = uLightTan[i];
+            float search = max(max(zr, 0.0) * tanA, 2.0 * uTexel);
+            float blockers = 0.0, sumZ = 0.0;
+            for (int k = 0; k < TAPS; k += 2) {
+                float z = texture(uShadowDepth, vec3(s.xy + uDisk[k] * search, float(i))).r;
+                if (z < zr) { blockers += 1.0; sumZ += z; }
+            }
+            if (blockers == 0.0) return 1.0;
+            float w = max((zr - sumZ / blockers) * tanA, 0.5 * uTexel);
+            return pcf(i, s.xy, zr, w);
+        }
+
+        // Irradiance at p with the lights' shadows: the SH already holds every light (they are part
+        // of the environment), so a shadow removes the occluded fraction of that light's share.
+        vec3 shadowedIrradiance(vec3 p, vec3 n, vec3 unshadowed) {
+            vec3 e = unshadowed;
+            for (int i = 0; i < uLightCount; ++i) {
+                float c = max(dot(n, uLightDir[i]), 0.0);
+                if (c > 0.0) e -= (1.0 - visibility(i, p, n)) * uLightIrr[i] * c;
+            }
+            return max(e, vec3(0.0));
+        }
+
+        vec3 srgbEncode(vec3 x) {
+            return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
+        }
+        vec3 srgbDecode(vec3 c) {
+            return mix(c / 12.92, pow((c + 0.055) / 1.055, vec3(2.4)), step(vec3(0.04045), c));
+        }
+        vec3 encode(vec3 x) { // linear film value in [0,1] -> code in [0,1]
+            x = clamp(x, 0.0, 1.0);
+            if (uResponse == 1) return srgbEncode(x);
+            if (uResponse == 2) return pow(x, vec3(uInvGamma));
+            return x;
+        }
+        vec3 decode(vec3 c) { // inverse of encode
+            if (uResponse == 1) return srgbDecode(c);
+            if (uResponse == 2) return pow(c, vec3(1.0 / uInvGamma));
+            return c;
+        }
+        """;
+
+    // Differential compositing (Debevec 1998) on the real table: each pixel's ray meets z = 0; the
+    // filmed code is linearised through the camera response, multiplied by shadowed / unshadowed
+    // irradiance of the plane, and re-encoded. The table's albedo cancels in the ratio.
+    public const string GroundFragment = "#version 330 core\n" + Common + """
+        uniform sampler2D uBackground;
+        uniform vec2 uViewport;
+        uniform vec4 uIntrinsics;     // fx, fy, cx, cy
+        uniform mat3 uCamToM;         // R^T
+        uniform vec3 uCameraPosM;
+        uniform float uHalfExtent;
+        uniform bool uRatioOnly;      // write the ratio itself (for measurements)
+        uniform bool uDirectOnly;     // Blinn-Phong baseline: ambient + lights, no SH shape
+        out vec4 fragColor;
+        void main() {
+            vec2 px = vec2(gl_FragCoord.x - 0.5, uViewport.y - gl_FragCoord.y - 0.5); // OpenCV pixel
+            vec3 ray = uCamToM * vec3((px.x - uIntrinsics.z) / uIntrinsics.x, (px.y - uIntrinsics.w) / uIntrinsics.y, 1.0);
+            float t = -uCameraPosM.z / ray.z;
+            if (!(t > 0.0)) discard;
+            vec3 p = uCameraPosM + t * ray;
+            if (abs(p.x) > uHalfExtent || abs(p.y) > uHalfExtent) discard;
+            const vec3 up = vec3(0.0, 0.0, 1.0);
+            vec3 full = shIrradiance(up);
+            if (uDirectOnly) {
+                full = PI * 0.282095 * uSh[0];
+                for (int i = 0; i < uLightCount; ++i) full += uLightIrr[i] * max(uLightDir[i].z, 0.0);
+            }
+            vec3 lit = shadowedIrradiance(p, up, full);
+            vec3 ratio = clamp(lit / max(full, vec3(1e-6)), 0.0, 1.0);
+            if (uRatioOnly) { fragColor = vec4(ratio, 1.0); return; }
+            vec2 uv = vec2(gl_FragCoord.x / uViewport.x, 1.0 - gl_FragCoord.y / uViewport.y);
+            vec3 code = texture(uBackground, uv).rgb;
+            fragColor = vec4(encode(decode(code) * ratio), 1.0);
         }
         """;
 
@@ -45,81 +180,142 @@ internal static class Shaders
         }
         """;
 
-    public const string ObjectFragment = """
-        #version 330 core
+    public const string ObjectFragment = "#version 330 core\n" + Common + """
         in vec3 vPosM;
         in vec3 vNormalM;
         in vec2 vUv;
-        uniform vec3 uSh[9];          // radiance SH9, RGB, in M
-        uniform sampler2D uEnv;       // equirect radiance in M, row 0 = zenith
+        uniform sampler2D uEnv;       // equirect radiance in M, row 0 = zenith, mip-mapped
+        uniform float uEnvLevels;     // number of mip levels - 1
+        uniform float uEnvWidth;
         uniform sampler2D uDecal;
         uniform bool uHasDecal;
-        uniform int uMode;            // bit 0 diffuse, bit 1 mirror
+        uniform int uDecalBlend;      // 0 multiply, 1 mix by alpha
+        uniform int uMode;            // bits: 1 diffuse, 2 mirror, 4 glossy, 8 GGX
         uniform vec3 uAlbedo;
         uniform vec3 uReflectance;
+        uniform float uShininess;
+        uniform float uRoughness;
+        uniform float uMetallic;
         uniform vec3 uCameraPosM;
         uniform bool uApplyFilm;
         uniform float uExposure;
-        uniform int uResponse;        // 0 linear, 1 sRGB, 2 gamma
-        uniform float uInvGamma;
+        uniform int uLighting;        // 0 image-based, 1 sphere map, 2 Blinn-Phong
+        uniform sampler2D uSphereMirror;  // view-space sphere maps (paper section 4)
+        uniform sampler2D uSphereDiffuse;
+        uniform mat3 uMToCam;             // R
         out vec4 fragColor;
 
-        const float PI = 3.14159265358979;
-
-        // Ramamoorthi & Hanrahan: E(n) = sum_l A_l sum_m L_lm Y_lm(n).
-        vec3 irradiance(vec3 n) {
-            const float A0 = PI, A1 = 2.0 * PI / 3.0, A2 = PI / 4.0;
-            vec3 e = A0 * 0.282095 * uSh[0];
-            e += A1 * 0.488603 * (n.y * uSh[1] + n.z * uSh[2] + n.x * uSh[3]);
-            e += A2 * (1.092548 * (n.x * n.y * uSh[4] + n.y * n.z * uSh[5] + n.x * n.z * uSh[7])
-                     + 0.315392 * (3.0 * n.z * n.z - 1.0) * uSh[6]
-                     + 0.546274 * (n.x * n.x - n.y * n.y) * uSh[8]);
-            return max(e, vec3(0.0)); // SH ringing can go negative; light cannot
+        vec2 equirect(vec3 d) {
+            return vec2(fract(atan(d.y, d.x) / (2.0 * PI)), acos(clamp(d.z, -1.0, 1.0)) / PI);
         }
 
         // Equirect lookup of direction d (in M), filtered to the pixel's footprint.
         // atan() jumps from 1 to 0 at phi = 0, which would make the screen-space derivatives, and
         // so the mip level, explode along the seam: take the derivatives of whichever of u and
         // u+0.5 is continuous here. Near the poles a texel in u spans only sin(theta) of its
-        // width in angle, so scale du by sin(theta) to keep the footprint's true angular size
-        // (else the poles blur to the map's average).
+        // width in angle, so scale du by sin(theta) to keep the footprint's true angular size.
         vec3 environment(vec3 d) {
-            float u = fract(atan(d.y, d.x) / (2.0 * PI));
-            float cosTheta = clamp(d.z, -1.0, 1.0);
-            float v = acos(cosTheta) / PI;
-            float sinTheta = sqrt(max(1.0 - cosTheta * cosTheta, 0.0));
-            float u2 = fract(u + 0.5);
-            float dux = dFdx(u), duy = dFdy(u);
+            vec2 uv = equirect(d);
+            float sinTheta = sqrt(max(1.0 - d.z * d.z, 0.0));
+            float u2 = fract(uv.x + 0.5);
+            float dux = dFdx(uv.x), duy = dFdy(uv.x);
             float du2x = dFdx(u2), du2y = dFdy(u2);
             if (abs(du2x) < abs(dux)) dux = du2x;
             if (abs(du2y) < abs(duy)) duy = du2y;
-            dux *= sinTheta;
-            duy *= sinTheta;
-            return textureGrad(uEnv, vec2(u, v), vec2(dux, dFdx(v)), vec2(duy, dFdy(v))).rgb;
+            return textureGrad(uEnv, uv, vec2(dux * sinTheta, dFdx(uv.y)), vec2(duy * sinTheta, dFdy(uv.y))).rgb;
         }
 
-        vec3 srgbEncode(vec3 x) {
-            return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
+        // Blurred lookup for a lobe of angular radius sigma (radians): the mip level whose texel spans
+        // sigma. A box-filtered equirect pyramid stands in for a true spherical convolution.
+        vec3 environmentLobe(vec3 d, float sigma) {
+            float level = clamp(log2(max(sigma * uEnvWidth / (2.0 * PI), 1.0)), 0.0, uEnvLevels);
+            return textureLod(uEnv, equirect(d), level).rgb;
+        }
+
+        // Sphere map lookup (OpenCV camera frame, the ball seen along +z): texel of unit normal m.
+        vec3 sphereMap(sampler2D map, vec3 m) { return texture(map, vec2(0.5 + 0.5 * m.x, 0.5 + 0.5 * m.y)).rgb; }
+
+        // Karis' analytic fit of the split-sum environment BRDF (scale, bias on F0).
+        vec2 envBrdf(float nv, float roughness) {
+            const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
+            const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
+            vec4 r = roughness * c0 + c1;
+            float a004 = min(r.x * r.x, exp2(-9.28 * nv)) * r.x + r.y;
+            return vec2(-1.04, 1.04) * a004 + r.zw;
         }
 
         void main() {
             vec3 n = normalize(vNormalM);
             vec3 view = normalize(vPosM - uCameraPosM);
-            vec3 radiance = vec3(0.0);
-            // The lookup is outside the branch: derivatives need uniform control flow.
-            vec3 reflected = environment(reflect(view, n));
-            if ((uMode & 1) != 0) {
-                vec3 albedo = uAlbedo;
-                if (uHasDecal) albedo *= texture(uDecal, vUv).rgb;
-                radiance += albedo / PI * irradiance(n);
+            if (dot(n, view) > 0.0) n = -n; // back faces of open meshes
+            vec3 r = reflect(view, n);
+            // The lookup is outside the branches: derivatives need uniform control flow.
+            vec3 mirrorEnv = environment(r);
+
+            vec3 e, mirror;
+            if (uLighting == 1) {
+                vec3 nc = uMToCam * n, rc = uMToCam * r;
+                mirror = sphereMap(uSphereMirror, normalize(rc + vec3(0.0, 0.0, -1.0)));
+                e = PI * sphereMap(uSphereDiffuse, nc); // the diffuse map stores E / pi
+            } else if (uLighting == 2) {
+                e = PI * 0.282095 * uSh[0];
+                for (int i = 0; i < uLightCount; ++i) e += uLightIrr[i] * max(dot(n, uLightDir[i]), 0.0);
+                mirror = vec3(0.0);
+            } else {
+                e = shIrradiance(n);
+                mirror = mirrorEnv;
             }
-            if ((uMode & 2) != 0) radiance += uReflectance * reflected;
+            vec3 eShadow = shadowedIrradiance(vPosM, n, e);
+
+            vec3 albedo = uAlbedo;
+            vec4 decal = uHasDecal ? texture(uDecal, vUv) : vec4(1.0);
+            if (uHasDecal && uDecalBlend == 0) albedo *= decal.rgb;
+
+            vec3 radiance = vec3(0.0);
+            if ((uMode & 1) != 0) radiance += albedo / PI * eShadow;
+            if (uLighting == 2) {
+                // Blinn-Phong highlights of the lights (normalised lobe), shadowed.
+                float s = (uMode & 2) != 0 ? 2000.0 : uShininess;
+                vec3 ks = (uMode & 8) != 0 ? mix(vec3(0.04), uAlbedo, uMetallic) : uReflectance;
+                if ((uMode & 14) != 0)
+                    for (int i = 0; i < uLightCount; ++i) {
+                        vec3 h = normalize(uLightDir[i] - view);
+                        float c = max(dot(n, uLightDir[i]), 0.0);
+                        radiance += ks * (s + 8.0) / (8.0 * PI) * pow(max(dot(n, h), 0.0), s) * c
+                                  * uLightIrr[i] * visibility(i, vPosM, n);
+                    }
+            } else {
+                if ((uMode & 2) != 0) radiance += uReflectance * mirror;
+                if ((uMode & 4) != 0) // Phong cos^s lobe: angular std ~ sqrt(2 / (s + 2))
+                    radiance += uReflectance * environmentLobe(r, sqrt(2.0 / (uShininess + 2.0)));
+                if ((uMode & 8) != 0) {
+                    float rough = clamp(uRoughness, 0.02, 1.0);
+                    float nv = max(dot(n, -view), 1e-3);
+                    vec3 f0 = mix(vec3(0.04), uAlbedo, uMetallic);
+                    vec2 ab = envBrdf(nv, rough);
+                    vec3 spec = environmentLobe(r, rough * rough * 1.2) * (f0 * ab.x + ab.y);
+                    radiance += (1.0 - uMetallic) * (1.0 - f0) * uAlbedo / PI * eShadow + spec;
+                }
+            }
+            if (uHasDecal && uDecalBlend == 1)
+                radiance = mix(radiance, decal.rgb / PI * eShadow, decal.a);
 
             if (!uApplyFilm) { fragColor = vec4(radiance, 1.0); return; }
-            vec3 x = clamp(radiance * uExposure, 0.0, 1.0);
-            if (uResponse == 1) x = srgbEncode(x);
-            else if (uResponse == 2) x = pow(x, vec3(uInvGamma));
-            fragColor = vec4(x, 1.0);
+            fragColor = vec4(encode(radiance * uExposure), 1.0);
         }
+        """;
+
+    // Depth only, from the light: the casters are the virtual objects.
+    public const string DepthVertex = """
+        #version 330 core
+        layout(location = 0) in vec3 aPosition;
+        uniform mat4 uModel;
+        uniform mat4 uLightMatrix;
+        void main() { gl_Position = uLightMatrix * uModel * vec4(aPosition, 1.0); }
+        """;
+
+    public const string DepthFragment = """
+        #version 330 core
+        void main() { }
         """;
 }
