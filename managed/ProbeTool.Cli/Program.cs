@@ -9,6 +9,7 @@ ICliCommand[] commands =
     new VersionCommand(),
     new SimulateCommand(),
     new UnwrapCommand(),
+    new SceneCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

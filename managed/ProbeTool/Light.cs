@@ -18,11 +18,12 @@ public sealed record Light(Vec3 Direction, Rgb Irradiance, double AngularRadiusD
     /// <summary>
     /// The brightest texel of an equirectangular RGB map (DESIGN.md layout) as a light: its direction,
     /// and the irradiance of the texels within <paramref name="angularRadiusDeg"/> of it that are
-    /// brighter than <paramref name="thresholdFraction"/> of the peak (radiance x texel solid angle).
+    /// brighter than <paramref name="thresholdFraction"/> of the peak (radiance x texel solid angle),
+    /// gathered within <paramref name="gatherRadiusDeg"/> (at least one texel) of it.
     /// A simple stand-in until the native light extraction lands.
     /// </summary>
     public static Light Brightest(ReadOnlySpan<float> rgb, int width, int height, double angularRadiusDeg = 2,
-                                  double thresholdFraction = 0.05)
+                                  double thresholdFraction = 0.05, double gatherRadiusDeg = 0)
     {
         if (width != 2 * height || rgb.Length != width * height * 3)
             throw new ArgumentException($"need a 2:1 RGB map of {width}x{height}, got {rgb.Length} floats");
@@ -34,7 +35,7 @@ public sealed record Light(Vec3 Direction, Rgb Irradiance, double AngularRadiusD
             if (y > peak) { peak = y; best = i; }
         }
         Vec3 d = TexelDirection(best % width, best / width, width, height);
-        double cosMax = Math.Cos(Math.Max(angularRadiusDeg, 180.0 / height) * Math.PI / 180);
+        double cosMax = Math.Cos(Math.Max(Math.Max(angularRadiusDeg, gatherRadiusDeg), 180.0 / height) * Math.PI / 180);
         double r = 0, g = 0, b = 0;
         for (int v = 0; v < height; v++)
         {
