@@ -192,7 +192,7 @@ public sealed class StudioProbeSource : IProbeSource
     private int frame;
 
     /// <param name="hdriPath">The studio's HDRI.</param>
-    /// <param name="exposureS">Exposure of every frame, seconds.</param>
+    /// <param name="exposureS">Exposure of every frame, seconds; 0 or less: the studio's choice (a white sheet on the table at 0.5 linear).</param>
     /// <param name="width">Frame width (height = 9/16 of it).</param>
     /// <param name="envHeight">Rows of the unwrapped map.</param>
     /// <param name="fps">Frame rate of the timestamps (frames are produced as fast as they can be).</param>
@@ -201,8 +201,19 @@ public sealed class StudioProbeSource : IProbeSource
         camera = CameraModel.Create(CameraDescription.FromFov(width, width * 9 / 16, 60));
         try { studio = Studio.Create(new StudioOptions { HdriPath = hdriPath }, camera); }
         catch { camera.Dispose(); throw; }
+        if (!(exposureS > 0))
+        {
+            using var truth = studio.TruthEnvironment(32);
+            double[] sh = SphericalHarmonics.Project(truth);
+            double Luma(int k) => 0.2126 * sh[3 * k] + 0.7152 * sh[3 * k + 1] + 0.0722 * sh[3 * k + 2];
+            double tableE = Math.PI * 0.282095 * Luma(0) + 2 * Math.PI / 3 * 0.488603 * Luma(2) + Math.PI / 4 * 0.630784 * Luma(6);
+            exposureS = 0.5 / (0.85 * Math.Max(tableE, 1e-9) / Math.PI * studio.Options.Gain);
+        }
         (this.exposureS, this.envHeight, this.fps) = (exposureS, envHeight, fps);
     }
+
+    /// <summary>Exposure of the frames, seconds (a renderer's film exposure is this times the gain).</summary>
+    public double ExposureS => exposureS;
 
     /// <summary>The studio (for its truth).</summary>
     public Studio Studio => studio;

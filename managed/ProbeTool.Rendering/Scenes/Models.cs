@@ -60,10 +60,23 @@ public static class Models
     /// 4x4; point count; one "x y z" per point; '#' comments, commas or spaces between numbers).
     /// </summary>
     /// <exception cref="InvalidDataException">Malformed file; the message names the file and what is wrong.</exception>
-    public static (Vector3[] Points, int[][] Patches) LoadBezierPatches(string path)
+    public static (Vector3[] Points, int[][] Patches) LoadBezierPatches(string path) => ParseBezierPatches(File.ReadLines(path), path);
+
+    /// <summary>The Utah teapot's patches as embedded in this library (a copy of samples/models/teapot.bpt).</summary>
+    public static (Vector3[] Points, int[][] Patches) EmbeddedTeapotPatches()
+    {
+        using var stream = typeof(Models).Assembly.GetManifestResourceStream("ProbeTool.Rendering.teapot.bpt")
+            ?? throw new InvalidOperationException("teapot.bpt is not embedded in ProbeTool.Rendering");
+        using var reader = new StreamReader(stream);
+        var lines = new List<string>();
+        while (reader.ReadLine() is { } line) lines.Add(line);
+        return ParseBezierPatches(lines, "teapot.bpt (embedded)");
+    }
+
+    private static (Vector3[] Points, int[][] Patches) ParseBezierPatches(IEnumerable<string> lines, string path)
     {
         var numbers = new List<string>();
-        foreach (string raw in File.ReadLines(path))
+        foreach (string raw in lines)
         {
             string line = raw;
             int hash = line.IndexOf('#');
@@ -125,10 +138,10 @@ public static class Models
         return new Mesh(pos.ToArray(), nrm.ToArray(), uv.ToArray(), idx.ToArray());
     }
 
-    /// <summary>The Utah teapot from its patch file, scaled so that the rim radius 1.5 becomes <paramref name="scale"/> x 1.5 m.</summary>
-    public static Mesh Teapot(string bptPath, float scale = 0.035f, int n = 12)
+    /// <summary>The Utah teapot from its patch file (null: the embedded copy), scaled so that the rim radius 1.5 becomes <paramref name="scale"/> x 1.5 m.</summary>
+    public static Mesh Teapot(string? bptPath = null, float scale = 0.035f, int n = 12)
     {
-        var (points, patches) = LoadBezierPatches(bptPath);
+        var (points, patches) = bptPath is null ? EmbeddedTeapotPatches() : LoadBezierPatches(bptPath);
         return Tessellate(points, patches, n, scale);
     }
 

@@ -20,7 +20,7 @@ public sealed record SceneObject(string Name, Mesh Mesh, Matrix4x4 ModelToMarker
 /// The paper's sample scenes: the teapot (mirror), the can (mirror with a printed label) and the globe
 /// (diffuse, reflective and a decal), placed on the table behind-left of the tag (the studio's ball
 /// stands at +x). Models and decals come from samples/models and samples/textures when found, else
-/// they are generated in memory (the same generators wrote those files).
+/// they are generated in memory (the same generators wrote those files; the teapot's patches are embedded).
 /// </summary>
 public static class SampleScenes
 {
@@ -115,9 +115,8 @@ public static class SampleScenes
         SaveDecal(DecalTextures.GlobeGrid(), Path.Combine(textures, "globe_grid.png"));
     }
 
-    private static string BptPath(string? samplesDir) =>
-        samplesDir is null ? throw new FileNotFoundException("samples/models/teapot.bpt not found (no samples folder above the app)")
-                           : Path.Combine(samplesDir, "models", "teapot.bpt");
+    private static string? BptPath(string? samplesDir) =>
+        samplesDir is null ? null : Path.Combine(samplesDir, "models", "teapot.bpt");
 
     private static Mesh LoadMesh(string? samplesDir, string file, Func<Mesh> generate)
     {

@@ -1,0 +1,74 @@
+using System.Diagnostics;
+using System.Runtime.CompilerServices;
+
+namespace ProbeTool.Rendering.Tests;
+
+/// <summary>
+/// Packs ProbeTool and ProbeTool.Rendering into a temporary local feed, builds samples/EmbeddingApp from
+/// those packages (not project references) and runs it: the NuGet packaging works end to end, native
+/// plugin included. About 30-60 s; the version is unique per run so no NuGet cache can serve a stale copy.
+/// </summary>
+[TestFixture]
+public class PackagingTests
+{
+    private static string RepoRoot([CallerFilePath] string here = "") =>
+        Path.GetFullPath(Path.Combine(Path.GetDirectoryName(here)!, "..", "..", ".."));
+
+    private static string Run(string workingDir, string file, string arguments, int timeoutS = 240)
+    {
+        var psi = new ProcessStartInfo(file, arguments)
+        {
+            WorkingDirectory = workingDir, RedirectStandardOutput = true, RedirectStandardError = true, UseShellExecute = false,
+        };
+        psi.Environment["DOTNET_CLI_TELEMETRY_OPTOUT"] = "1";
+        psi.Environment["DOTNET_NOLOGO"] = "1";
+        using var p = Process.Start(psi)!;
+        var stdout = p.StandardOutput.ReadToEndAsync();
+        var stderr = p.StandardError.ReadToEndAsync();
+        if (!p.WaitForExit(timeoutS * 1000)) { p.Kill(true); Assert.Fail($"{file} {arguments}: timed out after {timeoutS} s"); }
+        string output = stdout.Result + stderr.Result;
+        Assert.That(p.ExitCode, Is.EqualTo(0), $"{file} {arguments} failed:\n{output}");
+        return output;
+    }
+
+    [Test]
+    public void EmbeddingAppBuildsFromTheLocalFeedAndRuns()
+    {
+        string root = RepoRoot();
+        string native = Path.Combine(root, "build", "native", "libprobetool.so");
+        Assert.That(File.Exists(native), Is.True, $"build the native library first ({native})");
+        string work = Path.Combine(Path.GetTempPath(), $"probetool-packaging-{Environment.ProcessId}-{DateTime.UtcNow.Ticks}");
+        string feed = Path.Combine(work, "feed"), app = Path.Combine(work, "app");
+        string version = $"0.1.0-test{DateTime.UtcNow:yyyyMMddHHmmss}";
+        try
+        {
+            foreach (string project in new[] { "managed/ProbeTool", "managed/ProbeTool.Rendering" })
+                Run(root, "dotnet", $"pack {project} -c Release -o \"{feed}\" -p:Version={version} -v q");
+            var packed = Directory.GetFiles(feed, "*.nupkg").Select(Path.GetFileName).ToList();
+            Assert.That(packed, Is.EquivalentTo(new[] { $"ProbeTool.{version}.nupkg", $"ProbeTool.Rendering.{version}.nupkg" }));
+            using (var zip = System.IO.Compression.ZipFile.OpenRead(Path.Combine(feed, $"ProbeTool.{version}.nupkg")))
+                Assert.That(zip.Entries.Select(e => e.FullName), Does.Contain("runtimes/linux-x64/native/libprobetool.so"));
+
+            // The sample, as a user would have it, with its nuget.config pointed at this feed.
+            Directory.CreateDirectory(app);
+            foreach (string f in new[] { "Program.cs", "EmbeddingApp.csproj", "Directory.Build.props", "nuget.config" })
+                File.Copy(Path.Combine(root, "samples", "EmbeddingApp", f), Path.Combine(app, f));
+            string config = Path.Combine(app, "nuget.config");
+            File.WriteAllText(config, File.ReadAllText(config).Replace("../../build/nuget", feed));
+            string home = Environment.GetFolderPath(Environment.SpecialFolder.UserProfile);
+            Run(app, "dotnet", $"build -c Release -v q -p:ProbeToolVersion={version} " +
+                               $"-p:RestorePackagesPath=\"{Path.Combine(work, "packages")}\" -p:RestoreFallbackFolders=\"{Path.Combine(home, ".nuget", "packages")}\"");
+            string png = Path.Combine(work, "embedding.png");
+            string output = Run(app, "dotnet", $"bin/Release/net10.0/EmbeddingApp.dll /usr/share/blender/datafiles/studiolights/world/city.exr \"{png}\"", 120);
+            TestContext.Out.WriteLine(output);
+            Assert.That(output, Does.Contain("snapshot 1: env 128x64 (texture width 128)"));
+            Assert.That(new FileInfo(png).Length, Is.GreaterThan(1000));
+            // The app ran the packaged plugin, not the repository's build.
+            Assert.That(File.Exists(Path.Combine(app, "bin", "Release", "net10.0", "runtimes", "linux-x64", "native", "libprobetool.so")), Is.True);
+        }
+        finally
+        {
+            try { Directory.Delete(work, true); } catch (IOException) { }
+        }
+    }
+}
