@@ -10,6 +10,7 @@ ICliCommand[] commands =
     new SimulateCommand(),
     new UnwrapCommand(),
     new SceneCommand(),
+    new BenchRenderCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

@@ -95,13 +95,20 @@ internal static class Shaders
             return pcf(i, s.xy, zr, w);
         }
 
-        // Irradiance at p with the lights' shadows: the SH already holds every light (they are part
-        // of the environment), so a shadow removes the occluded fraction of that light's share.
-        vec3 shadowedIrradiance(vec3 p, vec3 n, vec3 unshadowed) {
+        // Visibility of every light from p, each looked up once per fragment.
+        float gVis[MAX_LIGHTS];
+        void computeVisibility(vec3 p, vec3 n) {
+            for (int i = 0; i < uLightCount; ++i)
+                gVis[i] = dot(n, uLightDir[i]) > 0.0 ? visibility(i, p, n) : 0.0;
+        }
+
+        // Irradiance with the lights' shadows (after computeVisibility): the SH already holds every light
+        // (they are part of the environment), so a shadow removes the occluded fraction of that light's share.
+        vec3 shadowedIrradiance(vec3 n, vec3 unshadowed) {
             vec3 e = unshadowed;
             for (int i = 0; i < uLightCount; ++i) {
                 float c = max(dot(n, uLightDir[i]), 0.0);
-                if (c > 0.0) e -= (1.0 - visibility(i, p, n)) * uLightIrr[i] * c;
+                e -= (1.0 - gVis[i]) * uLightIrr[i] * c;
             }
             return max(e, vec3(0.0));
         }
@@ -151,7 +158,8 @@ internal static class Shaders
                 full = PI * 0.282095 * uSh[0];
                 for (int i = 0; i < uLightCount; ++i) full += uLightIrr[i] * max(uLightDir[i].z, 0.0);
             }
-            vec3 lit = shadowedIrradiance(p, up, full);
+            computeVisibility(p, up);
+            vec3 lit = shadowedIrradiance(up, full);
             vec3 ratio = clamp(lit / max(full, vec3(1e-6)), 0.0, 1.0);
             if (uRatioOnly) { fragColor = vec4(ratio, 1.0); return; }
             vec2 uv = vec2(gl_FragCoord.x / uViewport.x, 1.0 - gl_FragCoord.y / uViewport.y);
@@ -265,7 +273,8 @@ internal static class Shaders
                 e = shIrradiance(n);
                 mirror = mirrorEnv;
             }
-            vec3 eShadow = shadowedIrradiance(vPosM, n, e);
+            computeVisibility(vPosM, n);
+            vec3 eShadow = shadowedIrradiance(n, e);
 
             vec3 albedo = uAlbedo;
             vec4 decal = uHasDecal ? texture(uDecal, vUv) : vec4(1.0);
@@ -274,6 +283,7 @@ internal static class Shaders
             vec3 radiance = vec3(0.0);
             if ((uMode & 1) != 0) radiance += albedo / PI * eShadow;
             if (uLighting == 2) {
+                if ((uMode & 8) != 0) radiance += (1.0 - uMetallic) * uAlbedo / PI * eShadow;
                 // Blinn-Phong highlights of the lights (normalised lobe), shadowed.
                 float s = (uMode & 2) != 0 ? 2000.0 : uShininess;
                 vec3 ks = (uMode & 8) != 0 ? mix(vec3(0.04), uAlbedo, uMetallic) : uReflectance;
@@ -282,7 +292,7 @@ internal static class Shaders
                         vec3 h = normalize(uLightDir[i] - view);
                         float c = max(dot(n, uLightDir[i]), 0.0);
                         radiance += ks * (s + 8.0) / (8.0 * PI) * pow(max(dot(n, h), 0.0), s) * c
-                                  * uLightIrr[i] * visibility(i, vPosM, n);
+                                  * uLightIrr[i] * gVis[i];
                     }
             } else {
                 if ((uMode & 2) != 0) radiance += uReflectance * mirror;

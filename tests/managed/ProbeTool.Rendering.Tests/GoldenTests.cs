@@ -36,60 +36,8 @@ public class GoldenTests
     [OneTimeTearDown]
     public void TearDown() => context.Dispose();
 
-    /// <summary>A synthetic frame: sky gradient with a sun of radius 2 deg at 55 deg elevation, grey ground, sRGB film.</summary>
-    internal static ProbeFrame SyntheticFrame(int width = W, int height = H, int lightCount = 1)
-    {
-        Vector3 sunDir = Vector3.Normalize(new Vector3(-0.5f, 0.45f, 1.0f));
-        const float sunRadiance = 400f;
-        float sunCos = MathF.Cos(2f * MathF.PI / 180);
-        Vector3 Radiance(Vector3 d)
-        {
-            if (Vector3.Dot(d, sunDir) > sunCos) return new Vector3(1f, 0.95f, 0.85f) * sunRadiance;
-            if (d.Z < 0) return new Vector3(0.25f, 0.22f, 0.2f);
-            return Vector3.Lerp(new Vector3(0.9f, 0.95f, 1.0f), new Vector3(0.3f, 0.5f, 0.9f), d.Z) * 1.2f;
-        }
-        const int eh = 128, ew = 256;
-        float[] env = Scene.Environment(eh, Radiance);
-        var sh = new float[27];
-        for (int v = 0; v < eh; v++)
-            for (int u = 0; u < ew; u++)
-            {
-                Vector3 d = Scene.Direction(u, v, ew, eh);
-                double solid = (2 * Math.PI / ew) * (Math.PI / eh) * Math.Sin(Math.PI * (v + 0.5) / eh);
-                float[] y = Scene.Basis(d);
-                int i = 3 * (v * ew + u);
-                for (int k = 0; k < 9; k++)
-                    for (int c = 0; c < 3; c++) sh[3 * k + c] += (float)(y[k] * env[i + c] * solid);
-            }
-        var light = Light.Brightest(env, ew, eh, 2.0, 0.05, 3);
-        var lights = new List<Light> { light };
-        // Extra dim lights for the multi-light cases (also in the environment? small enough to ignore).
-        for (int k = 1; k < lightCount; k++)
-        {
-            double a = 2 * Math.PI * k / lightCount;
-            lights.Add(new Light(new Vec3(Math.Cos(a) * 0.6, Math.Sin(a) * 0.6, 0.8).Normalized(), Rgb.Gray(0.05 * light.Irradiance.G), 3));
-        }
-        var eye = new Vec3(0.05, -0.55, 0.35);
-        var (R, t) = Scene.LookAt(new Vector3(0.05f, -0.55f, 0.35f), new Vector3(-0.03f, 0.05f, 0.03f), Vector3.UnitZ);
-        // The table as filmed: uniform albedo 0.45 under E(up), with the film's exposure.
-        Vector3 eUp = SphereMaps.Irradiance(sh, Vector3.UnitZ);
-        float exposure = 0.5f / (0.85f * eUp.Y / MathF.PI);
-        var film = Film.Srgb(exposure);
-        var bg = new byte[width * height * 3];
-        for (int y = 0; y < height; y++)
-            for (int x = 0; x < width; x++)
-            {
-                bool far = y < height / 5; // a darker wall far away
-                Vector3 lin = far ? new Vector3(0.12f) : 0.45f / MathF.PI * eUp * exposure * (((x / 40 + y / 40) % 2 == 0) ? 1f : 0.85f);
-                int i = 3 * (y * width + x);
-                for (int c = 0; c < 3; c++) bg[i + c] = (byte)Math.Round(255 * Srgb(Math.Clamp(c == 0 ? lin.X : c == 1 ? lin.Y : lin.Z, 0, 1)));
-            }
-        double f = width / (2 * Math.Tan(30 * Math.PI / 180));
-        return new ProbeFrame(bg, width, height, f, f, (width - 1) / 2.0, (height - 1) / 2.0, new Pose(R, t), film,
-            env, ew, eh, sh, lights, 0.6f);
-    }
-
-    private static double Srgb(double x) => x <= 0.0031308 ? 12.92 * x : 1.055 * Math.Pow(x, 1 / 2.4) - 0.055;
+    internal static ProbeFrame SyntheticFrame(int width = W, int height = H, int lightCount = 1) =>
+        SyntheticFrames.Outdoor(width, height, lightCount);
 
     private static IEnumerable<TestCaseData> Cases()
     {
