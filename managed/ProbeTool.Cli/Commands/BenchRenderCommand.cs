@@ -20,11 +20,12 @@ internal sealed class BenchRenderCommand : ICliCommand
     private readonly Option<int> _frames = new("--frames") { Description = "Timed frames per case (after 2 warm-up frames).", HelpName = "N", DefaultValueFactory = _ => 9 };
     private readonly Option<int> _mapSize = new("--map-size") { Description = "Shadow map size.", HelpName = "S", DefaultValueFactory = _ => 1024 };
     private readonly Option<string?> _csv = new("--csv") { Description = "Also write the medians as CSV.", HelpName = "FILE" };
+    private readonly Option<string?> _chart = new("--chart") { Description = "Also chart shadow speed against penumbra accuracy (PNG).", HelpName = "FILE.png" };
 
     public Command Build()
     {
         var command = new Command("bench-render", "Time the render passes: lights x shadow method x shading model, medians and ratios.");
-        foreach (Option o in new Option[] { _width, _height, _frames, _mapSize, _csv }) command.Options.Add(o);
+        foreach (Option o in new Option[] { _width, _height, _frames, _mapSize, _csv, _chart }) command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
     }
@@ -85,6 +86,39 @@ internal sealed class BenchRenderCommand : ICliCommand
             csv.Append(CultureInfo.InvariantCulture, $"{c.Lights},{c.Method},{c.Lighting},{F(m.BackgroundMs)},{F(m.ShadowsMs)},{F(m.ObjectsMs)},{F(m.CompositeMs)},{F(m.ReadbackMs)},{F(m.TotalMs)},{F(ratio)}\n");
         }
         Console.WriteLine("baseline: 1 light, PCF, image-based shading");
+
+        // Accuracy beside speed: the penumbra of a sphere above the table against the ray-traced reference.
+        Console.WriteLine();
+        Console.WriteLine($"{"radius",7} {"method",6} | {"ref mm",7} {"width mm",8} {"error",7} {"max|dV|",7} | {"ms (shadow+ground, 400^2)",25}");
+        var accuracy = new List<(ShadowMethod Method, double Radius, PenumbraResult Result)>();
+        foreach (double radius in new[] { 1.5, 4.0 })
+            foreach (var method in new[] { ShadowMethod.Pcf, ShadowMethod.Pcss })
+            {
+                var r = PenumbraExperiment.Run(context, method, radius, out _, timedRenders: Math.Max(3, n));
+                accuracy.Add((method, radius, r));
+                Console.WriteLine($"{F(radius),7} {method,6} | {F(r.ReferenceWidthM * 1000),7} {F(r.RenderedWidthM * 1000),8} {F(100 * r.RelativeWidthError) + "%",7} {F(r.MaxVisibilityError),7} | {F(r.ShadowPassMs),25}");
+            }
+        if (parse.GetValue(_chart) is string chartPath)
+        {
+            var plot = new ScottPlot.Plot();
+            foreach (var method in new[] { ShadowMethod.Pcf, ShadowMethod.Pcss })
+            {
+                var points = accuracy.Where(a => a.Method == method).ToList();
+                var sc = plot.Add.Scatter(points.Select(p => p.Result.ShadowPassMs).ToArray(),
+                                          points.Select(p => 100 * Math.Abs(p.Result.RelativeWidthError)).ToArray());
+                sc.LegendText = $"{method} (angular radius 1.5 and 4 deg)";
+                sc.LineWidth = 0;
+                sc.MarkerSize = 10;
+            }
+            plot.Title("Soft shadows on llvmpipe: speed against penumbra accuracy");
+            plot.XLabel("shadow + ground pass, ms (1 light, 400x400, median)");
+            plot.YLabel("|10-90% width error| vs ray-traced, %");
+            plot.Axes.SetLimitsY(0, 100);
+            plot.ShowLegend();
+            Directory.CreateDirectory(Path.GetDirectoryName(Path.GetFullPath(chartPath))!);
+            plot.SavePng(chartPath, 800, 500);
+            Console.WriteLine($"wrote:    {Path.GetFullPath(chartPath)}");
+        }
         if (parse.GetValue(_csv) is string path)
         {
             Directory.CreateDirectory(Path.GetDirectoryName(Path.GetFullPath(path))!);
