@@ -22,7 +22,7 @@ public sealed unsafe class IblRenderer : IDisposable
     private readonly uint emptyVao; // core profile needs a VAO bound even for attribute-less draws
     private readonly uint envTexture;
     private readonly uint backgroundTexture;
-    private readonly uint sphereMirrorTexture, sphereDiffuseTexture;
+    private readonly uint sphereMirrorTexture, sphereDiffuseTexture, dfgTexture;
     private readonly uint compareSampler, depthSampler; // one shadow texture, read both ways
     private uint shadowTexture, shadowFbo;
     private int shadowLayers, shadowSize;
@@ -42,7 +42,7 @@ public sealed unsafe class IblRenderer : IDisposable
     private bool disposed;
 
     private const int EnvUnit = 0, DecalUnit = 1, BackgroundUnit = 2, ShadowCmpUnit = 3, ShadowDepthUnit = 4,
-                      SphereMirrorUnit = 5, SphereDiffuseUnit = 6;
+                      SphereMirrorUnit = 5, SphereDiffuseUnit = 6, DfgUnit = 7;
 
     /// <summary>Render width in pixels (set by the constructor or <see cref="SetCamera"/>).</summary>
     public int Width { get; private set; }
@@ -103,6 +103,7 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.Uniform1(objectProgram.Loc("uDecal"), DecalUnit);
         gl.Uniform1(objectProgram.Loc("uSphereMirror"), SphereMirrorUnit);
         gl.Uniform1(objectProgram.Loc("uSphereDiffuse"), SphereDiffuseUnit);
+        gl.Uniform1(objectProgram.Loc("uDfg"), DfgUnit);
         foreach (var p in new[] { objectProgram, groundProgram })
         {
             gl.UseProgram(p.Handle);
@@ -121,6 +122,11 @@ public sealed unsafe class IblRenderer : IDisposable
         backgroundTexture = gl.GenTexture();
         sphereMirrorTexture = gl.GenTexture();
         sphereDiffuseTexture = gl.GenTexture();
+        dfgTexture = gl.GenTexture();
+        gl.BindTexture(TextureTarget.Texture2D, dfgTexture);
+        fixed (float* p = Dfg.Table)
+            gl.TexImage2D(TextureTarget.Texture2D, 0, InternalFormat.RG32f, Dfg.Size, Dfg.Size, 0, PixelFormat.RG, PixelType.Float, p);
+        SetSampling(TextureMinFilter.Linear, GLEnum.ClampToEdge, GLEnum.ClampToEdge);
         compareSampler = gl.GenSampler();
         gl.SamplerParameter(compareSampler, SamplerParameterI.MinFilter, (int)TextureMinFilter.Linear);
         gl.SamplerParameter(compareSampler, SamplerParameterI.MagFilter, (int)TextureMagFilter.Linear);
@@ -462,6 +468,8 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.BindTexture(TextureTarget.Texture2D, sphereMirrorTexture);
         gl.ActiveTexture(TextureUnit.Texture0 + SphereDiffuseUnit);
         gl.BindTexture(TextureTarget.Texture2D, sphereDiffuseTexture);
+        gl.ActiveTexture(TextureUnit.Texture0 + DfgUnit);
+        gl.BindTexture(TextureTarget.Texture2D, dfgTexture);
 
         foreach (var o in objects)
         {
@@ -788,6 +796,7 @@ public sealed unsafe class IblRenderer : IDisposable
             gl.DeleteTexture(backgroundTexture);
             gl.DeleteTexture(sphereMirrorTexture);
             gl.DeleteTexture(sphereDiffuseTexture);
+            gl.DeleteTexture(dfgTexture);
             gl.DeleteSampler(compareSampler);
             gl.DeleteSampler(depthSampler);
             if (shadowTexture != 0) { gl.DeleteTexture(shadowTexture); gl.DeleteFramebuffer(shadowFbo); }

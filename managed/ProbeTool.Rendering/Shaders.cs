@@ -243,13 +243,11 @@ internal static class Shaders
         // Sphere map lookup (OpenCV camera frame, the ball seen along +z): texel of unit normal m.
         vec3 sphereMap(sampler2D map, vec3 m) { return texture(map, vec2(0.5 + 0.5 * m.x, 0.5 + 0.5 * m.y)).rgb; }
 
-        // Karis' analytic fit of the split-sum environment BRDF (scale, bias on F0).
+        // Split-sum environment BRDF (scale, bias on F0), from the table integrated at start-up.
+        uniform sampler2D uDfg;
         vec2 envBrdf(float nv, float roughness) {
-            const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
-            const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
-            vec4 r = roughness * c0 + c1;
-            float a004 = min(r.x * r.x, exp2(-9.28 * nv)) * r.x + r.y;
-            return vec2(-1.04, 1.04) * a004 + r.zw;
+            const float n = 32.0; // texel centres at (i + 0.5) / n hold nv = (i + 0.5) / n
+            return texture(uDfg, vec2(nv, roughness) * (n - 1.0) / n + 0.5 / n).rg;
         }
 
         void main() {
