@@ -443,7 +443,7 @@ public sealed unsafe class IblRenderer : IDisposable
         }
         long t2 = Stamp();
         // Differential compositing: only where the table receives a shadow can the ratio differ from 1.
-        if (drawBackground && Ground.Enabled && ActiveShadowCount > 0) DrawGround(ratioOnly: false);
+        if (drawBackground && Ground.Enabled && (ActiveShadowCount > 0 || (Ground.SkyOcclusion && objects.Count > 0))) DrawGround(ratioOnly: false);
         long t3 = Stamp();
 
         gl.Enable(EnableCap.DepthTest);
@@ -600,10 +600,8 @@ public sealed unsafe class IblRenderer : IDisposable
         Vector3 lo = new(float.MaxValue), hi = new(float.MinValue);
         foreach (var o in objects)
         {
-            Vector3 c = Vector3.Transform(o.Mesh.Center, o.Model);
-            float scale = MathF.Sqrt(MathF.Max(new Vector3(o.Model.M11, o.Model.M12, o.Model.M13).LengthSquared(),
-                MathF.Max(new Vector3(o.Model.M21, o.Model.M22, o.Model.M23).LengthSquared(), new Vector3(o.Model.M31, o.Model.M32, o.Model.M33).LengthSquared())));
-            Vector3 r = new(o.Mesh.Radius * scale);
+            var (c, radius) = WorldSphere(o);
+            Vector3 r = new(radius);
             lo = Vector3.Min(lo, c - r);
             hi = Vector3.Max(hi, c + r);
         }
@@ -642,6 +640,15 @@ public sealed unsafe class IblRenderer : IDisposable
         CheckError("rendering the shadow maps");
     }
 
+    /// <summary>An object's bounding sphere in M (or, with <paramref name="volume"/>, its sphere of equal volume).</summary>
+    private static (Vector3 Center, float Radius) WorldSphere(SceneObject o, bool volume = false)
+    {
+        Vector3 c = Vector3.Transform(volume ? o.Mesh.VolumeCenter : o.Mesh.Center, o.Model);
+        float scale = MathF.Sqrt(MathF.Max(new Vector3(o.Model.M11, o.Model.M12, o.Model.M13).LengthSquared(),
+            MathF.Max(new Vector3(o.Model.M21, o.Model.M22, o.Model.M23).LengthSquared(), new Vector3(o.Model.M31, o.Model.M32, o.Model.M33).LengthSquared())));
+        return (c, (volume ? o.Mesh.VolumeRadius : o.Mesh.Radius) * scale);
+    }
+
     /// <summary>Full-screen pass over the ground: composite (ratio x linearised background) or the ratio itself.</summary>
     private void DrawGround(bool ratioOnly)
     {
@@ -657,6 +664,15 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.Uniform1(p.Loc("uHalfExtent"), Ground.HalfExtentM);
         gl.Uniform1(p.Loc("uRatioOnly"), ratioOnly ? 1 : 0);
         gl.Uniform1(p.Loc("uDirectOnly"), Lighting == LightingModel.BlinnPhong ? 1 : 0);
+        var occluders = new float[4 * Shaders.MaxLights];
+        int occluderCount = Ground.SkyOcclusion ? Math.Min(objects.Count, Shaders.MaxLights) : 0;
+        for (int k = 0; k < occluderCount; k++)
+        {
+            var (c, r) = WorldSphere(objects[k], volume: true);
+            (occluders[4 * k], occluders[4 * k + 1], occluders[4 * k + 2], occluders[4 * k + 3]) = (c.X, c.Y, c.Z, r);
+        }
+        gl.Uniform1(p.Loc("uOccluderCount"), occluderCount);
+        fixed (float* o = occluders) gl.Uniform4(p.Loc("uOccluders"), (uint)Shaders.MaxLights, o);
         gl.ActiveTexture(TextureUnit.Texture0 + BackgroundUnit);
         gl.BindTexture(TextureTarget.Texture2D, backgroundTexture);
         gl.BindVertexArray(emptyVao);
@@ -819,6 +835,9 @@ public sealed unsafe class IblRenderer : IDisposable
         /// <summary>Bounding sphere in the model frame (box centre, farthest vertex).</summary>
         public Vector3 Center { get; }
         public float Radius { get; }
+        /// <summary>Centroid and radius of the sphere of equal volume, model frame.</summary>
+        public Vector3 VolumeCenter { get; }
+        public float VolumeRadius { get; }
 
         public GpuMesh(GL gl, Mesh mesh)
         {
@@ -828,6 +847,24 @@ public sealed unsafe class IblRenderer : IDisposable
             foreach (var v in mesh.Positions) { lo = Vector3.Min(lo, v); hi = Vector3.Max(hi, v); }
             Center = (lo + hi) / 2;
             Radius = mesh.Positions.Count == 0 ? 0 : mesh.Positions.Max(v => Vector3.Distance(v, Center));
+            // Sphere of the same volume at the centroid (signed tetrahedra from the origin): the proxy that
+            // hides the sky from the table. Open meshes give a rough volume: keep it inside the bounds.
+            double volume = 0;
+            Vector3 moment = Vector3.Zero;
+            for (int t = 0; t + 2 < mesh.Indices.Count; t += 3)
+            {
+                Vector3 a = mesh.Positions[mesh.Indices[t]], b = mesh.Positions[mesh.Indices[t + 1]], c = mesh.Positions[mesh.Indices[t + 2]];
+                float v6 = Vector3.Dot(a, Vector3.Cross(b, c));
+                volume += v6 / 6.0;
+                moment += v6 / 24f * (a + b + c);
+            }
+            if (Math.Abs(volume) > 1e-12)
+            {
+                VolumeCenter = moment / (float)volume;
+                VolumeRadius = Math.Min((float)Math.Cbrt(3 * Math.Abs(volume) / (4 * Math.PI)), Radius);
+                if (Vector3.Distance(VolumeCenter, Center) > Radius) VolumeCenter = Center;
+            }
+            else (VolumeCenter, VolumeRadius) = (Center, 0.5f * Radius);
             var vertices = new float[n * 8];
             for (int i = 0; i < n; i++)
             {

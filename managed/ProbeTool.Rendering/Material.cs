@@ -118,7 +118,9 @@ public sealed record ShadowSettings(ShadowMethod Method = ShadowMethod.Pcss, int
 /// <summary>The real table: the marker's z = 0 plane, receiving the virtual objects' shadows.</summary>
 /// <param name="HalfExtentM">Half the side of the square of the plane that receives shadows, metres, centred on the tag.</param>
 /// <param name="Enabled">False: no ground shadows.</param>
-public sealed record GroundPlane(float HalfExtentM = 1f, bool Enabled = true);
+/// <param name="SkyOcclusion">Also darken the table by the sky each object hides (the form factor of its sphere of equal volume;
+/// exact for spheres, an approximation for other shapes), so objects get contact shadows from the ambient light too.</param>
+public sealed record GroundPlane(float HalfExtentM = 1f, bool Enabled = true, bool SkyOcclusion = true);
 
 /// <summary>How linear film exposure maps to output codes.</summary>
 public enum FilmResponse

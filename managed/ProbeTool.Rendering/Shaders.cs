@@ -144,7 +144,23 @@ internal static class Shaders
         uniform float uHalfExtent;
         uniform bool uRatioOnly;      // write the ratio itself (for measurements)
         uniform bool uDirectOnly;     // Blinn-Phong baseline: ambient + lights, no SH shape
+        uniform int uOccluderCount;   // the objects' bounding spheres, for the sky they hide from the table
+        uniform vec4 uOccluders[MAX_LIGHTS]; // centre (M), radius of each object's sphere of equal volume
         out vec4 fragColor;
+
+        // Fraction of the table's ambient irradiance that the spheres hide: the form factor of a sphere
+        // seen from a plane point, (r / d)^2 cos(angle to its centre), exact while it is above the horizon;
+        // the hidden sky is taken as bright as the average (combined as independent fractions).
+        float skyOcclusion(vec3 p) {
+            float visible = 1.0;
+            for (int k = 0; k < uOccluderCount; ++k) {
+                vec3 toC = uOccluders[k].xyz - p;
+                float d2 = dot(toC, toC), r = uOccluders[k].w;
+                float cosA = toC.z / sqrt(d2);
+                visible *= 1.0 - clamp(r * r / max(d2, r * r) * max(cosA, 0.0), 0.0, 1.0);
+            }
+            return 1.0 - visible;
+        }
         void main() {
             vec2 px = vec2(gl_FragCoord.x - 0.5, uViewport.y - gl_FragCoord.y - 0.5); // OpenCV pixel
             vec3 ray = uCamToM * vec3((px.x - uIntrinsics.z) / uIntrinsics.x, (px.y - uIntrinsics.w) / uIntrinsics.y, 1.0);
@@ -159,7 +175,9 @@ internal static class Shaders
                 for (int i = 0; i < uLightCount; ++i) full += uLightIrr[i] * max(uLightDir[i].z, 0.0);
             }
             computeVisibility(p, up);
-            vec3 lit = shadowedIrradiance(up, full);
+            vec3 ambient = full;
+            for (int i = 0; i < uLightCount; ++i) ambient -= uLightIrr[i] * max(uLightDir[i].z, 0.0);
+            vec3 lit = shadowedIrradiance(up, full) - skyOcclusion(p) * max(ambient, vec3(0.0));
             vec3 ratio = clamp(lit / max(full, vec3(1e-6)), 0.0, 1.0);
             if (uRatioOnly) { fragColor = vec4(ratio, 1.0); return; }
             vec2 uv = vec2(gl_FragCoord.x / uViewport.x, 1.0 - gl_FragCoord.y / uViewport.y);

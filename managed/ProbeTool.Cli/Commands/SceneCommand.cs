@@ -79,9 +79,12 @@ internal sealed class SceneCommand : ICliCommand
             frame = Inputs.Native("studio frame", () => ProbeFrame.FromStudio(hdri, w, h, source: probe == "truth" ? ProbeSource.Truth : ProbeSource.Unwrap));
         }
         Console.WriteLine($"probe:   {frame.EnvWidth}x{frame.EnvHeight} map, {frame.Lights.Count} light(s) in {Inputs.F(watch.Elapsed.TotalMilliseconds, "0")} ms");
+        var eUp = SphereMaps.Irradiance(frame.Sh9, System.Numerics.Vector3.UnitZ);
+        Console.WriteLine($"table:   E(up) = {Inputs.F(eUp.Y, "0.###")} (green, from the SH)");
         foreach (var l in frame.Lights)
             Console.WriteLine($"light:   dir ({Inputs.F(l.Direction.X, "0.000")}, {Inputs.F(l.Direction.Y, "0.000")}, {Inputs.F(l.Direction.Z, "0.000")}), " +
-                              $"irradiance {Inputs.F(l.Irradiance.G, "0.###")}, radius {Inputs.F(l.AngularRadiusDeg)} deg");
+                              $"irradiance {Inputs.F(l.Irradiance.G, "0.###")} " +
+                              $"({Inputs.F(100 * l.Irradiance.G * Math.Max(l.Direction.Z, 0) / Math.Max(eUp.Y, 1e-9), "0")} % of the table's), radius {Inputs.F(l.AngularRadiusDeg)} deg");
 
         using var context = new GlContext(headless ? 64 : Math.Min(frame.Width, 1280), headless ? 64 : Math.Min(frame.Height, 720), visible: !headless, title: $"ProbeTool scene: {name}");
         using var player = new ScenePlayer(context, frame, name, modes[0], shadows);

@@ -10,7 +10,7 @@ public static class Models
     /// <summary>
     /// A closed cylinder (a drinks can) of <paramref name="radius"/> and <paramref name="height"/>, base on z = 0.
     /// The side's u runs once around from +x toward +y, v from the bottom (0) to the top (1), so a decal wraps
-    /// the side; each cap is a disk whose uv is the planar projection (x, y) mapped to [0,1]^2.
+    /// the side; the caps take the side's edge rows (v = 0 bottom, v = 1 top), so a label band leaves them bare.
     /// </summary>
     public static Mesh Can(float radius = 0.033f, float height = 0.12f, int segments = 96)
     {
@@ -34,12 +34,13 @@ public static class Models
         foreach (var (z, up) in new[] { (0f, -1f), (height, 1f) })
         {
             int centre = pos.Count;
-            pos.Add(new Vector3(0, 0, z)); nrm.Add(new Vector3(0, 0, up)); uv.Add(new Vector2(0.5f, 0.5f));
+            float capV = up > 0 ? 1f : 0f;
+            pos.Add(new Vector3(0, 0, z)); nrm.Add(new Vector3(0, 0, up)); uv.Add(new Vector2(0.5f, capV));
             for (int j = 0; j <= segments; j++)
             {
                 double a = 2 * Math.PI * j / segments;
                 float c = (float)Math.Cos(a), s = (float)Math.Sin(a);
-                pos.Add(new Vector3(c * radius, s * radius, z)); nrm.Add(new Vector3(0, 0, up)); uv.Add(new Vector2(0.5f + 0.5f * c, 0.5f + 0.5f * s));
+                pos.Add(new Vector3(c * radius, s * radius, z)); nrm.Add(new Vector3(0, 0, up)); uv.Add(new Vector2((float)j / segments, capV));
             }
             for (int j = 0; j < segments; j++)
                 if (up > 0) idx.AddRange([centre, centre + 1 + j, centre + 2 + j]);

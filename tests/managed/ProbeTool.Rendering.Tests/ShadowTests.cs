@@ -78,6 +78,42 @@ public class ShadowTests
     }
 
     [Test]
+    public void SkyOcclusionOfASphereOnTheTableMatchesARayTracedCosineIntegral()
+    {
+        // Uniform sky of radiance 1 over the upper hemisphere only (E(up) = pi), no lights: the table's ratio
+        // is the cosine-weighted fraction of the sky that a sphere resting on it leaves visible.
+        const float radius = 0.05f;
+        var centre = new Vector3(0, 0, radius);
+        using var r = new IblRenderer(context, W, H);
+        var (R, t) = Scene.LookAt(new Vector3(0, 0, 0.6f), Vector3.Zero, Vector3.UnitY);
+        r.SetCamera(900, 900, (W - 1) / 2.0, (H - 1) / 2.0, W, H, 0.01, 10);
+        r.SetPose(R, t);
+        r.SetIrradianceSH(Scene.ConstantSh(1));
+        r.AddObject(Mesh.Sphere(radius), Matrix4x4.CreateTranslation(centre), Material.DiffuseOf(new(0.5f)));
+        float[] ratio = r.RenderGroundRatio();
+        foreach (float x in new[] { 0.02f, 0.05f, 0.1f })
+        {
+            // Reference: cosine-weighted hemisphere directions (stratified), visible unless they hit the sphere.
+            var p = new Vector3(x, 0, 0);
+            int n = 400, visible = 0;
+            for (int i = 0; i < n; i++)
+                for (int j = 0; j < n; j++)
+                {
+                    double u1 = (i + 0.5) / n, u2 = (j + 0.5) / n, sr = Math.Sqrt(u1), phi = 2 * Math.PI * u2;
+                    var d = new Vector3((float)(sr * Math.Cos(phi)), (float)(sr * Math.Sin(phi)), (float)Math.Sqrt(1 - u1));
+                    Vector3 oc = centre - p;
+                    float along = Vector3.Dot(oc, d);
+                    if (!(along > 0 && (oc - along * d).LengthSquared() < radius * radius)) visible++;
+                }
+            double expected = visible / (double)(n * n);
+            int u = (int)Math.Round(900 * x / 0.6 + (W - 1) / 2.0), v = (H - 1) / 2; // image x = +x seen from above
+            TestContext.Out.WriteLine($"x = {x} m: ratio {ratio[v * W + u]:F4}, ray-traced {expected:F4}");
+            // The pixel's footprint (0.7 mm) and the sampling: 0.01.
+            Assert.That(ratio[v * W + u], Is.EqualTo(expected).Within(0.01), $"x = {x}");
+        }
+    }
+
+    [Test]
     public void AnObjectShadowsAnotherObject()
     {
         using var r = new IblRenderer(context, 200, 200);
