@@ -22,7 +22,8 @@ public sealed unsafe class IblRenderer : IDisposable
     private readonly uint emptyVao; // core profile needs a VAO bound even for attribute-less draws
     private readonly uint envTexture;
     private readonly uint backgroundTexture;
-    private readonly uint sphereMirrorTexture, sphereDiffuseTexture, dfgTexture;
+    private readonly uint sphereMirrorTexture, sphereDiffuseTexture, dfgTexture, overlayTexture;
+    private int overlayWidth, overlayHeight;
     private readonly uint compareSampler, depthSampler; // one shadow texture, read both ways
     private uint shadowTexture, shadowFbo;
     private int shadowLayers, shadowSize;
@@ -122,6 +123,7 @@ public sealed unsafe class IblRenderer : IDisposable
         backgroundTexture = gl.GenTexture();
         sphereMirrorTexture = gl.GenTexture();
         sphereDiffuseTexture = gl.GenTexture();
+        overlayTexture = gl.GenTexture();
         dfgTexture = gl.GenTexture();
         gl.BindTexture(TextureTarget.Texture2D, dfgTexture);
         fixed (float* p = Dfg.Table)
@@ -168,6 +170,29 @@ public sealed unsafe class IblRenderer : IDisposable
         SetSampling(TextureMinFilter.Linear, GLEnum.ClampToEdge, GLEnum.ClampToEdge);
         hasBackground = true;
         CheckError("uploading the background");
+    }
+
+    /// <summary>
+    /// Sets an image drawn over the top-left corner of <see cref="RenderRgb"/>'s frame at its own size in pixels
+    /// (for interactive views: the environment map, its confidence, the lights). Null removes it.
+    /// </summary>
+    /// <param name="rgb">width * height * 3 bytes, row 0 = top, or null.</param>
+    /// <param name="width">Overlay width in pixels.</param>
+    /// <param name="height">Overlay height in pixels.</param>
+    public void SetOverlay(byte[]? rgb, int width = 0, int height = 0)
+    {
+        if (rgb is null) { overlayWidth = overlayHeight = 0; return; }
+        ArgumentOutOfRangeException.ThrowIfLessThan(width, 1);
+        ArgumentOutOfRangeException.ThrowIfLessThan(height, 1);
+        if (rgb.Length != width * height * 3) throw new ArgumentException($"overlay needs {width * height * 3} bytes, got {rgb.Length}");
+        Begin();
+        gl.BindTexture(TextureTarget.Texture2D, overlayTexture);
+        gl.PixelStore(PixelStoreParameter.UnpackAlignment, 1);
+        fixed (byte* p = rgb)
+            gl.TexImage2D(TextureTarget.Texture2D, 0, InternalFormat.Rgb8, (uint)width, (uint)height, 0, PixelFormat.Rgb, PixelType.UnsignedByte, p);
+        SetSampling(TextureMinFilter.Nearest, GLEnum.ClampToEdge, GLEnum.ClampToEdge);
+        (overlayWidth, overlayHeight) = (width, height);
+        CheckError("uploading the overlay");
     }
 
     /// <summary>Removes the background; objects are then drawn over black.</summary>
@@ -436,6 +461,7 @@ public sealed unsafe class IblRenderer : IDisposable
             gl.Disable(EnableCap.DepthTest);
             gl.UseProgram(backgroundProgram.Handle);
             gl.Uniform2(backgroundProgram.Loc("uViewport"), (float)Width, Height);
+            gl.Uniform2(backgroundProgram.Loc("uOrigin"), 0f, 0f);
             gl.ActiveTexture(TextureUnit.Texture0 + BackgroundUnit);
             gl.BindTexture(TextureTarget.Texture2D, backgroundTexture);
             gl.BindVertexArray(emptyVao);
@@ -493,6 +519,23 @@ public sealed unsafe class IblRenderer : IDisposable
         }
         gl.BindVertexArray(0);
         gl.UseProgram(0);
+        if (applyFilm && overlayWidth > 0)
+        {
+            // The background program over a sub-viewport at the top left shows the overlay texture 1:1.
+            gl.Disable(EnableCap.DepthTest);
+            int w = Math.Min(overlayWidth, Width), h = Math.Min(overlayHeight, Height);
+            gl.Viewport(0, Height - h, (uint)w, (uint)h);
+            gl.UseProgram(backgroundProgram.Handle);
+            gl.Uniform2(backgroundProgram.Loc("uViewport"), (float)w, h);
+            gl.Uniform2(backgroundProgram.Loc("uOrigin"), 0f, Height - h);
+            gl.ActiveTexture(TextureUnit.Texture0 + BackgroundUnit);
+            gl.BindTexture(TextureTarget.Texture2D, overlayTexture);
+            gl.BindVertexArray(emptyVao);
+            gl.DrawArrays(PrimitiveType.Triangles, 0, 3);
+            gl.BindVertexArray(0);
+            gl.UseProgram(0);
+            gl.Viewport(0, 0, (uint)Width, (uint)Height);
+        }
         gl.ReadBuffer(ReadBufferMode.ColorAttachment0);
         long t4 = Stamp();
         if (MeasurePasses)
@@ -813,6 +856,7 @@ public sealed unsafe class IblRenderer : IDisposable
             gl.DeleteTexture(sphereMirrorTexture);
             gl.DeleteTexture(sphereDiffuseTexture);
             gl.DeleteTexture(dfgTexture);
+            gl.DeleteTexture(overlayTexture);
             gl.DeleteSampler(compareSampler);
             gl.DeleteSampler(depthSampler);
             if (shadowTexture != 0) { gl.DeleteTexture(shadowTexture); gl.DeleteFramebuffer(shadowFbo); }

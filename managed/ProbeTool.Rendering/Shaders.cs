@@ -20,11 +20,12 @@ internal static class Shaders
     public const string BackgroundFragment = """
         #version 330 core
         uniform sampler2D uBackground;
-        uniform vec2 uViewport;
+        uniform vec2 uViewport;       // size of the viewport
+        uniform vec2 uOrigin;         // its lower-left corner in window coordinates
         out vec4 fragColor;
         void main() {
-            vec2 uv = vec2(gl_FragCoord.x / uViewport.x, 1.0 - gl_FragCoord.y / uViewport.y);
-            fragColor = vec4(texture(uBackground, uv).rgb, 1.0);
+            vec2 f = (gl_FragCoord.xy - uOrigin) / uViewport;
+            fragColor = vec4(texture(uBackground, vec2(f.x, 1.0 - f.y)).rgb, 1.0);
         }
         """;
 

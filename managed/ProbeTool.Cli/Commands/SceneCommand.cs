@@ -24,11 +24,12 @@ internal sealed class SceneCommand : ICliCommand
     private readonly Option<string> _probe = new("--probe") { Description = "truth (the studio's HDR environment and light, what an HDR probe delivers) or unwrap (the frame's own ball: one 8-bit frame clips the sun, so shadows are faint); studio only.", HelpName = "SRC", DefaultValueFactory = _ => "truth" };
     private readonly Option<int> _width = new("--width") { Description = "Studio frame width.", HelpName = "W", DefaultValueFactory = _ => 1280 };
     private readonly Option<int> _height = new("--height") { Description = "Studio frame height.", HelpName = "H", DefaultValueFactory = _ => 720 };
+    private readonly Option<string> _overlay = new("--overlay") { Description = "none, env or confidence: drawn over the top-left corner (keys E/F in the window).", HelpName = "WHAT", DefaultValueFactory = _ => "none" };
 
     public Command Build()
     {
         var command = new Command("scene", "Render a sample scene (teapot, can, globe) lit by the probe, with composited soft shadows.");
-        foreach (Option o in new Option[] { _name, _mode, _shadows, _maxShadowLights, _headless, _out, _input, _frame, _hdri, _probe, _width, _height })
+        foreach (Option o in new Option[] { _name, _mode, _shadows, _maxShadowLights, _headless, _out, _input, _frame, _hdri, _probe, _width, _height, _overlay })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -88,6 +89,13 @@ internal sealed class SceneCommand : ICliCommand
 
         using var context = new GlContext(headless ? 64 : Math.Min(frame.Width, 1280), headless ? 64 : Math.Min(frame.Height, 720), visible: !headless, title: $"ProbeTool scene: {name}");
         using var player = new ScenePlayer(context, frame, name, modes[0], shadows);
+        player.Overlay = parse.GetValue(_overlay) switch
+        {
+            "none" => ProbeOverlay.None,
+            "env" => ProbeOverlay.Environment,
+            "confidence" => ProbeOverlay.Confidence,
+            var o => throw new UserErrorException($"--overlay {o}: must be none, env or confidence"),
+        };
         if (headless)
         {
             string outDir = Path.GetFullPath(parse.GetValue(_out)!);
@@ -104,7 +112,7 @@ internal sealed class SceneCommand : ICliCommand
             return ExitCodes.Ok;
         }
 
-        Console.WriteLine("keys:    1/2/3 diffuse/mirror/combined, T/C/G teapot/can/globe, S shadows pcss/pcf/none, L lights on/off, Esc quit");
+        Console.WriteLine("keys:    1/2/3 diffuse/mirror/combined, T/C/G teapot/can/globe, S shadows pcss/pcf/none, L lights on/off, E/F environment/confidence overlay, Esc quit");
         var previous = new HashSet<int>();
         bool Pressed(int key)
         {
@@ -123,6 +131,8 @@ internal sealed class SceneCommand : ICliCommand
             if (Pressed('C')) player.Scene = "can";
             if (Pressed('G')) player.Scene = "globe";
             if (Pressed('L')) player.LightsEnabled = !player.LightsEnabled;
+            if (Pressed('E')) player.Overlay = player.Overlay == ProbeOverlay.Environment ? ProbeOverlay.None : ProbeOverlay.Environment;
+            if (Pressed('F')) player.Overlay = player.Overlay == ProbeOverlay.Confidence ? ProbeOverlay.None : ProbeOverlay.Confidence;
             if (Pressed('S'))
                 player.Shadows = player.Shadows with { Method = player.Shadows.Method switch { ShadowMethod.Pcss => ShadowMethod.Pcf, ShadowMethod.Pcf => ShadowMethod.None, _ => ShadowMethod.Pcss } };
             player.Render();

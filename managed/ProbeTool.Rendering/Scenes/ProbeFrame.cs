@@ -14,14 +14,14 @@ public enum ProbeSource
 /// <summary>
 /// One camera frame with everything needed to put virtual objects into it: the filmed image, the
 /// camera (pinhole part of the model), its pose T_cm, its film, and the light probe's state
-/// (environment map in M, SH9 of radiance, lights).
+/// (environment map in M, SH9 of radiance, lights, and the map's confidence when it was unwrapped).
 /// </summary>
 public sealed record ProbeFrame(
     byte[] Background, int Width, int Height,
     double Fx, double Fy, double Cx, double Cy,
     Pose Pose, Film Film,
     float[] Environment, int EnvWidth, int EnvHeight, float[] Sh9,
-    IReadOnlyList<Light> Lights, float TableHalfExtentM)
+    IReadOnlyList<Light> Lights, float TableHalfExtentM, float[]? Confidence = null)
 {
     /// <summary>Angular radius given to lights found by the brightest-texel search, degrees.</summary>
     public const double DefaultLightRadiusDeg = 1.0;
@@ -146,7 +146,7 @@ public sealed record ProbeFrame(
             var light = Light.Brightest(map, env.Width, env.Height, DefaultLightRadiusDeg);
             var d = camera.Describe();
             return new ProbeFrame(rgb, frame.Width, frame.Height, d.Fx, d.Fy, d.Cx, d.Cy, pose, film,
-                map, env.Width, env.Height, sh, [light], tableHalfExtentM);
+                map, env.Width, env.Height, sh, [light], tableHalfExtentM, conf.ReadFloats());
         }
     }
 

@@ -39,8 +39,21 @@ public sealed class ScenePlayer : IDisposable
     /// <summary>False: no lights (no shadows), the IBL alone.</summary>
     public bool LightsEnabled { get; set; } = true;
 
+    /// <summary>What is shown over the top-left corner.</summary>
+    public ProbeOverlay Overlay
+    {
+        get => overlay;
+        set
+        {
+            overlay = value;
+            var image = Overlays.Build(frame, value);
+            renderer.SetOverlay(image?.Rgb, image?.Width ?? 0, image?.Height ?? 0);
+        }
+    }
+    private ProbeOverlay overlay;
+
     /// <summary>Replaces the frame (a new camera image and probe state).</summary>
-    public void SetFrame(ProbeFrame next) { frame = next; next.ApplyTo(renderer); }
+    public void SetFrame(ProbeFrame next) { frame = next; next.ApplyTo(renderer); Overlay = overlay; }
 
     /// <summary>Renders the filmed composite: 8-bit RGB, rows top to bottom, the frame's size.</summary>
     public byte[] Render()
