@@ -114,6 +114,8 @@ public class RendererTests
         var background = new byte[PW * PH * 3];
         new Random(7).NextBytes(background);
         r.SetBackground(background, PW, PH);
+        // No table: with one, the ball would (rightly) darken it a little by the sky it hides.
+        r.Ground = new GroundPlane(Enabled: false);
 
         var ball = Mesh.Sphere(0.003f, 24, 12); // 3.5 to 6 px radius: its image centre is the projected point
         foreach (Vector3 p in ProjectionPoints)
