@@ -83,13 +83,15 @@ internal static class Shaders
             float zr = s.z - uTexel;
             if (uShadowMethod == 1) return pcf(i, s.xy, zr, uPcfRadius[i]);
             // PCSS: a blocker at depth zb seen through the light's disk shadows a disk of radius
-            // (zr - zb) tan(a) around s; search where blockers could be (zb >= 0).
+            // (zr - zb) tan(a) around s; search where blockers could be (zb >= 0), with every tap:
+            // at the outer edge of a penumbra the blockers are a thin sliver of the search disk.
             float tanA = uLightTan[i];
             float search = max(max(zr, 0.0) * tanA, 2.0 * uTexel);
             float blockers = 0.0, sumZ = 0.0;
-            for (int k = 0; k < TAPS; k += 2) {
+            for (int k = 0; k < TAPS; ++k) {
                 float z = texture(uShadowDepth, vec3(s.xy + uDisk[k] * search, float(i))).r;
-                if (z < zr) { blockers += 1.0; sumZ += z; }
+                // 1.0 is the clear value (no caster): receivers beyond the casters' far side have zr > 1.
+                if (z < zr && z < 0.99999) { blockers += 1.0; sumZ += z; }
             }
             if (blockers == 0.0) return 1.0;
             float w = max((zr - sumZ / blockers) * tanA, 0.5 * uTexel);

@@ -34,8 +34,10 @@ public class ShadowTests
         TestContext.Out.WriteLine($"a = {angularRadiusDeg} deg: 10-90% width ray-traced {refWidth * 1000:F2} mm, " +
             $"PCF {pcf.RenderedWidthM * 1000:F2} mm ({pcf.RelativeWidthError:P0}, max |dV| {pcf.MaxVisibilityError:F3}), " +
             $"PCSS {pcss.RenderedWidthM * 1000:F2} mm ({pcss.RelativeWidthError:P0}, max |dV| {pcss.MaxVisibilityError:F3})");
-        // PCSS averages the blockers' depths and filters with one disk per receiver: allow 25 % on the width.
-        Assert.That(pcss.RenderedWidthM, Is.EqualTo(refWidth).Within(25).Percent, "PCSS penumbra width");
+        // PCSS averages the blockers' depths, which for a sphere lie in front of its silhouette (measured
+        // +7 % and +8 %): allow 15 % on the width and 0.1 on the visibility anywhere along the profile.
+        Assert.That(pcss.RenderedWidthM, Is.EqualTo(refWidth).Within(15).Percent, "PCSS penumbra width");
+        Assert.That(pcss.MaxVisibilityError, Is.LessThan(0.1), "PCSS profile");
         Assert.That(Math.Abs(pcf.RelativeWidthError), Is.GreaterThan(Math.Abs(pcss.RelativeWidthError)),
             "PCF's fixed kernel should be further from the reference than PCSS");
     }
