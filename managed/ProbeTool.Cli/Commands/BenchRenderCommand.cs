@@ -114,7 +114,9 @@ internal sealed class BenchRenderCommand : ICliCommand
             plot.XLabel("shadow + ground pass, ms (1 light, 400x400, median)");
             plot.YLabel("|10-90% width error| vs ray-traced, %");
             plot.Axes.SetLimitsY(0, 100);
+            plot.Axes.SetLimitsX(0, 1.2 * accuracy.Max(a => a.Result.ShadowPassMs));
             plot.ShowLegend();
+            plot.Legend.Alignment = ScottPlot.Alignment.UpperLeft;
             Directory.CreateDirectory(Path.GetDirectoryName(Path.GetFullPath(chartPath))!);
             plot.SavePng(chartPath, 800, 500);
             Console.WriteLine($"wrote:    {Path.GetFullPath(chartPath)}");
