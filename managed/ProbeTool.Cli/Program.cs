@@ -14,6 +14,8 @@ ICliCommand[] commands =
     new CalibrateCommand(),
     new TargetsCommand(),
     new MergeCommand(),
+    new SceneCommand(),
+    new BenchRenderCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

@@ -21,7 +21,7 @@ public enum LightMethod
 /// <param name="AngularRadiusDeg">Radius of a disc of that solid angle (shadow softness), degrees.</param>
 /// <param name="Confidence">[0,1]: share of its energy above the ambient, times the map's confidence.</param>
 /// <param name="Clipped">A texel of it was clipped: <paramref name="Rgb"/> is a lower bound.</param>
-public readonly record struct Light(int Id, Vec3 Direction, Rgb Rgb, double SolidAngleSr, double AngularRadiusDeg,
+public readonly partial record struct Light(int Id, Vec3 Direction, Rgb Rgb, double SolidAngleSr, double AngularRadiusDeg,
                                     double Confidence, bool Clipped);
 
 /// <summary>The lights of a map and the SH9 of what is left (the ambient).</summary>
