@@ -52,7 +52,7 @@ internal sealed class DemoCommand : ICliCommand
         Console.WriteLine($"vs truth:    relative radiance error median {Inputs.F(r.MedianRelativeError, "0.000")}, " +
                           $"p95 {Inputs.F(r.P95RelativeError, "0.000")} over the {r.CoveredTexels} texels the sphere shows");
         Console.WriteLine($"lit frames:  {string.Join(", ", r.LitPaths.Values.Select(Path.GetFileName))} " +
-                          $"({Inputs.F(r.RenderMsPerImage, "0")} ms each on {r.GlRenderer})");
+                          $"({r.LightCount} lights with soft shadows, {Inputs.F(r.RenderMsPerImage, "0")} ms each on {r.GlRenderer})");
         Console.WriteLine($"output:      {outDir}");
         return ExitCodes.Ok;
     }

@@ -18,12 +18,13 @@ internal sealed record FirstLitFrameSettings(string Hdri, int Width = 1280, int 
 internal sealed record FirstLitFrameResult(
     string FramesDir, string EnvPath, string ConfidencePath, IReadOnlyDictionary<string, string> LitPaths,
     double StudioMsPerFrame, double UnwrapMs, double RenderMsPerImage,
-    int CoveredTexels, double MedianRelativeError, double P95RelativeError, string GlRenderer);
+    int CoveredTexels, double MedianRelativeError, double P95RelativeError, string GlRenderer, int LightCount);
 
 /// <summary>
 /// The foundation's end-to-end job: studio frames of the rig under a real HDRI, the sphere of
 /// frame 0 unwrapped with its true pose into the world map, and a virtual object lit by that
-/// map (diffuse through SH9, mirror through the map, and both) composited over frame 0.
+/// map (diffuse through SH9, mirror through the map, and both, with the soft shadows of the
+/// lights extracted from the map differentially composited onto the table) over frame 0.
 /// </summary>
 internal static class FirstLitFrame
 {
@@ -81,11 +82,15 @@ internal static class FirstLitFrame
         // 4. A virtual sphere on the table, lit by the map and filmed like frame 0.
         progress.Report((0.85, "render"));
         float[] sh9 = SphericalHarmonics.ProjectFloat(env, confidence);
+        // The lights that cast the shadows (PCSS, the renderer's default), from the same map: one
+        // 8-bit frame clips the sun, so their irradiance is a lower bound (HDR: issue 4's merge).
+        var lights = Lighting.ExtractLights(env).Lights;
         using var gl = new GlContext(s.Width, s.Height);
         using var renderer = new IblRenderer(gl, s.Width, s.Height);
         renderer.SetBackground(frame.ReadBytes(), frame.Width, frame.Height);
         renderer.SetEnvironment(env.ReadFloats(), env.Width, env.Height);
         renderer.SetIrradianceSH(sh9);
+        renderer.SetLights(lights);
         renderer.SetCamera(cameraDesc.Fx, cameraDesc.Fy, cameraDesc.Cx, cameraDesc.Cy, s.Width, s.Height, 0.01, 100);
         renderer.SetPose(pose.Rotation, pose.Translation);
         renderer.Film = FilmOf(studioOptions.Response, first.ExposureS * first.Gain);
@@ -110,7 +115,7 @@ internal static class FirstLitFrame
         double renderMs = watch.Elapsed.TotalMilliseconds / Modes.Length;
         progress.Report((1.0, "done"));
         return new FirstLitFrameResult(framesDir, envPath, confidencePath, paths, studioMs, unwrapMs, renderMs,
-                                       covered, median, p95, gl.Renderer);
+                                       covered, median, p95, gl.Renderer, lights.Count);
     }
 
     /// <summary>
