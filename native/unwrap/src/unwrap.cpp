@@ -10,7 +10,76 @@
 
 namespace pt {
 
+MirrorSolver::MirrorSolver(const Vec3& C, const Vec3& S, double r, double tol) : tol_(tol) {
+    const Vec3 a = C - S;
+    const double D = cv::norm(a);
+    ah_ = a / D;
+    k_ = r / D;
+    cos_blind_ = -std::sqrt(std::max(0.0, 1 - k_ * k_));  // cos(pi - asin k): the rim's direction
+}
+
+double MirrorSolver::cos_gamma_limit(double min_cos) const {
+    const double i = std::acos(std::clamp(min_cos, 0.0, 1.0));
+    return std::cos(2 * i - std::asin(k_ * std::sin(i)));
+}
+
+bool MirrorSolver::solve(const Vec3& d, Vec3& n, double& cos_i) {
+    const double cg = d.dot(ah_);  // gamma: the angle of d from the axis
+    if (cg <= cos_blind_) {
+        warm_ = false;
+        return false;
+    }
+    Vec3 e = d - ah_ * cg;
+    const double sg = cv::norm(e);
+    if (sg < 1e-12) {  // straight back to the camera (the blind case is cg <= cos_blind_ above)
+        n = ah_;
+        cos_i = 1;
+        return true;
+    }
+    e /= sg;
+    // gamma / 2 as a rotation: the solution for a far camera, where asin(k sin i) -> 0.
+    const double ch = std::sqrt(0.5 * (1 + cg)), sh = cg < 0 ? std::sqrt(0.5 * (1 - cg)) : sg / (2 * ch);
+    if (!warm_) {
+        // Cold start: i = gamma/2 + asin(k sin(gamma/2)) / 2, first order in k.
+        const double sb = k_ * sh, cb = std::sqrt(1 - sb * sb);
+        ceta_ = std::sqrt(0.5 * (1 + cb));
+        seta_ = sb / (2 * ceta_);
+    }
+    double c = ch * ceta_ - sh * seta_, s = sh * ceta_ + ch * seta_;  // (cos i, sin i)
+    for (int it = 0; it < 40; ++it) {
+        ++iterations_;
+        // A = 2 i - beta, beta = asin(k sin i); residual A - gamma, as its sine.
+        const double sb = k_ * s, cb = std::sqrt(1 - sb * sb);
+        const double c2 = c * c - s * s, s2 = 2 * s * c;
+        const double cA = c2 * cb + s2 * sb, sA = s2 * cb - c2 * sb;
+        const double res = sA * cg - cA * sg;
+        const double slope = 2 - k_ * c / cb;  // gamma'(i), in [2 - k, 2]
+        const double step = -res / slope;
+        // Turn (c, s) by atan(step) (= step to third order; Newton's convergence is kept).
+        const double m = 1 / std::sqrt(1 + step * step);
+        const double c1 = (c - s * step) * m, s1 = (s + c * step) * m;
+        c = c1, s = s1;
+        if (s < 0) c = 1, s = 0;  // i stays in [0, pi/2]
+        if (c < 0) c = 0, s = 1;
+        // The error left after this step: Newton's (gamma'' / 2 gamma') step^2, plus the
+        // third-order terms of the sine residual and the atan turn. Stop once well below tolerance.
+        const double curv = k_ * s * (1 - k_ * k_) / (cb * cb * cb) / (2 * slope);
+        if (4 * step * step * (curv + std::fabs(step)) < tol_) break;  // 4: margin on the estimate
+    }
+    ceta_ = c * ch + s * sh, seta_ = s * ch - c * sh;  // i - gamma/2 for the next solve
+    warm_ = true;
+    // The normal is at phi = gamma - i from the axis.
+    const double cphi = cg * c + sg * s, sphi = sg * c - cg * s;
+    n = ah_ * cphi + e * sphi;
+    cos_i = c;
+    return cos_i > 0;
+}
+
 bool mirror_normal(const Vec3& C, const Vec3& S, double r, const Vec3& d, Vec3& n, double& cos_i) {
+    return MirrorSolver(C, S, r, 1e-13).solve(d, n, cos_i);
+}
+
+bool mirror_normal_reference(const Vec3& C, const Vec3& S, double r, const Vec3& d, Vec3& n, double& cos_i) {
     const Vec3 a = C - S;
     const double D = cv::norm(a);
     const Vec3 ah = a / D;

@@ -33,6 +33,74 @@ TEST(Unwrap, MirrorNormalObeysTheLawOfReflection) {
     EXPECT_GT(solved, 1900);
 }
 
+// The fast solver (warm-started along a sequence of neighbouring directions, as the unwrap's
+// rows are, and at the unwrap's 1e-7 rad tolerance) against the earlier Newton/bisection solver
+// kept as the reference, over random cameras from just outside the sphere (k = r/D up to ~0.99)
+// to far away, and directions over the whole sphere including the last 1e-3 rad before the
+// rim. Tolerance 1e-7 rad on n, the solver's: ~1e-5 of a texel at 128 rows (0.012 rad), far
+// below what a bilinear sample resolves. Same blind verdict except within 1e-9 rad of the
+// rim, where the two round differently.
+TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g;
+    std::uniform_real_distribution<double> uni(0, 1);
+    int compared = 0, near_rim = 0;
+    double worst = 0;
+    for (int cfg = 0; cfg < 300; ++cfg) {
+        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double r = 0.02 + 0.02 * std::abs(g(rng));
+        const double D = r * (cfg % 3 == 0 ? 1.01 + 0.2 * uni(rng) : 1.5 + 40 * uni(rng));
+        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * D;
+        const Vec3 ah = normalized(C - S);
+        const double rim = kPi - std::asin(r / D);  // gamma of the rim
+        MirrorSolver solver(C, S, r, 1e-7);
+        // A random walk of directions (neighbours, as in a row), with jumps to the rim.
+        Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        for (int j = 0; j < 200; ++j) {
+            if (j % 50 == 49) {
+                // Just inside the rim: gamma = rim - eps, eps down to 1e-6 rad.
+                const Vec3 e = normalized(d - ah * d.dot(ah));
+                const double gam = rim - std::pow(10.0, -6 + 5 * uni(rng));
+                d = ah * std::cos(gam) + e * std::sin(gam);
+                ++near_rim;
+            } else {
+                d = normalized(d + Vec3(g(rng), g(rng), g(rng)) * 0.02);
+            }
+            Vec3 nf, nr;
+            double cf = 0, cr = 0;
+            const bool okf = solver.solve(d, nf, cf), okr = mirror_normal_reference(C, S, r, d, nr, cr);
+            if (std::abs(angle_between(d, ah) - rim) > 1e-9) ASSERT_EQ(okf, okr) << cfg << " " << j;
+            if (!okf || !okr) continue;
+            ++compared;
+            worst = std::max(worst, angle_between(nf, nr));
+            EXPECT_LT(angle_between(nf, nr), 1e-7) << cfg << " " << j;
+            EXPECT_NEAR(cf, cr, 1e-7);
+        }
+    }
+    EXPECT_GT(compared, 40000);
+    EXPECT_GT(near_rim, 1000);
+    std::printf("fast vs reference: worst %.6g rad over %d solves\n", worst, compared);
+}
+
+// The warm start pays: along an unwrap row a solve needs about one Newton step.
+TEST(Unwrap, FastMirrorSolverNeedsFewSteps) {
+    const Vec3 S(0, 0, 0.05), C(0.3, -0.4, 0.25);
+    MirrorSolver solver(C, S, 0.03, 1e-7);
+    int solved = 0;
+    for (int v = 0; v < 128; ++v) {
+        solver.reset();
+        for (int u = 0; u < 256; ++u) {
+            Vec3 n;
+            double ci;
+            solved += solver.solve(envmap_direction(u, v, 256, 128), n, ci);
+        }
+    }
+    // Measured 1.00 steps a solve; 1.5 would mean the warm start or the stopping rule went wrong.
+    const double steps = static_cast<double>(solver.iterations()) / solved;
+    std::printf("%.2f Newton steps a solve over %d texels\n", steps, solved);
+    EXPECT_LT(steps, 1.5);
+}
+
 namespace {
 
 struct Capture {

@@ -3,8 +3,12 @@
 //
 // For a texel direction d, the sphere point whose normal n bisects d and the direction u
 // toward the camera reflects the camera's ray into d. n lies in the plane of d and the
-// camera-to-centre axis; there the condition is one equation in one angle, which has one
-// root that Newton's method brackets and finds to machine precision.
+// camera-to-centre axis a. There, with k = r / |C - S| and i the angle of incidence, the
+// triangle camera-centre-point gives the angle of d from a in closed form,
+//   gamma(i) = 2 i - asin(k sin i),   i in [0, pi/2],
+// (the sine law; Alhazen's quartic in disguise), whose slope stays in [2 - k, 2]: Newton's
+// method on i is well conditioned everywhere, up to the rim (i = pi/2, gamma = pi - asin k).
+// Beyond that is the blind cone behind the sphere.
 #include "camera/camera_model.hpp"
 #include "core/response.hpp"
 #include "core/rig.hpp"
@@ -32,11 +36,43 @@ struct UnwrapResult {
 // covers at pose T; all of the frame if the sphere is partly behind the camera.
 cv::Rect sphere_roi(const CameraModel& camera, const Rig& rig, const Pose& T, const cv::Size& size);
 
+// Solves the mirror point for direction after direction, without trigonometry in the
+// iterations: the state is (cos i, sin i), turned by each Newton step. Each solve starts from
+// the previous one's offset i - gamma/2 (neighbouring texels have neighbouring mirror
+// points); reset() forgets it, so a caller that resets at each row start gets results that do
+// not depend on how rows are split between threads. Not thread safe: one per thread.
+class MirrorSolver {
+public:
+    // tolerance_rad: a solve stops once the error left in i after a Newton step, estimated
+    // from that step (quadratic convergence), is below it. 1e-7 rad is ~1e-5 of a texel at 128 rows.
+    MirrorSolver(const Vec3& camera_m, const Vec3& center_m, double radius_m, double tolerance_rad = 1e-7);
+    // The unit normal n of the sphere point that reflects the camera toward the unit direction
+    // d, and the cosine of the incidence angle. False in the blind cone.
+    bool solve(const Vec3& d, Vec3& n, double& cos_incidence);
+    void reset() { warm_ = false; }
+    // cos of the largest angle of d from the camera axis (C - S) whose incidence is still at most
+    // acos(min_cos_incidence): directions with d . axis() below it can be skipped unsolved.
+    double cos_gamma_limit(double min_cos_incidence) const;
+    const Vec3& axis() const { return ah_; }
+    int iterations() const { return iterations_; }  // Newton steps taken so far (for tests)
+
+private:
+    Vec3 ah_;
+    double k_, cos_blind_, tol_;
+    bool warm_ = false;
+    double ceta_ = 1, seta_ = 0;  // the last solve's i - gamma/2, as a rotation
+    int iterations_ = 0;
+};
+
 // Where the sphere reflects the camera (at C_m, marker frame) toward direction d: the unit
 // normal n of that sphere point, and the cosine of the incidence angle. Returns false in the
-// blind direction (d pointing straight away from the camera through the sphere).
+// blind direction (d pointing away from the camera through the sphere). Solved to ~1e-13 rad.
 bool mirror_normal(const Vec3& camera_m, const Vec3& center_m, double radius_m, const Vec3& d, Vec3& n,
                    double& cos_incidence);
+// The same by the earlier solver (Newton with bisection on the angle of n, atan2 and sincos
+// in every step): the reference that tests and benchmarks compare MirrorSolver with.
+bool mirror_normal_reference(const Vec3& camera_m, const Vec3& center_m, double radius_m, const Vec3& d, Vec3& n,
+                             double& cos_incidence);
 
 UnwrapResult unwrap(const cv::Mat& frame_rgb8, const CameraModel& camera, const Rig& rig, const Pose& T_cm,
                     const UnwrapOptions& options);
