@@ -149,6 +149,9 @@ cv::Rect sphere_roi(const CameraModel& camera, const Rig& rig, const Pose& T, co
 
 namespace {
 
+// The unwrap's mirror-point tolerance: 1e-7 rad is ~1e-5 of a texel at 128 rows, ~1e-4 at 4096.
+constexpr double kUnwrapToleranceRad = 1e-7;
+
 void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T, const UnwrapOptions& o) {
     require(frame.cols == camera.width() && frame.rows == camera.height(),
             "frame: " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + " does not match the camera's imager " +
@@ -182,43 +185,71 @@ UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const Ca
         res.code_min = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
         res.code_max = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
     }
+    // Directions: the azimuth's cos/sin once per column, the polar angle's once per row.
+    std::vector<double> cos_az(W), sin_az(W);
+    for (int u = 0; u < W; ++u) {
+        const Vec3 d = envmap_direction(u, 0, W, H);
+        const double s = std::hypot(d[0], d[1]);
+        cos_az[u] = d[0] / s, sin_az[u] = d[1] / s;
+    }
+    const MirrorSolver prototype(C, S, r, kUnwrapToleranceRad);
+    // Texels beyond this angle from the camera axis are too grazing (or blind): not solved.
+    const double cos_gamma_min = prototype.cos_gamma_limit(o.min_cos_incidence) - 1e-9;
+    const Vec3 axis = prototype.axis();
+    // Sphere points seen more than 2.5 px inside the silhouette have edge weight 1: a dot
+    // product decides, the exact angle is taken only near the rim.
+    const double inner = apparent_radius - 2.5 / f;
+    const double cos_inner = inner > 0 ? std::cos(inner) : 2.0;
     parallel_for(H, o.threads, [&](int v0, int v1) {
         std::vector<Vec3> pts(W);
         std::vector<cv::Point2d> q(W);
         std::vector<float> weight(W);
+        std::vector<int> at(W);  // the texel of each projected point
+        MirrorSolver solver = prototype;
         for (int v = v0; v < v1; ++v) {
             const double texel_omega = envmap_texel_solid_angle(v, W, H);
+            const Vec3 dv = envmap_direction(0, v, W, H);
+            const double cos_pol = dv[2], sin_pol = std::hypot(dv[0], dv[1]);
+            solver.reset();  // warm starts within a row only: the same result on any thread split
+            int count = 0;
             for (int u = 0; u < W; ++u) {
-                const Vec3 d = envmap_direction(u, v, W, H);
+                const Vec3 d(sin_pol * cos_az[u], sin_pol * sin_az[u], cos_pol);
+                if (d.dot(axis) < cos_gamma_min) continue;
                 Vec3 n;
                 double cos_i = 0;
-                weight[u] = 0;
-                pts[u] = T.to_camera(S + Vec3(0, 0, 1) * r);  // any valid point for projection
-                if (!mirror_normal(C, S, r, d, n, cos_i) || cos_i <= o.min_cos_incidence) continue;
+                if (!solver.solve(d, n, cos_i) || cos_i <= o.min_cos_incidence) continue;
                 const Vec3 P = S + n * r;
-                pts[u] = T.to_camera(P);
-                if (pts[u][2] <= 0) continue;
-                const double t = cv::norm(P - C);
-                const double pixel_omega = std::pow(2 * t / (f * r), 2);
+                const Vec3 Pc = T.to_camera(P);
+                if (Pc[2] <= 0) continue;
+                const Vec3 toward = P - C;
+                const double t = cv::norm(toward);
+                const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
                 const double density = std::min(1.0, texel_omega / pixel_omega);
                 const double grazing = std::clamp((cos_i - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
-                const double rim_px = f * (apparent_radius - angle_between(P - C, S - C));
-                const double edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
-                weight[u] = static_cast<float>(density * grazing * edge);
+                double edge = 1;
+                if (toward.dot(S - C) < cos_inner * t * dist) {
+                    const double rim_px = f * (apparent_radius - angle_between(toward, S - C));
+                    edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
+                }
+                const float w = static_cast<float>(density * grazing * edge);
+                if (w <= 0) continue;
+                pts[count] = Pc, weight[count] = w, at[count] = u;
+                ++count;
             }
-            camera.project(pts.data(), W, q.data());
+            if (count == 0) continue;
+            camera.project(pts.data(), count, q.data());
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
             float* conf_row = res.confidence.ptr<float>(v);
-            for (int u = 0; u < W; ++u) {
-                if (weight[u] <= 0) continue;
-                const double x = q[u].x, y = q[u].y;
+            for (int j = 0; j < count; ++j) {
+                const int u = at[j];
+                const double x = q[j].x, y = q[j].y;
                 if (!(x >= 0 && y >= 0 && x <= frame.cols - 1.0 && y <= frame.rows - 1.0)) continue;
                 const int x0 = std::min(static_cast<int>(x), frame.cols - 2), y0 = std::min(static_cast<int>(y), frame.rows - 2);
                 const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
                 const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
                 env_row[u] = (r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy;
-                conf_row[u] = weight[u];
+                conf_row[u] = weight[j];
                 if (codes) {
                     // The four codes the bilinear sample mixed: a clipped or black tap taints it.
                     const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0);
