@@ -154,7 +154,7 @@ BENCHMARK(BM_Probe)
 // The stages one by one on the same 1280x720 frames, for their CPU time (the column
 // "CPU"): what BM_Probe's wall-clock stage counters cannot give on a shared machine.
 // arg: 0 grey conversion, 1 track (tracking), 2 track (full frame), 3 sphere, 4 unwrap, 5 accumulate,
-// and the parts of the unwrap: 6 mirror_normal for every texel, 7 the frame's linearisation
+// and the parts of the unwrap: 6 the mirror solve for every texel (as the unwrap does it), 7 the frame's linearisation
 // (a LUT over every pixel, as unwrap does it), 8 projecting every texel's sphere point (mrcal).
 void BM_Stage(benchmark::State& state) {
     const Clip& clip = clip_for(1280, 720);
@@ -191,14 +191,17 @@ void BM_Stage(benchmark::State& state) {
         case 4: benchmark::DoNotOptimize(unwrap(clip.frames[i], camera, rig, clip.poses[i], u)); break;
         case 5: acc.submit(un); break;
         case 6: {
-            const Vec3 C = clip.poses[i].camera_center_m();
+            // As the unwrap solves: warm starts along each row, 1e-7 rad.
+            MirrorSolver solver(clip.poses[i].camera_center_m(), rig.sphere_center_m, rig.sphere_radius_m, 1e-7);
             double sum = 0;
-            for (int v = 0; v < 128; ++v)
+            for (int v = 0; v < 128; ++v) {
+                solver.reset();
                 for (int uu = 0; uu < 256; ++uu) {
                     Vec3 n;
                     double ci;
-                    if (mirror_normal(C, rig.sphere_center_m, rig.sphere_radius_m, envmap_direction(uu, v, 256, 128), n, ci)) sum += ci;
+                    if (solver.solve(envmap_direction(uu, v, 256, 128), n, ci)) sum += ci;
                 }
+            }
             benchmark::DoNotOptimize(sum);
             break;
         }
@@ -217,11 +220,61 @@ void BM_Stage(benchmark::State& state) {
         }
     }
     static const char* names[] = {"grey conversion", "track (tracking)", "track (full frame)", "sphere locate+refine",
-                                  "unwrap env 256x128", "accumulate env 256x128", "unwrap part: mirror_normal x 32768",
+                                  "unwrap env 256x128", "accumulate env 256x128", "unwrap part: mirror solve x 32768 (fast)",
                                   "unwrap part: linearise the frame", "unwrap part: project 32768 points"};
     state.SetLabel(std::string("1280x720 ") + names[stage]);
 }
 BENCHMARK(BM_Stage)->DenseRange(0, 8)->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
+
+// The mirror point of every texel of a 256x128 map (the directions precomputed), by
+// arg 0: the earlier solver (Newton/bisection on the angle of n, atan2 and sincos in each
+// step; the baseline), 1: mirror_normal (MirrorSolver, cold, to ~1e-13 rad), 2: MirrorSolver as
+// the unwrap uses it (warm along rows, 1e-7 rad). Counter max_err_rad: the largest angle
+// between its normal and the baseline's over the texels both solve.
+void BM_MirrorNormal(benchmark::State& state) {
+    const Clip& clip = clip_for(1280, 720);
+    const Rig& rig = clip.studio->options().rig;
+    const int which = static_cast<int>(state.range(0));
+    std::vector<Vec3> dirs;
+    for (int v = 0; v < 128; ++v)
+        for (int uu = 0; uu < 256; ++uu) dirs.push_back(envmap_direction(uu, v, 256, 128));
+    std::vector<Vec3> normals(dirs.size());
+    std::vector<char> ok(dirs.size());
+    const Vec3 S = rig.sphere_center_m;
+    const double r = rig.sphere_radius_m;
+    auto run = [&](const Vec3& C) {
+        MirrorSolver solver(C, S, r, 1e-7);
+        for (size_t j = 0; j < dirs.size(); ++j) {
+            double ci;
+            if (j % 256 == 0) solver.reset();
+            ok[j] = which == 0   ? mirror_normal_reference(C, S, r, dirs[j], normals[j], ci)
+                    : which == 1 ? mirror_normal(C, S, r, dirs[j], normals[j], ci)
+                                 : solver.solve(dirs[j], normals[j], ci);
+        }
+    };
+    const size_t period = 2 * clip.frames.size() - 2;
+    size_t k = 0;
+    for (auto _ : state) {
+        size_t i = k++ % period;
+        if (i >= clip.frames.size()) i = period - i;
+        run(clip.poses[i].camera_center_m());
+        benchmark::DoNotOptimize(normals.data());
+    }
+    const Vec3 C = clip.poses[0].camera_center_m();
+    run(C);
+    const std::vector<Vec3> mine = normals;
+    const std::vector<char> mine_ok = ok;
+    double worst = 0;
+    for (size_t j = 0; j < dirs.size(); ++j) {
+        Vec3 n;
+        double ci;
+        if (mine_ok[j] && mirror_normal_reference(C, S, r, dirs[j], n, ci)) worst = std::max(worst, angle_between(n, mine[j]));
+    }
+    state.counters["max_err_rad"] = worst;
+    static const char* names[] = {"reference (Newton/bisection, atan2)", "mirror_normal (cold, 1e-13)", "MirrorSolver (warm rows, 1e-7)"};
+    state.SetLabel(std::string("256x128 texels, ") + names[which]);
+}
+BENCHMARK(BM_MirrorNormal)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(40)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 

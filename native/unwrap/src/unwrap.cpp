@@ -163,16 +163,16 @@ void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& ri
     require(cv::norm(T.camera_center_m() - rig.sphere_center_m) > rig.sphere_radius_m * 1.001, "pose: the camera is inside the sphere");
 }
 
-// The exact unwrap of a linear image (radiance already divided by the reflectance).
+// The exact unwrap of a linear image (radiance already divided by the reflectance) that
+// holds the frame's pixels from `origin` on (the sphere's ROI, or all of the frame).
 // `codes` (the 8-bit frame, may be null) gives code_min/code_max.
-UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const CameraModel& camera, const Rig& rig,
-                           const Pose& T, const UnwrapOptions& o) {
+UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Mat* codes, const CameraModel& camera,
+                           const Rig& rig, const Pose& T, const UnwrapOptions& o) {
     const int H = o.env_height, W = 2 * H;
     const Vec3 C = T.camera_center_m();
     const Vec3 S = rig.sphere_center_m;
     const double r = rig.sphere_radius_m;
     const double dist = cv::norm(C - S);
-    const cv::Mat& frame = linear;
     // One image pixel reflects into a solid angle (2 t / (f r))^2 (t: distance to the point).
     const double f = camera.focal_length_px();
     const double cos_full = std::min(1.0, o.min_cos_incidence + 0.15);
@@ -236,15 +236,15 @@ UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const Ca
                 pts[count] = Pc, weight[count] = w, at[count] = u;
                 ++count;
             }
-            if (count == 0) continue;
+            if (count == 0 || linear.cols < 2 || linear.rows < 2) continue;  // nothing to sample
             camera.project(pts.data(), count, q.data());
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
             float* conf_row = res.confidence.ptr<float>(v);
             for (int j = 0; j < count; ++j) {
                 const int u = at[j];
-                const double x = q[j].x, y = q[j].y;
-                if (!(x >= 0 && y >= 0 && x <= frame.cols - 1.0 && y <= frame.rows - 1.0)) continue;
-                const int x0 = std::min(static_cast<int>(x), frame.cols - 2), y0 = std::min(static_cast<int>(y), frame.rows - 2);
+                const double x = q[j].x - origin.x, y = q[j].y - origin.y;
+                if (!(x >= 0 && y >= 0 && x <= linear.cols - 1.0 && y <= linear.rows - 1.0)) continue;
+                const int x0 = std::min(static_cast<int>(x), linear.cols - 2), y0 = std::min(static_cast<int>(y), linear.rows - 2);
                 const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
                 const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
@@ -252,8 +252,8 @@ UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const Ca
                 conf_row[u] = weight[j];
                 if (codes) {
                     // The four codes the bilinear sample mixed: a clipped or black tap taints it.
-                    const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0);
-                    const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + 1);
+                    const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0 + origin.y) + origin.x;
+                    const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + origin.y + 1) + origin.x;
                     cv::Vec3b& lo = res.code_min.at<cv::Vec3b>(v, u);
                     cv::Vec3b& hi = res.code_max.at<cv::Vec3b>(v, u);
                     for (int c = 0; c < 3; ++c) {
@@ -283,14 +283,14 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
         const float k = static_cast<float>(1.0 / (o.exposure_s * o.gain * rig.sphere_reflectance[c]));
         for (float& v : lut[c]) v *= k;
     }
-    cv::Mat linear(frame.size(), CV_32FC3, cv::Scalar::all(0));
-    for (int y = roi.y; y < roi.y + roi.height; ++y) {
-        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(y);
+    cv::Mat linear(roi.size(), CV_32FC3);
+    for (int y = 0; y < roi.height; ++y) {
+        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(roi.y + y) + roi.x;
         cv::Vec3f* d = linear.ptr<cv::Vec3f>(y);
-        for (int x = roi.x; x < roi.x + roi.width; ++x)
+        for (int x = 0; x < roi.width; ++x)
             for (int c = 0; c < 3; ++c) d[x][c] = lut[c][s[x][c]];
     }
-    return sample_sphere(linear, o.want_codes ? &frame : nullptr, camera, rig, T, o);
+    return sample_sphere(linear, roi.tl(), o.want_codes ? &frame : nullptr, camera, rig, T, o);
 }
 
 UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera, const Rig& rig, const Pose& T,
@@ -301,7 +301,7 @@ UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera,
                       static_cast<float>(1 / rig.sphere_reflectance[2]));
     cv::Mat linear;
     cv::multiply(radiance, cv::Scalar(k[0], k[1], k[2]), linear);
-    return sample_sphere(linear, nullptr, camera, rig, T, o);
+    return sample_sphere(linear, cv::Point(0, 0), nullptr, camera, rig, T, o);
 }
 
 }  // namespace pt
