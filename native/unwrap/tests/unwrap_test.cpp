@@ -266,3 +266,57 @@ TEST(Unwrap, DirectionCodedEnvironmentGivesPerTexelDirectionError) {
     EXPECT_LT(median, 0.5);
     EXPECT_LT(p95, 1.5);
 }
+
+// The whole unwrap samples where the reference solver says: on a radiance image whose pixel
+// (x, y) holds (x, y, 1), a bilinear sample returns its own position, so each confident
+// texel tells where it sampled. Against the projection of the reference solver's sphere
+// point: within 1e-3 px (float storage of ~1000 px is 6e-5 px; the solver's 1e-7 rad moves a
+// point ~1e-5 px for a 30 mm ball at 0.4 m). No texel the reference solves clear of the
+// thresholds is left out; the result is the same on any split of the rows between threads.
+TEST(Unwrap, SamplesWhereTheReferenceSolverSays) {
+    const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
+    const Rig rig;
+    const Pose T = orbit_poses(rig, SequenceOptions())[0];
+    cv::Mat coords(720, 1280, CV_32FC3);
+    for (int y = 0; y < coords.rows; ++y)
+        for (int x = 0; x < coords.cols; ++x) coords.at<cv::Vec3f>(y, x) = cv::Vec3f(x, y, 1) * 0.8f;  // x reflectance
+    UnwrapOptions o;
+    o.env_height = 128;
+    o.threads = 1;
+    const UnwrapResult a = unwrap_radiance(coords, camera, rig, T, o);
+    o.threads = 3;
+    const UnwrapResult b = unwrap_radiance(coords, camera, rig, T, o);
+    EXPECT_EQ(cv::norm(a.env, b.env, cv::NORM_INF), 0);
+    EXPECT_EQ(cv::norm(a.confidence, b.confidence, cv::NORM_INF), 0);
+    const Vec3 C = T.camera_center_m();
+    int confident = 0, mismatched = 0;
+    double worst = 0;
+    for (int v = 0; v < 128; ++v)
+        for (int u = 0; u < 256; ++u) {
+            Vec3 n;
+            double ci = 0;
+            const bool ref = mirror_normal_reference(C, rig.sphere_center_m, rig.sphere_radius_m, envmap_direction(u, v, 256, 128), n, ci) &&
+                             ci > o.min_cos_incidence;
+            const bool got = a.confidence.at<float>(v, u) > 0;
+            if (!got) {
+                // Clear of the incidence threshold and of the rim's 1.5 px band (+0.01 px):
+                // the unwrap must have taken it.
+                const Vec3 P = rig.sphere_center_m + n * rig.sphere_radius_m;
+                const double rim_px = camera.focal_length_px() *
+                                      (std::asin(rig.sphere_radius_m / cv::norm(C - rig.sphere_center_m)) -
+                                       angle_between(P - C, rig.sphere_center_m - C));
+                mismatched += ref && ci > o.min_cos_incidence + 1e-6 && rim_px > 1.51;
+                continue;
+            }
+            ++confident;
+            ASSERT_TRUE(ref) << u << "," << v;
+            const cv::Point2d p = camera.project(T.to_camera(rig.sphere_center_m + n * rig.sphere_radius_m));
+            const cv::Vec3f s = a.env.at<cv::Vec3f>(v, u);
+            worst = std::max(worst, std::hypot(s[0] - p.x, s[1] - p.y));
+        }
+    EXPECT_GT(confident, 20000);
+    EXPECT_LT(worst, 1e-3);
+    EXPECT_EQ(mismatched, 0);
+    std::printf("%d confident texels, worst %.3g px from the reference; %d left out\n",
+                confident, worst, mismatched);
+}
