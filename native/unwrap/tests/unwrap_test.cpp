@@ -35,11 +35,12 @@ TEST(Unwrap, MirrorNormalObeysTheLawOfReflection) {
 
 // The fast solver (warm-started along a sequence of neighbouring directions, as the unwrap's
 // rows are, and at the unwrap's 1e-7 rad tolerance) against the earlier Newton/bisection solver
-// kept as the reference, over random cameras from just outside the sphere (k = r/D up to ~0.99)
-// to far away, and directions over the whole sphere including the last 1e-3 rad before the
-// rim. Tolerance 1e-7 rad on n, the solver's: ~1e-5 of a texel at 128 rows (0.012 rad), far
-// below what a bilinear sample resolves. Same blind verdict except within 1e-9 rad of the
-// rim, where the two round differently.
+// kept as the reference, over random cameras from just outside the sphere (k = r/D up to
+// 0.9989; the unwrap accepts up to 0.999) to far away, and directions over the whole sphere,
+// with jumps to between 1e-6 and 0.1 rad inside the rim. Tolerance 1e-7 rad on n, the
+// solver's: ~1e-5 of a texel at 128 rows (0.012 rad), far below what a bilinear sample
+// resolves (measured worst 2.5e-8). Same blind verdict except within 1e-9 rad of the rim,
+// where the two round differently.
 TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
     std::mt19937 rng(11);
     std::normal_distribution<double> g;
@@ -49,7 +50,7 @@ TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
     for (int cfg = 0; cfg < 300; ++cfg) {
         const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
         const double r = 0.02 + 0.02 * std::abs(g(rng));
-        const double D = r * (cfg % 3 == 0 ? 1.01 + 0.2 * uni(rng) : 1.5 + 40 * uni(rng));
+        const double D = r * (cfg % 3 == 0 ? 1.0011 + 0.2 * uni(rng) : 1.5 + 40 * uni(rng));
         const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * D;
         const Vec3 ah = normalized(C - S);
         const double rim = kPi - std::asin(r / D);  // gamma of the rim
