@@ -154,8 +154,10 @@ BENCHMARK(BM_Probe)
 // The stages one by one on the same 1280x720 frames, for their CPU time (the column
 // "CPU"): what BM_Probe's wall-clock stage counters cannot give on a shared machine.
 // arg: 0 grey conversion, 1 track (tracking), 2 track (full frame), 3 sphere, 4 unwrap, 5 accumulate,
-// and the parts of the unwrap: 6 the mirror solve for every texel (as the unwrap does it), 7 the frame's linearisation
-// (a LUT over every pixel, as unwrap does it), 8 projecting every texel's sphere point (mrcal).
+// and the parts of the unwrap: 6 the mirror solve for every texel as the unwrap does it (plus
+// envmap_direction's trigonometry, which the unwrap hoists out), 7 a LUT over every pixel of
+// the frame (the unwrap linearises only the sphere's ROI), 8 projecting every texel's sphere
+// point (mrcal). BM_MirrorNormal gives the solve alone against the earlier solver.
 void BM_Stage(benchmark::State& state) {
     const Clip& clip = clip_for(1280, 720);
     const Rig& rig = clip.studio->options().rig;
