@@ -10,7 +10,76 @@
 
 namespace pt {
 
+MirrorSolver::MirrorSolver(const Vec3& C, const Vec3& S, double r, double tol) : tol_(tol) {
+    const Vec3 a = C - S;
+    const double D = cv::norm(a);
+    ah_ = a / D;
+    k_ = r / D;
+    cos_blind_ = -std::sqrt(std::max(0.0, 1 - k_ * k_));  // cos(pi - asin k): the rim's direction
+}
+
+double MirrorSolver::cos_gamma_limit(double min_cos) const {
+    const double i = std::acos(std::clamp(min_cos, 0.0, 1.0));
+    return std::cos(2 * i - std::asin(k_ * std::sin(i)));
+}
+
+bool MirrorSolver::solve(const Vec3& d, Vec3& n, double& cos_i) {
+    const double cg = d.dot(ah_);  // gamma: the angle of d from the axis
+    if (cg <= cos_blind_) {
+        warm_ = false;
+        return false;
+    }
+    Vec3 e = d - ah_ * cg;
+    const double sg = cv::norm(e);
+    if (sg < 1e-12) {  // straight back to the camera (the blind case is cg <= cos_blind_ above)
+        n = ah_;
+        cos_i = 1;
+        return true;
+    }
+    e /= sg;
+    // gamma / 2 as a rotation: the solution for a far camera, where asin(k sin i) -> 0.
+    const double ch = std::sqrt(0.5 * (1 + cg)), sh = cg < 0 ? std::sqrt(0.5 * (1 - cg)) : sg / (2 * ch);
+    if (!warm_) {
+        // Cold start: i = gamma/2 + asin(k sin(gamma/2)) / 2, first order in k.
+        const double sb = k_ * sh, cb = std::sqrt(1 - sb * sb);
+        ceta_ = std::sqrt(0.5 * (1 + cb));
+        seta_ = sb / (2 * ceta_);
+    }
+    double c = ch * ceta_ - sh * seta_, s = sh * ceta_ + ch * seta_;  // (cos i, sin i)
+    for (int it = 0; it < 40; ++it) {
+        ++iterations_;
+        // A = 2 i - beta, beta = asin(k sin i); residual A - gamma, as its sine.
+        const double sb = k_ * s, cb = std::sqrt(1 - sb * sb);
+        const double c2 = c * c - s * s, s2 = 2 * s * c;
+        const double cA = c2 * cb + s2 * sb, sA = s2 * cb - c2 * sb;
+        const double res = sA * cg - cA * sg;
+        const double slope = 2 - k_ * c / cb;  // gamma'(i), in [2 - k, 2]
+        const double step = -res / slope;
+        // Turn (c, s) by atan(step) (= step to third order; Newton's convergence is kept).
+        const double m = 1 / std::sqrt(1 + step * step);
+        const double c1 = (c - s * step) * m, s1 = (s + c * step) * m;
+        c = c1, s = s1;
+        if (s < 0) c = 1, s = 0;  // i stays in [0, pi/2]
+        if (c < 0) c = 0, s = 1;
+        // The error left after this step: Newton's (gamma'' / 2 gamma') step^2, plus the
+        // third-order terms of the sine residual and the atan turn. Stop once well below tolerance.
+        const double curv = k_ * s * (1 - k_ * k_) / (cb * cb * cb) / (2 * slope);
+        if (4 * step * step * (curv + std::fabs(step)) < tol_) break;  // 4: margin on the estimate
+    }
+    ceta_ = c * ch + s * sh, seta_ = s * ch - c * sh;  // i - gamma/2 for the next solve
+    warm_ = true;
+    // The normal is at phi = gamma - i from the axis.
+    const double cphi = cg * c + sg * s, sphi = sg * c - cg * s;
+    n = ah_ * cphi + e * sphi;
+    cos_i = c;
+    return cos_i > 0;
+}
+
 bool mirror_normal(const Vec3& C, const Vec3& S, double r, const Vec3& d, Vec3& n, double& cos_i) {
+    return MirrorSolver(C, S, r, 1e-13).solve(d, n, cos_i);
+}
+
+bool mirror_normal_reference(const Vec3& C, const Vec3& S, double r, const Vec3& d, Vec3& n, double& cos_i) {
     const Vec3 a = C - S;
     const double D = cv::norm(a);
     const Vec3 ah = a / D;
@@ -80,6 +149,9 @@ cv::Rect sphere_roi(const CameraModel& camera, const Rig& rig, const Pose& T, co
 
 namespace {
 
+// The unwrap's mirror-point tolerance: 1e-7 rad is ~1e-5 of a texel at 128 rows, ~1e-4 at 4096.
+constexpr double kUnwrapToleranceRad = 1e-7;
+
 void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T, const UnwrapOptions& o) {
     require(frame.cols == camera.width() && frame.rows == camera.height(),
             "frame: " + std::to_string(frame.cols) + "x" + std::to_string(frame.rows) + " does not match the camera's imager " +
@@ -91,16 +163,16 @@ void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& ri
     require(cv::norm(T.camera_center_m() - rig.sphere_center_m) > rig.sphere_radius_m * 1.001, "pose: the camera is inside the sphere");
 }
 
-// The exact unwrap of a linear image (radiance already divided by the reflectance).
+// The exact unwrap of a linear image (radiance already divided by the reflectance) that
+// holds the frame's pixels from `origin` on (the sphere's ROI, or all of the frame).
 // `codes` (the 8-bit frame, may be null) gives code_min/code_max.
-UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const CameraModel& camera, const Rig& rig,
-                           const Pose& T, const UnwrapOptions& o) {
+UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Mat* codes, const CameraModel& camera,
+                           const Rig& rig, const Pose& T, const UnwrapOptions& o) {
     const int H = o.env_height, W = 2 * H;
     const Vec3 C = T.camera_center_m();
     const Vec3 S = rig.sphere_center_m;
     const double r = rig.sphere_radius_m;
     const double dist = cv::norm(C - S);
-    const cv::Mat& frame = linear;
     // One image pixel reflects into a solid angle (2 t / (f r))^2 (t: distance to the point).
     const double f = camera.focal_length_px();
     const double cos_full = std::min(1.0, o.min_cos_incidence + 0.15);
@@ -113,47 +185,75 @@ UnwrapResult sample_sphere(const cv::Mat& linear, const cv::Mat* codes, const Ca
         res.code_min = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
         res.code_max = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
     }
+    // Directions: the azimuth's cos/sin once per column, the polar angle's once per row.
+    std::vector<double> cos_az(W), sin_az(W);
+    for (int u = 0; u < W; ++u) {
+        const Vec3 d = envmap_direction(u, 0, W, H);
+        const double s = std::hypot(d[0], d[1]);
+        cos_az[u] = d[0] / s, sin_az[u] = d[1] / s;
+    }
+    const MirrorSolver prototype(C, S, r, kUnwrapToleranceRad);
+    // Texels beyond this angle from the camera axis are too grazing (or blind): not solved.
+    const double cos_gamma_min = prototype.cos_gamma_limit(o.min_cos_incidence) - 1e-9;
+    const Vec3 axis = prototype.axis();
+    // Sphere points seen more than 2.5 px inside the silhouette have edge weight 1: a dot
+    // product decides, the exact angle is taken only near the rim.
+    const double inner = apparent_radius - 2.5 / f;
+    const double cos_inner = inner > 0 ? std::cos(inner) : 2.0;
     parallel_for(H, o.threads, [&](int v0, int v1) {
         std::vector<Vec3> pts(W);
         std::vector<cv::Point2d> q(W);
         std::vector<float> weight(W);
+        std::vector<int> at(W);  // the texel of each projected point
+        MirrorSolver solver = prototype;
         for (int v = v0; v < v1; ++v) {
             const double texel_omega = envmap_texel_solid_angle(v, W, H);
+            const Vec3 dv = envmap_direction(0, v, W, H);
+            const double cos_pol = dv[2], sin_pol = std::hypot(dv[0], dv[1]);
+            solver.reset();  // warm starts within a row only: the same result on any thread split
+            int count = 0;
             for (int u = 0; u < W; ++u) {
-                const Vec3 d = envmap_direction(u, v, W, H);
+                const Vec3 d(sin_pol * cos_az[u], sin_pol * sin_az[u], cos_pol);
+                if (d.dot(axis) < cos_gamma_min) continue;
                 Vec3 n;
                 double cos_i = 0;
-                weight[u] = 0;
-                pts[u] = T.to_camera(S + Vec3(0, 0, 1) * r);  // any valid point for projection
-                if (!mirror_normal(C, S, r, d, n, cos_i) || cos_i <= o.min_cos_incidence) continue;
+                if (!solver.solve(d, n, cos_i) || cos_i <= o.min_cos_incidence) continue;
                 const Vec3 P = S + n * r;
-                pts[u] = T.to_camera(P);
-                if (pts[u][2] <= 0) continue;
-                const double t = cv::norm(P - C);
-                const double pixel_omega = std::pow(2 * t / (f * r), 2);
+                const Vec3 Pc = T.to_camera(P);
+                if (Pc[2] <= 0) continue;
+                const Vec3 toward = P - C;
+                const double t = cv::norm(toward);
+                const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
                 const double density = std::min(1.0, texel_omega / pixel_omega);
                 const double grazing = std::clamp((cos_i - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
-                const double rim_px = f * (apparent_radius - angle_between(P - C, S - C));
-                const double edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
-                weight[u] = static_cast<float>(density * grazing * edge);
+                double edge = 1;
+                if (toward.dot(S - C) < cos_inner * t * dist) {
+                    const double rim_px = f * (apparent_radius - angle_between(toward, S - C));
+                    edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
+                }
+                const float w = static_cast<float>(density * grazing * edge);
+                if (w <= 0) continue;
+                pts[count] = Pc, weight[count] = w, at[count] = u;
+                ++count;
             }
-            camera.project(pts.data(), W, q.data());
+            if (count == 0 || linear.cols < 2 || linear.rows < 2) continue;  // nothing to sample
+            camera.project(pts.data(), count, q.data());
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
             float* conf_row = res.confidence.ptr<float>(v);
-            for (int u = 0; u < W; ++u) {
-                if (weight[u] <= 0) continue;
-                const double x = q[u].x, y = q[u].y;
-                if (!(x >= 0 && y >= 0 && x <= frame.cols - 1.0 && y <= frame.rows - 1.0)) continue;
-                const int x0 = std::min(static_cast<int>(x), frame.cols - 2), y0 = std::min(static_cast<int>(y), frame.rows - 2);
+            for (int j = 0; j < count; ++j) {
+                const int u = at[j];
+                const double x = q[j].x - origin.x, y = q[j].y - origin.y;
+                if (!(x >= 0 && y >= 0 && x <= linear.cols - 1.0 && y <= linear.rows - 1.0)) continue;
+                const int x0 = std::min(static_cast<int>(x), linear.cols - 2), y0 = std::min(static_cast<int>(y), linear.rows - 2);
                 const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
                 const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
                 env_row[u] = (r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy;
-                conf_row[u] = weight[u];
+                conf_row[u] = weight[j];
                 if (codes) {
                     // The four codes the bilinear sample mixed: a clipped or black tap taints it.
-                    const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0);
-                    const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + 1);
+                    const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0 + origin.y) + origin.x;
+                    const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + origin.y + 1) + origin.x;
                     cv::Vec3b& lo = res.code_min.at<cv::Vec3b>(v, u);
                     cv::Vec3b& hi = res.code_max.at<cv::Vec3b>(v, u);
                     for (int c = 0; c < 3; ++c) {
@@ -183,14 +283,14 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
         const float k = static_cast<float>(1.0 / (o.exposure_s * o.gain * rig.sphere_reflectance[c]));
         for (float& v : lut[c]) v *= k;
     }
-    cv::Mat linear(frame.size(), CV_32FC3, cv::Scalar::all(0));
-    for (int y = roi.y; y < roi.y + roi.height; ++y) {
-        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(y);
+    cv::Mat linear(roi.size(), CV_32FC3);
+    for (int y = 0; y < roi.height; ++y) {
+        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(roi.y + y) + roi.x;
         cv::Vec3f* d = linear.ptr<cv::Vec3f>(y);
-        for (int x = roi.x; x < roi.x + roi.width; ++x)
+        for (int x = 0; x < roi.width; ++x)
             for (int c = 0; c < 3; ++c) d[x][c] = lut[c][s[x][c]];
     }
-    return sample_sphere(linear, o.want_codes ? &frame : nullptr, camera, rig, T, o);
+    return sample_sphere(linear, roi.tl(), o.want_codes ? &frame : nullptr, camera, rig, T, o);
 }
 
 UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera, const Rig& rig, const Pose& T,
@@ -201,7 +301,7 @@ UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera,
                       static_cast<float>(1 / rig.sphere_reflectance[2]));
     cv::Mat linear;
     cv::multiply(radiance, cv::Scalar(k[0], k[1], k[2]), linear);
-    return sample_sphere(linear, nullptr, camera, rig, T, o);
+    return sample_sphere(linear, cv::Point(0, 0), nullptr, camera, rig, T, o);
 }
 
 }  // namespace pt

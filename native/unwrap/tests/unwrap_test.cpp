@@ -33,6 +33,75 @@ TEST(Unwrap, MirrorNormalObeysTheLawOfReflection) {
     EXPECT_GT(solved, 1900);
 }
 
+// The fast solver (warm-started along a sequence of neighbouring directions, as the unwrap's
+// rows are, and at the unwrap's 1e-7 rad tolerance) against the earlier Newton/bisection solver
+// kept as the reference, over random cameras from just outside the sphere (k = r/D up to
+// 0.9989; the unwrap accepts up to 0.999) to far away, and directions over the whole sphere,
+// with jumps to between 1e-6 and 0.1 rad inside the rim. Tolerance 1e-7 rad on n, the
+// solver's: ~1e-5 of a texel at 128 rows (0.012 rad), far below what a bilinear sample
+// resolves (measured worst 2.5e-8). Same blind verdict except within 1e-9 rad of the rim,
+// where the two round differently.
+TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g;
+    std::uniform_real_distribution<double> uni(0, 1);
+    int compared = 0, near_rim = 0;
+    double worst = 0;
+    for (int cfg = 0; cfg < 300; ++cfg) {
+        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double r = 0.02 + 0.02 * std::abs(g(rng));
+        const double D = r * (cfg % 3 == 0 ? 1.0011 + 0.2 * uni(rng) : 1.5 + 40 * uni(rng));
+        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * D;
+        const Vec3 ah = normalized(C - S);
+        const double rim = kPi - std::asin(r / D);  // gamma of the rim
+        MirrorSolver solver(C, S, r, 1e-7);
+        // A random walk of directions (neighbours, as in a row), with jumps to the rim.
+        Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        for (int j = 0; j < 200; ++j) {
+            if (j % 50 == 49) {
+                // Just inside the rim: gamma = rim - eps, eps down to 1e-6 rad.
+                const Vec3 e = normalized(d - ah * d.dot(ah));
+                const double gam = rim - std::pow(10.0, -6 + 5 * uni(rng));
+                d = ah * std::cos(gam) + e * std::sin(gam);
+                ++near_rim;
+            } else {
+                d = normalized(d + Vec3(g(rng), g(rng), g(rng)) * 0.02);
+            }
+            Vec3 nf, nr;
+            double cf = 0, cr = 0;
+            const bool okf = solver.solve(d, nf, cf), okr = mirror_normal_reference(C, S, r, d, nr, cr);
+            if (std::abs(angle_between(d, ah) - rim) > 1e-9) ASSERT_EQ(okf, okr) << cfg << " " << j;
+            if (!okf || !okr) continue;
+            ++compared;
+            worst = std::max(worst, angle_between(nf, nr));
+            EXPECT_LT(angle_between(nf, nr), 1e-7) << cfg << " " << j;
+            EXPECT_NEAR(cf, cr, 1e-7);
+        }
+    }
+    EXPECT_GT(compared, 40000);
+    EXPECT_GT(near_rim, 1000);
+    std::printf("fast vs reference: worst %.6g rad over %d solves\n", worst, compared);
+}
+
+// The warm start pays: along an unwrap row a solve needs about one Newton step.
+TEST(Unwrap, FastMirrorSolverNeedsFewSteps) {
+    const Vec3 S(0, 0, 0.05), C(0.3, -0.4, 0.25);
+    MirrorSolver solver(C, S, 0.03, 1e-7);
+    int solved = 0;
+    for (int v = 0; v < 128; ++v) {
+        solver.reset();
+        for (int u = 0; u < 256; ++u) {
+            Vec3 n;
+            double ci;
+            solved += solver.solve(envmap_direction(u, v, 256, 128), n, ci);
+        }
+    }
+    // Measured 1.00 steps a solve; 1.5 would mean the warm start or the stopping rule went wrong.
+    const double steps = static_cast<double>(solver.iterations()) / solved;
+    std::printf("%.2f Newton steps a solve over %d texels\n", steps, solved);
+    EXPECT_LT(steps, 1.5);
+}
+
 namespace {
 
 struct Capture {
@@ -197,4 +266,58 @@ TEST(Unwrap, DirectionCodedEnvironmentGivesPerTexelDirectionError) {
     std::printf("unwrap direction error: %zu texels, median %.3f deg, p95 %.3f deg\n", err.size(), median, p95);
     EXPECT_LT(median, 0.5);
     EXPECT_LT(p95, 1.5);
+}
+
+// The whole unwrap samples where the reference solver says: on a radiance image whose pixel
+// (x, y) holds (x, y, 1), a bilinear sample returns its own position, so each confident
+// texel tells where it sampled. Against the projection of the reference solver's sphere
+// point: within 1e-3 px (float storage of ~1000 px is 6e-5 px; the solver's 1e-7 rad moves a
+// point ~1e-5 px for a 30 mm ball at 0.4 m). No texel the reference solves clear of the
+// thresholds is left out; the result is the same on any split of the rows between threads.
+TEST(Unwrap, SamplesWhereTheReferenceSolverSays) {
+    const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
+    const Rig rig;
+    const Pose T = orbit_poses(rig, SequenceOptions())[0];
+    cv::Mat coords(720, 1280, CV_32FC3);
+    for (int y = 0; y < coords.rows; ++y)
+        for (int x = 0; x < coords.cols; ++x) coords.at<cv::Vec3f>(y, x) = cv::Vec3f(x, y, 1) * 0.8f;  // x reflectance
+    UnwrapOptions o;
+    o.env_height = 128;
+    o.threads = 1;
+    const UnwrapResult a = unwrap_radiance(coords, camera, rig, T, o);
+    o.threads = 3;
+    const UnwrapResult b = unwrap_radiance(coords, camera, rig, T, o);
+    EXPECT_EQ(cv::norm(a.env, b.env, cv::NORM_INF), 0);
+    EXPECT_EQ(cv::norm(a.confidence, b.confidence, cv::NORM_INF), 0);
+    const Vec3 C = T.camera_center_m();
+    int confident = 0, mismatched = 0;
+    double worst = 0;
+    for (int v = 0; v < 128; ++v)
+        for (int u = 0; u < 256; ++u) {
+            Vec3 n;
+            double ci = 0;
+            const bool ref = mirror_normal_reference(C, rig.sphere_center_m, rig.sphere_radius_m, envmap_direction(u, v, 256, 128), n, ci) &&
+                             ci > o.min_cos_incidence;
+            const bool got = a.confidence.at<float>(v, u) > 0;
+            if (!got) {
+                // Clear of the incidence threshold and of the rim's 1.5 px band (+0.01 px):
+                // the unwrap must have taken it.
+                const Vec3 P = rig.sphere_center_m + n * rig.sphere_radius_m;
+                const double rim_px = camera.focal_length_px() *
+                                      (std::asin(rig.sphere_radius_m / cv::norm(C - rig.sphere_center_m)) -
+                                       angle_between(P - C, rig.sphere_center_m - C));
+                mismatched += ref && ci > o.min_cos_incidence + 1e-6 && rim_px > 1.51;
+                continue;
+            }
+            ++confident;
+            ASSERT_TRUE(ref) << u << "," << v;
+            const cv::Point2d p = camera.project(T.to_camera(rig.sphere_center_m + n * rig.sphere_radius_m));
+            const cv::Vec3f s = a.env.at<cv::Vec3f>(v, u);
+            worst = std::max(worst, std::hypot(s[0] - p.x, s[1] - p.y));
+        }
+    EXPECT_GT(confident, 20000);
+    EXPECT_LT(worst, 1e-3);
+    EXPECT_EQ(mismatched, 0);
+    std::printf("%d confident texels, worst %.3g px from the reference; %d left out\n",
+                confident, worst, mismatched);
 }
