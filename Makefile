@@ -40,3 +40,5 @@ bench: native
 	@$(BUILD)/native/pt_probe_bench --benchmark_counters_tabular=true
 	@$(BUILD)/native/pt_lighting_bench
 	@$(BUILD)/native/pt_hdr_bench --benchmark_time_unit=ms
+	@$(BUILD)/native/pt_marker_bench --benchmark_counters_tabular=true
+	@$(BUILD)/native/pt_calibration_bench
