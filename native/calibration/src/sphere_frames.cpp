@@ -1,13 +1,9 @@
 #include "calibration/sphere_frames.hpp"
 #include "core/error.hpp"
 #include "imageio/imageio.hpp"
+#include "marker/marker.hpp"
 
 #include <opencv2/imgproc.hpp>
-
-extern "C" {
-#include <apriltag/apriltag.h>
-#include <apriltag/tag36h11.h>
-}
 
 #include <algorithm>
 #include <filesystem>
@@ -15,37 +11,21 @@ extern "C" {
 namespace pt {
 
 bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Point2d>* corners) {
-    if (rig.marker_family != "tag36h11")
-        fail(Status::InvalidArgument, "marker.family: calibration detects tag36h11 only until the marker tracker is wired in");
+    require(image.depth() == CV_8U, "detect_tag_corners: 8-bit image required");
     cv::Mat grey;
     if (image.channels() == 3)
         cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
     else
         grey = image;
-    require(grey.depth() == CV_8U, "detect_tag_corners: 8-bit image required");
-    if (!grey.isContinuous()) grey = grey.clone();
-    apriltag_family_t* fam = tag36h11_create();
-    apriltag_detector_t* det = apriltag_detector_create();
-    apriltag_detector_add_family_bits(det, fam, 1);
-    det->quad_decimate = 1.0f;  // full resolution: sub-pixel corners
-    det->nthreads = 1;
-    image_u8_t img{grey.cols, grey.rows, static_cast<int32_t>(grey.step), grey.data};
-    zarray_t* found = apriltag_detector_detect(det, &img);
-    bool ok = false;
-    for (int i = 0; i < zarray_size(found) && !ok; ++i) {
-        apriltag_detection_t* d = nullptr;
-        zarray_get(found, i, &d);
-        if (d->id != rig.marker_id) continue;
-        corners->clear();
-        // libapriltag puts pixel centres at +0.5 (measured against the studio's truth: its
-        // corners sit (0.5, 0.5) px off); mrcal and OpenCV put them at integers.
-        for (int k = 0; k < 4; ++k) corners->emplace_back(d->p[k][0] - 0.5, d->p[k][1] - 0.5);
-        ok = true;
-    }
-    apriltag_detections_destroy(found);
-    apriltag_detector_destroy(det);
-    tag36h11_destroy(fam);
-    return ok;
+    // The marker stage's detector at full resolution (sub-pixel corners, mrcal's pixel
+    // centres); detection alone does not use the camera model, any model of the size will do.
+    MarkerOptions o;
+    o.decimation = 1.0f;
+    MarkerTracker tracker(CameraModel::pinhole_from_fov(grey.cols, grey.rows, 60), rig, o);
+    Corners found;
+    if (!tracker.detect(grey, cv::Rect(), found)) return false;
+    corners->assign(found.begin(), found.end());
+    return true;
 }
 
 SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths, const CameraModel& camera,
