@@ -48,7 +48,7 @@ probetool_stage(capture SOURCES capture/src/capture.cpp
   DEPS pt_core pt_imageio pt_camera pt_studio)
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
   probe/src/stages.cpp
-  DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere)
+  DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere pt_lighting pt_hdr)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
   DEPS pt_core pt_camera pt_imageio pt_studio probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json

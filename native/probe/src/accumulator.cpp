@@ -1,6 +1,7 @@
 #include "probe/accumulator.hpp"
 #include "core/envmap.hpp"
 #include "core/error.hpp"
+#include "hdr/hdr.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,6 +20,10 @@ void AccumulatorOptions::validate() const {
     require(refresh_median_change > 0, "accumulator.refresh_median_change: must be > 0");
     require(refresh_energy_change > 0, "accumulator.refresh_energy_change: must be > 0");
     require(refresh_frames >= 1 && refresh_frames <= 64, "accumulator.refresh_frames: must be 1..64");
+    require(hdr_low_code >= 0 && hdr_low_code + 2 < hdr_high_code && hdr_high_code <= 255,
+            "accumulator.hdr_low_code, hdr_high_code: need 0 <= low < high - 2 <= 253");
+    require(hdr_fallback_weight > 0 && hdr_fallback_weight < 1, "accumulator.hdr_fallback_weight: must be in (0, 1)");
+    require(compare_low_code >= 0 && compare_low_code < hdr_high_code, "accumulator.compare_low_code: must be in [0, hdr_high_code)");
 }
 
 double AccumulatorOptions::frames_to_fade(double fraction) const {
@@ -30,12 +35,15 @@ WorldAccumulator::WorldAccumulator(int env_height, const AccumulatorOptions& opt
     options_.validate();
     require(env_height >= 2 && env_height <= 4096, "env_height: must be 2..4096");
     sum_ = cv::Mat(env_height, 2 * env_height, CV_32FC3, cv::Scalar::all(0));
+    rweight_ = sum_.clone();
+    valid_ = sum_.clone();
+    clipw_ = sum_.clone();
     weight_ = cv::Mat(env_height, 2 * env_height, CV_32F, cv::Scalar(0));
     for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, 2 * env_height, env_height));
 }
 
 void WorldAccumulator::reset() {
-    sum_.setTo(cv::Scalar::all(0));
+    for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_}) m->setTo(cv::Scalar::all(0));
     weight_.setTo(cv::Scalar(0));
     held_.clear();
     frames_ = 0;
@@ -45,22 +53,49 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
     require(f.env.size() == sum_.size() && f.env.type() == CV_32FC3 && f.confidence.size() == weight_.size() &&
                 f.confidence.type() == CV_32F,
             "accumulator: the frame's map is not " + std::to_string(sum_.cols) + "x" + std::to_string(sum_.rows));
+    const bool codes = !f.code_min.empty() && !f.code_max.empty();
+    require(!codes || (f.code_min.size() == sum_.size() && f.code_min.type() == CV_8UC3 && f.code_max.size() == sum_.size() &&
+                       f.code_max.type() == CV_8UC3),
+            "accumulator: the frame's codes are not 8-bit RGB of the map's size");
     const float a = static_cast<float>(decay_);
+    const int lo_code = options_.hdr_low_code, hi_code = options_.hdr_high_code;
+    const float peak = hat_weight((lo_code + hi_code) / 2, lo_code, hi_code);
+    const float fallback = static_cast<float>(options_.hdr_fallback_weight);
     for (int v = 0; v < sum_.rows; ++v) {
         cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* rw = rweight_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
         float* w = weight_.ptr<float>(v);
         const cv::Vec3f* e = f.env.ptr<cv::Vec3f>(v);
         const float* c = f.confidence.ptr<float>(v);
+        const cv::Vec3b* lo = codes ? f.code_min.ptr<cv::Vec3b>(v) : nullptr;
+        const cv::Vec3b* hi = codes ? f.code_max.ptr<cv::Vec3b>(v) : nullptr;
         for (int u = 0; u < sum_.cols; ++u) {
-            s[u] = s[u] * a + e[u] * c[u];
             w[u] = w[u] * a + c[u];
+            for (int k = 0; k < 3; ++k) {
+                float wk = c[u], valid = c[u], clip = 0;
+                if (codes) {
+                    const float h = std::min(hat_weight(lo[u][k], lo_code, hi_code), hat_weight(hi[u][k], lo_code, hi_code)) / peak;
+                    valid = c[u] * h;
+                    wk = h > 0 ? valid : c[u] * fallback;
+                    clip = h > 0 || hi[u][k] < hi_code ? 0.0f : c[u] * fallback;
+                }
+                s[u][k] = s[u][k] * a + e[u][k] * wk;
+                rw[u][k] = rw[u][k] * a + wk;
+                vw[u][k] = vw[u][k] * a + valid;
+                cw[u][k] = cw[u][k] * a + clip;
+            }
         }
     }
     ++frames_;
 }
 
-MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& env_b,
-                                         const cv::Mat& conf_b) const {
+MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a,
+                                         const UnwrapResult& b, double dark_bound) const {
+    const cv::Mat& env_b = b.env;
+    const cv::Mat& conf_b = b.confidence;
+    const bool codes = !b.code_min.empty() && !b.code_max.empty();
     // env_a/conf_a: the reference (W for the map); env_b/conf_b: the newcomer.
     MapChange out;
     std::vector<float> la, lb;
@@ -71,10 +106,20 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
         const cv::Vec3f* eb = env_b.ptr<cv::Vec3f>(v);
         const float* ca = conf_a.ptr<float>(v);
         const float* cb = conf_b.ptr<float>(v);
+        const uint8_t* clip_a = clipped_a.empty() ? nullptr : clipped_a.ptr<uint8_t>(v);
+        const cv::Vec3b* hi = codes ? b.code_max.ptr<cv::Vec3b>(v) : nullptr;
         for (int u = 0; u < env_a.cols; ++u) {
             if (ca[u] < cmin || cb[u] < cmin) continue;
-            la.push_back(luma(ea[u]));
-            lb.push_back(luma(eb[u]));
+            double a_l = luma(ea[u]), b_l = luma(eb[u]);
+            // What the newcomer allows: [b, inf) clipped, [0, max(b, dark_bound)] dim, else b.
+            if (hi) {
+                const int top = std::max({hi[u][0], hi[u][1], hi[u][2]});
+                if (top >= options_.hdr_high_code) b_l = std::max(b_l, a_l);
+                else if (dark_bound > 0 && top <= options_.compare_low_code) b_l = std::min(a_l, std::max(b_l, dark_bound));
+            }
+            if (clip_a && clip_a[u] && b_l > a_l) a_l = b_l;  // the map holds a lower bound there
+            la.push_back(static_cast<float>(a_l));
+            lb.push_back(static_cast<float>(b_l));
             omega.push_back(row_omega_[v]);
         }
     }
@@ -100,12 +145,12 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
     return out;
 }
 
-MapChange WorldAccumulator::compare(const UnwrapResult& f) const {
-    return compare_maps(environment(), confidence(), f.env, f.confidence);
+MapChange WorldAccumulator::compare(const UnwrapResult& f, double dark_bound) const {
+    return compare_maps(environment(), confidence(), clipped(), f, dark_bound);
 }
 
-AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change) {
-    const MapChange c = compare(f);
+AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change, double dark_bound) {
+    const MapChange c = compare(f, dark_bound);
     if (change) *change = c;
     if (!c.comparable || !c.large) {
         held_.clear();
@@ -114,10 +159,12 @@ AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* cha
     }
     // A large change counts only while the held frames agree with each other; an occluder
     // that moves, or flicker, starts the count again.
-    if (!held_.empty() && compare_maps(held_.back().env, held_.back().confidence, f.env, f.confidence).large) held_.clear();
+    if (!held_.empty() && compare_maps(held_.back().env, held_.back().confidence, cv::Mat(), f, dark_bound).large) held_.clear();
     UnwrapResult held;
     held.env = f.env.clone();
     held.confidence = f.confidence.clone();
+    held.code_min = f.code_min.clone();
+    held.code_max = f.code_max.clone();
     held_.push_back(std::move(held));
     if (static_cast<int>(held_.size()) < options_.refresh_frames) return AccumulateOutcome::Held;
     std::vector<UnwrapResult> frames = std::move(held_);
@@ -130,12 +177,28 @@ cv::Mat WorldAccumulator::environment() const {
     cv::Mat env(sum_.size(), CV_32FC3, cv::Scalar::all(0));
     for (int v = 0; v < sum_.rows; ++v) {
         const cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
-        const float* w = weight_.ptr<float>(v);
+        const cv::Vec3f* w = rweight_.ptr<cv::Vec3f>(v);
+        const float* c = weight_.ptr<float>(v);
         cv::Vec3f* e = env.ptr<cv::Vec3f>(v);
         for (int u = 0; u < sum_.cols; ++u)
-            if (w[u] > 1e-6f) e[u] = s[u] / w[u];
+            if (c[u] > 1e-6f)
+                for (int k = 0; k < 3; ++k)
+                    if (w[u][k] > 0) e[u][k] = s[u][k] / w[u][k];
     }
     return env;
+}
+
+cv::Mat WorldAccumulator::clipped() const {
+    cv::Mat out(sum_.size(), CV_8U, cv::Scalar(0));
+    for (int v = 0; v < sum_.rows; ++v) {
+        const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
+        uint8_t* o = out.ptr<uint8_t>(v);
+        for (int u = 0; u < sum_.cols; ++u)
+            for (int k = 0; k < 3; ++k)
+                if (cw[u][k] > 0 && vw[u][k] < cw[u][k]) o[u] |= static_cast<uint8_t>(1u << k);
+    }
+    return out;
 }
 
 cv::Mat WorldAccumulator::confidence() const { return cv::min(weight_, 1.0); }

@@ -1,5 +1,6 @@
 #include "probe/probe.hpp"
 #include "core/error.hpp"
+#include "lighting/sh.hpp"
 #include "marker/marker.hpp"
 #include "probe/sphere_map.hpp"
 #include "studio/studio.hpp"
@@ -60,6 +61,7 @@ void ProbeOptions::validate() const {
     require(dark_code >= 0 && dark_code < bright_code && bright_code <= 255, "probe.dark_code, bright_code: need 0 <= dark < bright <= 255");
     require(max_edge_width_px > 0, "probe.max_edge_width_px: must be > 0");
     require(edge_margin_px >= 0, "probe.edge_margin_px: must be >= 0");
+    require(lights.weights.empty() && lights.clip_mask.empty(), "probe.lights: weights and clip_mask are the probe's own");
 }
 
 double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& c, double cell_px) {
@@ -118,7 +120,8 @@ double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& 
 }
 
 Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& options, MarkerFn marker, SphereFn sphere)
-    : camera_(camera), rig_(rig), options_(options), accumulator_(options.env_height, options.accumulator) {
+    : camera_(camera), rig_(rig), options_(options), accumulator_(options.env_height, options.accumulator),
+      tracker_(options.tracker) {
     options_.validate();
     rig_.validate("rig");
     marker_ = marker ? std::move(marker) : default_marker_stage(camera_, rig_, options_);
@@ -130,6 +133,9 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
 
 void Probe::reset() {
     accumulator_.reset();
+    tracker_.reset();
+    lighting_ = LightingFrame();
+    have_lighting_ = false;
     last_good_ = ProbeResult();
     have_good_ = false;
 }
@@ -259,11 +265,11 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     }
     r.dark_fraction = count ? static_cast<double>(dark) / count : 0;
     r.bright_fraction = count ? static_cast<double>(bright) / count : 0;
-    if (r.dark_fraction > options_.max_dark_fraction) {
+    if (options_.check_exposure && r.dark_fraction > options_.max_dark_fraction) {
         r.timings.checks_ms = ms_since(t);
         return finish(ProbeState::TooDark);
     }
-    if (r.bright_fraction > options_.max_bright_fraction) {
+    if (options_.check_exposure && r.bright_fraction > options_.max_bright_fraction) {
         r.timings.checks_ms = ms_since(t);
         return finish(ProbeState::TooBright);
     }
@@ -282,16 +288,41 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     u.gain = gain;
     u.min_cos_incidence = options_.min_cos_incidence;
     u.threads = options_.threads;
+    u.want_codes = options_.hdr_weighting;
     const UnwrapResult un = unwrap(rgb, camera_, rig, mk.pose, u);
+    // The brightest radiance a dim texel (codes <= compare_low_code) can hide at this exposure.
+    const double min_reflectance = std::min({rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]});
+    const double dark_bound = options_.hdr_weighting
+                                  ? options_.response.to_linear(options_.accumulator.compare_low_code / 255.0) /
+                                        (u.exposure_s * gain * std::max(1e-6, min_reflectance))
+                                  : 0.0;
     r.timings.unwrap_ms = ms_since(t);
 
     t = Clock::now();
-    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change);
+    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change, dark_bound);
     r.timings.accumulate_ms = ms_since(t);
     if (outcome == AccumulateOutcome::Held) return finish(ProbeState::SphereHidden);
     r.updated = true;
     r.refreshed = outcome == AccumulateOutcome::Refreshed;
+    if (options_.lighting) {
+        t = Clock::now();
+        update_lighting();
+        r.timings.lighting_ms = ms_since(t);
+    }
     return finish(ProbeState::Tracking);
+}
+
+void Probe::update_lighting() {
+    const cv::Mat env = accumulator_.environment(), conf = accumulator_.confidence();
+    LightOptions lo = options_.lights;
+    lo.weights = conf;
+    lo.clip_mask = accumulator_.clipped();
+    const LightExtraction x = extract_lights(env, lo);
+    // Unseen texels do not count: the SH of what the probe saw, renormalised to the sphere.
+    lighting_.sh9 = sh9_project(env, conf);
+    lighting_.ambient_sh9 = sh9_project(x.ambient, conf);
+    lighting_.lights = tracker_.update(x.lights);
+    have_lighting_ = true;
 }
 
 cv::Mat Probe::view_sphere_map(int size) const {

@@ -18,6 +18,20 @@
 //   radiance after 8 frames and to 10 % after ceil(log 0.1 / log a) = 27 frames (0.9 s at
 //   30 Hz), for texels seen at steady confidence.
 // Both figures are tested against the studio (accumulator_test.cpp).
+//
+// HDR (frames of different exposures, e.g. a cycled bracket): when the frame carries its
+// codes (UnwrapResult::code_min/max), each channel is weighted additionally by hdr's hat of
+// the worst of its four taps, normalised to 1 at mid-scale, so the exposure that sees a texel
+// in range dominates it. A tap at or above hdr_high_code (clipped) or at or below
+// hdr_low_code (near black) gets only hdr_fallback_weight x its confidence: a sun clipped in
+// the long exposures takes its value from the short one (>= 125x the weight at mid-scale),
+// and a texel out of range in every frame still shows its bound instead of a hole. Latency:
+// a full bracket of N exposures is merged N frames after its first frame; its short
+// exposure's weight then decays with the half-life until the cycle brings it again.
+// The change test takes the bounds into account, so exposures of one scene agree: a texel
+// clipped in the frame (a lower bound) or dim (max code <= compare_low_code: at most
+// `dark_bound`, the radiance of that code at the frame's exposure) compares as the map's
+// value clamped into what the frame allows; a texel clipped in the map likewise.
 #include "unwrap/unwrap.hpp"
 
 #include <opencv2/core.hpp>
@@ -32,6 +46,10 @@ struct AccumulatorOptions {
     double refresh_median_change = 0.35;  // median of |L_new - L_old| / L_old (luminance)
     double refresh_energy_change = 0.5;   // |E_new - E_old| / max(E_new, E_old), solid-angle weighted
     int refresh_frames = 3;               // consecutive changed frames, agreeing with each other
+    // HDR weighting of frames that carry codes (see above); hdr's MergeOptions defaults.
+    int hdr_low_code = 5, hdr_high_code = 250;
+    double hdr_fallback_weight = 1e-3;    // < the hat's smallest (1 / 122.5)
+    int compare_low_code = 24;            // 8-bit steps below this exceed ~5 % of the value
 
     void validate() const;
     // Frames after which a texel keeps `fraction` of an old value: log(fraction) / log(a).
@@ -58,14 +76,18 @@ public:
     WorldAccumulator(int env_height, const AccumulatorOptions& options = AccumulatorOptions());
 
     // Compares, then blends, holds or refreshes (see AccumulateOutcome).
-    AccumulateOutcome submit(const UnwrapResult& frame, MapChange* change = nullptr);
+    // `dark_bound` (radiance, 0: none) as above, for frames with codes.
+    AccumulateOutcome submit(const UnwrapResult& frame, MapChange* change = nullptr, double dark_bound = 0);
     // The plain blend (no change test).
     void blend(const UnwrapResult& frame);
-    MapChange compare(const UnwrapResult& frame) const;
+    MapChange compare(const UnwrapResult& frame, double dark_bound = 0) const;
     void reset();
 
     cv::Mat environment() const;  // CV_32FC3, 0 where nothing was seen
     cv::Mat confidence() const;   // CV_32F, min(1, W)
+    // CV_8U, bit c set where channel c has only clipped samples left (beyond a negligible
+    // decayed rest): the radiance there is a lower bound.
+    cv::Mat clipped() const;
     // Solid-angle weighted mean of confidence() over the sphere of directions, [0, 1].
     double mean_confidence() const;
     int64_t frames_blended() const { return frames_; }
@@ -74,11 +96,17 @@ public:
     const AccumulatorOptions& options() const { return options_; }
 
 private:
-    MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& env_b, const cv::Mat& conf_b) const;
+    // a: the reference (clipped_a: its clip bits, may be empty); b: the newcomer, whose codes
+    // (if any) and dark_bound bound its values.
+    MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const UnwrapResult& b,
+                           double dark_bound) const;
     AccumulatorOptions options_;
     double decay_;
-    cv::Mat sum_;     // CV_32FC3, sum of c L
-    cv::Mat weight_;  // CV_32F, sum of c
+    cv::Mat sum_;     // CV_32FC3, sum of w L per channel (w = c, x hat with codes)
+    cv::Mat rweight_; // CV_32FC3, sum of w
+    cv::Mat valid_;   // CV_32FC3, the part of rweight_ from in-range samples
+    cv::Mat clipw_;   // CV_32FC3, the part from clipped samples
+    cv::Mat weight_;  // CV_32F, sum of c (coverage)
     std::vector<double> row_omega_;
     std::vector<UnwrapResult> held_;
     int64_t frames_ = 0;

@@ -28,8 +28,20 @@
 //               Limitations: an occluder held still in front of the ball for that long is
 //               taken for the scene; before the map holds a frame there is nothing to compare
 //               with, so the first good frame is taken as it is.
+//
+// HDR: every unwrap carries its codes, so the accumulator weights each channel by the hat of
+// its codes (accumulator.hpp): frames of different exposures (a cycled bracket) merge in
+// direction space, a full bracket of N exposures N frames after its first. For a bracket, turn
+// check_exposure off: the short exposure is meant to be dark and the long one bright.
+//
+// Lighting: after each frame that went into the map, the map's SH9 (texels weighted by
+// confidence), its lights (extract_lights, adaptive by default, weighted by confidence,
+// clipped where the accumulator holds only clipped samples) through a LightTracker (stable
+// ids), and the ambient's SH9: lighting(), as DIR/lighting.json has them.
 #include "camera/camera_model.hpp"
 #include "core/rig.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/lights.hpp"
 #include "probe/accumulator.hpp"
 
 #include <array>
@@ -90,12 +102,18 @@ struct ProbeOptions {
     double max_edge_width_px = 3.0;  // ~ a Gaussian blur of sigma 1.2 px
     double edge_margin_px = 1;       // corners and silhouette must be this far inside the image
     bool refine_sphere = true;       // the sphere stage's refinement
+    bool check_exposure = true;      // the too dark / too bright checks (off for a bracket)
+    bool hdr_weighting = true;       // hat-weighted merge of the codes (accumulator.hpp)
+    bool lighting = true;            // SH9 and lights after each update
+    LightOptions lights;             // weights and clip_mask are the probe's
+    TrackerOptions tracker;
 
     void validate() const;
 };
 
 struct ProbeTimings {
     double track_ms = 0, pose_ms = 0, sphere_ms = 0, checks_ms = 0, unwrap_ms = 0, accumulate_ms = 0, total_ms = 0;
+    double lighting_ms = 0;  // SH9, lights and tracking after an update
 };
 
 struct ProbeResult {
@@ -136,6 +154,9 @@ public:
     const ProbeResult& last_good() const { return last_good_; }
     bool has_map() const { return have_good_; }
     const WorldAccumulator& accumulator() const { return accumulator_; }
+    // The newest lighting (after the last update; empty before the first or with lighting off).
+    const LightingFrame& lighting() const { return lighting_; }
+    bool has_lighting() const { return have_lighting_; }
     const CameraModel& camera() const { return camera_; }
     const Rig& rig() const { return rig_; }
     const ProbeOptions& options() const { return options_; }
@@ -143,12 +164,16 @@ public:
 
 private:
     ProbeState marker_failure(const cv::Mat& grey, ProbeResult& r) const;
+    void update_lighting();
     CameraModel camera_;
     Rig rig_;
     ProbeOptions options_;
     MarkerFn marker_;
     SphereFn sphere_;
     WorldAccumulator accumulator_;
+    LightTracker tracker_;
+    LightingFrame lighting_;
+    bool have_lighting_ = false;
     cv::Mat pattern_;              // the tag's cells (1 white), black square only
     ProbeResult last_good_;
     bool have_good_ = false;

@@ -1,0 +1,140 @@
+// The probe's lighting (SH9, lights with stable ids) and its HDR merge of exposure cycles,
+// against the studio's truth.
+#include "core/envmap.hpp"
+#include "fixtures.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/sh.hpp"
+#include "marker/marker.hpp"
+#include "probe/probe.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+#include <cstdio>
+
+using namespace pt;
+
+namespace {
+
+double cone_energy(const cv::Mat& env, const Vec3& axis, double cone_deg) {
+    double e = 0;
+    const double c = std::cos(deg2rad(cone_deg));
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u)
+            if (envmap_direction(u, v, env.cols, env.rows).dot(axis) >= c)
+                e += luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) * envmap_texel_solid_angle(v, env.cols, env.rows);
+    return e;
+}
+
+// The unwrap test's measure: a 3 deg cone around the sun minus the sky of a 6..9 deg ring.
+double sun_energy(const cv::Mat& env, const Vec3& sun) {
+    const double ring = (cone_energy(env, sun, 9) - cone_energy(env, sun, 6)) / (std::cos(deg2rad(6)) - std::cos(deg2rad(9)));
+    return cone_energy(env, sun, 3) - ring * (1 - std::cos(deg2rad(3)));
+}
+
+// The tag's truth as the marker stage: exposures too short for the detector still get their
+// pose, so the test measures the merge alone (a live bracket tracks on its longer exposures).
+MarkerFn truth_marker(const CameraModel& camera, const Rig& rig, const Pose* pose) {
+    return [&camera, rig, pose](const cv::Mat&) {
+        MarkerReading m;
+        m.found = true;
+        m.pose = *pose;
+        const auto c = marker_corners_m(rig.marker_size_m);
+        for (int k = 0; k < 4; ++k) m.corners_px[k] = camera.project(pose->to_camera(c[k]));
+        return m;
+    };
+}
+
+}  // namespace
+
+TEST(ProbeLighting, DominantLightKeepsItsIdAndSitsOnTheSun) {
+    // Sunset along the default orbit, filmed at the studio's suggestion / 100 so that the sun
+    // does not clip (the tag still reads: the detector runs on these frames). Tolerances: the
+    // dominant light within 1 deg of the studio's (a 128-row map has 1.4 deg texels; the
+    // light is a weighted centroid), one id for it over the whole orbit once reported
+    // (appear_frames = 3), and lighting.json reads back what was written.
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.supersampling = 1;
+    const Studio studio(o, CameraModel::pinhole_from_fov(640, 480, 60));
+    ProbeOptions po;
+    po.env_height = 128;
+    po.response = o.response;
+    po.threads = 0;
+    Probe probe(studio.camera(), o.rig, po);
+    SequenceOptions s;
+    s.frame_count = 8;
+    const std::vector<Pose> poses = orbit_poses(o.rig, s);
+    const double exposure = studio.suggested_exposure() / 100;
+    const Vec3 sun = studio.dominant_light().direction;
+    int id = -1, id_changes = 0, reported = 0;
+    double worst_deg = 0;
+    for (size_t i = 0; i < poses.size(); ++i) {
+        const ProbeResult r = probe.process(studio.render(poses[i], exposure, 11 + i), i / 30.0, exposure);
+        ASSERT_EQ(r.state, ProbeState::Tracking) << "frame " << i << ": " << probe_state_name(r.state);
+        ASSERT_TRUE(probe.has_lighting());
+        EXPECT_GT(r.timings.lighting_ms, 0);
+        const LightingFrame& l = probe.lighting();
+        EXPECT_GT(l.sh9[0][0], 0);
+        if (l.lights.empty()) continue;
+        const Light& top = l.lights.front();
+        ++reported;
+        if (id >= 0 && top.id != id) ++id_changes;
+        id = top.id;
+        const double err = rad2deg(angle_between(top.direction, sun));
+        worst_deg = std::max(worst_deg, err);
+        std::printf("frame %zu: %zu lights, dominant id %d, %.3f deg from the sun, clipped %d, radius %.2f deg\n", i,
+                    l.lights.size(), top.id, err, top.clipped, top.angular_radius_deg);
+        EXPECT_FALSE(top.clipped);
+    }
+    EXPECT_GE(reported, static_cast<int>(poses.size()) - 2);  // from the 3rd frame on
+    EXPECT_EQ(id_changes, 0);
+    EXPECT_LT(worst_deg, 1.0);
+    const std::string path = fixtures::scratch("probe-lighting") + "/lighting.json";
+    write_lighting_json(probe.lighting(), path);
+    const LightingFrame back = read_lighting_json(path);
+    ASSERT_EQ(back.lights.size(), probe.lighting().lights.size());
+    EXPECT_EQ(back.lights.front().id, id);
+    EXPECT_NEAR(back.sh9[0][1], probe.lighting().sh9[0][1], 1e-6 * std::fabs(probe.lighting().sh9[0][1]) + 1e-12);
+}
+
+TEST(ProbeHdr, ExposureCycleRecoversTheClippedSun) {
+    // A static camera opposite the sun (its reflection well inside the ball) cycling three
+    // exposures, x1, x1/16, x1/256 of one that clips the sun: the short one keeps the sun
+    // below code 250. The merged map's sun energy must be within 15 % of the HDRI's (the
+    // unwrap test gets 10 % from one ideal exposure; the merge mixes in the longer ones'
+    // fallback weight), while the long exposure alone is far off (under half).
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    const Studio studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
+    const DominantLight truth = studio.dominant_light();
+    const Vec3 S = o.rig.sphere_center_m;
+    const Vec3 toward = normalized(Vec3(truth.direction[0], truth.direction[1], 0));
+    const Pose pose = look_at(S + normalized(toward + Vec3(0, 0, 0.6)) * 0.5, S, Vec3(0, 0, 1));
+    double peak = 0;
+    cv::minMaxLoc(studio.truth_environment(512).reshape(1), nullptr, &peak);
+    const double shortest = 0.8 / (peak * 0.8);  // the unwrap test's unclipped exposure
+    const std::vector<double> cycle = {256 * shortest, 16 * shortest, shortest};
+    const double truth_energy = sun_energy(studio.truth_environment(256), truth.direction);
+
+    auto run = [&](const std::vector<double>& exposures, int frames) {
+        ProbeOptions po;
+        po.env_height = 256;
+        po.response = o.response;
+        po.threads = 0;
+        po.check_exposure = false;
+        po.lighting = false;
+        Probe probe(studio.camera(), o.rig, po, truth_marker(studio.camera(), o.rig, &pose));
+        for (int i = 0; i < frames; ++i) {
+            const double t = exposures[i % exposures.size()];
+            const ProbeResult r = probe.process(studio.render(pose, t, 21 + i), i / 30.0, t);
+            EXPECT_EQ(r.state, ProbeState::Tracking) << "frame " << i << ": " << probe_state_name(r.state) << " median "
+                                                     << r.change.median_change << " energy " << r.change.energy_change;
+        }
+        return probe.environment();
+    };
+    const double merged = sun_energy(run(cycle, 6), truth.direction) / truth_energy;
+    const double long_only = sun_energy(run({cycle[0]}, 6), truth.direction) / truth_energy;
+    std::printf("sun energy / truth: bracket %.3f, long exposure alone %.3f\n", merged, long_only);
+    EXPECT_NEAR(merged, 1.0, 0.15);
+    EXPECT_LT(long_only, 0.5);
+}
