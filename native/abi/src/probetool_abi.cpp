@@ -747,6 +747,11 @@ PT_API void pt_probe_options_defaults(pt_probe_options* o) {
     o->bright_code = d.bright_code;
     o->min_pattern_match = d.min_pattern_match;
     o->refine_sphere = d.refine_sphere ? 1 : 0;
+    o->response_path = nullptr;
+    o->check_exposure = d.check_exposure ? 1 : 0;
+    o->hdr_weighting = d.hdr_weighting ? 1 : 0;
+    o->lighting = d.lighting ? 1 : 0;
+    o->light_method = static_cast<int32_t>(d.lights.method);
 }
 
 PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options, pt_probe** out) {
@@ -777,6 +782,13 @@ PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, con
         p.bright_code = o.bright_code;
         p.min_pattern_match = o.min_pattern_match;
         p.refine_sphere = o.refine_sphere != 0;
+        if (o.response_path) p.response = pt::load_response(o.response_path);
+        p.check_exposure = o.check_exposure != 0;
+        p.hdr_weighting = o.hdr_weighting != 0;
+        p.lighting = o.lighting != 0;
+        if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
+            pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
+        p.lights.method = static_cast<pt::LightMethod>(o.light_method);
         *out = new pt_probe{pt::Probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p)};
     });
 }
@@ -815,7 +827,7 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         r.median_change = res.change.median_change;
         r.energy_change = res.change.energy_change;
         const pt::ProbeTimings& t = res.timings;
-        r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms};
+        r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
         std::memcpy(out, &r, out->struct_size);
     });
 }
@@ -894,6 +906,15 @@ PT_API pt_status pt_source_open(const char* spec, const pt_source_options* optio
         so.studio.orbit.frame_count = o.studio_frame_count;
         so.studio.orbit.fps = o.fps;
         so.studio.loop = o.studio_loop != 0;
+        pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
+        if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
+        for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
+            pt::require(o.exposure_cycle_s[i] > 0 && std::isfinite(o.exposure_cycle_s[i]),
+                        "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
+        if (o.exposure_cycle_count > 0) {
+            so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
+            so.studio.orbit.exposures_s = so.camera.exposures_s;
+        }
         auto source = pt::open_source(spec, so);
         auto handle = std::make_unique<pt_source>();
         if (o.threaded) {
@@ -1612,6 +1633,48 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
             std::snprintf(l.why_not_recovered, PT_HDR_WHY_CAPACITY, "%s", why.c_str());
         }
         std::memcpy(report, out.get(), size);
+    });
+}
+
+/* ---------------------------------------------------------------- probe lighting */
+
+namespace {
+
+const pt::LightingFrame& probe_lighting(const pt_probe* probe) {
+    need(probe, "probe");
+    if (!probe->probe.has_lighting())
+        pt::fail(pt::Status::NotFound, "probe: no lighting yet (no frame went into the map, or lighting is off)");
+    return probe->probe.lighting();
+}
+
+}  // namespace
+
+PT_API pt_status pt_probe_lighting(const pt_probe* probe, pt_light* lights_out, size_t capacity, size_t* count_out,
+                                   double sh9_out[27], double ambient_sh9_out[27]) {
+    return guarded([&] {
+        need(count_out, "count_out");
+        const pt::LightingFrame& l = probe_lighting(probe);
+        *count_out = l.lights.size();  // also when the buffer is too small: the number needed
+        for (int k = 0; k < 9; ++k)
+            for (int c = 0; c < 3; ++c) {
+                if (sh9_out) sh9_out[3 * k + c] = l.sh9[k][c];
+                if (ambient_sh9_out) ambient_sh9_out[3 * k + c] = l.ambient_sh9[k][c];
+            }
+        write_lights(l.lights, lights_out, capacity, count_out);
+    });
+}
+
+PT_API pt_status pt_probe_write_lighting_json(const pt_probe* probe, const char* path) {
+    return guarded([&] {
+        need(path, "path");
+        pt::write_lighting_json(probe_lighting(probe), path);
+    });
+}
+
+PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const char* path, double timestamp_s) {
+    return guarded([&] {
+        need(path, "path");
+        pt::append_lighting_jsonl(probe_lighting(probe), timestamp_s, path);
     });
 }
 

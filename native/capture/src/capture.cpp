@@ -153,7 +153,12 @@ public:
         if (o.width > 0) capture_.set(cv::CAP_PROP_FRAME_WIDTH, o.width);
         if (o.height > 0) capture_.set(cv::CAP_PROP_FRAME_HEIGHT, o.height);
         if (o.fps > 0) capture_.set(cv::CAP_PROP_FPS, o.fps);
-        if (o.exposure_s > 0) {
+        for (double e : o.exposures_s)
+            if (!(e > 0)) fail(Status::InvalidArgument, name_ + ": exposure cycle: every exposure must be > 0 s");
+        cycle_ = o.exposures_s;
+        if (!cycle_.empty()) {
+            capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, 1);
+        } else if (o.exposure_s > 0) {
             // V4L2: auto exposure "manual" is 1; exposure_absolute counts 100 us. Drivers that
             // refuse keep auto exposure, and the frames then report the exposure they read back.
             capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, 1);
@@ -163,12 +168,17 @@ public:
         start_ = std::chrono::steady_clock::now();
     }
     bool read(Frame& out) override {
+        double stepped = 0;
+        if (!cycle_.empty()) {  // the next exposure of the cycle, set before the frame is grabbed
+            stepped = cycle_[static_cast<size_t>(index_) % cycle_.size()];
+            if (!capture_.set(cv::CAP_PROP_EXPOSURE, stepped * 1e4)) stepped = 0;
+        }
         cv::Mat bgr;
         if (!capture_.read(bgr) || bgr.empty()) fail(Status::IO, name_ + ": the device stopped delivering frames");
         cv::cvtColor(to_rgb8(bgr, name_), out.image, cv::COLOR_BGR2RGB);
         out.timestamp_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
         const double e = capture_.get(cv::CAP_PROP_EXPOSURE);
-        out.exposure_s = manual_exposure_ && e > 0 ? e * 1e-4 : 0;
+        out.exposure_s = !cycle_.empty() ? stepped : manual_exposure_ && e > 0 ? e * 1e-4 : 0;
         out.gain = 1;
         out.index = index_++;
         out.truth_T_cm.reset();
@@ -181,6 +191,7 @@ private:
     std::string name_;
     cv::VideoCapture capture_;
     bool manual_exposure_ = false;
+    std::vector<double> cycle_;
     std::chrono::steady_clock::time_point start_;
     int64_t index_ = 0;
 };

@@ -452,12 +452,20 @@ typedef struct pt_probe_options {
     int32_t bright_code;           /* 250 */
     double min_pattern_match;      /* tag not found but this much of its pattern shows: partial; 0.75 */
     int32_t refine_sphere;         /* fit the sphere's edge each frame; 1 */
+    /* Appended (see "probe lighting, response and exposure cycles" at the end). */
+    const char* response_path;     /* response.json (pt_hdr_calibrate_response's, or a parametric
+                                      {"kind": ...}): replaces `response`; read at create; NULL */
+    int32_t check_exposure;        /* the too dark / too bright checks; 0 for an exposure cycle; 1 */
+    int32_t hdr_weighting;         /* per channel hat of the codes in the map's blend; 1 */
+    int32_t lighting;              /* SH9, lights and their ids after each update; 1 */
+    int32_t light_method;          /* a pt_light_method; PT_LIGHT_METHOD_ADAPTIVE (2) */
 } pt_probe_options;
 
 PT_API void pt_probe_options_defaults(pt_probe_options* options);
 
 typedef struct pt_probe_timings {
     double track_ms, pose_ms, sphere_ms, checks_ms, unwrap_ms, accumulate_ms, total_ms;
+    double lighting_ms;            /* appended: SH9, lights, tracker (0 when no update) */
 } pt_probe_timings;
 
 typedef struct pt_probe_result {
@@ -518,6 +526,12 @@ typedef struct pt_source_options {
     int32_t studio_loop;           /* studio: run the orbit back and forth without end; 0 */
     int32_t threaded;              /* capture on its own thread; live sources then keep only
                                       the newest frame when the reader lags; 1 */
+    /* Appended: an exposure cycle (seconds, `exposure_cycle_count` of them, copied at open).
+     * camera: auto exposure off, CAP_PROP_EXPOSURE stepped before each frame (drivers that
+     * apply it a frame late mislabel frames); studio: frame i at exposure i mod count.
+     * NULL / 0: none. */
+    const double* exposure_cycle_s;
+    int32_t exposure_cycle_count;
 } pt_source_options;
 
 PT_API void pt_source_options_defaults(pt_source_options* options);
@@ -842,6 +856,26 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
                                          const pt_rig* rig, const pt_pose* poses, size_t pose_count,
                                          const pt_hdr_direction_merge_options* options, const char* env_out,
                                          const char* confidence_out, pt_hdr_direction_merge_report* report);
+
+/* ---- probe lighting, response and exposure cycles */
+
+/* The probe's newest lighting, as DIR/lighting.json has it (docs/formats.md#lightingjson):
+ * after each frame that went into the map, the map's SH9 (texels weighted by confidence,
+ * layout of pt_sh9_project, marker frame M), its lights (pt_probe_options.light_method,
+ * weighted by confidence, clipped where the map holds only clipped samples) through a light
+ * tracker (stable ids, brightest first), and the SH9 of the ambient (lights removed).
+ * Writes up to `capacity` lights and their number to `count_out` (more than capacity:
+ * PT_ERROR_BUFFER_TOO_SMALL with the number needed in *count_out; 16 always suffices with
+ * the default 8 lights). `lights_out` may be NULL when capacity is 0; `sh9_out` and
+ * `ambient_sh9_out` may be NULL. PT_ERROR_NOT_FOUND before the first update (or with
+ * lighting off). Not thread-safe with pt_probe_process on the same probe. */
+PT_API pt_status pt_probe_lighting(const pt_probe* probe, pt_light* lights_out, size_t capacity, size_t* count_out,
+                                   double sh9_out[27], double ambient_sh9_out[27]);
+/* Writes that lighting to `path` as lighting.json (the format of pt_lighting_write_json).
+ * PT_ERROR_NOT_FOUND before the first update. */
+PT_API pt_status pt_probe_write_lighting_json(const pt_probe* probe, const char* path);
+/* Appends it as one line plus "timestamp_s" to a JSON Lines file (pt_lighting_append_jsonl). */
+PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const char* path, double timestamp_s);
 
 #ifdef __cplusplus
 }

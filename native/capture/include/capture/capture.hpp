@@ -52,6 +52,10 @@ struct CameraCaptureOptions {
     double fps = 0;
     double exposure_s = 0;      // > 0: auto exposure off, this exposure (where the driver allows)
     double gain = -1;           // >= 0: this gain in the driver's units
+    // Non-empty: an exposure cycle (seconds), auto exposure off, stepped before each frame
+    // (overrides exposure_s). Frames report the value set; drivers that apply a new
+    // exposure a frame late will mislabel frames (not testable here: no camera).
+    std::vector<double> exposures_s;
 };
 // V4L2 device N (/dev/videoN). Throws pt::Error(NotFound) when there is no such device.
 std::unique_ptr<FrameSource> open_camera(int device, const CameraCaptureOptions& options);
