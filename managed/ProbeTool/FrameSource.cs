@@ -25,6 +25,11 @@ public sealed record SourceOptions
     public bool StudioLoop { get; init; }
     /// <summary>Capture on its own thread; live sources then keep only the newest frame when the reader lags.</summary>
     public bool Threaded { get; init; } = true;
+    /// <summary>
+    /// An exposure cycle (seconds). Camera: auto exposure off, the exposure stepped before each frame
+    /// (drivers that apply it a frame late mislabel frames); studio: frame i at exposure i mod count.
+    /// </summary>
+    public IReadOnlyList<double>? ExposureCycleS { get; init; }
 }
 
 /// <summary>What a source says about a frame (<c>pt_frame_info</c>).</summary>
@@ -82,8 +87,12 @@ public sealed class FrameSource : IDisposable
         o.threaded = options.Threaded ? 1 : 0;
         bool added = false;
         var camera = options.StudioCamera?.Handle;
+        double[] cycle = options.ExposureCycleS?.ToArray() ?? [];
+        fixed (double* pc = cycle)
         try
         {
+            o.exposure_cycle_s = cycle.Length > 0 ? (nint)pc : 0;
+            o.exposure_cycle_count = cycle.Length;
             if (camera is not null)
             {
                 camera.DangerousAddRef(ref added);

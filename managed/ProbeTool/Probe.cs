@@ -27,7 +27,17 @@ public enum ProbeState
 
 /// <summary>How long each stage of a frame took, milliseconds.</summary>
 public readonly record struct ProbeTimings(double TrackMs, double PoseMs, double SphereMs, double ChecksMs, double UnwrapMs,
-                                           double AccumulateMs, double TotalMs);
+                                           double AccumulateMs, double TotalMs, double LightingMs = 0);
+
+/// <summary>
+/// The probe's newest lighting (<c>pt_probe_lighting</c>, docs/formats.md#lightingjson): SH9 of the
+/// whole map and of the ambient (27 radiance coefficients each, layout of
+/// <see cref="SphericalHarmonics.Project"/>, marker frame M) and the lights with stable ids.
+/// </summary>
+/// <param name="Sh9">The map's radiance, texels weighted by confidence.</param>
+/// <param name="AmbientSh9">The same with the lights removed.</param>
+/// <param name="Lights">Brightest first; ids stay with a light from frame to frame.</param>
+public sealed record ProbeLighting(double[] Sh9, double[] AmbientSh9, IReadOnlyList<Light> Lights);
 
 /// <summary>The probe's answer for one frame (<c>pt_probe_result</c>).</summary>
 public sealed record ProbeResult
@@ -101,7 +111,7 @@ public sealed record ProbeResult
         MedianChange = r.median_change,
         EnergyChange = r.energy_change,
         Timings = new ProbeTimings(r.timings.track_ms, r.timings.pose_ms, r.timings.sphere_ms, r.timings.checks_ms,
-                                   r.timings.unwrap_ms, r.timings.accumulate_ms, r.timings.total_ms),
+                                   r.timings.unwrap_ms, r.timings.accumulate_ms, r.timings.total_ms, r.timings.lighting_ms),
     };
 }
 
@@ -143,6 +153,16 @@ public sealed record ProbeOptions
     public double MinPatternMatch { get; init; } = D.min_pattern_match;
     /// <summary>Fit the sphere's edge every frame.</summary>
     public bool RefineSphere { get; init; } = D.refine_sphere != 0;
+    /// <summary>A response.json (calibrated table, or parametric) that replaces <see cref="Response"/>; read at create.</summary>
+    public string? ResponsePath { get; init; }
+    /// <summary>The too dark / too bright checks; off for an exposure cycle (the short exposure is meant to be dark).</summary>
+    public bool CheckExposure { get; init; } = D.check_exposure != 0;
+    /// <summary>Weight each channel by the hat of its codes in the map's blend (HDR merge of exposures).</summary>
+    public bool HdrWeighting { get; init; } = D.hdr_weighting != 0;
+    /// <summary>SH9, lights and their ids after each update (<see cref="Probe.Lighting"/>).</summary>
+    public bool Lighting { get; init; } = D.lighting != 0;
+    /// <summary>How the lights are found.</summary>
+    public LightMethod LightMethod { get; init; } = (LightMethod)D.light_method;
 
     private static unsafe PtProbeOptions Defaults()
     {
@@ -170,6 +190,10 @@ public sealed record ProbeOptions
         o.bright_code = BrightCode;
         o.min_pattern_match = MinPatternMatch;
         o.refine_sphere = RefineSphere ? 1 : 0;
+        o.check_exposure = CheckExposure ? 1 : 0;
+        o.hdr_weighting = HdrWeighting ? 1 : 0;
+        o.lighting = Lighting ? 1 : 0;
+        o.light_method = (int)LightMethod;
         return o;
     }
 }
@@ -211,8 +235,18 @@ public sealed class Probe : IDisposable
         options ??= new ProbeOptions();
         var r = rig.ToNative();
         var o = options.ToNative();
-        Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
-        return new Probe(h, options);
+        nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
+        try
+        {
+            o.response_path = path;
+            Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
+            return new Probe(h, options);
+        }
+        finally
+        {
+            if (path != 0)
+                System.Runtime.InteropServices.Marshal.FreeCoTaskMem(path);
+        }
     }
 
     /// <summary>
@@ -247,6 +281,49 @@ public sealed class Probe : IDisposable
     {
         Status.Check(NativeMethods.pt_probe_sphere_map(Handle, size, out var h));
         return NativeImage.Adopt(h);
+    }
+
+    /// <summary>The newest lighting (after the last frame that went into the map), or null before the first (or with lighting off).</summary>
+    public unsafe ProbeLighting? Lighting()
+    {
+        var sh9 = new double[SphericalHarmonics.CoefficientCount];
+        var ambient = new double[SphericalHarmonics.CoefficientCount];
+        var lights = new PtLight[16];
+        nuint count = 0;
+        for (;;)
+        {
+            PtStatus status;
+            fixed (PtLight* pl = lights)
+            fixed (double* ps = sh9)
+            fixed (double* pa = ambient)
+                status = NativeMethods.pt_probe_lighting(Handle, pl, (nuint)lights.Length, &count, ps, pa);
+            if (status == PtStatus.NotFound)
+                return null;
+            if (status == PtStatus.BufferTooSmall && (int)count > lights.Length)
+            {
+                lights = new PtLight[(int)count];
+                continue;
+            }
+            Status.Check(status);
+            break;
+        }
+        var result = new List<Light>((int)count);
+        for (int i = 0; i < (int)count; ++i)
+        {
+            ref PtLight l = ref lights[i];
+            fixed (double* d = l.direction)
+            fixed (double* c = l.rgb)
+                result.Add(new Light(l.id, Vec3.From(d), Rgb.From(c), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0));
+        }
+        return new ProbeLighting(sh9, ambient, result);
+    }
+
+    /// <summary>Writes the newest lighting as lighting.json (docs/formats.md#lightingjson).</summary>
+    /// <exception cref="NotFoundException">No frame went into the map yet.</exception>
+    public void WriteLightingJson(string path)
+    {
+        ArgumentNullException.ThrowIfNull(path);
+        Status.Check(NativeMethods.pt_probe_write_lighting_json(Handle, path));
     }
 
     /// <summary>Drops the map and the last good state.</summary>

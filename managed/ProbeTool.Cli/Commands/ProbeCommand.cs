@@ -7,7 +7,8 @@ namespace ProbeTool.Cli.Commands;
 /// <summary>
 /// <c>probetool probe</c>: runs the live probe on a source (folder with frames.json, video,
 /// camera:N, studio:HDRI) and writes the world map, its confidence and one JSON line per frame
-/// (docs/formats.md#framesjsonl).
+/// (docs/formats.md#framesjsonl) with the lighting after it, and the newest lighting as
+/// lighting.json (docs/formats.md#lightingjson).
 /// </summary>
 internal sealed class ProbeCommand : ICliCommand
 {
@@ -19,7 +20,17 @@ internal sealed class ProbeCommand : ICliCommand
     };
     private readonly Option<string> _camera = new("--camera") { Description = "mrcal camera model of the frames (studio: the camera filming).", HelpName = "FILE.cameramodel", Required = true };
     private readonly Option<string> _rig = new("--rig") { Description = "rig.json of the tag and sphere.", HelpName = "rig.json", Required = true };
-    private readonly Option<string> _out = new("--out") { Description = "Output folder: env.exr, confidence.exr, frames.jsonl.", HelpName = "DIR", Required = true };
+    private readonly Option<string> _out = new("--out") { Description = "Output folder: env.exr, confidence.exr, frames.jsonl, lighting.json.", HelpName = "DIR", Required = true };
+    private readonly Option<string?> _response = new("--response")
+    {
+        Description = "response.json of the camera (probetool calibrate response) [default: the source's (frames.json, studio), else sRGB, said so].",
+        HelpName = "response.json",
+    };
+    private readonly Option<string?> _exposures = new("--exposure-cycle")
+    {
+        Description = "Studio or camera: cycle these exposures (s, comma separated) frame by frame; the probe merges them (HDR) and skips its too dark / too bright checks.",
+        HelpName = "T1,T2,...",
+    };
     private readonly Option<int> _maxFrames = new("--max-frames") { Description = "Stop after N frames [default: the source's end; studio: 12].", HelpName = "N" };
     private readonly Option<int> _height = new("--height") { Description = "Rows of the world map (width 2 x height) [default: the plugin's].", HelpName = "H" };
     private readonly Option<double> _halfLife = new("--half-life") { Description = "Frames in which a texel's weight halves [default: the plugin's].", HelpName = "FRAMES" };
@@ -28,7 +39,7 @@ internal sealed class ProbeCommand : ICliCommand
     public Command Build()
     {
         var command = new Command("probe", "Run the live light probe on a source and write its world map.");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _maxFrames, _height, _halfLife, _exposure })
+        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -49,13 +60,32 @@ internal sealed class ProbeCommand : ICliCommand
             Inputs.Require(exposure > 0, $"--exposure-s {Inputs.F(exposure)}: must be > 0 seconds");
             sourceOptions = sourceOptions with { ExposureS = exposure };
         }
+        double[]? cycle = parse.GetValue(_exposures) is string cycleText ? Inputs.NumberList("--exposure-cycle", cycleText) : null;
+        if (cycle is not null)
+        {
+            Inputs.Require(cycle.All(e => e > 0), $"--exposure-cycle {parse.GetValue(_exposures)}: every exposure must be > 0 seconds");
+            Inputs.Require(cycle.Length <= 64, "--exposure-cycle: at most 64 exposures");
+            sourceOptions = sourceOptions with { ExposureCycleS = cycle };
+        }
+        string? responsePath = parse.GetValue(_response) is string rp ? Inputs.ExistingFile("--response", rp) : null;
         // The folder's frame count drives the progress bar when it is known.
         int? total = maxFrames ?? (studio ? 12 : null);
         if (Directory.Exists(input) && File.Exists(Path.Combine(input, "frames.json")))
             total = Math.Min(total ?? int.MaxValue, CountFrames(Path.Combine(input, "frames.json")));
 
         using var source = OpenSource(input, sourceOptions);
-        var options = new ProbeOptions { Response = source.Response ?? Response.Srgb, Threads = 0 };
+        var options = new ProbeOptions
+        {
+            Response = source.Response ?? Response.Srgb,
+            ResponsePath = responsePath,
+            Threads = 0,
+            CheckExposure = cycle is null,
+        };
+        string responseNote = responsePath is not null ? responsePath
+                            : source.Response is not null ? "the source's (frames.json or studio)"
+                            : "sRGB assumed (no --response, and the source declares none)";
+        if (responsePath is null && source.Response is null)
+            Console.WriteLine("response: sRGB assumed (no --response, and the source declares none)");
         if (Inputs.Given(parse, _height) is int height)
         {
             Inputs.Require(height >= 2, $"--height {height}: must be at least 2 rows");
@@ -66,7 +96,8 @@ internal sealed class ProbeCommand : ICliCommand
             Inputs.Require(halfLife > 0, $"--half-life {Inputs.F(halfLife)}: must be > 0 frames");
             options = options with { HalfLifeFrames = halfLife };
         }
-        using var probe = Inputs.Native("probe (--camera, --rig, --height, --half-life)", () => Probe.Create(camera, rig, options));
+        using var probe = Inputs.Native(responsePath is null ? "probe (--camera, --rig, --height, --half-life)" : $"--response {responsePath}",
+                                        () => Probe.Create(camera, rig, options));
 
         string outDir = Path.GetFullPath(parse.GetValue(_out)!);
         Directory.CreateDirectory(outDir);
@@ -98,7 +129,7 @@ internal sealed class ProbeCommand : ICliCommand
                     ProbeResult r;
                     using (frame)
                         r = Inputs.Native($"--input {input}: frame {frames}", () => probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain));
-                    writer.WriteLine(FrameLine(r, info));
+                    writer.WriteLine(FrameLine(r, info, probe.Lighting()));
                     states[r.StateName] = states.GetValueOrDefault(r.StateName) + 1;
                     totals.Add(r.Timings.TotalMs);
                     frames++;
@@ -119,12 +150,28 @@ internal sealed class ProbeCommand : ICliCommand
             weights = conf.ReadFloats();
         }
 
+        string lightingJson = Path.Combine(outDir, "lighting.json");
+        var lighting = probe.Lighting();
+        if (lighting is not null)
+            Inputs.Native($"--out {outDir}", () => { probe.WriteLightingJson(lightingJson); return 0; });
+        else if (File.Exists(lightingJson))
+            File.Delete(lightingJson); // a stale one from an earlier run would mislead
+
         totals.Sort();
         int tracked = states.GetValueOrDefault("tracking");
         double covered = weights.Count(w => w > 0) / (double)Math.Max(1, weights.Length);
         Console.WriteLine($"input:       {input} ({frames} frames, {source.Dropped} dropped)");
         Console.WriteLine($"states:      {string.Join(", ", states.OrderByDescending(kv => kv.Value).Select(kv => $"{kv.Key} {kv.Value}"))}");
-        Console.WriteLine($"outputs:     {Path.Combine(outDir, "env.exr")}, confidence.exr, frames.jsonl");
+        Console.WriteLine($"response:    {responseNote}");
+        Console.WriteLine($"outputs:     {Path.Combine(outDir, "env.exr")}, confidence.exr, frames.jsonl" +
+                          (lighting is not null ? ", lighting.json" : " (no lighting.json: no frame went into the map)"));
+        if (lighting is not null && lighting.Lights.Count > 0)
+        {
+            var top = lighting.Lights[0];
+            Console.WriteLine($"lights:      {lighting.Lights.Count}; brightest id {top.Id}, direction ({Inputs.F(top.Direction.X, "0.000")}, " +
+                              $"{Inputs.F(top.Direction.Y, "0.000")}, {Inputs.F(top.Direction.Z, "0.000")}), " +
+                              $"radius {Inputs.F(top.AngularRadiusDeg, "0.0")} deg{(top.Clipped ? ", clipped (rgb is a lower bound)" : "")}");
+        }
         Console.WriteLine($"probe: {frames} frames, {tracked} tracked ({Inputs.F(100.0 * tracked / frames, "0")} %), " +
                           $"map coverage {Inputs.F(100 * covered, "0.0")} %, median {Inputs.F(totals[totals.Count / 2], "0.0")} ms/frame, " +
                           $"{Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");
@@ -157,7 +204,7 @@ internal sealed class ProbeCommand : ICliCommand
         }
     }
 
-    private static string FrameLine(ProbeResult r, FrameInfo info)
+    private static string FrameLine(ProbeResult r, FrameInfo info, ProbeLighting? lighting)
     {
         using var ms = new MemoryStream();
         using (var w = new Utf8JsonWriter(ms))
@@ -206,8 +253,46 @@ internal sealed class ProbeCommand : ICliCommand
             w.WriteNumber("checks", t.ChecksMs);
             w.WriteNumber("unwrap", t.UnwrapMs);
             w.WriteNumber("accumulate", t.AccumulateMs);
+            w.WriteNumber("lighting", t.LightingMs);
             w.WriteNumber("total", t.TotalMs);
             w.WriteEndObject();
+            // The probe's newest lighting (this frame's when it updated the map).
+            if (lighting is null)
+            {
+                w.WriteNull("sh9");
+                w.WriteNull("lights");
+            }
+            else
+            {
+                w.WriteStartArray("sh9");
+                for (int k = 0; k < 9; k++)
+                {
+                    w.WriteStartArray();
+                    for (int c = 0; c < 3; c++) w.WriteNumberValue(lighting.Sh9[3 * k + c]);
+                    w.WriteEndArray();
+                }
+                w.WriteEndArray();
+                w.WriteStartArray("lights");
+                foreach (var l in lighting.Lights)
+                {
+                    w.WriteStartObject();
+                    w.WriteNumber("id", l.Id);
+                    w.WriteStartArray("direction");
+                    w.WriteNumberValue(l.Direction.X);
+                    w.WriteNumberValue(l.Direction.Y);
+                    w.WriteNumberValue(l.Direction.Z);
+                    w.WriteEndArray();
+                    w.WriteStartArray("rgb");
+                    w.WriteNumberValue(l.Rgb.R);
+                    w.WriteNumberValue(l.Rgb.G);
+                    w.WriteNumberValue(l.Rgb.B);
+                    w.WriteEndArray();
+                    w.WriteNumber("angular_radius_deg", l.AngularRadiusDeg);
+                    w.WriteBoolean("clipped", l.Clipped);
+                    w.WriteEndObject();
+                }
+                w.WriteEndArray();
+            }
             w.WriteEndObject();
         }
         return System.Text.Encoding.UTF8.GetString(ms.ToArray());

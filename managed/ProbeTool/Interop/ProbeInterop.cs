@@ -24,6 +24,11 @@ internal struct PtProbeOptions
     public int bright_code;
     public double min_pattern_match;
     public int refine_sphere;
+    public nint response_path;     // const char*, borrowed for pt_probe_create
+    public int check_exposure;
+    public int hdr_weighting;
+    public int lighting;
+    public int light_method;
 }
 
 /// <summary>pt_probe_timings.</summary>
@@ -31,6 +36,7 @@ internal struct PtProbeOptions
 internal struct PtProbeTimings
 {
     public double track_ms, pose_ms, sphere_ms, checks_ms, unwrap_ms, accumulate_ms, total_ms;
+    public double lighting_ms;
 }
 
 /// <summary>pt_probe_result.</summary>
@@ -71,6 +77,8 @@ internal struct PtSourceOptions
     public int studio_frame_count;
     public int studio_loop;
     public int threaded;
+    public nint exposure_cycle_s;  // const double*, borrowed for pt_source_open
+    public int exposure_cycle_count;
 }
 
 /// <summary>pt_frame_info.</summary>
@@ -87,6 +95,13 @@ internal struct PtFrameInfo
 internal static unsafe partial class NativeMethods
 {
     // ------------------------------------------------------------ probe
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_probe_lighting(ProbeHandle probe, PtLight* lights_out, nuint capacity, nuint* count_out,
+                                                     double* sh9_out, double* ambient_sh9_out);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_probe_write_lighting_json(ProbeHandle probe, string path);
+
     [LibraryImport(LibraryName)]
     public static partial byte* pt_probe_state_name(int state);
 
