@@ -86,6 +86,8 @@ public sealed record ProbeResult
     public double EnergyChange { get; init; }
     /// <summary>Time of each stage.</summary>
     public ProbeTimings Timings { get; init; }
+    /// <summary>Pose and sphere were held from an earlier, longer exposure (<see cref="ProbeOptions.BracketHoldFrames"/>).</summary>
+    public bool PoseHeld { get; init; }
 
     internal static unsafe ProbeResult FromNative(in PtProbeResult r) => new()
     {
@@ -112,6 +114,7 @@ public sealed record ProbeResult
         EnergyChange = r.energy_change,
         Timings = new ProbeTimings(r.timings.track_ms, r.timings.pose_ms, r.timings.sphere_ms, r.timings.checks_ms,
                                    r.timings.unwrap_ms, r.timings.accumulate_ms, r.timings.total_ms, r.timings.lighting_ms),
+        PoseHeld = r.pose_held != 0,
     };
 }
 
@@ -163,6 +166,11 @@ public sealed record ProbeOptions
     public bool Lighting { get; init; } = D.lighting != 0;
     /// <summary>How the lights are found.</summary>
     public LightMethod LightMethod { get; init; } = (LightMethod)D.light_method;
+    /// <summary>
+    /// N &gt; 0: a frame whose tag is not found, shorter than the last tracked one and at most N frames after it,
+    /// is unwrapped with that frame's pose (a bracket's short exposures; a bracket of n exposures: n - 1).
+    /// </summary>
+    public int BracketHoldFrames { get; init; } = D.bracket_hold_frames;
 
     private static unsafe PtProbeOptions Defaults()
     {
@@ -194,6 +202,7 @@ public sealed record ProbeOptions
         o.hdr_weighting = HdrWeighting ? 1 : 0;
         o.lighting = Lighting ? 1 : 0;
         o.light_method = (int)LightMethod;
+        o.bracket_hold_frames = BracketHoldFrames;
         return o;
     }
 }

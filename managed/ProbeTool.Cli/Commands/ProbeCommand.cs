@@ -80,6 +80,8 @@ internal sealed class ProbeCommand : ICliCommand
             ResponsePath = responsePath,
             Threads = 0,
             CheckExposure = cycle is null,
+            // The tag does not read in the short exposures: they take the long one's pose.
+            BracketHoldFrames = cycle is null ? 0 : cycle.Length - 1,
         };
         string responseNote = responsePath is not null ? responsePath
                             : source.Response is not null ? "the source's (frames.json or studio)"
@@ -216,6 +218,7 @@ internal sealed class ProbeCommand : ICliCommand
             w.WriteString("state", r.StateName);
             w.WriteBoolean("updated", r.Updated);
             w.WriteBoolean("refreshed", r.Refreshed);
+            w.WriteBoolean("pose_held", r.PoseHeld);
             w.WriteNumber("age_frames", r.AgeFrames);
             w.WriteNumber("age_s", r.AgeS);
             w.WriteNumber("confidence", r.Confidence);

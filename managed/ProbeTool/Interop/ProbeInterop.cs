@@ -29,6 +29,7 @@ internal struct PtProbeOptions
     public int hdr_weighting;
     public int lighting;
     public int light_method;
+    public int bracket_hold_frames;
 }
 
 /// <summary>pt_probe_timings.</summary>
@@ -61,6 +62,7 @@ internal unsafe struct PtProbeResult
     public double pattern_match, dark_fraction, bright_fraction, edge_width_px;
     public double median_change, energy_change;
     public PtProbeTimings timings;
+    public int pose_held;
 }
 
 /// <summary>pt_source_options. <c>studio_camera</c> is a borrowed pt_camera* (copied by pt_source_open).</summary>

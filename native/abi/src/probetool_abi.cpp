@@ -752,6 +752,7 @@ PT_API void pt_probe_options_defaults(pt_probe_options* o) {
     o->hdr_weighting = d.hdr_weighting ? 1 : 0;
     o->lighting = d.lighting ? 1 : 0;
     o->light_method = static_cast<int32_t>(d.lights.method);
+    o->bracket_hold_frames = d.bracket_hold_frames;
 }
 
 PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options, pt_probe** out) {
@@ -789,6 +790,7 @@ PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, con
         if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
             pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
         p.lights.method = static_cast<pt::LightMethod>(o.light_method);
+        p.bracket_hold_frames = o.bracket_hold_frames;
         *out = new pt_probe{pt::Probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p)};
     });
 }
@@ -828,6 +830,7 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         r.energy_change = res.change.energy_change;
         const pt::ProbeTimings& t = res.timings;
         r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
+        r.pose_held = res.pose_held;
         std::memcpy(out, &r, out->struct_size);
     });
 }

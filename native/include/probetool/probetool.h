@@ -459,6 +459,11 @@ typedef struct pt_probe_options {
     int32_t hdr_weighting;         /* per channel hat of the codes in the map's blend; 1 */
     int32_t lighting;              /* SH9, lights and their ids after each update; 1 */
     int32_t light_method;          /* a pt_light_method; PT_LIGHT_METHOD_ADAPTIVE (2) */
+    int32_t bracket_hold_frames;   /* N > 0: a frame whose tag is not found, shorter (exposure x
+                                      gain) than the last tracked one and at most N frames after
+                                      it, is unwrapped with that frame's pose and sphere (the tag
+                                      does not read in a bracket's short exposures; a moving camera
+                                      ghosts by its motion over N frames); 0 */
 } pt_probe_options;
 
 PT_API void pt_probe_options_defaults(pt_probe_options* options);
@@ -487,6 +492,7 @@ typedef struct pt_probe_result {
     double pattern_match, dark_fraction, bright_fraction, edge_width_px; /* the checks' measures */
     double median_change, energy_change; /* of this frame's unwrap against the map */
     pt_probe_timings timings;
+    int32_t pose_held;             /* appended: pose and sphere held from an earlier, longer exposure */
 } pt_probe_result;
 
 /* `camera` and `rig` are copied; `options` may be NULL (defaults). The tag is tracked with

@@ -61,6 +61,7 @@ void ProbeOptions::validate() const {
     require(dark_code >= 0 && dark_code < bright_code && bright_code <= 255, "probe.dark_code, bright_code: need 0 <= dark < bright <= 255");
     require(max_edge_width_px > 0, "probe.max_edge_width_px: must be > 0");
     require(edge_margin_px >= 0, "probe.edge_margin_px: must be >= 0");
+    require(bracket_hold_frames >= 0 && bracket_hold_frames <= 64, "probe.bracket_hold_frames: must be 0..64");
     require(lights.weights.empty() && lights.clip_mask.empty(), "probe.lights: weights and clip_mask are the probe's own");
 }
 
@@ -134,6 +135,7 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
 void Probe::reset() {
     accumulator_.reset();
     tracker_.reset();
+    tracked_ = Tracked();
     lighting_ = LightingFrame();
     have_lighting_ = false;
     last_good_ = ProbeResult();
@@ -204,7 +206,16 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     cv::Mat grey;
     auto t = Clock::now();
     cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
-    const MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
+    MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
+    const double exposure = (exposure_s > 0 ? exposure_s : 1.0) * gain;
+    // A short exposure of a bracket right after a tracked frame: that frame's pose and sphere.
+    const bool hold = !mk.found && options_.bracket_hold_frames > 0 && tracked_.index >= 0 &&
+                      r.index - tracked_.index <= options_.bracket_hold_frames && exposure < tracked_.exposure;
+    if (hold) {
+        mk = tracked_.marker;
+        mk.detect_ms = mk.pose_ms = 0;
+        r.pose_held = true;
+    }
     const double marker_ms = ms_since(t);
     // The tracker's own split when it has one; colour conversion counts as tracking.
     r.timings.pose_ms = mk.pose_ms;
@@ -227,8 +238,9 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     }
 
     t = Clock::now();
-    const SphereReading sp = sphere_(rgb, mk.pose);
+    const SphereReading sp = hold ? tracked_.sphere : sphere_(rgb, mk.pose);
     r.timings.sphere_ms = ms_since(t);
+    if (!hold && sp.valid) tracked_ = {mk, sp, r.index, exposure};
     r.sphere_center_px = sp.center_px;
     r.sphere_radius_px = sp.radius_px;
     r.sphere_center_c = sp.center_c;
@@ -273,7 +285,8 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
         r.timings.checks_ms = ms_since(t);
         return finish(ProbeState::TooBright);
     }
-    r.edge_width_px = tag_edge_width_px(grey, mk.corners_px, cv::norm(mk.corners_px[1] - mk.corners_px[0]) / pattern_.cols);
+    if (!hold)  // the held frame's tag is too dark to measure
+        r.edge_width_px = tag_edge_width_px(grey, mk.corners_px, cv::norm(mk.corners_px[1] - mk.corners_px[0]) / pattern_.cols);
     r.timings.checks_ms = ms_since(t);
     if (r.edge_width_px > options_.max_edge_width_px) return finish(ProbeState::Blurred);
 

@@ -158,25 +158,41 @@ TEST(ProbeHdr, ExposureCycleRecoversTheClippedSun) {
     const std::vector<double> cycle = {256 * shortest, 16 * shortest, shortest};
     const double truth_energy = sun_energy(studio.truth_environment(128), truth.direction);
 
-    auto run = [&](const std::vector<double>& exposures, int frames) {
+    auto run = [&](const std::vector<double>& exposures, int frames, bool truth_pose) {
         ProbeOptions po;
         po.env_height = 128;
         po.response = o.response;
         po.threads = 0;
         po.check_exposure = false;
         po.lighting = false;
-        Probe probe(studio.camera(), o.rig, po, truth_marker(studio.camera(), o.rig, &pose));
+        po.bracket_hold_frames = static_cast<int>(exposures.size()) - 1;
+        // With the tracked tag, the sphere from the pose alone: the edge refinement moved the
+        // centre by 0.3 px between the two cycles' long frames (0.38, 0.70 px from the truth),
+        // which put the two short frames' suns ~0.6 deg apart (energy ratio 0.76 with it).
+        po.refine_sphere = truth_pose;
+        Probe probe(studio.camera(), o.rig, po, truth_pose ? truth_marker(studio.camera(), o.rig, &pose) : MarkerFn());
         for (int i = 0; i < frames; ++i) {
             const double t = exposures[i % exposures.size()];
             const ProbeResult r = probe.process(studio.render(pose, t, 21 + i), i / 30.0, t);
+            if (!truth_pose) EXPECT_EQ(r.pose_held, i % 3 != 0) << "frame " << i;
             EXPECT_EQ(r.state, ProbeState::Tracking) << "frame " << i << ": " << probe_state_name(r.state) << " median "
                                                      << r.change.median_change << " energy " << r.change.energy_change;
         }
         return probe.environment();
     };
-    const double merged = sun_energy(run(cycle, 6), truth.direction) / truth_energy;
-    const double long_only = sun_energy(run({cycle[0]}, 3), truth.direction) / truth_energy;
-    std::printf("sun energy / truth: bracket %.3f, long exposure alone %.3f\n", merged, long_only);
+    const double merged = sun_energy(run(cycle, 6, true), truth.direction) / truth_energy;
+    const double long_only = sun_energy(run({cycle[0]}, 3, true), truth.direction) / truth_energy;
+    // The real tracker: the tag reads only in the long exposure; the two shorter ones hold
+    // its pose (bracket_hold_frames = 2), exact for this static camera (pose 0.09 deg, 0.07 mm
+    // from the truth; measured 0.89, the sun 1.15 deg off).
+    // The tracked pose is off by up to ~1 deg, which moves the map's sun: its energy is
+    // measured about where the map puts it.
+    const cv::Mat tracked_env = run(cycle, 6, false);
+    const Vec3 tracked_sun = find_dominant_light(tracked_env).direction;
+    const double tracked = sun_energy(tracked_env, tracked_sun) / truth_energy;
+    std::printf("sun energy / truth: bracket %.3f (tracked tag, held poses: %.3f, sun %.2f deg off), long exposure alone %.3f\n",
+                merged, tracked, rad2deg(angle_between(tracked_sun, truth.direction)), long_only);
     EXPECT_NEAR(merged, 1.0, 0.15);
+    EXPECT_NEAR(tracked, 1.0, 0.15);
     EXPECT_LT(long_only, 0.5);
 }

@@ -32,7 +32,11 @@
 // HDR: every unwrap carries its codes, so the accumulator weights each channel by the hat of
 // its codes (accumulator.hpp): frames of different exposures (a cycled bracket) merge in
 // direction space, a full bracket of N exposures N frames after its first. For a bracket, turn
-// check_exposure off: the short exposure is meant to be dark and the long one bright.
+// check_exposure off: the short exposure is meant to be dark and the long one bright. The tag
+// does not read in a short exposure: with bracket_hold_frames = N > 0, a frame shorter
+// (exposure x gain) than the last one the tag was tracked in, at most N frames later, is
+// unwrapped with that frame's pose and sphere (pose_held in the result; the blur check is
+// skipped). Exact for a static camera; a moving one ghosts by its motion over N frames.
 //
 // Lighting: after each frame that went into the map, the map's SH9 (texels weighted by
 // confidence), its lights (extract_lights, adaptive by default, weighted by confidence,
@@ -103,6 +107,7 @@ struct ProbeOptions {
     double edge_margin_px = 1;       // corners and silhouette must be this far inside the image
     bool refine_sphere = true;       // the sphere stage's refinement
     bool check_exposure = true;      // the too dark / too bright checks (off for a bracket)
+    int bracket_hold_frames = 0;     // see above (a bracket of n exposures: n - 1)
     bool hdr_weighting = true;       // hat-weighted merge of the codes (accumulator.hpp)
     bool lighting = true;            // SH9 and lights after each update
     LightOptions lights;             // weights and clip_mask are the probe's
@@ -128,6 +133,7 @@ struct ProbeResult {
     double sphere_radius_px = 0;
     Vec3 sphere_center_c = Vec3(0, 0, 0);
     bool sphere_refined = false;
+    bool pose_held = false;       // pose and sphere are those of an earlier, longer exposure
     // Measures behind the checks (0 when not reached).
     double pattern_match = 0, dark_fraction = 0, bright_fraction = 0, edge_width_px = 0;
     MapChange change;
@@ -174,6 +180,12 @@ private:
     LightTracker tracker_;
     LightingFrame lighting_;
     bool have_lighting_ = false;
+    struct Tracked {  // the last frame whose tag and sphere were found
+        MarkerReading marker;
+        SphereReading sphere;
+        int64_t index = -1;
+        double exposure = 0;
+    } tracked_;
     cv::Mat pattern_;              // the tag's cells (1 white), black square only
     ProbeResult last_good_;
     bool have_good_ = false;
