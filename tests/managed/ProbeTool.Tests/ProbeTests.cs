@@ -119,4 +119,58 @@ public class ProbeTests
         Assert.Throws<NotFoundException>(() => FrameSource.Open(Path.Combine(_seqDir.Path, "nothing-here")));
         Assert.Throws<ProbeToolArgumentException>(() => Probe.Create(_camera, new Rig(), new ProbeOptions { HalfLifeFrames = 0 }));
     }
+
+    [Test]
+    public void ExposureCycleGivesLightingWithStableIds()
+    {
+        // Sunset, cycling 0.042 s (the tag reads; the sun clips) and 0.0026 s (the tag does not
+        // read: its pose is held from the frame before). From the 3rd update on the tracker
+        // reports the sun: one id, within 6 deg of the HDRI's sun (-0.808, -0.586, 0.058) (measured
+        // 5.1..5.3 deg: a clipped blob with the sunset's glow above it; the native tests give 2.8..4.6).
+        string hdri = TestSupport.RequireHdri("sunset.exr");
+        double[] cycle = [0.042, 0.0026];
+        using var source = FrameSource.Open("studio:" + hdri, new SourceOptions { StudioCamera = _camera, StudioFrameCount = 6, ExposureCycleS = cycle });
+        using var probe = Probe.Create(_camera, new Rig(), new ProbeOptions
+        {
+            EnvHeight = 128, Response = source.Response!.Value, CheckExposure = false, BracketHoldFrames = cycle.Length - 1,
+        });
+        Assert.That(probe.Lighting(), Is.Null);
+        Assert.Throws<NotFoundException>(() => probe.WriteLightingJson(Path.Combine(_seqDir.Path, "none.json")));
+        var sun = new Vec3(-0.808, -0.586, 0.058);
+        var ids = new HashSet<int>();
+        var errors = new List<double>();
+        int frames = 0;
+        while (source.Read(out var info) is { } frame)
+        {
+            using (frame)
+            {
+                Assert.That(info.ExposureS, Is.EqualTo(cycle[frames % 2]));
+                var r = probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain);
+                Assert.That(r.State, Is.EqualTo(ProbeState.Tracking), r.StateName);
+                Assert.That(r.Timings.LightingMs, Is.GreaterThan(0));
+                var lighting = probe.Lighting();
+                Assert.That(lighting, Is.Not.Null);
+                Assert.That(lighting!.Sh9, Has.Length.EqualTo(27));
+                Assert.That(lighting.Sh9[0], Is.GreaterThan(0));
+                if (frames >= 2)
+                {
+                    Assert.That(lighting.Lights, Is.Not.Empty, $"frame {frames}");
+                    var top = lighting.Lights[0];
+                    ids.Add(top.Id);
+                    double cos = top.Direction.X * sun.X + top.Direction.Y * sun.Y + top.Direction.Z * sun.Z;
+                    errors.Add(Math.Acos(Math.Min(1, cos / sun.Length)) * 180 / Math.PI);
+                }
+            }
+            frames++;
+        }
+        Assert.That(frames, Is.EqualTo(6));
+        Assert.That(ids, Has.Count.EqualTo(1));
+        Assert.That(errors.Max(), Is.LessThan(6.0), "degrees from the sun: " + string.Join(", ", errors.Select(e => e.ToString("0.00"))));
+        string path = Path.Combine(_seqDir.Path, "lighting.json");
+        probe.WriteLightingJson(path);
+        using var doc = System.Text.Json.JsonDocument.Parse(File.ReadAllText(path));
+        Assert.That(doc.RootElement.GetProperty("sh9").GetArrayLength(), Is.EqualTo(9));
+        Assert.That(doc.RootElement.GetProperty("lights").GetArrayLength(), Is.EqualTo(probe.Lighting()!.Lights.Count));
+        Assert.That(doc.RootElement.GetProperty("lights")[0].GetProperty("id").GetInt32(), Is.EqualTo(ids.Single()));
+    }
 }
