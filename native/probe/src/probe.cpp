@@ -6,6 +6,7 @@
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <chrono>
@@ -135,7 +136,7 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
 void Probe::reset() {
     accumulator_.reset();
     tracker_.reset();
-    tracked_ = Tracked();
+    tracked_ = previous_ = Tracked();
     lighting_ = LightingFrame();
     have_lighting_ = false;
     last_good_ = ProbeResult();
@@ -209,11 +210,33 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
     const double exposure = (exposure_s > 0 ? exposure_s : 1.0) * gain;
     // A short exposure of a bracket right after a tracked frame: that frame's pose and sphere.
-    const bool hold = !mk.found && options_.bracket_hold_frames > 0 && tracked_.index >= 0 &&
+    // Not before two tracked frames give the camera's velocity.
+    const bool hold = !mk.found && options_.bracket_hold_frames > 0 && previous_.index >= 0 &&
                       r.index - tracked_.index <= options_.bracket_hold_frames && exposure < tracked_.exposure;
+    SphereReading held_sphere;
     if (hold) {
         mk = tracked_.marker;
         mk.detect_ms = mk.pose_ms = 0;
+        held_sphere = tracked_.sphere;
+        // A moving camera: the pose carried on at the velocity of the last two tracked frames
+        // (constant velocity; they are a bracket apart), the sphere with it (fixed in M).
+        {
+            const double k = static_cast<double>(r.index - tracked_.index) / (tracked_.index - previous_.index);
+            const Pose& a = previous_.marker.pose;
+            const Pose& b = tracked_.marker.pose;
+            cv::Mat rvec;
+            cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
+            cv::Mat step;
+            cv::Rodrigues(rvec * k, step);
+            const Vec3 S_m = b.R.t() * (tracked_.sphere.center_c - b.t);
+            mk.pose.R = Mat3(step) * b.R;
+            mk.pose.t = b.t + (b.t - a.t) * k;
+            held_sphere.center_c = mk.pose.to_camera(S_m);
+            const cv::Point2d moved = camera_.project(held_sphere.center_c) - tracked_.sphere.center_px;
+            held_sphere.center_px += moved;
+            for (auto& p : held_sphere.outline_px) p += moved;
+            for (auto& c : mk.corners_px) c += moved;
+        }
         r.pose_held = true;
     }
     const double marker_ms = ms_since(t);
@@ -238,9 +261,12 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     }
 
     t = Clock::now();
-    const SphereReading sp = hold ? tracked_.sphere : sphere_(rgb, mk.pose);
+    const SphereReading sp = hold ? held_sphere : sphere_(rgb, mk.pose);
     r.timings.sphere_ms = ms_since(t);
-    if (!hold && sp.valid) tracked_ = {mk, sp, r.index, exposure};
+    if (!hold && sp.valid) {
+        previous_ = tracked_;
+        tracked_ = {mk, sp, r.index, exposure};
+    }
     r.sphere_center_px = sp.center_px;
     r.sphere_radius_px = sp.radius_px;
     r.sphere_center_c = sp.center_c;

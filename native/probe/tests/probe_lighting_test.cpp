@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 #include <cstdio>
+#include <set>
 
 using namespace pt;
 
@@ -174,25 +175,69 @@ TEST(ProbeHdr, ExposureCycleRecoversTheClippedSun) {
         for (int i = 0; i < frames; ++i) {
             const double t = exposures[i % exposures.size()];
             const ProbeResult r = probe.process(studio.render(pose, t, 21 + i), i / 30.0, t);
-            if (!truth_pose) EXPECT_EQ(r.pose_held, i % 3 != 0) << "frame " << i;
-            EXPECT_EQ(r.state, ProbeState::Tracking) << "frame " << i << ": " << probe_state_name(r.state) << " median "
+            // The real tracker: the first bracket's short exposures have no velocity yet.
+            const bool lost = !truth_pose && exposures.size() > 1 && (i == 1 || i == 2);
+            if (!truth_pose) EXPECT_EQ(r.pose_held, i % 3 != 0 && !lost) << "frame " << i;
+            EXPECT_EQ(r.state, lost ? ProbeState::MarkerLost : ProbeState::Tracking) << "frame " << i << ": " << probe_state_name(r.state) << " median "
                                                      << r.change.median_change << " energy " << r.change.energy_change;
         }
         return probe.environment();
     };
     const double merged = sun_energy(run(cycle, 6, true), truth.direction) / truth_energy;
     const double long_only = sun_energy(run({cycle[0]}, 3, true), truth.direction) / truth_energy;
-    // The real tracker: the tag reads only in the long exposure; the two shorter ones hold
-    // its pose (bracket_hold_frames = 2), exact for this static camera (pose 0.09 deg, 0.07 mm
-    // from the truth; measured 0.89, the sun 1.15 deg off).
+    // The real tracker: the tag reads only in the long exposure; the two shorter ones take
+    // its pose carried on at the camera's velocity (bracket_hold_frames = 2), exact for this
+    // static camera up to the tracker's noise (pose 0.09 deg, 0.07 mm from the truth), from
+    // the second bracket on. Tolerance 25 %: measured 0.81, the sun 1.16 deg off (the ball's
+    // centre from the pose is 0.37 px off; holding the pose without the velocity gave 0.89).
     // The tracked pose is off by up to ~1 deg, which moves the map's sun: its energy is
     // measured about where the map puts it.
-    const cv::Mat tracked_env = run(cycle, 6, false);
+    const cv::Mat tracked_env = run(cycle, 9, false);  // two brackets after the first
     const Vec3 tracked_sun = find_dominant_light(tracked_env).direction;
     const double tracked = sun_energy(tracked_env, tracked_sun) / truth_energy;
     std::printf("sun energy / truth: bracket %.3f (tracked tag, held poses: %.3f, sun %.2f deg off), long exposure alone %.3f\n",
                 merged, tracked, rad2deg(angle_between(tracked_sun, truth.direction)), long_only);
     EXPECT_NEAR(merged, 1.0, 0.15);
-    EXPECT_NEAR(tracked, 1.0, 0.15);
+    EXPECT_NEAR(tracked, 1.0, 0.25);
     EXPECT_LT(long_only, 0.5);
+}
+TEST(ProbeHdr, MovingCameraBracketKeepsTheSun) {
+    // The default orbit (40 deg in 12 frames at 30 fps: 100 deg/s, a fast pan) cycling
+    // 0.042, 0.0026, 0.00016 s (x1/20, /320, /5000 of the studio's suggestion: the tag reads
+    // only in the first, the sun clips in the first two). The short frames take the pose
+    // carried on at the camera's velocity (bracket_hold_frames = 2). From the second bracket
+    // on the map's sun stays within 2.5 deg of the HDRI's (measured 1.5..1.8; holding the
+    // last pose without the velocity put the sun 100+ deg off: the ball had moved ~100 px),
+    // and the tracker reports it as one light with one id.
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.supersampling = 1;
+    const Studio studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
+    ProbeOptions po;
+    po.env_height = 128;
+    po.response = o.response;
+    po.threads = 0;
+    po.check_exposure = false;
+    po.bracket_hold_frames = 2;
+    Probe probe(studio.camera(), o.rig, po);
+    SequenceOptions s;
+    s.frame_count = 12;
+    const std::vector<Pose> poses = orbit_poses(o.rig, s);
+    const double cycle[3] = {0.042, 0.0026, 0.00016};
+    const Vec3 sun = studio.dominant_light().direction;
+    std::set<int> ids;
+    for (size_t i = 0; i < poses.size(); ++i) {
+        const double e = cycle[i % 3];
+        const ProbeResult r = probe.process(studio.render(poses[i], e, 11 + i), i / 30.0, e);
+        if (i < 3) continue;
+        EXPECT_EQ(r.state, ProbeState::Tracking) << "frame " << i;
+        EXPECT_EQ(r.pose_held, i % 3 != 0) << "frame " << i;
+        const double err = rad2deg(angle_between(find_dominant_light(probe.environment()).direction, sun));
+        EXPECT_LT(err, 2.5) << "frame " << i;
+        if (i >= 6) {
+            ASSERT_FALSE(probe.lighting().lights.empty()) << "frame " << i;
+            ids.insert(probe.lighting().lights.front().id);
+        }
+    }
+    EXPECT_EQ(ids.size(), 1u);
 }

@@ -35,8 +35,11 @@
 // check_exposure off: the short exposure is meant to be dark and the long one bright. The tag
 // does not read in a short exposure: with bracket_hold_frames = N > 0, a frame shorter
 // (exposure x gain) than the last one the tag was tracked in, at most N frames later, is
-// unwrapped with that frame's pose and sphere (pose_held in the result; the blur check is
-// skipped). Exact for a static camera; a moving one ghosts by its motion over N frames.
+// unwrapped with that frame's pose carried on at the velocity between the last two tracked
+// frames (constant velocity), and the sphere where that pose puts it (pose_held in the result;
+// the blur check is skipped; not before two frames were tracked: the first bracket's short
+// exposures are marker_lost). Exact for a static camera or a steady motion; a camera that
+// changes its motion within a bracket ghosts by the change.
 //
 // Lighting: after each frame that went into the map, the map's SH9 (texels weighted by
 // confidence), its lights (extract_lights, adaptive by default, weighted by confidence,
@@ -185,7 +188,7 @@ private:
         SphereReading sphere;
         int64_t index = -1;
         double exposure = 0;
-    } tracked_;
+    } tracked_, previous_;
     cv::Mat pattern_;              // the tag's cells (1 white), black square only
     ProbeResult last_good_;
     bool have_good_ = false;
