@@ -124,7 +124,7 @@ public class ProbeTests
     public void ExposureCycleGivesLightingWithStableIds()
     {
         // Sunset, cycling 0.042 s (the tag reads; the sun clips) and 0.0026 s (the tag does not
-        // read: its pose is held from the frame before). From the 3rd update on the tracker
+        // read: the pose is carried on from the frame before at the camera's velocity). From the 3rd update on the tracker
         // reports the sun: one id, within 6 deg of the HDRI's sun (-0.808, -0.586, 0.058) (measured
         // 5.1..5.3 deg: a clipped blob with the sunset's glow above it; the native tests give 2.8..4.6).
         string hdri = TestSupport.RequireHdri("sunset.exr");
@@ -146,13 +146,15 @@ public class ProbeTests
             {
                 Assert.That(info.ExposureS, Is.EqualTo(cycle[frames % 2]));
                 var r = probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain);
-                Assert.That(r.State, Is.EqualTo(ProbeState.Tracking), r.StateName);
-                Assert.That(r.Timings.LightingMs, Is.GreaterThan(0));
+                // The first short exposure: no camera velocity yet to carry the pose on.
+                Assert.That(r.State, Is.EqualTo(frames == 1 ? ProbeState.MarkerLost : ProbeState.Tracking), r.StateName);
+                Assert.That(r.PoseHeld, Is.EqualTo(frames % 2 == 1 && frames > 1), $"frame {frames}");
+                Assert.That(r.Timings.LightingMs, frames == 1 ? Is.EqualTo(0) : Is.GreaterThan(0));
                 var lighting = probe.Lighting();
                 Assert.That(lighting, Is.Not.Null);
                 Assert.That(lighting!.Sh9, Has.Length.EqualTo(27));
                 Assert.That(lighting.Sh9[0], Is.GreaterThan(0));
-                if (frames >= 2)
+                if (frames >= 3) // the 3rd update
                 {
                     Assert.That(lighting.Lights, Is.Not.Empty, $"frame {frames}");
                     var top = lighting.Lights[0];
