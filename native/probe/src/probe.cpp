@@ -1,10 +1,12 @@
 #include "probe/probe.hpp"
 #include "core/error.hpp"
+#include "lighting/sh.hpp"
 #include "marker/marker.hpp"
 #include "probe/sphere_map.hpp"
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <chrono>
@@ -60,6 +62,8 @@ void ProbeOptions::validate() const {
     require(dark_code >= 0 && dark_code < bright_code && bright_code <= 255, "probe.dark_code, bright_code: need 0 <= dark < bright <= 255");
     require(max_edge_width_px > 0, "probe.max_edge_width_px: must be > 0");
     require(edge_margin_px >= 0, "probe.edge_margin_px: must be >= 0");
+    require(bracket_hold_frames >= 0 && bracket_hold_frames <= 64, "probe.bracket_hold_frames: must be 0..64");
+    require(lights.weights.empty() && lights.clip_mask.empty(), "probe.lights: weights and clip_mask are the probe's own");
 }
 
 double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& c, double cell_px) {
@@ -118,7 +122,8 @@ double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& 
 }
 
 Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& options, MarkerFn marker, SphereFn sphere)
-    : camera_(camera), rig_(rig), options_(options), accumulator_(options.env_height, options.accumulator) {
+    : camera_(camera), rig_(rig), options_(options), accumulator_(options.env_height, options.accumulator),
+      tracker_(options.tracker) {
     options_.validate();
     rig_.validate("rig");
     marker_ = marker ? std::move(marker) : default_marker_stage(camera_, rig_, options_);
@@ -130,6 +135,10 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
 
 void Probe::reset() {
     accumulator_.reset();
+    tracker_.reset();
+    tracked_ = previous_ = Tracked();
+    lighting_ = LightingFrame();
+    have_lighting_ = false;
     last_good_ = ProbeResult();
     have_good_ = false;
 }
@@ -198,7 +207,38 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     cv::Mat grey;
     auto t = Clock::now();
     cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
-    const MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
+    MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
+    const double exposure = (exposure_s > 0 ? exposure_s : 1.0) * gain;
+    // A short exposure of a bracket right after a tracked frame: that frame's pose and sphere.
+    // Not before two tracked frames give the camera's velocity.
+    const bool hold = !mk.found && options_.bracket_hold_frames > 0 && previous_.index >= 0 &&
+                      r.index - tracked_.index <= options_.bracket_hold_frames && exposure < tracked_.exposure;
+    SphereReading held_sphere;
+    if (hold) {
+        mk = tracked_.marker;
+        mk.detect_ms = mk.pose_ms = 0;
+        held_sphere = tracked_.sphere;
+        // A moving camera: the pose carried on at the velocity of the last two tracked frames
+        // (constant velocity; they are a bracket apart), the sphere with it (fixed in M).
+        {
+            const double k = static_cast<double>(r.index - tracked_.index) / (tracked_.index - previous_.index);
+            const Pose& a = previous_.marker.pose;
+            const Pose& b = tracked_.marker.pose;
+            cv::Mat rvec;
+            cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
+            cv::Mat step;
+            cv::Rodrigues(rvec * k, step);
+            const Vec3 S_m = b.R.t() * (tracked_.sphere.center_c - b.t);
+            mk.pose.R = Mat3(step) * b.R;
+            mk.pose.t = b.t + (b.t - a.t) * k;
+            held_sphere.center_c = mk.pose.to_camera(S_m);
+            const cv::Point2d moved = camera_.project(held_sphere.center_c) - tracked_.sphere.center_px;
+            held_sphere.center_px += moved;
+            for (auto& p : held_sphere.outline_px) p += moved;
+            for (auto& c : mk.corners_px) c += moved;
+        }
+        r.pose_held = true;
+    }
     const double marker_ms = ms_since(t);
     // The tracker's own split when it has one; colour conversion counts as tracking.
     r.timings.pose_ms = mk.pose_ms;
@@ -221,8 +261,12 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     }
 
     t = Clock::now();
-    const SphereReading sp = sphere_(rgb, mk.pose);
+    const SphereReading sp = hold ? held_sphere : sphere_(rgb, mk.pose);
     r.timings.sphere_ms = ms_since(t);
+    if (!hold && sp.valid) {
+        previous_ = tracked_;
+        tracked_ = {mk, sp, r.index, exposure};
+    }
     r.sphere_center_px = sp.center_px;
     r.sphere_radius_px = sp.radius_px;
     r.sphere_center_c = sp.center_c;
@@ -259,15 +303,16 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     }
     r.dark_fraction = count ? static_cast<double>(dark) / count : 0;
     r.bright_fraction = count ? static_cast<double>(bright) / count : 0;
-    if (r.dark_fraction > options_.max_dark_fraction) {
+    if (options_.check_exposure && r.dark_fraction > options_.max_dark_fraction) {
         r.timings.checks_ms = ms_since(t);
         return finish(ProbeState::TooDark);
     }
-    if (r.bright_fraction > options_.max_bright_fraction) {
+    if (options_.check_exposure && r.bright_fraction > options_.max_bright_fraction) {
         r.timings.checks_ms = ms_since(t);
         return finish(ProbeState::TooBright);
     }
-    r.edge_width_px = tag_edge_width_px(grey, mk.corners_px, cv::norm(mk.corners_px[1] - mk.corners_px[0]) / pattern_.cols);
+    if (!hold)  // the held frame's tag is too dark to measure
+        r.edge_width_px = tag_edge_width_px(grey, mk.corners_px, cv::norm(mk.corners_px[1] - mk.corners_px[0]) / pattern_.cols);
     r.timings.checks_ms = ms_since(t);
     if (r.edge_width_px > options_.max_edge_width_px) return finish(ProbeState::Blurred);
 
@@ -282,16 +327,41 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     u.gain = gain;
     u.min_cos_incidence = options_.min_cos_incidence;
     u.threads = options_.threads;
+    u.want_codes = options_.hdr_weighting;
     const UnwrapResult un = unwrap(rgb, camera_, rig, mk.pose, u);
+    // The brightest radiance a dim texel (codes <= compare_low_code) can hide at this exposure.
+    const double min_reflectance = std::min({rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]});
+    const double dark_bound = options_.hdr_weighting
+                                  ? options_.response.to_linear(options_.accumulator.compare_low_code / 255.0) /
+                                        (u.exposure_s * gain * std::max(1e-6, min_reflectance))
+                                  : 0.0;
     r.timings.unwrap_ms = ms_since(t);
 
     t = Clock::now();
-    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change);
+    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change, dark_bound);
     r.timings.accumulate_ms = ms_since(t);
     if (outcome == AccumulateOutcome::Held) return finish(ProbeState::SphereHidden);
     r.updated = true;
     r.refreshed = outcome == AccumulateOutcome::Refreshed;
+    if (options_.lighting) {
+        t = Clock::now();
+        update_lighting();
+        r.timings.lighting_ms = ms_since(t);
+    }
     return finish(ProbeState::Tracking);
+}
+
+void Probe::update_lighting() {
+    const cv::Mat env = accumulator_.environment(), conf = accumulator_.confidence();
+    LightOptions lo = options_.lights;
+    lo.weights = conf;
+    lo.clip_mask = accumulator_.clipped();
+    const LightExtraction x = extract_lights(env, lo);
+    // Unseen texels do not count: the SH of what the probe saw, renormalised to the sphere.
+    lighting_.sh9 = sh9_project(env, conf);
+    lighting_.ambient_sh9 = sh9_project(x.ambient, conf);
+    lighting_.lights = tracker_.update(x.lights);
+    have_lighting_ = true;
 }
 
 cv::Mat Probe::view_sphere_map(int size) const {

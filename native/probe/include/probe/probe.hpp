@@ -28,8 +28,27 @@
 //               Limitations: an occluder held still in front of the ball for that long is
 //               taken for the scene; before the map holds a frame there is nothing to compare
 //               with, so the first good frame is taken as it is.
+//
+// HDR: every unwrap carries its codes, so the accumulator weights each channel by the hat of
+// its codes (accumulator.hpp): frames of different exposures (a cycled bracket) merge in
+// direction space, a full bracket of N exposures N frames after its first. For a bracket, turn
+// check_exposure off: the short exposure is meant to be dark and the long one bright. The tag
+// does not read in a short exposure: with bracket_hold_frames = N > 0, a frame shorter
+// (exposure x gain) than the last one the tag was tracked in, at most N frames later, is
+// unwrapped with that frame's pose carried on at the velocity between the last two tracked
+// frames (constant velocity), and the sphere where that pose puts it (pose_held in the result;
+// the blur check is skipped; not before two frames were tracked: the first bracket's short
+// exposures are marker_lost). Exact for a static camera or a steady motion; a camera that
+// changes its motion within a bracket ghosts by the change.
+//
+// Lighting: after each frame that went into the map, the map's SH9 (texels weighted by
+// confidence), its lights (extract_lights, adaptive by default, weighted by confidence,
+// clipped where the accumulator holds only clipped samples) through a LightTracker (stable
+// ids), and the ambient's SH9: lighting(), as DIR/lighting.json has them.
 #include "camera/camera_model.hpp"
 #include "core/rig.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/lights.hpp"
 #include "probe/accumulator.hpp"
 
 #include <array>
@@ -90,12 +109,19 @@ struct ProbeOptions {
     double max_edge_width_px = 3.0;  // ~ a Gaussian blur of sigma 1.2 px
     double edge_margin_px = 1;       // corners and silhouette must be this far inside the image
     bool refine_sphere = true;       // the sphere stage's refinement
+    bool check_exposure = true;      // the too dark / too bright checks (off for a bracket)
+    int bracket_hold_frames = 0;     // see above (a bracket of n exposures: n - 1)
+    bool hdr_weighting = true;       // hat-weighted merge of the codes (accumulator.hpp)
+    bool lighting = true;            // SH9 and lights after each update
+    LightOptions lights;             // weights and clip_mask are the probe's
+    TrackerOptions tracker;
 
     void validate() const;
 };
 
 struct ProbeTimings {
     double track_ms = 0, pose_ms = 0, sphere_ms = 0, checks_ms = 0, unwrap_ms = 0, accumulate_ms = 0, total_ms = 0;
+    double lighting_ms = 0;  // SH9, lights and tracking after an update
 };
 
 struct ProbeResult {
@@ -110,6 +136,7 @@ struct ProbeResult {
     double sphere_radius_px = 0;
     Vec3 sphere_center_c = Vec3(0, 0, 0);
     bool sphere_refined = false;
+    bool pose_held = false;       // pose and sphere are those of an earlier, longer exposure
     // Measures behind the checks (0 when not reached).
     double pattern_match = 0, dark_fraction = 0, bright_fraction = 0, edge_width_px = 0;
     MapChange change;
@@ -136,6 +163,9 @@ public:
     const ProbeResult& last_good() const { return last_good_; }
     bool has_map() const { return have_good_; }
     const WorldAccumulator& accumulator() const { return accumulator_; }
+    // The newest lighting (after the last update; empty before the first or with lighting off).
+    const LightingFrame& lighting() const { return lighting_; }
+    bool has_lighting() const { return have_lighting_; }
     const CameraModel& camera() const { return camera_; }
     const Rig& rig() const { return rig_; }
     const ProbeOptions& options() const { return options_; }
@@ -143,12 +173,22 @@ public:
 
 private:
     ProbeState marker_failure(const cv::Mat& grey, ProbeResult& r) const;
+    void update_lighting();
     CameraModel camera_;
     Rig rig_;
     ProbeOptions options_;
     MarkerFn marker_;
     SphereFn sphere_;
     WorldAccumulator accumulator_;
+    LightTracker tracker_;
+    LightingFrame lighting_;
+    bool have_lighting_ = false;
+    struct Tracked {  // the last frame whose tag and sphere were found
+        MarkerReading marker;
+        SphereReading sphere;
+        int64_t index = -1;
+        double exposure = 0;
+    } tracked_, previous_;
     cv::Mat pattern_;              // the tag's cells (1 white), black square only
     ProbeResult last_good_;
     bool have_good_ = false;
