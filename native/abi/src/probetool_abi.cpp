@@ -87,6 +87,18 @@ T read_struct(const T* p, void (*defaults)(T*)) {
     return out;
 }
 
+// The caller's options (checked, possibly an older, smaller struct), or the defaults for NULL.
+template <typename T>
+T options_or_defaults(const T* options, void (*defaults)(T*)) {
+    if (!options) {
+        T out;
+        defaults(&out);
+        return out;
+    }
+    need_struct(options, "options");
+    return read_struct(options, defaults);
+}
+
 int channels_to_cv(int32_t channels, pt_pixel_type type) {
     const int depth = type == PT_PIXEL_U8 ? CV_8U : CV_32F;
     return CV_MAKETYPE(depth, channels);
@@ -567,13 +579,7 @@ PT_API pt_status pt_marker_tracker_create(const pt_camera* camera, const pt_rig*
         need(camera, "camera");
         need_struct(rig, "rig");
         need(out, "out");
-        pt_marker_options o;
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_marker_options_defaults);
-        } else {
-            pt_marker_options_defaults(&o);
-        }
+        pt_marker_options o = options_or_defaults(options, pt_marker_options_defaults);
         pt::MarkerOptions m;
         m.decimation = o.decimation;
         m.sigma = o.sigma;
@@ -668,13 +674,7 @@ PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, 
         need_struct(rig, "rig");
         need(frame, "frame");
         need_struct(out, "out");
-        pt_sphere_options o;
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_sphere_options_defaults);
-        } else {
-            pt_sphere_options_defaults(&o);
-        }
+        pt_sphere_options o = options_or_defaults(options, pt_sphere_options_defaults);
         pt::SphereOptions so;
         so.refine = o.refine != 0;
         so.samples = o.samples;
@@ -760,13 +760,7 @@ PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, con
         need(camera, "camera");
         need_struct(rig, "rig");
         need(out, "out");
-        pt_probe_options o;
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_probe_options_defaults);
-        } else {
-            pt_probe_options_defaults(&o);
-        }
+        pt_probe_options o = options_or_defaults(options, pt_probe_options_defaults);
         pt::ProbeOptions p;
         p.env_height = o.env_height;
         p.response = to_response(o.response);
@@ -887,13 +881,7 @@ PT_API pt_status pt_source_open(const char* spec, const pt_source_options* optio
     return guarded([&] {
         need(spec, "spec");
         need(out, "out");
-        pt_source_options o;
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_source_options_defaults);
-        } else {
-            pt_source_options_defaults(&o);
-        }
+        pt_source_options o = options_or_defaults(options, pt_source_options_defaults);
         pt::require(o.fps > 0, "options.fps: must be > 0");
         pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
         pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
@@ -1413,12 +1401,7 @@ PT_API pt_status pt_hdr_calibrate_response(const char* frames_dir, const pt_hdr_
         need(frames_dir, "frames_dir");
         need(response_out, "response_out");
         if (report) need_struct(report, "report");
-        pt_hdr_calibrate_options o;
-        pt_hdr_calibrate_options_defaults(&o);
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_hdr_calibrate_options_defaults);
-        }
+        pt_hdr_calibrate_options o = options_or_defaults(options, pt_hdr_calibrate_options_defaults);
         pt::CalibrationOptions c;
         c.smoothness = o.smoothness;
         c.bins = o.bins;
@@ -1505,12 +1488,7 @@ PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path,
         need(frames_dir, "frames_dir");
         need(exr_out, "exr_out");
         if (report) need_struct(report, "report");
-        pt_hdr_merge_options o;
-        pt_hdr_merge_options_defaults(&o);
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_hdr_merge_options_defaults);
-        }
+        pt_hdr_merge_options o = options_or_defaults(options, pt_hdr_merge_options_defaults);
         const pt::MergeOptions m = to_merge_options(o);
         const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
         pt_hdr_response_source source;
@@ -1573,12 +1551,7 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
         need(poses, "poses");
         need(env_out, "env_out");
         if (report) need_struct(report, "report");
-        pt_hdr_direction_merge_options o;
-        pt_hdr_direction_merge_options_defaults(&o);
-        if (options) {
-            need_struct(options, "options");
-            o = read_struct(options, pt_hdr_direction_merge_options_defaults);
-        }
+        pt_hdr_direction_merge_options o = options_or_defaults(options, pt_hdr_direction_merge_options_defaults);
         const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
         if (pose_count != folder.frames.size())
             pt::fail(pt::Status::InvalidArgument, "pose_count: " + std::to_string(pose_count) + " poses for the " +
