@@ -61,13 +61,15 @@ public static class SyntheticFrames
     private static double Srgb(double x) => x <= 0.0031308 ? 12.92 * x : 1.055 * Math.Pow(x, 1 / 2.4) - 0.055;
 
 
-    private static Vector3 Direction(int u, int v, int width, int height)
+    /// <summary>Direction of texel (u, v) in the DESIGN.md equirect layout.</summary>
+    internal static Vector3 Direction(int u, int v, int width, int height)
     {
         double theta = Math.PI * (v + 0.5) / height, phi = 2 * Math.PI * (u + 0.5) / width;
         return new Vector3((float)(Math.Sin(theta) * Math.Cos(phi)), (float)(Math.Sin(theta) * Math.Sin(phi)), (float)Math.Cos(theta));
     }
 
-    private static float[] Environment(int height, Func<Vector3, Vector3> f)
+    /// <summary>An equirect map whose radiance is f(direction).</summary>
+    internal static float[] Environment(int height, Func<Vector3, Vector3> f)
     {
         int width = 2 * height;
         var map = new float[width * height * 3];
@@ -81,7 +83,8 @@ public static class SyntheticFrames
         return map;
     }
 
-    private static float[] Basis(Vector3 d) =>
+    /// <summary>The real SH9 basis at d (renderer order, Y00 = 0.282095).</summary>
+    internal static float[] Basis(Vector3 d) =>
     [
         0.282095f, 0.488603f * d.Y, 0.488603f * d.Z, 0.488603f * d.X,
         1.092548f * d.X * d.Y, 1.092548f * d.Y * d.Z, 0.315392f * (3 * d.Z * d.Z - 1),

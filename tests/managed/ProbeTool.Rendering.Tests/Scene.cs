@@ -25,34 +25,13 @@ internal static class Scene
     }
 
     /// <summary>Direction of texel (u, v) in the DESIGN.md equirect layout.</summary>
-    public static Vector3 Direction(int u, int v, int width, int height)
-    {
-        double theta = Math.PI * (v + 0.5) / height, phi = 2 * Math.PI * (u + 0.5) / width;
-        return new Vector3((float)(Math.Sin(theta) * Math.Cos(phi)), (float)(Math.Sin(theta) * Math.Sin(phi)), (float)Math.Cos(theta));
-    }
+    public static Vector3 Direction(int u, int v, int width, int height) => Scenes.SyntheticFrames.Direction(u, v, width, height);
 
     /// <summary>An equirect map whose radiance is f(direction).</summary>
-    public static float[] Environment(int height, Func<Vector3, Vector3> f)
-    {
-        int width = 2 * height;
-        var map = new float[width * height * 3];
-        for (int v = 0; v < height; v++)
-            for (int u = 0; u < width; u++)
-            {
-                Vector3 c = f(Direction(u, v, width, height));
-                int i = 3 * (v * width + u);
-                (map[i], map[i + 1], map[i + 2]) = (c.X, c.Y, c.Z);
-            }
-        return map;
-    }
+    public static float[] Environment(int height, Func<Vector3, Vector3> f) => Scenes.SyntheticFrames.Environment(height, f);
 
     /// <summary>The SH9 basis of DESIGN/renderer docs.</summary>
-    public static float[] Basis(Vector3 d) =>
-    [
-        0.282095f, 0.488603f * d.Y, 0.488603f * d.Z, 0.488603f * d.X,
-        1.092548f * d.X * d.Y, 1.092548f * d.Y * d.Z, 0.315392f * (3 * d.Z * d.Z - 1),
-        1.092548f * d.X * d.Z, 0.546274f * (d.X * d.X - d.Y * d.Y),
-    ];
+    public static float[] Basis(Vector3 d) => Scenes.SyntheticFrames.Basis(d);
 
     /// <summary>SH9 RGB with the same coefficients in all three channels.</summary>
     public static float[] Grey(float[] coefficients)
