@@ -1,6 +1,7 @@
 #include "calibration/intrinsics.hpp"
 #include "core/parallel.hpp"
 #include "imageio/imageio.hpp"
+#include "marker/marker.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -32,6 +33,9 @@ mrcal_lensmodel_t lensmodel_of(const std::string& name) {
     return m;
 }
 
+// A board point the view saw (AprilTag grids leave the points of unseen tags NaN).
+bool seen(const cv::Point2d& q) { return std::isfinite(q.x) && std::isfinite(q.y); }
+
 Pose pose_of(const mrcal_pose_t& p) {
     Pose T;
     cv::Rodrigues(cv::Vec3d(p.r.x, p.r.y, p.r.z), T.R);
@@ -47,7 +51,7 @@ mrcal_pose_t pose_seed(const CameraModel& camera, const Chessboard& board, const
     std::vector<cv::Point2d> normalised;
     std::vector<cv::Point3d> object;
     for (size_t i = 0; i < rays.size(); ++i) {
-        if (rays[i][2] <= 1e-6) continue;
+        if (!seen(v.corners[i]) || rays[i][2] <= 1e-6) continue;
         normalised.emplace_back(rays[i][0] / rays[i][2], rays[i][1] / rays[i][2]);
         const Vec3 b = board.corner(static_cast<int>(i));
         object.emplace_back(b[0], b[1], b[2]);
@@ -67,7 +71,8 @@ struct Solve {
     mrcal_lensmodel_t lensmodel;
     std::vector<double> intrinsics;
     std::vector<mrcal_pose_t> frames;
-    std::vector<mrcal_point3_t> pool;  // (views, rows, cols): x, y, weight (< 0: outlier)
+    std::vector<mrcal_point3_t> pool;  // (views, rows, cols): x, y, weight (< 0: outlier or missing)
+    std::vector<uint8_t> missing;      // 1 where the view did not see the point (mrcal ignores it)
     std::vector<mrcal_observation_board_t> observations;
     int imagersize[2];
 };
@@ -84,7 +89,10 @@ Solve make_solve(const std::vector<BoardView>& views, const std::string& lensmod
         o.icam.extrinsics = -1;  // the camera is the reference frame
         o.iframe = static_cast<int>(i);
         s.observations.push_back(o);
-        for (const cv::Point2d& q : views[i].corners) s.pool.push_back({{q.x, q.y, 1.0}});
+        for (const cv::Point2d& q : views[i].corners) {
+            s.pool.push_back(seen(q) ? mrcal_point3_t{{q.x, q.y, 1.0}} : mrcal_point3_t{{0.0, 0.0, -1.0}});
+            s.missing.push_back(seen(q) ? 0 : 1);
+        }
     }
     return s;
 }
@@ -126,6 +134,7 @@ Solve calibrate(const std::vector<BoardView>& views, const Chessboard& board, co
     std::vector<std::vector<cv::Point2f>> image(views.size());
     for (size_t v = 0; v < views.size(); ++v)
         for (int i = 0; i < board.corner_count(); ++i) {
+            if (!seen(views[v].corners[i])) continue;
             const Vec3 b = board.corner(i);
             object[v].emplace_back(static_cast<float>(b[0]), static_cast<float>(b[1]), 0.f);
             image[v].emplace_back(views[v].corners[i]);
@@ -268,10 +277,13 @@ Evaluated evaluate(Solve s, const Chessboard& board, const std::vector<BoardView
     e.rms = std::sqrt(sum / e.inliers);
     // All points, outliers included, at the solved parameters.
     Solve all = s;
-    for (auto& o : all.pool) o.z = 1.0;
+    for (size_t i = 0; i < all.pool.size(); ++i)
+        if (!all.missing[i]) all.pool[i].z = 1.0;
     double sum_all = 0;
-    for (double x : squared_errors(all, board)) sum_all += x;
-    e.rms_all = std::sqrt(sum_all / err.size());
+    int seen_points = 0;
+    for (double x : squared_errors(all, board))
+        if (!std::isnan(x)) sum_all += x, ++seen_points;
+    e.rms_all = std::sqrt(sum_all / std::max(1, seen_points));
     const int nstate = mrcal_lensmodel_num_params(&s.lensmodel) + 6 * static_cast<int>(views.size());
     e.sigma = std::sqrt(sum / std::max(1, 2 * e.inliers - nstate));
     e.solve = std::move(s);
@@ -305,6 +317,7 @@ OpenCvBaseline opencv_baseline(const std::vector<BoardView>& views, const Chessb
     std::vector<std::vector<cv::Point2f>> image(views.size());
     for (size_t v = 0; v < views.size(); ++v)
         for (int i = 0; i < board.corner_count(); ++i) {
+            if (!seen(views[v].corners[i])) continue;
             const Vec3 p = board.corner(i);
             object[v].emplace_back(static_cast<float>(p[0]), static_cast<float>(p[1]), 0.f);
             image[v].emplace_back(views[v].corners[i]);
@@ -323,9 +336,7 @@ OpenCvBaseline opencv_baseline(const std::vector<BoardView>& views, const Chessb
 const std::vector<std::string> kAutoModels = {"LENSMODEL_PINHOLE", "LENSMODEL_OPENCV4", "LENSMODEL_OPENCV5",
                                               "LENSMODEL_OPENCV8"};
 
-}  // namespace
-
-BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const std::string& name) {
+cv::Mat grey_of(const cv::Mat& image, const std::string& name) {
     require(!image.empty(), name + ": empty image");
     cv::Mat grey;
     if (image.channels() == 3)
@@ -334,7 +345,15 @@ BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const
         cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
     else
         grey = image;
-    if (grey.depth() != CV_8U) fail(Status::InvalidArgument, name + ": chessboard images must be 8-bit");
+    if (grey.depth() != CV_8U) fail(Status::InvalidArgument, name + ": board images must be 8-bit");
+    return grey;
+}
+
+}  // namespace
+
+BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const std::string& name) {
+    require(!board.is_apriltag(), "board: " + board.spec() + " is not a chessboard");
+    const cv::Mat grey = grey_of(image, name);
     std::vector<cv::Point2f> corners;
     const bool found = cv::findChessboardCornersSB(grey, cv::Size(board.cols, board.rows), corners,
                                                    cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
@@ -347,6 +366,43 @@ BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const
     return v;
 }
 
+BoardView detect_apriltag_grid(const cv::Mat& image, const Chessboard& board, const std::string& name) {
+    require(board.is_apriltag(), "board: " + board.spec() + " is not an AprilTag grid");
+    const cv::Mat grey = grey_of(image, name);
+    // Full resolution: the corners are the measurement here, not a tracking aid.
+    MarkerOptions o;
+    o.decimation = 1;
+    std::vector<TagDetection> found;
+    try {
+        found = detect_all_tags(grey, board.family, o);
+    } catch (const Error& e) {
+        fail(e.status(), "board: " + board.spec() + ": " + e.what());
+    }
+    BoardView v;
+    v.name = name;
+    v.corners.assign(board.corner_count(), cv::Point2d(std::nan(""), std::nan("")));
+    // An id seen twice (a reflection, a second print) is ambiguous: neither is used.
+    std::vector<int> count(board.tag_count(), 0);
+    for (const TagDetection& d : found)
+        if (d.id >= 0 && d.id < board.tag_count()) ++count[d.id];
+    int tags = 0;
+    for (const TagDetection& d : found) {
+        if (d.id < 0 || d.id >= board.tag_count() || count[d.id] != 1) continue;
+        const std::array<int, 4> idx = board.tag_corner_indices(d.id);
+        for (int k = 0; k < 4; ++k) v.corners[idx[k]] = d.corners_px[k];
+        ++tags;
+    }
+    if (2 * tags < board.tag_count())
+        fail(Status::NotFound, name + ": " + std::to_string(tags) + " of the " + std::to_string(board.tag_count()) + " " +
+                                   board.family + " tags (ids 0.." + std::to_string(board.tag_count() - 1) +
+                                   ") found; at least half must be seen, sharp and unoccluded");
+    return v;
+}
+
+BoardView detect_board(const cv::Mat& image, const Chessboard& board, const std::string& name) {
+    return board.is_apriltag() ? detect_apriltag_grid(image, board, name) : detect_chessboard(image, board, name);
+}
+
 IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const Chessboard& board, int width,
                                       int height, const IntrinsicsOptions& options) {
     board.validate("board");
@@ -357,7 +413,13 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         require(static_cast<int>(v.corners.size()) == board.corner_count(),
                 v.name + ": " + std::to_string(v.corners.size()) + " corners, the board has " +
                     std::to_string(board.corner_count()));
-        for (const auto& q : v.corners) require(std::isfinite(q.x) && std::isfinite(q.y), v.name + ": a corner is not finite");
+        int n = 0;
+        for (const auto& q : v.corners) {
+            // NaN marks a point not seen; anything else must be a finite pixel.
+            require(seen(q) || (std::isnan(q.x) && std::isnan(q.y)), v.name + ": a corner is not finite");
+            n += seen(q);
+        }
+        require(n >= 8, v.name + ": " + std::to_string(n) + " board points seen, at least 8 are needed");
     }
 
     IntrinsicsResult result;
@@ -409,7 +471,7 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
     result.rms_px = e.rms;
     result.rms_all_px = e.rms_all;
     result.sigma_px = e.sigma;
-    result.points = static_cast<int>(s.pool.size());
+    result.points = static_cast<int>(std::count(s.missing.begin(), s.missing.end(), 0));
     result.outliers = result.points - e.inliers;
     const std::vector<double> err = squared_errors(s, board);
     const int N = board.corner_count();
@@ -420,7 +482,9 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         double sum = 0;
         int n = 0;
         for (int i = 0; i < N; ++i)
-            if (std::isnan(err[v * N + i]))
+            if (s.missing[v * N + i])
+                continue;
+            else if (std::isnan(err[v * N + i]))
                 ++r.outliers;
             else
                 sum += err[v * N + i], ++n;
@@ -432,7 +496,7 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         for (int i = 0; i < N; ++i) {
             r.corners.push_back(views[v].corners[i]);
             r.residuals.push_back(q[i] - views[v].corners[i]);
-            r.outlier.push_back(std::isnan(err[v * N + i]) ? 1 : 0);
+            r.outlier.push_back(std::isnan(err[v * N + i]) && !s.missing[v * N + i] ? 1 : 0);
         }
         result.views.push_back(r);
     }
@@ -480,7 +544,7 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
                     continue;
                 }
                 try {
-                    f.view = detect_chessboard(img, board, path);
+                    f.view = detect_board(img, board, path);
                 } catch (const Error& e) {
                     if (e.status() != Status::NotFound) throw;
                     f.why = e.what();
@@ -518,7 +582,7 @@ std::vector<std::string> write_intrinsics_plots(const IntrinsicsResult& r, const
     double worst = 1e-9;
     for (const auto& v : r.views)
         for (size_t i = 0; i < v.residuals.size(); ++i)
-            if (!v.outlier[i]) worst = std::max(worst, cv::norm(v.residuals[i]));
+            if (!v.outlier[i] && seen(v.residuals[i])) worst = std::max(worst, cv::norm(v.residuals[i]));
     // Magnify so that the largest inlier residual is 3% of the image width.
     const double scale = 0.03 * w / worst;
     cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -528,6 +592,7 @@ std::vector<std::string> write_intrinsics_plots(const IntrinsicsResult& r, const
         cv::cvtColor(hue, rgb, cv::COLOR_HSV2RGB);
         const cv::Vec3b c = rgb.at<cv::Vec3b>(0);
         for (size_t i = 0; i < v.corners.size(); ++i) {
+            if (!seen(v.corners[i])) continue;
             const cv::Scalar colour = v.outlier[i] ? cv::Scalar(230, 0, 0) : cv::Scalar(c[0], c[1], c[2]);
             cv::circle(img, v.corners[i], 1, colour, cv::FILLED, cv::LINE_AA);
             cv::line(img, v.corners[i], v.corners[i] + scale * v.residuals[i], colour, 1, cv::LINE_AA);
@@ -564,7 +629,7 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
     j["lensmodel"] = r.camera.lensmodel();
     j["intrinsics"] = r.camera.intrinsics();
     j["imagersize"] = {r.camera.width(), r.camera.height()};
-    j["board"] = {{"cols", board.cols}, {"rows", board.rows}, {"square_m", board.square_m}};
+    j["board"] = {{"spec", board.spec()}, {"cols", board.cols}, {"rows", board.rows}, {"square_m", board.square_m}};
     j["rms_px"] = r.rms_px;
     j["rms_all_points_px"] = r.rms_all_px;
     j["noise_sigma_px"] = r.sigma_px;

@@ -312,35 +312,67 @@ Pose PoseFilter::update(const Pose& z, bool* reset) {
     return state_;
 }
 
-// libapriltag's detector with the rig's family; owns both.
+// libapriltag's detector with one family, set up from the options; owns both.
 struct MarkerTracker::Detector {
     std::shared_ptr<apriltag_family_t> family;
     apriltag_detector_t* td = nullptr;
+    Detector(const std::string& family_name, const MarkerOptions& options) : family(make_tag_family(family_name)) {
+        td = apriltag_detector_create();
+        if (!td) fail(Status::Internal, "apriltag_detector_create failed");
+        apriltag_detector_add_family_bits(td, family.get(), options.max_hamming);
+        td->quad_decimate = options.decimation;
+        td->quad_sigma = options.sigma;
+        td->nthreads = options.threads;
+        td->refine_edges = options.refine_edges;
+        td->decode_sharpening = options.decode_sharpening;
+    }
     ~Detector() {
         if (td) apriltag_detector_destroy(td);
     }
+    Detector(const Detector&) = delete;
+    Detector& operator=(const Detector&) = delete;
+
+    // All detections in `view` (a grey crop at `offset` in the frame), mrcal's pixel convention.
+    std::vector<TagDetection> detect(const cv::Mat& view_in, cv::Point offset, const MarkerOptions& options) const {
+        cv::Mat view = view_in;
+        // libapriltag blurs in place when it does not decimate: never blur the caller's frame.
+        if (options.sigma != 0 && options.decimation <= 1) view = view.clone();
+        image_u8_t img{view.cols, view.rows, static_cast<int32_t>(view.step), view.data};
+        zarray_t* found = apriltag_detector_detect(td, &img);
+        if (!found) fail(Status::Internal, "apriltag_detector_detect failed");
+        std::vector<TagDetection> out(zarray_size(found));
+        for (int i = 0; i < zarray_size(found); ++i) {
+            apriltag_detection_t* d = nullptr;
+            zarray_get(found, i, &d);
+            out[i].id = d->id;
+            out[i].hamming = d->hamming;
+            out[i].decision_margin = d->decision_margin;
+            // libapriltag: pixel centres at +0.5; ProbeTool (mrcal): at integers.
+            for (int k = 0; k < 4; ++k) out[i].corners_px[k] = {d->p[k][0] - 0.5 + offset.x, d->p[k][1] - 0.5 + offset.y};
+        }
+        apriltag_detections_destroy(found);
+        return out;
+    }
 };
+
+std::vector<TagDetection> detect_all_tags(const cv::Mat& grey, const std::string& family, const MarkerOptions& options) {
+    require(grey.type() == CV_8UC1, "tag detection: frame must be 8-bit grey");
+    options.validate();
+    const MarkerTracker::Detector detector(family, options);
+    return detector.detect(grey, {0, 0}, options);
+}
 
 MarkerTracker::MarkerTracker(const CameraModel& camera, const Rig& rig, const MarkerOptions& options)
     : camera_(camera),
       rig_(rig),
       options_(options),
-      detector_(std::make_unique<Detector>()),
       filter_(options.smoothing_alpha, options.reset_translation_m, options.reset_rotation_deg) {
     rig_.validate("rig");
     options_.validate();
-    detector_->family = make_tag_family(rig_.marker_family);
+    detector_ = std::make_unique<Detector>(rig_.marker_family, options_);
     if (static_cast<uint32_t>(rig_.marker_id) >= detector_->family->ncodes)
         fail(Status::InvalidArgument, "marker.id: " + std::to_string(rig_.marker_id) + " is not in " + rig_.marker_family +
                                           " (0.." + std::to_string(detector_->family->ncodes - 1) + ")");
-    detector_->td = apriltag_detector_create();
-    if (!detector_->td) fail(Status::Internal, "apriltag_detector_create failed");
-    apriltag_detector_add_family_bits(detector_->td, detector_->family.get(), options_.max_hamming);
-    detector_->td->quad_decimate = options_.decimation;
-    detector_->td->quad_sigma = options_.sigma;
-    detector_->td->nthreads = options_.threads;
-    detector_->td->refine_edges = options_.refine_edges;
-    detector_->td->decode_sharpening = options_.decode_sharpening;
 }
 
 MarkerTracker::~MarkerTracker() = default;
@@ -356,25 +388,15 @@ bool MarkerTracker::detect(const cv::Mat& grey, const cv::Rect& region_in, Corne
     const cv::Rect full(0, 0, grey.cols, grey.rows);
     const cv::Rect region = region_in.empty() ? full : (region_in & full);
     if (region.width < 8 || region.height < 8) return false;
-    cv::Mat view = grey(region);
-    // libapriltag blurs in place when it does not decimate: never blur the caller's frame.
-    if (options_.sigma != 0 && options_.decimation <= 1) view = view.clone();
-    image_u8_t img{view.cols, view.rows, static_cast<int32_t>(view.step), view.data};
-    zarray_t* found = apriltag_detector_detect(detector_->td, &img);
-    if (!found) fail(Status::Internal, "apriltag_detector_detect failed");
-    const apriltag_detection_t* best = nullptr;
-    for (int i = 0; i < zarray_size(found); ++i) {
-        apriltag_detection_t* d = nullptr;
-        zarray_get(found, i, &d);
-        if (d->id == rig_.marker_id && (!best || d->decision_margin > best->decision_margin)) best = d;
-    }
+    const TagDetection* best = nullptr;
+    const std::vector<TagDetection> found = detector_->detect(grey(region), region.tl(), options_);
+    for (const TagDetection& d : found)
+        if (d.id == rig_.marker_id && (!best || d.decision_margin > best->decision_margin)) best = &d;
     if (best) {
-        // libapriltag: pixel centres at +0.5; ProbeTool (mrcal): at integers.
-        for (int i = 0; i < 4; ++i) corners[i] = {best->p[i][0] - 0.5 + region.x, best->p[i][1] - 0.5 + region.y};
+        corners = best->corners_px;
         if (hamming) *hamming = best->hamming;
         if (decision_margin) *decision_margin = best->decision_margin;
     }
-    apriltag_detections_destroy(found);
     return best != nullptr;
 }
 

@@ -1,5 +1,8 @@
 #include "studio/board.hpp"
 #include "core/parallel.hpp"
+#include "studio/studio.hpp"  // make_tag_pattern
+
+#include <algorithm>
 
 #include <opencv2/calib3d.hpp>
 
@@ -71,13 +74,18 @@ std::vector<cv::Point2d> project_board(const CameraModel& camera, const Chessboa
     return q;
 }
 
-cv::Mat render_chessboard(const CameraModel& camera, const Chessboard& board, const Pose& T_cb, int supersampling,
-                          double noise_codes, uint64_t seed) {
-    require(supersampling >= 1, "render_chessboard: supersampling must be >= 1");
+namespace {
+
+// The board plane as the camera films it: `shade(b)` (0..1, b in the board frame) where the
+// ray meets the plane in front of the camera, mid-grey elsewhere; `supersampling`^2 exact rays
+// per pixel, Gaussian noise of `noise_codes` 8-bit codes.
+template <class Shade>
+cv::Mat render_plane(const CameraModel& camera, const Pose& T_cb, int supersampling, double noise_codes, uint64_t seed,
+                     const Shade& shade) {
+    require(supersampling >= 1, "render board: supersampling must be >= 1");
     const RayGrid rays(camera, 1);  // exact rays on the pixel grid, interpolated between
     const Vec3 n = T_cb.R * Vec3(0, 0, 1);
     const double nt = n.dot(T_cb.t);
-    const double s = board.square_m;
     cv::Mat out(camera.height(), camera.width(), CV_8U);
     parallel_for(camera.height(), 0, [&](int y0, int y1) {
       for (int y = y0; y < y1; ++y) {
@@ -90,15 +98,7 @@ cv::Mat render_chessboard(const CameraModel& camera, const Chessboard& board, co
                     const Vec3 d = rays.ray(x + (sx + 0.5) / supersampling - 0.5, y + (sy + 0.5) / supersampling - 0.5);
                     const double dn = n.dot(d);
                     double v = 0.5;  // background
-                    if (std::abs(dn) > 1e-9 && nt / dn > 0) {
-                        const Vec3 b = T_cb.R.t() * (d * (nt / dn) - T_cb.t);
-                        // Square (a, c) spans [a s, (a+1) s): corner (0,0) is where four squares meet.
-                        const double a = std::floor(b[0] / s + 1), c = std::floor(b[1] / s + 1);
-                        if (a >= 0 && c >= 0 && a <= board.cols && c <= board.rows)
-                            v = (static_cast<long>(a + c) % 2 == 0) ? 0.05 : 0.95;
-                        else if (a >= -1 && c >= -1 && a <= board.cols + 1 && c <= board.rows + 1)
-                            v = 0.95;  // white margin
-                    }
+                    if (std::abs(dn) > 1e-9 && nt / dn > 0) v = shade(T_cb.R.t() * (d * (nt / dn) - T_cb.t));
                     sum += v;
                 }
             const double code = 255.0 * sum / (supersampling * supersampling) + noise(rng);
@@ -107,6 +107,47 @@ cv::Mat render_chessboard(const CameraModel& camera, const Chessboard& board, co
       }
     });
     return out;
+}
+
+}  // namespace
+
+cv::Mat render_chessboard(const CameraModel& camera, const Chessboard& board, const Pose& T_cb, int supersampling,
+                          double noise_codes, uint64_t seed) {
+    require(!board.is_apriltag(), "render_chessboard: " + board.spec() + " is not a chessboard");
+    const double s = board.square_m;
+    return render_plane(camera, T_cb, supersampling, noise_codes, seed, [&](const Vec3& b) {
+        // Square (a, c) spans [a s, (a+1) s): corner (0,0) is where four squares meet.
+        const double a = std::floor(b[0] / s + 1), c = std::floor(b[1] / s + 1);
+        if (a >= 0 && c >= 0 && a <= board.cols && c <= board.rows) return (static_cast<long>(a + c) % 2 == 0) ? 0.05 : 0.95;
+        if (a >= -1 && c >= -1 && a <= board.cols + 1 && c <= board.rows + 1) return 0.95;  // white margin
+        return 0.5;
+    });
+}
+
+cv::Mat render_apriltag_grid(const CameraModel& camera, const Chessboard& board, const Pose& T_cb,
+                             const std::vector<int>& hidden, int supersampling, double noise_codes, uint64_t seed) {
+    require(board.is_apriltag(), "render_apriltag_grid: " + board.spec() + " is not an AprilTag grid");
+    std::vector<TagPattern> tags;
+    for (int id = 0; id < board.tag_count(); ++id) tags.push_back(make_tag_pattern(board.family, id));
+    std::vector<uint8_t> painted(board.tag_count(), 0);
+    for (int id : hidden)
+        if (id >= 0 && id < board.tag_count()) painted[id] = 1;
+    const double s = board.square_m, cell = s / tags[0].black_cells, half = 0.5 * cell * tags[0].cells.cols;
+    return render_plane(camera, T_cb, supersampling, noise_codes, seed, [&](const Vec3& b) {
+        if (b[0] < -s || b[1] < -s || b[0] > board.cols * s || b[1] > board.rows * s) return 0.5;
+        // The nearest tag; its black square spans [2c s, (2c+1) s] across, the same down.
+        const int c = std::clamp(static_cast<int>(std::floor((b[0] + 0.5 * s) / (2 * s))), 0, board.tag_cols() - 1);
+        const int r = std::clamp(static_cast<int>(std::floor((b[1] + 0.5 * s) / (2 * s))), 0, board.tag_rows() - 1);
+        const double lx = b[0] - (2 * c + 0.5) * s, ly = b[1] - (2 * r + 0.5) * s;
+        const int id = r * board.tag_cols() + c;
+        if (std::abs(lx) >= half || std::abs(ly) >= half) return 0.95;
+        if (painted[id]) return 0.3;  // painted over: grey, nothing to decode
+        // The pattern's first row is the tag's top edge, the top of the printed page (y down).
+        const cv::Mat& cells = tags[id].cells;
+        const int col = std::clamp(static_cast<int>((lx + half) / cell), 0, cells.cols - 1);
+        const int row = std::clamp(static_cast<int>((ly + half) / cell), 0, cells.rows - 1);
+        return cells.at<uint8_t>(row, col) ? 0.95 : 0.05;
+    });
 }
 
 }  // namespace pt

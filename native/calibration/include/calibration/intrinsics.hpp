@@ -1,5 +1,6 @@
 #pragma once
-// Camera intrinsics from chessboard views: corners with OpenCV's sector-based detector, the
+// Camera intrinsics from board views: chessboard corners with OpenCV's sector-based detector
+// or AprilTag-grid corners with libapriltag, the
 // solve with mrcal's C API (mrcal_optimize), OpenCV's calibrateCamera as the baseline on the
 // same corners, and lens-model selection by cross-validation.
 #include "camera/camera_model.hpp"
@@ -11,7 +12,8 @@
 
 namespace pt {
 
-// One image's chessboard corners, in the board's order (core/board.hpp), pixels.
+// One image's board points, in the board's order (core/board.hpp), pixels; NaN where a
+// point was not seen (AprilTag grids: the tags not detected).
 struct BoardView {
     std::string name;  // the image file, for messages and the report
     std::vector<cv::Point2d> corners;
@@ -21,6 +23,14 @@ struct BoardView {
 // cv::findChessboardCornersSB. Throws pt::Error(NotFound) naming `name` when the board is
 // not found whole.
 BoardView detect_chessboard(const cv::Mat& image, const Chessboard& board, const std::string& name);
+
+// The corners of an AprilTag grid's tags in one 8-bit image (grey or colour), libapriltag
+// at full resolution (marker/detect_all_tags); points of tags not found are NaN. Throws
+// pt::Error(NotFound) naming `name` when fewer than half of the tags are found.
+BoardView detect_apriltag_grid(const cv::Mat& image, const Chessboard& board, const std::string& name);
+
+// detect_chessboard or detect_apriltag_grid, by the board's kind.
+BoardView detect_board(const cv::Mat& image, const Chessboard& board, const std::string& name);
 
 struct IntrinsicsOptions {
     // An mrcal lens model name (LENSMODEL_PINHOLE, _OPENCV4, _OPENCV5, _OPENCV8,

@@ -32,6 +32,7 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace pt {
 
@@ -154,6 +155,18 @@ struct MarkerObservation {
     double detect_ms = 0, pose_ms = 0;
 };
 
+// Every tag of `family` in an 8-bit grey frame (calibration grids): id and corners in the
+// order above, mrcal's pixel convention, with libapriltag set up from `options` as the
+// tracker sets it up (decimation, sigma, threads, edge refinement, sharpening, hamming).
+struct TagDetection {
+    int id = 0;
+    Corners corners_px{};
+    int hamming = 0;
+    double decision_margin = 0;
+};
+std::vector<TagDetection> detect_all_tags(const cv::Mat& grey, const std::string& family,
+                                          const MarkerOptions& options = MarkerOptions());
+
 // Finds and follows the rig's tag (family, id and size from the Rig) frame after frame.
 // Not thread-safe: one tracker per video stream. Frames may change size only with reset().
 class MarkerTracker {
@@ -180,6 +193,7 @@ public:
 
 private:
     struct Detector;
+    friend std::vector<TagDetection> detect_all_tags(const cv::Mat&, const std::string&, const MarkerOptions&);
     CameraModel camera_;
     Rig rig_;
     MarkerOptions options_;

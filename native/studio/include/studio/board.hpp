@@ -1,5 +1,5 @@
 #pragma once
-// Synthetic chessboard views with known truth, for calibration tests and benchmarks: the
+// Synthetic chessboard and AprilTag-grid views with known truth, for calibration tests and benchmarks: the
 // board's poses, its exactly projected corners, and rendered 8-bit images.
 #include "camera/camera_model.hpp"
 #include "core/board.hpp"
@@ -24,5 +24,12 @@ std::vector<cv::Point2d> project_board(const CameraModel& camera, const Chessboa
 // `noise_codes` 8-bit codes. CV_8U, one channel.
 cv::Mat render_chessboard(const CameraModel& camera, const Chessboard& board, const Pose& T_cb, int supersampling = 4,
                           double noise_codes = 2.0, uint64_t seed = 0);
+
+// An AprilTag grid (core/board.hpp) as the camera films it, the tags as libapriltag prints
+// them (make_tag_pattern), a one-tag-edge white margin around the grid, on mid-grey; the tags
+// listed in `hidden` painted over in grey (occlusion). Same sampling and noise as above.
+cv::Mat render_apriltag_grid(const CameraModel& camera, const Chessboard& board, const Pose& T_cb,
+                             const std::vector<int>& hidden = {}, int supersampling = 4, double noise_codes = 2.0,
+                             uint64_t seed = 0);
 
 }  // namespace pt
