@@ -1252,7 +1252,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
         if (!(io.folds >= 2 && io.folds <= 20)) pt::fail(pt::Status::InvalidArgument, "options.folds: must be in 2..20");
         if (!(io.auto_tolerance >= 0 && io.auto_tolerance < 1))
             pt::fail(pt::Status::InvalidArgument, "options.auto_tolerance: must be in [0, 1)");
-        const pt::Chessboard b = pt::parse_chessboard(board);
+        const pt::Chessboard b = pt::parse_board(board);
         const pt::IntrinsicsResult r = pt::calibrate_camera_files(paths, b, io, [&](double f, const char* stage) {
             return !progress || progress(user, f, stage) == 0;
         });
@@ -1376,7 +1376,7 @@ PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const 
         need(out_dir, "out_dir");
         need(board, "board");
         need_struct(rig, "rig");
-        pt::write_targets(out_dir, pt::parse_chessboard(board), to_rig(read_struct(rig, pt_rig_defaults)), dpi);
+        pt::write_targets(out_dir, pt::parse_board(board), to_rig(read_struct(rig, pt_rig_defaults)), dpi);
     });
 }
 

@@ -66,8 +66,28 @@ std::vector<std::string> write_targets(const std::string& out_dir, const Chessbo
     const std::string d = std::to_string(static_cast<int>(std::lround(dpi)));
     std::vector<std::string> files;
 
-    // The chessboard: (cols + 1) x (rows + 1) squares, a one-square white margin, and room for the caption.
-    {
+    if (board.is_apriltag()) {
+        // The AprilTag grid: each tag as libapriltag prints it (white border included), black
+        // squares of edge s spaced s apart, tag 0 at the top left, a 1.5 s white margin.
+        const double s = board.square_m * 1e3, margin = 1.5 * s;
+        Page p{(board.cols - 1) * s + 2 * margin, (board.rows - 1) * s + 2 * margin + 6, {}, {}, {}, {}};
+        for (int id = 0; id < board.tag_count(); ++id) {
+            const TagPattern tag = make_tag_pattern(board.family, id);
+            const double cell = s / tag.black_cells, half = 0.5 * cell * tag.cells.cols;
+            const double cx = margin + (2 * (id % board.tag_cols()) + 0.5) * s, cy = margin + (2 * (id / board.tag_cols()) + 0.5) * s;
+            for (int row = 0; row < tag.cells.rows; ++row)
+                for (int col = 0; col < tag.cells.cols; ++col)
+                    if (!tag.cells.at<uint8_t>(row, col)) p.boxes.emplace_back(cx - half + col * cell, cy - half + row * cell, cell, cell);
+        }
+        char cap[200];
+        std::snprintf(cap, sizeof cap, "%s (%dx%d tags, ids 0-%d; black square %.2f mm, gap %.2f mm) - print at 100%%",
+                      board.spec().c_str(), board.tag_cols(), board.tag_rows(), board.tag_count() - 1, s, s);
+        p.caption = cap;
+        files.push_back(out_dir + "/apriltag_grid.svg");
+        files.push_back(out_dir + "/apriltag_grid_" + d + "dpi.png");
+        p.save(files[0], files[1], dpi);
+    } else {
+        // The chessboard: (cols + 1) x (rows + 1) squares, a one-square white margin, and room for the caption.
         const double s = board.square_m * 1e3;
         Page p{(board.cols + 3) * s, (board.rows + 3) * s + 6, {}, {}, {}, {}};
         for (int r = 0; r <= board.rows; ++r)

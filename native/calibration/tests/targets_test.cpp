@@ -39,3 +39,23 @@ TEST(Targets, ChessboardAndMarkerAtExactSizeAndDetectable) {
     EXPECT_GT(corners[1].x, corners[0].x);
     EXPECT_LT(corners[2].y, corners[1].y);
 }
+
+TEST(Targets, AprilTagGridAtExactSizeAndDetectable) {
+    const std::string dir = fixtures::scratch("calibration-targets-grid");
+    const Chessboard grid = parse_board("apriltag:4x3:0.02");
+    const std::vector<std::string> files = write_targets(dir, grid, Rig(), 150);
+    ASSERT_EQ(files.size(), 4u);
+    EXPECT_NE(files[0].find("apriltag_grid.svg"), std::string::npos);
+    // SVG in millimetres: 7 spacings of 20 mm between the outer corners plus 2 x 30 mm margin.
+    std::ifstream svg(files[0]);
+    std::stringstream ss;
+    ss << svg.rdbuf();
+    EXPECT_NE(ss.str().find("width=\"200.000mm\""), std::string::npos) << ss.str().substr(0, 200);
+    // Every tag found on the printed page, the outer corners of a row 7 x 20 mm apart
+    // (826.8 px at 150 dpi) within 1.5 px (cells rounded to whole pixels, detector error).
+    const BoardView v = detect_board(load_image(files[1]), grid, files[1]);
+    for (const auto& q : v.corners) ASSERT_TRUE(std::isfinite(q.x));
+    EXPECT_NEAR(cv::norm(v.corners[grid.cols - 1] - v.corners[0]), 0.14 / 0.0254 * 150, 1.5);
+    EXPECT_GT(v.corners[1].x, v.corners[0].x);          // x to the right on the page
+    EXPECT_GT(v.corners[grid.cols].y, v.corners[0].y);  // y down the page
+}
