@@ -77,8 +77,9 @@ public sealed record SphereCalibrationResult(
 public static class Calibration
 {
     /// <summary>
-    /// Calibrates a camera from chessboard photos. <paramref name="board"/> is
-    /// "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres). Images without the whole board are
+    /// Calibrates a camera from chessboard or AprilTag-grid photos. <paramref name="board"/> is
+    /// "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres) or "apriltag:COLSxROWS:TAG_M[:FAMILY]"
+    /// (tags, black-square edge in metres, docs/formats.md). Images without the whole board are
     /// skipped (listed in the report). Writes the mrcal .cameramodel and, unless null, report.json.
     /// </summary>
     /// <exception cref="NotFoundException">Fewer than 3 images show the board (the message lists why per file).</exception>
@@ -174,7 +175,7 @@ public static class Calibration
 
     /// <summary>
     /// Writes printable targets at exact size into <paramref name="outDir"/>: chessboard.svg and
-    /// chessboard_&lt;dpi&gt;dpi.png for <paramref name="board"/>, marker.svg and marker_&lt;dpi&gt;dpi.png
+    /// chessboard_&lt;dpi&gt;dpi.png (apriltag_grid.svg and apriltag_grid_&lt;dpi&gt;dpi.png for an AprilTag grid) for <paramref name="board"/>, marker.svg and marker_&lt;dpi&gt;dpi.png
     /// with the rig's tag and the sphere's footprint. SVG sizes are in millimetres; print at 100%.
     /// </summary>
     public static unsafe void WriteTargets(string outDir, string board, Rig rig, double dpi = 300)

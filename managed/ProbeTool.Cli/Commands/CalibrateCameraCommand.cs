@@ -4,21 +4,23 @@ using System.Globalization;
 namespace ProbeTool.Cli.Commands;
 
 /// <summary>
-/// <c>probetool calibrate camera</c>: intrinsics and lens model from chessboard photos (mrcal),
+/// <c>probetool calibrate camera</c>: intrinsics and lens model from chessboard or AprilTag-grid photos (mrcal),
 /// with OpenCV's calibrateCamera on the same corners as the baseline.
 /// </summary>
 internal sealed class CalibrateCameraCommand : ICliCommand
 {
     private readonly Option<string[]> _images = new("--images")
     {
-        Description = "Chessboard photos: files or globs (quote them: \"shots/*.png\").",
+        Description = "Board photos: files or globs (quote them: \"shots/*.png\").",
         HelpName = "GLOB",
         Required = true,
         AllowMultipleArgumentsPerToken = true,
     };
     private readonly Option<string> _board = new("--board")
     {
-        Description = "chessboard:COLSxROWS:SQUARE_M, inner corners and the square's edge in metres (e.g. chessboard:9x6:0.025).",
+        Description = "chessboard:COLSxROWS:SQUARE_M (inner corners, the square's edge in metres, e.g. chessboard:9x6:0.025) or " +
+                      "apriltag:COLSxROWS:TAG_M[:FAMILY] (tags across and down, the black square's edge in metres, gap = edge, " +
+                      "ids 0.. row by row from the top left, tag36h11 by default, e.g. apriltag:6x4:0.03).",
         HelpName = "SPEC",
         Required = true,
     };
@@ -33,7 +35,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
 
     public Command Build()
     {
-        var command = new Command("camera", "Calibrate the camera's intrinsics from chessboard photos (mrcal; OpenCV as the baseline).");
+        var command = new Command("camera", "Calibrate the camera's intrinsics from chessboard or AprilTag-grid photos (mrcal; OpenCV as the baseline).");
         foreach (Option o in new Option[] { _images, _board, _out, _lensmodel, _report })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
@@ -60,7 +62,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         var lines = new List<string>
         {
             $"lens model:  {res.LensModel}",
-            $"views:       {res.ViewsUsed} used, {res.ViewsRejected} without the whole board (see the report)",
+            $"views:       {res.ViewsUsed} used, {res.ViewsRejected} without the board (see the report)",
             $"rms:         {F(res.RmsPx)} px over {res.Points - res.Outliers} inlier corners ({res.Outliers} outliers); all corners {F(res.RmsAllPx)} px",
             res.OpenCvRmsPx >= 0
                 ? $"opencv:      {F(res.OpenCvRmsPx)} px (cv::calibrateCamera, same corners); mrcal/opencv {F(res.RmsAllPx / res.OpenCvRmsPx)}"

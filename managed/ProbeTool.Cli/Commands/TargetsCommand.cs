@@ -2,13 +2,13 @@ using System.CommandLine;
 
 namespace ProbeTool.Cli.Commands;
 
-/// <summary><c>probetool targets</c>: printable chessboard and marker (with the sphere's footprint) at exact size.</summary>
+/// <summary><c>probetool targets</c>: printable chessboard or AprilTag grid and marker (with the sphere's footprint) at exact size.</summary>
 internal sealed class TargetsCommand : ICliCommand
 {
     private readonly Option<string> _out = new("--out") { Description = "Folder to write the SVG and PNG files into.", HelpName = "DIR", Required = true };
     private readonly Option<string> _board = new("--board")
     {
-        Description = "chessboard:COLSxROWS:SQUARE_M (inner corners, metres).",
+        Description = "chessboard:COLSxROWS:SQUARE_M (inner corners, metres) or apriltag:COLSxROWS:TAG_M[:FAMILY] (tags, black-square edge in metres).",
         HelpName = "SPEC",
         DefaultValueFactory = _ => "chessboard:9x6:0.025",
     };

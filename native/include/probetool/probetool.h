@@ -664,8 +664,8 @@ PT_API pt_status pt_prefilter_chain_apply(const pt_prefilter_chain* chain, const
 
 /* ---------------------------------------------------------------- calibration */
 
-/* Camera intrinsics from chessboard photos: corners with OpenCV's sector-based detector
- * (sub-pixel), the solve with mrcal (mrcal_optimize, outlier rejection), OpenCV's
+/* Camera intrinsics from chessboard or AprilTag-grid photos: chessboard corners with OpenCV's
+ * sector-based detector (sub-pixel), AprilTag-grid corners with libapriltag, the solve with mrcal (mrcal_optimize, outlier rejection), OpenCV's
  * calibrateCamera on the same corners as the baseline. */
 typedef struct pt_calibrate_camera_options {
     uint32_t struct_size;
@@ -693,8 +693,10 @@ typedef struct pt_calibrate_camera_result {
 
 PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* options);
 /* Calibrates from `image_count` 8-bit images (paths, UTF-8). `board` is
- * "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres). Images without the whole board
- * are skipped and listed, with the reason, in the report; fewer than 3 usable images is
+ * "chessboard:COLSxROWS:SQUARE_M" (inner corners, metres) or "apriltag:COLSxROWS:TAG_M[:FAMILY]"
+ * (tags across and down, black-square edge in metres, gap = edge, tag36h11 by default; see
+ * docs/formats.md). Images without the whole chessboard, or with fewer than half of the
+ * grid's tags, are skipped and listed, with the reason, in the report; fewer than 3 usable images is
  * PT_ERROR_NOT_FOUND. Writes the mrcal .cameramodel to `camera_out_path` and, unless NULL,
  * report.json to `report_path` (docs/formats.md) with residuals.png and per_view_rms.png in
  * the same folder. `result_out` may be NULL. */
@@ -743,7 +745,8 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
                                      pt_calibrate_sphere_result* result_out);
 
 /* Printable targets at exact size into `out_dir` (created if missing): chessboard.svg and
- * chessboard_<dpi>dpi.png for `board` ("chessboard:COLSxROWS:SQUARE_M"), marker.svg and
+ * chessboard_<dpi>dpi.png for `board` ("chessboard:COLSxROWS:SQUARE_M"), or apriltag_grid.svg
+ * and apriltag_grid_<dpi>dpi.png ("apriltag:COLSxROWS:TAG_M[:FAMILY]"), marker.svg and
  * marker_<dpi>dpi.png with the rig's tag (libapriltag's image, white border included) and the
  * sphere's footprint on the table. SVG sizes are in millimetres; print at 100%. */
 PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const pt_rig* rig, double dpi);
