@@ -2,6 +2,7 @@
 #include "core/parallel.hpp"
 #include "imageio/imageio.hpp"
 #include "marker/marker.hpp"
+#include "marker/tag_family.hpp"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
@@ -374,6 +375,10 @@ BoardView detect_apriltag_grid(const cv::Mat& image, const Chessboard& board, co
     o.decimation = 1;
     std::vector<TagDetection> found;
     try {
+        const uint32_t codes = make_tag_family(board.family)->ncodes;
+        if (static_cast<uint32_t>(board.tag_count()) > codes)
+            fail(Status::InvalidArgument, "COLSxROWS: " + std::to_string(board.tag_count()) + " tags, " + board.family + " has " +
+                                              std::to_string(codes) + " ids");
         found = detect_all_tags(grey, board.family, o);
     } catch (const Error& e) {
         fail(e.status(), "board: " + board.spec() + ": " + e.what());

@@ -115,6 +115,13 @@ TEST(AprilTagGrid, SpecParsesAndErrorsNameTheField) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("family"), std::string::npos) << e.what();
     }
+    // More tags than the family has ids (tag16h5: 30).
+    try {
+        detect_board(img, parse_board("apriltag:8x4:0.03:tag16h5"), "x.png");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("COLSxROWS: 32 tags, tag16h5 has 30 ids"), std::string::npos) << e.what();
+    }
 }
 
 TEST(AprilTagGrid, TagCornersMapToTheGrid) {
