@@ -2,10 +2,14 @@
 // OPENCV5 lens, the tags found by libapriltag, the corners mapped to the regular grid and
 // solved by the same mrcal problem as chessboards.
 #include "calibration/intrinsics.hpp"
+#include "fixtures.hpp"
+#include "imageio/imageio.hpp"
 #include "studio/board.hpp"
 
 #include <gtest/gtest.h>
 #include <cstdio>
+#include <fstream>
+#include <sstream>
 
 using namespace pt;
 
@@ -196,4 +200,30 @@ TEST(AprilTagGrid, OccludedTagsAreMissingAndStillCalibrate) {
         EXPECT_EQ(e.status(), Status::NotFound);
         EXPECT_NE(std::string(e.what()).find("hidden.png: 9 of the 20"), std::string::npos) << e.what();
     }
+}
+
+TEST(AprilTagGrid, FilesReportTheRejectedPhotoAndTheSpec) {
+    const CameraModel truth = truth_model();
+    const std::string dir = fixtures::scratch("calibration-apriltag-files");
+    const std::vector<Pose> poses = board_poses(truth, kGrid, 6, 41, 35);
+    std::vector<std::string> files;
+    for (int v = 0; v < 6; ++v) {
+        std::vector<int> hidden;
+        if (v == 5)  // most tags painted over: refused
+            for (int id = 0; id < 15; ++id) hidden.push_back(id);
+        files.push_back(dir + "/grid_" + std::to_string(v) + ".png");
+        save_image(render_apriltag_grid(truth, kGrid, poses[v], hidden, 2, 2.0, v), files.back());
+    }
+    IntrinsicsOptions o;
+    o.lensmodel = "LENSMODEL_OPENCV4";
+    const IntrinsicsResult r = calibrate_camera_files(files, kGrid, o);
+    EXPECT_EQ(r.views.size(), 5u);
+    ASSERT_EQ(r.rejected.size(), 1u);
+    EXPECT_NE(r.rejected[0].find("grid_5.png: 5 of the 20 tag36h11 tags"), std::string::npos) << r.rejected[0];
+    EXPECT_LT(r.rms_px, 0.2);  // libapriltag's corner noise, as above
+    write_intrinsics_report(r, kGrid, dir + "/report.json");
+    std::ifstream f(dir + "/report.json");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    EXPECT_NE(ss.str().find("\"spec\": \"apriltag:5x4:0.03:tag36h11\""), std::string::npos);
 }
