@@ -80,8 +80,7 @@ std::vector<std::string> write_targets(const std::string& out_dir, const Chessbo
                     if (!tag.cells.at<uint8_t>(row, col)) p.boxes.emplace_back(cx - half + col * cell, cy - half + row * cell, cell, cell);
         }
         char cap[200];
-        std::snprintf(cap, sizeof cap, "%s (%dx%d tags, ids 0-%d; black square %.2f mm, gap %.2f mm) - print at 100%%",
-                      board.spec().c_str(), board.tag_cols(), board.tag_rows(), board.tag_count() - 1, s, s);
+        std::snprintf(cap, sizeof cap, "%s, ids 0-%d - print at 100%%", board.spec().c_str(), board.tag_count() - 1);
         p.caption = cap;
         files.push_back(out_dir + "/apriltag_grid.svg");
         files.push_back(out_dir + "/apriltag_grid_" + d + "dpi.png");

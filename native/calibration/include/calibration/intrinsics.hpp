@@ -1,8 +1,8 @@
 #pragma once
 // Camera intrinsics from board views: chessboard corners with OpenCV's sector-based detector
-// or AprilTag-grid corners with libapriltag, the
-// solve with mrcal's C API (mrcal_optimize), OpenCV's calibrateCamera as the baseline on the
-// same corners, and lens-model selection by cross-validation.
+// or AprilTag-grid corners with libapriltag, the solve with mrcal's C API (mrcal_optimize),
+// OpenCV's calibrateCamera as the baseline on the same corners, and lens-model selection by
+// cross-validation.
 #include "camera/camera_model.hpp"
 #include "core/board.hpp"
 
