@@ -91,7 +91,11 @@ public static class SyntheticFrames
         1.092548f * d.X * d.Z, 0.546274f * (d.X * d.X - d.Y * d.Y),
     ];
 
-    private static (double[] R, double[] t) LookAt(Vector3 eye, Vector3 target, Vector3 up)
+    /// <summary>
+    /// T_cm for a camera at <paramref name="eye"/> (in M) looking at <paramref name="target"/>,
+    /// with <paramref name="up"/> (in M) appearing upward in the image (OpenCV y is down).
+    /// </summary>
+    internal static (double[] R, double[] t) LookAt(Vector3 eye, Vector3 target, Vector3 up)
     {
         Vector3 z = Vector3.Normalize(target - eye);
         Vector3 x = Vector3.Normalize(Vector3.Cross(z, up));

@@ -9,20 +9,8 @@ internal static class Scene
     /// T_cm for a camera at <paramref name="eye"/> (in M) looking at <paramref name="target"/>,
     /// with <paramref name="up"/> (in M) appearing upward in the image (OpenCV y is down).
     /// </summary>
-    public static (double[] R, double[] t) LookAt(Vector3 eye, Vector3 target, Vector3 up)
-    {
-        Vector3 z = Vector3.Normalize(target - eye);
-        Vector3 x = Vector3.Normalize(Vector3.Cross(z, up));
-        Vector3 y = Vector3.Cross(z, x);
-        double[] r = [x.X, x.Y, x.Z, y.X, y.Y, y.Z, z.X, z.Y, z.Z];
-        double[] t =
-        [
-            -(r[0] * eye.X + r[1] * eye.Y + r[2] * eye.Z),
-            -(r[3] * eye.X + r[4] * eye.Y + r[5] * eye.Z),
-            -(r[6] * eye.X + r[7] * eye.Y + r[8] * eye.Z),
-        ];
-        return (r, t);
-    }
+    public static (double[] R, double[] t) LookAt(Vector3 eye, Vector3 target, Vector3 up) =>
+        Scenes.SyntheticFrames.LookAt(eye, target, up);
 
     /// <summary>Direction of texel (u, v) in the DESIGN.md equirect layout.</summary>
     public static Vector3 Direction(int u, int v, int width, int height) => Scenes.SyntheticFrames.Direction(u, v, width, height);
