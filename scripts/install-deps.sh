@@ -10,7 +10,7 @@ packages=(
   libapriltag-dev libceres-dev libmrcal-dev mrcal libopenexr-dev nlohmann-json3-dev
   libglfw3 libglfw3-dev libgl1-mesa-dri xvfb xauth
   libgtest-dev libbenchmark-dev
-  blender-data
+  blender-data opencv-doc
 )
 
 missing=()

@@ -33,9 +33,11 @@ public sealed record CameraCalibrationOptions
 /// <param name="RmsAllPx">The same over all points: OpenCV's definition, comparable with <paramref name="OpenCvRmsPx"/>.</param>
 /// <param name="OpenCvRmsPx">cv::calibrateCamera's RMS on the same corners; negative when not run.</param>
 /// <param name="CenterSigmaPx">Projection uncertainty (1-sigma) at the image centre, pixels.</param>
+/// <param name="OpenCvInliersRmsPx">cv::calibrateCamera refitted on only the corners mrcal kept: comparable with <paramref name="RmsPx"/>; negative when not run.</param>
 public sealed record CameraCalibrationResult(
     string LensModel, int ViewsUsed, int ViewsRejected, int Points, int Outliers,
-    double RmsPx, double RmsAllPx, double OpenCvRmsPx, double TimeS, double OpenCvTimeS, double CenterSigmaPx);
+    double RmsPx, double RmsAllPx, double OpenCvRmsPx, double TimeS, double OpenCvTimeS, double CenterSigmaPx,
+    double OpenCvInliersRmsPx);
 
 /// <summary>Options of <see cref="Calibration.CalibrateSphere"/>.</summary>
 public sealed record SphereCalibrationOptions
@@ -121,7 +123,8 @@ public static class Calibration
         }
         return new CameraCalibrationResult(
             NativeMethods.ReadFixedString(r.lensmodel, PtCameraDesc.LensmodelNameCapacity), r.views_used, r.views_rejected,
-            r.points, r.outliers, r.rms_px, r.rms_all_px, r.opencv_rms_px, r.time_s, r.opencv_time_s, r.center_sigma_px);
+            r.points, r.outliers, r.rms_px, r.rms_all_px, r.opencv_rms_px, r.time_s, r.opencv_time_s, r.center_sigma_px,
+            r.opencv_inliers_rms_px);
     }
 
     /// <summary>

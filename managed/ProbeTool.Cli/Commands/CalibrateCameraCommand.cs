@@ -65,7 +65,8 @@ internal sealed class CalibrateCameraCommand : ICliCommand
             $"views:       {res.ViewsUsed} used, {res.ViewsRejected} without the board (see the report)",
             $"rms:         {F(res.RmsPx)} px over {res.Points - res.Outliers} inlier corners ({res.Outliers} outliers); all corners {F(res.RmsAllPx)} px",
             res.OpenCvRmsPx >= 0
-                ? $"opencv:      {F(res.OpenCvRmsPx)} px (cv::calibrateCamera, same corners); mrcal/opencv {F(res.RmsAllPx / res.OpenCvRmsPx)}"
+                ? $"opencv:      {F(res.OpenCvRmsPx)} px (cv::calibrateCamera, all corners; mrcal/opencv {F(res.RmsAllPx / res.OpenCvRmsPx)}), " +
+                  $"{F(res.OpenCvInliersRmsPx)} px on mrcal's inliers (mrcal/opencv {F(res.RmsPx / res.OpenCvInliersRmsPx)})"
                 : "opencv:      not run",
             $"time:        mrcal {F(1e3 * res.TimeS, "0.0")} ms, opencv {F(1e3 * res.OpenCvTimeS, "0.0")} ms",
             $"uncertainty: {F(res.CenterSigmaPx, "0.000")} px (1-sigma projection at the image centre)",

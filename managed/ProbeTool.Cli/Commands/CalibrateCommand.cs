@@ -1,4 +1,5 @@
 using System.CommandLine;
+using System.IO.Enumeration;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -24,7 +25,7 @@ internal sealed class CalibrateCommand : ICliCommand
         return command;
     }
 
-    /// <summary>The files a list of paths and globs ("dir/*.png") names, sorted, or a user error naming the option.</summary>
+    /// <summary>The files a list of paths and globs ("dir/*.png", "dir/left??.jpg") names, sorted, or a user error naming the option.</summary>
     internal static List<string> ExpandFiles(string option, IEnumerable<string> items)
     {
         var files = new List<string>();
@@ -35,7 +36,11 @@ internal sealed class CalibrateCommand : ICliCommand
             {
                 string dir = Path.GetDirectoryName(item) is { Length: > 0 } d ? d : ".";
                 Inputs.Require(Directory.Exists(dir), $"{option} {item}: folder {dir} not found");
-                var matches = Directory.GetFiles(dir, name).Select(Path.GetFullPath).Order(StringComparer.Ordinal).ToList();
+                // FileSystemName's simple expressions: '*' any run, '?' exactly one character, case
+                // sensitive as in a shell (Directory.GetFiles' own pattern lets '?' match nothing).
+                var matches = Directory.EnumerateFiles(dir)
+                    .Where(f => FileSystemName.MatchesSimpleExpression(name, Path.GetFileName(f), ignoreCase: false))
+                    .Select(Path.GetFullPath).Order(StringComparer.Ordinal).ToList();
                 Inputs.Require(matches.Count > 0, $"{option} {item}: no file matches");
                 files.AddRange(matches);
             }

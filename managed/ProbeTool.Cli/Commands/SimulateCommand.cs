@@ -36,12 +36,20 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<double> _orbitHeight = new("--orbit-height-m") { Description = "Height of the camera orbit, metres.", HelpName = "H" };
     private readonly Option<double> _orbitSweep = new("--orbit-sweep-deg") { Description = "Azimuth swept over the sequence, degrees.", HelpName = "D" };
     private readonly Option<string?> _rig = new("--rig") { Description = "rig.json of the tag and sphere [default: the plugin's rig].", HelpName = "rig.json" };
+    private readonly Option<string?> _board = new("--board")
+    {
+        Description = "Film a calibration board instead of the rig (chessboard:COLSxROWS:SQUARE_M or apriltag:COLSxROWS:TAG_M[:FAMILY]): " +
+                      "board_NN.png, camera.cameramodel (the truth) and truth/board_poses.json, for `calibrate camera`.",
+        HelpName = "SPEC",
+    };
+    private readonly Option<int> _views = new("--views") { Description = "Board views with --board.", HelpName = "N", DefaultValueFactory = _ => 12 };
 
     public Command Build()
     {
         var command = new Command("simulate", "Render a synthetic sequence of the rig under an HDRI, with its ground truth.");
         foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
-                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitSweep, _rig })
+                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitSweep, _rig,
+                                            _board, _views })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -67,6 +75,8 @@ internal sealed class SimulateCommand : ICliCommand
             throw new UserErrorException($"--distortion: {distortion.Length} terms match no OpenCV lens model (4, 5, 8 or 12); give --lensmodel");
         var cameraDesc = CameraDescription.FromFov(width, height, fov, lensmodel, distortion);
         using var camera = Inputs.Native("camera (--width/--height/--fov-deg/--lensmodel/--distortion)", () => CameraModel.Create(cameraDesc));
+        if (parse.GetValue(_board) is string board)
+            return SimulateBoard(parse, board, camera, cameraDesc, outDir, token);
 
         // Studio.
         var studioOptions = new StudioOptions { HdriPath = hdri };
@@ -117,6 +127,61 @@ internal sealed class SimulateCommand : ICliCommand
         Console.WriteLine($"time:        {Inputs.F(watch.Elapsed.TotalMilliseconds / seq.FrameCount, "0.0")} ms per frame " +
                           $"({Inputs.F(watch.Elapsed.TotalSeconds, "0.00")} s total, studio setup {Inputs.F(createWatch.Elapsed.TotalMilliseconds, "0")} ms)");
         Console.WriteLine($"output:      {outDir}");
+        return ExitCodes.Ok;
+    }
+
+    /// <summary>--board: views of a calibration board through the camera, with the true camera and poses.</summary>
+    private int SimulateBoard(ParseResult parse, string board, CameraModel camera, CameraDescription cameraDesc, string outDir,
+                              CancellationToken token)
+    {
+        int views = parse.GetValue(_views);
+        Inputs.Require(views > 0, $"--views {views}: must be > 0");
+        int ss = Inputs.Given(parse, _supersampling) ?? 4;
+        ulong seed = Inputs.Given(parse, _seed) ?? 1;
+        var poses = Inputs.Native($"--board {board}", () => Boards.Poses(camera, board, views, seed));
+        Directory.CreateDirectory(Path.Combine(outDir, "truth"));
+        var watch = Stopwatch.StartNew();
+        var files = new List<string>();
+        ProgressDisplay.Run("simulate", progress =>
+        {
+            for (int i = 0; i < views; i++)
+            {
+                token.ThrowIfCancellationRequested();
+                progress.Report(((double)i / views, "rendering board views"));
+                using var image = Inputs.Native($"--board {board} (--supersampling)", () => Boards.Render(camera, board, poses[i], ss, 2, seed * 1000 + (ulong)i));
+                string name = $"board_{i:D2}.png";
+                image.Save(Path.Combine(outDir, name));
+                files.Add(name);
+            }
+            progress.Report((1, "done"));
+        });
+        watch.Stop();
+        camera.Save(Path.Combine(outDir, "camera.cameramodel"));
+        using (var stream = File.Create(Path.Combine(outDir, "truth", "board_poses.json")))
+        using (var json = new System.Text.Json.Utf8JsonWriter(stream, new() { Indented = true }))
+        {
+            json.WriteStartObject();
+            json.WriteString("board", board);
+            json.WriteStartArray("poses");
+            for (int i = 0; i < views; i++)
+            {
+                json.WriteStartObject();
+                json.WriteString("file", files[i]);
+                json.WriteStartArray("R_cb");
+                foreach (double v in poses[i].Rotation) json.WriteNumberValue(v);
+                json.WriteEndArray();
+                json.WriteStartArray("t_cb_m");
+                foreach (double v in poses[i].Translation) json.WriteNumberValue(v);
+                json.WriteEndArray();
+                json.WriteEndObject();
+            }
+            json.WriteEndArray();
+            json.WriteEndObject();
+        }
+        Console.WriteLine($"views:       {views} of {board} ({cameraDesc.Width}x{cameraDesc.Height}, {cameraDesc.LensModel})");
+        Console.WriteLine($"time:        {Inputs.F(watch.Elapsed.TotalMilliseconds / views, "0.0")} ms per view");
+        Console.WriteLine($"output:      {outDir}");
+        Console.WriteLine($"next:        ./probetool calibrate camera --images \"{Path.Combine(outDir, "board_*.png")}\" --board {board} --out cam.cameramodel");
         return ExitCodes.Ok;
     }
 }

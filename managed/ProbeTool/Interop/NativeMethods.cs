@@ -195,7 +195,7 @@ internal unsafe struct PtCalibrateCameraOptions
     public int opencv_baseline;
 }
 
-/// <summary>pt_calibrate_camera_result (200 bytes).</summary>
+/// <summary>pt_calibrate_camera_result (208 bytes).</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal unsafe struct PtCalibrateCameraResult
 {
@@ -204,6 +204,7 @@ internal unsafe struct PtCalibrateCameraResult
     public int views_used, views_rejected;
     public int points, outliers;
     public double rms_px, rms_all_px, opencv_rms_px, time_s, opencv_time_s, center_sigma_px;
+    public double opencv_inliers_rms_px;
 }
 
 /// <summary>pt_calibrate_sphere_options (56 bytes).</summary>
@@ -460,6 +461,14 @@ internal static unsafe partial class NativeMethods
 
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
     public static partial PtStatus pt_write_targets(string out_dir, string board, PtRig* rig, double dpi);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_board_poses(CameraHandle camera, string board, int count, ulong seed, double max_tilt_deg,
+                                                  PtPose* poses_out, nuint capacity);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_board_render(CameraHandle camera, string board, PtPose* T_cb, int supersampling,
+                                                   double noise_codes, ulong seed, out ImageHandle image);
 
     // ------------------------------------------------------------ unwrap
     [LibraryImport(LibraryName)]

@@ -19,6 +19,7 @@
 #include "probe/probe.hpp"
 #include "probe/sphere_map.hpp"
 #include "sphere/sphere.hpp"
+#include "studio/board.hpp"
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
@@ -1275,6 +1276,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
             out.time_s = r.time_s;
             out.opencv_time_s = r.opencv.time_s;
             out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
+            out.opencv_inliers_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv.inliers_rms_px;
             const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
             if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
             std::memcpy(result_out, &out, n);
@@ -1377,6 +1379,36 @@ PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const 
         need(board, "board");
         need_struct(rig, "rig");
         pt::write_targets(out_dir, pt::parse_board(board), to_rig(read_struct(rig, pt_rig_defaults)), dpi);
+    });
+}
+
+PT_API pt_status pt_board_poses(const pt_camera* camera, const char* board, int32_t count, uint64_t seed,
+                                double max_tilt_deg, pt_pose* poses_out, size_t capacity) {
+    return guarded([&] {
+        need(camera, "camera");
+        need(board, "board");
+        need(poses_out, "poses_out");
+        pt::require(count > 0, "count: must be > 0");
+        pt::require(capacity >= static_cast<size_t>(count), "capacity: " + std::to_string(capacity) + " < count " + std::to_string(count));
+        pt::require(max_tilt_deg >= 0 && max_tilt_deg < 80, "max_tilt_deg: must be in [0, 80) (0: 45)");
+        const auto poses = pt::board_poses(camera->model, pt::parse_board(board), count, seed, max_tilt_deg > 0 ? max_tilt_deg : 45);
+        for (int i = 0; i < count; ++i) from_pose(poses[i], &poses_out[i]);
+    });
+}
+
+PT_API pt_status pt_board_render(const pt_camera* camera, const char* board, const pt_pose* T_cb, int32_t supersampling,
+                                 double noise_codes, uint64_t seed, pt_image** image_out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need(board, "board");
+        need(image_out, "image_out");
+        pt::require(supersampling >= 1 && supersampling <= 8, "supersampling: must be in 1..8");
+        pt::require(noise_codes >= 0 && std::isfinite(noise_codes), "noise_codes: must be >= 0");
+        const pt::Chessboard b = pt::parse_board(board);
+        const pt::Pose pose = to_pose(T_cb);
+        *image_out = new pt_image{b.is_apriltag()
+                                      ? pt::render_apriltag_grid(camera->model, b, pose, {}, supersampling, noise_codes, seed)
+                                      : pt::render_chessboard(camera->model, b, pose, supersampling, noise_codes, seed)};
     });
 }
 

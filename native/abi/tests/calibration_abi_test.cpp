@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -193,4 +194,59 @@ TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
     EXPECT_EQ(out.marker_id, nominal.marker_id);
     EXPECT_TRUE(std::filesystem::exists(report));
     pt_camera_destroy(cam);
+}
+
+// An AprilTag grid filmed through a distorting lens, rendered through the ABI itself, calibrated
+// through the ABI: the whole path a user without a camera can try.
+TEST(AbiCalibration, CameraFromRenderedAprilTagGridAgainstTheTruth) {
+    const std::string dir = pt::fixtures::scratch("abi-calibrate-apriltag");
+    pt_camera_desc d;
+    pt_camera_desc_defaults(&d);
+    std::snprintf(d.lensmodel, sizeof d.lensmodel, "LENSMODEL_OPENCV5");
+    const double truth[9] = {610, 605, 321, 238, -0.22, 0.08, 0.0006, -0.0004, -0.02};
+    d.num_intrinsics = 9;
+    for (int i = 0; i < 9; ++i) d.intrinsics[i] = truth[i];
+    d.width = 640, d.height = 480;
+    pt_camera* camera = nullptr;
+    ASSERT_EQ(pt_camera_create(&d, &camera), PT_OK) << pt_last_error();
+    const char* board = "apriltag:5x4:0.03";
+    const int views = 8;
+    std::vector<pt_pose> poses(views);
+    ASSERT_EQ(pt_board_poses(camera, board, views, 7, 0, poses.data(), poses.size()), PT_OK) << pt_last_error();
+    std::vector<std::string> files;
+    for (int i = 0; i < views; ++i) {
+        pt_image* img = nullptr;
+        ASSERT_EQ(pt_board_render(camera, board, &poses[i], 3, 1.0, i, &img), PT_OK) << pt_last_error();
+        files.push_back(dir + "/grid_" + std::to_string(i) + ".png");
+        ASSERT_EQ(pt_image_save(img, files.back().c_str(), 0), PT_OK) << pt_last_error();
+        pt_image_destroy(img);
+    }
+    std::vector<const char*> paths;
+    for (const auto& p : files) paths.push_back(p.c_str());
+    pt_calibrate_camera_options o;
+    pt_calibrate_camera_options_defaults(&o);
+    pt_calibrate_camera_result r;
+    r.struct_size = sizeof r;
+    const std::string cam = dir + "/cam.cameramodel";
+    ASSERT_EQ(pt_calibrate_camera(paths.data(), paths.size(), board, &o, cam.c_str(), nullptr, nullptr, nullptr, &r), PT_OK)
+        << pt_last_error();
+    EXPECT_EQ(r.views_used, views);
+    EXPECT_LT(r.rms_px, 0.25);  // libapriltag's corners on 1-code noise: about 0.1 px
+    pt_camera* solved = nullptr;
+    ASSERT_EQ(pt_camera_load(cam.c_str(), &solved), PT_OK);
+    pt_camera_desc s;
+    s.struct_size = sizeof s;
+    ASSERT_EQ(pt_camera_describe(solved, &s), PT_OK);
+    // 8 views of 80 corners: focal lengths within 0.3%, the centre within 2 px.
+    EXPECT_NEAR(s.intrinsics[0], truth[0], 0.003 * truth[0]);
+    EXPECT_NEAR(s.intrinsics[1], truth[1], 0.003 * truth[1]);
+    EXPECT_NEAR(s.intrinsics[2], truth[2], 2.0);
+    EXPECT_NEAR(s.intrinsics[3], truth[3], 2.0);
+    // And the board functions name what is wrong.
+    EXPECT_EQ(pt_board_poses(camera, "apriltag:5x4", 3, 0, 0, poses.data(), poses.size()), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("TAG_M"), std::string::npos) << pt_last_error();
+    EXPECT_EQ(pt_board_poses(camera, board, 9, 0, 0, poses.data(), poses.size()), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("capacity"), std::string::npos) << pt_last_error();
+    pt_camera_destroy(solved);
+    pt_camera_destroy(camera);
 }

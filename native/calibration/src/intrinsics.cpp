@@ -17,6 +17,7 @@ extern "C" {
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <optional>
 #include <thread>
@@ -517,7 +518,17 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         "to the projection of the ray through each pixel held fixed in the camera frame (not mrcal's "
         "reference-frame-aware method); sigma estimated from the inlier residuals";
 
-    if (options.opencv_baseline) result.opencv = opencv_baseline(views, board, width, height, chosen);
+    if (options.opencv_baseline) {
+        result.opencv = opencv_baseline(views, board, width, height, chosen);
+        std::vector<BoardView> inliers = views;
+        for (size_t v = 0; v < views.size(); ++v)
+            for (size_t i = 0; i < inliers[v].corners.size(); ++i)
+                if (result.views[v].outlier[i]) inliers[v].corners[i] = cv::Point2d(NAN, NAN);
+        const OpenCvBaseline b = opencv_baseline(inliers, board, width, height, chosen);
+        result.opencv.inliers_rms_px = b.rms_px;
+        result.opencv.inliers_intrinsics = b.intrinsics;
+        result.opencv.inliers_time_s = b.time_s;
+    }
     return result;
 }
 
@@ -559,11 +570,21 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
     }
     std::vector<BoardView> views;
     std::vector<std::string> rejected;
-    const int width = found[0].width, height = found[0].height;
+    // One camera, one image size: the size most boards were found at (a stray image of another
+    // size, with or without a board, must not decide it).
+    std::map<std::pair<int, int>, int> sizes;
+    for (const Found& f : found)
+        if (f.view) ++sizes[{f.width, f.height}];
+    int width = found[0].width, height = found[0].height, most = 0;
     for (size_t i = 0; i < found.size(); ++i) {
-        if (found[i].width != width || found[i].height != height)
+        const int n = found[i].view ? sizes[{found[i].width, found[i].height}] : 0;
+        if (n > most) most = n, width = found[i].width, height = found[i].height;
+    }
+    for (size_t i = 0; i < found.size(); ++i) {
+        if (found[i].view && (found[i].width != width || found[i].height != height))
             rejected.push_back(paths[i] + ": " + std::to_string(found[i].width) + "x" + std::to_string(found[i].height) +
-                               ", the first image is " + std::to_string(width) + "x" + std::to_string(height));
+                               ", while the boards were found in " + std::to_string(width) + "x" + std::to_string(height) +
+                               " images: one camera, one image size");
         else if (found[i].view)
             views.push_back(*found[i].view);
         else
@@ -662,7 +683,11 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
         for (size_t i = 0; i < std::min(n, r.opencv.intrinsics.size()); ++i) diff.push_back(a[i] - r.opencv.intrinsics[i]);
         j["opencv"] = {{"lensmodel", r.opencv.flags},       {"rms_px", r.opencv.rms_px},
                        {"intrinsics", r.opencv.intrinsics}, {"time_s", r.opencv.time_s},
-                       {"intrinsics_minus_opencv", diff},   {"rms_ratio_mrcal_over_opencv", r.rms_all_px / r.opencv.rms_px}};
+                       {"intrinsics_minus_opencv", diff},   {"rms_ratio_mrcal_over_opencv", r.rms_all_px / r.opencv.rms_px},
+                       {"inliers", {{"rms_px", r.opencv.inliers_rms_px},
+                                    {"intrinsics", r.opencv.inliers_intrinsics},
+                                    {"time_s", r.opencv.inliers_time_s},
+                                    {"rms_ratio_mrcal_over_opencv", r.rms_px / r.opencv.inliers_rms_px}}}};
     }
     std::ofstream f(path);
     if (!f) fail(Status::IO, path + ": cannot write report");

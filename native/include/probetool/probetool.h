@@ -689,6 +689,8 @@ typedef struct pt_calibrate_camera_result {
     double opencv_rms_px;    /* cv::calibrateCamera's RMS on the same corners, < 0 if not run */
     double time_s, opencv_time_s;
     double center_sigma_px;  /* projection uncertainty (1-sigma) at the image centre */
+    double opencv_inliers_rms_px; /* cv::calibrateCamera refitted on only mrcal's inlier corners:
+                                     compare with rms_px; < 0 if not run */
 } pt_calibrate_camera_result;
 
 PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* options);
@@ -750,6 +752,22 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
  * marker_<dpi>dpi.png with the rig's tag (libapriltag's image, white border included) and the
  * sphere's footprint on the table. SVG sizes are in millimetres; print at 100%. */
 PT_API pt_status pt_write_targets(const char* out_dir, const char* board, const pt_rig* rig, double dpi);
+
+/* Synthetic board views with known truth: to try the calibration without a camera, and for
+ * tests. `board` is a chessboard or AprilTag-grid spec as for pt_calibrate_camera; the board
+ * frame B is docs/formats.md#chessboard-spec (corner (row i, column j) at (j s, i s, 0)).
+ * Both are pure functions of their inputs (any thread). */
+
+/* `count` poses T_cb (x_c = R x_b + t) that tilt the board by up to `max_tilt_deg` (0: 45)
+ * about both axes and spread it over the image, the whole board with a one-square margin in
+ * view. Deterministic for `seed`. `poses_out` holds `capacity` >= `count` poses. */
+PT_API pt_status pt_board_poses(const pt_camera* camera, const char* board, int32_t count, uint64_t seed,
+                                double max_tilt_deg, pt_pose* poses_out, size_t capacity);
+/* The board as the camera films it at T_cb: an 8-bit one-channel image, the board on mid-grey
+ * with a white margin, `supersampling`^2 exact rays a pixel (1..8), Gaussian noise of
+ * `noise_codes` codes (seeded). The caller destroys `image_out`. */
+PT_API pt_status pt_board_render(const pt_camera* camera, const char* board, const pt_pose* T_cb,
+                                 int32_t supersampling, double noise_codes, uint64_t seed, pt_image** image_out);
 
 
 /* ---- hdr */

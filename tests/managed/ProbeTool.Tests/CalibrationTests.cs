@@ -66,4 +66,33 @@ public class CalibrationTests
         Assert.Throws<ProbeToolArgumentException>(() =>
             Calibration.CalibrateCamera(_frames.Take(3).ToList(), "chessboard:9x6", _dir.File("cam.cameramodel")));
     }
+
+    [Test]
+    public void CameraFromRenderedAprilTagGridIsNearTheTruth()
+    {
+        const string board = "apriltag:5x4:0.03";
+        double[] truth = [610, 605, 321, 238, -0.22, 0.08, 0.0006, -0.0004, -0.02];
+        using var lens = CameraModel.Create(new CameraDescription("LENSMODEL_OPENCV5", truth, 640, 480));
+        var poses = Boards.Poses(lens, board, 8, seed: 3);
+        Assert.That(Boards.Poses(lens, board, 8, seed: 3), Is.EqualTo(poses), "the same seed gives the same poses");
+        var files = new List<string>();
+        for (int i = 0; i < poses.Length; i++)
+        {
+            using var image = Boards.Render(lens, board, poses[i], supersampling: 3, noiseCodes: 1, seed: (ulong)i);
+            files.Add(_dir.File($"grid_{i}.png"));
+            image.Save(files[^1]);
+        }
+        var r = Calibration.CalibrateCamera(files, board, _dir.File("grid.cameramodel"),
+                                            options: new CameraCalibrationOptions { LensModel = "LENSMODEL_OPENCV5" });
+        using var solved = CameraModel.Load(_dir.File("grid.cameramodel"));
+        var k = solved.Describe().Intrinsics;
+        // 8 rendered views of 80 corners: focal lengths within 0.3%, the centre within 2 px;
+        // mrcal's inlier RMS no worse than OpenCV refitted on the same corners.
+        Assert.That(k[0], Is.EqualTo(truth[0]).Within(0.003 * truth[0]));
+        Assert.That(k[1], Is.EqualTo(truth[1]).Within(0.003 * truth[1]));
+        Assert.That(k[2], Is.EqualTo(truth[2]).Within(2.0));
+        Assert.That(k[3], Is.EqualTo(truth[3]).Within(2.0));
+        Assert.That(r.RmsPx, Is.LessThanOrEqualTo(r.OpenCvInliersRmsPx * 1.001));
+        Assert.Throws<ProbeToolArgumentException>(() => Boards.Poses(lens, "apriltag:5x4", 3));
+    }
 }

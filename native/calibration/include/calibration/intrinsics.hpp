@@ -65,9 +65,14 @@ struct ProjectionUncertainty {
 
 struct OpenCvBaseline {
     std::string flags;  // the model OpenCV fitted, in mrcal's name
-    double rms_px = 0;  // as cv::calibrateCamera returns it
+    double rms_px = 0;  // as cv::calibrateCamera returns it, over every detected corner
     std::vector<double> intrinsics;  // fx fy cx cy k1 k2 p1 p2 [k3 [k4 k5 k6]]
     double time_s = 0;
+    // calibrateCamera again on only the corners mrcal kept as inliers: the like-for-like
+    // comparison with IntrinsicsResult::rms_px (OpenCV rejects nothing by itself).
+    double inliers_rms_px = 0;
+    std::vector<double> inliers_intrinsics;
+    double inliers_time_s = 0;
 };
 
 struct IntrinsicsResult {
@@ -91,7 +96,7 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
                                       int height, const IntrinsicsOptions& options = {});
 
 // From image files: the board detected in each (files without it are skipped and listed in
-// `rejected`), the image size from the first image, then calibrate_intrinsics.
+// `rejected`), the image size most boards were found at, then calibrate_intrinsics.
 // progress(fraction, stage) returns false to cancel.
 IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
                                         const IntrinsicsOptions& options = {},
