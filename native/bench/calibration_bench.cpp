@@ -6,6 +6,7 @@
 #include "calibration/intrinsics.hpp"
 #include "calibration/sphere.hpp"
 #include "core/error.hpp"
+#include "sphere/sphere.hpp"
 #include "studio/board.hpp"
 
 #include <algorithm>
@@ -85,7 +86,7 @@ void sphere_table(int seeds) {
                     v.name = "v" + std::to_string(i);
                     v.tag_points_m = tag_corners_m(0.10);
                     for (const Vec3& p : v.tag_points_m) v.tag_pixels.push_back(cam.project(T.to_camera(p)) + cv::Point2d(n(rng), n(rng)));
-                    for (const cv::Point2d& q : sphere_outline(cam, T, center, radius, 60).points)
+                    for (const cv::Point2d& q : sphere_outline(cam, T.to_camera(center), radius, 60).outline_px)
                         v.edge_pixels.push_back(q + cv::Point2d(n(rng), n(rng)));
                     obs.push_back(v);
                 }

@@ -1,6 +1,7 @@
 #include "calibration/sphere.hpp"
 #include "calibration/sphere_costs.hpp"
 #include "core/error.hpp"
+#include "sphere/sphere.hpp"
 
 #include <ceres/rotation.h>
 #include <nlohmann/json.hpp>
@@ -181,77 +182,14 @@ std::vector<Vec3> tag_corners_m(double s) {
     return {Vec3(-h, -h, 0), Vec3(h, -h, 0), Vec3(h, h, 0), Vec3(-h, h, 0)};
 }
 
-Outline sphere_outline(const CameraModel& camera, const Pose& T_cm, const Vec3& center_m, double radius_m, int count) {
-    Outline o;
-    const Vec3 S = T_cm.to_camera(center_m);
-    const double d = cv::norm(S);
-    if (!(d > radius_m) || count <= 0) return o;
-    const Vec3 a = S / d;
-    const Vec3 u = normalized(a.cross(std::abs(a[0]) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0)));
-    const Vec3 w = a.cross(u);
-    const double alpha = std::asin(radius_m / d), eps = 1e-3;
-    std::vector<Vec3> rays;
-    for (int k = 0; k < count; ++k) {
-        const double phi = 2 * kPi * k / count;
-        const Vec3 side = std::cos(phi) * u + std::sin(phi) * w;
-        rays.push_back(std::cos(alpha) * a + std::sin(alpha) * side);
-        rays.push_back(std::cos(alpha + eps) * a + std::sin(alpha + eps) * side);
-    }
-    std::vector<cv::Point2d> q(rays.size());
-    camera.project(rays.data(), rays.size(), q.data());
-    for (int k = 0; k < count; ++k) {
-        o.points.push_back(q[2 * k]);
-        const cv::Point2d n = q[2 * k + 1] - q[2 * k];
-        o.normals.push_back(n * (1.0 / std::max(1e-12, cv::norm(n))));
-    }
-    o.radius_px = alpha * camera.focal_length_px();
-    return o;
-}
-
 std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
-                                           const Vec3& center_m, double radius_m, int count, double search_px) {
+                                           const Vec3& center_m, double radius_m, int count, double search_px,
+                                           const Response& response) {
     require(!image.empty() && image.depth() == CV_8U, "find_sphere_edges: an 8-bit image is required");
-    cv::Mat grey, f;
-    if (image.channels() == 3)
-        cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
-    else
-        grey = image;
-    grey.convertTo(f, CV_32F);
-    cv::GaussianBlur(f, f, cv::Size(0, 0), 1.0);
-    const Outline o = sphere_outline(camera, T_cm, center_m, radius_m, count);
+    const SphereOutline o = sphere_outline(camera, T_cm.to_camera(center_m), radius_m, count);
     std::vector<cv::Point2d> found;
-    const double step = 0.25;
-    const int n = static_cast<int>(2 * search_px / step) + 1;
-    std::vector<float> s(n);
-    for (size_t k = 0; k < o.points.size(); ++k) {
-        bool inside = true;
-        for (int i = 0; i < n && inside; ++i) {
-            const cv::Point2d p = o.points[k] + o.normals[k] * (-search_px + i * step);
-            if (p.x < 1 || p.y < 1 || p.x > f.cols - 2 || p.y > f.rows - 2) inside = false;
-            else {
-                cv::Mat px;
-                cv::getRectSubPix(f, cv::Size(1, 1), cv::Point2f(static_cast<float>(p.x), static_cast<float>(p.y)), px);
-                s[i] = px.at<float>(0);
-            }
-        }
-        if (!inside) continue;
-        // The silhouette is the outermost strong step: a mirror shows sharp edges inside its
-        // rim too (reflections), so take the first local maximum of the gradient, from
-        // outside in, that reaches half the strongest one.
-        std::vector<double> g(n, 0.0);
-        double g_max = 0;
-        for (int i = 1; i + 1 < n; ++i) g_max = std::max(g_max, g[i] = std::abs(s[i + 1] - s[i - 1]) / (2 * step));
-        if (g_max < 4.0) continue;  // no clear step (codes per pixel)
-        int best = -1;
-        for (int i = n - 2; i >= 1 && best < 0; --i)
-            if (g[i] >= 0.5 * g_max && g[i] >= g[i - 1] && g[i] >= g[i + 1]) best = i;
-        if (best < 2 || best > n - 3) continue;
-        const double gm = std::abs(s[best] - s[best - 2]), g0 = std::abs(s[best + 1] - s[best - 1]),
-                     gp = std::abs(s[best + 2] - s[best]);
-        const double den = gm - 2 * g0 + gp;
-        const double off = std::abs(den) > 1e-9 ? 0.5 * (gm - gp) / den : 0.0;
-        found.push_back(o.points[k] + o.normals[k] * (-search_px + (best + std::clamp(off, -0.5, 0.5)) * step));
-    }
+    if (!o.valid) return found;
+    for (const RimEdge& e : find_rim_edges(LinearImage(image, response), o.outline_px, search_px)) found.push_back(e.point);
     return found;
 }
 

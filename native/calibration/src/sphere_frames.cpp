@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "imageio/imageio.hpp"
 #include "marker/marker.hpp"
+#include "sphere/sphere.hpp"
 
 #include <opencv2/imgproc.hpp>
 
@@ -90,9 +91,9 @@ std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const C
     for (size_t i = 0; i < r.views.size() && i < r.files.size(); ++i) {
         cv::Mat img = load_image(r.files[i]);
         if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
-        const Outline o = sphere_outline(camera, r.sphere.poses[i], r.sphere.center_m, r.sphere.radius_m, 180);
+        const SphereOutline o = sphere_outline(camera, r.sphere.poses[i].to_camera(r.sphere.center_m), r.sphere.radius_m, 180);
         std::vector<cv::Point> poly;
-        for (const auto& q : o.points) poly.emplace_back(cvRound(q.x * 16), cvRound(q.y * 16));
+        for (const auto& q : o.outline_px) poly.emplace_back(cvRound(q.x * 16), cvRound(q.y * 16));
         cv::polylines(img, poly, true, cv::Scalar(255, 40, 40), 1, cv::LINE_AA, 4);
         for (const auto& q : r.views[i].edge_pixels) cv::circle(img, q, 1, cv::Scalar(40, 220, 40), cv::FILLED, cv::LINE_AA);
         for (const auto& q : r.views[i].tag_pixels) cv::drawMarker(img, q, cv::Scalar(40, 80, 255), cv::MARKER_CROSS, 9, 1, cv::LINE_AA);

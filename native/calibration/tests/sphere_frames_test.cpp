@@ -6,6 +6,7 @@
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <cstdio>
 
 using namespace pt;
 
@@ -57,6 +58,9 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     SphereFramesOptions so;
     const SphereFramesResult r = calibrate_sphere_frames(files, cam, nominal, so);
     EXPECT_TRUE(r.rejected.empty()) << r.rejected.front();
+    std::printf("centre error %.3f mm, radius error %.3f mm, silhouette rms %.3f px, %zu views\n",
+                cv::norm(r.sphere.center_m - o.rig.sphere_center_m) * 1e3, (r.sphere.radius_m - o.rig.sphere_radius_m) * 1e3,
+                r.sphere.edge_rms_px, r.views.size());
     // Rendered frames (8-bit, noise, 2x2 supersampling): centre within 1 mm, radius 0.5 mm.
     EXPECT_LT(cv::norm(r.sphere.center_m - o.rig.sphere_center_m) * 1e3, 1.0) << r.sphere.center_m;
     EXPECT_NEAR(r.sphere.radius_m, o.rig.sphere_radius_m, 0.0005);

@@ -173,14 +173,3 @@ TEST(Sphere, DegenerateDataIsRefusedWithWhatToCapture) {
     EXPECT_NE(message(views).find("view9001"), std::string::npos);
 }
 
-TEST(Sphere, OutlineIsTheProjectedTangentCone) {
-    const Pose T = arc(3, 60)[0];
-    const Outline o = sphere_outline(kCamera, T, kCenter, kRadius, 36);
-    ASSERT_EQ(o.points.size(), 36u);
-    // Each outline pixel's ray is tangent to the sphere: distance from the centre = radius.
-    const Vec3 S = T.to_camera(kCenter);
-    for (const auto& q : o.points) {
-        const Vec3 ray = kCamera.unproject(q);
-        EXPECT_NEAR(cv::norm(S - ray * ray.dot(S)), kRadius, 1e-7);
-    }
-}

@@ -62,37 +62,6 @@ std::vector<cv::Point2d> outward_normals(const std::vector<cv::Point2d>& p) {
     return normals;
 }
 
-struct Edge {
-    int index;          // outline sample
-    cv::Point2d point;  // sub-pixel edge, pixels
-};
-
-// The ball's rim along each normal of the outline. Mirrored detail crowds just inside the
-// rim, often sharper than the rim itself (which can match the background in brightness,
-// not in colour), so the rim is the outermost strong colour edge (EdgePick::Outermost).
-std::vector<Edge> find_edges(const LinearImage& img, const std::vector<cv::Point2d>& outline, double range) {
-    const std::vector<cv::Point2d> normals = outward_normals(outline);
-    std::vector<Edge> edges;
-    std::vector<double> peaks;
-    for (size_t i = 0; i < outline.size(); ++i) {
-        EdgeHit hit;
-        if (!find_edge(img, outline[i], normals[i], range, EdgePick::Outermost, hit)) continue;
-        edges.push_back({static_cast<int>(i), outline[i] + normals[i] * hit.offset});
-        peaks.push_back(hit.strength);
-    }
-    // Edges much weaker than the typical one are noise, not the ball's rim.
-    if (!peaks.empty()) {
-        std::vector<double> sorted = peaks;
-        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-        const double typical = sorted[sorted.size() / 2];
-        std::vector<Edge> kept;
-        for (size_t k = 0; k < edges.size(); ++k)
-            if (peaks[k] >= 0.1 * typical) kept.push_back(edges[k]);
-        edges.swap(kept);
-    }
-    return edges;
-}
-
 double median_of(std::vector<double> v) {
     if (v.empty()) return 0;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -111,7 +80,7 @@ struct FitResult {
 // outline projected from centre S; central differences through the model. The centre moves
 // across the line of sight (2 parameters) and, with fit_depth, along it (3).
 FitResult fit_center(const CameraModel& camera, const Vec3& S0, double r, const Vec3& hint, int n,
-                     const std::vector<Edge>& edges, int iterations, bool fit_depth) {
+                     const std::vector<RimEdge>& edges, int iterations, bool fit_depth) {
     FitResult out;
     out.S = S0;
     const double distance = cv::norm(S0);
@@ -210,6 +179,28 @@ SphereOutline sphere_outline(const CameraModel& camera, const Vec3& center_c, do
     return out;
 }
 
+std::vector<RimEdge> find_rim_edges(const LinearImage& img, const std::vector<cv::Point2d>& outline, double range) {
+    const std::vector<cv::Point2d> normals = outward_normals(outline);
+    std::vector<RimEdge> edges;
+    std::vector<double> peaks;
+    for (size_t i = 0; i < outline.size(); ++i) {
+        EdgeHit hit;
+        if (!find_edge(img, outline[i], normals[i], range, EdgePick::Outermost, hit)) continue;
+        edges.push_back({static_cast<int>(i), outline[i] + normals[i] * hit.offset});
+        peaks.push_back(hit.strength);
+    }
+    if (!peaks.empty()) {
+        std::vector<double> sorted = peaks;
+        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+        const double typical = sorted[sorted.size() / 2];
+        std::vector<RimEdge> kept;
+        for (size_t k = 0; k < edges.size(); ++k)
+            if (peaks[k] >= 0.1 * typical) kept.push_back(edges[k]);
+        edges.swap(kept);
+    }
+    return edges;
+}
+
 void SphereOptions::validate() const {
     require(samples >= 8 && samples <= 4096, "sphere.samples: must be 8..4096");
     require(search_px >= 1 && search_px <= 200, "sphere.search_px: must be in [1, 200]");
@@ -257,7 +248,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     FitResult fit;
     const int passes = options.second_search_px > 0 ? 2 : 1;
     for (int pass = 0; pass < passes; ++pass) {
-        const std::vector<Edge> edges = find_edges(img, outline, pass == 0 ? options.search_px : options.second_search_px);
+        const std::vector<RimEdge> edges = find_rim_edges(img, outline, pass == 0 ? options.search_px : options.second_search_px);
         res.edge_points = static_cast<int>(edges.size());
         if (static_cast<int>(edges.size()) < need) {
             res.fit = SphereFit::TooFewEdges;
@@ -265,7 +256,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
         }
         fit = fit_center(camera, S, r, hint, options.samples, edges, options.iterations, options.fit_depth);
         res.edges_px.clear();
-        for (const Edge& e : edges) res.edges_px.push_back(e.point);
+        for (const RimEdge& e : edges) res.edges_px.push_back(e.point);
         res.edge_inlier = fit.inlier;
         res.inliers = fit.inliers;
         res.fit_rms_px = fit.rms_px;

@@ -3,6 +3,7 @@
 // sphere: one Ceres problem over the centre, the radius and every view's marker pose, with
 // the tag corners and the sphere's silhouette edge points as observations.
 #include "camera/camera_model.hpp"
+#include "core/response.hpp"
 
 #include <string>
 #include <vector>
@@ -26,20 +27,12 @@ struct SphereView {
     std::vector<cv::Point2d> edge_pixels; // points of the sphere's silhouette, sub-pixel
 };
 
-// The sphere's outline in one view: `count` points of the exactly projected silhouette (the
-// tangent cone from the camera centre, through the lens model), with the outward normal of
-// the outline at each point. Empty when the camera is inside the sphere.
-struct Outline {
-    std::vector<cv::Point2d> points, normals;
-    double radius_px = 0;  // angular radius times the focal length
-};
-Outline sphere_outline(const CameraModel& camera, const Pose& T_cm, const Vec3& center_m, double radius_m, int count);
-
-// Sub-pixel silhouette points in an 8-bit image: the strongest intensity step along each
-// normal of the predicted outline, within +-search_px, refined by a parabola. Points with
-// too weak a step are dropped.
+// Sub-pixel silhouette points in an 8-bit image (grey, RGB or RGBA, codes through
+// `response`): the sphere stage's rim search (find_rim_edges) along the normals of the
+// exactly projected outline of the sphere (center_m, radius_m) at T_cm, within +-search_px.
 std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
-                                           const Vec3& center_m, double radius_m, int count = 90, double search_px = 6);
+                                           const Vec3& center_m, double radius_m, int count = 90, double search_px = 6,
+                                           const Response& response = Response());
 
 struct SphereCalibrationOptions {
     double radius_m = 0;      // > 0: known (fixed) radius; 0: solved

@@ -27,6 +27,7 @@
 // balls. From the tracker's edge-refined pose the centre is already within 0.07-0.4 mm and
 // the refinement changes it by hundredths of a millimetre.
 #include "camera/camera_model.hpp"
+#include "core/edge_search.hpp"
 #include "core/math.hpp"
 #include "core/response.hpp"
 #include "core/rig.hpp"
@@ -48,6 +49,18 @@ struct SphereOutline {
 
 // Silhouette of a sphere of `radius_m` centred at `center_c` (camera frame).
 SphereOutline sphere_outline(const CameraModel& camera, const Vec3& center_c, double radius_m, int samples = 96);
+
+struct RimEdge {
+    int index;          // the outline sample it was searched from
+    cv::Point2d point;  // sub-pixel edge, pixels
+};
+
+// The ball's rim along the outward normal of each point of a closed `outline`, within
+// +-range px. Mirrored detail crowds just inside the rim, often sharper than the rim itself
+// (which can match the background in brightness, not in colour), so the rim is the outermost
+// strong colour edge in linear values (EdgePick::Outermost); edges far weaker than the
+// typical one are dropped as noise. Also the calibration's silhouette observations.
+std::vector<RimEdge> find_rim_edges(const LinearImage& image, const std::vector<cv::Point2d>& outline, double range);
 
 struct SphereOptions {
     bool refine = true;
