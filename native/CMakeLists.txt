@@ -51,7 +51,7 @@ probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp
   DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere pt_lighting pt_hdr)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
-  DEPS pt_core pt_camera pt_imageio pt_studio pt_marker probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json
+  DEPS pt_core pt_camera pt_imageio pt_studio pt_marker pt_hdr probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json
   PkgConfig::APRILTAG)
 probetool_stage(hdr SOURCES hdr/src/calibrate.cpp hdr/src/merge.cpp hdr/src/clipped.cpp hdr/src/io.cpp
   DEPS pt_core pt_imageio pt_camera pt_unwrap pt_lighting probetool_opencv)

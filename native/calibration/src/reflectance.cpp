@@ -1,18 +1,37 @@
 #include "calibration/reflectance.hpp"
+#include "calibration/sphere.hpp"         // pose_from_points, tag_corners_m
+#include "calibration/sphere_frames.hpp"  // detect_tag_corners
 #include "core/error.hpp"
+#include "core/json.hpp"
+#include "hdr/hdr.hpp"
 #include "studio/studio.hpp"  // make_tag_pattern: the printed tag's cells
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
 
 namespace pt {
 namespace {
 
-// True when the point (x, y) of the table plane lies in the tag's white border ring, at least
-// `margin` from its edges. The ring is the outermost cells of libapriltag's image.
+// The tag's white border ring: the outermost cells of libapriltag's image, used at least
+// `margin` from the ring's edges. cell_of gives the printed cell a point of the table is in.
 struct Ring {
-    double inner, outer, margin;
-    bool contains(double x, double y) const {
+    double inner, outer, margin, cell;
+    int cols;
+    // -1 outside the ring's usable part, else the cell's index (row x cols + col).
+    int cell_of(double x, double y) const {
         const double m = std::max(std::abs(x), std::abs(y));
-        return m > inner + margin && m < outer - margin;
+        if (!(m > inner + margin && m < outer - margin)) return -1;
+        const int col = std::clamp(static_cast<int>(std::floor((x + outer) / cell)), 0, cols - 1);
+        const int row = std::clamp(static_cast<int>(std::floor((outer - y) / cell)), 0, cols - 1);
+        return row * cols + col;
     }
+};
+
+struct Sum {
+    cv::Vec3d rgb = cv::Vec3d(0, 0, 0);
+    int n = 0;
+    void add(const cv::Vec3f& v) { rgb += cv::Vec3d(v[0], v[1], v[2]), ++n; }
 };
 
 }  // namespace
@@ -28,16 +47,20 @@ bool ray_sphere(const Vec3& C, const Vec3& d, const Vec3& center, double radius,
 }
 
 ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const CameraModel& camera,
-                                       const std::vector<Pose>& poses, const Rig& rig) {
+                                       const std::vector<Pose>& poses, const Rig& rig, int min_pixels) {
     require(linear.size() == poses.size() && !linear.empty(), "reflectance: one pose per frame is needed");
     const TagPattern tag = make_tag_pattern(rig.marker_family, rig.marker_id);
     const double cell = rig.marker_size_m / tag.black_cells;
     // The white ring: from the black square's edge out to the printed image's edge.
-    const Ring ring{0.5 * rig.marker_size_m, 0.5 * cell * tag.cells.cols, cell / 3};
+    const Ring ring{0.5 * rig.marker_size_m, 0.5 * cell * tag.cells.cols, cell / 3, cell, tag.cells.cols};
     require(ring.outer > ring.inner + 2 * ring.margin, "reflectance: the tag family has no white border to measure");
+    const int cells = tag.cells.cols * tag.cells.cols;
     const RayGrid rays(camera, 2);
+    // Per cell: the direct view pooled over the frames (the scene is static), the mirror per frame.
+    std::vector<Sum> direct(cells);
+    std::vector<std::vector<Sum>> mirror(linear.size(), std::vector<Sum>(cells));
     ReflectanceResult r;
-    cv::Vec3d direct(0, 0, 0), mirror(0, 0, 0);
+    r.views.resize(linear.size());
     for (size_t f = 0; f < linear.size(); ++f) {
         const cv::Mat& img = linear[f];
         require(img.type() == CV_32FC3 && img.cols == camera.width() && img.rows == camera.height(),
@@ -46,34 +69,166 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
         const Vec3 C = T.camera_center_m();
         for (int y = 0; y < img.rows; ++y)
             for (int x = 0; x < img.cols; ++x) {
-                const Vec3 d = T.direction_to_marker(rays.ray(x, y));
                 const cv::Vec3f v = img.at<cv::Vec3f>(y, x);
+                if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) continue;
+                const Vec3 d = T.direction_to_marker(rays.ray(x, y));
                 Vec3 hit;
                 if (ray_sphere(C, d, rig.sphere_center_m, rig.sphere_radius_m, &hit)) {
                     const Vec3 n = (hit - rig.sphere_center_m) / rig.sphere_radius_m;
                     const Vec3 o = d - 2 * d.dot(n) * n;  // the mirrored ray
                     if (o[2] >= -1e-6) continue;          // goes up: does not see the table
-                    const double t = -hit[2] / o[2];
-                    const Vec3 p = hit + t * o;
+                    const Vec3 p = hit + (-hit[2] / o[2]) * o;
                     // A pixel's footprint grows in the mirror: only the ring's middle counts.
-                    if (ring.contains(p[0], p[1])) mirror += cv::Vec3d(v[0], v[1], v[2]), ++r.mirror_pixels;
+                    const int k = ring.cell_of(p[0], p[1]);
+                    if (k >= 0) mirror[f][k].add(v), ++r.views[f].mirror_pixels;
                 } else if (d[2] < 0) {
                     const Vec3 p = C + (-C[2] / d[2]) * d;
-                    if (ring.contains(p[0], p[1])) direct += cv::Vec3d(v[0], v[1], v[2]), ++r.direct_pixels;
+                    const int k = ring.cell_of(p[0], p[1]);
+                    if (k >= 0) direct[k].add(v), ++r.views[f].direct_pixels;
                 }
             }
     }
-    if (r.direct_pixels < 20 || r.mirror_pixels < 20)
+    // mirror / direct with the direct cells weighted as the mirror saw them: where the
+    // border's light varies, both sides average the same places.
+    auto matched = [&](const std::vector<Sum>& m, cv::Vec3d* mirror_sum, cv::Vec3d* direct_sum, int* mirror_n, int* direct_n, int* used) {
+        *mirror_sum = *direct_sum = cv::Vec3d(0, 0, 0);
+        *mirror_n = *direct_n = *used = 0;
+        for (int k = 0; k < cells; ++k) {
+            if (m[k].n == 0 || direct[k].n < 3) continue;
+            *mirror_sum += m[k].rgb;
+            *direct_sum += direct[k].rgb * (static_cast<double>(m[k].n) / direct[k].n);
+            *mirror_n += m[k].n;
+            *direct_n += direct[k].n;
+            ++*used;
+        }
+    };
+    std::vector<Sum> all(cells);
+    for (const auto& m : mirror)
+        for (int k = 0; k < cells; ++k) all[k].rgb += m[k].rgb, all[k].n += m[k].n;
+    cv::Vec3d ms, ds;
+    int mn, dn;
+    matched(all, &ms, &ds, &mn, &dn, &r.cells);
+    r.mirror_pixels = mn;
+    r.direct_pixels = dn;
+    if (r.direct_pixels < min_pixels || r.mirror_pixels < min_pixels)
         fail(Status::NotFound, "reflectance: the tag's white border covers " + std::to_string(r.direct_pixels) + " pixels directly and " +
-                                   std::to_string(r.mirror_pixels) +
-                                   " in the mirror (need 20 each): capture views with the camera low over the tag, close to the sphere");
-    r.direct_rgb = Vec3(direct[0], direct[1], direct[2]) / r.direct_pixels;
-    r.mirror_rgb = Vec3(mirror[0], mirror[1], mirror[2]) / r.mirror_pixels;
+                                   std::to_string(r.mirror_pixels) + " in the mirror where both see the same cells (need " +
+                                   std::to_string(min_pixels) + " each): capture views with the camera low over the tag, close to the sphere");
+    r.direct_rgb = Vec3(ds[0], ds[1], ds[2]) / mn;
+    r.mirror_rgb = Vec3(ms[0], ms[1], ms[2]) / mn;
     for (int c = 0; c < 3; ++c) {
-        require(r.direct_rgb[c] > 0, "reflectance: the tag's white border reads 0 (under-exposed)");
+        if (!(r.direct_rgb[c] > 0)) fail(Status::InvalidArgument, "reflectance: the tag's white border reads 0 (under-exposed)");
         r.reflectance[c] = r.mirror_rgb[c] / r.direct_rgb[c];
     }
+    for (size_t f = 0; f < mirror.size(); ++f) {
+        int used;
+        matched(mirror[f], &ms, &ds, &mn, &dn, &used);
+        if (mn >= min_pixels)
+            for (int c = 0; c < 3; ++c) r.views[f].reflectance[c] = ds[c] > 0 ? ms[c] / ds[c] : -1;
+    }
     return r;
+}
+
+cv::Mat linearise_frame(const cv::Mat& frame, const Response& response, double exposure_s, double gain, int low_code, int high_code) {
+    require(frame.type() == CV_8UC3, "reflectance: frames must be 8-bit RGB");
+    require(exposure_s > 0 && gain > 0, "reflectance: exposure and gain must be > 0");
+    std::array<std::array<float, 256>, 3> lut;
+    for (int c = 0; c < 3; ++c) {
+        const auto inv = response.inverse_lut(c);
+        for (int k = 0; k < 256; ++k)
+            lut[c][k] = k <= low_code || k >= high_code ? std::numeric_limits<float>::quiet_NaN()
+                                                        : static_cast<float>(inv[k] / (exposure_s * gain));
+    }
+    cv::Mat out(frame.size(), CV_32FC3);
+    for (int y = 0; y < frame.rows; ++y) {
+        const cv::Vec3b* s = frame.ptr<cv::Vec3b>(y);
+        cv::Vec3f* d = out.ptr<cv::Vec3f>(y);
+        for (int x = 0; x < frame.cols; ++x)
+            for (int c = 0; c < 3; ++c) d[x][c] = lut[c][s[x][c]];
+    }
+    return out;
+}
+
+ReflectanceFramesResult calibrate_reflectance_frames(const FrameFolder& folder, const Response& response,
+                                                     const CameraModel& camera, const Rig& rig,
+                                                     const ReflectanceFramesOptions& options,
+                                                     const std::function<bool(double, const char*)>& progress) {
+    rig.validate("rig");
+    require(options.low_code >= 0 && options.high_code <= 255 && options.low_code + 2 < options.high_code,
+            "options: need 0 <= low_code < high_code <= 255");
+    require(options.min_pixels >= 1, "options.min_pixels: must be >= 1");
+    const auto start = std::chrono::steady_clock::now();
+    auto step = [&](double f, const char* stage) {
+        if (progress && !progress(f, stage)) fail(Status::Cancelled, "reflectance calibration cancelled");
+    };
+    ReflectanceFramesResult out;
+    std::vector<cv::Mat> linear;
+    for (size_t i = 0; i < folder.frames.size(); ++i) {
+        step(0.8 * i / folder.frames.size(), "detecting the tag");
+        const std::string& file = folder.files[i];
+        const Exposure& e = folder.frames[i];
+        if (e.frame.cols != camera.width() || e.frame.rows != camera.height()) {
+            out.rejected.push_back(file + ": " + std::to_string(e.frame.cols) + "x" + std::to_string(e.frame.rows) +
+                                   ", the camera model is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
+            continue;
+        }
+        std::vector<cv::Point2d> corners;
+        if (!detect_tag_corners(e.frame, rig, &corners)) {
+            out.rejected.push_back(file + ": tag " + rig.marker_family + " #" + std::to_string(rig.marker_id) + " not found");
+            continue;
+        }
+        out.poses.push_back(pose_from_points(camera, tag_corners_m(rig.marker_size_m), corners, file));
+        out.files.push_back(file);
+        linear.push_back(linearise_frame(e.frame, response, e.exposure_s, e.gain, options.low_code, options.high_code));
+    }
+    if (linear.empty()) fail(Status::NotFound, folder.dir + ": no frame shows tag " + rig.marker_family + " #" + std::to_string(rig.marker_id));
+    step(0.85, "measuring the border");
+    out.result = estimate_reflectance(linear, camera, out.poses, rig, options.min_pixels);
+    out.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    step(1.0, "done");
+    return out;
+}
+
+void write_reflectance_report(const ReflectanceFramesResult& f, const Rig& rig, const std::string& response_source,
+                              const std::string& path) {
+    using nlohmann::json;
+    const ReflectanceResult& r = f.result;
+    auto v3 = [](const Vec3& v) { return json::array({v[0], v[1], v[2]}); };
+    json j;
+    j["reflectance"] = v3(r.reflectance);
+    j["previous_reflectance"] = v3(rig.sphere_reflectance);
+    j["direct_rgb"] = v3(r.direct_rgb);
+    j["mirror_rgb"] = v3(r.mirror_rgb);
+    j["direct_pixels"] = r.direct_pixels;
+    j["mirror_pixels"] = r.mirror_pixels;
+    j["cells"] = r.cells;
+    j["response"] = response_source;
+    j["time_s"] = f.time_s;
+    j["rejected"] = f.rejected;
+    // Spread of the views that measured alone: how much they agree.
+    Vec3 lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
+    int measured = 0;
+    j["views"] = json::array();
+    for (size_t i = 0; i < r.views.size() && i < f.files.size(); ++i) {
+        const ReflectanceView& v = r.views[i];
+        json jv = {{"file", std::filesystem::path(f.files[i]).filename().string()},
+                   {"direct_pixels", v.direct_pixels},
+                   {"mirror_pixels", v.mirror_pixels},
+                   {"reflectance", v.reflectance[0] >= 0 ? v3(v.reflectance) : json(nullptr)}};
+        std::vector<double> R(f.poses[i].R.val, f.poses[i].R.val + 9);
+        jv["R_cm"] = R;
+        jv["t_cm_m"] = {f.poses[i].t[0], f.poses[i].t[1], f.poses[i].t[2]};
+        j["views"].push_back(jv);
+        if (v.reflectance[0] >= 0) {
+            ++measured;
+            for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], v.reflectance[c]), hi[c] = std::max(hi[c], v.reflectance[c]);
+        }
+    }
+    j["view_spread"] = measured >= 2 ? v3(hi - lo) : json(nullptr);
+    std::ofstream out(path);
+    if (!out) fail(Status::IO, path + ": cannot write report");
+    out << j.dump(2) << "\n";
+    if (!out) fail(Status::IO, path + ": write failed");
 }
 
 }  // namespace pt

@@ -112,6 +112,18 @@ cv::Vec3d Studio::table_irradiance_at(const Vec3& x) const {
     return e;
 }
 
+bool Studio::table_hit(const Vec3& o, const Vec3& d, Vec3* x) const {
+    if (!(d[2] < 0) || o[2] <= 0) return false;
+    *x = o + d * (-o[2] / d[2]);
+    const double h = options_.table_half_extent_m;
+    return std::fabs((*x)[0]) < h && std::fabs((*x)[1]) < h;
+}
+
+Vec3 Studio::table_radiance(const Vec3& x, const cv::Vec3d& e) const {
+    const Vec3 a = table_albedo(x);
+    return Vec3(a[0] * e[0], a[1] * e[1], a[2] * e[2]) / kPi;
+}
+
 cv::Mat Studio::render_radiance(const Pose& T) const {
     const int W = camera_.width(), H = camera_.height(), ss = options_.supersampling;
     const Rig& rig = options_.rig;
@@ -123,7 +135,6 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
     const Mat3 Rt = T.R.t();
     const Vec3 oc = C - S;
     const double c_term = oc.dot(oc) - r2;
-    const double half_table = options_.table_half_extent_m;
     cv::Mat out(H, W, CV_32FC3);
     parallel_for(H, options_.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
@@ -146,7 +157,15 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
                             // A pixel of width t*delta on the sphere spreads the reflected
                             // bundle over a solid angle (2 t delta / r)^2 at any incidence.
                             const double footprint = 2 * t * delta / r;
-                            const cv::Vec3f L = environment(refl, footprint);
+                            Vec3 X;
+                            cv::Vec3f L;
+                            if (options_.mirror_reflects_table && table_hit(C + dir * t, refl, &X)) {
+                                // The reflected bundle is wide: irradiance per ray, not per pixel.
+                                const Vec3 l = table_radiance(X, table_irradiance_at(X));
+                                L = cv::Vec3f(static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2]));
+                            } else {
+                                L = environment(refl, footprint);
+                            }
                             const double cos_i = std::clamp(-dir.dot(n), 0.0, 1.0);
                             const double schlick = options_.sphere_fresnel * std::pow(1 - cos_i, 5);
                             for (int c = 0; c < 3; ++c) {
@@ -155,15 +174,12 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
                             }
                             continue;
                         }
-                        if (dir[2] < 0) {
-                            const double t = -C[2] / dir[2];
-                            const Vec3 X = C + dir * t;
-                            if (std::fabs(X[0]) < half_table && std::fabs(X[1]) < half_table) {
-                                if (!have_irradiance) table_e = table_irradiance_at(X), have_irradiance = true;
-                                const Vec3 a = table_albedo(X);
-                                for (int c = 0; c < 3; ++c) acc[c] += static_cast<float>(a[c] * table_e[c] / kPi);
-                                continue;
-                            }
+                        Vec3 X;
+                        if (table_hit(C, dir, &X)) {
+                            if (!have_irradiance) table_e = table_irradiance_at(X), have_irradiance = true;
+                            const Vec3 l = table_radiance(X, table_e);
+                            for (int c = 0; c < 3; ++c) acc[c] += static_cast<float>(l[c]);
+                            continue;
                         }
                         acc += environment(dir, delta);
                     }

@@ -107,3 +107,59 @@ TEST(Studio, WriteSequenceWritesEveryFileAndReportsProgress) {
         EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
     EXPECT_THROW(write_sequence(studio, s, fixtures::scratch("sequence-cancel"), [](double, const char*) { return false; }), Error);
 }
+
+// With mirror_reflects_table, a pixel on the sphere whose reflected ray meets the tag's white
+// border shows that border as a direct camera ray does, times the sphere's reflectance; off,
+// it shows the HDRI as before.
+TEST(Studio, MirrorReflectsTheTableWhenAsked) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.supersampling = 1;  // one ray per pixel: the pixel is exactly its ray
+    o.rig.sphere_reflectance = Vec3(0.80, 0.72, 0.60);
+    o.mirror_reflects_table = true;
+    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, 40);
+    const Studio with(o, cam);
+    StudioOptions off = o;
+    off.mirror_reflects_table = false;
+    const Studio without(off, cam);
+    const Rig& rig = o.rig;
+    const Pose pose = look_at(rig.sphere_center_m + Vec3(-0.24, -0.07, 0.09), Vec3(0.08, 0, 0.02), Vec3(0, 0, 1));
+    const cv::Mat L = with.render_radiance(pose), L0 = without.render_radiance(pose);
+    const TagPattern tag = make_tag_pattern(rig.marker_family, rig.marker_id);
+    const double cell = rig.marker_size_m / tag.black_cells, outer = 0.5 * cell * tag.cells.cols;
+    const RayGrid rays(cam);  // the studio's own rays
+    const Vec3 C = pose.camera_center_m(), S = rig.sphere_center_m;
+    int checked = 0, env_differs = 0;
+    for (int y = 0; y < cam.height(); ++y)
+        for (int x = 0; x < cam.width(); ++x) {
+            const Vec3 d = pose.direction_to_marker(rays.ray(x, y));
+            const double b = (C - S).dot(d), disc = b * b - ((C - S).dot(C - S) - rig.sphere_radius_m * rig.sphere_radius_m);
+            if (disc <= 0) continue;
+            const Vec3 hit = C + d * (-b - std::sqrt(disc)), n = (hit - S) / rig.sphere_radius_m;
+            const Vec3 refl = d - 2 * d.dot(n) * n;
+            if (refl[2] >= 0) continue;
+            const Vec3 X = hit + refl * (-hit[2] / refl[2]);
+            // The middle of a white border cell, so that the direct pixel sees the same white.
+            const double m = std::max(std::fabs(X[0]), std::fabs(X[1]));
+            if (!(m > 0.5 * rig.marker_size_m + 0.4 * cell && m < outer - 0.4 * cell)) continue;
+            const cv::Point2d q = cam.project(pose.to_camera(X));
+            const int qx = static_cast<int>(std::lround(q.x)), qy = static_cast<int>(std::lround(q.y));
+            if (qx < 0 || qy < 0 || qx >= cam.width() || qy >= cam.height()) continue;
+            const cv::Vec3f direct = L.at<cv::Vec3f>(qy, qx), mirrored = L.at<cv::Vec3f>(y, x);
+            // The direct pixel sees a point within half a pixel of X: its irradiance (the
+            // sphere's shadow) differs by well under 1%.
+            for (int c = 0; c < 3; ++c) EXPECT_NEAR(mirrored[c], rig.sphere_reflectance[c] * direct[c], 0.01 * mirrored[c]) << x << "," << y;
+            const cv::Vec3f env = L0.at<cv::Vec3f>(y, x);
+            if (std::fabs(env[1] - mirrored[1]) > 0.05 * mirrored[1]) ++env_differs;
+            ++checked;
+        }
+    EXPECT_GT(checked, 50);                // the border is seen in the mirror from here
+    EXPECT_GT(env_differs, checked / 2);   // and it is not what the HDRI would have given
+    // Off, the default: the frame is the one the truth environment describes (as before).
+    StudioOptions plain;
+    plain.hdri_path = o.hdri_path;
+    plain.supersampling = 1;
+    plain.rig.sphere_reflectance = o.rig.sphere_reflectance;
+    const cv::Mat P = Studio(plain, cam).render_radiance(pose);
+    EXPECT_EQ(cv::norm(P, L0, cv::NORM_INF), 0.0);
+}

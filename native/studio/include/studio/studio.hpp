@@ -2,10 +2,13 @@
 // The synthetic studio: what a camera sees of a mirrored sphere beside an AprilTag on a
 // table under a real HDRI, with every quantity known, so each stage can be scored.
 //
-// Simplifications, stated: the environment is infinitely distant; the mirror reflects the
-// HDRI only (not the table or the tag), so the truth environment is exact; the table is
-// Lambertian, sees the upper hemisphere, and the sphere's shadow on it is the cap that the
-// sphere covers, at the cap's mean radiance.
+// Simplifications, stated: the environment is infinitely distant; by default the mirror
+// reflects the HDRI only (not the table or the tag), so the truth environment is exact; with
+// mirror_reflects_table, reflected rays that meet the table see it as a camera ray would
+// (what the reflectance calibration measures), and the truth environment is then the HDRI
+// only above the table. The table is Lambertian, sees the upper hemisphere (not the sphere's
+// reflection), and the sphere's shadow on it is the cap that the sphere covers, at the cap's
+// mean radiance.
 #include "camera/camera_model.hpp"
 #include "core/envmap.hpp"
 #include "core/response.hpp"
@@ -32,6 +35,9 @@ struct StudioOptions {
     double shot_noise = 0.0005;
     int supersampling = 2;
     int threads = 0;
+    // Rays the sphere reflects onto the table (within its extent) see the table, tag and the
+    // sphere's shadow, times the reflectance; off: the HDRI, as the truth environment says.
+    bool mirror_reflects_table = false;
 };
 
 // The tag's printed pattern: cells of the family's image (white border included), row 0 the
@@ -65,6 +71,10 @@ private:
     cv::Vec3f environment(const Vec3& d_m, double footprint_rad) const;
     Vec3 table_albedo(const Vec3& x_m) const;
     cv::Vec3d table_irradiance_at(const Vec3& x_m) const;
+    // Where the ray from o along d meets the table (z = 0, within its extent), if it does.
+    bool table_hit(const Vec3& o, const Vec3& d, Vec3* x_m) const;
+    // The Lambertian table's radiance at x under irradiance e: what any ray meeting it sees.
+    Vec3 table_radiance(const Vec3& x_m, const cv::Vec3d& e) const;
 
     StudioOptions options_;
     CameraModel camera_;
