@@ -2,7 +2,12 @@
 // reflectance: the white border directly, and in the mirror.
 #include "calibration/reflectance.hpp"
 #include "core/error.hpp"
+#include "hdr/hdr.hpp"
 #include "studio/studio.hpp"
+#include "fixtures.hpp"
+
+#include <chrono>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -64,4 +69,80 @@ TEST(Reflectance, FromTheTagsWhiteBorderDirectAndMirrored) {
     // Seen from high above, the reflection of the border is too small: refused, with advice.
     const Pose top = look_at(Vec3(0.06, -0.05, 0.8), Vec3(0.06, 0, 0), Vec3(0, 1, 0));
     EXPECT_THROW(estimate_reflectance({trace(cam, top, rig, rho, paper)}, cam, {top}, rig), Error);
+}
+
+namespace {
+
+// The studio under a real HDRI with the table in the mirror and a sphere that is not grey.
+StudioOptions mirror_studio() {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.rig.sphere_reflectance = Vec3(0.80, 0.72, 0.60);
+    o.mirror_reflects_table = true;
+    return o;
+}
+
+// Low over the tag, looking at the sphere (as calibration/README.md tells to capture).
+std::vector<Pose> low_views(const Rig& rig) {
+    std::vector<Pose> poses;
+    for (double az : {-160.0, -130.0}) {
+        const double a = deg2rad(az);
+        const Vec3 eye = rig.sphere_center_m + 0.3 * Vec3(std::cos(a) * 0.9, std::sin(a) * 0.9, 0.45);
+        poses.push_back(look_at(eye, Vec3(0.06, 0, 0.02), Vec3(0, 0, 1)));
+    }
+    return poses;
+}
+
+}  // namespace
+
+// The studio's linear radiance, true poses: what remains is the estimator's own error (pixels
+// at the cells' edges, the shadow's variation within a cell).
+TEST(Reflectance, StudioRadianceWithTheTableInTheMirror) {
+    const StudioOptions o = mirror_studio();
+    const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
+    const Studio studio(o, cam);
+    const std::vector<Pose> poses = low_views(o.rig);
+    std::vector<cv::Mat> frames;
+    for (const Pose& p : poses) frames.push_back(studio.render_radiance(p));
+    const ReflectanceResult r = estimate_reflectance(frames, cam, poses, o.rig);
+    std::printf("studio radiance: reflectance %.4f %.4f %.4f (truth 0.80 0.72 0.60), %d direct, %d mirror pixels, %d cells\n",
+                r.reflectance[0], r.reflectance[1], r.reflectance[2], r.direct_pixels, r.mirror_pixels, r.cells);
+    EXPECT_GT(r.mirror_pixels, 100);
+    // Within 1% per channel: exact radiance, so only the sampling at the cells' edges is left.
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.reflectance[c], o.rig.sphere_reflectance[c], 0.01 * o.rig.sphere_reflectance[c]) << c;
+    ASSERT_EQ(r.views.size(), 2u);
+    for (const auto& v : r.views) EXPECT_GT(v.mirror_pixels, 0);
+}
+
+// End to end as a user runs it: a filmed folder (8-bit sRGB frames with noise, frames.json),
+// poses from the tag with libapriltag, frames linearised with frames.json's response.
+TEST(Reflectance, StudioFramesFolderFromTheTag) {
+    StudioOptions o = mirror_studio();
+    const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
+    const Studio studio(o, cam);
+    SequenceOptions s;
+    s.frame_count = 3;
+    s.orbit_radius_m = 0.22, s.orbit_height_m = 0.16;
+    s.orbit_start_deg = -160, s.orbit_sweep_deg = 40;
+    s.truth_env_height = 16;
+    const std::string dir = fixtures::scratch("reflectance-folder");
+    write_sequence(studio, s, dir, {});
+    const FrameFolder folder = load_frame_folder(dir);
+    ASSERT_TRUE(folder.has_response);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ReflectanceFramesResult f = calibrate_reflectance_frames(folder, folder.response, cam, o.rig, {});
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const Vec3 rho = f.result.reflectance;
+    std::printf("studio frames: reflectance %.4f %.4f %.4f (truth 0.80 0.72 0.60), %d direct, %d mirror pixels, %zu views, %.0f ms\n",
+                rho[0], rho[1], rho[2], f.result.direct_pixels, f.result.mirror_pixels, f.files.size(), ms);
+    EXPECT_EQ(f.files.size(), 3u);
+    EXPECT_TRUE(f.rejected.empty());
+    // Within 3% per channel: 8-bit codes with noise, and poses from four tag corners (a pose
+    // error moves where the mirrored pixels land; the margin inside the border absorbs most).
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(rho[c], o.rig.sphere_reflectance[c], 0.03 * o.rig.sphere_reflectance[c]) << c;
+    const std::string report = dir + "/report.json";
+    write_reflectance_report(f, o.rig, "frames.json", report);
+    const nlohmann::json j = read_json_file(report);
+    EXPECT_NEAR(j["reflectance"][1].get<double>(), rho[1], 1e-12);
+    EXPECT_EQ(j["views"].size(), 3u);
 }
