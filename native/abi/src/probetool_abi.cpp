@@ -3,6 +3,7 @@
 #include "probetool/probetool.h"
 
 #include "calibration/intrinsics.hpp"
+#include "calibration/reflectance.hpp"
 #include "calibration/sphere_frames.hpp"
 #include "calibration/targets.hpp"
 #include "camera/camera_model.hpp"
@@ -404,6 +405,7 @@ PT_API void pt_studio_options_defaults(pt_studio_options* o) {
     o->shot_noise = d.shot_noise;
     o->supersampling = d.supersampling;
     o->threads = d.threads;
+    o->mirror_reflects_table = d.mirror_reflects_table ? 1 : 0;
 }
 
 PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_camera* camera, pt_studio** out) {
@@ -427,6 +429,7 @@ PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_cam
         s.shot_noise = o.shot_noise;
         s.supersampling = o.supersampling;
         s.threads = o.threads;
+        s.mirror_reflects_table = o.mirror_reflects_table != 0;
         *out = new pt_studio{pt::Studio(s, camera->model)};
     });
 }
@@ -1655,3 +1658,71 @@ PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const cha
 }
 
 }  // extern "C"
+
+/* ---------------------------------------------------------------- mirror reflectance */
+
+PT_API void pt_calibrate_reflectance_options_defaults(pt_calibrate_reflectance_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::ReflectanceFramesOptions d;
+    o->low_code = d.low_code;
+    o->high_code = d.high_code;
+    o->min_pixels = d.min_pixels;
+}
+
+PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* response_path, const pt_camera* camera,
+                                          const pt_rig* rig, const pt_calibrate_reflectance_options* options,
+                                          const char* report_path, pt_progress_fn progress, void* user, pt_rig* rig_out,
+                                          pt_calibrate_reflectance_result* result_out) {
+    return guarded([&] {
+        need(frames_dir, "frames_dir");
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(rig_out, "rig_out");
+        if (result_out && result_out->struct_size < sizeof(uint32_t))
+            pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
+        const pt_calibrate_reflectance_options o = options_or_defaults(options, pt_calibrate_reflectance_options_defaults);
+        pt::ReflectanceFramesOptions ro;
+        ro.low_code = o.low_code;
+        ro.high_code = o.high_code;
+        ro.min_pixels = o.min_pixels;
+        if (!(o.low_code >= 0 && o.high_code <= 255 && o.low_code + 2 < o.high_code))
+            pt::fail(pt::Status::InvalidArgument, "options.low_code/high_code: need 0 <= low_code < high_code - 2, high_code <= 255");
+        if (o.min_pixels < 1) pt::fail(pt::Status::InvalidArgument, "options.min_pixels: must be >= 1");
+        pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+        const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
+        pt_hdr_response_source source;
+        const pt::Response response = choose_response(folder, response_path, source);
+        const pt::ReflectanceFramesResult f = pt::calibrate_reflectance_frames(folder, response, camera->model, r, ro,
+            [&](double x, const char* stage) { return !progress || progress(user, x, stage) == 0; });
+        if (report_path) {
+            const char* names[] = {"file", "frames.json", "assumed sRGB"};
+            pt::write_reflectance_report(f, r, names[source], report_path);
+        }
+        r.sphere_reflectance = f.result.reflectance;
+        from_rig(r, rig_out);
+        if (result_out) {
+            pt_calibrate_reflectance_result out{};
+            out.struct_size = sizeof out;
+            const pt::ReflectanceResult& m = f.result;
+            for (int c = 0; c < 3; ++c) {
+                out.reflectance[c] = m.reflectance[c];
+                out.direct_rgb[c] = m.direct_rgb[c];
+                out.mirror_rgb[c] = m.mirror_rgb[c];
+                out.view_spread[c] = m.view_spread[c];
+            }
+            out.direct_pixels = m.direct_pixels;
+            out.mirror_pixels = m.mirror_pixels;
+            out.cells = m.cells;
+            out.views_used = static_cast<int32_t>(f.files.size());
+            out.views_rejected = static_cast<int32_t>(f.rejected.size());
+            out.views_measured = m.views_measured;
+            out.time_s = f.time_s;
+            out.response_source = source;
+            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
+            std::memcpy(result_out, &out, n);
+            result_out->struct_size = n;
+        }
+    });
+}

@@ -123,9 +123,18 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
     for (size_t f = 0; f < mirror.size(); ++f) {
         int used;
         matched(mirror[f], &ms, &ds, &mn, &dn, &used);
-        if (mn >= min_pixels)
-            for (int c = 0; c < 3; ++c) r.views[f].reflectance[c] = ds[c] > 0 ? ms[c] / ds[c] : -1;
+        if (mn < min_pixels || !(ds[0] > 0 && ds[1] > 0 && ds[2] > 0)) continue;
+        for (int c = 0; c < 3; ++c) r.views[f].reflectance[c] = ms[c] / ds[c];
+        ++r.views_measured;
     }
+    // How much the views that measured alone agree.
+    if (r.views_measured >= 2)
+        for (int c = 0; c < 3; ++c) {
+            double lo = 1e300, hi = -1e300;
+            for (const auto& v : r.views)
+                if (v.reflectance[0] >= 0) lo = std::min(lo, v.reflectance[c]), hi = std::max(hi, v.reflectance[c]);
+            r.view_spread[c] = hi - lo;
+        }
     return r;
 }
 
@@ -205,9 +214,8 @@ void write_reflectance_report(const ReflectanceFramesResult& f, const Rig& rig, 
     j["response"] = response_source;
     j["time_s"] = f.time_s;
     j["rejected"] = f.rejected;
-    // Spread of the views that measured alone: how much they agree.
-    Vec3 lo(1e9, 1e9, 1e9), hi(-1e9, -1e9, -1e9);
-    int measured = 0;
+    j["views_measured"] = r.views_measured;
+    j["view_spread"] = r.views_measured >= 2 ? v3(r.view_spread) : json(nullptr);
     j["views"] = json::array();
     for (size_t i = 0; i < r.views.size() && i < f.files.size(); ++i) {
         const ReflectanceView& v = r.views[i];
@@ -219,12 +227,7 @@ void write_reflectance_report(const ReflectanceFramesResult& f, const Rig& rig, 
         jv["R_cm"] = R;
         jv["t_cm_m"] = {f.poses[i].t[0], f.poses[i].t[1], f.poses[i].t[2]};
         j["views"].push_back(jv);
-        if (v.reflectance[0] >= 0) {
-            ++measured;
-            for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], v.reflectance[c]), hi[c] = std::max(hi[c], v.reflectance[c]);
-        }
     }
-    j["view_spread"] = measured >= 2 ? v3(hi - lo) : json(nullptr);
     std::ofstream out(path);
     if (!out) fail(Status::IO, path + ": cannot write report");
     out << j.dump(2) << "\n";

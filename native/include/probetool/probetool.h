@@ -213,6 +213,11 @@ typedef struct pt_studio_options {
     double shot_noise;          /* variance = shot_noise * linear value */
     int32_t supersampling;      /* n x n rays per pixel (1..4) */
     int32_t threads;            /* 0: all cores */
+    int32_t mirror_reflects_table; /* nonzero: rays the sphere reflects onto the table (within its
+                                      extent) see the table, the tag and the sphere's shadow as a
+                                      camera ray does, times the reflectance (and Fresnel); then
+                                      the truth environment holds only above the table. 0
+                                      (default): the mirror shows the HDRI only. */
 } pt_studio_options;
 
 PT_API void pt_studio_options_defaults(pt_studio_options* options);
@@ -885,6 +890,47 @@ PT_API pt_status pt_probe_lighting(const pt_probe* probe, pt_light* lights_out, 
 PT_API pt_status pt_probe_write_lighting_json(const pt_probe* probe, const char* path);
 /* Appends it as one line plus "timestamp_s" to a JSON Lines file (pt_lighting_append_jsonl). */
 PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const char* path, double timestamp_s);
+
+/* ---- mirror reflectance */
+
+/* The sphere's RGB reflectance from the tag's own reflection: the tag's white border seen
+ * directly and in the mirror (docs/formats.md#reflectance-reportjson). Capture views with the
+ * camera low over the tag, close to the sphere, so that the tag's reflection is large in it. */
+typedef struct pt_calibrate_reflectance_options {
+    uint32_t struct_size;
+    int32_t low_code;   /* codes <= low_code are near-black: not used (default 5) */
+    int32_t high_code;  /* codes >= high_code are clipped: not used (default 250) */
+    int32_t min_pixels; /* fewer border pixels directly or in the mirror is refused (default 20) */
+} pt_calibrate_reflectance_options;
+
+typedef struct pt_calibrate_reflectance_result {
+    uint32_t struct_size;
+    double reflectance[3];        /* linear RGB, mirror / direct, border cell by cell */
+    double direct_rgb[3];         /* mean radiance of the border seen directly (cells weighted as the mirror saw them) */
+    double mirror_rgb[3];         /* mean radiance of the border in the mirror */
+    int32_t direct_pixels, mirror_pixels; /* pixels used, over all views */
+    int32_t cells;                /* border cells seen both ways */
+    int32_t views_used;           /* frames whose tag was found */
+    int32_t views_rejected;       /* frames skipped (listed with the reason in the report) */
+    int32_t views_measured;       /* views with >= min_pixels in the mirror alone */
+    double view_spread[3];        /* max - min of those views' own values; -1 with fewer than 2 */
+    double time_s;
+    pt_hdr_response_source response_source;
+} pt_calibrate_reflectance_result;
+
+PT_API void pt_calibrate_reflectance_options_defaults(pt_calibrate_reflectance_options* options);
+/* Measures the reflectance from the frames folder `frames_dir` (frames.json and its 8-bit RGB
+ * frames, docs/formats.md#framesjson): each frame's pose from the rig's tag (libapriltag, as
+ * pt_calibrate_sphere), linearised with `response_path` (may be NULL: frames.json's response,
+ * else sRGB) and frames.json's exposure and gain. The rig's sphere (centre, radius) must be
+ * calibrated already. Frames without the tag are skipped; none with it, or too few border
+ * pixels, is PT_ERROR_NOT_FOUND with a message saying what to capture. `rig_out` receives `rig`
+ * with sphere_reflectance replaced. `options`, `report_path` (report.json), `progress` and
+ * `result_out` may be NULL. Thread-safe (no shared state). */
+PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* response_path, const pt_camera* camera,
+                                          const pt_rig* rig, const pt_calibrate_reflectance_options* options,
+                                          const char* report_path, pt_progress_fn progress, void* progress_user,
+                                          pt_rig* rig_out, pt_calibrate_reflectance_result* result_out);
 
 #ifdef __cplusplus
 }

@@ -26,6 +26,8 @@ struct ReflectanceResult {
     int direct_pixels = 0, mirror_pixels = 0;
     int cells = 0;                // border cells seen both ways
     std::vector<ReflectanceView> views;  // per frame
+    int views_measured = 0;               // views with enough pixels to measure alone
+    Vec3 view_spread = Vec3(-1, -1, -1);  // max - min of their values; -1 with fewer than 2
 };
 
 // `linear` are float RGB frames already linearised (inverse response, divided by exposure and
