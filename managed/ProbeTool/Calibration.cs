@@ -72,7 +72,36 @@ public sealed record SphereCalibrationResult(
     double TagRmsPx, double EdgeRmsPx, double HeldoutEdgeRmsPx, double SpreadDeg, double TimeS,
     int ViewsUsed, int ViewsRejected);
 
-/// <summary>Camera intrinsics (mrcal) and the sphere's offset and radius (Ceres), from image files.</summary>
+/// <summary>Options of <see cref="Calibration.CalibrateReflectance"/> (<c>pt_calibrate_reflectance_options</c>).</summary>
+public sealed record ReflectanceCalibrationOptions
+{
+    /// <summary>Codes at or below are near-black and not used.</summary>
+    public int LowCode { get; init; } = 5;
+    /// <summary>Codes at or above are clipped and not used.</summary>
+    public int HighCode { get; init; } = 250;
+    /// <summary>Fewer border pixels directly or in the mirror are refused.</summary>
+    public int MinPixels { get; init; } = 20;
+}
+
+/// <summary>What <see cref="Calibration.CalibrateReflectance"/> found (report.json holds the per-view values).</summary>
+/// <param name="Rig">The rig given, with the sphere's reflectance replaced.</param>
+/// <param name="Reflectance">Linear RGB reflectance: the white border's radiance in the mirror over its radiance seen directly, cell by cell.</param>
+/// <param name="DirectRgb">Mean radiance of the border seen directly (cells weighted as the mirror saw them).</param>
+/// <param name="MirrorRgb">Mean radiance of the border in the mirror.</param>
+/// <param name="DirectPixels">Border pixels used directly, over all views.</param>
+/// <param name="MirrorPixels">Border pixels used in the mirror, over all views.</param>
+/// <param name="Cells">Border cells seen both ways.</param>
+/// <param name="ViewsUsed">Frames whose tag was found.</param>
+/// <param name="ViewsRejected">Frames skipped (the report says why).</param>
+/// <param name="ViewsMeasured">Views with enough mirror pixels to measure alone.</param>
+/// <param name="ViewSpread">Max - min of those views' own values per channel; null with fewer than 2.</param>
+/// <param name="TimeS">Seconds of detection and measurement.</param>
+/// <param name="ResponseSource">Where the response that linearised the frames came from.</param>
+public sealed record ReflectanceCalibrationResult(
+    Rig Rig, Rgb Reflectance, Rgb DirectRgb, Rgb MirrorRgb, int DirectPixels, int MirrorPixels, int Cells,
+    int ViewsUsed, int ViewsRejected, int ViewsMeasured, Rgb? ViewSpread, double TimeS, ResponseSource ResponseSource);
+
+/// <summary>Camera intrinsics (mrcal), the sphere's offset and radius (Ceres) and its reflectance, from image files.</summary>
 /// <remarks>Each call is independent and may run on any thread; progress is reported on the calling thread.</remarks>
 public static class Calibration
 {
@@ -171,6 +200,56 @@ public static class Calibration
         return new SphereCalibrationResult(
             Rig.FromNative(outRig), Vec3.From(r.center_m), r.radius_m, Vec3.From(r.center_sigma_mm), r.radius_sigma_mm,
             r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected);
+    }
+
+    /// <summary>
+    /// Measures the sphere's RGB reflectance from the tag's own reflection: the tag's white border
+    /// seen directly and in the mirror, in the frames folder <paramref name="framesDir"/>
+    /// (frames.json and its 8-bit frames, docs/formats.md#framesjson). Each frame's pose comes
+    /// from the tag; the frames are linearised with <paramref name="responsePath"/> (null:
+    /// frames.json's response, else sRGB) and their exposure and gain. <paramref name="rig"/>'s
+    /// sphere must already be calibrated. Capture with the camera low over the tag, close to the sphere.
+    /// </summary>
+    /// <exception cref="NotFoundException">No frame shows the tag, or its reflection is too small (the message says what to capture).</exception>
+    /// <exception cref="ProbeToolIOException">The folder or frames.json is missing.</exception>
+    public static unsafe ReflectanceCalibrationResult CalibrateReflectance(
+        string framesDir, CameraModel camera, Rig rig, string? responsePath = null, string? reportPath = null,
+        ReflectanceCalibrationOptions? options = null, IProgress<(double Fraction, string Stage)>? progress = null,
+        CancellationToken cancellationToken = default)
+    {
+        ArgumentNullException.ThrowIfNull(framesDir);
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        options ??= new ReflectanceCalibrationOptions();
+        cancellationToken.ThrowIfCancellationRequested();
+        var o = new PtCalibrateReflectanceOptions();
+        NativeMethods.pt_calibrate_reflectance_options_defaults(&o);
+        o.low_code = options.LowCode;
+        o.high_code = options.HighCode;
+        o.min_pixels = options.MinPixels;
+        var nativeRig = rig.ToNative();
+        var outRig = new PtRig { struct_size = (uint)sizeof(PtRig) };
+        var r = new PtCalibrateReflectanceResult { struct_size = (uint)sizeof(PtCalibrateReflectanceResult) };
+        fixed (byte* pd = Utf8(framesDir), pp = Utf8(responsePath), pr = Utf8(reportPath))
+        {
+            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
+            var gch = GCHandle.Alloc(ctx);
+            PtStatus status;
+            try
+            {
+                status = NativeMethods.pt_calibrate_reflectance(pd, pp, camera.Handle, &nativeRig, &o, pr,
+                                                                &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &outRig, &r);
+            }
+            finally
+            {
+                gch.Free();
+            }
+            Check(status, ctx, cancellationToken);
+        }
+        return new ReflectanceCalibrationResult(
+            Rig.FromNative(outRig), Rgb.From(r.reflectance), Rgb.From(r.direct_rgb), Rgb.From(r.mirror_rgb),
+            r.direct_pixels, r.mirror_pixels, r.cells, r.views_used, r.views_rejected, r.views_measured,
+            r.views_measured >= 2 ? Rgb.From(r.view_spread) : null, r.time_s, (ResponseSource)r.response_source);
     }
 
     /// <summary>

@@ -51,6 +51,13 @@ public sealed record StudioOptions
     /// <summary>Worker threads; 0 uses all cores.</summary>
     public int Threads { get; init; } = D.threads;
 
+    /// <summary>
+    /// Rays the sphere reflects onto the table see the table, the tag and the sphere's shadow as
+    /// a camera ray does, times the reflectance (what <see cref="Calibration.CalibrateReflectance"/>
+    /// measures). Off (default): the mirror shows the HDRI only, as the truth environment says.
+    /// </summary>
+    public bool MirrorReflectsTable { get; init; } = D.mirror_reflects_table != 0;
+
     private static unsafe string? HdriOf(PtStudioOptions o) => o.hdri_path == null ? null : NativeMethods.FromUtf8(o.hdri_path);
     private static unsafe Rgb AlbedoOf(PtStudioOptions o) => Rgb.From(o.table_albedo);
 
@@ -72,6 +79,7 @@ public sealed record StudioOptions
         o.shot_noise = ShotNoise;
         o.supersampling = Supersampling;
         o.threads = Threads;
+        o.mirror_reflects_table = MirrorReflectsTable ? 1 : 0;
         return o;
     }
 }

@@ -13,12 +13,13 @@ internal sealed class CalibrateCommand : ICliCommand
     [
         new CalibrateCameraCommand(),
         new CalibrateSphereCommand(),
+        new CalibrateReflectanceCommand(),
         new CalibrateResponseCommand(),
     ];
 
     public Command Build()
     {
-        var command = new Command("calibrate", "Calibrate the camera (intrinsics, lens model, response curve) and the rig (the sphere's offset and radius).");
+        var command = new Command("calibrate", "Calibrate the camera (intrinsics, lens model, response curve) and the rig (the sphere's offset, radius and reflectance).");
         foreach (var sub in Subcommands)
             command.Subcommands.Add(sub.Build());
         return command;

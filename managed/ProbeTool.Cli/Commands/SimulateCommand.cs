@@ -34,6 +34,11 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<ulong> _seed = new("--seed") { Description = "Seed of the noise.", HelpName = "N" };
     private readonly Option<double> _orbitRadius = new("--orbit-radius-m") { Description = "Radius of the camera orbit around the rig, metres.", HelpName = "R" };
     private readonly Option<double> _orbitHeight = new("--orbit-height-m") { Description = "Height of the camera orbit, metres.", HelpName = "H" };
+    private readonly Option<double> _orbitStart = new("--orbit-start-deg") { Description = "Azimuth of the first frame about the rig, degrees (180: behind the tag, looking at the sphere).", HelpName = "D" };
+    private readonly Option<bool> _mirrorTable = new("--mirror-reflects-table")
+    {
+        Description = "The sphere mirrors the table and the tag too (for calibrate reflectance); the truth environment then holds only above the table.",
+    };
     private readonly Option<double> _orbitSweep = new("--orbit-sweep-deg") { Description = "Azimuth swept over the sequence, degrees.", HelpName = "D" };
     private readonly Option<string?> _rig = new("--rig") { Description = "rig.json of the tag and sphere [default: the plugin's rig].", HelpName = "rig.json" };
 
@@ -41,7 +46,7 @@ internal sealed class SimulateCommand : ICliCommand
     {
         var command = new Command("simulate", "Render a synthetic sequence of the rig under an HDRI, with its ground truth.");
         foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
-                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitSweep, _rig })
+                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable, _rig })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -77,6 +82,8 @@ internal sealed class SimulateCommand : ICliCommand
             studioOptions = studioOptions with { NoiseSigma = noise };
         if (Inputs.Given(parse, _supersampling) is int ss)
             studioOptions = studioOptions with { Supersampling = ss };
+        if (parse.GetValue(_mirrorTable))
+            studioOptions = studioOptions with { MirrorReflectsTable = true };
         var createWatch = Stopwatch.StartNew();
         using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig)",
                                          () => Studio.Create(studioOptions, camera));
@@ -99,6 +106,8 @@ internal sealed class SimulateCommand : ICliCommand
             seq = seq with { OrbitRadiusM = radius };
         if (Inputs.Given(parse, _orbitHeight) is double oh)
             seq = seq with { OrbitHeightM = oh };
+        if (Inputs.Given(parse, _orbitStart) is double start)
+            seq = seq with { OrbitStartDeg = start };
         if (Inputs.Given(parse, _orbitSweep) is double sweep)
             seq = seq with { OrbitSweepDeg = sweep };
         Inputs.Require(seq.FrameCount > 0, $"--frames {seq.FrameCount}: must be > 0");

@@ -132,7 +132,7 @@ internal struct PtResponse
     public double gamma;
 }
 
-/// <summary>pt_studio_options (224 bytes). <c>hdri_path</c> is a borrowed NUL-terminated UTF-8 string.</summary>
+/// <summary>pt_studio_options (232 bytes). <c>hdri_path</c> is a borrowed NUL-terminated UTF-8 string.</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal unsafe struct PtStudioOptions
 {
@@ -150,6 +150,7 @@ internal unsafe struct PtStudioOptions
     public double shot_noise;
     public int supersampling;
     public int threads;
+    public int mirror_reflects_table;
 }
 
 /// <summary>pt_sequence_options (136 bytes).</summary>
@@ -230,6 +231,29 @@ internal unsafe struct PtCalibrateSphereResult
     public double radius_sigma_mm;
     public double tag_rms_px, edge_rms_px, heldout_edge_rms_px, spread_deg, time_s;
     public int views_used, views_rejected;
+}
+
+/// <summary>pt_calibrate_reflectance_options (16 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtCalibrateReflectanceOptions
+{
+    public uint struct_size;
+    public int low_code, high_code, min_pixels;
+}
+
+/// <summary>pt_calibrate_reflectance_result (144 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtCalibrateReflectanceResult
+{
+    public uint struct_size;
+    public fixed double reflectance[3];
+    public fixed double direct_rgb[3];
+    public fixed double mirror_rgb[3];
+    public int direct_pixels, mirror_pixels, cells;
+    public int views_used, views_rejected, views_measured;
+    public fixed double view_spread[3];
+    public double time_s;
+    public int response_source;
 }
 
 /// <summary>pt_hdr_calibrate_options (32 bytes).</summary>
@@ -457,6 +481,16 @@ internal static unsafe partial class NativeMethods
         PtCalibrateSphereOptions* options, byte* report_path,
         delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user,
         PtRig* rig_out, PtCalibrateSphereResult* result_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_calibrate_reflectance_options_defaults(PtCalibrateReflectanceOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_calibrate_reflectance(
+        byte* frames_dir, byte* response_path, CameraHandle camera, PtRig* rig,
+        PtCalibrateReflectanceOptions* options, byte* report_path,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user,
+        PtRig* rig_out, PtCalibrateReflectanceResult* result_out);
 
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
     public static partial PtStatus pt_write_targets(string out_dir, string board, PtRig* rig, double dpi);

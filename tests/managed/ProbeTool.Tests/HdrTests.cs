@@ -88,7 +88,7 @@ public class HdrTests
 
     // ---------------------------------------------------------------- the CLI
 
-    private static (int Code, string Out, string Err) RunCli(params string[] args)
+    internal static (int Code, string Out, string Err) RunCli(params string[] args)
     {
         string config = AppContext.BaseDirectory.Contains("/Debug/") ? "Debug" : "Release";
         string dll = Path.Combine(TestSupport.RepoRoot, "managed", "ProbeTool.Cli", "bin", config, "net10.0", "probetool.dll");
