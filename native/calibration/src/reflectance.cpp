@@ -28,6 +28,9 @@ struct Ring {
     }
 };
 
+// Half the width of the footprint that must lie in the border: the pixel itself.
+constexpr double kFootprintPx = 0.5;
+
 struct Sum {
     cv::Vec3d rgb = cv::Vec3d(0, 0, 0);
     int n = 0;
@@ -52,7 +55,7 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
     const TagPattern tag = make_tag_pattern(rig.marker_family, rig.marker_id);
     const double cell = rig.marker_size_m / tag.black_cells;
     // The white ring: from the black square's edge out to the printed image's edge.
-    const Ring ring{0.5 * rig.marker_size_m, 0.5 * cell * tag.cells.cols, cell / 3, cell, tag.cells.cols};
+    const Ring ring{0.5 * rig.marker_size_m, 0.5 * cell * tag.cells.cols, cell / 8, cell, tag.cells.cols};
     require(ring.outer > ring.inner + 2 * ring.margin, "reflectance: the tag family has no white border to measure");
     const int cells = tag.cells.cols * tag.cells.cols;
     const RayGrid rays(camera, 2);
@@ -67,25 +70,43 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
                 "reflectance: frames must be linear float RGB of the camera's size");
         const Pose& T = poses[f];
         const Vec3 C = T.camera_center_m();
+        // The border cell a pixel position sees, and whether through the mirror; -1: none.
+        auto seen = [&](double x, double y, bool* in_mirror) {
+            const Vec3 d = T.direction_to_marker(rays.ray(x, y));
+            Vec3 hit;
+            *in_mirror = ray_sphere(C, d, rig.sphere_center_m, rig.sphere_radius_m, &hit);
+            if (*in_mirror) {
+                const Vec3 n = (hit - rig.sphere_center_m) / rig.sphere_radius_m;
+                const Vec3 o = d - 2 * d.dot(n) * n;  // the mirrored ray
+                if (o[2] >= -1e-6) return -1;         // goes up: does not see the table
+                const Vec3 p = hit + (-hit[2] / o[2]) * o;
+                return ring.cell_of(p[0], p[1]);
+            }
+            if (d[2] >= 0) return -1;
+            const Vec3 p = C + (-C[2] / d[2]) * d;
+            return ring.cell_of(p[0], p[1]);
+        };
         for (int y = 0; y < img.rows; ++y)
             for (int x = 0; x < img.cols; ++x) {
                 const cv::Vec3f v = img.at<cv::Vec3f>(y, x);
                 if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) continue;
-                const Vec3 d = T.direction_to_marker(rays.ray(x, y));
-                Vec3 hit;
-                if (ray_sphere(C, d, rig.sphere_center_m, rig.sphere_radius_m, &hit)) {
-                    const Vec3 n = (hit - rig.sphere_center_m) / rig.sphere_radius_m;
-                    const Vec3 o = d - 2 * d.dot(n) * n;  // the mirrored ray
-                    if (o[2] >= -1e-6) continue;          // goes up: does not see the table
-                    const Vec3 p = hit + (-hit[2] / o[2]) * o;
-                    // A pixel's footprint grows in the mirror: only the ring's middle counts.
-                    const int k = ring.cell_of(p[0], p[1]);
-                    if (k >= 0) mirror[f][k].add(v), ++r.views[f].mirror_pixels;
-                } else if (d[2] < 0) {
-                    const Vec3 p = C + (-C[2] / d[2]) * d;
-                    const int k = ring.cell_of(p[0], p[1]);
-                    if (k >= 0) direct[k].add(v), ++r.views[f].direct_pixels;
+                bool in_mirror;
+                const int k = seen(x, y, &in_mirror);
+                if (k < 0) continue;
+                // A pixel's footprint grows in the mirror to a good part of a cell: the whole
+                // footprint (corners kFootprintPx out) must see the ring the same way, else it
+                // mixes in the black square or the table.
+                bool inside = true;
+                for (int c = 0; c < 4 && inside; ++c) {
+                    bool m;
+                    inside = seen(x + (c & 1 ? kFootprintPx : -kFootprintPx), y + (c & 2 ? kFootprintPx : -kFootprintPx), &m) >= 0 &&
+                             m == in_mirror;
                 }
+                if (!inside) continue;
+                if (in_mirror)
+                    mirror[f][k].add(v), ++r.views[f].mirror_pixels;
+                else
+                    direct[k].add(v), ++r.views[f].direct_pixels;
             }
     }
     // mirror / direct with the direct cells weighted as the mirror saw them: where the

@@ -63,8 +63,8 @@ TEST(Reflectance, FromTheTagsWhiteBorderDirectAndMirrored) {
     }
     const ReflectanceResult r = estimate_reflectance(frames, cam, poses, rig);
     EXPECT_GT(r.mirror_pixels, 20);
-    // Within 2% per channel: only pixels well inside the border count, so the rest is the
-    // 2-pixel ray grid's interpolation at the ring's edges.
+    // Within 2% per channel: only pixels whose footprint is inside the border count, so the
+    // rest is the 2-pixel ray grid's interpolation at the ring's edges.
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.reflectance[c], rho[c], 0.02 * rho[c]) << c;
     // Seen from high above, the reflection of the border is too small: refused, with advice.
     const Pose top = look_at(Vec3(0.06, -0.05, 0.8), Vec3(0.06, 0, 0), Vec3(0, 1, 0));
@@ -108,7 +108,8 @@ TEST(Reflectance, StudioRadianceWithTheTableInTheMirror) {
     std::printf("studio radiance: reflectance %.4f %.4f %.4f (truth 0.80 0.72 0.60), %d direct, %d mirror pixels, %d cells\n",
                 r.reflectance[0], r.reflectance[1], r.reflectance[2], r.direct_pixels, r.mirror_pixels, r.cells);
     EXPECT_GT(r.mirror_pixels, 100);
-    // Within 1% per channel: exact radiance, so only the sampling at the cells' edges is left.
+    // Within 1% per channel (0.0% measured): exact radiance and poses; what is left is the
+    // ray grid's interpolation where a footprint touches the ring's edges.
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.reflectance[c], o.rig.sphere_reflectance[c], 0.01 * o.rig.sphere_reflectance[c]) << c;
     ASSERT_EQ(r.views.size(), 2u);
     for (const auto& v : r.views) EXPECT_GT(v.mirror_pixels, 0);

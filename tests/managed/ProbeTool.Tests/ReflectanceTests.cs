@@ -70,6 +70,7 @@ public class ReflectanceTests
         string frames = dir.File("frames");
         (Rig.Defaults() with { SphereReflectance = Truth }).Save(dir.File("truth-rig.json"));
         var (code, _, err) = HdrTests.RunCli("simulate", "--hdri", hdri, "--out", frames, "--frames", "3", "--rig", dir.File("truth-rig.json"),
+                                             "--width", "640", "--height", "480", "--fov-deg", "56",
                                              "--orbit-radius-m", "0.22", "--orbit-height-m", "0.16", "--orbit-start-deg", "-160",
                                              "--orbit-sweep-deg", "40", "--mirror-reflects-table");
         Assert.That(code, Is.EqualTo(0), err);

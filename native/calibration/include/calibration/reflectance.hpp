@@ -32,8 +32,9 @@ struct ReflectanceResult {
 
 // `linear` are float RGB frames already linearised (inverse response, divided by exposure and
 // gain; non-finite where a code was clipped or near-black: such pixels are skipped), with
-// their marker poses. Pixels are used only well inside the white border (a margin of a third
-// of a cell from its edges), directly and through the sphere. Throws pt::Error (NotFound)
+// their marker poses. Pixels are used only inside the white border, an eighth of a cell from
+// its edges (pose and sphere errors), with their whole footprint (+-0.5 px) seeing it the
+// same way (in the mirror a pixel spans a good part of a cell), directly and through the sphere. Throws pt::Error (NotFound)
 // when either set is too small (< min_pixels): then capture views where the tag's reflection
 // is larger in the sphere (closer, the camera low over the tag).
 ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const CameraModel& camera,
