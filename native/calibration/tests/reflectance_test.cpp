@@ -128,6 +128,7 @@ TEST(Reflectance, StudioFramesFolderFromTheTag) {
     s.truth_env_height = 16;
     const std::string dir = fixtures::scratch("reflectance-folder");
     write_sequence(studio, s, dir, {});
+    EXPECT_TRUE(read_json_file(dir + "/truth/light.json")["mirror_reflects_table"].get<bool>());  // the truth says so
     const FrameFolder folder = load_frame_folder(dir);
     ASSERT_TRUE(folder.has_response);
     const auto t0 = std::chrono::steady_clock::now();

@@ -76,7 +76,8 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
                      {"env_scale", so.env_scale},
                      {"noise_sigma", so.noise_sigma},
                      {"shot_noise", so.shot_noise},
-                     {"supersampling", so.supersampling}},
+                     {"supersampling", so.supersampling},
+                     {"mirror_reflects_table", so.mirror_reflects_table}},
                     (fs::path(out_dir) / "truth" / "light.json").string());
     if (progress) progress(1.0, "done");
 }
