@@ -6,9 +6,12 @@
 #include "hdr/hdr.hpp"
 #include "studio/studio.hpp"  // make_tag_pattern: the printed tag's cells
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 namespace pt {
 namespace {

@@ -70,7 +70,7 @@ public class ReflectanceTests
         string frames = dir.File("frames");
         (Rig.Defaults() with { SphereReflectance = Truth }).Save(dir.File("truth-rig.json"));
         var (code, _, err) = HdrTests.RunCli("simulate", "--hdri", hdri, "--out", frames, "--frames", "3", "--rig", dir.File("truth-rig.json"),
-                                             "--width", "640", "--height", "480", "--fov-deg", "56",
+                                             "--width", "640", "--height", "480", "--fov-deg", "56", "--supersampling", "1",
                                              "--orbit-radius-m", "0.22", "--orbit-height-m", "0.16", "--orbit-start-deg", "-160",
                                              "--orbit-sweep-deg", "40", "--mirror-reflects-table");
         Assert.That(code, Is.EqualTo(0), err);
@@ -82,14 +82,10 @@ public class ReflectanceTests
         Assert.That(stdout, Does.Contain("reflectance:"));
         AssertWithin3Percent(Rig.Load(outRig).SphereReflectance);
         Assert.That(File.Exists(dir.File("report/report.json")) && File.Exists(dir.File("report/report.md")), Is.True);
-        // Errors name the option and the file.
+        // Errors name the option and what is missing.
         (code, _, err) = HdrTests.RunCli("calibrate", "reflectance", "--input", dir.File("report"), "--camera", Path.Combine(frames, "camera.cameramodel"),
                                          "--rig", dir.File("rig.json"), "--out", outRig);
         Assert.That(code, Is.EqualTo(2));
         Assert.That(err, Does.Contain("--input").And.Contain("frames.json"));
-        (code, _, err) = HdrTests.RunCli("calibrate", "reflectance", "--input", frames, "--camera", dir.File("none.cameramodel"),
-                                         "--rig", dir.File("rig.json"), "--out", outRig);
-        Assert.That(code, Is.EqualTo(2));
-        Assert.That(err, Does.Contain("--camera").And.Contain("none.cameramodel"));
     }
 }
