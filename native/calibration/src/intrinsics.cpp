@@ -193,13 +193,27 @@ double heldout_sum_squares(const Solve& fitted, const std::vector<BoardView>& vi
     return sum;
 }
 
-// Marginal covariance of the intrinsics, sigma^2 (J^T J)^-1, from mrcal's own Jacobian at
-// the optimum (frames free, so their correlation with the intrinsics is included).
-cv::Mat intrinsics_covariance(const Solve& s, const Chessboard& board, double sigma, bool regularize) {
+// Var(b), the covariance of the whole solved state, as mrcal 2.2 computes it
+// (mrcal.projection_uncertainty): with J mrcal's packed Jacobian at the optimum and J_obs its
+// rows from the board observations (the regularisation rows are not measurements, so they
+// add no noise), Var(b*) = s^2 (J^T J)^-1 J_obs^T J_obs (J^T J)^-1, unpacked by mrcal's
+// state scales D: Var(b) = D Var(b*) D. s is mrcal's observed_pixel_uncertainty: the
+// standard deviation of the inlier residual coordinates.
+struct StateVariance {
+    cv::Mat var;               // Nstate x Nstate, in the state's own units
+    int i_intrinsics = 0;      // where the solved lens parameters start in the state
+    int n_intrinsics = 0;      // how many are solved
+    int skip = 0;              // leading lens parameters not solved (the splined model's core)
+    std::vector<int> i_frames; // each board pose's (r, t) in the state
+    double pixel_sigma = 0;
+};
+
+StateVariance state_variance(const Solve& s, const Chessboard& board, bool regularize) {
     const int n = static_cast<int>(s.frames.size());
     const mrcal_problem_selections_t sel = selections(!is_splined(s.lensmodel), true, true, regularize, false);
     const int Nstate = mrcal_num_states(1, 0, n, 0, 0, n, sel, &s.lensmodel);
     const int Nmeas = mrcal_num_measurements(n, 0, board.cols, board.rows, 1, 0, n, 0, 0, sel, &s.lensmodel);
+    const int Nobs = mrcal_num_measurements_boards(n, board.cols, board.rows);
     const int Nnz = _mrcal_num_j_nonzero(n, 0, board.cols, board.rows, 1, 0, n, 0, 0, s.observations.data(), nullptr,
                                          sel, &s.lensmodel);
     std::vector<double> b(Nstate), x(Nmeas), Jx(Nnz);
@@ -224,42 +238,86 @@ cv::Mat intrinsics_covariance(const Solve& s, const Chessboard& board, double si
                                   &s.lensmodel, s.imagersize, sel, &constants, board.square_m, board.cols, board.rows,
                                   false))
         fail(Status::Internal, "mrcal_optimizer_callback failed");
-    cv::Mat JtJ = cv::Mat::zeros(Nstate, Nstate, CV_64F);
+    // J^T J over all rows, J_obs^T J_obs over the observation rows (the leading Nobs).
+    cv::Mat JtJ = cv::Mat::zeros(Nstate, Nstate, CV_64F), JoJ = cv::Mat::zeros(Nstate, Nstate, CV_64F);
     for (int m = 0; m < Nmeas; ++m)
-        for (int a = Jp[m]; a < Jp[m + 1]; ++a)
-            for (int c = Jp[m]; c < Jp[m + 1]; ++c) JtJ.at<double>(Ji[a], Ji[c]) += Jx[a] * Jx[c];
+        for (int a = Jp[m]; a < Jp[m + 1]; ++a) {
+            double* row = JtJ.ptr<double>(Ji[a]);
+            double* orow = JoJ.ptr<double>(Ji[a]);
+            for (int c = Jp[m]; c < Jp[m + 1]; ++c) {
+                row[Ji[c]] += Jx[a] * Jx[c];
+                if (m < Nobs) orow[Ji[c]] += Jx[a] * Jx[c];
+            }
+        }
     cv::Mat inv;
-    cv::invert(JtJ, inv, cv::DECOMP_SVD);
-    // The Jacobian is in mrcal's packed (unitless) state; unpacking scales each variable.
-    std::vector<double> scale(Nstate, 1.0);
-    mrcal_unpack_solver_state_vector(scale.data(), 1, 0, n, 0, 0, sel, &s.lensmodel);
-    const int i0 = mrcal_state_index_intrinsics(0, 1, 0, n, 0, 0, n, sel, &s.lensmodel);
-    const int Ni = mrcal_num_states_intrinsics(1, sel, &s.lensmodel);
-    const int Nall = mrcal_lensmodel_num_params(&s.lensmodel);
-    const int skip = Nall - Ni;  // the splined model's core is not in the state
-    cv::Mat C = cv::Mat::zeros(Nall, Nall, CV_64F);
-    for (int r = 0; r < Ni; ++r)
-        for (int c = 0; c < Ni; ++c)
-            C.at<double>(skip + r, skip + c) =
-                sigma * sigma * inv.at<double>(i0 + r, i0 + c) * scale[i0 + r] * scale[i0 + c];
-    return C;
+    if (!cv::invert(JtJ, inv, cv::DECOMP_CHOLESKY)) cv::invert(JtJ, inv, cv::DECOMP_SVD);  // rank-deficient: pseudo-inverse
+    StateVariance v;
+    v.var = Nobs == Nmeas ? inv : cv::Mat(inv * JoJ * inv);
+    // observed_pixel_uncertainty: the population standard deviation of the inlier residuals (x, y together).
+    double sum = 0, sum2 = 0;
+    int count = 0;
+    for (size_t p = 0; p < s.pool.size(); ++p)
+        if (s.pool[p].z > 0)
+            for (int k = 0; k < 2; ++k) sum += x[2 * p + k], sum2 += x[2 * p + k] * x[2 * p + k], count++;
+    require(count > 0, "intrinsics: no inlier to estimate the noise from");
+    const double mean = sum / count;
+    v.pixel_sigma = std::sqrt(std::max(0.0, sum2 / count - mean * mean));
+    std::vector<double> D(Nstate, 1.0);
+    mrcal_unpack_solver_state_vector(D.data(), 1, 0, n, 0, 0, sel, &s.lensmodel);
+    for (int r = 0; r < Nstate; ++r) {
+        double* row = v.var.ptr<double>(r);
+        for (int c = 0; c < Nstate; ++c) row[c] *= v.pixel_sigma * v.pixel_sigma * D[r] * D[c];
+    }
+    v.i_intrinsics = mrcal_state_index_intrinsics(0, 1, 0, n, 0, 0, n, sel, &s.lensmodel);
+    v.n_intrinsics = mrcal_num_states_intrinsics(1, sel, &s.lensmodel);
+    v.skip = mrcal_lensmodel_num_params(&s.lensmodel) - v.n_intrinsics;
+    for (int i = 0; i < n; ++i) v.i_frames.push_back(mrcal_state_index_frames(i, 1, 0, n, 0, 0, n, sel, &s.lensmodel));
+    return v;
 }
 
-double projection_sigma(const Solve& s, const cv::Mat& C, const cv::Point2d& q) {
+// The worst-direction 1-sigma of the projection at pixel q, mrcal 2.2's "mean-frames" way:
+// the point p on q's ray (at distance_m, or infinitely far when distance_m <= 0: rotations
+// only) is fixed in the camera (= reference) frame, carried into every board frame with the
+// solved poses, brought back with perturbed ones, averaged, and projected with perturbed
+// intrinsics. So dq/db = [dq/dintrinsics, dq/dp * dp_ref/dframe_i / N], and
+// Var(q) = dq/db Var(b) dq/db^T.
+double projection_sigma(const Solve& s, const StateVariance& V, const cv::Point2d& q, double distance_m) {
     const CameraModel cam(s.lensmodel_name, s.intrinsics, s.imagersize[0], s.imagersize[1]);
-    const Vec3 v = cam.unproject(q);
-    const int N = mrcal_lensmodel_num_params(&s.lensmodel);
-    std::vector<double> G(2 * N);
+    const Vec3 ray = cam.unproject(q);
+    const bool infinite = !(distance_m > 0);
+    const mrcal_point3_t p{{ray[0] * (infinite ? 1 : distance_m), ray[1] * (infinite ? 1 : distance_m),
+                            ray[2] * (infinite ? 1 : distance_m)}};
+    const int Nlens = mrcal_lensmodel_num_params(&s.lensmodel);
+    std::vector<double> dq_di(2 * Nlens);
     mrcal_point2_t out;
     mrcal_point3_t dq_dp[2];
-    const mrcal_point3_t p{{v[0], v[1], v[2]}};
-    if (!mrcal_project(&out, dq_dp, G.data(), &p, 1, &s.lensmodel, s.intrinsics.data()))
+    if (!mrcal_project(&out, dq_dp, dq_di.data(), &p, 1, &s.lensmodel, s.intrinsics.data()))
         fail(Status::Internal, "mrcal_project failed");
-    const cv::Mat g(2, N, CV_64F, G.data());
-    const cv::Mat S = g * C * g.t();
-    cv::Mat ev;
-    cv::eigen(S, ev);
-    return std::sqrt(std::max(0.0, ev.at<double>(0)));
+    cv::Mat G = cv::Mat::zeros(2, V.var.rows, CV_64F);
+    for (int k = 0; k < 2; ++k)
+        for (int i = 0; i < V.n_intrinsics; ++i) G.at<double>(k, V.i_intrinsics + i) = dq_di[k * Nlens + V.skip + i];
+    const double N = static_cast<double>(s.frames.size());
+    for (size_t f = 0; f < s.frames.size(); ++f) {
+        const double* rt = s.frames[f].r.xyz;  // mrcal_pose_t is (r, t), contiguous
+        double pf[3], back[3], J[18];
+        if (infinite) {
+            mrcal_rotate_point_r_inverted(pf, nullptr, nullptr, rt, p.xyz);
+            mrcal_rotate_point_r(back, J, nullptr, rt, pf);  // J: 3x3, d p_ref / d r
+        } else {
+            mrcal_transform_point_rt_inverted(pf, nullptr, nullptr, rt, p.xyz);
+            mrcal_transform_point_rt(back, J, nullptr, rt, pf);  // J: 3x6, d p_ref / d (r, t)
+        }
+        const int cols = infinite ? 3 : 6;
+        for (int k = 0; k < 2; ++k)
+            for (int c = 0; c < cols; ++c) {
+                double d = 0;
+                for (int j = 0; j < 3; ++j) d += dq_dp[k].xyz[j] * J[j * cols + c];
+                G.at<double>(k, V.i_frames[f] + c) = d / N;
+            }
+    }
+    const cv::Mat S = G * V.var * G.t();
+    const double a = S.at<double>(0, 0), bb = S.at<double>(0, 1), c = S.at<double>(1, 1);
+    return std::sqrt(std::max(0.0, 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + bb * bb)));
 }
 
 struct Evaluated {
@@ -447,8 +505,8 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
             c.heldout_rms_px = std::sqrt(sum / std::max(1, count));
             const Evaluated e = evaluate(calibrate(views, board, model, width, height, options.reject_outliers), board, views);
             c.fit_rms_px = e.rms;
-            const cv::Mat C = intrinsics_covariance(e.solve, board, e.sigma, false);
-            c.center_sigma_px = projection_sigma(e.solve, C, {(width - 1) * 0.5, (height - 1) * 0.5});
+            c.center_sigma_px = projection_sigma(e.solve, state_variance(e.solve, board, false),
+                                                 {(width - 1) * 0.5, (height - 1) * 0.5}, options.uncertainty_distance_m);
             best = std::min(best, c.heldout_rms_px);
             result.candidates.push_back(c);
         }
@@ -506,16 +564,30 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         result.views.push_back(r);
     }
 
-    const bool splined = is_splined(s.lensmodel);
-    const cv::Mat C = intrinsics_covariance(s, board, e.sigma, splined);
+    // One Var(b) serves every pixel (a 2 x Nstate gradient each).
+    const auto t1 = Clock::now();
+    const StateVariance V = state_variance(s, board, is_splined(s.lensmodel));
+    const double d = options.uncertainty_distance_m;
     const double w = width - 1, h = height - 1, m = 0.05;  // corners inset by 5%
     for (const cv::Point2d q : {cv::Point2d(0.5 * w, 0.5 * h), cv::Point2d(m * w, m * h), cv::Point2d((1 - m) * w, m * h),
                                 cv::Point2d(m * w, (1 - m) * h), cv::Point2d((1 - m) * w, (1 - m) * h)})
-        result.uncertainty.push_back({q, projection_sigma(s, C, q)});
-    result.uncertainty_method =
-        "sigma^2 (J^T J)^-1 from mrcal's Jacobian at the optimum, marginalised over the board poses, propagated "
-        "to the projection of the ray through each pixel held fixed in the camera frame (not mrcal's "
-        "reference-frame-aware method); sigma estimated from the inlier residuals";
+        result.uncertainty.push_back({q, projection_sigma(s, V, q, d)});
+    UncertaintyGrid& g = result.uncertainty_grid;
+    g.cols = UncertaintyGrid::kCols, g.rows = UncertaintyGrid::kRows;
+    for (int c = 0; c < g.cols; ++c) g.x.push_back((c + 0.5) * width / g.cols - 0.5);
+    for (int r = 0; r < g.rows; ++r) g.y.push_back((r + 0.5) * height / g.rows - 0.5);
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) g.sigma_px.push_back(projection_sigma(s, V, {g.x[c], g.y[r]}, d));
+    result.uncertainty_time_s = seconds_since(t1);
+    char method[600];
+    std::snprintf(method, sizeof method,
+                  "mrcal 2.2's mean-frames method (mrcal.projection_uncertainty, worst direction), checked against it: "
+                  "Var(b) = s^2 (J^T J)^-1 J_obs^T J_obs (J^T J)^-1 from mrcal's Jacobian at the optimum (regularisation "
+                  "rows excluded from J_obs), s = %.4f px the standard deviation of the inlier residuals; the point on "
+                  "each pixel's ray %s, fixed in the camera frame, goes into every board frame and back through the "
+                  "perturbed poses, averaged, then through the perturbed intrinsics",
+                  V.pixel_sigma, d > 0 ? (std::to_string(d) + " m away").c_str() : "infinitely far (rotations only)");
+    result.uncertainty_method = method;
 
     if (options.opencv_baseline) result.opencv = opencv_baseline(views, board, width, height, chosen);
     return result;
@@ -654,7 +726,10 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
                                    {"heldout_rms_px", c.heldout_rms_px}, {"center_sigma_px", c.center_sigma_px}});
     for (const auto& u : r.uncertainty)
         j["uncertainty"]["points"].push_back({{"pixel", {u.pixel.x, u.pixel.y}}, {"sigma_px", u.sigma_px}});
+    const UncertaintyGrid& g = r.uncertainty_grid;
+    j["uncertainty"]["grid"] = {{"cols", g.cols}, {"rows", g.rows}, {"x", g.x}, {"y", g.y}, {"sigma_px", g.sigma_px}};
     j["uncertainty"]["method"] = r.uncertainty_method;
+    j["uncertainty"]["time_s"] = r.uncertainty_time_s;
     if (!r.opencv.intrinsics.empty()) {
         std::vector<double> diff;
         const auto& a = r.camera.intrinsics();

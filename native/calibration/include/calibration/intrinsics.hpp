@@ -40,6 +40,9 @@ struct IntrinsicsOptions {
     int folds = 4;                 // cross-validation folds for "auto"
     double auto_tolerance = 0.05;  // "auto" keeps the simplest model within 5% of the best held-out RMS
     bool opencv_baseline = true;
+    // Where along each pixel's ray the projection uncertainty is evaluated, metres; <= 0:
+    // infinitely far (mrcal's atinfinity, the default of mrcal-show-projection-uncertainty).
+    double uncertainty_distance_m = 0;
 };
 
 struct ViewResidual {
@@ -63,6 +66,14 @@ struct ProjectionUncertainty {
     double sigma_px = 0;  // 1-sigma along the worst image direction
 };
 
+// The projection uncertainty over the whole image, at the centres of kCols x kRows cells.
+struct UncertaintyGrid {
+    static constexpr int kCols = 16, kRows = 12;
+    int cols = 0, rows = 0;
+    std::vector<double> x, y;      // cell centres, pixels (cols and rows of them)
+    std::vector<double> sigma_px;  // rows * cols, row-major: sigma_px[r * cols + c] at (x[c], y[r])
+};
+
 struct OpenCvBaseline {
     std::string flags;  // the model OpenCV fitted, in mrcal's name
     double rms_px = 0;  // as cv::calibrateCamera returns it
@@ -79,8 +90,10 @@ struct IntrinsicsResult {
     std::vector<ViewResidual> views;
     std::vector<ModelCandidate> candidates;  // filled by "auto"
     std::string selection;      // why this model (one sentence)
-    std::vector<ProjectionUncertainty> uncertainty;  // centre, then the four corners
+    std::vector<ProjectionUncertainty> uncertainty;  // centre, then the four corners inset 5%
+    UncertaintyGrid uncertainty_grid;
     std::string uncertainty_method;
+    double uncertainty_time_s = 0;  // Var(b) and every point above
     double time_s = 0;          // the whole mrcal calibration of the chosen model (seed included)
     OpenCvBaseline opencv;
     std::vector<std::string> rejected;  // "file: why", from calibrate_camera_files
