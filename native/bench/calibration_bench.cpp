@@ -60,6 +60,32 @@ void intrinsics_table(int seeds) {
     std::printf("\n");
 }
 
+// The projection uncertainty (mrcal's mean-frames method: Var(b) once, then the five points
+// and the 16x12 grid) against the solve it belongs to.
+void uncertainty_table(int seeds) {
+    std::printf("## Projection uncertainty vs the solve (20 views, 0.3 px, medians over %d seeds)\n\n", seeds);
+    std::printf("| model | centre sigma px | corner sigma px | uncertainty ms | solve ms | ratio |\n|---|---|---|---|---|---|\n");
+    for (const char* model : {"LENSMODEL_OPENCV5", "LENSMODEL_SPLINED_STEREOGRAPHIC_order=3_Nx=12_Ny=9_fov_x_deg=90"}) {
+        std::vector<double> c, k, tu, ts, tr;
+        for (int s = 0; s < seeds; ++s) {
+            const std::vector<Pose> poses = board_poses(kTruth, kBoard, 20, 4000 + s);
+            std::vector<BoardView> obs;
+            for (int i = 0; i < 20; ++i) obs.push_back({"v", project_board(kTruth, kBoard, poses[i], 0.3, 4000 * 31 + 20 * s + i)});
+            IntrinsicsOptions o;
+            o.lensmodel = model;
+            o.opencv_baseline = false;
+            const IntrinsicsResult r = calibrate_intrinsics(obs, kBoard, 640, 480, o);
+            c.push_back(r.uncertainty[0].sigma_px);
+            k.push_back(r.uncertainty[1].sigma_px);
+            tu.push_back(1e3 * r.uncertainty_time_s);
+            ts.push_back(1e3 * r.time_s);
+            tr.push_back(r.uncertainty_time_s / r.time_s);
+        }
+        std::printf("| %s | %.3f | %.3f | %.1f | %.1f | %.3f |\n", model, median(c), median(k), median(tu), median(ts), median(tr));
+    }
+    std::printf("\n");
+}
+
 void sphere_table(int seeds) {
     const CameraModel cam("LENSMODEL_OPENCV5", {610, 605, 322, 238, -0.2, 0.08, 0.0005, -0.0003, -0.01}, 640, 480);
     const Vec3 center(0.12, 0.01, 0.05);
@@ -134,6 +160,7 @@ void rendered_table() {
 int main(int argc, char** argv) {
     const int seeds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
     intrinsics_table(seeds);
+    uncertainty_table(seeds);
     sphere_table(seeds);
     rendered_table();
     return 0;
