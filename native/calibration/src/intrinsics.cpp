@@ -4,6 +4,8 @@
 #include "marker/marker.hpp"
 #include "marker/tag_family.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -200,7 +202,7 @@ double heldout_sum_squares(const Solve& fitted, const std::vector<BoardView>& vi
 // state scales D: Var(b) = D Var(b*) D. s is mrcal's observed_pixel_uncertainty: the
 // standard deviation of the inlier residual coordinates.
 struct StateVariance {
-    cv::Mat var;               // Nstate x Nstate, in the state's own units
+    Eigen::MatrixXd var;       // Nstate x Nstate, in the state's own units
     int i_intrinsics = 0;      // where the solved lens parameters start in the state
     int n_intrinsics = 0;      // how many are solved
     int skip = 0;              // leading lens parameters not solved (the splined model's core)
@@ -239,20 +241,25 @@ StateVariance state_variance(const Solve& s, const Chessboard& board, bool regul
                                   false))
         fail(Status::Internal, "mrcal_optimizer_callback failed");
     // J^T J over all rows, J_obs^T J_obs over the observation rows (the leading Nobs).
-    cv::Mat JtJ = cv::Mat::zeros(Nstate, Nstate, CV_64F), JoJ = cv::Mat::zeros(Nstate, Nstate, CV_64F);
+    Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(Nstate, Nstate), JoJ = Eigen::MatrixXd::Zero(Nstate, Nstate);
     for (int m = 0; m < Nmeas; ++m)
-        for (int a = Jp[m]; a < Jp[m + 1]; ++a) {
-            double* row = JtJ.ptr<double>(Ji[a]);
-            double* orow = JoJ.ptr<double>(Ji[a]);
+        for (int a = Jp[m]; a < Jp[m + 1]; ++a)
             for (int c = Jp[m]; c < Jp[m + 1]; ++c) {
-                row[Ji[c]] += Jx[a] * Jx[c];
-                if (m < Nobs) orow[Ji[c]] += Jx[a] * Jx[c];
+                JtJ(Ji[a], Ji[c]) += Jx[a] * Jx[c];
+                if (m < Nobs) JoJ(Ji[a], Ji[c]) += Jx[a] * Jx[c];
             }
-        }
-    cv::Mat inv;
-    if (!cv::invert(JtJ, inv, cv::DECOMP_CHOLESKY)) cv::invert(JtJ, inv, cv::DECOMP_SVD);  // rank-deficient: pseudo-inverse
+    const Eigen::LLT<Eigen::MatrixXd> llt(JtJ);
+    if (llt.info() != Eigen::Success)
+        fail(Status::InvalidArgument, "intrinsics: " + s.lensmodel_name +
+                                          " is not determined by these views (J^T J is singular); capture more views, tilted "
+                                          "and spread over the image");
     StateVariance v;
-    v.var = Nobs == Nmeas ? inv : cv::Mat(inv * JoJ * inv);
+    if (Nobs == Nmeas) {
+        v.var = llt.solve(Eigen::MatrixXd::Identity(Nstate, Nstate));
+    } else {
+        const Eigen::MatrixXd X = llt.solve(JoJ);  // (J^T J)^-1 J_obs^T J_obs
+        v.var = llt.solve(X.transpose());           // ... (J^T J)^-1, both sides symmetric
+    }
     // observed_pixel_uncertainty: the population standard deviation of the inlier residuals (x, y together).
     double sum = 0, sum2 = 0;
     int count = 0;
@@ -264,10 +271,8 @@ StateVariance state_variance(const Solve& s, const Chessboard& board, bool regul
     v.pixel_sigma = std::sqrt(std::max(0.0, sum2 / count - mean * mean));
     std::vector<double> D(Nstate, 1.0);
     mrcal_unpack_solver_state_vector(D.data(), 1, 0, n, 0, 0, sel, &s.lensmodel);
-    for (int r = 0; r < Nstate; ++r) {
-        double* row = v.var.ptr<double>(r);
-        for (int c = 0; c < Nstate; ++c) row[c] *= v.pixel_sigma * v.pixel_sigma * D[r] * D[c];
-    }
+    const Eigen::Map<const Eigen::VectorXd> d(D.data(), Nstate);
+    v.var = (v.pixel_sigma * v.pixel_sigma) * d.asDiagonal() * v.var * d.asDiagonal();
     v.i_intrinsics = mrcal_state_index_intrinsics(0, 1, 0, n, 0, 0, n, sel, &s.lensmodel);
     v.n_intrinsics = mrcal_num_states_intrinsics(1, sel, &s.lensmodel);
     v.skip = mrcal_lensmodel_num_params(&s.lensmodel) - v.n_intrinsics;
@@ -293,9 +298,9 @@ double projection_sigma(const Solve& s, const StateVariance& V, const cv::Point2
     mrcal_point3_t dq_dp[2];
     if (!mrcal_project(&out, dq_dp, dq_di.data(), &p, 1, &s.lensmodel, s.intrinsics.data()))
         fail(Status::Internal, "mrcal_project failed");
-    cv::Mat G = cv::Mat::zeros(2, V.var.rows, CV_64F);
+    Eigen::Matrix<double, 2, Eigen::Dynamic> G = Eigen::MatrixXd::Zero(2, V.var.rows());
     for (int k = 0; k < 2; ++k)
-        for (int i = 0; i < V.n_intrinsics; ++i) G.at<double>(k, V.i_intrinsics + i) = dq_di[k * Nlens + V.skip + i];
+        for (int i = 0; i < V.n_intrinsics; ++i) G(k, V.i_intrinsics + i) = dq_di[k * Nlens + V.skip + i];
     const double N = static_cast<double>(s.frames.size());
     for (size_t f = 0; f < s.frames.size(); ++f) {
         const double* rt = s.frames[f].r.xyz;  // mrcal_pose_t is (r, t), contiguous
@@ -312,11 +317,11 @@ double projection_sigma(const Solve& s, const StateVariance& V, const cv::Point2
             for (int c = 0; c < cols; ++c) {
                 double d = 0;
                 for (int j = 0; j < 3; ++j) d += dq_dp[k].xyz[j] * J[j * cols + c];
-                G.at<double>(k, V.i_frames[f] + c) = d / N;
+                G(k, V.i_frames[f] + c) = d / N;
             }
     }
-    const cv::Mat S = G * V.var * G.t();
-    const double a = S.at<double>(0, 0), bb = S.at<double>(0, 1), c = S.at<double>(1, 1);
+    const Eigen::Matrix2d S = G * V.var * G.transpose();
+    const double a = S(0, 0), bb = S(0, 1), c = S(1, 1);
     return std::sqrt(std::max(0.0, 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + bb * bb)));
 }
 
@@ -505,8 +510,13 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
             c.heldout_rms_px = std::sqrt(sum / std::max(1, count));
             const Evaluated e = evaluate(calibrate(views, board, model, width, height, options.reject_outliers), board, views);
             c.fit_rms_px = e.rms;
-            c.center_sigma_px = projection_sigma(e.solve, state_variance(e.solve, board, false),
-                                                 {(width - 1) * 0.5, (height - 1) * 0.5}, options.uncertainty_distance_m);
+            try {
+                c.center_sigma_px = projection_sigma(e.solve, state_variance(e.solve, board, false),
+                                                     {(width - 1) * 0.5, (height - 1) * 0.5}, options.uncertainty_distance_m);
+            } catch (const Error& x) {
+                if (x.status() != Status::InvalidArgument) throw;
+                c.center_sigma_px = -1;  // these views do not determine this model
+            }
             best = std::min(best, c.heldout_rms_px);
             result.candidates.push_back(c);
         }
