@@ -589,15 +589,17 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) g.sigma_px.push_back(projection_sigma(s, V, {g.x[c], g.y[r]}, d));
     result.uncertainty_time_s = seconds_since(t1);
-    char method[600];
-    std::snprintf(method, sizeof method,
-                  "mrcal 2.2's mean-frames method (mrcal.projection_uncertainty, worst direction), checked against it: "
-                  "Var(b) = s^2 (J^T J)^-1 J_obs^T J_obs (J^T J)^-1 from mrcal's Jacobian at the optimum (regularisation "
-                  "rows excluded from J_obs), s = %.4f px the standard deviation of the inlier residuals; the point on "
-                  "each pixel's ray %s, fixed in the camera frame, goes into every board frame and back through the "
-                  "perturbed poses, averaged, then through the perturbed intrinsics",
-                  V.pixel_sigma, d > 0 ? (std::to_string(d) + " m away").c_str() : "infinitely far (rotations only)");
-    result.uncertainty_method = method;
+    char noise[32], distance[48];
+    std::snprintf(noise, sizeof noise, "%.4f", V.pixel_sigma);
+    std::snprintf(distance, sizeof distance, "%g m away", d);
+    result.uncertainty_method =
+        std::string("mrcal 2.2's mean-frames method (mrcal.projection_uncertainty, worst direction), checked against it: "
+                    "Var(b) = s^2 (J^T J)^-1 J_obs^T J_obs (J^T J)^-1 from mrcal's Jacobian at the optimum (regularisation "
+                    "rows excluded from J_obs), s = ") +
+        noise + " px the standard deviation of the inlier residuals; the point on each pixel's ray " +
+        (d > 0 ? distance : "infinitely far (rotations only)") +
+        ", fixed in the camera frame, goes into every board frame and back through the perturbed poses, averaged, then "
+        "through the perturbed intrinsics";
 
     if (options.opencv_baseline) result.opencv = opencv_baseline(views, board, width, height, chosen);
     return result;

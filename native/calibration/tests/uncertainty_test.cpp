@@ -132,6 +132,20 @@ TEST(Uncertainty, Opencv5MatchesMrcalAtInfinity) {
     ASSERT_EQ(r.uncertainty.size(), 5u);
     ASSERT_EQ(r.uncertainty_grid.sigma_px.size(), size_t(UncertaintyGrid::kCols * UncertaintyGrid::kRows));
     expect_matches_mrcal(r, views, false, 0, "opencv5-infinity", 1e-6);
+    // report.json carries the grid as docs/formats.md says.
+    const std::string path = fixtures::scratch("uncertainty-report") + "/report.json";
+    write_intrinsics_report(r, kBoard, path);
+    const nlohmann::json u = nlohmann::json::parse(std::ifstream(path))["uncertainty"];
+    EXPECT_EQ(u["points"].size(), 5u);
+    EXPECT_EQ(u["grid"]["cols"], 16);
+    EXPECT_EQ(u["grid"]["rows"], 12);
+    EXPECT_EQ(u["grid"]["x"].size(), 16u);
+    EXPECT_EQ(u["grid"]["y"].size(), 12u);
+    EXPECT_DOUBLE_EQ(u["grid"]["x"][0].get<double>(), 19.5);    // cell centres: (c + 0.5) * 640 / 16 - 0.5
+    EXPECT_DOUBLE_EQ(u["grid"]["y"][11].get<double>(), 459.5);  // (11 + 0.5) * 480 / 12 - 0.5
+    ASSERT_EQ(u["grid"]["sigma_px"].size(), 192u);
+    for (size_t i = 0; i < 192; ++i) EXPECT_DOUBLE_EQ(u["grid"]["sigma_px"][i].get<double>(), r.uncertainty_grid.sigma_px[i]);
+    EXPECT_NE(u["method"].get<std::string>().find("mean-frames"), std::string::npos);
 }
 
 TEST(Uncertainty, Opencv5MatchesMrcalAtOneMetre) {
