@@ -240,14 +240,16 @@ StateVariance state_variance(const Solve& s, const Chessboard& board, bool regul
                                   &s.lensmodel, s.imagersize, sel, &constants, board.square_m, board.cols, board.rows,
                                   false))
         fail(Status::Internal, "mrcal_optimizer_callback failed");
-    // J^T J over all rows, J_obs^T J_obs over the observation rows (the leading Nobs).
-    Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(Nstate, Nstate), JoJ = Eigen::MatrixXd::Zero(Nstate, Nstate);
-    for (int m = 0; m < Nmeas; ++m)
-        for (int a = Jp[m]; a < Jp[m + 1]; ++a)
-            for (int c = Jp[m]; c < Jp[m + 1]; ++c) {
-                JtJ(Ji[a], Ji[c]) += Jx[a] * Jx[c];
-                if (m < Nobs) JoJ(Ji[a], Ji[c]) += Jx[a] * Jx[c];
-            }
+    // J_obs^T J_obs over the observation rows (the leading Nobs), then J^T J adds the rest.
+    auto accumulate = [&](Eigen::MatrixXd& M, int m0, int m1) {
+        for (int m = m0; m < m1; ++m)
+            for (int a = Jp[m]; a < Jp[m + 1]; ++a)
+                for (int c = Jp[m]; c < Jp[m + 1]; ++c) M(Ji[c], Ji[a]) += Jx[a] * Jx[c];
+    };
+    Eigen::MatrixXd JoJ = Eigen::MatrixXd::Zero(Nstate, Nstate);
+    accumulate(JoJ, 0, Nobs);
+    Eigen::MatrixXd JtJ = JoJ;
+    accumulate(JtJ, Nobs, Nmeas);
     const Eigen::LLT<Eigen::MatrixXd> llt(JtJ);
     if (llt.info() != Eigen::Success)
         fail(Status::InvalidArgument, "intrinsics: " + s.lensmodel_name +
@@ -320,7 +322,12 @@ double projection_sigma(const Solve& s, const StateVariance& V, const cv::Point2
                 G(k, V.i_frames[f] + c) = d / N;
             }
     }
-    const Eigen::Matrix2d S = G * V.var * G.transpose();
+    // Only the columns the point depends on: the spline's nearby knots and the frames.
+    std::vector<int> used;
+    for (int i = 0; i < G.cols(); ++i)
+        if (G(0, i) != 0 || G(1, i) != 0) used.push_back(i);
+    const Eigen::MatrixXd Gu = G(Eigen::all, used);
+    const Eigen::Matrix2d S = Gu * V.var(used, used) * Gu.transpose();
     const double a = S(0, 0), bb = S(0, 1), c = S(1, 1);
     return std::sqrt(std::max(0.0, 0.5 * (a + c) + std::sqrt(0.25 * (a - c) * (a - c) + bb * bb)));
 }
