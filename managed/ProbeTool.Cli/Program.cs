@@ -16,6 +16,7 @@ ICliCommand[] commands =
     new MergeCommand(),
     new SceneCommand(),
     new BenchRenderCommand(),
+    new ChartCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");

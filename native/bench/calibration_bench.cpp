@@ -1,8 +1,9 @@
 // Calibration accuracy and speed against the number of views and the corner noise, on
 // synthetic data with known truth, with OpenCV's calibrateCamera on the same corners as the
 // baseline. Prints medians over seeds (a table, not Google Benchmark: each cell is an
-// accuracy and a time of the same solve).
-//   pt_calibration_bench [seeds]
+// accuracy and a time of the same solve). --csv FILE also writes one row per cell of the
+// synthetic tables (docs/formats.md), which `probetool chart calibration` draws.
+//   pt_calibration_bench [seeds] [--csv FILE]
 #include "calibration/intrinsics.hpp"
 #include "calibration/sphere.hpp"
 #include "core/error.hpp"
@@ -10,9 +11,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <string>
 
 using namespace pt;
 
@@ -25,6 +28,12 @@ double median(std::vector<double> v) {
 }
 
 const Chessboard kBoard{10, 7, 0.03};
+
+// The CSV rows: one header for both tables, a table's own columns empty in the other's rows.
+FILE* g_csv = nullptr;
+const char* kCsvHeader =
+    "table,views,noise_px,rms_px,opencv_rms_px,focal_error_px,center_error_px,time_ms,opencv_time_ms,"
+    "sphere_center_error_mm,radius_error_mm,sigma_mm,first_guess_error_mm\n";
 const CameraModel kTruth("LENSMODEL_OPENCV5", {620, 615, 322, 236, -0.28, 0.12, 0.0008, -0.0005, -0.06}, 640, 480);
 
 void intrinsics_table(int seeds) {
@@ -56,6 +65,9 @@ void intrinsics_table(int seeds) {
             }
             std::printf("| %d | %.1f | %.4f | %.4f | %.4f | %.2f | %.2f | %.1f | %.1f | %.2f |\n", views, noise, median(rms),
                         median(cv_rms), median(ratio), median(df), median(dc), median(t), median(cv_t), median(tr));
+            if (g_csv)
+                std::fprintf(g_csv, "intrinsics,%d,%.2f,%.6f,%.6f,%.4f,%.4f,%.3f,%.3f,,,,\n", views, noise, median(rms),
+                             median(cv_rms), median(df), median(dc), median(t), median(cv_t));
         }
     std::printf("\n");
 }
@@ -98,6 +110,9 @@ void sphere_table(int seeds) {
             }
             std::printf("| %d | %.1f | %.3f | %.3f | %.3f | %.2f | %.1f |\n", views, noise, median(ec), median(er), median(sig),
                         median(eg), median(t));
+            if (g_csv)
+                std::fprintf(g_csv, "sphere,%d,%.2f,,,,,%.3f,,%.4f,%.4f,%.4f,%.4f\n", views, noise, median(t), median(ec),
+                             median(er), median(sig), median(eg));
         }
     std::printf("\n");
 }
@@ -132,9 +147,33 @@ void rendered_table() {
 }  // namespace
 
 int main(int argc, char** argv) {
-    const int seeds = argc > 1 ? std::max(1, std::atoi(argv[1])) : 7;
+    int seeds = 7;
+    const char* csv = nullptr;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--csv" && i + 1 < argc)
+            csv = argv[++i];
+        else if (std::isdigit(static_cast<unsigned char>(a[0])))
+            seeds = std::max(1, std::atoi(a.c_str()));
+        else {
+            std::fprintf(stderr, "usage: %s [seeds] [--csv FILE]\n", argv[0]);
+            return 2;
+        }
+    }
+    if (csv) {
+        g_csv = std::fopen(csv, "w");
+        if (!g_csv) {
+            std::fprintf(stderr, "--csv %s: cannot write\n", csv);
+            return 2;
+        }
+        std::fputs(kCsvHeader, g_csv);
+    }
     intrinsics_table(seeds);
     sphere_table(seeds);
     rendered_table();
+    if (g_csv && std::fclose(g_csv) != 0) {
+        std::fprintf(stderr, "--csv %s: write failed\n", csv);
+        return 1;
+    }
     return 0;
 }

@@ -1,5 +1,6 @@
 using System.CommandLine;
 using System.Globalization;
+using ProbeTool.Cli.Reports;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -75,10 +76,8 @@ internal sealed class CalibrateCameraCommand : ICliCommand
             Console.WriteLine(line);
         if (reportDir is not null)
         {
-            File.WriteAllText(Path.Combine(reportDir, "report.md"),
-                "# Camera calibration\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
-                "\n\nPer-view residuals, outliers, model candidates and the uncertainty at the corners: report.json.\n");
-            Console.WriteLine($"report:      {reportDir}");
+            CalibrationReport.WriteCamera(reportDir);
+            Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
         }
         return ExitCodes.Ok;
     }

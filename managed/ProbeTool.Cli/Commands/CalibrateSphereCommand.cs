@@ -1,4 +1,5 @@
 using System.CommandLine;
+using ProbeTool.Cli.Reports;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -77,10 +78,8 @@ internal sealed class CalibrateSphereCommand : ICliCommand
             Console.WriteLine(line);
         if (reportDir is not null)
         {
-            File.WriteAllText(Path.Combine(reportDir, "report.md"),
-                "# Sphere calibration\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
-                "\n\nPer-view poses and silhouette residuals, the first guess: report.json.\n");
-            Console.WriteLine($"report:      {reportDir}");
+            CalibrationReport.WriteSphere(reportDir);
+            Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
         }
         return ExitCodes.Ok;
     }

@@ -1257,10 +1257,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
             return !progress || progress(user, f, stage) == 0;
         });
         r.camera.save(camera_out_path);
-        if (report_path) {
-            pt::write_intrinsics_report(r, b, report_path);
-            pt::write_intrinsics_plots(r, std::filesystem::path(report_path).parent_path().string());
-        }
+        if (report_path) pt::write_intrinsics_report(r, b, report_path);
         if (result_out) {
             pt_calibrate_camera_result out{};
             out.struct_size = sizeof out;

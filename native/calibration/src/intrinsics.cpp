@@ -582,52 +582,6 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
     return r;
 }
 
-std::vector<std::string> write_intrinsics_plots(const IntrinsicsResult& r, const std::string& dir) {
-    const int w = r.camera.width(), h = r.camera.height();
-    double worst = 1e-9;
-    for (const auto& v : r.views)
-        for (size_t i = 0; i < v.residuals.size(); ++i)
-            if (!v.outlier[i] && seen(v.residuals[i])) worst = std::max(worst, cv::norm(v.residuals[i]));
-    // Magnify so that the largest inlier residual is 3% of the image width.
-    const double scale = 0.03 * w / worst;
-    cv::Mat img(h, w, CV_8UC3, cv::Scalar(255, 255, 255));
-    for (size_t k = 0; k < r.views.size(); ++k) {
-        const auto& v = r.views[k];
-        cv::Mat hue(1, 1, CV_8UC3, cv::Scalar(static_cast<int>(150.0 * k / std::max<size_t>(1, r.views.size())), 200, 170)), rgb;
-        cv::cvtColor(hue, rgb, cv::COLOR_HSV2RGB);
-        const cv::Vec3b c = rgb.at<cv::Vec3b>(0);
-        for (size_t i = 0; i < v.corners.size(); ++i) {
-            if (!seen(v.corners[i])) continue;
-            const cv::Scalar colour = v.outlier[i] ? cv::Scalar(230, 0, 0) : cv::Scalar(c[0], c[1], c[2]);
-            cv::circle(img, v.corners[i], 1, colour, cv::FILLED, cv::LINE_AA);
-            cv::line(img, v.corners[i], v.corners[i] + scale * v.residuals[i], colour, 1, cv::LINE_AA);
-        }
-    }
-    char caption[160];
-    std::snprintf(caption, sizeof caption, "residuals x%.0f (longest inlier %.3f px), rms %.4f px, %d outliers (red)", scale, worst,
-                  r.rms_px, r.outliers);
-    cv::putText(img, caption, cv::Point(8, h - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    std::vector<std::string> files{dir + "/residuals.png", dir + "/per_view_rms.png"};
-    save_image(img, files[0]);
-    // One bar per view, the overall RMS as a line.
-    const int bw = 24, H = 240, W = std::max(320, bw * static_cast<int>(r.views.size()) + 40);
-    double top = r.rms_px;
-    for (const auto& v : r.views) top = std::max(top, v.rms_px);
-    top *= 1.15;
-    cv::Mat bars(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-    for (size_t k = 0; k < r.views.size(); ++k) {
-        const int x = 30 + bw * static_cast<int>(k), y = H - 30 - static_cast<int>((H - 60) * r.views[k].rms_px / top);
-        cv::rectangle(bars, cv::Point(x + 2, y), cv::Point(x + bw - 2, H - 30), r.views[k].outliers ? cv::Scalar(230, 90, 60) : cv::Scalar(70, 110, 200), cv::FILLED);
-        cv::putText(bars, std::to_string(k), cv::Point(x + 4, H - 14), cv::FONT_HERSHEY_SIMPLEX, 0.35, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    }
-    const int ly = H - 30 - static_cast<int>((H - 60) * r.rms_px / top);
-    cv::line(bars, cv::Point(26, ly), cv::Point(W - 6, ly), cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    std::snprintf(caption, sizeof caption, "per-view rms (px); line: overall %.4f px; max %.4f px", r.rms_px, top / 1.15);
-    cv::putText(bars, caption, cv::Point(8, 16), cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-    save_image(bars, files[1]);
-    return files;
-}
-
 void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board, const std::string& path) {
     using nlohmann::json;
     json j;
@@ -645,8 +599,17 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
     j["rejected"] = r.rejected;
     for (const auto& v : r.views) {
         std::vector<double> R(v.T_cb.R.val, v.T_cb.R.val + 9);
+        // The seen points (pixel, residual, outlier flag) for the managed report's plots.
+        json px = json::array(), res = json::array(), out = json::array();
+        for (size_t i = 0; i < v.corners.size(); ++i)
+            if (seen(v.corners[i])) {
+                px.push_back({v.corners[i].x, v.corners[i].y});
+                res.push_back({v.residuals[i].x, v.residuals[i].y});
+                out.push_back(static_cast<int>(v.outlier[i]));
+            }
         j["views"].push_back({{"file", v.name}, {"rms_px", v.rms_px}, {"outliers", v.outliers}, {"R_cb", R},
-                              {"t_cb_m", {v.T_cb.t[0], v.T_cb.t[1], v.T_cb.t[2]}}});
+                              {"t_cb_m", {v.T_cb.t[0], v.T_cb.t[1], v.T_cb.t[2]}},
+                              {"corners_px", px}, {"residuals_px", res}, {"outlier", out}});
     }
     j["candidates"] = json::array();
     for (const auto& c : r.candidates)

@@ -388,7 +388,8 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         }
         return out;
     };
-    const std::vector<double> rt = residuals_of(tag_blocks, nullptr);
+    std::vector<double> per_view_tag(fit.size(), 0.0);
+    const std::vector<double> rt = residuals_of(tag_blocks, &per_view_tag);
     std::vector<double> per_view(fit.size(), 0.0);
     const std::vector<double> re = residuals_of(edge_blocks, &per_view);
     result.tag_rms_px = std::sqrt(2.0) * rms(rt);  // per 2D point
@@ -424,9 +425,12 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     // from its own tag only, so the sphere had no say in it.
     result.poses.resize(all.size());
     result.view_edge_rms_px.assign(all.size(), 0.0);
+    result.view_tag_rms_px.assign(all.size(), 0.0);
+    result.view_heldout.assign(all.size(), 0);
     for (size_t i = 0; i < fit.size(); ++i) {
         result.poses[fit_index[i]] = pose_of(poses[i]);
         result.view_edge_rms_px[fit_index[i]] = std::sqrt(per_view[i] / fit[i].edge_pixels.size());
+        result.view_tag_rms_px[fit_index[i]] = std::sqrt(per_view_tag[i] / fit[i].tag_pixels.size());
     }
     if (!held.empty()) {
         double sum = 0;
@@ -439,6 +443,14 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
                                     new ceres::HuberLoss(loss), p.v);
             ceres::Solver::Summary ps;
             ceres::Solve(so, &pp, &ps);
+            const Pose T = pose_of(p);
+            double tag = 0;
+            for (size_t k = 0; k < held[i].tag_pixels.size(); ++k) {
+                const cv::Point2d d = camera.project(T.to_camera(held[i].tag_points_m[k])) - held[i].tag_pixels[k];
+                tag += d.dot(d);
+            }
+            result.view_tag_rms_px[held_index[i]] = std::sqrt(tag / held[i].tag_pixels.size());
+            result.view_heldout[held_index[i]] = 1;
             double s = 0;
             for (const cv::Point2d& q : held[i].edge_pixels) {
                 EdgeCost e{camera.unproject(q), camera.focal_length_px()};
@@ -446,7 +458,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
                 e(p.v, center, &radius, &r);
                 s += r * r;
             }
-            result.poses[held_index[i]] = pose_of(p);
+            result.poses[held_index[i]] = T;
             result.view_edge_rms_px[held_index[i]] = std::sqrt(s / held[i].edge_pixels.size());
             sum += s;
             count += static_cast<int>(held[i].edge_pixels.size());
@@ -476,7 +488,9 @@ void write_sphere_report(const SphereCalibrationResult& r, const std::vector<Sph
     j["rejected"] = rejected;
     for (size_t i = 0; i < views.size() && i < r.poses.size(); ++i) {
         std::vector<double> R(r.poses[i].R.val, r.poses[i].R.val + 9);
-        j["views"].push_back({{"name", views[i].name}, {"edge_rms_px", r.view_edge_rms_px[i]}, {"R_cm", R},
+        j["views"].push_back({{"name", views[i].name}, {"edge_rms_px", r.view_edge_rms_px[i]},
+                              {"tag_rms_px", i < r.view_tag_rms_px.size() ? r.view_tag_rms_px[i] : 0.0},
+                              {"heldout", i < r.view_heldout.size() && r.view_heldout[i]}, {"R_cm", R},
                               {"t_cm_m", {r.poses[i].t[0], r.poses[i].t[1], r.poses[i].t[2]}}});
     }
     std::ofstream f(path);

@@ -5,6 +5,7 @@
 #include "studio/board.hpp"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -90,9 +91,26 @@ TEST(Intrinsics, OutliersAreRejected) {
         for (size_t i = 0; i < v.residuals.size(); ++i)
             if (!v.outlier[i]) sum += v.residuals[i].dot(v.residuals[i]), ++n;
     EXPECT_NEAR(std::sqrt(sum / n), r.rms_px, 1e-9);
-    const std::vector<std::string> plots = write_intrinsics_plots(r, fixtures::scratch("calibration-plots"));
-    ASSERT_EQ(plots.size(), 2u);
-    for (const auto& f : plots) EXPECT_TRUE(std::filesystem::exists(f)) << f;
+    // report.json carries them for the managed host's plots: the planted corner is flagged,
+    // and the inliers' residuals give rms_px again (to the printed precision, 1e-9).
+    const std::string path = fixtures::scratch("calibration-residuals") + "/report.json";
+    write_intrinsics_report(r, kBoard, path);
+    std::ifstream in(path);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const auto& v2 = j["views"][2];
+    ASSERT_EQ(v2["corners_px"].size(), static_cast<size_t>(kBoard.corner_count()));
+    ASSERT_EQ(v2["residuals_px"].size(), v2["outlier"].size());
+    EXPECT_EQ(v2["outlier"][5].get<int>(), 1);
+    EXPECT_NEAR(v2["corners_px"][5][0].get<double>(), views[2].corners[5].x, 1e-9);
+    double jsum = 0;
+    int jn = 0;
+    for (const auto& v : j["views"])
+        for (size_t i = 0; i < v["outlier"].size(); ++i)
+            if (!v["outlier"][i].get<int>()) {
+                const double dx = v["residuals_px"][i][0], dy = v["residuals_px"][i][1];
+                jsum += dx * dx + dy * dy, ++jn;
+            }
+    EXPECT_NEAR(std::sqrt(jsum / jn), j["rms_px"].get<double>(), 1e-9);
 }
 
 TEST(Intrinsics, AutoPicksTheTrueModelsComplexity) {

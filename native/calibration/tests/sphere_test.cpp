@@ -96,6 +96,15 @@ TEST(Sphere, KnownRadiusIsKeptAndHeldOutViewsValidate) {
     // The held-out silhouettes fit as well as the noise allows (0.3 px, plus pose error from 4 corners).
     EXPECT_GT(r.heldout_edge_rms_px, 0.2);
     EXPECT_LT(r.heldout_edge_rms_px, 0.6);
+    // Per view: the held-out ones flagged; the fitted views' tag RMS (4 corners each) make up
+    // the overall one exactly, and every view's is within the noise (0.3 px a coordinate).
+    double sum = 0;
+    for (size_t i = 0; i < views.size(); ++i) {
+        EXPECT_EQ(r.view_heldout[i], i == 2 || i == 7) << i;
+        EXPECT_LT(r.view_tag_rms_px[i], 1.0) << i;
+        if (!r.view_heldout[i]) sum += r.view_tag_rms_px[i] * r.view_tag_rms_px[i];
+    }
+    EXPECT_NEAR(std::sqrt(sum / (views.size() - 2)), r.tag_rms_px, 1e-9);
     // A wrong sphere shows up on held-out views.
     SphereCalibrationOptions bad = o;
     bad.radius_m = kRadius * 1.1;

@@ -698,8 +698,8 @@ PT_API void pt_calibrate_camera_options_defaults(pt_calibrate_camera_options* op
  * docs/formats.md). Images without the whole chessboard, or with fewer than half of the
  * grid's tags, are skipped and listed, with the reason, in the report; fewer than 3 usable images is
  * PT_ERROR_NOT_FOUND. Writes the mrcal .cameramodel to `camera_out_path` and, unless NULL,
- * report.json to `report_path` (docs/formats.md) with residuals.png and per_view_rms.png in
- * the same folder. `result_out` may be NULL. */
+ * report.json to `report_path` (docs/formats.md; every seen corner's residual included, from
+ * which the host draws its plots). `result_out` may be NULL. */
 PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t image_count,
                                      const char* board, const pt_calibrate_camera_options* options,
                                      const char* camera_out_path, const char* report_path,

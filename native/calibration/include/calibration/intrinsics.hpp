@@ -97,11 +97,8 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
                                         const IntrinsicsOptions& options = {},
                                         const std::function<bool(double, const char*)>& progress = {});
 
-// Plots beside the report: residuals.png (every corner's residual vector, magnified, over the
-// image; outliers red) and per_view_rms.png (a bar per view). Returns the files written.
-std::vector<std::string> write_intrinsics_plots(const IntrinsicsResult& result, const std::string& dir);
-
-// report.json (docs/formats.md).
+// report.json (docs/formats.md), with every seen corner's residual: the managed host draws
+// the report's plots from it.
 void write_intrinsics_report(const IntrinsicsResult& result, const Chessboard& board, const std::string& path);
 
 }  // namespace pt

@@ -71,6 +71,8 @@ struct SphereCalibrationResult {
     double tag_rms_px = 0, edge_rms_px = 0;  // fitted views
     double heldout_edge_rms_px = -1;         // views left out (< 0: none)
     std::vector<double> view_edge_rms_px;
+    std::vector<double> view_tag_rms_px;  // per 2D corner; held-out views: against their own pose
+    std::vector<uint8_t> view_heldout;    // 1 for a view left out of the fit
     double spread_deg = 0;
     double time_s = 0;
     std::string summary;       // Ceres' brief report

@@ -1,0 +1,257 @@
+using System.Globalization;
+using System.Text;
+using System.Text.RegularExpressions;
+using ProbeTool.Cli.Reports;
+
+namespace ProbeTool.Cli.Tests;
+
+/// <summary>
+/// The managed calibration reports from hand-written report.json files (docs/formats.md): the
+/// plots exist at their size and show what they should, report.md embeds exactly the PNGs there
+/// are, and a bad file is refused naming the file and the field.
+/// </summary>
+[TestFixture]
+public partial class CalibrationReportTests
+{
+    private string _root = "";
+
+    [SetUp]
+    public void SetUp()
+    {
+        _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibration-report", TestContext.CurrentContext.Test.Name);
+        if (Directory.Exists(_root)) Directory.Delete(_root, true);
+        Directory.CreateDirectory(_root);
+    }
+
+    private static string N(double v) => v.ToString("R", CultureInfo.InvariantCulture);
+
+    /// <summary>
+    /// A 640x480 camera report: 3 views of 12 corners, one outlier in view 1; with
+    /// <paramref name="grid"/>, an uncertainty grid of 8 x 6 points whose sigma grows down the image.
+    /// </summary>
+    private static string CameraJson(bool grid, string? dropField = null)
+    {
+        var views = new List<string>();
+        for (int v = 0; v < 3; v++)
+        {
+            var corners = new List<string>();
+            var residuals = new List<string>();
+            var outlier = new List<string>();
+            for (int i = 0; i < 12; i++)
+            {
+                double x = 80 + 40 * (i % 4) + 150 * v, y = 100 + 60 * (i / 4) + 20 * v;
+                bool bad = v == 1 && i == 5;
+                corners.Add($"[{N(x)}, {N(y)}]");
+                residuals.Add(bad ? "[12.0, -9.0]" : $"[{N(0.2 * Math.Cos(i + v))}, {N(0.2 * Math.Sin(i + v))}]");
+                outlier.Add(bad ? "1" : "0");
+            }
+            string rms = dropField == "views[1].rms_px" && v == 1 ? "" : $"\"rms_px\": {N(0.2 + 0.05 * v)}, ";
+            views.Add($"{{\"file\": \"shot_{v}.png\", {rms}\"outliers\": {(v == 1 ? 1 : 0)}, " +
+                      $"\"R_cb\": [1,0,0,0,1,0,0,0,1], \"t_cb_m\": [0,0,0.5], " +
+                      $"\"corners_px\": [{string.Join(", ", corners)}], \"residuals_px\": [{string.Join(", ", residuals)}], " +
+                      $"\"outlier\": [{string.Join(", ", outlier)}]}}");
+        }
+        string gridJson = "";
+        if (grid)
+        {
+            const int cols = 8, rows = 6;
+            var xs = Enumerable.Range(0, cols).Select(c => N(20 + c * 600.0 / (cols - 1)));
+            var ys = Enumerable.Range(0, rows).Select(r => N(20 + r * 440.0 / (rows - 1)));
+            int count = dropField == "uncertainty.grid.sigma_px" ? rows * cols - 1 : rows * cols;
+            var sigma = Enumerable.Range(0, count).Select(k => N(0.05 + 0.1 * (k / cols)));  // row-major: grows with the row (y)
+            gridJson = $", \"grid\": {{\"cols\": {cols}, \"rows\": {rows}, \"x\": [{string.Join(", ", xs)}], " +
+                       $"\"y\": [{string.Join(", ", ys)}], \"sigma_px\": [{string.Join(", ", sigma)}]}}";
+        }
+        return $$"""
+        {
+          "lensmodel": "LENSMODEL_OPENCV5", "intrinsics": [600, 600, 320, 240, 0, 0, 0, 0, 0], "imagersize": [640, 480],
+          "board": {"spec": "chessboard:4x3:0.03", "cols": 4, "rows": 3, "square_m": 0.03},
+          "rms_px": 0.2236, "rms_all_points_px": 1.31, "noise_sigma_px": 0.2, "points": 36, "outliers": 1,
+          "selection": "requested", "solve_time_s": 0.012, "rejected": ["blurry.png: chessboard 4x3 not found"],
+          "views": [{{string.Join(",\n", views)}}],
+          "candidates": [],
+          "uncertainty": {"method": "test", "points": [
+             {"pixel": [319.5, 239.5], "sigma_px": 0.08}, {"pixel": [32, 24], "sigma_px": 0.21}, {"pixel": [607, 24], "sigma_px": 0.2},
+             {"pixel": [32, 455], "sigma_px": 0.55}, {"pixel": [607, 455], "sigma_px": 0.56}]{{gridJson}}},
+          "opencv": {"lensmodel": "LENSMODEL_OPENCV5", "rms_px": 1.30, "intrinsics": [600, 600, 320, 240, 0, 0, 0, 0, 0], "time_s": 0.02,
+                     "intrinsics_minus_opencv": [0, 0, 0, 0], "rms_ratio_mrcal_over_opencv": 1.0077}
+        }
+        """;
+    }
+
+    private static string SphereJson() => """
+        {
+          "sphere": {"center_m": [0.12, 0.0, 0.03], "radius_m": 0.03, "center_sigma_mm": [0.1, 0.12, 0.2], "radius_sigma_mm": 0.05},
+          "first_guess": {"center_m": [0.121, 0.001, 0.031], "radius_m": 0.0302},
+          "tag_rms_px": 0.3, "edge_rms_px": 0.25, "heldout_edge_rms_px": 0.4, "spread_deg": 80, "solve_time_s": 0.05,
+          "ceres": "Ceres Solver Report: Iterations: 6", "rejected": ["frame_9.png: tag tag36h11 #0 not found"],
+          "views": [
+            {"name": "frame_0.png", "edge_rms_px": 0.2, "tag_rms_px": 0.3, "heldout": false, "R_cm": [1,0,0,0,1,0,0,0,1], "t_cm_m": [0,0,0.4]},
+            {"name": "frame_1.png", "edge_rms_px": 0.3, "tag_rms_px": 0.25, "heldout": false, "R_cm": [1,0,0,0,1,0,0,0,1], "t_cm_m": [0,0,0.4]},
+            {"name": "frame_2.png", "edge_rms_px": 0.4, "tag_rms_px": 0.2, "heldout": true, "R_cm": [1,0,0,0,1,0,0,0,1], "t_cm_m": [0,0,0.4]}
+          ]
+        }
+        """;
+
+    private string Dir(string name, string json)
+    {
+        string dir = Path.Combine(_root, name);
+        Directory.CreateDirectory(dir);
+        File.WriteAllText(Path.Combine(dir, "report.json"), json);
+        return dir;
+    }
+
+    /// <summary>A PNG's width and height from its IHDR chunk.</summary>
+    private static (int W, int H) PngSize(string path)
+    {
+        byte[] b = File.ReadAllBytes(path);
+        Assert.That(b.Length, Is.GreaterThan(1000), path);  // a drawn chart, not an empty file
+        Assert.That(b[1..4], Is.EqualTo("PNG"u8.ToArray()), path);
+        int Be(int o) => (b[o] << 24) | (b[o + 1] << 16) | (b[o + 2] << 8) | b[o + 3];
+        return (Be(16), Be(20));
+    }
+
+    [GeneratedRegex(@"!\[[^\]]*\]\(([^)]+)\)")]
+    private static partial Regex ImageLink();
+
+    /// <summary>report.md embeds every PNG of the folder and only files that exist.</summary>
+    private static void AssertMarkdownEmbedsEveryPng(string dir)
+    {
+        string md = File.ReadAllText(Path.Combine(dir, "report.md"));
+        var linked = ImageLink().Matches(md).Select(m => m.Groups[1].Value).ToHashSet();
+        var pngs = Directory.GetFiles(dir, "*.png").Select(Path.GetFileName).ToHashSet();
+        Assert.That(linked, Is.EquivalentTo(pngs!), md);
+    }
+
+    [Test]
+    public void CameraReportWithoutGridLabelsThePoints()
+    {
+        string dir = Dir("no-grid", CameraJson(grid: false));
+        var files = CalibrationReport.WriteCamera(dir);
+        Assert.That(files.Select(Path.GetFileName), Is.EquivalentTo(new[] { "residuals.png", "per_view_rms.png", "uncertainty.png", "report.md" }));
+        // Image-sized frames: the 640x480 data area scaled to 900 px wide plus 110 px for labels.
+        Assert.That(PngSize(Path.Combine(dir, "residuals.png")), Is.EqualTo((1000, 785)));
+        Assert.That(PngSize(Path.Combine(dir, "uncertainty.png")), Is.EqualTo((1000, 785)));
+        Assert.That(PngSize(Path.Combine(dir, "per_view_rms.png")), Is.EqualTo((700, 460)));
+        AssertMarkdownEmbedsEveryPng(dir);
+        string md = File.ReadAllText(Path.Combine(dir, "report.md"));
+        Assert.That(md, Does.Contain("0.080 px at (320, 240)"));
+        Assert.That(md, Does.Contain("up to 0.560 px near the corners"));
+        Assert.That(md, Does.Contain("blurry.png: chessboard 4x3 not found"));
+        Assert.That(md, Does.Contain("| 1 | shot_1.png | 0.2500 | 1 |"));  // the view with the outlier
+        Assert.That(md, Does.Contain("1.3000 px"));  // OpenCV's rms beside ours
+    }
+
+    [Test]
+    public void CameraReportWithGridDrawsTheHeatmapYDown()
+    {
+        string dir = Dir("grid", CameraJson(grid: true));
+        CalibrationReport.WriteCamera(dir);
+        string png = Path.Combine(dir, "uncertainty.png");
+        // Narrower data area (820 px) to leave room for the colour bar.
+        Assert.That(PngSize(png), Is.EqualTo((1000, 725)));
+        AssertMarkdownEmbedsEveryPng(dir);
+        Assert.That(File.ReadAllText(Path.Combine(dir, "report.md")), Does.Contain("0.550 px at most over the 8 x 6 grid"));
+        // The fixture's sigma grows with y: with y down, viridis' yellow (high) lies below its purple (low).
+        using var image = NativeImage.Load(png);
+        byte[] rgb = image.ReadBytes();
+        int w = image.Width, h = image.Height, ch = image.Channels;
+        double yellowRows = 0, purpleRows = 0;
+        int yellow = 0, purple = 0;
+        for (int y = 0; y < h; y++)
+            for (int x = 200; x < 400; x++)  // left of the centre label, inside the data area
+            {
+                int o = (y * w + x) * ch;
+                byte r = rgb[o], g = rgb[o + 1], b = rgb[o + 2];
+                if (r > 180 && g > 180 && b < 90) { yellowRows += y; yellow++; }
+                if (r > 50 && r < 110 && g < 40 && b > 70) { purpleRows += y; purple++; }
+            }
+        Assert.That(yellow, Is.GreaterThan(1000), "high sigma drawn");
+        Assert.That(purple, Is.GreaterThan(1000), "low sigma drawn");
+        Assert.That(yellowRows / yellow, Is.GreaterThan(purpleRows / purple + 200), "high sigma at the bottom of the image");
+    }
+
+    [Test]
+    public void SphereReportEmbedsTheOutlinesThatExist()
+    {
+        string dir = Dir("sphere", SphereJson());
+        // The native solver draws the outlines over the photos; two of the three are here.
+        foreach (string stem in new[] { "frame_0", "frame_2" })
+        {
+            var p = new ScottPlot.Plot();
+            p.Add.Circle(0, 0, 1);
+            p.SavePng(Path.Combine(dir, $"outline_{stem}.png"), 64, 48);
+        }
+        var files = CalibrationReport.WriteSphere(dir);
+        Assert.That(files.Select(Path.GetFileName), Is.EquivalentTo(new[] { "per_view_rms.png", "report.md" }));
+        Assert.That(PngSize(Path.Combine(dir, "per_view_rms.png")), Is.EqualTo((700, 460)));
+        AssertMarkdownEmbedsEveryPng(dir);
+        string md = File.ReadAllText(Path.Combine(dir, "report.md"));
+        Assert.That(md, Does.Contain("2 fitted, 1 held out, 1 rejected"));
+        Assert.That(md, Does.Contain("(120.00, 0.00, 30.00) mm"));
+        Assert.That(md, Does.Not.Contain("outline_frame_1.png"));
+    }
+
+    [Test]
+    public void BadReportNamesTheFileAndTheField()
+    {
+        string missing = Path.Combine(Dir("missing", CameraJson(grid: false, dropField: "views[1].rms_px")), "report.json");
+        var e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(missing)!));
+        Assert.That(e!.Message, Does.Contain(missing).And.Contain("views[1].rms_px").And.Contain("missing"));
+
+        string shortGrid = Path.Combine(Dir("short-grid", CameraJson(grid: true, dropField: "uncertainty.grid.sigma_px")), "report.json");
+        e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(shortGrid)!));
+        Assert.That(e!.Message, Does.Contain(shortGrid).And.Contain("uncertainty.grid.sigma_px").And.Contain("47 numbers, 48 expected"));
+
+        string sphere = Path.Combine(Dir("sphere-bad", SphereJson().Replace("\"spread_deg\": 80", "\"spread_deg\": \"wide\"")), "report.json");
+        e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteSphere(Path.GetDirectoryName(sphere)!));
+        Assert.That(e!.Message, Does.Contain(sphere).And.Contain("spread_deg: not a number"));
+
+        string notJson = Path.Combine(Dir("not-json", "{\"views\": ["), "report.json");
+        e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(notJson)!));
+        Assert.That(e!.Message, Does.Contain(notJson).And.Contain("not valid JSON"));
+        Assert.That(File.Exists(Path.Combine(Path.GetDirectoryName(notJson)!, "report.md")), Is.False);
+    }
+
+    // ---- the benchmark's charts
+
+    private static string BenchCsv()
+    {
+        var csv = new StringBuilder("table,views,noise_px,rms_px,opencv_rms_px,focal_error_px,center_error_px,time_ms,opencv_time_ms,sphere_center_error_mm,radius_error_mm,sigma_mm,first_guess_error_mm\n");
+        foreach (int v in new[] { 3, 5, 8 })
+            foreach (double n in new[] { 0.1, 0.3 })
+            {
+                csv.Append(CultureInfo.InvariantCulture, $"intrinsics,{v},{n},{1.4 * n},{1.4 * n},{10 * n / v},{12 * n / v},{5 * v},{7 * v},,,,\n");
+                csv.Append(CultureInfo.InvariantCulture, $"sphere,{v},{n},,,,,{4 * v},,{2 * n / v},{0.1 * n / v},{n / v},{3 * n / v}\n");
+            }
+        return csv.ToString();
+    }
+
+    [Test]
+    public void BenchChartsAreDrawnFromTheCsv()
+    {
+        string csv = Path.Combine(_root, "bench.csv");
+        File.WriteAllText(csv, BenchCsv());
+        var rows = CalibrationBenchCharts.Read(csv);
+        Assert.That(rows.Count(r => r.Table == "sphere"), Is.EqualTo(6));
+        Assert.That(rows.Single(r => r.Table == "intrinsics" && r.Views == 5 && r.NoisePx == 0.3).Values["opencv_time_ms"], Is.EqualTo(35));
+        var files = CalibrationBenchCharts.Write(rows, Path.Combine(_root, "charts"));
+        Assert.That(files.Select(Path.GetFileName), Is.EquivalentTo(new[]
+        {
+            "calibration_focal_error.png", "calibration_rms.png", "calibration_sphere_center.png", "calibration_sphere_radius.png", "calibration_time.png",
+        }));
+        foreach (string f in files) Assert.That(PngSize(f), Is.EqualTo((1000, 500)), f);
+    }
+
+    [Test]
+    public void BadCsvNamesTheLineAndTheColumn()
+    {
+        string csv = Path.Combine(_root, "bad.csv");
+        File.WriteAllText(csv, BenchCsv().Replace("sphere,8,0.3,,,,,32,", "sphere,8,0.3,,,,,fast,"));
+        var e = Assert.Throws<UserErrorException>(() => CalibrationBenchCharts.Read(csv));
+        Assert.That(e!.Message, Does.Contain(csv).And.Contain("line 13").And.Contain("time_ms \"fast\""));
+        File.WriteAllText(csv, "table,views\nintrinsics,3\n");
+        e = Assert.Throws<UserErrorException>(() => CalibrationBenchCharts.Read(csv));
+        Assert.That(e!.Message, Does.Contain("column noise_px missing"));
+    }
+}
