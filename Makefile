@@ -35,10 +35,12 @@ clean:
 	rm -rf $(BUILD) out
 	dotnet clean ProbeTool.sln -v q --nologo > /dev/null 2>&1 || true
 
-bench: native
+bench: native managed
 	@$(BUILD)/native/pt_bench --benchmark_time_unit=ms
 	@$(BUILD)/native/pt_probe_bench --benchmark_counters_tabular=true
 	@$(BUILD)/native/pt_lighting_bench
 	@$(BUILD)/native/pt_hdr_bench --benchmark_time_unit=ms
 	@$(BUILD)/native/pt_marker_bench --benchmark_counters_tabular=true
-	@$(BUILD)/native/pt_calibration_bench
+	@mkdir -p $(BUILD)/bench
+	@$(BUILD)/native/pt_calibration_bench --csv $(BUILD)/bench/calibration.csv
+	@./probetool chart calibration --csv $(BUILD)/bench/calibration.csv --out $(BUILD)/bench

@@ -199,7 +199,7 @@ internal static class CalibrationReport
         plot.Axes.SetLimitsX(-0.6, Math.Max(1, r.Views.Count) - 0.4);
         plot.Title($"Per-view RMS of the inlier corners, {r.LensModel}");
         plot.YLabel("rms, px");
-        plot.ShowLegend(Alignment.UpperRight);
+        plot.ShowLegend(Edge.Right);
         return plot;
     }
 
@@ -347,7 +347,7 @@ internal static class CalibrationReport
         plot.Axes.SetLimitsX(-0.6, Math.Max(1, r.Views.Count) - 0.4);
         plot.Title("Sphere calibration: per-view RMS");
         plot.YLabel("rms, px");
-        plot.ShowLegend(Alignment.UpperRight);
+        plot.ShowLegend(Edge.Right);
         return plot;
     }
 
@@ -421,7 +421,7 @@ internal static class CalibrationReport
         return (w, (int)Math.Round(plotW * (double)height / width) + 110);
     }
 
-    private static (int W, int H) BarsSize(int views) => (Math.Clamp(120 + 28 * views, 700, 2400), 460);
+    private static (int W, int H) BarsSize(int views) => (Math.Clamp(320 + 28 * views, 900, 2600), 460);
 
     private static void ViewTicks(Plot plot, List<string> names)
     {
@@ -432,8 +432,11 @@ internal static class CalibrationReport
         plot.Axes.Bottom.TickGenerator = ticks;
         if (names.Count <= 16)
         {
+            // Slanted file names; ScottPlot does not size the axis for rotated labels, so reserve room.
             plot.Axes.Bottom.TickLabelStyle.Rotation = -30;
             plot.Axes.Bottom.TickLabelStyle.Alignment = Alignment.MiddleRight;
+            int longest = names.Max(n => Path.GetFileNameWithoutExtension(n).Length);
+            plot.Axes.Bottom.MinimumSize = Math.Min(160, 20 + 4 * longest);
         }
         else
             plot.XLabel("view (the index into report.json's views)");

@@ -132,7 +132,7 @@ public partial class CalibrationReportTests
         // Image-sized frames: the 640x480 data area scaled to 900 px wide plus 110 px for labels.
         Assert.That(PngSize(Path.Combine(dir, "residuals.png")), Is.EqualTo((1000, 785)));
         Assert.That(PngSize(Path.Combine(dir, "uncertainty.png")), Is.EqualTo((1000, 785)));
-        Assert.That(PngSize(Path.Combine(dir, "per_view_rms.png")), Is.EqualTo((700, 460)));
+        Assert.That(PngSize(Path.Combine(dir, "per_view_rms.png")), Is.EqualTo((900, 460)));
         AssertMarkdownEmbedsEveryPng(dir);
         string md = File.ReadAllText(Path.Combine(dir, "report.md"));
         Assert.That(md, Does.Contain("0.080 px at (320, 240)"));
@@ -184,7 +184,7 @@ public partial class CalibrationReportTests
         }
         var files = CalibrationReport.WriteSphere(dir);
         Assert.That(files.Select(Path.GetFileName), Is.EquivalentTo(new[] { "per_view_rms.png", "report.md" }));
-        Assert.That(PngSize(Path.Combine(dir, "per_view_rms.png")), Is.EqualTo((700, 460)));
+        Assert.That(PngSize(Path.Combine(dir, "per_view_rms.png")), Is.EqualTo((900, 460)));
         AssertMarkdownEmbedsEveryPng(dir);
         string md = File.ReadAllText(Path.Combine(dir, "report.md"));
         Assert.That(md, Does.Contain("2 fitted, 1 held out, 1 rejected"));
