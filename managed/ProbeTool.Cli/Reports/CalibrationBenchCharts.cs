@@ -150,14 +150,19 @@ internal static class CalibrationBenchCharts
         plot.Axes.Bottom.TickGenerator = ticks;
         if (log)
         {
-            // Log axis: data are log10 values, ticks at 1-2-5 decades labelled in the real units.
-            var minor = new ScottPlot.TickGenerators.LogMinorTickGenerator();
-            var y = new ScottPlot.TickGenerators.NumericAutomatic
-            {
-                MinorTickGenerator = minor,
-                IntegerTicksOnly = true,
-                LabelFormatter = v => F(Math.Pow(10, v)),
-            };
+            // Log axis: the data are log10 values; labelled ticks at 1, 2, 5 of each decade in view,
+            // unlabelled ones between.
+            plot.Axes.AutoScale();
+            var limits = plot.Axes.GetLimits();
+            var y = new ScottPlot.TickGenerators.NumericManual();
+            for (int d = (int)Math.Floor(limits.Bottom) - 1; d <= (int)Math.Ceiling(limits.Top); d++)
+                for (int m = 1; m <= 9; m++)
+                {
+                    double at = d + Math.Log10(m);
+                    if (at < limits.Bottom || at > limits.Top) continue;
+                    if (m is 1 or 2 or 5) y.AddMajor(at, F(m * Math.Pow(10, d)));
+                    else y.AddMinor(at);
+                }
             plot.Axes.Left.TickGenerator = y;
         }
         plot.ShowLegend(Edge.Right);
