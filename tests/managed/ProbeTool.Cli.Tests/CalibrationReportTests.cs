@@ -255,3 +255,43 @@ public partial class CalibrationReportTests
         Assert.That(e!.Message, Does.Contain("column noise_px missing"));
     }
 }
+
+/// <summary>
+/// The whole chain on studio frames: <c>simulate</c>, then <c>calibrate sphere --report</c>:
+/// the native report.json is what the managed writer reads (fields, names), and report.md embeds
+/// the native outlines and the managed plot.
+/// </summary>
+[TestFixture]
+public class CalibrateSphereReportTests
+{
+    [Test]
+    public void SphereCommandWritesTheReportFromTheNativeJson()
+    {
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibrate-sphere-report");
+        if (Directory.Exists(root)) Directory.Delete(root, true);
+        string frames = Path.Combine(root, "frames"), report = Path.Combine(root, "report");
+        int code = new Commands.SimulateCommand().Build().Parse(
+            ["--out", frames, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "2",
+             "--orbit-sweep-deg", "80", "--orbit-radius-m", "0.4", "--orbit-height-m", "0.3"]).Invoke();
+        Assert.That(code, Is.EqualTo(0));
+        // A hand-placed guess: 6 mm off and 2 mm too large (the simulated rig is the truth).
+        string rig = File.ReadAllText(Path.Combine(frames, "rig.json"));
+        string nominal = Path.Combine(root, "nominal.json");
+        File.WriteAllText(nominal, rig.Replace("0.12,", "0.124,").Replace("\"radius_m\": 0.03", "\"radius_m\": 0.032"));
+        Assert.That(File.ReadAllText(nominal), Is.Not.EqualTo(rig));
+        code = new Commands.CalibrateSphereCommand().Build().Parse(
+            ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", nominal,
+             "--out", Path.Combine(root, "rig.json"), "--report", report, "--holdout-every", "3"]).Invoke();
+        Assert.That(code, Is.EqualTo(0));
+
+        using var json = System.Text.Json.JsonDocument.Parse(File.ReadAllText(Path.Combine(report, "report.json")));
+        var views = json.RootElement.GetProperty("views").EnumerateArray().ToList();
+        Assert.That(views, Has.Count.GreaterThanOrEqualTo(3));
+        Assert.That(views.Count(v => v.GetProperty("heldout").GetBoolean()), Is.EqualTo(views.Count / 3));
+        string md = File.ReadAllText(Path.Combine(report, "report.md"));
+        var pngs = Directory.GetFiles(report, "*.png").Select(Path.GetFileName).ToList();
+        Assert.That(pngs, Has.Count.EqualTo(views.Count + 1));  // an outline per view, and per_view_rms.png
+        foreach (string png in pngs) Assert.That(md, Does.Contain($"]({png})"), png);
+        Assert.That(md, Does.Contain($"{views.Count - views.Count / 3} fitted, {views.Count / 3} held out"));
+    }
+}
