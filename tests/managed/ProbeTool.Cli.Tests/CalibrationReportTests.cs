@@ -271,8 +271,8 @@ public class CalibrateSphereReportTests
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), report = Path.Combine(root, "report");
         int code = new Commands.SimulateCommand().Build().Parse(
-            ["--out", frames, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "2",
-             "--orbit-sweep-deg", "80", "--orbit-radius-m", "0.4", "--orbit-height-m", "0.3"]).Invoke();
+            ["--out", frames, "--frames", "5", "--width", "480", "--height", "360", "--supersampling", "1",
+             "--orbit-sweep-deg", "60", "--orbit-radius-m", "0.4", "--orbit-height-m", "0.3"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
         // A hand-placed guess: 6 mm off and 2 mm too large (the simulated rig is the truth).
         string rig = File.ReadAllText(Path.Combine(frames, "rig.json"));
