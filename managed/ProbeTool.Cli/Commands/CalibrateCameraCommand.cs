@@ -56,8 +56,15 @@ internal sealed class CalibrateCameraCommand : ICliCommand
 
         CameraCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate camera", progress =>
+        {
             result = Inputs.Native("calibrate camera (--images, --board, --lensmodel, --out)",
-                                   () => Calibration.CalibrateCamera(files, board, outPath, reportJson, options, progress, token)));
+                                   () => Calibration.CalibrateCamera(files, board, outPath, reportJson, options, progress, token));
+            if (reportDir is not null)
+            {
+                progress.Report((1.0, "drawing the report"));
+                CalibrationReport.WriteCamera(reportDir);
+            }
+        });
         var res = result!;
         string F(double v, string f = "0.0000") => Inputs.F(v, f);
         var lines = new List<string>
@@ -75,10 +82,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         foreach (string line in lines)
             Console.WriteLine(line);
         if (reportDir is not null)
-        {
-            CalibrationReport.WriteCamera(reportDir);
             Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
-        }
         return ExitCodes.Ok;
     }
 }

@@ -55,8 +55,15 @@ internal sealed class CalibrateSphereCommand : ICliCommand
 
         SphereCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate sphere", progress =>
+        {
             result = Inputs.Native("calibrate sphere (--input, --camera, --rig)",
-                                   () => Calibration.CalibrateSphere(files, camera, rig, reportJson, options, progress, token)));
+                                   () => Calibration.CalibrateSphere(files, camera, rig, reportJson, options, progress, token));
+            if (reportDir is not null)
+            {
+                progress.Report((1.0, "drawing the report"));
+                CalibrationReport.WriteSphere(reportDir);
+            }
+        });
         var res = result!;
         Inputs.Native($"--out {outPath}", () => { res.Rig.Save(outPath); return 0; });
         string F(double v, string f = "0.000") => Inputs.F(v, f);
@@ -77,10 +84,7 @@ internal sealed class CalibrateSphereCommand : ICliCommand
         foreach (string line in lines)
             Console.WriteLine(line);
         if (reportDir is not null)
-        {
-            CalibrationReport.WriteSphere(reportDir);
             Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
-        }
         return ExitCodes.Ok;
     }
 }

@@ -265,7 +265,7 @@ internal static class CalibrationReport
             foreach (var c in r.Candidates)
                 md.Append($"| {c.LensModel}{(c.LensModel == r.LensModel ? " (chosen)" : "")} | {F(c.Fit, "0.0000")} | {F(c.Heldout, "0.0000")} | {F(c.Sigma, "0.000")} |\n");
         }
-        Image(md, dir, "residuals.png", "Residuals", "Each corner's residual, magnified (the title says how much); outliers red.");
+        Image(md, dir, "residuals.png", "Residuals", "Each corner's residual, magnified (the title says how much); outliers red, drawn at most 3x as long as the longest inlier.");
         Image(md, dir, "per_view_rms.png", "Per-view RMS", "Views with outliers red; the dashed line is the overall rms_px.");
         Image(md, dir, "uncertainty.png", "Projection uncertainty", "");
         var worst = r.Views.Select((v, i) => (v, i)).Where(t => t.v.Outliers > 0).OrderByDescending(t => t.v.Outliers).Take(10).ToList();

@@ -289,7 +289,7 @@ public class CalibrateSphereReportTests
         Assert.That(views, Has.Count.GreaterThanOrEqualTo(3));
         Assert.That(views.Count(v => v.GetProperty("heldout").GetBoolean()), Is.EqualTo(views.Count / 3));
         string md = File.ReadAllText(Path.Combine(report, "report.md"));
-        var pngs = Directory.GetFiles(report, "*.png").Select(Path.GetFileName).ToList();
+        var pngs = Directory.GetFiles(report, "*.png").Select(f => Path.GetFileName(f)).ToList();
         Assert.That(pngs, Has.Count.EqualTo(views.Count + 1));  // an outline per view, and per_view_rms.png
         foreach (string png in pngs) Assert.That(md, Does.Contain($"]({png})"), png);
         Assert.That(md, Does.Contain($"{views.Count - views.Count / 3} fitted, {views.Count / 3} held out"));
