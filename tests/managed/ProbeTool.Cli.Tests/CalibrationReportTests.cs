@@ -295,3 +295,78 @@ public class CalibrateSphereReportTests
         Assert.That(md, Does.Contain($"{views.Count - views.Count / 3} fitted, {views.Count / 3} held out"));
     }
 }
+
+/// <summary>
+/// <c>calibrate camera --report</c> on rendered chessboard photos: the native report.json (with
+/// every corner's residual) is what the managed writer reads, and report.md embeds its plots.
+/// </summary>
+[TestFixture]
+public class CalibrateCameraReportTests
+{
+    /// <summary>
+    /// A 9x6 board of 30 mm squares seen by a 640x480 pinhole camera (f = 700) through the plane's
+    /// homography, 3x3 supersampled: each pixel's subsamples mapped back onto the board.
+    /// </summary>
+    private static void WriteBoard(string path, double ax, double ay, double shift)
+    {
+        const int W = 640, H = 480, cols = 9, rows = 6;
+        const double f = 700, cx = 318, cy = 242, s = 0.03;
+        double ca = Math.Cos(ax), sa = Math.Sin(ax), cb = Math.Cos(ay), sb = Math.Sin(ay);
+        double[] R = [cb, sa * sb, ca * sb, 0, ca, -sa, -sb, sa * cb, ca * cb];  // Ry * Rx
+        double mx = 0.5 * (cols - 1) * s, my = 0.5 * (rows - 1) * s;
+        double[] t = [-(R[0] * mx + R[1] * my) + shift, -(R[3] * mx + R[4] * my), 0.55 - (R[6] * mx + R[7] * my)];
+        // Board point (X, Y, 0) -> pixel through M = K [r1 r2 t]; its inverse by cofactors.
+        double[] M = [f * R[0] + cx * R[6], f * R[1] + cx * R[7], f * t[0] + cx * t[2],
+                      f * R[3] + cy * R[6], f * R[4] + cy * R[7], f * t[1] + cy * t[2], R[6], R[7], t[2]];
+        double[] I = [M[4] * M[8] - M[5] * M[7], M[2] * M[7] - M[1] * M[8], M[1] * M[5] - M[2] * M[4],
+                      M[5] * M[6] - M[3] * M[8], M[0] * M[8] - M[2] * M[6], M[2] * M[3] - M[0] * M[5],
+                      M[3] * M[7] - M[4] * M[6], M[1] * M[6] - M[0] * M[7], M[0] * M[4] - M[1] * M[3]];
+        var px = new byte[W * H];
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++)
+            {
+                double sum = 0;
+                for (int sy = -1; sy <= 1; sy++)
+                    for (int sx = -1; sx <= 1; sx++)
+                    {
+                        double u = x + sx / 3.0, v = y + sy / 3.0, w = I[6] * u + I[7] * v + I[8];
+                        double a = Math.Floor((I[0] * u + I[1] * v + I[2]) / w / s + 1), c = Math.Floor((I[3] * u + I[4] * v + I[5]) / w / s + 1);
+                        sum += a >= 0 && c >= 0 && a <= cols && c <= rows ? ((long)(a + c) % 2 == 0 ? 0.05 : 0.95)
+                             : a >= -1 && c >= -1 && a <= cols + 1 && c <= rows + 1 ? 0.95 : 0.5;  // white margin, grey beyond
+                    }
+                px[y * W + x] = (byte)Math.Round(255 * sum / 9);
+            }
+        using var image = NativeImage.Create(W, H, 1, PixelType.U8);
+        image.WriteBytes(px);
+        image.Save(path);
+    }
+
+    [Test]
+    public void CameraCommandWritesTheReportFromTheNativeJson()
+    {
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibrate-camera-report");
+        if (Directory.Exists(root)) Directory.Delete(root, true);
+        string shots = Path.Combine(root, "shots"), report = Path.Combine(root, "report");
+        Directory.CreateDirectory(shots);
+        double[,] tilts = { { 0.35, 0 }, { -0.35, 0.1 }, { 0, 0.4 }, { 0.1, -0.4 }, { 0.3, 0.3 } };
+        for (int i = 0; i < 5; i++) WriteBoard(Path.Combine(shots, $"board_{i}.png"), tilts[i, 0], tilts[i, 1], 0.02 * (i % 3 - 1));
+        int code = new Commands.CalibrateCameraCommand().Build().Parse(
+            ["--images", Path.Combine(shots, "*.png"), "--board", "chessboard:9x6:0.03", "--lensmodel", "LENSMODEL_PINHOLE",
+             "--out", Path.Combine(root, "cam.cameramodel"), "--report", report]).Invoke();
+        Assert.That(code, Is.EqualTo(0));
+
+        using var json = System.Text.Json.JsonDocument.Parse(File.ReadAllText(Path.Combine(report, "report.json")));
+        var views = json.RootElement.GetProperty("views").EnumerateArray().ToList();
+        Assert.That(views, Has.Count.EqualTo(5));
+        Assert.That(views[0].GetProperty("residuals_px").GetArrayLength(), Is.EqualTo(54));  // every corner of the 9x6 board
+        // Noise-free renders: the detector's own error (< 0.1 px), the focal length within 0.5% of the truth.
+        Assert.That(json.RootElement.GetProperty("rms_px").GetDouble(), Is.LessThan(0.1));
+        Assert.That(json.RootElement.GetProperty("intrinsics")[0].GetDouble(), Is.EqualTo(700).Within(3.5));
+        string md = File.ReadAllText(Path.Combine(report, "report.md"));
+        var pngs = Directory.GetFiles(report, "*.png").Select(f => Path.GetFileName(f)).Order().ToList();
+        Assert.That(pngs, Is.EqualTo(new[] { "per_view_rms.png", "residuals.png", "uncertainty.png" }));
+        foreach (string png in pngs) Assert.That(md, Does.Contain($"]({png})"), png);
+        Assert.That(md, Does.Contain("lens model: LENSMODEL_PINHOLE"));
+        Assert.That(md, Does.Contain("270 inlier corners"));
+    }
+}
