@@ -109,7 +109,10 @@ internal static class CalibrationReport
                 if (cols < 2 || rows < 2) throw j.Error($"{gp}.cols", $"{cols} x {rows}: at least 2 x 2 grid points are needed");
                 var gx = j.Numbers(g, gp, "x", cols);
                 var gy = j.Numbers(g, gp, "y", rows);
-                var s = j.Numbers(g, gp, "sigma_px", rows * cols);
+                // null (NaN in the writer) where a grid point has no projection: drawn blank.
+                var cells = j.Array(g, gp, "sigma_px");
+                if (cells.Count != rows * cols) throw j.Error($"{gp}.sigma_px", $"{cells.Count} numbers, {rows * cols} expected");
+                var s = cells.Select((e, k) => e.ValueKind == JsonValueKind.Null ? double.NaN : j.Number(e, $"{gp}.sigma_px[{k}]")).ToArray();
                 var sigma = new double[rows, cols];
                 for (int r = 0; r < rows; r++)
                     for (int c = 0; c < cols; c++)
@@ -217,6 +220,7 @@ internal static class CalibrationReport
             // top row of points, goes at the smallest y, drawn at the top with y down.
             hm.Extent = new CoordinateRect(g.X[0], g.X[^1], g.Y[0], g.Y[^1]);
             hm.Colormap = new ScottPlot.Colormaps.Viridis();
+            hm.NaNCellColor = Colors.Transparent;
             var bar = plot.Add.ColorBar(hm);
             bar.Label = "1-sigma, px";
         }
@@ -383,7 +387,7 @@ internal static class CalibrationReport
 
     private static string F(double v, string format) => v.ToString(format, CultureInfo.InvariantCulture);
 
-    private static double Max(double[,] a) => a.Cast<double>().Max();
+    private static double Max(double[,] a) => a.Cast<double>().Where(double.IsFinite).DefaultIfEmpty(double.NaN).Max();
 
     private static List<string> Strings(ReportJson j, JsonElement root, string name)
     {

@@ -58,7 +58,8 @@ public partial class CalibrationReportTests
             var xs = Enumerable.Range(0, cols).Select(c => N(20 + c * 600.0 / (cols - 1)));
             var ys = Enumerable.Range(0, rows).Select(r => N(20 + r * 440.0 / (rows - 1)));
             int count = dropField == "uncertainty.grid.sigma_px" ? rows * cols - 1 : rows * cols;
-            var sigma = Enumerable.Range(0, count).Select(k => N(0.05 + 0.1 * (k / cols)));  // row-major: grows with the row (y)
+            // Row-major, growing with the row (y); the top right point has no value (null: drawn blank).
+            var sigma = Enumerable.Range(0, count).Select(k => k == cols - 1 ? "null" : N(0.05 + 0.1 * (k / cols)));
             gridJson = $", \"grid\": {{\"cols\": {cols}, \"rows\": {rows}, \"x\": [{string.Join(", ", xs)}], " +
                        $"\"y\": [{string.Join(", ", ys)}], \"sigma_px\": [{string.Join(", ", sigma)}]}}";
         }
