@@ -1,5 +1,6 @@
 using System.CommandLine;
 using System.Globalization;
+using ProbeTool.Cli.Reports;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -55,8 +56,15 @@ internal sealed class CalibrateCameraCommand : ICliCommand
 
         CameraCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate camera", progress =>
+        {
             result = Inputs.Native("calibrate camera (--images, --board, --lensmodel, --out)",
-                                   () => Calibration.CalibrateCamera(files, board, outPath, reportJson, options, progress, token)));
+                                   () => Calibration.CalibrateCamera(files, board, outPath, reportJson, options, progress, token));
+            if (reportDir is not null)
+            {
+                progress.Report((1.0, "drawing the report"));
+                CalibrationReport.WriteCamera(reportDir);
+            }
+        });
         var res = result!;
         string F(double v, string f = "0.0000") => Inputs.F(v, f);
         var lines = new List<string>
@@ -75,12 +83,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         foreach (string line in lines)
             Console.WriteLine(line);
         if (reportDir is not null)
-        {
-            File.WriteAllText(Path.Combine(reportDir, "report.md"),
-                "# Camera calibration\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
-                "\n\nPer-view residuals, outliers, model candidates and the uncertainty at the corners: report.json.\n");
-            Console.WriteLine($"report:      {reportDir}");
-        }
+            Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
         return ExitCodes.Ok;
     }
 }

@@ -1,4 +1,5 @@
 using System.CommandLine;
+using ProbeTool.Cli.Reports;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -54,8 +55,15 @@ internal sealed class CalibrateSphereCommand : ICliCommand
 
         SphereCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate sphere", progress =>
+        {
             result = Inputs.Native("calibrate sphere (--input, --camera, --rig)",
-                                   () => Calibration.CalibrateSphere(files, camera, rig, reportJson, options, progress, token)));
+                                   () => Calibration.CalibrateSphere(files, camera, rig, reportJson, options, progress, token));
+            if (reportDir is not null)
+            {
+                progress.Report((1.0, "drawing the report"));
+                CalibrationReport.WriteSphere(reportDir);
+            }
+        });
         var res = result!;
         Inputs.Native($"--out {outPath}", () => { res.Rig.Save(outPath); return 0; });
         string F(double v, string f = "0.000") => Inputs.F(v, f);
@@ -76,12 +84,7 @@ internal sealed class CalibrateSphereCommand : ICliCommand
         foreach (string line in lines)
             Console.WriteLine(line);
         if (reportDir is not null)
-        {
-            File.WriteAllText(Path.Combine(reportDir, "report.md"),
-                "# Sphere calibration\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
-                "\n\nPer-view poses and silhouette residuals, the first guess: report.json.\n");
-            Console.WriteLine($"report:      {reportDir}");
-        }
+            Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
         return ExitCodes.Ok;
     }
 }
