@@ -60,7 +60,7 @@ internal static class CalibrationReport
         string LensModel, int Width, int Height, double RmsPx, double? RmsAllPx, double? NoiseSigmaPx, int Points, int Outliers,
         string Selection, double? SolveTimeS, List<CameraView> Views, List<string> Rejected,
         List<(double X, double Y, double SigmaPx)> UncertaintyPoints, string UncertaintyMethod, UncertaintyGrid? Grid,
-        (string LensModel, double RmsPx, double TimeS)? OpenCv, List<(string LensModel, double Fit, double Heldout, double Sigma)> Candidates)
+        (string LensModel, double RmsPx, double TimeS, double? InliersRmsPx)? OpenCv, List<(string LensModel, double Fit, double Heldout, double Sigma)> Candidates)
     {
         public static CameraReport Read(ReportJson j)
         {
@@ -120,9 +120,10 @@ internal static class CalibrationReport
                 grid = new UncertaintyGrid(gx, gy, sigma);
             }
 
-            (string, double, double)? opencv = null;
+            (string, double, double, double?)? opencv = null;
             if (j.Optional(root, "", "opencv") is JsonElement o)
-                opencv = (j.String(o, "opencv", "lensmodel"), j.Number(o, "opencv", "rms_px"), j.Number(o, "opencv", "time_s"));
+                opencv = (j.String(o, "opencv", "lensmodel"), j.Number(o, "opencv", "rms_px"), j.Number(o, "opencv", "time_s"),
+                          j.Optional(o, "opencv", "inliers") is JsonElement inl ? j.Number(inl, "opencv.inliers", "rms_px") : null);
             var candidates = new List<(string, double, double, double)>();
             if (j.Optional(root, "", "candidates") is JsonElement cs)
             {
@@ -248,10 +249,11 @@ internal static class CalibrationReport
         md.Append($"- rms_px: {F(r.RmsPx, "0.0000")} px over {r.Points - r.Outliers} inlier corners, {r.Outliers} outliers of {r.Points}");
         if (r.RmsAllPx is double all) md.Append($"; all corners {F(all, "0.0000")} px");
         md.Append('\n');
-        if (r.OpenCv is var (ocvModel, ocvRms, ocvTime))
+        if (r.OpenCv is var (ocvModel, ocvRms, ocvTime, ocvInliers))
         {
             md.Append($"- OpenCV calibrateCamera ({ocvModel}, same corners): {F(ocvRms, "0.0000")} px");
             if (r.RmsAllPx is double a) md.Append($"; ours over all corners / OpenCV's = {F(a / ocvRms, "0.0000")}");
+            if (ocvInliers is double oi) md.Append($"; refitted on mrcal's inliers {F(oi, "0.0000")} px, rms_px / that = {F(r.RmsPx / oi, "0.0000")}");
             md.Append($"; time {F(1e3 * ocvTime, "0.0")} ms" + (r.SolveTimeS is double t ? $" against mrcal's {F(1e3 * t, "0.0")} ms" : "") + "\n");
         }
         if (r.NoiseSigmaPx is double n) md.Append($"- corner noise estimated from the residuals: {F(n, "0.000")} px per coordinate\n");
