@@ -33,11 +33,15 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         DefaultValueFactory = _ => "LENSMODEL_OPENCV5",
     };
     private readonly Option<string?> _report = new("--report") { Description = "Folder for report.json and report.md.", HelpName = "DIR" };
+    private readonly Option<bool> _keepOutliers = new("--keep-outliers")
+    {
+        Description = "Fit every corner (no mrcal outlier rejection): the same problem as OpenCV's calibrateCamera.",
+    };
 
     public Command Build()
     {
         var command = new Command("camera", "Calibrate the camera's intrinsics from chessboard or AprilTag-grid photos (mrcal; OpenCV as the baseline).");
-        foreach (Option o in new Option[] { _images, _board, _out, _lensmodel, _report })
+        foreach (Option o in new Option[] { _images, _board, _out, _lensmodel, _report, _keepOutliers })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -52,7 +56,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         if (reportDir is not null)
             Directory.CreateDirectory(reportDir);
         string? reportJson = reportDir is null ? null : Path.Combine(reportDir, "report.json");
-        var options = new CameraCalibrationOptions { LensModel = parse.GetValue(_lensmodel)! };
+        var options = new CameraCalibrationOptions { LensModel = parse.GetValue(_lensmodel)!, RejectOutliers = !parse.GetValue(_keepOutliers) };
 
         CameraCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate camera", progress =>
