@@ -46,6 +46,7 @@ internal static class CommandRunner
     private static (int code, string message) Classify(Exception e) => e switch
     {
         UserErrorException u => (ExitCodes.UserError, $"error: {u.Message}"),
+        ProbeTool.CalibrationReports.CalibrationReportException r => (ExitCodes.UserError, $"error: {r.Message}"),
         OperationCanceledException => (ExitCodes.Cancelled, "cancelled"),
         OperationCanceledByUserException => (ExitCodes.Cancelled, "cancelled"),
         ProbeToolInternalException p => (ExitCodes.Failure, $"internal error in libprobetool: {p.Message}"),

@@ -1,6 +1,6 @@
 using System.CommandLine;
 using System.Globalization;
-using ProbeTool.Cli.Reports;
+using ProbeTool.CalibrationReports;
 
 namespace ProbeTool.Cli.Commands;
 

@@ -1,5 +1,5 @@
 using System.CommandLine;
-using ProbeTool.Cli.Reports;
+using ProbeTool.CalibrationReports;
 
 namespace ProbeTool.Cli.Commands;
 

@@ -1,5 +1,5 @@
 using System.CommandLine;
-using ProbeTool.Cli.Reports;
+using ProbeTool.CalibrationReports;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -30,7 +30,7 @@ internal sealed class ChartCalibrationCommand : ICliCommand
         command.Options.Add(_out);
         command.SetAction(parse => CommandRunner.Run(parse, _ =>
         {
-            var rows = CalibrationBenchCharts.Read(parse.GetValue(_csv)!);
+            var rows = CalibrationBenchCharts.Read(Inputs.ExistingFile("--csv", parse.GetValue(_csv)!));
             foreach (string f in CalibrationBenchCharts.Write(rows, Path.GetFullPath(parse.GetValue(_out)!)))
                 Console.WriteLine($"wrote: {f}");
             return ExitCodes.Ok;

@@ -1,7 +1,7 @@
 using System.Globalization;
 using System.Text;
 using System.Text.RegularExpressions;
-using ProbeTool.Cli.Reports;
+using ProbeTool.CalibrationReports;
 
 namespace ProbeTool.Cli.Tests;
 
@@ -197,19 +197,19 @@ public partial class CalibrationReportTests
     public void BadReportNamesTheFileAndTheField()
     {
         string missing = Path.Combine(Dir("missing", CameraJson(grid: false, dropField: "views[1].rms_px")), "report.json");
-        var e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(missing)!));
+        var e = Assert.Throws<CalibrationReportException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(missing)!));
         Assert.That(e!.Message, Does.Contain(missing).And.Contain("views[1].rms_px").And.Contain("missing"));
 
         string shortGrid = Path.Combine(Dir("short-grid", CameraJson(grid: true, dropField: "uncertainty.grid.sigma_px")), "report.json");
-        e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(shortGrid)!));
+        e = Assert.Throws<CalibrationReportException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(shortGrid)!));
         Assert.That(e!.Message, Does.Contain(shortGrid).And.Contain("uncertainty.grid.sigma_px").And.Contain("47 numbers, 48 expected"));
 
         string sphere = Path.Combine(Dir("sphere-bad", SphereJson().Replace("\"spread_deg\": 80", "\"spread_deg\": \"wide\"")), "report.json");
-        e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteSphere(Path.GetDirectoryName(sphere)!));
+        e = Assert.Throws<CalibrationReportException>(() => CalibrationReport.WriteSphere(Path.GetDirectoryName(sphere)!));
         Assert.That(e!.Message, Does.Contain(sphere).And.Contain("spread_deg: not a number"));
 
         string notJson = Path.Combine(Dir("not-json", "{\"views\": ["), "report.json");
-        e = Assert.Throws<UserErrorException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(notJson)!));
+        e = Assert.Throws<CalibrationReportException>(() => CalibrationReport.WriteCamera(Path.GetDirectoryName(notJson)!));
         Assert.That(e!.Message, Does.Contain(notJson).And.Contain("not valid JSON"));
         Assert.That(File.Exists(Path.Combine(Path.GetDirectoryName(notJson)!, "report.md")), Is.False);
     }
@@ -249,10 +249,10 @@ public partial class CalibrationReportTests
     {
         string csv = Path.Combine(_root, "bad.csv");
         File.WriteAllText(csv, BenchCsv().Replace("sphere,8,0.3,,,,,32,", "sphere,8,0.3,,,,,fast,"));
-        var e = Assert.Throws<UserErrorException>(() => CalibrationBenchCharts.Read(csv));
+        var e = Assert.Throws<CalibrationReportException>(() => CalibrationBenchCharts.Read(csv));
         Assert.That(e!.Message, Does.Contain(csv).And.Contain("line 13").And.Contain("time_ms \"fast\""));
         File.WriteAllText(csv, "table,views\nintrinsics,3\n");
-        e = Assert.Throws<UserErrorException>(() => CalibrationBenchCharts.Read(csv));
+        e = Assert.Throws<CalibrationReportException>(() => CalibrationBenchCharts.Read(csv));
         Assert.That(e!.Message, Does.Contain("column noise_px missing"));
     }
 }

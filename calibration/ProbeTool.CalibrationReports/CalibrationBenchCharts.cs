@@ -1,18 +1,24 @@
 using System.Globalization;
 using ScottPlot;
 
-namespace ProbeTool.Cli.Reports;
+namespace ProbeTool.CalibrationReports;
 
 /// <summary>
 /// Charts of pt_calibration_bench --csv (docs/formats.md): accuracy and solve time against the
 /// number of views, one series per corner-noise level, with the targets of issue 7.
 /// </summary>
-internal static class CalibrationBenchCharts
+public static class CalibrationBenchCharts
 {
     /// <summary>The sphere centre must be within 0.5 mm at 0.3 px noise and 8 views (issue 7).</summary>
     public const double CenterTargetMm = 0.5;
 
-    internal sealed record Row(string Table, int Views, double NoisePx, Dictionary<string, double> Values, int Line);
+    /// <summary>One cell of the bench (docs/formats.md, the calibration bench CSV).</summary>
+    /// <param name="Table">"intrinsics" or "sphere".</param>
+    /// <param name="Views">Views in the solve.</param>
+    /// <param name="NoisePx">Corner noise, pixels.</param>
+    /// <param name="Values">The table's metrics by column name (medians over seeds).</param>
+    /// <param name="Line">Line of the CSV, from 1, for messages.</param>
+    public sealed record Row(string Table, int Views, double NoisePx, Dictionary<string, double> Values, int Line);
 
     private static readonly string[] Required = ["table", "views", "noise_px"];
     private static readonly Dictionary<string, string[]> TableColumns = new()
@@ -21,15 +27,15 @@ internal static class CalibrationBenchCharts
         ["sphere"] = ["time_ms", "sphere_center_error_mm", "radius_error_mm", "sigma_mm"],
     };
 
-    /// <summary>The rows of the CSV, or a user error naming the file, line and column.</summary>
+    /// <summary>The rows of the CSV, or a <see cref="CalibrationReportException"/> naming the file, line and column.</summary>
     public static List<Row> Read(string path)
     {
-        string file = Inputs.ExistingFile("--csv", path);
+        string file = ReportJson.ExistingFile(path);
         var lines = File.ReadAllLines(file);
-        if (lines.Length == 0) throw new UserErrorException($"{path}: empty, a header line is needed");
+        if (lines.Length == 0) throw new CalibrationReportException($"{path}: empty, a header line is needed");
         var header = lines[0].Split(',').Select(h => h.Trim()).ToArray();
         foreach (string name in Required.Concat(TableColumns.Values.SelectMany(c => c)).Distinct())
-            if (!header.Contains(name)) throw new UserErrorException($"{path}: line 1: column {name} missing");
+            if (!header.Contains(name)) throw new CalibrationReportException($"{path}: line 1: column {name} missing");
         int Col(string name) => System.Array.IndexOf(header, name);
         var rows = new List<Row>();
         for (int l = 1; l < lines.Length; l++)
@@ -37,24 +43,24 @@ internal static class CalibrationBenchCharts
             if (lines[l].Trim().Length == 0) continue;
             var cells = lines[l].Split(',');
             if (cells.Length != header.Length)
-                throw new UserErrorException($"{path}: line {l + 1}: {cells.Length} cells, the header has {header.Length}");
+                throw new CalibrationReportException($"{path}: line {l + 1}: {cells.Length} cells, the header has {header.Length}");
             string table = cells[Col("table")].Trim();
             if (!TableColumns.TryGetValue(table, out var needed))
-                throw new UserErrorException($"{path}: line {l + 1}: table \"{table}\" is not intrinsics or sphere");
+                throw new CalibrationReportException($"{path}: line {l + 1}: table \"{table}\" is not intrinsics or sphere");
             double Num(string name)
             {
                 string text = cells[Col(name)].Trim();
                 if (!double.TryParse(text, NumberStyles.Float, CultureInfo.InvariantCulture, out double v) || !double.IsFinite(v))
-                    throw new UserErrorException($"{path}: line {l + 1}: {name} \"{text}\" is not a number");
+                    throw new CalibrationReportException($"{path}: line {l + 1}: {name} \"{text}\" is not a number");
                 return v;
             }
             double views = Num("views");
             if (views < 1 || views != Math.Floor(views))
-                throw new UserErrorException($"{path}: line {l + 1}: views {views} is not a positive integer");
+                throw new CalibrationReportException($"{path}: line {l + 1}: views {views} is not a positive integer");
             rows.Add(new Row(table, (int)views, Num("noise_px"), needed.ToDictionary(n => n, Num), l + 1));
         }
         if (!rows.Any(r => r.Table == "intrinsics") && !rows.Any(r => r.Table == "sphere"))
-            throw new UserErrorException($"{path}: no rows");
+            throw new CalibrationReportException($"{path}: no rows");
         return rows;
     }
 

@@ -3,7 +3,7 @@ using System.Text;
 using System.Text.Json;
 using ScottPlot;
 
-namespace ProbeTool.Cli.Reports;
+namespace ProbeTool.CalibrationReports;
 
 /// <summary>
 /// The calibration reports beside report.json (docs/formats.md): report.md with PNG plots drawn
@@ -11,7 +11,7 @@ namespace ProbeTool.Cli.Reports;
 /// them. The native solver writes report.json (and the outline overlays on the photos, which
 /// are image work); everything else of the report is drawn here.
 /// </summary>
-internal static class CalibrationReport
+public static class CalibrationReport
 {
     private static readonly Color Inlier = Color.FromHex("#3a6ec8");
     private static readonly Color Outlier = Color.FromHex("#e03020");

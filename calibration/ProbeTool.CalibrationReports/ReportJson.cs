@@ -1,9 +1,12 @@
 using System.Text.Json;
 
-namespace ProbeTool.Cli.Reports;
+namespace ProbeTool.CalibrationReports;
+
+/// <summary>A report or bench file that cannot be read: the message names the file and the field or line.</summary>
+public sealed class CalibrationReportException(string message, Exception? inner = null) : IOException(message, inner);
 
 /// <summary>
-/// Reads fields of a report.json, every failure a <see cref="UserErrorException"/> naming the
+/// Reads fields of a report.json, every failure a <see cref="CalibrationReportException"/> naming the
 /// file and the field's path ("views[2].rms_px").
 /// </summary>
 internal sealed class ReportJson
@@ -15,13 +18,35 @@ internal sealed class ReportJson
 
     public static ReportJson Load(string file)
     {
-        using var doc = Inputs.Json("report", file);
+        using var doc = ParseJson(file);
         if (doc.RootElement.ValueKind != JsonValueKind.Object)
-            throw new UserErrorException($"{file}: not a JSON object");
+            throw new CalibrationReportException($"{file}: not a JSON object");
         return new ReportJson(file, doc.RootElement.Clone());
     }
 
-    public UserErrorException Error(string field, string what) => new($"{File}: {field}: {what}");
+    /// <summary>The full path of an existing file, or an error naming it.</summary>
+    public static string ExistingFile(string path)
+    {
+        string full = Path.GetFullPath(path);
+        if (!System.IO.File.Exists(full))
+            throw new CalibrationReportException($"{path}: file not found");
+        return full;
+    }
+
+    private static JsonDocument ParseJson(string path)
+    {
+        string full = ExistingFile(path);
+        try
+        {
+            return JsonDocument.Parse(System.IO.File.ReadAllBytes(full));
+        }
+        catch (JsonException e)
+        {
+            throw new CalibrationReportException($"{path}: not valid JSON (line {e.LineNumber + 1}, byte {e.BytePositionInLine + 1}): {e.Message}", e);
+        }
+    }
+
+    public CalibrationReportException Error(string field, string what) => new($"{File}: {field}: {what}");
 
     /// <summary>The member <paramref name="name"/> of the object at <paramref name="path"/>, or null when absent.</summary>
     public JsonElement? Optional(JsonElement obj, string path, string name) =>
