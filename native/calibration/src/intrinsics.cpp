@@ -528,17 +528,39 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
             best = std::min(best, c.heldout_rms_px);
             result.candidates.push_back(c);
         }
+        // The simplest model that predicts held-out views about as well as the best one and
+        // whose projection uncertainty these views determine (J^T J not singular).
+        const ModelCandidate* best_c = nullptr;
         for (const ModelCandidate& c : result.candidates)
-            if (c.heldout_rms_px <= best * (1 + options.auto_tolerance)) {
-                chosen = c.lensmodel;
-                char why[400];
-                std::snprintf(why, sizeof why,
-                              "%s is the simplest model whose held-out RMS (%.4f px, %d-fold cross-validation) is "
-                              "within %.0f%% of the best (%.4f px)",
-                              c.lensmodel.c_str(), c.heldout_rms_px, folds, 100 * options.auto_tolerance, best);
-                result.selection = why;
+            if (c.heldout_rms_px == best) best_c = &c;
+        const ModelCandidate* pick = nullptr;
+        for (const ModelCandidate& c : result.candidates)
+            if (c.heldout_rms_px <= best * (1 + options.auto_tolerance) && c.center_sigma_px > 0) {
+                pick = &c;
                 break;
             }
+        require(pick != nullptr, "intrinsics: --lensmodel auto: no candidate model is determined by these views; "
+                                 "capture more views, tilted and spread over the whole image");
+        chosen = pick->lensmodel;
+        char why[600];
+        std::snprintf(why, sizeof why,
+                      "%s is the simplest model whose held-out RMS (%.4f px, %d-fold cross-validation) is within %.0f%% of "
+                      "the best (%.4f px, %s) and whose projection uncertainty is determined (%.3f px at the centre",
+                      pick->lensmodel.c_str(), pick->heldout_rms_px, folds, 100 * options.auto_tolerance, best,
+                      best_c->lensmodel.c_str(), pick->center_sigma_px);
+        std::string reason = why;
+        if (best_c != pick && best_c->center_sigma_px > 0) {
+            std::snprintf(why, sizeof why, "; %s: %.3f px", best_c->lensmodel.c_str(), best_c->center_sigma_px);
+            reason += why;
+        }
+        reason += ")";
+        if (pick != &result.candidates.front()) {
+            const ModelCandidate& simpler = *(pick - 1);
+            std::snprintf(why, sizeof why, "; the next simpler, %s, holds out at %.4f px", simpler.lensmodel.c_str(),
+                          simpler.heldout_rms_px);
+            reason += why;
+        }
+        result.selection = reason;
     } else {
         lensmodel_of(chosen);
         result.selection = "requested";
