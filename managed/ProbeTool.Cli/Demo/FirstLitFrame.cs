@@ -11,20 +11,32 @@ namespace ProbeTool.Cli.Demo;
 /// <param name="Frames">Studio frames rendered on the orbit (frame 0 is lit).</param>
 /// <param name="EnvHeight">Rows of the unwrapped world map (width 2 x rows).</param>
 /// <param name="Seed">Seed of the sensor noise.</param>
+/// <param name="BracketFrames">Frames of the exposure bracket that lights the object (each 4 stops
+/// shorter than the last, from frame 0's exposure); below 2, frame 0's unwrap lights it alone.</param>
 internal sealed record FirstLitFrameSettings(string Hdri, int Width = 1280, int Height = 720, int Frames = 8,
-                                             int EnvHeight = 128, ulong Seed = 1);
+                                             int EnvHeight = 128, ulong Seed = 1, int BracketFrames = 4);
 
 /// <summary>What <see cref="FirstLitFrame.Run"/> wrote and measured.</summary>
 internal sealed record FirstLitFrameResult(
     string FramesDir, string EnvPath, string ConfidencePath, IReadOnlyDictionary<string, string> LitPaths,
     double StudioMsPerFrame, double UnwrapMs, double RenderMsPerImage,
-    int CoveredTexels, double MedianRelativeError, double P95RelativeError, string GlRenderer, int LightCount);
+    int CoveredTexels, double MedianRelativeError, double P95RelativeError, string GlRenderer, int LightCount,
+    BracketResult? Bracket);
+
+/// <summary>
+/// The HDR bracket that lit the object, scored against the studio's true map: the brightest
+/// texel's direction, and the irradiance within 10 degrees of it (merged over true); the single
+/// 8-bit frame's ratio beside it shows what the clipping lost.
+/// </summary>
+internal sealed record BracketResult(string EnvPath, int Frames, double StopsSpanned, double MergeMs, int LightCount,
+                                     double PeakErrorDeg, double PeakIrradianceRatio, double SingleFrameRatio, int ClippedLights);
 
 /// <summary>
 /// The foundation's end-to-end job: studio frames of the rig under a real HDRI, the sphere of
-/// frame 0 unwrapped with its true pose into the world map, and a virtual object lit by that
-/// map (diffuse through SH9, mirror through the map, and both, with the soft shadows of the
-/// lights extracted from the map differentially composited onto the table) over frame 0.
+/// frame 0 unwrapped with its true pose into the world map, and a virtual object lit by the map
+/// of a short exposure bracket (diffuse through SH9, mirror through the map, and both, with the
+/// soft shadows of the lights extracted from it differentially composited onto the table) over
+/// frame 0.
 /// </summary>
 internal static class FirstLitFrame
 {
@@ -79,16 +91,46 @@ internal static class FirstLitFrame
         using var truth = studio.TruthEnvironment(s.EnvHeight);
         var (covered, median, p95) = RelativeError(env.ReadFloats(), truth.ReadFloats(), confidence.ReadFloats());
 
-        // 4. A virtual sphere on the table, lit by the map and filmed like frame 0.
+        // 4. What lights the object: one 8-bit frame clips the sun (its lights would be lower
+        // bounds, too faint to be found), so a short bracket, each frame 4 stops below the last,
+        // merged in the map's direction space (each frame at its own pose: the camera moves on).
+        NativeImage lightingEnv = env, lightingConfidence = confidence;
+        BracketResult? bracket = null;
+        if (s.BracketFrames >= 2)
+        {
+            progress.Report((0.82, "bracket"));
+            string bracketDir = Path.Combine(outDir, "bracket");
+            var exposures = Enumerable.Range(0, s.BracketFrames).Select(i => first.ExposureS / Math.Pow(16, i)).ToList();
+            studio.WriteSequence(new SequenceOptions { FrameCount = s.BracketFrames, ExposuresS = exposures, OrbitSweepDeg = 2 * s.BracketFrames, Seed = s.Seed + 1 },
+                                 bracketDir, null, token);
+            var bracketPoses = PosesFile.Load("poses.json", Path.Combine(bracketDir, "truth", "poses.json")).Select(p => p.Pose).ToList();
+            string hdrPath = Path.Combine(outDir, "env_hdr.exr"), hdrConfidencePath = Path.Combine(outDir, "confidence_hdr.exr");
+            watch.Restart();
+            var merge = Hdr.MergeDirections(bracketDir, camera, rig, bracketPoses, hdrPath, hdrConfidencePath, envHeight: s.EnvHeight);
+            double mergeMs = watch.Elapsed.TotalMilliseconds;
+            lightingEnv = NativeImage.Load(hdrPath);
+            lightingConfidence = NativeImage.Load(hdrConfidencePath);
+            // Everything within 10 deg of the brightest texel (the ball's footprint blurs the sun
+            // over a few texels: a fixed cone compares like with like).
+            Light Peak(NativeImage map) => Light.Brightest(map.ReadFloats(), map.Width, map.Height, 0.27, 0, 10);
+            Light merged = Peak(lightingEnv), expected = Peak(truth), single = Peak(env);
+            bracket = new BracketResult(hdrPath, s.BracketFrames, 4.0 * (s.BracketFrames - 1), mergeMs,
+                                        Lighting.ExtractLights(lightingEnv).Lights.Count, AngleDeg(merged.Direction, expected.Direction),
+                                        Luma(merged.Rgb) / Luma(expected.Rgb), Luma(single.Rgb) / Luma(expected.Rgb),
+                                        merge.ClippedLightCount);
+        }
+        using var _lightingEnv = lightingEnv == env ? null : lightingEnv;
+        using var _lightingConfidence = lightingConfidence == confidence ? null : lightingConfidence;
+
+        // 5. A virtual sphere on the table, lit by that map and filmed like frame 0.
         progress.Report((0.85, "render"));
-        float[] sh9 = SphericalHarmonics.ProjectFloat(env, confidence);
-        // The lights that cast the shadows (PCSS, the renderer's default), from the same map: one
-        // 8-bit frame clips the sun, so their irradiance is a lower bound (HDR: issue 4's merge).
-        var lights = Lighting.ExtractLights(env).Lights;
+        float[] sh9 = SphericalHarmonics.ProjectFloat(lightingEnv, lightingConfidence);
+        // The lights that cast the shadows (PCSS, the renderer's default), from the same map.
+        var lights = Lighting.ExtractLights(lightingEnv).Lights;
         using var gl = new GlContext(s.Width, s.Height);
         using var renderer = new IblRenderer(gl, s.Width, s.Height);
         renderer.SetBackground(frame.ReadBytes(), frame.Width, frame.Height);
-        renderer.SetEnvironment(env.ReadFloats(), env.Width, env.Height);
+        renderer.SetEnvironment(lightingEnv.ReadFloats(), lightingEnv.Width, lightingEnv.Height);
         renderer.SetIrradianceSH(sh9);
         renderer.SetLights(lights);
         renderer.SetCamera(cameraDesc.Fx, cameraDesc.Fy, cameraDesc.Cx, cameraDesc.Cy, s.Width, s.Height, 0.01, 100);
@@ -115,7 +157,7 @@ internal static class FirstLitFrame
         double renderMs = watch.Elapsed.TotalMilliseconds / Modes.Length;
         progress.Report((1.0, "done"));
         return new FirstLitFrameResult(framesDir, envPath, confidencePath, paths, studioMs, unwrapMs, renderMs,
-                                       covered, median, p95, gl.Renderer, lights.Count);
+                                       covered, median, p95, gl.Renderer, lights.Count, bracket);
     }
 
     /// <summary>
@@ -135,6 +177,10 @@ internal static class FirstLitFrame
         errors.Sort();
         return (errors.Count, errors[errors.Count / 2], errors[Math.Min(errors.Count - 1, (int)(0.95 * errors.Count))]);
     }
+
+    private static double Luma(Rgb c) => 0.2126 * c.R + 0.7152 * c.G + 0.0722 * c.B;
+
+    private static double AngleDeg(Vec3 a, Vec3 b) => Math.Acos(Math.Clamp(a.Normalized().Dot(b.Normalized()), -1, 1)) * 180 / Math.PI;
 
     /// <summary>The renderer's film for a camera of this response at this exposure x gain.</summary>
     public static Film FilmOf(Response response, double exposureTimesGain) => response.Kind switch

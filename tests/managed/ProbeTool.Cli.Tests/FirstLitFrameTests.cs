@@ -25,7 +25,8 @@ public class FirstLitFrameTests
     public void WritesEveryPromisedFile()
     {
         foreach (string f in new[] { "env.exr", "confidence.exr", "lit_diffuse.png", "lit_mirror.png", "lit_combined.png",
-                                     "frames/frames.json", "frames/frame_00000.png", "frames/truth/env.exr" })
+                                     "frames/frames.json", "frames/frame_00000.png", "frames/truth/env.exr",
+                                     "env_hdr.exr", "confidence_hdr.exr", "bracket/frames.json" })
             Assert.That(File.Exists(Path.Combine(_dir, f)), Is.True, f);
     }
 
@@ -37,6 +38,21 @@ public class FirstLitFrameTests
         Assert.That(_result.CoveredTexels, Is.GreaterThan(500));
         Assert.That(_result.MedianRelativeError, Is.LessThan(0.08));
         Assert.That(_result.P95RelativeError, Is.LessThan(0.6));
+    }
+
+    [Test]
+    public void TheBracketRecoversTheSunThatOneFrameClips()
+    {
+        var b = _result.Bracket;
+        Assert.That(b, Is.Not.Null);
+        // The sun in the merged map: within two texels of the true map's brightest one (a texel of a
+        // 64-row map is 2.8 deg; a pixel of the 25 px ball spans several), its irradiance within
+        // 10 deg of it within 20% of the truth, where one 8-bit frame (clipped) has less than half
+        // of it (measured: 3.97 deg, x0.907, x0.383). The lights cast the shadows.
+        Assert.That(b!.PeakErrorDeg, Is.LessThan(6.0));
+        Assert.That(b.PeakIrradianceRatio, Is.InRange(0.8, 1.2));
+        Assert.That(b.SingleFrameRatio, Is.LessThan(0.5));
+        Assert.That(_result.LightCount, Is.GreaterThanOrEqualTo(1));
     }
 
     [Test]
