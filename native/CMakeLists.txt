@@ -72,6 +72,8 @@ if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.
   add_library(pt_testing INTERFACE)
   target_include_directories(pt_testing INTERFACE ${PROJECT_SOURCE_DIR}/tests/native)
+  # Scratch files under the build tree: two checkouts testing at once never share a folder.
+  target_compile_definitions(pt_testing INTERFACE PROBETOOL_TEST_SCRATCH="${PROJECT_BINARY_DIR}/test-scratch")
   foreach(stage ${PROBETOOL_STAGES})
     probetool_stage_tests(${stage})
   endforeach()

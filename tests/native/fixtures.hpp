@@ -30,7 +30,11 @@ inline std::vector<std::string> opencv_chessboard_photos() {
 
 // A fresh scratch folder per test name.
 inline std::string scratch(const std::string& name) {
-    const auto dir = std::filesystem::temp_directory_path() / ("probetool-tests") / name;
+#ifdef PROBETOOL_TEST_SCRATCH
+    const auto dir = std::filesystem::path(PROBETOOL_TEST_SCRATCH) / name;
+#else
+    const auto dir = std::filesystem::temp_directory_path() / "probetool-tests" / name;
+#endif
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     return dir.string();

@@ -480,7 +480,13 @@ BoardView detect_board(const cv::Mat& image, const Chessboard& board, const std:
 }
 
 IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const Chessboard& board, int width,
-                                      int height, const IntrinsicsOptions& options) {
+                                      int height, const IntrinsicsOptions& options,
+                                      const std::function<bool(double, const char*)>& progress) {
+    // One step per solve: every fold and the full fit of each candidate, then the chosen model.
+    int step = 0, steps = 1;
+    auto report = [&](const std::string& stage) {
+        if (progress && !progress(static_cast<double>(step++) / steps, stage.c_str())) fail(Status::Cancelled, "calibration cancelled");
+    };
     board.validate("board");
     require(width > 0 && height > 0, "intrinsics: image size must be positive");
     require(views.size() >= 3, "intrinsics: " + std::to_string(views.size()) +
@@ -504,18 +510,21 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         const int folds = std::min<int>(options.folds, static_cast<int>(views.size()));
         require(folds >= 2 && views.size() >= 6, "intrinsics: --lensmodel auto needs at least 6 views to cross-validate");
         double best = INFINITY;
+        steps += static_cast<int>(kAutoModels.size()) * (folds + 1);
         for (const std::string& model : kAutoModels) {
             ModelCandidate c;
             c.lensmodel = model;
             double sum = 0;
             int count = 0;
             for (int k = 0; k < folds; ++k) {
+                report("cross-validating " + model + ", fold " + std::to_string(k + 1) + " of " + std::to_string(folds));
                 std::vector<BoardView> fit, held;
                 for (size_t i = 0; i < views.size(); ++i) (static_cast<int>(i) % folds == k ? held : fit).push_back(views[i]);
                 const Solve s = calibrate(fit, board, model, width, height, options.reject_outliers);
                 sum += heldout_sum_squares(s, held, board, &count);
             }
             c.heldout_rms_px = std::sqrt(sum / std::max(1, count));
+            report("fitting " + model + " to every view");
             const Evaluated e = evaluate(calibrate(views, board, model, width, height, options.reject_outliers), board, views);
             c.fit_rms_px = e.rms;
             try {
@@ -567,6 +576,7 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
     }
 
     const auto t0 = Clock::now();
+    report("solving " + chosen);
     const Evaluated e = evaluate(calibrate(views, board, chosen, width, height, options.reject_outliers), board, views);
     result.time_s = seconds_since(t0);
     const Solve& s = e.solve;
@@ -709,8 +719,9 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
         fail(Status::NotFound, "images: the board was found in " + std::to_string(views.size()) + " of " +
                                    std::to_string(paths.size()) + " images, at least 3 are needed" + why);
     }
-    if (progress && !progress(0.8, "solving")) fail(Status::Cancelled, "calibration cancelled");
-    IntrinsicsResult r = calibrate_intrinsics(views, board, width, height, options);
+    // Detection took the first 80%, the solves share the rest.
+    const auto solving = [&](double f, const char* stage) { return !progress || progress(0.8 + 0.2 * f, stage); };
+    IntrinsicsResult r = calibrate_intrinsics(views, board, width, height, options, solving);
     r.rejected = rejected;
     if (progress) progress(1.0, "done");
     return r;

@@ -206,3 +206,31 @@ TEST(Intrinsics, SplinedModelFitsToTheNoise) {
     EXPECT_LE(r.rms_all_px, r.opencv.rms_px * 1.001);
     EXPECT_EQ(r.camera.lensmodel(), o.lensmodel);
 }
+
+TEST(Intrinsics, AutoReportsEverySolveAndCanBeCancelled) {
+    const auto views = synthetic_views(opencv5_truth(), 8, 0.3, 5);
+    IntrinsicsOptions o;
+    o.lensmodel = "auto";
+    std::vector<double> fractions;
+    std::vector<std::string> stages;
+    calibrate_intrinsics(views, kBoard, 640, 480, o, [&](double f, const char* stage) {
+        fractions.push_back(f);
+        stages.push_back(stage);
+        return true;
+    });
+    // 4 candidates x (4 folds + the full fit) + the chosen model's solve.
+    ASSERT_EQ(fractions.size(), 21u);
+    for (size_t i = 1; i < fractions.size(); ++i) EXPECT_GT(fractions[i], fractions[i - 1]);
+    EXPECT_GE(fractions.front(), 0.0);
+    EXPECT_LT(fractions.back(), 1.0);
+    EXPECT_EQ(stages.front(), "cross-validating LENSMODEL_PINHOLE, fold 1 of 4");
+    EXPECT_EQ(stages.back().rfind("solving LENSMODEL_", 0), 0u) << stages.back();
+    int calls = 0;
+    try {
+        calibrate_intrinsics(views, kBoard, 640, 480, o, [&](double, const char*) { return ++calls < 3; });
+        FAIL() << "not cancelled";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::Cancelled);
+        EXPECT_EQ(calls, 3);  // stopped at the callback that said no, before that solve
+    }
+}

@@ -105,8 +105,11 @@ struct IntrinsicsResult {
 };
 
 // Calibrates one camera from >= 3 views of the board. Throws pt::Error naming the problem.
+// progress(fraction, stage), when given, is called before each solve (with "auto": every fold
+// and the full fit of every candidate) and returns false to cancel (Status::Cancelled).
 IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const Chessboard& board, int width,
-                                      int height, const IntrinsicsOptions& options = {});
+                                      int height, const IntrinsicsOptions& options = {},
+                                      const std::function<bool(double, const char*)>& progress = {});
 
 // From image files: the board detected in each (files without it are skipped and listed in
 // `rejected`), the image size most boards were found at, then calibrate_intrinsics.
