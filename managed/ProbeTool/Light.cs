@@ -23,7 +23,8 @@ public readonly partial record struct Light
     /// and the irradiance of the texels within <paramref name="angularRadiusDeg"/> of it that are
     /// brighter than <paramref name="thresholdFraction"/> of the peak (radiance x texel solid angle),
     /// gathered within <paramref name="gatherRadiusDeg"/> (at least one texel) of it.
-    /// A simple stand-in until the native light extraction lands.
+    /// A fixed cone around one peak, cheap and predictable (the demo scores the bracket's sun with
+    /// it); <see cref="Lighting.ExtractLights"/> is the full extraction (several lights, adaptive regions).
     /// </summary>
     public static Light Brightest(ReadOnlySpan<float> rgb, int width, int height, double angularRadiusDeg = 2,
                                   double thresholdFraction = 0.05, double gatherRadiusDeg = 0)
