@@ -50,6 +50,20 @@ public static class CalibrationReport
         return files;
     }
 
+    /// <summary>
+    /// From DIR/report.json of <c>calibrate reflectance</c>: per_view_reflectance.png (each view's
+    /// own R, G, B beside the overall value) and report.md in DIR. Returns the files written.
+    /// </summary>
+    public static List<string> WriteReflectance(string dir)
+    {
+        var r = ReflectanceReport.Read(ReportJson.Load(Path.Combine(dir, "report.json")));
+        var files = new List<string> { Save(ReflectancePerViewPlot(r), dir, "per_view_reflectance.png", BarsSize(r.Views.Count)) };
+        string md = Path.Combine(dir, "report.md");
+        File.WriteAllText(md, ReflectanceMarkdown(r, dir));
+        files.Add(md);
+        return files;
+    }
+
     // ---- camera
 
     internal sealed record CameraView(string File, double RmsPx, int Outliers, double[] X, double[] Y, double[] Dx, double[] Dy, bool[] IsOutlier);
@@ -381,6 +395,74 @@ public static class CalibrationReport
             md.Append("\n## Outlines over the views\n\nThe solved outline red, the silhouette points used green, the tag corners blue.\n\n");
             foreach (string f in outlines) md.Append($"![{f}]({f})\n");
         }
+        Rejected(md, r.Rejected);
+        return md.ToString();
+    }
+
+    // ---- reflectance
+
+    internal sealed record ReflectanceView(string File, int DirectPixels, int MirrorPixels, double[]? Reflectance);
+
+    internal sealed record ReflectanceReport(double[] Reflectance, double[] Previous, int DirectPixels, int MirrorPixels, int Cells,
+                                             string Response, double[]? ViewSpread, double TimeS, List<ReflectanceView> Views,
+                                             List<string> Rejected)
+    {
+        public static ReflectanceReport Read(ReportJson j)
+        {
+            var root = j.Root;
+            var views = new List<ReflectanceView>();
+            var items = j.Array(root, "", "views");
+            for (int v = 0; v < items.Count; v++)
+            {
+                string p = $"views[{v}]";
+                views.Add(new ReflectanceView(j.String(items[v], p, "file"), j.Int(items[v], p, "direct_pixels"), j.Int(items[v], p, "mirror_pixels"),
+                                              j.Optional(items[v], p, "reflectance") is not null ? j.Numbers(items[v], p, "reflectance", 3) : null));
+            }
+            return new ReflectanceReport(
+                j.Numbers(root, "", "reflectance", 3), j.Numbers(root, "", "previous_reflectance", 3),
+                j.Int(root, "", "direct_pixels"), j.Int(root, "", "mirror_pixels"), j.Int(root, "", "cells"), j.String(root, "", "response"),
+                j.Optional(root, "", "view_spread") is not null ? j.Numbers(root, "", "view_spread", 3) : null,
+                j.Number(root, "", "time_s"), views, Strings(j, root, "rejected"));
+        }
+    }
+
+    private static readonly Color[] Channels = [Color.FromHex("#d03a2a"), Color.FromHex("#3a9a3a"), Color.FromHex("#3a5ad0")];
+
+    private static Plot ReflectancePerViewPlot(ReflectanceReport r)
+    {
+        var plot = new Plot();
+        string[] names = ["R", "G", "B"];
+        for (int c = 0; c < 3; c++)
+        {
+            int ch = c;
+            plot.Add.Bars(r.Views.Select((v, i) => new Bar
+            {
+                Position = i + (ch - 1) * 0.27, Value = v.Reflectance?[ch] ?? 0, Size = 0.25, FillColor = Channels[ch], LineWidth = 0,
+            }).ToList());
+            plot.Add.HorizontalLine(r.Reflectance[c], 1.5f, Channels[c], LinePattern.Dashed);
+            AddLegendLine(plot, Channels[c], LinePattern.Dashed, $"{names[c]} overall {F(r.Reflectance[c], "0.0000")}");
+        }
+        ViewTicks(plot, r.Views.Select(v => Path.GetFileName(v.File)).ToList());
+        double top = r.Reflectance.Concat(r.Views.SelectMany(v => v.Reflectance ?? [])).Max();
+        plot.Axes.SetLimitsY(0, 1.25 * top + 1e-9);
+        plot.Axes.SetLimitsX(-0.6, Math.Max(1, r.Views.Count) - 0.4);
+        plot.Title("Mirror reflectance: each view alone (no bar: too few mirror pixels)");
+        plot.YLabel("reflectance (mirror / direct)");
+        plot.ShowLegend(Edge.Right);
+        return plot;
+    }
+
+    private static string ReflectanceMarkdown(ReflectanceReport r, string dir)
+    {
+        var md = new StringBuilder("# Mirror reflectance\n\n");
+        string Rgb(double[] v) => $"({F(v[0], "0.0000")}, {F(v[1], "0.0000")}, {F(v[2], "0.0000")})";
+        md.Append($"- reflectance: {Rgb(r.Reflectance)} linear RGB (was {Rgb(r.Previous)})\n");
+        md.Append($"- pixels: {r.DirectPixels} direct, {r.MirrorPixels} in the mirror, over {r.Cells} border cells\n");
+        md.Append($"- views: {r.Views.Count} used, {r.Rejected.Count} rejected" +
+                  (r.ViewSpread is { } s ? $"; spread of the views' own values {Rgb(s)}" : "") + "\n");
+        md.Append($"- response: {r.Response}; time {F(1e3 * r.TimeS, "0.0")} ms\n");
+        Image(md, dir, "per_view_reflectance.png", "Per-view reflectance",
+              "Each view's own value per channel against the overall one: a view far off sees the border badly (motion, clipping, a reflection on the paper).");
         Rejected(md, r.Rejected);
         return md.ToString();
     }

@@ -1,4 +1,5 @@
 using System.CommandLine;
+using ProbeTool.CalibrationReports;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -72,10 +73,8 @@ internal sealed class CalibrateReflectanceCommand : ICliCommand
             Console.WriteLine(line);
         if (reportDir is not null)
         {
-            File.WriteAllText(Path.Combine(reportDir, "report.md"),
-                "# Mirror reflectance\n\n" + string.Join("\n", lines.Select(l => "- " + l)) +
-                "\n\nPer-view pixels, values and poses: report.json.\n");
-            Console.WriteLine($"report:      {reportDir}");
+            CalibrationReport.WriteReflectance(reportDir);
+            Console.WriteLine($"report:      {Path.Combine(reportDir, "report.md")}");
         }
         return ExitCodes.Ok;
     }

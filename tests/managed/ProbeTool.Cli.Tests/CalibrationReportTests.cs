@@ -194,6 +194,34 @@ public partial class CalibrationReportTests
     }
 
     [Test]
+    public void ReflectanceReportPlotsEveryViewAndNamesABadField()
+    {
+        const string json = """
+            {
+              "reflectance": [0.80, 0.72, 0.60], "previous_reflectance": [0.8, 0.8, 0.8], "direct_rgb": [0.5, 0.5, 0.5],
+              "mirror_rgb": [0.4, 0.36, 0.3], "direct_pixels": 30000, "mirror_pixels": 300, "cells": 23, "response": "frames.json",
+              "views_measured": 2, "view_spread": [0.01, 0.004, 0.006], "time_s": 0.4, "rejected": ["frame_3.png: tag tag36h11 #0 not found"],
+              "views": [
+                {"file": "frame_0.png", "direct_pixels": 10000, "mirror_pixels": 150, "reflectance": [0.81, 0.72, 0.60]},
+                {"file": "frame_1.png", "direct_pixels": 10000, "mirror_pixels": 140, "reflectance": [0.80, 0.72, 0.61]},
+                {"file": "frame_2.png", "direct_pixels": 10000, "mirror_pixels": 10, "reflectance": null}
+              ]
+            }
+            """;
+        string dir = Dir("reflectance", json);
+        var files = CalibrationReport.WriteReflectance(dir);
+        Assert.That(files.Select(Path.GetFileName), Is.EquivalentTo(new[] { "per_view_reflectance.png", "report.md" }));
+        Assert.That(PngSize(Path.Combine(dir, "per_view_reflectance.png")), Is.EqualTo((900, 460)));
+        AssertMarkdownEmbedsEveryPng(dir);
+        string md = File.ReadAllText(Path.Combine(dir, "report.md"));
+        Assert.That(md, Does.Contain("(0.8000, 0.7200, 0.6000) linear RGB (was (0.8000, 0.8000, 0.8000))"));
+        Assert.That(md, Does.Contain("3 used, 1 rejected").And.Contain("frame_3.png: tag tag36h11 #0 not found"));
+        string bad = Dir("reflectance-bad", json.Replace("\"cells\": 23", "\"cells\": \"many\""));
+        var e = Assert.Throws<CalibrationReportException>(() => CalibrationReport.WriteReflectance(bad));
+        Assert.That(e!.Message, Does.Contain(Path.Combine(bad, "report.json")).And.Contain("cells"));
+    }
+
+    [Test]
     public void BadReportNamesTheFileAndTheField()
     {
         string missing = Path.Combine(Dir("missing", CameraJson(grid: false, dropField: "views[1].rms_px")), "report.json");

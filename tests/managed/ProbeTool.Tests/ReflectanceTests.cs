@@ -81,7 +81,8 @@ public class ReflectanceTests
         Assert.That(code, Is.EqualTo(0), err);
         Assert.That(stdout, Does.Contain("reflectance:"));
         AssertWithin3Percent(Rig.Load(outRig).SphereReflectance);
-        Assert.That(File.Exists(dir.File("report/report.json")) && File.Exists(dir.File("report/report.md")), Is.True);
+        foreach (string f in new[] { "report.json", "report.md", "per_view_reflectance.png" })
+            Assert.That(File.Exists(dir.File("report/" + f)), Is.True, f);
         // Errors name the option and what is missing.
         (code, _, err) = HdrTests.RunCli("calibrate", "reflectance", "--input", dir.File("report"), "--camera", Path.Combine(frames, "camera.cameramodel"),
                                          "--rig", dir.File("rig.json"), "--out", outRig);
