@@ -212,13 +212,9 @@ public static class CalibrationReport
         AddLegendLine(plot, Colors.Black, LinePattern.Dashed, $"overall {F(r.RmsPx, "0.0000")} px");
         AddLegendSwatch(plot, Inlier, "no outliers");
         if (r.Views.Any(v => v.Outliers > 0)) AddLegendSwatch(plot, Outlier, "with outliers");
-        ViewTicks(plot, r.Views.Select(v => v.File).ToList());
-        plot.Axes.SetLimitsY(0, 1.2 * Math.Max(r.RmsPx, r.Views.Select(v => v.RmsPx).DefaultIfEmpty(0).Max()) + 1e-9);
-        plot.Axes.SetLimitsX(-0.6, Math.Max(1, r.Views.Count) - 0.4);
-        plot.Title($"Per-view RMS of the inlier corners, {r.LensModel}");
-        plot.YLabel("rms, px");
-        plot.ShowLegend(Edge.Right);
-        return plot;
+        return PerViewAxes(plot, r.Views.Select(v => v.File).ToList(),
+                           1.2 * Math.Max(r.RmsPx, r.Views.Select(v => v.RmsPx).DefaultIfEmpty(0).Max()),
+                           $"Per-view RMS of the inlier corners, {r.LensModel}", "rms, px");
     }
 
     /// <summary>
@@ -361,14 +357,8 @@ public static class CalibrationReport
             plot.Add.HorizontalLine(r.TagRmsPx, 1.5f, tagColor, LinePattern.Dotted);
             AddLegendLine(plot, tagColor, LinePattern.Dotted, $"tag overall {F(r.TagRmsPx, "0.000")} px");
         }
-        ViewTicks(plot, r.Views.Select(v => v.Name).ToList());
         double top = new[] { r.EdgeRmsPx, r.TagRmsPx }.Concat(r.Views.Select(v => Math.Max(v.EdgeRmsPx, v.TagRmsPx ?? 0))).Max();
-        plot.Axes.SetLimitsY(0, 1.3 * top + 1e-9);
-        plot.Axes.SetLimitsX(-0.6, Math.Max(1, r.Views.Count) - 0.4);
-        plot.Title("Sphere calibration: per-view RMS");
-        plot.YLabel("rms, px");
-        plot.ShowLegend(Edge.Right);
-        return plot;
+        return PerViewAxes(plot, r.Views.Select(v => v.Name).ToList(), 1.3 * top, "Sphere calibration: per-view RMS", "rms, px");
     }
 
     private static string SphereMarkdown(SphereReport r, string dir)
@@ -442,14 +432,9 @@ public static class CalibrationReport
             plot.Add.HorizontalLine(r.Reflectance[c], 1.5f, Channels[c], LinePattern.Dashed);
             AddLegendLine(plot, Channels[c], LinePattern.Dashed, $"{names[c]} overall {F(r.Reflectance[c], "0.0000")}");
         }
-        ViewTicks(plot, r.Views.Select(v => Path.GetFileName(v.File)).ToList());
         double top = r.Reflectance.Concat(r.Views.SelectMany(v => v.Reflectance ?? [])).Max();
-        plot.Axes.SetLimitsY(0, 1.25 * top + 1e-9);
-        plot.Axes.SetLimitsX(-0.6, Math.Max(1, r.Views.Count) - 0.4);
-        plot.Title("Mirror reflectance: each view alone (no bar: too few mirror pixels)");
-        plot.YLabel("reflectance (mirror / direct)");
-        plot.ShowLegend(Edge.Right);
-        return plot;
+        return PerViewAxes(plot, r.Views.Select(v => Path.GetFileName(v.File)).ToList(), 1.25 * top,
+                           "Mirror reflectance: each view alone (no bar: too few mirror pixels)", "reflectance (mirror / direct)");
     }
 
     private static string ReflectanceMarkdown(ReflectanceReport r, string dir)
@@ -510,6 +495,18 @@ public static class CalibrationReport
     }
 
     private static (int W, int H) BarsSize(int views) => (Math.Clamp(320 + 28 * views, 900, 2600), 460);
+
+    /// <summary>The frame of a per-view bar chart: one named tick per view, y from 0 to <paramref name="top"/>, the legend right.</summary>
+    private static Plot PerViewAxes(Plot plot, List<string> names, double top, string title, string yLabel)
+    {
+        ViewTicks(plot, names);
+        plot.Axes.SetLimitsY(0, top + 1e-9);
+        plot.Axes.SetLimitsX(-0.6, Math.Max(1, names.Count) - 0.4);
+        plot.Title(title);
+        plot.YLabel(yLabel);
+        plot.ShowLegend(Edge.Right);
+        return plot;
+    }
 
     private static void ViewTicks(Plot plot, List<string> names)
     {
