@@ -146,9 +146,51 @@ void sphere_table(int seeds) {
 
 // The whole chain on rendered images (4x4 supersampled, 2 codes of noise): corners detected
 // by findChessboardCornersSB, then mrcal and OpenCV on the same corners.
+// Detected corners, both ways: mrcal's inlier RMS against OpenCV refitted on the same inliers,
+// and every corner against OpenCV on every corner.
+const char* kDetectedHeader =
+    "| model | views | mrcal rms_px (inliers) | OpenCV, same inliers | ratio | outliers | mrcal all points | OpenCV all points "
+    "| ratio | mrcal ms | OpenCV ms | against the truth |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+
+void detected_row(const char* model, const IntrinsicsResult& r, size_t views, const std::string& truth) {
+    std::printf("| %s -> %s | %zu | %.4f | %.4f | %.4f | %d | %.4f | %.4f | %.4f | %.1f | %.1f | %s |\n", model,
+                r.camera.lensmodel().c_str(), views, r.rms_px, r.opencv.inliers_rms_px, r.rms_px / r.opencv.inliers_rms_px,
+                r.outliers, r.rms_all_px, r.opencv.rms_px, r.rms_all_px / r.opencv.rms_px, 1e3 * r.time_s, 1e3 * r.opencv.time_s,
+                truth.c_str());
+}
+
+// OpenCV's own sample photos (Debian's opencv-doc): left01..14, 9x6 inner corners.
+void real_photos_table() {
+    std::vector<std::string> paths;
+    for (int i = 1; i <= 14; ++i) {
+        char p[96];
+        std::snprintf(p, sizeof p, "/usr/share/doc/opencv-doc/examples/data/left%02d.jpg", i);
+        if (i != 10) paths.push_back(p);
+    }
+    std::printf("## Real photos (OpenCV's left01..14.jpg from Debian's opencv-doc, 640x480, 9x6 corners)\n\n");
+    const Chessboard board{9, 6, 0.025};
+    try {
+        IntrinsicsOptions o;
+        o.lensmodel = "LENSMODEL_OPENCV5";
+        const IntrinsicsResult found = calibrate_camera_files(paths, board, o);  // detection, once
+        std::vector<BoardView> views;
+        for (const auto& v : found.views) views.push_back({v.name, v.corners});
+        std::printf("%s", kDetectedHeader);
+        for (const char* model : {"LENSMODEL_OPENCV5", "LENSMODEL_OPENCV5 kept outliers", "auto"}) {
+            IntrinsicsOptions m;
+            m.lensmodel = std::string(model).rfind("auto", 0) == 0 ? "auto" : "LENSMODEL_OPENCV5";
+            m.reject_outliers = std::string(model).find("kept") == std::string::npos;
+            detected_row(model, calibrate_intrinsics(views, board, 640, 480, m), views.size(), "unknown (real lens)");
+        }
+    } catch (const Error& e) {
+        std::printf("not run: %s (install opencv-doc)\n", e.what());
+    }
+    std::printf("\n");
+}
+
 void rendered_table() {
     std::printf("## Rendered chessboard views (truth OPENCV5, 12 views, detector corners)\n\n");
-    std::printf("| model | mrcal rms_px (inliers) | outliers | mrcal rms all points | OpenCV rms px | rms_px / OpenCV | |df| px | |dc| px | mrcal ms | OpenCV ms |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("%s", kDetectedHeader);
     const std::vector<Pose> poses = board_poses(kTruth, kBoard, 12, 99, 35);
     std::vector<BoardView> views;
     for (size_t i = 0; i < poses.size(); ++i) {
@@ -163,10 +205,10 @@ void rendered_table() {
         const IntrinsicsResult r = calibrate_intrinsics(views, kBoard, 640, 480, o);
         const auto& k = r.camera.intrinsics();
         const auto& g = kTruth.intrinsics();
-        std::printf("| %s -> %s (%zu views) | %.4f | %d | %.4f | %.4f | %.4f | %.2f | %.2f | %.1f | %.1f |\n", model,
-                    r.camera.lensmodel().c_str(), views.size(), r.rms_px, r.outliers, r.rms_all_px, r.opencv.rms_px,
-                    r.rms_px / r.opencv.rms_px, std::hypot(k[0] - g[0], k[1] - g[1]),
-                    std::hypot(k[2] - g[2], k[3] - g[3]), 1e3 * r.time_s, 1e3 * r.opencv.time_s);
+        char truth[80];
+        std::snprintf(truth, sizeof truth, "focal off %.2f px, centre off %.2f px", std::hypot(k[0] - g[0], k[1] - g[1]),
+                      std::hypot(k[2] - g[2], k[3] - g[3]));
+        detected_row(model, r, views.size(), truth);
     }
     std::printf("\n");
 }
@@ -199,6 +241,7 @@ int main(int argc, char** argv) {
     uncertainty_table(seeds);
     sphere_table(seeds);
     rendered_table();
+    real_photos_table();
     if (g_csv && std::fclose(g_csv) != 0) {
         std::fprintf(stderr, "--csv %s: write failed\n", csv);
         return 1;
