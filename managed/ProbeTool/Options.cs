@@ -30,9 +30,6 @@ public sealed record StudioOptions
     /// <summary>Half edge of the square table around the tag, metres.</summary>
     public double TableHalfExtentM { get; init; } = D.table_half_extent_m;
 
-    /// <summary>0: constant sphere reflectance; 1: Schlick rim toward 1.</summary>
-    public double SphereFresnel { get; init; } = D.sphere_fresnel;
-
     /// <summary>Sensor gain: a pixel reads L x exposure x gain before the response curve and clipping.</summary>
     public double Gain { get; init; } = D.gain;
 
@@ -72,7 +69,6 @@ public sealed record StudioOptions
         o.rig = (Rig ?? new Rig()).ToNative();
         TableAlbedo.CopyTo(o.table_albedo);
         o.table_half_extent_m = TableHalfExtentM;
-        o.sphere_fresnel = SphereFresnel;
         o.gain = Gain;
         o.response = Response.ToNative();
         o.noise_sigma = NoiseSigma;

@@ -34,6 +34,13 @@ public sealed record Rig
     /// <summary>Linear RGB reflectance of the sphere at normal incidence.</summary>
     public Rgb SphereReflectance { get; init; } = ReflectanceOf(D);
 
+    /// <summary>
+    /// The reflectance's rise toward grazing incidence, in [0, 1]: R(i) = R0 + (1 - R0) w (1 - cos i)^5
+    /// with w this value and R0 <see cref="SphereReflectance"/>. 0 (default): constant, a chrome ball;
+    /// 1: Schlick's Fresnel, a black glossy ball (R0 ~ 0.04).
+    /// </summary>
+    public double SphereFresnel { get; init; } = D.sphere_fresnel;
+
     /// <summary>A rig with the plugin's defaults; change it with <c>with { ... }</c>.</summary>
     public Rig() { }
 
@@ -73,6 +80,7 @@ public sealed record Rig
         SphereCenterM = CenterOf(r),
         SphereRadiusM = r.sphere_radius_m,
         SphereReflectance = ReflectanceOf(r),
+        SphereFresnel = r.sphere_fresnel,
     };
 
     internal unsafe PtRig ToNative()
@@ -85,6 +93,7 @@ public sealed record Rig
         SphereCenterM.CopyTo(r.sphere_center_m);
         r.sphere_radius_m = SphereRadiusM;
         SphereReflectance.CopyTo(r.sphere_reflectance);
+        r.sphere_fresnel = SphereFresnel;
         return r;
     }
 }

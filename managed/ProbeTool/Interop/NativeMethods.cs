@@ -109,7 +109,7 @@ internal unsafe struct PtPose
     public fixed double translation_m[3];
 }
 
-/// <summary>pt_rig (104 bytes).</summary>
+/// <summary>pt_rig (112 bytes).</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal unsafe struct PtRig
 {
@@ -122,6 +122,7 @@ internal unsafe struct PtRig
     public fixed double sphere_center_m[3];
     public double sphere_radius_m;
     public fixed double sphere_reflectance[3];
+    public double sphere_fresnel;
 }
 
 /// <summary>pt_response (16 bytes).</summary>
@@ -143,7 +144,6 @@ internal unsafe struct PtStudioOptions
     public PtRig rig;
     public fixed double table_albedo[3];
     public double table_half_extent_m;
-    public double sphere_fresnel;
     public double gain;
     public PtResponse response;
     public double noise_sigma;

@@ -24,6 +24,7 @@
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -124,6 +125,8 @@ pt::Rig to_rig(const pt_rig& r) {
     rig.sphere_center_m = pt::Vec3(r.sphere_center_m[0], r.sphere_center_m[1], r.sphere_center_m[2]);
     rig.sphere_radius_m = r.sphere_radius_m;
     rig.sphere_reflectance = pt::Vec3(r.sphere_reflectance[0], r.sphere_reflectance[1], r.sphere_reflectance[2]);
+    // An older caller's struct ends before the appended field: the default (constant).
+    if (r.struct_size >= offsetof(pt_rig, sphere_fresnel) + sizeof r.sphere_fresnel) rig.sphere_fresnel = r.sphere_fresnel;
     rig.validate("rig");
     return rig;
 }
@@ -140,6 +143,7 @@ void from_rig(const pt::Rig& rig, pt_rig* out) {
         out->sphere_reflectance[i] = rig.sphere_reflectance[i];
     }
     out->sphere_radius_m = rig.sphere_radius_m;
+    out->sphere_fresnel = rig.sphere_fresnel;
 }
 
 pt::Pose to_pose(const pt_pose* p) {
@@ -399,7 +403,6 @@ PT_API void pt_studio_options_defaults(pt_studio_options* o) {
     pt_rig_defaults(&o->rig);
     for (int i = 0; i < 3; ++i) o->table_albedo[i] = d.table_albedo[i];
     o->table_half_extent_m = d.table_half_extent_m;
-    o->sphere_fresnel = d.sphere_fresnel;
     o->gain = d.gain;
     o->response = {static_cast<pt_response_kind>(d.response.kind), d.response.gamma};
     o->noise_sigma = d.noise_sigma;
@@ -423,7 +426,6 @@ PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_cam
         s.rig = to_rig(o.rig);
         s.table_albedo = pt::Vec3(o.table_albedo[0], o.table_albedo[1], o.table_albedo[2]);
         s.table_half_extent_m = o.table_half_extent_m;
-        s.sphere_fresnel = o.sphere_fresnel;
         s.gain = o.gain;
         s.response = to_response(o.response);
         s.noise_sigma = o.noise_sigma;

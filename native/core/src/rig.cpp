@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 
+#include <algorithm>
 #include <fstream>
 
 namespace pt {
@@ -16,6 +17,15 @@ void Rig::validate(const std::string& where) const {
         if (!std::isfinite(sphere_center_m[i])) bad("sphere.center_m", "must be finite");
         if (!(sphere_reflectance[i] > 0 && sphere_reflectance[i] <= 1)) bad("sphere.reflectance", "must be in (0, 1]");
     }
+    if (!(sphere_fresnel >= 0 && sphere_fresnel <= 1)) bad("sphere.fresnel", "must be in [0, 1]");
+}
+
+Vec3 Rig::reflectance_at(double cos_i) const {
+    const double c = std::clamp(cos_i, 0.0, 1.0), m = 1 - c;
+    const double rim = sphere_fresnel * (m * m) * (m * m) * m;
+    Vec3 out;
+    for (int i = 0; i < 3; ++i) out[i] = sphere_reflectance[i] + (1 - sphere_reflectance[i]) * rim;
+    return out;
 }
 
 Rig load_rig(const std::string& path) {
@@ -28,6 +38,7 @@ Rig load_rig(const std::string& path) {
     rig.sphere_center_m = r.vec3("sphere.center_m");
     rig.sphere_radius_m = r.number("sphere.radius_m");
     rig.sphere_reflectance = r.has("sphere.reflectance") ? r.vec3("sphere.reflectance") : Rig().sphere_reflectance;
+    rig.sphere_fresnel = r.has("sphere.fresnel") ? r.number("sphere.fresnel") : Rig().sphere_fresnel;
     rig.validate(path);
     return rig;
 }
@@ -38,7 +49,8 @@ void save_rig(const Rig& rig, const std::string& path) {
     j["marker"] = {{"family", rig.marker_family}, {"id", rig.marker_id}, {"size_m", rig.marker_size_m}};
     j["sphere"] = {{"center_m", {rig.sphere_center_m[0], rig.sphere_center_m[1], rig.sphere_center_m[2]}},
                    {"radius_m", rig.sphere_radius_m},
-                   {"reflectance", {rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]}}};
+                   {"reflectance", {rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]}},
+                   {"fresnel", rig.sphere_fresnel}};
     write_json_file(j, path);
 }
 

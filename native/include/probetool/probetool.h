@@ -176,6 +176,11 @@ typedef struct pt_rig {
     double sphere_center_m[3]; /* in the marker frame */
     double sphere_radius_m;
     double sphere_reflectance[3]; /* RGB, linear, at normal incidence */
+    /* Appended: the reflectance's rise toward grazing incidence, in [0, 1]: R(i) = R0 + (1 - R0)
+     * w (1 - cos i)^5 per channel, w this value. 0 (default): constant (a chrome ball); 1:
+     * Schlick's Fresnel (a black glossy ball, R0 ~ 0.04). The studio films with R(i), the unwrap
+     * divides by it. A caller struct too small to hold it gets 0. */
+    double sphere_fresnel;
 } pt_rig;
 
 PT_API void pt_rig_defaults(pt_rig* rig); /* tag36h11 #0, 0.10 m; 0.03 m ball at (0.12,0,0.05) */
@@ -206,7 +211,6 @@ typedef struct pt_studio_options {
     pt_rig rig;
     double table_albedo[3];     /* Lambertian table in the plane z = 0 */
     double table_half_extent_m; /* the table is a square of this half edge around the tag */
-    double sphere_fresnel;      /* 0: constant reflectance; 1: Schlick rim toward 1 */
     double gain;
     pt_response response;
     double noise_sigma;         /* read noise, std-dev in linear [0,1] units */

@@ -166,12 +166,8 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
                             } else {
                                 L = environment(refl, footprint);
                             }
-                            const double cos_i = std::clamp(-dir.dot(n), 0.0, 1.0);
-                            const double schlick = options_.sphere_fresnel * std::pow(1 - cos_i, 5);
-                            for (int c = 0; c < 3; ++c) {
-                                const double rho = rig.sphere_reflectance[c];
-                                acc[c] += static_cast<float>((rho + (1 - rho) * schlick) * L[c]);
-                            }
+                            const Vec3 rho = rig.reflectance_at(-dir.dot(n));
+                            for (int c = 0; c < 3; ++c) acc[c] += static_cast<float>(rho[c] * L[c]);
                             continue;
                         }
                         Vec3 X;

@@ -163,8 +163,9 @@ void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& ri
     require(cv::norm(T.camera_center_m() - rig.sphere_center_m) > rig.sphere_radius_m * 1.001, "pose: the camera is inside the sphere");
 }
 
-// The exact unwrap of a linear image (radiance already divided by the reflectance) that
-// holds the frame's pixels from `origin` on (the sphere's ROI, or all of the frame).
+// The exact unwrap of a linear image (the radiance the sphere sends to the camera) that
+// holds the frame's pixels from `origin` on (the sphere's ROI, or all of the frame). Each
+// texel is divided by the sphere's reflectance at its own incidence (rig.reflectance_at).
 // `codes` (the 8-bit frame, may be null) gives code_min/code_max.
 UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Mat* codes, const CameraModel& camera,
                            const Rig& rig, const Pose& T, const UnwrapOptions& o) {
@@ -204,6 +205,7 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
         std::vector<Vec3> pts(W);
         std::vector<cv::Point2d> q(W);
         std::vector<float> weight(W);
+        std::vector<cv::Vec3f> inv_rho(W);  // 1 / reflectance at each point's incidence
         std::vector<int> at(W);  // the texel of each projected point
         MirrorSolver solver = prototype;
         for (int v = v0; v < v1; ++v) {
@@ -233,7 +235,9 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 }
                 const float w = static_cast<float>(density * grazing * edge);
                 if (w <= 0) continue;
+                const Vec3 rho = rig.reflectance_at(cos_i);
                 pts[count] = Pc, weight[count] = w, at[count] = u;
+                inv_rho[count] = cv::Vec3f(static_cast<float>(1 / rho[0]), static_cast<float>(1 / rho[1]), static_cast<float>(1 / rho[2]));
                 ++count;
             }
             if (count == 0 || linear.cols < 2 || linear.rows < 2) continue;  // nothing to sample
@@ -248,7 +252,7 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
                 const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
-                env_row[u] = (r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy;
+                env_row[u] = ((r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy).mul(inv_rho[j]);
                 conf_row[u] = weight[j];
                 if (codes) {
                     // The four codes the bilinear sample mixed: a clipped or black tap taints it.
@@ -280,7 +284,7 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
     std::array<std::array<float, 256>, 3> lut;
     for (int c = 0; c < 3; ++c) {
         lut[c] = o.response.inverse_lut(c);
-        const float k = static_cast<float>(1.0 / (o.exposure_s * o.gain * rig.sphere_reflectance[c]));
+        const float k = static_cast<float>(1.0 / (o.exposure_s * o.gain));
         for (float& v : lut[c]) v *= k;
     }
     cv::Mat linear(roi.size(), CV_32FC3);
@@ -297,11 +301,7 @@ UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera,
                              const UnwrapOptions& o) {
     require(radiance.type() == CV_32FC3, "radiance: must be float RGB");
     check_inputs(radiance, camera, rig, T, o);
-    const cv::Vec3f k(static_cast<float>(1 / rig.sphere_reflectance[0]), static_cast<float>(1 / rig.sphere_reflectance[1]),
-                      static_cast<float>(1 / rig.sphere_reflectance[2]));
-    cv::Mat linear;
-    cv::multiply(radiance, cv::Scalar(k[0], k[1], k[2]), linear);
-    return sample_sphere(linear, cv::Point(0, 0), nullptr, camera, rig, T, o);
+    return sample_sphere(radiance, cv::Point(0, 0), nullptr, camera, rig, T, o);
 }
 
 }  // namespace pt

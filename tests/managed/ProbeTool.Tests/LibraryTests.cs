@@ -92,7 +92,7 @@ public class LibraryTests
     [TestCase(typeof(PtLoadReport), 40)]
     [TestCase(typeof(PtCameraDesc), 656)]
     [TestCase(typeof(PtPose), 96)]
-    [TestCase(typeof(PtRig), 104)]
+    [TestCase(typeof(PtRig), 112)]
     [TestCase(typeof(PtResponse), 16)]
     [TestCase(typeof(PtStudioOptions), 232)]
     [TestCase(typeof(PtCalibrateReflectanceOptions), 16)]
@@ -106,7 +106,9 @@ public class LibraryTests
         Assert.That(sizeOf.Invoke(null, null), Is.EqualTo(size));
     }
 
+    [TestCase(typeof(PtRig), "sphere_fresnel", 104)]
     [TestCase(typeof(PtStudioOptions), "rig", 32)]
+    [TestCase(typeof(PtStudioOptions), "gain", 176)]
     [TestCase(typeof(PtStudioOptions), "response", 184)]
     [TestCase(typeof(PtStudioOptions), "supersampling", 216)]
     [TestCase(typeof(PtStudioOptions), "mirror_reflects_table", 224)]

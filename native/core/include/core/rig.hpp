@@ -13,6 +13,14 @@ struct Rig {
     Vec3 sphere_center_m = Vec3(0.12, 0.0, 0.05);
     double sphere_radius_m = 0.03;
     Vec3 sphere_reflectance = Vec3(0.8, 0.8, 0.8);  // linear RGB at normal incidence
+    // How the reflectance grows toward grazing incidence: 0 a constant (a chrome ball's metal
+    // is nearly flat), 1 Schlick's Fresnel (a black glossy dielectric ball, R0 ~ 0.04).
+    double sphere_fresnel = 0;
+
+    // The sphere's reflectance at an incidence of cos_i (clamped to [0, 1]), per channel:
+    // R0 + (1 - R0) w (1 - cos_i)^5 with w = sphere_fresnel. The studio films with it and
+    // the unwrap divides by it.
+    Vec3 reflectance_at(double cos_i) const;
 
     void validate(const std::string& where) const;  // throws naming the field
 };

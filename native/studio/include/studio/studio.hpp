@@ -28,7 +28,6 @@ struct StudioOptions {
     Rig rig;
     Vec3 table_albedo = Vec3(0.45, 0.45, 0.45);
     double table_half_extent_m = 0.6;
-    double sphere_fresnel = 0;
     double gain = 1;
     Response response;
     double noise_sigma = 0.002;
