@@ -478,3 +478,28 @@ TEST(AbiLighting, GlossyChainAndIrradianceMapPassTheWhiteFurnace) {
     pt_image_destroy(irr);
     pt_image_destroy(env);
 }
+
+// The appended pt_rig.sphere_fresnel: saved to and loaded from rig.json ("sphere.fresnel"); a
+// caller struct that ends before it (an older pt_rig) gets the constant reflectance; out of
+// [0, 1] is refused naming the field.
+TEST(Abi, RigFresnelRoundTripsAndOldStructsGetTheConstant) {
+    const std::string dir = pt::fixtures::scratch("abi-rig-fresnel");
+    pt_rig rig;
+    pt_rig_defaults(&rig);
+    EXPECT_EQ(rig.sphere_fresnel, 0.0);  // the default stays a chrome ball
+    for (double& r : rig.sphere_reflectance) r = 0.04;
+    rig.sphere_fresnel = 1;
+    ASSERT_EQ(pt_rig_save(&rig, (dir + "/rig.json").c_str()), PT_OK) << pt_last_error();
+    pt_rig back;
+    ASSERT_EQ(pt_rig_load((dir + "/rig.json").c_str(), &back), PT_OK) << pt_last_error();
+    EXPECT_EQ(back.sphere_fresnel, 1.0);
+    EXPECT_EQ(back.sphere_reflectance[1], 0.04);
+    pt_rig old = rig;
+    old.struct_size = offsetof(pt_rig, sphere_fresnel);
+    ASSERT_EQ(pt_rig_save(&old, (dir + "/old.json").c_str()), PT_OK) << pt_last_error();
+    ASSERT_EQ(pt_rig_load((dir + "/old.json").c_str(), &back), PT_OK);
+    EXPECT_EQ(back.sphere_fresnel, 0.0);
+    rig.sphere_fresnel = 2;
+    EXPECT_EQ(pt_rig_save(&rig, (dir + "/bad.json").c_str()), PT_ERROR_FORMAT);
+    EXPECT_NE(std::string(pt_last_error()).find("sphere.fresnel"), std::string::npos) << pt_last_error();
+}

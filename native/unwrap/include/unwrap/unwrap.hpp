@@ -8,7 +8,9 @@
 //   gamma(i) = 2 i - asin(k sin i),   i in [0, pi/2],
 // (the sine law; Alhazen's quartic in disguise), whose slope stays in [2 - k, 2]: Newton's
 // method on i is well conditioned everywhere, up to the rim (i = pi/2, gamma = pi - asin k).
-// Beyond that is the blind cone behind the sphere.
+// Beyond that is the blind cone behind the sphere. Each texel is divided by the sphere's
+// reflectance at its own incidence i (Rig::reflectance_at: constant for a chrome ball,
+// Schlick's Fresnel for a black glossy one).
 //
 // Measured (pt_probe_bench, 1280x720 studio orbit, 256x128 map, one core, CPU medians, the
 // earlier solver in the same run): the mirror solve of every texel 6.3 ms with the earlier
