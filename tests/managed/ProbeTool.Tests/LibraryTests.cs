@@ -138,10 +138,23 @@ public class LibraryTests
         Assert.That(rig.MarkerSizeM, Is.EqualTo(0.10));
         Assert.That(rig.SphereRadiusM, Is.EqualTo(0.03));
         Assert.That(rig.SphereCenterM, Is.EqualTo(new Vec3(0.12, 0, 0.05)));
+        Assert.That(rig.SphereFresnel, Is.EqualTo(0));  // a chrome ball: constant reflectance
         Assert.That(new Rig(), Is.EqualTo(rig));
         Assert.That(new StudioOptions().Rig, Is.EqualTo(rig));
         Assert.That(new StudioOptions().HdriPath, Is.Null);
         Assert.That(new UnwrapOptions().EnvHeight, Is.GreaterThan(0));
         Assert.That(new SequenceOptions().FrameCount, Is.GreaterThan(0));
+    }
+
+    [Test]
+    public void BlackGlossyRigRoundTripsThroughRigJson()
+    {
+        using var tmp = new TestSupport.TempDir();
+        var black = Rig.Defaults() with { SphereReflectance = Rgb.Gray(0.04), SphereFresnel = 1 };
+        black.Save(tmp.File("rig.json"));
+        Assert.That(File.ReadAllText(tmp.File("rig.json")), Does.Contain("\"fresnel\""));
+        Assert.That(Rig.Load(tmp.File("rig.json")), Is.EqualTo(black));
+        var e = Assert.Throws<ProbeToolFormatException>(() => (black with { SphereFresnel = 1.5 }).Save(tmp.File("bad.json")))!;
+        Assert.That(e.Message, Does.Contain("sphere.fresnel"));
     }
 }
