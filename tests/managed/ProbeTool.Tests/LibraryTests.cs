@@ -92,7 +92,7 @@ public class LibraryTests
     [TestCase(typeof(PtLoadReport), 40)]
     [TestCase(typeof(PtCameraDesc), 656)]
     [TestCase(typeof(PtPose), 96)]
-    [TestCase(typeof(PtRig), 104)]
+    [TestCase(typeof(PtRig), 112)]
     [TestCase(typeof(PtResponse), 16)]
     [TestCase(typeof(PtStudioOptions), 232)]
     [TestCase(typeof(PtCalibrateReflectanceOptions), 16)]
@@ -106,7 +106,9 @@ public class LibraryTests
         Assert.That(sizeOf.Invoke(null, null), Is.EqualTo(size));
     }
 
+    [TestCase(typeof(PtRig), "sphere_fresnel", 104)]
     [TestCase(typeof(PtStudioOptions), "rig", 32)]
+    [TestCase(typeof(PtStudioOptions), "gain", 176)]
     [TestCase(typeof(PtStudioOptions), "response", 184)]
     [TestCase(typeof(PtStudioOptions), "supersampling", 216)]
     [TestCase(typeof(PtStudioOptions), "mirror_reflects_table", 224)]
@@ -136,10 +138,23 @@ public class LibraryTests
         Assert.That(rig.MarkerSizeM, Is.EqualTo(0.10));
         Assert.That(rig.SphereRadiusM, Is.EqualTo(0.03));
         Assert.That(rig.SphereCenterM, Is.EqualTo(new Vec3(0.12, 0, 0.05)));
+        Assert.That(rig.SphereFresnel, Is.EqualTo(0));  // a chrome ball: constant reflectance
         Assert.That(new Rig(), Is.EqualTo(rig));
         Assert.That(new StudioOptions().Rig, Is.EqualTo(rig));
         Assert.That(new StudioOptions().HdriPath, Is.Null);
         Assert.That(new UnwrapOptions().EnvHeight, Is.GreaterThan(0));
         Assert.That(new SequenceOptions().FrameCount, Is.GreaterThan(0));
+    }
+
+    [Test]
+    public void BlackGlossyRigRoundTripsThroughRigJson()
+    {
+        using var tmp = new TestSupport.TempDir();
+        var black = Rig.Defaults() with { SphereReflectance = Rgb.Gray(0.04), SphereFresnel = 1 };
+        black.Save(tmp.File("rig.json"));
+        Assert.That(File.ReadAllText(tmp.File("rig.json")), Does.Contain("\"fresnel\""));
+        Assert.That(Rig.Load(tmp.File("rig.json")), Is.EqualTo(black));
+        var e = Assert.Throws<ProbeToolFormatException>(() => (black with { SphereFresnel = 1.5 }).Save(tmp.File("bad.json")))!;
+        Assert.That(e.Message, Does.Contain("sphere.fresnel"));
     }
 }
