@@ -90,6 +90,16 @@ T read_struct(const T* p, void (*defaults)(T*)) {
     return out;
 }
 
+// Copies `value` into a caller's struct of `out->struct_size` bytes (possibly an older, smaller
+// struct: the fields it has), and says how much was written.
+template <typename T>
+void write_struct(const T& value, T* out, const char* name) {
+    const uint32_t n = std::min<uint32_t>(out->struct_size, sizeof(T));
+    if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, std::string(name) + ".struct_size: set it to sizeof");
+    std::memcpy(out, &value, n);
+    out->struct_size = n;
+}
+
 // The caller's options (checked, possibly an older, smaller struct), or the defaults for NULL.
 template <typename T>
 T options_or_defaults(const T* options, void (*defaults)(T*)) {
@@ -131,19 +141,21 @@ pt::Rig to_rig(const pt_rig& r) {
     return rig;
 }
 
-void from_rig(const pt::Rig& rig, pt_rig* out) {
-    std::memset(out, 0, sizeof *out);
-    out->struct_size = sizeof *out;
+pt_rig rig_of(const pt::Rig& rig) {
+    pt_rig out;
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
     if (rig.marker_family.size() >= PT_FAMILY_NAME_CAPACITY) pt::fail(pt::Status::Format, "marker.family: name too long");
-    std::memcpy(out->marker_family, rig.marker_family.c_str(), rig.marker_family.size() + 1);
-    out->marker_id = rig.marker_id;
-    out->marker_size_m = rig.marker_size_m;
+    std::memcpy(out.marker_family, rig.marker_family.c_str(), rig.marker_family.size() + 1);
+    out.marker_id = rig.marker_id;
+    out.marker_size_m = rig.marker_size_m;
     for (int i = 0; i < 3; ++i) {
-        out->sphere_center_m[i] = rig.sphere_center_m[i];
-        out->sphere_reflectance[i] = rig.sphere_reflectance[i];
+        out.sphere_center_m[i] = rig.sphere_center_m[i];
+        out.sphere_reflectance[i] = rig.sphere_reflectance[i];
     }
-    out->sphere_radius_m = rig.sphere_radius_m;
-    out->sphere_fresnel = rig.sphere_fresnel;
+    out.sphere_radius_m = rig.sphere_radius_m;
+    out.sphere_fresnel = rig.sphere_fresnel;
+    return out;
 }
 
 pt::Pose to_pose(const pt_pose* p) {
@@ -371,14 +383,15 @@ PT_API pt_status pt_pose_look_at(const double eye[3], const double target[3], co
 }
 
 PT_API void pt_rig_defaults(pt_rig* rig) {
-    if (rig) from_rig(pt::Rig(), rig);
+    if (rig) *rig = rig_of(pt::Rig());
 }
 
 PT_API pt_status pt_rig_load(const char* path, pt_rig* out) {
     return guarded([&] {
         need(path, "path");
         need(out, "out");
-        from_rig(pt::load_rig(path), out);
+        const pt_rig loaded = rig_of(pt::load_rig(path));
+        write_struct(loaded, out, "out");
     });
 }
 
@@ -1279,10 +1292,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
             out.opencv_time_s = r.opencv.time_s;
             out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
             out.opencv_inliers_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv.inliers_rms_px;
-            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
-            if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
-            std::memcpy(result_out, &out, n);
-            result_out->struct_size = n;
+            write_struct(out, result_out, "result_out");
         }
     });
 }
@@ -1350,7 +1360,7 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
         }
         rig.sphere_center_m = r.sphere.center_m;
         rig.sphere_radius_m = r.sphere.radius_m;
-        from_rig(rig, rig_out);
+        write_struct(rig_of(rig), rig_out, "rig_out");
         if (result_out) {
             pt_calibrate_sphere_result out{};
             out.struct_size = sizeof out;
@@ -1367,10 +1377,7 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
             out.time_s = r.sphere.time_s;
             out.views_used = static_cast<int32_t>(r.views.size());
             out.views_rejected = static_cast<int32_t>(r.rejected.size());
-            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
-            if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
-            std::memcpy(result_out, &out, n);
-            result_out->struct_size = n;
+            write_struct(out, result_out, "result_out");
         }
     });
 }
@@ -1732,7 +1739,7 @@ PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* re
             pt::write_reflectance_report(f, r, names[source], report_path);
         }
         r.sphere_reflectance = f.result.reflectance;
-        from_rig(r, rig_out);
+        write_struct(rig_of(r), rig_out, "rig_out");
         if (result_out) {
             pt_calibrate_reflectance_result out{};
             out.struct_size = sizeof out;
@@ -1751,9 +1758,7 @@ PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* re
             out.views_measured = m.views_measured;
             out.time_s = f.time_s;
             out.response_source = source;
-            const uint32_t n = std::min<uint32_t>(result_out->struct_size, sizeof out);
-            std::memcpy(result_out, &out, n);
-            result_out->struct_size = n;
+            write_struct(out, result_out, "result_out");
         }
     });
 }

@@ -491,6 +491,7 @@ TEST(Abi, RigFresnelRoundTripsAndOldStructsGetTheConstant) {
     rig.sphere_fresnel = 1;
     ASSERT_EQ(pt_rig_save(&rig, (dir + "/rig.json").c_str()), PT_OK) << pt_last_error();
     pt_rig back;
+    back.struct_size = sizeof back;
     ASSERT_EQ(pt_rig_load((dir + "/rig.json").c_str(), &back), PT_OK) << pt_last_error();
     EXPECT_EQ(back.sphere_fresnel, 1.0);
     EXPECT_EQ(back.sphere_reflectance[1], 0.04);
@@ -499,6 +500,18 @@ TEST(Abi, RigFresnelRoundTripsAndOldStructsGetTheConstant) {
     ASSERT_EQ(pt_rig_save(&old, (dir + "/old.json").c_str()), PT_OK) << pt_last_error();
     ASSERT_EQ(pt_rig_load((dir + "/old.json").c_str(), &back), PT_OK);
     EXPECT_EQ(back.sphere_fresnel, 0.0);
+    // A caller built against the older, smaller pt_rig gets its fields and nothing beyond them.
+    pt_rig small;
+    small.struct_size = offsetof(pt_rig, sphere_fresnel);
+    small.sphere_fresnel = -123;  // stands for the caller's next variable
+    ASSERT_EQ(pt_rig_load((dir + "/rig.json").c_str(), &small), PT_OK) << pt_last_error();
+    EXPECT_EQ(small.struct_size, offsetof(pt_rig, sphere_fresnel));
+    EXPECT_EQ(small.sphere_reflectance[2], 0.04);
+    EXPECT_EQ(small.sphere_fresnel, -123);
+    pt_rig unset;
+    unset.struct_size = 0;
+    EXPECT_EQ(pt_rig_load((dir + "/rig.json").c_str(), &unset), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("struct_size"), std::string::npos) << pt_last_error();
     rig.sphere_fresnel = 2;
     EXPECT_EQ(pt_rig_save(&rig, (dir + "/bad.json").c_str()), PT_ERROR_FORMAT);
     EXPECT_NE(std::string(pt_last_error()).find("sphere.fresnel"), std::string::npos) << pt_last_error();

@@ -128,6 +128,7 @@ TEST(AbiCalibration, BadInputsNameTheFieldOrFile) {
     pt_rig rig;
     pt_rig_defaults(&rig);
     pt_rig out;
+    out.struct_size = sizeof out;
     EXPECT_EQ(pt_calibrate_sphere(missing, 3, nullptr, &rig, &so, nullptr, nullptr, nullptr, &out, nullptr),
               PT_ERROR_INVALID_ARGUMENT);
     EXPECT_NE(std::string(pt_last_error()).find("camera"), std::string::npos);
@@ -175,6 +176,7 @@ TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
     pt_calibrate_sphere_options o;
     pt_calibrate_sphere_options_defaults(&o);
     pt_rig out;
+    out.struct_size = sizeof out;
     pt_calibrate_sphere_result r;
     r.struct_size = sizeof r;
     int calls = 0;

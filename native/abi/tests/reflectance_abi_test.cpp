@@ -61,6 +61,7 @@ TEST(AbiReflectance, FromAFilmedFolderUpdatesTheRig) {
     pt_rig nominal = truth;
     for (int c = 0; c < 3; ++c) nominal.sphere_reflectance[c] = 0.5;  // what a user starts from
     pt_rig out;
+    out.struct_size = sizeof out;
     pt_calibrate_reflectance_result r;
     r.struct_size = sizeof r;
     int calls = 0;

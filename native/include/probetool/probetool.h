@@ -184,6 +184,8 @@ typedef struct pt_rig {
 } pt_rig;
 
 PT_API void pt_rig_defaults(pt_rig* rig); /* tag36h11 #0, 0.10 m; 0.03 m ball at (0.12,0,0.05) */
+/* Set out->struct_size first (sizeof(pt_rig); an older, smaller size receives the fields it
+ * has), as for every pt_rig this ABI writes (rig_out of the calibrations too). */
 PT_API pt_status pt_rig_load(const char* path, pt_rig* out);
 PT_API pt_status pt_rig_save(const pt_rig* rig, const char* path);
 
