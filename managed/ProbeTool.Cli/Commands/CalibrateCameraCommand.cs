@@ -52,10 +52,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         var files = CalibrateCommand.ExpandFiles("--images", parse.GetValue(_images)!);
         string board = parse.GetValue(_board)!;
         string outPath = Path.GetFullPath(parse.GetValue(_out)!);
-        string? reportDir = parse.GetValue(_report) is string r ? Path.GetFullPath(r) : null;
-        if (reportDir is not null)
-            Directory.CreateDirectory(reportDir);
-        string? reportJson = reportDir is null ? null : Path.Combine(reportDir, "report.json");
+        var (reportDir, reportJson) = CalibrateCommand.ReportPaths(parse, _report);
         var options = new CameraCalibrationOptions { LensModel = parse.GetValue(_lensmodel)!, RejectOutliers = !parse.GetValue(_keepOutliers) };
 
         CameraCalibrationResult? result = null;

@@ -51,6 +51,15 @@ internal sealed class CalibrateCommand : ICliCommand
         return files;
     }
 
+    /// <summary>--report DIR: the folder (created) and its report.json, or nulls without the option.</summary>
+    internal static (string? Dir, string? Json) ReportPaths(ParseResult parse, Option<string?> report)
+    {
+        if (parse.GetValue(report) is not string r) return (null, null);
+        string dir = Path.GetFullPath(r);
+        Directory.CreateDirectory(dir);
+        return (dir, Path.Combine(dir, "report.json"));
+    }
+
     /// <summary>The .png and .jpg files of a folder, sorted by name.</summary>
     internal static List<string> ImagesIn(string option, string dir)
     {

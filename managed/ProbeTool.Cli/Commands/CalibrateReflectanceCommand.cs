@@ -39,10 +39,7 @@ internal sealed class CalibrateReflectanceCommand : ICliCommand
         var rig = Inputs.Load("--rig", parse.GetValue(_rig)!, Rig.Load);
         string? response = parse.GetValue(_response) is string rp ? Inputs.ExistingFile("--response", rp) : null;
         string outPath = Path.GetFullPath(parse.GetValue(_out)!);
-        string? reportDir = parse.GetValue(_report) is string r ? Path.GetFullPath(r) : null;
-        if (reportDir is not null)
-            Directory.CreateDirectory(reportDir);
-        string? reportJson = reportDir is null ? null : Path.Combine(reportDir, "report.json");
+        var (reportDir, reportJson) = CalibrateCommand.ReportPaths(parse, _report);
 
         ReflectanceCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate reflectance", progress =>

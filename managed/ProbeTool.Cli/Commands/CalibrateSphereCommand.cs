@@ -48,10 +48,7 @@ internal sealed class CalibrateSphereCommand : ICliCommand
             options = options with { HoldoutEvery = every };
         }
         string outPath = Path.GetFullPath(parse.GetValue(_out)!);
-        string? reportDir = parse.GetValue(_report) is string r ? Path.GetFullPath(r) : null;
-        if (reportDir is not null)
-            Directory.CreateDirectory(reportDir);
-        string? reportJson = reportDir is null ? null : Path.Combine(reportDir, "report.json");
+        var (reportDir, reportJson) = CalibrateCommand.ReportPaths(parse, _report);
 
         SphereCalibrationResult? result = null;
         ProgressDisplay.Run("calibrate sphere", progress =>

@@ -1,6 +1,7 @@
 // The calibration section of the C ABI, as a user calls it: image files in, a camera model
 // or a rig out, against known truth.
 #include "probetool/probetool.h"
+#include "abi_fixtures.hpp"
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
@@ -136,16 +137,8 @@ TEST(AbiCalibration, BadInputsNameTheFieldOrFile) {
 
 TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
     const std::string dir = pt::fixtures::scratch("abi-calibrate-sphere");
-    pt_camera_desc desc;
-    pt_camera_desc_defaults(&desc);
-    desc.width = 640;
-    desc.height = 480;
-    std::snprintf(desc.lensmodel, sizeof desc.lensmodel, "LENSMODEL_OPENCV4");
-    desc.num_intrinsics = 8;
-    const double k[8] = {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0};
-    for (int i = 0; i < 8; ++i) desc.intrinsics[i] = k[i];
-    pt_camera* cam = nullptr;
-    ASSERT_EQ(pt_camera_create(&desc, &cam), PT_OK) << pt_last_error();
+    pt_camera* cam = pt::fixtures::abi_camera("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0});
+    ASSERT_NE(cam, nullptr);
     pt_studio_options so;
     pt_studio_options_defaults(&so);
     const std::string hdri = pt::fixtures::hdri("courtyard");
@@ -202,15 +195,9 @@ TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
 // through the ABI: the whole path a user without a camera can try.
 TEST(AbiCalibration, CameraFromRenderedAprilTagGridAgainstTheTruth) {
     const std::string dir = pt::fixtures::scratch("abi-calibrate-apriltag");
-    pt_camera_desc d;
-    pt_camera_desc_defaults(&d);
-    std::snprintf(d.lensmodel, sizeof d.lensmodel, "LENSMODEL_OPENCV5");
     const double truth[9] = {610, 605, 321, 238, -0.22, 0.08, 0.0006, -0.0004, -0.02};
-    d.num_intrinsics = 9;
-    for (int i = 0; i < 9; ++i) d.intrinsics[i] = truth[i];
-    d.width = 640, d.height = 480;
-    pt_camera* camera = nullptr;
-    ASSERT_EQ(pt_camera_create(&d, &camera), PT_OK) << pt_last_error();
+    pt_camera* camera = pt::fixtures::abi_camera("LENSMODEL_OPENCV5", {610, 605, 321, 238, -0.22, 0.08, 0.0006, -0.0004, -0.02});
+    ASSERT_NE(camera, nullptr);
     const char* board = "apriltag:5x4:0.03";
     const int views = 8;
     std::vector<pt_pose> poses(views);

@@ -1,6 +1,7 @@
 // The mirror-reflectance section of the C ABI, as a user calls it: a filmed frames folder in,
 // the rig with its reflectance out, against the studio's truth.
 #include "probetool/probetool.h"
+#include "abi_fixtures.hpp"
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
@@ -11,17 +12,7 @@
 namespace {
 
 pt_camera* opencv4_camera() {
-    pt_camera_desc desc;
-    pt_camera_desc_defaults(&desc);
-    desc.width = 640;
-    desc.height = 480;
-    std::snprintf(desc.lensmodel, sizeof desc.lensmodel, "LENSMODEL_OPENCV4");
-    desc.num_intrinsics = 8;
-    const double k[8] = {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0};
-    for (int i = 0; i < 8; ++i) desc.intrinsics[i] = k[i];
-    pt_camera* cam = nullptr;
-    EXPECT_EQ(pt_camera_create(&desc, &cam), PT_OK) << pt_last_error();
-    return cam;
+    return pt::fixtures::abi_camera("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0});
 }
 
 // A folder filmed by the studio with the table in the mirror, on an orbit at `height_m`.
