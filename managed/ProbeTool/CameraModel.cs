@@ -28,8 +28,14 @@ public sealed record CameraDescription(string LensModel, IReadOnlyList<double> I
     /// <summary>The distortion terms (intrinsics after fx, fy, cx, cy).</summary>
     public IReadOnlyList<double> Distortion => Intrinsics.Skip(4).ToArray();
 
-    /// <summary>Horizontal field of view in degrees, from fx and the width (ignoring distortion).</summary>
-    public double HorizontalFovDeg => 2 * Math.Atan(Width / 2.0 / Fx) * 180 / Math.PI;
+    /// <summary>Horizontal field of view in degrees, from fx and the width (ignoring distortion;
+    /// stereographic: r = 2 f tan(theta/2), every other model as a pinhole: r = f tan(theta)).</summary>
+    public double HorizontalFovDeg => IsStereographic(LensModel)
+        ? 4 * Math.Atan(Width / 4.0 / Fx) * 180 / Math.PI
+        : 2 * Math.Atan(Width / 2.0 / Fx) * 180 / Math.PI;
+
+    private static bool IsStereographic(string lensModel) =>
+        NormalizeLensModel(lensModel) == "LENSMODEL_STEREOGRAPHIC";
 
     /// <summary>The plugin's default camera (<c>pt_camera_desc_defaults</c>: 1280x720 pinhole, 60 deg h-FOV).</summary>
     public static unsafe CameraDescription Defaults()
@@ -41,7 +47,11 @@ public sealed record CameraDescription(string LensModel, IReadOnlyList<double> I
 
     /// <summary>
     /// A camera of horizontal field of view <paramref name="hfovDeg"/>, square pixels and the
-    /// principal point at the image centre ((W-1)/2, (H-1)/2), with optional distortion.
+    /// principal point at the image centre ((W-1)/2, (H-1)/2), with optional distortion. The
+    /// focal length puts the image's side edges hfov/2 off-axis through the lens model's own
+    /// projection: f = (W/2) / (2 tan(hfov/4)) for LENSMODEL_STEREOGRAPHIC (r = 2 f tan(theta/2),
+    /// a fisheye: up to 180 deg and beyond), f = (W/2) / tan(hfov/2) for the pinhole and
+    /// OpenCV models (distortion ignored).
     /// </summary>
     /// <param name="width">Pixels.</param>
     /// <param name="height">Pixels.</param>
@@ -55,7 +65,9 @@ public sealed record CameraDescription(string LensModel, IReadOnlyList<double> I
             throw new ArgumentOutOfRangeException(nameof(hfovDeg), hfovDeg, "the field of view must be in (0, 180) degrees");
         distortion ??= Array.Empty<double>();
         lensModel = lensModel is null ? LensModelFor(distortion.Count) : NormalizeLensModel(lensModel);
-        double f = width / 2.0 / Math.Tan(hfovDeg * Math.PI / 360);
+        double f = IsStereographic(lensModel)
+            ? width / 2.0 / (2 * Math.Tan(hfovDeg * Math.PI / 720))
+            : width / 2.0 / Math.Tan(hfovDeg * Math.PI / 360);
         var intrinsics = new List<double> { f, f, (width - 1) / 2.0, (height - 1) / 2.0 };
         intrinsics.AddRange(distortion);
         return new CameraDescription(lensModel, intrinsics, width, height);

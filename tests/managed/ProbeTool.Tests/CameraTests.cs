@@ -58,6 +58,27 @@ public class CameraTests
         Assert.That(double.IsNaN(px[2]) && double.IsNaN(px[3]), Is.True, "z <= 0 gives NaN");
     }
 
+    // The field of view is the lens model's own: a ray hfov/2 off-axis, projected by mrcal
+    // through the native plugin, must land on the image's side edge (x = -0.5 and W - 0.5 with
+    // mrcal's pixel centres; the principal point is at (W-1)/2). A pinhole focal length on a
+    // stereographic lens would put it hundreds of pixels off (170 deg: f = 56 px instead of 349).
+    [TestCase("LENSMODEL_STEREOGRAPHIC", 170.0)]
+    [TestCase("LENSMODEL_STEREOGRAPHIC", 100.0)]
+    [TestCase("LENSMODEL_PINHOLE", 100.0)]
+    public void FieldOfViewReachesTheImageEdgeThroughTheLensModel(string lensModel, double hfovDeg)
+    {
+        var desc = CameraDescription.FromFov(1280, 960, hfovDeg, lensModel);
+        Assert.That(desc.LensModel, Is.EqualTo(lensModel));
+        Assert.That(desc.HorizontalFovDeg, Is.EqualTo(hfovDeg).Within(1e-9), "HorizontalFovDeg inverts FromFov");
+        using var cam = CameraModel.Create(desc);
+        double half = hfovDeg * Math.PI / 360;
+        var (u, v) = cam.Project(new Vec3(Math.Sin(half), 0, Math.Cos(half)));
+        Assert.That(u, Is.EqualTo(desc.Cx + 640).Within(1e-6));
+        Assert.That(v, Is.EqualTo(desc.Cy).Within(1e-6));
+        if (lensModel == "LENSMODEL_STEREOGRAPHIC")
+            Assert.That(desc.Fx, Is.EqualTo(640 / (2 * Math.Tan(hfovDeg * Math.PI / 720))).Within(1e-9));
+    }
+
     [Test]
     public void UnprojectInvertsProjectWithDistortion()
     {
