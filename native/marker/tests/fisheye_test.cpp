@@ -14,8 +14,10 @@ namespace {
 
 constexpr int kW = 1280, kH = 960;
 
+double stereographic_focal() { return 0.5 * kW / (2 * std::tan(deg2rad(170) / 4)); }  // r = 2 f tan(theta/2): 170 deg across
+
 CameraModel fisheye() {
-    const double f = 0.5 * kW / (2 * std::tan(deg2rad(170) / 4));  // r = 2 f tan(theta/2): 170 deg across
+    const double f = stereographic_focal();
     return CameraModel("LENSMODEL_STEREOGRAPHIC", {f, f, (kW - 1) * 0.5, (kH - 1) * 0.5}, kW, kH);
 }
 
@@ -53,11 +55,11 @@ Result track_at(const Studio& studio, double off_axis_deg, uint64_t seed) {
     return r;
 }
 
-void print(double off_axis, const Result& r) {
+void print(double off_axis, const Result& r, const char* lens = "stereographic") {
     if (!r.found)
-        std::printf("tag %4.0f deg off-axis: not found\n", off_axis);
+        std::printf("%-13s tag %4.0f deg off-axis: not found\n", lens, off_axis);
     else
-        std::printf("tag %4.0f deg off-axis: rotation %.3f deg, translation %.3f mm, corner rms %.3f px, %d edge points\n",
+        std::printf("%-13s tag %4.0f deg off-axis: rotation %.3f deg, translation %.3f mm, corner rms %.3f px, %d edge points\n", lens,
                     off_axis, r.rot_deg, r.trans_mm, r.rms_px, r.edge_points);
 }
 
@@ -73,12 +75,21 @@ TEST(FisheyeMarker, PoseThroughAStereographicLensFromCentreToHalfWay) {
     // Tag ~120 px wide at the centre (0.3 m, f = 349 px), growing off-axis (the lens is
     // conformal, scale f / cos^2(theta/2)). Tolerances as Marker.PoseIsAccurateForEveryLensModel
     // (rotation 0.3 deg, translation 0.8 mm), the pose refined on all four edges through the
-    // lens model (measured up to 55 deg: 0.04-0.08 deg, 0.03-0.17 mm).
+    // lens model (measured up to 55 deg: 0.06-0.14 deg, 0.01-0.17 mm). Beside each, like for
+    // like, a pinhole aimed at the tag with the focal length that gives it the same size in
+    // pixels (f / cos^2(theta/2)), printed for comparison and held to the same tolerances.
     const Studio studio(courtyard(), fisheye());
     int k = 0;
     for (double off_axis : {0.0, 20.0, 40.0, 55.0}) {
         const Result r = track_at(studio, off_axis, 30 + k++);
         print(off_axis, r);
+        const double c = std::cos(deg2rad(off_axis) / 2), f = stereographic_focal() / (c * c);
+        const Studio pin(courtyard(), CameraModel("LENSMODEL_PINHOLE", {f, f, (kW - 1) * 0.5, (kH - 1) * 0.5}, kW, kH));
+        const Result p = track_at(pin, 0, 30 + k);
+        print(0, p, "pinhole");
+        ASSERT_TRUE(p.found) << off_axis;
+        EXPECT_LT(p.rot_deg, 0.3) << off_axis;
+        EXPECT_LT(p.trans_mm, 0.8) << off_axis;
         ASSERT_TRUE(r.found) << off_axis;
         EXPECT_LT(r.rot_deg, 0.3) << off_axis;
         EXPECT_LT(r.trans_mm, 0.8) << off_axis;
