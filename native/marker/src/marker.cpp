@@ -221,14 +221,20 @@ int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double
             },
             m, refined, iterations);
     }
-    // Guard: the edges correct the corners' bias (tenths of a pixel), not their detection.
+    // Guard: the edges correct the corners' bias, not their detection: no corner may move by
+    // 2 px or 2.5% of the tag's mean edge in pixels, whichever is more. Through a fisheye far
+    // off-axis libapriltag's straight-line fit to the curved edges leaves its corners 2-3 px
+    // out on a ~160-200 px tag (fisheye_test.cpp), which the edges do correct.
     std::array<Vec3, 4> c0, c1;
     for (int i = 0; i < 4; ++i) c0[i] = pose.to_camera(X[i]), c1[i] = refined.to_camera(X[i]);
     std::array<cv::Point2d, 4> q0, q1;
     camera.project(c0.data(), 4, q0.data());
     camera.project(c1.data(), 4, q1.data());
+    double perimeter = 0;
+    for (int i = 0; i < 4; ++i) perimeter += cv::norm(q0[(i + 1) % 4] - q0[i]);
+    const double guard_px = std::max(2.0, 0.025 * perimeter / 4);
     for (int i = 0; i < 4; ++i)
-        if (!(cv::norm(q0[i] - q1[i]) < 2.0)) return 0;
+        if (!(cv::norm(q0[i] - q1[i]) < guard_px)) return 0;
     distances(refined, r.data());
     double ss = 0;
     for (double v : r) ss += v * v;

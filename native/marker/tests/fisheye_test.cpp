@@ -99,27 +99,26 @@ TEST(FisheyeMarker, PoseThroughAStereographicLensFromCentreToHalfWay) {
 }
 
 TEST(FisheyeMarker, WhereTrackingDegradesNearTheEdge) {
-    // Measured stability boundary. From ~60 deg off-axis the edge refinement gives up (0 edge
-    // points; not yet diagnosed, most likely: libapriltag fits straight lines to the tag's curved edges, so the corners it
-    // starts from are off by more than the edge search or the 2 px guard allows) and the
-    // pose is the corners' alone: still found, within 0.5 deg and 2.5 mm up to 72 deg
-    // (measured 0.24-0.36 deg, 1.25-1.5 mm: the sRGB corner bias Marker.EdgeRefinementRemoves
-    // TheResponseBias shows, plus the straight-line fit). At 74 deg the tag is found with
-    // degrees of error, but its corner RMS (> 1 px, measured 1.5) flags it; from 76 deg
-    // libapriltag no longer finds it.
+    // Measured stability boundary. From ~60 deg off-axis libapriltag's straight-line fit to the
+    // tag's curved edges leaves its corners 2-3 px out (the corners' pose alone: 0.23-0.39 deg,
+    // 1.2-1.5 mm); the edge refinement through the lens model corrects that, its guard scaled
+    // with the tag's size (a fixed 2 px guard rejected it here). Tolerances as above up to
+    // 72 deg (measured 0.05-0.17 deg, 0.04-0.45 mm). At 74 deg the tag reaches the image's
+    // edge: still found, its corner RMS (1.4 px) flagging the fit; from 76 deg libapriltag no
+    // longer finds it, and the tracker says so (never a bad pose that looks good).
     const Studio studio(courtyard(), fisheye());
     int k = 0;
     for (double off_axis : {60.0, 65.0, 70.0, 72.0}) {
         const Result r = track_at(studio, off_axis, 40 + k++);
         print(off_axis, r);
         ASSERT_TRUE(r.found) << off_axis;
-        EXPECT_LT(r.rot_deg, 0.5) << off_axis;
-        EXPECT_LT(r.trans_mm, 2.5) << off_axis;
+        EXPECT_LT(r.rot_deg, 0.3) << off_axis;
+        EXPECT_LT(r.trans_mm, 0.8) << off_axis;
+        EXPECT_EQ(r.edge_points, 40) << off_axis;
     }
     for (double off_axis : {74.0, 76.0, 80.0}) {
         const Result r = track_at(studio, off_axis, 40 + k++);
         print(off_axis, r);
-        // Never a bad pose that looks good: either within the tolerance above or flagged.
         if (r.found) EXPECT_TRUE((r.rot_deg < 0.5 && r.trans_mm < 2.5) || r.rms_px > 1.0) << off_axis;
     }
 }

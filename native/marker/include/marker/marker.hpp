@@ -130,7 +130,8 @@ private:
 // points searched along the projected edges' normals within +-search_px in linear values,
 // then Gauss-Newton with Huber weights on their distances to the projected edges through
 // the lens model. Returns the number of edge points used, 0 if fewer than 3 edges had 3
-// points or the result moved a corner by 2 px or more (then `pose` is left untouched).
+// points or the result moved a corner by 2 px or 2.5% of the tag's mean edge (whichever is
+// more) or further (then `pose` is left untouched).
 int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double size_m, const Response& response,
                          int samples_per_edge, double search_px, int iterations, Pose& pose, double* rms_px = nullptr);
 
