@@ -154,7 +154,7 @@ const char* kDetectedHeader =
 
 void detected_row(const char* model, const IntrinsicsResult& r, size_t views, const std::string& truth) {
     std::printf("| %s -> %s | %zu | %.4f | %.4f | %.4f | %d | %.4f | %.4f | %.4f | %.1f | %.1f | %s |\n", model,
-                r.camera.lensmodel().c_str(), views, r.rms_px, r.opencv.inliers_rms_px, r.rms_px / r.opencv.inliers_rms_px,
+                r.camera.lensmodel().c_str(), views, r.rms_px, r.opencv_inliers.rms_px, r.rms_px / r.opencv_inliers.rms_px,
                 r.outliers, r.rms_all_px, r.opencv.rms_px, r.rms_all_px / r.opencv.rms_px, 1e3 * r.time_s, 1e3 * r.opencv.time_s,
                 truth.c_str());
 }

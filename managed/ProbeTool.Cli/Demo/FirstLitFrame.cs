@@ -190,8 +190,7 @@ internal static class FirstLitFrame
         _ => Film.Srgb((float)exposureTimesGain),
     };
 
-    private static double Luminance(float[] rgb, int texel) =>
-        0.2126 * rgb[3 * texel] + 0.7152 * rgb[3 * texel + 1] + 0.0722 * rgb[3 * texel + 2];
+    private static double Luminance(float[] rgb, int texel) => Luma(new Rgb(rgb[3 * texel], rgb[3 * texel + 1], rgb[3 * texel + 2]));
 
     /// <summary>Maps a sub-task's progress [0,1] into [from, to] of the whole job.</summary>
     private sealed class StageProgress(IProgress<(double, string)> outer, double from, double to, string stage)

@@ -1291,7 +1291,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
             out.time_s = r.time_s;
             out.opencv_time_s = r.opencv.time_s;
             out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
-            out.opencv_inliers_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv.inliers_rms_px;
+            out.opencv_inliers_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv_inliers.rms_px;
             write_struct(out, result_out, "result_out");
         }
     });

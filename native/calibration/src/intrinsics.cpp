@@ -509,7 +509,6 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
     if (options.lensmodel == "auto") {
         const int folds = std::min<int>(options.folds, static_cast<int>(views.size()));
         require(folds >= 2 && views.size() >= 6, "intrinsics: --lensmodel auto needs at least 6 views to cross-validate");
-        double best = INFINITY;
         steps += static_cast<int>(kAutoModels.size()) * (folds + 1);
         for (const std::string& model : kAutoModels) {
             ModelCandidate c;
@@ -534,14 +533,14 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
                 if (x.status() != Status::InvalidArgument) throw;
                 c.center_sigma_px = -1;  // these views do not determine this model
             }
-            best = std::min(best, c.heldout_rms_px);
             result.candidates.push_back(c);
         }
         // The simplest model that predicts held-out views about as well as the best one and
         // whose projection uncertainty these views determine (J^T J not singular).
-        const ModelCandidate* best_c = nullptr;
-        for (const ModelCandidate& c : result.candidates)
-            if (c.heldout_rms_px == best) best_c = &c;
+        const ModelCandidate* best_c = &*std::min_element(
+            result.candidates.begin(), result.candidates.end(),
+            [](const ModelCandidate& a, const ModelCandidate& b) { return a.heldout_rms_px < b.heldout_rms_px; });
+        const double best = best_c->heldout_rms_px;
         const ModelCandidate* pick = nullptr;
         for (const ModelCandidate& c : result.candidates)
             if (c.heldout_rms_px <= best * (1 + options.auto_tolerance) && c.center_sigma_px > 0) {
@@ -647,10 +646,7 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
         for (size_t v = 0; v < views.size(); ++v)
             for (size_t i = 0; i < inliers[v].corners.size(); ++i)
                 if (result.views[v].outlier[i]) inliers[v].corners[i] = cv::Point2d(NAN, NAN);
-        const OpenCvBaseline b = opencv_baseline(inliers, board, width, height, chosen);
-        result.opencv.inliers_rms_px = b.rms_px;
-        result.opencv.inliers_intrinsics = b.intrinsics;
-        result.opencv.inliers_time_s = b.time_s;
+        result.opencv_inliers = opencv_baseline(inliers, board, width, height, chosen);
     }
     return result;
 }
@@ -774,10 +770,10 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
         j["opencv"] = {{"lensmodel", r.opencv.flags},       {"rms_px", r.opencv.rms_px},
                        {"intrinsics", r.opencv.intrinsics}, {"time_s", r.opencv.time_s},
                        {"intrinsics_minus_opencv", diff},   {"rms_ratio_mrcal_over_opencv", r.rms_all_px / r.opencv.rms_px},
-                       {"inliers", {{"rms_px", r.opencv.inliers_rms_px},
-                                    {"intrinsics", r.opencv.inliers_intrinsics},
-                                    {"time_s", r.opencv.inliers_time_s},
-                                    {"rms_ratio_mrcal_over_opencv", r.rms_px / r.opencv.inliers_rms_px}}}};
+                       {"inliers", {{"rms_px", r.opencv_inliers.rms_px},
+                                    {"intrinsics", r.opencv_inliers.intrinsics},
+                                    {"time_s", r.opencv_inliers.time_s},
+                                    {"rms_ratio_mrcal_over_opencv", r.rms_px / r.opencv_inliers.rms_px}}}};
     }
     std::ofstream f(path);
     if (!f) fail(Status::IO, path + ": cannot write report");

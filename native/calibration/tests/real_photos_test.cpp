@@ -61,7 +61,7 @@ TEST(RealPhotos, RmsNoWorseThanOpenCvOnTheSameCorners) {
         const IntrinsicsResult r = solve(views, true);
         // mrcal drops a few percent of the corners as outliers; OpenCV is refitted on the kept ones.
         EXPECT_LT(r.outliers, r.points / 10);
-        EXPECT_LE(r.rms_px, r.opencv.inliers_rms_px * 1.001) << "mrcal " << r.rms_px << " OpenCV " << r.opencv.inliers_rms_px;
+        EXPECT_LE(r.rms_px, r.opencv_inliers.rms_px * 1.001) << "mrcal " << r.rms_px << " OpenCV " << r.opencv_inliers.rms_px;
         // Real corners on a real lens: well under a pixel, or the detector has gone wrong.
         EXPECT_LT(r.rms_px, 0.5);
     }

@@ -1,6 +1,7 @@
 // The probe's lighting (SH9, lights with stable ids) and its HDR merge of exposure cycles,
 // against the studio's truth.
 #include "core/envmap.hpp"
+#include "env_measures.hpp"
 #include "fixtures.hpp"
 #include "lighting/lighting_json.hpp"
 #include "lighting/sh.hpp"
@@ -16,21 +17,7 @@ using namespace pt;
 
 namespace {
 
-double cone_energy(const cv::Mat& env, const Vec3& axis, double cone_deg) {
-    double e = 0;
-    const double c = std::cos(deg2rad(cone_deg));
-    for (int v = 0; v < env.rows; ++v)
-        for (int u = 0; u < env.cols; ++u)
-            if (envmap_direction(u, v, env.cols, env.rows).dot(axis) >= c)
-                e += luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) * envmap_texel_solid_angle(v, env.cols, env.rows);
-    return e;
-}
-
-// The unwrap test's measure: a 3 deg cone around the sun minus the sky of a 6..9 deg ring.
-double sun_energy(const cv::Mat& env, const Vec3& sun) {
-    const double ring = (cone_energy(env, sun, 9) - cone_energy(env, sun, 6)) / (std::cos(deg2rad(6)) - std::cos(deg2rad(9)));
-    return cone_energy(env, sun, 3) - ring * (1 - std::cos(deg2rad(3)));
-}
+using fixtures::sun_energy;
 
 // The tag's truth as the marker stage: exposures too short for the detector still get their
 // pose, so the test measures the merge alone (a live bracket tracks on its longer exposures).

@@ -6,6 +6,7 @@
 #include "core/error.hpp"
 #include "lighting/sh.hpp"
 #include "studio/studio.hpp"
+#include "env_measures.hpp"
 #include "fixtures.hpp"
 #include "unwrap/unwrap.hpp"
 
@@ -94,22 +95,7 @@ Errors relative_errors(const UnwrapResult& r, const cv::Mat& mask, const cv::Mat
 
 const auto all_texels = [](double) { return true; };
 
-// Energy (luminance x solid angle) within a cone around a direction.
-double cone_energy(const cv::Mat& env, const Vec3& axis, double cone_deg) {
-    double e = 0;
-    const double c = std::cos(deg2rad(cone_deg));
-    for (int v = 0; v < env.rows; ++v)
-        for (int u = 0; u < env.cols; ++u)
-            if (envmap_direction(u, v, env.cols, env.rows).dot(axis) >= c)
-                e += luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) * envmap_texel_solid_angle(v, env.cols, env.rows);
-    return e;
-}
-
-// The sun's energy: a 3 degree cone around it, minus the same cone's sky at 6..9 degrees.
-double sun_energy(const cv::Mat& env, const Vec3& sun) {
-    const double ring = (cone_energy(env, sun, 9) - cone_energy(env, sun, 6)) / (std::cos(deg2rad(6)) - std::cos(deg2rad(9)));
-    return cone_energy(env, sun, 3) - ring * (1 - std::cos(deg2rad(3)));
-}
+using fixtures::sun_energy;
 
 }  // namespace
 

@@ -2,6 +2,7 @@
 #include "imageio/imageio.hpp"
 #include "lighting/sh.hpp"
 #include "studio/studio.hpp"
+#include "env_measures.hpp"
 #include "fixtures.hpp"
 #include "unwrap/unwrap.hpp"
 
@@ -182,16 +183,6 @@ TEST(Unwrap, StudioFrameAgainstTheTruth) {
     EXPECT_LT(p95, 0.35);
 }
 
-// Energy (luminance x solid angle) within a cone around a direction.
-static double cone_energy(const cv::Mat& env, const Vec3& axis, double cone_deg) {
-    double e = 0;
-    const double c = std::cos(deg2rad(cone_deg));
-    for (int v = 0; v < env.rows; ++v)
-        for (int u = 0; u < env.cols; ++u)
-            if (envmap_direction(u, v, env.cols, env.rows).dot(axis) >= c)
-                e += luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) * envmap_texel_solid_angle(v, env.cols, env.rows);
-    return e;
-}
 
 TEST(Unwrap, SunDirectionAndEnergyMatchTheHdri) {
     // A short exposure keeps the sun unclipped. Then the unwrapped sun must sit where the
@@ -210,14 +201,8 @@ TEST(Unwrap, SunDirectionAndEnergyMatchTheHdri) {
     const UnwrapResult r = unwrap_frame(studio, pose, exposure, 256);
     const DominantLight got = find_dominant_light(r.env);
     const double err_deg = rad2deg(angle_between(got.direction, truth.direction));
-    // The sun's energy: a 3 degree cone around it, minus the same cone's sky at 6..9 degrees.
     const cv::Mat truth_env = studio.truth_environment(256);
-    auto sun_energy = [&](const cv::Mat& env) {
-        const double ring = (cone_energy(env, truth.direction, 9) - cone_energy(env, truth.direction, 6)) /
-                            (std::cos(deg2rad(6)) - std::cos(deg2rad(9)));
-        return cone_energy(env, truth.direction, 3) - ring * (1 - std::cos(deg2rad(3)));
-    };
-    const double ratio = sun_energy(r.env) / sun_energy(truth_env);
+    const double ratio = fixtures::sun_energy(r.env, truth.direction) / fixtures::sun_energy(truth_env, truth.direction);
     std::printf("sun: direction error %.3f deg, energy ratio %.3f\n", err_deg, ratio);
     EXPECT_LT(err_deg, 0.5);
     EXPECT_NEAR(ratio, 1.0, 0.10);

@@ -79,11 +79,6 @@ struct OpenCvBaseline {
     double rms_px = 0;  // as cv::calibrateCamera returns it, over every detected corner
     std::vector<double> intrinsics;  // fx fy cx cy k1 k2 p1 p2 [k3 [k4 k5 k6]]
     double time_s = 0;
-    // calibrateCamera again on only the corners mrcal kept as inliers: the like-for-like
-    // comparison with IntrinsicsResult::rms_px (OpenCV rejects nothing by itself).
-    double inliers_rms_px = 0;
-    std::vector<double> inliers_intrinsics;
-    double inliers_time_s = 0;
 };
 
 struct IntrinsicsResult {
@@ -100,7 +95,10 @@ struct IntrinsicsResult {
     std::string uncertainty_method;
     double uncertainty_time_s = 0;  // Var(b) and every point above
     double time_s = 0;          // the whole mrcal calibration of the chosen model (seed included)
-    OpenCvBaseline opencv;
+    OpenCvBaseline opencv;          // on every corner: compare with rms_all_px
+    // calibrateCamera again on only the corners mrcal kept as inliers: the like-for-like
+    // comparison with rms_px (OpenCV rejects nothing by itself).
+    OpenCvBaseline opencv_inliers;
     std::vector<std::string> rejected;  // "file: why", from calibrate_camera_files
 };
 
