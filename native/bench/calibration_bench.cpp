@@ -170,11 +170,7 @@ void real_photos_table() {
     std::printf("## Real photos (OpenCV's left01..14.jpg from Debian's opencv-doc, 640x480, 9x6 corners)\n\n");
     const Chessboard board{9, 6, 0.025};
     try {
-        IntrinsicsOptions o;
-        o.lensmodel = "LENSMODEL_OPENCV5";
-        const IntrinsicsResult found = calibrate_camera_files(paths, board, o);  // detection, once
-        std::vector<BoardView> views;
-        for (const auto& v : found.views) views.push_back({v.name, v.corners});
+        const std::vector<BoardView> views = detect_boards(paths, board).views;  // detection, once
         std::printf("%s", kDetectedHeader);
         for (const char* model : {"LENSMODEL_OPENCV5", "LENSMODEL_OPENCV5 kept outliers", "auto"}) {
             IntrinsicsOptions m;

@@ -651,9 +651,8 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
     return result;
 }
 
-IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
-                                        const IntrinsicsOptions& options,
-                                        const std::function<bool(double, const char*)>& progress) {
+DetectedBoards detect_boards(const std::vector<std::string>& paths, const Chessboard& board,
+                             const std::function<bool(double, const char*)>& progress) {
     board.validate("board");
     require(!paths.empty(), "images: no files given");
     // Detection is the slow part (about 0.3 s an image): batches of images run in parallel,
@@ -666,7 +665,8 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
     std::vector<Found> found(paths.size());
     const int batch = std::max(1u, std::thread::hardware_concurrency());
     for (size_t b0 = 0; b0 < paths.size(); b0 += batch) {
-        if (progress && !progress(0.8 * b0 / paths.size(), "detecting corners")) fail(Status::Cancelled, "calibration cancelled");
+        if (progress && !progress(static_cast<double>(b0) / paths.size(), "detecting corners"))
+            fail(Status::Cancelled, "calibration cancelled");
         const int n = static_cast<int>(std::min<size_t>(batch, paths.size() - b0));
         parallel_for(n, n, [&](int i0, int i1) {
             for (int i = i0; i < i1; ++i) {
@@ -687,38 +687,46 @@ IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, c
             }
         });
     }
-    std::vector<BoardView> views;
-    std::vector<std::string> rejected;
+    DetectedBoards d;
     // One camera, one image size: the size most boards were found at (a stray image of another
     // size, with or without a board, must not decide it).
     std::map<std::pair<int, int>, int> sizes;
     for (const Found& f : found)
         if (f.view) ++sizes[{f.width, f.height}];
-    int width = found[0].width, height = found[0].height, most = 0;
+    d.width = found[0].width, d.height = found[0].height;
+    int most = 0;
     for (size_t i = 0; i < found.size(); ++i) {
         const int n = found[i].view ? sizes[{found[i].width, found[i].height}] : 0;
-        if (n > most) most = n, width = found[i].width, height = found[i].height;
+        if (n > most) most = n, d.width = found[i].width, d.height = found[i].height;
     }
     for (size_t i = 0; i < found.size(); ++i) {
-        if (found[i].view && (found[i].width != width || found[i].height != height))
-            rejected.push_back(paths[i] + ": " + std::to_string(found[i].width) + "x" + std::to_string(found[i].height) +
-                               ", while the boards were found in " + std::to_string(width) + "x" + std::to_string(height) +
-                               " images: one camera, one image size");
+        if (found[i].view && (found[i].width != d.width || found[i].height != d.height))
+            d.rejected.push_back(paths[i] + ": " + std::to_string(found[i].width) + "x" + std::to_string(found[i].height) +
+                                 ", while the boards were found in " + std::to_string(d.width) + "x" + std::to_string(d.height) +
+                                 " images: one camera, one image size");
         else if (found[i].view)
-            views.push_back(*found[i].view);
+            d.views.push_back(*found[i].view);
         else
-            rejected.push_back(found[i].why);
+            d.rejected.push_back(found[i].why);
     }
-    if (views.size() < 3) {
+    return d;
+}
+
+IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
+                                        const IntrinsicsOptions& options,
+                                        const std::function<bool(double, const char*)>& progress) {
+    // Detection takes the first 80%, the solves share the rest.
+    const auto detecting = [&](double f, const char* stage) { return !progress || progress(0.8 * f, stage); };
+    const DetectedBoards d = detect_boards(paths, board, detecting);
+    if (d.views.size() < 3) {
         std::string why;
-        for (const auto& r : rejected) why += "\n  " + r;
-        fail(Status::NotFound, "images: the board was found in " + std::to_string(views.size()) + " of " +
+        for (const auto& r : d.rejected) why += "\n  " + r;
+        fail(Status::NotFound, "images: the board was found in " + std::to_string(d.views.size()) + " of " +
                                    std::to_string(paths.size()) + " images, at least 3 are needed" + why);
     }
-    // Detection took the first 80%, the solves share the rest.
     const auto solving = [&](double f, const char* stage) { return !progress || progress(0.8 + 0.2 * f, stage); };
-    IntrinsicsResult r = calibrate_intrinsics(views, board, width, height, options, solving);
-    r.rejected = rejected;
+    IntrinsicsResult r = calibrate_intrinsics(d.views, board, d.width, d.height, options, solving);
+    r.rejected = d.rejected;
     if (progress) progress(1.0, "done");
     return r;
 }

@@ -2,12 +2,9 @@
 // mrcal solve, and OpenCV's calibrateCamera on exactly the same corners.
 #include "calibration/intrinsics.hpp"
 #include "fixtures.hpp"
-#include "core/parallel.hpp"
-#include "imageio/imageio.hpp"
 
 #include <gtest/gtest.h>
 #include <filesystem>
-#include <optional>
 
 using namespace pt;
 
@@ -29,17 +26,10 @@ TEST(RealPhotos, RmsNoWorseThanOpenCvOnTheSameCorners) {
     const std::vector<std::string> paths = fixtures::opencv_chessboard_photos();
     for (const std::string& path : paths)
         ASSERT_TRUE(std::filesystem::exists(path)) << path << " is missing: install Debian's opencv-doc (scripts/install-deps.sh does)";
-    std::vector<std::optional<BoardView>> found(paths.size());
-    parallel_for(static_cast<int>(paths.size()), 0, [&](int i0, int i1) {
-        for (int i = i0; i < i1; ++i) try {
-                found[i] = detect_board(load_image(paths[i]), kBoard, paths[i]);
-            } catch (const Error& e) {
-                if (e.status() != Status::NotFound) throw;
-            }
-    });
-    std::vector<BoardView> views;
-    for (const auto& f : found)
-        if (f) views.push_back(*f);
+    const DetectedBoards found = detect_boards(paths, kBoard);
+    const std::vector<BoardView>& views = found.views;
+    ASSERT_EQ(found.width, 640);
+    ASSERT_EQ(found.height, 480);
     // 13 photos; the sector-based detector refuses left05, where the board is cut by the frame.
     EXPECT_GE(views.size(), 12u);
 

@@ -109,8 +109,18 @@ IntrinsicsResult calibrate_intrinsics(const std::vector<BoardView>& views, const
                                       int height, const IntrinsicsOptions& options = {},
                                       const std::function<bool(double, const char*)>& progress = {});
 
-// From image files: the board detected in each (files without it are skipped and listed in
-// `rejected`), the image size most boards were found at, then calibrate_intrinsics.
+// The board in each image file, detected in parallel batches: the views found at the image
+// size most boards were found at, and "file: why" for every other file (no board, another
+// size, not 8-bit). progress(fraction, stage) between batches returns false to cancel.
+struct DetectedBoards {
+    std::vector<BoardView> views;
+    std::vector<std::string> rejected;
+    int width = 0, height = 0;
+};
+DetectedBoards detect_boards(const std::vector<std::string>& paths, const Chessboard& board,
+                             const std::function<bool(double, const char*)>& progress = {});
+
+// From image files: detect_boards, at least 3 views, then calibrate_intrinsics.
 // progress(fraction, stage) returns false to cancel.
 IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
                                         const IntrinsicsOptions& options = {},
