@@ -142,7 +142,11 @@ TEST(Capture, ThreadedLiveSourceKeepsTheNewestFrame) {
         EXPECT_GT(f.index, last);  // always newer
         skipped += f.index - last - 1;
         last = f.index;
-        std::this_thread::sleep_for(std::chrono::milliseconds(60));  // a slow reader
+        // A slow reader: it waits until the source has overwritten a frame unread, however
+        // long the studio takes to render one on a loaded machine (bounded: 30 s).
+        const int64_t before = src.dropped();
+        for (int w = 0; w < 3000 && src.dropped() == before; ++w)
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     // Each gap in the indices is a frame that was overwritten unread.
     EXPECT_GT(src.dropped(), 0);
