@@ -22,3 +22,10 @@ target_link_libraries(probetool_mrcal INTERFACE ${MRCAL_LIBRARY})
 find_package(OpenEXR REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(nlohmann_json REQUIRED)
+
+# Photographs: EXIF (exiv2), camera RAW (LibRaw, the thread-safe build), JPEG (libjpeg-turbo)
+# and TIFF/DNG writing (libtiff).
+pkg_check_modules(EXIV2 REQUIRED IMPORTED_TARGET exiv2)
+pkg_check_modules(LIBRAW REQUIRED IMPORTED_TARGET libraw_r)
+pkg_check_modules(LIBTIFF REQUIRED IMPORTED_TARGET libtiff-4)
+pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET libjpeg)

@@ -26,8 +26,8 @@ endfunction()
 probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/response.cpp
   core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp
   DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json)
-probetool_stage(imageio SOURCES imageio/src/imageio.cpp
-  DEPS pt_core OpenEXR::OpenEXR)
+probetool_stage(imageio SOURCES imageio/src/imageio.cpp imageio/src/photo.cpp
+  DEPS pt_core OpenEXR::OpenEXR PkgConfig::EXIV2 PkgConfig::LIBRAW PkgConfig::LIBTIFF PkgConfig::LIBJPEG)
 probetool_stage(camera SOURCES camera/src/camera_model.cpp
   DEPS pt_core probetool_mrcal)
 probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp

@@ -10,7 +10,7 @@ packages=(
   libapriltag-dev libceres-dev libmrcal-dev mrcal libopenexr-dev nlohmann-json3-dev
   libglfw3 libglfw3-dev libgl1-mesa-dri xvfb xauth
   libgtest-dev libbenchmark-dev
-  libexiv2-dev libraw-dev
+  libexiv2-dev libraw-dev libtiff-dev libjpeg-dev
   blender-data opencv-doc
 )
 

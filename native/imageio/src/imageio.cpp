@@ -1,5 +1,6 @@
 #include "imageio/imageio.hpp"
 #include "core/error.hpp"
+#include "imageio/photo.hpp"
 
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
@@ -136,11 +137,9 @@ cv::Mat load_image(const std::string& path, LoadReport* report) {
         sanitize_hdr(img, report ? *report : local);
         return img;
     }
-    cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
-    if (img.empty()) fail(Status::IO, path + ": cannot read image (missing, or not a format OpenCV reads)");
+    // Frames and textures are photos: one reader for JPEG/PNG/TIFF, which refuses truncated files.
+    cv::Mat img = read_photo(path).image;
     if (img.depth() != CV_8U) fail(Status::Format, path + ": only 8-bit images are read here (this one has " + std::to_string(8 * img.elemSize1()) + " bits per channel)");
-    if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2RGB);
-    else if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2RGBA);
     return img;
 }
 

@@ -17,7 +17,8 @@ struct LoadReport {
 };
 
 // By extension: .exr gives CV_32FC3 (or CV_32FC1 for a single Y channel), anything else
-// goes through OpenCV and gives CV_8UC1/3/4. Throws pt::Error naming the file.
+// goes through read_photo (imageio/photo.hpp: JPEG, PNG, TIFF) and must be 8-bit:
+// CV_8UC1/3/4. Throws pt::Error naming the file.
 cv::Mat load_image(const std::string& path, LoadReport* report = nullptr);
 
 // Makes an HDR image finite and non-negative in place, counting what it changed.

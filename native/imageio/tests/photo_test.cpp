@@ -1,0 +1,447 @@
+// Photographs: every format, every metadata field, every refusal.
+#include "core/error.hpp"
+#include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
+#include "fixtures.hpp"
+
+#include <exiv2/exiv2.hpp>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <tiffio.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+using namespace pt;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A smooth colour ramp with some texture: every channel differs, so a swapped R/B shows.
+cv::Mat test_rgb8(int w, int h) {
+    cv::Mat img(h, w, CV_8UC3);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x)
+            img.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(40 + 180 * x / w), static_cast<uint8_t>(30 + 150 * y / h),
+                                                static_cast<uint8_t>(200 - 100 * x / w));
+    return img;
+}
+
+PhotoMetadata full_metadata() {
+    PhotoMetadata m;
+    m.exposure_s = 1.0 / 250;
+    m.iso = 400;
+    m.f_number = 2.8;
+    m.focal_length_mm = 4.25;
+    m.focal_length_35mm = 26;
+    m.make = "ProbeTool";
+    m.model = "Studio Phone";
+    m.orientation = 1;
+    m.sensor_width_mm = 6.4;
+    m.sensor_height_mm = 4.8;
+    return m;
+}
+
+std::vector<char> bytes_of(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_raw_bytes(const std::string& path, const std::vector<char>& b) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(b.data(), static_cast<std::streamsize>(b.size()));
+}
+
+// The pt::Error read_photo throws for `path`, checked to name the file and say `what`.
+void expect_refused(const std::string& path, const std::string& what, Status status = Status::Format) {
+    try {
+        read_photo(path);
+        ADD_FAILURE() << path << ": read although it should be refused (" << what << ")";
+    } catch (const Error& e) {
+        const std::string msg = e.what();
+        EXPECT_EQ(e.status(), status) << msg;
+        EXPECT_NE(msg.find(path), std::string::npos) << "the message must name the file: " << msg;
+        EXPECT_NE(msg.find(what), std::string::npos) << "the message must say \"" << what << "\": " << msg;
+    }
+}
+
+// Adds EXIF to an existing PNG or TIFF through exiv2, as a photo editor would.
+void add_exif(const std::string& path, const PhotoMetadata& m) {
+    auto image = Exiv2::ImageFactory::open(path);
+    image->readMetadata();
+    Exiv2::ExifData exif;
+    exif["Exif.Photo.ExposureTime"] = Exiv2::URational(1, 60);
+    exif["Exif.Photo.ISOSpeedRatings"] = static_cast<uint16_t>(*m.iso);
+    exif["Exif.Photo.FNumber"] = Exiv2::URational(56, 10);
+    exif["Exif.Photo.FocalLength"] = Exiv2::URational(50, 1);
+    exif["Exif.Photo.FocalLengthIn35mmFilm"] = static_cast<uint16_t>(75);
+    exif["Exif.Image.Make"] = *m.make;
+    exif["Exif.Image.Model"] = *m.model;
+    image->setExifData(exif);
+    image->writeMetadata();
+}
+
+}  // namespace
+
+TEST(Photo, JpegCarriesEveryExifFieldThroughWriteAndRead) {
+    const std::string path = fixtures::scratch("photo-jpeg") + "/phone.jpg";
+    const cv::Mat img = test_rgb8(64, 48);
+    write_jpeg(path, img, 92, full_metadata());
+    const Photo p = read_photo(path);
+    EXPECT_EQ(p.info.format, PhotoFormat::Jpeg);
+    EXPECT_EQ(p.image.type(), CV_8UC3);
+    ASSERT_EQ(p.image.size(), img.size());
+    EXPECT_FALSE(p.info.linear);
+    // Quality 92 on a smooth ramp: within 3 codes on average (JPEG's loss, measured ~1).
+    cv::Mat diff;
+    cv::absdiff(p.image, img, diff);
+    EXPECT_LT(cv::mean(diff.reshape(1))[0], 3.0);
+    const PhotoMetadata& m = p.info.metadata;
+    EXPECT_TRUE(m.metadata_error.empty()) << m.metadata_error;
+    ASSERT_TRUE(m.exposure_s && m.iso && m.gain && m.f_number && m.focal_length_mm && m.focal_length_35mm);
+    EXPECT_DOUBLE_EQ(*m.exposure_s, 1.0 / 250);  // written as the rational 1/250
+    EXPECT_DOUBLE_EQ(*m.iso, 400);
+    EXPECT_DOUBLE_EQ(*m.gain, 4.0);
+    EXPECT_NEAR(*m.f_number, 2.8, 1e-9);
+    EXPECT_NEAR(*m.focal_length_mm, 4.25, 1e-9);
+    EXPECT_DOUBLE_EQ(*m.focal_length_35mm, 26);
+    EXPECT_EQ(m.make.value_or(""), "ProbeTool");
+    EXPECT_EQ(m.model.value_or(""), "Studio Phone");
+    EXPECT_EQ(m.orientation.value_or(0), 1);
+    // Sensor size through FocalPlaneX/YResolution (pixels per cm, rational to 1e-6).
+    ASSERT_TRUE(m.sensor_width_mm && m.sensor_height_mm && m.focal_plane_px_per_mm_x);
+    EXPECT_NEAR(*m.sensor_width_mm, 6.4, 1e-5);
+    EXPECT_NEAR(*m.sensor_height_mm, 4.8, 1e-5);
+    EXPECT_NEAR(*m.focal_plane_px_per_mm_x, 64 / 6.4, 1e-6);
+}
+
+TEST(Photo, ExposuresThatAreNotShutterFractionsRoundTrip) {
+    const std::string dir = fixtures::scratch("photo-exposures");
+    for (double t : {1.0 / 3, 0.0123456, 2.5, 30.0, 1.0 / 8000}) {
+        PhotoMetadata m;
+        m.exposure_s = t;
+        m.gain = 1.5;  // no ISO: written as ISO 150
+        const std::string path = dir + "/t.jpg";
+        write_jpeg(path, test_rgb8(8, 8), 80, m);
+        const PhotoMetadata back = read_photo_info(path).metadata;
+        ASSERT_TRUE(back.exposure_s);
+        EXPECT_NEAR(*back.exposure_s, t, 1e-6 * t + 1e-9) << t;  // a fraction over 10^6 at worst
+        EXPECT_DOUBLE_EQ(back.iso.value_or(0), 150);
+        EXPECT_DOUBLE_EQ(back.gain.value_or(0), 1.5);
+        EXPECT_FALSE(back.f_number);
+    }
+}
+
+TEST(Photo, JpegWithoutExifHasNoFieldPresent) {
+    const std::string path = fixtures::scratch("photo-noexif") + "/plain.jpg";
+    cv::imwrite(path, test_rgb8(16, 16));
+    const PhotoMetadata m = read_photo(path).info.metadata;
+    EXPECT_FALSE(m.exposure_s || m.iso || m.gain || m.f_number || m.focal_length_mm || m.focal_length_35mm || m.make || m.model ||
+                 m.orientation || m.sensor_width_mm || m.focal_plane_px_per_mm_x);
+}
+
+TEST(Photo, RealJpegsDecodeAsOpenCvDecodesThem) {
+    // OpenCV's sample photos (grey chessboards and colour photos): the same libjpeg decode.
+    std::vector<std::string> files = fixtures::opencv_chessboard_photos();
+    files.push_back("/usr/share/doc/opencv-doc/examples/data/baboon.jpg");
+    files.push_back("/usr/share/doc/opencv-doc/examples/data/fruits.jpg");
+    for (const std::string& f : files) {
+        const Photo p = read_photo(f);
+        cv::Mat ref = cv::imread(f, cv::IMREAD_UNCHANGED);
+        ASSERT_FALSE(ref.empty()) << f;
+        if (ref.channels() == 3) cv::cvtColor(ref, ref, cv::COLOR_BGR2RGB);
+        ASSERT_EQ(p.image.size(), ref.size()) << f;
+        ASSERT_EQ(p.image.type(), ref.type()) << f;
+        // libjpeg-turbo's decode can differ from OpenCV's by its IDCT choice: 1 code at most.
+        cv::Mat diff;
+        cv::absdiff(p.image, ref, diff);
+        double worst;
+        cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+        EXPECT_LE(worst, 1.0) << f;
+        const PhotoInfo info = read_photo_info(f);
+        EXPECT_EQ(info.width, ref.cols) << f;
+        EXPECT_EQ(info.channels, ref.channels()) << f;
+    }
+}
+
+TEST(Photo, PngAndTiffAt8And16BitsAreExact) {
+    const std::string dir = fixtures::scratch("photo-png-tiff");
+    cv::Mat rgb8 = test_rgb8(33, 17), rgb16;
+    rgb8.convertTo(rgb16, CV_16UC3, 257.0);
+    rgb16.at<cv::Vec3w>(3, 4) = cv::Vec3w(65535, 1, 40000);  // values 8 bits cannot hold
+    cv::Mat grey16(9, 7, CV_16UC1);
+    cv::randu(grey16, 0, 65535);
+    for (const char* ext : {".png", ".tif"}) {
+        for (const cv::Mat* src : {&rgb8, &rgb16, &grey16}) {
+            const std::string path = dir + "/img" + std::to_string(src->type()) + ext;
+            cv::Mat bgr;
+            if (src->channels() == 3) cv::cvtColor(*src, bgr, cv::COLOR_RGB2BGR);
+            else bgr = *src;
+            ASSERT_TRUE(cv::imwrite(path, bgr)) << path;
+            const Photo p = read_photo(path);
+            EXPECT_EQ(p.info.format, std::string(ext) == ".png" ? PhotoFormat::Png : PhotoFormat::Tiff);
+            ASSERT_EQ(p.image.type(), src->type()) << path;
+            EXPECT_EQ(cv::norm(p.image, *src, cv::NORM_INF), 0.0) << path;
+            EXPECT_EQ(p.info.bits, src->depth() == CV_16U ? 16 : 8);
+            const PhotoInfo info = read_photo_info(path);
+            EXPECT_EQ(info.width, src->cols);
+            EXPECT_EQ(info.height, src->rows);
+            EXPECT_EQ(info.channels, src->channels()) << path;
+            EXPECT_EQ(info.bits, p.info.bits) << path;
+        }
+    }
+}
+
+TEST(Photo, PngAndTiffExifIsReadThroughExiv2) {
+    const std::string dir = fixtures::scratch("photo-png-tiff-exif");
+    for (const char* ext : {".png", ".tif"}) {
+        const std::string path = dir + "/edited" + ext;
+        cv::imwrite(path, test_rgb8(20, 10));
+        add_exif(path, full_metadata());
+        const Photo p = read_photo(path);
+        const PhotoMetadata& m = p.info.metadata;
+        EXPECT_TRUE(m.metadata_error.empty()) << m.metadata_error;
+        EXPECT_DOUBLE_EQ(m.exposure_s.value_or(0), 1.0 / 60) << ext;
+        EXPECT_DOUBLE_EQ(m.iso.value_or(0), 400) << ext;
+        EXPECT_DOUBLE_EQ(m.gain.value_or(0), 4) << ext;
+        EXPECT_DOUBLE_EQ(m.f_number.value_or(0), 5.6) << ext;
+        EXPECT_DOUBLE_EQ(m.focal_length_mm.value_or(0), 50) << ext;
+        EXPECT_DOUBLE_EQ(m.focal_length_35mm.value_or(0), 75) << ext;
+        EXPECT_EQ(m.make.value_or(""), "ProbeTool") << ext;
+        EXPECT_EQ(m.model.value_or(""), "Studio Phone") << ext;
+        // The pixels are untouched by the metadata edit.
+        EXPECT_EQ(cv::norm(p.image, test_rgb8(20, 10), cv::NORM_INF), 0.0) << ext;
+    }
+}
+
+TEST(Photo, OrientationTurnsThePixelsOnlyWhenAsked) {
+    const std::string path = fixtures::scratch("photo-orientation") + "/portrait.jpg";
+    cv::Mat img(40, 80, CV_8UC3, cv::Scalar(0, 0, 0));
+    img(cv::Rect(0, 0, 16, 16)).setTo(cv::Scalar(255, 255, 255));  // a white block top-left
+    PhotoMetadata m;
+    m.orientation = 6;  // the sensor's top-left shows at the top-right (rotate 90 deg clockwise)
+    write_jpeg(path, img, 95, m);
+    const Photo stored = read_photo(path);
+    EXPECT_EQ(stored.image.size(), cv::Size(80, 40));
+    PhotoReadOptions turn;
+    turn.apply_orientation = true;
+    const Photo shown = read_photo(path, turn);
+    ASSERT_EQ(shown.image.size(), cv::Size(40, 80));
+    EXPECT_GT(shown.image.at<cv::Vec3b>(5, 34)[0], 200);  // top-right is white
+    EXPECT_LT(shown.image.at<cv::Vec3b>(5, 5)[0], 50);
+    const PhotoInfo info = read_photo_info(path, turn);
+    EXPECT_EQ(info.width, 40);
+    EXPECT_EQ(info.height, 80);
+    EXPECT_EQ(info.metadata.orientation.value_or(0), 6);
+}
+
+TEST(Photo, DngLinearRadianceRoundTripsThroughLibRaw) {
+    const std::string path = fixtures::scratch("photo-dng") + "/bracket_0.dng";
+    // Known linear radiance: a ramp per channel plus a bright patch near full scale.
+    cv::Mat radiance(48, 64, CV_16UC3);
+    for (int y = 0; y < radiance.rows; ++y)
+        for (int x = 0; x < radiance.cols; ++x)
+            radiance.at<cv::Vec3w>(y, x) = cv::Vec3w(static_cast<uint16_t>(500 + 900 * x), static_cast<uint16_t>(1000 + 1200 * y),
+                                                     static_cast<uint16_t>(30000 + 300 * (x - y)));
+    radiance(cv::Rect(50, 2, 10, 10)).setTo(cv::Scalar(60000, 60000, 60000));
+    PhotoMetadata m;
+    m.exposure_s = 1.0 / 125;
+    m.iso = 200;
+    m.f_number = 8;
+    m.focal_length_mm = 35;
+    m.model = "ProbeTool Test Camera";
+    write_dng(path, radiance, m);
+
+    const Photo p = read_photo(path);
+    EXPECT_EQ(p.info.format, PhotoFormat::Raw);
+    EXPECT_TRUE(p.info.linear);
+    ASSERT_EQ(p.image.type(), CV_16UC3);
+    ASSERT_EQ(p.image.size(), radiance.size());
+    // LibRaw's linear decode of LinearRaw with an sRGB colour matrix, neutral balance and white
+    // 65535 gives the radiance back: within 0.5% of full scale per pixel (LibRaw's 16-bit colour
+    // conversion rounds), and the mean within 0.1%.
+    cv::Mat a, b;
+    p.image.convertTo(a, CV_64FC3);
+    radiance.convertTo(b, CV_64FC3);
+    cv::Mat diff = cv::abs(a - b);
+    double worst;
+    cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+    EXPECT_LT(worst, 0.005 * 65535) << "worst pixel differs by " << worst;
+    EXPECT_LT(cv::mean(diff.reshape(1))[0], 0.001 * 65535);
+    const PhotoMetadata& back = p.info.metadata;
+    EXPECT_DOUBLE_EQ(back.exposure_s.value_or(0), 1.0 / 125);
+    EXPECT_DOUBLE_EQ(back.iso.value_or(0), 200);
+    EXPECT_DOUBLE_EQ(back.gain.value_or(0), 2);
+    EXPECT_DOUBLE_EQ(back.f_number.value_or(0), 8);
+    EXPECT_DOUBLE_EQ(back.focal_length_mm.value_or(0), 35);
+    EXPECT_EQ(back.model.value_or(""), "ProbeTool Test Camera");
+    const PhotoInfo info = read_photo_info(path);
+    EXPECT_TRUE(info.linear);
+    EXPECT_EQ(info.width, 64);
+    EXPECT_EQ(info.height, 48);
+    EXPECT_EQ(info.bits, 16);
+}
+
+TEST(Photo, DngRadianceScalesWithExposure) {
+    // Two exposures of one scene a stop apart decode to values a factor 2 apart: linear, no
+    // auto-brightening (which would bring both to the same level).
+    const std::string dir = fixtures::scratch("photo-dng-stops");
+    cv::Mat scene(16, 16, CV_16UC3, cv::Scalar(4000, 8000, 12000));
+    cv::Mat brighter = scene * 2;
+    write_dng(dir + "/a.dng", scene);
+    write_dng(dir + "/b.dng", brighter);
+    const cv::Scalar ma = cv::mean(read_photo(dir + "/a.dng").image), mb = cv::mean(read_photo(dir + "/b.dng").image);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(mb[c] / ma[c], 2.0, 0.01) << c;
+    EXPECT_NEAR(ma[0], 4000, 40);  // and at the level written (1%)
+}
+
+TEST(Photo, LoadImageReadsJpegThroughThePhotoReader) {
+    const std::string dir = fixtures::scratch("photo-load-image");
+    write_jpeg(dir + "/f.jpg", test_rgb8(32, 24), 90, full_metadata());
+    const cv::Mat m = load_image(dir + "/f.jpg");
+    EXPECT_EQ(m.type(), CV_8UC3);
+    // 16-bit photos are refused by the 8-bit loader, naming the file.
+    cv::Mat deep(4, 4, CV_16UC3, cv::Scalar::all(1000));
+    cv::imwrite(dir + "/deep.png", deep);
+    try {
+        load_image(dir + "/deep.png");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("deep.png"), std::string::npos) << e.what();
+    }
+}
+
+// ------------------------------------------------------------------ refusals
+
+TEST(PhotoRefusal, EmptyFile) {
+    const std::string dir = fixtures::scratch("photo-empty");
+    for (const char* name : {"/empty.jpg", "/empty.png", "/empty.dng"}) {
+        const std::string path = dir + name;
+        write_raw_bytes(path, {});
+        expect_refused(path, "empty file");
+    }
+}
+
+TEST(PhotoRefusal, MissingFileAndFolder) {
+    expect_refused("/nonexistent/photo.jpg", "no such file", Status::IO);
+    const std::string dir = fixtures::scratch("photo-folder");
+    expect_refused(dir, "is a folder", Status::IO);
+}
+
+TEST(PhotoRefusal, TruncatedJpeg) {
+    const std::string dir = fixtures::scratch("photo-truncated-jpeg");
+    write_jpeg(dir + "/whole.jpg", test_rgb8(128, 96), 90, full_metadata());
+    const std::vector<char> whole = bytes_of(dir + "/whole.jpg");
+    // Cut in the image data: libjpeg would fill the rest with grey and only warn.
+    std::vector<char> cut(whole.begin(), whole.begin() + static_cast<long>(whole.size() * 3 / 4));
+    write_raw_bytes(dir + "/cut.jpg", cut);
+    expect_refused(dir + "/cut.jpg", "truncated JPEG");
+    // Cut inside the header: no image at all.
+    write_raw_bytes(dir + "/header.jpg", std::vector<char>(whole.begin(), whole.begin() + 20));
+    expect_refused(dir + "/header.jpg", "corrupt JPEG");
+}
+
+TEST(PhotoRefusal, TruncatedPngAndTiff) {
+    const std::string dir = fixtures::scratch("photo-truncated");
+    cv::Mat noise(64, 64, CV_8UC3);
+    cv::randu(noise, 0, 255);  // incompressible, so half the file is half the pixels
+    for (const char* ext : {".png", ".tif"}) {
+        const std::string whole = dir + "/whole" + ext, cut = dir + "/cut" + ext;
+        cv::imwrite(whole, noise);
+        const std::vector<char> b = bytes_of(whole);
+        write_raw_bytes(cut, std::vector<char>(b.begin(), b.begin() + static_cast<long>(b.size() / 2)));
+        try {
+            read_photo(cut);
+            ADD_FAILURE() << cut << " was read";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), Status::Format) << e.what();
+            EXPECT_NE(std::string(e.what()).find(cut), std::string::npos) << e.what();
+        }
+    }
+}
+
+TEST(PhotoRefusal, TruncatedDng) {
+    const std::string dir = fixtures::scratch("photo-truncated-dng");
+    cv::Mat scene(64, 64, CV_16UC3, cv::Scalar(1000, 2000, 3000));
+    write_dng(dir + "/whole.dng", scene);
+    const std::vector<char> b = bytes_of(dir + "/whole.dng");
+    write_raw_bytes(dir + "/cut.dng", std::vector<char>(b.begin(), b.begin() + static_cast<long>(b.size() / 2)));
+    try {
+        read_photo(dir + "/cut.dng");
+        ADD_FAILURE() << "a DNG cut in half was read";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("cut.dng"), std::string::npos) << e.what();
+    }
+}
+
+TEST(PhotoRefusal, ContentThatIsNotWhatTheExtensionSays) {
+    const std::string dir = fixtures::scratch("photo-wrong-ext");
+    write_raw_bytes(dir + "/notes.jpg", {'h', 'e', 'l', 'l', 'o', ' ', 'w', 'o', 'r', 'l', 'd', '\n'});
+    expect_refused(dir + "/notes.jpg", "not a photo");
+    cv::imwrite(dir + "/real.png", test_rgb8(8, 8));
+    fs::copy_file(dir + "/real.png", dir + "/renamed.jpg");
+    expect_refused(dir + "/renamed.jpg", "the extension says JPEG but the content is PNG");
+    // A JPEG named .dng: not a RAW file either.
+    write_jpeg(dir + "/phone.jpg", test_rgb8(8, 8), 90);
+    fs::copy_file(dir + "/phone.jpg", dir + "/phone.dng");
+    expect_refused(dir + "/phone.dng", "the extension says camera RAW but the content is JPEG");
+}
+
+TEST(PhotoRefusal, HugeDimensionsInTheHeaderAllocateNothing) {
+    const std::string dir = fixtures::scratch("photo-huge");
+    // PNG: IHDR says 100000 x 100000 (40 Gbytes as RGBA).
+    cv::imwrite(dir + "/small.png", test_rgb8(8, 8));
+    std::vector<char> png = bytes_of(dir + "/small.png");
+    for (int at : {16, 20}) {
+        const uint32_t v = 100000;
+        png[at] = char(v >> 24), png[at + 1] = char(v >> 16), png[at + 2] = char(v >> 8), png[at + 3] = char(v);
+    }
+    write_raw_bytes(dir + "/huge.png", png);
+    expect_refused(dir + "/huge.png", "100000x100000 pixels");
+    EXPECT_THROW(read_photo_info(dir + "/huge.png"), Error);
+    // JPEG: the largest a SOF can say, 65535 x 65535 (4.3 Gpx).
+    write_jpeg(dir + "/small.jpg", test_rgb8(8, 8), 90);
+    std::vector<char> jpg = bytes_of(dir + "/small.jpg");
+    bool patched = false;
+    for (size_t i = 2; i + 9 < jpg.size() && !patched; ++i) {
+        if (uint8_t(jpg[i]) == 0xFF && (uint8_t(jpg[i + 1]) == 0xC0 || uint8_t(jpg[i + 1]) == 0xC2)) {
+            for (size_t k : {i + 5, i + 6, i + 7, i + 8}) jpg[k] = char(0xFF);
+            patched = true;
+        }
+    }
+    ASSERT_TRUE(patched);
+    write_raw_bytes(dir + "/huge.jpg", jpg);
+    expect_refused(dir + "/huge.jpg", "65535x65535 pixels");
+    // TIFF: a directory that says 100000 x 100000 over one short strip.
+    {
+        TIFF* tif = TIFFOpen((dir + "/huge.tif").c_str(), "w");
+        ASSERT_NE(tif, nullptr);
+        TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, 100000u);
+        TIFFSetField(tif, TIFFTAG_IMAGELENGTH, 100000u);
+        TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, 8);
+        TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, 1);
+        TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, PHOTOMETRIC_MINISBLACK);
+        TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, 1u);
+        std::vector<uint8_t> row(100000, 7);
+        TIFFWriteScanline(tif, row.data(), 0, 0);
+        TIFFClose(tif);
+    }
+    expect_refused(dir + "/huge.tif", "100000x100000 pixels");
+    // A limit of the caller's own, below the photo's size.
+    PhotoReadOptions tight;
+    tight.max_pixels = 50;
+    EXPECT_THROW(read_photo(dir + "/small.jpg", tight), Error);
+}
+
+TEST(PhotoRefusal, WriterRefusesWhatEXIFCannotHold) {
+    const std::string dir = fixtures::scratch("photo-writer");
+    PhotoMetadata bad;
+    bad.exposure_s = -1;
+    EXPECT_THROW(write_jpeg(dir + "/a.jpg", test_rgb8(8, 8), 90, bad), Error);
+    EXPECT_THROW(write_jpeg(dir + "/a.jpg", test_rgb8(8, 8), 0), Error);
+    EXPECT_THROW(write_jpeg(dir + "/a.jpg", cv::Mat(8, 8, CV_16UC3), 90), Error);
+    EXPECT_THROW(write_jpeg("/nonexistent/dir/a.jpg", test_rgb8(8, 8), 90), Error);
+    EXPECT_THROW(write_dng(dir + "/a.dng", test_rgb8(8, 8)), Error);
+}
