@@ -159,7 +159,16 @@ std::optional<double> positive(double v) {
 
 std::optional<double> number(const Exiv2::ExifData& exif, Exiv2::ExifData::const_iterator it) {
     if (it == exif.end() || it->count() == 0) return std::nullopt;
-    return positive(it->toFloat(0));
+    // Rationals in double precision (toFloat would round 1/250 to a float's 7 digits).
+    const Exiv2::TypeId type = it->typeId();
+    if (type == Exiv2::unsignedRational || type == Exiv2::signedRational) {
+        const Exiv2::Rational r = it->toRational(0);
+        if (r.second == 0) return std::nullopt;
+        const double num = type == Exiv2::unsignedRational ? static_cast<double>(static_cast<uint32_t>(r.first)) : r.first;
+        const double den = type == Exiv2::unsignedRational ? static_cast<double>(static_cast<uint32_t>(r.second)) : r.second;
+        return positive(num / den);
+    }
+    return positive(static_cast<double>(it->toFloat(0)));
 }
 
 std::optional<double> number(const Exiv2::ExifData& exif, const char* key) {
@@ -380,15 +389,30 @@ cv::Mat opencv_decode(const std::string& path, const std::vector<unsigned char>&
 
 // ------------------------------------------------------------------ RAW (LibRaw)
 
+// LibRaw reports damaged data through a callback (its default prints to stderr and decodes on).
+void raw_data_error(void* data, const char* /*file*/, const int offset);
+
 struct RawFile {
     std::unique_ptr<LibRaw> raw = std::make_unique<LibRaw>(LIBRAW_OPTIONS_NONE);
+    std::string data_error;
+    RawFile() { raw->set_dataerror_handler(raw_data_error, this); }
+    RawFile(const RawFile&) = delete;
+    RawFile& operator=(const RawFile&) = delete;
     ~RawFile() { raw->recycle(); }
 };
 
-void libraw_check(const std::string& path, int code, const char* step) {
+void raw_data_error(void* data, const char* /*file*/, const int offset) {
+    auto* file = static_cast<RawFile*>(data);
+    if (file->data_error.empty())
+        file->data_error = offset < 0 ? "unexpected end of file" : "corrupt data near byte " + std::to_string(offset);
+}
+
+void libraw_check(const std::string& path, int code, const std::string& step) {
     if (code == LIBRAW_SUCCESS) return;
-    fail(code == LIBRAW_IO_ERROR ? Status::IO : Status::Format,
-         path + ": LibRaw cannot " + step + " this RAW file: " + libraw_strerror(code));
+    // Reading past the end once the file has opened means the data is cut short.
+    if (code == LIBRAW_IO_ERROR && step != "open")
+        fail(Status::Format, path + ": truncated or corrupt RAW data (LibRaw: " + libraw_strerror(code) + " during " + step + ")");
+    fail(code == LIBRAW_IO_ERROR ? Status::IO : Status::Format, path + ": LibRaw cannot " + step + " this RAW file: " + libraw_strerror(code));
 }
 
 // EXIF orientation of LibRaw's flip (0 none, 3 180, 5 90 CCW, 6 90 CW).
@@ -414,6 +438,9 @@ void set_linear_params(LibRaw& raw, const PhotoReadOptions& options) {
     p.use_camera_matrix = 1;
     p.output_color = 1;
     p.highlight = 0;  // clip highlights, as the sensor did
+    // The white level from the file, never the data's own maximum (LibRaw's default takes the
+    // brightest pixel as white when it is above 75% of the white level: a brightness change).
+    p.adjust_maximum_thr = 0.0f;
     p.half_size = options.raw_half_size ? 1 : 0;
     p.user_flip = options.apply_orientation ? -1 : 0;
 }
@@ -451,6 +478,7 @@ void raw_open(const std::string& path, RawFile& file, const PhotoReadOptions& op
 cv::Mat raw_decode(const std::string& path, RawFile& file) {
     LibRaw& raw = *file.raw;
     libraw_check(path, raw.unpack(), "unpack");
+    if (!file.data_error.empty()) fail(Status::Format, path + ": truncated or corrupt RAW data (LibRaw: " + file.data_error + ")");
     libraw_check(path, raw.dcraw_process(), "process");
     int code = LIBRAW_SUCCESS;
     libraw_processed_image_t* img = raw.dcraw_make_mem_image(&code);
@@ -499,7 +527,9 @@ Photo read_any(const std::string& path, const PhotoReadOptions& options, bool de
         }
         return photo;
     }
-    const std::vector<unsigned char> bytes = read_file(path);
+    // Without decoding, the headers are all that is needed: a JPEG's SOF comes after its APP
+    // segments (EXIF <= 64 KiB each), well inside the first 4 MiB; TIFF is read by libtiff itself.
+    const std::vector<unsigned char> bytes = decode ? read_file(path) : read_head(path, size_t(4) << 20);
     if (info.format == PhotoFormat::Jpeg) {
         const JpegHeader h = jpeg_read(path, bytes, options, decode ? &photo.image : nullptr);
         info.width = h.width;
@@ -512,7 +542,8 @@ Photo read_any(const std::string& path, const PhotoReadOptions& options, bool de
         check_size(path, info.width, info.height, options);
         if (decode) photo.image = opencv_decode(path, bytes, photo_format_name(info.format));
     }
-    info.metadata = read_exif(path, bytes.data(), bytes.size(), info.width, info.height);
+    info.metadata = decode ? read_exif(path, bytes.data(), bytes.size(), info.width, info.height)
+                           : read_exif(path, nullptr, 0, info.width, info.height);
     if (decode) {
         if (options.apply_orientation && info.metadata.orientation) photo.image = oriented(photo.image, *info.metadata.orientation);
         info.width = photo.image.cols;
@@ -537,6 +568,24 @@ const char* photo_format_name(PhotoFormat format) {
     return "unknown";
 }
 
+FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
+                             std::optional<double> listed_gain, const PhotoMetadata& exif) {
+    FrameExposure e;
+    if (listed_exposure_s) e.exposure_s = *listed_exposure_s;
+    else if (exif.exposure_s) {
+        e.exposure_s = *exif.exposure_s;
+        e.exposure_from_exif = true;
+    } else
+        fail(Status::Format, where + " is missing and " + file + " has no EXIF ExposureTime" +
+                                 (exif.metadata_error.empty() ? "" : " (" + exif.metadata_error + ")") + ": give exposure_s in seconds");
+    if (listed_gain) e.gain = *listed_gain;
+    else if (exif.gain) {
+        e.gain = *exif.gain;
+        e.gain_from_exif = true;
+    }
+    return e;
+}
+
 Photo read_photo(const std::string& path, const PhotoReadOptions& options) { return read_any(path, options, true); }
 
 PhotoInfo read_photo_info(const std::string& path, const PhotoReadOptions& options) { return read_any(path, options, false).info; }
@@ -546,14 +595,15 @@ PhotoInfo read_photo_info(const std::string& path, const PhotoReadOptions& optio
 namespace {
 
 // An EXIF rational for a positive value: 1/N when the value is the reciprocal of a whole number
-// (shutter speeds), else a fraction over 10^6 reduced.
+// (shutter speeds), else a decimal fraction with the most digits (up to 9) that fit 32 bits.
 Exiv2::URational rational_of(double v) {
     if (v < 1) {
         const double n = std::round(1.0 / v);
         if (n <= 4294967295.0 && std::fabs(1.0 / n - v) <= 1e-9 * v) return {1, static_cast<uint32_t>(n)};
     }
-    const uint64_t den = v < 4000 ? 1000000 : 1;
-    uint64_t num = static_cast<uint64_t>(std::llround(v * den));
+    uint64_t den = 1000000000;
+    while (den > 1 && v * static_cast<double>(den) > 4294967295.0) den /= 10;
+    const uint64_t num = static_cast<uint64_t>(std::llround(v * static_cast<double>(den)));
     const uint64_t g = std::gcd(num, den);
     return {static_cast<uint32_t>(num / g), static_cast<uint32_t>(den / g)};
 }
@@ -637,9 +687,22 @@ void write_jpeg(const std::string& path, const cv::Mat& rgb8, int quality, const
     }
 }
 
-void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata) {
+void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata, DngLayout layout) {
     require(!linear16.empty() && linear16.type() == CV_16UC3, path + ": write_dng needs a 16-bit RGB image (CV_16UC3)");
-    const cv::Mat img = linear16.isContinuous() ? linear16 : linear16.clone();
+    const bool bayer = layout == DngLayout::BayerRggb;
+    require(!bayer || (linear16.cols % 2 == 0 && linear16.rows % 2 == 0), path + ": a Bayer DNG needs an even width and height");
+    cv::Mat img;
+    if (bayer) {
+        // R at (even row, even column), B at (odd, odd), G elsewhere.
+        img.create(linear16.size(), CV_16UC1);
+        for (int y = 0; y < img.rows; ++y)
+            for (int x = 0; x < img.cols; ++x) {
+                const int c = (y % 2 == 0) ? (x % 2 == 0 ? 0 : 1) : (x % 2 == 0 ? 1 : 2);
+                img.at<uint16_t>(y, x) = linear16.at<cv::Vec3w>(y, x)[c];
+            }
+    } else {
+        img = linear16.isContinuous() ? linear16 : linear16.clone();
+    }
     {
         TiffSilence quiet;
         TIFF* tif = TIFFOpen(path.c_str(), "w");
@@ -657,9 +720,17 @@ void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMeta
         TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, static_cast<uint32_t>(img.cols));
         TIFFSetField(tif, TIFFTAG_IMAGELENGTH, static_cast<uint32_t>(img.rows));
         TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, 16);
-        TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, 3);
+        TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, bayer ? 1 : 3);
         TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_NONE);
-        TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, 34892);  // LinearRaw
+        TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, bayer ? PHOTOMETRIC_CFA : 34892);  // 34892: LinearRaw
+        if (bayer) {
+            const uint16_t repeat[2] = {2, 2};
+            const uint8_t rggb[4] = {0, 1, 1, 2}, planes[3] = {0, 1, 2};
+            TIFFSetField(tif, TIFFTAG_CFAREPEATPATTERNDIM, repeat);
+            TIFFSetField(tif, TIFFTAG_CFAPATTERN, 4, rggb);
+            TIFFSetField(tif, TIFFTAG_CFAPLANECOLOR, 3, planes);
+            TIFFSetField(tif, TIFFTAG_CFALAYOUT, 1);  // rectangular
+        }
         TIFFSetField(tif, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
         TIFFSetField(tif, TIFFTAG_ORIENTATION, ORIENTATION_TOPLEFT);
         TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, static_cast<uint32_t>(img.rows));

@@ -127,7 +127,7 @@ TEST(Photo, ExposuresThatAreNotShutterFractionsRoundTrip) {
         write_jpeg(path, test_rgb8(8, 8), 80, m);
         const PhotoMetadata back = read_photo_info(path).metadata;
         ASSERT_TRUE(back.exposure_s);
-        EXPECT_NEAR(*back.exposure_s, t, 1e-6 * t + 1e-9) << t;  // a fraction over 10^6 at worst
+        EXPECT_NEAR(*back.exposure_s, t, 1e-9 * t) << t;  // a decimal fraction of 9 digits at worst
         EXPECT_DOUBLE_EQ(back.iso.value_or(0), 150);
         EXPECT_DOUBLE_EQ(back.gain.value_or(0), 1.5);
         EXPECT_FALSE(back.f_number);
@@ -198,7 +198,9 @@ TEST(Photo, PngAndTiffExifIsReadThroughExiv2) {
     const std::string dir = fixtures::scratch("photo-png-tiff-exif");
     for (const char* ext : {".png", ".tif"}) {
         const std::string path = dir + "/edited" + ext;
-        cv::imwrite(path, test_rgb8(20, 10));
+        cv::Mat bgr;
+        cv::cvtColor(test_rgb8(20, 10), bgr, cv::COLOR_RGB2BGR);
+        cv::imwrite(path, bgr);
         add_exif(path, full_metadata());
         const Photo p = read_photo(path);
         const PhotoMetadata& m = p.info.metadata;
@@ -260,16 +262,16 @@ TEST(Photo, DngLinearRadianceRoundTripsThroughLibRaw) {
     ASSERT_EQ(p.image.type(), CV_16UC3);
     ASSERT_EQ(p.image.size(), radiance.size());
     // LibRaw's linear decode of LinearRaw with an sRGB colour matrix, neutral balance and white
-    // 65535 gives the radiance back: within 0.5% of full scale per pixel (LibRaw's 16-bit colour
-    // conversion rounds), and the mean within 0.1%.
+    // 65535 gives the radiance back within 2 codes of 65535 per pixel (its float colour
+    // conversion truncates; measured 1), and within 1 code on average.
     cv::Mat a, b;
     p.image.convertTo(a, CV_64FC3);
     radiance.convertTo(b, CV_64FC3);
     cv::Mat diff = cv::abs(a - b);
     double worst;
     cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
-    EXPECT_LT(worst, 0.005 * 65535) << "worst pixel differs by " << worst;
-    EXPECT_LT(cv::mean(diff.reshape(1))[0], 0.001 * 65535);
+    EXPECT_LE(worst, 2.0) << "worst pixel differs by " << worst;
+    EXPECT_LT(cv::mean(diff.reshape(1))[0], 1.0);
     const PhotoMetadata& back = p.info.metadata;
     EXPECT_DOUBLE_EQ(back.exposure_s.value_or(0), 1.0 / 125);
     EXPECT_DOUBLE_EQ(back.iso.value_or(0), 200);
@@ -284,17 +286,51 @@ TEST(Photo, DngLinearRadianceRoundTripsThroughLibRaw) {
     EXPECT_EQ(info.bits, 16);
 }
 
+TEST(Photo, BayerDngIsDemosaicedByLibRaw) {
+    const std::string path = fixtures::scratch("photo-dng-bayer") + "/bayer.dng";
+    // Smooth radiance, as a lens delivers it to the mosaic: planes and a gentle curve.
+    cv::Mat radiance(64, 96, CV_16UC3);
+    for (int y = 0; y < radiance.rows; ++y)
+        for (int x = 0; x < radiance.cols; ++x)
+            radiance.at<cv::Vec3w>(y, x) = cv::Vec3w(static_cast<uint16_t>(3000 + 400 * x), static_cast<uint16_t>(5000 + 300 * y + 200 * x),
+                                                     static_cast<uint16_t>(20000 + 3 * (x - 48) * (x - 48)));
+    PhotoMetadata m;
+    m.exposure_s = 1.0 / 30;
+    m.iso = 800;
+    write_dng(path, radiance, m, DngLayout::BayerRggb);
+    const Photo p = read_photo(path);
+    EXPECT_TRUE(p.info.linear);
+    ASSERT_EQ(p.image.size(), radiance.size());
+    // Away from the border (where demosaicing lacks neighbours), each pixel's three colours are
+    // interpolated from the mosaic: within 0.5% of full scale on this smooth scene.
+    const cv::Rect inner(4, 4, radiance.cols - 8, radiance.rows - 8);
+    cv::Mat a, b;
+    p.image(inner).convertTo(a, CV_64FC3);
+    radiance(inner).convertTo(b, CV_64FC3);
+    const cv::Mat diff = cv::abs(a - b);
+    double worst;
+    cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+    EXPECT_LT(worst, 0.005 * 65535) << "worst interior pixel differs by " << worst;
+    EXPECT_DOUBLE_EQ(p.info.metadata.exposure_s.value_or(0), 1.0 / 30);
+    EXPECT_DOUBLE_EQ(p.info.metadata.gain.value_or(0), 8);
+    // Half size: one RGB pixel per 2x2 block.
+    PhotoReadOptions half;
+    half.raw_half_size = true;
+    EXPECT_EQ(read_photo(path, half).image.size(), cv::Size(48, 32));
+    EXPECT_EQ(read_photo_info(path, half).width, 48);
+}
+
 TEST(Photo, DngRadianceScalesWithExposure) {
     // Two exposures of one scene a stop apart decode to values a factor 2 apart: linear, no
     // auto-brightening (which would bring both to the same level).
     const std::string dir = fixtures::scratch("photo-dng-stops");
-    cv::Mat scene(16, 16, CV_16UC3, cv::Scalar(4000, 8000, 12000));
+    cv::Mat scene(32, 32, CV_16UC3, cv::Scalar(4000, 8000, 12000));  // LibRaw refuses under 22 px
     cv::Mat brighter = scene * 2;
     write_dng(dir + "/a.dng", scene);
     write_dng(dir + "/b.dng", brighter);
     const cv::Scalar ma = cv::mean(read_photo(dir + "/a.dng").image), mb = cv::mean(read_photo(dir + "/b.dng").image);
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(mb[c] / ma[c], 2.0, 0.01) << c;
-    EXPECT_NEAR(ma[0], 4000, 40);  // and at the level written (1%)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(mb[c] / ma[c], 2.0, 1e-3) << c;
+    EXPECT_NEAR(ma[0], 4000, 2);  // and at the level written (2 codes)
 }
 
 TEST(Photo, LoadImageReadsJpegThroughThePhotoReader) {
@@ -372,7 +408,8 @@ TEST(PhotoRefusal, TruncatedDng) {
         read_photo(dir + "/cut.dng");
         ADD_FAILURE() << "a DNG cut in half was read";
     } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("cut.dng"), std::string::npos) << e.what();
+        EXPECT_EQ(e.status(), Status::Format) << e.what();
+        EXPECT_NE(std::string(e.what()).find("cut.dng: truncated or corrupt RAW data"), std::string::npos) << e.what();
     }
 }
 
@@ -401,19 +438,19 @@ TEST(PhotoRefusal, HugeDimensionsInTheHeaderAllocateNothing) {
     write_raw_bytes(dir + "/huge.png", png);
     expect_refused(dir + "/huge.png", "100000x100000 pixels");
     EXPECT_THROW(read_photo_info(dir + "/huge.png"), Error);
-    // JPEG: the largest a SOF can say, 65535 x 65535 (4.3 Gpx).
+    // JPEG: a SOF that says 60000 x 60000 (3.6 Gpx; libjpeg itself stops at 65500).
     write_jpeg(dir + "/small.jpg", test_rgb8(8, 8), 90);
     std::vector<char> jpg = bytes_of(dir + "/small.jpg");
     bool patched = false;
     for (size_t i = 2; i + 9 < jpg.size() && !patched; ++i) {
         if (uint8_t(jpg[i]) == 0xFF && (uint8_t(jpg[i + 1]) == 0xC0 || uint8_t(jpg[i + 1]) == 0xC2)) {
-            for (size_t k : {i + 5, i + 6, i + 7, i + 8}) jpg[k] = char(0xFF);
+            for (size_t k : {i + 5, i + 7}) jpg[k] = char(0xEA), jpg[k + 1] = char(0x60);
             patched = true;
         }
     }
     ASSERT_TRUE(patched);
     write_raw_bytes(dir + "/huge.jpg", jpg);
-    expect_refused(dir + "/huge.jpg", "65535x65535 pixels");
+    expect_refused(dir + "/huge.jpg", "60000x60000 pixels");
     // TIFF: a directory that says 100000 x 100000 over one short strip.
     {
         TIFF* tif = TIFFOpen((dir + "/huge.tif").c_str(), "w");

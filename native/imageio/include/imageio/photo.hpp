@@ -72,17 +72,34 @@ Photo read_photo(const std::string& path, const PhotoReadOptions& options = {});
 // Header and metadata only, without decoding the pixels.
 PhotoInfo read_photo_info(const std::string& path, const PhotoReadOptions& options = {});
 
+// The exposure of a frame whose list (frames.json) may leave it out. Each field separately:
+// the list's value when given, else the photo's EXIF (ExposureTime; gain = ISO / 100), else,
+// for the gain only, 1. Throws pt::Error (Format) naming `where` (e.g. "frames.json:
+// frames[3].exposure_s") and `file` when neither the list nor EXIF gives an exposure time.
+struct FrameExposure {
+    double exposure_s = 0, gain = 1;
+    bool exposure_from_exif = false, gain_from_exif = false;
+};
+FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
+                             std::optional<double> listed_gain, const PhotoMetadata& exif);
+
 // Writes 8-bit RGB (CV_8UC3, RGB order) as a JPEG through OpenCV's encoder, with EXIF written
 // through exiv2: ExposureTime, ISOSpeedRatings, FNumber, FocalLength, FocalLengthIn35mmFilm,
 // Make, Model, Orientation (the fields of `metadata` that are present; gain is written as
 // ISO = 100 * gain when iso is absent). quality 1..100.
 void write_jpeg(const std::string& path, const cv::Mat& rgb8, int quality, const PhotoMetadata& metadata = {});
 
-// A DNG for tests and round trips: linear RGB (PhotometricInterpretation LinearRaw, 34892)
-// through libtiff, 16 bits per sample, with DNGVersion 1.4, an identity colour matrix (the
-// samples are linear sRGB primaries), neutral white balance, white level 65535 and the EXIF
-// exposure time, ISO, f-number and focal length that `metadata` holds. `linear16` is
-// CV_16UC3 in RGB order.
-void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata = {});
+// How write_dng stores the pixels: three samples per pixel (LinearRaw), or one per pixel
+// through an RGGB Bayer mosaic (CFA, PhotometricInterpretation 32803) as most cameras do, so
+// that LibRaw demosaics it.
+enum class DngLayout { LinearRaw, BayerRggb };
+
+// A DNG for tests and round trips, written with libtiff: 16 bits per sample, DNGVersion 1.4, a
+// colour matrix that makes the camera space linear sRGB, neutral white balance, black 0, white
+// 65535, and the EXIF (exposure time, ISO, f-number, focal length, make, model) that
+// `metadata` holds. `linear16` is CV_16UC3 in RGB order (Bayer: sampled at each site's colour;
+// even width and height).
+void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata = {},
+               DngLayout layout = DngLayout::LinearRaw);
 
 }  // namespace pt
