@@ -6,8 +6,8 @@ namespace ProbeTool.Cli;
 internal sealed record FrameEntry(int Index, string File, double ExposureS, double Gain, double TimestampS);
 
 /// <summary>
-/// A frames.json file: <c>{"frames":[{"file","exposure_s","timestamp_s","gain"?}], "response"?}</c>.
-/// Paths in "file" are relative to the file's folder.
+/// A frames.json file: <c>{"frames":[{"file","exposure_s"?,"timestamp_s","gain"?}], "response"?}</c>.
+/// Paths in "file" are relative to the file's folder; exposure_s and gain left out come from the frame's EXIF.
 /// </summary>
 internal static class FramesFile
 {
@@ -37,10 +37,15 @@ internal static class FramesFile
                         throw new UserErrorException($"{Where($"{at}.{name}")}: must be a number {rule}, is {v}");
                     return v.GetDouble();
                 }
-                entries.Add(new FrameEntry(i, file,
-                    Number("exposure_s", null, x => x > 0 && double.IsFinite(x), "> 0 (seconds)"),
-                    Number("gain", 1.0, x => x > 0 && double.IsFinite(x), "> 0"),
-                    Number("timestamp_s", 0.0, double.IsFinite, "(seconds)")));
+                // What frames.json leaves out comes from the frame's EXIF (docs/formats.md#framesjson).
+                PhotoMetadata? exif = null;
+                PhotoMetadata Exif() => exif ??= Inputs.Load(option, Path.Combine(Path.GetDirectoryName(Path.GetFullPath(path))!, file),
+                    p => Photo.ReadInfo(p)).Metadata;
+                double exposure = item.TryGetProperty("exposure_s", out _)
+                    ? Number("exposure_s", null, x => x > 0 && double.IsFinite(x), "> 0 (seconds)")
+                    : Exif().ExposureS ?? throw new UserErrorException($"{Where($"{at}.exposure_s")}: missing, and {file} has no EXIF ExposureTime");
+                double gain = item.TryGetProperty("gain", out _) ? Number("gain", 1.0, x => x > 0 && double.IsFinite(x), "> 0") : Exif().Gain ?? 1.0;
+                entries.Add(new FrameEntry(i, file, exposure, gain, Number("timestamp_s", 0.0, double.IsFinite, "(seconds)")));
                 i++;
             }
             if (entries.Count == 0)

@@ -1,5 +1,4 @@
 using System.CommandLine;
-using System.IO.Enumeration;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -26,22 +25,17 @@ internal sealed class CalibrateCommand : ICliCommand
         return command;
     }
 
-    /// <summary>The files a list of paths and globs ("dir/*.png", "dir/left??.jpg") names, sorted, or a user error naming the option.</summary>
+    /// <summary>The files a list of paths and globs ("dir/*.png", "dir/left[0-9]*.jpg", "{a,b}*.png") names, sorted, or a user error naming the option.</summary>
     internal static List<string> ExpandFiles(string option, IEnumerable<string> items)
     {
         var files = new List<string>();
         foreach (string item in items)
         {
-            string name = Path.GetFileName(item);
-            if (name.IndexOfAny(['*', '?']) >= 0)
+            // Shell globs (FileGlob): * ? [0-9] [!x] {a,b}, case sensitive as in a shell.
+            if (FileGlob.IsPattern(item))
             {
-                string dir = Path.GetDirectoryName(item) is { Length: > 0 } d ? d : ".";
-                Inputs.Require(Directory.Exists(dir), $"{option} {item}: folder {dir} not found");
-                // FileSystemName's simple expressions: '*' any run, '?' exactly one character, case
-                // sensitive as in a shell (Directory.GetFiles' own pattern lets '?' match nothing).
-                var matches = Directory.EnumerateFiles(dir)
-                    .Where(f => FileSystemName.MatchesSimpleExpression(name, Path.GetFileName(f), ignoreCase: false))
-                    .Select(Path.GetFullPath).Order(StringComparer.Ordinal).ToList();
+                var matches = FileGlob.Expand(item, out var missing);
+                Inputs.Require(missing.Count == 0, $"{option} {item}: {string.Join(", ", missing)} not found");
                 Inputs.Require(matches.Count > 0, $"{option} {item}: no file matches");
                 files.AddRange(matches);
             }
@@ -60,14 +54,14 @@ internal sealed class CalibrateCommand : ICliCommand
         return (dir, Path.Combine(dir, "report.json"));
     }
 
-    /// <summary>The .png and .jpg files of a folder, sorted by name.</summary>
+    /// <summary>The .png, .jpg and .tif files of a folder (8-bit photos, docs/formats.md#photographs), sorted by name.</summary>
     internal static List<string> ImagesIn(string option, string dir)
     {
         Inputs.Require(Directory.Exists(dir), $"{option} {dir}: folder not found");
         var files = Directory.GetFiles(dir)
-            .Where(f => Path.GetExtension(f).ToLowerInvariant() is ".png" or ".jpg" or ".jpeg")
+            .Where(f => Path.GetExtension(f).ToLowerInvariant() is ".png" or ".jpg" or ".jpeg" or ".tif" or ".tiff")
             .Select(Path.GetFullPath).Order(StringComparer.Ordinal).ToList();
-        Inputs.Require(files.Count > 0, $"{option} {dir}: no .png or .jpg images");
+        Inputs.Require(files.Count > 0, $"{option} {dir}: no .png, .jpg or .tif images");
         return files;
     }
 }

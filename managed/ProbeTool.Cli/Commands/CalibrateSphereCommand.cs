@@ -9,7 +9,7 @@ namespace ProbeTool.Cli.Commands;
 /// </summary>
 internal sealed class CalibrateSphereCommand : ICliCommand
 {
-    private readonly Option<string> _input = new("--input") { Description = "Folder of photos (.png, .jpg) of the tag and the sphere.", HelpName = "DIR", Required = true };
+    private readonly Option<string> _input = new("--input") { Description = "Folder of photos (8-bit .png, .jpg, .tif) of the tag and the sphere.", HelpName = "DIR", Required = true };
     private readonly Option<string> _camera = new("--camera") { Description = "mrcal camera model of the photos.", HelpName = "cam.cameramodel", Required = true };
     private readonly Option<string> _rig = new("--rig")
     {

@@ -103,8 +103,12 @@ public sealed record ProbeFrame(
             throw new InvalidDataException($"{framesPath}: frames: index {index} out of range 0..{frames.GetArrayLength() - 1}");
         var entry = frames[index];
         string file = Field(entry, "file", framesPath).GetString() ?? throw new InvalidDataException($"{framesPath}: frames[{index}].file: not a string");
-        double exposure = Field(entry, "exposure_s", framesPath).GetDouble();
-        double gain = entry.TryGetProperty("gain", out var g) ? g.GetDouble() : 1;
+        // What frames.json leaves out comes from the frame's EXIF (docs/formats.md#framesjson).
+        PhotoMetadata? exif = null;
+        PhotoMetadata Exif() => exif ??= Photo.ReadInfo(Path.Combine(dir, file)).Metadata;
+        double exposure = entry.TryGetProperty("exposure_s", out var t) ? t.GetDouble()
+            : Exif().ExposureS ?? throw new InvalidDataException($"{framesPath}: frames[{index}].exposure_s: missing, and {file} has no EXIF ExposureTime");
+        double gain = entry.TryGetProperty("gain", out var g) ? g.GetDouble() : Exif().Gain ?? 1;
         var response = Response.Srgb;
         if (framesDoc.RootElement.TryGetProperty("response", out var resp))
         {

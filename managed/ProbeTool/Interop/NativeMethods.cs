@@ -73,6 +73,47 @@ internal struct PtImageInfo
     public PtPixelType type;
 }
 
+/// <summary>pt_photo_metadata: each value with its has_ flag.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtPhotoMetadata
+{
+    public const int TextCapacity = 64;
+    public uint struct_size;
+    public int has_exposure_s; public double exposure_s;
+    public int has_iso; public double iso;
+    public int has_gain; public double gain;
+    public int has_f_number; public double f_number;
+    public int has_focal_length_mm; public double focal_length_mm;
+    public int has_focal_length_35mm; public double focal_length_35mm;
+    public int has_focal_plane_px_per_mm_x; public double focal_plane_px_per_mm_x;
+    public int has_focal_plane_px_per_mm_y; public double focal_plane_px_per_mm_y;
+    public int has_sensor_width_mm; public double sensor_width_mm;
+    public int has_sensor_height_mm; public double sensor_height_mm;
+    public int has_orientation; public int orientation;
+    public int has_make; public fixed byte make[TextCapacity];
+    public int has_model; public fixed byte model[TextCapacity];
+}
+
+/// <summary>pt_photo_info.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtPhotoInfo
+{
+    public uint struct_size;
+    public int format;
+    public int width, height, channels, bits, linear;
+    public PtPhotoMetadata metadata;
+}
+
+/// <summary>pt_photo_options.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtPhotoOptions
+{
+    public uint struct_size;
+    public long max_pixels;
+    public int apply_orientation;
+    public int raw_half_size;
+}
+
 /// <summary>pt_load_report (40 bytes).</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal struct PtLoadReport
@@ -391,6 +432,22 @@ internal static unsafe partial class NativeMethods
 
     [LibraryImport(LibraryName)]
     public static partial PtStatus pt_image_write_pixels(ImageHandle image, void* buffer, nuint size_bytes);
+
+    // ------------------------------------------------------------ photographs
+    [LibraryImport(LibraryName)]
+    public static partial void pt_photo_options_defaults(PtPhotoOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_photo_info_read(string path, PtPhotoOptions* options, PtPhotoInfo* info);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_photo_load(string path, PtPhotoOptions* options, out ImageHandle image, PtPhotoInfo* info);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_photo_write_jpeg(ImageHandle rgb8, string path, int quality, PtPhotoMetadata* metadata);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_photo_write_dng(ImageHandle linearRgb, string path, PtPhotoMetadata* metadata);
 
     // ------------------------------------------------------------ camera models
     [LibraryImport(LibraryName)]

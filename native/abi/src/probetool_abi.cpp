@@ -12,6 +12,7 @@
 #include "core/rig.hpp"
 #include "hdr/hdr.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 #include "lighting/lighting_json.hpp"
 #include "lighting/lights.hpp"
 #include "lighting/prefilter.hpp"
@@ -272,6 +273,150 @@ PT_API pt_status pt_image_write_pixels(pt_image* image, const void* buffer, size
         const size_t n = byte_size(image->mat);
         if (size != n) pt::fail(pt::Status::InvalidArgument, "size_bytes: the image holds " + std::to_string(n) + " bytes, got " + std::to_string(size));
         std::memcpy(image->mat.data, buffer, n);
+    });
+}
+
+/* ---------------------------------------------------------------- photographs */
+
+namespace {
+
+template <typename T>
+void put(const std::optional<T>& v, int32_t& has, T& out) {
+    has = v.has_value() ? 1 : 0;
+    out = v.value_or(T{});
+}
+
+template <typename T>
+std::optional<T> take(int32_t has, T v) {
+    return has ? std::optional<T>(v) : std::nullopt;
+}
+
+void put_text(const std::optional<std::string>& v, int32_t& has, char (&out)[PT_PHOTO_TEXT_CAPACITY]) {
+    has = v.has_value() ? 1 : 0;
+    std::memset(out, 0, sizeof out);
+    if (v) std::memcpy(out, v->data(), std::min(v->size(), sizeof out - 1));
+}
+
+pt_photo_metadata photo_metadata_of(const pt::PhotoMetadata& m) {
+    pt_photo_metadata out;
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
+    put(m.exposure_s, out.has_exposure_s, out.exposure_s);
+    put(m.iso, out.has_iso, out.iso);
+    put(m.gain, out.has_gain, out.gain);
+    put(m.f_number, out.has_f_number, out.f_number);
+    put(m.focal_length_mm, out.has_focal_length_mm, out.focal_length_mm);
+    put(m.focal_length_35mm, out.has_focal_length_35mm, out.focal_length_35mm);
+    put(m.focal_plane_px_per_mm_x, out.has_focal_plane_px_per_mm_x, out.focal_plane_px_per_mm_x);
+    put(m.focal_plane_px_per_mm_y, out.has_focal_plane_px_per_mm_y, out.focal_plane_px_per_mm_y);
+    put(m.sensor_width_mm, out.has_sensor_width_mm, out.sensor_width_mm);
+    put(m.sensor_height_mm, out.has_sensor_height_mm, out.sensor_height_mm);
+    put(m.orientation, out.has_orientation, out.orientation);
+    put_text(m.make, out.has_make, out.make);
+    put_text(m.model, out.has_model, out.model);
+    return out;
+}
+
+pt::PhotoMetadata photo_metadata_from(const pt_photo_metadata& in) {
+    pt_photo_metadata m;
+    std::memset(&m, 0, sizeof m);
+    std::memcpy(&m, &in, std::min<size_t>(in.struct_size, sizeof m));  // an older struct: the rest absent
+    pt::PhotoMetadata out;
+    out.exposure_s = take(m.has_exposure_s, m.exposure_s);
+    out.iso = take(m.has_iso, m.iso);
+    out.gain = take(m.has_gain, m.gain);
+    out.f_number = take(m.has_f_number, m.f_number);
+    out.focal_length_mm = take(m.has_focal_length_mm, m.focal_length_mm);
+    out.focal_length_35mm = take(m.has_focal_length_35mm, m.focal_length_35mm);
+    out.focal_plane_px_per_mm_x = take(m.has_focal_plane_px_per_mm_x, m.focal_plane_px_per_mm_x);
+    out.focal_plane_px_per_mm_y = take(m.has_focal_plane_px_per_mm_y, m.focal_plane_px_per_mm_y);
+    out.sensor_width_mm = take(m.has_sensor_width_mm, m.sensor_width_mm);
+    out.sensor_height_mm = take(m.has_sensor_height_mm, m.sensor_height_mm);
+    out.orientation = take(m.has_orientation, m.orientation);
+    if (m.has_make) out.make = std::string(m.make, strnlen(m.make, sizeof m.make));
+    if (m.has_model) out.model = std::string(m.model, strnlen(m.model, sizeof m.model));
+    return out;
+}
+
+pt_photo_info photo_info_of(const pt::PhotoInfo& i) {
+    pt_photo_info out;
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
+    out.format = static_cast<pt_photo_format>(i.format);
+    out.width = i.width;
+    out.height = i.height;
+    out.channels = i.channels;
+    out.bits = i.bits;
+    out.linear = i.linear ? 1 : 0;
+    out.metadata = photo_metadata_of(i.metadata);
+    return out;
+}
+
+pt::PhotoReadOptions photo_options(const pt_photo_options* options) {
+    const pt_photo_options o = options_or_defaults(options, pt_photo_options_defaults);
+    pt::require(o.max_pixels > 0, "options.max_pixels: must be > 0");
+    pt::PhotoReadOptions out;
+    out.max_pixels = o.max_pixels;
+    out.apply_orientation = o.apply_orientation != 0;
+    out.raw_half_size = o.raw_half_size != 0;
+    return out;
+}
+
+}  // namespace
+
+PT_API void pt_photo_options_defaults(pt_photo_options* options) {
+    if (!options) return;
+    const pt::PhotoReadOptions d;
+    options->struct_size = sizeof *options;
+    options->max_pixels = d.max_pixels;
+    options->apply_orientation = d.apply_orientation ? 1 : 0;
+    options->raw_half_size = d.raw_half_size ? 1 : 0;
+}
+
+PT_API pt_status pt_photo_info_read(const char* path, const pt_photo_options* options, pt_photo_info* out) {
+    return guarded([&] {
+        need(path, "path");
+        need_struct(out, "out");
+        write_struct(photo_info_of(pt::read_photo_info(path, photo_options(options))), out, "out");
+    });
+}
+
+PT_API pt_status pt_photo_load(const char* path, const pt_photo_options* options, pt_image** image_out, pt_photo_info* info_out) {
+    return guarded([&] {
+        need(path, "path");
+        need(image_out, "image_out");
+        if (info_out) need_struct(info_out, "info_out");
+        pt::Photo photo = pt::read_photo(path, photo_options(options));
+        cv::Mat m = std::move(photo.image);
+        if (m.depth() == CV_16U) m.convertTo(m, CV_MAKETYPE(CV_32F, m.channels()), 1.0 / 65535.0);
+        if (info_out) write_struct(photo_info_of(photo.info), info_out, "info_out");
+        *image_out = new pt_image{std::move(m)};
+    });
+}
+
+PT_API pt_status pt_photo_write_jpeg(const pt_image* rgb8, const char* path, int32_t quality, const pt_photo_metadata* metadata) {
+    return guarded([&] {
+        need(rgb8, "rgb8");
+        need(path, "path");
+        if (metadata) need_struct(metadata, "metadata");
+        pt::write_jpeg(path, rgb8->mat, quality, metadata ? photo_metadata_from(*metadata) : pt::PhotoMetadata{});
+    });
+}
+
+PT_API pt_status pt_photo_write_dng(const pt_image* linear_rgb, const char* path, const pt_photo_metadata* metadata) {
+    return guarded([&] {
+        need(linear_rgb, "linear_rgb");
+        need(path, "path");
+        if (metadata) need_struct(metadata, "metadata");
+        const cv::Mat& m = linear_rgb->mat;
+        pt::require(m.type() == CV_32FC3, std::string(path) + ": pt_photo_write_dng needs a PT_PIXEL_F32 RGB image");
+        double lo, hi;
+        cv::minMaxLoc(m.reshape(1), &lo, &hi);
+        pt::require(lo >= 0 && hi <= 1 && std::isfinite(hi), std::string(path) + ": DNG values must be in [0,1] (1 = white level), they span " +
+                                                                 std::to_string(lo) + ".." + std::to_string(hi));
+        cv::Mat u16;
+        m.convertTo(u16, CV_16UC3, 65535.0);
+        pt::write_dng(path, u16, metadata ? photo_metadata_from(*metadata) : pt::PhotoMetadata{});
     });
 }
 

@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -53,10 +54,21 @@ public:
             const JsonReader e(list + ": frames[" + std::to_string(i) + "]", frames[i]);
             Entry entry;
             entry.file = e.string("file");
-            entry.exposure_s = e.number("exposure_s");
-            if (!(entry.exposure_s > 0)) fail(Status::Format, e.file() + ": exposure_s must be > 0");
-            entry.gain = e.has("gain") ? e.number("gain") : 1.0;
-            if (!(entry.gain > 0)) fail(Status::Format, e.file() + ": gain must be > 0");
+            const std::optional<double> listed_exposure = e.has("exposure_s") ? std::optional<double>(e.number("exposure_s")) : std::nullopt;
+            const std::optional<double> listed_gain = e.has("gain") ? std::optional<double>(e.number("gain")) : std::nullopt;
+            if (listed_exposure && !(*listed_exposure > 0)) fail(Status::Format, e.file() + ": exposure_s must be > 0");
+            if (listed_gain && !(*listed_gain > 0)) fail(Status::Format, e.file() + ": gain must be > 0");
+            if (!listed_exposure || !listed_gain) {
+                // What frames.json leaves out comes from the photo's EXIF (docs/formats.md#framesjson).
+                const std::string path = (fs::path(folder) / entry.file).string();
+                const PhotoMetadata exif = read_photo_info(path).metadata;
+                const FrameExposure x = frame_exposure(path, e.file() + ".exposure_s", listed_exposure, listed_gain, exif);
+                entry.exposure_s = x.exposure_s;
+                entry.gain = x.gain;
+            } else {
+                entry.exposure_s = *listed_exposure;
+                entry.gain = *listed_gain;
+            }
             entry.timestamp_s = e.number("timestamp_s");
             if (entry.timestamp_s < last_t) fail(Status::Format, e.file() + ": timestamp_s must not decrease");
             last_t = entry.timestamp_s;

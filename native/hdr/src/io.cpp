@@ -2,6 +2,7 @@
 #include "hdr/hdr.hpp"
 #include "core/error.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -103,16 +104,24 @@ FrameFolder load_frame_folder(const std::string& dir) {
         const std::string at = "frames[" + std::to_string(i) + "].";
         if (!f.is_object()) bad(at.substr(0, at.size() - 1), "must be an object");
         if (!f.contains("file") || !f["file"].is_string()) bad(at + "file", "must be a string");
-        if (!f.contains("exposure_s") || !f["exposure_s"].is_number()) bad(at + "exposure_s", "must be a number (seconds)");
-        Exposure e;
-        e.exposure_s = f["exposure_s"].get<double>();
-        if (!(e.exposure_s > 0) || !std::isfinite(e.exposure_s)) bad(at + "exposure_s", "must be > 0 seconds");
+        std::optional<double> listed_exposure, listed_gain;
+        if (f.contains("exposure_s")) {
+            if (!f["exposure_s"].is_number()) bad(at + "exposure_s", "must be a number (seconds)");
+            listed_exposure = f["exposure_s"].get<double>();
+            if (!(*listed_exposure > 0) || !std::isfinite(*listed_exposure)) bad(at + "exposure_s", "must be > 0 seconds");
+        }
         if (f.contains("gain")) {
             if (!f["gain"].is_number() || !(f["gain"].get<double>() > 0)) bad(at + "gain", "must be a number > 0");
-            e.gain = f["gain"].get<double>();
+            listed_gain = f["gain"].get<double>();
         }
         const std::string file = (fs::path(dir) / f["file"].get<std::string>()).string();
-        e.frame = load_image(file);
+        // What frames.json leaves out comes from the photo's EXIF (docs/formats.md#framesjson).
+        Photo photo = read_photo(file);
+        const FrameExposure exposure = frame_exposure(file, path + ": " + at + "exposure_s", listed_exposure, listed_gain, photo.info.metadata);
+        Exposure e;
+        e.exposure_s = exposure.exposure_s;
+        e.gain = exposure.gain;
+        e.frame = std::move(photo.image);
         if (e.frame.type() != CV_8UC3) fail(Status::Format, file + ": must be an 8-bit RGB image (" + at + "file)");
         if (!out.frames.empty() && e.frame.size() != out.frames[0].frame.size())
             fail(Status::Format, file + ": size differs from the first frame's (" + at + "file)");

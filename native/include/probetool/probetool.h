@@ -117,6 +117,73 @@ PT_API pt_status pt_image_read_pixels(const pt_image* image, void* buffer, size_
 /* Overwrites all pixels from `buffer`, which must hold exactly the image's byte size. */
 PT_API pt_status pt_image_write_pixels(pt_image* image, const void* buffer, size_t size_bytes);
 
+/* ---------------------------------------------------------------- photographs */
+/* Photos as cameras write them: JPEG, PNG, TIFF (8/16-bit) and camera RAW (DNG, CR2, NEF,
+ * ARW, decoded linear by LibRaw), with their EXIF (exiv2; LibRaw's for RAW where EXIF lacks
+ * a field). Each metadata field has a has_ flag: 0 when the file does not hold it. */
+
+#define PT_PHOTO_TEXT_CAPACITY 64
+
+typedef enum pt_photo_format {
+    PT_PHOTO_JPEG = 0,
+    PT_PHOTO_PNG = 1,
+    PT_PHOTO_TIFF = 2,
+    PT_PHOTO_RAW = 3 /* DNG, CR2, NEF, ARW and the rest LibRaw reads */
+} pt_photo_format;
+
+typedef struct pt_photo_metadata {
+    uint32_t struct_size;
+    int32_t has_exposure_s;        double exposure_s;        /* ExposureTime, s */
+    int32_t has_iso;               double iso;               /* ISOSpeedRatings */
+    int32_t has_gain;              double gain;              /* iso / 100 (ISO 100 = gain 1) */
+    int32_t has_f_number;          double f_number;          /* FNumber */
+    int32_t has_focal_length_mm;   double focal_length_mm;   /* FocalLength */
+    int32_t has_focal_length_35mm; double focal_length_35mm; /* FocalLengthIn35mmFilm */
+    /* FocalPlaneX/YResolution in pixels per mm, and the sensor size they give (mm). */
+    int32_t has_focal_plane_px_per_mm_x; double focal_plane_px_per_mm_x;
+    int32_t has_focal_plane_px_per_mm_y; double focal_plane_px_per_mm_y;
+    int32_t has_sensor_width_mm;   double sensor_width_mm;
+    int32_t has_sensor_height_mm;  double sensor_height_mm;
+    int32_t has_orientation;       int32_t orientation;      /* EXIF Orientation 1..8 */
+    int32_t has_make;  char make[PT_PHOTO_TEXT_CAPACITY];    /* UTF-8, NUL-terminated, cut to fit */
+    int32_t has_model; char model[PT_PHOTO_TEXT_CAPACITY];
+} pt_photo_metadata;
+
+typedef struct pt_photo_info {
+    uint32_t struct_size;
+    pt_photo_format format;
+    int32_t width, height;  /* of the image pt_photo_load gives with the same options */
+    int32_t channels;       /* 1, 3 (RGB) or 4 (RGBA) */
+    int32_t bits;           /* 8 or 16 per channel as stored */
+    int32_t linear;         /* nonzero: values proportional to radiance (RAW), no response curve needed */
+    pt_photo_metadata metadata;
+} pt_photo_info;
+
+typedef struct pt_photo_options {
+    uint32_t struct_size;
+    int64_t max_pixels;        /* refuse larger images before decoding (default 400 Mpx) */
+    int32_t apply_orientation; /* turn the pixels as EXIF Orientation says (default 0: as stored) */
+    int32_t raw_half_size;     /* RAW: half-size decode, one pixel per 2x2 Bayer block (default 0) */
+} pt_photo_options;
+
+PT_API void pt_photo_options_defaults(pt_photo_options* options);
+/* Format, size and metadata of a photo without decoding its pixels. `options` may be NULL. */
+PT_API pt_status pt_photo_info_read(const char* path, const pt_photo_options* options, pt_photo_info* out);
+/* Decodes a photo: 8-bit files as PT_PIXEL_U8 codes; 16-bit files and RAW as PT_PIXEL_F32,
+ * value = code / 65535 (RAW: linear, 1 = the sensor's white level, camera white balance,
+ * linear sRGB primaries). `info_out` may be NULL. Corrupt, truncated, empty or oversized files
+ * are PT_ERROR_FORMAT, missing ones PT_ERROR_IO, the message naming the file. */
+PT_API pt_status pt_photo_load(const char* path, const pt_photo_options* options, pt_image** image_out,
+                               pt_photo_info* info_out);
+/* Writes a PT_PIXEL_U8 RGB image as a JPEG (quality 1..100) with the EXIF fields of
+ * `metadata` whose has_ flag is set (NULL: none). */
+PT_API pt_status pt_photo_write_jpeg(const pt_image* rgb8, const char* path, int32_t quality,
+                                     const pt_photo_metadata* metadata);
+/* Writes a PT_PIXEL_F32 RGB image of linear values in [0,1] (1 = white level) as a DNG
+ * (LinearRaw, 16 bits, identity colour: the values are linear sRGB) with the EXIF fields of
+ * `metadata` (NULL: none), for tests and for tools that make RAW files pt_photo_load reads. */
+PT_API pt_status pt_photo_write_dng(const pt_image* linear_rgb, const char* path, const pt_photo_metadata* metadata);
+
 /* ---------------------------------------------------------------- camera models */
 
 typedef struct pt_camera pt_camera;
