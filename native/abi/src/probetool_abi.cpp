@@ -278,6 +278,8 @@ PT_API pt_status pt_image_write_pixels(pt_image* image, const void* buffer, size
 
 /* ---------------------------------------------------------------- photographs */
 
+// C++ helpers of this block (templates cannot have C linkage).
+extern "C++" {
 namespace {
 
 template <typename T>
@@ -363,6 +365,7 @@ pt::PhotoReadOptions photo_options(const pt_photo_options* options) {
 }
 
 }  // namespace
+}  // extern "C++"
 
 PT_API void pt_photo_options_defaults(pt_photo_options* options) {
     if (!options) return;

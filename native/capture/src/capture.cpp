@@ -58,17 +58,10 @@ public:
             const std::optional<double> listed_gain = e.has("gain") ? std::optional<double>(e.number("gain")) : std::nullopt;
             if (listed_exposure && !(*listed_exposure > 0)) fail(Status::Format, e.file() + ": exposure_s must be > 0");
             if (listed_gain && !(*listed_gain > 0)) fail(Status::Format, e.file() + ": gain must be > 0");
-            if (!listed_exposure || !listed_gain) {
-                // What frames.json leaves out comes from the photo's EXIF (docs/formats.md#framesjson).
-                const std::string path = (fs::path(folder) / entry.file).string();
-                const PhotoMetadata exif = read_photo_info(path).metadata;
-                const FrameExposure x = frame_exposure(path, e.file() + ".exposure_s", listed_exposure, listed_gain, exif);
-                entry.exposure_s = x.exposure_s;
-                entry.gain = x.gain;
-            } else {
-                entry.exposure_s = *listed_exposure;
-                entry.gain = *listed_gain;
-            }
+            // What frames.json leaves out comes from the photo's EXIF (docs/formats.md#framesjson).
+            const FrameExposure x = frame_exposure((fs::path(folder) / entry.file).string(), e.file() + ".exposure_s", listed_exposure, listed_gain);
+            entry.exposure_s = x.exposure_s;
+            entry.gain = x.gain;
             entry.timestamp_s = e.number("timestamp_s");
             if (entry.timestamp_s < last_t) fail(Status::Format, e.file() + ": timestamp_s must not decrease");
             last_t = entry.timestamp_s;

@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "fixtures.hpp"
+#include "imageio/photo.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -78,6 +79,28 @@ TEST(Capture, FolderErrorsNameTheFileAndField) {
     auto src = open_folder(dir);
     Frame f;
     EXPECT_NE(error_of([&] { src->read(f); }).find("missing.png"), std::string::npos);
+}
+
+TEST(Capture, FolderOfPhoneJpegsTakesExposureAndGainFromExif) {
+    const std::string dir = fixtures::scratch("capture-folder-exif");
+    for (int i = 0; i < 2; ++i) {
+        PhotoMetadata m;
+        m.exposure_s = i ? 1.0 / 60 : 1.0 / 1000;
+        m.iso = i ? 400 : 50;
+        write_jpeg(dir + "/IMG_" + std::to_string(i) + ".jpg", cv::Mat(24, 32, CV_8UC3, cv::Scalar(200, 100, 50)), 85, m);
+    }
+    write_json_file({{"frames", {{{"file", "IMG_0.jpg"}, {"timestamp_s", 0}}, {{"file", "IMG_1.jpg"}, {"timestamp_s", 0.1}, {"gain", 3}}}}},
+                    dir + "/frames.json");
+    auto src = open_folder(dir);
+    Frame f;
+    ASSERT_TRUE(src->read(f));
+    EXPECT_DOUBLE_EQ(f.exposure_s, 1.0 / 1000);
+    EXPECT_DOUBLE_EQ(f.gain, 0.5);
+    EXPECT_EQ(f.image.type(), CV_8UC3);
+    EXPECT_NEAR(f.image.at<cv::Vec3b>(10, 10)[0], 200, 3);  // RGB order, JPEG within 3 codes
+    ASSERT_TRUE(src->read(f));
+    EXPECT_DOUBLE_EQ(f.exposure_s, 1.0 / 60);
+    EXPECT_DOUBLE_EQ(f.gain, 3.0);  // frames.json's gain wins over ISO 400
 }
 
 TEST(Capture, VideoFileGivesRgbFramesWithTimestamps) {

@@ -5,6 +5,7 @@
 #include "core/error.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 #include "lighting/sh.hpp"
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
@@ -419,6 +420,39 @@ TEST(HdrIo, FrameFolderErrorsNameTheField) {
     EXPECT_EQ(f.frames[0].gain, 2.0);
     EXPECT_TRUE(f.has_response);
     EXPECT_EQ(f.response.kind, Response::Kind::Gamma);
+}
+
+TEST(HdrIo, FrameFolderTakesWhatFramesJsonLeavesOutFromExif) {
+    const std::string dir = fixtures::scratch("hdr-folder-exif");
+    for (int i = 0; i < 3; ++i) {
+        PhotoMetadata m;
+        m.exposure_s = 0.001 * (1 << (2 * i));  // 2 stops apart
+        m.iso = 100 * (i + 1);
+        write_jpeg(dir + "/shot" + std::to_string(i) + ".jpg", cv::Mat(16, 16, CV_8UC3, cv::Scalar::all(40 + 60 * i)), 90, m);
+    }
+    // Frame 0: all from EXIF; frame 1: the listed exposure wins, gain from EXIF; frame 2: the listed gain wins.
+    std::ofstream(dir + "/frames.json") << R"({"frames": [{"file": "shot0.jpg"}, {"file": "shot1.jpg", "exposure_s": 0.5},
+                                                          {"file": "shot2.jpg", "gain": 7}]})";
+    const FrameFolder f = load_frame_folder(dir);
+    ASSERT_EQ(f.frames.size(), 3u);
+    EXPECT_DOUBLE_EQ(f.frames[0].exposure_s, 0.001);
+    EXPECT_DOUBLE_EQ(f.frames[0].gain, 1.0);
+    EXPECT_DOUBLE_EQ(f.frames[1].exposure_s, 0.5);
+    EXPECT_DOUBLE_EQ(f.frames[1].gain, 2.0);
+    EXPECT_DOUBLE_EQ(f.frames[2].exposure_s, 0.016);
+    EXPECT_DOUBLE_EQ(f.frames[2].gain, 7.0);
+    EXPECT_EQ(f.frames[2].frame.type(), CV_8UC3);
+    // A PNG has no EXIF: leaving exposure_s out is an error naming the entry and the file.
+    save_image(cv::Mat(16, 16, CV_8UC3, cv::Scalar::all(100)), dir + "/plain.png");
+    std::ofstream(dir + "/frames.json") << R"({"frames": [{"file": "plain.png"}]})";
+    try {
+        load_frame_folder(dir);
+        ADD_FAILURE();
+    } catch (const Error& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find("frames[0].exposure_s is missing"), std::string::npos) << msg;
+        EXPECT_NE(msg.find("plain.png has no EXIF ExposureTime"), std::string::npos) << msg;
+    }
 }
 
 TEST(HdrIo, MergedExrCarriesExposuresAndResponse) {

@@ -586,6 +586,18 @@ FrameExposure frame_exposure(const std::string& file, const std::string& where, 
     return e;
 }
 
+FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
+                             std::optional<double> listed_gain) {
+    if (listed_exposure_s && listed_gain) return frame_exposure(file, where, listed_exposure_s, listed_gain, PhotoMetadata{});
+    PhotoMetadata exif;
+    try {
+        exif = read_photo_info(file).metadata;
+    } catch (const Error& e) {
+        if (!listed_exposure_s) fail(e.status(), where + " is missing, and the frame cannot give it from EXIF: " + e.what());
+    }
+    return frame_exposure(file, where, listed_exposure_s, listed_gain, exif);
+}
+
 Photo read_photo(const std::string& path, const PhotoReadOptions& options) { return read_any(path, options, true); }
 
 PhotoInfo read_photo_info(const std::string& path, const PhotoReadOptions& options) { return read_any(path, options, false).info; }

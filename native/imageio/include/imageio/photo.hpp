@@ -82,6 +82,11 @@ struct FrameExposure {
 };
 FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
                              std::optional<double> listed_gain, const PhotoMetadata& exif);
+// The same, reading the file's EXIF only when the list leaves a field out. A file that cannot
+// be read is an error only when its exposure time is needed (then the message says both);
+// for a missing gain it is left for the frame's own read to report.
+FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
+                             std::optional<double> listed_gain);
 
 // Writes 8-bit RGB (CV_8UC3, RGB order) as a JPEG through OpenCV's encoder, with EXIF written
 // through exiv2: ExposureTime, ISOSpeedRatings, FNumber, FocalLength, FocalLengthIn35mmFilm,
