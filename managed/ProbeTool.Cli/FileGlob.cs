@@ -14,7 +14,11 @@ namespace ProbeTool.Cli;
 public static class FileGlob
 {
     /// <summary>True when <paramref name="pattern"/> holds a wildcard or a brace list (so it is not one literal path).</summary>
-    public static bool IsPattern(string pattern) => ExpandBraces(pattern).Count > 1 || ExpandBraces(pattern).Any(HasWildcard);
+    public static bool IsPattern(string pattern)
+    {
+        var alternatives = ExpandBraces(pattern);
+        return alternatives.Count > 1 || HasWildcard(pattern) || alternatives[0] != Unescape(alternatives[0]);
+    }
 
     /// <summary>
     /// The existing files <paramref name="pattern"/> names, full paths sorted ordinally, without
@@ -34,7 +38,11 @@ public static class FileGlob
                 else missing.Add(literal);
                 continue;
             }
+            int before = found.Count;
             foreach (string f in Match(alternative)) found.Add(f);
+            // As bash without failglob: a glob that matches nothing names itself, so a file
+            // literally called "photo[1].jpg" is still found.
+            if (found.Count == before && File.Exists(alternative)) found.Add(Path.GetFullPath(alternative));
         }
         return [.. found];
     }

@@ -701,6 +701,8 @@ void write_jpeg(const std::string& path, const cv::Mat& rgb8, int quality, const
 
 void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata, DngLayout layout) {
     require(!linear16.empty() && linear16.type() == CV_16UC3, path + ": write_dng needs a 16-bit RGB image (CV_16UC3)");
+    // dcraw's heritage: LibRaw takes anything under 22 pixels on a side for a thumbnail, not a raw.
+    require(linear16.cols >= 22 && linear16.rows >= 22, path + ": a DNG needs at least 22x22 pixels (LibRaw reads no smaller raw image)");
     const bool bayer = layout == DngLayout::BayerRggb;
     require(!bayer || (linear16.cols % 2 == 0 && linear16.rows % 2 == 0), path + ": a Bayer DNG needs an even width and height");
     cv::Mat img;

@@ -480,5 +480,7 @@ TEST(PhotoRefusal, WriterRefusesWhatEXIFCannotHold) {
     EXPECT_THROW(write_jpeg(dir + "/a.jpg", test_rgb8(8, 8), 0), Error);
     EXPECT_THROW(write_jpeg(dir + "/a.jpg", cv::Mat(8, 8, CV_16UC3), 90), Error);
     EXPECT_THROW(write_jpeg("/nonexistent/dir/a.jpg", test_rgb8(8, 8), 90), Error);
-    EXPECT_THROW(write_dng(dir + "/a.dng", test_rgb8(8, 8)), Error);
+    EXPECT_THROW(write_dng(dir + "/a.dng", test_rgb8(32, 32)), Error);                          // 8-bit
+    EXPECT_THROW(write_dng(dir + "/a.dng", cv::Mat(16, 16, CV_16UC3, cv::Scalar::all(1))), Error);  // under 22 px
+    EXPECT_THROW(write_dng(dir + "/a.dng", cv::Mat(33, 32, CV_16UC3, cv::Scalar::all(1)), {}, DngLayout::BayerRggb), Error);  // odd
 }

@@ -91,6 +91,13 @@ public class FileGlobTests
         Assert.That(Names(@"\[x\].jpg"), Is.EqualTo(new[] { "[x].jpg" }));
 
     [Test]
+    public void GlobThatMatchesNothingNamesItselfAsBashDoes()
+    {
+        File.WriteAllText(Path.Combine(_dir, "shot[1].jpg"), "");  // no shot1.jpg: the class matches nothing
+        Assert.That(Names("shot[1].jpg"), Is.EqualTo(new[] { "shot[1].jpg" }));
+    }
+
+    [Test]
     public void UnclosedBracketIsLiteral() =>
         Assert.That(FileGlob.MatchesName("left[.jpg", "left[.jpg"), Is.True);
 

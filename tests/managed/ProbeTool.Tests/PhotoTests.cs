@@ -60,8 +60,8 @@ public class PhotoTests
     {
         using var tmp = new TestSupport.TempDir();
         string path = tmp.File("raw.dng");
-        float[] radiance = Enumerable.Range(0, 24 * 16 * 3).Select(i => 0.02f + 0.9f * i / (24 * 16 * 3)).ToArray();
-        using (var img = NativeImage.Create(24, 16, 3, PixelType.F32))
+        float[] radiance = Enumerable.Range(0, 32 * 24 * 3).Select(i => 0.02f + 0.9f * i / (32 * 24 * 3)).ToArray();
+        using (var img = NativeImage.Create(32, 24, 3, PixelType.F32))
         {
             img.WriteFloats(radiance);
             Photo.WriteDng(img, path, new PhotoMetadata { ExposureS = 0.5, Iso = 100, Model = "Managed DNG" });
@@ -121,5 +121,8 @@ public class PhotoTests
         Assert.Throws<ProbeToolArgumentException>(() => Photo.WriteJpeg(img, tmp.File("e.jpg"), 90, new PhotoMetadata { ExposureS = -1 }));
         Assert.Throws<ArgumentException>(() => Photo.WriteJpeg(img, tmp.File("m.jpg"), 90, new PhotoMetadata { Make = new string('x', 64) }));
         Assert.Throws<ProbeToolArgumentException>(() => Photo.WriteDng(img, tmp.File("u8.dng")));
+        using var small = NativeImage.Create(16, 16, 3, PixelType.F32);
+        var e = Assert.Throws<ProbeToolArgumentException>(() => Photo.WriteDng(small, tmp.File("small.dng")));
+        Assert.That(e!.Message, Does.Contain("small.dng").And.Contain("22x22"));
     }
 }

@@ -102,8 +102,8 @@ enum class DngLayout { LinearRaw, BayerRggb };
 // A DNG for tests and round trips, written with libtiff: 16 bits per sample, DNGVersion 1.4, a
 // colour matrix that makes the camera space linear sRGB, neutral white balance, black 0, white
 // 65535, and the EXIF (exposure time, ISO, f-number, focal length, make, model) that
-// `metadata` holds. `linear16` is CV_16UC3 in RGB order (Bayer: sampled at each site's colour;
-// even width and height).
+// `metadata` holds. `linear16` is CV_16UC3 in RGB order, at least 22x22 (LibRaw's smallest
+// raw); Bayer: sampled at each site's colour, even width and height.
 void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata = {},
                DngLayout layout = DngLayout::LinearRaw);
 
