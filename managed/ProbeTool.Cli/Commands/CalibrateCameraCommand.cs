@@ -12,7 +12,7 @@ internal sealed class CalibrateCameraCommand : ICliCommand
 {
     private readonly Option<string[]> _images = new("--images")
     {
-        Description = "Board photos: files or globs (quote them: \"shots/*.png\").",
+        Description = "Board photos (8-bit PNG, JPEG, TIFF): files or shell globs, quoted so that every shell passes them as written: * ? [0-9] [!x] {a,b} (\"shots/left[0-9]*.jpg\", \"{a,b}*.png\").",
         HelpName = "GLOB",
         Required = true,
         AllowMultipleArgumentsPerToken = true,

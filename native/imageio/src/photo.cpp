@@ -10,6 +10,7 @@
 #include <tiffio.h>
 
 #include <csetjmp>
+#include <cstdarg>
 #include <cstdio>
 #include <jpeglib.h>
 #include <jerror.h>
@@ -338,19 +339,38 @@ void png_header(const std::string& path, const std::vector<unsigned char>& b, Ph
     if (colour == 4) info.channels = 4;  // grey + alpha comes out as BGRA from OpenCV
 }
 
-struct TiffSilence {
-    TIFFErrorHandler old_error, old_warning;
-    TiffSilence() : old_error(TIFFSetErrorHandler(nullptr)), old_warning(TIFFSetWarningHandler(nullptr)) {}
-    ~TiffSilence() {
-        TIFFSetErrorHandler(old_error);
-        TIFFSetWarningHandler(old_warning);
-    }
+// libtiff's messages per file (TIFFOpenExt), not through its process-wide handlers: several
+// threads may read photos at once, and the first error goes into ours.
+struct TiffMessages {
+    std::string first_error;
 };
 
+int tiff_collect_error(TIFF*, void* user, const char* module, const char* fmt, va_list args) {
+    auto* messages = static_cast<TiffMessages*>(user);
+    if (messages->first_error.empty()) {
+        char text[512];
+        std::vsnprintf(text, sizeof text, fmt, args);
+        messages->first_error = (module ? std::string(module) + ": " : std::string()) + text;
+    }
+    return 1;  // handled: libtiff does not print it
+}
+
+int tiff_ignore_warning(TIFF*, void*, const char*, const char*, va_list) { return 1; }
+
+// `messages` must outlive the TIFF*.
+TIFF* tiff_open(const std::string& path, const char* mode, TiffMessages& messages) {
+    TIFFOpenOptions* options = TIFFOpenOptionsAlloc();
+    TIFFOpenOptionsSetErrorHandlerExtR(options, tiff_collect_error, &messages);
+    TIFFOpenOptionsSetWarningHandlerExtR(options, tiff_ignore_warning, nullptr);
+    TIFF* tif = TIFFOpenExt(path.c_str(), mode, options);
+    TIFFOpenOptionsFree(options);
+    return tif;
+}
+
 void tiff_header(const std::string& path, PhotoInfo& info) {
-    TiffSilence quiet;
-    TIFF* tif = TIFFOpen(path.c_str(), "r");
-    if (!tif) fail(Status::Format, path + ": corrupt TIFF (libtiff cannot read its first directory)");
+    TiffMessages messages;
+    TIFF* tif = tiff_open(path, "r", messages);
+    if (!tif) fail(Status::Format, path + ": corrupt TIFF (libtiff: " + messages.first_error + ")");
     uint32_t w = 0, h = 0;
     uint16_t spp = 1, bps = 1, format = SAMPLEFORMAT_UINT, photometric = PHOTOMETRIC_RGB;
     TIFFGetField(tif, TIFFTAG_IMAGEWIDTH, &w);
@@ -718,9 +738,9 @@ void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMeta
         img = linear16.isContinuous() ? linear16 : linear16.clone();
     }
     {
-        TiffSilence quiet;
-        TIFF* tif = TIFFOpen(path.c_str(), "w");
-        if (!tif) fail(Status::IO, path + ": cannot open for writing (does the folder exist?)");
+        TiffMessages messages;
+        TIFF* tif = tiff_open(path, "w", messages);
+        if (!tif) fail(Status::IO, path + ": cannot open for writing (libtiff: " + messages.first_error + ")");
         const uint8_t dng_version[4] = {1, 4, 0, 0}, dng_backward[4] = {1, 1, 0, 0};
         // ColorMatrix1 maps XYZ to camera space. The camera space here is linear sRGB, so it is
         // the XYZ -> linear sRGB (D65) matrix; LibRaw then converts camera -> sRGB as identity.
@@ -762,7 +782,7 @@ void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMeta
         for (int y = 0; y < img.rows && ok; ++y) ok = TIFFWriteScanline(tif, const_cast<uint16_t*>(img.ptr<uint16_t>(y)), static_cast<uint32_t>(y), 0) == 1;
         ok = ok && TIFFWriteDirectory(tif) == 1;
         TIFFClose(tif);
-        if (!ok) fail(Status::IO, path + ": libtiff cannot write the DNG (disk full?)");
+        if (!ok) fail(Status::IO, path + ": libtiff cannot write the DNG (" + messages.first_error + ")");
     }
     // The EXIF block (exposure, ISO, lens) goes in through exiv2, as for a JPEG.
     init_exiv2();

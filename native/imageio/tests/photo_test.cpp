@@ -166,6 +166,25 @@ TEST(Photo, RealJpegsDecodeAsOpenCvDecodesThem) {
     }
 }
 
+TEST(Photo, RealPhonePhotoExif) {
+    // A Motorola phone's photo in Debian's opencv-doc. The values are the file's EXIF as its
+    // IFDs hold them (checked with a hand-written IFD dump, not with this reader).
+    const std::string path = "/usr/share/doc/opencv-doc/examples/data/ela_modified.jpg";
+    const PhotoInfo info = read_photo_info(path);
+    EXPECT_EQ(info.width, 897);
+    EXPECT_EQ(info.height, 708);
+    const PhotoMetadata& m = info.metadata;
+    EXPECT_DOUBLE_EQ(m.exposure_s.value_or(0), 1.0 / 15);  // 1/15
+    EXPECT_DOUBLE_EQ(m.iso.value_or(0), 1000);
+    EXPECT_DOUBLE_EQ(m.gain.value_or(0), 10);
+    EXPECT_DOUBLE_EQ(m.f_number.value_or(0), 2.0);          // 20/10
+    EXPECT_DOUBLE_EQ(m.focal_length_mm.value_or(0), 4.68);  // 4680/1000
+    EXPECT_FALSE(m.focal_length_35mm);
+    EXPECT_EQ(m.make.value_or(""), "motorola");
+    EXPECT_EQ(m.model.value_or(""), "XT1635-02");
+    EXPECT_TRUE(m.metadata_error.empty()) << m.metadata_error;
+}
+
 TEST(Photo, PngAndTiffAt8And16BitsAreExact) {
     const std::string dir = fixtures::scratch("photo-png-tiff");
     cv::Mat rgb8 = test_rgb8(33, 17), rgb16;
@@ -331,6 +350,27 @@ TEST(Photo, DngRadianceScalesWithExposure) {
     const cv::Scalar ma = cv::mean(read_photo(dir + "/a.dng").image), mb = cv::mean(read_photo(dir + "/b.dng").image);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(mb[c] / ma[c], 2.0, 1e-3) << c;
     EXPECT_NEAR(ma[0], 4000, 2);  // and at the level written (2 codes)
+}
+
+TEST(Photo, TiffBasedRawExtensionsGoToLibRaw) {
+    // CR2, NEF and ARW are TIFF inside, told from a plain TIFF by their extension; LibRaw then
+    // recognises the content. No camera's file is on this machine: a DNG under each name
+    // checks the routing (LibRaw reads DNG content whatever the name).
+    const std::string dir = fixtures::scratch("photo-raw-names");
+    PhotoMetadata m;
+    m.exposure_s = 0.01;
+    write_dng(dir + "/shot.dng", cv::Mat(32, 32, CV_16UC3, cv::Scalar(1000, 2000, 3000)), m);
+    for (const char* ext : {".cr2", ".NEF", ".arw"}) {
+        const std::string path = dir + "/shot" + ext;
+        fs::copy_file(dir + "/shot.dng", path);
+        const Photo p = read_photo(path);
+        EXPECT_EQ(p.info.format, PhotoFormat::Raw) << ext;
+        EXPECT_TRUE(p.info.linear) << ext;
+        EXPECT_DOUBLE_EQ(p.info.metadata.exposure_s.value_or(0), 0.01) << ext;
+    }
+    // The same bytes named .tif are a TIFF, and a LinearRaw TIFF is refused with the way out.
+    fs::copy_file(dir + "/shot.dng", dir + "/shot.tif");
+    expect_refused(dir + "/shot.tif", "name it .dng");
 }
 
 TEST(Photo, LoadImageReadsJpegThroughThePhotoReader) {
