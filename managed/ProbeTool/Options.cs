@@ -2,6 +2,17 @@ using ProbeTool.Interop;
 
 namespace ProbeTool;
 
+/// <summary>What holds the studio's ball (<c>pt_support</c>).</summary>
+public enum StudioSupport
+{
+    /// <summary>Nothing: the ball floats, or rests on the table when its centre is one radius above it.</summary>
+    None = 0,
+    /// <summary>A thin dark post.</summary>
+    Post = 1,
+    /// <summary>A short wide dark tube the ball sits in.</summary>
+    Ring = 2,
+}
+
 /// <summary>
 /// How the synthetic studio renders (<c>pt_studio_options</c>). Properties left unset take the
 /// plugin's defaults (<c>pt_studio_options_defaults</c>).
@@ -51,12 +62,51 @@ public sealed record StudioOptions
     /// <summary>
     /// Rays the sphere reflects onto the table see the table, the tag and the sphere's shadow as
     /// a camera ray does, times the reflectance (what <see cref="Calibration.CalibrateReflectance"/>
-    /// measures). Off (default): the mirror shows the HDRI only, as the truth environment says.
+    /// measures), and the truth environment holds the table below the horizon, as the sphere's
+    /// centre sees it. On by default; off: the mirror shows the HDRI only.
     /// </summary>
     public bool MirrorReflectsTable { get; init; } = D.mirror_reflects_table != 0;
 
+    /// <summary>What holds the ball (default a post): a dark vertical cylinder from the table up to the ball, seen directly and in the mirror.</summary>
+    public StudioSupport Support { get; init; } = (StudioSupport)D.support;
+
+    /// <summary>The support's radius, metres; 0: the kind's default (post 4 mm, ring 0.8 x the sphere's radius).</summary>
+    public double SupportRadiusM { get; init; } = D.support_radius_m;
+
+    /// <summary>The support's Lambertian albedo (default 0.05).</summary>
+    public Rgb SupportAlbedo { get; init; } = SupportAlbedoOf(D);
+
+    /// <summary>The camera and the person behind it are mirrored near the ball's centre (on by default; never in the truth).</summary>
+    public bool CameraBody { get; init; } = D.camera_body != 0;
+
+    /// <summary>Vignetting strength s in [0, 1]: each pixel's radiance x (1 - s (1 - cos^4 a)), a its ray's angle from the optical axis.</summary>
+    public double Vignetting { get; init; } = D.vignetting;
+
+    /// <summary>Lateral chromatic aberration k: the red image magnified by 1 + k, the blue by 1 - k about the principal point (|k| &lt;= 0.02).</summary>
+    public double ChromaticAberration { get; init; } = D.chromatic_aberration;
+
+    /// <summary>Auto white balance drift in sequences: red and blue gains 1 + a sin(2 pi i / P + phase), a this amplitude in [0, 0.5].</summary>
+    public double WhiteBalanceDrift { get; init; } = D.white_balance_drift;
+
+    /// <summary>The white balance drift's period P, frames.</summary>
+    public double WhiteBalancePeriodFrames { get; init; } = D.white_balance_period_frames;
+
+    /// <summary>A sequence's frame averages the orbit's poses over its exposure (needs <see cref="Supersampling"/> &gt;= 2).</summary>
+    public bool MotionBlur { get; init; } = D.motion_blur != 0;
+
+    /// <summary>
+    /// These options with every effect of the realistic world off: the HDRI alone in the mirror,
+    /// nothing holding the ball, no camera body, a perfect lens, neutral white balance, no blur.
+    /// </summary>
+    public StudioOptions Ideal() => this with
+    {
+        MirrorReflectsTable = false, Support = StudioSupport.None, CameraBody = false, Vignetting = 0,
+        ChromaticAberration = 0, WhiteBalanceDrift = 0, MotionBlur = false,
+    };
+
     private static unsafe string? HdriOf(PtStudioOptions o) => o.hdri_path == null ? null : NativeMethods.FromUtf8(o.hdri_path);
     private static unsafe Rgb AlbedoOf(PtStudioOptions o) => Rgb.From(o.table_albedo);
+    private static unsafe Rgb SupportAlbedoOf(PtStudioOptions o) => Rgb.From(o.support_albedo);
 
     /// <summary>Fills the native struct; <paramref name="hdriUtf8"/> must stay pinned for the call (null for NULL).</summary>
     internal unsafe PtStudioOptions ToNative(byte* hdriUtf8)
@@ -76,6 +126,15 @@ public sealed record StudioOptions
         o.supersampling = Supersampling;
         o.threads = Threads;
         o.mirror_reflects_table = MirrorReflectsTable ? 1 : 0;
+        o.support = (int)Support;
+        o.support_radius_m = SupportRadiusM;
+        SupportAlbedo.CopyTo(o.support_albedo);
+        o.camera_body = CameraBody ? 1 : 0;
+        o.vignetting = Vignetting;
+        o.chromatic_aberration = ChromaticAberration;
+        o.white_balance_drift = WhiteBalanceDrift;
+        o.white_balance_period_frames = WhiteBalancePeriodFrames;
+        o.motion_blur = MotionBlur ? 1 : 0;
         return o;
     }
 }
@@ -120,6 +179,9 @@ public sealed record SequenceOptions
     /// <summary>Rows of truth/env.exr.</summary>
     public int TruthEnvHeight { get; init; } = D.truth_env_height;
 
+    /// <summary>Frames as JPEG of this quality (1..100) with EXIF (exposure, ISO, f-number, focal length); 0: lossless PNG.</summary>
+    public int JpegQuality { get; init; } = D.jpeg_quality;
+
     private static unsafe double[] ExposuresOf(PtSequenceOptions o)
     {
         int n = Math.Clamp(o.exposure_count, 0, MaxExposures);
@@ -147,6 +209,7 @@ public sealed record SequenceOptions
         o.orbit_sweep_deg = OrbitSweepDeg;
         o.seed = Seed;
         o.truth_env_height = TruthEnvHeight;
+        o.jpeg_quality = JpegQuality;
         return o;
     }
 

@@ -37,8 +37,30 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<double> _orbitStart = new("--orbit-start-deg") { Description = "Azimuth of the first frame about the rig, degrees (180: behind the tag, looking at the sphere).", HelpName = "D" };
     private readonly Option<bool> _mirrorTable = new("--mirror-reflects-table")
     {
-        Description = "The sphere mirrors the table and the tag too (for calibrate reflectance); the truth environment then holds only above the table.",
+        Description = "The sphere mirrors the table, the tag and its shadow, and truth/env.exr holds the table below the horizon [default: true; false: the HDRI only].",
+        HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne, DefaultValueFactory = _ => true,
     };
+    private readonly Option<bool> _ideal = new("--ideal")
+    {
+        Description = "The idealised studio: every effect of the realistic world off (no table in the mirror, no support, no camera body, " +
+                      "perfect lens, neutral white balance, no motion blur) and PNG frames; an effect's own option still applies on top.",
+    };
+    private readonly Option<string?> _support = new("--support") { Description = "What holds the ball: post, ring or none [default: post].", HelpName = "post|ring|none" };
+    private readonly Option<double> _supportRadius = new("--support-radius-m") { Description = "Radius of the support, metres [default: post 0.004, ring 0.8 x the sphere's radius].", HelpName = "R" };
+    private readonly Option<bool> _cameraBody = new("--camera-body")
+    {
+        Description = "The camera and the person behind it are mirrored near the ball's centre [default: true].",
+        HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne, DefaultValueFactory = _ => true,
+    };
+    private readonly Option<double> _vignetting = new("--vignetting") { Description = "Vignetting strength s in [0, 1]: radiance x (1 - s (1 - cos^4 a)) [default: 0.4].", HelpName = "S" };
+    private readonly Option<double> _chromatic = new("--chromatic-aberration") { Description = "Lateral chromatic aberration k: red magnified by 1 + k, blue by 1 - k [default: 0.0008].", HelpName = "K" };
+    private readonly Option<double> _whiteBalance = new("--white-balance-drift") { Description = "Amplitude of the frames' red and blue white balance drift, in [0, 0.5] [default: 0.03].", HelpName = "A" };
+    private readonly Option<bool> _motionBlur = new("--motion-blur")
+    {
+        Description = "Each frame averages the orbit's poses over its exposure (needs --supersampling >= 2) [default: true].",
+        HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne, DefaultValueFactory = _ => true,
+    };
+    private readonly Option<int> _jpegQuality = new("--jpeg-quality") { Description = "Frames as JPEG of this quality (1..100) with EXIF; 0: PNG [default: 85; --ideal: 0].", HelpName = "Q" };
     private readonly Option<double> _orbitSweep = new("--orbit-sweep-deg") { Description = "Azimuth swept over the sequence, degrees.", HelpName = "D" };
     private readonly Option<string?> _rig = new("--rig") { Description = "rig.json of the tag and sphere [default: the plugin's rig].", HelpName = "rig.json" };
     private readonly Option<string?> _board = new("--board")
@@ -53,7 +75,9 @@ internal sealed class SimulateCommand : ICliCommand
     {
         var command = new Command("simulate", "Render a synthetic sequence of the rig under an HDRI, with its ground truth.");
         foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
-                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable, _rig,
+                                            _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable,
+                                            _ideal, _support, _supportRadius, _cameraBody, _vignetting, _chromatic, _whiteBalance,
+                                            _motionBlur, _jpegQuality, _rig,
                                             _board, _views })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
@@ -92,10 +116,36 @@ internal sealed class SimulateCommand : ICliCommand
             studioOptions = studioOptions with { NoiseSigma = noise };
         if (Inputs.Given(parse, _supersampling) is int ss)
             studioOptions = studioOptions with { Supersampling = ss };
-        if (parse.GetValue(_mirrorTable))
-            studioOptions = studioOptions with { MirrorReflectsTable = true };
+        bool ideal = parse.GetValue(_ideal);
+        if (ideal)
+            studioOptions = studioOptions.Ideal();
+        if (Inputs.Given(parse, _mirrorTable) is bool mirror)
+            studioOptions = studioOptions with { MirrorReflectsTable = mirror };
+        if (parse.GetValue(_support) is string support)
+            studioOptions = studioOptions with
+            {
+                Support = support.ToLowerInvariant() switch
+                {
+                    "post" => StudioSupport.Post,
+                    "ring" => StudioSupport.Ring,
+                    "none" => StudioSupport.None,
+                    _ => throw new UserErrorException($"--support {support}: must be post, ring or none"),
+                },
+            };
+        if (Inputs.Given(parse, _supportRadius) is double supportRadius)
+            studioOptions = studioOptions with { SupportRadiusM = supportRadius };
+        if (Inputs.Given(parse, _cameraBody) is bool body)
+            studioOptions = studioOptions with { CameraBody = body };
+        if (Inputs.Given(parse, _vignetting) is double vignetting)
+            studioOptions = studioOptions with { Vignetting = vignetting };
+        if (Inputs.Given(parse, _chromatic) is double chromatic)
+            studioOptions = studioOptions with { ChromaticAberration = chromatic };
+        if (Inputs.Given(parse, _whiteBalance) is double drift)
+            studioOptions = studioOptions with { WhiteBalanceDrift = drift };
+        if (Inputs.Given(parse, _motionBlur) is bool blur)
+            studioOptions = studioOptions with { MotionBlur = blur };
         var createWatch = Stopwatch.StartNew();
-        using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig)",
+        using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig, --support*, --vignetting, --chromatic-aberration, --white-balance-drift)",
                                          () => Studio.Create(studioOptions, camera));
         createWatch.Stop();
 
@@ -120,16 +170,25 @@ internal sealed class SimulateCommand : ICliCommand
             seq = seq with { OrbitStartDeg = start };
         if (Inputs.Given(parse, _orbitSweep) is double sweep)
             seq = seq with { OrbitSweepDeg = sweep };
+        if (Inputs.Given(parse, _jpegQuality) is int quality)
+            seq = seq with { JpegQuality = quality };
+        else if (ideal)
+            seq = seq with { JpegQuality = 0 };
+        Inputs.Require(seq.JpegQuality is >= 0 and <= 100, $"--jpeg-quality {seq.JpegQuality}: must be 0 (PNG) or 1..100");
         Inputs.Require(seq.FrameCount > 0, $"--frames {seq.FrameCount}: must be > 0");
 
         var watch = Stopwatch.StartNew();
         ProgressDisplay.Run("simulate", progress =>
-            Inputs.Native("sequence (--frames, --exposure-s, --orbit-*, --out)",
+            Inputs.Native("sequence (--frames, --exposure-s, --orbit-*, --jpeg-quality, --out)",
                           () => { studio.WriteSequence(seq, outDir, progress, token); return 0; }));
         watch.Stop();
 
         Console.WriteLine($"frames:      {seq.FrameCount} ({width}x{height}, {cameraDesc.LensModel}, h-fov {Inputs.F(fov, "0.##")} deg)");
         Console.WriteLine($"hdri:        {hdri}");
+        Console.WriteLine($"world:       {(ideal ? "ideal, " : "")}table in the mirror {OnOff(studioOptions.MirrorReflectsTable)}, support {studioOptions.Support.ToString().ToLowerInvariant()}, " +
+                          $"camera body {OnOff(studioOptions.CameraBody)}, vignetting {Inputs.F(studioOptions.Vignetting)}, chromatic aberration {Inputs.F(studioOptions.ChromaticAberration)}, " +
+                          $"white balance drift {Inputs.F(studioOptions.WhiteBalanceDrift)}, motion blur {OnOff(studioOptions.MotionBlur)}, " +
+                          (seq.JpegQuality > 0 ? $"JPEG q{seq.JpegQuality}" : "PNG") + " (truth/effects.json)");
         Console.WriteLine(seq.ExposuresS.Count == 0
             ? "exposures:   the studio's suggestion (see frames.json)"
             : $"exposures:   {string.Join(", ", seq.ExposuresS.Select(e => Inputs.F(e)))} s");
@@ -138,6 +197,8 @@ internal sealed class SimulateCommand : ICliCommand
         Console.WriteLine($"output:      {outDir}");
         return ExitCodes.Ok;
     }
+
+    private static string OnOff(bool on) => on ? "on" : "off";
 
     /// <summary>--board: views of a calibration board through the camera, with the true camera and poses.</summary>
     private int SimulateBoard(ParseResult parse, string board, CameraModel camera, CameraDescription cameraDesc, string outDir,

@@ -133,7 +133,7 @@ internal struct PtResponse
     public double gamma;
 }
 
-/// <summary>pt_studio_options (232 bytes). <c>hdri_path</c> is a borrowed NUL-terminated UTF-8 string.</summary>
+/// <summary>pt_studio_options (312 bytes). <c>hdri_path</c> is a borrowed NUL-terminated UTF-8 string.</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal unsafe struct PtStudioOptions
 {
@@ -151,6 +151,15 @@ internal unsafe struct PtStudioOptions
     public int supersampling;
     public int threads;
     public int mirror_reflects_table;
+    public int support;
+    public double support_radius_m;
+    public fixed double support_albedo[3];
+    public int camera_body;
+    public double vignetting;
+    public double chromatic_aberration;
+    public double white_balance_drift;
+    public double white_balance_period_frames;
+    public int motion_blur;
 }
 
 /// <summary>pt_sequence_options (136 bytes).</summary>
@@ -170,6 +179,7 @@ internal unsafe struct PtSequenceOptions
     public double orbit_sweep_deg;
     public ulong seed;
     public int truth_env_height;
+    public int jpeg_quality;
 }
 
 /// <summary>pt_unwrap_options (48 bytes).</summary>

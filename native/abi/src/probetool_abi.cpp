@@ -423,6 +423,15 @@ PT_API void pt_studio_options_defaults(pt_studio_options* o) {
     o->supersampling = d.supersampling;
     o->threads = d.threads;
     o->mirror_reflects_table = d.mirror_reflects_table ? 1 : 0;
+    o->support = static_cast<int32_t>(d.support);
+    o->support_radius_m = d.support_radius_m;
+    for (int i = 0; i < 3; ++i) o->support_albedo[i] = d.support_albedo[i];
+    o->camera_body = d.camera_body ? 1 : 0;
+    o->vignetting = d.vignetting;
+    o->chromatic_aberration = d.chromatic_aberration;
+    o->white_balance_drift = d.white_balance_drift;
+    o->white_balance_period_frames = d.white_balance_period_frames;
+    o->motion_blur = d.motion_blur ? 1 : 0;
 }
 
 PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_camera* camera, pt_studio** out) {
@@ -446,6 +455,16 @@ PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_cam
         s.supersampling = o.supersampling;
         s.threads = o.threads;
         s.mirror_reflects_table = o.mirror_reflects_table != 0;
+        pt::require(o.support >= PT_SUPPORT_NONE && o.support <= PT_SUPPORT_RING, "options.support: must be PT_SUPPORT_NONE, _POST or _RING");
+        s.support = static_cast<pt::Support>(o.support);
+        s.support_radius_m = o.support_radius_m;
+        s.support_albedo = pt::Vec3(o.support_albedo[0], o.support_albedo[1], o.support_albedo[2]);
+        s.camera_body = o.camera_body != 0;
+        s.vignetting = o.vignetting;
+        s.chromatic_aberration = o.chromatic_aberration;
+        s.white_balance_drift = o.white_balance_drift;
+        s.white_balance_period_frames = o.white_balance_period_frames;
+        s.motion_blur = o.motion_blur != 0;
         *out = new pt_studio{pt::Studio(s, camera->model)};
     });
 }
@@ -494,6 +513,7 @@ PT_API void pt_sequence_options_defaults(pt_sequence_options* o) {
     o->orbit_sweep_deg = d.orbit_sweep_deg;
     o->seed = d.seed;
     o->truth_env_height = d.truth_env_height;
+    o->jpeg_quality = d.jpeg_quality;
 }
 
 PT_API pt_status pt_studio_write_sequence(const pt_studio* studio, const pt_sequence_options* options, const char* out_dir,
@@ -514,6 +534,7 @@ PT_API pt_status pt_studio_write_sequence(const pt_studio* studio, const pt_sequ
         s.orbit_sweep_deg = o.orbit_sweep_deg;
         s.seed = o.seed;
         s.truth_env_height = o.truth_env_height;
+        s.jpeg_quality = o.jpeg_quality;
         pt::write_sequence(studio->studio, s, out_dir, [&](double f, const char* stage) {
             return !progress || progress(user, f, stage) == 0;
         });

@@ -212,11 +212,13 @@ public:
         // A loop runs the orbit back and forth so that the camera never jumps.
         const int64_t period = std::max<int64_t>(1, 2 * n - 2);
         int64_t k = index_ % (options_.loop ? period : n);
-        if (k >= n) k = period - k;
+        const bool backward = k >= n;
+        if (backward) k = period - k;
         out.truth_T_cm = poses_[static_cast<size_t>(k)];
         out.exposure_s = exposures_[static_cast<size_t>(index_) % exposures_.size()];
         out.gain = studio_->options().gain;
-        out.image = studio_->render(*out.truth_T_cm, out.exposure_s, options_.orbit.seed * 1000003ull + static_cast<uint64_t>(index_));
+        // The studio's sequence frame: white balance drift and motion blur along the way it moves.
+        out.image = studio_->render_frame(sequence_frame(*studio_, options_.orbit, index_, static_cast<double>(k), backward ? -1.0 : 1.0, out.exposure_s));
         out.timestamp_s = index_ / options_.orbit.fps;
         out.index = index_++;
         return true;

@@ -222,9 +222,29 @@ typedef struct pt_studio_options {
     int32_t mirror_reflects_table; /* nonzero: rays the sphere reflects onto the table (within its
                                       extent) see the table, the tag and the sphere's shadow as a
                                       camera ray does, times the reflectance (and Fresnel); then
-                                      the truth environment holds only above the table. 0
-                                      (default): the mirror shows the HDRI only. */
+                                      the truth environment then holds the table below the
+                                      horizon, as the sphere's centre sees it. Default 1. */
+    /* The realistic world, appended (docs/formats.md); each on by default, 0 turns it off. */
+    int32_t support;               /* what holds the ball: pt_support; PT_SUPPORT_POST */
+    double support_radius_m;       /* the support's radius; 0: post 4 mm, ring 0.8 x sphere radius */
+    double support_albedo[3];      /* the support's Lambertian albedo; 0.05 */
+    int32_t camera_body;           /* nonzero (default): the camera and the person behind it are
+                                      mirrored near the ball's centre (never in the truth) */
+    double vignetting;             /* strength s in [0, 1]: radiance x (1 - s (1 - cos^4 a)); 0.4 */
+    double chromatic_aberration;   /* lateral: red magnified by 1 + k, blue by 1 - k about the
+                                      principal point; |k| <= 0.02; 0.0008 */
+    double white_balance_drift;    /* red and blue gains 1 + a sin(2 pi i / P + phase) in
+                                      sequences; a in [0, 0.5]; 0.03 */
+    double white_balance_period_frames; /* P; 150 */
+    int32_t motion_blur;           /* nonzero (default): a sequence's frame averages the orbit's
+                                      poses over its exposure (needs supersampling >= 2) */
 } pt_studio_options;
+
+typedef enum pt_support {
+    PT_SUPPORT_NONE = 0, /* nothing (the ball floats, or rests on the table at z = radius) */
+    PT_SUPPORT_POST = 1, /* a thin dark post */
+    PT_SUPPORT_RING = 2  /* a short wide dark tube the ball sits in */
+} pt_support;
 
 PT_API void pt_studio_options_defaults(pt_studio_options* options);
 /* Loads the HDRI and precomputes what every frame shares. `camera` is copied. */
@@ -232,7 +252,8 @@ PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_cam
                                   pt_studio** out);
 PT_API void pt_studio_destroy(pt_studio* studio);
 /* Renders one 8-bit RGB frame as the camera sees it at pose `T_cm` with exposure time
- * `exposure_s`. `seed` drives the noise (same seed, same frame). */
+ * `exposure_s`: a still frame at neutral white balance (the lens's effects included). `seed`
+ * drives the noise (same seed, same frame). */
 PT_API pt_status pt_studio_render(const pt_studio* studio, const pt_pose* T_cm,
                                   double exposure_s, uint64_t seed, pt_image** frame_out);
 /* The environment as seen from the sphere's centre, in M, float RGB, `height` rows
@@ -255,12 +276,14 @@ typedef struct pt_sequence_options {
     double orbit_start_deg, orbit_sweep_deg;
     uint64_t seed;
     int32_t truth_env_height;   /* rows of truth/env.exr */
+    int32_t jpeg_quality;       /* frames as JPEG of this quality (1..100) with EXIF; 0: PNG; 85 */
 } pt_sequence_options;
 
 PT_API void pt_sequence_options_defaults(pt_sequence_options* options);
-/* Renders a sequence on an orbit into `out_dir` (created if missing): frame_NNNNN.png,
- * frames.json, camera.cameramodel, rig.json, truth/poses.json, truth/env.exr and
- * truth/light.json (docs/formats.md). */
+/* Renders a sequence on an orbit into `out_dir` (created if missing): frame_NNNNN.jpg (or .png
+ * with jpeg_quality 0), frames.json, camera.cameramodel, rig.json, truth/poses.json,
+ * truth/env.exr, truth/light.json and truth/effects.json (docs/formats.md). Its frames drift in
+ * white balance and are motion-blurred when the studio says so. */
 PT_API pt_status pt_studio_write_sequence(const pt_studio* studio,
                                           const pt_sequence_options* options,
                                           const char* out_dir, pt_progress_fn progress,

@@ -3,24 +3,50 @@
 #include "imageio/imageio.hpp"
 #include "studio/studio.hpp"
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 
 namespace pt {
 
+// The EXIF a studio frame carries: the lens's f-number and, for the focal length in mm, a
+// 1/2.3-inch phone sensor 6.17 mm wide (docs/formats.md).
+constexpr double kStudioFNumber = 1.8, kStudioSensorWidthMm = 6.17;
+
+Pose orbit_pose(const Rig& rig, const SequenceOptions& o, double position) {
+    const Vec3 target = 0.5 * (Vec3(0, 0, 0) + Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0));
+    const double f = o.frame_count > 1 ? position / (o.frame_count - 1) : 0.0;
+    const double a = deg2rad(o.orbit_start_deg + o.orbit_sweep_deg * f);
+    const Vec3 eye = target + Vec3(o.orbit_radius_m * std::cos(a), o.orbit_radius_m * std::sin(a), o.orbit_height_m);
+    return look_at(eye, target, Vec3(0, 0, 1));
+}
+
 std::vector<Pose> orbit_poses(const Rig& rig, const SequenceOptions& o) {
     require(o.frame_count >= 1, "frame_count: must be >= 1");
     require(o.orbit_radius_m > 0, "orbit_radius_m: must be > 0");
-    const Vec3 target = 0.5 * (Vec3(0, 0, 0) + Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0));
     std::vector<Pose> poses;
-    for (int i = 0; i < o.frame_count; ++i) {
-        const double f = o.frame_count > 1 ? static_cast<double>(i) / (o.frame_count - 1) : 0.0;
-        const double a = deg2rad(o.orbit_start_deg + o.orbit_sweep_deg * f);
-        const Vec3 eye = target + Vec3(o.orbit_radius_m * std::cos(a), o.orbit_radius_m * std::sin(a), o.orbit_height_m);
-        poses.push_back(look_at(eye, target, Vec3(0, 0, 1)));
-    }
+    for (int i = 0; i < o.frame_count; ++i) poses.push_back(orbit_pose(rig, o, i));
     return poses;
+}
+
+FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& o, int64_t index, double position, double direction,
+                         double exposure_s) {
+    FrameSpec f;
+    f.exposure_s = exposure_s;
+    f.seed = o.seed * 1000003ull + static_cast<uint64_t>(index);
+    f.white_balance = studio.white_balance_gains(index, o.seed);
+    const StudioOptions& so = studio.options();
+    const int n = so.motion_blur ? so.supersampling * so.supersampling : 1;
+    if (n == 1) {
+        f.poses.push_back(orbit_pose(so.rig, o, position));
+        return f;
+    }
+    // The exposure centred on the frame's time: the truth pose is the middle of the blur.
+    for (int j = 0; j < n; ++j)
+        f.poses.push_back(orbit_pose(so.rig, o, position + direction * exposure_s * o.fps * ((j + 0.5) / n - 0.5)));
+    return f;
 }
 
 static nlohmann::json pose_json(const Pose& p, const std::string& file) {
@@ -35,6 +61,7 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
     namespace fs = std::filesystem;
     require(!out_dir.empty(), "out_dir: empty");
     require(o.fps > 0, "fps: must be > 0");
+    require(o.jpeg_quality >= 0 && o.jpeg_quality <= 100, "jpeg_quality: must be 0 (PNG) or 1..100");
     std::error_code ec;
     fs::create_directories(fs::path(out_dir) / "truth", ec);
     if (ec) fail(Status::IO, out_dir + ": cannot create folder: " + ec.message());
@@ -43,31 +70,43 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
         if (!(e > 0)) e = studio.suggested_exposure();
     if (exposures.empty()) exposures.push_back(studio.suggested_exposure());
 
-    const std::vector<Pose> poses = orbit_poses(studio.options().rig, o);
-    nlohmann::json frames = nlohmann::json::array(), truth_poses = nlohmann::json::array();
+    const auto& so = studio.options();
+    const std::vector<Pose> poses = orbit_poses(so.rig, o);
+    nlohmann::json frames = nlohmann::json::array(), truth_poses = nlohmann::json::array(), effect_frames = nlohmann::json::array();
     for (int i = 0; i < o.frame_count; ++i) {
         if (progress && !progress(static_cast<double>(i) / o.frame_count, "render")) fail(Status::Cancelled, "cancelled while rendering frames");
         char name[32];
-        std::snprintf(name, sizeof name, "frame_%05d.png", i);
+        std::snprintf(name, sizeof name, o.jpeg_quality > 0 ? "frame_%05d.jpg" : "frame_%05d.png", i);
         const double exposure = exposures[i % exposures.size()];
-        const cv::Mat frame = studio.render(poses[i], exposure, o.seed * 1000003ull + i);
-        save_image(frame, (fs::path(out_dir) / name).string());
-        frames.push_back({{"file", name}, {"exposure_s", exposure}, {"gain", studio.options().gain}, {"timestamp_s", i / o.fps}});
+        const FrameSpec spec = sequence_frame(studio, o, i, i, 1, exposure);
+        const cv::Mat frame = studio.render_frame(spec);
+        const std::string path = (fs::path(out_dir) / name).string();
+        if (o.jpeg_quality > 0) {
+            cv::Mat bgr;
+            cv::cvtColor(frame, bgr, cv::COLOR_RGB2BGR);
+            if (!cv::imwrite(path, bgr, {cv::IMWRITE_JPEG_QUALITY, o.jpeg_quality})) fail(Status::IO, path + ": cannot write the JPEG");
+        } else {
+            save_image(frame, path);
+        }
+        frames.push_back({{"file", name}, {"exposure_s", exposure}, {"gain", so.gain}, {"timestamp_s", i / o.fps}});
         truth_poses.push_back(pose_json(poses[i], name));
+        effect_frames.push_back({{"file", name},
+                                 {"white_balance_rgb", {spec.white_balance[0], spec.white_balance[1], spec.white_balance[2]}},
+                                 {"blur_poses", spec.poses.size()},
+                                 {"blur_span_frames", spec.poses.size() > 1 ? exposure * o.fps : 0.0}});
     }
     if (progress && !progress(0.99, "truth")) fail(Status::Cancelled, "cancelled while writing the truth");
-    const Response& resp = studio.options().response;
+    const Response& resp = so.response;
     const char* resp_name = resp.kind == Response::Kind::Linear ? "linear" : resp.kind == Response::Kind::Srgb ? "srgb" : "gamma";
     nlohmann::json response = {{"kind", resp_name}};
     if (resp.kind == Response::Kind::Gamma) response["gamma"] = resp.gamma;
     write_json_file({{"frames", frames}, {"response", response}}, (fs::path(out_dir) / "frames.json").string());
     studio.camera().save((fs::path(out_dir) / "camera.cameramodel").string());
-    save_rig(studio.options().rig, (fs::path(out_dir) / "rig.json").string());
+    save_rig(so.rig, (fs::path(out_dir) / "rig.json").string());
     write_json_file({{"poses", truth_poses}}, (fs::path(out_dir) / "truth" / "poses.json").string());
     save_image(studio.truth_environment(o.truth_env_height), (fs::path(out_dir) / "truth" / "env.exr").string(), true,
-               {{"probetool.frame", "M"}, {"probetool.hdri", studio.options().hdri_path}});
+               {{"probetool.frame", "M"}, {"probetool.hdri", so.hdri_path}});
     const DominantLight light = studio.dominant_light();
-    const auto& so = studio.options();
     write_json_file({{"direction", {light.direction[0], light.direction[1], light.direction[2]}},
                      {"irradiance_rgb", {light.irradiance[0], light.irradiance[1], light.irradiance[2]}},
                      {"solid_angle_sr", light.solid_angle_sr},
@@ -79,6 +118,25 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
                      {"supersampling", so.supersampling},
                      {"mirror_reflects_table", so.mirror_reflects_table}},
                     (fs::path(out_dir) / "truth" / "light.json").string());
+    const CameraModel& cam = studio.camera();
+    nlohmann::json effects = {
+        {"mirror_reflects_table", so.mirror_reflects_table},
+        {"support", support_name(so.support)},
+        {"support_radius_m", so.support_radius()},
+        {"support_albedo", {so.support_albedo[0], so.support_albedo[1], so.support_albedo[2]}},
+        {"camera_body", so.camera_body},
+        {"vignetting", so.vignetting},
+        {"chromatic_aberration", so.chromatic_aberration},
+        {"white_balance_drift", so.white_balance_drift},
+        {"white_balance_period_frames", so.white_balance_period_frames},
+        {"motion_blur", so.motion_blur},
+        {"jpeg_quality", o.jpeg_quality},
+        {"exif", {{"f_number", kStudioFNumber},
+                  {"focal_length_mm", cam.focal_length_px() * kStudioSensorWidthMm / cam.width()},
+                  {"focal_length_35mm", cam.focal_length_px() * 36.0 / cam.width()},
+                  {"sensor_width_mm", kStudioSensorWidthMm}}},
+        {"frames", effect_frames}};
+    write_json_file(effects, (fs::path(out_dir) / "truth" / "effects.json").string());
     if (progress) progress(1.0, "done");
 }
 

@@ -5,10 +5,14 @@
 
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 namespace pt {
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Counter-based random numbers: the same (seed, pixel) gives the same noise on any thread.
 uint64_t splitmix64(uint64_t x) {
@@ -48,7 +52,76 @@ cv::Mat rotate_about_z(const cv::Mat& env, double degrees) {
     return out;
 }
 
+// The camera and the person behind it, as ellipsoids. Offsets in metres: the camera body in
+// its own frame (flat, 15 x 8 cm, just behind the lens); the head 35 cm behind the camera along
+// its axis, the torso 30 cm below the head and 5 cm further back (world vertical).
+struct BodyPart {
+    Vec3 centre_m;    // marker frame
+    Mat3 to_local;    // marker -> the ellipsoid's axes
+    Vec3 semi_axes_m;
+    double albedo;
+};
+
+std::array<BodyPart, 3> camera_body_parts(const Pose& T) {
+    const Vec3 C = T.camera_center_m();
+    const Vec3 forward = T.R.t() * Vec3(0, 0, 1);
+    const Vec3 head = C - 0.35 * forward;
+    Vec3 back(forward[0], forward[1], 0);
+    const double nb = cv::norm(back);
+    back = nb > 1e-9 ? back * (-1.0 / nb) : Vec3(0, 0, 0);
+    const Vec3 torso = head + Vec3(0, 0, -0.30) + 0.05 * back;
+    return {{{C + T.R.t() * Vec3(0, 0, -0.006), T.R, Vec3(0.075, 0.04, 0.005), 0.03},
+             {head, Mat3::eye(), Vec3(0.10, 0.10, 0.11), 0.06},
+             {torso, Mat3::eye(), Vec3(0.20, 0.20, 0.28), 0.06}}};
+}
+
+// Nearest t > 0 where o + t d meets the ellipsoid, +inf if it does not; the outward normal.
+double ellipsoid_hit(const BodyPart& e, const Vec3& o, const Vec3& d, Vec3* normal) {
+    const Vec3 ol = e.to_local * (o - e.centre_m), dl = e.to_local * d;
+    const Vec3 q(ol[0] / e.semi_axes_m[0], ol[1] / e.semi_axes_m[1], ol[2] / e.semi_axes_m[2]);
+    const Vec3 s(dl[0] / e.semi_axes_m[0], dl[1] / e.semi_axes_m[1], dl[2] / e.semi_axes_m[2]);
+    const double a = s.dot(s), b = q.dot(s), c = q.dot(q) - 1;
+    const double disc = b * b - a * c;
+    if (disc <= 0) return kInf;
+    double t = (-b - std::sqrt(disc)) / a;
+    if (t <= 1e-9) t = (-b + std::sqrt(disc)) / a;
+    if (t <= 1e-9) return kInf;
+    const Vec3 p = q + s * t;
+    const Vec3 nl(p[0] / e.semi_axes_m[0], p[1] / e.semi_axes_m[1], p[2] / e.semi_axes_m[2]);
+    *normal = e.to_local.t() * nl;
+    *normal = *normal / cv::norm(*normal);
+    return t;
+}
+
+cv::Vec3f to_vec3f(const Vec3& v) { return cv::Vec3f(static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])); }
+
 }  // namespace
+
+const char* support_name(Support s) {
+    switch (s) {
+        case Support::None: return "none";
+        case Support::Post: return "post";
+        case Support::Ring: return "ring";
+    }
+    return "unknown";
+}
+
+StudioOptions& StudioOptions::ideal() {
+    mirror_reflects_table = false;
+    support = Support::None;
+    camera_body = false;
+    vignetting = 0;
+    chromatic_aberration = 0;
+    white_balance_drift = 0;
+    motion_blur = false;
+    return *this;
+}
+
+double StudioOptions::support_radius() const {
+    if (support == Support::None) return 0;
+    if (support_radius_m > 0) return support_radius_m;
+    return support == Support::Post ? 0.004 : 0.8 * rig.sphere_radius_m;
+}
 
 Studio::Studio(const StudioOptions& options, const CameraModel& camera)
     : options_(options), camera_(camera), rays_(camera) {
@@ -58,6 +131,15 @@ Studio::Studio(const StudioOptions& options, const CameraModel& camera)
     require(options_.gain > 0, "gain: must be > 0");
     require(options_.noise_sigma >= 0 && options_.shot_noise >= 0, "noise: must be >= 0");
     require(options_.table_half_extent_m > 0, "table_half_extent_m: must be > 0");
+    require(options_.support == Support::None || options_.support == Support::Post || options_.support == Support::Ring,
+            "support: must be none, post or ring");
+    require(options_.support_radius_m >= 0 && options_.support_radius_m < options_.rig.sphere_radius_m,
+            "support_radius_m: must be >= 0 (0: the default) and below the sphere's radius");
+    for (int c = 0; c < 3; ++c) require(options_.support_albedo[c] >= 0 && options_.support_albedo[c] <= 1, "support_albedo: must be in [0, 1]");
+    require(options_.vignetting >= 0 && options_.vignetting <= 1, "vignetting: must be in [0, 1]");
+    require(std::fabs(options_.chromatic_aberration) <= 0.02, "chromatic_aberration: must be in [-0.02, 0.02]");
+    require(options_.white_balance_drift >= 0 && options_.white_balance_drift <= 0.5, "white_balance_drift: must be in [0, 0.5]");
+    require(options_.white_balance_period_frames > 0, "white_balance_period_frames: must be > 0");
     const Rig& rig = options_.rig;
     require(rig.sphere_center_m[2] >= rig.sphere_radius_m, "sphere.center_m: the sphere must not sink into the table (z >= radius)");
     cv::Mat hdri = load_image(options_.hdri_path);
@@ -78,6 +160,20 @@ Studio::Studio(const StudioOptions& options, const CameraModel& camera)
     }
     table_irradiance_rgb_ = e;
     table_irradiance_ = luminance(e);
+
+    // The support: from the table up to where it meets the sphere (none if the ball rests on
+    // the table).
+    const double a = options_.support_radius();
+    if (a > 0) {
+        const double top = rig.sphere_center_m[2] - std::sqrt(rig.sphere_radius_m * rig.sphere_radius_m - a * a);
+        if (top > 0) support_radius_ = a, support_top_z_ = top;
+    }
+    if (support_radius_ > 0 || options_.camera_body) env_sh_ = sh9_project(env_m_);
+    if (options_.vignetting > 0) {
+        vignetting_.create(camera_.height(), camera_.width(), CV_32F);
+        for (int y = 0; y < camera_.height(); ++y)
+            for (int x = 0; x < camera_.width(); ++x) vignetting_.at<float>(y, x) = static_cast<float>(vignetting_at(x, y));
+    }
 }
 
 cv::Vec3f Studio::environment(const Vec3& d, double footprint_rad) const { return pyramid_->sample(d, footprint_rad); }
@@ -124,17 +220,70 @@ Vec3 Studio::table_radiance(const Vec3& x, const cv::Vec3d& e) const {
     return Vec3(a[0] * e[0], a[1] * e[1], a[2] * e[2]) / kPi;
 }
 
-cv::Mat Studio::render_radiance(const Pose& T) const {
+double Studio::support_hit(const Vec3& o, const Vec3& d, Vec3* normal) const {
+    if (support_radius_ <= 0) return kInf;
+    const Vec3& S = options_.rig.sphere_center_m;
+    const double ox = o[0] - S[0], oy = o[1] - S[1];
+    const double a = d[0] * d[0] + d[1] * d[1];
+    if (a < 1e-18) return kInf;
+    const double b = ox * d[0] + oy * d[1], c = ox * ox + oy * oy - support_radius_ * support_radius_;
+    const double disc = b * b - a * c;
+    if (disc <= 0 || c <= 0) return kInf;  // missed, or starting inside the cylinder
+    const double t = (-b - std::sqrt(disc)) / a;
+    if (t <= 1e-9) return kInf;
+    const double z = o[2] + t * d[2];
+    if (z < 0 || z > support_top_z_) return kInf;
+    *normal = Vec3(ox + t * d[0], oy + t * d[1], 0) / support_radius_;
+    return t;
+}
+
+Vec3 Studio::lambert_radiance(const Vec3& albedo, const Vec3& n) const {
+    const cv::Vec3d e = sh9_irradiance(env_sh_, n);
+    return Vec3(albedo[0] * std::max(0.0, e[0]), albedo[1] * std::max(0.0, e[1]), albedo[2] * std::max(0.0, e[2])) / kPi;
+}
+
+cv::Vec3f Studio::reflected_radiance(const Vec3& p, const Vec3& d, double footprint, const Pose& T) const {
+    // The nearest of the support, the camera body and the table, else the HDRI.
+    double best = kInf;
+    Vec3 n, best_n;
+    double best_albedo = -1;
+    if (const double t = support_hit(p, d, &n); t < best) best = t, best_n = n, best_albedo = -1;
+    bool body = false;
+    if (options_.camera_body)
+        for (const BodyPart& part : camera_body_parts(T))
+            if (const double t = ellipsoid_hit(part, p, d, &n); t < best) best = t, best_n = n, best_albedo = part.albedo, body = true;
+    Vec3 X;
+    if (options_.mirror_reflects_table && table_hit(p, d, &X) && -p[2] / d[2] < best)
+        // The reflected bundle is wide: irradiance per ray, not per pixel.
+        return to_vec3f(table_radiance(X, table_irradiance_at(X)));
+    if (best < kInf)
+        return to_vec3f(body ? lambert_radiance(Vec3(best_albedo, best_albedo, best_albedo), best_n)
+                             : lambert_radiance(options_.support_albedo, best_n));
+    return environment(d, footprint);
+}
+
+cv::Mat Studio::render_radiance(const Pose& T) const { return render_radiance(std::vector<Pose>{T}); }
+
+cv::Mat Studio::render_radiance(const std::vector<Pose>& poses) const {
+    require(!poses.empty(), "render_radiance: no pose");
     const int W = camera_.width(), H = camera_.height(), ss = options_.supersampling;
     const Rig& rig = options_.rig;
-    const Vec3 C = T.camera_center_m();
     const Vec3 S = rig.sphere_center_m;
     const double r = rig.sphere_radius_m, r2 = r * r;
     // Angular size of one sub-pixel ray bundle.
     const double delta = 1.0 / (camera_.focal_length_px() * ss);
-    const Mat3 Rt = T.R.t();
-    const Vec3 oc = C - S;
-    const double c_term = oc.dot(oc) - r2;
+    // Per pose: the camera centre, its rotation to M, and the sphere's quadratic terms.
+    struct View {
+        Pose T;
+        Vec3 C, oc;
+        Mat3 Rt;
+        double c_term;
+    };
+    std::vector<View> views;
+    for (const Pose& T : poses) {
+        const Vec3 C = T.camera_center_m(), oc = C - S;
+        views.push_back({T, C, oc, T.R.t(), oc.dot(oc) - r2});
+    }
     cv::Mat out(H, W, CV_32FC3);
     parallel_for(H, options_.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
@@ -146,28 +295,29 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
                 cv::Vec3d table_e;
                 for (int sy = 0; sy < ss; ++sy)
                     for (int sx = 0; sx < ss; ++sx) {
+                        // Motion blur: the supersamples spread over the poses of the exposure.
+                        const View& view = views[(sy * ss + sx) % views.size()];
+                        const Vec3& C = view.C;
                         const double qx = x + (sx + 0.5) / ss - 0.5, qy = y + (sy + 0.5) / ss - 0.5;
-                        const Vec3 dir = Rt * rays_.ray(qx, qy);
-                        const double b = oc.dot(dir);
-                        const double disc = b * b - c_term;
-                        if (disc > 0 && -b - std::sqrt(disc) > 0) {
+                        const Vec3 dir = view.Rt * rays_.ray(qx, qy);
+                        const double b = view.oc.dot(dir);
+                        const double disc = b * b - view.c_term;
+                        Vec3 support_n;
+                        const double t_support = support_hit(C, dir, &support_n);
+                        if (disc > 0 && -b - std::sqrt(disc) > 0 && -b - std::sqrt(disc) < t_support) {
                             const double t = -b - std::sqrt(disc);
                             const Vec3 n = (C + dir * t - S) / r;
                             const Vec3 refl = dir - n * (2 * dir.dot(n));
                             // A pixel of width t*delta on the sphere spreads the reflected
                             // bundle over a solid angle (2 t delta / r)^2 at any incidence.
                             const double footprint = 2 * t * delta / r;
-                            Vec3 X;
-                            cv::Vec3f L;
-                            if (options_.mirror_reflects_table && table_hit(C + dir * t, refl, &X)) {
-                                // The reflected bundle is wide: irradiance per ray, not per pixel.
-                                const Vec3 l = table_radiance(X, table_irradiance_at(X));
-                                L = cv::Vec3f(static_cast<float>(l[0]), static_cast<float>(l[1]), static_cast<float>(l[2]));
-                            } else {
-                                L = environment(refl, footprint);
-                            }
+                            const cv::Vec3f L = reflected_radiance(C + dir * t, refl, footprint, view.T);
                             const Vec3 rho = rig.reflectance_at(-dir.dot(n));
                             for (int c = 0; c < 3; ++c) acc[c] += static_cast<float>(rho[c] * L[c]);
+                            continue;
+                        }
+                        if (t_support < kInf) {
+                            acc += to_vec3f(lambert_radiance(options_.support_albedo, support_n));
                             continue;
                         }
                         Vec3 X;
@@ -186,7 +336,47 @@ cv::Mat Studio::render_radiance(const Pose& T) const {
     return out;
 }
 
-cv::Mat Studio::film(const cv::Mat& radiance, double exposure_s, uint64_t seed) const {
+double Studio::vignetting_at(double x, double y) const {
+    const Vec3 ray = rays_.ray(x, y);
+    const double cos_a = std::clamp(ray[2] / cv::norm(ray), 0.0, 1.0);
+    return 1.0 - options_.vignetting * (1.0 - std::pow(cos_a, 4));
+}
+
+cv::Mat Studio::apply_lens(const cv::Mat& radiance) const {
+    require(radiance.type() == CV_32FC3 && radiance.cols == camera_.width() && radiance.rows == camera_.height(),
+            "apply_lens: the radiance must be the camera's size, float RGB");
+    const double k = options_.chromatic_aberration;
+    if (k == 0 && vignetting_.empty()) return radiance;
+    cv::Mat out = radiance.clone();
+    if (k != 0) {
+        // The red image magnified by 1 + k, the blue by 1 - k, about the principal point:
+        // output pixel p takes the channel at c + (p - c) / scale.
+        const double cx = camera_.intrinsics()[2], cy = camera_.intrinsics()[3];
+        cv::Mat channels[3];
+        cv::split(radiance, channels);
+        for (int c : {0, 2}) {
+            const double scale = c == 0 ? 1 + k : 1 - k;
+            cv::Mat mx(radiance.size(), CV_32F), my(radiance.size(), CV_32F);
+            for (int y = 0; y < radiance.rows; ++y)
+                for (int x = 0; x < radiance.cols; ++x) {
+                    mx.at<float>(y, x) = static_cast<float>(cx + (x - cx) / scale);
+                    my.at<float>(y, x) = static_cast<float>(cy + (y - cy) / scale);
+                }
+            const cv::Mat source = channels[c].clone();
+            cv::remap(source, channels[c], mx, my, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+        }
+        cv::merge(channels, 3, out);
+    }
+    if (!vignetting_.empty())
+        for (int y = 0; y < out.rows; ++y) {
+            cv::Vec3f* row = out.ptr<cv::Vec3f>(y);
+            const float* v = vignetting_.ptr<float>(y);
+            for (int x = 0; x < out.cols; ++x) row[x] *= v[x];
+        }
+    return out;
+}
+
+cv::Mat Studio::film(const cv::Mat& radiance, double exposure_s, uint64_t seed, const Vec3& white_balance) const {
     require(exposure_s > 0 && std::isfinite(exposure_s), "exposure_s: must be > 0");
     const double k = exposure_s * options_.gain;
     cv::Mat out(radiance.size(), CV_8UC3);
@@ -200,6 +390,8 @@ cv::Mat Studio::film(const cv::Mat& radiance, double exposure_s, uint64_t seed) 
                     double v = src[x][c] * k;
                     const double sigma = std::sqrt(options_.noise_sigma * options_.noise_sigma + options_.shot_noise * std::max(0.0, v));
                     if (sigma > 0) v += sigma * gaussian(state);
+                    // White balance: gains on the sensor's values, before the response.
+                    v *= white_balance[c];
                     const double code = options_.response.to_code(v, c);
                     dst[x][c] = static_cast<uint8_t>(std::lround(code * 255.0));
                 }
@@ -210,12 +402,64 @@ cv::Mat Studio::film(const cv::Mat& radiance, double exposure_s, uint64_t seed) 
 }
 
 cv::Mat Studio::render(const Pose& T_cm, double exposure_s, uint64_t seed) const {
-    return film(render_radiance(T_cm), exposure_s, seed);
+    return film(apply_lens(render_radiance(T_cm)), exposure_s, seed);
+}
+
+cv::Mat Studio::render_frame(const FrameSpec& f) const {
+    // Without motion blur only the pose at the frame's time counts.
+    const std::vector<Pose> poses = options_.motion_blur || f.poses.size() <= 1
+                                        ? f.poses
+                                        : std::vector<Pose>{f.poses[f.poses.size() / 2]};
+    return film(apply_lens(render_radiance(poses)), f.exposure_s, f.seed, f.white_balance);
+}
+
+Vec3 Studio::white_balance_gains(int64_t frame_index, uint64_t seed) const {
+    const double a = options_.white_balance_drift;
+    if (a == 0) return Vec3(1, 1, 1);
+    uint64_t state = splitmix64(seed ^ 0x5742A11Bull);
+    const double phase_r = 2 * kPi * uniform01(state), phase_b = 2 * kPi * uniform01(state);
+    const double w = 2 * kPi * static_cast<double>(frame_index) / options_.white_balance_period_frames;
+    return Vec3(1 + a * std::sin(w + phase_r), 1, 1 + a * std::sin(w + phase_b));
 }
 
 cv::Mat Studio::truth_environment(int height) const {
     require(height >= 1 && height <= env_m_.rows, "height: must be 1.." + std::to_string(env_m_.rows) + " (the HDRI's)");
-    return envmap_resample(env_m_, height);
+    cv::Mat out = envmap_resample(env_m_, height);
+    if (!options_.mirror_reflects_table && support_radius_ <= 0) return out;
+    // What the sphere's centre sees below the horizon: the support in a cone around the nadir
+    // (the sphere's contact circle), else the table within its extent. n x n directions per
+    // texel; the texels none of them meet keep the HDRI.
+    const Rig& rig = options_.rig;
+    const Vec3& S = rig.sphere_center_m;
+    const double support_cos = support_radius_ > 0 ? std::sqrt(1 - std::pow(support_radius_ / rig.sphere_radius_m, 2)) : 2.0;
+    const int W = out.cols, n = 4;
+    parallel_for(height - height / 2, options_.threads, [&](int r0, int r1) {
+        for (int v = height / 2 + r0; v < height / 2 + r1; ++v) {
+            cv::Vec3f* row = out.ptr<cv::Vec3f>(v);
+            for (int u = 0; u < W; ++u) {
+                Vec3 acc(0, 0, 0);
+                int hits = 0;
+                for (int i = 0; i < n; ++i)
+                    for (int j = 0; j < n; ++j) {
+                        const Vec3 d = envmap_direction(u + (j + 0.5) / n - 0.5, v + (i + 0.5) / n - 0.5, W, height);
+                        Vec3 X;
+                        if (-d[2] >= support_cos) {
+                            // The support's side facing this azimuth.
+                            const double h = std::hypot(d[0], d[1]);
+                            acc += lambert_radiance(options_.support_albedo, h > 1e-9 ? Vec3(d[0] / h, d[1] / h, 0) : Vec3(1, 0, 0));
+                            ++hits;
+                        } else if (options_.mirror_reflects_table && table_hit(S, d, &X)) {
+                            acc += table_radiance(X, table_irradiance_at(X));
+                            ++hits;
+                        }
+                    }
+                if (hits == 0) continue;
+                const cv::Vec3f hdri = row[u];
+                for (int c = 0; c < 3; ++c) row[u][c] = static_cast<float>((acc[c] + (n * n - hits) * hdri[c]) / (n * n));
+            }
+        }
+    });
+    return out;
 }
 
 DominantLight Studio::dominant_light() const { return find_dominant_light(env_m_); }

@@ -1,4 +1,5 @@
 #include "core/error.hpp"
+#include "core/json.hpp"
 #include "imageio/imageio.hpp"
 #include "studio/studio.hpp"
 #include "fixtures.hpp"
@@ -9,6 +10,7 @@ extern "C" {
 }
 #include <opencv2/imgproc.hpp>
 #include <gtest/gtest.h>
+#include <cstdlib>
 #include <filesystem>
 
 using namespace pt;
@@ -35,6 +37,7 @@ TEST(Studio, WhiteFurnace) {
     StudioOptions o;
     o.hdri_path = constant_hdri(1.0f);
     o.noise_sigma = o.shot_noise = 0;
+    o.ideal();  // the sky alone in the mirror: no table, post or camera body there
     const CameraModel cam = CameraModel::pinhole_from_fov(320, 240, 60);
     const Studio studio(o, cam);
     EXPECT_NEAR(studio.table_irradiance(), kPi, 1e-3);
@@ -102,20 +105,21 @@ TEST(Studio, WriteSequenceWritesEveryFileAndReportsProgress) {
         return true;
     });
     EXPECT_EQ(last, 1.0);
-    for (const char* f : {"frame_00000.png", "frame_00002.png", "frames.json", "camera.cameramodel", "rig.json",
-                          "truth/poses.json", "truth/env.exr", "truth/light.json"})
+    for (const char* f : {"frame_00000.jpg", "frame_00002.jpg", "frames.json", "camera.cameramodel", "rig.json",
+                          "truth/poses.json", "truth/env.exr", "truth/light.json", "truth/effects.json"})
         EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
     EXPECT_THROW(write_sequence(studio, s, fixtures::scratch("sequence-cancel"), [](double, const char*) { return false; }), Error);
 }
 
-// With mirror_reflects_table, a pixel on the sphere whose reflected ray meets the tag's white
-// border shows that border as a direct camera ray does, times the sphere's reflectance; off,
-// it shows the HDRI as before.
-TEST(Studio, MirrorReflectsTheTableWhenAsked) {
+// With mirror_reflects_table (the default), a pixel on the sphere whose reflected ray meets the
+// tag's white border shows that border as a direct camera ray does, times the sphere's
+// reflectance; off, it shows the HDRI as before.
+TEST(Studio, MirrorReflectsTheTable) {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("courtyard");
     o.supersampling = 1;  // one ray per pixel: the pixel is exactly its ray
     o.rig.sphere_reflectance = Vec3(0.80, 0.72, 0.60);
+    o.ideal();  // the table alone: no post or camera body to meet the reflected rays
     o.mirror_reflects_table = true;
     const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, 40);
     const Studio with(o, cam);
@@ -155,11 +159,318 @@ TEST(Studio, MirrorReflectsTheTableWhenAsked) {
         }
     EXPECT_GT(checked, 50);                // the border is seen in the mirror from here
     EXPECT_GT(env_differs, checked / 2);   // and it is not what the HDRI would have given
-    // Off, the default: the frame is the one the truth environment describes (as before).
+    // The ideal studio: the frame is the one the HDRI describes (as before the realistic world).
     StudioOptions plain;
     plain.hdri_path = o.hdri_path;
     plain.supersampling = 1;
     plain.rig.sphere_reflectance = o.rig.sphere_reflectance;
+    plain.ideal();
     const cv::Mat P = Studio(plain, cam).render_radiance(pose);
     EXPECT_EQ(cv::norm(P, L0, cv::NORM_INF), 0.0);
+}
+
+// ---------------------------------------------------------------- the realistic world
+
+// A camera on the default orbit's first pose, 640x480 pinhole, and the ball's projection.
+struct RigView {
+    CameraModel cam = CameraModel::pinhole_from_fov(640, 480, 40);
+    Pose pose;
+    cv::Point2d centre;
+    double radius_px = 0;
+};
+
+static RigView view_of_the_ball(const Rig& rig) {
+    RigView v;
+    v.pose = look_at(rig.sphere_center_m + Vec3(0.0, -0.30, 0.16), rig.sphere_center_m, Vec3(0, 0, 1));
+    v.centre = v.cam.project(v.pose.to_camera(rig.sphere_center_m));
+    v.radius_px = v.cam.focal_length_px() * rig.sphere_radius_m / cv::norm(v.pose.to_camera(rig.sphere_center_m));
+    return v;
+}
+
+static double mean_luminance(const cv::Mat& L, const cv::Rect& r) {
+    const cv::Scalar m = cv::mean(L(r));
+    return 0.2126 * m[0] + 0.7152 * m[1] + 0.0722 * m[2];
+}
+
+// Every effect off films the studio of before (issue 11) bit for bit: the golden frame was
+// rendered by the studio before the effects existed (`probetool simulate --width 160 --height
+// 120 --frames 2 --seed 3`, frame 1).
+TEST(StudioWorld, IdealStudioFilmsThePreviousStudioBitForBit) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.ideal();
+    const Studio studio(o, CameraModel::pinhole_from_fov(160, 120, 60));
+    SequenceOptions s;
+    s.frame_count = 2;
+    s.seed = 3;
+    s.truth_env_height = 16;
+    s.jpeg_quality = 0;
+    const std::string dir = fixtures::scratch("ideal-golden");
+    write_sequence(studio, s, dir, nullptr);
+    const char* root = std::getenv("PROBETOOL_SOURCE_DIR");
+    const cv::Mat golden = load_image(std::string(root ? root : ".") + "/native/studio/tests/golden/ideal_frame_00001.png");
+    const cv::Mat frame = load_image(dir + "/frame_00001.png");
+    ASSERT_EQ(golden.size(), frame.size());
+    EXPECT_EQ(cv::norm(golden, frame, cv::NORM_INF), 0.0);
+    // And the still render is the sequence's frame when nothing drifts or blurs.
+    const Pose pose = orbit_poses(o.rig, s)[1];
+    EXPECT_EQ(cv::norm(studio.render(pose, studio.suggested_exposure(), s.seed * 1000003ull + 1), frame, cv::NORM_INF), 0.0);
+}
+
+TEST(StudioWorld, EveryEffectIsOnByDefault) {
+    const StudioOptions o;
+    EXPECT_TRUE(o.mirror_reflects_table);
+    EXPECT_EQ(o.support, Support::Post);
+    EXPECT_DOUBLE_EQ(o.support_radius(), 0.004);
+    EXPECT_TRUE(o.camera_body);
+    EXPECT_GT(o.vignetting, 0);
+    EXPECT_GT(o.chromatic_aberration, 0);
+    EXPECT_GT(o.white_balance_drift, 0);
+    EXPECT_TRUE(o.motion_blur);
+    EXPECT_EQ(SequenceOptions().jpeg_quality, 85);
+    StudioOptions ring;
+    ring.support = Support::Ring;
+    EXPECT_DOUBLE_EQ(ring.support_radius(), 0.8 * ring.rig.sphere_radius_m);
+}
+
+// The truth is what the ball's centre sees: below the horizon the table (and the post at the
+// nadir), above it the HDRI as before.
+TEST(StudioWorld, TruthEnvironmentHoldsTheTableBelowTheHorizon) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    StudioOptions ideal = o;
+    ideal.ideal();
+    const CameraModel cam = CameraModel::pinhole_from_fov(160, 120, 60);
+    const Studio real(o, cam), plain(ideal, cam);
+    const int H = 64, W = 128;
+    const cv::Mat T = real.truth_environment(H), P = plain.truth_environment(H);
+    EXPECT_EQ(cv::norm(T.rowRange(0, H / 2), P.rowRange(0, H / 2), cv::NORM_INF), 0.0);  // the sky unchanged
+    // A texel 10 deg below the horizon sees the grey table at d's hit, within 3% (the sphere's
+    // shadow takes ~1% of the irradiance there; the texel's 16 directions see nearly the same).
+    const Rig& rig = o.rig;
+    const int v = H / 2 + 3, u = W / 8;
+    const Vec3 d = envmap_direction(u, v, W, H);
+    const Vec3 X = rig.sphere_center_m + d * (-rig.sphere_center_m[2] / d[2]);
+    ASSERT_GT(std::max(std::fabs(X[0]), std::fabs(X[1])), 0.1);  // off the tag: the plain table
+    const double expected = o.table_albedo[1] * real.table_irradiance() / kPi;  // unshadowed
+    EXPECT_NEAR(T.at<cv::Vec3f>(v, u)[1], expected, 0.03 * expected);
+    EXPECT_GT(std::fabs(T.at<cv::Vec3f>(v, u)[1] - P.at<cv::Vec3f>(v, u)[1]), 0.05 * expected);  // not the HDRI's ground
+    // The nadir is the dark post: far darker than the table around it.
+    EXPECT_LT(T.at<cv::Vec3f>(H - 1, 0)[1], 0.3 * expected);
+}
+
+// The post stands under the ball: below the ball's silhouette the frame shows the dark post
+// instead of the table; the ring, wider, hides the lower rim of the ball itself.
+TEST(StudioWorld, SupportHidesTheLowerRim) {
+    StudioOptions none;
+    none.hdri_path = fixtures::hdri("courtyard");
+    none.ideal();
+    none.supersampling = 1;
+    StudioOptions post = none, ring = none;
+    post.support = Support::Post;
+    ring.support = Support::Ring;
+    const RigView v = view_of_the_ball(none.rig);
+    const cv::Mat L0 = Studio(none, v.cam).render_radiance(v.pose);
+    const cv::Mat Lp = Studio(post, v.cam).render_radiance(v.pose);
+    const cv::Mat Lr = Studio(ring, v.cam).render_radiance(v.pose);
+    // Just below the silhouette's lowest point (3 px wide, 4 px tall patch, 2 px below the rim).
+    const cv::Rect below(static_cast<int>(v.centre.x) - 1, static_cast<int>(v.centre.y + v.radius_px) + 2, 3, 4);
+    EXPECT_LT(mean_luminance(Lp, below), 0.3 * mean_luminance(L0, below));  // the post, albedo 0.05 vs the table's 0.45
+    // Inside the silhouette, 1.5 px from its rim, within 15 deg of its bottom: the ring covers
+    // it (its front edge projects 0.9 radius below the centre from this 28 deg elevation);
+    // 0.8 radius straight down the ball shows, with either support.
+    for (int k = -3; k <= 3; ++k) {
+        const double a = deg2rad(90 + 5.0 * k);  // image y down: 90 deg is the bottom
+        const int x = static_cast<int>(std::lround(v.centre.x + (v.radius_px - 1.5) * std::cos(a)));
+        const int y = static_cast<int>(std::lround(v.centre.y + (v.radius_px - 1.5) * std::sin(a)));
+        EXPECT_NE(Lr.at<cv::Vec3f>(y, x), L0.at<cv::Vec3f>(y, x)) << x << "," << y;
+    }
+    const cv::Point low(static_cast<int>(v.centre.x), static_cast<int>(v.centre.y + 0.8 * v.radius_px));
+    EXPECT_EQ(Lr.at<cv::Vec3f>(low), L0.at<cv::Vec3f>(low));
+    EXPECT_EQ(Lp.at<cv::Vec3f>(low), L0.at<cv::Vec3f>(low));
+    // At the very bottom of the rim the mirror reflects nearly straight on, past the ball: the
+    // post is seen in it.
+    double darkest = 1;
+    for (int y = static_cast<int>(v.centre.y + v.radius_px - 3); y < v.centre.y + v.radius_px - 0.5; ++y)
+        for (int x = static_cast<int>(v.centre.x) - 1; x <= static_cast<int>(v.centre.x) + 1; ++x)
+            darkest = std::min(darkest, static_cast<double>(Lp.at<cv::Vec3f>(y, x)[1] / L0.at<cv::Vec3f>(y, x)[1]));
+    EXPECT_LT(darkest, 0.8);
+    // Above the equator nothing changes.
+    const cv::Rect top(static_cast<int>(v.centre.x) - 3, static_cast<int>(v.centre.y - 0.7 * v.radius_px), 6, 4);
+    EXPECT_EQ(cv::norm(L0(top), Lr(top), cv::NORM_INF), 0.0);
+}
+
+// The camera and the person behind it are where the mirror sends the rays through the ball's
+// centre: a dark patch there; a ring at 0.8 radius (the sky and the table) is untouched.
+TEST(StudioWorld, CameraBodyDarkensTheBallsCentre) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.ideal();
+    StudioOptions body = o;
+    body.camera_body = true;
+    const RigView v = view_of_the_ball(o.rig);
+    const cv::Mat L0 = Studio(o, v.cam).render_radiance(v.pose), Lb = Studio(body, v.cam).render_radiance(v.pose);
+    const cv::Rect centre(static_cast<int>(v.centre.x) - 1, static_cast<int>(v.centre.y) - 1, 3, 3);
+    EXPECT_LT(mean_luminance(Lb, centre), 0.25 * mean_luminance(L0, centre));
+    int far = 0;
+    for (int k = 0; k < 16; ++k) {
+        const double a = 2 * kPi * k / 16;
+        const int x = static_cast<int>(v.centre.x + 0.8 * v.radius_px * std::cos(a)), y = static_cast<int>(v.centre.y + 0.8 * v.radius_px * std::sin(a));
+        far += L0.at<cv::Vec3f>(y, x) == Lb.at<cv::Vec3f>(y, x);
+    }
+    EXPECT_EQ(far, 16);
+}
+
+// Vignetting is 1 - s (1 - cos^4 a) of the pixel's ray angle a; chromatic aberration moves the
+// red image outward by k x the distance from the principal point, the blue inward.
+TEST(StudioWorld, LensVignettesAndShiftsRedAndBlue) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.ideal();
+    o.vignetting = 0.4;
+    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, 60);
+    const Studio studio(o, cam);
+    const cv::Mat flat(480, 640, CV_32FC3, cv::Scalar::all(1));
+    const cv::Mat v = studio.apply_lens(flat);
+    const double f = cam.intrinsics()[0], cx = cam.intrinsics()[2], cy = cam.intrinsics()[3];
+    for (const cv::Point& p : {cv::Point(320, 240), cv::Point(0, 0), cv::Point(639, 100), cv::Point(100, 479)}) {
+        const double r = std::hypot(p.x - cx, p.y - cy), cos_a = f / std::hypot(f, r);
+        EXPECT_NEAR(v.at<cv::Vec3f>(p)[1], 1 - 0.4 * (1 - std::pow(cos_a, 4)), 2e-4) << p;  // the ray grid's interpolation
+    }
+    o.vignetting = 0;
+    o.chromatic_aberration = 0.01;
+    const Studio ca(o, cam);
+    cv::Mat dot(480, 640, CV_32FC3, cv::Scalar::all(0));
+    cv::circle(dot, cv::Point(560, 240), 4, cv::Scalar::all(1), -1);  // 240 px right of the centre
+    const cv::Mat shifted = ca.apply_lens(dot);
+    cv::Mat ch[3];
+    cv::split(shifted, ch);
+    const auto centroid_x = [](const cv::Mat& m) {
+        const cv::Moments mo = cv::moments(m);
+        return mo.m10 / mo.m00;
+    };
+    EXPECT_NEAR(centroid_x(ch[0]) - centroid_x(ch[1]), 0.01 * (560 - cx), 0.1);   // red outward by k r
+    EXPECT_NEAR(centroid_x(ch[2]) - centroid_x(ch[1]), -0.01 * (560 - cx), 0.1);  // blue inward
+    EXPECT_NEAR(cv::sum(ch[0])[0], cv::sum(ch[1])[0] * (1.01 * 1.01), 0.01 * cv::sum(ch[1])[0]);  // magnified: same radiance, larger
+}
+
+// White balance drifts slowly, seeded, within its amplitude; the frame's red and blue follow
+// it; effects.json records every frame's gains.
+TEST(StudioWorld, WhiteBalanceDriftsSlowlyAndIsRecorded) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.ideal();
+    o.white_balance_drift = 0.05;
+    o.response.kind = Response::Kind::Linear;
+    const Studio studio(o, CameraModel::pinhole_from_fov(160, 120, 60));
+    const double max_step = 2 * kPi * 0.05 / o.white_balance_period_frames;
+    for (int i = 0; i < 300; ++i) {
+        const Vec3 g = studio.white_balance_gains(i, 7), h = studio.white_balance_gains(i + 1, 7);
+        EXPECT_EQ(g[1], 1.0);
+        EXPECT_LE(std::fabs(g[0] - 1), 0.05 + 1e-12);
+        EXPECT_LE(std::fabs(g[0] - h[0]), max_step + 1e-12);
+        EXPECT_LE(std::fabs(g[2] - h[2]), max_step + 1e-12);
+    }
+    EXPECT_EQ(studio.white_balance_gains(3, 7), studio.white_balance_gains(3, 7));
+    EXPECT_NE(studio.white_balance_gains(3, 7), studio.white_balance_gains(3, 8));
+    // Linear response, no noise: the red codes scale by the red gain (where nothing clips).
+    StudioOptions quiet = o;
+    quiet.noise_sigma = quiet.shot_noise = 0;
+    const Studio q(quiet, studio.camera());
+    const cv::Mat L = q.render_radiance(orbit_poses(o.rig, SequenceOptions())[0]);
+    const double e = 0.3 * q.suggested_exposure();
+    const cv::Mat neutral = q.film(L, e, 1), tinted = q.film(L, e, 1, Vec3(1.05, 1, 0.95));
+    // Over the pixels whose codes are well inside the range (rounding and clipping aside).
+    for (int c = 0; c < 3; ++c) {
+        double sn = 0, st = 0;
+        for (int y = 0; y < neutral.rows; ++y)
+            for (int x = 0; x < neutral.cols; ++x) {
+                const int n = neutral.at<cv::Vec3b>(y, x)[c];
+                if (n < 40 || n > 230) continue;
+                sn += n, st += tinted.at<cv::Vec3b>(y, x)[c];
+            }
+        ASSERT_GT(sn, 0) << c;
+        EXPECT_NEAR(st / sn, c == 0 ? 1.05 : c == 2 ? 0.95 : 1.0, 0.005) << c;
+    }
+    SequenceOptions s;
+    s.frame_count = 3;
+    s.truth_env_height = 16;
+    s.seed = 7;
+    s.jpeg_quality = 0;
+    const std::string dir = fixtures::scratch("wb-drift");
+    write_sequence(studio, s, dir, nullptr);
+    const auto effects = read_json_file(dir + "/truth/effects.json");
+    for (int i = 0; i < 3; ++i) {
+        const Vec3 g = studio.white_balance_gains(i, 7);
+        EXPECT_EQ(effects["frames"][i]["white_balance_rgb"][0].get<double>(), g[0]);
+        EXPECT_EQ(effects["frames"][i]["white_balance_rgb"][2].get<double>(), g[2]);
+    }
+    EXPECT_EQ(effects["white_balance_drift"].get<double>(), 0.05);
+}
+
+// Motion blur averages the orbit over the exposure: a long exposure smears the frame (less
+// gradient energy than the still), centred on the still's pose; off, the still itself.
+TEST(StudioWorld, MotionBlurAveragesTheOrbitOverTheExposure) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.ideal();
+    o.noise_sigma = o.shot_noise = 0;
+    o.motion_blur = true;
+    const Studio studio(o, CameraModel::pinhole_from_fov(320, 240, 60));
+    SequenceOptions s;
+    s.frame_count = 12;
+    s.orbit_sweep_deg = 60;
+    const double exposure = 2.0 / s.fps;  // two frames of orbit: ~11 deg of azimuth
+    const FrameSpec blurred = sequence_frame(studio, s, 5, 5, 1, exposure);
+    ASSERT_EQ(blurred.poses.size(), 4u);  // supersampling 2: 4 poses
+    const Pose still = orbit_poses(o.rig, s)[5];
+    // Centred: the first and last poses are symmetric about the still's camera centre.
+    const Vec3 mid = 0.5 * (blurred.poses.front().camera_center_m() + blurred.poses.back().camera_center_m());
+    EXPECT_LT(cv::norm(mid - still.camera_center_m()), 0.003);  // the chord's sagitta over a 0.55 m orbit
+    const auto gradient_energy = [](const cv::Mat& rgb) {
+        cv::Mat grey, gx;
+        cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+        cv::Sobel(grey, gx, CV_32F, 1, 0);
+        return cv::norm(gx, cv::NORM_L2SQR);
+    };
+    const double e = 0.5 * studio.suggested_exposure();
+    FrameSpec spec = blurred;
+    spec.exposure_s = e;
+    const cv::Mat a = studio.render_frame(spec), b = studio.render(still, e, spec.seed);
+    EXPECT_LT(gradient_energy(a), 0.8 * gradient_energy(b));
+    StudioOptions off = o;
+    off.motion_blur = false;
+    const Studio still_studio(off, studio.camera());
+    FrameSpec still_spec = sequence_frame(still_studio, s, 5, 5, 1, exposure);
+    EXPECT_EQ(still_spec.poses.size(), 1u);
+    still_spec.exposure_s = e;
+    EXPECT_EQ(cv::norm(still_studio.render_frame(still_spec), b, cv::NORM_INF), 0.0);
+}
+
+// The sun's energy survives the realistic world: in a frame of the default studio, the sun's
+// reflection in the ball holds the energy of the ideal studio's within the vignetting at its
+// pixel (the mirror's sun is not near the centre, where the camera body is).
+TEST(StudioWorld, SunEnergyInTheMirrorIsKept) {
+    StudioOptions ideal;
+    ideal.hdri_path = fixtures::hdri("sunset");
+    ideal.ideal();
+    StudioOptions real = ideal;
+    real.mirror_reflects_table = true;
+    real.support = Support::Post;
+    real.camera_body = true;
+    real.vignetting = 0.4;
+    const RigView v = view_of_the_ball(ideal.rig);
+    const Studio a(ideal, v.cam), b(real, v.cam);
+    const cv::Mat La = a.render_radiance(v.pose), Lb = b.apply_lens(b.render_radiance(v.pose));
+    // The brightest pixel of the ball and the energy in a 9x9 window around it.
+    const cv::Rect ball(static_cast<int>(v.centre.x - v.radius_px), static_cast<int>(v.centre.y - v.radius_px),
+                        static_cast<int>(2 * v.radius_px), static_cast<int>(2 * v.radius_px));
+    cv::Mat grey;
+    cv::cvtColor(La(ball), grey, cv::COLOR_RGB2GRAY);
+    cv::Point peak;
+    cv::minMaxLoc(grey, nullptr, nullptr, nullptr, &peak);
+    peak += ball.tl();
+    const cv::Rect w(peak.x - 4, peak.y - 4, 9, 9);
+    const double ea = cv::sum(La(w))[1], eb = cv::sum(Lb(w))[1];
+    EXPECT_NEAR(eb / ea, b.vignetting_at(peak.x, peak.y), 0.02);
 }

@@ -2,13 +2,20 @@
 // The synthetic studio: what a camera sees of a mirrored sphere beside an AprilTag on a
 // table under a real HDRI, with every quantity known, so each stage can be scored.
 //
-// Simplifications, stated: the environment is infinitely distant; by default the mirror
-// reflects the HDRI only (not the table or the tag), so the truth environment is exact; with
-// mirror_reflects_table, reflected rays that meet the table see it as a camera ray would
-// (what the reflectance calibration measures), and the truth environment is then the HDRI
-// only above the table. The table is Lambertian, sees the upper hemisphere (not the sphere's
-// reflection), and the sphere's shadow on it is the cap that the sphere covers, at the cap's
-// mean radiance.
+// By default it films a plausible world (each effect an option, docs/formats.md): the mirror
+// shows the table, the tag and its own shadow; a post holds the ball; the camera and the
+// person behind it are mirrored near the ball's centre; the lens vignettes and shows lateral
+// chromatic aberration; white balance drifts from frame to frame; frames of a sequence are
+// motion-blurred along the orbit (and written as JPEG, SequenceOptions). StudioOptions::ideal()
+// turns every effect off: the idealised studio of before, bit for bit.
+//
+// Simplifications, stated: the environment is infinitely distant. The truth environment is
+// what the sphere's centre sees: the HDRI, the table (with the tag and the sphere's shadow)
+// below the horizon and the support at the nadir; not the camera body, which moves with the
+// camera. The table is Lambertian, sees the upper hemisphere (not the sphere's reflection,
+// nor the support), and the sphere's shadow on it is the cap that the sphere covers, at the
+// cap's mean radiance. The support and the camera body are Lambertian, lit by the HDRI's
+// irradiance (SH9) without occlusion; nothing casts a shadow but the sphere.
 #include "camera/camera_model.hpp"
 #include "core/envmap.hpp"
 #include "core/response.hpp"
@@ -18,8 +25,15 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace pt {
+
+// What holds the ball: nothing (it floats, or rests on the table when sphere.center_m z equals
+// its radius), a thin post, or a ring (a short wide tube the ball sits in). Either is a dark
+// vertical cylinder from the table up to where it meets the ball, under the sphere's centre.
+enum class Support { None = 0, Post = 1, Ring = 2 };
+const char* support_name(Support support);  // "none", "post", "ring"
 
 struct StudioOptions {
     std::string hdri_path;
@@ -34,9 +48,38 @@ struct StudioOptions {
     double shot_noise = 0.0005;
     int supersampling = 2;
     int threads = 0;
+
+    // The realistic world; ideal() turns all of these off.
     // Rays the sphere reflects onto the table (within its extent) see the table, tag and the
-    // sphere's shadow, times the reflectance; off: the HDRI, as the truth environment says.
-    bool mirror_reflects_table = false;
+    // sphere's shadow, times the reflectance; off: the HDRI, as if the table were not there.
+    bool mirror_reflects_table = true;
+    Support support = Support::Post;
+    double support_radius_m = 0;  // 0: the kind's default, post 4 mm, ring 0.8 x sphere radius
+    Vec3 support_albedo = Vec3(0.05, 0.05, 0.05);
+    // The camera (a flat 15 x 8 cm body) and the person holding it (head and torso ellipsoids
+    // behind it), albedo 0.04-0.06, which reflected rays can meet; never in the truth.
+    bool camera_body = true;
+    // Vignetting: each pixel's radiance x (1 - s (1 - cos^4 a)), a its ray's angle from the
+    // optical axis, s this strength in [0, 1] (1: the full cos^4 law).
+    double vignetting = 0.4;
+    // Lateral chromatic aberration: the red image magnified by (1 + k), the blue by (1 - k),
+    // about the principal point; k this value, |k| <= 0.02.
+    double chromatic_aberration = 0.0008;
+    // Auto white balance drift: frame i's red and blue gains are 1 + a sin(2 pi i / P + phase),
+    // a this amplitude in [0, 0.5], P white_balance_period_frames, the phases from the
+    // sequence's seed (white_balance_gains). Applied by render_frame; render() is neutral.
+    double white_balance_drift = 0.03;
+    double white_balance_period_frames = 150;
+    // Motion blur: a frame averages the camera's poses over its exposure (render_frame's pose
+    // list); the supersampling's n x n rays of a pixel are spread over them, so it needs
+    // supersampling >= 2. Off: the pose at the frame's time only.
+    bool motion_blur = true;
+
+    // Every effect above off: the idealised studio (the HDRI alone in the mirror, nothing
+    // holding the ball, no camera body, a perfect lens, neutral white balance, no blur).
+    StudioOptions& ideal();
+    // The support's radius, its default resolved; 0 when there is none.
+    double support_radius() const;
 };
 
 // The tag's printed pattern: cells of the family's image (white border included), row 0 the
@@ -47,15 +90,34 @@ struct TagPattern {
 };
 TagPattern make_tag_pattern(const std::string& family, int id);
 
+// One frame of a sequence: the camera's poses over the exposure (evenly spaced in time, one
+// for a still frame), the exposure, the noise's seed and the white balance's RGB gains.
+struct FrameSpec {
+    std::vector<Pose> poses;
+    double exposure_s = 0;
+    uint64_t seed = 0;
+    Vec3 white_balance = Vec3(1, 1, 1);
+};
+
 class Studio {
 public:
     Studio(const StudioOptions& options, const CameraModel& camera);
 
-    // Linear radiance (RGB float) reaching each pixel, before exposure and film.
+    // Linear radiance (RGB float) reaching each pixel through an ideal lens, before exposure
+    // and film. Several poses: the supersamples are spread over them (motion blur).
     cv::Mat render_radiance(const Pose& T_cm) const;
-    // The filmed frame: 8-bit RGB after exposure, gain, noise, clipping and response.
+    cv::Mat render_radiance(const std::vector<Pose>& T_cm_over_exposure) const;
+    // Vignetting and lateral chromatic aberration applied to a radiance image.
+    cv::Mat apply_lens(const cv::Mat& radiance) const;
+    // The filmed frame: 8-bit RGB after the lens, exposure, gain, noise, white balance,
+    // clipping and response. render() is a still frame at neutral white balance.
     cv::Mat render(const Pose& T_cm, double exposure_s, uint64_t seed) const;
-    cv::Mat film(const cv::Mat& radiance, double exposure_s, uint64_t seed) const;
+    cv::Mat render_frame(const FrameSpec& frame) const;
+    cv::Mat film(const cv::Mat& radiance, double exposure_s, uint64_t seed, const Vec3& white_balance = Vec3(1, 1, 1)) const;
+    // Frame i's white balance gains (R, G = 1, B) for a sequence seeded with `seed`.
+    Vec3 white_balance_gains(int64_t frame_index, uint64_t seed) const;
+    // The lens's vignetting factor at a pixel, in (0, 1].
+    double vignetting_at(double x, double y) const;
 
     cv::Mat truth_environment(int height) const;  // in M, DESIGN convention
     DominantLight dominant_light() const;
@@ -74,15 +136,24 @@ private:
     bool table_hit(const Vec3& o, const Vec3& d, Vec3* x_m) const;
     // The Lambertian table's radiance at x under irradiance e: what any ray meeting it sees.
     Vec3 table_radiance(const Vec3& x_m, const cv::Vec3d& e) const;
+    // The nearest distance along a ray (unit d) to the support's side, or +inf; its normal.
+    double support_hit(const Vec3& o, const Vec3& d, Vec3* normal) const;
+    // A Lambertian surface of albedo a facing n, lit by the HDRI.
+    Vec3 lambert_radiance(const Vec3& albedo, const Vec3& n) const;
+    // What a ray reflected off the sphere at p along d sees, the camera at pose T.
+    cv::Vec3f reflected_radiance(const Vec3& p, const Vec3& d, double footprint, const Pose& T) const;
 
     StudioOptions options_;
     CameraModel camera_;
     RayGrid rays_;
     cv::Mat env_m_;  // the HDRI rotated into M, scaled
     std::unique_ptr<EnvPyramid> pyramid_;
+    Sh9 env_sh_;     // the HDRI's SH9, for the support's and the camera body's shading
     TagPattern tag_;
     double table_irradiance_ = 0;  // luminance, for exposure
     cv::Vec3d table_irradiance_rgb_;
+    double support_radius_ = 0, support_top_z_ = 0;
+    cv::Mat vignetting_;  // CV_32F per pixel, empty when off
 };
 
 struct SequenceOptions {
@@ -94,6 +165,9 @@ struct SequenceOptions {
     double orbit_start_deg = -110, orbit_sweep_deg = 40;
     uint64_t seed = 1;
     int truth_env_height = 256;
+    // Frames as JPEG of this quality (1..100), with EXIF (exposure, ISO, f-number, focal
+    // length) as phones write them; 0: lossless PNG.
+    int jpeg_quality = 85;
 };
 
 // Writes frames, frames.json, camera.cameramodel, rig.json and truth/ (docs/formats.md).
@@ -103,5 +177,12 @@ void write_sequence(const Studio& studio, const SequenceOptions& options, const 
 
 // The camera poses of a sequence: an orbit around the middle of tag and sphere.
 std::vector<Pose> orbit_poses(const Rig& rig, const SequenceOptions& options);
+// The orbit's pose at a fractional frame position (frame_count - 1 is the last frame).
+Pose orbit_pose(const Rig& rig, const SequenceOptions& options, double frame_position);
+// What frame `index` of the sequence films: at orbit position `position` (index itself, or
+// where a looping source is), moving `direction` (+1 or -1) frames per frame, exposure
+// `exposure_s`. With motion blur, the poses span the exposure centred on the frame's time.
+FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& options, int64_t index, double position,
+                         double direction, double exposure_s);
 
 }  // namespace pt
