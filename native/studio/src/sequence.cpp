@@ -5,6 +5,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -31,6 +32,8 @@ std::vector<Pose> orbit_poses(const Rig& rig, const SequenceOptions& o) {
     return poses;
 }
 
+double motion_blur_span_frames(double exposure_s, double fps) { return std::min(exposure_s, 0.25 / fps) * fps; }
+
 FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& o, int64_t index, double position, double direction,
                          double exposure_s) {
     FrameSpec f;
@@ -43,9 +46,11 @@ FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& o, int64_t
         f.poses.push_back(orbit_pose(so.rig, o, position));
         return f;
     }
-    // The exposure centred on the frame's time: the truth pose is the middle of the blur.
+    // The exposure centred on the frame's time (the truth pose is the middle of the blur), at
+    // most a quarter of the frame interval: a 90-degree shutter, as video in daylight.
+    const double span_frames = motion_blur_span_frames(exposure_s, o.fps);
     for (int j = 0; j < n; ++j)
-        f.poses.push_back(orbit_pose(so.rig, o, position + direction * exposure_s * o.fps * ((j + 0.5) / n - 0.5)));
+        f.poses.push_back(orbit_pose(so.rig, o, position + direction * span_frames * ((j + 0.5) / n - 0.5)));
     return f;
 }
 
@@ -93,7 +98,7 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
         effect_frames.push_back({{"file", name},
                                  {"white_balance_rgb", {spec.white_balance[0], spec.white_balance[1], spec.white_balance[2]}},
                                  {"blur_poses", spec.poses.size()},
-                                 {"blur_span_frames", spec.poses.size() > 1 ? exposure * o.fps : 0.0}});
+                                 {"blur_span_frames", spec.poses.size() > 1 ? motion_blur_span_frames(exposure, o.fps) : 0.0}});
     }
     if (progress && !progress(0.99, "truth")) fail(Status::Cancelled, "cancelled while writing the truth");
     const Response& resp = so.response;

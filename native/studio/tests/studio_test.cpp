@@ -408,8 +408,9 @@ TEST(StudioWorld, WhiteBalanceDriftsSlowlyAndIsRecorded) {
     EXPECT_EQ(effects["white_balance_drift"].get<double>(), 0.05);
 }
 
-// Motion blur averages the orbit over the exposure: a long exposure smears the frame (less
-// gradient energy than the still), centred on the still's pose; off, the still itself.
+// Motion blur averages the orbit over the exposure (at most a quarter frame, 1.4 deg of this
+// orbit): it smears the frame (less gradient energy than the still), centred on the still's
+// pose; off, the still itself.
 TEST(StudioWorld, MotionBlurAveragesTheOrbitOverTheExposure) {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("courtyard");
@@ -420,16 +421,21 @@ TEST(StudioWorld, MotionBlurAveragesTheOrbitOverTheExposure) {
     SequenceOptions s;
     s.frame_count = 12;
     s.orbit_sweep_deg = 60;
-    const double exposure = 2.0 / s.fps;  // two frames of orbit: ~11 deg of azimuth
+    const double exposure = 2.0 / s.fps;  // longer than a frame: the blur is capped at a quarter frame
+    EXPECT_DOUBLE_EQ(motion_blur_span_frames(exposure, s.fps), 0.25);
+    EXPECT_DOUBLE_EQ(motion_blur_span_frames(0.001, s.fps), 0.001 * s.fps);
     const FrameSpec blurred = sequence_frame(studio, s, 5, 5, 1, exposure);
     ASSERT_EQ(blurred.poses.size(), 4u);  // supersampling 2: 4 poses
     const Pose still = orbit_poses(o.rig, s)[5];
     // Centred: the first and last poses are symmetric about the still's camera centre.
     const Vec3 mid = 0.5 * (blurred.poses.front().camera_center_m() + blurred.poses.back().camera_center_m());
-    EXPECT_LT(cv::norm(mid - still.camera_center_m()), 0.003);  // the chord's sagitta over a 0.55 m orbit
+    EXPECT_LT(cv::norm(mid - still.camera_center_m()), 1e-4);  // the chord's sagitta over a 0.55 m orbit
+    EXPECT_NEAR(cv::norm(blurred.poses.front().camera_center_m() - blurred.poses.back().camera_center_m()),
+                0.55 * deg2rad(60.0 / 11 * 0.25 * 0.75), 1e-4);  // 4 samples at the centres of quarters of the span
+    // Over the distant background at the top of the frame, which moves most (~6 px here).
     const auto gradient_energy = [](const cv::Mat& rgb) {
         cv::Mat grey, gx;
-        cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+        cv::cvtColor(rgb.rowRange(0, 40), grey, cv::COLOR_RGB2GRAY);
         cv::Sobel(grey, gx, CV_32F, 1, 0);
         return cv::norm(gx, cv::NORM_L2SQR);
     };

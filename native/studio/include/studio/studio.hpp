@@ -70,9 +70,10 @@ struct StudioOptions {
     // sequence's seed (white_balance_gains). Applied by render_frame; render() is neutral.
     double white_balance_drift = 0.03;
     double white_balance_period_frames = 150;
-    // Motion blur: a frame averages the camera's poses over its exposure (render_frame's pose
-    // list); the supersampling's n x n rays of a pixel are spread over them, so it needs
-    // supersampling >= 2. Off: the pose at the frame's time only.
+    // Motion blur: a frame averages the camera's poses over its exposure, at most a quarter
+    // of the frame interval (render_frame's pose list); the supersampling's n x n rays of a
+    // pixel are spread over n x n poses, so it needs supersampling >= 2. Off: the pose at the
+    // frame's time only.
     bool motion_blur = true;
 
     // Every effect above off: the idealised studio (the HDRI alone in the mirror, nothing
@@ -181,7 +182,9 @@ std::vector<Pose> orbit_poses(const Rig& rig, const SequenceOptions& options);
 Pose orbit_pose(const Rig& rig, const SequenceOptions& options, double frame_position);
 // What frame `index` of the sequence films: at orbit position `position` (index itself, or
 // where a looping source is), moving `direction` (+1 or -1) frames per frame, exposure
-// `exposure_s`. With motion blur, the poses span the exposure centred on the frame's time.
+// `exposure_s`. With motion blur, the poses span the exposure centred on the frame's time,
+// at most a quarter of the frame interval (motion_blur_span_frames).
+double motion_blur_span_frames(double exposure_s, double fps);  // min(exposure_s, 0.25 / fps) x fps
 FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& options, int64_t index, double position,
                          double direction, double exposure_s);
 
