@@ -1,10 +1,9 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 #include "studio/studio.hpp"
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -77,6 +76,15 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
 
     const auto& so = studio.options();
     const std::vector<Pose> poses = orbit_poses(so.rig, o);
+    // What a phone writes: ISO 100 x gain, the lens's f-number and focal length.
+    const CameraModel& cam = studio.camera();
+    PhotoMetadata frame_exif;
+    frame_exif.iso = 100 * so.gain;
+    frame_exif.f_number = kStudioFNumber;
+    frame_exif.focal_length_mm = cam.focal_length_px() * kStudioSensorWidthMm / cam.width();
+    frame_exif.focal_length_35mm = cam.focal_length_px() * 36.0 / cam.width();
+    frame_exif.make = "ProbeTool";
+    frame_exif.model = "studio";
     nlohmann::json frames = nlohmann::json::array(), truth_poses = nlohmann::json::array(), effect_frames = nlohmann::json::array();
     for (int i = 0; i < o.frame_count; ++i) {
         if (progress && !progress(static_cast<double>(i) / o.frame_count, "render")) fail(Status::Cancelled, "cancelled while rendering frames");
@@ -87,9 +95,9 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
         const cv::Mat frame = studio.render_frame(spec);
         const std::string path = (fs::path(out_dir) / name).string();
         if (o.jpeg_quality > 0) {
-            cv::Mat bgr;
-            cv::cvtColor(frame, bgr, cv::COLOR_RGB2BGR);
-            if (!cv::imwrite(path, bgr, {cv::IMWRITE_JPEG_QUALITY, o.jpeg_quality})) fail(Status::IO, path + ": cannot write the JPEG");
+            PhotoMetadata exif = frame_exif;
+            exif.exposure_s = exposure;
+            write_jpeg(path, frame, o.jpeg_quality, exif);
         } else {
             save_image(frame, path);
         }
@@ -123,7 +131,6 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
                      {"supersampling", so.supersampling},
                      {"mirror_reflects_table", so.mirror_reflects_table}},
                     (fs::path(out_dir) / "truth" / "light.json").string());
-    const CameraModel& cam = studio.camera();
     nlohmann::json effects = {
         {"mirror_reflects_table", so.mirror_reflects_table},
         {"support", support_name(so.support)},
@@ -136,9 +143,10 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
         {"white_balance_period_frames", so.white_balance_period_frames},
         {"motion_blur", so.motion_blur},
         {"jpeg_quality", o.jpeg_quality},
-        {"exif", {{"f_number", kStudioFNumber},
-                  {"focal_length_mm", cam.focal_length_px() * kStudioSensorWidthMm / cam.width()},
-                  {"focal_length_35mm", cam.focal_length_px() * 36.0 / cam.width()},
+        {"exif", {{"f_number", *frame_exif.f_number},
+                  {"focal_length_mm", *frame_exif.focal_length_mm},
+                  {"focal_length_35mm", *frame_exif.focal_length_35mm},
+                  {"iso", *frame_exif.iso},
                   {"sensor_width_mm", kStudioSensorWidthMm}}},
         {"frames", effect_frames}};
     write_json_file(effects, (fs::path(out_dir) / "truth" / "effects.json").string());

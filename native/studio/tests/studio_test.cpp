@@ -1,6 +1,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 #include "studio/studio.hpp"
 #include "fixtures.hpp"
 
@@ -479,4 +480,44 @@ TEST(StudioWorld, SunEnergyInTheMirrorIsKept) {
     const cv::Rect w(peak.x - 4, peak.y - 4, 9, 9);
     const double ea = cv::sum(La(w))[1], eb = cv::sum(Lb(w))[1];
     EXPECT_NEAR(eb / ea, b.vignetting_at(peak.x, peak.y), 0.02);
+}
+
+// Frames are JPEG (quality 85) carrying the EXIF a phone writes: exposure time, ISO = 100 x
+// gain, f-number and focal length, read back through exiv2; frames.json still lists exposure
+// and gain; the JPEG differs from the lossless frame only by its compression.
+TEST(StudioWorld, JpegFramesCarryExifThatReadsBack) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.gain = 2;
+    const CameraModel cam = CameraModel::pinhole_from_fov(320, 240, 60);
+    const Studio studio(o, cam);
+    SequenceOptions s;
+    s.frame_count = 2;
+    s.truth_env_height = 16;
+    s.exposures_s = {0.004, 0.016};
+    const std::string dir = fixtures::scratch("jpeg-exif");
+    write_sequence(studio, s, dir, nullptr);
+    for (int i = 0; i < 2; ++i) {
+        const std::string file = dir + "/frame_0000" + std::to_string(i) + ".jpg";
+        const Photo photo = read_photo(file);
+        EXPECT_EQ(photo.info.format, PhotoFormat::Jpeg);
+        const PhotoMetadata& m = photo.info.metadata;
+        ASSERT_TRUE(m.exposure_s && m.iso && m.f_number && m.focal_length_mm) << file;
+        EXPECT_NEAR(*m.exposure_s, s.exposures_s[i], 1e-6 * s.exposures_s[i]);  // an EXIF rational
+        EXPECT_NEAR(*m.iso, 200, 0.5);
+        EXPECT_NEAR(*m.f_number, 1.8, 1e-3);
+        EXPECT_NEAR(*m.focal_length_mm, cam.focal_length_px() * 6.17 / 320, 1e-2);
+        const auto frames = read_json_file(dir + "/frames.json")["frames"];
+        EXPECT_EQ(frames[i]["file"].get<std::string>(), "frame_0000" + std::to_string(i) + ".jpg");
+        EXPECT_EQ(frames[i]["exposure_s"].get<double>(), s.exposures_s[i]);
+        EXPECT_EQ(frames[i]["gain"].get<double>(), 2.0);
+        // The same frame rendered losslessly: JPEG at 85 stays within a few codes on average.
+        const cv::Mat lossless = studio.render_frame(sequence_frame(studio, s, i, i, 1, s.exposures_s[i]));
+        cv::Mat diff;
+        cv::absdiff(photo.image, lossless, diff);
+        const cv::Scalar mean_diff = cv::mean(diff);
+        EXPECT_GT(mean_diff[1], 0);    // lossy
+        EXPECT_LT(mean_diff[1], 6.0);  // quality 85 of a noisy frame (measured ~4 codes: noise and 4:2:0 chroma)
+    }
+    EXPECT_EQ(read_json_file(dir + "/truth/effects.json")["jpeg_quality"].get<int>(), 85);
 }
