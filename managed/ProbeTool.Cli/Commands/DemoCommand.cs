@@ -28,11 +28,16 @@ internal sealed class DemoCommand : ICliCommand
         HelpName = "N", DefaultValueFactory = _ => 4,
     };
 
+    private readonly Option<bool> _ideal = new("--ideal")
+    {
+        Description = "Film the idealised studio (no table in the mirror, no support, no camera body, perfect lens, no white balance drift or motion blur, PNG frames) instead of the realistic default.",
+    };
+
     public Command Build()
     {
         var command = new Command("demo",
             "Run the main job on the embedded default: studio frames -> exact unwrap -> a lit virtual object over the frame.");
-        foreach (Option o in new Option[] { _out, _hdri, _frames, _width, _height, _envHeight, _bracket })
+        foreach (Option o in new Option[] { _out, _hdri, _frames, _width, _height, _envHeight, _bracket, _ideal })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -42,7 +47,7 @@ internal sealed class DemoCommand : ICliCommand
     {
         var settings = new FirstLitFrameSettings(
             Inputs.ExistingFile("--hdri", parse.GetValue(_hdri)!), parse.GetValue(_width), parse.GetValue(_height),
-            parse.GetValue(_frames), parse.GetValue(_envHeight), BracketFrames: parse.GetValue(_bracket));
+            parse.GetValue(_frames), parse.GetValue(_envHeight), BracketFrames: parse.GetValue(_bracket), Ideal: parse.GetValue(_ideal));
         Inputs.Require(settings.Width >= 16 && settings.Height >= 16, $"--width/--height {settings.Width}x{settings.Height}: must be at least 16x16");
         Inputs.Require(settings.Frames >= 1, $"--frames {settings.Frames}: must be >= 1");
         Inputs.Require(settings.EnvHeight is >= 8 and <= 4096, $"--env-height {settings.EnvHeight}: must be in 8..4096");
@@ -52,7 +57,7 @@ internal sealed class DemoCommand : ICliCommand
         FirstLitFrameResult? r = null;
         ProgressDisplay.Run("demo", progress => r = FirstLitFrame.Run(settings, outDir, progress, token));
 
-        Console.WriteLine($"frames:      {settings.Frames} studio frames {settings.Width}x{settings.Height} of {Path.GetFileName(settings.Hdri)} " +
+        Console.WriteLine($"frames:      {settings.Frames} {(settings.Ideal ? "ideal " : "")}studio frames {settings.Width}x{settings.Height} of {Path.GetFileName(settings.Hdri)} " +
                           $"in {r!.FramesDir} ({Inputs.F(r.StudioMsPerFrame, "0")} ms per frame)");
         Console.WriteLine($"unwrap:      frame 0 with its true pose -> {r.EnvPath} ({2 * settings.EnvHeight}x{settings.EnvHeight}, " +
                           $"{Inputs.F(r.UnwrapMs, "0.0")} ms) and {Path.GetFileName(r.ConfidencePath)}");

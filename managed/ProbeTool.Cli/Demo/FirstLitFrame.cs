@@ -13,8 +13,9 @@ namespace ProbeTool.Cli.Demo;
 /// <param name="Seed">Seed of the sensor noise.</param>
 /// <param name="BracketFrames">Frames of the exposure bracket that lights the object (each 4 stops
 /// shorter than the last, from frame 0's exposure); below 2, frame 0's unwrap lights it alone.</param>
+/// <param name="Ideal">The idealised studio (every effect of the realistic world off, PNG frames) instead of the default world.</param>
 internal sealed record FirstLitFrameSettings(string Hdri, int Width = 1280, int Height = 720, int Frames = 8,
-                                             int EnvHeight = 128, ulong Seed = 1, int BracketFrames = 4);
+                                             int EnvHeight = 128, ulong Seed = 1, int BracketFrames = 4, bool Ideal = false);
 
 /// <summary>What <see cref="FirstLitFrame.Run"/> wrote and measured.</summary>
 internal sealed record FirstLitFrameResult(
@@ -60,8 +61,11 @@ internal static class FirstLitFrame
         var cameraDesc = CameraDescription.FromFov(s.Width, s.Height, 60);
         using var camera = CameraModel.Create(cameraDesc);
         var studioOptions = new StudioOptions { HdriPath = s.Hdri };
+        if (s.Ideal)
+            studioOptions = studioOptions.Ideal();
         using var studio = Studio.Create(studioOptions, camera);
-        var sequence = new SequenceOptions { FrameCount = s.Frames, Seed = s.Seed };
+        int jpegQuality = s.Ideal ? 0 : new SequenceOptions().JpegQuality;
+        var sequence = new SequenceOptions { FrameCount = s.Frames, Seed = s.Seed, JpegQuality = jpegQuality };
         var watch = Stopwatch.StartNew();
         studio.WriteSequence(sequence, framesDir, new StageProgress(progress, 0.0, 0.8, "studio"), token);
         double studioMs = watch.Elapsed.TotalMilliseconds / s.Frames;
@@ -101,7 +105,8 @@ internal static class FirstLitFrame
             progress.Report((0.82, "bracket"));
             string bracketDir = Path.Combine(outDir, "bracket");
             var exposures = Enumerable.Range(0, s.BracketFrames).Select(i => first.ExposureS / Math.Pow(16, i)).ToList();
-            studio.WriteSequence(new SequenceOptions { FrameCount = s.BracketFrames, ExposuresS = exposures, OrbitSweepDeg = 2 * s.BracketFrames, Seed = s.Seed + 1 },
+            studio.WriteSequence(new SequenceOptions { FrameCount = s.BracketFrames, ExposuresS = exposures, OrbitSweepDeg = 2 * s.BracketFrames, Seed = s.Seed + 1,
+                                                       JpegQuality = jpegQuality },
                                  bracketDir, null, token);
             var bracketPoses = PosesFile.Load("poses.json", Path.Combine(bracketDir, "truth", "poses.json")).Select(p => p.Pose).ToList();
             string hdrPath = Path.Combine(outDir, "env_hdr.exr"), hdrConfidencePath = Path.Combine(outDir, "confidence_hdr.exr");

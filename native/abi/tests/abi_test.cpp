@@ -1,6 +1,7 @@
 // The C ABI as a user sees it: only probetool.h, statuses and messages.
 #include "probetool/probetool.h"
 
+#include "abi_fixtures.hpp"
 #include "fixtures.hpp"
 
 #include <algorithm>
@@ -515,4 +516,35 @@ TEST(Abi, RigFresnelRoundTripsAndOldStructsGetTheConstant) {
     rig.sphere_fresnel = 2;
     EXPECT_EQ(pt_rig_save(&rig, (dir + "/bad.json").c_str()), PT_ERROR_FORMAT);
     EXPECT_NE(std::string(pt_last_error()).find("sphere.fresnel"), std::string::npos) << pt_last_error();
+}
+
+// The realistic world is on by default through the ABI too; a caller built against the
+// struct before these fields gets the defaults for them; a bad support is refused by name.
+TEST(Abi, StudioEffectsAreOnByDefaultAndOldStructsGetThem) {
+    pt_studio_options so;
+    pt_studio_options_defaults(&so);
+    EXPECT_EQ(so.mirror_reflects_table, 1);
+    EXPECT_EQ(so.support, PT_SUPPORT_POST);
+    EXPECT_EQ(so.camera_body, 1);
+    EXPECT_EQ(so.motion_blur, 1);
+    EXPECT_GT(so.vignetting, 0);
+    EXPECT_GT(so.chromatic_aberration, 0);
+    EXPECT_GT(so.white_balance_drift, 0);
+    pt_sequence_options seq;
+    pt_sequence_options_defaults(&seq);
+    EXPECT_EQ(seq.jpeg_quality, 85);
+    const std::string hdri = pt::fixtures::hdri("sunset");
+    so.hdri_path = hdri.c_str();
+    pt_camera* cam = pt::fixtures::abi_camera("LENSMODEL_PINHOLE", {100, 100, 79.5, 59.5}, 160, 120);
+    ASSERT_NE(cam, nullptr);
+    pt_studio* studio = nullptr;
+    pt_studio_options old = so;
+    old.struct_size = offsetof(pt_studio_options, support);
+    old.support = 99;  // beyond the old struct: ignored, the default applies
+    ASSERT_EQ(pt_studio_create(&old, cam, &studio), PT_OK) << pt_last_error();
+    pt_studio_destroy(studio);
+    so.support = 7;
+    EXPECT_EQ(pt_studio_create(&so, cam, &studio), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("support"), std::string::npos) << pt_last_error();
+    pt_camera_destroy(cam);
 }

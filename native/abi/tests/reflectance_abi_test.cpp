@@ -19,7 +19,7 @@ pt_camera* opencv4_camera() {
 void film(const pt_camera* cam, const pt_rig& rig, double radius_m, double height_m, int frames, const std::string& dir) {
     pt_studio_options so;
     pt_studio_options_defaults(&so);
-    EXPECT_EQ(so.mirror_reflects_table, 0);  // off by default: the truth environment is exact
+    EXPECT_EQ(so.mirror_reflects_table, 1);  // on by default: the ball mirrors the table, as a real one does
     const std::string hdri = pt::fixtures::hdri("courtyard");
     so.hdri_path = hdri.c_str();
     so.rig = rig;

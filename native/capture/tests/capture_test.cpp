@@ -44,6 +44,7 @@ TEST(Capture, FolderGivesFramesExposuresTimestampsAndTruth) {
     s.fps = 20;
     s.exposures_s = {0.01, 0.02};
     s.truth_env_height = 16;
+    s.jpeg_quality = 0;  // lossless PNG: the source must give back the studio's frame bit for bit
     write_sequence(*studio, s, dir, nullptr);
     const auto poses = orbit_poses(studio->options().rig, s);
 
@@ -60,8 +61,9 @@ TEST(Capture, FolderGivesFramesExposuresTimestampsAndTruth) {
         EXPECT_DOUBLE_EQ(f.exposure_s, i % 2 ? 0.02 : 0.01);
         ASSERT_TRUE(f.truth_T_cm);
         EXPECT_LT(cv::norm(f.truth_T_cm->t - poses[i].t), 1e-12);
-        // The PNG on disk is the studio's RGB frame, same channel order.
-        const cv::Mat again = studio->render(poses[i], f.exposure_s, s.seed * 1000003ull + i);
+        // The PNG on disk is the studio's RGB frame (white balance drift and motion blur
+        // included), same channel order.
+        const cv::Mat again = studio->render_frame(sequence_frame(*studio, s, i, i, 1, f.exposure_s));
         EXPECT_EQ(cv::norm(again, f.image, cv::NORM_INF), 0);
     }
     EXPECT_FALSE(src->read(f));
@@ -186,9 +188,9 @@ TEST(Capture, ThreadedSourceHandsOnTheCaptureThreadsError) {
     s.frame_count = 2;
     s.truth_env_height = 16;
     write_sequence(*studio, s, dir, nullptr);
-    fs::remove(fs::path(dir) / "frame_00001.png");
+    fs::remove(fs::path(dir) / "frame_00001.jpg");
     ThreadedSource src(open_folder(dir));
     Frame f;
     ASSERT_TRUE(src.read(f));
-    EXPECT_NE(error_of([&] { src.read(f); }).find("frame_00001.png"), std::string::npos);
+    EXPECT_NE(error_of([&] { src.read(f); }).find("frame_00001.jpg"), std::string::npos);
 }

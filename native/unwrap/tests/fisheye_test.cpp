@@ -35,6 +35,9 @@ CameraModel pinhole(double f) { return CameraModel("LENSMODEL_PINHOLE", {f, f, (
 StudioOptions sunset() {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("sunset");
+    // The lens model alone: the camera body would hide the sun's reflection near the ball's
+    // centre, and vignetting (cos^4 at 75 deg off-axis) and the table's parallax are not the lens's.
+    o.ideal();
     return o;
 }
 

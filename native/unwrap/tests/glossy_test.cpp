@@ -31,6 +31,9 @@ Studio make_studio(const std::string& hdri, const Rig& rig) {
     StudioOptions o;
     o.hdri_path = fixtures::hdri(hdri);
     o.rig = rig;
+    // The reflectance model alone: the camera body hides the sun's reflection from views
+    // opposite it, and the table's parallax and the lens's falloff are not the Fresnel's.
+    o.ideal();
     return Studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
 }
 

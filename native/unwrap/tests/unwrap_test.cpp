@@ -115,6 +115,9 @@ struct Capture {
 StudioOptions sunset_options() {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("sunset");
+    // The unwrap against the HDRI it inverts: no camera body, table parallax or lens falloff,
+    // which no unwrap can undo (the demo measures them).
+    o.ideal();
     return o;
 }
 
@@ -135,6 +138,7 @@ TEST(Unwrap, WhiteFurnaceGivesConstantRadiance) {
     StudioOptions o;
     o.hdri_path = hdri;
     o.noise_sigma = o.shot_noise = 0;
+    o.ideal();  // the unwrap's geometry and radiometry alone: nothing but the HDRI in the mirror, a perfect lens
     o.response.kind = Response::Kind::Linear;
     const Studio studio(o, CameraModel::pinhole_from_fov(640, 480, 50));
     const Pose pose = orbit_poses(o.rig, SequenceOptions())[0];
@@ -227,6 +231,7 @@ TEST(Unwrap, DirectionCodedEnvironmentGivesPerTexelDirectionError) {
     StudioOptions o;
     o.hdri_path = hdri;
     o.noise_sigma = o.shot_noise = 0;
+    o.ideal();  // the unwrap's geometry and radiometry alone: nothing but the HDRI in the mirror, a perfect lens
     o.rig.sphere_reflectance = Vec3(1, 1, 1);
     const Studio studio(o, CameraModel("LENSMODEL_OPENCV5",
                                        {1000, 1000, 639.5, 359.5, -0.12, 0.05, 0.0005, -0.0003, -0.01}, 1280, 720));

@@ -25,7 +25,7 @@ public class FirstLitFrameTests
     public void WritesEveryPromisedFile()
     {
         foreach (string f in new[] { "env.exr", "confidence.exr", "lit_diffuse.png", "lit_mirror.png", "lit_combined.png",
-                                     "frames/frames.json", "frames/frame_00000.png", "frames/truth/env.exr",
+                                     "frames/frames.json", "frames/frame_00000.jpg", "frames/truth/env.exr",
                                      "env_hdr.exr", "confidence_hdr.exr", "bracket/frames.json" })
             Assert.That(File.Exists(Path.Combine(_dir, f)), Is.True, f);
     }
@@ -58,7 +58,7 @@ public class FirstLitFrameTests
     [Test]
     public void TheObjectChangesTheFrame()
     {
-        using var frame = NativeImage.Load(Path.Combine(_dir, "frames", "frame_00000.png"));
+        using var frame = NativeImage.Load(Path.Combine(_dir, "frames", "frame_00000.jpg"));
         using var lit = NativeImage.Load(_result.LitPaths["lit_combined"]);
         byte[] a = frame.ReadBytes(), b = lit.ReadBytes();
         int changed = 0;

@@ -25,7 +25,7 @@ public class ProbeFrameTests
             Assert.That((f.Width, f.Height, f.Background.Length), Is.EqualTo((320, 180, 320 * 180 * 3)));
             Assert.That((f.EnvWidth, f.EnvHeight, f.Confidence!.Length), Is.EqualTo((64, 32, 64 * 32)));
             using var poses = System.Text.Json.JsonDocument.Parse(File.ReadAllText(Path.Combine(dir, "truth", "poses.json")));
-            var entry = poses.RootElement.GetProperty("poses").EnumerateArray().Single(p => p.GetProperty("file").GetString() == "frame_00001.png");
+            var entry = poses.RootElement.GetProperty("poses").EnumerateArray().Single(p => p.GetProperty("file").GetString() == "frame_00001.jpg");
             double[] t = entry.GetProperty("t_cm_m").EnumerateArray().Select(x => x.GetDouble()).ToArray();
             Assert.That(f.Pose.Translation, Is.EqualTo(t), "the second frame's true pose");
             Assert.That(f.Confidence.Count(c => c > 0), Is.GreaterThan(f.Confidence.Length / 2), "the ball sees most directions");

@@ -20,7 +20,7 @@ public class CalibrationTests
             FrameCount = 6, OrbitRadiusM = 0.4, OrbitHeightM = 0.3, OrbitStartDeg = -140, OrbitSweepDeg = 100, TruthEnvHeight = 16,
         };
         studio.WriteSequence(seq, _dir.Path);
-        _frames = Directory.GetFiles(_dir.Path, "frame_*.png").Order(StringComparer.Ordinal).ToList();
+        _frames = Directory.GetFiles(_dir.Path, "frame_*.jpg").Order(StringComparer.Ordinal).ToList();
     }
 
     [OneTimeTearDown]

@@ -62,7 +62,7 @@ public class HdrTests
         // Without a response anywhere: sRGB assumed, and said so.
         string bare = Path.Combine(_dir.Path, "bare");
         Directory.CreateDirectory(bare);
-        foreach (var f in Directory.GetFiles(Bracket, "frame_*.png"))
+        foreach (var f in Directory.GetFiles(Bracket, "frame_*.jpg"))
             File.Copy(f, Path.Combine(bare, Path.GetFileName(f)), true);
         var frames = JsonDocument.Parse(File.ReadAllText(Path.Combine(Bracket, "frames.json"))).RootElement.GetProperty("frames");
         File.WriteAllText(Path.Combine(bare, "frames.json"), $"{{\"frames\": {frames.GetRawText()}}}");

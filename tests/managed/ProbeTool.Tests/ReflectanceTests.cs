@@ -31,7 +31,7 @@ public class ReflectanceTests
         string hdri = TestSupport.RequireHdri("courtyard.exr");
         using var camera = CameraModel.Create(new CameraDescription("LENSMODEL_OPENCV4", [600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0], 640, 480));
         var truthRig = Rig.Defaults() with { SphereReflectance = Truth };
-        Assert.That(new StudioOptions().MirrorReflectsTable, Is.False);  // off by default: the truth environment is exact
+        Assert.That(new StudioOptions().MirrorReflectsTable, Is.True);  // on by default: the ball mirrors the table, as a real one does
         using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = truthRig, MirrorReflectsTable = true }, camera);
         using var dir = new TestSupport.TempDir();
         studio.WriteSequence(LowOrbit(3), dir.Path);

@@ -135,12 +135,14 @@ public class StudioTests
     public void WriteSequenceWritesEveryFile()
     {
         string d = _seqDir.Path;
-        foreach (string f in new[] { "frame_00000.png", "frame_00001.png", "frame_00002.png", "frames.json",
-                                     "camera.cameramodel", "rig.json", "truth/poses.json", "truth/env.exr", "truth/light.json" })
+        // JPEG frames by default (SequenceOptions.JpegQuality 85).
+        foreach (string f in new[] { "frame_00000.jpg", "frame_00001.jpg", "frame_00002.jpg", "frames.json",
+                                     "camera.cameramodel", "rig.json", "truth/poses.json", "truth/env.exr", "truth/light.json",
+                                     "truth/effects.json" })
             Assert.That(File.Exists(Path.Combine(d, f)), Is.True, f);
-        Assert.That(File.Exists(Path.Combine(d, "frame_00003.png")), Is.False);
+        Assert.That(File.Exists(Path.Combine(d, "frame_00003.jpg")), Is.False);
 
-        using var frame = NativeImage.Load(Path.Combine(d, "frame_00001.png"));
+        using var frame = NativeImage.Load(Path.Combine(d, "frame_00001.jpg"));
         Assert.That((frame.Width, frame.Height, frame.Channels), Is.EqualTo((W, H, 3)));
         using var cam = CameraModel.Load(Path.Combine(d, "camera.cameramodel"));
         var got = cam.Describe();
@@ -154,9 +156,51 @@ public class StudioTests
         using var poses = JsonDocument.Parse(File.ReadAllText(Path.Combine(d, "truth/poses.json")));
         var list = poses.RootElement.GetProperty("poses");
         Assert.That(list.GetArrayLength(), Is.EqualTo(3));
-        Assert.That(list[0].GetProperty("file").GetString(), Is.EqualTo("frame_00000.png"));
+        Assert.That(list[0].GetProperty("file").GetString(), Is.EqualTo("frame_00000.jpg"));
         Assert.That(list[0].GetProperty("R_cm").GetArrayLength(), Is.EqualTo(9));
         Assert.That(list[0].GetProperty("t_cm_m").GetArrayLength(), Is.EqualTo(3));
+    }
+
+    [Test]
+    public void EveryEffectIsOnByDefaultAndIdealTurnsThemOff()
+    {
+        var o = new StudioOptions();
+        Assert.That((o.MirrorReflectsTable, o.Support, o.CameraBody, o.MotionBlur), Is.EqualTo((true, StudioSupport.Post, true, true)));
+        Assert.That(o.Vignetting, Is.GreaterThan(0));
+        Assert.That(o.ChromaticAberration, Is.GreaterThan(0));
+        Assert.That(o.WhiteBalanceDrift, Is.GreaterThan(0));
+        Assert.That(o.SupportAlbedo.G, Is.EqualTo(0.05).Within(1e-12));
+        Assert.That(new SequenceOptions().JpegQuality, Is.EqualTo(85));
+        var ideal = o.Ideal();
+        Assert.That((ideal.MirrorReflectsTable, ideal.Support, ideal.CameraBody, ideal.MotionBlur), Is.EqualTo((false, StudioSupport.None, false, false)));
+        Assert.That((ideal.Vignetting, ideal.ChromaticAberration, ideal.WhiteBalanceDrift), Is.EqualTo((0.0, 0.0, 0.0)));
+    }
+
+    [Test]
+    public void EffectsJsonRecordsTheWorldAndEachFramesWhiteBalance()
+    {
+        using var effects = JsonDocument.Parse(File.ReadAllText(Path.Combine(_seqDir.Path, "truth/effects.json")));
+        var e = effects.RootElement;
+        Assert.That(e.GetProperty("support").GetString(), Is.EqualTo("post"));
+        Assert.That(e.GetProperty("support_radius_m").GetDouble(), Is.EqualTo(0.004).Within(1e-12));
+        Assert.That(e.GetProperty("jpeg_quality").GetInt32(), Is.EqualTo(85));
+        var frames = e.GetProperty("frames");
+        Assert.That(frames.GetArrayLength(), Is.EqualTo(3));
+        foreach (var f in frames.EnumerateArray())
+        {
+            var wb = f.GetProperty("white_balance_rgb");
+            Assert.That(wb[1].GetDouble(), Is.EqualTo(1));
+            Assert.That(Math.Abs(wb[0].GetDouble() - 1), Is.LessThanOrEqualTo(_studio.Options.WhiteBalanceDrift + 1e-12));
+        }
+    }
+
+    [Test]
+    public void TheIdealStudioRendersOtherFramesThanTheRealOne()
+    {
+        using var ideal = Studio.Create(_studio.Options.Ideal(), _camera);
+        using var a = ideal.Render(ViewOfTheRig(), _exposure, seed: 5);
+        using var b = _studio.Render(ViewOfTheRig(), _exposure, seed: 5);
+        Assert.That(a.ReadBytes(), Is.Not.EqualTo(b.ReadBytes()));
     }
 
     [Test]
@@ -183,7 +227,7 @@ public class StudioTests
         Assert.That(e.CancellationToken, Is.EqualTo(cts.Token));
         Assert.That(e.InnerException, Is.InstanceOf<OperationCanceledByUserException>());
         Assert.That(reports, Is.LessThan(5), "stopped soon after the cancel");
-        Assert.That(File.Exists(tmp.File("frame_00049.png")), Is.False);
+        Assert.That(File.Exists(tmp.File("frame_00049.jpg")), Is.False);
     }
 
     [Test]
