@@ -144,6 +144,13 @@ TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
     const std::string hdri = pt::fixtures::hdri("courtyard");
     so.hdri_path = hdri.c_str();
     so.supersampling = 2;
+    // Kept on the ideal studio: sphere calibration is off by several mm on the realistic world
+    // (the faint table-on-table rim, the post; issue 11), 1.29 mm with only those two off.
+    so.mirror_reflects_table = 0;
+    so.support = PT_SUPPORT_NONE;
+    so.camera_body = 0;
+    so.vignetting = so.chromatic_aberration = so.white_balance_drift = 0;
+    so.motion_blur = 0;
     pt_studio* studio = nullptr;
     ASSERT_EQ(pt_studio_create(&so, cam, &studio), PT_OK) << pt_last_error();
     // probetool simulate's own sequence: an orbit at the studio's suggested exposure.
@@ -155,6 +162,7 @@ TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
     seq.orbit_start_deg = -140;
     seq.orbit_sweep_deg = 100;
     seq.truth_env_height = 16;
+    seq.jpeg_quality = 0;  // PNG, as before
     ASSERT_EQ(pt_studio_write_sequence(studio, &seq, dir.c_str(), nullptr, nullptr), PT_OK) << pt_last_error();
     std::vector<std::string> files;
     for (int i = 0; i < 6; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".png");

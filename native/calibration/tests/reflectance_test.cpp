@@ -78,6 +78,9 @@ StudioOptions mirror_studio() {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("courtyard");
     o.rig.sphere_reflectance = Vec3(0.80, 0.72, 0.60);
+    // The table in the mirror alone: vignetting differs between the border seen directly and in
+    // the mirror, and the close orbit's motion blur smears the tag (none is the reflectance's).
+    o.ideal();
     o.mirror_reflects_table = true;
     return o;
 }
@@ -126,6 +129,7 @@ TEST(Reflectance, StudioFramesFolderFromTheTag) {
     s.orbit_radius_m = 0.22, s.orbit_height_m = 0.16;
     s.orbit_start_deg = -160, s.orbit_sweep_deg = 40;
     s.truth_env_height = 16;
+    s.jpeg_quality = 0;  // PNG: JPEG's 4:2:0 chroma blurs the thin border's blue (0.582 for 0.600)
     const std::string dir = fixtures::scratch("reflectance-folder");
     write_sequence(studio, s, dir, {});
     EXPECT_TRUE(read_json_file(dir + "/truth/light.json")["mirror_reflects_table"].get<bool>());  // the truth says so

@@ -15,6 +15,7 @@ public class ReflectanceTests
     private static SequenceOptions LowOrbit(int frames) => new()
     {
         FrameCount = frames, OrbitRadiusM = 0.22, OrbitHeightM = 0.16, OrbitStartDeg = -160, OrbitSweepDeg = 40, TruthEnvHeight = 16,
+        JpegQuality = 0,  // PNG: JPEG's 4:2:0 chroma blurs the thin white border's blue
     };
 
     private static void AssertWithin3Percent(Rgb measured)
@@ -32,7 +33,9 @@ public class ReflectanceTests
         using var camera = CameraModel.Create(new CameraDescription("LENSMODEL_OPENCV4", [600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0], 640, 480));
         var truthRig = Rig.Defaults() with { SphereReflectance = Truth };
         Assert.That(new StudioOptions().MirrorReflectsTable, Is.True);  // on by default: the ball mirrors the table, as a real one does
-        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = truthRig, MirrorReflectsTable = true }, camera);
+        // The ideal studio with the table in the mirror: vignetting would differ between the border
+        // seen directly and in the mirror, and this close orbit's motion blur smears the tag.
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = truthRig }.Ideal() with { MirrorReflectsTable = true }, camera);
         using var dir = new TestSupport.TempDir();
         studio.WriteSequence(LowOrbit(3), dir.Path);
 
@@ -72,7 +75,7 @@ public class ReflectanceTests
         var (code, _, err) = HdrTests.RunCli("simulate", "--hdri", hdri, "--out", frames, "--frames", "3", "--rig", dir.File("truth-rig.json"),
                                              "--width", "640", "--height", "480", "--fov-deg", "56", "--supersampling", "1",
                                              "--orbit-radius-m", "0.22", "--orbit-height-m", "0.16", "--orbit-start-deg", "-160",
-                                             "--orbit-sweep-deg", "40", "--mirror-reflects-table");
+                                             "--orbit-sweep-deg", "40", "--ideal", "--mirror-reflects-table");  // as above: the table in the mirror alone
         Assert.That(code, Is.EqualTo(0), err);
         (Rig.Defaults() with { SphereReflectance = Rgb.Gray(0.5) }).Save(dir.File("rig.json"));
         string outRig = dir.File("calibrated.json");
