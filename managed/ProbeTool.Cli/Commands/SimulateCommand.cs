@@ -35,11 +35,8 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<double> _orbitRadius = new("--orbit-radius-m") { Description = "Radius of the camera orbit around the rig, metres.", HelpName = "R" };
     private readonly Option<double> _orbitHeight = new("--orbit-height-m") { Description = "Height of the camera orbit, metres.", HelpName = "H" };
     private readonly Option<double> _orbitStart = new("--orbit-start-deg") { Description = "Azimuth of the first frame about the rig, degrees (180: behind the tag, looking at the sphere).", HelpName = "D" };
-    private readonly Option<bool> _mirrorTable = new("--mirror-reflects-table")
-    {
-        Description = "The sphere mirrors the table, the tag and its shadow, and truth/env.exr holds the table below the horizon [default: true; false: the HDRI only].",
-        HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne, DefaultValueFactory = _ => true,
-    };
+    private readonly Option<bool> _mirrorTable = OnByDefault("--mirror-reflects-table",
+        "The sphere mirrors the table, the tag and its shadow, and truth/env.exr holds the table below the horizon (false: the HDRI only)");
     private readonly Option<bool> _ideal = new("--ideal")
     {
         Description = "The idealised studio: every effect of the realistic world off (no table in the mirror, no support, no camera body, " +
@@ -47,19 +44,12 @@ internal sealed class SimulateCommand : ICliCommand
     };
     private readonly Option<string?> _support = new("--support") { Description = "What holds the ball: post, ring or none [default: post].", HelpName = "post|ring|none" };
     private readonly Option<double> _supportRadius = new("--support-radius-m") { Description = "Radius of the support, metres [default: post 0.004, ring 0.8 x the sphere's radius].", HelpName = "R" };
-    private readonly Option<bool> _cameraBody = new("--camera-body")
-    {
-        Description = "The camera and the person behind it are mirrored near the ball's centre [default: true].",
-        HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne, DefaultValueFactory = _ => true,
-    };
+    private readonly Option<bool> _cameraBody = OnByDefault("--camera-body", "The camera and the person behind it are mirrored near the ball's centre");
     private readonly Option<double> _vignetting = new("--vignetting") { Description = "Vignetting strength s in [0, 1]: radiance x (1 - s (1 - cos^4 a)) [default: 0.4].", HelpName = "S" };
     private readonly Option<double> _chromatic = new("--chromatic-aberration") { Description = "Lateral chromatic aberration k: red magnified by 1 + k, blue by 1 - k [default: 0.0008].", HelpName = "K" };
     private readonly Option<double> _whiteBalance = new("--white-balance-drift") { Description = "Amplitude of the frames' red and blue white balance drift, in [0, 0.5] [default: 0.03].", HelpName = "A" };
-    private readonly Option<bool> _motionBlur = new("--motion-blur")
-    {
-        Description = "Each frame averages the orbit's poses over its exposure (needs --supersampling >= 2) [default: true].",
-        HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne, DefaultValueFactory = _ => true,
-    };
+    private readonly Option<bool> _motionBlur = OnByDefault("--motion-blur",
+        "Each frame averages the orbit's poses over its exposure, at most a quarter frame (needs --supersampling >= 2)");
     private readonly Option<int> _jpegQuality = new("--jpeg-quality") { Description = "Frames as JPEG of this quality (1..100) with EXIF; 0: PNG [default: 85; --ideal: 0].", HelpName = "Q" };
     private readonly Option<double> _orbitSweep = new("--orbit-sweep-deg") { Description = "Azimuth swept over the sequence, degrees.", HelpName = "D" };
     private readonly Option<string?> _rig = new("--rig") { Description = "rig.json of the tag and sphere [default: the plugin's rig].", HelpName = "rig.json" };
@@ -199,6 +189,13 @@ internal sealed class SimulateCommand : ICliCommand
     }
 
     private static string OnOff(bool on) => on ? "on" : "off";
+
+    /// <summary>A flag of the realistic world, on unless given false (`--name` alone means true).</summary>
+    private static Option<bool> OnByDefault(string name, string description) => new(name)
+    {
+        Description = description + " [default: true].", HelpName = "true|false", Arity = ArgumentArity.ZeroOrOne,
+        DefaultValueFactory = _ => true,
+    };
 
     /// <summary>--board: views of a calibration board through the camera, with the true camera and poses.</summary>
     private int SimulateBoard(ParseResult parse, string board, CameraModel camera, CameraDescription cameraDesc, string outDir,
