@@ -28,6 +28,9 @@ std::string write_bracket(const std::string& name) {
     pt_studio_options_defaults(&so);
     so.hdri_path = hdri.c_str();
     so.supersampling = 1;
+    // A bracket as a camera with its white balance locked writes it, lossless: the response
+    // calibration assumes one colour balance over the bracket.
+    so.white_balance_drift = 0;
     pt_studio* studio = nullptr;
     EXPECT_EQ(pt_studio_create(&so, cam, &studio), PT_OK) << pt_last_error();
     pt_sequence_options seq;
@@ -38,6 +41,7 @@ std::string write_bracket(const std::string& name) {
     for (int i = 0; i < 4; ++i) seq.exposures_s[i] = t[i];
     seq.exposure_count = 4;
     seq.truth_env_height = 16;
+    seq.jpeg_quality = 0;
     EXPECT_EQ(pt_studio_write_sequence(studio, &seq, dir.c_str(), nullptr, nullptr), PT_OK) << pt_last_error();
     pt_studio_destroy(studio);
     pt_camera_destroy(cam);

@@ -24,6 +24,12 @@ void film(const pt_camera* cam, const pt_rig& rig, double radius_m, double heigh
     so.hdri_path = hdri.c_str();
     so.rig = rig;
     so.mirror_reflects_table = 1;
+    // The table in the mirror alone (as the calibration suite): vignetting differs between the
+    // border seen directly and mirrored, this close orbit's motion blur smears the tag.
+    so.support = PT_SUPPORT_NONE;
+    so.camera_body = 0;
+    so.vignetting = so.chromatic_aberration = so.white_balance_drift = 0;
+    so.motion_blur = 0;
     pt_studio* studio = nullptr;
     ASSERT_EQ(pt_studio_create(&so, cam, &studio), PT_OK) << pt_last_error();
     pt_sequence_options seq;
@@ -34,6 +40,7 @@ void film(const pt_camera* cam, const pt_rig& rig, double radius_m, double heigh
     seq.orbit_start_deg = -160;
     seq.orbit_sweep_deg = 40;
     seq.truth_env_height = 16;
+    seq.jpeg_quality = 0;  // PNG: JPEG's 4:2:0 chroma blurs the thin border's blue
     ASSERT_EQ(pt_studio_write_sequence(studio, &seq, dir.c_str(), nullptr, nullptr), PT_OK) << pt_last_error();
     pt_studio_destroy(studio);
 }
