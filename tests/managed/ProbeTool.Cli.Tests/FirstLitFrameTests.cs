@@ -8,7 +8,10 @@ public class FirstLitFrameTests
 {
     private const string Sunset = "/usr/share/blender/datafiles/studiolights/world/sunset.exr";
     private const string GoldenName = "first_lit_frame_320x180.png";
-    private static readonly FirstLitFrameSettings Small = new(Sunset, Width: 320, Height: 180, Frames: 1, EnvHeight: 64);
+    // Kept on the ideal studio (its golden and figures as before): on the realistic world the
+    // distant-environment unwrap's p95 error exceeds 0.6 (the table's parallax, the post and the
+    // camera body; `make demo`: p95 4.6 at 1280x720) and the bracket's sun moves off (README).
+    private static readonly FirstLitFrameSettings Small = new(Sunset, Width: 320, Height: 180, Frames: 1, EnvHeight: 64, Ideal: true);
 
     private string _dir = "";
     private FirstLitFrameResult _result = null!;
@@ -25,7 +28,7 @@ public class FirstLitFrameTests
     public void WritesEveryPromisedFile()
     {
         foreach (string f in new[] { "env.exr", "confidence.exr", "lit_diffuse.png", "lit_mirror.png", "lit_combined.png",
-                                     "frames/frames.json", "frames/frame_00000.jpg", "frames/truth/env.exr",
+                                     "frames/frames.json", "frames/frame_00000.png", "frames/truth/env.exr",
                                      "env_hdr.exr", "confidence_hdr.exr", "bracket/frames.json" })
             Assert.That(File.Exists(Path.Combine(_dir, f)), Is.True, f);
     }
@@ -58,7 +61,7 @@ public class FirstLitFrameTests
     [Test]
     public void TheObjectChangesTheFrame()
     {
-        using var frame = NativeImage.Load(Path.Combine(_dir, "frames", "frame_00000.jpg"));
+        using var frame = NativeImage.Load(Path.Combine(_dir, "frames", "frame_00000.png"));
         using var lit = NativeImage.Load(_result.LitPaths["lit_combined"]);
         byte[] a = frame.ReadBytes(), b = lit.ReadBytes();
         int changed = 0;

@@ -13,14 +13,16 @@ public class CalibrationTests
     {
         string hdri = TestSupport.RequireHdri("courtyard.exr");
         _camera = CameraModel.Create(new CameraDescription("LENSMODEL_OPENCV4", [600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0], 640, 480));
-        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 2 }, _camera);
+        // Kept on the ideal studio (PNG): on the realistic world sphere calibration is several mm
+        // off, the faint table-on-table rim and the post mislead the rim (issue 11).
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 2 }.Ideal(), _camera);
         _dir = new TestSupport.TempDir();
         var seq = new SequenceOptions
         {
-            FrameCount = 6, OrbitRadiusM = 0.4, OrbitHeightM = 0.3, OrbitStartDeg = -140, OrbitSweepDeg = 100, TruthEnvHeight = 16,
+            FrameCount = 6, OrbitRadiusM = 0.4, OrbitHeightM = 0.3, OrbitStartDeg = -140, OrbitSweepDeg = 100, TruthEnvHeight = 16, JpegQuality = 0,
         };
         studio.WriteSequence(seq, _dir.Path);
-        _frames = Directory.GetFiles(_dir.Path, "frame_*.jpg").Order(StringComparer.Ordinal).ToList();
+        _frames = Directory.GetFiles(_dir.Path, "frame_*.png").Order(StringComparer.Ordinal).ToList();
     }
 
     [OneTimeTearDown]

@@ -16,11 +16,13 @@ public class HdrTests
         string hdri = TestSupport.RequireHdri("interior.exr");
         _dir = new TestSupport.TempDir();
         using var camera = CameraModel.Create(CameraDescription.FromFov(480, 270, 60));
-        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }, camera);
+        // A bracket as a camera with its white balance locked writes it, lossless: the response
+        // calibration assumes one colour balance over the bracket.
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1, WhiteBalanceDrift = 0 }, camera);
         // A static camera (no sweep) stepping through 5 exposures two stops apart.
         var seq = new SequenceOptions
         {
-            FrameCount = 5, OrbitSweepDeg = 0, TruthEnvHeight = 16,
+            FrameCount = 5, OrbitSweepDeg = 0, TruthEnvHeight = 16, JpegQuality = 0,
             ExposuresS = [0.0005, 0.002, 0.008, 0.032, 0.128],
         };
         studio.WriteSequence(seq, Bracket);
@@ -62,7 +64,7 @@ public class HdrTests
         // Without a response anywhere: sRGB assumed, and said so.
         string bare = Path.Combine(_dir.Path, "bare");
         Directory.CreateDirectory(bare);
-        foreach (var f in Directory.GetFiles(Bracket, "frame_*.jpg"))
+        foreach (var f in Directory.GetFiles(Bracket, "frame_*.png"))
             File.Copy(f, Path.Combine(bare, Path.GetFileName(f)), true);
         var frames = JsonDocument.Parse(File.ReadAllText(Path.Combine(Bracket, "frames.json"))).RootElement.GetProperty("frames");
         File.WriteAllText(Path.Combine(bare, "frames.json"), $"{{\"frames\": {frames.GetRawText()}}}");

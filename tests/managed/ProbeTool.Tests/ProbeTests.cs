@@ -133,6 +133,8 @@ public class ProbeTests
         using var probe = Probe.Create(_camera, new Rig(), new ProbeOptions
         {
             EnvHeight = 128, Response = source.Response!.Value, CheckExposure = false, BracketHoldFrames = cycle.Length - 1,
+            // The source's 6 frames sweep 40 deg: its motion blur rightly fails the blur check; this test is about lighting ids.
+            MaxEdgeWidthPx = 50,
         });
         Assert.That(probe.Lighting(), Is.Null);
         Assert.Throws<NotFoundException>(() => probe.WriteLightingJson(Path.Combine(_seqDir.Path, "none.json")));
