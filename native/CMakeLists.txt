@@ -47,7 +47,7 @@ probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
 probetool_stage(capture SOURCES capture/src/capture.cpp
   DEPS pt_core pt_imageio pt_camera pt_studio)
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
-  probe/src/stages.cpp
+  probe/src/stages.cpp probe/src/exposure_control.cpp
   DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere pt_lighting pt_hdr)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
@@ -84,6 +84,7 @@ if(PROBETOOL_TESTS)
   target_link_libraries(pt_sphere_tests PRIVATE pt_studio pt_marker)
   target_link_libraries(pt_calibration_tests PRIVATE pt_studio)
   target_link_libraries(pt_hdr_tests PRIVATE pt_studio)
+  target_link_libraries(pt_probe_tests PRIVATE pt_capture)
   # The ABI suite links the shipped library only, as a user would.
   file(GLOB abi_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/abi/tests/*_test.cpp)
   add_executable(pt_abi_tests ${abi_test_sources})

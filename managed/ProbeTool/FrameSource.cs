@@ -5,7 +5,7 @@ namespace ProbeTool;
 /// <summary>How <see cref="FrameSource.Open"/> opens a source (<c>pt_source_options</c>); unset properties take the plugin's defaults.</summary>
 public sealed record SourceOptions
 {
-    /// <summary>Camera: &gt; 0 sets the exposure (s) with auto exposure off; video: the exposure the frames report (0: unknown).</summary>
+    /// <summary>Camera: &gt; 0 sets the exposure (s) with auto exposure off; studio: &gt; 0 films at it (without a cycle); video: the exposure the frames report (0: unknown).</summary>
     public double ExposureS { get; init; }
     /// <summary>Camera: &gt;= 0 sets the gain (driver units); -1 leaves it.</summary>
     public double Gain { get; init; } = -1;
@@ -27,7 +27,8 @@ public sealed record SourceOptions
     public bool Threaded { get; init; } = true;
     /// <summary>
     /// An exposure cycle (seconds). Camera: auto exposure off, the exposure stepped before each frame
-    /// (drivers that apply it a frame late mislabel frames); studio: frame i at exposure i mod count.
+    /// (drivers that apply it a frame late mislabel frames); studio: frame i at exposure i mod count;
+    /// video: frame i labelled with exposure i mod count (a bracket filmed as a video).
     /// </summary>
     public IReadOnlyList<double>? ExposureCycleS { get; init; }
 }
@@ -144,6 +145,18 @@ public sealed class FrameSource : IDisposable
             Status.Check(NativeMethods.pt_source_dropped(Handle, &d));
             return d;
         }
+    }
+
+    /// <summary>
+    /// Sets the exposure (seconds) of the next frames, as a camera's driver would (camera:N: auto exposure off;
+    /// studio: replaces its cycle). The next frame may still carry the old one; frames report what they were
+    /// taken at. False where the source cannot (folders, videos).
+    /// </summary>
+    public unsafe bool SetExposure(double exposureS)
+    {
+        int applied;
+        Status.Check(NativeMethods.pt_source_set_exposure(Handle, exposureS, &applied));
+        return applied != 0;
     }
 
     /// <inheritdoc/>

@@ -60,7 +60,13 @@ public sealed record ClippedLight(Vec3 Direction, double SolidAngleSr, Rgb Irrad
 
 /// <summary>What a direction-space merge did (<c>pt_hdr_direction_merge_report</c>).</summary>
 public sealed record DirectionMergeReport(int FrameCount, ResponseSource ResponseSource, bool StaticCamera, double Coverage,
-                                          long ClippedTexels, int ClippedLightCount, IReadOnlyList<ClippedLight> ClippedLights);
+                                          long ClippedTexels, int ClippedLightCount, IReadOnlyList<ClippedLight> ClippedLights)
+{
+    /// <summary>The poses were tracked from the rig's tag (none were given).</summary>
+    public bool PosesFromTag { get; init; }
+    /// <summary>With <see cref="PosesFromTag"/>: frames whose own tag read (the others took a carried pose).</summary>
+    public int TagTrackedFrames { get; init; }
+}
 
 /// <summary>
 /// HDR from exposure brackets: the camera's response curve from a static bracket, and the
@@ -140,28 +146,28 @@ public static class Hdr
     /// frame unwrapped at its own pose (<paramref name="poses"/>[i] for frames.json's frame i), so a
     /// moving camera does not ghost. Writes the map (and its confidence) as EXR and reports the
     /// lights that clipped at every exposure, with a lower bound and, for a static camera, the
-    /// estimate from the sphere's shadow on the table.
+    /// estimate from the sphere's shadow on the table. <paramref name="poses"/> null: each frame's pose from the
+    /// rig's tag (the native tracker), carried to the frames where it does not read (a bracket's short exposures).
     /// </summary>
-    public static unsafe DirectionMergeReport MergeDirections(string framesDir, CameraModel camera, Rig rig, IReadOnlyList<Pose> poses,
+    public static unsafe DirectionMergeReport MergeDirections(string framesDir, CameraModel camera, Rig rig, IReadOnlyList<Pose>? poses,
                                                               string envOut, string? confidenceOut = null, string? responsePath = null,
                                                               int? envHeight = null)
     {
         ArgumentNullException.ThrowIfNull(framesDir);
         ArgumentNullException.ThrowIfNull(camera);
         ArgumentNullException.ThrowIfNull(rig);
-        ArgumentNullException.ThrowIfNull(poses);
         ArgumentNullException.ThrowIfNull(envOut);
         var o = new PtHdrDirectionMergeOptions();
         NativeMethods.pt_hdr_direction_merge_options_defaults(&o);
         if (envHeight is int h) o.env_height = h;
         var r = rig.ToNative();
-        var p = new PtPose[poses.Count];
+        var p = new PtPose[poses?.Count ?? 0];
         for (int i = 0; i < p.Length; i++)
-            p[i] = poses[i].ToNative();
+            p[i] = poses![i].ToNative();
         var report = new PtHdrDirectionMergeReport { struct_size = (uint)sizeof(PtHdrDirectionMergeReport) };
         fixed (PtPose* pp = p)
-            Status.Check(NativeMethods.pt_hdr_merge_directions(framesDir, responsePath, camera.Handle, &r, pp, (nuint)p.Length, &o,
-                                                               envOut, confidenceOut, &report));
+            Status.Check(NativeMethods.pt_hdr_merge_directions(framesDir, responsePath, camera.Handle, &r, poses is null ? null : pp,
+                                                               (nuint)p.Length, &o, envOut, confidenceOut, &report));
         var lights = new List<ClippedLight>();
         for (int k = 0; k < Math.Min(report.clipped_light_count, PtHdrDirectionMergeReport.MaxClippedLights); k++)
         {
@@ -175,6 +181,10 @@ public static class Hdr
                                         recovered, why));
         }
         return new DirectionMergeReport(report.frame_count, (ResponseSource)report.response_source, report.static_camera != 0,
-                                        report.coverage, report.clipped_texels, report.clipped_light_count, lights);
+                                        report.coverage, report.clipped_texels, report.clipped_light_count, lights)
+        {
+            PosesFromTag = report.poses_from_tag != 0,
+            TagTrackedFrames = report.tag_tracked_frames,
+        };
     }
 }

@@ -19,10 +19,21 @@ public enum ProbeState
     SphereHidden = 5,
     /// <summary>The tag's edges are blurred (motion or focus).</summary>
     Blurred = 6,
-    /// <summary>Most of the sphere is black.</summary>
+    /// <summary>Too little of the sphere is in range, most of it black.</summary>
     TooDark = 7,
-    /// <summary>Most of the sphere is saturated.</summary>
+    /// <summary>Too little of the sphere is in range, most of it saturated.</summary>
     TooBright = 8,
+}
+
+/// <summary>Whether frames of different exposures are a bracket (<c>pt_probe_bracket</c>).</summary>
+public enum BracketMode
+{
+    /// <summary>Recognised from the frames' exposures (spread over more than 1/3 stop among the last 16 frames).</summary>
+    Auto = 0,
+    /// <summary>Always a bracket.</summary>
+    On = 1,
+    /// <summary>Never: no carried poses.</summary>
+    Off = 2,
 }
 
 /// <summary>How long each stage of a frame took, milliseconds.</summary>
@@ -86,8 +97,20 @@ public sealed record ProbeResult
     public double EnergyChange { get; init; }
     /// <summary>Time of each stage.</summary>
     public ProbeTimings Timings { get; init; }
-    /// <summary>Pose and sphere were held from an earlier, longer exposure (<see cref="ProbeOptions.BracketHoldFrames"/>).</summary>
+    /// <summary>Pose and sphere were carried from a tracked frame of a longer exposure (a bracket).</summary>
     public bool PoseHeld { get; init; }
+    /// <summary>The tag did not read: the frame is kept for its bracket's tracked member (merged when it comes, or by <see cref="Probe.Flush"/>).</summary>
+    public bool Deferred { get; init; }
+    /// <summary>Kept frames merged with this frame's pose.</summary>
+    public int DeferredMerged { get; init; }
+    /// <summary>A bracket is recognised from the exposures (or forced).</summary>
+    public bool Bracket { get; init; }
+    /// <summary>The bracket's distinct exposures (1 without).</summary>
+    public int BracketLength { get; init; }
+    /// <summary>Median max-channel code of the sphere's pixels (0: not located).</summary>
+    public int BallMedianCode { get; init; }
+    /// <summary><see cref="ProbeOptions.AutoExposure"/>: the exposure proposed for the next frame, seconds (0: none).</summary>
+    public double NextExposureS { get; init; }
 
     internal static unsafe ProbeResult FromNative(in PtProbeResult r) => new()
     {
@@ -115,6 +138,12 @@ public sealed record ProbeResult
         Timings = new ProbeTimings(r.timings.track_ms, r.timings.pose_ms, r.timings.sphere_ms, r.timings.checks_ms,
                                    r.timings.unwrap_ms, r.timings.accumulate_ms, r.timings.total_ms, r.timings.lighting_ms),
         PoseHeld = r.pose_held != 0,
+        Deferred = r.deferred != 0,
+        DeferredMerged = r.deferred_merged,
+        Bracket = r.bracket != 0,
+        BracketLength = r.bracket_length,
+        BallMedianCode = r.ball_median_code,
+        NextExposureS = r.next_exposure_s,
     };
 }
 
@@ -144,11 +173,13 @@ public sealed record ProbeOptions
     public int RefreshFrames { get; init; } = D.refresh_frames;
     /// <summary>Tag edge width (10-90 %, pixels) above which a frame is blurred.</summary>
     public double MaxEdgeWidthPx { get; init; } = D.max_edge_width_px;
-    /// <summary>Too dark: more than this fraction of the sphere at or below <see cref="DarkCode"/>.</summary>
+    /// <summary>Too dark / too bright only when fewer of the sphere's pixels than this are in range (above <see cref="DarkCode"/>, below <see cref="BrightCode"/>); in a bracket, when none is.</summary>
+    public double MinUsableFraction { get; init; } = D.min_usable_fraction;
+    /// <summary>Stricter: too dark above this fraction of the sphere at or below <see cref="DarkCode"/> (1: off).</summary>
     public double MaxDarkFraction { get; init; } = D.max_dark_fraction;
     /// <inheritdoc cref="MaxDarkFraction"/>
     public int DarkCode { get; init; } = D.dark_code;
-    /// <summary>Too bright: more than this fraction of the sphere at or above <see cref="BrightCode"/>.</summary>
+    /// <summary>Stricter: too bright above this fraction of the sphere at or above <see cref="BrightCode"/> (1: off).</summary>
     public double MaxBrightFraction { get; init; } = D.max_bright_fraction;
     /// <inheritdoc cref="MaxBrightFraction"/>
     public int BrightCode { get; init; } = D.bright_code;
@@ -167,10 +198,14 @@ public sealed record ProbeOptions
     /// <summary>How the lights are found.</summary>
     public LightMethod LightMethod { get; init; } = (LightMethod)D.light_method;
     /// <summary>
-    /// N &gt; 0: a frame whose tag is not found, shorter than the last tracked one and at most N frames after it,
-    /// is unwrapped with that frame's pose (a bracket's short exposures; a bracket of n exposures: n - 1).
+    /// N &gt; 0: a frame whose tag is not found, shorter than a tracked one and at most N frames from it,
+    /// takes that frame's pose (a bracket's short exposures; a bracket of n exposures: n - 1); 0: the recognised bracket's length - 1.
     /// </summary>
     public int BracketHoldFrames { get; init; } = D.bracket_hold_frames;
+    /// <summary>Whether frames of different exposures are merged as a bracket (carried poses).</summary>
+    public BracketMode Bracket { get; init; } = (BracketMode)D.bracket;
+    /// <summary>Propose <see cref="ProbeResult.NextExposureS"/> from the sphere's pixels (a live source's exposure loop, with an automatic bracket).</summary>
+    public bool AutoExposure { get; init; } = D.auto_exposure != 0;
 
     private static unsafe PtProbeOptions Defaults()
     {
@@ -203,6 +238,9 @@ public sealed record ProbeOptions
         o.lighting = Lighting ? 1 : 0;
         o.light_method = (int)LightMethod;
         o.bracket_hold_frames = BracketHoldFrames;
+        o.bracket = (int)Bracket;
+        o.min_usable_fraction = MinUsableFraction;
+        o.auto_exposure = AutoExposure ? 1 : 0;
         return o;
     }
 }
@@ -337,6 +375,17 @@ public sealed class Probe : IDisposable
 
     /// <summary>Drops the map and the last good state.</summary>
     public void Reset() => Status.Check(NativeMethods.pt_probe_reset(Handle));
+
+    /// <summary>
+    /// The end of a recording: frames still kept for a bracket's tracked member (<see cref="ProbeResult.Deferred"/>)
+    /// are merged with the last tracked pose. Returns how many went into the map.
+    /// </summary>
+    public unsafe int Flush()
+    {
+        int merged;
+        Status.Check(NativeMethods.pt_probe_flush(Handle, &merged));
+        return merged;
+    }
 
     /// <inheritdoc/>
     public void Dispose() => _handle.Dispose();

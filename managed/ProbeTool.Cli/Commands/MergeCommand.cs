@@ -28,7 +28,12 @@ internal sealed class MergeCommand : ICliCommand
     private readonly Option<bool> _directions = new("--directions") { Description = "Merge in the world map's direction space (the camera may move): --out is the map." };
     private readonly Option<string?> _camera = new("--camera") { Description = "With --directions: mrcal camera model [default: DIR/camera.cameramodel].", HelpName = "FILE.cameramodel" };
     private readonly Option<string?> _rig = new("--rig") { Description = "With --directions: rig.json [default: DIR/rig.json].", HelpName = "rig.json" };
-    private readonly Option<string?> _pose = new("--pose") { Description = "With --directions: poses.json of the frames (T_cm) [default: DIR/truth/poses.json].", HelpName = "POSES.json" };
+    private readonly Option<string?> _pose = new("--pose")
+    {
+        Description = "With --directions: poses.json of the frames (T_cm; the studio's truth is DIR/truth/poses.json) " +
+                      "[default: tracked from the rig's tag in each frame, carried to the frames where it does not read].",
+        HelpName = "POSES.json",
+    };
     private readonly Option<int> _height = new("--env-height") { Description = "With --directions: rows of the map [default: the plugin's].", HelpName = "H" };
     private readonly Option<string?> _confidence = new("--confidence") { Description = "With --directions: also write the map's confidence (1-channel EXR).", HelpName = "conf.exr" };
 
@@ -79,12 +84,46 @@ internal sealed class MergeCommand : ICliCommand
         Inputs.Require(parse.GetValue(_clipped) is null, "--clipped: not with --directions (the map's clipped lights are reported)");
         string cameraPath = parse.GetValue(_camera) ?? Path.Combine(input, "camera.cameramodel");
         string rigPath = parse.GetValue(_rig) ?? Path.Combine(input, "rig.json");
-        string posePath = parse.GetValue(_pose) ?? Path.Combine(input, "truth", "poses.json");
+        string? posePath = parse.GetValue(_pose);
         using var camera = Inputs.Load("--camera", cameraPath, CameraModel.Load);
         var rig = Inputs.Load("--rig", rigPath, Rig.Load);
-        var poses = PosesFile.Load("--pose", posePath);
+        List<Pose>? chosen = posePath is null ? null : PosesForFrames(input, posePath);
+        int? height = Inputs.Given(parse, _height);
+        if (height is int h)
+            Inputs.Require(h >= 2, $"--env-height {h}: must be at least 2 rows");
+        string? confidence = parse.GetValue(_confidence) is string c ? Path.GetFullPath(c) : null;
 
-        // One pose per frame of frames.json: by file name where poses.json names files, else in order.
+        var watch = Stopwatch.StartNew();
+        var report = Inputs.Native($"--input {input}", () => Hdr.MergeDirections(input, camera, rig, chosen, outPath, confidence, response, height));
+        watch.Stop();
+        Console.WriteLine($"frames:      {report.FrameCount} ({(report.StaticCamera ? "static camera" : "moving camera")}), merged in direction space");
+        Console.WriteLine(report.PosesFromTag
+            ? $"poses:       from the tag: {report.TagTrackedFrames} of {report.FrameCount} frames tracked, the others carried from them"
+            : $"poses:       {posePath}");
+        Console.WriteLine(Describe(report.ResponseSource, response));
+        Console.WriteLine($"coverage:    {Inputs.F(100 * report.Coverage, "0.0")} % of texels");
+        Console.WriteLine($"clipped:     {report.ClippedTexels} texels clipped at every exposure, {report.ClippedLightCount} light(s)");
+        for (int k = 0; k < report.ClippedLights.Count; k++)
+        {
+            var l = report.ClippedLights[k];
+            string dir = $"({Inputs.F(l.Direction.X, "0.000")}, {Inputs.F(l.Direction.Y, "0.000")}, {Inputs.F(l.Direction.Z, "0.000")})";
+            string bound = $"irradiance >= {Inputs.F(l.IrradianceLowerBound.R, "G4")}, {Inputs.F(l.IrradianceLowerBound.G, "G4")}, {Inputs.F(l.IrradianceLowerBound.B, "G4")}";
+            string rec = l.IrradianceRecovered is Rgb r
+                ? $"from the table shadow: {Inputs.F(r.R, "G4")}, {Inputs.F(r.G, "G4")}, {Inputs.F(r.B, "G4")}"
+                : $"not recovered: {l.WhyNotRecovered}";
+            Console.WriteLine($"  light {k}:   CLIPPED toward {dir}, {Inputs.F(l.SolidAngleSr, "G3")} sr; {bound}; {rec}");
+        }
+        Console.WriteLine($"map:         {outPath}");
+        if (confidence is not null)
+            Console.WriteLine($"confidence:  {confidence}");
+        Console.WriteLine($"time:        {Inputs.F(watch.Elapsed.TotalMilliseconds, "0")} ms");
+        return ExitCodes.Ok;
+    }
+
+    // One pose per frame of frames.json: by file name where poses.json names files, else in order.
+    private static List<Pose> PosesForFrames(string input, string posePath)
+    {
+        var poses = PosesFile.Load("--pose", posePath);
         string framesJson = Path.Combine(input, "frames.json");
         List<string> files;
         try
@@ -107,32 +146,6 @@ internal sealed class MergeCommand : ICliCommand
             else
                 throw new UserErrorException($"--pose {posePath}: no single pose for frame {files[i]} ({byName.Count} entries name it)");
         }
-        int? height = Inputs.Given(parse, _height);
-        if (height is int h)
-            Inputs.Require(h >= 2, $"--env-height {h}: must be at least 2 rows");
-        string? confidence = parse.GetValue(_confidence) is string c ? Path.GetFullPath(c) : null;
-
-        var watch = Stopwatch.StartNew();
-        var report = Inputs.Native($"--input {input}", () => Hdr.MergeDirections(input, camera, rig, chosen, outPath, confidence, response, height));
-        watch.Stop();
-        Console.WriteLine($"frames:      {report.FrameCount} ({(report.StaticCamera ? "static camera" : "moving camera")}), merged in direction space");
-        Console.WriteLine(Describe(report.ResponseSource, response));
-        Console.WriteLine($"coverage:    {Inputs.F(100 * report.Coverage, "0.0")} % of texels");
-        Console.WriteLine($"clipped:     {report.ClippedTexels} texels clipped at every exposure, {report.ClippedLightCount} light(s)");
-        for (int k = 0; k < report.ClippedLights.Count; k++)
-        {
-            var l = report.ClippedLights[k];
-            string dir = $"({Inputs.F(l.Direction.X, "0.000")}, {Inputs.F(l.Direction.Y, "0.000")}, {Inputs.F(l.Direction.Z, "0.000")})";
-            string bound = $"irradiance >= {Inputs.F(l.IrradianceLowerBound.R, "G4")}, {Inputs.F(l.IrradianceLowerBound.G, "G4")}, {Inputs.F(l.IrradianceLowerBound.B, "G4")}";
-            string rec = l.IrradianceRecovered is Rgb r
-                ? $"from the table shadow: {Inputs.F(r.R, "G4")}, {Inputs.F(r.G, "G4")}, {Inputs.F(r.B, "G4")}"
-                : $"not recovered: {l.WhyNotRecovered}";
-            Console.WriteLine($"  light {k}:   CLIPPED toward {dir}, {Inputs.F(l.SolidAngleSr, "G3")} sr; {bound}; {rec}");
-        }
-        Console.WriteLine($"map:         {outPath}");
-        if (confidence is not null)
-            Console.WriteLine($"confidence:  {confidence}");
-        Console.WriteLine($"time:        {Inputs.F(watch.Elapsed.TotalMilliseconds, "0")} ms");
-        return ExitCodes.Ok;
+        return chosen;
     }
 }

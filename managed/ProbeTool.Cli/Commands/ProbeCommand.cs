@@ -28,18 +28,32 @@ internal sealed class ProbeCommand : ICliCommand
     };
     private readonly Option<string?> _exposures = new("--exposure-cycle")
     {
-        Description = "Studio or camera: cycle these exposures (s, comma separated) frame by frame; the probe merges them (HDR) and skips its too dark / too bright checks.",
+        Description = "Studio or camera: cycle these exposures (s, comma separated) frame by frame; video: label its frames so. The probe merges them (HDR), a bracket.",
         HelpName = "T1,T2,...",
     };
     private readonly Option<int> _maxFrames = new("--max-frames") { Description = "Stop after N frames [default: the source's end; studio: 12].", HelpName = "N" };
     private readonly Option<int> _height = new("--height") { Description = "Rows of the world map (width 2 x height) [default: the plugin's].", HelpName = "H" };
     private readonly Option<double> _halfLife = new("--half-life") { Description = "Frames in which a texel's weight halves [default: the plugin's].", HelpName = "FRAMES" };
-    private readonly Option<double> _exposure = new("--exposure-s") { Description = "Video: the frames' exposure; camera: set it (auto exposure off).", HelpName = "T" };
+    private readonly Option<double> _exposure = new("--exposure-s") { Description = "Video: the frames' exposure; camera, studio: set it (the probe's exposure loop then off, unless --auto-exposure on: where it starts).", HelpName = "T" };
+    private readonly Option<string> _bracket = new("--bracket")
+    {
+        Description = "Frames of different exposures are a bracket, merged in direction space with the pose carried to frames whose tag " +
+                      "does not read: auto (recognised from the frames' exposures), on, off.",
+        HelpName = "auto|on|off",
+        DefaultValueFactory = _ => "auto",
+    };
+    private readonly Option<string?> _autoExposure = new("--auto-exposure")
+    {
+        Description = "Live sources (camera:N, studio:): the probe sets the source's exposure from the ball's pixels (median at mid-grey) " +
+                      "and brackets by itself when the ball's range exceeds one exposure [default: on for live sources without " +
+                      "--exposure-s or --exposure-cycle].",
+        HelpName = "on|off",
+    };
 
     public Command Build()
     {
         var command = new Command("probe", "Run the live light probe on a source and write its world map.");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure })
+        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure, _bracket, _autoExposure })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -73,15 +87,35 @@ internal sealed class ProbeCommand : ICliCommand
         if (Directory.Exists(input) && File.Exists(Path.Combine(input, "frames.json")))
             total = Math.Min(total ?? int.MaxValue, CountFrames(Path.Combine(input, "frames.json")));
 
+        var bracket = parse.GetValue(_bracket) switch
+        {
+            "auto" => BracketMode.Auto,
+            "on" => BracketMode.On,
+            "off" => BracketMode.Off,
+            var b => throw new UserErrorException($"--bracket {b}: must be auto, on or off"),
+        };
+        bool live = studio || input.StartsWith("camera:", StringComparison.Ordinal);
+        bool fixedExposure = Inputs.Given(parse, _exposure) is not null || cycle is not null;
+        bool autoExposure = parse.GetValue(_autoExposure) switch
+        {
+            null => live && !fixedExposure,
+            "on" => true,
+            "off" => false,
+            var a => throw new UserErrorException($"--auto-exposure {a}: must be on or off"),
+        };
+        Inputs.Require(!autoExposure || live, "--auto-exposure on: only for live sources (camera:N, studio:), whose exposure the probe can set");
+        Inputs.Require(!autoExposure || cycle is null, "--auto-exposure on: not with --exposure-cycle (it fixes the exposures)");
+
         using var source = OpenSource(input, sourceOptions);
         var options = new ProbeOptions
         {
             Response = source.Response ?? Response.Srgb,
             ResponsePath = responsePath,
             Threads = 0,
-            CheckExposure = cycle is null,
-            // The tag does not read in the short exposures: they take the long one's pose.
+            // The tag does not read in a bracket's short exposures: they take a tracked member's pose.
+            Bracket = bracket,
             BracketHoldFrames = cycle is null ? 0 : cycle.Length - 1,
+            AutoExposure = autoExposure,
         };
         string responseNote = responsePath is not null ? responsePath
                             : source.Response is not null ? "the source's (frames.json or studio)"
@@ -106,7 +140,9 @@ internal sealed class ProbeCommand : ICliCommand
         string jsonl = Path.Combine(outDir, "frames.jsonl");
         var states = new Dictionary<string, int>();
         var totals = new List<double>();
-        int frames = 0;
+        int frames = 0, held = 0, deferredMerged = 0, flushed = 0, exposureRefused = 0;
+        bool bracketSeen = false;
+        var exposures = new List<double>();
         var watch = Stopwatch.StartNew();
         using (var writer = new StreamWriter(jsonl))
         {
@@ -132,6 +168,13 @@ internal sealed class ProbeCommand : ICliCommand
                     using (frame)
                         r = Inputs.Native($"--input {input}: frame {frames}", () => probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain));
                     writer.WriteLine(FrameLine(r, info, probe.Lighting()));
+                    // The exposure loop: the source's exposure set as a camera's would be.
+                    if (r.NextExposureS > 0 && !source.SetExposure(r.NextExposureS))
+                        exposureRefused++;
+                    held += r.PoseHeld ? 1 : 0;
+                    deferredMerged += r.DeferredMerged;
+                    bracketSeen |= r.Bracket;
+                    exposures.Add(info.ExposureS);
                     states[r.StateName] = states.GetValueOrDefault(r.StateName) + 1;
                     totals.Add(r.Timings.TotalMs);
                     frames++;
@@ -140,6 +183,8 @@ internal sealed class ProbeCommand : ICliCommand
                 }
             });
         }
+        // The end of a recording: frames kept for their bracket's tracked member take its pose now.
+        flushed = Inputs.Native($"--input {input}", () => probe.Flush());
         watch.Stop();
         Inputs.Require(frames > 0, $"--input {input}: no frames");
 
@@ -165,6 +210,13 @@ internal sealed class ProbeCommand : ICliCommand
         Console.WriteLine($"input:       {input} ({frames} frames, {source.Dropped} dropped)");
         Console.WriteLine($"states:      {string.Join(", ", states.OrderByDescending(kv => kv.Value).Select(kv => $"{kv.Key} {kv.Value}"))}");
         Console.WriteLine($"response:    {responseNote}");
+        if (bracketSeen)
+            Console.WriteLine($"bracket:     {exposures.Distinct().Count()} exposures ({Inputs.F(exposures.Min())} .. {Inputs.F(exposures.Max())} s); " +
+                              $"{held + deferredMerged + flushed} frames whose tag did not read took a tracked member's pose " +
+                              $"({held} held, {deferredMerged + flushed} kept and merged after)");
+        if (autoExposure)
+            Console.WriteLine($"exposure:    set by the probe's loop on the ball; last frames at {string.Join(", ", exposures.TakeLast(5).Select(e => Inputs.F(e)))} s" +
+                              (exposureRefused > 0 ? $" ({exposureRefused} settings refused by the source)" : ""));
         Console.WriteLine($"outputs:     {Path.Combine(outDir, "env.exr")}, confidence.exr, frames.jsonl" +
                           (lighting is not null ? ", lighting.json" : " (no lighting.json: no frame went into the map)"));
         if (lighting is not null && lighting.Lights.Count > 0)
@@ -219,6 +271,13 @@ internal sealed class ProbeCommand : ICliCommand
             w.WriteBoolean("updated", r.Updated);
             w.WriteBoolean("refreshed", r.Refreshed);
             w.WriteBoolean("pose_held", r.PoseHeld);
+            w.WriteBoolean("deferred", r.Deferred);
+            w.WriteNumber("deferred_merged", r.DeferredMerged);
+            w.WriteBoolean("bracket", r.Bracket);
+            w.WriteNumber("clipped_fraction", r.BrightFraction);
+            w.WriteNumber("dark_fraction", r.DarkFraction);
+            if (r.NextExposureS > 0)
+                w.WriteNumber("next_exposure_s", r.NextExposureS);
             w.WriteNumber("age_frames", r.AgeFrames);
             w.WriteNumber("age_s", r.AgeS);
             w.WriteNumber("confidence", r.Confidence);

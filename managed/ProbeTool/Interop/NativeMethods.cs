@@ -340,6 +340,8 @@ internal struct PtHdrDirectionMergeReport
     public long clipped_texels;
     public int clipped_light_count;
     public ClippedLights clipped_lights;
+    public int poses_from_tag;
+    public int tag_tracked_frames;
 
     [InlineArray(MaxClippedLights)]
     public struct ClippedLights

@@ -30,6 +30,9 @@ internal struct PtProbeOptions
     public int lighting;
     public int light_method;
     public int bracket_hold_frames;
+    public int bracket;              // pt_probe_bracket
+    public double min_usable_fraction;
+    public int auto_exposure;
 }
 
 /// <summary>pt_probe_timings.</summary>
@@ -63,6 +66,12 @@ internal unsafe struct PtProbeResult
     public double median_change, energy_change;
     public PtProbeTimings timings;
     public int pose_held;
+    public int deferred;
+    public int deferred_merged;
+    public int bracket;
+    public int bracket_length;
+    public int ball_median_code;
+    public double next_exposure_s;
 }
 
 /// <summary>pt_source_options. <c>studio_camera</c> is a borrowed pt_camera* (copied by pt_source_open).</summary>
@@ -147,6 +156,14 @@ internal static unsafe partial class NativeMethods
 
     [LibraryImport(LibraryName)]
     public static partial PtStatus pt_source_dropped(SourceHandle source, long* dropped);
+
+    // ------------------------------------------------------------ brackets and exposure control
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_probe_flush(ProbeHandle probe, int* merged);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_source_set_exposure(SourceHandle source, double exposure_s, int* applied);
 
     [LibraryImport(LibraryName)]
     public static partial void pt_source_close(nint source);

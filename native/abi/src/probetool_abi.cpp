@@ -772,6 +772,9 @@ PT_API void pt_probe_options_defaults(pt_probe_options* o) {
     o->lighting = d.lighting ? 1 : 0;
     o->light_method = static_cast<int32_t>(d.lights.method);
     o->bracket_hold_frames = d.bracket_hold_frames;
+    o->bracket = static_cast<int32_t>(d.bracket);
+    o->min_usable_fraction = d.min_usable_fraction;
+    o->auto_exposure = d.auto_exposure ? 1 : 0;
 }
 
 PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options, pt_probe** out) {
@@ -804,6 +807,11 @@ PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, con
             pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
         p.lights.method = static_cast<pt::LightMethod>(o.light_method);
         p.bracket_hold_frames = o.bracket_hold_frames;
+        if (o.bracket < PT_PROBE_BRACKET_AUTO || o.bracket > PT_PROBE_BRACKET_OFF)
+            pt::fail(pt::Status::InvalidArgument, "options.bracket: " + std::to_string(o.bracket) + " is not a pt_probe_bracket");
+        p.bracket = static_cast<pt::BracketMode>(o.bracket);
+        p.min_usable_fraction = o.min_usable_fraction;
+        p.auto_exposure = o.auto_exposure != 0;
         *out = new pt_probe{pt::Probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p)};
     });
 }
@@ -844,6 +852,12 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         const pt::ProbeTimings& t = res.timings;
         r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
         r.pose_held = res.pose_held;
+        r.deferred = res.deferred;
+        r.deferred_merged = res.deferred_merged;
+        r.bracket = res.bracket;
+        r.bracket_length = res.bracket_length;
+        r.ball_median_code = res.ball_median_code;
+        r.next_exposure_s = res.next_exposure_s;
         std::memcpy(out, &r, out->struct_size);
     });
 }
@@ -924,6 +938,8 @@ PT_API pt_status pt_source_open(const char* spec, const pt_source_options* optio
         if (o.exposure_cycle_count > 0) {
             so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
             so.studio.orbit.exposures_s = so.camera.exposures_s;
+        } else if (o.exposure_s > 0) {
+            so.studio.orbit.exposures_s = {o.exposure_s};
         }
         auto source = pt::open_source(spec, so);
         auto handle = std::make_unique<pt_source>();
@@ -984,6 +1000,25 @@ PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out) {
 }
 
 PT_API void pt_source_close(pt_source* source) { delete source; }
+
+/* ---------------------------------------------------------------- probe brackets and exposure control */
+
+PT_API pt_status pt_probe_flush(pt_probe* probe, int32_t* merged_out) {
+    return guarded([&] {
+        need(probe, "probe");
+        const int merged = probe->probe.flush();
+        if (merged_out) *merged_out = merged;
+    });
+}
+
+PT_API pt_status pt_source_set_exposure(pt_source* source, double exposure_s, int32_t* applied) {
+    return guarded([&] {
+        need(source, "source");
+        need(applied, "applied");
+        pt::require(exposure_s > 0 && std::isfinite(exposure_s), "exposure_s: must be > 0 seconds");
+        *applied = source->source->set_exposure(exposure_s) ? 1 : 0;
+    });
+}
 
 
 /* ---------------------------------------------------------------- lighting */
@@ -1589,18 +1624,26 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
         need(frames_dir, "frames_dir");
         need(camera, "camera");
         need_struct(rig, "rig");
-        need(poses, "poses");
+        if (pose_count > 0) need(poses, "poses");
         need(env_out, "env_out");
         if (report) need_struct(report, "report");
         pt_hdr_direction_merge_options o = options_or_defaults(options, pt_hdr_direction_merge_options_defaults);
         const pt::FrameFolder folder = pt::load_frame_folder(frames_dir);
-        if (pose_count != folder.frames.size())
+        if (poses && pose_count != folder.frames.size())
             pt::fail(pt::Status::InvalidArgument, "pose_count: " + std::to_string(pose_count) + " poses for the " +
                                                       std::to_string(folder.frames.size()) + " frames of " + folder.dir + "/frames.json");
-        std::vector<pt::Pose> T;
-        for (size_t i = 0; i < pose_count; ++i) T.push_back(to_pose(&poses[i]));
         pt_hdr_response_source source;
         const pt::Response response = choose_response(folder, response_path, source);
+        std::vector<pt::Pose> T;
+        std::vector<bool> tracked;
+        if (poses)
+            for (size_t i = 0; i < pose_count; ++i) T.push_back(to_pose(&poses[i]));
+        else {  // no poses given: the tag tracked in each frame, carried to the frames where it does not read
+            std::vector<cv::Mat> images;
+            for (const auto& f : folder.frames) images.push_back(f.frame);
+            T = pt::bracket_poses_from_tag(images, camera->model, to_rig(read_struct(rig, pt_rig_defaults)), response,
+                                           folder.dir + "/frames.json", &tracked);
+        }
         pt::DirectionMergeOptions d;
         d.env_height = o.env_height;
         d.min_cos_incidence = o.min_cos_incidence;
@@ -1628,6 +1671,8 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
         out->coverage = cv::countNonZero(m.confidence > 0) / static_cast<double>(m.confidence.total());
         out->clipped_texels = cv::countNonZero(m.clipped);
         out->clipped_light_count = static_cast<int32_t>(lights.size());
+        out->poses_from_tag = poses ? 0 : 1;
+        out->tag_tracked_frames = poses ? 0 : static_cast<int32_t>(std::count(tracked.begin(), tracked.end(), true));
         for (size_t k = 0; k < lights.size() && k < PT_HDR_MAX_CLIPPED_LIGHTS; ++k) {
             pt_hdr_clipped_light& l = out->clipped_lights[k];
             for (int i = 0; i < 3; ++i) {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <map>
 
@@ -115,7 +116,10 @@ private:
 
 class VideoSource : public FrameSource {
 public:
-    VideoSource(const std::string& path, double exposure_s) : path_(path), exposure_s_(exposure_s) {
+    VideoSource(const std::string& path, double exposure_s, const std::vector<double>& cycle)
+        : path_(path), exposure_s_(exposure_s), cycle_(cycle) {
+        for (double e : cycle_)
+            if (!(e > 0) || !std::isfinite(e)) fail(Status::InvalidArgument, path + ": exposure cycle: every exposure must be > 0 s");
         if (!fs::exists(path)) fail(Status::NotFound, path + ": no such video file");
         if (!capture_.open(path) || !capture_.isOpened())
             fail(Status::Format, path + ": OpenCV cannot open this video (unknown container or codec)");
@@ -128,7 +132,7 @@ public:
         else rgb = to_rgb8(bgr, path_);
         out.image = rgb;
         out.timestamp_s = capture_.get(cv::CAP_PROP_POS_MSEC) / 1000.0;
-        out.exposure_s = exposure_s_;
+        out.exposure_s = cycle_.empty() ? exposure_s_ : cycle_[static_cast<size_t>(index_) % cycle_.size()];
         out.gain = 1;
         out.index = index_++;
         out.truth_T_cm.reset();
@@ -139,6 +143,7 @@ public:
 private:
     std::string path_;
     double exposure_s_;
+    std::vector<double> cycle_;
     cv::VideoCapture capture_;
     int64_t index_ = 0;
 };
@@ -168,6 +173,16 @@ public:
         start_ = std::chrono::steady_clock::now();
     }
     bool read(Frame& out) override {
+        double requested = 0;
+        {
+            std::lock_guard<std::mutex> lock(requested_mutex_);
+            std::swap(requested, requested_);
+        }
+        if (requested > 0) {  // set_exposure: manual exposure, the cycle dropped
+            cycle_.clear();
+            capture_.set(cv::CAP_PROP_AUTO_EXPOSURE, 1);
+            manual_exposure_ = capture_.set(cv::CAP_PROP_EXPOSURE, requested * 1e4);
+        }
         double stepped = 0;
         if (!cycle_.empty()) {  // the next exposure of the cycle, set before the frame is grabbed
             stepped = cycle_[static_cast<size_t>(index_) % cycle_.size()];
@@ -186,9 +201,17 @@ public:
     }
     bool live() const override { return true; }
     std::string describe() const override { return name_; }
+    bool set_exposure(double exposure_s) override {
+        if (!(exposure_s > 0) || !std::isfinite(exposure_s)) fail(Status::InvalidArgument, name_ + ": exposure must be > 0 s");
+        std::lock_guard<std::mutex> lock(requested_mutex_);
+        requested_ = exposure_s;  // applied before the next grab, on the capture thread
+        return true;
+    }
 
 private:
     std::string name_;
+    std::mutex requested_mutex_;
+    double requested_ = 0;
     cv::VideoCapture capture_;
     bool manual_exposure_ = false;
     std::vector<double> cycle_;
@@ -214,7 +237,10 @@ public:
         int64_t k = index_ % (options_.loop ? period : n);
         if (k >= n) k = period - k;
         out.truth_T_cm = poses_[static_cast<size_t>(k)];
-        out.exposure_s = exposures_[static_cast<size_t>(index_) % exposures_.size()];
+        {
+            std::lock_guard<std::mutex> lock(exposure_mutex_);
+            out.exposure_s = exposures_[static_cast<size_t>(index_) % exposures_.size()];
+        }
         out.gain = studio_->options().gain;
         out.image = studio_->render(*out.truth_T_cm, out.exposure_s, options_.orbit.seed * 1000003ull + static_cast<uint64_t>(index_));
         out.timestamp_s = index_ / options_.orbit.fps;
@@ -224,8 +250,16 @@ public:
     std::optional<Response> response() const override { return studio_->options().response; }
     bool live() const override { return true; }
     std::string describe() const override { return "studio:" + studio_->options().hdri_path; }
+    // As a camera: the frames after this one are filmed at this exposure.
+    bool set_exposure(double exposure_s) override {
+        if (!(exposure_s > 0) || !std::isfinite(exposure_s)) fail(Status::InvalidArgument, "studio source: exposure must be > 0 s");
+        std::lock_guard<std::mutex> lock(exposure_mutex_);
+        exposures_.assign(1, exposure_s);
+        return true;
+    }
 
 private:
+    std::mutex exposure_mutex_;
     std::shared_ptr<const Studio> studio_;
     StudioSourceOptions options_;
     std::vector<Pose> poses_;
@@ -236,9 +270,9 @@ private:
 }  // namespace
 
 std::unique_ptr<FrameSource> open_folder(const std::string& folder) { return std::make_unique<FolderSource>(folder); }
-std::unique_ptr<FrameSource> open_video(const std::string& path, double exposure_s) {
+std::unique_ptr<FrameSource> open_video(const std::string& path, double exposure_s, const std::vector<double>& exposures_s) {
     require(exposure_s >= 0, "video exposure_s: must be >= 0");
-    return std::make_unique<VideoSource>(path, exposure_s);
+    return std::make_unique<VideoSource>(path, exposure_s, exposures_s);
 }
 std::unique_ptr<FrameSource> open_camera(int device, const CameraCaptureOptions& o) {
     require(device >= 0, "camera: device number must be >= 0");
@@ -278,7 +312,7 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSp
     }
     std::error_code ec;
     if (fs::is_directory(spec, ec)) return open_folder(spec);
-    if (fs::is_regular_file(spec, ec)) return open_video(spec, o.video_exposure_s);
+    if (fs::is_regular_file(spec, ec)) return open_video(spec, o.video_exposure_s, o.camera.exposures_s);
     fail(Status::NotFound, "source \"" + spec + "\": no such folder or file (give camera:N, studio:HDRI, a folder or a video file)");
 }
 

@@ -457,9 +457,11 @@ typedef struct pt_probe_options {
     double refresh_energy_change;  /* ... or relative energy change; 0.5 */
     int32_t refresh_frames;        /* agreeing changed frames before the history is dropped; 3 */
     double max_edge_width_px;      /* tag edge 10-90 % width above this: blurred; 3 */
-    double max_dark_fraction;      /* sphere pixels <= dark_code above this fraction: too dark; 0.6 */
+    double max_dark_fraction;      /* stricter than min_usable_fraction: sphere pixels <= dark_code
+                                      above this fraction: too dark; 1 (off) */
     int32_t dark_code;             /* 16 */
-    double max_bright_fraction;    /* sphere pixels >= bright_code above this fraction: too bright; 0.6 */
+    double max_bright_fraction;    /* stricter: sphere pixels >= bright_code above this fraction:
+                                      too bright; 1 (off) */
     int32_t bright_code;           /* 250 */
     double min_pattern_match;      /* tag not found but this much of its pattern shows: partial; 0.75 */
     int32_t refine_sphere;         /* fit the sphere's edge each frame; 1 */
@@ -474,7 +476,15 @@ typedef struct pt_probe_options {
                                       gain) than the last tracked one and at most N frames after
                                       it, is unwrapped with that frame's pose and sphere (the tag
                                       does not read in a bracket's short exposures; a moving camera
-                                      ghosts by its motion over N frames); 0 */
+                                      ghosts by its motion over N frames); 0: the recognised
+                                      bracket's length - 1 */
+    /* Appended: brackets and exposure control (see "probe brackets and exposure control"). */
+    int32_t bracket;               /* a pt_probe_bracket; PT_PROBE_BRACKET_AUTO (0) */
+    double min_usable_fraction;    /* a frame is too dark / too bright only when fewer of the
+                                      sphere's pixels than this are in range (dark_code < max
+                                      channel < bright_code); in a bracket, when none is; 0.02 */
+    int32_t auto_exposure;         /* propose pt_probe_result.next_exposure_s from the sphere's
+                                      pixels (pt_source_set_exposure applies it); 0 */
 } pt_probe_options;
 
 PT_API void pt_probe_options_defaults(pt_probe_options* options);
@@ -503,7 +513,16 @@ typedef struct pt_probe_result {
     double pattern_match, dark_fraction, bright_fraction, edge_width_px; /* the checks' measures */
     double median_change, energy_change; /* of this frame's unwrap against the map */
     pt_probe_timings timings;
-    int32_t pose_held;             /* appended: pose and sphere held from an earlier, longer exposure */
+    int32_t pose_held;             /* appended: pose and sphere carried from a tracked frame of a
+                                      longer exposure (bracket) */
+    /* Appended: brackets and exposure control. */
+    int32_t deferred;              /* tag not read: the frame is kept for its bracket's tracked
+                                      member (merged when it comes, or by pt_probe_flush) */
+    int32_t deferred_merged;       /* kept frames merged with this frame's pose */
+    int32_t bracket;               /* a bracket is recognised from the exposures (or forced) */
+    int32_t bracket_length;        /* its distinct exposures; 1 without */
+    int32_t ball_median_code;      /* median max-channel code of the sphere's pixels; 0: not located */
+    double next_exposure_s;        /* auto_exposure: the exposure proposed for the next frame; 0: none */
 } pt_probe_result;
 
 /* `camera` and `rig` are copied; `options` may be NULL (defaults). The tag is tracked with
@@ -532,8 +551,9 @@ typedef struct pt_source pt_source;
 
 typedef struct pt_source_options {
     uint32_t struct_size;
-    double exposure_s;             /* camera: > 0 sets it with auto exposure off; video: what
-                                      the frames report (0: unknown) */
+    double exposure_s;             /* camera: > 0 sets it with auto exposure off; studio: > 0
+                                      films at it (without a cycle); video: what the frames
+                                      report (0: unknown) */
     double gain;                   /* camera: >= 0 sets it (driver units); -1 */
     int32_t width, height;         /* camera: requested size, 0: the driver's */
     double fps;                    /* camera: requested rate; studio: timestamps; 30 */
@@ -571,6 +591,31 @@ PT_API pt_status pt_source_response(const pt_source* source, pt_response* out, i
 /* Frames overwritten unread so far (threaded live sources; else 0). */
 PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out);
 PT_API void pt_source_close(pt_source* source);
+
+/* ---- probe brackets and exposure control */
+
+/* Frames of different exposures (a bracket, cycled live or recorded in a folder or a video)
+ * are merged in direction space. PT_PROBE_BRACKET_AUTO recognises a bracket from the frames'
+ * exposures (exposure x gain spread over more than 1/3 stop among the last 16 frames; its
+ * length is their number of distinct exposures); ON forces it, OFF never. In a bracket, a
+ * frame whose tag does not read and that is shorter than a tracked frame within the bracket's
+ * length takes that frame's pose: carried on at the camera's velocity (held still for a static
+ * camera), or, before that velocity is known, kept (pt_probe_result.deferred) and merged with
+ * the pose of the bracket's tracked member when it comes. */
+typedef enum pt_probe_bracket {
+    PT_PROBE_BRACKET_AUTO = 0,
+    PT_PROBE_BRACKET_ON = 1,
+    PT_PROBE_BRACKET_OFF = 2
+} pt_probe_bracket;
+
+/* The end of a recording: frames still kept for a bracket's tracked member are merged with the
+ * last tracked pose. `merged_out` (may be NULL) gets how many went into the map. */
+PT_API pt_status pt_probe_flush(pt_probe* probe, int32_t* merged_out);
+/* Sets the exposure (seconds) of the source's next frames, as a camera's: camera:N (auto
+ * exposure off, CAP_PROP_EXPOSURE) and the studio (replaces its exposure cycle). The next frame
+ * read may still carry the old exposure (a threaded source has one captured ahead); frames
+ * report what they were taken at. *applied = 0 where the source cannot (folders, videos). */
+PT_API pt_status pt_source_set_exposure(pt_source* source, double exposure_s, int32_t* applied);
 
 
 /* ---- lighting */
@@ -878,6 +923,9 @@ typedef struct pt_hdr_direction_merge_report {
     int64_t clipped_texels;      /* texels clipped in some channel in every frame that saw them */
     int32_t clipped_light_count; /* all found; the first PT_HDR_MAX_CLIPPED_LIGHTS are listed */
     pt_hdr_clipped_light clipped_lights[PT_HDR_MAX_CLIPPED_LIGHTS]; /* brightest bound first */
+    /* Appended: with `poses` NULL, the poses came from the rig's tag. */
+    int32_t poses_from_tag;      /* nonzero: poses tracked from the tag (poses was NULL) */
+    int32_t tag_tracked_frames;  /* ... frames whose own tag read (the others took a carried pose) */
 } pt_hdr_direction_merge_report;
 
 PT_API void pt_hdr_direction_merge_options_defaults(pt_hdr_direction_merge_options* options);
@@ -889,7 +937,10 @@ PT_API void pt_hdr_direction_merge_options_defaults(pt_hdr_direction_merge_optio
  * M) to `env_out`, and its confidence (1 channel) to `confidence_out` (may be NULL). Lights
  * clipped at every exposure are reported with a lower bound and, for a static camera whose
  * frames show the sphere's shadow on the table, recovered from it. `response_path`, `options`
- * and `report` may be NULL. */
+ * and `report` may be NULL. `poses` NULL (pose_count 0): each frame's pose from the rig's tag,
+ * tracked as pt_probe tracks it; frames where it does not read (a bracket's short exposures)
+ * take the pose interpolated between the tracked frames on either side (the nearest one's
+ * beyond the ends); PT_ERROR_NOT_FOUND when the tag reads in no frame. */
 PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* response_path, const pt_camera* camera,
                                          const pt_rig* rig, const pt_pose* poses, size_t pose_count,
                                          const pt_hdr_direction_merge_options* options, const char* env_out,

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 
 namespace pt {
 namespace {
@@ -50,6 +51,15 @@ const char* probe_state_name(ProbeState s) {
     return "unknown";
 }
 
+const char* bracket_mode_name(BracketMode m) {
+    switch (m) {
+    case BracketMode::Auto: return "auto";
+    case BracketMode::On: return "on";
+    case BracketMode::Off: return "off";
+    }
+    return "unknown";
+}
+
 void ProbeOptions::validate() const {
     require(env_height >= 2 && env_height <= 4096, "probe.env_height: must be 2..4096");
     require(min_cos_incidence >= 0 && min_cos_incidence < 1, "probe.min_cos_incidence: must be in [0, 1)");
@@ -57,12 +67,16 @@ void ProbeOptions::validate() const {
     accumulator.validate();
     require(min_pattern_match > 0.5 && min_pattern_match <= 1, "probe.min_pattern_match: must be in (0.5, 1]");
     require(min_pattern_contrast >= 0 && min_pattern_contrast <= 255, "probe.min_pattern_contrast: must be 0..255");
+    require(min_usable_fraction >= 0 && min_usable_fraction <= 1, "probe.min_usable_fraction: must be in [0, 1]");
     require(max_dark_fraction > 0 && max_dark_fraction <= 1, "probe.max_dark_fraction: must be in (0, 1]");
     require(max_bright_fraction > 0 && max_bright_fraction <= 1, "probe.max_bright_fraction: must be in (0, 1]");
     require(dark_code >= 0 && dark_code < bright_code && bright_code <= 255, "probe.dark_code, bright_code: need 0 <= dark < bright <= 255");
     require(max_edge_width_px > 0, "probe.max_edge_width_px: must be > 0");
     require(edge_margin_px >= 0, "probe.edge_margin_px: must be >= 0");
     require(bracket_hold_frames >= 0 && bracket_hold_frames <= 64, "probe.bracket_hold_frames: must be 0..64");
+    require(bracket == BracketMode::Auto || bracket == BracketMode::On || bracket == BracketMode::Off,
+            "probe.bracket: must be auto (0), on (1) or off (2)");
+    exposure_control.validate();
     require(lights.weights.empty() && lights.clip_mask.empty(), "probe.lights: weights and clip_mask are the probe's own");
 }
 
@@ -131,12 +145,14 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
     const TagPattern tag = make_tag_pattern(rig_.marker_family, rig_.marker_id);
     const int border = (tag.cells.cols - tag.black_cells) / 2;
     pattern_ = tag.cells(cv::Rect(border, border, tag.black_cells, tag.black_cells)).clone();
+    if (options_.auto_exposure) exposure_controller_ = std::make_unique<ExposureController>(options_.response, options_.exposure_control);
 }
 
 void Probe::reset() {
     accumulator_.reset();
     tracker_.reset();
     tracked_ = previous_ = Tracked();
+    deferred_.clear();
     lighting_ = LightingFrame();
     have_lighting_ = false;
     last_good_ = ProbeResult();
@@ -177,111 +193,79 @@ ProbeState Probe::marker_failure(const cv::Mat& grey, ProbeResult& r) const {
     return r.edge_width_px > options_.max_edge_width_px ? ProbeState::Blurred : ProbeState::MarkerPartial;
 }
 
-ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposure_s, double gain) {
-    const auto t_start = Clock::now();
-    require(rgb.type() == CV_8UC3, "frame: must be 8-bit RGB");
-    require(rgb.cols == camera_.width() && rgb.rows == camera_.height(),
-            "frame: " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) + " does not match the camera's imager " +
-                std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
-    require(std::isfinite(timestamp_s), "timestamp_s: must be finite");
-    require(exposure_s >= 0 && std::isfinite(exposure_s), "exposure_s: must be >= 0 (0: unknown, taken as 1)");
-    require(gain > 0 && std::isfinite(gain), "gain: must be > 0");
+void Probe::note_exposure(double exposure) {
+    recent_exposures_.push_back(exposure);
+    if (recent_exposures_.size() > static_cast<size_t>(kBracketWindow)) recent_exposures_.erase(recent_exposures_.begin());
+    std::vector<double> levels;  // distinct exposures, 10 % apart
+    for (double e : recent_exposures_)
+        if (std::none_of(levels.begin(), levels.end(), [&](double l) { return std::fabs(std::log(e / l)) < std::log(1.1); }))
+            levels.push_back(e);
+    const auto [lo, hi] = std::minmax_element(recent_exposures_.begin(), recent_exposures_.end());
+    const bool spread = *hi / *lo > std::exp2(1.0 / 3);
+    bracket_ = options_.bracket == BracketMode::On || (options_.bracket == BracketMode::Auto && spread);
+    bracket_length_ = bracket_ ? std::max<int>(2, static_cast<int>(levels.size())) : 1;
+}
 
-    ProbeResult r;
-    r.index = frames_++;
-    r.timestamp_s = timestamp_s;
-    // Every exit goes through here: the state, the age of the map and the last good frame.
-    const auto finish = [&](ProbeState state) {
-        r.state = state;
-        if (r.updated) have_good_ = true;
-        if (have_good_) {
-            r.age_frames = r.updated ? 0 : r.index - last_good_.index;
-            r.age_s = r.updated ? 0 : timestamp_s - last_good_.timestamp_s;
-            r.confidence = accumulator_.mean_confidence() * std::pow(0.5, r.age_frames / options_.accumulator.half_life_frames);
-        }
-        r.timings.total_ms = ms_since(t_start);
-        if (r.updated) last_good_ = r;
-        return r;
-    };
+int Probe::hold_window() const {
+    if (!bracket_) return 0;
+    return options_.bracket_hold_frames > 0 ? options_.bracket_hold_frames : bracket_length_ - 1;
+}
 
-    cv::Mat grey;
-    auto t = Clock::now();
-    cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
-    MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
-    const double exposure = (exposure_s > 0 ? exposure_s : 1.0) * gain;
-    // A short exposure of a bracket right after a tracked frame: that frame's pose and sphere.
-    // Not before two tracked frames give the camera's velocity.
-    const bool hold = !mk.found && options_.bracket_hold_frames > 0 && previous_.index >= 0 &&
-                      r.index - tracked_.index <= options_.bracket_hold_frames && exposure < tracked_.exposure;
-    SphereReading held_sphere;
-    if (hold) {
-        mk = tracked_.marker;
-        mk.detect_ms = mk.pose_ms = 0;
-        held_sphere = tracked_.sphere;
-        // A moving camera: the pose carried on at the velocity of the last two tracked frames
-        // (constant velocity; they are a bracket apart), the sphere with it (fixed in M).
-        {
-            const double k = static_cast<double>(r.index - tracked_.index) / (tracked_.index - previous_.index);
-            const Pose& a = previous_.marker.pose;
-            const Pose& b = tracked_.marker.pose;
-            cv::Mat rvec;
-            cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
-            cv::Mat step;
-            cv::Rodrigues(rvec * k, step);
-            const Vec3 S_m = b.R.t() * (tracked_.sphere.center_c - b.t);
-            mk.pose.R = Mat3(step) * b.R;
-            mk.pose.t = b.t + (b.t - a.t) * k;
-            held_sphere.center_c = mk.pose.to_camera(S_m);
-            const cv::Point2d moved = camera_.project(held_sphere.center_c) - tracked_.sphere.center_px;
-            held_sphere.center_px += moved;
-            for (auto& p : held_sphere.outline_px) p += moved;
-            for (auto& c : mk.corners_px) c += moved;
-        }
-        r.pose_held = true;
-    }
-    const double marker_ms = ms_since(t);
-    // The tracker's own split when it has one; colour conversion counts as tracking.
-    r.timings.pose_ms = mk.pose_ms;
-    r.timings.track_ms = std::max(0.0, marker_ms - mk.pose_ms);
+void Probe::carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, SphereReading& sp) const {
+    mk = ref.marker;
+    mk.detect_ms = mk.pose_ms = 0;
+    sp = ref.sphere;
+    const Pose& b = ref.marker.pose;
+    const Vec3 S_m = b.R.t() * (ref.sphere.center_c - b.t);
+    mk.pose = pose;
+    sp.center_c = pose.to_camera(S_m);
+    const cv::Point2d moved = camera_.project(sp.center_c) - ref.sphere.center_px;
+    sp.center_px += moved;
+    for (auto& p : sp.outline_px) p += moved;
+    for (auto& c : mk.corners_px) c += moved;
+}
 
-    t = Clock::now();
-    if (!mk.found) {
-        const ProbeState s = marker_failure(grey, r);
-        r.timings.checks_ms = ms_since(t);
-        return finish(s);
-    }
-    const cv::Size size = rgb.size();
-    bool corners_inside = true;
-    for (const auto& c : mk.corners_px) corners_inside = corners_inside && inside(c, size, options_.edge_margin_px);
-    r.pose = mk.pose;
-    r.pose_valid = true;
-    if (!corners_inside || mk.hamming > 0) {
-        r.timings.checks_ms = ms_since(t);
-        return finish(ProbeState::MarkerPartial);
-    }
+namespace {
 
-    t = Clock::now();
-    const SphereReading sp = hold ? held_sphere : sphere_(rgb, mk.pose);
-    r.timings.sphere_ms = ms_since(t);
-    if (!hold && sp.valid) {
-        previous_ = tracked_;
-        tracked_ = {mk, sp, r.index, exposure};
-    }
+// The pose at frame i on the constant-velocity path through a (frame ia) and b (frame ib),
+// ia != ib: interpolated between them, extrapolated beyond.
+Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i) {
+    const double k = static_cast<double>(i - ib) / static_cast<double>(ib - ia);
+    cv::Mat rvec, step;
+    cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
+    cv::Rodrigues(rvec * k, step);
+    Pose out;
+    out.R = Mat3(step) * b.R;
+    out.t = b.t + (b.t - a.t) * k;
+    return out;
+}
+
+// Moved more than the tracker's noise between two poses (0.1 deg, 0.5 mm)?
+bool moved(const Pose& a, const Pose& b) {
+    cv::Mat rvec;
+    cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
+    return cv::norm(rvec) > deg2rad(0.1) || cv::norm(b.t - a.t) > 5e-4;
+}
+
+}  // namespace
+
+ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
+                              const SphereReading& sp, bool carried, ProbeResult& r) {
     r.sphere_center_px = sp.center_px;
     r.sphere_radius_px = sp.radius_px;
     r.sphere_center_c = sp.center_c;
     r.sphere_refined = sp.refined;
-
-    t = Clock::now();
+    const cv::Size size = rgb.size();
+    auto t = Clock::now();
     size_t in_frame = 0;
     for (const auto& p : sp.outline_px) in_frame += inside(p, size, options_.edge_margin_px);
     if (!sp.valid || in_frame == 0) {
         r.timings.checks_ms = ms_since(t);
-        return finish(ProbeState::SphereOutOfFrame);
+        return ProbeState::SphereOutOfFrame;
     }
     if (in_frame < sp.outline_px.size()) {
         r.timings.checks_ms = ms_since(t);
-        return finish(ProbeState::SpherePartlyOutOfFrame);
+        return ProbeState::SpherePartlyOutOfFrame;
     }
     // Exposure over the silhouette's pixels.
     const cv::Rect box = bounds(sp.outline_px, size, 0);
@@ -290,6 +274,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     for (const auto& p : sp.outline_px) poly.emplace_back(static_cast<int>(std::lround(p.x)) - box.x, static_cast<int>(std::lround(p.y)) - box.y);
     cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255));
     int64_t count = 0, dark = 0, bright = 0;
+    std::array<int64_t, 256> histogram{};
     for (int y = 0; y < box.height; ++y) {
         const cv::Vec3b* px = rgb.ptr<cv::Vec3b>(box.y + y) + box.x;
         const uint8_t* m = mask.ptr<uint8_t>(y);
@@ -297,24 +282,35 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
             if (!m[x]) continue;
             const int v = std::max({px[x][0], px[x][1], px[x][2]});
             ++count;
+            ++histogram[v];
             dark += v <= options_.dark_code;
             bright += v >= options_.bright_code;
         }
     }
+    r.ball_pixels = count;
     r.dark_fraction = count ? static_cast<double>(dark) / count : 0;
     r.bright_fraction = count ? static_cast<double>(bright) / count : 0;
-    if (options_.check_exposure && r.dark_fraction > options_.max_dark_fraction) {
-        r.timings.checks_ms = ms_since(t);
-        return finish(ProbeState::TooDark);
+    for (int64_t seen = 0, v = 0; v < 256 && count > 0; ++v) {
+        const int64_t before = seen;
+        seen += histogram[v];
+        if (before * 2 < count && seen * 2 >= count) r.ball_median_code = static_cast<int>(v);
+        if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
     }
-    if (options_.check_exposure && r.bright_fraction > options_.max_bright_fraction) {
-        r.timings.checks_ms = ms_since(t);
-        return finish(ProbeState::TooBright);
+    if (options_.check_exposure) {
+        // Refused only when too little is usable: in a bracket, a short exposure may hold only the sun.
+        const int64_t usable = count - dark - bright;
+        const int64_t needed = bracket_ ? 1 : std::max<int64_t>(1, static_cast<int64_t>(std::ceil(options_.min_usable_fraction * count)));
+        const bool too_dark = r.dark_fraction > options_.max_dark_fraction, too_bright = r.bright_fraction > options_.max_bright_fraction;
+        if (usable < needed || too_dark || too_bright) {
+            r.timings.checks_ms = ms_since(t);
+            if (too_dark != too_bright) return too_dark ? ProbeState::TooDark : ProbeState::TooBright;
+            return dark >= bright ? ProbeState::TooDark : ProbeState::TooBright;
+        }
     }
-    if (!hold)  // the held frame's tag is too dark to measure
+    if (!carried)  // a carried frame's tag is too dark to measure
         r.edge_width_px = tag_edge_width_px(grey, mk.corners_px, cv::norm(mk.corners_px[1] - mk.corners_px[0]) / pattern_.cols);
     r.timings.checks_ms = ms_since(t);
-    if (r.edge_width_px > options_.max_edge_width_px) return finish(ProbeState::Blurred);
+    if (r.edge_width_px > options_.max_edge_width_px) return ProbeState::Blurred;
 
     // Unwrap about the refined centre: the rig's sphere moved to where the image says it is.
     t = Clock::now();
@@ -340,15 +336,187 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     t = Clock::now();
     const AccumulateOutcome outcome = accumulator_.submit(un, &r.change, dark_bound);
     r.timings.accumulate_ms = ms_since(t);
-    if (outcome == AccumulateOutcome::Held) return finish(ProbeState::SphereHidden);
+    if (outcome == AccumulateOutcome::Held) return ProbeState::SphereHidden;
     r.updated = true;
     r.refreshed = outcome == AccumulateOutcome::Refreshed;
-    if (options_.lighting) {
+    return ProbeState::Tracking;
+}
+
+void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
+    const int window = hold_window();
+    // Two tracked frames, moving: each kept frame's pose on the path through them.
+    const bool along = previous_.index >= 0 && previous_.index != member.index && moved(previous_.marker.pose, member.marker.pose);
+    for (const Deferred& d : deferred_) {
+        if (std::abs(member.index - d.index) > window || !(d.exposure < member.exposure / 1.05)) continue;
+        const Pose pose = along ? pose_along(previous_.marker.pose, previous_.index, member.marker.pose, member.index, d.index)
+                                : member.marker.pose;
+        MarkerReading mk;
+        SphereReading sp;
+        carry(member, pose, mk, sp);
+        ProbeResult scratch;
+        merge_frame(d.rgb, cv::Mat(), d.exposure_s, d.gain, mk, sp, true, scratch);
+        r.deferred_merged += scratch.updated;
+    }
+    deferred_.clear();
+}
+
+int Probe::flush() {
+    ProbeResult r;
+    if (tracked_.index >= 0 && !deferred_.empty()) merge_deferred(tracked_, r);
+    deferred_.clear();
+    if (r.deferred_merged > 0) {
+        if (options_.lighting) update_lighting();
+        have_good_ = true;
+    }
+    return r.deferred_merged;
+}
+
+ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposure_s, double gain) {
+    const auto t_start = Clock::now();
+    require(rgb.type() == CV_8UC3, "frame: must be 8-bit RGB");
+    require(rgb.cols == camera_.width() && rgb.rows == camera_.height(),
+            "frame: " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) + " does not match the camera's imager " +
+                std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+    require(std::isfinite(timestamp_s), "timestamp_s: must be finite");
+    require(exposure_s >= 0 && std::isfinite(exposure_s), "exposure_s: must be >= 0 (0: unknown, taken as 1)");
+    require(gain > 0 && std::isfinite(gain), "gain: must be > 0");
+
+    ProbeResult r;
+    r.index = frames_++;
+    r.timestamp_s = timestamp_s;
+    const double exposure = (exposure_s > 0 ? exposure_s : 1.0) * gain;
+    note_exposure(exposure);
+    r.bracket = bracket_;
+    r.bracket_length = bracket_length_;
+    cv::Mat grey;
+    // Every exit goes through here: the state, the age of the map, the last good frame and
+    // the exposure proposed for the next frame.
+    const auto finish = [&](ProbeState state) {
+        r.state = state;
+        if (r.updated) have_good_ = true;
+        if (have_good_) {
+            r.age_frames = r.updated ? 0 : r.index - last_good_.index;
+            r.age_s = r.updated ? 0 : timestamp_s - last_good_.timestamp_s;
+            r.confidence = accumulator_.mean_confidence() * std::pow(0.5, r.age_frames / options_.accumulator.half_life_frames);
+        }
+        if (exposure_controller_) {
+            if (r.ball_pixels == 0) {  // no ball to meter: the frame's median
+                cv::Mat small;
+                cv::resize(grey, small, cv::Size(), 0.25, 0.25, cv::INTER_NEAREST);
+                std::vector<uint8_t> v(small.begin<uint8_t>(), small.end<uint8_t>());
+                std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+                r.frame_median_code = v[v.size() / 2];
+            }
+            ExposureMeasure m;
+            m.exposure_s = exposure_s > 0 ? exposure_s : 1.0;
+            m.ball = r.ball_pixels > 0;
+            m.median_code = m.ball ? r.ball_median_code : r.frame_median_code;
+            m.clipped_pixels = static_cast<int64_t>(std::lround(r.bright_fraction * r.ball_pixels));
+            r.next_exposure_s = exposure_controller_->update(m);
+        }
+        r.timings.total_ms = ms_since(t_start);
+        if (r.updated) last_good_ = r;
+        return r;
+    };
+
+    auto t = Clock::now();
+    cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+    MarkerReading mk = marker_(rgb);  // the tracker greys only its crop
+    const int window = hold_window();
+    deferred_.erase(std::remove_if(deferred_.begin(), deferred_.end(),
+                                   [&](const Deferred& d) { return r.index - d.index > std::max(1, window); }),
+                    deferred_.end());
+    // A short exposure of a bracket after tracked frames that show how the camera moves: the
+    // last one's pose and sphere, carried on at that velocity (held still if it did not move).
+    const bool velocity_known = previous_.index >= 0 && tracked_.index - previous_.index <= 2 * std::max(1, window);
+    const bool hold = !mk.found && bracket_ && velocity_known && r.index - tracked_.index <= window &&
+                      exposure < tracked_.exposure / 1.05;
+    SphereReading held_sphere;
+    if (hold) {
+        const Pose pose = moved(previous_.marker.pose, tracked_.marker.pose)
+                              ? pose_along(previous_.marker.pose, previous_.index, tracked_.marker.pose, tracked_.index, r.index)
+                              : tracked_.marker.pose;
+        carry(tracked_, pose, mk, held_sphere);
+        r.pose_held = true;
+    }
+    const double marker_ms = ms_since(t);
+    // The tracker's own split when it has one; colour conversion counts as tracking.
+    r.timings.pose_ms = mk.pose_ms;
+    r.timings.track_ms = std::max(0.0, marker_ms - mk.pose_ms);
+
+    t = Clock::now();
+    if (!mk.found) {
+        const ProbeState s = marker_failure(grey, r);
+        // Kept for the bracket's tracked member, if one comes (a recording's first bracket).
+        if (s == ProbeState::MarkerLost && options_.bracket != BracketMode::Off) {
+            if (deferred_.size() >= static_cast<size_t>(kBracketWindow / 2)) deferred_.erase(deferred_.begin());
+            deferred_.push_back({rgb.clone(), timestamp_s, exposure_s, gain, exposure, r.index});
+            r.deferred = true;
+        }
+        r.timings.checks_ms = ms_since(t);
+        return finish(s);
+    }
+    const cv::Size size = rgb.size();
+    bool corners_inside = true;
+    for (const auto& c : mk.corners_px) corners_inside = corners_inside && inside(c, size, options_.edge_margin_px);
+    r.pose = mk.pose;
+    r.pose_valid = true;
+    if (!corners_inside || mk.hamming > 0) {
+        r.timings.checks_ms = ms_since(t);
+        return finish(ProbeState::MarkerPartial);
+    }
+
+    t = Clock::now();
+    const SphereReading sp = hold ? held_sphere : sphere_(rgb, mk.pose);
+    r.timings.sphere_ms = ms_since(t);
+    if (!hold && sp.valid) {
+        previous_ = tracked_;
+        tracked_ = {mk, sp, r.index, exposure};
+    }
+    const ProbeState state = merge_frame(rgb, grey, exposure_s, gain, mk, sp, hold, r);
+    if (state == ProbeState::Tracking && !hold && !deferred_.empty()) merge_deferred(tracked_, r);
+    if ((r.updated || r.deferred_merged > 0) && options_.lighting) {
         t = Clock::now();
         update_lighting();
         r.timings.lighting_ms = ms_since(t);
     }
-    return finish(ProbeState::Tracking);
+    return finish(state);
+}
+
+std::vector<Pose> bracket_poses_from_tag(const std::vector<cv::Mat>& frames, const CameraModel& camera, const Rig& rig,
+                                         const Response& response, const std::string& where, std::vector<bool>* tracked) {
+    ProbeOptions po;
+    po.response = response;  // the tag's edge refinement linearises the frame
+    const MarkerFn marker = default_marker_stage(camera, rig, po);
+    std::vector<std::optional<Pose>> seen(frames.size());
+    std::vector<int64_t> found;
+    for (size_t i = 0; i < frames.size(); ++i) {
+        const MarkerReading m = marker(frames[i]);
+        if (m.found && m.hamming == 0) {
+            seen[i] = m.pose;
+            found.push_back(static_cast<int64_t>(i));
+        }
+    }
+    if (found.empty()) fail(Status::NotFound, where + ": the rig's tag reads in none of the " + std::to_string(frames.size()) + " frames");
+    std::vector<Pose> out(frames.size());
+    for (size_t i = 0; i < frames.size(); ++i) {
+        if (seen[i]) {
+            out[i] = *seen[i];
+            continue;
+        }
+        const auto next = std::upper_bound(found.begin(), found.end(), static_cast<int64_t>(i));
+        if (next == found.begin()) out[i] = *seen[static_cast<size_t>(*next)];
+        else if (next == found.end()) out[i] = *seen[static_cast<size_t>(found.back())];
+        else {
+            const int64_t a = *(next - 1), b = *next;
+            out[i] = moved(*seen[a], *seen[b]) ? pose_along(*seen[a], a, *seen[b], b, static_cast<int64_t>(i)) : *seen[b];
+        }
+    }
+    if (tracked) {
+        tracked->assign(frames.size(), false);
+        for (int64_t i : found) (*tracked)[static_cast<size_t>(i)] = true;
+    }
+    return out;
 }
 
 void Probe::update_lighting() {

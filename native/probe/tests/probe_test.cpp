@@ -182,11 +182,18 @@ TEST(Probe, SpherePartlyAndWhollyOutOfFrame) {
     expect_recovers(s);
 }
 
-TEST(Probe, TooDarkAndTooBright) {
+TEST(Probe, MostlyDarkOrClippedFramesStillCount) {
+    // 5 stops under and over: most of the ball is black (resp. saturated), but what is in range
+    // goes into the map (the rest as bounds), and the state says how much was which. A ball
+    // with nothing in range is refused (ClippedFrame.NothingUsableLeavesTheMapUntouched).
     Scene s;
     s.warm_up();
-    expect_failure(s, s.film(s.poses[0], 1.0 / 40), ProbeState::TooDark, 1.0 / 40);
-    expect_failure(s, s.film(s.poses[0], 40), ProbeState::TooBright, 40);
+    const ProbeResult dark = s.feed(s.film(s.poses[0], 1.0 / 40), 1.0 / 40);
+    EXPECT_EQ(dark.state, ProbeState::Tracking) << probe_state_name(dark.state);
+    EXPECT_GT(dark.dark_fraction, 0.6);
+    const ProbeResult bright = s.feed(s.film(s.poses[0], 40), 40);
+    EXPECT_EQ(bright.state, ProbeState::Tracking) << probe_state_name(bright.state);
+    EXPECT_GT(bright.bright_fraction, 0.6);
     expect_recovers(s);
 }
 

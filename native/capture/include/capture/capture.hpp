@@ -38,14 +38,23 @@ public:
     // Live sources (camera, studio) drop frames when the reader lags; files never do.
     virtual bool live() const { return false; }
     virtual std::string describe() const = 0;
+    // Sets the exposure of the frames to come (seconds; auto exposure off, an exposure cycle
+    // replaced), as a camera's driver would: the next frame read may still carry the old one,
+    // and frames report what they were taken at. False where the source cannot (files).
+    // Callable from another thread than read().
+    virtual bool set_exposure(double exposure_s) {
+        (void)exposure_s;
+        return false;
+    }
 };
 
 // frames.json in `folder` (docs/formats.md). truth/poses.json beside it, if present, gives
 // each frame's true pose (matched by file name).
 std::unique_ptr<FrameSource> open_folder(const std::string& folder);
 // Any file cv::VideoCapture reads. Timestamps from CAP_PROP_POS_MSEC; the container does not
-// carry the exposure, so every frame gets `exposure_s` (0: unknown).
-std::unique_ptr<FrameSource> open_video(const std::string& path, double exposure_s);
+// carry the exposure, so every frame gets `exposure_s` (0: unknown), or, with a non-empty
+// `exposures_s` (a bracket filmed as a video), frame i gets exposures_s[i mod size].
+std::unique_ptr<FrameSource> open_video(const std::string& path, double exposure_s, const std::vector<double>& exposures_s = {});
 
 struct CameraCaptureOptions {
     int width = 0, height = 0;  // 0: the driver's default
@@ -92,6 +101,7 @@ public:
     std::optional<Response> response() const override { return response_; }
     bool live() const override { return live_; }
     std::string describe() const override { return description_; }
+    bool set_exposure(double exposure_s) override { return source_->set_exposure(exposure_s); }
     void stop();
     int64_t dropped() const;
 

@@ -13,9 +13,15 @@
 //               bits (hamming > 0) or corners at the frame's edge: partly hidden.
 //   sphere      its silhouette (through the lens model) entirely off the image: out of frame;
 //               partly off: partly out of frame.
-//   exposure    more than max_dark_fraction of the sphere's pixels nearly black (max channel
-//               <= dark_code, where 8-bit steps exceed ~8 % of the value): too dark; more than
-//               max_bright_fraction saturated (>= bright_code): too bright.
+//   exposure    a frame is refused only when too little of the sphere is usable: fewer than
+//               min_usable_fraction of its pixels in range (max channel above dark_code,
+//               where 8-bit steps exceed ~8 % of the value, and below bright_code), or, in a
+//               bracket, none at all (a short exposure may hold only the sun): too dark or
+//               too bright, whichever fills more of the sphere. A frame that passes goes into
+//               the map with every pixel: in-range texels measured, clipped ones as lower
+//               bounds and near-black ones as upper bounds (accumulator.hpp); dark_fraction
+//               and bright_fraction say how much of the sphere was which. max_dark_fraction /
+//               max_bright_fraction (default 1: off) refuse a frame stricter, by either alone.
 //   blur        the width of the tag's outer edges: 10-90 % rise distance of intensity
 //               profiles across each edge (median of 7 per edge, the widest edge counts, so
 //               motion along one axis shows). Sharp studio edges measure ~1 px; a Gaussian of
@@ -30,16 +36,33 @@
 //               with, so the first good frame is taken as it is.
 //
 // HDR: every unwrap carries its codes, so the accumulator weights each channel by the hat of
-// its codes (accumulator.hpp): frames of different exposures (a cycled bracket) merge in
-// direction space, a full bracket of N exposures N frames after its first. For a bracket, turn
-// check_exposure off: the short exposure is meant to be dark and the long one bright. The tag
-// does not read in a short exposure: with bracket_hold_frames = N > 0, a frame shorter
-// (exposure x gain) than the last one the tag was tracked in, at most N frames later, is
-// unwrapped with that frame's pose carried on at the velocity between the last two tracked
-// frames (constant velocity), and the sphere where that pose puts it (pose_held in the result;
-// the blur check is skipped; not before two frames were tracked: the first bracket's short
-// exposures are marker_lost). Exact for a static camera or a steady motion; a camera that
-// changes its motion within a bracket ghosts by the change.
+// its codes (accumulator.hpp): frames of different exposures (a bracket, cycled live or
+// recorded) merge in direction space, a full bracket of N exposures N frames after its first.
+//
+// Brackets (`bracket`): Auto recognises one from the frames' exposures (exposure x gain
+// spread over more than 1/3 stop among the last kBracketWindow frames; its length, the hold
+// window, is the number of distinct exposures there, unless bracket_hold_frames > 0 sets the
+// window); On forces it; Off never. In a bracket the tag does not read in the short
+// exposures, so a frame whose tag is not found (and shorter, exposure x gain, than the
+// tracked frame it is carried from) takes a carried pose:
+//   - held: two tracked frames at most 2 windows apart show how the camera moves, the last at
+//     most `window` frames before: its pose carried on at that velocity (constant velocity;
+//     held still when the two differ by less than the tracker's noise, 0.1 deg and 0.5 mm),
+//     the sphere where that pose puts it (pose_held in the result);
+//   - deferred: else (one tracked frame, or none yet: a recording's first bracket, shortest or
+//     longest first) the frame is kept (state marker_lost, `deferred`) and merged when a frame
+//     tracks at most `window` frames from it: with the pose on the path through the last two
+//     tracked frames (constant velocity; that frame's pose when they did not move apart), its
+//     result counting them in `deferred_merged`. flush() (the end of a recording) merges what
+//     is still kept with the last tracked pose. Kept frames out of every window are dropped.
+//     Auto keeps a lost frame before a bracket is recognised (a recording's first frames).
+// The blur check is skipped for carried poses. Exact for a static camera or a steady motion;
+// a camera that changes its motion within a bracket ghosts by the change.
+//
+// Auto exposure (`auto_exposure`, for live sources whose exposure the host can set): an
+// ExposureController (exposure_control.hpp) proposes the next frame's exposure from the
+// sphere's codes (next_exposure_s in the result): the ball's median at mid-grey, and a
+// bracket of shorter exposures, 4 stops apart, when the ball's range exceeds one exposure.
 //
 // Lighting: after each frame that went into the map, the map's SH9 (texels weighted by
 // confidence), its lights (extract_lights, adaptive by default, weighted by confidence,
@@ -50,6 +73,7 @@
 #include "lighting/lighting_json.hpp"
 #include "lighting/lights.hpp"
 #include "probe/accumulator.hpp"
+#include "probe/exposure_control.hpp"
 
 #include <array>
 #include <functional>
@@ -94,6 +118,12 @@ struct SphereReading {
 };
 using SphereFn = std::function<SphereReading(const cv::Mat& rgb, const Pose& T_cm)>;
 
+enum class BracketMode { Auto = 0, On = 1, Off = 2 };
+const char* bracket_mode_name(BracketMode m);  // "auto", "on", "off"
+
+// Frames whose exposures the bracket recognition looks at.
+constexpr int kBracketWindow = 16;
+
 struct ProbeOptions {
     int env_height = 128;
     Response response;               // of the frames' codes
@@ -102,15 +132,19 @@ struct ProbeOptions {
     AccumulatorOptions accumulator;
     double min_pattern_match = 0.75;
     int min_pattern_contrast = 40;   // codes between the tag's dark and light cells
-    double max_dark_fraction = 0.6;
+    double min_usable_fraction = 0.02;  // of the sphere's pixels in range, else refused (see above)
+    double max_dark_fraction = 1;    // stricter: refuse above this fraction near black (1: off)
     int dark_code = 16;
-    double max_bright_fraction = 0.6;
+    double max_bright_fraction = 1;  // stricter: refuse above this fraction saturated (1: off)
     int bright_code = 250;
     double max_edge_width_px = 3.0;  // ~ a Gaussian blur of sigma 1.2 px
     double edge_margin_px = 1;       // corners and silhouette must be this far inside the image
     bool refine_sphere = true;       // the sphere stage's refinement
-    bool check_exposure = true;      // the too dark / too bright checks (off for a bracket)
-    int bracket_hold_frames = 0;     // see above (a bracket of n exposures: n - 1)
+    bool check_exposure = true;      // the too dark / too bright checks (off: every frame is taken)
+    BracketMode bracket = BracketMode::Auto;  // see above
+    int bracket_hold_frames = 0;     // > 0: the hold window (a bracket of n exposures: n - 1); 0: from the bracket
+    bool auto_exposure = false;      // propose next_exposure_s (see above)
+    ExposureControlOptions exposure_control;
     bool hdr_weighting = true;       // hat-weighted merge of the codes (accumulator.hpp)
     bool lighting = true;            // SH9 and lights after each update
     LightOptions lights;             // weights and clip_mask are the probe's
@@ -136,7 +170,16 @@ struct ProbeResult {
     double sphere_radius_px = 0;
     Vec3 sphere_center_c = Vec3(0, 0, 0);
     bool sphere_refined = false;
-    bool pose_held = false;       // pose and sphere are those of an earlier, longer exposure
+    bool pose_held = false;       // pose and sphere carried from a tracked frame of another exposure
+    bool deferred = false;        // the tag did not read: kept to be merged with a later tracked member
+    int deferred_merged = 0;      // kept frames merged with this frame's pose
+    bool bracket = false;         // a bracket is recognised (or forced)
+    int bracket_length = 1;       // its distinct exposures (1 without a bracket)
+    // The sphere's pixels (max channel codes): median and 99th percentile; 0 when not located.
+    // Before the sphere is located, the median of the whole frame (frame_median_code).
+    int ball_median_code = 0, ball_p99_code = 0, frame_median_code = 0;
+    int64_t ball_pixels = 0;
+    double next_exposure_s = 0;   // auto_exposure: the exposure proposed for the next frame (0: none)
     // Measures behind the checks (0 when not reached).
     double pattern_match = 0, dark_fraction = 0, bright_fraction = 0, edge_width_px = 0;
     MapChange change;
@@ -163,6 +206,10 @@ public:
     const ProbeResult& last_good() const { return last_good_; }
     bool has_map() const { return have_good_; }
     const WorldAccumulator& accumulator() const { return accumulator_; }
+    // The end of a source: frames still kept for a bracket's tracked member (see above) are
+    // merged with the last tracked pose. Returns how many went into the map.
+    int flush();
+    int deferred_frames() const { return static_cast<int>(deferred_.size()); }
     // The newest lighting (after the last update; empty before the first or with lighting off).
     const LightingFrame& lighting() const { return lighting_; }
     bool has_lighting() const { return have_lighting_; }
@@ -172,7 +219,17 @@ public:
     void reset();
 
 private:
+    struct Tracked;
     ProbeState marker_failure(const cv::Mat& grey, ProbeResult& r) const;
+    // The checks from the sphere on, the unwrap and the blend of one frame at a pose.
+    ProbeState merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
+                           const SphereReading& sp, bool carried, ProbeResult& r);
+    // Bracket recognition over the recent exposures; the hold window.
+    void note_exposure(double exposure);
+    int hold_window() const;
+    // `ref`'s reading moved to `pose` (the sphere fixed in M).
+    void carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, SphereReading& sp) const;
+    void merge_deferred(const Tracked& member, ProbeResult& r);
     void update_lighting();
     CameraModel camera_;
     Rig rig_;
@@ -183,12 +240,22 @@ private:
     LightTracker tracker_;
     LightingFrame lighting_;
     bool have_lighting_ = false;
-    struct Tracked {  // the last frame whose tag and sphere were found
+    struct Tracked {  // a frame whose tag and sphere were found
         MarkerReading marker;
         SphereReading sphere;
         int64_t index = -1;
         double exposure = 0;
     } tracked_, previous_;
+    struct Deferred {  // a frame whose tag did not read, waiting for its bracket's tracked member
+        cv::Mat rgb;
+        double timestamp_s = 0, exposure_s = 0, gain = 1, exposure = 0;
+        int64_t index = 0;
+    };
+    std::vector<Deferred> deferred_;
+    std::vector<double> recent_exposures_;  // the last kBracketWindow frames' exposure x gain
+    bool bracket_ = false;
+    int bracket_length_ = 1;
+    std::unique_ptr<ExposureController> exposure_controller_;
     cv::Mat pattern_;              // the tag's cells (1 white), black square only
     ProbeResult last_good_;
     bool have_good_ = false;
@@ -198,6 +265,15 @@ private:
 // The built-in stages, as the function objects above.
 MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
+
+// The poses of a recorded bracket's frames (in order) from the rig's tag, tracked as the probe
+// tracks it (default_marker_stage): a frame whose tag does not read takes the pose on the
+// constant-velocity path through the tracked frames on either side of it (interpolated; the
+// nearest tracked frame's pose beyond the first or the last), as the probe carries poses.
+// `tracked` (may be null) gets, per frame, whether its own tag read. Throws NotFound naming
+// `where` when the tag reads in no frame.
+std::vector<Pose> bracket_poses_from_tag(const std::vector<cv::Mat>& frames, const CameraModel& camera, const Rig& rig,
+                                         const Response& response, const std::string& where, std::vector<bool>* tracked = nullptr);
 
 // Width (10-90 % rise, pixels) of the widest outer edge of a tag whose black square has
 // these corners (any order around the square) in a grey frame; `cell_px` bounds the
