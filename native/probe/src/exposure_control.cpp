@@ -12,6 +12,7 @@ void ExposureControlOptions::validate() const {
     require(max_step > 1 && std::isfinite(max_step), "exposure_control.max_step: must be > 1");
     require(deadband_stops >= 0 && deadband_stops < 2, "exposure_control.deadband_stops: must be in [0, 2)");
     require(bracket_min_clipped_pixels >= 1, "exposure_control.bracket_min_clipped_pixels: must be >= 1");
+    require(headroom_code > 5 && headroom_code < 250, "exposure_control.headroom_code: must be in (5, 250)");
     require(bracket_step_stops >= 1 && bracket_step_stops <= 8, "exposure_control.bracket_step_stops: must be 1..8");
     require(max_bracket >= 1 && max_bracket <= 8, "exposure_control.max_bracket: must be 1..8");
     require(min_exposure_s > 0 && min_exposure_s < max_exposure_s, "exposure_control.min_exposure_s, max_exposure_s: need 0 < min < max");
@@ -25,17 +26,17 @@ ExposureController::ExposureController(const Response& response, const ExposureC
 void ExposureController::rebuild(size_t members) {
     const double base = cycle_.front(), step = std::exp2(options_.bracket_step_stops);
     cycle_.resize(members);
-    clipped_.resize(members, -1);
+    max_code_.resize(members, -1);
     for (size_t k = 1; k < members; ++k) cycle_[k] = std::max(options_.min_exposure_s, cycle_[k - 1] / step);
     cycle_.front() = base;
     if (next_ >= members) next_ = 0;
 }
 
-double ExposureController::update(const ExposureMeasure& m) {
+double ExposureController::update(const ExposureMeasure& m, int* member_out) {
     require(m.exposure_s > 0 && std::isfinite(m.exposure_s), "exposure control: the frame's exposure must be > 0");
     if (cycle_.empty()) {
         cycle_ = {std::clamp(m.exposure_s, options_.min_exposure_s, options_.max_exposure_s)};
-        clipped_ = {-1};
+        max_code_ = {-1};
     }
     // The member this frame was taken at.
     size_t member = 0;
@@ -45,7 +46,8 @@ double ExposureController::update(const ExposureMeasure& m) {
         if (d < best) best = d, member = k;
     }
     const bool matches = best < std::log(1.15);
-    if (matches && m.ball) clipped_[member] = m.clipped_pixels;
+    if (member_out) *member_out = matches ? static_cast<int>(member) : -1;
+    if (matches && m.ball) max_code_[member] = m.max_code;
     if (matches && member == 0) {
         const int code = m.median_code;
         double factor;
@@ -62,11 +64,11 @@ double ExposureController::update(const ExposureMeasure& m) {
         else if (m.ball && members == 1 && base_error_stops_ < 1 && options_.max_bracket > 1) members = 2;
         rebuild(members);
     } else if (matches && m.ball && member + 1 == cycle_.size()) {
-        // The shortest member: shorter still while it clips; dropped when the one before no longer does.
-        if (m.clipped_pixels > 0 && static_cast<int>(cycle_.size()) < options_.max_bracket &&
-            cycle_.back() > options_.min_exposure_s)
+        // The shortest member: shorter still while it lacks headroom; dropped when the one before has it.
+        const int headroom = options_.headroom_code;
+        if (m.max_code > headroom && static_cast<int>(cycle_.size()) < options_.max_bracket && cycle_.back() > options_.min_exposure_s)
             rebuild(cycle_.size() + 1);
-        else if (m.clipped_pixels == 0 && cycle_.size() > 2 && clipped_[member - 1] == 0)
+        else if (cycle_.size() > 2 && max_code_[member - 1] >= 0 && max_code_[member - 1] <= headroom)
             rebuild(cycle_.size() - 1);
     }
     next_ = (next_ + 1) % cycle_.size();

@@ -295,6 +295,7 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         seen += histogram[v];
         if (before * 2 < count && seen * 2 >= count) r.ball_median_code = static_cast<int>(v);
         if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
+        if (histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
     }
     if (options_.check_exposure) {
         // Refused only when too little is usable: in a bracket, a short exposure may hold only the sun.
@@ -412,7 +413,8 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
             m.ball = r.ball_pixels > 0;
             m.median_code = m.ball ? r.ball_median_code : r.frame_median_code;
             m.clipped_pixels = static_cast<int64_t>(std::lround(r.bright_fraction * r.ball_pixels));
-            r.next_exposure_s = exposure_controller_->update(m);
+            m.max_code = r.ball_max_code;
+            r.next_exposure_s = exposure_controller_->update(m, &r.exposure_member);
         }
         r.timings.total_ms = ms_since(t_start);
         if (r.updated) last_good_ = r;

@@ -177,7 +177,8 @@ struct ProbeResult {
     int bracket_length = 1;       // its distinct exposures (1 without a bracket)
     // The sphere's pixels (max channel codes): median and 99th percentile; 0 when not located.
     // Before the sphere is located, the median of the whole frame (frame_median_code).
-    int ball_median_code = 0, ball_p99_code = 0, frame_median_code = 0;
+    int ball_median_code = 0, ball_p99_code = 0, ball_max_code = 0, frame_median_code = 0;
+    int exposure_member = -1;     // auto_exposure: the controller's cycle member of this frame (0 the base; -1 none)
     int64_t ball_pixels = 0;
     double next_exposure_s = 0;   // auto_exposure: the exposure proposed for the next frame (0: none)
     // Measures behind the checks (0 when not reached).
