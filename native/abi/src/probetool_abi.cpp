@@ -1656,7 +1656,9 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
         if (confidence_out) pt::save_image(m.confidence, confidence_out, false, {{"probetool.frame", "M"}});
         if (!report) return;
         bool still = true;
-        for (const pt::Pose& p : T) still = still && cv::norm(p.R - T[0].R) < 1e-9 && cv::norm(p.t - T[0].t) < 1e-9;
+        // Poses from the tag: still when they differ by less than the tracker's noise.
+        for (const pt::Pose& p : T)
+            still = still && (poses ? cv::norm(p.R - T[0].R) < 1e-9 && cv::norm(p.t - T[0].t) < 1e-9 : !pt::camera_moved(T[0], p));
         const auto lights = pt::find_clipped_lights(m.env, m.clipped, m.confidence);
         std::vector<pt::ShadowRecovery> shadows;
         if (still && !lights.empty())

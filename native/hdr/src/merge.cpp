@@ -124,8 +124,8 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
                 if (conf[x] <= 0) continue;
                 best[x] = std::max(best[x], conf[x]);
                 for (int c = 0; c < 3; ++c) {
-                    // The hat of the worst of the four taps: a clipped or black tap excludes it.
-                    const float w = std::min(hat_weight(lo[x][c], m.low_code, m.high_code), hat_weight(hi[x][c], m.low_code, m.high_code)) * tw;
+                    // A clipped tap excludes it; a black one too, unless beside a bright tap (sample_weight).
+                    const float w = sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
                     if (w > 0) {
                         s[x][c] += conf[x] * w * env[x][c];
                         ws[x][c] += conf[x] * w;

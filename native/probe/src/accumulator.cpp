@@ -61,7 +61,7 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
     const int lo_code = options_.hdr_low_code, hi_code = options_.hdr_high_code;
     const float peak = hat_weight((lo_code + hi_code) / 2, lo_code, hi_code);
     const float fallback = static_cast<float>(options_.hdr_fallback_weight);
-    const int dim_code = options_.compare_low_code;
+    const int dim_code = kDimCode;
     for (int v = 0; v < sum_.rows; ++v) {
         cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
         cv::Vec3f* rw = rweight_.ptr<cv::Vec3f>(v);
@@ -77,14 +77,8 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
             for (int k = 0; k < 3; ++k) {
                 float wk = c[u], valid = c[u], clip = 0;
                 if (codes) {
-                    // A near-black tap beside a bright in-range one (the edge of a small bright
-                    // source: the sun in a short exposure) errs by less than code lo_code's value,
-                    // small against the bright tap: the texel counts by its brightest tap. Not
-                    // for dim ones (noise alone reads up to ~compare_low_code). A clipped tap
-                    // leaves only a bound.
-                    const float h_hi = hat_weight(hi[u][k], lo_code, hi_code);
-                    const bool edge = lo[u][k] <= lo_code && hi[u][k] >= dim_code && h_hi > 0;
-                    const float h = (edge ? h_hi : std::min(hat_weight(lo[u][k], lo_code, hi_code), h_hi)) / peak;
+                    // hdr's sample weight: a clipped tap leaves a bound, a black one beside a bright one counts.
+                    const float h = sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
                     valid = c[u] * h;
                     wk = h > 0 ? valid : c[u] * fallback;
                     clip = h > 0 || hi[u][k] < hi_code ? 0.0f : c[u] * fallback;

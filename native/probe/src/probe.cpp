@@ -240,14 +240,15 @@ Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i)
     return out;
 }
 
-// Moved more than the tracker's noise between two poses (0.1 deg, 0.5 mm)?
-bool moved(const Pose& a, const Pose& b) {
+bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
+
+}  // namespace
+
+bool camera_moved(const Pose& a, const Pose& b) {
     cv::Mat rvec;
     cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
     return cv::norm(rvec) > deg2rad(0.1) || cv::norm(b.t - a.t) > 5e-4;
 }
-
-}  // namespace
 
 ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
                               const SphereReading& sp, bool carried, ProbeResult& r) {

@@ -128,8 +128,9 @@ TEST(ProbeHdr, ExposureCycleRecoversTheClippedSun) {
     // 1280x720, a 128-row map. A static camera opposite the sun (its reflection well inside the ball) cycling three
     // exposures, x1, x1/16, x1/256 of one that clips the sun: the short one keeps the sun
     // below code 250. The merged map's sun energy must be within 15 % of the HDRI's (the
-    // unwrap test gets 10 % from one ideal exposure; the merge mixes in the longer ones'
-    // fallback weight; measured 0.97), while the long exposure alone is far off (under half;
+    // unwrap test gets 10 % from one ideal exposure; measured 1.11: one noise-free frame of the
+    // short exposure at this pose measures 1.085 itself, RecordedBracket in bracket_test.cpp),
+    // while the long exposure alone is far off (under half;
     // measured 0.30). Latency: the full bracket is in the map from the 3rd frame on.
     StudioOptions o;
     o.hdri_path = fixtures::hdri("sunset");
@@ -175,8 +176,9 @@ TEST(ProbeHdr, ExposureCycleRecoversTheClippedSun) {
     // The real tracker: the tag reads only in the long exposure; the two shorter ones take
     // its pose carried on at the camera's velocity (bracket_hold_frames = 2), exact for this
     // static camera up to the tracker's noise (pose 0.09 deg, 0.07 mm from the truth), from
-    // the second bracket on. Tolerance 25 %: measured 0.81, the sun 1.16 deg off (the ball's
-    // centre from the pose is 0.37 px off; holding the pose without the velocity gave 0.89).
+    // the second bracket on. Tolerance 25 %: measured 1.02, the sun 1.0 deg off (0.81 before the
+    // sun's edge texels counted by their bright tap, hdr's sample_weight; the first bracket's
+    // short exposures are kept and merged when the next long one tracks).
     // The tracked pose is off by up to ~1 deg, which moves the map's sun: its energy is
     // measured about where the map puts it.
     const cv::Mat tracked_env = run(cycle, 9, false);  // two brackets after the first

@@ -32,6 +32,18 @@ inline float hat_weight(int code, int low, int high) {
     return w > 0 ? static_cast<float>(w) : 0.0f;
 }
 
+// The weight of a bilinear sample from the smallest and largest of the codes it mixed: the hat
+// of the worse of the two, except that a near-black tap (<= low) beside a bright in-range one
+// (>= dim, well above the noise; the edge of a small bright source such as the sun in a short
+// exposure) errs by less than code low's value, small against the bright tap: such a sample
+// counts by its brightest tap. A clipped tap (>= high) leaves only a bound: 0.
+inline float sample_weight(int code_min, int code_max, int low, int high, int dim) {
+    const float h_max = hat_weight(code_max, low, high);
+    if (code_min <= low && code_max >= dim && h_max > 0) return h_max;
+    return std::min(hat_weight(code_min, low, high), h_max);
+}
+constexpr int kDimCode = 64;  // a bright tap: well above the noise (reads up to ~24) and its steps (< 2 % of the value)
+
 // ---------------------------------------------------------------- calibration
 struct CalibrationOptions {
     double smoothness = 256;   // weight of the second-difference term against the data

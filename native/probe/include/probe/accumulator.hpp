@@ -20,9 +20,10 @@
 // Both figures are tested against the studio (accumulator_test.cpp).
 //
 // HDR (frames of different exposures, e.g. a cycled bracket): when the frame carries its
-// codes (UnwrapResult::code_min/max), each channel is weighted additionally by hdr's hat of
-// the worst of its four taps, normalised to 1 at mid-scale, so the exposure that sees a texel
-// in range dominates it. A tap at or above hdr_high_code (clipped) or at or below
+// codes (UnwrapResult::code_min/max), each channel is weighted additionally by hdr's
+// sample_weight of its four taps (the hat of the worst, or of the brightest where a near-black
+// tap sits beside a bright in-range one: the edge of a sun), normalised to 1 at mid-scale, so
+// the exposure that sees a texel in range dominates it. A tap at or above hdr_high_code (clipped) or at or below
 // hdr_low_code (near black) gets only hdr_fallback_weight x its confidence: a sun clipped in
 // the long exposures takes its value from the short one (>= 125x the weight at mid-scale),
 // and a texel out of range in every frame still shows its bound instead of a hole. Latency:

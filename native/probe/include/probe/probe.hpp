@@ -267,6 +267,9 @@ private:
 MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 
+// Did the camera move more than the tag tracker's noise (0.1 deg, 0.5 mm) between two poses?
+bool camera_moved(const Pose& a, const Pose& b);
+
 // The poses of a recorded bracket's frames (in order) from the rig's tag, tracked as the probe
 // tracks it (default_marker_stage): a frame whose tag does not read takes the pose on the
 // constant-velocity path through the tracked frames on either side of it (interpolated; the
