@@ -247,7 +247,7 @@ bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
 bool camera_moved(const Pose& a, const Pose& b) {
     cv::Mat rvec;
     cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
-    return cv::norm(rvec) > deg2rad(0.1) || cv::norm(b.t - a.t) > 5e-4;
+    return cv::norm(rvec) > deg2rad(0.5) || cv::norm(b.t - a.t) > 2e-3;
 }
 
 ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,

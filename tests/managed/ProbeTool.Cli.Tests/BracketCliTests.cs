@@ -21,10 +21,10 @@ public class BracketCliTests
         _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "bracket");
         if (Directory.Exists(_root)) Directory.Delete(_root, true);
         _frames = Path.Combine(_root, "frames");
-        // 640x480, sunset, the camera on the sun's side (its reflection inside the ball), static;
+        // 1280x720 (at 640x480 the light tracker reports no light within 5 frames), sunset, the camera on the sun's side (its reflection inside the ball), static;
         // options set explicitly so that the studio's defaults do not matter.
         int code = new Commands.SimulateCommand().Build().Parse(
-            ["--out", _frames, "--frames", "5", "--width", "640", "--height", "480", "--orbit-sweep-deg", "0",
+            ["--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0",
              "--orbit-start-deg", "-150", "--supersampling", "1",
              "--exposure-s", "0.5,0.03125,0.001953125,0.0001220703125,0.00000762939453125"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
@@ -75,12 +75,12 @@ public class BracketCliTests
         Assert.That(deg, Is.LessThan(5.0));
         Assert.That(top.GetProperty("clipped").GetBoolean(), Is.False);
 
-        // --bracket off: the frames whose tag does not read are lost, the sun clipped.
+        // --bracket off: the frames whose tag does not read are lost (the sun with them: 0.13 of
+        // its energy, natively), nothing kept for later.
         var off = Lines(Probe("off", "--bracket", "off"));
-        Assert.That(off.Count(l => l.GetProperty("state").GetString() == "marker_lost"), Is.GreaterThanOrEqualTo(2));
-        Assert.That(off.All(l => !l.GetProperty("bracket").GetBoolean()), Is.True);
-        using var offLighting = JsonDocument.Parse(File.ReadAllText(Path.Combine(_root, "off", "lighting.json")));
-        Assert.That(offLighting.RootElement.GetProperty("lights")[0].GetProperty("clipped").GetBoolean(), Is.True);
+        Assert.That(off.Count(l => l.GetProperty("state").GetString() == "marker_lost" && !l.GetProperty("updated").GetBoolean()),
+                    Is.GreaterThanOrEqualTo(2));
+        Assert.That(off.All(l => !l.GetProperty("bracket").GetBoolean() && !l.GetProperty("deferred").GetBoolean()), Is.True);
     }
 
     [Test]

@@ -47,7 +47,7 @@
 // tracked frame it is carried from) takes a carried pose:
 //   - held: two tracked frames at most 2 windows apart show how the camera moves, the last at
 //     most `window` frames before: its pose carried on at that velocity (constant velocity;
-//     held still when the two differ by less than the tracker's noise, 0.1 deg and 0.5 mm),
+//     held still when the two differ by less than the tracker's noise, camera_moved),
 //     the sphere where that pose puts it (pose_held in the result);
 //   - deferred: else (one tracked frame, or none yet: a recording's first bracket, shortest or
 //     longest first) the frame is kept (state marker_lost, `deferred`) and merged when a frame
@@ -267,7 +267,8 @@ private:
 MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 
-// Did the camera move more than the tag tracker's noise (0.1 deg, 0.5 mm) between two poses?
+// Did the camera move more than the tag tracker's noise between two poses (0.5 deg or 2 mm: the
+// tracker's frame-to-frame noise at 640x480 with a margin)?
 bool camera_moved(const Pose& a, const Pose& b);
 
 // The poses of a recorded bracket's frames (in order) from the rig's tag, tracked as the probe
