@@ -1,21 +1,15 @@
 // Brackets and the exposure loop through the C ABI: the appended options and results, the
 // source's settable exposure, the probe's flush.
 #include "probetool/probetool.h"
+#include "abi_fixtures.hpp"
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
 #include <string>
 
 TEST(AbiBracket, ExposureLoopSetsTheStudiosExposure) {
-    pt_camera_desc desc;
-    pt_camera_desc_defaults(&desc);
-    desc.intrinsics[0] = desc.intrinsics[1] = 554.0;
-    desc.intrinsics[2] = 319.5;
-    desc.intrinsics[3] = 239.5;
-    desc.width = 640;
-    desc.height = 480;
-    pt_camera* camera = nullptr;
-    ASSERT_EQ(pt_camera_create(&desc, &camera), PT_OK) << pt_last_error();
+    pt_camera* camera = pt::fixtures::abi_camera("LENSMODEL_PINHOLE", {554.0, 554.0, 319.5, 239.5});
+    ASSERT_NE(camera, nullptr);
     pt_source_options so;
     pt_source_options_defaults(&so);
     so.studio_camera = camera;
