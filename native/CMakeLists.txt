@@ -55,7 +55,9 @@ probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/s
   PkgConfig::APRILTAG)
 probetool_stage(hdr SOURCES hdr/src/calibrate.cpp hdr/src/merge.cpp hdr/src/clipped.cpp hdr/src/io.cpp
   DEPS pt_core pt_imageio pt_camera pt_unwrap pt_lighting probetool_opencv)
-set(PROBETOOL_STAGES core imageio camera lighting marker sphere studio unwrap capture probe calibration hdr)
+probetool_stage(ball SOURCES ball/src/find.cpp ball/src/process.cpp
+  DEPS pt_core pt_imageio pt_camera pt_sphere pt_unwrap pt_hdr pt_lighting probetool_opencv)
+set(PROBETOOL_STAGES core imageio camera lighting marker sphere studio unwrap capture probe calibration hdr ball)
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
@@ -84,6 +86,7 @@ if(PROBETOOL_TESTS)
   target_link_libraries(pt_sphere_tests PRIVATE pt_studio pt_marker)
   target_link_libraries(pt_calibration_tests PRIVATE pt_studio)
   target_link_libraries(pt_hdr_tests PRIVATE pt_studio)
+  target_link_libraries(pt_ball_tests PRIVATE pt_studio)
   # The ABI suite links the shipped library only, as a user would.
   file(GLOB abi_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/abi/tests/*_test.cpp)
   add_executable(pt_abi_tests ${abi_test_sources})
@@ -105,4 +108,5 @@ if(PROBETOOL_BENCHMARKS)
   probetool_bench(pt_lighting_bench lighting_bench.cpp pt_lighting pt_imageio)
   probetool_bench(pt_calibration_bench calibration_bench.cpp pt_calibration pt_studio)
   probetool_bench(pt_hdr_bench hdr_bench.cpp pt_hdr pt_studio)
+  probetool_bench(pt_ball_bench ball_bench.cpp pt_ball pt_studio)
 endif()

@@ -14,6 +14,7 @@ ICliCommand[] commands =
     new CalibrateCommand(),
     new TargetsCommand(),
     new MergeCommand(),
+    new BallCommand(),
     new SceneCommand(),
     new BenchRenderCommand(),
     new ChartCommand(),

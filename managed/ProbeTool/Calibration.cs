@@ -269,9 +269,9 @@ public static class Calibration
         Status.Check(NativeMethods.pt_write_targets(outDir, board, &r, dpi));
     }
 
-    private static byte[]? Utf8(string? s) => s is null ? null : Encoding.UTF8.GetBytes(s + "\0");
+    internal static byte[]? Utf8(string? s) => s is null ? null : Encoding.UTF8.GetBytes(s + "\0");
 
-    private static void Check(PtStatus status, Studio.ProgressContext ctx, CancellationToken token)
+    internal static void Check(PtStatus status, Studio.ProgressContext ctx, CancellationToken token)
     {
         if (status == PtStatus.Ok)
             return;
@@ -285,7 +285,7 @@ public static class Calibration
     }
 
     /// <summary>NUL-terminated UTF-8 copies of strings in native memory, as a char** array.</summary>
-    private sealed unsafe class Utf8Array : IDisposable
+    internal sealed unsafe class Utf8Array : IDisposable
     {
         private readonly nint[] _strings;
         private readonly nint _array;

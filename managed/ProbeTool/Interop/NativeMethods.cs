@@ -348,6 +348,64 @@ internal struct PtHdrDirectionMergeReport
     }
 }
 
+/// <summary>pt_ball_options (120 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtBallOptions
+{
+    public uint struct_size;
+    public double* exposures_s;
+    public nuint exposure_count;
+    public double* circles;
+    public nuint circle_count;
+    public byte* camera_path;
+    public double fov_deg;
+    public byte* response;
+    public double rotate_deg;
+    public fixed double up[3];
+    public int env_height;
+    public double reflectance;
+    public int threads;
+}
+
+/// <summary>pt_ball_image_report.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtBallImageReport
+{
+    public const int TextCapacity = 192; // PT_BALL_TEXT_CAPACITY
+    public int set;
+    public int width, height;
+    public int used;
+    public fixed double centre_px[2];
+    public double radius_px;
+    public double rim_rms_px;
+    public int rim_edges, rim_inliers;
+    public double exposure_s, gain;
+    public double angular_radius_deg;
+    public fixed byte camera[64];
+    public fixed byte exposure_source[32];
+    public fixed byte why[TextCapacity];
+}
+
+/// <summary>pt_ball_report.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtBallReport
+{
+    public uint struct_size;
+    public int image_count;
+    public int perspective;
+    public fixed byte mapping[96];
+    public fixed byte response_source[128];
+    public fixed byte blind_spot[PtBallImageReport.TextCapacity];
+    public double coverage;
+    public long clipped_texels;
+    public double clipped_solid_angle_sr;
+    public int back_used;
+    public fixed double back_rotation[9];
+    public double back_alignment_residual;
+    public fixed double dominant_direction[3];
+    public int light_count;
+}
+
 /// <summary>
 /// Every function of probetool.h. Strings cross as UTF-8. Functions returning <c>const char*</c>
 /// return a raw pointer (the native side owns it; it must not be freed by the marshaller).
@@ -561,6 +619,15 @@ internal static unsafe partial class NativeMethods
                                                            PtRig* rig, PtPose* poses, nuint pose_count,
                                                            PtHdrDirectionMergeOptions* options, string env_out,
                                                            string? confidence_out, PtHdrDirectionMergeReport* report);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_ball_options_defaults(PtBallOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_ball_process(
+        byte** images, nuint image_count, byte** back_images, nuint back_count, PtBallOptions* options, byte* out_dir,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user, PtBallReport* report,
+        PtBallImageReport* image_reports, nuint image_report_capacity);
 
     // ------------------------------------------------------------ helpers
 

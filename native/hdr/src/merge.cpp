@@ -10,13 +10,13 @@
 namespace pt {
 namespace {
 
-void check(const std::vector<Exposure>& bracket, const MergeOptions& o) {
+void check(const std::vector<Exposure>& bracket, const MergeOptions& o, bool same_size = true) {
     require(!bracket.empty(), "bracket: empty");
     require(o.low_code >= 0 && o.high_code <= 255 && o.low_code + 2 < o.high_code, "merge: need 0 <= low_code < high_code - 2 <= 253");
     for (size_t j = 0; j < bracket.size(); ++j) {
         const std::string at = "bracket[" + std::to_string(j) + "]";
         require(bracket[j].frame.type() == CV_8UC3, at + ".frame: must be 8-bit RGB");
-        require(bracket[j].frame.size() == bracket[0].frame.size(), at + ".frame: size differs from the first frame's");
+        require(!same_size || bracket[j].frame.size() == bracket[0].frame.size(), at + ".frame: size differs from the first frame's");
         require(bracket[j].exposure_s > 0 && std::isfinite(bracket[j].exposure_s), at + ".exposure_s: must be > 0");
         require(bracket[j].gain > 0 && std::isfinite(bracket[j].gain), at + ".gain: must be > 0");
     }
@@ -91,8 +91,17 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
                                       const CameraModel& camera, const Rig& rig, const Response& response,
                                       const DirectionMergeOptions& o) {
     check(bracket, o.merge);
+    return merge_directions(bracket, poses, std::vector<CameraModel>(bracket.size(), camera), rig, response, o);
+}
+
+DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, const std::vector<Pose>& poses,
+                                      const std::vector<CameraModel>& cameras, const Rig& rig, const Response& response,
+                                      const DirectionMergeOptions& o) {
+    check(bracket, o.merge, false);
     require(poses.size() == bracket.size(), "poses: " + std::to_string(poses.size()) + " poses for " +
                                                 std::to_string(bracket.size()) + " frames");
+    require(cameras.size() == bracket.size(), "cameras: " + std::to_string(cameras.size()) + " cameras for " +
+                                                  std::to_string(bracket.size()) + " frames");
     const int H = o.env_height, W = 2 * H;
     cv::Mat sum(H, W, CV_32FC3, cv::Scalar::all(0)), wsum(H, W, CV_32FC3, cv::Scalar::all(0));
     cv::Mat bound(H, W, CV_32FC3, cv::Scalar::all(0)), clipped_seen(H, W, CV_8UC1, cv::Scalar(0));
@@ -108,7 +117,7 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
         u.min_cos_incidence = o.min_cos_incidence;
         u.threads = m.threads;
         u.want_codes = true;
-        const UnwrapResult f = unwrap(bracket[j].frame, camera, rig, poses[j], u);
+        const UnwrapResult f = unwrap(bracket[j].frame, cameras[j], rig, poses[j], u);
         const float tw = static_cast<float>(m.exposure_weighting ? bracket[j].exposure_s * bracket[j].gain : 1.0);
         for (int v = 0; v < H; ++v) {
             const float* conf = f.confidence.ptr<float>(v);

@@ -895,6 +895,75 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
                                          const pt_hdr_direction_merge_options* options, const char* env_out,
                                          const char* confidence_out, pt_hdr_direction_merge_report* report);
 
+/* ---- ball: mirror-ball photographs without a tag */
+
+/* Photos of a mirror ball (JPEG, PNG, 8/16-bit TIFF; a bracket, hand-held or cut by hand) to
+ * an environment map in the camera's frame W (docs/conventions.md#environment-frame-w): +y
+ * along the ray to the ball's centre, +z the image's up, +x its right. Outputs in out_dir:
+ * env.exr, env.hdr, angular.exr, confidence.exr, lighting.json, ball.json, overlay_*.png,
+ * preview.png (docs/formats.md#ball-outputs). */
+
+#define PT_BALL_TEXT_CAPACITY 192
+
+typedef struct pt_ball_options {
+    uint32_t struct_size;
+    const double* exposures_s; /* one per image (front set, then back set); NULL: EXIF's */
+    size_t exposure_count;
+    const double* circles;     /* CX,CY,R triples in pixels: none, one for all, or one per image */
+    size_t circle_count;       /* triples */
+    const char* camera_path;   /* .cameramodel of full frames; NULL: none */
+    double fov_deg;            /* horizontal field of view of a pinhole; 0: not given */
+    const char* response;      /* NULL or "": auto; "srgb", "linear", "gamma:G", "recover", or a response.json */
+    double rotate_deg;         /* turn of W about +z (from +x toward +y), degrees */
+    double up[3];              /* the direction of W that is up (becomes +z); default 0,0,1 */
+    int32_t env_height;        /* rows of env.exr (width 2 x), default 256 */
+    double reflectance;        /* the ball's, the map is divided by it; default 0.8 */
+    int32_t threads;           /* 0: all cores */
+} pt_ball_options;
+
+typedef struct pt_ball_image_report {
+    int32_t set;               /* 0 front (images), 1 back (back_images) */
+    int32_t width, height;
+    int32_t used;              /* nonzero: merged into the map */
+    double centre_px[2];       /* centre of the imaged outline, (0,0) the top-left pixel's centre */
+    double radius_px;          /* equivalent radius (sqrt of the semi-axes' product) */
+    double rim_rms_px;
+    int32_t rim_edges, rim_inliers;
+    double exposure_s, gain;
+    double angular_radius_deg; /* with a camera; 0 for the far camera */
+    char camera[64];           /* "camera model", "fov ...", "exif 35mm focal", "far camera" */
+    char exposure_source[32];  /* "exif", "--exposure-s", "assumed 1 s" */
+    char why[PT_BALL_TEXT_CAPACITY]; /* when not used */
+} pt_ball_image_report;
+
+typedef struct pt_ball_report {
+    uint32_t struct_size;
+    int32_t image_count;
+    int32_t perspective;        /* 1 every used image perspective, 0 far camera, 2 mixed */
+    char mapping[96];
+    char response_source[128];
+    char blind_spot[PT_BALL_TEXT_CAPACITY];
+    double coverage;            /* fraction of the sphere of directions seen */
+    int64_t clipped_texels;     /* clipped at every exposure: their radiance is a lower bound */
+    double clipped_solid_angle_sr;
+    int32_t back_used;          /* nonzero: the second set filled the blind spot */
+    double back_rotation[9];    /* row-major, x_W = Q x_W(back) */
+    double back_alignment_residual; /* RMS log-luminance difference on the overlap */
+    double dominant_direction[3];   /* the brightest light's, W */
+    int32_t light_count;
+} pt_ball_report;
+
+PT_API void pt_ball_options_defaults(pt_ball_options* options);
+/* Runs the whole job. `back_images` (may be NULL with back_count 0) is a second set from
+ * another side of the same ball: aligned to the first by rotation on their overlap, it fills
+ * the blind spot. `image_reports` (may be NULL) gets one entry per image, front then back, and
+ * needs image_count + back_count of capacity. `progress` may be NULL. PT_ERROR_NOT_FOUND when
+ * no image of a set shows a ball; an unreadable file names itself (PT_ERROR_IO / FORMAT). */
+PT_API pt_status pt_ball_process(const char* const* images, size_t image_count, const char* const* back_images,
+                                 size_t back_count, const pt_ball_options* options, const char* out_dir,
+                                 pt_progress_fn progress, void* user, pt_ball_report* report,
+                                 pt_ball_image_report* image_reports, size_t image_report_capacity);
+
 /* ---- probe lighting, response and exposure cycles */
 
 /* The probe's newest lighting, as DIR/lighting.json has it (docs/formats.md#lightingjson):

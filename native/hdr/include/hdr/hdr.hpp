@@ -101,6 +101,11 @@ struct DirectionMergeResult {
 DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, const std::vector<Pose>& poses,
                                       const CameraModel& camera, const Rig& rig, const Response& response,
                                       const DirectionMergeOptions& options = {});
+// The same with a camera per frame: photos of different sizes (hand-cut crops), or each with
+// its own virtual camera.
+DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, const std::vector<Pose>& poses,
+                                      const std::vector<CameraModel>& cameras, const Rig& rig, const Response& response,
+                                      const DirectionMergeOptions& options = {});
 
 // ---------------------------------------------------------------- clipped lights
 struct ClippedLight {

@@ -1,0 +1,600 @@
+// The `probetool ball` job: photos -> fitted balls -> per-exposure unwrap in W -> merge in
+// direction space -> optional second side -> outputs (ball.hpp).
+#include "ball/ball.hpp"
+#include "core/envmap.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
+#include "core/rig.hpp"
+#include "hdr/hdr.hpp"
+#include "imageio/imageio.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/lights.hpp"
+#include "lighting/sh.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+namespace pt {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The far camera: a virtual pinhole that sees the ball at this angular radius (~10^4 radii
+// away). The mapping's difference from the orthographic limit is of the order of this angle
+// (0.006 deg), far below a texel.
+constexpr double kFarAngularRadius = 1e-4;
+// The virtual rig's sphere: any radius gives the same map (only the angular radius counts).
+constexpr double kVirtualRadius = 0.05;
+
+std::string lower(std::string s) {
+    for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return s;
+}
+
+struct Image {
+    Photo photo;
+    int set = 0;
+    std::optional<CameraModel> camera;  // real or virtual (far camera), once the ball is found
+    bool real_camera = false;
+    Pose pose;           // virtual rig in W
+    BallImageReport report;
+};
+
+CameraModel far_camera(const BallFit& fit, int width, int height) {
+    const double f = fit.radius_px / std::tan(kFarAngularRadius);
+    return CameraModel("LENSMODEL_PINHOLE", {f, f, fit.centre_px.x, fit.centre_px.y}, width, height);
+}
+
+// The camera that took `p`, if anything says: --camera, --fov-deg, or EXIF's focal length.
+std::optional<CameraModel> camera_for(const Photo& p, const BallOptions& o, const std::optional<CameraModel>& model,
+                                      std::string& source) {
+    const int W = p.rgb8.cols, H = p.rgb8.rows;
+    if (model) {
+        if (model->width() != W || model->height() != H)
+            fail(Status::InvalidArgument, p.file + ": " + std::to_string(W) + "x" + std::to_string(H) + " but --camera " +
+                                              o.camera_path + " is " + std::to_string(model->width()) + "x" +
+                                              std::to_string(model->height()) + " (a crop needs --fov-deg or no camera)");
+        source = "camera model";
+        return model;
+    }
+    if (o.fov_deg > 0) {
+        source = "fov " + std::to_string(o.fov_deg).substr(0, 5) + " deg";
+        return CameraModel::pinhole_from_fov(W, H, o.fov_deg);
+    }
+    if (p.focal_35mm > 0) {
+        // The 35 mm equivalent matches the full frame's diagonal (43.27 mm).
+        const double f = std::hypot(W, H) * p.focal_35mm / 43.2666;
+        source = "exif 35mm focal";
+        return CameraModel("LENSMODEL_PINHOLE", {f, f, 0.5 * (W - 1), 0.5 * (H - 1)}, W, H);
+    }
+    source = "far camera";
+    return std::nullopt;
+}
+
+// Exposure normalisation across a bracket: t seconds, gain ISO/ISO0 x (N0/N)^2 from EXIF
+// relative to the first image that carries ISO and f-number.
+void set_exposures(std::vector<Image>& images, const BallOptions& o) {
+    if (!o.exposures_s.empty())
+        require(o.exposures_s.size() == images.size(),
+                "--exposure-s: " + std::to_string(o.exposures_s.size()) + " values for " + std::to_string(images.size()) + " images");
+    double iso0 = 0, n0 = 0;
+    for (const Image& im : images)
+        if (im.photo.iso > 0 && im.photo.f_number > 0) {
+            iso0 = im.photo.iso;
+            n0 = im.photo.f_number;
+            break;
+        }
+    for (size_t i = 0; i < images.size(); ++i) {
+        BallImageReport& r = images[i].report;
+        const Photo& p = images[i].photo;
+        if (!o.exposures_s.empty()) {
+            require(o.exposures_s[i] > 0 && std::isfinite(o.exposures_s[i]), "--exposure-s: value " + std::to_string(i + 1) + " must be > 0");
+            r.exposure_s = o.exposures_s[i];
+            r.exposure_source = "--exposure-s";
+        } else if (p.exposure_s > 0) {
+            r.exposure_s = p.exposure_s;
+            r.exposure_source = "exif";
+            if (iso0 > 0 && p.iso > 0 && p.f_number > 0) r.gain = (p.iso / iso0) * (n0 / p.f_number) * (n0 / p.f_number);
+        } else if (images.size() == 1) {
+            r.exposure_s = 1;
+            r.exposure_source = "assumed 1 s";
+        } else {
+            fail(Status::InvalidArgument, p.file + ": carries no exposure time (EXIF ExposureTime); give --exposure-s T1,T2,...");
+        }
+    }
+}
+
+// The ball's pixels of each exposure resampled onto one disc (nearest codes, no
+// interpolation before linearising), outside the ball code 0 (weight 0 in the recovery).
+Response recover_response(const std::vector<Image>& images, const std::vector<size_t>& used) {
+    const int N = 256;
+    std::vector<Exposure> discs;
+    for (size_t k : used) {
+        const Image& im = images[k];
+        cv::Mat mx(N, N, CV_32F), my(N, N, CV_32F);
+        for (int y = 0; y < N; ++y)
+            for (int x = 0; x < N; ++x) {
+                const double u = (x + 0.5) / N * 2 - 1, v = (y + 0.5) / N * 2 - 1;
+                const bool in = u * u + v * v < 0.9 * 0.9;
+                mx.at<float>(y, x) = in ? static_cast<float>(im.report.fit.centre_px.x + u * im.report.fit.radius_px) : -10.f;
+                my.at<float>(y, x) = in ? static_cast<float>(im.report.fit.centre_px.y + v * im.report.fit.radius_px) : -10.f;
+            }
+        Exposure e;
+        cv::remap(im.photo.rgb8, e.frame, mx, my, cv::INTER_NEAREST, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+        e.exposure_s = im.report.exposure_s;
+        e.gain = im.report.gain;
+        discs.push_back(e);
+    }
+    return calibrate_response(discs);
+}
+
+Response parse_response(const std::string& s, bool& recover) {
+    recover = false;
+    Response r;
+    const std::string l = lower(s);
+    if (l == "srgb") r.kind = Response::Kind::Srgb;
+    else if (l == "linear") r.kind = Response::Kind::Linear;
+    else if (l.rfind("gamma:", 0) == 0) {
+        r.kind = Response::Kind::Gamma;
+        try {
+            r.gamma = std::stod(l.substr(6));
+        } catch (...) {
+            fail(Status::InvalidArgument, "--response: " + s + " is not gamma:G with a number G");
+        }
+        require(r.gamma > 0.1 && r.gamma < 10, "--response: gamma must be in (0.1, 10)");
+    } else if (l == "recover") recover = true;
+    else r = load_response(s);
+    return r;
+}
+
+struct SetMap {
+    DirectionMergeResult merged;
+    std::vector<Exposure> bracket;
+};
+
+SetMap merge_set(std::vector<Image>& images, int set, const Response& response, const BallOptions& o) {
+    Rig rig;
+    rig.sphere_center_m = Vec3(0, 0, 0);
+    rig.sphere_radius_m = kVirtualRadius;
+    rig.sphere_reflectance = Vec3(o.reflectance, o.reflectance, o.reflectance);
+    rig.sphere_fresnel = 0;
+    SetMap m;
+    std::vector<Pose> poses;
+    std::vector<CameraModel> cameras;
+    for (Image& im : images) {
+        if (im.set != set || !im.report.used) continue;
+        m.bracket.push_back({im.photo.rgb8, im.report.exposure_s, im.report.gain});
+        poses.push_back(im.pose);
+        cameras.push_back(*im.camera);
+    }
+    DirectionMergeOptions d;
+    d.env_height = o.env_height;
+    d.min_cos_incidence = o.min_cos_incidence;
+    d.merge.threads = o.threads;
+    m.merged = merge_directions(m.bracket, poses, cameras, rig, response, d);
+    return m;
+}
+
+float luminance(const cv::Vec3f& c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
+
+Mat3 rotation_xyz(double ax, double ay, double az) {
+    cv::Matx31d r;
+    cv::Matx33d R;
+    const auto rot = [](const Vec3& v) {
+        cv::Matx33d M;
+        cv::Rodrigues(cv::Matx31d(v[0], v[1], v[2]), M);
+        return M;
+    };
+    R = rot(Vec3(0, 0, az)) * rot(Vec3(0, ay, 0)) * rot(Vec3(ax, 0, 0));
+    (void)r;
+    return R;
+}
+
+// Rotation Q (x_a = Q x_b) that best aligns the second set's map b with a on their overlap:
+// log-luminance difference, confidence-weighted, on 64x32 maps; a search over the azimuth
+// every 5 deg, then coordinate descent on three angles.
+Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, double& residual, double& overlap_sr) {
+    const int h = 32, w = 64;
+    const cv::Mat ea = envmap_resample(a.env, h), eb = envmap_resample(b.env, h);
+    const cv::Mat ca = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, a.confidence), c3); return c3; }(), h);
+    const cv::Mat cb = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, b.confidence), c3); return c3; }(), h);
+    auto cost = [&](const Mat3& Q, double* sr) {
+        double s = 0, ws = 0, area = 0;
+        for (int v = 0; v < h; ++v) {
+            const double omega = envmap_texel_solid_angle(v, w, h);
+            for (int u = 0; u < w; ++u) {
+                const float wa = ca.at<cv::Vec3f>(v, u)[0];
+                if (wa < 0.3f) continue;
+                const Vec3 d = envmap_direction(u, v, w, h);
+                const Vec3 db = Q.t() * d;
+                const float wb = envmap_bilinear(cb, db)[0];
+                if (wb < 0.3f) continue;
+                const double la = std::log(1e-4 + luminance(ea.at<cv::Vec3f>(v, u)));
+                const double lb = std::log(1e-4 + luminance(envmap_bilinear(eb, db)));
+                const double wt = wa * wb * omega;
+                s += wt * (la - lb) * (la - lb);
+                ws += wt;
+                area += omega;
+            }
+        }
+        if (sr) *sr = area;
+        return ws > 0.05 ? s / ws : 1e9;  // too little overlap: no alignment
+    };
+    double best = 1e18, bx = 0, by = 0, bz = 0;
+    for (int k = 0; k < 72; ++k) {
+        const double az = deg2rad(5.0 * k);
+        const double c = cost(rotation_xyz(0, 0, az), nullptr);
+        if (c < best) best = c, bz = az;
+    }
+    for (double step = deg2rad(4); step > deg2rad(0.1); step *= 0.5) {
+        bool moved = true;
+        while (moved) {
+            moved = false;
+            for (int axis = 0; axis < 3; ++axis)
+                for (int sgn = -1; sgn <= 1; sgn += 2) {
+                    double x = bx, y = by, z = bz;
+                    (axis == 0 ? x : axis == 1 ? y : z) += sgn * step;
+                    const double c = cost(rotation_xyz(x, y, z), nullptr);
+                    if (c < best - 1e-12) best = c, bx = x, by = y, bz = z, moved = true;
+                }
+        }
+    }
+    const Mat3 Q = rotation_xyz(bx, by, bz);
+    residual = std::sqrt(cost(Q, &overlap_sr));
+    return Q;
+}
+
+// Debevec's angular map: the centre is the view direction (+y of W), the circle's edge the
+// direction back toward the camera; up +z, right +x; angle from +y proportional to the radius.
+cv::Mat angular_map(const cv::Mat& env, int size) {
+    cv::Mat out(size, size, CV_32FC3, cv::Scalar::all(0));
+    for (int y = 0; y < size; ++y)
+        for (int x = 0; x < size; ++x) {
+            const double u = (x + 0.5) / size * 2 - 1, v = 1 - (y + 0.5) / size * 2;
+            const double rr = std::hypot(u, v);
+            if (rr > 1) continue;
+            const double theta = kPi * rr;
+            const double s = rr > 0 ? std::sin(theta) / rr : 0;
+            out.at<cv::Vec3f>(y, x) = envmap_bilinear(env, Vec3(u * s, std::cos(theta), v * s));
+        }
+    return out;
+}
+
+// A tone-mapped look: the seen texels' median luminance to 0.18, Reinhard, sRGB; unseen grey.
+cv::Mat preview(const cv::Mat& env, const cv::Mat& confidence) {
+    std::vector<float> l;
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u)
+            if (confidence.at<float>(v, u) > 0) l.push_back(luminance(env.at<cv::Vec3f>(v, u)));
+    float median = 1;
+    if (!l.empty()) {
+        std::nth_element(l.begin(), l.begin() + l.size() / 2, l.end());
+        median = std::max(1e-6f, l[l.size() / 2]);
+    }
+    Response srgb;
+    cv::Mat out(env.size(), CV_8UC3);
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u) {
+            cv::Vec3b& o = out.at<cv::Vec3b>(v, u);
+            if (confidence.at<float>(v, u) <= 0) {
+                o = cv::Vec3b(48, 48, 48);
+                continue;
+            }
+            for (int c = 0; c < 3; ++c) {
+                const double x = env.at<cv::Vec3f>(v, u)[c] * 0.18 / median;
+                o[c] = cv::saturate_cast<uint8_t>(255 * srgb.to_code(x / (1 + x)));
+            }
+        }
+    return out;
+}
+
+void write_overlay(const Image& im, const std::string& path, int max_px) {
+    const cv::Mat& src = im.photo.rgb8;
+    const double s = std::min(1.0, static_cast<double>(max_px) / std::max(src.cols, src.rows));
+    cv::Mat img;
+    if (s < 1) cv::resize(src, img, cv::Size(), s, s, cv::INTER_AREA);
+    else img = src.clone();
+    const BallFit& f = im.report.fit;
+    auto at = [&](const cv::Point2d& p) { return cv::Point2d((p.x + 0.5) * s - 0.5, (p.y + 0.5) * s - 0.5); };
+    const int shift = 4;  // sub-pixel drawing
+    auto fixed = [&](const cv::Point2d& p) { const cv::Point2d q = at(p); return cv::Point(cvRound(q.x * 16), cvRound(q.y * 16)); };
+    for (size_t i = 0; i < f.edges_px.size(); ++i) {
+        const bool in = i < f.edge_inlier.size() && f.edge_inlier[i];
+        cv::circle(img, fixed(f.edges_px[i]), 2 << shift, in ? cv::Scalar(0, 255, 0) : cv::Scalar(255, 0, 0), 1, cv::LINE_AA, shift);
+    }
+    if (f.found || !f.outline_px.empty()) {
+        std::vector<cv::Point> poly;
+        for (const cv::Point2d& p : f.outline_px) poly.push_back(fixed(p));
+        cv::polylines(img, poly, true, f.found ? cv::Scalar(255, 255, 0) : cv::Scalar(255, 0, 0), 1, cv::LINE_AA, shift);
+        cv::drawMarker(img, at(f.centre_px), cv::Scalar(255, 255, 0), cv::MARKER_CROSS, 12, 1);
+    }
+    save_image(img, path);
+}
+
+std::string stem_of(const std::string& path) { return fs::path(path).stem().string(); }
+
+}  // namespace
+
+Mat3 ball_frame(const Vec3& axis_c) {
+    const Vec3 ey = normalized(axis_c);
+    const Vec3 up_c(0, -1, 0);  // the image's up in the camera frame
+    Vec3 ez = up_c - ey * up_c.dot(ey);
+    require(cv::norm(ez) > 1e-6, "ball: the ball is straight above or below the camera: the image's up is undefined");
+    ez = normalized(ez);
+    const Vec3 ex = ey.cross(ez);
+    return Mat3(ex[0], ey[0], ez[0], ex[1], ey[1], ez[1], ex[2], ey[2], ez[2]);
+}
+
+Mat3 user_turn(const Vec3& up, double rotate_deg) {
+    require(cv::norm(up) > 1e-9 && std::isfinite(up[0] + up[1] + up[2]), "--up: must be a non-zero direction X,Y,Z");
+    const Vec3 u = normalized(up), z(0, 0, 1);
+    Mat3 U = Mat3::eye();
+    const Vec3 axis = u.cross(z);
+    const double angle = angle_between(u, z);
+    if (cv::norm(axis) > 1e-12) {
+        const Vec3 k = normalized(axis) * angle;
+        cv::Rodrigues(cv::Matx31d(k[0], k[1], k[2]), U);
+    } else if (u.dot(z) < 0) {
+        U = Mat3(1, 0, 0, 0, -1, 0, 0, 0, -1);  // upside down: half a turn about +x
+    }
+    Mat3 A;
+    cv::Rodrigues(cv::Matx31d(0, 0, deg2rad(rotate_deg)), A);
+    return A * U;
+}
+
+Photo load_photo(const std::string& path) {
+    Photo p;
+    p.file = path;
+    if (!fs::exists(path)) fail(Status::IO, path + ": no such file");
+    const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+    if (raw.empty()) fail(Status::Format, path + ": not an image OpenCV can decode (JPEG, PNG, TIFF)");
+    cv::Mat bgr;
+    if (raw.channels() == 1) cv::cvtColor(raw, bgr, cv::COLOR_GRAY2BGR);
+    else if (raw.channels() == 4) cv::cvtColor(raw, bgr, cv::COLOR_BGRA2BGR);
+    else bgr = raw;
+    if (bgr.depth() == CV_16U) bgr.convertTo(bgr, CV_8U, 1.0 / 257);  // 16-bit codes of the same curve
+    else if (bgr.depth() != CV_8U) fail(Status::Format, path + ": pixel depth not 8 or 16 bits");
+    cv::cvtColor(bgr, p.rgb8, cv::COLOR_BGR2RGB);
+    return p;
+}
+
+BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
+    require(!o.images.empty(), "--images: no image given");
+    require(o.env_height >= 8 && o.env_height <= 4096, "--env-height: must be 8..4096");
+    require(o.reflectance > 0 && o.reflectance <= 1, "--reflectance: must be in (0, 1]");
+    require(std::isfinite(o.rotate_deg), "--rotate-deg: must be finite");
+    const size_t total = o.images.size() + o.back_images.size();
+    require(o.circles.size() <= 1 || o.circles.size() == total,
+            "--ball: " + std::to_string(o.circles.size()) + " circles for " + std::to_string(total) + " images (give one for all or one per image)");
+    for (const BallCircle& c : o.circles)
+        require(c.r > 0 && std::isfinite(c.cx + c.cy + c.r), "--ball: CX,CY,R needs a radius > 0");
+    const Mat3 Q = user_turn(o.up, o.rotate_deg);
+    auto progress = [&](double f, const char* stage) {
+        if (o.progress && !o.progress(f, stage)) fail(Status::Cancelled, "cancelled");
+    };
+    std::optional<CameraModel> model;
+    if (!o.camera_path.empty()) model = CameraModel::load(o.camera_path);
+    require(o.fov_deg == 0 || (o.fov_deg > 1 && o.fov_deg < 179), "--fov-deg: must be in (1, 179)");
+
+    // Decode and find, image by image.
+    std::vector<Image> images;
+    for (size_t i = 0; i < total; ++i) {
+        const std::string& file = i < o.images.size() ? o.images[i] : o.back_images[i - o.images.size()];
+        progress(0.6 * i / total, "decode and find the ball");
+        Image im{load_photo(file), i < o.images.size() ? 0 : 1};
+        im.report.file = file;
+        im.report.set = im.set;
+        im.report.width = im.photo.rgb8.cols;
+        im.report.height = im.photo.rgb8.rows;
+        images.push_back(std::move(im));
+    }
+    set_exposures(images, o);
+
+    bool any_linear = false, all_linear = true;
+    for (const Image& im : images) {
+        any_linear = any_linear || im.photo.linear_source;
+        all_linear = all_linear && im.photo.linear_source;
+    }
+    require(!any_linear || all_linear, "--images: RAW and developed (JPEG/PNG/TIFF) photos in one set: their codes are not on one curve");
+    bool recover = false;
+    Response response;  // sRGB
+    BallReport rep;
+    if (!o.response.empty()) {
+        response = parse_response(o.response, recover);
+        rep.response_source = recover ? "recovered from the bracket (Debevec-Malik, the ball's pixels)" : "--response " + o.response;
+    } else if (all_linear) {
+        rep.response_source = "RAW: linear sensor data";
+    } else {
+        std::set<double> distinct;
+        for (const Image& im : images) distinct.insert(im.report.exposure_s * im.report.gain);
+        recover = distinct.size() >= 3;
+        rep.response_source = recover ? "recovered from the bracket (Debevec-Malik, the ball's pixels)" : "sRGB assumed";
+    }
+    require(!(recover && all_linear), "--response recover: RAW data is linear, there is nothing to recover");
+
+    int perspective = 0;
+    for (size_t i = 0; i < images.size(); ++i) {
+        Image& im = images[i];
+        progress(0.6 * (i + 0.5) / total, "decode and find the ball");
+        std::string source;
+        const std::optional<CameraModel> cam = camera_for(im.photo, o, model, source);
+        im.report.camera = source;
+        BallFindOptions fo;
+        fo.response = recover ? Response() : response;
+        if (!o.circles.empty()) fo.given = o.circles.size() == 1 ? o.circles[0] : o.circles[i];
+        im.report.fit = find_ball(im.photo.rgb8, cam ? &*cam : nullptr, fo);
+        const BallFit& f = im.report.fit;
+        if (!f.found) {
+            im.report.why = f.why;
+            continue;
+        }
+        // A ball cut by the frame's edge would be unwrapped from a partial outline.
+        if (f.centre_px.x - f.radius_px < -1 || f.centre_px.y - f.radius_px < -1 ||
+            f.centre_px.x + f.radius_px > im.photo.rgb8.cols || f.centre_px.y + f.radius_px > im.photo.rgb8.rows) {
+            im.report.why = "the ball is cut by the image's edge";
+            continue;
+        }
+        im.report.used = true;
+        im.real_camera = cam.has_value();
+        im.camera = cam ? *cam : far_camera(f, im.photo.rgb8.cols, im.photo.rgb8.rows);
+        const Vec3 axis = cam ? f.axis_c : Vec3(0, 0, 1);
+        const double alpha = cam ? f.angular_radius_rad : kFarAngularRadius;
+        const double D = kVirtualRadius / std::sin(alpha);
+        im.pose.R = ball_frame(axis) * Q.t();
+        im.pose.t = axis * D;
+        perspective += cam ? 1 : 0;
+    }
+    for (int set = 0; set < 2; ++set) {
+        int used = 0, in_set = 0;
+        for (const Image& im : images)
+            if (im.set == set) ++in_set, used += im.report.used;
+        if (in_set > 0 && used == 0) {
+            std::string why;
+            for (const Image& im : images)
+                if (im.set == set) why += "\n  " + im.report.file + ": " + im.report.why;
+            fail(Status::NotFound, std::string("ball: not found in any image of the ") + (set ? "second" : "first") + " set:" + why);
+        }
+    }
+    int used_count = 0;
+    for (const Image& im : images) used_count += im.report.used;
+    rep.mapping = perspective == used_count ? "perspective" : perspective == 0 ? "far-camera (orthographic)" : "mixed: perspective where a camera is known, far-camera elsewhere";
+
+    std::vector<size_t> used_front;
+    for (size_t i = 0; i < images.size(); ++i)
+        if (images[i].report.used && images[i].set == 0) used_front.push_back(i);
+    if (recover) {
+        progress(0.62, "recover the response");
+        std::set<double> distinct;
+        for (size_t k : used_front) distinct.insert(images[k].report.exposure_s * images[k].report.gain);
+        require(distinct.size() >= 2, "--response recover: needs at least 2 different exposures in the first set");
+        response = recover_response(images, used_front);
+    }
+
+    progress(0.65, "unwrap and merge");
+    SetMap front = merge_set(images, 0, response, o);
+    DirectionMergeResult result = front.merged;
+    rep.blind_spot = "empty (zero confidence)";
+    if (!o.back_images.empty()) {
+        progress(0.8, "align the second set");
+        SetMap back = merge_set(images, 1, response, o);
+        double residual = 0, overlap = 0;
+        const Mat3 Qab = align_maps(front.merged, back.merged, residual, overlap);
+        if (overlap < 0.3) {
+            rep.blind_spot = "empty (zero confidence): the second set's map overlaps the first on only " + std::to_string(overlap) + " sr";
+        } else {
+            rep.back_rotation = Qab;
+            rep.back_alignment_residual = residual;
+            // The second set rotated into W, merged by confidence.
+            const int H = result.env.rows, W = result.env.cols;
+            cv::Mat c3b;
+            cv::merge(std::vector<cv::Mat>(3, back.merged.confidence), c3b);
+            cv::Mat clip_b;
+            back.merged.clipped.convertTo(clip_b, CV_32F);
+            for (int v = 0; v < H; ++v)
+                for (int u = 0; u < W; ++u) {
+                    const Vec3 db = Qab.t() * envmap_direction(u, v, W, H);
+                    const float cb = envmap_bilinear(c3b, db)[0];
+                    if (cb <= 0) continue;
+                    const cv::Vec3f eb = envmap_bilinear(back.merged.env, db);
+                    float& ca = result.confidence.at<float>(v, u);
+                    cv::Vec3f& ea = result.env.at<cv::Vec3f>(v, u);
+                    const cv::Point2d t = envmap_texel(db, W, H);
+                    const uint8_t kb = back.merged.clipped.at<uint8_t>(std::clamp(static_cast<int>(t.y), 0, H - 1),
+                                                                      (static_cast<int>(t.x) % W + W) % W);
+                    ea = (ca * ea + cb * eb) / (ca + cb);
+                    if (ca <= 0) result.clipped.at<uint8_t>(v, u) = kb;
+                    ca = std::max(ca, cb);
+                }
+            double a = 0;
+            for (int v = 0; v < H; ++v) a += cv::countNonZero(result.confidence.row(v) > 0) * envmap_texel_solid_angle(v, W, H);
+            rep.blind_spot = "filled from the second set (aligned by rotation on " + std::to_string(overlap).substr(0, 4) +
+                             " sr of overlap, RMS log-luminance " + std::to_string(residual).substr(0, 5) + ")";
+            (void)a;
+        }
+    }
+
+    const int H = result.env.rows, W = result.env.cols;
+    double seen = 0;
+    for (int v = 0; v < H; ++v) {
+        const double omega = envmap_texel_solid_angle(v, W, H);
+        seen += cv::countNonZero(result.confidence.row(v) > 0) * omega;
+        rep.clipped_solid_angle_sr += cv::countNonZero(result.clipped.row(v)) * omega;
+    }
+    rep.coverage = seen / (4 * kPi);
+    rep.clipped_texels = cv::countNonZero(result.clipped);
+
+    progress(0.9, "write the outputs");
+    fs::create_directories(out_dir);
+    const std::string dir = fs::path(out_dir).string() + "/";
+    std::vector<Exposure> all = front.bracket;
+    auto attributes = hdr_attributes(all, response);
+    attributes["probetool.frame"] = "W";
+    attributes["probetool.mapping"] = rep.mapping;
+    save_image(result.env, dir + "env.exr", true, attributes);
+    save_image(result.confidence, dir + "confidence.exr", false, {{"probetool.frame", "W"}});
+    save_image(angular_map(result.env, 2 * H), dir + "angular.exr", true, attributes);
+    {
+        cv::Mat bgr;
+        cv::cvtColor(result.env, bgr, cv::COLOR_RGB2BGR);
+        if (!cv::imwrite(dir + "env.hdr", bgr)) fail(Status::IO, dir + "env.hdr: could not be written");
+    }
+    save_image(preview(result.env, result.confidence), dir + "preview.png");
+
+    LightOptions lo;
+    lo.weights = result.confidence;
+    lo.clip_mask = result.clipped;
+    const LightExtraction x = extract_lights(result.env, lo);
+    LightingFrame lf;
+    lf.sh9 = sh9_project(result.env, result.confidence);
+    lf.ambient_sh9 = sh9_project(x.ambient, result.confidence);
+    lf.lights = x.lights;
+    write_lighting_json(lf, dir + "lighting.json");
+    rep.light_count = static_cast<int>(x.lights.size());
+    if (!x.lights.empty()) rep.dominant_direction = x.lights[0].direction;
+
+    nlohmann::json j;
+    j["frame"] = "W";
+    j["mapping"] = rep.mapping;
+    j["response"] = rep.response_source;
+    j["blind_spot"] = rep.blind_spot;
+    j["coverage"] = rep.coverage;
+    j["clipped_texels"] = rep.clipped_texels;
+    j["clipped_solid_angle_sr"] = rep.clipped_solid_angle_sr;
+    j["images"] = nlohmann::json::array();
+    std::set<std::string> stems;
+    for (size_t i = 0; i < images.size(); ++i) {
+        Image& im = images[i];
+        const BallImageReport& r = im.report;
+        std::string stem = "overlay_" + stem_of(r.file);
+        if (!stems.insert(stem).second) stem += "_" + std::to_string(i);
+        write_overlay(im, dir + stem + ".png", o.overlay_max_px);
+        nlohmann::json e;
+        e["file"] = r.file;
+        e["set"] = r.set == 0 ? "front" : "back";
+        e["centre_px"] = {r.fit.centre_px.x, r.fit.centre_px.y};
+        e["radius_px"] = r.fit.radius_px;
+        e["rim_rms_px"] = r.fit.rim_rms_px;
+        e["rim_edges"] = r.fit.edges;
+        e["rim_inliers"] = r.fit.inliers;
+        e["exposure_s"] = r.exposure_s;
+        e["gain"] = r.gain;
+        e["exposure_source"] = r.exposure_source;
+        e["camera"] = r.camera;
+        if (im.real_camera) e["angular_radius_deg"] = rad2deg(r.fit.angular_radius_rad);
+        e["overlay"] = stem + ".png";
+        e["used"] = r.used;
+        e["why"] = r.used ? "" : r.why;
+        j["images"].push_back(e);
+    }
+    write_json_file(j, dir + "ball.json");
+    for (const Image& im : images) rep.images.push_back(im.report);
+    progress(1.0, "done");
+    return rep;
+}
+
+}  // namespace pt

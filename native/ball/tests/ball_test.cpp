@@ -1,0 +1,357 @@
+// Mirror-ball photographs without a tag, scored against the studio's truth.
+#include "ball/ball.hpp"
+#include "ball_scene.hpp"
+#include "core/error.hpp"
+#include "core/json.hpp"
+#include "fixtures.hpp"
+#include "imageio/imageio.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/sh.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace pt {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace ball_scene;
+
+const int kWidth = 1600, kHeight = 1200;
+const double kFovDeg = 50;
+
+StudioOptions studio_options(const std::string& hdri) {
+    StudioOptions o;
+    o.hdri_path = hdri;
+    o.supersampling = 2;
+    return o;
+}
+
+// Distance at which the ball's radius is `frac` of the image width.
+double distance_for(const CameraModel& cam, const Rig& rig, double frac) {
+    return cam.focal_length_px() * rig.sphere_radius_m / (frac * cam.width());
+}
+
+double median(std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+double percentile(std::vector<double> v, double p) {
+    std::sort(v.begin(), v.end());
+    return v[std::min(v.size() - 1, static_cast<size_t>(p * v.size()))];
+}
+
+std::string write_png(const cv::Mat& rgb8, const std::string& path) {
+    save_image(rgb8, path);
+    return path;
+}
+
+struct Case {
+    double radius_frac, off_axis_deg;
+};
+
+TEST(BallFind, FullFramesAgainstTruthAndHough) {
+    const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("sunset")), cam);
+    const Rig& rig = studio.options().rig;
+    // Ball radius 1.5% / 5% / 12% / 24% of the width: ball 3-48% of the frame across.
+    const Case cases[] = {{0.015, 0}, {0.05, 18}, {0.12, 8}, {0.24, 0}};
+    for (const Case& c : cases) {
+        const Pose T = camera_pose(rig, distance_for(cam, rig, c.radius_frac), 0, 15, c.off_axis_deg);
+        const Shot s = shoot(studio, T, studio.suggested_exposure(), 3, Realism{});
+        ASSERT_TRUE(s.outline.inside_frame);
+        const BallFit far = find_ball(s.rgb8, nullptr);
+        const BallFit persp = find_ball(s.rgb8, &cam);
+        const BallCircle h = hough_circle(s.rgb8);
+        const cv::Point2d t = s.outline.outline_center_px;
+        ASSERT_TRUE(far.found) << far.why;
+        ASSERT_TRUE(persp.found) << persp.why;
+        const double e_far = cv::norm(far.centre_px - t), e_persp = cv::norm(persp.centre_px - t);
+        const double e_hough = std::hypot(h.cx - t.x, h.cy - t.y);
+        std::printf("ball r %.0f px, %.0f deg off-axis: circle fit centre %.3f px radius %+.3f px | cone fit centre %.3f px "
+                    "radius %+.3f px rms %.2f px | HoughCircles centre %.2f px radius %+.2f px\n",
+                    s.outline.radius_px, c.off_axis_deg, e_far, far.radius_px - s.outline.radius_px, e_persp,
+                    persp.radius_px - s.outline.radius_px, persp.rim_rms_px, e_hough, h.r - s.outline.radius_px);
+        // Sub-pixel on the rim despite the post and the photographer; the cone through the
+        // camera models the off-axis ellipse exactly (0.25 px), the circle fit within 0.5 px.
+        EXPECT_LT(e_persp, 0.25);
+        EXPECT_LT(std::fabs(persp.radius_px - s.outline.radius_px), 0.25);
+        EXPECT_LT(e_far, 0.5);
+        EXPECT_LT(std::fabs(far.radius_px - s.outline.radius_px), 0.5);
+    }
+}
+
+TEST(BallFind, HandCutCropsTheBallNearlyFills) {
+    const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("courtyard")), cam);
+    const Rig& rig = studio.options().rig;
+    std::mt19937 rng(5);
+    for (int margin : {2, 8, 30}) {
+        const Pose T = camera_pose(rig, distance_for(cam, rig, 0.1), 0, 10, 0);
+        const Shot s = shoot(studio, T, studio.suggested_exposure(), 4, Realism{}, margin, 4, &rng);
+        const BallFit f = find_ball(s.rgb8, nullptr);
+        ASSERT_TRUE(f.found) << "margin " << margin << ": " << f.why;
+        const double e = cv::norm(f.centre_px - s.outline.outline_center_px);
+        std::printf("crop %dx%d (margin %d px): centre %.3f px, radius %+.3f px\n", s.rgb8.cols, s.rgb8.rows, margin, e,
+                    f.radius_px - s.outline.radius_px);
+        EXPECT_LT(e, 0.5);  // as the full frames' circle fit
+        EXPECT_LT(std::fabs(f.radius_px - s.outline.radius_px), 0.5);
+    }
+}
+
+TEST(BallFind, GivenCircleIsRefinedAndAnEmptyImageIsNotABall) {
+    const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("forest")), cam);
+    const Rig& rig = studio.options().rig;
+    const Pose T = camera_pose(rig, distance_for(cam, rig, 0.08), 0, 15, 5);
+    const Shot s = shoot(studio, T, studio.suggested_exposure(), 6, Realism{});
+    BallFindOptions o;
+    // A user's click: 3 px off in centre and radius.
+    o.given = BallCircle{s.outline.outline_center_px.x + 3, s.outline.outline_center_px.y - 2, s.outline.radius_px + 3};
+    const BallFit f = find_ball(s.rgb8, nullptr, o);
+    ASSERT_TRUE(f.found) << f.why;
+    EXPECT_LT(cv::norm(f.centre_px - s.outline.outline_center_px), 0.5);
+    const cv::Mat flat(600, 800, CV_8UC3, cv::Scalar(90, 100, 110));
+    const BallFit none = find_ball(flat, nullptr);
+    EXPECT_FALSE(none.found);
+    EXPECT_FALSE(none.why.empty());
+}
+
+// The whole job on one photo of a direction-coded environment: each texel's colour says which
+// direction it shows, so the unwrap's direction error is measured texel by texel.
+struct DirectionScore {
+    double median_deg, p95_deg, coverage;
+};
+DirectionScore direction_error(const Studio& studio, const Shot& s, const BallOptions& base, const std::string& dir) {
+    BallOptions o = base;
+    o.images = {write_png(s.rgb8, dir + "/ball.png")};
+    o.exposures_s = {s.exposure_s};
+    o.response = "srgb";
+    o.env_height = 128;
+    const BallReport rep = process_ball(o, dir + "/out");
+    EXPECT_TRUE(rep.images[0].used) << rep.images[0].why;
+    const cv::Mat env = load_image(dir + "/out/env.exr");
+    const cv::Mat conf = load_image(dir + "/out/confidence.exr");
+    const cv::Mat truth = truth_in_w(studio.truth_environment(256), s.T_cm, s.center_c, 128);
+    std::vector<double> err;
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u)
+            if (conf.at<float>(v, u) > 0.5f)
+                err.push_back(rad2deg(angle_between(decode_direction(env.at<cv::Vec3f>(v, u)), decode_direction(truth.at<cv::Vec3f>(v, u)))));
+    EXPECT_GT(err.size(), 1000u);
+    return {median(err), percentile(err, 0.95), rep.coverage};
+}
+
+TEST(BallUnwrap, DirectionErrorPerspectiveAgainstFarCamera) {
+    const std::string dir = fixtures::scratch("ball_direction");
+    save_image(direction_coded_hdri(256), dir + "/coded.exr", true);
+    const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
+    StudioOptions so = studio_options(dir + "/coded.exr");
+    so.noise_sigma = 0.0005;
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    cam.save(dir + "/camera.cameramodel");
+    struct Geometry { double frac, off_axis; };
+    for (const Geometry g : {Geometry{0.12, 0}, Geometry{0.12, 18}, Geometry{0.04, 0}}) {
+        const Pose T = camera_pose(rig, distance_for(cam, rig, g.frac), 0, 15, g.off_axis);
+        Realism none;
+        none.post = none.photographer = false;
+        none.vignetting = 0;
+        const Shot s = shoot(studio, T, 1.0, 7, none);
+        BallOptions persp;
+        persp.camera_path = dir + "/camera.cameramodel";
+        const DirectionScore p = direction_error(studio, s, persp, dir + "/p");
+        const DirectionScore f = direction_error(studio, s, BallOptions(), dir + "/f");
+        const double alpha = rad2deg(std::asin(rig.sphere_radius_m / cv::norm(s.center_c)));
+        std::printf("ball r %.0f px, angular radius %.2f deg, %.0f deg off-axis: perspective median %.2f p95 %.2f deg | "
+                    "far camera median %.2f p95 %.2f deg (coverage %.3f / %.3f)\n",
+                    s.outline.radius_px, alpha, g.off_axis, p.median_deg, p.p95_deg, f.median_deg, f.p95_deg, p.coverage, f.coverage);
+        // The exact unwrap is limited by the 8-bit direction code and the 128-row map's texel
+        // (1.4 deg): median within 0.6 deg. The far camera ignores the ball's angular size:
+        // its error grows with it, and it is worse than the perspective one.
+        EXPECT_LT(p.median_deg, 0.6);
+        EXPECT_LT(p.p95_deg, 2.0);
+        EXPECT_GT(f.p95_deg, p.p95_deg);
+    }
+}
+
+TEST(BallHdr, HandHeldBracketOfCropsMergesWithoutGhosts) {
+    const std::string dir = fixtures::scratch("ball_hdr");
+    const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("sunset")), cam);
+    const Rig& rig = studio.options().rig;
+    std::mt19937 rng(11);
+    const double t0 = studio.suggested_exposure();
+    const std::vector<double> stops = {1.0 / 256, 1.0 / 32, 1.0 / 4, 2.0};
+    BallOptions o;
+    o.env_height = 128;
+    o.response = "recover";
+    std::vector<Shot> shots;
+    for (size_t k = 0; k < stops.size(); ++k) {
+        // Hand-held: 0.4 deg of shake, crops cut by hand with 10-40 px of margin.
+        const Pose T = camera_pose(rig, distance_for(cam, rig, 0.15), 0, 20, 0, 0.4, &rng);
+        shots.push_back(shoot(studio, T, t0 * stops[k], 20 + k, Realism{}, 10, 30, &rng));
+        o.images.push_back(write_png(shots.back().rgb8, dir + "/bracket_" + std::to_string(k) + ".png"));
+        o.exposures_s.push_back(shots.back().exposure_s);
+    }
+    EXPECT_NE(shots[0].rgb8.size(), shots[1].rgb8.size());
+    const BallReport rep = process_ball(o, dir + "/out");
+    for (const BallImageReport& r : rep.images) EXPECT_TRUE(r.used) << r.file << ": " << r.why;
+    EXPECT_EQ(rep.mapping, "far-camera (orthographic)");
+    const cv::Mat env = load_image(dir + "/out/env.exr"), conf = load_image(dir + "/out/confidence.exr");
+    // The truth in the W of the first exposure (the others' W differ by their shake's roll only).
+    const cv::Mat truth = truth_in_w(studio.truth_environment(256), shots[0].T_cm, shots[0].center_c, 128);
+    std::vector<double> rel;
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u) {
+            if (conf.at<float>(v, u) < 0.5f) continue;
+            const double lt = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u))), le = luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u)));
+            if (lt > 0) rel.push_back(std::fabs(le - lt) / lt);
+        }
+    const DominantLight sun_truth = find_dominant_light(truth);
+    const LightingFrame lf = read_lighting_json(dir + "/out/lighting.json");
+    ASSERT_FALSE(lf.lights.empty());
+    const double sun_err = rad2deg(angle_between(lf.lights[0].direction, sun_truth.direction));
+    std::printf("hand-held bracket of %zu crops (%s): relative radiance error median %.3f p95 %.3f, sun %.2f deg off, "
+                "coverage %.3f, clipped texels %lld\n",
+                stops.size(), rep.response_source.c_str(), median(rel), percentile(rel, 0.95), sun_err, rep.coverage,
+                static_cast<long long>(rep.clipped_texels));
+    // Merged per texel in direction space: the shake and the crops do not ghost. The far
+    // camera's mapping error at this ball size (~2.6 deg angular radius) bounds the p95.
+    EXPECT_LT(median(rel), 0.12);
+    EXPECT_LT(sun_err, 3.0);
+    EXPECT_TRUE(fs::exists(dir + "/out/env.hdr"));
+    EXPECT_TRUE(fs::exists(dir + "/out/angular.exr"));
+    EXPECT_TRUE(fs::exists(dir + "/out/preview.png"));
+    const nlohmann::json j = read_json_file(dir + "/out/ball.json");
+    ASSERT_EQ(j["images"].size(), stops.size());
+    EXPECT_TRUE(j["images"][0]["used"].get<bool>());
+    EXPECT_TRUE(fs::exists(dir + "/out/" + j["images"][0]["overlay"].get<std::string>()));
+}
+
+TEST(BallBack, SecondSideFillsTheBlindSpot) {
+    const std::string dir = fixtures::scratch("ball_back");
+    const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("courtyard")), cam);
+    const Rig& rig = studio.options().rig;
+    cam.save(dir + "/camera.cameramodel");
+    const double D = distance_for(cam, rig, 0.15);
+    Realism r;
+    r.photographer = false;
+    const Shot front = shoot(studio, camera_pose(rig, D, -90, 10, 0), studio.suggested_exposure(), 31, r);
+    const Shot back = shoot(studio, camera_pose(rig, D, 90, 10, 0), studio.suggested_exposure(), 32, r);
+    BallOptions o;
+    o.env_height = 128;
+    o.response = "srgb";
+    o.camera_path = dir + "/camera.cameramodel";
+    o.images = {write_png(front.rgb8, dir + "/front.png")};
+    o.exposures_s = {front.exposure_s};
+    const BallReport one = process_ball(o, dir + "/one");
+    o.back_images = {write_png(back.rgb8, dir + "/back.png")};
+    o.exposures_s.push_back(back.exposure_s);
+    const BallReport two = process_ball(o, dir + "/two");
+    // The truth rotation from the back set's W to the front's.
+    const Mat3 Wa = front.T_cm.R.t() * ball_frame(front.center_c), Wb = back.T_cm.R.t() * ball_frame(back.center_c);
+    const Mat3 truth = Wa.t() * Wb;
+    cv::Matx31d rv;
+    cv::Rodrigues(two.back_rotation * truth.t(), rv);
+    const double rot_err = rad2deg(cv::norm(rv));
+    std::printf("one side: coverage %.3f (%s); two sides: coverage %.3f (%s), rotation %.2f deg off the truth\n", one.coverage,
+                one.blind_spot.c_str(), two.coverage, two.blind_spot.c_str(), rot_err);
+    EXPECT_EQ(one.blind_spot, "empty (zero confidence)");
+    EXPECT_NE(two.blind_spot.find("filled"), std::string::npos);
+    EXPECT_GT(two.coverage, one.coverage + 0.05);
+    EXPECT_LT(rot_err, 2.0);  // the 64x32 alignment's steps end at 0.125 deg; the maps' own error dominates
+}
+
+TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
+    const std::string dir = fixtures::scratch("ball_formats");
+    const CameraModel cam = CameraModel::pinhole_from_fov(800, 600, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("city")), cam);
+    const Rig& rig = studio.options().rig;
+    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.1), 0, 15, 0), studio.suggested_exposure(), 8, Realism{});
+    cv::Mat bgr;
+    cv::cvtColor(s.rgb8, bgr, cv::COLOR_RGB2BGR);
+    cv::imwrite(dir + "/b.jpg", bgr, {cv::IMWRITE_JPEG_QUALITY, 92});
+    cv::imwrite(dir + "/b.png", bgr);
+    cv::imwrite(dir + "/b8.tif", bgr);
+    cv::Mat b16;
+    bgr.convertTo(b16, CV_16U, 257);
+    cv::imwrite(dir + "/b16.tif", b16);
+    for (const char* name : {"b.jpg", "b.png", "b8.tif", "b16.tif"}) {
+        const Photo p = load_photo(dir + "/" + name);
+        ASSERT_EQ(p.rgb8.type(), CV_8UC3) << name;
+        const BallFit f = find_ball(p.rgb8, nullptr);
+        ASSERT_TRUE(f.found) << name << ": " << f.why;
+        EXPECT_LT(cv::norm(f.centre_px - s.outline.outline_center_px), 0.5) << name;
+    }
+}
+
+TEST(BallRefusals, EachNamesTheFileOrOption) {
+    const std::string dir = fixtures::scratch("ball_refusals");
+    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("city")), cam);
+    const Rig& rig = studio.options().rig;
+    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.12), 0, 15, 0), studio.suggested_exposure(), 9, Realism{});
+    const std::string png = write_png(s.rgb8, dir + "/ok.png");
+    const std::string png2 = write_png(s.rgb8, dir + "/ok2.png");
+    {
+        std::FILE* f = std::fopen((dir + "/junk.jpg").c_str(), "w");
+        std::fputs("not a jpeg", f);
+        std::fclose(f);
+    }
+    save_image(cv::Mat(480, 640, CV_8UC3, cv::Scalar(80, 80, 80)), dir + "/blank.png");
+    CameraModel::pinhole_from_fov(1000, 500, 50).save(dir + "/other.cameramodel");
+    auto refuse = [&](BallOptions o, const std::string& needle, Status status) {
+        try {
+            process_ball(o, dir + "/out");
+            ADD_FAILURE() << "accepted; expected an error naming " << needle;
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+            EXPECT_EQ(e.status(), status) << e.what();
+        }
+    };
+    BallOptions o;
+    refuse(o, "--images", Status::InvalidArgument);
+    o.images = {dir + "/missing.png"};
+    refuse(o, "missing.png", Status::IO);
+    o.images = {dir + "/junk.jpg"};
+    refuse(o, "junk.jpg", Status::Format);
+    o.images = {png, png2};
+    refuse(o, "ok.png: carries no exposure time", Status::InvalidArgument);
+    o.exposures_s = {0.01};
+    refuse(o, "--exposure-s", Status::InvalidArgument);
+    o.exposures_s = {0.01, 0.04};
+    o.circles = {{1, 1, 1}, {1, 1, 1}, {1, 1, 1}};
+    refuse(o, "--ball", Status::InvalidArgument);
+    o.circles.clear();
+    o.camera_path = dir + "/other.cameramodel";
+    refuse(o, "ok.png: 640x480 but --camera", Status::InvalidArgument);
+    o.camera_path.clear();
+    o.response = "gamma:x";
+    refuse(o, "--response", Status::InvalidArgument);
+    o.response.clear();
+    o.up = Vec3(0, 0, 0);
+    refuse(o, "--up", Status::InvalidArgument);
+    o.up = Vec3(0, 0, 1);
+    o.images = {dir + "/blank.png"};
+    o.exposures_s.clear();
+    refuse(o, "blank.png", Status::NotFound);
+}
+
+TEST(BallFrame, UpAndAzimuthTurnW) {
+    // +y of W is the ball's ray, +z the image's up, +x the image's right.
+    const Mat3 B = ball_frame(Vec3(0, 0, 1));
+    EXPECT_NEAR(cv::norm(B * Vec3(1, 0, 0) - Vec3(1, 0, 0)), 0, 1e-12);
+    EXPECT_NEAR(cv::norm(B * Vec3(0, 0, 1) - Vec3(0, -1, 0)), 0, 1e-12);
+    // --up names the direction that becomes +z; --rotate-deg turns about +z from +x toward +y.
+    const Mat3 Q = user_turn(Vec3(0, -1, 1), 90);
+    EXPECT_NEAR(cv::norm(Q * normalized(Vec3(0, -1, 1)) - Vec3(0, 0, 1)), 0, 1e-12);
+    EXPECT_NEAR(cv::norm(user_turn(Vec3(0, 0, 1), 90) * Vec3(1, 0, 0) - Vec3(0, 1, 0)), 0, 1e-12);
+}
+
+}  // namespace
+}  // namespace pt
