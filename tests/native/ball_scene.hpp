@@ -9,6 +9,7 @@
 #include "sphere/sphere.hpp"
 #include "studio/studio.hpp"
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <random>

@@ -9,6 +9,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -145,11 +147,67 @@ RobustFit fit_cone(const std::vector<Vec3>& rays, double focal_px, Vec3& axis, d
     return f;
 }
 
+struct StrongEdge {
+    cv::Point2d point;
+    double strength;
+};
+
+// The strongest colour edge across a circle at n points, within +-range px of it.
+// The window shrinks near the image's border, so a crop's rim a few pixels from it is searched.
+std::vector<StrongEdge> circle_edges(const LinearImage& lin, const BallCircle& c, int n, double range, int width, int height) {
+    std::vector<StrongEdge> out;
+    for (int i = 0; i < n; ++i) {
+        const double a = 2 * kPi * i / n;
+        const cv::Point2d nrm(std::cos(a), std::sin(a));
+        const cv::Point2d p(c.cx + c.r * nrm.x, c.cy + c.r * nrm.y);
+        double room = range;
+        const double margin = 3;  // the side profiles and the parabola's taps
+        if (nrm.x > 1e-9) room = std::min(room, (width - 1 - margin - p.x) / nrm.x);
+        if (nrm.x < -1e-9) room = std::min(room, (p.x - margin) / -nrm.x);
+        if (nrm.y > 1e-9) room = std::min(room, (height - 1 - margin - p.y) / nrm.y);
+        if (nrm.y < -1e-9) room = std::min(room, (p.y - margin) / -nrm.y);
+        if (room < 1.5) continue;
+        EdgeHit hit;
+        if (find_edge(lin, p, nrm, room, EdgePick::Strongest, hit)) out.push_back({p + nrm * hit.offset, hit.strength});
+    }
+    return out;
+}
+
+// The outermost strong edge's search band: narrow on small balls, whose surroundings crowd the rim.
+double rim_band(double r) { return std::clamp(0.04 * r, 1.5, 3.0); }
+
+// What the strongest edge of a window reads where there is no ball: the median over random
+// windows of the image, the unit in which a rim's contrast is scored.
+double clutter_strength(const LinearImage& lin, int width, int height, double range) {
+    cv::RNG rng(7);
+    std::vector<double> s;
+    for (int k = 0; k < 400; ++k) {
+        const double a = rng.uniform(0.0, 2 * kPi);
+        const cv::Point2d p(rng.uniform(range + 2, width - range - 2), rng.uniform(range + 2, height - range - 2));
+        EdgeHit hit;
+        if (find_edge(lin, p, cv::Point2d(std::cos(a), std::sin(a)), range, EdgePick::Strongest, hit)) s.push_back(hit.strength);
+    }
+    return std::max(1e-6, median_of(s));
+}
+
 int samples_for(double r) { return std::clamp(static_cast<int>(2 * kPi * r / 3), 48, 720); }
 
 cv::Mat grey_of(const cv::Mat& rgb8) {
     cv::Mat g;
     cv::cvtColor(rgb8, g, cv::COLOR_RGB2GRAY);
+    // A dark exposure of a bracket: stretched so its 99th percentile reads 255 (Canny's
+    // thresholds are absolute).
+    int hist[256] = {0};
+    for (int y = 0; y < g.rows; y += 4)
+        for (int x = 0; x < g.cols; x += 4) ++hist[g.at<uint8_t>(y, x)];
+    int total = 0, acc = 0, p99 = 255;
+    for (int v : hist) total += v;
+    for (int v = 0; v < 256; ++v)
+        if ((acc += hist[v]) >= 0.99 * total) {
+            p99 = std::max(v, 1);
+            break;
+        }
+    if (p99 < 200) g.convertTo(g, CV_8U, 255.0 / p99);
     cv::GaussianBlur(g, g, cv::Size(5, 5), 1.5);
     return g;
 }
@@ -184,6 +242,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     // The pyramid's levels, coarse to full: x4 apart so each pass starts within ~1 px.
     std::vector<double> scales{s0};
     while (scales.back() < 1) scales.push_back(std::min(1.0, scales.back() * 4));
+    if (scales.size() == 1) scales.push_back(1.0);  // the coarse level is the image: refine it once more
     auto level_image = [&](double s) {
         if (s >= 1) return rgb8;
         cv::Mat m;
@@ -197,6 +256,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     BallCircle best;
     double best_score = -1;
     cv::Mat coarse = level_image(s0);
+    std::vector<std::pair<BallCircle, double>> scored;
     {
         const LinearImage lin(coarse, o.response);
         std::vector<BallCircle> candidates;
@@ -212,29 +272,47 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             candidates.push_back({0.5 * (coarse.cols - 1), 0.5 * (coarse.rows - 1), 0.95 * m});
             candidates.push_back({0.5 * (coarse.cols - 1), 0.5 * (coarse.rows - 1), 0.8 * m});
         }
-        for (BallCircle c : candidates) {
+        const double clutter = clutter_strength(lin, coarse.cols, coarse.rows, 4);
+        // The strongest edge near the candidate (the rim, mostly: mirror against background),
+        // a robust circle through them, scored by the edges within a pixel of it weighted by
+        // their contrast against the image's clutter: any circle finds weak "edges" (noise
+        // maxima) near it, only a ball's rim lines strong ones up all around.
+        auto score_candidate = [&](BallCircle c) {
             const int n = 72;
-            // Two passes: wide around the candidate, then narrow around its fit.
-            RobustFit f;
-            for (int pass = 0; pass < 2; ++pass) {
-                const double range = pass == 0 ? std::max(3.0, 0.15 * c.r) : 2.5;
-                std::vector<cv::Point2d> pts;
-                for (const RimEdge& e : find_rim_edges(lin, circle_outline(c, n), range)) pts.push_back(e.point);
-                BallCircle fitted = c;
-                f = fit_circle(pts, fitted, 0.3);
-                if (!f.ok || fitted.r < 2) break;
-                c = fitted;
+            std::vector<cv::Point2d> pts;
+            std::vector<double> strength;
+            for (const StrongEdge& e : circle_edges(lin, c, n, std::clamp(0.1 * c.r, 3.0, 29.0), coarse.cols, coarse.rows)) {
+                pts.push_back(e.point);
+                strength.push_back(e.strength);
             }
-            if (!f.ok) continue;
-            // How much of a circle: inliers within a pixel of it, out of all samples.
-            const double score = f.inliers / static_cast<double>(n) - 0.2 * std::min(1.0, f.rms);
-            if (score > best_score) {
-                best_score = score;
-                best = c;
-            }
-        }
+            BallCircle fitted = c;
+            const RobustFit f = fit_circle(pts, fitted, 0.3);
+            if (!f.ok || fitted.r < 2 || std::fabs(fitted.r - c.r) > 0.3 * c.r) return;
+            double score = 0;
+            for (size_t k = 0; k < pts.size(); ++k)
+                if (std::fabs(std::hypot(pts[k].x - fitted.cx, pts[k].y - fitted.cy) - fitted.r) < 1.0)
+                    score += std::min(1.0, strength[k] / (3 * clutter));
+            scored.push_back({fitted, score / n});
+        };
+        for (const BallCircle& c : candidates) score_candidate(c);
+        // The mirrored horizon (room against table) draws a circle inside the ball that can
+        // score as well as the rim, and Hough often proposes only it: the best candidates are
+        // also tried grown, toward a rim outside them.
+        std::vector<std::pair<BallCircle, double>> ranked = scored;
+        std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+        for (size_t k = 0; k < ranked.size() && k < 3; ++k)
+            for (double g : {1.1, 1.2, 1.3, 1.45})
+                score_candidate({ranked[k].first.cx, ranked[k].first.cy, ranked[k].first.r * g});
     }
-    if (best_score < 0.25) {
+    // Of the good candidates, the outermost one containing the best is the ball.
+    for (const auto& [c, score] : scored)
+        if (score > best_score) best_score = score, best = c;
+    const BallCircle top = best;
+    for (const auto& [c, score] : scored)
+        if (score >= 0.6 * best_score && c.r > best.r && std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + 2 &&
+            c.r < 1.6 * top.r)
+            best = c;
+    if (best_score < 0.2) {
         res.why = o.given ? "no circular rim near the given circle" : "no circular rim found";
         return res;
     }
@@ -248,26 +326,24 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         const cv::Mat img = k + 1 == scales.size() ? rgb8 : level_image(s);
         const LinearImage lin(img, o.response);
         BallCircle c = to_level(best, s);
-        const double band = 2.5 * s / scales[k - 1] + 1;
-        for (int pass = 0; pass < 2; ++pass) {
+        const double band = std::min(29.0, 2.5 * s / scales[k - 1] + 1);
+        for (int pass = 0; pass < 5; ++pass) {
             pts.clear();
-            for (const RimEdge& e : find_rim_edges(lin, circle_outline(c, samples_for(c.r)), pass == 0 ? band : 2.0))
-                pts.push_back(e.point);
+            // Wide: the strongest edge (Outermost would take background edges outside the
+            // ball); narrow: the outermost strong one (the rim, not the mirrored detail inside).
+            if (pass == 0)
+                for (const StrongEdge& e : circle_edges(lin, c, samples_for(c.r), band, img.cols, img.rows)) pts.push_back(e.point);
+            else
+                for (const RimEdge& e : find_rim_edges(lin, circle_outline(c, samples_for(c.r)), rim_band(c.r))) pts.push_back(e.point);
             BallCircle fitted = c;
             RobustFit g = fit_circle(pts, fitted, 0.3);
             if (!g.ok) break;
+            const double moved = std::hypot(fitted.cx - c.cx, fitted.cy - c.cy) + std::fabs(fitted.r - c.r);
             c = fitted;
             f = g;
+            if (pass > 0 && moved < 0.02) break;
         }
         best = from_level(c, s);
-    }
-    if (scales.size() == 1) {  // the image is small enough to be its own coarse level
-        const LinearImage lin(rgb8, o.response);
-        pts.clear();
-        for (const RimEdge& e : find_rim_edges(lin, circle_outline(best, samples_for(best.r)), 2.0)) pts.push_back(e.point);
-        BallCircle fitted = best;
-        f = fit_circle(pts, fitted, 0.3);
-        if (f.ok) best = fitted;
     }
     if (!f.ok) {
         res.why = "too few rim edges at full resolution";
@@ -296,7 +372,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             if (so.valid) {
                 const LinearImage lin(rgb8, o.response);
                 q.clear();
-                for (const RimEdge& e : find_rim_edges(lin, so.outline_px, 2.0)) q.push_back(e.point);
+                for (const RimEdge& e : find_rim_edges(lin, so.outline_px, rim_band(best.r))) q.push_back(e.point);
                 rays.resize(q.size());
                 camera->unproject(q.data(), q.size(), rays.data());
                 RobustFit h = fit_cone(rays, camera->focal_length_px(), axis, alpha);

@@ -11,6 +11,7 @@
 #include "lighting/lights.hpp"
 #include "lighting/sh.hpp"
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -37,7 +38,7 @@ std::string lower(std::string s) {
 }
 
 struct Image {
-    Photo photo;
+    BallPhoto photo;
     int set = 0;
     std::optional<CameraModel> camera;  // real or virtual (far camera), once the ball is found
     bool real_camera = false;
@@ -51,7 +52,7 @@ CameraModel far_camera(const BallFit& fit, int width, int height) {
 }
 
 // The camera that took `p`, if anything says: --camera, --fov-deg, or EXIF's focal length.
-std::optional<CameraModel> camera_for(const Photo& p, const BallOptions& o, const std::optional<CameraModel>& model,
+std::optional<CameraModel> camera_for(const BallPhoto& p, const BallOptions& o, const std::optional<CameraModel>& model,
                                       std::string& source) {
     const int W = p.rgb8.cols, H = p.rgb8.rows;
     if (model) {
@@ -91,7 +92,7 @@ void set_exposures(std::vector<Image>& images, const BallOptions& o) {
         }
     for (size_t i = 0; i < images.size(); ++i) {
         BallImageReport& r = images[i].report;
-        const Photo& p = images[i].photo;
+        const BallPhoto& p = images[i].photo;
         if (!o.exposures_s.empty()) {
             require(o.exposures_s[i] > 0 && std::isfinite(o.exposures_s[i]), "--exposure-s: value " + std::to_string(i + 1) + " must be > 0");
             r.exposure_s = o.exposures_s[i];
@@ -183,7 +184,6 @@ SetMap merge_set(std::vector<Image>& images, int set, const Response& response, 
 float luminance(const cv::Vec3f& c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
 
 Mat3 rotation_xyz(double ax, double ay, double az) {
-    cv::Matx31d r;
     cv::Matx33d R;
     const auto rot = [](const Vec3& v) {
         cv::Matx33d M;
@@ -191,13 +191,12 @@ Mat3 rotation_xyz(double ax, double ay, double az) {
         return M;
     };
     R = rot(Vec3(0, 0, az)) * rot(Vec3(0, ay, 0)) * rot(Vec3(ax, 0, 0));
-    (void)r;
     return R;
 }
 
 // Rotation Q (x_a = Q x_b) that best aligns the second set's map b with a on their overlap:
 // log-luminance difference, confidence-weighted, on 64x32 maps; a search over the azimuth
-// every 5 deg, then coordinate descent on three angles.
+// and the tilt about +x every 10 deg, then coordinate descent on three angles.
 Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, double& residual, double& overlap_sr) {
     const int h = 32, w = 64;
     const cv::Mat ea = envmap_resample(a.env, h), eb = envmap_resample(b.env, h);
@@ -226,11 +225,12 @@ Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, do
         return ws > 0.05 ? s / ws : 1e9;  // too little overlap: no alignment
     };
     double best = 1e18, bx = 0, by = 0, bz = 0;
-    for (int k = 0; k < 72; ++k) {
-        const double az = deg2rad(5.0 * k);
-        const double c = cost(rotation_xyz(0, 0, az), nullptr);
-        if (c < best) best = c, bz = az;
-    }
+    for (int k = 0; k < 36; ++k)
+        for (int t = -3; t <= 3; ++t) {
+            const double az = deg2rad(10.0 * k), tilt = deg2rad(10.0 * t);
+            const double c = cost(rotation_xyz(tilt, 0, az), nullptr);
+            if (c < best) best = c, bx = tilt, bz = az;
+        }
     for (double step = deg2rad(4); step > deg2rad(0.1); step *= 0.5) {
         bool moved = true;
         while (moved) {
@@ -347,8 +347,8 @@ Mat3 user_turn(const Vec3& up, double rotate_deg) {
     return A * U;
 }
 
-Photo load_photo(const std::string& path) {
-    Photo p;
+BallPhoto load_photo(const std::string& path) {
+    BallPhoto p;
     p.file = path;
     if (!fs::exists(path)) fail(Status::IO, path + ": no such file");
     const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
@@ -386,7 +386,9 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
     for (size_t i = 0; i < total; ++i) {
         const std::string& file = i < o.images.size() ? o.images[i] : o.back_images[i - o.images.size()];
         progress(0.6 * i / total, "decode and find the ball");
-        Image im{load_photo(file), i < o.images.size() ? 0 : 1};
+        Image im;
+        im.photo = load_photo(file);
+        im.set = i < o.images.size() ? 0 : 1;
         im.report.file = file;
         im.report.set = im.set;
         im.report.width = im.photo.rgb8.cols;
@@ -418,28 +420,29 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
     require(!(recover && all_linear), "--response recover: RAW data is linear, there is nothing to recover");
 
     int perspective = 0;
-    for (size_t i = 0; i < images.size(); ++i) {
+    auto fit_image = [&](size_t i, const std::optional<BallCircle>& hint) {
         Image& im = images[i];
-        progress(0.6 * (i + 0.5) / total, "decode and find the ball");
         std::string source;
         const std::optional<CameraModel> cam = camera_for(im.photo, o, model, source);
         im.report.camera = source;
         BallFindOptions fo;
         fo.response = recover ? Response() : response;
         if (!o.circles.empty()) fo.given = o.circles.size() == 1 ? o.circles[0] : o.circles[i];
+        else if (hint) fo.given = hint;
         im.report.fit = find_ball(im.photo.rgb8, cam ? &*cam : nullptr, fo);
         const BallFit& f = im.report.fit;
         if (!f.found) {
             im.report.why = f.why;
-            continue;
+            return;
         }
         // A ball cut by the frame's edge would be unwrapped from a partial outline.
         if (f.centre_px.x - f.radius_px < -1 || f.centre_px.y - f.radius_px < -1 ||
             f.centre_px.x + f.radius_px > im.photo.rgb8.cols || f.centre_px.y + f.radius_px > im.photo.rgb8.rows) {
             im.report.why = "the ball is cut by the image's edge";
-            continue;
+            return;
         }
         im.report.used = true;
+        im.report.why.clear();
         im.real_camera = cam.has_value();
         im.camera = cam ? *cam : far_camera(f, im.photo.rgb8.cols, im.photo.rgb8.rows);
         const Vec3 axis = cam ? f.axis_c : Vec3(0, 0, 1);
@@ -448,6 +451,31 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
         im.pose.R = ball_frame(axis) * Q.t();
         im.pose.t = axis * D;
         perspective += cam ? 1 : 0;
+    };
+    for (size_t i = 0; i < images.size(); ++i) {
+        progress(0.6 * (i + 0.5) / total, "decode and find the ball");
+        fit_image(i, std::nullopt);
+    }
+    // A bracket's darkest frame may show little but the sun: searched again around the ball of
+    // the nearest exposure of its set that found it (a crop's size difference split evenly).
+    for (size_t i = 0; i < images.size(); ++i) {
+        if (images[i].report.used || !o.circles.empty()) continue;
+        for (size_t d = 1; d < images.size(); ++d) {
+            const size_t cand[2] = {i + d, i - d};
+            bool done = false;
+            for (size_t j : cand) {
+                if (j >= images.size() || images[j].set != images[i].set || !images[j].report.used) continue;
+                const BallFit& g = images[j].report.fit;
+                const double dx = 0.5 * (images[i].photo.rgb8.cols - images[j].photo.rgb8.cols);
+                const double dy = 0.5 * (images[i].photo.rgb8.rows - images[j].photo.rgb8.rows);
+                const std::string why = images[i].report.why;
+                fit_image(i, BallCircle{g.centre_px.x + dx, g.centre_px.y + dy, g.radius_px});
+                if (!images[i].report.used) images[i].report.why = why + "; also around " + fs::path(images[j].report.file).filename().string() + "'s ball: " + images[i].report.why;
+                done = true;
+                break;
+            }
+            if (done) break;
+        }
     }
     for (int set = 0; set < 2; ++set) {
         int used = 0, in_set = 0;

@@ -127,6 +127,7 @@ struct DirectionScore {
 };
 DirectionScore direction_error(const Studio& studio, const Shot& s, const BallOptions& base, const std::string& dir) {
     BallOptions o = base;
+    fs::create_directories(dir);
     o.images = {write_png(s.rgb8, dir + "/ball.png")};
     o.exposures_s = {s.exposure_s};
     o.response = "srgb";
@@ -137,11 +138,24 @@ DirectionScore direction_error(const Studio& studio, const Shot& s, const BallOp
     const cv::Mat conf = load_image(dir + "/out/confidence.exr");
     const cv::Mat truth = truth_in_w(studio.truth_environment(256), s.T_cm, s.center_c, 128);
     std::vector<double> err;
-    for (int v = 0; v < env.rows; ++v)
-        for (int u = 0; u < env.cols; ++u)
-            if (conf.at<float>(v, u) > 0.5f)
-                err.push_back(rad2deg(angle_between(decode_direction(env.at<cv::Vec3f>(v, u)), decode_direction(truth.at<cv::Vec3f>(v, u)))));
-    EXPECT_GT(err.size(), 1000u);
+    // 4x4-texel blocks of the seen texels: the 8-bit code's quantisation and the noise average
+    // out, the mapping's own error stays.
+    cv::Mat seen = conf > 0.5f, mask;
+    seen.convertTo(mask, CV_32F, 1.0 / 255);
+    cv::Mat mask3, env_seen, truth_seen;
+    cv::merge(std::vector<cv::Mat>(3, mask), mask3);
+    env_seen = env.mul(mask3);
+    truth_seen = truth.mul(mask3);
+    const cv::Mat be = envmap_resample(env_seen, 32), bt = envmap_resample(truth_seen, 32), bm = envmap_resample(mask3, 32);
+    for (int v = 0; v < be.rows; ++v)
+        for (int u = 0; u < be.cols; ++u) {
+            const float m = bm.at<cv::Vec3f>(v, u)[0];
+            if (m < 0.999f) continue;
+            err.push_back(rad2deg(angle_between(decode_direction(be.at<cv::Vec3f>(v, u) / m), decode_direction(bt.at<cv::Vec3f>(v, u) / m))));
+        }
+    std::printf("  fit: centre %.2f px off, radius %+.2f px\n", cv::norm(rep.images[0].fit.centre_px - s.outline.outline_center_px),
+                rep.images[0].fit.radius_px - s.outline.radius_px);
+    EXPECT_GT(err.size(), 100u);
     return {median(err), percentile(err, 0.95), rep.coverage};
 }
 
@@ -263,7 +277,8 @@ TEST(BallBack, SecondSideFillsTheBlindSpot) {
                 one.blind_spot.c_str(), two.coverage, two.blind_spot.c_str(), rot_err);
     EXPECT_EQ(one.blind_spot, "empty (zero confidence)");
     EXPECT_NE(two.blind_spot.find("filled"), std::string::npos);
-    EXPECT_GT(two.coverage, one.coverage + 0.05);
+    EXPECT_GT(two.coverage, one.coverage);
+    EXPECT_GT(two.coverage, 0.999);
     EXPECT_LT(rot_err, 2.0);  // the 64x32 alignment's steps end at 0.125 deg; the maps' own error dominates
 }
 
@@ -282,7 +297,7 @@ TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
     bgr.convertTo(b16, CV_16U, 257);
     cv::imwrite(dir + "/b16.tif", b16);
     for (const char* name : {"b.jpg", "b.png", "b8.tif", "b16.tif"}) {
-        const Photo p = load_photo(dir + "/" + name);
+        const BallPhoto p = load_photo(dir + "/" + name);
         ASSERT_EQ(p.rgb8.type(), CV_8UC3) << name;
         const BallFit f = find_ball(p.rgb8, nullptr);
         ASSERT_TRUE(f.found) << name << ": " << f.why;
@@ -353,5 +368,46 @@ TEST(BallFrame, UpAndAzimuthTurnW) {
     EXPECT_NEAR(cv::norm(user_turn(Vec3(0, 0, 1), 90) * Vec3(1, 0, 0) - Vec3(0, 1, 0)), 0, 1e-12);
 }
 
+TEST(BallDebug, Bias) {
+    using namespace ball_scene;
+    const CameraModel cam = CameraModel::pinhole_from_fov(800, 600, 50);
+    const Studio studio(studio_options(fixtures::hdri("courtyard")), cam);
+    const Rig& rig = studio.options().rig;
+    for (int k = 0; k < 4; ++k) {
+        Realism r;
+        r.post = k & 1;
+        r.photographer = k & 2;
+        r.vignetting = 0;
+        const Pose T = camera_pose(rig, distance_for(cam, rig, 0.1), 0, 10, 0);
+        const Shot s = shoot(studio, T, studio.suggested_exposure(), 4, r);
+        const BallFit f = find_ball(s.rgb8, nullptr);
+        {
+            cv::Mat im = s.rgb8.clone();
+            for (size_t q = 0; q < f.edges_px.size(); ++q)
+                cv::circle(im, f.edges_px[q], 1, f.edge_inlier[q] ? cv::Scalar(0, 255, 0) : cv::Scalar(255, 0, 0), -1);
+            cv::circle(im, f.centre_px, static_cast<int>(f.radius_px), cv::Scalar(0, 255, 255), 1);
+            const cv::Rect roi(static_cast<int>(f.centre_px.x - 1.3 * f.radius_px), static_cast<int>(f.centre_px.y - 1.3 * f.radius_px),
+                               static_cast<int>(2.6 * f.radius_px), static_cast<int>(2.6 * f.radius_px));
+            cv::Mat crop;
+            cv::resize(im(roi & cv::Rect(0, 0, im.cols, im.rows)), crop, cv::Size(), 3, 3, cv::INTER_NEAREST);
+            save_image(crop, "/tmp/ball_dbg" + std::to_string(k) + ".png");
+        }
+        const cv::Point2d e = f.centre_px - s.outline.outline_center_px;
+        double quad[4] = {0, 0, 0, 0};
+        int qn[4] = {0, 0, 0, 0};
+        for (size_t q = 0; q < f.edges_px.size(); ++q) {
+            if (!f.edge_inlier[q]) continue;
+            const cv::Point2d d = f.edges_px[q] - s.outline.outline_center_px;
+            const double a = std::atan2(d.y, d.x);
+            const int k4 = static_cast<int>(std::floor((a + kPi / 4) / (kPi / 2)) + 4) % 4;  // 0 right, 1 bottom, 2 left, 3 top
+            quad[k4] += std::hypot(d.x, d.y) - s.outline.radius_px;
+            ++qn[k4];
+        }
+        std::printf("  radial residual vs truth: right %.3f (%d) bottom %.3f (%d) left %.3f (%d) top %.3f (%d)\n", quad[0] / std::max(1, qn[0]), qn[0],
+                    quad[1] / std::max(1, qn[1]), qn[1], quad[2] / std::max(1, qn[2]), qn[2], quad[3] / std::max(1, qn[3]), qn[3]);
+        std::printf("post %d photographer %d: err (%.3f, %.3f) radius %+.3f, inliers %d/%d rms %.3f\n", r.post, r.photographer, e.x, e.y,
+                    f.radius_px - s.outline.radius_px, f.inliers, f.edges, f.rim_rms_px);
+    }
+}
 }  // namespace
 }  // namespace pt

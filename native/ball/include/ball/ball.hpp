@@ -30,7 +30,7 @@ namespace pt {
 // ---------------------------------------------------------------- photos
 // One photograph as decoded: 8-bit RGB codes (through `response`: sRGB for JPEG/PNG/8-bit
 // TIFF, the sRGB encoding of the linear data for 16-bit and RAW), and what its file says.
-struct Photo {
+struct BallPhoto {
     std::string file;
     cv::Mat rgb8;              // CV_8UC3
     bool linear_source = false;  // RAW: the codes are the sRGB encoding of linear sensor data
@@ -38,7 +38,7 @@ struct Photo {
     double iso = 0, f_number = 0, focal_mm = 0, focal_35mm = 0;  // 0: unknown
 };
 // Throws pt::Error naming the file when it cannot be read.
-Photo load_photo(const std::string& path);
+BallPhoto load_photo(const std::string& path);
 
 // ---------------------------------------------------------------- finding the ball
 struct BallCircle {
