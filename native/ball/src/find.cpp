@@ -292,6 +292,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             for (size_t k = 0; k < pts.size(); ++k)
                 if (std::fabs(std::hypot(pts[k].x - fitted.cx, pts[k].y - fitted.cy) - fitted.r) < 1.0)
                     score += std::min(1.0, strength[k] / (3 * clutter));
+            if (std::getenv("PT_BALL_DEBUG")) std::fprintf(stderr, "cand (%.1f %.1f %.1f) -> (%.1f %.1f %.1f) score %.3f\n", c.cx, c.cy, c.r, fitted.cx, fitted.cy, fitted.r, score / n);
             scored.push_back({fitted, score / n});
         };
         for (const BallCircle& c : candidates) score_candidate(c);

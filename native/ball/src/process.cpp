@@ -7,6 +7,7 @@
 #include "core/rig.hpp"
 #include "hdr/hdr.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 #include "lighting/lighting_json.hpp"
 #include "lighting/lights.hpp"
 #include "lighting/sh.hpp"
@@ -66,6 +67,11 @@ std::optional<CameraModel> camera_for(const BallPhoto& p, const BallOptions& o, 
     if (o.fov_deg > 0) {
         source = "fov " + std::to_string(o.fov_deg).substr(0, 5) + " deg";
         return CameraModel::pinhole_from_fov(W, H, o.fov_deg);
+    }
+    if (p.focal_mm > 0 && p.sensor_width_mm > 0) {
+        const double f = p.focal_mm * W / p.sensor_width_mm;
+        source = "exif focal length and sensor size";
+        return CameraModel("LENSMODEL_PINHOLE", {f, f, 0.5 * (W - 1), 0.5 * (H - 1)}, W, H);
     }
     if (p.focal_35mm > 0) {
         // The 35 mm equivalent matches the full frame's diagonal (43.27 mm).
@@ -348,18 +354,41 @@ Mat3 user_turn(const Vec3& up, double rotate_deg) {
 }
 
 BallPhoto load_photo(const std::string& path) {
+    const Photo raw = read_photo(path);  // names the file on any refusal
     BallPhoto p;
     p.file = path;
-    if (!fs::exists(path)) fail(Status::IO, path + ": no such file");
-    const cv::Mat raw = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
-    if (raw.empty()) fail(Status::Format, path + ": not an image OpenCV can decode (JPEG, PNG, TIFF)");
-    cv::Mat bgr;
-    if (raw.channels() == 1) cv::cvtColor(raw, bgr, cv::COLOR_GRAY2BGR);
-    else if (raw.channels() == 4) cv::cvtColor(raw, bgr, cv::COLOR_BGRA2BGR);
-    else bgr = raw;
-    if (bgr.depth() == CV_16U) bgr.convertTo(bgr, CV_8U, 1.0 / 257);  // 16-bit codes of the same curve
-    else if (bgr.depth() != CV_8U) fail(Status::Format, path + ": pixel depth not 8 or 16 bits");
-    cv::cvtColor(bgr, p.rgb8, cv::COLOR_BGR2RGB);
+    p.linear_source = raw.info.linear;
+    const PhotoMetadata& m = raw.info.metadata;
+    p.exposure_s = m.exposure_s.value_or(0);
+    p.iso = m.iso.value_or(0);
+    p.f_number = m.f_number.value_or(0);
+    p.focal_mm = m.focal_length_mm.value_or(0);
+    p.focal_35mm = m.focal_length_35mm.value_or(0);
+    p.sensor_width_mm = m.sensor_width_mm.value_or(0);
+    cv::Mat rgb;
+    if (raw.image.channels() == 1) cv::cvtColor(raw.image, rgb, cv::COLOR_GRAY2RGB);
+    else if (raw.image.channels() == 4) cv::cvtColor(raw.image, rgb, cv::COLOR_RGBA2RGB);
+    else rgb = raw.image;
+    if (rgb.depth() == CV_8U) {
+        p.rgb8 = rgb;
+    } else if (!p.linear_source) {
+        rgb.convertTo(p.rgb8, CV_8U, 1.0 / 257);  // 16-bit codes of the same curve
+    } else {
+        // RAW: linear sensor data, encoded through the sRGB curve (whose inverse the merge
+        // applies exactly): 8-bit sRGB keeps ~0.4% steps where linear 8-bit would lose the darks.
+        static const std::vector<uint8_t> lut = [] {
+            std::vector<uint8_t> t(65536);
+            Response srgb;
+            for (int v = 0; v < 65536; ++v) t[v] = cv::saturate_cast<uint8_t>(255 * srgb.to_code(v / 65535.0) + 0.5);
+            return t;
+        }();
+        p.rgb8.create(rgb.size(), CV_8UC3);
+        for (int y = 0; y < rgb.rows; ++y) {
+            const uint16_t* s = rgb.ptr<uint16_t>(y);
+            uint8_t* d = p.rgb8.ptr<uint8_t>(y);
+            for (int x = 0; x < 3 * rgb.cols; ++x) d[x] = lut[s[x]];
+        }
+    }
     return p;
 }
 
@@ -417,7 +446,7 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
         recover = distinct.size() >= 3;
         rep.response_source = recover ? "recovered from the bracket (Debevec-Malik, the ball's pixels)" : "sRGB assumed";
     }
-    require(!(recover && all_linear), "--response recover: RAW data is linear, there is nothing to recover");
+    require(!(all_linear && !o.response.empty()), "--response " + o.response + ": RAW data is decoded linear, no response curve applies");
 
     int perspective = 0;
     auto fit_image = [&](size_t i, const std::optional<BallCircle>& hint) {

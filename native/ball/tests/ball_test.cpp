@@ -5,6 +5,7 @@
 #include "core/json.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
 #include "lighting/lighting_json.hpp"
 #include "lighting/sh.hpp"
 
@@ -302,6 +303,67 @@ TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
         const BallFit f = find_ball(p.rgb8, nullptr);
         ASSERT_TRUE(f.found) << name << ": " << f.why;
         EXPECT_LT(cv::norm(f.centre_px - s.outline.outline_center_px), 0.5) << name;
+    }
+}
+
+// Photographers' files: JPEG with EXIF (exposure, ISO, f-number, 35 mm focal length: the camera
+// and the bracket come from the files alone), and a RAW bracket the project writes as DNG.
+TEST(BallFormats, JpegWithExifAndDngBracket) {
+    const std::string dir = fixtures::scratch("ball_exif_dng");
+    const CameraModel cam = CameraModel::pinhole_from_fov(1200, 900, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("sunset")), cam);
+    const Rig& rig = studio.options().rig;
+    const Pose T = camera_pose(rig, distance_for(cam, rig, 0.12), 0, 15, 0);
+    cv::Mat L = studio.render_radiance(T);
+    const Vec3 center_c = T.to_camera(rig.sphere_center_m);
+    const SphereOutline outline = sphere_outline(cam, center_c, rig.sphere_radius_m, 256);
+    add_realism(L, outline, Realism{});
+    const double t0 = studio.suggested_exposure();
+    // 35 mm equivalent of this pinhole: the diagonal's field of view.
+    const double f35 = cam.focal_length_px() * 43.2666 / std::hypot(1200.0, 900.0);
+    std::vector<std::string> jpegs, dngs;
+    for (int k = 0; k < 3; ++k) {
+        const double t = t0 * std::pow(8.0, k - 1);
+        PhotoMetadata m;
+        m.exposure_s = t;
+        m.iso = 100;
+        m.f_number = 4;
+        m.focal_length_35mm = f35;
+        jpegs.push_back(dir + "/ball_" + std::to_string(k) + ".jpg");
+        write_jpeg(jpegs.back(), studio.film(L, t, 40 + k), 95, m);
+        cv::Mat linear16(L.size(), CV_16UC3);
+        for (int y = 0; y < L.rows; ++y)
+            for (int x = 0; x < L.cols; ++x)
+                for (int c = 0; c < 3; ++c)
+                    linear16.at<cv::Vec3w>(y, x)[c] = cv::saturate_cast<uint16_t>(65535 * std::min(1.0, L.at<cv::Vec3f>(y, x)[c] * t));
+        dngs.push_back(dir + "/ball_" + std::to_string(k) + ".dng");
+        write_dng(dngs.back(), linear16, m);
+    }
+    const cv::Mat truth = truth_in_w(studio.truth_environment(256), T, center_c, 64);
+    for (const auto& [files, name] : {std::pair{jpegs, "jpeg"}, std::pair{dngs, "dng"}}) {
+        BallOptions o;
+        o.images = files;
+        o.env_height = 64;
+        const BallReport rep = process_ball(o, dir + "/out_" + name);
+        for (size_t k = 0; k < rep.images.size(); ++k) {
+            EXPECT_TRUE(rep.images[k].used) << rep.images[k].file << ": " << rep.images[k].why;
+            EXPECT_EQ(rep.images[k].exposure_source, "exif");
+            EXPECT_NEAR(rep.images[k].exposure_s, t0 * std::pow(8.0, static_cast<double>(k) - 1), 1e-6 * t0);
+            EXPECT_EQ(rep.images[k].camera, "exif 35mm focal") << name;
+        }
+        EXPECT_EQ(rep.mapping, "perspective");
+        const cv::Mat env = load_image(dir + "/out_" + std::string(name) + "/env.exr"), conf = load_image(dir + "/out_" + std::string(name) + "/confidence.exr");
+        std::vector<double> rel;
+        for (int v = 0; v < env.rows; ++v)
+            for (int u = 0; u < env.cols; ++u) {
+                if (conf.at<float>(v, u) < 0.5f) continue;
+                const double lt = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u))), le = luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u)));
+                if (lt > 0) rel.push_back(std::fabs(le - lt) / lt);
+            }
+        std::printf("%s bracket (%s): relative radiance error median %.3f p95 %.3f\n", name, rep.response_source.c_str(),
+                    median(rel), percentile(rel, 0.95));
+        // The post and the photographer are in the photos, not in the truth: the median only.
+        EXPECT_LT(median(rel), 0.12) << name;
     }
 }
 

@@ -28,14 +28,15 @@
 namespace pt {
 
 // ---------------------------------------------------------------- photos
-// One photograph as decoded: 8-bit RGB codes (through `response`: sRGB for JPEG/PNG/8-bit
-// TIFF, the sRGB encoding of the linear data for 16-bit and RAW), and what its file says.
+// One photograph as read_photo decodes it (imageio/photo.hpp), as 8-bit RGB codes: JPEG, PNG
+// and TIFF as stored (16-bit divided by 257, the same curve), camera RAW's linear data encoded
+// through the sRGB curve (linear_source; the merge inverts it exactly), and its EXIF.
 struct BallPhoto {
     std::string file;
     cv::Mat rgb8;              // CV_8UC3
     bool linear_source = false;  // RAW: the codes are the sRGB encoding of linear sensor data
     double exposure_s = 0;     // 0: unknown
-    double iso = 0, f_number = 0, focal_mm = 0, focal_35mm = 0;  // 0: unknown
+    double iso = 0, f_number = 0, focal_mm = 0, focal_35mm = 0, sensor_width_mm = 0;  // 0: unknown
 };
 // Throws pt::Error naming the file when it cannot be read.
 BallPhoto load_photo(const std::string& path);
