@@ -310,7 +310,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         if (score > best_score) best_score = score, best = c;
     const BallCircle top = best;
     for (const auto& [c, score] : scored)
-        if (score >= 0.6 * best_score && c.r > best.r && std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + 2 &&
+        if (score >= 0.75 * best_score && c.r > best.r && std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + 2 &&
             c.r < 1.6 * top.r)
             best = c;
     if (best_score < 0.2) {

@@ -201,24 +201,31 @@ Mat3 rotation_xyz(double ax, double ay, double az) {
 }
 
 // Rotation Q (x_a = Q x_b) that best aligns the second set's map b with a on their overlap:
-// log-luminance difference, confidence-weighted, on 64x32 maps; a search over the azimuth
-// and the tilt about +x every 10 deg, then coordinate descent on three angles.
+// log-luminance difference, confidence-weighted: on 64x32 maps a search over the azimuth
+// and the tilt about +x every 10 deg, then coordinate descent on three angles on 256x128 maps.
 Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, double& residual, double& overlap_sr) {
-    const int h = 32, w = 64;
-    const cv::Mat ea = envmap_resample(a.env, h), eb = envmap_resample(b.env, h);
-    const cv::Mat ca = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, a.confidence), c3); return c3; }(), h);
-    const cv::Mat cb = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, b.confidence), c3); return c3; }(), h);
+    int h = 32, w = 64;
+    cv::Mat ea, eb, ca, cb;
+    auto level = [&](int rows) {
+        h = std::min(rows, a.env.rows);
+        w = 2 * h;
+        ea = envmap_resample(a.env, h);
+        eb = envmap_resample(b.env, h);
+        ca = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, a.confidence), c3); return c3; }(), h);
+        cb = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, b.confidence), c3); return c3; }(), h);
+    };
+    level(32);
     auto cost = [&](const Mat3& Q, double* sr) {
         double s = 0, ws = 0, area = 0;
         for (int v = 0; v < h; ++v) {
             const double omega = envmap_texel_solid_angle(v, w, h);
             for (int u = 0; u < w; ++u) {
                 const float wa = ca.at<cv::Vec3f>(v, u)[0];
-                if (wa < 0.3f) continue;
+                if (wa < 0.5f) continue;
                 const Vec3 d = envmap_direction(u, v, w, h);
                 const Vec3 db = Q.t() * d;
                 const float wb = envmap_bilinear(cb, db)[0];
-                if (wb < 0.3f) continue;
+                if (wb < 0.5f) continue;
                 const double la = std::log(1e-4 + luminance(ea.at<cv::Vec3f>(v, u)));
                 const double lb = std::log(1e-4 + luminance(envmap_bilinear(eb, db)));
                 const double wt = wa * wb * omega;
@@ -237,7 +244,9 @@ Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, do
             const double c = cost(rotation_xyz(tilt, 0, az), nullptr);
             if (c < best) best = c, bx = tilt, bz = az;
         }
-    for (double step = deg2rad(4); step > deg2rad(0.1); step *= 0.5) {
+    level(128);  // the descent on finer maps: a 64-row texel is 2.8 deg
+    best = cost(rotation_xyz(bx, by, bz), nullptr);
+    for (double step = deg2rad(4); step > deg2rad(0.05); step *= 0.5) {
         bool moved = true;
         while (moved) {
             moved = false;
@@ -498,8 +507,30 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
                 const double dx = 0.5 * (images[i].photo.rgb8.cols - images[j].photo.rgb8.cols);
                 const double dy = 0.5 * (images[i].photo.rgb8.rows - images[j].photo.rgb8.rows);
                 const std::string why = images[i].report.why;
-                fit_image(i, BallCircle{g.centre_px.x + dx, g.centre_px.y + dy, g.radius_px});
-                if (!images[i].report.used) images[i].report.why = why + "; also around " + fs::path(images[j].report.file).filename().string() + "'s ball: " + images[i].report.why;
+                const BallCircle hint{g.centre_px.x + dx, g.centre_px.y + dy, g.radius_px};
+                const std::string neighbour = fs::path(images[j].report.file).filename().string();
+                fit_image(i, hint);
+                if (!images[i].report.used && !images[j].real_camera) {
+                    // Too dark to show its rim (only the sun, say): the neighbour's circle is
+                    // the best estimate; its few pixels of shake cost ~ shake / radius rad.
+                    BallFit& f = images[i].report.fit;
+                    f = g;
+                    f.centre_px = cv::Point2d(hint.cx, hint.cy);
+                    f.edges_px.clear();
+                    f.edge_inlier.clear();
+                    for (cv::Point2d& q : f.outline_px) q += cv::Point2d(dx, dy);
+                    f.rim_rms_px = 0;
+                    f.edges = f.inliers = 0;
+                    Image& im = images[i];
+                    im.report.used = true;
+                    im.real_camera = false;
+                    im.camera = far_camera(f, im.photo.rgb8.cols, im.photo.rgb8.rows);
+                    im.pose.R = ball_frame(Vec3(0, 0, 1)) * Q.t();
+                    im.pose.t = Vec3(0, 0, kVirtualRadius / std::sin(kFarAngularRadius));
+                    im.report.why = why + "; circle taken from " + neighbour + " (shifted by half the size difference)";
+                } else if (!images[i].report.used) {
+                    images[i].report.why = why + "; also around " + neighbour + "'s ball: " + images[i].report.why;
+                }
                 done = true;
                 break;
             }
