@@ -82,6 +82,11 @@ struct FrameExposure {
 };
 FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
                              std::optional<double> listed_gain, const PhotoMetadata& exif);
+// The same, reading the file's EXIF only when the list leaves a field out. A file that cannot
+// be read is an error only when its exposure time is needed (then the message says both);
+// for a missing gain it is left for the frame's own read to report.
+FrameExposure frame_exposure(const std::string& file, const std::string& where, std::optional<double> listed_exposure_s,
+                             std::optional<double> listed_gain);
 
 // Writes 8-bit RGB (CV_8UC3, RGB order) as a JPEG through OpenCV's encoder, with EXIF written
 // through exiv2: ExposureTime, ISOSpeedRatings, FNumber, FocalLength, FocalLengthIn35mmFilm,
@@ -97,8 +102,8 @@ enum class DngLayout { LinearRaw, BayerRggb };
 // A DNG for tests and round trips, written with libtiff: 16 bits per sample, DNGVersion 1.4, a
 // colour matrix that makes the camera space linear sRGB, neutral white balance, black 0, white
 // 65535, and the EXIF (exposure time, ISO, f-number, focal length, make, model) that
-// `metadata` holds. `linear16` is CV_16UC3 in RGB order (Bayer: sampled at each site's colour;
-// even width and height).
+// `metadata` holds. `linear16` is CV_16UC3 in RGB order, at least 22x22 (LibRaw's smallest
+// raw); Bayer: sampled at each site's colour, even width and height.
 void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMetadata& metadata = {},
                DngLayout layout = DngLayout::LinearRaw);
 
