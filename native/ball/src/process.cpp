@@ -450,10 +450,9 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
     } else if (all_linear) {
         rep.response_source = "RAW: linear sensor data";
     } else {
-        std::set<double> distinct;
-        for (const Image& im : images) distinct.insert(im.report.exposure_s * im.report.gain);
-        recover = distinct.size() >= 3;
-        rep.response_source = recover ? "recovered from the bracket (Debevec-Malik, the ball's pixels)" : "sRGB assumed";
+        // Cameras and phones write sRGB; recovering the curve from a few hundred ball pixels is
+        // asked for (--response recover), not assumed.
+        rep.response_source = "sRGB assumed";
     }
     require(!(all_linear && !o.response.empty()), "--response " + o.response + ": RAW data is decoded linear, no response curve applies");
 
