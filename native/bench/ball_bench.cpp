@@ -23,7 +23,7 @@ const int kW = 4000, kH = 3000;
 
 struct Bench {
     std::unique_ptr<Studio> studio;
-    Shot shot;
+    std::unique_ptr<Shot> shot;
     std::string jpeg;
 };
 
@@ -42,11 +42,11 @@ const Bench& bench() {
     o.supersampling = 1;
     o.threads = 0;
     b->studio = std::make_unique<Studio>(o, CameraModel::pinhole_from_fov(kW, kH, 60));
-    b->shot = make_shot(*b->studio, 0.06, 10, 1);
+    b->shot = std::make_unique<Shot>(make_shot(*b->studio, 0.06, 10, 1));
     const std::string dir = fixtures::scratch("ball_bench");
     b->jpeg = dir + "/ball.jpg";
     cv::Mat bgr;
-    cv::cvtColor(b->shot.rgb8, bgr, cv::COLOR_RGB2BGR);
+    cv::cvtColor(b->shot->rgb8, bgr, cv::COLOR_RGB2BGR);
     cv::imwrite(b->jpeg, bgr, {cv::IMWRITE_JPEG_QUALITY, 92});
     return *b;
 }
@@ -58,7 +58,7 @@ void accuracy_table() {
     struct Case { double frac, off; };
     int seed = 10;
     for (const Case c : {Case{0.03, 0}, Case{0.06, 10}, Case{0.15, 20}}) {
-        const Shot s = c.frac == 0.06 ? b.shot : make_shot(*b.studio, c.frac, c.off, ++seed);
+        const Shot s = c.frac == 0.06 ? *b.shot : make_shot(*b.studio, c.frac, c.off, ++seed);
         const BallFit f = find_ball(s.rgb8, nullptr);
         const BallCircle h = hough_circle(s.rgb8);
         const cv::Point2d t = s.outline.outline_center_px;
@@ -76,19 +76,19 @@ BENCHMARK(BM_Decode)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggre
 
 void BM_FindCircle(benchmark::State& state) {
     const Bench& b = bench();
-    for (auto _ : state) benchmark::DoNotOptimize(find_ball(b.shot.rgb8, nullptr));
+    for (auto _ : state) benchmark::DoNotOptimize(find_ball(b.shot->rgb8, nullptr));
 }
 BENCHMARK(BM_FindCircle)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 void BM_FindCone(benchmark::State& state) {
     const Bench& b = bench();
-    for (auto _ : state) benchmark::DoNotOptimize(find_ball(b.shot.rgb8, &b.studio->camera()));
+    for (auto _ : state) benchmark::DoNotOptimize(find_ball(b.shot->rgb8, &b.studio->camera()));
 }
 BENCHMARK(BM_FindCone)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
 void BM_HoughCircles(benchmark::State& state) {
     const Bench& b = bench();
-    for (auto _ : state) benchmark::DoNotOptimize(hough_circle(b.shot.rgb8));
+    for (auto _ : state) benchmark::DoNotOptimize(hough_circle(b.shot->rgb8));
 }
 BENCHMARK(BM_HoughCircles)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
@@ -96,7 +96,7 @@ BENCHMARK(BM_HoughCircles)->Unit(benchmark::kMillisecond)->Iterations(1)->Repeti
 void BM_Unwrap(benchmark::State& state) {
     const Bench& b = bench();
     const CameraModel& cam = b.studio->camera();
-    const BallFit f = find_ball(b.shot.rgb8, &cam);
+    const BallFit f = find_ball(b.shot->rgb8, &cam);
     Rig rig;
     rig.sphere_center_m = Vec3(0, 0, 0);
     Pose T;
@@ -106,7 +106,7 @@ void BM_Unwrap(benchmark::State& state) {
     u.env_height = static_cast<int>(state.range(0));
     u.threads = 1;
     u.want_codes = true;
-    for (auto _ : state) benchmark::DoNotOptimize(unwrap(b.shot.rgb8, cam, rig, T, u));
+    for (auto _ : state) benchmark::DoNotOptimize(unwrap(b.shot->rgb8, cam, rig, T, u));
 }
 BENCHMARK(BM_Unwrap)->Arg(256)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 

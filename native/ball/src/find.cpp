@@ -9,8 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -57,6 +55,23 @@ struct RobustFit {
     std::vector<uint8_t> inlier;
 };
 
+// The final residuals' inliers (within 2.5 robust sigmas) and their RMS.
+RobustFit classified(const std::vector<double>& e, double scale_floor) {
+    RobustFit f;
+    const double scale = mad_scale(e, scale_floor);
+    f.inlier.assign(e.size(), 0);
+    double ss = 0;
+    for (size_t i = 0; i < e.size(); ++i)
+        if (std::fabs(e[i]) <= 2.5 * scale) {
+            f.inlier[i] = 1;
+            ++f.inliers;
+            ss += e[i] * e[i];
+        }
+    f.rms = f.inliers ? std::sqrt(ss / f.inliers) : 0;
+    f.ok = f.inliers >= 5;
+    return f;
+}
+
 // Circle through edge points, geometric distance, IRLS.
 RobustFit fit_circle(const std::vector<cv::Point2d>& p, BallCircle& c, double scale_floor_px) {
     RobustFit f;
@@ -85,18 +100,7 @@ RobustFit fit_circle(const std::vector<cv::Point2d>& p, BallCircle& c, double sc
         if (cv::norm(step) < 1e-4) break;
     }
     for (size_t i = 0; i < n; ++i) e[i] = std::hypot(p[i].x - c.cx, p[i].y - c.cy) - c.r;
-    scale = mad_scale(e, scale_floor_px);
-    f.inlier.assign(n, 0);
-    double ss = 0;
-    for (size_t i = 0; i < n; ++i)
-        if (std::fabs(e[i]) <= 2.5 * scale) {
-            f.inlier[i] = 1;
-            ++f.inliers;
-            ss += e[i] * e[i];
-        }
-    f.rms = f.inliers ? std::sqrt(ss / f.inliers) : 0;
-    f.ok = f.inliers >= 5;
-    return f;
+    return classified(e, scale_floor_px);
 }
 
 void tangent_basis(const Vec3& a, Vec3& e1, Vec3& e2) {
@@ -133,18 +137,7 @@ RobustFit fit_cone(const std::vector<Vec3>& rays, double focal_px, Vec3& axis, d
         if (cv::norm(step) < 1e-10) break;
     }
     for (size_t i = 0; i < n; ++i) e[i] = (angle_between(rays[i], axis) - alpha) * focal_px;
-    const double scale = mad_scale(e, 0.1);
-    f.inlier.assign(n, 0);
-    double ss = 0;
-    for (size_t i = 0; i < n; ++i)
-        if (std::fabs(e[i]) <= 2.5 * scale) {
-            f.inlier[i] = 1;
-            ++f.inliers;
-            ss += e[i] * e[i];
-        }
-    f.rms = f.inliers ? std::sqrt(ss / f.inliers) : 0;
-    f.ok = f.inliers >= 5;
-    return f;
+    return classified(e, 0.1);
 }
 
 struct StrongEdge {
@@ -292,7 +285,6 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             for (size_t k = 0; k < pts.size(); ++k)
                 if (std::fabs(std::hypot(pts[k].x - fitted.cx, pts[k].y - fitted.cy) - fitted.r) < 1.0)
                     score += std::min(1.0, strength[k] / (3 * clutter));
-            if (std::getenv("PT_BALL_DEBUG")) std::fprintf(stderr, "cand (%.1f %.1f %.1f) -> (%.1f %.1f %.1f) score %.3f\n", c.cx, c.cy, c.r, fitted.cx, fitted.cy, fitted.r, score / n);
             scored.push_back({fitted, score / n});
         };
         for (const BallCircle& c : candidates) score_candidate(c);

@@ -45,6 +45,18 @@ double percentile(std::vector<double> v, double p) {
     return v[std::min(v.size() - 1, static_cast<size_t>(p * v.size()))];
 }
 
+// Relative luminance error against the truth of each texel seen with confidence >= 0.5.
+std::vector<double> relative_errors(const cv::Mat& env, const cv::Mat& conf, const cv::Mat& truth) {
+    std::vector<double> rel;
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u) {
+            if (conf.at<float>(v, u) < 0.5f) continue;
+            const double lt = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u))), le = luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u)));
+            if (lt > 0) rel.push_back(std::fabs(le - lt) / lt);
+        }
+    return rel;
+}
+
 std::string write_png(const cv::Mat& rgb8, const std::string& path) {
     save_image(rgb8, path);
     return path;
@@ -229,13 +241,7 @@ TEST(BallHdr, HandHeldBracketMergesWithoutGhosts) {
         const cv::Mat env = load_image(dir + "/out/env.exr"), conf = load_image(dir + "/out/confidence.exr");
         // The truth in the W of the first exposure (the others' W differ by their shake's roll only).
         const cv::Mat truth = truth_in_w(studio.truth_environment(256), shots[0].T_cm, shots[0].center_c, 128);
-        std::vector<double> rel;
-        for (int v = 0; v < env.rows; ++v)
-            for (int u = 0; u < env.cols; ++u) {
-                if (conf.at<float>(v, u) < 0.5f) continue;
-                const double lt = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u))), le = luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u)));
-                if (lt > 0) rel.push_back(std::fabs(le - lt) / lt);
-            }
+        const std::vector<double> rel = relative_errors(env, conf, truth);
         // The sun as the same measure finds it in both maps (the brightest texels' centroid).
         cv::Mat seen_env = env.clone();
         seen_env.setTo(cv::Scalar::all(0), conf <= 0);
@@ -378,13 +384,7 @@ TEST(BallFormats, JpegWithExifAndDngBracket) {
         }
         EXPECT_EQ(rep.mapping, "perspective");
         const cv::Mat env = load_image(dir + "/out_" + std::string(name) + "/env.exr"), conf = load_image(dir + "/out_" + std::string(name) + "/confidence.exr");
-        std::vector<double> rel;
-        for (int v = 0; v < env.rows; ++v)
-            for (int u = 0; u < env.cols; ++u) {
-                if (conf.at<float>(v, u) < 0.5f) continue;
-                const double lt = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u))), le = luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u)));
-                if (lt > 0) rel.push_back(std::fabs(le - lt) / lt);
-            }
+        const std::vector<double> rel = relative_errors(env, conf, truth);
         std::printf("%s bracket (%s): relative radiance error median %.3f p95 %.3f\n", name, rep.response_source.c_str(),
                     median(rel), percentile(rel, 0.95));
         // The post and the photographer are in the photos, not in the truth: the median only
