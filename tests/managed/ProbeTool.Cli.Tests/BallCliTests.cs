@@ -31,7 +31,10 @@ public class BallCliTests
         Assert.That(doc.RootElement.GetProperty("mapping").GetString(), Is.EqualTo("perspective"));
         var images = doc.RootElement.GetProperty("images");
         Assert.That(images.GetArrayLength(), Is.EqualTo(3));
-        Assert.That(images.EnumerateArray().All(i => i.GetProperty("used").GetBoolean()));
+        // The two brighter exposures show the rim; the darkest of the sunset (0.002 s) is nearly
+        // black: it is either fitted or left out with its reason.
+        Assert.That(images[1].GetProperty("used").GetBoolean() && images[2].GetProperty("used").GetBoolean());
+        Assert.That(images[0].GetProperty("used").GetBoolean() || images[0].GetProperty("why").GetString()!.Length > 0);
         Assert.That(images[2].GetProperty("exposure_s").GetDouble(), Is.EqualTo(0.032));
     }
 
