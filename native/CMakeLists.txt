@@ -47,8 +47,8 @@ probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
 probetool_stage(capture SOURCES capture/src/capture.cpp
   DEPS pt_core pt_imageio pt_camera pt_studio)
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
-  probe/src/stages.cpp
-  DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere pt_lighting pt_hdr)
+  probe/src/stages.cpp probe/src/live_probe.cpp
+  DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere pt_lighting pt_hdr pt_capture)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
   DEPS pt_core pt_camera pt_imageio pt_studio pt_marker pt_sphere pt_hdr probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json

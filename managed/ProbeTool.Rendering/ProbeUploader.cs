@@ -11,11 +11,14 @@ using PixelType = Silk.NET.OpenGL.PixelType;
 /// </summary>
 public sealed class ProbeUploader
 {
-    private readonly LightProbe probe;
+    private readonly Func<ProbeSnapshot?> latest;
     private long uploaded;
 
-    /// <summary>Uploads from <paramref name="probe"/>.</summary>
-    public ProbeUploader(LightProbe probe) => this.probe = probe;
+    /// <summary>Uploads from <paramref name="probe"/>'s <see cref="LightProbe.Latest"/>.</summary>
+    public ProbeUploader(LightProbe probe) : this(() => probe.Latest) => ArgumentNullException.ThrowIfNull(probe);
+
+    /// <summary>Uploads whatever <paramref name="latest"/> returns (a host that keeps its own snapshots).</summary>
+    public ProbeUploader(Func<ProbeSnapshot?> latest) => this.latest = latest ?? throw new ArgumentNullException(nameof(latest));
 
     /// <summary>The snapshot last uploaded (its SH and lights go to the host's uniforms), or null.</summary>
     public ProbeSnapshot? Current { get; private set; }
@@ -30,8 +33,8 @@ public sealed class ProbeUploader
     /// </summary>
     public unsafe bool UploadTo(GL gl, uint envTexture, uint confidenceTexture = 0)
     {
-        var snapshot = probe.Latest;
-        if (snapshot is null || snapshot.Sequence <= uploaded) return false;
+        var snapshot = latest();
+        if (snapshot is null || !snapshot.HasMap || snapshot.Sequence <= uploaded) return false;
         gl.ActiveTexture(TextureUnit.Texture0);
         gl.BindTexture(TextureTarget.Texture2D, envTexture);
         gl.PixelStore(PixelStoreParameter.UnpackAlignment, 4);
@@ -63,10 +66,10 @@ public sealed class ProbeUploader
     /// from the newest snapshot if it changed; returns true if it did.</summary>
     public bool ApplyTo(IblRenderer renderer)
     {
-        var snapshot = probe.Latest;
-        if (snapshot is null || snapshot.Sequence <= uploaded) return false;
+        var snapshot = latest();
+        if (snapshot is null || !snapshot.HasMap || snapshot.Sequence <= uploaded) return false;
         renderer.SetEnvironment(snapshot.Environment.ToArray(), snapshot.EnvWidth, snapshot.EnvHeight);
-        renderer.SetIrradianceSH(snapshot.Sh9.ToArray());
+        renderer.SetIrradianceSH(snapshot.Sh9.ToArray().Select(v => (float)v).ToArray());
         renderer.SetLights(snapshot.Lights.Take(8));
         uploaded = snapshot.Sequence;
         Current = snapshot;

@@ -30,6 +30,24 @@ public sealed record SourceOptions
     /// (drivers that apply it a frame late mislabel frames); studio: frame i at exposure i mod count.
     /// </summary>
     public IReadOnlyList<double>? ExposureCycleS { get; init; }
+
+    /// <summary>The native struct without the borrowed pointers (studio camera, exposure cycle), which the caller sets.</summary>
+    internal unsafe PtSourceOptions ToNative()
+    {
+        var o = new PtSourceOptions();
+        NativeMethods.pt_source_options_defaults(&o);
+        o.struct_size = (uint)sizeof(PtSourceOptions);
+        o.exposure_s = ExposureS;
+        o.gain = Gain;
+        o.width = Width;
+        o.height = Height;
+        o.fps = Fps;
+        o.studio_rig = StudioRig.ToNative();
+        o.studio_frame_count = StudioFrameCount;
+        o.studio_loop = StudioLoop ? 1 : 0;
+        o.threaded = Threaded ? 1 : 0;
+        return o;
+    }
 }
 
 /// <summary>What a source says about a frame (<c>pt_frame_info</c>).</summary>
@@ -73,18 +91,7 @@ public sealed class FrameSource : IDisposable
     {
         ArgumentNullException.ThrowIfNull(spec);
         options ??= new SourceOptions();
-        var o = new PtSourceOptions();
-        NativeMethods.pt_source_options_defaults(&o);
-        o.struct_size = (uint)sizeof(PtSourceOptions);
-        o.exposure_s = options.ExposureS;
-        o.gain = options.Gain;
-        o.width = options.Width;
-        o.height = options.Height;
-        o.fps = options.Fps;
-        o.studio_rig = options.StudioRig.ToNative();
-        o.studio_frame_count = options.StudioFrameCount;
-        o.studio_loop = options.StudioLoop ? 1 : 0;
-        o.threaded = options.Threaded ? 1 : 0;
+        var o = options.ToNative();
         bool added = false;
         var camera = options.StudioCamera?.Handle;
         double[] cycle = options.ExposureCycleS?.ToArray() ?? [];

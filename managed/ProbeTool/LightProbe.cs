@@ -1,252 +1,500 @@
+using ProbeTool.Interop;
+
 namespace ProbeTool;
 
-/// <summary>State of a <see cref="LightProbe"/>.</summary>
+/// <summary>State of a <see cref="LightProbe"/>'s native worker (<c>pt_live_state</c>).</summary>
 public enum LightProbeState
 {
-    /// <summary>Not started, or stopped.</summary>
-    Stopped,
-    /// <summary>Started; no snapshot yet.</summary>
-    Starting,
-    /// <summary>Publishing snapshots.</summary>
-    Running,
-    /// <summary>The source threw; <see cref="LightProbe.Error"/> says what. The last good snapshot stays readable.</summary>
-    Faulted,
+    /// <summary>Processing frames (or waiting for the next).</summary>
+    Running = 0,
+    /// <summary>The source ended (or <see cref="LightProbeOptions.MaxFrames"/> were read). The last snapshot stays.</summary>
+    Finished = 1,
+    /// <summary>The worker failed; <see cref="LightProbe.Error"/> says why. The last good snapshot stays readable.</summary>
+    Faulted = 2,
+    /// <summary><see cref="LightProbe.Stop"/> was called.</summary>
+    Stopped = 3,
+}
+
+/// <summary>Pixel layout of a frame given to <see cref="LightProbe.Push"/> (<c>pt_push_format</c>); 8 bits per channel.</summary>
+public enum PushPixelFormat
+{
+    /// <summary>R, G, B.</summary>
+    Rgb8 = 0,
+    /// <summary>R, G, B, A (alpha ignored).</summary>
+    Rgba8 = 1,
+    /// <summary>B, G, R (OpenCV's and many webcam libraries' order).</summary>
+    Bgr8 = 2,
+    /// <summary>B, G, R, A (alpha ignored).</summary>
+    Bgra8 = 3,
+    /// <summary>One grey channel.</summary>
+    Gray8 = 4,
 }
 
 /// <summary>
-/// One consistent state of the light probe. Immutable: the arrays are exposed read-only and never written
-/// after publication, so a reader holding a snapshot sees all of its fields from the same measurement.
+/// How a <see cref="LightProbe"/> runs (<c>pt_live_options</c> plus the probe's and the source's options);
+/// unset properties take the plugin's defaults.
 /// </summary>
-/// <param name="Sequence">Increasing number given by <see cref="LightProbe.Publish"/> (1 for the first).</param>
-/// <param name="TimestampS">Capture time of the frame it came from, seconds (source's clock).</param>
-/// <param name="Environment">World map, equirectangular in M (DESIGN.md), linear RGB, EnvWidth x EnvHeight x 3.</param>
-/// <param name="EnvWidth">Map width (2 x EnvHeight).</param>
-/// <param name="EnvHeight">Map height.</param>
-/// <param name="Confidence">Per-texel confidence in [0,1], EnvWidth x EnvHeight (empty if the source has none).</param>
-/// <param name="Sh9">Radiance SH9, 9 RGB triples in the renderer's order.</param>
-/// <param name="Lights">Lights that cast shadows, brightest first.</param>
-public sealed record ProbeSnapshot(long Sequence, double TimestampS, ReadOnlyMemory<float> Environment, int EnvWidth, int EnvHeight,
-                                   ReadOnlyMemory<float> Confidence, ReadOnlyMemory<float> Sh9, IReadOnlyList<Light> Lights)
+public sealed record LightProbeOptions
 {
-    /// <summary>Builds a snapshot, copying the arrays so that later writes by the caller cannot reach it.</summary>
-    public static ProbeSnapshot Create(double timestampS, float[] environment, int envWidth, int envHeight, float[]? confidence,
-                                       float[] sh9, IEnumerable<Light> lights)
+    private static readonly Lazy<PtLiveOptions> s_native = new(Defaults, LazyThreadSafetyMode.PublicationOnly);
+
+    /// <summary>The probe's own options (map size, response, checks, HDR weighting, lights), as for <see cref="ProbeTool.Probe"/>.</summary>
+    public ProbeOptions Probe { get; init; } = new();
+    /// <summary>How a source is opened (<see cref="LightProbe.Open"/> only): exposure, camera size, studio orbit, exposure cycle.</summary>
+    public SourceOptions Source { get; init; } = new();
+    /// <summary>Order of the SH the snapshots carry (0..8; 2 = SH9).</summary>
+    public int ShOrder { get; init; } = s_native.Value.sh_order;
+    /// <summary>Perceptual roughness of each prefiltered GGX level (alpha = r^2), each in (0, 1]; empty: no chain. Needs a power-of-two map height.</summary>
+    public IReadOnlyList<double> GgxRoughness { get; init; } = DefaultRoughness();
+    /// <summary>Rows of the SH irradiance map (0: none).</summary>
+    public int IrradianceHeight { get; init; } = s_native.Value.irradiance_height;
+    /// <summary>A source that declares its response (frames.json, the studio) sets the probe's, unless <see cref="ProbeOptions.ResponsePath"/> is given.</summary>
+    public bool UseSourceResponse { get; init; } = s_native.Value.use_source_response != 0;
+    /// <summary>Source mode: stop after this many frames (0: the source's end).</summary>
+    public long MaxFrames { get; init; }
+    /// <summary>If set, the worker writes one line per frame there (docs/formats.md#framesjsonl); the file is truncated at start.</summary>
+    public string? FramesJsonlPath { get; init; }
+
+    private static unsafe PtLiveOptions Defaults()
     {
-        if (envWidth != 2 * envHeight || environment.Length != envWidth * envHeight * 3)
-            throw new ArgumentException($"environment must be a 2:1 RGB map, got {envWidth}x{envHeight} with {environment.Length} floats");
-        if (confidence is not null && confidence.Length != envWidth * envHeight)
-            throw new ArgumentException($"confidence needs {envWidth * envHeight} floats, got {confidence.Length}");
-        if (sh9.Length != 27) throw new ArgumentException($"SH9 RGB needs 27 floats, got {sh9.Length}");
-        return new ProbeSnapshot(0, timestampS, (float[])environment.Clone(), envWidth, envHeight,
-                                 confidence is null ? ReadOnlyMemory<float>.Empty : (float[])confidence.Clone(),
-                                 (float[])sh9.Clone(), lights.ToArray());
+        PtLiveOptions o;
+        NativeMethods.pt_live_options_defaults(&o);
+        return o;
+    }
+
+    private static unsafe double[] DefaultRoughness()
+    {
+        var d = s_native.Value;
+        var r = new double[d.ggx_count];
+        for (int i = 0; i < r.Length; i++) r[i] = d.ggx_roughness[i];
+        return r;
+    }
+
+    internal unsafe PtLiveOptions ToNative(nint framesJsonl)
+    {
+        if (GgxRoughness.Count > PtLiveOptions.MaxGgxLevels)
+            throw new ArgumentException($"GgxRoughness: at most {PtLiveOptions.MaxGgxLevels} levels, got {GgxRoughness.Count}");
+        var o = s_native.Value;
+        o.struct_size = (uint)sizeof(PtLiveOptions);
+        o.sh_order = ShOrder;
+        o.ggx_count = GgxRoughness.Count;
+        for (int i = 0; i < GgxRoughness.Count; i++) o.ggx_roughness[i] = GgxRoughness[i];
+        o.irradiance_height = IrradianceHeight;
+        o.use_source_response = UseSourceResponse ? 1 : 0;
+        o.max_frames = MaxFrames;
+        o.frames_jsonl_path = framesJsonl;
+        return o;
     }
 }
 
+/// <summary>An equirectangular map in M (docs/conventions.md): Width = 2 x Height, RGB floats, row 0 the zenith.</summary>
+/// <param name="Width">Texels across.</param>
+/// <param name="Height">Rows.</param>
+/// <param name="Rgb">Width x Height x 3 floats, row-major.</param>
+public sealed record EquirectMap(int Width, int Height, ReadOnlyMemory<float> Rgb);
+
+/// <summary>One level of the GGX split-sum prefiltered chain: the map filtered by the GGX lobe of <paramref name="Roughness"/> (n = v = R).</summary>
+/// <param name="Roughness">Perceptual roughness (alpha = roughness^2).</param>
+/// <param name="Map">The prefiltered radiance, at the level's own resolution.</param>
+public sealed record PrefilteredLevel(double Roughness, EquirectMap Map);
+
+/// <summary>Frames the native worker got, processed and dropped.</summary>
+/// <param name="Received">Read from the source or pushed.</param>
+/// <param name="Processed">Run through the probe (one snapshot each).</param>
+/// <param name="Dropped">Pushed frames replaced before the worker took them, plus the threaded source's own drops.</param>
+public readonly record struct LightProbeStatistics(long Received, long Processed, long Dropped);
+
 /// <summary>
-/// Something that measures the light: each call of <see cref="Next"/> blocks until the next measurement
-/// (a camera frame unwrapped, merged, projected) and returns it, or null at the end of the source.
-/// Called on the probe's worker thread only. The studio feeds one today (<see cref="StudioProbeSource"/>);
-/// the native probe pipeline can implement this interface the same way.
+/// One consistent state of the light probe, as the native worker published it after a frame. Immutable:
+/// the arrays are never written after publication, so a reader holding a snapshot sees all of its
+/// fields from the same measurement. Snapshots whose frame did not change the map share its arrays.
 /// </summary>
-public interface IProbeSource : IDisposable
+public sealed record ProbeSnapshot
 {
-    /// <summary>The next snapshot (its Sequence is ignored), or null when the source has no more.</summary>
-    ProbeSnapshot? Next(CancellationToken cancellationToken);
+    /// <summary>1 for the first snapshot, then +1 per processed frame.</summary>
+    public long Sequence { get; init; }
+    /// <summary>What the probe made of the frame: state, pose, sphere, age, confidence, per-stage timings.</summary>
+    public required ProbeResult Result { get; init; }
+    /// <summary>A sentence saying why <see cref="ProbeResult.State"/> is what it is, with the measure behind it.</summary>
+    public string Reason { get; init; } = "";
+    /// <summary>The source's index of the frame (pushed frames: the push count, from 0).</summary>
+    public long FrameIndex { get; init; }
+    /// <summary>The frame's capture time, seconds.</summary>
+    public double TimestampS => Result.TimestampS;
+    /// <summary>The frame's exposure (s, 0: unknown) and gain.</summary>
+    public double ExposureS { get; init; }
+    /// <inheritdoc cref="ExposureS"/>
+    public double Gain { get; init; } = 1;
+    /// <summary>The studio's true pose of the frame, when the source knows it.</summary>
+    public Pose? TruthPose { get; init; }
+    /// <summary>A frame went into the map; before that the maps are empty and the SH and levels too.</summary>
+    public bool HasMap { get; init; }
+    /// <summary>World map: linear radiance, <see cref="EnvWidth"/> x <see cref="EnvHeight"/> x 3, 0 where never seen.</summary>
+    public ReadOnlyMemory<float> Environment { get; init; }
+    /// <summary>Map width (2 x height).</summary>
+    public int EnvWidth { get; init; }
+    /// <summary>Map height.</summary>
+    public int EnvHeight { get; init; }
+    /// <summary>Per-texel confidence in [0, 1], EnvWidth x EnvHeight.</summary>
+    public ReadOnlyMemory<float> Confidence { get; init; }
+    /// <summary>Order of <see cref="Sh"/>.</summary>
+    public int ShOrder { get; init; }
+    /// <summary>Radiance SH of <see cref="ShOrder"/>, confidence-weighted: (order + 1)^2 RGB triples, index l*l + l + m (layout of <see cref="SphericalHarmonics.Project"/>).</summary>
+    public ReadOnlyMemory<double> Sh { get; init; }
+    /// <summary>The probe's lighting: SH9 of the map (27 doubles), empty with lighting off.</summary>
+    public ReadOnlyMemory<double> Sh9 { get; init; }
+    /// <summary>SH9 of the ambient (the map with the lights removed), 27 doubles; empty with lighting off.</summary>
+    public ReadOnlyMemory<double> AmbientSh9 { get; init; }
+    /// <summary>Lights that cast shadows, brightest first, with ids stable from frame to frame.</summary>
+    public IReadOnlyList<Light> Lights { get; init; } = [];
+    /// <summary>Of the seen texels, the share whose only samples were clipped (their radiance is a lower bound).</summary>
+    public double ClippedFraction { get; init; }
+    /// <summary>The GGX split-sum prefiltered chain of the map, by increasing roughness (what a renderer's specular term samples).</summary>
+    public IReadOnlyList<PrefilteredLevel> GgxLevels { get; init; } = [];
+    /// <summary>Irradiance E(n) from <see cref="Sh"/> as an equirect map (what a renderer's diffuse term samples at the normal); null when off.</summary>
+    public EquirectMap? Irradiance { get; init; }
+    /// <summary>Time the worker spent on SH, chain and irradiance for this map, ms (0: shared with an earlier snapshot).</summary>
+    public double DeriveMs { get; init; }
+    /// <summary>The sequence of the snapshot whose map this one carries (equal to <see cref="Sequence"/> when the map changed).</summary>
+    public long MapSequence { get; init; }
+    /// <summary>The worker's counters when the snapshot was published.</summary>
+    public LightProbeStatistics Statistics { get; init; }
 }
 
 /// <summary>
-/// The embedding API: a light probe that runs a source on a worker thread and holds the newest snapshot.
-/// <see cref="Latest"/> may be read from any thread at any time, without locks and without tearing: a
-/// snapshot is immutable and is swapped in whole (an atomic reference write). Publishing is lock-free too,
-/// and a snapshot never replaces a newer one.
+/// The embedding API: the native probe on a native worker thread, on frames of a source the plugin opens
+/// (<see cref="Open"/>: a folder with frames.json, a video file, camera:N, studio:HDRI) or frames the app
+/// pushes (<see cref="ForPushedFrames"/> and <see cref="Push"/>), publishing a <see cref="ProbeSnapshot"/>
+/// after every frame.
 /// </summary>
+/// <remarks>
+/// Threads: <see cref="Latest"/>, <see cref="State"/>, <see cref="Statistics"/>, <see cref="WaitForNewer"/>
+/// and <see cref="Push"/> may be called from any thread at any time (<see cref="Latest"/> is one volatile
+/// read: no lock, no tearing). <see cref="Updated"/> is raised on the probe's own thread that copies each
+/// native snapshot into managed arrays; keep handlers short. <see cref="Stop"/> and <see cref="Dispose"/>
+/// from one thread, after the last <see cref="Push"/> has returned. Pushing faster than the probe runs
+/// drops frames (counted in <see cref="Statistics"/>): the newest frame is processed, memory stays flat.
+/// </remarks>
 public sealed class LightProbe : IDisposable
 {
-    private ProbeSnapshot? latest;
-    private long sequence;
-    private int state = (int)LightProbeState.Stopped;
-    private Thread? worker;
-    private CancellationTokenSource? cts;
-    private IProbeSource? source;
-    private readonly object lifecycle = new();
+    private readonly LiveProbeHandle _handle;
+    private readonly Thread _pump;
+    private readonly object _gate = new();
+    private volatile bool _stopping;
+    private ProbeSnapshot? _latest;
+    private Exception? _pumpError;
 
-    /// <summary>The newest snapshot, or null before the first. Any thread.</summary>
-    public ProbeSnapshot? Latest => Volatile.Read(ref latest);
+    private LightProbe(LiveProbeHandle handle, bool pushMode, string? source)
+    {
+        _handle = handle;
+        IsPushMode = pushMode;
+        Source = source;
+        _pump = new Thread(Pump) { IsBackground = true, Name = "ProbeTool light probe snapshots" };
+        _pump.Start();
+    }
 
-    /// <summary>The state. Any thread.</summary>
-    public LightProbeState State => (LightProbeState)Volatile.Read(ref state);
+    /// <summary>True for a probe made by <see cref="ForPushedFrames"/>.</summary>
+    public bool IsPushMode { get; }
 
-    /// <summary>What stopped the source when <see cref="State"/> is <see cref="LightProbeState.Faulted"/>.</summary>
-    public Exception? Error { get; private set; }
+    /// <summary>The source spec given to <see cref="Open"/>, null in push mode.</summary>
+    public string? Source { get; }
 
-    /// <summary>Raised on the publishing thread after each new snapshot; keep handlers short.</summary>
+    /// <summary>
+    /// Opens <paramref name="source"/> natively and starts the probe on it: a folder with frames.json, a
+    /// video file, "camera:N" or "studio:HDRI" (filmed by <paramref name="camera"/> unless
+    /// <see cref="SourceOptions.StudioCamera"/> is set). <paramref name="camera"/> and <paramref name="rig"/> are copied.
+    /// </summary>
+    /// <exception cref="NotFoundException">No such device, folder, file or HDRI.</exception>
+    /// <exception cref="ProbeToolArgumentException">An option is out of range (the message names it).</exception>
+    public static unsafe LightProbe Open(string source, CameraModel camera, Rig rig, LightProbeOptions? options = null)
+    {
+        ArgumentNullException.ThrowIfNull(source);
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        options ??= new LightProbeOptions();
+        using var strings = new NativeStrings();
+        var r = rig.ToNative();
+        var p = options.Probe.ToNative();
+        p.response_path = strings.Add(options.Probe.ResponsePath);
+        var l = options.ToNative(strings.Add(options.FramesJsonlPath));
+        double[] cycle = options.Source.ExposureCycleS?.ToArray() ?? [];
+        bool added = false;
+        var studioCamera = options.Source.StudioCamera?.Handle;
+        fixed (double* pc = cycle)
+        try
+        {
+            var so = options.Source.ToNative();
+            so.exposure_cycle_s = cycle.Length > 0 ? (nint)pc : 0;
+            so.exposure_cycle_count = cycle.Length;
+            if (studioCamera is not null)
+            {
+                studioCamera.DangerousAddRef(ref added);
+                so.studio_camera = studioCamera.DangerousGetHandle();
+            }
+            Status.Check(NativeMethods.pt_live_probe_open(source, &so, camera.Handle, &r, &p, &l, out var h));
+            return new LightProbe(h, pushMode: false, source);
+        }
+        finally
+        {
+            if (added) studioCamera!.DangerousRelease();
+        }
+    }
+
+    /// <summary>A probe that processes the frames the app gives <see cref="Push"/> (frames of <paramref name="camera"/>'s size). <paramref name="camera"/> and <paramref name="rig"/> are copied.</summary>
+    /// <exception cref="ProbeToolArgumentException">An option is out of range (the message names it).</exception>
+    public static unsafe LightProbe ForPushedFrames(CameraModel camera, Rig rig, LightProbeOptions? options = null)
+    {
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        options ??= new LightProbeOptions();
+        using var strings = new NativeStrings();
+        var r = rig.ToNative();
+        var p = options.Probe.ToNative();
+        p.response_path = strings.Add(options.Probe.ResponsePath);
+        var l = options.ToNative(strings.Add(options.FramesJsonlPath));
+        Status.Check(NativeMethods.pt_live_probe_create(camera.Handle, &r, &p, &l, out var h));
+        return new LightProbe(h, pushMode: true, null);
+    }
+
+    /// <summary>
+    /// Gives the probe one frame: 8-bit pixels of <paramref name="format"/>, rows <paramref name="stride"/> bytes apart,
+    /// the camera model's size; its exposure (s, 0: unknown), gain (1: unity) and capture time (s). The pixels are
+    /// copied into the native slot and the call returns at once; a frame still waiting there is replaced (dropped).
+    /// Any thread.
+    /// </summary>
+    /// <exception cref="ProbeToolArgumentException">Wrong size, stride or format; or the probe opened its own source, or stopped.</exception>
+    public unsafe void Push(ReadOnlySpan<byte> pixels, int width, int height, int stride, PushPixelFormat format,
+                            double exposureS, double gain, double timestampS)
+    {
+        ArgumentOutOfRangeException.ThrowIfNegativeOrZero(height);
+        ArgumentOutOfRangeException.ThrowIfNegativeOrZero(stride);
+        int channels = format switch { PushPixelFormat.Rgba8 or PushPixelFormat.Bgra8 => 4, PushPixelFormat.Gray8 => 1, _ => 3 };
+        long needed = (long)stride * (height - 1) + (long)width * channels;
+        if (pixels.Length < needed)
+            throw new ArgumentException($"pixels: {pixels.Length} bytes, a {width}x{height} {format} frame with stride {stride} needs {needed}");
+        fixed (byte* p = pixels)
+            Status.Check(NativeMethods.pt_live_probe_push(Handle, p, width, height, (nuint)stride, (int)format, exposureS, gain, timestampS));
+    }
+
+    /// <summary>The newest snapshot, or null before the first. Any thread, no lock.</summary>
+    public ProbeSnapshot? Latest => Volatile.Read(ref _latest);
+
+    /// <summary>The native worker's state. Any thread.</summary>
+    public LightProbeState State => (LightProbeState)Stats().state;
+
+    /// <summary>The worker's failure when <see cref="State"/> is <see cref="LightProbeState.Faulted"/>, else null.</summary>
+    public unsafe string? Error
+    {
+        get
+        {
+            var s = Stats();
+            string e = NativeMethods.ReadFixedString(s.error, PtLiveStats.ErrorCapacity);
+            return e.Length > 0 ? e : _pumpError?.Message;
+        }
+    }
+
+    /// <summary>Frames received, processed and dropped so far. Any thread.</summary>
+    public LightProbeStatistics Statistics
+    {
+        get
+        {
+            var s = Stats();
+            return new LightProbeStatistics(s.received, s.processed, s.dropped);
+        }
+    }
+
+    /// <summary>Raised on the probe's snapshot thread after each new snapshot; keep handlers short.</summary>
     public event Action<ProbeSnapshot>? Updated;
 
     /// <summary>
-    /// Publishes a snapshot (from a source, or from the host itself): gives it the next sequence number
-    /// and makes it <see cref="Latest"/> unless a newer one got there first. Any thread. Returns the published snapshot.
+    /// Waits until a snapshot newer than <paramref name="afterSequence"/> is there, or the worker ended and every
+    /// snapshot was copied, or the timeout passed; returns <see cref="Latest"/> if it is newer, else null.
     /// </summary>
-    public ProbeSnapshot Publish(ProbeSnapshot snapshot)
-    {
-        ArgumentNullException.ThrowIfNull(snapshot);
-        var numbered = snapshot with { Sequence = Interlocked.Increment(ref sequence) };
-        while (true)
-        {
-            var current = Volatile.Read(ref latest);
-            if (current is not null && current.Sequence > numbered.Sequence) return numbered; // a newer one won
-            if (Interlocked.CompareExchange(ref latest, numbered, current) == current) break;
-        }
-        Updated?.Invoke(numbered);
-        return numbered;
-    }
-
-    /// <summary>Starts a worker thread that publishes every snapshot of <paramref name="probeSource"/>; the probe owns the source.</summary>
-    /// <exception cref="InvalidOperationException">Already running.</exception>
-    public void Start(IProbeSource probeSource)
-    {
-        ArgumentNullException.ThrowIfNull(probeSource);
-        lock (lifecycle)
-        {
-            if (worker is not null) throw new InvalidOperationException("the probe is already running; Stop() it first");
-            source = probeSource;
-            cts = new CancellationTokenSource();
-            Error = null;
-            Volatile.Write(ref state, (int)LightProbeState.Starting);
-            var token = cts.Token;
-            worker = new Thread(() => Run(probeSource, token)) { IsBackground = true, Name = "ProbeTool light probe" };
-            worker.Start();
-        }
-    }
-
-    private void Run(IProbeSource s, CancellationToken token)
-    {
-        try
-        {
-            while (!token.IsCancellationRequested)
-            {
-                var next = s.Next(token);
-                if (next is null) break;
-                Publish(next);
-                Volatile.Write(ref state, (int)LightProbeState.Running);
-            }
-            Volatile.Write(ref state, (int)LightProbeState.Stopped);
-        }
-        catch (OperationCanceledException) when (token.IsCancellationRequested)
-        {
-            Volatile.Write(ref state, (int)LightProbeState.Stopped);
-        }
-        catch (Exception e)
-        {
-            Error = e;
-            Volatile.Write(ref state, (int)LightProbeState.Faulted);
-        }
-    }
-
-    /// <summary>Stops the worker (waits for the current measurement to finish) and disposes the source. The last snapshot stays.</summary>
-    public void Stop()
-    {
-        lock (lifecycle)
-        {
-            if (worker is null) return;
-            cts!.Cancel();
-            worker.Join();
-            source!.Dispose();
-            cts.Dispose();
-            (worker, source, cts) = (null, null, null);
-            if (State != LightProbeState.Faulted) Volatile.Write(ref state, (int)LightProbeState.Stopped);
-        }
-    }
-
-    /// <summary>Waits until a snapshot newer than <paramref name="afterSequence"/> is published, or the timeout passes.</summary>
     public ProbeSnapshot? WaitForNewer(long afterSequence, TimeSpan timeout)
     {
         var deadline = DateTime.UtcNow + timeout;
-        while (DateTime.UtcNow < deadline)
+        lock (_gate)
         {
-            var s = Latest;
-            if (s is not null && s.Sequence > afterSequence) return s;
-            if (State == LightProbeState.Faulted) return null;
-            Thread.Sleep(5);
+            while (true)
+            {
+                var s = Latest;
+                if (s is not null && s.Sequence > afterSequence) return s;
+                if (!_pump.IsAlive) return null;
+                var left = deadline - DateTime.UtcNow;
+                if (left <= TimeSpan.Zero) return null;
+                Monitor.Wait(_gate, left);
+            }
         }
-        return null;
     }
 
-    /// <summary>Stops the probe.</summary>
-    public void Dispose() => Stop();
-}
+    /// <summary>Waits until the worker is no longer running (source ended, faulted or stopped) and its last snapshot was copied; false on timeout.</summary>
+    public bool WaitUntilDone(TimeSpan timeout) => _pump.Join(timeout);
 
-/// <summary>
-/// Feeds a <see cref="LightProbe"/> from the synthetic studio: renders frames on the studio's orbit, unwraps
-/// the mirror ball of each (<see cref="Unwrap"/>), projects SH9 over the confident texels and takes the
-/// brightest texel as the light. A stand-in for the native probe pipeline (capture, HDR merge, light
-/// extraction) that is built elsewhere.
-/// </summary>
-public sealed class StudioProbeSource : IProbeSource
-{
-    private readonly Studio studio;
-    private readonly CameraModel camera;
-    private readonly double exposureS;
-    private readonly int envHeight;
-    private readonly double fps;
-    private int frame;
-
-    /// <param name="hdriPath">The studio's HDRI.</param>
-    /// <param name="exposureS">Exposure of every frame, seconds; 0 or less: the studio's choice (a white sheet on the table at 0.5 linear).</param>
-    /// <param name="width">Frame width (height = 9/16 of it).</param>
-    /// <param name="envHeight">Rows of the unwrapped map.</param>
-    /// <param name="fps">Frame rate of the timestamps (frames are produced as fast as they can be).</param>
-    public StudioProbeSource(string hdriPath, double exposureS, int width = 640, int envHeight = 64, double fps = 30)
+    /// <summary>Stops the native worker (a blocked source read ends first) and the snapshot thread. The last snapshot stays. Idempotent.</summary>
+    public void Stop()
     {
-        camera = CameraModel.Create(CameraDescription.FromFov(width, width * 9 / 16, 60));
-        try { studio = Studio.Create(new StudioOptions { HdriPath = hdriPath }, camera); }
-        catch { camera.Dispose(); throw; }
-        if (!(exposureS > 0))
-        {
-            using var truth = studio.TruthEnvironment(32);
-            double[] sh = SphericalHarmonics.Project(truth);
-            double Luma(int k) => 0.2126 * sh[3 * k] + 0.7152 * sh[3 * k + 1] + 0.0722 * sh[3 * k + 2];
-            double tableE = Math.PI * 0.282095 * Luma(0) + 2 * Math.PI / 3 * 0.488603 * Luma(2) + Math.PI / 4 * 0.630784 * Luma(6);
-            exposureS = 0.5 / (0.85 * Math.Max(tableE, 1e-9) / Math.PI * studio.Options.Gain);
-        }
-        (this.exposureS, this.envHeight, this.fps) = (exposureS, envHeight, fps);
+        if (_handle.IsClosed) return;
+        _stopping = true;
+        NativeMethods.pt_live_probe_stop(_handle);
+        _pump.Join();
     }
 
-    /// <summary>Exposure of the frames, seconds (a renderer's film exposure is this times the gain).</summary>
-    public double ExposureS => exposureS;
-
-    /// <summary>The studio (for its truth).</summary>
-    public Studio Studio => studio;
-
-    /// <inheritdoc/>
-    public ProbeSnapshot? Next(CancellationToken cancellationToken)
-    {
-        cancellationToken.ThrowIfCancellationRequested();
-        var seq = new SequenceOptions();
-        double a = (seq.OrbitStartDeg + seq.OrbitSweepDeg * ((frame * 0.05) % 1.0)) * Math.PI / 180;
-        var rig = studio.Options.Rig;
-        var mid = new Vec3(rig.SphereCenterM.X / 2, rig.SphereCenterM.Y / 2, 0);
-        var eye = mid + new Vec3(seq.OrbitRadiusM * Math.Cos(a), seq.OrbitRadiusM * Math.Sin(a), seq.OrbitHeightM);
-        var pose = Pose.LookAt(eye, mid, new Vec3(0, 0, 1));
-        using var image = studio.Render(pose, exposureS, (ulong)frame);
-        var options = new UnwrapOptions { EnvHeight = envHeight, ExposureS = exposureS, Gain = studio.Options.Gain, Response = studio.Options.Response };
-        var (env, conf) = Unwrap.Run(image, camera, rig, pose, options);
-        using (env)
-        using (conf)
-        {
-            float[] map = env.ReadFloats(), confidence = conf.ReadFloats();
-            float[] sh = SphericalHarmonics.ProjectFloat(env, conf);
-            var light = Light.Brightest(map, env.Width, env.Height, 1.0);
-            double t = frame++ / fps;
-            // The arrays are fresh and never touched again: hand them over without another copy.
-            return new ProbeSnapshot(0, t, map, env.Width, env.Height, confidence, sh, [light]);
-        }
-    }
-
-    /// <summary>Frees the studio and camera.</summary>
+    /// <summary>Stops the probe and frees the native side.</summary>
     public void Dispose()
     {
-        studio.Dispose();
-        camera.Dispose();
+        Stop();
+        _handle.Dispose();
+    }
+
+    private LiveProbeHandle Handle
+    {
+        get
+        {
+            ObjectDisposedException.ThrowIf(_handle.IsClosed, this);
+            return _handle;
+        }
+    }
+
+    private unsafe PtLiveStats Stats()
+    {
+        var s = new PtLiveStats { struct_size = (uint)sizeof(PtLiveStats) };
+        Status.Check(NativeMethods.pt_live_probe_stats(Handle, &s));
+        return s;
+    }
+
+    // Copies each native snapshot into managed arrays once, so that readers never call native code.
+    private void Pump()
+    {
+        long seen = 0;
+        try
+        {
+            while (true)
+            {
+                if (TakeNewer(ref seen, 0.2)) continue;
+                // Nothing newer: done once the worker is (a last snapshot may land between the wait and the state read).
+                if (_stopping || (LightProbeState)Stats().state != LightProbeState.Running)
+                {
+                    while (TakeNewer(ref seen, 0)) { }
+                    break;
+                }
+            }
+        }
+        catch (Exception e) when (e is ProbeToolException or ObjectDisposedException)
+        {
+            _pumpError = e; // surfaces through State/Error on the caller's side
+        }
+        lock (_gate) Monitor.PulseAll(_gate);
+    }
+
+    private bool TakeNewer(ref long seen, double timeoutS)
+    {
+        Status.Check(NativeMethods.pt_live_probe_wait(_handle, seen, timeoutS, out var native));
+        using (native)
+        {
+            if (native.IsInvalid) return false;
+            var snapshot = Convert(native, Volatile.Read(ref _latest));
+            if (snapshot.Sequence <= seen) return false;
+            seen = snapshot.Sequence;
+            Volatile.Write(ref _latest, snapshot);
+        }
+        lock (_gate) Monitor.PulseAll(_gate);
+        Updated?.Invoke(Volatile.Read(ref _latest)!);
+        return true;
+    }
+
+    private static unsafe ProbeSnapshot Convert(SnapshotHandle h, ProbeSnapshot? previous)
+    {
+        var i = new PtSnapshotInfo { struct_size = (uint)sizeof(PtSnapshotInfo) };
+        Status.Check(NativeMethods.pt_snapshot_info_get(h, &i));
+        var lights = new PtLight[Math.Max(1, i.light_count)];
+        nuint count = 0;
+        fixed (PtLight* pl = lights)
+            Status.Check(NativeMethods.pt_snapshot_lights(h, pl, (nuint)lights.Length, &count));
+        var snapshot = new ProbeSnapshot
+        {
+            Sequence = i.sequence,
+            Result = ProbeResult.FromNative(i.result),
+            Reason = NativeMethods.ReadFixedString(i.reason, PtSnapshotInfo.ReasonCapacity),
+            FrameIndex = i.frame_index,
+            ExposureS = i.exposure_s,
+            Gain = i.gain,
+            TruthPose = i.has_truth != 0 ? Pose.FromNative(i.truth_T_cm) : null,
+            HasMap = i.has_map != 0,
+            Lights = lights.Take((int)count).Select(Lighting.FromNative).ToArray(),
+            ClippedFraction = i.clipped_fraction,
+            DeriveMs = i.derive_ms,
+            MapSequence = i.map_sequence,
+            Statistics = new LightProbeStatistics(i.received, i.processed, i.dropped),
+        };
+        if (i.has_lighting != 0)
+        {
+            double[] sh9 = new double[27], ambient = new double[27];
+            fixed (double* a = sh9)
+            fixed (double* b = ambient)
+                Status.Check(NativeMethods.pt_snapshot_sh(h, null, 0, a, b));
+            snapshot = snapshot with { Sh9 = sh9, AmbientSh9 = ambient };
+        }
+        if (i.has_map == 0) return snapshot;
+        if (previous is not null && previous.HasMap && previous.MapSequence == i.map_sequence)
+            return snapshot with
+            {
+                // The same native map: share the arrays already copied.
+                Environment = previous.Environment, Confidence = previous.Confidence, EnvWidth = previous.EnvWidth,
+                EnvHeight = previous.EnvHeight, ShOrder = previous.ShOrder, Sh = previous.Sh, GgxLevels = previous.GgxLevels,
+                Irradiance = previous.Irradiance,
+            };
+        int w = i.env_width, ht = i.env_height;
+        var env = new float[w * ht * 3];
+        var conf = new float[w * ht];
+        fixed (float* pe = env)
+        fixed (float* pc = conf)
+            Status.Check(NativeMethods.pt_snapshot_maps(h, pe, (nuint)env.Length, pc, (nuint)conf.Length));
+        var sh = new double[3 * (i.sh_order + 1) * (i.sh_order + 1)];
+        fixed (double* ps = sh)
+            Status.Check(NativeMethods.pt_snapshot_sh(h, ps, (nuint)sh.Length, null, null));
+        var levels = new PrefilteredLevel[i.ggx_count];
+        for (int k = 0; k < levels.Length; k++)
+        {
+            double roughness;
+            int rows;
+            Status.Check(NativeMethods.pt_snapshot_ggx_level(h, (nuint)k, &roughness, &rows, null, 0));
+            var rgb = new float[2 * rows * rows * 3];
+            fixed (float* pr = rgb)
+                Status.Check(NativeMethods.pt_snapshot_ggx_level(h, (nuint)k, null, null, pr, (nuint)rgb.Length));
+            levels[k] = new PrefilteredLevel(roughness, new EquirectMap(2 * rows, rows, rgb));
+        }
+        EquirectMap? irradiance = null;
+        if (i.irradiance_height > 0)
+        {
+            int ih = i.irradiance_height;
+            var rgb = new float[2 * ih * ih * 3];
+            fixed (float* pr = rgb)
+                Status.Check(NativeMethods.pt_snapshot_irradiance(h, pr, (nuint)rgb.Length));
+            irradiance = new EquirectMap(2 * ih, ih, rgb);
+        }
+        return snapshot with
+        {
+            Environment = env, Confidence = conf, EnvWidth = w, EnvHeight = ht, ShOrder = i.sh_order, Sh = sh,
+            GgxLevels = levels, Irradiance = irradiance,
+        };
+    }
+
+    // UTF-8 copies of optional strings for one native call.
+    private sealed class NativeStrings : IDisposable
+    {
+        private readonly List<nint> _owned = [];
+
+        public nint Add(string? s)
+        {
+            if (s is null) return 0;
+            nint p = System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(s);
+            _owned.Add(p);
+            return p;
+        }
+
+        public void Dispose()
+        {
+            foreach (nint p in _owned) System.Runtime.InteropServices.Marshal.FreeCoTaskMem(p);
+        }
     }
 }

@@ -53,14 +53,10 @@ public static class Lighting
         {
             Status.Check(NativeMethods.pt_extract_lights_plain(env.Handle, 0, 0, &o, pl, (nuint)lights.Length, &count, pa));
         }
-        var result = new List<Light>((int)count);
-        for (int i = 0; i < (int)count; ++i)
-        {
-            ref PtLight l = ref lights[i];
-            fixed (double* d = l.direction)
-            fixed (double* c = l.rgb)
-                result.Add(new Light(l.id, Vec3.From(d), Rgb.From(c), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0));
-        }
-        return new LightExtraction(result, ambient);
+        return new LightExtraction(lights.Take((int)count).Select(FromNative).ToList(), ambient);
     }
+
+    /// <summary>A <c>pt_light</c> as a <see cref="Light"/>.</summary>
+    internal static unsafe Light FromNative(PtLight l) =>
+        new(l.id, Vec3.From(l.direction), Rgb.From(l.rgb), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0);
 }

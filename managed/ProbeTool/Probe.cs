@@ -316,15 +316,7 @@ public sealed class Probe : IDisposable
             Status.Check(status);
             break;
         }
-        var result = new List<Light>((int)count);
-        for (int i = 0; i < (int)count; ++i)
-        {
-            ref PtLight l = ref lights[i];
-            fixed (double* d = l.direction)
-            fixed (double* c = l.rgb)
-                result.Add(new Light(l.id, Vec3.From(d), Rgb.From(c), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0));
-        }
-        return new ProbeLighting(sh9, ambient, result);
+        return new ProbeLighting(sh9, ambient, lights.Take((int)count).Select(ProbeTool.Lighting.FromNative).ToList());
     }
 
     /// <summary>Writes the newest lighting as lighting.json (docs/formats.md#lightingjson).</summary>

@@ -17,6 +17,7 @@
 #include "lighting/prefilter.hpp"
 #include "lighting/sh.hpp"
 #include "marker/marker.hpp"
+#include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 #include "probe/sphere_map.hpp"
 #include "sphere/sphere.hpp"
@@ -40,6 +41,8 @@ struct pt_probe { pt::Probe probe; };
 struct pt_source { std::unique_ptr<pt::FrameSource> source; pt::ThreadedSource* threaded = nullptr; };
 struct pt_light_tracker { pt::LightTracker tracker; };
 struct pt_prefilter_chain { pt::PrefilterChain chain; };
+struct pt_live_probe { std::unique_ptr<pt::LiveProbe> live; };
+struct pt_snapshot { std::shared_ptr<const pt::LiveSnapshot> s; };
 
 namespace {
 
@@ -774,36 +777,79 @@ PT_API void pt_probe_options_defaults(pt_probe_options* o) {
     o->bracket_hold_frames = d.bracket_hold_frames;
 }
 
+namespace {
+
+// pt_probe_options -> the probe's; `response_given`: a response file replaced the curve.
+pt::ProbeOptions to_probe_options(const pt_probe_options* options, bool* response_given = nullptr) {
+    pt_probe_options o = options_or_defaults(options, pt_probe_options_defaults);
+    pt::ProbeOptions p;
+    p.env_height = o.env_height;
+    p.response = to_response(o.response);
+    p.min_cos_incidence = o.min_cos_incidence;
+    p.threads = o.threads;
+    p.accumulator.half_life_frames = o.half_life_frames;
+    p.accumulator.refresh_median_change = o.refresh_median_change;
+    p.accumulator.refresh_energy_change = o.refresh_energy_change;
+    p.accumulator.refresh_frames = o.refresh_frames;
+    p.max_edge_width_px = o.max_edge_width_px;
+    p.max_dark_fraction = o.max_dark_fraction;
+    p.dark_code = o.dark_code;
+    p.max_bright_fraction = o.max_bright_fraction;
+    p.bright_code = o.bright_code;
+    p.min_pattern_match = o.min_pattern_match;
+    p.refine_sphere = o.refine_sphere != 0;
+    if (o.response_path) p.response = pt::load_response(o.response_path);
+    if (response_given) *response_given = o.response_path != nullptr;
+    p.check_exposure = o.check_exposure != 0;
+    p.hdr_weighting = o.hdr_weighting != 0;
+    p.lighting = o.lighting != 0;
+    if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
+        pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
+    p.lights.method = static_cast<pt::LightMethod>(o.light_method);
+    p.bracket_hold_frames = o.bracket_hold_frames;
+    return p;
+}
+
+// The probe's result as the ABI has it, for a caller struct of `struct_size` bytes.
+pt_probe_result to_probe_result(const pt::ProbeResult& res, uint32_t struct_size) {
+    pt_probe_result r;
+    std::memset(&r, 0, sizeof r);
+    r.struct_size = struct_size;
+    r.index = res.index;
+    r.timestamp_s = res.timestamp_s;
+    r.state = static_cast<pt_probe_state>(res.state);
+    r.updated = res.updated;
+    r.refreshed = res.refreshed;
+    r.pose_valid = res.pose_valid;
+    if (res.pose_valid) from_pose(res.pose, &r.pose);
+    r.sphere_center_px[0] = res.sphere_center_px.x;
+    r.sphere_center_px[1] = res.sphere_center_px.y;
+    r.sphere_radius_px = res.sphere_radius_px;
+    for (int i = 0; i < 3; ++i) r.sphere_center_c_m[i] = res.sphere_center_c[i];
+    r.sphere_refined = res.sphere_refined;
+    r.age_frames = res.age_frames;
+    r.age_s = res.age_s;
+    r.confidence = res.confidence;
+    r.pattern_match = res.pattern_match;
+    r.dark_fraction = res.dark_fraction;
+    r.bright_fraction = res.bright_fraction;
+    r.edge_width_px = res.edge_width_px;
+    r.median_change = res.change.median_change;
+    r.energy_change = res.change.energy_change;
+    const pt::ProbeTimings& t = res.timings;
+    r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
+    r.pose_held = res.pose_held;
+    return r;
+}
+
+}  // namespace
+
 PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options, pt_probe** out) {
     return guarded([&] {
         need(camera, "camera");
         need_struct(rig, "rig");
         need(out, "out");
-        pt_probe_options o = options_or_defaults(options, pt_probe_options_defaults);
-        pt::ProbeOptions p;
-        p.env_height = o.env_height;
-        p.response = to_response(o.response);
-        p.min_cos_incidence = o.min_cos_incidence;
-        p.threads = o.threads;
-        p.accumulator.half_life_frames = o.half_life_frames;
-        p.accumulator.refresh_median_change = o.refresh_median_change;
-        p.accumulator.refresh_energy_change = o.refresh_energy_change;
-        p.accumulator.refresh_frames = o.refresh_frames;
-        p.max_edge_width_px = o.max_edge_width_px;
-        p.max_dark_fraction = o.max_dark_fraction;
-        p.dark_code = o.dark_code;
-        p.max_bright_fraction = o.max_bright_fraction;
-        p.bright_code = o.bright_code;
-        p.min_pattern_match = o.min_pattern_match;
-        p.refine_sphere = o.refine_sphere != 0;
-        if (o.response_path) p.response = pt::load_response(o.response_path);
-        p.check_exposure = o.check_exposure != 0;
-        p.hdr_weighting = o.hdr_weighting != 0;
-        p.lighting = o.lighting != 0;
-        if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
-            pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
-        p.lights.method = static_cast<pt::LightMethod>(o.light_method);
-        p.bracket_hold_frames = o.bracket_hold_frames;
+        const pt::ProbeOptions p = to_probe_options(options);
         *out = new pt_probe{pt::Probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p)};
     });
 }
@@ -817,33 +863,7 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         need(frame, "frame");
         need_struct(out, "out");
         const pt::ProbeResult res = probe->probe.process(frame->mat, timestamp_s, exposure_s, gain);
-        pt_probe_result r;
-        std::memset(&r, 0, sizeof r);
-        r.struct_size = out->struct_size;
-        r.index = res.index;
-        r.timestamp_s = res.timestamp_s;
-        r.state = static_cast<pt_probe_state>(res.state);
-        r.updated = res.updated;
-        r.refreshed = res.refreshed;
-        r.pose_valid = res.pose_valid;
-        if (res.pose_valid) from_pose(res.pose, &r.pose);
-        r.sphere_center_px[0] = res.sphere_center_px.x;
-        r.sphere_center_px[1] = res.sphere_center_px.y;
-        r.sphere_radius_px = res.sphere_radius_px;
-        for (int i = 0; i < 3; ++i) r.sphere_center_c_m[i] = res.sphere_center_c[i];
-        r.sphere_refined = res.sphere_refined;
-        r.age_frames = res.age_frames;
-        r.age_s = res.age_s;
-        r.confidence = res.confidence;
-        r.pattern_match = res.pattern_match;
-        r.dark_fraction = res.dark_fraction;
-        r.bright_fraction = res.bright_fraction;
-        r.edge_width_px = res.edge_width_px;
-        r.median_change = res.change.median_change;
-        r.energy_change = res.change.energy_change;
-        const pt::ProbeTimings& t = res.timings;
-        r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
-        r.pose_held = res.pose_held;
+        const pt_probe_result r = to_probe_result(res, out->struct_size);
         std::memcpy(out, &r, out->struct_size);
     });
 }
@@ -896,44 +916,53 @@ PT_API void pt_source_options_defaults(pt_source_options* o) {
     o->threaded = 1;
 }
 
+namespace {
+
+// Opens a source as pt_source_open does; `threaded` (may be NULL) receives the capture thread.
+std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_source_options* options, const pt_camera* default_camera,
+                                                  pt::ThreadedSource** threaded_out) {
+    need(spec, "spec");
+    pt_source_options o = options_or_defaults(options, pt_source_options_defaults);
+    pt::require(o.fps > 0, "options.fps: must be > 0");
+    pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
+    pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
+    pt::SourceSpecOptions so;
+    so.camera.width = o.width;
+    so.camera.height = o.height;
+    so.camera.fps = o.fps;
+    so.camera.exposure_s = o.exposure_s;
+    so.camera.gain = o.gain;
+    so.video_exposure_s = o.exposure_s;
+    if (o.studio_camera) so.studio_camera = o.studio_camera->model;
+    else if (default_camera) so.studio_camera = default_camera->model;
+    so.studio_rig = to_rig(o.studio_rig);
+    so.studio.orbit.frame_count = o.studio_frame_count;
+    so.studio.orbit.fps = o.fps;
+    so.studio.loop = o.studio_loop != 0;
+    pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
+    if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
+    for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
+        pt::require(o.exposure_cycle_s[i] > 0 && std::isfinite(o.exposure_cycle_s[i]),
+                    "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
+    if (o.exposure_cycle_count > 0) {
+        so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
+        so.studio.orbit.exposures_s = so.camera.exposures_s;
+    }
+    auto source = pt::open_source(spec, so);
+    if (threaded_out) *threaded_out = nullptr;
+    if (!o.threaded) return source;
+    auto threaded = std::make_unique<pt::ThreadedSource>(std::move(source));
+    if (threaded_out) *threaded_out = threaded.get();
+    return threaded;
+}
+
+}  // namespace
+
 PT_API pt_status pt_source_open(const char* spec, const pt_source_options* options, pt_source** out) {
     return guarded([&] {
-        need(spec, "spec");
         need(out, "out");
-        pt_source_options o = options_or_defaults(options, pt_source_options_defaults);
-        pt::require(o.fps > 0, "options.fps: must be > 0");
-        pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
-        pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
-        pt::SourceSpecOptions so;
-        so.camera.width = o.width;
-        so.camera.height = o.height;
-        so.camera.fps = o.fps;
-        so.camera.exposure_s = o.exposure_s;
-        so.camera.gain = o.gain;
-        so.video_exposure_s = o.exposure_s;
-        if (o.studio_camera) so.studio_camera = o.studio_camera->model;
-        so.studio_rig = to_rig(o.studio_rig);
-        so.studio.orbit.frame_count = o.studio_frame_count;
-        so.studio.orbit.fps = o.fps;
-        so.studio.loop = o.studio_loop != 0;
-        pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
-        if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
-        for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
-            pt::require(o.exposure_cycle_s[i] > 0 && std::isfinite(o.exposure_cycle_s[i]),
-                        "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
-        if (o.exposure_cycle_count > 0) {
-            so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
-            so.studio.orbit.exposures_s = so.camera.exposures_s;
-        }
-        auto source = pt::open_source(spec, so);
         auto handle = std::make_unique<pt_source>();
-        if (o.threaded) {
-            auto threaded = std::make_unique<pt::ThreadedSource>(std::move(source));
-            handle->threaded = threaded.get();
-            handle->source = std::move(threaded);
-        } else {
-            handle->source = std::move(source);
-        }
+        handle->source = open_source_spec(spec, options, nullptr, &handle->threaded);
         *out = handle.release();
     });
 }
@@ -984,6 +1013,222 @@ PT_API pt_status pt_source_dropped(const pt_source* source, int64_t* out) {
 }
 
 PT_API void pt_source_close(pt_source* source) { delete source; }
+
+/* ---------------------------------------------------------------- live probe */
+
+namespace {
+
+void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out);  // below, with the lighting
+
+pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
+    pt_live_options o = options_or_defaults(options, pt_live_options_defaults);
+    pt::LiveProbeOptions l;
+    l.sh_order = o.sh_order;
+    pt::require(o.ggx_count >= 0 && o.ggx_count <= PT_LIVE_MAX_GGX_LEVELS, "live_options.ggx_count: must be 0..16");
+    l.ggx_roughness.assign(o.ggx_roughness, o.ggx_roughness + o.ggx_count);
+    l.irradiance_height = o.irradiance_height;
+    l.source_response = o.use_source_response != 0;
+    l.max_frames = o.max_frames;
+    if (o.frames_jsonl_path) l.frames_jsonl = o.frames_jsonl_path;
+    l.validate();
+    return l;
+}
+
+const pt::LiveSnapshot& snapshot_of(const pt_snapshot* snapshot) {
+    need(snapshot, "snapshot");
+    return *snapshot->s;
+}
+
+void copy_floats(const cv::Mat& m, float* out, size_t capacity, const char* name) {
+    const size_t n = m.total() * m.channels();
+    if (capacity < n) pt::fail(pt::Status::BufferTooSmall, std::string(name) + ": needs " + std::to_string(n) + " floats, has " + std::to_string(capacity));
+    const cv::Mat c = m.isContinuous() ? m : m.clone();
+    std::memcpy(out, c.ptr<float>(), n * sizeof(float));
+}
+
+}  // namespace
+
+PT_API void pt_live_options_defaults(pt_live_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::LiveProbeOptions d;
+    o->sh_order = d.sh_order;
+    o->ggx_count = static_cast<int32_t>(d.ggx_roughness.size());
+    for (size_t i = 0; i < d.ggx_roughness.size(); ++i) o->ggx_roughness[i] = d.ggx_roughness[i];
+    o->irradiance_height = d.irradiance_height;
+    o->use_source_response = d.source_response ? 1 : 0;
+    o->max_frames = d.max_frames;
+    o->frames_jsonl_path = nullptr;
+}
+
+PT_API pt_status pt_live_probe_open(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
+                                    const pt_rig* rig, const pt_probe_options* probe_options,
+                                    const pt_live_options* live_options, pt_live_probe** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        bool response_given = false;
+        const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
+        const pt::LiveProbeOptions l = to_live_options(live_options);
+        const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+        auto source = open_source_spec(spec, source_options, camera, nullptr);
+        auto handle = std::make_unique<pt_live_probe>();
+        handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
+        *out = handle.release();
+    });
+}
+
+PT_API pt_status pt_live_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* probe_options,
+                                      const pt_live_options* live_options, pt_live_probe** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        const pt::ProbeOptions p = to_probe_options(probe_options);
+        const pt::LiveProbeOptions l = to_live_options(live_options);
+        auto handle = std::make_unique<pt_live_probe>();
+        handle->live = std::make_unique<pt::LiveProbe>(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p, l);
+        *out = handle.release();
+    });
+}
+
+PT_API pt_status pt_live_probe_push(pt_live_probe* probe, const void* pixels, int32_t width, int32_t height, size_t stride_bytes,
+                                    pt_push_format format, double exposure_s, double gain, double timestamp_s) {
+    return guarded([&] {
+        need(probe, "probe");
+        probe->live->push(static_cast<const uint8_t*>(pixels), width, height, stride_bytes, static_cast<pt::PushFormat>(format),
+                          exposure_s, gain, timestamp_s);
+    });
+}
+
+PT_API pt_status pt_live_probe_stats(const pt_live_probe* probe, pt_live_stats* out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need_struct(out, "out");
+        pt_live_stats st;
+        std::memset(&st, 0, sizeof st);
+        st.struct_size = sizeof st;
+        st.state = static_cast<pt_live_state>(probe->live->state());
+        const pt::LiveCounters c = probe->live->counters();
+        st.received = c.received;
+        st.processed = c.processed;
+        st.dropped = c.dropped;
+        std::snprintf(st.error, sizeof st.error, "%s", probe->live->error().c_str());
+        write_struct(st, out, "out");
+    });
+}
+
+PT_API pt_status pt_live_probe_wait(const pt_live_probe* probe, int64_t after_sequence, double timeout_s, pt_snapshot** out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(out, "out");
+        pt::require(std::isfinite(timeout_s) && timeout_s >= 0, "timeout_s: must be >= 0");
+        auto s = probe->live->wait_newer(after_sequence, timeout_s);
+        *out = s ? new pt_snapshot{std::move(s)} : nullptr;
+    });
+}
+
+PT_API void pt_live_probe_stop(pt_live_probe* probe) {
+    if (probe) probe->live->stop();
+}
+
+PT_API void pt_live_probe_destroy(pt_live_probe* probe) { delete probe; }
+
+PT_API pt_status pt_snapshot_info_get(const pt_snapshot* snapshot, pt_snapshot_info* out) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need_struct(out, "out");
+        auto i = std::make_unique<pt_snapshot_info>();
+        std::memset(i.get(), 0, sizeof *i);
+        i->struct_size = sizeof *i;
+        i->sequence = s.sequence;
+        i->frame_index = s.frame_info.index;
+        i->exposure_s = s.frame_info.exposure_s;
+        i->gain = s.frame_info.gain;
+        i->has_truth = s.frame_info.truth_T_cm.has_value();
+        if (s.frame_info.truth_T_cm) from_pose(*s.frame_info.truth_T_cm, &i->truth_T_cm);
+        std::snprintf(i->reason, sizeof i->reason, "%s", s.reason.c_str());
+        i->has_map = s.has_map;
+        i->env_width = s.environment.cols;
+        i->env_height = s.environment.rows;
+        i->sh_order = s.has_map ? s.sh.order : 0;
+        i->has_lighting = s.has_lighting;
+        i->light_count = static_cast<int32_t>(s.lighting.lights.size());
+        i->clipped_fraction = s.clipped_fraction;
+        i->ggx_count = static_cast<int32_t>(s.ggx_levels.size());
+        i->irradiance_height = s.irradiance.rows;
+        i->derive_ms = s.derive_ms;
+        i->map_sequence = s.map_sequence;
+        i->received = s.counters.received;
+        i->processed = s.counters.processed;
+        i->dropped = s.counters.dropped;
+        i->result = to_probe_result(s.result, sizeof(pt_probe_result));
+        write_struct(*i, out, "out");
+    });
+}
+
+PT_API pt_status pt_snapshot_maps(const pt_snapshot* snapshot, float* rgb, size_t rgb_capacity, float* confidence,
+                                  size_t confidence_capacity) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        if (!s.has_map) pt::fail(pt::Status::NotFound, "snapshot: no frame went into the map yet");
+        if (rgb) copy_floats(s.environment, rgb, rgb_capacity, "rgb");
+        if (confidence) copy_floats(s.confidence, confidence, confidence_capacity, "confidence");
+    });
+}
+
+PT_API pt_status pt_snapshot_sh(const pt_snapshot* snapshot, double* coeffs, size_t capacity, double sh9_out[27],
+                                double ambient_sh9_out[27]) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        if (!s.has_map) pt::fail(pt::Status::NotFound, "snapshot: no frame went into the map yet");
+        if (coeffs) {
+            if (capacity < 3 * s.sh.c.size())
+                pt::fail(pt::Status::BufferTooSmall, "coeffs: needs " + std::to_string(3 * s.sh.c.size()) + " doubles");
+            for (size_t k = 0; k < s.sh.c.size(); ++k)
+                for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = s.sh.c[k][c];
+        }
+        if ((sh9_out || ambient_sh9_out) && !s.has_lighting)
+            pt::fail(pt::Status::NotFound, "snapshot: no lighting (lighting is off)");
+        for (int k = 0; k < 9; ++k)
+            for (int c = 0; c < 3; ++c) {
+                if (sh9_out) sh9_out[3 * k + c] = s.lighting.sh9[k][c];
+                if (ambient_sh9_out) ambient_sh9_out[3 * k + c] = s.lighting.ambient_sh9[k][c];
+            }
+    });
+}
+
+PT_API pt_status pt_snapshot_lights(const pt_snapshot* snapshot, pt_light* lights_out, size_t capacity, size_t* count_out) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need(count_out, "count_out");
+        write_lights(s.lighting.lights, lights_out, capacity, count_out);
+    });
+}
+
+PT_API pt_status pt_snapshot_irradiance(const pt_snapshot* snapshot, float* rgb, size_t capacity) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need(rgb, "rgb");
+        if (s.irradiance.empty()) pt::fail(pt::Status::NotFound, "snapshot: no irradiance map (no map yet, or irradiance_height 0)");
+        copy_floats(s.irradiance, rgb, capacity, "rgb");
+    });
+}
+
+PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level, double* roughness_out, int32_t* height_out,
+                                       float* rgb, size_t capacity) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        pt::require(level < s.ggx_levels.size(), "level: the snapshot has " + std::to_string(s.ggx_levels.size()) + " GGX levels");
+        if (rgb) copy_floats(s.ggx_levels[level], rgb, capacity, "rgb");
+        if (roughness_out) *roughness_out = s.ggx_roughness[level];
+        if (height_out) *height_out = s.ggx_levels[level].rows;
+    });
+}
+
+PT_API void pt_snapshot_release(pt_snapshot* snapshot) { delete snapshot; }
 
 
 /* ---------------------------------------------------------------- lighting */

@@ -956,6 +956,134 @@ PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* re
                                           const char* report_path, pt_progress_fn progress, void* progress_user,
                                           pt_rig* rig_out, pt_calibrate_reflectance_result* result_out);
 
+/* ---- live probe: the probe on a worker thread, for embedding apps */
+
+/* A pt_probe run on a worker thread the plugin owns, on frames of a source it opens (as
+ * pt_source_open) or frames the app pushes (pt_live_probe_push: for apps that own the camera).
+ * After every processed frame the worker publishes an immutable snapshot (pt_snapshot): the
+ * frame's pt_probe_result, a sentence saying why its state is what it is, the world map and
+ * its confidence, SH of `sh_order` (radiance, confidence-weighted, layout of pt_sh9_project
+ * extended by order: index l*l + l + m), the probe's lighting (SH9, ambient SH9, tracked
+ * lights), the share of the map that holds only clipped samples, and what a renderer uploads as
+ * it is: the GGX split-sum prefiltered chain (pt_prefilter_chain, one level per roughness) and
+ * the irradiance map E(n) of that SH. The derived maps are recomputed only when the map took
+ * the frame. Push mode keeps one latest-frame slot: a frame pushed while the previous one is
+ * still waiting replaces it and is counted as dropped, so the newest frame is processed and
+ * memory stays flat. Threads: pt_live_probe_push, _stats and _wait may be called from any
+ * thread at any time (they lock inside); _stop and _destroy from one thread, after the last
+ * push has returned. A pt_snapshot is read-only: any thread, until pt_snapshot_release. */
+typedef struct pt_live_probe pt_live_probe;
+typedef struct pt_snapshot pt_snapshot;
+
+typedef enum pt_push_format {
+    PT_PUSH_RGB8 = 0,
+    PT_PUSH_RGBA8 = 1,
+    PT_PUSH_BGR8 = 2,
+    PT_PUSH_BGRA8 = 3,
+    PT_PUSH_GRAY8 = 4
+} pt_push_format;
+
+#define PT_LIVE_MAX_GGX_LEVELS 16
+
+typedef struct pt_live_options {
+    uint32_t struct_size;
+    int32_t sh_order;              /* 0..8 (2: SH9) */
+    int32_t ggx_count;             /* prefiltered levels, 0..PT_LIVE_MAX_GGX_LEVELS (4); needs a power-of-two env_height */
+    double ggx_roughness[PT_LIVE_MAX_GGX_LEVELS]; /* perceptual roughness in (0, 1] (alpha = r^2): 0.25, 0.5, 0.75, 1 */
+    int32_t irradiance_height;     /* rows of the SH irradiance map, 0: none (32) */
+    int32_t use_source_response;   /* a source declaring its response (frames.json, the studio) sets the probe's,
+                                      unless pt_probe_options.response_path is given (1) */
+    int64_t max_frames;            /* source: stop after this many frames, 0: its end (0) */
+    const char* frames_jsonl_path; /* non-NULL: one line per frame (docs/formats.md#framesjsonl), file truncated at create; copied */
+} pt_live_options;
+
+PT_API void pt_live_options_defaults(pt_live_options* options);
+/* Opens `spec` (as pt_source_open with `source_options`, which may be NULL) and starts the
+ * worker on it. `camera` (copied) is the frames' camera; for a studio source it is also the
+ * camera filming unless source_options->studio_camera is set. `probe_options` and
+ * `live_options` may be NULL (defaults). */
+PT_API pt_status pt_live_probe_open(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
+                                    const pt_rig* rig, const pt_probe_options* probe_options,
+                                    const pt_live_options* live_options, pt_live_probe** out);
+/* A live probe that waits for pushed frames. */
+PT_API pt_status pt_live_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* probe_options,
+                                      const pt_live_options* live_options, pt_live_probe** out);
+/* Copies one frame (8-bit, `format`, rows `stride_bytes` apart, the camera's size) into the
+ * slot and returns at once; the worker converts nothing else. exposure_s 0: unknown; gain 1:
+ * unity. An error for a probe that opened a source, or whose worker stopped or failed. */
+PT_API pt_status pt_live_probe_push(pt_live_probe* probe, const void* pixels, int32_t width, int32_t height,
+                                    size_t stride_bytes, pt_push_format format, double exposure_s, double gain,
+                                    double timestamp_s);
+
+typedef enum pt_live_state {
+    PT_LIVE_RUNNING = 0,
+    PT_LIVE_FINISHED = 1, /* the source ended (or max_frames) */
+    PT_LIVE_FAULTED = 2,  /* the worker failed: pt_live_stats.error says why */
+    PT_LIVE_STOPPED = 3
+} pt_live_state;
+
+#define PT_LIVE_ERROR_CAPACITY 512
+
+typedef struct pt_live_stats {
+    uint32_t struct_size;
+    pt_live_state state;
+    int64_t received;   /* frames read from the source or pushed */
+    int64_t processed;  /* frames the probe ran on (= snapshots published) */
+    int64_t dropped;    /* pushed frames replaced unprocessed, plus the threaded source's drops */
+    char error[PT_LIVE_ERROR_CAPACITY]; /* PT_LIVE_FAULTED: the failure, NUL-terminated; else "" */
+} pt_live_stats;
+
+PT_API pt_status pt_live_probe_stats(const pt_live_probe* probe, pt_live_stats* out);
+/* Waits up to timeout_s for a snapshot newer than `after_sequence` (or for the worker to end),
+ * then gives the newest one (a new reference the caller releases), or *out = NULL if none was
+ * published yet. */
+PT_API pt_status pt_live_probe_wait(const pt_live_probe* probe, int64_t after_sequence, double timeout_s,
+                                    pt_snapshot** out);
+/* Stops the worker and joins it (a blocked source read ends first); snapshots stay valid. */
+PT_API void pt_live_probe_stop(pt_live_probe* probe);
+PT_API void pt_live_probe_destroy(pt_live_probe* probe);
+
+typedef struct pt_snapshot_info {
+    uint32_t struct_size;
+    int64_t sequence;           /* 1 for the first */
+    int64_t frame_index;        /* the source's index of the frame (pushed: the push count) */
+    double exposure_s, gain;    /* as the frame came */
+    int32_t has_truth;          /* the studio knows the pose */
+    pt_pose truth_T_cm;
+    char reason[256];           /* why the state is what it is, NUL-terminated */
+    int32_t has_map;            /* a frame went into the map; else no maps, SH or levels */
+    int32_t env_width, env_height;
+    int32_t sh_order;
+    int32_t has_lighting;
+    int32_t light_count;
+    double clipped_fraction;    /* of the seen texels, those with only clipped samples */
+    int32_t ggx_count;
+    int32_t irradiance_height;  /* 0: none (width 2 x height) */
+    double derive_ms;           /* SH, chain and irradiance of this map; 0 when shared with the previous snapshot */
+    int64_t map_sequence;       /* the snapshot whose map (and SH, levels, irradiance) this one shares; itself when new */
+    int64_t received, processed, dropped; /* the live probe's counters when it was published */
+    /* Last, so that fields appended to pt_probe_result do not move the ones above. */
+    pt_probe_result result;     /* the processed frame's (result.struct_size: sizeof(pt_probe_result)) */
+} pt_snapshot_info;
+
+PT_API pt_status pt_snapshot_info_get(const pt_snapshot* snapshot, pt_snapshot_info* out);
+/* The map (env_width x env_height x 3 floats) and its confidence (x 1); either may be NULL. */
+PT_API pt_status pt_snapshot_maps(const pt_snapshot* snapshot, float* rgb, size_t rgb_capacity, float* confidence,
+                                  size_t confidence_capacity);
+/* (sh_order + 1)^2 RGB triples of radiance; `sh9` and `ambient_sh9` (the probe's lighting,
+ * may be NULL) as pt_probe_lighting. */
+PT_API pt_status pt_snapshot_sh(const pt_snapshot* snapshot, double* coeffs, size_t capacity, double sh9_out[27],
+                                double ambient_sh9_out[27]);
+/* The tracked lights, brightest first (capacity >= light_count). */
+PT_API pt_status pt_snapshot_lights(const pt_snapshot* snapshot, pt_light* lights_out, size_t capacity, size_t* count_out);
+/* The irradiance map: 2 h x h x 3 floats, h = irradiance_height. */
+PT_API pt_status pt_snapshot_irradiance(const pt_snapshot* snapshot, float* rgb, size_t capacity);
+/* Level `level` of the GGX chain: its roughness, its rows (width 2 x rows) and, if rgb is not
+ * NULL, its 2 rows x rows x 3 floats. */
+PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level, double* roughness_out,
+                                       int32_t* height_out, float* rgb, size_t capacity);
+PT_API void pt_snapshot_release(pt_snapshot* snapshot);
+
 #ifdef __cplusplus
 }
 #endif

@@ -13,15 +13,18 @@ public class ProbeUploaderTests
     {
         using var context = new GlContext();
         GL gl = context.Gl;
-        using var probe = new LightProbe();
-        var uploader = new ProbeUploader(probe);
+        ProbeSnapshot? latest = null;
+        var uploader = new ProbeUploader(() => latest);
         uint env = gl.GenTexture(), conf = gl.GenTexture();
         Assert.That(uploader.UploadTo(gl, env, conf), Is.False, "nothing to upload yet");
 
         const int h = 8, w = 16;
         var map = Enumerable.Range(0, w * h * 3).Select(i => i * 0.5f).ToArray();
         var confidence = Enumerable.Range(0, w * h).Select(i => i / (float)(w * h)).ToArray();
-        probe.Publish(ProbeSnapshot.Create(0, map, w, h, confidence, new float[27], []));
+        latest = new ProbeSnapshot
+        {
+            Sequence = 1, Result = new ProbeResult(), HasMap = true, Environment = map, EnvWidth = w, EnvHeight = h, Confidence = confidence,
+        };
         Assert.That(uploader.UploadTo(gl, env, conf), Is.True);
         Assert.That(uploader.UploadTo(gl, env, conf), Is.False, "the same snapshot is not uploaded twice");
 

@@ -1,132 +1,218 @@
+using System.Diagnostics;
+
 namespace ProbeTool.Tests;
 
-/// <summary>The embedding API: atomic snapshots, worker lifecycle, the studio-fed source against the truth.</summary>
-[TestFixture]
+/// <summary>
+/// The embedding API: <see cref="LightProbe"/> runs the native probe on a native worker, on a source the
+/// plugin opens or on pushed frames, and its snapshots carry what the native probe measured.
+/// </summary>
+[NonParallelizable]
 public class LightProbeTests
 {
-    /// <summary>A snapshot whose every number is k: a torn read would mix two values of k.</summary>
-    private static ProbeSnapshot Filled(int k, int envHeight = 16) =>
-        new(0, k, Enumerable.Repeat((float)k, 2 * envHeight * envHeight * 3).ToArray(), 2 * envHeight, envHeight,
-            Enumerable.Repeat((float)k, 2 * envHeight * envHeight).ToArray(), Enumerable.Repeat((float)k, 27).ToArray(),
-            [new Light(new Vec3(0, 0, 1), Rgb.Gray(k), k % 10)]);
+    private const int W = 640, H = 480, EnvH = 64;
+    private CameraModel _camera = null!;
+    private Studio _studio = null!;
+    private TestSupport.TempDir _seqDir = null!;
+    private Rig _rig = null!;
 
-    private static void CheckConsistent(ProbeSnapshot s)
+    [OneTimeSetUp]
+    public void SetUp()
     {
-        float k = (float)s.TimestampS;
-        var env = s.Environment.Span;
-        for (int i = 0; i < env.Length; i += 97) if (env[i] != k) Assert.Fail($"environment torn: {env[i]} in snapshot {k}");
-        if (s.Sh9.Span[26] != k || s.Confidence.Span[^1] != k || s.Lights[0].Rgb.G != k)
-            Assert.Fail($"snapshot {k} torn");
+        string hdri = TestSupport.RequireHdri("sunset.exr");
+        _camera = CameraModel.Create(CameraDescription.FromFov(W, H, 60));
+        _studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }, _camera);
+        _seqDir = new TestSupport.TempDir();
+        // A bracket cycled frame by frame, so that the sun keeps its energy and becomes a light.
+        _studio.WriteSequence(new SequenceOptions { FrameCount = 9, TruthEnvHeight = EnvH, OrbitSweepDeg = 40, ExposuresS = Cycle },
+                              _seqDir.Path);
+        _rig = Rig.Load(Path.Combine(_seqDir.Path, "rig.json"));
+    }
+
+    [OneTimeTearDown]
+    public void TearDown()
+    {
+        _studio.Dispose();
+        _camera.Dispose();
+        _seqDir.Dispose();
+    }
+
+    private static readonly double[] Cycle = [0.1, 0.003, 0.0001];
+
+    // As `probetool probe --exposure-cycle` sets the probe up.
+    private static ProbeOptions Options => new() { EnvHeight = EnvH, CheckExposure = false, BracketHoldFrames = Cycle.Length - 1 };
+
+    [Test]
+    public void OnAFolderItMatchesTheProbeRunFrameByFrame()
+    {
+        // The reference: the same native probe, driven frame by frame from C# as `probetool probe` does.
+        using var source = FrameSource.Open(_seqDir.Path);
+        using var reference = Probe.Create(_camera, _rig, Options with { Response = source.Response!.Value });
+        var states = new List<ProbeState>();
+        while (source.Read(out var info) is { } frame)
+            using (frame)
+                states.Add(reference.Process(frame, info.TimestampS, info.ExposureS, info.Gain).State);
+        float[] map;
+        using (var env = reference.Environment()) map = env.ReadFloats();
+        float[] conf;
+        using (var c = reference.Confidence()) conf = c.ReadFloats();
+        var lights = reference.Lighting()!;
+
+        using var dir = new TestSupport.TempDir();
+        string jsonl = dir.File("frames.jsonl");
+        using var probe = LightProbe.Open(_seqDir.Path, _camera, _rig, new LightProbeOptions { Probe = Options, FramesJsonlPath = jsonl });
+        var seen = new List<ProbeSnapshot>();
+        probe.Updated += seen.Add;
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Finished), probe.Error);
+        var s = probe.Latest!;
+        // The managed side copies the newest snapshot: it may skip some, never reorders them.
+        Assert.That(seen.Select(x => x.Sequence), Is.Ordered.Ascending.And.Unique);
+        Assert.That(s.Sequence, Is.EqualTo(9), "one snapshot per frame");
+        // The native worker's frames.jsonl has every frame.
+        var lines = File.ReadAllLines(jsonl).Select(l => System.Text.Json.JsonDocument.Parse(l).RootElement).ToList();
+        Assert.That(lines.Select(l => l.GetProperty("state").GetString()),
+                    Is.EqualTo(states.Select(x => x switch { ProbeState.Tracking => "tracking", ProbeState.MarkerLost => "marker_lost", _ => x.ToString() })));
+        Assert.That(s.Statistics, Is.EqualTo(new LightProbeStatistics(9, 9, 0)), "a folder loses no frame");
+        // Bit-identical: the same native code on the same frames, in the same order.
+        Assert.That(s.Environment.ToArray(), Is.EqualTo(map));
+        Assert.That(s.Confidence.ToArray(), Is.EqualTo(conf));
+        Assert.That(s.Sh9.ToArray(), Is.EqualTo(lights.Sh9));
+        Assert.That(s.Lights, Is.EqualTo(lights.Lights), "same lights, same ids");
+        Assert.That(s.Lights, Is.Not.Empty);
+        Assert.That(s.Result.State, Is.EqualTo(ProbeState.Tracking));
+        Assert.That(s.Reason, Does.StartWith("the frame went into the map"));
+        Assert.That(seen.Where(x => x.Result.State == ProbeState.MarkerLost).Select(x => x.Reason),
+                    Has.All.StartWith("the tag is not in the frame"), "the first bracket's short exposures");
+        Assert.That(s.TruthPose, Is.Not.Null);
+        Assert.That((s.Result.Pose.CameraCenter - s.TruthPose!.Value.CameraCenter).Length, Is.LessThan(0.02), "pose within 2 cm");
+        Assert.That(s.ClippedFraction, Is.InRange(0.0, 1.0));
+        Assert.That(s.Result.Timings.TotalMs, Is.GreaterThan(0));
     }
 
     [Test]
-    public void ConcurrentReadersNeverSeeATornOrOlderSnapshot()
+    public void SnapshotsCarryTheShOfTheChosenOrderTheGgxChainAndTheIrradiance()
     {
-        using var probe = new LightProbe();
-        const int writes = 4000;
-        var stop = new ManualResetEventSlim();
-        int reads = 0;
-        Exception? failure = null;
-        var readers = Enumerable.Range(0, 3).Select(_ => new Thread(() =>
+        using var probe = LightProbe.Open(_seqDir.Path, _camera, _rig, new LightProbeOptions
         {
-            try
-            {
-                long last = 0;
-                while (!stop.IsSet)
-                {
-                    var s = probe.Latest;
-                    if (s is null) continue;
-                    CheckConsistent(s);
-                    Assert.That(s.Sequence, Is.GreaterThanOrEqualTo(last), "a reader saw an older snapshot after a newer one");
-                    last = s.Sequence;
-                    Interlocked.Increment(ref reads);
-                }
-            }
-            catch (Exception e) { failure = e; }
-        })).ToList();
-        readers.ForEach(t => t.Start());
-        // Two writers racing: the newest sequence must win.
-        var writers = Enumerable.Range(0, 2).Select(w => new Thread(() =>
-        {
-            for (int k = 1 + w; k <= writes; k += 2) probe.Publish(Filled(k));
-        })).ToList();
-        writers.ForEach(t => t.Start());
-        writers.ForEach(t => t.Join());
-        stop.Set();
-        readers.ForEach(t => t.Join());
-        Assert.That(failure, Is.Null, failure?.ToString());
-        Assert.That(reads, Is.GreaterThan(100), "readers must actually have overlapped the writers");
-        Assert.That(probe.Latest!.Sequence, Is.EqualTo(writes), "the newest publication is the latest");
-        CheckConsistent(probe.Latest);
+            Probe = Options, ShOrder = 4, GgxRoughness = [0.3, 0.6, 1.0], IrradianceHeight = 16, MaxFrames = 2,
+        });
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(1)), Is.True);
+        var s = probe.Latest!;
+        Assert.That(s.Statistics.Received, Is.EqualTo(2), "MaxFrames");
+        Assert.That((s.ShOrder, s.Sh.Length), Is.EqualTo((4, 25 * 3)));
+        Assert.That(s.GgxLevels.Select(l => l.Roughness), Is.EqualTo(new[] { 0.3, 0.6, 1.0 }));
+        Assert.That(s.GgxLevels.All(l => l.Map.Width == 2 * l.Map.Height && l.Map.Rgb.Length == l.Map.Width * l.Map.Height * 3));
+        Assert.That(s.GgxLevels[0].Map.Height, Is.GreaterThanOrEqualTo(s.GgxLevels[2].Map.Height), "wider lobes, coarser levels");
+        Assert.That(s.Irradiance!.Height, Is.EqualTo(16));
+        // The SH9 part of the order-4 projection is the probe's SH9 (same weights, same texels); to float rounding.
+        for (int k = 0; k < 27; k++)
+            Assert.That(s.Sh.Span[k], Is.EqualTo(s.Sh9.Span[k]).Within(1e-6 * Math.Abs(s.Sh9.Span[0])));
+        Assert.That(s.Irradiance.Rgb.ToArray().Min(), Is.GreaterThanOrEqualTo(0), "E(n) is clamped at 0");
+        Assert.That(s.Irradiance.Rgb.Span[0], Is.GreaterThan(0), "the zenith row sees the sky");
     }
 
     [Test]
-    public void CreateCopiesTheCallersArrays()
+    public void TheStudioSourceFindsTheSunWhereTheStudioPutIt()
     {
-        var env = new float[2 * 4 * 4 * 3];
-        var s = ProbeSnapshot.Create(0, env, 8, 4, null, new float[27], []);
-        env[0] = 42;
-        Assert.That(s.Environment.Span[0], Is.EqualTo(0f));
-        Assert.Throws<ArgumentException>(() => ProbeSnapshot.Create(0, env, 8, 5, null, new float[27], []));
+        var truth = _studio.DominantLight();
+        using var probe = LightProbe.Open("studio:sunset", _camera, new Rig(), new LightProbeOptions
+        {
+            Probe = Options, Source = new SourceOptions { StudioFrameCount = 9, ExposureCycleS = Cycle },
+        });
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        var s = probe.Latest!;
+        Assert.That(s.Lights, Is.Not.Empty, s.Reason);
+        double angle = Math.Acos(Math.Clamp(s.Lights[0].Direction.Dot(truth.Direction), -1, 1)) * 180 / Math.PI;
+        TestContext.Out.WriteLine($"the probe's brightest light is {angle:F2} deg from the studio's sun (id {s.Lights[0].Id})");
+        // 64-row map: 2.8 deg texels; the light is the centroid of a region of ~9 deg radius around the
+        // sun low over the horizon, whose glow is lopsided: 5 deg.
+        Assert.That(angle, Is.LessThan(5));
     }
 
-    private sealed class CountingSource(int count, bool fail = false) : IProbeSource
+    private static long RssBytes()
     {
-        private int k;
-        public bool Disposed;
-        public ProbeSnapshot? Next(CancellationToken token)
+        foreach (string line in File.ReadLines("/proc/self/status"))
+            if (line.StartsWith("VmRSS:", StringComparison.Ordinal))
+                return long.Parse(line.Split(' ', StringSplitOptions.RemoveEmptyEntries)[1]) * 1024;
+        throw new InvalidOperationException("no VmRSS in /proc/self/status");
+    }
+
+    [Test]
+    public void PushedFasterThanItRunsItDropsCountsKeepsTheNewestAndStaysFlat()
+    {
+        // Four studio frames in BGR, pushed round-robin 2,000 times as fast as the loop goes.
+        var frames = new List<byte[]>();
+        var poses = Poses();
+        double exposure = Cycle[0];
+        foreach (var pose in poses)
         {
-            token.ThrowIfCancellationRequested();
-            if (k == count) { if (fail) throw new InvalidOperationException("camera unplugged"); return null; }
-            Thread.Sleep(1);
-            return Filled(++k);
+            using var img = _studio.Render(pose, exposure, 1);
+            byte[] rgb = img.ReadBytes();
+            for (int i = 0; i < rgb.Length; i += 3) (rgb[i], rgb[i + 2]) = (rgb[i + 2], rgb[i]);
+            frames.Add(rgb);
         }
-        public void Dispose() => Disposed = true;
+        using var probe = LightProbe.ForPushedFrames(_camera, _rig, new LightProbeOptions { Probe = Options with { Response = Response.Srgb } });
+        const int total = 2000;
+        long rssAt200 = 0, managedAt200 = 0;
+        for (int i = 0; i < total; i++)
+        {
+            probe.Push(frames[i % frames.Count], W, H, 3 * W, PushPixelFormat.Bgr8, exposure, 1, i / 30.0);
+            if (i == 200)
+            {
+                GC.Collect();
+                GC.WaitForPendingFinalizers();
+                (rssAt200, managedAt200) = (RssBytes(), GC.GetTotalMemory(true));
+            }
+        }
+        // Wait for the worker to take the last frame pushed.
+        var deadline = DateTime.UtcNow + TimeSpan.FromMinutes(1);
+        while (probe.Latest?.FrameIndex != total - 1 && DateTime.UtcNow < deadline) Thread.Sleep(20);
+        GC.Collect();
+        GC.WaitForPendingFinalizers();
+        long rssEnd = RssBytes(), managedEnd = GC.GetTotalMemory(true);
+        var stats = probe.Statistics;
+        var s = probe.Latest!;
+        TestContext.Out.WriteLine($"pushed {stats.Received}, processed {stats.Processed}, dropped {stats.Dropped}; " +
+                                  $"RSS {rssAt200 / 1e6:F1} MB at frame 200 -> {rssEnd / 1e6:F1} MB at {total}; " +
+                                  $"managed heap {managedAt200 / 1e6:F1} -> {managedEnd / 1e6:F1} MB");
+        Assert.That(stats.Received, Is.EqualTo(total));
+        Assert.That(stats.Dropped, Is.GreaterThan(0), "pushing far faster than the probe runs must drop frames");
+        Assert.That(stats.Processed + stats.Dropped, Is.EqualTo(total), "every pushed frame is processed or counted as dropped");
+        Assert.That(s.FrameIndex, Is.EqualTo(total - 1), "the newest frame is the one processed last");
+        Assert.That(s.Sequence, Is.EqualTo(stats.Processed));
+        Assert.That(s.Result.State, Is.EqualTo(ProbeState.Tracking), s.Reason);
+        // Flat: one slot and one working buffer natively, snapshots replaced. 1,800 frames of 0.9 MB pushed
+        // after the first reading would add 1.6 GB if any were kept; 40 MB covers allocator and GC slack.
+        Assert.That(rssEnd - rssAt200, Is.LessThan(40_000_000), "process RSS growth, bytes");
+        Assert.That(managedEnd - managedAt200, Is.LessThan(10_000_000), "managed heap growth, bytes");
+    }
+
+    private List<Pose> Poses()
+    {
+        var seq = new SequenceOptions { OrbitSweepDeg = 40 };
+        var mid = new Vec3(_rig.SphereCenterM.X / 2, _rig.SphereCenterM.Y / 2, 0);
+        return Enumerable.Range(0, 4).Select(k =>
+        {
+            double a = (seq.OrbitStartDeg + seq.OrbitSweepDeg * k / 4.0) * Math.PI / 180;
+            var eye = mid + new Vec3(seq.OrbitRadiusM * Math.Cos(a), seq.OrbitRadiusM * Math.Sin(a), seq.OrbitHeightM);
+            return Pose.LookAt(eye, mid, new Vec3(0, 0, 1));
+        }).ToList();
     }
 
     [Test]
-    public void WorkerPublishesTheSourceAndStopsAtItsEnd()
+    public void APushOfTheWrongSizeIsRefusedByName()
     {
-        using var probe = new LightProbe();
-        var source = new CountingSource(20);
-        probe.Start(source);
-        Assert.Throws<InvalidOperationException>(() => probe.Start(new CountingSource(1)));
-        var deadline = DateTime.UtcNow.AddSeconds(5);
-        while (probe.State != LightProbeState.Stopped && DateTime.UtcNow < deadline) Thread.Sleep(5);
-        Assert.That(probe.State, Is.EqualTo(LightProbeState.Stopped));
-        Assert.That(probe.Latest!.TimestampS, Is.EqualTo(20));
-        probe.Stop();
-        Assert.That(source.Disposed, Is.True);
+        using var probe = LightProbe.ForPushedFrames(_camera, _rig, new LightProbeOptions { Probe = Options });
+        var e = Assert.Throws<ProbeToolArgumentException>(() => probe.Push(new byte[320 * 240 * 3], 320, 240, 960, PushPixelFormat.Rgb8, 0, 1, 0));
+        Assert.That(e!.Message, Does.Contain("320x240").And.Contain("640x480"));
+        using var opened = LightProbe.Open(_seqDir.Path, _camera, _rig, new LightProbeOptions { Probe = Options, MaxFrames = 1 });
+        Assert.Throws<ProbeToolArgumentException>(() => opened.Push(new byte[W * H * 3], W, H, 3 * W, PushPixelFormat.Rgb8, 0, 1, 0));
     }
 
     [Test]
-    public void AFailingSourceFaultsAndKeepsTheLastGoodSnapshot()
+    public void AMissingSourceIsNotFound()
     {
-        using var probe = new LightProbe();
-        probe.Start(new CountingSource(3, fail: true));
-        var deadline = DateTime.UtcNow.AddSeconds(5);
-        while (probe.State != LightProbeState.Faulted && DateTime.UtcNow < deadline) Thread.Sleep(5);
-        Assert.That(probe.State, Is.EqualTo(LightProbeState.Faulted));
-        Assert.That(probe.Error, Is.InstanceOf<InvalidOperationException>());
-        Assert.That(probe.Latest!.TimestampS, Is.EqualTo(3));
-    }
-
-    [Test]
-    public void StudioSourceFindsTheSunWhereTheStudioPutIt()
-    {
-        string hdri = TestSupport.RequireHdri("city.exr");
-        using var probe = new LightProbe();
-        var source = new StudioProbeSource(hdri, exposureS: 0.004, width: 320, envHeight: 64);
-        var truth = source.Studio.DominantLight();
-        probe.Start(source);
-        var s = probe.WaitForNewer(0, TimeSpan.FromSeconds(20));
-        probe.Stop();
-        Assert.That(s, Is.Not.Null, probe.Error?.ToString());
-        Assert.That((s!.EnvWidth, s.EnvHeight, s.Sh9.Length), Is.EqualTo((128, 64, 27)));
-        double cos = s.Lights[0].Direction.Dot(truth.Direction);
-        double angle = Math.Acos(Math.Clamp(cos, -1, 1)) * 180 / Math.PI;
-        TestContext.Out.WriteLine($"brightest texel of the unwrapped LDR map is {angle:F2} deg from the studio's sun");
-        // A 64-row map has 2.8 deg texels, and the clipped sun spreads over a few of them: 6 deg.
-        Assert.That(angle, Is.LessThan(6));
+        var e = Assert.Throws<NotFoundException>(() => LightProbe.Open("/nonexistent/frames", _camera, _rig));
+        Assert.That(e!.Message, Does.Contain("/nonexistent/frames"));
     }
 }

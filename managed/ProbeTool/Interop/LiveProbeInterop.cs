@@ -1,0 +1,145 @@
+// Raw layer of the live probe section of probetool.h ("/* ---- live probe */"): struct mirrors,
+// imports and handles, kept apart from NativeMethods.cs so that sections merge cleanly.
+using System.Runtime.InteropServices;
+
+namespace ProbeTool.Interop;
+
+/// <summary>pt_live_options.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtLiveOptions
+{
+    public const int MaxGgxLevels = 16; // PT_LIVE_MAX_GGX_LEVELS
+
+    public uint struct_size;
+    public int sh_order;
+    public int ggx_count;
+    public fixed double ggx_roughness[MaxGgxLevels];
+    public int irradiance_height;
+    public int use_source_response;
+    public long max_frames;
+    public nint frames_jsonl_path; // const char*, borrowed for the create call
+}
+
+/// <summary>pt_live_stats.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtLiveStats
+{
+    public const int ErrorCapacity = 512; // PT_LIVE_ERROR_CAPACITY
+
+    public uint struct_size;
+    public int state;
+    public long received, processed, dropped;
+    public fixed byte error[ErrorCapacity];
+}
+
+/// <summary>pt_snapshot_info.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtSnapshotInfo
+{
+    public const int ReasonCapacity = 256;
+
+    public uint struct_size;
+    public long sequence;
+    public long frame_index;
+    public double exposure_s, gain;
+    public int has_truth;
+    public PtPose truth_T_cm;
+    public fixed byte reason[ReasonCapacity];
+    public int has_map;
+    public int env_width, env_height;
+    public int sh_order;
+    public int has_lighting;
+    public int light_count;
+    public double clipped_fraction;
+    public int ggx_count;
+    public int irradiance_height;
+    public double derive_ms;
+    public long map_sequence;
+    public long received, processed, dropped;
+    public PtProbeResult result;
+}
+
+internal static unsafe partial class NativeMethods
+{
+    // ------------------------------------------------------------ live probe
+    [LibraryImport(LibraryName)]
+    public static partial void pt_live_options_defaults(PtLiveOptions* options);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_live_probe_open(string spec, PtSourceOptions* source_options, CameraHandle camera, PtRig* rig,
+                                                      PtProbeOptions* probe_options, PtLiveOptions* live_options,
+                                                      out LiveProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_live_probe_create(CameraHandle camera, PtRig* rig, PtProbeOptions* probe_options,
+                                                        PtLiveOptions* live_options, out LiveProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_live_probe_push(LiveProbeHandle probe, void* pixels, int width, int height, nuint stride_bytes,
+                                                      int format, double exposure_s, double gain, double timestamp_s);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_live_probe_stats(LiveProbeHandle probe, PtLiveStats* stats);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_live_probe_wait(LiveProbeHandle probe, long after_sequence, double timeout_s,
+                                                      out SnapshotHandle snapshot);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_live_probe_stop(LiveProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_live_probe_destroy(nint probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_info_get(SnapshotHandle snapshot, PtSnapshotInfo* info);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_maps(SnapshotHandle snapshot, float* rgb, nuint rgb_capacity, float* confidence,
+                                                    nuint confidence_capacity);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_sh(SnapshotHandle snapshot, double* coeffs, nuint capacity, double* sh9_out,
+                                                  double* ambient_sh9_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_lights(SnapshotHandle snapshot, PtLight* lights_out, nuint capacity, nuint* count_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_irradiance(SnapshotHandle snapshot, float* rgb, nuint capacity);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_ggx_level(SnapshotHandle snapshot, nuint level, double* roughness_out, int* height_out,
+                                                         float* rgb, nuint capacity);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_snapshot_release(nint snapshot);
+}
+
+/// <summary>Owns one <c>pt_live_probe*</c>; releasing calls <c>pt_live_probe_destroy</c> (which stops and joins its worker).</summary>
+internal sealed class LiveProbeHandle : SafeHandle
+{
+    public LiveProbeHandle() : base(IntPtr.Zero, ownsHandle: true) { }
+
+    public override bool IsInvalid => handle == IntPtr.Zero;
+
+    protected override bool ReleaseHandle()
+    {
+        NativeMethods.pt_live_probe_destroy(handle);
+        return true;
+    }
+}
+
+/// <summary>Owns one reference to a <c>pt_snapshot*</c>; releasing calls <c>pt_snapshot_release</c>.</summary>
+internal sealed class SnapshotHandle : SafeHandle
+{
+    public SnapshotHandle() : base(IntPtr.Zero, ownsHandle: true) { }
+
+    public override bool IsInvalid => handle == IntPtr.Zero;
+
+    protected override bool ReleaseHandle()
+    {
+        NativeMethods.pt_snapshot_release(handle);
+        return true;
+    }
+}

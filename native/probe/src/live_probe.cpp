@@ -1,0 +1,345 @@
+#include "probe/live_probe.hpp"
+#include "core/error.hpp"
+
+#include <opencv2/imgproc.hpp>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+
+namespace pt {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::string format(const char* fmt, double a, double b = 0, double c = 0) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, fmt, a, b, c);
+    return buf;
+}
+
+ProbeOptions validated(const ProbeOptions& o) {
+    o.validate();
+    return o;
+}
+
+}  // namespace
+
+void LiveProbeOptions::validate() const {
+    require(sh_order >= 0 && sh_order <= kMaxShOrder, "live.sh_order: must be 0..8");
+    require(ggx_roughness.size() <= 16, "live.ggx_roughness: at most 16 levels");
+    for (size_t i = 0; i < ggx_roughness.size(); ++i)
+        require(ggx_roughness[i] > 0 && ggx_roughness[i] <= 1, "live.ggx_roughness[" + std::to_string(i) + "]: must be in (0, 1]");
+    require(irradiance_height >= 0 && irradiance_height <= 1024, "live.irradiance_height: must be 0..1024");
+    require(max_frames >= 0, "live.max_frames: must be >= 0");
+}
+
+std::string describe_probe_state(const ProbeResult& r, const ProbeOptions& o) {
+    switch (r.state) {
+        case ProbeState::Tracking:
+            if (r.refreshed) return "the frame went into the map, which dropped its history for it (a change of the scene persisted)";
+            return r.pose_held ? "the frame went into the map with the pose of the last tracked, longer exposure"
+                               : "the frame went into the map";
+        case ProbeState::MarkerLost:
+            return format("the tag is not in the frame (pattern match %.2f < %.2f)", r.pattern_match, o.min_pattern_match);
+        case ProbeState::MarkerPartial:
+            return format("the tag is partly hidden or cut by the frame's edge (pattern match %.2f)", r.pattern_match);
+        case ProbeState::SpherePartlyOutOfFrame: return "part of the sphere's silhouette is off the image";
+        case ProbeState::SphereOutOfFrame: return "the sphere is off the image";
+        case ProbeState::SphereHidden:
+            return format("the ball does not look like the map (median change %.2f, energy change %.2f): an occluder, or a change being confirmed",
+                          r.change.median_change, r.change.energy_change);
+        case ProbeState::Blurred:
+            return format("the tag's edges are %.1f px wide (> %.1f px): motion or focus blur", r.edge_width_px, o.max_edge_width_px);
+        case ProbeState::TooDark:
+            return format("%.0f%% of the sphere at or below code %.0f (> %.0f%%)", 100 * r.dark_fraction, o.dark_code,
+                          100 * o.max_dark_fraction);
+        case ProbeState::TooBright:
+            return format("%.0f%% of the sphere at or above code %.0f (> %.0f%%)", 100 * r.bright_fraction, o.bright_code,
+                          100 * o.max_bright_fraction);
+    }
+    return "unknown state";
+}
+
+nlohmann::ordered_json frame_line(const ProbeResult& r, const Frame& info, const LightingFrame* lighting) {
+    nlohmann::ordered_json j;
+    j["index"] = info.index;
+    j["timestamp_s"] = info.timestamp_s;
+    j["exposure_s"] = info.exposure_s;
+    j["state"] = probe_state_name(r.state);
+    j["updated"] = r.updated;
+    j["refreshed"] = r.refreshed;
+    j["pose_held"] = r.pose_held;
+    j["age_frames"] = r.age_frames;
+    j["age_s"] = r.age_s;
+    j["confidence"] = r.confidence;
+    if (r.pose_valid) {
+        nlohmann::ordered_json p;
+        p["R_cm"] = std::vector<double>(r.pose.R.val, r.pose.R.val + 9);
+        p["t_cm_m"] = {r.pose.t[0], r.pose.t[1], r.pose.t[2]};
+        j["pose"] = p;
+    } else {
+        j["pose"] = nullptr;
+    }
+    if (r.sphere_radius_px > 0) {
+        nlohmann::ordered_json s;
+        s["center_px"] = {r.sphere_center_px.x, r.sphere_center_px.y};
+        s["radius_px"] = r.sphere_radius_px;
+        s["refined"] = r.sphere_refined;
+        j["sphere"] = s;
+    } else {
+        j["sphere"] = nullptr;
+    }
+    const ProbeTimings& t = r.timings;
+    nlohmann::ordered_json tm;
+    tm["track"] = t.track_ms;
+    tm["pose"] = t.pose_ms;
+    tm["sphere"] = t.sphere_ms;
+    tm["checks"] = t.checks_ms;
+    tm["unwrap"] = t.unwrap_ms;
+    tm["accumulate"] = t.accumulate_ms;
+    tm["lighting"] = t.lighting_ms;
+    tm["total"] = t.total_ms;
+    j["timings_ms"] = tm;
+    if (!lighting) {
+        j["sh9"] = nullptr;
+        j["lights"] = nullptr;
+    } else {
+        nlohmann::ordered_json sh = nlohmann::ordered_json::array();
+        for (const cv::Vec3d& c : lighting->sh9) sh.push_back({c[0], c[1], c[2]});
+        j["sh9"] = sh;
+        nlohmann::ordered_json lights = nlohmann::ordered_json::array();
+        for (const Light& l : lighting->lights) {
+            nlohmann::ordered_json o;
+            o["id"] = l.id;
+            o["direction"] = {l.direction[0], l.direction[1], l.direction[2]};
+            o["rgb"] = {l.rgb[0], l.rgb[1], l.rgb[2]};
+            o["angular_radius_deg"] = l.angular_radius_deg;
+            o["clipped"] = l.clipped;
+            lights.push_back(o);
+        }
+        j["lights"] = lights;
+    }
+    return j;  // ordered: the documented field order
+}
+
+void append_frame_line(const ProbeResult& r, const Frame& info, const LightingFrame* lighting, const std::string& path) {
+    std::ofstream out(path, std::ios::app);
+    if (!out) fail(Status::IO, path + ": cannot be opened for appending");
+    out << frame_line(r, info, lighting).dump() << '\n';
+    if (!out) fail(Status::IO, path + ": write failed");
+}
+
+double clipped_fraction(const WorldAccumulator& accumulator) {
+    const cv::Mat seen = accumulator.confidence() > 0;
+    const int n = cv::countNonZero(seen);
+    if (n == 0) return 0;
+    cv::Mat clipped = accumulator.clipped() != 0;
+    clipped &= seen;
+    return cv::countNonZero(clipped) / static_cast<double>(n);
+}
+
+LiveProbe::LiveProbe(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live)
+    : probe_(camera, rig, validated(probe)), options_(live) {
+    options_.validate();
+    if (!options_.ggx_roughness.empty()) {
+        std::vector<Lobe> lobes;
+        for (double r : options_.ggx_roughness) lobes.push_back(ggx_lobe(r));
+        chain_ = std::make_unique<PrefilterChain>(probe.env_height, lobes);
+    }
+    if (!options_.frames_jsonl.empty()) std::ofstream(options_.frames_jsonl, std::ios::trunc);
+    worker_ = std::thread([this] { run(); });
+}
+
+namespace {
+ProbeOptions with_source_response(ProbeOptions probe, const FrameSource& source, const LiveProbeOptions& live, bool given) {
+    if (live.source_response && !given)
+        if (const auto r = source.response()) probe.response = *r;
+    return probe;
+}
+}  // namespace
+
+LiveProbe::LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& camera, const Rig& rig, ProbeOptions probe,
+                     const LiveProbeOptions& live, bool response_given)
+    : source_(std::move(source)),
+      probe_(camera, rig, validated(with_source_response(probe, *source_, live, response_given))),
+      options_(live) {
+    options_.validate();
+    threaded_ = dynamic_cast<ThreadedSource*>(source_.get());
+    if (!options_.ggx_roughness.empty()) {
+        std::vector<Lobe> lobes;
+        for (double r : options_.ggx_roughness) lobes.push_back(ggx_lobe(r));
+        chain_ = std::make_unique<PrefilterChain>(probe.env_height, lobes);
+    }
+    if (!options_.frames_jsonl.empty()) std::ofstream(options_.frames_jsonl, std::ios::trunc);
+    worker_ = std::thread([this] { run(); });
+}
+
+LiveProbe::~LiveProbe() { stop(); }
+
+void LiveProbe::stop() {
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stopping_ = true;
+    }
+    changed_.notify_all();
+    if (threaded_) threaded_->stop();  // unblocks a read waiting on a live capture
+    if (worker_.joinable()) worker_.join();
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (state_ == LiveState::Running) state_ = LiveState::Stopped;
+}
+
+void LiveProbe::push(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
+                     double gain, double timestamp_s) {
+    require(!source_, "push: this probe reads its own source");
+    if (!pixels) fail(Status::InvalidArgument, "pixels: NULL");
+    const cv::Size size(probe_.camera().width(), probe_.camera().height());
+    if (width != size.width || height != size.height)
+        fail(Status::InvalidArgument, "push: the frame is " + std::to_string(width) + "x" + std::to_string(height) +
+                                          ", the camera model's is " + std::to_string(size.width) + "x" + std::to_string(size.height));
+    int channels = 0, code = -1;
+    switch (format) {
+        case PushFormat::Rgb8: channels = 3; break;
+        case PushFormat::Rgba8: channels = 4, code = cv::COLOR_RGBA2RGB; break;
+        case PushFormat::Bgr8: channels = 3, code = cv::COLOR_BGR2RGB; break;
+        case PushFormat::Bgra8: channels = 4, code = cv::COLOR_BGRA2RGB; break;
+        case PushFormat::Gray8: channels = 1, code = cv::COLOR_GRAY2RGB; break;
+        default: fail(Status::InvalidArgument, "format: not a pt_push_format");
+    }
+    if (stride < static_cast<size_t>(width) * channels)
+        fail(Status::InvalidArgument, "stride_bytes: " + std::to_string(stride) + " is less than a row (" +
+                                          std::to_string(width * channels) + " bytes)");
+    require(std::isfinite(exposure_s) && exposure_s >= 0, "exposure_s: must be >= 0 (0: unknown)");
+    require(std::isfinite(gain) && gain > 0, "gain: must be > 0");
+    require(std::isfinite(timestamp_s), "timestamp_s: must be finite");
+    const cv::Mat in(height, width, CV_MAKETYPE(CV_8U, channels), const_cast<uint8_t*>(pixels), stride);
+    std::unique_lock<std::mutex> lock(mutex_);
+    require(!stopping_ && state_ == LiveState::Running, "push: the probe has stopped" + (error_.empty() ? "" : ": " + error_));
+    // Into the slot's own buffer (reused: same size every time), so memory stays flat.
+    if (code < 0) in.copyTo(slot_.image);
+    else cv::cvtColor(in, slot_.image, code);
+    slot_.timestamp_s = timestamp_s;
+    slot_.exposure_s = exposure_s;
+    slot_.gain = gain;
+    slot_.index = counters_.received++;
+    if (slot_full_) ++counters_.dropped;
+    slot_full_ = true;
+    lock.unlock();
+    changed_.notify_all();
+}
+
+bool LiveProbe::next_frame(Frame& f) {
+    if (source_) {
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (stopping_) return false;
+            if (options_.max_frames > 0 && counters_.received >= options_.max_frames) return false;
+        }
+        if (!source_->read(f)) return false;
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.received;
+        return !stopping_;
+    }
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return slot_full_ || stopping_; });
+    if (stopping_) return false;
+    std::swap(f, slot_);  // the worker's buffer becomes the next slot
+    slot_full_ = false;
+    return true;
+}
+
+void LiveProbe::run() {
+    Frame f;
+    try {
+        while (next_frame(f)) {
+            const ProbeResult r = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
+            publish(r, f);
+        }
+        std::lock_guard<std::mutex> lock(mutex_);
+        state_ = stopping_ ? LiveState::Stopped : LiveState::Finished;
+    } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        state_ = LiveState::Faulted;
+        error_ = (source_ ? source_->describe() + ": frame " + std::to_string(counters_.received) + ": " : std::string("frame ") +
+                  std::to_string(f.index) + ": ") + e.what();
+    }
+    changed_.notify_all();
+}
+
+void LiveProbe::publish(const ProbeResult& r, const Frame& f) {
+    std::shared_ptr<const LiveSnapshot> previous = latest();
+    auto s = std::make_shared<LiveSnapshot>();
+    s->sequence = previous ? previous->sequence + 1 : 1;
+    s->result = r;
+    s->frame_info.timestamp_s = f.timestamp_s;
+    s->frame_info.exposure_s = f.exposure_s;
+    s->frame_info.gain = f.gain;
+    s->frame_info.index = f.index;
+    s->frame_info.truth_T_cm = f.truth_T_cm;
+    s->reason = describe_probe_state(r, probe_.options());
+    s->has_map = probe_.has_map();
+    if (s->has_map && (r.updated || !previous || !previous->has_map)) {
+        const auto t = Clock::now();
+        s->environment = probe_.environment();
+        s->confidence = probe_.confidence();
+        s->sh = sh_project(s->environment, options_.sh_order, s->confidence);
+        s->clipped_fraction = clipped_fraction(probe_.accumulator());
+        s->ggx_roughness = options_.ggx_roughness;
+        if (chain_) s->ggx_levels = chain_->apply(s->environment);
+        if (options_.irradiance_height > 0) s->irradiance = sh_irradiance_map(s->sh, options_.irradiance_height);
+        s->derive_ms = ms_since(t);
+        s->map_sequence = s->sequence;
+    } else if (previous) {  // the map did not change: share its maps (cv::Mat is reference-counted, never written)
+        s->environment = previous->environment;
+        s->confidence = previous->confidence;
+        s->sh = previous->sh;
+        s->clipped_fraction = previous->clipped_fraction;
+        s->ggx_roughness = previous->ggx_roughness;
+        s->ggx_levels = previous->ggx_levels;
+        s->irradiance = previous->irradiance;
+        s->map_sequence = previous->map_sequence;
+    }
+    s->has_lighting = probe_.has_lighting();
+    if (s->has_lighting) s->lighting = probe_.lighting();
+    if (!options_.frames_jsonl.empty()) append_frame_line(r, f, s->has_lighting ? &s->lighting : nullptr, options_.frames_jsonl);
+    {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.processed;
+        s->counters = counters_;
+        if (threaded_) s->counters.dropped += threaded_->dropped();
+        latest_ = s;
+    }
+    changed_.notify_all();
+}
+
+std::shared_ptr<const LiveSnapshot> LiveProbe::latest() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return latest_;
+}
+
+std::shared_ptr<const LiveSnapshot> LiveProbe::wait_newer(int64_t after, double timeout_s) const {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait_for(lock, std::chrono::duration<double>(std::max(0.0, timeout_s)), [&] {
+        return (latest_ && latest_->sequence > after) || state_ != LiveState::Running || stopping_;
+    });
+    return latest_;
+}
+
+LiveState LiveProbe::state() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return state_;
+}
+
+std::string LiveProbe::error() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return error_;
+}
+
+LiveCounters LiveProbe::counters() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    LiveCounters c = counters_;
+    if (threaded_) c.dropped += threaded_->dropped();
+    return c;
+}
+
+}  // namespace pt
