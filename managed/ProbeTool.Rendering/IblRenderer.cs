@@ -43,7 +43,21 @@ public sealed unsafe class IblRenderer : IDisposable
     private bool disposed;
 
     private const int EnvUnit = 0, DecalUnit = 1, BackgroundUnit = 2, ShadowCmpUnit = 3, ShadowDepthUnit = 4,
-                      SphereMirrorUnit = 5, SphereDiffuseUnit = 6, DfgUnit = 7;
+                      SphereMirrorUnit = 5, SphereDiffuseUnit = 6, DfgUnit = 7, GgxUnit0 = 8, IrradianceUnit = 14;
+
+    /// <summary>Most GGX levels <see cref="SetSpecularChain"/> takes (texture units 8..13).</summary>
+    public const int MaxGgxLevels = 6;
+    private readonly uint[] ggxTextures = new uint[MaxGgxLevels];
+    private readonly float[] ggxRoughness = new float[MaxGgxLevels];
+    private int ggxCount;
+    private readonly uint irradianceTexture;
+    private bool hasIrradianceMap;
+
+    /// <summary>
+    /// When true, the GGX material samples a mip of the world map whose texel spans the lobe (the stand-in used
+    /// before the native chain), even with a chain set; kept only to compare the two.
+    /// </summary>
+    public bool UseMipStandIn { get; set; }
 
     /// <summary>Render width in pixels (set by the constructor or <see cref="SetCamera"/>).</summary>
     public int Width { get; private set; }
@@ -105,11 +119,13 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.Uniform1(objectProgram.Loc("uSphereMirror"), SphereMirrorUnit);
         gl.Uniform1(objectProgram.Loc("uSphereDiffuse"), SphereDiffuseUnit);
         gl.Uniform1(objectProgram.Loc("uDfg"), DfgUnit);
+        for (int i = 0; i < MaxGgxLevels; i++) gl.Uniform1(objectProgram.Loc($"uGgx{i}"), GgxUnit0 + i);
         foreach (var p in new[] { objectProgram, groundProgram })
         {
             gl.UseProgram(p.Handle);
             gl.Uniform1(p.Loc("uShadowCmp"), ShadowCmpUnit);
             gl.Uniform1(p.Loc("uShadowDepth"), ShadowDepthUnit);
+            gl.Uniform1(p.Loc("uIrradianceMap"), IrradianceUnit);
             fixed (float* d = disk) gl.Uniform2(p.Loc("uDisk"), (uint)Shaders.DiskTaps, d);
         }
         gl.UseProgram(backgroundProgram.Handle);
@@ -125,6 +141,8 @@ public sealed unsafe class IblRenderer : IDisposable
         sphereDiffuseTexture = gl.GenTexture();
         overlayTexture = gl.GenTexture();
         dfgTexture = gl.GenTexture();
+        irradianceTexture = gl.GenTexture();
+        for (int i = 0; i < MaxGgxLevels; i++) ggxTextures[i] = gl.GenTexture();
         gl.BindTexture(TextureTarget.Texture2D, dfgTexture);
         fixed (float* p = Dfg.Table)
             gl.TexImage2D(TextureTarget.Texture2D, 0, InternalFormat.RG32f, Dfg.Size, Dfg.Size, 0, PixelFormat.RG, PixelType.Float, p);
@@ -285,6 +303,52 @@ public sealed unsafe class IblRenderer : IDisposable
     {
         if (sh9rgb.Length != 27) throw new ArgumentException($"SH9 RGB needs 27 floats, got {sh9rgb.Length}");
         sh9rgb.CopyTo(sh, 0);
+    }
+
+    /// <summary>
+    /// Sets the specular term of <see cref="MaterialMode.Ggx"/>: the native GGX split-sum prefiltered chain of the
+    /// same environment (a <see cref="ProbeSnapshot.GgxLevels"/>, or <see cref="Prefilter.Ggx"/>), levels by increasing
+    /// roughness, each an equirect map at its own resolution (bilinear, repeating in azimuth). A roughness between
+    /// levels blends the two; below the first, the mirror lookup and the first. An empty list: the mip stand-in.
+    /// </summary>
+    public void SetSpecularChain(IReadOnlyList<PrefilteredLevel> levels)
+    {
+        ArgumentNullException.ThrowIfNull(levels);
+        if (levels.Count > MaxGgxLevels) throw new ArgumentException($"at most {MaxGgxLevels} GGX levels, got {levels.Count}");
+        for (int i = 0; i < levels.Count; i++)
+        {
+            if (!(levels[i].Roughness > (i == 0 ? 0 : levels[i - 1].Roughness)))
+                throw new ArgumentException("GGX levels must be in increasing roughness above 0");
+            UploadEquirect(ggxTextures[i], levels[i].Map, $"GGX level {i}");
+            ggxRoughness[i] = (float)levels[i].Roughness;
+        }
+        ggxCount = levels.Count;
+        CheckError("uploading the GGX chain");
+    }
+
+    /// <summary>
+    /// Sets the diffuse irradiance E(n) as an equirect map in M (a <see cref="ProbeSnapshot.Irradiance"/>: the native
+    /// irradiance of the probe's SH), looked up at the normal; it replaces <see cref="SetIrradianceSH"/> until
+    /// null is passed.
+    /// </summary>
+    public void SetIrradianceMap(EquirectMap? map)
+    {
+        hasIrradianceMap = map is not null;
+        if (map is not null) UploadEquirect(irradianceTexture, map, "irradiance map");
+        CheckError("uploading the irradiance map");
+    }
+
+    private void UploadEquirect(uint texture, EquirectMap map, string what)
+    {
+        if (map.Width != 2 * map.Height || map.Rgb.Length != map.Width * map.Height * 3)
+            throw new ArgumentException($"{what}: must be a 2:1 RGB map, got {map.Width}x{map.Height} with {map.Rgb.Length} floats");
+        Begin();
+        gl.BindTexture(TextureTarget.Texture2D, texture);
+        gl.PixelStore(PixelStoreParameter.UnpackAlignment, 4);
+        fixed (float* p = map.Rgb.Span)
+            gl.TexImage2D(TextureTarget.Texture2D, 0, InternalFormat.Rgb32f, (uint)map.Width, (uint)map.Height, 0,
+                PixelFormat.Rgb, PixelType.Float, p);
+        SetSampling(TextureMinFilter.Linear, GLEnum.Repeat, GLEnum.ClampToEdge);
     }
 
     /// <summary>
@@ -548,6 +612,16 @@ public sealed unsafe class IblRenderer : IDisposable
     /// <summary>Lights, shadow maps and film response: what the object and ground programs share.</summary>
     private void SetCommonUniforms(ShaderProgram p)
     {
+        gl.Uniform1(p.Loc("uHasIrradianceMap"), hasIrradianceMap ? 1 : 0);
+        gl.ActiveTexture(TextureUnit.Texture0 + IrradianceUnit);
+        gl.BindTexture(TextureTarget.Texture2D, irradianceTexture);
+        gl.Uniform1(p.Loc("uGgxCount"), UseMipStandIn ? 0 : ggxCount);
+        fixed (float* r = ggxRoughness) gl.Uniform1(p.Loc("uGgxRoughness"), (uint)MaxGgxLevels, r);
+        for (int i = 0; i < MaxGgxLevels; i++)
+        {
+            gl.ActiveTexture(TextureUnit.Texture0 + GgxUnit0 + i);
+            gl.BindTexture(TextureTarget.Texture2D, ggxTextures[i]);
+        }
         fixed (float* s = sh) gl.Uniform3(p.Loc("uSh"), 9, s);
         int count = lights.Count, shadowed = ActiveShadowCount;
         var dir = new float[3 * Shaders.MaxLights];
@@ -854,6 +928,8 @@ public sealed unsafe class IblRenderer : IDisposable
             gl.DeleteTexture(envTexture);
             gl.DeleteTexture(backgroundTexture);
             gl.DeleteTexture(sphereMirrorTexture);
+            gl.DeleteTexture(irradianceTexture);
+            foreach (uint t in ggxTextures) gl.DeleteTexture(t);
             gl.DeleteTexture(sphereDiffuseTexture);
             gl.DeleteTexture(dfgTexture);
             gl.DeleteTexture(overlayTexture);

@@ -62,14 +62,17 @@ public sealed class ProbeUploader
         return true;
     }
 
-    /// <summary>For this library's own renderer: sets environment, SH and lights of <paramref name="renderer"/>
-    /// from the newest snapshot if it changed; returns true if it did.</summary>
+    /// <summary>For this library's own renderer: sets the environment, the native GGX chain, the native SH irradiance
+    /// map (the SH9 where the snapshot has none) and the lights of <paramref name="renderer"/> from the newest snapshot
+    /// if it changed; returns true if it did. Nothing is computed here: the snapshot's maps go up as they are.</summary>
     public bool ApplyTo(IblRenderer renderer)
     {
         var snapshot = latest();
         if (snapshot is null || !snapshot.HasMap || snapshot.Sequence <= uploaded) return false;
         renderer.SetEnvironment(snapshot.Environment.ToArray(), snapshot.EnvWidth, snapshot.EnvHeight);
-        renderer.SetIrradianceSH(snapshot.Sh9.ToArray().Select(v => (float)v).ToArray());
+        if (!snapshot.Sh9.IsEmpty) renderer.SetIrradianceSH(snapshot.Sh9.ToArray().Select(v => (float)v).ToArray());
+        renderer.SetIrradianceMap(snapshot.Irradiance);
+        renderer.SetSpecularChain(snapshot.GgxLevels.Take(IblRenderer.MaxGgxLevels).ToList());
         renderer.SetLights(snapshot.Lights.Take(8));
         uploaded = snapshot.Sequence;
         Current = snapshot;

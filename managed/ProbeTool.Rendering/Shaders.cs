@@ -62,6 +62,16 @@ internal static class Shaders
             return max(e, vec3(0.0)); // SH ringing can go negative; light cannot
         }
 
+        // The probe's irradiance map E(n) (native, from its SH of the order it chose), equirect in M;
+        // without one, the SH9 above.
+        uniform sampler2D uIrradianceMap;
+        uniform bool uHasIrradianceMap;
+        vec3 irradiance(vec3 n) {
+            if (!uHasIrradianceMap) return shIrradiance(n);
+            vec2 uv = vec2(fract(atan(n.y, n.x) / (2.0 * PI)), acos(clamp(n.z, -1.0, 1.0)) / PI);
+            return textureLod(uIrradianceMap, uv, 0.0).rgb;
+        }
+
         // Fraction of the shadow map's kernel (radius in uv) that sees the light, hardware 2x2 PCF per tap.
         float pcf(int i, vec2 uv, float zr, float radius) {
             float sum = 0.0;
@@ -172,7 +182,7 @@ internal static class Shaders
             vec3 p = uCameraPosM + t * ray;
             if (abs(p.x) > uHalfExtent || abs(p.y) > uHalfExtent) discard;
             const vec3 up = vec3(0.0, 0.0, 1.0);
-            vec3 full = shIrradiance(up);
+            vec3 full = irradiance(up);
             if (uDirectOnly) {
                 full = PI * 0.282095 * uSh[0];
                 for (int i = 0; i < uLightCount; ++i) full += uLightIrr[i] * max(uLightDir[i].z, 0.0);
@@ -261,6 +271,32 @@ internal static class Shaders
             return textureLod(uEnv, equirect(d), level).rgb;
         }
 
+        // The native GGX split-sum chain (one equirect texture per roughness, increasing): linear in
+        // roughness between levels, from the mirror lookup (roughness 0) up to the first. Without a
+        // chain (uGgxCount 0), the old stand-in: a mip of the map whose texel spans the lobe.
+        uniform sampler2D uGgx0, uGgx1, uGgx2, uGgx3, uGgx4, uGgx5;
+        uniform int uGgxCount;
+        uniform float uGgxRoughness[6];
+        vec3 ggxLevel(int i, vec2 uv) {
+            if (i == 0) return textureLod(uGgx0, uv, 0.0).rgb;
+            if (i == 1) return textureLod(uGgx1, uv, 0.0).rgb;
+            if (i == 2) return textureLod(uGgx2, uv, 0.0).rgb;
+            if (i == 3) return textureLod(uGgx3, uv, 0.0).rgb;
+            if (i == 4) return textureLod(uGgx4, uv, 0.0).rgb;
+            return textureLod(uGgx5, uv, 0.0).rgb;
+        }
+        vec3 prefiltered(vec3 r, float rough, vec3 mirrorEnv) {
+            if (uGgxCount == 0) return environmentLobe(r, rough * rough * 1.2);
+            vec2 uv = equirect(r);
+            if (rough <= uGgxRoughness[0]) return mix(mirrorEnv, ggxLevel(0, uv), rough / uGgxRoughness[0]);
+            for (int i = 1; i < uGgxCount; ++i)
+                if (rough <= uGgxRoughness[i]) {
+                    float t = (rough - uGgxRoughness[i - 1]) / (uGgxRoughness[i] - uGgxRoughness[i - 1]);
+                    return mix(ggxLevel(i - 1, uv), ggxLevel(i, uv), t);
+                }
+            return ggxLevel(uGgxCount - 1, uv);
+        }
+
         // Sphere map lookup (OpenCV camera frame, the ball seen along +z): texel of unit normal m.
         vec3 sphereMap(sampler2D map, vec3 m) { return texture(map, vec2(0.5 + 0.5 * m.x, 0.5 + 0.5 * m.y)).rgb; }
 
@@ -289,7 +325,7 @@ internal static class Shaders
                 for (int i = 0; i < uLightCount; ++i) e += uLightIrr[i] * max(dot(n, uLightDir[i]), 0.0);
                 mirror = vec3(0.0);
             } else {
-                e = shIrradiance(n);
+                e = irradiance(n);
                 mirror = mirrorEnv;
             }
             computeVisibility(vPosM, n);
@@ -322,7 +358,7 @@ internal static class Shaders
                     float nv = max(dot(n, -view), 1e-3);
                     vec3 f0 = mix(vec3(0.04), uAlbedo, uMetallic);
                     vec2 ab = envBrdf(nv, rough);
-                    vec3 spec = environmentLobe(r, rough * rough * 1.2) * (f0 * ab.x + ab.y);
+                    vec3 spec = prefiltered(r, rough, mirrorEnv) * (f0 * ab.x + ab.y);
                     radiance += (1.0 - uMetallic) * (1.0 - f0) * uAlbedo / PI * eShadow + spec;
                 }
             }

@@ -261,6 +261,15 @@ public static class SphericalHarmonics
     /// <summary>Number of coefficients per channel of order 2 (9) and in total (27).</summary>
     public const int BasisCount = 9, CoefficientCount = 27;
 
+    /// <summary>The irradiance map E(n) of <paramref name="env"/> from its SH of <paramref name="order"/> (0..8), <paramref name="height"/> rows (<c>pt_irradiance_map</c>).</summary>
+    public static EquirectMap IrradianceMap(NativeImage env, int order = 2, int height = 32)
+    {
+        ArgumentNullException.ThrowIfNull(env);
+        Status.Check(NativeMethods.pt_irradiance_map(env.Handle, order, height, out var h));
+        using var map = NativeImage.Adopt(h);
+        return new EquirectMap(map.Width, map.Height, map.ReadFloats());
+    }
+
     /// <summary>
     /// Projects the radiance of an environment map (equirectangular in M, RGB float) on the 9
     /// real SH basis functions, in the order (0,0) (1,-1) (1,0) (1,1) (2,-2) (2,-1) (2,0) (2,1)

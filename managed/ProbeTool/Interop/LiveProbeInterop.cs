@@ -143,3 +143,37 @@ internal sealed class SnapshotHandle : SafeHandle
         return true;
     }
 }
+
+internal static unsafe partial class NativeMethods
+{
+    // ------------------------------------------------------------ prefiltered chains, irradiance maps
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_prefilter_chain_create(int env_height, int kind, double* parameters, nuint count,
+                                                             out PrefilterChainHandle chain);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_prefilter_chain_destroy(nint chain);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_prefilter_chain_level_height(PrefilterChainHandle chain, nuint level, int* height_out);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_prefilter_chain_apply(PrefilterChainHandle chain, ImageHandle env, nint* levels_out, nuint count);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_irradiance_map(ImageHandle env, int order, int height, out ImageHandle map);
+}
+
+/// <summary>Owns one <c>pt_prefilter_chain*</c>.</summary>
+internal sealed class PrefilterChainHandle : SafeHandle
+{
+    public PrefilterChainHandle() : base(IntPtr.Zero, ownsHandle: true) { }
+
+    public override bool IsInvalid => handle == IntPtr.Zero;
+
+    protected override bool ReleaseHandle()
+    {
+        NativeMethods.pt_prefilter_chain_destroy(handle);
+        return true;
+    }
+}

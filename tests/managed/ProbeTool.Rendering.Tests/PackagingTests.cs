@@ -58,10 +58,15 @@ public class PackagingTests
             string home = Environment.GetFolderPath(Environment.SpecialFolder.UserProfile);
             Run(app, "dotnet", $"build -c Release -v q -p:ProbeToolVersion={version} " +
                                $"-p:RestorePackagesPath=\"{Path.Combine(work, "packages")}\" -p:RestoreFallbackFolders=\"{Path.Combine(home, ".nuget", "packages")}\"");
+            // A recorded folder, as `probetool simulate` writes one: the app runs the native probe on it.
+            string frames = Path.Combine(work, "frames");
+            using (var camera = CameraModel.Create(CameraDescription.FromFov(320, 240, 60)))
+            using (var studio = Studio.Create(new StudioOptions { HdriPath = "/usr/share/blender/datafiles/studiolights/world/city.exr", Supersampling = 1 }, camera))
+                studio.WriteSequence(new SequenceOptions { FrameCount = 3, OrbitSweepDeg = 20 }, frames);
             string png = Path.Combine(work, "embedding.png");
-            string output = Run(app, "dotnet", $"bin/Release/net10.0/EmbeddingApp.dll /usr/share/blender/datafiles/studiolights/world/city.exr \"{png}\"", 120);
+            string output = Run(app, "dotnet", $"bin/Release/net10.0/EmbeddingApp.dll \"{frames}\" \"{png}\"", 120);
             TestContext.Out.WriteLine(output);
-            Assert.That(output, Does.Contain("snapshot 1: env 128x64 (texture width 128)"));
+            Assert.That(output, Does.Contain($"snapshot 3: 3 frames of {frames} through the native probe, state tracking, env 128x64 (texture width 128), 4 GGX levels"));
             Assert.That(new FileInfo(png).Length, Is.GreaterThan(1000));
             // The app ran the packaged plugin, not the repository's build.
             Assert.That(File.Exists(Path.Combine(app, "bin", "Release", "net10.0", "runtimes", "linux-x64", "native", "libprobetool.so")), Is.True);
