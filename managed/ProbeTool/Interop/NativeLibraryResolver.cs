@@ -102,6 +102,9 @@ internal static unsafe partial class NativeLibraryResolver
                 }
                 catch (Exception e) when (e is DllNotFoundException or BadImageFormatException)
                 {
+                    // A library it needs is missing: say which, and the Debian package, before anything else.
+                    if (NativeDependencies.Explain(e.Message) is string missing)
+                        throw new DllNotFoundException($"{path} cannot be loaded: {missing}. ({e.Message})", e);
                     attempts.Add($"{path}: exists but could not be loaded: {e.Message}");
                     continue;
                 }

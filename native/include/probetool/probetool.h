@@ -369,6 +369,7 @@ typedef struct pt_marker_result {
  * are not written. Not thread-safe per tracker (it keeps the last pose). */
 PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_image* frame,
                                          pt_marker_result* out);
+/* no managed binding (the probe tracks the tag inside pt_probe_process; .NET embeds pt_probe or pt_live_probe): pt_marker_options_defaults, pt_marker_tracker_create, pt_marker_tracker_destroy, pt_marker_tracker_reset, pt_marker_tracker_track */
 
 typedef struct pt_sphere_options {
     uint32_t struct_size;
@@ -422,6 +423,7 @@ typedef struct pt_sphere_result {
 PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, const pt_rig* rig,
                                   const pt_image* frame, const pt_sphere_options* options,
                                   pt_sphere_result* out);
+/* no managed binding (run inside pt_probe_process, whose result carries the sphere): pt_sphere_options_defaults, pt_sphere_locate */
 
 /* ---- probe */
 
@@ -636,6 +638,7 @@ PT_API void pt_light_tracker_destroy(pt_light_tracker* tracker);
  * reported lights with their ids to `lights_out` (capacity as for pt_extract_lights). */
 PT_API pt_status pt_light_tracker_update(pt_light_tracker* tracker, const pt_light* detections, size_t count,
                                          pt_light* lights_out, size_t capacity, size_t* count_out);
+/* no managed binding (the probe's lights come tracked, with stable ids, from pt_probe_lighting and pt_snapshot_lights): pt_light_tracker_options_defaults, pt_light_tracker_create, pt_light_tracker_destroy, pt_light_tracker_update */
 
 /* Writes DIR/lighting.json (docs/formats.md#lightingjson): `sh9` and `ambient_sh9` as from
  * pt_sh9_project, the lights sorted by luminance, and the ARCore/WebXR layout. */
@@ -649,6 +652,7 @@ PT_API pt_status pt_lighting_append_jsonl(const char* path, double timestamp_s, 
  * the main light's direction in that frame and rgb (0 if `main_light` is NULL). */
 PT_API pt_status pt_lighting_ar_estimate(const double ambient_sh9[27], const pt_light* main_light,
                                          float sh_out[27], double direction_out[3], double intensity_out[3]);
+/* no managed binding (.NET writes the probe's lighting through pt_probe_write_lighting_json, the history through pt_live_options.frames_jsonl_path): pt_lighting_write_json, pt_lighting_append_jsonl, pt_lighting_ar_estimate */
 
 /* Irradiance map (float RGB, `height` rows) of `env` from SH of `order` (0..8). */
 PT_API pt_status pt_irradiance_map(const pt_image* env, int32_t order, int32_t height, pt_image** out);
@@ -914,6 +918,7 @@ PT_API pt_status pt_probe_lighting(const pt_probe* probe, pt_light* lights_out, 
 PT_API pt_status pt_probe_write_lighting_json(const pt_probe* probe, const char* path);
 /* Appends it as one line plus "timestamp_s" to a JSON Lines file (pt_lighting_append_jsonl). */
 PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const char* path, double timestamp_s);
+/* no managed binding (frames.jsonl, which holds the same lighting per frame, comes from pt_live_options.frames_jsonl_path): pt_probe_append_lighting_jsonl */
 
 /* ---- mirror reflectance */
 
