@@ -142,6 +142,17 @@ public sealed class FrameSource : IDisposable
         }
     }
 
+    /// <summary>Frames the source holds (a folder's frames.json), or null when it cannot tell (video, camera, studio).</summary>
+    public unsafe long? FrameCount
+    {
+        get
+        {
+            long n;
+            Status.Check(NativeMethods.pt_source_frame_count(Handle, &n));
+            return n >= 0 ? n : null;
+        }
+    }
+
     /// <summary>Frames overwritten unread so far (threaded live sources).</summary>
     public unsafe long Dropped
     {

@@ -31,41 +31,11 @@ public readonly partial record struct Light
     {
         if (width != 2 * height || rgb.Length != width * height * 3)
             throw new ArgumentException($"need a 2:1 RGB map of {width}x{height}, got {rgb.Length} floats");
-        int best = 0;
-        double peak = -1;
-        for (int i = 0; i < width * height; i++)
-        {
-            double y = Luma(rgb, i);
-            if (y > peak) { peak = y; best = i; }
-        }
-        Vec3 d = TexelDirection(best % width, best / width, width, height);
-        double cosMax = Math.Cos(Math.Max(Math.Max(angularRadiusDeg, gatherRadiusDeg), 180.0 / height) * Math.PI / 180);
-        double r = 0, g = 0, b = 0;
-        for (int v = 0; v < height; v++)
-        {
-            double theta = Math.PI * (v + 0.5) / height;
-            double solid = (2 * Math.PI / width) * (Math.PI / height) * Math.Sin(theta);
-            for (int u = 0; u < width; u++)
-            {
-                int i = v * width + u;
-                if (Luma(rgb, i) < thresholdFraction * peak) continue;
-                Vec3 e = TexelDirection(u, v, width, height);
-                if (e.X * d.X + e.Y * d.Y + e.Z * d.Z < cosMax) continue;
-                r += Math.Max(rgb[3 * i], 0) * solid; g += Math.Max(rgb[3 * i + 1], 0) * solid; b += Math.Max(rgb[3 * i + 2], 0) * solid;
-            }
-        }
-        return new Light(d, new Rgb(r, g, b), angularRadiusDeg);
-    }
-
-    private static double Luma(ReadOnlySpan<float> rgb, int i)
-    {
-        double y = 0.2126 * rgb[3 * i] + 0.7152 * rgb[3 * i + 1] + 0.0722 * rgb[3 * i + 2];
-        return double.IsFinite(y) ? y : 0;
-    }
-
-    private static Vec3 TexelDirection(int u, int v, int width, int height)
-    {
-        double t = Math.PI * (v + 0.5) / height, p = 2 * Math.PI * (u + 0.5) / width;
-        return new Vec3(Math.Sin(t) * Math.Cos(p), Math.Sin(t) * Math.Sin(p), Math.Cos(t));
+        using var env = NativeImage.Create(width, height, 3, PixelType.F32);
+        env.WriteFloats(rgb);
+        // The native dominant light (one owner): the cone is at least one texel.
+        double cone = Math.Max(Math.Max(angularRadiusDeg, gatherRadiusDeg), 180.0 / height);
+        var (direction, irradiance, _) = EnvironmentMaps.DominantLight(env, cone, thresholdFraction);
+        return new Light(direction, irradiance, angularRadiusDeg);
     }
 }

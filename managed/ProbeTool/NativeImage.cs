@@ -149,6 +149,19 @@ public sealed class NativeImage : IDisposable
             Status.Check(NativeMethods.pt_image_read_pixels(Handle, p, (nuint)destination.Length));
     }
 
+    /// <summary>
+    /// The paper's sphere maps for the camera rotation of <paramref name="T_cm"/> (<c>pt_camera_sphere_maps</c>): the
+    /// mirror ball's radiance from <paramref name="env"/> and irradiance / pi from the E(n) map <paramref name="irradiance"/>.
+    /// </summary>
+    public static unsafe (NativeImage Mirror, NativeImage Diffuse) CameraSphereMaps(NativeImage env, NativeImage irradiance, Pose T_cm, int size)
+    {
+        ArgumentNullException.ThrowIfNull(env);
+        ArgumentNullException.ThrowIfNull(irradiance);
+        var p = T_cm.ToNative();
+        Status.Check(NativeMethods.pt_camera_sphere_maps(env.Handle, irradiance.Handle, &p, size, out var m, out var d));
+        return (Adopt(m), Adopt(d));
+    }
+
     /// <summary>All samples of an F32 image (row-major, interleaved).</summary>
     /// <exception cref="InvalidOperationException">The image is 8-bit.</exception>
     public float[] ReadFloats()

@@ -327,6 +327,15 @@ public sealed class Probe : IDisposable
         Status.Check(NativeMethods.pt_probe_write_lighting_json(Handle, path));
     }
 
+    /// <summary>Appends one line for the last processed frame to a frames.jsonl (docs/formats.md#framesjsonl), written natively.</summary>
+    /// <param name="path">The file (created if missing).</param>
+    /// <param name="frameIndex">The source's index of that frame (<see cref="FrameInfo.Index"/>).</param>
+    public void AppendFrameJsonl(string path, long frameIndex)
+    {
+        ArgumentNullException.ThrowIfNull(path);
+        Status.Check(NativeMethods.pt_probe_append_frame_jsonl(Handle, frameIndex, path));
+    }
+
     /// <summary>Drops the map and the last good state.</summary>
     public void Reset() => Status.Check(NativeMethods.pt_probe_reset(Handle));
 

@@ -1,6 +1,5 @@
 using System.CommandLine;
 using System.Diagnostics;
-using System.Text.Json;
 
 namespace ProbeTool.Cli.Commands;
 
@@ -68,12 +67,11 @@ internal sealed class ProbeCommand : ICliCommand
             sourceOptions = sourceOptions with { ExposureCycleS = cycle };
         }
         string? responsePath = parse.GetValue(_response) is string rp ? Inputs.ExistingFile("--response", rp) : null;
-        // The folder's frame count drives the progress bar when it is known.
-        int? total = maxFrames ?? (studio ? 12 : null);
-        if (Directory.Exists(input) && File.Exists(Path.Combine(input, "frames.json")))
-            total = Math.Min(total ?? int.MaxValue, CountFrames(Path.Combine(input, "frames.json")));
-
         using var source = OpenSource(input, sourceOptions);
+        // The folder's frame count (natively, from its frames.json) drives the progress bar when it is known.
+        int? total = maxFrames ?? (studio ? 12 : null);
+        if (source.FrameCount is long count)
+            total = (int)Math.Min(total ?? int.MaxValue, count);
         var options = new ProbeOptions
         {
             Response = source.Response ?? Response.Srgb,
@@ -108,7 +106,7 @@ internal sealed class ProbeCommand : ICliCommand
         var totals = new List<double>();
         int frames = 0;
         var watch = Stopwatch.StartNew();
-        using (var writer = new StreamWriter(jsonl))
+        File.Delete(jsonl); // the native writer appends
         {
             ProgressDisplay.Run("probe", progress =>
             {
@@ -131,7 +129,7 @@ internal sealed class ProbeCommand : ICliCommand
                     ProbeResult r;
                     using (frame)
                         r = Inputs.Native($"--input {input}: frame {frames}", () => probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain));
-                    writer.WriteLine(FrameLine(r, info, probe.Lighting()));
+                    Inputs.Native($"--out {outDir}", () => { probe.AppendFrameJsonl(jsonl, info.Index); return 0; });
                     states[r.StateName] = states.GetValueOrDefault(r.StateName) + 1;
                     totals.Add(r.Timings.TotalMs);
                     frames++;
@@ -191,113 +189,5 @@ internal sealed class ProbeCommand : ICliCommand
             // The native message names the source already: do not say it twice.
             throw new UserErrorException(e.Message.Contains(input, StringComparison.Ordinal) ? $"--input: {e.Message}" : $"--input {input}: {e.Message}", e);
         }
-    }
-
-    private static int CountFrames(string framesJson)
-    {
-        try
-        {
-            using var doc = JsonDocument.Parse(File.ReadAllText(framesJson));
-            return doc.RootElement.TryGetProperty("frames", out var f) && f.ValueKind == JsonValueKind.Array ? f.GetArrayLength() : 0;
-        }
-        catch (JsonException)
-        {
-            return 0; // the native reader reports the error with its field
-        }
-    }
-
-    private static string FrameLine(ProbeResult r, FrameInfo info, ProbeLighting? lighting)
-    {
-        using var ms = new MemoryStream();
-        using (var w = new Utf8JsonWriter(ms))
-        {
-            w.WriteStartObject();
-            w.WriteNumber("index", info.Index);
-            w.WriteNumber("timestamp_s", info.TimestampS);
-            w.WriteNumber("exposure_s", info.ExposureS);
-            w.WriteString("state", r.StateName);
-            w.WriteBoolean("updated", r.Updated);
-            w.WriteBoolean("refreshed", r.Refreshed);
-            w.WriteBoolean("pose_held", r.PoseHeld);
-            w.WriteNumber("age_frames", r.AgeFrames);
-            w.WriteNumber("age_s", r.AgeS);
-            w.WriteNumber("confidence", r.Confidence);
-            if (r.PoseValid)
-            {
-                w.WriteStartObject("pose");
-                w.WriteStartArray("R_cm");
-                foreach (double v in r.Pose.Rotation) w.WriteNumberValue(v);
-                w.WriteEndArray();
-                w.WriteStartArray("t_cm_m");
-                foreach (double v in r.Pose.Translation) w.WriteNumberValue(v);
-                w.WriteEndArray();
-                w.WriteEndObject();
-            }
-            else
-                w.WriteNull("pose");
-            if (r.SphereRadiusPx > 0)
-            {
-                w.WriteStartObject("sphere");
-                w.WriteStartArray("center_px");
-                w.WriteNumberValue(r.SphereCenterPx.X);
-                w.WriteNumberValue(r.SphereCenterPx.Y);
-                w.WriteEndArray();
-                w.WriteNumber("radius_px", r.SphereRadiusPx);
-                w.WriteBoolean("refined", r.SphereRefined);
-                w.WriteEndObject();
-            }
-            else
-                w.WriteNull("sphere");
-            var t = r.Timings;
-            w.WriteStartObject("timings_ms");
-            w.WriteNumber("track", t.TrackMs);
-            w.WriteNumber("pose", t.PoseMs);
-            w.WriteNumber("sphere", t.SphereMs);
-            w.WriteNumber("checks", t.ChecksMs);
-            w.WriteNumber("unwrap", t.UnwrapMs);
-            w.WriteNumber("accumulate", t.AccumulateMs);
-            w.WriteNumber("lighting", t.LightingMs);
-            w.WriteNumber("total", t.TotalMs);
-            w.WriteEndObject();
-            // The probe's newest lighting (this frame's when it updated the map).
-            if (lighting is null)
-            {
-                w.WriteNull("sh9");
-                w.WriteNull("lights");
-            }
-            else
-            {
-                w.WriteStartArray("sh9");
-                for (int k = 0; k < 9; k++)
-                {
-                    w.WriteStartArray();
-                    for (int c = 0; c < 3; c++) w.WriteNumberValue(lighting.Sh9[3 * k + c]);
-                    w.WriteEndArray();
-                }
-                w.WriteEndArray();
-                w.WriteStartArray("lights");
-                foreach (var l in lighting.Lights)
-                {
-                    w.WriteStartObject();
-                    w.WriteNumber("id", l.Id);
-                    w.WriteStartArray("direction");
-                    w.WriteNumberValue(l.Direction.X);
-                    w.WriteNumberValue(l.Direction.Y);
-                    w.WriteNumberValue(l.Direction.Z);
-                    w.WriteEndArray();
-                    w.WriteStartArray("rgb");
-                    w.WriteNumberValue(l.Rgb.R);
-                    w.WriteNumberValue(l.Rgb.G);
-                    w.WriteNumberValue(l.Rgb.B);
-                    w.WriteEndArray();
-                    w.WriteNumber("angular_radius_deg", l.AngularRadiusDeg);
-                    w.WriteBoolean("clipped", l.Clipped);
-                    w.WriteEndObject();
-                }
-                w.WriteEndArray();
-            }
-            w.WriteEndObject();
-        }
-        return System.Text.Encoding.UTF8.GetString(ms.ToArray());
     }
 }

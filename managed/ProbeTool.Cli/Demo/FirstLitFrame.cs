@@ -67,11 +67,13 @@ internal static class FirstLitFrame
         double studioMs = watch.Elapsed.TotalMilliseconds / s.Frames;
 
         // 2. Frame 0, its exposure and its true pose, as a user's files would give them.
-        var frames = FramesFile.Load("frames.json", Path.Combine(framesDir, "frames.json"));
-        var poses = PosesFile.Load("poses.json", Path.Combine(framesDir, "truth", "poses.json"));
-        var first = frames[0];
-        var pose = poses[0].Pose;
-        using var frame = NativeImage.Load(Path.Combine(framesDir, first.File));
+        // (frames.json and truth/poses.json read natively, by the folder source.)
+        FrameInfo first;
+        NativeImage frame;
+        using (var source = FrameSource.Open(framesDir, new SourceOptions { Threaded = false }))
+            frame = source.Read(out first) ?? throw new InvalidOperationException($"{framesDir}: no frames");
+        using var _frame = frame;
+        var pose = first.TruthPose ?? throw new InvalidOperationException($"{framesDir}: no truth/poses.json entry for frame 0");
         var rig = Rig.Load(Path.Combine(framesDir, "rig.json"));
 
         // 3. The exact unwrap into the world map, scored against the studio's truth.
@@ -103,7 +105,7 @@ internal static class FirstLitFrame
             var exposures = Enumerable.Range(0, s.BracketFrames).Select(i => first.ExposureS / Math.Pow(16, i)).ToList();
             studio.WriteSequence(new SequenceOptions { FrameCount = s.BracketFrames, ExposuresS = exposures, OrbitSweepDeg = 2 * s.BracketFrames, Seed = s.Seed + 1 },
                                  bracketDir, null, token);
-            var bracketPoses = PosesFile.Load("poses.json", Path.Combine(bracketDir, "truth", "poses.json")).Select(p => p.Pose).ToList();
+            var bracketPoses = EnvironmentMaps.LoadPoses(Path.Combine(bracketDir, "truth", "poses.json")).Select(p => p.Pose).ToList();
             string hdrPath = Path.Combine(outDir, "env_hdr.exr"), hdrConfidencePath = Path.Combine(outDir, "confidence_hdr.exr");
             watch.Restart();
             var merge = Hdr.MergeDirections(bracketDir, camera, rig, bracketPoses, hdrPath, hdrConfidencePath, envHeight: s.EnvHeight);
@@ -178,7 +180,7 @@ internal static class FirstLitFrame
         return (errors.Count, errors[errors.Count / 2], errors[Math.Min(errors.Count - 1, (int)(0.95 * errors.Count))]);
     }
 
-    private static double Luma(Rgb c) => 0.2126 * c.R + 0.7152 * c.G + 0.0722 * c.B;
+    private static double Luma(Rgb c) => EnvironmentMaps.Luminance(c);
 
     private static double AngleDeg(Vec3 a, Vec3 b) => Math.Acos(Math.Clamp(a.Normalized().Dot(b.Normalized()), -1, 1)) * 180 / Math.PI;
 

@@ -35,10 +35,8 @@ public static class Overlays
             }
         foreach (var l in frame.Lights)
         {
-            var d = l.Direction.Normalized();
-            double theta = Math.Acos(Math.Clamp(d.Z, -1, 1)), phi = Math.Atan2(d.Y, d.X);
-            if (phi < 0) phi += 2 * Math.PI;
-            int cx = (int)(phi / (2 * Math.PI) * w), cy = (int)(theta / Math.PI * h);
+            var (u, v) = EnvironmentMaps.Texel(l.Direction.Normalized(), w, h);
+            int cx = (int)u, cy = (int)v;
             for (int k = -6; k <= 6; k++)
             {
                 Mark(rgb, w, h, cx + k, cy);

@@ -70,9 +70,8 @@ public sealed record ProbeFrame(
         using var truth = studio.TruthEnvironment(envHeight);
         float[] truthEnv = truth.ReadFloats();
         float[] truthSh = SphericalHarmonics.ProjectFloat(truth);
-        // The studio's suggestion: a white sheet on the table reads 0.5 linear, E(up) = pi * 0.282095 * L00.
-        double tableE = Math.PI * 0.282095 * Luma(truthSh, 0) + 2 * Math.PI / 3 * 0.488603 * Luma(truthSh, 2)
-                      + Math.PI / 4 * 0.315392 * 2 * Luma(truthSh, 6);
+        // The studio's suggestion: a white sheet on the table reads 0.5 linear under E(up) (native SH irradiance).
+        double tableE = EnvironmentMaps.Luminance(EnvironmentMaps.Irradiance(truthSh.Select(v => (double)v).ToArray(), new Vec3(0, 0, 1)));
         double exposure = 0.5 / (0.85 * Math.Max(tableE, 1e-9) / Math.PI * options.Gain);
         using var frame = studio.Render(pose, exposure, seq.Seed);
         byte[] rgb = frame.ReadBytes();
@@ -97,41 +96,37 @@ public sealed record ProbeFrame(
     public static ProbeFrame FromFolder(string dir, int index = 0, int envHeight = 128, float tableHalfExtentM = 0.6f)
     {
         string framesPath = Path.Combine(dir, "frames.json"), posesPath = Path.Combine(dir, "truth", "poses.json");
-        using var framesDoc = ParseJson(framesPath);
-        var frames = Field(framesDoc.RootElement, "frames", framesPath);
-        if (index < 0 || index >= frames.GetArrayLength())
-            throw new InvalidDataException($"{framesPath}: frames: index {index} out of range 0..{frames.GetArrayLength() - 1}");
-        var entry = frames[index];
-        string file = Field(entry, "file", framesPath).GetString() ?? throw new InvalidDataException($"{framesPath}: frames[{index}].file: not a string");
-        double exposure = Field(entry, "exposure_s", framesPath).GetDouble();
-        double gain = entry.TryGetProperty("gain", out var g) ? g.GetDouble() : 1;
-        var response = Response.Srgb;
-        if (framesDoc.RootElement.TryGetProperty("response", out var resp))
+        // frames.json and truth/poses.json are read natively (the folder source), never here.
+        NativeImage? image = null;
+        FrameInfo info = default;
+        Response response;
+        try
         {
-            string kind = Field(resp, "kind", framesPath).GetString() ?? "srgb";
-            response = kind switch
+            using var source = FrameSource.Open(dir, new SourceOptions { Threaded = false });
+            long count = source.FrameCount ?? 0;
+            if (index < 0 || index >= count)
+                throw new InvalidDataException($"{framesPath}: frames: index {index} out of range 0..{count - 1}");
+            response = source.Response ?? Response.Srgb;
+            for (int k = 0; k <= index; k++)
             {
-                "linear" => Response.Linear,
-                "gamma" => Response.Gamma(resp.TryGetProperty("gamma", out var ge) ? ge.GetDouble() : 2.2),
-                "srgb" => Response.Srgb,
-                _ => throw new InvalidDataException($"{framesPath}: response.kind: unknown '{kind}'"),
-            };
+                image?.Dispose();
+                image = source.Read(out info);
+            }
         }
-        using var posesDoc = ParseJson(posesPath);
-        Pose? pose = null;
-        foreach (var p in Field(posesDoc.RootElement, "poses", posesPath).EnumerateArray())
-            if (p.TryGetProperty("file", out var f) && f.GetString() == file)
-                pose = new Pose(Field(p, "R_cm", posesPath).EnumerateArray().Select(x => x.GetDouble()).ToArray(),
-                                Field(p, "t_cm_m", posesPath).EnumerateArray().Select(x => x.GetDouble()).ToArray());
-        if (pose is null) throw new InvalidDataException($"{posesPath}: poses: no entry for \"{file}\"");
+        catch (ProbeToolException e) when (e is not ProbeToolInternalException)
+        {
+            throw new InvalidDataException(e.Message, e);
+        }
+        using var frame = image!;
+        if (info.TruthPose is not Pose pose)
+            throw new InvalidDataException($"{posesPath}: not found, or no entry for frame {index} (its pose comes from there)");
+        double exposure = info.ExposureS, gain = info.Gain;
 
         using var camera = CameraModel.Load(Path.Combine(dir, "camera.cameramodel"));
         var rig = Rig.Load(Path.Combine(dir, "rig.json"));
-        using var frame = NativeImage.Load(Path.Combine(dir, file));
-        if (frame.Channels != 3 || frame.PixelType != PixelType.U8) throw new InvalidDataException($"{Path.Combine(dir, file)}: need 8-bit RGB");
         var film = FilmOf(response, exposure, gain);
         var unwrapOptions = new UnwrapOptions { EnvHeight = envHeight, ExposureS = exposure, Gain = gain, Response = response };
-        return FromUnwrap(frame.ReadBytes(), frame, camera, rig, pose.Value, film, unwrapOptions, tableHalfExtentM);
+        return FromUnwrap(frame.ReadBytes(), frame, camera, rig, pose, film, unwrapOptions, tableHalfExtentM);
     }
 
     private static ProbeFrame FromUnwrap(byte[] rgb, NativeImage frame, CameraModel camera, Rig rig, Pose pose, Film film,
@@ -155,39 +150,16 @@ public sealed record ProbeFrame(
     public static float[] FillBlind(float[] env, float[] confidence, int width, int height, float[] sh)
     {
         var outMap = (float[])env.Clone();
-        for (int v = 0; v < height; v++)
-            for (int u = 0; u < width; u++)
-            {
-                int i = v * width + u;
-                float c = Math.Clamp(confidence[i], 0, 1);
-                if (c >= 1) continue;
-                double t = Math.PI * (v + 0.5) / height, p = 2 * Math.PI * (u + 0.5) / width;
-                var d = new System.Numerics.Vector3((float)(Math.Sin(t) * Math.Cos(p)), (float)(Math.Sin(t) * Math.Sin(p)), (float)Math.Cos(t));
-                float[] y =
-                [
-                    0.282095f, 0.488603f * d.Y, 0.488603f * d.Z, 0.488603f * d.X,
-                    1.092548f * d.X * d.Y, 1.092548f * d.Y * d.Z, 0.315392f * (3 * d.Z * d.Z - 1),
-                    1.092548f * d.X * d.Z, 0.546274f * (d.X * d.X - d.Y * d.Y),
-                ];
-                for (int ch = 0; ch < 3; ch++)
-                {
-                    float s = 0;
-                    for (int k = 0; k < 9; k++) s += y[k] * sh[3 * k + ch];
-                    outMap[3 * i + ch] = c * env[3 * i + ch] + (1 - c) * Math.Max(s, 0);
-                }
-            }
+        // The SH's radiance at every texel, evaluated natively.
+        double[] fill = EnvironmentMaps.EvaluateSh(sh.Select(v => (double)v).ToArray(), 2, ShQuantity.Radiance,
+                                                   EnvironmentMaps.Directions(width, height));
+        for (int i = 0; i < width * height; i++)
+        {
+            float c = Math.Clamp(confidence[i], 0, 1);
+            if (c >= 1) continue;
+            for (int ch = 0; ch < 3; ch++)
+                outMap[3 * i + ch] = c * env[3 * i + ch] + (1 - c) * (float)Math.Max(fill[3 * i + ch], 0);
+        }
         return outMap;
     }
-
-    private static double Luma(float[] sh, int k) => 0.2126 * sh[3 * k] + 0.7152 * sh[3 * k + 1] + 0.0722 * sh[3 * k + 2];
-
-    private static JsonDocument ParseJson(string path)
-    {
-        if (!File.Exists(path)) throw new InvalidDataException($"{path}: file not found");
-        try { return JsonDocument.Parse(File.ReadAllText(path)); }
-        catch (JsonException e) { throw new InvalidDataException($"{path}: not valid JSON: {e.Message}"); }
-    }
-
-    private static JsonElement Field(JsonElement e, string name, string path) =>
-        e.ValueKind == JsonValueKind.Object && e.TryGetProperty(name, out var v) ? v : throw new InvalidDataException($"{path}: missing field '{name}'");
 }

@@ -19,17 +19,12 @@ public static class SyntheticFrames
         }
         const int eh = 128, ew = 256;
         float[] env = Environment(eh, Radiance);
-        var sh = new float[27];
-        for (int v = 0; v < eh; v++)
-            for (int u = 0; u < ew; u++)
-            {
-                Vector3 d = Direction(u, v, ew, eh);
-                double solid = (2 * Math.PI / ew) * (Math.PI / eh) * Math.Sin(Math.PI * (v + 0.5) / eh);
-                float[] y = Basis(d);
-                int i = 3 * (v * ew + u);
-                for (int k = 0; k < 9; k++)
-                    for (int c = 0; c < 3; c++) sh[3 * k + c] += (float)(y[k] * env[i + c] * solid);
-            }
+        float[] sh;
+        using (var image = NativeImage.Create(ew, eh, 3, PixelType.F32))
+        {
+            image.WriteFloats(env);
+            sh = SphericalHarmonics.ProjectFloat(image);
+        }
         var light = Light.Brightest(env, ew, eh, 2.0, 0.05, 3);
         var lights = new List<Light> { light };
         // Extra dim lights for the multi-light benchmark cases: not in the map; 5 % of the sun each, so the
@@ -61,35 +56,19 @@ public static class SyntheticFrames
     private static double Srgb(double x) => x <= 0.0031308 ? 12.92 * x : 1.055 * Math.Pow(x, 1 / 2.4) - 0.055;
 
 
-    /// <summary>Direction of texel (u, v) in the DESIGN.md equirect layout.</summary>
-    internal static Vector3 Direction(int u, int v, int width, int height)
-    {
-        double theta = Math.PI * (v + 0.5) / height, phi = 2 * Math.PI * (u + 0.5) / width;
-        return new Vector3((float)(Math.Sin(theta) * Math.Cos(phi)), (float)(Math.Sin(theta) * Math.Sin(phi)), (float)Math.Cos(theta));
-    }
-
-    /// <summary>An equirect map whose radiance is f(direction).</summary>
+    /// <summary>An equirect map whose radiance is f(direction), the texel directions the native side's.</summary>
     internal static float[] Environment(int height, Func<Vector3, Vector3> f)
     {
         int width = 2 * height;
+        double[] d = EnvironmentMaps.Directions(width, height);
         var map = new float[width * height * 3];
-        for (int v = 0; v < height; v++)
-            for (int u = 0; u < width; u++)
-            {
-                Vector3 c = f(Direction(u, v, width, height));
-                int i = 3 * (v * width + u);
-                (map[i], map[i + 1], map[i + 2]) = (c.X, c.Y, c.Z);
-            }
+        for (int i = 0; i < width * height; i++)
+        {
+            Vector3 c = f(new Vector3((float)d[3 * i], (float)d[3 * i + 1], (float)d[3 * i + 2]));
+            (map[3 * i], map[3 * i + 1], map[3 * i + 2]) = (c.X, c.Y, c.Z);
+        }
         return map;
     }
-
-    /// <summary>The real SH9 basis at d (renderer order, Y00 = 0.282095).</summary>
-    internal static float[] Basis(Vector3 d) =>
-    [
-        0.282095f, 0.488603f * d.Y, 0.488603f * d.Z, 0.488603f * d.X,
-        1.092548f * d.X * d.Y, 1.092548f * d.Y * d.Z, 0.315392f * (3 * d.Z * d.Z - 1),
-        1.092548f * d.X * d.Z, 0.546274f * (d.X * d.X - d.Y * d.Y),
-    ];
 
     /// <summary>
     /// T_cm for a camera at <paramref name="eye"/> (in M) looking at <paramref name="target"/>,

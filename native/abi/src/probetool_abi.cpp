@@ -31,13 +31,18 @@
 #include <filesystem>
 #include <memory>
 #include <new>
+#include <optional>
 #include <string>
 
 struct pt_image { cv::Mat mat; };
 struct pt_camera { pt::CameraModel model; };
 struct pt_studio { pt::Studio studio; };
 struct pt_marker_tracker { pt::MarkerTracker tracker; };
-struct pt_probe { pt::Probe probe; };
+struct pt_probe {
+    pt::Probe probe;
+    std::optional<pt::ProbeResult> last;  // the last processed frame's result (frames.jsonl)
+    double last_exposure_s = 0;
+};
 struct pt_source { std::unique_ptr<pt::FrameSource> source; pt::ThreadedSource* threaded = nullptr; };
 struct pt_light_tracker { pt::LightTracker tracker; };
 struct pt_prefilter_chain { pt::PrefilterChain chain; };
@@ -863,6 +868,8 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         need(frame, "frame");
         need_struct(out, "out");
         const pt::ProbeResult res = probe->probe.process(frame->mat, timestamp_s, exposure_s, gain);
+        probe->last = res;
+        probe->last_exposure_s = exposure_s;
         const pt_probe_result r = to_probe_result(res, out->struct_size);
         std::memcpy(out, &r, out->struct_size);
     });
@@ -1937,6 +1944,141 @@ PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const cha
     return guarded([&] {
         need(path, "path");
         pt::append_lighting_jsonl(probe_lighting(probe), timestamp_s, path);
+    });
+}
+
+/* ---------------------------------------------------------------- host helpers */
+
+PT_API pt_status pt_dominant_light(const pt_image* env, double cone_deg, double threshold, double direction_out[3],
+                                   double irradiance_out[3], double* solid_angle_sr_out) {
+    return guarded([&] {
+        const cv::Mat& e = env_of(env);
+        pt::require(cone_deg > 0 && cone_deg <= 180, "cone_deg: must be in (0, 180]");
+        pt::require(threshold >= 0 && threshold <= 1, "threshold: must be in [0, 1]");
+        const pt::DominantLight l = pt::find_dominant_light(e, cone_deg, threshold);
+        for (int i = 0; i < 3; ++i) {
+            if (direction_out) direction_out[i] = l.direction[i];
+            if (irradiance_out) irradiance_out[i] = l.irradiance[i];
+        }
+        if (solid_angle_sr_out) *solid_angle_sr_out = l.solid_angle_sr;
+    });
+}
+
+PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quantity quantity, const double* directions, size_t n,
+                                double* rgb_out, size_t capacity) {
+    return guarded([&] {
+        need(coeffs, "coeffs");
+        pt::require(order >= 0 && order <= pt::kMaxShOrder, "order: must be 0..8");
+        pt::require(quantity == PT_SH_RADIANCE || quantity == PT_SH_IRRADIANCE, "quantity: not a pt_sh_quantity");
+        if (n) need(directions, "directions"), need(rgb_out, "rgb_out");
+        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "rgb_out: needs " + std::to_string(3 * n) + " doubles");
+        pt::ShCoeffs sh;
+        sh.order = order;
+        for (int k = 0; k < pt::sh_count(order); ++k) {
+            sh.c.emplace_back(coeffs[3 * k], coeffs[3 * k + 1], coeffs[3 * k + 2]);
+            for (int c = 0; c < 3; ++c)
+                if (!std::isfinite(coeffs[3 * k + c])) pt::fail(pt::Status::InvalidArgument, "coeffs: not finite");
+        }
+        for (size_t i = 0; i < n; ++i) {
+            const pt::Vec3 d(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]);
+            if (!(std::abs(cv::norm(d) - 1) < 1e-3)) pt::fail(pt::Status::InvalidArgument, "directions[" + std::to_string(i) + "]: not a unit vector");
+            const cv::Vec3d v = quantity == PT_SH_RADIANCE ? pt::sh_radiance(sh, d) : pt::sh_irradiance(sh, d);
+            for (int c = 0; c < 3; ++c) rgb_out[3 * i + c] = quantity == PT_SH_IRRADIANCE ? std::max(v[c], 0.0) : v[c];
+        }
+    });
+}
+
+PT_API pt_status pt_luminance(const double* rgb, size_t n, double* out, size_t capacity) {
+    return guarded([&] {
+        if (n) need(rgb, "rgb"), need(out, "out");
+        if (capacity < n) pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(n) + " doubles");
+        for (size_t i = 0; i < n; ++i) out[i] = pt::luminance(cv::Vec3d(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]));
+    });
+}
+
+PT_API pt_status pt_envmap_directions(int32_t width, int32_t height, double* directions_out, size_t capacity) {
+    return guarded([&] {
+        pt::require(height >= 1 && height <= 16384 && width == 2 * height, "width, height: need width = 2 x height, 1..16384 rows");
+        const size_t n = static_cast<size_t>(width) * height;
+        need(directions_out, "directions_out");
+        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "directions_out: needs " + std::to_string(3 * n) + " doubles");
+        for (int v = 0; v < height; ++v)
+            for (int u = 0; u < width; ++u) {
+                const pt::Vec3 d = pt::envmap_direction(u + 0.5, v + 0.5, width, height);
+                for (int c = 0; c < 3; ++c) directions_out[3 * (static_cast<size_t>(v) * width + u) + c] = d[c];
+            }
+    });
+}
+
+PT_API pt_status pt_envmap_texels(int32_t width, int32_t height, const double* directions, size_t n, double* uv_out, size_t capacity) {
+    return guarded([&] {
+        pt::require(height >= 1 && height <= 16384 && width == 2 * height, "width, height: need width = 2 x height, 1..16384 rows");
+        if (n) need(directions, "directions"), need(uv_out, "uv_out");
+        if (capacity < 2 * n) pt::fail(pt::Status::BufferTooSmall, "uv_out: needs " + std::to_string(2 * n) + " doubles");
+        for (size_t i = 0; i < n; ++i) {
+            const cv::Point2d q = pt::envmap_texel(pt::Vec3(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]), width, height);
+            uv_out[2 * i] = q.x;
+            uv_out[2 * i + 1] = q.y;
+        }
+    });
+}
+
+PT_API pt_status pt_camera_sphere_maps(const pt_image* env, const pt_image* irradiance, const pt_pose* T_cm, int32_t size,
+                                       pt_image** mirror_out, pt_image** diffuse_out) {
+    return guarded([&] {
+        const pt::Pose T = to_pose(T_cm);
+        if (mirror_out) need(env, "env");
+        if (diffuse_out) need(irradiance, "irradiance");
+        cv::Mat mirror, diffuse;
+        pt::camera_sphere_maps(mirror_out ? env->mat : cv::Mat(), diffuse_out ? irradiance->mat : cv::Mat(), T.R, size,
+                               mirror_out ? &mirror : nullptr, diffuse_out ? &diffuse : nullptr);
+        auto m = std::make_unique<pt_image>(pt_image{mirror});
+        auto d = std::make_unique<pt_image>(pt_image{diffuse});
+        if (mirror_out) *mirror_out = m.release();
+        if (diffuse_out) *diffuse_out = d.release();
+    });
+}
+
+PT_API pt_status pt_poses_load(const char* path, pt_pose_entry* entries_out, size_t capacity, size_t* count_out) {
+    return guarded([&] {
+        need(path, "path");
+        need(count_out, "count_out");
+        const std::vector<pt::PoseEntry> poses = pt::load_poses_json(path);
+        if (poses.size() > capacity) {
+            *count_out = poses.size();
+            pt::fail(pt::Status::BufferTooSmall, "entries_out: needs " + std::to_string(poses.size()) + " entries, has " + std::to_string(capacity));
+        }
+        if (!poses.empty()) need(entries_out, "entries_out");
+        for (size_t i = 0; i < poses.size(); ++i) {
+            if (poses[i].file.size() >= PT_POSE_FILE_CAPACITY)
+                pt::fail(pt::Status::Format, std::string(path) + ": poses[" + std::to_string(i) + "].file: longer than 255 bytes");
+            pt_pose_entry e{};
+            from_pose(poses[i].T_cm, &e.T_cm);
+            std::memcpy(e.file, poses[i].file.c_str(), poses[i].file.size() + 1);
+            entries_out[i] = e;
+        }
+        *count_out = poses.size();
+    });
+}
+
+PT_API pt_status pt_source_frame_count(const pt_source* source, int64_t* count_out) {
+    return guarded([&] {
+        need(source, "source");
+        need(count_out, "count_out");
+        *count_out = source->source->frame_count();
+    });
+}
+
+PT_API pt_status pt_probe_append_frame_jsonl(const pt_probe* probe, int64_t frame_index, const char* path) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(path, "path");
+        if (!probe->last) pt::fail(pt::Status::NotFound, "probe: no frame processed yet");
+        pt::Frame info;
+        info.index = frame_index;
+        info.timestamp_s = probe->last->timestamp_s;
+        info.exposure_s = probe->last_exposure_s;
+        pt::append_frame_line(*probe->last, info, probe->probe.has_lighting() ? &probe->probe.lighting() : nullptr, path);
     });
 }
 

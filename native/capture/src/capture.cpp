@@ -38,6 +38,29 @@ Response parse_response(const JsonReader& r) {
     return out;
 }
 
+}  // namespace
+
+std::vector<PoseEntry> load_poses_json(const std::string& path) {
+    const nlohmann::json pj = read_json_file(path);
+    const JsonReader pr(path, pj);
+    const auto& list = pr.at("poses");
+    if (!list.is_array()) fail(Status::Format, path + ": poses must be an array");
+    std::vector<PoseEntry> out;
+    for (size_t i = 0; i < list.size(); ++i) {
+        const JsonReader e(path + ": poses[" + std::to_string(i) + "]", list[i]);
+        PoseEntry p;
+        const auto R = e.numbers("R_cm", 9);
+        const auto t = e.numbers("t_cm_m", 3);
+        for (int k = 0; k < 9; ++k) p.T_cm.R.val[k] = R[k];
+        p.T_cm.t = Vec3(t[0], t[1], t[2]);
+        if (e.has("file")) p.file = e.string("file");
+        out.push_back(p);
+    }
+    return out;
+}
+
+namespace {
+
 class FolderSource : public FrameSource {
 public:
     explicit FolderSource(const std::string& folder) : folder_(folder) {
@@ -65,26 +88,16 @@ public:
         // The studio's truth, when the folder came from `probetool simulate`.
         const std::string poses = (fs::path(folder) / "truth" / "poses.json").string();
         if (fs::exists(poses)) {
-            const nlohmann::json pj = read_json_file(poses);
-            const JsonReader pr(poses, pj);
             std::map<std::string, Pose> by_file;
-            const auto& list_p = pr.at("poses");
-            if (!list_p.is_array()) fail(Status::Format, poses + ": poses must be an array");
-            for (size_t i = 0; i < list_p.size(); ++i) {
-                const JsonReader e(poses + ": poses[" + std::to_string(i) + "]", list_p[i]);
-                Pose p;
-                const auto R = e.numbers("R_cm", 9);
-                const auto t = e.numbers("t_cm_m", 3);
-                for (int k = 0; k < 9; ++k) p.R.val[k] = R[k];
-                p.t = Vec3(t[0], t[1], t[2]);
-                by_file[e.string("file")] = p;
-            }
+            for (const PoseEntry& p : load_poses_json(poses)) by_file[p.file] = p.T_cm;
             for (auto& entry : entries_) {
                 const auto it = by_file.find(entry.file);
                 if (it != by_file.end()) entry.truth = it->second;
             }
         }
     }
+
+    int64_t frame_count() const override { return static_cast<int64_t>(entries_.size()); }
 
     bool read(Frame& out) override {
         if (next_ >= entries_.size()) return false;
@@ -283,7 +296,8 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSp
 }
 
 ThreadedSource::ThreadedSource(std::unique_ptr<FrameSource> source)
-    : source_(std::move(source)), response_(source_->response()), live_(source_->live()), description_(source_->describe()) {
+    : source_(std::move(source)), response_(source_->response()), live_(source_->live()), description_(source_->describe()),
+      frame_count_(source_->frame_count()) {
     thread_ = std::thread([this] { run(); });
 }
 

@@ -1089,6 +1089,54 @@ PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level
                                        int32_t* height_out, float* rgb, size_t capacity);
 PT_API void pt_snapshot_release(pt_snapshot* snapshot);
 
+/* ---- host helpers: what a .NET host would otherwise compute itself (one owner per computation) */
+
+/* The brightest compact light of an equirect map: the texels within cone_deg of its brightest
+ * texel that are brighter than `threshold` x its luminance. Unit direction toward it (M), the
+ * irradiance it gives a surface facing it, its solid angle. Any output may be NULL. */
+PT_API pt_status pt_dominant_light(const pt_image* env, double cone_deg, double threshold, double direction_out[3],
+                                   double irradiance_out[3], double* solid_angle_sr_out);
+typedef enum pt_sh_quantity {
+    PT_SH_RADIANCE = 0,  /* sum L_lm Y_lm(d) */
+    PT_SH_IRRADIANCE = 1 /* E(d) = sum A_l L_lm Y_lm(d), clamped at 0 */
+} pt_sh_quantity;
+/* Evaluates radiance SH of `order` ((order + 1)^2 RGB triples, layout of pt_sh9_project) at n
+ * unit directions (n x 3) into rgb_out (n x 3). */
+PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quantity quantity, const double* directions,
+                                size_t n, double* rgb_out, size_t capacity);
+/* Rec. 709 luminance of n RGB triples. */
+PT_API pt_status pt_luminance(const double* rgb, size_t n, double* out, size_t capacity);
+/* Unit directions (M) of the centres of every texel of a width x height equirect map, row-major
+ * (width x height x 3 doubles). */
+PT_API pt_status pt_envmap_directions(int32_t width, int32_t height, double* directions_out, size_t capacity);
+/* Continuous texel coordinates (u, v) of n directions in a width x height map (texel centres at
+ * integer + 0.5): the inverse of pt_envmap_directions. */
+PT_API pt_status pt_envmap_texels(int32_t width, int32_t height, const double* directions, size_t n, double* uv_out,
+                                  size_t capacity);
+/* The paper's sphere maps as a renderer looks them up, for the camera rotation of T_cm
+ * (orthographic along its +z, OpenCV axes, row 0 the top; texel (col, row) holds the ball's normal
+ * m = (x, y, -sqrt(1 - x^2 - y^2)), x = 2 (col + 0.5) / size - 1): `mirror_out` the radiance of
+ * `env` toward the reflection of (0, 0, -1), `diffuse_out` the irradiance map `irradiance`
+ * (pt_irradiance_map, pt_snapshot_irradiance) at m, divided by pi. Either output may be NULL (its
+ * input then too). Float RGB, size x size; the caller destroys them. */
+PT_API pt_status pt_camera_sphere_maps(const pt_image* env, const pt_image* irradiance, const pt_pose* T_cm, int32_t size,
+                                       pt_image** mirror_out, pt_image** diffuse_out);
+
+#define PT_POSE_FILE_CAPACITY 256
+typedef struct pt_pose_entry {
+    pt_pose T_cm;
+    char file[PT_POSE_FILE_CAPACITY]; /* "" when the entry names none; NUL-terminated */
+} pt_pose_entry;
+/* Reads a poses.json (docs/formats.md#truth). Writes up to `capacity` entries and their number to
+ * *count_out (more than capacity: PT_ERROR_BUFFER_TOO_SMALL with the number in *count_out). */
+PT_API pt_status pt_poses_load(const char* path, pt_pose_entry* entries_out, size_t capacity, size_t* count_out);
+/* Frames a source holds (a folder's frames.json), -1 when it cannot tell (video, camera, studio loop). */
+PT_API pt_status pt_source_frame_count(const pt_source* source, int64_t* count_out);
+/* Appends one line for the probe's last processed frame to DIR/frames.jsonl
+ * (docs/formats.md#framesjsonl), `frame_index` being the source's index of that frame.
+ * PT_ERROR_NOT_FOUND before the first pt_probe_process. */
+PT_API pt_status pt_probe_append_frame_jsonl(const pt_probe* probe, int64_t frame_index, const char* path);
+
 #ifdef __cplusplus
 }
 #endif

@@ -65,4 +65,28 @@ cv::Mat view_sphere_map(const cv::Mat& env, const Pose& T, const Vec3& S, int si
     return out;
 }
 
+void camera_sphere_maps(const cv::Mat& env, const cv::Mat& irradiance, const Mat3& R, int size, cv::Mat* mirror_out,
+                        cv::Mat* diffuse_out) {
+    require(size >= 1 && size <= 8192, "size: must be 1..8192");
+    if (mirror_out) require(env.type() == CV_32FC3 && env.cols == 2 * env.rows, "env: must be an RGB float equirect map (W = 2 H)");
+    if (diffuse_out)
+        require(irradiance.type() == CV_32FC3 && irradiance.cols == 2 * irradiance.rows, "irradiance: must be an RGB float equirect map (W = 2 H)");
+    if (mirror_out) *mirror_out = cv::Mat(size, size, CV_32FC3);
+    if (diffuse_out) *diffuse_out = cv::Mat(size, size, CV_32FC3);
+    const Mat3 Rt = R.t();  // camera -> marker
+    for (int row = 0; row < size; ++row)
+        for (int col = 0; col < size; ++col) {
+            double x = 2 * (col + 0.5) / size - 1, y = 2 * (row + 0.5) / size - 1;
+            double rr = x * x + y * y;
+            if (rr > 1) x /= std::sqrt(rr), y /= std::sqrt(rr), rr = 1;
+            const Vec3 m(x, y, -std::sqrt(1 - rr)), e(0, 0, -1);
+            const Vec3 r = m * (2 * m.dot(e)) - e;
+            if (mirror_out) {
+                const cv::Vec3f c = sample<cv::Vec3f>(env, Rt * r);
+                mirror_out->at<cv::Vec3f>(row, col) = cv::Vec3f(std::max(c[0], 0.f), std::max(c[1], 0.f), std::max(c[2], 0.f));
+            }
+            if (diffuse_out) diffuse_out->at<cv::Vec3f>(row, col) = sample<cv::Vec3f>(irradiance, Rt * m) * static_cast<float>(1 / kPi);
+        }
+}
+
 }  // namespace pt

@@ -131,7 +131,14 @@ public class MaterialTests
             }
         r.SetIrradianceSH(sh);
         var (R, _) = Scene.LookAt(eye, Vector3.Zero, Vector3.UnitZ);
-        var (mirror, diffuse) = SphereMaps.FromWorld(map, 128, 64, sh, R, 128);
+        // The native sphere maps: the mirror from the map, the diffuse from its native SH irradiance.
+        EquirectMap irradiance;
+        using (var image = NativeImage.Create(128, 64, 3, PixelType.F32))
+        {
+            image.WriteFloats(map);
+            irradiance = SphericalHarmonics.IrradianceMap(image, 2, 32);
+        }
+        var (mirror, diffuse) = SphereMaps.FromWorld(new EquirectMap(128, 64, map), irradiance, R, 128);
         r.SetSphereMaps(mirror, diffuse, 128);
         foreach (var m in new[] { Material.DiffuseOf(Vector3.One), Material.MirrorOf(Vector3.One) })
         {

@@ -13,13 +13,24 @@ internal static class Scene
         Scenes.SyntheticFrames.LookAt(eye, target, up);
 
     /// <summary>Direction of texel (u, v) in the DESIGN.md equirect layout.</summary>
-    public static Vector3 Direction(int u, int v, int width, int height) => Scenes.SyntheticFrames.Direction(u, v, width, height);
+    /// <remarks>The test's own copy of docs/conventions.md's layout: an independent reference, not the library's.</remarks>
+    public static Vector3 Direction(int u, int v, int width, int height)
+    {
+        double theta = Math.PI * (v + 0.5) / height, phi = 2 * Math.PI * (u + 0.5) / width;
+        return new Vector3((float)(Math.Sin(theta) * Math.Cos(phi)), (float)(Math.Sin(theta) * Math.Sin(phi)), (float)Math.Cos(theta));
+    }
 
     /// <summary>An equirect map whose radiance is f(direction).</summary>
     public static float[] Environment(int height, Func<Vector3, Vector3> f) => Scenes.SyntheticFrames.Environment(height, f);
 
     /// <summary>The SH9 basis of DESIGN/renderer docs.</summary>
-    public static float[] Basis(Vector3 d) => Scenes.SyntheticFrames.Basis(d);
+    /// <remarks>The test's own SH9 basis (Y00 = 0.282095, the renderer's order): an independent reference.</remarks>
+    public static float[] Basis(Vector3 d) =>
+    [
+        0.282095f, 0.488603f * d.Y, 0.488603f * d.Z, 0.488603f * d.X,
+        1.092548f * d.X * d.Y, 1.092548f * d.Y * d.Z, 0.315392f * (3 * d.Z * d.Z - 1),
+        1.092548f * d.X * d.Z, 0.546274f * (d.X * d.X - d.Y * d.Y),
+    ];
 
     /// <summary>SH9 RGB with the same coefficients in all three channels.</summary>
     public static float[] Grey(float[] coefficients)

@@ -38,7 +38,17 @@ public:
     // Live sources (camera, studio) drop frames when the reader lags; files never do.
     virtual bool live() const { return false; }
     virtual std::string describe() const = 0;
+    // Frames a finite source holds (a folder's frames.json), -1 when it cannot tell.
+    virtual int64_t frame_count() const { return -1; }
 };
+
+// DIR/truth/poses.json or any poses.json (docs/formats.md#truth): T_cm per entry, "file" optional
+// ("" when absent). Errors name the file and the field.
+struct PoseEntry {
+    std::string file;
+    Pose T_cm;
+};
+std::vector<PoseEntry> load_poses_json(const std::string& path);
 
 // frames.json in `folder` (docs/formats.md). truth/poses.json beside it, if present, gives
 // each frame's true pose (matched by file name).
@@ -92,6 +102,7 @@ public:
     std::optional<Response> response() const override { return response_; }
     bool live() const override { return live_; }
     std::string describe() const override { return description_; }
+    int64_t frame_count() const override { return frame_count_; }
     void stop();
     int64_t dropped() const;
 
@@ -101,6 +112,7 @@ private:
     std::optional<Response> response_;
     bool live_;
     std::string description_;
+    int64_t frame_count_;
     mutable std::mutex mutex_;
     std::condition_variable changed_;
     std::optional<Frame> slot_;

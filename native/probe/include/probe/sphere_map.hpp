@@ -23,4 +23,13 @@ cv::Mat view_sphere_map(const cv::Mat& env, const Pose& T_cm, const Vec3& sphere
 // in tests and for renderers that look directions up.
 bool view_sphere_direction(const Pose& T_cm, const Vec3& sphere_center_m, int size, double x, double y, Vec3& d_m);
 
+// The paper's sphere maps as a renderer looks them up (orthographic along the camera's +z, OpenCV
+// axes, row 0 the top): texel (col, row) holds the ball's normal m = (x, y, -sqrt(1 - x^2 - y^2)) in
+// the camera frame, x = 2 (col + 0.5) / size - 1, y likewise with row (outside the disc: the rim's
+// normal). `mirror_out` holds the radiance of `env` toward r = 2 (m.e) m - e, e = (0, 0, -1);
+// `diffuse_out` holds `irradiance` (an E(n) map) at m, divided by pi. Both bilinear; R is T_cm's
+// rotation. Either output may be null.
+void camera_sphere_maps(const cv::Mat& env, const cv::Mat& irradiance, const Mat3& R, int size, cv::Mat* mirror_out,
+                        cv::Mat* diffuse_out);
+
 }  // namespace pt
