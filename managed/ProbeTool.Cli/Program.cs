@@ -16,6 +16,7 @@ ICliCommand[] commands =
     new MergeCommand(),
     new SceneCommand(),
     new BenchRenderCommand(),
+    new BenchUploadCommand(),
     new ChartCommand(),
 ];
 

@@ -209,14 +209,9 @@ public sealed class LightProbe : IDisposable
     public static unsafe LightProbe Open(string source, CameraModel camera, Rig rig, LightProbeOptions? options = null)
     {
         ArgumentNullException.ThrowIfNull(source);
-        ArgumentNullException.ThrowIfNull(camera);
-        ArgumentNullException.ThrowIfNull(rig);
         options ??= new LightProbeOptions();
         using var strings = new NativeStrings();
-        var r = rig.ToNative();
-        var p = options.Probe.ToNative();
-        p.response_path = strings.Add(options.Probe.ResponsePath);
-        var l = options.ToNative(strings.Add(options.FramesJsonlPath));
+        var (r, p, l) = NativeArguments(camera, rig, options, strings);
         double[] cycle = options.Source.ExposureCycleS?.ToArray() ?? [];
         bool added = false;
         var studioCamera = options.Source.StudioCamera?.Handle;
@@ -244,16 +239,22 @@ public sealed class LightProbe : IDisposable
     /// <exception cref="ProbeToolArgumentException">An option is out of range (the message names it).</exception>
     public static unsafe LightProbe ForPushedFrames(CameraModel camera, Rig rig, LightProbeOptions? options = null)
     {
-        ArgumentNullException.ThrowIfNull(camera);
-        ArgumentNullException.ThrowIfNull(rig);
         options ??= new LightProbeOptions();
         using var strings = new NativeStrings();
-        var r = rig.ToNative();
-        var p = options.Probe.ToNative();
-        p.response_path = strings.Add(options.Probe.ResponsePath);
-        var l = options.ToNative(strings.Add(options.FramesJsonlPath));
+        var (r, p, l) = NativeArguments(camera, rig, options, strings);
         Status.Check(NativeMethods.pt_live_probe_create(camera.Handle, &r, &p, &l, out var h));
         return new LightProbe(h, pushMode: true, null);
+    }
+
+    // The rig, probe and live options as the ABI takes them; the strings live as long as `strings`.
+    private static (PtRig, PtProbeOptions, PtLiveOptions) NativeArguments(CameraModel camera, Rig rig, LightProbeOptions options,
+                                                                          NativeStrings strings)
+    {
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        var p = options.Probe.ToNative();
+        p.response_path = strings.Add(options.Probe.ResponsePath);
+        return (rig.ToNative(), p, options.ToNative(strings.Add(options.FramesJsonlPath)));
     }
 
     /// <summary>

@@ -142,13 +142,7 @@ double clipped_fraction(const WorldAccumulator& accumulator) {
 LiveProbe::LiveProbe(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live)
     : probe_(camera, rig, validated(probe)), options_(live) {
     options_.validate();
-    if (!options_.ggx_roughness.empty()) {
-        std::vector<Lobe> lobes;
-        for (double r : options_.ggx_roughness) lobes.push_back(ggx_lobe(r));
-        chain_ = std::make_unique<PrefilterChain>(probe.env_height, lobes);
-    }
-    if (!options_.frames_jsonl.empty()) std::ofstream(options_.frames_jsonl, std::ios::trunc);
-    worker_ = std::thread([this] { run(); });
+    start(probe.env_height);
 }
 
 namespace {
@@ -166,12 +160,17 @@ LiveProbe::LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& cam
       options_(live) {
     options_.validate();
     threaded_ = dynamic_cast<ThreadedSource*>(source_.get());
+    start(probe.env_height);
+}
+
+void LiveProbe::start(int env_height) {
     if (!options_.ggx_roughness.empty()) {
         std::vector<Lobe> lobes;
         for (double r : options_.ggx_roughness) lobes.push_back(ggx_lobe(r));
-        chain_ = std::make_unique<PrefilterChain>(probe.env_height, lobes);
+        chain_ = std::make_unique<PrefilterChain>(env_height, lobes);
     }
-    if (!options_.frames_jsonl.empty()) std::ofstream(options_.frames_jsonl, std::ios::trunc);
+    if (!options_.frames_jsonl.empty() && !std::ofstream(options_.frames_jsonl, std::ios::trunc))
+        fail(Status::IO, options_.frames_jsonl + ": cannot be created");
     worker_ = std::thread([this] { run(); });
 }
 

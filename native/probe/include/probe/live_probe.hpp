@@ -90,6 +90,7 @@ public:
     void stop();  // joins the worker; the last snapshot stays readable
 
 private:
+    void start(int env_height);  // the chain, the frames.jsonl file, the worker
     void run();
     bool next_frame(Frame& f);
     void publish(const ProbeResult& r, const Frame& f);
