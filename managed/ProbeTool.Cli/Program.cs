@@ -17,6 +17,7 @@ ICliCommand[] commands =
     new BallCommand(),
     new SceneCommand(),
     new BenchRenderCommand(),
+    new BenchUploadCommand(),
     new ChartCommand(),
 ];
 

@@ -31,6 +31,24 @@ public sealed record SourceOptions
     /// video: frame i labelled with exposure i mod count (a bracket filmed as a video).
     /// </summary>
     public IReadOnlyList<double>? ExposureCycleS { get; init; }
+
+    /// <summary>The native struct without the borrowed pointers (studio camera, exposure cycle), which the caller sets.</summary>
+    internal unsafe PtSourceOptions ToNative()
+    {
+        var o = new PtSourceOptions();
+        NativeMethods.pt_source_options_defaults(&o);
+        o.struct_size = (uint)sizeof(PtSourceOptions);
+        o.exposure_s = ExposureS;
+        o.gain = Gain;
+        o.width = Width;
+        o.height = Height;
+        o.fps = Fps;
+        o.studio_rig = StudioRig.ToNative();
+        o.studio_frame_count = StudioFrameCount;
+        o.studio_loop = StudioLoop ? 1 : 0;
+        o.threaded = Threaded ? 1 : 0;
+        return o;
+    }
 }
 
 /// <summary>What a source says about a frame (<c>pt_frame_info</c>).</summary>
@@ -74,18 +92,7 @@ public sealed class FrameSource : IDisposable
     {
         ArgumentNullException.ThrowIfNull(spec);
         options ??= new SourceOptions();
-        var o = new PtSourceOptions();
-        NativeMethods.pt_source_options_defaults(&o);
-        o.struct_size = (uint)sizeof(PtSourceOptions);
-        o.exposure_s = options.ExposureS;
-        o.gain = options.Gain;
-        o.width = options.Width;
-        o.height = options.Height;
-        o.fps = options.Fps;
-        o.studio_rig = options.StudioRig.ToNative();
-        o.studio_frame_count = options.StudioFrameCount;
-        o.studio_loop = options.StudioLoop ? 1 : 0;
-        o.threaded = options.Threaded ? 1 : 0;
+        var o = options.ToNative();
         bool added = false;
         var camera = options.StudioCamera?.Handle;
         double[] cycle = options.ExposureCycleS?.ToArray() ?? [];
@@ -133,6 +140,17 @@ public sealed class FrameSource : IDisposable
             int known;
             Status.Check(NativeMethods.pt_source_response(Handle, &r, &known));
             return known != 0 ? ProbeTool.Response.FromNative(r) : null;
+        }
+    }
+
+    /// <summary>Frames the source holds (a folder's frames.json), or null when it cannot tell (video, camera, studio).</summary>
+    public unsafe long? FrameCount
+    {
+        get
+        {
+            long n;
+            Status.Check(NativeMethods.pt_source_frame_count(Handle, &n));
+            return n >= 0 ? n : null;
         }
     }
 

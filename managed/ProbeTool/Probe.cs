@@ -354,15 +354,7 @@ public sealed class Probe : IDisposable
             Status.Check(status);
             break;
         }
-        var result = new List<Light>((int)count);
-        for (int i = 0; i < (int)count; ++i)
-        {
-            ref PtLight l = ref lights[i];
-            fixed (double* d = l.direction)
-            fixed (double* c = l.rgb)
-                result.Add(new Light(l.id, Vec3.From(d), Rgb.From(c), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0));
-        }
-        return new ProbeLighting(sh9, ambient, result);
+        return new ProbeLighting(sh9, ambient, lights.Take((int)count).Select(ProbeTool.Lighting.FromNative).ToList());
     }
 
     /// <summary>Writes the newest lighting as lighting.json (docs/formats.md#lightingjson).</summary>
@@ -371,6 +363,15 @@ public sealed class Probe : IDisposable
     {
         ArgumentNullException.ThrowIfNull(path);
         Status.Check(NativeMethods.pt_probe_write_lighting_json(Handle, path));
+    }
+
+    /// <summary>Appends one line for the last processed frame to a frames.jsonl (docs/formats.md#framesjsonl), written natively.</summary>
+    /// <param name="path">The file (created if missing).</param>
+    /// <param name="frameIndex">The source's index of that frame (<see cref="FrameInfo.Index"/>).</param>
+    public void AppendFrameJsonl(string path, long frameIndex)
+    {
+        ArgumentNullException.ThrowIfNull(path);
+        Status.Check(NativeMethods.pt_probe_append_frame_jsonl(Handle, frameIndex, path));
     }
 
     /// <summary>Drops the map and the last good state.</summary>

@@ -19,6 +19,7 @@
 #include "lighting/prefilter.hpp"
 #include "lighting/sh.hpp"
 #include "marker/marker.hpp"
+#include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 #include "probe/sphere_map.hpp"
 #include "sphere/sphere.hpp"
@@ -32,16 +33,23 @@
 #include <filesystem>
 #include <memory>
 #include <new>
+#include <optional>
 #include <string>
 
 struct pt_image { cv::Mat mat; };
 struct pt_camera { pt::CameraModel model; };
 struct pt_studio { pt::Studio studio; };
 struct pt_marker_tracker { pt::MarkerTracker tracker; };
-struct pt_probe { pt::Probe probe; };
+struct pt_probe {
+    pt::Probe probe;
+    std::optional<pt::ProbeResult> last;  // the last processed frame's result (frames.jsonl)
+    double last_exposure_s = 0;
+};
 struct pt_source { std::unique_ptr<pt::FrameSource> source; pt::ThreadedSource* threaded = nullptr; };
 struct pt_light_tracker { pt::LightTracker tracker; };
 struct pt_prefilter_chain { pt::PrefilterChain chain; };
+struct pt_live_probe { std::unique_ptr<pt::LiveProbe> live; };
+struct pt_snapshot { std::shared_ptr<const pt::LiveSnapshot> s; };
 
 namespace {
 
@@ -947,41 +955,90 @@ PT_API void pt_probe_options_defaults(pt_probe_options* o) {
     o->auto_exposure = d.auto_exposure ? 1 : 0;
 }
 
+namespace {
+
+// pt_probe_options -> the probe's; `response_given`: a response file replaced the curve.
+pt::ProbeOptions to_probe_options(const pt_probe_options* options, bool* response_given = nullptr) {
+    pt_probe_options o = options_or_defaults(options, pt_probe_options_defaults);
+    pt::ProbeOptions p;
+    p.env_height = o.env_height;
+    p.response = to_response(o.response);
+    p.min_cos_incidence = o.min_cos_incidence;
+    p.threads = o.threads;
+    p.accumulator.half_life_frames = o.half_life_frames;
+    p.accumulator.refresh_median_change = o.refresh_median_change;
+    p.accumulator.refresh_energy_change = o.refresh_energy_change;
+    p.accumulator.refresh_frames = o.refresh_frames;
+    p.max_edge_width_px = o.max_edge_width_px;
+    p.max_dark_fraction = o.max_dark_fraction;
+    p.dark_code = o.dark_code;
+    p.max_bright_fraction = o.max_bright_fraction;
+    p.bright_code = o.bright_code;
+    p.min_pattern_match = o.min_pattern_match;
+    p.refine_sphere = o.refine_sphere != 0;
+    if (o.response_path) p.response = pt::load_response(o.response_path);
+    if (response_given) *response_given = o.response_path != nullptr;
+    p.check_exposure = o.check_exposure != 0;
+    p.hdr_weighting = o.hdr_weighting != 0;
+    p.lighting = o.lighting != 0;
+    if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
+        pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
+    p.lights.method = static_cast<pt::LightMethod>(o.light_method);
+    p.bracket_hold_frames = o.bracket_hold_frames;
+    if (o.bracket < PT_PROBE_BRACKET_AUTO || o.bracket > PT_PROBE_BRACKET_OFF)
+        pt::fail(pt::Status::InvalidArgument, "options.bracket: " + std::to_string(o.bracket) + " is not a pt_probe_bracket");
+    p.bracket = static_cast<pt::BracketMode>(o.bracket);
+    p.min_usable_fraction = o.min_usable_fraction;
+    p.auto_exposure = o.auto_exposure != 0;
+    return p;
+}
+
+// The probe's result as the ABI has it, for a caller struct of `struct_size` bytes.
+pt_probe_result to_probe_result(const pt::ProbeResult& res, uint32_t struct_size) {
+    pt_probe_result r;
+    std::memset(&r, 0, sizeof r);
+    r.struct_size = struct_size;
+    r.index = res.index;
+    r.timestamp_s = res.timestamp_s;
+    r.state = static_cast<pt_probe_state>(res.state);
+    r.updated = res.updated;
+    r.refreshed = res.refreshed;
+    r.pose_valid = res.pose_valid;
+    if (res.pose_valid) from_pose(res.pose, &r.pose);
+    r.sphere_center_px[0] = res.sphere_center_px.x;
+    r.sphere_center_px[1] = res.sphere_center_px.y;
+    r.sphere_radius_px = res.sphere_radius_px;
+    for (int i = 0; i < 3; ++i) r.sphere_center_c_m[i] = res.sphere_center_c[i];
+    r.sphere_refined = res.sphere_refined;
+    r.age_frames = res.age_frames;
+    r.age_s = res.age_s;
+    r.confidence = res.confidence;
+    r.pattern_match = res.pattern_match;
+    r.dark_fraction = res.dark_fraction;
+    r.bright_fraction = res.bright_fraction;
+    r.edge_width_px = res.edge_width_px;
+    r.median_change = res.change.median_change;
+    r.energy_change = res.change.energy_change;
+    const pt::ProbeTimings& t = res.timings;
+    r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
+    r.pose_held = res.pose_held;
+    r.deferred = res.deferred;
+    r.deferred_merged = res.deferred_merged;
+    r.bracket = res.bracket;
+    r.bracket_length = res.bracket_length;
+    r.ball_median_code = res.ball_median_code;
+    r.next_exposure_s = res.next_exposure_s;
+    return r;
+}
+
+}  // namespace
+
 PT_API pt_status pt_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options, pt_probe** out) {
     return guarded([&] {
         need(camera, "camera");
         need_struct(rig, "rig");
         need(out, "out");
-        pt_probe_options o = options_or_defaults(options, pt_probe_options_defaults);
-        pt::ProbeOptions p;
-        p.env_height = o.env_height;
-        p.response = to_response(o.response);
-        p.min_cos_incidence = o.min_cos_incidence;
-        p.threads = o.threads;
-        p.accumulator.half_life_frames = o.half_life_frames;
-        p.accumulator.refresh_median_change = o.refresh_median_change;
-        p.accumulator.refresh_energy_change = o.refresh_energy_change;
-        p.accumulator.refresh_frames = o.refresh_frames;
-        p.max_edge_width_px = o.max_edge_width_px;
-        p.max_dark_fraction = o.max_dark_fraction;
-        p.dark_code = o.dark_code;
-        p.max_bright_fraction = o.max_bright_fraction;
-        p.bright_code = o.bright_code;
-        p.min_pattern_match = o.min_pattern_match;
-        p.refine_sphere = o.refine_sphere != 0;
-        if (o.response_path) p.response = pt::load_response(o.response_path);
-        p.check_exposure = o.check_exposure != 0;
-        p.hdr_weighting = o.hdr_weighting != 0;
-        p.lighting = o.lighting != 0;
-        if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
-            pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
-        p.lights.method = static_cast<pt::LightMethod>(o.light_method);
-        p.bracket_hold_frames = o.bracket_hold_frames;
-        if (o.bracket < PT_PROBE_BRACKET_AUTO || o.bracket > PT_PROBE_BRACKET_OFF)
-            pt::fail(pt::Status::InvalidArgument, "options.bracket: " + std::to_string(o.bracket) + " is not a pt_probe_bracket");
-        p.bracket = static_cast<pt::BracketMode>(o.bracket);
-        p.min_usable_fraction = o.min_usable_fraction;
-        p.auto_exposure = o.auto_exposure != 0;
+        const pt::ProbeOptions p = to_probe_options(options);
         *out = new pt_probe{pt::Probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p)};
     });
 }
@@ -995,39 +1052,9 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         need(frame, "frame");
         need_struct(out, "out");
         const pt::ProbeResult res = probe->probe.process(frame->mat, timestamp_s, exposure_s, gain);
-        pt_probe_result r;
-        std::memset(&r, 0, sizeof r);
-        r.struct_size = out->struct_size;
-        r.index = res.index;
-        r.timestamp_s = res.timestamp_s;
-        r.state = static_cast<pt_probe_state>(res.state);
-        r.updated = res.updated;
-        r.refreshed = res.refreshed;
-        r.pose_valid = res.pose_valid;
-        if (res.pose_valid) from_pose(res.pose, &r.pose);
-        r.sphere_center_px[0] = res.sphere_center_px.x;
-        r.sphere_center_px[1] = res.sphere_center_px.y;
-        r.sphere_radius_px = res.sphere_radius_px;
-        for (int i = 0; i < 3; ++i) r.sphere_center_c_m[i] = res.sphere_center_c[i];
-        r.sphere_refined = res.sphere_refined;
-        r.age_frames = res.age_frames;
-        r.age_s = res.age_s;
-        r.confidence = res.confidence;
-        r.pattern_match = res.pattern_match;
-        r.dark_fraction = res.dark_fraction;
-        r.bright_fraction = res.bright_fraction;
-        r.edge_width_px = res.edge_width_px;
-        r.median_change = res.change.median_change;
-        r.energy_change = res.change.energy_change;
-        const pt::ProbeTimings& t = res.timings;
-        r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
-        r.pose_held = res.pose_held;
-        r.deferred = res.deferred;
-        r.deferred_merged = res.deferred_merged;
-        r.bracket = res.bracket;
-        r.bracket_length = res.bracket_length;
-        r.ball_median_code = res.ball_median_code;
-        r.next_exposure_s = res.next_exposure_s;
+        probe->last = res;
+        probe->last_exposure_s = exposure_s;
+        const pt_probe_result r = to_probe_result(res, out->struct_size);
         std::memcpy(out, &r, out->struct_size);
     });
 }
@@ -1080,46 +1107,55 @@ PT_API void pt_source_options_defaults(pt_source_options* o) {
     o->threaded = 1;
 }
 
+namespace {
+
+// Opens a source as pt_source_open does; `threaded` (may be NULL) receives the capture thread.
+std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_source_options* options, const pt_camera* default_camera,
+                                                  pt::ThreadedSource** threaded_out) {
+    need(spec, "spec");
+    pt_source_options o = options_or_defaults(options, pt_source_options_defaults);
+    pt::require(o.fps > 0, "options.fps: must be > 0");
+    pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
+    pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
+    pt::SourceSpecOptions so;
+    so.camera.width = o.width;
+    so.camera.height = o.height;
+    so.camera.fps = o.fps;
+    so.camera.exposure_s = o.exposure_s;
+    so.camera.gain = o.gain;
+    so.video_exposure_s = o.exposure_s;
+    if (o.studio_camera) so.studio_camera = o.studio_camera->model;
+    else if (default_camera) so.studio_camera = default_camera->model;
+    so.studio_rig = to_rig(o.studio_rig);
+    so.studio.orbit.frame_count = o.studio_frame_count;
+    so.studio.orbit.fps = o.fps;
+    so.studio.loop = o.studio_loop != 0;
+    pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
+    if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
+    for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
+        pt::require(o.exposure_cycle_s[i] > 0 && std::isfinite(o.exposure_cycle_s[i]),
+                    "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
+    if (o.exposure_cycle_count > 0) {
+        so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
+        so.studio.orbit.exposures_s = so.camera.exposures_s;
+    } else if (o.exposure_s > 0) {
+        so.studio.orbit.exposures_s = {o.exposure_s};
+    }
+    auto source = pt::open_source(spec, so);
+    if (threaded_out) *threaded_out = nullptr;
+    if (!o.threaded) return source;
+    auto threaded = std::make_unique<pt::ThreadedSource>(std::move(source));
+    if (threaded_out) *threaded_out = threaded.get();
+    return threaded;
+}
+
+}  // namespace
+
 PT_API pt_status pt_source_open(const char* spec, const pt_source_options* options, pt_source** out) {
     return guarded([&] {
-        need(spec, "spec");
         need(out, "out");
-        pt_source_options o = options_or_defaults(options, pt_source_options_defaults);
-        pt::require(o.fps > 0, "options.fps: must be > 0");
-        pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
-        pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
-        pt::SourceSpecOptions so;
-        so.camera.width = o.width;
-        so.camera.height = o.height;
-        so.camera.fps = o.fps;
-        so.camera.exposure_s = o.exposure_s;
-        so.camera.gain = o.gain;
-        so.video_exposure_s = o.exposure_s;
-        if (o.studio_camera) so.studio_camera = o.studio_camera->model;
-        so.studio_rig = to_rig(o.studio_rig);
-        so.studio.orbit.frame_count = o.studio_frame_count;
-        so.studio.orbit.fps = o.fps;
-        so.studio.loop = o.studio_loop != 0;
-        pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
-        if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
-        for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
-            pt::require(o.exposure_cycle_s[i] > 0 && std::isfinite(o.exposure_cycle_s[i]),
-                        "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
-        if (o.exposure_cycle_count > 0) {
-            so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
-            so.studio.orbit.exposures_s = so.camera.exposures_s;
-        } else if (o.exposure_s > 0) {
-            so.studio.orbit.exposures_s = {o.exposure_s};
-        }
-        auto source = pt::open_source(spec, so);
         auto handle = std::make_unique<pt_source>();
-        if (o.threaded) {
-            auto threaded = std::make_unique<pt::ThreadedSource>(std::move(source));
-            handle->threaded = threaded.get();
-            handle->source = std::move(threaded);
-        } else {
-            handle->source = std::move(source);
-        }
+        handle->source = open_source_spec(spec, options, nullptr, &handle->threaded);
         *out = handle.release();
     });
 }
@@ -1189,6 +1225,222 @@ PT_API pt_status pt_source_set_exposure(pt_source* source, double exposure_s, in
         *applied = source->source->set_exposure(exposure_s) ? 1 : 0;
     });
 }
+
+/* ---------------------------------------------------------------- live probe */
+
+namespace {
+
+void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out);  // below, with the lighting
+
+pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
+    pt_live_options o = options_or_defaults(options, pt_live_options_defaults);
+    pt::LiveProbeOptions l;
+    l.sh_order = o.sh_order;
+    pt::require(o.ggx_count >= 0 && o.ggx_count <= PT_LIVE_MAX_GGX_LEVELS, "live_options.ggx_count: must be 0..16");
+    l.ggx_roughness.assign(o.ggx_roughness, o.ggx_roughness + o.ggx_count);
+    l.irradiance_height = o.irradiance_height;
+    l.source_response = o.use_source_response != 0;
+    l.max_frames = o.max_frames;
+    if (o.frames_jsonl_path) l.frames_jsonl = o.frames_jsonl_path;
+    l.validate();
+    return l;
+}
+
+const pt::LiveSnapshot& snapshot_of(const pt_snapshot* snapshot) {
+    need(snapshot, "snapshot");
+    return *snapshot->s;
+}
+
+void copy_floats(const cv::Mat& m, float* out, size_t capacity, const char* name) {
+    const size_t n = m.total() * m.channels();
+    if (capacity < n) pt::fail(pt::Status::BufferTooSmall, std::string(name) + ": needs " + std::to_string(n) + " floats, has " + std::to_string(capacity));
+    const cv::Mat c = m.isContinuous() ? m : m.clone();
+    std::memcpy(out, c.ptr<float>(), n * sizeof(float));
+}
+
+}  // namespace
+
+PT_API void pt_live_options_defaults(pt_live_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::LiveProbeOptions d;
+    o->sh_order = d.sh_order;
+    o->ggx_count = static_cast<int32_t>(d.ggx_roughness.size());
+    for (size_t i = 0; i < d.ggx_roughness.size(); ++i) o->ggx_roughness[i] = d.ggx_roughness[i];
+    o->irradiance_height = d.irradiance_height;
+    o->use_source_response = d.source_response ? 1 : 0;
+    o->max_frames = d.max_frames;
+    o->frames_jsonl_path = nullptr;
+}
+
+PT_API pt_status pt_live_probe_open(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
+                                    const pt_rig* rig, const pt_probe_options* probe_options,
+                                    const pt_live_options* live_options, pt_live_probe** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        bool response_given = false;
+        const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
+        const pt::LiveProbeOptions l = to_live_options(live_options);
+        const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+        auto source = open_source_spec(spec, source_options, camera, nullptr);
+        auto handle = std::make_unique<pt_live_probe>();
+        handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
+        *out = handle.release();
+    });
+}
+
+PT_API pt_status pt_live_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* probe_options,
+                                      const pt_live_options* live_options, pt_live_probe** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        const pt::ProbeOptions p = to_probe_options(probe_options);
+        const pt::LiveProbeOptions l = to_live_options(live_options);
+        auto handle = std::make_unique<pt_live_probe>();
+        handle->live = std::make_unique<pt::LiveProbe>(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p, l);
+        *out = handle.release();
+    });
+}
+
+PT_API pt_status pt_live_probe_push(pt_live_probe* probe, const void* pixels, int32_t width, int32_t height, size_t stride_bytes,
+                                    pt_push_format format, double exposure_s, double gain, double timestamp_s) {
+    return guarded([&] {
+        need(probe, "probe");
+        probe->live->push(static_cast<const uint8_t*>(pixels), width, height, stride_bytes, static_cast<pt::PushFormat>(format),
+                          exposure_s, gain, timestamp_s);
+    });
+}
+
+PT_API pt_status pt_live_probe_stats(const pt_live_probe* probe, pt_live_stats* out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need_struct(out, "out");
+        pt_live_stats st;
+        std::memset(&st, 0, sizeof st);
+        st.struct_size = sizeof st;
+        st.state = static_cast<pt_live_state>(probe->live->state());
+        const pt::LiveCounters c = probe->live->counters();
+        st.received = c.received;
+        st.processed = c.processed;
+        st.dropped = c.dropped;
+        std::snprintf(st.error, sizeof st.error, "%s", probe->live->error().c_str());
+        write_struct(st, out, "out");
+    });
+}
+
+PT_API pt_status pt_live_probe_wait(const pt_live_probe* probe, int64_t after_sequence, double timeout_s, pt_snapshot** out) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(out, "out");
+        pt::require(std::isfinite(timeout_s) && timeout_s >= 0, "timeout_s: must be >= 0");
+        auto s = probe->live->wait_newer(after_sequence, timeout_s);
+        *out = s ? new pt_snapshot{std::move(s)} : nullptr;
+    });
+}
+
+PT_API void pt_live_probe_stop(pt_live_probe* probe) {
+    if (probe) probe->live->stop();
+}
+
+PT_API void pt_live_probe_destroy(pt_live_probe* probe) { delete probe; }
+
+PT_API pt_status pt_snapshot_info_get(const pt_snapshot* snapshot, pt_snapshot_info* out) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need_struct(out, "out");
+        auto i = std::make_unique<pt_snapshot_info>();
+        std::memset(i.get(), 0, sizeof *i);
+        i->struct_size = sizeof *i;
+        i->sequence = s.sequence;
+        i->frame_index = s.frame_info.index;
+        i->exposure_s = s.frame_info.exposure_s;
+        i->gain = s.frame_info.gain;
+        i->has_truth = s.frame_info.truth_T_cm.has_value();
+        if (s.frame_info.truth_T_cm) from_pose(*s.frame_info.truth_T_cm, &i->truth_T_cm);
+        std::snprintf(i->reason, sizeof i->reason, "%s", s.reason.c_str());
+        i->has_map = s.has_map;
+        i->env_width = s.environment.cols;
+        i->env_height = s.environment.rows;
+        i->sh_order = s.has_map ? s.sh.order : 0;
+        i->has_lighting = s.has_lighting;
+        i->light_count = static_cast<int32_t>(s.lighting.lights.size());
+        i->clipped_fraction = s.clipped_fraction;
+        i->ggx_count = static_cast<int32_t>(s.ggx_levels.size());
+        i->irradiance_height = s.irradiance.rows;
+        i->derive_ms = s.derive_ms;
+        i->map_sequence = s.map_sequence;
+        i->received = s.counters.received;
+        i->processed = s.counters.processed;
+        i->dropped = s.counters.dropped;
+        i->result = to_probe_result(s.result, sizeof(pt_probe_result));
+        write_struct(*i, out, "out");
+    });
+}
+
+PT_API pt_status pt_snapshot_maps(const pt_snapshot* snapshot, float* rgb, size_t rgb_capacity, float* confidence,
+                                  size_t confidence_capacity) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        if (!s.has_map) pt::fail(pt::Status::NotFound, "snapshot: no frame went into the map yet");
+        if (rgb) copy_floats(s.environment, rgb, rgb_capacity, "rgb");
+        if (confidence) copy_floats(s.confidence, confidence, confidence_capacity, "confidence");
+    });
+}
+
+PT_API pt_status pt_snapshot_sh(const pt_snapshot* snapshot, double* coeffs, size_t capacity, double sh9_out[27],
+                                double ambient_sh9_out[27]) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        if (!s.has_map) pt::fail(pt::Status::NotFound, "snapshot: no frame went into the map yet");
+        if (coeffs) {
+            if (capacity < 3 * s.sh.c.size())
+                pt::fail(pt::Status::BufferTooSmall, "coeffs: needs " + std::to_string(3 * s.sh.c.size()) + " doubles");
+            for (size_t k = 0; k < s.sh.c.size(); ++k)
+                for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = s.sh.c[k][c];
+        }
+        if ((sh9_out || ambient_sh9_out) && !s.has_lighting)
+            pt::fail(pt::Status::NotFound, "snapshot: no lighting (lighting is off)");
+        for (int k = 0; k < 9; ++k)
+            for (int c = 0; c < 3; ++c) {
+                if (sh9_out) sh9_out[3 * k + c] = s.lighting.sh9[k][c];
+                if (ambient_sh9_out) ambient_sh9_out[3 * k + c] = s.lighting.ambient_sh9[k][c];
+            }
+    });
+}
+
+PT_API pt_status pt_snapshot_lights(const pt_snapshot* snapshot, pt_light* lights_out, size_t capacity, size_t* count_out) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need(count_out, "count_out");
+        write_lights(s.lighting.lights, lights_out, capacity, count_out);
+    });
+}
+
+PT_API pt_status pt_snapshot_irradiance(const pt_snapshot* snapshot, float* rgb, size_t capacity) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need(rgb, "rgb");
+        if (s.irradiance.empty()) pt::fail(pt::Status::NotFound, "snapshot: no irradiance map (no map yet, or irradiance_height 0)");
+        copy_floats(s.irradiance, rgb, capacity, "rgb");
+    });
+}
+
+PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level, double* roughness_out, int32_t* height_out,
+                                       float* rgb, size_t capacity) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        pt::require(level < s.ggx_levels.size(), "level: the snapshot has " + std::to_string(s.ggx_levels.size()) + " GGX levels");
+        if (rgb) copy_floats(s.ggx_levels[level], rgb, capacity, "rgb");
+        if (roughness_out) *roughness_out = s.ggx_roughness[level];
+        if (height_out) *height_out = s.ggx_levels[level].rows;
+    });
+}
+
+PT_API void pt_snapshot_release(pt_snapshot* snapshot) { delete snapshot; }
 
 
 /* ---------------------------------------------------------------- lighting */
@@ -2001,6 +2253,141 @@ PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const cha
     return guarded([&] {
         need(path, "path");
         pt::append_lighting_jsonl(probe_lighting(probe), timestamp_s, path);
+    });
+}
+
+/* ---------------------------------------------------------------- host helpers */
+
+PT_API pt_status pt_dominant_light(const pt_image* env, double cone_deg, double threshold, double direction_out[3],
+                                   double irradiance_out[3], double* solid_angle_sr_out) {
+    return guarded([&] {
+        const cv::Mat& e = env_of(env);
+        pt::require(cone_deg > 0 && cone_deg <= 180, "cone_deg: must be in (0, 180]");
+        pt::require(threshold >= 0 && threshold <= 1, "threshold: must be in [0, 1]");
+        const pt::DominantLight l = pt::find_dominant_light(e, cone_deg, threshold);
+        for (int i = 0; i < 3; ++i) {
+            if (direction_out) direction_out[i] = l.direction[i];
+            if (irradiance_out) irradiance_out[i] = l.irradiance[i];
+        }
+        if (solid_angle_sr_out) *solid_angle_sr_out = l.solid_angle_sr;
+    });
+}
+
+PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quantity quantity, const double* directions, size_t n,
+                                double* rgb_out, size_t capacity) {
+    return guarded([&] {
+        need(coeffs, "coeffs");
+        pt::require(order >= 0 && order <= pt::kMaxShOrder, "order: must be 0..8");
+        pt::require(quantity == PT_SH_RADIANCE || quantity == PT_SH_IRRADIANCE, "quantity: not a pt_sh_quantity");
+        if (n) need(directions, "directions"), need(rgb_out, "rgb_out");
+        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "rgb_out: needs " + std::to_string(3 * n) + " doubles");
+        pt::ShCoeffs sh;
+        sh.order = order;
+        for (int k = 0; k < pt::sh_count(order); ++k) {
+            sh.c.emplace_back(coeffs[3 * k], coeffs[3 * k + 1], coeffs[3 * k + 2]);
+            for (int c = 0; c < 3; ++c)
+                if (!std::isfinite(coeffs[3 * k + c])) pt::fail(pt::Status::InvalidArgument, "coeffs: not finite");
+        }
+        for (size_t i = 0; i < n; ++i) {
+            const pt::Vec3 d(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]);
+            if (!(std::abs(cv::norm(d) - 1) < 1e-3)) pt::fail(pt::Status::InvalidArgument, "directions[" + std::to_string(i) + "]: not a unit vector");
+            const cv::Vec3d v = quantity == PT_SH_RADIANCE ? pt::sh_radiance(sh, d) : pt::sh_irradiance(sh, d);
+            for (int c = 0; c < 3; ++c) rgb_out[3 * i + c] = quantity == PT_SH_IRRADIANCE ? std::max(v[c], 0.0) : v[c];
+        }
+    });
+}
+
+PT_API pt_status pt_luminance(const double* rgb, size_t n, double* out, size_t capacity) {
+    return guarded([&] {
+        if (n) need(rgb, "rgb"), need(out, "out");
+        if (capacity < n) pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(n) + " doubles");
+        for (size_t i = 0; i < n; ++i) out[i] = pt::luminance(cv::Vec3d(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]));
+    });
+}
+
+PT_API pt_status pt_envmap_directions(int32_t width, int32_t height, double* directions_out, size_t capacity) {
+    return guarded([&] {
+        pt::require(height >= 1 && height <= 16384 && width == 2 * height, "width, height: need width = 2 x height, 1..16384 rows");
+        const size_t n = static_cast<size_t>(width) * height;
+        need(directions_out, "directions_out");
+        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "directions_out: needs " + std::to_string(3 * n) + " doubles");
+        for (int v = 0; v < height; ++v)
+            for (int u = 0; u < width; ++u) {
+                const pt::Vec3 d = pt::envmap_direction(u + 0.5, v + 0.5, width, height);
+                for (int c = 0; c < 3; ++c) directions_out[3 * (static_cast<size_t>(v) * width + u) + c] = d[c];
+            }
+    });
+}
+
+PT_API pt_status pt_envmap_texels(int32_t width, int32_t height, const double* directions, size_t n, double* uv_out, size_t capacity) {
+    return guarded([&] {
+        pt::require(height >= 1 && height <= 16384 && width == 2 * height, "width, height: need width = 2 x height, 1..16384 rows");
+        if (n) need(directions, "directions"), need(uv_out, "uv_out");
+        if (capacity < 2 * n) pt::fail(pt::Status::BufferTooSmall, "uv_out: needs " + std::to_string(2 * n) + " doubles");
+        for (size_t i = 0; i < n; ++i) {
+            const cv::Point2d q = pt::envmap_texel(pt::Vec3(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]), width, height);
+            uv_out[2 * i] = q.x;
+            uv_out[2 * i + 1] = q.y;
+        }
+    });
+}
+
+PT_API pt_status pt_camera_sphere_maps(const pt_image* env, const pt_image* irradiance, const pt_pose* T_cm, int32_t size,
+                                       pt_image** mirror_out, pt_image** diffuse_out) {
+    return guarded([&] {
+        const pt::Pose T = to_pose(T_cm);
+        if (mirror_out) need(env, "env");
+        if (diffuse_out) need(irradiance, "irradiance");
+        cv::Mat mirror, diffuse;
+        pt::camera_sphere_maps(mirror_out ? env->mat : cv::Mat(), diffuse_out ? irradiance->mat : cv::Mat(), T.R, size,
+                               mirror_out ? &mirror : nullptr, diffuse_out ? &diffuse : nullptr);
+        auto m = std::make_unique<pt_image>(pt_image{mirror});
+        auto d = std::make_unique<pt_image>(pt_image{diffuse});
+        if (mirror_out) *mirror_out = m.release();
+        if (diffuse_out) *diffuse_out = d.release();
+    });
+}
+
+PT_API pt_status pt_poses_load(const char* path, pt_pose_entry* entries_out, size_t capacity, size_t* count_out) {
+    return guarded([&] {
+        need(path, "path");
+        need(count_out, "count_out");
+        const std::vector<pt::PoseEntry> poses = pt::load_poses_json(path);
+        if (poses.size() > capacity) {
+            *count_out = poses.size();
+            pt::fail(pt::Status::BufferTooSmall, "entries_out: needs " + std::to_string(poses.size()) + " entries, has " + std::to_string(capacity));
+        }
+        if (!poses.empty()) need(entries_out, "entries_out");
+        for (size_t i = 0; i < poses.size(); ++i) {
+            if (poses[i].file.size() >= PT_POSE_FILE_CAPACITY)
+                pt::fail(pt::Status::Format, std::string(path) + ": poses[" + std::to_string(i) + "].file: longer than 255 bytes");
+            pt_pose_entry e{};
+            from_pose(poses[i].T_cm, &e.T_cm);
+            std::memcpy(e.file, poses[i].file.c_str(), poses[i].file.size() + 1);
+            entries_out[i] = e;
+        }
+        *count_out = poses.size();
+    });
+}
+
+PT_API pt_status pt_source_frame_count(const pt_source* source, int64_t* count_out) {
+    return guarded([&] {
+        need(source, "source");
+        need(count_out, "count_out");
+        *count_out = source->source->frame_count();
+    });
+}
+
+PT_API pt_status pt_probe_append_frame_jsonl(const pt_probe* probe, int64_t frame_index, const char* path) {
+    return guarded([&] {
+        need(probe, "probe");
+        need(path, "path");
+        if (!probe->last) pt::fail(pt::Status::NotFound, "probe: no frame processed yet");
+        pt::Frame info;
+        info.index = frame_index;
+        info.timestamp_s = probe->last->timestamp_s;
+        info.exposure_s = probe->last_exposure_s;
+        pt::append_frame_line(*probe->last, info, probe->probe.has_lighting() ? &probe->probe.lighting() : nullptr, path);
     });
 }
 

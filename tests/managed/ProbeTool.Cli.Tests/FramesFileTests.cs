@@ -25,19 +25,36 @@ public class FramesFileTests
         return path;
     }
 
+    // frames.json is read natively, by the folder source every command and LightProbe use.
+    private static List<FrameInfo> ReadAll(string dir)
+    {
+        using var source = FrameSource.Open(dir, new SourceOptions { Threaded = false });
+        var infos = new List<FrameInfo>();
+        while (source.Read(out var info) is NativeImage frame)
+        {
+            frame.Dispose();
+            infos.Add(info);
+        }
+        return infos;
+    }
+
     [Test]
     public void ExposureAndGainComeFromExifWhenLeftOut()
     {
-        var entries = FramesFile.Load("--input", Frames("""{"frames": [{"file": "IMG_1.jpg"}, {"file": "IMG_1.jpg", "exposure_s": 0.5, "gain": 3}]}"""));
-        Assert.That((entries[0].ExposureS, entries[0].Gain), Is.EqualTo((1.0 / 125, 2.0)));
+        Frames("""{"frames": [{"file": "IMG_1.jpg"}, {"file": "IMG_1.jpg", "exposure_s": 0.5, "gain": 3}]}""");
+        var entries = ReadAll(_dir);
+        Assert.That(entries, Has.Count.EqualTo(2));
+        Assert.That(entries[0].ExposureS, Is.EqualTo(1.0 / 125).Within(1e-12));
+        Assert.That(entries[0].Gain, Is.EqualTo(2.0).Within(1e-12));
         Assert.That((entries[1].ExposureS, entries[1].Gain), Is.EqualTo((0.5, 3.0)));  // listed values win
     }
 
     [Test]
     public void MissingExposureWithoutExifNamesTheFieldAndTheFile()
     {
-        var e = Assert.Throws<UserErrorException>(() => FramesFile.Load("--input", Frames("""{"frames": [{"file": "plain.png"}]}""")));
-        Assert.That(e!.Message, Does.Contain("frames[0].exposure_s").And.Contain("plain.png has no EXIF ExposureTime"));
+        Frames("""{"frames": [{"file": "plain.png"}]}""");
+        var e = Assert.Catch<ProbeToolException>(() => ReadAll(_dir));
+        Assert.That(e!.Message, Does.Contain("exposure_s").And.Contain("plain.png has no EXIF ExposureTime"));
     }
 
     [Test]
