@@ -182,15 +182,12 @@ std::vector<Vec3> tag_corners_m(double s) {
     return {Vec3(-h, -h, 0), Vec3(h, -h, 0), Vec3(h, h, 0), Vec3(-h, h, 0)};
 }
 
-std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
-                                           const Vec3& center_m, double radius_m, int count, double search_px,
-                                           const Response& response) {
-    require(!image.empty() && image.depth() == CV_8U, "find_sphere_edges: an 8-bit image is required");
-    const SphereOutline o = sphere_outline(camera, T_cm.to_camera(center_m), radius_m, count);
-    std::vector<cv::Point2d> found;
-    if (!o.valid) return found;
-    for (const RimEdge& e : find_rim_edges(LinearImage(image, response), o.outline_px, search_px)) found.push_back(e.point);
-    return found;
+RimMeasurement measure_sphere_rim(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm, const Vec3& center_m,
+                                  double radius_m, const RimOptions& rim, const Response& response) {
+    require(!image.empty() && image.depth() == CV_8U, "measure_sphere_rim: an 8-bit image is required");
+    RimOptions o = rim;
+    o.fit_depth = true;
+    return measure_rim(camera, LinearImage(image, response), T_cm.to_camera(center_m), radius_m, o);
 }
 
 SphereFirstGuess guess_sphere(const CameraModel& camera, const std::vector<SphereView>& views, double radius_m) {
@@ -306,12 +303,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     so.num_threads = 1;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
-    result.summary = summary.BriefReport();
-    if (!summary.IsSolutionUsable()) fail(Status::Internal, "sphere: Ceres found no solution: " + result.summary);
-
-    result.center_m = Vec3(center[0], center[1], center[2]);
-    result.radius_m = radius;
-    // Plain residuals (no loss) for the statistics.
+    // Plain residuals (no loss) of a set of blocks; per_view sums their squares by view.
     auto residuals_of = [&](const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks, std::vector<double>* per_view) {
         std::vector<double> out;
         for (const auto& b : blocks) {
@@ -326,37 +318,80 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         }
         return out;
     };
+    // Rim points that contradict the sphere all views agree on (beyond 3 robust sigma) are
+    // dropped and the rest solved again.
+    for (int round = 0; round < 3 && summary.IsSolutionUsable(); ++round) {
+        const std::vector<double> re = residuals_of(edge_blocks, nullptr);
+        std::vector<double> a(re.size());
+        for (size_t k = 0; k < re.size(); ++k) a[k] = std::fabs(re[k]);
+        std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+        const double limit = 3 * std::max(0.05, 1.4826 * a[a.size() / 2]);
+        std::vector<std::pair<int, ceres::ResidualBlockId>> kept;
+        for (size_t k = 0; k < re.size(); ++k) {
+            if (std::fabs(re[k]) <= limit) kept.push_back(edge_blocks[k]);
+            else problem.RemoveResidualBlock(edge_blocks[k].second), ++result.edge_outliers;
+        }
+        if (kept.size() == edge_blocks.size()) break;
+        edge_blocks.swap(kept);
+        ceres::Solve(so, &problem, &summary);
+    }
+    result.summary = summary.BriefReport();
+    if (!summary.IsSolutionUsable()) fail(Status::Internal, "sphere: Ceres found no solution: " + result.summary);
+
+    result.center_m = Vec3(center[0], center[1], center[2]);
+    result.radius_m = radius;
     std::vector<double> per_view_tag(fit.size(), 0.0);
     const std::vector<double> rt = residuals_of(tag_blocks, &per_view_tag);
     std::vector<double> per_view(fit.size(), 0.0);
     const std::vector<double> re = residuals_of(edge_blocks, &per_view);
+    std::vector<int> per_view_edges(fit.size(), 0);
+    for (const auto& b : edge_blocks) ++per_view_edges[b.first];
     result.tag_rms_px = std::sqrt(2.0) * rms(rt);  // per 2D point
     result.edge_rms_px = rms(re);
 
-    // 1-sigma: Ceres' covariance for unit-variance residuals, scaled by the reduced chi-square.
-    const int nres = static_cast<int>(rt.size() + re.size());
-    const int npar = static_cast<int>(6 * fit.size() + 3 + (known > 0 ? 0 : 1));
-    double chi2 = 0;
-    for (double x : rt) chi2 += x * x;
-    for (double x : re) chi2 += x * x;
-    const double s2 = chi2 / std::max(1, nres - npar);
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    ceres::Covariance cov(co);
-    std::vector<std::pair<const double*, const double*>> blocks = {{center, center}};
-    if (known <= 0) blocks.push_back({&radius, &radius});
-    if (cov.Compute(blocks, &problem)) {
-        double c[9];
-        cov.GetCovarianceBlock(center, center, c);
-        for (int k = 0; k < 3; ++k) result.center_sigma_mm[k] = 1e3 * std::sqrt(std::max(0.0, c[4 * k] * s2));
-        if (known <= 0) {
-            double rr;
-            cov.GetCovarianceBlock(&radius, &radius, &rr);
-            result.radius_sigma_mm = 1e3 * std::sqrt(std::max(0.0, rr * s2));
+    // 1-sigma. Each kind of observation weighted by its own noise: the rim's from its
+    // residuals, the tag corners' from theirs over the 2 degrees of freedom a view's 8
+    // coordinates leave its pose (conservative: the rim pins the pose too), floored at
+    // 0.05 px. Then the larger of the model's covariance and the view-clustered (sandwich)
+    // one: rim points of one view share errors (blur, the background's contrast, the tag
+    // pose), which the model's covariance takes for independent.
+    const double sigma_edge = std::max(0.02, rms(re) * std::sqrt(re.size() / std::max(1.0, re.size() - 3.0 * fit.size())));
+    const double sigma_tag = std::max(0.05, std::sqrt(std::pow(rms(rt), 2) * rt.size() / std::max(1.0, 2.0 * fit.size())));
+    result.edge_sigma_px = sigma_edge;
+    result.tag_sigma_px = sigma_tag;
+    {
+        ceres::Problem::EvaluateOptions eo;
+        for (PoseParams& p : poses) eo.parameter_blocks.push_back(p.v);
+        eo.parameter_blocks.push_back(center);
+        if (known <= 0) eo.parameter_blocks.push_back(&radius);
+        std::vector<int> view_of, kind_of;  // per residual row
+        for (const auto& b : tag_blocks) eo.residual_blocks.push_back(b.second), view_of.insert(view_of.end(), 2, b.first), kind_of.insert(kind_of.end(), 2, 0);
+        for (const auto& b : edge_blocks) eo.residual_blocks.push_back(b.second), view_of.push_back(b.first), kind_of.push_back(1);
+        eo.apply_loss_function = false;
+        double cost = 0;
+        std::vector<double> res;
+        ceres::CRSMatrix J;
+        problem.Evaluate(eo, &cost, &res, nullptr, &J);
+        const int np = J.num_cols, shared = known <= 0 ? 4 : 3;
+        cv::Mat H = cv::Mat::zeros(np, np, CV_64F), G = cv::Mat::zeros(static_cast<int>(fit.size()), np, CV_64F);
+        for (int row = 0; row < J.num_rows; ++row) {
+            const double w = 1.0 / std::pow(kind_of[row] ? sigma_edge : sigma_tag, 2);
+            for (int a = J.rows[row]; a < J.rows[row + 1]; ++a) {
+                G.at<double>(view_of[row], J.cols[a]) += w * J.values[a] * res[row];
+                for (int b = J.rows[row]; b < J.rows[row + 1]; ++b) H.at<double>(J.cols[a], J.cols[b]) += w * J.values[a] * J.values[b];
+            }
         }
-    } else {
-        result.center_sigma_mm = Vec3(-1, -1, -1);
-        result.radius_sigma_mm = -1;
+        cv::Mat Hi;
+        const bool invertible = cv::invert(H, Hi, cv::DECOMP_SVD) > 1e-14;
+        const double views = static_cast<double>(fit.size());
+        const cv::Mat cluster = Hi * (G.t() * G) * Hi * (views / std::max(1.0, views - 1));
+        for (int k = 0; k < shared && invertible; ++k) {
+            const int c = np - shared + k;
+            const double sd = 1e3 * std::sqrt(std::max({0.0, Hi.at<double>(c, c), cluster.at<double>(c, c)}));
+            if (k < 3) result.center_sigma_mm[k] = sd;
+            else result.radius_sigma_mm = sd;
+        }
+        if (!invertible) result.center_sigma_mm = Vec3(-1, -1, -1), result.radius_sigma_mm = -1;
     }
 
     // Every view's pose, and the held-out views scored against the fitted sphere: each pose
@@ -367,7 +402,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     result.view_heldout.assign(all.size(), 0);
     for (size_t i = 0; i < fit.size(); ++i) {
         result.poses[fit_index[i]] = pose_of(poses[i]);
-        result.view_edge_rms_px[fit_index[i]] = std::sqrt(per_view[i] / fit[i].edge_pixels.size());
+        result.view_edge_rms_px[fit_index[i]] = std::sqrt(per_view[i] / std::max(1, per_view_edges[i]));
         result.view_tag_rms_px[fit_index[i]] = std::sqrt(per_view_tag[i] / fit[i].tag_pixels.size());
     }
     if (!held.empty()) {

@@ -29,16 +29,42 @@ bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Po
     return true;
 }
 
+namespace {
+
+// The rim's inlier points into the view; false (and why) when the rim cannot be measured.
+bool measure_view_rim(const cv::Mat& image, const CameraModel& camera, const Pose& T, const Vec3& center_m, double radius_m,
+                      const RimOptions& rim, SphereView& view, std::string& why) {
+    const RimMeasurement m = measure_sphere_rim(image, camera, T, center_m, radius_m, rim);
+    view.edge_pixels.clear();
+    view.rejected_edge_pixels.clear();
+    for (size_t k = 0; k < m.edges.size(); ++k)
+        (k < m.inlier.size() && m.inlier[k] ? view.edge_pixels : view.rejected_edge_pixels).push_back(m.edges[k].point);
+    why = m.why;
+    return m.ok;
+}
+
+// The prior's uncertainty in pixels at the sphere's distance: centre and radius.
+void rim_bands(const CameraModel& camera, const Pose& T, const Vec3& center_m, double radius_m, double centre_tol_m,
+               double radius_tol_m, RimOptions& rim) {
+    const double d = cv::norm(T.to_camera(center_m)), px = camera.focal_length_px() / d;
+    rim.band_px = std::clamp(px * centre_tol_m + 3, 3.0, 400.0);
+    rim.radius_band_px = px * (radius_tol_m + radius_m * centre_tol_m / d) + 2;
+}
+
+}  // namespace
+
 SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths, const CameraModel& camera,
                                            const Rig& nominal, const SphereFramesOptions& options,
                                            const std::function<bool(double, const char*)>& progress) {
     nominal.validate("rig");
+    require(options.guess_tolerance_m > 0 && options.radius_tolerance_m >= 0, "sphere: guess_tolerance_m must be > 0, radius_tolerance_m >= 0");
     SphereFramesResult out;
     std::vector<cv::Mat> images;
-    std::vector<Pose> poses;
     auto step = [&](double f, const char* stage) {
         if (progress && !progress(f, stage)) fail(Status::Cancelled, "sphere calibration cancelled");
     };
+    RimOptions rim;
+    rim.samples = options.edge_points;
     for (size_t i = 0; i < paths.size(); ++i) {
         step(0.6 * i / paths.size(), "detecting tag and silhouette");
         const cv::Mat img = load_image(paths[i]);
@@ -61,45 +87,119 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
         v.tag_points_m = tag_corners_m(nominal.marker_size_m);
         v.tag_pixels = corners;
         const Pose T = pose_from_points(camera, v.tag_points_m, v.tag_pixels, paths[i]);
-        v.edge_pixels = find_sphere_edges(img, camera, T, nominal.sphere_center_m, nominal.sphere_radius_m, options.edge_points,
-                                          options.first_search_px);
-        if (static_cast<int>(v.edge_pixels.size()) < options.edge_points / 3) {
-            out.rejected.push_back(paths[i] + ": the sphere's outline was not found near the rig's nominal sphere");
+        rim_bands(camera, T, nominal.sphere_center_m, nominal.sphere_radius_m, options.guess_tolerance_m, options.radius_tolerance_m, rim);
+        std::string why;
+        if (!measure_view_rim(img, camera, T, nominal.sphere_center_m, nominal.sphere_radius_m, rim, v, why)) {
+            out.rejected.push_back(paths[i] + ": the sphere's rim was not measured near the rig's nominal sphere: " + why);
             continue;
         }
         out.views.push_back(v);
         out.files.push_back(paths[i]);
         images.push_back(img);
-        poses.push_back(T);
     }
-    require(!out.views.empty(), "sphere: no image shows both the tag and the sphere's outline");
-    // Search again, close to the outline of the first guess, then solve.
+    require(!out.views.empty(), "sphere: no image shows both the tag and the sphere's rim");
+    // Search again, close to the outline of the first guess (the views' cones intersected).
     step(0.7, "first guess");
     const double r0 = options.solve.radius_m > 0 ? options.solve.radius_m : options.solve.radius_guess_m;
     const SphereFirstGuess g = guess_sphere(camera, out.views, out.views.size() >= 2 ? r0 : nominal.sphere_radius_m);
-    for (size_t i = 0; i < out.views.size(); ++i)
-        out.views[i].edge_pixels =
-            find_sphere_edges(images[i], camera, g.poses[i], g.center_m, g.radius_m, options.edge_points, options.search_px);
+    rim.band_px = options.search_px;
+    rim.radius_band_px = 2;
+    auto keep = [&](const std::vector<uint8_t>& keep_view) {
+        SphereFramesResult k;
+        std::vector<cv::Mat> kept_images;
+        for (size_t i = 0; i < out.views.size(); ++i)
+            if (keep_view[i]) k.views.push_back(out.views[i]), k.files.push_back(out.files[i]), kept_images.push_back(images[i]);
+        out.views.swap(k.views);
+        out.files.swap(k.files);
+        images.swap(kept_images);
+    };
+    std::vector<uint8_t> ok(out.views.size(), 1);
+    for (size_t i = 0; i < out.views.size(); ++i) {
+        std::string why;
+        if (!measure_view_rim(images[i], camera, g.poses[i], g.center_m, g.radius_m, rim, out.views[i], why)) {
+            out.rejected.push_back(out.files[i] + ": the sphere's rim was not measured around the first guess: " + why);
+            ok[i] = 0;
+        }
+    }
+    keep(ok);
     step(0.8, "solving");
-    out.sphere = calibrate_sphere(camera, out.views, options.solve);
+    // Views that contradict the sphere the others agree on are refused, and the rest solved again.
+    SphereCalibrationOptions solve = options.solve;
+    for (;;) {
+        out.sphere = calibrate_sphere(camera, out.views, solve);
+        std::vector<double> rms;
+        for (size_t i = 0; i < out.views.size(); ++i)
+            if (!out.sphere.view_heldout[i]) rms.push_back(out.sphere.view_edge_rms_px[i]);
+        std::nth_element(rms.begin(), rms.begin() + rms.size() / 2, rms.end());
+        const double limit = std::max(options.max_view_rms_px, 4 * rms[rms.size() / 2]);
+        size_t worst = 0;
+        for (size_t i = 0; i < out.views.size(); ++i)
+            if (!out.sphere.view_heldout[i] && (out.sphere.view_heldout[worst] || out.sphere.view_edge_rms_px[i] > out.sphere.view_edge_rms_px[worst]))
+                worst = i;
+        if (out.sphere.view_edge_rms_px[worst] <= limit || static_cast<int>(out.views.size()) <= solve.min_views) break;
+        char m[200];
+        std::snprintf(m, sizeof m, ": the rim contradicts the sphere the other views agree on (%.2f px RMS, allowed %.2f)",
+                      out.sphere.view_edge_rms_px[worst], limit);
+        out.rejected.push_back(out.files[worst] + m);
+        ok.assign(out.views.size(), 1);
+        ok[worst] = 0;
+        keep(ok);
+        std::vector<int> held;  // the held-out views keep their files
+        for (int h : solve.holdout)
+            if (h != static_cast<int>(worst)) held.push_back(h > static_cast<int>(worst) ? h - 1 : h);
+        solve.holdout = held;
+    }
     step(1.0, "done");
     return out;
 }
 
+namespace {
+
+// The outline (red), the rim points used (green) and rejected (orange) drawn over `img`, whose
+// pixel (0, 0) shows the frame's `origin`, `zoom` pixels of it per frame pixel.
+void draw_rim(cv::Mat& img, const SphereOutline& o, const SphereView& v, const cv::Point2d& origin, double zoom) {
+    auto at = [&](const cv::Point2d& q) { return (q - origin) * zoom + cv::Point2d(0.5, 0.5) * (zoom - 1); };
+    std::vector<cv::Point> poly;
+    for (const auto& q : o.outline_px) {
+        const cv::Point2d p = at(q);
+        poly.emplace_back(cvRound(p.x * 16), cvRound(p.y * 16));
+    }
+    cv::polylines(img, poly, true, cv::Scalar(255, 40, 40), 1, cv::LINE_AA, 4);
+    const int dot = zoom > 1 ? 2 : 1;
+    for (const auto& q : v.edge_pixels) cv::circle(img, at(q), dot, cv::Scalar(40, 220, 40), cv::FILLED, cv::LINE_AA);
+    for (const auto& q : v.rejected_edge_pixels) cv::circle(img, at(q), dot, cv::Scalar(255, 150, 0), cv::FILLED, cv::LINE_AA);
+}
+
+}  // namespace
+
 std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const CameraModel& camera, const std::string& dir) {
     std::vector<std::string> files;
     for (size_t i = 0; i < r.views.size() && i < r.files.size(); ++i) {
-        cv::Mat img = load_image(r.files[i]);
+        const cv::Mat photo = load_image(r.files[i]);
+        cv::Mat img = photo.clone();
         if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
+        const cv::Mat frame = img.clone();
         const SphereOutline o = sphere_outline(camera, r.sphere.poses[i].to_camera(r.sphere.center_m), r.sphere.radius_m, 180);
-        std::vector<cv::Point> poly;
-        for (const auto& q : o.outline_px) poly.emplace_back(cvRound(q.x * 16), cvRound(q.y * 16));
-        cv::polylines(img, poly, true, cv::Scalar(255, 40, 40), 1, cv::LINE_AA, 4);
-        for (const auto& q : r.views[i].edge_pixels) cv::circle(img, q, 1, cv::Scalar(40, 220, 40), cv::FILLED, cv::LINE_AA);
+        draw_rim(img, o, r.views[i], cv::Point2d(0, 0), 1);
         for (const auto& q : r.views[i].tag_pixels) cv::drawMarker(img, q, cv::Scalar(40, 80, 255), cv::MARKER_CROSS, 9, 1, cv::LINE_AA);
+        // The ball enlarged in the top-left corner (nearest pixels): a faint rim is judged there.
+        if (o.valid) {
+            const double side = 1.4 * std::max(o.bounds_px.width, o.bounds_px.height);
+            const cv::Rect crop = cv::Rect(cvRound(o.outline_center_px.x - side / 2), cvRound(o.outline_center_px.y - side / 2),
+                                           cvRound(side), cvRound(side)) & cv::Rect(0, 0, img.cols, img.rows);
+            const double zoom = std::floor(std::min(img.rows, img.cols) * 0.55 / std::max(1.0, side));
+            if (zoom >= 2 && crop.area() > 0) {
+                cv::Mat inset;
+                cv::resize(frame(crop), inset, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
+                draw_rim(inset, o, r.views[i], cv::Point2d(crop.x, crop.y), zoom);
+                cv::rectangle(inset, cv::Rect(0, 0, inset.cols, inset.rows), cv::Scalar(255, 255, 255), 1);
+                inset.copyTo(img(cv::Rect(0, 0, inset.cols, inset.rows)));
+            }
+        }
         char caption[200];
-        std::snprintf(caption, sizeof caption, "%s: silhouette rms %.3f px", r.views[i].name.c_str(),
-                      i < r.sphere.view_edge_rms_px.size() ? r.sphere.view_edge_rms_px[i] : -1.0);
+        std::snprintf(caption, sizeof caption, "%s: silhouette rms %.3f px, %zu rim points, %zu rejected", r.views[i].name.c_str(),
+                      i < r.sphere.view_edge_rms_px.size() ? r.sphere.view_edge_rms_px[i] : -1.0, r.views[i].edge_pixels.size(),
+                      r.views[i].rejected_edge_pixels.size());
         cv::putText(img, caption, cv::Point(8, img.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
         files.push_back(dir + "/outline_" + std::filesystem::path(r.files[i]).stem().string() + ".png");
         save_image(img, files.back());

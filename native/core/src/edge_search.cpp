@@ -25,22 +25,37 @@ void LinearImage::sample(double x, double y, double* out) const {
         out[c] = w[0] * lut_[r0[c]] + w[1] * lut_[r0[step + c]] + w[2] * lut_[r1[c]] + w[3] * lut_[r1[step + c]];
 }
 
+namespace {
+
+// The colour at p + n s, summed over three parallel lines (tangential offsets -1, 0, +1 px)
+// against noise. False when a sample leaves the image.
+bool profile_sample(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double s, double* v) {
+    const cv::Point2d t(-n.y, n.x);
+    v[0] = v[1] = v[2] = 0;
+    for (int o = -1; o <= 1; ++o) {
+        const cv::Point2d q = p + n * s + t * o;
+        if (!img.inside(q.x, q.y)) return false;
+        double c[3];
+        img.sample(q.x, q.y, c);
+        for (int k = 0; k < img.channels(); ++k) v[k] += c[k];
+    }
+    return true;
+}
+
+// Sub-pixel offset of the maximum at `best` from the parabola through its neighbours.
+double parabola_offset(double a, double b, double c) {
+    const double den = a - 2 * b + c;
+    return den < 0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
+}
+
+}  // namespace
+
 bool find_edge(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double range, EdgePick pick, EdgeHit& hit) {
     const int half = static_cast<int>(std::ceil(range)) + 1, len = 2 * half + 1, nc = img.channels();
-    const cv::Point2d t(-n.y, n.x);
     double prof[64 * 3];
     if (len > 64) fail(Status::InvalidArgument, "find_edge: range must be < 30 px");
-    for (int k = 0; k < len; ++k) {
-        double* v = &prof[k * 3];
-        v[0] = v[1] = v[2] = 0;
-        for (int o = -1; o <= 1; ++o) {
-            const cv::Point2d q = p + n * (k - half) + t * o;
-            if (!img.inside(q.x, q.y)) return false;
-            double s[3];
-            img.sample(q.x, q.y, s);
-            for (int c = 0; c < nc; ++c) v[c] += s[c];
-        }
-    }
+    for (int k = 0; k < len; ++k)
+        if (!profile_sample(img, p, n, k - half, &prof[k * 3])) return false;
     double grad[64];
     double strongest = 0;
     int best = -1;
@@ -60,11 +75,45 @@ bool find_edge(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& 
             }
     }
     if (best <= 1 || best >= len - 2) return false;  // the maximum must be interior
-    const double a = grad[best - 1], b = grad[best], c = grad[best + 1];
-    const double den = a - 2 * b + c;
-    hit.offset = best - half + (den < 0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0);
-    hit.strength = b;
+    hit.offset = best - half + parabola_offset(grad[best - 1], grad[best], grad[best + 1]);
+    hit.strength = grad[best];
     return true;
+}
+
+void find_edge_candidates(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double from, double to,
+                          std::vector<EdgeCandidate>& out, std::vector<double>* gradients) {
+    out.clear();
+    const int k0 = static_cast<int>(std::floor(from)) - 2, k1 = static_cast<int>(std::ceil(to)) + 2, nc = img.channels();
+    if (k1 - k0 < 4) return;
+    std::vector<double> prof(3 * (k1 - k0 + 1));
+    std::vector<uint8_t> in(k1 - k0 + 1);
+    for (int k = k0; k <= k1; ++k) in[k - k0] = profile_sample(img, p, n, k, &prof[3 * (k - k0)]);
+    auto at = [&](int k) { return &prof[3 * (k - k0)]; };
+    std::vector<double> grad(k1 - k0 + 1, -1.0);  // < 0: not computed (a neighbour outside)
+    for (int k = k0 + 1; k < k1; ++k) {
+        if (!in[k - 1 - k0] || !in[k + 1 - k0]) continue;
+        double g2 = 0;
+        for (int c = 0; c < nc; ++c) g2 += std::pow(at(k + 1)[c] - at(k - 1)[c], 2);
+        grad[k - k0] = std::sqrt(g2);
+        if (gradients && k >= from && k <= to) gradients->push_back(grad[k - k0]);
+    }
+    for (int k = std::max(k0 + 2, static_cast<int>(std::ceil(from))); k <= std::min(k1 - 2, static_cast<int>(std::floor(to))); ++k) {
+        const double a = grad[k - 1 - k0], b = grad[k - k0], c = grad[k + 1 - k0];
+        if (a < 0 || c < 0 || !(b > 0) || b < a || b <= c) continue;
+        EdgeCandidate e;
+        e.offset = k + parabola_offset(a, b, c);
+        e.strength = b;
+        double diff = 0, sum_lo = 0, sum_hi = 0;
+        for (int ch = 0; ch < nc; ++ch) {
+            diff += std::pow(at(k + 2)[ch] - at(k - 2)[ch], 2);
+            sum_lo += at(k - 2)[ch] * at(k - 2)[ch];
+            sum_hi += at(k + 2)[ch] * at(k + 2)[ch];
+        }
+        const double level = std::sqrt(sum_lo) + std::sqrt(sum_hi);
+        if (!in[k - 2 - k0] || !in[k + 2 - k0] || !(level > 0)) continue;
+        e.contrast = std::sqrt(diff) / level;
+        out.push_back(e);
+    }
 }
 
 }  // namespace pt

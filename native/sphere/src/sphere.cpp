@@ -68,82 +68,154 @@ double median_of(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-struct FitResult {
-    Vec3 S;
+struct ConeFit {
+    Vec3 axis = Vec3(0, 0, 1);  // unit, camera frame
+    double half_angle = 0;      // radians
+    std::vector<double> residual_px;
     std::vector<uint8_t> inlier;
     int inliers = 0;
-    double rms_px = 0;
+    double rms_px = 0, scale_px = 0;
     bool ok = false;
 };
 
-// Gauss-Newton with robust weights on the signed normal distances of the edges to the
-// outline projected from centre S; central differences through the model. The centre moves
-// across the line of sight (2 parameters) and, with fit_depth, along it (3).
-FitResult fit_center(const CameraModel& camera, const Vec3& S0, double r, const Vec3& hint, int n,
-                     const std::vector<RimEdge>& edges, int iterations, bool fit_depth) {
-    FitResult out;
-    out.S = S0;
-    const double distance = cv::norm(S0);
-    const int np = fit_depth ? 3 : 2;
-    const size_t m = edges.size();
-    std::vector<cv::Point2d> o;
-    auto distances = [&](const Vec3& S, std::vector<double>& d) {
-        if (!project_outline(camera, S, r, hint, n, o)) return false;
-        const std::vector<cv::Point2d> normals = outward_normals(o);
-        d.resize(m);
-        for (size_t k = 0; k < m; ++k) d[k] = normals[edges[k].index].dot(o[edges[k].index] - edges[k].point);
-        return true;
+// The tangent cone (axis and half-angle; the half-angle kept unless fit_alpha) through the
+// rays of the rim points, by Gauss-Newton on f x (angle(ray, axis) - half_angle) with robust
+// weights: Huber first (convex), then Tukey (outliers get weight 0), scale from the MAD
+// floored at 0.1 px (noise-free frames have MAD ~ 0).
+ConeFit fit_rim_cone(const std::vector<Vec3>& rays, double focal_px, const Vec3& axis0, double alpha0, bool fit_alpha,
+                     int iterations) {
+    ConeFit out;
+    out.axis = normalized(axis0);
+    out.half_angle = alpha0;
+    const size_t m = rays.size();
+    if (m < 4) return out;
+    std::vector<double> res(m), psi(m), w(m);
+    auto evaluate = [&] {
+        for (size_t k = 0; k < m; ++k) {
+            psi[k] = std::acos(std::clamp(rays[k].dot(out.axis), -1.0, 1.0));
+            res[k] = focal_px * (psi[k] - out.half_angle);
+        }
     };
-    std::vector<double> res, rp, rm, w(m);
-    std::vector<cv::Vec3d> J(m, cv::Vec3d(0, 0, 0));
-    if (!distances(out.S, res)) return out;
+    evaluate();
     double sigma = 1;
-    for (int it = 0; it < iterations; ++it) {
-        // Scale from the MAD, floored at a tenth of a pixel (noise-free frames have MAD ~ 0).
+    for (int it = 0; it < iterations + 3; ++it) {
         std::vector<double> a(m);
         for (size_t k = 0; k < m; ++k) a[k] = std::fabs(res[k]);
         sigma = std::max(0.1, 1.4826 * median_of(a));
         for (size_t k = 0; k < m; ++k) {
             const double u = res[k] / sigma;
             if (it < 3) {
-                w[k] = std::fabs(u) <= 1.345 ? 1.0 : 1.345 / std::fabs(u);  // Huber first: convex
+                w[k] = std::fabs(u) <= 1.345 ? 1.0 : 1.345 / std::fabs(u);
             } else {
-                const double v = u / 4.685;  // then Tukey: outliers get weight 0
+                const double v = u / 4.685;
                 w[k] = std::fabs(v) < 1 ? (1 - v * v) * (1 - v * v) : 0.0;
             }
         }
-        Vec3 basis[3];
-        basis[2] = normalized(out.S);
-        perpendicular_basis(basis[2], hint, basis[0], basis[1]);
-        const double h = 1e-6 * distance;
-        for (int j = 0; j < np; ++j) {
-            if (!distances(out.S + basis[j] * h, rp) || !distances(out.S - basis[j] * h, rm)) return out;
-            for (size_t k = 0; k < m; ++k) J[k][j] = (rp[k] - rm[k]) / (2 * h);
-        }
+        Vec3 e1, e2;
+        perpendicular_basis(out.axis, Vec3(1, 0, 0), e1, e2);
         cv::Matx33d A = cv::Matx33d::zeros();
         cv::Vec3d g(0, 0, 0);
         for (size_t k = 0; k < m; ++k) {
-            A += w[k] * (J[k] * J[k].t());
-            g += w[k] * res[k] * J[k];
+            const double s = std::max(1e-9, std::sin(psi[k]));
+            const cv::Vec3d J(-focal_px * rays[k].dot(e1) / s, -focal_px * rays[k].dot(e2) / s, fit_alpha ? -focal_px : 0.0);
+            A += w[k] * (J * J.t());
+            g += w[k] * res[k] * J;
         }
-        if (!fit_depth) A(2, 2) = 1;  // the unused parameter: zero step
+        if (!fit_alpha) A(2, 2) = 1;
         cv::Vec3d step;
         if (!cv::solve(A, -g, step, cv::DECOMP_CHOLESKY)) return out;
-        Vec3 S = out.S + basis[0] * step[0] + basis[1] * step[1] + basis[2] * step[2];
-        if (!fit_depth) S = normalized(S) * distance;
-        out.S = S;
-        if (!distances(out.S, res)) return out;
-        if (cv::norm(step) < 1e-9 * distance && it >= 3) break;
+        out.axis = normalized(out.axis + e1 * step[0] + e2 * step[1]);
+        out.half_angle = std::clamp(out.half_angle + step[2], 1e-4, kPi / 2 - 1e-4);
+        evaluate();
+        if (cv::norm(step) < 1e-10 && it >= 4) break;
     }
     double ss = 0;
-    int count = 0;
     out.inlier.assign(m, 0);
     for (size_t k = 0; k < m; ++k)
-        if (std::fabs(res[k]) < 3 * sigma) ss += res[k] * res[k], ++count, out.inlier[k] = 1;
-    out.inliers = count;
-    out.rms_px = count ? std::sqrt(ss / count) : 0;
-    out.ok = std::isfinite(out.S[0]) && std::isfinite(out.S[1]) && std::isfinite(out.S[2]);
+        if (std::fabs(res[k]) < 3 * sigma) ss += res[k] * res[k], ++out.inliers, out.inlier[k] = 1;
+    out.residual_px = res;
+    out.scale_px = sigma;
+    out.rms_px = out.inliers ? std::sqrt(ss / out.inliers) : 0;
+    out.ok = std::isfinite(out.axis[0]) && std::isfinite(out.half_angle);
     return out;
+}
+
+// An edge worth taking: a relative step of at least min_contrast, above the noise.
+bool is_edge(const EdgeCandidate& e, double min_contrast, double noise_strength) {
+    return e.contrast >= min_contrast && e.strength > noise_strength;
+}
+
+// The global step: the circle (in the predicted outline's shape) that most rays support.
+struct CircleHypothesis {
+    cv::Point2d center;
+    double scale = 1;  // of the predicted outline about its centre
+    int support = 0;
+};
+
+CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::vector<cv::Point2d>& dirs,
+                               const std::vector<double>& rho_pred, const std::vector<std::vector<cv::Point2d>>& points,
+                               double band_px, double radius_band_px) {
+    const int n = static_cast<int>(dirs.size());
+    // The predicted outline's radius against angle about its centre, 360 bins, to normalise a
+    // candidate's distance by the shape (an off-axis ball is an ellipse, 10% at 25 deg).
+    std::vector<double> shape(360, rho0);
+    for (int b = 0; b < 360; ++b) {
+        const double a = 2 * kPi * (b + 0.5) / 360;
+        int best = 0;
+        double best_dot = -2;
+        for (int i = 0; i < n; ++i) {
+            const double d = dirs[i].x * std::cos(a) + dirs[i].y * std::sin(a);
+            if (d > best_dot) best_dot = d, best = i;
+        }
+        shape[b] = rho_pred[best];
+    }
+    const int nb = 2 * static_cast<int>(std::ceil(radius_band_px)) + 1;  // 1 px bins of the radius
+    const double rb0 = rho0 - std::ceil(radius_band_px);
+    const int steps = static_cast<int>(std::ceil(band_px));
+    std::vector<uint64_t> bits((nb + 63) / 64);
+    std::vector<int> counts(nb);
+    CircleHypothesis best;
+    struct Cell { int dx, dy, bin, support; };
+    std::vector<Cell> cells;
+    for (int dy = -steps; dy <= steps; ++dy)
+        for (int dx = -steps; dx <= steps; ++dx) {
+            if (dx * dx + dy * dy > steps * steps) continue;
+            const cv::Point2d c = c0 + cv::Point2d(dx, dy);
+            std::fill(counts.begin(), counts.end(), 0);
+            for (int i = 0; i < n; ++i) {
+                std::fill(bits.begin(), bits.end(), 0);
+                bool any = false;
+                for (const cv::Point2d& q : points[i]) {
+                    const cv::Point2d d = q - c;
+                    double a = std::atan2(d.y, d.x);
+                    if (a < 0) a += 2 * kPi;
+                    const double rho = std::hypot(d.x, d.y) * rho0 / shape[std::min(359, static_cast<int>(a * 360 / (2 * kPi)))];
+                    const int b = static_cast<int>(std::lround(rho - rb0));
+                    // One vote per ray for each bin within +-1 px (1.5 px of tolerance).
+                    for (int k = std::max(0, b - 1); k <= std::min(nb - 1, b + 1); ++k) bits[k >> 6] |= uint64_t(1) << (k & 63), any = true;
+                }
+                if (!any) continue;
+                for (int k = 0; k < nb; ++k)
+                    if (bits[k >> 6] >> (k & 63) & 1) ++counts[k];
+            }
+            for (int k = 0; k < nb; ++k)
+                if (counts[k] > 0) cells.push_back({dx, dy, k, counts[k]});
+        }
+    for (const Cell& cl : cells)
+        if (cl.support > best.support) best = {c0 + cv::Point2d(cl.dx, cl.dy), (rb0 + cl.bin) / rho0, cl.support};
+    if (best.support == 0) return best;
+    // The silhouette is the outermost boundary: a circle around the best one that nearly as
+    // many rays support is the rim, the best one inside it mirrored detail.
+    const double rho_best = best.scale * rho0;
+    CircleHypothesis outer = best;
+    for (const Cell& cl : cells) {
+        if (cl.support < 0.75 * best.support) continue;
+        const cv::Point2d c = c0 + cv::Point2d(cl.dx, cl.dy);
+        const double rho = rb0 + cl.bin;
+        if (rho >= rho_best + cv::norm(c - best.center) + 2.5 && rho > outer.scale * rho0)
+            outer = {c, rho / rho0, cl.support};
+    }
+    return outer;
 }
 
 }  // namespace
@@ -179,26 +251,149 @@ SphereOutline sphere_outline(const CameraModel& camera, const Vec3& center_c, do
     return out;
 }
 
-std::vector<RimEdge> find_rim_edges(const LinearImage& img, const std::vector<cv::Point2d>& outline, double range) {
-    const std::vector<cv::Point2d> normals = outward_normals(outline);
-    std::vector<RimEdge> edges;
-    std::vector<double> peaks;
-    for (size_t i = 0; i < outline.size(); ++i) {
-        EdgeHit hit;
-        if (!find_edge(img, outline[i], normals[i], range, EdgePick::Outermost, hit)) continue;
-        edges.push_back({static_cast<int>(i), outline[i] + normals[i] * hit.offset});
-        peaks.push_back(hit.strength);
+void RimOptions::validate() const {
+    require(samples >= 16 && samples <= 4096, "rim.samples: must be 16..4096");
+    require(band_px >= 1 && band_px <= 400, "rim.band_px: must be in [1, 400]");
+    require(min_contrast > 0 && min_contrast < 1, "rim.min_contrast: must be in (0, 1)");
+    require(fine_px >= 0.5 && fine_px <= 50, "rim.fine_px: must be in [0.5, 50]");
+    require(min_inlier_fraction >= 0 && min_inlier_fraction <= 1, "rim.min_inlier_fraction: must be in [0, 1]");
+    require(max_rms_px > 0, "rim.max_rms_px: must be > 0");
+    require(iterations >= 1 && iterations <= 100, "rim.iterations: must be 1..100");
+}
+
+RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, const Vec3& predicted, double r,
+                           const RimOptions& options) {
+    options.validate();
+    RimMeasurement out;
+    out.center_c = predicted;
+    const int n = options.samples;
+    char why[300];
+    const SphereOutline o = sphere_outline(camera, predicted, r, n);
+    const cv::Rect2d image(0, 0, camera.width(), camera.height());
+    if (!o.valid || (o.bounds_px & image).area() <= 0) {
+        out.fit = SphereFit::OutOfView;
+        out.why = "the predicted outline is behind the camera or off the image";
+        return out;
     }
-    if (!peaks.empty()) {
-        std::vector<double> sorted = peaks;
-        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-        const double typical = sorted[sorted.size() / 2];
-        std::vector<RimEdge> kept;
-        for (size_t k = 0; k < edges.size(); ++k)
-            if (peaks[k] >= 0.1 * typical) kept.push_back(edges[k]);
-        edges.swap(kept);
+    // 1. Edges along rays from the predicted centre, within the band around the outline.
+    const cv::Point2d c0 = o.outline_center_px;
+    const double rho0 = o.radius_px, band = options.band_px;
+    std::vector<cv::Point2d> dirs(n);
+    std::vector<double> rho_pred(n);
+    std::vector<std::vector<EdgeCandidate>> found(n);
+    std::vector<double> gradients;
+    for (int i = 0; i < n; ++i) {
+        const cv::Point2d d = o.outline_px[i] - c0;
+        rho_pred[i] = std::max(1e-6, std::hypot(d.x, d.y));
+        dirs[i] = d * (1.0 / rho_pred[i]);
+        find_edge_candidates(img, c0, dirs[i], std::max(0.25 * rho_pred[i], rho_pred[i] - band), rho_pred[i] + band, found[i],
+                             &gradients);
     }
-    return edges;
+    // Noise: most of a wide band is smooth, so its lower gradients are the noise's.
+    double noise = 0;
+    if (!gradients.empty()) {
+        std::nth_element(gradients.begin(), gradients.begin() + gradients.size() / 4, gradients.end());
+        noise = 4 * gradients[gradients.size() / 4];
+    }
+    std::vector<std::vector<cv::Point2d>> points(n);
+    int with_edges = 0;
+    for (int i = 0; i < n; ++i) {
+        for (const EdgeCandidate& e : found[i])
+            if (is_edge(e, options.min_contrast, noise)) points[i].push_back(c0 + dirs[i] * e.offset);
+        with_edges += !points[i].empty();
+    }
+    const int need = std::max(8, static_cast<int>(std::ceil(options.min_inlier_fraction * n)));
+    if (with_edges < need) {
+        std::snprintf(why, sizeof why, "no rim edge within %.0f px of the predicted outline in %d of %d directions (rim hidden, or "
+                      "against a background as bright as the ball's edge)", band, n - with_edges, n);
+        out.fit = SphereFit::TooFewEdges;
+        out.why = why;
+        return out;
+    }
+    // 2. The circle most directions support (the outermost of nearly equal ones).
+    const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + band / 4;
+    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, band, radius_band);
+    out.support = static_cast<double>(h.support) / n;
+    if (h.support < need) {
+        std::snprintf(why, sizeof why, "no circle of the sphere's size (%.1f +- %.1f px) fits the edges: the best is on %d of %d "
+                      "directions", rho0, radius_band, h.support, n);
+        out.fit = SphereFit::PoorFit;
+        out.why = why;
+        return out;
+    }
+    // 3. The exact outline fitted to the outermost edge near the last fit, the band shrinking.
+    // Initial sphere: the circle's shift and scale applied to the predicted one (the centre's
+    // projection keeps its offset from the outline's middle, scaled).
+    const cv::Point2d shift = h.center - c0;
+    const cv::Point2d centre_px = o.center_px + shift + (o.center_px - c0) * (h.scale - 1);
+    Vec3 axis = normalized(camera.unproject(centre_px));
+    const double d0 = cv::norm(predicted);
+    double alpha = std::asin(std::min(0.999, r / d0));
+    if (options.fit_depth) alpha = std::clamp(std::atan(std::tan(alpha) * h.scale), 1e-4, kPi / 2 - 1e-3);
+    const double focal = camera.focal_length_px();
+    const double widths[3] = {3.0, 2.0, options.fine_px};
+    ConeFit fit;
+    for (double w : widths) {
+        const Vec3 S = axis * (r / std::sin(alpha));
+        std::vector<cv::Point2d> outline;
+        if (!project_outline(camera, S, r, Vec3(1, 0, 0), n, outline)) {
+            out.fit = SphereFit::OutOfView;
+        out.why = "the fitted outline left the image";
+            return out;
+        }
+        const std::vector<cv::Point2d> normals = outward_normals(outline);
+        out.edges.clear();
+        std::vector<EdgeCandidate> cands;
+        for (int i = 0; i < n; ++i) {
+            find_edge_candidates(img, outline[i], normals[i], -w, w, cands);
+            for (auto e = cands.rbegin(); e != cands.rend(); ++e)
+                if (is_edge(*e, options.min_contrast, noise)) {
+                    out.edges.push_back({i, outline[i] + normals[i] * e->offset});
+                    break;
+                }
+        }
+        if (static_cast<int>(out.edges.size()) < need) {
+            std::snprintf(why, sizeof why, "the rim shows on only %zu of %d directions around the fitted outline (need %d)",
+                          out.edges.size(), n, need);
+            out.fit = SphereFit::TooFewEdges;
+        out.why = why;
+            return out;
+        }
+        std::vector<cv::Point2d> q(out.edges.size());
+        for (size_t k = 0; k < q.size(); ++k) q[k] = out.edges[k].point;
+        std::vector<Vec3> rays(q.size());
+        camera.unproject(q.data(), q.size(), rays.data());
+        for (Vec3& v : rays) v = normalized(v);
+        fit = fit_rim_cone(rays, focal, axis, alpha, options.fit_depth, options.iterations);
+        if (!fit.ok) {
+            out.fit = SphereFit::PoorFit;
+            out.why = "the rim points do not fit a sphere outline";
+            return out;
+        }
+        axis = fit.axis;
+        alpha = fit.half_angle;
+    }
+    out.center_c = axis * (r / std::sin(alpha));
+    out.inlier = fit.inlier;
+    out.inliers = fit.inliers;
+    out.rms_px = fit.rms_px;
+    if (fit.inliers < need) {
+        std::snprintf(why, sizeof why, "only %d of %d rim points fit a sphere outline (need %d): the rim is hidden or cluttered",
+                      fit.inliers, n, need);
+        out.fit = SphereFit::TooFewEdges;
+        out.why = why;
+        return out;
+    }
+    if (fit.rms_px > options.max_rms_px) {
+        std::snprintf(why, sizeof why, "the rim points scatter by %.2f px about the fitted outline (allowed %.2f)", fit.rms_px,
+                      options.max_rms_px);
+        out.fit = SphereFit::PoorFit;
+        out.why = why;
+        return out;
+    }
+    out.ok = true;
+    out.fit = SphereFit::Refined;
+    return out;
 }
 
 void SphereOptions::validate() const {
@@ -240,37 +435,34 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
         res.fit = SphereFit::OutOfView;
         return res;
     }
-    const LinearImage img(frame, options.response);
-    const Vec3 hint(1, 0, 0);  // the camera x axis: never near a visible centre direction
-    const int need = std::max(options.min_edge_points, static_cast<int>(std::ceil(options.min_edge_fraction * options.samples)));
-    Vec3 S = res.center_c;
-    std::vector<cv::Point2d> outline = res.outline.outline_px;
-    FitResult fit;
-    const int passes = options.second_search_px > 0 ? 2 : 1;
-    for (int pass = 0; pass < passes; ++pass) {
-        const std::vector<RimEdge> edges = find_rim_edges(img, outline, pass == 0 ? options.search_px : options.second_search_px);
-        res.edge_points = static_cast<int>(edges.size());
-        if (static_cast<int>(edges.size()) < need) {
-            res.fit = SphereFit::TooFewEdges;
-            return res;
-        }
-        fit = fit_center(camera, S, r, hint, options.samples, edges, options.iterations, options.fit_depth);
-        res.edges_px.clear();
-        for (const RimEdge& e : edges) res.edges_px.push_back(e.point);
-        res.edge_inlier = fit.inlier;
-        res.inliers = fit.inliers;
-        res.fit_rms_px = fit.rms_px;
-        if (!fit.ok || !project_outline(camera, fit.S, r, hint, options.samples, outline)) {
-            res.fit = SphereFit::PoorFit;
-            return res;
-        }
-        S = fit.S;
-    }
+    RimOptions ro;
+    ro.samples = options.samples;
+    ro.band_px = options.search_px;
+    ro.fine_px = options.second_search_px > 0 ? options.second_search_px : 1.5;
+    ro.fit_depth = options.fit_depth;
+    ro.min_inlier_fraction = options.min_edge_fraction;
+    ro.max_rms_px = options.max_rms_px;
+    ro.iterations = options.iterations;
+    const RimMeasurement rim = measure_rim(camera, LinearImage(frame, options.response), res.center_c, r, ro);
+    res.edge_points = static_cast<int>(rim.edges.size());
+    for (const RimEdge& e : rim.edges) res.edges_px.push_back(e.point);
+    res.edge_inlier = rim.inlier;
+    res.inliers = rim.inliers;
+    res.fit_rms_px = rim.rms_px;
+    res.fit = rim.fit;
+    res.why = rim.why;
+    const Vec3 S = rim.center_c;
     res.correction_m = cv::norm(S - res.predicted_center_c);
-    if (fit.inliers < need) res.fit = SphereFit::TooFewEdges;
-    else if (res.correction_m > options.max_correction_radii * r) res.fit = SphereFit::CorrectionTooLarge;
-    else if (fit.rms_px > options.max_rms_px) res.fit = SphereFit::PoorFit;
-    else res.fit = SphereFit::Refined;
+    if (rim.ok && rim.inliers < options.min_edge_points) {
+        res.fit = SphereFit::TooFewEdges;
+        res.why = "only " + std::to_string(rim.inliers) + " rim points fit (need " + std::to_string(options.min_edge_points) + ")";
+    } else if (rim.ok && res.correction_m > options.max_correction_radii * r) {
+        res.fit = SphereFit::CorrectionTooLarge;
+        char m[160];
+        std::snprintf(m, sizeof m, "the rim moves the sphere by %.1f mm, more than %.2f radii", res.correction_m * 1e3,
+                      options.max_correction_radii);
+        res.why = m;
+    }
     if (res.fit != SphereFit::Refined) return res;
     res.refined = true;
     res.center_c = S;

@@ -4,6 +4,7 @@
 // the tag corners and the sphere's silhouette edge points as observations.
 #include "camera/camera_model.hpp"
 #include "core/response.hpp"
+#include "sphere/sphere.hpp"
 
 #include <string>
 #include <vector>
@@ -25,14 +26,15 @@ struct SphereView {
     std::vector<Vec3> tag_points_m;       // points of M (the tag's corners) ...
     std::vector<cv::Point2d> tag_pixels;  // ... and where they are seen
     std::vector<cv::Point2d> edge_pixels; // points of the sphere's silhouette, sub-pixel
+    std::vector<cv::Point2d> rejected_edge_pixels;  // found but contradicting a sphere (not fitted; for display)
 };
 
-// Sub-pixel silhouette points in an 8-bit image (grey, RGB or RGBA, codes through
-// `response`): the sphere stage's rim search (find_rim_edges) along the normals of the
-// exactly projected outline of the sphere (center_m, radius_m) at T_cm, within +-search_px.
-std::vector<cv::Point2d> find_sphere_edges(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm,
-                                           const Vec3& center_m, double radius_m, int count = 90, double search_px = 6,
-                                           const Response& response = Response());
+// The sphere's rim in an 8-bit image (grey, RGB or RGBA, codes through `response`): the
+// sphere stage's measure_rim around the exactly projected outline of the sphere
+// (center_m, radius_m) at T_cm, the outline's size solved. `rim.band_px` is the prior's
+// uncertainty in pixels. RimMeasurement::why says why a rim cannot be measured.
+RimMeasurement measure_sphere_rim(const cv::Mat& image, const CameraModel& camera, const Pose& T_cm, const Vec3& center_m,
+                                  double radius_m, const RimOptions& rim, const Response& response = Response());
 
 struct SphereCalibrationOptions {
     double radius_m = 0;      // > 0: known (fixed) radius; 0: solved
@@ -58,8 +60,12 @@ SphereFirstGuess guess_sphere(const CameraModel& camera, const std::vector<Spher
 struct SphereCalibrationResult {
     Vec3 center_m;
     double radius_m = 0;
-    Vec3 center_sigma_mm;      // 1-sigma per axis of M, from ceres::Covariance scaled by the residuals' variance
+    // 1-sigma per axis of M: the larger of the weighted model covariance and the view-clustered
+    // (sandwich) one, each observation kind weighted by its own residual scale (calibrate_sphere).
+    Vec3 center_sigma_mm;
     double radius_sigma_mm = 0;
+    double edge_sigma_px = 0, tag_sigma_px = 0;  // the noise the sigmas assume
+    int edge_outliers = 0;     // rim points dropped as contradicting the joint sphere
     std::vector<Pose> poses;   // T_cm of every view (held-out views: from their tag alone)
     double tag_rms_px = 0, edge_rms_px = 0;  // fitted views
     double heldout_edge_rms_px = -1;         // views left out (< 0: none)

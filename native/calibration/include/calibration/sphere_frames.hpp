@@ -18,8 +18,14 @@ bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Po
 struct SphereFramesOptions {
     SphereCalibrationOptions solve;
     int edge_points = 90;
-    double first_search_px = 20;  // around the outline of the nominal rig
+    // The nominal rig is a prior: the rim is searched as far as its centre and radius may be
+    // off (a hand guess 2 cm off is ~30 px at 0.45 m), then around the first guess.
+    double guess_tolerance_m = 0.025;
+    double radius_tolerance_m = 0.004;
     double search_px = 4;         // around the first guess's outline
+    // A view whose rim RMS against the sphere all views agree on exceeds
+    // max(max_view_rms_px, 4 x the median view's) contradicts it and is refused.
+    double max_view_rms_px = 1.0;
 };
 
 struct SphereFramesResult {
@@ -37,7 +43,8 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& image
                                            const std::function<bool(double, const char*)>& progress = {});
 
 // outline_<file>.png per view in `dir`: the photo with the solved sphere's exact outline (red),
-// the silhouette points used (green) and the tag corners (blue). Returns the files written.
+// the rim points used (green), those rejected as contradicting a sphere (orange) and the tag
+// corners (blue). Returns the files written.
 std::vector<std::string> write_sphere_plots(const SphereFramesResult& result, const CameraModel& camera, const std::string& dir);
 
 }  // namespace pt

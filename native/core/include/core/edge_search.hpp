@@ -7,6 +7,7 @@
 
 #include <opencv2/core.hpp>
 #include <array>
+#include <vector>
 
 namespace pt {
 
@@ -41,5 +42,20 @@ struct EdgeHit {
 // refined by a parabola. False if the window leaves the image or holds no interior maximum.
 bool find_edge(const LinearImage& image, const cv::Point2d& p, const cv::Point2d& n, double range, EdgePick pick,
                EdgeHit& hit);
+
+struct EdgeCandidate {
+    double offset = 0;    // along the normal from the start point, pixels (sub-pixel)
+    double strength = 0;  // norm of the colour gradient there, as EdgeHit::strength
+    // Polarity-free relative step: |L(+2 px) - L(-2 px)| / (|L(+2 px)| + |L(-2 px)|) over the
+    // colour vectors, 0..1; the same for a faint step on a bright or on a dark background.
+    double contrast = 0;
+};
+
+// Every edge crossed by p + s n, from <= s <= to (n unit): the local maxima of the colour
+// gradient's norm on the same three averaged profiles as find_edge, each refined by a
+// parabola, in increasing s. The part of the line outside the image is skipped. With
+// `gradients`, the gradient norms along the line are appended (a noise level for the caller).
+void find_edge_candidates(const LinearImage& image, const cv::Point2d& p, const cv::Point2d& n, double from, double to,
+                          std::vector<EdgeCandidate>& out, std::vector<double>* gradients = nullptr);
 
 }  // namespace pt

@@ -32,6 +32,7 @@
 #include "core/response.hpp"
 #include "core/rig.hpp"
 
+#include <string>
 #include <vector>
 
 namespace pt {
@@ -55,12 +56,63 @@ struct RimEdge {
     cv::Point2d point;  // sub-pixel edge, pixels
 };
 
-// The ball's rim along the outward normal of each point of a closed `outline`, within
-// +-range px. Mirrored detail crowds just inside the rim, often sharper than the rim itself
-// (which can match the background in brightness, not in colour), so the rim is the outermost
-// strong colour edge in linear values (EdgePick::Outermost); edges far weaker than the
-// typical one are dropped as noise. Also the calibration's silhouette observations.
-std::vector<RimEdge> find_rim_edges(const LinearImage& image, const std::vector<cv::Point2d>& outline, double range);
+// The ball's rim, measured in one frame around a predicted outline, against any background.
+//
+// A sphere's silhouette is the outermost boundary of its image: inside it the mirror shows
+// the world compressed toward the rim (the table, the mirrored horizon: often stronger edges
+// than the rim), outside it the world itself. Where the ball mirrors what is right behind it
+// (the table behind its lower rim) the rim is a faint step of either polarity, so edges are
+// taken by their relative contrast (polarity-free, the same on a bright or a dark
+// background), not by being the strongest. The search:
+//  1. edges along rays from the predicted centre, within +-band_px of the predicted outline
+//     (the prior's uncertainty: a guess 2 cm off is ~30 px at 0.45 m);
+//  2. a global search over circles (centre within the band, radius within +-radius_band_px of
+//     the predicted one, shape normalised by the predicted outline so ellipses count): the one
+//     most directions support, or the outermost circle around it that nearly as many do;
+//  3. refinement: the exact outline of the sphere (through the lens model) fitted to the
+//     outermost edge within a shrinking band (3, 2, fine_px) of the last fit, the points that
+//     contradict a sphere rejected (Huber then Tukey weights, scale from the MAD).
+// A rim that cannot be measured is refused (`why`): too few directions with an edge (the rim
+// hidden, or against a background of its own brightness), no circle of the expected size,
+// too few points on the fitted outline, or points scattered about it.
+struct RimOptions {
+    int samples = 96;              // outline points, one search each
+    double band_px = 8;            // the prior: the rim within +-band_px of the predicted outline
+    double radius_band_px = -1;    // its radius within +-this of the predicted one (< 0: 2 + band_px / 4)
+    double min_contrast = 0.025;   // weakest step taken for an edge (EdgeCandidate::contrast)
+    double fine_px = 1.5;          // the last search, around the fitted outline
+    bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
+    double min_inlier_fraction = 0.35;
+    double max_rms_px = 1.0;
+    int iterations = 8;            // Gauss-Newton iterations per fit
+
+    void validate() const;
+};
+
+enum class SphereFit {
+    NotRequested = 0,      // refine = false
+    Refined = 1,
+    OutOfView = 2,         // silhouette behind the camera or off the image: nothing to fit
+    TooFewEdges = 3,
+    CorrectionTooLarge = 4,
+    PoorFit = 5,
+};
+const char* sphere_fit_name(SphereFit fit);
+
+struct RimMeasurement {
+    bool ok = false;
+    SphereFit fit = SphereFit::NotRequested;  // Refined when ok, else why not
+    std::string why;                 // when not ok: what the frame lacks, in words
+    Vec3 center_c = Vec3(0, 0, 0);   // the sphere (the given radius) whose outline fits the rim
+    std::vector<RimEdge> edges;      // the last search's edge points
+    std::vector<uint8_t> inlier;     // 1: kept by the robust fit
+    int inliers = 0;
+    double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
+    double support = 0;              // fraction of the directions on the global search's circle
+};
+
+RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& image, const Vec3& predicted_center_c, double radius_m,
+                           const RimOptions& options);
 
 struct SphereOptions {
     bool refine = true;
@@ -87,15 +139,6 @@ struct SphereOptions {
     void validate() const;
 };
 
-enum class SphereFit {
-    NotRequested = 0,      // refine = false
-    Refined = 1,
-    OutOfView = 2,         // silhouette behind the camera or off the image: nothing to fit
-    TooFewEdges = 3,
-    CorrectionTooLarge = 4,
-    PoorFit = 5,
-};
-const char* sphere_fit_name(SphereFit fit);
 
 struct SphereResult {
     Vec3 center_c = Vec3(0, 0, 0);            // the answer: refined if `refined`, else predicted
@@ -103,6 +146,7 @@ struct SphereResult {
     SphereOutline outline;                    // silhouette of center_c
     bool refined = false;
     SphereFit fit = SphereFit::NotRequested;  // why (not) refined
+    std::string why;                          // in words, when the rim was not measured
     int edge_points = 0;                      // edges found in the last pass
     int inliers = 0;                          // edges kept by the robust fit
     double fit_rms_px = 0;                    // inlier RMS distance edge - outline, pixels
