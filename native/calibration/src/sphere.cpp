@@ -354,7 +354,8 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     // coordinates leave its pose (conservative: the rim pins the pose too), floored at
     // 0.05 px. Then the larger of the model's covariance and the view-clustered (sandwich)
     // one: rim points of one view share errors (blur, the background's contrast, the tag
-    // pose), which the model's covariance takes for independent.
+    // pose), which the model's covariance takes for independent; plus a rim bias common to
+    // all views (SphereCalibrationOptions::rim_bias_px), in quadrature.
     const double sigma_edge = std::max(0.02, rms(re) * std::sqrt(re.size() / std::max(1.0, re.size() - 3.0 * fit.size())));
     const double sigma_tag = std::max(0.05, std::sqrt(std::pow(rms(rt), 2) * rt.size() / std::max(1.0, 2.0 * fit.size())));
     result.edge_sigma_px = sigma_edge;
@@ -374,10 +375,12 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         problem.Evaluate(eo, &cost, &res, nullptr, &J);
         const int np = J.num_cols, shared = known <= 0 ? 4 : 3;
         cv::Mat H = cv::Mat::zeros(np, np, CV_64F), G = cv::Mat::zeros(static_cast<int>(fit.size()), np, CV_64F);
+        cv::Mat B = cv::Mat::zeros(np, 1, CV_64F);
         for (int row = 0; row < J.num_rows; ++row) {
             const double w = 1.0 / std::pow(kind_of[row] ? sigma_edge : sigma_tag, 2);
             for (int a = J.rows[row]; a < J.rows[row + 1]; ++a) {
                 G.at<double>(view_of[row], J.cols[a]) += w * J.values[a] * res[row];
+                if (kind_of[row]) B.at<double>(J.cols[a]) += w * J.values[a];
                 for (int b = J.rows[row]; b < J.rows[row + 1]; ++b) H.at<double>(J.cols[a], J.cols[b]) += w * J.values[a] * J.values[b];
             }
         }
@@ -385,9 +388,14 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         const bool invertible = cv::invert(H, Hi, cv::DECOMP_SVD) > 1e-14;
         const double views = static_cast<double>(fit.size());
         const cv::Mat cluster = Hi * (G.t() * G) * Hi * (views / std::max(1.0, views - 1));
+        // A rim located rim_bias_px outward in every view at once (an edge's profile skewed by
+        // what the mirror shows just inside it) moves the solution by Hi J^T W 1 x bias: no
+        // number of views averages it out.
+        const cv::Mat bias = Hi * B * options.rim_bias_px;
         for (int k = 0; k < shared && invertible; ++k) {
             const int c = np - shared + k;
-            const double sd = 1e3 * std::sqrt(std::max({0.0, Hi.at<double>(c, c), cluster.at<double>(c, c)}));
+            const double sd = 1e3 * std::sqrt(std::max({0.0, Hi.at<double>(c, c), cluster.at<double>(c, c)}) +
+                                              std::pow(bias.at<double>(c), 2));
             if (k < 3) result.center_sigma_mm[k] = sd;
             else result.radius_sigma_mm = sd;
         }

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 using namespace pt;
@@ -81,4 +82,56 @@ TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresO
     // The target: centre within 1 mm, radius within 0.5 mm.
     EXPECT_LT(centre_mm, 1.0);
     EXPECT_LT(radius_mm, 0.5);
+}
+
+namespace {
+
+double quantile(std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    const double x = q * (v.size() - 1);
+    const size_t i = static_cast<size_t>(x);
+    return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
+}
+
+}  // namespace
+
+// Over seeds (HDRI, views, guess, noise): the errors against the truth and whether the
+// reported 1-sigma is honest, i.e. each seed's error is inside 3 sigma (every centre axis,
+// and the radius). PROBETOOL_SPHERE_SEEDS sets the count (ctest: 8; the README's figures: 25).
+TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
+    const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
+    const int seeds = env ? std::max(1, std::atoi(env)) : 8;
+    std::vector<double> centre, radius;
+    int centre_inside = 0, radius_inside = 0;
+    for (int s = 0; s < seeds; ++s) {
+        const uint64_t seed = 100 + s;
+        const MirrorCase c = mirror_case(seed);
+        const std::string dir = fixtures::scratch("sphere-mirror-seed");
+        const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
+        const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
+        const double er = (r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
+        bool in = true;
+        for (int k = 0; k < 3; ++k) in = in && std::abs(e[k]) <= 3 * r.sphere.center_sigma_mm[k];
+        centre_inside += in;
+        radius_inside += std::abs(er) <= 3 * r.sphere.radius_sigma_mm;
+        centre.push_back(cv::norm(e));
+        radius.push_back(std::abs(er));
+        std::printf("seed %3d %-9s centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f) views %zu "
+                    "rejected %zu rim rms %.2f px, %d points dropped\n",
+                    static_cast<int>(seed), fixtures::kHdris[seed % 8], cv::norm(e), e[0], e[1], e[2], r.sphere.center_sigma_mm[0],
+                    r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2], er, r.sphere.radius_sigma_mm, r.views.size(),
+                    r.rejected.size(), r.sphere.edge_rms_px, r.sphere.edge_outliers);
+        for (const std::string& why : r.rejected) std::printf("    rejected %s\n", why.c_str());
+    }
+    std::printf("%d seeds: centre error median %.3f mm, p95 %.3f mm; radius error median %.3f mm, p95 %.3f mm; inside 3 sigma: "
+                "centre %.2f, radius %.2f\n",
+                seeds, quantile(centre, 0.5), quantile(centre, 0.95), quantile(radius, 0.5), quantile(radius, 0.95),
+                static_cast<double>(centre_inside) / seeds, static_cast<double>(radius_inside) / seeds);
+    // The target holds typically (median centre within 1 mm, radius within 0.5 mm), and the
+    // sigma is honest: at least 7 seeds in 8 inside 3 sigma (a Gaussian error would leave
+    // 0.3% outside; the rendering's systematic rim bias is what is left).
+    EXPECT_LT(quantile(centre, 0.5), 1.0);
+    EXPECT_LT(quantile(radius, 0.5), 0.5);
+    EXPECT_GE(centre_inside, (7 * seeds + 7) / 8);
+    EXPECT_GE(radius_inside, (7 * seeds + 7) / 8);
 }

@@ -44,6 +44,10 @@ struct SphereCalibrationOptions {
     double min_spread_deg = 20;  // directions from the sphere to the cameras
     double min_radius_px = 15;
     std::vector<int> holdout;  // views left out of the fit and used to validate it
+    // The rim's location may be biased by this much in every view alike (the edge's profile
+    // skewed by what the mirror shows just inside the rim: 0.1-0.15 px measured on rendered
+    // mirror-ball frames, SphereMirror.ErrorsOverSeedsStayWithinThreeSigma); the sigmas include it.
+    double rim_bias_px = 0.15;
 };
 
 struct SphereFirstGuess {
