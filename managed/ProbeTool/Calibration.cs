@@ -54,6 +54,8 @@ public sealed record SphereCalibrationOptions
     public double MinRadiusPx { get; init; } = 15;
     /// <summary>&gt; 0: every n-th usable view is left out of the fit and validates it.</summary>
     public int HoldoutEvery { get; init; }
+    /// <summary>How far the nominal sphere's centre may be off, metres: the rim is searched that far.</summary>
+    public double GuessToleranceM { get; init; } = 0.025;
 }
 
 /// <summary>What <see cref="Calibration.CalibrateSphere"/> found.</summary>
@@ -69,10 +71,11 @@ public sealed record SphereCalibrationOptions
 /// <param name="ViewsRejected">Images skipped (tag or outline not found; the report says why).</param>
 /// <param name="CenterSigmaMm">1-sigma of the centre per axis of M, millimetres.</param>
 /// <param name="HeldoutEdgeRmsPx">Silhouette RMS on held-out views, pixels; negative when none was held out.</param>
+/// <param name="Rejected">"file: why" for each image skipped (the tag not found, the rim not measured, ...).</param>
 public sealed record SphereCalibrationResult(
     Rig Rig, Vec3 CenterM, double RadiusM, Vec3 CenterSigmaMm, double RadiusSigmaMm,
     double TagRmsPx, double EdgeRmsPx, double HeldoutEdgeRmsPx, double SpreadDeg, double TimeS,
-    int ViewsUsed, int ViewsRejected);
+    int ViewsUsed, int ViewsRejected, IReadOnlyList<string> Rejected);
 
 /// <summary>Options of <see cref="Calibration.CalibrateReflectance"/> (<c>pt_calibrate_reflectance_options</c>).</summary>
 public sealed record ReflectanceCalibrationOptions
@@ -159,7 +162,7 @@ public static class Calibration
     /// <summary>
     /// Calibrates the sphere's centre (in the marker frame) and radius from photos of the tag and
     /// the sphere from several directions. <paramref name="nominal"/> gives the tag and a rough
-    /// sphere (within about a centimetre) to search the silhouette around.
+    /// sphere (within <see cref="SphereCalibrationOptions.GuessToleranceM"/>) to search the rim around.
     /// </summary>
     /// <exception cref="ProbeToolArgumentException">The views cannot determine the sphere: the message says what to capture.</exception>
     public static unsafe SphereCalibrationResult CalibrateSphere(
@@ -180,6 +183,7 @@ public static class Calibration
         o.min_spread_deg = options.MinSpreadDeg;
         o.min_radius_px = options.MinRadiusPx;
         o.holdout_every = options.HoldoutEvery;
+        o.guess_tolerance_m = options.GuessToleranceM;
         var rig = nominal.ToNative();
         var outRig = new PtRig { struct_size = (uint)sizeof(PtRig) };
         var r = new PtCalibrateSphereResult { struct_size = (uint)sizeof(PtCalibrateSphereResult) };
@@ -202,7 +206,9 @@ public static class Calibration
         }
         return new SphereCalibrationResult(
             Rig.FromNative(outRig), Vec3.From(r.center_m), r.radius_m, Vec3.From(r.center_sigma_mm), r.radius_sigma_mm,
-            r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected);
+            r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected,
+            NativeMethods.ReadFixedString(r.rejected, PtCalibrateSphereResult.RejectedCapacity)
+                .Split('\n', StringSplitOptions.RemoveEmptyEntries));
     }
 
     /// <summary>

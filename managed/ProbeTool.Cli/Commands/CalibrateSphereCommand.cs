@@ -13,7 +13,7 @@ internal sealed class CalibrateSphereCommand : ICliCommand
     private readonly Option<string> _camera = new("--camera") { Description = "mrcal camera model of the photos.", HelpName = "cam.cameramodel", Required = true };
     private readonly Option<string> _rig = new("--rig")
     {
-        Description = "rig.json: the tag, and the sphere roughly where it is (within about a centimetre).",
+        Description = "rig.json: the tag, and the sphere roughly where it is (within --guess-tolerance-m).",
         HelpName = "rig.json",
         Required = true,
     };
@@ -21,11 +21,16 @@ internal sealed class CalibrateSphereCommand : ICliCommand
     private readonly Option<string?> _report = new("--report") { Description = "Folder for report.json and report.md.", HelpName = "DIR" };
     private readonly Option<double> _radius = new("--radius-m") { Description = "The sphere's radius when known, metres [default: solved].", HelpName = "R" };
     private readonly Option<int> _holdout = new("--holdout-every") { Description = "Leave every n-th view out of the fit to validate it [default: none].", HelpName = "N" };
+    private readonly Option<double> _tolerance = new("--guess-tolerance-m")
+    {
+        Description = "How far the --rig sphere's centre may be off, metres: its rim is searched that far around the predicted outline [default: 0.025].",
+        HelpName = "M",
+    };
 
     public Command Build()
     {
         var command = new Command("sphere", "Calibrate the sphere's offset from the tag and its radius (Ceres).");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _report, _radius, _holdout })
+        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _report, _radius, _holdout, _tolerance })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -46,6 +51,11 @@ internal sealed class CalibrateSphereCommand : ICliCommand
         {
             Inputs.Require(every >= 2, $"--holdout-every {every}: must be >= 2");
             options = options with { HoldoutEvery = every };
+        }
+        if (Inputs.Given(parse, _tolerance) is double tolerance)
+        {
+            Inputs.Require(tolerance > 0 && tolerance <= 0.5, $"--guess-tolerance-m {Inputs.F(tolerance)}: must be in (0, 0.5] metres");
+            options = options with { GuessToleranceM = tolerance };
         }
         string outPath = Path.GetFullPath(parse.GetValue(_out)!);
         var (reportDir, reportJson) = CalibrateCommand.ReportPaths(parse, _report);
@@ -78,6 +88,8 @@ internal sealed class CalibrateSphereCommand : ICliCommand
             $"time:        {F(1e3 * res.TimeS, "0.0")} ms (solve)",
             $"output:      {outPath}",
         };
+        foreach (string why in res.Rejected)
+            lines.Add($"skipped:     {why}");
         foreach (string line in lines)
             Console.WriteLine(line);
         if (reportDir is not null)

@@ -218,7 +218,7 @@ internal unsafe struct PtCalibrateCameraResult
     public double opencv_inliers_rms_px;
 }
 
-/// <summary>pt_calibrate_sphere_options (56 bytes).</summary>
+/// <summary>pt_calibrate_sphere_options (64 bytes).</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal struct PtCalibrateSphereOptions
 {
@@ -229,9 +229,10 @@ internal struct PtCalibrateSphereOptions
     public double min_spread_deg;
     public double min_radius_px;
     public int holdout_every;
+    public double guess_tolerance_m;
 }
 
-/// <summary>pt_calibrate_sphere_result (136 bytes).</summary>
+/// <summary>pt_calibrate_sphere_result (1160 bytes).</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal unsafe struct PtCalibrateSphereResult
 {
@@ -242,6 +243,8 @@ internal unsafe struct PtCalibrateSphereResult
     public double radius_sigma_mm;
     public double tag_rms_px, edge_rms_px, heldout_edge_rms_px, spread_deg, time_s;
     public int views_used, views_rejected;
+    public const int RejectedCapacity = 1024; // PT_SPHERE_REJECTED_CAPACITY
+    public fixed byte rejected[RejectedCapacity];
 }
 
 /// <summary>pt_calibrate_reflectance_options (16 bytes).</summary>

@@ -1329,6 +1329,7 @@ PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* o)
     o->min_spread_deg = d.min_spread_deg;
     o->min_radius_px = d.min_radius_px;
     o->holdout_every = 0;
+    o->guess_tolerance_m = pt::SphereFramesOptions().guess_tolerance_m;
 }
 
 PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t image_count, const pt_camera* camera,
@@ -1351,6 +1352,8 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
         if (!(o.radius_m >= 0 && std::isfinite(o.radius_m))) pt::fail(pt::Status::InvalidArgument, "options.radius_m: must be >= 0");
         if (!(o.loss_px > 0)) pt::fail(pt::Status::InvalidArgument, "options.loss_px: must be > 0");
         if (o.min_views < 2) pt::fail(pt::Status::InvalidArgument, "options.min_views: must be >= 2");
+        if (!(o.guess_tolerance_m > 0 && o.guess_tolerance_m <= 0.5))
+            pt::fail(pt::Status::InvalidArgument, "options.guess_tolerance_m: must be in (0, 0.5] metres");
         pt::Rig rig = to_rig(read_struct(nominal, pt_rig_defaults));
         pt::SphereFramesOptions so;
         so.solve.radius_m = o.radius_m;
@@ -1358,6 +1361,7 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
         so.solve.min_views = o.min_views;
         so.solve.min_spread_deg = o.min_spread_deg;
         so.solve.min_radius_px = o.min_radius_px;
+        so.guess_tolerance_m = o.guess_tolerance_m;
         pt::SphereFramesResult r;
         if (o.holdout_every > 0) {
             // Which views are usable is known only after detection: detect, then hold out.
@@ -1398,6 +1402,9 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
             out.time_s = r.sphere.time_s;
             out.views_used = static_cast<int32_t>(r.views.size());
             out.views_rejected = static_cast<int32_t>(r.rejected.size());
+            std::string why;
+            for (const std::string& line : r.rejected) why += (why.empty() ? "" : "\n") + line;
+            std::snprintf(out.rejected, sizeof out.rejected, "%s", why.c_str());
             write_struct(out, result_out, "result_out");
         }
     });

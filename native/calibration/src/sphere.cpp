@@ -460,6 +460,9 @@ void write_sphere_report(const SphereCalibrationResult& r, const std::vector<Sph
                    {"radius_sigma_mm", r.radius_sigma_mm}};
     j["first_guess"] = {{"center_m", {r.first_guess.center_m[0], r.first_guess.center_m[1], r.first_guess.center_m[2]}},
                         {"radius_m", r.first_guess.radius_m}};
+    j["edge_sigma_px"] = r.edge_sigma_px;
+    j["tag_sigma_px"] = r.tag_sigma_px;
+    j["edge_outliers"] = r.edge_outliers;
     j["tag_rms_px"] = r.tag_rms_px;
     j["edge_rms_px"] = r.edge_rms_px;
     j["heldout_edge_rms_px"] = r.heldout_edge_rms_px;

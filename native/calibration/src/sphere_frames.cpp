@@ -187,7 +187,8 @@ std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const C
             const double side = 1.4 * std::max(o.bounds_px.width, o.bounds_px.height);
             const cv::Rect crop = cv::Rect(cvRound(o.outline_center_px.x - side / 2), cvRound(o.outline_center_px.y - side / 2),
                                            cvRound(side), cvRound(side)) & cv::Rect(0, 0, img.cols, img.rows);
-            const double zoom = std::floor(std::min(img.rows, img.cols) * 0.55 / std::max(1.0, side));
+            const double fit = std::min(img.rows, img.cols) / std::max(1.0, side);
+            const double zoom = fit >= 2.2 ? std::max(2.0, std::floor(0.55 * fit)) : 1;
             if (zoom >= 2 && crop.area() > 0) {
                 cv::Mat inset;
                 cv::resize(frame(crop), inset, cv::Size(), zoom, zoom, cv::INTER_NEAREST);

@@ -3,11 +3,13 @@
 // strongest circular edge is inside the ball (where the mirrored room meets the mirrored
 // table). From a rig guess 2 cm off, 8 views, against the studio's truth.
 #include "calibration/sphere_frames.hpp"
+#include "core/json.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -26,14 +28,17 @@ struct MirrorCase {
 };
 
 // Seed s: an HDRI, 8 views around the ball at varied heights and distances, and a guess 2 cm
-// off in a random direction with the radius 2 mm too large or too small.
-MirrorCase mirror_case(uint64_t seed, int views = 8) {
+// off in a random direction with the radius 2 mm too large or too small. The studio's
+// default world (the mirror shows the table, the camera and person are mirrored, the lens
+// vignettes), the ball held by `support`.
+MirrorCase mirror_case(uint64_t seed, Support support, int views = 8) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
     MirrorCase c;
     c.studio.hdri_path = fixtures::hdri(fixtures::kHdris[seed % 8]);
     c.studio.env_rotation_deg = 360 * u(rng);
     c.studio.mirror_reflects_table = true;
+    c.studio.support = support;
     c.studio.supersampling = 2;
     const Rig& rig = c.studio.rig;
     const Vec3 target = 0.5 * Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0);
@@ -66,10 +71,9 @@ std::vector<std::string> render_case(const MirrorCase& c, const std::string& dir
 
 }  // namespace
 
-TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresOff) {
-    const MirrorCase c = mirror_case(1);
-    const std::string dir = fixtures::scratch("sphere-mirror-8");
-    const std::vector<std::string> files = render_case(c, dir, 1);
+// Calibrates the case from its rendered views; prints and returns the result.
+SphereFramesResult calibrate_case(const MirrorCase& c, const std::string& dir, uint64_t seed) {
+    const std::vector<std::string> files = render_case(c, dir, seed);
     const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, c.nominal, SphereFramesOptions());
     const Rig& truth = c.studio.rig;
     const double centre_mm = cv::norm(r.sphere.center_m - truth.sphere_center_m) * 1e3;
@@ -79,9 +83,69 @@ TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresO
                 r.sphere.radius_sigma_mm, r.views.size(), r.rejected.size());
     for (const std::string& why : r.rejected) std::printf("  rejected %s\n", why.c_str());
     write_sphere_plots(r, kCamera, dir);
-    // The target: centre within 1 mm, radius within 0.5 mm.
-    EXPECT_LT(centre_mm, 1.0);
-    EXPECT_LT(radius_mm, 0.5);
+    return r;
+}
+
+double centre_error_mm(const SphereFramesResult& r, const MirrorCase& c) {
+    return cv::norm(r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
+}
+double radius_error_mm(const SphereFramesResult& r, const MirrorCase& c) {
+    return std::abs(r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
+}
+
+TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresOff) {
+    // Nothing holds the ball here: the mirrored table alone (main's code: 13.9 mm, 3.9 mm off).
+    const MirrorCase c = mirror_case(1, Support::None);
+    const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-8"), 1);
+    // The target: centre within 1 mm, radius within 0.5 mm; every view measured.
+    EXPECT_LT(centre_error_mm(r, c), 1.0);
+    EXPECT_LT(radius_error_mm(r, c), 0.5);
+    EXPECT_EQ(r.views.size(), 8u);
+}
+
+TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
+    // Tolerances: post 1.5 mm / 0.5 mm, ring 2 mm / 0.75 mm (the ring hides a third of the rim;
+    // measured 1.15 / 0.25 and 1.34 / 0.51 mm on this seed); the seeds test holds the 1 mm
+    // target's median with the post. Either way the error is inside the reported 3 sigma.
+    for (const Support support : {Support::Post, Support::Ring}) {
+        const MirrorCase c = mirror_case(2, support);
+        const SphereFramesResult r = calibrate_case(c, fixtures::scratch(std::string("sphere-mirror-") + support_name(support)), 2);
+        const bool ring = support == Support::Ring;
+        EXPECT_LT(centre_error_mm(r, c), ring ? 2.0 : 1.5) << support_name(support);
+        EXPECT_LT(radius_error_mm(r, c), ring ? 0.75 : 0.5) << support_name(support);
+        EXPECT_GE(r.views.size(), 7u) << support_name(support);
+        for (int k = 0; k < 3; ++k)
+            EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
+        EXPECT_LT(radius_error_mm(r, c), 3 * r.sphere.radius_sigma_mm);
+    }
+}
+
+TEST(SphereMirror, AViewWhoseRimIsHiddenIsRefusedSayingWhy) {
+    const MirrorCase c = mirror_case(3, Support::Post);
+    const std::string dir = fixtures::scratch("sphere-mirror-hidden");
+    std::vector<std::string> files = render_case(c, dir, 3);
+    // View 2: something of the table's colour in front of the ball, hiding it and its rim.
+    cv::Mat img = load_image(files[2]);
+    const SphereOutline o = sphere_outline(kCamera, c.poses[2].to_camera(c.studio.rig.sphere_center_m), c.studio.rig.sphere_radius_m);
+    const cv::Point centre(cvRound(o.outline_center_px.x), cvRound(o.outline_center_px.y));
+    const cv::Vec3b table = img.at<cv::Vec3b>(centre + cv::Point(0, cvRound(2.2 * o.radius_px)));
+    cv::circle(img, centre, cvRound(1.6 * o.radius_px), cv::Scalar(table[0], table[1], table[2]), cv::FILLED);
+    save_image(img, files[2]);
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, c.nominal, SphereFramesOptions());
+    ASSERT_EQ(r.rejected.size(), 1u);
+    std::printf("%s\n", r.rejected[0].c_str());
+    EXPECT_NE(r.rejected[0].find("view_02.png"), std::string::npos);
+    EXPECT_NE(r.rejected[0].find("rim"), std::string::npos);
+    EXPECT_EQ(r.views.size(), 7u);
+    // The others still give the sphere (1 mm, 0.5 mm), and the report lists the refusal.
+    EXPECT_LT(centre_error_mm(r, c), 1.0);
+    EXPECT_LT(radius_error_mm(r, c), 0.5);
+    write_sphere_report(r.sphere, r.views, dir + "/report.json", r.rejected);
+    EXPECT_NE(read_json_file(dir + "/report.json")["rejected"][0].get<std::string>().find("rim"), std::string::npos);
+    // The live probe's refinement refuses it the same way, and says why.
+    const SphereResult live = locate_sphere(kCamera, c.poses[2], c.studio.rig, img);
+    EXPECT_FALSE(live.refined);
+    EXPECT_FALSE(live.why.empty());
 }
 
 namespace {
@@ -97,7 +161,8 @@ double quantile(std::vector<double> v, double q) {
 
 // Over seeds (HDRI, views, guess, noise): the errors against the truth and whether the
 // reported 1-sigma is honest, i.e. each seed's error is inside 3 sigma (every centre axis,
-// and the radius). PROBETOOL_SPHERE_SEEDS sets the count (ctest: 8; the README's figures: 25).
+// and the radius). The studio's default world, the ball on a post. PROBETOOL_SPHERE_SEEDS sets
+// the count (ctest: 8; the README's figures: 25).
 TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
     const int seeds = env ? std::max(1, std::atoi(env)) : 8;
@@ -105,7 +170,7 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     int centre_inside = 0, radius_inside = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
-        const MirrorCase c = mirror_case(seed);
+        const MirrorCase c = mirror_case(seed, Support::Post);
         const std::string dir = fixtures::scratch("sphere-mirror-seed");
         const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
         const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;

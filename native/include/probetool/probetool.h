@@ -753,7 +753,10 @@ typedef struct pt_calibrate_sphere_options {
     double min_spread_deg;  /* refuse views whose directions to the sphere span less (default 20) */
     double min_radius_px;   /* refuse views where the sphere is smaller (default 15) */
     int32_t holdout_every;  /* > 0: every n-th usable view is left out and validates (default 0) */
+    double guess_tolerance_m; /* appended: how far the nominal centre may be off; the rim is searched that far (default 0.025) */
 } pt_calibrate_sphere_options;
+
+#define PT_SPHERE_REJECTED_CAPACITY 1024
 
 typedef struct pt_calibrate_sphere_result {
     uint32_t struct_size;
@@ -763,12 +766,16 @@ typedef struct pt_calibrate_sphere_result {
     double heldout_edge_rms_px;                 /* < 0: no view held out */
     double spread_deg, time_s;
     int32_t views_used, views_rejected;
+    /* appended: why each rejected image was not used, "file: why" lines joined by '\n',
+     * truncated to fit (report.json lists them all); NUL-terminated */
+    char rejected[PT_SPHERE_REJECTED_CAPACITY];
 } pt_calibrate_sphere_result;
 
 PT_API void pt_calibrate_sphere_options_defaults(pt_calibrate_sphere_options* options);
 /* `nominal` gives the tag (family, id, size) and a rough sphere to search the silhouette
- * around (a hand guess within about a centimetre). Images where the tag or the outline is not
- * found are skipped and listed in the report. Data that cannot determine the sphere (too few
+ * around (a hand guess within options.guess_tolerance_m, 2.5 cm by default). Images where the
+ * tag is not found or the rim cannot be measured are skipped, saying why (result.rejected and
+ * the report). Data that cannot determine the sphere (too few
  * views, too little spread, sphere too small) is PT_ERROR_INVALID_ARGUMENT with a message
  * saying what to capture. `rig_out` receives `nominal` with the sphere's centre and radius
  * replaced; `report_path` and `result_out` may be NULL. With a report, outline_<image>.png

@@ -333,6 +333,8 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
     const double focal = camera.focal_length_px();
     const double widths[3] = {3.0, 2.0, options.fine_px};
     ConeFit fit;
+    std::vector<uint8_t> active;  // edges not on an arc that contradicts the sphere
+    std::vector<Vec3> last_rays;
     for (double w : widths) {
         const Vec3 S = axis * (r / std::sin(alpha));
         std::vector<cv::Point2d> outline;
@@ -364,7 +366,39 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         std::vector<Vec3> rays(q.size());
         camera.unproject(q.data(), q.size(), rays.data());
         for (Vec3& v : rays) v = normalized(v);
+        // An occluder in front of the ball (a post, a ring, a hand) replaces a stretch of the rim
+        // by its own edge, inside the silhouette and all off to one side, which point-wise
+        // weights cannot tell from the rim when the stretch is long. So the fit is also tried
+        // without each stretch of 1 to 5 of 12 arcs, and the one that puts the most points
+        // within 0.75 px of its outline wins (ties: the fewest left out).
+        const int arcs = 12;
+        auto arc_of = [&](size_t k) { return out.edges[k].index * arcs / n; };
+        auto count_close = [&](const ConeFit& f) {
+            int c = 0;
+            for (size_t k = 0; k < rays.size(); ++k)
+                c += std::fabs(focal * (std::acos(std::clamp(rays[k].dot(f.axis), -1.0, 1.0)) - f.half_angle)) < 0.75;
+            return c;
+        };
+        active.assign(rays.size(), 1);
         fit = fit_rim_cone(rays, focal, axis, alpha, options.fit_depth, options.iterations);
+        int best_close = fit.ok ? count_close(fit) : -1;
+        for (int gap = 1; gap <= 5 && fit.ok; ++gap)
+            for (int start = 0; start < arcs; ++start) {
+                std::vector<uint8_t> subset(rays.size());
+                std::vector<Vec3> kept;
+                for (size_t k = 0; k < rays.size(); ++k) {
+                    subset[k] = (arc_of(k) - start + arcs) % arcs >= gap;
+                    if (subset[k]) kept.push_back(rays[k]);
+                }
+                if (static_cast<int>(kept.size()) < need) continue;
+                const ConeFit f = fit_rim_cone(kept, focal, axis, alpha, options.fit_depth, options.iterations);
+                if (!f.ok) continue;
+                const int close = count_close(f);
+                if (close > best_close) best_close = close, fit = f, active = subset;
+            }
+        // Points of the left-out stretch that lie on the outline are the rim all the same.
+        for (size_t k = 0; k < rays.size(); ++k)
+            if (std::fabs(focal * (std::acos(std::clamp(rays[k].dot(fit.axis), -1.0, 1.0)) - fit.half_angle)) < 0.75) active[k] = 1;
         if (!fit.ok) {
             out.fit = SphereFit::PoorFit;
             out.why = "the rim points do not fit a sphere outline";
@@ -372,20 +406,25 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         }
         axis = fit.axis;
         alpha = fit.half_angle;
+        last_rays = rays;
     }
     out.center_c = axis * (r / std::sin(alpha));
-    out.inlier = fit.inlier;
-    out.inliers = fit.inliers;
-    out.rms_px = fit.rms_px;
-    if (fit.inliers < need) {
+    out.inlier.assign(out.edges.size(), 0);
+    double ss = 0;
+    for (size_t k = 0; k < out.edges.size(); ++k) {
+        const double res = focal * (std::acos(std::clamp(last_rays[k].dot(axis), -1.0, 1.0)) - alpha);
+        if (active[k] && std::fabs(res) < 3 * fit.scale_px) out.inlier[k] = 1, ++out.inliers, ss += res * res;
+    }
+    out.rms_px = out.inliers ? std::sqrt(ss / out.inliers) : 0;
+    if (out.inliers < need) {
         std::snprintf(why, sizeof why, "only %d of %d rim points fit a sphere outline (need %d): the rim is hidden or cluttered",
-                      fit.inliers, n, need);
+                      out.inliers, n, need);
         out.fit = SphereFit::TooFewEdges;
         out.why = why;
         return out;
     }
-    if (fit.rms_px > options.max_rms_px) {
-        std::snprintf(why, sizeof why, "the rim points scatter by %.2f px about the fitted outline (allowed %.2f)", fit.rms_px,
+    if (out.rms_px > options.max_rms_px) {
+        std::snprintf(why, sizeof why, "the rim points scatter by %.2f px about the fitted outline (allowed %.2f)", out.rms_px,
                       options.max_rms_px);
         out.fit = SphereFit::PoorFit;
         out.why = why;
