@@ -10,22 +10,16 @@
 //
 // Why refine: the sphere sits ~0.1 m from the tag's centre, so a rotation error of the tag
 // pose of 0.5 deg moves it by ~1 mm - several times what the same error moves the tag.
-// The edge of the ball is searched along the normals of the predicted outline (sub-pixel:
-// parabola through the gradient maximum of the linearised image), outliers are rejected
-// (Huber then Tukey weights, scale from the MAD), and the centre (radius known) is solved by
-// Gauss-Newton so that the projected outline passes through the edge points - across the
-// line of sight, and along it too with SphereOptions::fit_depth - in two passes (the second
-// searches a narrower band around the first fit). Guards keep the predicted centre when the
-// fit is not to be trusted.
+// The rim is measured by measure_rim (below: a global circle search in the prior's band, then
+// the exact outline fitted to the outermost edges, polarity-free, contradicting points and
+// occluded stretches rejected), the same search the sphere calibration uses, and the centre
+// (radius known) moves across the line of sight only, or along it too with
+// SphereOptions::fit_depth. Guards keep the predicted centre when the fit is not to be trusted.
 //
-// Measured (pt_marker_bench, one core, CPU medians): the silhouette alone 3-4 us, with the
-// refinement 0.4-0.55 ms. From a tag pose tilted by 1 deg (0.87 mm of centre error, 0.5 mm
-// of it across the line of sight), the lateral error after refinement is 0.21 / 0.055 /
-// 0.021 mm at 640x480 / 1280x720 / 1920x1080 (silhouette centre 0.17 / 0.09 / 0.05 px, from
-// 0.4 / 0.8 / 1.2 px); the 3D error stays 0.73-0.76 mm (the pose's distance is kept). With
-// fit_depth it is 1.84 / 0.20 / 0.38 mm: the silhouette's distance only pays off on large
-// balls. From the tracker's edge-refined pose the centre is already within 0.07-0.4 mm and
-// the refinement changes it by hundredths of a millimetre.
+// The silhouette fixes the centre's direction well and its distance poorly (radius_px /
+// distance px per metre), hence fit_depth off by default. Accuracy from a tilted tag pose and
+// from the tracker's pose: native/sphere/tests/sphere_test.cpp (tolerances stated there);
+// speed: pt_marker_bench.
 #include "camera/camera_model.hpp"
 #include "core/edge_search.hpp"
 #include "core/math.hpp"
