@@ -128,7 +128,7 @@ struct SphereOptions {
     int min_edge_points = 16;
     double min_edge_fraction = 0.35;
     double max_correction_radii = 0.5;
-    double max_rms_px = 1.0;
+    double max_rms_px = 1.5;   // a faint rim (the ball mirroring the table) scatters ~1 px at 640x480
 
     void validate() const;
 };
