@@ -1,0 +1,202 @@
+// The sphere calibration on frames of a ball that mirrors the table, as a real chrome ball
+// does: its lower half shows the table, so its rim against the table is faint, and the
+// strongest circular edge is inside the ball (where the mirrored room meets the mirrored
+// table). From a rig guess 2 cm off, 8 views, against the studio's truth.
+#include "calibration/sphere_frames.hpp"
+#include "core/json.hpp"
+#include "fixtures.hpp"
+#include "imageio/imageio.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+using namespace pt;
+
+namespace {
+
+const CameraModel kCamera("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
+
+struct MirrorCase {
+    StudioOptions studio;
+    std::vector<Pose> poses;
+    Rig nominal;  // the user's guess of the rig: the centre 2 cm off, the radius 2 mm off
+};
+
+// Seed s: an HDRI, 8 views around the ball at varied heights and distances, and a guess 2 cm
+// off in a random direction with the radius 2 mm too large or too small. The studio's
+// default world (the mirror shows the table, the camera and person are mirrored, the lens
+// vignettes), the ball held by `support`.
+MirrorCase mirror_case(uint64_t seed, Support support, int views = 8) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    MirrorCase c;
+    c.studio.hdri_path = fixtures::hdri(fixtures::kHdris[seed % 8]);
+    c.studio.env_rotation_deg = 360 * u(rng);
+    c.studio.mirror_reflects_table = true;
+    c.studio.support = support;
+    c.studio.supersampling = 2;
+    const Rig& rig = c.studio.rig;
+    const Vec3 target = 0.5 * Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0);
+    const double start = -170 + 40 * u(rng);
+    for (int i = 0; i < views; ++i) {
+        const double az = deg2rad(start + 100.0 * i / (views - 1) + 6 * (u(rng) - 0.5));
+        const double el = deg2rad(30 + 25 * u(rng)), d = 0.38 + 0.1 * u(rng);
+        c.poses.push_back(look_at(target + d * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)),
+                                  target, Vec3(0, 0, 1)));
+    }
+    c.nominal = rig;
+    const double a = 2 * kPi * u(rng), z = 2 * u(rng) - 1;
+    const Vec3 dir(std::sqrt(1 - z * z) * std::cos(a), std::sqrt(1 - z * z) * std::sin(a), z);
+    c.nominal.sphere_center_m += 0.020 * dir;
+    c.nominal.sphere_radius_m += u(rng) < 0.5 ? -0.002 : 0.002;
+    return c;
+}
+
+std::vector<std::string> render_case(const MirrorCase& c, const std::string& dir, uint64_t seed) {
+    const Studio studio(c.studio, kCamera);
+    std::vector<std::string> files;
+    for (size_t i = 0; i < c.poses.size(); ++i) {
+        char name[64];
+        std::snprintf(name, sizeof name, "/view_%02zu.png", i);
+        files.push_back(dir + name);
+        save_image(studio.render(c.poses[i], studio.suggested_exposure(), seed * 100 + i), files.back());
+    }
+    return files;
+}
+
+}  // namespace
+
+// Calibrates the case from its rendered views; prints and returns the result.
+SphereFramesResult calibrate_case(const MirrorCase& c, const std::string& dir, uint64_t seed) {
+    const std::vector<std::string> files = render_case(c, dir, seed);
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, c.nominal, SphereFramesOptions());
+    const Rig& truth = c.studio.rig;
+    const double centre_mm = cv::norm(r.sphere.center_m - truth.sphere_center_m) * 1e3;
+    const double radius_mm = std::abs(r.sphere.radius_m - truth.sphere_radius_m) * 1e3;
+    std::printf("centre error %.3f mm (sigma %.3f %.3f %.3f), radius error %.3f mm (sigma %.3f), %zu views, %zu rejected\n",
+                centre_mm, r.sphere.center_sigma_mm[0], r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2], radius_mm,
+                r.sphere.radius_sigma_mm, r.views.size(), r.rejected.size());
+    for (const std::string& why : r.rejected) std::printf("  rejected %s\n", why.c_str());
+    write_sphere_plots(r, kCamera, dir);
+    return r;
+}
+
+double centre_error_mm(const SphereFramesResult& r, const MirrorCase& c) {
+    return cv::norm(r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
+}
+double radius_error_mm(const SphereFramesResult& r, const MirrorCase& c) {
+    return std::abs(r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
+}
+
+TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresOff) {
+    // Nothing holds the ball here: the mirrored table alone (main's code: 13.9 mm, 3.9 mm off).
+    const MirrorCase c = mirror_case(1, Support::None);
+    const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-8"), 1);
+    // The target: centre within 1 mm, radius within 0.5 mm; every view measured.
+    EXPECT_LT(centre_error_mm(r, c), 1.0);
+    EXPECT_LT(radius_error_mm(r, c), 0.5);
+    EXPECT_EQ(r.views.size(), 8u);
+}
+
+TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
+    // Tolerances: post 1.5 mm / 0.5 mm, ring 2 mm / 0.75 mm (the ring hides a third of the rim;
+    // measured 1.15 / 0.25 and 1.34 / 0.51 mm on this seed); the seeds test holds the 1 mm
+    // target's median with the post. Either way the error is inside the reported 3 sigma.
+    for (const Support support : {Support::Post, Support::Ring}) {
+        const MirrorCase c = mirror_case(2, support);
+        const SphereFramesResult r = calibrate_case(c, fixtures::scratch(std::string("sphere-mirror-") + support_name(support)), 2);
+        const bool ring = support == Support::Ring;
+        EXPECT_LT(centre_error_mm(r, c), ring ? 2.0 : 1.5) << support_name(support);
+        EXPECT_LT(radius_error_mm(r, c), ring ? 0.75 : 0.5) << support_name(support);
+        EXPECT_GE(r.views.size(), 7u) << support_name(support);
+        for (int k = 0; k < 3; ++k)
+            EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
+        EXPECT_LT(radius_error_mm(r, c), 3 * r.sphere.radius_sigma_mm);
+    }
+}
+
+TEST(SphereMirror, AViewWhoseRimIsHiddenIsRefusedSayingWhy) {
+    const MirrorCase c = mirror_case(3, Support::Post);
+    const std::string dir = fixtures::scratch("sphere-mirror-hidden");
+    std::vector<std::string> files = render_case(c, dir, 3);
+    // View 2: something of the table's colour in front of the ball, hiding it and its rim.
+    cv::Mat img = load_image(files[2]);
+    const SphereOutline o = sphere_outline(kCamera, c.poses[2].to_camera(c.studio.rig.sphere_center_m), c.studio.rig.sphere_radius_m);
+    const cv::Point centre(cvRound(o.outline_center_px.x), cvRound(o.outline_center_px.y));
+    const cv::Vec3b table = img.at<cv::Vec3b>(centre + cv::Point(0, cvRound(2.2 * o.radius_px)));
+    cv::circle(img, centre, cvRound(1.6 * o.radius_px), cv::Scalar(table[0], table[1], table[2]), cv::FILLED);
+    save_image(img, files[2]);
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, c.nominal, SphereFramesOptions());
+    ASSERT_EQ(r.rejected.size(), 1u);
+    std::printf("%s\n", r.rejected[0].c_str());
+    EXPECT_NE(r.rejected[0].find("view_02.png"), std::string::npos);
+    EXPECT_NE(r.rejected[0].find("rim"), std::string::npos);
+    EXPECT_EQ(r.views.size(), 7u);
+    // The others still give the sphere (1 mm, 0.5 mm), and the report lists the refusal.
+    EXPECT_LT(centre_error_mm(r, c), 1.0);
+    EXPECT_LT(radius_error_mm(r, c), 0.5);
+    write_sphere_report(r.sphere, r.views, dir + "/report.json", r.rejected);
+    EXPECT_NE(read_json_file(dir + "/report.json")["rejected"][0].get<std::string>().find("rim"), std::string::npos);
+    // The live probe's refinement refuses it the same way, and says why.
+    const SphereResult live = locate_sphere(kCamera, c.poses[2], c.studio.rig, img);
+    EXPECT_FALSE(live.refined);
+    EXPECT_FALSE(live.why.empty());
+}
+
+namespace {
+
+double quantile(std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    const double x = q * (v.size() - 1);
+    const size_t i = static_cast<size_t>(x);
+    return i + 1 < v.size() ? v[i] + (x - i) * (v[i + 1] - v[i]) : v.back();
+}
+
+}  // namespace
+
+// Over seeds (HDRI, views, guess, noise): the errors against the truth and whether the
+// reported 1-sigma is honest, i.e. each seed's error is inside 3 sigma (every centre axis,
+// and the radius). The studio's default world, the ball on a post. PROBETOOL_SPHERE_SEEDS sets
+// the count (ctest: 8; the README's figures: 25).
+TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
+    const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
+    const int seeds = env ? std::max(1, std::atoi(env)) : 8;
+    std::vector<double> centre, radius;
+    int centre_inside = 0, radius_inside = 0;
+    for (int s = 0; s < seeds; ++s) {
+        const uint64_t seed = 100 + s;
+        const MirrorCase c = mirror_case(seed, Support::Post);
+        const std::string dir = fixtures::scratch("sphere-mirror-seed");
+        const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
+        const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
+        const double er = (r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
+        bool in = true;
+        for (int k = 0; k < 3; ++k) in = in && std::abs(e[k]) <= 3 * r.sphere.center_sigma_mm[k];
+        centre_inside += in;
+        radius_inside += std::abs(er) <= 3 * r.sphere.radius_sigma_mm;
+        centre.push_back(cv::norm(e));
+        radius.push_back(std::abs(er));
+        std::printf("seed %3d %-9s centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f) views %zu "
+                    "rejected %zu rim rms %.2f px, %d points dropped\n",
+                    static_cast<int>(seed), fixtures::kHdris[seed % 8], cv::norm(e), e[0], e[1], e[2], r.sphere.center_sigma_mm[0],
+                    r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2], er, r.sphere.radius_sigma_mm, r.views.size(),
+                    r.rejected.size(), r.sphere.edge_rms_px, r.sphere.edge_outliers);
+        for (const std::string& why : r.rejected) std::printf("    rejected %s\n", why.c_str());
+    }
+    std::printf("%d seeds: centre error median %.3f mm, p95 %.3f mm; radius error median %.3f mm, p95 %.3f mm; inside 3 sigma: "
+                "centre %.2f, radius %.2f\n",
+                seeds, quantile(centre, 0.5), quantile(centre, 0.95), quantile(radius, 0.5), quantile(radius, 0.95),
+                static_cast<double>(centre_inside) / seeds, static_cast<double>(radius_inside) / seeds);
+    // The target holds typically (median centre within 1 mm, radius within 0.5 mm), and the
+    // sigma is honest: at least 7 seeds in 8 inside 3 sigma (a Gaussian error would leave
+    // 0.3% outside; the rendering's systematic rim bias is what is left).
+    EXPECT_LT(quantile(centre, 0.5), 1.0);
+    EXPECT_LT(quantile(radius, 0.5), 0.5);
+    EXPECT_GE(centre_inside, (7 * seeds + 7) / 8);
+    EXPECT_GE(radius_inside, (7 * seeds + 7) / 8);
+}
