@@ -7,8 +7,9 @@ namespace ProbeTool.Rendering;
 /// of F0 in the integral of the specular lobe against a white environment, by importance sampling
 /// (Hammersley points, GGX normal distribution, Smith-Schlick G with k = alpha / 2, Schlick Fresnel).
 /// </summary>
-internal static class Dfg
+public static class Dfg
 {
+    /// <summary>Table edge: Size x Size (n.v, roughness) cells.</summary>
     public const int Size = 32;
     private const int Samples = 128;
 

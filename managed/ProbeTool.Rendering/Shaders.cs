@@ -34,7 +34,6 @@ internal static class Shaders
         const float PI = 3.14159265358979;
         const int MAX_LIGHTS = 8;
         const int TAPS = 32;
-        uniform vec3 uSh[9];          // radiance SH9, RGB, in M
         uniform int uLightCount;
         uniform int uShadowCount;     // the first uShadowCount lights have a shadow map
         uniform vec3 uLightDir[MAX_LIGHTS];    // toward the light, M
@@ -48,20 +47,8 @@ internal static class Shaders
         uniform vec2 uDisk[TAPS];     // Vogel disk, unit radius, uniform in area
         uniform sampler2DArrayShadow uShadowCmp;
         uniform sampler2DArray uShadowDepth;
-        uniform int uResponse;        // 0 linear, 1 sRGB, 2 gamma
-        uniform float uInvGamma;
 
-        // Ramamoorthi & Hanrahan: E(n) = sum_l A_l sum_m L_lm Y_lm(n).
-        vec3 shIrradiance(vec3 n) {
-            const float A0 = PI, A1 = 2.0 * PI / 3.0, A2 = PI / 4.0;
-            vec3 e = A0 * 0.282095 * uSh[0];
-            e += A1 * 0.488603 * (n.y * uSh[1] + n.z * uSh[2] + n.x * uSh[3]);
-            e += A2 * (1.092548 * (n.x * n.y * uSh[4] + n.y * n.z * uSh[5] + n.x * n.z * uSh[7])
-                     + 0.315392 * (3.0 * n.z * n.z - 1.0) * uSh[6]
-                     + 0.546274 * (n.x * n.x - n.y * n.y) * uSh[8]);
-            return max(e, vec3(0.0)); // SH ringing can go negative; light cannot
-        }
-
+        """ + ShaderMaths.ShIrradiance + """
         // Fraction of the shadow map's kernel (radius in uv) that sees the light, hardware 2x2 PCF per tap.
         float pcf(int i, vec2 uv, float zr, float radius) {
             float sum = 0.0;
@@ -116,24 +103,7 @@ internal static class Shaders
             return max(e, vec3(0.0));
         }
 
-        vec3 srgbEncode(vec3 x) {
-            return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
-        }
-        vec3 srgbDecode(vec3 c) {
-            return mix(c / 12.92, pow((c + 0.055) / 1.055, vec3(2.4)), step(vec3(0.04045), c));
-        }
-        vec3 encode(vec3 x) { // linear film value in [0,1] -> code in [0,1]
-            x = clamp(x, 0.0, 1.0);
-            if (uResponse == 1) return srgbEncode(x);
-            if (uResponse == 2) return pow(x, vec3(uInvGamma));
-            return x;
-        }
-        vec3 decode(vec3 c) { // inverse of encode
-            if (uResponse == 1) return srgbDecode(c);
-            if (uResponse == 2) return pow(c, vec3(1.0 / uInvGamma));
-            return c;
-        }
-        """;
+        """ + ShaderMaths.FilmCurves;
 
     // Differential compositing (Debevec 1998) on the real table: each pixel's ray meets z = 0; the
     // filmed code is linearised through the camera response, multiplied by shadowed / unshadowed
