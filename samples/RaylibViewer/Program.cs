@@ -1,0 +1,284 @@
+// A raylib app with a model lit by the ProbeTool light probe over the camera frames. raylib owns the window and
+// the GL context; the app reads frames from a source (the synthetic studio or a recorded folder), feeds them to the
+// native probe, publishes its lighting through a LightProbe, and each frame hands the newest snapshot to the
+// ProbeTool.Raylib material on raylib's render thread.
+using System.Diagnostics;
+using System.Globalization;
+using System.Numerics;
+using ProbeTool;
+using ProbeTool.Raylib;
+using ProbeTool.Rendering.Scenes;
+using Raylib_cs;
+using static Raylib_cs.Raylib;
+
+var options = ViewerOptions.Parse(args);
+if (options is null) return 0;
+try
+{
+    return Viewer.Run(options);
+}
+catch (Exception e) when (e is IOException or InvalidDataException or ProbeToolException or ArgumentException or InvalidOperationException)
+{
+    Console.Error.WriteLine($"RaylibViewer: {e.Message}");
+    return 1;
+}
+
+/// <summary>Command line of the viewer.</summary>
+sealed record ViewerOptions
+{
+    public string Source { get; init; } = "studio:" + ProbeFrame.DefaultHdri;
+    public string? Model { get; init; }
+    public string Material { get; init; } = "plastic";
+    public float Scale { get; init; } = 1;
+    public bool YUp { get; init; }
+    public bool Headless { get; init; }
+    public string Out { get; init; } = "out/raylib";
+    public int Frames { get; init; } = 8;
+    public int Width { get; init; } = 640;
+    public int Height { get; init; } = 360;
+    public int Bench { get; init; }
+    public double[]? ExposureCycle { get; init; }
+
+    public const string Help = """
+        RaylibViewer: a model lit by the ProbeTool light probe over the camera frames (raylib, ProbeTool.Raylib).
+
+          --source SPEC     studio:HDRI (the synthetic studio filming HDRI) or a folder with frames.json,
+                            camera.cameramodel and rig.json (as `probetool simulate` writes). Default: studio:city.exr
+          --model PATH      a glTF (.gltf, .glb) or OBJ model, metres, z up (default: samples/models/globe.obj)
+          --y-up            the model is y-up (glTF's convention; the default for .gltf/.glb): turned to z-up
+          --scale S         scale of the model (default 1)
+          --material NAME   diffuse | plastic | metal | mirror | own (the model's material) (default plastic)
+          --exposure-cycle T1,T2,...   cycle these exposures (s) frame by frame (studio or camera): the probe
+                            merges them (HDR, so a clipped sun is measured); frames at T1 are shown
+          --frames N        frames to show (studio: frames along the orbit) (default 8)
+          --width W, --height H   studio frame size (default 640x360)
+          --headless        no visible window (hidden, run under Xvfb); needs --out
+          --out DIR         write each frame as DIR/frame_NNN.png (default out/raylib)
+          --bench N         after the frames: N more renders of the last frame, prints the median frame
+                            time, and the upload time of a snapshot per map size
+          --help            this text
+        """;
+
+    public static ViewerOptions? Parse(string[] args)
+    {
+        var o = new ViewerOptions();
+        bool yUpGiven = false;
+        for (int i = 0; i < args.Length; i++)
+        {
+            string Value() => i + 1 < args.Length ? args[++i] : throw new ArgumentException($"{args[i]} needs a value");
+            int Int(string v) => int.TryParse(v, CultureInfo.InvariantCulture, out int n) && n > 0 ? n : throw new ArgumentException($"{args[i - 1]}: '{v}' is not a positive integer");
+            switch (args[i])
+            {
+                case "--help" or "-h": Console.WriteLine(Help); return null;
+                case "--source": o = o with { Source = Value() }; break;
+                case "--model": o = o with { Model = Value() }; break;
+                case "--material": o = o with { Material = Value() }; break;
+                case "--scale": o = o with { Scale = float.Parse(Value(), CultureInfo.InvariantCulture) }; break;
+                case "--y-up": o = o with { YUp = true }; yUpGiven = true; break;
+                case "--headless": o = o with { Headless = true }; break;
+                case "--out": o = o with { Out = Value() }; break;
+                case "--frames": o = o with { Frames = Int(Value()) }; break;
+                case "--width": o = o with { Width = Int(Value()) }; break;
+                case "--height": o = o with { Height = Int(Value()) }; break;
+                case "--bench": o = o with { Bench = Int(Value()) }; break;
+                case "--exposure-cycle":
+                    string list = Value();
+                    var cycle = list.Split(',').Select(t => double.TryParse(t, CultureInfo.InvariantCulture, out double e) && e > 0 ? e
+                        : throw new ArgumentException($"--exposure-cycle {list}: '{t}' is not an exposure > 0 s")).ToArray();
+                    o = o with { ExposureCycle = cycle };
+                    break;
+                default: throw new ArgumentException($"unknown option '{args[i]}' (see --help)");
+            }
+        }
+        string model = o.Model ?? DefaultModel();
+        if (!File.Exists(model)) throw new FileNotFoundException($"--model: {model}: file not found");
+        string ext = Path.GetExtension(model).ToLowerInvariant();
+        if (ext is not (".obj" or ".gltf" or ".glb")) throw new ArgumentException($"--model: {model}: need .obj, .gltf or .glb");
+        if (o.Material is not ("diffuse" or "plastic" or "metal" or "mirror" or "own")) throw new ArgumentException($"--material: unknown '{o.Material}'");
+        return o with { Model = model, YUp = yUpGiven || ext is ".gltf" or ".glb" };
+    }
+
+    private static string DefaultModel()
+    {
+        string? samples = SampleScenes.FindSamplesDir(AppContext.BaseDirectory) ?? SampleScenes.FindSamplesDir(Directory.GetCurrentDirectory());
+        return samples is null ? "globe.obj" : Path.Combine(samples, "models", "globe.obj");
+    }
+
+    public ProbeSurface Surface => Material switch
+    {
+        "diffuse" => ProbeSurface.Diffuse(new Vector3(0.8f)),
+        "plastic" => new ProbeSurface(new Vector3(0.7f, 0.15f, 0.1f), 0f, 0.35f),
+        "metal" => new ProbeSurface(new Vector3(0.95f, 0.8f, 0.5f), 1f, 0.3f),
+        "mirror" => new ProbeSurface(new Vector3(0.95f), 1f, 0.02f),
+        _ => new ProbeSurface(),
+    };
+}
+
+static class Viewer
+{
+    public static int Run(ViewerOptions o)
+    {
+        // The camera and rig: the studio's own, or the folder's calibration.
+        bool studio = o.Source.StartsWith("studio:", StringComparison.Ordinal);
+        using var camera = studio ? CameraModel.Create(CameraDescription.FromFov(o.Width, o.Height, 60))
+                                  : CameraModel.Load(Path.Combine(o.Source, "camera.cameramodel"));
+        var rig = studio ? new Rig() : Rig.Load(Path.Combine(o.Source, "rig.json"));
+        using var source = FrameSource.Open(o.Source, new SourceOptions
+        {
+            StudioCamera = camera, StudioRig = rig, StudioFrameCount = o.Frames * (o.ExposureCycle?.Length ?? 1), Threaded = false,
+            ExposureCycleS = o.ExposureCycle,
+        });
+        var response = source.Response ?? Response.Srgb;
+        using var probe = Probe.Create(camera, rig, new ProbeOptions
+        {
+            Response = response, EnvHeight = 64,
+            // An exposure cycle is a bracket: its short frames are meant to be dark, and borrow the pose of the last long one.
+            CheckExposure = o.ExposureCycle is null, HdrWeighting = o.ExposureCycle is not null,
+            BracketHoldFrames = o.ExposureCycle is null ? 0 : o.ExposureCycle.Length - 1,
+        });
+        using var lightProbe = new LightProbe();
+        var d = camera.Describe();
+
+        SetTraceLogLevel(TraceLogLevel.Warning);
+        if (o.Headless) SetConfigFlags(ConfigFlags.HiddenWindow);
+        InitWindow(d.Width, d.Height, "ProbeTool raylib viewer");
+        try
+        {
+            using var material = new ProbeMaterial { TableHalfExtentM = 0.6f };
+            Model model = LoadModel(o.Model!);
+            if (model.MeshCount == 0) throw new InvalidDataException($"--model: {o.Model}: raylib loaded no mesh from it");
+            RenderTexture2D target = LoadRenderTexture(d.Width, d.Height); // headless: the host's offscreen frame
+            try
+            {
+                Matrix4x4 transform = Placement(model, o);
+                var caster = new ProbeCaster(model, transform);
+                Directory.CreateDirectory(o.Out);
+                int shown = 0;
+                byte[]? last = null;
+                Pose lastPose = default;
+                while (shown < o.Frames && !(!o.Headless && WindowShouldClose()))
+                {
+                    using var frame = source.Read(out var info);
+                    if (frame is null) break;
+                    var result = probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain);
+                    if (result.Updated && probe.Lighting() is { } lighting)
+                    {
+                        using var env = probe.Environment();
+                        using var confidence = probe.Confidence();
+                        lightProbe.Publish(ProbeSnapshot.Create(info.TimestampS, env.ReadFloats(), env.Width, env.Height, confidence.ReadFloats(),
+                                                                [.. lighting.Sh9.Select(v => (float)v)], lighting.Lights));
+                    }
+                    if (o.ExposureCycle is { } c && info.Index % c.Length != 0) continue; // the bracket's short frames: for the probe only
+                    Pose? pose = result.PoseValid ? result.Pose : info.TruthPose;
+                    if (pose is null || lightProbe.Latest is null) { Console.WriteLine($"frame {info.Index}: {result.StateName}, not shown"); continue; }
+                    material.Film = ProbeFrame.FilmOf(response, info.ExposureS, info.Gain);
+                    last = frame.ReadBytes();
+                    lastPose = pose.Value;
+                    material.SetCameraFrame(last, frame.Width, frame.Height);
+                    var view = ProbeView.FromPinhole(d.Fx, d.Fy, d.Cx, d.Cy, d.Width, d.Height, pose.Value);
+                    material.Update(lightProbe);
+                    RenderFrame(material, view, model, transform, caster, o, target);
+                    if (o.Headless) SaveFrame(target, Path.Combine(o.Out, $"frame_{shown:D3}.png"));
+                    var s = lightProbe.Latest;
+                    Console.WriteLine($"frame {shown}: {result.StateName}, exposure {info.ExposureS:G3} s, snapshot {s.Sequence}, {s.Lights.Count} lights" +
+                                      (s.Lights.Count > 0 ? $", light 0 ({s.Lights[0].Direction.X:F3}, {s.Lights[0].Direction.Y:F3}, {s.Lights[0].Direction.Z:F3})" : ""));
+                    shown++;
+                }
+                if (shown == 0) throw new InvalidOperationException($"{o.Source}: no frame was tracked and lit");
+                if (o.Bench > 0) Bench(material, lightProbe.Latest!, model, transform, caster, o, target, d, lastPose);
+                Console.WriteLine($"{shown} frames{(o.Headless ? $" in {o.Out}" : "")}");
+            }
+            finally
+            {
+                UnloadRenderTexture(target);
+                UnloadModel(model);
+            }
+        }
+        finally
+        {
+            CloseWindow();
+        }
+        return 0;
+    }
+
+    /// <summary>The model on the table behind-left of the tag (clear of the ball), base on z = 0.</summary>
+    static Matrix4x4 Placement(Model model, ViewerOptions o)
+    {
+        Matrix4x4 up = o.YUp ? Raymath.MatrixRotateX(MathF.PI / 2) : Matrix4x4.Identity;
+        Matrix4x4 scaled = Raymath.MatrixScale(o.Scale, o.Scale, o.Scale) * up;
+        BoundingBox box = GetModelBoundingBox(model);
+        float minZ = float.MaxValue;
+        for (int k = 0; k < 8; k++)
+        {
+            var c = new Vector3((k & 1) != 0 ? box.Max.X : box.Min.X, (k & 2) != 0 ? box.Max.Y : box.Min.Y, (k & 4) != 0 ? box.Max.Z : box.Min.Z);
+            minZ = MathF.Min(minZ, Raymath.Vector3Transform(c, scaled).Z);
+        }
+        Vector3 at = SampleScenes.Anchor;
+        return Raymath.MatrixTranslate(at.X, at.Y, at.Z - minZ) * scaled;
+    }
+
+    /// <summary>One frame, the host's way: everything between BeginTextureMode / BeginDrawing and their End.</summary>
+    static void RenderFrame(ProbeMaterial material, ProbeView view, Model model, Matrix4x4 transform, ProbeCaster caster,
+                            ViewerOptions o, RenderTexture2D target)
+    {
+        if (o.Headless) BeginTextureMode(target); else BeginDrawing();
+        ClearBackground(Color.Black);
+        material.RenderShadows([caster]);
+        material.DrawBackground(view);
+        material.Begin3D(view);
+        material.DrawModel(model, transform, o.Surface);
+        ProbeMaterial.End3D();
+        if (o.Headless) EndTextureMode(); else EndDrawing();
+    }
+
+    static void SaveFrame(RenderTexture2D target, string path)
+    {
+        Image image = LoadImageFromTexture(target.Texture);
+        ImageFlipVertical(ref image); // GL rows are bottom-up
+        if (!ExportImage(image, path)) throw new IOException($"{path}: raylib could not write the PNG");
+        UnloadImage(image);
+    }
+
+    /// <summary>Waits for the GPU: reading a texture back finishes every command before it.</summary>
+    static unsafe void Finish(RenderTexture2D target)
+    {
+        void* p = Rlgl.ReadTexturePixels(target.Texture.Id, 1, 1, target.Texture.Format);
+        MemFree(p);
+    }
+
+    /// <summary>Median frame time of the last frame rendered again, and the upload time of a snapshot per map size.</summary>
+    static void Bench(ProbeMaterial material, ProbeSnapshot snapshot, Model model, Matrix4x4 transform, ProbeCaster caster,
+                      ViewerOptions o, RenderTexture2D target, CameraDescription d, Pose pose)
+    {
+        var view = ProbeView.FromPinhole(d.Fx, d.Fy, d.Cx, d.Cy, d.Width, d.Height, pose);
+        var headless = o with { Headless = true };
+        double Median(List<double> xs) { xs.Sort(); return xs[xs.Count / 2]; }
+        var times = new List<double>();
+        for (int i = 0; i < o.Bench + 3; i++)
+        {
+            long t0 = Stopwatch.GetTimestamp();
+            RenderFrame(material, view, model, transform, caster, headless, target);
+            Finish(target);
+            if (i >= 3) times.Add(Stopwatch.GetElapsedTime(t0).TotalMilliseconds); // 3 warm-up frames
+        }
+        Console.WriteLine($"bench: frame {d.Width}x{d.Height}, {snapshot.Lights.Count} lights ({Math.Min(snapshot.Lights.Count, material.MaxShadowLights)} shadowed, " +
+                          $"{material.ShadowMapSize}^2 maps): median {Median(times):F2} ms over {times.Count} frames (llvmpipe; readback of 1 texel)");
+        foreach (int h in new[] { 32, 64, 128, 256, 512 })
+        {
+            var env = new float[2 * h * h * 3];
+            var conf = new float[2 * h * h];
+            Array.Fill(env, 0.5f);
+            Array.Fill(conf, 1f);
+            var uploads = new List<double>();
+            for (int i = 0; i < 12; i++)
+            {
+                var next = ProbeSnapshot.Create(0, env, 2 * h, h, conf, snapshot.Sh9.ToArray(), snapshot.Lights) with { Sequence = material.Current!.Sequence + 1 };
+                long t0 = Stopwatch.GetTimestamp();
+                material.Update(next);
+                Finish(target);
+                if (i >= 2) uploads.Add(Stopwatch.GetElapsedTime(t0).TotalMilliseconds);
+            }
+            Console.WriteLine($"bench: upload {2 * h}x{h} map + confidence: median {Median(uploads):F2} ms over {uploads.Count}");
+        }
+    }
+}
