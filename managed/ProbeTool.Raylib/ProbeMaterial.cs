@@ -407,6 +407,7 @@ public sealed unsafe class ProbeMaterial : IDisposable
     private void SetLightUniforms(Shader s)
     {
         SetInt(s, "uShadowCount", shadowCount);
+        SetInt(s, "uShadowTiles", shadowTiles);
         SetFloats(s, "uLightDir", lightDir, ShaderUniformDataType.Vec3, RaylibShaders.MaxShadowLights);
         SetFloats(s, "uLightIrr", lightIrr, ShaderUniformDataType.Vec3, RaylibShaders.MaxShadowLights);
         SetFloats(s, "uLightSpan", lightSpan, ShaderUniformDataType.Float, RaylibShaders.MaxShadowLights);

@@ -28,7 +28,8 @@ internal static class RaylibShaders
         uniform float uLightSpan[MAX_SHADOWS];  // metres per unit of shadow uv and of depth [0,1]
         uniform float uPcfRadius[MAX_SHADOWS];  // kernel radius, shadow uv units
         uniform float uShadowTexel;             // 1 / tile size
-        uniform sampler2D uShadow;              // depth atlas: uShadowCount tiles in a row
+        uniform sampler2D uShadow;              // depth atlas: uShadowTiles tiles in a row, light i in tile i
+        uniform int uShadowTiles;
 
         // Vogel spiral, uniform in area over the unit disk.
         vec2 diskTap(int k) {
@@ -41,7 +42,7 @@ internal static class RaylibShaders
             float lit = 0.0, lo = 0.5 * uShadowTexel, hi = 1.0 - 0.5 * uShadowTexel;
             for (int k = 0; k < TAPS; ++k) {
                 vec2 t = clamp(s.xy + diskTap(k) * radius, vec2(lo), vec2(hi));
-                float z = texture(uShadow, vec2((float(i) + t.x) / float(uShadowCount), t.y)).r;
+                float z = texture(uShadow, vec2((float(i) + t.x) / float(uShadowTiles), t.y)).r;
                 // 1.0 is the clear value (no caster): receivers beyond the casters' far side have s.z > 1.
                 lit += (z >= s.z || z > 0.99999) ? 1.0 : 0.0;
             }

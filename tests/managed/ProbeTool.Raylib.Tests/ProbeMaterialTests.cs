@@ -1,0 +1,223 @@
+using System.Numerics;
+using ProbeTool.Rendering;
+using Raylib_cs;
+using static Raylib_cs.Raylib;
+using Material = Raylib_cs.Material;
+
+namespace ProbeTool.Raylib.Tests;
+
+/// <summary>
+/// The raylib material against numbers that do not come from it: a diffuse sphere's pixels against the SH
+/// irradiance evaluated on the CPU at the normal that geometry (ray-sphere intersection) gives each pixel, and the
+/// table's shadow where the light's direction, projected through the sphere's centre onto z = 0, puts it.
+/// The test is the host: one hidden raylib window (Xvfb), rendering into its own RenderTexture.
+/// </summary>
+[TestFixture]
+public class ProbeMaterialTests
+{
+    private const int W = 480, H = 360;
+    private const double Fx = 420, Fy = 420, Cx = (W - 1) / 2.0, Cy = (H - 1) / 2.0;
+    private static readonly Vector3 Centre = new(0, 0, 0.05f);
+    private const float Radius = 0.05f;
+    private ProbeMaterial material = null!;
+    private RenderTexture2D target;
+    private Model sphere;
+    private Pose pose;
+
+    [OneTimeSetUp]
+    public void Setup()
+    {
+        SetTraceLogLevel(TraceLogLevel.Warning);
+        SetConfigFlags(ConfigFlags.HiddenWindow);
+        InitWindow(W, H, "ProbeTool.Raylib tests");
+        Assert.That((bool)IsWindowReady(), Is.True, "raylib could not open a window (run under xvfb-run)");
+        material = new ProbeMaterial { TableHalfExtentM = 1 };
+        target = LoadRenderTexture(W, H);
+        sphere = LoadModelFromMesh(GenMeshSphere(Radius, 96, 96));
+        pose = Pose.LookAt(new Vec3(0, -0.5, 0.3), new Vec3(Centre.X, Centre.Y, Centre.Z), new Vec3(0, 0, 1));
+    }
+
+    [OneTimeTearDown]
+    public void TearDown()
+    {
+        UnloadModel(sphere);
+        UnloadRenderTexture(target);
+        material.Dispose();
+        CloseWindow();
+    }
+
+    private static long sequence;
+
+    /// <summary>Where the rendered frames are written for a look (the test's work directory).</summary>
+    private static string OutputDir => Path.Combine(TestContext.CurrentContext.WorkDirectory, "raylib-frames");
+
+    private static ProbeSnapshot Snapshot(float[] sh, IEnumerable<Light> lights)
+    {
+        var env = new float[64 * 32 * 3];
+        Array.Fill(env, 0.2f);
+        return ProbeSnapshot.Create(0, env, 64, 32, null, sh, lights) with { Sequence = Interlocked.Increment(ref sequence) };
+    }
+
+    /// <summary>Renders the frame as a host would, returns RGBA rows top to bottom.</summary>
+    private Color[] Render(bool drawBackground, ProbeSurface surface)
+    {
+        var view = ProbeView.FromPinhole(Fx, Fy, Cx, Cy, W, H, pose);
+        var caster = new ProbeCaster(sphere, Raymath.MatrixTranslate(Centre.X, Centre.Y, Centre.Z));
+        BeginTextureMode(target);
+        ClearBackground(Color.Black);
+        material.RenderShadows([caster]);
+        if (drawBackground) material.DrawBackground(view);
+        material.Begin3D(view);
+        material.DrawModel(sphere, caster.Transform, surface);
+        ProbeMaterial.End3D();
+        EndTextureMode();
+        Image image = LoadImageFromTexture(target.Texture);
+        ImageFlipVertical(ref image);
+        Directory.CreateDirectory(OutputDir);
+        ExportImage(image, Path.Combine(OutputDir, $"{TestContext.CurrentContext.Test.Name}.png"));
+        var pixels = new Color[W * H];
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++) pixels[y * W + x] = GetImageColor(image, x, y);
+        UnloadImage(image);
+        return pixels;
+    }
+
+    /// <summary>The pixel (OpenCV convention) where the camera films point p of M.</summary>
+    private (int U, int V) Project(Vector3 p)
+    {
+        var c = pose.Transform(new Vec3(p.X, p.Y, p.Z));
+        return ((int)Math.Round(Fx * c.X / c.Z + Cx), (int)Math.Round(Fy * c.Y / c.Z + Cy));
+    }
+
+    /// <summary>The sphere's outward normal at the point pixel (u, v)'s centre ray meets it first (geometry only).</summary>
+    private Vector3 NormalAtPixel(int u, int v)
+    {
+        var inverse = pose.Inverse();
+        var o = pose.CameraCenter;
+        var far = inverse.Transform(new Vec3((u - Cx) / Fx, (v - Cy) / Fy, 1));
+        var d = Vector3.Normalize(new Vector3((float)(far.X - o.X), (float)(far.Y - o.Y), (float)(far.Z - o.Z)));
+        var oc = new Vector3((float)o.X, (float)o.Y, (float)o.Z) - Centre;
+        float b = Vector3.Dot(oc, d), disc = b * b - (oc.LengthSquared() - Radius * Radius);
+        Assert.That(disc, Is.GreaterThan(0), $"pixel ({u}, {v}) misses the sphere");
+        float t = -b - MathF.Sqrt(disc);
+        return Vector3.Normalize(oc + t * d);
+    }
+
+    // Ramamoorthi & Hanrahan's irradiance of a grey SH9 (the layout of ProbeSnapshot.Sh9, one channel), written
+    // here from the paper so that the renderer's GLSL is not its own reference.
+    private static double CpuIrradiance(double[] l, Vector3 n)
+    {
+        double x = n.X, y = n.Y, z = n.Z;
+        double[] basis = [0.282095, 0.488603 * y, 0.488603 * z, 0.488603 * x, 1.092548 * x * y, 1.092548 * y * z,
+                          0.315392 * (3 * z * z - 1), 1.092548 * x * z, 0.546274 * (x * x - y * y)];
+        double[] band = [Math.PI, 2 * Math.PI / 3, 2 * Math.PI / 3, 2 * Math.PI / 3, Math.PI / 4, Math.PI / 4, Math.PI / 4, Math.PI / 4, Math.PI / 4];
+        double e = 0;
+        for (int k = 0; k < 9; k++) e += band[k] * l[k] * basis[k];
+        return e;
+    }
+
+    private static float[] Grey(double[] l) => [.. l.SelectMany(v => new[] { (float)v, (float)v, (float)v })];
+
+    [Test]
+    public void DiffuseSphereMatchesTheCpuShIrradianceAtFiveNormals()
+    {
+        double[] sh = [1.0, 0.1, 0.3, -0.15, 0.05, 0.04, 0.08, -0.03, 0.06]; // an uneven sky, brighter above
+        material.Update(Snapshot(Grey(sh), []));
+        const float exposure = 2.0f; // linear film: code / 255 = radiance x exposure, radiance = albedo / pi x E
+        material.Film = Film.Linear(exposure);
+        var pixels = Render(drawBackground: false, ProbeSurface.Diffuse(Vector3.One));
+
+        Vector3 toCamera = Vector3.Normalize(new Vector3(0, -0.5f, 0.3f) - Centre);
+        Vector3[] normals =
+        [
+            toCamera,
+            Vector3.Normalize(toCamera + new Vector3(0.6f, 0, 0)),
+            Vector3.Normalize(toCamera + new Vector3(-0.6f, 0, 0)),
+            Vector3.Normalize(toCamera + new Vector3(0, 0, 0.6f)),
+            Vector3.Normalize(toCamera + new Vector3(0.3f, 0.2f, -0.5f)),
+        ];
+        foreach (var target in normals)
+        {
+            var (u, v) = Project(Centre + Radius * target);
+            Vector3 n = NormalAtPixel(u, v);
+            double expected = CpuIrradiance(sh, n) / Math.PI * exposure;
+            Color c = pixels[v * W + u];
+            double measured = c.G / 255.0;
+            TestContext.Out.WriteLine($"n ({n.X:F3}, {n.Y:F3}, {n.Z:F3}) at ({u}, {v}): rendered {measured:F4}, CPU SH {expected:F4} ({measured / expected - 1:P2})");
+            Assert.That(expected, Is.InRange(0.15, 0.95), "the film must keep the expected value in range");
+            // 3%: the mesh's facets and 8-bit codes (0.4% at these levels) are well inside it.
+            Assert.That(measured, Is.EqualTo(expected).Within(3).Percent, $"pixel ({u}, {v}) of normal ({n.X:F3}, {n.Y:F3}, {n.Z:F3})");
+            Assert.That((c.R, c.B), Is.EqualTo((c.G, c.G)), "a grey sky on a white sphere stays grey");
+        }
+    }
+
+    [Test]
+    public void TableShadowFallsWhereTheLightPutsIt()
+    {
+        // Ambient sky of radiance 0.2 plus a light of irradiance 2 (its part of the SH: irradiance x Y_lm(d)).
+        var d = Vector3.Normalize(new Vector3(-0.6f, 0.5f, 0.55f));
+        const double irradiance = 2.0;
+        double[] basis = [0.282095, 0.488603 * d.Y, 0.488603 * d.Z, 0.488603 * d.X, 1.092548 * d.X * d.Y, 1.092548 * d.Y * d.Z,
+                          0.315392 * (3 * d.Z * d.Z - 1), 1.092548 * d.X * d.Z, 0.546274 * (d.X * d.X - d.Y * d.Y)];
+        double[] sh = [.. basis.Select(y => irradiance * y)];
+        sh[0] += 0.2 * 2 * Math.Sqrt(Math.PI);
+        var light = new Light(new Vec3(d.X, d.Y, d.Z), Rgb.Gray(irradiance), 0.5);
+        material.Update(Snapshot(Grey(sh), [light]));
+        material.Film = Film.Srgb(1f);
+        byte[] grey = new byte[W * H * 3];
+        Array.Fill(grey, (byte)180);
+        material.SetCameraFrame(grey, W, H);
+        var pixels = Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f)));
+
+        // The light's ray through the sphere's centre meets the table here: the middle of the umbra.
+        Vector3 shadow = Centre - d * (Centre.Z / d.Z);
+        // The same distance from the contact point on the other side: lit table.
+        Vector3 lit = new(-shadow.X, -shadow.Y, 0);
+        double Linear(Color c) => SrgbToLinear(c.G / 255.0) / SrgbToLinear(180 / 255.0);
+        var (su, sv) = Project(shadow);
+        var (lu, lv) = Project(lit);
+        double inShadow = Linear(pixels[sv * W + su]), inLight = Linear(pixels[lv * W + lu]);
+        Vector3 up = Vector3.UnitZ;
+        double full = CpuIrradiance(sh, up);
+        double expected = (full - irradiance * d.Z) / full; // the light's share of the table's irradiance removed
+        TestContext.Out.WriteLine($"umbra at ({su}, {sv}): ratio {inShadow:F3} (expected {expected:F3}); lit side at ({lu}, {lv}): {inLight:F3}");
+        Assert.That(inLight, Is.EqualTo(1).Within(0.02), "the table away from the shadow keeps the filmed code");
+        // 0.04: the PCF kernel of a 0.5 deg light is all inside the umbra here; 8-bit codes of dark values.
+        Assert.That(inShadow, Is.EqualTo(expected).Within(0.04), "the umbra keeps only the ambient share");
+
+        // The darkened table pixels (outside the sphere) are centred near the projected umbra: the shadow is where the light puts it.
+        double sumU = 0, sumV = 0, count = 0;
+        var (cu, cv) = Project(Centre);
+        for (int v = 0; v < H; v++)
+            for (int u = 0; u < W; u++)
+            {
+                if (Math.Abs(u - cu) < 1.05 * Fx * Radius / 0.56 && Math.Abs(v - cv) < 1.05 * Fy * Radius / 0.56) continue; // the sphere's box
+                if (Linear(pixels[v * W + u]) < 0.9) { sumU += u; sumV += v; count++; }
+            }
+        Assert.That(count, Is.GreaterThan(50), "no darkened table pixels");
+        double du = sumU / count - su, dv = sumV / count - sv;
+        TestContext.Out.WriteLine($"{count} darkened pixels, centroid ({sumU / count:F1}, {sumV / count:F1}), {Math.Sqrt(du * du + dv * dv):F1} px from the umbra's projection");
+        // The shadow's centroid (its part outside the sphere's box) is within 15 px of the projected centre: a light
+        // mirrored or off by more than ~10 deg puts it elsewhere.
+        Assert.That(Math.Sqrt(du * du + dv * dv), Is.LessThan(15));
+    }
+
+    [Test]
+    public void AnOlderSnapshotIsNotUploaded()
+    {
+        var newer = Snapshot(new float[27], []);
+        Assert.That(material.Update(newer), Is.True);
+        Assert.That(material.Update(newer with { Sequence = newer.Sequence - 1 }), Is.False);
+        Assert.That(material.Update((ProbeSnapshot?)null), Is.False);
+        Assert.That(material.Current, Is.SameAs(newer));
+    }
+
+    [Test]
+    public void ABadCameraFrameIsRefusedByName()
+    {
+        var e = Assert.Throws<ArgumentException>(() => material.SetCameraFrame(new byte[10], W, H));
+        Assert.That(e!.Message, Does.Contain("camera frame needs"));
+    }
+
+    private static double SrgbToLinear(double c) => c <= 0.04045 ? c / 12.92 : Math.Pow((c + 0.055) / 1.055, 2.4);
+}
