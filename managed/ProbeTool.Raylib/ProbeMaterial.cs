@@ -61,7 +61,7 @@ public sealed unsafe class ProbeMaterial : IDisposable
     private ProbeView view;
     private bool disposed;
 
-    /// <summary>The roughness of the GGX levels when a snapshot carries none (mip stand-ins of the map).</summary>
+    /// <summary>The roughness of the GGX levels when a snapshot carries none (mip stand-ins of the map, see <see cref="UploadLevels"/>).</summary>
     private static readonly float[] StandInRoughness = [0.25f, 0.5f, 0.75f, 1f];
 
     /// <summary>The camera's film: applied to the objects, inverted on the frame to composite the shadows.</summary>
@@ -106,7 +106,7 @@ public sealed unsafe class ProbeMaterial : IDisposable
         // Black and certain until the first snapshot.
         float[] black = new float[2 * 1 * 3];
         UploadEnvironment(black, 2, 1, ReadOnlySpan<float>.Empty);
-        UploadStandInLevels();
+        UploadLevels([]);
 
         foreach (var (name, unit) in new[] { ("uEnv", RaylibShaders.EnvUnit), ("uConfidence", RaylibShaders.ConfidenceUnit), ("uDfg", RaylibShaders.DfgUnit),
                                             ("uShadow", RaylibShaders.ShadowUnit), ("uGgx0", RaylibShaders.GgxUnit0), ("uGgx1", RaylibShaders.GgxUnit0 + 1),
@@ -141,10 +141,15 @@ public sealed unsafe class ProbeMaterial : IDisposable
     {
         ThrowIfDisposed();
         if (snapshot is null || (Current is not null && snapshot.Sequence <= Current.Sequence)) return false;
-        UploadEnvironment(snapshot.Environment.Span, snapshot.EnvWidth, snapshot.EnvHeight, snapshot.Confidence.Span);
-        UploadStandInLevels();
+        if (!snapshot.HasMap) return false; // nothing measured yet: keep what is there
+        // Snapshots whose frame left the map as it was share its arrays: only the lights may have changed.
+        if (Current is null || snapshot.MapSequence != Current.MapSequence)
+        {
+            UploadEnvironment(snapshot.Environment.Span, snapshot.EnvWidth, snapshot.EnvHeight, snapshot.Confidence.Span);
+            UploadLevels(snapshot.GgxLevels);
+            SetProbeUniforms([.. snapshot.Sh9.ToArray().Select(v => (float)v)]);
+        }
         Current = snapshot;
-        SetProbeUniforms(snapshot.Sh9.ToArray());
         return true;
     }
 
@@ -346,7 +351,11 @@ public sealed unsafe class ProbeMaterial : IDisposable
         {
             if (envTexture == 0 || width != envWidth || height != envHeight)
             {
-                if (envTexture != 0) Rlgl.UnloadTexture(envTexture);
+                if (envTexture != 0)
+                {
+                    for (int k = 0; k < RaylibShaders.GgxLevels; k++) if (ggxTextures[k] == envTexture) ggxTextures[k] = 0; // stand-ins
+                    Rlgl.UnloadTexture(envTexture);
+                }
                 envTexture = Rlgl.LoadTexture(p, width, height, RlPixelFormat.UncompressedR32G32B32, 1);
                 (envWidth, envHeight) = (width, height);
             }
@@ -376,19 +385,50 @@ public sealed unsafe class ProbeMaterial : IDisposable
     }
 
     /// <summary>
-    /// Until snapshots carry the native GGX chain: each level is the map's mip whose texel spans the lobe
-    /// (about 1.2 roughness^2 radians), as ProbeTool.Rendering does today.
+    /// The probe's GGX chain (by increasing roughness, each level at its own resolution) into the level textures; the
+    /// shader interpolates in roughness between them, from the mirror map at roughness 0. More levels than the
+    /// shader's 4: the 4 spread over them; none (a probe run without a chain): the map's mips stand in, the
+    /// mip whose texel spans the lobe (about 1.2 roughness^2 radians).
     /// </summary>
-    private void UploadStandInLevels()
+    private void UploadLevels(IReadOnlyList<PrefilteredLevel> levels)
     {
         for (int k = 0; k < RaylibShaders.GgxLevels; k++)
         {
-            ggxTextures[k] = envTexture;
-            ggxSizes[k] = (envWidth, envHeight);
-            ggxRoughness[k] = StandInRoughness[k];
-            float sigma = 1.2f * StandInRoughness[k] * StandInRoughness[k];
-            ggxLod[k] = MathF.Min(MathF.Log2(MathF.Max(sigma * envWidth / (2 * MathF.PI), 1)), MathF.Floor(MathF.Log2(envWidth)));
+            if (levels.Count == 0)
+            {
+                FreeLevel(k);
+                ggxTextures[k] = envTexture;
+                ggxSizes[k] = (envWidth, envHeight);
+                ggxRoughness[k] = StandInRoughness[k];
+                float sigma = 1.2f * StandInRoughness[k] * StandInRoughness[k];
+                ggxLod[k] = MathF.Min(MathF.Log2(MathF.Max(sigma * envWidth / (2 * MathF.PI), 1)), MathF.Floor(MathF.Log2(envWidth)));
+                continue;
+            }
+            var level = levels[levels.Count <= RaylibShaders.GgxLevels ? Math.Min(k, levels.Count - 1)
+                                                                        : (int)Math.Round(k * (levels.Count - 1) / (double)(RaylibShaders.GgxLevels - 1))];
+            var map = level.Map;
+            if (map.Width != 2 * map.Height || map.Rgb.Length != map.Width * map.Height * 3)
+                throw new ArgumentException($"GGX level of roughness {level.Roughness}: need a 2:1 RGB map, got {map.Width}x{map.Height} with {map.Rgb.Length} floats");
+            fixed (float* p = map.Rgb.Span)
+            {
+                if (ggxTextures[k] == 0 || ggxTextures[k] == envTexture || ggxSizes[k] != (map.Width, map.Height))
+                {
+                    FreeLevel(k);
+                    ggxTextures[k] = Rlgl.LoadTexture(p, map.Width, map.Height, RlPixelFormat.UncompressedR32G32B32, 1);
+                    ggxSizes[k] = (map.Width, map.Height);
+                }
+                else Rlgl.UpdateTexture(ggxTextures[k], 0, 0, map.Width, map.Height, RlPixelFormat.UncompressedR32G32B32, p);
+            }
+            Sampling(ggxTextures[k], repeatU: true, mipmaps: false);
+            ggxRoughness[k] = (float)level.Roughness;
+            ggxLod[k] = 0;
         }
+    }
+
+    private void FreeLevel(int k)
+    {
+        if (ggxTextures[k] != 0 && ggxTextures[k] != envTexture && Array.IndexOf(ggxTextures, ggxTextures[k]) == k) Rlgl.UnloadTexture(ggxTextures[k]);
+        ggxTextures[k] = 0;
     }
 
     private void EnsureShadowAtlas()
@@ -461,6 +501,7 @@ public sealed unsafe class ProbeMaterial : IDisposable
         Raylib_cs.Raylib.UnloadShader(backgroundShader);
         Raylib_cs.Raylib.UnloadShader(depthShader);
         if (background.Id != 0) Raylib_cs.Raylib.UnloadTexture(background);
+        for (int k = 0; k < RaylibShaders.GgxLevels; k++) FreeLevel(k);
         foreach (uint t in new[] { envTexture, dfgTexture, whiteTexture, shadowTexture })
             if (t != 0) Rlgl.UnloadTexture(t);
         if (confidenceTexture != 0 && confidenceTexture != whiteTexture) Rlgl.UnloadTexture(confidenceTexture);

@@ -129,14 +129,17 @@ static class Viewer
             ExposureCycleS = o.ExposureCycle,
         });
         var response = source.Response ?? Response.Srgb;
-        using var probe = Probe.Create(camera, rig, new ProbeOptions
+        // The app owns the camera: it reads each frame, shows it, and pushes it to the probe (an AR session would too).
+        using var lightProbe = LightProbe.ForPushedFrames(camera, rig, new LightProbeOptions
         {
-            Response = response, EnvHeight = 64,
-            // An exposure cycle is a bracket: its short frames are meant to be dark, and borrow the pose of the last long one.
-            CheckExposure = o.ExposureCycle is null, HdrWeighting = o.ExposureCycle is not null,
-            BracketHoldFrames = o.ExposureCycle is null ? 0 : o.ExposureCycle.Length - 1,
+            Probe = new ProbeOptions
+            {
+                Response = response, EnvHeight = 64,
+                // An exposure cycle is a bracket: its short frames are meant to be dark, and borrow the pose of the last long one.
+                CheckExposure = o.ExposureCycle is null, HdrWeighting = o.ExposureCycle is not null,
+                BracketHoldFrames = o.ExposureCycle is null ? 0 : o.ExposureCycle.Length - 1,
+            },
         });
-        using var lightProbe = new LightProbe();
         var d = camera.Describe();
 
         SetTraceLogLevel(TraceLogLevel.Warning);
@@ -160,32 +163,30 @@ static class Viewer
                 {
                     using var frame = source.Read(out var info);
                     if (frame is null) break;
-                    var result = probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain);
-                    if (result.Updated && probe.Lighting() is { } lighting)
-                    {
-                        using var env = probe.Environment();
-                        using var confidence = probe.Confidence();
-                        lightProbe.Publish(ProbeSnapshot.Create(info.TimestampS, env.ReadFloats(), env.Width, env.Height, confidence.ReadFloats(),
-                                                                [.. lighting.Sh9.Select(v => (float)v)], lighting.Lights));
-                    }
+                    byte[] rgb = frame.ReadBytes();
+                    long before = lightProbe.Latest?.Sequence ?? 0;
+                    lightProbe.Push(rgb, frame.Width, frame.Height, frame.Width * 3, PushPixelFormat.Rgb8, info.ExposureS, info.Gain, info.TimestampS);
+                    // A recorded sequence: wait for this frame's snapshot (a live camera would just draw the latest one).
+                    var snapshot = lightProbe.WaitForNewer(before, TimeSpan.FromSeconds(30))
+                                   ?? throw new InvalidOperationException($"the probe gave no snapshot: {lightProbe.State} {lightProbe.Error}");
                     if (o.ExposureCycle is { } c && info.Index % c.Length != 0) continue; // the bracket's short frames: for the probe only
-                    Pose? pose = result.PoseValid ? result.Pose : info.TruthPose;
-                    if (pose is null || lightProbe.Latest is null) { Console.WriteLine($"frame {info.Index}: {result.StateName}, not shown"); continue; }
+                    Pose? pose = snapshot.Result.PoseValid ? snapshot.Result.Pose : info.TruthPose;
+                    if (pose is null || !snapshot.HasMap) { Console.WriteLine($"frame {info.Index}: {snapshot.Result.StateName} ({snapshot.Reason}), not shown"); continue; }
                     material.Film = ProbeFrame.FilmOf(response, info.ExposureS, info.Gain);
-                    last = frame.ReadBytes();
+                    last = rgb;
                     lastPose = pose.Value;
                     material.SetCameraFrame(last, frame.Width, frame.Height);
                     var view = ProbeView.FromPinhole(d.Fx, d.Fy, d.Cx, d.Cy, d.Width, d.Height, pose.Value);
                     material.Update(lightProbe);
                     RenderFrame(material, view, model, transform, caster, o, target);
                     if (o.Headless) SaveFrame(target, Path.Combine(o.Out, $"frame_{shown:D3}.png"));
-                    var s = lightProbe.Latest;
-                    Console.WriteLine($"frame {shown}: {result.StateName}, exposure {info.ExposureS:G3} s, snapshot {s.Sequence}, {s.Lights.Count} lights" +
+                    var s = material.Current!;
+                    Console.WriteLine($"frame {shown}: {snapshot.Result.StateName}, exposure {info.ExposureS:G3} s, snapshot {s.Sequence}, {s.Lights.Count} lights, {s.GgxLevels.Count} GGX levels" +
                                       (s.Lights.Count > 0 ? $", light 0 ({s.Lights[0].Direction.X:F3}, {s.Lights[0].Direction.Y:F3}, {s.Lights[0].Direction.Z:F3})" : ""));
                     shown++;
                 }
                 if (shown == 0) throw new InvalidOperationException($"{o.Source}: no frame was tracked and lit");
-                if (o.Bench > 0) Bench(material, lightProbe.Latest!, model, transform, caster, o, target, d, lastPose);
+                if (o.Bench > 0) Bench(material, material.Current!, model, transform, caster, o, target, d, lastPose);
                 Console.WriteLine($"{shown} frames{(o.Headless ? $" in {o.Out}" : "")}");
             }
             finally
@@ -265,20 +266,23 @@ static class Viewer
                           $"{material.ShadowMapSize}^2 maps): median {Median(times):F2} ms over {times.Count} frames (llvmpipe; readback of 1 texel)");
         foreach (int h in new[] { 32, 64, 128, 256, 512 })
         {
-            var env = new float[2 * h * h * 3];
+            // A snapshot of this map size, every derived map scaled with it (the chain's levels at the shipped snapshot's
+            // ratios to its map), so that an upload is the map, the confidence and the chain.
+            EquirectMap Map(int height) { var rgb = new float[2 * height * height * 3]; Array.Fill(rgb, 0.5f); return new EquirectMap(2 * height, height, rgb); }
             var conf = new float[2 * h * h];
-            Array.Fill(env, 0.5f);
             Array.Fill(conf, 1f);
+            var levels = snapshot.GgxLevels.Select(l => new PrefilteredLevel(l.Roughness, Map(Math.Max(4, h * l.Map.Height / snapshot.EnvHeight)))).ToList();
             var uploads = new List<double>();
             for (int i = 0; i < 12; i++)
             {
-                var next = ProbeSnapshot.Create(0, env, 2 * h, h, conf, snapshot.Sh9.ToArray(), snapshot.Lights) with { Sequence = material.Current!.Sequence + 1 };
+                long seq = material.Current!.Sequence + 1;
+                var next = snapshot with { Sequence = seq, MapSequence = seq, Environment = Map(h).Rgb, EnvWidth = 2 * h, EnvHeight = h, Confidence = conf, GgxLevels = levels };
                 long t0 = Stopwatch.GetTimestamp();
                 material.Update(next);
                 Finish(target);
                 if (i >= 2) uploads.Add(Stopwatch.GetElapsedTime(t0).TotalMilliseconds);
             }
-            Console.WriteLine($"bench: upload {2 * h}x{h} map + confidence: median {Median(uploads):F2} ms over {uploads.Count}");
+            Console.WriteLine($"bench: upload {2 * h}x{h} map + confidence + {levels.Count} GGX levels ({string.Join(", ", levels.Select(l => $"{l.Map.Width}x{l.Map.Height}"))}): median {Median(uploads):F2} ms over {uploads.Count}");
         }
     }
 }

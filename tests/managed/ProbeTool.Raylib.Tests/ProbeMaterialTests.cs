@@ -51,11 +51,19 @@ public class ProbeMaterialTests
     /// <summary>Where the rendered frames are written for a look (the test's work directory).</summary>
     private static string OutputDir => Path.Combine(TestContext.CurrentContext.WorkDirectory, "raylib-frames");
 
-    private static ProbeSnapshot Snapshot(float[] sh, IEnumerable<Light> lights)
+    /// <summary>A probe state of known SH and lights (what the native probe would have measured), grey map, no GGX chain.</summary>
+    private static ProbeSnapshot Snapshot(double[] sh, IEnumerable<Light> lights)
     {
         var env = new float[64 * 32 * 3];
         Array.Fill(env, 0.2f);
-        return ProbeSnapshot.Create(0, env, 64, 32, null, sh, lights) with { Sequence = Interlocked.Increment(ref sequence) };
+        var confidence = new float[64 * 32];
+        Array.Fill(confidence, 1f);
+        long n = Interlocked.Increment(ref sequence);
+        return new ProbeSnapshot
+        {
+            Sequence = n, MapSequence = n, Result = new ProbeResult(), HasMap = true, Environment = env, EnvWidth = 64, EnvHeight = 32,
+            Confidence = confidence, ShOrder = 2, Sh = sh, Sh9 = sh, Lights = [.. lights],
+        };
     }
 
     /// <summary>Renders the frame as a host would, returns RGBA rows top to bottom.</summary>
@@ -116,7 +124,7 @@ public class ProbeMaterialTests
         return e;
     }
 
-    private static float[] Grey(double[] l) => [.. l.SelectMany(v => new[] { (float)v, (float)v, (float)v })];
+    private static double[] Grey(double[] l) => [.. l.SelectMany(v => new[] { v, v, v })];
 
     [Test]
     public void DiffuseSphereMatchesTheCpuShIrradianceAtFiveNormals()
@@ -205,7 +213,7 @@ public class ProbeMaterialTests
     [Test]
     public void AnOlderSnapshotIsNotUploaded()
     {
-        var newer = Snapshot(new float[27], []);
+        var newer = Snapshot(new double[27], []);
         Assert.That(material.Update(newer), Is.True);
         Assert.That(material.Update(newer with { Sequence = newer.Sequence - 1 }), Is.False);
         Assert.That(material.Update((ProbeSnapshot?)null), Is.False);
