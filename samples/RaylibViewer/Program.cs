@@ -48,8 +48,9 @@ sealed record ViewerOptions
           --y-up            the model is y-up (glTF's convention; the default for .gltf/.glb): turned to z-up
           --scale S         scale of the model (default 1)
           --material NAME   diffuse | plastic | metal | mirror | own (the model's material) (default plastic)
-          --exposure-cycle T1,T2,...   cycle these exposures (s) frame by frame (studio or camera): the probe
-                            merges them (HDR, so a clipped sun is measured); frames at T1 are shown
+          --exposure-cycle T1,T2,...   the frames cycle these exposures (s): the studio films them (a folder's
+                            frames.json already holds them); the probe merges them (HDR, so a clipped sun
+                            is measured); the frames at T1 are shown
           --frames N        frames to show (studio: frames along the orbit) (default 8)
           --width W, --height H   studio frame size (default 640x360)
           --headless        no visible window (hidden, run under Xvfb); needs --out
