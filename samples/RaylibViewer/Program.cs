@@ -143,6 +143,7 @@ static class Viewer
         });
         var d = camera.Describe();
 
+        (byte[] Rgb, Pose Pose, ProbeSnapshot Snapshot, ProbeTool.Rendering.Film Film, Matrix4x4 Transform)? benchScene = null;
         SetTraceLogLevel(TraceLogLevel.Warning);
         if (o.Headless) SetConfigFlags(ConfigFlags.HiddenWindow);
         InitWindow(d.Width, d.Height, "ProbeTool raylib viewer");
@@ -187,7 +188,11 @@ static class Viewer
                     shown++;
                 }
                 if (shown == 0) throw new InvalidOperationException($"{o.Source}: no frame was tracked and lit");
-                if (o.Bench > 0) Bench(material, material.Current!, model, transform, caster, o, target, d, lastPose);
+                if (o.Bench > 0)
+                {
+                    Bench(material, material.Current!, model, transform, caster, o, target, d, lastPose);
+                    benchScene = (last!, lastPose, material.Current!, material.Film, transform);
+                }
                 Console.WriteLine($"{shown} frames{(o.Headless ? $" in {o.Out}" : "")}");
             }
             finally
@@ -200,6 +205,8 @@ static class Viewer
         {
             CloseWindow();
         }
+        // The same scene with ProbeTool's own renderer, after raylib has let go of its context.
+        if (benchScene is { } b) OwnRendererBench.Run(o, d, b.Rgb, b.Pose, b.Snapshot, b.Film, b.Transform);
         return 0;
     }
 
@@ -241,11 +248,13 @@ static class Viewer
         UnloadImage(image);
     }
 
-    /// <summary>Waits for the GPU: reading a texture back finishes every command before it.</summary>
+    /// <summary>Waits for the GPU: reading one pixel of the frame back finishes every command before it.</summary>
     static unsafe void Finish(RenderTexture2D target)
     {
-        void* p = Rlgl.ReadTexturePixels(target.Texture.Id, 1, 1, target.Texture.Format);
+        BeginTextureMode(target);
+        byte* p = Rlgl.ReadScreenPixels(1, 1);
         MemFree(p);
+        EndTextureMode();
     }
 
     /// <summary>Median frame time of the last frame rendered again, and the upload time of a snapshot per map size.</summary>
@@ -285,5 +294,44 @@ static class Viewer
             }
             Console.WriteLine($"bench: upload {2 * h}x{h} map + confidence + {levels.Count} GGX levels ({string.Join(", ", levels.Select(l => $"{l.Map.Width}x{l.Map.Height}"))}): median {Median(uploads):F2} ms over {uploads.Count}");
         }
+    }
+}
+
+/// <summary>
+/// ProbeTool.Rendering's IblRenderer on the scene the raylib bench rendered (same frame, pose, snapshot, model,
+/// material, PCF shadows of the same lights at the same map size, no sky occlusion): median frame time without
+/// the full-frame readback, so both sides count the same passes.
+/// </summary>
+static class OwnRendererBench
+{
+    public static void Run(ViewerOptions o, CameraDescription d, byte[] rgb, Pose pose, ProbeSnapshot snapshot,
+                           ProbeTool.Rendering.Film film, Matrix4x4 raylibTransform)
+    {
+        if (!o.Model!.EndsWith(".obj", StringComparison.OrdinalIgnoreCase)) { Console.WriteLine("bench: ProbeTool.Rendering reads OBJ only: skipped"); return; }
+        using var context = new ProbeTool.Rendering.GlContext();
+        using var renderer = new ProbeTool.Rendering.IblRenderer(context, d.Width, d.Height);
+        renderer.SetCamera(d.Fx, d.Fy, d.Cx, d.Cy, d.Width, d.Height, 0.01, 20);
+        renderer.SetPose(pose.Rotation, pose.Translation);
+        renderer.SetBackground(rgb, d.Width, d.Height);
+        new ProbeTool.Rendering.ProbeUploader(() => snapshot).ApplyTo(renderer);
+        renderer.Film = film;
+        renderer.Ground = new ProbeTool.Rendering.GroundPlane(0.6f, SkyOcclusion: false);
+        renderer.Shadows = new ProbeTool.Rendering.ShadowSettings(ProbeTool.Rendering.ShadowMethod.Pcf, 3, 1024);
+        var surface = o.Surface;
+        var baseColor = surface.BaseColor ?? new Vector3(0.8f);
+        var material = surface.Specular == 0 ? ProbeTool.Rendering.Material.DiffuseOf(baseColor)
+                                             : ProbeTool.Rendering.Material.Pbr(baseColor, surface.Roughness ?? 0.5f, surface.Metallic ?? 0f);
+        // raylib's matrices act on column vectors; System.Numerics' on row vectors: the transpose.
+        renderer.AddObject(ProbeTool.Rendering.Mesh.LoadObj(o.Model), Matrix4x4.Transpose(raylibTransform), material);
+        renderer.MeasurePasses = true;
+        var times = new List<double>();
+        for (int i = 0; i < o.Bench + 3; i++)
+        {
+            byte[] frame = renderer.RenderRgb();
+            if (i >= 3) times.Add(renderer.LastTimings.TotalMs - renderer.LastTimings.ReadbackMs);
+            if (i == 0 && o.Headless) ProbeTool.Rendering.Scenes.ScenePlayer.SavePng(Path.Combine(o.Out, "probetool_renderer.png"), frame, d.Width, d.Height);
+        }
+        times.Sort();
+        Console.WriteLine($"bench: ProbeTool.Rendering (IblRenderer, {context.Renderer}) same scene: median {times[times.Count / 2]:F2} ms over {times.Count} frames (passes, readback excluded)");
     }
 }
