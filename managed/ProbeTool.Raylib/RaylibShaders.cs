@@ -107,7 +107,6 @@ internal static class RaylibShaders
         uniform sampler2D uGgx3;
         uniform float uGgxRoughness[4];
         uniform float uGgxLod[4];     // 0 for true levels; a mip level when a level is the map's mip stand-in
-        uniform sampler2D uDfg;       // split-sum (scale, bias) by (n.v, roughness)
         uniform vec3 uCameraPosM;
         uniform float uExposure;
         uniform float uMetallic;
@@ -146,11 +145,7 @@ internal static class RaylibShaders
             return prev;
         }
 
-        vec2 envBrdf(float nv, float roughness) {
-            const float n = 32.0; // texel centres at (i + 0.5) / n hold nv = (i + 0.5) / n
-            return texture(uDfg, vec2(nv, roughness) * (n - 1.0) / n + 0.5 / n).rg;
-        }
-
+        """ + ShaderMaths.SplitSumBrdf + """
         void main() {
             vec3 n = normalize(vNormalM);
             vec3 v = normalize(uCameraPosM - vPosM);

@@ -62,4 +62,18 @@ public static class ShaderMaths
         }
 
         """;
+
+    /// <summary>
+    /// <c>uniform sampler2D uDfg</c> (the <see cref="Dfg"/> table: RG = scale, bias on F0, columns n.v, rows roughness)
+    /// and <c>envBrdf(nv, roughness)</c>, its lookup at texel centres.
+    /// </summary>
+    public const string SplitSumBrdf = """
+        // Split-sum environment BRDF (scale, bias on F0), from the table integrated at start-up.
+        uniform sampler2D uDfg;
+        vec2 envBrdf(float nv, float roughness) {
+            const float n = 32.0; // texel centres at (i + 0.5) / n hold nv = (i + 0.5) / n
+            return texture(uDfg, vec2(nv, roughness) * (n - 1.0) / n + 0.5 / n).rg;
+        }
+
+        """;
 }

@@ -270,12 +270,7 @@ internal static class Shaders
         // Sphere map lookup (OpenCV camera frame, the ball seen along +z): texel of unit normal m.
         vec3 sphereMap(sampler2D map, vec3 m) { return texture(map, vec2(0.5 + 0.5 * m.x, 0.5 + 0.5 * m.y)).rgb; }
 
-        // Split-sum environment BRDF (scale, bias on F0), from the table integrated at start-up.
-        uniform sampler2D uDfg;
-        vec2 envBrdf(float nv, float roughness) {
-            const float n = 32.0; // texel centres at (i + 0.5) / n hold nv = (i + 0.5) / n
-            return texture(uDfg, vec2(nv, roughness) * (n - 1.0) / n + 0.5 / n).rg;
-        }
+        """ + ShaderMaths.SplitSumBrdf + """
 
         void main() {
             vec3 n = normalize(vNormalM);

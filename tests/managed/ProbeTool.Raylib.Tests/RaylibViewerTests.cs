@@ -1,5 +1,5 @@
-using System.Diagnostics;
 using System.Runtime.CompilerServices;
+using ProbeTool.TestSupport;
 
 namespace ProbeTool.Raylib.Tests;
 
@@ -24,22 +24,7 @@ public class RaylibViewerTests
 
     private string work = "", app = "";
 
-    private static string Run(string workingDir, string file, string arguments, int timeoutS = 300)
-    {
-        var psi = new ProcessStartInfo(file, arguments)
-        {
-            WorkingDirectory = workingDir, RedirectStandardOutput = true, RedirectStandardError = true, UseShellExecute = false,
-        };
-        psi.Environment["DOTNET_CLI_TELEMETRY_OPTOUT"] = "1";
-        psi.Environment["DOTNET_NOLOGO"] = "1";
-        using var p = Process.Start(psi)!;
-        var stdout = p.StandardOutput.ReadToEndAsync();
-        var stderr = p.StandardError.ReadToEndAsync();
-        if (!p.WaitForExit(timeoutS * 1000)) { p.Kill(true); Assert.Fail($"{file} {arguments}: timed out after {timeoutS} s"); }
-        string output = stdout.Result + stderr.Result;
-        Assert.That(p.ExitCode, Is.EqualTo(0), $"{file} {arguments} failed:\n{output}");
-        return output;
-    }
+    private static string Run(string workingDir, string file, string arguments) => LocalFeed.Run(workingDir, file, arguments);
 
     [OneTimeSetUp]
     public void PackAndBuild()
@@ -47,19 +32,8 @@ public class RaylibViewerTests
         string root = RepoRoot();
         Assert.That(File.Exists(Path.Combine(root, "build", "native", "libprobetool.so")), Is.True, "build the native library first");
         work = Path.Combine(Path.GetTempPath(), $"probetool-raylib-{Environment.ProcessId}-{DateTime.UtcNow.Ticks}");
-        string feed = Path.Combine(work, "feed");
-        app = Path.Combine(work, "app");
-        string version = $"0.1.0-test{DateTime.UtcNow:yyyyMMddHHmmss}";
-        foreach (string project in new[] { "managed/ProbeTool", "managed/ProbeTool.Rendering", "managed/ProbeTool.Raylib" })
-            Run(root, "dotnet", $"pack {project} -c Release -o \"{feed}\" -p:Version={version} -v q");
-        Directory.CreateDirectory(app);
-        foreach (string f in new[] { "Program.cs", "RaylibViewer.csproj", "Directory.Build.props", "nuget.config" })
-            File.Copy(Path.Combine(root, "samples", "RaylibViewer", f), Path.Combine(app, f));
-        string config = Path.Combine(app, "nuget.config");
-        File.WriteAllText(config, File.ReadAllText(config).Replace("../../build/nuget", feed));
-        string home = Environment.GetFolderPath(Environment.SpecialFolder.UserProfile);
-        Run(app, "dotnet", $"build -c Release -v q -p:ProbeToolVersion={version} " +
-                           $"-p:RestorePackagesPath=\"{Path.Combine(work, "packages")}\" -p:RestoreFallbackFolders=\"{Path.Combine(home, ".nuget", "packages")}\"");
+        (app, _) = LocalFeed.PackAndBuild(root, work, ["managed/ProbeTool", "managed/ProbeTool.Rendering", "managed/ProbeTool.Raylib"],
+            Path.Combine(root, "samples", "RaylibViewer"), ["Program.cs", "RaylibViewer.csproj", "Directory.Build.props", "nuget.config"]);
         Assert.That(File.Exists(Path.Combine(app, "bin", "Release", "net10.0", "runtimes", "linux-x64", "native", "libraylib.so")), Is.True,
                     "raylib's native library comes with the packages");
     }

@@ -1,4 +1,3 @@
-using System.Diagnostics;
 using System.Runtime.CompilerServices;
 
 namespace ProbeTool.Rendering.Tests;
@@ -14,22 +13,8 @@ public class PackagingTests
     private static string RepoRoot([CallerFilePath] string here = "") =>
         Path.GetFullPath(Path.Combine(Path.GetDirectoryName(here)!, "..", "..", ".."));
 
-    private static string Run(string workingDir, string file, string arguments, int timeoutS = 240)
-    {
-        var psi = new ProcessStartInfo(file, arguments)
-        {
-            WorkingDirectory = workingDir, RedirectStandardOutput = true, RedirectStandardError = true, UseShellExecute = false,
-        };
-        psi.Environment["DOTNET_CLI_TELEMETRY_OPTOUT"] = "1";
-        psi.Environment["DOTNET_NOLOGO"] = "1";
-        using var p = Process.Start(psi)!;
-        var stdout = p.StandardOutput.ReadToEndAsync();
-        var stderr = p.StandardError.ReadToEndAsync();
-        if (!p.WaitForExit(timeoutS * 1000)) { p.Kill(true); Assert.Fail($"{file} {arguments}: timed out after {timeoutS} s"); }
-        string output = stdout.Result + stderr.Result;
-        Assert.That(p.ExitCode, Is.EqualTo(0), $"{file} {arguments} failed:\n{output}");
-        return output;
-    }
+    private static string Run(string workingDir, string file, string arguments, int timeoutS = 240) =>
+        ProbeTool.TestSupport.LocalFeed.Run(workingDir, file, arguments, timeoutS);
 
     [Test]
     public void EmbeddingAppBuildsFromTheLocalFeedAndRuns()
@@ -38,26 +23,17 @@ public class PackagingTests
         string native = Path.Combine(root, "build", "native", "libprobetool.so");
         Assert.That(File.Exists(native), Is.True, $"build the native library first ({native})");
         string work = Path.Combine(Path.GetTempPath(), $"probetool-packaging-{Environment.ProcessId}-{DateTime.UtcNow.Ticks}");
-        string feed = Path.Combine(work, "feed"), app = Path.Combine(work, "app");
-        string version = $"0.1.0-test{DateTime.UtcNow:yyyyMMddHHmmss}";
+        string feed = Path.Combine(work, "feed");
         try
         {
-            foreach (string project in new[] { "managed/ProbeTool", "managed/ProbeTool.Rendering" })
-                Run(root, "dotnet", $"pack {project} -c Release -o \"{feed}\" -p:Version={version} -v q");
+            // The sample, as a user would have it, with its nuget.config pointed at a feed of freshly packed packages.
+            var (app, version) = ProbeTool.TestSupport.LocalFeed.PackAndBuild(root, work, ["managed/ProbeTool", "managed/ProbeTool.Rendering"],
+                Path.Combine(root, "samples", "EmbeddingApp"), ["Program.cs", "EmbeddingApp.csproj", "Directory.Build.props", "nuget.config"]);
             var packed = Directory.GetFiles(feed, "*.nupkg").Select(Path.GetFileName).ToList();
             Assert.That(packed, Is.EquivalentTo(new[] { $"ProbeTool.{version}.nupkg", $"ProbeTool.Rendering.{version}.nupkg" }));
             using (var zip = System.IO.Compression.ZipFile.OpenRead(Path.Combine(feed, $"ProbeTool.{version}.nupkg")))
                 Assert.That(zip.Entries.Select(e => e.FullName), Does.Contain("runtimes/linux-x64/native/libprobetool.so"));
 
-            // The sample, as a user would have it, with its nuget.config pointed at this feed.
-            Directory.CreateDirectory(app);
-            foreach (string f in new[] { "Program.cs", "EmbeddingApp.csproj", "Directory.Build.props", "nuget.config" })
-                File.Copy(Path.Combine(root, "samples", "EmbeddingApp", f), Path.Combine(app, f));
-            string config = Path.Combine(app, "nuget.config");
-            File.WriteAllText(config, File.ReadAllText(config).Replace("../../build/nuget", feed));
-            string home = Environment.GetFolderPath(Environment.SpecialFolder.UserProfile);
-            Run(app, "dotnet", $"build -c Release -v q -p:ProbeToolVersion={version} " +
-                               $"-p:RestorePackagesPath=\"{Path.Combine(work, "packages")}\" -p:RestoreFallbackFolders=\"{Path.Combine(home, ".nuget", "packages")}\"");
             // A recorded folder, as `probetool simulate` writes one: the app runs the native probe on it.
             string frames = Path.Combine(work, "frames");
             using (var camera = CameraModel.Create(CameraDescription.FromFov(320, 240, 60)))
