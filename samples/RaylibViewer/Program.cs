@@ -53,8 +53,8 @@ sealed record ViewerOptions
                             is measured); the frames at T1 are shown
           --frames N        frames to show (studio: frames along the orbit) (default 8)
           --width W, --height H   studio frame size (default 640x360)
-          --headless        no visible window (hidden, run under Xvfb); needs --out
-          --out DIR         write each frame as DIR/frame_NNN.png (default out/raylib)
+          --headless        no visible window (hidden; under Xvfb without a display): frames go to --out
+          --out DIR         with --headless: each frame as DIR/frame_NNN.png (default out/raylib)
           --bench N         after the frames: N more renders of the last frame, prints the median frame
                             time, and the upload time of a snapshot per map size
           --help            this text
