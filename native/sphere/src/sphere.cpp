@@ -509,4 +509,26 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     return res;
 }
 
+std::vector<RimEdge> find_rim_edges(const LinearImage& img, const std::vector<cv::Point2d>& outline, double range) {
+    const std::vector<cv::Point2d> normals = outward_normals(outline);
+    std::vector<RimEdge> edges;
+    std::vector<double> peaks;
+    for (size_t i = 0; i < outline.size(); ++i) {
+        EdgeHit hit;
+        if (!find_edge(img, outline[i], normals[i], range, EdgePick::Outermost, hit)) continue;
+        edges.push_back({static_cast<int>(i), outline[i] + normals[i] * hit.offset});
+        peaks.push_back(hit.strength);
+    }
+    if (!peaks.empty()) {
+        std::vector<double> sorted = peaks;
+        std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+        const double typical = sorted[sorted.size() / 2];
+        std::vector<RimEdge> kept;
+        for (size_t k = 0; k < edges.size(); ++k)
+            if (peaks[k] >= 0.1 * typical) kept.push_back(edges[k]);
+        edges.swap(kept);
+    }
+    return edges;
+}
+
 }  // namespace pt

@@ -50,6 +50,12 @@ struct RimEdge {
     cv::Point2d point;  // sub-pixel edge, pixels
 };
 
+// The outermost strong colour edge (linear values, EdgePick::Outermost) along the outward
+// normal of each point of a closed `outline`, within +-range px; edges far weaker than the
+// typical one are dropped as noise. A narrow search around an outline already close to the
+// rim (the ball stage's refinement); measure_rim below finds the rim from a rough guess.
+std::vector<RimEdge> find_rim_edges(const LinearImage& image, const std::vector<cv::Point2d>& outline, double range);
+
 // The ball's rim, measured in one frame around a predicted outline, against any background.
 //
 // A sphere's silhouette is the outermost boundary of its image: inside it the mirror shows
