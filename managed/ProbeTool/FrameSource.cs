@@ -23,6 +23,8 @@ public sealed record SourceOptions
     public int StudioFrameCount { get; init; } = 12;
     /// <summary>Studio: run the orbit back and forth without end.</summary>
     public bool StudioLoop { get; init; }
+    /// <summary>Studio: film the idealised world (every effect of the realistic one off).</summary>
+    public bool StudioIdeal { get; init; }
     /// <summary>Capture on its own thread; live sources then keep only the newest frame when the reader lags.</summary>
     public bool Threaded { get; init; } = true;
     /// <summary>
@@ -46,6 +48,7 @@ public sealed record SourceOptions
         o.studio_rig = StudioRig.ToNative();
         o.studio_frame_count = StudioFrameCount;
         o.studio_loop = StudioLoop ? 1 : 0;
+        o.studio_ideal = StudioIdeal ? 1 : 0;
         o.threaded = Threaded ? 1 : 0;
         return o;
     }

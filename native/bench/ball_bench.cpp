@@ -38,6 +38,7 @@ const Bench& bench() {
     if (b) return *b;
     b = std::make_unique<Bench>();
     StudioOptions o;
+    o.ideal();  // ball_scene.hpp paints its own post, photographer and vignetting
     o.hdri_path = fixtures::hdri("sunset");
     o.supersampling = 1;
     o.threads = 0;

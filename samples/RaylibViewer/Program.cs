@@ -34,6 +34,7 @@ sealed record ViewerOptions
     public bool Headless { get; init; }
     public string Out { get; init; } = "out/raylib";
     public int Frames { get; init; } = 8;
+    public bool Ideal { get; init; }
     public int Width { get; init; } = 640;
     public int Height { get; init; } = 360;
     public int Bench { get; init; }
@@ -53,6 +54,7 @@ sealed record ViewerOptions
                             is measured); the frames at T1 are shown
           --frames N        frames to show (studio: frames along the orbit) (default 8)
           --width W, --height H   studio frame size (default 640x360)
+          --ideal           studio: film the idealised world (no table in the mirror, no post, no camera body, a perfect lens)
           --headless        no visible window (hidden; under Xvfb without a display): frames go to --out
           --out DIR         with --headless: each frame as DIR/frame_NNN.png (default out/raylib)
           --bench N         after the frames: N more renders of the last frame, prints the median frame
@@ -77,6 +79,7 @@ sealed record ViewerOptions
                 case "--scale": o = o with { Scale = float.Parse(Value(), CultureInfo.InvariantCulture) }; break;
                 case "--y-up": o = o with { YUp = true }; yUpGiven = true; break;
                 case "--headless": o = o with { Headless = true }; break;
+                case "--ideal": o = o with { Ideal = true }; break;
                 case "--out": o = o with { Out = Value() }; break;
                 case "--frames": o = o with { Frames = Int(Value()) }; break;
                 case "--width": o = o with { Width = Int(Value()) }; break;
@@ -127,7 +130,7 @@ static class Viewer
         using var source = FrameSource.Open(o.Source, new SourceOptions
         {
             StudioCamera = camera, StudioRig = rig, StudioFrameCount = o.Frames * (o.ExposureCycle?.Length ?? 1), Threaded = false,
-            ExposureCycleS = o.ExposureCycle,
+            ExposureCycleS = o.ExposureCycle, StudioIdeal = o.Ideal,
         });
         var response = source.Response ?? Response.Srgb;
         // The app owns the camera: it reads each frame, shows it, and pushes it to the probe (an AR session would too).

@@ -90,6 +90,7 @@ internal struct PtSourceOptions
     public int threaded;
     public nint exposure_cycle_s;  // const double*, borrowed for pt_source_open
     public int exposure_cycle_count;
+    public int studio_ideal;
 }
 
 /// <summary>pt_frame_info.</summary>

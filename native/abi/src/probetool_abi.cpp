@@ -1130,6 +1130,7 @@ std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_sou
     so.studio.orbit.frame_count = o.studio_frame_count;
     so.studio.orbit.fps = o.fps;
     so.studio.loop = o.studio_loop != 0;
+    so.studio_ideal = o.studio_ideal != 0;
     pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
     if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
     for (int32_t i = 0; i < o.exposure_cycle_count; ++i)

@@ -26,6 +26,9 @@ const double kFovDeg = 50;
 
 StudioOptions studio_options(const std::string& hdri) {
     StudioOptions o;
+    // The scene (ball_scene.hpp) paints its own post, photographer and vignetting into the
+    // radiance and shoots still photos: the studio's own effects off, so none is doubled.
+    o.ideal();
     o.hdri_path = hdri;
     o.supersampling = 2;
     return o;

@@ -325,6 +325,7 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSp
             hdri = "/usr/share/blender/datafiles/studiolights/world/" + hdri + ".exr";
         if (!fs::exists(hdri)) fail(Status::NotFound, "source \"" + spec + "\": " + hdri + ": no such HDRI");
         StudioOptions so;
+        if (o.studio_ideal) so.ideal();
         so.hdri_path = hdri;
         so.rig = o.studio_rig;
         const CameraModel camera = o.studio_camera ? *o.studio_camera : CameraModel::pinhole_from_fov(640, 480, 60);

@@ -661,6 +661,9 @@ typedef struct pt_source_options {
      * NULL / 0: none. */
     const double* exposure_cycle_s;
     int32_t exposure_cycle_count;
+    /* Appended: studio: film the idealised world (StudioOptions::ideal(): no table in the
+     * mirror, no support, no camera body, a perfect lens, no drift, no blur); 0: realistic. */
+    int32_t studio_ideal;
 } pt_source_options;
 
 PT_API void pt_source_options_defaults(pt_source_options* options);

@@ -17,11 +17,11 @@ public class BallCliTests
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), outDir = Path.Combine(root, "out");
         int code = new Commands.SimulateCommand().Build().Parse(
-            ["--out", frames, "--width", "960", "--height", "540", "--frames", "3", "--orbit-radius-m", "0.3",
+            ["--ideal", "--out", frames, "--width", "960", "--height", "540", "--frames", "3", "--orbit-radius-m", "0.3",
              "--orbit-sweep-deg", "0", "--exposure-s", "0.002,0.008,0.032", "--supersampling", "1"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
         code = new Commands.BallCommand().Build().Parse(
-            ["--images", Path.Combine(frames, "frame_*.png"), "--out", outDir, "--exposure-s", "0.002,0.008,0.032",
+            ["--images", Path.Combine(frames, "frame_*.*"), "--out", outDir, "--exposure-s", "0.002,0.008,0.032",
              "--camera", Path.Combine(frames, "camera.cameramodel"), "--env-height", "64", "--rotate-deg", "30"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
         foreach (string f in new[] { "env.exr", "env.hdr", "angular.exr", "confidence.exr", "lighting.json", "ball.json", "preview.png",

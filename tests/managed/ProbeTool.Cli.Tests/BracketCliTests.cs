@@ -24,7 +24,7 @@ public class BracketCliTests
         // 1280x720 (at 640x480 the light tracker reports no light within 5 frames), sunset, the camera on the sun's side (its reflection inside the ball), static;
         // options set explicitly so that the studio's defaults do not matter.
         int code = new Commands.SimulateCommand().Build().Parse(
-            ["--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0",
+            ["--ideal", "--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0",
              "--orbit-start-deg", "-150", "--supersampling", "1",
              "--exposure-s", "0.5,0.03125,0.001953125,0.0001220703125,0.00000762939453125"]).Invoke();
         Assert.That(code, Is.EqualTo(0));

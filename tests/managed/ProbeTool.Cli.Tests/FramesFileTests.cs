@@ -41,7 +41,7 @@ public class FramesFileTests
     [Test]
     public void ExposureAndGainComeFromExifWhenLeftOut()
     {
-        Frames("""{"frames": [{"file": "IMG_1.jpg"}, {"file": "IMG_1.jpg", "exposure_s": 0.5, "gain": 3}]}""");
+        Frames("""{"frames": [{"file": "IMG_1.jpg", "timestamp_s": 0}, {"file": "IMG_1.jpg", "timestamp_s": 0.1, "exposure_s": 0.5, "gain": 3}]}""");
         var entries = ReadAll(_dir);
         Assert.That(entries, Has.Count.EqualTo(2));
         Assert.That(entries[0].ExposureS, Is.EqualTo(1.0 / 125).Within(1e-12));
@@ -52,7 +52,7 @@ public class FramesFileTests
     [Test]
     public void MissingExposureWithoutExifNamesTheFieldAndTheFile()
     {
-        Frames("""{"frames": [{"file": "plain.png"}]}""");
+        Frames("""{"frames": [{"file": "plain.png", "timestamp_s": 0}]}""");
         var e = Assert.Catch<ProbeToolException>(() => ReadAll(_dir));
         Assert.That(e!.Message, Does.Contain("exposure_s").And.Contain("plain.png has no EXIF ExposureTime"));
     }

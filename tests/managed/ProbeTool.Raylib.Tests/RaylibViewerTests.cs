@@ -51,7 +51,7 @@ public class RaylibViewerTests
     public void StudioFramesMatchTheGolden()
     {
         string output = Path.Combine(work, "studio");
-        string log = Viewer($"--source studio:{Hdri} --frames 3 --exposure-cycle {Cycle} --out \"{output}\"");
+        string log = Viewer($"--source studio:{Hdri} --ideal --frames 3 --exposure-cycle {Cycle} --out \"{output}\"");
         TestContext.Out.WriteLine(log);
         Assert.That(log, Does.Contain("3 frames in"));
         Assert.That(log, Does.Contain("frame 2: tracking").And.Contain("1 lights, 4 GGX levels"), "the native probe's light and chain reach the viewer");

@@ -19,10 +19,12 @@ public class BallTests
         string hdri = TestSupport.RequireHdri("courtyard.exr");
         _dir = new TestSupport.TempDir();
         using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 50));
-        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }, camera);
-        var seq = new SequenceOptions { FrameCount = 3, OrbitSweepDeg = 0, OrbitRadiusM = 0.3, TruthEnvHeight = 16, ExposuresS = _exposures };
+        // PNG crops without EXIF on the idealised studio: the binding's contract, not the finder's realism
+        // (tests/native ball_test.cpp films the post, the photographer and vignetting).
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }.Ideal(), camera);
+        var seq = new SequenceOptions { JpegQuality = 0, FrameCount = 3, OrbitSweepDeg = 0, OrbitRadiusM = 0.3, TruthEnvHeight = 16, ExposuresS = _exposures };
         studio.WriteSequence(seq, _dir.Path);
-        _frames = Directory.GetFiles(_dir.Path, "frame_*.png").Order(StringComparer.Ordinal).ToList();
+        _frames = Directory.GetFiles(_dir.Path, "frame_*.*").Order(StringComparer.Ordinal).ToList();
     }
 
     [OneTimeTearDown]

@@ -94,6 +94,7 @@ struct SourceSpecOptions {
     std::optional<CameraModel> studio_camera;  // default: 640x480 pinhole, 60 deg
     Rig studio_rig;
     StudioSourceOptions studio;
+    bool studio_ideal = false;  // film StudioOptions::ideal() instead of the realistic world
 };
 
 // "camera:N", "studio:<hdri name in Blender's studiolights, or an .exr path>", a folder
