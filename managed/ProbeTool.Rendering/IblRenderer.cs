@@ -8,7 +8,7 @@ using PixelType = Silk.NET.OpenGL.PixelType;
 /// <summary>
 /// Renders virtual objects lit by image-based lighting over the camera frame, offscreen, into a
 /// framebuffer of the camera's size. Frames: marker frame M (world, metres, +z up out of the tag)
-/// and OpenCV camera frame (+x right, +y down, +z forward); see DESIGN.md.
+/// and OpenCV camera frame (+x right, +y down, +z forward); see docs/conventions.md.
 /// All methods must be called on the thread where <see cref="GlContext"/> was made current.
 /// </summary>
 public sealed unsafe class IblRenderer : IDisposable

@@ -1,6 +1,6 @@
 namespace ProbeTool.Rendering;
 
-/// <summary>GLSL 330 core sources. Frames: "M" = marker frame (world), see DESIGN.md.</summary>
+/// <summary>GLSL 330 core sources. Frames: "M" = marker frame (world), see docs/conventions.md.</summary>
 internal static class Shaders
 {
     public const int MaxLights = 8;

@@ -19,7 +19,7 @@ public readonly partial record struct Light
         new(light.Direction, light.Irradiance, angularRadiusDeg);
 
     /// <summary>
-    /// The brightest texel of an equirectangular RGB map (DESIGN.md layout) as a light: its direction,
+    /// The brightest texel of an equirectangular RGB map (docs/conventions.md layout) as a light: its direction,
     /// and the irradiance of the texels within <paramref name="angularRadiusDeg"/> of it that are
     /// brighter than <paramref name="thresholdFraction"/> of the peak (radiance x texel solid angle),
     /// gathered within <paramref name="gatherRadiusDeg"/> (at least one texel) of it.

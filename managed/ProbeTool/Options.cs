@@ -23,7 +23,7 @@ public sealed record StudioOptions
     private static readonly Lazy<PtStudioOptions> s_native = new(NativeDefaults.Studio, LazyThreadSafetyMode.PublicationOnly);
     private static PtStudioOptions D => s_native.Value;
 
-    /// <summary>Equirectangular EXR used as the world (rows map to the DESIGN convention: row 0 = zenith +z).</summary>
+    /// <summary>Equirectangular EXR used as the world (rows map to docs/conventions.md: row 0 = zenith +z).</summary>
     public string? HdriPath { get; init; } = HdriOf(D);
 
     /// <summary>Rotation of the HDRI about +z, degrees.</summary>

@@ -28,7 +28,7 @@ TEST(ImageIo, ReadsEveryBlenderHdriWithDwab) {
 }
 
 TEST(ImageIo, NegativesFromCompressionAreCountedAndZeroed) {
-    // The DESIGN brief: these files hold small negative values. At least one must, or the
+    // blender-data's DWAB HDRIs hold small negative values. At least one must, or the
     // loader's policy is untested on real data.
     int64_t negatives = 0;
     for (const char* name : fixtures::kHdris) {

@@ -274,7 +274,7 @@ typedef struct pt_studio pt_studio;
 
 typedef struct pt_studio_options {
     uint32_t struct_size;
-    const char* hdri_path;      /* equirect EXR; its rows map to the DESIGN convention */
+    const char* hdri_path;      /* equirect EXR; its rows map to docs/conventions.md */
     double env_rotation_deg;    /* rotation of the HDRI about +z */
     double env_scale;           /* multiplies the HDRI's radiance */
     pt_rig rig;

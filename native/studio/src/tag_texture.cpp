@@ -14,7 +14,7 @@ TagPattern make_tag_pattern(const std::string& family, int id) {
         fail(Status::InvalidArgument, "marker.id: " + std::to_string(id) + " is not in " + family + " (0.." +
                                           std::to_string(fam->ncodes - 1) + ")");
     pattern.black_cells = fam->width_at_border;
-    // libapriltag draws the printed tag; its first row is the tag's top edge (DESIGN.md).
+    // libapriltag draws the printed tag; its first row is the tag's top edge (docs/conventions.md).
     image_u8_t* img = apriltag_to_image(fam.get(), id);
     pattern.cells.create(img->height, img->width, CV_8U);
     for (int32_t y = 0; y < img->height; ++y)

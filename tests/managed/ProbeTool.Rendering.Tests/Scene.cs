@@ -12,7 +12,7 @@ internal static class Scene
     public static (double[] R, double[] t) LookAt(Vector3 eye, Vector3 target, Vector3 up) =>
         Scenes.SyntheticFrames.LookAt(eye, target, up);
 
-    /// <summary>Direction of texel (u, v) in the DESIGN.md equirect layout.</summary>
+    /// <summary>Direction of texel (u, v) in the docs/conventions.md equirect layout.</summary>
     /// <remarks>The test's own copy of docs/conventions.md's layout: an independent reference, not the library's.</remarks>
     public static Vector3 Direction(int u, int v, int width, int height)
     {
@@ -23,7 +23,7 @@ internal static class Scene
     /// <summary>An equirect map whose radiance is f(direction).</summary>
     public static float[] Environment(int height, Func<Vector3, Vector3> f) => Scenes.SyntheticFrames.Environment(height, f);
 
-    /// <summary>The SH9 basis of DESIGN/renderer docs.</summary>
+    /// <summary>The SH9 basis of docs/conventions.md.</summary>
     /// <remarks>The test's own SH9 basis (Y00 = 0.282095, the renderer's order): an independent reference.</remarks>
     public static float[] Basis(Vector3 d) =>
     [

@@ -133,6 +133,6 @@ public class ImageTests
             if (r.NegativeCount > 0)
                 Assert.That(r.MostNegative, Is.LessThan(0), f);
         }
-        Assert.That(negatives, Is.GreaterThan(0), "DESIGN.md: DWAB leaves small negative values in these files");
+        Assert.That(negatives, Is.GreaterThan(0), "DWAB compression leaves small negative values in these files");
     }
 }

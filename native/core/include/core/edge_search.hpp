@@ -1,6 +1,6 @@
 #pragma once
 // Sub-pixel edges along a line, in linear values: the response is inverted per 8-bit code
-// before interpolating (DESIGN.md: an antialiased edge filmed through a gamma curve has its
+// before interpolating (docs/conventions.md: an antialiased edge filmed through a gamma curve has its
 // 50% code away from the geometric edge - toward the dark side by ~0.2 px for sRGB - while
 // the gradient maximum of the linear values is on it).
 #include "core/response.hpp"

@@ -1,5 +1,5 @@
 #pragma once
-// The world environment map of DESIGN.md: equirectangular in the marker frame, width =
+// The world environment map of docs/conventions.md: equirectangular in the marker frame, width =
 // 2 x height, row 0 the zenith (+z), azimuth from +x toward +y, RGB float (CV_32FC3).
 #include "core/math.hpp"
 #include <opencv2/core.hpp>

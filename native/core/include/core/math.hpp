@@ -1,6 +1,6 @@
 #pragma once
-// Small geometry shared by the stages: OpenCV's fixed-size types, plus the pose of the
-// DESIGN convention (x_c = R x_m + t).
+// Small geometry shared by the stages: OpenCV's fixed-size types, plus the pose convention of
+// docs/conventions.md (x_c = R x_m + t).
 #include <opencv2/core.hpp>
 #include <cmath>
 

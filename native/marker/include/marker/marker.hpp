@@ -6,7 +6,7 @@
 // Corner order (the one every ProbeTool API uses): corner i is marker_corners_m(size)[i],
 //   0 = (-s/2, -s/2, 0)  bottom-left      1 = (+s/2, -s/2, 0)  bottom-right
 //   2 = (+s/2, +s/2, 0)  top-right        3 = (-s/2, +s/2, 0)  top-left
-// in the marker frame of DESIGN.md (+x right, +y toward the top edge = first row of
+// in the marker frame of docs/conventions.md (+x right, +y toward the top edge = first row of
 // apriltag_to_image's image, +z out of the face; s = edge of the black square). That is
 // counter-clockwise seen from +z, and it is exactly libapriltag's p[0..3] (tested against
 // the studio's truth in marker_test.cpp), so no reordering happens.

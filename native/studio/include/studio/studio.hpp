@@ -120,7 +120,7 @@ public:
     // The lens's vignetting factor at a pixel, in (0, 1].
     double vignetting_at(double x, double y) const;
 
-    cv::Mat truth_environment(int height) const;  // in M, DESIGN convention
+    cv::Mat truth_environment(int height) const;  // in M, docs/conventions.md
     DominantLight dominant_light() const;
     // An exposure at which a white sheet on the table reads about 0.5 linear.
     double suggested_exposure() const;
