@@ -93,7 +93,24 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
     ++frames_;
 }
 
-MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a,
+// A held frame's own bounds, from its codes: clipped (bit per channel at or above high_code) and
+// dim (every channel at or below compare_low_code), as the map's clipped() and dim() say them.
+static void code_bounds(const UnwrapResult& f, const AccumulatorOptions& o, cv::Mat& clipped, cv::Mat& dim) {
+    clipped.release(), dim.release();
+    if (f.code_max.empty()) return;
+    clipped = cv::Mat(f.code_max.size(), CV_8U, cv::Scalar(0));
+    dim = clipped.clone();
+    for (int v = 0; v < f.code_max.rows; ++v) {
+        const cv::Vec3b* hi = f.code_max.ptr<cv::Vec3b>(v);
+        for (int u = 0; u < f.code_max.cols; ++u) {
+            for (int k = 0; k < 3; ++k)
+                if (hi[u][k] >= o.hdr_high_code) clipped.at<uint8_t>(v, u) |= static_cast<uint8_t>(1u << k);
+            dim.at<uint8_t>(v, u) = std::max({hi[u][0], hi[u][1], hi[u][2]}) <= o.compare_low_code;
+        }
+    }
+}
+
+MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const cv::Mat& dim_a,
                                          const UnwrapResult& b, double dark_bound) const {
     const cv::Mat& env_b = b.env;
     const cv::Mat& conf_b = b.confidence;
@@ -109,9 +126,13 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
         const float* ca = conf_a.ptr<float>(v);
         const float* cb = conf_b.ptr<float>(v);
         const uint8_t* clip_a = clipped_a.empty() ? nullptr : clipped_a.ptr<uint8_t>(v);
+        const uint8_t* dark_a = dim_a.empty() ? nullptr : dim_a.ptr<uint8_t>(v);
         const cv::Vec3b* hi = codes ? b.code_max.ptr<cv::Vec3b>(v) : nullptr;
         for (int u = 0; u < env_a.cols; ++u) {
             if (ca[u] < cmin || cb[u] < cmin) continue;
+            // Only dim samples in the reference (a short exposure's shadows): its 8-bit steps and
+            // JPEG's near-black errors exceed the thresholds, so it says nothing about change.
+            if (dark_a && dark_a[u] && !(clip_a && clip_a[u])) continue;
             double a_l = luma(ea[u]), b_l = luma(eb[u]);
             // What the newcomer allows: [b, inf) clipped, [0, max(b, dark_bound)] dim, else b.
             if (hi) {
@@ -148,7 +169,7 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
 }
 
 MapChange WorldAccumulator::compare(const UnwrapResult& f, double dark_bound) const {
-    return compare_maps(environment(), confidence(), clipped(), f, dark_bound);
+    return compare_maps(environment(), confidence(), clipped(), dim(), f, dark_bound);
 }
 
 AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change, double dark_bound) {
@@ -161,7 +182,11 @@ AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* cha
     }
     // A large change counts only while the held frames agree with each other; an occluder
     // that moves, or flicker, starts the count again.
-    if (!held_.empty() && compare_maps(held_.back().env, held_.back().confidence, cv::Mat(), f, dark_bound).large) held_.clear();
+    if (!held_.empty()) {
+        cv::Mat held_clipped, held_dim;
+        code_bounds(held_.back(), options_, held_clipped, held_dim);
+        if (compare_maps(held_.back().env, held_.back().confidence, held_clipped, held_dim, f, dark_bound).large) held_.clear();
+    }
     UnwrapResult held;
     held.env = f.env.clone();
     held.confidence = f.confidence.clone();
@@ -199,6 +224,21 @@ cv::Mat WorldAccumulator::clipped() const {
         for (int u = 0; u < sum_.cols; ++u)
             for (int k = 0; k < 3; ++k)
                 if (cw[u][k] > 0 && vw[u][k] < cw[u][k]) o[u] |= static_cast<uint8_t>(1u << k);
+    }
+    return out;
+}
+
+cv::Mat WorldAccumulator::dim() const {
+    // The mean normalised hat of a texel's samples (valid / coverage) below that of compare_low_code.
+    const int lo = options_.hdr_low_code, hi = options_.hdr_high_code;
+    const float limit = hat_weight(options_.compare_low_code, lo, hi) / hat_weight((lo + hi) / 2, lo, hi);
+    cv::Mat out(sum_.size(), CV_8U, cv::Scalar(0));
+    for (int v = 0; v < sum_.rows; ++v) {
+        const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
+        const float* w = weight_.ptr<float>(v);
+        uint8_t* o = out.ptr<uint8_t>(v);
+        for (int u = 0; u < sum_.cols; ++u)
+            o[u] = w[u] > 1e-6f && std::max({vw[u][0], vw[u][1], vw[u][2]}) < limit * w[u];
     }
     return out;
 }

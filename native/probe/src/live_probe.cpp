@@ -256,9 +256,25 @@ bool LiveProbe::next_frame(Frame& f) {
 void LiveProbe::run() {
     Frame f;
     try {
+        ProbeResult last;
         while (next_frame(f)) {
-            const ProbeResult r = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
-            publish(r, f);
+            last = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
+            publish(last, f);
+        }
+        // The end of a finite source (a recording): frames kept for their bracket's tracked member
+        // take its pose now, as `probetool probe` does; published as the last frame's snapshot with
+        // the merged count (no frames.jsonl line: no frame was read).
+        bool ended = false;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            ended = source_ && !stopping_ && counters_.processed > 0;
+        }
+        if (ended) {
+            const int merged = probe_.flush();
+            if (merged > 0) {
+                last.deferred_merged += merged;
+                publish(last, f, false);
+            }
         }
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = stopping_ ? LiveState::Stopped : LiveState::Finished;
@@ -271,7 +287,7 @@ void LiveProbe::run() {
     changed_.notify_all();
 }
 
-void LiveProbe::publish(const ProbeResult& r, const Frame& f) {
+void LiveProbe::publish(const ProbeResult& r, const Frame& f, bool frame_line) {
     std::shared_ptr<const LiveSnapshot> previous = latest();
     auto s = std::make_shared<LiveSnapshot>();
     s->sequence = previous ? previous->sequence + 1 : 1;
@@ -283,7 +299,8 @@ void LiveProbe::publish(const ProbeResult& r, const Frame& f) {
     s->frame_info.truth_T_cm = f.truth_T_cm;
     s->reason = describe_probe_state(r, probe_.options());
     s->has_map = probe_.has_map();
-    if (s->has_map && (r.updated || !previous || !previous->has_map)) {
+    const bool map_changed = r.updated || r.deferred_merged > 0 || !frame_line;
+    if (s->has_map && (map_changed || !previous || !previous->has_map)) {
         const auto t = Clock::now();
         s->environment = probe_.environment();
         s->confidence = probe_.confidence();
@@ -306,7 +323,7 @@ void LiveProbe::publish(const ProbeResult& r, const Frame& f) {
     }
     s->has_lighting = probe_.has_lighting();
     if (s->has_lighting) s->lighting = probe_.lighting();
-    if (!options_.frames_jsonl.empty()) append_frame_line(r, f, s->has_lighting ? &s->lighting : nullptr, options_.frames_jsonl);
+    if (frame_line && !options_.frames_jsonl.empty()) append_frame_line(r, f, s->has_lighting ? &s->lighting : nullptr, options_.frames_jsonl);
     {
         std::lock_guard<std::mutex> lock(mutex_);
         ++counters_.processed;

@@ -32,7 +32,9 @@
 // The change test takes the bounds into account, so exposures of one scene agree: a texel
 // clipped in the frame (a lower bound) or dim (max code <= compare_low_code: at most
 // `dark_bound`, the radiance of that code at the frame's exposure) compares as the map's
-// value clamped into what the frame allows; a texel clipped in the map likewise.
+// value clamped into what the frame allows; a texel clipped in the map likewise; a texel the map
+// holds only from dim samples (dim(): a short exposure's shadows, whose 8-bit steps and JPEG
+// errors are tens of per cent) is left out, so a longer exposure that measures it is no change.
 #include "unwrap/unwrap.hpp"
 
 #include <opencv2/core.hpp>
@@ -89,6 +91,9 @@ public:
     // CV_8U, bit c set where channel c has only clipped samples left (beyond a negligible
     // decayed rest): the radiance there is a lower bound.
     cv::Mat clipped() const;
+    // CV_8U, 1 where the texel's samples were all dim (their mean HDR weight below that of
+    // compare_low_code: a short exposure's shadows): the change test leaves it out.
+    cv::Mat dim() const;
     // Solid-angle weighted mean of confidence() over the sphere of directions, [0, 1].
     double mean_confidence() const;
     int64_t frames_blended() const { return frames_; }
@@ -99,8 +104,8 @@ public:
 private:
     // a: the reference (clipped_a: its clip bits, may be empty); b: the newcomer, whose codes
     // (if any) and dark_bound bound its values.
-    MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const UnwrapResult& b,
-                           double dark_bound) const;
+    MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const cv::Mat& dim_a,
+                           const UnwrapResult& b, double dark_bound) const;
     AccumulatorOptions options_;
     double decay_;
     cv::Mat sum_;     // CV_32FC3, sum of w L per channel (w = c, x hat with codes)

@@ -67,7 +67,9 @@ class LiveProbe {
 public:
     // Push mode.
     LiveProbe(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live);
-    // Source mode: the worker reads `source` until its end (or max_frames, or stop()).
+    // Source mode: the worker reads `source` until its end (or max_frames, or stop()). At the end
+    // (not on stop()) frames kept for a bracket's tracked member are merged (Probe::flush) and, if
+    // any were, one more snapshot is published before the state turns Finished.
     // `response_given`: probe.response came from a file and wins over the source's.
     LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& camera, const Rig& rig, ProbeOptions probe,
               const LiveProbeOptions& live, bool response_given);
@@ -93,7 +95,8 @@ private:
     void start(int env_height);  // the chain, the frames.jsonl file, the worker
     void run();
     bool next_frame(Frame& f);
-    void publish(const ProbeResult& r, const Frame& f);
+    // frame_line: append r's frames.jsonl line (false for the end-of-source flush, which read no frame).
+    void publish(const ProbeResult& r, const Frame& f, bool frame_line = true);
     std::unique_ptr<FrameSource> source_;
     ThreadedSource* threaded_ = nullptr;
     Probe probe_;
