@@ -1242,7 +1242,7 @@ PT_API pt_status pt_live_probe_push(pt_live_probe* probe, const void* pixels, in
 
 typedef enum pt_live_state {
     PT_LIVE_RUNNING = 0,
-    PT_LIVE_FINISHED = 1, /* the source ended (or max_frames) */
+    PT_LIVE_FINISHED = 1, /* the source ended (or max_frames); bracket frames kept for a tracked member were merged first, as pt_probe_flush does */
     PT_LIVE_FAULTED = 2,  /* the worker failed: pt_live_stats.error says why */
     PT_LIVE_STOPPED = 3
 } pt_live_state;

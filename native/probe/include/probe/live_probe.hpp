@@ -68,7 +68,7 @@ public:
     // Push mode.
     LiveProbe(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live);
     // Source mode: the worker reads `source` until its end (or max_frames, or stop()). At the end
-    // (not on stop()) frames kept for a bracket's tracked member are merged (Probe::flush) and, if
+    // (the source's or max_frames; not on stop()) frames kept for a bracket's tracked member are merged (Probe::flush) and, if
     // any were, one more snapshot is published before the state turns Finished.
     // `response_given`: probe.response came from a file and wins over the source's.
     LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& camera, const Rig& rig, ProbeOptions probe,
