@@ -7,7 +7,7 @@ public enum LightProbeState
 {
     /// <summary>Processing frames (or waiting for the next).</summary>
     Running = 0,
-    /// <summary>The source ended (or <see cref="LightProbeOptions.MaxFrames"/> were read). The last snapshot stays.</summary>
+    /// <summary>The source ended (or <see cref="LightProbeOptions.MaxFrames"/> were read). Bracket frames kept for a tracked member were merged first (as <c>probetool probe</c> does); the last snapshot, with that map, stays.</summary>
     Finished = 1,
     /// <summary>The worker failed; <see cref="LightProbe.Error"/> says why. The last good snapshot stays readable.</summary>
     Faulted = 2,

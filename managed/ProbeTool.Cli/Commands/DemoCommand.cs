@@ -33,11 +33,18 @@ internal sealed class DemoCommand : ICliCommand
         Description = "Film the idealised studio (no table in the mirror, no support, no camera body, perfect lens, no white balance drift or motion blur, PNG frames) instead of the realistic default.",
     };
 
+    private readonly Option<int?> _jpegQuality = new("--jpeg-quality")
+    {
+        Description = "Frames (and the bracket) as JPEG of this quality (1..100) with EXIF; 0: PNG [default: 85; --ideal: 0]. " +
+                      "JPEG smears the sun's pixel or two on the ball in gamma space, which costs the bracket's sun a fifth of its energy.",
+        HelpName = "Q",
+    };
+
     public Command Build()
     {
         var command = new Command("demo",
             "Run the main job on the embedded default: studio frames -> exact unwrap -> a lit virtual object over the frame.");
-        foreach (Option o in new Option[] { _out, _hdri, _frames, _width, _height, _envHeight, _bracket, _ideal })
+        foreach (Option o in new Option[] { _out, _hdri, _frames, _width, _height, _envHeight, _bracket, _ideal, _jpegQuality })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -47,10 +54,12 @@ internal sealed class DemoCommand : ICliCommand
     {
         var settings = new FirstLitFrameSettings(
             Inputs.ExistingFile("--hdri", parse.GetValue(_hdri)!), parse.GetValue(_width), parse.GetValue(_height),
-            parse.GetValue(_frames), parse.GetValue(_envHeight), BracketFrames: parse.GetValue(_bracket), Ideal: parse.GetValue(_ideal));
+            parse.GetValue(_frames), parse.GetValue(_envHeight), BracketFrames: parse.GetValue(_bracket), Ideal: parse.GetValue(_ideal),
+            JpegQuality: parse.GetValue(_jpegQuality));
         Inputs.Require(settings.Width >= 16 && settings.Height >= 16, $"--width/--height {settings.Width}x{settings.Height}: must be at least 16x16");
         Inputs.Require(settings.Frames >= 1, $"--frames {settings.Frames}: must be >= 1");
         Inputs.Require(settings.EnvHeight is >= 8 and <= 4096, $"--env-height {settings.EnvHeight}: must be in 8..4096");
+        Inputs.Require(settings.JpegQuality is null or (>= 0 and <= 100), $"--jpeg-quality {settings.JpegQuality}: must be 0 (PNG) or 1..100");
         Inputs.Require(settings.BracketFrames is >= 0 and <= 8, $"--bracket-frames {settings.BracketFrames}: must be in 0..8");
         string outDir = Path.GetFullPath(parse.GetValue(_out)!);
 

@@ -14,8 +14,10 @@ namespace ProbeTool.Cli.Demo;
 /// <param name="BracketFrames">Frames of the exposure bracket that lights the object (each 4 stops
 /// shorter than the last, from frame 0's exposure); below 2, frame 0's unwrap lights it alone.</param>
 /// <param name="Ideal">The idealised studio (every effect of the realistic world off, PNG frames) instead of the default world.</param>
+/// <param name="JpegQuality">Frames as JPEG of this quality, 0: PNG; null: the studio's default (PNG when ideal).</param>
 internal sealed record FirstLitFrameSettings(string Hdri, int Width = 1280, int Height = 720, int Frames = 8,
-                                             int EnvHeight = 128, ulong Seed = 1, int BracketFrames = 4, bool Ideal = false);
+                                             int EnvHeight = 128, ulong Seed = 1, int BracketFrames = 4, bool Ideal = false,
+                                             int? JpegQuality = null);
 
 /// <summary>What <see cref="FirstLitFrame.Run"/> wrote and measured.</summary>
 internal sealed record FirstLitFrameResult(
@@ -64,7 +66,7 @@ internal static class FirstLitFrame
         if (s.Ideal)
             studioOptions = studioOptions.Ideal();
         using var studio = Studio.Create(studioOptions, camera);
-        int jpegQuality = s.Ideal ? 0 : new SequenceOptions().JpegQuality;
+        int jpegQuality = s.JpegQuality ?? (s.Ideal ? 0 : new SequenceOptions().JpegQuality);
         var sequence = new SequenceOptions { FrameCount = s.Frames, Seed = s.Seed, JpegQuality = jpegQuality };
         var watch = Stopwatch.StartNew();
         studio.WriteSequence(sequence, framesDir, new StageProgress(progress, 0.0, 0.8, "studio"), token);

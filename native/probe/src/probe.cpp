@@ -151,7 +151,7 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
 void Probe::reset() {
     accumulator_.reset();
     tracker_.reset();
-    tracked_ = previous_ = Tracked();
+    tracked_ = previous_ = metered_ = Tracked();
     deferred_.clear();
     lighting_ = LightingFrame();
     have_lighting_ = false;
@@ -344,6 +344,10 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
     return ProbeState::Tracking;
 }
 
+const Probe::Tracked& Probe::sphere_reference(const Tracked& member) const {
+    return metered_.index >= 0 && std::abs(member.index - metered_.index) <= 4 * std::max(1, hold_window()) ? metered_ : member;
+}
+
 void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
     const int window = hold_window();
     // Two tracked frames, moving: each kept frame's pose on the path through them.
@@ -354,7 +358,7 @@ void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
                                 : member.marker.pose;
         MarkerReading mk;
         SphereReading sp;
-        carry(member, pose, mk, sp);
+        carry(sphere_reference(member), pose, mk, sp);
         ProbeResult scratch;
         merge_frame(d.rgb, cv::Mat(), d.exposure_s, d.gain, mk, sp, true, scratch);
         r.deferred_merged += scratch.updated;
@@ -439,7 +443,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
         const Pose pose = moved(previous_.marker.pose, tracked_.marker.pose)
                               ? pose_along(previous_.marker.pose, previous_.index, tracked_.marker.pose, tracked_.index, r.index)
                               : tracked_.marker.pose;
-        carry(tracked_, pose, mk, held_sphere);
+        carry(sphere_reference(tracked_), pose, mk, held_sphere);
         r.pose_held = true;
     }
     const double marker_ms = ms_since(t);
@@ -477,6 +481,11 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
         tracked_ = {mk, sp, r.index, exposure};
     }
     const ProbeState state = merge_frame(rgb, grey, exposure_s, gain, mk, sp, hold, r);
+    if (!hold && sp.valid && r.ball_pixels > 0) {
+        tracked_.in_range = 1 - r.dark_fraction - r.bright_fraction;
+        const bool stale = metered_.index < 0 || r.index - metered_.index > 4 * std::max(1, hold_window());
+        if (stale || tracked_.in_range >= metered_.in_range - 0.02) metered_ = tracked_;
+    }
     if (state == ProbeState::Tracking && !hold && !deferred_.empty()) merge_deferred(tracked_, r);
     if ((r.updated || r.deferred_merged > 0) && options_.lighting) {
         t = Clock::now();

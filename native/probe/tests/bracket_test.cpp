@@ -163,7 +163,7 @@ TEST(RecordedBracket, JpegSmearsTheSunsPixel) {
     // Why the recorded bracket keeps only ~2/3 of the sun: the same bracket (2x2 supersampled, so
     // that a sun of a pixel or two is not hit-or-miss) as PNG and as JPEG q85, merged at the true
     // poses (merge_directions: no tracking, no sphere fit), against the truth. PNG measured 0.86,
-    // JPEG 0.54 (q95: 0.69); the JPEG's shortest frame's brightest code 17 against the PNG's 55.
+    // JPEG 0.33; the JPEG's shortest frame's brightest code 15 against the PNG's 55.
     // Asserted: JPEG at least 0.2 below PNG, PNG within 20 % of the truth (the sun's footprint
     // on the ball at 128 rows).
     double ratio[2] = {0, 0};
@@ -239,14 +239,16 @@ double auto_exposure_at(const Studio& studio, const Pose& pose, int code) {
 struct OneView {
     Studio studio;
     Pose pose;
-    explicit OneView(const std::string& hdri) : studio(with_hdri(hdri), CameraModel::pinhole_from_fov(640, 480, 60)) {
+    explicit OneView(const std::string& hdri, double table_albedo = 0.45)
+        : studio(with_hdri(hdri, table_albedo), CameraModel::pinhole_from_fov(640, 480, 60)) {
         SequenceOptions s;
         s.frame_count = 1;
         pose = orbit_poses(studio.options().rig, s)[0];
     }
-    static StudioOptions with_hdri(const std::string& hdri) {
+    static StudioOptions with_hdri(const std::string& hdri, double table_albedo) {
         StudioOptions o = sunset_options();
         o.hdri_path = fixtures::hdri(hdri);
+        o.table_albedo = Vec3(table_albedo, table_albedo, table_albedo);
         return o;
     }
 };
@@ -346,6 +348,52 @@ TEST(ClippedFrame, MostlyClippedBallFillsTheMap) {
     const ProbeResult before = old.process(frame, 0, t);
     EXPECT_TRUE(before.state == ProbeState::TooBright || r.bright_fraction <= 0.6) << probe_state_name(before.state);
     std::printf("with the old rule (refuse above 60 %% saturated): %s, map %s\n", probe_state_name(before.state), old.has_map() ? "filled" : "empty");
+}
+
+TEST(ClippedFrame, MidGreyAutoExposureUnderABrightSky) {
+    // The case as a camera makes it: one 640x480 frame at the exposure that puts the
+    // frame's median at code 120 (auto exposure), the frame mostly a dark table (albedo 0.03:
+    // black cloth, asphalt) under the courtyard's sky, so the sky the ball mirrors clips. The
+    // realistic default. The frame goes into the map (tracking), its state says how much of the
+    // ball clipped (at least a third: the case), its in-range texels are measured against the
+    // truth (median relative error within 25 %: the unwrap's own error on the realistic world,
+    // the mirrored table's parallax and the photographer, 20-25 % below the horizon; measured
+    // below), its clipped texels of the sky (5 deg above the horizon and up: below it the near
+    // table's parallax puts the mirrored sky where the truth has the dark table, 8x) are lower
+    // bounds of the truth (p95 of bound / truth below 1.25, the same unwrap error), and the map
+    // covers what the ball shows (above 85 % of the sphere of directions, clipped texels included).
+    const OneView view("courtyard", 0.03);
+    const Studio& studio = view.studio;
+    const StudioOptions& o = studio.options();
+    const double t = auto_exposure_at(studio, view.pose, 120);
+    Probe probe(studio.camera(), o.rig, probe_options(o));
+    const ProbeResult r = probe.process(studio.render(view.pose, t, 9), 0, t);
+    ASSERT_EQ(r.state, ProbeState::Tracking) << probe_state_name(r.state);
+    const cv::Mat env = probe.environment(), conf = probe.confidence(), clipped = probe.accumulator().clipped();
+    const cv::Mat truth = studio.truth_environment(env.rows);
+    std::vector<double> rel, over;
+    double seen = 0;
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u) {
+            if (conf.at<float>(v, u) <= 0) continue;
+            seen += envmap_texel_solid_angle(v, env.cols, env.rows);
+            const double e = luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))), g = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u)));
+            if (g <= 0) continue;
+            if (!clipped.at<uint8_t>(v, u)) rel.push_back(std::fabs(e - g) / g);
+            else if (envmap_direction(u, v, env.cols, env.rows)[2] > std::sin(deg2rad(5))) over.push_back(e / g);
+        }
+    ASSERT_GT(rel.size(), 200u);
+    ASSERT_GT(over.size(), 200u);
+    std::sort(rel.begin(), rel.end());
+    std::sort(over.begin(), over.end());
+    const double median = rel[rel.size() / 2], p95 = over[over.size() * 95 / 100], coverage = seen / (4 * kPi);
+    std::printf("mid-grey auto exposure %.4g s (frame median code 120), table albedo 0.03: %s, ball clipped %.3f, dark %.3f; map coverage "
+                "%.3f of the sphere, %zu measured texels (median relative error vs truth %.3f), %zu clipped in the sky (p95 bound / truth %.3f)\n",
+                t, probe_state_name(r.state), r.bright_fraction, r.dark_fraction, coverage, rel.size(), median, over.size(), p95);
+    EXPECT_GE(r.bright_fraction, 1.0 / 3) << "the case must clip much of the ball";
+    EXPECT_LT(median, 0.25);
+    EXPECT_LT(p95, 1.25);
+    EXPECT_GT(coverage, 0.85);
 }
 
 TEST(ClippedFrame, NothingUsableLeavesTheMapUntouched) {
@@ -521,15 +569,15 @@ private:
 }  // namespace
 
 TEST(RecordedBracket, LiveProbeFlushesAtTheSourcesEnd) {
-    // The longest exposure, then the three shortest: only the first reads its tag, so with one
+    // The longest exposure, then the two shortest: only the first reads its tag, so with one
     // tracked frame (no velocity) the short ones are kept for a tracked member that never comes.
     // At the source's end the live probe merges them at the tracked pose, as `probetool probe`
     // does, and publishes that map: the same map as Probe + flush (bit for bit: the same frames
     // through the same code), with the sun (above half the truth's energy, as KeepsTheSun...
     // asserts for JPEG frames; without the flush the short frames and the sun are missing), and
-    // no frames.jsonl line for the flush (4 frames, 4 lines).
+    // no frames.jsonl line for the flush (3 frames, 3 lines).
     StaticBracket b("live_probe_flush");
-    const std::vector<int> order = {0, 2, 3, 4};
+    const std::vector<int> order = {0, 3, 4};
     std::vector<cv::Mat> images;
     std::vector<double> exposures;
     for (int k : order) images.push_back(b.frames[k]), exposures.push_back(b.exposures[k]);

@@ -20,7 +20,7 @@ public class ProbeCliVsLightProbeTests
         string frames = Path.Combine(root, "frames"), cli = Path.Combine(root, "cli");
         const string cycle = "0.1,0.003,0.0001"; // a bracket cycled frame by frame: the sun keeps its energy
         Assert.That(new Commands.SimulateCommand().Build().Parse(
-            ["--ideal", "--out", frames, "--hdri", "/usr/share/blender/datafiles/studiolights/world/sunset.exr", "--frames", "9",
+            ["--out", frames, "--hdri", "/usr/share/blender/datafiles/studiolights/world/sunset.exr", "--frames", "9",
              "--width", "640", "--height", "480", "--exposure-s", cycle, "--orbit-sweep-deg", "40", "--supersampling", "1"]).Invoke(), Is.EqualTo(0));
         string cameraPath = Path.Combine(frames, "camera.cameramodel"), rigPath = Path.Combine(frames, "rig.json");
         Assert.That(new Commands.ProbeCommand().Build().Parse(

@@ -20,8 +20,8 @@ public class LightProbeTests
     {
         string hdri = TestSupport.RequireHdri("sunset.exr");
         _camera = CameraModel.Create(CameraDescription.FromFov(W, H, 60));
-        // The idealised studio: these tests compare the embedding with the probe, not the probe with the world.
-        _studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }.Ideal(), _camera);
+        // The studio's realistic default (JPEG frames, the table and the photographer in the mirror, ...).
+        _studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }, _camera);
         _seqDir = new TestSupport.TempDir();
         // A bracket cycled frame by frame, so that the sun keeps its energy and becomes a light.
         _studio.WriteSequence(new SequenceOptions { FrameCount = 9, TruthEnvHeight = EnvH, OrbitSweepDeg = 40, ExposuresS = Cycle },
@@ -118,7 +118,7 @@ public class LightProbeTests
         var truth = _studio.DominantLight();
         using var probe = LightProbe.Open("studio:sunset", _camera, new Rig(), new LightProbeOptions
         {
-            Probe = Options, Source = new SourceOptions { StudioFrameCount = 9, ExposureCycleS = Cycle, StudioIdeal = true },  // measured on the idealised studio (issue 11: the realistic world moves the light 7.5 deg)
+            Probe = Options, Source = new SourceOptions { StudioFrameCount = 9, ExposureCycleS = Cycle },
         });
         Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
         var s = probe.Latest!;

@@ -228,6 +228,8 @@ private:
     // Bracket recognition over the recent exposures; the hold window.
     void note_exposure(double exposure);
     int hold_window() const;
+    // The tracked frame whose sphere a frame carried from `member` takes: metered_ when recent.
+    const Tracked& sphere_reference(const Tracked& member) const;
     // `ref`'s reading moved to `pose` (the sphere fixed in M).
     void carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, SphereReading& sp) const;
     void merge_deferred(const Tracked& member, ProbeResult& r);
@@ -246,7 +248,12 @@ private:
         SphereReading sphere;
         int64_t index = -1;
         double exposure = 0;
+        double in_range = 0;  // of the ball's pixels, neither dark nor clipped
     } tracked_, previous_;
+    // Of the recent tracked frames, the one whose ball is best exposed (most pixels in range): a
+    // bracket's carried frames take its sphere, fixed in M, since a dim or clipped ball's rim
+    // fits worse (a 2-3 px move on a ball of 56 px at the sunset's middle exposure).
+    Tracked metered_;
     struct Deferred {  // a frame whose tag did not read, waiting for its bracket's tracked member
         cv::Mat rgb;
         double timestamp_s = 0, exposure_s = 0, gain = 1, exposure = 0;
