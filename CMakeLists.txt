@@ -30,4 +30,6 @@ if(PROBETOOL_TESTS)
   include(GoogleTest)
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(native)
+include(ProbeToolInstall)

@@ -5,7 +5,8 @@ function(probetool_stage name)
   add_library(pt_${name} STATIC ${ARG_SOURCES})
   target_include_directories(pt_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${name}/include)
   target_link_libraries(pt_${name} PUBLIC ${ARG_DEPS})
-  target_compile_options(pt_${name} PRIVATE -Wall -Wextra -O2)
+  # Warnings only: the optimisation level is the build type's (Debug, Release, RelWithDebInfo).
+  target_compile_options(pt_${name} PRIVATE -Wall -Wextra)
 endfunction()
 
 # A GoogleTest suite of one stage, registered with ctest.
@@ -33,8 +34,6 @@ probetool_stage(camera SOURCES camera/src/camera_model.cpp
 probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp
   lighting/src/lights.cpp lighting/src/lighting_json.cpp
   DEPS pt_core)
-# The filter loops are written to vectorise; -O3 lets GCC do it.
-target_compile_options(pt_lighting PRIVATE -O3)
 probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp
   DEPS pt_core pt_camera PkgConfig::APRILTAG)
 probetool_stage(sphere SOURCES sphere/src/sphere.cpp
@@ -61,7 +60,9 @@ set(PROBETOOL_STAGES core imageio camera lighting marker sphere studio unwrap ca
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
-target_include_directories(probetool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+add_library(ProbeTool::probetool ALIAS probetool)
+target_include_directories(probetool PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
 list(TRANSFORM PROBETOOL_STAGES PREPEND pt_ OUTPUT_VARIABLE stage_libraries)
 target_link_libraries(probetool PRIVATE ${stage_libraries})
