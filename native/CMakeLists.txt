@@ -34,29 +34,31 @@ probetool_stage(camera SOURCES camera/src/camera_model.cpp
 probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp
   lighting/src/lights.cpp lighting/src/lighting_json.cpp
   DEPS pt_core)
-probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp
+probetool_stage(marker SOURCES marker/src/marker.cpp marker/src/tag_family.cpp marker/src/tag_pattern.cpp
   DEPS pt_core pt_camera PkgConfig::APRILTAG)
 probetool_stage(sphere SOURCES sphere/src/sphere.cpp
   DEPS pt_core pt_camera)
-probetool_stage(studio SOURCES studio/src/studio.cpp studio/src/tag_texture.cpp
-  studio/src/sequence.cpp studio/src/board.cpp
-  DEPS pt_core pt_imageio pt_camera pt_lighting pt_marker PkgConfig::APRILTAG)
+probetool_stage(studio SOURCES studio/src/studio.cpp
+  studio/src/sequence.cpp studio/src/board.cpp studio/src/studio_source.cpp
+  DEPS pt_core pt_imageio pt_camera pt_lighting pt_marker pt_capture PkgConfig::APRILTAG)
 probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
   DEPS pt_core pt_camera)
 probetool_stage(capture SOURCES capture/src/capture.cpp
-  DEPS pt_core pt_imageio pt_camera pt_studio)
+  DEPS pt_core pt_imageio pt_camera)
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
   probe/src/stages.cpp probe/src/exposure_control.cpp probe/src/live_probe.cpp
-  DEPS pt_core pt_camera pt_unwrap pt_studio pt_marker pt_sphere pt_lighting pt_hdr pt_capture)
+  DEPS pt_core pt_camera pt_unwrap pt_marker pt_sphere pt_lighting pt_hdr pt_capture)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
-  DEPS pt_core pt_camera pt_imageio pt_studio pt_marker pt_sphere pt_hdr probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json
+  DEPS pt_core pt_camera pt_imageio pt_marker pt_sphere pt_hdr probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json
   PkgConfig::APRILTAG)
 probetool_stage(hdr SOURCES hdr/src/calibrate.cpp hdr/src/merge.cpp hdr/src/clipped.cpp hdr/src/io.cpp
   DEPS pt_core pt_imageio pt_camera pt_unwrap pt_lighting probetool_opencv)
 probetool_stage(ball SOURCES ball/src/find.cpp ball/src/process.cpp
   DEPS pt_core pt_imageio pt_camera pt_sphere pt_unwrap pt_hdr pt_lighting probetool_opencv)
 set(PROBETOOL_STAGES core imageio camera lighting marker sphere studio unwrap capture probe calibration hdr ball)
+include(ProbeToolGraph)
+probetool_check_simulation_on_top()
 
 # The shipped plugin: the C ABI over the stages.
 add_library(probetool SHARED abi/src/probetool_abi.cpp)
@@ -87,7 +89,8 @@ if(PROBETOOL_TESTS)
   target_link_libraries(pt_sphere_tests PRIVATE pt_studio pt_marker)
   target_link_libraries(pt_calibration_tests PRIVATE pt_studio)
   target_link_libraries(pt_hdr_tests PRIVATE pt_studio)
-  target_link_libraries(pt_probe_tests PRIVATE pt_capture)
+  target_link_libraries(pt_probe_tests PRIVATE pt_studio)
+  target_link_libraries(pt_capture_tests PRIVATE pt_studio)
   target_link_libraries(pt_ball_tests PRIVATE pt_studio)
   # The ABI suite links the shipped library only, as a user would.
   file(GLOB abi_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/abi/tests/*_test.cpp)

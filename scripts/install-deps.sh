@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake pkg-config python3
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-calib3d-dev
   libopencv-videoio-dev libopencv-photo-dev
   libapriltag-dev libceres-dev libmrcal-dev mrcal libopenexr-dev nlohmann-json3-dev
@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libbenchmark-dev
   libexiv2-dev libraw-dev libtiff-dev libjpeg-dev
   blender-data opencv-doc
+  graphviz  # scripts/dependency-graph.sh draws docs/images/dependencies-*.png
 )
 
 missing=()

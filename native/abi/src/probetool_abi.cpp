@@ -25,6 +25,7 @@
 #include "sphere/sphere.hpp"
 #include "studio/board.hpp"
 #include "studio/studio.hpp"
+#include "studio/studio_source.hpp"
 #include "unwrap/unwrap.hpp"
 
 #include <cstddef>
@@ -1124,13 +1125,14 @@ std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_sou
     so.camera.exposure_s = o.exposure_s;
     so.camera.gain = o.gain;
     so.video_exposure_s = o.exposure_s;
-    if (o.studio_camera) so.studio_camera = o.studio_camera->model;
-    else if (default_camera) so.studio_camera = default_camera->model;
-    so.studio_rig = to_rig(o.studio_rig);
-    so.studio.orbit.frame_count = o.studio_frame_count;
-    so.studio.orbit.fps = o.fps;
-    so.studio.loop = o.studio_loop != 0;
-    so.studio_ideal = o.studio_ideal != 0;
+    pt::StudioSourceSpec studio;
+    if (o.studio_camera) studio.camera = o.studio_camera->model;
+    else if (default_camera) studio.camera = default_camera->model;
+    studio.rig = to_rig(o.studio_rig);
+    studio.studio.orbit.frame_count = o.studio_frame_count;
+    studio.studio.orbit.fps = o.fps;
+    studio.studio.loop = o.studio_loop != 0;
+    studio.ideal = o.studio_ideal != 0;
     pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
     if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
     for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
@@ -1138,10 +1140,12 @@ std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_sou
                     "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
     if (o.exposure_cycle_count > 0) {
         so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
-        so.studio.orbit.exposures_s = so.camera.exposures_s;
+        studio.studio.orbit.exposures_s = so.camera.exposures_s;
     } else if (o.exposure_s > 0) {
-        so.studio.orbit.exposures_s = {o.exposure_s};
+        studio.studio.orbit.exposures_s = {o.exposure_s};
     }
+    so.scheme_options["studio"] = studio;
+    pt::register_studio_source();  // the plugin ships the studio's "studio:" source
     auto source = pt::open_source(spec, so);
     if (threaded_out) *threaded_out = nullptr;
     if (!o.threaded) return source;

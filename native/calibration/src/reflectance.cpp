@@ -4,7 +4,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "hdr/hdr.hpp"
-#include "studio/studio.hpp"  // make_tag_pattern: the printed tag's cells
+#include "marker/tag_pattern.hpp"
 
 #include <algorithm>
 #include <array>

@@ -1,7 +1,7 @@
 #include "calibration/targets.hpp"
 #include "core/error.hpp"
 #include "imageio/imageio.hpp"
-#include "studio/studio.hpp"  // make_tag_pattern: the tag as libapriltag prints it
+#include "marker/tag_pattern.hpp"
 
 #include <opencv2/imgproc.hpp>
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <mutex>
 
 namespace pt {
 namespace fs = std::filesystem;
@@ -237,56 +238,6 @@ private:
     int64_t index_ = 0;
 };
 
-class StudioSource : public FrameSource {
-public:
-    StudioSource(std::shared_ptr<const Studio> studio, const StudioSourceOptions& o)
-        : studio_(std::move(studio)), options_(o), poses_(orbit_poses(studio_->options().rig, o.orbit)) {
-        require(o.orbit.fps > 0, "studio source: fps must be > 0");
-        exposures_ = o.orbit.exposures_s;
-        for (double& e : exposures_)
-            if (!(e > 0)) e = studio_->suggested_exposure();
-        if (exposures_.empty()) exposures_.push_back(studio_->suggested_exposure());
-    }
-    bool read(Frame& out) override {
-        const int64_t n = static_cast<int64_t>(poses_.size());
-        if (index_ >= n && !options_.loop) return false;
-        // A loop runs the orbit back and forth so that the camera never jumps.
-        const int64_t period = std::max<int64_t>(1, 2 * n - 2);
-        int64_t k = index_ % (options_.loop ? period : n);
-        const bool backward = k >= n;
-        if (backward) k = period - k;
-        out.truth_T_cm = poses_[static_cast<size_t>(k)];
-        {
-            std::lock_guard<std::mutex> lock(exposure_mutex_);
-            out.exposure_s = exposures_[static_cast<size_t>(index_) % exposures_.size()];
-        }
-        out.gain = studio_->options().gain;
-        // The studio's sequence frame: white balance drift and motion blur along the way it moves.
-        out.image = studio_->render_frame(sequence_frame(*studio_, options_.orbit, index_, static_cast<double>(k), backward ? -1.0 : 1.0, out.exposure_s));
-        out.timestamp_s = index_ / options_.orbit.fps;
-        out.index = index_++;
-        return true;
-    }
-    std::optional<Response> response() const override { return studio_->options().response; }
-    bool live() const override { return true; }
-    std::string describe() const override { return "studio:" + studio_->options().hdri_path; }
-    // As a camera: the frames after this one are filmed at this exposure.
-    bool set_exposure(double exposure_s) override {
-        if (!(exposure_s > 0) || !std::isfinite(exposure_s)) fail(Status::InvalidArgument, "studio source: exposure must be > 0 s");
-        std::lock_guard<std::mutex> lock(exposure_mutex_);
-        exposures_.assign(1, exposure_s);
-        return true;
-    }
-
-private:
-    std::mutex exposure_mutex_;
-    std::shared_ptr<const Studio> studio_;
-    StudioSourceOptions options_;
-    std::vector<Pose> poses_;
-    std::vector<double> exposures_;
-    int64_t index_ = 0;
-};
-
 }  // namespace
 
 std::unique_ptr<FrameSource> open_folder(const std::string& folder) { return std::make_unique<FolderSource>(folder); }
@@ -298,13 +249,32 @@ std::unique_ptr<FrameSource> open_camera(int device, const CameraCaptureOptions&
     require(device >= 0, "camera: device number must be >= 0");
     return std::make_unique<CameraSource>(device, o);
 }
-std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& o) {
-    require(studio != nullptr, "studio source: no studio");
-    return std::make_unique<StudioSource>(std::move(studio), o);
+// The registered schemes; registration happens once at start-up, lookups after.
+std::mutex& schemes_mutex() {
+    static std::mutex m;
+    return m;
+}
+std::map<std::string, SourceFactory>& schemes() {
+    static std::map<std::string, SourceFactory> m;
+    return m;
+}
+
+void register_source_scheme(const std::string& scheme, SourceFactory factory) {
+    require(!scheme.empty() && scheme.find(':') == std::string::npos, "register_source_scheme: \"" + scheme + "\" is not a scheme name");
+    require(static_cast<bool>(factory), "register_source_scheme: " + scheme + ": no factory");
+    std::lock_guard<std::mutex> lock(schemes_mutex());
+    schemes()[scheme] = std::move(factory);
+}
+
+std::vector<std::string> registered_source_schemes() {
+    std::lock_guard<std::mutex> lock(schemes_mutex());
+    std::vector<std::string> out;
+    for (const auto& entry : schemes()) out.push_back(entry.first);
+    return out;
 }
 
 std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSpecOptions& o) {
-    if (spec.empty()) fail(Status::InvalidArgument, "source: empty (give camera:N, studio:HDRI, a folder or a video file)");
+    if (spec.empty()) fail(Status::InvalidArgument, "source: empty (give camera:N, a registered scheme such as studio:HDRI, a folder or a video file)");
     if (spec.rfind("camera:", 0) == 0) {
         const std::string n = spec.substr(7);
         size_t used = 0;
@@ -318,23 +288,22 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSp
             fail(Status::InvalidArgument, "source \"" + spec + "\": camera:N needs a device number N >= 0");
         return open_camera(device, o.camera);
     }
-    if (spec.rfind("studio:", 0) == 0) {
-        std::string hdri = spec.substr(7);
-        if (hdri.empty()) fail(Status::InvalidArgument, "source \"" + spec + "\": studio: needs an HDRI name or an .exr path");
-        if (hdri.find('/') == std::string::npos && hdri.find('.') == std::string::npos)
-            hdri = "/usr/share/blender/datafiles/studiolights/world/" + hdri + ".exr";
-        if (!fs::exists(hdri)) fail(Status::NotFound, "source \"" + spec + "\": " + hdri + ": no such HDRI");
-        StudioOptions so;
-        if (o.studio_ideal) so.ideal();
-        so.hdri_path = hdri;
-        so.rig = o.studio_rig;
-        const CameraModel camera = o.studio_camera ? *o.studio_camera : CameraModel::pinhole_from_fov(640, 480, 60);
-        return open_studio(std::make_shared<Studio>(so, camera), o.studio);
+    // A registered scheme (the studio's "studio:"): its factory gets what follows the colon.
+    if (const size_t colon = spec.find(':'); colon != std::string::npos && colon > 0) {
+        SourceFactory factory;
+        {
+            std::lock_guard<std::mutex> lock(schemes_mutex());
+            const auto it = schemes().find(spec.substr(0, colon));
+            if (it != schemes().end()) factory = it->second;
+        }
+        if (factory) return factory(spec, spec.substr(colon + 1), o);
     }
     std::error_code ec;
     if (fs::is_directory(spec, ec)) return open_folder(spec);
     if (fs::is_regular_file(spec, ec)) return open_video(spec, o.video_exposure_s, o.camera.exposures_s);
-    fail(Status::NotFound, "source \"" + spec + "\": no such folder or file (give camera:N, studio:HDRI, a folder or a video file)");
+    std::string schemes_known = "camera:N";
+    for (const std::string& scheme : registered_source_schemes()) schemes_known += ", " + scheme + ":...";
+    fail(Status::NotFound, "source \"" + spec + "\": no such folder or file (give " + schemes_known + ", a folder or a video file)");
 }
 
 ThreadedSource::ThreadedSource(std::unique_ptr<FrameSource> source)

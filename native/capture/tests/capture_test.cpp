@@ -3,6 +3,7 @@
 #include "core/json.hpp"
 #include "fixtures.hpp"
 #include "imageio/photo.hpp"
+#include "studio/studio_source.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -112,7 +113,7 @@ TEST(Capture, VideoFileGivesRgbFramesWithTimestamps) {
         ASSERT_TRUE(w.isOpened());
         for (int i = 0; i < 5; ++i) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar(255, 0, 0)));  // BGR: blue
     }
-    auto src = open_source(path, SourceSpecOptions{{}, 0.004, {}, {}, {}});
+    auto src = open_source(path, SourceSpecOptions{{}, 0.004, {}});
     Frame f;
     int n = 0;
     while (src->read(f)) {
@@ -129,6 +130,7 @@ TEST(Capture, VideoFileGivesRgbFramesWithTimestamps) {
 }
 
 TEST(Capture, SpecErrorsAreClear) {
+    register_studio_source();
     EXPECT_NE(error_of([] { open_source("camera:97", {}); }).find("camera:97: no such device"), std::string::npos);
     EXPECT_NE(error_of([] { open_source("camera:x", {}); }).find("device number"), std::string::npos);
     EXPECT_NE(error_of([] { open_source("studio:nosuch", {}); }).find("no such HDRI"), std::string::npos);
@@ -139,10 +141,31 @@ TEST(Capture, SpecErrorsAreClear) {
     EXPECT_NE(error_of([&] { open_source(junk, {}); }).find("cannot open this video"), std::string::npos);
 }
 
+// Capture knows no scheme but camera:N; one registered from outside gets the spec and the
+// part after the colon, and the error for an unknown source lists what is registered.
+TEST(Capture, RegisteredSchemeOpensItsSources) {
+    std::string seen_spec, seen_argument;
+    register_source_scheme("testscheme", [&](const std::string& spec, const std::string& argument, const SourceSpecOptions&) {
+        seen_spec = spec;
+        seen_argument = argument;
+        return open_folder("/nonexistent/testscheme-folder");
+    });
+    EXPECT_NE(error_of([] { open_source("testscheme:abc", {}); }).find("testscheme-folder"), std::string::npos);
+    EXPECT_EQ(seen_spec, "testscheme:abc");
+    EXPECT_EQ(seen_argument, "abc");
+    const std::string unknown = error_of([] { open_source("otherscheme:abc", {}); });
+    EXPECT_NE(unknown.find("no such folder or file"), std::string::npos) << unknown;
+    EXPECT_NE(unknown.find("testscheme:"), std::string::npos) << unknown;
+    EXPECT_NE(error_of([] { register_source_scheme("a:b", nullptr); }).find("not a scheme name"), std::string::npos);
+}
+
 TEST(Capture, StudioSpecFilmsAnOrbitWithTruth) {
+    register_studio_source();
+    StudioSourceSpec studio;
+    studio.camera = CameraModel::pinhole_from_fov(96, 72, 60);
+    studio.studio.orbit.frame_count = 2;
     SourceSpecOptions o;
-    o.studio_camera = CameraModel::pinhole_from_fov(96, 72, 60);
-    o.studio.orbit.frame_count = 2;
+    o.scheme_options["studio"] = studio;
     auto src = open_source("studio:forest", o);
     EXPECT_TRUE(src->live());
     Frame a, b, c;

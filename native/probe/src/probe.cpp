@@ -3,7 +3,7 @@
 #include "lighting/sh.hpp"
 #include "marker/marker.hpp"
 #include "probe/sphere_map.hpp"
-#include "studio/studio.hpp"
+#include "marker/tag_pattern.hpp"
 #include "unwrap/unwrap.hpp"
 
 #include <opencv2/calib3d.hpp>

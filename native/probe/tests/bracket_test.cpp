@@ -11,6 +11,7 @@
 #include "probe/exposure_control.hpp"
 #include "probe/probe.hpp"
 #include "studio/studio.hpp"
+#include "studio/studio_source.hpp"
 #include "unwrap/unwrap.hpp"
 
 #include <gtest/gtest.h>

@@ -1,12 +1,15 @@
 #pragma once
 // Frame sources, one interface for all: a folder of images with frames.json, a video file, a
-// V4L2 camera and the synthetic studio filmed from a moving camera. ThreadedSource runs any
-// of them on its own thread.
+// V4L2 camera, and any source registered by scheme from outside (the synthetic studio
+// registers "studio:", studio/studio_source.hpp; capture does not know it). ThreadedSource
+// runs any of them on its own thread.
 #include "core/math.hpp"
 #include "core/response.hpp"
-#include "studio/studio.hpp"
 
 #include <opencv2/core.hpp>
+#include <any>
+#include <functional>
+#include <map>
 #include <condition_variable>
 #include <cstdint>
 #include <exception>
@@ -79,25 +82,24 @@ struct CameraCaptureOptions {
 // V4L2 device N (/dev/videoN). Throws pt::Error(NotFound) when there is no such device.
 std::unique_ptr<FrameSource> open_camera(int device, const CameraCaptureOptions& options);
 
-struct StudioSourceOptions {
-    SequenceOptions orbit;      // frame_count, fps, orbit, exposure cycle, seed
-    bool loop = false;          // restart the orbit after the last frame (a live stream)
-};
-// The studio filmed along an orbit; each frame carries its true pose.
-std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& options);
-
-// What parse_source_spec needs beside the string.
+// What open_source needs beside the string.
 struct SourceSpecOptions {
     CameraCaptureOptions camera;
     double video_exposure_s = 0;
-    // studio:<hdri>: the camera model, rig and orbit to film with.
-    std::optional<CameraModel> studio_camera;  // default: 640x480 pinhole, 60 deg
-    Rig studio_rig;
-    StudioSourceOptions studio;
-    bool studio_ideal = false;  // film StudioOptions::ideal() instead of the realistic world
+    // A registered scheme's own options, by scheme name ("studio": a StudioSourceSpec,
+    // studio/studio_source.hpp); capture passes them through without knowing their type.
+    std::map<std::string, std::any> scheme_options;
 };
 
-// "camera:N", "studio:<hdri name in Blender's studiolights, or an .exr path>", a folder
+// A source that lives outside capture. `spec` is the whole string, `argument` what follows
+// "scheme:". Throws pt::Error naming the spec.
+using SourceFactory =
+    std::function<std::unique_ptr<FrameSource>(const std::string& spec, const std::string& argument, const SourceSpecOptions& options)>;
+// Makes open_source hand "scheme:..." to `factory` (a second registration replaces the first).
+void register_source_scheme(const std::string& scheme, SourceFactory factory);
+std::vector<std::string> registered_source_schemes();
+
+// "camera:N", "<scheme>:..." of a registered scheme (the studio's "studio:<hdri>"), a folder
 // (with frames.json) or a video file. Throws pt::Error naming the spec.
 std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSpecOptions& options);
 

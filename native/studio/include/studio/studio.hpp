@@ -21,6 +21,7 @@
 #include "core/response.hpp"
 #include "core/rig.hpp"
 #include "lighting/sh.hpp"
+#include "marker/tag_pattern.hpp"
 
 #include <functional>
 #include <memory>
@@ -82,14 +83,6 @@ struct StudioOptions {
     // The support's radius, its default resolved; 0 when there is none.
     double support_radius() const;
 };
-
-// The tag's printed pattern: cells of the family's image (white border included), row 0 the
-// tag's top edge (+y), 1 = white.
-struct TagPattern {
-    cv::Mat cells;        // CV_8U, 0 or 1
-    int black_cells = 0;  // cells across the black square (the marker size)
-};
-TagPattern make_tag_pattern(const std::string& family, int id);
 
 // One frame of a sequence: the camera's poses over the exposure (evenly spaced in time, one
 // for a still frame), the exposure, the noise's seed and the white balance's RGB gains.

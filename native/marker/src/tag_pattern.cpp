@@ -1,6 +1,6 @@
-#include "core/error.hpp"
-#include "studio/studio.hpp"
+#include "marker/tag_pattern.hpp"
 
+#include "core/error.hpp"
 #include "marker/tag_family.hpp"
 
 #include <cstdlib>

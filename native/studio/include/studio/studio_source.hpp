@@ -1,0 +1,34 @@
+#pragma once
+// The studio as a live frame source: filmed along an orbit, each frame with its true pose.
+// The studio registers itself with capture's scheme registry ("studio:<hdri>"), so the
+// product's stages never link the studio; only the plugin and the tests that film do.
+#include "camera/camera_model.hpp"
+#include "capture/capture.hpp"
+#include "core/rig.hpp"
+#include "studio/studio.hpp"
+
+#include <memory>
+#include <optional>
+
+namespace pt {
+
+struct StudioSourceOptions {
+    SequenceOptions orbit;  // frame_count, fps, orbit, exposure cycle, seed
+    bool loop = false;      // restart the orbit after the last frame (a live stream)
+};
+// The studio filmed along an orbit; each frame carries its true pose.
+std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& options);
+
+// What "studio:<hdri>" films: SourceSpecOptions::scheme_options["studio"] holds one (absent:
+// these defaults). <hdri> is a name in Blender's studiolights or an .exr path.
+struct StudioSourceSpec {
+    std::optional<CameraModel> camera;  // default: 640x480 pinhole, 60 deg
+    Rig rig;
+    StudioSourceOptions studio;
+    bool ideal = false;  // film StudioOptions::ideal() instead of the realistic world
+};
+
+// Registers "studio:" with open_source (capture/capture.hpp); idempotent, thread-safe.
+void register_studio_source();
+
+}  // namespace pt
