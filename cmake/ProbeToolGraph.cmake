@@ -47,3 +47,8 @@ function(probetool_check_simulation_on_top)
     endforeach()
   endforeach()
 endfunction()
+
+if(PROBETOOL_TESTS)
+  add_test(NAME architecture.doc
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/TestArchitectureDoc.cmake)
+endif()
