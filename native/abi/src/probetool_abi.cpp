@@ -1,6 +1,7 @@
 // The C ABI: each function converts its arguments, calls the stages, and turns every
 // exception into a pt_status plus a thread-local message. Nothing throws past this file.
 #include "probetool/probetool.h"
+#include "struct_sizes.hpp"
 
 #include "ball/ball.hpp"
 #include "calibration/intrinsics.hpp"
@@ -87,9 +88,10 @@ void need(const void* p, const char* name) {
 template <typename T>
 void need_struct(const T* p, const char* name) {
     need(p, name);
-    if (p->struct_size < sizeof(uint32_t) || p->struct_size > sizeof(T))
+    if (!pt_abi::is_known_struct_size<T>(p->struct_size))
         pt::fail(pt::Status::InvalidArgument, std::string(name) + ".struct_size: " + std::to_string(p->struct_size) +
-                                                  " is not a size this library knows (set it to sizeof)");
+                                                  " matches no layout of this struct (set it to sizeof; known: " +
+                                                  pt_abi::known_struct_sizes<T>() + ")");
 }
 
 // Copies a possibly older, smaller caller struct over the defaults.
@@ -105,8 +107,8 @@ T read_struct(const T* p, void (*defaults)(T*)) {
 // struct: the fields it has), and says how much was written.
 template <typename T>
 void write_struct(const T& value, T* out, const char* name) {
+    need_struct(out, name);
     const uint32_t n = std::min<uint32_t>(out->struct_size, sizeof(T));
-    if (n < sizeof(uint32_t)) pt::fail(pt::Status::InvalidArgument, std::string(name) + ".struct_size: set it to sizeof");
     std::memcpy(out, &value, n);
     out->struct_size = n;
 }

@@ -326,16 +326,23 @@ TEST(Abi, ProbeAndSourceErrors) {
     r.struct_size = sizeof r;
     EXPECT_EQ(pt_probe_process(probe, small, 0, 0.01, 1, &r), PT_ERROR_INVALID_ARGUMENT);
     EXPECT_NE(std::string(pt_last_error()).find("does not match"), std::string::npos) << pt_last_error();
-    // An older caller's smaller result struct gets only its fields.
+    // An older caller's smaller result struct (a released layout, released_struct_sizes.inc)
+    // gets only its fields; a size that matches no layout is refused.
     pt_image* black = nullptr;
     ASSERT_EQ(pt_image_create(1280, 720, 3, PT_PIXEL_U8, &black), PT_OK);
+    const uint32_t released_size = 320;  // pt_probe_result before its last appended fields
+    ASSERT_LT(released_size, sizeof(pt_probe_result));
     pt_probe_result older;
     std::memset(&older, 0xab, sizeof older);
-    older.struct_size = offsetof(pt_probe_result, pose_valid);
+    older.struct_size = released_size;
     ASSERT_EQ(pt_probe_process(probe, black, 0, 0.01, 1, &older), PT_OK) << pt_last_error();
     EXPECT_EQ(older.state, PT_PROBE_MARKER_LOST);
-    EXPECT_EQ(older.struct_size, offsetof(pt_probe_result, pose_valid));
-    EXPECT_EQ(reinterpret_cast<unsigned char*>(&older)[offsetof(pt_probe_result, pose_valid)], 0xab);
+    EXPECT_EQ(older.struct_size, released_size);
+    EXPECT_EQ(reinterpret_cast<unsigned char*>(&older)[released_size], 0xab);
+    pt_probe_result unreleased;
+    unreleased.struct_size = offsetof(pt_probe_result, pose_valid);
+    EXPECT_EQ(pt_probe_process(probe, black, 0, 0.01, 1, &unreleased), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("matches no layout"), std::string::npos) << pt_last_error();
     pt_image_destroy(black);
     pt_image_destroy(small);
     pt_probe_destroy(probe);
@@ -546,7 +553,7 @@ TEST(Abi, StudioEffectsAreOnByDefaultAndOldStructsGetThem) {
     ASSERT_NE(cam, nullptr);
     pt_studio* studio = nullptr;
     pt_studio_options old = so;
-    old.struct_size = offsetof(pt_studio_options, support);
+    old.struct_size = offsetof(pt_studio_options, mirror_reflects_table);  // released before the realistic world
     old.support = 99;  // beyond the old struct: ignored, the default applies
     ASSERT_EQ(pt_studio_create(&old, cam, &studio), PT_OK) << pt_last_error();
     pt_studio_destroy(studio);

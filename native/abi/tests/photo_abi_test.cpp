@@ -135,10 +135,9 @@ TEST(PhotoAbi, RefusalsAreStatusesNamingTheFile) {
     o.max_pixels = 100;
     EXPECT_EQ(pt_photo_load((dir + "/ok.jpg").c_str(), &o, &img, nullptr), PT_ERROR_FORMAT);
     EXPECT_NE(std::string(pt_last_error()).find("20x20 pixels"), std::string::npos) << pt_last_error();
-    // An older, smaller info struct gets the fields it has.
+    // pt_photo_info has one released layout: a smaller struct is a mirror missing fields, refused.
     pt_photo_info small{};
     small.struct_size = offsetof(pt_photo_info, metadata);
-    ASSERT_EQ(pt_photo_info_read((dir + "/ok.jpg").c_str(), nullptr, &small), PT_OK);
-    EXPECT_EQ(small.width, 20);
-    EXPECT_EQ(small.struct_size, offsetof(pt_photo_info, metadata));
+    EXPECT_EQ(pt_photo_info_read((dir + "/ok.jpg").c_str(), nullptr, &small), PT_ERROR_INVALID_ARGUMENT);
+    EXPECT_NE(std::string(pt_last_error()).find("matches no layout"), std::string::npos) << pt_last_error();
 }

@@ -10,7 +10,9 @@
  * - Handles are opaque. Each *_create / *_load has one *_destroy, which accepts NULL.
  *   A handle returned through an out argument is owned by the caller.
  * - Options structs start with `struct_size`: set it to sizeof(the struct) after filling the
- *   struct with its *_defaults() function. Older callers with smaller structs stay valid.
+ *   struct with its *_defaults() function. Older callers with smaller structs stay valid when
+ *   their size is one a release of this header had (the library keeps the list); any other
+ *   size matches no layout and gives PT_ERROR_INVALID_ARGUMENT.
  * - Output buffers are caller-allocated with an explicit capacity (in elements, not bytes,
  *   unless the name says _bytes). A too small buffer gives PT_ERROR_BUFFER_TOO_SMALL and the
  *   message says the size needed.

@@ -69,15 +69,4 @@ public class BallTests
         var nf = Assert.Throws<NotFoundException>(() => Ball.Process([blank], _dir.File("o4")))!;
         Assert.That(nf.Message, Does.Contain("blank.png"));
     }
-
-    // Sizes of the C structs on x86-64 Linux (gcc), which the mirrors must match.
-    [TestCase(typeof(PtBallOptions), 120)]
-    [TestCase(typeof(PtBallImageReport), 368)]
-    [TestCase(typeof(PtBallReport), 576)]
-    public void StructMirrorsHaveTheCSize(Type type, int size)
-    {
-        Assert.That(Marshal.SizeOf(type), Is.EqualTo(size));
-        var sizeOf = typeof(Unsafe).GetMethod(nameof(Unsafe.SizeOf))!.MakeGenericMethod(type);
-        Assert.That(sizeOf.Invoke(null, null), Is.EqualTo(size));
-    }
 }

@@ -87,50 +87,7 @@ public class LibraryTests
             Assert.That(NativeMethods.StatusName(s), Is.EqualTo(ProbeToolException.StatusName((ProbeToolStatus)s)));
     }
 
-    // Sizes and offsets of the C structs on x86-64 Linux (gcc), which the mirrors must match.
-    [TestCase(typeof(PtImageInfo), 16)]
-    [TestCase(typeof(PtLoadReport), 40)]
-    [TestCase(typeof(PtCameraDesc), 656)]
-    [TestCase(typeof(PtPose), 96)]
-    [TestCase(typeof(PtRig), 112)]
-    [TestCase(typeof(PtResponse), 16)]
-    [TestCase(typeof(PtStudioOptions), 312)]
-    [TestCase(typeof(PtCalibrateReflectanceOptions), 16)]
-    [TestCase(typeof(PtCalibrateReflectanceResult), 144)]
-    [TestCase(typeof(PtSequenceOptions), 136)]
-    [TestCase(typeof(PtUnwrapOptions), 48)]
-    public void StructMirrorsHaveTheCSize(Type type, int size)
-    {
-        Assert.That(Marshal.SizeOf(type), Is.EqualTo(size));
-        var sizeOf = typeof(Unsafe).GetMethod(nameof(Unsafe.SizeOf))!.MakeGenericMethod(type);
-        Assert.That(sizeOf.Invoke(null, null), Is.EqualTo(size));
-    }
-
-    [TestCase(typeof(PtRig), "sphere_fresnel", 104)]
-    [TestCase(typeof(PtStudioOptions), "rig", 32)]
-    [TestCase(typeof(PtStudioOptions), "gain", 176)]
-    [TestCase(typeof(PtStudioOptions), "response", 184)]
-    [TestCase(typeof(PtStudioOptions), "supersampling", 216)]
-    [TestCase(typeof(PtStudioOptions), "mirror_reflects_table", 224)]
-    [TestCase(typeof(PtStudioOptions), "support", 228)]
-    [TestCase(typeof(PtStudioOptions), "support_radius_m", 232)]
-    [TestCase(typeof(PtStudioOptions), "support_albedo", 240)]
-    [TestCase(typeof(PtStudioOptions), "camera_body", 264)]
-    [TestCase(typeof(PtStudioOptions), "vignetting", 272)]
-    [TestCase(typeof(PtStudioOptions), "white_balance_period_frames", 296)]
-    [TestCase(typeof(PtStudioOptions), "motion_blur", 304)]
-    [TestCase(typeof(PtCalibrateReflectanceResult), "view_spread", 104)]
-    [TestCase(typeof(PtCalibrateReflectanceResult), "response_source", 136)]
-    [TestCase(typeof(PtSequenceOptions), "seed", 120)]
-    [TestCase(typeof(PtSequenceOptions), "truth_env_height", 128)]
-    [TestCase(typeof(PtSequenceOptions), "jpeg_quality", 132)]
-    [TestCase(typeof(PtUnwrapOptions), "exposure_s", 24)]
-    [TestCase(typeof(PtCameraDesc), "width", 648)]
-    [TestCase(typeof(PtLoadReport), "negative_count", 8)]
-    public void StructMirrorsHaveTheCOffsets(Type type, string field, int offset)
-    {
-        Assert.That((int)Marshal.OffsetOf(type, field), Is.EqualTo(offset));
-    }
+    // Sizes and offsets of every mirror: StructLayoutTests, against the compiler's table.
 
     [Test]
     public void DefaultsComeFromTheNativeDefaults()
