@@ -46,7 +46,7 @@ probetool_stage(unwrap SOURCES unwrap/src/unwrap.cpp
 probetool_stage(capture SOURCES capture/src/capture.cpp
   DEPS pt_core pt_imageio pt_camera)
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
-  probe/src/stages.cpp probe/src/exposure_control.cpp probe/src/live_probe.cpp
+  probe/src/stages.cpp probe/src/exposure_control.cpp probe/src/live_probe.cpp probe/src/bracket_merge.cpp
   DEPS pt_core pt_camera pt_unwrap pt_marker pt_sphere pt_lighting pt_hdr pt_capture)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
@@ -61,7 +61,9 @@ include(ProbeToolGraph)
 probetool_check_simulation_on_top()
 
 # The shipped plugin: the C ABI over the stages.
-add_library(probetool SHARED abi/src/probetool_abi.cpp)
+# The ABI in one file per section of probetool.h (abi/src/abi_<section>.cpp), sharing abi_internal.hpp.
+file(GLOB abi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/abi/src/*.cpp)
+add_library(probetool SHARED ${abi_sources})
 add_library(ProbeTool::probetool ALIAS probetool)
 target_include_directories(probetool PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -712,9 +712,15 @@ DetectedBoards detect_boards(const std::vector<std::string>& paths, const Chessb
     return d;
 }
 
+void IntrinsicsOptions::validate(const std::string& where) const {
+    if (!(folds >= 2 && folds <= 20)) fail(Status::InvalidArgument, where + ".folds: must be in 2..20");
+    if (!(auto_tolerance >= 0 && auto_tolerance < 1)) fail(Status::InvalidArgument, where + ".auto_tolerance: must be in [0, 1)");
+}
+
 IntrinsicsResult calibrate_camera_files(const std::vector<std::string>& paths, const Chessboard& board,
                                         const IntrinsicsOptions& options,
                                         const std::function<bool(double, const char*)>& progress) {
+    options.validate("options");
     // Detection takes the first 80%, the solves share the rest.
     const auto detecting = [&](double f, const char* stage) { return !progress || progress(0.8 * f, stage); };
     const DetectedBoards d = detect_boards(paths, board, detecting);

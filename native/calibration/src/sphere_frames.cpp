@@ -208,4 +208,19 @@ std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const C
     return files;
 }
 
+SphereFramesResult calibrate_sphere_frames_holding_out(const std::vector<std::string>& paths, const CameraModel& camera,
+                                                       const Rig& nominal, SphereFramesOptions options, int holdout_every,
+                                                       const std::function<bool(double, const char*)>& progress) {
+    require(holdout_every >= 0, "holdout_every: must be >= 0");
+    if (holdout_every == 0) return calibrate_sphere_frames(paths, camera, nominal, options, progress);
+    const auto half = [&](double offset) {
+        return [&progress, offset](double f, const char* stage) { return !progress || progress(offset + 0.5 * f, stage); };
+    };
+    SphereFramesResult detected = calibrate_sphere_frames(paths, camera, nominal, options, half(0));
+    for (int i = holdout_every - 1; i < static_cast<int>(detected.views.size()); i += holdout_every) options.solve.holdout.push_back(i);
+    SphereFramesResult r = calibrate_sphere_frames(detected.files, camera, nominal, options, half(0.5));
+    r.rejected = detected.rejected;  // the second pass sees only the usable files
+    return r;
+}
+
 }  // namespace pt

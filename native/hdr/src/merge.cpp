@@ -5,6 +5,7 @@
 #include "core/parallel.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pt {
@@ -162,6 +163,29 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
             r.clipped.at<uint8_t>(v, x) = bits;
         }
     return r;
+}
+
+MergeStatistics merge_statistics(const std::vector<Exposure>& bracket, const MergeResult& merged) {
+    require(!bracket.empty(), "merge_statistics: empty bracket");
+    MergeStatistics out;
+    out.frame_count = static_cast<int>(bracket.size());
+    out.min_exposure_s = out.max_exposure_s = bracket[0].exposure_s;
+    for (const Exposure& e : bracket) {
+        out.min_exposure_s = std::min(out.min_exposure_s, e.exposure_s);
+        out.max_exposure_s = std::max(out.max_exposure_s, e.exposure_s);
+    }
+    out.clipped_pixels = cv::countNonZero(merged.clipped);
+    cv::Mat channel;
+    cv::extractChannel(merged.weight, channel, 0);
+    cv::Mat none = (channel <= 0);
+    for (int c = 1; c < 3; ++c) {
+        cv::extractChannel(merged.weight, channel, c);
+        none |= (channel <= 0);
+    }
+    none &= (merged.clipped == 0);
+    out.unmeasured_pixels = cv::countNonZero(none);
+    cv::minMaxLoc(merged.radiance.reshape(1), nullptr, &out.max_radiance);
+    return out;
 }
 
 }  // namespace pt

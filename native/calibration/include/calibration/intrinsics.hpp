@@ -43,6 +43,8 @@ struct IntrinsicsOptions {
     // Where along each pixel's ray the projection uncertainty is evaluated, metres; <= 0:
     // infinitely far (mrcal's atinfinity, the default of mrcal-show-projection-uncertainty).
     double uncertainty_distance_m = 0;
+    // Throws InvalidArgument naming `where`.field (folds 2..20, auto_tolerance in [0, 1)).
+    void validate(const std::string& where) const;
 };
 
 struct ViewResidual {

@@ -42,6 +42,14 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& image
                                            const Rig& nominal, const SphereFramesOptions& options,
                                            const std::function<bool(double, const char*)>& progress = {});
 
+// As calibrate_sphere_frames, holding out every `holdout_every`-th usable view (> 0) from the
+// solve to score it (heldout_edge_rms_px); 0: none held out. Which views are usable is known
+// only after detection, so it detects first, then solves again on the usable files with the
+// hold-out set (progress: each pass half).
+SphereFramesResult calibrate_sphere_frames_holding_out(const std::vector<std::string>& image_paths, const CameraModel& camera,
+                                                       const Rig& nominal, SphereFramesOptions options, int holdout_every,
+                                                       const std::function<bool(double, const char*)>& progress = {});
+
 // outline_<file>.png per view in `dir`: the photo with the solved sphere's exact outline (red),
 // the rim points used (green), those rejected as contradicting a sphere (orange) and the tag
 // corners (blue). Returns the files written.

@@ -96,6 +96,16 @@ struct MergeResult {
 // weight hat(code) (x t g with exposure_weighting).
 MergeResult merge_image(const std::vector<Exposure>& bracket, const Response& response, const MergeOptions& options = {});
 
+// What a merge reports: the bracket's exposure range and the pixels the merge could not measure.
+struct MergeStatistics {
+    int frame_count = 0;
+    double min_exposure_s = 0, max_exposure_s = 0;
+    int64_t clipped_pixels = 0;     // clipped at every exposure in some channel
+    int64_t unmeasured_pixels = 0;  // some channel without a valid sample, not clipped
+    double max_radiance = 0;        // the largest channel value of the merged radiance
+};
+MergeStatistics merge_statistics(const std::vector<Exposure>& bracket, const MergeResult& merged);
+
 struct DirectionMergeOptions {
     int env_height = 128;
     double min_cos_incidence = 0.1;

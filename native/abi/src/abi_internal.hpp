@@ -1,0 +1,548 @@
+#pragma once
+// What every file of the C ABI shares: the handles behind the opaque pointers of probetool.h and
+// the translation helpers (argument checks, struct copy-in/out, exceptions to status). Internal
+// to the plugin. The helpers have internal linkage in each file; the last error is one per thread.
+#include "probetool/probetool.h"
+#include "struct_sizes.hpp"
+
+#include "ball/ball.hpp"
+#include "calibration/intrinsics.hpp"
+#include "calibration/reflectance.hpp"
+#include "calibration/sphere_frames.hpp"
+#include "calibration/targets.hpp"
+#include "camera/camera_model.hpp"
+#include "capture/capture.hpp"
+#include "core/error.hpp"
+#include "core/rig.hpp"
+#include "hdr/hdr.hpp"
+#include "imageio/imageio.hpp"
+#include "imageio/photo.hpp"
+#include "lighting/lighting_json.hpp"
+#include "lighting/lights.hpp"
+#include "lighting/prefilter.hpp"
+#include "lighting/sh.hpp"
+#include "marker/marker.hpp"
+#include "probe/live_probe.hpp"
+#include "probe/probe.hpp"
+#include "probe/sphere_map.hpp"
+#include "sphere/sphere.hpp"
+#include "studio/board.hpp"
+#include "studio/studio.hpp"
+#include "studio/studio_source.hpp"
+#include "unwrap/unwrap.hpp"
+
+#include <cstddef>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <new>
+#include <optional>
+#include <string>
+
+namespace pt_abi {
+// pt_last_error()'s text, set by guarded() in whichever file ran the call.
+inline thread_local std::string g_last_error;
+}  // namespace pt_abi
+
+struct pt_image { cv::Mat mat; };
+struct pt_camera { pt::CameraModel model; };
+struct pt_studio { pt::Studio studio; };
+struct pt_marker_tracker { pt::MarkerTracker tracker; };
+struct pt_probe {
+    pt::Probe probe;
+    std::optional<pt::ProbeResult> last;  // the last processed frame's result (frames.jsonl)
+    double last_exposure_s = 0;
+};
+struct pt_source { std::unique_ptr<pt::FrameSource> source; pt::ThreadedSource* threaded = nullptr; };
+struct pt_light_tracker { pt::LightTracker tracker; };
+struct pt_prefilter_chain { pt::PrefilterChain chain; };
+struct pt_live_probe { std::unique_ptr<pt::LiveProbe> live; };
+struct pt_snapshot { std::shared_ptr<const pt::LiveSnapshot> s; };
+
+
+namespace {
+
+template <typename F>
+pt_status guarded(F&& body) {
+    try {
+        body();
+        pt_abi::g_last_error.clear();
+        return PT_OK;
+    } catch (const pt::Error& e) {
+        pt_abi::g_last_error = e.what();
+        return static_cast<pt_status>(e.status());
+    } catch (const cv::Exception& e) {
+        pt_abi::g_last_error = std::string("OpenCV: ") + e.what();
+        return PT_ERROR_INTERNAL;
+    } catch (const std::bad_alloc&) {
+        pt_abi::g_last_error = "out of memory";
+        return PT_ERROR_INTERNAL;
+    } catch (const std::exception& e) {
+        pt_abi::g_last_error = e.what();
+        return PT_ERROR_INTERNAL;
+    } catch (...) {
+        pt_abi::g_last_error = "unknown C++ exception";
+        return PT_ERROR_INTERNAL;
+    }
+}
+
+void need(const void* p, const char* name) {
+    if (!p) pt::fail(pt::Status::InvalidArgument, std::string(name) + ": NULL");
+}
+
+template <typename T>
+void need_struct(const T* p, const char* name) {
+    need(p, name);
+    if (!pt_abi::is_known_struct_size<T>(p->struct_size))
+        pt::fail(pt::Status::InvalidArgument, std::string(name) + ".struct_size: " + std::to_string(p->struct_size) +
+                                                  " matches no layout of this struct (set it to sizeof; known: " +
+                                                  pt_abi::known_struct_sizes<T>() + ")");
+}
+
+// Copies a possibly older, smaller caller struct over the defaults.
+template <typename T>
+T read_struct(const T* p, void (*defaults)(T*)) {
+    T out;
+    defaults(&out);
+    std::memcpy(&out, p, p->struct_size);
+    return out;
+}
+
+// Copies `value` into a caller's struct of `out->struct_size` bytes (possibly an older, smaller
+// struct: the fields it has), and says how much was written.
+template <typename T>
+void write_struct(const T& value, T* out, const char* name) {
+    need_struct(out, name);
+    const uint32_t n = std::min<uint32_t>(out->struct_size, sizeof(T));
+    std::memcpy(out, &value, n);
+    out->struct_size = n;
+}
+
+// The caller's options (checked, possibly an older, smaller struct), or the defaults for NULL.
+template <typename T>
+T options_or_defaults(const T* options, void (*defaults)(T*)) {
+    if (!options) {
+        T out;
+        defaults(&out);
+        return out;
+    }
+    need_struct(options, "options");
+    return read_struct(options, defaults);
+}
+
+int channels_to_cv(int32_t channels, pt_pixel_type type) {
+    const int depth = type == PT_PIXEL_U8 ? CV_8U : CV_32F;
+    return CV_MAKETYPE(depth, channels);
+}
+
+pt::Response to_response(const pt_response& r) {
+    pt::Response out;
+    if (r.kind < PT_RESPONSE_LINEAR || r.kind > PT_RESPONSE_GAMMA) pt::fail(pt::Status::InvalidArgument, "response.kind: unknown");
+    out.kind = static_cast<pt::Response::Kind>(r.kind);
+    out.gamma = r.gamma;
+    if (out.kind == pt::Response::Kind::Gamma && !(r.gamma > 0.1 && r.gamma < 10))
+        pt::fail(pt::Status::InvalidArgument, "response.gamma: must be in (0.1, 10)");
+    return out;
+}
+
+pt::Rig to_rig(const pt_rig& r) {
+    pt::Rig rig;
+    rig.marker_family = std::string(r.marker_family, strnlen(r.marker_family, PT_FAMILY_NAME_CAPACITY));
+    rig.marker_id = r.marker_id;
+    rig.marker_size_m = r.marker_size_m;
+    rig.sphere_center_m = pt::Vec3(r.sphere_center_m[0], r.sphere_center_m[1], r.sphere_center_m[2]);
+    rig.sphere_radius_m = r.sphere_radius_m;
+    rig.sphere_reflectance = pt::Vec3(r.sphere_reflectance[0], r.sphere_reflectance[1], r.sphere_reflectance[2]);
+    // An older caller's struct ends before the appended field: the default (constant).
+    if (r.struct_size >= offsetof(pt_rig, sphere_fresnel) + sizeof r.sphere_fresnel) rig.sphere_fresnel = r.sphere_fresnel;
+    rig.validate("rig");
+    return rig;
+}
+
+pt_rig rig_of(const pt::Rig& rig) {
+    pt_rig out;
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
+    if (rig.marker_family.size() >= PT_FAMILY_NAME_CAPACITY) pt::fail(pt::Status::Format, "marker.family: name too long");
+    std::memcpy(out.marker_family, rig.marker_family.c_str(), rig.marker_family.size() + 1);
+    out.marker_id = rig.marker_id;
+    out.marker_size_m = rig.marker_size_m;
+    for (int i = 0; i < 3; ++i) {
+        out.sphere_center_m[i] = rig.sphere_center_m[i];
+        out.sphere_reflectance[i] = rig.sphere_reflectance[i];
+    }
+    out.sphere_radius_m = rig.sphere_radius_m;
+    out.sphere_fresnel = rig.sphere_fresnel;
+    return out;
+}
+
+pt::Pose to_pose(const pt_pose* p) {
+    need(p, "pose");
+    pt::Pose pose;
+    for (int i = 0; i < 9; ++i) pose.R.val[i] = p->rotation[i];
+    for (int i = 0; i < 3; ++i) pose.t[i] = p->translation_m[i];
+    for (double v : pose.R.val)
+        if (!std::isfinite(v)) pt::fail(pt::Status::InvalidArgument, "pose.rotation: not finite");
+    const pt::Mat3 should_be_eye = pose.R * pose.R.t();
+    if (cv::norm(should_be_eye - pt::Mat3::eye()) > 1e-6 || cv::determinant(pose.R) < 0)
+        pt::fail(pt::Status::InvalidArgument, "pose.rotation: not a rotation matrix (R R^T != I or det < 0)");
+    return pose;
+}
+
+void from_pose(const pt::Pose& p, pt_pose* out) {
+    for (int i = 0; i < 9; ++i) out->rotation[i] = p.R.val[i];
+    for (int i = 0; i < 3; ++i) out->translation_m[i] = p.t[i];
+}
+
+size_t byte_size(const cv::Mat& m) { return m.total() * m.elemSize(); }
+
+}  // namespace
+
+namespace {
+
+template <typename T>
+void put(const std::optional<T>& v, int32_t& has, T& out) {
+    has = v.has_value() ? 1 : 0;
+    out = v.value_or(T{});
+}
+
+template <typename T>
+std::optional<T> take(int32_t has, T v) {
+    return has ? std::optional<T>(v) : std::nullopt;
+}
+
+void put_text(const std::optional<std::string>& v, int32_t& has, char (&out)[PT_PHOTO_TEXT_CAPACITY]) {
+    has = v.has_value() ? 1 : 0;
+    std::memset(out, 0, sizeof out);
+    if (v) std::memcpy(out, v->data(), std::min(v->size(), sizeof out - 1));
+}
+
+pt_photo_metadata photo_metadata_of(const pt::PhotoMetadata& m) {
+    pt_photo_metadata out;
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
+    put(m.exposure_s, out.has_exposure_s, out.exposure_s);
+    put(m.iso, out.has_iso, out.iso);
+    put(m.gain, out.has_gain, out.gain);
+    put(m.f_number, out.has_f_number, out.f_number);
+    put(m.focal_length_mm, out.has_focal_length_mm, out.focal_length_mm);
+    put(m.focal_length_35mm, out.has_focal_length_35mm, out.focal_length_35mm);
+    put(m.focal_plane_px_per_mm_x, out.has_focal_plane_px_per_mm_x, out.focal_plane_px_per_mm_x);
+    put(m.focal_plane_px_per_mm_y, out.has_focal_plane_px_per_mm_y, out.focal_plane_px_per_mm_y);
+    put(m.sensor_width_mm, out.has_sensor_width_mm, out.sensor_width_mm);
+    put(m.sensor_height_mm, out.has_sensor_height_mm, out.sensor_height_mm);
+    put(m.orientation, out.has_orientation, out.orientation);
+    put_text(m.make, out.has_make, out.make);
+    put_text(m.model, out.has_model, out.model);
+    return out;
+}
+
+pt::PhotoMetadata photo_metadata_from(const pt_photo_metadata& in) {
+    pt_photo_metadata m;
+    std::memset(&m, 0, sizeof m);
+    std::memcpy(&m, &in, std::min<size_t>(in.struct_size, sizeof m));  // an older struct: the rest absent
+    pt::PhotoMetadata out;
+    out.exposure_s = take(m.has_exposure_s, m.exposure_s);
+    out.iso = take(m.has_iso, m.iso);
+    out.gain = take(m.has_gain, m.gain);
+    out.f_number = take(m.has_f_number, m.f_number);
+    out.focal_length_mm = take(m.has_focal_length_mm, m.focal_length_mm);
+    out.focal_length_35mm = take(m.has_focal_length_35mm, m.focal_length_35mm);
+    out.focal_plane_px_per_mm_x = take(m.has_focal_plane_px_per_mm_x, m.focal_plane_px_per_mm_x);
+    out.focal_plane_px_per_mm_y = take(m.has_focal_plane_px_per_mm_y, m.focal_plane_px_per_mm_y);
+    out.sensor_width_mm = take(m.has_sensor_width_mm, m.sensor_width_mm);
+    out.sensor_height_mm = take(m.has_sensor_height_mm, m.sensor_height_mm);
+    out.orientation = take(m.has_orientation, m.orientation);
+    if (m.has_make) out.make = std::string(m.make, strnlen(m.make, sizeof m.make));
+    if (m.has_model) out.model = std::string(m.model, strnlen(m.model, sizeof m.model));
+    return out;
+}
+
+pt_photo_info photo_info_of(const pt::PhotoInfo& i) {
+    pt_photo_info out;
+    std::memset(&out, 0, sizeof out);
+    out.struct_size = sizeof out;
+    out.format = static_cast<pt_photo_format>(i.format);
+    out.width = i.width;
+    out.height = i.height;
+    out.channels = i.channels;
+    out.bits = i.bits;
+    out.linear = i.linear ? 1 : 0;
+    out.metadata = photo_metadata_of(i.metadata);
+    return out;
+}
+
+pt::PhotoReadOptions photo_options(const pt_photo_options* options) {
+    const pt_photo_options o = options_or_defaults(options, pt_photo_options_defaults);
+    pt::require(o.max_pixels > 0, "options.max_pixels: must be > 0");
+    pt::PhotoReadOptions out;
+    out.max_pixels = o.max_pixels;
+    out.apply_orientation = o.apply_orientation != 0;
+    out.raw_half_size = o.raw_half_size != 0;
+    return out;
+}
+
+}  // namespace
+
+namespace {
+
+// pt_probe_options -> the probe's; `response_given`: a response file replaced the curve.
+pt::ProbeOptions to_probe_options(const pt_probe_options* options, bool* response_given = nullptr) {
+    pt_probe_options o = options_or_defaults(options, pt_probe_options_defaults);
+    pt::ProbeOptions p;
+    p.env_height = o.env_height;
+    p.response = to_response(o.response);
+    p.min_cos_incidence = o.min_cos_incidence;
+    p.threads = o.threads;
+    p.accumulator.half_life_frames = o.half_life_frames;
+    p.accumulator.refresh_median_change = o.refresh_median_change;
+    p.accumulator.refresh_energy_change = o.refresh_energy_change;
+    p.accumulator.refresh_frames = o.refresh_frames;
+    p.max_edge_width_px = o.max_edge_width_px;
+    p.max_dark_fraction = o.max_dark_fraction;
+    p.dark_code = o.dark_code;
+    p.max_bright_fraction = o.max_bright_fraction;
+    p.bright_code = o.bright_code;
+    p.min_pattern_match = o.min_pattern_match;
+    p.refine_sphere = o.refine_sphere != 0;
+    if (o.response_path) p.response = pt::load_response(o.response_path);
+    if (response_given) *response_given = o.response_path != nullptr;
+    p.check_exposure = o.check_exposure != 0;
+    p.hdr_weighting = o.hdr_weighting != 0;
+    p.lighting = o.lighting != 0;
+    if (o.light_method < PT_LIGHT_METHOD_PAPER || o.light_method > PT_LIGHT_METHOD_ADAPTIVE)
+        pt::fail(pt::Status::InvalidArgument, "options.light_method: " + std::to_string(o.light_method) + " is not a pt_light_method");
+    p.lights.method = static_cast<pt::LightMethod>(o.light_method);
+    p.bracket_hold_frames = o.bracket_hold_frames;
+    if (o.bracket < PT_PROBE_BRACKET_AUTO || o.bracket > PT_PROBE_BRACKET_OFF)
+        pt::fail(pt::Status::InvalidArgument, "options.bracket: " + std::to_string(o.bracket) + " is not a pt_probe_bracket");
+    p.bracket = static_cast<pt::BracketMode>(o.bracket);
+    p.min_usable_fraction = o.min_usable_fraction;
+    p.auto_exposure = o.auto_exposure != 0;
+    return p;
+}
+
+// The probe's result as the ABI has it, for a caller struct of `struct_size` bytes.
+pt_probe_result to_probe_result(const pt::ProbeResult& res, uint32_t struct_size) {
+    pt_probe_result r;
+    std::memset(&r, 0, sizeof r);
+    r.struct_size = struct_size;
+    r.index = res.index;
+    r.timestamp_s = res.timestamp_s;
+    r.state = static_cast<pt_probe_state>(res.state);
+    r.updated = res.updated;
+    r.refreshed = res.refreshed;
+    r.pose_valid = res.pose_valid;
+    if (res.pose_valid) from_pose(res.pose, &r.pose);
+    r.sphere_center_px[0] = res.sphere_center_px.x;
+    r.sphere_center_px[1] = res.sphere_center_px.y;
+    r.sphere_radius_px = res.sphere_radius_px;
+    for (int i = 0; i < 3; ++i) r.sphere_center_c_m[i] = res.sphere_center_c[i];
+    r.sphere_refined = res.sphere_refined;
+    r.age_frames = res.age_frames;
+    r.age_s = res.age_s;
+    r.confidence = res.confidence;
+    r.pattern_match = res.pattern_match;
+    r.dark_fraction = res.dark_fraction;
+    r.bright_fraction = res.bright_fraction;
+    r.edge_width_px = res.edge_width_px;
+    r.median_change = res.change.median_change;
+    r.energy_change = res.change.energy_change;
+    const pt::ProbeTimings& t = res.timings;
+    r.timings = {t.track_ms, t.pose_ms, t.sphere_ms, t.checks_ms, t.unwrap_ms, t.accumulate_ms, t.total_ms, t.lighting_ms};
+    r.pose_held = res.pose_held;
+    r.deferred = res.deferred;
+    r.deferred_merged = res.deferred_merged;
+    r.bracket = res.bracket;
+    r.bracket_length = res.bracket_length;
+    r.ball_median_code = res.ball_median_code;
+    r.next_exposure_s = res.next_exposure_s;
+    return r;
+}
+
+}  // namespace
+
+namespace {
+
+// Opens a source as pt_source_open does; `threaded` (may be NULL) receives the capture thread.
+std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_source_options* options, const pt_camera* default_camera,
+                                                  pt::ThreadedSource** threaded_out) {
+    need(spec, "spec");
+    pt_source_options o = options_or_defaults(options, pt_source_options_defaults);
+    pt::require(o.fps > 0, "options.fps: must be > 0");
+    pt::require(o.exposure_s >= 0, "options.exposure_s: must be >= 0");
+    pt::require(o.studio_frame_count >= 1, "options.studio_frame_count: must be >= 1");
+    pt::SourceSpecOptions so;
+    so.camera.width = o.width;
+    so.camera.height = o.height;
+    so.camera.fps = o.fps;
+    so.camera.exposure_s = o.exposure_s;
+    so.camera.gain = o.gain;
+    so.video_exposure_s = o.exposure_s;
+    pt::StudioSourceSpec studio;
+    if (o.studio_camera) studio.camera = o.studio_camera->model;
+    else if (default_camera) studio.camera = default_camera->model;
+    studio.rig = to_rig(o.studio_rig);
+    studio.studio.orbit.frame_count = o.studio_frame_count;
+    studio.studio.orbit.fps = o.fps;
+    studio.studio.loop = o.studio_loop != 0;
+    studio.ideal = o.studio_ideal != 0;
+    pt::require(o.exposure_cycle_count >= 0 && o.exposure_cycle_count <= 64, "options.exposure_cycle_count: must be 0..64");
+    if (o.exposure_cycle_count > 0) need(o.exposure_cycle_s, "options.exposure_cycle_s");
+    for (int32_t i = 0; i < o.exposure_cycle_count; ++i)
+        pt::require(o.exposure_cycle_s[i] > 0 && std::isfinite(o.exposure_cycle_s[i]),
+                    "options.exposure_cycle_s[" + std::to_string(i) + "]: must be > 0 seconds");
+    if (o.exposure_cycle_count > 0) {
+        so.camera.exposures_s.assign(o.exposure_cycle_s, o.exposure_cycle_s + o.exposure_cycle_count);
+        studio.studio.orbit.exposures_s = so.camera.exposures_s;
+    } else if (o.exposure_s > 0) {
+        studio.studio.orbit.exposures_s = {o.exposure_s};
+    }
+    so.scheme_options["studio"] = studio;
+    pt::register_studio_source();  // the plugin ships the studio's "studio:" source
+    auto source = pt::open_source(spec, so);
+    if (threaded_out) *threaded_out = nullptr;
+    if (!o.threaded) return source;
+    auto threaded = std::make_unique<pt::ThreadedSource>(std::move(source));
+    if (threaded_out) *threaded_out = threaded.get();
+    return threaded;
+}
+
+}  // namespace
+
+namespace {
+
+void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out);  // below, with the lighting
+
+pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
+    pt_live_options o = options_or_defaults(options, pt_live_options_defaults);
+    pt::LiveProbeOptions l;
+    l.sh_order = o.sh_order;
+    pt::require(o.ggx_count >= 0 && o.ggx_count <= PT_LIVE_MAX_GGX_LEVELS, "live_options.ggx_count: must be 0..16");
+    l.ggx_roughness.assign(o.ggx_roughness, o.ggx_roughness + o.ggx_count);
+    l.irradiance_height = o.irradiance_height;
+    l.source_response = o.use_source_response != 0;
+    l.max_frames = o.max_frames;
+    if (o.frames_jsonl_path) l.frames_jsonl = o.frames_jsonl_path;
+    l.validate();
+    return l;
+}
+
+const pt::LiveSnapshot& snapshot_of(const pt_snapshot* snapshot) {
+    need(snapshot, "snapshot");
+    return *snapshot->s;
+}
+
+void copy_floats(const cv::Mat& m, float* out, size_t capacity, const char* name) {
+    const size_t n = m.total() * m.channels();
+    if (capacity < n) pt::fail(pt::Status::BufferTooSmall, std::string(name) + ": needs " + std::to_string(n) + " floats, has " + std::to_string(capacity));
+    const cv::Mat c = m.isContinuous() ? m : m.clone();
+    std::memcpy(out, c.ptr<float>(), n * sizeof(float));
+}
+
+}  // namespace
+
+namespace {
+
+pt::Light to_light(const pt_light& l, size_t i) {
+    pt::Light out;
+    out.id = l.id;
+    out.direction = pt::Vec3(l.direction[0], l.direction[1], l.direction[2]);
+    out.rgb = cv::Vec3d(l.rgb[0], l.rgb[1], l.rgb[2]);
+    out.solid_angle_sr = l.solid_angle_sr;
+    out.angular_radius_deg = l.angular_radius_deg;
+    out.confidence = l.confidence;
+    out.clipped = l.clipped != 0;
+    const std::string name = "lights[" + std::to_string(i) + "]";
+    for (double v : {l.direction[0], l.direction[1], l.direction[2], l.rgb[0], l.rgb[1], l.rgb[2], l.solid_angle_sr,
+                     l.angular_radius_deg, l.confidence})
+        if (!std::isfinite(v)) pt::fail(pt::Status::InvalidArgument, name + ": a value is not finite");
+    if (std::abs(cv::norm(out.direction) - 1) > 1e-6) pt::fail(pt::Status::InvalidArgument, name + ".direction: not a unit vector");
+    return out;
+}
+
+pt_light from_light(const pt::Light& l) {
+    pt_light out{};
+    out.id = l.id;
+    for (int c = 0; c < 3; ++c) out.direction[c] = l.direction[c], out.rgb[c] = l.rgb[c];
+    out.solid_angle_sr = l.solid_angle_sr;
+    out.angular_radius_deg = l.angular_radius_deg;
+    out.confidence = l.confidence;
+    out.clipped = l.clipped ? 1 : 0;
+    return out;
+}
+
+std::vector<pt::Light> to_lights(const pt_light* lights, size_t count) {
+    if (count) need(lights, "lights");
+    std::vector<pt::Light> out;
+    for (size_t i = 0; i < count; ++i) out.push_back(to_light(lights[i], i));
+    return out;
+}
+
+void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out) {
+    if (lights.size() > capacity)
+        pt::fail(pt::Status::BufferTooSmall, "lights_out: needs " + std::to_string(lights.size()) + " lights, has " + std::to_string(capacity));
+    if (!lights.empty()) need(out, "lights_out");
+    for (size_t i = 0; i < lights.size(); ++i) out[i] = from_light(lights[i]);
+    *count_out = lights.size();
+}
+
+pt::Sh9 to_sh9(const double* c, const char* name) {
+    need(c, name);
+    pt::Sh9 sh;
+    for (int k = 0; k < 9; ++k) {
+        sh[k] = cv::Vec3d(c[3 * k], c[3 * k + 1], c[3 * k + 2]);
+        for (int i = 0; i < 3; ++i)
+            if (!std::isfinite(c[3 * k + i])) pt::fail(pt::Status::InvalidArgument, std::string(name) + ": not finite");
+    }
+    return sh;
+}
+
+const cv::Mat& env_of(const pt_image* env) {
+    need(env, "env");
+    if (env->mat.type() != CV_32FC3 || env->mat.cols != 2 * env->mat.rows)
+        pt::fail(pt::Status::InvalidArgument, "env: must be a float RGB image of width 2 x height");
+    return env->mat;
+}
+
+}  // namespace
+
+namespace {
+
+// The response of a merge: the file given, else frames.json's, else sRGB.
+pt::Response choose_response(const pt::FrameFolder& folder, const char* response_path, pt_hdr_response_source& source) {
+    if (response_path) {
+        source = PT_HDR_RESPONSE_FILE;
+        return pt::load_response(response_path);
+    }
+    if (folder.has_response) {
+        source = PT_HDR_RESPONSE_FRAMES_JSON;
+        return folder.response;
+    }
+    source = PT_HDR_RESPONSE_ASSUMED_SRGB;
+    return pt::Response();  // sRGB
+}
+
+pt::MergeOptions to_merge_options(const pt_hdr_merge_options& o) {
+    pt::require(o.threads >= 0, "options.threads: must be >= 0");
+    pt::MergeOptions m;
+    m.low_code = o.low_code;
+    m.high_code = o.high_code;
+    m.exposure_weighting = o.exposure_weighting != 0;
+    m.threads = o.threads;
+    return m;
+}
+
+}  // namespace
+
+namespace {
+
+const pt::LightingFrame& probe_lighting(const pt_probe* probe) {
+    need(probe, "probe");
+    if (!probe->probe.has_lighting())
+        pt::fail(pt::Status::NotFound, "probe: no lighting yet (no frame went into the map, or lighting is off)");
+    return probe->probe.lighting();
+}
+
+}  // namespace
