@@ -52,3 +52,7 @@ if(PROBETOOL_TESTS)
   add_test(NAME architecture.doc
     COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/TestArchitectureDoc.cmake)
 endif()
+if(PROBETOOL_TESTS)
+  add_test(NAME abi.file_sizes
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/TestAbiFileSizes.cmake)
+endif()
