@@ -30,4 +30,7 @@ if(PROBETOOL_TESTS)
   include(GoogleTest)
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(native)
+include(ProbeToolInstall)
+include(ProbeToolStructLayouts)

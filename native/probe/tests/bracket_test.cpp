@@ -13,6 +13,7 @@
 #include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 #include "studio/studio.hpp"
+#include "studio/studio_source.hpp"
 #include "unwrap/unwrap.hpp"
 
 #include <gtest/gtest.h>
