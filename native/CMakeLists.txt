@@ -31,7 +31,7 @@ probetool_stage(imageio SOURCES imageio/src/imageio.cpp imageio/src/photo.cpp
 probetool_stage(camera SOURCES camera/src/camera_model.cpp
   DEPS pt_core probetool_mrcal)
 probetool_stage(lighting SOURCES lighting/src/sh.cpp lighting/src/diffuse.cpp lighting/src/glossy.cpp
-  lighting/src/lights.cpp lighting/src/lighting_json.cpp
+  lighting/src/lights.cpp lighting/src/lighting_json.cpp lighting/src/near_field.cpp
   DEPS pt_core)
 # The filter loops are written to vectorise; -O3 lets GCC do it.
 target_compile_options(pt_lighting PRIVATE -O3)

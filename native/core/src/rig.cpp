@@ -18,6 +18,28 @@ void Rig::validate(const std::string& where) const {
         if (!(sphere_reflectance[i] > 0 && sphere_reflectance[i] <= 1)) bad("sphere.reflectance", "must be in (0, 1]");
     }
     if (!(sphere_fresnel >= 0 && sphere_fresnel <= 1)) bad("sphere.fresnel", "must be in [0, 1]");
+    if (second_sphere) {
+        const Sphere& s = *second_sphere;
+        if (!(s.radius_m > 0 && s.radius_m < 10)) bad("second_sphere.radius_m", "must be in (0, 10) metres");
+        for (int i = 0; i < 3; ++i) {
+            if (!std::isfinite(s.center_m[i])) bad("second_sphere.center_m", "must be finite");
+            if (!(s.reflectance[i] > 0 && s.reflectance[i] <= 1)) bad("second_sphere.reflectance", "must be in (0, 1]");
+        }
+        if (!(s.fresnel >= 0 && s.fresnel <= 1)) bad("second_sphere.fresnel", "must be in [0, 1]");
+        if (cv::norm(s.center_m - sphere_center_m) <= s.radius_m + sphere_radius_m)
+            bad("second_sphere.center_m", "must be farther from sphere.center_m than the two radii (the balls overlap)");
+    }
+}
+
+Rig Rig::second_sphere_rig() const {
+    require(second_sphere.has_value(), "rig: has no second_sphere");
+    Rig out = *this;
+    out.sphere_center_m = second_sphere->center_m;
+    out.sphere_radius_m = second_sphere->radius_m;
+    out.sphere_reflectance = second_sphere->reflectance;
+    out.sphere_fresnel = second_sphere->fresnel;
+    out.second_sphere.reset();
+    return out;
 }
 
 Vec3 Rig::reflectance_at(double cos_i) const {
@@ -39,6 +61,14 @@ Rig load_rig(const std::string& path) {
     rig.sphere_radius_m = r.number("sphere.radius_m");
     rig.sphere_reflectance = r.has("sphere.reflectance") ? r.vec3("sphere.reflectance") : Rig().sphere_reflectance;
     rig.sphere_fresnel = r.has("sphere.fresnel") ? r.number("sphere.fresnel") : Rig().sphere_fresnel;
+    if (r.has("second_sphere")) {
+        Rig::Sphere s;
+        s.center_m = r.vec3("second_sphere.center_m");
+        s.radius_m = r.number("second_sphere.radius_m");
+        if (r.has("second_sphere.reflectance")) s.reflectance = r.vec3("second_sphere.reflectance");
+        if (r.has("second_sphere.fresnel")) s.fresnel = r.number("second_sphere.fresnel");
+        rig.second_sphere = s;
+    }
     rig.validate(path);
     return rig;
 }
@@ -51,6 +81,11 @@ void save_rig(const Rig& rig, const std::string& path) {
                    {"radius_m", rig.sphere_radius_m},
                    {"reflectance", {rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]}},
                    {"fresnel", rig.sphere_fresnel}};
+    if (const auto& s = rig.second_sphere)
+        j["second_sphere"] = {{"center_m", {s->center_m[0], s->center_m[1], s->center_m[2]}},
+                              {"radius_m", s->radius_m},
+                              {"reflectance", {s->reflectance[0], s->reflectance[1], s->reflectance[2]}},
+                              {"fresnel", s->fresnel}};
     write_json_file(j, path);
 }
 

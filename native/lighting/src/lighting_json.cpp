@@ -33,7 +33,8 @@ nlohmann::json vec(const cv::Vec3d& v) { return {v[0], v[1], v[2]}; }
 nlohmann::json lighting_to_json(const LightingFrame& frame) {
     for (const Light& l : frame.lights)
         for (double x : {l.direction[0], l.direction[1], l.direction[2], l.rgb[0], l.rgb[1], l.rgb[2], l.solid_angle_sr,
-                         l.angular_radius_deg, l.confidence})
+                         l.angular_radius_deg, l.confidence, l.parallax_deg, l.parallax_sigma_deg, l.position_m[0], l.position_m[1],
+                         l.position_m[2], l.position_sigma_m[0], l.position_sigma_m[1], l.position_sigma_m[2]})
             require(std::isfinite(x), "lighting.json: a light holds a value that is not finite");
     std::vector<Light> lights = frame.lights;
     std::stable_sort(lights.begin(), lights.end(), [](const Light& a, const Light& b) { return luminance(a.rgb) > luminance(b.rgb); });
@@ -42,14 +43,26 @@ nlohmann::json lighting_to_json(const LightingFrame& frame) {
     j["sh9"] = sh_json(frame.sh9);
     j["ambient_sh9"] = sh_json(frame.ambient_sh9);
     j["lights"] = nlohmann::json::array();
-    for (const Light& l : lights)
-        j["lights"].push_back({{"id", l.id},
-                               {"direction", vec(l.direction)},
-                               {"rgb", vec(l.rgb)},
-                               {"solid_angle_sr", l.solid_angle_sr},
-                               {"angular_radius_deg", l.angular_radius_deg},
-                               {"confidence", l.confidence},
-                               {"clipped", l.clipped}});
+    for (const Light& l : lights) {
+        nlohmann::json light = {{"id", l.id},
+                                {"direction", vec(l.direction)},
+                                {"rgb", vec(l.rgb)},
+                                {"solid_angle_sr", l.solid_angle_sr},
+                                {"angular_radius_deg", l.angular_radius_deg},
+                                {"confidence", l.confidence},
+                                {"clipped", l.clipped}};
+        // Two spheres: the model chosen and its evidence (lighting/near_field.hpp).
+        if (l.seen_by_both) {
+            light["model"] = l.positioned ? "point" : "directional";
+            light["parallax_deg"] = l.parallax_deg;
+            light["parallax_sigma_deg"] = l.parallax_sigma_deg;
+            if (l.positioned) {
+                light["position_m"] = vec(l.position_m);
+                light["position_sigma_m"] = vec(l.position_sigma_m);
+            }
+        }
+        j["lights"].push_back(light);
+    }
     LightingFrame sorted = frame;
     sorted.lights = lights;
     const ArLightEstimate ar = ar_light_estimate(sorted);
@@ -89,6 +102,20 @@ LightingFrame lighting_from_json(const nlohmann::json& j, const std::string& fil
         if (!l.at("clipped").is_boolean()) fail(Status::Format, l.file() + ": clipped must be true or false");
         light.clipped = l.at("clipped").get<bool>();
         if (std::abs(cv::norm(light.direction) - 1) > 1e-3) fail(Status::Format, l.file() + ": direction must be a unit vector");
+        if (l.has("model")) {
+            const std::string model = l.string("model");
+            if (model != "point" && model != "directional") fail(Status::Format, l.file() + ": model must be \"point\" or \"directional\"");
+            light.seen_by_both = true;
+            light.positioned = model == "point";
+            light.parallax_deg = l.number("parallax_deg");
+            light.parallax_sigma_deg = l.number("parallax_sigma_deg");
+            if (light.positioned) {
+                light.position_m = l.vec3("position_m");
+                light.position_sigma_m = l.vec3("position_sigma_m");
+                for (int k = 0; k < 3; ++k)
+                    if (!(light.position_sigma_m[k] >= 0)) fail(Status::Format, l.file() + ": position_sigma_m must be >= 0");
+            }
+        }
         f.lights.push_back(light);
     }
     return f;

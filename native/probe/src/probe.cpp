@@ -146,10 +146,12 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
     const int border = (tag.cells.cols - tag.black_cells) / 2;
     pattern_ = tag.cells(cv::Rect(border, border, tag.black_cells, tag.black_cells)).clone();
     if (options_.auto_exposure) exposure_controller_ = std::make_unique<ExposureController>(options_.response, options_.exposure_control);
+    if (rig_.second_sphere) second_accumulator_ = std::make_unique<WorldAccumulator>(options_.env_height, options_.accumulator);
 }
 
 void Probe::reset() {
     accumulator_.reset();
+    if (second_accumulator_) second_accumulator_->reset();
     tracker_.reset();
     tracked_ = previous_ = Tracked();
     deferred_.clear();
@@ -326,13 +328,14 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
     u.min_cos_incidence = options_.min_cos_incidence;
     u.threads = options_.threads;
     u.want_codes = options_.hdr_weighting;
-    const UnwrapResult un = unwrap(rgb, camera_, rig, mk.pose, u);
+    UnwrapResult un = unwrap(rgb, camera_, rig, mk.pose, u);
     // The brightest radiance a dim texel (codes <= compare_low_code) can hide at this exposure.
     const double min_reflectance = std::min({rig.sphere_reflectance[0], rig.sphere_reflectance[1], rig.sphere_reflectance[2]});
     const double dark_bound = options_.hdr_weighting
                                   ? options_.response.to_linear(options_.accumulator.compare_low_code / 255.0) /
                                         (u.exposure_s * gain * std::max(1e-6, min_reflectance))
                                   : 0.0;
+    if (second_accumulator_) merge_second_sphere(rgb, u, mk.pose, dark_bound, un);
     r.timings.unwrap_ms = ms_since(t);
 
     t = Clock::now();
@@ -532,7 +535,34 @@ void Probe::update_lighting() {
     lighting_.sh9 = sh9_project(env, conf);
     lighting_.ambient_sh9 = sh9_project(x.ambient, conf);
     lighting_.lights = tracker_.update(x.lights);
+    if (second_accumulator_) {
+        // The second ball's lights (untracked: its map is as stable as the first's) give each
+        // tracked light its parallax, and a position where that is significant.
+        LightOptions second = options_.lights;
+        second.weights = second_accumulator_->confidence();
+        second.clip_mask = second_accumulator_->clipped();
+        const LightExtraction y = extract_lights(second_accumulator_->environment(), second);
+        lighting_.lights = triangulate_lights(lighting_.lights, rig_.sphere_center_m, y.lights,
+                                              rig_.second_sphere->center_m, options_.env_height, options_.near_field);
+    }
     have_lighting_ = true;
+}
+
+const WorldAccumulator& Probe::second_accumulator() const {
+    require(second_accumulator_ != nullptr, "second_accumulator: the rig has no second_sphere");
+    return *second_accumulator_;
+}
+
+void Probe::merge_second_sphere(const cv::Mat& rgb, const UnwrapOptions& u, const Pose& pose, double dark_bound,
+                                UnwrapResult& first) {
+    const Rig second_rig = rig_.second_sphere_rig();
+    UnwrapResult second = unwrap(rgb, camera_, second_rig, pose, u);
+    mask_other_sphere(first.confidence, rig_.sphere_center_m, rig_.sphere_radius_m, second_rig.sphere_center_m,
+                      second_rig.sphere_radius_m);
+    mask_other_sphere(second.confidence, second_rig.sphere_center_m, second_rig.sphere_radius_m, rig_.sphere_center_m,
+                      rig_.sphere_radius_m);
+    // Its own occluders (a hand on it, out of the frame) only hold its own map.
+    second_accumulator_->submit(second, nullptr, dark_bound);
 }
 
 cv::Mat Probe::view_sphere_map(int size) const {

@@ -119,6 +119,18 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
     write_json_file({{"poses", truth_poses}}, (fs::path(out_dir) / "truth" / "poses.json").string());
     save_image(studio.truth_environment(o.truth_env_height), (fs::path(out_dir) / "truth" / "env.exr").string(), true,
                {{"probetool.frame", "M"}, {"probetool.hdri", so.hdri_path}});
+    if (so.rig.second_sphere)
+        save_image(studio.truth_environment_second_sphere(o.truth_env_height),
+                   (fs::path(out_dir) / "truth" / "env_second_sphere.exr").string(), true,
+                   {{"probetool.frame", "M"}, {"probetool.hdri", so.hdri_path}});
+    if (!so.point_lights.empty()) {
+        nlohmann::json lights = nlohmann::json::array();
+        for (const PointLight& p : so.point_lights)
+            lights.push_back({{"position_m", {p.position_m[0], p.position_m[1], p.position_m[2]}},
+                              {"radius_m", p.radius_m},
+                              {"radiance_rgb", {p.radiance[0], p.radiance[1], p.radiance[2]}}});
+        write_json_file({{"point_lights", lights}}, (fs::path(out_dir) / "truth" / "point_lights.json").string());
+    }
     const DominantLight light = studio.dominant_light();
     write_json_file({{"direction", {light.direction[0], light.direction[1], light.direction[2]}},
                      {"irradiance_rgb", {light.irradiance[0], light.irradiance[1], light.irradiance[2]}},

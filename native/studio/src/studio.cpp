@@ -163,12 +163,39 @@ Studio::Studio(const StudioOptions& options, const CameraModel& camera)
 
     // The support: from the table up to where it meets the sphere (none if the ball rests on
     // the table).
-    const double a = options_.support_radius();
-    if (a > 0) {
-        const double top = rig.sphere_center_m[2] - std::sqrt(rig.sphere_radius_m * rig.sphere_radius_m - a * a);
-        if (top > 0) support_radius_ = a, support_top_z_ = top;
+    // Each ball on its own support, of the same kind (a ring's default radius is its ball's).
+    balls_.push_back({rig, 0, 0});
+    if (rig.second_sphere) {
+        const Rig second = rig.second_sphere_rig();
+        require(second.sphere_center_m[2] >= second.sphere_radius_m,
+                "second_sphere.center_m: the sphere must not sink into the table (z >= radius)");
+        require(options_.support_radius_m < second.sphere_radius_m,
+                "support_radius_m: must be below the second sphere's radius");
+        balls_.push_back({second, 0, 0});
     }
-    if (support_radius_ > 0 || options_.camera_body) env_sh_ = sh9_project(env_m_);
+    bool any_support = false;
+    for (Ball& ball : balls_) {
+        StudioOptions own = options_;
+        own.rig = ball.rig;
+        const double a = own.support_radius();
+        const Rig& br = ball.rig;
+        if (a > 0) {
+            const double top = br.sphere_center_m[2] - std::sqrt(br.sphere_radius_m * br.sphere_radius_m - a * a);
+            if (top > 0) ball.support_radius = a, ball.support_top_z = top, any_support = true;
+        }
+    }
+    for (const PointLight& light : options_.point_lights) {
+        require(light.radius_m > 0 && light.radius_m < 1, "point_lights: radius_m must be in (0, 1) metres");
+        for (int c = 0; c < 3; ++c) {
+            require(std::isfinite(light.position_m[c]), "point_lights: position_m must be finite");
+            require(light.radiance[c] >= 0 && std::isfinite(light.radiance[c]), "point_lights: radiance must be >= 0");
+        }
+        require(light.position_m[2] > light.radius_m, "point_lights: a light must be above the table (z > radius)");
+        for (const Ball& ball : balls_)
+            require(cv::norm(light.position_m - ball.rig.sphere_center_m) > light.radius_m + ball.rig.sphere_radius_m,
+                    "point_lights: a light must not overlap a ball");
+    }
+    if (any_support || options_.camera_body) env_sh_ = sh9_project(env_m_);
     if (options_.vignetting > 0) {
         vignetting_.create(camera_.height(), camera_.width(), CV_32F);
         for (int y = 0; y < camera_.height(); ++y)
@@ -192,19 +219,32 @@ Vec3 Studio::table_albedo(const Vec3& x) const {
 }
 
 cv::Vec3d Studio::table_irradiance_at(const Vec3& x) const {
-    // Irradiance minus the cap of sky the sphere covers, at that cap's mean radiance.
-    const Rig& rig = options_.rig;
+    // Irradiance minus the cap of sky each sphere covers, at that cap's mean radiance.
     cv::Vec3d e = table_irradiance_rgb_;
-    const Vec3 w = rig.sphere_center_m - x;
-    const double dist = cv::norm(w);
-    if (dist > rig.sphere_radius_m) {
-        const Vec3 c = w / dist;
-        const double cos_a = std::sqrt(1.0 - std::pow(rig.sphere_radius_m / dist, 2));
-        const double omega = 2 * kPi * (1 - cos_a);
-        const cv::Vec3f l = environment(c, std::sqrt(omega));
-        e -= cv::Vec3d(l[0], l[1], l[2]) * (omega * std::max(0.0, c[2]));
+    for (const Ball& ball : balls_) {
+        const Rig& rig = ball.rig;
+        const Vec3 w = rig.sphere_center_m - x;
+        const double dist = cv::norm(w);
+        if (dist > rig.sphere_radius_m) {
+            const Vec3 c = w / dist;
+            const double cos_a = std::sqrt(1.0 - std::pow(rig.sphere_radius_m / dist, 2));
+            const double omega = 2 * kPi * (1 - cos_a);
+            const cv::Vec3f l = environment(c, std::sqrt(omega));
+            e -= cv::Vec3d(l[0], l[1], l[2]) * (omega * std::max(0.0, c[2]));
+        }
     }
     for (int i = 0; i < 3; ++i) e[i] = std::max(0.0, e[i]);
+    // A point light: L pi r^2 cos / d^2 (a sphere seen from afar), unless a ball hides its centre.
+    for (const PointLight& light : options_.point_lights) {
+        const Vec3 w = light.position_m - x;
+        const double d2 = w.dot(w), dist = std::sqrt(d2);
+        const Vec3 dir = w / dist;
+        if (dir[2] <= 0) continue;
+        int which = -1;
+        if (ball_hit(x, dir, -1, &which) < dist) continue;
+        const double k = kPi * light.radius_m * light.radius_m / d2 * dir[2];
+        for (int i = 0; i < 3; ++i) e[i] += light.radiance[i] * k;
+    }
     return e;
 }
 
@@ -221,20 +261,53 @@ Vec3 Studio::table_radiance(const Vec3& x, const cv::Vec3d& e) const {
 }
 
 double Studio::support_hit(const Vec3& o, const Vec3& d, Vec3* normal) const {
-    if (support_radius_ <= 0) return kInf;
-    const Vec3& S = options_.rig.sphere_center_m;
-    const double ox = o[0] - S[0], oy = o[1] - S[1];
-    const double a = d[0] * d[0] + d[1] * d[1];
-    if (a < 1e-18) return kInf;
-    const double b = ox * d[0] + oy * d[1], c = ox * ox + oy * oy - support_radius_ * support_radius_;
-    const double disc = b * b - a * c;
-    if (disc <= 0 || c <= 0) return kInf;  // missed, or starting inside the cylinder
-    const double t = (-b - std::sqrt(disc)) / a;
-    if (t <= 1e-9) return kInf;
-    const double z = o[2] + t * d[2];
-    if (z < 0 || z > support_top_z_) return kInf;
-    *normal = Vec3(ox + t * d[0], oy + t * d[1], 0) / support_radius_;
-    return t;
+    double best = kInf;
+    for (const Ball& ball : balls_) {
+        const double radius = ball.support_radius;
+        if (radius <= 0) continue;
+        const Vec3& S = ball.rig.sphere_center_m;
+        const double ox = o[0] - S[0], oy = o[1] - S[1];
+        const double a = d[0] * d[0] + d[1] * d[1];
+        if (a < 1e-18) continue;
+        const double b = ox * d[0] + oy * d[1], c = ox * ox + oy * oy - radius * radius;
+        const double disc = b * b - a * c;
+        if (disc <= 0 || c <= 0) continue;  // missed, or starting inside the cylinder
+        const double t = (-b - std::sqrt(disc)) / a;
+        if (t <= 1e-9 || t >= best) continue;
+        const double z = o[2] + t * d[2];
+        if (z < 0 || z > ball.support_top_z) continue;
+        best = t;
+        *normal = Vec3(ox + t * d[0], oy + t * d[1], 0) / radius;
+    }
+    return best;
+}
+
+// Nearest t > 1e-9 where o + t d (unit d) meets the sphere (S, r), +inf if it does not.
+static double sphere_hit(const Vec3& o, const Vec3& d, const Vec3& S, double r) {
+    const Vec3 oc = o - S;
+    const double b = oc.dot(d), c = oc.dot(oc) - r * r;
+    const double disc = b * b - c;
+    if (disc <= 0) return kInf;
+    const double q = std::sqrt(disc);
+    const double t = -b - q > 1e-9 ? -b - q : -b + q;
+    return t > 1e-9 ? t : kInf;
+}
+
+double Studio::point_light_hit(const Vec3& o, const Vec3& d, Vec3* radiance) const {
+    double best = kInf;
+    for (const PointLight& light : options_.point_lights)
+        if (const double t = sphere_hit(o, d, light.position_m, light.radius_m); t < best) best = t, *radiance = light.radiance;
+    return best;
+}
+
+double Studio::ball_hit(const Vec3& o, const Vec3& d, int skip, int* which) const {
+    double best = kInf;
+    for (int i = 0; i < static_cast<int>(balls_.size()); ++i) {
+        if (i == skip) continue;
+        const Rig& rig = balls_[i].rig;
+        if (const double t = sphere_hit(o, d, rig.sphere_center_m, rig.sphere_radius_m); t < best) best = t, *which = i;
+    }
+    return best;
 }
 
 Vec3 Studio::lambert_radiance(const Vec3& albedo, const Vec3& n) const {
@@ -242,8 +315,10 @@ Vec3 Studio::lambert_radiance(const Vec3& albedo, const Vec3& n) const {
     return Vec3(albedo[0] * std::max(0.0, e[0]), albedo[1] * std::max(0.0, e[1]), albedo[2] * std::max(0.0, e[2])) / kPi;
 }
 
-cv::Vec3f Studio::reflected_radiance(const Vec3& p, const Vec3& d, double footprint, const Pose& T) const {
-    // The nearest of the support, the camera body and the table, else the HDRI.
+cv::Vec3f Studio::reflected_radiance(const Vec3& p, const Vec3& d, double footprint, const Pose& T, int from,
+                                     int bounces) const {
+    // The nearest of the support, the camera body, a point light, the other ball and the
+    // table, else the HDRI.
     double best = kInf;
     Vec3 n, best_n;
     double best_albedo = -1;
@@ -252,6 +327,26 @@ cv::Vec3f Studio::reflected_radiance(const Vec3& p, const Vec3& d, double footpr
     if (options_.camera_body)
         for (const BodyPart& part : camera_body_parts(T))
             if (const double t = ellipsoid_hit(part, p, d, &n); t < best) best = t, best_n = n, best_albedo = part.albedo, body = true;
+    if (!options_.point_lights.empty() || balls_.size() > 1) {
+        Vec3 emitted;
+        const double t_light = point_light_hit(p, d, &emitted);
+        int other = -1;
+        const double t_ball = ball_hit(p, d, from, &other);
+        Vec3 X_table;
+        const double t_table = options_.mirror_reflects_table && table_hit(p, d, &X_table) ? -p[2] / d[2] : kInf;
+        if (t_light < best && t_light < t_ball && t_light < t_table) return to_vec3f(emitted);
+        if (t_ball < best && t_ball < t_table) {
+            if (bounces <= 0) return cv::Vec3f(0, 0, 0);
+            // The other ball's mirror, its footprint grown by its curvature.
+            const Rig& rig = balls_[other].rig;
+            const Vec3 q = p + d * t_ball, nb = (q - rig.sphere_center_m) / rig.sphere_radius_m;
+            const Vec3 refl = d - nb * (2 * d.dot(nb));
+            const cv::Vec3f L = reflected_radiance(q, refl, footprint + 2 * t_ball * footprint / rig.sphere_radius_m, T,
+                                                   other, bounces - 1);
+            const Vec3 rho = rig.reflectance_at(-d.dot(nb));
+            return cv::Vec3f(static_cast<float>(rho[0] * L[0]), static_cast<float>(rho[1] * L[1]), static_cast<float>(rho[2] * L[2]));
+        }
+    }
     Vec3 X;
     if (options_.mirror_reflects_table && table_hit(p, d, &X) && -p[2] / d[2] < best)
         // The reflected bundle is wide: irradiance per ray, not per pixel.
@@ -303,8 +398,28 @@ cv::Mat Studio::render_radiance(const std::vector<Pose>& poses) const {
                         const double b = view.oc.dot(dir);
                         const double disc = b * b - view.c_term;
                         Vec3 support_n;
-                        const double t_support = support_hit(C, dir, &support_n);
-                        if (disc > 0 && -b - std::sqrt(disc) > 0 && -b - std::sqrt(disc) < t_support) {
+                        double t_support = support_hit(C, dir, &support_n);
+                        // The second ball, a point light: nearer than the support they hide it.
+                        int second = -1;
+                        const double t_second = balls_.size() > 1 ? ball_hit(C, dir, 0, &second) : kInf;
+                        Vec3 emitted;
+                        const double t_light = options_.point_lights.empty() ? kInf : point_light_hit(C, dir, &emitted);
+                        const double t_first = disc > 0 && -b - std::sqrt(disc) > 0 ? -b - std::sqrt(disc) : kInf;
+                        if (t_light < t_support && t_light < t_first && t_light < t_second) {
+                            acc += to_vec3f(emitted);
+                            continue;
+                        }
+                        if (t_second < t_support && t_second < t_first) {
+                            const Rig& rig2 = balls_[second].rig;
+                            const double r2nd = rig2.sphere_radius_m;
+                            const Vec3 n = (C + dir * t_second - rig2.sphere_center_m) / r2nd;
+                            const Vec3 refl = dir - n * (2 * dir.dot(n));
+                            const cv::Vec3f L = reflected_radiance(C + dir * t_second, refl, 2 * t_second * delta / r2nd, view.T, second);
+                            const Vec3 rho = rig2.reflectance_at(-dir.dot(n));
+                            for (int c = 0; c < 3; ++c) acc[c] += static_cast<float>(rho[c] * L[c]);
+                            continue;
+                        }
+                        if (t_first < kInf && t_first < t_support) {
                             const double t = -b - std::sqrt(disc);
                             const Vec3 n = (C + dir * t - S) / r;
                             const Vec3 refl = dir - n * (2 * dir.dot(n));
@@ -422,17 +537,44 @@ Vec3 Studio::white_balance_gains(int64_t frame_index, uint64_t seed) const {
     return Vec3(1 + a * std::sin(w + phase_r), 1, 1 + a * std::sin(w + phase_b));
 }
 
-cv::Mat Studio::truth_environment(int height) const {
+cv::Mat Studio::truth_environment(int height) const { return truth_environment_from(height, 0); }
+
+cv::Mat Studio::truth_environment_second_sphere(int height) const {
+    require(balls_.size() > 1, "truth_environment_second_sphere: the rig has no second_sphere");
+    return truth_environment_from(height, 1);
+}
+
+cv::Mat Studio::truth_environment_from(int height, int ball) const {
     require(height >= 1 && height <= env_m_.rows, "height: must be 1.." + std::to_string(env_m_.rows) + " (the HDRI's)");
     cv::Mat out = envmap_resample(env_m_, height);
-    if (!options_.mirror_reflects_table && support_radius_ <= 0) return out;
+    const Rig& rig = balls_[ball].rig;
+    const Vec3& S = rig.sphere_center_m;
+    const double support_radius = balls_[ball].support_radius;
+    // The point lights as the centre sees them: n x n directions per texel near each.
+    const int W = out.cols, n = 4;
+    for (const PointLight& light : options_.point_lights) {
+        const Vec3 w = light.position_m - S;
+        const double dist = cv::norm(w);
+        const double reach = std::asin(std::min(1.0, light.radius_m / dist)) + 2 * kPi / height;
+        for (int v = 0; v < height; ++v)
+            for (int u = 0; u < W; ++u) {
+                if (envmap_direction(u, v, W, height).dot(w / dist) < std::cos(reach)) continue;
+                Vec3 acc(0, 0, 0);
+                int hits = 0;
+                for (int i = 0; i < n; ++i)
+                    for (int j = 0; j < n; ++j) {
+                        const Vec3 d = envmap_direction(u + (j + 0.5) / n - 0.5, v + (i + 0.5) / n - 0.5, W, height);
+                        if (sphere_hit(S, d, light.position_m, light.radius_m) < kInf) acc += light.radiance, ++hits;
+                    }
+                cv::Vec3f& texel = out.at<cv::Vec3f>(v, u);
+                for (int c = 0; c < 3; ++c) texel[c] = static_cast<float>((acc[c] + (n * n - hits) * texel[c]) / (n * n));
+            }
+    }
+    if (!options_.mirror_reflects_table && support_radius <= 0) return out;
     // What the sphere's centre sees below the horizon: the support in a cone around the nadir
     // (the sphere's contact circle), else the table within its extent. n x n directions per
     // texel; the texels none of them meet keep the HDRI.
-    const Rig& rig = options_.rig;
-    const Vec3& S = rig.sphere_center_m;
-    const double support_cos = support_radius_ > 0 ? std::sqrt(1 - std::pow(support_radius_ / rig.sphere_radius_m, 2)) : 2.0;
-    const int W = out.cols, n = 4;
+    const double support_cos = support_radius > 0 ? std::sqrt(1 - std::pow(support_radius / rig.sphere_radius_m, 2)) : 2.0;
     parallel_for(height - height / 2, options_.threads, [&](int r0, int r1) {
         for (int v = height / 2 + r0; v < height / 2 + r1; ++v) {
             cv::Vec3f* row = out.ptr<cv::Vec3f>(v);

@@ -2,6 +2,7 @@
 // The physical rig: an AprilTag and a sphere at a fixed place beside it (rig.json, see
 // docs/formats.md). Lengths in metres, in the marker frame.
 #include "core/math.hpp"
+#include <optional>
 #include <string>
 
 namespace pt {
@@ -16,6 +17,19 @@ struct Rig {
     // How the reflectance grows toward grazing incidence: 0 a constant (a chrome ball's metal
     // is nearly flat), 1 Schlick's Fresnel (a black glossy dielectric ball, R0 ~ 0.04).
     double sphere_fresnel = 0;
+
+    // Two spheres (rig.json "second_sphere"): a second ball at a known place, chrome or black
+    // glossy, so that a light both balls see is triangulated (lighting/near_field.hpp).
+    struct Sphere {
+        Vec3 center_m;
+        double radius_m = 0.03;
+        Vec3 reflectance = Vec3(0.8, 0.8, 0.8);
+        double fresnel = 0;
+    };
+    std::optional<Sphere> second_sphere;
+    // The rig with the second ball in the first one's place (and no second ball): what films,
+    // unwraps and locates the second ball with the one-ball code.
+    Rig second_sphere_rig() const;
 
     // The sphere's reflectance at an incidence of cos_i (clamped to [0, 1]), per channel:
     // R0 + (1 - R0) w (1 - cos_i)^5 with w = sphere_fresnel. The studio films with it and

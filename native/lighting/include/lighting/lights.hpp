@@ -18,6 +18,13 @@ struct Light {
     double confidence = 0;         // [0,1]: share of its texels' energy above the ambient fill,
                                    // times their mean map confidence when weights are given
     bool clipped = false;          // a texel of it was clipped: rgb is a lower bound
+    // Two spheres (lighting/near_field.hpp): the evidence for a position, when a light of the
+    // second ball paired with this one; positioned when its parallax is significant.
+    bool seen_by_both = false;
+    bool positioned = false;
+    double parallax_deg = 0, parallax_sigma_deg = 0;  // between the two balls' directions
+    Vec3 position_m{0, 0, 0};        // M, where positioned
+    Vec3 position_sigma_m{0, 0, 0};  // 1-sigma per axis of M
 };
 
 enum class LightMethod {

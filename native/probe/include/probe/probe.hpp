@@ -72,6 +72,7 @@
 #include "core/rig.hpp"
 #include "lighting/lighting_json.hpp"
 #include "lighting/lights.hpp"
+#include "lighting/near_field.hpp"
 #include "probe/accumulator.hpp"
 #include "probe/exposure_control.hpp"
 
@@ -148,6 +149,7 @@ struct ProbeOptions {
     bool hdr_weighting = true;       // hat-weighted merge of the codes (accumulator.hpp)
     bool lighting = true;            // SH9 and lights after each update
     LightOptions lights;             // weights and clip_mask are the probe's
+    NearFieldOptions near_field;     // two spheres: the pairing and the significance test
     TrackerOptions tracker;
 
     void validate() const;
@@ -207,6 +209,11 @@ public:
     const ProbeResult& last_good() const { return last_good_; }
     bool has_map() const { return have_good_; }
     const WorldAccumulator& accumulator() const { return accumulator_; }
+    // Two spheres (the rig's second_sphere): the second ball's own map, unwrapped from the same
+    // frames at the same pose, each ball's map without the directions where it sees the other.
+    // Its lights pair with the first ball's to give the lighting's near-field evidence.
+    bool has_second_sphere() const { return second_accumulator_ != nullptr; }
+    const WorldAccumulator& second_accumulator() const;
     // The end of a source: frames still kept for a bracket's tracked member (see above) are
     // merged with the last tracked pose. Returns how many went into the map.
     int flush();
@@ -232,12 +239,17 @@ private:
     void carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, SphereReading& sp) const;
     void merge_deferred(const Tracked& member, ProbeResult& r);
     void update_lighting();
+    // The second ball of this frame into its own map; the first ball's unwrap loses the
+    // directions where it sees the second.
+    void merge_second_sphere(const cv::Mat& rgb, const UnwrapOptions& u, const Pose& pose, double dark_bound,
+                             UnwrapResult& first);
     CameraModel camera_;
     Rig rig_;
     ProbeOptions options_;
     MarkerFn marker_;
     SphereFn sphere_;
     WorldAccumulator accumulator_;
+    std::unique_ptr<WorldAccumulator> second_accumulator_;
     LightTracker tracker_;
     LightingFrame lighting_;
     bool have_lighting_ = false;

@@ -35,6 +35,15 @@ namespace pt {
 enum class Support { None = 0, Post = 1, Ring = 2 };
 const char* support_name(Support support);  // "none", "post", "ring"
 
+// A near-field light (a desk lamp's bulb): an emitting sphere of uniform radiance at a known
+// place in M. Rays that meet it see its radiance; it lights the table (1/d^2, shadowed by the
+// balls), not the support nor the camera body (those see the HDRI's SH9 only).
+struct PointLight {
+    Vec3 position_m;
+    double radius_m = 0.02;
+    Vec3 radiance = Vec3(1, 1, 1);  // linear, the unit of docs/conventions.md
+};
+
 struct StudioOptions {
     std::string hdri_path;
     double env_rotation_deg = 0;
@@ -75,6 +84,10 @@ struct StudioOptions {
     // pixel are spread over n x n poses, so it needs supersampling >= 2. Off: the pose at the
     // frame's time only.
     bool motion_blur = true;
+
+    // Scene content, not an effect (ideal() keeps them): near-field lights, and the rig's
+    // second_sphere (if any) filmed as the first ball is, on its own support.
+    std::vector<PointLight> point_lights;
 
     // Every effect above off: the idealised studio (the HDRI alone in the mirror, nothing
     // holding the ball, no camera body, a perfect lens, neutral white balance, no blur).
@@ -121,6 +134,8 @@ public:
     double vignetting_at(double x, double y) const;
 
     cv::Mat truth_environment(int height) const;  // in M, docs/conventions.md
+    // What the rig's second ball's centre sees (the same world, the point lights from there).
+    cv::Mat truth_environment_second_sphere(int height) const;
     DominantLight dominant_light() const;
     // An exposure at which a white sheet on the table reads about 0.5 linear.
     double suggested_exposure() const;
@@ -137,12 +152,26 @@ private:
     bool table_hit(const Vec3& o, const Vec3& d, Vec3* x_m) const;
     // The Lambertian table's radiance at x under irradiance e: what any ray meeting it sees.
     Vec3 table_radiance(const Vec3& x_m, const cv::Vec3d& e) const;
-    // The nearest distance along a ray (unit d) to the support's side, or +inf; its normal.
+    // The nearest distance along a ray (unit d) to a support's side, or +inf; its normal.
     double support_hit(const Vec3& o, const Vec3& d, Vec3* normal) const;
+    // The nearest distance along a ray (unit d) to a point light, or +inf; its radiance.
+    double point_light_hit(const Vec3& o, const Vec3& d, Vec3* radiance) const;
+    // The nearest distance along a ray (unit d) to a ball other than `skip`, or +inf; which.
+    double ball_hit(const Vec3& o, const Vec3& d, int skip, int* which) const;
+    cv::Mat truth_environment_from(int height, int ball) const;
     // A Lambertian surface of albedo a facing n, lit by the HDRI.
     Vec3 lambert_radiance(const Vec3& albedo, const Vec3& n) const;
-    // What a ray reflected off the sphere at p along d sees, the camera at pose T.
-    cv::Vec3f reflected_radiance(const Vec3& p, const Vec3& d, double footprint, const Pose& T) const;
+    // What a ray reflected off ball `from` at p along d sees, the camera at pose T; `bounces`
+    // more reflections off the other ball are followed.
+    cv::Vec3f reflected_radiance(const Vec3& p, const Vec3& d, double footprint, const Pose& T, int from = 0,
+                                 int bounces = 1) const;
+
+    // The balls filmed: the rig's sphere, then its second_sphere; each with its support.
+    struct Ball {
+        Rig rig;  // sphere_* are this ball's
+        double support_radius = 0, support_top_z = 0;
+    };
+    std::vector<Ball> balls_;
 
     StudioOptions options_;
     CameraModel camera_;
@@ -153,7 +182,6 @@ private:
     TagPattern tag_;
     double table_irradiance_ = 0;  // luminance, for exposure
     cv::Vec3d table_irradiance_rgb_;
-    double support_radius_ = 0, support_top_z_ = 0;
     cv::Mat vignetting_;  // CV_32F per pixel, empty when off
 };
 
