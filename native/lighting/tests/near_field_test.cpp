@@ -3,8 +3,6 @@
 // extracted, and the lights both see are triangulated (lighting/near_field.hpp). Scored
 // against the studio's truth: the lamp's position, and the sun staying directional.
 #include "core/envmap.hpp"
-#include "imageio/imageio.hpp"
-#include <opencv2/imgcodecs.hpp>
 #include "fixtures.hpp"
 #include "lighting/lights.hpp"
 #include "lighting/near_field.hpp"
@@ -67,17 +65,21 @@ struct BallLights {
     int map_height = 0;
 };
 
-// One frame at pose T, each ball unwrapped at the true pose with the other ball masked out.
+// A frame at pose T, each ball unwrapped at the true pose with the other ball masked out. The
+// exposure suits a chrome ball; a black glossy one (reflectance ~0.04) is unwrapped from a
+// second frame of the same pose exposed longer by the ratio of the reflectances (a bracket).
 std::pair<BallLights, BallLights> lights_of_both(const Studio& studio, const Pose& T, double exposure_s, int H) {
-    const cv::Mat frame = studio.render(T, exposure_s, 7);
     const Rig& rig = studio.options().rig;
     BallLights out[2];
     for (int b = 0; b < 2; ++b) {
+        const double reflectance = b == 0 ? rig.sphere_reflectance[1] : rig.second_sphere->reflectance[1];
+        const double exposure = exposure_s * std::max(1.0, rig.sphere_reflectance[1] / reflectance);
+        const cv::Mat frame = studio.render(T, exposure, 7);
         const Rig own = b == 0 ? rig : rig.second_sphere_rig();
         const Rig other = b == 0 ? rig.second_sphere_rig() : rig;
         UnwrapOptions u;
         u.env_height = H;
-        u.exposure_s = exposure_s;
+        u.exposure_s = exposure;
         u.response = studio.options().response;
         u.want_codes = true;
         UnwrapResult un = unwrap(frame, studio.camera(), own, T, u);
@@ -90,10 +92,7 @@ std::pair<BallLights, BallLights> lights_of_both(const Studio& studio, const Pos
         cv::split(un.code_max, maxes);
         lo.clip_mask = (cv::max(cv::max(maxes[0], maxes[1]), maxes[2]) >= 250) & (un.confidence > 0);
         out[b].lights = extract_lights(env, lo).lights;
-        if (std::getenv("NEAR_FIELD_DEBUG")) {
-            save_image(env, "/tmp/nf_env" + std::to_string(b) + ".exr");
-            cv::imwrite("/tmp/nf_frame.png", frame);
-        }
+
         out[b].map_height = H;
     }
     return {out[0], out[1]};
@@ -179,4 +178,48 @@ TEST(NearField, LampPositionedSunStaysDirectional) {
     EXPECT_LT(rad2deg(angle_between(s->direction, sun)), 5.0);
     EXPECT_TRUE(s->seen_by_both);
     EXPECT_FALSE(s->positioned) << "parallax " << s->parallax_deg << " +- " << s->parallax_sigma_deg;
+}
+
+// Light position error against the distance to the lamp and the baseline between the balls
+// (chrome + chrome, and chrome + black glossy at 24 cm), one 1280x720 still frame each as in
+// the test above. Tolerances: a positioned lamp within 3.5 of its reported sigma (norm) and
+// within 10% of its distance; up to 60 cm with a 24 cm baseline the lamp is positioned; the
+// sun is never positioned. The table it prints is the README's figure. Measured (chrome pair):
+// 24 cm apart, the lamp at 0.3 / 0.6 / 1.2 / 2.4 m: 1.4 / 1.1 / 4.7 / 42 cm off, reported sigma
+// 0.9 / 2.7 / 8.8 / 42 cm; 12 cm apart at 0.3 / 0.6 / 1.2 m: 1.3 / 1.1 / 4.8 cm, sigma 1.7 /
+// 5.1 / 18.5 cm; the sun's parallax 0.05-0.56 deg against a sigma of 1.4 deg.
+TEST(NearField, PositionErrorAgainstDistanceAndBaseline) {
+    struct Case {
+        double baseline_m, distance_m;
+        bool black_second;
+    };
+    const Case cases[] = {{0.24, 0.3, false}, {0.24, 0.6, false}, {0.24, 1.2, false}, {0.24, 2.4, false},
+                          {0.12, 0.3, false}, {0.12, 0.6, false}, {0.12, 1.2, false}, {0.24, 0.6, true}};
+    const int H = 256;
+    std::printf("baseline_m distance_m second   model      error_m  sigma_m  parallax_deg  sun\n");
+    for (const Case& c : cases) {
+        const Rig rig = two_ball_rig(c.baseline_m, c.black_second);
+        const StudioOptions o = studio_options(rig, c.distance_m);
+        const Studio studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
+        const auto [a, b] = lights_of_both(studio, camera_pose(rig), 0.01, H);
+        const std::vector<Light> lights = triangulate_lights(a.lights, rig.sphere_center_m, b.lights, rig.second_sphere->center_m, H);
+        const Vec3 lamp = o.point_lights[0].position_m;
+        const Vec3 lamp_dir = normalized(lamp - rig.sphere_center_m);
+        const Light* l = nearest_direction(lights, lamp_dir);
+        ASSERT_NE(l, nullptr);
+        const Vec3 sun = studio.dominant_light().direction;
+        const Light* s = nearest_direction(lights, sun);
+        ASSERT_NE(s, nullptr);
+        const double error = l->positioned ? cv::norm(l->position_m - lamp) : -1;
+        std::printf("%10.2f %10.2f %-8s %-10s %8.4f %8.4f %6.2f+-%.2f  %s %.2f+-%.2f\n", c.baseline_m, c.distance_m,
+                    c.black_second ? "black" : "chrome", l->positioned ? "point" : (l->seen_by_both ? "directional" : "unpaired"),
+                    error, cv::norm(l->position_sigma_m), l->parallax_deg, l->parallax_sigma_deg,
+                    s->positioned ? "point" : "directional", s->parallax_deg, s->parallax_sigma_deg);
+        EXPECT_FALSE(s->positioned) << c.baseline_m << " " << c.distance_m;
+        if (c.baseline_m >= 0.24 && c.distance_m <= 0.6) EXPECT_TRUE(l->positioned) << c.distance_m;
+        if (l->positioned) {
+            EXPECT_LT(error, 3.5 * cv::norm(l->position_sigma_m)) << c.baseline_m << " " << c.distance_m;
+            if (c.distance_m <= 1.2) EXPECT_LT(error, 0.1 * c.distance_m) << c.baseline_m << " " << c.distance_m;
+        }
+    }
 }
