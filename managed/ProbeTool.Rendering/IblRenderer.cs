@@ -630,16 +630,18 @@ public sealed unsafe class IblRenderer : IDisposable
         var pcf = new float[Shaders.MaxLights];
         var span = new float[Shaders.MaxLights];
         var matrices = new float[16 * Shaders.MaxLights];
+        var pos = new float[4 * Shaders.MaxLights];
         for (int i = 0; i < count; i++)
         {
             var l = lights[i];
             var d = Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z));
             (dir[3 * i], dir[3 * i + 1], dir[3 * i + 2]) = (d.X, d.Y, d.Z);
+            if (PointLightPosition(l) is { } lp) (pos[4 * i], pos[4 * i + 1], pos[4 * i + 2], pos[4 * i + 3]) = (lp.X, lp.Y, lp.Z, 1);
             (irr[3 * i], irr[3 * i + 1], irr[3 * i + 2]) = ((float)l.Rgb.R, (float)l.Rgb.G, (float)l.Rgb.B);
             tan[i] = (float)Math.Tan(l.AngularRadiusDeg * Math.PI / 180);
             if (i < shadowed)
             {
-                Array.Copy(LightMatrix(d), 0, matrices, 16 * i, 16);
+                Array.Copy(LightMatrix(l), 0, matrices, 16 * i, 16);
                 span[i] = 2 * casterRadius;
                 // A fixed kernel: the penumbra of a blocker one caster radius above the receiver.
                 pcf[i] = Math.Max(tan[i] / 2, 1f / shadowSize);
@@ -650,6 +652,7 @@ public sealed unsafe class IblRenderer : IDisposable
         gl.Uniform1(p.Loc("uShadowMethod"), shadowed > 0 ? (int)Shadows.Method : 0);
         gl.Uniform1(p.Loc("uTexel"), shadowSize > 0 ? 1f / shadowSize : 0f);
         fixed (float* x = dir) gl.Uniform3(p.Loc("uLightDir"), Shaders.MaxLights, x);
+        fixed (float* x = pos) gl.Uniform4(p.Loc("uLightPos"), Shaders.MaxLights, x);
         fixed (float* x = irr) gl.Uniform3(p.Loc("uLightIrr"), Shaders.MaxLights, x);
         fixed (float* x = tan) gl.Uniform1(p.Loc("uLightTan"), Shaders.MaxLights, x);
         fixed (float* x = pcf) gl.Uniform1(p.Loc("uPcfRadius"), Shaders.MaxLights, x);
@@ -667,6 +670,53 @@ public sealed unsafe class IblRenderer : IDisposable
 
     private Vector3 casterCenter;
     private float casterRadius = 1;
+
+    /// <summary>
+    /// A light's position when it is a point light (two spheres: <see cref="LightModel.Point"/>) outside the
+    /// casters' bounding sphere; null for a directional light (or one among the casters).
+    /// </summary>
+    private Vector3? PointLightPosition(ProbeTool.Light l)
+    {
+        if (l.Model != LightModel.Point || l.PositionM is not { } p) return null;
+        var v = new Vector3((float)p.X, (float)p.Y, (float)p.Z);
+        return Vector3.Distance(v, casterCenter) > 1.05f * casterRadius ? v : null;
+    }
+
+    /// <summary>The light's clip space: perspective from a point light's position, else orthographic along its direction.</summary>
+    private float[] LightMatrix(ProbeTool.Light l)
+    {
+        var d = Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z));
+        return PointLightPosition(l) is { } p ? PointLightMatrix(p) : LightMatrix(d);
+    }
+
+    /// <summary>
+    /// M -> a point light's perspective clip space, column-major: from its position p toward the casters'
+    /// bounding sphere (centre c, radius R), whose cone fills [-1,1]^2; depth from |p - c| - R to a far plane
+    /// well beyond the table (receivers past it clamp to 1 and compare as in the orthographic map).
+    /// </summary>
+    private float[] PointLightMatrix(Vector3 p)
+    {
+        Vector3 toC = casterCenter - p;
+        float dist = toC.Length();
+        Vector3 f = toC / dist;
+        Vector3 helper = MathF.Abs(f.Z) < 0.9f ? Vector3.UnitZ : Vector3.UnitX;
+        Vector3 x = Vector3.Normalize(Vector3.Cross(helper, f)), y = Vector3.Cross(f, x);
+        float tanHalf = casterRadius / MathF.Sqrt(MathF.Max(dist * dist - casterRadius * casterRadius, 1e-12f));
+        float near = MathF.Max(dist - casterRadius, 1e-3f), far = dist + casterRadius + 10 * dist;
+        // View: x, y, f as rows about p; projection: x' = x / (z tan), y' = y / (z tan), OpenGL depth.
+        float a = (far + near) / (far - near), b = -2 * far * near / (far - near);
+        float[] rows =
+        [
+            x.X / tanHalf, x.Y / tanHalf, x.Z / tanHalf, -Vector3.Dot(x, p) / tanHalf,
+            y.X / tanHalf, y.Y / tanHalf, y.Z / tanHalf, -Vector3.Dot(y, p) / tanHalf,
+            a * f.X, a * f.Y, a * f.Z, -a * Vector3.Dot(f, p) + b,
+            f.X, f.Y, f.Z, -Vector3.Dot(f, p),
+        ];
+        var colMajor = new float[16];
+        for (int i = 0; i < 4; i++)
+            for (int j = 0; j < 4; j++) colMajor[4 * j + i] = rows[4 * i + j];
+        return colMajor;
+    }
 
     /// <summary>
     /// M -> the light's orthographic clip space, column-major: the casters' bounding sphere (centre c,
@@ -739,8 +789,7 @@ public sealed unsafe class IblRenderer : IDisposable
         {
             gl.FramebufferTextureLayer(FramebufferTarget.Framebuffer, FramebufferAttachment.DepthAttachment, shadowTexture, 0, i);
             gl.Clear(ClearBufferMask.DepthBufferBit);
-            var l = lights[i];
-            float[] m = LightMatrix(Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z)));
+            float[] m = LightMatrix(lights[i]);
             fixed (float* pm = m) gl.UniformMatrix4(depthProgram.Loc("uLightMatrix"), 1, false, pm);
             foreach (var o in objects)
             {

@@ -37,6 +37,7 @@ internal static class Shaders
         uniform int uLightCount;
         uniform int uShadowCount;     // the first uShadowCount lights have a shadow map
         uniform vec3 uLightDir[MAX_LIGHTS];    // toward the light, M
+        uniform vec4 uLightPos[MAX_LIGHTS];    // a point light: xyz its position in M, w = 1 (0: directional)
         uniform vec3 uLightIrr[MAX_LIGHTS];    // irradiance facing the light
         uniform float uLightTan[MAX_LIGHTS];   // tan(angular radius)
         uniform mat4 uLightMatrix[MAX_LIGHTS]; // M -> light's orthographic clip space
@@ -69,16 +70,23 @@ internal static class Shaders
 
         // Visibility of light i from point p (normal n), 1 = fully lit. Shadow uv and depth share one
         // metric scale (uLightSpan), so lateral offsets are depth differences times tan(radius).
+        // Toward light i from p: a point light's own direction there, else the light's direction.
+        vec3 lightDir(int i, vec3 p) {
+            return uLightPos[i].w > 0.5 ? normalize(uLightPos[i].xyz - p) : uLightDir[i];
+        }
+
         float visibility(int i, vec3 p, vec3 n) {
             if (uShadowMethod == 0 || i >= uShadowCount) return 1.0;
-            vec3 d = uLightDir[i];
+            vec3 d = lightDir(i, p);
             float c = dot(n, d);
             // Normal offset of ~1.5 texels, more at grazing light: hides acne without detaching contacts.
             vec3 q = p + n * (uTexel * uLightSpan[i] * (0.5 + 1.5 * sqrt(max(1.0 - c * c, 0.0))));
-            vec3 s = (uLightMatrix[i] * vec4(q, 1.0)).xyz * 0.5 + 0.5;
+            // A point light's map is a perspective one (w != 1); its depth is not metric, so PCF only.
+            vec4 h = uLightMatrix[i] * vec4(q, 1.0);
+            vec3 s = h.xyz / h.w * 0.5 + 0.5;
             if (any(lessThan(s.xy, vec2(0.0))) || any(greaterThan(s.xy, vec2(1.0)))) return 1.0;
-            float zr = s.z - uTexel;
-            if (uShadowMethod == 1) return pcf(i, s.xy, zr, uPcfRadius[i]);
+            float zr = s.z - (uLightPos[i].w > 0.5 ? 0.0 : uTexel);
+            if (uShadowMethod == 1 || uLightPos[i].w > 0.5) return pcf(i, s.xy, zr, uPcfRadius[i]);
             // PCSS: a blocker at depth zb seen through the light's disk shadows a disk of radius
             // (zr - zb) tan(a) around s; search where blockers could be (zb >= 0), with every tap:
             // at the outer edge of a penumbra the blockers are a thin sliver of the search disk.
@@ -97,9 +105,12 @@ internal static class Shaders
 
         // Visibility of every light from p, each looked up once per fragment.
         float gVis[MAX_LIGHTS];
+        vec3 gDir[MAX_LIGHTS]; // toward each light from the fragment
         void computeVisibility(vec3 p, vec3 n) {
-            for (int i = 0; i < uLightCount; ++i)
-                gVis[i] = dot(n, uLightDir[i]) > 0.0 ? visibility(i, p, n) : 0.0;
+            for (int i = 0; i < uLightCount; ++i) {
+                gDir[i] = lightDir(i, p);
+                gVis[i] = dot(n, gDir[i]) > 0.0 ? visibility(i, p, n) : 0.0;
+            }
         }
 
         // Irradiance with the lights' shadows (after computeVisibility): the SH already holds every light
@@ -107,7 +118,7 @@ internal static class Shaders
         vec3 shadowedIrradiance(vec3 n, vec3 unshadowed) {
             vec3 e = unshadowed;
             for (int i = 0; i < uLightCount; ++i) {
-                float c = max(dot(n, uLightDir[i]), 0.0);
+                float c = max(dot(n, gDir[i]), 0.0);
                 e -= (1.0 - gVis[i]) * uLightIrr[i] * c;
             }
             return max(e, vec3(0.0));
@@ -159,7 +170,7 @@ internal static class Shaders
             }
             computeVisibility(p, up);
             vec3 ambient = full;
-            for (int i = 0; i < uLightCount; ++i) ambient -= uLightIrr[i] * max(uLightDir[i].z, 0.0);
+            for (int i = 0; i < uLightCount; ++i) ambient -= uLightIrr[i] * max(gDir[i].z, 0.0);
             vec3 lit = shadowedIrradiance(up, full) - skyOcclusion(p) * max(ambient, vec3(0.0));
             vec3 ratio = clamp(lit / max(full, vec3(1e-6)), 0.0, 1.0);
             if (uRatioOnly) { fragColor = vec4(ratio, 1.0); return; }
@@ -309,8 +320,8 @@ internal static class Shaders
                 vec3 ks = (uMode & 8) != 0 ? mix(vec3(0.04), uAlbedo, uMetallic) : uReflectance;
                 if ((uMode & 14) != 0)
                     for (int i = 0; i < uLightCount; ++i) {
-                        vec3 h = normalize(uLightDir[i] - view);
-                        float c = max(dot(n, uLightDir[i]), 0.0);
+                        vec3 h = normalize(gDir[i] - view);
+                        float c = max(dot(n, gDir[i]), 0.0);
                         radiance += ks * (s + 8.0) / (8.0 * PI) * pow(max(dot(n, h), 0.0), s) * c
                                   * uLightIrr[i] * gVis[i];
                     }

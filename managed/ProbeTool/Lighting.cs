@@ -22,7 +22,34 @@ public enum LightMethod
 /// <param name="Confidence">[0,1]: share of its energy above the ambient, times the map's confidence.</param>
 /// <param name="Clipped">A texel of it was clipped: <paramref name="Rgb"/> is a lower bound.</param>
 public readonly partial record struct Light(int Id, Vec3 Direction, Rgb Rgb, double SolidAngleSr, double AngularRadiusDeg,
-                                    double Confidence, bool Clipped);
+                                    double Confidence, bool Clipped)
+{
+    /// <summary>Two spheres: directional or a point light, and why (docs/formats.md#lightingjson).</summary>
+    public LightModel Model { get; init; }
+
+    /// <summary>The evidence: the angle between the two balls' directions toward the light, degrees (&gt; 0 converging).</summary>
+    public double ParallaxDeg { get; init; }
+
+    /// <summary>The 1-sigma of <see cref="ParallaxDeg"/>, degrees.</summary>
+    public double ParallaxSigmaDeg { get; init; }
+
+    /// <summary>A point light's position in M, metres (<see cref="LightModel.Point"/>; null otherwise).</summary>
+    public Vec3? PositionM { get; init; }
+
+    /// <summary>The 1-sigma of <see cref="PositionM"/> per axis of M, metres.</summary>
+    public Vec3? PositionSigmaM { get; init; }
+}
+
+/// <summary>How a light is modelled (<c>pt_light_model</c>): directional unless two balls show a significant parallax.</summary>
+public enum LightModel
+{
+    /// <summary>One ball, or no light of the second ball paired with it: directional, nothing measured.</summary>
+    Unpaired = 0,
+    /// <summary>Seen by both balls; its parallax is not significant (a sun, a far window).</summary>
+    Directional = 1,
+    /// <summary>Seen by both balls with a parallax above 3 sigma: it has a position.</summary>
+    Point = 2,
+}
 
 /// <summary>The lights of a map and the SH9 of what is left (the ambient).</summary>
 /// <param name="Lights">Brightest first.</param>

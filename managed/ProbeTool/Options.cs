@@ -95,6 +95,12 @@ public sealed record StudioOptions
     public bool MotionBlur { get; init; } = D.motion_blur != 0;
 
     /// <summary>
+    /// Near-field lights (scene content, which <see cref="Ideal"/> keeps): emitting spheres at known places
+    /// (<c>pt_point_light</c>). The rig's <see cref="ProbeTool.Rig.SecondSphere"/> is filmed too.
+    /// </summary>
+    public IReadOnlyList<PointLight> PointLights { get; init; } = [];
+
+    /// <summary>
     /// These options with every effect of the realistic world off: the HDRI alone in the mirror,
     /// nothing holding the ball, no camera body, a perfect lens, neutral white balance, no blur.
     /// </summary>

@@ -287,6 +287,13 @@ public sealed class Probe : IDisposable
         {
             o.response_path = path;
             Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
+            if (rig.SecondSphere is not null)
+            {
+                var second = rig.SecondSphere.ToNative();
+                var status = NativeMethods.pt_probe_set_second_sphere(h, &second);
+                if (status != PtStatus.Ok) h.Dispose();
+                Status.Check(status);
+            }
             return new Probe(h, options);
         }
         finally
@@ -354,7 +361,26 @@ public sealed class Probe : IDisposable
             Status.Check(status);
             break;
         }
-        return new ProbeLighting(sh9, ambient, lights.Take((int)count).Select(ProbeTool.Lighting.FromNative).ToList());
+        var result = lights.Take((int)count).Select(ProbeTool.Lighting.FromNative).ToList();
+        // The near-field evidence, in the same order (two spheres; unpaired otherwise).
+        var near = new PtLightNearField[Math.Max(1, result.Count)];
+        nuint nearCount = 0;
+        fixed (PtLightNearField* pn = near)
+            Status.Check(NativeMethods.pt_probe_lights_near_field(Handle, pn, (nuint)near.Length, &nearCount));
+        for (int i = 0; i < result.Count && i < (int)nearCount; i++)
+        {
+            var n = near[i];
+            var model = (LightModel)n.model;
+            result[i] = result[i] with
+            {
+                Model = model,
+                ParallaxDeg = n.parallax_deg,
+                ParallaxSigmaDeg = n.parallax_sigma_deg,
+                PositionM = model == LightModel.Point ? Vec3.From(n.position_m) : null,
+                PositionSigmaM = model == LightModel.Point ? Vec3.From(n.position_sigma_m) : null,
+            };
+        }
+        return new ProbeLighting(sh9, ambient, result);
     }
 
     /// <summary>Writes the newest lighting as lighting.json (docs/formats.md#lightingjson).</summary>

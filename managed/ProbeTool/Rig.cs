@@ -41,6 +41,12 @@ public sealed record Rig
     /// </summary>
     public double SphereFresnel { get; init; } = D.sphere_fresnel;
 
+    /// <summary>
+    /// Two spheres: a second ball at a known place (rig.json <c>second_sphere</c>), or null. The probe
+    /// keeps a map of each ball and triangulates the lights both see (<see cref="Light.Model"/>).
+    /// </summary>
+    public SecondSphere? SecondSphere { get; init; }
+
     /// <summary>A rig with the plugin's defaults; change it with <c>with { ... }</c>.</summary>
     public Rig() { }
 
@@ -55,7 +61,9 @@ public sealed record Rig
         ArgumentNullException.ThrowIfNull(path);
         var r = new PtRig { struct_size = (uint)sizeof(PtRig) };
         Status.Check(NativeMethods.pt_rig_load(path, &r));
-        return FromNative(r);
+        var second = new PtSecondSphere { struct_size = (uint)sizeof(PtSecondSphere) };
+        Status.Check(NativeMethods.pt_rig_load_second_sphere(path, &second));
+        return FromNative(r) with { SecondSphere = ProbeTool.SecondSphere.FromNative(second) };
     }
 
     /// <summary>Writes a rig.json file.</summary>
@@ -66,6 +74,11 @@ public sealed record Rig
         ArgumentNullException.ThrowIfNull(path);
         var r = ToNative();
         Status.Check(NativeMethods.pt_rig_save(&r, path));
+        if (SecondSphere is not null)
+        {
+            var second = SecondSphere.ToNative();
+            Status.Check(NativeMethods.pt_rig_save_second_sphere(path, &second));
+        }
     }
 
     private static unsafe string FamilyOf(PtRig r) => NativeMethods.ReadFixedString(r.marker_family, PtRig.FamilyNameCapacity);
@@ -96,6 +109,25 @@ public sealed record Rig
         r.sphere_fresnel = SphereFresnel;
         return r;
     }
+}
+
+/// <summary>A second ball of the rig (<c>pt_second_sphere</c>, rig.json <c>second_sphere</c>).</summary>
+/// <param name="CenterM">Its centre in the marker frame M, metres.</param>
+/// <param name="RadiusM">Its radius, metres.</param>
+/// <param name="Reflectance">Linear RGB reflectance at normal incidence (chrome 0.8, black glossy 0.04).</param>
+/// <param name="Fresnel">As <see cref="Rig.SphereFresnel"/>: 0 chrome, 1 black glossy.</param>
+public sealed record SecondSphere(Vec3 CenterM, double RadiusM, Rgb Reflectance, double Fresnel = 0)
+{
+    internal unsafe PtSecondSphere ToNative()
+    {
+        var s = new PtSecondSphere { struct_size = (uint)sizeof(PtSecondSphere), present = 1, radius_m = RadiusM, fresnel = Fresnel };
+        CenterM.CopyTo(s.center_m);
+        Reflectance.CopyTo(s.reflectance);
+        return s;
+    }
+
+    internal static unsafe SecondSphere? FromNative(PtSecondSphere s) =>
+        s.present == 0 ? null : new(Vec3.From(s.center_m), s.radius_m, Rgb.From(s.reflectance), s.fresnel);
 }
 
 /// <summary>Kind of camera response curve (<c>pt_response_kind</c>).</summary>

@@ -11,6 +11,21 @@ namespace ProbeTool;
 /// <param name="Irradiance">Linear RGB irradiance that light alone gives a surface facing it (radiance x solid angle).</param>
 public readonly record struct DirectionalLight(Vec3 Direction, Rgb Irradiance);
 
+/// <summary>A near-field light of the studio (<c>pt_point_light</c>): an emitting sphere of uniform radiance.</summary>
+/// <param name="PositionM">Its centre in M, metres (above the table, off the balls).</param>
+/// <param name="RadiusM">Its radius, metres.</param>
+/// <param name="Radiance">Linear RGB radiance (docs/conventions.md's unit).</param>
+public readonly record struct PointLight(Vec3 PositionM, double RadiusM, Rgb Radiance)
+{
+    internal unsafe PtPointLight ToNative()
+    {
+        var p = new PtPointLight { radius_m = RadiusM };
+        PositionM.CopyTo(p.position_m);
+        Radiance.CopyTo(p.radiance);
+        return p;
+    }
+}
+
 /// <summary>
 /// The synthetic studio (<c>pt_studio</c>): a chrome ball beside an AprilTag on a table, lit by
 /// an HDRI, rendered through a camera model with exposure, gain, response, noise and clipping,
@@ -62,7 +77,16 @@ public sealed class Studio : IDisposable
         fixed (byte* ph = hdri)
         {
             var o = options.ToNative(ph);
-            Status.Check(NativeMethods.pt_studio_create(&o, camera.Handle, out var h));
+            StudioHandle h;
+            if (options.Rig.SecondSphere is null && options.PointLights.Count == 0)
+                Status.Check(NativeMethods.pt_studio_create(&o, camera.Handle, out h));
+            else
+            {
+                var second = options.Rig.SecondSphere?.ToNative() ?? new PtSecondSphere { struct_size = (uint)sizeof(PtSecondSphere) };
+                var lights = options.PointLights.Select(l => l.ToNative()).ToArray();
+                fixed (PtPointLight* pl = lights)
+                    Status.Check(NativeMethods.pt_studio_create_two_spheres(&o, camera.Handle, &second, pl, (nuint)lights.Length, out h));
+            }
             return new Studio(h, options, camera.Describe());
         }
     }

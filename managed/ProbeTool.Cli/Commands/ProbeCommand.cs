@@ -224,6 +224,15 @@ internal sealed class ProbeCommand : ICliCommand
                               $"{Inputs.F(top.Direction.Y, "0.000")}, {Inputs.F(top.Direction.Z, "0.000")}), " +
                               $"radius {Inputs.F(top.AngularRadiusDeg, "0.0")} deg{(top.Clipped ? ", clipped (rgb is a lower bound)" : "")}");
         }
+        // Two spheres (rig.json second_sphere): each light's model and its evidence.
+        if (lighting is not null && rig.SecondSphere is not null)
+            foreach (var l in lighting.Lights)
+                Console.WriteLine($"  light {l.Id}: {l.Model.ToString().ToLowerInvariant()}, parallax {Inputs.F(l.ParallaxDeg, "0.00")} +- " +
+                                  $"{Inputs.F(l.ParallaxSigmaDeg, "0.00")} deg" +
+                                  (l.PositionM is { } p && l.PositionSigmaM is { } sp
+                                      ? $", at ({Inputs.F(p.X, "0.000")}, {Inputs.F(p.Y, "0.000")}, {Inputs.F(p.Z, "0.000")}) m +- " +
+                                        $"({Inputs.F(sp.X, "0.000")}, {Inputs.F(sp.Y, "0.000")}, {Inputs.F(sp.Z, "0.000")})"
+                                      : ""));
         Console.WriteLine($"probe: {frames} frames, {tracked} tracked ({Inputs.F(100.0 * tracked / frames, "0")} %), " +
                           $"map coverage {Inputs.F(100 * covered, "0.0")} %, median {Inputs.F(totals[totals.Count / 2], "0.0")} ms/frame, " +
                           $"{Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");

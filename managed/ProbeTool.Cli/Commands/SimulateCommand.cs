@@ -60,6 +60,12 @@ internal sealed class SimulateCommand : ICliCommand
         HelpName = "SPEC",
     };
     private readonly Option<int> _views = new("--views") { Description = "Board views with --board.", HelpName = "N", DefaultValueFactory = _ => 12 };
+    private readonly Option<string[]> _pointLight = new("--point-light")
+    {
+        Description = "A near-field light (repeatable): an emitting sphere at X,Y,Z in the marker frame (metres, above the table), of radius R metres and grey radiance L (docs/conventions.md's unit); truth in truth/point_lights.json. With a rig.json that has a second_sphere (--rig), both balls are filmed: the two-sphere setup.",
+        HelpName = "X,Y,Z,R,L",
+        AllowMultipleArgumentsPerToken = false,
+    };
 
     public Command Build()
     {
@@ -67,7 +73,7 @@ internal sealed class SimulateCommand : ICliCommand
         foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
                                             _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable,
                                             _ideal, _support, _supportRadius, _cameraBody, _vignetting, _chromatic, _whiteBalance,
-                                            _motionBlur, _jpegQuality, _rig,
+                                            _motionBlur, _jpegQuality, _rig, _pointLight,
                                             _board, _views })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
@@ -134,6 +140,17 @@ internal sealed class SimulateCommand : ICliCommand
             studioOptions = studioOptions with { WhiteBalanceDrift = drift };
         if (Inputs.Given(parse, _motionBlur) is bool blur)
             studioOptions = studioOptions with { MotionBlur = blur };
+        if (parse.GetValue(_pointLight) is { Length: > 0 } pointLights)
+        {
+            var lights = new List<PointLight>();
+            foreach (string text in pointLights)
+            {
+                var v = Inputs.NumberList("--point-light", text);
+                Inputs.Require(v.Length == 5, $"--point-light {text}: needs X,Y,Z,R,L (5 numbers), got {v.Length}");
+                lights.Add(new PointLight(new Vec3(v[0], v[1], v[2]), v[3], Rgb.Gray(v[4])));
+            }
+            studioOptions = studioOptions with { PointLights = lights };
+        }
         var createWatch = Stopwatch.StartNew();
         using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig, --support*, --vignetting, --chromatic-aberration, --white-balance-drift)",
                                          () => Studio.Create(studioOptions, camera));

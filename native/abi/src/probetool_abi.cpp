@@ -656,6 +656,47 @@ PT_API pt_status pt_studio_dominant_light(const pt_studio* studio, double direct
     });
 }
 
+namespace {
+
+std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second) {
+    need(second, "second");
+    if (second->struct_size < sizeof(pt_second_sphere)) pt::fail(pt::Status::InvalidArgument, "second.struct_size: too small");
+    std::optional<pt::Rig::Sphere> s;
+    if (second->present) {
+        s.emplace();
+        s->center_m = pt::Vec3(second->center_m[0], second->center_m[1], second->center_m[2]);
+        s->radius_m = second->radius_m;
+        s->reflectance = pt::Vec3(second->reflectance[0], second->reflectance[1], second->reflectance[2]);
+        s->fresnel = second->fresnel;
+    }
+    return s;
+}
+
+}  // namespace
+
+PT_API pt_status pt_studio_create_two_spheres(const pt_studio_options* options, const pt_camera* camera,
+                                              const pt_second_sphere* second_sphere, const pt_point_light* lights,
+                                              size_t light_count, pt_studio** out) {
+    return guarded([&] {
+        need(out, "out");
+        if (light_count) need(lights, "lights");
+        // The plain studio's options as pt_studio_create reads them, then the scene's content.
+        pt_studio* plain = nullptr;
+        if (const pt_status st = pt_studio_create(options, camera, &plain); st != PT_OK) pt::fail(static_cast<pt::Status>(st), g_last_error);
+        pt::StudioOptions s = plain->studio.options();
+        delete plain;
+        if (second_sphere) s.rig.second_sphere = to_second_sphere(second_sphere);
+        for (size_t i = 0; i < light_count; ++i) {
+            pt::PointLight l;
+            l.position_m = pt::Vec3(lights[i].position_m[0], lights[i].position_m[1], lights[i].position_m[2]);
+            l.radius_m = lights[i].radius_m;
+            l.radiance = pt::Vec3(lights[i].radiance[0], lights[i].radiance[1], lights[i].radiance[2]);
+            s.point_lights.push_back(l);
+        }
+        *out = new pt_studio{pt::Studio(s, camera->model)};
+    });
+}
+
 PT_API void pt_sequence_options_defaults(pt_sequence_options* o) {
     if (!o) return;
     std::memset(o, 0, sizeof *o);
@@ -2261,6 +2302,63 @@ PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const cha
     return guarded([&] {
         need(path, "path");
         pt::append_lighting_jsonl(probe_lighting(probe), timestamp_s, path);
+    });
+}
+
+/* ---- two spheres */
+
+PT_API pt_status pt_rig_load_second_sphere(const char* path, pt_second_sphere* out) {
+    return guarded([&] {
+        need(path, "path");
+        need(out, "out");
+        if (out->struct_size < sizeof(pt_second_sphere)) pt::fail(pt::Status::InvalidArgument, "out.struct_size: too small");
+        const pt::Rig rig = pt::load_rig(path);
+        *out = pt_second_sphere{};
+        out->struct_size = sizeof(pt_second_sphere);
+        out->present = rig.second_sphere ? 1 : 0;
+        if (!rig.second_sphere) return;
+        const pt::Rig::Sphere& s = *rig.second_sphere;
+        for (int i = 0; i < 3; ++i) out->center_m[i] = s.center_m[i], out->reflectance[i] = s.reflectance[i];
+        out->radius_m = s.radius_m;
+        out->fresnel = s.fresnel;
+    });
+}
+
+PT_API pt_status pt_rig_save_second_sphere(const char* path, const pt_second_sphere* second) {
+    return guarded([&] {
+        need(path, "path");
+        pt::Rig rig = pt::load_rig(path);
+        rig.second_sphere = to_second_sphere(second);
+        pt::save_rig(rig, path);
+    });
+}
+
+PT_API pt_status pt_probe_set_second_sphere(pt_probe* probe, const pt_second_sphere* second) {
+    return guarded([&] {
+        need(probe, "probe");
+        probe->probe.set_second_sphere(to_second_sphere(second));
+    });
+}
+
+PT_API pt_status pt_probe_lights_near_field(const pt_probe* probe, pt_light_near_field* out, size_t capacity,
+                                            size_t* count_out) {
+    return guarded([&] {
+        need(count_out, "count_out");
+        const std::vector<pt::Light>& lights = probe_lighting(probe).lights;
+        *count_out = lights.size();
+        if (lights.size() > capacity)
+            pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(lights.size()) + " lights, has " + std::to_string(capacity));
+        if (!lights.empty()) need(out, "out");
+        for (size_t i = 0; i < lights.size(); ++i) {
+            const pt::Light& l = lights[i];
+            pt_light_near_field& o = out[i];
+            o = pt_light_near_field{};
+            o.id = l.id;
+            o.model = l.positioned ? PT_LIGHT_POINT : l.seen_by_both ? PT_LIGHT_DIRECTIONAL : PT_LIGHT_UNPAIRED;
+            o.parallax_deg = l.parallax_deg;
+            o.parallax_sigma_deg = l.parallax_sigma_deg;
+            for (int c = 0; c < 3; ++c) o.position_m[c] = l.position_m[c], o.position_sigma_m[c] = l.position_sigma_m[c];
+        }
     });
 }
 

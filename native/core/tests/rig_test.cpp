@@ -45,3 +45,34 @@ TEST(Pose, LookAtPutsTheTargetOnTheOpticalAxis) {
     EXPECT_LT((p.R * Vec3(0, 0, 1))[1], 0);
     EXPECT_NEAR(cv::norm(p.camera_center_m() - Vec3(0.5, -0.3, 0.4)), 0, 1e-12);
 }
+
+// A second_sphere in rig.json: read, written, and refused where it overlaps the first ball,
+// naming the field.
+TEST(Rig, SecondSphereRoundTripAndOverlapRefused) {
+    const std::string dir = fixtures::scratch("two_spheres_rig");
+    Rig rig;
+    Rig::Sphere second;
+    second.center_m = Vec3(-0.12, 0.02, 0.04);
+    second.radius_m = 0.025;
+    second.reflectance = Vec3(0.04, 0.04, 0.04);
+    second.fresnel = 1;
+    rig.second_sphere = second;
+    save_rig(rig, dir + "/rig.json");
+    const Rig back = load_rig(dir + "/rig.json");
+    ASSERT_TRUE(back.second_sphere.has_value());
+    EXPECT_LT(cv::norm(back.second_sphere->center_m - second.center_m), 1e-12);
+    EXPECT_EQ(back.second_sphere->radius_m, 0.025);
+    EXPECT_EQ(back.second_sphere->fresnel, 1);
+    EXPECT_EQ(back.second_sphere->reflectance, second.reflectance);
+    const Rig as_first = back.second_sphere_rig();
+    EXPECT_EQ(as_first.sphere_radius_m, 0.025);
+    EXPECT_FALSE(as_first.second_sphere.has_value());
+    Rig overlapping = rig;
+    overlapping.second_sphere->center_m = rig.sphere_center_m + Vec3(0.03, 0, 0);
+    try {
+        save_rig(overlapping, dir + "/bad.json");
+        FAIL() << "overlapping balls were accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("second_sphere.center_m"), std::string::npos) << e.what();
+    }
+}

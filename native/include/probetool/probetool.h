@@ -256,6 +256,23 @@ PT_API void pt_rig_defaults(pt_rig* rig); /* tag36h11 #0, 0.10 m; 0.03 m ball at
 PT_API pt_status pt_rig_load(const char* path, pt_rig* out);
 PT_API pt_status pt_rig_save(const pt_rig* rig, const char* path);
 
+/* ---- two spheres: a second ball at a known place (rig.json "second_sphere",
+ * docs/formats.md#rigjson); the lights both balls see are triangulated. Kept out of pt_rig,
+ * which pt_studio_options embeds, so that no existing struct changes. */
+typedef struct pt_second_sphere {
+    uint32_t struct_size;
+    int32_t present;           /* nonzero: the rig has a second ball (the fields below hold) */
+    double center_m[3];        /* in the marker frame */
+    double radius_m;
+    double reflectance[3];     /* RGB, linear, at normal incidence (chrome 0.8, black glossy 0.04) */
+    double fresnel;            /* as pt_rig.sphere_fresnel */
+} pt_second_sphere;
+/* Reads rig.json's second_sphere (present = 0 when it has none). Errors name the file and field. */
+PT_API pt_status pt_rig_load_second_sphere(const char* path, pt_second_sphere* out);
+/* Sets (present = 0: removes) the second_sphere of the rig.json at `path` (written by
+ * pt_rig_save), keeping its other fields. */
+PT_API pt_status pt_rig_save_second_sphere(const char* path, const pt_second_sphere* second);
+
 /* Camera response: linear sensor value in [0,1] -> code in [0,1]. */
 typedef enum pt_response_kind {
     PT_RESPONSE_LINEAR = 0,
@@ -331,6 +348,21 @@ PT_API pt_status pt_studio_truth_environment(const pt_studio* studio, int32_t he
  * (RGB) that light alone gives a surface facing it. Either output may be NULL. */
 PT_API pt_status pt_studio_dominant_light(const pt_studio* studio, double direction_out[3],
                                           double irradiance_out[3]);
+
+/* ---- two spheres in the studio: its second ball and near-field lights (scene content, which
+ * the ideal studio keeps). A point light is an emitting sphere of uniform radiance; rays that
+ * meet it see it, it lights the table (1/d^2, shadowed by the balls), not the support nor the
+ * camera body. Sequences write truth/point_lights.json and truth/env_second_sphere.exr. */
+typedef struct pt_point_light {
+    double position_m[3]; /* in M, above the table, off the balls */
+    double radius_m;      /* (0, 1) */
+    double radiance[3];   /* linear RGB, the unit of docs/conventions.md */
+} pt_point_light;
+/* As pt_studio_create, with `second_sphere` (may be NULL or present = 0) and `light_count`
+ * point lights (`lights` may be NULL when 0). */
+PT_API pt_status pt_studio_create_two_spheres(const pt_studio_options* options, const pt_camera* camera,
+                                              const pt_second_sphere* second_sphere, const pt_point_light* lights,
+                                              size_t light_count, pt_studio** out);
 
 typedef struct pt_sequence_options {
     uint32_t struct_size;
@@ -1139,6 +1171,30 @@ PT_API pt_status pt_probe_write_lighting_json(const pt_probe* probe, const char*
 /* Appends it as one line plus "timestamp_s" to a JSON Lines file (pt_lighting_append_jsonl). */
 PT_API pt_status pt_probe_append_lighting_jsonl(const pt_probe* probe, const char* path, double timestamp_s);
 /* no managed binding (frames.jsonl, which holds the same lighting per frame, comes from pt_live_options.frames_jsonl_path): pt_probe_append_lighting_jsonl */
+
+/* ---- two spheres: the probe (the second ball: pt_second_sphere above) */
+/* Gives the probe's rig the second ball (present = 0 removes it), before its first frame
+ * (PT_ERROR_INVALID_ARGUMENT after). The probe then keeps a map of each ball from the same
+ * frames and poses, and its lighting gains each light's near-field evidence. */
+PT_API pt_status pt_probe_set_second_sphere(pt_probe* probe, const pt_second_sphere* second);
+
+typedef enum pt_light_model {
+    PT_LIGHT_UNPAIRED = 0,    /* one ball, or no light of the second ball paired with it */
+    PT_LIGHT_DIRECTIONAL = 1, /* paired; its parallax is not significant (a sun, a far window) */
+    PT_LIGHT_POINT = 2        /* paired; parallax > 3 sigma and the rays meet ahead: a position */
+} pt_light_model;
+typedef struct pt_light_near_field {
+    int32_t id;                 /* the pt_light's id */
+    int32_t model;              /* pt_light_model */
+    double parallax_deg;        /* the evidence: angle between the balls' directions (> 0 converging) */
+    double parallax_sigma_deg;  /* its 1-sigma */
+    double position_m[3];       /* PT_LIGHT_POINT: position in M, else 0 */
+    double position_sigma_m[3]; /* its 1-sigma per axis of M */
+} pt_light_near_field;
+/* The near-field evidence of the probe's lights, in the order pt_probe_lighting gives them
+ * (capacity and errors as there). */
+PT_API pt_status pt_probe_lights_near_field(const pt_probe* probe, pt_light_near_field* out, size_t capacity,
+                                            size_t* count_out);
 
 /* ---- mirror reflectance */
 

@@ -548,6 +548,15 @@ void Probe::update_lighting() {
     have_lighting_ = true;
 }
 
+void Probe::set_second_sphere(const std::optional<Rig::Sphere>& second) {
+    require(frames_ == 0, "set_second_sphere: the probe has taken frames already");
+    Rig rig = rig_;
+    rig.second_sphere = second;
+    rig.validate("rig");
+    rig_ = rig;
+    second_accumulator_ = second ? std::make_unique<WorldAccumulator>(options_.env_height, options_.accumulator) : nullptr;
+}
+
 const WorldAccumulator& Probe::second_accumulator() const {
     require(second_accumulator_ != nullptr, "second_accumulator: the rig has no second_sphere");
     return *second_accumulator_;

@@ -214,6 +214,8 @@ public:
     // Its lights pair with the first ball's to give the lighting's near-field evidence.
     bool has_second_sphere() const { return second_accumulator_ != nullptr; }
     const WorldAccumulator& second_accumulator() const;
+    // Gives the rig a second ball (or none), before the first frame.
+    void set_second_sphere(const std::optional<Rig::Sphere>& second);
     // The end of a source: frames still kept for a bracket's tracked member (see above) are
     // merged with the last tracked pose. Returns how many went into the map.
     int flush();

@@ -1,0 +1,58 @@
+using System.Runtime.InteropServices;
+
+namespace ProbeTool.Interop;
+
+// Two spheres: rig.json's second_sphere and the lights' near-field evidence (probetool.h,
+// "two spheres").
+
+/// <summary>pt_second_sphere (72 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtSecondSphere
+{
+    public uint struct_size;
+    public int present;
+    public fixed double center_m[3];
+    public double radius_m;
+    public fixed double reflectance[3];
+    public double fresnel;
+}
+
+/// <summary>pt_light_near_field (72 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtLightNearField
+{
+    public int id;
+    public int model;
+    public double parallax_deg;
+    public double parallax_sigma_deg;
+    public fixed double position_m[3];
+    public fixed double position_sigma_m[3];
+}
+
+/// <summary>pt_point_light (56 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtPointLight
+{
+    public fixed double position_m[3];
+    public double radius_m;
+    public fixed double radiance[3];
+}
+
+internal static unsafe partial class NativeMethods
+{
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_create_two_spheres(PtStudioOptions* options, CameraHandle camera, PtSecondSphere* second,
+                                                               PtPointLight* lights, nuint count, out StudioHandle studio);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_rig_load_second_sphere(string path, PtSecondSphere* second);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_rig_save_second_sphere(string path, PtSecondSphere* second);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_probe_set_second_sphere(ProbeHandle probe, PtSecondSphere* second);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_probe_lights_near_field(ProbeHandle probe, PtLightNearField* lights, nuint capacity, nuint* count);
+}

@@ -1,0 +1,101 @@
+using System.Numerics;
+
+namespace ProbeTool.Rendering.Tests;
+
+/// <summary>
+/// Two spheres give a light a position (<see cref="LightModel.Point"/>): its shadow is cast from there,
+/// not along the direction the probe's first ball saw it in. A 5 cm ball 15 cm above the table, a lamp
+/// 40 cm from it; the table's shadow ratio seen from straight above.
+/// </summary>
+[TestFixture]
+public class PointLightShadowTests
+{
+    private GlContext context = null!;
+
+    [OneTimeSetUp]
+    public void CreateContext() => context = new GlContext();
+
+    [OneTimeTearDown]
+    public void DisposeContext() => context.Dispose();
+
+    private const int Size = 400;
+    private const double Focal = 500;
+    private static readonly Vector3 Eye = new(0, -0.05f, 1.0f);
+    private static readonly Vector3 Caster = new(0, 0, 0.15f);
+    private const float CasterRadius = 0.05f;
+    private static readonly Vector3 Lamp = new(0.25f, 0.1f, 0.45f);
+    // The direction a ball at (0.3, -0.2, 0.05) sees the lamp in: its shadow as a directional light falls elsewhere.
+    private static readonly Vector3 SeenFromBall = Vector3.Normalize(Lamp - new Vector3(0.3f, -0.2f, 0.05f));
+
+    private float[] GroundRatio(Light light)
+    {
+        using var r = new IblRenderer(context, Size, Size);
+        Vector3 z = -Vector3.UnitZ, x = Vector3.Normalize(Vector3.Cross(z, Vector3.UnitY)), y = Vector3.Cross(z, x);
+        r.SetCamera(Focal, Focal, (Size - 1) / 2.0, (Size - 1) / 2.0, Size, Size, 0.01, 10);
+        r.SetPose([x.X, x.Y, x.Z, y.X, y.Y, y.Z, z.X, z.Y, z.Z], [-Vector3.Dot(x, Eye), -Vector3.Dot(y, Eye), -Vector3.Dot(z, Eye)]);
+        var sh = new float[27];
+        sh[0] = sh[1] = sh[2] = SeenFromBall.Z / MathF.PI * 2 * MathF.Sqrt(MathF.PI); // E(up): the light's cos alone
+        r.SetIrradianceSH(sh);
+        r.SetLights([light]);
+        r.Shadows = new ShadowSettings(ShadowMethod.Pcf, 1, 2048);
+        r.Ground = new GroundPlane(1f, true, SkyOcclusion: false);
+        r.AddObject(Mesh.Sphere(CasterRadius, 96, 48), Matrix4x4.CreateTranslation(Caster), Material.DiffuseOf(new(0.5f)));
+        return r.RenderGroundRatio();
+    }
+
+    // The table point (z = 0) that pixel (u, v) of the top-down camera sees.
+    private static Vector2 TableAt(int u, int v)
+    {
+        double xc = (u - (Size - 1) / 2.0) / Focal, yc = (v - (Size - 1) / 2.0) / Focal;
+        // Camera x = M +x, camera y = M -y (image up = +y), looking down from Eye.
+        return new Vector2((float)(Eye.X + xc * Eye.Z), (float)(Eye.Y - yc * Eye.Z));
+    }
+
+    // Centroid on the table of the pixels darker than half the light (the umbra and half the penumbra).
+    private static Vector2 ShadowCentroid(float[] ratio, out int pixels)
+    {
+        Vector2 sum = Vector2.Zero;
+        pixels = 0;
+        for (int v = 0; v < Size; v++)
+            for (int u = 0; u < Size; u++)
+                if (ratio[v * Size + u] is >= 0 and < 0.5f) { sum += TableAt(u, v); pixels++; }
+        return pixels > 0 ? sum / pixels : new Vector2(float.NaN);
+    }
+
+    private static Vector2 Where(Vector3 origin, Vector3 through)
+    {
+        float t = origin.Z / (origin.Z - through.Z);
+        Vector3 p = origin + (through - origin) * t;
+        return new Vector2(p.X, p.Y);
+    }
+
+    [Test]
+    public void APointLightsShadowFallsWhereItsRayThroughTheBallMeetsTheTable()
+    {
+        var direction = new Vec3(SeenFromBall.X, SeenFromBall.Y, SeenFromBall.Z);
+        var directional = new Light(direction, Rgb.Gray(1), 2);
+        var point = directional with
+        {
+            Model = LightModel.Point,
+            PositionM = new Vec3(Lamp.X, Lamp.Y, Lamp.Z),
+            PositionSigmaM = new Vec3(0.01, 0.01, 0.01),
+        };
+        // The shadow's expected centres: from the lamp's position through the ball's centre; along the direction.
+        Vector2 fromPoint = Where(Lamp, Caster);
+        Vector2 alongDirection = Where(Caster + SeenFromBall, Caster);
+        Vector2 pointCentroid = ShadowCentroid(GroundRatio(point), out int pointPixels);
+        Vector2 directionalCentroid = ShadowCentroid(GroundRatio(directional), out int directionalPixels);
+        double pointError = Vector2.Distance(pointCentroid, fromPoint), directionalError = Vector2.Distance(directionalCentroid, alongDirection);
+        TestContext.Out.WriteLine($"point light: shadow centroid {pointError * 1000:F1} mm from the lamp's ray ({pointPixels} px); " +
+            $"as directional {directionalError * 1000:F1} mm from its ray ({directionalPixels} px); the two shadows " +
+            $"{Vector2.Distance(pointCentroid, directionalCentroid) * 1000:F0} mm apart");
+        Assert.That(pointPixels, Is.GreaterThan(200));
+        Assert.That(directionalPixels, Is.GreaterThan(200));
+        // A point light's shadow of a sphere is an ellipse whose centroid lies a little beyond the ray
+        // through the centre (the far side is stretched); 1.5 cm covers it at this geometry (16 cm
+        // between the two expected centres), as it does the directional one's.
+        Assert.That(pointError, Is.LessThan(0.015));
+        Assert.That(directionalError, Is.LessThan(0.015));
+        Assert.That(Vector2.Distance(pointCentroid, directionalCentroid), Is.GreaterThan(0.1));
+    }
+}
