@@ -117,7 +117,14 @@ std::vector<Light> triangulate_lights(const std::vector<Light>& lights_a, const 
             if (std::fabs(miss) > o.match_gate_sigma || tri.parallax_rad < -o.match_gate_sigma * sigma_pair) continue;
             const double ea = luminance(lights_a[i].rgb), eb = luminance(lights_b[j].rgb);
             if (!(ea > 0 && eb > 0)) continue;
-            const double ratio = std::log(ea / eb);
+            // One light gives the balls irradiances in the ratio of their inverse squared distances
+            // to it (1 for a distant light): a fragment of another light rarely does.
+            double expected = 1;
+            if (tri.in_front) {
+                const double da = cv::norm(tri.position_m - center_a), db = cv::norm(tri.position_m - center_b);
+                expected = (db * db) / (da * da);
+            }
+            const double ratio = std::log(ea / eb / expected);
             // A clipped light's irradiance is a lower bound: no ratio test against it.
             const bool comparable = !lights_a[i].clipped && !lights_b[j].clipped;
             if (comparable && std::fabs(ratio) > std::log(o.max_irradiance_ratio)) continue;

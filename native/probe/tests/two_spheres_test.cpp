@@ -61,9 +61,17 @@ TEST(TwoSpheres, ProbeTriangulatesTheLampAndKeepsTheSunDirectional) {
     const LightingFrame& lighting = probe.lighting();
     const Light* near = nullptr;
     const Light* far = nullptr;
+    {
+        LightOptions second = po.lights;
+        second.weights = probe.second_accumulator().confidence();
+        second.clip_mask = probe.second_accumulator().clipped();
+        for (const Light& l : extract_lights(probe.second_accumulator().environment(), second).lights)
+            std::printf("second ball: dir (%.3f %.3f %.3f) lum %.3g clipped %d\n", l.direction[0], l.direction[1], l.direction[2],
+                        luminance(l.rgb), l.clipped);
+    }
     for (const Light& l : lighting.lights) {
-        std::printf("light %d dir (%.3f %.3f %.3f) both %d positioned %d parallax %.2f +- %.2f pos (%.3f %.3f %.3f) +- (%.3f %.3f %.3f)\n",
-                    l.id, l.direction[0], l.direction[1], l.direction[2], l.seen_by_both, l.positioned, l.parallax_deg,
+        std::printf("light %d dir (%.3f %.3f %.3f) lum %.3g clipped %d both %d positioned %d parallax %.2f +- %.2f pos (%.3f %.3f %.3f) +- (%.3f %.3f %.3f)\n",
+                    l.id, l.direction[0], l.direction[1], l.direction[2], luminance(l.rgb), l.clipped, l.seen_by_both, l.positioned, l.parallax_deg,
                     l.parallax_sigma_deg, l.position_m[0], l.position_m[1], l.position_m[2], l.position_sigma_m[0],
                     l.position_sigma_m[1], l.position_sigma_m[2]);
         if (l.positioned && (!near || cv::norm(l.position_m - lamp.position_m) < cv::norm(near->position_m - lamp.position_m))) near = &l;

@@ -62,6 +62,28 @@ public class PointLightShadowTests
         return pixels > 0 ? sum / pixels : new Vector2(float.NaN);
     }
 
+    // Ray-traced: the centroid of the table points (1 mm grid) from which the segment to the lamp meets the
+    // ball (the hard shadow of a point; the 2-degree light's penumbra is symmetric about its edge to first order).
+    private static Vector2 ReferenceCentroid(out double areaM2)
+    {
+        Vector2 sum = Vector2.Zero;
+        int n = 0;
+        const float step = 0.001f;
+        for (float x = -0.4f; x < 0.2f; x += step)
+            for (float y = -0.3f; y < 0.2f; y += step)
+            {
+                Vector3 p = new(x, y, 0), toLamp = Lamp - p;
+                float length = toLamp.Length();
+                Vector3 d = toLamp / length, oc = p - Caster;
+                float b = Vector3.Dot(oc, d), c = oc.LengthSquared() - CasterRadius * CasterRadius, disc = b * b - c;
+                if (disc <= 0) continue;
+                float t = -b - MathF.Sqrt(disc);
+                if (t > 0 && t < length) { sum += new Vector2(x, y); n++; }
+            }
+        areaM2 = n * step * step;
+        return sum / n;
+    }
+
     private static Vector2 Where(Vector3 origin, Vector3 through)
     {
         float t = origin.Z / (origin.Z - through.Z);
@@ -84,18 +106,24 @@ public class PointLightShadowTests
         Vector2 fromPoint = Where(Lamp, Caster);
         Vector2 alongDirection = Where(Caster + SeenFromBall, Caster);
         Vector2 pointCentroid = ShadowCentroid(GroundRatio(point), out int pointPixels);
+        Vector2 reference = ReferenceCentroid(out double referenceArea);
         Vector2 directionalCentroid = ShadowCentroid(GroundRatio(directional), out int directionalPixels);
-        double pointError = Vector2.Distance(pointCentroid, fromPoint), directionalError = Vector2.Distance(directionalCentroid, alongDirection);
-        TestContext.Out.WriteLine($"point light: shadow centroid {pointError * 1000:F1} mm from the lamp's ray ({pointPixels} px); " +
+        double pointError = Vector2.Distance(pointCentroid, reference), directionalError = Vector2.Distance(directionalCentroid, alongDirection);
+        double pixelArea = Math.Pow(Eye.Z / Focal, 2);
+        TestContext.Out.WriteLine($"point light: shadow centroid {pointError * 1000:F1} mm from the ray-traced one " +
+            $"({Vector2.Distance(reference, fromPoint) * 1000:F1} mm beyond the lamp's ray through the centre), area " +
+            $"{pointPixels * pixelArea * 1e4:F1} cm2 vs {referenceArea * 1e4:F1} cm2; " +
             $"as directional {directionalError * 1000:F1} mm from its ray ({directionalPixels} px); the two shadows " +
             $"{Vector2.Distance(pointCentroid, directionalCentroid) * 1000:F0} mm apart");
         Assert.That(pointPixels, Is.GreaterThan(200));
         Assert.That(directionalPixels, Is.GreaterThan(200));
-        // A point light's shadow of a sphere is an ellipse whose centroid lies a little beyond the ray
-        // through the centre (the far side is stretched); 1.5 cm covers it at this geometry (16 cm
-        // between the two expected centres), as it does the directional one's.
-        Assert.That(pointError, Is.LessThan(0.015));
-        Assert.That(directionalError, Is.LessThan(0.015));
+        // A point light's shadow of a sphere is an ellipse whose centroid lies beyond the ray through the
+        // centre (11.6 mm here); against the ray-traced centroid: within 3 mm (2 shadow-map texels of the
+        // PCF kernel at this distance), its area within 5 %. The directional shadow against its own ray
+        // within 3 mm too; the two shadows are 16 cm apart.
+        Assert.That(pointError, Is.LessThan(0.003));
+        Assert.That(pointPixels * pixelArea, Is.EqualTo(referenceArea).Within(5).Percent);
+        Assert.That(directionalError, Is.LessThan(0.003));
         Assert.That(Vector2.Distance(pointCentroid, directionalCentroid), Is.GreaterThan(0.1));
     }
 }

@@ -99,6 +99,9 @@ public class LibraryTests
     [TestCase(typeof(PtCalibrateReflectanceResult), 144)]
     [TestCase(typeof(PtSequenceOptions), 136)]
     [TestCase(typeof(PtUnwrapOptions), 48)]
+    [TestCase(typeof(PtSecondSphere), 72)]
+    [TestCase(typeof(PtLightNearField), 72)]
+    [TestCase(typeof(PtPointLight), 56)]
     public void StructMirrorsHaveTheCSize(Type type, int size)
     {
         Assert.That(Marshal.SizeOf(type), Is.EqualTo(size));

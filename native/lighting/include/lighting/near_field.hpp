@@ -23,8 +23,10 @@ struct NearFieldOptions {
     // A pair is one light when its rays meet within this many sigma out of the plane through
     // both centres and the first ball's direction (the epipolar plane) ...
     double match_gate_sigma = 4;
-    // ... and its irradiance differs by at most this factor between the balls.
-    double max_irradiance_ratio = 4;
+    // ... and its irradiance differs by at most this factor between the balls from the ratio of
+    // inverse squared distances its triangulated position predicts (1 for a distant light);
+    // clipped lights (lower bounds) skip this test.
+    double max_irradiance_ratio = 1.6;
 };
 
 // The 1-sigma of a light's direction (radians, per tangent axis) from a map of map_height rows.

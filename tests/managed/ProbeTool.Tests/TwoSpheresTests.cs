@@ -1,0 +1,71 @@
+using System.Text.Json;
+
+namespace ProbeTool.Tests;
+
+/// <summary>
+/// Two spheres through the C# API: rig.json's second_sphere, the studio filming a second ball and a lamp,
+/// and the probe's lights with their near-field model (the accuracy itself: pt_lighting_tests NearField.*,
+/// pt_probe_tests TwoSpheres.*).
+/// </summary>
+[NonParallelizable]
+public class TwoSpheresTests
+{
+    private static Rig TwoBallRig() => new Rig() with
+    {
+        SphereCenterM = new Vec3(0.12, 0, 0.05),
+        SecondSphere = new SecondSphere(new Vec3(-0.12, 0, 0.05), 0.03, Rgb.Gray(0.04), 1),
+    };
+
+    [Test]
+    public void RigJsonKeepsTheSecondSphere()
+    {
+        using var dir = new TestSupport.TempDir();
+        var rig = TwoBallRig();
+        rig.Save(dir.File("rig.json"));
+        var back = Rig.Load(dir.File("rig.json"));
+        Assert.That(back.SecondSphere, Is.EqualTo(rig.SecondSphere));
+        Assert.That(back.SphereCenterM, Is.EqualTo(rig.SphereCenterM));
+        var plain = Rig.Load(dir.File("rig.json")) with { SecondSphere = null };
+        plain.Save(dir.File("plain.json"));
+        Assert.That(Rig.Load(dir.File("plain.json")).SecondSphere, Is.Null);
+        // Overlapping balls are refused, naming the field.
+        var bad = rig with { SecondSphere = rig.SecondSphere! with { CenterM = new Vec3(0.13, 0, 0.05) } };
+        var e = Assert.Throws<ProbeToolFormatException>(() => bad.Save(dir.File("bad.json")))!;
+        Assert.That(e.Message, Does.Contain("second_sphere.center_m"));
+    }
+
+    [Test]
+    public void TheStudioFilmsBothBallsAndTheLampAndTheProbeTriangulatesIt()
+    {
+        string hdri = TestSupport.RequireHdri("sunset.exr");
+        using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
+        var lamp = new PointLight(new Vec3(0.24, -0.18, 0.31), 0.025, Rgb.Gray(25));
+        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig, PointLights = [lamp] }, camera);
+        using var dir = new TestSupport.TempDir();
+        studio.WriteSequence(new SequenceOptions { FrameCount = 6, ExposuresS = [0.01, 0.04], OrbitStartDeg = -95, OrbitSweepDeg = 10,
+                                                   OrbitRadiusM = 0.6, OrbitHeightM = 0.35, TruthEnvHeight = 64 }, dir.Path);
+        // The truth the sequence carries: the lamp, the second ball's map and a rig.json with both balls.
+        using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(dir.Path, "truth", "point_lights.json"))))
+            Assert.That(truth.RootElement.GetProperty("point_lights")[0].GetProperty("radius_m").GetDouble(), Is.EqualTo(0.025));
+        Assert.That(File.Exists(Path.Combine(dir.Path, "truth", "env_second_sphere.exr")));
+        var filmedRig = Rig.Load(Path.Combine(dir.Path, "rig.json"));
+        Assert.That(filmedRig.SecondSphere, Is.Not.Null);
+
+        using var source = FrameSource.Open(dir.Path);
+        using var probe = Probe.Create(camera, filmedRig, new ProbeOptions { EnvHeight = 128, Response = source.Response!.Value, CheckExposure = false });
+        while (source.Read(out var info) is { } frame)
+            using (frame)
+                probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain);
+        var lighting = probe.Lighting();
+        Assert.That(lighting, Is.Not.Null);
+        foreach (var l in lighting!.Lights)
+            TestContext.Out.WriteLine($"light {l.Id}: {l.Model} parallax {l.ParallaxDeg:F2} +- {l.ParallaxSigmaDeg:F2} deg at {l.PositionM} +- {l.PositionSigmaM}");
+        var point = lighting.Lights.Where(l => l.Model == LightModel.Point).ToList();
+        Assert.That(point, Is.Not.Empty, "the lamp 40 cm from the balls is positioned");
+        double error = point.Min(l => (l.PositionM!.Value - lamp.PositionM).Length);
+        // As the native tests (1.2 cm there at 1280x720): within 4 cm at 960x540.
+        Assert.That(error, Is.LessThan(0.04));
+        Assert.That(point.All(l => l.PositionSigmaM is { } s && s.X > 0 && s.Y > 0 && s.Z > 0));
+    }
+}
