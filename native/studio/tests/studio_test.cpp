@@ -521,3 +521,61 @@ TEST(StudioWorld, JpegFramesCarryExifThatReadsBack) {
     }
     EXPECT_EQ(read_json_file(dir + "/truth/effects.json")["jpeg_quality"].get<int>(), 85);
 }
+
+// Two spheres and a point light: each truth map holds the lamp where its own ball's centre sees
+// it, with its energy (L x the disc's solid angle, within 3 %: the 4x4 sub-texel coverage of a
+// 3-degree disc at 256 rows); the filmed frame shows the second ball where it stands; overlapping
+// balls and a lamp inside a ball are refused.
+TEST(StudioWorld, SecondSphereAndPointLightsAreFilmedWithTheirTruth) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    Rig::Sphere second;
+    second.center_m = Vec3(-0.12, 0, 0.05);
+    o.rig.second_sphere = second;
+    PointLight lamp;
+    lamp.position_m = Vec3(0.2, -0.2, 0.35);
+    lamp.radius_m = 0.02;
+    lamp.radiance = Vec3(40, 40, 40);
+    o.point_lights = {lamp};
+    const Studio studio(o, CameraModel::pinhole_from_fov(640, 360, 60));
+    const int H = 256;
+    for (int ball = 0; ball < 2; ++ball) {
+        const Vec3 S = ball == 0 ? o.rig.sphere_center_m : second.center_m;
+        const cv::Mat env = ball == 0 ? studio.truth_environment(H) : studio.truth_environment_second_sphere(H);
+        StudioOptions dark = o;
+        dark.point_lights.clear();
+        const Studio unlit(dark, studio.camera());
+        const cv::Mat without = ball == 0 ? unlit.truth_environment(H) : unlit.truth_environment_second_sphere(H);
+        const Vec3 w = lamp.position_m - S;
+        const double dist = cv::norm(w);
+        const double omega = 2 * kPi * (1 - std::sqrt(1 - std::pow(lamp.radius_m / dist, 2)));
+        double energy = 0;
+        Vec3 centroid(0, 0, 0);
+        for (int v = 0; v < H; ++v)
+            for (int u = 0; u < 2 * H; ++u) {
+                // Near the lamp only: the table below the horizon is lit by it too.
+                if (angle_between(envmap_direction(u, v, 2 * H, H), w) > 3 * std::asin(lamp.radius_m / dist)) continue;
+                const double extra = env.at<cv::Vec3f>(v, u)[1] - without.at<cv::Vec3f>(v, u)[1];
+                if (extra <= 0) continue;
+                const double e = extra * envmap_texel_solid_angle(v, 2 * H, H);
+                energy += e;
+                centroid += e * envmap_direction(u, v, 2 * H, H);
+            }
+        EXPECT_NEAR(energy / (lamp.radiance[1] * omega), 1.0, 0.03) << "ball " << ball;
+        EXPECT_LT(rad2deg(angle_between(centroid, w)), 0.2) << "ball " << ball;
+    }
+    // The second ball in the frame: its projection is a mirror, not the table behind it.
+    const Pose T = look_at(Vec3(0, -0.6, 0.35), Vec3(0, 0, 0.03), Vec3(0, 0, 1));
+    StudioOptions one = o;
+    one.rig.second_sphere.reset();
+    const cv::Mat with_ball = studio.render_radiance(T), without_ball = Studio(one, studio.camera()).render_radiance(T);
+    const cv::Point2d c = studio.camera().project(T.to_camera(second.center_m));
+    const cv::Vec3f a = with_ball.at<cv::Vec3f>(cvRound(c.y), cvRound(c.x)), b = without_ball.at<cv::Vec3f>(cvRound(c.y), cvRound(c.x));
+    EXPECT_GT(cv::norm(a - b), 0.05 * cv::norm(b));
+    StudioOptions overlapping = o;
+    overlapping.rig.second_sphere->center_m = o.rig.sphere_center_m + Vec3(0.04, 0, 0);
+    EXPECT_THROW(Studio(overlapping, studio.camera()), Error);
+    StudioOptions inside = o;
+    inside.point_lights[0].position_m = o.rig.sphere_center_m;
+    EXPECT_THROW(Studio(inside, studio.camera()), Error);
+}
