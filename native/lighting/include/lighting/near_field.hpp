@@ -25,8 +25,9 @@ struct NearFieldOptions {
     double match_gate_sigma = 4;
     // ... and its irradiance differs by at most this factor between the balls from the ratio of
     // inverse squared distances its triangulated position predicts (1 for a distant light);
-    // clipped lights (lower bounds) skip this test.
-    double max_irradiance_ratio = 1.6;
+    // clipped lights (lower bounds) skip this test. Measured: the lamp 1.18 off its predicted
+    // ratio, fragments of the sunset's glow paired by chance 1.45.
+    double max_irradiance_ratio = 1.3;
 };
 
 // The 1-sigma of a light's direction (radians, per tangent axis) from a map of map_height rows.
