@@ -10,4 +10,4 @@ here=$(dirname "$0")
     --rig "$here/rig.json" --point-light 0.24,-0.18,0.31,0.025,23 \
     --frames 6 --width 1280 --height 720 --orbit-radius-m 0.6 --orbit-height-m 0.35 \
     --orbit-start-deg -100 --orbit-sweep-deg 10 --exposure-s 0.01,0.04 --out "$out/frames"
-./probetool probe --input "$out/frames" --rig "$out/frames/rig.json" --out "$out/probe"
+./probetool probe --input "$out/frames" --camera "$out/frames/camera.cameramodel" --rig "$out/frames/rig.json" --out "$out/probe"
