@@ -160,6 +160,20 @@ pt::Rig to_rig(const pt_rig& r) {
     return rig;
 }
 
+// A caller's second ball (present or not) as the rig holds it.
+std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second) {
+    need_struct(second, "second");
+    std::optional<pt::Rig::Sphere> s;
+    if (second->present) {
+        s.emplace();
+        s->center_m = pt::Vec3(second->center_m[0], second->center_m[1], second->center_m[2]);
+        s->radius_m = second->radius_m;
+        s->reflectance = pt::Vec3(second->reflectance[0], second->reflectance[1], second->reflectance[2]);
+        s->fresnel = second->fresnel;
+    }
+    return s;
+}
+
 pt_rig rig_of(const pt::Rig& rig) {
     pt_rig out;
     std::memset(&out, 0, sizeof out);

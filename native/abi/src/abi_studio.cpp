@@ -98,6 +98,30 @@ PT_API pt_status pt_studio_dominant_light(const pt_studio* studio, double direct
     });
 }
 
+PT_API pt_status pt_studio_create_two_spheres(const pt_studio_options* options, const pt_camera* camera,
+                                              const pt_second_sphere* second_sphere, const pt_point_light* lights,
+                                              size_t light_count, pt_studio** out) {
+    return guarded([&] {
+        need(out, "out");
+        if (light_count) need(lights, "lights");
+        // The plain studio's options as pt_studio_create reads them, then the scene's content.
+        pt_studio* plain = nullptr;
+        if (const pt_status st = pt_studio_create(options, camera, &plain); st != PT_OK)
+            pt::fail(static_cast<pt::Status>(st), pt_abi::g_last_error);
+        pt::StudioOptions s = plain->studio.options();
+        delete plain;
+        if (second_sphere) s.rig.second_sphere = to_second_sphere(second_sphere);
+        for (size_t i = 0; i < light_count; ++i) {
+            pt::PointLight l;
+            l.position_m = pt::Vec3(lights[i].position_m[0], lights[i].position_m[1], lights[i].position_m[2]);
+            l.radius_m = lights[i].radius_m;
+            l.radiance = pt::Vec3(lights[i].radiance[0], lights[i].radiance[1], lights[i].radiance[2]);
+            s.point_lights.push_back(l);
+        }
+        *out = new pt_studio{pt::Studio(s, camera->model)};
+    });
+}
+
 PT_API void pt_sequence_options_defaults(pt_sequence_options* o) {
     if (!o) return;
     std::memset(o, 0, sizeof *o);
