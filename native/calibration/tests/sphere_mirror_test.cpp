@@ -162,16 +162,22 @@ double quantile(std::vector<double> v, double q) {
 // Over seeds (HDRI, views, guess, noise): the errors against the truth and whether the
 // reported 1-sigma is honest, i.e. each seed's error is inside 3 sigma (every centre axis,
 // and the radius). The studio's default world, the ball on a post. PROBETOOL_SPHERE_SEEDS sets
-// the count (ctest: 8; the README's figures: 25).
+// the count (ctest: 8; the README's figures: 25), PROBETOOL_SPHERE_SUPPORT the support (post,
+// ring or none; the figures for each).
 TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
     const int seeds = env ? std::max(1, std::atoi(env)) : 8;
+    const char* support_env = std::getenv("PROBETOOL_SPHERE_SUPPORT");
+    Support support = Support::Post;
+    for (const Support s : {Support::None, Support::Post, Support::Ring})
+        if (support_env && std::string(support_env) == support_name(s)) support = s;
+    std::printf("support: %s\n", support_name(support));
     std::vector<double> centre, radius;
     int centre_inside = 0, radius_inside = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
-        const MirrorCase c = mirror_case(seed, Support::Post);
-        const std::string dir = fixtures::scratch("sphere-mirror-seed");
+        const MirrorCase c = mirror_case(seed, support);
+        const std::string dir = fixtures::scratch(std::string("sphere-mirror-seed-") + support_name(support));
         const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
         const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
         const double er = (r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
