@@ -43,10 +43,7 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("courtyard");
     o.supersampling = 2;
-    // Kept off the table in the mirror and the post: on them sphere calibration is 3.55 mm off
-    // (edge rms 1.86 px), the faint table-on-table rim and the post mislead the rim (issue 11).
-    o.mirror_reflects_table = false;
-    o.support = Support::None;
+    // The studio's realistic default: the ball on a post, mirroring the table and the camera.
     const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
     const Studio studio(o, cam);
     const std::string dir = fixtures::scratch("calibration-sphere-frames");
