@@ -110,4 +110,10 @@ if(PROBETOOL_BENCHMARKS)
   probetool_bench(pt_calibration_bench calibration_bench.cpp pt_calibration pt_studio)
   probetool_bench(pt_hdr_bench hdr_bench.cpp pt_hdr pt_studio)
   probetool_bench(pt_ball_bench ball_bench.cpp pt_ball pt_studio)
+  # The one bench (`probetool bench`): every stage's speed against accuracy, the stability
+  # map and the model choices, as one JSON file; plain C++ (no Google Benchmark, no ABI).
+  add_executable(pt_bench_suite bench/bench_suite.cpp)
+  target_include_directories(pt_bench_suite PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
+  target_link_libraries(pt_bench_suite PRIVATE pt_probe pt_ball pt_calibration pt_hdr pt_lighting pt_imageio pt_studio pt_marker
+                        pt_sphere pt_unwrap)
 endif()

@@ -19,6 +19,7 @@ ICliCommand[] commands =
     new BenchRenderCommand(),
     new BenchUploadCommand(),
     new ChartCommand(),
+    new BenchCommand(),
 ];
 
 var root = new RootCommand("ProbeTool: a chrome ball beside an AprilTag as a live HDR light probe.");
