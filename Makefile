@@ -5,7 +5,7 @@ CONFIG     ?= Release
 DEMO_OUT   ?= out/demo
 STAMP      := $(BUILD)/.deps-installed
 
-.PHONY: all deps native managed test demo bench clean
+.PHONY: all deps native managed test demo bench bench-quick bench-programs clean
 
 all: native managed
 
@@ -35,7 +35,16 @@ clean:
 	rm -rf $(BUILD) out
 	dotnet clean ProbeTool.sln -v q --nologo > /dev/null 2>&1 || true
 
+# The one bench: every stage's speed against accuracy with its baselines, the stability map
+# and the model choices (bench.json, charts, summary.md; docs/formats.md#benchjson).
 bench: native managed
+	@./probetool bench --out $(BUILD)/bench
+
+bench-quick: native managed
+	@./probetool bench --quick --out $(BUILD)/bench-quick
+
+# The separate Google Benchmark programs (per-stage detail the one bench does not repeat).
+bench-programs: native managed
 	@$(BUILD)/native/pt_bench --benchmark_time_unit=ms
 	@$(BUILD)/native/pt_probe_bench --benchmark_counters_tabular=true
 	@$(BUILD)/native/pt_lighting_bench

@@ -315,9 +315,11 @@ void orthographic_crop_unwrap(const cv::Mat& linear, const CameraModel& cam, con
             if (n.dot(w_c) < 0.1) continue;  // the grazing rim, as min_cos_incidence
             const double x = o.outline_center_px.x + o.radius_px * n.dot(ex), y = o.outline_center_px.y + o.radius_px * n.dot(ey);
             if (x < 0 || y < 0 || x >= linear.cols - 1 || y >= linear.rows - 1) continue;
-            cv::Mat px;
-            cv::getRectSubPix(linear, cv::Size(1, 1), cv::Point2f(float(x), float(y)), px);
-            env.at<cv::Vec3f>(v, u) = px.at<cv::Vec3f>(0, 0);
+            const int x0 = int(x), y0 = int(y);
+            const float fx = float(x - x0), fy = float(y - y0);
+            const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0) + x0;
+            const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1) + x0;
+            env.at<cv::Vec3f>(v, u) = (r0[0] * (1 - fx) + r0[1] * fx) * (1 - fy) + (r1[0] * (1 - fx) + r1[1] * fx) * fy;
             conf.at<float>(v, u) = 1;
         }
 }
@@ -432,7 +434,7 @@ void bench_hdr() {
         const json t = time_it([&] { calibrate_response(bracket); }, 3);
         const Response r = calibrate_response(bracket);
         const auto l = r.inverse_lut();
-        record("hdr", "ours, response calibration", "5 exposures", t, "inverse response", "relative (max)",
+        record("response", "ours, response calibration", "5 exposures", t, "inverse response", "relative (max)",
                curve_error([&](int z) { return double(l[z]); }), false, true);
     }
     {
@@ -440,7 +442,7 @@ void bench_hdr() {
         cv::Mat c;
         const json t = time_it([&] { cal->process(images, c, times); }, 3);
         cal->process(images, c, times);
-        record("hdr", "OpenCV CalibrateDebevec", "5 exposures", t, "inverse response", "relative (max)",
+        record("response", "OpenCV CalibrateDebevec", "5 exposures", t, "inverse response", "relative (max)",
                curve_error([&](int z) { return double(c.at<cv::Vec3f>(z)[1]); }), true, false);
     }
 }
@@ -844,7 +846,7 @@ json model_choice() {
         const auto [e, share] = split(LightOptions().max_lights, &kept);
         json lrow = {{"hdri", name}, {"quantity", "lights (adaptive)"}, {"picked", kept}, {"error_picked", e},
                      {"explained_share_picked", share}, {"error_unit", "irradiance split, relative (mean)"}};
-        if (kept > 0) {
+        if (kept > 1) {
             const auto [el, sl] = split(kept - 1, nullptr);
             lrow["less"] = {{"value", kept - 1}, {"error", el}, {"explained_share", sl}};
         }
@@ -924,7 +926,7 @@ int main(int argc, char** argv) {
                      g.height, g.reps);
         const std::vector<std::pair<const char*, void (*)()>> stages = {
             {"tracking", bench_tracking}, {"sphere", bench_sphere},   {"unwrap", bench_unwrap},
-            {"hdr", bench_hdr},           {"diffuse", bench_diffuse}, {"glossy", bench_glossy},
+            {"hdr", bench_hdr}, {"diffuse", bench_diffuse}, {"glossy", bench_glossy},
             {"lights", bench_lights},     {"calibration", bench_calibration}, {"frame", bench_frame}};
         for (const auto& [name, fn] : stages)
             if (wanted(name)) fn();

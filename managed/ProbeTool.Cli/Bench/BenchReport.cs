@@ -24,7 +24,7 @@ internal sealed record BreakingPoint(string Cause, string Unit, double? Value, s
 internal sealed class BenchReport
 {
     /// <summary>The stages every run measures (a run without one of them is incomplete).</summary>
-    public static readonly string[] Stages = ["tracking", "sphere", "unwrap", "hdr", "diffuse", "glossy", "lights", "calibration", "frame"];
+    public static readonly string[] Stages = ["tracking", "sphere", "unwrap", "hdr", "response", "diffuse", "glossy", "lights", "calibration", "frame"];
 
     public required string Commit { get; init; }
     public required bool Quick { get; init; }
