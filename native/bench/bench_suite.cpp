@@ -37,6 +37,7 @@ extern "C" {
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -156,15 +157,19 @@ const cv::Mat& hdri_map(const std::string& name, int height) {
     return m;
 }
 
-// Median relative luminance error of a world map against the truth over texels of confidence
-// >= 0.5 whose truth the frame did not clip (clip: the exposure at which code 255 is reached
-// for the factor 0.8 of the ball's reflectance; 0: no clipping).
+// Median relative luminance error of a world map against the truth over well-seen texels
+// (confidence >= half the map's best) whose truth the frame did not clip (`exposure`: the
+// frame's, code 255 reached at 0.9 through the ball's 0.8 reflectance; 0: no clipping).
+// 1 (all wrong) when no texel qualifies.
 double env_error(const cv::Mat& env, const cv::Mat& conf, const cv::Mat& truth, double exposure) {
+    double best = 0;
+    cv::minMaxLoc(conf, nullptr, &best);
+    if (best <= 0) return 1.0;
     std::vector<double> rel;
     for (int v = 0; v < truth.rows; ++v)
         for (int u = 0; u < truth.cols; ++u) {
             const double t = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u)));
-            if (conf.at<float>(v, u) < 0.5f || t <= 0 || (exposure > 0 && t * exposure * 0.8 > 0.9)) continue;
+            if (conf.at<float>(v, u) < 0.5 * best || t <= 0 || (exposure > 0 && t * exposure * 0.8 > 0.9)) continue;
             rel.push_back(std::abs(luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) - t) / t);
         }
     return rel.empty() ? 1.0 : median(rel);
@@ -203,8 +208,10 @@ void bench_tracking() {
                 estimate_tag_pose(&info, &pose);
                 const Vec3 tt(pose.t->data[0], pose.t->data[1], pose.t->data[2]);
                 err.push_back(1000 * cv::norm(tt - s.poses[i].t));
-                matd_destroy(pose.R);
-                matd_destroy(pose.t);
+                // One calloc block each (flexible array): what matd_destroy does, which the
+                // Debian library does not export.
+                std::free(pose.R);
+                std::free(pose.t);
                 ++found;
             }
             apriltag_detections_destroy(dets);
@@ -639,14 +646,17 @@ struct Cause {
 
 constexpr double kPoseBudgetMm = 10;    // the tag's position error that spoils the map
 constexpr double kMapBudget = 0.25;     // median relative luminance error of the map
-constexpr double kConfidentAbove = 0.5; // a confidence above this claims the map is good
+// The probe's confidence is the map's coverage (x its age's decay): a single view covers ~0.2
+// of the sphere. So a drop, not a level, is what says something: below this fraction of the
+// cause's clean value (its first) the probe has reported a problem.
+constexpr double kConfidenceDrop = 0.5;
 
 json g_stability = json::array(), g_breaks = json::array();
 
 void sweep(const Cause& cause) {
     std::fprintf(stderr, "  stability: %s\n", cause.name.c_str());
     json points = json::array();
-    double breaking = NAN;
+    double breaking = NAN, clean_confidence = -1;
     std::string breaking_state;
     for (double x : cause.values) {
         std::unique_ptr<Scene> own = cause.scene ? cause.scene(x) : nullptr;
@@ -677,8 +687,9 @@ void sweep(const Cause& cause) {
         const double map_err = env_error(probe.environment(), probe.confidence(), s.studio->truth_environment(128), 0);
         const double pose_err = pos.empty() ? NAN : median(pos);
         const double confidence = median(conf);
+        if (clean_confidence < 0) clean_confidence = confidence;
         const bool over = map_err > kMapBudget || (!pos.empty() && pose_err > kPoseBudgetMm && updated > 0);
-        const bool said = state != "tracking" || confidence < kConfidentAbove;
+        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence;
         const bool silent = over && !said;
         if (std::isnan(breaking) && over) breaking = x, breaking_state = state;
         json p = {{"cause", cause.name}, {"unit", cause.unit}, {"value", x}, {"method", "live probe (defaults)"},
@@ -714,7 +725,7 @@ std::vector<double> values(std::vector<double> full) {
 }
 
 void stability_map() {
-    const int frames = g.quick ? 3 : 5;
+    const int frames = g.quick ? 4 : 6;
     auto scene_with = [frames](const std::function<void(StudioOptions&)>& change) {
         StudioOptions o = realistic("sunset");
         change(o);
@@ -773,7 +784,7 @@ void stability_map() {
         }
         std::fprintf(stderr, "  stability: %s\n", c.name.c_str());
         const Scene& s = main_scene();
-        double breaking = NAN;
+        double breaking = NAN, clean_confidence = -1;
         std::string breaking_state;
         for (double x : c.values) {
             Rig wrong = s.studio->options().rig;
@@ -796,7 +807,8 @@ void stability_map() {
                 if (count > most) most = count, state = name;
             const double map_err = env_error(probe.environment(), probe.confidence(), s.studio->truth_environment(128), 0);
             const double confidence = median(conf);
-            const bool over = map_err > kMapBudget, said = state != "tracking" || confidence < kConfidentAbove;
+            if (clean_confidence < 0) clean_confidence = confidence;
+            const bool over = map_err > kMapBudget, said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence;
             if (std::isnan(breaking) && over) breaking = x, breaking_state = state;
             std::fprintf(stderr, "    %-10g map %.3f %-22s conf %.2f%s\n", x, map_err, state.c_str(), confidence, over && !said ? "  SILENT" : "");
             g_stability.push_back({{"cause", c.name}, {"unit", c.unit}, {"value", x}, {"method", "live probe (defaults)"},
@@ -941,7 +953,7 @@ int main(int argc, char** argv) {
                 {"studio", {{"world", "realistic (StudioOptions defaults)"}, {"frame", std::to_string(g.width) + "x" + std::to_string(g.height)},
                             {"camera", "pinhole, 60 deg horizontal"}, {"frames", g.frames}, {"hdri", "sunset"}}},
                 {"hdris", g.hdris}, {"threads", 1}, {"records", g_records},
-                {"stability", {{"budgets", {{"map_error", kMapBudget}, {"pose_error_mm", kPoseBudgetMm}, {"confident_above", kConfidentAbove}}},
+                {"stability", {{"budgets", {{"map_error", kMapBudget}, {"pose_error_mm", kPoseBudgetMm}, {"confidence_drop", kConfidenceDrop}}},
                                {"points", g_stability}, {"breaking_points", g_breaks}}},
                 {"model_choice", model.is_null() ? json::array() : model}, {"run_s", (now_ms() - t0) / 1000}};
     try {

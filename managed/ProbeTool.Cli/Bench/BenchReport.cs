@@ -228,7 +228,7 @@ internal static class BenchCharts
             x.MarkerSize = 22;
             x.MarkerLineWidth = 3;
             x.Color = ScottPlot.Colors.Red;
-            x.LegendText = "SILENT: over budget, probe said tracking and confident";
+            x.LegendText = "SILENT: over budget, probe said tracking, confidence kept";
         }
         plot.Title($"Stability: {cause} (live probe, {report.Frame})");
         plot.XLabel(pts[0].Unit);
@@ -283,7 +283,7 @@ internal static class BenchCharts
             md.AppendLine();
             md.AppendLine("Each cause swept over its range: two clean frames build the map, then the frames under the cause. " +
                           "Over budget: the map's error above its budget (or the pose's, for frames the map took). Reported: " +
-                          "the state is not `tracking` or the confidence is below 0.5. A silent failure is over budget and not reported.");
+                          "the state is not `tracking` or the confidence fell below half its clean value. A silent failure is over budget and not reported.");
             md.AppendLine();
             md.AppendLine("| cause | swept | breaks at | state there | silent failures |");
             md.AppendLine("|---|---|---|---|---|");
