@@ -132,12 +132,19 @@ internal static class BenchCharts
     /// <summary>Floors for the log axes: an error of 0 (the reference itself) sits on the floor.</summary>
     private const double ErrorFloor = 1e-4, TimeFloorMs = 1e-4;
 
-    private static ScottPlot.TickGenerators.NumericAutomatic LogTicks() => new()
+    /// <summary>Ticks at 1, 2 and 5 of every decade over [lo, hi] (log10 values), labelled with the values.</summary>
+    private static ScottPlot.TickGenerators.NumericManual LogTicks(double lo, double hi)
     {
-        MinorTickGenerator = new ScottPlot.TickGenerators.LogMinorTickGenerator(),
-        IntegerTicksOnly = true,
-        LabelFormatter = v => Math.Pow(10, v).ToString("G3", CultureInfo.InvariantCulture),
-    };
+        var ticks = new ScottPlot.TickGenerators.NumericManual();
+        for (int d = (int)Math.Floor(lo) - 1; d <= (int)Math.Ceiling(hi); d++)
+            foreach (double m in new[] { 1.0, 2.0, 5.0 })
+            {
+                double at = Math.Log10(m) + d;
+                if (at >= lo - 0.3 && at <= hi + 0.3)
+                    ticks.AddMajor(at, (m * Math.Pow(10, d)).ToString("G3", CultureInfo.InvariantCulture));
+            }
+        return ticks;
+    }
 
     /// <summary>stage_STAGE.png: CPU time against error, each method a curve, baselines square and dashed, the default circled.</summary>
     public static string StageChart(BenchReport report, string stage, string dir)
@@ -182,14 +189,15 @@ internal static class BenchCharts
         plot.Title($"{stage}: speed against accuracy ({report.Frame}, {(report.Quick ? "quick" : "full")} run, {report.Commit})");
         plot.XLabel("CPU time per call, ms (median, one thread; log)");
         plot.YLabel($"{e0.ErrorName} error, {e0.ErrorUnit} (log)");
-        plot.Axes.Bottom.TickGenerator = LogTicks();
-        plot.Axes.Left.TickGenerator = LogTicks();
+        var allX = rows.Select(r => Math.Log10(Math.Max(TimeFloorMs, r.CpuMedianMs))).ToList();
+        var allY = rows.Select(r => Math.Log10(Math.Max(ErrorFloor, r.Error))).ToList();
+        plot.Axes.Bottom.TickGenerator = LogTicks(allX.Min(), allX.Max());
+        plot.Axes.Left.TickGenerator = LogTicks(allY.Min(), allY.Max());
         plot.Axes.Margins(0.15, 0.15);
-        plot.ShowLegend();
-        plot.Legend.Alignment = ScottPlot.Alignment.UpperRight;
-        plot.Legend.FontSize = 10;
+        plot.ShowLegend(ScottPlot.Edge.Bottom);  // outside the data
+        plot.Legend.FontSize = 11;
         string path = Path.Combine(dir, $"stage_{stage}.png");
-        plot.SavePng(path, 900, 560);
+        plot.SavePng(path, 1000, 680);
         return path;
     }
 
@@ -234,14 +242,15 @@ internal static class BenchCharts
         plot.XLabel(pts[0].Unit);
         plot.YLabel("map error");
         plot.Axes.Right.Label.Text = "confidence";
+        plot.Axes.AutoScale();
+        double span = xs.Max() - xs.Min();
+        plot.Axes.SetLimitsX(xs.Min() - 0.06 * span, xs.Max() + 0.1 * span);
         plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * pts.Max(p => p.MapError))), plot.Axes.Left);
-        plot.Axes.SetLimitsY(0, 1.05, plot.Axes.Right);
-        plot.Axes.Margins(horizontal: 0.08);
-        plot.ShowLegend();
-        plot.Legend.Alignment = ScottPlot.Alignment.UpperLeft;
-        plot.Legend.FontSize = 10;
+        plot.Axes.SetLimitsY(0, Math.Max(0.05, 1.15 * pts.Max(p => p.Confidence)), plot.Axes.Right);
+        plot.ShowLegend(ScottPlot.Edge.Bottom);
+        plot.Legend.FontSize = 11;
         string path = Path.Combine(dir, $"stability_{Slug(cause)}.png");
-        plot.SavePng(path, 900, 500);
+        plot.SavePng(path, 1000, 620);
         return path;
     }
 
