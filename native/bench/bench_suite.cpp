@@ -627,7 +627,7 @@ void bench_frame() {
         }, std::max(g.reps, 12));
         const double err = env_error(probe.environment(), probe.confidence(), s.studio->truth_environment(env_h), s.exposure);
         const std::string cfg = "env " + std::to_string(2 * env_h) + "x" + std::to_string(env_h);
-        record("frame", tracking ? "live probe, tracking crop" : "live probe, full-frame search (baseline)", cfg, t, "map luminance",
+        record("frame", tracking ? "live probe, tracking crop" : "live probe, full-frame search", cfg, t, "map luminance",
                "relative", err, !tracking, tracking && env_h == 128);
     }
 }

@@ -320,8 +320,10 @@ internal static class BenchCharts
             string Step(JsonElement row, string name)
             {
                 if (!row.TryGetProperty(name, out var s)) return "-";
-                string err = s.TryGetProperty("error", out var e) ? F(e.GetDouble())
-                           : s.TryGetProperty("explained_share", out var x) ? $"explains {F(x.GetDouble())}" : "";
+                // Lights: the share of the energy above the ambient they explain says more than the
+                // irradiance split, which lights + ambient conserve at any count.
+                string err = s.TryGetProperty("explained_share", out var x) ? $"explains {F(x.GetDouble())}"
+                           : s.TryGetProperty("error", out var e) ? F(e.GetDouble()) : "";
                 return $"{s.GetProperty("value")} ({err})";
             }
             foreach (var row in report.ModelChoice.EnumerateArray())
@@ -335,7 +337,9 @@ internal static class BenchCharts
                     md.AppendLine($"| {scene} | {quantity} | {row.GetProperty("picked").GetString()!.Replace("LENSMODEL_", "")} | candidates: {list} | |");
                     continue;
                 }
-                string picked = $"{row.GetProperty("picked")} ({F(row.GetProperty("error_picked").GetDouble())})";
+                string picked = row.TryGetProperty("explained_share_picked", out var ex)
+                    ? $"{row.GetProperty("picked")} (explains {F(ex.GetDouble())})"
+                    : $"{row.GetProperty("picked")} ({F(row.GetProperty("error_picked").GetDouble())})";
                 md.AppendLine($"| {scene} | {quantity} | {picked} | {Step(row, "less")} | {Step(row, "more")} |");
             }
             md.AppendLine();
