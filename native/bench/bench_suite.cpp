@@ -605,19 +605,10 @@ void bench_frame() {
         po.env_height = env_h;
         po.threads = 1;
         MarkerOptions mo;
+        mo.response = po.response;
         mo.tracking = tracking;
         mo.threads = 1;
-        auto tracker = std::make_shared<MarkerTracker>(cam, rig, mo);
-        MarkerFn marker = [tracker](const cv::Mat& rgb) {
-            const MarkerObservation o = tracker->track(rgb);
-            MarkerReading r;
-            r.found = o.found;
-            r.pose = o.pose_raw;
-            r.corners_px = o.corners_px;
-            r.hamming = o.hamming;
-            return r;
-        };
-        Probe probe(cam, rig, po, marker);
+        Probe probe(cam, rig, po, marker_stage(cam, rig, mo));
         size_t k = 0;
         const size_t period = 2 * s.frames.size() - 2;
         const json t = time_it([&] {

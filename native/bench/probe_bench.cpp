@@ -77,19 +77,7 @@ void BM_Probe(benchmark::State& state) {
     MarkerOptions mo;
     mo.tracking = state.range(3) != 0;
     mo.threads = 1;
-    auto tracker = std::make_shared<MarkerTracker>(camera, rig, mo);
-    MarkerFn marker = [tracker](const cv::Mat& grey) {
-        const MarkerObservation o = tracker->track(grey);
-        MarkerReading r;
-        r.found = o.found;
-        r.pose = o.pose_raw;
-        r.corners_px = o.corners_px;
-        r.hamming = o.hamming;
-        r.detect_ms = o.detect_ms;
-        r.pose_ms = o.pose_ms;
-        return r;
-    };
-    Probe probe(camera, rig, po, marker);
+    Probe probe(camera, rig, po, marker_stage(camera, rig, mo));
 
     std::vector<double> track, pose, sphere, checks, unwrap_ms, accumulate, total, cpu, rot_deg, t_mm, centre_px;
     size_t k = 0;

@@ -12,6 +12,10 @@ MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const P
     // The edge refinement linearises the frame: it needs the camera's response.
     MarkerOptions mo;
     mo.response = options.response;
+    return marker_stage(camera, rig, mo);
+}
+
+MarkerFn marker_stage(const CameraModel& camera, const Rig& rig, const MarkerOptions& mo) {
     // std::function needs a copyable callable; the tracker is shared by the copies.
     auto tracker = std::make_shared<MarkerTracker>(camera, rig, mo);
     return [tracker](const cv::Mat& rgb) {

@@ -265,6 +265,9 @@ private:
 
 // The built-in stages, as the function objects above.
 MarkerFn default_marker_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
+// The tracker with other options (decimation, tracking off: the benchmarks' variants).
+struct MarkerOptions;
+MarkerFn marker_stage(const CameraModel& camera, const Rig& rig, const MarkerOptions& marker_options);
 SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
 
 // Did the camera move more than the tag tracker's noise between two poses (0.5 deg or 2 mm: the
