@@ -23,6 +23,7 @@ option(PROBETOOL_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(ProbeToolDependencies)
+include(ProbeToolSanitizers)
 
 if(PROBETOOL_TESTS)
   enable_testing()

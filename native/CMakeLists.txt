@@ -24,7 +24,7 @@ function(probetool_stage_tests name)
 endfunction()
 
 probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/response.cpp
-  core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp
+  core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp core/src/atomic_file.cpp
   DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json)
 probetool_stage(imageio SOURCES imageio/src/imageio.cpp imageio/src/photo.cpp
   DEPS pt_core OpenEXR::OpenEXR PkgConfig::EXIV2 PkgConfig::LIBRAW PkgConfig::LIBTIFF PkgConfig::LIBJPEG)
@@ -69,6 +69,10 @@ target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+
+if(PROBETOOL_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(PROBETOOL_TESTS)
   # Shared test helpers: where the fixtures and the HDRIs are.

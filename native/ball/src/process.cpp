@@ -625,11 +625,7 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
     save_image(result.env, dir + "env.exr", true, attributes);
     save_image(result.confidence, dir + "confidence.exr", false, {{"probetool.frame", "W"}});
     save_image(angular_map(result.env, 2 * H), dir + "angular.exr", true, attributes);
-    {
-        cv::Mat bgr;
-        cv::cvtColor(result.env, bgr, cv::COLOR_RGB2BGR);
-        if (!cv::imwrite(dir + "env.hdr", bgr)) fail(Status::IO, dir + "env.hdr: could not be written");
-    }
+    save_image(result.env, dir + "env.hdr");
     save_image(preview(result.env, result.confidence), dir + "preview.png");
 
     LightOptions lo;

@@ -3,6 +3,7 @@
 #include "imageio/imageio.hpp"
 #include "marker/marker.hpp"
 #include "marker/tag_family.hpp"
+#include "core/json.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
@@ -783,10 +784,7 @@ void write_intrinsics_report(const IntrinsicsResult& r, const Chessboard& board,
                                     {"time_s", r.opencv_inliers.time_s},
                                     {"rms_ratio_mrcal_over_opencv", r.rms_px / r.opencv_inliers.rms_px}}}};
     }
-    std::ofstream f(path);
-    if (!f) fail(Status::IO, path + ": cannot write report");
-    f << j.dump(2) << "\n";
-    if (!f) fail(Status::IO, path + ": write failed");
+    write_json_file(j, path);
 }
 
 }  // namespace pt

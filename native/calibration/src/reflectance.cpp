@@ -252,10 +252,7 @@ void write_reflectance_report(const ReflectanceFramesResult& f, const Rig& rig, 
         jv["t_cm_m"] = {f.poses[i].t[0], f.poses[i].t[1], f.poses[i].t[2]};
         j["views"].push_back(jv);
     }
-    std::ofstream out(path);
-    if (!out) fail(Status::IO, path + ": cannot write report");
-    out << j.dump(2) << "\n";
-    if (!out) fail(Status::IO, path + ": write failed");
+    write_json_file(j, path);
 }
 
 }  // namespace pt

@@ -2,6 +2,7 @@
 #include "calibration/sphere_costs.hpp"
 #include "core/error.hpp"
 #include "sphere/sphere.hpp"
+#include "core/json.hpp"
 
 #include <ceres/rotation.h>
 #include <nlohmann/json.hpp>
@@ -477,10 +478,7 @@ void write_sphere_report(const SphereCalibrationResult& r, const std::vector<Sph
                               {"heldout", i < r.view_heldout.size() && r.view_heldout[i]}, {"R_cm", R},
                               {"t_cm_m", {r.poses[i].t[0], r.poses[i].t[1], r.poses[i].t[2]}}});
     }
-    std::ofstream f(path);
-    if (!f) fail(Status::IO, path + ": cannot write report");
-    f << j.dump(2) << "\n";
-    if (!f) fail(Status::IO, path + ": write failed");
+    write_json_file(j, path);
 }
 
 }  // namespace pt

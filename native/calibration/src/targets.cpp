@@ -1,4 +1,5 @@
 #include "calibration/targets.hpp"
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "imageio/imageio.hpp"
 #include "studio/studio.hpp"  // make_tag_pattern: the tag as libapriltag prints it
@@ -7,7 +8,7 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
+#include <sstream>
 
 namespace pt {
 namespace {
@@ -22,8 +23,7 @@ struct Page {
     std::string caption;
 
     void save(const std::string& svg, const std::string& png, double dpi) const {
-        std::ofstream f(svg);
-        if (!f) fail(Status::IO, svg + ": cannot write");
+        std::ostringstream f;
         char head[300];
         std::snprintf(head, sizeof head,
                       "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.3fmm\" height=\"%.3fmm\" viewBox=\"0 0 %.3f %.3f\">\n",
@@ -38,7 +38,8 @@ struct Page {
             f << "<line x1=\"" << l.first.x << "\" y1=\"" << l.first.y << "\" x2=\"" << l.second.x << "\" y2=\"" << l.second.y
               << "\" stroke=\"black\" stroke-width=\"0.3\"/>\n";
         f << "<text x=\"2\" y=\"" << height_mm - 2 << "\" font-size=\"3\" font-family=\"sans-serif\">" << caption << "</text>\n</svg>\n";
-        if (!f) fail(Status::IO, svg + ": write failed");
+        const std::string text = f.str();
+        write_file_atomically(svg, text.data(), text.size());
         const double px = dpi / 25.4;
         cv::Mat img(static_cast<int>(std::lround(height_mm * px)), static_cast<int>(std::lround(width_mm * px)), CV_8U, cv::Scalar(255));
         for (const auto& b : boxes)

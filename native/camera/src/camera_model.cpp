@@ -1,4 +1,5 @@
 #include "camera/camera_model.hpp"
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 
 extern "C" {
@@ -65,14 +66,16 @@ CameraModel CameraModel::load(const std::string& path) {
 void CameraModel::save(const std::string& path) const {
     // mrcal 2.2's writer prints 6 decimals, which loses small distortion terms; this writes
     // the same format (mrcal's parser reads it back, tested) with round-trip precision.
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) fail(Status::IO, path + ": cannot write camera model");
-    std::fprintf(f, "# written by ProbeTool %s\n{\n    'lensmodel':  '%s',\n", "0.1", lensmodel_name_.c_str());
-    std::fprintf(f, "    # intrinsics are fx,fy,cx,cy,distortion0,distortion1,....\n    'intrinsics': [");
-    for (size_t i = 0; i < intrinsics_.size(); ++i) std::fprintf(f, "%s%.17g", i ? ", " : " ", intrinsics_[i]);
-    std::fprintf(f, " ],\n    'imagersize': [ %d, %d ],\n    'extrinsics': [ 0, 0, 0, 0, 0, 0 ],\n}\n", width_, height_);
-    const bool ok = std::ferror(f) == 0;
-    if (std::fclose(f) != 0 || !ok) fail(Status::IO, path + ": write failed");
+    write_atomically(path, [&](const std::string& file) {
+        std::FILE* f = std::fopen(file.c_str(), "w");
+        if (!f) fail(Status::IO, path + ": cannot write camera model");
+        std::fprintf(f, "# written by ProbeTool %s\n{\n    'lensmodel':  '%s',\n", "0.1", lensmodel_name_.c_str());
+        std::fprintf(f, "    # intrinsics are fx,fy,cx,cy,distortion0,distortion1,....\n    'intrinsics': [");
+        for (size_t i = 0; i < intrinsics_.size(); ++i) std::fprintf(f, "%s%.17g", i ? ", " : " ", intrinsics_[i]);
+        std::fprintf(f, " ],\n    'imagersize': [ %d, %d ],\n    'extrinsics': [ 0, 0, 0, 0, 0, 0 ],\n}\n", width_, height_);
+        const bool ok = std::ferror(f) == 0;
+        if (std::fclose(f) != 0 || !ok) fail(Status::IO, path + ": write failed");
+    });
 }
 
 void CameraModel::project(const Vec3* points, size_t n, cv::Point2d* pixels) const {

@@ -1,4 +1,5 @@
 #include "core/json.hpp"
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 
 #include <cmath>
@@ -17,10 +18,8 @@ nlohmann::json read_json_file(const std::string& path) {
 }
 
 void write_json_file(const nlohmann::json& j, const std::string& path) {
-    std::ofstream out(path);
-    if (!out) fail(Status::IO, path + ": cannot write");
-    out << j.dump(2) << "\n";
-    if (!out) fail(Status::IO, path + ": write failed");
+    const std::string text = j.dump(2) + "\n";
+    write_file_atomically(path, text.data(), text.size());
 }
 
 void JsonReader::bad(const std::string& field, const std::string& what) const {

@@ -1,4 +1,5 @@
 #include "imageio/imageio.hpp"
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "imageio/photo.hpp"
 
@@ -146,19 +147,36 @@ cv::Mat load_image(const std::string& path, LoadReport* report) {
 void save_image(const cv::Mat& image, const std::string& path, bool exr_float32,
                 const std::map<std::string, std::string>& attributes) {
     require(!image.empty(), path + ": nothing to save (empty image)");
-    if (has_extension(path, ".exr")) return save_exr(image, path, exr_float32, attributes);
-    require(image.depth() == CV_8U, path + ": PNG/JPEG need an 8-bit image");
+    // Into a temporary beside `path` (same extension: the encoder goes by it), then renamed.
+    if (has_extension(path, ".exr"))
+        return write_atomically(path, [&](const std::string& file) {
+            save_exr(image, file, exr_float32, attributes);
+            // OpenEXR finishes the file in OutputFile's destructor, which swallows its errors (a
+            // full disk): read back that every chunk is there before the rename publishes it.
+            bool complete = false;
+            try {
+                complete = Imf::InputFile(file.c_str()).isComplete();
+            } catch (const std::exception&) {
+            }
+            if (!complete) fail(Status::IO, path + ": the EXR could not be written completely (disk full?)");
+        });
+    // Radiance .hdr (RGBE) holds float RGB; everything else here is 8-bit.
+    const bool radiance = has_extension(path, ".hdr");
+    if (radiance) require(image.type() == CV_32FC3, path + ": a Radiance .hdr needs a float RGB image");
+    else require(image.depth() == CV_8U, path + ": PNG/JPEG need an 8-bit image");
     cv::Mat bgr;
     if (image.channels() == 3) cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
     else if (image.channels() == 4) cv::cvtColor(image, bgr, cv::COLOR_RGBA2BGRA);
     else bgr = image;
     bool ok = false;
     try {
-        ok = cv::imwrite(path, bgr);
+        write_atomically(path, [&](const std::string& file) {
+            ok = cv::imwrite(file, bgr);
+            if (!ok) fail(Status::IO, path + ": cannot write image (folder missing, disk full or unknown extension)");
+        });
     } catch (const cv::Exception& e) {
         fail(Status::IO, path + ": cannot write image: " + e.what());
     }
-    if (!ok) fail(Status::IO, path + ": cannot write image (folder missing or unknown extension)");
 }
 
 std::map<std::string, std::string> read_exr_attributes(const std::string& path) {

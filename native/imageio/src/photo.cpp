@@ -1,6 +1,7 @@
 // Photographs: JPEG through libjpeg (so a truncated file is an error, not grey rows), PNG and
 // TIFF through OpenCV, camera RAW through LibRaw; EXIF through exiv2; DNG written with libtiff.
 #include "imageio/photo.hpp"
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 
 #include <exiv2/exiv2.hpp>
@@ -680,12 +681,6 @@ void fill_exif(const std::string& path, Exiv2::ExifData& exif, const PhotoMetada
     if (px_per_mm_x || px_per_mm_y) exif["Exif.Photo.FocalPlaneResolutionUnit"] = static_cast<uint16_t>(3);
 }
 
-void write_bytes(const std::string& path, const unsigned char* data, size_t size) {
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    if (!out) fail(Status::IO, path + ": cannot open for writing (does the folder exist?)");
-    out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
-    if (!out) fail(Status::IO, path + ": cannot write all " + std::to_string(size) + " bytes");
-}
 
 }  // namespace
 
@@ -711,7 +706,7 @@ void write_jpeg(const std::string& path, const cv::Mat& rgb8, int quality, const
         Exiv2::BasicIo& io = image->io();
         io.seek(0, Exiv2::BasicIo::beg);
         const Exiv2::DataBuf buf = io.read(static_cast<long>(io.size()));
-        write_bytes(path, buf.pData_, static_cast<size_t>(buf.size_));
+        write_file_atomically(path, buf.pData_, static_cast<size_t>(buf.size_));
     } catch (const Error&) {
         throw;
     } catch (const std::exception& e) {
@@ -737,67 +732,70 @@ void write_dng(const std::string& path, const cv::Mat& linear16, const PhotoMeta
     } else {
         img = linear16.isContinuous() ? linear16 : linear16.clone();
     }
-    {
-        TiffMessages messages;
-        TIFF* tif = tiff_open(path, "w", messages);
-        if (!tif) fail(Status::IO, path + ": cannot open for writing (libtiff: " + messages.first_error + ")");
-        const uint8_t dng_version[4] = {1, 4, 0, 0}, dng_backward[4] = {1, 1, 0, 0};
-        // ColorMatrix1 maps XYZ to camera space. The camera space here is linear sRGB, so it is
-        // the XYZ -> linear sRGB (D65) matrix; LibRaw then converts camera -> sRGB as identity.
-        const float xyz_to_srgb[9] = {3.2404542f, -1.5371385f, -0.4985314f, -0.9692660f, 1.8760108f,
-                                      0.0415560f, 0.0556434f,  -0.2040259f, 1.0572252f};
-        const float neutral[3] = {1, 1, 1};
-        const uint32_t white = 65535;
-        const float black[1] = {0};
-        const std::string model = metadata.model.value_or("ProbeTool DNG");
-        TIFFSetField(tif, TIFFTAG_SUBFILETYPE, 0);
-        TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, static_cast<uint32_t>(img.cols));
-        TIFFSetField(tif, TIFFTAG_IMAGELENGTH, static_cast<uint32_t>(img.rows));
-        TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, 16);
-        TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, bayer ? 1 : 3);
-        TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_NONE);
-        TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, bayer ? PHOTOMETRIC_CFA : 34892);  // 34892: LinearRaw
-        if (bayer) {
-            const uint16_t repeat[2] = {2, 2};
-            const uint8_t rggb[4] = {0, 1, 1, 2}, planes[3] = {0, 1, 2};
-            TIFFSetField(tif, TIFFTAG_CFAREPEATPATTERNDIM, repeat);
-            TIFFSetField(tif, TIFFTAG_CFAPATTERN, 4, rggb);
-            TIFFSetField(tif, TIFFTAG_CFAPLANECOLOR, 3, planes);
-            TIFFSetField(tif, TIFFTAG_CFALAYOUT, 1);  // rectangular
+    // Into a temporary beside `path`, renamed when complete: a failed write leaves no half DNG.
+    write_atomically(path, [&](const std::string& file) {
+        {
+            TiffMessages messages;
+            TIFF* tif = tiff_open(file, "w", messages);
+            if (!tif) fail(Status::IO, path + ": cannot open for writing (libtiff: " + messages.first_error + ")");
+            const uint8_t dng_version[4] = {1, 4, 0, 0}, dng_backward[4] = {1, 1, 0, 0};
+            // ColorMatrix1 maps XYZ to camera space. The camera space here is linear sRGB, so it is
+            // the XYZ -> linear sRGB (D65) matrix; LibRaw then converts camera -> sRGB as identity.
+            const float xyz_to_srgb[9] = {3.2404542f, -1.5371385f, -0.4985314f, -0.9692660f, 1.8760108f,
+                                          0.0415560f, 0.0556434f,  -0.2040259f, 1.0572252f};
+            const float neutral[3] = {1, 1, 1};
+            const uint32_t white = 65535;
+            const float black[1] = {0};
+            const std::string model = metadata.model.value_or("ProbeTool DNG");
+            TIFFSetField(tif, TIFFTAG_SUBFILETYPE, 0);
+            TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, static_cast<uint32_t>(img.cols));
+            TIFFSetField(tif, TIFFTAG_IMAGELENGTH, static_cast<uint32_t>(img.rows));
+            TIFFSetField(tif, TIFFTAG_BITSPERSAMPLE, 16);
+            TIFFSetField(tif, TIFFTAG_SAMPLESPERPIXEL, bayer ? 1 : 3);
+            TIFFSetField(tif, TIFFTAG_COMPRESSION, COMPRESSION_NONE);
+            TIFFSetField(tif, TIFFTAG_PHOTOMETRIC, bayer ? PHOTOMETRIC_CFA : 34892);  // 34892: LinearRaw
+            if (bayer) {
+                const uint16_t repeat[2] = {2, 2};
+                const uint8_t rggb[4] = {0, 1, 1, 2}, planes[3] = {0, 1, 2};
+                TIFFSetField(tif, TIFFTAG_CFAREPEATPATTERNDIM, repeat);
+                TIFFSetField(tif, TIFFTAG_CFAPATTERN, 4, rggb);
+                TIFFSetField(tif, TIFFTAG_CFAPLANECOLOR, 3, planes);
+                TIFFSetField(tif, TIFFTAG_CFALAYOUT, 1);  // rectangular
+            }
+            TIFFSetField(tif, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
+            TIFFSetField(tif, TIFFTAG_ORIENTATION, ORIENTATION_TOPLEFT);
+            TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, static_cast<uint32_t>(img.rows));
+            TIFFSetField(tif, TIFFTAG_MAKE, metadata.make.value_or("ProbeTool").c_str());
+            TIFFSetField(tif, TIFFTAG_MODEL, model.c_str());
+            TIFFSetField(tif, TIFFTAG_DNGVERSION, dng_version);
+            TIFFSetField(tif, TIFFTAG_DNGBACKWARDVERSION, dng_backward);
+            TIFFSetField(tif, TIFFTAG_UNIQUECAMERAMODEL, model.c_str());
+            TIFFSetField(tif, TIFFTAG_COLORMATRIX1, 9, xyz_to_srgb);
+            TIFFSetField(tif, TIFFTAG_CALIBRATIONILLUMINANT1, 21);  // D65
+            TIFFSetField(tif, TIFFTAG_ASSHOTNEUTRAL, 3, neutral);
+            TIFFSetField(tif, TIFFTAG_WHITELEVEL, 1, &white);
+            TIFFSetField(tif, TIFFTAG_BLACKLEVEL, 1, black);
+            bool ok = true;
+            for (int y = 0; y < img.rows && ok; ++y) ok = TIFFWriteScanline(tif, const_cast<uint16_t*>(img.ptr<uint16_t>(y)), static_cast<uint32_t>(y), 0) == 1;
+            ok = ok && TIFFWriteDirectory(tif) == 1;
+            TIFFClose(tif);
+            if (!ok) fail(Status::IO, path + ": libtiff cannot write the DNG (" + messages.first_error + ")");
         }
-        TIFFSetField(tif, TIFFTAG_PLANARCONFIG, PLANARCONFIG_CONTIG);
-        TIFFSetField(tif, TIFFTAG_ORIENTATION, ORIENTATION_TOPLEFT);
-        TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, static_cast<uint32_t>(img.rows));
-        TIFFSetField(tif, TIFFTAG_MAKE, metadata.make.value_or("ProbeTool").c_str());
-        TIFFSetField(tif, TIFFTAG_MODEL, model.c_str());
-        TIFFSetField(tif, TIFFTAG_DNGVERSION, dng_version);
-        TIFFSetField(tif, TIFFTAG_DNGBACKWARDVERSION, dng_backward);
-        TIFFSetField(tif, TIFFTAG_UNIQUECAMERAMODEL, model.c_str());
-        TIFFSetField(tif, TIFFTAG_COLORMATRIX1, 9, xyz_to_srgb);
-        TIFFSetField(tif, TIFFTAG_CALIBRATIONILLUMINANT1, 21);  // D65
-        TIFFSetField(tif, TIFFTAG_ASSHOTNEUTRAL, 3, neutral);
-        TIFFSetField(tif, TIFFTAG_WHITELEVEL, 1, &white);
-        TIFFSetField(tif, TIFFTAG_BLACKLEVEL, 1, black);
-        bool ok = true;
-        for (int y = 0; y < img.rows && ok; ++y) ok = TIFFWriteScanline(tif, const_cast<uint16_t*>(img.ptr<uint16_t>(y)), static_cast<uint32_t>(y), 0) == 1;
-        ok = ok && TIFFWriteDirectory(tif) == 1;
-        TIFFClose(tif);
-        if (!ok) fail(Status::IO, path + ": libtiff cannot write the DNG (" + messages.first_error + ")");
-    }
-    // The EXIF block (exposure, ISO, lens) goes in through exiv2, as for a JPEG.
-    init_exiv2();
-    try {
-        Exiv2::Image::AutoPtr image = Exiv2::ImageFactory::open(path);
-        image->readMetadata();
-        Exiv2::ExifData exif = image->exifData();
-        fill_exif(path, exif, metadata, img.cols, img.rows);
-        image->setExifData(exif);
-        image->writeMetadata();
-    } catch (const Error&) {
-        throw;
-    } catch (const std::exception& e) {
-        fail(Status::Internal, path + ": exiv2 cannot write the DNG's EXIF: " + e.what());
-    }
+        // The EXIF block (exposure, ISO, lens) goes in through exiv2, as for a JPEG.
+        init_exiv2();
+        try {
+            Exiv2::Image::AutoPtr image = Exiv2::ImageFactory::open(file);
+            image->readMetadata();
+            Exiv2::ExifData exif = image->exifData();
+            fill_exif(path, exif, metadata, img.cols, img.rows);
+            image->setExifData(exif);
+            image->writeMetadata();
+        } catch (const Error&) {
+            throw;
+        } catch (const std::exception& e) {
+            fail(Status::Internal, path + ": exiv2 cannot write the DNG's EXIF: " + e.what());
+        }
+    });
 }
 
 }  // namespace pt

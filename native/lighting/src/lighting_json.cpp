@@ -1,6 +1,7 @@
 #include "lighting/lighting_json.hpp"
 #include "core/error.hpp"
 #include "core/json.hpp"
+#include "core/atomic_file.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -100,10 +101,7 @@ void append_lighting_jsonl(const LightingFrame& frame, double timestamp_s, const
     require(std::isfinite(timestamp_s), "frames.jsonl: timestamp_s must be finite");
     nlohmann::json j = lighting_to_json(frame);
     j["timestamp_s"] = timestamp_s;
-    std::ofstream out(path, std::ios::app);
-    if (!out) fail(Status::IO, path + ": cannot append");
-    out << j.dump() << "\n";
-    if (!out) fail(Status::IO, path + ": write failed");
+    append_line(path, j.dump());
 }
 
 LightingFrame read_lighting_json(const std::string& path) { return lighting_from_json(read_json_file(path), path); }

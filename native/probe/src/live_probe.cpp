@@ -1,5 +1,6 @@
 #include "probe/live_probe.hpp"
 #include "core/error.hpp"
+#include "core/atomic_file.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <chrono>
@@ -130,10 +131,7 @@ nlohmann::ordered_json frame_line(const ProbeResult& r, const Frame& info, const
 }
 
 void append_frame_line(const ProbeResult& r, const Frame& info, const LightingFrame* lighting, const std::string& path) {
-    std::ofstream out(path, std::ios::app);
-    if (!out) fail(Status::IO, path + ": cannot be opened for appending");
-    out << frame_line(r, info, lighting).dump() << '\n';
-    if (!out) fail(Status::IO, path + ": write failed");
+    append_line(path, frame_line(r, info, lighting).dump());
 }
 
 double clipped_fraction(const WorldAccumulator& accumulator) {

@@ -24,8 +24,9 @@ cv::Mat load_image(const std::string& path, LoadReport* report = nullptr);
 // Makes an HDR image finite and non-negative in place, counting what it changed.
 void sanitize_hdr(cv::Mat& image, LoadReport& report);
 
-// .png/.jpg for CV_8U, .exr for CV_32F (half floats with ZIP unless float32). String
-// `attributes` go into the EXR header (ignored for PNG).
+// .png/.jpg for CV_8U, .exr for CV_32F (half floats with ZIP unless float32), .hdr (Radiance
+// RGBE) for CV_32FC3. String `attributes` go into the EXR header (ignored for the others).
+// Atomic (core/atomic_file.hpp): a failed save leaves the previous file as it was.
 void save_image(const cv::Mat& image, const std::string& path, bool exr_float32 = false,
                 const std::map<std::string, std::string>& attributes = {});
 
