@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# `make check-sanitizers` (docs/reliability.md#sanitizers). Three runs, each in its own build
+# folder beside ./build so the normal build is untouched:
+#  1. ASan + UBSan (Clang, -DPROBETOOL_SANITIZE=address,undefined, with the fuzz targets):
+#     the whole ctest suite.
+#  2. The managed suite that calls the native code (tests/managed/ProbeTool.Tests) against that
+#     instrumented libprobetool.so: PROBETOOL_NATIVE_PATH points the bindings at it and the
+#     ASan runtime is LD_PRELOADed into dotnet (it must come first); leak detection is off
+#     (the CLR's own allocations are not ours) and SIGSEGV is left to the CLR, which turns
+#     null dereferences into exceptions.
+#  3. TSan (Clang, -DPROBETOOL_SANITIZE=thread) over the threaded code: ThreadedSource, the
+#     live probe's worker and push mode, const calls on one handle from many threads.
+# Set SANITIZERS="asan managed tsan" (a subset) to run fewer; exits non-zero on any finding.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+ASAN_BUILD=${ASAN_BUILD:-build-asan}
+TSAN_BUILD=${TSAN_BUILD:-build-tsan}
+SANITIZERS=${SANITIZERS:-asan managed tsan}
+JOBS=${JOBS:-2}
+status=0
+supp="$PWD/scripts/sanitizers"
+
+# Stops at the first report, with the stack, so ctest marks the test failed.
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$supp/ubsan.supp"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:suppressions=$supp/asan.supp"
+export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+
+configure() {  # build-folder, sanitizer list, extra cmake arguments
+    local dir=$1 sanitize=$2
+    shift 2
+    mkdir -p "$dir"
+    CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -DNDEBUG" \
+        -DCMAKE_C_FLAGS_RELEASE="-O1 -DNDEBUG" -DPROBETOOL_SANITIZE="$sanitize" -DPROBETOOL_BENCHMARKS=OFF "$@" \
+        > "$dir/cmake-configure.log" 2>&1 || { cat "$dir/cmake-configure.log"; return 1; }
+}
+
+has() { [[ " $SANITIZERS " == *" $1 "* ]]; }
+
+if has asan || has managed; then
+    echo "== ASan + UBSan build ($ASAN_BUILD)"
+    configure "$ASAN_BUILD" address,undefined -DPROBETOOL_FUZZ=ON && cmake --build "$ASAN_BUILD" -j"$JOBS" -- --no-print-directory || status=1
+fi
+if has asan && [ $status -eq 0 ]; then
+    echo "== ASan + UBSan: ctest"
+    (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
+fi
+if has managed && [ -f "$ASAN_BUILD/native/libprobetool.so" ]; then
+    echo "== managed suite (tests/managed/ProbeTool.Tests) against the ASan libprobetool.so"
+    runtime=$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)
+    PROBETOOL_NATIVE_PATH="$PWD/$ASAN_BUILD/native/libprobetool.so" LD_PRELOAD="$runtime" \
+        ASAN_OPTIONS="detect_leaks=0:handle_segv=0:allow_user_segv_handler=1:use_sigaltstack=0:abort_on_error=1:suppressions=$supp/asan.supp" \
+        xvfb-run -a dotnet test tests/managed/ProbeTool.Tests -c Release --no-build --nologo -v q || status=1
+fi
+if has tsan; then
+    echo "== TSan build ($TSAN_BUILD): the threaded suites"
+    configure "$TSAN_BUILD" thread && cmake --build "$TSAN_BUILD" -j"$JOBS" --target pt_capture_tests pt_probe_tests pt_abi_tests -- --no-print-directory || status=1
+    if [ -x "$TSAN_BUILD/native/pt_abi_tests" ]; then
+        "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
+        "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
+        "$TSAN_BUILD/native/pt_abi_tests" --gtest_filter='*Thread*:*Live*:*Push*:*Concurrent*:*Snapshot*' || status=1
+    fi
+fi
+[ $status -eq 0 ] && echo "sanitizers: clean" || echo "sanitizers: FINDINGS (see above)"
+exit $status
