@@ -5,7 +5,7 @@ CONFIG     ?= Release
 DEMO_OUT   ?= out/demo
 STAMP      := $(BUILD)/.deps-installed
 
-.PHONY: all deps native managed test demo bench clean
+.PHONY: all deps native managed test demo bench clean check-sanitizers fuzz
 
 all: native managed
 
@@ -25,6 +25,15 @@ managed: deps native
 
 test: native managed
 	@scripts/test.sh
+
+# ASan+UBSan ctest, the managed suite on the ASan library, TSan on the threaded suites, in
+# build-asan/ and build-tsan/ (docs/reliability.md).
+check-sanitizers: deps managed
+	@scripts/check-sanitizers.sh
+
+# Each libFuzzer target for FUZZ_SECONDS (default 10) from its seed corpus (after check-sanitizers).
+fuzz: deps
+	@scripts/fuzz.sh
 
 # Without a display the demo's hidden GL window runs on Xvfb.
 demo: native managed

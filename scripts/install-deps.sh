@@ -11,6 +11,7 @@ packages=(
   libglfw3 libglfw3-dev libgl1-mesa-dri xvfb xauth
   libgtest-dev libbenchmark-dev
   libexiv2-dev libraw-dev libtiff-dev libjpeg-dev
+  clang libclang-rt-14-dev libfuzzer-14-dev
   blender-data opencv-doc
 )
 
