@@ -128,7 +128,6 @@ TEST_F(BadInput, ImageFiles) {
         pt_image* decoded = nullptr;
         if (pt_image_load(bad.c_str(), nullptr, &decoded) == PT_OK) {
             pt_image_info info{};
-            info.struct_size = sizeof info;
             ASSERT_EQ(pt_image_get_info(decoded, &info), PT_OK);
             EXPECT_EQ(info.width, 64) << name;
         } else {

@@ -202,17 +202,17 @@ TEST(AbiPromises, StructSizeOlderHonouredZeroAndGarbageRefused) {
         EXPECT_EQ(pt_probe_create(cam, &rig, &po, &probe), PT_ERROR_INVALID_ARGUMENT) << "struct_size " << bad;
         EXPECT_EQ(probe, nullptr);
         EXPECT_NE(std::string(pt_last_error()).find("struct_size"), std::string::npos) << pt_last_error();
+        // An output struct of a garbage size: refused, nothing written into (or past) it.
         pt_live_stats stats = sentinel_struct<pt_live_stats>();
         stats.struct_size = bad;
-        pt_image_info info{};
-        info.struct_size = bad;
-        pt_image* img = nullptr;
-        ASSERT_EQ(pt_image_create(4, 4, 3, PT_PIXEL_U8, &img), PT_OK);
-        if (bad < sizeof(uint32_t) || bad > sizeof(pt_image_info)) {
-            EXPECT_EQ(pt_image_get_info(img, &info), PT_ERROR_INVALID_ARGUMENT) << "struct_size " << bad;
-            EXPECT_EQ(info.struct_size, bad);
+        const pt_live_stats stats_before = stats;
+        pt_live_probe* live = nullptr;
+        ASSERT_EQ(pt_live_probe_create(cam, &rig, nullptr, nullptr, &live), PT_OK) << pt_last_error();
+        if (bad < sizeof(uint32_t) || bad > sizeof(pt_live_stats)) {
+            EXPECT_EQ(pt_live_probe_stats(live, &stats), PT_ERROR_INVALID_ARGUMENT) << "struct_size " << bad;
+            EXPECT_TRUE(same_bytes(stats, stats_before));
         }
-        pt_image_destroy(img);
+        pt_live_probe_destroy(live);
     }
     // An older caller: a pt_rig without the appended sphere_fresnel is read as it is, and written
     // back no further than its size.
