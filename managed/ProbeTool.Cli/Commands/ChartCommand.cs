@@ -3,13 +3,14 @@ using ProbeTool.CalibrationReports;
 
 namespace ProbeTool.Cli.Commands;
 
-/// <summary><c>probetool chart</c>: charts of benchmark output. Subcommands: <c>calibration</c>.</summary>
+/// <summary><c>probetool chart</c>: charts of benchmark output. Subcommands: <c>calibration</c>, <c>soak</c>.</summary>
 internal sealed class ChartCommand : ICliCommand
 {
     public Command Build()
     {
         var command = new Command("chart", "Chart benchmark results (PNG).");
         command.Subcommands.Add(new ChartCalibrationCommand().Build());
+        command.Subcommands.Add(new ChartSoakCommand().Build());
         return command;
     }
 }
@@ -33,6 +34,51 @@ internal sealed class ChartCalibrationCommand : ICliCommand
             var rows = CalibrationBenchCharts.Read(Inputs.ExistingFile("--csv", parse.GetValue(_csv)!));
             foreach (string f in CalibrationBenchCharts.Write(rows, Path.GetFullPath(parse.GetValue(_out)!)))
                 Console.WriteLine($"wrote: {f}");
+            return ExitCodes.Ok;
+        }));
+        return command;
+    }
+}
+
+/// <summary>
+/// <c>probetool chart soak</c>: the soak's resident memory against the frames pushed, from the
+/// CSV the soak test writes (PROBETOOL_SOAK_CSV; columns frame, rss_kib, fds, threads;
+/// docs/reliability.md#soak).
+/// </summary>
+internal sealed class ChartSoakCommand : ICliCommand
+{
+    private readonly Option<string> _csv = new("--csv") { Description = "The soak's CSV (frame,rss_kib,fds,threads).", HelpName = "FILE", Required = true };
+    private readonly Option<string> _out = new("--out") { Description = "The chart to write (PNG).", HelpName = "FILE.png", Required = true };
+
+    public Command Build()
+    {
+        var command = new Command("soak", "Chart resident memory, open files and threads against frames (the soak test's CSV).");
+        command.Options.Add(_csv);
+        command.Options.Add(_out);
+        command.SetAction(parse => CommandRunner.Run(parse, _ =>
+        {
+            string csv = Inputs.ExistingFile("--csv", parse.GetValue(_csv)!);
+            var rows = File.ReadAllLines(csv).Skip(1).Where(l => l.Length > 0).Select((l, i) =>
+            {
+                string[] f = l.Split(',');
+                if (f.Length != 4 || !double.TryParse(f[0], System.Globalization.CultureInfo.InvariantCulture, out double frame) ||
+                    !double.TryParse(f[1], System.Globalization.CultureInfo.InvariantCulture, out double rss))
+                    throw new UserErrorException($"{csv}: line {i + 2}: expected frame,rss_kib,fds,threads");
+                return (frame, rssMiB: rss / 1024.0);
+            }).ToList();
+            if (rows.Count == 0) throw new UserErrorException($"{csv}: no rows");
+            var plot = new ScottPlot.Plot();
+            var line = plot.Add.Scatter(rows.Select(r => r.frame).ToArray(), rows.Select(r => r.rssMiB).ToArray());
+            line.LegendText = "resident memory";
+            line.LineWidth = 2;
+            line.MarkerSize = 3;
+            plot.Title("Soak: resident memory against frames (LightProbe push mode)");
+            plot.XLabel("frames processed");
+            plot.YLabel("resident memory, MiB");
+            plot.Axes.SetLimitsY(0, rows.Max(r => r.rssMiB) * 1.15);
+            string outPath = Path.GetFullPath(parse.GetValue(_out)!);
+            plot.SavePng(outPath, 900, 450);
+            Console.WriteLine($"wrote: {outPath}");
             return ExitCodes.Ok;
         }));
         return command;
