@@ -8,6 +8,7 @@
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <filesystem>

@@ -8,6 +8,7 @@
 #include "abi_fixtures.hpp"
 #include "fixtures.hpp"
 
+#include <cmath>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -67,7 +68,7 @@ Outcome run_folder(const pt::fixtures::Scene& scene, const std::string& dir) {
         if (o.last.has_map) {
             std::vector<float> rgb(static_cast<size_t>(o.last.env_width) * o.last.env_height * 3);
             EXPECT_EQ(pt_snapshot_maps(s, rgb.data(), rgb.size(), nullptr, 0), PT_OK);
-            for (float v : rgb) ASSERT_TRUE(std::isfinite(v) && v >= 0);
+            for (float v : rgb) EXPECT_TRUE(std::isfinite(v) && v >= 0);
         }
         pt_snapshot_release(s);
     }
