@@ -14,7 +14,9 @@ FUZZ_SECONDS=${FUZZ_SECONDS:-10}
 bin="$ASAN_BUILD/fuzz"
 [ -d "$bin" ] || { echo "fuzz: $bin is missing: run make check-sanitizers (or scripts/check-sanitizers.sh) first" >&2; exit 1; }
 targets=${FUZZ_TARGETS:-$(cd "$bin" && ls fuzz_* 2>/dev/null)}
-export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:suppressions=$PWD/scripts/sanitizers/asan.supp"
+# libFuzzer links libstdc++ ahead of the shared ASan runtime; neither defines malloc, so the
+# runtime still interposes it and the order check is switched off.
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:verify_asan_link_order=0:suppressions=$PWD/scripts/sanitizers/asan.supp"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$PWD/scripts/sanitizers/ubsan.supp"
 status=0
 for t in $targets; do
