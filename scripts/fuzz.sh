@@ -23,13 +23,15 @@ for t in $targets; do
     corpus="$bin/corpus/$t" findings="$bin/findings/$t"
     mkdir -p "$corpus" "$findings"
     seeds=native/fuzz/corpus/$t regressions=native/fuzz/regressions/$t
+    dirs=("$corpus")
+    [ -d "$seeds" ] && dirs+=("$seeds")
     # The regression inputs first, one by one: each was a crash once.
     if [ -d "$regressions" ] && [ -n "$(ls -A "$regressions")" ]; then
         "$bin/$t" -runs=1 "$regressions"/* > "$findings/regressions.log" 2>&1 || { echo "fuzz: $t: a regression input fails again"; tail -30 "$findings/regressions.log"; status=1; }
     fi
     log="$findings/run.log"
     TMPDIR=$(mktemp -d) "$bin/$t" -max_total_time="$FUZZ_SECONDS" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
-        -artifact_prefix="$findings/" -print_final_stats=1 "$corpus" "$seeds" > "$log" 2>&1
+        -artifact_prefix="$findings/" -print_final_stats=1 "${dirs[@]}" > "$log" 2>&1
     rc=$?
     execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$')
     cov=$(grep -oE 'cov: [0-9]+' "$log" | tail -1)
