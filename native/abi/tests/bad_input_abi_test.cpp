@@ -5,6 +5,7 @@
 // size limit) leave the previous output intact and no temporary behind.
 #include "probetool/probetool.h"
 
+#include "abi_fixtures.hpp"
 #include "fixtures.hpp"
 
 #include <gtest/gtest.h>
@@ -195,8 +196,19 @@ TEST_F(BadInput, JsonFiles) {
                 {PT_ERROR_FORMAT, {"rig.json", "marker.size_m"}});
     rig_refused("negative radius", R"({"marker": {"family": "tag36h11", "id": 0, "size_m": 0.1}, "sphere": {"center_m": [0.12, 0, 0.05], "radius_m": -0.03}})",
                 {PT_ERROR_FORMAT, {"rig.json", "sphere.radius_m"}});
-    rig_refused("wrong tag family", R"({"marker": {"family": "tag99h99", "id": 0, "size_m": 0.1}, "sphere": {"center_m": [0.12, 0, 0.05], "radius_m": 0.03}})",
-                {PT_ERROR_FORMAT, {"rig.json", "marker.family", "tag99h99"}});
+    // A family libapriltag does not have: rig.json itself is well formed (the family is a
+    // string), so it loads; whatever needs the family (tracker, probe) refuses it by name.
+    write_text(dir + "/rig.json", R"({"marker": {"family": "tag99h99", "id": 0, "size_m": 0.1}, "sphere": {"center_m": [0.12, 0, 0.05], "radius_m": 0.03}})");
+    {
+        pt_rig wrong_family = untouched;
+        ASSERT_EQ(pt_rig_load((dir + "/rig.json").c_str(), &wrong_family), PT_OK) << pt_last_error();
+        pt_camera* cam = pt::fixtures::abi_camera("LENSMODEL_PINHOLE", {100, 100, 79.5, 59.5}, 160, 120);
+        pt_probe* probe = nullptr;
+        expect_refused("wrong tag family", pt_probe_create(cam, &wrong_family, nullptr, &probe),
+                       {PT_ERROR_INVALID_ARGUMENT, {"marker.family", "tag99h99", "tag36h11"}});
+        EXPECT_EQ(probe, nullptr);
+        pt_camera_destroy(cam);
+    }
     {
         pt_rig out = untouched;
         expect_refused("missing file", pt_rig_load((dir + "/no_rig.json").c_str(), &out), {PT_ERROR_IO, {"no_rig.json"}});

@@ -63,9 +63,6 @@ public class BadInputTests
     public void BrokenJsonFilesAreFormatErrorsNamingTheField()
     {
         ExpectNamed(Assert.Throws<ProbeToolFormatException>(() => Rig.Load(Write("rig.json", "{\"marker\": ")))!, "rig.json");
-        ExpectNamed(Assert.Throws<ProbeToolFormatException>(() => Rig.Load(Write("rig2.json",
-            "{\"marker\": {\"family\": \"tag99h99\", \"id\": 0, \"size_m\": 0.1}, \"sphere\": {\"center_m\": [0.12, 0, 0.05], \"radius_m\": 0.03}}")))!,
-            "rig2.json", "marker.family");
         ExpectNamed(Assert.Throws<ProbeToolFormatException>(() => Rig.Load(Write("rig3.json",
             "{\"marker\": {\"family\": \"tag36h11\", \"id\": 0, \"size_m\": 0.1}, \"sphere\": {\"center_m\": [0.12, 0], \"radius_m\": 0.03}}")))!,
             "rig3.json", "sphere.center_m");
