@@ -11,7 +11,9 @@ packages=(
   libglfw3 libglfw3-dev libgl1-mesa-dri xvfb xauth
   libgtest-dev libbenchmark-dev
   libexiv2-dev libraw-dev libtiff-dev libjpeg-dev
-  clang libclang-rt-14-dev libfuzzer-14-dev
+  # make check-sanitizers / make fuzz: Clang, its sanitizer runtimes and libFuzzer; libomp
+  # because LibRaw's pkg-config asks for -fopenmp, which Clang links as libomp.
+  clang libclang-rt-14-dev libfuzzer-14-dev libomp-14-dev
   blender-data opencv-doc
 )
 
