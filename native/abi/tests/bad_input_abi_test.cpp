@@ -193,7 +193,7 @@ TEST_F(BadInput, JsonFiles) {
     rig_refused("wrong size", R"({"marker": {"family": "tag36h11", "id": 0, "size_m": 0.1}, "sphere": {"center_m": [0.12, 0], "radius_m": 0.03}})",
                 {PT_ERROR_FORMAT, {"rig.json", "sphere.center_m"}});
     rig_refused("Inf", R"({"marker": {"family": "tag36h11", "id": 0, "size_m": 1e999}, "sphere": {"center_m": [0.12, 0, 0.05], "radius_m": 0.03}})",
-                {PT_ERROR_FORMAT, {"rig.json", "marker.size_m"}});
+                {PT_ERROR_FORMAT, {"rig.json", "overflow"}});  // 1e999 is no double: refused by the parser
     rig_refused("negative radius", R"({"marker": {"family": "tag36h11", "id": 0, "size_m": 0.1}, "sphere": {"center_m": [0.12, 0, 0.05], "radius_m": -0.03}})",
                 {PT_ERROR_FORMAT, {"rig.json", "sphere.radius_m"}});
     // A family libapriltag does not have: rig.json itself is well formed (the family is a

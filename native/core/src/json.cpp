@@ -12,7 +12,8 @@ nlohmann::json read_json_file(const std::string& path) {
     if (!in) fail(Status::IO, path + ": cannot open");
     try {
         return nlohmann::json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
+        // parse_error, and out_of_range for a number too large for a double (fuzz_response_json).
         fail(Status::Format, path + ": not valid JSON (" + e.what() + ")");
     }
 }
