@@ -10,6 +10,7 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 #include <ImathBox.h>
+#include <fstream>
 #include <half.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -28,18 +29,66 @@ bool has_extension(const std::string& path, const std::string& ext) {
     return tail == ext;
 }
 
+// Walks the EXR header(s) before OpenEXR reads them: OpenEXR 3.1 allocates each attribute at
+// the size the file claims, so a forged size asked for gigabytes (found by fuzz_exr). Every
+// attribute must fit in the file; names and type names are NUL-terminated within 256 bytes.
+void check_exr_header(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(Status::IO, path + ": cannot open for reading");
+    in.seekg(0, std::ios::end);
+    const int64_t file_size = static_cast<int64_t>(in.tellg());
+    in.seekg(0);
+    unsigned char head[8];
+    if (!in.read(reinterpret_cast<char*>(head), 8)) fail(Status::Format, path + ": not an OpenEXR file (shorter than its 8-byte header)");
+    if (!(head[0] == 0x76 && head[1] == 0x2f && head[2] == 0x31 && head[3] == 0x01)) fail(Status::Format, path + ": not an OpenEXR file (no magic number)");
+    const bool multipart = (head[5] & 0x10) != 0;  // version flags, bit 12
+    auto read_name = [&](const char* what) {
+        std::string name;
+        for (char c; in.get(c) && c != '\0';) {
+            name += c;
+            if (name.size() > 255) fail(Status::Format, path + ": corrupt EXR header (an attribute " + what + " runs past 255 bytes)");
+        }
+        if (!in) fail(Status::Format, path + ": truncated EXR header");
+        return name;
+    };
+    for (int part = 0;; ++part) {
+        int attributes = 0;
+        for (;;) {
+            const std::string name = read_name("name");
+            if (name.empty()) break;  // the end of this header
+            const std::string type = read_name("type");
+            unsigned char b[4];
+            if (!in.read(reinterpret_cast<char*>(b), 4)) fail(Status::Format, path + ": truncated EXR header (attribute '" + name + "')");
+            const int64_t size = static_cast<int32_t>(b[0] | b[1] << 8 | b[2] << 16 | uint32_t(b[3]) << 24);
+            const int64_t left = file_size - static_cast<int64_t>(in.tellg());
+            if (size < 0 || size > left)
+                fail(Status::Format, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
+                                         " bytes, the file has " + std::to_string(left) + " left");
+            in.seekg(size, std::ios::cur);
+            ++attributes;
+        }
+        // Multi-part files: headers follow one another up to an empty one.
+        if (!multipart || attributes == 0 || part > 1000) break;
+    }
+}
+
 cv::Mat load_exr(const std::string& path) {
+    check_exr_header(path);
     try {
         Imf::InputFile file(path.c_str());
         const Imath::Box2i dw = file.header().dataWindow();
-        const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
+        const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
+        // A forged data window must not allocate: the photos' limit (PhotoReadOptions::max_pixels).
+        if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
+            fail(Status::Format, path + ": the EXR's data window is " + std::to_string(width) + "x" + std::to_string(height) +
+                                     " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
         const Imf::ChannelList& channels = file.header().channels();
         const bool rgb = channels.findChannel("R") || channels.findChannel("G") || channels.findChannel("B");
         const bool grey = !rgb && channels.findChannel("Y");
         if (!rgb && !grey) fail(Status::Format, path + ": no R, G, B or Y channel in the EXR header");
-        cv::Mat out(height, width, grey ? CV_32FC1 : CV_32FC3, cv::Scalar::all(0));
+        cv::Mat out(static_cast<int>(height), static_cast<int>(width), grey ? CV_32FC1 : CV_32FC3, cv::Scalar::all(0));
         const int nc = out.channels();
-        const size_t xs = sizeof(float) * nc, ys = xs * width;
+        const size_t xs = sizeof(float) * nc, ys = xs * static_cast<size_t>(width);
         // The frame buffer's origin is shifted so that the data window lands at (0,0).
         char* base = reinterpret_cast<char*>(out.ptr<float>()) - (dw.min.x * xs + dw.min.y * ys);
         Imf::FrameBuffer fb;
