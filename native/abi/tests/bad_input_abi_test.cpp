@@ -249,7 +249,7 @@ TEST_F(BadInput, FrameFolders) {
     fs::create_directories(frames);
     expect_refused("no frames.json", pt_source_open(frames.c_str(), nullptr, &source), {PT_ERROR_NOT_FOUND, {"frames.json"}});
     EXPECT_EQ(source, nullptr);
-    write_text(frames + "/frames.json", R"({"frames": [{"file": "a.png", "exposure_s": "fast"}]})");
+    write_text(frames + "/frames.json", R"({"frames": [{"file": "a.png", "exposure_s": "fast", "timestamp_s": 0}]})");
     fs::copy_file(dir + "/good.png", frames + "/a.png");
     pt_status s = pt_source_open(frames.c_str(), nullptr, &source);
     if (s == PT_OK) {  // the folder source may check entries when it reads them
@@ -265,7 +265,7 @@ TEST_F(BadInput, FrameFolders) {
     EXPECT_EQ(s, PT_ERROR_FORMAT) << pt_last_error();
     EXPECT_NE(std::string(pt_last_error()).find("exposure_s"), std::string::npos) << pt_last_error();
     // A frame naming a file that is not there.
-    write_text(frames + "/frames.json", R"({"frames": [{"file": "a.png", "exposure_s": 0.01}, {"file": "gone.png", "exposure_s": 0.02}]})");
+    write_text(frames + "/frames.json", R"({"frames": [{"file": "a.png", "exposure_s": 0.01, "timestamp_s": 0}, {"file": "gone.png", "exposure_s": 0.02, "timestamp_s": 0.1}]})");
     ASSERT_EQ(pt_source_open(frames.c_str(), nullptr, &source), PT_OK) << pt_last_error();
     pt_image* frame = nullptr;
     pt_frame_info info{};

@@ -253,18 +253,22 @@ bool LiveProbe::next_frame(Frame& f) {
 
 void LiveProbe::run() {
     Frame f;
+    bool read = false;  // f is the frame that failed (else the source failed reading the next one)
     try {
         while (next_frame(f)) {
+            read = true;
             const ProbeResult r = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
             publish(r, f);
+            read = false;
         }
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = stopping_ ? LiveState::Stopped : LiveState::Finished;
     } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = LiveState::Faulted;
-        error_ = (source_ ? source_->describe() + ": frame " + std::to_string(counters_.received) + ": " : std::string("frame ") +
-                  std::to_string(f.index) + ": ") + e.what();
+        // The frame's 0-based index, as pt_frame_info and the snapshots give it.
+        const int64_t index = read ? f.index : counters_.received;
+        error_ = (source_ ? source_->describe() + ": " : std::string()) + "frame " + std::to_string(index) + ": " + e.what();
     }
     changed_.notify_all();
 }
