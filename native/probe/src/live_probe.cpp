@@ -253,13 +253,13 @@ bool LiveProbe::next_frame(Frame& f) {
 
 void LiveProbe::run() {
     Frame f;
-    bool read = false;  // f is the frame that failed (else the source failed reading the next one)
+    bool have_frame = false;  // f is the frame that failed (else the source failed reading the next one)
     try {
         while (next_frame(f)) {
-            read = true;
+            have_frame = true;
             const ProbeResult r = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
             publish(r, f);
-            read = false;
+            have_frame = false;
         }
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = stopping_ ? LiveState::Stopped : LiveState::Finished;
@@ -267,7 +267,7 @@ void LiveProbe::run() {
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = LiveState::Faulted;
         // The frame's 0-based index, as pt_frame_info and the snapshots give it.
-        const int64_t index = read ? f.index : counters_.received;
+        const int64_t index = have_frame ? f.index : counters_.received;
         error_ = (source_ ? source_->describe() + ": " : std::string()) + "frame " + std::to_string(index) + ": " + e.what();
     }
     changed_.notify_all();
