@@ -250,7 +250,8 @@ TEST(Threads, SoakPushModeHasFlatMemoryNoLeaksAndTheShortRunsMap) {
         csv.open(csv_path);
         csv << "frame,rss_kib,fds,threads\n";
     }
-    const int64_t warm_up = std::max<int64_t>(50, frames / 5);
+    // Memory is sampled every 50 frames; warm-up ends at a sample.
+    const int64_t warm_up = std::max<int64_t>(100, frames / 5 / 50 * 50);
     long rss_after_warm_up = 0, rss_peak_after_warm_up = 0;
     int64_t seq = 0;
     for (int64_t i = 0; i < frames; ++i) {
@@ -271,6 +272,7 @@ TEST(Threads, SoakPushModeHasFlatMemoryNoLeaksAndTheShortRunsMap) {
     std::vector<float> long_conf;
     const std::vector<float> long_map = final_map(probe, &long_conf);
     pt_live_probe_destroy(probe);
+    if (csv_path) csv.close();  // opened after fds_before was counted
 
     const double growth_kib_per_1000 = 1000.0 * std::max(0L, rss_peak_after_warm_up - rss_after_warm_up) / double(frames - warm_up);
     std::printf("soak: %lld frames, rss after warm-up %ld KiB, peak after %ld KiB, growth %.1f KiB per 1000 frames\n",
