@@ -32,6 +32,7 @@ bool has_extension(const std::string& path, const std::string& ext) {
 // Walks the EXR header(s) before OpenEXR reads them: OpenEXR 3.1 allocates each attribute at
 // the size the file claims, so a forged size asked for gigabytes (found by fuzz_exr). Every
 // attribute must fit in the file; names and type names are NUL-terminated within 256 bytes.
+// PT_ERROR_IO, as every EXR this library cannot read (pt_image_load's contract).
 void check_exr_header(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) fail(Status::IO, path + ": cannot open for reading");
@@ -39,16 +40,16 @@ void check_exr_header(const std::string& path) {
     const int64_t file_size = static_cast<int64_t>(in.tellg());
     in.seekg(0);
     unsigned char head[8];
-    if (!in.read(reinterpret_cast<char*>(head), 8)) fail(Status::Format, path + ": not an OpenEXR file (shorter than its 8-byte header)");
-    if (!(head[0] == 0x76 && head[1] == 0x2f && head[2] == 0x31 && head[3] == 0x01)) fail(Status::Format, path + ": not an OpenEXR file (no magic number)");
+    if (!in.read(reinterpret_cast<char*>(head), 8)) fail(Status::IO, path + ": not an OpenEXR file (shorter than its 8-byte header)");
+    if (!(head[0] == 0x76 && head[1] == 0x2f && head[2] == 0x31 && head[3] == 0x01)) fail(Status::IO, path + ": not an OpenEXR file (no magic number)");
     const bool multipart = (head[5] & 0x10) != 0;  // version flags, bit 12
     auto read_name = [&](const char* what) {
         std::string name;
         for (char c; in.get(c) && c != '\0';) {
             name += c;
-            if (name.size() > 255) fail(Status::Format, path + ": corrupt EXR header (an attribute " + what + " runs past 255 bytes)");
+            if (name.size() > 255) fail(Status::IO, path + ": corrupt EXR header (an attribute " + what + " runs past 255 bytes)");
         }
-        if (!in) fail(Status::Format, path + ": truncated EXR header");
+        if (!in) fail(Status::IO, path + ": truncated EXR header");
         return name;
     };
     for (int part = 0;; ++part) {
@@ -58,11 +59,11 @@ void check_exr_header(const std::string& path) {
             if (name.empty()) break;  // the end of this header
             const std::string type = read_name("type");
             unsigned char b[4];
-            if (!in.read(reinterpret_cast<char*>(b), 4)) fail(Status::Format, path + ": truncated EXR header (attribute '" + name + "')");
+            if (!in.read(reinterpret_cast<char*>(b), 4)) fail(Status::IO, path + ": truncated EXR header (attribute '" + name + "')");
             const int64_t size = static_cast<int32_t>(b[0] | b[1] << 8 | b[2] << 16 | uint32_t(b[3]) << 24);
             const int64_t left = file_size - static_cast<int64_t>(in.tellg());
             if (size < 0 || size > left)
-                fail(Status::Format, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
+                fail(Status::IO, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
                                          " bytes, the file has " + std::to_string(left) + " left");
             in.seekg(size, std::ios::cur);
             ++attributes;
@@ -80,7 +81,7 @@ cv::Mat load_exr(const std::string& path) {
         const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
         // A forged data window must not allocate: the photos' limit (PhotoReadOptions::max_pixels).
         if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
-            fail(Status::Format, path + ": the EXR's data window is " + std::to_string(width) + "x" + std::to_string(height) +
+            fail(Status::IO, path + ": the EXR's data window is " + std::to_string(width) + "x" + std::to_string(height) +
                                      " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
         const Imf::ChannelList& channels = file.header().channels();
         const bool rgb = channels.findChannel("R") || channels.findChannel("G") || channels.findChannel("B");
