@@ -1,4 +1,5 @@
 #include "imageio/imageio.hpp"
+#include "core/atomic_file.hpp"
 #include "core/error.hpp"
 #include "imageio/photo.hpp"
 
@@ -9,6 +10,7 @@
 #include <ImfOutputFile.h>
 #include <ImfStringAttribute.h>
 #include <ImathBox.h>
+#include <fstream>
 #include <half.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -27,18 +29,67 @@ bool has_extension(const std::string& path, const std::string& ext) {
     return tail == ext;
 }
 
+// Walks the EXR header(s) before OpenEXR reads them: OpenEXR 3.1 allocates each attribute at
+// the size the file claims, so a forged size asked for gigabytes (found by fuzz_exr). Every
+// attribute must fit in the file; names and type names are NUL-terminated within 256 bytes.
+// PT_ERROR_IO, as every EXR this library cannot read (pt_image_load's contract).
+void check_exr_header(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) fail(Status::IO, path + ": cannot open for reading");
+    in.seekg(0, std::ios::end);
+    const int64_t file_size = static_cast<int64_t>(in.tellg());
+    in.seekg(0);
+    unsigned char head[8];
+    if (!in.read(reinterpret_cast<char*>(head), 8)) fail(Status::IO, path + ": not an OpenEXR file (shorter than its 8-byte header)");
+    if (!(head[0] == 0x76 && head[1] == 0x2f && head[2] == 0x31 && head[3] == 0x01)) fail(Status::IO, path + ": not an OpenEXR file (no magic number)");
+    const bool multipart = (head[5] & 0x10) != 0;  // version flags, bit 12
+    auto read_name = [&](const char* what) {
+        std::string name;
+        for (char c; in.get(c) && c != '\0';) {
+            name += c;
+            if (name.size() > 255) fail(Status::IO, path + ": corrupt EXR header (an attribute " + what + " runs past 255 bytes)");
+        }
+        if (!in) fail(Status::IO, path + ": truncated EXR header");
+        return name;
+    };
+    for (int part = 0;; ++part) {
+        int attributes = 0;
+        for (;;) {
+            const std::string name = read_name("name");
+            if (name.empty()) break;  // the end of this header
+            const std::string type = read_name("type");
+            unsigned char b[4];
+            if (!in.read(reinterpret_cast<char*>(b), 4)) fail(Status::IO, path + ": truncated EXR header (attribute '" + name + "')");
+            const int64_t size = static_cast<int32_t>(b[0] | b[1] << 8 | b[2] << 16 | uint32_t(b[3]) << 24);
+            const int64_t left = file_size - static_cast<int64_t>(in.tellg());
+            if (size < 0 || size > left)
+                fail(Status::IO, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
+                                         " bytes, the file has " + std::to_string(left) + " left");
+            in.seekg(size, std::ios::cur);
+            ++attributes;
+        }
+        // Multi-part files: headers follow one another up to an empty one.
+        if (!multipart || attributes == 0 || part > 1000) break;
+    }
+}
+
 cv::Mat load_exr(const std::string& path) {
+    check_exr_header(path);
     try {
         Imf::InputFile file(path.c_str());
         const Imath::Box2i dw = file.header().dataWindow();
-        const int width = dw.max.x - dw.min.x + 1, height = dw.max.y - dw.min.y + 1;
+        const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
+        // A forged data window must not allocate: the photos' limit (PhotoReadOptions::max_pixels).
+        if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
+            fail(Status::IO, path + ": the EXR's data window is " + std::to_string(width) + "x" + std::to_string(height) +
+                                     " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
         const Imf::ChannelList& channels = file.header().channels();
         const bool rgb = channels.findChannel("R") || channels.findChannel("G") || channels.findChannel("B");
         const bool grey = !rgb && channels.findChannel("Y");
         if (!rgb && !grey) fail(Status::Format, path + ": no R, G, B or Y channel in the EXR header");
-        cv::Mat out(height, width, grey ? CV_32FC1 : CV_32FC3, cv::Scalar::all(0));
+        cv::Mat out(static_cast<int>(height), static_cast<int>(width), grey ? CV_32FC1 : CV_32FC3, cv::Scalar::all(0));
         const int nc = out.channels();
-        const size_t xs = sizeof(float) * nc, ys = xs * width;
+        const size_t xs = sizeof(float) * nc, ys = xs * static_cast<size_t>(width);
         // The frame buffer's origin is shifted so that the data window lands at (0,0).
         char* base = reinterpret_cast<char*>(out.ptr<float>()) - (dw.min.x * xs + dw.min.y * ys);
         Imf::FrameBuffer fb;
@@ -146,19 +197,36 @@ cv::Mat load_image(const std::string& path, LoadReport* report) {
 void save_image(const cv::Mat& image, const std::string& path, bool exr_float32,
                 const std::map<std::string, std::string>& attributes) {
     require(!image.empty(), path + ": nothing to save (empty image)");
-    if (has_extension(path, ".exr")) return save_exr(image, path, exr_float32, attributes);
-    require(image.depth() == CV_8U, path + ": PNG/JPEG need an 8-bit image");
+    // Into a temporary beside `path` (same extension: the encoder goes by it), then renamed.
+    if (has_extension(path, ".exr"))
+        return write_atomically(path, [&](const std::string& file) {
+            save_exr(image, file, exr_float32, attributes);
+            // OpenEXR finishes the file in OutputFile's destructor, which swallows its errors (a
+            // full disk): read back that every chunk is there before the rename publishes it.
+            bool complete = false;
+            try {
+                complete = Imf::InputFile(file.c_str()).isComplete();
+            } catch (const std::exception&) {
+            }
+            if (!complete) fail(Status::IO, path + ": the EXR could not be written completely (disk full?)");
+        });
+    // Radiance .hdr (RGBE) holds float RGB; everything else here is 8-bit.
+    const bool radiance = has_extension(path, ".hdr");
+    if (radiance) require(image.type() == CV_32FC3, path + ": a Radiance .hdr needs a float RGB image");
+    else require(image.depth() == CV_8U, path + ": PNG/JPEG need an 8-bit image");
     cv::Mat bgr;
     if (image.channels() == 3) cv::cvtColor(image, bgr, cv::COLOR_RGB2BGR);
     else if (image.channels() == 4) cv::cvtColor(image, bgr, cv::COLOR_RGBA2BGRA);
     else bgr = image;
     bool ok = false;
     try {
-        ok = cv::imwrite(path, bgr);
+        write_atomically(path, [&](const std::string& file) {
+            ok = cv::imwrite(file, bgr);
+            if (!ok) fail(Status::IO, path + ": cannot write image (folder missing, disk full or unknown extension)");
+        });
     } catch (const cv::Exception& e) {
         fail(Status::IO, path + ": cannot write image: " + e.what());
     }
-    if (!ok) fail(Status::IO, path + ": cannot write image (folder missing or unknown extension)");
 }
 
 std::map<std::string, std::string> read_exr_attributes(const std::string& path) {

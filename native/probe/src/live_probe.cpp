@@ -1,5 +1,6 @@
 #include "probe/live_probe.hpp"
 #include "core/error.hpp"
+#include "core/atomic_file.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <chrono>
@@ -130,10 +131,7 @@ nlohmann::ordered_json frame_line(const ProbeResult& r, const Frame& info, const
 }
 
 void append_frame_line(const ProbeResult& r, const Frame& info, const LightingFrame* lighting, const std::string& path) {
-    std::ofstream out(path, std::ios::app);
-    if (!out) fail(Status::IO, path + ": cannot be opened for appending");
-    out << frame_line(r, info, lighting).dump() << '\n';
-    if (!out) fail(Status::IO, path + ": write failed");
+    append_line(path, frame_line(r, info, lighting).dump());
 }
 
 double clipped_fraction(const WorldAccumulator& accumulator) {
@@ -255,11 +253,14 @@ bool LiveProbe::next_frame(Frame& f) {
 
 void LiveProbe::run() {
     Frame f;
+    bool have_frame = false;  // f is the frame that failed (else the source failed reading the next one)
     try {
         ProbeResult last;
         while (next_frame(f)) {
+            have_frame = true;
             last = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
             publish(last, f);
+            have_frame = false;
         }
         // The end of a finite source (a recording): frames kept for their bracket's tracked member
         // take its pose now, as `probetool probe` does; published as the last frame's snapshot with
@@ -281,8 +282,9 @@ void LiveProbe::run() {
     } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = LiveState::Faulted;
-        error_ = (source_ ? source_->describe() + ": frame " + std::to_string(counters_.received) + ": " : std::string("frame ") +
-                  std::to_string(f.index) + ": ") + e.what();
+        // The frame's 0-based index, as pt_frame_info and the snapshots give it.
+        const int64_t index = have_frame ? f.index : counters_.received;
+        error_ = (source_ ? source_->describe() + ": " : std::string()) + "frame " + std::to_string(index) + ": " + e.what();
     }
     changed_.notify_all();
 }
