@@ -6,6 +6,18 @@ namespace ProbeTool.Cli;
 internal static class CommandRunner
 {
     /// <summary>
+    /// A command of the tool: its options, and its body run by <see cref="Run"/> with the parse.
+    /// </summary>
+    public static Command Command(string name, string description, IEnumerable<Option> options, Func<ParseResult, CancellationToken, int> body)
+    {
+        var command = new Command(name, description);
+        foreach (Option o in options)
+            command.Options.Add(o);
+        command.SetAction(parse => Run(parse, token => body(parse, token)));
+        return command;
+    }
+
+    /// <summary>
     /// Runs <paramref name="body"/>. User errors (bad input, native argument/IO/format/not-found
     /// errors) print one "error: ..." line and give exit code 2; with --verbose the stack trace
     /// follows. Ctrl+C cancels the token and gives 130.

@@ -93,6 +93,40 @@ internal static class Inputs
         return values;
     }
 
+    /// <summary>
+    /// Exposure times "T1,T2,..." (seconds) as numbers, each > 0, at most <paramref name="max"/>
+    /// of them, or a user error naming the option (probe's --exposure-cycle, ball's --exposure-s).
+    /// </summary>
+    public static double[] Exposures(string option, string text, int max = 64)
+    {
+        var values = NumberList(option, text);
+        Require(values.All(e => e > 0), $"{option} {text}: every exposure must be > 0 seconds");
+        Require(values.Length <= max, $"{option}: at most {max} exposures");
+        return values;
+    }
+
+    /// <summary>"A,B,C" with exactly <paramref name="count"/> numbers named by <paramref name="shape"/> ("CX,CY,R").</summary>
+    public static double[] Tuple(string option, string text, int count, string shape)
+    {
+        var values = NumberList(option, text);
+        Require(values.Length == count, $"{option} \"{text}\": needs {shape}");
+        return values;
+    }
+
+    /// <summary>
+    /// A --response argument: a response.json that must exist or, where <paramref name="keywords"/>
+    /// are accepted (ball: srgb, linear, gamma:G, recover), one of them as given.
+    /// </summary>
+    public static string ResponseArgument(string option, string value, bool keywords)
+    {
+        bool keyword = value.ToLowerInvariant() is "srgb" or "linear" or "recover" ||
+                       value.StartsWith("gamma:", StringComparison.OrdinalIgnoreCase);
+        return keywords && keyword ? value : ExistingFile(option, value);
+    }
+
+    /// <summary>A unit direction for a summary line: "(x, y, z)" to 3 decimals.</summary>
+    public static string Direction(Vec3 d) => $"({F(d.X, "0.000")}, {F(d.Y, "0.000")}, {F(d.Z, "0.000")})";
+
     /// <summary>The option's value when the user gave it, null when it was left out.</summary>
     public static T? Given<T>(System.CommandLine.ParseResult parse, System.CommandLine.Option<T> option) where T : struct =>
         parse.GetResult(option) is { Implicit: false } ? parse.GetValue(option) : null;

@@ -11,7 +11,10 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <functional>
 #include <memory>
 
 using namespace pt;
@@ -55,16 +58,18 @@ const Bench& bench() {
 void accuracy_table() {
     const Bench& b = bench();
     std::printf("ball finding on %dx%d photos with a post, the photographer and vignetting (error vs the true outline):\n", kW, kH);
-    std::printf("| ball radius | off-axis | ours: centre, radius (px) | HoughCircles: centre, radius (px) |\n|---|---|---|---|\n");
+    std::printf("| ball radius | off-axis | no camera (ellipse): centre, radius (px) | through the camera (cone): centre, radius (px) | "
+                "HoughCircles: centre, radius (px) |\n|---|---|---|---|---|\n");
     struct Case { double frac, off; };
     int seed = 10;
     for (const Case c : {Case{0.03, 0}, Case{0.06, 10}, Case{0.15, 20}}) {
         const Shot s = c.frac == 0.06 ? *b.shot : make_shot(*b.studio, c.frac, c.off, ++seed);
-        const BallFit f = find_ball(s.rgb8, nullptr);
+        const BallFit f = find_ball(s.rgb8, nullptr), g = find_ball(s.rgb8, &b.studio->camera());
         const BallCircle h = hough_circle(s.rgb8);
         const cv::Point2d t = s.outline.outline_center_px;
-        std::printf("| %.0f px | %.0f deg | %.3f, %+.3f | %.2f, %+.2f |\n", s.outline.radius_px, c.off,
+        std::printf("| %.0f px | %.0f deg | %.3f, %+.3f | %.3f, %+.3f | %.2f, %+.2f |\n", s.outline.radius_px, c.off,
                     f.found ? cv::norm(f.centre_px - t) : -1.0, f.found ? f.radius_px - s.outline.radius_px : 0.0,
+                    g.found ? cv::norm(g.centre_px - t) : -1.0, g.found ? g.radius_px - s.outline.radius_px : 0.0,
                     h.r > 0 ? std::hypot(h.cx - t.x, h.cy - t.y) : -1.0, h.r - s.outline.radius_px);
     }
 }
@@ -113,9 +118,45 @@ BENCHMARK(BM_Unwrap)->Arg(256)->Unit(benchmark::kMillisecond)->Repetitions(3)->R
 
 }  // namespace
 
+// One 12-Mpx photo end to end (decode the JPEG, find the ball without a camera, unwrap it as
+// process_ball does, one thread), the median of 3 runs of each stage, and each stage's share.
+void per_photo_table() {
+    const Bench& b = bench();
+    const CameraModel& cam = b.studio->camera();
+    auto median_ms = [](const std::function<void()>& f) {
+        std::vector<double> t;
+        for (int k = 0; k < 3; ++k) {
+            const auto t0 = std::chrono::steady_clock::now();
+            f();
+            t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        }
+        std::sort(t.begin(), t.end());
+        return t[1];
+    };
+    BallFit fit;
+    const double decode = median_ms([&] { benchmark::DoNotOptimize(load_photo(b.jpeg)); });
+    const double find = median_ms([&] { fit = find_ball(b.shot->rgb8, &cam); });
+    Rig rig;
+    rig.sphere_center_m = Vec3(0, 0, 0);
+    Pose T;
+    T.R = ball_frame(fit.axis_c);
+    T.t = fit.axis_c * (rig.sphere_radius_m / std::sin(fit.angular_radius_rad));
+    UnwrapOptions u;
+    u.env_height = 256;
+    u.threads = 1;
+    u.want_codes = true;
+    const double unwrap_ms = median_ms([&] { benchmark::DoNotOptimize(unwrap(b.shot->rgb8, cam, rig, T, u)); });
+    const double hough = median_ms([&] { benchmark::DoNotOptimize(hough_circle(b.shot->rgb8)); });
+    const double total = decode + find + unwrap_ms;
+    std::printf("one %dx%d photo, medians of 3 (ms, share): decode %.0f (%.0f%%), find %.0f (%.0f%%), unwrap to 256 rows %.0f (%.0f%%), "
+                "total %.0f; OpenCV HoughCircles on the same image %.0f\n",
+                kW, kH, decode, 100 * decode / total, find, 100 * find / total, unwrap_ms, 100 * unwrap_ms / total, total, hough);
+}
+
 int main(int argc, char** argv) {
     benchmark::Initialize(&argc, argv);
     accuracy_table();
+    per_photo_table();
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
     return 0;

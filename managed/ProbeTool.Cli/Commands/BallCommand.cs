@@ -12,8 +12,9 @@ internal sealed class BallCommand : ICliCommand
 {
     private readonly Option<string[]> _images = new("--images")
     {
-        Description = "Photos of the ball from one side (JPEG, PNG, 8/16-bit TIFF): files or globs (quote them: \"ball/*.jpg\"). " +
-                      "Several files are an exposure bracket.",
+        Description = "Photos of the ball (JPEG, PNG, 8/16-bit TIFF, camera RAW: DNG, CR2, NEF, ARW): files or globs (quote them: \"ball/*.jpg\"). " +
+                      "Several files are an exposure bracket; where their exposures start again, the rest is tried as a second view " +
+                      "from another side (it is one when its map is turned by more than 15 deg: it then fills the blind spot).",
         HelpName = "GLOB|FILE",
         Required = true,
         AllowMultipleArgumentsPerToken = true,
@@ -50,14 +51,9 @@ internal sealed class BallCommand : ICliCommand
     private readonly Option<int> _height = new("--env-height") { Description = "Rows of env.exr (width twice as many).", HelpName = "H", DefaultValueFactory = _ => 256 };
     private readonly Option<double> _reflectance = new("--reflectance") { Description = "The ball's reflectance: the map is divided by it.", HelpName = "R", DefaultValueFactory = _ => 0.8 };
 
-    public Command Build()
-    {
-        var command = new Command("ball", "Mirror-ball photographs without a tag into an HDR environment map (env.exr, env.hdr, lighting.json).");
-        foreach (Option o in new Option[] { _images, _back, _out, _exposures, _ball, _camera, _fov, _response, _rotate, _up, _height, _reflectance })
-            command.Options.Add(o);
-        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
-        return command;
-    }
+    public Command Build() =>
+        CommandRunner.Command("ball", "Mirror-ball photographs without a tag into an HDR environment map (env.exr, env.hdr, lighting.json).",
+                              [_images, _back, _out, _exposures, _ball, _camera, _fov, _response, _rotate, _up, _height, _reflectance], Execute);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {
@@ -66,27 +62,22 @@ internal sealed class BallCommand : ICliCommand
         var options = new BallOptions
         {
             BackImages = back,
-            ExposuresS = parse.GetValue(_exposures) is string e ? Inputs.NumberList("--exposure-s", e) : [],
+            ExposuresS = parse.GetValue(_exposures) is string e ? Inputs.Exposures("--exposure-s", e, int.MaxValue) : [],
             Circles = (parse.GetValue(_ball) ?? []).Select(c =>
             {
-                var v = Inputs.NumberList("--ball", c);
-                Inputs.Require(v.Length == 3, $"--ball \"{c}\": needs CX,CY,R");
+                var v = Inputs.Tuple("--ball", c, 3, "CX,CY,R");
                 return new BallCircle(v[0], v[1], v[2]);
             }).ToList(),
             CameraPath = parse.GetValue(_camera) is string cam ? Inputs.ExistingFile("--camera", cam) : null,
             FovDeg = parse.GetValue(_fov),
-            Response = parse.GetValue(_response) is string r
-                ? (r.ToLowerInvariant() is "srgb" or "linear" or "recover" || r.StartsWith("gamma:", StringComparison.OrdinalIgnoreCase)
-                    ? r : Inputs.ExistingFile("--response", r))
-                : null,
+            Response = parse.GetValue(_response) is string r ? Inputs.ResponseArgument("--response", r, keywords: true) : null,
             RotateDeg = parse.GetValue(_rotate),
             EnvHeight = parse.GetValue(_height),
             Reflectance = parse.GetValue(_reflectance),
         };
         if (parse.GetValue(_up) is string up)
         {
-            var v = Inputs.NumberList("--up", up);
-            Inputs.Require(v.Length == 3, $"--up \"{up}\": needs X,Y,Z");
+            var v = Inputs.Tuple("--up", up, 3, "X,Y,Z");
             options = options with { Up = new Vec3(v[0], v[1], v[2]) };
         }
         string outDir = Path.GetFullPath(parse.GetValue(_out)!);
@@ -114,7 +105,7 @@ internal sealed class BallCommand : ICliCommand
         Console.WriteLine($"map:         coverage {F(100 * res.Coverage, "0.0")}% of the sphere; blind spot {res.BlindSpot}");
         Console.WriteLine($"clipped:     {res.ClippedTexels} texels ({F(res.ClippedSolidAngleSr, "0.0000")} sr) clipped at every exposure: lower bounds");
         var d = res.DominantDirection;
-        Console.WriteLine($"lights:      {res.LightCount}" + (res.LightCount > 0 ? $", the brightest toward ({F(d.X, "0.000")}, {F(d.Y, "0.000")}, {F(d.Z, "0.000")}) in W" : ""));
+        Console.WriteLine($"lights:      {res.LightCount}" + (res.LightCount > 0 ? $", the brightest toward {Inputs.Direction(d)} in W" : ""));
         Console.WriteLine($"output:      {outDir}: env.exr env.hdr angular.exr confidence.exr lighting.json ball.json preview.png overlays ({F(watch.Elapsed.TotalSeconds, "0.0")} s)");
         return ExitCodes.Ok;
     }

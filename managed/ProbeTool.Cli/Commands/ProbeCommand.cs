@@ -49,14 +49,9 @@ internal sealed class ProbeCommand : ICliCommand
         HelpName = "on|off",
     };
 
-    public Command Build()
-    {
-        var command = new Command("probe", "Run the live light probe on a source and write its world map.");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure, _bracket, _autoExposure })
-            command.Options.Add(o);
-        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
-        return command;
-    }
+    public Command Build() =>
+        CommandRunner.Command("probe", "Run the live light probe on a source and write its world map.",
+                              [_input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure, _bracket, _autoExposure], Execute);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {
@@ -73,14 +68,10 @@ internal sealed class ProbeCommand : ICliCommand
             Inputs.Require(exposure > 0, $"--exposure-s {Inputs.F(exposure)}: must be > 0 seconds");
             sourceOptions = sourceOptions with { ExposureS = exposure };
         }
-        double[]? cycle = parse.GetValue(_exposures) is string cycleText ? Inputs.NumberList("--exposure-cycle", cycleText) : null;
+        double[]? cycle = parse.GetValue(_exposures) is string cycleText ? Inputs.Exposures("--exposure-cycle", cycleText) : null;
         if (cycle is not null)
-        {
-            Inputs.Require(cycle.All(e => e > 0), $"--exposure-cycle {parse.GetValue(_exposures)}: every exposure must be > 0 seconds");
-            Inputs.Require(cycle.Length <= 64, "--exposure-cycle: at most 64 exposures");
             sourceOptions = sourceOptions with { ExposureCycleS = cycle };
-        }
-        string? responsePath = parse.GetValue(_response) is string rp ? Inputs.ExistingFile("--response", rp) : null;
+        string? responsePath = parse.GetValue(_response) is string rp ? Inputs.ResponseArgument("--response", rp, keywords: false) : null;
         var bracket = parse.GetValue(_bracket) switch
         {
             "auto" => BracketMode.Auto,
@@ -220,8 +211,7 @@ internal sealed class ProbeCommand : ICliCommand
         if (lighting is not null && lighting.Lights.Count > 0)
         {
             var top = lighting.Lights[0];
-            Console.WriteLine($"lights:      {lighting.Lights.Count}; brightest id {top.Id}, direction ({Inputs.F(top.Direction.X, "0.000")}, " +
-                              $"{Inputs.F(top.Direction.Y, "0.000")}, {Inputs.F(top.Direction.Z, "0.000")}), " +
+            Console.WriteLine($"lights:      {lighting.Lights.Count}; brightest id {top.Id}, direction {Inputs.Direction(top.Direction)}, " +
                               $"radius {Inputs.F(top.AngularRadiusDeg, "0.0")} deg{(top.Clipped ? ", clipped (rgb is a lower bound)" : "")}");
         }
         Console.WriteLine($"probe: {frames} frames, {tracked} tracked ({Inputs.F(100.0 * tracked / frames, "0")} %), " +

@@ -13,6 +13,9 @@
 namespace pt {
 namespace {
 
+// The far camera's virtual pinhole for measure_rim: focal length this many image sizes.
+constexpr double kVirtualFocalRadii = 100;
+
 std::vector<cv::Point2d> circle_outline(const BallCircle& c, int n) {
     std::vector<cv::Point2d> p(n);
     for (int i = 0; i < n; ++i) {
@@ -103,41 +106,119 @@ RobustFit fit_circle(const std::vector<cv::Point2d>& p, BallCircle& c, double sc
     return classified(e, scale_floor_px);
 }
 
-void tangent_basis(const Vec3& a, Vec3& e1, Vec3& e2) {
-    e1 = normalized(std::fabs(a[0]) < 0.9 ? Vec3(1, 0, 0).cross(a) : Vec3(0, 1, 0).cross(a));
-    e2 = a.cross(e1);
+// An ellipse: centre, semi-axes a >= b, the major axis' angle (radians, from +x toward +y).
+struct Ellipse {
+    cv::Point2d centre;
+    double a = 0, b = 0, angle = 0;
+};
+
+std::vector<cv::Point2d> ellipse_outline(const Ellipse& e, int n) {
+    std::vector<cv::Point2d> p(n);
+    const double c = std::cos(e.angle), s = std::sin(e.angle);
+    for (int i = 0; i < n; ++i) {
+        const double t = 2 * kPi * i / n, u = e.a * std::cos(t), v = e.b * std::sin(t);
+        p[i] = e.centre + cv::Point2d(c * u - s * v, s * u + c * v);
+    }
+    return p;
 }
 
-// The cone of rays tangent to the ball: axis and half angle, through the unprojected edge
-// rays, angular residual (scaled by the focal length to pixels for the weights and the RMS).
-RobustFit fit_cone(const std::vector<Vec3>& rays, double focal_px, Vec3& axis, double& alpha) {
+// The conic A x^2 + B xy + C y^2 + D x + E y + F = 0 (coordinates centred on c0, scaled by s)
+// as an ellipse in pixels; false if it is none.
+bool conic_to_ellipse(const cv::Vec6d& q, const cv::Point2d& c0, double s, Ellipse& e) {
+    const double A = q[0], B = q[1], C = q[2], D = q[3], E = q[4], F = q[5];
+    const double det = 4 * A * C - B * B;
+    if (!(det > 1e-12)) return false;
+    const double x0 = (B * E - 2 * C * D) / det, y0 = (B * D - 2 * A * E) / det;
+    const double F0 = F + 0.5 * (D * x0 + E * y0);
+    // Eigenvalues of [[A, B/2], [B/2, C]]: the semi-axes are sqrt(-F0 / lambda).
+    const double m = 0.5 * (A + C), d = std::sqrt(0.25 * (A - C) * (A - C) + 0.25 * B * B);
+    const double l1 = m - d, l2 = m + d;  // l1 <= l2: l1 along the major axis
+    if (!(-F0 / l1 > 0 && -F0 / l2 > 0)) return false;
+    e.centre = c0 + cv::Point2d(x0, y0) * s;
+    e.a = std::sqrt(-F0 / l1) * s;
+    e.b = std::sqrt(-F0 / l2) * s;
+    e.angle = d > 1e-15 ? std::atan2(l1 - A, 0.5 * B) : 0;  // eigenvector (B/2, l1 - A)
+    if (std::fabs(0.5 * B) < 1e-15 && std::fabs(l1 - A) < 1e-15) e.angle = A <= C ? 0 : 0.5 * kPi;
+    return std::isfinite(e.centre.x + e.centre.y + e.a + e.b);
+}
+
+// Ellipse through edge points (the outline of an off-axis ball with no camera known):
+// gradient-weighted algebraic least squares (Sampson's distance, pixels), IRLS with Huber then
+// Tukey weights, starting from `e`; `use` (optional) marks the points taken at all.
+RobustFit fit_ellipse(const std::vector<cv::Point2d>& p, const std::vector<uint8_t>* use, Ellipse& e, double scale_floor_px) {
     RobustFit f;
-    const size_t n = rays.size();
-    if (n < 5) return f;
-    std::vector<double> e(n);
-    for (int it = 0; it < 20; ++it) {
-        for (size_t i = 0; i < n; ++i) e[i] = (angle_between(rays[i], axis) - alpha) * focal_px;
-        const double scale = mad_scale(e, 0.1);
-        Vec3 e1, e2;
-        tangent_basis(axis, e1, e2);
-        cv::Matx33d A = cv::Matx33d::zeros();
-        cv::Vec3d b(0, 0, 0);
-        for (size_t i = 0; i < n; ++i) {
-            const double s = std::max(1e-9, std::sin(angle_between(rays[i], axis)));
-            const cv::Vec3d J(-rays[i].dot(e1) / s * focal_px, -rays[i].dot(e2) / s * focal_px, -focal_px);
-            const double w = robust_weight(e[i], scale, it >= 4);
-            A += w * J * J.t();
-            b += w * J * e[i];
-        }
-        cv::Vec3d step;
-        if (!cv::solve(A, -b, step, cv::DECOMP_CHOLESKY)) return f;
-        axis = normalized(axis + e1 * step[0] + e2 * step[1]);
-        alpha += step[2];
-        if (!(alpha > 0 && alpha < kPi / 2)) return f;
-        if (cv::norm(step) < 1e-10) break;
+    const cv::Point2d c0 = e.centre;
+    const double s = std::max(1.0, std::sqrt(e.a * e.b));
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < p.size(); ++i)
+        if (!use || (*use)[i]) idx.push_back(i);
+    if (idx.size() < 8) return f;
+    auto terms = [&](const cv::Point2d& q, cv::Vec6d& z, cv::Vec6d& zx, cv::Vec6d& zy) {
+        const double x = (q.x - c0.x) / s, y = (q.y - c0.y) / s;
+        z = cv::Vec6d(x * x, x * y, y * y, x, y, 1);
+        zx = cv::Vec6d(2 * x, y, 0, 1, 0, 0);
+        zy = cv::Vec6d(0, x, 2 * y, 0, 1, 0);
+    };
+    // Start: the conic of `e` in the normalised coordinates.
+    cv::Vec6d v;
+    {
+        const double c = std::cos(e.angle), sn = std::sin(e.angle), ia = s / e.a, ib = s / e.b;
+        const double A = c * c * ia * ia + sn * sn * ib * ib, C = sn * sn * ia * ia + c * c * ib * ib;
+        const double B = 2 * c * sn * (ia * ia - ib * ib);
+        const double x0 = (e.centre.x - c0.x) / s, y0 = (e.centre.y - c0.y) / s;
+        v = cv::Vec6d(A, B, C, -2 * A * x0 - B * y0, -2 * C * y0 - B * x0, A * x0 * x0 + B * x0 * y0 + C * y0 * y0 - 1);
     }
-    for (size_t i = 0; i < n; ++i) e[i] = (angle_between(rays[i], axis) - alpha) * focal_px;
-    return classified(e, 0.1);
+    std::vector<double> res(idx.size()), grad2(idx.size());
+    auto residuals = [&](const cv::Vec6d& q) {
+        for (size_t k = 0; k < idx.size(); ++k) {
+            cv::Vec6d z, zx, zy;
+            terms(p[idx[k]], z, zx, zy);
+            const double g2 = std::max(1e-12, zx.dot(q) * zx.dot(q) + zy.dot(q) * zy.dot(q));
+            grad2[k] = g2;
+            res[k] = z.dot(q) / std::sqrt(g2) * s;
+        }
+    };
+    for (int it = 0; it < 20; ++it) {
+        residuals(v);
+        const double scale = mad_scale(res, scale_floor_px);
+        cv::Matx<double, 6, 6> M = cv::Matx<double, 6, 6>::zeros();
+        for (size_t k = 0; k < idx.size(); ++k) {
+            cv::Vec6d z, zx, zy;
+            terms(p[idx[k]], z, zx, zy);
+            const double w = robust_weight(res[k], scale, it >= 4) / grad2[k];
+            M += w * z * z.t();
+        }
+        cv::Mat evals, evecs;
+        cv::eigen(cv::Mat(M), evals, evecs);
+        cv::Vec6d next;
+        for (int j = 0; j < 6; ++j) next[j] = evecs.at<double>(5, j);  // the smallest eigenvalue's
+        if (next.dot(v) < 0) next = -next;
+        const double change = cv::norm(next - v / cv::norm(v));
+        v = next;
+        if (change < 1e-10) break;
+    }
+    Ellipse out;
+    if (!conic_to_ellipse(v, c0, s, out)) return f;
+    std::vector<double> all(p.size());
+    for (size_t i = 0; i < p.size(); ++i) {
+        cv::Vec6d z, zx, zy;
+        terms(p[i], z, zx, zy);
+        const double g2 = std::max(1e-12, zx.dot(v) * zx.dot(v) + zy.dot(v) * zy.dot(v));
+        all[i] = z.dot(v) / std::sqrt(g2) * s;
+    }
+    f = classified(all, scale_floor_px);
+    if (use) {
+        double ss = 0;
+        for (size_t i = 0; i < p.size(); ++i) {
+            if (!(*use)[i]) f.inlier[i] = 0;
+            if (f.inlier[i]) ss += all[i] * all[i];
+        }
+        f.inliers = static_cast<int>(std::count(f.inlier.begin(), f.inlier.end(), 1));
+        f.rms = f.inliers ? std::sqrt(ss / f.inliers) : 0;
+        f.ok = f.inliers >= 5;
+    }
+    e = out;
+    return f;
 }
 
 struct StrongEdge {
@@ -311,17 +392,18 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     }
     best = from_level(best, s0);
 
-    // Up the pyramid: each level's search band covers the previous level's error.
-    RobustFit f;
-    std::vector<cv::Point2d> pts;
-    for (size_t k = 1; k < scales.size(); ++k) {
+    // Up the pyramid to the last level below full resolution: each level's search band
+    // covers the previous level's error.
+    double last_scale = s0;
+    for (size_t k = 1; k + 1 < scales.size(); ++k) {
         const double s = scales[k];
-        const cv::Mat img = k + 1 == scales.size() ? rgb8 : level_image(s);
+        const cv::Mat img = level_image(s);
         const LinearImage lin(img, o.response);
         BallCircle c = to_level(best, s);
         const double band = std::min(29.0, 2.5 * s / scales[k - 1] + 1);
+        bool ok = false;
         for (int pass = 0; pass < 5; ++pass) {
-            pts.clear();
+            std::vector<cv::Point2d> pts;
             // Wide: the strongest edge (Outermost would take background edges outside the
             // ball); narrow: the outermost strong one (the rim, not the mirrored detail inside).
             if (pass == 0)
@@ -329,73 +411,99 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             else
                 for (const RimEdge& e : find_rim_edges(lin, circle_outline(c, samples_for(c.r)), rim_band(c.r))) pts.push_back(e.point);
             BallCircle fitted = c;
-            RobustFit g = fit_circle(pts, fitted, 0.3);
+            const RobustFit g = fit_circle(pts, fitted, 0.3);
             if (!g.ok) break;
             const double moved = std::hypot(fitted.cx - c.cx, fitted.cy - c.cy) + std::fabs(fitted.r - c.r);
             c = fitted;
-            f = g;
+            ok = true;
             if (pass > 0 && moved < 0.02) break;
         }
+        if (!ok) break;  // the full resolution's wider band takes over from the last level that fitted
         best = from_level(c, s);
+        last_scale = s;
     }
-    if (!f.ok) {
-        res.why = "too few rim edges at full resolution";
+
+    // Full resolution: the rim measured by the sphere stage (measure_rim: polarity-free edges,
+    // the outermost circle most directions support, occluded arcs left out), through the camera
+    // or, with none, through a virtual far pinhole (its outline a circle to 1e-5 of the radius).
+    const LinearImage lin(rgb8, o.response);
+    const CameraModel far(
+        "LENSMODEL_PINHOLE", {kVirtualFocalRadii * std::max(W, H), kVirtualFocalRadii * std::max(W, H), best.cx, best.cy}, W, H);
+    const CameraModel& cam = camera ? *camera : far;
+    RimOptions ro;
+    ro.samples = std::clamp(samples_for(best.r), 96, 720);
+    ro.band_px = std::clamp(2.5 / last_scale + 1, 4.0, 40.0);
+    if (o.given) ro.band_px = std::max(ro.band_px, 6.0);  // a click a few pixels off
+    ro.radius_band_px = ro.band_px;
+    ro.fit_depth = true;
+    ro.min_inlier_fraction = 0.3;
+    ro.max_rms_px = std::max(1.5, 0.01 * best.r);
+    RimMeasurement m;
+    {
+        const Vec3 axis = normalized(cam.unproject(cv::Point2d(best.cx, best.cy)));
+        double alpha = 0;  // the mean angle from the centre's ray to four points of the circle
+        for (int k = 0; k < 4; ++k)
+            alpha += 0.25 * angle_between(axis, cam.unproject(cv::Point2d(best.cx + best.r * std::cos(k * kPi / 2),
+                                                                            best.cy + best.r * std::sin(k * kPi / 2))));
+        if (!(alpha > 0 && alpha < kPi / 2)) {
+            res.why = "the coarse circle is not in front of the camera";
+            return res;
+        }
+        m = measure_rim(cam, lin, axis * (1 / std::sin(alpha)), 1.0, ro);
+    }
+    if (!m.ok) {
+        res.why = "rim not measured at full resolution: " + m.why;
         return res;
     }
-    res.centre_px = cv::Point2d(best.cx, best.cy);
-    res.radius_px = best.r;
-    res.rim_rms_px = f.rms;
+    std::vector<cv::Point2d> pts;
+    for (const RimEdge& e : m.edges) pts.push_back(e.point);
+    const SphereOutline so = sphere_outline(cam, m.center_c, 1.0, 360);
+    if (!so.valid) {
+        res.why = "the fitted sphere is not in front of the camera";
+        return res;
+    }
     res.edges = static_cast<int>(pts.size());
-    res.inliers = f.inliers;
     res.edges_px = pts;
-    res.edge_inlier = f.inlier;
-    res.outline_px = circle_outline(best, 360);
-
+    res.edge_inlier = m.inlier;
+    res.inliers = m.inliers;
+    res.rim_rms_px = m.rms_px;
     if (camera) {
-        // The exact outline: the tangent cone through the lens model, refined on the rim.
-        std::vector<cv::Point2d> q = pts;
-        Vec3 axis = camera->unproject(res.centre_px);
-        double alpha = 0;
-        std::vector<Vec3> rays(q.size());
-        camera->unproject(q.data(), q.size(), rays.data());
-        for (const Vec3& r : rays) alpha += angle_between(r, axis) / rays.size();
-        RobustFit g = fit_cone(rays, camera->focal_length_px(), axis, alpha);
-        if (g.ok) {
-            const SphereOutline so = sphere_outline(*camera, axis, std::sin(alpha), samples_for(best.r));
-            if (so.valid) {
-                const LinearImage lin(rgb8, o.response);
-                q.clear();
-                for (const RimEdge& e : find_rim_edges(lin, so.outline_px, rim_band(best.r))) q.push_back(e.point);
-                rays.resize(q.size());
-                camera->unproject(q.data(), q.size(), rays.data());
-                RobustFit h = fit_cone(rays, camera->focal_length_px(), axis, alpha);
-                if (h.ok) g = h;
-                else q = pts;
-            }
-        }
-        if (!g.ok) {
-            res.why = "the rim does not fit the outline of a sphere through this camera";
-            return res;
-        }
-        const SphereOutline so = sphere_outline(*camera, axis, std::sin(alpha), 360);
-        if (!so.valid) {
-            res.why = "the fitted sphere is not in front of the camera";
-            return res;
-        }
-        res.axis_c = axis;
-        res.angular_radius_rad = alpha;
+        // The exact outline: the tangent cone through the lens model.
+        res.axis_c = normalized(m.center_c);
+        res.angular_radius_rad = std::asin(std::min(1.0, 1.0 / cv::norm(m.center_c)));
         res.centre_px = so.outline_center_px;
         res.radius_px = so.radius_px;
-        res.rim_rms_px = g.rms;
-        res.edges = static_cast<int>(q.size());
-        res.inliers = g.inliers;
-        res.edges_px = q;
-        res.edge_inlier = g.inlier;
         res.outline_px = so.outline_px;
+    } else {
+        // No camera: the imaged outline is an ellipse off-axis (an unknown lens's perspective),
+        // fitted to the rim points measure_rim kept, then to the outermost strong edges around
+        // it in a shrinking band (the ellipse's ends may lie beyond the circle's fine band).
+        Ellipse e{so.outline_center_px, so.radius_px, so.radius_px, 0};
+        RobustFit g = fit_ellipse(pts, &m.inlier, e, 0.3);
+        if (!g.ok) {
+            res.why = "the rim points do not fit an ellipse";
+            return res;
+        }
+        for (double band : {3.0, 2.0, rim_band(e.b)}) {
+            std::vector<cv::Point2d> q;
+            for (const RimEdge& r : find_rim_edges(lin, ellipse_outline(e, ro.samples), band)) q.push_back(r.point);
+            Ellipse next = e;
+            const RobustFit h = fit_ellipse(q, nullptr, next, 0.3);
+            if (!h.ok || next.a > 1.3 * e.a || next.b < 0.75 * e.b) break;  // keep the last good ellipse
+            e = next, g = h, pts = q;
+        }
+        res.centre_px = e.centre;
+        res.radius_px = std::sqrt(e.a * e.b);
+        res.rim_rms_px = g.rms;
+        res.edges = static_cast<int>(pts.size());
+        res.edges_px = pts;
+        res.edge_inlier = g.inlier;
+        res.inliers = g.inliers;
+        res.outline_px = ellipse_outline(e, 360);
     }
-    const int samples = samples_for(res.radius_px);
+    const int samples = ro.samples;
     if (res.inliers < std::max(12, samples / 4)) {
-        res.why = "only " + std::to_string(res.inliers) + " rim edges fit a circle (of " + std::to_string(samples) + " searched)";
+        res.why = "only " + std::to_string(res.inliers) + " rim edges fit the outline (of " + std::to_string(samples) + " searched)";
         return res;
     }
     if (res.rim_rms_px > std::max(1.5, 0.01 * res.radius_px)) {

@@ -32,6 +32,11 @@ namespace fs = std::filesystem;
 constexpr double kFarAngularRadius = 1e-4;
 // The virtual rig's sphere: any radius gives the same map (only the angular radius counts).
 constexpr double kVirtualRadius = 0.05;
+// What the alignment of two sets masks in each (occluder_mask), in ball radii on the image:
+// the photographer and camera mirrored around the centre, a stand or hand below it.
+// Two groups of one --images are two views when their maps are turned by more than this.
+constexpr double kMinViewTurnDeg = 15;
+constexpr double kPhotographerRadii = 0.3, kStandTopRadii = 0.6, kStandHalfWidthRadii = 0.3;
 
 std::string lower(std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -175,7 +180,7 @@ SetMap merge_set(std::vector<Image>& images, int set, const Response& response, 
     std::vector<CameraModel> cameras;
     for (Image& im : images) {
         if (im.set != set || !im.report.used) continue;
-        m.bracket.push_back({im.photo.rgb8, im.report.exposure_s, im.report.gain});
+        m.bracket.push_back({im.photo.rgb8, im.report.exposure_s, im.report.gain, im.photo.linear16});
         poses.push_back(im.pose);
         cameras.push_back(*im.camera);
     }
@@ -200,43 +205,84 @@ Mat3 rotation_xyz(double ax, double ay, double az) {
     return R;
 }
 
+// Where a set's map must not be matched on the other's: the photographer (mirrored around the
+// ball's centre) and the stand (below it). A direction d of W (before the user's turn Q) is
+// seen on the ball where its normal is n ∝ d - y (the view along +y), at (n.x, n.z) ball radii
+// right of and above the centre of the image. 1: usable, 0: masked.
+cv::Mat occluder_mask(int h, const Mat3& Q) {
+    cv::Mat m(h, 2 * h, CV_32FC3, cv::Scalar::all(1));
+    for (int v = 0; v < h; ++v)
+        for (int u = 0; u < 2 * h; ++u) {
+            const Vec3 n = normalized(Q.t() * envmap_direction(u, v, 2 * h, h) - Vec3(0, 1, 0));
+            const bool photographer = std::hypot(n[0], n[2]) < kPhotographerRadii;
+            const bool stand = n[2] < -kStandTopRadii && std::fabs(n[0]) < kStandHalfWidthRadii;
+            if (photographer || stand) m.at<cv::Vec3f>(v, u) = cv::Vec3f(0, 0, 0);
+        }
+    return m;
+}
+
 // Rotation Q (x_a = Q x_b) that best aligns the second set's map b with a on their overlap:
-// log-luminance difference, confidence-weighted: on 64x32 maps a search over the azimuth
-// and the tilt about +x every 10 deg, then coordinate descent on three angles on 256x128 maps.
-Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, double& residual, double& overlap_sr) {
+// log-luminance differences (less their mean: the sets' exposures may differ) under a robust
+// (Geman-McClure) loss, weighted by both confidences, the blind spots (confidence < 0.5), the
+// photographer and the stand masked in both (occluder_mask). On 64x32 maps a search over the
+// azimuth and the tilt about +x every 10 deg, then coordinate descent on three angles on
+// 128-row maps, then on the maps themselves.
+Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, const Mat3& user_Q, double& residual, double& overlap_sr) {
     int h = 32, w = 64;
-    cv::Mat ea, eb, ca, cb;
+    cv::Mat la, lb, ca, cb;
     auto level = [&](int rows) {
         h = std::min(rows, a.env.rows);
         w = 2 * h;
-        ea = envmap_resample(a.env, h);
-        eb = envmap_resample(b.env, h);
-        ca = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, a.confidence), c3); return c3; }(), h);
-        cb = envmap_resample([&] { cv::Mat c3; cv::merge(std::vector<cv::Mat>(3, b.confidence), c3); return c3; }(), h);
+        const cv::Mat mask = occluder_mask(h, user_Q);
+        auto confidence = [&](const cv::Mat& c) {
+            cv::Mat c3;
+            cv::merge(std::vector<cv::Mat>(3, c), c3);
+            return cv::Mat(envmap_resample(c3, h).mul(mask));
+        };
+        auto log_luminance = [&](const cv::Mat& env) {
+            const cv::Mat e = envmap_resample(env, h);
+            cv::Mat l(h, w, CV_32FC3);
+            for (int v = 0; v < h; ++v)
+                for (int u = 0; u < w; ++u) l.at<cv::Vec3f>(v, u) = cv::Vec3f::all(std::log(1e-4f + luminance(e.at<cv::Vec3f>(v, u))));
+            return l;
+        };
+        la = log_luminance(a.env), lb = log_luminance(b.env);
+        ca = confidence(a.confidence), cb = confidence(b.confidence);
     };
-    level(32);
+    const double sigma = 0.25;  // log-luminance: differences well beyond it count as outliers
     auto cost = [&](const Mat3& Q, double* sr) {
-        double s = 0, ws = 0, area = 0;
+        std::vector<cv::Vec3d> pairs;  // difference, weight, solid angle
         for (int v = 0; v < h; ++v) {
             const double omega = envmap_texel_solid_angle(v, w, h);
             for (int u = 0; u < w; ++u) {
                 const float wa = ca.at<cv::Vec3f>(v, u)[0];
                 if (wa < 0.5f) continue;
-                const Vec3 d = envmap_direction(u, v, w, h);
-                const Vec3 db = Q.t() * d;
+                const Vec3 db = Q.t() * envmap_direction(u, v, w, h);
                 const float wb = envmap_bilinear(cb, db)[0];
                 if (wb < 0.5f) continue;
-                const double la = std::log(1e-4 + luminance(ea.at<cv::Vec3f>(v, u)));
-                const double lb = std::log(1e-4 + luminance(envmap_bilinear(eb, db)));
-                const double wt = wa * wb * omega;
-                s += wt * (la - lb) * (la - lb);
-                ws += wt;
-                area += omega;
+                pairs.push_back({la.at<cv::Vec3f>(v, u)[0] - envmap_bilinear(lb, db)[0], wa * wb * omega, omega});
             }
         }
+        double ws = 0, mean = 0, area = 0;
+        for (const cv::Vec3d& p : pairs) ws += p[1], mean += p[1] * p[0], area += p[2];
         if (sr) *sr = area;
-        return ws > 0.05 ? s / ws : 1e9;  // too little overlap: no alignment
+        if (ws < 0.05) return 1e9;  // too little overlap: no alignment
+        mean /= ws;
+        // The offset again without the outliers' pull (weights of the robust loss).
+        double m2 = 0, w2 = 0;
+        for (const cv::Vec3d& p : pairs) {
+            const double e = p[0] - mean, k = p[1] / ((1 + e * e / (sigma * sigma)) * (1 + e * e / (sigma * sigma)));
+            m2 += k * p[0], w2 += k;
+        }
+        if (w2 > 0) mean = m2 / w2;
+        double s = 0;
+        for (const cv::Vec3d& p : pairs) {
+            const double e2 = (p[0] - mean) * (p[0] - mean);
+            s += p[1] * e2 / (e2 + sigma * sigma);
+        }
+        return s / ws;
     };
+    level(32);
     double best = 1e18, bx = 0, by = 0, bz = 0;
     for (int k = 0; k < 36; ++k)
         for (int t = -3; t <= 3; ++t) {
@@ -244,21 +290,26 @@ Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, do
             const double c = cost(rotation_xyz(tilt, 0, az), nullptr);
             if (c < best) best = c, bx = tilt, bz = az;
         }
-    level(128);  // the descent on finer maps: a 64-row texel is 2.8 deg
-    best = cost(rotation_xyz(bx, by, bz), nullptr);
-    for (double step = deg2rad(4); step > deg2rad(0.05); step *= 0.5) {
-        bool moved = true;
-        while (moved) {
-            moved = false;
-            for (int axis = 0; axis < 3; ++axis)
-                for (int sgn = -1; sgn <= 1; sgn += 2) {
-                    double x = bx, y = by, z = bz;
-                    (axis == 0 ? x : axis == 1 ? y : z) += sgn * step;
-                    const double c = cost(rotation_xyz(x, y, z), nullptr);
-                    if (c < best - 1e-12) best = c, bx = x, by = y, bz = z, moved = true;
-                }
+    auto descend = [&](double from_deg, double to_deg) {
+        best = cost(rotation_xyz(bx, by, bz), nullptr);
+        for (double step = deg2rad(from_deg); step > deg2rad(to_deg); step *= 0.5) {
+            bool moved = true;
+            while (moved) {
+                moved = false;
+                for (int axis = 0; axis < 3; ++axis)
+                    for (int sgn = -1; sgn <= 1; sgn += 2) {
+                        double x = bx, y = by, z = bz;
+                        (axis == 0 ? x : axis == 1 ? y : z) += sgn * step;
+                        const double c = cost(rotation_xyz(x, y, z), nullptr);
+                        if (c < best - 1e-12) best = c, bx = x, by = y, bz = z, moved = true;
+                    }
+            }
         }
-    }
+    };
+    level(64);
+    descend(8, 0.5);
+    level(a.env.rows);  // the maps' own texels for the last degrees
+    descend(1, 0.02);
     const Mat3 Q = rotation_xyz(bx, by, bz);
     residual = std::sqrt(cost(Q, &overlap_sr));
     return Q;
@@ -383,14 +434,15 @@ BallPhoto load_photo(const std::string& path) {
     } else if (!p.linear_source) {
         rgb.convertTo(p.rgb8, CV_8U, 1.0 / 257);  // 16-bit codes of the same curve
     } else {
-        // RAW: linear sensor data, encoded through the sRGB curve (whose inverse the merge
-        // applies exactly): 8-bit sRGB keeps ~0.4% steps where linear 8-bit would lose the darks.
+        // RAW: linear sensor data, kept for the merge's values; its encoding through the sRGB
+        // curve for the search and the merge's weights (8-bit sRGB keeps the darks' edges).
         static const std::vector<uint8_t> lut = [] {
             std::vector<uint8_t> t(65536);
             Response srgb;
             for (int v = 0; v < 65536; ++v) t[v] = cv::saturate_cast<uint8_t>(255 * srgb.to_code(v / 65535.0) + 0.5);
             return t;
         }();
+        p.linear16 = rgb;
         p.rgb8.create(rgb.size(), CV_8UC3);
         for (int y = 0; y < rgb.rows; ++y) {
             const uint16_t* s = rgb.ptr<uint16_t>(y);
@@ -434,6 +486,22 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
         images.push_back(std::move(im));
     }
     set_exposures(images, o);
+    // Two views in one --images: a bracket's exposures do not repeat, so where they start
+    // again a second view may begin; the alignment decides (the rotation between the groups'
+    // maps: a second view is turned by more than kMinViewTurnDeg, one view's shake by less).
+    size_t split_at = 0;
+    if (o.back_images.empty() && images.size() >= 2) {
+        for (size_t i = 1; i < images.size() && !split_at; ++i)
+            for (size_t j = 0; j < i; ++j) {
+                const double a = images[i].report.exposure_s * images[i].report.gain, b = images[j].report.exposure_s * images[j].report.gain;
+                if (std::fabs(a - b) <= 1e-3 * std::max(a, b)) {
+                    split_at = i;
+                    break;
+                }
+            }
+        for (size_t i = split_at; split_at && i < images.size(); ++i) images[i].set = images[i].report.set = 1;
+    }
+    const bool second_view = !o.back_images.empty() || split_at > 0;
 
     bool any_linear = false, all_linear = true;
     for (const Image& im : images) {
@@ -448,7 +516,7 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
         response = parse_response(o.response, recover);
         rep.response_source = recover ? "recovered from the bracket (Debevec-Malik, the ball's pixels)" : "--response " + o.response;
     } else if (all_linear) {
-        rep.response_source = "RAW: linear sensor data";
+        rep.response_source = "RAW: linear sensor data, merged at 16 bits";
     } else {
         // Cameras and phones write sRGB; recovering the curve from a few hundred ball pixels is
         // asked for (--response recover), not assumed.
@@ -566,22 +634,36 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
     SetMap front = merge_set(images, 0, response, o);
     DirectionMergeResult result = front.merged;
     rep.blind_spot = "empty (zero confidence)";
-    if (!o.back_images.empty()) {
+    if (second_view) {
         progress(0.8, "align the second set");
         SetMap back = merge_set(images, 1, response, o);
         double residual = 0, overlap = 0;
-        const Mat3 Qab = align_maps(front.merged, back.merged, residual, overlap);
-        if (overlap < 0.3) {
+        const Mat3 Qab = align_maps(front.merged, back.merged, Q, residual, overlap);
+        cv::Matx31d turn;
+        cv::Rodrigues(Qab, turn);
+        const double turn_deg = rad2deg(cv::norm(turn));
+        if (split_at > 0 && (overlap < 0.3 || turn_deg < kMinViewTurnDeg)) {
+            // The repeated exposures were one view after all: one set.
+            for (Image& im : images) im.set = im.report.set = 0;
+            front = merge_set(images, 0, response, o);
+            result = front.merged;
+            rep.views = "one view (the exposures repeat from " + fs::path(images[split_at].report.file).filename().string() +
+                        ", but that group's map is turned only " + std::to_string(turn_deg).substr(0, 4) + " deg from the first's)";
+        } else if (overlap < 0.3) {
             rep.blind_spot = "empty (zero confidence): the second set's map overlaps the first on only " + std::to_string(overlap) + " sr";
         } else {
+            if (split_at > 0)
+                rep.views = "two views detected in --images: the exposures repeat from " +
+                            fs::path(images[split_at].report.file).filename().string() + " on, and that group's map is turned " +
+                            std::to_string(turn_deg).substr(0, 5) + " deg from the first's";
             rep.back_rotation = Qab;
             rep.back_alignment_residual = residual;
-            // The second set rotated into W, merged by confidence.
+            // The second set rotated into W, merged by confidence; where one set shows its
+            // photographer or stand (occluder_mask) the other's view is taken.
             const int H = result.env.rows, W = result.env.cols;
+            const cv::Mat mask = occluder_mask(H, Q);
             cv::Mat c3b;
             cv::merge(std::vector<cv::Mat>(3, back.merged.confidence), c3b);
-            cv::Mat clip_b;
-            back.merged.clipped.convertTo(clip_b, CV_32F);
             for (int v = 0; v < H; ++v)
                 for (int u = 0; u < W; ++u) {
                     const Vec3 db = Qab.t() * envmap_direction(u, v, W, H);
@@ -593,17 +675,20 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
                     const cv::Point2d t = envmap_texel(db, W, H);
                     const uint8_t kb = back.merged.clipped.at<uint8_t>(std::clamp(static_cast<int>(t.y), 0, H - 1),
                                                                       (static_cast<int>(t.x) % W + W) % W);
-                    ea = (ca * ea + cb * eb) / (ca + cb);
+                    const float wa = ca * (mask.at<cv::Vec3f>(v, u)[0] > 0.5f ? 1.f : 1e-3f);
+                    const float wb = cb * (envmap_bilinear(mask, db)[0] > 0.5f ? 1.f : 1e-3f);
+                    ea = (wa * ea + wb * eb) / (wa + wb);
                     if (ca <= 0) result.clipped.at<uint8_t>(v, u) = kb;
                     ca = std::max(ca, cb);
                 }
-            double a = 0;
-            for (int v = 0; v < H; ++v) a += cv::countNonZero(result.confidence.row(v) > 0) * envmap_texel_solid_angle(v, W, H);
             rep.blind_spot = "filled from the second set (aligned by rotation on " + std::to_string(overlap).substr(0, 4) +
-                             " sr of overlap, RMS log-luminance " + std::to_string(residual).substr(0, 5) + ")";
-            (void)a;
+                             " sr of overlap, the photographer and the stand masked in both; robust log-luminance residual " +
+                             std::to_string(residual).substr(0, 5) + ")";
         }
     }
+
+    // The summary line says how the sets were formed (the ABI and the CLI print blind_spot).
+    if (!rep.views.empty()) rep.blind_spot += "; " + rep.views;
 
     const int H = result.env.rows, W = result.env.cols;
     double seen = 0;
@@ -649,6 +734,7 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
     j["mapping"] = rep.mapping;
     j["response"] = rep.response_source;
     j["blind_spot"] = rep.blind_spot;
+    j["views"] = rep.views.empty() ? "as given" : rep.views;
     j["coverage"] = rep.coverage;
     j["clipped_texels"] = rep.clipped_texels;
     j["clipped_solid_angle_sr"] = rep.clipped_solid_angle_sr;

@@ -121,6 +121,57 @@ TEST(BallFind, HandCutCropsTheBallNearlyFills) {
     }
 }
 
+// Photographers' sizes: a 12-Mpx photo with a large ball 20 deg off-axis (an ellipse 6% longer
+// than wide), the same cut to a crop the ball nearly fills (4 px of margin), and a 50-Mpx full
+// scene with the ball 2% of the width across: the coarse search on the downscaled image finds
+// it, the refinement at full resolution fits it.
+TEST(BallFind, TwelveAndFiftyMegapixelPhotosAndABigCrop) {
+    struct Big {
+        int width, height;
+        double radius_frac, off_axis_deg;
+        const char* hdri;
+    };
+    int seed = 50;
+    for (const Big b : {Big{4000, 3000, 0.15, 20, "sunset"}, Big{8660, 5774, 0.01, 10, "courtyard"}}) {
+        const CameraModel cam = CameraModel::pinhole_from_fov(b.width, b.height, 60);
+        StudioOptions so = studio_options(fixtures::hdri(b.hdri));
+        so.supersampling = 1;  // 12 and 50 Mpx: the pixels are small against the ball
+        const Studio studio(so, cam);
+        const Rig& rig = studio.options().rig;
+        const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, b.radius_frac), 0, 15, b.off_axis_deg),
+                             studio.suggested_exposure(), ++seed, Realism{});
+        ASSERT_TRUE(s.outline.inside_frame);
+        const cv::Point2d t = s.outline.outline_center_px;
+        const BallFit far = find_ball(s.rgb8, nullptr), persp = find_ball(s.rgb8, &cam);
+        ASSERT_TRUE(far.found) << b.width << "x" << b.height << ": " << far.why;
+        ASSERT_TRUE(persp.found) << b.width << "x" << b.height << ": " << persp.why;
+        const BallCircle h = hough_circle(s.rgb8);
+        std::printf("%dx%d, ball r %.0f px %.0f deg off-axis: ellipse fit centre %.3f px radius %+.3f px | cone fit centre %.3f px "
+                    "radius %+.3f px | HoughCircles centre %.2f px radius %+.2f px\n",
+                    b.width, b.height, s.outline.radius_px, b.off_axis_deg, cv::norm(far.centre_px - t), far.radius_px - s.outline.radius_px,
+                    cv::norm(persp.centre_px - t), persp.radius_px - s.outline.radius_px, std::hypot(h.cx - t.x, h.cy - t.y),
+                    h.r > 0 ? h.r - s.outline.radius_px : 0.0);
+        // Sub-pixel with and without a camera (tolerances just above the measured, printed above).
+        EXPECT_LT(cv::norm(far.centre_px - t), 0.6);
+        EXPECT_LT(std::fabs(far.radius_px - s.outline.radius_px), 0.6);
+        EXPECT_LT(cv::norm(persp.centre_px - t), 0.6);
+        EXPECT_LT(std::fabs(persp.radius_px - s.outline.radius_px), 0.6);
+        if (b.width != 4000) continue;
+        // The crop: the ball's bounding box and 4 px, no camera (its principal point is lost).
+        const cv::Rect2d bb = s.outline.bounds_px;
+        const cv::Rect roi(static_cast<int>(bb.x) - 4, static_cast<int>(bb.y) - 4, static_cast<int>(bb.width) + 9,
+                           static_cast<int>(bb.height) + 9);
+        const cv::Mat crop = s.rgb8(roi).clone();
+        const BallFit c = find_ball(crop, nullptr);
+        ASSERT_TRUE(c.found) << "crop: " << c.why;
+        const double e = cv::norm(c.centre_px + cv::Point2d(roi.tl()) - t);
+        std::printf("  its crop %dx%d: ellipse fit centre %.3f px radius %+.3f px\n", crop.cols, crop.rows, e,
+                    c.radius_px - s.outline.radius_px);
+        EXPECT_LT(e, 0.6);
+        EXPECT_LT(std::fabs(c.radius_px - s.outline.radius_px), 0.6);
+    }
+}
+
 TEST(BallFind, GivenCircleIsRefinedAndAnEmptyImageIsNotABall) {
     const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
     const Studio studio(studio_options(fixtures::hdri("forest")), cam);
@@ -304,9 +355,34 @@ TEST(BallBack, SecondSideFillsTheBlindSpot) {
     EXPECT_NE(two.blind_spot.find("filled"), std::string::npos);
     EXPECT_GT(two.coverage, one.coverage);
     EXPECT_GT(two.coverage, 0.999);
-    // Measured 6.6 deg: the log-luminance alignment on the overlap is coarse (its residual
-    // stays ~1.0); bounded here so that a regression shows.
-    EXPECT_LT(rot_err, 8.0);
+    // The robust alignment with the occluders masked (measured: see the printout).
+    EXPECT_LT(rot_err, 1.0);
+
+    // Both views in one --images (the exposure repeats): found to be two by their rotation.
+    BallOptions one_list = o;
+    one_list.images = {o.images[0], o.back_images[0]};
+    one_list.back_images.clear();
+    const BallReport detected = process_ball(one_list, dir + "/detected");
+    cv::Rodrigues(detected.back_rotation * truth.t(), rv);
+    std::printf("one --images of both views: %s; rotation %.2f deg off the truth\n", detected.blind_spot.c_str(),
+                rad2deg(cv::norm(rv)));
+    EXPECT_NE(detected.views.find("two views detected"), std::string::npos) << detected.views;
+    EXPECT_NE(detected.blind_spot.find("filled"), std::string::npos);
+    EXPECT_LT(rad2deg(cv::norm(rv)), 1.0);
+    EXPECT_GT(detected.coverage, 0.999);
+    ASSERT_EQ(detected.images.size(), 2u);
+    EXPECT_EQ(detected.images[1].set, 1);
+
+    // Two shots of one side at one exposure (0.5 deg of shake): one view, merged as one set.
+    std::mt19937 rng(3);
+    const Shot again = shoot(studio, camera_pose(rig, D, -90, 10, 0, 0.5, &rng), studio.suggested_exposure(), 33, r);
+    one_list.images = {o.images[0], write_png(again.rgb8, dir + "/again.png")};
+    one_list.exposures_s = {front.exposure_s, again.exposure_s};
+    const BallReport same = process_ball(one_list, dir + "/same");
+    std::printf("two shots of one side: %s\n", same.blind_spot.c_str());
+    EXPECT_NE(same.views.find("one view"), std::string::npos) << same.views;
+    EXPECT_EQ(same.blind_spot.rfind("empty (zero confidence)", 0), 0u) << same.blind_spot;
+    EXPECT_EQ(same.images[1].set, 0);
 }
 
 TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
@@ -394,6 +470,49 @@ TEST(BallFormats, JpegWithExifAndDngBracket) {
         // (measured DNG 0.122).
         EXPECT_LT(median(rel), 0.15) << name;
     }
+}
+
+// RAW keeps its 16 bits through the merge: one dark DNG exposure (most of the ball in the
+// bottom 1/100 of the sensor's range) against the same data as 8-bit sRGB codes in a PNG,
+// through the same camera; no post or photographer, so the truth is what the ball shows.
+TEST(BallFormats, DngIsMergedAtSixteenBits) {
+    const std::string dir = fixtures::scratch("ball_dng16");
+    const CameraModel cam = CameraModel::pinhole_from_fov(1200, 900, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("courtyard")), cam);
+    const Rig& rig = studio.options().rig;
+    const Pose T = camera_pose(rig, distance_for(cam, rig, 0.15), 0, 15, 0);
+    const cv::Mat L = studio.render_radiance(T);
+    const Vec3 center_c = T.to_camera(rig.sphere_center_m);
+    const double t = studio.suggested_exposure() / 128;
+    cv::Mat linear16(L.size(), CV_16UC3);
+    L.convertTo(linear16, CV_16UC3, 65535 * t);  // saturating, as a sensor
+    PhotoMetadata m;
+    m.exposure_s = t;
+    write_dng(dir + "/dark.dng", linear16, m);
+    const BallPhoto raw = load_photo(dir + "/dark.dng");
+    ASSERT_FALSE(raw.linear16.empty());
+    EXPECT_EQ(cv::norm(raw.linear16, linear16, cv::NORM_INF), 0);  // the DNG round trip is lossless
+    save_image(raw.rgb8, dir + "/dark8.png");
+    const cv::Mat truth = truth_in_w(studio.truth_environment(256), T, center_c, 64);
+    double medians[2];
+    for (int k = 0; k < 2; ++k) {
+        BallOptions o;
+        o.images = {k == 0 ? dir + "/dark.dng" : dir + "/dark8.png"};
+        o.exposures_s = {t};
+        o.fov_deg = kFovDeg;
+        o.env_height = 64;
+        if (k == 1) o.response = "srgb";  // the PNG holds the sRGB encoding of the same data
+        const std::string out = dir + (k == 0 ? "/out16" : "/out8");
+        const BallReport rep = process_ball(o, out);
+        ASSERT_TRUE(rep.images[0].used) << rep.images[0].why;
+        const std::vector<double> rel = relative_errors(load_image(out + "/env.exr"), load_image(out + "/confidence.exr"), truth);
+        medians[k] = median(rel);
+        std::printf("dark exposure (1/128 of the suggested) %s (%s): relative radiance error median %.4f p95 %.4f\n",
+                    k == 0 ? "DNG, 16-bit linear" : "the same as 8-bit sRGB PNG", rep.response_source.c_str(), medians[k],
+                    percentile(rel, 0.95));
+    }
+    // Measured: see the printout; the 16-bit merge must beat the 8-bit codes of the same data.
+    EXPECT_LT(medians[0], medians[1]);
 }
 
 TEST(BallRefusals, EachNamesTheFileOrOption) {

@@ -19,6 +19,8 @@ void check(const std::vector<Exposure>& bracket, const MergeOptions& o, bool sam
         require(!same_size || bracket[j].frame.size() == bracket[0].frame.size(), at + ".frame: size differs from the first frame's");
         require(bracket[j].exposure_s > 0 && std::isfinite(bracket[j].exposure_s), at + ".exposure_s: must be > 0");
         require(bracket[j].gain > 0 && std::isfinite(bracket[j].gain), at + ".gain: must be > 0");
+        require(bracket[j].linear16.empty() || (bracket[j].linear16.type() == CV_16UC3 && bracket[j].linear16.size() == bracket[j].frame.size()),
+                at + ".linear16: must be 16-bit RGB of the frame's size");
     }
 }
 
@@ -117,7 +119,8 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
         u.min_cos_incidence = o.min_cos_incidence;
         u.threads = m.threads;
         u.want_codes = true;
-        const UnwrapResult f = unwrap(bracket[j].frame, cameras[j], rig, poses[j], u);
+        const UnwrapResult f = bracket[j].linear16.empty() ? unwrap(bracket[j].frame, cameras[j], rig, poses[j], u)
+                                                           : unwrap_linear16(bracket[j].linear16, bracket[j].frame, cameras[j], rig, poses[j], u);
         const float tw = static_cast<float>(m.exposure_weighting ? bracket[j].exposure_s * bracket[j].gain : 1.0);
         for (int v = 0; v < H; ++v) {
             const float* conf = f.confidence.ptr<float>(v);

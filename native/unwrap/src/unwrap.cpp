@@ -297,6 +297,17 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
     return sample_sphere(linear, roi.tl(), o.want_codes ? &frame : nullptr, camera, rig, T, o);
 }
 
+UnwrapResult unwrap_linear16(const cv::Mat& linear16, const cv::Mat& codes_rgb8, const CameraModel& camera, const Rig& rig,
+                             const Pose& T, const UnwrapOptions& o) {
+    require(linear16.type() == CV_16UC3, "frame: must be 16-bit linear RGB");
+    require(codes_rgb8.type() == CV_8UC3 && codes_rgb8.size() == linear16.size(), "codes: must be 8-bit RGB of the frame's size");
+    check_inputs(linear16, camera, rig, T, o);
+    const cv::Rect roi = sphere_roi(camera, rig, T, linear16.size());
+    cv::Mat linear;
+    linear16(roi).convertTo(linear, CV_32FC3, 1.0 / (65535.0 * o.exposure_s * o.gain));
+    return sample_sphere(linear, roi.tl(), o.want_codes ? &codes_rgb8 : nullptr, camera, rig, T, o);
+}
+
 UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera, const Rig& rig, const Pose& T,
                              const UnwrapOptions& o) {
     require(radiance.type() == CV_32FC3, "radiance: must be float RGB");

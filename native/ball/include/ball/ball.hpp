@@ -30,11 +30,13 @@ namespace pt {
 // ---------------------------------------------------------------- photos
 // One photograph as read_photo decodes it (imageio/photo.hpp), as 8-bit RGB codes: JPEG, PNG
 // and TIFF as stored (16-bit divided by 257, the same curve), camera RAW's linear data encoded
-// through the sRGB curve (linear_source; the merge inverts it exactly), and its EXIF.
+// through the sRGB curve (linear_source: for finding the ball and the merge's weights), and its
+// EXIF. RAW keeps its linear 16-bit data too: the merge takes the radiance from it.
 struct BallPhoto {
     std::string file;
     cv::Mat rgb8;              // CV_8UC3
     bool linear_source = false;  // RAW: the codes are the sRGB encoding of linear sensor data
+    cv::Mat linear16;          // RAW only: CV_16UC3 linear, 65535 the white level
     double exposure_s = 0;     // 0: unknown
     double iso = 0, f_number = 0, focal_mm = 0, focal_35mm = 0, sensor_width_mm = 0;  // 0: unknown
 };
@@ -72,8 +74,11 @@ struct BallFit {
 
 // Finds the ball: coarse candidates on a downscaled level (OpenCV's HoughCircles plus the
 // circle a crop's ball nearly fills), each scored by how much of a circle its rim edges make;
-// the best refined at full resolution on the outermost strong colour edges (find_rim_edges)
-// with a robust (Tukey) fit of a circle, or of the tangent cone through `camera`.
+// the best refined up the pyramid, then measured at full resolution by the sphere stage's
+// measure_rim (polarity-free edges, occluded arcs left out) through `camera` (the tangent
+// cone) or, with none, a virtual far pinhole; with no camera the outline is then fitted as an
+// ellipse (an off-axis ball through an unknown lens), centre_px its centre and radius_px
+// sqrt(a b), on the outermost strong edges around it (find_rim_edges), Tukey-weighted.
 BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFindOptions& options = {});
 
 // The baseline: OpenCV's HoughCircles on the full image, its strongest circle (r = 0: none).
@@ -82,7 +87,9 @@ BallCircle hough_circle(const cv::Mat& rgb8, double min_radius_frac = 0.008);
 // ---------------------------------------------------------------- the whole job
 struct BallOptions {
     std::vector<std::string> images;       // one set (a bracket), the ball seen from one side
-    std::vector<std::string> back_images;  // optional second set from another side: fills the blind spot
+    // Optional second set from another side: fills the blind spot. Without it, `images` whose
+    // exposures start again are tried as two views (BallReport::views).
+    std::vector<std::string> back_images;
     std::vector<double> exposures_s;       // per image of `images` then `back_images`; empty: EXIF
     std::vector<BallCircle> circles;       // none, one for all, or one per image
     std::string camera_path;               // .cameramodel (full frames of that size)
@@ -117,9 +124,12 @@ struct BallReport {
     double coverage = 0;          // fraction of the sphere of directions with confidence > 0
     int64_t clipped_texels = 0;   // clipped at every exposure: lower bounds
     double clipped_solid_angle_sr = 0;
-    std::string blind_spot;       // "empty (zero confidence)" or "filled from the second set"
+    std::string blind_spot;       // "empty (zero confidence)" or "filled from the second set ..."
+    // How the sets were formed: "" (as given), or whether one --images held two views (its
+    // exposures repeat, and the groups' maps are turned apart).
+    std::string views;
     Mat3 back_rotation = Mat3::eye();  // W of the second set to W of the first (when used)
-    double back_alignment_residual = 0;  // RMS log-luminance difference on the overlap
+    double back_alignment_residual = 0;  // robust (Geman-McClure, 0..1) log-luminance residual on the overlap
     Vec3 dominant_direction = Vec3(0, 0, 1);  // of the brightest light, W
     int light_count = 0;
 };

@@ -24,6 +24,10 @@ struct Exposure {
     cv::Mat frame;  // CV_8UC3
     double exposure_s = 0;
     double gain = 1;
+    // Optional, merge_directions: the frame's linear 16-bit data (CV_16UC3, camera RAW, 65535
+    // the white level) whose 8-bit encoding `frame` is: its values are merged at full precision
+    // (no response applies), `frame`'s codes give the weights and the clipping.
+    cv::Mat linear16;
 };
 
 // Debevec and Malik's hat over [low, high]: 0 at and beyond the ends, peak in the middle.

@@ -88,5 +88,11 @@ UnwrapResult unwrap(const cv::Mat& frame_rgb8, const CameraModel& camera, const 
 // HDR merge gives): response, exposure_s and gain of `options` are not used.
 UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera, const Rig& rig, const Pose& T_cm,
                              const UnwrapOptions& options);
+// The same for linear 16-bit data (CV_16UC3, 65535 the white level: camera RAW), sampled at
+// its full precision divided by exposure and gain (options.response is not used), and with
+// want_codes the codes of `codes_rgb8` (the same frame's 8-bit encoding, its size) for the
+// merge's weights and clipping.
+UnwrapResult unwrap_linear16(const cv::Mat& linear16, const cv::Mat& codes_rgb8, const CameraModel& camera, const Rig& rig,
+                             const Pose& T_cm, const UnwrapOptions& options);
 
 }  // namespace pt
