@@ -9,12 +9,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace pt {
 namespace {
 
 // The far camera's virtual pinhole for measure_rim: focal length this many image sizes.
 constexpr double kVirtualFocalRadii = 100;
+// The F statistic above which the ellipse is taken over the circle (2 more parameters).
+constexpr double kEllipseSignificance = 20;
 
 std::vector<cv::Point2d> circle_outline(const BallCircle& c, int n) {
     std::vector<cv::Point2d> p(n);
@@ -122,6 +126,51 @@ std::vector<cv::Point2d> ellipse_outline(const Ellipse& e, int n) {
     return p;
 }
 
+std::vector<cv::Point2d> ellipse_normals(const Ellipse& e, int n) {
+    std::vector<cv::Point2d> d(n);
+    const double c = std::cos(e.angle), s = std::sin(e.angle);
+    for (int i = 0; i < n; ++i) {
+        const double t = 2 * kPi * i / n, u = std::cos(t) / e.a, v = std::sin(t) / e.b, k = 1 / std::hypot(u, v);
+        d[i] = cv::Point2d((c * u - s * v) * k, (s * u + c * v) * k);
+    }
+    return d;
+}
+
+// Signed distance of p outside e along the ray from its centre (exact on a circle, close on
+// the near-circles of a ball's outline).
+double ellipse_distance(const Ellipse& e, const cv::Point2d& p) {
+    const cv::Point2d d = p - e.centre;
+    const double c = std::cos(e.angle), s = std::sin(e.angle);
+    const double u = (c * d.x + s * d.y) / e.a, v = (-s * d.x + c * d.y) / e.b;
+    const double rho = std::hypot(u, v);
+    return rho > 1e-12 ? cv::norm(d) * (1 - 1 / rho) : -std::sqrt(e.a * e.b);
+}
+
+// A level of scale s maps x to (x + 0.5) s - 0.5 (pixel centres at integers).
+Ellipse scaled(const Ellipse& e, double s) {
+    return {cv::Point2d((e.centre.x + 0.5) * s - 0.5, (e.centre.y + 0.5) * s - 0.5), e.a * s, e.b * s, e.angle};
+}
+
+// With no camera: a virtual pinhole in which a sphere's outline is `e`. An off-axis ball's
+// ellipse is longer along the line from the principal point by 1 / cos(off-axis angle), so
+// with the principal point at the image's centre the focal length is d / tan(acos(b / a)), d
+// the ellipse centre's distance from it. When that does not hold (a near-circle, the major axis
+// not toward the centre: a crop), a far pinhole (focal length kVirtualFocalRadii image sizes,
+// its outline a circle to 1e-5 of the radius) centred on the ball.
+CameraModel virtual_camera(const Ellipse& e, int W, int H) {
+    const cv::Point2d pp(0.5 * (W - 1), 0.5 * (H - 1));
+    const cv::Point2d d = e.centre - pp;
+    const double dist = cv::norm(d);
+    const double theta = std::acos(std::clamp(e.b / e.a, 0.0, 1.0));
+    const double along = dist > 0 ? std::fabs(d.x * std::cos(e.angle) + d.y * std::sin(e.angle)) / dist : 0;
+    if (theta > deg2rad(4) && along > std::cos(deg2rad(15)) && dist > e.a) {
+        const double f = dist / std::tan(theta);
+        if (f > 0.2 * std::max(W, H) && f < 20.0 * std::max(W, H)) return CameraModel("LENSMODEL_PINHOLE", {f, f, pp.x, pp.y}, W, H);
+    }
+    const double f = kVirtualFocalRadii * std::max(W, H);
+    return CameraModel("LENSMODEL_PINHOLE", {f, f, e.centre.x, e.centre.y}, W, H);
+}
+
 // The conic A x^2 + B xy + C y^2 + D x + E y + F = 0 (coordinates centred on c0, scaled by s)
 // as an ellipse in pixels; false if it is none.
 bool conic_to_ellipse(const cv::Vec6d& q, const cv::Point2d& c0, double s, Ellipse& e) {
@@ -226,14 +275,15 @@ struct StrongEdge {
     double strength;
 };
 
-// The strongest colour edge across a circle at n points, within +-range px of it.
-// The window shrinks near the image's border, so a crop's rim a few pixels from it is searched.
-std::vector<StrongEdge> circle_edges(const LinearImage& lin, const BallCircle& c, int n, double range, int width, int height) {
+// The strongest colour edge across a closed outline (points and unit outward normals), within
+// +-range px of it. The window shrinks near the image's border, so a crop's rim a few pixels
+// from it is searched.
+std::vector<StrongEdge> outline_edges(const LinearImage& lin, const std::vector<cv::Point2d>& outline,
+                                      const std::vector<cv::Point2d>& normals, double range, int width, int height) {
     std::vector<StrongEdge> out;
-    for (int i = 0; i < n; ++i) {
-        const double a = 2 * kPi * i / n;
-        const cv::Point2d nrm(std::cos(a), std::sin(a));
-        const cv::Point2d p(c.cx + c.r * nrm.x, c.cy + c.r * nrm.y);
+    for (size_t i = 0; i < outline.size(); ++i) {
+        const cv::Point2d& nrm = normals[i];
+        const cv::Point2d& p = outline[i];
         double room = range;
         const double margin = 3;  // the side profiles and the parabola's taps
         if (nrm.x > 1e-9) room = std::min(room, (width - 1 - margin - p.x) / nrm.x);
@@ -245,6 +295,16 @@ std::vector<StrongEdge> circle_edges(const LinearImage& lin, const BallCircle& c
         if (find_edge(lin, p, nrm, room, EdgePick::Strongest, hit)) out.push_back({p + nrm * hit.offset, hit.strength});
     }
     return out;
+}
+
+std::vector<StrongEdge> circle_edges(const LinearImage& lin, const BallCircle& c, int n, double range, int width, int height) {
+    std::vector<cv::Point2d> pts(n), normals(n);
+    for (int i = 0; i < n; ++i) {
+        const double a = 2 * kPi * i / n;
+        normals[i] = cv::Point2d(std::cos(a), std::sin(a));
+        pts[i] = cv::Point2d(c.cx, c.cy) + normals[i] * c.r;
+    }
+    return outline_edges(lin, pts, normals, range, width, height);
 }
 
 // The outermost strong edge's search band: narrow on small balls, whose surroundings crowd the rim.
@@ -331,6 +391,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     double best_score = -1;
     cv::Mat coarse = level_image(s0);
     std::vector<std::pair<BallCircle, double>> scored;
+    std::vector<Ellipse> shapes;  // of `scored`, the outline each was scored on
     {
         const LinearImage lin(coarse, o.response);
         std::vector<BallCircle> candidates;
@@ -362,11 +423,23 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             BallCircle fitted = c;
             const RobustFit f = fit_circle(pts, fitted, 0.3);
             if (!f.ok || fitted.r < 2 || std::fabs(fitted.r - c.r) > 0.3 * c.r) return;
-            double score = 0;
-            for (size_t k = 0; k < pts.size(); ++k)
-                if (std::fabs(std::hypot(pts[k].x - fitted.cx, pts[k].y - fitted.cy) - fitted.r) < 1.0)
-                    score += std::min(1.0, strength[k] / (3 * clutter));
-            scored.push_back({fitted, score / n});
+            auto score_of = [&](const Ellipse& e) {
+                double score = 0;
+                for (size_t k = 0; k < pts.size(); ++k)
+                    if (std::fabs(ellipse_distance(e, pts[k])) < 1.0) score += std::min(1.0, strength[k] / (3 * clutter));
+                return score / n;
+            };
+            // An off-axis ball's outline is an ellipse: at this level 3-4 px off its circle at
+            // 20 deg, enough to let a wrong circle outscore it.
+            Ellipse e{cv::Point2d(fitted.cx, fitted.cy), fitted.r, fitted.r, 0};
+            double score = score_of(e);
+            Ellipse ell = e;
+            if (fit_ellipse(pts, nullptr, ell, 0.3).ok && ell.b > 0.8 * ell.a && std::fabs(std::sqrt(ell.a * ell.b) - c.r) < 0.3 * c.r) {
+                const double se = score_of(ell);
+                if (se > score) score = se, e = ell;
+            }
+            scored.push_back({BallCircle{e.centre.x, e.centre.y, std::sqrt(e.a * e.b)}, score});
+            shapes.push_back(e);
         };
         for (const BallCircle& c : candidates) score_candidate(c);
         // The mirrored horizon (room against table) draws a circle inside the ball that can
@@ -379,57 +452,72 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
                 score_candidate({ranked[k].first.cx, ranked[k].first.cy, ranked[k].first.r * g});
     }
     // Of the good candidates, the outermost one containing the best is the ball.
-    for (const auto& [c, score] : scored)
-        if (score > best_score) best_score = score, best = c;
+    size_t chosen = 0;
+    for (size_t k = 0; k < scored.size(); ++k)
+        if (scored[k].second > best_score) best_score = scored[k].second, best = scored[k].first, chosen = k;
     const BallCircle top = best;
-    for (const auto& [c, score] : scored)
-        if (score >= 0.75 * best_score && c.r > best.r && std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + 2 &&
+    for (size_t k = 0; k < scored.size(); ++k) {
+        const BallCircle& c = scored[k].first;
+        if (scored[k].second >= 0.75 * best_score && c.r > best.r && std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + 2 &&
             c.r < 1.6 * top.r)
-            best = c;
+            best = c, chosen = k;
+    }
     if (best_score < 0.2) {
         res.why = o.given ? "no circular rim near the given circle" : "no circular rim found";
         return res;
     }
     best = from_level(best, s0);
 
-    // Up the pyramid to the last level below full resolution: each level's search band
-    // covers the previous level's error.
+    // The outline as an ellipse, refined from the coarse level up the pyramid to the last level
+    // below full resolution (an off-axis ball's outline is one, 6% longer than wide at 20 deg:
+    // 20 px on a 600-px ball, beyond a circle's search band). Each level's band covers the
+    // previous level's error.
+    Ellipse shape = scaled(shapes[chosen], 1 / s0);
     double last_scale = s0;
-    for (size_t k = 1; k + 1 < scales.size(); ++k) {
-        const double s = scales[k];
-        const cv::Mat img = level_image(s);
+    auto refine_on_level = [&](const cv::Mat& img, Ellipse& e, double band) {
         const LinearImage lin(img, o.response);
-        BallCircle c = to_level(best, s);
-        const double band = std::min(29.0, 2.5 * s / scales[k - 1] + 1);
         bool ok = false;
         for (int pass = 0; pass < 5; ++pass) {
+            const double r = std::sqrt(e.a * e.b);
+            const int n = samples_for(r);
             std::vector<cv::Point2d> pts;
             // Wide: the strongest edge (Outermost would take background edges outside the
             // ball); narrow: the outermost strong one (the rim, not the mirrored detail inside).
             if (pass == 0)
-                for (const StrongEdge& e : circle_edges(lin, c, samples_for(c.r), band, img.cols, img.rows)) pts.push_back(e.point);
+                for (const StrongEdge& x : outline_edges(lin, ellipse_outline(e, n), ellipse_normals(e, n), band, img.cols, img.rows))
+                    pts.push_back(x.point);
             else
-                for (const RimEdge& e : find_rim_edges(lin, circle_outline(c, samples_for(c.r)), rim_band(c.r))) pts.push_back(e.point);
-            BallCircle fitted = c;
-            const RobustFit g = fit_circle(pts, fitted, 0.3);
-            if (!g.ok) break;
-            const double moved = std::hypot(fitted.cx - c.cx, fitted.cy - c.cy) + std::fabs(fitted.r - c.r);
-            c = fitted;
+                for (const RimEdge& x : find_rim_edges(lin, ellipse_outline(e, n), rim_band(r))) pts.push_back(x.point);
+            Ellipse fitted = e;
+            const RobustFit g = fit_ellipse(pts, nullptr, fitted, 0.3);
+            if (!g.ok || fitted.b < 0.7 * e.b || fitted.a > 1.3 * e.a) break;
+            const double moved = cv::norm(fitted.centre - e.centre) + std::fabs(fitted.a - e.a) + std::fabs(fitted.b - e.b);
+            e = fitted;
             ok = true;
             if (pass > 0 && moved < 0.02) break;
         }
-        if (!ok) break;  // the full resolution's wider band takes over from the last level that fitted
-        best = from_level(c, s);
+        return ok;
+    };
+    {
+        Ellipse e = scaled(shape, s0);
+        if (refine_on_level(coarse, e, std::clamp(0.1 * e.a, 3.0, 29.0))) shape = scaled(e, 1 / s0);
+    }
+    for (size_t k = 1; k + 1 < scales.size(); ++k) {
+        const double s = scales[k];
+        Ellipse e = scaled(shape, s);
+        if (!refine_on_level(level_image(s), e, std::min(29.0, 2.5 * s / scales[k - 1] + 1)))
+            break;  // the full resolution's wider band takes over from the last level that fitted
+        shape = scaled(e, 1 / s);
         last_scale = s;
     }
+    best = {shape.centre.x, shape.centre.y, std::sqrt(shape.a * shape.b)};
+    if (std::getenv("PT_BALL_DEBUG")) std::fprintf(stderr, "DEBUG pyramid: centre %.2f %.2f a %.2f b %.2f angle %.1f last_scale %.3f\n", shape.centre.x, shape.centre.y, shape.a, shape.b, rad2deg(shape.angle), last_scale);
 
     // Full resolution: the rim measured by the sphere stage (measure_rim: polarity-free edges,
     // the outermost circle most directions support, occluded arcs left out), through the camera
-    // or, with none, through a virtual far pinhole (its outline a circle to 1e-5 of the radius).
+    // or, with none, through the virtual pinhole that explains the ellipse (virtual_camera).
     const LinearImage lin(rgb8, o.response);
-    const CameraModel far(
-        "LENSMODEL_PINHOLE", {kVirtualFocalRadii * std::max(W, H), kVirtualFocalRadii * std::max(W, H), best.cx, best.cy}, W, H);
-    const CameraModel& cam = camera ? *camera : far;
+    const CameraModel& cam = camera ? *camera : virtual_camera(shape, W, H);
     RimOptions ro;
     ro.samples = std::clamp(samples_for(best.r), 96, 720);
     ro.band_px = std::clamp(2.5 / last_scale + 1, 4.0, 40.0);
@@ -440,7 +528,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     ro.max_rms_px = std::max(1.5, 0.01 * best.r);
     RimMeasurement m;
     {
-        const Vec3 axis = normalized(cam.unproject(cv::Point2d(best.cx, best.cy)));
+        Vec3 axis = normalized(cam.unproject(cv::Point2d(best.cx, best.cy)));
         double alpha = 0;  // the mean angle from the centre's ray to four points of the circle
         for (int k = 0; k < 4; ++k)
             alpha += 0.25 * angle_between(axis, cam.unproject(cv::Point2d(best.cx + best.r * std::cos(k * kPi / 2),
@@ -449,8 +537,19 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             res.why = "the coarse circle is not in front of the camera";
             return res;
         }
+        // The centre's projection is not the outline's centre off-axis (tens of pixels for a
+        // large ball): the sphere is moved until its outline's centre and size are the guess's.
+        for (int it = 0; it < 5; ++it) {
+            const SphereOutline g = sphere_outline(cam, axis * (1 / std::sin(alpha)), 1.0, 64);
+            if (!g.valid) break;
+            const cv::Point2d shift = cv::Point2d(best.cx, best.cy) - g.outline_center_px;
+            axis = normalized(cam.unproject(cam.project(axis) + shift));
+            alpha = std::clamp(std::atan(std::tan(alpha) * best.r / g.radius_px), 1e-6, kPi / 2 - 1e-3);
+            if (cv::norm(shift) < 0.05) break;
+        }
         m = measure_rim(cam, lin, axis * (1 / std::sin(alpha)), 1.0, ro);
     }
+    if (std::getenv("PT_BALL_DEBUG")) { const SphereOutline d = sphere_outline(cam, m.center_c, 1.0, 360); std::fprintf(stderr, "DEBUG rim: ok %d centre %.2f %.2f r %.2f inliers %d rms %.2f f %.0f\n", m.ok, d.outline_center_px.x, d.outline_center_px.y, d.radius_px, m.inliers, m.rms_px, cam.focal_length_px()); }
     if (!m.ok) {
         res.why = "rim not measured at full resolution: " + m.why;
         return res;
@@ -478,7 +577,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         // No camera: the imaged outline is an ellipse off-axis (an unknown lens's perspective),
         // fitted to the rim points measure_rim kept, then to the outermost strong edges around
         // it in a shrinking band (the ellipse's ends may lie beyond the circle's fine band).
-        Ellipse e{so.outline_center_px, so.radius_px, so.radius_px, 0};
+        Ellipse e = shape;
         RobustFit g = fit_ellipse(pts, &m.inlier, e, 0.3);
         if (!g.ok) {
             res.why = "the rim points do not fit an ellipse";
@@ -491,6 +590,21 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             const RobustFit h = fit_ellipse(q, nullptr, next, 0.3);
             if (!h.ok || next.a > 1.3 * e.a || next.b < 0.75 * e.b) break;  // keep the last good ellipse
             e = next, g = h, pts = q;
+        }
+        // The ellipse's two more parameters only where the rim shows them: its inliers' squared
+        // distances must fall below a circle's through them by far more than their noise
+        // would (an F test of 2 parameters, kEllipseSignificance), else the circle (a small
+        // ball's few points, a stand's edge, let an ellipse follow the noise).
+        {
+            std::vector<cv::Point2d> in;
+            for (size_t k = 0; k < pts.size(); ++k)
+                if (g.inlier[k]) in.push_back(pts[k]);
+            BallCircle c{e.centre.x, e.centre.y, std::sqrt(e.a * e.b)};
+            const RobustFit circle = fit_circle(in, c, 0.3);
+            double ss_c = 0;
+            for (const cv::Point2d& q : in) ss_c += std::pow(std::hypot(q.x - c.cx, q.y - c.cy) - c.r, 2);
+            const double ss_e = g.rms * g.rms * g.inliers, dof = std::max(1, g.inliers - 5);
+            if (circle.ok && (ss_c - ss_e) / 2 < kEllipseSignificance * ss_e / dof) e = {cv::Point2d(c.cx, c.cy), c.r, c.r, 0};
         }
         res.centre_px = e.centre;
         res.radius_px = std::sqrt(e.a * e.b);
