@@ -154,21 +154,47 @@ Ellipse scaled(const Ellipse& e, double s) {
 // With no camera: a virtual pinhole in which a sphere's outline is `e`. An off-axis ball's
 // ellipse is longer along the line from the principal point by 1 / cos(off-axis angle), so
 // with the principal point at the image's centre the focal length is d / tan(acos(b / a)), d
-// the ellipse centre's distance from it. When that does not hold (a near-circle, the major axis
-// not toward the centre: a crop), a far pinhole (focal length kVirtualFocalRadii image sizes,
-// its outline a circle to 1e-5 of the radius) centred on the ball.
+// the ellipse centre's distance from it. A near-circle: a far pinhole (focal length
+// kVirtualFocalRadii image sizes, its outline a circle to 1e-5 of the radius) centred on the ball.
 CameraModel virtual_camera(const Ellipse& e, int W, int H) {
     const cv::Point2d pp(0.5 * (W - 1), 0.5 * (H - 1));
     const cv::Point2d d = e.centre - pp;
     const double dist = cv::norm(d);
     const double theta = std::acos(std::clamp(e.b / e.a, 0.0, 1.0));
     const double along = dist > 0 ? std::fabs(d.x * std::cos(e.angle) + d.y * std::sin(e.angle)) / dist : 0;
-    if (theta > deg2rad(4) && along > std::cos(deg2rad(15)) && dist > e.a) {
+    if (theta > deg2rad(4)) {
         const double f = dist / std::tan(theta);
-        if (f > 0.2 * std::max(W, H) && f < 20.0 * std::max(W, H)) return CameraModel("LENSMODEL_PINHOLE", {f, f, pp.x, pp.y}, W, H);
+        if (along > std::cos(deg2rad(15)) && dist > e.a && f > 0.2 * std::max(W, H) && f < 20.0 * std::max(W, H))
+            return CameraModel("LENSMODEL_PINHOLE", {f, f, pp.x, pp.y}, W, H);
+        // A crop: its principal point is lost; one on the major axis at f tan(theta) from the
+        // centre (f one image size) gives the ellipse its shape all the same.
+        const double g = std::max(W, H);
+        const cv::Point2d q = e.centre - cv::Point2d(std::cos(e.angle), std::sin(e.angle)) * (g * std::tan(theta));
+        return CameraModel("LENSMODEL_PINHOLE", {g, g, q.x, q.y}, W, H);
     }
     const double f = kVirtualFocalRadii * std::max(W, H);
     return CameraModel("LENSMODEL_PINHOLE", {f, f, e.centre.x, e.centre.y}, W, H);
+}
+
+// The sphere of radius 1 (camera frame) whose outline through `cam` has its centre at `c` and
+// the equivalent radius r. The centre's projection is not the outline's centre off-axis (tens
+// of pixels for a large ball): the sphere is moved until they agree.
+bool sphere_for_outline(const CameraModel& cam, const cv::Point2d& c, double r, Vec3& S) {
+    Vec3 axis = normalized(cam.unproject(c));
+    double alpha = 0;  // the mean angle from the centre's ray to four points of the circle
+    for (int k = 0; k < 4; ++k)
+        alpha += 0.25 * angle_between(axis, cam.unproject(c + cv::Point2d(r * std::cos(k * kPi / 2), r * std::sin(k * kPi / 2))));
+    if (!(alpha > 0 && alpha < kPi / 2)) return false;
+    for (int it = 0; it < 5; ++it) {
+        const SphereOutline g = sphere_outline(cam, axis * (1 / std::sin(alpha)), 1.0, 64);
+        if (!g.valid) break;
+        const cv::Point2d shift = c - g.outline_center_px;
+        axis = normalized(cam.unproject(cam.project(axis) + shift));
+        alpha = std::clamp(std::atan(std::tan(alpha) * r / g.radius_px), 1e-6, kPi / 2 - 1e-3);
+        if (cv::norm(shift) < 0.05) break;
+    }
+    S = axis * (1 / std::sin(alpha));
+    return true;
 }
 
 // The conic A x^2 + B xy + C y^2 + D x + E y + F = 0 (coordinates centred on c0, scaled by s)
@@ -499,8 +525,31 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         return ok;
     };
     {
+        // Mirrored detail inside the ball (a roof line, the horizon) can be a stronger edge than
+        // the rim: measure_rim's outermost circle that nearly as many directions support, within
+        // 10% of the candidate, is the rim; then the ellipse on the outermost edges around it.
         Ellipse e = scaled(shape, s0);
-        if (refine_on_level(coarse, e, std::clamp(0.1 * e.a, 3.0, 29.0))) shape = scaled(e, 1 / s0);
+        const double r = std::sqrt(e.a * e.b);
+        const CameraModel vc = virtual_camera(e, coarse.cols, coarse.rows);
+        RimOptions rc;
+        rc.samples = std::clamp(samples_for(r), 96, 720);
+        rc.band_px = std::clamp(0.1 * r, 3.0, 29.0);
+        rc.radius_band_px = rc.band_px;
+        rc.fit_depth = true;
+        rc.min_inlier_fraction = 0.3;
+        rc.max_rms_px = std::max(1.5, 0.01 * r);
+        Vec3 S;
+        double band = rc.band_px;
+        if (sphere_for_outline(vc, e.centre, r, S)) {
+            const RimMeasurement mc = measure_rim(vc, LinearImage(coarse, o.response), S, 1.0, rc);
+            const SphereOutline so = mc.ok ? sphere_outline(vc, mc.center_c, 1.0, 96) : SphereOutline();
+            if (so.valid) {
+                const double k = so.radius_px / r;
+                e = {so.outline_center_px, e.a * k, e.b * k, e.angle};
+                band = 2;
+            }
+        }
+        if (refine_on_level(coarse, e, band)) shape = scaled(e, 1 / s0);
     }
     for (size_t k = 1; k + 1 < scales.size(); ++k) {
         const double s = scales[k];
@@ -528,45 +577,29 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     ro.max_rms_px = std::max(1.5, 0.01 * best.r);
     RimMeasurement m;
     {
-        Vec3 axis = normalized(cam.unproject(cv::Point2d(best.cx, best.cy)));
-        double alpha = 0;  // the mean angle from the centre's ray to four points of the circle
-        for (int k = 0; k < 4; ++k)
-            alpha += 0.25 * angle_between(axis, cam.unproject(cv::Point2d(best.cx + best.r * std::cos(k * kPi / 2),
-                                                                            best.cy + best.r * std::sin(k * kPi / 2))));
-        if (!(alpha > 0 && alpha < kPi / 2)) {
+        Vec3 S;
+        if (!sphere_for_outline(cam, cv::Point2d(best.cx, best.cy), best.r, S)) {
             res.why = "the coarse circle is not in front of the camera";
             return res;
         }
-        // The centre's projection is not the outline's centre off-axis (tens of pixels for a
-        // large ball): the sphere is moved until its outline's centre and size are the guess's.
-        for (int it = 0; it < 5; ++it) {
-            const SphereOutline g = sphere_outline(cam, axis * (1 / std::sin(alpha)), 1.0, 64);
-            if (!g.valid) break;
-            const cv::Point2d shift = cv::Point2d(best.cx, best.cy) - g.outline_center_px;
-            axis = normalized(cam.unproject(cam.project(axis) + shift));
-            alpha = std::clamp(std::atan(std::tan(alpha) * best.r / g.radius_px), 1e-6, kPi / 2 - 1e-3);
-            if (cv::norm(shift) < 0.05) break;
-        }
-        m = measure_rim(cam, lin, axis * (1 / std::sin(alpha)), 1.0, ro);
+        m = measure_rim(cam, lin, S, 1.0, ro);
     }
     if (std::getenv("PT_BALL_DEBUG")) { const SphereOutline d = sphere_outline(cam, m.center_c, 1.0, 360); std::fprintf(stderr, "DEBUG rim: ok %d centre %.2f %.2f r %.2f inliers %d rms %.2f f %.0f\n", m.ok, d.outline_center_px.x, d.outline_center_px.y, d.radius_px, m.inliers, m.rms_px, cam.focal_length_px()); }
-    if (!m.ok) {
-        res.why = "rim not measured at full resolution: " + m.why;
-        return res;
-    }
-    std::vector<cv::Point2d> pts;
-    for (const RimEdge& e : m.edges) pts.push_back(e.point);
-    const SphereOutline so = sphere_outline(cam, m.center_c, 1.0, 360);
-    if (!so.valid) {
-        res.why = "the fitted sphere is not in front of the camera";
-        return res;
-    }
-    res.edges = static_cast<int>(pts.size());
-    res.edges_px = pts;
-    res.edge_inlier = m.inlier;
-    res.inliers = m.inliers;
-    res.rim_rms_px = m.rms_px;
     if (camera) {
+        if (!m.ok) {
+            res.why = "rim not measured at full resolution: " + m.why;
+            return res;
+        }
+        const SphereOutline so = sphere_outline(cam, m.center_c, 1.0, 360);
+        if (!so.valid) {
+            res.why = "the fitted sphere is not in front of the camera";
+            return res;
+        }
+        for (const RimEdge& e : m.edges) res.edges_px.push_back(e.point);
+        res.edges = static_cast<int>(res.edges_px.size());
+        res.edge_inlier = m.inlier;
+        res.inliers = m.inliers;
+        res.rim_rms_px = m.rms_px;
         // The exact outline: the tangent cone through the lens model.
         res.axis_c = normalized(m.center_c);
         res.angular_radius_rad = std::asin(std::min(1.0, 1.0 / cv::norm(m.center_c)));
@@ -574,23 +607,62 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         res.radius_px = so.radius_px;
         res.outline_px = so.outline_px;
     } else {
-        // No camera: the imaged outline is an ellipse off-axis (an unknown lens's perspective),
-        // fitted to the rim points measure_rim kept, then to the outermost strong edges around
-        // it in a shrinking band (the ellipse's ends may lie beyond the circle's fine band).
-        Ellipse e = shape;
-        RobustFit g = fit_ellipse(pts, &m.inlier, e, 0.3);
-        if (!g.ok) {
-            res.why = "the rim points do not fit an ellipse";
+        // No camera: the imaged outline is an ellipse off-axis (an unknown lens's perspective).
+        // Two starts, each fitted then to the outermost strong edges around it in a shrinking
+        // band: the rim points measure_rim kept (its virtual pinhole's outline is close to the
+        // ellipse, not exact), and the pyramid's ellipse refined on the full image; the one
+        // that most rim points lie on (within 0.75 px) is the outline.
+        auto narrow = [&](Ellipse& e, RobustFit& g, std::vector<cv::Point2d>& pts) {
+            for (double band : {3.0, 2.0, rim_band(e.b)}) {
+                std::vector<cv::Point2d> q;
+                for (const RimEdge& r : find_rim_edges(lin, ellipse_outline(e, ro.samples), band)) q.push_back(r.point);
+                Ellipse next = e;
+                const RobustFit h = fit_ellipse(q, nullptr, next, 0.3);
+                if (!h.ok || next.a > 1.3 * e.a || next.b < 0.75 * e.b) break;  // keep the last good ellipse
+                e = next, g = h, pts = q;
+            }
+        };
+        auto on_outline = [&](const Ellipse& e) {
+            int close = 0;
+            for (const RimEdge& r : find_rim_edges(lin, ellipse_outline(e, ro.samples), rim_band(e.b)))
+                close += std::fabs(ellipse_distance(e, r.point)) < 0.75;
+            return close;
+        };
+        struct Start {
+            Ellipse e;
+            RobustFit g;
+            std::vector<cv::Point2d> pts;
+            int close = -1;
+        };
+        std::vector<Start> starts;
+        if (m.ok) {
+            Start st{shape, {}, {}};
+            for (const RimEdge& r : m.edges) st.pts.push_back(r.point);
+            st.g = fit_ellipse(st.pts, &m.inlier, st.e, 0.3);
+            if (st.g.ok) starts.push_back(st);
+        }
+        {
+            Start st{shape, {}, {}};
+            if (refine_on_level(rgb8, st.e, std::clamp(2.5 / last_scale + 1, 3.0, 29.0))) {
+                for (const RimEdge& r : find_rim_edges(lin, ellipse_outline(st.e, ro.samples), rim_band(st.e.b))) st.pts.push_back(r.point);
+                st.g = fit_ellipse(st.pts, nullptr, st.e, 0.3);
+                if (st.g.ok) starts.push_back(st);
+            }
+        }
+        if (starts.empty()) {
+            res.why = m.ok ? "the rim points do not fit an ellipse" : "rim not measured at full resolution: " + m.why;
             return res;
         }
-        for (double band : {3.0, 2.0, rim_band(e.b)}) {
-            std::vector<cv::Point2d> q;
-            for (const RimEdge& r : find_rim_edges(lin, ellipse_outline(e, ro.samples), band)) q.push_back(r.point);
-            Ellipse next = e;
-            const RobustFit h = fit_ellipse(q, nullptr, next, 0.3);
-            if (!h.ok || next.a > 1.3 * e.a || next.b < 0.75 * e.b) break;  // keep the last good ellipse
-            e = next, g = h, pts = q;
+        for (Start& st : starts) {
+            narrow(st.e, st.g, st.pts);
+            st.close = on_outline(st.e);
         }
+        if (std::getenv("PT_BALL_DEBUG"))
+            for (const Start& st : starts) std::fprintf(stderr, "DEBUG start: centre %.2f %.2f a %.2f b %.2f close %d\n", st.e.centre.x, st.e.centre.y, st.e.a, st.e.b, st.close);
+        const Start& won = *std::max_element(starts.begin(), starts.end(), [](const Start& x, const Start& y) { return x.close < y.close; });
+        Ellipse e = won.e;
+        RobustFit g = won.g;
+        std::vector<cv::Point2d> pts = won.pts;
         // The ellipse's two more parameters only where the rim shows them: its inliers' squared
         // distances must fall below a circle's through them by far more than their noise
         // would (an F test of 2 parameters, kEllipseSignificance), else the circle (a small
@@ -605,6 +677,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             for (const cv::Point2d& q : in) ss_c += std::pow(std::hypot(q.x - c.cx, q.y - c.cy) - c.r, 2);
             const double ss_e = g.rms * g.rms * g.inliers, dof = std::max(1, g.inliers - 5);
             if (circle.ok && (ss_c - ss_e) / 2 < kEllipseSignificance * ss_e / dof) e = {cv::Point2d(c.cx, c.cy), c.r, c.r, 0};
+            if (std::getenv("PT_BALL_DEBUG")) std::fprintf(stderr, "DEBUG F: %.1f circle %.2f %.2f %.2f\n", (ss_c - ss_e) / 2 / (ss_e / dof), c.cx, c.cy, c.r);
         }
         res.centre_px = e.centre;
         res.radius_px = std::sqrt(e.a * e.b);

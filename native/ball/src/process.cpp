@@ -37,6 +37,8 @@ constexpr double kVirtualRadius = 0.05;
 // Two groups of one --images are two views when their maps are turned by more than this.
 constexpr double kMinViewTurnDeg = 15;
 constexpr double kPhotographerRadii = 0.3, kStandTopRadii = 0.6, kStandHalfWidthRadii = 0.3;
+// The alignment uses only directions above this height (W's z): the sky and the far world.
+constexpr double kHorizonZ = 0.05;
 
 std::string lower(std::string s) {
     for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -209,14 +211,17 @@ Mat3 rotation_xyz(double ax, double ay, double az) {
 // ball's centre) and the stand (below it). A direction d of W (before the user's turn Q) is
 // seen on the ball where its normal is n ∝ d - y (the view along +y), at (n.x, n.z) ball radii
 // right of and above the centre of the image. 1: usable, 0: masked.
-cv::Mat occluder_mask(int h, const Mat3& Q) {
+// With `ground`, also the directions below the horizon (W's +z, the image's up or --up): the
+// ground or table is near the ball, so each view sees it displaced by parallax.
+cv::Mat occluder_mask(int h, const Mat3& Q, bool ground) {
     cv::Mat m(h, 2 * h, CV_32FC3, cv::Scalar::all(1));
     for (int v = 0; v < h; ++v)
         for (int u = 0; u < 2 * h; ++u) {
-            const Vec3 n = normalized(Q.t() * envmap_direction(u, v, 2 * h, h) - Vec3(0, 1, 0));
+            const Vec3 d = envmap_direction(u, v, 2 * h, h);  // W as turned: +z up
+            const Vec3 n = normalized(Q.t() * d - Vec3(0, 1, 0));
             const bool photographer = std::hypot(n[0], n[2]) < kPhotographerRadii;
             const bool stand = n[2] < -kStandTopRadii && std::fabs(n[0]) < kStandHalfWidthRadii;
-            if (photographer || stand) m.at<cv::Vec3f>(v, u) = cv::Vec3f(0, 0, 0);
+            if (photographer || stand || (ground && d[2] < kHorizonZ)) m.at<cv::Vec3f>(v, u) = cv::Vec3f(0, 0, 0);
         }
     return m;
 }
@@ -233,7 +238,7 @@ Mat3 align_maps(const DirectionMergeResult& a, const DirectionMergeResult& b, co
     auto level = [&](int rows) {
         h = std::min(rows, a.env.rows);
         w = 2 * h;
-        const cv::Mat mask = occluder_mask(h, user_Q);
+        const cv::Mat mask = occluder_mask(h, user_Q, true);
         auto confidence = [&](const cv::Mat& c) {
             cv::Mat c3;
             cv::merge(std::vector<cv::Mat>(3, c), c3);
@@ -661,7 +666,7 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
             // The second set rotated into W, merged by confidence; where one set shows its
             // photographer or stand (occluder_mask) the other's view is taken.
             const int H = result.env.rows, W = result.env.cols;
-            const cv::Mat mask = occluder_mask(H, Q);
+            const cv::Mat mask = occluder_mask(H, Q, false);
             cv::Mat c3b;
             cv::merge(std::vector<cv::Mat>(3, back.merged.confidence), c3b);
             for (int v = 0; v < H; ++v)
