@@ -55,6 +55,16 @@ const Bench& bench() {
     return *b;
 }
 
+// The virtual rig process_ball unwraps a fitted ball with: the sphere at the origin of W, seen
+// along the fit's cone (rig's centre set to the origin).
+Pose virtual_pose(const BallFit& f, Rig& rig) {
+    rig.sphere_center_m = Vec3(0, 0, 0);
+    Pose T;
+    T.R = ball_frame(f.axis_c);
+    T.t = f.axis_c * (rig.sphere_radius_m / std::sin(f.angular_radius_rad));
+    return T;
+}
+
 void accuracy_table() {
     const Bench& b = bench();
     std::printf("ball finding on %dx%d photos with a post, the photographer and vignetting (error vs the true outline):\n", kW, kH);
@@ -104,10 +114,7 @@ void BM_Unwrap(benchmark::State& state) {
     const CameraModel& cam = b.studio->camera();
     const BallFit f = find_ball(b.shot->rgb8, &cam);
     Rig rig;
-    rig.sphere_center_m = Vec3(0, 0, 0);
-    Pose T;
-    T.R = ball_frame(f.axis_c);
-    T.t = f.axis_c * (rig.sphere_radius_m / std::sin(f.angular_radius_rad));
+    const Pose T = virtual_pose(f, rig);
     UnwrapOptions u;
     u.env_height = static_cast<int>(state.range(0));
     u.threads = 1;
@@ -137,10 +144,7 @@ void per_photo_table() {
     const double decode = median_ms([&] { benchmark::DoNotOptimize(load_photo(b.jpeg)); });
     const double find = median_ms([&] { fit = find_ball(b.shot->rgb8, &cam); });
     Rig rig;
-    rig.sphere_center_m = Vec3(0, 0, 0);
-    Pose T;
-    T.R = ball_frame(fit.axis_c);
-    T.t = fit.axis_c * (rig.sphere_radius_m / std::sin(fit.angular_radius_rad));
+    const Pose T = virtual_pose(fit, rig);
     UnwrapOptions u;
     u.env_height = 256;
     u.threads = 1;

@@ -9,8 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -560,7 +558,6 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         last_scale = s;
     }
     best = {shape.centre.x, shape.centre.y, std::sqrt(shape.a * shape.b)};
-    if (std::getenv("PT_BALL_DEBUG")) std::fprintf(stderr, "DEBUG pyramid: centre %.2f %.2f a %.2f b %.2f angle %.1f last_scale %.3f\n", shape.centre.x, shape.centre.y, shape.a, shape.b, rad2deg(shape.angle), last_scale);
 
     // Full resolution: the rim measured by the sphere stage (measure_rim: polarity-free edges,
     // the outermost circle most directions support, occluded arcs left out), through the camera
@@ -584,7 +581,6 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         }
         m = measure_rim(cam, lin, S, 1.0, ro);
     }
-    if (std::getenv("PT_BALL_DEBUG")) { const SphereOutline d = sphere_outline(cam, m.center_c, 1.0, 360); std::fprintf(stderr, "DEBUG rim: ok %d centre %.2f %.2f r %.2f inliers %d rms %.2f f %.0f\n", m.ok, d.outline_center_px.x, d.outline_center_px.y, d.radius_px, m.inliers, m.rms_px, cam.focal_length_px()); }
     if (camera) {
         if (!m.ok) {
             res.why = "rim not measured at full resolution: " + m.why;
@@ -657,8 +653,6 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             narrow(st.e, st.g, st.pts);
             st.close = on_outline(st.e);
         }
-        if (std::getenv("PT_BALL_DEBUG"))
-            for (const Start& st : starts) std::fprintf(stderr, "DEBUG start: centre %.2f %.2f a %.2f b %.2f close %d\n", st.e.centre.x, st.e.centre.y, st.e.a, st.e.b, st.close);
         const Start& won = *std::max_element(starts.begin(), starts.end(), [](const Start& x, const Start& y) { return x.close < y.close; });
         Ellipse e = won.e;
         RobustFit g = won.g;
@@ -677,7 +671,6 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
             for (const cv::Point2d& q : in) ss_c += std::pow(std::hypot(q.x - c.cx, q.y - c.cy) - c.r, 2);
             const double ss_e = g.rms * g.rms * g.inliers, dof = std::max(1, g.inliers - 5);
             if (circle.ok && (ss_c - ss_e) / 2 < kEllipseSignificance * ss_e / dof) e = {cv::Point2d(c.cx, c.cy), c.r, c.r, 0};
-            if (std::getenv("PT_BALL_DEBUG")) std::fprintf(stderr, "DEBUG F: %.1f circle %.2f %.2f %.2f\n", (ss_c - ss_e) / 2 / (ss_e / dof), c.cx, c.cy, c.r);
         }
         res.centre_px = e.centre;
         res.radius_px = std::sqrt(e.a * e.b);

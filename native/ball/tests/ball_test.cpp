@@ -79,7 +79,6 @@ TEST(BallFind, FullFramesAgainstTruthAndHough) {
         const Pose T = camera_pose(rig, distance_for(cam, rig, c.radius_frac), 0, 15, c.off_axis_deg);
         const Shot s = shoot(studio, T, studio.suggested_exposure(), 3, Realism{});
         ASSERT_TRUE(s.outline.inside_frame);
-        std::printf("truth %.2f %.2f r %.2f\n", s.outline.outline_center_px.x, s.outline.outline_center_px.y, s.outline.radius_px);
         const BallFit far = find_ball(s.rgb8, nullptr);
         const BallFit persp = find_ball(s.rgb8, &cam);
         const BallCircle h = hough_circle(s.rgb8);
@@ -145,7 +144,6 @@ TEST(BallFind, TwelveAndFiftyMegapixelPhotosAndABigCrop) {
                              studio.suggested_exposure(), ++seed, Realism{});
         ASSERT_TRUE(s.outline.inside_frame);
         const cv::Point2d t = s.outline.outline_center_px;
-        std::printf("truth %.2f %.2f r %.2f\n", t.x, t.y, s.outline.radius_px);
         const BallFit far = find_ball(s.rgb8, nullptr), persp = find_ball(s.rgb8, &cam);
         ASSERT_TRUE(far.found) << b.width << "x" << b.height << ": " << far.why;
         ASSERT_TRUE(persp.found) << b.width << "x" << b.height << ": " << persp.why;
