@@ -18,15 +18,6 @@ constexpr double kVirtualFocalRadii = 100;
 // The F statistic above which the ellipse is taken over the circle (2 more parameters).
 constexpr double kEllipseSignificance = 20;
 
-std::vector<cv::Point2d> circle_outline(const BallCircle& c, int n) {
-    std::vector<cv::Point2d> p(n);
-    for (int i = 0; i < n; ++i) {
-        const double a = 2 * kPi * i / n;
-        p[i] = cv::Point2d(c.cx + c.r * std::cos(a), c.cy + c.r * std::sin(a));
-    }
-    return p;
-}
-
 double median_of(std::vector<double> v) {
     if (v.empty()) return 0;
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
