@@ -127,21 +127,22 @@ TEST(BallFind, HandCutCropsTheBallNearlyFills) {
 // than wide), the same cut to a crop the ball nearly fills (4 px of margin), and a 50-Mpx full
 // scene with the ball 2% of the width across: the coarse search on the downscaled image finds
 // it, the refinement at full resolution fits it.
-TEST(BallFind, TwelveAndFiftyMegapixelPhotosAndABigCrop) {
-    struct Big {
-        int width, height;
-        double radius_frac, off_axis_deg;
-        const char* hdri;
-    };
-    int seed = 50;
-    for (const Big b : {Big{4000, 3000, 0.15, 20, "sunset"}, Big{8660, 5774, 0.01, 10, "courtyard"}}) {
+struct Big {
+    int width, height;
+    double radius_frac, off_axis_deg;
+    const char* hdri;
+    int seed;
+};
+
+void find_in_big_photo(const Big b) {
+    {
         const CameraModel cam = CameraModel::pinhole_from_fov(b.width, b.height, 60);
         StudioOptions so = studio_options(fixtures::hdri(b.hdri));
         so.supersampling = 1;  // 12 and 50 Mpx: the pixels are small against the ball
         const Studio studio(so, cam);
         const Rig& rig = studio.options().rig;
         const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, b.radius_frac), 0, 15, b.off_axis_deg),
-                             studio.suggested_exposure(), ++seed, Realism{});
+                             studio.suggested_exposure(), b.seed, Realism{});
         ASSERT_TRUE(s.outline.inside_frame);
         const cv::Point2d t = s.outline.outline_center_px;
         const BallFit far = find_ball(s.rgb8, nullptr), persp = find_ball(s.rgb8, &cam);
@@ -160,7 +161,7 @@ TEST(BallFind, TwelveAndFiftyMegapixelPhotosAndABigCrop) {
         EXPECT_LT(std::fabs(far.radius_px - s.outline.radius_px), 0.6);
         EXPECT_LT(cv::norm(persp.centre_px - t), 0.8);
         EXPECT_LT(std::fabs(persp.radius_px - s.outline.radius_px), 0.6);
-        if (b.width != 4000) continue;
+        if (b.width != 4000) return;
         // The crop: the ball's bounding box and 4 px, no camera (its principal point is lost).
         const cv::Rect2d bb = s.outline.bounds_px;
         const cv::Rect roi = cv::Rect(static_cast<int>(bb.x) - 4, static_cast<int>(bb.y) - 4, static_cast<int>(bb.width) + 9,
@@ -176,6 +177,9 @@ TEST(BallFind, TwelveAndFiftyMegapixelPhotosAndABigCrop) {
         EXPECT_LT(std::fabs(c.radius_px - s.outline.radius_px), 0.6);
     }
 }
+
+TEST(BallFind, TwelveMegapixelPhotoAndABigCrop) { find_in_big_photo({4000, 3000, 0.15, 20, "sunset", 51}); }
+TEST(BallFind, FiftyMegapixelFullScene) { find_in_big_photo({8660, 5774, 0.01, 10, "courtyard", 52}); }
 
 TEST(BallFind, GivenCircleIsRefinedAndAnEmptyImageIsNotABall) {
     const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
