@@ -582,7 +582,22 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
                 const BallCircle hint{g.centre_px.x + dx, g.centre_px.y + dy, g.radius_px};
                 const std::string neighbour = fs::path(images[j].report.file).filename().string();
                 fit_image(i, hint);
-                if (!images[i].report.used && !images[j].real_camera) {
+                if (!images[i].report.used && images[j].real_camera && images[i].photo.rgb8.size() == images[j].photo.rgb8.size()) {
+                    // Too dark to show its rim, through the same camera: the neighbour's cone
+                    // (its shake costs about the shake's angle).
+                    Image& im = images[i];
+                    im.report.fit = g;
+                    im.report.fit.edges_px.clear();
+                    im.report.fit.edge_inlier.clear();
+                    im.report.fit.rim_rms_px = 0;
+                    im.report.fit.edges = im.report.fit.inliers = 0;
+                    im.report.used = true;
+                    im.real_camera = true;
+                    im.camera = images[j].camera;
+                    im.pose = images[j].pose;
+                    im.report.why = why + "; the ball's cone taken from " + neighbour;
+                    ++perspective;
+                } else if (!images[i].report.used && !images[j].real_camera) {
                     // Too dark to show its rim (only the sun, say): the neighbour's circle is
                     // the best estimate; its few pixels of shake cost ~ shake / radius rad.
                     BallFit& f = images[i].report.fit;
