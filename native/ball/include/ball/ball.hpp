@@ -50,7 +50,7 @@ struct BallCircle {
 
 struct BallFindOptions {
     int working_max_px = 800;   // the coarse search's pyramid level: longest side at most this
-    int max_candidates = 40;    // circles tried from the coarse level (a small ball in a busy 50-Mpx scene is not among Hough's first 12)
+    int max_candidates = 12;    // circles tried from the coarse level
     double min_radius_frac = 0.008;  // of the image width: a ball 1.6% of the width across
     Response response;          // the photo's: edges are found in linear values
     std::optional<BallCircle> given;  // --ball: skip the search, refine around it
