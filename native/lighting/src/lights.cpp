@@ -78,7 +78,7 @@ cv::Vec3d ring_fill(const cv::Mat& env, const Grid& g, const cv::Mat& labels, co
 Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv::Point>& texels, const cv::Vec3d& fill,
                         const LightOptions& o) {
     Light light;
-    Vec3 centroid(0, 0, 0);
+    Vec3 centroid(0, 0, 0), clipped_centroid(0, 0, 0);
     double total = 0, conf = 0;
     for (const auto& p : texels) {
         const cv::Vec3f Lf = env.at<cv::Vec3f>(p.y, p.x);
@@ -89,10 +89,16 @@ Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv:
         centroid += g.d(p.x, p.y) * (std::max(0.0, luminance(L - fill)) * om);
         total += luminance(L) * om;
         conf += (o.weights.empty() ? 1.0 : std::clamp(double(o.weights.at<float>(p.y, p.x)), 0.0, 1.0)) * om;
-        light.clipped = light.clipped || is_clipped(env, o, p.x, p.y);
+        if (is_clipped(env, o, p.x, p.y)) {
+            light.clipped = true;
+            clipped_centroid += g.d(p.x, p.y) * om;
+        }
     }
     for (int c = 0; c < 3; ++c) light.rgb[c] = std::max(0.0, light.rgb[c]);
-    light.direction = normalized(centroid);
+    // A clipped texel's value is a lower bound: the source behind it may be any number of times
+    // brighter, so weighting by the measured values lets the unclipped glow around a clipped
+    // sun pull the centroid off it. The clipped core is where the source is.
+    light.direction = normalized(light.clipped ? clipped_centroid : centroid);
     light.angular_radius_deg = rad2deg(std::acos(std::clamp(1 - light.solid_angle_sr / (2 * kPi), -1.0, 1.0)));
     light.confidence = total > 0 ? std::clamp(luminance(light.rgb) / total, 0.0, 1.0) * conf / light.solid_angle_sr : 0;
     return light;

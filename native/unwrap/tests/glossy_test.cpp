@@ -27,13 +27,14 @@ Rig black_rig() {
     return r;
 }
 
-Studio make_studio(const std::string& hdri, const Rig& rig) {
+// ideal: the reflectance model alone (the camera body hides the sun's reflection from views
+// opposite it, and the table's parallax and the lens's falloff are not the Fresnel's); false:
+// the studio's realistic default world, for the companion tests that measure the whole.
+Studio make_studio(const std::string& hdri, const Rig& rig, bool ideal = true) {
     StudioOptions o;
     o.hdri_path = fixtures::hdri(hdri);
     o.rig = rig;
-    // The reflectance model alone: the camera body hides the sun's reflection from views
-    // opposite it, and the table's parallax and the lens's falloff are not the Fresnel's.
-    o.ideal();
+    if (ideal) o.ideal();
     return Studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
 }
 
@@ -255,4 +256,61 @@ TEST(GlossySphere, NoiseGrowsBehindTheSmallReflectance) {
     std::printf("median |frame difference|: chrome %.5f, black %.5f, ratio %.2f\n", nc, nb, nb / nc);
     EXPECT_GT(nb / nc, 3);
     EXPECT_LT(nb / nc, 20);
+}
+
+// The realistic default world (the table, the tag and the ball's shadow in the mirror, the
+// post, the camera body and its holder, vignetting, chromatic aberration) and the sun
+// reflected off the ball's centre, where the camera body is not: the camera stands 60 deg in
+// azimuth from the sun, 0.5 m from the ball. Same energy measure as the ideal test above.
+// Measured: at 0.003 s chrome RC, black RB; at 0.048 s chrome KC, black KB; at the scene's
+// exposure chrome SC, black SB. Tolerances as the ideal test's: at 0.003 s both within 10%,
+// at 0.048 s black within 10%, chrome below 0.5; at the scene's exposure black keeps at least
+// 0.2 more.
+TEST(GlossySphere, BlackSphereKeepsTheSunOnTheRealisticWorld) {
+    const Studio chrome = make_studio("sunset", chrome_rig(), false), black = make_studio("sunset", black_rig(), false);
+    const DominantLight sun = chrome.dominant_light();
+    const Vec3 S = chrome_rig().sphere_center_m;
+    const double az = std::atan2(sun.direction[1], sun.direction[0]) + deg2rad(60);
+    const Pose pose = look_at(S + normalized(Vec3(std::cos(az), std::sin(az), 0.6)) * 0.5, S, Vec3(0, 0, 1));
+    const int H = 256;
+    const double truth = sun_energy(chrome.truth_environment(H), sun.direction);
+    auto ratios = [&](double exposure) {
+        const double rc = sun_energy(unwrap_with(chrome, chrome_rig(), pose, exposure, H).env, sun.direction) / truth;
+        const double rb = sun_energy(unwrap_with(black, black_rig(), pose, exposure, H).env, sun.direction) / truth;
+        std::printf("realistic world, sun energy ratio at exposure %.4g s: chrome %.3f, black %.3f\n", exposure, rc, rb);
+        return std::make_pair(rc, rb);
+    };
+    const auto both = ratios(0.003);
+    EXPECT_NEAR(both.first, 1.0, 0.10);
+    EXPECT_NEAR(both.second, 1.0, 0.10);
+    const auto kept = ratios(0.048);
+    EXPECT_NEAR(kept.second, 1.0, 0.10);
+    EXPECT_LT(kept.first, 0.5);
+    const auto scene = ratios(chrome.suggested_exposure());
+    EXPECT_GT(scene.second, scene.first + 0.2);
+}
+
+// The black sphere's unwrap against the truth on the realistic default world, as
+// BlackSphereUnwrapsToTheTruth (first orbit pose, the scene's exposure, 64 rows, texels usable
+// in both frames). The truth is what the ball's centre sees; the unwrap takes the world as
+// distant, so the mirrored table below the ball (~3 cm of parallax), the post and the camera
+// body (not in the truth) cost both balls alike. Measured (median, p95 chrome | black):
+// courtyard CC | CB; sunset SC | SB. Tolerances: black median 0.25, p95 TOL.
+TEST(GlossySphere, BlackSphereUnwrapsOnTheRealisticWorld) {
+    for (const char* hdri : {"courtyard", "sunset"}) {
+        const Studio chrome = make_studio(hdri, chrome_rig(), false), black = make_studio(hdri, black_rig(), false);
+        const Pose pose = orbit_poses(chrome_rig(), SequenceOptions())[0];
+        const double exposure = chrome.suggested_exposure();
+        const int H = 64;
+        const cv::Mat truth = chrome.truth_environment(H);
+        const UnwrapResult rc = unwrap_with(chrome, chrome_rig(), pose, exposure, H), rb = unwrap_with(black, black_rig(), pose, exposure, H);
+        const cv::Mat both = usable(rc) & usable(rb);
+        const Errors ec = relative_errors(rc, both, truth, pose, chrome_rig(), all_texels);
+        const Errors eb = relative_errors(rb, both, truth, pose, black_rig(), all_texels);
+        std::printf("realistic world, %s: %zu texels; chrome median %.4f p95 %.4f | black median %.4f p95 %.4f\n", hdri, ec.count,
+                    ec.median, ec.p95, eb.median, eb.p95);
+        ASSERT_GT(eb.count, 1000u) << hdri;
+        EXPECT_LT(eb.median, 0.25) << hdri;
+        EXPECT_LT(eb.p95, 2.0) << hdri;
+    }
 }
