@@ -95,6 +95,17 @@ Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv:
         }
     }
     for (int c = 0; c < 3; ++c) light.rgb[c] = std::max(0.0, light.rgb[c]);
+    // The direction from the light's core, the texels above half its peak excess: a wide
+    // region also takes in the glow around a source and whatever bright lies beside it (the
+    // mirrored table below a low sun), which pull an energy centroid off the source.
+    double peak_excess = 0;
+    for (const auto& p : texels) peak_excess = std::max(peak_excess, luminance(cv::Vec3d(env.at<cv::Vec3f>(p.y, p.x)) - fill));
+    Vec3 core(0, 0, 0);
+    for (const auto& p : texels) {
+        const double x = luminance(cv::Vec3d(env.at<cv::Vec3f>(p.y, p.x)) - fill);
+        if (x >= 0.5 * peak_excess) core += g.d(p.x, p.y) * (x * g.omega[p.y]);
+    }
+    if (cv::norm(core) > 0) centroid = core;
     // A clipped texel's value is a lower bound: the source behind it may be any number of times
     // brighter, so weighting by the measured values lets the unclipped glow around a clipped
     // sun pull the centroid off it. The clipped core is where the source is.

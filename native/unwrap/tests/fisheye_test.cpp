@@ -69,7 +69,8 @@ struct Score {
 // the sun unclipped for its direction) and unwraps both frames with `unwrap_camera`.
 Score score(const Studio& studio, const CameraModel& unwrap_camera, const Pose& pose) {
     const int H = 64;
-    const cv::Mat radiance = studio.render_radiance(pose);
+    // Through the lens's vignetting and chromatic aberration (none on the ideal studio).
+    const cv::Mat radiance = studio.apply_lens(studio.render_radiance(pose));
     const cv::Mat truth = studio.truth_environment(H);
     const double exposure = studio.suggested_exposure();
     UnwrapOptions u;

@@ -267,7 +267,8 @@ TEST(GlossySphere, NoiseGrowsBehindTheSmallReflectance) {
 // at 0.048 s black within 10%, chrome below 0.5; at the scene's exposure black keeps at least
 // 0.2 more.
 TEST(GlossySphere, BlackSphereKeepsTheSunOnTheRealisticWorld) {
-    const Studio chrome = make_studio("sunset", chrome_rig(), false), black = make_studio("sunset", black_rig(), false);
+    for (bool ideal : {true, false}) {
+    const Studio chrome = make_studio("sunset", chrome_rig(), ideal), black = make_studio("sunset", black_rig(), ideal);
     const DominantLight sun = chrome.dominant_light();
     const Vec3 S = chrome_rig().sphere_center_m;
     const double az = std::atan2(sun.direction[1], sun.direction[0]) + deg2rad(60);
@@ -288,6 +289,7 @@ TEST(GlossySphere, BlackSphereKeepsTheSunOnTheRealisticWorld) {
     EXPECT_LT(kept.first, 0.5);
     const auto scene = ratios(chrome.suggested_exposure());
     EXPECT_GT(scene.second, scene.first + 0.2);
+    }
 }
 
 // The black sphere's unwrap against the truth on the realistic default world, as
