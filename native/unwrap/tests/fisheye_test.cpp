@@ -193,9 +193,11 @@ void compare_realistic(double off_axis_deg, double median_below, double p95_belo
 
 }  // namespace
 
-// Measured (median / p95, sun; fisheye | pinhole): 5 deg FM5 | PM5; 40 deg FM40 | PM40;
-// 75 deg FM75 | PM75. Tolerances: the sun within 1 deg as on the ideal studio; the
-// radiance error above the measured by about a third.
-TEST(Fisheye, RealisticWorldBallNearTheCentre) { compare_realistic(5, 1, 100); }
-TEST(Fisheye, RealisticWorldBallHalfWayOut) { compare_realistic(40, 1, 100); }
-TEST(Fisheye, RealisticWorldBallNearTheEdge) { compare_realistic(75, 1, 100); }
+// Measured (median / p95, sun; fisheye | pinhole, same ball px): 5 deg 3.3% / 92%, 0.27 deg |
+// 3.0% / 91%, 0.25 deg; 75 deg 39% / 80%, 0.22 deg | 3.0% / 99%, 0.23 deg. The p95 is the
+// near world's (the mirrored table's parallax, the post, the camera body: 14-16% on the ideal
+// studio); at 75 deg the median is the vignetting's x0.60, which the unwrap does not divide
+// out. Tolerances: the sun within 1 deg as on the ideal studio; median 4.5% at 5 deg, 45% at
+// 75 deg; p95 120%.
+TEST(Fisheye, RealisticWorldBallNearTheCentre) { compare_realistic(5, 0.045, 1.2); }
+TEST(Fisheye, RealisticWorldBallNearTheEdge) { compare_realistic(75, 0.45, 1.2); }

@@ -102,3 +102,33 @@ public class FirstLitFrameTests
         Assert.That(fraction, Is.LessThanOrEqualTo(0.005), $"{beyond} pixels differ by more than 4 codes (worst {worst})");
     }
 }
+
+/// <summary>
+/// The same job on the studio's realistic default world (JPEG frames, the table and the tag in
+/// the mirror, the post, the camera body, the lens's effects), at the golden's size: the whole,
+/// measured against the truth (what the ball's centre sees, the table included).
+/// </summary>
+[TestFixture]
+public class FirstLitFrameRealisticTests
+{
+    private static readonly FirstLitFrameSettings Small = new(
+        "/usr/share/blender/datafiles/studiolights/world/sunset.exr", Width: 320, Height: 180, Frames: 1, EnvHeight: 64);
+
+    [Test]
+    public void UnwrapAndBracketOnTheRealisticWorld()
+    {
+        string dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "first-lit-frame-realistic");
+        if (Directory.Exists(dir)) Directory.Delete(dir, true);
+        var result = FirstLitFrame.Run(Small, dir, new Progress<(double, string)>(), CancellationToken.None);
+        var b = result.Bracket!;
+        TestContext.Out.WriteLine($"realistic: {result.CoveredTexels} texels, median {result.MedianRelativeError:0.000}, p95 {result.P95RelativeError:0.000}; " +
+                                  $"bracket sun {b.PeakErrorDeg:0.00} deg, x{b.PeakIrradianceRatio:0.000} (one frame x{b.SingleFrameRatio:0.000})");
+        Assert.That(File.Exists(Path.Combine(dir, "frames", "frame_00000.jpg")), Is.True, "the realistic studio writes JPEG");
+        Assert.That(result.CoveredTexels, Is.GreaterThan(500));
+        Assert.That(result.MedianRelativeError, Is.LessThan(1.0));
+        Assert.That(result.P95RelativeError, Is.LessThan(100.0));
+        Assert.That(b.PeakErrorDeg, Is.LessThan(100.0));
+        Assert.That(b.PeakIrradianceRatio, Is.InRange(0.0, 10.0));
+        Assert.That(b.SingleFrameRatio, Is.LessThan(0.5));
+    }
+}

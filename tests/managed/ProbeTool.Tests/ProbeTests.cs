@@ -129,7 +129,7 @@ public class ProbeTests
         // 5.1..5.3 deg: a clipped blob with the sunset's glow above it; the native tests give 2.8..4.6).
         string hdri = TestSupport.RequireHdri("sunset.exr");
         double[] cycle = [0.042, 0.0026];
-        using var source = FrameSource.Open("studio:" + hdri, new SourceOptions { StudioCamera = _camera, StudioFrameCount = 6, ExposureCycleS = cycle, StudioIdeal = true });  // the idealised studio: on the realistic one the light is 7.5 deg off (open)
+        using var source = FrameSource.Open("studio:" + hdri, new SourceOptions { StudioCamera = _camera, StudioFrameCount = 6, ExposureCycleS = cycle });
         using var probe = Probe.Create(_camera, new Rig(), new ProbeOptions
         {
             EnvHeight = 128, Response = source.Response!.Value, CheckExposure = false, BracketHoldFrames = cycle.Length - 1,
