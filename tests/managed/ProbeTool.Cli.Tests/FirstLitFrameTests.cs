@@ -8,7 +8,7 @@ public class FirstLitFrameTests
 {
     private const string Sunset = "/usr/share/blender/datafiles/studiolights/world/sunset.exr";
     private const string GoldenName = "first_lit_frame_320x180.png";
-    // Kept on the ideal studio (its golden and figures as before): on the realistic world the
+    // The golden (the renderer's image) on the ideal studio: on the realistic world the
     // distant-environment unwrap's p95 error exceeds 0.6 (the table's parallax, the post and the
     // camera body; `make demo`: p95 4.6 at 1280x720) and the bracket's sun moves off (README).
     private static readonly FirstLitFrameSettings Small = new(Sunset, Width: 320, Height: 180, Frames: 1, EnvHeight: 64, Ideal: true);
@@ -105,30 +105,38 @@ public class FirstLitFrameTests
 
 /// <summary>
 /// The same job on the studio's realistic default world (JPEG frames, the table and the tag in
-/// the mirror, the post, the camera body, the lens's effects), at the golden's size: the whole,
-/// measured against the truth (what the ball's centre sees, the table included).
+/// the mirror, the post, the camera body, the lens's effects) at 640x360 (ball ~50 px in
+/// radius): the whole, measured against the truth (what the ball's centre sees, the table
+/// included). At the golden's 320x180 the bracket's brightest texel lands 155 deg from the sun
+/// (a 25 px ball in JPEG frames 12 stops apart: open, the merge's), so this runs larger.
 /// </summary>
 [TestFixture]
 public class FirstLitFrameRealisticTests
 {
-    private static readonly FirstLitFrameSettings Small = new(
-        "/usr/share/blender/datafiles/studiolights/world/sunset.exr", Width: 320, Height: 180, Frames: 1, EnvHeight: 64);
+    private static readonly FirstLitFrameSettings Medium = new(
+        "/usr/share/blender/datafiles/studiolights/world/sunset.exr", Width: 640, Height: 360, Frames: 1, EnvHeight: 64);
 
     [Test]
     public void UnwrapAndBracketOnTheRealisticWorld()
     {
         string dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "first-lit-frame-realistic");
         if (Directory.Exists(dir)) Directory.Delete(dir, true);
-        var result = FirstLitFrame.Run(Small, dir, new Progress<(double, string)>(), CancellationToken.None);
+        var result = FirstLitFrame.Run(Medium, dir, new Progress<(double, string)>(), CancellationToken.None);
         var b = result.Bracket!;
         TestContext.Out.WriteLine($"realistic: {result.CoveredTexels} texels, median {result.MedianRelativeError:0.000}, p95 {result.P95RelativeError:0.000}; " +
                                   $"bracket sun {b.PeakErrorDeg:0.00} deg, x{b.PeakIrradianceRatio:0.000} (one frame x{b.SingleFrameRatio:0.000})");
         Assert.That(File.Exists(Path.Combine(dir, "frames", "frame_00000.jpg")), Is.True, "the realistic studio writes JPEG");
-        Assert.That(result.CoveredTexels, Is.GreaterThan(500));
-        Assert.That(result.MedianRelativeError, Is.LessThan(1.0));
-        Assert.That(result.P95RelativeError, Is.LessThan(100.0));
-        Assert.That(b.PeakErrorDeg, Is.LessThan(100.0));
-        Assert.That(b.PeakIrradianceRatio, Is.InRange(0.0, 10.0));
+        // Measured: 7368 texels, median 0.043, p95 3.60; the bracket's sun 1.95 deg off, x0.809
+        // (one frame x0.388). Tolerances: the median as the ideal fixture's (8 %); the p95 below 5
+        // (the ideal's 0.6 grows with the near world the distant-environment unwrap gets wrong:
+        // the mirrored table's ~3 cm parallax, the post's nadir, the camera body); the sun within
+        // 6 deg (two 2.8 deg texels), its irradiance 0.65-1.2 of the truth (the ideal fixture
+        // 0.8-1.2; `make demo` at 1280x720 keeps x0.76 on this world), one frame under half.
+        Assert.That(result.CoveredTexels, Is.GreaterThan(2000));
+        Assert.That(result.MedianRelativeError, Is.LessThan(0.08));
+        Assert.That(result.P95RelativeError, Is.LessThan(5.0));
+        Assert.That(b.PeakErrorDeg, Is.LessThan(6.0));
+        Assert.That(b.PeakIrradianceRatio, Is.InRange(0.65, 1.2));
         Assert.That(b.SingleFrameRatio, Is.LessThan(0.5));
     }
 }

@@ -19,9 +19,11 @@ public class FisheyeCliTests
         int code = new Commands.SimulateCommand().Build().Parse(
             ["--out", frames, "--lensmodel", "LENSMODEL_STEREOGRAPHIC", "--fov-deg", "170", "--width", "1280",
              "--height", "960", "--frames", "4", "--orbit-radius-m", "0.25", "--orbit-height-m", "0.2",
-             // Kept on the ideal studio: on the realistic world frame 0 is not tracked through the
-             // 170 deg lens (cos^4 vignetting at its edge, the fast orbit's blur; not isolated).
-             "--ideal"]).Invoke();
+             // The realistic default world, 4 deg of orbit per frame (a hand-held pace): over the
+             // default 40 deg sweep 4 frames are 13 deg apart, a 400 deg/s pan whose motion blur
+             // (a quarter frame, 3 deg of orbit) the probe rightly calls blurred at the tag in
+             // frames 0 and 3.
+             "--orbit-sweep-deg", "12"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
         string cameraPath = Path.Combine(frames, "camera.cameramodel");
         using (var camera = CameraModel.Load(cameraPath))
@@ -34,8 +36,8 @@ public class FisheyeCliTests
             ["--input", frames, "--camera", cameraPath, "--rig", Path.Combine(frames, "rig.json"), "--out", probe]).Invoke();
         Assert.That(code, Is.EqualTo(0));
 
-        // Tolerances: smoothed poses within 0.5 deg and 2 mm of the truth (measured up to 0.11 deg,
-        // 0.5 mm on 8 frames); a pinhole focal length would put the tag nowhere near.
+        // Tolerances: smoothed poses within 0.5 deg and 2 mm of the truth (measured up to 0.09 deg,
+        // 0.10 mm; JPEG frames, vignetting, motion blur); a pinhole focal length would put the tag nowhere near.
         using var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "poses.json")));
         var truePoses = truth.RootElement.GetProperty("poses").EnumerateArray().ToList();
         var lines = File.ReadAllLines(Path.Combine(probe, "frames.jsonl"));

@@ -167,6 +167,7 @@ public class ProbeTests
             }
             frames++;
         }
+        TestContext.Out.WriteLine("degrees from the sun: " + string.Join(", ", errors.Select(e => e.ToString("0.00"))));
         Assert.That(frames, Is.EqualTo(6));
         Assert.That(ids, Has.Count.EqualTo(1));
         Assert.That(errors.Max(), Is.LessThan(6.0), "degrees from the sun: " + string.Join(", ", errors.Select(e => e.ToString("0.00"))));
