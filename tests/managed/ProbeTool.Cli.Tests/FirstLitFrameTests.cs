@@ -10,7 +10,7 @@ public class FirstLitFrameTests
     private const string GoldenName = "first_lit_frame_320x180.png";
     // The golden (the renderer's image) on the ideal studio: on the realistic world the
     // distant-environment unwrap's p95 error exceeds 0.6 (the table's parallax, the post and the
-    // camera body; `make demo`: p95 4.6 at 1280x720) and the bracket's sun moves off (README).
+    // camera body; `make demo`: p95 4.6 at 1280x720); FirstLitFrameRealisticTests measures the whole.
     private static readonly FirstLitFrameSettings Small = new(Sunset, Width: 320, Height: 180, Frames: 1, EnvHeight: 64, Ideal: true);
 
     private string _dir = "";
