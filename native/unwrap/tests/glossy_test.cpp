@@ -101,6 +101,56 @@ const auto all_texels = [](double) { return true; };
 
 using fixtures::sun_energy;
 
+// The black sphere and the chrome ball filmed at the scene's exposure from the first orbit
+// pose, unwrapped into 64 rows and scored over the texels usable in both frames.
+void black_sphere_unwraps(bool ideal, double median_below, double p95_below) {
+    for (const char* hdri : {"courtyard", "sunset"}) {
+        const Studio chrome = make_studio(hdri, chrome_rig(), ideal), black = make_studio(hdri, black_rig(), ideal);
+        const Pose pose = orbit_poses(chrome_rig(), SequenceOptions())[0];
+        const double exposure = chrome.suggested_exposure();
+        const int H = 64;
+        const cv::Mat truth = chrome.truth_environment(H);
+        const UnwrapResult rc = unwrap_with(chrome, chrome_rig(), pose, exposure, H), rb = unwrap_with(black, black_rig(), pose, exposure, H);
+        const cv::Mat mc = usable(rc), mb = usable(rb), both = mc & mb;
+        const Errors ec = relative_errors(rc, both, truth, pose, chrome_rig(), all_texels);
+        const Errors eb = relative_errors(rb, both, truth, pose, black_rig(), all_texels);
+        std::printf("%s%s: usable chrome %d black %d both %zu; chrome median %.4f p95 %.4f | black median %.4f p95 %.4f\n",
+                    ideal ? "" : "realistic world, ", hdri, cv::countNonZero(mc), cv::countNonZero(mb), ec.count, ec.median, ec.p95,
+                    eb.median, eb.p95);
+        ASSERT_GT(eb.count, 1000u) << hdri;
+        EXPECT_LT(eb.median, median_below) << hdri;
+        EXPECT_LT(eb.p95, p95_below) << hdri;
+    }
+}
+
+// The sunset's sun in one 8-bit frame from 0.5 m, the camera azimuth_deg from the sun's side
+// of the ball (0: its reflection at the ball's centre): the energy ratio to the HDRI's sun at
+// 0.003 s (both within short_tolerance), 0.048 s (black within 10%, chrome below 0.5) and the
+// scene's exposure (black at least 0.2 more).
+void black_sphere_keeps_the_sun(bool ideal, double azimuth_deg, double short_tolerance) {
+    const Studio chrome = make_studio("sunset", chrome_rig(), ideal), black = make_studio("sunset", black_rig(), ideal);
+    const DominantLight sun = chrome.dominant_light();
+    const Vec3 S = chrome_rig().sphere_center_m;
+    const double az = std::atan2(sun.direction[1], sun.direction[0]) + deg2rad(azimuth_deg);
+    const Pose pose = look_at(S + normalized(Vec3(std::cos(az), std::sin(az), 0.6)) * 0.5, S, Vec3(0, 0, 1));
+    const int H = 256;
+    const double truth = sun_energy(chrome.truth_environment(H), sun.direction);
+    auto ratios = [&](double exposure) {
+        const double rc = sun_energy(unwrap_with(chrome, chrome_rig(), pose, exposure, H).env, sun.direction) / truth;
+        const double rb = sun_energy(unwrap_with(black, black_rig(), pose, exposure, H).env, sun.direction) / truth;
+        std::printf("%ssun energy ratio at exposure %.4g s: chrome %.3f, black %.3f\n", ideal ? "" : "realistic world, ", exposure, rc, rb);
+        return std::make_pair(rc, rb);
+    };
+    const auto both = ratios(0.003);
+    EXPECT_NEAR(both.first, 1.0, short_tolerance);
+    EXPECT_NEAR(both.second, 1.0, short_tolerance);
+    const auto kept = ratios(0.048);
+    EXPECT_NEAR(kept.second, 1.0, 0.10);
+    EXPECT_LT(kept.first, 0.5);
+    const auto scene = ratios(chrome.suggested_exposure());
+    EXPECT_GT(scene.second, scene.first + 0.2);
+}
+
 }  // namespace
 
 TEST(Rig, ReflectanceAtIsSchlickOrConstant) {
@@ -125,24 +175,7 @@ TEST(Rig, ReflectanceAtIsSchlickOrConstant) {
 //   sunset:       5409 / 5337 / 4662; chrome 0.021, 0.14 | black 0.086, 0.36
 // Tolerances: black median 0.20, p95 0.80 (~1.5x the measured: the noise and the 8-bit steps
 // are up to 20x larger in radiance units behind R0 = 0.04 than behind 0.8).
-TEST(GlossySphere, BlackSphereUnwrapsToTheTruth) {
-    for (const char* hdri : {"courtyard", "sunset"}) {
-        const Studio chrome = make_studio(hdri, chrome_rig()), black = make_studio(hdri, black_rig());
-        const Pose pose = orbit_poses(chrome_rig(), SequenceOptions())[0];
-        const double exposure = chrome.suggested_exposure();
-        const int H = 64;
-        const cv::Mat truth = chrome.truth_environment(H);
-        const UnwrapResult rc = unwrap_with(chrome, chrome_rig(), pose, exposure, H), rb = unwrap_with(black, black_rig(), pose, exposure, H);
-        const cv::Mat mc = usable(rc), mb = usable(rb), both = mc & mb;
-        const Errors ec = relative_errors(rc, both, truth, pose, chrome_rig(), all_texels);
-        const Errors eb = relative_errors(rb, both, truth, pose, black_rig(), all_texels);
-        std::printf("%s: usable chrome %d black %d both %zu; chrome median %.4f p95 %.4f | black median %.4f p95 %.4f\n", hdri,
-                    cv::countNonZero(mc), cv::countNonZero(mb), ec.count, ec.median, ec.p95, eb.median, eb.p95);
-        ASSERT_GT(eb.count, 1000u) << hdri;
-        EXPECT_LT(eb.median, 0.20) << hdri;
-        EXPECT_LT(eb.p95, 0.80) << hdri;
-    }
-}
+TEST(GlossySphere, BlackSphereUnwrapsToTheTruth) { black_sphere_unwraps(true, 0.20, 0.80); }
 
 // Without noise and 8-bit steps (unwrap_radiance of the studio's radiance image) the
 // black sphere's unwrap is the chrome ball's: the Fresnel model itself costs nothing.
@@ -205,29 +238,7 @@ TEST(GlossySphere, ConstantReflectanceIsClearlyWorseAtGrazingTexels) {
 // suggestion, 0.84 s) both clip it: chrome -0.004 (nothing left above the sky), black 0.37.
 // Tolerances: at 0.003 s both within 10%; at 0.048 s black within 10%, chrome below 0.5; at
 // the scene's exposure the black sphere keeps at least 0.2 more.
-TEST(GlossySphere, BlackSphereKeepsTheSunTheChromeBallClips) {
-    const Studio chrome = make_studio("sunset", chrome_rig()), black = make_studio("sunset", black_rig());
-    const DominantLight sun = chrome.dominant_light();
-    const Vec3 S = chrome_rig().sphere_center_m;
-    const Vec3 toward = normalized(Vec3(sun.direction[0], sun.direction[1], 0));
-    const Pose pose = look_at(S + normalized(toward + Vec3(0, 0, 0.6)) * 0.5, S, Vec3(0, 0, 1));
-    const int H = 256;
-    const double truth = sun_energy(chrome.truth_environment(H), sun.direction);
-    auto ratios = [&](double exposure) {
-        const double rc = sun_energy(unwrap_with(chrome, chrome_rig(), pose, exposure, H).env, sun.direction) / truth;
-        const double rb = sun_energy(unwrap_with(black, black_rig(), pose, exposure, H).env, sun.direction) / truth;
-        std::printf("sun energy ratio at exposure %.4g s: chrome %.3f, black %.3f\n", exposure, rc, rb);
-        return std::make_pair(rc, rb);
-    };
-    const auto both = ratios(0.003);
-    EXPECT_NEAR(both.first, 1.0, 0.10);
-    EXPECT_NEAR(both.second, 1.0, 0.10);
-    const auto kept = ratios(0.048);
-    EXPECT_NEAR(kept.second, 1.0, 0.10);
-    EXPECT_LT(kept.first, 0.5);
-    const auto scene = ratios(chrome.suggested_exposure());
-    EXPECT_GT(scene.second, scene.first + 0.2);
-}
+TEST(GlossySphere, BlackSphereKeepsTheSunTheChromeBallClips) { black_sphere_keeps_the_sun(true, 0, 0.10); }
 
 // Noise amplification: two frames of the same view with different noise seeds; the median
 // |difference| of a texel's luminance (radiance units) over the well-covered texels, black
@@ -268,29 +279,7 @@ TEST(GlossySphere, NoiseGrowsBehindTheSmallReflectance) {
 // chrome 0.003, black 0.257 (ideal studio, this pose: 0.235). Tolerances: at 0.003 s both
 // within 15% (10% at the ball's centre); at 0.048 s black within 10%, chrome below 0.5; at the
 // scene's exposure black keeps at least 0.2 more.
-TEST(GlossySphere, BlackSphereKeepsTheSunOnTheRealisticWorld) {
-    const Studio chrome = make_studio("sunset", chrome_rig(), false), black = make_studio("sunset", black_rig(), false);
-    const DominantLight sun = chrome.dominant_light();
-    const Vec3 S = chrome_rig().sphere_center_m;
-    const double az = std::atan2(sun.direction[1], sun.direction[0]) + deg2rad(60);
-    const Pose pose = look_at(S + normalized(Vec3(std::cos(az), std::sin(az), 0.6)) * 0.5, S, Vec3(0, 0, 1));
-    const int H = 256;
-    const double truth = sun_energy(chrome.truth_environment(H), sun.direction);
-    auto ratios = [&](double exposure) {
-        const double rc = sun_energy(unwrap_with(chrome, chrome_rig(), pose, exposure, H).env, sun.direction) / truth;
-        const double rb = sun_energy(unwrap_with(black, black_rig(), pose, exposure, H).env, sun.direction) / truth;
-        std::printf("realistic world, sun energy ratio at exposure %.4g s: chrome %.3f, black %.3f\n", exposure, rc, rb);
-        return std::make_pair(rc, rb);
-    };
-    const auto both = ratios(0.003);
-    EXPECT_NEAR(both.first, 1.0, 0.15);
-    EXPECT_NEAR(both.second, 1.0, 0.15);
-    const auto kept = ratios(0.048);
-    EXPECT_NEAR(kept.second, 1.0, 0.10);
-    EXPECT_LT(kept.first, 0.5);
-    const auto scene = ratios(chrome.suggested_exposure());
-    EXPECT_GT(scene.second, scene.first + 0.2);
-}
+TEST(GlossySphere, BlackSphereKeepsTheSunOnTheRealisticWorld) { black_sphere_keeps_the_sun(false, 60, 0.15); }
 
 // The black sphere's unwrap against the truth on the realistic default world, as
 // BlackSphereUnwrapsToTheTruth (first orbit pose, the scene's exposure, 64 rows, texels usable
@@ -300,21 +289,4 @@ TEST(GlossySphere, BlackSphereKeepsTheSunOnTheRealisticWorld) {
 // courtyard 0.053, 0.59 | 0.120, 0.68 (2922 texels, 1484 on the ideal studio); sunset 0.030,
 // 0.35 | 0.085, 0.43 (5068). Tolerances: black median 0.20, p95 1.0 (the ideal test's median;
 // its p95 0.80 grows with the near world's texels).
-TEST(GlossySphere, BlackSphereUnwrapsOnTheRealisticWorld) {
-    for (const char* hdri : {"courtyard", "sunset"}) {
-        const Studio chrome = make_studio(hdri, chrome_rig(), false), black = make_studio(hdri, black_rig(), false);
-        const Pose pose = orbit_poses(chrome_rig(), SequenceOptions())[0];
-        const double exposure = chrome.suggested_exposure();
-        const int H = 64;
-        const cv::Mat truth = chrome.truth_environment(H);
-        const UnwrapResult rc = unwrap_with(chrome, chrome_rig(), pose, exposure, H), rb = unwrap_with(black, black_rig(), pose, exposure, H);
-        const cv::Mat both = usable(rc) & usable(rb);
-        const Errors ec = relative_errors(rc, both, truth, pose, chrome_rig(), all_texels);
-        const Errors eb = relative_errors(rb, both, truth, pose, black_rig(), all_texels);
-        std::printf("realistic world, %s: %zu texels; chrome median %.4f p95 %.4f | black median %.4f p95 %.4f\n", hdri, ec.count,
-                    ec.median, ec.p95, eb.median, eb.p95);
-        ASSERT_GT(eb.count, 1000u) << hdri;
-        EXPECT_LT(eb.median, 0.20) << hdri;
-        EXPECT_LT(eb.p95, 1.0) << hdri;
-    }
-}
+TEST(GlossySphere, BlackSphereUnwrapsOnTheRealisticWorld) { black_sphere_unwraps(false, 0.20, 1.0); }
