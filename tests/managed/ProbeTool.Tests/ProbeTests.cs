@@ -125,8 +125,9 @@ public class ProbeTests
     {
         // Sunset, cycling 0.042 s (the tag reads; the sun clips) and 0.0026 s (the tag does not
         // read: the pose is carried on from the frame before at the camera's velocity). From the 3rd update on the tracker
-        // reports the sun: one id, within 6 deg of the HDRI's sun (-0.808, -0.586, 0.058) (measured
-        // 5.1..5.3 deg: a clipped blob with the sunset's glow above it; the native tests give 2.8..4.6).
+        // reports the sun: one id, within 4 deg of the HDRI's sun (-0.808, -0.586, 0.058) (measured
+        // 1.97..2.81 deg on the studio's realistic default world: a clipped blob, its direction from
+        // its clipped core, not the glow above it; 7.5 deg when its energy centroid was taken).
         string hdri = TestSupport.RequireHdri("sunset.exr");
         double[] cycle = [0.042, 0.0026];
         using var source = FrameSource.Open("studio:" + hdri, new SourceOptions { StudioCamera = _camera, StudioFrameCount = 6, ExposureCycleS = cycle });
@@ -170,7 +171,7 @@ public class ProbeTests
         TestContext.Out.WriteLine("degrees from the sun: " + string.Join(", ", errors.Select(e => e.ToString("0.00"))));
         Assert.That(frames, Is.EqualTo(6));
         Assert.That(ids, Has.Count.EqualTo(1));
-        Assert.That(errors.Max(), Is.LessThan(6.0), "degrees from the sun: " + string.Join(", ", errors.Select(e => e.ToString("0.00"))));
+        Assert.That(errors.Max(), Is.LessThan(4.0), "degrees from the sun: " + string.Join(", ", errors.Select(e => e.ToString("0.00"))));
         string path = Path.Combine(_seqDir.Path, "lighting.json");
         probe.WriteLightingJson(path);
         using var doc = System.Text.Json.JsonDocument.Parse(File.ReadAllText(path));
