@@ -74,9 +74,11 @@ cv::Vec3d ring_fill(const cv::Mat& env, const Grid& g, const cv::Mat& labels, co
     return w > 0 ? sum / w : cv::Vec3d(0, 0, 0);
 }
 
-// A light from its texels: energy above the fill, its centroid, its extent.
+// A light from its texels: energy above the fill, its centroid, its extent. from_core: a
+// region grown around one source (the adaptive method) takes its direction from its core;
+// otherwise (median cut's regions, which share out the whole map) from its energy centroid.
 Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv::Point>& texels, const cv::Vec3d& fill,
-                        const LightOptions& o) {
+                        const LightOptions& o, bool from_core = false) {
     Light light;
     Vec3 centroid(0, 0, 0), clipped_centroid(0, 0, 0);
     double total = 0, conf = 0;
@@ -95,6 +97,12 @@ Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv:
         }
     }
     for (int c = 0; c < 3; ++c) light.rgb[c] = std::max(0.0, light.rgb[c]);
+    light.angular_radius_deg = rad2deg(std::acos(std::clamp(1 - light.solid_angle_sr / (2 * kPi), -1.0, 1.0)));
+    light.confidence = total > 0 ? std::clamp(luminance(light.rgb) / total, 0.0, 1.0) * conf / light.solid_angle_sr : 0;
+    if (!from_core) {
+        light.direction = normalized(centroid);
+        return light;
+    }
     // The direction from the light's core, the texels above half its peak excess: a wide
     // region also takes in the glow around a source and whatever bright lies beside it (the
     // mirrored table below a low sun), which pull an energy centroid off the source.
@@ -110,8 +118,6 @@ Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv:
     // brighter, so weighting by the measured values lets the unclipped glow around a clipped
     // sun pull the centroid off it. The clipped core is where the source is.
     light.direction = normalized(light.clipped ? clipped_centroid : centroid);
-    light.angular_radius_deg = rad2deg(std::acos(std::clamp(1 - light.solid_angle_sr / (2 * kPi), -1.0, 1.0)));
-    light.confidence = total > 0 ? std::clamp(luminance(light.rgb) / total, 0.0, 1.0) * conf / light.solid_angle_sr : 0;
     return light;
 }
 
@@ -127,7 +133,7 @@ void add_region(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
     for (const auto& p : texels) centre += g.d(p.x, p.y) * (lum(env.at<cv::Vec3f>(p.y, p.x)) * g.omega[p.y]);
     centre = normalized(centre);
     const cv::Vec3d fill = ring_fill(env, g, labels, texels, centre);
-    Light light = light_from_texels(env, g, texels, fill, o);
+    Light light = light_from_texels(env, g, texels, fill, o, /*from_core=*/!direction_override);
     if (direction_override) light.direction = *direction_override;
     const int id = int(lights.size()) + 1;
     for (const auto& p : texels) {
@@ -309,7 +315,7 @@ double adaptive(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
         Vec3 centre(0, 0, 0);
         for (const auto& p : texels) centre += g.d(p.x, p.y) * (lum(ambient.at<cv::Vec3f>(p.y, p.x)) * g.omega[p.y]);
         const cv::Vec3d fill = ring_fill(ambient, g, labels, texels, normalized(centre));
-        const Light light = light_from_texels(ambient, g, texels, fill, o);
+        const Light light = light_from_texels(ambient, g, texels, fill, o, /*from_core=*/true);
         const double share = luminance(light.rgb) / total;
         if (share < o.min_share) break;
         explained += share;

@@ -113,8 +113,9 @@ TEST(Lights, BadInputIsAnErrorAndNanIsIgnored) {
 
 // Truth: the HDRI's brightest cluster centroid at full resolution (find_dominant_light, what
 // the studio reports). The extraction runs on the map at 512x256. Target 0.5 degrees on the
-// HDRIs with a sun; forest's sun is scattered by leaves and the two cluster definitions
-// (4 degree cone vs connected region) disagree by 0.57 degrees there, so 1 degree.
+// HDRIs with a sun (measured 0.02-0.33: the light's direction is its core's, the truth a 4
+// degree cone's centroid); forest's sun is scattered by leaves and the two cluster definitions
+// (4 degree cone vs connected region) disagree by 0.63 degrees there, so 1 degree.
 TEST(Lights, DominantLightWithinHalfADegreeOnTheSunHdris) {
     for (const char* name : {"city", "night", "sunrise", "sunset", "forest"}) {
         const DominantLight truth = find_dominant_light(full_hdri(name));
@@ -272,8 +273,9 @@ TEST(LightingJson, ErrorsNameTheFileAndTheField) {
 
 // On a studio capture: the city rendered at 1/100 of the suggested exposure (the sun does
 // not clip: what an HDR merge of brackets gives), unwrapped at 256x128, lights extracted with
-// the unwrap's confidence as weights. Truth: the studio's dominant light. Measured 0.04 deg;
-// tolerance 0.5 deg. (At the suggested exposure the sun clips in 8 bits and no light
+// the unwrap's confidence as weights. Truth: the studio's dominant light. Measured 0.33 deg (the
+// light's direction from its core, the texels above half its peak, of 1.4 deg; 0.04 from its
+// region's energy centroid, which a glow or a bright neighbour pulls off the source); tolerance 0.5 deg. (At the suggested exposure the sun clips in 8 bits and no light
 // explains 5% of the map: the HDR stage has to come first.)
 TEST(Lights, DominantLightOfAStudioCapture) {
     StudioOptions so;
