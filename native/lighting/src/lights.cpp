@@ -74,11 +74,13 @@ cv::Vec3d ring_fill(const cv::Mat& env, const Grid& g, const cv::Mat& labels, co
     return w > 0 ? sum / w : cv::Vec3d(0, 0, 0);
 }
 
-// A light from its texels: energy above the fill, its centroid, its extent.
+// A light from its texels: energy above the fill, its centroid, its extent. from_core: a
+// region grown around one source (the adaptive method) takes its direction from its core;
+// otherwise (median cut's regions, which share out the whole map) from its energy centroid.
 Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv::Point>& texels, const cv::Vec3d& fill,
-                        const LightOptions& o) {
+                        const LightOptions& o, bool from_core = false) {
     Light light;
-    Vec3 centroid(0, 0, 0);
+    Vec3 centroid(0, 0, 0), clipped_centroid(0, 0, 0);
     double total = 0, conf = 0;
     for (const auto& p : texels) {
         const cv::Vec3f Lf = env.at<cv::Vec3f>(p.y, p.x);
@@ -89,12 +91,33 @@ Light light_from_texels(const cv::Mat& env, const Grid& g, const std::vector<cv:
         centroid += g.d(p.x, p.y) * (std::max(0.0, luminance(L - fill)) * om);
         total += luminance(L) * om;
         conf += (o.weights.empty() ? 1.0 : std::clamp(double(o.weights.at<float>(p.y, p.x)), 0.0, 1.0)) * om;
-        light.clipped = light.clipped || is_clipped(env, o, p.x, p.y);
+        if (is_clipped(env, o, p.x, p.y)) {
+            light.clipped = true;
+            clipped_centroid += g.d(p.x, p.y) * om;
+        }
     }
     for (int c = 0; c < 3; ++c) light.rgb[c] = std::max(0.0, light.rgb[c]);
-    light.direction = normalized(centroid);
     light.angular_radius_deg = rad2deg(std::acos(std::clamp(1 - light.solid_angle_sr / (2 * kPi), -1.0, 1.0)));
     light.confidence = total > 0 ? std::clamp(luminance(light.rgb) / total, 0.0, 1.0) * conf / light.solid_angle_sr : 0;
+    if (!from_core) {
+        light.direction = normalized(centroid);
+        return light;
+    }
+    // The direction from the light's core, the texels above half its peak excess: a wide
+    // region also takes in the glow around a source and whatever bright lies beside it (the
+    // mirrored table below a low sun), which pull an energy centroid off the source.
+    double peak_excess = 0;
+    for (const auto& p : texels) peak_excess = std::max(peak_excess, luminance(cv::Vec3d(env.at<cv::Vec3f>(p.y, p.x)) - fill));
+    Vec3 core(0, 0, 0);
+    for (const auto& p : texels) {
+        const double x = luminance(cv::Vec3d(env.at<cv::Vec3f>(p.y, p.x)) - fill);
+        if (x >= 0.5 * peak_excess) core += g.d(p.x, p.y) * (x * g.omega[p.y]);
+    }
+    if (cv::norm(core) > 0) centroid = core;
+    // A clipped texel's value is a lower bound: the source behind it may be any number of times
+    // brighter, so weighting by the measured values lets the unclipped glow around a clipped
+    // sun pull the centroid off it. The clipped core is where the source is.
+    light.direction = normalized(light.clipped ? clipped_centroid : centroid);
     return light;
 }
 
@@ -110,7 +133,7 @@ void add_region(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
     for (const auto& p : texels) centre += g.d(p.x, p.y) * (lum(env.at<cv::Vec3f>(p.y, p.x)) * g.omega[p.y]);
     centre = normalized(centre);
     const cv::Vec3d fill = ring_fill(env, g, labels, texels, centre);
-    Light light = light_from_texels(env, g, texels, fill, o);
+    Light light = light_from_texels(env, g, texels, fill, o, /*from_core=*/!direction_override);
     if (direction_override) light.direction = *direction_override;
     const int id = int(lights.size()) + 1;
     for (const auto& p : texels) {
@@ -292,7 +315,7 @@ double adaptive(const cv::Mat& env, const Grid& g, cv::Mat& labels, cv::Mat& amb
         Vec3 centre(0, 0, 0);
         for (const auto& p : texels) centre += g.d(p.x, p.y) * (lum(ambient.at<cv::Vec3f>(p.y, p.x)) * g.omega[p.y]);
         const cv::Vec3d fill = ring_fill(ambient, g, labels, texels, normalized(centre));
-        const Light light = light_from_texels(ambient, g, texels, fill, o);
+        const Light light = light_from_texels(ambient, g, texels, fill, o, /*from_core=*/true);
         const double share = luminance(light.rgb) / total;
         if (share < o.min_share) break;
         explained += share;
