@@ -459,8 +459,9 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         for (const BallCircle& c : candidates) score_candidate(c);
         // The mirrored horizon (room against table) draws a circle inside the ball that can
         // score as well as the rim, and Hough often proposes only it: the best candidates are
-        // also tried grown, toward a rim outside them.
-        std::vector<std::pair<BallCircle, double>> ranked = scored;
+        // also tried grown, toward a rim outside them. Not a given circle (a click, or the ball
+        // of a neighbouring exposure): it is refined where it is, not traded for an outer one.
+        std::vector<std::pair<BallCircle, double>> ranked = o.given ? std::vector<std::pair<BallCircle, double>>() : scored;
         std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
         for (size_t k = 0; k < ranked.size() && k < 3; ++k)
             for (double g : {1.1, 1.2, 1.3, 1.45})

@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
@@ -566,6 +567,46 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
         progress(0.6 * (i + 0.5) / total, "decode and find the ball");
         fit_image(i, std::nullopt);
     }
+    // Frame i takes frame j's ball (same set): through the same camera its cone, else its circle
+    // shifted by half the size difference (a crop's). What a frame too dark to show its rim, or
+    // one fitted on another circle, is left with; its shake costs ~ shake / radius rad.
+    auto take_neighbours_ball = [&](size_t i, size_t j, const std::string& why) {
+        const BallFit& g = images[j].report.fit;
+        const double dx = 0.5 * (images[i].photo.rgb8.cols - images[j].photo.rgb8.cols);
+        const double dy = 0.5 * (images[i].photo.rgb8.rows - images[j].photo.rgb8.rows);
+        const std::string neighbour = fs::path(images[j].report.file).filename().string();
+        Image& im = images[i];
+        if (images[j].real_camera && im.photo.rgb8.size() == images[j].photo.rgb8.size()) {
+            im.report.fit = g;
+            im.report.fit.edges_px.clear();
+            im.report.fit.edge_inlier.clear();
+            im.report.fit.rim_rms_px = 0;
+            im.report.fit.edges = im.report.fit.inliers = 0;
+            im.report.used = true;
+            im.real_camera = true;
+            im.camera = images[j].camera;
+            im.pose = images[j].pose;
+            im.report.why = why + "; the ball's cone taken from " + neighbour;
+            ++perspective;
+            return true;
+        }
+        if (images[j].real_camera) return false;
+        BallFit& f = im.report.fit;
+        f = g;
+        f.centre_px = cv::Point2d(g.centre_px.x + dx, g.centre_px.y + dy);
+        f.edges_px.clear();
+        f.edge_inlier.clear();
+        for (cv::Point2d& q : f.outline_px) q += cv::Point2d(dx, dy);
+        f.rim_rms_px = 0;
+        f.edges = f.inliers = 0;
+        im.report.used = true;
+        im.real_camera = false;
+        im.camera = far_camera(f, im.photo.rgb8.cols, im.photo.rgb8.rows);
+        im.pose.R = ball_frame(Vec3(0, 0, 1)) * Q.t();
+        im.pose.t = Vec3(0, 0, kVirtualRadius / std::sin(kFarAngularRadius));
+        im.report.why = why + "; circle taken from " + neighbour + " (shifted by half the size difference)";
+        return true;
+    };
     // A bracket's darkest frame may show little but the sun: searched again around the ball of
     // the nearest exposure of its set that found it (a crop's size difference split evenly).
     for (size_t i = 0; i < images.size(); ++i) {
@@ -582,46 +623,57 @@ BallReport process_ball(const BallOptions& o, const std::string& out_dir) {
                 const BallCircle hint{g.centre_px.x + dx, g.centre_px.y + dy, g.radius_px};
                 const std::string neighbour = fs::path(images[j].report.file).filename().string();
                 fit_image(i, hint);
-                if (!images[i].report.used && images[j].real_camera && images[i].photo.rgb8.size() == images[j].photo.rgb8.size()) {
-                    // Too dark to show its rim, through the same camera: the neighbour's cone
-                    // (its shake costs about the shake's angle).
-                    Image& im = images[i];
-                    im.report.fit = g;
-                    im.report.fit.edges_px.clear();
-                    im.report.fit.edge_inlier.clear();
-                    im.report.fit.rim_rms_px = 0;
-                    im.report.fit.edges = im.report.fit.inliers = 0;
-                    im.report.used = true;
-                    im.real_camera = true;
-                    im.camera = images[j].camera;
-                    im.pose = images[j].pose;
-                    im.report.why = why + "; the ball's cone taken from " + neighbour;
-                    ++perspective;
-                } else if (!images[i].report.used && !images[j].real_camera) {
-                    // Too dark to show its rim (only the sun, say): the neighbour's circle is
-                    // the best estimate; its few pixels of shake cost ~ shake / radius rad.
-                    BallFit& f = images[i].report.fit;
-                    f = g;
-                    f.centre_px = cv::Point2d(hint.cx, hint.cy);
-                    f.edges_px.clear();
-                    f.edge_inlier.clear();
-                    for (cv::Point2d& q : f.outline_px) q += cv::Point2d(dx, dy);
-                    f.rim_rms_px = 0;
-                    f.edges = f.inliers = 0;
-                    Image& im = images[i];
-                    im.report.used = true;
-                    im.real_camera = false;
-                    im.camera = far_camera(f, im.photo.rgb8.cols, im.photo.rgb8.rows);
-                    im.pose.R = ball_frame(Vec3(0, 0, 1)) * Q.t();
-                    im.pose.t = Vec3(0, 0, kVirtualRadius / std::sin(kFarAngularRadius));
-                    im.report.why = why + "; circle taken from " + neighbour + " (shifted by half the size difference)";
-                } else if (!images[i].report.used) {
+                if (!images[i].report.used && !take_neighbours_ball(i, j, why))
                     images[i].report.why = why + "; also around " + neighbour + "'s ball: " + images[i].report.why;
-                }
                 done = true;
                 break;
             }
             if (done) break;
+        }
+    }
+    // One ball at one distance: within a set its imaged radius changes only with the shake's
+    // depth (a few per mille), so a frame whose radius strays from the set's best-fitted frame
+    // (lowest rim RMS) by more than 2 px and 3 % was fitted on another circle (a dark frame's
+    // faint rim, a bright one's glare): searched again around the best frame's ball, the new fit
+    // kept if it is closer to that radius and fits its own rim better, else that ball taken.
+    for (int set = 0; set < 2 && o.circles.empty(); ++set) {
+        int best = -1;
+        for (size_t i = 0; i < images.size(); ++i) {
+            const Image& im = images[i];
+            if (im.set != set || !im.report.used || im.report.fit.inliers == 0) continue;
+            if (best < 0 || im.report.fit.rim_rms_px < images[best].report.fit.rim_rms_px) best = static_cast<int>(i);
+        }
+        if (best < 0) continue;
+        const BallFit g = images[best].report.fit;
+        const std::string neighbour = fs::path(images[best].report.file).filename().string();
+        for (size_t i = 0; i < images.size(); ++i) {
+            Image& im = images[i];
+            if (static_cast<int>(i) == best || im.set != set || !im.report.used || im.report.fit.inliers == 0) continue;
+            const double dr = std::fabs(im.report.fit.radius_px - g.radius_px);
+            if (dr <= std::max(2.0, 0.03 * g.radius_px) || im.report.fit.rim_rms_px <= g.rim_rms_px) continue;
+            const BallImageReport first = im.report;
+            const std::optional<CameraModel> camera = im.camera;
+            const Pose pose = im.pose;
+            const bool real = im.real_camera;
+            const int perspective_before = perspective;
+            perspective -= real ? 1 : 0;
+            const double dx = 0.5 * (im.photo.rgb8.cols - images[best].photo.rgb8.cols);
+            const double dy = 0.5 * (im.photo.rgb8.rows - images[best].photo.rgb8.rows);
+            fit_image(i, BallCircle{g.centre_px.x + dx, g.centre_px.y + dy, g.radius_px});
+            const bool better = im.report.used && std::fabs(im.report.fit.radius_px - g.radius_px) < dr &&
+                                im.report.fit.rim_rms_px < first.fit.rim_rms_px;
+            char why[200];
+            std::snprintf(why, sizeof why, "its first fit's radius was %.1f px off %s's", dr, neighbour.c_str());
+            if (better) {
+                im.report.why = std::string(why) + "; refitted around that ball";
+                continue;
+            }
+            im.report = first;
+            im.camera = camera;
+            im.pose = pose;
+            im.real_camera = real;
+            perspective = perspective_before;
+            if (take_neighbours_ball(i, static_cast<size_t>(best), why)) perspective -= real ? 1 : 0;
         }
     }
     for (int set = 0; set < 2; ++set) {
