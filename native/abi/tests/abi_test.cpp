@@ -168,12 +168,10 @@ TEST(Abi, MarkerTrackerAndSphereLocateAgainstTheStudio) {
     s.struct_size = sizeof s;
     ASSERT_EQ(pt_sphere_locate(cam, &m.pose_raw, &so.rig, frame, nullptr, &s), PT_OK) << pt_last_error();
     EXPECT_TRUE(s.valid);
-    // From the tracked pose the rim either moves the centre (refined) or agrees with it within
-    // its own error (confirmed, the prediction kept); either way the centre is measured.
-    EXPECT_TRUE(s.fit == PT_SPHERE_REFINED || s.fit == PT_SPHERE_CONFIRMED) << s.fit;
-    EXPECT_EQ(s.refined != 0, s.fit == PT_SPHERE_REFINED);
-    // The true centre: R S_m + t; the answer within 1 mm (the pose's distance error stays, a
-    // refinement removes the lateral one).
+    EXPECT_TRUE(s.refined) << s.fit;
+    EXPECT_EQ(s.fit, PT_SPHERE_REFINED);
+    // The true centre: R S_m + t; the refined one within 1 mm (the pose's distance error
+    // stays, the refinement removes the lateral one).
     for (int i = 0; i < 3; ++i) {
         double c = truth.translation_m[i];
         for (int j = 0; j < 3; ++j) c += truth.rotation[3 * i + j] * so.rig.sphere_center_m[j];

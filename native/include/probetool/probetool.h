@@ -520,9 +520,7 @@ typedef enum pt_sphere_fit {
     PT_SPHERE_OUT_OF_VIEW = 2,          /* silhouette behind the camera or off the image */
     PT_SPHERE_TOO_FEW_EDGES = 3,
     PT_SPHERE_CORRECTION_TOO_LARGE = 4,
-    PT_SPHERE_POOR_FIT = 5,
-    PT_SPHERE_CONFIRMED = 6             /* the rim agrees with the prediction within the rim's
-                                           systematic error (1 px): the prediction is kept */
+    PT_SPHERE_POOR_FIT = 5
 } pt_sphere_fit;
 
 typedef struct pt_sphere_result {

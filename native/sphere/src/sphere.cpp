@@ -444,7 +444,6 @@ void SphereOptions::validate() const {
     require(min_edge_fraction >= 0 && min_edge_fraction <= 1, "sphere.min_edge_fraction: must be in [0, 1]");
     require(max_correction_radii > 0, "sphere.max_correction_radii: must be > 0");
     require(max_rms_px > 0, "sphere.max_rms_px: must be > 0");
-    require(min_correction_px >= 0, "sphere.min_correction_px: must be >= 0");
 }
 
 const char* sphere_fit_name(SphereFit fit) {
@@ -455,7 +454,6 @@ const char* sphere_fit_name(SphereFit fit) {
     case SphereFit::TooFewEdges: return "too few edge points";
     case SphereFit::CorrectionTooLarge: return "correction implausibly large";
     case SphereFit::PoorFit: return "edges do not fit a sphere outline";
-    case SphereFit::Confirmed: return "rim agrees with the prediction";
     }
     return "unknown";
 }
@@ -505,15 +503,9 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
         res.why = m;
     }
     if (res.fit != SphereFit::Refined) return res;
-    const SphereOutline fitted = sphere_outline(camera, S, r, options.samples);
-    const double correction_px = fitted.valid ? cv::norm(fitted.outline_center_px - res.outline.outline_center_px) : 0;
-    if (correction_px < options.min_correction_px) {
-        res.fit = SphereFit::Confirmed;
-        return res;
-    }
     res.refined = true;
     res.center_c = S;
-    res.outline = fitted;
+    res.outline = sphere_outline(camera, S, r, options.samples);
     return res;
 }
 

@@ -96,7 +96,6 @@ enum class SphereFit {
     TooFewEdges = 3,
     CorrectionTooLarge = 4,
     PoorFit = 5,
-    Confirmed = 6,         // the rim agrees with the prediction within the rim's own error: kept
 };
 const char* sphere_fit_name(SphereFit fit);
 
@@ -136,12 +135,6 @@ struct SphereOptions {
     double min_edge_fraction = 0.35;
     double max_correction_radii = 0.5;
     double max_rms_px = 1.5;   // a faint rim (the ball mirroring the table) scatters ~1 px at 640x480
-    // Model no more than the frame shows: a correction smaller than the rim's systematic error
-    // is no evidence against the tag's pose, so the prediction is kept (SphereFit::Confirmed).
-    // Where a real ball mirrors the table behind its rim, the faint rim and the mirrored
-    // table's edge merge 0.6-2 px inside the silhouette, unevenly round it, which moves a fitted
-    // centre by up to about a pixel while a tracked tag predicts it within ~0.1 px.
-    double min_correction_px = 1.0;
 
     void validate() const;
 };
