@@ -2,6 +2,19 @@
 // argument checks, struct copy-in/out, exceptions to status (abi_internal.hpp).
 #include "abi_internal.hpp"
 
+namespace {
+
+// What lighting.json and lighting.jsonl hold, from the caller's arrays.
+pt::LightingFrame lighting_frame(const double sh9[27], const double ambient_sh9[27], const pt_light* lights, size_t count) {
+    pt::LightingFrame f;
+    f.sh9 = to_sh9(sh9, "sh9");
+    f.ambient_sh9 = to_sh9(ambient_sh9, "ambient_sh9");
+    f.lights = to_lights(lights, count);
+    return f;
+}
+
+}  // namespace
+
 extern "C" {
 
 PT_API void pt_light_options_defaults(pt_light_options* o) {
@@ -95,11 +108,7 @@ PT_API pt_status pt_lighting_write_json(const char* path, const double sh9[27], 
                                         size_t count) {
     return guarded([&] {
         need(path, "path");
-        pt::LightingFrame f;
-        f.sh9 = to_sh9(sh9, "sh9");
-        f.ambient_sh9 = to_sh9(ambient_sh9, "ambient_sh9");
-        f.lights = to_lights(lights, count);
-        pt::write_lighting_json(f, path);
+        pt::write_lighting_json(lighting_frame(sh9, ambient_sh9, lights, count), path);
     });
 }
 
@@ -107,11 +116,7 @@ PT_API pt_status pt_lighting_append_jsonl(const char* path, double timestamp_s, 
                                           const pt_light* lights, size_t count) {
     return guarded([&] {
         need(path, "path");
-        pt::LightingFrame f;
-        f.sh9 = to_sh9(sh9, "sh9");
-        f.ambient_sh9 = to_sh9(ambient_sh9, "ambient_sh9");
-        f.lights = to_lights(lights, count);
-        pt::append_lighting_jsonl(f, timestamp_s, path);
+        pt::append_lighting_jsonl(lighting_frame(sh9, ambient_sh9, lights, count), timestamp_s, path);
     });
 }
 
