@@ -17,6 +17,10 @@ namespace {
 constexpr double kVirtualFocalRadii = 100;
 // The F statistic above which the ellipse is taken over the circle (2 more parameters).
 constexpr double kEllipseSignificance = 20;
+// The small-ball pass searches radii up to this many times the smallest (ball.hpp's min_radius_frac).
+constexpr double kSmallBallRadii = 4;
+// The ball's radius (level pixels) from which a level resolves a thin rim for measure_rim.
+constexpr double kMinRimRadiusPx = 40;
 
 double median_of(std::vector<double> v) {
     if (v.empty()) return 0;
@@ -361,10 +365,9 @@ cv::Mat grey_of(const cv::Mat& rgb8) {
     return g;
 }
 
-std::vector<cv::Vec3f> hough(const cv::Mat& rgb8, double min_radius_frac, int accumulator_threshold) {
+// Circles of radius min_r..max_r px, the most voted first.
+std::vector<cv::Vec3f> hough(const cv::Mat& rgb8, int min_r, int max_r, int accumulator_threshold) {
     const cv::Mat g = grey_of(rgb8);
-    const int min_r = std::max(3, static_cast<int>(min_radius_frac * rgb8.cols));
-    const int max_r = static_cast<int>(0.55 * std::min(rgb8.cols, rgb8.rows));
     std::vector<cv::Vec3f> circles;
     cv::HoughCircles(g, circles, cv::HOUGH_GRADIENT, 1, 2.0 * min_r, 120, accumulator_threshold, min_r, max_r);
     return circles;
@@ -374,7 +377,8 @@ std::vector<cv::Vec3f> hough(const cv::Mat& rgb8, double min_radius_frac, int ac
 
 BallCircle hough_circle(const cv::Mat& rgb8, double min_radius_frac) {
     require(rgb8.type() == CV_8UC3 && !rgb8.empty(), "image: must be 8-bit RGB");
-    const std::vector<cv::Vec3f> c = hough(rgb8, min_radius_frac, 30);
+    const std::vector<cv::Vec3f> c =
+        hough(rgb8, std::max(3, static_cast<int>(min_radius_frac * rgb8.cols)), static_cast<int>(0.55 * std::min(rgb8.cols, rgb8.rows)), 30);
     if (c.empty()) return {};
     return {c[0][0], c[0][1], c[0][2]};
 }
@@ -388,10 +392,6 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     BallFit res;
     const int W = rgb8.cols, H = rgb8.rows;
     const double s0 = std::min(1.0, static_cast<double>(o.working_max_px) / std::max(W, H));
-    // The pyramid's levels, coarse to full: x4 apart so each pass starts within ~1 px.
-    std::vector<double> scales{s0};
-    while (scales.back() < 1) scales.push_back(std::min(1.0, scales.back() * 4));
-    if (scales.size() == 1) scales.push_back(1.0);  // the coarse level is the image: refine it once more
     auto level_image = [&](double s) {
         if (s >= 1) return rgb8;
         cv::Mat m;
@@ -400,28 +400,26 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
     };
     // Pixel centres at integers: a level of scale s maps x to (x + 0.5) s - 0.5.
     auto to_level = [](const BallCircle& c, double s) { return BallCircle{(c.cx + 0.5) * s - 0.5, (c.cy + 0.5) * s - 0.5, c.r * s}; };
-    auto from_level = [](const BallCircle& c, double s) { return BallCircle{(c.cx + 0.5) / s - 0.5, (c.cy + 0.5) / s - 0.5, c.r / s}; };
 
-    BallCircle best;
-    double best_score = -1;
-    cv::Mat coarse = level_image(s0);
-    std::vector<std::pair<BallCircle, double>> scored;
-    std::vector<Ellipse> shapes;  // of `scored`, the outline each was scored on
-    {
+    // A scored candidate, full-resolution pixels; `scale` the level it was scored on.
+    struct Scored {
+        BallCircle circle;
+        Ellipse shape;  // the outline it was scored on
+        double score = 0, scale = 1;
+    };
+    std::vector<Scored> scored;
+    // The coarse search on the level of scale s: Hough's circles of radius min_r..max_r (level
+    // pixels; the strongest max_candidates), `extra` circles, each scored by its rim.
+    auto search_level = [&](double s, int min_r, int max_r, const std::vector<BallCircle>& extra) {
+        const cv::Mat coarse = level_image(s);
         const LinearImage lin(coarse, o.response);
-        std::vector<BallCircle> candidates;
-        if (o.given) {
-            candidates.push_back(to_level(*o.given, s0));
-        } else {
-            for (const cv::Vec3f& c : hough(coarse, o.min_radius_frac, 20)) {
+        std::vector<BallCircle> candidates = extra;
+        if (!o.given)
+            for (const cv::Vec3f& c : hough(coarse, min_r, max_r, 20)) {
                 candidates.push_back({c[0], c[1], c[2]});
-                if (static_cast<int>(candidates.size()) >= o.max_candidates) break;
+                if (static_cast<int>(candidates.size()) >= o.max_candidates + static_cast<int>(extra.size())) break;
             }
-            // A crop that the ball nearly fills: Hough's accumulator misses circles that touch the frame.
-            const double m = 0.5 * std::min(coarse.cols, coarse.rows);
-            candidates.push_back({0.5 * (coarse.cols - 1), 0.5 * (coarse.rows - 1), 0.95 * m});
-            candidates.push_back({0.5 * (coarse.cols - 1), 0.5 * (coarse.rows - 1), 0.8 * m});
-        }
+        const size_t first = scored.size();
         const double clutter = clutter_strength(lin, coarse.cols, coarse.rows, 4);
         // The strongest edge near the candidate (the rim, mostly: mirror against background),
         // a robust circle through them, scored by the edges within a pixel of it weighted by
@@ -453,43 +451,99 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
                 const double se = score_of(ell);
                 if (se > score) score = se, e = ell;
             }
-            scored.push_back({BallCircle{e.centre.x, e.centre.y, std::sqrt(e.a * e.b)}, score});
-            shapes.push_back(e);
+            const Ellipse full = scaled(e, 1 / s);
+            scored.push_back({BallCircle{full.centre.x, full.centre.y, std::sqrt(full.a * full.b)}, full, score, s});
         };
         for (const BallCircle& c : candidates) score_candidate(c);
         // The mirrored horizon (room against table) draws a circle inside the ball that can
         // score as well as the rim, and Hough often proposes only it: the best candidates are
         // also tried grown, toward a rim outside them. Not a given circle (a click, or the ball
         // of a neighbouring exposure): it is refined where it is, not traded for an outer one.
-        std::vector<std::pair<BallCircle, double>> ranked = o.given ? std::vector<std::pair<BallCircle, double>>() : scored;
-        std::sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
-        for (size_t k = 0; k < ranked.size() && k < 3; ++k)
-            for (double g : {1.1, 1.2, 1.3, 1.45})
-                score_candidate({ranked[k].first.cx, ranked[k].first.cy, ranked[k].first.r * g});
+        if (o.given) return;
+        std::vector<Scored> ranked(scored.begin() + first, scored.end());
+        std::sort(ranked.begin(), ranked.end(), [](const Scored& a, const Scored& b) { return a.score > b.score; });
+        for (size_t k = 0; k < ranked.size() && k < 3; ++k) {
+            const BallCircle c = to_level(ranked[k].circle, s);
+            for (double g : {1.1, 1.2, 1.3, 1.45}) score_candidate({c.cx, c.cy, c.r * g});
+        }
+    };
+    {
+        const cv::Size coarse_size(std::max(1, static_cast<int>(std::lround(W * s0))), std::max(1, static_cast<int>(std::lround(H * s0))));
+        std::vector<BallCircle> extra;
+        if (o.given) {
+            extra.push_back(to_level(*o.given, s0));
+        } else {
+            // A crop that the ball nearly fills: Hough's accumulator misses circles that touch the frame.
+            const double m = 0.5 * std::min(coarse_size.width, coarse_size.height);
+            extra.push_back({0.5 * (coarse_size.width - 1), 0.5 * (coarse_size.height - 1), 0.95 * m});
+            extra.push_back({0.5 * (coarse_size.width - 1), 0.5 * (coarse_size.height - 1), 0.8 * m});
+        }
+        const int min_r = std::max(3, static_cast<int>(o.min_radius_frac * coarse_size.width));
+        search_level(s0, min_r, static_cast<int>(0.55 * std::min(coarse_size.width, coarse_size.height)), extra);
+        // Small balls: Hough's votes grow with the radius, so in a large scene (a 50-Mpx photo,
+        // the ball 2% of the width across: 8 px of radius at the coarse level) the strongest
+        // circles are all large ones of the background. The radii up to kSmallBallRadii times
+        // the smallest are searched again on a level twice as fine, with their own candidates.
+        if (!o.given && s0 < 1) {
+            const double s1 = std::min(1.0, 2 * s0);
+            const int min_r1 = std::max(3, static_cast<int>(o.min_radius_frac * W * s1));
+            search_level(s1, min_r1, static_cast<int>(kSmallBallRadii * min_r1), {});
+        }
     }
-    // Of the good candidates, the outermost one containing the best is the ball.
-    size_t chosen = 0;
-    for (size_t k = 0; k < scored.size(); ++k)
-        if (scored[k].second > best_score) best_score = scored[k].second, best = scored[k].first, chosen = k;
-    const BallCircle top = best;
-    for (size_t k = 0; k < scored.size(); ++k) {
-        const BallCircle& c = scored[k].first;
-        if (scored[k].second >= 0.75 * best_score && c.r > best.r && std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + 2 &&
-            c.r < 1.6 * top.r)
-            best = c, chosen = k;
-    }
-    if (best_score < 0.2) {
+    // Of the good candidates (of every level, or of the coarse one), the outermost one containing the best is
+    // the ball; -1: none scores 0.2.
+    auto choose = [&](bool any_level) {
+        int chosen = -1;
+        double best_score = 0.2;
+        for (size_t k = 0; k < scored.size(); ++k)
+            if ((any_level || scored[k].scale == s0) && scored[k].score >= best_score) {
+                if (chosen >= 0 && scored[k].score == best_score) continue;  // the first of equals
+                best_score = scored[k].score, chosen = static_cast<int>(k);
+            }
+        if (chosen < 0) return chosen;
+        const BallCircle top = scored[chosen].circle;
+        const double slack = 2 / scored[chosen].scale;  // 2 px of the level the best was scored on
+        double r = top.r;
+        for (size_t k = 0; k < scored.size(); ++k) {
+            const BallCircle& c = scored[k].circle;
+            if ((any_level || scored[k].scale == s0) && scored[k].score >= 0.75 * best_score && c.r > r &&
+                std::hypot(c.cx - top.cx, c.cy - top.cy) + top.r <= 1.1 * c.r + slack && c.r < 1.6 * top.r)
+                r = c.r, chosen = static_cast<int>(k);
+        }
+        return chosen;
+    };
+    int chosen = choose(true);
+    if (chosen < 0) {
         res.why = o.given ? "no circular rim near the given circle" : "no circular rim found";
         return res;
     }
-    best = from_level(best, s0);
+    // The small-ball level only stands in for a ball the coarse search missed: a circle inside
+    // the coarse level's ball is mirrored detail of it, and a ball the coarse level finds too
+    // (the same circle within a quarter of its radius) is refined from there, as a ball of that
+    // size always is.
+    if (scored[chosen].scale != s0) {
+        const int coarse_choice = choose(false);
+        const BallCircle c = scored[chosen].circle;
+        if (coarse_choice >= 0) {
+            const BallCircle& q = scored[coarse_choice].circle;
+            const double d = std::hypot(q.cx - c.cx, q.cy - c.cy);
+            if ((d < 0.25 * c.r && std::fabs(q.r - c.r) < 0.25 * c.r) || d + c.r <= 1.1 * q.r) chosen = coarse_choice;
+        }
+    }
+    // The refinement starts on the level the ball was scored on; the pyramid's levels, coarse
+    // to full: x4 apart so each pass starts within ~1 px.
+    const double sc = scored[chosen].scale;
+    const cv::Mat coarse = level_image(sc);
+    std::vector<double> scales{sc};
+    while (scales.back() < 1) scales.push_back(std::min(1.0, scales.back() * 4));
+    if (scales.size() == 1) scales.push_back(1.0);  // the coarse level is the image: refine it once more
 
     // The outline as an ellipse, refined from the coarse level up the pyramid to the last level
     // below full resolution (an off-axis ball's outline is one, 6% longer than wide at 20 deg:
     // 20 px on a 600-px ball, beyond a circle's search band). Each level's band covers the
     // previous level's error.
-    Ellipse shape = scaled(shapes[chosen], 1 / s0);
-    double last_scale = s0;
+    Ellipse shape = scored[chosen].shape;
+    double last_scale = sc;
     auto refine_on_level = [&](const cv::Mat& img, Ellipse& e, double band) {
         const LinearImage lin(img, o.response);
         bool ok = false;
@@ -514,16 +568,28 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         }
         return ok;
     };
+    // Mirrored detail inside the ball (a roof line, the horizon) can be a stronger edge than
+    // the rim: measure_rim's outermost circle that nearly as many directions support, within
+    // 10% of the candidate, is the rim; then the ellipse on the outermost edges around it. On a
+    // level where the ball has at least kMinRimRadiusPx of radius (a small ball's coarse level
+    // blurs a thin bright rim into the mirrored detail next to it), below full resolution.
+    size_t km = 0;
+    while (km + 2 < scales.size() && std::sqrt(shape.a * shape.b) * scales[km] < kMinRimRadiusPx) ++km;
+    for (size_t k = 0; k < km; ++k) {
+        // The levels below it only refine the outline, each band covering the last level's error.
+        const double s = scales[k];
+        Ellipse e = scaled(shape, s);
+        if (k > 0 && refine_on_level(level_image(s), e, std::min(29.0, 2.5 * s / scales[k - 1] + 1))) shape = scaled(e, 1 / s);
+    }
     {
-        // Mirrored detail inside the ball (a roof line, the horizon) can be a stronger edge than
-        // the rim: measure_rim's outermost circle that nearly as many directions support, within
-        // 10% of the candidate, is the rim; then the ellipse on the outermost edges around it.
-        Ellipse e = scaled(shape, s0);
+        const double s = scales[km];
+        const cv::Mat level = km == 0 ? coarse : level_image(s);
+        Ellipse e = scaled(shape, s);
         const double r = std::sqrt(e.a * e.b);
-        const CameraModel vc = virtual_camera(e, coarse.cols, coarse.rows);
+        const CameraModel vc = virtual_camera(e, level.cols, level.rows);
         RimOptions rc;
         rc.samples = std::clamp(samples_for(r), 96, 720);
-        rc.band_px = std::clamp(0.1 * r, 3.0, 29.0);
+        rc.band_px = std::clamp(0.1 * r, km == 0 ? 3.0 : 2.5 * s / scales[0] + 1, 29.0);
         rc.radius_band_px = rc.band_px;
         rc.fit_depth = true;
         rc.min_inlier_fraction = 0.3;
@@ -531,7 +597,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         Vec3 S;
         double band = rc.band_px;
         if (sphere_for_outline(vc, e.centre, r, S)) {
-            const RimMeasurement mc = measure_rim(vc, LinearImage(coarse, o.response), S, 1.0, rc);
+            const RimMeasurement mc = measure_rim(vc, LinearImage(level, o.response), S, 1.0, rc);
             const SphereOutline so = mc.ok ? sphere_outline(vc, mc.center_c, 1.0, 96) : SphereOutline();
             if (so.valid) {
                 const double k = so.radius_px / r;
@@ -539,9 +605,12 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
                 band = 2;
             }
         }
-        if (refine_on_level(coarse, e, band)) shape = scaled(e, 1 / s0);
+        if (refine_on_level(level, e, band)) {
+            shape = scaled(e, 1 / s);
+            last_scale = s;
+        }
     }
-    for (size_t k = 1; k + 1 < scales.size(); ++k) {
+    for (size_t k = km + 1; k + 1 < scales.size(); ++k) {
         const double s = scales[k];
         Ellipse e = scaled(shape, s);
         if (!refine_on_level(level_image(s), e, std::min(29.0, 2.5 * s / scales[k - 1] + 1)))
@@ -549,7 +618,7 @@ BallFit find_ball(const cv::Mat& rgb8, const CameraModel* camera, const BallFind
         shape = scaled(e, 1 / s);
         last_scale = s;
     }
-    best = {shape.centre.x, shape.centre.y, std::sqrt(shape.a * shape.b)};
+    const BallCircle best{shape.centre.x, shape.centre.y, std::sqrt(shape.a * shape.b)};
 
     // Full resolution: the rim measured by the sphere stage (measure_rim: polarity-free edges,
     // the outermost circle most directions support, occluded arcs left out), through the camera

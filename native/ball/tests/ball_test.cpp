@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -125,14 +126,15 @@ TEST(BallFind, HandCutCropsTheBallNearlyFills) {
 
 // Photographers' sizes: a 12-Mpx photo with a large ball 20 deg off-axis (an ellipse 6% longer
 // than wide) and the same cut to a crop the ball nearly fills (4 px of margin): the coarse
-// search on the downscaled image finds it, the refinement at full resolution fits it. (A 50-Mpx
-// full scene with the ball 2% of the width, {8660, 5774, 0.01, 10, "courtyard"}, is not found
-// yet: the coarse search picks a larger circle of the courtyard.)
+// search on the downscaled image finds it, the refinement at full resolution fits it. And a
+// 50-Mpx full scene (8660x5774) with the ball 2% of the width across under the courtyard, whose
+// mirrored surroundings are close to the background around the ball.
 struct Big {
     int width, height;
     double radius_frac, off_axis_deg;
     const char* hdri;
     int seed;
+    double far_centre_tol_px;  // the ellipse fit's centre, no camera (just above the measured)
 };
 
 void find_in_big_photo(const Big b) {
@@ -146,19 +148,27 @@ void find_in_big_photo(const Big b) {
                              studio.suggested_exposure(), b.seed, Realism{});
         ASSERT_TRUE(s.outline.inside_frame);
         const cv::Point2d t = s.outline.outline_center_px;
-        const BallFit far = find_ball(s.rgb8, nullptr), persp = find_ball(s.rgb8, &cam);
+        const auto t0 = std::chrono::steady_clock::now();
+        const BallFit far = find_ball(s.rgb8, nullptr);
+        const auto t1 = std::chrono::steady_clock::now();
+        const BallFit persp = find_ball(s.rgb8, &cam);
+        const auto t2 = std::chrono::steady_clock::now();
+        // Printed, not asserted: the time of a find on this machine.
+        std::printf("%dx%d: find without a camera %.0f ms, through it %.0f ms\n", b.width, b.height,
+                    std::chrono::duration<double, std::milli>(t1 - t0).count(), std::chrono::duration<double, std::milli>(t2 - t1).count());
         ASSERT_TRUE(far.found) << b.width << "x" << b.height << ": " << far.why;
         ASSERT_TRUE(persp.found) << b.width << "x" << b.height << ": " << persp.why;
-        const BallCircle h = hough_circle(s.rgb8);
+        // The baseline at 12 Mpx only (at 50 Mpx HoughCircles alone takes minutes).
+        const BallCircle h = b.width <= 4000 ? hough_circle(s.rgb8) : BallCircle{};
         std::printf("%dx%d, ball r %.0f px %.0f deg off-axis: ellipse fit centre %.3f px radius %+.3f px | cone fit centre %.3f px "
-                    "radius %+.3f px | HoughCircles centre %.2f px radius %+.2f px\n",
+                    "radius %+.3f px\n",
                     b.width, b.height, s.outline.radius_px, b.off_axis_deg, cv::norm(far.centre_px - t), far.radius_px - s.outline.radius_px,
-                    cv::norm(persp.centre_px - t), persp.radius_px - s.outline.radius_px, std::hypot(h.cx - t.x, h.cy - t.y),
-                    h.r > 0 ? h.r - s.outline.radius_px : 0.0);
+                    cv::norm(persp.centre_px - t), persp.radius_px - s.outline.radius_px);
+        if (h.r > 0) std::printf("  HoughCircles centre %.2f px radius %+.2f px\n", std::hypot(h.cx - t.x, h.cy - t.y), h.r - s.outline.radius_px);
         // Sub-pixel with and without a camera (tolerances just above the measured, printed above;
         // the error is mostly downward: the top rim, against a sky like the one the ball
         // mirrors there, is found slightly inside).
-        EXPECT_LT(cv::norm(far.centre_px - t), 0.8);
+        EXPECT_LT(cv::norm(far.centre_px - t), b.far_centre_tol_px);
         EXPECT_LT(std::fabs(far.radius_px - s.outline.radius_px), 0.6);
         EXPECT_LT(cv::norm(persp.centre_px - t), 0.8);
         EXPECT_LT(std::fabs(persp.radius_px - s.outline.radius_px), 0.6);
@@ -179,7 +189,9 @@ void find_in_big_photo(const Big b) {
     }
 }
 
-TEST(BallFind, TwelveMegapixelPhotoAndABigCrop) { find_in_big_photo({4000, 3000, 0.15, 20, "sunset", 51}); }
+TEST(BallFind, TwelveMegapixelPhotoAndABigCrop) { find_in_big_photo({4000, 3000, 0.15, 20, "sunset", 51, 0.8}); }
+// Measured 0.99 px without a camera (the bottom rim against the tag's black), 0.20 px through it.
+TEST(BallFind, FiftyMegapixelSceneWithTheBallTwoPercentAcross) { find_in_big_photo({8660, 5774, 0.01, 10, "courtyard", 52, 1.2}); }
 
 TEST(BallFind, GivenCircleIsRefinedAndAnEmptyImageIsNotABall) {
     const CameraModel cam = CameraModel::pinhole_from_fov(kWidth, kHeight, kFovDeg);
@@ -271,6 +283,25 @@ TEST(BallUnwrap, DirectionErrorPerspectiveAgainstFarCamera) {
     }
 }
 
+// The map a flawless far-camera (orthographic) unwrap makes of a ball seen on-axis at angular
+// radius alpha, from the truth in W: each direction's orthographic ball point (normal along
+// d - y), the ray through that point of the outline's disc in the real perspective view,
+// reflected off the real sphere.
+cv::Mat far_camera_view_of(const cv::Mat& truth_w, double alpha) {
+    cv::Mat out(truth_w.size(), CV_32FC3);
+    const Vec3 C(0, 1 / std::sin(alpha), 0);  // the unit sphere's centre, the camera at the origin
+    for (int v = 0; v < out.rows; ++v)
+        for (int u = 0; u < out.cols; ++u) {
+            const Vec3 d = envmap_direction(u, v, out.cols, out.rows);
+            const Vec3 n = normalized(d - Vec3(0, 1, 0));
+            const Vec3 ray = normalized(Vec3(n[0] * std::tan(alpha), 1, n[2] * std::tan(alpha)));
+            const double b = ray.dot(C), disc = b * b - C.dot(C) + 1;
+            const Vec3 P = ray * (b - std::sqrt(std::max(0.0, disc))), m = P - C;
+            out.at<cv::Vec3f>(v, u) = envmap_bilinear(truth_w, ray - m * (2 * ray.dot(m)));
+        }
+    return out;
+}
+
 // A hand-held bracket (0.4 deg of shake per exposure), merged per texel in direction space:
 // full frames through the camera (perspective), and the same cut by hand into crops of
 // different sizes (no camera: the far-camera mapping).
@@ -280,13 +311,15 @@ TEST(BallHdr, HandHeldBracketMergesWithoutGhosts) {
     const Rig& rig = studio.options().rig;
     const double t0 = studio.suggested_exposure();
     const std::vector<double> stops = {1.0 / 256, 1.0 / 32, 1.0 / 4, 2.0};
-    for (const bool crops : {false, true}) {
-        const std::string dir = fixtures::scratch(crops ? "ball_hdr_crops" : "ball_hdr_frames");
+    // The full frames also without the camera: the far camera's own error, apart from the crops'.
+    for (const int mode : {0, 1, 2}) {
+        const bool crops = mode == 2, with_camera = mode == 0;
+        const std::string dir = fixtures::scratch(crops ? "ball_hdr_crops" : with_camera ? "ball_hdr_frames" : "ball_hdr_frames_far");
         std::mt19937 rng(11);
         BallOptions o;
         o.env_height = 128;
         o.response = "recover";
-        if (!crops) {
+        if (with_camera) {
             cam.save(dir + "/camera.cameramodel");
             o.camera_path = dir + "/camera.cameramodel";
         }
@@ -300,11 +333,17 @@ TEST(BallHdr, HandHeldBracketMergesWithoutGhosts) {
         }
         const BallReport rep = process_ball(o, dir + "/out");
         for (const BallImageReport& r : rep.images) EXPECT_TRUE(r.used) << r.file << ": " << r.why;
-        EXPECT_EQ(rep.mapping, crops ? "far-camera (orthographic)" : "perspective");
+        EXPECT_EQ(rep.mapping, with_camera ? "perspective" : "far-camera (orthographic)");
         const cv::Mat env = load_image(dir + "/out/env.exr"), conf = load_image(dir + "/out/confidence.exr");
         // The truth in the W of the first exposure (the others' W differ by their shake's roll only).
         const cv::Mat truth = truth_in_w(studio.truth_environment(256), shots[0].T_cm, shots[0].center_c, 128);
         const std::vector<double> rel = relative_errors(env, conf, truth);
+        // What a flawless far-camera unwrap of these photos gives: each texel's far-camera ball
+        // point, the truth where the real (perspective) ball sends that point's ray. Against it
+        // the far camera's method error, apart from the mapping's own (ideal vs truth).
+        const double alpha = std::asin(rig.sphere_radius_m / cv::norm(shots[0].center_c));
+        const cv::Mat ideal_far = far_camera_view_of(truth, alpha);
+        const std::vector<double> rel_ideal = relative_errors(env, conf, ideal_far), rel_limit = relative_errors(ideal_far, conf, truth);
         // The sun as the same measure finds it in both maps (the brightest texels' centroid).
         cv::Mat seen_env = env.clone();
         seen_env.setTo(cv::Scalar::all(0), conf <= 0);
@@ -317,11 +356,24 @@ TEST(BallHdr, HandHeldBracketMergesWithoutGhosts) {
                     stops.size(), crops ? "crops" : "full frames", rep.mapping.c_str(), rep.response_source.c_str(), median(rel),
                     percentile(rel, 0.95), sun_err, luminance(sun.irradiance) / luminance(sun_truth.irradiance), rep.coverage,
                     static_cast<long long>(rep.clipped_texels));
-        // Measured: median 0.13 both ways; the sun 0.3-1 deg off through the camera, ~8 deg with
-        // the far camera (it ignores the ball's 8 deg angular radius: a low sun is seen near the
-        // rim, where that error is largest).
-        EXPECT_LT(median(rel), 0.16);
-        EXPECT_LT(sun_err, crops ? 10.0 : 2.0);
+        const DominantLight sun_ideal = find_dominant_light(ideal_far);
+        std::printf("  against a flawless far-camera unwrap (ball's angular radius %.1f deg): median %.3f, sun %.2f deg off it; "
+                    "that unwrap against the truth: median %.3f, sun %.2f deg off\n",
+                    rad2deg(alpha), median(rel_ideal), rad2deg(angle_between(sun.direction, sun_ideal.direction)), median(rel_limit),
+                    rad2deg(angle_between(sun_ideal.direction, sun_truth.direction)));
+        // Measured: median 0.039 through the camera, the sun 1.48 deg off; without it 0.154
+        // (frames) and 0.156 (crops), the sun 8.3 and 8.6 deg off. The crops add nothing to the
+        // far camera's error: it is the mapping's own (it ignores the ball's 8 deg angular
+        // radius; a low sun is seen near the rim, where that error is largest): a flawless
+        // far-camera unwrap is 0.092 and 7.3 deg off the truth, and against that unwrap the
+        // far camera's maps are 0.076-0.077 and 1.40-1.41 deg off, the sun as close as through
+        // the camera.
+        EXPECT_LT(median(rel), with_camera ? 0.05 : 0.17);
+        EXPECT_LT(sun_err, with_camera ? 2.0 : 10.0);
+        if (!with_camera) {
+            EXPECT_LT(median(rel_ideal), 0.09);
+            EXPECT_LT(rad2deg(angle_between(sun.direction, sun_ideal.direction)), 2.0);
+        }
         EXPECT_TRUE(fs::exists(dir + "/out/env.hdr"));
         EXPECT_TRUE(fs::exists(dir + "/out/angular.exr"));
         EXPECT_TRUE(fs::exists(dir + "/out/preview.png"));
@@ -589,3 +641,4 @@ TEST(BallFrame, UpAndAzimuthTurnW) {
 
 }  // namespace
 }  // namespace pt
+
