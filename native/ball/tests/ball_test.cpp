@@ -478,7 +478,8 @@ TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
 }
 
 // Photographers' files: JPEG with EXIF (exposure, ISO, f-number, 35 mm focal length: the camera
-// and the bracket come from the files alone), and a RAW bracket the project writes as DNG.
+// and the bracket come from the files alone), and a RAW bracket the project writes as DNG (focal
+// length and sensor size).
 TEST(BallFormats, JpegWithExifAndDngBracket) {
     const std::string dir = fixtures::scratch("ball_exif_dng");
     const CameraModel cam = CameraModel::pinhole_from_fov(1200, 900, kFovDeg);
@@ -507,8 +508,15 @@ TEST(BallFormats, JpegWithExifAndDngBracket) {
             for (int x = 0; x < L.cols; ++x)
                 for (int c = 0; c < 3; ++c)
                     linear16.at<cv::Vec3w>(y, x)[c] = cv::saturate_cast<uint16_t>(65535 * std::min(1.0, L.at<cv::Vec3f>(y, x)[c] * t));
+        // The DNG carries the focal length in mm and the sensor's size (FocalPlaneXResolution)
+        // instead of the 35 mm equivalent: the other way EXIF gives the camera.
+        PhotoMetadata raw = m;
+        raw.focal_length_35mm.reset();
+        raw.sensor_width_mm = 6.4;
+        raw.sensor_height_mm = 4.8;
+        raw.focal_length_mm = cam.focal_length_px() * 6.4 / 1200;
         dngs.push_back(dir + "/ball_" + std::to_string(k) + ".dng");
-        write_dng(dngs.back(), linear16, m);
+        write_dng(dngs.back(), linear16, raw);
     }
     const cv::Mat truth = truth_in_w(studio.truth_environment(256), T, center_c, 64);
     for (const auto& [files, name] : {std::pair{jpegs, "jpeg"}, std::pair{dngs, "dng"}}) {
@@ -520,7 +528,7 @@ TEST(BallFormats, JpegWithExifAndDngBracket) {
             EXPECT_TRUE(rep.images[k].used) << rep.images[k].file << ": " << rep.images[k].why;
             EXPECT_EQ(rep.images[k].exposure_source, "exif");
             EXPECT_NEAR(rep.images[k].exposure_s, t0 * std::pow(8.0, static_cast<double>(k) - 1), 1e-6 * t0);
-            EXPECT_EQ(rep.images[k].camera, "exif 35mm focal") << name;
+            EXPECT_EQ(rep.images[k].camera, std::string(name) == "jpeg" ? "exif 35mm focal" : "exif focal length and sensor size") << name;
         }
         EXPECT_EQ(rep.mapping, "perspective");
         const cv::Mat env = load_image(dir + "/out_" + std::string(name) + "/env.exr"), conf = load_image(dir + "/out_" + std::string(name) + "/confidence.exr");
