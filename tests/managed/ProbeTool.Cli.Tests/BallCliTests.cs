@@ -20,10 +20,25 @@ public class BallCliTests
             ["--ideal", "--out", frames, "--width", "960", "--height", "540", "--frames", "3", "--orbit-radius-m", "0.3",
              "--orbit-sweep-deg", "0", "--exposure-s", "0.002,0.008,0.032", "--supersampling", "1"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
-        code = new Commands.BallCommand().Build().Parse(
-            ["--images", Path.Combine(frames, "frame_*.*"), "--out", outDir, "--exposure-s", "0.002,0.008,0.032",
-             "--camera", Path.Combine(frames, "camera.cameramodel"), "--env-height", "64", "--rotate-deg", "30"]).Invoke();
-        Assert.That(code, Is.EqualTo(0));
+        var stdout = new StringWriter();
+        var saved = Console.Out;
+        Console.SetOut(stdout);
+        try
+        {
+            code = new Commands.BallCommand().Build().Parse(
+                ["--images", Path.Combine(frames, "frame_*.*"), "--out", outDir, "--exposure-s", "0.002,0.008,0.032",
+                 "--camera", Path.Combine(frames, "camera.cameramodel"), "--env-height", "64", "--rotate-deg", "30"]).Invoke();
+        }
+        finally
+        {
+            Console.SetOut(saved);
+        }
+        Assert.That(code, Is.EqualTo(0), stdout.ToString());
+        // A summary line per image, and the blind spot said (one set: left empty).
+        string summary = stdout.ToString();
+        for (int k = 0; k < 3; ++k)
+            Assert.That(summary, Does.Contain($"frame_{k:D5}."), summary);
+        Assert.That(summary, Does.Contain("blind spot empty (zero confidence)").And.Contain("mapping:     perspective"), summary);
         foreach (string f in new[] { "env.exr", "env.hdr", "angular.exr", "confidence.exr", "lighting.json", "ball.json", "preview.png",
                                      "overlay_frame_00000.png" })
             Assert.That(File.Exists(Path.Combine(outDir, f)), f);
