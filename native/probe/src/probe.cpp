@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 namespace pt {
@@ -252,6 +253,16 @@ bool camera_moved(const Pose& a, const Pose& b) {
     return cv::norm(rvec) > deg2rad(0.5) || cv::norm(b.t - a.t) > 2e-3;
 }
 
+double tag_image_shift_px(const CameraModel& camera, const Rig& rig, const Pose& a, const Pose& b) {
+    double widest = 0;
+    for (const Vec3& p : marker_corners_m(rig.marker_size_m)) {
+        const Vec3 pa = a.to_camera(p), pb = b.to_camera(p);
+        if (pa[2] <= 0 || pb[2] <= 0) return std::numeric_limits<double>::infinity();  // behind one of them: moved
+        widest = std::max(widest, cv::norm(camera.project(pa) - camera.project(pb)));
+    }
+    return widest;
+}
+
 ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
                               const SphereReading& sp, bool carried, ProbeResult& r) {
     r.sphere_center_px = sp.center_px;
@@ -301,9 +312,16 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         if (histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
     }
     if (options_.check_exposure) {
-        // Refused only when too little is usable: in a bracket, a short exposure may hold only the sun.
-        const int64_t usable = count - dark - bright;
-        const int64_t needed = bracket_ ? 1 : std::max<int64_t>(1, static_cast<int64_t>(std::ceil(options_.min_usable_fraction * count)));
+        // Refused only when too little is usable. In a bracket a short exposure may hold only the
+        // sun, a pixel or two that JPEG smears below dark_code: usable there is what the
+        // accumulator measures (codes strictly inside its hdr_low_code..hdr_high_code), one pixel enough.
+        int64_t usable = count - dark - bright, needed = 1;
+        if (bracket_) {
+            usable = 0;
+            for (int v = options_.accumulator.hdr_low_code + 1; v < options_.accumulator.hdr_high_code; ++v) usable += histogram[v];
+        } else {
+            needed = std::max<int64_t>(1, static_cast<int64_t>(std::ceil(options_.min_usable_fraction * count)));
+        }
         const bool too_dark = r.dark_fraction > options_.max_dark_fraction, too_bright = r.bright_fraction > options_.max_bright_fraction;
         if (usable < needed || too_dark || too_bright) {
             r.timings.checks_ms = ms_since(t);

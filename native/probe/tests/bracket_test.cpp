@@ -10,6 +10,7 @@
 #include "fixtures.hpp"
 #include "lighting/lights.hpp"
 #include "probe/exposure_control.hpp"
+#include "probe/bracket_merge.hpp"
 #include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 #include "studio/studio.hpp"
@@ -59,7 +60,8 @@ struct StaticBracket {
 
     // `name`: the scratch folder's (ctest runs the tests of this file in parallel).
     // jpeg_quality 0: PNG frames.
-    explicit StaticBracket(const std::string& name, int jpeg_quality = 85, int supersampling = 1)
+    // sweep_deg: the camera orbits this far over the 5 frames (0: a tripod).
+    explicit StaticBracket(const std::string& name, int jpeg_quality = 85, int supersampling = 1, double sweep_deg = 0)
         : studio(with_supersampling(supersampling), CameraModel::pinhole_from_fov(1280, 720, 60)) {
         truth = studio.dominant_light();
         double peak = 0;
@@ -68,7 +70,7 @@ struct StaticBracket {
         SequenceOptions s;
         s.frame_count = 5;
         for (int k = 4; k >= 0; --k) s.exposures_s.push_back(shortest * std::pow(16.0, k));
-        s.orbit_sweep_deg = 0;  // static
+        s.orbit_sweep_deg = sweep_deg;
         s.orbit_start_deg = rad2deg(std::atan2(truth.direction[1], truth.direction[0])) + 90;
         s.seed = 31;
         s.jpeg_quality = jpeg_quality;
@@ -187,6 +189,36 @@ TEST(RecordedBracket, JpegSmearsTheSunsPixel) {
     EXPECT_NEAR(ratio[0], 1.0, 0.2);
     EXPECT_LT(ratio[1], ratio[0] - 0.2);
     EXPECT_LT(brightest[1], brightest[0]);
+}
+
+TEST(RecordedBracket, MergeDirectionsCallsATripodStaticAndAMovingCameraMoving) {
+    // merge --directions without poses decides from the tag's poses whether the camera stood
+    // still (then the table shadow recovery runs on the image-space merge). On the realistic
+    // default (JPEG q85, blur, ...) the tracker's poses of a tripod bracket differ by more than
+    // camera_moved's 2 mm (printed): the tag's corners' shift in the image decides (kStaticShiftPx).
+    // A tripod must be static, a camera orbiting 1 deg over the 5 frames (0.25 deg a frame, a
+    // few pixels) moving.
+    for (const double sweep : {0.0, 1.0}) {
+        StaticBracket b(sweep > 0 ? "moving_detection" : "static_detection", 85, 1, sweep);
+        std::vector<bool> tracked;
+        const std::vector<Pose> poses =
+            bracket_poses_from_tag(b.frames, b.studio.camera(), b.studio.options().rig, b.studio.options().response, "bracket", &tracked);
+        double shift = 0;
+        bool moved_by_pose = false;
+        for (const Pose& p : poses) {
+            shift = std::max(shift, tag_image_shift_px(b.studio.camera(), b.studio.options().rig, poses[0], p));
+            moved_by_pose = moved_by_pose || camera_moved(poses[0], p);
+        }
+        std::vector<Exposure> bracket;
+        for (size_t k = 0; k < b.frames.size(); ++k) bracket.push_back({b.frames[k], b.exposures[k], 1});
+        const BracketDirectionMerge m = merge_bracket_directions(bracket, poses, false, b.studio.camera(), b.studio.options().rig,
+                                                                 b.studio.options().response, DirectionMergeOptions(), false);
+        std::printf("sweep %.1f deg: %d of 5 tags read, largest tag corner shift in the image %.3f px, camera_moved %s, static_camera %s\n", sweep,
+                    static_cast<int>(std::count(tracked.begin(), tracked.end(), true)), shift, moved_by_pose ? "yes" : "no",
+                    m.static_camera ? "yes" : "no");
+        ASSERT_GE(std::count(tracked.begin(), tracked.end(), true), 2) << "two tracked poses, or nothing can move";
+        EXPECT_EQ(m.static_camera, sweep == 0) << "sweep " << sweep;
+    }
 }
 
 TEST(RecordedBracket, PosesFromTheTagForMergeDirections) {

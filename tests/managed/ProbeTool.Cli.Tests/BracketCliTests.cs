@@ -14,6 +14,9 @@ public class BracketCliTests
 {
     private string _root = "";
     private string _frames = "";
+    // 90 deg round the orbit from the sunset's sun (at -144 deg azimuth).
+    private const string SunSideDeg = "-54";
+    private const string Exposures = "8,0.5,0.03125,0.001953125,0.0001220703125";
 
     [OneTimeSetUp]
     public void Simulate()
@@ -21,15 +24,15 @@ public class BracketCliTests
         _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "bracket");
         if (Directory.Exists(_root)) Directory.Delete(_root, true);
         _frames = Path.Combine(_root, "frames");
-        // 1280x720 (at 640x480 the light tracker reports no light within 5 frames), sunset, the camera on the sun's side (its reflection inside the ball), static;
-        // options set explicitly so that the studio's defaults do not matter. Still the idealised studio: on the realistic
-        // default (JPEG, camera at -54 deg, 90 deg from the sun, as the native RecordedBracket tests) `probe` merged 3 of the 5
-        // frames (the log says too_dark) and `merge --directions` called the static camera moving, where the native probe on
-        // the same kind of recording merges all 5 (RecordedBracket.KeepsTheSunInEitherOrder, realistic): not yet diagnosed.
+        // The studio's realistic default (JPEG q85 with EXIF, the table and the photographer in the mirror, the post, blur,
+        // vignetting, ...), 1280x720 (at 640x480 the light tracker reports no light within 5 frames), sunset, a static camera
+        // 90 deg round the orbit from the sun (its reflection halfway out on the ball; from the sun's side the photographer's
+        // mirrored body hides the sun, and the brightest light is the glow 17 deg above it, measured), as the native
+        // RecordedBracket tests. 5 exposures 4 stops apart, the shortest keeping the sun in range (its brightest texel ~0.64 of
+        // full scale).
         int code = new Commands.SimulateCommand().Build().Parse(
-            ["--ideal", "--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0",
-             "--orbit-start-deg", "-150", "--supersampling", "1",
-             "--exposure-s", "0.5,0.03125,0.001953125,0.0001220703125,0.00000762939453125"]).Invoke();
+            ["--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0",
+             "--orbit-start-deg", SunSideDeg, "--supersampling", "1", "--exposure-s", Exposures]).Invoke();
         Assert.That(code, Is.EqualTo(0));
     }
 
@@ -99,25 +102,46 @@ public class BracketCliTests
         Assert.That(code, Is.EqualTo(2), "a folder's exposure cannot be set");
     }
 
-    [Test]
-    public void MergeDirectionsTracksTheTag()
+    // merge --directions without --pose on a folder: its exit code and what it printed.
+    private (int Code, string Stdout) MergeDirections(string frames, string env)
     {
-        string env = Path.Combine(_root, "merged.exr");
         var stdout = new StringWriter();
         var saved = Console.Out;
         Console.SetOut(stdout);
-        int code;
         try
         {
-            code = new Commands.MergeCommand().Build().Parse(["--directions", "--input", _frames, "--out", env, "--env-height", "64"]).Invoke();
+            int code = new Commands.MergeCommand().Build().Parse(["--directions", "--input", frames, "--out", env, "--env-height", "64"]).Invoke();
+            return (code, stdout.ToString());
         }
         finally
         {
             Console.SetOut(saved);
         }
-        Assert.That(code, Is.EqualTo(0), stdout.ToString());
-        Assert.That(stdout.ToString(), Does.Contain("poses:       from the tag").And.Contain("static camera"));
+    }
+
+    [Test]
+    public void MergeDirectionsTracksTheTag()
+    {
+        // The tripod bracket is static (the tag's corners move less than a pixel between the tracked frames, though the
+        // tracker's poses of these JPEG frames differ by millimetres in depth: see RecordedBracket.MergeDirectionsCalls...).
+        string env = Path.Combine(_root, "merged.exr");
+        var (code, stdout) = MergeDirections(_frames, env);
+        Assert.That(code, Is.EqualTo(0), stdout);
+        Assert.That(stdout, Does.Contain("poses:       from the tag").And.Contain("(static camera)"));
         using var map = NativeImage.Load(env);
         Assert.That((map.Width, map.Height), Is.EqualTo((128, 64)));
+    }
+
+    [Test]
+    public void MergeDirectionsCallsAMovingCameraMoving()
+    {
+        // The same bracket filmed by a camera orbiting 2 deg over the 5 frames (0.5 deg a frame): moving.
+        string frames = Path.Combine(_root, "moving");
+        Assert.That(new Commands.SimulateCommand().Build().Parse(
+            ["--out", frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "2",
+             "--orbit-start-deg", SunSideDeg, "--supersampling", "1", "--exposure-s", Exposures]).Invoke(), Is.EqualTo(0));
+        var (code, stdout) = MergeDirections(frames, Path.Combine(_root, "moving.exr"));
+        Assert.That(code, Is.EqualTo(0), stdout);
+        Assert.That(stdout, Does.Contain("poses:       from the tag").And.Contain("(moving camera)"));
     }
 }

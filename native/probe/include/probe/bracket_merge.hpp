@@ -8,9 +8,13 @@
 
 namespace pt {
 
+// Poses from the tag closer than this in the image (pixels) are one camera position.
+constexpr double kStaticShiftPx = 1.0;
+
 struct BracketDirectionMerge {
     DirectionMergeResult merged;
-    // Still: exact poses all equal, or poses from the tag within the tracker's noise (camera_moved).
+    // Still: exact poses all equal, or poses from the tag that move the tag's corners in the
+    // image by at most kStaticShiftPx (tag_image_shift_px).
     bool static_camera = false;
     std::vector<ClippedLight> clipped_lights;
     std::vector<ShadowRecovery> shadows;  // one per clipped light when static_camera, else empty

@@ -16,7 +16,9 @@
 //   exposure    a frame is refused only when too little of the sphere is usable: fewer than
 //               min_usable_fraction of its pixels in range (max channel above dark_code,
 //               where 8-bit steps exceed ~8 % of the value, and below bright_code), or, in a
-//               bracket, none at all (a short exposure may hold only the sun): too dark or
+//               bracket, not one pixel the accumulator measures (max channel strictly between
+//               its hdr_low_code and hdr_high_code: a short exposure may hold only the sun,
+//               which JPEG smears to codes below dark_code): too dark or
 //               too bright, whichever fills more of the sphere. A frame that passes goes into
 //               the map with every pixel: in-range texels measured, clipped ones as lower
 //               bounds and near-black ones as upper bounds (accumulator.hpp); dark_fraction
@@ -294,6 +296,12 @@ SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const P
 // Did the camera move more than the tag tracker's noise between two poses (0.5 deg or 2 mm: the
 // tracker's frame-to-frame noise at 640x480 with a margin)?
 bool camera_moved(const Pose& a, const Pose& b);
+
+// The largest move in the image, pixels, of the tag's corners between the camera at pose a and
+// at pose b. The tracker fits the pose to those corners, so its noise in depth and rotation
+// (millimetres and tenths of a degree on a JPEG frame, which move the sphere's centre off the
+// tag's plane by up to a pixel) moves them by about the corners' own noise (~0.1 px).
+double tag_image_shift_px(const CameraModel& camera, const Rig& rig, const Pose& a, const Pose& b);
 
 // The poses of a recorded bracket's frames (in order) from the rig's tag, tracked as the probe
 // tracks it (default_marker_stage): a frame whose tag does not read takes the pose on the
