@@ -13,9 +13,10 @@ BracketDirectionMerge merge_bracket_directions(const std::vector<Exposure>& fram
     out.merged = merge_directions(frames, T, camera, rig, response, options);
     out.static_camera = true;
     for (const Pose& p : T) {
-        // From the tag: still when no pose moves the tag's corners in the image by kStaticShiftPx (the
-        // image-space merge of the shadow recovery needs the frames aligned to that; the
-        // tracker's depth noise on JPEG frames exceeds camera_moved's 2 mm, not this).
+        // From the tag: still when no pose moves the tag's corners in the image by more than
+        // kStaticShiftPx (the image-space merge of the shadow recovery needs the frames aligned
+        // to that). Not camera_moved's 0.5 deg / 2 mm: the tracker's pose noise on realistic
+        // JPEG frames reaches it at some views (a tripod bracket was called moving).
         const bool same = poses_exact ? cv::norm(p.R - T[0].R) < 1e-9 && cv::norm(p.t - T[0].t) < 1e-9
                                       : tag_image_shift_px(camera, rig, T[0], p) <= kStaticShiftPx;
         out.static_camera = out.static_camera && same;

@@ -191,6 +191,37 @@ TEST(RecordedBracket, JpegSmearsTheSunsPixel) {
     EXPECT_LT(brightest[1], brightest[0]);
 }
 
+TEST(RecordedBracket, SunEnergyPerJpegQuality) {
+    // The floor JPEG puts under the recorded bracket's sun (no method here recovers it: the
+    // energy of a one- or two-pixel sun that JPEG smears in gamma space is gone from the linear
+    // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
+    // poses, longest first) on the realistic default at PNG and JPEG q70/85/95. Asserted: PNG
+    // within 15 % of the truth (issue 11's target holds for lossless frames), every JPEG
+    // quality below PNG, the sun's direction within 1.5 deg at each.
+    double png = 0;
+    for (const int q : {0, 95, 85, 70}) {
+        StaticBracket b("per_quality", q);
+        std::vector<ProbeResult> results;
+        int flushed = 0;
+        const cv::Mat env = b.run({0, 1, 2, 3, 4}, BracketMode::Auto, &results, &flushed);
+        for (const ProbeResult& r : results)
+            std::printf("  q%d frame %lld: %s%s, merged %d, dark %.3f, change median %.3f energy %.3f\n", q, static_cast<long long>(r.index),
+                        probe_state_name(r.state), r.pose_held ? " (held)" : "", r.deferred_merged, r.dark_fraction, r.change.median_change,
+                        r.change.energy_change);
+        const double ratio = sun_energy(env, b.truth.direction) / b.truth_energy;
+        const double off = rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction));
+        std::printf("recorded bracket as %s%s: sun energy / truth %.3f, sun %.2f deg off\n", q ? "JPEG q" : "PNG",
+                    q ? std::to_string(q).c_str() : "", ratio, off);
+        if (q == 0) {
+            png = ratio;
+            EXPECT_NEAR(ratio, 1.0, 0.15);
+        } else {
+            EXPECT_LT(ratio, png) << "q" << q;
+        }
+        EXPECT_LT(off, 1.5) << "q" << q;
+    }
+}
+
 TEST(RecordedBracket, MergeDirectionsCallsATripodStaticAndAMovingCameraMoving) {
     // merge --directions without poses decides from the tag's poses whether the camera stood
     // still (then the table shadow recovery runs on the image-space merge). On the realistic

@@ -20,14 +20,16 @@ public class LightProbeTests
     {
         string hdri = TestSupport.RequireHdri("sunset.exr");
         _camera = CameraModel.Create(CameraDescription.FromFov(W, H, 60));
-        // The idealised studio: these tests compare the embedding with the probe, not the probe with the world. On the
-        // realistic default (measured): the folder's probe finds no light at all (not isolated; likely the sunset's sun, a
-        // pixel on this 640x480 ball, smeared by JPEG: see RecordedBracket.JpegSmearsTheSunsPixel), and the studio source's brightest
-        // light is 7.5 deg from the sun (5 allowed).
-        _studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }.Ideal(), _camera);
+        // The studio's realistic default (JPEG frames, the table and the photographer in the mirror, blur, ...), the
+        // orbit 70-97 deg round from the sun (from nearer its side the photographer's mirrored body hides the sun, a pixel
+        // on this 640x480 ball, and the folder's probe finds no light; measured), 6 frames: two full cycles (the 7th, the
+        // longest exposure, reads its tag only partly under the orbit's motion blur, measured, so the 8th and 9th would end
+        // the folder unmerged).
+        _studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 1 }, _camera);
         _seqDir = new TestSupport.TempDir();
         // A bracket cycled frame by frame, so that the sun keeps its energy and becomes a light.
-        _studio.WriteSequence(new SequenceOptions { FrameCount = 9, TruthEnvHeight = EnvH, OrbitSweepDeg = 40, ExposuresS = Cycle },
+        _studio.WriteSequence(new SequenceOptions { FrameCount = Frames, TruthEnvHeight = EnvH, OrbitStartDeg = -74, OrbitSweepDeg = 27,
+                                                    ExposuresS = Cycle },
                               _seqDir.Path);
         _rig = Rig.Load(Path.Combine(_seqDir.Path, "rig.json"));
     }
@@ -41,9 +43,10 @@ public class LightProbeTests
     }
 
     private static readonly double[] Cycle = [0.1, 0.003, 0.0001];
+    private const int Frames = 6;
 
-    // As `probetool probe --exposure-cycle` sets the probe up.
-    private static ProbeOptions Options => new() { EnvHeight = EnvH, CheckExposure = false, BracketHoldFrames = Cycle.Length - 1 };
+    // As `probetool probe --exposure-cycle` sets the probe up (the exposure checks on).
+    private static ProbeOptions Options => new() { EnvHeight = EnvH, BracketHoldFrames = Cycle.Length - 1 };
 
     [Test]
     public void OnAFolderItMatchesTheProbeRunFrameByFrame()
@@ -71,12 +74,12 @@ public class LightProbeTests
         var s = probe.Latest!;
         // The managed side copies the newest snapshot: it may skip some, never reorders them.
         Assert.That(seen.Select(x => x.Sequence), Is.Ordered.Ascending.And.Unique);
-        Assert.That(s.Sequence, Is.EqualTo(9), "one snapshot per frame");
+        Assert.That(s.Sequence, Is.EqualTo(Frames), "one snapshot per frame");
         // The native worker's frames.jsonl has every frame.
         var lines = File.ReadAllLines(jsonl).Select(l => System.Text.Json.JsonDocument.Parse(l).RootElement).ToList();
         Assert.That(lines.Select(l => l.GetProperty("state").GetString()),
                     Is.EqualTo(states.Select(x => x switch { ProbeState.Tracking => "tracking", ProbeState.MarkerLost => "marker_lost", _ => x.ToString() })));
-        Assert.That(s.Statistics, Is.EqualTo(new LightProbeStatistics(9, 9, 0)), "a folder loses no frame");
+        Assert.That(s.Statistics, Is.EqualTo(new LightProbeStatistics(Frames, Frames, 0)), "a folder loses no frame");
         // Bit-identical: the same native code on the same frames, in the same order.
         Assert.That(s.Environment.ToArray(), Is.EqualTo(map));
         Assert.That(s.Confidence.ToArray(), Is.EqualTo(conf));
@@ -121,7 +124,10 @@ public class LightProbeTests
         var truth = _studio.DominantLight();
         using var probe = LightProbe.Open("studio:sunset", _camera, new Rig(), new LightProbeOptions
         {
-            Probe = Options, Source = new SourceOptions { StudioFrameCount = 9, ExposureCycleS = Cycle, StudioIdeal = true },  // idealised: the realistic world moves the light 7.5 deg (measured)
+            // Idealised (this test isolates the studio source and the probe's light from the realistic world's effects): the
+            // live studio source films its default orbit, nearer the sun's side, where on the realistic world the light is
+            // 7.5 deg off (measured; not diagnosed further).
+            Probe = Options, Source = new SourceOptions { StudioFrameCount = 9, ExposureCycleS = Cycle, StudioIdeal = true },
         });
         Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
         var s = probe.Latest!;
