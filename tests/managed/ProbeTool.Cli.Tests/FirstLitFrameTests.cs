@@ -107,8 +107,13 @@ public class FirstLitFrameTests
 /// The same job on the studio's realistic default world (JPEG frames, the table and the tag in
 /// the mirror, the post, the camera body, the lens's effects) at 640x360 (ball ~50 px in
 /// radius): the whole, measured against the truth (what the ball's centre sees, the table
-/// included). At the golden's 320x180 the bracket's brightest texel lands 155 deg from the sun
-/// (a 25 px ball in JPEG frames 12 stops apart: open, the merge's), so this runs larger.
+/// included). At the golden's 320x180 the bracket's brightest texel lands 155 deg from the sun,
+/// so this runs larger. Diagnosed (measured, `probetool demo --width 320 --height 180 --frames 1
+/// --env-height 64`): the brightest texel of env_hdr.exr (11.1, grey, at texel (3,35)) is a rim
+/// texel of confidence 0.017 (the sun's 0.11), one short exposure's near-floor code read as
+/// radiance (code ~7 at 0.0002 s); the sun, which JPEG smears on this 25 px ball (the shortest
+/// frame's brightest code 13 is not the sun's), peaks at 4.9 there. The peak search
+/// (find_dominant_light) does not weigh texels by their confidence: not fixed here.
 /// </summary>
 [TestFixture]
 public class FirstLitFrameRealisticTests
