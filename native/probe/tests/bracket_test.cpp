@@ -10,6 +10,7 @@
 #include "fixtures.hpp"
 #include "lighting/lights.hpp"
 #include "probe/exposure_control.hpp"
+#include "probe/bracket_merge.hpp"
 #include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 #include "studio/studio.hpp"
@@ -59,7 +60,8 @@ struct StaticBracket {
 
     // `name`: the scratch folder's (ctest runs the tests of this file in parallel).
     // jpeg_quality 0: PNG frames.
-    explicit StaticBracket(const std::string& name, int jpeg_quality = 85, int supersampling = 1)
+    // sweep_deg: the camera orbits this far over the 5 frames (0: a tripod).
+    explicit StaticBracket(const std::string& name, int jpeg_quality = 85, int supersampling = 1, double sweep_deg = 0)
         : studio(with_supersampling(supersampling), CameraModel::pinhole_from_fov(1280, 720, 60)) {
         truth = studio.dominant_light();
         double peak = 0;
@@ -68,7 +70,7 @@ struct StaticBracket {
         SequenceOptions s;
         s.frame_count = 5;
         for (int k = 4; k >= 0; --k) s.exposures_s.push_back(shortest * std::pow(16.0, k));
-        s.orbit_sweep_deg = 0;  // static
+        s.orbit_sweep_deg = sweep_deg;
         s.orbit_start_deg = rad2deg(std::atan2(truth.direction[1], truth.direction[0])) + 90;
         s.seed = 31;
         s.jpeg_quality = jpeg_quality;
@@ -187,6 +189,70 @@ TEST(RecordedBracket, JpegSmearsTheSunsPixel) {
     EXPECT_NEAR(ratio[0], 1.0, 0.2);
     EXPECT_LT(ratio[1], ratio[0] - 0.2);
     EXPECT_LT(brightest[1], brightest[0]);
+}
+
+TEST(RecordedBracket, SunEnergyPerJpegQuality) {
+    // The floor JPEG puts under the recorded bracket's sun (no method here recovers it: the
+    // energy of a one- or two-pixel sun that JPEG smears in gamma space is gone from the linear
+    // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
+    // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
+    // 0.816 (0.25 deg), q85 0.641 (1.24 deg), q70 0.318 (3.25 deg). Asserted: the energy falls
+    // with the quality (q95 > q85 > q70, each step at least 0.1) and stays above 0.2; the sun's
+    // direction within 1.5 deg at q95 and q85 (q70's printed). PNG, printed only: 0.004, the
+    // sun missed. Not diagnosed; the same PNG bracket at the true pose, 2x2 supersampled, keeps
+    // 0.86 (JpegSmearsTheSunsPixel). Its one-pixel sun (code 64 in the shortest frame, every
+    // neighbour below 50) is likely missed by the unwrap's point samples, which JPEG's smear
+    // spreads over enough pixels to be hit.
+    double previous = 2;
+    for (const int q : {95, 85, 70, 0}) {
+        StaticBracket b("per_quality", q);
+        std::vector<ProbeResult> results;
+        int flushed = 0;
+        const cv::Mat env = b.run({0, 1, 2, 3, 4}, BracketMode::Auto, &results, &flushed);
+        int merged = flushed;
+        for (const ProbeResult& r : results) merged += r.updated + r.deferred_merged;
+        const double ratio = sun_energy(env, b.truth.direction) / b.truth_energy;
+        const double off = rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction));
+        std::printf("recorded bracket as %s%s: %d of 5 frames merged, sun energy / truth %.3f, sun %.2f deg off\n", q ? "JPEG q" : "PNG",
+                    q ? std::to_string(q).c_str() : "", merged, ratio, off);
+        EXPECT_EQ(merged, 5) << "q" << q;
+        if (q == 0) continue;
+        EXPECT_LT(ratio, previous - 0.1) << "q" << q;
+        EXPECT_GT(ratio, 0.2) << "q" << q;
+        if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
+        previous = ratio;
+    }
+}
+
+TEST(RecordedBracket, MergeDirectionsCallsATripodStaticAndAMovingCameraMoving) {
+    // merge --directions without poses decides from the tag's poses whether the camera stood
+    // still (then the table shadow recovery runs on the image-space merge): the tag's corners'
+    // shift in the image decides (kStaticShiftPx, 1 px), no longer camera_moved's 0.5 deg / 2 mm,
+    // which the tracker's noise on realistic JPEG frames can reach (the CLI's tripod bracket from
+    // the sun's side was called moving; from this view it says static too, printed). A tripod
+    // must be static (measured 0.33 px), a camera orbiting 1 deg over the 5 frames moving
+    // (measured 1.52 px).
+    for (const double sweep : {0.0, 1.0}) {
+        StaticBracket b(sweep > 0 ? "moving_detection" : "static_detection", 85, 1, sweep);
+        std::vector<bool> tracked;
+        const std::vector<Pose> poses =
+            bracket_poses_from_tag(b.frames, b.studio.camera(), b.studio.options().rig, b.studio.options().response, "bracket", &tracked);
+        double shift = 0;
+        bool moved_by_pose = false;
+        for (const Pose& p : poses) {
+            shift = std::max(shift, tag_image_shift_px(b.studio.camera(), b.studio.options().rig, poses[0], p));
+            moved_by_pose = moved_by_pose || camera_moved(poses[0], p);
+        }
+        std::vector<Exposure> bracket;
+        for (size_t k = 0; k < b.frames.size(); ++k) bracket.push_back({b.frames[k], b.exposures[k], 1});
+        const BracketDirectionMerge m = merge_bracket_directions(bracket, poses, false, b.studio.camera(), b.studio.options().rig,
+                                                                 b.studio.options().response, DirectionMergeOptions(), false);
+        std::printf("sweep %.1f deg: %d of 5 tags read, largest tag corner shift in the image %.3f px, camera_moved %s, static_camera %s\n", sweep,
+                    static_cast<int>(std::count(tracked.begin(), tracked.end(), true)), shift, moved_by_pose ? "yes" : "no",
+                    m.static_camera ? "yes" : "no");
+        ASSERT_GE(std::count(tracked.begin(), tracked.end(), true), 2) << "two tracked poses, or nothing can move";
+        EXPECT_EQ(m.static_camera, sweep == 0) << "sweep " << sweep;
+    }
 }
 
 TEST(RecordedBracket, PosesFromTheTagForMergeDirections) {
