@@ -6,6 +6,7 @@ using RlPixelFormat = Raylib_cs.PixelFormat;
 using Material = Raylib_cs.Material;
 using Film = ProbeTool.Rendering.Film;
 using Dfg = ProbeTool.Rendering.Dfg;
+using PointLights = ProbeTool.Rendering.PointLights;
 
 namespace ProbeTool.Raylib;
 
@@ -29,7 +30,9 @@ public readonly record struct ProbeCaster(Model Model, Matrix4x4 Transform);
 /// <summary>
 /// A raylib material lit by a ProbeTool light probe: the probe's SH irradiance for diffuse light, its prefiltered
 /// GGX levels with the split-sum table for specular light, its lights with PCF soft shadows (on the objects and
-/// on the real table), and the camera frame as background. The world is the marker frame M.
+/// on the real table), and the camera frame as background. The world is the marker frame M. A point light (two
+/// spheres: <see cref="LightModel.Point"/>) casts its shadow from its position and falls off as 1/r^2 from its
+/// <see cref="Light.ReferenceM"/>.
 /// <para>
 /// A render-thread plugin in the style of Unity's native rendering plugins: it never opens a window or a GL
 /// context; the host creates the raylib window, and calls every method on its render thread, inside its own
@@ -53,6 +56,9 @@ public sealed unsafe class ProbeMaterial : IDisposable
     private uint shadowFbo, shadowTexture;
     private int shadowTiles, shadowSize;
     private int shadowCount;
+    private int lightCount;
+    // Two spheres: a point light's position and its squared reference distance (w; 0 for a directional light).
+    private readonly float[] lightPos = new float[4 * RaylibShaders.MaxShadowLights];
     private readonly float[] lightDir = new float[3 * RaylibShaders.MaxShadowLights];
     private readonly float[] lightIrr = new float[3 * RaylibShaders.MaxShadowLights];
     private readonly float[] lightSpan = new float[RaylibShaders.MaxShadowLights];
@@ -197,18 +203,39 @@ public sealed unsafe class ProbeMaterial : IDisposable
         EnsureShadowAtlas();
         var lights = Current?.Lights ?? [];
         shadowCount = casters.Count == 0 ? 0 : Math.Min(Math.Clamp(MaxShadowLights, 0, RaylibShaders.MaxShadowLights), lights.Count);
+        lightCount = Math.Min(RaylibShaders.MaxShadowLights, lights.Count); // a point light falls off without a shadow too
         var (centre, radius) = CastersSphere(casters);
-        for (int i = 0; i < shadowCount; i++)
+        for (int i = 0; i < lightCount; i++)
         {
             var l = lights[i];
             var d = Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z));
             (lightDir[3 * i], lightDir[3 * i + 1], lightDir[3 * i + 2]) = (d.X, d.Y, d.Z);
             (lightIrr[3 * i], lightIrr[3 * i + 1], lightIrr[3 * i + 2]) = ((float)l.Rgb.R, (float)l.Rgb.G, (float)l.Rgb.B);
-            // Orthographic from 2R out along d: the casters' sphere fills the tile and depth [R, 3R] -> [0, 1],
-            // so a unit of uv and a unit of depth are both 2R metres.
-            Vector3 up = MathF.Abs(d.Z) < 0.9f ? Vector3.UnitZ : Vector3.UnitX;
-            Matrix4x4 lightView = Raymath.MatrixLookAt(centre + 2 * radius * d, centre, up);
-            Matrix4x4 lightProjection = Raymath.MatrixOrtho(-radius, radius, -radius, radius, radius, 3 * radius);
+            Vector3? point = PointLights.Position(l, centre, radius);
+            (lightPos[4 * i], lightPos[4 * i + 1], lightPos[4 * i + 2], lightPos[4 * i + 3]) = point is { } lp
+                ? (lp.X, lp.Y, lp.Z, PointLights.ReferenceDistanceSquared(l, lp, centre))
+                : (0f, 0f, 0f, 0f);
+            if (i >= shadowCount) continue;
+            Matrix4x4 lightView, lightProjection;
+            if (point is { } p)
+            {
+                // Perspective from the point light toward the casters' sphere, whose cone fills the tile; depth over
+                // the sphere's near and far sides (receivers beyond compare against the cleared 1.0 as below).
+                Vector3 toC = centre - p;
+                float dist = toC.Length();
+                Vector3 f = toC / dist, pointUp = MathF.Abs(f.Z) < 0.9f ? Vector3.UnitZ : Vector3.UnitX;
+                float tanHalf = radius / MathF.Sqrt(MathF.Max(dist * dist - radius * radius, 1e-12f));
+                lightView = Raymath.MatrixLookAt(p, centre, pointUp);
+                lightProjection = Raymath.MatrixPerspective(2 * Math.Atan(tanHalf), 1, Math.Max(dist - radius, 1e-3), dist + radius);
+            }
+            else
+            {
+                // Orthographic from 2R out along d: the casters' sphere fills the tile and depth [R, 3R] -> [0, 1],
+                // so a unit of uv and a unit of depth are both 2R metres.
+                Vector3 up = MathF.Abs(d.Z) < 0.9f ? Vector3.UnitZ : Vector3.UnitX;
+                lightView = Raymath.MatrixLookAt(centre + 2 * radius * d, centre, up);
+                lightProjection = Raymath.MatrixOrtho(-radius, radius, -radius, radius, radius, 3 * radius);
+            }
             lightMatrix[i] = lightProjection * lightView;
             lightSpan[i] = 2 * radius;
             // A fixed kernel: the penumbra of a blocker one caster radius above the receiver, tan(a) R / 2R in uv.
@@ -339,7 +366,7 @@ public sealed unsafe class ProbeMaterial : IDisposable
                 hi = Vector3.Max(hi, p);
             }
         }
-        if (casters.Count == 0) return (Vector3.Zero, 1);
+        if (casters.Count == 0) return (Vector3.Zero, 0); // no shadow maps; every point light stays one
         return ((lo + hi) / 2, MathF.Max((hi - lo).Length() / 2, 1e-4f));
     }
 
@@ -447,6 +474,8 @@ public sealed unsafe class ProbeMaterial : IDisposable
     private void SetLightUniforms(Shader s)
     {
         SetInt(s, "uShadowCount", shadowCount);
+        SetInt(s, "uLightCount", lightCount);
+        SetFloats(s, "uLightPos", lightPos, ShaderUniformDataType.Vec4, RaylibShaders.MaxShadowLights);
         SetInt(s, "uShadowTiles", shadowTiles);
         SetFloats(s, "uLightDir", lightDir, ShaderUniformDataType.Vec3, RaylibShaders.MaxShadowLights);
         SetFloats(s, "uLightIrr", lightIrr, ShaderUniformDataType.Vec3, RaylibShaders.MaxShadowLights);

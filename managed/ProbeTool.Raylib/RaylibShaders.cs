@@ -17,14 +17,18 @@ internal static class RaylibShaders
 
     // Shadow visibility from the atlas of per-light depth maps (one tile per light, side by side), shared by the
     // object and background programs. The probe's lights are part of its SH already: a shadow removes the occluded
-    // share of a light's irradiance, it adds nothing.
+    // share of a light's irradiance, it adds nothing. A point light (two spheres) shines from its position: its share
+    // moves to its direction from the shaded point and falls off as 1/r^2 from where the probe measured it.
     private const string Shadows = """
         const int MAX_SHADOWS = 4;
         const int TAPS = 32;
-        uniform int uShadowCount;
-        uniform vec3 uLightDir[MAX_SHADOWS];    // toward the light, M
+        uniform int uShadowCount;               // the first uShadowCount of the lights have a shadow map
+        uniform int uLightCount;                // lights
+        uniform vec3 uLightDir[MAX_SHADOWS];    // toward the light, M (as the probe's ball saw it)
+        uniform vec4 uLightPos[MAX_SHADOWS];    // a point light: xyz its position in M, w the squared distance at
+                                                // which uLightIrr holds (> 0; 0: directional)
         uniform vec3 uLightIrr[MAX_SHADOWS];    // irradiance facing the light
-        uniform mat4 uLightMatrix[MAX_SHADOWS]; // M -> the light's orthographic clip space
+        uniform mat4 uLightMatrix[MAX_SHADOWS]; // M -> the light's clip space (orthographic; a point light's perspective)
         uniform float uLightSpan[MAX_SHADOWS];  // metres per unit of shadow uv and of depth [0,1]
         uniform float uPcfRadius[MAX_SHADOWS];  // kernel radius, shadow uv units
         uniform float uShadowTexel;             // 1 / tile size
@@ -49,24 +53,46 @@ internal static class RaylibShaders
             return lit / float(TAPS);
         }
 
+        bool isPoint(int i) { return uLightPos[i].w > 0.0; }
+
+        // Toward light i from p: a point light's own direction there, else the light's direction.
+        vec3 lightDir(int i, vec3 p) { return isPoint(i) ? normalize(uLightPos[i].xyz - p) : uLightDir[i]; }
+
+        // A point light's irradiance at p over the one it gives at its reference distance: 1/r^2.
+        float falloff(int i, vec3 p) {
+            if (!isPoint(i)) return 1.0;
+            vec3 v = uLightPos[i].xyz - p;
+            return uLightPos[i].w / max(dot(v, v), 1e-8);
+        }
+
         float visibility(int i, vec3 p, vec3 n) {
-            vec3 d = uLightDir[i];
+            vec3 d = lightDir(i, p);
             float c = dot(n, d);
             if (c <= 0.0) return 0.0;
+            if (i >= uShadowCount) return 1.0;
             // Normal offset of ~1.5 texels, more at grazing light: hides acne without detaching contacts.
             vec3 q = p + n * (uShadowTexel * uLightSpan[i] * (0.5 + 1.5 * sqrt(max(1.0 - c * c, 0.0))));
-            vec3 s = (uLightMatrix[i] * vec4(q, 1.0)).xyz * 0.5 + 0.5;
+            vec4 h = uLightMatrix[i] * vec4(q, 1.0);
+            vec3 s = h.xyz / h.w * 0.5 + 0.5;
             if (any(lessThan(s.xy, vec2(0.0))) || any(greaterThan(s.xy, vec2(1.0)))) return 1.0;
-            s.z -= uShadowTexel;
+            // A point light's depth is not metric (perspective): the normal offset alone.
+            if (!isPoint(i)) s.z -= uShadowTexel;
             return pcf(i, s, uPcfRadius[i]);
         }
 
-        // Irradiance with the lights' shadows from the unshadowed (SH) irradiance e of normal n at p.
-        vec3 shadowedIrradiance(vec3 p, vec3 n, vec3 e) {
-            for (int i = 0; i < uShadowCount; ++i)
-                e -= (1.0 - visibility(i, p, n)) * uLightIrr[i] * max(dot(n, uLightDir[i]), 0.0);
+        // The irradiance of normal n at p from the probe's (SH) irradiance e: each point light's share moved to its
+        // direction from p with its 1/r^2 fall-off, and with `shadows` the occluded fraction of each light removed.
+        vec3 lightsAt(vec3 p, vec3 n, vec3 e, bool shadows) {
+            for (int i = 0; i < uLightCount; ++i) {
+                float c = max(dot(n, lightDir(i, p)), 0.0), v = shadows ? visibility(i, p, n) : 1.0;
+                if (isPoint(i)) e += uLightIrr[i] * (v * falloff(i, p) * c - max(dot(n, uLightDir[i]), 0.0));
+                else e -= (1.0 - v) * uLightIrr[i] * c;
+            }
             return max(e, vec3(0.0));
         }
+
+        // Irradiance with the lights' shadows from the unshadowed (SH) irradiance e of normal n at p.
+        vec3 shadowedIrradiance(vec3 p, vec3 n, vec3 e) { return lightsAt(p, n, e, true); }
 
         """;
 
@@ -186,8 +212,8 @@ internal static class RaylibShaders
             vec3 ratio = vec3(1.0);
             if (table && uShadowCount > 0) {
                 const vec3 up = vec3(0.0, 0.0, 1.0);
-                vec3 full = shIrradiance(up);
-                ratio = clamp(shadowedIrradiance(p, up, full) / max(full, vec3(1e-6)), 0.0, 1.0);
+                vec3 probe = shIrradiance(up), full = lightsAt(p, up, probe, false); // the table without the objects
+                ratio = clamp(shadowedIrradiance(p, up, probe) / max(full, vec3(1e-6)), 0.0, 1.0);
             }
             if (uRatioOnly != 0) { finalColor = vec4(table ? ratio : vec3(-1.0), 1.0); return; }
             finalColor = vec4(encode(decode(code) * ratio), 1.0);

@@ -636,7 +636,7 @@ public sealed unsafe class IblRenderer : IDisposable
             var l = lights[i];
             var d = Vector3.Normalize(new Vector3((float)l.Direction.X, (float)l.Direction.Y, (float)l.Direction.Z));
             (dir[3 * i], dir[3 * i + 1], dir[3 * i + 2]) = (d.X, d.Y, d.Z);
-            if (PointLightPosition(l) is { } lp) (pos[4 * i], pos[4 * i + 1], pos[4 * i + 2], pos[4 * i + 3]) = (lp.X, lp.Y, lp.Z, 1);
+            if (PointLightPosition(l) is { } lp) (pos[4 * i], pos[4 * i + 1], pos[4 * i + 2], pos[4 * i + 3]) = (lp.X, lp.Y, lp.Z, PointLights.ReferenceDistanceSquared(l, lp, casterCenter));
             (irr[3 * i], irr[3 * i + 1], irr[3 * i + 2]) = ((float)l.Rgb.R, (float)l.Rgb.G, (float)l.Rgb.B);
             tan[i] = (float)Math.Tan(l.AngularRadiusDeg * Math.PI / 180);
             if (i < shadowed)
@@ -675,12 +675,7 @@ public sealed unsafe class IblRenderer : IDisposable
     /// A light's position when it is a point light (two spheres: <see cref="LightModel.Point"/>) outside the
     /// casters' bounding sphere; null for a directional light (or one among the casters).
     /// </summary>
-    private Vector3? PointLightPosition(ProbeTool.Light l)
-    {
-        if (l.Model != LightModel.Point || l.PositionM is not { } p) return null;
-        var v = new Vector3((float)p.X, (float)p.Y, (float)p.Z);
-        return Vector3.Distance(v, casterCenter) > 1.05f * casterRadius ? v : null;
-    }
+    private Vector3? PointLightPosition(ProbeTool.Light l) => PointLights.Position(l, casterCenter, casterRadius);
 
     /// <summary>The light's clip space: perspective from a point light's position, else orthographic along its direction.</summary>
     private float[] LightMatrix(ProbeTool.Light l)
@@ -761,19 +756,21 @@ public sealed unsafe class IblRenderer : IDisposable
             shadowFbo = gl.GenFramebuffer();
             (shadowLayers, shadowSize) = (layers, size);
         }
-        if (count == 0) return;
-
-        // Bounding sphere of all casters (box of their spheres).
-        Vector3 lo = new(float.MaxValue), hi = new(float.MinValue);
-        foreach (var o in objects)
+        // Bounding sphere of all casters (box of their spheres); point lights need it with shadows off too.
+        if (objects.Count > 0)
         {
-            var (c, radius) = WorldSphere(o);
-            Vector3 r = new(radius);
-            lo = Vector3.Min(lo, c - r);
-            hi = Vector3.Max(hi, c + r);
+            Vector3 lo = new(float.MaxValue), hi = new(float.MinValue);
+            foreach (var o in objects)
+            {
+                var (c, radius) = WorldSphere(o);
+                Vector3 r = new(radius);
+                lo = Vector3.Min(lo, c - r);
+                hi = Vector3.Max(hi, c + r);
+            }
+            casterCenter = (lo + hi) / 2;
+            casterRadius = MathF.Max((hi - lo).Length() / 2, 1e-4f);
         }
-        casterCenter = (lo + hi) / 2;
-        casterRadius = MathF.Max((hi - lo).Length() / 2, 1e-4f);
+        if (count == 0) return;
 
         gl.BindFramebuffer(FramebufferTarget.Framebuffer, shadowFbo);
         gl.DrawBuffer(DrawBufferMode.None);

@@ -37,7 +37,8 @@ internal static class Shaders
         uniform int uLightCount;
         uniform int uShadowCount;     // the first uShadowCount lights have a shadow map
         uniform vec3 uLightDir[MAX_LIGHTS];    // toward the light, M
-        uniform vec4 uLightPos[MAX_LIGHTS];    // a point light: xyz its position in M, w = 1 (0: directional)
+        uniform vec4 uLightPos[MAX_LIGHTS];    // a point light: xyz its position in M, w = the squared distance at
+                                               // which uLightIrr holds (> 0; 0: directional)
         uniform vec3 uLightIrr[MAX_LIGHTS];    // irradiance facing the light
         uniform float uLightTan[MAX_LIGHTS];   // tan(angular radius)
         uniform mat4 uLightMatrix[MAX_LIGHTS]; // M -> light's orthographic clip space
@@ -72,7 +73,14 @@ internal static class Shaders
         // metric scale (uLightSpan), so lateral offsets are depth differences times tan(radius).
         // Toward light i from p: a point light's own direction there, else the light's direction.
         vec3 lightDir(int i, vec3 p) {
-            return uLightPos[i].w > 0.5 ? normalize(uLightPos[i].xyz - p) : uLightDir[i];
+            return uLightPos[i].w > 0.0 ? normalize(uLightPos[i].xyz - p) : uLightDir[i];
+        }
+
+        // A point light's irradiance at p over the one it gives at its reference distance: 1/r^2.
+        float falloff(int i, vec3 p) {
+            if (uLightPos[i].w <= 0.0) return 1.0;
+            vec3 v = uLightPos[i].xyz - p;
+            return uLightPos[i].w / max(dot(v, v), 1e-8);
         }
 
         float visibility(int i, vec3 p, vec3 n) {
@@ -85,8 +93,8 @@ internal static class Shaders
             vec4 h = uLightMatrix[i] * vec4(q, 1.0);
             vec3 s = h.xyz / h.w * 0.5 + 0.5;
             if (any(lessThan(s.xy, vec2(0.0))) || any(greaterThan(s.xy, vec2(1.0)))) return 1.0;
-            float zr = s.z - (uLightPos[i].w > 0.5 ? 0.0 : uTexel);
-            if (uShadowMethod == 1 || uLightPos[i].w > 0.5) return pcf(i, s.xy, zr, uPcfRadius[i]);
+            float zr = s.z - (uLightPos[i].w > 0.0 ? 0.0 : uTexel);
+            if (uShadowMethod == 1 || uLightPos[i].w > 0.0) return pcf(i, s.xy, zr, uPcfRadius[i]);
             // PCSS: a blocker at depth zb seen through the light's disk shadows a disk of radius
             // (zr - zb) tan(a) around s; search where blockers could be (zb >= 0), with every tap:
             // at the outer edge of a penumbra the blockers are a thin sliver of the search disk.
@@ -106,23 +114,29 @@ internal static class Shaders
         // Visibility of every light from p, each looked up once per fragment.
         float gVis[MAX_LIGHTS];
         vec3 gDir[MAX_LIGHTS]; // toward each light from the fragment
+        float gFall[MAX_LIGHTS]; // each light's 1/r^2 fall-off at the fragment (1: directional)
         void computeVisibility(vec3 p, vec3 n) {
             for (int i = 0; i < uLightCount; ++i) {
                 gDir[i] = lightDir(i, p);
+                gFall[i] = falloff(i, p);
                 gVis[i] = dot(n, gDir[i]) > 0.0 ? visibility(i, p, n) : 0.0;
             }
         }
 
-        // Irradiance with the lights' shadows (after computeVisibility): the SH already holds every light
-        // (they are part of the environment), so a shadow removes the occluded fraction of that light's share.
-        vec3 shadowedIrradiance(vec3 n, vec3 unshadowed) {
-            vec3 e = unshadowed;
+        // Irradiance at the fragment (after computeVisibility) from the probe's: the SH already holds every
+        // light as the probe's ball saw it (they are part of the environment). A point light's share moves to
+        // its direction from the fragment and falls off as 1/r^2 from its reference distance; with `shadows`,
+        // a shadow removes the occluded fraction of each light's share.
+        vec3 lightsAt(vec3 n, vec3 probeIrradiance, bool shadows) {
+            vec3 e = probeIrradiance;
             for (int i = 0; i < uLightCount; ++i) {
-                float c = max(dot(n, gDir[i]), 0.0);
-                e -= (1.0 - gVis[i]) * uLightIrr[i] * c;
+                float c = max(dot(n, gDir[i]), 0.0), v = shadows ? gVis[i] : 1.0;
+                if (uLightPos[i].w > 0.0) e += uLightIrr[i] * (v * gFall[i] * c - max(dot(n, uLightDir[i]), 0.0));
+                else e -= (1.0 - v) * uLightIrr[i] * c;
             }
             return max(e, vec3(0.0));
         }
+        vec3 shadowedIrradiance(vec3 n, vec3 unshadowed) { return lightsAt(n, unshadowed, true); }
 
         """ + ShaderMaths.FilmCurves;
 
@@ -170,8 +184,9 @@ internal static class Shaders
             }
             computeVisibility(p, up);
             vec3 ambient = full;
-            for (int i = 0; i < uLightCount; ++i) ambient -= uLightIrr[i] * max(gDir[i].z, 0.0);
+            for (int i = 0; i < uLightCount; ++i) ambient -= uLightIrr[i] * max(uLightDir[i].z, 0.0);
             vec3 lit = shadowedIrradiance(up, full) - skyOcclusion(p) * max(ambient, vec3(0.0));
+            full = lightsAt(up, full, false); // the table as it is without the objects: point lights fall off too
             vec3 ratio = clamp(lit / max(full, vec3(1e-6)), 0.0, 1.0);
             if (uRatioOnly) { fragColor = vec4(ratio, 1.0); return; }
             vec2 uv = vec2(gl_FragCoord.x / uViewport.x, 1.0 - gl_FragCoord.y / uViewport.y);
@@ -323,7 +338,7 @@ internal static class Shaders
                         vec3 h = normalize(gDir[i] - view);
                         float c = max(dot(n, gDir[i]), 0.0);
                         radiance += ks * (s + 8.0) / (8.0 * PI) * pow(max(dot(n, h), 0.0), s) * c
-                                  * uLightIrr[i] * gVis[i];
+                                  * uLightIrr[i] * gVis[i] * gFall[i];
                     }
             } else {
                 if ((uMode & 2) != 0) radiance += uReflectance * mirror;

@@ -77,6 +77,12 @@ public sealed record SphereCalibrationResult(
     double TagRmsPx, double EdgeRmsPx, double HeldoutEdgeRmsPx, double SpreadDeg, double TimeS,
     int ViewsUsed, int ViewsRejected, IReadOnlyList<string> Rejected);
 
+/// <summary>What <see cref="Calibration.CalibrateTwoSpheres"/> found.</summary>
+/// <param name="Rig">The nominal rig with both balls' centres and radii replaced (each ball's reflectance kept).</param>
+/// <param name="First">The rig's sphere (<see cref="SphereCalibrationResult.Rig"/> is <paramref name="Rig"/>).</param>
+/// <param name="Second">Its second sphere, from the same views; <see cref="SphereCalibrationResult.RadiusSigmaMm"/> 0 when its radius was given.</param>
+public sealed record TwoSphereCalibrationResult(Rig Rig, SphereCalibrationResult First, SphereCalibrationResult Second);
+
 /// <summary>Options of <see cref="Calibration.CalibrateReflectance"/> (<c>pt_calibrate_reflectance_options</c>).</summary>
 public sealed record ReflectanceCalibrationOptions
 {
@@ -173,17 +179,8 @@ public static class Calibration
         ArgumentNullException.ThrowIfNull(images);
         ArgumentNullException.ThrowIfNull(camera);
         ArgumentNullException.ThrowIfNull(nominal);
-        options ??= new SphereCalibrationOptions();
         cancellationToken.ThrowIfCancellationRequested();
-        var o = new PtCalibrateSphereOptions();
-        NativeMethods.pt_calibrate_sphere_options_defaults(&o);
-        o.radius_m = options.RadiusM;
-        o.loss_px = options.LossPx;
-        o.min_views = options.MinViews;
-        o.min_spread_deg = options.MinSpreadDeg;
-        o.min_radius_px = options.MinRadiusPx;
-        o.holdout_every = options.HoldoutEvery;
-        o.guess_tolerance_m = options.GuessToleranceM;
+        var o = SphereOptionsToNative(options ?? new SphereCalibrationOptions());
         var rig = nominal.ToNative();
         var outRig = new PtRig { struct_size = (uint)sizeof(PtRig) };
         var r = new PtCalibrateSphereResult { struct_size = (uint)sizeof(PtCalibrateSphereResult) };
@@ -204,11 +201,75 @@ public static class Calibration
             }
             Check(status, ctx, cancellationToken);
         }
-        return new SphereCalibrationResult(
-            Rig.FromNative(outRig), Vec3.From(r.center_m), r.radius_m, Vec3.From(r.center_sigma_mm), r.radius_sigma_mm,
-            r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected,
-            NativeMethods.ReadFixedString(r.rejected, PtCalibrateSphereResult.RejectedCapacity)
-                .Split('\n', StringSplitOptions.RemoveEmptyEntries));
+        return SphereResultFromNative(Rig.FromNative(outRig), r);
+    }
+
+    private static unsafe PtCalibrateSphereOptions SphereOptionsToNative(SphereCalibrationOptions options)
+    {
+        var o = new PtCalibrateSphereOptions();
+        NativeMethods.pt_calibrate_sphere_options_defaults(&o);
+        o.radius_m = options.RadiusM;
+        o.loss_px = options.LossPx;
+        o.min_views = options.MinViews;
+        o.min_spread_deg = options.MinSpreadDeg;
+        o.min_radius_px = options.MinRadiusPx;
+        o.holdout_every = options.HoldoutEvery;
+        o.guess_tolerance_m = options.GuessToleranceM;
+        return o;
+    }
+
+    private static unsafe SphereCalibrationResult SphereResultFromNative(Rig rig, PtCalibrateSphereResult r) => new(
+        rig, Vec3.From(r.center_m), r.radius_m, Vec3.From(r.center_sigma_mm), r.radius_sigma_mm,
+        r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected,
+        NativeMethods.ReadFixedString(r.rejected, PtCalibrateSphereResult.RejectedCapacity)
+            .Split('\n', StringSplitOptions.RemoveEmptyEntries));
+
+    /// <summary>
+    /// Two spheres: calibrates both balls of <paramref name="nominal"/> (its sphere and its
+    /// <see cref="Rig.SecondSphere"/>, each roughly where it is) from the same photos. Each ball is
+    /// calibrated as <see cref="CalibrateSphere"/> calibrates one (its own refusals and 1-sigma), on the
+    /// photos where both balls' rims were measured. <paramref name="options"/> apply to both except the
+    /// radius: <paramref name="secondRadiusM"/> &gt; 0 is the second ball's known radius, 0 solved.
+    /// </summary>
+    /// <exception cref="ProbeToolArgumentException">The rig has no second sphere, or the views cannot determine a ball (the message names it and says what to capture).</exception>
+    public static unsafe TwoSphereCalibrationResult CalibrateTwoSpheres(
+        IReadOnlyList<string> images, CameraModel camera, Rig nominal, string? reportPath = null,
+        string? secondReportPath = null, SphereCalibrationOptions? options = null, double secondRadiusM = 0,
+        IProgress<(double Fraction, string Stage)>? progress = null, CancellationToken cancellationToken = default)
+    {
+        ArgumentNullException.ThrowIfNull(images);
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(nominal);
+        if (nominal.SecondSphere is null)
+            throw new ProbeToolArgumentException("rig: two spheres need a second_sphere");
+        cancellationToken.ThrowIfCancellationRequested();
+        var o = SphereOptionsToNative(options ?? new SphereCalibrationOptions());
+        var rig = nominal.ToNative();
+        var second = nominal.SecondSphere.ToNative();
+        var outRig = new PtRig { struct_size = (uint)sizeof(PtRig) };
+        var outSecond = new PtSecondSphere { struct_size = (uint)sizeof(PtSecondSphere) };
+        var r1 = new PtCalibrateSphereResult { struct_size = (uint)sizeof(PtCalibrateSphereResult) };
+        var r2 = new PtCalibrateSphereResult { struct_size = (uint)sizeof(PtCalibrateSphereResult) };
+        using var paths = new Utf8Array(images);
+        fixed (byte* pr = Utf8(reportPath), pr2 = Utf8(secondReportPath))
+        {
+            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
+            var gch = GCHandle.Alloc(ctx);
+            PtStatus status;
+            try
+            {
+                status = NativeMethods.pt_calibrate_two_spheres(paths.Pointers, (nuint)images.Count, camera.Handle, &rig, &second,
+                                                                &o, secondRadiusM, pr, pr2, &Studio.OnProgress,
+                                                                (void*)GCHandle.ToIntPtr(gch), &outRig, &outSecond, &r1, &r2);
+            }
+            finally
+            {
+                gch.Free();
+            }
+            Check(status, ctx, cancellationToken);
+        }
+        var solved = Rig.FromNative(outRig) with { SecondSphere = SecondSphere.FromNative(outSecond) };
+        return new TwoSphereCalibrationResult(solved, SphereResultFromNative(solved, r1), SphereResultFromNative(solved, r2));
     }
 
     /// <summary>

@@ -184,9 +184,10 @@ public sealed class LightProbe : IDisposable
     private ProbeSnapshot? _latest;
     private Exception? _pumpError;
 
-    private LightProbe(LiveProbeHandle handle, bool pushMode, string? source)
+    private LightProbe(LiveProbeHandle handle, bool pushMode, string? source, Vec3? firstBallOfTwo = null)
     {
         _handle = handle;
+        _firstBallOfTwo = firstBallOfTwo; // before the pump's first snapshot
         IsPushMode = pushMode;
         Source = source;
         _pump = new Thread(Pump) { IsBackground = true, Name = "ProbeTool light probe snapshots" };
@@ -226,8 +227,15 @@ public sealed class LightProbe : IDisposable
                 studioCamera.DangerousAddRef(ref added);
                 so.studio_camera = studioCamera.DangerousGetHandle();
             }
-            Status.Check(NativeMethods.pt_live_probe_open(source, &so, camera.Handle, &r, &p, &l, out var h));
-            return new LightProbe(h, pushMode: false, source);
+            LiveProbeHandle h;
+            if (rig.SecondSphere is null)
+                Status.Check(NativeMethods.pt_live_probe_open(source, &so, camera.Handle, &r, &p, &l, out h));
+            else
+            {
+                var second = rig.SecondSphere.ToNative();
+                Status.Check(NativeMethods.pt_live_probe_open_two_spheres(source, &so, camera.Handle, &r, &second, &p, &l, out h));
+            }
+            return new LightProbe(h, pushMode: false, source, TwoSpheresOf(rig));
         }
         finally
         {
@@ -242,8 +250,15 @@ public sealed class LightProbe : IDisposable
         options ??= new LightProbeOptions();
         using var strings = new NativeStrings();
         var (r, p, l) = NativeArguments(camera, rig, options, strings);
-        Status.Check(NativeMethods.pt_live_probe_create(camera.Handle, &r, &p, &l, out var h));
-        return new LightProbe(h, pushMode: true, null);
+        LiveProbeHandle h;
+        if (rig.SecondSphere is null)
+            Status.Check(NativeMethods.pt_live_probe_create(camera.Handle, &r, &p, &l, out h));
+        else
+        {
+            var second = rig.SecondSphere.ToNative();
+            Status.Check(NativeMethods.pt_live_probe_create_two_spheres(camera.Handle, &r, &second, &p, &l, out h));
+        }
+        return new LightProbe(h, pushMode: true, null, TwoSpheresOf(rig));
     }
 
     // The rig, probe and live options as the ABI takes them; the strings live as long as `strings`.
@@ -394,6 +409,7 @@ public sealed class LightProbe : IDisposable
         {
             if (native.IsInvalid) return false;
             var snapshot = Convert(native, Volatile.Read(ref _latest));
+            if (_firstBallOfTwo is { } firstBall) snapshot = snapshot with { Lights = WithNearField(native, snapshot.Lights, firstBall) };
             if (snapshot.Sequence <= seen) return false;
             seen = snapshot.Sequence;
             Volatile.Write(ref _latest, snapshot);
@@ -401,6 +417,21 @@ public sealed class LightProbe : IDisposable
         lock (_gate) Monitor.PulseAll(_gate);
         Updated?.Invoke(Volatile.Read(ref _latest)!);
         return true;
+    }
+
+    // Two spheres: the first ball's centre (where a point light's irradiance holds); null for one ball.
+    private readonly Vec3? _firstBallOfTwo;
+
+    private static Vec3? TwoSpheresOf(Rig rig) => rig.SecondSphere is null ? null : rig.SphereCenterM;
+
+    // The snapshot's lights with their near-field evidence (two spheres: point lights have a position).
+    private static unsafe Light[] WithNearField(SnapshotHandle h, IReadOnlyList<Light> lights, Vec3 firstBallCenterM)
+    {
+        var near = new PtLightNearField[Math.Max(1, lights.Count)];
+        nuint count = 0;
+        fixed (PtLightNearField* pn = near)
+            Status.Check(NativeMethods.pt_snapshot_lights_near_field(h, pn, (nuint)near.Length, &count));
+        return ProbeTool.Lighting.WithNearField(lights, near.AsSpan(0, Math.Min((int)count, near.Length)), firstBallCenterM).ToArray();
     }
 
     private static unsafe ProbeSnapshot Convert(SnapshotHandle h, ProbeSnapshot? previous)

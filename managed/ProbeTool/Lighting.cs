@@ -38,6 +38,13 @@ public readonly partial record struct Light(int Id, Vec3 Direction, Rgb Rgb, dou
 
     /// <summary>The 1-sigma of <see cref="PositionM"/> per axis of M, metres.</summary>
     public Vec3? PositionSigmaM { get; init; }
+
+    /// <summary>
+    /// Where a point light's <see cref="Rgb"/> holds: the point of M the probe measured it at (the rig's first
+    /// ball's centre, rig.json <c>sphere.center_m</c>). A surface at distance r from <see cref="PositionM"/>
+    /// facing it gets <see cref="Rgb"/> x (r0 / r)^2, r0 its distance from here (docs/formats.md#lightingjson).
+    /// </summary>
+    public Vec3? ReferenceM { get; init; }
 }
 
 /// <summary>How a light is modelled (<c>pt_light_model</c>): directional unless two balls show a significant parallax.</summary>
@@ -86,4 +93,29 @@ public static class Lighting
     /// <summary>A <c>pt_light</c> as a <see cref="Light"/>.</summary>
     internal static unsafe Light FromNative(PtLight l) =>
         new(l.id, Vec3.From(l.direction), Rgb.From(l.rgb), l.solid_angle_sr, l.angular_radius_deg, l.confidence, l.clipped != 0);
+
+    /// <summary>
+    /// Two spheres: the lights with their near-field evidence (<c>pt_light_near_field</c>, in the lights' order);
+    /// a point light's irradiance holds at <paramref name="firstBallCenterM"/> (<see cref="Light.ReferenceM"/>).
+    /// </summary>
+    internal static unsafe List<Light> WithNearField(IEnumerable<Light> lights, ReadOnlySpan<PtLightNearField> near, Vec3 firstBallCenterM)
+    {
+        var result = lights.ToList();
+        for (int i = 0; i < result.Count && i < near.Length; i++)
+        {
+            var n = near[i];
+            var model = (LightModel)n.model;
+            bool point = model == LightModel.Point;
+            result[i] = result[i] with
+            {
+                Model = model,
+                ParallaxDeg = n.parallax_deg,
+                ParallaxSigmaDeg = n.parallax_sigma_deg,
+                PositionM = point ? Vec3.From(n.position_m) : null,
+                PositionSigmaM = point ? Vec3.From(n.position_sigma_m) : null,
+                ReferenceM = point ? firstBallCenterM : null,
+            };
+        }
+        return result;
+    }
 }

@@ -254,11 +254,13 @@ public sealed record ProbeOptions
 public sealed class Probe : IDisposable
 {
     private readonly ProbeHandle _handle;
+    private readonly Vec3 _firstBallCenterM; // where a point light's irradiance holds (Light.ReferenceM)
 
-    private Probe(ProbeHandle handle, ProbeOptions options)
+    private Probe(ProbeHandle handle, ProbeOptions options, Vec3 firstBallCenterM)
     {
         _handle = handle;
         Options = options;
+        _firstBallCenterM = firstBallCenterM;
     }
 
     /// <summary>The options the probe was created with.</summary>
@@ -294,7 +296,7 @@ public sealed class Probe : IDisposable
                 if (status != PtStatus.Ok) h.Dispose();
                 Status.Check(status);
             }
-            return new Probe(h, options);
+            return new Probe(h, options, rig.SphereCenterM);
         }
         finally
         {
@@ -367,19 +369,7 @@ public sealed class Probe : IDisposable
         nuint nearCount = 0;
         fixed (PtLightNearField* pn = near)
             Status.Check(NativeMethods.pt_probe_lights_near_field(Handle, pn, (nuint)near.Length, &nearCount));
-        for (int i = 0; i < result.Count && i < (int)nearCount; i++)
-        {
-            var n = near[i];
-            var model = (LightModel)n.model;
-            result[i] = result[i] with
-            {
-                Model = model,
-                ParallaxDeg = n.parallax_deg,
-                ParallaxSigmaDeg = n.parallax_sigma_deg,
-                PositionM = model == LightModel.Point ? Vec3.From(n.position_m) : null,
-                PositionSigmaM = model == LightModel.Point ? Vec3.From(n.position_sigma_m) : null,
-            };
-        }
+        result = ProbeTool.Lighting.WithNearField(result, near.AsSpan(0, Math.Min((int)nearCount, near.Length)), _firstBallCenterM);
         return new ProbeLighting(sh9, ambient, result);
     }
 

@@ -136,12 +136,7 @@ PT_API pt_status pt_rig_load_second_sphere(const char* path, pt_second_sphere* o
         const pt::Rig rig = pt::load_rig(path);
         *out = pt_second_sphere{};
         out->struct_size = sizeof(pt_second_sphere);
-        out->present = rig.second_sphere ? 1 : 0;
-        if (!rig.second_sphere) return;
-        const pt::Rig::Sphere& s = *rig.second_sphere;
-        for (int i = 0; i < 3; ++i) out->center_m[i] = s.center_m[i], out->reflectance[i] = s.reflectance[i];
-        out->radius_m = s.radius_m;
-        out->fresnel = s.fresnel;
+        if (rig.second_sphere) *out = second_sphere_of(*rig.second_sphere);
     });
 }
 
@@ -165,21 +160,7 @@ PT_API pt_status pt_probe_lights_near_field(const pt_probe* probe, pt_light_near
                                             size_t* count_out) {
     return guarded([&] {
         need(count_out, "count_out");
-        const std::vector<pt::Light>& lights = probe_lighting(probe).lights;
-        *count_out = lights.size();
-        if (lights.size() > capacity)
-            pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(lights.size()) + " lights, has " + std::to_string(capacity));
-        if (!lights.empty()) need(out, "out");
-        for (size_t i = 0; i < lights.size(); ++i) {
-            const pt::Light& l = lights[i];
-            pt_light_near_field& o = out[i];
-            o = pt_light_near_field{};
-            o.id = l.id;
-            o.model = l.positioned ? PT_LIGHT_POINT : l.seen_by_both ? PT_LIGHT_DIRECTIONAL : PT_LIGHT_UNPAIRED;
-            o.parallax_deg = l.parallax_deg;
-            o.parallax_sigma_deg = l.parallax_sigma_deg;
-            for (int c = 0; c < 3; ++c) o.position_m[c] = l.position_m[c], o.position_sigma_m[c] = l.position_sigma_m[c];
-        }
+        write_lights_near_field(probe_lighting(probe).lights, out, capacity, count_out);
     });
 }
 

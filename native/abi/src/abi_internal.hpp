@@ -174,6 +174,36 @@ std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second) 
     return s;
 }
 
+// The lights' near-field evidence into the caller's array (capacity and errors as write_lights).
+void write_lights_near_field(const std::vector<pt::Light>& lights, pt_light_near_field* out, size_t capacity, size_t* count_out) {
+    need(count_out, "count_out");
+    *count_out = lights.size();
+    if (lights.size() > capacity)
+        pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(lights.size()) + " lights, has " + std::to_string(capacity));
+    if (!lights.empty()) need(out, "out");
+    for (size_t i = 0; i < lights.size(); ++i) {
+        const pt::Light& l = lights[i];
+        pt_light_near_field& o = out[i];
+        o = pt_light_near_field{};
+        o.id = l.id;
+        o.model = l.positioned ? PT_LIGHT_POINT : l.seen_by_both ? PT_LIGHT_DIRECTIONAL : PT_LIGHT_UNPAIRED;
+        o.parallax_deg = l.parallax_deg;
+        o.parallax_sigma_deg = l.parallax_sigma_deg;
+        for (int c = 0; c < 3; ++c) o.position_m[c] = l.position_m[c], o.position_sigma_m[c] = l.position_sigma_m[c];
+    }
+}
+
+// The rig's second ball as the caller's struct (present).
+pt_second_sphere second_sphere_of(const pt::Rig::Sphere& s) {
+    pt_second_sphere out{};
+    out.struct_size = sizeof out;
+    out.present = 1;
+    for (int i = 0; i < 3; ++i) out.center_m[i] = s.center_m[i], out.reflectance[i] = s.reflectance[i];
+    out.radius_m = s.radius_m;
+    out.fresnel = s.fresnel;
+    return out;
+}
+
 pt_rig rig_of(const pt::Rig& rig) {
     pt_rig out;
     std::memset(&out, 0, sizeof out);

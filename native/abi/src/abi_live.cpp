@@ -18,36 +18,57 @@ PT_API void pt_live_options_defaults(pt_live_options* o) {
     o->frames_jsonl_path = nullptr;
 }
 
+}  // extern "C"
+
+namespace {
+
+// pt_live_probe_open(_two_spheres) and pt_live_probe_create(_two_spheres): `second` NULL for one ball.
+void open_live_probe(const char* spec, const pt_source_options* source_options, const pt_camera* camera, const pt_rig* rig,
+                     const pt_second_sphere* second, const pt_probe_options* probe_options, const pt_live_options* live_options,
+                     pt_live_probe** out) {
+    need(camera, "camera");
+    need_struct(rig, "rig");
+    need(out, "out");
+    bool response_given = false;
+    const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
+    const pt::LiveProbeOptions l = to_live_options(live_options);
+    pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+    if (second) r.second_sphere = to_second_sphere(second);
+    r.validate("rig");
+    auto source = open_source_spec(spec, source_options, camera, nullptr);
+    auto handle = std::make_unique<pt_live_probe>();
+    handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
+    *out = handle.release();
+}
+
+void create_live_probe(const pt_camera* camera, const pt_rig* rig, const pt_second_sphere* second,
+                       const pt_probe_options* probe_options, const pt_live_options* live_options, pt_live_probe** out) {
+    need(camera, "camera");
+    need_struct(rig, "rig");
+    need(out, "out");
+    const pt::ProbeOptions p = to_probe_options(probe_options);
+    const pt::LiveProbeOptions l = to_live_options(live_options);
+    pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+    if (second) r.second_sphere = to_second_sphere(second);
+    r.validate("rig");
+    auto handle = std::make_unique<pt_live_probe>();
+    handle->live = std::make_unique<pt::LiveProbe>(camera->model, r, p, l);
+    *out = handle.release();
+}
+
+}  // namespace
+
+extern "C" {
+
 PT_API pt_status pt_live_probe_open(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
                                     const pt_rig* rig, const pt_probe_options* probe_options,
                                     const pt_live_options* live_options, pt_live_probe** out) {
-    return guarded([&] {
-        need(camera, "camera");
-        need_struct(rig, "rig");
-        need(out, "out");
-        bool response_given = false;
-        const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
-        const pt::LiveProbeOptions l = to_live_options(live_options);
-        const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
-        auto source = open_source_spec(spec, source_options, camera, nullptr);
-        auto handle = std::make_unique<pt_live_probe>();
-        handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
-        *out = handle.release();
-    });
+    return guarded([&] { open_live_probe(spec, source_options, camera, rig, nullptr, probe_options, live_options, out); });
 }
 
 PT_API pt_status pt_live_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* probe_options,
                                       const pt_live_options* live_options, pt_live_probe** out) {
-    return guarded([&] {
-        need(camera, "camera");
-        need_struct(rig, "rig");
-        need(out, "out");
-        const pt::ProbeOptions p = to_probe_options(probe_options);
-        const pt::LiveProbeOptions l = to_live_options(live_options);
-        auto handle = std::make_unique<pt_live_probe>();
-        handle->live = std::make_unique<pt::LiveProbe>(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), p, l);
-        *out = handle.release();
-    });
+    return guarded([&] { create_live_probe(camera, rig, nullptr, probe_options, live_options, out); });
 }
 
 PT_API pt_status pt_live_probe_push(pt_live_probe* probe, const void* pixels, int32_t width, int32_t height, size_t stride_bytes,
@@ -185,6 +206,26 @@ PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level
 }
 
 PT_API void pt_snapshot_release(pt_snapshot* snapshot) { delete snapshot; }
+
+/* ---- two spheres: the live probe */
+
+PT_API pt_status pt_live_probe_open_two_spheres(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
+                                                const pt_rig* rig, const pt_second_sphere* second,
+                                                const pt_probe_options* probe_options, const pt_live_options* live_options,
+                                                pt_live_probe** out) {
+    return guarded([&] { open_live_probe(spec, source_options, camera, rig, second, probe_options, live_options, out); });
+}
+
+PT_API pt_status pt_live_probe_create_two_spheres(const pt_camera* camera, const pt_rig* rig, const pt_second_sphere* second,
+                                                  const pt_probe_options* probe_options, const pt_live_options* live_options,
+                                                  pt_live_probe** out) {
+    return guarded([&] { create_live_probe(camera, rig, second, probe_options, live_options, out); });
+}
+
+PT_API pt_status pt_snapshot_lights_near_field(const pt_snapshot* snapshot, pt_light_near_field* out, size_t capacity,
+                                               size_t* count_out) {
+    return guarded([&] { write_lights_near_field(snapshot_of(snapshot).lighting.lights, out, capacity, count_out); });
+}
 
 /* ---------------------------------------------------------------- lighting */
 

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 namespace pt {
@@ -221,6 +222,58 @@ SphereFramesResult calibrate_sphere_frames_holding_out(const std::vector<std::st
     SphereFramesResult r = calibrate_sphere_frames(detected.files, camera, nominal, options, half(0.5));
     r.rejected = detected.rejected;  // the second pass sees only the usable files
     return r;
+}
+
+TwoSphereFramesResult calibrate_two_spheres_frames(const std::vector<std::string>& paths, const CameraModel& camera,
+                                                   const Rig& nominal, const SphereFramesOptions& options,
+                                                   double second_radius_m, int holdout_every,
+                                                   const std::function<bool(double, const char*)>& progress) {
+    require(nominal.second_sphere.has_value(), "rig: two spheres need a second_sphere");
+    require(second_radius_m >= 0 && std::isfinite(second_radius_m), "second_radius_m: must be >= 0 (0: solved)");
+    require(holdout_every >= 0, "holdout_every: must be >= 0");
+    nominal.validate("rig");
+    const Rig second_nominal = nominal.second_sphere_rig();
+    SphereFramesOptions second_options = options;
+    second_options.solve.radius_m = second_radius_m;
+    const char* names[2] = {"first sphere", "second sphere"};
+    // One ball on `files`, its errors naming the ball; progress over [offset, offset + share).
+    auto solve = [&](int ball, const std::vector<std::string>& files, double offset, double share) {
+        SphereFramesOptions o = ball == 0 ? options : second_options;
+        o.solve.holdout.clear();
+        for (int i = holdout_every - 1; holdout_every > 0 && i < static_cast<int>(files.size()); i += holdout_every)
+            o.solve.holdout.push_back(i);
+        auto part = [&](double f, const char* stage) { return !progress || progress(offset + share * f, stage); };
+        try {
+            return calibrate_sphere_frames(files, camera, ball == 0 ? nominal : second_nominal, o, part);
+        } catch (const Error& e) {
+            if (e.status() == Status::Cancelled) throw;
+            fail(e.status(), std::string(names[ball]) + ": " + e.what());
+        }
+    };
+    TwoSphereFramesResult out;
+    std::vector<std::string> files = paths, rejected[2];
+    for (int pass = 0;; ++pass) {
+        // Later passes drop views only, so they take the remaining half of the progress, halved again.
+        const double offset = pass == 0 ? 0 : 1 - std::pow(0.5, pass), share = std::pow(0.5, pass + 1);
+        out.first = solve(0, files, offset, share / 2);
+        out.second = solve(1, files, offset + share / 2, share / 2);
+        std::vector<std::string> both;
+        for (const std::string& f : files) {
+            const bool in[2] = {std::count(out.first.files.begin(), out.first.files.end(), f) > 0,
+                                std::count(out.second.files.begin(), out.second.files.end(), f) > 0};
+            if (in[0] && in[1]) both.push_back(f);
+            for (int ball = 0; ball < 2; ++ball)
+                if (in[ball] && !in[1 - ball])
+                    rejected[ball].push_back(f + ": left out, as the " + names[1 - ball] + " could not use it");
+        }
+        for (const std::string& why : out.first.rejected) rejected[0].push_back(why);
+        for (const std::string& why : out.second.rejected) rejected[1].push_back(why);
+        if (both.size() == files.size()) break;
+        files.swap(both);
+    }
+    out.first.rejected = rejected[0];
+    out.second.rejected = rejected[1];
+    return out;
 }
 
 }  // namespace pt

@@ -69,3 +69,90 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     const std::vector<std::string> plots = write_sphere_plots(r, cam, dir);
     EXPECT_EQ(plots.size(), r.views.size());  // edge points of an 8-bit render, within a pixel
 }
+
+// Two spheres: both balls from the same studio frames (the realistic default: each ball on its
+// post), each from a hand guess several mm off; one more frame, close to the first ball, does not
+// show the second and is left out of both. Tolerances as the one-ball calibration's on rendered
+// frames (1 mm centre, 0.5 mm radius), and each error within 3 of its own 1-sigma.
+TEST(SphereFrames, TwoSpheresFromTheSameFramesEachWithinAMillimetre) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.supersampling = 2;
+    o.rig.sphere_center_m = Vec3(0.12, 0, 0.05);
+    Rig::Sphere second;
+    second.center_m = Vec3(-0.12, 0.02, 0.05);
+    second.radius_m = 0.025;
+    o.rig.second_sphere = second;
+    const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
+    const Studio studio(o, cam);
+    const std::string dir = fixtures::scratch("calibration-two-spheres");
+    std::vector<std::string> files;
+    const Vec3 target(0, 0.01, 0.03);
+    for (int i = 0; i < 6; ++i) {
+        const double az = deg2rad(-125 + 70.0 * i / 5), el = deg2rad(38 + 8 * std::sin(2.0 * i));
+        const Pose pose = look_at(target + 0.52 * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)),
+                                  target, Vec3(0, 0, 1));
+        files.push_back(dir + "/frame_" + std::to_string(i) + ".png");
+        save_image(studio.render(pose, studio.suggested_exposure(), 20 + i), files.back());
+    }
+    // Close to the first ball: the second is out of the frame.
+    files.push_back(dir + "/frame_close.png");
+    save_image(studio.render(look_at(Vec3(0.1, -0.22, 0.22), Vec3(0.09, 0, 0.03), Vec3(0, 0, 1)), studio.suggested_exposure(), 30),
+               files.back());
+
+    Rig nominal = o.rig;
+    nominal.sphere_center_m += Vec3(0.006, -0.004, 0.003);
+    nominal.second_sphere->center_m += Vec3(-0.005, 0.005, -0.002);
+    nominal.second_sphere->radius_m += 0.002;
+    const TwoSphereFramesResult r = calibrate_two_spheres_frames(files, cam, nominal, SphereFramesOptions(), 0, 0);
+    ASSERT_EQ(r.first.files, r.second.files);
+    ASSERT_EQ(r.first.files.size(), 6u);
+    const auto left_out = [&](const std::vector<std::string>& why) {
+        for (const std::string& line : why)
+            if (line.rfind(files.back(), 0) == 0) return true;
+        return false;
+    };
+    EXPECT_TRUE(left_out(r.first.rejected));
+    EXPECT_TRUE(left_out(r.second.rejected));
+    const SphereCalibrationResult* balls[2] = {&r.first.sphere, &r.second.sphere};
+    const Vec3 truth_c[2] = {o.rig.sphere_center_m, second.center_m};
+    const double truth_r[2] = {o.rig.sphere_radius_m, second.radius_m};
+    for (int b = 0; b < 2; ++b) {
+        const Vec3 e = balls[b]->center_m - truth_c[b];
+        std::printf("ball %d: centre error %.3f mm (%.3f, %.3f, %.3f; sigma %.3f, %.3f, %.3f), radius error %.3f mm, rms %.3f px\n", b + 1,
+                    cv::norm(e) * 1e3, e[0] * 1e3, e[1] * 1e3, e[2] * 1e3, balls[b]->center_sigma_mm[0], balls[b]->center_sigma_mm[1],
+                    balls[b]->center_sigma_mm[2], (balls[b]->radius_m - truth_r[b]) * 1e3, balls[b]->edge_rms_px);
+        EXPECT_LT(cv::norm(e) * 1e3, 1.0) << "ball " << b + 1;
+        for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]) * 1e3, 3 * balls[b]->center_sigma_mm[k]) << "ball " << b + 1 << " axis " << k;
+        EXPECT_NEAR(balls[b]->radius_m, truth_r[b], 0.0005) << "ball " << b + 1;
+    }
+}
+
+// The refusals of one ball hold for each ball, the error naming it; a rig without a second ball is refused.
+TEST(SphereFrames, TwoSpheresRefuseTooFewViewsNamingTheBall) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.rig.sphere_center_m = Vec3(0.12, 0, 0.05);
+    Rig::Sphere second;
+    second.center_m = Vec3(-0.12, 0, 0.05);
+    o.rig.second_sphere = second;
+    const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
+    const Studio studio(o, cam);
+    const std::string dir = fixtures::scratch("calibration-two-spheres-few");
+    std::vector<std::string> files;
+    for (int i = 0; i < 2; ++i) {
+        files.push_back(dir + "/frame_" + std::to_string(i) + ".png");
+        save_image(studio.render(look_at(Vec3(0.05 * i, -0.5, 0.3), Vec3(0, 0, 0.03), Vec3(0, 0, 1)), studio.suggested_exposure(), 40 + i),
+                   files.back());
+    }
+    try {
+        calibrate_two_spheres_frames(files, cam, o.rig, SphereFramesOptions(), 0, 0);
+        FAIL() << "two views were accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::InvalidArgument);
+        EXPECT_NE(std::string(e.what()).find("first sphere: "), std::string::npos) << e.what();
+    }
+    Rig no_second = o.rig;
+    no_second.second_sphere.reset();
+    EXPECT_THROW(calibrate_two_spheres_frames(files, cam, no_second, SphereFramesOptions(), 0, 0), Error);
+}

@@ -940,6 +940,26 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
                                      void* progress_user, pt_rig* rig_out,
                                      pt_calibrate_sphere_result* result_out);
 
+/* ---- two spheres: calibration (the second ball: pt_second_sphere above) */
+/* Both balls of a two-sphere rig from the same photos: each calibrated as pt_calibrate_sphere
+ * calibrates one (its own refusals and 1-sigma), on the photos where both balls' rims were
+ * measured (a photo one ball cannot use is left out for the other, saying so in its rejected
+ * lines). `nominal_second` (present) is the second ball roughly where it is; `options` applies
+ * to both except the radius: `second_radius_m` > 0 is the second ball's known radius, 0 solved.
+ * `report_path` / `second_report_path` (may be NULL) get each ball's report.json and outline
+ * plots. Data that cannot determine either ball is PT_ERROR_INVALID_ARGUMENT naming the ball
+ * ("second sphere: ..."). `rig_out` gets `nominal` with the first sphere solved, `second_out`
+ * the second ball solved (its reflectance and fresnel kept); `*_result_out` may be NULL. */
+PT_API pt_status pt_calibrate_two_spheres(const char* const* image_paths, size_t image_count,
+                                          const pt_camera* camera, const pt_rig* nominal,
+                                          const pt_second_sphere* nominal_second,
+                                          const pt_calibrate_sphere_options* options, double second_radius_m,
+                                          const char* report_path, const char* second_report_path,
+                                          pt_progress_fn progress, void* progress_user,
+                                          pt_rig* rig_out, pt_second_sphere* second_out,
+                                          pt_calibrate_sphere_result* result_out,
+                                          pt_calibrate_sphere_result* second_result_out);
+
 /* Printable targets at exact size into `out_dir` (created if missing): chessboard.svg and
  * chessboard_<dpi>dpi.png for `board` ("chessboard:COLSxROWS:SQUARE_M"), or apriltag_grid.svg
  * and apriltag_grid_<dpi>dpi.png ("apriltag:COLSxROWS:TAG_M[:FAMILY]"), marker.svg and
@@ -1366,6 +1386,23 @@ PT_API pt_status pt_snapshot_irradiance(const pt_snapshot* snapshot, float* rgb,
 PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level, double* roughness_out,
                                        int32_t* height_out, float* rgb, size_t capacity);
 PT_API void pt_snapshot_release(pt_snapshot* snapshot);
+
+/* ---- two spheres: the live probe (the second ball: pt_second_sphere; the evidence: pt_light_near_field) */
+/* As pt_live_probe_open and pt_live_probe_create, with the rig's second ball (`second` may be
+ * NULL or present = 0: one ball). The worker keeps a map of each ball from the same frames and
+ * poses, and its snapshots' lights carry their near-field evidence. A studio: source films the
+ * one-ball studio_rig; film two balls into a folder (pt_studio_create_two_spheres) instead. */
+PT_API pt_status pt_live_probe_open_two_spheres(const char* spec, const pt_source_options* source_options,
+                                                const pt_camera* camera, const pt_rig* rig,
+                                                const pt_second_sphere* second, const pt_probe_options* probe_options,
+                                                const pt_live_options* live_options, pt_live_probe** out);
+PT_API pt_status pt_live_probe_create_two_spheres(const pt_camera* camera, const pt_rig* rig,
+                                                  const pt_second_sphere* second, const pt_probe_options* probe_options,
+                                                  const pt_live_options* live_options, pt_live_probe** out);
+/* The near-field evidence of the snapshot's lights, in pt_snapshot_lights' order (capacity and
+ * errors as there; PT_LIGHT_UNPAIRED for every light of a one-ball rig). */
+PT_API pt_status pt_snapshot_lights_near_field(const pt_snapshot* snapshot, pt_light_near_field* out, size_t capacity,
+                                               size_t* count_out);
 
 /* ---- host helpers: what a .NET host would otherwise compute itself (one owner per computation) */
 

@@ -210,6 +210,104 @@ public class ProbeMaterialTests
         Assert.That(Math.Sqrt(du * du + dv * dv), Is.LessThan(15));
     }
 
+    // The SH of an ambient sky of radiance 0.2 plus a light of irradiance `irradiance` in direction d (its part: irradiance x Y_lm(d)).
+    private static double[] SkyWithLight(Vector3 d, double irradiance)
+    {
+        double[] basis = [0.282095, 0.488603 * d.Y, 0.488603 * d.Z, 0.488603 * d.X, 1.092548 * d.X * d.Y, 1.092548 * d.Y * d.Z,
+                          0.315392 * (3 * d.Z * d.Z - 1), 1.092548 * d.X * d.Z, 0.546274 * (d.X * d.X - d.Y * d.Y)];
+        double[] sh = [.. basis.Select(y => irradiance * y)];
+        sh[0] += 0.2 * 2 * Math.Sqrt(Math.PI);
+        return sh;
+    }
+
+    // Centroid of the darkened table pixels (below 0.9 of the filmed code) outside the sphere's box.
+    private (double U, double V, int Count) ShadowCentroid(Color[] pixels)
+    {
+        double Linear(Color c) => SrgbToLinear(c.G / 255.0) / SrgbToLinear(180 / 255.0);
+        double sumU = 0, sumV = 0;
+        int count = 0;
+        var (cu, cv) = Project(Centre);
+        for (int v = 0; v < H; v++)
+            for (int u = 0; u < W; u++)
+            {
+                if (Math.Abs(u - cu) < 1.05 * Fx * Radius / 0.56 && Math.Abs(v - cv) < 1.05 * Fy * Radius / 0.56) continue; // the sphere's box
+                if (Linear(pixels[v * W + u]) < 0.9) { sumU += u; sumV += v; count++; }
+            }
+        return (sumU / Math.Max(count, 1), sumV / Math.Max(count, 1), count);
+    }
+
+    [Test]
+    public void APointLightShinesFromItsPositionFallingOffAndCastsItsShadowFromThere()
+    {
+        // Two spheres: a lamp 39 cm from the sphere, its irradiance (1) measured at a ball 60 cm from it, which sees it
+        // in direction dBall: the SH hold it from there. The lamp lights the sphere from its own position, by 1/r^2.
+        var lamp = new Vector3(0.35f, 0.05f, 0.22f);
+        var ball = new Vector3(-0.1f, -0.3f, 0.05f);
+        Vector3 dBall = Vector3.Normalize(lamp - ball);
+        const double irradiance = 1.0;
+        double[] sh = SkyWithLight(dBall, irradiance);
+        var directional = new Light(new Vec3(dBall.X, dBall.Y, dBall.Z), Rgb.Gray(irradiance), 0.5);
+        var point = directional with
+        {
+            Model = LightModel.Point, PositionM = new Vec3(lamp.X, lamp.Y, lamp.Z), PositionSigmaM = new Vec3(0.01, 0.01, 0.01),
+            ReferenceM = new Vec3(ball.X, ball.Y, ball.Z),
+        };
+        byte[] grey = new byte[W * H * 3];
+        Array.Fill(grey, (byte)180);
+        material.SetCameraFrame(grey, W, H);
+        const float exposure = 0.6f;
+        material.Film = Film.Linear(exposure);
+        material.Update(Snapshot(Grey(sh), [point]));
+        var lit = Render(drawBackground: false, ProbeSurface.Diffuse(Vector3.One));
+
+        // The CPU reference: the SH irradiance with the light's share as the ball saw it replaced by the lamp's own,
+        // (r0 / r)^2 of its irradiance at the cosine toward it (the points face the lamp: no shadow).
+        double r0 = Vector3.Distance(lamp, ball);
+        Vector3 toCamera = Vector3.Normalize(new Vector3(0, -0.5f, 0.3f) - Centre), toLamp = Vector3.Normalize(lamp - Centre);
+        Vector3[] normals =
+        [
+            Vector3.Normalize(toCamera + toLamp),
+            Vector3.Normalize(toCamera + 2 * toLamp),
+            Vector3.Normalize(toCamera + toLamp + new Vector3(0, 0, 0.4f)),
+            Vector3.Normalize(toCamera + toLamp - new Vector3(0, 0, 0.3f)),
+        ];
+        foreach (var target in normals)
+        {
+            var (u, v) = Project(Centre + Radius * target);
+            Vector3 n = NormalAtPixel(u, v), p = Centre + Radius * n;
+            Vector3 toL = lamp - p;
+            double c = Vector3.Dot(n, Vector3.Normalize(toL));
+            Assert.That(c, Is.GreaterThan(0.3), "the point faces the lamp");
+            double e = CpuIrradiance(sh, n) - irradiance * Math.Max(Vector3.Dot(n, dBall), 0) + irradiance * r0 * r0 / toL.LengthSquared() * c;
+            double expected = e / Math.PI * exposure, measured = lit[v * W + u].G / 255.0;
+            TestContext.Out.WriteLine($"n ({n.X:F3}, {n.Y:F3}, {n.Z:F3}) at ({u}, {v}), {toL.Length():F3} m from the lamp: rendered {measured:F4}, CPU {expected:F4} ({measured / expected - 1:P2})");
+            Assert.That(expected, Is.InRange(0.1, 0.95), "the film must keep the expected value in range");
+            // 3% as for the SH alone: the mesh's facets and 8-bit codes.
+            Assert.That(measured, Is.EqualTo(expected).Within(3).Percent, $"pixel ({u}, {v})");
+        }
+
+        // The table's shadow: from the lamp through the sphere's centre, not along the direction the ball saw.
+        material.Film = Film.Srgb(1f);
+        var pointShadow = ShadowCentroid(Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f))));
+        material.Update(Snapshot(Grey(sh), [directional]));
+        var directionalShadow = ShadowCentroid(Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f))));
+        Vector3 fromLamp = lamp + (Centre - lamp) * (lamp.Z / (lamp.Z - Centre.Z)), alongBall = Centre - dBall * (Centre.Z / dBall.Z);
+        var (pu, pv) = Project(fromLamp);
+        var (du, dv) = Project(alongBall);
+        double pointOff = Math.Sqrt(Math.Pow(pointShadow.U - pu, 2) + Math.Pow(pointShadow.V - pv, 2));
+        double directionalOff = Math.Sqrt(Math.Pow(directionalShadow.U - du, 2) + Math.Pow(directionalShadow.V - dv, 2));
+        double apart = Math.Sqrt(Math.Pow(pointShadow.U - directionalShadow.U, 2) + Math.Pow(pointShadow.V - directionalShadow.V, 2));
+        TestContext.Out.WriteLine($"point light: {pointShadow.Count} darkened px, centroid {pointOff:F1} px from the lamp's ray through the centre; " +
+                                  $"as directional: {directionalShadow.Count} px, {directionalOff:F1} px from its ray; the two {apart:F1} px apart");
+        Assert.That(pointShadow.Count, Is.GreaterThan(50));
+        Assert.That(directionalShadow.Count, Is.GreaterThan(50));
+        // 15 px as the directional test above (the perspective shadow's centroid lies a little beyond the ray); the
+        // two shadows are ~6 cm (> 40 px) apart on the table, so either light in the other's place fails.
+        Assert.That(pointOff, Is.LessThan(15));
+        Assert.That(directionalOff, Is.LessThan(15));
+        Assert.That(apart, Is.GreaterThan(30));
+    }
+
     [Test]
     public void AnOlderSnapshotIsNotUploaded()
     {

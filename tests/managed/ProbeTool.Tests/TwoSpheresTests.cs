@@ -34,17 +34,25 @@ public class TwoSpheresTests
         Assert.That(e.Message, Does.Contain("second_sphere.center_m"));
     }
 
+    private static readonly PointLight Lamp = new(new Vec3(0.24, -0.18, 0.31), 0.025, Rgb.Gray(25));
+
+    // Two chrome balls 24 cm apart and the lamp 40 cm from them, 6 frames of the realistic studio at 960x540.
+    private static void FilmTwoBalls(CameraModel camera, string dir)
+    {
+        string hdri = TestSupport.RequireHdri("sunset.exr");
+        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig, PointLights = [Lamp] }, camera);
+        studio.WriteSequence(new SequenceOptions { FrameCount = 6, ExposuresS = [0.01, 0.04], OrbitStartDeg = -95, OrbitSweepDeg = 10,
+                                                   OrbitRadiusM = 0.6, OrbitHeightM = 0.35, TruthEnvHeight = 64 }, dir);
+    }
+
     [Test]
     public void TheStudioFilmsBothBallsAndTheLampAndTheProbeTriangulatesIt()
     {
-        string hdri = TestSupport.RequireHdri("sunset.exr");
+        var lamp = Lamp;
         using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
-        var lamp = new PointLight(new Vec3(0.24, -0.18, 0.31), 0.025, Rgb.Gray(25));
-        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
-        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig, PointLights = [lamp] }, camera);
         using var dir = new TestSupport.TempDir();
-        studio.WriteSequence(new SequenceOptions { FrameCount = 6, ExposuresS = [0.01, 0.04], OrbitStartDeg = -95, OrbitSweepDeg = 10,
-                                                   OrbitRadiusM = 0.6, OrbitHeightM = 0.35, TruthEnvHeight = 64 }, dir.Path);
+        FilmTwoBalls(camera, dir.Path);
         // The truth the sequence carries: the lamp, the second ball's map and a rig.json with both balls.
         using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(dir.Path, "truth", "point_lights.json"))))
             Assert.That(truth.RootElement.GetProperty("point_lights")[0].GetProperty("radius_m").GetDouble(), Is.EqualTo(0.025));
@@ -67,5 +75,33 @@ public class TwoSpheresTests
         // As the native tests (1.2 cm there at 1280x720): within 4 cm at 960x540.
         Assert.That(error, Is.LessThan(0.04));
         Assert.That(point.All(l => l.PositionSigmaM is { } s && s.X > 0 && s.Y > 0 && s.Z > 0));
+    }
+
+    [Test]
+    public void TheLightProbeWithTheSecondBallPositionsTheLampInItsSnapshots()
+    {
+        using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
+        using var dir = new TestSupport.TempDir();
+        FilmTwoBalls(camera, dir.Path);
+        var rig = Rig.Load(Path.Combine(dir.Path, "rig.json"));
+        Assert.That(rig.SecondSphere, Is.Not.Null);
+        var options = new LightProbeOptions { Probe = new ProbeOptions { EnvHeight = 128, CheckExposure = false } };
+        using var probe = LightProbe.Open(dir.Path, camera, rig, options);
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Finished), probe.Error);
+        var lights = probe.Latest!.Lights;
+        foreach (var l in lights)
+            TestContext.Out.WriteLine($"snapshot light {l.Id}: {l.Model} parallax {l.ParallaxDeg:F2} +- {l.ParallaxSigmaDeg:F2} deg at {l.PositionM} +- {l.PositionSigmaM}");
+        var point = lights.Where(l => l.Model == LightModel.Point).ToList();
+        Assert.That(point, Is.Not.Empty, "the lamp 40 cm from the balls is positioned");
+        // The same frames as the Probe test above through the live worker: within 4 cm there too.
+        Assert.That(point.Min(l => (l.PositionM!.Value - Lamp.PositionM).Length), Is.LessThan(0.04));
+        Assert.That(point.All(l => l.ReferenceM == rig.SphereCenterM), "a point light's irradiance holds at the first ball");
+        Assert.That(lights.Any(l => l.Model != LightModel.Point), "the sun stays directional or unpaired");
+
+        // The same rig without its second ball: no light is paired.
+        using var oneBall = LightProbe.Open(dir.Path, camera, rig with { SecondSphere = null }, options);
+        Assert.That(oneBall.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(oneBall.Latest!.Lights.All(l => l.Model == LightModel.Unpaired && l.PositionM is null));
     }
 }

@@ -50,6 +50,23 @@ SphereFramesResult calibrate_sphere_frames_holding_out(const std::vector<std::st
                                                        const Rig& nominal, SphereFramesOptions options, int holdout_every,
                                                        const std::function<bool(double, const char*)>& progress = {});
 
+// Two spheres (rig.json second_sphere): both balls' centres and radii from the same views. Each
+// ball is calibrated as one ball (calibrate_sphere_frames: its own refusals, sigmas and report)
+// on the images where both balls were measured; a view one ball refuses is left out for the
+// other too, and both are solved again, until they keep the same views. Data that cannot
+// determine either ball throws, naming the ball.
+struct TwoSphereFramesResult {
+    SphereFramesResult first;   // the rig's sphere
+    SphereFramesResult second;  // its second_sphere; the same files, in the same order
+};
+// `nominal` must have a second_sphere. `options` is the first ball's; the second ball takes the
+// same except for its radius: second_radius_m > 0 known, 0 solved. holdout_every > 0 holds out
+// the same every n-th view of both.
+TwoSphereFramesResult calibrate_two_spheres_frames(const std::vector<std::string>& image_paths, const CameraModel& camera,
+                                                   const Rig& nominal, const SphereFramesOptions& options,
+                                                   double second_radius_m, int holdout_every,
+                                                   const std::function<bool(double, const char*)>& progress = {});
+
 // outline_<file>.png per view in `dir`: the photo with the solved sphere's exact outline (red),
 // the rim points used (green), those rejected as contradicting a sphere (orange) and the tag
 // corners (blue). Returns the files written.
