@@ -1,6 +1,7 @@
 // The sphere calibration end to end on studio frames: libapriltag corners, silhouette edges
 // found in the rendered images, and the solve, against the studio's truth.
 #include "calibration/sphere_frames.hpp"
+#include "core/error.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
 #include "studio/studio.hpp"

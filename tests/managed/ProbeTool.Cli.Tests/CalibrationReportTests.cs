@@ -323,6 +323,47 @@ public class CalibrateSphereReportTests
         foreach (string png in pngs) Assert.That(md, Does.Contain($"]({png})"), png);
         Assert.That(md, Does.Contain($"{views.Count - views.Count / 3} fitted, {views.Count / 3} held out"));
     }
+
+    [Test]
+    public void TwoSpheresGetBothBallsAndAReportEach()
+    {
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibrate-two-spheres");
+        if (Directory.Exists(root)) Directory.Delete(root, true);
+        Directory.CreateDirectory(root);
+        string frames = Path.Combine(root, "frames"), report = Path.Combine(root, "report");
+        var truth = new Rig() with
+        {
+            SphereCenterM = new Vec3(0.12, 0, 0.05),
+            SecondSphere = new SecondSphere(new Vec3(-0.12, 0.02, 0.05), 0.025, Rgb.Gray(0.8)),
+        };
+        string truthRig = Path.Combine(root, "truth.json");
+        truth.Save(truthRig);
+        int code = new Commands.SimulateCommand().Build().Parse(
+            ["--out", frames, "--rig", truthRig, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "1",
+             "--orbit-start-deg", "-125", "--orbit-sweep-deg", "70", "--orbit-radius-m", "0.5", "--orbit-height-m", "0.3"]).Invoke();
+        Assert.That(code, Is.EqualTo(0));
+        // Both balls guessed by hand, a few millimetres off.
+        string nominal = Path.Combine(root, "nominal.json");
+        (truth with
+        {
+            SphereCenterM = new Vec3(0.124, -0.003, 0.052),
+            SecondSphere = truth.SecondSphere! with { CenterM = new Vec3(-0.116, 0.024, 0.048), RadiusM = 0.027 },
+        }).Save(nominal);
+        string outRig = Path.Combine(root, "rig.json");
+        code = new Commands.CalibrateSphereCommand().Build().Parse(
+            ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", nominal,
+             "--out", outRig, "--report", report]).Invoke();
+        Assert.That(code, Is.EqualTo(0));
+        var solved = Rig.Load(outRig);
+        // 2 mm: 6 JPEG frames of the realistic studio at 640x480 without supersampling (the binding's test: 1.5 mm).
+        Assert.That((solved.SphereCenterM - truth.SphereCenterM).Length, Is.LessThan(0.002));
+        Assert.That((solved.SecondSphere!.CenterM - truth.SecondSphere.CenterM).Length, Is.LessThan(0.002));
+        foreach (string dir in new[] { report, Path.Combine(report, "second_sphere") })
+        {
+            Assert.That(File.Exists(Path.Combine(dir, "report.json")), dir);
+            Assert.That(File.Exists(Path.Combine(dir, "report.md")), dir);
+        }
+    }
 }
 
 /// <summary>

@@ -104,4 +104,49 @@ public class TwoSpheresTests
         Assert.That(oneBall.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
         Assert.That(oneBall.Latest!.Lights.All(l => l.Model == LightModel.Unpaired && l.PositionM is null));
     }
+
+    [Test]
+    public void CalibrateTwoSpheresGivesBothBallsFromTheSameViews()
+    {
+        string hdri = TestSupport.RequireHdri("courtyard.exr");
+        using var camera = CameraModel.Create(new CameraDescription("LENSMODEL_OPENCV4", [600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0], 640, 480));
+        var truth = TwoBallRig() with { SecondSphere = new SecondSphere(new Vec3(-0.12, 0.02, 0.05), 0.025, Rgb.Gray(0.8)) };
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 2, Rig = truth }, camera);
+        using var dir = new TestSupport.TempDir();
+        studio.WriteSequence(new SequenceOptions { FrameCount = 6, OrbitRadiusM = 0.5, OrbitHeightM = 0.3, OrbitStartDeg = -125,
+                                                   OrbitSweepDeg = 70, TruthEnvHeight = 16 }, dir.Path);
+        var frames = Directory.GetFiles(dir.Path, "frame_*.jpg").Order(StringComparer.Ordinal).ToList();
+        // Each ball guessed by hand, several millimetres off.
+        var nominal = truth with
+        {
+            SphereCenterM = truth.SphereCenterM + new Vec3(0.005, -0.004, 0.002),
+            SecondSphere = truth.SecondSphere! with { CenterM = truth.SecondSphere.CenterM + new Vec3(-0.004, 0.005, -0.002), RadiusM = 0.027 },
+        };
+        string report = dir.File("report.json"), secondReport = dir.File("second-report.json");
+        var r = Calibration.CalibrateTwoSpheres(frames, camera, nominal, report, secondReport);
+        TestContext.Out.WriteLine($"first ball {(r.First.CenterM - truth.SphereCenterM).Length * 1e3:F2} mm off (sigma {r.First.CenterSigmaMm}), " +
+                                  $"second {(r.Second.CenterM - truth.SecondSphere.CenterM).Length * 1e3:F2} mm off (sigma {r.Second.CenterSigmaMm}), " +
+                                  $"radii {r.First.RadiusM * 1e3:F2} / {r.Second.RadiusM * 1e3:F2} mm, {r.First.ViewsUsed} views");
+        // As the one-ball test of JPEG studio frames (CalibrationTests): 1.5 mm, 0.75 mm for the radius, inside 3 sigma.
+        foreach (var (res, centre, radius) in new[] { (r.First, truth.SphereCenterM, truth.SphereRadiusM),
+                                                      (r.Second, truth.SecondSphere.CenterM, truth.SecondSphere.RadiusM) })
+        {
+            var e = res.CenterM - centre;
+            Assert.That(e.Length, Is.LessThan(0.0015));
+            Assert.That(Math.Abs(e.X) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.X));
+            Assert.That(Math.Abs(e.Y) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Y));
+            Assert.That(Math.Abs(e.Z) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Z));
+            Assert.That(res.RadiusM, Is.EqualTo(radius).Within(0.00075));
+        }
+        Assert.That(r.Second.ViewsUsed, Is.EqualTo(r.First.ViewsUsed), "the same views");
+        Assert.That(r.Rig.SphereCenterM, Is.EqualTo(r.First.CenterM));
+        Assert.That(r.Rig.SecondSphere!.CenterM, Is.EqualTo(r.Second.CenterM));
+        Assert.That(r.Rig.SecondSphere.Reflectance, Is.EqualTo(truth.SecondSphere.Reflectance), "the ball's reflectance is kept");
+        Assert.That(File.Exists(report) && File.Exists(secondReport), Is.True);
+
+        // A rig without a second ball is refused; too few views name the ball.
+        Assert.Throws<ProbeToolArgumentException>(() => Calibration.CalibrateTwoSpheres(frames, camera, nominal with { SecondSphere = null }));
+        var few = Assert.Throws<ProbeToolArgumentException>(() => Calibration.CalibrateTwoSpheres(frames.Take(2).ToList(), camera, nominal))!;
+        Assert.That(few.Message, Does.Contain("sphere: ").And.Contain("capture at least"));
+    }
 }
