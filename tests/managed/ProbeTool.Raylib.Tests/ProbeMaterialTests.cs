@@ -67,7 +67,7 @@ public class ProbeMaterialTests
     }
 
     /// <summary>Renders the frame as a host would, returns RGBA rows top to bottom.</summary>
-    private Color[] Render(bool drawBackground, ProbeSurface surface)
+    private Color[] Render(bool drawBackground, ProbeSurface surface, string suffix = "")
     {
         var view = ProbeView.FromPinhole(Fx, Fy, Cx, Cy, W, H, pose);
         var caster = new ProbeCaster(sphere, Raymath.MatrixTranslate(Centre.X, Centre.Y, Centre.Z));
@@ -82,7 +82,7 @@ public class ProbeMaterialTests
         Image image = LoadImageFromTexture(target.Texture);
         ImageFlipVertical(ref image);
         Directory.CreateDirectory(OutputDir);
-        ExportImage(image, Path.Combine(OutputDir, $"{TestContext.CurrentContext.Test.Name}.png"));
+        ExportImage(image, Path.Combine(OutputDir, $"{TestContext.CurrentContext.Test.Name}{suffix}.png"));
         var pixels = new Color[W * H];
         for (int y = 0; y < H; y++)
             for (int x = 0; x < W; x++) pixels[y * W + x] = GetImageColor(image, x, y);
@@ -220,10 +220,9 @@ public class ProbeMaterialTests
         return sh;
     }
 
-    // Centroid of the darkened table pixels (below 0.9 of the filmed code) outside the sphere's box.
-    private (double U, double V, int Count) ShadowCentroid(Color[] pixels)
+    // Centroid of the table pixels outside the sphere's box that are in shadow: `shadowed(u, v)`.
+    private (double U, double V, int Count) Centroid(Func<int, int, bool> shadowed)
     {
-        double Linear(Color c) => SrgbToLinear(c.G / 255.0) / SrgbToLinear(180 / 255.0);
         double sumU = 0, sumV = 0;
         int count = 0;
         var (cu, cv) = Project(Centre);
@@ -231,9 +230,35 @@ public class ProbeMaterialTests
             for (int u = 0; u < W; u++)
             {
                 if (Math.Abs(u - cu) < 1.05 * Fx * Radius / 0.56 && Math.Abs(v - cv) < 1.05 * Fy * Radius / 0.56) continue; // the sphere's box
-                if (Linear(pixels[v * W + u]) < 0.9) { sumU += u; sumV += v; count++; }
+                if (shadowed(u, v)) { sumU += u; sumV += v; count++; }
             }
         return (sumU / Math.Max(count, 1), sumV / Math.Max(count, 1), count);
+    }
+
+    // The rendered shadow: darkened below 0.9 of the filmed code (the umbra and most of the 0.5 deg light's penumbra).
+    private (double U, double V, int Count) ShadowCentroid(Color[] pixels) =>
+        Centroid((u, v) => SrgbToLinear(pixels[v * W + u].G / 255.0) / SrgbToLinear(180 / 255.0) < 0.9);
+
+    // Ray-traced: the table points pixel (u, v) sees from which the way to the light (toward `lamp`, or along
+    // `direction` when lamp is null) meets the sphere: the hard shadow of a point, or of a direction.
+    private (double U, double V, int Count) TracedShadowCentroid(Vector3? lamp, Vector3 direction)
+    {
+        var inverse = pose.Inverse();
+        var o = pose.CameraCenter;
+        return Centroid((u, v) =>
+        {
+            var far = inverse.Transform(new Vec3((u - Cx) / Fx, (v - Cy) / Fy, 1));
+            double t = o.Z / (o.Z - far.Z);
+            if (t <= 0) return false;
+            var p = new Vector3((float)(o.X + t * (far.X - o.X)), (float)(o.Y + t * (far.Y - o.Y)), 0);
+            Vector3 toLight = lamp is { } l ? l - p : direction;
+            float length = lamp is null ? float.MaxValue : toLight.Length();
+            Vector3 d = Vector3.Normalize(toLight), oc = p - Centre;
+            float b = Vector3.Dot(oc, d), disc = b * b - (oc.LengthSquared() - Radius * Radius);
+            if (disc <= 0) return false;
+            float hit = -b - MathF.Sqrt(disc);
+            return hit > 0 && hit < length;
+        });
     }
 
     [Test]
@@ -286,26 +311,25 @@ public class ProbeMaterialTests
             Assert.That(measured, Is.EqualTo(expected).Within(3).Percent, $"pixel ({u}, {v})");
         }
 
-        // The table's shadow: from the lamp through the sphere's centre, not along the direction the ball saw.
+        // The table's shadow: from the lamp's position, not along the direction the ball saw, each against its ray trace.
         material.Film = Film.Srgb(1f);
-        var pointShadow = ShadowCentroid(Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f))));
+        var pointShadow = ShadowCentroid(Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f)), "_point"));
         material.Update(Snapshot(Grey(sh), [directional]));
-        var directionalShadow = ShadowCentroid(Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f))));
-        Vector3 fromLamp = lamp + (Centre - lamp) * (lamp.Z / (lamp.Z - Centre.Z)), alongBall = Centre - dBall * (Centre.Z / dBall.Z);
-        var (pu, pv) = Project(fromLamp);
-        var (du, dv) = Project(alongBall);
-        double pointOff = Math.Sqrt(Math.Pow(pointShadow.U - pu, 2) + Math.Pow(pointShadow.V - pv, 2));
-        double directionalOff = Math.Sqrt(Math.Pow(directionalShadow.U - du, 2) + Math.Pow(directionalShadow.V - dv, 2));
-        double apart = Math.Sqrt(Math.Pow(pointShadow.U - directionalShadow.U, 2) + Math.Pow(pointShadow.V - directionalShadow.V, 2));
-        TestContext.Out.WriteLine($"point light: {pointShadow.Count} darkened px, centroid {pointOff:F1} px from the lamp's ray through the centre; " +
-                                  $"as directional: {directionalShadow.Count} px, {directionalOff:F1} px from its ray; the two {apart:F1} px apart");
+        var directionalShadow = ShadowCentroid(Render(drawBackground: true, ProbeSurface.Diffuse(new Vector3(0.8f)), "_directional"));
+        var pointTraced = TracedShadowCentroid(lamp, Vector3.Zero);
+        var directionalTraced = TracedShadowCentroid(null, dBall);
+        static double Apart((double U, double V, int Count) a, (double U, double V, int Count) b) => Math.Sqrt(Math.Pow(a.U - b.U, 2) + Math.Pow(a.V - b.V, 2));
+        TestContext.Out.WriteLine($"point light: {pointShadow.Count} darkened px ({pointTraced.Count} ray-traced), centroid {Apart(pointShadow, pointTraced):F1} px " +
+                                  $"from the ray-traced one; as directional: {directionalShadow.Count} px ({directionalTraced.Count}), " +
+                                  $"{Apart(directionalShadow, directionalTraced):F1} px; the two {Apart(pointShadow, directionalShadow):F1} px apart");
         Assert.That(pointShadow.Count, Is.GreaterThan(50));
         Assert.That(directionalShadow.Count, Is.GreaterThan(50));
-        // 15 px as the directional test above (the perspective shadow's centroid lies a little beyond the ray); the
-        // two shadows are ~6 cm (> 40 px) apart on the table, so either light in the other's place fails.
-        Assert.That(pointOff, Is.LessThan(15));
-        Assert.That(directionalOff, Is.LessThan(15));
-        Assert.That(apart, Is.GreaterThan(30));
+        // 2 px (measured 0.3 and 0.4 px): the 1024-texel maps' PCF kernel and the penumbra's outer part left out
+        // (< 0.9) may shift the centroid a little; the two shadows are ~10 cm (43 px) apart on the table, so either
+        // light in the other's place fails by far.
+        Assert.That(Apart(pointShadow, pointTraced), Is.LessThan(2));
+        Assert.That(Apart(directionalShadow, directionalTraced), Is.LessThan(2));
+        Assert.That(Apart(pointShadow, directionalShadow), Is.GreaterThan(30));
     }
 
     [Test]
