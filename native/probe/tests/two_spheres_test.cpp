@@ -169,9 +169,11 @@ TEST(TwoSpheres, AgainstTheSingleBallOnTheSameFrames) {
                 const float c = conf.at<float>(v, u);
                 if (c > 0) seen += envmap_texel_solid_angle(v, env.cols, env.rows);
                 const double t = luminance(truth.at<cv::Vec3f>(v, u));
-                if (c > 0.5 && !clipped.at<uint8_t>(v, u) && t > 0)
+                if (c > 0.2 && !clipped.at<uint8_t>(v, u) && t > 0)
                     errors.push_back(std::abs(luminance(env.at<cv::Vec3f>(v, u)) - t) / t);
             }
+        ASSERT_EQ(truth.size(), env.size());
+        ASSERT_FALSE(errors.empty()) << "no texel seen well";
         std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
         // The light nearest the lamp's true direction from the first ball.
         const Vec3 lamp_dir = normalized(scene.lamp.position_m - rig.sphere_center_m);
