@@ -97,7 +97,7 @@ internal sealed class CalibrateSphereCommand : ICliCommand
     private static List<string> BallLines(string ball, SphereCalibrationResult res, bool radiusGiven)
     {
         string F(double v, string f = "0.000") => Inputs.F(v, f);
-        string Label(string name) => (ball + name + ":").PadRight(13);
+        string Label(string name) => (ball + name + ":").PadRight(ball.Length + 13);
         var c = res.CenterM;
         var s = res.CenterSigmaMm;
         var lines = new List<string>
