@@ -75,12 +75,12 @@ internal static class RaylibShaders
             vec4 h = uLightMatrix[i] * vec4(q, 1.0);
             vec3 s = h.xyz / h.w * 0.5 + 0.5;
             if (any(lessThan(s.xy, vec2(0.0))) || any(greaterThan(s.xy, vec2(1.0)))) return 1.0;
-            // Depth bias: a texel, plus the depth a surface tilted from the light by its angle spans across the PCF
-            // kernel (else a lit surface shadows itself in part of the kernel), at most 8 texels. A point light's
-            // depth range is the casters' sphere (near and far 2R apart), so near the casters its window depth is
-            // close to metric too, 1/(2R) per metre as the orthographic map's.
+            // Depth bias: a texel; for a point light also the depth a surface tilted from it spans across the PCF
+            // kernel (else a lit surface shadows itself in part of the kernel; measured 5-10 % on a lit ball), at
+            // most 8 texels. Its depth range is the casters' sphere (near and far 2R apart), so near the casters its
+            // window depth is close to metric, 1/(2R) per metre as the orthographic map's.
             float tanTilt = sqrt(max(1.0 - c * c, 0.0)) / c;
-            s.z -= uShadowTexel * (1.0 + min(uPcfRadius[i] / uShadowTexel * tanTilt, 8.0));
+            s.z -= uShadowTexel * (1.0 + (isPoint(i) ? min(uPcfRadius[i] / uShadowTexel * tanTilt, 8.0) : 0.0));
             return pcf(i, s, uPcfRadius[i]);
         }
 
