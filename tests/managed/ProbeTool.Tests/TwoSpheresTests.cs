@@ -34,17 +34,25 @@ public class TwoSpheresTests
         Assert.That(e.Message, Does.Contain("second_sphere.center_m"));
     }
 
+    private static readonly PointLight Lamp = new(new Vec3(0.24, -0.18, 0.31), 0.025, Rgb.Gray(25));
+
+    // Two chrome balls 24 cm apart and the lamp 40 cm from them, 6 frames of the realistic studio at 960x540.
+    private static void FilmTwoBalls(CameraModel camera, string dir)
+    {
+        string hdri = TestSupport.RequireHdri("sunset.exr");
+        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig, PointLights = [Lamp] }, camera);
+        studio.WriteSequence(new SequenceOptions { FrameCount = 6, ExposuresS = [0.01, 0.04], OrbitStartDeg = -95, OrbitSweepDeg = 10,
+                                                   OrbitRadiusM = 0.6, OrbitHeightM = 0.35, TruthEnvHeight = 64 }, dir);
+    }
+
     [Test]
     public void TheStudioFilmsBothBallsAndTheLampAndTheProbeTriangulatesIt()
     {
-        string hdri = TestSupport.RequireHdri("sunset.exr");
+        var lamp = Lamp;
         using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
-        var lamp = new PointLight(new Vec3(0.24, -0.18, 0.31), 0.025, Rgb.Gray(25));
-        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
-        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig, PointLights = [lamp] }, camera);
         using var dir = new TestSupport.TempDir();
-        studio.WriteSequence(new SequenceOptions { FrameCount = 6, ExposuresS = [0.01, 0.04], OrbitStartDeg = -95, OrbitSweepDeg = 10,
-                                                   OrbitRadiusM = 0.6, OrbitHeightM = 0.35, TruthEnvHeight = 64 }, dir.Path);
+        FilmTwoBalls(camera, dir.Path);
         // The truth the sequence carries: the lamp, the second ball's map and a rig.json with both balls.
         using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(dir.Path, "truth", "point_lights.json"))))
             Assert.That(truth.RootElement.GetProperty("point_lights")[0].GetProperty("radius_m").GetDouble(), Is.EqualTo(0.025));
@@ -67,5 +75,82 @@ public class TwoSpheresTests
         // As the native tests (1.2 cm there at 1280x720): within 4 cm at 960x540.
         Assert.That(error, Is.LessThan(0.04));
         Assert.That(point.All(l => l.PositionSigmaM is { } s && s.X > 0 && s.Y > 0 && s.Z > 0));
+    }
+
+    [Test]
+    public void TheLightProbeWithTheSecondBallPositionsTheLampInItsSnapshots()
+    {
+        using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
+        using var dir = new TestSupport.TempDir();
+        FilmTwoBalls(camera, dir.Path);
+        var rig = Rig.Load(Path.Combine(dir.Path, "rig.json"));
+        Assert.That(rig.SecondSphere, Is.Not.Null);
+        var options = new LightProbeOptions { Probe = new ProbeOptions { EnvHeight = 128, CheckExposure = false } };
+        using var probe = LightProbe.Open(dir.Path, camera, rig, options);
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Finished), probe.Error);
+        var lights = probe.Latest!.Lights;
+        foreach (var l in lights)
+            TestContext.Out.WriteLine($"snapshot light {l.Id}: {l.Model} parallax {l.ParallaxDeg:F2} +- {l.ParallaxSigmaDeg:F2} deg at {l.PositionM} +- {l.PositionSigmaM}");
+        var point = lights.Where(l => l.Model == LightModel.Point).ToList();
+        Assert.That(point, Is.Not.Empty, "the lamp 40 cm from the balls is positioned");
+        // The same frames as the Probe test above through the live worker: within 4 cm there too.
+        Assert.That(point.Min(l => (l.PositionM!.Value - Lamp.PositionM).Length), Is.LessThan(0.04));
+        Assert.That(point.All(l => l.ReferenceM == rig.SphereCenterM), "a point light's irradiance holds at the first ball");
+        Assert.That(lights.Any(l => l.Model != LightModel.Point), "the sun stays directional or unpaired");
+
+        // The same rig without its second ball: no light is paired.
+        using var oneBall = LightProbe.Open(dir.Path, camera, rig with { SecondSphere = null }, options);
+        Assert.That(oneBall.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(oneBall.Latest!.Lights.All(l => l.Model == LightModel.Unpaired && l.PositionM is null));
+    }
+
+    [Test]
+    public void CalibrateTwoSpheresGivesBothBallsFromTheSameViews()
+    {
+        string hdri = TestSupport.RequireHdri("courtyard.exr");
+        using var camera = CameraModel.Create(new CameraDescription("LENSMODEL_OPENCV4", [600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0], 640, 480));
+        var truth = TwoBallRig() with { SecondSphere = new SecondSphere(new Vec3(-0.12, 0.02, 0.05), 0.025, Rgb.Gray(0.8)) };
+        using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Supersampling = 2, Rig = truth }, camera);
+        using var dir = new TestSupport.TempDir();
+        studio.WriteSequence(new SequenceOptions { FrameCount = 6, OrbitRadiusM = 0.5, OrbitHeightM = 0.3, OrbitStartDeg = -140,
+                                                   OrbitSweepDeg = 100, TruthEnvHeight = 16 }, dir.Path);
+        var frames = Directory.GetFiles(dir.Path, "frame_*.jpg").Order(StringComparer.Ordinal).ToList();
+        // Each ball guessed by hand, several millimetres off.
+        var nominal = truth with
+        {
+            SphereCenterM = truth.SphereCenterM + new Vec3(0.005, -0.004, 0.002),
+            SecondSphere = truth.SecondSphere! with { CenterM = truth.SecondSphere.CenterM + new Vec3(-0.004, 0.005, -0.002), RadiusM = 0.027 },
+        };
+        string report = dir.File("report.json"), secondReport = dir.File("second-report.json");
+        var r = Calibration.CalibrateTwoSpheres(frames, camera, nominal, report, secondReport);
+        static string Mm(Vec3 v) => $"({v.X * 1e3:F2}, {v.Y * 1e3:F2}, {v.Z * 1e3:F2})";
+        static string Sigma(Vec3 v) => $"({v.X:F2}, {v.Y:F2}, {v.Z:F2})";
+        TestContext.Out.WriteLine($"first ball {Mm(r.First.CenterM - truth.SphereCenterM)} mm off (sigma {Sigma(r.First.CenterSigmaMm)}), " +
+                                  $"second {Mm(r.Second.CenterM - truth.SecondSphere.CenterM)} mm off (sigma {Sigma(r.Second.CenterSigmaMm)}), " +
+                                  $"radii {r.First.RadiusM * 1e3:F2} / {r.Second.RadiusM * 1e3:F2} mm, {r.First.ViewsUsed} views");
+        // Each error inside 3 of its reported sigma per axis (1.1-1.6 mm here), the centre within 3 mm and the radius
+        // within 0.75 mm (the one-ball test of JPEG studio frames, CalibrationTests: 1.5 mm from 0.4 m with the ball
+        // mid-frame; here each ball is 0.5 m away near the frame's side; measured 2.4 and 2.3 mm, radii 0.3 / 0.1 mm).
+        foreach (var (res, centre, radius) in new[] { (r.First, truth.SphereCenterM, truth.SphereRadiusM),
+                                                      (r.Second, truth.SecondSphere.CenterM, truth.SecondSphere.RadiusM) })
+        {
+            var e = res.CenterM - centre;
+            Assert.That(e.Length, Is.LessThan(0.003));
+            Assert.That(Math.Abs(e.X) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.X));
+            Assert.That(Math.Abs(e.Y) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Y));
+            Assert.That(Math.Abs(e.Z) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Z));
+            Assert.That(res.RadiusM, Is.EqualTo(radius).Within(0.00075));
+        }
+        Assert.That(r.Second.ViewsUsed, Is.EqualTo(r.First.ViewsUsed), "the same views");
+        Assert.That(r.Rig.SphereCenterM, Is.EqualTo(r.First.CenterM));
+        Assert.That(r.Rig.SecondSphere!.CenterM, Is.EqualTo(r.Second.CenterM));
+        Assert.That(r.Rig.SecondSphere.Reflectance, Is.EqualTo(truth.SecondSphere.Reflectance), "the ball's reflectance is kept");
+        Assert.That(File.Exists(report) && File.Exists(secondReport), Is.True);
+
+        // A rig without a second ball is refused; too few views name the ball.
+        Assert.Throws<ProbeToolArgumentException>(() => Calibration.CalibrateTwoSpheres(frames, camera, nominal with { SecondSphere = null }));
+        var few = Assert.Throws<ProbeToolArgumentException>(() => Calibration.CalibrateTwoSpheres(frames.Take(2).ToList(), camera, nominal))!;
+        Assert.That(few.Message, Does.Contain("sphere: ").And.Contain("capture at least"));
     }
 }
