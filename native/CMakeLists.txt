@@ -47,9 +47,11 @@ probetool_stage(capture SOURCES capture/src/capture.cpp
   DEPS pt_core pt_imageio pt_camera)
 probetool_stage(probe SOURCES probe/src/accumulator.cpp probe/src/sphere_map.cpp probe/src/probe.cpp
   probe/src/stages.cpp probe/src/exposure_control.cpp probe/src/live_probe.cpp probe/src/bracket_merge.cpp
+  probe/src/two_camera.cpp
   DEPS pt_core pt_camera pt_unwrap pt_marker pt_sphere pt_lighting pt_hdr pt_capture)
 probetool_stage(calibration SOURCES calibration/src/intrinsics.cpp calibration/src/sphere.cpp
   calibration/src/sphere_frames.cpp calibration/src/targets.cpp calibration/src/reflectance.cpp
+  calibration/src/rig_camera.cpp
   DEPS pt_core pt_camera pt_imageio pt_marker pt_sphere pt_hdr probetool_mrcal Ceres::ceres nlohmann_json::nlohmann_json
   PkgConfig::APRILTAG)
 probetool_stage(hdr SOURCES hdr/src/calibrate.cpp hdr/src/merge.cpp hdr/src/clipped.cpp hdr/src/io.cpp

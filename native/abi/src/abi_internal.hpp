@@ -191,6 +191,22 @@ pt_rig rig_of(const pt::Rig& rig) {
     return out;
 }
 
+pt::SequenceOptions to_sequence_options(const pt_sequence_options& o) {
+    pt::require(o.exposure_count >= 0 && o.exposure_count <= 8, "options.exposure_count: must be 0..8");
+    pt::SequenceOptions s;
+    s.frame_count = o.frame_count;
+    s.fps = o.fps;
+    s.exposures_s.assign(o.exposures_s, o.exposures_s + o.exposure_count);
+    s.orbit_radius_m = o.orbit_radius_m;
+    s.orbit_height_m = o.orbit_height_m;
+    s.orbit_start_deg = o.orbit_start_deg;
+    s.orbit_sweep_deg = o.orbit_sweep_deg;
+    s.seed = o.seed;
+    s.truth_env_height = o.truth_env_height;
+    s.jpeg_quality = o.jpeg_quality;
+    return s;
+}
+
 pt::Pose to_pose(const pt_pose* p) {
     need(p, "pose");
     pt::Pose pose;

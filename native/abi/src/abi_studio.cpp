@@ -145,19 +145,7 @@ PT_API pt_status pt_studio_write_sequence(const pt_studio* studio, const pt_sequ
         need(studio, "studio");
         need_struct(options, "options");
         need(out_dir, "out_dir");
-        const pt_sequence_options o = read_struct(options, pt_sequence_options_defaults);
-        pt::require(o.exposure_count >= 0 && o.exposure_count <= 8, "options.exposure_count: must be 0..8");
-        pt::SequenceOptions s;
-        s.frame_count = o.frame_count;
-        s.fps = o.fps;
-        s.exposures_s.assign(o.exposures_s, o.exposures_s + o.exposure_count);
-        s.orbit_radius_m = o.orbit_radius_m;
-        s.orbit_height_m = o.orbit_height_m;
-        s.orbit_start_deg = o.orbit_start_deg;
-        s.orbit_sweep_deg = o.orbit_sweep_deg;
-        s.seed = o.seed;
-        s.truth_env_height = o.truth_env_height;
-        s.jpeg_quality = o.jpeg_quality;
+        const pt::SequenceOptions s = to_sequence_options(read_struct(options, pt_sequence_options_defaults));
         pt::write_sequence(studio->studio, s, out_dir, [&](double f, const char* stage) {
             return !progress || progress(user, f, stage) == 0;
         });

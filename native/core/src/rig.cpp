@@ -29,6 +29,19 @@ void Rig::validate(const std::string& where) const {
         if (cv::norm(s.center_m - sphere_center_m) <= s.radius_m + sphere_radius_m)
             bad("second_sphere.center_m", "must be farther from sphere.center_m than the two radii (the balls overlap)");
     }
+    if (environment_camera) {
+        const EnvironmentCamera& e = *environment_camera;
+        const Mat3 should_be_eye = e.T_cm.R * e.T_cm.R.t();
+        if (cv::norm(should_be_eye - Mat3::eye()) > 1e-6 || cv::determinant(e.T_cm.R) < 0)
+            bad("environment_camera.R_cm", "must be a rotation (orthonormal, determinant +1)");
+        for (int i = 0; i < 3; ++i)
+            if (!std::isfinite(e.T_cm.t[i])) bad("environment_camera.t_cm_m", "must be finite");
+        for (int i = 0; i < 3; ++i)
+            if (!(e.rotation_sigma_deg[i] >= 0) || !(e.position_sigma_mm[i] >= 0))
+                bad("environment_camera.rotation_sigma_deg/position_sigma_mm", "must be >= 0");
+        for (double c : e.covariance)
+            if (!std::isfinite(c)) bad("environment_camera.covariance", "must be finite");
+    }
 }
 
 Rig Rig::second_sphere_rig() const {
@@ -69,6 +82,20 @@ Rig load_rig(const std::string& path) {
         if (r.has("second_sphere.fresnel")) s.fresnel = r.number("second_sphere.fresnel");
         rig.second_sphere = s;
     }
+    if (r.has("environment_camera")) {
+        Rig::EnvironmentCamera e;
+        const std::vector<double> R = r.numbers("environment_camera.R_cm", 9);
+        for (int i = 0; i < 9; ++i) e.T_cm.R.val[i] = R[i];
+        e.T_cm.t = r.vec3("environment_camera.t_cm_m");
+        if (r.has("environment_camera.rotation_sigma_deg")) e.rotation_sigma_deg = r.vec3("environment_camera.rotation_sigma_deg");
+        if (r.has("environment_camera.position_sigma_mm")) e.position_sigma_mm = r.vec3("environment_camera.position_sigma_mm");
+        if (r.has("environment_camera.covariance")) {
+            const std::vector<double> c = r.numbers("environment_camera.covariance", 36);
+            std::copy(c.begin(), c.end(), e.covariance.begin());
+        }
+        if (r.has("environment_camera.camera_model")) e.camera_model = r.string("environment_camera.camera_model");
+        rig.environment_camera = e;
+    }
     rig.validate(path);
     return rig;
 }
@@ -86,6 +113,15 @@ void save_rig(const Rig& rig, const std::string& path) {
                               {"radius_m", s->radius_m},
                               {"reflectance", {s->reflectance[0], s->reflectance[1], s->reflectance[2]}},
                               {"fresnel", s->fresnel}};
+    if (const auto& e = rig.environment_camera) {
+        nlohmann::json ej = {{"R_cm", std::vector<double>(e->T_cm.R.val, e->T_cm.R.val + 9)},
+                             {"t_cm_m", {e->T_cm.t[0], e->T_cm.t[1], e->T_cm.t[2]}},
+                             {"rotation_sigma_deg", {e->rotation_sigma_deg[0], e->rotation_sigma_deg[1], e->rotation_sigma_deg[2]}},
+                             {"position_sigma_mm", {e->position_sigma_mm[0], e->position_sigma_mm[1], e->position_sigma_mm[2]}},
+                             {"covariance", e->covariance}};
+        if (!e->camera_model.empty()) ej["camera_model"] = e->camera_model;
+        j["environment_camera"] = ej;
+    }
     write_json_file(j, path);
 }
 

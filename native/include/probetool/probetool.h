@@ -1415,6 +1415,91 @@ PT_API pt_status pt_source_frame_count(const pt_source* source, int64_t* count_o
  * PT_ERROR_NOT_FOUND before the first pt_probe_process. */
 PT_API pt_status pt_probe_append_frame_jsonl(const pt_probe* probe, int64_t frame_index, const char* path);
 
+/* ---------------------------------------------------------------- two cameras
+ * An environment camera fixed near the ball feeds the map (rig.json "environment_camera",
+ * docs/formats.md#rigjson); the scene camera moves freely and only its pose is tracked
+ * (pt_marker_tracker_*), for rendering. Kept out of pt_rig, which pt_studio_options embeds. */
+#define PT_CAMERA_MODEL_PATH_CAPACITY 256
+typedef struct pt_environment_camera {
+    uint32_t struct_size;
+    int32_t present;              /* nonzero: the rig has an environment camera (the fields below hold) */
+    pt_pose T_cm;                 /* marker -> environment camera */
+    double covariance[36];        /* of (w, t_cm), row-major 6x6: w the rotation in the camera's
+                                     frame (R = exp([w]x) R_cm, rad), t_cm in m; from the solve */
+    double rotation_sigma_deg[3]; /* 1-sigma about the camera's x, y, z */
+    double position_sigma_mm[3];  /* 1-sigma of the camera's centre along M's x, y, z */
+    char camera_model[PT_CAMERA_MODEL_PATH_CAPACITY]; /* its .cameramodel relative to rig.json's
+                                     folder; "" when not named; NUL-terminated */
+} pt_environment_camera;
+/* Reads rig.json's environment_camera (present = 0 when it has none). Errors name the file and field. */
+PT_API pt_status pt_rig_load_environment_camera(const char* path, pt_environment_camera* out);
+/* Sets (present = 0: removes) the environment_camera of the rig.json at `path`, keeping its other fields. */
+PT_API pt_status pt_rig_save_environment_camera(const char* path, const pt_environment_camera* camera);
+
+/* A probe for a camera that does not move: every frame is unwrapped at `T_cm` (the tag is not
+ * searched, the blur check is off); the pt_probe_* functions work on it as on any probe. The
+ * tag's place must be inside the camera's image (PT_ERROR_INVALID_ARGUMENT otherwise). */
+PT_API pt_status pt_probe_create_fixed_camera(const pt_camera* camera, const pt_rig* rig, const pt_pose* T_cm,
+                                              const pt_probe_options* options, pt_probe** out);
+
+/* Which environment frame a scene frame renders with. Rule (latest): feed frames in time order,
+ * an environment frame before a scene frame of the same time; a scene frame at t uses the map
+ * as it is after every environment frame at or before t. */
+typedef struct pt_scene_match {
+    uint32_t struct_size;
+    int32_t has_map;               /* an environment frame went into the map */
+    int64_t environment_index;     /* the newest such frame (its pt_probe_result.index); -1 */
+    double environment_timestamp_s;
+    double age_s;                  /* scene_timestamp_s - its timestamp */
+    int32_t stale;                 /* age_s > max_age_s, or no map yet */
+} pt_scene_match;
+PT_API pt_status pt_probe_match_scene_frame(const pt_probe* environment_probe, double scene_timestamp_s, double max_age_s,
+                                            pt_scene_match* out);
+
+/* `calibrate rig-camera`: the environment camera's pose in M from its own frames of the tag
+ * (one Ceres problem over the one pose, every frame's corners; frames that disagree are refused). */
+typedef struct pt_calibrate_rig_camera_options {
+    uint32_t struct_size;
+    double loss_px;                /* Huber scale, pixels (default 1) */
+    int32_t min_frames;            /* refuse fewer frames that see the tag (default 1) */
+    double corner_bias_px;         /* a corner error shared by every frame, in the sigmas (default 0.1) */
+    double max_frame_rms_px;       /* refuse a frame above max(this, 4 x the median frame's) corner RMS (default 1) */
+} pt_calibrate_rig_camera_options;
+typedef struct pt_calibrate_rig_camera_result {
+    uint32_t struct_size;
+    pt_environment_camera camera;  /* present = 1; camera_model "" */
+    double corner_rms_px, noise_sigma_px, time_s;
+    int32_t frames_used, frames_rejected;
+    char rejected[PT_SPHERE_REJECTED_CAPACITY]; /* "file: why" lines joined by '\n', truncated; NUL-terminated */
+} pt_calibrate_rig_camera_result;
+PT_API void pt_calibrate_rig_camera_options_defaults(pt_calibrate_rig_camera_options* options);
+/* From `image_count` 8-bit frames (paths) of the fixed camera `camera` seeing the rig's tag.
+ * No frame with the tag: PT_ERROR_NOT_FOUND saying why per file. `report_path` (may be NULL)
+ * receives report.json (docs/formats.md); `result_out` must be given. */
+PT_API pt_status pt_calibrate_rig_camera(const char* const* image_paths, size_t image_count, const pt_camera* camera,
+                                         const pt_rig* rig, const pt_calibrate_rig_camera_options* options,
+                                         const char* report_path, pt_progress_fn progress, void* progress_user,
+                                         pt_calibrate_rig_camera_result* result_out);
+
+/* The studio's environment camera beside a sequence: `studio` is created with that camera's
+ * model (pt_studio_environment_camera_defaults gives the default webcam and pose); writes
+ * out_dir/env/ (frames, frames.json, camera.cameramodel) and out_dir/truth/env_camera.json.
+ * `scene` gives the exposures, seed, JPEG quality and the duration; frames at fps from
+ * time_offset_s (frame_count 0: as many as cover the scene's duration). */
+typedef struct pt_environment_camera_options {
+    uint32_t struct_size;
+    pt_pose T_cm;
+    double fps;                    /* 15 */
+    double time_offset_s;          /* 0.013 */
+    int32_t frame_count;           /* 0 */
+} pt_environment_camera_options;
+/* The default: a 640x480 pinhole webcam (60 deg), 0.30 m from the rig's ball, seeing ball and tag. */
+PT_API pt_status pt_studio_environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options,
+                                                       pt_camera** camera_out);
+PT_API pt_status pt_studio_write_environment_camera(const pt_studio* studio, const pt_environment_camera_options* options,
+                                                    const pt_sequence_options* scene, const char* out_dir,
+                                                    pt_progress_fn progress, void* progress_user);
+
 #ifdef __cplusplus
 }
 #endif

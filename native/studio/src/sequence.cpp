@@ -165,4 +165,76 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
     if (progress) progress(1.0, "done");
 }
 
+CameraModel default_environment_camera_model() { return CameraModel::pinhole_from_fov(640, 480, 60); }
+
+Pose default_environment_camera_pose(const Rig& rig) {
+    // The default orbit runs at azimuths -110..-70 deg about the rig's middle: the webcam sits
+    // across the table from it, at +60 deg, so its body is not between the scene camera and the ball.
+    const Vec3 ball = rig.sphere_center_m;
+    const double a = deg2rad(60);
+    const Vec3 eye(ball[0] + 0.30 * std::cos(a), ball[1] + 0.30 * std::sin(a), 0.22);
+    const Vec3 target = 0.5 * (Vec3(0, 0, 0) + Vec3(ball[0], ball[1], 0)) + Vec3(0.02, 0, 0.02);
+    return look_at(eye, target, Vec3(0, 0, 1));
+}
+
+void write_environment_camera(const Studio& env_studio, const EnvironmentCameraOptions& c, const SequenceOptions& o,
+                              const std::string& out_dir, const std::function<bool(double, const char*)>& progress) {
+    namespace fs = std::filesystem;
+    require(!out_dir.empty(), "out_dir: empty");
+    require(c.fps > 0, "environment camera fps: must be > 0");
+    require(o.fps > 0, "fps: must be > 0");
+    require(c.frame_count >= 0, "environment camera frame_count: must be >= 0");
+    require(o.jpeg_quality >= 0 && o.jpeg_quality <= 100, "jpeg_quality: must be 0 (PNG) or 1..100");
+    const fs::path dir = fs::path(out_dir) / "env";
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    fs::create_directories(fs::path(out_dir) / "truth", ec);
+    if (ec) fail(Status::IO, dir.string() + ": cannot create folder: " + ec.message());
+    // Frames that cover the scene's duration (its last frame's time included).
+    const double duration_s = (o.frame_count - 1) / o.fps;
+    const int count = c.frame_count > 0 ? c.frame_count
+                                        : std::max(1, static_cast<int>(std::floor((duration_s - c.time_offset_s) * c.fps)) + 1);
+    std::vector<double> exposures = o.exposures_s;
+    for (double& e : exposures)
+        if (!(e > 0)) e = env_studio.suggested_exposure();
+    if (exposures.empty()) exposures.push_back(env_studio.suggested_exposure());
+    const auto& so = env_studio.options();
+    nlohmann::json frames = nlohmann::json::array();
+    for (int i = 0; i < count; ++i) {
+        if (progress && !progress(static_cast<double>(i) / count, "render environment camera"))
+            fail(Status::Cancelled, "cancelled while rendering the environment camera's frames");
+        char name[32];
+        std::snprintf(name, sizeof name, o.jpeg_quality > 0 ? "frame_%05d.jpg" : "frame_%05d.png", i);
+        FrameSpec spec;
+        spec.poses = {c.T_cm};  // fixed: no motion blur
+        spec.exposure_s = exposures[i % exposures.size()];
+        spec.seed = (o.seed + 7919) * 1000003ull + static_cast<uint64_t>(i);  // its own sensor's noise
+        spec.white_balance = env_studio.white_balance_gains(i, o.seed + 7919);
+        const cv::Mat frame = env_studio.render_frame(spec);
+        const std::string path = (dir / name).string();
+        if (o.jpeg_quality > 0) {
+            PhotoMetadata exif;
+            exif.exposure_s = spec.exposure_s;
+            exif.iso = 100 * so.gain;
+            write_jpeg(path, frame, o.jpeg_quality, exif);
+        } else {
+            save_image(frame, path);
+        }
+        frames.push_back({{"file", name}, {"exposure_s", spec.exposure_s}, {"gain", so.gain}, {"timestamp_s", c.time_offset_s + i / c.fps}});
+    }
+    const Response& resp = so.response;
+    const char* resp_name = resp.kind == Response::Kind::Linear ? "linear" : resp.kind == Response::Kind::Srgb ? "srgb" : "gamma";
+    nlohmann::json response = {{"kind", resp_name}};
+    if (resp.kind == Response::Kind::Gamma) response["gamma"] = resp.gamma;
+    write_json_file({{"frames", frames}, {"response", response}}, (dir / "frames.json").string());
+    env_studio.camera().save((dir / "camera.cameramodel").string());
+    nlohmann::json truth = pose_json(c.T_cm, "env");
+    truth.erase("file");
+    truth["fps"] = c.fps;
+    truth["time_offset_s"] = c.time_offset_s;
+    truth["camera_center_m"] = {c.T_cm.camera_center_m()[0], c.T_cm.camera_center_m()[1], c.T_cm.camera_center_m()[2]};
+    write_json_file(truth, (fs::path(out_dir) / "truth" / "env_camera.json").string());
+    if (progress) progress(1.0, "done");
+}
+
 }  // namespace pt

@@ -2,6 +2,7 @@
 // The physical rig: an AprilTag and a sphere at a fixed place beside it (rig.json, see
 // docs/formats.md). Lengths in metres, in the marker frame.
 #include "core/math.hpp"
+#include <array>
 #include <optional>
 #include <string>
 
@@ -30,6 +31,19 @@ struct Rig {
     // The rig with the second ball in the first one's place (and no second ball): what films,
     // unwraps and locates the second ball with the one-ball code.
     Rig second_sphere_rig() const;
+
+    // Two cameras (rig.json "environment_camera"): a camera fixed near the ball whose frames
+    // feed the map while the scene camera moves freely. Its pose in M comes from
+    // `calibrate rig-camera` (calibration/rig_camera.hpp), with the solve's uncertainty.
+    struct EnvironmentCamera {
+        Pose T_cm;                        // marker -> environment camera
+        // Covariance of (rotation vector of R_cm in rad, t_cm in m), row-major 6x6, from the solve.
+        std::array<double, 36> covariance{};
+        Vec3 rotation_sigma_deg = Vec3(0, 0, 0);  // 1-sigma about the camera's x, y, z axes
+        Vec3 position_sigma_mm = Vec3(0, 0, 0);   // 1-sigma of the camera's centre along M's x, y, z
+        std::string camera_model;         // optional: its .cameramodel, relative to rig.json's folder
+    };
+    std::optional<EnvironmentCamera> environment_camera;
 
     // The sphere's reflectance at an incidence of cos_i (clamped to [0, 1]), per channel:
     // R0 + (1 - R0) w (1 - cos_i)^5 with w = sphere_fresnel. The studio films with it and

@@ -209,4 +209,25 @@ double motion_blur_span_frames(double exposure_s, double fps);  // min(exposure_
 FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& options, int64_t index, double position,
                          double direction, double exposure_s);
 
+// Two cameras: an environment camera fixed near the ball (a webcam on a bracket) films the
+// same world as the moving scene camera, with its own lens. `env_studio` is the studio built
+// with that camera's model; its frames are still (the camera does not move: no motion blur),
+// timestamped i / fps + time_offset_s (the two cameras are not synchronised).
+struct EnvironmentCameraOptions {
+    Pose T_cm;                 // its fixed pose, marker -> environment camera
+    double fps = 15;           // a webcam's rate, below the scene camera's
+    double time_offset_s = 0.013;  // its first frame's time on the scene camera's clock
+    int frame_count = 0;       // 0: as many as cover the scene sequence's duration
+};
+// The studio's default environment camera: a 640x480 pinhole webcam of 60 deg horizontal field
+// of view, 0.30 m from the ball on the side away from the scene camera's default orbit, 0.22 m
+// above the table, looking at the point between the ball and the tag (it sees both).
+CameraModel default_environment_camera_model();
+Pose default_environment_camera_pose(const Rig& rig);
+// Writes out_dir/env/: frames, frames.json, camera.cameramodel, and out_dir/truth/env_camera.json
+// (its true pose) (docs/formats.md). The scene sequence's options give the exposures, the
+// seed, the JPEG quality and (with frame_count 0) the duration.
+void write_environment_camera(const Studio& env_studio, const EnvironmentCameraOptions& camera, const SequenceOptions& scene,
+                              const std::string& out_dir, const std::function<bool(double, const char*)>& progress = {});
+
 }  // namespace pt

@@ -1,0 +1,185 @@
+// The C ABI's "two cameras" section (probetool.h): the environment camera in rig.json, the
+// fixed-camera probe, the scene frame's match, `calibrate rig-camera` and the studio's
+// environment camera. Translation only: the stages compute.
+#include "abi_internal.hpp"
+#include "calibration/rig_camera.hpp"
+#include "probe/two_camera.hpp"
+
+namespace {
+
+pt_environment_camera environment_camera_of(const pt::Rig::EnvironmentCamera& e) {
+    pt_environment_camera out{};
+    out.struct_size = sizeof out;
+    out.present = 1;
+    from_pose(e.T_cm, &out.T_cm);
+    std::copy(e.covariance.begin(), e.covariance.end(), out.covariance);
+    for (int k = 0; k < 3; ++k) out.rotation_sigma_deg[k] = e.rotation_sigma_deg[k], out.position_sigma_mm[k] = e.position_sigma_mm[k];
+    if (e.camera_model.size() >= sizeof out.camera_model)
+        pt::fail(pt::Status::BufferTooSmall, "environment_camera.camera_model: longer than " +
+                                                 std::to_string(sizeof out.camera_model - 1) + " bytes");
+    std::snprintf(out.camera_model, sizeof out.camera_model, "%s", e.camera_model.c_str());
+    return out;
+}
+
+std::optional<pt::Rig::EnvironmentCamera> to_environment_camera(const pt_environment_camera* in) {
+    need_struct(in, "camera");
+    const pt_environment_camera c = read_struct(in, +[](pt_environment_camera* d) { *d = pt_environment_camera{}, d->struct_size = sizeof *d; });
+    if (!c.present) return std::nullopt;
+    pt::Rig::EnvironmentCamera e;
+    e.T_cm = to_pose(&c.T_cm);
+    std::copy(c.covariance, c.covariance + 36, e.covariance.begin());
+    for (int k = 0; k < 3; ++k) e.rotation_sigma_deg[k] = c.rotation_sigma_deg[k], e.position_sigma_mm[k] = c.position_sigma_mm[k];
+    if (!std::memchr(c.camera_model, 0, sizeof c.camera_model)) pt::fail(pt::Status::InvalidArgument, "camera.camera_model: not NUL-terminated");
+    e.camera_model = c.camera_model;
+    return e;
+}
+
+}  // namespace
+
+extern "C" {
+
+/* ---------------------------------------------------------------- two cameras */
+
+PT_API pt_status pt_rig_load_environment_camera(const char* path, pt_environment_camera* out) {
+    return guarded([&] {
+        need(path, "path");
+        need_struct(out, "out");
+        const pt::Rig rig = pt::load_rig(path);
+        pt_environment_camera c{};
+        c.struct_size = sizeof c;
+        if (rig.environment_camera) c = environment_camera_of(*rig.environment_camera);
+        write_struct(c, out, "out");
+    });
+}
+
+PT_API pt_status pt_rig_save_environment_camera(const char* path, const pt_environment_camera* camera) {
+    return guarded([&] {
+        need(path, "path");
+        pt::Rig rig = pt::load_rig(path);
+        rig.environment_camera = to_environment_camera(camera);
+        pt::save_rig(rig, path);
+    });
+}
+
+PT_API pt_status pt_probe_create_fixed_camera(const pt_camera* camera, const pt_rig* rig, const pt_pose* T_cm,
+                                              const pt_probe_options* options, pt_probe** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        const pt::Pose pose = to_pose(T_cm);
+        *out = new pt_probe{pt::make_fixed_camera_probe(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), pose,
+                                                        to_probe_options(options))};
+    });
+}
+
+PT_API pt_status pt_probe_match_scene_frame(const pt_probe* environment_probe, double scene_timestamp_s, double max_age_s,
+                                            pt_scene_match* out) {
+    return guarded([&] {
+        need(environment_probe, "environment_probe");
+        need_struct(out, "out");
+        if (!std::isfinite(scene_timestamp_s)) pt::fail(pt::Status::InvalidArgument, "scene_timestamp_s: not finite");
+        if (!(max_age_s > 0)) pt::fail(pt::Status::InvalidArgument, "max_age_s: must be > 0 seconds");
+        const pt::SceneMatch m = pt::match_scene_frame(environment_probe->probe, scene_timestamp_s, max_age_s);
+        pt_scene_match r{};
+        r.struct_size = sizeof r;
+        r.has_map = m.has_map;
+        r.environment_index = m.environment_index;
+        r.environment_timestamp_s = m.environment_timestamp_s;
+        r.age_s = m.age_s;
+        r.stale = m.stale;
+        write_struct(r, out, "out");
+    });
+}
+
+PT_API void pt_calibrate_rig_camera_options_defaults(pt_calibrate_rig_camera_options* o) {
+    if (!o) return;
+    std::memset(o, 0, sizeof *o);
+    o->struct_size = sizeof *o;
+    const pt::RigCameraOptions d;
+    o->loss_px = d.loss_px;
+    o->min_frames = d.min_frames;
+    o->corner_bias_px = d.corner_bias_px;
+    o->max_frame_rms_px = d.max_frame_rms_px;
+}
+
+PT_API pt_status pt_calibrate_rig_camera(const char* const* image_paths, size_t image_count, const pt_camera* camera,
+                                         const pt_rig* rig, const pt_calibrate_rig_camera_options* options,
+                                         const char* report_path, pt_progress_fn progress, void* user,
+                                         pt_calibrate_rig_camera_result* result_out) {
+    return guarded([&] {
+        need(image_paths, "image_paths");
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need_struct(result_out, "result_out");
+        std::vector<std::string> paths;
+        for (size_t i = 0; i < image_count; ++i) {
+            need(image_paths[i], "image_paths[i]");
+            paths.emplace_back(image_paths[i]);
+        }
+        if (paths.empty()) pt::fail(pt::Status::InvalidArgument, "image_paths: no images given");
+        const pt_calibrate_rig_camera_options o = options_or_defaults(options, pt_calibrate_rig_camera_options_defaults);
+        if (!(o.loss_px > 0)) pt::fail(pt::Status::InvalidArgument, "options.loss_px: must be > 0");
+        if (o.min_frames < 1) pt::fail(pt::Status::InvalidArgument, "options.min_frames: must be >= 1");
+        if (!(o.corner_bias_px >= 0)) pt::fail(pt::Status::InvalidArgument, "options.corner_bias_px: must be >= 0");
+        if (!(o.max_frame_rms_px > 0)) pt::fail(pt::Status::InvalidArgument, "options.max_frame_rms_px: must be > 0");
+        pt::RigCameraOptions ro;
+        ro.loss_px = o.loss_px;
+        ro.min_frames = o.min_frames;
+        ro.corner_bias_px = o.corner_bias_px;
+        ro.max_frame_rms_px = o.max_frame_rms_px;
+        const pt::RigCameraResult r = pt::calibrate_rig_camera(paths, camera->model, to_rig(read_struct(rig, pt_rig_defaults)), ro,
+                                                               [&](double f, const char* stage) { return !progress || progress(user, f, stage) == 0; });
+        if (report_path) pt::write_rig_camera_report(r, report_path);
+        pt_calibrate_rig_camera_result out{};
+        out.struct_size = sizeof out;
+        out.camera = environment_camera_of(r.environment_camera());
+        out.corner_rms_px = r.corner_rms_px;
+        out.noise_sigma_px = r.noise_sigma_px;
+        out.time_s = r.time_s;
+        out.frames_used = static_cast<int32_t>(r.files.size());
+        out.frames_rejected = static_cast<int32_t>(r.rejected.size());
+        std::string why;
+        for (const std::string& line : r.rejected) why += (why.empty() ? "" : "\n") + line;
+        std::snprintf(out.rejected, sizeof out.rejected, "%s", why.c_str());
+        write_struct(out, result_out, "result_out");
+    });
+}
+
+PT_API pt_status pt_studio_environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options,
+                                                       pt_camera** camera_out) {
+    return guarded([&] {
+        need_struct(rig, "rig");
+        need_struct(options, "options");
+        pt_environment_camera_options o{};
+        o.struct_size = sizeof o;
+        const pt::EnvironmentCameraOptions d;
+        from_pose(pt::default_environment_camera_pose(to_rig(read_struct(rig, pt_rig_defaults))), &o.T_cm);
+        o.fps = d.fps;
+        o.time_offset_s = d.time_offset_s;
+        o.frame_count = d.frame_count;
+        write_struct(o, options, "options");
+        if (camera_out) *camera_out = new pt_camera{pt::default_environment_camera_model()};
+    });
+}
+
+PT_API pt_status pt_studio_write_environment_camera(const pt_studio* studio, const pt_environment_camera_options* options,
+                                                    const pt_sequence_options* scene, const char* out_dir,
+                                                    pt_progress_fn progress, void* user) {
+    return guarded([&] {
+        need(studio, "studio");
+        need_struct(options, "options");
+        need_struct(scene, "scene");
+        need(out_dir, "out_dir");
+        const pt_environment_camera_options& o = *options;
+        pt::EnvironmentCameraOptions c;
+        c.T_cm = to_pose(&o.T_cm);
+        c.fps = o.fps;
+        c.time_offset_s = o.time_offset_s;
+        c.frame_count = o.frame_count;
+        pt::write_environment_camera(studio->studio, c, to_sequence_options(read_struct(scene, pt_sequence_options_defaults)), out_dir,
+                                     [&](double f, const char* stage) { return !progress || progress(user, f, stage) == 0; });
+    });
+}
+
+}  // extern "C"

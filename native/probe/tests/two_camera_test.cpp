@@ -1,0 +1,194 @@
+#include "core/envmap.hpp"
+#include "core/error.hpp"
+#include "fixtures.hpp"
+#include "probe/two_camera.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+#include <algorithm>
+#include <chrono>
+
+using namespace pt;
+
+namespace {
+
+constexpr int kEnvHeight = 32;
+
+// What a map says against the studio's truth: coverage (confident texels), the median relative
+// radiance error over confident unclipped texels, the brightest light's direction error.
+struct MapScore {
+    double coverage = 0, median_error = 0, light_error_deg = 180;
+};
+
+MapScore score(const Probe& probe, const Studio& studio, double exposure) {
+    MapScore s;
+    const cv::Mat truth = studio.truth_environment(kEnvHeight), env = probe.environment(), conf = probe.confidence();
+    std::vector<double> rel;
+    int covered = 0;
+    for (int v = 0; v < kEnvHeight; ++v)
+        for (int u = 0; u < 2 * kEnvHeight; ++u) {
+            covered += conf.at<float>(v, u) > 0;
+            const double t = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u)));
+            if (conf.at<float>(v, u) < 0.5f || t * exposure * 0.8 > 0.9) continue;
+            rel.push_back(std::abs(luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) - t) / std::max(t, 1e-6));
+        }
+    s.coverage = static_cast<double>(covered) / (2 * kEnvHeight * kEnvHeight);
+    if (!rel.empty()) {
+        std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
+        s.median_error = rel[rel.size() / 2];
+    }
+    const auto& lights = probe.lighting().lights;
+    const auto brightest = std::max_element(lights.begin(), lights.end(),
+                                            [](const Light& a, const Light& b) { return luminance(a.rgb) < luminance(b.rgb); });
+    if (brightest != lights.end()) s.light_error_deg = rad2deg(angle_between(brightest->direction, studio.dominant_light().direction));
+    return s;
+}
+
+double median(std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+// The realistic studio (sunset), the scene camera (640x480 pinhole) and the default
+// environment camera (640x480 webcam at its true pose) filming the same world.
+struct TwoCameras {
+    StudioOptions options;
+    std::unique_ptr<Studio> scene, env;
+    Pose env_pose;
+    double exposure = 0;
+    ProbeOptions probe_options;
+
+    TwoCameras() {
+        options.hdri_path = fixtures::hdri("sunset");
+        options.supersampling = 1;
+        scene = std::make_unique<Studio>(options, CameraModel::pinhole_from_fov(640, 480, 60));
+        env = std::make_unique<Studio>(options, default_environment_camera_model());
+        env_pose = default_environment_camera_pose(options.rig);
+        exposure = scene->suggested_exposure();
+        probe_options.env_height = kEnvHeight;
+        probe_options.response = options.response;
+        probe_options.threads = 0;
+    }
+    // The scene camera looking at the tag from 20 cm, the ball out of its view, moving along x.
+    Pose tag_only_pose(int i) const {
+        const Vec3 target(-0.03 - 0.004 * i, 0, 0);
+        return look_at(target + 0.2 * Vec3(0, -std::sqrt(0.5), std::sqrt(0.5)), target, Vec3(0, 0, 1));
+    }
+};
+
+}  // namespace
+
+TEST(TwoCamera, OrderPutsTheEnvironmentFrameFirstOnTies) {
+    const auto order = two_camera_order({0.0, 1 / 30.0, 2 / 30.0}, {0.0, 0.05});
+    const std::vector<std::pair<int, int64_t>> expected = {{1, 0}, {0, 0}, {0, 1}, {1, 1}, {0, 2}};
+    EXPECT_EQ(order, expected);
+}
+
+TEST(TwoCamera, RefusesAnEnvironmentCameraThatDoesNotSeeTheTag) {
+    TwoCameras c;
+    const Pose away = look_at(Vec3(0.12, 0.3, 0.05), Vec3(0.12, 0.6, 0.05), Vec3(0, 0, 1));  // looking away from the rig
+    try {
+        make_fixed_camera_probe(c.env->camera(), c.options.rig, away, c.probe_options);
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::InvalidArgument);
+        EXPECT_NE(std::string(e.what()).find("environment_camera"), std::string::npos) << e.what();
+    }
+}
+
+// The ball out of the scene camera's view: the single-camera probe cannot update, the
+// environment camera's map does, every scene frame is tracked and matched to the newest
+// environment frame, and that map matches the single-camera map (scene camera on its orbit,
+// ball in view) within the stated tolerances.
+TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
+    TwoCameras c;
+    // The reference: the usual single-camera setup on the default orbit, the ball in view.
+    Probe single(c.scene->camera(), c.options.rig, c.probe_options);
+    SequenceOptions seq;
+    seq.frame_count = 6;
+    std::vector<double> single_ms;
+    for (const Pose& p : orbit_poses(c.options.rig, seq)) {
+        const ProbeResult r = single.process(c.scene->render(p, c.exposure, 11 + single_ms.size()), single_ms.size() / 30.0, c.exposure);
+        ASSERT_EQ(r.state, ProbeState::Tracking) << probe_state_name(r.state);
+        single_ms.push_back(r.timings.total_ms);
+    }
+
+    // Two cameras: 12 scene frames at 30 fps, 6 environment frames at 15 fps from 13 ms on.
+    Probe env = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
+    Probe scene_only(c.scene->camera(), c.options.rig, c.probe_options);  // what one camera would do here
+    const MarkerFn scene_tracker = default_marker_stage(c.scene->camera(), c.options.rig, c.probe_options);
+    std::vector<double> scene_t, env_t;
+    for (int i = 0; i < 12; ++i) scene_t.push_back(i / 30.0);
+    for (int j = 0; j < 6; ++j) env_t.push_back(0.013 + j / 15.0);
+    int env_updates = 0, scene_tracked = 0;
+    std::vector<double> env_ms, scene_ms;
+    for (const auto& [which, k] : two_camera_order(scene_t, env_t)) {
+        if (which == 1) {
+            const ProbeResult r = env.process(c.env->render(c.env_pose, c.exposure, 500 + k), env_t[k], c.exposure);
+            EXPECT_EQ(r.state, ProbeState::Tracking) << "environment frame " << k << ": " << probe_state_name(r.state);
+            env_updates += r.updated;
+            env_ms.push_back(r.timings.total_ms);
+            continue;
+        }
+        const Pose truth = c.tag_only_pose(static_cast<int>(k));
+        // The ball is wholly outside the scene camera's image.
+        const Vec3 ball_c = truth.to_camera(c.options.rig.sphere_center_m);
+        const cv::Point2d ball_px = c.scene->camera().project(ball_c);
+        const double ball_r_px = c.scene->camera().focal_length_px() * c.options.rig.sphere_radius_m / ball_c[2];
+        ASSERT_TRUE(ball_px.x + ball_r_px < 0 || ball_px.x - ball_r_px > 639 || ball_px.y + ball_r_px < 0 || ball_px.y - ball_r_px > 479)
+            << ball_px;
+        const cv::Mat frame = c.scene->render(truth, c.exposure, 900 + k);
+        const auto t0 = std::chrono::steady_clock::now();
+        const MarkerReading m = scene_tracker(frame);
+        scene_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        ASSERT_TRUE(m.found) << "scene frame " << k;
+        ++scene_tracked;
+        // The tracked pose (for rendering) within 1 deg and 5 mm of the truth (a ~200 px tag).
+        cv::Vec3d w;
+        cv::Rodrigues(m.pose.R * truth.R.t(), w);
+        EXPECT_LT(rad2deg(cv::norm(w)), 1.0);
+        EXPECT_LT(cv::norm(m.pose.t - truth.t), 0.005);
+        const SceneMatch match = match_scene_frame(env, scene_t[k], 0.1);
+        if (scene_t[k] < env_t[0]) {
+            EXPECT_FALSE(match.has_map);
+            EXPECT_TRUE(match.stale);
+        } else {
+            // The latest rule: the newest environment frame at or before the scene frame, under one
+            // environment frame interval old.
+            ASSERT_TRUE(match.has_map);
+            const int64_t latest = static_cast<int64_t>(std::floor((scene_t[k] - 0.013) * 15 + 1e-9));
+            EXPECT_EQ(match.environment_index, latest) << "scene frame " << k;
+            EXPECT_GE(match.age_s, 0);
+            EXPECT_LT(match.age_s, 1 / 15.0 + 1e-9);
+            EXPECT_FALSE(match.stale);
+        }
+        EXPECT_EQ(scene_only.process(frame, scene_t[k], c.exposure).state, ProbeState::SphereOutOfFrame);
+    }
+    EXPECT_EQ(scene_tracked, 12);
+    EXPECT_EQ(env_updates, 6);
+    EXPECT_FALSE(scene_only.has_map());
+
+    const MapScore one = score(single, *c.scene, c.exposure), two = score(env, *c.scene, c.exposure);
+    std::printf("single camera: coverage %.1f %%, median error %.3f, light %.2f deg, %.1f ms/frame\n", 100 * one.coverage,
+                one.median_error, one.light_error_deg, median(single_ms));
+    std::printf("two cameras:   coverage %.1f %%, median error %.3f, light %.2f deg, %.1f ms/env frame, %.1f ms/scene frame\n",
+                100 * two.coverage, two.median_error, two.light_error_deg, median(env_ms), median(scene_ms));
+    // The environment camera's map against the single-camera one, on the texels both hold with
+    // confidence: median relative difference within 15 % (each map is ~10 % from the truth at
+    // this size: a ~30 px ball, realistic world, JPEG-free frames).
+    const cv::Mat a = single.environment(), b = env.environment(), ca = single.confidence(), cb = env.confidence();
+    std::vector<double> diff;
+    for (int v = 0; v < kEnvHeight; ++v)
+        for (int u = 0; u < 2 * kEnvHeight; ++u) {
+            if (ca.at<float>(v, u) < 0.5f || cb.at<float>(v, u) < 0.5f) continue;
+            const double la = luminance(cv::Vec3d(a.at<cv::Vec3f>(v, u))), lb = luminance(cv::Vec3d(b.at<cv::Vec3f>(v, u)));
+            if (la * c.exposure * 0.8 > 0.9) continue;  // clipped in the reference
+            diff.push_back(std::abs(lb - la) / std::max(la, 1e-6));
+        }
+    ASSERT_GT(diff.size(), 400u);
+    std::printf("two vs single: %zu common texels, median relative difference %.3f\n", diff.size(), median(diff));
+    EXPECT_LT(median(diff), 0.15);
+    EXPECT_GT(two.coverage, 0.8);
+    EXPECT_LT(two.median_error, 0.15);
+    EXPECT_LT(two.light_error_deg, 3.0);
+}
