@@ -58,6 +58,29 @@ public sealed record SphereCalibrationOptions
     public double GuessToleranceM { get; init; } = 0.025;
 }
 
+/// <summary>Options of <see cref="Calibration.CalibrateRigCamera"/> (<c>pt_calibrate_rig_camera_options</c>).</summary>
+public sealed record RigCameraCalibrationOptions
+{
+    /// <summary>Huber loss scale, pixels.</summary>
+    public double LossPx { get; init; } = 1.0;
+    /// <summary>Refuse fewer frames that see the tag.</summary>
+    public int MinFrames { get; init; } = 1;
+    /// <summary>A corner error shared by every frame of the fixed camera, pixels, in the sigmas.</summary>
+    public double CornerBiasPx { get; init; } = 0.1;
+    /// <summary>Refuse a frame above max(this, 4 x the median frame's) corner RMS, pixels.</summary>
+    public double MaxFrameRmsPx { get; init; } = 1.0;
+}
+
+/// <summary>What <see cref="Calibration.CalibrateRigCamera"/> found.</summary>
+/// <param name="Camera">The pose and its uncertainty (CameraModel "": set it to the camera's file).</param>
+/// <param name="CornerRmsPx">Per 2D corner over the frames used.</param>
+/// <param name="NoiseSigmaPx">Per coordinate, from the residuals.</param>
+/// <param name="TimeS">The solve's time.</param>
+/// <param name="FramesUsed">Frames in the solve.</param>
+/// <param name="Rejected">"file: why" per frame refused.</param>
+public sealed record RigCameraCalibrationResult(EnvironmentCamera Camera, double CornerRmsPx, double NoiseSigmaPx, double TimeS,
+                                                int FramesUsed, IReadOnlyList<string> Rejected);
+
 /// <summary>What <see cref="Calibration.CalibrateSphere"/> found.</summary>
 /// <param name="Rig">The nominal rig with the sphere's centre and radius replaced.</param>
 /// <param name="CenterM">The sphere's centre in the marker frame, metres.</param>
@@ -208,6 +231,54 @@ public static class Calibration
             Rig.FromNative(outRig), Vec3.From(r.center_m), r.radius_m, Vec3.From(r.center_sigma_mm), r.radius_sigma_mm,
             r.tag_rms_px, r.edge_rms_px, r.heldout_edge_rms_px, r.spread_deg, r.time_s, r.views_used, r.views_rejected,
             NativeMethods.ReadFixedString(r.rejected, PtCalibrateSphereResult.RejectedCapacity)
+                .Split('\n', StringSplitOptions.RemoveEmptyEntries));
+    }
+
+    /// <summary>
+    /// Two cameras (<c>calibrate rig-camera</c>): the environment camera's pose in the marker frame
+    /// from its own frames of the tag (<paramref name="images"/>, the camera fixed), with the
+    /// solve's uncertainty. Frames without the tag, or disagreeing with the others (the camera
+    /// moved), are refused and listed. Set the result's <see cref="RigCameraCalibrationResult.Camera"/>
+    /// as <see cref="Rig.EnvironmentCamera"/> and save the rig.
+    /// </summary>
+    /// <exception cref="NotFoundException">No frame shows the rig's tag (the message lists why per file).</exception>
+    public static unsafe RigCameraCalibrationResult CalibrateRigCamera(
+        IReadOnlyList<string> images, CameraModel camera, Rig rig, string? reportPath = null, RigCameraCalibrationOptions? options = null,
+        IProgress<(double Fraction, string Stage)>? progress = null, CancellationToken cancellationToken = default)
+    {
+        ArgumentNullException.ThrowIfNull(images);
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        options ??= new RigCameraCalibrationOptions();
+        cancellationToken.ThrowIfCancellationRequested();
+        var o = new PtCalibrateRigCameraOptions();
+        NativeMethods.pt_calibrate_rig_camera_options_defaults(&o);
+        o.loss_px = options.LossPx;
+        o.min_frames = options.MinFrames;
+        o.corner_bias_px = options.CornerBiasPx;
+        o.max_frame_rms_px = options.MaxFrameRmsPx;
+        var r = rig.ToNative();
+        var result = new PtCalibrateRigCameraResult { struct_size = (uint)sizeof(PtCalibrateRigCameraResult) };
+        using var paths = new Utf8Array(images);
+        fixed (byte* pr = Utf8(reportPath))
+        {
+            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
+            var gch = GCHandle.Alloc(ctx);
+            PtStatus status;
+            try
+            {
+                status = NativeMethods.pt_calibrate_rig_camera(paths.Pointers, (nuint)images.Count, camera.Handle, &r, &o, pr,
+                                                               &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &result);
+            }
+            finally
+            {
+                gch.Free();
+            }
+            Check(status, ctx, cancellationToken);
+        }
+        return new RigCameraCalibrationResult(
+            EnvironmentCamera.FromNative(result.camera)!, result.corner_rms_px, result.noise_sigma_px, result.time_s, result.frames_used,
+            NativeMethods.ReadFixedString(result.rejected, PtCalibrateRigCameraResult.RejectedCapacity)
                 .Split('\n', StringSplitOptions.RemoveEmptyEntries));
     }
 

@@ -156,7 +156,7 @@ public sealed class CameraModel : IDisposable
 {
     private readonly CameraHandle _handle;
 
-    private CameraModel(CameraHandle handle) => _handle = handle;
+    internal CameraModel(CameraHandle handle) => _handle = handle;
 
     internal CameraHandle Handle
     {

@@ -304,6 +304,49 @@ public sealed class Probe : IDisposable
     }
 
     /// <summary>
+    /// Two cameras: a probe for a camera that does not move (the environment camera), every frame
+    /// unwrapped at <paramref name="cameraPose"/> (T_cm; <see cref="Rig.EnvironmentCamera"/>'s, from
+    /// <c>calibrate rig-camera</c>): the tag is not searched, the blur check is off. The map keeps
+    /// updating whatever the scene camera sees; <see cref="MatchSceneFrame"/> says which of its
+    /// frames a scene frame renders with.
+    /// </summary>
+    /// <exception cref="ProbeToolArgumentException">The tag's place is outside the camera's image, or an option is out of range.</exception>
+    public static unsafe Probe CreateFixedCamera(CameraModel camera, Rig rig, Pose cameraPose, ProbeOptions? options = null)
+    {
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(rig);
+        options ??= new ProbeOptions();
+        var r = rig.ToNative();
+        var o = options.ToNative();
+        var pose = cameraPose.ToNative();
+        nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
+        try
+        {
+            o.response_path = path;
+            Status.Check(NativeMethods.pt_probe_create_fixed_camera(camera.Handle, &r, &pose, &o, out var h));
+            return new Probe(h, options);
+        }
+        finally
+        {
+            if (path != 0)
+                System.Runtime.InteropServices.Marshal.FreeCoTaskMem(path);
+        }
+    }
+
+    /// <summary>
+    /// Two cameras: which frame of this (environment) probe a scene frame at
+    /// <paramref name="sceneTimestampS"/> renders with. Rule (latest): frames are fed in time order, an
+    /// environment frame before a scene frame of the same time; the scene frame uses the map as it
+    /// is after every environment frame at or before its time. Stale beyond <paramref name="maxAgeS"/>.
+    /// </summary>
+    public unsafe SceneMatch MatchSceneFrame(double sceneTimestampS, double maxAgeS)
+    {
+        var m = new PtSceneMatch { struct_size = (uint)sizeof(PtSceneMatch) };
+        Status.Check(NativeMethods.pt_probe_match_scene_frame(Handle, sceneTimestampS, maxAgeS, &m));
+        return new SceneMatch(m.has_map != 0, m.environment_index, m.environment_timestamp_s, m.age_s, m.stale != 0);
+    }
+
+    /// <summary>
     /// One frame: 8-bit RGB of the camera's size, its capture time (s), exposure (s; 0: unknown)
     /// and gain (1: unity). A failed check is not an exception: see the result's state.
     /// </summary>
@@ -417,3 +460,11 @@ public sealed class Probe : IDisposable
     /// <inheritdoc/>
     public void Dispose() => _handle.Dispose();
 }
+
+/// <summary>Which environment frame a scene frame renders with (<c>pt_scene_match</c>, <see cref="Probe.MatchSceneFrame"/>).</summary>
+/// <param name="HasMap">An environment frame went into the map at or before the scene frame.</param>
+/// <param name="EnvironmentIndex">The newest such frame's index in the environment stream; -1 without.</param>
+/// <param name="EnvironmentTimestampS">Its timestamp, seconds.</param>
+/// <param name="AgeS">The scene frame's time minus its time.</param>
+/// <param name="Stale">Older than the maximum age asked for, or no map yet.</param>
+public sealed record SceneMatch(bool HasMap, long EnvironmentIndex, double EnvironmentTimestampS, double AgeS, bool Stale);

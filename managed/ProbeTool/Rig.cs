@@ -47,6 +47,13 @@ public sealed record Rig
     /// </summary>
     public SecondSphere? SecondSphere { get; init; }
 
+    /// <summary>
+    /// Two cameras: the environment camera fixed near the ball (rig.json <c>environment_camera</c>,
+    /// from <see cref="Calibration.CalibrateRigCamera"/>), or null. Its frames feed the map
+    /// (<see cref="Probe.CreateFixedCamera"/>) while the scene camera moves freely.
+    /// </summary>
+    public EnvironmentCamera? EnvironmentCamera { get; init; }
+
     /// <summary>A rig with the plugin's defaults; change it with <c>with { ... }</c>.</summary>
     public Rig() { }
 
@@ -63,7 +70,13 @@ public sealed record Rig
         Status.Check(NativeMethods.pt_rig_load(path, &r));
         var second = new PtSecondSphere { struct_size = (uint)sizeof(PtSecondSphere) };
         Status.Check(NativeMethods.pt_rig_load_second_sphere(path, &second));
-        return FromNative(r) with { SecondSphere = ProbeTool.SecondSphere.FromNative(second) };
+        var environment = new PtEnvironmentCamera { struct_size = (uint)sizeof(PtEnvironmentCamera) };
+        Status.Check(NativeMethods.pt_rig_load_environment_camera(path, &environment));
+        return FromNative(r) with
+        {
+            SecondSphere = ProbeTool.SecondSphere.FromNative(second),
+            EnvironmentCamera = ProbeTool.EnvironmentCamera.FromNative(environment),
+        };
     }
 
     /// <summary>Writes a rig.json file.</summary>
@@ -78,6 +91,11 @@ public sealed record Rig
         {
             var second = SecondSphere.ToNative();
             Status.Check(NativeMethods.pt_rig_save_second_sphere(path, &second));
+        }
+        if (EnvironmentCamera is not null)
+        {
+            var environment = EnvironmentCamera.ToNative();
+            Status.Check(NativeMethods.pt_rig_save_environment_camera(path, &environment));
         }
     }
 
@@ -128,6 +146,42 @@ public sealed record SecondSphere(Vec3 CenterM, double RadiusM, Rgb Reflectance,
 
     internal static unsafe SecondSphere? FromNative(PtSecondSphere s) =>
         s.present == 0 ? null : new(Vec3.From(s.center_m), s.radius_m, Rgb.From(s.reflectance), s.fresnel);
+}
+
+/// <summary>
+/// The environment camera of a two-camera rig (<c>pt_environment_camera</c>, rig.json
+/// <c>environment_camera</c>): fixed near the ball, its pose in M from <c>calibrate rig-camera</c>.
+/// </summary>
+/// <param name="Pose">T_cm, marker to environment camera.</param>
+/// <param name="RotationSigmaDeg">1-sigma of its rotation about the camera's x, y, z, degrees.</param>
+/// <param name="PositionSigmaMm">1-sigma of its centre along M's x, y, z, millimetres.</param>
+/// <param name="Covariance">6x6 row-major of (w, t_cm): w the rotation in the camera frame (rad), t in m.</param>
+/// <param name="CameraModel">Its .cameramodel, relative to rig.json's folder; "" when not named.</param>
+public sealed record EnvironmentCamera(Pose Pose, Vec3 RotationSigmaDeg, Vec3 PositionSigmaMm, double[] Covariance, string CameraModel = "")
+{
+    internal unsafe PtEnvironmentCamera ToNative()
+    {
+        if (Covariance is null || Covariance.Length != 36)
+            throw new ArgumentException($"EnvironmentCamera.Covariance: needs 36 numbers (6x6 row-major), got {Covariance?.Length ?? 0}");
+        var c = new PtEnvironmentCamera { struct_size = (uint)sizeof(PtEnvironmentCamera), present = 1, T_cm = Pose.ToNative() };
+        for (int i = 0; i < 36; i++)
+            c.covariance[i] = Covariance[i];
+        RotationSigmaDeg.CopyTo(c.rotation_sigma_deg);
+        PositionSigmaMm.CopyTo(c.position_sigma_mm);
+        NativeMethods.WriteFixedString(c.camera_model, PtEnvironmentCamera.CameraModelCapacity, CameraModel ?? "", nameof(CameraModel));
+        return c;
+    }
+
+    internal static unsafe EnvironmentCamera? FromNative(PtEnvironmentCamera c)
+    {
+        if (c.present == 0)
+            return null;
+        var covariance = new double[36];
+        for (int i = 0; i < 36; i++)
+            covariance[i] = c.covariance[i];
+        return new(ProbeTool.Pose.FromNative(in c.T_cm), Vec3.From(c.rotation_sigma_deg), Vec3.From(c.position_sigma_mm), covariance,
+                   NativeMethods.ReadFixedString(c.camera_model, PtEnvironmentCamera.CameraModelCapacity));
+    }
 }
 
 /// <summary>Kind of camera response curve (<c>pt_response_kind</c>).</summary>

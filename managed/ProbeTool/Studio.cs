@@ -182,6 +182,56 @@ public sealed class Studio : IDisposable
         throw error;
     }
 
+    /// <summary>
+    /// Two cameras: the studio's default environment camera for <paramref name="rig"/>, a 640x480
+    /// pinhole webcam (60 deg) 0.30 m from the ball, seeing ball and tag; its pose, 15 fps from 13 ms on.
+    /// Create a <see cref="Studio"/> with that camera to film it (<see cref="WriteEnvironmentCamera"/>).
+    /// </summary>
+    public static unsafe (CameraModel Camera, EnvironmentCameraOptions Options) DefaultEnvironmentCamera(Rig rig)
+    {
+        ArgumentNullException.ThrowIfNull(rig);
+        var r = rig.ToNative();
+        var o = new PtEnvironmentCameraOptions { struct_size = (uint)sizeof(PtEnvironmentCameraOptions) };
+        Status.Check(NativeMethods.pt_studio_environment_camera_defaults(&r, &o, out var camera));
+        return (new CameraModel(camera), new EnvironmentCameraOptions(Pose.FromNative(in o.T_cm), o.fps, o.time_offset_s, o.frame_count));
+    }
+
+    /// <summary>
+    /// Two cameras: films this studio's camera as the environment camera beside a scene sequence
+    /// of <paramref name="scene"/> into <paramref name="outDir"/>/env/ (frames, frames.json,
+    /// camera.cameramodel) and <paramref name="outDir"/>/truth/env_camera.json (its true pose).
+    /// </summary>
+    public unsafe void WriteEnvironmentCamera(EnvironmentCameraOptions camera, SequenceOptions scene, string outDir,
+                                              IProgress<(double Fraction, string Stage)>? progress = null,
+                                              CancellationToken cancellationToken = default)
+    {
+        ArgumentNullException.ThrowIfNull(camera);
+        ArgumentNullException.ThrowIfNull(scene);
+        ArgumentNullException.ThrowIfNull(outDir);
+        cancellationToken.ThrowIfCancellationRequested();
+        var o = new PtEnvironmentCameraOptions
+        {
+            struct_size = (uint)sizeof(PtEnvironmentCameraOptions),
+            T_cm = camera.Pose.ToNative(),
+            fps = camera.Fps,
+            time_offset_s = camera.TimeOffsetS,
+            frame_count = camera.FrameCount,
+        };
+        var s = scene.ToNative();
+        var ctx = new ProgressContext(progress, null, cancellationToken);
+        var gch = GCHandle.Alloc(ctx);
+        PtStatus status;
+        try
+        {
+            status = NativeMethods.pt_studio_write_environment_camera(Handle, &o, &s, outDir, &OnProgress, (void*)GCHandle.ToIntPtr(gch));
+        }
+        finally
+        {
+            gch.Free();
+        }
+        Calibration.Check(status, ctx, cancellationToken);
+    }
+
     internal sealed class ProgressContext(IProgress<(double, string)>? progress, Func<double, string, bool>? callback,
                                          CancellationToken token)
     {
@@ -322,3 +372,10 @@ public static class SphericalHarmonics
     public static float[] ProjectFloat(NativeImage env, NativeImage? weights = null) =>
         Array.ConvertAll(Project(env, weights), v => (float)v);
 }
+
+/// <summary>The studio's environment camera (<c>pt_environment_camera_options</c>).</summary>
+/// <param name="Pose">Its fixed pose T_cm.</param>
+/// <param name="Fps">Its frame rate.</param>
+/// <param name="TimeOffsetS">Its first frame's time on the scene camera's clock.</param>
+/// <param name="FrameCount">Frames; 0: as many as cover the scene sequence's duration.</param>
+public sealed record EnvironmentCameraOptions(Pose Pose, double Fps = 15, double TimeOffsetS = 0.013, int FrameCount = 0);

@@ -1,0 +1,98 @@
+using System.Runtime.InteropServices;
+
+namespace ProbeTool.Interop;
+
+// Two cameras: rig.json's environment_camera, the fixed-camera probe, the scene frame's match,
+// calibrate rig-camera and the studio's environment camera (probetool.h, "two cameras").
+
+/// <summary>pt_environment_camera (696 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtEnvironmentCamera
+{
+    public uint struct_size;
+    public int present;
+    public PtPose T_cm;
+    public fixed double covariance[36];
+    public fixed double rotation_sigma_deg[3];
+    public fixed double position_sigma_mm[3];
+    public const int CameraModelCapacity = 256; // PT_CAMERA_MODEL_PATH_CAPACITY
+    public fixed byte camera_model[CameraModelCapacity];
+}
+
+/// <summary>pt_scene_match (40 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtSceneMatch
+{
+    public uint struct_size;
+    public int has_map;
+    public long environment_index;
+    public double environment_timestamp_s;
+    public double age_s;
+    public int stale;
+}
+
+/// <summary>pt_calibrate_rig_camera_options (40 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtCalibrateRigCameraOptions
+{
+    public uint struct_size;
+    public double loss_px;
+    public int min_frames;
+    public double corner_bias_px;
+    public double max_frame_rms_px;
+}
+
+/// <summary>pt_calibrate_rig_camera_result (1760 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe struct PtCalibrateRigCameraResult
+{
+    public uint struct_size;
+    public PtEnvironmentCamera camera;
+    public double corner_rms_px, noise_sigma_px, time_s;
+    public int frames_used, frames_rejected;
+    public const int RejectedCapacity = 1024; // PT_SPHERE_REJECTED_CAPACITY
+    public fixed byte rejected[RejectedCapacity];
+}
+
+/// <summary>pt_environment_camera_options (128 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtEnvironmentCameraOptions
+{
+    public uint struct_size;
+    public PtPose T_cm;
+    public double fps;
+    public double time_offset_s;
+    public int frame_count;
+}
+
+internal static unsafe partial class NativeMethods
+{
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_rig_load_environment_camera(string path, PtEnvironmentCamera* camera);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_rig_save_environment_camera(string path, PtEnvironmentCamera* camera);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_probe_create_fixed_camera(CameraHandle camera, PtRig* rig, PtPose* T_cm, PtProbeOptions* options,
+                                                               out ProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_probe_match_scene_frame(ProbeHandle probe, double scene_timestamp_s, double max_age_s, PtSceneMatch* match);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_calibrate_rig_camera_options_defaults(PtCalibrateRigCameraOptions* options);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_calibrate_rig_camera(
+        byte** image_paths, nuint image_count, CameraHandle camera, PtRig* rig, PtCalibrateRigCameraOptions* options, byte* report_path,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user, PtCalibrateRigCameraResult* result);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_environment_camera_defaults(PtRig* rig, PtEnvironmentCameraOptions* options, out CameraHandle camera);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_studio_write_environment_camera(
+        StudioHandle studio, PtEnvironmentCameraOptions* options, PtSequenceOptions* scene, string out_dir,
+        delegate* unmanaged[Cdecl]<void*, double, byte*, int> progress, void* progress_user);
+}
