@@ -264,7 +264,7 @@ public sealed class Probe : IDisposable
     /// <summary>The options the probe was created with.</summary>
     public ProbeOptions Options { get; }
 
-    private ProbeHandle Handle
+    internal ProbeHandle Handle
     {
         get
         {

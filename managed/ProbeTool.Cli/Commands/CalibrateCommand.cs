@@ -13,6 +13,7 @@ internal sealed class CalibrateCommand : ICliCommand
     [
         new CalibrateCameraCommand(),
         new CalibrateSphereCommand(),
+        new CalibrateRigCameraCommand(),
         new CalibrateReflectanceCommand(),
         new CalibrateResponseCommand(),
     ];

@@ -49,12 +49,36 @@ internal sealed class ProbeCommand : ICliCommand
         HelpName = "on|off",
     };
 
+    // Two cameras: the map from a fixed environment camera, the poses from --input's scene camera.
+    private readonly Option<string?> _envInput = new("--env-input")
+    {
+        Description = "Two cameras: the environment camera's frames (a folder with frames.json, a video, camera:N), fixed near the ball at the " +
+                      "rig's environment_camera pose (calibrate rig-camera). The map comes from it alone; --input's frames give the poses " +
+                      "for rendering (scene.jsonl), matched by time: each scene frame takes the map after every environment frame at or before it.",
+        HelpName = "SRC",
+    };
+    private readonly Option<string?> _envCamera = new("--env-camera")
+    {
+        Description = "Two cameras: mrcal camera model of the environment camera [default: the rig's environment_camera.camera_model].",
+        HelpName = "FILE.cameramodel",
+    };
+    private readonly Option<double> _maxEnvAge = new("--max-env-age-s")
+    {
+        Description = "Two cameras: a scene frame whose newest environment frame in the map is older than this is flagged stale in scene.jsonl [default: 0.5].",
+        HelpName = "S",
+    };
+
     public Command Build() =>
         CommandRunner.Command("probe", "Run the live light probe on a source and write its world map.",
-                              [_input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure, _bracket, _autoExposure], Execute);
+                              [_input, _camera, _rig, _out, _response, _exposures, _maxFrames, _height, _halfLife, _exposure, _bracket, _autoExposure,
+                               _envInput, _envCamera, _maxEnvAge], Execute);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {
+        if (parse.GetValue(_envInput) is string envInput)
+            return ExecuteTwoCameras(parse, envInput, token);
+        Inputs.Require(parse.GetValue(_envCamera) is null && Inputs.Given(parse, _maxEnvAge) is null,
+                       "--env-camera, --max-env-age-s: only with --env-input (two cameras)");
         string input = parse.GetValue(_input)!;
         using var camera = Inputs.Load("--camera", parse.GetValue(_camera)!, CameraModel.Load);
         var rig = Inputs.Load("--rig", parse.GetValue(_rig)!, Rig.Load);
@@ -229,7 +253,7 @@ internal sealed class ProbeCommand : ICliCommand
         return token.IsCancellationRequested ? ExitCodes.Cancelled : ExitCodes.Ok;
     }
 
-    private static FrameSource OpenSource(string input, SourceOptions options)
+    private static FrameSource OpenSource(string input, SourceOptions options, string option = "--input")
     {
         try
         {
@@ -238,7 +262,167 @@ internal sealed class ProbeCommand : ICliCommand
         catch (ProbeToolException e) when (e is not ProbeToolInternalException)
         {
             // The native message names the source already: do not say it twice.
-            throw new UserErrorException(e.Message.Contains(input, StringComparison.Ordinal) ? $"--input: {e.Message}" : $"--input {input}: {e.Message}", e);
+            throw new UserErrorException(e.Message.Contains(input, StringComparison.Ordinal) ? $"{option}: {e.Message}" : $"{option} {input}: {e.Message}", e);
         }
+    }
+
+    /// <summary>
+    /// Two cameras: the environment camera's frames into the map (fixed pose, rig.json's
+    /// environment_camera), the scene camera's frames tracked for the rendering pose, in time order
+    /// (an environment frame before a scene frame of the same time).
+    /// </summary>
+    private int ExecuteTwoCameras(ParseResult parse, string envInput, CancellationToken token)
+    {
+        string input = parse.GetValue(_input)!;
+        string rigPath = parse.GetValue(_rig)!;
+        using var camera = Inputs.Load("--camera", parse.GetValue(_camera)!, CameraModel.Load);
+        var rig = Inputs.Load("--rig", rigPath, Rig.Load);
+        var environment = rig.EnvironmentCamera
+            ?? throw new UserErrorException($"--rig {rigPath}: has no environment_camera; run calibrate rig-camera on the environment camera's frames first");
+        string? envCameraPath = parse.GetValue(_envCamera)
+            ?? (environment.CameraModel.Length > 0 ? Path.Combine(Path.GetDirectoryName(Path.GetFullPath(rigPath))!, environment.CameraModel) : null);
+        Inputs.Require(envCameraPath is not null, $"--env-camera: not given, and --rig {rigPath}'s environment_camera names no camera_model");
+        using var envCamera = Inputs.Load("--env-camera", envCameraPath!, CameraModel.Load);
+        double maxAge = Inputs.Given(parse, _maxEnvAge) ?? 0.5;
+        Inputs.Require(maxAge > 0, $"--max-env-age-s {Inputs.F(maxAge)}: must be > 0 seconds");
+        Inputs.Require(parse.GetValue(_exposures) is null && Inputs.Given(parse, _exposure) is null && parse.GetValue(_autoExposure) is null,
+                       "--exposure-cycle, --exposure-s, --auto-exposure: not with --env-input (two cameras read recorded or free-running sources)");
+        int? maxFrames = Inputs.Given(parse, _maxFrames);
+        Inputs.Require(maxFrames is null or > 0, $"--max-frames {maxFrames}: must be > 0");
+        string? responsePath = parse.GetValue(_response) is string rp ? Inputs.ResponseArgument("--response", rp, keywords: false) : null;
+
+        using var scene = OpenSource(input, new SourceOptions { StudioCamera = camera, StudioRig = rig });
+        using var env = OpenSource(envInput, new SourceOptions { StudioCamera = envCamera, StudioRig = rig }, "--env-input");
+        var options = new ProbeOptions { Response = env.Response ?? Response.Srgb, ResponsePath = responsePath, Threads = 0 };
+        if (Inputs.Given(parse, _height) is int height)
+        {
+            Inputs.Require(height >= 2, $"--height {height}: must be at least 2 rows");
+            options = options with { EnvHeight = height };
+        }
+        if (Inputs.Given(parse, _halfLife) is double halfLife)
+        {
+            Inputs.Require(halfLife > 0, $"--half-life {Inputs.F(halfLife)}: must be > 0 frames");
+            options = options with { HalfLifeFrames = halfLife };
+        }
+        using var probe = Inputs.Native("probe (--env-camera, --rig's environment_camera, --height, --half-life)",
+                                        () => Probe.CreateFixedCamera(envCamera, rig, environment.Pose, options));
+        using var tracker = Inputs.Native("scene camera (--camera, --rig)",
+                                          () => SceneCamera.Create(camera, rig, options with { Response = scene.Response ?? Response.Srgb }));
+
+        string outDir = Path.GetFullPath(parse.GetValue(_out)!);
+        Directory.CreateDirectory(outDir);
+        string jsonl = Path.Combine(outDir, "frames.jsonl"), sceneJsonl = Path.Combine(outDir, "scene.jsonl");
+        File.Delete(jsonl); // the native writer appends
+        var states = new Dictionary<string, int>();
+        var envMs = new List<double>();
+        var sceneMs = new List<double>();
+        var ages = new List<double>();
+        int envFrames = 0, sceneFrames = 0, sceneTracked = 0, stale = 0;
+        var watch = Stopwatch.StartNew();
+        using (var sceneOut = new StreamWriter(sceneJsonl))
+        {
+            NativeImage? Read(FrameSource source, string option, string spec, int n, out FrameInfo info)
+            {
+                try
+                {
+                    return source.Read(out info);
+                }
+                catch (ProbeToolException e) when (e is not ProbeToolInternalException)
+                {
+                    throw new UserErrorException($"{option} {spec}: frame {n}: {e.Message}", e);
+                }
+            }
+            NativeImage? envFrame = Read(env, "--env-input", envInput, 0, out var envInfo);
+            NativeImage? sceneFrame = Read(scene, "--input", input, 0, out var sceneInfo);
+            try
+            {
+                ProgressDisplay.Run("probe (two cameras)", progress =>
+                {
+                    while ((envFrame is not null || sceneFrame is not null) && (maxFrames is null || sceneFrames < maxFrames) &&
+                           !token.IsCancellationRequested)
+                    {
+                        if (envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS))
+                        {
+                            ProbeResult r;
+                            using (envFrame)
+                                r = Inputs.Native($"--env-input {envInput}: frame {envFrames}",
+                                                  () => probe.Process(envFrame, envInfo.TimestampS, envInfo.ExposureS, envInfo.Gain));
+                            Inputs.Native($"--out {outDir}", () => { probe.AppendFrameJsonl(jsonl, envInfo.Index); return 0; });
+                            states[r.StateName] = states.GetValueOrDefault(r.StateName) + 1;
+                            envMs.Add(r.Timings.TotalMs);
+                            envFrames++;
+                            envFrame = Read(env, "--env-input", envInput, envFrames, out envInfo);
+                            continue;
+                        }
+                        SceneFrame f;
+                        using (sceneFrame)
+                            f = Inputs.Native($"--input {input}: frame {sceneFrames}", () => tracker.Process(sceneFrame!, sceneInfo.TimestampS, probe, maxAge));
+                        sceneOut.WriteLine(System.Text.Json.JsonSerializer.Serialize(new
+                        {
+                            index = sceneInfo.Index,
+                            timestamp_s = sceneInfo.TimestampS,
+                            pose_valid = f.PoseValid,
+                            R_cm = f.PoseValid ? f.Pose.Rotation : null,
+                            t_cm_m = f.PoseValid ? f.Pose.Translation : null,
+                            hamming = f.Hamming,
+                            environment_index = f.Match.EnvironmentIndex,
+                            environment_age_s = f.Match.HasMap ? f.Match.AgeS : (double?)null,
+                            stale = f.Match.Stale,
+                            track_ms = f.TrackMs,
+                        }));
+                        sceneTracked += f.PoseValid ? 1 : 0;
+                        stale += f.Match.Stale ? 1 : 0;
+                        if (f.Match.HasMap)
+                            ages.Add(f.Match.AgeS);
+                        sceneMs.Add(f.TrackMs);
+                        sceneFrames++;
+                        double fraction = maxFrames is int t && t > 0 ? (double)sceneFrames / t
+                                        : scene.FrameCount is long c && c > 0 ? (double)sceneFrames / c : 0;
+                        progress.Report((fraction, f.PoseValid ? "tracking" : "tag not found"));
+                        sceneFrame = Read(scene, "--input", input, sceneFrames, out sceneInfo);
+                    }
+                });
+            }
+            finally
+            {
+                envFrame?.Dispose();
+                sceneFrame?.Dispose();
+            }
+        }
+        watch.Stop();
+        Inputs.Require(envFrames > 0, $"--env-input {envInput}: no frames");
+        Inputs.Require(sceneFrames > 0, $"--input {input}: no frames");
+
+        using (var map = probe.Environment())
+            Inputs.Native($"--out {outDir}", () => { map.Save(Path.Combine(outDir, "env.exr")); return 0; });
+        float[] weights;
+        using (var conf = probe.Confidence())
+        {
+            Inputs.Native($"--out {outDir}", () => { conf.Save(Path.Combine(outDir, "confidence.exr")); return 0; });
+            weights = conf.ReadFloats();
+        }
+        string lightingJson = Path.Combine(outDir, "lighting.json");
+        var lighting = probe.Lighting();
+        if (lighting is not null)
+            Inputs.Native($"--out {outDir}", () => { probe.WriteLightingJson(lightingJson); return 0; });
+        else if (File.Exists(lightingJson))
+            File.Delete(lightingJson);
+
+        static double Median(List<double> v) => v.Count == 0 ? 0 : v.Order().ElementAt(v.Count / 2);
+        double covered = weights.Count(w => w > 0) / (double)Math.Max(1, weights.Length);
+        Console.WriteLine($"env camera:  {envInput} ({envFrames} frames at the rig's environment_camera pose); states: " +
+                          string.Join(", ", states.OrderByDescending(kv => kv.Value).Select(kv => $"{kv.Key} {kv.Value}")));
+        Console.WriteLine($"scene:       {input} ({sceneFrames} frames, {sceneTracked} with the tag's pose; the map {Inputs.F(Median(ages), "0.000")} s old " +
+                          $"at the median, {stale} stale over {Inputs.F(maxAge)} s or before the first environment frame)");
+        Console.WriteLine($"outputs:     {Path.Combine(outDir, "env.exr")}, confidence.exr, frames.jsonl (environment frames), scene.jsonl (scene poses)" +
+                          (lighting is not null ? ", lighting.json" : " (no lighting.json: no environment frame went into the map)"));
+        if (lighting is not null && lighting.Lights.Count > 0)
+        {
+            var top = lighting.Lights[0];
+            Console.WriteLine($"lights:      {lighting.Lights.Count}; brightest id {top.Id}, direction {Inputs.Direction(top.Direction)}");
+        }
+        Console.WriteLine($"probe: two cameras, {envFrames} environment frames ({Inputs.F(Median(envMs), "0.0")} ms median), {sceneFrames} scene frames " +
+                          $"({Inputs.F(Median(sceneMs), "0.0")} ms median), map coverage {Inputs.F(100 * covered, "0.0")} %, {Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");
+        return token.IsCancellationRequested ? ExitCodes.Cancelled : ExitCodes.Ok;
     }
 }

@@ -67,13 +67,20 @@ internal sealed class SimulateCommand : ICliCommand
         AllowMultipleArgumentsPerToken = false,
     };
 
+    private readonly Option<bool> _envCamera = new("--env-camera")
+    {
+        Description = "Two cameras: also film the studio's environment camera, fixed near the ball (a 640x480 webcam, 60 deg, 0.30 m from it, " +
+                      "seeing ball and tag; 15 fps from 0.013 s on the scene's clock), into OUT/env/ (frames, frames.json, camera.cameramodel), " +
+                      "its true pose into truth/env_camera.json. Then: calibrate rig-camera --input OUT/env, probe --env-input OUT/env.",
+    };
+
     public Command Build()
     {
         var command = new Command("simulate", "Render a synthetic sequence of the rig under an HDRI, with its ground truth.");
         foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
                                             _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable,
                                             _ideal, _support, _supportRadius, _cameraBody, _vignetting, _chromatic, _whiteBalance,
-                                            _motionBlur, _jpegQuality, _rig, _pointLight,
+                                            _motionBlur, _jpegQuality, _rig, _pointLight, _envCamera,
                                             _board, _views })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
@@ -189,8 +196,11 @@ internal sealed class SimulateCommand : ICliCommand
             Inputs.Native("sequence (--frames, --exposure-s, --orbit-*, --jpeg-quality, --out)",
                           () => { studio.WriteSequence(seq, outDir, progress, token); return 0; }));
         watch.Stop();
+        int envFrames = parse.GetValue(_envCamera) ? SimulateEnvironmentCamera(studioOptions, seq, outDir, token) : 0;
 
         Console.WriteLine($"frames:      {seq.FrameCount} ({width}x{height}, {cameraDesc.LensModel}, h-fov {Inputs.F(fov, "0.##")} deg)");
+        if (envFrames > 0)
+            Console.WriteLine($"env camera:  {envFrames} frames in {Path.Combine(outDir, "env")} (its true pose: truth/env_camera.json)");
         Console.WriteLine($"hdri:        {hdri}");
         Console.WriteLine($"world:       {(ideal ? "ideal, " : "")}table in the mirror {OnOff(studioOptions.MirrorReflectsTable)}, support {studioOptions.Support.ToString().ToLowerInvariant()}, " +
                           $"camera body {OnOff(studioOptions.CameraBody)}, vignetting {Inputs.F(studioOptions.Vignetting)}, chromatic aberration {Inputs.F(studioOptions.ChromaticAberration)}, " +
@@ -203,6 +213,19 @@ internal sealed class SimulateCommand : ICliCommand
                           $"({Inputs.F(watch.Elapsed.TotalSeconds, "0.00")} s total, studio setup {Inputs.F(createWatch.Elapsed.TotalMilliseconds, "0")} ms)");
         Console.WriteLine($"output:      {outDir}");
         return ExitCodes.Ok;
+    }
+
+    /// <summary>The studio's default environment camera beside the sequence; the number of its frames.</summary>
+    private static int SimulateEnvironmentCamera(StudioOptions studioOptions, SequenceOptions seq, string outDir, CancellationToken token)
+    {
+        var (envCamera, envOptions) = Inputs.Native("--env-camera", () => Studio.DefaultEnvironmentCamera(studioOptions.Rig ?? new Rig()));
+        using (envCamera)
+        {
+            using var envStudio = Inputs.Native("--env-camera: studio", () => Studio.Create(studioOptions, envCamera));
+            ProgressDisplay.Run("simulate env camera", progress =>
+                Inputs.Native("--env-camera (--out)", () => { envStudio.WriteEnvironmentCamera(envOptions, seq, outDir, progress, token); return 0; }));
+        }
+        return Directory.GetFiles(Path.Combine(outDir, "env"), "frame_*").Length;
     }
 
     private static string OnOff(bool on) => on ? "on" : "off";

@@ -65,8 +65,45 @@ internal struct PtEnvironmentCameraOptions
     public int frame_count;
 }
 
+/// <summary>pt_scene_frame (256 bytes).</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal struct PtSceneFrame
+{
+    public uint struct_size;
+    public int pose_valid;
+    public int hamming;
+    public PtPose pose;
+    public PtPose pose_raw;
+    public double track_ms;
+    public PtSceneMatch match;
+}
+
+/// <summary>Owns one <c>pt_scene_camera*</c>; releasing calls <c>pt_scene_camera_destroy</c>.</summary>
+internal sealed class SceneCameraHandle : SafeHandle
+{
+    public SceneCameraHandle() : base(IntPtr.Zero, ownsHandle: true) { }
+
+    public override bool IsInvalid => handle == IntPtr.Zero;
+
+    protected override bool ReleaseHandle()
+    {
+        NativeMethods.pt_scene_camera_destroy(handle);
+        return true;
+    }
+}
+
 internal static unsafe partial class NativeMethods
 {
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_scene_camera_create(CameraHandle camera, PtRig* rig, PtProbeOptions* options, out SceneCameraHandle scene);
+
+    [LibraryImport(LibraryName)]
+    public static partial void pt_scene_camera_destroy(nint scene);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_scene_camera_process(SceneCameraHandle scene, ImageHandle frame, double timestamp_s, ProbeHandle environment_probe,
+                                                          double max_age_s, PtSceneFrame* frame_out);
+
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
     public static partial PtStatus pt_rig_load_environment_camera(string path, PtEnvironmentCamera* camera);
 

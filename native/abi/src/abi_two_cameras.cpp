@@ -5,7 +5,25 @@
 #include "calibration/rig_camera.hpp"
 #include "probe/two_camera.hpp"
 
+struct pt_scene_camera { pt::SceneCamera scene; };
+
 namespace {
+
+pt_scene_match scene_match_of(const pt::SceneMatch& m) {
+    pt_scene_match r{};
+    r.struct_size = sizeof r;
+    r.has_map = m.has_map;
+    r.environment_index = m.environment_index;
+    r.environment_timestamp_s = m.environment_timestamp_s;
+    r.age_s = m.age_s;
+    r.stale = m.stale;
+    return r;
+}
+
+void check_match_arguments(double scene_timestamp_s, double max_age_s) {
+    if (!std::isfinite(scene_timestamp_s)) pt::fail(pt::Status::InvalidArgument, "scene_timestamp_s: not finite");
+    if (!(max_age_s > 0)) pt::fail(pt::Status::InvalidArgument, "max_age_s: must be > 0 seconds");
+}
 
 pt_environment_camera environment_camera_of(const pt::Rig::EnvironmentCamera& e) {
     pt_environment_camera out{};
@@ -78,16 +96,40 @@ PT_API pt_status pt_probe_match_scene_frame(const pt_probe* environment_probe, d
     return guarded([&] {
         need(environment_probe, "environment_probe");
         need_struct(out, "out");
-        if (!std::isfinite(scene_timestamp_s)) pt::fail(pt::Status::InvalidArgument, "scene_timestamp_s: not finite");
-        if (!(max_age_s > 0)) pt::fail(pt::Status::InvalidArgument, "max_age_s: must be > 0 seconds");
-        const pt::SceneMatch m = pt::match_scene_frame(environment_probe->probe, scene_timestamp_s, max_age_s);
-        pt_scene_match r{};
+        check_match_arguments(scene_timestamp_s, max_age_s);
+        write_struct(scene_match_of(pt::match_scene_frame(environment_probe->probe, scene_timestamp_s, max_age_s)), out, "out");
+    });
+}
+
+PT_API pt_status pt_scene_camera_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options,
+                                        pt_scene_camera** out) {
+    return guarded([&] {
+        need(camera, "camera");
+        need_struct(rig, "rig");
+        need(out, "out");
+        *out = new pt_scene_camera{pt::SceneCamera(camera->model, to_rig(read_struct(rig, pt_rig_defaults)), to_probe_options(options))};
+    });
+}
+
+PT_API void pt_scene_camera_destroy(pt_scene_camera* scene) { delete scene; }
+
+PT_API pt_status pt_scene_camera_process(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
+                                         const pt_probe* environment_probe, double max_age_s, pt_scene_frame* out) {
+    return guarded([&] {
+        need(scene, "scene");
+        need(frame, "frame");
+        need(environment_probe, "environment_probe");
+        need_struct(out, "out");
+        check_match_arguments(timestamp_s, max_age_s);
+        const pt::SceneFrame f = scene->scene.process(frame->mat, timestamp_s, environment_probe->probe, max_age_s);
+        pt_scene_frame r{};
         r.struct_size = sizeof r;
-        r.has_map = m.has_map;
-        r.environment_index = m.environment_index;
-        r.environment_timestamp_s = m.environment_timestamp_s;
-        r.age_s = m.age_s;
-        r.stale = m.stale;
+        r.pose_valid = f.pose_valid;
+        r.hamming = f.hamming;
+        from_pose(f.pose, &r.pose);
+        from_pose(f.pose_raw, &r.pose_raw);
+        r.track_ms = f.track_ms;
+        r.match = scene_match_of(f.match);
         write_struct(r, out, "out");
     });
 }

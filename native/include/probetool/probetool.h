@@ -1456,6 +1456,26 @@ typedef struct pt_scene_match {
 PT_API pt_status pt_probe_match_scene_frame(const pt_probe* environment_probe, double scene_timestamp_s, double max_age_s,
                                             pt_scene_match* out);
 
+/* The scene camera: tracks the rig's tag (smoothed pose for rendering) and matches each frame
+ * to the environment probe (pt_probe_match_scene_frame's rule). It never unwraps. */
+typedef struct pt_scene_camera pt_scene_camera;
+typedef struct pt_scene_frame {
+    uint32_t struct_size;
+    int32_t pose_valid;            /* the tag was found */
+    int32_t hamming;               /* bits corrected (> 0: partly hidden) */
+    pt_pose pose;                  /* smoothed T_cm, for rendering */
+    pt_pose pose_raw;              /* unsmoothed, for measuring */
+    double track_ms;
+    pt_scene_match match;
+} pt_scene_frame;
+/* `camera` and `rig` are copied; `options` may be NULL (its response is the frames'). */
+PT_API pt_status pt_scene_camera_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* options,
+                                        pt_scene_camera** out);
+PT_API void pt_scene_camera_destroy(pt_scene_camera* scene);
+/* One scene frame (8-bit RGB of the camera's size) at `timestamp_s`, matched to `environment_probe`. */
+PT_API pt_status pt_scene_camera_process(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
+                                         const pt_probe* environment_probe, double max_age_s, pt_scene_frame* out);
+
 /* `calibrate rig-camera`: the environment camera's pose in M from its own frames of the tag
  * (one Ceres problem over the one pose, every frame's corners; frames that disagree are refused). */
 typedef struct pt_calibrate_rig_camera_options {

@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "marker/marker.hpp"
 
+#include <chrono>
 #include <limits>
 
 namespace pt {
@@ -43,6 +44,34 @@ SceneMatch match_scene_frame(const Probe& environment_probe, double t, double ma
     m.age_s = t - good.timestamp_s;
     m.stale = m.age_s > max_age_s;
     return m;
+}
+
+SceneCamera::SceneCamera(const CameraModel& camera, const Rig& rig, const ProbeOptions& options) : camera_(camera) {
+    MarkerOptions mo;
+    mo.response = options.response;  // the edge refinement linearises the frame
+    tracker_ = std::make_unique<MarkerTracker>(camera_, rig, mo);
+}
+
+SceneCamera::~SceneCamera() = default;
+SceneCamera::SceneCamera(SceneCamera&&) noexcept = default;
+
+SceneFrame SceneCamera::process(const cv::Mat& rgb, double t, const Probe& environment_probe, double max_age_s) {
+    if (rgb.cols != camera_.width() || rgb.rows != camera_.height())
+        fail(Status::InvalidArgument, "scene frame: " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) +
+                                          " does not match the scene camera's " + std::to_string(camera_.width()) + "x" +
+                                          std::to_string(camera_.height()));
+    SceneFrame f;
+    const auto t0 = std::chrono::steady_clock::now();
+    const MarkerObservation o = tracker_->track(rgb);
+    f.track_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    f.pose_valid = o.found;
+    if (o.found) {
+        f.pose = o.pose;
+        f.pose_raw = o.pose_raw;
+        f.hamming = o.hamming;
+    }
+    f.match = match_scene_frame(environment_probe, t, max_age_s);
+    return f;
 }
 
 std::vector<std::pair<int, int64_t>> two_camera_order(const std::vector<double>& scene, const std::vector<double>& env) {

@@ -14,6 +14,8 @@
 
 namespace pt {
 
+class MarkerTracker;
+
 // A marker stage for a camera that does not move: the tag is not searched; every frame reads
 // `T_cm` with the tag's corners where that pose projects them (so the probe's corner checks
 // hold while the tag is in the camera's view, even when it is covered in the frame).
@@ -35,6 +37,32 @@ struct SceneMatch {
 // The match of a scene frame at `scene_timestamp_s` against the environment probe's state
 // (the newest frame that went into its map).
 SceneMatch match_scene_frame(const Probe& environment_probe, double scene_timestamp_s, double max_age_s);
+
+// A scene camera frame: the tag's pose for rendering and the environment frame it renders with.
+struct SceneFrame {
+    bool pose_valid = false;  // the tag was found (hamming may be > 0: partly hidden)
+    Pose pose;                // smoothed, for rendering
+    Pose pose_raw;            // unsmoothed, for measuring
+    int hamming = 0;
+    double track_ms = 0;
+    SceneMatch match;
+};
+
+// The scene camera: tracks the rig's tag (the marker stage's tracker, its smoothing on) and
+// matches each frame to the environment probe. It never unwraps: the map is the environment
+// camera's, so the ball may be out of its view or covered.
+class SceneCamera {
+public:
+    SceneCamera(const CameraModel& camera, const Rig& rig, const ProbeOptions& options);
+    ~SceneCamera();
+    SceneCamera(SceneCamera&&) noexcept;
+    SceneFrame process(const cv::Mat& rgb, double timestamp_s, const Probe& environment_probe, double max_age_s);
+    const CameraModel& camera() const { return camera_; }
+
+private:
+    CameraModel camera_;
+    std::unique_ptr<MarkerTracker> tracker_;
+};
 
 // The processing order of two recorded streams by the rule above: (0 scene | 1 environment,
 // index) pairs; ties put the environment frame first.
