@@ -206,7 +206,22 @@ public sealed class LightProbe : IDisposable
     /// </summary>
     /// <exception cref="NotFoundException">No such device, folder, file or HDRI.</exception>
     /// <exception cref="ProbeToolArgumentException">An option is out of range (the message names it).</exception>
-    public static unsafe LightProbe Open(string source, CameraModel camera, Rig rig, LightProbeOptions? options = null)
+    public static LightProbe Open(string source, CameraModel camera, Rig rig, LightProbeOptions? options = null) =>
+        OpenCore(source, camera, rig, null, options);
+
+    /// <summary>
+    /// Two cameras: as <see cref="Open"/>, for the environment camera fixed near the ball at
+    /// <paramref name="cameraPose"/> (T_cm, <see cref="Rig.EnvironmentCamera"/>'s from <c>calibrate
+    /// rig-camera</c>): every frame of <paramref name="source"/> is unwrapped at that pose, the tag is not
+    /// searched, so the map keeps updating whatever the scene camera sees. The scene camera's frames go
+    /// through a <see cref="SceneCamera"/> (<see cref="SceneCamera.Process(NativeImage, double, LightProbe, double)"/>)
+    /// for their rendering pose and the map they render with.
+    /// </summary>
+    /// <exception cref="ProbeToolArgumentException">The tag's place is outside the camera's image, or an option is out of range.</exception>
+    public static LightProbe OpenFixedCamera(string source, CameraModel camera, Rig rig, Pose cameraPose, LightProbeOptions? options = null) =>
+        OpenCore(source, camera, rig, cameraPose, options);
+
+    private static unsafe LightProbe OpenCore(string source, CameraModel camera, Rig rig, Pose? fixedPose, LightProbeOptions? options)
     {
         ArgumentNullException.ThrowIfNull(source);
         options ??= new LightProbeOptions();
@@ -226,7 +241,14 @@ public sealed class LightProbe : IDisposable
                 studioCamera.DangerousAddRef(ref added);
                 so.studio_camera = studioCamera.DangerousGetHandle();
             }
-            Status.Check(NativeMethods.pt_live_probe_open(source, &so, camera.Handle, &r, &p, &l, out var h));
+            LiveProbeHandle h;
+            if (fixedPose is Pose pose)
+            {
+                var T = pose.ToNative();
+                Status.Check(NativeMethods.pt_live_probe_open_fixed_camera(source, &so, camera.Handle, &r, &T, &p, &l, out h));
+            }
+            else
+                Status.Check(NativeMethods.pt_live_probe_open(source, &so, camera.Handle, &r, &p, &l, out h));
             return new LightProbe(h, pushMode: false, source);
         }
         finally
@@ -347,7 +369,7 @@ public sealed class LightProbe : IDisposable
         _handle.Dispose();
     }
 
-    private LiveProbeHandle Handle
+    internal LiveProbeHandle Handle
     {
         get
         {

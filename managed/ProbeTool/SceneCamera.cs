@@ -48,6 +48,25 @@ public sealed class SceneCamera : IDisposable
         ObjectDisposedException.ThrowIf(_handle.IsClosed, this);
         var f = new PtSceneFrame { struct_size = (uint)sizeof(PtSceneFrame) };
         Status.Check(NativeMethods.pt_scene_camera_process(_handle, frame.Handle, timestampS, environmentProbe.Handle, maxAgeS, &f));
+        return FromNative(f);
+    }
+
+    /// <summary>
+    /// One scene frame matched to a live probe of the environment camera (<see cref="LightProbe.OpenFixedCamera"/>):
+    /// its newest snapshot's map (the latest rule; <see cref="SceneMatch.AgeS"/> is negative when that frame is newer).
+    /// </summary>
+    public unsafe SceneFrame Process(NativeImage frame, double timestampS, LightProbe environmentProbe, double maxAgeS = 0.5)
+    {
+        ArgumentNullException.ThrowIfNull(frame);
+        ArgumentNullException.ThrowIfNull(environmentProbe);
+        ObjectDisposedException.ThrowIf(_handle.IsClosed, this);
+        var f = new PtSceneFrame { struct_size = (uint)sizeof(PtSceneFrame) };
+        Status.Check(NativeMethods.pt_scene_camera_process_live(_handle, frame.Handle, timestampS, environmentProbe.Handle, maxAgeS, &f));
+        return FromNative(f);
+    }
+
+    private static SceneFrame FromNative(in PtSceneFrame f)
+    {
         var m = f.match;
         return new SceneFrame(f.pose_valid != 0, Pose.FromNative(in f.pose), Pose.FromNative(in f.pose_raw), f.hamming, f.track_ms,
                               new SceneMatch(m.has_map != 0, m.environment_index, m.environment_timestamp_s, m.age_s, m.stale != 0));

@@ -101,6 +101,15 @@ internal static unsafe partial class NativeMethods
     public static partial void pt_scene_camera_destroy(nint scene);
 
     [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_scene_camera_process_live(SceneCameraHandle scene, ImageHandle frame, double timestamp_s,
+                                                               LiveProbeHandle environment_probe, double max_age_s, PtSceneFrame* frame_out);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_live_probe_open_fixed_camera(string spec, PtSourceOptions* source_options, CameraHandle camera, PtRig* rig,
+                                                                  PtPose* T_cm, PtProbeOptions* probe_options, PtLiveOptions* live_options,
+                                                                  out LiveProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
     public static partial PtStatus pt_scene_camera_process(SceneCameraHandle scene, ImageHandle frame, double timestamp_s, ProbeHandle environment_probe,
                                                           double max_age_s, PtSceneFrame* frame_out);
 

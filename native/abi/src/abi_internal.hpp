@@ -459,6 +459,25 @@ pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
     return l;
 }
 
+// pt_live_probe_open's work, for a fixed camera at `fixed_pose` too (two cameras; NULL: the tag
+// tracked). `out` is checked here; the caller stores the result in it.
+pt_live_probe* open_live_probe(const char* spec, const pt_source_options* source_options, const pt_camera* camera, const pt_rig* rig,
+                               const pt_probe_options* probe_options, const pt_live_options* live_options, const pt_pose* fixed_pose,
+                               pt_live_probe** out) {
+    need(camera, "camera");
+    need_struct(rig, "rig");
+    need(out, "out");
+    bool response_given = false;
+    const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
+    pt::LiveProbeOptions l = to_live_options(live_options);
+    if (fixed_pose) l.fixed_camera_pose = to_pose(fixed_pose);
+    const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+    auto source = open_source_spec(spec, source_options, camera, nullptr);
+    auto handle = std::make_unique<pt_live_probe>();
+    handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
+    return handle.release();
+}
+
 const pt::LiveSnapshot& snapshot_of(const pt_snapshot* snapshot) {
     need(snapshot, "snapshot");
     return *snapshot->s;

@@ -21,19 +21,7 @@ PT_API void pt_live_options_defaults(pt_live_options* o) {
 PT_API pt_status pt_live_probe_open(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
                                     const pt_rig* rig, const pt_probe_options* probe_options,
                                     const pt_live_options* live_options, pt_live_probe** out) {
-    return guarded([&] {
-        need(camera, "camera");
-        need_struct(rig, "rig");
-        need(out, "out");
-        bool response_given = false;
-        const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
-        const pt::LiveProbeOptions l = to_live_options(live_options);
-        const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
-        auto source = open_source_spec(spec, source_options, camera, nullptr);
-        auto handle = std::make_unique<pt_live_probe>();
-        handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
-        *out = handle.release();
-    });
+    return guarded([&] { *out = open_live_probe(spec, source_options, camera, rig, probe_options, live_options, nullptr, out); });
 }
 
 PT_API pt_status pt_live_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* probe_options,

@@ -20,6 +20,18 @@ pt_scene_match scene_match_of(const pt::SceneMatch& m) {
     return r;
 }
 
+pt_scene_frame scene_frame_of(const pt::SceneFrame& f) {
+    pt_scene_frame r{};
+    r.struct_size = sizeof r;
+    r.pose_valid = f.pose_valid;
+    r.hamming = f.hamming;
+    from_pose(f.pose, &r.pose);
+    from_pose(f.pose_raw, &r.pose_raw);
+    r.track_ms = f.track_ms;
+    r.match = scene_match_of(f.match);
+    return r;
+}
+
 void check_match_arguments(double scene_timestamp_s, double max_age_s) {
     if (!std::isfinite(scene_timestamp_s)) pt::fail(pt::Status::InvalidArgument, "scene_timestamp_s: not finite");
     if (!(max_age_s > 0)) pt::fail(pt::Status::InvalidArgument, "max_age_s: must be > 0 seconds");
@@ -121,16 +133,29 @@ PT_API pt_status pt_scene_camera_process(pt_scene_camera* scene, const pt_image*
         need(environment_probe, "environment_probe");
         need_struct(out, "out");
         check_match_arguments(timestamp_s, max_age_s);
-        const pt::SceneFrame f = scene->scene.process(frame->mat, timestamp_s, environment_probe->probe, max_age_s);
-        pt_scene_frame r{};
-        r.struct_size = sizeof r;
-        r.pose_valid = f.pose_valid;
-        r.hamming = f.hamming;
-        from_pose(f.pose, &r.pose);
-        from_pose(f.pose_raw, &r.pose_raw);
-        r.track_ms = f.track_ms;
-        r.match = scene_match_of(f.match);
-        write_struct(r, out, "out");
+        write_struct(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, environment_probe->probe, max_age_s)), out, "out");
+    });
+}
+
+PT_API pt_status pt_scene_camera_process_live(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
+                                              const pt_live_probe* environment_probe, double max_age_s, pt_scene_frame* out) {
+    return guarded([&] {
+        need(scene, "scene");
+        need(frame, "frame");
+        need(environment_probe, "environment_probe");
+        need_struct(out, "out");
+        check_match_arguments(timestamp_s, max_age_s);
+        const std::shared_ptr<const pt::LiveSnapshot> newest = environment_probe->live->latest();
+        write_struct(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, newest.get(), max_age_s)), out, "out");
+    });
+}
+
+PT_API pt_status pt_live_probe_open_fixed_camera(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
+                                                 const pt_rig* rig, const pt_pose* T_cm, const pt_probe_options* probe_options,
+                                                 const pt_live_options* live_options, pt_live_probe** out) {
+    return guarded([&] {
+        need(T_cm, "T_cm");
+        *out = open_live_probe(spec, source_options, camera, rig, probe_options, live_options, T_cm, out);
     });
 }
 

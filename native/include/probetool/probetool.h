@@ -1476,6 +1476,16 @@ PT_API void pt_scene_camera_destroy(pt_scene_camera* scene);
 PT_API pt_status pt_scene_camera_process(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
                                          const pt_probe* environment_probe, double max_age_s, pt_scene_frame* out);
 
+/* The scene frame matched to a live probe of the environment camera (pt_live_probe_open_fixed_camera):
+ * its newest snapshot's map (the latest rule; age_s < 0 when that frame is newer than the scene frame). */
+PT_API pt_status pt_scene_camera_process_live(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
+                                              const pt_live_probe* environment_probe, double max_age_s, pt_scene_frame* out);
+/* As pt_live_probe_open, for a fixed camera at `T_cm` (the environment camera): the worker reads
+ * `spec` and unwraps every frame at that pose (pt_probe_create_fixed_camera). */
+PT_API pt_status pt_live_probe_open_fixed_camera(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
+                                                 const pt_rig* rig, const pt_pose* T_cm, const pt_probe_options* probe_options,
+                                                 const pt_live_options* live_options, pt_live_probe** out);
+
 /* `calibrate rig-camera`: the environment camera's pose in M from its own frames of the tag
  * (one Ceres problem over the one pose, every frame's corners; frames that disagree are refused). */
 typedef struct pt_calibrate_rig_camera_options {

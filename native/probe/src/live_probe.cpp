@@ -1,4 +1,5 @@
 #include "probe/live_probe.hpp"
+#include "probe/two_camera.hpp"
 #include "core/error.hpp"
 #include "core/atomic_file.hpp"
 
@@ -17,6 +18,11 @@ std::string format(const char* fmt, double a, double b = 0, double c = 0) {
     char buf[256];
     std::snprintf(buf, sizeof buf, fmt, a, b, c);
     return buf;
+}
+
+// The live probe's Probe: a fixed camera's (two cameras) or the tag-tracking one.
+Probe live_probe_of(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live) {
+    return live.fixed_camera_pose ? make_fixed_camera_probe(camera, rig, *live.fixed_camera_pose, probe) : Probe(camera, rig, probe);
 }
 
 ProbeOptions validated(const ProbeOptions& o) {
@@ -144,7 +150,7 @@ double clipped_fraction(const WorldAccumulator& accumulator) {
 }
 
 LiveProbe::LiveProbe(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live)
-    : probe_(camera, rig, validated(probe)), options_(live) {
+    : probe_(live_probe_of(camera, rig, validated(probe), live)), options_(live) {
     options_.validate();
     start(probe.env_height);
 }
@@ -160,7 +166,7 @@ ProbeOptions with_source_response(ProbeOptions probe, const FrameSource& source,
 LiveProbe::LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& camera, const Rig& rig, ProbeOptions probe,
                      const LiveProbeOptions& live, bool response_given)
     : source_(std::move(source)),
-      probe_(camera, rig, validated(with_source_response(probe, *source_, live, response_given))),
+      probe_(live_probe_of(camera, rig, validated(with_source_response(probe, *source_, live, response_given)), live)),
       options_(live) {
     options_.validate();
     threaded_ = dynamic_cast<ThreadedSource*>(source_.get());

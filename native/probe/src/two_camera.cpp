@@ -56,6 +56,18 @@ SceneCamera::~SceneCamera() = default;
 SceneCamera::SceneCamera(SceneCamera&&) noexcept = default;
 
 SceneFrame SceneCamera::process(const cv::Mat& rgb, double t, const Probe& environment_probe, double max_age_s) {
+    SceneFrame f = track(rgb);
+    f.match = match_scene_frame(environment_probe, t, max_age_s);
+    return f;
+}
+
+SceneFrame SceneCamera::process(const cv::Mat& rgb, double t, const LiveSnapshot* environment, double max_age_s) {
+    SceneFrame f = track(rgb);
+    f.match = match_scene_frame(environment, t, max_age_s);
+    return f;
+}
+
+SceneFrame SceneCamera::track(const cv::Mat& rgb) {
     if (rgb.cols != camera_.width() || rgb.rows != camera_.height())
         fail(Status::InvalidArgument, "scene frame: " + std::to_string(rgb.cols) + "x" + std::to_string(rgb.rows) +
                                           " does not match the scene camera's " + std::to_string(camera_.width()) + "x" +
@@ -70,8 +82,24 @@ SceneFrame SceneCamera::process(const cv::Mat& rgb, double t, const Probe& envir
         f.pose_raw = o.pose_raw;
         f.hamming = o.hamming;
     }
-    f.match = match_scene_frame(environment_probe, t, max_age_s);
     return f;
+}
+
+SceneMatch match_scene_frame(const LiveSnapshot* environment, double t, double max_age_s) {
+    require(max_age_s > 0, "max_age_s: must be > 0");
+    SceneMatch m;
+    m.has_map = environment && environment->has_map && environment->result.age_frames >= 0;
+    if (!m.has_map) {
+        m.stale = true;
+        return m;
+    }
+    // The newest snapshot's frame, and how far back the last frame that went into the map was.
+    const ProbeResult& r = environment->result;
+    m.environment_index = r.index - r.age_frames;
+    m.environment_timestamp_s = r.timestamp_s - r.age_s;
+    m.age_s = t - m.environment_timestamp_s;
+    m.stale = m.age_s > max_age_s;
+    return m;
 }
 
 std::vector<std::pair<int, int64_t>> two_camera_order(const std::vector<double>& scene, const std::vector<double>& env) {

@@ -18,6 +18,7 @@
 #include <condition_variable>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -33,6 +34,9 @@ struct LiveProbeOptions {
     bool source_response = true;   // a source that declares its response sets the probe's (unless a response file was given)
     int64_t max_frames = 0;        // source: stop after this many frames (0: the source's end)
     std::string frames_jsonl;      // non-empty: one line per frame (docs/formats.md#framesjsonl)
+    // Two cameras: the frames are a fixed camera's (the environment camera) at this pose; the
+    // tag is not searched (make_fixed_camera_probe, probe/two_camera.hpp). Empty: tracked.
+    std::optional<Pose> fixed_camera_pose;
     void validate() const;
 };
 

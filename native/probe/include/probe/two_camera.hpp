@@ -10,6 +10,7 @@
 // renders with the map as it is after every environment frame at or before t (the latest
 // rule: causal, what a live host has); its match says which environment frame last went
 // into the map and how old it is, stale beyond max_environment_age_s.
+#include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 
 namespace pt {
@@ -37,6 +38,10 @@ struct SceneMatch {
 // The match of a scene frame at `scene_timestamp_s` against the environment probe's state
 // (the newest frame that went into its map).
 SceneMatch match_scene_frame(const Probe& environment_probe, double scene_timestamp_s, double max_age_s);
+// The same against a live probe's newest snapshot (null: none yet). The live worker runs on its
+// own: the newest map is taken (the latest rule), its age may be negative when the environment
+// frame is newer than the scene frame.
+SceneMatch match_scene_frame(const LiveSnapshot* environment, double scene_timestamp_s, double max_age_s);
 
 // A scene camera frame: the tag's pose for rendering and the environment frame it renders with.
 struct SceneFrame {
@@ -57,9 +62,11 @@ public:
     ~SceneCamera();
     SceneCamera(SceneCamera&&) noexcept;
     SceneFrame process(const cv::Mat& rgb, double timestamp_s, const Probe& environment_probe, double max_age_s);
+    SceneFrame process(const cv::Mat& rgb, double timestamp_s, const LiveSnapshot* environment, double max_age_s);
     const CameraModel& camera() const { return camera_; }
 
 private:
+    SceneFrame track(const cv::Mat& rgb);
     CameraModel camera_;
     std::unique_ptr<MarkerTracker> tracker_;
 };
