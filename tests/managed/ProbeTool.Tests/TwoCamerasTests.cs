@@ -1,0 +1,155 @@
+using System.Text.Json;
+
+namespace ProbeTool.Tests;
+
+/// <summary>
+/// Two cameras through the C# API: the studio's environment camera beside a scene sequence,
+/// <c>calibrate rig-camera</c> against its true pose, rig.json's environment_camera, and the map
+/// from the environment camera (<see cref="Probe.CreateFixedCamera"/>, <see cref="LightProbe.OpenFixedCamera"/>)
+/// with the scene camera's poses (<see cref="SceneCamera"/>). The accuracy itself: pt_calibration_tests
+/// RigCamera.*, pt_probe_tests TwoCamera.*.
+/// </summary>
+[NonParallelizable]
+public class TwoCamerasTests
+{
+    private TestSupport.TempDir _dir = null!;
+    private CameraModel _sceneCamera = null!;
+    private Pose _truth;
+
+    // A 6-frame scene sequence (0.17 s at 30 fps) and the environment camera's 3 frames beside it.
+    [OneTimeSetUp]
+    public void Film()
+    {
+        string hdri = TestSupport.RequireHdri("interior.exr");
+        _dir = new TestSupport.TempDir();
+        _sceneCamera = CameraModel.Create(CameraDescription.FromFov(640, 480, 60));
+        var options = new StudioOptions { HdriPath = hdri, Supersampling = 1 };
+        var scene = new SequenceOptions { FrameCount = 6, JpegQuality = 0 };
+        using (var studio = Studio.Create(options, _sceneCamera))
+            studio.WriteSequence(scene, _dir.Path);
+        var (envCamera, envOptions) = Studio.DefaultEnvironmentCamera(options.Rig);
+        using (envCamera)
+        using (var envStudio = Studio.Create(options, envCamera))
+            envStudio.WriteEnvironmentCamera(envOptions, scene, _dir.Path);
+        using var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(_dir.Path, "truth", "env_camera.json")));
+        _truth = new Pose(truth.RootElement.GetProperty("R_cm").EnumerateArray().Select(e => e.GetDouble()).ToArray(),
+                          truth.RootElement.GetProperty("t_cm_m").EnumerateArray().Select(e => e.GetDouble()).ToArray());
+        Assert.That(envOptions.Pose.Translation, Is.EqualTo(_truth.Translation).Within(1e-12));
+    }
+
+    [OneTimeTearDown]
+    public void Clean()
+    {
+        _sceneCamera.Dispose();
+        _dir.Dispose();
+    }
+
+    private string EnvDir => Path.Combine(_dir.Path, "env");
+
+    [Test]
+    public void RigCameraCalibrationFindsTheTruePoseWithinItsSigmaAndRigJsonKeepsIt()
+    {
+        using var envCamera = CameraModel.Load(Path.Combine(EnvDir, "camera.cameramodel"));
+        var rig = Rig.Load(Path.Combine(_dir.Path, "rig.json"));
+        var frames = Directory.GetFiles(EnvDir, "frame_*.png").Order().ToList();
+        Assert.That(frames, Has.Count.EqualTo(3));
+        var result = Calibration.CalibrateRigCamera(frames, envCamera, rig);
+        Assert.That(result.FramesUsed, Is.EqualTo(3));
+        Assert.That(result.Rejected, Is.Empty);
+        var c = result.Camera.Pose.CameraCenter;
+        var t = _truth.CameraCenter;
+        var s = result.Camera.PositionSigmaMm;
+        TestContext.Out.WriteLine($"centre error ({1e3 * (c.X - t.X):F2}, {1e3 * (c.Y - t.Y):F2}, {1e3 * (c.Z - t.Z):F2}) mm, sigma ({s.X:F2}, {s.Y:F2}, {s.Z:F2}) mm");
+        // Within 3 sigma per axis (as the native RigCamera tests, over more seeds).
+        Assert.That(Math.Abs(1e3 * (c.X - t.X)), Is.LessThan(3 * s.X));
+        Assert.That(Math.Abs(1e3 * (c.Y - t.Y)), Is.LessThan(3 * s.Y));
+        Assert.That(Math.Abs(1e3 * (c.Z - t.Z)), Is.LessThan(3 * s.Z));
+
+        string path = Path.Combine(_dir.Path, "rig_two_cameras.json");
+        var withCamera = rig with { EnvironmentCamera = result.Camera with { CameraModel = "env/camera.cameramodel" } };
+        withCamera.Save(path);
+        var back = Rig.Load(path);
+        Assert.That(back.EnvironmentCamera, Is.Not.Null);
+        Assert.That(back.EnvironmentCamera!.CameraModel, Is.EqualTo("env/camera.cameramodel"));
+        Assert.That(back.EnvironmentCamera.Pose.Translation, Is.EqualTo(result.Camera.Pose.Translation));
+        Assert.That(back.EnvironmentCamera.Covariance, Is.EqualTo(result.Camera.Covariance));
+        Assert.That(Rig.Load(Path.Combine(_dir.Path, "rig.json")).EnvironmentCamera, Is.Null, "a rig without one loads as before");
+    }
+
+    [Test]
+    public void TheEnvironmentCameraFeedsTheMapAndTheSceneFramesAreMatchedByTime()
+    {
+        using var envCamera = CameraModel.Load(Path.Combine(EnvDir, "camera.cameramodel"));
+        var rig = Rig.Load(Path.Combine(_dir.Path, "rig.json"));
+        using var env = FrameSource.Open(EnvDir);
+        using var scene = FrameSource.Open(_dir.Path);
+        var options = new ProbeOptions { EnvHeight = 32, Response = env.Response!.Value };
+        using var probe = Probe.CreateFixedCamera(envCamera, rig, _truth, options);
+        using var tracker = SceneCamera.Create(_sceneCamera, rig, options);
+        var envFrame = env.Read(out var envInfo);
+        var sceneFrame = scene.Read(out var sceneInfo);
+        int updates = 0, matched = 0;
+        while (envFrame is not null || sceneFrame is not null)
+        {
+            if (envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS))
+            {
+                using (envFrame)
+                    updates += probe.Process(envFrame, envInfo.TimestampS, envInfo.ExposureS, envInfo.Gain).Updated ? 1 : 0;
+                envFrame = env.Read(out envInfo);
+                continue;
+            }
+            SceneFrame f;
+            using (sceneFrame)
+                f = tracker.Process(sceneFrame!, sceneInfo.TimestampS, probe, 0.5);
+            Assert.That(f.PoseValid, $"scene frame {sceneInfo.Index}");
+            // The scene frames at 0 and 1/30 s come before the environment camera's first (0.013 s
+            // is after 0: only the first), the rest see the newest environment frame at or before them.
+            if (sceneInfo.TimestampS < 0.013)
+                Assert.That(f.Match.HasMap, Is.False);
+            else
+            {
+                Assert.That(f.Match.HasMap);
+                Assert.That(f.Match.EnvironmentIndex, Is.EqualTo((long)Math.Floor((sceneInfo.TimestampS - 0.013) * 15 + 1e-9)));
+                Assert.That(f.Match.AgeS, Is.InRange(0, 1 / 15.0 + 1e-9));
+                matched++;
+            }
+            sceneFrame = scene.Read(out sceneInfo);
+        }
+        Assert.That(updates, Is.EqualTo(3));
+        Assert.That(matched, Is.EqualTo(5));
+
+        // The same map from the live worker (LightProbe) on the environment camera's folder, and a scene
+        // frame matched to its newest snapshot.
+        using var live = LightProbe.OpenFixedCamera(EnvDir, envCamera, rig, _truth, new LightProbeOptions { Probe = options });
+        Assert.That(live.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(live.State, Is.EqualTo(LightProbeState.Finished), live.Error);
+        Assert.That(live.Latest!.HasMap);
+        float[] map;
+        using (var m = probe.Environment()) map = m.ReadFloats();
+        Assert.That(live.Latest.Environment.ToArray(), Is.EqualTo(map).Within(1e-6f), "the live worker's map is the frame-by-frame probe's");
+        using var last = FrameSource.Open(_dir.Path);
+        NativeImage? frame = null;
+        FrameInfo info = default;
+        while (last.Read(out var i) is { } next)
+        {
+            frame?.Dispose();
+            frame = next;
+            info = i;
+        }
+        using (frame)
+        {
+            var f = tracker.Process(frame!, info.TimestampS, live, 0.5);
+            Assert.That(f.PoseValid && f.Match.HasMap && !f.Match.Stale);
+            Assert.That(f.Match.EnvironmentIndex, Is.EqualTo(2));
+        }
+    }
+
+    [Test]
+    public void AnEnvironmentCameraThatDoesNotSeeTheTagIsRefused()
+    {
+        using var envCamera = CameraModel.Load(Path.Combine(EnvDir, "camera.cameramodel"));
+        var away = Pose.LookAt(new Vec3(0.12, 0.3, 0.05), new Vec3(0.12, 0.6, 0.05), new Vec3(0, 0, 1));
+        var e = Assert.Throws<ProbeToolArgumentException>(() => Probe.CreateFixedCamera(envCamera, new Rig(), away))!;
+        Assert.That(e.Message, Does.Contain("environment_camera"));
+    }
+}
