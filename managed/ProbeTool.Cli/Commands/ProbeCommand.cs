@@ -201,21 +201,7 @@ internal sealed class ProbeCommand : ICliCommand
         watch.Stop();
         Inputs.Require(frames > 0, $"--input {input}: no frames");
 
-        using (var env = probe.Environment())
-            Inputs.Native($"--out {outDir}", () => { env.Save(Path.Combine(outDir, "env.exr")); return 0; });
-        float[] weights;
-        using (var conf = probe.Confidence())
-        {
-            Inputs.Native($"--out {outDir}", () => { conf.Save(Path.Combine(outDir, "confidence.exr")); return 0; });
-            weights = conf.ReadFloats();
-        }
-
-        string lightingJson = Path.Combine(outDir, "lighting.json");
-        var lighting = probe.Lighting();
-        if (lighting is not null)
-            Inputs.Native($"--out {outDir}", () => { probe.WriteLightingJson(lightingJson); return 0; });
-        else if (File.Exists(lightingJson))
-            File.Delete(lightingJson); // a stale one from an earlier run would mislead
+        var (weights, lighting) = WriteOutputs(probe, outDir);
 
         totals.Sort();
         int tracked = states.GetValueOrDefault("tracking");
@@ -251,6 +237,26 @@ internal sealed class ProbeCommand : ICliCommand
                           $"map coverage {Inputs.F(100 * covered, "0.0")} %, median {Inputs.F(totals[totals.Count / 2], "0.0")} ms/frame, " +
                           $"{Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");
         return token.IsCancellationRequested ? ExitCodes.Cancelled : ExitCodes.Ok;
+    }
+
+    /// <summary>env.exr, confidence.exr and lighting.json of the probe's map; the confidence's texels and the lighting (null: no map).</summary>
+    private static (float[] Weights, ProbeLighting? Lighting) WriteOutputs(Probe probe, string outDir)
+    {
+        using (var env = probe.Environment())
+            Inputs.Native($"--out {outDir}", () => { env.Save(Path.Combine(outDir, "env.exr")); return 0; });
+        float[] weights;
+        using (var conf = probe.Confidence())
+        {
+            Inputs.Native($"--out {outDir}", () => { conf.Save(Path.Combine(outDir, "confidence.exr")); return 0; });
+            weights = conf.ReadFloats();
+        }
+        string lightingJson = Path.Combine(outDir, "lighting.json");
+        var lighting = probe.Lighting();
+        if (lighting is not null)
+            Inputs.Native($"--out {outDir}", () => { probe.WriteLightingJson(lightingJson); return 0; });
+        else if (File.Exists(lightingJson))
+            File.Delete(lightingJson); // a stale one from an earlier run would mislead
+        return (weights, lighting);
     }
 
     private static FrameSource OpenSource(string input, SourceOptions options, string option = "--input")
@@ -393,20 +399,7 @@ internal sealed class ProbeCommand : ICliCommand
         Inputs.Require(envFrames > 0, $"--env-input {envInput}: no frames");
         Inputs.Require(sceneFrames > 0, $"--input {input}: no frames");
 
-        using (var map = probe.Environment())
-            Inputs.Native($"--out {outDir}", () => { map.Save(Path.Combine(outDir, "env.exr")); return 0; });
-        float[] weights;
-        using (var conf = probe.Confidence())
-        {
-            Inputs.Native($"--out {outDir}", () => { conf.Save(Path.Combine(outDir, "confidence.exr")); return 0; });
-            weights = conf.ReadFloats();
-        }
-        string lightingJson = Path.Combine(outDir, "lighting.json");
-        var lighting = probe.Lighting();
-        if (lighting is not null)
-            Inputs.Native($"--out {outDir}", () => { probe.WriteLightingJson(lightingJson); return 0; });
-        else if (File.Exists(lightingJson))
-            File.Delete(lightingJson);
+        var (weights, lighting) = WriteOutputs(probe, outDir);
 
         static double Median(List<double> v) => v.Count == 0 ? 0 : v.Order().ElementAt(v.Count / 2);
         double covered = weights.Count(w => w > 0) / (double)Math.Max(1, weights.Length);

@@ -7,6 +7,7 @@
 #include "imageio/imageio.hpp"
 
 #include <ceres/ceres.h>
+#include <opencv2/calib3d.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -4,6 +4,7 @@
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 #include <cstdio>
 #include <filesystem>
 

@@ -5,6 +5,7 @@
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 #include <algorithm>
 #include <chrono>
 

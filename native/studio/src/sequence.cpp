@@ -169,9 +169,10 @@ CameraModel default_environment_camera_model() { return CameraModel::pinhole_fro
 
 Pose default_environment_camera_pose(const Rig& rig) {
     // The default orbit runs at azimuths -110..-70 deg about the rig's middle: the webcam sits
-    // across the table from it, at +60 deg, so its body is not between the scene camera and the ball.
+    // across the table from it, at +100 deg about the ball, where ball and tag stand side by side
+    // in its view (from further round the ball hides the tag's border and libapriltag misses it).
     const Vec3 ball = rig.sphere_center_m;
-    const double a = deg2rad(60);
+    const double a = deg2rad(100);
     const Vec3 eye(ball[0] + 0.30 * std::cos(a), ball[1] + 0.30 * std::sin(a), 0.22);
     const Vec3 target = 0.5 * (Vec3(0, 0, 0) + Vec3(ball[0], ball[1], 0)) + Vec3(0.02, 0, 0.02);
     return look_at(eye, target, Vec3(0, 0, 1));
