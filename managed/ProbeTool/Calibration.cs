@@ -66,7 +66,7 @@ public sealed record RigCameraCalibrationOptions
     /// <summary>Refuse fewer frames that see the tag.</summary>
     public int MinFrames { get; init; } = 1;
     /// <summary>A corner error shared by every frame of the fixed camera, pixels, in the sigmas.</summary>
-    public double CornerBiasPx { get; init; } = 0.1;
+    public double CornerBiasPx { get; init; } = 0.15;
     /// <summary>Refuse a frame above max(this, 4 x the median frame's) corner RMS, pixels.</summary>
     public double MaxFrameRmsPx { get; init; } = 1.0;
 }

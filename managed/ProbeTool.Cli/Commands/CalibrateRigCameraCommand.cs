@@ -26,7 +26,7 @@ internal sealed class CalibrateRigCameraCommand : ICliCommand
     private readonly Option<string?> _report = new("--report") { Description = "Folder for report.json.", HelpName = "DIR" };
     private readonly Option<double> _bias = new("--corner-bias-px")
     {
-        Description = "A tag corner's location error shared by every frame (the lens's blur and colour fringes at the tag), pixels, in the sigmas [default: 0.1].",
+        Description = "A tag corner's location error shared by every frame (the lens's blur and colour fringes at the tag), pixels, in the sigmas [default: 0.15].",
         HelpName = "PX",
     };
 

@@ -1492,7 +1492,7 @@ typedef struct pt_calibrate_rig_camera_options {
     uint32_t struct_size;
     double loss_px;                /* Huber scale, pixels (default 1) */
     int32_t min_frames;            /* refuse fewer frames that see the tag (default 1) */
-    double corner_bias_px;         /* a corner error shared by every frame, in the sigmas (default 0.1) */
+    double corner_bias_px;         /* a corner error shared by every frame, in the sigmas (default 0.15) */
     double max_frame_rms_px;       /* refuse a frame above max(this, 4 x the median frame's) corner RMS (default 1) */
 } pt_calibrate_rig_camera_options;
 typedef struct pt_calibrate_rig_camera_result {

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <algorithm>
-#include <chrono>
 
 using namespace pt;
 
@@ -38,10 +37,8 @@ MapScore score(const Probe& probe, const Studio& studio, double exposure) {
         std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
         s.median_error = rel[rel.size() / 2];
     }
-    const auto& lights = probe.lighting().lights;
-    const auto brightest = std::max_element(lights.begin(), lights.end(),
-                                            [](const Light& a, const Light& b) { return luminance(a.rgb) < luminance(b.rgb); });
-    if (brightest != lights.end()) s.light_error_deg = rad2deg(angle_between(brightest->direction, studio.dominant_light().direction));
+    // The map's brightest light (the sun; a 32-row map's texels are 5.6 deg) against the truth's.
+    s.light_error_deg = rad2deg(angle_between(find_dominant_light(env, 12.0).direction, studio.dominant_light().direction));
     return s;
 }
 
@@ -54,7 +51,7 @@ double median(std::vector<double> v) {
 // environment camera (640x480 webcam at its true pose) filming the same world.
 struct TwoCameras {
     StudioOptions options;
-    std::unique_ptr<Studio> scene, env;
+    std::unique_ptr<Studio> scene, env, close_up;
     Pose env_pose;
     double exposure = 0;
     ProbeOptions probe_options;
@@ -64,16 +61,20 @@ struct TwoCameras {
         options.supersampling = 1;
         scene = std::make_unique<Studio>(options, CameraModel::pinhole_from_fov(640, 480, 60));
         env = std::make_unique<Studio>(options, default_environment_camera_model());
+        // The scene camera in close-up on the tag: a 40 deg lens 20 cm from it.
+        close_up = std::make_unique<Studio>(options, CameraModel::pinhole_from_fov(640, 480, 40));
         env_pose = default_environment_camera_pose(options.rig);
         exposure = scene->suggested_exposure();
         probe_options.env_height = kEnvHeight;
         probe_options.response = options.response;
         probe_options.threads = 0;
     }
-    // The scene camera looking at the tag from 20 cm, the ball out of its view, moving along x.
+    // The close-up camera looking at the tag from 20 cm, 45 deg up, the ball out of its view,
+    // moving round the tag from azimuth -100 to -80 deg.
     Pose tag_only_pose(int i) const {
-        const Vec3 target(-0.03 - 0.004 * i, 0, 0);
-        return look_at(target + 0.2 * Vec3(0, -std::sqrt(0.5), std::sqrt(0.5)), target, Vec3(0, 0, 1));
+        const double az = deg2rad(-100 + 20.0 * i / 11), el = deg2rad(45);
+        const Vec3 eye = 0.2 * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        return look_at(eye, Vec3(0, 0, 0), Vec3(0, 0, 1));
     }
 };
 
@@ -116,8 +117,8 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
 
     // Two cameras: 12 scene frames at 30 fps, 6 environment frames at 15 fps from 13 ms on.
     Probe env = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
-    Probe scene_only(c.scene->camera(), c.options.rig, c.probe_options);  // what one camera would do here
-    const MarkerFn scene_tracker = default_marker_stage(c.scene->camera(), c.options.rig, c.probe_options);
+    Probe scene_only(c.close_up->camera(), c.options.rig, c.probe_options);  // what one camera would do here
+    SceneCamera scene_camera(c.close_up->camera(), c.options.rig, c.probe_options);
     std::vector<double> scene_t, env_t;
     for (int i = 0; i < 12; ++i) scene_t.push_back(i / 30.0);
     for (int j = 0; j < 6; ++j) env_t.push_back(0.013 + j / 15.0);
@@ -134,22 +135,21 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
         const Pose truth = c.tag_only_pose(static_cast<int>(k));
         // The ball is wholly outside the scene camera's image.
         const Vec3 ball_c = truth.to_camera(c.options.rig.sphere_center_m);
-        const cv::Point2d ball_px = c.scene->camera().project(ball_c);
-        const double ball_r_px = c.scene->camera().focal_length_px() * c.options.rig.sphere_radius_m / ball_c[2];
+        const cv::Point2d ball_px = c.close_up->camera().project(ball_c);
+        const double ball_r_px = c.close_up->camera().focal_length_px() * c.options.rig.sphere_radius_m / ball_c[2];
         ASSERT_TRUE(ball_px.x + ball_r_px < 0 || ball_px.x - ball_r_px > 639 || ball_px.y + ball_r_px < 0 || ball_px.y - ball_r_px > 479)
             << ball_px;
-        const cv::Mat frame = c.scene->render(truth, c.exposure, 900 + k);
-        const auto t0 = std::chrono::steady_clock::now();
-        const MarkerReading m = scene_tracker(frame);
-        scene_ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-        ASSERT_TRUE(m.found) << "scene frame " << k;
+        const cv::Mat frame = c.close_up->render(truth, c.exposure, 900 + k);
+        const SceneFrame f = scene_camera.process(frame, scene_t[k], env, 0.1);
+        scene_ms.push_back(f.track_ms);
+        ASSERT_TRUE(f.pose_valid) << "scene frame " << k;
         ++scene_tracked;
-        // The tracked pose (for rendering) within 1 deg and 5 mm of the truth (a ~200 px tag).
+        // The tracked pose (raw: for measuring) within 1 deg and 5 mm of the truth (a ~250 px tag).
         cv::Vec3d w;
-        cv::Rodrigues(m.pose.R * truth.R.t(), w);
+        cv::Rodrigues(f.pose_raw.R * truth.R.t(), w);
         EXPECT_LT(rad2deg(cv::norm(w)), 1.0);
-        EXPECT_LT(cv::norm(m.pose.t - truth.t), 0.005);
-        const SceneMatch match = match_scene_frame(env, scene_t[k], 0.1);
+        EXPECT_LT(cv::norm(f.pose_raw.t - truth.t), 0.005);
+        const SceneMatch& match = f.match;
         if (scene_t[k] < env_t[0]) {
             EXPECT_FALSE(match.has_map);
             EXPECT_TRUE(match.stale);
@@ -175,8 +175,8 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
     std::printf("two cameras:   coverage %.1f %%, median error %.3f, light %.2f deg, %.1f ms/env frame, %.1f ms/scene frame\n",
                 100 * two.coverage, two.median_error, two.light_error_deg, median(env_ms), median(scene_ms));
     // The environment camera's map against the single-camera one, on the texels both hold with
-    // confidence: median relative difference within 15 % (each map is ~10 % from the truth at
-    // this size: a ~30 px ball, realistic world, JPEG-free frames).
+    // confidence: median relative difference within 8 % (measured 3.6 %; each map 3-4 % from the
+    // truth: 32-row maps, the realistic world, PNG-free in-memory frames).
     const cv::Mat a = single.environment(), b = env.environment(), ca = single.confidence(), cb = env.confidence();
     std::vector<double> diff;
     for (int v = 0; v < kEnvHeight; ++v)
@@ -188,8 +188,11 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
         }
     ASSERT_GT(diff.size(), 400u);
     std::printf("two vs single: %zu common texels, median relative difference %.3f\n", diff.size(), median(diff));
-    EXPECT_LT(median(diff), 0.15);
-    EXPECT_GT(two.coverage, 0.8);
-    EXPECT_LT(two.median_error, 0.15);
-    EXPECT_LT(two.light_error_deg, 3.0);
+    EXPECT_LT(median(diff), 0.08);
+    // Coverage within 5 points of the single camera's (measured 93.5 against 95.0 %), the error
+    // against the truth within 8 % (measured 3.7 %), the sun within a texel (5.6 deg) of the truth.
+    EXPECT_GT(two.coverage, one.coverage - 0.05);
+    EXPECT_LT(two.median_error, 0.08);
+    EXPECT_LT(two.light_error_deg, 5.6);
+    EXPECT_LT(one.light_error_deg, 5.6);
 }

@@ -18,8 +18,10 @@ struct RigCameraOptions {
     // A corner's location error shared by every frame of a fixed camera (the lens's blur,
     // vignetting and colour fringes at the tag's edges are the same in each): averaging frames
     // removes the sensor's noise, not this. The sigmas add it as one frame's corners with this
-    // error (0.1 px: the tag pose's error on studio frames, RigCamera.PoseErrorWithinReportedSigma).
-    double corner_bias_px = 0.1;
+    // error. 0.15 px: on the realistic studio the pose's error is the same over noise seeds (a
+    // bias: 0.78 mm, 0.07 deg for the default webcam), which 0.1 px covered at 3.05 sigma only
+    // (RigCamera.PoseErrorWithinReportedSigma).
+    double corner_bias_px = 0.15;
     // A frame whose corner RMS against the joint pose exceeds max(this, 4 x the median frame's)
     // is refused (the camera was knocked, or the tag misread).
     double max_frame_rms_px = 1.0;
