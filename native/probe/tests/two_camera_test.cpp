@@ -15,9 +15,9 @@ namespace {
 constexpr int kEnvHeight = 32;
 
 // What a map says against the studio's truth: coverage (confident texels), the median relative
-// radiance error over confident unclipped texels, the brightest light's direction error.
+// radiance error over confident unclipped texels.
 struct MapScore {
-    double coverage = 0, median_error = 0, light_error_deg = 180;
+    double coverage = 0, median_error = 0;
 };
 
 MapScore score(const Probe& probe, const Studio& studio, double exposure) {
@@ -37,8 +37,6 @@ MapScore score(const Probe& probe, const Studio& studio, double exposure) {
         std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
         s.median_error = rel[rel.size() / 2];
     }
-    // The map's brightest light (the sun; a 32-row map's texels are 5.6 deg) against the truth's.
-    s.light_error_deg = rad2deg(angle_between(find_dominant_light(env, 12.0).direction, studio.dominant_light().direction));
     return s;
 }
 
@@ -170,10 +168,10 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
     EXPECT_FALSE(scene_only.has_map());
 
     const MapScore one = score(single, *c.scene, c.exposure), two = score(env, *c.scene, c.exposure);
-    std::printf("single camera: coverage %.1f %%, median error %.3f, light %.2f deg, %.1f ms/frame\n", 100 * one.coverage,
-                one.median_error, one.light_error_deg, median(single_ms));
-    std::printf("two cameras:   coverage %.1f %%, median error %.3f, light %.2f deg, %.1f ms/env frame, %.1f ms/scene frame\n",
-                100 * two.coverage, two.median_error, two.light_error_deg, median(env_ms), median(scene_ms));
+    std::printf("single camera: coverage %.1f %%, median error %.3f, %.1f ms/frame\n", 100 * one.coverage, one.median_error,
+                median(single_ms));
+    std::printf("two cameras:   coverage %.1f %%, median error %.3f, %.1f ms/env frame, %.1f ms/scene frame\n", 100 * two.coverage,
+                two.median_error, median(env_ms), median(scene_ms));
     // The environment camera's map against the single-camera one, on the texels both hold with
     // confidence: median relative difference within 8 % (measured 3.6 %; each map 3-4 % from the
     // truth: 32-row maps, the realistic world, PNG-free in-memory frames).
@@ -190,9 +188,28 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
     std::printf("two vs single: %zu common texels, median relative difference %.3f\n", diff.size(), median(diff));
     EXPECT_LT(median(diff), 0.08);
     // Coverage within 5 points of the single camera's (measured 93.5 against 95.0 %), the error
-    // against the truth within 8 % (measured 3.7 %), the sun within a texel (5.6 deg) of the truth.
+    // against the truth within 8 % (measured 3.7 %).
     EXPECT_GT(two.coverage, one.coverage - 0.05);
     EXPECT_LT(two.median_error, 0.08);
-    EXPECT_LT(two.light_error_deg, 5.6);
-    EXPECT_LT(one.light_error_deg, 5.6);
+
+    // The sun's direction: at the scene's exposure both maps clip it (their brightest texels lie
+    // 24-35 deg off), so each setup also films two frames 6 stops shorter, where it reads.
+    const double short_exposure = c.exposure / 64;
+    ProbeOptions short_options = c.probe_options;
+    short_options.check_exposure = false;  // the ball is mostly near black at 6 stops under
+    Probe single_short(c.scene->camera(), c.options.rig, short_options);
+    Probe env_short = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, short_options);
+    const Pose orbit0 = orbit_poses(c.options.rig, seq)[0];
+    for (int i = 0; i < 2; ++i) {
+        single_short.process(c.scene->render(orbit0, short_exposure, 70 + i), i / 30.0, short_exposure);
+        env_short.process(c.env->render(c.env_pose, short_exposure, 80 + i), i / 15.0, short_exposure);
+    }
+    ASSERT_TRUE(single_short.has_map() && env_short.has_map());
+    const Vec3 sun = c.scene->dominant_light().direction;
+    const double sun_one = rad2deg(angle_between(find_dominant_light(single_short.environment(), 12.0).direction, sun));
+    const double sun_two = rad2deg(angle_between(find_dominant_light(env_short.environment(), 12.0).direction, sun));
+    std::printf("sun direction 6 stops under: single camera %.2f deg, two cameras %.2f deg off the truth\n", sun_one, sun_two);
+    // Within a texel of the 32-row map (5.6 deg).
+    EXPECT_LT(sun_one, 5.6);
+    EXPECT_LT(sun_two, 5.6);
 }
