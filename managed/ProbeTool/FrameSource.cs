@@ -56,7 +56,7 @@ public sealed record SourceOptions
 
 /// <summary>What a source says about a frame (<c>pt_frame_info</c>).</summary>
 /// <param name="Index">Capture order; gaps are dropped frames.</param>
-/// <param name="TimestampS">Capture time, seconds from the first frame.</param>
+/// <param name="TimestampS">Capture time, seconds (a folder: as its frames.json has it; else from the first frame).</param>
 /// <param name="ExposureS">Exposure time, seconds (0: unknown).</param>
 /// <param name="Gain">Linear sensor gain.</param>
 /// <param name="TruthPose">The studio's (or truth/poses.json's) T_cm, when known.</param>

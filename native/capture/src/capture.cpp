@@ -111,7 +111,8 @@ public:
         const Entry& e = entries_[next_];
         const std::string path = (fs::path(folder_) / e.file).string();
         out.image = to_rgb8(load_image(path), path);
-        out.timestamp_s = e.timestamp_s - entries_[0].timestamp_s;
+        // As written: two folders recorded on one clock (two cameras) keep their offset.
+        out.timestamp_s = e.timestamp_s;
         out.exposure_s = e.exposure_s;
         out.gain = e.gain;
         out.index = static_cast<int64_t>(next_++);

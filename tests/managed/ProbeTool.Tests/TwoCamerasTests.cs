@@ -101,6 +101,8 @@ public class TwoCamerasTests
             SceneFrame f;
             using (sceneFrame)
                 f = tracker.Process(sceneFrame!, sceneInfo.TimestampS, probe, 0.5);
+            TestContext.Out.WriteLine($"scene frame {sceneInfo.Index} at {sceneInfo.TimestampS:F4} s: environment frame {f.Match.EnvironmentIndex} " +
+                                      $"at {f.Match.EnvironmentTimestampS:F4} s, map {f.Match.HasMap}, age {f.Match.AgeS:F4} s");
             Assert.That(f.PoseValid, $"scene frame {sceneInfo.Index}");
             // The scene frames at 0 and 1/30 s come before the environment camera's first (0.013 s
             // is after 0: only the first), the rest see the newest environment frame at or before them.

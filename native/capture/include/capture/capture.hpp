@@ -24,7 +24,7 @@ namespace pt {
 
 struct Frame {
     cv::Mat image;             // CV_8UC3, RGB
-    double timestamp_s = 0;    // capture time, seconds from the source's first frame
+    double timestamp_s = 0;    // capture time, seconds (a folder: as frames.json has it; else from the first frame)
     double exposure_s = 0;     // exposure time; 0 when the source cannot tell
     double gain = 1;           // linear sensor gain
     int64_t index = 0;         // 0, 1, 2, ... in capture order (gaps show dropped frames)
