@@ -1,0 +1,53 @@
+using System.Text.Json;
+
+namespace ProbeTool.Cli.Tests;
+
+/// <summary>
+/// Two cameras through the CLI: <c>simulate --env-camera</c>, <c>calibrate rig-camera</c> on the
+/// environment camera's frames (against its true pose), and <c>probe --env-input</c>: the map from
+/// the environment camera, scene.jsonl with every scene frame's pose and match.
+/// </summary>
+[TestFixture]
+public class TwoCamerasCliTests
+{
+    [Test]
+    public void SimulateCalibrateAndProbe()
+    {
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "two-cameras");
+        if (Directory.Exists(root)) Directory.Delete(root, true);
+        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), probe = Path.Combine(root, "probe");
+        Assert.That(new Commands.SimulateCommand().Build().Parse(
+            ["--out", frames, "--frames", "6", "--supersampling", "1", "--env-camera"]).Invoke(), Is.EqualTo(0));
+        string env = Path.Combine(frames, "env");
+        Assert.That(new Commands.CalibrateCommand().Build().Parse(
+            ["rig-camera", "--input", env, "--camera", Path.Combine(env, "camera.cameramodel"), "--rig", Path.Combine(frames, "rig.json"),
+             "--out", rig]).Invoke(), Is.EqualTo(0));
+        var calibrated = Rig.Load(rig).EnvironmentCamera!;
+        Assert.That(calibrated.CameraModel, Is.EqualTo(Path.Combine("frames", "env", "camera.cameramodel")));
+        using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "env_camera.json"))))
+        {
+            var c = truth.RootElement.GetProperty("camera_center_m").EnumerateArray().Select(e => e.GetDouble()).ToArray();
+            var got = calibrated.Pose.CameraCenter;
+            // Within 3 of its sigma per axis (measured 0.7 mm off, sigma 0.3-0.5 mm).
+            Assert.That(Math.Abs(1e3 * (got.X - c[0])), Is.LessThan(3 * calibrated.PositionSigmaMm.X));
+            Assert.That(Math.Abs(1e3 * (got.Y - c[1])), Is.LessThan(3 * calibrated.PositionSigmaMm.Y));
+            Assert.That(Math.Abs(1e3 * (got.Z - c[2])), Is.LessThan(3 * calibrated.PositionSigmaMm.Z));
+        }
+        Assert.That(new Commands.ProbeCommand().Build().Parse(
+            ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", rig, "--env-input", env, "--out", probe]).Invoke(),
+            Is.EqualTo(0));
+        Assert.That(File.Exists(Path.Combine(probe, "env.exr")));
+        Assert.That(File.ReadAllLines(Path.Combine(probe, "frames.jsonl")), Has.Length.EqualTo(3), "one line per environment frame");
+        var scene = File.ReadAllLines(Path.Combine(probe, "scene.jsonl"));
+        Assert.That(scene, Has.Length.EqualTo(6));
+        for (int i = 0; i < scene.Length; i++)
+        {
+            using var line = JsonDocument.Parse(scene[i]);
+            var r = line.RootElement;
+            Assert.That(r.GetProperty("pose_valid").GetBoolean(), $"scene frame {i}");
+            // The environment camera's first frame is at 0.013 s: scene frame 0 (0 s) has no map yet.
+            Assert.That(r.GetProperty("stale").GetBoolean(), Is.EqualTo(i == 0), $"scene frame {i}");
+            Assert.That(r.GetProperty("environment_index").GetInt64(), Is.EqualTo(i == 0 ? -1 : (long)Math.Floor((i / 30.0 - 0.013) * 15 + 1e-9)));
+        }
+    }
+}
