@@ -221,6 +221,22 @@ pt_rig rig_of(const pt::Rig& rig) {
     return out;
 }
 
+pt::SequenceOptions to_sequence_options(const pt_sequence_options& o) {
+    pt::require(o.exposure_count >= 0 && o.exposure_count <= 8, "options.exposure_count: must be 0..8");
+    pt::SequenceOptions s;
+    s.frame_count = o.frame_count;
+    s.fps = o.fps;
+    s.exposures_s.assign(o.exposures_s, o.exposures_s + o.exposure_count);
+    s.orbit_radius_m = o.orbit_radius_m;
+    s.orbit_height_m = o.orbit_height_m;
+    s.orbit_start_deg = o.orbit_start_deg;
+    s.orbit_sweep_deg = o.orbit_sweep_deg;
+    s.seed = o.seed;
+    s.truth_env_height = o.truth_env_height;
+    s.jpeg_quality = o.jpeg_quality;
+    return s;
+}
+
 pt::Pose to_pose(const pt_pose* p) {
     need(p, "pose");
     pt::Pose pose;
@@ -471,6 +487,28 @@ pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
     if (o.frames_jsonl_path) l.frames_jsonl = o.frames_jsonl_path;
     l.validate();
     return l;
+}
+
+// pt_live_probe_open's work: `second` NULL for one ball (two spheres), `fixed_pose` NULL when
+// the tag is tracked (non-NULL: a fixed environment camera, two cameras). `out` is checked here;
+// the caller stores the result in it.
+pt_live_probe* open_live_probe(const char* spec, const pt_source_options* source_options, const pt_camera* camera, const pt_rig* rig,
+                               const pt_second_sphere* second, const pt_pose* fixed_pose, const pt_probe_options* probe_options,
+                               const pt_live_options* live_options, pt_live_probe** out) {
+    need(camera, "camera");
+    need_struct(rig, "rig");
+    need(out, "out");
+    bool response_given = false;
+    const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
+    pt::LiveProbeOptions l = to_live_options(live_options);
+    if (fixed_pose) l.fixed_camera_pose = to_pose(fixed_pose);
+    pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+    if (second) r.second_sphere = to_second_sphere(second);
+    r.validate("rig");
+    auto source = open_source_spec(spec, source_options, camera, nullptr);
+    auto handle = std::make_unique<pt_live_probe>();
+    handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
+    return handle.release();
 }
 
 const pt::LiveSnapshot& snapshot_of(const pt_snapshot* snapshot) {

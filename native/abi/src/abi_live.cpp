@@ -22,25 +22,7 @@ PT_API void pt_live_options_defaults(pt_live_options* o) {
 
 namespace {
 
-// pt_live_probe_open(_two_spheres) and pt_live_probe_create(_two_spheres): `second` NULL for one ball.
-void open_live_probe(const char* spec, const pt_source_options* source_options, const pt_camera* camera, const pt_rig* rig,
-                     const pt_second_sphere* second, const pt_probe_options* probe_options, const pt_live_options* live_options,
-                     pt_live_probe** out) {
-    need(camera, "camera");
-    need_struct(rig, "rig");
-    need(out, "out");
-    bool response_given = false;
-    const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
-    const pt::LiveProbeOptions l = to_live_options(live_options);
-    pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
-    if (second) r.second_sphere = to_second_sphere(second);
-    r.validate("rig");
-    auto source = open_source_spec(spec, source_options, camera, nullptr);
-    auto handle = std::make_unique<pt_live_probe>();
-    handle->live = std::make_unique<pt::LiveProbe>(std::move(source), camera->model, r, p, l, response_given);
-    *out = handle.release();
-}
-
+// pt_live_probe_create(_two_spheres): `second` NULL for one ball.
 void create_live_probe(const pt_camera* camera, const pt_rig* rig, const pt_second_sphere* second,
                        const pt_probe_options* probe_options, const pt_live_options* live_options, pt_live_probe** out) {
     need(camera, "camera");
@@ -63,7 +45,7 @@ extern "C" {
 PT_API pt_status pt_live_probe_open(const char* spec, const pt_source_options* source_options, const pt_camera* camera,
                                     const pt_rig* rig, const pt_probe_options* probe_options,
                                     const pt_live_options* live_options, pt_live_probe** out) {
-    return guarded([&] { open_live_probe(spec, source_options, camera, rig, nullptr, probe_options, live_options, out); });
+    return guarded([&] { *out = open_live_probe(spec, source_options, camera, rig, nullptr, nullptr, probe_options, live_options, out); });
 }
 
 PT_API pt_status pt_live_probe_create(const pt_camera* camera, const pt_rig* rig, const pt_probe_options* probe_options,
@@ -213,7 +195,7 @@ PT_API pt_status pt_live_probe_open_two_spheres(const char* spec, const pt_sourc
                                                 const pt_rig* rig, const pt_second_sphere* second,
                                                 const pt_probe_options* probe_options, const pt_live_options* live_options,
                                                 pt_live_probe** out) {
-    return guarded([&] { open_live_probe(spec, source_options, camera, rig, second, probe_options, live_options, out); });
+    return guarded([&] { *out = open_live_probe(spec, source_options, camera, rig, second, nullptr, probe_options, live_options, out); });
 }
 
 PT_API pt_status pt_live_probe_create_two_spheres(const pt_camera* camera, const pt_rig* rig, const pt_second_sphere* second,

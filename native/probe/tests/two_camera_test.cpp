@@ -1,0 +1,215 @@
+#include "core/envmap.hpp"
+#include "core/error.hpp"
+#include "fixtures.hpp"
+#include "probe/two_camera.hpp"
+#include "studio/studio.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <algorithm>
+
+using namespace pt;
+
+namespace {
+
+constexpr int kEnvHeight = 32;
+
+// What a map says against the studio's truth: coverage (confident texels), the median relative
+// radiance error over confident unclipped texels.
+struct MapScore {
+    double coverage = 0, median_error = 0;
+};
+
+MapScore score(const Probe& probe, const Studio& studio, double exposure) {
+    MapScore s;
+    const cv::Mat truth = studio.truth_environment(kEnvHeight), env = probe.environment(), conf = probe.confidence();
+    std::vector<double> rel;
+    int covered = 0;
+    for (int v = 0; v < kEnvHeight; ++v)
+        for (int u = 0; u < 2 * kEnvHeight; ++u) {
+            covered += conf.at<float>(v, u) > 0;
+            const double t = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, u)));
+            if (conf.at<float>(v, u) < 0.5f || t * exposure * 0.8 > 0.9) continue;
+            rel.push_back(std::abs(luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u))) - t) / std::max(t, 1e-6));
+        }
+    s.coverage = static_cast<double>(covered) / (2 * kEnvHeight * kEnvHeight);
+    if (!rel.empty()) {
+        std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
+        s.median_error = rel[rel.size() / 2];
+    }
+    return s;
+}
+
+double median(std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+// The realistic studio (sunset), the scene camera (640x480 pinhole) and the default
+// environment camera (640x480 webcam at its true pose) filming the same world.
+struct TwoCameras {
+    StudioOptions options;
+    std::unique_ptr<Studio> scene, env, close_up;
+    Pose env_pose;
+    double exposure = 0;
+    ProbeOptions probe_options;
+
+    TwoCameras() {
+        options.hdri_path = fixtures::hdri("sunset");
+        options.supersampling = 1;
+        scene = std::make_unique<Studio>(options, CameraModel::pinhole_from_fov(640, 480, 60));
+        env = std::make_unique<Studio>(options, default_environment_camera_model());
+        // The scene camera in close-up on the tag: a 40 deg lens 20 cm from it.
+        close_up = std::make_unique<Studio>(options, CameraModel::pinhole_from_fov(640, 480, 40));
+        env_pose = default_environment_camera_pose(options.rig);
+        exposure = scene->suggested_exposure();
+        probe_options.env_height = kEnvHeight;
+        probe_options.response = options.response;
+        probe_options.threads = 0;
+    }
+    // The close-up camera looking at the tag from 20 cm, 45 deg up, the ball out of its view,
+    // moving round the tag from azimuth -100 to -80 deg.
+    Pose tag_only_pose(int i) const {
+        const double az = deg2rad(-100 + 20.0 * i / 11), el = deg2rad(45);
+        const Vec3 eye = 0.2 * Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+        return look_at(eye, Vec3(0, 0, 0), Vec3(0, 0, 1));
+    }
+};
+
+}  // namespace
+
+TEST(TwoCamera, OrderPutsTheEnvironmentFrameFirstOnTies) {
+    const auto order = two_camera_order({0.0, 1 / 30.0, 2 / 30.0}, {0.0, 0.05});
+    const std::vector<std::pair<int, int64_t>> expected = {{1, 0}, {0, 0}, {0, 1}, {1, 1}, {0, 2}};
+    EXPECT_EQ(order, expected);
+}
+
+TEST(TwoCamera, RefusesAnEnvironmentCameraThatDoesNotSeeTheTag) {
+    TwoCameras c;
+    const Pose away = look_at(Vec3(0.12, 0.3, 0.05), Vec3(0.12, 0.6, 0.05), Vec3(0, 0, 1));  // looking away from the rig
+    try {
+        make_fixed_camera_probe(c.env->camera(), c.options.rig, away, c.probe_options);
+        FAIL() << "no error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::InvalidArgument);
+        EXPECT_NE(std::string(e.what()).find("environment_camera"), std::string::npos) << e.what();
+    }
+}
+
+// The ball out of the scene camera's view: the single-camera probe cannot update, the
+// environment camera's map does, every scene frame is tracked and matched to the newest
+// environment frame, and that map matches the single-camera map (scene camera on its orbit,
+// ball in view) within the stated tolerances.
+TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
+    TwoCameras c;
+    // The reference: the usual single-camera setup on the default orbit, the ball in view.
+    Probe single(c.scene->camera(), c.options.rig, c.probe_options);
+    SequenceOptions seq;
+    seq.frame_count = 6;
+    std::vector<double> single_ms;
+    for (const Pose& p : orbit_poses(c.options.rig, seq)) {
+        const ProbeResult r = single.process(c.scene->render(p, c.exposure, 11 + single_ms.size()), single_ms.size() / 30.0, c.exposure);
+        ASSERT_EQ(r.state, ProbeState::Tracking) << probe_state_name(r.state);
+        single_ms.push_back(r.timings.total_ms);
+    }
+
+    // Two cameras: 12 scene frames at 30 fps, 6 environment frames at 15 fps from 13 ms on.
+    Probe env = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
+    Probe scene_only(c.close_up->camera(), c.options.rig, c.probe_options);  // what one camera would do here
+    SceneCamera scene_camera(c.close_up->camera(), c.options.rig, c.probe_options);
+    std::vector<double> scene_t, env_t;
+    for (int i = 0; i < 12; ++i) scene_t.push_back(i / 30.0);
+    for (int j = 0; j < 6; ++j) env_t.push_back(0.013 + j / 15.0);
+    int env_updates = 0, scene_tracked = 0;
+    std::vector<double> env_ms, scene_ms;
+    for (const auto& [which, k] : two_camera_order(scene_t, env_t)) {
+        if (which == 1) {
+            const ProbeResult r = env.process(c.env->render(c.env_pose, c.exposure, 500 + k), env_t[k], c.exposure);
+            EXPECT_EQ(r.state, ProbeState::Tracking) << "environment frame " << k << ": " << probe_state_name(r.state);
+            env_updates += r.updated;
+            env_ms.push_back(r.timings.total_ms);
+            continue;
+        }
+        const Pose truth = c.tag_only_pose(static_cast<int>(k));
+        // The ball is wholly outside the scene camera's image.
+        const Vec3 ball_c = truth.to_camera(c.options.rig.sphere_center_m);
+        const cv::Point2d ball_px = c.close_up->camera().project(ball_c);
+        const double ball_r_px = c.close_up->camera().focal_length_px() * c.options.rig.sphere_radius_m / ball_c[2];
+        ASSERT_TRUE(ball_px.x + ball_r_px < 0 || ball_px.x - ball_r_px > 639 || ball_px.y + ball_r_px < 0 || ball_px.y - ball_r_px > 479)
+            << ball_px;
+        const cv::Mat frame = c.close_up->render(truth, c.exposure, 900 + k);
+        const SceneFrame f = scene_camera.process(frame, scene_t[k], env, 0.1);
+        scene_ms.push_back(f.track_ms);
+        ASSERT_TRUE(f.pose_valid) << "scene frame " << k;
+        ++scene_tracked;
+        // The tracked pose (raw: for measuring) within 1 deg and 5 mm of the truth (a ~250 px tag).
+        cv::Vec3d w;
+        cv::Rodrigues(f.pose_raw.R * truth.R.t(), w);
+        EXPECT_LT(rad2deg(cv::norm(w)), 1.0);
+        EXPECT_LT(cv::norm(f.pose_raw.t - truth.t), 0.005);
+        const SceneMatch& match = f.match;
+        if (scene_t[k] < env_t[0]) {
+            EXPECT_FALSE(match.has_map);
+            EXPECT_TRUE(match.stale);
+        } else {
+            // The latest rule: the newest environment frame at or before the scene frame, under one
+            // environment frame interval old.
+            ASSERT_TRUE(match.has_map);
+            const int64_t latest = static_cast<int64_t>(std::floor((scene_t[k] - 0.013) * 15 + 1e-9));
+            EXPECT_EQ(match.environment_index, latest) << "scene frame " << k;
+            EXPECT_GE(match.age_s, 0);
+            EXPECT_LT(match.age_s, 1 / 15.0 + 1e-9);
+            EXPECT_FALSE(match.stale);
+        }
+        EXPECT_EQ(scene_only.process(frame, scene_t[k], c.exposure).state, ProbeState::SphereOutOfFrame);
+    }
+    EXPECT_EQ(scene_tracked, 12);
+    EXPECT_EQ(env_updates, 6);
+    EXPECT_FALSE(scene_only.has_map());
+
+    const MapScore one = score(single, *c.scene, c.exposure), two = score(env, *c.scene, c.exposure);
+    std::printf("single camera: coverage %.1f %%, median error %.3f, %.1f ms/frame\n", 100 * one.coverage, one.median_error,
+                median(single_ms));
+    std::printf("two cameras:   coverage %.1f %%, median error %.3f, %.1f ms/env frame, %.1f ms/scene frame\n", 100 * two.coverage,
+                two.median_error, median(env_ms), median(scene_ms));
+    // The environment camera's map against the single-camera one, on the texels both hold with
+    // confidence: median relative difference within 8 % (measured 3.6 %; each map 3-4 % from the
+    // truth: 32-row maps, the realistic world, PNG-free in-memory frames).
+    const cv::Mat a = single.environment(), b = env.environment(), ca = single.confidence(), cb = env.confidence();
+    std::vector<double> diff;
+    for (int v = 0; v < kEnvHeight; ++v)
+        for (int u = 0; u < 2 * kEnvHeight; ++u) {
+            if (ca.at<float>(v, u) < 0.5f || cb.at<float>(v, u) < 0.5f) continue;
+            const double la = luminance(cv::Vec3d(a.at<cv::Vec3f>(v, u))), lb = luminance(cv::Vec3d(b.at<cv::Vec3f>(v, u)));
+            if (la * c.exposure * 0.8 > 0.9) continue;  // clipped in the reference
+            diff.push_back(std::abs(lb - la) / std::max(la, 1e-6));
+        }
+    ASSERT_GT(diff.size(), 400u);
+    std::printf("two vs single: %zu common texels, median relative difference %.3f\n", diff.size(), median(diff));
+    EXPECT_LT(median(diff), 0.08);
+    // Coverage within 5 points of the single camera's (measured 93.5 against 95.0 %), the error
+    // against the truth within 8 % (measured 3.7 %).
+    EXPECT_GT(two.coverage, one.coverage - 0.05);
+    EXPECT_LT(two.median_error, 0.08);
+
+    // The sun's direction: at the scene's exposure both maps clip it (their brightest texels lie
+    // 24-35 deg off), so each setup also films two frames 6 stops shorter, where it reads.
+    const double short_exposure = c.exposure / 64;
+    ProbeOptions short_options = c.probe_options;
+    short_options.check_exposure = false;  // the ball is mostly near black at 6 stops under
+    Probe single_short(c.scene->camera(), c.options.rig, short_options);
+    Probe env_short = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, short_options);
+    const Pose orbit0 = orbit_poses(c.options.rig, seq)[0];
+    for (int i = 0; i < 2; ++i) {
+        single_short.process(c.scene->render(orbit0, short_exposure, 70 + i), i / 30.0, short_exposure);
+        env_short.process(c.env->render(c.env_pose, short_exposure, 80 + i), i / 15.0, short_exposure);
+    }
+    ASSERT_TRUE(single_short.has_map() && env_short.has_map());
+    const Vec3 sun = c.scene->dominant_light().direction;
+    const double sun_one = rad2deg(angle_between(find_dominant_light(single_short.environment(), 12.0).direction, sun));
+    const double sun_two = rad2deg(angle_between(find_dominant_light(env_short.environment(), 12.0).direction, sun));
+    std::printf("sun direction 6 stops under: single camera %.2f deg, two cameras %.2f deg off the truth\n", sun_one, sun_two);
+    // Within a texel of the 32-row map (5.6 deg).
+    EXPECT_LT(sun_one, 5.6);
+    EXPECT_LT(sun_two, 5.6);
+}
