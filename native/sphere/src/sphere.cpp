@@ -592,8 +592,9 @@ void fuse_with_prediction(const CameraModel& camera, const Pose& T_cm, const Rig
     const cv::Matx<double, 3, 2> E(e1[0], e2[0], e1[1], e2[1], e1[2], e2[2]);
     const Mat3 Cs = predicted_center_covariance(camera, T_cm, rig, options.tag_corner_sigma_px, options.offset_sigma_m);
     const cv::Matx22d P = E.t() * Cs * E * (f * f / (d * d));
-    const double bias2 = options.rim_bias_floor_px * options.rim_bias_floor_px + rim.mean_residual_px * rim.mean_residual_px +
-                         rim.edge_model_shift_px * rim.edge_model_shift_px;
+    // The systematic part: the floor and the doubt between the two edge models (a mean residual
+    // is a bias of the size, which the pose's distance fixes, not of the centre).
+    const double bias2 = options.rim_bias_floor_px * options.rim_bias_floor_px + rim.edge_model_shift_px * rim.edge_model_shift_px;
     const cv::Matx22d R = E.t() * rim.axis_covariance * E * (f * f) + cv::Matx22d::eye() * bias2;
     const Vec3 ur = normalized(rim.center_c);
     const cv::Vec2d x_r(f * ur.dot(e1) / ur.dot(u), f * ur.dot(e2) / ur.dot(u));  // gnomonic: straight lines stay straight

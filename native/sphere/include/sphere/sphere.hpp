@@ -155,17 +155,18 @@ struct SphereOptions {
     // One estimate from two: the tag's prediction and the rim, each weighed by its uncertainty
     // across the line of sight (information form; fuse_prior = false: the rim alone).
     // The prediction's: the tag pose's covariance from its corners (tag_corner_sigma_px each,
-    // through the lens model: the tracker's edge-refined pose, expressed as the corner noise
-    // that gives its error) carried to the sphere 0.1 m away, plus the rig's sphere offset
+    // through the lens model: the tracker's edge-refined pose expressed as corner noise; 0.2 px
+    // is on the safe side of what the tests measure, tracked predictions 0.02-0.2 px off where
+    // it claims ~0.3 px) carried to the sphere 0.1 m away, plus the rig's sphere offset
     // (offset_sigma_m per axis). The rim's: its scatter (RimMeasurement::axis_covariance) plus a
-    // systematic part that more points do not remove: sqrt(rim_bias_floor_px^2 + mean
-    // residual^2) per axis (where the ball mirrors the table the rim's faint step merges with
-    // the mirrored table's edge just inside it, the edges sit inside the silhouette and the
-    // short radius shows it). Where the two disagree by more than prior_gate sigma (combined)
-    // the prediction is taken for wrong (a bad pose) and the rim is used alone.
+    // systematic part that more points do not remove: sqrt(rim_bias_floor_px^2 +
+    // edge_model_shift_px^2) per axis (where the ball mirrors the table the rim's faint step
+    // has the mirrored table's edge just inside it: the two edge models then disagree, and
+    // by how much is the doubt). Where the two disagree by more than prior_gate sigma
+    // (combined) the prediction is taken for wrong (a bad pose) and the rim is used alone.
     bool outer_edge_model = true;  // RimOptions::rim_reflectance from the rig (false: off)
     bool fuse_prior = true;
-    double tag_corner_sigma_px = 0.04;
+    double tag_corner_sigma_px = 0.2;
     double offset_sigma_m = 0.0001;
     double rim_bias_floor_px = 0.15;
     double prior_gate = 3.0;
