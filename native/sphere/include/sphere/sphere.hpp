@@ -14,7 +14,9 @@
 // the exact outline fitted to the outermost edges, polarity-free, contradicting points and
 // occluded stretches rejected), the same search the sphere calibration uses, and the centre
 // (radius known) moves across the line of sight only, or along it too with
-// SphereOptions::fit_depth. Guards keep the predicted centre when the fit is not to be trusted.
+// SphereOptions::fit_depth. Guards keep the predicted centre when the fit is not to be trusted;
+// a fit that passes them is weighed against the tag's prediction by their covariances
+// (SphereOptions::fuse_prior): one estimate, SphereResult saying which dominated.
 //
 // The silhouette fixes the centre's direction well and its distance poorly (radius_px /
 // distance px per metre), hence fit_depth off by default. Accuracy from a tilted tag pose and
