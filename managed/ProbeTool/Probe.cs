@@ -326,7 +326,7 @@ public sealed class Probe : IDisposable
         {
             o.response_path = path;
             Status.Check(NativeMethods.pt_probe_create_fixed_camera(camera.Handle, &r, &pose, &o, out var h));
-            return new Probe(h, options);
+            return new Probe(h, options, rig.SphereCenterM);
         }
         finally
         {
