@@ -36,30 +36,35 @@ configure() {  # build-folder, sanitizer list, extra cmake arguments
 }
 
 has() { [[ " $SANITIZERS " == *" $1 "* ]]; }
+# Each step's wall time, for the CI budget (docs/reliability.md#ci-time).
+started=$SECONDS
+step() { echo "== [$((SECONDS - started)) s] $*"; }
 
 if has asan || has managed; then
-    echo "== ASan + UBSan build ($ASAN_BUILD)"
+    step "ASan + UBSan build ($ASAN_BUILD)"
     configure "$ASAN_BUILD" address,undefined -DPROBETOOL_FUZZ=ON && cmake --build "$ASAN_BUILD" -j"$JOBS" -- --no-print-directory || status=1
 fi
 if has asan && [ $status -eq 0 ]; then
-    echo "== ASan + UBSan: ctest"
+    step "ASan + UBSan: ctest"
     (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
 fi
 if has managed && [ -f "$ASAN_BUILD/native/libprobetool.so" ]; then
-    echo "== managed suite (tests/managed/ProbeTool.Tests) against the ASan libprobetool.so"
+    step "managed suite (tests/managed/ProbeTool.Tests) against the ASan libprobetool.so"
     runtime=$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)
     PROBETOOL_NATIVE_PATH="$PWD/$ASAN_BUILD/native/libprobetool.so" LD_PRELOAD="$runtime" \
         ASAN_OPTIONS="detect_leaks=0:handle_segv=0:allow_user_segv_handler=1:use_sigaltstack=0:abort_on_error=1:suppressions=$supp/asan.supp" \
         xvfb-run -a dotnet test tests/managed/ProbeTool.Tests -c Release --no-build --nologo -v q || status=1
 fi
 if has tsan; then
-    echo "== TSan build ($TSAN_BUILD): the threaded suites"
+    step "TSan build ($TSAN_BUILD): the threaded suites"
     configure "$TSAN_BUILD" thread && cmake --build "$TSAN_BUILD" -j"$JOBS" --target pt_capture_tests pt_probe_tests pt_abi_tests -- --no-print-directory || status=1
     if [ -x "$TSAN_BUILD/native/pt_abi_tests" ]; then
+        step "TSan: tests"
         "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
         "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
         "$TSAN_BUILD/native/pt_abi_tests" --gtest_filter='*Thread*:*Live*:*Push*:*Concurrent*:*Snapshot*' || status=1
     fi
 fi
+step "done"
 [ $status -eq 0 ] && echo "sanitizers: clean" || echo "sanitizers: FINDINGS (see above)"
 exit $status
