@@ -1,0 +1,113 @@
+namespace ProbeTool.Tests;
+
+/// <summary>
+/// The soak through the embedding API (docs/reliability.md#soak): <see cref="LightProbe"/> in push mode, fed the
+/// realistic studio's views one at a time (each waited for, so none is dropped and the run is deterministic).
+/// Resident memory and the managed heap stay flat after warm-up, the process holds as many open files and threads
+/// after <see cref="LightProbe.Dispose"/> as before, and the map equals a short run's over the same views.
+/// PROBETOOL_SOAK_FRAMES sets the length (default 400; the documented run 10000); PROBETOOL_SOAK_CSV=PREFIX writes
+/// PREFIX-managed.csv with frame,rss_kib,fds,threads,managed_kib every 50 frames.
+/// </summary>
+[NonParallelizable]
+public class SoakTests
+{
+    private const int W = 320, H = 240, Views = 8;
+
+    [Test]
+    public void PushModeHasFlatMemoryNoLeaksAndTheShortRunsMap()
+    {
+        string? framesEnv = Environment.GetEnvironmentVariable("PROBETOOL_SOAK_FRAMES");
+        int frames = framesEnv is null ? 400 : Math.Max(100, int.Parse(framesEnv));
+        using var camera = CameraModel.Create(CameraDescription.FromFov(W, H, 60));
+        var options = new StudioOptions { HdriPath = TestSupport.RequireHdri("courtyard.exr") };
+        var rig = options.Rig;
+        var views = new List<byte[]>();
+        using (var studio = Studio.Create(options, camera))
+            for (int i = 0; i < Views; i++)
+            {
+                // Along a short arc around the rig, as the native soak films it.
+                double a = -0.3 + 0.6 * i / (Views - 1);
+                var eye = new Vec3(0.06 + 0.45 * Math.Sin(a), -0.45 * Math.Cos(a), 0.33);
+                using var frame = studio.Render(Pose.LookAt(eye, new Vec3(0.06, 0, 0.02), new Vec3(0, 0, 1)), 0.85, (ulong)(1 + i));
+                views.Add(frame.ReadBytes());
+            }
+        int fdsBefore = Count("/proc/self/fd"), threadsBefore = Count("/proc/self/task");
+
+        ProbeSnapshot shortRun = Run(camera, rig, views, Views, null);
+        string? csvPrefix = Environment.GetEnvironmentVariable("PROBETOOL_SOAK_CSV");
+        using var csv = csvPrefix is null ? null : new StreamWriter(csvPrefix + "-managed.csv");
+        csv?.WriteLine("frame,rss_kib,fds,threads,managed_kib");
+        // Warm-up: the first fifth, at least 100 frames, ending at a sample.
+        int warmUp = Math.Max(100, frames / 5 / 50 * 50);
+        long rssAfterWarmUp = 0, rssPeak = 0, managedAfterWarmUp = 0, managedPeak = 0;
+        ProbeSnapshot longRun = Run(camera, rig, views, frames, processed =>
+        {
+            if (processed % 50 != 0) return;
+            long rss = RssKib(), managed = GC.GetTotalMemory(false) / 1024;
+            csv?.WriteLine($"{processed},{rss},{Count("/proc/self/fd")},{Count("/proc/self/task")},{managed}");
+            if (processed <= warmUp) (rssAfterWarmUp, managedAfterWarmUp) = (rss, managed);
+            else (rssPeak, managedPeak) = (Math.Max(rssPeak, rss), Math.Max(managedPeak, managed));
+        });
+        csv?.Dispose();  // opened after fdsBefore was counted
+
+        double growth = 1000.0 * Math.Max(0, rssPeak - rssAfterWarmUp) / (frames - warmUp);
+        TestContext.Out.WriteLine($"soak managed: {frames} frames, rss after warm-up {rssAfterWarmUp} KiB, peak after {rssPeak} KiB, " +
+                                  $"growth {growth:F1} KiB per 1000 frames; managed heap {managedAfterWarmUp} -> peak {managedPeak} KiB");
+        Assert.That(longRun.Statistics, Is.EqualTo(new LightProbeStatistics(frames, frames, 0)));
+        // Each frame copies a snapshot into managed arrays; 1 MiB per 1,000 frames is far below one kept frame per 1,000.
+        Assert.That(growth, Is.LessThan(1024), "resident KiB growth per 1,000 frames after warm-up");
+        // The managed heap between collections: the peak may hold a few uncollected snapshots (~0.5 MiB each at the
+        // default map size), not a growing list of them; 64 MiB bounds that on any length of run.
+        Assert.That(managedPeak - managedAfterWarmUp, Is.LessThan(64 * 1024), "managed heap KiB growth after warm-up");
+        Assert.That(Count("/proc/self/fd"), Is.EqualTo(fdsBefore), "open files after Dispose");
+        Assert.That(Count("/proc/self/task"), Is.LessThanOrEqualTo(threadsBefore), "threads after Dispose (the pump and the native worker joined)");
+        AssertSameMap(shortRun, longRun);
+    }
+
+    // Pushes `frames` frames (the views in turn), waiting for each one's snapshot; onProcessed(n) after the n-th.
+    private static ProbeSnapshot Run(CameraModel camera, Rig rig, List<byte[]> views, int frames, Action<int>? onProcessed)
+    {
+        using var probe = LightProbe.ForPushedFrames(camera, rig);
+        ProbeSnapshot? last = null;
+        for (int i = 0; i < frames; i++)
+        {
+            probe.Push(views[i % views.Count], W, H, 3 * W, PushPixelFormat.Rgb8, 0.85, 1, i / 30.0);
+            last = probe.WaitForNewer(last?.Sequence ?? 0, TimeSpan.FromSeconds(60))
+                   ?? throw new AssertionException($"no snapshot for frame {i} within 60 s: {probe.Error}");
+            onProcessed?.Invoke(i + 1);
+        }
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Running), probe.Error);
+        return last!;
+    }
+
+    // Median relative difference < 2 % over the texels both runs saw (the accumulator's mean of identical inputs).
+    private static void AssertSameMap(ProbeSnapshot shortRun, ProbeSnapshot longRun)
+    {
+        Assert.That(shortRun.HasMap, Is.True, "the short run built no map: the scene does not give the probe a pose");
+        Assert.That(longRun.Environment.Length, Is.EqualTo(shortRun.Environment.Length));
+        var a = shortRun.Environment.Span;
+        var b = longRun.Environment.Span;
+        var ca = shortRun.Confidence.Span;
+        var cb = longRun.Confidence.Span;
+        var rel = new List<double>();
+        for (int t = 0; t < ca.Length; t++)
+        {
+            if (!(ca[t] > 0 && cb[t] > 0)) continue;
+            for (int c = 0; c < 3; c++)
+                rel.Add(Math.Abs(a[3 * t + c] - b[3 * t + c]) / Math.Max(1e-3, Math.Abs(a[3 * t + c])));
+        }
+        Assert.That(rel, Is.Not.Empty);
+        rel.Sort();
+        Assert.That(rel[rel.Count / 2], Is.LessThan(0.02), "median relative difference from the short run's map");
+    }
+
+    private static int Count(string dir) => Directory.EnumerateFileSystemEntries(dir).Count();
+
+    private static long RssKib()
+    {
+        foreach (string line in File.ReadLines("/proc/self/status"))
+            if (line.StartsWith("VmRSS:", StringComparison.Ordinal))
+                return long.Parse(line.Split(' ', StringSplitOptions.RemoveEmptyEntries)[1]);
+        throw new InvalidOperationException("no VmRSS in /proc/self/status");
+    }
+}
