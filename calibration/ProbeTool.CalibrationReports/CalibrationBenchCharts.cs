@@ -187,7 +187,7 @@ public static class CalibrationBenchCharts
     private static string Save(Plot plot, string dir, string name)
     {
         string path = Path.Combine(dir, name);
-        plot.SavePng(path, 1000, 500);
+        AtomicFile.Write(path, temporary => plot.SavePng(temporary, 1000, 500));
         return path;
     }
 }

@@ -31,7 +31,7 @@ public static class CalibrationReport
             Save(UncertaintyPlot(r), dir, "uncertainty.png", ImageFrameSize(r.Width, r.Height, colorbar: r.Grid is not null)),
         };
         string md = Path.Combine(dir, "report.md");
-        File.WriteAllText(md, CameraMarkdown(r, dir));
+        AtomicFile.WriteAllText(md, CameraMarkdown(r, dir));
         files.Add(md);
         return files;
     }
@@ -45,7 +45,7 @@ public static class CalibrationReport
         var r = SphereReport.Read(ReportJson.Load(Path.Combine(dir, "report.json")));
         var files = new List<string> { Save(SpherePerViewPlot(r), dir, "per_view_rms.png", BarsSize(r.Views.Count)) };
         string md = Path.Combine(dir, "report.md");
-        File.WriteAllText(md, SphereMarkdown(r, dir));
+        AtomicFile.WriteAllText(md, SphereMarkdown(r, dir));
         files.Add(md);
         return files;
     }
@@ -59,7 +59,7 @@ public static class CalibrationReport
         var r = ReflectanceReport.Read(ReportJson.Load(Path.Combine(dir, "report.json")));
         var files = new List<string> { Save(ReflectancePerViewPlot(r), dir, "per_view_reflectance.png", BarsSize(r.Views.Count)) };
         string md = Path.Combine(dir, "report.md");
-        File.WriteAllText(md, ReflectanceMarkdown(r, dir));
+        AtomicFile.WriteAllText(md, ReflectanceMarkdown(r, dir));
         files.Add(md);
         return files;
     }
@@ -536,7 +536,7 @@ public static class CalibrationReport
     private static string Save(Plot plot, string dir, string name, (int W, int H) size)
     {
         string path = Path.Combine(dir, name);
-        plot.SavePng(path, size.W, size.H);
+        AtomicFile.Write(path, temporary => plot.SavePng(temporary, size.W, size.H));
         return path;
     }
 }

@@ -197,7 +197,7 @@ internal static class BenchCharts
         plot.ShowLegend(ScottPlot.Edge.Bottom);  // outside the data
         plot.Legend.FontSize = 11;
         string path = Path.Combine(dir, $"stage_{stage}.png");
-        plot.SavePng(path, 1000, 680);
+        AtomicFile.Write(path, temporary => plot.SavePng(temporary, 1000, 680));
         return path;
     }
 
@@ -250,7 +250,7 @@ internal static class BenchCharts
         plot.ShowLegend(ScottPlot.Edge.Bottom);
         plot.Legend.FontSize = 11;
         string path = Path.Combine(dir, $"stability_{Slug(cause)}.png");
-        plot.SavePng(path, 1000, 620);
+        AtomicFile.Write(path, temporary => plot.SavePng(temporary, 1000, 620));
         return path;
     }
 
@@ -345,7 +345,7 @@ internal static class BenchCharts
             md.AppendLine();
         }
         string summary = Path.Combine(dir, "summary.md");
-        File.WriteAllText(summary, md.ToString());
+        AtomicFile.WriteAllText(summary, md.ToString());
         files.Add(summary);
         return files;
     }

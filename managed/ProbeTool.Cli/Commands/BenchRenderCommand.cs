@@ -118,13 +118,13 @@ internal sealed class BenchRenderCommand : ICliCommand
             plot.ShowLegend();
             plot.Legend.Alignment = ScottPlot.Alignment.UpperLeft;
             Directory.CreateDirectory(Path.GetDirectoryName(Path.GetFullPath(chartPath))!);
-            plot.SavePng(chartPath, 800, 500);
+            AtomicFile.Write(chartPath, temporary => plot.SavePng(temporary, 800, 500));
             Console.WriteLine($"wrote:    {Path.GetFullPath(chartPath)}");
         }
         if (parse.GetValue(_csv) is string path)
         {
             Directory.CreateDirectory(Path.GetDirectoryName(Path.GetFullPath(path))!);
-            File.WriteAllText(path, csv.ToString());
+            AtomicFile.WriteAllText(path, csv.ToString());
             Console.WriteLine($"wrote:    {Path.GetFullPath(path)}");
         }
         return ExitCodes.Ok;

@@ -77,7 +77,7 @@ internal sealed class ChartSoakCommand : ICliCommand
             plot.YLabel("resident memory, MiB");
             plot.Axes.SetLimitsY(0, rows.Max(r => r.rssMiB) * 1.15);
             string outPath = Path.GetFullPath(parse.GetValue(_out)!);
-            plot.SavePng(outPath, 900, 450);
+            AtomicFile.Write(outPath, temporary => plot.SavePng(temporary, 900, 450));
             Console.WriteLine($"wrote: {outPath}");
             return ExitCodes.Ok;
         }));

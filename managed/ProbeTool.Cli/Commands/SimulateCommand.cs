@@ -241,9 +241,9 @@ internal sealed class SimulateCommand : ICliCommand
         });
         watch.Stop();
         camera.Save(Path.Combine(outDir, "camera.cameramodel"));
-        using (var stream = File.Create(Path.Combine(outDir, "truth", "board_poses.json")))
-        using (var json = new System.Text.Json.Utf8JsonWriter(stream, new() { Indented = true }))
+        AtomicFile.WriteStream(Path.Combine(outDir, "truth", "board_poses.json"), stream =>
         {
+            using var json = new System.Text.Json.Utf8JsonWriter(stream, new() { Indented = true });
             json.WriteStartObject();
             json.WriteString("board", board);
             json.WriteStartArray("poses");
@@ -261,7 +261,7 @@ internal sealed class SimulateCommand : ICliCommand
             }
             json.WriteEndArray();
             json.WriteEndObject();
-        }
+        });
         Console.WriteLine($"views:       {views} of {board} ({cameraDesc.Width}x{cameraDesc.Height}, {cameraDesc.LensModel})");
         Console.WriteLine($"time:        {Inputs.F(watch.Elapsed.TotalMilliseconds / views, "0.0")} ms per view");
         Console.WriteLine($"output:      {outDir}");

@@ -203,6 +203,6 @@ public static class Models
             sb.Append(ci, $"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}\n");
         }
         Directory.CreateDirectory(Path.GetDirectoryName(Path.GetFullPath(path))!);
-        File.WriteAllText(path, sb.ToString());
+        AtomicFile.WriteAllText(path, sb.ToString());
     }
 }
