@@ -43,22 +43,27 @@ public class SoakTests
         ProbeSnapshot longRun = Run(camera, rig, views, frames, processed =>
         {
             if (processed % 50 != 0) return;
-            long rss = RssKib(), managed = GC.GetTotalMemory(false) / 1024;
+            // A full collection first: what is left is what the run holds, not garbage waiting for the GC.
+            GC.Collect();
+            GC.WaitForPendingFinalizers();
+            long rss = RssKib(), managed = GC.GetTotalMemory(true) / 1024;
             csv?.WriteLine($"{processed},{rss},{Count("/proc/self/fd")},{Count("/proc/self/task")},{managed}");
             if (processed <= warmUp) (rssAfterWarmUp, managedAfterWarmUp) = (rss, managed);
             else (rssPeak, managedPeak) = (Math.Max(rssPeak, rss), Math.Max(managedPeak, managed));
         });
         csv?.Dispose();  // opened after fdsBefore was counted
 
-        double growth = 1000.0 * Math.Max(0, rssPeak - rssAfterWarmUp) / (frames - warmUp);
+        long rssGrowth = Math.Max(0, rssPeak - rssAfterWarmUp);
+        double growth = 1000.0 * rssGrowth / (frames - warmUp);
         TestContext.Out.WriteLine($"soak managed: {frames} frames, rss after warm-up {rssAfterWarmUp} KiB, peak after {rssPeak} KiB, " +
                                   $"growth {growth:F1} KiB per 1000 frames; managed heap {managedAfterWarmUp} -> peak {managedPeak} KiB");
         Assert.That(longRun.Statistics, Is.EqualTo(new LightProbeStatistics(frames, frames, 0)));
-        // Each frame copies a snapshot into managed arrays; 1 MiB per 1,000 frames is far below one kept frame per 1,000.
-        Assert.That(growth, Is.LessThan(1024), "resident KiB growth per 1,000 frames after warm-up");
-        // The managed heap between collections: the peak may hold a few uncollected snapshots (~0.5 MiB each at the
-        // default map size), not a growing list of them; 64 MiB bounds that on any length of run.
-        Assert.That(managedPeak - managedAfterWarmUp, Is.LessThan(64 * 1024), "managed heap KiB growth after warm-up");
+        // 1 MiB per 1,000 frames, plus 4 MiB for the GC's own heaps, which the runtime grows and trims as it likes
+        // (measured: +-1.3 MiB between samples of a flat 400-frame run). A frame (225 KiB) or a snapshot kept per
+        // frame would add more than 60 MiB by frame 400.
+        Assert.That(rssGrowth, Is.LessThan(4096 + 1024.0 * (frames - warmUp) / 1000), "resident KiB growth after warm-up");
+        // After a full collection the heap holds the latest snapshot and the views, not a growing list of snapshots.
+        Assert.That(managedPeak - managedAfterWarmUp, Is.LessThan(8 * 1024), "managed heap KiB growth after warm-up");
         Assert.That(Count("/proc/self/fd"), Is.EqualTo(fdsBefore), "open files after Dispose");
         Assert.That(Count("/proc/self/task"), Is.LessThanOrEqualTo(threadsBefore), "threads after Dispose (the pump and the native worker joined)");
         AssertSameMap(shortRun, longRun);
