@@ -5,7 +5,7 @@ CONFIG     ?= Release
 DEMO_OUT   ?= out/demo
 STAMP      := $(BUILD)/.deps-installed
 
-.PHONY: all deps native managed test demo bench bench-quick bench-programs clean check-sanitizers fuzz
+.PHONY: all deps native managed test demo bench bench-quick bench-programs clean check-sanitizers fuzz check-full-disk
 
 all: native managed
 
@@ -30,6 +30,11 @@ test: native managed
 # build-asan/ and build-tsan/ (docs/reliability.md).
 check-sanitizers: deps managed
 	@scripts/check-sanitizers.sh
+
+# The full-disk test on a real 1 MiB tmpfs, native and managed writers (needs root or user
+# namespaces to mount; says so and passes where it cannot).
+check-full-disk: native managed
+	@scripts/check-full-disk.sh
 
 # Each libFuzzer target for FUZZ_SECONDS (default 10) from its seed corpus (after check-sanitizers).
 fuzz: deps

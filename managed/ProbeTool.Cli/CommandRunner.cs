@@ -66,6 +66,8 @@ internal static class CommandRunner
         ProbeToolVersionException v => (ExitCodes.Failure, $"error: {v.Message}"),
         DllNotFoundException d => (ExitCodes.Failure, $"error: {d.Message}"),
         ProbeTool.Rendering.RenderingException r => (ExitCodes.Failure, $"error: {r.Message}"),
+        // A managed writer's missing folder or full disk (AtomicFile names the file).
+        IOException io => (ExitCodes.UserError, $"error: {io.Message}"),
         _ => (ExitCodes.Failure, $"internal error: {e.GetType().Name}: {e.Message}"),
     };
 }

@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -290,10 +292,17 @@ TEST_F(BadInput, UnwritableOutputs) {
     pt_image_destroy(img);
 }
 
-// A full disk, simulated by a file-size limit (RLIMIT_FSIZE; SIGXFSZ ignored so the write fails
-// with EFBIG instead of killing the process): every writer fails with PT_ERROR_IO naming the
-// file, the previous output is byte for byte as it was, and no temporary is left in the folder.
+// A full disk: a real one when PROBETOOL_FULL_DISK_DIR names an empty small tmpfs
+// (scripts/check-full-disk.sh mounts 1 MiB there; the test fills it, so writes fail with
+// ENOSPC), else a file-size limit (RLIMIT_FSIZE; SIGXFSZ ignored so the write fails with EFBIG
+// instead of killing the process). Every writer fails with PT_ERROR_IO naming the file, the
+// previous output is byte for byte as it was, and no temporary is left in the folder.
 TEST_F(BadInput, FullDiskKeepsThePreviousOutputs) {
+    const char* tmpfs = std::getenv("PROBETOOL_FULL_DISK_DIR");
+    if (tmpfs) {
+        for (const char* name : {"good.exr", "good.png", "good.jpg"}) write_bytes(std::string(tmpfs) + "/" + name, read_bytes(dir + "/" + name));
+        dir = tmpfs;
+    }
     pt_image* big_hdr = f32_image(512, 256, 3.0f);
     pt_image* big_png = u8_image(512, 256);
     pt_rig rig;
@@ -308,9 +317,22 @@ TEST_F(BadInput, FullDiskKeepsThePreviousOutputs) {
     struct rlimit saved {};
     ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
     void (*old_handler)(int) = std::signal(SIGXFSZ, SIG_IGN);
-    struct rlimit small = saved;
-    small.rlim_cur = static_cast<rlim_t>(before_jsonl.size() + 200);  // every good file here is larger than this
-    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+    const std::string filler = dir + "/filler";
+    if (tmpfs) {
+        // Fills what is left of the tmpfs, 4 KiB at a time, until the disk says no.
+        std::FILE* f = std::fopen(filler.c_str(), "wb");
+        ASSERT_NE(f, nullptr) << filler;
+        const std::vector<char> block(4096, 'x');
+        size_t filled = 0;
+        while (std::fwrite(block.data(), 1, block.size(), f) == block.size() && std::fflush(f) == 0) filled += block.size();
+        std::fclose(f);
+        ASSERT_GT(filled, 0u) << "the tmpfs was full before the test";
+        ASSERT_LT(filled, size_t(64) << 20) << dir << " does not fill up: not a small tmpfs";
+    } else {
+        struct rlimit small = saved;
+        small.rlim_cur = static_cast<rlim_t>(before_jsonl.size() + 200);  // every good file here is larger than this
+        ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+    }
     const pt_status exr = pt_image_save(big_hdr, (dir + "/good.exr").c_str(), 1);
     const std::string exr_message = pt_last_error();
     const pt_status png = pt_image_save(big_png, (dir + "/good.png").c_str(), 0);
@@ -323,6 +345,7 @@ TEST_F(BadInput, FullDiskKeepsThePreviousOutputs) {
     const std::string jsonl_message = pt_last_error();
     setrlimit(RLIMIT_FSIZE, &saved);
     std::signal(SIGXFSZ, old_handler);
+    if (tmpfs) fs::remove(filler);
 
     EXPECT_EQ(exr, PT_ERROR_IO) << exr_message;
     EXPECT_NE(exr_message.find("good.exr"), std::string::npos) << exr_message;
