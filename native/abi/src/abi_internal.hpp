@@ -163,14 +163,15 @@ pt::Rig to_rig(const pt_rig& r) {
 // A caller's second ball (present or not) as the rig holds it.
 std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second) {
     need_struct(second, "second");
-    std::optional<pt::Rig::Sphere> s;
-    if (second->present) {
-        s.emplace();
-        s->center_m = pt::Vec3(second->center_m[0], second->center_m[1], second->center_m[2]);
-        s->radius_m = second->radius_m;
-        s->reflectance = pt::Vec3(second->reflectance[0], second->reflectance[1], second->reflectance[2]);
-        s->fresnel = second->fresnel;
-    }
+    if (!second->present) return std::nullopt;
+    // Filled here and moved in, not emplace()d: Clang evaluates optional<Rig::Sphere>'s
+    // default-constructible check inside Rig, before the nested struct's member initialisers
+    // exist, and refuses emplace() (GCC accepts it).
+    pt::Rig::Sphere s;
+    s.center_m = pt::Vec3(second->center_m[0], second->center_m[1], second->center_m[2]);
+    s.radius_m = second->radius_m;
+    s.reflectance = pt::Vec3(second->reflectance[0], second->reflectance[1], second->reflectance[2]);
+    s.fresnel = second->fresnel;
     return s;
 }
 
