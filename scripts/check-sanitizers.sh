@@ -11,12 +11,16 @@
 #  3. TSan (Clang, -DPROBETOOL_SANITIZE=thread) over the threaded code: ThreadedSource, the
 #     live probe's worker and push mode, const calls on one handle from many threads.
 # Set SANITIZERS="asan managed tsan" (a subset) to run fewer; exits non-zero on any finding.
+# SANITIZE_SCOPE=ci (what .ci/run uses, to stay within CI's hour on 2 cores) builds and runs
+# TSan over pt_abi_tests only (its Threads.* cover the threaded source, the worker, push mode
+# and const calls on one handle; pt_capture_tests and pt_probe_tests are not built).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ASAN_BUILD=${ASAN_BUILD:-build-asan}
 TSAN_BUILD=${TSAN_BUILD:-build-tsan}
 SANITIZERS=${SANITIZERS:-asan managed tsan}
 JOBS=${JOBS:-2}
+SANITIZE_SCOPE=${SANITIZE_SCOPE:-all}
 status=0
 supp="$PWD/scripts/sanitizers"
 
@@ -53,15 +57,20 @@ if has managed && [ -f "$ASAN_BUILD/native/libprobetool.so" ]; then
     runtime=$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)
     PROBETOOL_NATIVE_PATH="$PWD/$ASAN_BUILD/native/libprobetool.so" LD_PRELOAD="$runtime" \
         ASAN_OPTIONS="detect_leaks=0:handle_segv=0:allow_user_segv_handler=1:use_sigaltstack=0:abort_on_error=1:suppressions=$supp/asan.supp" \
-        xvfb-run -a dotnet test tests/managed/ProbeTool.Tests -c Release --no-build --nologo -v q || status=1
+        xvfb-run -a dotnet test tests/managed/ProbeTool.Tests -c Release --no-build --nologo -v q \
+            --filter 'FullyQualifiedName!~ProbeTool.Tests.SoakTests' || status=1  # the soak measures memory, which ASan's quarantine inflates
 fi
 if has tsan; then
     step "TSan build ($TSAN_BUILD): the threaded suites"
-    configure "$TSAN_BUILD" thread && cmake --build "$TSAN_BUILD" -j"$JOBS" --target pt_capture_tests pt_probe_tests pt_abi_tests -- --no-print-directory || status=1
+    targets="pt_abi_tests"
+    [ "$SANITIZE_SCOPE" = ci ] || targets="$targets pt_capture_tests pt_probe_tests"
+    configure "$TSAN_BUILD" thread && cmake --build "$TSAN_BUILD" -j"$JOBS" --target $targets -- --no-print-directory || status=1
     if [ -x "$TSAN_BUILD/native/pt_abi_tests" ]; then
         step "TSan: tests"
-        "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
-        "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
+        if [ "$SANITIZE_SCOPE" != ci ]; then
+            "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
+            "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
+        fi
         "$TSAN_BUILD/native/pt_abi_tests" --gtest_filter='*Thread*:*Live*:*Push*:*Concurrent*:*Snapshot*:-Soak.*' || status=1
     fi
 fi
