@@ -11,9 +11,12 @@
 #  3. TSan (Clang, -DPROBETOOL_SANITIZE=thread) over the threaded code: ThreadedSource, the
 #     live probe's worker and push mode, const calls on one handle from many threads.
 # Set SANITIZERS="asan managed tsan" (a subset) to run fewer; exits non-zero on any finding.
-# SANITIZE_SCOPE=ci (what .ci/run uses, to stay within CI's hour on 2 cores) builds and runs
-# TSan over pt_abi_tests only (its Threads.* cover the threaded source, the worker, push mode
-# and const calls on one handle; pt_capture_tests and pt_probe_tests are not built).
+# SANITIZE_SCOPE=ci (what .ci/run uses, to stay within CI's hour on 2 cores) cuts to what
+# must be covered: under ASan + UBSan the shipped library with pt_abi_tests (every stage
+# through the C ABI: bad input, promises, faults, threads, soak), the parsers' own suites
+# (pt_core_tests, pt_imageio_tests, pt_camera_tests) and the fuzz targets, instead of every
+# stage's suite; TSan over pt_abi_tests only (its Threads.* cover the threaded source, the
+# worker, push mode and const calls on one handle).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ASAN_BUILD=${ASAN_BUILD:-build-asan}
@@ -46,13 +49,33 @@ step() { echo "== [$((SECONDS - started)) s] $*"; }
 
 if has asan || has managed; then
     step "ASan + UBSan build ($ASAN_BUILD)"
-    configure "$ASAN_BUILD" address,undefined -DPROBETOOL_FUZZ=ON && cmake --build "$ASAN_BUILD" -j"$JOBS" -- --no-print-directory || status=1
+    asan_targets=()
+    asan_suites="pt_abi_tests pt_core_tests pt_imageio_tests pt_camera_tests"
+    if [ "$SANITIZE_SCOPE" = ci ]; then
+        asan_targets=(--target probetool $asan_suites)
+        for f in native/fuzz/fuzz_*.cpp; do
+            name=$(basename "$f" .cpp)
+            [ "$name" = fuzz_image ] && name="fuzz_exr fuzz_png fuzz_jpeg fuzz_tiff fuzz_dng fuzz_hdr"
+            asan_targets+=($name)
+        done
+    fi
+    configure "$ASAN_BUILD" address,undefined -DPROBETOOL_FUZZ=ON && cmake --build "$ASAN_BUILD" -j"$JOBS" "${asan_targets[@]}" -- --no-print-directory || status=1
 fi
 if has asan && [ $status -eq 0 ]; then
-    step "ASan + UBSan: ctest"
-    (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
+    if [ "$SANITIZE_SCOPE" = ci ]; then
+        step "ASan + UBSan: $asan_suites"
+        for suite in $asan_suites; do
+            PROBETOOL_SOURCE_DIR="$PWD" "$ASAN_BUILD/native/$suite" --gtest_brief=1 || status=1
+        done
+    else
+        step "ASan + UBSan: ctest"
+        (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
+    fi
 fi
-if has managed && [ -f "$ASAN_BUILD/native/libprobetool.so" ]; then
+if has managed && [ ! -f "$ASAN_BUILD/native/libprobetool.so" ]; then
+    echo "sanitizers: the managed run needs $ASAN_BUILD/native/libprobetool.so, which was not built"
+    status=1
+elif has managed; then
     step "managed suite (tests/managed/ProbeTool.Tests) against the ASan libprobetool.so"
     runtime=$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)
     PROBETOOL_NATIVE_PATH="$PWD/$ASAN_BUILD/native/libprobetool.so" LD_PRELOAD="$runtime" \
