@@ -5,7 +5,7 @@ CONFIG     ?= Release
 DEMO_OUT   ?= out/demo
 STAMP      := $(BUILD)/.deps-installed
 
-.PHONY: all deps native managed test demo bench bench-quick bench-programs clean check-sanitizers fuzz check-full-disk
+.PHONY: all deps native managed test demo bench bench-quick bench-programs clean check-sanitizers fuzz check-full-disk soak
 
 all: native managed
 
@@ -35,6 +35,10 @@ check-sanitizers: deps managed
 # namespaces to mount; says so and passes where it cannot).
 check-full-disk: native managed
 	@scripts/check-full-disk.sh
+
+# The long soaks (SOAK_FRAMES, default 10000, frames each; not in CI) and their chart.
+soak: native managed
+	@scripts/soak.sh
 
 # Each libFuzzer target for FUZZ_SECONDS (default 10) from its seed corpus (after check-sanitizers).
 fuzz: deps
