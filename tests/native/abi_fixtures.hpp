@@ -68,4 +68,14 @@ inline void film(Scene& scene, int count) {
     }
 }
 
+// A live probe for pushed frames of the scene's camera and rig (default options), or NULL
+// after a test failure. The caller destroys it.
+inline pt_live_probe* push_probe(const Scene& scene) {
+    pt_live_options lo;
+    pt_live_options_defaults(&lo);
+    pt_live_probe* probe = nullptr;
+    EXPECT_EQ(pt_live_probe_create(scene.camera, &scene.rig, nullptr, &lo, &probe), PT_OK) << pt_last_error();
+    return probe;
+}
+
 }  // namespace pt::fixtures

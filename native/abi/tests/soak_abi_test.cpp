@@ -27,6 +27,7 @@
 namespace {
 
 using pt::fixtures::film;
+using pt::fixtures::push_probe;
 using pt::fixtures::kHeight;
 using pt::fixtures::kWidth;
 using pt::fixtures::Scene;
@@ -86,14 +87,6 @@ private:
     long rss_after_warm_up_ = 0, rss_peak_after_warm_up_ = 0;
     std::ofstream csv_;
 };
-
-pt_live_probe* push_probe(const Scene& scene) {
-    pt_live_options lo;
-    pt_live_options_defaults(&lo);
-    pt_live_probe* probe = nullptr;
-    EXPECT_EQ(pt_live_probe_create(scene.camera, &scene.rig, nullptr, &lo, &probe), PT_OK) << pt_last_error();
-    return probe;
-}
 
 // Pushes frame `i` and waits until the worker published its snapshot: no frame is dropped,
 // so a run is deterministic in what it processed.

@@ -19,17 +19,10 @@
 namespace {
 
 using pt::fixtures::film;
+using pt::fixtures::push_probe;
 using pt::fixtures::kWidth;
 using pt::fixtures::kHeight;
 using pt::fixtures::Scene;
-
-pt_live_probe* push_probe(const Scene& scene) {
-    pt_live_options lo;
-    pt_live_options_defaults(&lo);
-    pt_live_probe* probe = nullptr;
-    EXPECT_EQ(pt_live_probe_create(scene.camera, &scene.rig, nullptr, &lo, &probe), PT_OK) << pt_last_error();
-    return probe;
-}
 
 }  // namespace
 
