@@ -24,7 +24,7 @@ PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quant
     return guarded([&] {
         need(coeffs, "coeffs");
         pt::require(order >= 0 && order <= pt::kMaxShOrder, "order: must be 0..8");
-        pt::require(quantity == PT_SH_RADIANCE || quantity == PT_SH_IRRADIANCE, "quantity: not a pt_sh_quantity");
+        pt::require(enum_value(quantity) == PT_SH_RADIANCE || enum_value(quantity) == PT_SH_IRRADIANCE, "quantity: not a pt_sh_quantity");
         if (n) need(directions, "directions"), need(rgb_out, "rgb_out");
         if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "rgb_out: needs " + std::to_string(3 * n) + " doubles");
         pt::ShCoeffs sh;

@@ -13,7 +13,7 @@ PT_API void pt_version(int* major, int* minor, int* patch) {
 PT_API const char* pt_last_error(void) { return pt_abi::g_last_error.c_str(); }
 
 PT_API const char* pt_status_name(pt_status s) {
-    switch (s) {
+    switch (enum_value(s)) {
     case PT_OK: return "PT_OK";
     case PT_ERROR_INVALID_ARGUMENT: return "PT_ERROR_INVALID_ARGUMENT";
     case PT_ERROR_IO: return "PT_ERROR_IO";
@@ -33,7 +33,7 @@ PT_API pt_status pt_image_create(int32_t width, int32_t height, int32_t channels
         need(out, "out");
         pt::require(width > 0 && height > 0 && width <= 65536 && height <= 65536, "width, height: must be 1..65536");
         pt::require(channels == 1 || channels == 3 || channels == 4, "channels: must be 1, 3 or 4");
-        pt::require(type == PT_PIXEL_U8 || type == PT_PIXEL_F32, "type: must be PT_PIXEL_U8 or PT_PIXEL_F32");
+        pt::require(enum_value(type) == PT_PIXEL_U8 || enum_value(type) == PT_PIXEL_F32, "type: must be PT_PIXEL_U8 or PT_PIXEL_F32");
         *out = new pt_image{cv::Mat(height, width, channels_to_cv(channels, type), cv::Scalar::all(0))};
     });
 }

@@ -39,6 +39,7 @@
 #include <new>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 namespace pt_abi {
 // pt_last_error()'s text, set by guarded() in whichever file ran the call.
@@ -89,6 +90,17 @@ pt_status guarded(F&& body) {
 
 void need(const void* p, const char* name) {
     if (!p) pt::fail(pt::Status::InvalidArgument, std::string(name) + ": NULL");
+}
+
+// The int a caller put in an enum argument or field: C and C# may pass any int32, and reading
+// one outside the enumerators as the C++ enum type is undefined (UBSan's "not a valid value
+// for type"), so range checks and switches read its bytes instead.
+template <typename Enum>
+int32_t enum_value(const Enum& e) {
+    static_assert(std::is_enum_v<Enum> && sizeof(Enum) == sizeof(int32_t), "a C enum of the header");
+    int32_t v;
+    std::memcpy(&v, &e, sizeof v);
+    return v;
 }
 
 template <typename T>

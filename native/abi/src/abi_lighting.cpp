@@ -40,9 +40,10 @@ PT_API pt_status pt_extract_lights(const pt_image* env, const pt_image* clip_mas
         need_struct(options, "options");
         need(count_out, "count_out");
         const pt_light_options o = read_struct(options, pt_light_options_defaults);
-        pt::require(o.method >= PT_LIGHT_METHOD_PAPER && o.method <= PT_LIGHT_METHOD_ADAPTIVE, "options.method: unknown");
+        const int32_t method = enum_value(o.method);
+        pt::require(method >= PT_LIGHT_METHOD_PAPER && method <= PT_LIGHT_METHOD_ADAPTIVE, "options.method: unknown");
         pt::LightOptions l;
-        l.method = static_cast<pt::LightMethod>(o.method);
+        l.method = static_cast<pt::LightMethod>(method);
         l.max_lights = o.max_lights;
         l.paper_height = o.paper_height;
         l.paper_threshold = o.paper_threshold;
@@ -151,7 +152,7 @@ PT_API pt_status pt_prefilter_chain_create(int32_t env_height, pt_lobe_kind kind
         need(parameters, "parameters");
         need(out, "out");
         pt::require(count >= 1 && count <= 32, "count: must be 1..32");
-        pt::require(kind == PT_LOBE_PHONG || kind == PT_LOBE_GGX, "kind: unknown");
+        pt::require(enum_value(kind) == PT_LOBE_PHONG || enum_value(kind) == PT_LOBE_GGX, "kind: unknown");
         pt::require(env_height >= 4 && env_height <= 4096, "env_height: must be a power of two in 4..4096");
         std::vector<pt::Lobe> lobes;
         for (size_t i = 0; i < count; ++i) {

@@ -54,7 +54,7 @@ PT_API pt_status pt_live_probe_push(pt_live_probe* probe, const void* pixels, in
                                     pt_push_format format, double exposure_s, double gain, double timestamp_s) {
     return guarded([&] {
         need(probe, "probe");
-        probe->live->push(static_cast<const uint8_t*>(pixels), width, height, stride_bytes, static_cast<pt::PushFormat>(format),
+        probe->live->push(static_cast<const uint8_t*>(pixels), width, height, stride_bytes, static_cast<pt::PushFormat>(enum_value(format)),
                           exposure_s, gain, timestamp_s);
     });
 }

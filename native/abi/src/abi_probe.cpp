@@ -5,8 +5,9 @@
 extern "C" {
 
 PT_API const char* pt_probe_state_name(pt_probe_state state) {
-    if (state < PT_PROBE_TRACKING || state > PT_PROBE_TOO_BRIGHT) return "unknown";
-    return pt::probe_state_name(static_cast<pt::ProbeState>(state));
+    const int32_t value = enum_value(state);
+    if (value < PT_PROBE_TRACKING || value > PT_PROBE_TOO_BRIGHT) return "unknown";
+    return pt::probe_state_name(static_cast<pt::ProbeState>(value));
 }
 
 PT_API void pt_probe_options_defaults(pt_probe_options* o) {
