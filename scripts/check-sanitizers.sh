@@ -11,12 +11,19 @@
 #  3. TSan (Clang, -DPROBETOOL_SANITIZE=thread) over the threaded code: ThreadedSource, the
 #     live probe's worker and push mode, const calls on one handle from many threads.
 # Set SANITIZERS="asan managed tsan" (a subset) to run fewer; exits non-zero on any finding.
+# SANITIZE_SCOPE=ci (what .ci/run uses, to stay within CI's hour on 2 cores) cuts to what
+# must be covered: under ASan + UBSan the shipped library with pt_abi_tests (every stage
+# through the C ABI: bad input, promises, faults, threads, soak), the parsers' own suites
+# (pt_core_tests, pt_imageio_tests, pt_camera_tests) and the fuzz targets, instead of every
+# stage's suite; TSan over pt_abi_tests only (its Threads.* cover the threaded source, the
+# worker, push mode and const calls on one handle).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ASAN_BUILD=${ASAN_BUILD:-build-asan}
 TSAN_BUILD=${TSAN_BUILD:-build-tsan}
 SANITIZERS=${SANITIZERS:-asan managed tsan}
 JOBS=${JOBS:-2}
+SANITIZE_SCOPE=${SANITIZE_SCOPE:-all}
 status=0
 supp="$PWD/scripts/sanitizers"
 
@@ -36,30 +43,60 @@ configure() {  # build-folder, sanitizer list, extra cmake arguments
 }
 
 has() { [[ " $SANITIZERS " == *" $1 "* ]]; }
+# Each step's wall time, for the CI budget (docs/reliability.md#ci-time).
+started=$SECONDS
+step() { echo "== [$((SECONDS - started)) s] $*"; }
 
 if has asan || has managed; then
-    echo "== ASan + UBSan build ($ASAN_BUILD)"
-    configure "$ASAN_BUILD" address,undefined -DPROBETOOL_FUZZ=ON && cmake --build "$ASAN_BUILD" -j"$JOBS" -- --no-print-directory || status=1
+    step "ASan + UBSan build ($ASAN_BUILD)"
+    asan_targets=()
+    asan_suites="pt_abi_tests pt_core_tests pt_imageio_tests pt_camera_tests"
+    if [ "$SANITIZE_SCOPE" = ci ]; then
+        asan_targets=(--target probetool $asan_suites)
+        for f in native/fuzz/fuzz_*.cpp; do
+            name=$(basename "$f" .cpp)
+            [ "$name" = fuzz_image ] && name="fuzz_exr fuzz_png fuzz_jpeg fuzz_tiff fuzz_dng fuzz_hdr"
+            asan_targets+=($name)
+        done
+    fi
+    configure "$ASAN_BUILD" address,undefined -DPROBETOOL_FUZZ=ON && cmake --build "$ASAN_BUILD" -j"$JOBS" "${asan_targets[@]}" -- --no-print-directory || status=1
 fi
 if has asan && [ $status -eq 0 ]; then
-    echo "== ASan + UBSan: ctest"
-    (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
+    if [ "$SANITIZE_SCOPE" = ci ]; then
+        step "ASan + UBSan: $asan_suites"
+        for suite in $asan_suites; do
+            PROBETOOL_SOURCE_DIR="$PWD" "$ASAN_BUILD/native/$suite" --gtest_brief=1 || status=1
+        done
+    else
+        step "ASan + UBSan: ctest"
+        (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
+    fi
 fi
-if has managed && [ -f "$ASAN_BUILD/native/libprobetool.so" ]; then
-    echo "== managed suite (tests/managed/ProbeTool.Tests) against the ASan libprobetool.so"
+if has managed && [ ! -f "$ASAN_BUILD/native/libprobetool.so" ]; then
+    echo "sanitizers: the managed run needs $ASAN_BUILD/native/libprobetool.so, which was not built"
+    status=1
+elif has managed; then
+    step "managed suite (tests/managed/ProbeTool.Tests) against the ASan libprobetool.so"
     runtime=$(clang++ -print-file-name=libclang_rt.asan-x86_64.so)
     PROBETOOL_NATIVE_PATH="$PWD/$ASAN_BUILD/native/libprobetool.so" LD_PRELOAD="$runtime" \
         ASAN_OPTIONS="detect_leaks=0:handle_segv=0:allow_user_segv_handler=1:use_sigaltstack=0:abort_on_error=1:suppressions=$supp/asan.supp" \
-        xvfb-run -a dotnet test tests/managed/ProbeTool.Tests -c Release --no-build --nologo -v q || status=1
+        xvfb-run -a dotnet test tests/managed/ProbeTool.Tests -c Release --no-build --nologo -v q \
+            --filter 'FullyQualifiedName!~ProbeTool.Tests.SoakTests' || status=1  # the soak measures memory, which ASan's quarantine inflates
 fi
 if has tsan; then
-    echo "== TSan build ($TSAN_BUILD): the threaded suites"
-    configure "$TSAN_BUILD" thread && cmake --build "$TSAN_BUILD" -j"$JOBS" --target pt_capture_tests pt_probe_tests pt_abi_tests -- --no-print-directory || status=1
+    step "TSan build ($TSAN_BUILD): the threaded suites"
+    targets="pt_abi_tests"
+    [ "$SANITIZE_SCOPE" = ci ] || targets="$targets pt_capture_tests pt_probe_tests"
+    configure "$TSAN_BUILD" thread && cmake --build "$TSAN_BUILD" -j"$JOBS" --target $targets -- --no-print-directory || status=1
     if [ -x "$TSAN_BUILD/native/pt_abi_tests" ]; then
-        "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
-        "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
-        "$TSAN_BUILD/native/pt_abi_tests" --gtest_filter='*Thread*:*Live*:*Push*:*Concurrent*:*Snapshot*' || status=1
+        step "TSan: tests"
+        if [ "$SANITIZE_SCOPE" != ci ]; then
+            "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
+            "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
+        fi
+        "$TSAN_BUILD/native/pt_abi_tests" --gtest_filter='*Thread*:*Live*:*Push*:*Concurrent*:*Snapshot*:-Soak.*' || status=1
     fi
 fi
+step "done"
 [ $status -eq 0 ] && echo "sanitizers: clean" || echo "sanitizers: FINDINGS (see above)"
 exit $status

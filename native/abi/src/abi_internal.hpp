@@ -39,6 +39,7 @@
 #include <new>
 #include <optional>
 #include <string>
+#include <type_traits>
 
 namespace pt_abi {
 // pt_last_error()'s text, set by guarded() in whichever file ran the call.
@@ -89,6 +90,17 @@ pt_status guarded(F&& body) {
 
 void need(const void* p, const char* name) {
     if (!p) pt::fail(pt::Status::InvalidArgument, std::string(name) + ": NULL");
+}
+
+// The int a caller put in an enum argument or field: C and C# may pass any int32, and reading
+// one outside the enumerators as the C++ enum type is undefined (UBSan's "not a valid value
+// for type"), so range checks and switches read its bytes instead.
+template <typename Enum>
+int32_t enum_value(const Enum& e) {
+    static_assert(std::is_enum_v<Enum> && sizeof(Enum) == sizeof(int32_t), "a C enum of the header");
+    int32_t v;
+    std::memcpy(&v, &e, sizeof v);
+    return v;
 }
 
 template <typename T>
@@ -163,14 +175,15 @@ pt::Rig to_rig(const pt_rig& r) {
 // A caller's second ball (present or not) as the rig holds it.
 std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second) {
     need_struct(second, "second");
-    std::optional<pt::Rig::Sphere> s;
-    if (second->present) {
-        s.emplace();
-        s->center_m = pt::Vec3(second->center_m[0], second->center_m[1], second->center_m[2]);
-        s->radius_m = second->radius_m;
-        s->reflectance = pt::Vec3(second->reflectance[0], second->reflectance[1], second->reflectance[2]);
-        s->fresnel = second->fresnel;
-    }
+    if (!second->present) return std::nullopt;
+    // Filled here and moved in, not emplace()d: Clang evaluates optional<Rig::Sphere>'s
+    // default-constructible check inside Rig, before the nested struct's member initialisers
+    // exist, and refuses emplace() (GCC accepts it).
+    pt::Rig::Sphere s;
+    s.center_m = pt::Vec3(second->center_m[0], second->center_m[1], second->center_m[2]);
+    s.radius_m = second->radius_m;
+    s.reflectance = pt::Vec3(second->reflectance[0], second->reflectance[1], second->reflectance[2]);
+    s.fresnel = second->fresnel;
     return s;
 }
 
