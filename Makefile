@@ -46,11 +46,14 @@ clean:
 
 # The one bench: every stage's speed against accuracy with its baselines, the stability map
 # and the model choices (bench.json, charts, summary.md; docs/formats.md#benchjson).
+# The shadows stage renders (hidden GL window): on Xvfb without a display.
 bench: native managed
-	@./probetool bench --out $(BUILD)/bench
+	@if [ -n "$$DISPLAY" ]; then ./probetool bench --out $(BUILD)/bench; \
+	 else xvfb-run -a -s "-screen 0 1920x1080x24" ./probetool bench --out $(BUILD)/bench; fi
 
 bench-quick: native managed
-	@./probetool bench --quick --out $(BUILD)/bench-quick
+	@if [ -n "$$DISPLAY" ]; then ./probetool bench --quick --out $(BUILD)/bench-quick; \
+	 else xvfb-run -a -s "-screen 0 1920x1080x24" ./probetool bench --quick --out $(BUILD)/bench-quick; fi
 
 # The separate Google Benchmark programs (per-stage detail the one bench does not repeat).
 bench-programs: native managed

@@ -127,10 +127,12 @@ StudioOptions realistic(const std::string& hdri) {
 }
 
 // Frames along a slow orbit (1 degree a frame) under the realistic studio, still frames.
-std::unique_ptr<Scene> make_scene(const StudioOptions& o, int width, int height, int frames) {
+std::unique_ptr<Scene> make_scene(const StudioOptions& o, int width, int height, int frames,
+                                  const std::function<void(SequenceOptions&)>& orbit = {}) {
     auto s = std::make_unique<Scene>();
     s->studio = std::make_unique<Studio>(o, CameraModel::pinhole_from_fov(width, height, 60));
     SequenceOptions seq;
+    if (orbit) orbit(seq);
     seq.frame_count = frames;
     seq.orbit_sweep_deg = frames - 1;
     s->poses = orbit_poses(o.rig, seq);
@@ -633,62 +635,125 @@ struct Cause {
     std::function<cv::Mat(const Scene& scene, size_t i, double x)> frame;
     // A scene of its own per value (rig or studio changes), or null: the main scene.
     std::function<std::unique_ptr<Scene>(double x)> scene;
+    // The exposure the frame was filmed at, which the probe is told (a camera reports it),
+    // or null: the scene's.
+    std::function<double(const Scene& scene, double x)> exposure;
 };
 
 constexpr double kPoseBudgetMm = 10;    // the tag's position error that spoils the map
 constexpr double kMapBudget = 0.25;     // median relative luminance error of the map
+constexpr double kLightBudgetDeg = 5;   // the brightest light's direction (the lights stage errs ~1 deg)
 // The probe's confidence is the map's coverage (x its age's decay): a single view covers ~0.2
 // of the sphere. So a drop, not a level, is what says something: below this fraction of the
 // cause's clean value (its first) the probe has reported a problem.
 constexpr double kConfidenceDrop = 0.5;
+// A calibration whose projection uncertainty (1 sigma, worst of the centre and the corners)
+// is above this has said its camera is not to be trusted (the pose and the unwrap then err).
+constexpr double kCalibrationUncertaintyPx = 1.0;
 
 json g_stability = json::array(), g_breaks = json::array();
 
-void sweep(const Cause& cause) {
+// What the probe did with one value's frames, and how its map compares with the truth.
+struct Outcome {
+    double map_err = 1;
+    double bound_share = 0;         // of the well-seen texels, held only as bounds (not scored)
+    // The causes that change a light: the angle between the brightest light the probe reports
+    // (its lighting) and the world's dominant light, which a lamp of a few degrees moves
+    // while the median over the texels does not. NaN: not scored.
+    double light_err_deg = NAN;
+    std::vector<double> pos, conf;  // pose error (mm) of the frames with a pose; confidence per frame
+    std::map<std::string, int> states;
+    int updated = 0;
+    size_t frames = 0;
+    std::string note;               // what else said so (a stage outside the probe), or empty
+};
+
+void note_frame(Outcome& o, const ProbeResult& r, const Pose* truth) {
+    ++o.states[probe_state_name(r.state)];
+    o.updated += r.updated;
+    o.conf.push_back(r.confidence);
+    if (truth && r.pose_valid) o.pos.push_back(1000 * cv::norm(r.pose.t - truth->t));
+    ++o.frames;
+}
+
+// The map's error against `truth` over the texels it measured: a texel whose samples were all
+// clipped (a lower bound) or all dim (an upper bound) is marked so in the map (clipped(),
+// dim(): what the lighting and the change test treat as bounds), so it is not an error of
+// the value; its share of the well-seen texels is reported beside (bound_share).
+void score_map(Outcome& o, const Probe& probe, const cv::Mat& truth) {
+    const WorldAccumulator& a = probe.accumulator();
+    cv::Mat conf = a.confidence().clone();
+    const cv::Mat clipped = a.clipped(), dim = a.dim();
+    double best = 0;
+    cv::minMaxLoc(conf, nullptr, &best);
+    int seen = 0, bounds = 0;
+    for (int v = 0; v < conf.rows; ++v)
+        for (int u = 0; u < conf.cols; ++u) {
+            float& c = conf.at<float>(v, u);
+            if (best <= 0 || c < 0.5 * best) continue;
+            ++seen;
+            if (clipped.at<uint8_t>(v, u) || dim.at<uint8_t>(v, u)) c = 0, ++bounds;
+        }
+    o.bound_share = seen ? double(bounds) / seen : 0;
+    o.map_err = bounds == seen ? 1.0 : env_error(a.environment(), conf, truth, 0);
+}
+
+// The brightest light of the probe's lighting against the world's dominant light (180: none).
+void score_light(Outcome& o, const Probe& probe, const Studio& world) {
+    const Light* brightest = nullptr;
+    if (probe.has_lighting())
+        for (const Light& l : probe.lighting().lights)
+            if (!brightest || luminance(l.rgb) > luminance(brightest->rgb)) brightest = &l;
+    o.light_err_deg = brightest ? rad2deg(angle_between(brightest->direction, world.dominant_light().direction)) : 180.0;
+}
+
+// The probe's run at one value: two clean frames build the map, then the frames under the
+// cause: a probe that refuses them keeps a good map (and says so); one that takes them spoils it.
+Outcome default_run(const Cause& cause, double x) {
+    std::unique_ptr<Scene> own = cause.scene ? cause.scene(x) : nullptr;
+    const Scene& s = own ? *own : main_scene();
+    ProbeOptions po;
+    po.threads = 1;
+    Probe probe(s.studio->camera(), s.studio->options().rig, po);
+    for (size_t i = 0; i < 2; ++i) probe.process(s.frames[i], i / 30.0, s.exposure);
+    Outcome o;
+    const double exposure = cause.exposure ? cause.exposure(s, x) : s.exposure;
+    for (size_t i = 2; i < s.frames.size(); ++i) note_frame(o, probe.process(cause.frame(s, i, x), i / 30.0, exposure), &s.poses[i]);
+    score_map(o, probe, s.studio->truth_environment(128));
+    return o;
+}
+
+// Sweeps one cause (its own run, or the default one) and records every point and its breaking point.
+void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
     std::fprintf(stderr, "  stability: %s\n", cause.name.c_str());
-    json points = json::array();
     double breaking = NAN, clean_confidence = -1;
     std::string breaking_state;
     for (double x : cause.values) {
-        std::unique_ptr<Scene> own = cause.scene ? cause.scene(x) : nullptr;
-        const Scene& s = own ? *own : main_scene();
-        const CameraModel& cam = s.studio->camera();
-        const Rig& rig = s.studio->options().rig;
-        ProbeOptions po;
-        po.threads = 1;
-        Probe probe(cam, rig, po);
-        // Two clean frames build the map, then the frames under the cause: a probe that refuses
-        // them keeps a good map (and says so); one that takes them spoils it.
-        for (size_t i = 0; i < 2; ++i) probe.process(s.frames[i], i / 30.0, s.exposure);
-        std::map<std::string, int> states;
-        std::vector<double> pos, conf;
-        int updated = 0;
-        const size_t n = s.frames.size();
-        for (size_t i = 2; i < n; ++i) {
-            const ProbeResult r = probe.process(cause.frame(s, i, x), i / 30.0, s.exposure);
-            ++states[probe_state_name(r.state)];
-            updated += r.updated;
-            conf.push_back(r.confidence);
-            if (r.pose_valid) pos.push_back(1000 * cv::norm(r.pose.t - s.poses[i].t));
-        }
+        const Outcome o = run ? run(x) : default_run(cause, x);
         std::string state;
         int most = -1;
-        for (const auto& [name, count] : states)
+        for (const auto& [name, count] : o.states)
             if (count > most) most = count, state = name;
-        const double map_err = env_error(probe.environment(), probe.confidence(), s.studio->truth_environment(128), 0);
-        const double pose_err = pos.empty() ? NAN : median(pos);
-        const double confidence = median(conf);
+        const double pose_err = o.pos.empty() ? NAN : median(o.pos);
+        const double confidence = o.conf.empty() ? 0 : median(o.conf);
         if (clean_confidence < 0) clean_confidence = confidence;
-        const bool over = map_err > kMapBudget || (!pos.empty() && pose_err > kPoseBudgetMm && updated > 0);
-        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence;
+        const bool over = o.map_err > kMapBudget || (!o.pos.empty() && pose_err > kPoseBudgetMm && o.updated > 0) ||
+                          (!std::isnan(o.light_err_deg) && o.light_err_deg > kLightBudgetDeg);
+        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty();
         const bool silent = over && !said;
-        if (std::isnan(breaking) && over) breaking = x, breaking_state = state;
+        const std::string there = o.note.empty() ? state : state + "; " + o.note;
+        if (std::isnan(breaking) && over) breaking = x, breaking_state = there;
         json p = {{"cause", cause.name}, {"unit", cause.unit}, {"value", x}, {"method", "live probe (defaults)"},
-                  {"map_error", map_err}, {"map_budget", kMapBudget}, {"pose_error_mm", pos.empty() ? json(nullptr) : json(pose_err)},
-                  {"pose_budget_mm", kPoseBudgetMm}, {"state", state}, {"states", states}, {"confidence", confidence},
-                  {"frames_taken", updated}, {"frames", n - 2}, {"over_budget", over}, {"reported", said}, {"silent_failure", silent}};
-        std::fprintf(stderr, "    %-10g map %.3f pose %6.2f mm  %-22s conf %.2f taken %d/%zu%s\n", x, map_err, pose_err, state.c_str(),
-                     confidence, updated, n - 2, silent ? "  SILENT" : "");
+                  {"map_error", o.map_err}, {"map_budget", kMapBudget}, {"bound_share", o.bound_share},
+                  {"light_error_deg", std::isnan(o.light_err_deg) ? json(nullptr) : json(o.light_err_deg)},
+                  {"light_budget_deg", kLightBudgetDeg},
+                  {"pose_error_mm", o.pos.empty() ? json(nullptr) : json(pose_err)}, {"pose_budget_mm", kPoseBudgetMm},
+                  {"state", state}, {"states", o.states}, {"confidence", confidence}, {"frames_taken", o.updated},
+                  {"frames", o.frames}, {"over_budget", over}, {"reported", said}, {"silent_failure", silent}};
+        if (!o.note.empty()) p["note"] = o.note;
+        std::fprintf(stderr, "    %-10g map %.3f (bounds %.2f) light %.1f deg pose %6.2f mm  %-22s conf %.2f taken %d/%zu%s%s%s\n", x,
+                     o.map_err, o.bound_share, o.light_err_deg, pose_err, state.c_str(), confidence, o.updated, o.frames, o.note.empty() ? "" : "  ",
+                     o.note.c_str(), silent ? "  SILENT" : "");
         g_stability.push_back(p);
     }
     g_breaks.push_back({{"cause", cause.name}, {"unit", cause.unit}, {"method", "live probe (defaults)"},
@@ -767,51 +832,127 @@ void stability_map() {
                       [&](double x) { return scene_with([x](StudioOptions& o) { o.rig.marker_size_m = x / 1000; }); }});
     causes.push_back({"sphere offset error in the rig", "mm (the rig the probe is given, across)", values({0, 1, 2, 4, 8, 16}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
-    // The rig error: the probe is given a rig whose sphere sits x mm off (along +y of M).
-    for (Cause& c : causes) {
-        if (c.name != "sphere offset error in the rig") {
+    causes.push_back({"grazing view of the marker", "camera elevation over the table, deg", values({32, 20, 12, 8, 5, 3}),
+                      [](const Scene& s, size_t i, double) { return s.frames[i]; },
+                      [frames](double x) {
+                          return make_scene(realistic("sunset"), g.width, g.height, frames,
+                                            [x](SequenceOptions& q) { q.orbit_height_m = q.orbit_radius_m * std::tan(deg2rad(x)); });
+                      }});
+    causes.push_back({"too few calibration views", "board views (OPENCV5, 0.3 px corner noise)", values({12, 8, 6, 5, 4, 3}),
+                      [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
+    causes.push_back({"a light moving fast", "deg per frame (the HDRI turning about the vertical)", values({0, 1, 2, 5, 10, 20}),
+                      [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
+    causes.push_back({"a light switched off", "frames since a lamp near the ball went off", values({1, 2, 3, 4, 6, 8}),
+                      [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
+    causes[2].exposure = [](const Scene& s, double x) { return s.exposure * std::pow(2.0, x); };
+
+    for (const Cause& c : causes) {
+        if (c.name == "sphere offset error in the rig") {
+            // The probe is given a rig whose sphere sits x mm off (along +y of M).
+            sweep(c, [](double x) {
+                const Scene& s = main_scene();
+                Rig wrong = s.studio->options().rig;
+                wrong.sphere_center_m[1] += x / 1000;
+                ProbeOptions po;
+                po.threads = 1;
+                Probe probe(s.studio->camera(), wrong, po);
+                Outcome o;
+                for (size_t i = 0; i < s.frames.size(); ++i) note_frame(o, probe.process(s.frames[i], i / 30.0, s.exposure), nullptr);
+                score_map(o, probe, s.studio->truth_environment(128));
+                return o;
+            });
+        } else if (c.name == "too few calibration views") {
+            // The probe runs with the camera calibrated from x views of a board (the studio's
+            // pinhole camera filmed the frames; the calibration fits OPENCV5, as `calibrate
+            // camera` does by default). The calibration says so by its projection uncertainty.
+            sweep(c, [](double x) {
+                const Scene& s = main_scene();
+                const CameraModel& truth = s.studio->camera();
+                Outcome o;
+                IntrinsicsOptions io;
+                io.opencv_baseline = false;
+                std::vector<BoardView> views;
+                const std::vector<Pose> poses = board_poses(truth, kBoard, int(x), 41);
+                for (int k = 0; k < int(x); ++k)
+                    views.push_back({"view" + std::to_string(k), project_board(truth, kBoard, poses[k], 0.3, 4100 + k)});
+                IntrinsicsResult cal;
+                try {
+                    cal = calibrate_intrinsics(views, kBoard, truth.width(), truth.height(), io);
+                } catch (const Error& e) {
+                    o.note = std::string("calibration refused: ") + e.what();
+                    return o;
+                }
+                double worst = 0;
+                for (const ProjectionUncertainty& u : cal.uncertainty) worst = std::max(worst, u.sigma_px);
+                if (worst > kCalibrationUncertaintyPx)
+                    o.note = "calibration: projection uncertainty " + std::to_string(worst).substr(0, 4) + " px";
+                ProbeOptions po;
+                po.threads = 1;
+                Probe probe(cal.camera, s.studio->options().rig, po);
+                for (size_t i = 0; i < s.frames.size(); ++i) note_frame(o, probe.process(s.frames[i], i / 30.0, s.exposure), &s.poses[i]);
+                score_map(o, probe, s.studio->truth_environment(128));
+                return o;
+            });
+        } else if (c.name == "a light moving fast") {
+            // Two still frames, then the world turns x degrees a frame (a sun or lamp sweeping
+            // around the ball); the map is judged against the last frame's world.
+            sweep(c, [frames](double x) {
+                const Scene& s = main_scene();
+                ProbeOptions po;
+                po.threads = 1;
+                Probe probe(s.studio->camera(), s.studio->options().rig, po);
+                Outcome o;
+                std::unique_ptr<Studio> turned;
+                for (int i = 0; i < frames; ++i) {
+                    StudioOptions so = realistic("sunset");
+                    so.env_rotation_deg = std::max(0, i - 1) * x;
+                    turned = std::make_unique<Studio>(so, s.studio->camera());
+                    const cv::Mat f = turned->film(turned->render_radiance(s.poses[i]), s.exposure, 700 + i);
+                    const ProbeResult r = probe.process(f, i / 30.0, s.exposure);
+                    if (i >= 2) note_frame(o, r, &s.poses[i]);
+                }
+                score_map(o, probe, turned->truth_environment(128));
+                score_light(o, probe, *turned);
+                return o;
+            });
+        } else if (c.name == "a light switched off") {
+            // A lamp beside the ball, as bright as the HDRI's brightest texel, lights the first
+            // two frames, then is off: the value is how many frames ago. One run, scored after
+            // each off frame against the world without the lamp.
+            auto outcomes = std::make_shared<std::map<double, Outcome>>();
+            sweep(c, [outcomes, &c](double x) {
+                if (outcomes->empty()) {
+                    const int n = int(c.values.back());
+                    StudioOptions lit = realistic("sunset");
+                    double peak = 0;
+                    const cv::Mat& sky = hdri_map("sunset", 64);
+                    for (int v = 0; v < sky.rows; ++v)
+                        for (int u = 0; u < sky.cols; ++u) peak = std::max(peak, luminance(cv::Vec3d(sky.at<cv::Vec3f>(v, u))));
+                    lit.point_lights.push_back({lit.rig.sphere_center_m + Vec3(0, 0.25, 0.25), 0.03, Vec3(peak, peak, peak)});
+                    const std::unique_ptr<Scene> on = make_scene(lit, g.width, g.height, 2);
+                    const Scene& off = main_scene();
+                    ProbeOptions po;
+                    po.threads = 1;
+                    Probe probe(off.studio->camera(), off.studio->options().rig, po);
+                    for (size_t i = 0; i < 2; ++i) probe.process(on->frames[i], i / 30.0, on->exposure);
+                    const cv::Mat truth = off.studio->truth_environment(128);
+                    for (int k = 1; k <= n; ++k) {
+                        // Off frames along the same slow orbit, back and forth over the main scene's poses.
+                        const size_t period = 2 * off.frames.size() - 2;
+                        size_t i = (k + 1) % period;
+                        if (i >= off.frames.size()) i = period - i;
+                        Outcome o;
+                        note_frame(o, probe.process(off.frames[i], (k + 1) / 30.0, on->exposure), &off.poses[i]);
+                        score_map(o, probe, truth);
+                        score_light(o, probe, *off.studio);
+                        (*outcomes)[k] = o;
+                    }
+                }
+                return outcomes->at(x);
+            });
+        } else {
             sweep(c);
-            continue;
         }
-        std::fprintf(stderr, "  stability: %s\n", c.name.c_str());
-        const Scene& s = main_scene();
-        double breaking = NAN, clean_confidence = -1;
-        std::string breaking_state;
-        for (double x : c.values) {
-            Rig wrong = s.studio->options().rig;
-            wrong.sphere_center_m[1] += x / 1000;
-            ProbeOptions po;
-            po.threads = 1;
-            Probe probe(s.studio->camera(), wrong, po);
-            std::map<std::string, int> states;
-            std::vector<double> conf;
-            int updated = 0;
-            for (size_t i = 0; i < s.frames.size(); ++i) {
-                const ProbeResult r = probe.process(s.frames[i], i / 30.0, s.exposure);
-                ++states[probe_state_name(r.state)];
-                updated += r.updated;
-                conf.push_back(r.confidence);
-            }
-            std::string state;
-            int most = -1;
-            for (const auto& [name, count] : states)
-                if (count > most) most = count, state = name;
-            const double map_err = env_error(probe.environment(), probe.confidence(), s.studio->truth_environment(128), 0);
-            const double confidence = median(conf);
-            if (clean_confidence < 0) clean_confidence = confidence;
-            const bool over = map_err > kMapBudget, said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence;
-            if (std::isnan(breaking) && over) breaking = x, breaking_state = state;
-            std::fprintf(stderr, "    %-10g map %.3f %-22s conf %.2f%s\n", x, map_err, state.c_str(), confidence, over && !said ? "  SILENT" : "");
-            g_stability.push_back({{"cause", c.name}, {"unit", c.unit}, {"value", x}, {"method", "live probe (defaults)"},
-                                   {"map_error", map_err}, {"map_budget", kMapBudget}, {"pose_error_mm", nullptr},
-                                   {"pose_budget_mm", kPoseBudgetMm}, {"state", state}, {"states", states}, {"confidence", confidence},
-                                   {"frames_taken", updated}, {"frames", s.frames.size()}, {"over_budget", over}, {"reported", said},
-                                   {"silent_failure", over && !said}});
-        }
-        g_breaks.push_back({{"cause", c.name}, {"unit", c.unit}, {"method", "live probe (defaults)"},
-                            {"breaking_value", std::isnan(breaking) ? json(nullptr) : json(breaking)},
-                            {"state_there", std::isnan(breaking) ? json(nullptr) : json(breaking_state)},
-                            {"swept", {c.values.front(), c.values.back()}}});
     }
 }
 
@@ -863,6 +1004,49 @@ json model_choice() {
             lrow["more"] = {{"value", int(x.lights.size())}, {"explained_share", x.explained_share}, {"method", "median cut"}};
         }
         out.push_back(lrow);
+    }
+    // The map size env_height_for_sphere picks for the ball's image (the unwrap's rule), against
+    // one step smaller and larger: one frame of the studio per HDRI, unwrapped at each height,
+    // upsampled to the largest and compared there with the truth (relative L1 of the luminance
+    // over the well-seen texels: what the smaller maps blur away). The mean, not the median:
+    // a coarse map errs at the edges of lights and shapes, which are few texels.
+    for (const std::string& name : g.hdris) {
+        const std::unique_ptr<Scene> scene = make_scene(realistic(name), g.width, g.height, 1);
+        const Scene& s = *scene;
+        const Rig& rig = s.studio->options().rig;
+        const double radius_px =
+            sphere_outline(s.studio->camera(), s.poses[0].to_camera(rig.sphere_center_m), rig.sphere_radius_m).radius_px;
+        const int picked = env_height_for_sphere(radius_px);
+        const int fine = 2 * picked;
+        const cv::Mat truth = s.studio->truth_environment(fine);
+        auto err_at = [&](int h) {
+            UnwrapOptions u;
+            u.env_height = h;
+            u.exposure_s = s.exposure;
+            u.response = s.studio->options().response;
+            u.threads = 1;
+            const UnwrapResult r = unwrap(s.frames[0], s.studio->camera(), rig, s.poses[0], u);
+            const cv::Mat env = envmap_resample(r.env, fine);
+            cv::Mat conf;
+            cv::resize(r.confidence, conf, env.size(), 0, 0, cv::INTER_NEAREST);
+            double best = 0, diff = 0, sum = 0;
+            cv::minMaxLoc(conf, nullptr, &best);
+            for (int v = 0; v < fine; ++v)
+                for (int c = 0; c < 2 * fine; ++c) {
+                    const double t = luminance(cv::Vec3d(truth.at<cv::Vec3f>(v, c)));
+                    // Texels the frame clipped are bounds, not values (as env_error).
+                    if (conf.at<float>(v, c) < 0.5 * best || t * s.exposure * 0.8 > 0.9) continue;
+                    const double w = envmap_texel_solid_angle(v, 2 * fine, fine);
+                    diff += w * std::abs(luminance(cv::Vec3d(env.at<cv::Vec3f>(v, c))) - t);
+                    sum += w * t;
+                }
+            return sum > 0 ? diff / sum : 1.0;
+        };
+        json mrow = {{"hdri", name}, {"quantity", "map size (env_height_for_sphere)"}, {"picked", picked}, {"error_picked", err_at(picked)},
+                     {"sphere_radius_px", radius_px}, {"error_unit", "luminance, relative L1 at " + std::to_string(fine) + " rows"}};
+        if (picked > 16) mrow["less"] = {{"value", picked / 2}, {"error", err_at(picked / 2)}};
+        mrow["more"] = {{"value", fine}, {"error", err_at(fine)}};
+        out.push_back(mrow);
     }
     // The lens model `calibrate camera --lensmodel auto` picks, with every candidate's held-out RMS.
     struct Set {
@@ -944,7 +1128,8 @@ int main(int argc, char** argv) {
                 {"studio", {{"world", "realistic (StudioOptions defaults)"}, {"frame", std::to_string(g.width) + "x" + std::to_string(g.height)},
                             {"camera", "pinhole, 60 deg horizontal"}, {"frames", g.frames}, {"hdri", "sunset"}}},
                 {"hdris", g.hdris}, {"threads", 1}, {"records", g_records},
-                {"stability", {{"budgets", {{"map_error", kMapBudget}, {"pose_error_mm", kPoseBudgetMm}, {"confidence_drop", kConfidenceDrop}}},
+                {"stability", {{"budgets", {{"map_error", kMapBudget}, {"pose_error_mm", kPoseBudgetMm}, {"light_error_deg", kLightBudgetDeg},
+                                           {"confidence_drop", kConfidenceDrop}}},
                                {"points", g_stability}, {"breaking_points", g_breaks}}},
                 {"model_choice", model.is_null() ? json::array() : model}, {"run_s", (now_ms() - t0) / 1000}};
     try {

@@ -12,7 +12,7 @@ internal sealed record BenchRecord(string Stage, string Method, string Config, b
 /// <summary>One value of one failure cause through the live probe.</summary>
 internal sealed record StabilityPoint(string Cause, string Unit, double Value, double MapError, double MapBudget, double? PoseErrorMm,
                                       string State, double Confidence, int FramesTaken, int Frames, bool OverBudget, bool Reported,
-                                      bool SilentFailure);
+                                      bool SilentFailure, string? Note = null, double BoundShare = 0);
 
 /// <summary>Where a cause first puts the error over its budget, and what the probe said there.</summary>
 internal sealed record BreakingPoint(string Cause, string Unit, double? Value, string? State, double From, double To);
@@ -24,7 +24,7 @@ internal sealed record BreakingPoint(string Cause, string Unit, double? Value, s
 internal sealed class BenchReport
 {
     /// <summary>The stages every run measures (a run without one of them is incomplete).</summary>
-    public static readonly string[] Stages = ["tracking", "sphere", "unwrap", "hdr", "response", "diffuse", "glossy", "lights", "calibration", "frame"];
+    public static readonly string[] Stages = ["tracking", "sphere", "unwrap", "hdr", "response", "diffuse", "glossy", "lights", "shadows", "calibration", "frame"];
 
     public required string Commit { get; init; }
     public required bool Quick { get; init; }
@@ -77,7 +77,9 @@ internal sealed class BenchReport
             double? pose = p.TryGetProperty("pose_error_mm", out var pe) && pe.ValueKind == JsonValueKind.Number ? pe.GetDouble() : null;
             points.Add(new StabilityPoint(f.Str(p, "cause", at), f.Str(p, "unit", at), f.Num(p, "value", at), f.Num(p, "map_error", at),
                 f.Num(p, "map_budget", at), pose, f.Str(p, "state", at), f.Num(p, "confidence", at), (int)f.Num(p, "frames_taken", at),
-                (int)f.Num(p, "frames", at), f.Bool(p, "over_budget", at), f.Bool(p, "reported", at), f.Bool(p, "silent_failure", at)));
+                (int)f.Num(p, "frames", at), f.Bool(p, "over_budget", at), f.Bool(p, "reported", at), f.Bool(p, "silent_failure", at),
+                p.TryGetProperty("note", out var n) && n.ValueKind == JsonValueKind.String ? n.GetString() : null,
+                p.TryGetProperty("bound_share", out var bs) && bs.ValueKind == JsonValueKind.Number ? bs.GetDouble() : 0));
         }
         var breaks = new List<BreakingPoint>();
         var brs = f.Arr(stab, "breaking_points", "stability");
@@ -208,7 +210,7 @@ internal static class BenchCharts
         var plot = new ScottPlot.Plot();
         double[] xs = pts.Select(p => p.Value).ToArray();
         var err = plot.Add.Scatter(xs, pts.Select(p => p.MapError).ToArray());
-        err.LegendText = "map error (median relative luminance)";
+        err.LegendText = "map error (median relative luminance, measured texels; bounds left out)";
         err.MarkerSize = 8;
         var budget = plot.Add.HorizontalLine(pts[0].MapBudget);
         budget.LinePattern = ScottPlot.LinePattern.Dashed;
@@ -222,7 +224,7 @@ internal static class BenchCharts
         conf.LinePattern = ScottPlot.LinePattern.Dotted;
         foreach (var p in pts)
         {
-            var t = plot.Add.Text($"{p.State} {p.FramesTaken}/{p.Frames}", p.Value, p.MapError);
+            var t = plot.Add.Text($"{p.State} {p.FramesTaken}/{p.Frames}{(p.Note is null ? "" : " + " + p.Note)}", p.Value, p.MapError);
             t.LabelFontSize = 10;
             t.LabelRotation = -30;
             t.LabelOffsetY = -12;
@@ -250,6 +252,50 @@ internal static class BenchCharts
         plot.ShowLegend(ScottPlot.Edge.Bottom);
         plot.Legend.FontSize = 11;
         string path = Path.Combine(dir, $"stability_{Slug(cause)}.png");
+        plot.SavePng(path, 1000, 620);
+        return path;
+    }
+
+    /// <summary>
+    /// model_map_size.png: per HDRI the map error at the map size the rule picks and one step smaller
+    /// and larger (map height, log2 axis), the picked size circled: a larger map should not help.
+    /// Null when bench.json has no map size row.
+    /// </summary>
+    public static string? MapSizeChart(BenchReport report, string dir)
+    {
+        var rows = report.ModelChoice.EnumerateArray()
+            .Where(r => r.GetProperty("quantity").GetString()!.StartsWith("map size", StringComparison.Ordinal)).ToList();
+        if (rows.Count == 0) return null;
+        var plot = new ScottPlot.Plot();
+        var palette = new ScottPlot.Palettes.Category10();
+        int k = 0;
+        foreach (var row in rows)
+        {
+            var pts = new List<(double H, double E)>();
+            if (row.TryGetProperty("less", out var less)) pts.Add((less.GetProperty("value").GetDouble(), less.GetProperty("error").GetDouble()));
+            pts.Add((row.GetProperty("picked").GetDouble(), row.GetProperty("error_picked").GetDouble()));
+            if (row.TryGetProperty("more", out var more)) pts.Add((more.GetProperty("value").GetDouble(), more.GetProperty("error").GetDouble()));
+            var sc = plot.Add.Scatter(pts.Select(p => Math.Log2(p.H)).ToArray(), pts.Select(p => p.E).ToArray());
+            sc.Color = palette.GetColor(k++);
+            sc.LegendText = row.GetProperty("hdri").GetString()!;
+            sc.MarkerSize = 8;
+            var ring = plot.Add.Marker(Math.Log2(row.GetProperty("picked").GetDouble()), row.GetProperty("error_picked").GetDouble());
+            ring.Shape = ScottPlot.MarkerShape.OpenCircle;
+            ring.Size = 22;
+            ring.LineWidth = 2;
+            ring.Color = ScottPlot.Colors.Black;
+        }
+        var ticks = new ScottPlot.TickGenerators.NumericManual();
+        for (int h = 16; h <= 2048; h *= 2) ticks.AddMajor(Math.Log2(h), $"{2 * h}x{h}");
+        plot.Axes.Bottom.TickGenerator = ticks;
+        double r0 = rows[0].GetProperty("sphere_radius_px").GetDouble();
+        plot.Title($"Map size: the rule's pick (circled) against one step less and more (ball {F(r0)} px, {report.Frame})");
+        plot.XLabel("environment map size");
+        plot.YLabel(rows[0].GetProperty("error_unit").GetString()!);
+        plot.Axes.Margins(0.15, 0.15);
+        plot.ShowLegend(ScottPlot.Edge.Bottom);
+        plot.Legend.FontSize = 11;
+        string path = Path.Combine(dir, "model_map_size.png");
         plot.SavePng(path, 1000, 620);
         return path;
     }
@@ -291,8 +337,10 @@ internal static class BenchCharts
             md.AppendLine("## Stability map (live probe, defaults)");
             md.AppendLine();
             md.AppendLine("Each cause swept over its range: two clean frames build the map, then the frames under the cause. " +
-                          "Over budget: the map's error above its budget (or the pose's, for frames the map took). Reported: " +
-                          "the state is not `tracking` or the confidence fell below half its clean value. A silent failure is over budget and not reported.");
+                          "Over budget: the map's error above its budget (or the pose's, for frames the map took); the map's error is over the texels it " +
+                          "measured: texels it holds only as bounds (every sample clipped or near black, marked so in the map) are left out. Reported: " +
+                          "the state is not `tracking`, the confidence fell below half its clean value, or the stage outside the probe said so " +
+                          "(the calibration's projection uncertainty). A silent failure is over budget and not reported.");
             md.AppendLine();
             md.AppendLine("| cause | swept | breaks at | state there | silent failures |");
             md.AppendLine("|---|---|---|---|---|");
@@ -315,6 +363,12 @@ internal static class BenchCharts
         {
             md.AppendLine("## Model no more than the scene needs");
             md.AppendLine();
+            if (MapSizeChart(report, dir) is string sizeChart)
+            {
+                files.Add(sizeChart);
+                md.AppendLine($"![map size]({Path.GetFileName(sizeChart)})");
+                md.AppendLine();
+            }
             md.AppendLine("| scene | quantity | picked (error) | one less (error) | one more (error) |");
             md.AppendLine("|---|---|---|---|---|");
             string Step(JsonElement row, string name)

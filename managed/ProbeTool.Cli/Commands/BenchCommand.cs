@@ -6,14 +6,15 @@ namespace ProbeTool.Cli.Commands;
 
 /// <summary>
 /// <c>probetool bench --out DIR [--quick]</c>: runs the native bench driver (pt_bench_suite, beside
-/// libprobetool.so), which measures every stage and writes DIR/bench.json; then charts each stage
+/// libprobetool.so), which measures every stage and writes DIR/bench.json; adds the shadows stage (the
+/// managed renderer's, <see cref="ShadowBench"/>); then charts each stage
 /// and each failure cause (ScottPlot) and writes DIR/summary.md with the charts inline.
 /// </summary>
 internal sealed class BenchCommand : ICliCommand
 {
     private readonly Option<string> _out = new("--out") { Description = "Folder for bench.json, the charts and summary.md.", HelpName = "DIR", Required = true };
     private readonly Option<bool> _quick = new("--quick") { Description = "Fewer runs, smaller frames (640x360), two HDRIs, fewer sweep values: the CI run (a few minutes on 2 cores)." };
-    private readonly Option<string?> _only = new("--only") { Description = "Only these parts (comma-separated: tracking, sphere, unwrap, hdr, diffuse, glossy, lights, calibration, frame, stability, model); the check that every stage is present is then off.", HelpName = "LIST" };
+    private readonly Option<string?> _only = new("--only") { Description = "Only these parts (comma-separated: tracking, sphere, unwrap, hdr, diffuse, glossy, lights, shadows, calibration, frame, stability, model; shadows need an OpenGL context: a display or xvfb-run); the check that every stage is present is then off.", HelpName = "LIST" };
     private readonly Option<string?> _driver = new("--driver") { Description = "The pt_bench_suite executable (default: beside the loaded libprobetool.so).", HelpName = "FILE" };
     private readonly Option<string?> _fromJson = new("--from-json") { Description = "Chart an existing bench.json instead of running the bench.", HelpName = "FILE" };
 
@@ -45,6 +46,9 @@ internal sealed class BenchCommand : ICliCommand
             if (parse.GetValue(_quick)) args.Add("--quick");
             if (only is not null) args.AddRange(["--only", only]);
             Run(driver, args, token);
+            // Shadows are the managed renderer's: measured here, added to the driver's records.
+            if (only is null || only.Split(',').Contains("shadows"))
+                ShadowBench.AddTo(json, ShadowBench.Measure(parse.GetValue(_quick)));
         }
         var report = BenchReport.Read(json, requireEveryStage: only is null);
         foreach (string f in BenchCharts.Write(report, dir))

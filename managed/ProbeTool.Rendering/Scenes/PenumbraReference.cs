@@ -62,7 +62,10 @@ public static class PenumbraReference
 /// <param name="RenderedWidthM">Width in the renderer's ground ratio.</param>
 /// <param name="MaxVisibilityError">Largest |rendered - reference| visibility along the profile.</param>
 /// <param name="ShadowPassMs">Median wall time of the shadow and ground passes of one 400x400 ratio render.</param>
-public readonly record struct PenumbraResult(double ReferenceWidthM, double RenderedWidthM, double MaxVisibilityError, double ShadowPassMs)
+/// <param name="ShadowPassP25Ms">Its first quartile over the timed renders.</param>
+/// <param name="ShadowPassP75Ms">Its third quartile.</param>
+public readonly record struct PenumbraResult(double ReferenceWidthM, double RenderedWidthM, double MaxVisibilityError, double ShadowPassMs,
+                                             double ShadowPassP25Ms = double.NaN, double ShadowPassP75Ms = double.NaN)
 {
     /// <summary>(rendered - reference) / reference.</summary>
     public double RelativeWidthError => (RenderedWidthM - ReferenceWidthM) / ReferenceWidthM;
@@ -159,8 +162,9 @@ public static class PenumbraExperiment
         times.Sort();
         var rendered = Sample(ratio, s);
         double maxErr = rendered.Zip(reference, (g, q) => Math.Abs(g - q)).Max();
+        double At(double q) => times.Count > 0 ? times[(int)Math.Round(q * (times.Count - 1))] : double.NaN;
         return new PenumbraResult(PenumbraReference.Width10To90(s, reference), PenumbraReference.Width10To90(s, rendered), maxErr,
-                                  times.Count > 0 ? times[times.Count / 2] : double.NaN);
+                                  times.Count > 0 ? times[times.Count / 2] : double.NaN, At(0.25), At(0.75));
     }
 
     private static (double[] R, double[] t) TopDownPose()

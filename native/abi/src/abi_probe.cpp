@@ -5,7 +5,7 @@
 extern "C" {
 
 PT_API const char* pt_probe_state_name(pt_probe_state state) {
-    if (state < PT_PROBE_TRACKING || state > PT_PROBE_TOO_BRIGHT) return "unknown";
+    if (state < PT_PROBE_TRACKING || state > PT_PROBE_SPHERE_MISPLACED) return "unknown";
     return pt::probe_state_name(static_cast<pt::ProbeState>(state));
 }
 

@@ -566,7 +566,8 @@ typedef enum pt_probe_state {
     PT_PROBE_SPHERE_HIDDEN = 5,             /* the ball does not look like the map: held back */
     PT_PROBE_BLURRED = 6,
     PT_PROBE_TOO_DARK = 7,
-    PT_PROBE_TOO_BRIGHT = 8
+    PT_PROBE_TOO_BRIGHT = 8,
+    PT_PROBE_SPHERE_MISPLACED = 9           /* the ball's rim fits well but too far from where the rig puts it */
 } pt_probe_state;
 
 /* "tracking", "marker_lost", ... (the names frames.jsonl uses). Static, never NULL. */

@@ -44,6 +44,7 @@ const char* probe_state_name(ProbeState s) {
     case ProbeState::SpherePartlyOutOfFrame: return "sphere_partly_out_of_frame";
     case ProbeState::SphereOutOfFrame: return "sphere_out_of_frame";
     case ProbeState::SphereHidden: return "sphere_hidden";
+    case ProbeState::SphereMisplaced: return "sphere_misplaced";
     case ProbeState::Blurred: return "blurred";
     case ProbeState::TooDark: return "too_dark";
     case ProbeState::TooBright: return "too_bright";
@@ -269,6 +270,10 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
     if (in_frame < sp.outline_px.size()) {
         r.timings.checks_ms = ms_since(t);
         return ProbeState::SpherePartlyOutOfFrame;
+    }
+    if (sp.misplaced) {
+        r.timings.checks_ms = ms_since(t);
+        return ProbeState::SphereMisplaced;
     }
     // Exposure over the silhouette's pixels.
     const cv::Rect box = bounds(sp.outline_px, size, 0);

@@ -44,6 +44,7 @@ SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const P
         r.radius_px = s.outline.radius_px;
         r.outline_px = s.outline.outline_px;
         r.refined = s.refined;
+        r.misplaced = s.fit == SphereFit::CorrectionTooLarge;
         return r;
     };
 }

@@ -274,6 +274,14 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
 
 }  // namespace
 
+int env_height_for_sphere(double radius_px) {
+    require(std::isfinite(radius_px) && radius_px > 0, "env_height_for_sphere: radius_px must be > 0");
+    const double needed = kPi * radius_px / 2;  // pi / H <= 2 / r
+    int h = 16;
+    while (h < needed && h < 1024) h *= 2;
+    return h;
+}
+
 UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T,
                     const UnwrapOptions& o) {
     require(frame.type() == CV_8UC3, "frame: must be 8-bit RGB");

@@ -311,3 +311,19 @@ TEST(Unwrap, SamplesWhereTheReferenceSolverSays) {
     std::printf("%d confident texels, worst %.3g px from the reference; %d left out\n",
                 confident, worst, mismatched);
 }
+
+TEST(Unwrap, MapSizeRuleHoldsWhatTheBallResolves) {
+    // pi / H <= 2 / r at the smallest power of two: r = 56 px (the 1280x720 studio's ball)
+    // needs H >= 88 -> 128; r = 28 px needs 44 -> 64; a map one step smaller breaks the rule.
+    EXPECT_EQ(env_height_for_sphere(56), 128);
+    EXPECT_EQ(env_height_for_sphere(28), 64);
+    for (double r : {3.0, 10.0, 28.0, 56.0, 150.0, 300.0}) {
+        const int h = env_height_for_sphere(r);
+        EXPECT_LE(kPi / h, 2 / r + 1e-12) << r;
+        if (h > 16) EXPECT_GT(kPi / (h / 2), 2 / r) << r;
+    }
+    EXPECT_EQ(env_height_for_sphere(1), 16);     // the smallest map
+    EXPECT_EQ(env_height_for_sphere(5000), 1024);  // the largest
+    EXPECT_THROW(env_height_for_sphere(0), Error);
+    EXPECT_THROW(env_height_for_sphere(std::nan("")), Error);
+}

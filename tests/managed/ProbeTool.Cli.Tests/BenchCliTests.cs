@@ -38,7 +38,9 @@ public class BenchCliTests
             Assert.That(rows.All(r => r.CpuMedianMs > 0 && r.Runs >= 1 && r.CpuP25Ms <= r.CpuP75Ms), $"{stage}: timings");
             Assert.That(File.Exists(Path.Combine(dir, $"stage_{stage}.png")), $"stage_{stage}.png");
         }
-        foreach (string cause in new[] { "sensor noise", "motion blur", "exposure", "JPEG quality", "marker occlusion", "sphere size", "marker size" })
+        foreach (string cause in new[] { "sensor noise", "motion blur", "exposure", "JPEG quality", "marker occlusion", "sphere size", "marker size",
+                                         "sphere offset error in the rig", "grazing view of the marker", "too few calibration views",
+                                         "a light moving fast", "a light switched off" })
         {
             Assert.That(report.Stability.Count(p => p.Cause == cause), Is.GreaterThanOrEqualTo(3), cause);
             Assert.That(report.Breaks.Any(b => b.Cause == cause), cause);
@@ -48,6 +50,11 @@ public class BenchCliTests
         foreach (var first in report.Stability.GroupBy(p => p.Cause).Select(g => g.First()))
             Assert.That(first.OverBudget, Is.False, $"{first.Cause} at {first.Value}: map error {first.MapError}");
         Assert.That(report.ModelChoice.EnumerateArray().Any(r => r.GetProperty("quantity").GetString()!.StartsWith("lens model")));
+        // The map size row: the rule's pick with one step less and more, charted.
+        var sizes = report.ModelChoice.EnumerateArray().Where(r => r.GetProperty("quantity").GetString()!.StartsWith("map size")).ToList();
+        Assert.That(sizes, Is.Not.Empty);
+        Assert.That(sizes.All(r => r.TryGetProperty("less", out _) && r.TryGetProperty("more", out _)));
+        Assert.That(File.Exists(Path.Combine(dir, "model_map_size.png")));
         string summary = File.ReadAllText(Path.Combine(dir, "summary.md"));
         foreach (string png in Directory.GetFiles(dir, "*.png"))
             Assert.That(summary, Does.Contain($"]({Path.GetFileName(png)})"), png);

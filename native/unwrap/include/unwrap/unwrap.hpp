@@ -82,6 +82,14 @@ bool mirror_normal(const Vec3& camera_m, const Vec3& center_m, double radius_m, 
 bool mirror_normal_reference(const Vec3& camera_m, const Vec3& center_m, double radius_m, const Vec3& d, Vec3& n,
                              double& cos_incidence);
 
+// The map size rule: the smallest map height that holds every direction the ball's image
+// resolves. At the centre of the ball's image (its finest sampling of directions) one pixel
+// turns the normal by 1 / radius_px rad and the reflected direction by twice that; a map of
+// height H has texels of pi / H rad. So H = the smallest power of two (16..1024) with
+// pi / H <= 2 / radius_px: a larger map only interpolates between the pixels it is made of,
+// a smaller one throws resolved detail away. Throws InvalidArgument for radius_px <= 0.
+int env_height_for_sphere(double radius_px);
+
 UnwrapResult unwrap(const cv::Mat& frame_rgb8, const CameraModel& camera, const Rig& rig, const Pose& T_cm,
                     const UnwrapOptions& options);
 // The same for a linear radiance image (CV_32FC3, already divided by exposure and gain, as an
