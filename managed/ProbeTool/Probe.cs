@@ -23,7 +23,7 @@ public enum ProbeState
     TooDark = 7,
     /// <summary>Too little of the sphere is in range, most of it saturated.</summary>
     TooBright = 8,
-    /// <summary>The ball's rim fits well but too far from where the rig puts it (the rig's sphere offset is wrong, or the ball moved): refused.</summary>
+    /// <summary>The ball's rim contradicts where the rig puts it (the rig's sphere offset is wrong, or the ball moved): refused.</summary>
     SphereMisplaced = 9,
 }
 

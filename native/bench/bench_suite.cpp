@@ -60,6 +60,7 @@ struct Settings {
     int frames = 5;                    // studio frames an accuracy figure is the median over
     std::vector<std::string> hdris;    // the diffuse / lights / model-choice stages run over these
     int sweep_points = 6;              // values per failure cause
+    std::string cause;                 // non-empty: only the stability causes whose name contains it
 };
 Settings g;
 
@@ -642,7 +643,7 @@ struct Cause {
 
 constexpr double kPoseBudgetMm = 10;    // the tag's position error that spoils the map
 constexpr double kMapBudget = 0.25;     // median relative luminance error of the map
-constexpr double kLightBudgetDeg = 5;   // the brightest light's direction (the lights stage errs ~1 deg)
+constexpr double kLightBudget = 0.25;   // the map over a lamp's disc, relative (see the light causes)
 // The probe's confidence is the map's coverage (x its age's decay): a single view covers ~0.2
 // of the sphere. So a drop, not a level, is what says something: below this fraction of the
 // cause's clean value (its first) the probe has reported a problem.
@@ -657,10 +658,10 @@ json g_stability = json::array(), g_breaks = json::array();
 struct Outcome {
     double map_err = 1;
     double bound_share = 0;         // of the well-seen texels, held only as bounds (not scored)
-    // The causes that change a light: the angle between the brightest light the probe reports
-    // (its lighting) and the world's dominant light, which a lamp of a few degrees moves
-    // while the median over the texels does not. NaN: not scored.
-    double light_err_deg = NAN;
+    // The causes that change a light: the map over the lamp's disc against what it should
+    // show there (relative; see each cause), which a lamp of a few degrees moves while the
+    // median over the texels does not. NaN: not scored.
+    double light_err = NAN;
     std::vector<double> pos, conf;  // pose error (mm) of the frames with a pose; confidence per frame
     std::map<std::string, int> states;
     int updated = 0;
@@ -677,13 +678,13 @@ void note_frame(Outcome& o, const ProbeResult& r, const Pose* truth) {
 }
 
 // The map's error against `truth` over the texels it measured: a texel whose samples were all
-// clipped (a lower bound) or all dim (an upper bound) is marked so in the map (clipped(),
-// dim(): what the lighting and the change test treat as bounds), so it is not an error of
-// the value; its share of the well-seen texels is reported beside (bound_share).
+// clipped holds a lower bound, marked so in the map (clipped(): what the lighting treats as a
+// clipped light), so it is not an error of the value; its share of the well-seen texels is
+// reported beside (bound_share). Dim texels (dim()) are measured values, coarse ones: scored.
 void score_map(Outcome& o, const Probe& probe, const cv::Mat& truth) {
     const WorldAccumulator& a = probe.accumulator();
     cv::Mat conf = a.confidence().clone();
-    const cv::Mat clipped = a.clipped(), dim = a.dim();
+    const cv::Mat clipped = a.clipped();
     double best = 0;
     cv::minMaxLoc(conf, nullptr, &best);
     int seen = 0, bounds = 0;
@@ -692,19 +693,30 @@ void score_map(Outcome& o, const Probe& probe, const cv::Mat& truth) {
             float& c = conf.at<float>(v, u);
             if (best <= 0 || c < 0.5 * best) continue;
             ++seen;
-            if (clipped.at<uint8_t>(v, u) || dim.at<uint8_t>(v, u)) c = 0, ++bounds;
+            if (clipped.at<uint8_t>(v, u)) c = 0, ++bounds;
         }
     o.bound_share = seen ? double(bounds) / seen : 0;
     o.map_err = bounds == seen ? 1.0 : env_error(a.environment(), conf, truth, 0);
 }
 
-// The brightest light of the probe's lighting against the world's dominant light (180: none).
-void score_light(Outcome& o, const Probe& probe, const Studio& world) {
-    const Light* brightest = nullptr;
-    if (probe.has_lighting())
-        for (const Light& l : probe.lighting().lights)
-            if (!brightest || luminance(l.rgb) > luminance(brightest->rgb)) brightest = &l;
-    o.light_err_deg = brightest ? rad2deg(angle_between(brightest->direction, world.dominant_light().direction)) : 180.0;
+constexpr double kLampRadiusM = 0.03;  // the light causes' lamp, 0.35 m from the ball: ~5 deg
+
+// A map's mean luminance over the inner half of a lamp's disc (as seen from the ball's centre),
+// over the texels seen well (`conf` >= half its best; empty: every texel); NaN when none is.
+double lamp_luminance(const cv::Mat& env, const cv::Mat& conf, const Vec3& lamp_m, const Vec3& centre_m) {
+    const Vec3 d = normalized(lamp_m - centre_m);
+    const double half_angle = 0.5 * std::asin(kLampRadiusM / cv::norm(lamp_m - centre_m));
+    double best = 0, sum = 0;
+    int n = 0;
+    if (!conf.empty()) cv::minMaxLoc(conf, nullptr, &best);
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u) {
+            if (!conf.empty() && (best <= 0 || conf.at<float>(v, u) < 0.5 * best)) continue;
+            if (angle_between(envmap_direction(u, v, env.cols, env.rows), d) > half_angle) continue;
+            sum += luminance(cv::Vec3d(env.at<cv::Vec3f>(v, u)));
+            ++n;
+        }
+    return n ? sum / n : NAN;
 }
 
 // The probe's run at one value: two clean frames build the map, then the frames under the
@@ -738,21 +750,21 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
         const double confidence = o.conf.empty() ? 0 : median(o.conf);
         if (clean_confidence < 0) clean_confidence = confidence;
         const bool over = o.map_err > kMapBudget || (!o.pos.empty() && pose_err > kPoseBudgetMm && o.updated > 0) ||
-                          (!std::isnan(o.light_err_deg) && o.light_err_deg > kLightBudgetDeg);
+                          (!std::isnan(o.light_err) && o.light_err > kLightBudget);
         const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty();
         const bool silent = over && !said;
         const std::string there = o.note.empty() ? state : state + "; " + o.note;
         if (std::isnan(breaking) && over) breaking = x, breaking_state = there;
         json p = {{"cause", cause.name}, {"unit", cause.unit}, {"value", x}, {"method", "live probe (defaults)"},
                   {"map_error", o.map_err}, {"map_budget", kMapBudget}, {"bound_share", o.bound_share},
-                  {"light_error_deg", std::isnan(o.light_err_deg) ? json(nullptr) : json(o.light_err_deg)},
-                  {"light_budget_deg", kLightBudgetDeg},
+                  {"light_error", std::isnan(o.light_err) ? json(nullptr) : json(o.light_err)},
+                  {"light_budget", kLightBudget},
                   {"pose_error_mm", o.pos.empty() ? json(nullptr) : json(pose_err)}, {"pose_budget_mm", kPoseBudgetMm},
                   {"state", state}, {"states", o.states}, {"confidence", confidence}, {"frames_taken", o.updated},
                   {"frames", o.frames}, {"over_budget", over}, {"reported", said}, {"silent_failure", silent}};
         if (!o.note.empty()) p["note"] = o.note;
-        std::fprintf(stderr, "    %-10g map %.3f (bounds %.2f) light %.1f deg pose %6.2f mm  %-22s conf %.2f taken %d/%zu%s%s%s\n", x,
-                     o.map_err, o.bound_share, o.light_err_deg, pose_err, state.c_str(), confidence, o.updated, o.frames, o.note.empty() ? "" : "  ",
+        std::fprintf(stderr, "    %-10g map %.3f (bounds %.2f) light %.2f pose %6.2f mm  %-22s conf %.2f taken %d/%zu%s%s%s\n", x,
+                     o.map_err, o.bound_share, o.light_err, pose_err, state.c_str(), confidence, o.updated, o.frames, o.note.empty() ? "" : "  ",
                      o.note.c_str(), silent ? "  SILENT" : "");
         g_stability.push_back(p);
     }
@@ -832,7 +844,7 @@ void stability_map() {
                       [&](double x) { return scene_with([x](StudioOptions& o) { o.rig.marker_size_m = x / 1000; }); }});
     causes.push_back({"sphere offset error in the rig", "mm (the rig the probe is given, across)", values({0, 1, 2, 4, 8, 16}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
-    causes.push_back({"grazing view of the marker", "camera elevation over the table, deg", values({32, 20, 12, 8, 5, 3}),
+    causes.push_back({"grazing view of the marker", "camera elevation over the table, deg", values({32, 25, 20, 16, 12, 8}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; },
                       [frames](double x) {
                           return make_scene(realistic("sunset"), g.width, g.height, frames,
@@ -847,6 +859,7 @@ void stability_map() {
     causes[2].exposure = [](const Scene& s, double x) { return s.exposure * std::pow(2.0, x); };
 
     for (const Cause& c : causes) {
+        if (!g.cause.empty() && c.name.find(g.cause) == std::string::npos) continue;
         if (c.name == "sphere offset error in the rig") {
             // The probe is given a rig whose sphere sits x mm off (along +y of M).
             sweep(c, [](double x) {
@@ -894,48 +907,58 @@ void stability_map() {
                 return o;
             });
         } else if (c.name == "a light moving fast") {
-            // Two still frames, then the world turns x degrees a frame (a sun or lamp sweeping
-            // around the ball); the map is judged against the last frame's world.
+            // A lamp beside the ball, in range (the map measures it), two still frames, then it
+            // circles the ball x degrees a frame; the light error is the map's luminance over the
+            // lamp's disc where it now is against the truth's there, relative (a map that lags smears it).
             sweep(c, [frames](double x) {
                 const Scene& s = main_scene();
                 ProbeOptions po;
                 po.threads = 1;
                 Probe probe(s.studio->camera(), s.studio->options().rig, po);
                 Outcome o;
-                std::unique_ptr<Studio> turned;
+                const Vec3 centre = s.studio->options().rig.sphere_center_m;
+                const double lamp = 0.6 / (s.exposure * 0.8);  // reads 0.6 of full scale off the ball
+                Vec3 where;
+                std::unique_ptr<Studio> world;
                 for (int i = 0; i < frames; ++i) {
                     StudioOptions so = realistic("sunset");
-                    so.env_rotation_deg = std::max(0, i - 1) * x;
-                    turned = std::make_unique<Studio>(so, s.studio->camera());
-                    const cv::Mat f = turned->film(turned->render_radiance(s.poses[i]), s.exposure, 700 + i);
+                    const double az = deg2rad(std::max(0, i - 1) * x);
+                    where = centre + Vec3(0.25 * std::cos(az), 0.25 * std::sin(az), 0.25);
+                    so.point_lights.push_back({where, kLampRadiusM, Vec3(lamp, lamp, lamp)});
+                    world = std::make_unique<Studio>(so, s.studio->camera());
+                    const cv::Mat f = world->film(world->render_radiance(s.poses[i]), s.exposure, 700 + i);
                     const ProbeResult r = probe.process(f, i / 30.0, s.exposure);
                     if (i >= 2) note_frame(o, r, &s.poses[i]);
                 }
-                score_map(o, probe, turned->truth_environment(128));
-                score_light(o, probe, *turned);
+                const cv::Mat truth = world->truth_environment(128);
+                score_map(o, probe, truth);
+                const double seen = lamp_luminance(probe.environment(), probe.confidence(), where, centre);
+                const double should = lamp_luminance(truth, cv::Mat(), where, centre);
+                o.light_err = std::isnan(seen) ? 1.0 : std::abs(seen - should) / should;
                 return o;
             });
         } else if (c.name == "a light switched off") {
-            // A lamp beside the ball, as bright as the HDRI's brightest texel, lights the first
-            // two frames, then is off: the value is how many frames ago. One run, scored after
-            // each off frame against the world without the lamp.
+            // A lamp beside the ball, 8x brighter than the frame holds (a main light: clipped),
+            // lights the first two frames, then is off: the value is how many frames ago. One run,
+            // scored after each off frame: the light error is what the map still shows over the
+            // lamp's disc above the sky behind it, relative to what it showed while the lamp was on.
             auto outcomes = std::make_shared<std::map<double, Outcome>>();
             sweep(c, [outcomes, &c](double x) {
                 if (outcomes->empty()) {
                     const int n = int(c.values.back());
-                    StudioOptions lit = realistic("sunset");
-                    double peak = 0;
-                    const cv::Mat& sky = hdri_map("sunset", 64);
-                    for (int v = 0; v < sky.rows; ++v)
-                        for (int u = 0; u < sky.cols; ++u) peak = std::max(peak, luminance(cv::Vec3d(sky.at<cv::Vec3f>(v, u))));
-                    lit.point_lights.push_back({lit.rig.sphere_center_m + Vec3(0, 0.25, 0.25), 0.03, Vec3(peak, peak, peak)});
-                    const std::unique_ptr<Scene> on = make_scene(lit, g.width, g.height, 2);
                     const Scene& off = main_scene();
+                    const Vec3 centre = off.studio->options().rig.sphere_center_m, where = centre + Vec3(0, 0.25, 0.25);
+                    const double lamp = 8 * 1.125 / off.exposure;
+                    StudioOptions lit = realistic("sunset");
+                    lit.point_lights.push_back({where, kLampRadiusM, Vec3(lamp, lamp, lamp)});
+                    const std::unique_ptr<Scene> on = make_scene(lit, g.width, g.height, 2);
                     ProbeOptions po;
                     po.threads = 1;
                     Probe probe(off.studio->camera(), off.studio->options().rig, po);
                     for (size_t i = 0; i < 2; ++i) probe.process(on->frames[i], i / 30.0, on->exposure);
+                    const double shown = lamp_luminance(probe.environment(), probe.confidence(), where, centre);
                     const cv::Mat truth = off.studio->truth_environment(128);
+                    const double sky = lamp_luminance(truth, cv::Mat(), where, centre);  // what is there without the lamp
                     for (int k = 1; k <= n; ++k) {
                         // Off frames along the same slow orbit, back and forth over the main scene's poses.
                         const size_t period = 2 * off.frames.size() - 2;
@@ -944,7 +967,8 @@ void stability_map() {
                         Outcome o;
                         note_frame(o, probe.process(off.frames[i], (k + 1) / 30.0, on->exposure), &off.poses[i]);
                         score_map(o, probe, truth);
-                        score_light(o, probe, *off.studio);
+                        const double still = lamp_luminance(probe.environment(), probe.confidence(), where, centre);
+                        o.light_err = std::isnan(still) || std::isnan(shown) || shown <= sky ? 1.0 : std::abs(still - sky) / (shown - sky);
                         (*outcomes)[k] = o;
                     }
                 }
@@ -1081,7 +1105,8 @@ std::string cpu_model() {
 }
 
 int usage(const char* why) {
-    std::fprintf(stderr, "pt_bench_suite: %s\nusage: pt_bench_suite --out FILE.json [--quick] [--commit SHA] [--only STAGE,...]\n", why);
+    std::fprintf(stderr, "pt_bench_suite: %s\nusage: pt_bench_suite --out FILE.json [--quick] [--commit SHA] [--only STAGE,...] [--cause TEXT]\n"
+                 "  --cause TEXT: only the stability causes whose name contains TEXT\n", why);
     return 2;
 }
 
@@ -1095,6 +1120,7 @@ int main(int argc, char** argv) {
         else if (a == "--out" && i + 1 < argc) out = argv[++i];
         else if (a == "--commit" && i + 1 < argc) commit = argv[++i];
         else if (a == "--only" && i + 1 < argc) only = argv[++i];
+        else if (a == "--cause" && i + 1 < argc) g.cause = argv[++i];
         else return usage(("unknown argument " + a).c_str());
     }
     if (out.empty()) return usage("--out FILE is required");
@@ -1128,7 +1154,7 @@ int main(int argc, char** argv) {
                 {"studio", {{"world", "realistic (StudioOptions defaults)"}, {"frame", std::to_string(g.width) + "x" + std::to_string(g.height)},
                             {"camera", "pinhole, 60 deg horizontal"}, {"frames", g.frames}, {"hdri", "sunset"}}},
                 {"hdris", g.hdris}, {"threads", 1}, {"records", g_records},
-                {"stability", {{"budgets", {{"map_error", kMapBudget}, {"pose_error_mm", kPoseBudgetMm}, {"light_error_deg", kLightBudgetDeg},
+                {"stability", {{"budgets", {{"map_error", kMapBudget}, {"pose_error_mm", kPoseBudgetMm}, {"light_error", kLightBudget},
                                            {"confidence_drop", kConfidenceDrop}}},
                                {"points", g_stability}, {"breaking_points", g_breaks}}},
                 {"model_choice", model.is_null() ? json::array() : model}, {"run_s", (now_ms() - t0) / 1000}};

@@ -210,7 +210,7 @@ internal static class BenchCharts
         var plot = new ScottPlot.Plot();
         double[] xs = pts.Select(p => p.Value).ToArray();
         var err = plot.Add.Scatter(xs, pts.Select(p => p.MapError).ToArray());
-        err.LegendText = "map error (median relative luminance, measured texels; bounds left out)";
+        err.LegendText = "map error (median relative luminance; clipped texels, lower bounds, left out)";
         err.MarkerSize = 8;
         var budget = plot.Add.HorizontalLine(pts[0].MapBudget);
         budget.LinePattern = ScottPlot.LinePattern.Dashed;
@@ -338,7 +338,7 @@ internal static class BenchCharts
             md.AppendLine();
             md.AppendLine("Each cause swept over its range: two clean frames build the map, then the frames under the cause. " +
                           "Over budget: the map's error above its budget (or the pose's, for frames the map took); the map's error is over the texels it " +
-                          "measured: texels it holds only as bounds (every sample clipped or near black, marked so in the map) are left out. Reported: " +
+                          "measured: texels it holds only as lower bounds (every sample clipped, marked so in the map) are left out. Reported: " +
                           "the state is not `tracking`, the confidence fell below half its clean value, or the stage outside the probe said so " +
                           "(the calibration's projection uncertainty). A silent failure is over budget and not reported.");
             md.AppendLine();

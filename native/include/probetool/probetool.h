@@ -567,7 +567,7 @@ typedef enum pt_probe_state {
     PT_PROBE_BLURRED = 6,
     PT_PROBE_TOO_DARK = 7,
     PT_PROBE_TOO_BRIGHT = 8,
-    PT_PROBE_SPHERE_MISPLACED = 9           /* the ball's rim fits well but too far from where the rig puts it */
+    PT_PROBE_SPHERE_MISPLACED = 9           /* the ball's rim contradicts where the rig puts it: refused */
 } pt_probe_state;
 
 /* "tracking", "marker_lost", ... (the names frames.jsonl uses). Static, never NULL. */

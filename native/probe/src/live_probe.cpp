@@ -56,7 +56,7 @@ std::string describe_probe_state(const ProbeResult& r, const ProbeOptions& o) {
             return format("%.0f%% of the sphere at or below code %.0f (> %.0f%%)", 100 * r.dark_fraction, o.dark_code,
                           100 * o.max_dark_fraction);
         case ProbeState::SphereMisplaced:
-            return "the ball's rim is found away from where the rig puts it (more than the refinement may move it): the rig's sphere offset is wrong, or the ball moved";
+            return "the ball's rim contradicts where the rig puts it (no circle of its size fits there, or one too far away): the rig's sphere offset is wrong, or the ball moved";
         case ProbeState::TooBright:
             return format("%.0f%% of the sphere at or above code %.0f (> %.0f%%)", 100 * r.bright_fraction, o.bright_code,
                           100 * o.max_bright_fraction);

@@ -44,7 +44,8 @@ SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const P
         r.radius_px = s.outline.radius_px;
         r.outline_px = s.outline.outline_px;
         r.refined = s.refined;
-        r.misplaced = s.fit == SphereFit::CorrectionTooLarge;
+        // The rim contradicts the predicted place (a faint rim, TooFewEdges, says nothing either way).
+        r.misplaced = s.fit == SphereFit::CorrectionTooLarge || s.fit == SphereFit::PoorFit;
         return r;
     };
 }

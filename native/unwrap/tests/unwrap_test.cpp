@@ -1,4 +1,5 @@
 #include "core/envmap.hpp"
+#include "core/error.hpp"
 #include "imageio/imageio.hpp"
 #include "lighting/sh.hpp"
 #include "studio/studio.hpp"

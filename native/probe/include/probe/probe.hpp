@@ -12,11 +12,12 @@
 //               blurred if that region is blurred; else it is lost. Found with corrected
 //               bits (hamming > 0) or corners at the frame's edge: partly hidden.
 //   sphere      its silhouette (through the lens model) entirely off the image: out of frame;
-//               partly off: partly out of frame. Its rim found (a good fit) farther from where
-//               the pose and the rig put it than the refinement may move it
-//               (SphereFit::CorrectionTooLarge): misplaced, the frame is refused (unwrapped about
-//               the rig's place it would spoil the map; the rig's sphere offset is wrong, or the
-//               ball moved on its support).
+//               partly off: partly out of frame. Its rim, searched where the pose and the rig
+//               put it, contradicts that place: the edges there fit no circle of the ball's
+//               size (SphereFit::PoorFit) or fit one farther than the refinement may move it
+//               (CorrectionTooLarge): misplaced, the frame is refused (unwrapped about the rig's
+//               place it would spoil the map: the rig's sphere offset is wrong, or the ball
+//               moved on its support). A rim too faint to measure (TooFewEdges) refuses nothing.
 //   exposure    a frame is refused only when too little of the sphere is usable: fewer than
 //               min_usable_fraction of its pixels in range (max channel above dark_code,
 //               where 8-bit steps exceed ~8 % of the value, and below bright_code), or, in a
@@ -121,7 +122,7 @@ struct SphereReading {
     double radius_px = 0;
     std::vector<cv::Point2d> outline_px;  // silhouette through the lens model
     bool refined = false;
-    bool misplaced = false;               // the rim fits well but too far from the prediction (see above)
+    bool misplaced = false;               // the rim contradicts the predicted place (see above)
 };
 using SphereFn = std::function<SphereReading(const cv::Mat& rgb, const Pose& T_cm)>;
 
