@@ -321,21 +321,30 @@ TEST(Probe, TracksThroughADistortedLens) {
     EXPECT_GT(probe.accumulator().mean_confidence(), 0.3);
 }
 
-// A rig whose sphere is 20 mm (2/3 of its radius) off where it really is: the rim is found,
-// fitting well, farther than the refinement may move it, so the probe refuses the frame and
-// says why instead of unwrapping about the wrong place (the bench's 16 mm silent failure).
-// 4 mm off: the refinement moves it there and the frame is taken.
+// A rig whose sphere is 16 mm (half its radius) off where it really is, as the bench's
+// stability map films it (1280x720, sunset): the rim searched where the rig puts the ball fits
+// no circle of its size there, so the probe refuses the frame and says why instead of
+// unwrapping about the wrong place (the map error was 0.35-0.38, silently). 2 mm off: the
+// refinement moves the ball there and the frame is taken.
 TEST(Probe, SphereFarFromTheRigIsMisplacedNotTaken) {
-    Scene s("interior", 2);
-    const cv::Mat frame = s.film(s.poses[0]);
-    for (const auto& [offset_mm, expected] : {std::pair{20.0, ProbeState::SphereMisplaced}, std::pair{4.0, ProbeState::Tracking}}) {
-        Rig wrong = s.studio->options().rig;
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.supersampling = 1;
+    const Studio studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
+    SequenceOptions q;
+    q.frame_count = 2;
+    q.orbit_sweep_deg = 1;
+    const Pose pose = orbit_poses(o.rig, q)[0];
+    const double exposure = studio.suggested_exposure();
+    const cv::Mat frame = studio.render(pose, exposure, 7);
+    for (const auto& [offset_mm, expected] : {std::pair{16.0, ProbeState::SphereMisplaced}, std::pair{2.0, ProbeState::Tracking}}) {
+        Rig wrong = o.rig;
         wrong.sphere_center_m[1] += offset_mm / 1000;
         ProbeOptions po;
         po.env_height = 32;
-        po.response = s.studio->options().response;
-        Probe probe(s.studio->camera(), wrong, po);
-        const ProbeResult r = probe.process(frame, 0, s.exposure);
+        po.response = o.response;
+        Probe probe(studio.camera(), wrong, po);
+        const ProbeResult r = probe.process(frame, 0, exposure);
         EXPECT_EQ(r.state, expected) << offset_mm << " mm: " << probe_state_name(r.state);
         EXPECT_EQ(r.updated, expected == ProbeState::Tracking) << offset_mm;
     }
