@@ -245,6 +245,9 @@ Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i)
 
 bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
 
+// Above this fraction of near-black sphere pixels a rim that fits nowhere says nothing.
+constexpr double kMisplacedMaxDark = 0.5;
+
 }  // namespace
 
 bool camera_moved(const Pose& a, const Pose& b) {
@@ -270,10 +273,6 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
     if (in_frame < sp.outline_px.size()) {
         r.timings.checks_ms = ms_since(t);
         return ProbeState::SpherePartlyOutOfFrame;
-    }
-    if (sp.misplaced) {
-        r.timings.checks_ms = ms_since(t);
-        return ProbeState::SphereMisplaced;
     }
     // Exposure over the silhouette's pixels.
     const cv::Rect box = bounds(sp.outline_px, size, 0);
@@ -304,6 +303,12 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         if (before * 2 < count && seen * 2 >= count) r.ball_median_code = static_cast<int>(v);
         if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
         if (histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
+    }
+    // A rim that contradicts the predicted place is evidence only where the ball is mostly lit:
+    // a dim ball's rim (a bracket's long member at 1/20) fits no circle wherever it is.
+    if (sp.misplaced && r.dark_fraction < kMisplacedMaxDark) {
+        r.timings.checks_ms = ms_since(t);
+        return ProbeState::SphereMisplaced;
     }
     if (options_.check_exposure) {
         // Refused only when too little is usable: in a bracket, a short exposure may hold only the sun.

@@ -17,7 +17,8 @@
 //               size (SphereFit::PoorFit) or fit one farther than the refinement may move it
 //               (CorrectionTooLarge): misplaced, the frame is refused (unwrapped about the rig's
 //               place it would spoil the map: the rig's sphere offset is wrong, or the ball
-//               moved on its support). A rim too faint to measure (TooFewEdges) refuses nothing.
+//               moved on its support). A rim too faint to measure (TooFewEdges), or a ball
+//               mostly near black (dark_fraction >= 0.5), refuses nothing.
 //   exposure    a frame is refused only when too little of the sphere is usable: fewer than
 //               min_usable_fraction of its pixels in range (max channel above dark_code,
 //               where 8-bit steps exceed ~8 % of the value, and below bright_code), or, in a
