@@ -852,7 +852,7 @@ void stability_map() {
                       }});
     causes.push_back({"too few calibration views", "board views (OPENCV5, 0.3 px corner noise)", values({12, 8, 6, 5, 4, 3}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
-    causes.push_back({"a light moving fast", "deg per frame (the HDRI turning about the vertical)", values({0, 1, 2, 5, 10, 20}),
+    causes.push_back({"a light moving fast", "deg per frame (a lamp circling the ball)", values({0, 1, 2, 5, 10, 20}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
     causes.push_back({"a light switched off", "frames since a lamp near the ball went off", values({1, 2, 3, 4, 6, 8}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});

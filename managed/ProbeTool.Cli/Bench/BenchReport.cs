@@ -12,7 +12,7 @@ internal sealed record BenchRecord(string Stage, string Method, string Config, b
 /// <summary>One value of one failure cause through the live probe.</summary>
 internal sealed record StabilityPoint(string Cause, string Unit, double Value, double MapError, double MapBudget, double? PoseErrorMm,
                                       string State, double Confidence, int FramesTaken, int Frames, bool OverBudget, bool Reported,
-                                      bool SilentFailure, string? Note = null, double BoundShare = 0);
+                                      bool SilentFailure, string? Note = null, double BoundShare = 0, double? LightError = null);
 
 /// <summary>Where a cause first puts the error over its budget, and what the probe said there.</summary>
 internal sealed record BreakingPoint(string Cause, string Unit, double? Value, string? State, double From, double To);
@@ -79,7 +79,8 @@ internal sealed class BenchReport
                 f.Num(p, "map_budget", at), pose, f.Str(p, "state", at), f.Num(p, "confidence", at), (int)f.Num(p, "frames_taken", at),
                 (int)f.Num(p, "frames", at), f.Bool(p, "over_budget", at), f.Bool(p, "reported", at), f.Bool(p, "silent_failure", at),
                 p.TryGetProperty("note", out var n) && n.ValueKind == JsonValueKind.String ? n.GetString() : null,
-                p.TryGetProperty("bound_share", out var bs) && bs.ValueKind == JsonValueKind.Number ? bs.GetDouble() : 0));
+                p.TryGetProperty("bound_share", out var bs) && bs.ValueKind == JsonValueKind.Number ? bs.GetDouble() : 0,
+                p.TryGetProperty("light_error", out var le) && le.ValueKind == JsonValueKind.Number ? le.GetDouble() : null));
         }
         var breaks = new List<BreakingPoint>();
         var brs = f.Arr(stab, "breaking_points", "stability");
@@ -216,6 +217,14 @@ internal static class BenchCharts
         budget.LinePattern = ScottPlot.LinePattern.Dashed;
         budget.Color = ScottPlot.Colors.Gray;
         budget.LegendText = $"map budget {F(pts[0].MapBudget)}";
+        if (pts.All(p => p.LightError is not null))
+        {
+            // The light causes: the map over the lamp's disc (docs/formats.md#benchjson), same budget line.
+            var light = plot.Add.Scatter(xs, pts.Select(p => p.LightError!.Value).ToArray());
+            light.LegendText = "light error (the map over the lamp's disc, relative)";
+            light.MarkerShape = ScottPlot.MarkerShape.FilledDiamond;
+            light.MarkerSize = 9;
+        }
         var conf = plot.Add.Scatter(xs, pts.Select(p => p.Confidence).ToArray());
         conf.Axes.YAxis = plot.Axes.Right;
         conf.LegendText = "probe confidence (right axis)";
@@ -247,7 +256,7 @@ internal static class BenchCharts
         plot.Axes.AutoScale();
         double span = xs.Max() - xs.Min();
         plot.Axes.SetLimitsX(xs.Min() - 0.06 * span, xs.Max() + 0.1 * span);
-        plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * pts.Max(p => p.MapError))), plot.Axes.Left);
+        plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * pts.Max(p => Math.Max(p.MapError, p.LightError ?? 0)))), plot.Axes.Left);
         plot.Axes.SetLimitsY(0, Math.Max(0.05, 1.15 * pts.Max(p => p.Confidence)), plot.Axes.Right);
         plot.ShowLegend(ScottPlot.Edge.Bottom);
         plot.Legend.FontSize = 11;
