@@ -6,7 +6,7 @@ extern "C" {
 
 PT_API const char* pt_probe_state_name(pt_probe_state state) {
     const int32_t value = enum_value(state);
-    if (value < PT_PROBE_TRACKING || value > PT_PROBE_TOO_BRIGHT) return "unknown";
+    if (value < PT_PROBE_TRACKING || value > PT_PROBE_SPHERE_MISPLACED) return "unknown";
     return pt::probe_state_name(static_cast<pt::ProbeState>(value));
 }
 

@@ -45,6 +45,7 @@ const char* probe_state_name(ProbeState s) {
     case ProbeState::SpherePartlyOutOfFrame: return "sphere_partly_out_of_frame";
     case ProbeState::SphereOutOfFrame: return "sphere_out_of_frame";
     case ProbeState::SphereHidden: return "sphere_hidden";
+    case ProbeState::SphereMisplaced: return "sphere_misplaced";
     case ProbeState::Blurred: return "blurred";
     case ProbeState::TooDark: return "too_dark";
     case ProbeState::TooBright: return "too_bright";
@@ -245,6 +246,9 @@ Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i)
 
 bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
 
+// Above this fraction of near-black sphere pixels a rim that fits nowhere says nothing.
+constexpr double kMisplacedMaxDark = 0.5;
+
 }  // namespace
 
 bool camera_moved(const Pose& a, const Pose& b) {
@@ -310,6 +314,12 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         if (before * 2 < count && seen * 2 >= count) r.ball_median_code = static_cast<int>(v);
         if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
         if (histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
+    }
+    // A rim that contradicts the predicted place is evidence only where the ball is mostly lit:
+    // a dim ball's rim (a bracket's long member at 1/20) fits no circle wherever it is.
+    if (sp.misplaced && r.dark_fraction < kMisplacedMaxDark) {
+        r.timings.checks_ms = ms_since(t);
+        return ProbeState::SphereMisplaced;
     }
     if (options_.check_exposure) {
         // Refused only when too little is usable. In a bracket a short exposure may hold only the

@@ -320,3 +320,32 @@ TEST(Probe, TracksThroughADistortedLens) {
     }
     EXPECT_GT(probe.accumulator().mean_confidence(), 0.3);
 }
+
+// A rig whose sphere is 16 mm (half its radius) off where it really is, as the bench's
+// stability map films it (1280x720, sunset): the rim searched where the rig puts the ball fits
+// no circle of its size there, so the probe refuses the frame and says why instead of
+// unwrapping about the wrong place (the map error was 0.35-0.38, silently). 2 mm off: the
+// refinement moves the ball there and the frame is taken.
+TEST(Probe, SphereFarFromTheRigIsMisplacedNotTaken) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("sunset");
+    o.supersampling = 1;
+    const Studio studio(o, CameraModel::pinhole_from_fov(1280, 720, 60));
+    SequenceOptions q;
+    q.frame_count = 2;
+    q.orbit_sweep_deg = 1;
+    const Pose pose = orbit_poses(o.rig, q)[0];
+    const double exposure = studio.suggested_exposure();
+    const cv::Mat frame = studio.render(pose, exposure, 7);
+    for (const auto& [offset_mm, expected] : {std::pair{16.0, ProbeState::SphereMisplaced}, std::pair{2.0, ProbeState::Tracking}}) {
+        Rig wrong = o.rig;
+        wrong.sphere_center_m[1] += offset_mm / 1000;
+        ProbeOptions po;
+        po.env_height = 32;
+        po.response = o.response;
+        Probe probe(studio.camera(), wrong, po);
+        const ProbeResult r = probe.process(frame, 0, exposure);
+        EXPECT_EQ(r.state, expected) << offset_mm << " mm: " << probe_state_name(r.state);
+        EXPECT_EQ(r.updated, expected == ProbeState::Tracking) << offset_mm;
+    }
+}
