@@ -5,7 +5,7 @@ CONFIG     ?= Release
 DEMO_OUT   ?= out/demo
 STAMP      := $(BUILD)/.deps-installed
 
-.PHONY: all deps native managed test demo bench bench-quick bench-programs clean check-sanitizers fuzz
+.PHONY: all deps native managed mirrors test demo bench bench-quick bench-programs clean check-sanitizers fuzz
 
 all: native managed
 
@@ -25,6 +25,10 @@ managed: deps native
 
 test: native managed
 	@scripts/test.sh
+
+# The C# struct mirrors from probetool.h (after any struct change; ctest interop.mirrors_current).
+mirrors:
+	@python3 scripts/interop_mirrors.py native/include/probetool/probetool.h managed/ProbeTool/Interop/Structs.g.cs
 
 # ASan+UBSan ctest, the managed suite on the ASan library, TSan on the threaded suites, in
 # build-asan/ and build-tsan/ (docs/reliability.md).

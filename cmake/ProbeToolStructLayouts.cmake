@@ -16,3 +16,11 @@ add_custom_command(OUTPUT ${layouts_json}
   DEPENDS pt_struct_layouts
   COMMENT "struct_layouts.json")
 add_custom_target(pt_struct_layouts_json ALL DEPENDS ${layouts_json})
+
+# The C# mirrors (managed/ProbeTool/Interop/Structs.g.cs) are generated from the same header
+# and checked in; this test fails while they are stale (regenerate: `make mirrors`).
+if(PROBETOOL_TESTS)
+  add_test(NAME interop.mirrors_current
+    COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/interop_mirrors.py --check ${probetool_header}
+            ${PROJECT_SOURCE_DIR}/managed/ProbeTool/Interop/Structs.g.cs)
+endif()

@@ -102,7 +102,7 @@ public sealed class FrameSource : IDisposable
         fixed (double* pc = cycle)
         try
         {
-            o.exposure_cycle_s = cycle.Length > 0 ? (nint)pc : 0;
+            o.exposure_cycle_s = cycle.Length > 0 ? pc : null;
             o.exposure_cycle_count = cycle.Length;
             if (camera is not null)
             {

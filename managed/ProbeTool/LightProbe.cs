@@ -82,7 +82,7 @@ public sealed record LightProbeOptions
         o.irradiance_height = IrradianceHeight;
         o.use_source_response = UseSourceResponse ? 1 : 0;
         o.max_frames = MaxFrames;
-        o.frames_jsonl_path = framesJsonl;
+        o.frames_jsonl_path = (byte*)framesJsonl;
         return o;
     }
 }
@@ -219,7 +219,7 @@ public sealed class LightProbe : IDisposable
         try
         {
             var so = options.Source.ToNative();
-            so.exposure_cycle_s = cycle.Length > 0 ? (nint)pc : 0;
+            so.exposure_cycle_s = cycle.Length > 0 ? pc : null;
             so.exposure_cycle_count = cycle.Length;
             if (studioCamera is not null)
             {
@@ -247,13 +247,13 @@ public sealed class LightProbe : IDisposable
     }
 
     // The rig, probe and live options as the ABI takes them; the strings live as long as `strings`.
-    private static (PtRig, PtProbeOptions, PtLiveOptions) NativeArguments(CameraModel camera, Rig rig, LightProbeOptions options,
-                                                                          NativeStrings strings)
+    private static unsafe (PtRig, PtProbeOptions, PtLiveOptions) NativeArguments(CameraModel camera, Rig rig, LightProbeOptions options,
+                                                                                 NativeStrings strings)
     {
         ArgumentNullException.ThrowIfNull(camera);
         ArgumentNullException.ThrowIfNull(rig);
         var p = options.Probe.ToNative();
-        p.response_path = strings.Add(options.Probe.ResponsePath);
+        p.response_path = (byte*)strings.Add(options.Probe.ResponsePath);
         return (rig.ToNative(), p, options.ToNative(strings.Add(options.FramesJsonlPath)));
     }
 

@@ -285,7 +285,7 @@ public sealed class Probe : IDisposable
         nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
         try
         {
-            o.response_path = path;
+            o.response_path = (byte*)path;
             Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
             if (rig.SecondSphere is not null)
             {

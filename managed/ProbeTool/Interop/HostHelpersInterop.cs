@@ -4,13 +4,9 @@ using System.Runtime.InteropServices;
 namespace ProbeTool.Interop;
 
 /// <summary>pt_pose_entry.</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtPoseEntry
+internal unsafe partial struct PtPoseEntry
 {
     public const int FileCapacity = 256; // PT_POSE_FILE_CAPACITY
-
-    public PtPose T_cm;
-    public fixed byte file[FileCapacity];
 }
 
 internal static unsafe partial class NativeMethods

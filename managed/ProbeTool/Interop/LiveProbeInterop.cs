@@ -1,62 +1,25 @@
-// Raw layer of the live probe section of probetool.h ("/* ---- live probe */"): struct mirrors,
-// imports and handles, kept apart from NativeMethods.cs so that sections merge cleanly.
+// Raw layer of the live probe section of probetool.h ("/* ---- live probe */"): imports and
+// handles (the struct mirrors are generated: Structs.g.cs), kept apart from NativeMethods.cs so that sections merge cleanly.
 using System.Runtime.InteropServices;
 
 namespace ProbeTool.Interop;
 
 /// <summary>pt_live_options.</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtLiveOptions
+internal unsafe partial struct PtLiveOptions
 {
     public const int MaxGgxLevels = 16; // PT_LIVE_MAX_GGX_LEVELS
-
-    public uint struct_size;
-    public int sh_order;
-    public int ggx_count;
-    public fixed double ggx_roughness[MaxGgxLevels];
-    public int irradiance_height;
-    public int use_source_response;
-    public long max_frames;
-    public nint frames_jsonl_path; // const char*, borrowed for the create call
 }
 
 /// <summary>pt_live_stats.</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtLiveStats
+internal unsafe partial struct PtLiveStats
 {
     public const int ErrorCapacity = 512; // PT_LIVE_ERROR_CAPACITY
-
-    public uint struct_size;
-    public int state;
-    public long received, processed, dropped;
-    public fixed byte error[ErrorCapacity];
 }
 
 /// <summary>pt_snapshot_info.</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtSnapshotInfo
+internal unsafe partial struct PtSnapshotInfo
 {
     public const int ReasonCapacity = 256;
-
-    public uint struct_size;
-    public long sequence;
-    public long frame_index;
-    public double exposure_s, gain;
-    public int has_truth;
-    public PtPose truth_T_cm;
-    public fixed byte reason[ReasonCapacity];
-    public int has_map;
-    public int env_width, env_height;
-    public int sh_order;
-    public int has_lighting;
-    public int light_count;
-    public double clipped_fraction;
-    public int ggx_count;
-    public int irradiance_height;
-    public double derive_ms;
-    public long map_sequence;
-    public long received, processed, dropped;
-    public PtProbeResult result;
 }
 
 internal static unsafe partial class NativeMethods

@@ -5,39 +5,6 @@ namespace ProbeTool.Interop;
 // Two spheres: rig.json's second_sphere and the lights' near-field evidence (probetool.h,
 // "two spheres").
 
-/// <summary>pt_second_sphere (72 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtSecondSphere
-{
-    public uint struct_size;
-    public int present;
-    public fixed double center_m[3];
-    public double radius_m;
-    public fixed double reflectance[3];
-    public double fresnel;
-}
-
-/// <summary>pt_light_near_field (72 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtLightNearField
-{
-    public int id;
-    public int model;
-    public double parallax_deg;
-    public double parallax_sigma_deg;
-    public fixed double position_m[3];
-    public fixed double position_sigma_m[3];
-}
-
-/// <summary>pt_point_light (56 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtPointLight
-{
-    public fixed double position_m[3];
-    public double radius_m;
-    public fixed double radiance[3];
-}
-
 internal static unsafe partial class NativeMethods
 {
     [LibraryImport(LibraryName)]
