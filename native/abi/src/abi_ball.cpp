@@ -25,9 +25,7 @@ PT_API pt_status pt_ball_process(const char* const* images, size_t image_count, 
         if (back_count) need(back_images, "back_images");
         if (report) need_struct(report, "report");
         const size_t total = image_count + back_count;
-        if (image_reports && image_report_capacity < total)
-            pt::fail(pt::Status::BufferTooSmall, "image_reports: capacity " + std::to_string(image_report_capacity) + ", " +
-                                                     std::to_string(total) + " needed");
+        if (image_reports) need_capacity(total, image_report_capacity, "image_reports", "reports");
         const pt_ball_options o = options_or_defaults(options, pt_ball_options_defaults);
         pt::BallOptions b;
         for (size_t i = 0; i < image_count; ++i) {
@@ -53,9 +51,9 @@ PT_API pt_status pt_ball_process(const char* const* images, size_t image_count, 
         b.progress = [&](double f, const char* stage) { return !progress || progress(user, f, stage) == 0; };
         const pt::BallReport r = pt::process_ball(b, out_dir);
         if (image_reports)
-            for (size_t i = 0; i < r.images.size(); ++i) {
-                const pt::BallImageReport& s = r.images[i];
-                pt_ball_image_report& d = image_reports[i];
+            copy_items_out(r.images, image_reports, image_report_capacity, nullptr, "image_reports", "reports", SizeQuery::none,
+                           [](const pt::BallImageReport& s, size_t) {
+                pt_ball_image_report d;
                 std::memset(&d, 0, sizeof d);
                 d.set = s.set;
                 d.width = s.width;
@@ -70,18 +68,19 @@ PT_API pt_status pt_ball_process(const char* const* images, size_t image_count, 
                 d.exposure_s = s.exposure_s;
                 d.gain = s.gain;
                 d.angular_radius_deg = s.camera == "far camera" ? 0 : pt::rad2deg(s.fit.angular_radius_rad);
-                std::snprintf(d.camera, sizeof d.camera, "%s", s.camera.c_str());
-                std::snprintf(d.exposure_source, sizeof d.exposure_source, "%s", s.exposure_source.c_str());
-                std::snprintf(d.why, sizeof d.why, "%s", s.why.c_str());
-            }
+                copy_text(s.camera, d.camera);
+                copy_text(s.exposure_source, d.exposure_source);
+                copy_text(s.why, d.why);
+                return d;
+            });
         if (!report) return;
         pt_ball_report out{};
         out.struct_size = sizeof out;
         out.image_count = static_cast<int32_t>(r.images.size());
         out.perspective = r.mapping == "perspective" ? 1 : r.mapping.rfind("far", 0) == 0 ? 0 : 2;
-        std::snprintf(out.mapping, sizeof out.mapping, "%s", r.mapping.c_str());
-        std::snprintf(out.response_source, sizeof out.response_source, "%s", r.response_source.c_str());
-        std::snprintf(out.blind_spot, sizeof out.blind_spot, "%s", r.blind_spot.c_str());
+        copy_text(r.mapping, out.mapping);
+        copy_text(r.response_source, out.response_source);
+        copy_text(r.blind_spot, out.blind_spot);
         out.coverage = r.coverage;
         out.clipped_texels = r.clipped_texels;
         out.clipped_solid_angle_sr = r.clipped_solid_angle_sr;
@@ -90,7 +89,7 @@ PT_API pt_status pt_ball_process(const char* const* images, size_t image_count, 
         out.back_alignment_residual = r.back_alignment_residual;
         for (int i = 0; i < 3; ++i) out.dominant_direction[i] = r.dominant_direction[i];
         out.light_count = r.light_count;
-        write_struct(out, report, "report");
+        copy_out(out, report, "report");
     });
 }
 
@@ -101,13 +100,12 @@ PT_API pt_status pt_probe_lighting(const pt_probe* probe, pt_light* lights_out, 
     return guarded([&] {
         need(count_out, "count_out");
         const pt::LightingFrame& l = probe_lighting(probe);
-        *count_out = l.lights.size();  // also when the buffer is too small: the number needed
+        write_lights(l.lights, lights_out, capacity, count_out, SizeQuery::count_needed);  // first: it is the check
         for (int k = 0; k < 9; ++k)
             for (int c = 0; c < 3; ++c) {
                 if (sh9_out) sh9_out[3 * k + c] = l.sh9[k][c];
                 if (ambient_sh9_out) ambient_sh9_out[3 * k + c] = l.ambient_sh9[k][c];
             }
-        write_lights(l.lights, lights_out, capacity, count_out);
     });
 }
 
@@ -134,14 +132,16 @@ PT_API pt_status pt_rig_load_second_sphere(const char* path, pt_second_sphere* o
         need(path, "path");
         need_struct(out, "out");
         const pt::Rig rig = pt::load_rig(path);
-        *out = pt_second_sphere{};
-        out->struct_size = sizeof(pt_second_sphere);
-        out->present = rig.second_sphere ? 1 : 0;
-        if (!rig.second_sphere) return;
-        const pt::Rig::Sphere& s = *rig.second_sphere;
-        for (int i = 0; i < 3; ++i) out->center_m[i] = s.center_m[i], out->reflectance[i] = s.reflectance[i];
-        out->radius_m = s.radius_m;
-        out->fresnel = s.fresnel;
+        pt_second_sphere second{};
+        second.struct_size = sizeof second;
+        second.present = rig.second_sphere ? 1 : 0;
+        if (rig.second_sphere) {
+            const pt::Rig::Sphere& s = *rig.second_sphere;
+            for (int i = 0; i < 3; ++i) second.center_m[i] = s.center_m[i], second.reflectance[i] = s.reflectance[i];
+            second.radius_m = s.radius_m;
+            second.fresnel = s.fresnel;
+        }
+        copy_out(second, out, "out");
     });
 }
 
@@ -166,20 +166,15 @@ PT_API pt_status pt_probe_lights_near_field(const pt_probe* probe, pt_light_near
     return guarded([&] {
         need(count_out, "count_out");
         const std::vector<pt::Light>& lights = probe_lighting(probe).lights;
-        *count_out = lights.size();
-        if (lights.size() > capacity)
-            pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(lights.size()) + " lights, has " + std::to_string(capacity));
-        if (!lights.empty()) need(out, "out");
-        for (size_t i = 0; i < lights.size(); ++i) {
-            const pt::Light& l = lights[i];
-            pt_light_near_field& o = out[i];
-            o = pt_light_near_field{};
+        copy_items_out(lights, out, capacity, count_out, "out", "lights", SizeQuery::count_needed, [](const pt::Light& l, size_t) {
+            pt_light_near_field o{};
             o.id = l.id;
             o.model = l.positioned ? PT_LIGHT_POINT : l.seen_by_both ? PT_LIGHT_DIRECTIONAL : PT_LIGHT_UNPAIRED;
             o.parallax_deg = l.parallax_deg;
             o.parallax_sigma_deg = l.parallax_sigma_deg;
             for (int c = 0; c < 3; ++c) o.position_m[c] = l.position_m[c], o.position_sigma_m[c] = l.position_sigma_m[c];
-        }
+            return o;
+        });
     });
 }
 

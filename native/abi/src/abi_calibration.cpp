@@ -24,6 +24,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
         need(board, "board");
         need_struct(options, "options");
         need(camera_out_path, "camera_out_path");
+        if (result_out) need_struct(result_out, "result_out");
         std::vector<std::string> paths;
         for (size_t i = 0; i < image_count; ++i) {
             need(image_paths[i], "image_paths[i]");
@@ -46,7 +47,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
         if (result_out) {
             pt_calibrate_camera_result out{};
             out.struct_size = sizeof out;
-            std::snprintf(out.lensmodel, sizeof out.lensmodel, "%s", r.camera.lensmodel().c_str());
+            copy_text(r.camera.lensmodel(), out.lensmodel);
             out.views_used = static_cast<int32_t>(r.views.size());
             out.views_rejected = static_cast<int32_t>(r.rejected.size());
             out.points = r.points;
@@ -58,7 +59,7 @@ PT_API pt_status pt_calibrate_camera(const char* const* image_paths, size_t imag
             out.opencv_time_s = r.opencv.time_s;
             out.center_sigma_px = r.uncertainty.empty() ? -1 : r.uncertainty[0].sigma_px;
             out.opencv_inliers_rms_px = r.opencv.intrinsics.empty() ? -1 : r.opencv_inliers.rms_px;
-            write_struct(out, result_out, "result_out");
+            copy_out(out, result_out, "result_out");
         }
     });
 }
@@ -87,6 +88,7 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
         need_struct(nominal, "nominal");
         need_struct(options, "options");
         need(rig_out, "rig_out");
+        if (result_out) need_struct(result_out, "result_out");
         std::vector<std::string> paths;
         for (size_t i = 0; i < image_count; ++i) {
             need(image_paths[i], "image_paths[i]");
@@ -116,7 +118,7 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
         }
         rig.sphere_center_m = r.sphere.center_m;
         rig.sphere_radius_m = r.sphere.radius_m;
-        write_struct(rig_of(rig), rig_out, "rig_out");
+        copy_out(rig_of(rig), rig_out, "rig_out");
         if (result_out) {
             pt_calibrate_sphere_result out{};
             out.struct_size = sizeof out;
@@ -135,8 +137,8 @@ PT_API pt_status pt_calibrate_sphere(const char* const* image_paths, size_t imag
             out.views_rejected = static_cast<int32_t>(r.rejected.size());
             std::string why;
             for (const std::string& line : r.rejected) why += (why.empty() ? "" : "\n") + line;
-            std::snprintf(out.rejected, sizeof out.rejected, "%s", why.c_str());
-            write_struct(out, result_out, "result_out");
+            copy_text(why, out.rejected);
+            copy_out(out, result_out, "result_out");
         }
     });
 }
@@ -157,10 +159,12 @@ PT_API pt_status pt_board_poses(const pt_camera* camera, const char* board, int3
         need(board, "board");
         need(poses_out, "poses_out");
         pt::require(count > 0, "count: must be > 0");
+        // A capacity below `count` is a wrong argument (InvalidArgument, as documented), not a size query.
         pt::require(capacity >= static_cast<size_t>(count), "capacity: " + std::to_string(capacity) + " < count " + std::to_string(count));
         pt::require(max_tilt_deg >= 0 && max_tilt_deg < 80, "max_tilt_deg: must be in [0, 80) (0: 45)");
         const auto poses = pt::board_poses(camera->model, pt::parse_board(board), count, seed, max_tilt_deg > 0 ? max_tilt_deg : 45);
-        for (int i = 0; i < count; ++i) from_pose(poses[i], &poses_out[i]);
+        copy_items_out(poses, poses_out, capacity, nullptr, "poses_out", "poses", SizeQuery::none,
+                       [](const pt::Pose& p, size_t) { return pose_of(p); });
     });
 }
 

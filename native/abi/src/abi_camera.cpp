@@ -9,7 +9,7 @@ PT_API void pt_camera_desc_defaults(pt_camera_desc* d) {
     std::memset(d, 0, sizeof *d);
     d->struct_size = sizeof *d;
     const pt::CameraModel m = pt::CameraModel::pinhole_from_fov(1280, 720, 60);
-    std::strcpy(d->lensmodel, m.lensmodel().c_str());
+    copy_text(m.lensmodel(), d->lensmodel);
     d->num_intrinsics = static_cast<int32_t>(m.intrinsics().size());
     for (size_t i = 0; i < m.intrinsics().size(); ++i) d->intrinsics[i] = m.intrinsics()[i];
     d->width = m.width();
@@ -54,13 +54,13 @@ PT_API pt_status pt_camera_describe(const pt_camera* camera, pt_camera_desc* out
                     "camera: lens model too large for pt_camera_desc");
         pt_camera_desc d;
         std::memset(&d, 0, sizeof d);
-        d.struct_size = out->struct_size;
-        std::strcpy(d.lensmodel, m.lensmodel().c_str());
+        d.struct_size = sizeof d;
+        copy_text(m.lensmodel(), d.lensmodel);  // fits: checked above
         d.num_intrinsics = static_cast<int32_t>(m.intrinsics().size());
         for (size_t i = 0; i < m.intrinsics().size(); ++i) d.intrinsics[i] = m.intrinsics()[i];
         d.width = m.width();
         d.height = m.height();
-        std::memcpy(out, &d, out->struct_size);
+        copy_out(d, out, "out");
     });
 }
 
@@ -69,7 +69,7 @@ PT_API pt_status pt_camera_project(const pt_camera* camera, const double* points
         need(camera, "camera");
         need(points, "points");
         need(pixels, "pixels_out");
-        if (capacity < 2 * n) pt::fail(pt::Status::BufferTooSmall, "pixels_out: needs " + std::to_string(2 * n) + " doubles");
+        need_capacity(2 * n, capacity, "pixels_out", "doubles");
         std::vector<pt::Vec3> p(n);
         for (size_t i = 0; i < n; ++i) p[i] = pt::Vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
         std::vector<cv::Point2d> q(n);
@@ -87,7 +87,7 @@ PT_API pt_status pt_camera_unproject(const pt_camera* camera, const double* pixe
         need(camera, "camera");
         need(pixels, "pixels");
         need(rays, "rays_out");
-        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "rays_out: needs " + std::to_string(3 * n) + " doubles");
+        need_capacity(3 * n, capacity, "rays_out", "doubles");
         std::vector<cv::Point2d> q(n);
         for (size_t i = 0; i < n; ++i) q[i] = {pixels[2 * i], pixels[2 * i + 1]};
         std::vector<pt::Vec3> v(n);
@@ -105,7 +105,7 @@ PT_API pt_status pt_pose_look_at(const double eye[3], const double target[3], co
         need(target, "target_m");
         need(up, "up");
         need(out, "out");
-        from_pose(pt::look_at({eye[0], eye[1], eye[2]}, {target[0], target[1], target[2]}, {up[0], up[1], up[2]}), out);
+        copy_out(pose_of(pt::look_at({eye[0], eye[1], eye[2]}, {target[0], target[1], target[2]}, {up[0], up[1], up[2]})), out, "out");
     });
 }
 
@@ -116,9 +116,8 @@ PT_API void pt_rig_defaults(pt_rig* rig) {
 PT_API pt_status pt_rig_load(const char* path, pt_rig* out) {
     return guarded([&] {
         need(path, "path");
-        need(out, "out");
-        const pt_rig loaded = rig_of(pt::load_rig(path));
-        write_struct(loaded, out, "out");
+        need(out, "out");  // its struct_size is checked by copy_out, after the file (as it always was)
+        copy_out(rig_of(pt::load_rig(path)), out, "out");
     });
 }
 

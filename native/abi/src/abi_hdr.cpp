@@ -41,12 +41,11 @@ PT_API pt_status pt_hdr_calibrate_response(const char* frames_dir, const pt_hdr_
                            {"samples", {r.samples[0], r.samples[1], r.samples[2]}},
                            {"rms_log_residual", {r.rms_log_residual[0], r.rms_log_residual[1], r.rms_log_residual[2]}}});
         if (report) {
-            const uint32_t size = report->struct_size;
             pt_hdr_calibration_report out{};
-            out.struct_size = size;
+            out.struct_size = sizeof out;
             out.frame_count = static_cast<int32_t>(folder.frames.size());
             for (int i = 0; i < 3; ++i) out.samples[i] = r.samples[i], out.rms_log_residual[i] = r.rms_log_residual[i];
-            std::memcpy(report, &out, size);
+            copy_out(out, report, "report");
         }
     });
 }
@@ -55,11 +54,11 @@ PT_API pt_status pt_hdr_response_load(const char* path, float* linear_out, size_
     return guarded([&] {
         need(path, "path");
         need(linear_out, "linear_out");
-        if (capacity < 768) pt::fail(pt::Status::BufferTooSmall, "linear_out: needs 768 floats (3 x 256), capacity " + std::to_string(capacity));
+        need_capacity(768, capacity, "linear_out", "floats (3 x 256)");
         const pt::Response r = pt::load_response(path);
         for (int c = 0; c < 3; ++c) {
             const auto lut = r.inverse_lut(c);
-            std::memcpy(linear_out + 256 * c, lut.data(), 256 * sizeof(float));
+            std::copy(lut.begin(), lut.begin() + 256, linear_out + 256 * c);
         }
     });
 }
@@ -94,9 +93,8 @@ PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path,
             pt::save_image(bits, clipped_out, false, {{"probetool.meaning", "bit c (1 R, 2 G, 4 B) set: channel c clipped at every exposure"}});
         }
         if (report) {
-            const uint32_t size = report->struct_size;
             pt_hdr_merge_report out{};
-            out.struct_size = size;
+            out.struct_size = sizeof out;
             out.frame_count = static_cast<int32_t>(folder.frames.size());
             out.response_source = source;
             const pt::MergeStatistics st = pt::merge_statistics(folder.frames, r);
@@ -105,7 +103,7 @@ PT_API pt_status pt_hdr_merge(const char* frames_dir, const char* response_path,
             out.clipped_pixels = st.clipped_pixels;
             out.unmeasured_pixels = st.unmeasured_pixels;
             out.max_radiance = st.max_radiance;
-            std::memcpy(report, &out, size);
+            copy_out(out, report, "report");
         }
     });
 }
@@ -164,10 +162,9 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
         const bool still = b.static_camera;
         const auto& lights = b.clipped_lights;
         const auto& shadows = b.shadows;
-        const uint32_t size = report->struct_size;
-        auto out = std::make_unique<pt_hdr_direction_merge_report>();
+        auto out = std::make_unique<pt_hdr_direction_merge_report>();  // large: on the heap
         std::memset(out.get(), 0, sizeof *out);
-        out->struct_size = size;
+        out->struct_size = sizeof *out;
         out->frame_count = static_cast<int32_t>(folder.frames.size());
         out->response_source = source;
         out->static_camera = still ? 1 : 0;
@@ -195,9 +192,9 @@ PT_API pt_status pt_hdr_merge_directions(const char* frames_dir, const char* res
                     why = s.why;
                 }
             }
-            std::snprintf(l.why_not_recovered, PT_HDR_WHY_CAPACITY, "%s", why.c_str());
+            copy_text(why, l.why_not_recovered);
         }
-        std::memcpy(report, out.get(), size);
+        copy_out(*out, report, "report");
     });
 }
 

@@ -26,7 +26,7 @@ PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quant
         pt::require(order >= 0 && order <= pt::kMaxShOrder, "order: must be 0..8");
         pt::require(quantity == PT_SH_RADIANCE || quantity == PT_SH_IRRADIANCE, "quantity: not a pt_sh_quantity");
         if (n) need(directions, "directions"), need(rgb_out, "rgb_out");
-        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "rgb_out: needs " + std::to_string(3 * n) + " doubles");
+        need_capacity(3 * n, capacity, "rgb_out", "doubles");
         pt::ShCoeffs sh;
         sh.order = order;
         for (int k = 0; k < pt::sh_count(order); ++k) {
@@ -34,9 +34,12 @@ PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quant
             for (int c = 0; c < 3; ++c)
                 if (!std::isfinite(coeffs[3 * k + c])) pt::fail(pt::Status::InvalidArgument, "coeffs: not finite");
         }
-        for (size_t i = 0; i < n; ++i) {
+        for (size_t i = 0; i < n; ++i) {  // every direction checked before anything is written
             const pt::Vec3 d(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]);
             if (!(std::abs(cv::norm(d) - 1) < 1e-3)) pt::fail(pt::Status::InvalidArgument, "directions[" + std::to_string(i) + "]: not a unit vector");
+        }
+        for (size_t i = 0; i < n; ++i) {
+            const pt::Vec3 d(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]);
             const cv::Vec3d v = quantity == PT_SH_RADIANCE ? pt::sh_radiance(sh, d) : pt::sh_irradiance(sh, d);
             for (int c = 0; c < 3; ++c) rgb_out[3 * i + c] = quantity == PT_SH_IRRADIANCE ? std::max(v[c], 0.0) : v[c];
         }
@@ -46,7 +49,7 @@ PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quant
 PT_API pt_status pt_luminance(const double* rgb, size_t n, double* out, size_t capacity) {
     return guarded([&] {
         if (n) need(rgb, "rgb"), need(out, "out");
-        if (capacity < n) pt::fail(pt::Status::BufferTooSmall, "out: needs " + std::to_string(n) + " doubles");
+        need_capacity(n, capacity, "out", "doubles");
         for (size_t i = 0; i < n; ++i) out[i] = pt::luminance(cv::Vec3d(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]));
     });
 }
@@ -56,7 +59,7 @@ PT_API pt_status pt_envmap_directions(int32_t width, int32_t height, double* dir
         pt::require(height >= 1 && height <= 16384 && width == 2 * height, "width, height: need width = 2 x height, 1..16384 rows");
         const size_t n = static_cast<size_t>(width) * height;
         need(directions_out, "directions_out");
-        if (capacity < 3 * n) pt::fail(pt::Status::BufferTooSmall, "directions_out: needs " + std::to_string(3 * n) + " doubles");
+        need_capacity(3 * n, capacity, "directions_out", "doubles");
         for (int v = 0; v < height; ++v)
             for (int u = 0; u < width; ++u) {
                 const pt::Vec3 d = pt::envmap_direction(u + 0.5, v + 0.5, width, height);
@@ -69,7 +72,7 @@ PT_API pt_status pt_envmap_texels(int32_t width, int32_t height, const double* d
     return guarded([&] {
         pt::require(height >= 1 && height <= 16384 && width == 2 * height, "width, height: need width = 2 x height, 1..16384 rows");
         if (n) need(directions, "directions"), need(uv_out, "uv_out");
-        if (capacity < 2 * n) pt::fail(pt::Status::BufferTooSmall, "uv_out: needs " + std::to_string(2 * n) + " doubles");
+        need_capacity(2 * n, capacity, "uv_out", "doubles");
         for (size_t i = 0; i < n; ++i) {
             const cv::Point2d q = pt::envmap_texel(pt::Vec3(directions[3 * i], directions[3 * i + 1], directions[3 * i + 2]), width, height);
             uv_out[2 * i] = q.x;
@@ -99,20 +102,15 @@ PT_API pt_status pt_poses_load(const char* path, pt_pose_entry* entries_out, siz
         need(path, "path");
         need(count_out, "count_out");
         const std::vector<pt::PoseEntry> poses = pt::load_poses_json(path);
-        if (poses.size() > capacity) {
-            *count_out = poses.size();
-            pt::fail(pt::Status::BufferTooSmall, "entries_out: needs " + std::to_string(poses.size()) + " entries, has " + std::to_string(capacity));
-        }
-        if (!poses.empty()) need(entries_out, "entries_out");
-        for (size_t i = 0; i < poses.size(); ++i) {
-            if (poses[i].file.size() >= PT_POSE_FILE_CAPACITY)
-                pt::fail(pt::Status::Format, std::string(path) + ": poses[" + std::to_string(i) + "].file: longer than 255 bytes");
-            pt_pose_entry e{};
-            from_pose(poses[i].T_cm, &e.T_cm);
-            std::memcpy(e.file, poses[i].file.c_str(), poses[i].file.size() + 1);
-            entries_out[i] = e;
-        }
-        *count_out = poses.size();
+        copy_items_out(poses, entries_out, capacity, count_out, "entries_out", "entries", SizeQuery::count_needed,
+                       [&](const pt::PoseEntry& p, size_t i) {
+                           if (p.file.size() >= PT_POSE_FILE_CAPACITY)
+                               pt::fail(pt::Status::Format, std::string(path) + ": poses[" + std::to_string(i) + "].file: longer than 255 bytes");
+                           pt_pose_entry e{};
+                           e.T_cm = pose_of(p.T_cm);
+                           copy_text(p.file, e.file);
+                           return e;
+                       });
     });
 }
 
@@ -158,8 +156,7 @@ PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* re
         need(camera, "camera");
         need_struct(rig, "rig");
         need(rig_out, "rig_out");
-        if (result_out && result_out->struct_size < sizeof(uint32_t))
-            pt::fail(pt::Status::InvalidArgument, "result_out.struct_size: set it to sizeof");
+        if (result_out) need_struct(result_out, "result_out");
         const pt_calibrate_reflectance_options o = options_or_defaults(options, pt_calibrate_reflectance_options_defaults);
         pt::ReflectanceFramesOptions ro;
         ro.low_code = o.low_code;
@@ -179,7 +176,7 @@ PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* re
             pt::write_reflectance_report(f, r, names[source], report_path);
         }
         r.sphere_reflectance = f.result.reflectance;
-        write_struct(rig_of(r), rig_out, "rig_out");
+        copy_out(rig_of(r), rig_out, "rig_out");
         if (result_out) {
             pt_calibrate_reflectance_result out{};
             out.struct_size = sizeof out;
@@ -198,7 +195,7 @@ PT_API pt_status pt_calibrate_reflectance(const char* frames_dir, const char* re
             out.views_measured = m.views_measured;
             out.time_s = f.time_s;
             out.response_source = source;
-            write_struct(out, result_out, "result_out");
+            copy_out(out, result_out, "result_out");
         }
     });
 }

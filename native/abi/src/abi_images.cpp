@@ -45,13 +45,9 @@ PT_API pt_status pt_image_load(const char* path, pt_load_report* report, pt_imag
         if (report) need_struct(report, "report");
         pt::LoadReport r;
         cv::Mat m = pt::load_image(path, &r);
-        if (report) {
-            const uint32_t size = report->struct_size;
-            pt_load_report full{sizeof(pt_load_report), r.negative_count, r.nan_count, r.inf_count, r.most_negative};
-            std::memcpy(report, &full, size);
-            report->struct_size = size;
-        }
-        *out = new pt_image{std::move(m)};
+        auto image = std::make_unique<pt_image>(pt_image{std::move(m)});
+        if (report) copy_out(pt_load_report{sizeof(pt_load_report), r.negative_count, r.nan_count, r.inf_count, r.most_negative}, report, "report");
+        *out = image.release();
     });
 }
 
@@ -68,11 +64,9 @@ PT_API void pt_image_destroy(pt_image* image) { delete image; }
 PT_API pt_status pt_image_get_info(const pt_image* image, pt_image_info* out) {
     return guarded([&] {
         need(image, "image");
-        need(out, "out");
-        out->width = image->mat.cols;
-        out->height = image->mat.rows;
-        out->channels = image->mat.channels();
-        out->type = image->mat.depth() == CV_8U ? PT_PIXEL_U8 : PT_PIXEL_F32;
+        const pt_image_info info{image->mat.cols, image->mat.rows, image->mat.channels(),
+                                 image->mat.depth() == CV_8U ? PT_PIXEL_U8 : PT_PIXEL_F32};
+        copy_out(info, out, "out");
     });
 }
 
@@ -81,7 +75,7 @@ PT_API pt_status pt_image_read_pixels(const pt_image* image, void* buffer, size_
         need(image, "image");
         need(buffer, "buffer");
         const size_t n = byte_size(image->mat);
-        if (capacity < n) pt::fail(pt::Status::BufferTooSmall, "buffer: needs " + std::to_string(n) + " bytes, has " + std::to_string(capacity));
+        need_capacity(n, capacity, "buffer", "bytes");
         const cv::Mat m = image->mat.isContinuous() ? image->mat : image->mat.clone();
         std::memcpy(buffer, m.data, n);
     });
@@ -116,7 +110,7 @@ PT_API pt_status pt_photo_info_read(const char* path, const pt_photo_options* op
     return guarded([&] {
         need(path, "path");
         need_struct(out, "out");
-        write_struct(photo_info_of(pt::read_photo_info(path, photo_options(options))), out, "out");
+        copy_out(photo_info_of(pt::read_photo_info(path, photo_options(options))), out, "out");
     });
 }
 
@@ -128,8 +122,9 @@ PT_API pt_status pt_photo_load(const char* path, const pt_photo_options* options
         pt::Photo photo = pt::read_photo(path, photo_options(options));
         cv::Mat m = std::move(photo.image);
         if (m.depth() == CV_16U) m.convertTo(m, CV_MAKETYPE(CV_32F, m.channels()), 1.0 / 65535.0);
-        if (info_out) write_struct(photo_info_of(photo.info), info_out, "info_out");
-        *image_out = new pt_image{std::move(m)};
+        auto image = std::make_unique<pt_image>(pt_image{std::move(m)});
+        if (info_out) copy_out(photo_info_of(photo.info), info_out, "info_out");
+        *image_out = image.release();
     });
 }
 

@@ -39,6 +39,9 @@
 #include <new>
 #include <optional>
 #include <string>
+#include <type_traits>
+#include <vector>
+#include <algorithm>
 
 namespace pt_abi {
 // pt_last_error()'s text, set by guarded() in whichever file ran the call.
@@ -100,23 +103,76 @@ void need_struct(const T* p, const char* name) {
                                                   pt_abi::known_struct_sizes<T>() + ")");
 }
 
-// Copies a possibly older, smaller caller struct over the defaults.
+// ---- Copy-in and copy-out: the one way structs, arrays and text cross the ABI.
+// A function checks every argument first (need_struct / need_capacity on its outputs), builds
+// its whole result in locals, and only then copies it out: a failed call writes nothing.
+
+// Copy-in: a possibly older, smaller caller struct over the defaults (zeros when `defaults` is
+// NULL: the fields an older caller does not have are absent).
 template <typename T>
 T read_struct(const T* p, void (*defaults)(T*)) {
     T out;
-    defaults(&out);
-    std::memcpy(&out, p, p->struct_size);
+    if (defaults) defaults(&out);
+    else std::memset(&out, 0, sizeof out);
+    std::memcpy(&out, p, std::min<size_t>(p->struct_size, sizeof(T)));
     return out;
 }
 
-// Copies `value` into a caller's struct of `out->struct_size` bytes (possibly an older, smaller
-// struct: the fields it has), and says how much was written.
+template <typename T, typename = void>
+struct has_struct_size : std::false_type {};
 template <typename T>
-void write_struct(const T& value, T* out, const char* name) {
-    need_struct(out, name);
-    const uint32_t n = std::min<uint32_t>(out->struct_size, sizeof(T));
-    std::memcpy(out, &value, n);
-    out->struct_size = n;
+struct has_struct_size<T, std::void_t<decltype(std::declval<T&>().struct_size)>> : std::true_type {};
+
+// Copy-out of one struct. One that starts with struct_size goes into the caller's layout (the
+// current one or an older, smaller one: the fields it has; struct_size keeps the caller's
+// value); any other struct is assigned whole.
+template <typename T>
+void copy_out(const T& value, T* out, const char* name) {
+    if constexpr (has_struct_size<T>::value) {
+        need_struct(out, name);
+        const uint32_t n = std::min<uint32_t>(out->struct_size, sizeof(T));
+        std::memcpy(out, &value, n);
+        out->struct_size = n;
+    } else {
+        need(out, name);
+        *out = value;
+    }
+}
+
+// The one capacity check of a caller's buffer: PT_ERROR_BUFFER_TOO_SMALL naming the buffer and
+// the size it needs (`unit`: "doubles", "lights", ...).
+void need_capacity(size_t needed, size_t capacity, const char* name, const char* unit) {
+    if (capacity < needed)
+        pt::fail(pt::Status::BufferTooSmall, std::string(name) + ": needs " + std::to_string(needed) + " " + unit + ", has " +
+                                                 std::to_string(capacity));
+}
+
+// What a too small array leaves in *count_out: untouched (like every other output), or the
+// number needed (the functions whose header comment promises that size query).
+enum class SizeQuery { none, count_needed };
+
+// Copy-out of an array of records: `convert(item)` of each item into the caller's `out` of
+// `capacity` records (NULL allowed when there is nothing to write), their number to *count_out
+// (`count_out` may be NULL where the caller knows the number).
+template <typename Item, typename Out, typename Convert>
+void copy_items_out(const std::vector<Item>& items, Out* out, size_t capacity, size_t* count_out, const char* name,
+                    const char* unit, SizeQuery query, Convert convert) {
+    if (query == SizeQuery::count_needed && count_out && items.size() > capacity) *count_out = items.size();
+    need_capacity(items.size(), capacity, name, unit);
+    if (!items.empty()) need(out, name);
+    std::vector<Out> converted;
+    converted.reserve(items.size());
+    for (size_t i = 0; i < items.size(); ++i) converted.push_back(convert(items[i], i));  // may fail: nothing written yet
+    std::copy(converted.begin(), converted.end(), out);
+    if (count_out) *count_out = items.size();
+}
+
+// Copy-out of text into a fixed char array of a result struct: NUL-terminated, cut to fit,
+// the rest zero (a name that must not be cut is checked by its caller first).
+template <size_t N>
+void copy_text(const std::string& text, char (&out)[N]) {
+    std::memset(out, 0, N);
+    std::memcpy(out, text.data(), std::min(text.size(), N - 1));
 }
 
 // The caller's options (checked, possibly an older, smaller struct), or the defaults for NULL.
@@ -179,7 +235,7 @@ pt_rig rig_of(const pt::Rig& rig) {
     std::memset(&out, 0, sizeof out);
     out.struct_size = sizeof out;
     if (rig.marker_family.size() >= PT_FAMILY_NAME_CAPACITY) pt::fail(pt::Status::Format, "marker.family: name too long");
-    std::memcpy(out.marker_family, rig.marker_family.c_str(), rig.marker_family.size() + 1);
+    copy_text(rig.marker_family, out.marker_family);
     out.marker_id = rig.marker_id;
     out.marker_size_m = rig.marker_size_m;
     for (int i = 0; i < 3; ++i) {
@@ -209,6 +265,12 @@ void from_pose(const pt::Pose& p, pt_pose* out) {
     for (int i = 0; i < 3; ++i) out->translation_m[i] = p.t[i];
 }
 
+pt_pose pose_of(const pt::Pose& p) {
+    pt_pose out{};
+    from_pose(p, &out);
+    return out;
+}
+
 size_t byte_size(const cv::Mat& m) { return m.total() * m.elemSize(); }
 
 }  // namespace
@@ -228,8 +290,7 @@ std::optional<T> take(int32_t has, T v) {
 
 void put_text(const std::optional<std::string>& v, int32_t& has, char (&out)[PT_PHOTO_TEXT_CAPACITY]) {
     has = v.has_value() ? 1 : 0;
-    std::memset(out, 0, sizeof out);
-    if (v) std::memcpy(out, v->data(), std::min(v->size(), sizeof out - 1));
+    copy_text(v.value_or(std::string()), out);
 }
 
 pt_photo_metadata photo_metadata_of(const pt::PhotoMetadata& m) {
@@ -253,9 +314,7 @@ pt_photo_metadata photo_metadata_of(const pt::PhotoMetadata& m) {
 }
 
 pt::PhotoMetadata photo_metadata_from(const pt_photo_metadata& in) {
-    pt_photo_metadata m;
-    std::memset(&m, 0, sizeof m);
-    std::memcpy(&m, &in, std::min<size_t>(in.struct_size, sizeof m));  // an older struct: the rest absent
+    const pt_photo_metadata m = read_struct<pt_photo_metadata>(&in, nullptr);  // an older struct: the rest absent
     pt::PhotoMetadata out;
     out.exposure_s = take(m.has_exposure_s, m.exposure_s);
     out.iso = take(m.has_iso, m.iso);
@@ -337,11 +396,11 @@ pt::ProbeOptions to_probe_options(const pt_probe_options* options, bool* respons
     return p;
 }
 
-// The probe's result as the ABI has it, for a caller struct of `struct_size` bytes.
-pt_probe_result to_probe_result(const pt::ProbeResult& res, uint32_t struct_size) {
+// The probe's result as the ABI has it (copy_out fits it to the caller's layout).
+pt_probe_result to_probe_result(const pt::ProbeResult& res) {
     pt_probe_result r;
     std::memset(&r, 0, sizeof r);
-    r.struct_size = struct_size;
+    r.struct_size = sizeof r;
     r.index = res.index;
     r.timestamp_s = res.timestamp_s;
     r.state = static_cast<pt_probe_state>(res.state);
@@ -427,7 +486,8 @@ std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_sou
 
 namespace {
 
-void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out);  // below, with the lighting
+void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out,
+                  SizeQuery query = SizeQuery::none);  // below, with the lighting
 
 pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
     pt_live_options o = options_or_defaults(options, pt_live_options_defaults);
@@ -450,7 +510,7 @@ const pt::LiveSnapshot& snapshot_of(const pt_snapshot* snapshot) {
 
 void copy_floats(const cv::Mat& m, float* out, size_t capacity, const char* name) {
     const size_t n = m.total() * m.channels();
-    if (capacity < n) pt::fail(pt::Status::BufferTooSmall, std::string(name) + ": needs " + std::to_string(n) + " floats, has " + std::to_string(capacity));
+    need_capacity(n, capacity, name, "floats");
     const cv::Mat c = m.isContinuous() ? m : m.clone();
     std::memcpy(out, c.ptr<float>(), n * sizeof(float));
 }
@@ -494,12 +554,9 @@ std::vector<pt::Light> to_lights(const pt_light* lights, size_t count) {
     return out;
 }
 
-void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out) {
-    if (lights.size() > capacity)
-        pt::fail(pt::Status::BufferTooSmall, "lights_out: needs " + std::to_string(lights.size()) + " lights, has " + std::to_string(capacity));
-    if (!lights.empty()) need(out, "lights_out");
-    for (size_t i = 0; i < lights.size(); ++i) out[i] = from_light(lights[i]);
-    *count_out = lights.size();
+void write_lights(const std::vector<pt::Light>& lights, pt_light* out, size_t capacity, size_t* count_out, SizeQuery query) {
+    copy_items_out(lights, out, capacity, count_out, "lights_out", "lights", query,
+                   [](const pt::Light& l, size_t) { return from_light(l); });
 }
 
 pt::Sh9 to_sh9(const double* c, const char* name) {

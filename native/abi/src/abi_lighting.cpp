@@ -54,8 +54,6 @@ PT_API pt_status pt_extract_lights(const pt_image* env, const pt_image* clip_mas
         if (clip_mask) l.clip_mask = clip_mask->mat;
         if (weights) l.weights = weights->mat;
         const pt::LightExtraction x = pt::extract_lights(e, l);
-        if (x.lights.size() > capacity)
-            pt::fail(pt::Status::BufferTooSmall, "lights_out: needs " + std::to_string(x.lights.size()) + " lights, has " + std::to_string(capacity));
         write_lights(x.lights, lights_out, capacity, count_out);
         if (ambient_sh9_out)
             for (int k = 0; k < 9; ++k)

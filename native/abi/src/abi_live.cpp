@@ -71,8 +71,8 @@ PT_API pt_status pt_live_probe_stats(const pt_live_probe* probe, pt_live_stats* 
         st.received = c.received;
         st.processed = c.processed;
         st.dropped = c.dropped;
-        std::snprintf(st.error, sizeof st.error, "%s", probe->live->error().c_str());
-        write_struct(st, out, "out");
+        copy_text(probe->live->error(), st.error);
+        copy_out(st, out, "out");
     });
 }
 
@@ -105,7 +105,7 @@ PT_API pt_status pt_snapshot_info_get(const pt_snapshot* snapshot, pt_snapshot_i
         i->gain = s.frame_info.gain;
         i->has_truth = s.frame_info.truth_T_cm.has_value();
         if (s.frame_info.truth_T_cm) from_pose(*s.frame_info.truth_T_cm, &i->truth_T_cm);
-        std::snprintf(i->reason, sizeof i->reason, "%s", s.reason.c_str());
+        copy_text(s.reason, i->reason);
         i->has_map = s.has_map;
         i->env_width = s.environment.cols;
         i->env_height = s.environment.rows;
@@ -120,8 +120,8 @@ PT_API pt_status pt_snapshot_info_get(const pt_snapshot* snapshot, pt_snapshot_i
         i->received = s.counters.received;
         i->processed = s.counters.processed;
         i->dropped = s.counters.dropped;
-        i->result = to_probe_result(s.result, sizeof(pt_probe_result));
-        write_struct(*i, out, "out");
+        i->result = to_probe_result(s.result);
+        copy_out(*i, out, "out");
     });
 }
 
@@ -130,6 +130,9 @@ PT_API pt_status pt_snapshot_maps(const pt_snapshot* snapshot, float* rgb, size_
     return guarded([&] {
         const pt::LiveSnapshot& s = snapshot_of(snapshot);
         if (!s.has_map) pt::fail(pt::Status::NotFound, "snapshot: no frame went into the map yet");
+        // Both capacities checked before either buffer is written.
+        if (rgb) need_capacity(s.environment.total() * s.environment.channels(), rgb_capacity, "rgb", "floats");
+        if (confidence) need_capacity(s.confidence.total() * s.confidence.channels(), confidence_capacity, "confidence", "floats");
         if (rgb) copy_floats(s.environment, rgb, rgb_capacity, "rgb");
         if (confidence) copy_floats(s.confidence, confidence, confidence_capacity, "confidence");
     });
@@ -140,14 +143,12 @@ PT_API pt_status pt_snapshot_sh(const pt_snapshot* snapshot, double* coeffs, siz
     return guarded([&] {
         const pt::LiveSnapshot& s = snapshot_of(snapshot);
         if (!s.has_map) pt::fail(pt::Status::NotFound, "snapshot: no frame went into the map yet");
-        if (coeffs) {
-            if (capacity < 3 * s.sh.c.size())
-                pt::fail(pt::Status::BufferTooSmall, "coeffs: needs " + std::to_string(3 * s.sh.c.size()) + " doubles");
-            for (size_t k = 0; k < s.sh.c.size(); ++k)
-                for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = s.sh.c[k][c];
-        }
+        if (coeffs) need_capacity(3 * s.sh.c.size(), capacity, "coeffs", "doubles");
         if ((sh9_out || ambient_sh9_out) && !s.has_lighting)
             pt::fail(pt::Status::NotFound, "snapshot: no lighting (lighting is off)");
+        if (coeffs)
+            for (size_t k = 0; k < s.sh.c.size(); ++k)
+                for (int c = 0; c < 3; ++c) coeffs[3 * k + c] = s.sh.c[k][c];
         for (int k = 0; k < 9; ++k)
             for (int c = 0; c < 3; ++c) {
                 if (sh9_out) sh9_out[3 * k + c] = s.lighting.sh9[k][c];

@@ -61,8 +61,7 @@ PT_API pt_status pt_probe_process(pt_probe* probe, const pt_image* frame, double
         const pt::ProbeResult res = probe->probe.process(frame->mat, timestamp_s, exposure_s, gain);
         probe->last = res;
         probe->last_exposure_s = exposure_s;
-        const pt_probe_result r = to_probe_result(res, out->struct_size);
-        std::memcpy(out, &r, out->struct_size);
+        copy_out(to_probe_result(res), out, "out");
     });
 }
 
@@ -133,19 +132,20 @@ PT_API pt_status pt_source_read(pt_source* source, pt_image** frame_out, pt_fram
             *frame_out = nullptr;
             return;
         }
+        auto frame = std::make_unique<pt_image>(pt_image{std::move(f.image)});
         if (info) {
             pt_frame_info i;
             std::memset(&i, 0, sizeof i);
-            i.struct_size = info->struct_size;
+            i.struct_size = sizeof i;
             i.index = f.index;
             i.timestamp_s = f.timestamp_s;
             i.exposure_s = f.exposure_s;
             i.gain = f.gain;
             i.has_truth = f.truth_T_cm.has_value();
             if (f.truth_T_cm) from_pose(*f.truth_T_cm, &i.truth_T_cm);
-            std::memcpy(info, &i, info->struct_size);
+            copy_out(i, info, "info");
         }
-        *frame_out = new pt_image{std::move(f.image)};
+        *frame_out = frame.release();
     });
 }
 
@@ -155,8 +155,8 @@ PT_API pt_status pt_source_response(const pt_source* source, pt_response* out, i
         need(out, "out");
         need(known, "known");
         const auto r = source->source->response();
+        if (r) copy_out(pt_response{static_cast<pt_response_kind>(r->kind), r->gamma}, out, "out");
         *known = r.has_value();
-        if (r) *out = {static_cast<pt_response_kind>(r->kind), r->gamma};
     });
 }
 

@@ -121,7 +121,7 @@ PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_im
         const pt::MarkerObservation obs = tracker->tracker.track(frame->mat);
         pt_marker_result r;
         std::memset(&r, 0, sizeof r);
-        r.struct_size = out->struct_size;
+        r.struct_size = sizeof r;
         r.found = obs.found;
         r.tracked = obs.tracked;
         r.fell_back = obs.fell_back;
@@ -146,7 +146,7 @@ PT_API pt_status pt_marker_tracker_track(pt_marker_tracker* tracker, const pt_im
             r.edge_points = obs.edge_points;
             r.edge_rms_px = obs.edge_rms_px;
         }
-        std::memcpy(out, &r, out->struct_size);
+        copy_out(r, out, "out");
     });
 }
 
@@ -192,7 +192,7 @@ PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, 
             pt::locate_sphere(camera->model, to_pose(T_cm), to_rig(read_struct(rig, pt_rig_defaults)), frame->mat, so);
         pt_sphere_result r;
         std::memset(&r, 0, sizeof r);
-        r.struct_size = out->struct_size;
+        r.struct_size = sizeof r;
         for (int i = 0; i < 3; ++i) {
             r.center_c_m[i] = res.center_c[i];
             r.predicted_center_c_m[i] = res.predicted_center_c[i];
@@ -217,7 +217,7 @@ PT_API pt_status pt_sphere_locate(const pt_camera* camera, const pt_pose* T_cm, 
         r.inliers = res.inliers;
         r.fit_rms_px = res.fit_rms_px;
         r.correction_m = res.correction_m;
-        std::memcpy(out, &r, out->struct_size);
+        copy_out(r, out, "out");
     });
 }
 
