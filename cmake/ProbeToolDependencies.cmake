@@ -6,9 +6,17 @@ find_package(Threads REQUIRED)
 find_path(OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
 add_library(probetool_opencv INTERFACE)
 target_include_directories(probetool_opencv SYSTEM INTERFACE ${OPENCV_INCLUDE_DIR})
-foreach(module core imgproc imgcodecs calib3d videoio photo)
+foreach(module core imgproc calib3d photo)
   find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
   target_link_libraries(probetool_opencv INTERFACE ${OPENCV_${module}_LIBRARY})
+endforeach()
+# imgcodecs and videoio (with ~200 libraries behind them) are linked only by the module
+# libprobetool_cvio.so, which core dlopens on first use (core/opencv_io.hpp), and by the
+# tests and tools that write images or videos themselves.
+add_library(probetool_opencv_io INTERFACE)
+foreach(module imgcodecs videoio)
+  find_library(OPENCV_${module}_LIBRARY opencv_${module} REQUIRED)
+  target_link_libraries(probetool_opencv_io INTERFACE probetool_opencv ${OPENCV_${module}_LIBRARY})
 endforeach()
 
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)

@@ -9,6 +9,8 @@ install(TARGETS probetool EXPORT ProbeToolTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/native/include/probetool DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# OpenCV's codecs and video I/O, which libprobetool.so loads from its own folder on first use.
+install(TARGETS probetool_cvio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
 set(PROBETOOL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/ProbeTool)
 install(EXPORT ProbeToolTargets NAMESPACE ProbeTool:: DESTINATION ${PROBETOOL_CMAKE_DIR})

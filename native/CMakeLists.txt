@@ -26,7 +26,20 @@ endfunction()
 
 probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/response.cpp
   core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp core/src/atomic_file.cpp
-  DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json)
+  core/src/opencv_io.cpp
+  DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+# OpenCV's image codecs and video I/O as a module core loads on first use (core/opencv_io.hpp),
+# beside libprobetool.so and the test programs; built with anything that links core.
+add_library(probetool_cvio MODULE core/src/opencv_io_module.cpp)
+target_include_directories(probetool_cvio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_link_libraries(probetool_cvio PRIVATE probetool_opencv_io)
+target_link_options(probetool_cvio PRIVATE -Wl,--no-undefined)
+set_target_properties(probetool_cvio PROPERTIES PREFIX "lib" OUTPUT_NAME probetool_cvio
+  LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native CXX_VISIBILITY_PRESET hidden)
+add_dependencies(pt_core probetool_cvio)
+# Programs of the build tree (tests, benchmarks, fuzzers) find the module where it was built.
+set_source_files_properties(core/src/opencv_io.cpp PROPERTIES
+  COMPILE_DEFINITIONS PROBETOOL_CVIO_BUILD_PATH="${PROJECT_BINARY_DIR}/native/libprobetool_cvio.so")
 probetool_stage(imageio SOURCES imageio/src/imageio.cpp imageio/src/photo.cpp
   DEPS pt_core OpenEXR::OpenEXR PkgConfig::EXIV2 PkgConfig::LIBRAW PkgConfig::LIBTIFF PkgConfig::LIBJPEG)
 probetool_stage(camera SOURCES camera/src/camera_model.cpp
@@ -98,11 +111,19 @@ if(PROBETOOL_TESTS)
   target_link_libraries(pt_probe_tests PRIVATE pt_studio)
   target_link_libraries(pt_capture_tests PRIVATE pt_studio)
   target_link_libraries(pt_ball_tests PRIVATE pt_studio)
+  # Suites that write their own images or videos with OpenCV (the stages load it as a module).
+  target_link_libraries(pt_imageio_tests PRIVATE probetool_opencv_io)
+  target_link_libraries(pt_capture_tests PRIVATE probetool_opencv_io)
+  target_link_libraries(pt_ball_tests PRIVATE probetool_opencv_io)
   # The ABI suite links the shipped library only, as a user would.
   file(GLOB abi_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/abi/tests/*_test.cpp)
   add_executable(pt_abi_tests ${abi_test_sources})
   target_link_libraries(pt_abi_tests PRIVATE probetool pt_testing GTest::gtest_main)
   gtest_discover_tests(pt_abi_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
+  find_program(PROBETOOL_READELF NAMES readelf REQUIRED)
+  add_test(NAME abi.lazy_dependencies
+    COMMAND ${CMAKE_COMMAND} -DREADELF=${PROBETOOL_READELF} -DLIBRARY=$<TARGET_FILE:probetool>
+            -DMODULE=$<TARGET_FILE:probetool_cvio> -P ${PROJECT_SOURCE_DIR}/cmake/TestLazyDependencies.cmake)
 endif()
 
 if(PROBETOOL_BENCHMARKS)
@@ -119,11 +140,11 @@ if(PROBETOOL_BENCHMARKS)
   probetool_bench(pt_lighting_bench lighting_bench.cpp pt_lighting pt_imageio)
   probetool_bench(pt_calibration_bench calibration_bench.cpp pt_calibration pt_studio)
   probetool_bench(pt_hdr_bench hdr_bench.cpp pt_hdr pt_studio)
-  probetool_bench(pt_ball_bench ball_bench.cpp pt_ball pt_studio)
+  probetool_bench(pt_ball_bench ball_bench.cpp pt_ball pt_studio probetool_opencv_io)
   # The one bench (`probetool bench`): every stage's speed against accuracy, the stability
   # map and the model choices, as one JSON file; plain C++ (no Google Benchmark, no ABI).
   add_executable(pt_bench_suite bench/bench_suite.cpp)
   target_include_directories(pt_bench_suite PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
   target_link_libraries(pt_bench_suite PRIVATE pt_probe pt_ball pt_calibration pt_hdr pt_lighting pt_imageio pt_studio pt_marker
-                        pt_sphere pt_unwrap)
+                        pt_sphere pt_unwrap probetool_opencv_io)
 endif()

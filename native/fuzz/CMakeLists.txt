@@ -29,5 +29,5 @@ endforeach()
 # Writes the seed corpora (small valid files of each format) into corpus/; run by hand when a
 # format changes: build-fuzz/fuzz/make_fuzz_seeds native/fuzz/corpus
 add_executable(make_fuzz_seeds make_seeds.cpp)
-target_link_libraries(make_fuzz_seeds PRIVATE pt_core pt_imageio pt_camera pt_hdr pt_lighting pt_capture)
+target_link_libraries(make_fuzz_seeds PRIVATE pt_core pt_imageio pt_camera pt_hdr pt_lighting pt_capture probetool_opencv_io)
 set_target_properties(make_fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)

@@ -1,11 +1,12 @@
 #include "capture/capture.hpp"
 #include "core/error.hpp"
+#include "core/opencv_io.hpp"
 #include "core/json.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
+#include <opencv2/videoio.hpp>  // the CAP_ constants; the code is in libprobetool_cvio.so
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -163,7 +164,7 @@ private:
     std::string path_;
     double exposure_s_;
     std::vector<double> cycle_;
-    cv::VideoCapture capture_;
+    cvio::VideoCapture capture_;  // OpenCV's videoio, loaded on first use
     int64_t index_ = 0;
 };
 
@@ -231,7 +232,7 @@ private:
     std::string name_;
     std::mutex requested_mutex_;
     double requested_ = 0;
-    cv::VideoCapture capture_;
+    cvio::VideoCapture capture_;  // OpenCV's videoio, loaded on first use
     bool manual_exposure_ = false;
     std::vector<double> cycle_;
     std::chrono::steady_clock::time_point start_;

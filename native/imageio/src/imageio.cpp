@@ -1,6 +1,7 @@
 #include "imageio/imageio.hpp"
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/opencv_io.hpp"
 #include "imageio/photo.hpp"
 
 #include <ImfChannelList.h>
@@ -12,7 +13,7 @@
 #include <ImathBox.h>
 #include <fstream>
 #include <half.h>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ constants; the code is in libprobetool_cvio.so
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -221,7 +222,7 @@ void save_image(const cv::Mat& image, const std::string& path, bool exr_float32,
     bool ok = false;
     try {
         write_atomically(path, [&](const std::string& file) {
-            ok = cv::imwrite(file, bgr);
+            ok = cvio::imwrite(file, bgr);
             if (!ok) fail(Status::IO, path + ": cannot write image (folder missing, disk full or unknown extension)");
         });
     } catch (const cv::Exception& e) {

@@ -3,10 +3,11 @@
 #include "imageio/photo.hpp"
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/opencv_io.hpp"
 
 #include <exiv2/exiv2.hpp>
 #include <libraw/libraw.h>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_/IMWRITE_ constants; the code is in libprobetool_cvio.so
 #include <opencv2/imgproc.hpp>
 #include <tiffio.h>
 
@@ -395,7 +396,7 @@ void tiff_header(const std::string& path, PhotoInfo& info) {
 cv::Mat opencv_decode(const std::string& path, const std::vector<unsigned char>& bytes, const char* what) {
     cv::Mat img;
     try {
-        img = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+        img = cvio::imdecode(bytes, cv::IMREAD_UNCHANGED);
     } catch (const cv::Exception& e) {
         fail(Status::Format, path + ": corrupt " + what + " (OpenCV: " + e.what() + ")");
     }
@@ -691,7 +692,7 @@ void write_jpeg(const std::string& path, const cv::Mat& rgb8, int quality, const
     cv::cvtColor(rgb8, bgr, cv::COLOR_RGB2BGR);
     std::vector<unsigned char> encoded;
     try {
-        if (!cv::imencode(".jpg", bgr, encoded, {cv::IMWRITE_JPEG_QUALITY, quality}))
+        if (!cvio::imencode(".jpg", bgr, encoded, {cv::IMWRITE_JPEG_QUALITY, quality}))
             fail(Status::Internal, path + ": OpenCV's JPEG encoder failed");
     } catch (const cv::Exception& e) {
         fail(Status::Internal, path + ": OpenCV's JPEG encoder failed: " + e.what());
