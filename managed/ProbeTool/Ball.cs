@@ -9,6 +9,10 @@ public readonly record struct BallCircle(double CenterX, double CenterY, double 
 /// <summary>Options of <see cref="Ball.Process"/> (<c>pt_ball_options</c>).</summary>
 public sealed record BallOptions
 {
+    // Unset properties take the plugin's defaults (pt_ball_options_defaults).
+    private static readonly Lazy<PtBallOptions> s_native = new(NativeDefaults.Ball, LazyThreadSafetyMode.PublicationOnly);
+    private static unsafe PtBallOptions D => s_native.Value;
+
     /// <summary>A second set of photos from another side of the same ball: fills the blind spot.</summary>
     public IReadOnlyList<string> BackImages { get; init; } = [];
     /// <summary>Exposure time per image (front then back), seconds; empty: EXIF's.</summary>
@@ -24,13 +28,19 @@ public sealed record BallOptions
     /// <summary>Turn of the environment frame W about +z, degrees (from +x toward +y).</summary>
     public double RotateDeg { get; init; }
     /// <summary>The direction of W that is up (becomes +z).</summary>
-    public Vec3 Up { get; init; } = new(0, 0, 1);
+    public Vec3 Up { get; init; } = DefaultUp();
     /// <summary>Rows of env.exr (width twice as many).</summary>
-    public int EnvHeight { get; init; } = 256;
+    public int EnvHeight { get; init; } = D.env_height;
     /// <summary>The ball's reflectance (the map is divided by it).</summary>
-    public double Reflectance { get; init; } = 0.8;
+    public double Reflectance { get; init; } = D.reflectance;
     /// <summary>Worker threads; 0: all cores.</summary>
-    public int Threads { get; init; }
+    public int Threads { get; init; } = D.threads;
+
+    private static unsafe Vec3 DefaultUp()
+    {
+        var d = D;
+        return new(d.up[0], d.up[1], d.up[2]);
+    }
 }
 
 /// <summary>One photo of <see cref="Ball.Process"/>: where the ball is and whether it was merged.</summary>

@@ -9,16 +9,20 @@ namespace ProbeTool;
 /// <summary>Options of <see cref="Calibration.CalibrateCamera"/>.</summary>
 public sealed record CameraCalibrationOptions
 {
+    // Unset properties take the plugin's defaults (pt_calibrate_camera_options_defaults).
+    private static readonly Lazy<PtCalibrateCameraOptions> s_native = new(NativeDefaults.CalibrateCamera, LazyThreadSafetyMode.PublicationOnly);
+    private static PtCalibrateCameraOptions D => s_native.Value;
+
     /// <summary>"auto" (the simplest of PINHOLE, OPENCV4, OPENCV5, OPENCV8 that cross-validation supports) or an mrcal lens model name.</summary>
-    public string LensModel { get; init; } = "LENSMODEL_OPENCV5";
+    public string LensModel { get; init; } = "LENSMODEL_OPENCV5";  // what the plugin's NULL lensmodel means
     /// <summary>mrcal's outlier rejection.</summary>
-    public bool RejectOutliers { get; init; } = true;
+    public bool RejectOutliers { get; init; } = D.reject_outliers != 0;
     /// <summary>Cross-validation folds of "auto".</summary>
-    public int Folds { get; init; } = 4;
+    public int Folds { get; init; } = D.folds;
     /// <summary>"auto" keeps the simplest model whose held-out RMS is within this fraction of the best.</summary>
-    public double AutoTolerance { get; init; } = 0.05;
+    public double AutoTolerance { get; init; } = D.auto_tolerance;
     /// <summary>Also run OpenCV's calibrateCamera on the same corners.</summary>
-    public bool OpenCvBaseline { get; init; } = true;
+    public bool OpenCvBaseline { get; init; } = D.opencv_baseline != 0;
 }
 
 /// <summary>What <see cref="Calibration.CalibrateCamera"/> found (report.json holds the rest).</summary>
@@ -42,20 +46,24 @@ public sealed record CameraCalibrationResult(
 /// <summary>Options of <see cref="Calibration.CalibrateSphere"/>.</summary>
 public sealed record SphereCalibrationOptions
 {
+    // Unset properties take the plugin's defaults (pt_calibrate_sphere_options_defaults).
+    private static readonly Lazy<PtCalibrateSphereOptions> s_native = new(NativeDefaults.CalibrateSphere, LazyThreadSafetyMode.PublicationOnly);
+    private static PtCalibrateSphereOptions D => s_native.Value;
+
     /// <summary>&gt; 0: the sphere's radius is known (metres) and kept; 0: solved.</summary>
-    public double RadiusM { get; init; }
+    public double RadiusM { get; init; } = D.radius_m;
     /// <summary>Huber loss scale, pixels.</summary>
-    public double LossPx { get; init; } = 1.0;
+    public double LossPx { get; init; } = D.loss_px;
     /// <summary>Fewer usable views are refused.</summary>
-    public int MinViews { get; init; } = 3;
+    public int MinViews { get; init; } = D.min_views;
     /// <summary>Views whose directions to the sphere span less are refused, degrees.</summary>
-    public double MinSpreadDeg { get; init; } = 20;
+    public double MinSpreadDeg { get; init; } = D.min_spread_deg;
     /// <summary>Views where the sphere is smaller are refused, pixels of radius.</summary>
-    public double MinRadiusPx { get; init; } = 15;
+    public double MinRadiusPx { get; init; } = D.min_radius_px;
     /// <summary>&gt; 0: every n-th usable view is left out of the fit and validates it.</summary>
-    public int HoldoutEvery { get; init; }
+    public int HoldoutEvery { get; init; } = D.holdout_every;
     /// <summary>How far the nominal sphere's centre may be off, metres: the rim is searched that far.</summary>
-    public double GuessToleranceM { get; init; } = 0.025;
+    public double GuessToleranceM { get; init; } = D.guess_tolerance_m;
 }
 
 /// <summary>What <see cref="Calibration.CalibrateSphere"/> found.</summary>
@@ -80,12 +88,16 @@ public sealed record SphereCalibrationResult(
 /// <summary>Options of <see cref="Calibration.CalibrateReflectance"/> (<c>pt_calibrate_reflectance_options</c>).</summary>
 public sealed record ReflectanceCalibrationOptions
 {
+    // Unset properties take the plugin's defaults (pt_calibrate_reflectance_options_defaults).
+    private static readonly Lazy<PtCalibrateReflectanceOptions> s_native = new(NativeDefaults.CalibrateReflectance, LazyThreadSafetyMode.PublicationOnly);
+    private static PtCalibrateReflectanceOptions D => s_native.Value;
+
     /// <summary>Codes at or below are near-black and not used.</summary>
-    public int LowCode { get; init; } = 5;
+    public int LowCode { get; init; } = D.low_code;
     /// <summary>Codes at or above are clipped and not used.</summary>
-    public int HighCode { get; init; } = 250;
+    public int HighCode { get; init; } = D.high_code;
     /// <summary>Fewer border pixels directly or in the mirror are refused.</summary>
-    public int MinPixels { get; init; } = 20;
+    public int MinPixels { get; init; } = D.min_pixels;
 }
 
 /// <summary>What <see cref="Calibration.CalibrateReflectance"/> found (report.json holds the per-view values).</summary>

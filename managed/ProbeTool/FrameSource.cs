@@ -5,28 +5,31 @@ namespace ProbeTool;
 /// <summary>How <see cref="FrameSource.Open"/> opens a source (<c>pt_source_options</c>); unset properties take the plugin's defaults.</summary>
 public sealed record SourceOptions
 {
+    private static readonly Lazy<PtSourceOptions> s_native = new(NativeDefaults.Source, LazyThreadSafetyMode.PublicationOnly);
+    private static PtSourceOptions D => s_native.Value;
+
     /// <summary>Camera: &gt; 0 sets the exposure (s) with auto exposure off; studio: &gt; 0 films at it (without a cycle); video: the exposure the frames report (0: unknown).</summary>
-    public double ExposureS { get; init; }
+    public double ExposureS { get; init; } = D.exposure_s;
     /// <summary>Camera: &gt;= 0 sets the gain (driver units); -1 leaves it.</summary>
-    public double Gain { get; init; } = -1;
+    public double Gain { get; init; } = D.gain;
     /// <summary>Camera: requested size (0: the driver's).</summary>
-    public int Width { get; init; }
+    public int Width { get; init; } = D.width;
     /// <inheritdoc cref="Width"/>
-    public int Height { get; init; }
+    public int Height { get; init; } = D.height;
     /// <summary>Camera: requested rate; studio: the timestamps' rate.</summary>
-    public double Fps { get; init; } = 30;
+    public double Fps { get; init; } = D.fps;
     /// <summary>Studio: the camera filming (null: 640x480, 60 deg).</summary>
     public CameraModel? StudioCamera { get; init; }
     /// <summary>Studio: the rig filmed.</summary>
     public Rig StudioRig { get; init; } = new();
     /// <summary>Studio: frames along the orbit.</summary>
-    public int StudioFrameCount { get; init; } = 12;
+    public int StudioFrameCount { get; init; } = D.studio_frame_count;
     /// <summary>Studio: run the orbit back and forth without end.</summary>
-    public bool StudioLoop { get; init; }
+    public bool StudioLoop { get; init; } = D.studio_loop != 0;
     /// <summary>Studio: film the idealised world (every effect of the realistic one off).</summary>
     public bool StudioIdeal { get; init; }
     /// <summary>Capture on its own thread; live sources then keep only the newest frame when the reader lags.</summary>
-    public bool Threaded { get; init; } = true;
+    public bool Threaded { get; init; } = D.threaded != 0;
     /// <summary>
     /// An exposure cycle (seconds). Camera: auto exposure off, the exposure stepped before each frame
     /// (drivers that apply it a frame late mislabel frames); studio: frame i at exposure i mod count;

@@ -190,4 +190,39 @@ internal static unsafe class NativeDefaults
         NativeMethods.pt_unwrap_options_defaults(&o);
         return o;
     }
+
+    public static PtCalibrateCameraOptions CalibrateCamera()
+    {
+        var o = new PtCalibrateCameraOptions();
+        NativeMethods.pt_calibrate_camera_options_defaults(&o);
+        return o;
+    }
+
+    public static PtCalibrateSphereOptions CalibrateSphere()
+    {
+        var o = new PtCalibrateSphereOptions();
+        NativeMethods.pt_calibrate_sphere_options_defaults(&o);
+        return o;
+    }
+
+    public static PtCalibrateReflectanceOptions CalibrateReflectance()
+    {
+        var o = new PtCalibrateReflectanceOptions();
+        NativeMethods.pt_calibrate_reflectance_options_defaults(&o);
+        return o;
+    }
+
+    public static PtBallOptions Ball()
+    {
+        var o = new PtBallOptions();
+        NativeMethods.pt_ball_options_defaults(&o);
+        return o;
+    }
+
+    public static PtSourceOptions Source()
+    {
+        var o = new PtSourceOptions();
+        NativeMethods.pt_source_options_defaults(&o);
+        return o;
+    }
 }
