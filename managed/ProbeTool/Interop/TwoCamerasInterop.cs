@@ -5,77 +5,18 @@ namespace ProbeTool.Interop;
 // Two cameras: rig.json's environment_camera, the fixed-camera probe, the scene frame's match,
 // calibrate rig-camera and the studio's environment camera (probetool.h, "two cameras").
 
+// The structs' fields are generated (Structs.g.cs, `make mirrors`); their constants here.
+
 /// <summary>pt_environment_camera (696 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtEnvironmentCamera
+internal unsafe partial struct PtEnvironmentCamera
 {
-    public uint struct_size;
-    public int present;
-    public PtPose T_cm;
-    public fixed double covariance[36];
-    public fixed double rotation_sigma_deg[3];
-    public fixed double position_sigma_mm[3];
     public const int CameraModelCapacity = 256; // PT_CAMERA_MODEL_PATH_CAPACITY
-    public fixed byte camera_model[CameraModelCapacity];
-}
-
-/// <summary>pt_scene_match (40 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal struct PtSceneMatch
-{
-    public uint struct_size;
-    public int has_map;
-    public long environment_index;
-    public double environment_timestamp_s;
-    public double age_s;
-    public int stale;
-}
-
-/// <summary>pt_calibrate_rig_camera_options (40 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal struct PtCalibrateRigCameraOptions
-{
-    public uint struct_size;
-    public double loss_px;
-    public int min_frames;
-    public double corner_bias_px;
-    public double max_frame_rms_px;
 }
 
 /// <summary>pt_calibrate_rig_camera_result (1760 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal unsafe struct PtCalibrateRigCameraResult
+internal unsafe partial struct PtCalibrateRigCameraResult
 {
-    public uint struct_size;
-    public PtEnvironmentCamera camera;
-    public double corner_rms_px, noise_sigma_px, time_s;
-    public int frames_used, frames_rejected;
     public const int RejectedCapacity = 1024; // PT_SPHERE_REJECTED_CAPACITY
-    public fixed byte rejected[RejectedCapacity];
-}
-
-/// <summary>pt_environment_camera_options (128 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal struct PtEnvironmentCameraOptions
-{
-    public uint struct_size;
-    public PtPose T_cm;
-    public double fps;
-    public double time_offset_s;
-    public int frame_count;
-}
-
-/// <summary>pt_scene_frame (256 bytes).</summary>
-[StructLayout(LayoutKind.Sequential)]
-internal struct PtSceneFrame
-{
-    public uint struct_size;
-    public int pose_valid;
-    public int hamming;
-    public PtPose pose;
-    public PtPose pose_raw;
-    public double track_ms;
-    public PtSceneMatch match;
 }
 
 /// <summary>Owns one <c>pt_scene_camera*</c>; releasing calls <c>pt_scene_camera_destroy</c>.</summary>

@@ -47,7 +47,7 @@ pt_environment_camera environment_camera_of(const pt::Rig::EnvironmentCamera& e)
     if (e.camera_model.size() >= sizeof out.camera_model)
         pt::fail(pt::Status::BufferTooSmall, "environment_camera.camera_model: longer than " +
                                                  std::to_string(sizeof out.camera_model - 1) + " bytes");
-    std::snprintf(out.camera_model, sizeof out.camera_model, "%s", e.camera_model.c_str());
+    copy_text(e.camera_model, out.camera_model);
     return out;
 }
 
@@ -78,7 +78,7 @@ PT_API pt_status pt_rig_load_environment_camera(const char* path, pt_environment
         pt_environment_camera c{};
         c.struct_size = sizeof c;
         if (rig.environment_camera) c = environment_camera_of(*rig.environment_camera);
-        write_struct(c, out, "out");
+        copy_out(c, out, "out");
     });
 }
 
@@ -109,7 +109,7 @@ PT_API pt_status pt_probe_match_scene_frame(const pt_probe* environment_probe, d
         need(environment_probe, "environment_probe");
         need_struct(out, "out");
         check_match_arguments(scene_timestamp_s, max_age_s);
-        write_struct(scene_match_of(pt::match_scene_frame(environment_probe->probe, scene_timestamp_s, max_age_s)), out, "out");
+        copy_out(scene_match_of(pt::match_scene_frame(environment_probe->probe, scene_timestamp_s, max_age_s)), out, "out");
     });
 }
 
@@ -133,7 +133,7 @@ PT_API pt_status pt_scene_camera_process(pt_scene_camera* scene, const pt_image*
         need(environment_probe, "environment_probe");
         need_struct(out, "out");
         check_match_arguments(timestamp_s, max_age_s);
-        write_struct(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, environment_probe->probe, max_age_s)), out, "out");
+        copy_out(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, environment_probe->probe, max_age_s)), out, "out");
     });
 }
 
@@ -146,7 +146,7 @@ PT_API pt_status pt_scene_camera_process_live(pt_scene_camera* scene, const pt_i
         need_struct(out, "out");
         check_match_arguments(timestamp_s, max_age_s);
         const std::shared_ptr<const pt::LiveSnapshot> newest = environment_probe->live->latest();
-        write_struct(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, newest.get(), max_age_s)), out, "out");
+        copy_out(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, newest.get(), max_age_s)), out, "out");
     });
 }
 
@@ -208,8 +208,8 @@ PT_API pt_status pt_calibrate_rig_camera(const char* const* image_paths, size_t 
         out.frames_rejected = static_cast<int32_t>(r.rejected.size());
         std::string why;
         for (const std::string& line : r.rejected) why += (why.empty() ? "" : "\n") + line;
-        std::snprintf(out.rejected, sizeof out.rejected, "%s", why.c_str());
-        write_struct(out, result_out, "result_out");
+        copy_text(why, out.rejected);
+        copy_out(out, result_out, "result_out");
     });
 }
 
@@ -225,7 +225,7 @@ PT_API pt_status pt_studio_environment_camera_defaults(const pt_rig* rig, pt_env
         o.fps = d.fps;
         o.time_offset_s = d.time_offset_s;
         o.frame_count = d.frame_count;
-        write_struct(o, options, "options");
+        copy_out(o, options, "options");
         if (camera_out) *camera_out = new pt_camera{pt::default_environment_camera_model()};
     });
 }
