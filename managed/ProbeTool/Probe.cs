@@ -326,7 +326,7 @@ public sealed class Probe : IDisposable
         nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
         try
         {
-            o.response_path = path;
+            o.response_path = (byte*)path;
             Status.Check(NativeMethods.pt_probe_create_fixed_camera(camera.Handle, &r, &pose, &o, out var h));
             return new Probe(h, options, rig.SphereCenterM);
         }

@@ -26,7 +26,7 @@ public sealed class SceneCamera : IDisposable
         nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
         try
         {
-            o.response_path = path; // the tracker's edge refinement linearises the frame
+            o.response_path = (byte*)path; // the tracker's edge refinement linearises the frame
             Status.Check(NativeMethods.pt_scene_camera_create(camera.Handle, &r, &o, out var h));
             return new SceneCamera(h);
         }
