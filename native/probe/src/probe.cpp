@@ -246,8 +246,12 @@ Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i)
 
 bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
 
-// Above this fraction of near-black sphere pixels a rim that fits nowhere says nothing.
+// A rim that fits nowhere is evidence of a misplaced sphere only on a ball in range: above this
+// fraction of near-black (or clipped) pixels, or below this median code, its contrast is too low
+// for a fit (measured: a ball 6 stops under, median code 20, and a bracket's 8 s member, mostly
+// clipped, each fit poorly at their true place).
 constexpr double kMisplacedMaxDark = 0.5;
+constexpr int kMisplacedMinMedianCode = 40;
 
 }  // namespace
 
@@ -317,7 +321,10 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
     }
     // A rim that contradicts the predicted place is evidence only where the ball is mostly lit:
     // a dim ball's rim (a bracket's long member at 1/20) fits no circle wherever it is.
-    if (sp.misplaced && r.dark_fraction < kMisplacedMaxDark) {
+    // A held pose (a bracket's short member, its tag unread) is no evidence either: its sphere
+    // came from another frame.
+    if (sp.misplaced && !r.pose_held && r.dark_fraction < kMisplacedMaxDark && r.bright_fraction < kMisplacedMaxDark &&
+        r.ball_median_code >= kMisplacedMinMedianCode) {
         r.timings.checks_ms = ms_since(t);
         return ProbeState::SphereMisplaced;
     }

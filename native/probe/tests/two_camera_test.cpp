@@ -201,8 +201,10 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
     Probe env_short = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, short_options);
     const Pose orbit0 = orbit_poses(c.options.rig, seq)[0];
     for (int i = 0; i < 2; ++i) {
-        single_short.process(c.scene->render(orbit0, short_exposure, 70 + i), i / 30.0, short_exposure);
-        env_short.process(c.env->render(c.env_pose, short_exposure, 80 + i), i / 15.0, short_exposure);
+        const ProbeResult a = single_short.process(c.scene->render(orbit0, short_exposure, 70 + i), i / 30.0, short_exposure);
+        const ProbeResult b = env_short.process(c.env->render(c.env_pose, short_exposure, 80 + i), i / 15.0, short_exposure);
+        std::printf("6 stops under, frame %d: single camera %s (dark %.2f, median code %d), two cameras %s (dark %.2f, median code %d)\n", i, probe_state_name(a.state),
+                    a.dark_fraction, a.ball_median_code, probe_state_name(b.state), b.dark_fraction, b.ball_median_code);
     }
     ASSERT_TRUE(single_short.has_map() && env_short.has_map());
     const Vec3 sun = c.scene->dominant_light().direction;
