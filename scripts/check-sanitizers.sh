@@ -65,7 +65,9 @@ if has asan && [ $status -eq 0 ]; then
     if [ "$SANITIZE_SCOPE" = ci ]; then
         step "ASan + UBSan: $asan_suites"
         for suite in $asan_suites; do
-            PROBETOOL_SOURCE_DIR="$PWD" "$ASAN_BUILD/native/$suite" --gtest_brief=1 || status=1
+            # The soaks measure resident memory, which ASan's allocator quarantine inflates
+            # (measured: 1,467 and 45,587 KiB per 1,000 frames under ASan, flat without it).
+            PROBETOOL_SOURCE_DIR="$PWD" "$ASAN_BUILD/native/$suite" --gtest_brief=1 --gtest_filter='-Soak.*' || status=1
         done
     else
         step "ASan + UBSan: ctest"
