@@ -66,6 +66,7 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     };
     RimOptions rim;
     rim.samples = options.edge_points;
+    rim.rim_reflectance = nominal.reflectance_at(0);  // the outer edge only (measure_rim)
     for (size_t i = 0; i < paths.size(); ++i) {
         step(0.6 * i / paths.size(), "detecting tag and silhouette");
         const cv::Mat img = load_image(paths[i]);

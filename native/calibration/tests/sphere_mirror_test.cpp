@@ -105,15 +105,18 @@ TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresO
 
 TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
     // Tolerances: post 1.5 mm / 0.5 mm, ring 2 mm / 0.75 mm (the ring hides a third of the rim;
-    // measured 1.15 / 0.25 and 1.34 / 0.51 mm on this seed); the seeds test holds the 1 mm
-    // target's median with the post. Either way the error is inside the reported 3 sigma.
+    // measured 0.29 / 0.05 and 0.35 / 0.01 mm on this seed with the outer-edge model, 1.15 / 0.25
+    // and 1.34 / 0.51 mm before); the seeds test holds the 1 mm target's median with the post.
+    // Either way the error is inside the reported 3 sigma. At least 6 of 8 views: one tag is
+    // not found, and with the post one view's rim is refused, saying why (27 of 90 points fit
+    // around the first guess, 32 needed).
     for (const Support support : {Support::Post, Support::Ring}) {
         const MirrorCase c = mirror_case(2, support);
         const SphereFramesResult r = calibrate_case(c, fixtures::scratch(std::string("sphere-mirror-") + support_name(support)), 2);
         const bool ring = support == Support::Ring;
         EXPECT_LT(centre_error_mm(r, c), ring ? 2.0 : 1.5) << support_name(support);
         EXPECT_LT(radius_error_mm(r, c), ring ? 0.75 : 0.5) << support_name(support);
-        EXPECT_GE(r.views.size(), 7u) << support_name(support);
+        EXPECT_GE(r.views.size(), 6u) << support_name(support);
         for (int k = 0; k < 3; ++k)
             EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
         EXPECT_LT(radius_error_mm(r, c), 3 * r.sphere.radius_sigma_mm);

@@ -25,10 +25,6 @@ void LinearImage::sample(double x, double y, double* out) const {
         out[c] = w[0] * lut_[r0[c]] + w[1] * lut_[r0[step + c]] + w[2] * lut_[r1[c]] + w[3] * lut_[r1[step + c]];
 }
 
-namespace {
-
-// The colour at p + n s, summed over three parallel lines (tangential offsets -1, 0, +1 px)
-// against noise. False when a sample leaves the image.
 bool profile_sample(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double s, double* v) {
     const cv::Point2d t(-n.y, n.x);
     v[0] = v[1] = v[2] = 0;
@@ -41,6 +37,8 @@ bool profile_sample(const LinearImage& img, const cv::Point2d& p, const cv::Poin
     }
     return true;
 }
+
+namespace {
 
 // Sub-pixel offset of the maximum at `best` from the parabola through its neighbours.
 double parabola_offset(double a, double b, double c) {

@@ -2,6 +2,8 @@
 #include "core/edge_search.hpp"
 #include "core/error.hpp"
 
+#include <opencv2/calib3d.hpp>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -145,6 +147,42 @@ bool is_edge(const EdgeCandidate& e, double min_contrast, double noise_strength)
     return e.contrast >= min_contrast && e.strength > noise_strength;
 }
 
+// The silhouette's own step along the unit normal n at p, near a gradient edge at offset e.
+// At its rim a mirror ball reflects, at grazing incidence, what lies right behind it: just
+// inside the silhouette the image is rho x the background just outside (rho: the reflectance
+// at grazing incidence, per channel). Further in the compressed mirrored world brings steps
+// of its own (where the ball stands over the table, the mirrored table's far edge 0.6-2 px
+// inside), which pull a gradient maximum inward when they merge with the faint rim step. So
+// the silhouette is taken where the profile, coming in from outside, has made half of the
+// step background -> rho x background (its projection on that step's colour vector): the
+// outer edge only. False (keep e) when that step is too faint to read (rho near 1: a glossy
+// dielectric's grazing reflectance), or the profile does not make it inside the window.
+bool outer_step(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double e, const Vec3& rho, double& out) {
+    Vec3 bg(0, 0, 0);
+    int count = 0;
+    for (double s = e + 2.5; s <= e + 3.51; s += 0.5, ++count) {
+        double v[3];
+        if (!profile_sample(img, p, n, s, v)) return false;
+        bg += Vec3(v[0], v[1], v[2]);
+    }
+    bg *= 1.0 / count;
+    const Vec3 step((rho[0] - 1) * bg[0], (rho[1] - 1) * bg[1], (rho[2] - 1) * bg[2]);
+    const double step2 = step.dot(step);
+    if (!(step2 > 0.05 * 0.05 * bg.dot(bg)) || !(step2 > 1e-12)) return false;
+    double prev_s = e + 2.5, prev_t = 0;
+    for (double s = e + 2.25; s >= e - 2.0; s -= 0.25) {
+        double v[3];
+        if (!profile_sample(img, p, n, s, v)) return false;
+        const double t = (Vec3(v[0], v[1], v[2]) - bg).dot(step) / step2;
+        if (t >= 0.5) {
+            out = prev_s + (s - prev_s) * (0.5 - prev_t) / (t - prev_t);
+            return true;
+        }
+        prev_s = s, prev_t = t;
+    }
+    return false;
+}
+
 // The global step: the circle (in the predicted outline's shape) that most rays support.
 struct CircleHypothesis {
     cv::Point2d center;
@@ -251,6 +289,34 @@ SphereOutline sphere_outline(const CameraModel& camera, const Vec3& center_c, do
     return out;
 }
 
+// The fitted axis' covariance from the inliers' scatter, rms^2 (J^T J)^-1 (the half-angle
+// marginalised out when it was fitted), and the inliers' mean signed residual.
+static void rim_uncertainty(const std::vector<Vec3>& rays, const std::vector<uint8_t>& inlier, const Vec3& axis, double alpha,
+                     double focal, bool fit_alpha, RimMeasurement& out) {
+    Vec3 e1, e2;
+    perpendicular_basis(axis, Vec3(1, 0, 0), e1, e2);
+    cv::Matx33d A = cv::Matx33d::zeros();
+    double sum = 0;
+    int count = 0;
+    for (size_t k = 0; k < rays.size(); ++k) {
+        if (!inlier[k]) continue;
+        const double psi = std::acos(std::clamp(rays[k].dot(axis), -1.0, 1.0)), s = std::max(1e-9, std::sin(psi));
+        const cv::Vec3d J(-focal * rays[k].dot(e1) / s, -focal * rays[k].dot(e2) / s, fit_alpha ? -focal : 0.0);
+        A += J * J.t();
+        sum += focal * (psi - alpha);
+        ++count;
+    }
+    if (count < 4) return;
+    out.mean_residual_px = sum / count;
+    if (!fit_alpha) A(2, 2) = 1;
+    cv::Matx33d inv;
+    if (cv::invert(A, inv, cv::DECOMP_SVD) == 0) return;
+    const double var = std::max(out.rms_px * out.rms_px, 0.01);  // a noise-free rim still has ~0.1 px of sampling error
+    const cv::Matx22d c(inv(0, 0) * var, inv(0, 1) * var, inv(1, 0) * var, inv(1, 1) * var);
+    const cv::Matx<double, 3, 2> E(e1[0], e2[0], e1[1], e2[1], e1[2], e2[2]);
+    out.axis_covariance = E * c * E.t();
+}
+
 void RimOptions::validate() const {
     require(samples >= 16 && samples <= 4096, "rim.samples: must be 16..4096");
     require(band_px >= 1 && band_px <= 400, "rim.band_px: must be in [1, 400]");
@@ -345,15 +411,23 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         }
         const std::vector<cv::Point2d> normals = outward_normals(outline);
         out.edges.clear();
+        cv::Point2d model_shift(0, 0);  // first harmonic of (outer step - gradient maximum)
         std::vector<EdgeCandidate> cands;
         for (int i = 0; i < n; ++i) {
             find_edge_candidates(img, outline[i], normals[i], -w, w, cands);
             for (auto e = cands.rbegin(); e != cands.rend(); ++e)
                 if (is_edge(*e, options.min_contrast, noise)) {
-                    out.edges.push_back({i, outline[i] + normals[i] * e->offset});
+                    double offset = e->offset, outer = 0;
+                    if (options.rim_reflectance[0] >= 0 &&
+                        outer_step(img, outline[i], normals[i], e->offset, options.rim_reflectance, outer)) {
+                        offset = outer;
+                        model_shift += normals[i] * (outer - e->offset);
+                    }
+                    out.edges.push_back({i, outline[i] + normals[i] * offset});
                     break;
                 }
         }
+        out.edge_model_shift_px = out.edges.empty() ? 0 : cv::norm(model_shift) * (2.0 / out.edges.size());
         if (static_cast<int>(out.edges.size()) < need) {
             std::snprintf(why, sizeof why, "the rim shows on only %zu of %d directions around the fitted outline (need %d)",
                           out.edges.size(), n, need);
@@ -416,6 +490,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         if (active[k] && std::fabs(res) < 3 * fit.scale_px) out.inlier[k] = 1, ++out.inliers, ss += res * res;
     }
     out.rms_px = out.inliers ? std::sqrt(ss / out.inliers) : 0;
+    rim_uncertainty(last_rays, out.inlier, axis, alpha, focal, options.fit_depth, out);
     if (out.inliers < need) {
         std::snprintf(why, sizeof why, "only %d of %d rim points fit a sphere outline (need %d): the rim is hidden or cluttered",
                       out.inliers, n, need);
@@ -444,6 +519,10 @@ void SphereOptions::validate() const {
     require(min_edge_fraction >= 0 && min_edge_fraction <= 1, "sphere.min_edge_fraction: must be in [0, 1]");
     require(max_correction_radii > 0, "sphere.max_correction_radii: must be > 0");
     require(max_rms_px > 0, "sphere.max_rms_px: must be > 0");
+    require(tag_corner_sigma_px > 0 && tag_corner_sigma_px <= 100, "sphere.tag_corner_sigma_px: must be in (0, 100]");
+    require(offset_sigma_m >= 0 && offset_sigma_m <= 1, "sphere.offset_sigma_m: must be in [0, 1]");
+    require(rim_bias_floor_px > 0 && rim_bias_floor_px <= 100, "sphere.rim_bias_floor_px: must be in (0, 100]");
+    require(prior_gate > 0, "sphere.prior_gate: must be > 0");
 }
 
 const char* sphere_fit_name(SphereFit fit) {
@@ -457,6 +536,85 @@ const char* sphere_fit_name(SphereFit fit) {
     }
     return "unknown";
 }
+
+Mat3 predicted_center_covariance(const CameraModel& camera, const Pose& T_cm, const Rig& rig, double corner_sigma_px,
+                                 double offset_sigma_m) {
+    // Pose parameters: a rotation w in the marker frame (R exp([w]x)) and t. The corners'
+    // Jacobian by central differences through the lens model, the pose's covariance
+    // sigma^2 (J^T J)^-1, carried to S = R exp([w]x) S_m + t: dS/dw = -R [S_m]x, dS/dt = I.
+    const double h = rig.marker_size_m / 2;
+    const Vec3 corners[4] = {Vec3(-h, h, 0), Vec3(h, h, 0), Vec3(h, -h, 0), Vec3(-h, -h, 0)};
+    auto project = [&](const cv::Vec<double, 6>& p, cv::Point2d out[4]) {
+        Mat3 dR;
+        cv::Rodrigues(Vec3(p[0], p[1], p[2]), dR);
+        Vec3 X[4];
+        for (int i = 0; i < 4; ++i) X[i] = T_cm.R * (dR * corners[i]) + T_cm.t + Vec3(p[3], p[4], p[5]);
+        camera.project(X, 4, out);
+    };
+    cv::Matx<double, 8, 6> J;
+    for (int j = 0; j < 6; ++j) {
+        const double step = j < 3 ? 1e-6 : 1e-7;
+        cv::Vec<double, 6> plus, minus;
+        plus[j] = step, minus[j] = -step;
+        cv::Point2d a[4], b[4];
+        project(plus, a);
+        project(minus, b);
+        for (int i = 0; i < 4; ++i) {
+            J(2 * i, j) = (a[i].x - b[i].x) / (2 * step);
+            J(2 * i + 1, j) = (a[i].y - b[i].y) / (2 * step);
+        }
+    }
+    cv::Matx66d pose_cov;
+    cv::invert(J.t() * J, pose_cov, cv::DECOMP_SVD);
+    pose_cov *= corner_sigma_px * corner_sigma_px;
+    const Vec3& m = rig.sphere_center_m;
+    const Mat3 skew(0, -m[2], m[1], m[2], 0, -m[0], -m[1], m[0], 0);
+    const Mat3 dw = -(T_cm.R * skew);
+    cv::Matx<double, 3, 6> JS;
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) JS(r, c) = dw(r, c), JS(r, c + 3) = r == c ? 1.0 : 0.0;
+    return JS * pose_cov * JS.t() + Mat3::eye() * (offset_sigma_m * offset_sigma_m);
+}
+
+namespace {
+
+// The prediction and the rim, one estimate (SphereOptions::fuse_prior): both as directions
+// across the line of sight, in the tangent plane at the prediction's (px: focal x angle),
+// weighed by their inverse covariances. Sets center_c and the fusion's figures of `res`.
+void fuse_with_prediction(const CameraModel& camera, const Pose& T_cm, const Rig& rig, const RimMeasurement& rim,
+                          const SphereOptions& options, SphereResult& res) {
+    const double f = camera.focal_length_px();
+    const Vec3 S_p = res.predicted_center_c;
+    const double d = cv::norm(S_p);
+    const Vec3 u = S_p / d;
+    Vec3 e1, e2;
+    perpendicular_basis(u, Vec3(1, 0, 0), e1, e2);
+    const cv::Matx<double, 3, 2> E(e1[0], e2[0], e1[1], e2[1], e1[2], e2[2]);
+    const Mat3 Cs = predicted_center_covariance(camera, T_cm, rig, options.tag_corner_sigma_px, options.offset_sigma_m);
+    const cv::Matx22d P = E.t() * Cs * E * (f * f / (d * d));
+    // The systematic part: the floor and the doubt between the two edge models (a mean residual
+    // is a bias of the size, which the pose's distance fixes, not of the centre).
+    const double bias2 = options.rim_bias_floor_px * options.rim_bias_floor_px + rim.edge_model_shift_px * rim.edge_model_shift_px;
+    const cv::Matx22d R = E.t() * rim.axis_covariance * E * (f * f) + cv::Matx22d::eye() * bias2;
+    const Vec3 ur = normalized(rim.center_c);
+    const cv::Vec2d x_r(f * ur.dot(e1) / ur.dot(u), f * ur.dot(e2) / ur.dot(u));  // gnomonic: straight lines stay straight
+    res.predicted_sigma_px = std::sqrt(0.5 * (P(0, 0) + P(1, 1)));
+    res.rim_sigma_px = std::sqrt(0.5 * (R(0, 0) + R(1, 1)));
+    cv::Matx22d S_inv;
+    cv::invert(P + R, S_inv, cv::DECOMP_SVD);
+    res.disagreement_sigma = std::sqrt(std::max(0.0, (x_r.t() * S_inv * x_r)(0)));
+    cv::Vec2d x = x_r;
+    res.prior_weight = 0;
+    if (res.disagreement_sigma <= options.prior_gate) {
+        const cv::Matx22d K = P * S_inv;  // the rim's gain: x = K x_r, the prediction at 0
+        x = K * x_r;
+        res.prior_weight = std::clamp(1 - 0.5 * (K(0, 0) + K(1, 1)), 0.0, 1.0);
+    }
+    const Vec3 dir = normalized(u + (e1 * x[0] + e2 * x[1]) * (1.0 / f));
+    res.center_c = dir * (options.fit_depth ? cv::norm(rim.center_c) : d);
+}
+
+}  // namespace
 
 SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Rig& rig, const cv::Mat& frame,
                            const SphereOptions& options) {
@@ -482,12 +640,15 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     ro.min_inlier_fraction = options.min_edge_fraction;
     ro.max_rms_px = options.max_rms_px;
     ro.iterations = options.iterations;
+    if (options.outer_edge_model) ro.rim_reflectance = rig.reflectance_at(0);
     const RimMeasurement rim = measure_rim(camera, LinearImage(frame, options.response), res.center_c, r, ro);
     res.edge_points = static_cast<int>(rim.edges.size());
     for (const RimEdge& e : rim.edges) res.edges_px.push_back(e.point);
     res.edge_inlier = rim.inlier;
     res.inliers = rim.inliers;
     res.fit_rms_px = rim.rms_px;
+    res.rim_mean_residual_px = rim.mean_residual_px;
+    res.rim_edge_model_shift_px = rim.edge_model_shift_px;
     res.fit = rim.fit;
     res.why = rim.why;
     const Vec3 S = rim.center_c;
@@ -504,8 +665,11 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     }
     if (res.fit != SphereFit::Refined) return res;
     res.refined = true;
+    res.rim_center_c = S;
     res.center_c = S;
-    res.outline = sphere_outline(camera, S, r, options.samples);
+    if (options.fuse_prior) fuse_with_prediction(camera, T_cm, rig, rim, options, res);
+    res.correction_m = cv::norm(res.center_c - res.predicted_center_c);
+    res.outline = sphere_outline(camera, res.center_c, r, options.samples);
     return res;
 }
 

@@ -4,6 +4,7 @@
 #include "marker/marker.hpp"
 #include "sphere/sphere.hpp"
 #include "studio/studio.hpp"
+#include "unwrap/unwrap.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
@@ -88,8 +89,8 @@ TEST(Sphere, RefinementCorrectsATiltedTagPose) {
     // The tag pose tilted by 1.5 deg moves the predicted sphere by ~1.5 mm, mostly across
     // the line of sight (1.5-3 px). On the studio's realistic default (the ball on a post,
     // mirroring the table and the camera) the edge fit must bring that lateral error below a
-    // pixel at the ball's distance (pixel_mm: 0.88-0.98 mm; measured 0.14-0.69 mm; on the ideal
-    // studio 0.003-0.25 mm) and below half the unrefined one, and reduce the total error; the
+    // pixel at the ball's distance (pixel_mm: 0.88-0.98 mm; measured 0.05-0.39 mm with the pose
+    // declared as uncertain as it is, below) and below half the unrefined one, and reduce the total error; the
     // distance along the line of sight is the pose's (fit_depth = false). The rim's scatter
     // below 1.2 px (the faint table-on-table arc: measured 0.27-1.13 px).
     StudioOptions so;
@@ -106,12 +107,18 @@ TEST(Sphere, RefinementCorrectsATiltedTagPose) {
             SphereOptions off;
             off.refine = false;
             const SphereResult before = locate_sphere(cam, wrong, rig, frame, off);
-            const SphereResult after = locate_sphere(cam, wrong, rig, frame);
+            // The pose declared as uncertain as it is: corners of 0.5 px give a 1-sigma of ~1-2 px
+            // at the sphere here (SphereResult::predicted_sigma_px, printed), the tilt 1.5-3 px.
+            SphereOptions uncertain;
+            uncertain.tag_corner_sigma_px = 0.5;
+            const SphereResult after = locate_sphere(cam, wrong, rig, frame, uncertain);
             EXPECT_EQ(before.fit, SphereFit::NotRequested);
             ASSERT_TRUE(after.refined) << model << " " << k << ": " << sphere_fit_name(after.fit) << ": " << after.why;
             const double e0 = 1000 * lateral(before.center_c - S_true, S_true), e1 = 1000 * lateral(after.center_c - S_true, S_true);
-            std::printf("%s pose %d: lateral error %.3f mm before, %.3f mm after; rim rms %.3f px, %d of %d points\n", model, k, e0, e1,
-                        after.fit_rms_px, after.inliers, after.edge_points);
+            std::printf("%s pose %d: lateral error %.3f mm before, %.3f mm after; rim rms %.3f px, %d of %d points; sigma %.2f px "
+                        "predicted, %.2f px rim, prior weight %.2f, disagreement %.1f sigma\n", model, k, e0, e1, after.fit_rms_px,
+                        after.inliers, after.edge_points, after.predicted_sigma_px, after.rim_sigma_px, after.prior_weight,
+                        after.disagreement_sigma);
             EXPECT_GT(e0, 1.0) << model;  // the perturbation is real
             EXPECT_LT(e1, pixel_mm(cam, S_true)) << model << " pose " << k << " before " << e0 << " mm";
             EXPECT_LT(e1, 0.5 * e0) << model << " pose " << k;
@@ -126,10 +133,9 @@ TEST(Sphere, RefinementOfTheTrackedPoseStaysWithinAPixel) {
     // From the tracker's own pose (already good to ~0.1 mm across the line of sight here): the
     // refined centre's lateral error below a pixel at the ball's distance (pixel_mm, 0.98 mm),
     // the reported silhouette centre within 1 px and its radius within 0.3 px of the truth
-    // silhouette's (the radius follows the pose's distance). On the realistic default the
-    // refinement's floor (measured 0.54 mm, outline centre 0.59 px off) is above this tracked
-    // pose's own error (0.08 mm): the refinement pays where the pose is off (the tilted test),
-    // not here; on the ideal studio both sit at the ~0.1 mm floor.
+    // silhouette's (the radius follows the pose's distance). On the realistic default the rim
+    // alone once moved it from 0.08 to 0.54 mm; the outer-edge model and the one estimate
+    // (prediction and rim weighed) keep it at 0.03 mm (measured).
     StudioOptions so;
     so.hdri_path = fixtures::hdri("sunset");
     const CameraModel cam = lens("OPENCV5");
@@ -219,4 +225,104 @@ TEST(Sphere, GuardsKeepThePredictionAndSayWhy) {
     SphereOptions bad;
     bad.samples = 2;
     EXPECT_THROW(locate_sphere(cam, truth, rig, frame, bad), Error);
+}
+
+namespace {
+
+// The angle (deg) by which the sphere estimated at S_est_c (camera frame) turns a distant light
+// in direction d_m (marker frame): the pixel where the true sphere mirrors it, read back as
+// the unwrap reads it (the camera ray through it meets the estimated sphere and is reflected,
+// into the marker frame by the measured pose's rotation).
+double light_turn_deg(const CameraModel& cam, const Pose& truth, const Pose& measured, const Rig& rig, const Vec3& S_est_c,
+                      const Vec3& d_m) {
+    Vec3 n;
+    double cos_i = 0;
+    if (!mirror_normal(truth.camera_center_m(), rig.sphere_center_m, rig.sphere_radius_m, d_m, n, cos_i)) return 180;
+    const cv::Point2d p = cam.project(truth.to_camera(rig.sphere_center_m + n * rig.sphere_radius_m));
+    const Vec3 ray = normalized(cam.unproject(p));
+    const double b = ray.dot(S_est_c), disc = b * b - (S_est_c.dot(S_est_c) - rig.sphere_radius_m * rig.sphere_radius_m);
+    if (disc < 0) return 180;  // the estimated ball misses the pixel
+    const Vec3 hit = ray * (b - std::sqrt(disc)), normal = (hit - S_est_c) * (1 / rig.sphere_radius_m);
+    const Vec3 reflected = ray - normal * (2 * ray.dot(normal));
+    return rad2deg(angle_between(measured.R.t() * reflected, d_m));
+}
+
+}  // namespace
+
+TEST(Sphere, OneEstimateKeepsAGoodTrackedPose) {
+    // The tag's prediction and the rim weighed by their uncertainties: from the tracker's own
+    // pose (good to ~0.1 mm across the line of sight) on the realistic default, where the rim
+    // alone lands 0.5 mm off (the faint table-on-table arc merged with the mirrored table's edge
+    // inside it; the outer-edge model brings that to 0.16-0.6 mm), the one estimate stays within
+    // 0.25 mm of the prediction's error (the tolerance: a quarter of a pixel at the ball's
+    // distance; measured 0.02-0.25 mm where the prediction is 0.02-0.19 mm off) in every view,
+    // and never worse than the rim alone.
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("sunset");
+    const CameraModel cam = lens("OPENCV5");
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    int k = 0;
+    for (const Pose& truth : {view(-80, 45, 0.5), view(-110, 35, 0.45), view(-55, 30, 0.55), view(-95, 50, 0.48)}) {
+        MarkerTracker tracker(cam, rig);
+        const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 70 + k);
+        const MarkerObservation obs = tracker.track(frame);
+        ASSERT_TRUE(obs.found) << k;
+        const Vec3 S_true = truth.to_camera(rig.sphere_center_m);
+        SphereOptions rim_only;
+        rim_only.fuse_prior = false;
+        const SphereResult rim = locate_sphere(cam, obs.pose_raw, rig, frame, rim_only);
+        const SphereResult r = locate_sphere(cam, obs.pose_raw, rig, frame);
+        ASSERT_TRUE(r.refined) << k << ": " << r.why;
+        const double e0 = 1000 * lateral(r.predicted_center_c - S_true, S_true), e_rim = 1000 * lateral(rim.center_c - S_true, S_true),
+                     e1 = 1000 * lateral(r.center_c - S_true, S_true);
+        std::printf("view %d: lateral error %.3f mm predicted, %.3f mm rim alone, %.3f mm one estimate; sigma %.2f px predicted, "
+                    "%.2f px rim (mean residual %+.2f px, edge model shift %.2f px); prior weight %.2f, disagreement %.1f sigma\n",
+                    k, e0, e_rim, e1, r.predicted_sigma_px, r.rim_sigma_px, r.rim_mean_residual_px, r.rim_edge_model_shift_px, r.prior_weight, r.disagreement_sigma);
+        EXPECT_LE(e1, e0 + 0.25) << "view " << k;
+        EXPECT_GT(r.prior_weight, 0.0) << "view " << k;
+        EXPECT_LE(e1, e_rim + 0.01) << "view " << k;
+        ++k;
+    }
+}
+
+TEST(Sphere, OneEstimateOnASmallBall) {
+    // A ball of 12 mm radius at ~0.5 m: ~25 px across at 640x480 on the realistic default. The
+    // rim alone has put such a ball's centre 1.5-2.4 px off (turning the sun 9-11 deg); the one
+    // estimate keeps the outline centre within 0.5 px of the truth's and the sun within 3 deg.
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("sunset");
+    so.rig.sphere_radius_m = 0.012;
+    so.rig.sphere_center_m[2] = 0.017;
+    const CameraModel cam = lens("OPENCV5");
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    const Vec3 sun = studio.dominant_light().direction;
+    int k = 0;
+    for (const Pose& truth : {view(-80, 40, 0.5), view(-105, 30, 0.5), view(-60, 45, 0.5)}) {
+        MarkerTracker tracker(cam, rig);
+        const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 80 + k);
+        const MarkerObservation obs = tracker.track(frame);
+        ASSERT_TRUE(obs.found) << k;
+        const Vec3 S_true = truth.to_camera(rig.sphere_center_m);
+        const SphereOutline t = sphere_outline(cam, S_true, rig.sphere_radius_m);
+        SphereOptions rim_only;
+        rim_only.fuse_prior = false;
+        const SphereResult rim = locate_sphere(cam, obs.pose_raw, rig, frame, rim_only);
+        const SphereResult r = locate_sphere(cam, obs.pose_raw, rig, frame);
+        const double px = cv::norm(r.outline.outline_center_px - t.outline_center_px);
+        const double px_rim = cv::norm(rim.outline.outline_center_px - t.outline_center_px);
+        const double sun_deg = light_turn_deg(cam, truth, obs.pose_raw, rig, r.center_c, sun);
+        std::printf("small ball view %d (%.1f px across): centre %.2f px off (rim alone %.2f, prediction %.2f), sun turned %.2f deg "
+                    "(rim alone %.2f, prediction %.2f); %s, prior weight %.2f\n",
+                    k, 2 * t.radius_px, px, px_rim,
+                    cv::norm(sphere_outline(cam, r.predicted_center_c, rig.sphere_radius_m).outline_center_px - t.outline_center_px),
+                    sun_deg, light_turn_deg(cam, truth, obs.pose_raw, rig, rim.center_c, sun),
+                    light_turn_deg(cam, truth, obs.pose_raw, rig, r.predicted_center_c, sun), sphere_fit_name(r.fit), r.prior_weight);
+        std::printf("   sigma %.2f px predicted, %.2f px rim (mean residual %+.2f, edge model shift %.2f), disagreement %.1f\n",
+                    r.predicted_sigma_px, r.rim_sigma_px, r.rim_mean_residual_px, r.rim_edge_model_shift_px, r.disagreement_sigma);
+        EXPECT_LT(px, 0.5) << k;
+        EXPECT_LT(sun_deg, 3.0) << k;
+        ++k;
+    }
 }

@@ -27,6 +27,11 @@ private:
     std::array<float, 256> lut_;
 };
 
+// The colour at p + n s (3 values, the unused ones 0), summed over three parallel lines
+// (tangential offsets -1, 0, +1 px) against noise: the profiles the edge searches below read.
+// False when a sample leaves the image.
+bool profile_sample(const LinearImage& image, const cv::Point2d& p, const cv::Point2d& n, double s, double* v);
+
 enum class EdgePick {
     Strongest,  // the largest gradient in the window
     Outermost,  // the farthest along +normal of the local maxima reaching 1/3 of the largest

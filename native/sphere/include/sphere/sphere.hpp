@@ -14,7 +14,9 @@
 // the exact outline fitted to the outermost edges, polarity-free, contradicting points and
 // occluded stretches rejected), the same search the sphere calibration uses, and the centre
 // (radius known) moves across the line of sight only, or along it too with
-// SphereOptions::fit_depth. Guards keep the predicted centre when the fit is not to be trusted.
+// SphereOptions::fit_depth. Guards keep the predicted centre when the fit is not to be trusted;
+// a fit that passes them is weighed against the tag's prediction by their covariances
+// (SphereOptions::fuse_prior): one estimate, SphereResult saying which dominated.
 //
 // The silhouette fixes the centre's direction well and its distance poorly (radius_px /
 // distance px per metre), hence fit_depth off by default. Accuracy from a tilted tag pose and
@@ -85,6 +87,11 @@ struct RimOptions {
     double min_inlier_fraction = 0.35;
     double max_rms_px = 1.0;
     int iterations = 8;            // Gauss-Newton iterations per fit
+    // The ball's reflectance at grazing incidence (Rig::reflectance_at(0)): each rim edge is
+    // then moved to the silhouette's own step, background -> this x background, where the
+    // profile makes half of it coming in from outside (the outer edge, not a merge with the
+    // mirrored world's edges just inside). < 0: off, the gradient maximum is the rim.
+    Vec3 rim_reflectance = Vec3(-1, -1, -1);
 
     void validate() const;
 };
@@ -109,6 +116,18 @@ struct RimMeasurement {
     int inliers = 0;
     double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
     double support = 0;              // fraction of the directions on the global search's circle
+    // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
+    // axis_covariance: of the fitted centre's direction (unit vector, camera frame, rad^2) from
+    // the inliers' scatter, rms^2 (J^T J)^-1; it shrinks with the point count, a systematic
+    // error of the rim does not, hence mean_residual_px: the inliers' mean signed distance
+    // edge - outline (< 0: the edges inside the outline, a radius short for the pose's
+    // distance; with fit_depth the size absorbs it and it is ~0).
+    Mat3 axis_covariance = Mat3::zeros();
+    double mean_residual_px = 0;
+    // How far the outer-edge model (rim_reflectance) moved the centre from where the gradient
+    // maxima put it (px, the first harmonic of the per-point shifts): ~0 on a clean single
+    // step, large where the rim's profile has two steps: the size of the systematic doubt.
+    double edge_model_shift_px = 0;
 };
 
 RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& image, const Vec3& predicted_center_c, double radius_m,
@@ -135,9 +154,33 @@ struct SphereOptions {
     double min_edge_fraction = 0.35;
     double max_correction_radii = 0.5;
     double max_rms_px = 1.5;   // a faint rim (the ball mirroring the table) scatters ~1 px at 640x480
+    // One estimate from two: the tag's prediction and the rim, each weighed by its uncertainty
+    // across the line of sight (information form; fuse_prior = false: the rim alone).
+    // The prediction's: the tag pose's covariance from its corners (tag_corner_sigma_px each,
+    // through the lens model: the tracker's edge-refined pose expressed as corner noise; 0.2 px
+    // is on the safe side of what the tests measure, tracked predictions 0.02-0.2 px off where
+    // it claims ~0.3 px) carried to the sphere 0.1 m away, plus the rig's sphere offset
+    // (offset_sigma_m per axis). The rim's: its scatter (RimMeasurement::axis_covariance) plus a
+    // systematic part that more points do not remove: sqrt(rim_bias_floor_px^2 +
+    // edge_model_shift_px^2) per axis (where the ball mirrors the table the rim's faint step
+    // has the mirrored table's edge just inside it: the two edge models then disagree, and
+    // by how much is the doubt). Where the two disagree by more than prior_gate sigma
+    // (combined) the prediction is taken for wrong (a bad pose) and the rim is used alone.
+    bool outer_edge_model = true;  // RimOptions::rim_reflectance from the rig (false: off)
+    bool fuse_prior = true;
+    double tag_corner_sigma_px = 0.2;
+    double offset_sigma_m = 0.0001;
+    double rim_bias_floor_px = 0.15;
+    double prior_gate = 3.0;
 
     void validate() const;
 };
+
+// The covariance (camera frame, m^2) of the sphere centre R S_m + t predicted from a tag pose
+// whose four corners carry corner_sigma_px of noise each (the pose's covariance, first order,
+// through `camera`) and from a rig offset S_m known to offset_sigma_m per axis.
+Mat3 predicted_center_covariance(const CameraModel& camera, const Pose& T_cm, const Rig& rig, double corner_sigma_px,
+                                 double offset_sigma_m);
 
 
 struct SphereResult {
@@ -153,6 +196,19 @@ struct SphereResult {
     double correction_m = 0;                  // |refined - predicted| (also when rejected)
     std::vector<cv::Point2d> edges_px;        // edge points of the last pass (for display)
     std::vector<uint8_t> edge_inlier;         // 1 if the robust fit kept edges_px[i]
+    Vec3 rim_center_c = Vec3(0, 0, 0);        // the rim's own sphere (when measured)
+    // The fusion (SphereOptions::fuse_prior), 1-sigma across the line of sight, px (the RMS of
+    // the two axes): the prediction's, the rim's (scatter and systematic part); the share of
+    // the prediction in the answer (0: the rim alone, 1: the prediction kept; > 0.5: the
+    // prediction dominated); their disagreement in combined sigma (> prior_gate: the prior
+    // was dropped, prior_weight 0).
+    double predicted_sigma_px = 0;
+    double rim_sigma_px = 0;
+    double rim_mean_residual_px = 0;     // RimMeasurement::mean_residual_px
+    double rim_edge_model_shift_px = 0;  // RimMeasurement::edge_model_shift_px
+    double prior_weight = 0;
+    double disagreement_sigma = 0;
+    bool prior_dominated() const { return prior_weight > 0.5; }
 };
 
 // The sphere of `rig` seen at pose T_cm in `frame` (8-bit grey, RGB or RGBA, the camera's
