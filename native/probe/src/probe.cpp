@@ -219,6 +219,7 @@ void Probe::carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, Spher
     mk = ref.marker;
     mk.detect_ms = mk.pose_ms = 0;
     sp = ref.sphere;
+    sp.misplaced = false;  // located on another frame: no evidence about this one
     const Pose& b = ref.marker.pose;
     const Vec3 S_m = b.R.t() * (ref.sphere.center_c - b.t);
     mk.pose = pose;
@@ -245,13 +246,6 @@ Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i)
 }
 
 bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
-
-// A rim that fits nowhere is evidence of a misplaced sphere only on a ball in range: above this
-// fraction of near-black (or clipped) pixels, or below this median code, its contrast is too low
-// for a fit (measured: a ball 6 stops under, median code 20, and a bracket's 8 s member, mostly
-// clipped, each fit poorly at their true place).
-constexpr double kMisplacedMaxDark = 0.5;
-constexpr int kMisplacedMinMedianCode = 40;
 
 }  // namespace
 
@@ -319,12 +313,9 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
         if (histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
     }
-    // A rim that contradicts the predicted place is evidence only where the ball is mostly lit:
-    // a dim ball's rim (a bracket's long member at 1/20) fits no circle wherever it is.
-    // A held pose (a bracket's short member, its tag unread) is no evidence either: its sphere
-    // came from another frame.
-    if (sp.misplaced && !r.pose_held && r.dark_fraction < kMisplacedMaxDark && r.bright_fraction < kMisplacedMaxDark &&
-        r.ball_median_code >= kMisplacedMinMedianCode) {
+    // The sphere stage decides from the rim's own sufficiency (SphereResult::misplaced: a dim or
+    // clipped rim is no evidence); a carried sphere (a held pose) was not located on this frame.
+    if (sp.misplaced) {
         r.timings.checks_ms = ms_since(t);
         return ProbeState::SphereMisplaced;
     }

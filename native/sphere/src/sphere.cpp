@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -369,6 +370,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         with_edges += !points[i].empty();
     }
     const int need = std::max(8, static_cast<int>(std::ceil(options.min_inlier_fraction * n)));
+    out.edge_fraction = static_cast<double>(with_edges) / n;
     if (with_edges < need) {
         std::snprintf(why, sizeof why, "no rim edge within %.0f px of the predicted outline in %d of %d directions (rim hidden, or "
                       "against a background as bright as the ball's edge)", band, n - with_edges, n);
@@ -419,7 +421,8 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
                 if (is_edge(*e, options.min_contrast, noise)) {
                     double offset = e->offset, outer = 0;
                     if (options.rim_reflectance[0] >= 0 &&
-                        outer_step(img, outline[i], normals[i], e->offset, options.rim_reflectance, outer)) {
+                        outer_step(img, outline[i], normals[i], e->offset, options.rim_reflectance, outer) &&
+                        (!getenv("PT_CAP") || std::fabs(outer - e->offset) <= atof(getenv("PT_CAP")))) {
                         offset = outer;
                         model_shift += normals[i] * (outer - e->offset);
                     }
@@ -614,6 +617,26 @@ void fuse_with_prediction(const CameraModel& camera, const Pose& T_cm, const Rig
     res.center_c = dir * (options.fit_depth ? cv::norm(rim.center_c) : d);
 }
 
+// The fraction of the outline's points where the frame's pixels 2 px inside and 2 px outside
+// (max channel, nearest pixel) are both within low..high: where a rim step can be measured at
+// all. A ball near black or clipped, or a background that is, has none to give.
+double readable_fraction(const cv::Mat& frame, const std::vector<cv::Point2d>& outline, int low, int high) {
+    if (outline.empty()) return 0;
+    const std::vector<cv::Point2d> normals = outward_normals(outline);
+    auto in_range = [&](const cv::Point2d& p) {
+        const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+        if (x < 0 || y < 0 || x >= frame.cols || y >= frame.rows) return false;
+        const uint8_t* px = frame.ptr<uint8_t>(y) + x * frame.channels();
+        int v = px[0];
+        for (int c = 1; c < std::min(3, frame.channels()); ++c) v = std::max<int>(v, px[c]);
+        return v >= low && v <= high;
+    };
+    int readable = 0;
+    for (size_t i = 0; i < outline.size(); ++i)
+        readable += in_range(outline[i] - normals[i] * 2.0) && in_range(outline[i] + normals[i] * 2.0);
+    return static_cast<double>(readable) / outline.size();
+}
+
 }  // namespace
 
 SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Rig& rig, const cv::Mat& frame,
@@ -640,7 +663,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     ro.min_inlier_fraction = options.min_edge_fraction;
     ro.max_rms_px = options.max_rms_px;
     ro.iterations = options.iterations;
-    if (options.outer_edge_model) ro.rim_reflectance = rig.reflectance_at(0);
+    if (options.outer_edge_model && !getenv("PT_NOOUTER2")) ro.rim_reflectance = rig.reflectance_at(0);
     const RimMeasurement rim = measure_rim(camera, LinearImage(frame, options.response), res.center_c, r, ro);
     res.edge_points = static_cast<int>(rim.edges.size());
     for (const RimEdge& e : rim.edges) res.edges_px.push_back(e.point);
@@ -663,11 +686,34 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
                       options.max_correction_radii);
         res.why = m;
     }
+    // The rim's sufficiency: evidence against the prediction only where it can be read and was
+    // fitted closely by most of its points (a PoorFit, edges that fit no outline, needs only to
+    // be readable: a readable rim that fits nowhere near the prediction contradicts it).
+    res.rim_readable_fraction = readable_fraction(frame, res.outline.outline_px, options.conclusive_low_code, options.conclusive_high_code);
+    res.rim_inlier_fraction = static_cast<double>(rim.inliers) / options.samples;
+    const bool readable = res.rim_readable_fraction >= options.conclusive_readable;
+    const bool fitted = res.rim_inlier_fraction >= options.conclusive_inliers && rim.rms_px <= options.conclusive_rms_px;
+    res.rim_conclusive = readable && (rim.ok ? fitted : res.fit == SphereFit::PoorFit);
+    res.misplaced = res.rim_conclusive && (res.fit == SphereFit::CorrectionTooLarge || res.fit == SphereFit::PoorFit);
     if (res.fit != SphereFit::Refined) return res;
-    res.refined = true;
     res.rim_center_c = S;
-    res.center_c = S;
-    if (options.fuse_prior) fuse_with_prediction(camera, T_cm, rig, rim, options, res);
+    if (options.fuse_prior) {
+        fuse_with_prediction(camera, T_cm, rig, rim, options, res);
+        if (res.prior_weight == 0 && !res.rim_conclusive) {
+            // The rim disagrees past the gate but is too weak to overrule the tag: kept as predicted.
+            char m[200];
+            std::snprintf(m, sizeof m, "the rim (%d of %d points, %.2f px RMS, %.0f %% readable) disagrees with the tag's prediction by "
+                          "%.1f sigma but is too weak to overrule it", rim.inliers, options.samples, rim.rms_px,
+                          100 * res.rim_readable_fraction, res.disagreement_sigma);
+            res.center_c = res.predicted_center_c;
+            res.fit = SphereFit::PoorFit;
+            res.why = m;
+            return res;
+        }
+    } else {
+        res.center_c = S;
+    }
+    res.refined = true;
     res.correction_m = cv::norm(res.center_c - res.predicted_center_c);
     res.outline = sphere_outline(camera, res.center_c, r, options.samples);
     return res;

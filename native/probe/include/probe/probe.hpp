@@ -17,8 +17,10 @@
 //               size (SphereFit::PoorFit) or fit one farther than the refinement may move it
 //               (CorrectionTooLarge): misplaced, the frame is refused (unwrapped about the rig's
 //               place it would spoil the map: the rig's sphere offset is wrong, or the ball
-//               moved on its support). A rim too faint to measure (TooFewEdges), or a ball
-//               mostly near black (dark_fraction >= 0.5), refuses nothing.
+//               moved on its support). Only a conclusive rim is evidence (the sphere stage's
+//               SphereResult::misplaced: readable, pixels either side in range, and fitted
+//               closely): a rim too faint to measure (TooFewEdges), a ball near black or
+//               clipped, or a carried sphere refuses nothing.
 //   exposure    a frame is refused only when too little of the sphere is usable: fewer than
 //               min_usable_fraction of its pixels in range (max channel above dark_code,
 //               where 8-bit steps exceed ~8 % of the value, and below bright_code), or, in a

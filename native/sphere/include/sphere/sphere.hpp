@@ -116,6 +116,7 @@ struct RimMeasurement {
     int inliers = 0;
     double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
     double support = 0;              // fraction of the directions on the global search's circle
+    double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band
     // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
     // axis_covariance: of the fitted centre's direction (unit vector, camera frame, rad^2) from
     // the inliers' scatter, rms^2 (J^T J)^-1; it shrinks with the point count, a systematic
@@ -172,6 +173,20 @@ struct SphereOptions {
     double offset_sigma_m = 0.0001;
     double rim_bias_floor_px = 0.15;
     double prior_gate = 3.0;
+    // When is the rim evidence against the prediction (SphereResult::rim_conclusive)? It must
+    // be readable (at least conclusive_readable of the predicted outline's directions have the
+    // pixels just inside and just outside it in range, codes conclusive_low_code ..
+    // conclusive_high_code: a ball near black or clipped has no rim step to measure), and,
+    // where it was fitted, at least conclusive_inliers x samples points within
+    // conclusive_rms_px. A rim that disagrees past prior_gate but is not conclusive is not
+    // taken alone: the prediction is kept (refined = false) and nothing is called misplaced.
+    // Measured at 640x480 to 1280x720: a rim against the world fits 0.8-0.98 of the points at
+    // 0.15-0.3 px; a ball painted black 0.49 at 1.2 px; a bracket's dim member 0.4 at 1 px.
+    double conclusive_readable = 0.6;
+    int conclusive_low_code = 24;
+    int conclusive_high_code = 250;
+    double conclusive_inliers = 0.7;
+    double conclusive_rms_px = 0.6;
 
     void validate() const;
 };
@@ -209,6 +224,15 @@ struct SphereResult {
     double prior_weight = 0;
     double disagreement_sigma = 0;
     bool prior_dominated() const { return prior_weight > 0.5; }
+    // The rim's own sufficiency (SphereOptions::conclusive_*): the fraction of the predicted
+    // outline's directions readable (in range either side), the inliers' share of the samples,
+    // and whether the rim is evidence enough to overrule the prediction. misplaced: a
+    // conclusive rim contradicts the predicted place (CorrectionTooLarge, or a rim of good
+    // contrast where no circle of the ball's size fits: PoorFit); what the probe refuses.
+    double rim_readable_fraction = 0;
+    double rim_inlier_fraction = 0;
+    bool rim_conclusive = false;
+    bool misplaced = false;
 };
 
 // The sphere of `rig` seen at pose T_cm in `frame` (8-bit grey, RGB or RGBA, the camera's
