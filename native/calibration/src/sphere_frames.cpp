@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <cstdlib>
 
 namespace pt {
 
@@ -67,7 +66,7 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     };
     RimOptions rim;
     rim.samples = options.edge_points;
-    if (getenv("PT_A")) rim.rim_reflectance = nominal.reflectance_at(0);  // the outer edge only (measure_rim)
+    if (options.outer_edge_model) rim.rim_reflectance = nominal.reflectance_at(0);  // the outer edge only (measure_rim)
     for (size_t i = 0; i < paths.size(); ++i) {
         step(0.6 * i / paths.size(), "detecting tag and silhouette");
         const cv::Mat img = load_image(paths[i]);
@@ -107,7 +106,6 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     const SphereFirstGuess g = guess_sphere(camera, out.views, out.views.size() >= 2 ? r0 : nominal.sphere_radius_m);
     rim.band_px = options.search_px;
     rim.radius_band_px = 2;
-    if (getenv("PT_B")) rim.rim_reflectance = nominal.reflectance_at(0);
     auto keep = [&](const std::vector<uint8_t>& keep_view) {
         SphereFramesResult k;
         std::vector<cv::Mat> kept_images;

@@ -105,11 +105,11 @@ TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresO
 
 TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
     // Tolerances: post 1.5 mm / 0.5 mm, ring 2 mm / 0.75 mm (the ring hides a third of the rim;
-    // measured 0.29 / 0.05 and 0.35 / 0.01 mm on this seed with the outer-edge model, 1.15 / 0.25
-    // and 1.34 / 0.51 mm before); the seeds test holds the 1 mm target's median with the post.
-    // Either way the error is inside the reported 3 sigma. At least 6 of 8 views: one tag is
-    // not found, and with the post one view's rim is refused, saying why (27 of 90 points fit
-    // around the first guess, 32 needed).
+    // measured 1.15 / 0.25 and 1.34 / 0.51 mm on this seed; with SphereFramesOptions::
+    // outer_edge_model, off by default, 0.29 / 0.05 and 0.35 / 0.01 mm, one view fewer); the
+    // seeds test holds the 1 mm target's median with the post. Either way the error is inside
+    // the reported 3 sigma. At least 6 of 8 views: one tag is not found, and a view's rim may be
+    // refused, saying why (measured: 7 views with either support).
     for (const Support support : {Support::Post, Support::Ring}) {
         const MirrorCase c = mirror_case(2, support);
         const SphereFramesResult r = calibrate_case(c, fixtures::scratch(std::string("sphere-mirror-") + support_name(support)), 2);

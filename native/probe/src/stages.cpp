@@ -5,8 +5,6 @@
 #include "sphere/sphere.hpp"
 
 #include <memory>
-#include <cstdio>
-#include <cstdlib>
 
 namespace pt {
 
@@ -37,12 +35,8 @@ SphereFn default_sphere_stage(const CameraModel& camera, const Rig& rig, const P
     SphereOptions so;
     so.refine = options.refine_sphere;
     so.response = options.response;
-    if (getenv("PT_NOFUSE")) so.fuse_prior = false;
-    if (getenv("PT_NOOUTER")) so.outer_edge_model = false;
     return [camera, rig, so](const cv::Mat& rgb, const Pose& T_cm) {
         const SphereResult s = locate_sphere(camera, T_cm, rig, rgb, so);
-        if (getenv("PT_DBG")) fprintf(stderr, "DBG fit=%s refined=%d corr=%.2fmm inl=%d edges=%d rms=%.2f w=%.2f dis=%.2f psig=%.2f rsig=%.2f shift=%.2f mean=%.2f r=%.2f pred_px=(%.2f)\n", sphere_fit_name(s.fit), s.refined, s.correction_m*1e3, s.inliers, s.edge_points, s.fit_rms_px, s.prior_weight, s.disagreement_sigma, s.predicted_sigma_px, s.rim_sigma_px, s.rim_edge_model_shift_px, s.rim_mean_residual_px, s.outline.radius_px, s.rim_readable_fraction);
-        if (getenv("PT_DBG")) fprintf(stderr, "   conclusive %d misplaced %d why %s\n", s.rim_conclusive, s.misplaced, s.why.c_str());
         SphereReading r;
         r.valid = s.outline.valid;
         r.center_c = s.center_c;

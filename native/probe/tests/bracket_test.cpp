@@ -582,7 +582,6 @@ TEST(ExposureLoop, BracketsTheSunsetAndKeepsTheSun) {
                     i, loop.exposures[i], probe_state_name(r.state), r.pose_held ? " (held)" : "", r.bracket_length, r.ball_median_code,
                     r.ball_max_code, r.bright_fraction, rad2deg(cv::norm(rvec)),
                     1000 * cv::norm(r.pose.camera_center_m() - loop.truths[i].camera_center_m()), r.sphere_center_px.x, r.sphere_center_px.y);
-        { const cv::Point2d tp = loop.studio->camera().project(loop.truths[i].to_camera(loop.studio->options().rig.sphere_center_m)); std::printf("   truth sphere (%.2f, %.2f)\n", tp.x, tp.y); }
     }
     loop.probe->flush();
     EXPECT_GE(longest_cycle, 3);

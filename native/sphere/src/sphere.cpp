@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -421,8 +420,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
                 if (is_edge(*e, options.min_contrast, noise)) {
                     double offset = e->offset, outer = 0;
                     if (options.rim_reflectance[0] >= 0 &&
-                        outer_step(img, outline[i], normals[i], e->offset, options.rim_reflectance, outer) &&
-                        (!getenv("PT_CAP") || std::fabs(outer - e->offset) <= atof(getenv("PT_CAP")))) {
+                        outer_step(img, outline[i], normals[i], e->offset, options.rim_reflectance, outer)) {
                         offset = outer;
                         model_shift += normals[i] * (outer - e->offset);
                     }
@@ -526,6 +524,11 @@ void SphereOptions::validate() const {
     require(offset_sigma_m >= 0 && offset_sigma_m <= 1, "sphere.offset_sigma_m: must be in [0, 1]");
     require(rim_bias_floor_px > 0 && rim_bias_floor_px <= 100, "sphere.rim_bias_floor_px: must be in (0, 100]");
     require(prior_gate > 0, "sphere.prior_gate: must be > 0");
+    require(conclusive_readable >= 0 && conclusive_readable <= 1, "sphere.conclusive_readable: must be in [0, 1]");
+    require(conclusive_low_code >= 0 && conclusive_low_code <= conclusive_high_code && conclusive_high_code <= 255,
+            "sphere.conclusive_low_code, conclusive_high_code: must be 0 <= low <= high <= 255");
+    require(conclusive_inliers >= 0 && conclusive_inliers <= 1, "sphere.conclusive_inliers: must be in [0, 1]");
+    require(conclusive_rms_px > 0, "sphere.conclusive_rms_px: must be > 0");
 }
 
 const char* sphere_fit_name(SphereFit fit) {
@@ -663,7 +666,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     ro.min_inlier_fraction = options.min_edge_fraction;
     ro.max_rms_px = options.max_rms_px;
     ro.iterations = options.iterations;
-    if (options.outer_edge_model && !getenv("PT_NOOUTER2")) ro.rim_reflectance = rig.reflectance_at(0);
+    if (options.outer_edge_model) ro.rim_reflectance = rig.reflectance_at(0);
     const RimMeasurement rim = measure_rim(camera, LinearImage(frame, options.response), res.center_c, r, ro);
     res.edge_points = static_cast<int>(rim.edges.size());
     for (const RimEdge& e : rim.edges) res.edges_px.push_back(e.point);
@@ -699,7 +702,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     res.rim_center_c = S;
     if (options.fuse_prior) {
         fuse_with_prediction(camera, T_cm, rig, rim, options, res);
-        if (res.prior_weight == 0 && !res.rim_conclusive) {
+        if (res.disagreement_sigma > options.prior_gate && !res.rim_conclusive) {
             // The rim disagrees past the gate but is too weak to overrule the tag: kept as predicted.
             char m[200];
             std::snprintf(m, sizeof m, "the rim (%d of %d points, %.2f px RMS, %.0f %% readable) disagrees with the tag's prediction by "

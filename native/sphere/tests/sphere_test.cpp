@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <cstdio>
 
 using namespace pt;
@@ -220,6 +221,25 @@ TEST(Sphere, GuardsKeepThePredictionAndSayWhy) {
     const SphereResult behind = locate_sphere(cam, away, rig, frame);
     EXPECT_EQ(behind.fit, SphereFit::OutOfView);
     EXPECT_FALSE(behind.outline.valid);
+    // A readable rim where the tag puts the ball: conclusive, nothing misplaced.
+    const SphereResult good = locate_sphere(cam, truth, rig, frame);
+    EXPECT_TRUE(good.refined);
+    EXPECT_TRUE(good.rim_conclusive) << good.rim_readable_fraction << " readable, " << good.rim_inlier_fraction << " inliers";
+    EXPECT_FALSE(good.misplaced);
+    // The ball painted black past its rim (3 px): no rim step to read, so whatever edges the
+    // paint's own border gives are no evidence: the prediction is kept and nothing is misplaced.
+    cv::Mat painted = frame.clone();
+    cv::circle(painted, cv::Point(cvRound(good.outline.center_px.x), cvRound(good.outline.center_px.y)),
+               cvRound(good.outline.radius_px + 3), cv::Scalar::all(0), cv::FILLED);
+    const SphereResult black = locate_sphere(cam, truth, rig, painted);
+    EXPECT_LT(black.rim_readable_fraction, 0.1);
+    EXPECT_FALSE(black.rim_conclusive);
+    EXPECT_FALSE(black.misplaced);
+    EXPECT_LT(cv::norm(black.center_c - S_pred), 0.3 * rig.sphere_radius_m) << sphere_fit_name(black.fit) << ": " << black.why;
+    SphereOptions inverted;
+    inverted.conclusive_low_code = 200;
+    inverted.conclusive_high_code = 100;
+    EXPECT_THROW(locate_sphere(cam, truth, rig, frame, inverted), Error);
     // Bad input is an error, not a crash.
     EXPECT_THROW(locate_sphere(cam, truth, rig, cv::Mat(10, 10, CV_8UC3)), Error);
     SphereOptions bad;

@@ -26,6 +26,13 @@ struct SphereFramesOptions {
     // A view whose rim RMS against the sphere all views agree on exceeds
     // max(max_view_rms_px, 4 x the median view's) contradicts it and is refused.
     double max_view_rms_px = 1.0;
+    // The rim at the grazing reflectance step (RimOptions::rim_reflectance from the nominal
+    // rig: the outer edge only). Off by default: measured on the studio's realistic default it
+    // is better on still views of a ball mirroring the table (SphereMirror, post: centre 0.29
+    // mm / radius 0.05 mm against 1.15 / 0.25 without) but worse on a JPEG orbit with motion
+    // blur (AbiCalibration.SphereFromStudioFrames: 2.2 mm, and a view refused at 1.16 px RMS
+    // in the first pass, against 0.82 mm without): not yet robust enough to be the default.
+    bool outer_edge_model = false;
 };
 
 struct SphereFramesResult {
