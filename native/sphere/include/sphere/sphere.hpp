@@ -116,7 +116,7 @@ struct RimMeasurement {
     int inliers = 0;
     double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
     double support = 0;              // fraction of the directions on the global search's circle
-    double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band
+    double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band (reported)
     // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
     // axis_covariance: of the fitted centre's direction (unit vector, camera frame, rad^2) from
     // the inliers' scatter, rms^2 (J^T J)^-1; it shrinks with the point count, a systematic
@@ -227,8 +227,8 @@ struct SphereResult {
     // The rim's own sufficiency (SphereOptions::conclusive_*): the fraction of the predicted
     // outline's directions readable (in range either side), the inliers' share of the samples,
     // and whether the rim is evidence enough to overrule the prediction. misplaced: a
-    // conclusive rim contradicts the predicted place (CorrectionTooLarge, or a rim of good
-    // contrast where no circle of the ball's size fits: PoorFit); what the probe refuses.
+    // conclusive rim contradicts the predicted place (CorrectionTooLarge, or a readable rim
+    // where no circle of the ball's size fits: PoorFit); what the probe refuses.
     double rim_readable_fraction = 0;
     double rim_inlier_fraction = 0;
     bool rim_conclusive = false;
