@@ -151,6 +151,8 @@ namespace {
 
 // The unwrap's mirror-point tolerance: 1e-7 rad is ~1e-5 of a texel at 128 rows, ~1e-4 at 4096.
 constexpr double kUnwrapToleranceRad = 1e-7;
+// At most this many sub-rays a side per texel (a map far coarser than the ball's pixels).
+constexpr int kMaxSubRays = 8;
 
 void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T, const UnwrapOptions& o) {
     require(frame.cols == camera.width() && frame.rows == camera.height(),
@@ -202,46 +204,80 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
     const double inner = apparent_radius - 2.5 / f;
     const double cos_inner = inner > 0 ? std::cos(inner) : 2.0;
     parallel_for(H, o.threads, [&](int v0, int v1) {
-        std::vector<Vec3> pts(W);
-        std::vector<cv::Point2d> q(W);
-        std::vector<float> weight(W);
-        std::vector<cv::Vec3f> inv_rho(W);  // 1 / reflectance at each point's incidence
-        std::vector<int> at(W);  // the texel of each projected point
+        // One entry per ray: a texel's centre, or one of its n x n sub-rays where it spans more
+        // than a pixel of the ball (area weighting: the texel then averages every pixel it covers).
+        std::vector<Vec3> pts;
+        std::vector<cv::Point2d> q;
+        std::vector<float> weight;       // grazing x edge of the ray
+        std::vector<cv::Vec3f> inv_rho;  // 1 / reflectance at each point's incidence
+        std::vector<int> at;             // the texel of each ray
+        std::vector<cv::Vec3f> sum(W);   // per texel: sum of weight x radiance, sum of weight
+        std::vector<float> wsum(W), density(W), rays(W);
         MirrorSolver solver = prototype;
         for (int v = v0; v < v1; ++v) {
             const double texel_omega = envmap_texel_solid_angle(v, W, H);
+            pts.clear(), weight.clear(), inv_rho.clear(), at.clear();
+            solver.reset();  // warm starts within a row only: the same result on any thread split
+            // Sub-ray rows and columns of this map row: as many as the texel spans pixels on a
+            // side, judged at the texel's centre (the ball's sampling varies slowly across a texel).
             const Vec3 dv = envmap_direction(0, v, W, H);
             const double cos_pol = dv[2], sin_pol = std::hypot(dv[0], dv[1]);
-            solver.reset();  // warm starts within a row only: the same result on any thread split
-            int count = 0;
-            for (int u = 0; u < W; ++u) {
-                const Vec3 d(sin_pol * cos_az[u], sin_pol * sin_az[u], cos_pol);
-                if (d.dot(axis) < cos_gamma_min) continue;
-                Vec3 n;
-                double cos_i = 0;
-                if (!solver.solve(d, n, cos_i) || cos_i <= o.min_cos_incidence) continue;
-                const Vec3 P = S + n * r;
+            // A ray of texel u toward the sphere normal ns (incidence cos ci): kept with its
+            // grazing and edge weight, or dropped (counted in rays[u] either way).
+            auto add_ray = [&](int u, const Vec3& ns, double ci) {
+                if (ci <= o.min_cos_incidence) return;
+                const Vec3 P = S + ns * r;
                 const Vec3 Pc = T.to_camera(P);
-                if (Pc[2] <= 0) continue;
+                if (Pc[2] <= 0) return;
                 const Vec3 toward = P - C;
                 const double t = cv::norm(toward);
-                const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
-                const double density = std::min(1.0, texel_omega / pixel_omega);
-                const double grazing = std::clamp((cos_i - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
+                const double grazing = std::clamp((ci - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
                 double edge = 1;
                 if (toward.dot(S - C) < cos_inner * t * dist) {
                     const double rim_px = f * (apparent_radius - angle_between(toward, S - C));
                     edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
                 }
-                const float w = static_cast<float>(density * grazing * edge);
-                if (w <= 0) continue;
-                const Vec3 rho = rig.reflectance_at(cos_i);
-                pts[count] = Pc, weight[count] = w, at[count] = u;
-                inv_rho[count] = cv::Vec3f(static_cast<float>(1 / rho[0]), static_cast<float>(1 / rho[1]), static_cast<float>(1 / rho[2]));
-                ++count;
+                const float w = static_cast<float>(grazing * edge);
+                if (w <= 0) return;
+                const Vec3 rho = rig.reflectance_at(ci);
+                pts.push_back(Pc), weight.push_back(w), at.push_back(u);
+                inv_rho.emplace_back(static_cast<float>(1 / rho[0]), static_cast<float>(1 / rho[1]), static_cast<float>(1 / rho[2]));
+            };
+            for (int u = 0; u < W; ++u) {
+                rays[u] = 0;
+                const Vec3 d(sin_pol * cos_az[u], sin_pol * sin_az[u], cos_pol);
+                if (d.dot(axis) < cos_gamma_min) continue;
+                Vec3 n;
+                double cos_i = 0;
+                if (!solver.solve(d, n, cos_i)) continue;
+                const double t = cv::norm(S + n * r - C);
+                const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
+                density[u] = static_cast<float>(std::min(1.0, texel_omega / pixel_omega));
+                // Sub-rays a side: as many as the texel spans pixels, judged at its centre.
+                const int sub = std::clamp(static_cast<int>(std::ceil(std::sqrt(texel_omega / pixel_omega) - 1e-6)), 1, kMaxSubRays);
+                if (sub == 1) {
+                    rays[u] = 1;
+                    add_ray(u, n, cos_i);
+                    continue;
+                }
+                rays[u] = static_cast<float>(sub * sub);
+                for (int b = 0; b < sub; ++b)
+                    for (int a = 0; a < sub; ++a) {
+                        const Vec3 ds = envmap_direction(u + (a + 0.5) / sub - 0.5, v + (b + 0.5) / sub - 0.5, W, H);
+                        Vec3 ns;
+                        double ci = 0;
+                        if (ds.dot(axis) >= cos_gamma_min && solver.solve(ds, ns, ci)) add_ray(u, ns, ci);
+                    }
             }
+            const int count = static_cast<int>(pts.size());
             if (count == 0 || linear.cols < 2 || linear.rows < 2) continue;  // nothing to sample
+            q.resize(count);
             camera.project(pts.data(), count, q.data());
+            std::fill(sum.begin(), sum.end(), cv::Vec3f(0, 0, 0));
+            std::fill(wsum.begin(), wsum.end(), 0.0f);
+            cv::Vec3b* lo_row = codes ? res.code_min.ptr<cv::Vec3b>(v) : nullptr;
+            cv::Vec3b* hi_row = codes ? res.code_max.ptr<cv::Vec3b>(v) : nullptr;
+            if (codes) std::fill(lo_row, lo_row + W, cv::Vec3b(255, 255, 255));
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
             float* conf_row = res.confidence.ptr<float>(v);
             for (int j = 0; j < count; ++j) {
@@ -252,20 +288,32 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
                 const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
-                env_row[u] = ((r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy).mul(inv_rho[j]);
-                conf_row[u] = weight[j];
+                const cv::Vec3f L = ((r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy).mul(inv_rho[j]);
+                if (rays[u] == 1) {  // the texel's one ray: its sample as it is
+                    env_row[u] = L;
+                    conf_row[u] = density[u] * weight[j];
+                } else {
+                    sum[u] += L * weight[j];
+                    wsum[u] += weight[j];
+                }
                 if (codes) {
-                    // The four codes the bilinear sample mixed: a clipped or black tap taints it.
+                    // The codes the bilinear samples mixed: a clipped or black tap taints the texel.
                     const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0 + origin.y) + origin.x;
                     const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + origin.y + 1) + origin.x;
-                    cv::Vec3b& lo = res.code_min.at<cv::Vec3b>(v, u);
-                    cv::Vec3b& hi = res.code_max.at<cv::Vec3b>(v, u);
+                    cv::Vec3b& lo = lo_row[u];
+                    cv::Vec3b& hi = hi_row[u];
                     for (int c = 0; c < 3; ++c) {
                         const uint8_t a = c0[x0][c], b = c0[x0 + 1][c], e = c1[x0][c], g = c1[x0 + 1][c];
-                        lo[c] = std::min(std::min(a, b), std::min(e, g));
-                        hi[c] = std::max(std::max(a, b), std::max(e, g));
+                        lo[c] = std::min(lo[c], std::min(std::min(a, b), std::min(e, g)));
+                        hi[c] = std::max(hi[c], std::max(std::max(a, b), std::max(e, g)));
                     }
                 }
+            }
+            for (int u = 0; u < W; ++u) {
+                if (codes && conf_row[u] == 0 && wsum[u] == 0) lo_row[u] = cv::Vec3b(0, 0, 0);  // not sampled
+                if (rays[u] <= 1 || !(wsum[u] > 0)) continue;
+                env_row[u] = sum[u] / wsum[u];
+                conf_row[u] = density[u] * wsum[u] / rays[u];
             }
         }
     });
