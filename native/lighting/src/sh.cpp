@@ -285,26 +285,31 @@ ShCoeffs sh_rotate(const ShCoeffs& sh, const Mat3& R) {
 
 double luminance(const cv::Vec3d& c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
 
-DominantLight find_dominant_light(const cv::Mat& env, double cone_deg, double threshold) {
-    check_env(env, "find_dominant_light");
+namespace {
+
+// find_dominant_light over the texels whose confidence (null: all) reaches min_confidence.
+DominantLight dominant_light(const cv::Mat& env, const cv::Mat* confidence, double min_confidence, double cone_deg, double threshold) {
+    const auto counts = [&](int v, int u) { return !confidence || confidence->at<float>(v, u) >= min_confidence; };
     // The brightest texel by radiance: a sun is far brighter per steradian than anything else.
     double best = -1;
     cv::Point best_at;
     for (int v = 0; v < env.rows; ++v)
         for (int u = 0; u < env.cols; ++u) {
+            if (!counts(v, u)) continue;
             const cv::Vec3f c = env.at<cv::Vec3f>(v, u);
             const double l = luminance(cv::Vec3d(c[0], c[1], c[2]));
             if (l > best) best = l, best_at = {u, v};
         }
+    DominantLight light;
+    if (best < 0) return light;  // no texel sure enough: no light (direction 0)
     const Vec3 peak = envmap_direction(best_at.x, best_at.y, env.cols, env.rows);
     const double cos_cone = std::cos(deg2rad(cone_deg));
-    DominantLight light;
     Vec3 sum(0, 0, 0);
     for (int v = 0; v < env.rows; ++v) {
         const double omega = envmap_texel_solid_angle(v, env.cols, env.rows);
         for (int u = 0; u < env.cols; ++u) {
             const Vec3 d = envmap_direction(u, v, env.cols, env.rows);
-            if (d.dot(peak) < cos_cone) continue;
+            if (d.dot(peak) < cos_cone || !counts(v, u)) continue;
             const cv::Vec3f c = env.at<cv::Vec3f>(v, u);
             const cv::Vec3d L(c[0], c[1], c[2]);
             if (luminance(L) < threshold * best) continue;
@@ -315,6 +320,21 @@ DominantLight find_dominant_light(const cv::Mat& env, double cone_deg, double th
     }
     light.direction = normalized(sum);
     return light;
+}
+
+}  // namespace
+
+DominantLight find_dominant_light(const cv::Mat& env, double cone_deg, double threshold) {
+    check_env(env, "find_dominant_light");
+    return dominant_light(env, nullptr, 0, cone_deg, threshold);
+}
+
+DominantLight find_dominant_light(const cv::Mat& env, const cv::Mat& confidence, double min_confidence, double cone_deg, double threshold) {
+    check_env(env, "find_dominant_light");
+    require(confidence.type() == CV_32F && confidence.size() == env.size(),
+            "find_dominant_light: confidence must be CV_32F of the map's size");
+    require(min_confidence >= 0 && min_confidence <= 1, "find_dominant_light: min_confidence must be in [0, 1]");
+    return dominant_light(env, &confidence, min_confidence, cone_deg, threshold);
 }
 
 }  // namespace pt

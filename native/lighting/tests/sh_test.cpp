@@ -1,4 +1,5 @@
 #include "core/envmap.hpp"
+#include "core/error.hpp"
 #include "imageio/imageio.hpp"
 #include "lighting/sh.hpp"
 #include "fixtures.hpp"
@@ -67,4 +68,37 @@ TEST(DominantLight, FindsThePlantedSun) {
     env.at<cv::Vec3f>(static_cast<int>(t.y), static_cast<int>(t.x)) = cv::Vec3f(5e4f, 5e4f, 5e4f);
     const DominantLight l = find_dominant_light(env);
     EXPECT_LT(rad2deg(angle_between(l.direction, d)), 0.5);
+}
+
+TEST(DominantLight, UnsureTexelsAreNoLight) {
+    // The case `probetool demo --width 320 --height 180 --frames 1 --env-height 64` measured on
+    // the realistic studio: a rim texel at (3, 35) of confidence 0.017 reads 11.1 (a short
+    // exposure's near-floor code read as radiance), the JPEG-smeared sun peaks at 4.9 over a
+    // few texels of confidence ~0.11 155 deg away. Without confidence the rim texel is the light;
+    // with it (floor kDominantLightMinConfidence) the sun is, within half a texel (1.4 deg).
+    cv::Mat env(64, 128, CV_32FC3, cv::Scalar::all(0.3));
+    cv::Mat confidence(64, 128, CV_32F, cv::Scalar(0.6));
+    env.at<cv::Vec3f>(35, 3) = cv::Vec3f(11.1f, 11.1f, 11.1f);
+    confidence.at<float>(35, 3) = 0.017f;
+    const Vec3 rim = envmap_direction(3, 35, 128, 64);
+    // The sun: 155 deg from the rim texel, in the plane of the rim texel and the zenith.
+    const Vec3 side = normalized(Vec3(0, 0, 1) - rim * rim[2]);
+    const Vec3 sun = normalized(rim * std::cos(deg2rad(155)) + side * std::sin(deg2rad(155)));
+    const cv::Point2d at = envmap_texel(sun, 128, 64);
+    for (int dv = -1; dv <= 1; ++dv)
+        for (int du = -1; du <= 1; ++du) {
+            const int v = static_cast<int>(at.y) + dv, u = (static_cast<int>(at.x) + du + 128) % 128;
+            const float l = du == 0 && dv == 0 ? 4.9f : 2.0f;
+            env.at<cv::Vec3f>(v, u) = cv::Vec3f(l, l, l);
+            confidence.at<float>(v, u) = 0.11f;
+        }
+    const double blind = rad2deg(angle_between(find_dominant_light(env).direction, sun));
+    const DominantLight sure = find_dominant_light(env, confidence, kDominantLightMinConfidence);
+    const double off = rad2deg(angle_between(sure.direction, sun));
+    std::printf("the dominant light %.1f deg from the sun without confidence, %.2f deg with it\n", blind, off);
+    EXPECT_GT(blind, 150);  // the fault this guards against is real in this map
+    EXPECT_LT(off, 1.4);
+    // Only unsure texels: no light at all, not a guess.
+    EXPECT_EQ(cv::norm(find_dominant_light(env, cv::Mat(64, 128, CV_32F, cv::Scalar(0.01)), 0.05).direction), 0);
+    EXPECT_THROW(find_dominant_light(env, cv::Mat(32, 64, CV_32F, cv::Scalar(1)), 0.05), Error);
 }

@@ -689,3 +689,43 @@ TEST(RecordedBracket, LiveProbeFlushesAtTheSourcesEnd) {
     for (std::string line; std::getline(in, line);) lines += !line.empty();
     EXPECT_EQ(lines, static_cast<int>(order.size()));
 }
+
+TEST(RecordedBracket, DiagPng) {
+    StaticBracket b("diag_png", 0);
+    WorldAccumulator acc(128);
+    for (size_t k = 0; k < b.frames.size(); ++k) {
+        UnwrapOptions u;
+        u.env_height = 128;
+        u.response = b.studio.options().response;
+        u.exposure_s = b.exposures[k];
+        u.want_codes = true;
+        const UnwrapResult un = unwrap(b.frames[k], b.studio.camera(), b.studio.options().rig, b.pose, u);
+        double best = 0;
+        cv::Point at;
+        for (int v = 0; v < 128; ++v)
+            for (int x = 0; x < 256; ++x)
+                if (angle_between(envmap_direction(x, v, 256, 128), b.truth.direction) < deg2rad(3)) {
+                    const double l = un.env.at<cv::Vec3f>(v, x)[1];
+                    if (l > best) best = l, at = {x, v};
+                }
+        MapChange ch;
+        const AccumulateOutcome out = acc.submit(un, &ch);
+        std::printf("frame %zu t %.3g: own sun energy %.3f, peak %.3g at (%d,%d) conf %.3f codes g %d..%d; outcome %d change %.3f %.3f\n", k,
+                    b.exposures[k], sun_energy(un.env, b.truth.direction) / b.truth_energy, best, at.x, at.y, un.confidence.at<float>(at),
+                    un.code_min.at<cv::Vec3b>(at)[1], un.code_max.at<cv::Vec3b>(at)[1], static_cast<int>(out), ch.median_change, ch.energy_change);
+    }
+    std::printf("accumulated at the true pose: %.3f\n", sun_energy(acc.environment(), b.truth.direction) / b.truth_energy);
+    std::vector<ProbeResult> results;
+    int flushed = 0;
+    const cv::Mat env = b.run({0, 1, 2, 3, 4}, BracketMode::Auto, &results, &flushed);
+    for (const ProbeResult& r : results) {
+        cv::Mat rvec;
+        cv::Rodrigues(cv::Mat(r.pose.R * b.pose.R.t()), rvec);
+        std::printf("  frame %lld: %s%s%s, merged %d, change median %.3f energy %.3f; pose %.3f deg %.2f mm, sphere (%.2f, %.2f) r %.2f\n",
+                    static_cast<long long>(r.index), probe_state_name(r.state), r.pose_held ? " (held)" : "", r.deferred ? " (deferred)" : "",
+                    r.deferred_merged, r.change.median_change, r.change.energy_change, rad2deg(cv::norm(rvec)),
+                    1000 * cv::norm(r.pose.camera_center_m() - b.pose.camera_center_m()), r.sphere_center_px.x, r.sphere_center_px.y,
+                    r.sphere_radius_px);
+    }
+    std::printf("probe: %.3f, flushed %d\n", sun_energy(env, b.truth.direction) / b.truth_energy, flushed);
+}

@@ -328,3 +328,91 @@ TEST(Unwrap, MapSizeRuleHoldsWhatTheBallResolves) {
     EXPECT_THROW(env_height_for_sphere(0), Error);
     EXPECT_THROW(env_height_for_sphere(std::nan("")), Error);
 }
+
+namespace {
+
+// The energy a map holds: sum of radiance x texel solid angle (luminance-free: channel 0).
+double map_energy(const cv::Mat& env) {
+    double e = 0;
+    for (int v = 0; v < env.rows; ++v) {
+        const double omega = envmap_texel_solid_angle(v, env.cols, env.rows);
+        for (int u = 0; u < env.cols; ++u) e += env.at<cv::Vec3f>(v, u)[0] * omega;
+    }
+    return e;
+}
+
+}  // namespace
+
+TEST(Unwrap, AreaWeightingKeepsAOnePixelSourcesEnergy) {
+    // A one-pixel source on the ball (radiance L at one pixel, 0 elsewhere) reflects the solid
+    // angle (2 t / (f r))^2 (t: the camera's distance to that point of the sphere, at any
+    // incidence): the map must hold L / reflectance x that, whatever the map's size. Maps
+    // coarser than the ball's pixels (16..64 rows for this ball of 56 px, whose size rule asks
+    // 128) average each texel's n x n sub-rays; finer ones sample the bilinear tent at less than
+    // a pixel's spacing. The bilinear tent integrates to one pixel, so the sum is exact up to
+    // the sampling of that tent: tolerance 10 % a source, 4 % on the mean over the sources.
+    // Point sampling at one ray a texel (before) hits or misses such a source on a coarse map.
+    const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
+    const Rig rig;
+    const Pose T = orbit_poses(rig, SequenceOptions())[0];
+    const Vec3 C = T.camera_center_m(), S = rig.sphere_center_m;
+    const double r = rig.sphere_radius_m, f = camera.focal_length_px();
+    const cv::Point2d centre = camera.project(T.to_camera(S));
+    const double L = 1000;
+    for (const int height : {16, 32, 64, 128, 256}) {
+        double sum_ratio = 0, worst = 0;
+        int sources = 0;
+        // Pixels across the ball: the centre out to 0.8 of its image radius (56 px), several azimuths.
+        for (const double rho : {0.0, 12.0, 25.0, 33.0, 40.0, 45.0})
+            for (const double az : {0.3, 1.9, 3.7, 5.1}) {
+                const cv::Point px(static_cast<int>(std::lround(centre.x + rho * std::cos(az))),
+                                   static_cast<int>(std::lround(centre.y + rho * std::sin(az))));
+                // The sphere point this pixel's centre sees: the ray from C through it.
+                const Vec3 ray = T.direction_to_marker(camera.unproject(cv::Point2d(px.x, px.y)));
+                const double b = ray.dot(C - S), disc = b * b - ((C - S).dot(C - S) - r * r);
+                ASSERT_GT(disc, 0) << "pixel " << px << " is off the ball";
+                const double t = -b - std::sqrt(disc);
+                const Vec3 n = normalized(C + ray * t - S);
+                const double cos_i = -ray.dot(n);
+                const double expected = L / rig.reflectance_at(cos_i)[0] * std::pow(2 * t / (f * r), 2);
+                cv::Mat radiance(720, 1280, CV_32FC3, cv::Scalar::all(0));
+                radiance.at<cv::Vec3f>(px) = cv::Vec3f(L, L, L);
+                UnwrapOptions o;
+                o.env_height = height;
+                const double ratio = map_energy(unwrap_radiance(radiance, camera, rig, T, o).env) / expected;
+                sum_ratio += ratio, worst = std::max(worst, std::fabs(ratio - 1)), ++sources;
+                EXPECT_NEAR(ratio, 1, 0.10) << height << " rows, pixel " << px;
+            }
+        std::printf("%d rows: a one-pixel source's energy in the map / its truth: mean %.3f, worst %.3f off\n", height,
+                    sum_ratio / sources, worst);
+        EXPECT_NEAR(sum_ratio / sources, 1, 0.04) << height << " rows";
+    }
+}
+
+TEST(Unwrap, AreaWeightedUniformBallGivesAUniformMap) {
+    // A ball of one radiance everywhere: every texel the unwrap fills, at any map size (16 rows:
+    // up to 8 x 8 sub-rays a texel; 256: one), reads that radiance / reflectance, exactly up to
+    // float rounding (tolerance 1e-4 relative), with confidence in (0, 1].
+    const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
+    const Rig rig;
+    const Pose T = orbit_poses(rig, SequenceOptions())[0];
+    const cv::Mat radiance(720, 1280, CV_32FC3, cv::Scalar::all(0.8 * 3.0));  // 3.0 after the chrome's 0.8
+    for (const int height : {16, 32, 128, 256}) {
+        UnwrapOptions o;
+        o.env_height = height;
+        const UnwrapResult res = unwrap_radiance(radiance, camera, rig, T, o);
+        int filled = 0;
+        double worst = 0;
+        for (int v = 0; v < height; ++v)
+            for (int u = 0; u < 2 * height; ++u) {
+                const float c = res.confidence.at<float>(v, u);
+                ASSERT_LE(c, 1.0f);
+                if (c <= 0) continue;
+                ++filled;
+                worst = std::max(worst, std::fabs(res.env.at<cv::Vec3f>(v, u)[0] / 3.0 - 1));
+            }
+        std::printf("%d rows: %d texels filled, worst %.2g off the ball's radiance\n", height, filled, worst);
+        EXPECT_GT(filled, height * height);  // more than half of the map: the ball shows ~3/4 of the sphere
+        EXPECT_LT(worst, 1e-4) << height << " rows";
+    }
+}

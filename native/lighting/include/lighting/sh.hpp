@@ -59,6 +59,13 @@ struct DominantLight {
 // Light = the texels within `cone_deg` of the brightest texel that are brighter than
 // `threshold` x its luminance.
 DominantLight find_dominant_light(const cv::Mat& env, double cone_deg = 4.0, double threshold = 0.05);
+// The same on a measured map and its confidence (CV_32F, the map's size; a probe's or an
+// unwrap's): texels below `min_confidence` take no part, neither as the peak nor in the light.
+// A probe's rim texel seen once, grazing, in a short exposure (confidence ~0.02) can read a
+// near-black code as a radiance brighter than a sun JPEG has smeared over a few pixels.
+DominantLight find_dominant_light(const cv::Mat& env, const cv::Mat& confidence, double min_confidence, double cone_deg = 4.0,
+                                  double threshold = 0.05);
+constexpr double kDominantLightMinConfidence = 0.05;  // a texel's sure enough to be a light's (the sun's rim texels ~0.1)
 
 double luminance(const cv::Vec3d& rgb);  // Rec. 709 weights
 
