@@ -161,6 +161,7 @@ void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& ri
     require(o.env_height >= 2 && o.env_height <= 4096, "env_height: must be 2..4096");
     require(o.exposure_s > 0 && o.gain > 0, "exposure_s and gain: must be > 0");
     require(o.min_cos_incidence >= 0 && o.min_cos_incidence < 1, "min_cos_incidence: must be in [0, 1)");
+    require(o.ray_spacing_px >= 0.125 && o.ray_spacing_px <= 1, "ray_spacing_px: must be in [0.125, 1]");
     rig.validate("rig");
     require(cv::norm(T.camera_center_m() - rig.sphere_center_m) > rig.sphere_radius_m * 1.001, "pose: the camera is inside the sphere");
 }
@@ -222,6 +223,9 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
             // side, judged at the texel's centre (the ball's sampling varies slowly across a texel).
             const Vec3 dv = envmap_direction(0, v, W, H);
             const double cos_pol = dv[2], sin_pol = std::hypot(dv[0], dv[1]);
+            // The texel's extent in the polar angle, and in azimuth at its widest edge.
+            const double polar_rad = kPi / H;
+            const double azimuth_rad = 2 * kPi / W * std::max(std::sin(kPi * v / H), std::sin(kPi * (v + 1) / H));
             // A ray of texel u toward the sphere normal ns (incidence cos ci): kept with its
             // grazing and edge weight, or dropped (counted in rays[u] either way).
             auto add_ray = [&](int u, const Vec3& ns, double ci) {
@@ -253,17 +257,22 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const double t = cv::norm(S + n * r - C);
                 const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
                 density[u] = static_cast<float>(std::min(1.0, texel_omega / pixel_omega));
-                // Sub-rays a side: as many as the texel spans pixels, judged at its centre.
-                const int sub = std::clamp(static_cast<int>(std::ceil(std::sqrt(texel_omega / pixel_omega) - 1e-6)), 1, kMaxSubRays);
-                if (sub == 1) {
+                // Sub-rays along each side: as many as the texel spans pixels there, judged at its
+                // centre (a texel near a pole is far longer in the polar angle than in azimuth).
+                const double pixel_rad = std::sqrt(pixel_omega) * o.ray_spacing_px;
+                const auto rays_along = [&](double extent_rad) {
+                    return std::clamp(static_cast<int>(std::ceil(extent_rad / pixel_rad - 1e-6)), 1, kMaxSubRays);
+                };
+                const int sub_v = rays_along(polar_rad), sub_u = rays_along(azimuth_rad);
+                if (sub_u * sub_v == 1) {
                     rays[u] = 1;
                     add_ray(u, n, cos_i);
                     continue;
                 }
-                rays[u] = static_cast<float>(sub * sub);
-                for (int b = 0; b < sub; ++b)
-                    for (int a = 0; a < sub; ++a) {
-                        const Vec3 ds = envmap_direction(u + (a + 0.5) / sub - 0.5, v + (b + 0.5) / sub - 0.5, W, H);
+                rays[u] = static_cast<float>(sub_u * sub_v);
+                for (int b = 0; b < sub_v; ++b)
+                    for (int a = 0; a < sub_u; ++a) {
+                        const Vec3 ds = envmap_direction(u + (a + 0.5) / sub_u - 0.5, v + (b + 0.5) / sub_v - 0.5, W, H);
                         Vec3 ns;
                         double ci = 0;
                         if (ds.dot(axis) >= cos_gamma_min && solver.solve(ds, ns, ci)) add_ray(u, ns, ci);

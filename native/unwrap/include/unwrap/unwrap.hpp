@@ -29,6 +29,14 @@ struct UnwrapOptions {
     double exposure_s = 1, gain = 1;
     double min_cos_incidence = 0.1;  // ~84 deg: more grazing texels get no confidence
     int threads = 0;
+    // Area weighting: a texel whose solid angle spans more than this many of the ball's pixels
+    // on a side averages n x n rays over its area, n = ceil(sqrt(texel / pixel) / spacing) (at
+    // most 8), so that every pixel counts by the solid angle it reflects: a small source (a
+    // sun one pixel wide) keeps its energy on a map coarser than the ball. 1: one ray a pixel
+    // (a map at env_height_for_sphere's size or finer costs nothing more: one ray a texel);
+    // 0.5 halves the sampling error of one pixel's energy (AreaWeightingKeepsAOnePixelSourcesEnergy)
+    // at up to 4x the rays.
+    double ray_spacing_px = 1;
     bool want_codes = false;  // also give the codes each texel's sample mixed (for HDR merging)
 };
 
