@@ -727,5 +727,21 @@ TEST(RecordedBracket, DiagPng) {
                     1000 * cv::norm(r.pose.camera_center_m() - b.pose.camera_center_m()), r.sphere_center_px.x, r.sphere_center_px.y,
                     r.sphere_radius_px);
     }
-    std::printf("probe: %.3f, flushed %d\n", sun_energy(env, b.truth.direction) / b.truth_energy, flushed);
+    std::printf("probe: %.3f, flushed %d, off %.2f deg\n", sun_energy(env, b.truth.direction) / b.truth_energy, flushed,
+                rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction)));
+    const cv::Point2d c = b.studio.camera().project(b.pose.to_camera(b.studio.options().rig.sphere_center_m));
+    std::printf("true sphere centre (%.2f, %.2f)\n", c.x, c.y);
+    for (const int order : {0, 1}) {
+        ProbeOptions po = probe_options(b.studio.options());
+        po.refine_sphere = false;
+        Probe probe(b.studio.camera(), b.studio.options().rig, po);
+        for (int i = 0; i < 5; ++i) {
+            const int k = order ? 4 - i : i;
+            probe.process(b.frames[k], i / 30.0, b.exposures[k]);
+        }
+        probe.flush();
+        std::printf("no refinement, %s: %.3f off %.2f\n", order ? "shortest first" : "longest first",
+                    sun_energy(probe.environment(), b.truth.direction) / b.truth_energy,
+                    rad2deg(angle_between(find_dominant_light(probe.environment()).direction, b.truth.direction)));
+    }
 }
