@@ -198,11 +198,12 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
     // 0.816 (0.25 deg), q85 0.641 (1.24 deg), q70 0.318 (3.25 deg). Asserted: the energy falls
     // with the quality (q95 > q85 > q70, each step at least 0.1) and stays above 0.2; the sun's
-    // direction within 1.5 deg at q95 and q85 (q70's printed). PNG, printed only: 0.004, the
-    // sun missed. Not diagnosed; the same PNG bracket at the true pose, 2x2 supersampled, keeps
-    // 0.86 (JpegSmearsTheSunsPixel). Its one-pixel sun (code 64 in the shortest frame, every
-    // neighbour below 50) is likely missed by the unwrap's point samples, which JPEG's smear
-    // spreads over enough pixels to be hit.
+    // direction within 1.5 deg at q95 and q85 (q70's printed). Re-measured with the area-weighted
+    // unwrap: the same figures (the 128-row map is at env_height_for_sphere's size for this
+    // 56 px ball, one ray a texel, as before). PNG, printed only: 0.004, 4.46 deg off; diagnosed
+    // in PngBracketKeepsTheSunAtTheTagsSphere: not the unwrap nor the merge but the sphere the
+    // short members carry (the middle exposure's refinement, 2.4 px off); at the tag's sphere
+    // the PNG bracket keeps it (1.31, 0.97 deg).
     double previous = 2;
     for (const int q : {95, 85, 70, 0}) {
         StaticBracket b("per_quality", q);
@@ -690,58 +691,49 @@ TEST(RecordedBracket, LiveProbeFlushesAtTheSourcesEnd) {
     EXPECT_EQ(lines, static_cast<int>(order.size()));
 }
 
-TEST(RecordedBracket, DiagPng) {
-    StaticBracket b("diag_png", 0);
-    WorldAccumulator acc(128);
-    for (size_t k = 0; k < b.frames.size(); ++k) {
+TEST(RecordedBracket, PngBracketKeepsTheSunAtTheTagsSphere) {
+    // Why the PNG row of SunEnergyPerJpegQuality loses the sun (0.004, 4.5 deg off): not the
+    // unwrap (a 128-row map is at env_height_for_sphere's size for this 56 px ball: one ray a
+    // texel samples every pixel, and each short member alone, unwrapped at the true pose, holds
+    // the sun: measured 1.378 and 1.193 of the truth for the two shortest), nor the merge
+    // weights, but the sphere the short members carry: the best-exposed tracked member's
+    // (metered_, here the middle exposure), whose rim refinement lands 2.4 px below the truth
+    // (measured (730.24, 318.56) against the true (729.95, 316.16); the two longer members 0.1 px
+    // off), which turns the sun's pixel by ~4.5 deg. With the tag's sphere (refine_sphere off)
+    // the same bracket keeps it: measured 1.311 longest first, 1.317 shortest first, 0.91-0.97
+    // deg off. That is above the truth because the studio renders this test at one ray a pixel
+    // (supersampling 1), so a sun of a fraction of a pixel is hit whole or missed: the frames
+    // themselves hold 1.2-1.4x its energy (above; at 2x2 supersampling, 0.86: JpegSmearsTheSunsPixel).
+    // Asserted: each of the two shortest members alone within 0.85-1.5 of the truth at the
+    // true pose (the frames hold the sun), the bracket at the tag's sphere within the same band
+    // and within 1.5 deg, and the metered sphere's error printed.
+    StaticBracket b("png_sphere", 0);
+    const Rig& rig = b.studio.options().rig;
+    for (size_t k = 3; k < b.frames.size(); ++k) {
         UnwrapOptions u;
         u.env_height = 128;
         u.response = b.studio.options().response;
         u.exposure_s = b.exposures[k];
-        u.want_codes = true;
-        const UnwrapResult un = unwrap(b.frames[k], b.studio.camera(), b.studio.options().rig, b.pose, u);
-        double best = 0;
-        cv::Point at;
-        for (int v = 0; v < 128; ++v)
-            for (int x = 0; x < 256; ++x)
-                if (angle_between(envmap_direction(x, v, 256, 128), b.truth.direction) < deg2rad(3)) {
-                    const double l = un.env.at<cv::Vec3f>(v, x)[1];
-                    if (l > best) best = l, at = {x, v};
-                }
-        MapChange ch;
-        const AccumulateOutcome out = acc.submit(un, &ch);
-        std::printf("frame %zu t %.3g: own sun energy %.3f, peak %.3g at (%d,%d) conf %.3f codes g %d..%d; outcome %d change %.3f %.3f\n", k,
-                    b.exposures[k], sun_energy(un.env, b.truth.direction) / b.truth_energy, best, at.x, at.y, un.confidence.at<float>(at),
-                    un.code_min.at<cv::Vec3b>(at)[1], un.code_max.at<cv::Vec3b>(at)[1], static_cast<int>(out), ch.median_change, ch.energy_change);
+        const double own = sun_energy(unwrap(b.frames[k], b.studio.camera(), rig, b.pose, u).env, b.truth.direction) / b.truth_energy;
+        std::printf("member %zu (%.3g s) alone at the true pose: sun energy / truth %.3f\n", k, b.exposures[k], own);
+        EXPECT_GT(own, 0.85) << "member " << k;
+        EXPECT_LT(own, 1.5) << "member " << k;
     }
-    std::printf("accumulated at the true pose: %.3f\n", sun_energy(acc.environment(), b.truth.direction) / b.truth_energy);
     std::vector<ProbeResult> results;
-    int flushed = 0;
-    const cv::Mat env = b.run({0, 1, 2, 3, 4}, BracketMode::Auto, &results, &flushed);
-    for (const ProbeResult& r : results) {
-        cv::Mat rvec;
-        cv::Rodrigues(cv::Mat(r.pose.R * b.pose.R.t()), rvec);
-        std::printf("  frame %lld: %s%s%s, merged %d, change median %.3f energy %.3f; pose %.3f deg %.2f mm, sphere (%.2f, %.2f) r %.2f\n",
-                    static_cast<long long>(r.index), probe_state_name(r.state), r.pose_held ? " (held)" : "", r.deferred ? " (deferred)" : "",
-                    r.deferred_merged, r.change.median_change, r.change.energy_change, rad2deg(cv::norm(rvec)),
-                    1000 * cv::norm(r.pose.camera_center_m() - b.pose.camera_center_m()), r.sphere_center_px.x, r.sphere_center_px.y,
-                    r.sphere_radius_px);
-    }
-    std::printf("probe: %.3f, flushed %d, off %.2f deg\n", sun_energy(env, b.truth.direction) / b.truth_energy, flushed,
-                rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction)));
-    const cv::Point2d c = b.studio.camera().project(b.pose.to_camera(b.studio.options().rig.sphere_center_m));
-    std::printf("true sphere centre (%.2f, %.2f)\n", c.x, c.y);
-    for (const int order : {0, 1}) {
-        ProbeOptions po = probe_options(b.studio.options());
-        po.refine_sphere = false;
-        Probe probe(b.studio.camera(), b.studio.options().rig, po);
-        for (int i = 0; i < 5; ++i) {
-            const int k = order ? 4 - i : i;
-            probe.process(b.frames[k], i / 30.0, b.exposures[k]);
-        }
-        probe.flush();
-        std::printf("no refinement, %s: %.3f off %.2f\n", order ? "shortest first" : "longest first",
-                    sun_energy(probe.environment(), b.truth.direction) / b.truth_energy,
-                    rad2deg(angle_between(find_dominant_light(probe.environment()).direction, b.truth.direction)));
-    }
+    b.run({0, 1, 2, 3, 4}, BracketMode::Auto, &results);
+    const cv::Point2d truth = b.studio.camera().project(b.pose.to_camera(rig.sphere_center_m));
+    for (const ProbeResult& r : results)
+        std::printf("  frame %lld%s: sphere %.2f px from the truth\n", static_cast<long long>(r.index), r.pose_held ? " (held)" : "",
+                    cv::norm(r.sphere_center_px - truth));
+    ProbeOptions po = probe_options(b.studio.options());
+    po.refine_sphere = false;
+    Probe probe(b.studio.camera(), rig, po);
+    for (int k = 0; k < 5; ++k) probe.process(b.frames[k], k / 30.0, b.exposures[k]);
+    probe.flush();
+    const double ratio = sun_energy(probe.environment(), b.truth.direction) / b.truth_energy;
+    const double off = rad2deg(angle_between(find_dominant_light(probe.environment()).direction, b.truth.direction));
+    std::printf("PNG bracket at the tag's sphere: sun energy / truth %.3f, %.2f deg off\n", ratio, off);
+    EXPECT_GT(ratio, 0.85);
+    EXPECT_LT(ratio, 1.5);
+    EXPECT_LT(off, 1.5);
 }

@@ -228,13 +228,11 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
             const double azimuth_rad = 2 * kPi / W * std::max(std::sin(kPi * v / H), std::sin(kPi * (v + 1) / H));
             // A ray of texel u toward the sphere normal ns (incidence cos ci): kept with its
             // grazing and edge weight, or dropped (counted in rays[u] either way).
-            auto add_ray = [&](int u, const Vec3& ns, double ci) {
+            // P: the sphere point, toward = P - C, t = |toward|.
+            auto add_ray = [&](int u, double ci, const Vec3& P, const Vec3& toward, double t) {
                 if (ci <= o.min_cos_incidence) return;
-                const Vec3 P = S + ns * r;
                 const Vec3 Pc = T.to_camera(P);
                 if (Pc[2] <= 0) return;
-                const Vec3 toward = P - C;
-                const double t = cv::norm(toward);
                 const double grazing = std::clamp((ci - o.min_cos_incidence) / (cos_full - o.min_cos_incidence), 0.0, 1.0);
                 double edge = 1;
                 if (toward.dot(S - C) < cos_inner * t * dist) {
@@ -254,7 +252,8 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 Vec3 n;
                 double cos_i = 0;
                 if (!solver.solve(d, n, cos_i)) continue;
-                const double t = cv::norm(S + n * r - C);
+                const Vec3 P = S + n * r, toward = P - C;
+                const double t = cv::norm(toward);
                 const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
                 density[u] = static_cast<float>(std::min(1.0, texel_omega / pixel_omega));
                 // Sub-rays along each side: as many as the texel spans pixels there, judged at its
@@ -266,7 +265,7 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const int sub_v = rays_along(polar_rad), sub_u = rays_along(azimuth_rad);
                 if (sub_u * sub_v == 1) {
                     rays[u] = 1;
-                    add_ray(u, n, cos_i);
+                    add_ray(u, cos_i, P, toward, t);
                     continue;
                 }
                 rays[u] = static_cast<float>(sub_u * sub_v);
@@ -275,7 +274,9 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                         const Vec3 ds = envmap_direction(u + (a + 0.5) / sub_u - 0.5, v + (b + 0.5) / sub_v - 0.5, W, H);
                         Vec3 ns;
                         double ci = 0;
-                        if (ds.dot(axis) >= cos_gamma_min && solver.solve(ds, ns, ci)) add_ray(u, ns, ci);
+                        if (ds.dot(axis) < cos_gamma_min || !solver.solve(ds, ns, ci)) continue;
+                        const Vec3 Ps = S + ns * r, toward_s = Ps - C;
+                        add_ray(u, ci, Ps, toward_s, cv::norm(toward_s));
                     }
             }
             const int count = static_cast<int>(pts.size());
