@@ -82,6 +82,23 @@ public static class EnvironmentMaps
         return (Vec3.From(d), Rgb.From(e), solid);
     }
 
+    /// <summary>
+    /// The same on a measured map and its <paramref name="confidence"/> (float, one channel): texels below
+    /// <paramref name="minConfidence"/> take no part (<c>pt_dominant_light_confident</c>). No texel sure enough:
+    /// a zero direction.
+    /// </summary>
+    public static unsafe (Vec3 Direction, Rgb Irradiance, double SolidAngleSr) DominantLight(NativeImage env, NativeImage confidence, double minConfidence,
+                                                                                          double coneDeg, double threshold = 0.05)
+    {
+        ArgumentNullException.ThrowIfNull(env);
+        ArgumentNullException.ThrowIfNull(confidence);
+        double* d = stackalloc double[3];
+        double* e = stackalloc double[3];
+        double solid;
+        Status.Check(NativeMethods.pt_dominant_light_confident(env.Handle, confidence.Handle, minConfidence, coneDeg, threshold, d, e, &solid));
+        return (Vec3.From(d), Rgb.From(e), solid);
+    }
+
     /// <summary>Reads a poses.json (native reader; errors name the file and the field).</summary>
     /// <exception cref="ProbeToolFormatException">A field is missing or wrong.</exception>
     public static unsafe IReadOnlyList<PoseEntry> LoadPoses(string path)

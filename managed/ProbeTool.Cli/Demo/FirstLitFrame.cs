@@ -122,7 +122,13 @@ internal static class FirstLitFrame
             // Everything within 10 deg of the brightest texel (the ball's footprint blurs the sun
             // over a few texels: a fixed cone compares like with like).
             Light Peak(NativeImage map) => Light.Brightest(map.ReadFloats(), map.Width, map.Height, 0.27, 0, 10);
-            Light merged = Peak(lightingEnv), expected = Peak(truth), single = Peak(env);
+            // The merged map's unsure texels take no part (native kDominantLightMinConfidence): a
+            // rim texel one short exposure saw grazing (confidence ~0.02) reads its near-black
+            // code brighter than a sun JPEG smeared (at 320x180, 155 deg from the sun).
+            const double MinConfidence = 0.05;
+            var (mergedDirection, mergedRgb, _) = EnvironmentMaps.DominantLight(lightingEnv, lightingConfidence, MinConfidence,
+                                                                               Math.Max(10, 180.0 / lightingEnv.Height), 0);
+            Light merged = new(mergedDirection, mergedRgb, 0.27), expected = Peak(truth), single = Peak(env);
             bracket = new BracketResult(hdrPath, s.BracketFrames, 4.0 * (s.BracketFrames - 1), mergeMs,
                                         Lighting.ExtractLights(lightingEnv).Lights.Count, AngleDeg(merged.Direction, expected.Direction),
                                         Luma(merged.Rgb) / Luma(expected.Rgb), Luma(single.Rgb) / Luma(expected.Rgb),

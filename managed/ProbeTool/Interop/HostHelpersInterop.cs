@@ -17,6 +17,11 @@ internal static unsafe partial class NativeMethods
                                                      double* irradiance_out, double* solid_angle_sr_out);
 
     [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_dominant_light_confident(ImageHandle env, ImageHandle confidence, double min_confidence, double cone_deg,
+                                                               double threshold, double* direction_out, double* irradiance_out,
+                                                               double* solid_angle_sr_out);
+
+    [LibraryImport(LibraryName)]
     public static partial PtStatus pt_sh_evaluate(double* coeffs, int order, int quantity, double* directions, nuint n,
                                                   double* rgb_out, nuint capacity);
 

@@ -19,6 +19,23 @@ PT_API pt_status pt_dominant_light(const pt_image* env, double cone_deg, double 
     });
 }
 
+PT_API pt_status pt_dominant_light_confident(const pt_image* env, const pt_image* confidence, double min_confidence, double cone_deg,
+                                             double threshold, double direction_out[3], double irradiance_out[3],
+                                             double* solid_angle_sr_out) {
+    return guarded([&] {
+        const cv::Mat& e = env_of(env);
+        need(confidence, "confidence");
+        pt::require(cone_deg > 0 && cone_deg <= 180, "cone_deg: must be in (0, 180]");
+        pt::require(threshold >= 0 && threshold <= 1, "threshold: must be in [0, 1]");
+        const pt::DominantLight l = pt::find_dominant_light(e, confidence->mat, min_confidence, cone_deg, threshold);
+        for (int i = 0; i < 3; ++i) {
+            if (direction_out) direction_out[i] = l.direction[i];
+            if (irradiance_out) irradiance_out[i] = l.irradiance[i];
+        }
+        if (solid_angle_sr_out) *solid_angle_sr_out = l.solid_angle_sr;
+    });
+}
+
 PT_API pt_status pt_sh_evaluate(const double* coeffs, int32_t order, pt_sh_quantity quantity, const double* directions, size_t n,
                                 double* rgb_out, size_t capacity) {
     return guarded([&] {

@@ -1412,6 +1412,12 @@ PT_API pt_status pt_snapshot_lights_near_field(const pt_snapshot* snapshot, pt_l
  * irradiance it gives a surface facing it, its solid angle. Any output may be NULL. */
 PT_API pt_status pt_dominant_light(const pt_image* env, double cone_deg, double threshold, double direction_out[3],
                                    double irradiance_out[3], double* solid_angle_sr_out);
+/* The same on a measured map and its confidence (float, one channel, the map's size): texels
+ * below min_confidence in [0, 1] take no part (a rim texel one short exposure saw grazing can
+ * read a near-black code brighter than a smeared sun). No texel sure enough: direction (0,0,0). */
+PT_API pt_status pt_dominant_light_confident(const pt_image* env, const pt_image* confidence, double min_confidence, double cone_deg,
+                                             double threshold, double direction_out[3], double irradiance_out[3],
+                                             double* solid_angle_sr_out);
 typedef enum pt_sh_quantity {
     PT_SH_RADIANCE = 0,  /* sum L_lm Y_lm(d) */
     PT_SH_IRRADIANCE = 1 /* E(d) = sum A_l L_lm Y_lm(d), clamped at 0 */
