@@ -56,5 +56,33 @@ public class LightingTests
             Assert.That(Lum(x.Lights[i - 1].Rgb), Is.GreaterThanOrEqualTo(Lum(x.Lights[i].Rgb)));
     }
 
+    [Test]
+    public void DominantLightSkipsUnsureTexels()
+    {
+        // The planted sun (confidence 0.11) and, 120 deg away, one texel 10x brighter that the
+        // probe saw only at confidence 0.017 (a grazing rim texel of a short exposure): without
+        // the confidence the bright texel is the light, with it (floor 0.05) the sun, within a
+        // texel (2.8 deg). A confidence map of the wrong size is a typed error naming it.
+        var sun = new Vec3(0.6, 0, 0.8);
+        using var env = Planted(sun);
+        var px = env.ReadFloats();
+        var conf = new float[128 * 64];
+        Array.Fill(conf, 0.11f);
+        const int rimU = 64, rimV = 40;  // toward -x, below the horizon
+        for (int c = 0; c < 3; ++c) px[(rimV * 128 + rimU) * 3 + c] = 1e4f;
+        conf[rimV * 128 + rimU] = 0.017f;
+        env.WriteFloats(px);
+        using var confidence = NativeImage.Create(128, 64, 1, PixelType.F32);
+        confidence.WriteFloats(conf);
+        static double Deg(Vec3 a, Vec3 b) => Math.Acos(Math.Clamp(a.Dot(b), -1, 1)) * 180 / Math.PI;
+        var blind = EnvironmentMaps.DominantLight(env, 4);
+        var sure = EnvironmentMaps.DominantLight(env, confidence, 0.05, 4);
+        Assert.That(Deg(blind.Direction, sun), Is.GreaterThan(90));
+        Assert.That(Deg(sure.Direction, sun), Is.LessThan(2.8));
+        using var small = NativeImage.Create(64, 32, 1, PixelType.F32);
+        var ex = Assert.Throws<ProbeToolArgumentException>(() => EnvironmentMaps.DominantLight(env, small, 0.05, 4));
+        Assert.That(ex!.Message, Does.Contain("confidence"));
+    }
+
     private static double Lum(Rgb c) => 0.2126 * c.R + 0.7152 * c.G + 0.0722 * c.B;
 }
