@@ -112,8 +112,10 @@ public class FirstLitFrameTests
 /// --env-height 64`): the brightest texel of env_hdr.exr (11.1, grey, at texel (3,35)) is a rim
 /// texel of confidence 0.017 (the sun's 0.11), one short exposure's near-floor code read as
 /// radiance (code ~7 at 0.0002 s); the sun, which JPEG smears on this 25 px ball (the shortest
-/// frame's brightest code 13 is not the sun's), peaks at 4.9 there. The peak search
-/// (find_dominant_light) does not weigh texels by their confidence: not fixed here.
+/// frame's brightest code 13 is not the sun's), peaks at 4.9 there. Fixed since: the demo scores
+/// the bracket's sun over the merged map's texels of confidence >= 0.05
+/// (pt_dominant_light_confident); the same command then measures the sun 3.32 deg off, x0.851
+/// (one frame x0.396), median 0.051, p95 4.31 over 6465 texels. This test still runs at 640x360.
 /// </summary>
 [TestFixture]
 public class FirstLitFrameRealisticTests
