@@ -197,7 +197,8 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
     // 0.816 (0.25 deg), q85 0.641 (1.24 deg), q70 0.318 (3.25 deg). Asserted: the energy falls
-    // with the quality (q95 > q85 > q70, each step at least 0.1) and stays above 0.2; the sun's
+    // with the quality (q95 > q85 > q70, each step at least 0.1) and stays within 0.1 of each
+    // measured figure from below; the sun's
     // direction within 1.5 deg at q95 and q85 (q70's printed). Re-measured with the area-weighted
     // unwrap: the same figures (the 128-row map is at env_height_for_sphere's size for this
     // 56 px ball, one ray a texel, as before). PNG, printed only: 0.004, 4.46 deg off; diagnosed
@@ -219,7 +220,8 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
         EXPECT_EQ(merged, 5) << "q" << q;
         if (q == 0) continue;
         EXPECT_LT(ratio, previous - 0.1) << "q" << q;
-        EXPECT_GT(ratio, 0.2) << "q" << q;
+        // Each quality's floor 0.1 below its measured figure (0.816, 0.641, 0.318).
+        EXPECT_GT(ratio, q == 95 ? 0.716 : q == 85 ? 0.541 : 0.218) << "q" << q;
         if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
         previous = ratio;
     }
