@@ -219,8 +219,6 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
             const double texel_omega = envmap_texel_solid_angle(v, W, H);
             pts.clear(), weight.clear(), inv_rho.clear(), at.clear();
             solver.reset();  // warm starts within a row only: the same result on any thread split
-            // Sub-ray rows and columns of this map row: as many as the texel spans pixels on a
-            // side, judged at the texel's centre (the ball's sampling varies slowly across a texel).
             const Vec3 dv = envmap_direction(0, v, W, H);
             const double cos_pol = dv[2], sin_pol = std::hypot(dv[0], dv[1]);
             // The texel's extent in the polar angle, and in azimuth at its widest edge.
