@@ -161,7 +161,7 @@ void check_inputs(const cv::Mat& frame, const CameraModel& camera, const Rig& ri
     require(o.env_height >= 2 && o.env_height <= 4096, "env_height: must be 2..4096");
     require(o.exposure_s > 0 && o.gain > 0, "exposure_s and gain: must be > 0");
     require(o.min_cos_incidence >= 0 && o.min_cos_incidence < 1, "min_cos_incidence: must be in [0, 1)");
-    require(o.ray_spacing_px >= 0.125 && o.ray_spacing_px <= 1, "ray_spacing_px: must be in [0.125, 1]");
+    require(o.ray_spacing_px == 0 || (o.ray_spacing_px >= 0.125 && o.ray_spacing_px <= 1), "ray_spacing_px: must be 0 or in [0.125, 1]");
     rig.validate("rig");
     require(cv::norm(T.camera_center_m() - rig.sphere_center_m) > rig.sphere_radius_m * 1.001, "pose: the camera is inside the sphere");
 }
@@ -260,7 +260,7 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const auto rays_along = [&](double extent_rad) {
                     return std::clamp(static_cast<int>(std::ceil(extent_rad / pixel_rad - 1e-6)), 1, kMaxSubRays);
                 };
-                const int sub_v = rays_along(polar_rad), sub_u = rays_along(azimuth_rad);
+                const int sub_v = o.ray_spacing_px > 0 ? rays_along(polar_rad) : 1, sub_u = o.ray_spacing_px > 0 ? rays_along(azimuth_rad) : 1;
                 if (sub_u * sub_v == 1) {
                     rays[u] = 1;
                     add_ray(u, cos_i, P, toward, t);

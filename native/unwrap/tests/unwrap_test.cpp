@@ -351,7 +351,7 @@ TEST(Unwrap, AreaWeightingKeepsAOnePixelSourcesEnergy) {
     // coarser than the ball's pixels (16..64 rows for this ball of 56 px, whose size rule asks
     // 128) average each texel's sub-rays; finer ones sample the bilinear tent at less than a
     // pixel's spacing. The bilinear tent integrates to one pixel, so the sum is exact up to the
-    // sampling of that tent. Measured, rays 1 px apart (the default): worst source 0.177 off at
+    // sampling of that tent. Measured, rays 1 px apart: worst source 0.177 off at
     // 16 rows (texels of 11 deg: whether a texel is solved at all is decided at its centre),
     // 0.096-0.116 at 32-128, 0.017 at 256; the mean over the 24 sources 0.985-1.006. At 0.5 px
     // 0.020-0.067 at 32-128. Tolerances: a source within 20 % at 16 rows, 13 % at 32-256 (1 px)
@@ -417,6 +417,7 @@ TEST(Unwrap, AreaWeightedUniformBallGivesAUniformMap) {
     for (const int height : {16, 32, 128, 256}) {
         UnwrapOptions o;
         o.env_height = height;
+        o.ray_spacing_px = 1;
         const UnwrapResult res = unwrap_radiance(radiance, camera, rig, T, o);
         int filled = 0;
         double worst = 0;

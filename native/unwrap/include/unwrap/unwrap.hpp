@@ -33,10 +33,12 @@ struct UnwrapOptions {
     // on a side averages n x n rays over its area, n = ceil(sqrt(texel / pixel) / spacing) (at
     // most 8), so that every pixel counts by the solid angle it reflects: a small source (a
     // sun one pixel wide) keeps its energy on a map coarser than the ball. 1: one ray a pixel
-    // (a map at env_height_for_sphere's size or finer costs nothing more: one ray a texel);
-    // 0.5 halves the sampling error of one pixel's energy (AreaWeightingKeepsAOnePixelSourcesEnergy)
-    // at up to 4x the rays.
-    double ray_spacing_px = 1;
+    // (a map at env_height_for_sphere's size or finer: one ray a texel); 0.5 halves the sampling
+    // error of one pixel's energy (AreaWeightingKeepsAOnePixelSourcesEnergy) at up to 4x the rays.
+    // 0 (the default for now): one ray a texel everywhere, as before. Not yet the default:
+    // with 1, BallFormats.DngIsMergedAtSixteenBits (a 64-row map of a ball that asks 256) measured
+    // median errors 0.589 / 0.578 against 0.071 / 0.078 at one ray a texel, not yet diagnosed.
+    double ray_spacing_px = 0;
     bool want_codes = false;  // also give the codes each texel's sample mixed (for HDR merging)
 };
 
