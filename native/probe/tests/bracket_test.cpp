@@ -197,12 +197,14 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
     // 0.816 (0.25 deg), q85 0.641 (1.24 deg), q70 0.318 (3.25 deg). Asserted: the energy falls
-    // with the quality (q95 > q85 > q70, each step at least 0.1) and stays above 0.2; the sun's
-    // direction within 1.5 deg at q95 and q85 (q70's printed). PNG, printed only: 0.004, the
-    // sun missed. Not diagnosed; the same PNG bracket at the true pose, 2x2 supersampled, keeps
-    // 0.86 (JpegSmearsTheSunsPixel). Its one-pixel sun (code 64 in the shortest frame, every
-    // neighbour below 50) is likely missed by the unwrap's point samples, which JPEG's smear
-    // spreads over enough pixels to be hit.
+    // with the quality (q95 > q85 > q70, each step at least 0.1) and stays within 0.1 of each
+    // measured figure from below; the sun's
+    // direction within 1.5 deg at q95 and q85 (q70's printed). Re-measured with the area-weighted
+    // unwrap: the same figures (the 128-row map is at env_height_for_sphere's size for this
+    // 56 px ball, one ray a texel, as before). PNG, printed only: 0.004, 4.46 deg off; diagnosed
+    // in PngBracketKeepsTheSunAtTheTagsSphere: not the unwrap nor the merge but the sphere the
+    // short members carry (the middle exposure's refinement, 2.4 px off); at the tag's sphere
+    // the PNG bracket keeps it (1.31, 0.97 deg).
     double previous = 2;
     for (const int q : {95, 85, 70, 0}) {
         StaticBracket b("per_quality", q);
@@ -218,7 +220,8 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
         EXPECT_EQ(merged, 5) << "q" << q;
         if (q == 0) continue;
         EXPECT_LT(ratio, previous - 0.1) << "q" << q;
-        EXPECT_GT(ratio, 0.2) << "q" << q;
+        // Each quality's floor 0.1 below its measured figure (0.816, 0.641, 0.318).
+        EXPECT_GT(ratio, q == 95 ? 0.716 : q == 85 ? 0.541 : 0.218) << "q" << q;
         if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
         previous = ratio;
     }
@@ -688,4 +691,51 @@ TEST(RecordedBracket, LiveProbeFlushesAtTheSourcesEnd) {
     int lines = 0;
     for (std::string line; std::getline(in, line);) lines += !line.empty();
     EXPECT_EQ(lines, static_cast<int>(order.size()));
+}
+
+TEST(RecordedBracket, PngBracketKeepsTheSunAtTheTagsSphere) {
+    // Why the PNG row of SunEnergyPerJpegQuality loses the sun (0.004, 4.5 deg off): not the
+    // unwrap (a 128-row map is at env_height_for_sphere's size for this 56 px ball: one ray a
+    // texel samples every pixel, and each short member alone, unwrapped at the true pose, holds
+    // the sun: measured 1.378 and 1.193 of the truth for the two shortest), nor the merge
+    // weights, but the sphere the short members carry: the best-exposed tracked member's
+    // (metered_, here the middle exposure), whose rim refinement lands 2.4 px below the truth
+    // (measured (730.24, 318.56) against the true (729.95, 316.16); the two longer members 0.1 px
+    // off), which turns the sun's pixel by ~4.5 deg. With the tag's sphere (refine_sphere off)
+    // the same bracket keeps it: measured 1.311 longest first, 1.317 shortest first, 0.91-0.97
+    // deg off. That is above the truth because the studio renders this test at one ray a pixel
+    // (supersampling 1), so a sun of a fraction of a pixel is hit whole or missed: the frames
+    // themselves hold 1.2-1.4x its energy (above; at 2x2 supersampling, 0.86: JpegSmearsTheSunsPixel).
+    // Asserted: each of the two shortest members alone within 0.85-1.5 of the truth at the
+    // true pose (the frames hold the sun), the bracket at the tag's sphere within the same band
+    // and within 1.5 deg, and the metered sphere's error printed.
+    StaticBracket b("png_sphere", 0);
+    const Rig& rig = b.studio.options().rig;
+    for (size_t k = 3; k < b.frames.size(); ++k) {
+        UnwrapOptions u;
+        u.env_height = 128;
+        u.response = b.studio.options().response;
+        u.exposure_s = b.exposures[k];
+        const double own = sun_energy(unwrap(b.frames[k], b.studio.camera(), rig, b.pose, u).env, b.truth.direction) / b.truth_energy;
+        std::printf("member %zu (%.3g s) alone at the true pose: sun energy / truth %.3f\n", k, b.exposures[k], own);
+        EXPECT_GT(own, 0.85) << "member " << k;
+        EXPECT_LT(own, 1.5) << "member " << k;
+    }
+    std::vector<ProbeResult> results;
+    b.run({0, 1, 2, 3, 4}, BracketMode::Auto, &results);
+    const cv::Point2d truth = b.studio.camera().project(b.pose.to_camera(rig.sphere_center_m));
+    for (const ProbeResult& r : results)
+        std::printf("  frame %lld%s: sphere %.2f px from the truth\n", static_cast<long long>(r.index), r.pose_held ? " (held)" : "",
+                    cv::norm(r.sphere_center_px - truth));
+    ProbeOptions po = probe_options(b.studio.options());
+    po.refine_sphere = false;
+    Probe probe(b.studio.camera(), rig, po);
+    for (int k = 0; k < 5; ++k) probe.process(b.frames[k], k / 30.0, b.exposures[k]);
+    probe.flush();
+    const double ratio = sun_energy(probe.environment(), b.truth.direction) / b.truth_energy;
+    const double off = rad2deg(angle_between(find_dominant_light(probe.environment()).direction, b.truth.direction));
+    std::printf("PNG bracket at the tag's sphere: sun energy / truth %.3f, %.2f deg off\n", ratio, off);
+    EXPECT_GT(ratio, 0.85);
+    EXPECT_LT(ratio, 1.5);
+    EXPECT_LT(off, 1.5);
 }
