@@ -106,8 +106,9 @@ void record(const std::string& stage, const std::string& method, const std::stri
     json r = {{"stage", stage}, {"method", method}, {"config", config}, {"baseline", baseline}, {"default", chosen},
               {"time", time}, {"error", {{"name", error_name}, {"unit", error_unit}, {"value", error}}}};
     if (!extra.empty()) r["metrics"] = extra;
-    std::fprintf(stderr, "  %-12s %-34s %-18s cpu %9.3f ms  %s %.4g %s\n", stage.c_str(), method.c_str(), config.c_str(),
-                 time.value("cpu_median", 0.0), error_name.c_str(), error, error_unit.c_str());
+    const bool wall = time.value("clock", "") == "wall";
+    std::fprintf(stderr, "  %-12s %-34s %-18s %s %9.3f ms  %s %.4g %s\n", stage.c_str(), method.c_str(), config.c_str(), wall ? "wall" : "cpu ",
+                 time.value(wall ? "wall_median" : "cpu_median", 0.0), error_name.c_str(), error, error_unit.c_str());
     g_records.push_back(r);
 }
 
@@ -584,9 +585,8 @@ void bench_calibration() {
         const auto& k = r.camera.intrinsics();
         const auto& t = kCalTruth.intrinsics();
         auto timing = [&](const std::vector<double>& ms) {
-            return json{{"unit", "ms"}, {"runs", reps}, {"wall_median", median(ms)}, {"wall_p25", quantile(ms, 0.25)},
-                        {"wall_p75", quantile(ms, 0.75)}, {"cpu_median", median(ms)}, {"cpu_p25", quantile(ms, 0.25)},
-                        {"cpu_p75", quantile(ms, 0.75)}, {"note", "wall time of the solve as the stage measures it (cpu = wall)"}};
+            return json{{"unit", "ms"}, {"runs", reps}, {"clock", "wall"}, {"wall_median", median(ms)}, {"wall_p25", quantile(ms, 0.25)},
+                        {"wall_p75", quantile(ms, 0.75)}, {"note", "wall time of the solve as the stage measures it"}};
         };
         const std::string cfg = std::to_string(views) + " views, 0.3 px";
         record("calibration", "mrcal LENSMODEL_OPENCV5", cfg, timing(ours_ms), "focal length", "px", std::hypot(k[0] - t[0], k[1] - t[1]),

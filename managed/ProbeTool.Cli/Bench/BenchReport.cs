@@ -7,7 +7,11 @@ namespace ProbeTool.Cli.Bench;
 /// <summary>One method's figure of bench.json (docs/formats.md#benchjson): its speed and its error.</summary>
 internal sealed record BenchRecord(string Stage, string Method, string Config, bool Baseline, bool Default,
                                    double CpuMedianMs, double CpuP25Ms, double CpuP75Ms, double WallMedianMs, double WallP25Ms,
-                                   double WallP75Ms, int Runs, string ErrorName, string ErrorUnit, double Error);
+                                   double WallP75Ms, int Runs, string ErrorName, string ErrorUnit, double Error, bool WallClockOnly = false)
+{
+    /// <summary>The time a chart plots: thread CPU time, or wall time where only that was measured (time.clock "wall").</summary>
+    public double ChartMs => WallClockOnly ? WallMedianMs : CpuMedianMs;
+}
 
 /// <summary>One value of one failure cause through the live probe.</summary>
 internal sealed record StabilityPoint(string Cause, string Unit, double Value, double MapError, double MapBudget, double? PoseErrorMm,
@@ -57,11 +61,14 @@ internal sealed class BenchReport
             string at = $"records[{i}]";
             var t = f.Obj(r, "time", at);
             var e = f.Obj(r, "error", at);
+            // time.clock "wall": only wall time was measured (work on threads of its own: the renderer, the solver); no cpu_*.
+            bool wallOnly = t.TryGetProperty("clock", out _) && f.Str(t, "clock", at + ".time") == "wall";
+            double Cpu(string name) => wallOnly ? double.NaN : f.Num(t, name, at + ".time");
             records.Add(new BenchRecord(f.Str(r, "stage", at), f.Str(r, "method", at), f.Str(r, "config", at), f.Bool(r, "baseline", at),
-                f.Bool(r, "default", at), f.Num(t, "cpu_median", at + ".time"), f.Num(t, "cpu_p25", at + ".time"),
-                f.Num(t, "cpu_p75", at + ".time"), f.Num(t, "wall_median", at + ".time"), f.Num(t, "wall_p25", at + ".time"),
+                f.Bool(r, "default", at), Cpu("cpu_median"), Cpu("cpu_p25"),
+                Cpu("cpu_p75"), f.Num(t, "wall_median", at + ".time"), f.Num(t, "wall_p25", at + ".time"),
                 f.Num(t, "wall_p75", at + ".time"), (int)f.Num(t, "runs", at + ".time"), f.Str(e, "name", at + ".error"),
-                f.Str(e, "unit", at + ".error"), f.Num(e, "value", at + ".error")));
+                f.Str(e, "unit", at + ".error"), f.Num(e, "value", at + ".error"), wallOnly));
         }
         if (requireEveryStage)
             foreach (string stage in Stages)
@@ -159,7 +166,7 @@ internal static class BenchCharts
         foreach (var method in rows.Select(r => r.Method).Distinct())
         {
             var pts = rows.Where(r => r.Method == method).ToList();
-            double[] xs = pts.Select(p => Math.Log10(Math.Max(TimeFloorMs, p.CpuMedianMs))).ToArray();
+            double[] xs = pts.Select(p => Math.Log10(Math.Max(TimeFloorMs, p.ChartMs))).ToArray();
             double[] ys = pts.Select(p => Math.Log10(Math.Max(ErrorFloor, p.Error))).ToArray();
             bool baseline = pts[0].Baseline;
             var sc = plot.Add.Scatter(xs, ys);
@@ -181,7 +188,7 @@ internal static class BenchCharts
         }
         foreach (var d in rows.Where(r => r.Default))
         {
-            var ring = plot.Add.Marker(Math.Log10(Math.Max(TimeFloorMs, d.CpuMedianMs)), Math.Log10(Math.Max(ErrorFloor, d.Error)));
+            var ring = plot.Add.Marker(Math.Log10(Math.Max(TimeFloorMs, d.ChartMs)), Math.Log10(Math.Max(ErrorFloor, d.Error)));
             ring.Shape = ScottPlot.MarkerShape.OpenCircle;
             ring.Size = 26;
             ring.LineWidth = 2;
@@ -190,9 +197,11 @@ internal static class BenchCharts
         }
         var e0 = rows[0];
         plot.Title($"{stage}: speed against accuracy ({report.Frame}, {(report.Quick ? "quick" : "full")} run, {report.Commit})");
-        plot.XLabel("CPU time per call, ms (median, one thread; log)");
+        plot.XLabel(rows.All(r => r.WallClockOnly) ? "wall time per call, ms (median; the work runs on threads of its own: no CPU time; log)"
+                    : rows.Any(r => r.WallClockOnly) ? "time per call, ms (median; CPU of one thread, wall where marked; log)"
+                    : "CPU time per call, ms (median, one thread; log)");
         plot.YLabel($"{e0.ErrorName} error, {e0.ErrorUnit} (log)");
-        var allX = rows.Select(r => Math.Log10(Math.Max(TimeFloorMs, r.CpuMedianMs))).ToList();
+        var allX = rows.Select(r => Math.Log10(Math.Max(TimeFloorMs, r.ChartMs))).ToList();
         var allY = rows.Select(r => Math.Log10(Math.Max(ErrorFloor, r.Error))).ToList();
         plot.Axes.Bottom.TickGenerator = LogTicks(allX.Min(), allX.Max());
         plot.Axes.Left.TickGenerator = LogTicks(allY.Min(), allY.Max());
@@ -338,7 +347,8 @@ internal static class BenchCharts
             md.AppendLine("|---|---|---|---|---|");
             foreach (var r in rows)
                 md.AppendLine($"| {(r.Default ? "**" + r.Method + "** (default)" : r.Method)}{(r.Baseline ? " (baseline)" : "")} | {r.Config} | " +
-                              $"{F(r.CpuMedianMs)} [{F(r.CpuP25Ms)}-{F(r.CpuP75Ms)}] | {F(r.WallMedianMs)} | {F(r.Error)} |");
+                              $"{(r.WallClockOnly ? "- (wall only)" : $"{F(r.CpuMedianMs)} [{F(r.CpuP25Ms)}-{F(r.CpuP75Ms)}]")} | " +
+                              $"{F(r.WallMedianMs)}{(r.WallClockOnly ? $" [{F(r.WallP25Ms)}-{F(r.WallP75Ms)}]" : "")} | {F(r.Error)} |");
             md.AppendLine();
         }
         if (report.Stability.Count > 0)

@@ -55,10 +55,9 @@ internal static class ShadowBench
                                      bool baseline, bool chosen, JsonObject metrics) => new()
     {
         ["stage"] = "shadows", ["method"] = method, ["config"] = config, ["baseline"] = baseline, ["default"] = chosen,
-        // The renderer (llvmpipe) works on its own threads: wall time of the passes closed by glFinish, cpu = wall.
-        ["time"] = new JsonObject { ["unit"] = "ms", ["runs"] = runs, ["wall_median"] = median, ["wall_p25"] = p25, ["wall_p75"] = p75,
-                                    ["cpu_median"] = median, ["cpu_p25"] = p25, ["cpu_p75"] = p75,
-                                    ["note"] = "wall time (the renderer's own threads); cpu = wall" },
+        // The renderer (llvmpipe) works on its own threads: wall time of the passes closed by glFinish, no thread CPU time.
+        ["time"] = new JsonObject { ["unit"] = "ms", ["runs"] = runs, ["clock"] = "wall", ["wall_median"] = median, ["wall_p25"] = p25,
+                                    ["wall_p75"] = p75, ["note"] = "wall time (the renderer's own threads)" },
         ["error"] = new JsonObject { ["name"] = "penumbra 10-90% width", ["unit"] = "relative", ["value"] = error },
         ["metrics"] = metrics,
     };

@@ -34,7 +34,7 @@ nlohmann::json vec(const cv::Vec3d& v) { return {v[0], v[1], v[2]}; }
 nlohmann::json lighting_to_json(const LightingFrame& frame) {
     for (const Light& l : frame.lights)
         for (double x : {l.direction[0], l.direction[1], l.direction[2], l.rgb[0], l.rgb[1], l.rgb[2], l.solid_angle_sr,
-                         l.angular_radius_deg, l.confidence, l.parallax_deg, l.parallax_sigma_deg, l.position_m[0], l.position_m[1],
+                         l.angular_radius_deg, l.confidence, l.motion_deg, l.parallax_deg, l.parallax_sigma_deg, l.position_m[0], l.position_m[1],
                          l.position_m[2], l.position_sigma_m[0], l.position_sigma_m[1], l.position_sigma_m[2]})
             require(std::isfinite(x), "lighting.json: a light holds a value that is not finite");
     std::vector<Light> lights = frame.lights;
@@ -51,7 +51,9 @@ nlohmann::json lighting_to_json(const LightingFrame& frame) {
                                 {"solid_angle_sr", l.solid_angle_sr},
                                 {"angular_radius_deg", l.angular_radius_deg},
                                 {"confidence", l.confidence},
-                                {"clipped", l.clipped}};
+                                {"clipped", l.clipped},
+                                {"moving", l.moving},
+                                {"motion_deg", l.motion_deg}};
         // Two spheres: the model chosen and its evidence (lighting/near_field.hpp).
         if (l.seen_by_both) {
             light["model"] = l.positioned ? "point" : "directional";
@@ -102,6 +104,12 @@ LightingFrame lighting_from_json(const nlohmann::json& j, const std::string& fil
         light.confidence = l.number("confidence");
         if (!l.at("clipped").is_boolean()) fail(Status::Format, l.file() + ": clipped must be true or false");
         light.clipped = l.at("clipped").get<bool>();
+        if (l.has("moving")) {  // written since the tracker flags moving lights; older files lack it
+            if (!l.at("moving").is_boolean()) fail(Status::Format, l.file() + ": moving must be true or false");
+            light.moving = l.at("moving").get<bool>();
+            light.motion_deg = l.number("motion_deg");
+            if (!(light.motion_deg >= 0)) fail(Status::Format, l.file() + ": motion_deg must be >= 0");
+        }
         if (std::abs(cv::norm(light.direction) - 1) > 1e-3) fail(Status::Format, l.file() + ": direction must be a unit vector");
         if (l.has("model")) {
             const std::string model = l.string("model");

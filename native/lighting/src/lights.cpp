@@ -386,6 +386,8 @@ LightTracker::LightTracker(const TrackerOptions& options) : options_(options) {
     require(options.match_deg > 0 && options.smoothing > 0 && options.smoothing <= 1 && options.appear_frames >= 1 &&
                 options.vanish_frames >= 1,
             "LightTracker: match_deg > 0, smoothing in (0,1], appear_frames and vanish_frames >= 1");
+    require(options.min_motion_deg > 0 && options.motion_radius_fraction >= 0 && options.jump_deg >= 0,
+            "LightTracker: min_motion_deg > 0, motion_radius_fraction >= 0, jump_deg >= 0");
 }
 
 void LightTracker::reset() { tracks_.clear(); }
@@ -403,11 +405,10 @@ std::vector<Light> LightTracker::update(const std::vector<Light>& detections) {
     std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.angle < b.angle; });
     std::vector<bool> track_used(tracks_.size()), det_used(detections.size());
     const double s = options_.smoothing;
-    for (const Pair& p : pairs) {
-        if (track_used[p.track] || det_used[p.det]) continue;
-        track_used[p.track] = det_used[p.det] = true;
-        Track& t = tracks_[p.track];
-        const Light& d = detections[p.det];
+    auto continue_track = [&](size_t track, size_t det) {
+        track_used[track] = det_used[det] = true;
+        Track& t = tracks_[track];
+        const Light& d = detections[det];
         Light& l = t.light;
         l.direction = normalized(l.direction * (1 - s) + d.direction * s);
         l.rgb = l.rgb * (1 - s) + d.rgb * s;
@@ -415,10 +416,32 @@ std::vector<Light> LightTracker::update(const std::vector<Light>& detections) {
         l.angular_radius_deg = l.angular_radius_deg * (1 - s) + d.angular_radius_deg * s;
         l.confidence = l.confidence * (1 - s) + d.confidence * s;
         l.clipped = d.clipped;
+        // Moving: the detection moved more than its direction's uncertainty since the last update.
+        l.motion_deg = rad2deg(angle_between(t.detected, d.direction));
+        const double uncertainty = std::max(options_.min_motion_deg, options_.motion_radius_fraction * d.angular_radius_deg);
+        l.moving = l.motion_deg > uncertainty;
+        if (l.moving) {
+            l.direction = d.direction;  // where it is now: the running mean lags a moving light
+            l.confidence = d.confidence * uncertainty / l.motion_deg;
+        }
+        t.detected = d.direction;
         ++t.hits;
         t.misses = 0;
         if (t.hits >= options_.appear_frames) t.reported = true;
-    }
+    };
+    for (const Pair& p : pairs)
+        if (!track_used[p.track] && !det_used[p.det]) continue_track(p.track, p.det);
+    // A reported light that jumped past match_deg: the nearest unmatched detection within jump_deg.
+    pairs.clear();
+    for (size_t t = 0; t < tracks_.size(); ++t)
+        for (size_t d = 0; d < detections.size(); ++d) {
+            if (track_used[t] || det_used[d] || !tracks_[t].reported) continue;
+            const double a = angle_between(tracks_[t].detected, detections[d].direction);
+            if (a <= deg2rad(options_.jump_deg)) pairs.push_back({a, t, d});
+        }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.angle < b.angle; });
+    for (const Pair& p : pairs)
+        if (!track_used[p.track] && !det_used[p.det]) continue_track(p.track, p.det);
     for (size_t i = 0; i < tracks_.size(); ++i)
         if (!track_used[i]) {
             ++tracks_[i].misses;
@@ -432,6 +455,7 @@ std::vector<Light> LightTracker::update(const std::vector<Light>& detections) {
             Track t;
             t.light = detections[d];
             t.light.id = next_id_++;
+            t.detected = detections[d].direction;
             t.hits = 1;
             t.reported = options_.appear_frames <= 1;
             tracks_.push_back(t);

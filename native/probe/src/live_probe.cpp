@@ -88,6 +88,7 @@ nlohmann::ordered_json frame_line(const ProbeResult& r, const Frame& info, const
     j["age_frames"] = r.age_frames;
     j["age_s"] = r.age_s;
     j["confidence"] = r.confidence;
+    j["lights_moving"] = r.lights_moving;
     if (r.pose_valid) {
         nlohmann::ordered_json p;
         p["R_cm"] = std::vector<double>(r.pose.R.val, r.pose.R.val + 9);

@@ -443,6 +443,8 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
             r.age_s = r.updated ? 0 : timestamp_s - last_good_.timestamp_s;
             r.confidence = accumulator_.mean_confidence() * std::pow(0.5, r.age_frames / options_.accumulator.half_life_frames);
         }
+        if (have_lighting_)
+            r.lights_moving = static_cast<int>(std::count_if(lighting_.lights.begin(), lighting_.lights.end(), [](const Light& l) { return l.moving; }));
         if (exposure_controller_) {
             if (r.ball_pixels == 0) {  // no ball to meter: the frame's median
                 cv::Mat small;

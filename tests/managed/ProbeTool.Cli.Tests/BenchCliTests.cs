@@ -35,9 +35,12 @@ public class BenchCliTests
             var rows = report.Records.Where(r => r.Stage == stage).ToList();
             Assert.That(rows.Count(r => r.Default), Is.GreaterThanOrEqualTo(1), $"{stage}: a default is marked");
             Assert.That(rows.Any(r => r.Baseline), $"{stage}: a baseline is measured in the same run");
-            Assert.That(rows.All(r => r.CpuMedianMs > 0 && r.Runs >= 1 && r.CpuP25Ms <= r.CpuP75Ms), $"{stage}: timings");
+            Assert.That(rows.All(r => r.Runs >= 1 && (r.WallClockOnly ? r.WallMedianMs > 0 && r.WallP25Ms <= r.WallP75Ms
+                                                                      : r.CpuMedianMs > 0 && r.CpuP25Ms <= r.CpuP75Ms)), $"{stage}: timings");
             Assert.That(File.Exists(Path.Combine(dir, $"stage_{stage}.png")), $"stage_{stage}.png");
         }
+        // The renderer's shadow passes run on llvmpipe's own threads: wall time only, so charted and labelled as wall time.
+        Assert.That(report.Records.Where(r => r.Stage == "shadows").All(r => r.WallClockOnly && double.IsNaN(r.CpuMedianMs)));
         foreach (string cause in new[] { "sensor noise", "motion blur", "exposure", "JPEG quality", "marker occlusion", "sphere size", "marker size",
                                          "sphere offset error in the rig", "grazing view of the marker", "too few calibration views",
                                          "a light moving fast", "a light switched off" })

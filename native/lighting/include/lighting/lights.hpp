@@ -25,6 +25,10 @@ struct Light {
     double parallax_deg = 0, parallax_sigma_deg = 0;  // between the two balls' directions
     Vec3 position_m{0, 0, 0};        // M, where positioned
     Vec3 position_sigma_m{0, 0, 0};  // 1-sigma per axis of M
+    // LightTracker: how far its detection moved since the previous update, and whether that is
+    // more than the direction can be trusted to (moving: its confidence is lowered by as much).
+    double motion_deg = 0;
+    bool moving = false;
 };
 
 enum class LightMethod {
@@ -73,6 +77,15 @@ struct TrackerOptions {
     double smoothing = 0.25; // weight of the new detection in the running mean
     int appear_frames = 3;   // consecutive detections before a light is reported
     int vanish_frames = 3;   // consecutive misses before a reported light is dropped
+    // A light whose detection moves between two updates by more than the direction's
+    // uncertainty, max(min_motion_deg, motion_radius_fraction x its angular radius), is moving:
+    // flagged, its confidence scaled by uncertainty / motion. min_motion_deg covers a texel of a
+    // 128-row map (1.4 deg) and the centroid's drift as the view's coverage changes.
+    double min_motion_deg = 2.5;
+    double motion_radius_fraction = 0.5;
+    // A reported light missed in an update continues with an unmatched detection within this
+    // angle (a jump past match_deg: a light moving fast), moving, rather than vanishing.
+    double jump_deg = 30;
 };
 
 class LightTracker {
@@ -87,6 +100,7 @@ public:
 private:
     struct Track {
         Light light;
+        Vec3 detected{0, 0, 1};  // the last detection's direction (unsmoothed)
         int hits = 0, misses = 0;
         bool reported = false;
     };

@@ -200,6 +200,9 @@ struct ProbeResult {
     int64_t age_frames = -1;
     double age_s = 0;
     double confidence = 0;        // map coverage x 0.5^(age / half-life), [0, 1]
+    // The newest lighting's lights flagged moving (Light::moving): the map lags a light moving
+    // faster than it settles, so its lights (and the map over them) are not to be trusted.
+    int lights_moving = 0;
     ProbeTimings timings;
 };
 
