@@ -665,13 +665,17 @@ struct Outcome {
     std::vector<double> pos, conf;  // pose error (mm) of the frames with a pose; confidence per frame
     std::map<std::string, int> states;
     int updated = 0;
+    int lights_moving = 0;          // frames whose lighting flagged a light moving (ProbeResult::lights_moving)
     size_t frames = 0;
     std::string note;               // what else said so (a stage outside the probe), or empty
+    // Other methods measured at the same value (the bracket's merges): their map error.
+    std::map<std::string, double> methods;
 };
 
 void note_frame(Outcome& o, const ProbeResult& r, const Pose* truth) {
     ++o.states[probe_state_name(r.state)];
     o.updated += r.updated;
+    o.lights_moving += r.lights_moving > 0;
     o.conf.push_back(r.confidence);
     if (truth && r.pose_valid) o.pos.push_back(1000 * cv::norm(r.pose.t - truth->t));
     ++o.frames;
@@ -740,8 +744,12 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
     std::fprintf(stderr, "  stability: %s\n", cause.name.c_str());
     double breaking = NAN, clean_confidence = -1;
     std::string breaking_state;
+    std::map<std::string, double> method_breaking;  // the other methods' first value over the map budget
     for (double x : cause.values) {
         const Outcome o = run ? run(x) : default_run(cause, x);
+        for (const auto& [name, err] : o.methods)
+            if (!method_breaking.count(name) || (std::isnan(method_breaking[name]) && err > kMapBudget))
+                method_breaking[name] = err > kMapBudget ? x : NAN;
         std::string state;
         int most = -1;
         for (const auto& [name, count] : o.states)
@@ -751,9 +759,12 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
         if (clean_confidence < 0) clean_confidence = confidence;
         const bool over = o.map_err > kMapBudget || (!o.pos.empty() && pose_err > kPoseBudgetMm && o.updated > 0) ||
                           (!std::isnan(o.light_err) && o.light_err > kLightBudget);
-        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty();
+        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty() ||
+                          o.lights_moving > 0;
         const bool silent = over && !said;
-        const std::string there = o.note.empty() ? state : state + "; " + o.note;
+        std::string there = o.note.empty() ? state : state + "; " + o.note;
+        if (o.lights_moving > 0)
+            there += "; light moving (" + std::to_string(o.lights_moving) + " of " + std::to_string(o.frames) + " frames)";
         if (std::isnan(breaking) && over) breaking = x, breaking_state = there;
         json p = {{"cause", cause.name}, {"unit", cause.unit}, {"value", x}, {"method", "live probe (defaults)"},
                   {"map_error", o.map_err}, {"map_budget", kMapBudget}, {"bound_share", o.bound_share},
@@ -761,17 +772,23 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
                   {"light_budget", kLightBudget},
                   {"pose_error_mm", o.pos.empty() ? json(nullptr) : json(pose_err)}, {"pose_budget_mm", kPoseBudgetMm},
                   {"state", state}, {"states", o.states}, {"confidence", confidence}, {"frames_taken", o.updated},
-                  {"frames", o.frames}, {"over_budget", over}, {"reported", said}, {"silent_failure", silent}};
-        if (!o.note.empty()) p["note"] = o.note;
+                  {"frames", o.frames}, {"lights_moving_frames", o.lights_moving}, {"over_budget", over}, {"reported", said},
+                  {"silent_failure", silent}};
+        if (there != state) p["note"] = there.substr(state.size() + 2);
+        if (!o.methods.empty()) p["methods"] = o.methods;
         std::fprintf(stderr, "    %-10g map %.3f (bounds %.2f) light %.2f pose %6.2f mm  %-22s conf %.2f taken %d/%zu%s%s%s\n", x,
-                     o.map_err, o.bound_share, o.light_err, pose_err, state.c_str(), confidence, o.updated, o.frames, o.note.empty() ? "" : "  ",
-                     o.note.c_str(), silent ? "  SILENT" : "");
+                     o.map_err, o.bound_share, o.light_err, pose_err, state.c_str(), confidence, o.updated, o.frames, there == state ? "" : "  ",
+                     there == state ? "" : there.c_str() + state.size() + 2, silent ? "  SILENT" : "");
         g_stability.push_back(p);
     }
     g_breaks.push_back({{"cause", cause.name}, {"unit", cause.unit}, {"method", "live probe (defaults)"},
                         {"breaking_value", std::isnan(breaking) ? json(nullptr) : json(breaking)},
                         {"state_there", std::isnan(breaking) ? json(nullptr) : json(breaking_state)},
                         {"swept", {cause.values.front(), cause.values.back()}}});
+    for (const auto& [name, at] : method_breaking)
+        g_breaks.push_back({{"cause", cause.name}, {"unit", cause.unit}, {"method", name},
+                            {"breaking_value", std::isnan(at) ? json(nullptr) : json(at)}, {"state_there", nullptr},
+                            {"swept", {cause.values.front(), cause.values.back()}}});
 }
 
 cv::Mat jpeg_roundtrip(const cv::Mat& rgb, int quality) {
@@ -856,6 +873,8 @@ void stability_map() {
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
     causes.push_back({"a light switched off", "frames since a lamp near the ball went off", values({1, 2, 3, 4, 6, 8}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
+    causes.push_back({"bracket misalignment", "deg (camera rotation between a hand-held bracket's members)",
+                      values({0, 0.25, 0.5, 1, 2, 4}), [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
     causes[2].exposure = [](const Scene& s, double x) { return s.exposure * std::pow(2.0, x); };
 
     for (const Cause& c : causes) {
@@ -904,6 +923,77 @@ void stability_map() {
                 Probe probe(cal.camera, s.studio->options().rig, po);
                 for (size_t i = 0; i < s.frames.size(); ++i) note_frame(o, probe.process(s.frames[i], i / 30.0, s.exposure), &s.poses[i]);
                 score_map(o, probe, s.studio->truth_environment(128));
+                return o;
+            });
+        } else if (c.name == "bracket misalignment") {
+            // A hand-held bracket of the HDR stage's five exposures (1/256 .. 4 x the suggested):
+            // each member filmed with the camera turned x degrees about its centre from the one
+            // before, in a fixed zigzag of axes (the tag and the ball move x * ~f px in the image).
+            // Three merges of the same stack against the truth (the map budget): ours in direction
+            // space with each member's tag pose (a member whose tag does not read takes its
+            // neighbour's, bracket_poses_from_tag), ours assuming a still camera (every member at
+            // the middle member's pose), OpenCV MergeDebevec on the image stack (unwrapped at that
+            // pose); and the live probe fed two clean frames, then the bracket twice (it
+            // recognises the bracket; its short members' tags do not read, so it carries poses).
+            sweep(c, [](double x) {
+                const Scene& s = main_scene();
+                const CameraModel& cam = s.studio->camera();
+                const Rig& rig = s.studio->options().rig;
+                const Response resp = s.studio->options().response;
+                const std::vector<double> stops = {1.0 / 256, 1.0 / 32, 1.0 / 4, 1.0, 4.0};
+                const std::vector<Vec3> axes = {Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, -1, 0), Vec3(-1, 0, 0.3), Vec3(0.7, 0.7, 0)};
+                std::vector<Exposure> bracket;
+                std::vector<cv::Mat> images;
+                std::vector<float> times;
+                std::vector<Pose> truth_poses;
+                Pose pose = s.poses[0];
+                for (size_t k = 0; k < stops.size(); ++k) {
+                    if (k > 0 && x > 0) {
+                        cv::Matx33d turn;
+                        cv::Rodrigues(cv::Vec3d(normalized(axes[k]) * deg2rad(x)), turn);
+                        pose.R = turn * pose.R;  // about the camera's centre: x_c' = turn (R x + t)
+                        pose.t = turn * pose.t;
+                    }
+                    truth_poses.push_back(pose);
+                    const double t = s.exposure * stops[k];
+                    bracket.push_back({s.studio->film(s.studio->render_radiance(pose), t, 901 + k), t, 1.0});
+                    images.push_back(bracket.back().frame);
+                    times.push_back(static_cast<float>(t));
+                }
+                const cv::Mat truth = s.studio->truth_environment(128);
+                Outcome o;
+                DirectionMergeOptions d;
+                d.env_height = 128;
+                d.merge.threads = 1;
+                try {
+                    const std::vector<Pose> tag = bracket_poses_from_tag(images, cam, rig, resp, "bracket");
+                    const DirectionMergeResult m = merge_directions(bracket, tag, cam, rig, resp, d);
+                    o.methods["ours, direction space (tag poses)"] = env_error(m.env, m.confidence, truth, 0);
+                    const Pose middle = tag[3];
+                    const DirectionMergeResult still = merge_directions(bracket, std::vector<Pose>(bracket.size(), middle), cam, rig, resp, d);
+                    o.methods["ours, direction space (assumes a still camera)"] = env_error(still.env, still.confidence, truth, 0);
+                    const auto lut = resp.inverse_lut();
+                    cv::Mat curve(256, 1, CV_32FC3), radiance;
+                    for (int z = 0; z < 256; ++z) curve.at<cv::Vec3f>(z) = cv::Vec3f(lut[z], lut[z], lut[z]);
+                    cv::createMergeDebevec()->process(images, radiance, times, curve);
+                    UnwrapOptions u;
+                    u.env_height = 128;
+                    u.threads = 1;
+                    const UnwrapResult r = unwrap_radiance(radiance, cam, rig, middle, u);
+                    o.methods["OpenCV MergeDebevec (image stack)"] = env_error(r.env, r.confidence, truth, 0);
+                } catch (const Error& e) {
+                    o.note = std::string("merges refused: ") + e.what();
+                }
+                ProbeOptions po;
+                po.threads = 1;
+                Probe probe(cam, rig, po);
+                for (size_t i = 0; i < 2; ++i) probe.process(s.frames[i], i / 30.0, s.exposure);
+                for (int pass = 0; pass < 2; ++pass)
+                    for (size_t k = 0; k < bracket.size(); ++k)
+                        note_frame(o, probe.process(bracket[k].frame, (2 + pass * bracket.size() + k) / 30.0, bracket[k].exposure_s),
+                                   &truth_poses[k]);
+                probe.flush();
+                score_map(o, probe, truth);
                 return o;
             });
         } else if (c.name == "a light moving fast") {

@@ -16,10 +16,16 @@ internal sealed record BenchRecord(string Stage, string Method, string Config, b
 /// <summary>One value of one failure cause through the live probe.</summary>
 internal sealed record StabilityPoint(string Cause, string Unit, double Value, double MapError, double MapBudget, double? PoseErrorMm,
                                       string State, double Confidence, int FramesTaken, int Frames, bool OverBudget, bool Reported,
-                                      bool SilentFailure, string? Note = null, double BoundShare = 0, double? LightError = null);
+                                      bool SilentFailure, string? Note = null, double BoundShare = 0, double? LightError = null,
+                                      IReadOnlyDictionary<string, double>? Methods = null);
 
 /// <summary>Where a cause first puts the error over its budget, and what the probe said there.</summary>
-internal sealed record BreakingPoint(string Cause, string Unit, double? Value, string? State, double From, double To);
+internal sealed record BreakingPoint(string Cause, string Unit, double? Value, string? State, double From, double To,
+                                     string Method = BreakingPoint.LiveProbe)
+{
+    /// <summary>The method of the stability map's own points (the others: a cause's extra merges, e.g. the bracket's).</summary>
+    public const string LiveProbe = "live probe (defaults)";
+}
 
 /// <summary>
 /// bench.json as <c>pt_bench_suite</c> writes it, checked on reading: every field the charts and
@@ -87,7 +93,8 @@ internal sealed class BenchReport
                 (int)f.Num(p, "frames", at), f.Bool(p, "over_budget", at), f.Bool(p, "reported", at), f.Bool(p, "silent_failure", at),
                 p.TryGetProperty("note", out var n) && n.ValueKind == JsonValueKind.String ? n.GetString() : null,
                 p.TryGetProperty("bound_share", out var bs) && bs.ValueKind == JsonValueKind.Number ? bs.GetDouble() : 0,
-                p.TryGetProperty("light_error", out var le) && le.ValueKind == JsonValueKind.Number ? le.GetDouble() : null));
+                p.TryGetProperty("light_error", out var le) && le.ValueKind == JsonValueKind.Number ? le.GetDouble() : null,
+                p.TryGetProperty("methods", out var ms) ? MethodErrors(f, ms, at + ".methods") : null));
         }
         var breaks = new List<BreakingPoint>();
         var brs = f.Arr(stab, "breaking_points", "stability");
@@ -98,7 +105,9 @@ internal sealed class BenchReport
             var swept = f.Arr(b, "swept", at);
             double? value = b.GetProperty("breaking_value").ValueKind == JsonValueKind.Number ? b.GetProperty("breaking_value").GetDouble() : null;
             string? state = b.TryGetProperty("state_there", out var st) && st.ValueKind == JsonValueKind.String ? st.GetString() : null;
-            breaks.Add(new BreakingPoint(f.Str(b, "cause", at), f.Str(b, "unit", at), value, state, swept[0].GetDouble(), swept[1].GetDouble()));
+            string method = b.TryGetProperty("method", out var bm) && bm.ValueKind == JsonValueKind.String ? bm.GetString()! : BreakingPoint.LiveProbe;
+            breaks.Add(new BreakingPoint(f.Str(b, "cause", at), f.Str(b, "unit", at), value, state, swept[0].GetDouble(), swept[1].GetDouble(),
+                                         method));
         }
         return new BenchReport
         {
@@ -109,9 +118,17 @@ internal sealed class BenchReport
         };
     }
 
+    /// <summary>A point's other methods: {name: map error}, each a finite number.</summary>
+    private static Dictionary<string, double> MethodErrors(Fields f, JsonElement methods, string at)
+    {
+        if (methods.ValueKind != JsonValueKind.Object) throw new UserErrorException($"{f.File}: {at} must be an object");
+        return methods.EnumerateObject().ToDictionary(m => m.Name, m => f.Num(methods, m.Name, at));
+    }
+
     /// <summary>Typed field access whose errors name the file and the dotted field.</summary>
     private sealed class Fields(string file)
     {
+        public string File => file;
         private JsonElement Get(JsonElement e, string name, string? at, JsonValueKind kind, string what)
         {
             string field = at is null ? name : $"{at}.{name}";
@@ -234,6 +251,20 @@ internal static class BenchCharts
             light.MarkerShape = ScottPlot.MarkerShape.FilledDiamond;
             light.MarkerSize = 9;
         }
+        // A cause's other methods (the bracket's merges), one curve each, on the map error's axis.
+        var methodNames = pts.Where(p => p.Methods is not null).SelectMany(p => p.Methods!.Keys).Distinct().ToList();
+        var shapes = new[] { ScottPlot.MarkerShape.FilledSquare, ScottPlot.MarkerShape.OpenSquare, ScottPlot.MarkerShape.OpenDiamond,
+                             ScottPlot.MarkerShape.Cross };
+        for (int m = 0; m < methodNames.Count; m++)
+        {
+            var with = pts.Where(p => p.Methods is not null && p.Methods.ContainsKey(methodNames[m])).ToList();
+            var curve = plot.Add.Scatter(with.Select(p => p.Value).ToArray(), with.Select(p => p.Methods![methodNames[m]]).ToArray());
+            curve.LegendText = $"{methodNames[m]}: map error";
+            curve.MarkerShape = shapes[m % shapes.Length];
+            curve.MarkerSize = 8;
+            curve.LinePattern = ScottPlot.LinePattern.Dashed;
+        }
+        double highest = pts.Max(p => Math.Max(Math.Max(p.MapError, p.LightError ?? 0), p.Methods?.Values.DefaultIfEmpty(0).Max() ?? 0));
         var conf = plot.Add.Scatter(xs, pts.Select(p => p.Confidence).ToArray());
         conf.Axes.YAxis = plot.Axes.Right;
         conf.LegendText = "probe confidence (right axis)";
@@ -265,7 +296,7 @@ internal static class BenchCharts
         plot.Axes.AutoScale();
         double span = xs.Max() - xs.Min();
         plot.Axes.SetLimitsX(xs.Min() - 0.06 * span, xs.Max() + 0.1 * span);
-        plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * pts.Max(p => Math.Max(p.MapError, p.LightError ?? 0)))), plot.Axes.Left);
+        plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * highest)), plot.Axes.Left);
         plot.Axes.SetLimitsY(0, Math.Max(0.05, 1.15 * pts.Max(p => p.Confidence)), plot.Axes.Right);
         plot.ShowLegend(ScottPlot.Edge.Bottom);
         plot.Legend.FontSize = 11;
@@ -365,9 +396,11 @@ internal static class BenchCharts
             md.AppendLine("|---|---|---|---|---|");
             foreach (var b in report.Breaks)
             {
+                bool probe = b.Method == BreakingPoint.LiveProbe;
                 int silent = report.Stability.Count(p => p.Cause == b.Cause && p.SilentFailure);
-                md.AppendLine($"| {b.Cause} | {F(b.From)} .. {F(b.To)} {b.Unit} | {(b.Value is double v ? F(v) : "never (within the range)")} | " +
-                              $"{b.State ?? "-"} | {(silent == 0 ? "none" : $"**{silent}**")} |");
+                md.AppendLine($"| {b.Cause}{(probe ? "" : $" ({b.Method})")} | {F(b.From)} .. {F(b.To)} {b.Unit} | " +
+                              $"{(b.Value is double v ? F(v) : "never (within the range)")} | " +
+                              $"{b.State ?? "-"} | {(!probe ? "-" : silent == 0 ? "none" : $"**{silent}**")} |");
             }
             md.AppendLine();
             foreach (string cause in report.Stability.Select(p => p.Cause).Distinct())

@@ -188,7 +188,10 @@ TEST(LightTracker, StaticNoisyScenesKeepIdsAndAnOffLightVanishes) {
         ASSERT_FALSE(lights.empty()) << f;
         if (sun_id < 0) sun_id = lights[0].id;
         id_changes += lights[0].id != sun_id;
-        for (const Light& l : lights) seen[l.id].push_back(l.direction);
+        for (const Light& l : lights) {
+            seen[l.id].push_back(l.direction);
+            EXPECT_FALSE(l.moving) << "a still light flagged moving: light " << l.id << ", " << l.motion_deg << " deg, frame " << f;
+        }
     }
     EXPECT_EQ(id_changes, 0);
     for (const auto& [id, dirs] : seen) {
@@ -219,6 +222,54 @@ TEST(LightTracker, StaticNoisyScenesKeepIdsAndAnOffLightVanishes) {
     EXPECT_LE(gone_after, 3);
 }
 
+namespace {
+// A dim sky (0.1) with one lamp, a disc of 5 deg radius and radiance 50 at 30 deg elevation and
+// the given azimuth, 128 rows.
+cv::Mat sky_with_lamp(double azimuth_deg) {
+    cv::Mat env(128, 256, CV_32FC3, cv::Scalar(0.1, 0.1, 0.1));
+    const double el = deg2rad(30), az = deg2rad(azimuth_deg);
+    const Vec3 lamp(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    for (int v = 0; v < env.rows; ++v)
+        for (int u = 0; u < env.cols; ++u)
+            if (deg_between(envmap_direction(u, v, env.cols, env.rows), lamp) < 5) env.at<cv::Vec3f>(v, u) = cv::Vec3f(50, 50, 50);
+    return env;
+}
+}  // namespace
+
+// A lamp (5 deg radius) held still for 4 updates, then moving `step` deg per update for 6: at
+// 1 deg per update (under the direction's uncertainty, max(2.5, 0.5 x 5) deg) never flagged; at
+// 5, 10 and 20 (past match_deg, 8: a jump the tracker continues) flagged moving on every moving
+// update once reported, its motion within a texel (1.4 deg) of the step, its confidence scaled
+// by uncertainty / motion, its direction the newest detection's (within a texel of the lamp),
+// one id throughout.
+TEST(LightTracker, AMovingLightIsFlaggedAndKeepsItsId) {
+    for (double step : {1.0, 5.0, 10.0, 20.0}) {
+        LightTracker tracker;
+        int id = -1, flagged = 0;
+        for (int f = 0; f < 10; ++f) {
+            const double az = f < 4 ? 0 : (f - 3) * step;
+            const std::vector<Light> lights = tracker.update(extract_lights(sky_with_lamp(az)).lights);
+            if (f < 2) continue;  // appear_frames = 3
+            ASSERT_EQ(lights.size(), 1u) << step << " deg/update, frame " << f;
+            const Light& l = lights[0];
+            if (id < 0) id = l.id;
+            EXPECT_EQ(l.id, id) << step << " deg/update, frame " << f;
+            flagged += l.moving;
+            if (f < 4 || step < 2) {
+                EXPECT_FALSE(l.moving) << step << " deg/update, frame " << f << ": " << l.motion_deg << " deg";
+                continue;
+            }
+            EXPECT_TRUE(l.moving) << step << " deg/update, frame " << f << ": " << l.motion_deg << " deg";
+            const double expected_motion = rad2deg(2 * std::asin(std::cos(deg2rad(30)) * std::sin(deg2rad(step) / 2)));
+            EXPECT_NEAR(l.motion_deg, expected_motion, 1.4) << step;
+            EXPECT_LT(l.confidence, 2.5 / l.motion_deg * 1.0001) << step;
+            const double el = deg2rad(30), at = deg2rad(az);
+            EXPECT_LT(deg_between(l.direction, Vec3(std::cos(el) * std::cos(at), std::cos(el) * std::sin(at), std::sin(el))), 1.4) << step;
+        }
+        std::printf("[ track ] lamp at %4.0f deg/update: flagged moving on %d of 6 moving updates\n", step, flagged);
+    }
+}
+
 TEST(LightingJson, RoundTripSortedWithTheArLayout) {
     const LightExtraction x = extract_lights(planted().env);
     LightingFrame f;
@@ -226,6 +277,7 @@ TEST(LightingJson, RoundTripSortedWithTheArLayout) {
     f.ambient_sh9 = x.ambient_sh9;
     f.lights = {x.lights[1], x.lights[0]};  // unsorted on purpose
     f.lights[0].id = 7, f.lights[1].id = 3;
+    f.lights[1].moving = true, f.lights[1].motion_deg = 6.5;  // the brighter: moving
     const std::string path = fixtures::scratch("lighting-json") + "/lighting.json";
     write_lighting_json(f, path);
     const nlohmann::json j = read_json_file(path);
@@ -235,6 +287,9 @@ TEST(LightingJson, RoundTripSortedWithTheArLayout) {
     EXPECT_EQ(j["ar"]["spherical_harmonics"].size(), 27u);
     const LightingFrame back = read_lighting_json(path);
     EXPECT_NEAR(back.lights[0].direction.dot(x.lights[0].direction), 1, 1e-12);
+    EXPECT_TRUE(back.lights[0].moving);
+    EXPECT_EQ(back.lights[0].motion_deg, 6.5);
+    EXPECT_FALSE(back.lights[1].moving);
     EXPECT_NEAR(back.sh9[4][1], x.sh9[4][1], 1e-12);
     // The AR layout is the ambient in the y-up frame: same radiance along mapped directions.
     const ArLightEstimate ar = ar_light_estimate(back);

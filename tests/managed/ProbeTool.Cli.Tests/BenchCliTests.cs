@@ -43,12 +43,16 @@ public class BenchCliTests
         Assert.That(report.Records.Where(r => r.Stage == "shadows").All(r => r.WallClockOnly && double.IsNaN(r.CpuMedianMs)));
         foreach (string cause in new[] { "sensor noise", "motion blur", "exposure", "JPEG quality", "marker occlusion", "sphere size", "marker size",
                                          "sphere offset error in the rig", "grazing view of the marker", "too few calibration views",
-                                         "a light moving fast", "a light switched off" })
+                                         "a light moving fast", "a light switched off", "bracket misalignment" })
         {
             Assert.That(report.Stability.Count(p => p.Cause == cause), Is.GreaterThanOrEqualTo(3), cause);
             Assert.That(report.Breaks.Any(b => b.Cause == cause), cause);
             Assert.That(File.Exists(Path.Combine(dir, $"stability_{BenchCharts.Slug(cause)}.png")), cause);
         }
+        // The bracket's sweep charts its three merges beside the live probe, each with its breaking point.
+        var bracket = report.Stability.Where(p => p.Cause == "bracket misalignment").ToList();
+        Assert.That(bracket.All(p => p.Methods is { Count: 3 }), "bracket misalignment: the three merges at every value");
+        Assert.That(report.Breaks.Count(b => b.Cause == "bracket misalignment"), Is.EqualTo(4));
         // The clean first value of each cause is within budget: the sweep measures from a working probe.
         foreach (var first in report.Stability.GroupBy(p => p.Cause).Select(g => g.First()))
             Assert.That(first.OverBudget, Is.False, $"{first.Cause} at {first.Value}: map error {first.MapError}");
