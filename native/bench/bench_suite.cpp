@@ -29,6 +29,7 @@ extern "C" {
 #include <apriltag/apriltag_pose.h>
 #include <apriltag/common/zarray.h>
 }
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -1124,8 +1125,12 @@ json model_choice() {
     // upsampled to the largest and compared there with the truth (relative L1 of the luminance
     // over the well-seen texels: what the smaller maps blur away). The mean, not the median:
     // a coarse map errs at the edges of lights and shapes, which are few texels.
-    for (const std::string& name : g.hdris) {
-        const std::unique_ptr<Scene> scene = make_scene(realistic(name), g.width, g.height, 1);
+    for (const std::string& name : g.hdris)
+      for (const bool ideal : {false, true}) {
+        // The ideal studio too: the realistic world's own errors (lens blur, noise) may hide what the map size loses.
+        StudioOptions so = realistic(name);
+        if (ideal) so.ideal();
+        const std::unique_ptr<Scene> scene = make_scene(so, g.width, g.height, 1);
         const Scene& s = *scene;
         const Rig& rig = s.studio->options().rig;
         const double radius_px =
@@ -1156,7 +1161,8 @@ json model_choice() {
                 }
             return sum > 0 ? diff / sum : 1.0;
         };
-        json mrow = {{"hdri", name}, {"quantity", "map size (env_height_for_sphere)"}, {"picked", picked}, {"error_picked", err_at(picked)},
+        json mrow = {{"hdri", name}, {"world", ideal ? "ideal" : "realistic"}, {"quantity", "map size (env_height_for_sphere)"},
+                     {"picked", picked}, {"error_picked", err_at(picked)},
                      {"sphere_radius_px", radius_px}, {"error_unit", "luminance, relative L1 at " + std::to_string(fine) + " rows"}};
         if (picked > 16) mrow["less"] = {{"value", picked / 2}, {"error", err_at(picked / 2)}};
         mrow["more"] = {{"value", fine}, {"error", err_at(fine)}};

@@ -386,8 +386,9 @@ LightTracker::LightTracker(const TrackerOptions& options) : options_(options) {
     require(options.match_deg > 0 && options.smoothing > 0 && options.smoothing <= 1 && options.appear_frames >= 1 &&
                 options.vanish_frames >= 1,
             "LightTracker: match_deg > 0, smoothing in (0,1], appear_frames and vanish_frames >= 1");
-    require(options.min_motion_deg > 0 && options.motion_radius_fraction >= 0 && options.jump_deg >= 0,
-            "LightTracker: min_motion_deg > 0, motion_radius_fraction >= 0, jump_deg >= 0");
+    require(options.min_motion_deg > 0 && options.motion_radius_fraction >= 0 && options.jump_deg >= 0 &&
+                options.jump_brightness_ratio >= 1,
+            "LightTracker: min_motion_deg > 0, motion_radius_fraction >= 0, jump_deg >= 0, jump_brightness_ratio >= 1");
 }
 
 void LightTracker::reset() { tracks_.clear(); }
@@ -431,11 +432,14 @@ std::vector<Light> LightTracker::update(const std::vector<Light>& detections) {
     };
     for (const Pair& p : pairs)
         if (!track_used[p.track] && !det_used[p.det]) continue_track(p.track, p.det);
-    // A reported light that jumped past match_deg: the nearest unmatched detection within jump_deg.
+    // A reported light that jumped past match_deg: the nearest unmatched detection within jump_deg
+    // of about its brightness (a switched-off light's id is not taken by a dimmer neighbour).
     pairs.clear();
     for (size_t t = 0; t < tracks_.size(); ++t)
         for (size_t d = 0; d < detections.size(); ++d) {
             if (track_used[t] || det_used[d] || !tracks_[t].reported) continue;
+            const double ratio = luminance(detections[d].rgb) / std::max(1e-12, luminance(tracks_[t].light.rgb));
+            if (!(ratio >= 1 / options_.jump_brightness_ratio && ratio <= options_.jump_brightness_ratio)) continue;
             const double a = angle_between(tracks_[t].detected, detections[d].direction);
             if (a <= deg2rad(options_.jump_deg)) pairs.push_back({a, t, d});
         }

@@ -262,7 +262,8 @@ TEST(LightTracker, AMovingLightIsFlaggedAndKeepsItsId) {
             EXPECT_TRUE(l.moving) << step << " deg/update, frame " << f << ": " << l.motion_deg << " deg";
             const double expected_motion = rad2deg(2 * std::asin(std::cos(deg2rad(30)) * std::sin(deg2rad(step) / 2)));
             EXPECT_NEAR(l.motion_deg, expected_motion, 1.4) << step;
-            EXPECT_LT(l.confidence, 2.5 / l.motion_deg * 1.0001) << step;
+            // The detection's confidence (<= 1) x uncertainty / motion; the uncertainty from its own radius (~5 deg).
+            EXPECT_LE(l.confidence, std::max(2.5, 0.5 * 1.2 * l.angular_radius_deg) / l.motion_deg) << step;
             const double el = deg2rad(30), at = deg2rad(az);
             EXPECT_LT(deg_between(l.direction, Vec3(std::cos(el) * std::cos(at), std::cos(el) * std::sin(at), std::sin(el))), 1.4) << step;
         }

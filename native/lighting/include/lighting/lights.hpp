@@ -84,8 +84,10 @@ struct TrackerOptions {
     double min_motion_deg = 2.5;
     double motion_radius_fraction = 0.5;
     // A reported light missed in an update continues with an unmatched detection within this
-    // angle (a jump past match_deg: a light moving fast), moving, rather than vanishing.
+    // angle (a jump past match_deg: a light moving fast), moving, rather than vanishing, if their
+    // irradiances are within this factor of each other.
     double jump_deg = 30;
+    double jump_brightness_ratio = 2;
 };
 
 class LightTracker {
