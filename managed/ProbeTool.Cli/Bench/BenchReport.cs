@@ -326,7 +326,9 @@ internal static class BenchCharts
             if (row.TryGetProperty("more", out var more)) pts.Add((more.GetProperty("value").GetDouble(), more.GetProperty("error").GetDouble()));
             var sc = plot.Add.Scatter(pts.Select(p => Math.Log2(p.H)).ToArray(), pts.Select(p => p.E).ToArray());
             sc.Color = palette.GetColor(k++);
-            sc.LegendText = row.GetProperty("hdri").GetString()!;
+            sc.LegendText = row.GetProperty("hdri").GetString()! +
+                            (row.TryGetProperty("world", out var world) && world.ValueKind == JsonValueKind.String ? $" ({world.GetString()} studio)" : "");
+            if (row.TryGetProperty("world", out var w) && w.GetString() == "ideal") sc.LinePattern = ScottPlot.LinePattern.Dashed;
             sc.MarkerSize = 8;
             var ring = plot.Add.Marker(Math.Log2(row.GetProperty("picked").GetDouble()), row.GetProperty("error_picked").GetDouble());
             ring.Shape = ScottPlot.MarkerShape.OpenCircle;
