@@ -387,8 +387,8 @@ LightTracker::LightTracker(const TrackerOptions& options) : options_(options) {
                 options.vanish_frames >= 1,
             "LightTracker: match_deg > 0, smoothing in (0,1], appear_frames and vanish_frames >= 1");
     require(options.min_motion_deg > 0 && options.motion_radius_fraction >= 0 && options.jump_deg >= 0 &&
-                options.jump_brightness_ratio >= 1,
-            "LightTracker: min_motion_deg > 0, motion_radius_fraction >= 0, jump_deg >= 0, jump_brightness_ratio >= 1");
+                options.jump_brightness_ratio >= 1 && options.moving_updates >= 1,
+            "LightTracker: min_motion_deg > 0, motion_radius_fraction >= 0, jump_deg >= 0, jump_brightness_ratio >= 1, moving_updates >= 1");
 }
 
 void LightTracker::reset() { tracks_.clear(); }
@@ -420,7 +420,8 @@ std::vector<Light> LightTracker::update(const std::vector<Light>& detections) {
         // Moving: the detection moved more than its direction's uncertainty since the last update.
         l.motion_deg = rad2deg(angle_between(t.detected, d.direction));
         const double uncertainty = std::max(options_.min_motion_deg, options_.motion_radius_fraction * d.angular_radius_deg);
-        l.moving = l.motion_deg > uncertainty;
+        t.moved = l.motion_deg > uncertainty ? t.moved + 1 : 0;
+        l.moving = t.moved >= options_.moving_updates;
         if (l.moving) {
             l.direction = d.direction;  // where it is now: the running mean lags a moving light
             l.confidence = d.confidence * uncertainty / l.motion_deg;

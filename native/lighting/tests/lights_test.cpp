@@ -238,8 +238,8 @@ cv::Mat sky_with_lamp(double azimuth_deg) {
 
 // A lamp (5 deg radius) held still for 4 updates, then moving `step` deg per update for 6: at
 // 1 deg per update (under the direction's uncertainty, max(2.5, 0.5 x 5) deg) never flagged; at
-// 5, 10 and 20 (past match_deg, 8: a jump the tracker continues) flagged moving on every moving
-// update once reported, its motion within a texel (1.4 deg) of the step, its confidence scaled
+// 5, 10 and 20 (past match_deg, 8: a jump the tracker continues) flagged moving from the second
+// moving update on (moving_updates = 2), its motion within a texel (1.4 deg) of the step, its confidence scaled
 // by uncertainty / motion, its direction the newest detection's (within a texel of the lamp),
 // one id throughout.
 TEST(LightTracker, AMovingLightIsFlaggedAndKeepsItsId) {
@@ -255,7 +255,7 @@ TEST(LightTracker, AMovingLightIsFlaggedAndKeepsItsId) {
             if (id < 0) id = l.id;
             EXPECT_EQ(l.id, id) << step << " deg/update, frame " << f;
             flagged += l.moving;
-            if (f < 4 || step < 2) {
+            if (f < 5 || step < 2) {  // moving_updates = 2: flagged from the second moving update
                 EXPECT_FALSE(l.moving) << step << " deg/update, frame " << f << ": " << l.motion_deg << " deg";
                 continue;
             }
@@ -267,7 +267,7 @@ TEST(LightTracker, AMovingLightIsFlaggedAndKeepsItsId) {
             const double el = deg2rad(30), at = deg2rad(az);
             EXPECT_LT(deg_between(l.direction, Vec3(std::cos(el) * std::cos(at), std::cos(el) * std::sin(at), std::sin(el))), 1.4) << step;
         }
-        std::printf("[ track ] lamp at %4.0f deg/update: flagged moving on %d of 6 moving updates\n", step, flagged);
+        std::printf("[ track ] lamp at %4.0f deg/update: flagged moving on %d of 6 moving updates (the first not: moving_updates)\n", step, flagged);
     }
 }
 

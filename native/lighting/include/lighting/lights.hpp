@@ -77,12 +77,15 @@ struct TrackerOptions {
     double smoothing = 0.25; // weight of the new detection in the running mean
     int appear_frames = 3;   // consecutive detections before a light is reported
     int vanish_frames = 3;   // consecutive misses before a reported light is dropped
-    // A light whose detection moves between two updates by more than the direction's
+    // A light whose detection moves between updates (moving_updates in a row) by more than the direction's
     // uncertainty, max(min_motion_deg, motion_radius_fraction x its angular radius), is moving:
     // flagged, its confidence scaled by uncertainty / motion. min_motion_deg covers a texel of a
     // 128-row map (1.4 deg) and the centroid's drift as the view's coverage changes.
     double min_motion_deg = 2.5;
     double motion_radius_fraction = 0.5;
+    // ... in this many consecutive updates: one jump is an estimate settling (a bracket's short
+    // member revealing a clipped light's core), a light that moves moves again.
+    int moving_updates = 2;
     // A reported light missed in an update continues with an unmatched detection within this
     // angle (a jump past match_deg: a light moving fast), moving, rather than vanishing, if their
     // irradiances are within this factor of each other.
@@ -103,6 +106,7 @@ private:
     struct Track {
         Light light;
         Vec3 detected{0, 0, 1};  // the last detection's direction (unsmoothed)
+        int moved = 0;           // consecutive updates whose detection moved past its uncertainty
         int hits = 0, misses = 0;
         bool reported = false;
     };
