@@ -214,7 +214,7 @@ internal static class BenchCharts
         }
         var e0 = rows[0];
         plot.Title($"{stage}: speed against accuracy ({report.Frame}, {(report.Quick ? "quick" : "full")} run, {report.Commit})");
-        plot.XLabel(rows.All(r => r.WallClockOnly) ? "wall time per call, ms (median; the work runs on threads of its own: no CPU time; log)"
+        plot.XLabel(rows.All(r => r.WallClockOnly) ? "wall time per call, ms (median; only wall time measured, see bench.json time.note; log)"
                     : rows.Any(r => r.WallClockOnly) ? "time per call, ms (median; CPU of one thread, wall where marked; log)"
                     : "CPU time per call, ms (median, one thread; log)");
         plot.YLabel($"{e0.ErrorName} error, {e0.ErrorUnit} (log)");
