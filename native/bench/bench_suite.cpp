@@ -29,6 +29,7 @@ extern "C" {
 #include <apriltag/apriltag_pose.h>
 #include <apriltag/common/zarray.h>
 }
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -106,8 +107,9 @@ void record(const std::string& stage, const std::string& method, const std::stri
     json r = {{"stage", stage}, {"method", method}, {"config", config}, {"baseline", baseline}, {"default", chosen},
               {"time", time}, {"error", {{"name", error_name}, {"unit", error_unit}, {"value", error}}}};
     if (!extra.empty()) r["metrics"] = extra;
-    std::fprintf(stderr, "  %-12s %-34s %-18s cpu %9.3f ms  %s %.4g %s\n", stage.c_str(), method.c_str(), config.c_str(),
-                 time.value("cpu_median", 0.0), error_name.c_str(), error, error_unit.c_str());
+    const bool wall = time.value("clock", "") == "wall";
+    std::fprintf(stderr, "  %-12s %-34s %-18s %s %9.3f ms  %s %.4g %s\n", stage.c_str(), method.c_str(), config.c_str(), wall ? "wall" : "cpu ",
+                 time.value(wall ? "wall_median" : "cpu_median", 0.0), error_name.c_str(), error, error_unit.c_str());
     g_records.push_back(r);
 }
 
@@ -584,9 +586,8 @@ void bench_calibration() {
         const auto& k = r.camera.intrinsics();
         const auto& t = kCalTruth.intrinsics();
         auto timing = [&](const std::vector<double>& ms) {
-            return json{{"unit", "ms"}, {"runs", reps}, {"wall_median", median(ms)}, {"wall_p25", quantile(ms, 0.25)},
-                        {"wall_p75", quantile(ms, 0.75)}, {"cpu_median", median(ms)}, {"cpu_p25", quantile(ms, 0.25)},
-                        {"cpu_p75", quantile(ms, 0.75)}, {"note", "wall time of the solve as the stage measures it (cpu = wall)"}};
+            return json{{"unit", "ms"}, {"runs", reps}, {"clock", "wall"}, {"wall_median", median(ms)}, {"wall_p25", quantile(ms, 0.25)},
+                        {"wall_p75", quantile(ms, 0.75)}, {"note", "wall time of the solve as the stage measures it"}};
         };
         const std::string cfg = std::to_string(views) + " views, 0.3 px";
         record("calibration", "mrcal LENSMODEL_OPENCV5", cfg, timing(ours_ms), "focal length", "px", std::hypot(k[0] - t[0], k[1] - t[1]),
@@ -665,13 +666,17 @@ struct Outcome {
     std::vector<double> pos, conf;  // pose error (mm) of the frames with a pose; confidence per frame
     std::map<std::string, int> states;
     int updated = 0;
+    int lights_moving = 0;          // frames whose lighting flagged a light moving (ProbeResult::lights_moving)
     size_t frames = 0;
     std::string note;               // what else said so (a stage outside the probe), or empty
+    // Other methods measured at the same value (the bracket's merges): their map error.
+    std::map<std::string, double> methods;
 };
 
 void note_frame(Outcome& o, const ProbeResult& r, const Pose* truth) {
     ++o.states[probe_state_name(r.state)];
     o.updated += r.updated;
+    o.lights_moving += r.lights_moving > 0;
     o.conf.push_back(r.confidence);
     if (truth && r.pose_valid) o.pos.push_back(1000 * cv::norm(r.pose.t - truth->t));
     ++o.frames;
@@ -740,8 +745,12 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
     std::fprintf(stderr, "  stability: %s\n", cause.name.c_str());
     double breaking = NAN, clean_confidence = -1;
     std::string breaking_state;
+    std::map<std::string, double> method_breaking;  // the other methods' first value over the map budget
     for (double x : cause.values) {
         const Outcome o = run ? run(x) : default_run(cause, x);
+        for (const auto& [name, err] : o.methods)
+            if (!method_breaking.count(name) || (std::isnan(method_breaking[name]) && err > kMapBudget))
+                method_breaking[name] = err > kMapBudget ? x : NAN;
         std::string state;
         int most = -1;
         for (const auto& [name, count] : o.states)
@@ -751,9 +760,12 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
         if (clean_confidence < 0) clean_confidence = confidence;
         const bool over = o.map_err > kMapBudget || (!o.pos.empty() && pose_err > kPoseBudgetMm && o.updated > 0) ||
                           (!std::isnan(o.light_err) && o.light_err > kLightBudget);
-        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty();
+        const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty() ||
+                          o.lights_moving > 0;
         const bool silent = over && !said;
-        const std::string there = o.note.empty() ? state : state + "; " + o.note;
+        std::string there = o.note.empty() ? state : state + "; " + o.note;
+        if (o.lights_moving > 0)
+            there += "; light moving (" + std::to_string(o.lights_moving) + " of " + std::to_string(o.frames) + " frames)";
         if (std::isnan(breaking) && over) breaking = x, breaking_state = there;
         json p = {{"cause", cause.name}, {"unit", cause.unit}, {"value", x}, {"method", "live probe (defaults)"},
                   {"map_error", o.map_err}, {"map_budget", kMapBudget}, {"bound_share", o.bound_share},
@@ -761,17 +773,23 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
                   {"light_budget", kLightBudget},
                   {"pose_error_mm", o.pos.empty() ? json(nullptr) : json(pose_err)}, {"pose_budget_mm", kPoseBudgetMm},
                   {"state", state}, {"states", o.states}, {"confidence", confidence}, {"frames_taken", o.updated},
-                  {"frames", o.frames}, {"over_budget", over}, {"reported", said}, {"silent_failure", silent}};
-        if (!o.note.empty()) p["note"] = o.note;
+                  {"frames", o.frames}, {"lights_moving_frames", o.lights_moving}, {"over_budget", over}, {"reported", said},
+                  {"silent_failure", silent}};
+        if (there != state) p["note"] = there.substr(state.size() + 2);
+        if (!o.methods.empty()) p["methods"] = o.methods;
         std::fprintf(stderr, "    %-10g map %.3f (bounds %.2f) light %.2f pose %6.2f mm  %-22s conf %.2f taken %d/%zu%s%s%s\n", x,
-                     o.map_err, o.bound_share, o.light_err, pose_err, state.c_str(), confidence, o.updated, o.frames, o.note.empty() ? "" : "  ",
-                     o.note.c_str(), silent ? "  SILENT" : "");
+                     o.map_err, o.bound_share, o.light_err, pose_err, state.c_str(), confidence, o.updated, o.frames, there == state ? "" : "  ",
+                     there == state ? "" : there.c_str() + state.size() + 2, silent ? "  SILENT" : "");
         g_stability.push_back(p);
     }
     g_breaks.push_back({{"cause", cause.name}, {"unit", cause.unit}, {"method", "live probe (defaults)"},
                         {"breaking_value", std::isnan(breaking) ? json(nullptr) : json(breaking)},
                         {"state_there", std::isnan(breaking) ? json(nullptr) : json(breaking_state)},
                         {"swept", {cause.values.front(), cause.values.back()}}});
+    for (const auto& [name, at] : method_breaking)
+        g_breaks.push_back({{"cause", cause.name}, {"unit", cause.unit}, {"method", name},
+                            {"breaking_value", std::isnan(at) ? json(nullptr) : json(at)}, {"state_there", nullptr},
+                            {"swept", {cause.values.front(), cause.values.back()}}});
 }
 
 cv::Mat jpeg_roundtrip(const cv::Mat& rgb, int quality) {
@@ -856,6 +874,8 @@ void stability_map() {
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
     causes.push_back({"a light switched off", "frames since a lamp near the ball went off", values({1, 2, 3, 4, 6, 8}),
                       [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
+    causes.push_back({"bracket misalignment", "deg (camera rotation between a hand-held bracket's members)",
+                      values({0, 0.25, 0.5, 1, 2, 4}), [](const Scene& s, size_t i, double) { return s.frames[i]; }, nullptr});
     causes[2].exposure = [](const Scene& s, double x) { return s.exposure * std::pow(2.0, x); };
 
     for (const Cause& c : causes) {
@@ -904,6 +924,77 @@ void stability_map() {
                 Probe probe(cal.camera, s.studio->options().rig, po);
                 for (size_t i = 0; i < s.frames.size(); ++i) note_frame(o, probe.process(s.frames[i], i / 30.0, s.exposure), &s.poses[i]);
                 score_map(o, probe, s.studio->truth_environment(128));
+                return o;
+            });
+        } else if (c.name == "bracket misalignment") {
+            // A hand-held bracket of the HDR stage's five exposures (1/256 .. 4 x the suggested):
+            // each member filmed with the camera turned x degrees about its centre from the one
+            // before, in a fixed zigzag of axes (the tag and the ball move x * ~f px in the image).
+            // Three merges of the same stack against the truth (the map budget): ours in direction
+            // space with each member's tag pose (a member whose tag does not read takes its
+            // neighbour's, bracket_poses_from_tag), ours assuming a still camera (every member at
+            // the middle member's pose), OpenCV MergeDebevec on the image stack (unwrapped at that
+            // pose); and the live probe fed two clean frames, then the bracket twice (it
+            // recognises the bracket; its short members' tags do not read, so it carries poses).
+            sweep(c, [](double x) {
+                const Scene& s = main_scene();
+                const CameraModel& cam = s.studio->camera();
+                const Rig& rig = s.studio->options().rig;
+                const Response resp = s.studio->options().response;
+                const std::vector<double> stops = {1.0 / 256, 1.0 / 32, 1.0 / 4, 1.0, 4.0};
+                const std::vector<Vec3> axes = {Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, -1, 0), Vec3(-1, 0, 0.3), Vec3(0.7, 0.7, 0)};
+                std::vector<Exposure> bracket;
+                std::vector<cv::Mat> images;
+                std::vector<float> times;
+                std::vector<Pose> truth_poses;
+                Pose pose = s.poses[0];
+                for (size_t k = 0; k < stops.size(); ++k) {
+                    if (k > 0 && x > 0) {
+                        cv::Matx33d turn;
+                        cv::Rodrigues(cv::Vec3d(normalized(axes[k]) * deg2rad(x)), turn);
+                        pose.R = turn * pose.R;  // about the camera's centre: x_c' = turn (R x + t)
+                        pose.t = turn * pose.t;
+                    }
+                    truth_poses.push_back(pose);
+                    const double t = s.exposure * stops[k];
+                    bracket.push_back({s.studio->film(s.studio->render_radiance(pose), t, 901 + k), t, 1.0});
+                    images.push_back(bracket.back().frame);
+                    times.push_back(static_cast<float>(t));
+                }
+                const cv::Mat truth = s.studio->truth_environment(128);
+                Outcome o;
+                DirectionMergeOptions d;
+                d.env_height = 128;
+                d.merge.threads = 1;
+                try {
+                    const std::vector<Pose> tag = bracket_poses_from_tag(images, cam, rig, resp, "bracket");
+                    const DirectionMergeResult m = merge_directions(bracket, tag, cam, rig, resp, d);
+                    o.methods["ours, direction space (tag poses)"] = env_error(m.env, m.confidence, truth, 0);
+                    const Pose middle = tag[3];
+                    const DirectionMergeResult still = merge_directions(bracket, std::vector<Pose>(bracket.size(), middle), cam, rig, resp, d);
+                    o.methods["ours, direction space (assumes a still camera)"] = env_error(still.env, still.confidence, truth, 0);
+                    const auto lut = resp.inverse_lut();
+                    cv::Mat curve(256, 1, CV_32FC3), radiance;
+                    for (int z = 0; z < 256; ++z) curve.at<cv::Vec3f>(z) = cv::Vec3f(lut[z], lut[z], lut[z]);
+                    cv::createMergeDebevec()->process(images, radiance, times, curve);
+                    UnwrapOptions u;
+                    u.env_height = 128;
+                    u.threads = 1;
+                    const UnwrapResult r = unwrap_radiance(radiance, cam, rig, middle, u);
+                    o.methods["OpenCV MergeDebevec (image stack)"] = env_error(r.env, r.confidence, truth, 0);
+                } catch (const Error& e) {
+                    o.note = std::string("merges refused: ") + e.what();
+                }
+                ProbeOptions po;
+                po.threads = 1;
+                Probe probe(cam, rig, po);
+                for (size_t i = 0; i < 2; ++i) probe.process(s.frames[i], i / 30.0, s.exposure);
+                for (int pass = 0; pass < 2; ++pass)
+                    for (size_t k = 0; k < bracket.size(); ++k)
+                        note_frame(o, probe.process(bracket[k].frame, (2 + pass * bracket.size() + k) / 30.0, bracket[k].exposure_s),
+                                   &truth_poses[k]);
+                probe.flush();
+                score_map(o, probe, truth);
                 return o;
             });
         } else if (c.name == "a light moving fast") {
@@ -1034,8 +1125,12 @@ json model_choice() {
     // upsampled to the largest and compared there with the truth (relative L1 of the luminance
     // over the well-seen texels: what the smaller maps blur away). The mean, not the median:
     // a coarse map errs at the edges of lights and shapes, which are few texels.
-    for (const std::string& name : g.hdris) {
-        const std::unique_ptr<Scene> scene = make_scene(realistic(name), g.width, g.height, 1);
+    for (const std::string& name : g.hdris)
+      for (const bool ideal : {false, true}) {
+        // The ideal studio too: the realistic world's own errors (lens blur, noise) may hide what the map size loses.
+        StudioOptions so = realistic(name);
+        if (ideal) so.ideal();
+        const std::unique_ptr<Scene> scene = make_scene(so, g.width, g.height, 1);
         const Scene& s = *scene;
         const Rig& rig = s.studio->options().rig;
         const double radius_px =
@@ -1066,7 +1161,8 @@ json model_choice() {
                 }
             return sum > 0 ? diff / sum : 1.0;
         };
-        json mrow = {{"hdri", name}, {"quantity", "map size (env_height_for_sphere)"}, {"picked", picked}, {"error_picked", err_at(picked)},
+        json mrow = {{"hdri", name}, {"world", ideal ? "ideal" : "realistic"}, {"quantity", "map size (env_height_for_sphere)"},
+                     {"picked", picked}, {"error_picked", err_at(picked)},
                      {"sphere_radius_px", radius_px}, {"error_unit", "luminance, relative L1 at " + std::to_string(fine) + " rows"}};
         if (picked > 16) mrow["less"] = {{"value", picked / 2}, {"error", err_at(picked / 2)}};
         mrow["more"] = {{"value", fine}, {"error", err_at(fine)}};

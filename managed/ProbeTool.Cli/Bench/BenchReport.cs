@@ -7,15 +7,25 @@ namespace ProbeTool.Cli.Bench;
 /// <summary>One method's figure of bench.json (docs/formats.md#benchjson): its speed and its error.</summary>
 internal sealed record BenchRecord(string Stage, string Method, string Config, bool Baseline, bool Default,
                                    double CpuMedianMs, double CpuP25Ms, double CpuP75Ms, double WallMedianMs, double WallP25Ms,
-                                   double WallP75Ms, int Runs, string ErrorName, string ErrorUnit, double Error);
+                                   double WallP75Ms, int Runs, string ErrorName, string ErrorUnit, double Error, bool WallClockOnly = false)
+{
+    /// <summary>The time a chart plots: thread CPU time, or wall time where only that was measured (time.clock "wall").</summary>
+    public double ChartMs => WallClockOnly ? WallMedianMs : CpuMedianMs;
+}
 
 /// <summary>One value of one failure cause through the live probe.</summary>
 internal sealed record StabilityPoint(string Cause, string Unit, double Value, double MapError, double MapBudget, double? PoseErrorMm,
                                       string State, double Confidence, int FramesTaken, int Frames, bool OverBudget, bool Reported,
-                                      bool SilentFailure, string? Note = null, double BoundShare = 0, double? LightError = null);
+                                      bool SilentFailure, string? Note = null, double BoundShare = 0, double? LightError = null,
+                                      IReadOnlyDictionary<string, double>? Methods = null);
 
 /// <summary>Where a cause first puts the error over its budget, and what the probe said there.</summary>
-internal sealed record BreakingPoint(string Cause, string Unit, double? Value, string? State, double From, double To);
+internal sealed record BreakingPoint(string Cause, string Unit, double? Value, string? State, double From, double To,
+                                     string Method = BreakingPoint.LiveProbe)
+{
+    /// <summary>The method of the stability map's own points (the others: a cause's extra merges, e.g. the bracket's).</summary>
+    public const string LiveProbe = "live probe (defaults)";
+}
 
 /// <summary>
 /// bench.json as <c>pt_bench_suite</c> writes it, checked on reading: every field the charts and
@@ -57,11 +67,14 @@ internal sealed class BenchReport
             string at = $"records[{i}]";
             var t = f.Obj(r, "time", at);
             var e = f.Obj(r, "error", at);
+            // time.clock "wall": only wall time was measured (work on threads of its own: the renderer, the solver); no cpu_*.
+            bool wallOnly = t.TryGetProperty("clock", out _) && f.Str(t, "clock", at + ".time") == "wall";
+            double Cpu(string name) => wallOnly ? double.NaN : f.Num(t, name, at + ".time");
             records.Add(new BenchRecord(f.Str(r, "stage", at), f.Str(r, "method", at), f.Str(r, "config", at), f.Bool(r, "baseline", at),
-                f.Bool(r, "default", at), f.Num(t, "cpu_median", at + ".time"), f.Num(t, "cpu_p25", at + ".time"),
-                f.Num(t, "cpu_p75", at + ".time"), f.Num(t, "wall_median", at + ".time"), f.Num(t, "wall_p25", at + ".time"),
+                f.Bool(r, "default", at), Cpu("cpu_median"), Cpu("cpu_p25"),
+                Cpu("cpu_p75"), f.Num(t, "wall_median", at + ".time"), f.Num(t, "wall_p25", at + ".time"),
                 f.Num(t, "wall_p75", at + ".time"), (int)f.Num(t, "runs", at + ".time"), f.Str(e, "name", at + ".error"),
-                f.Str(e, "unit", at + ".error"), f.Num(e, "value", at + ".error")));
+                f.Str(e, "unit", at + ".error"), f.Num(e, "value", at + ".error"), wallOnly));
         }
         if (requireEveryStage)
             foreach (string stage in Stages)
@@ -80,7 +93,8 @@ internal sealed class BenchReport
                 (int)f.Num(p, "frames", at), f.Bool(p, "over_budget", at), f.Bool(p, "reported", at), f.Bool(p, "silent_failure", at),
                 p.TryGetProperty("note", out var n) && n.ValueKind == JsonValueKind.String ? n.GetString() : null,
                 p.TryGetProperty("bound_share", out var bs) && bs.ValueKind == JsonValueKind.Number ? bs.GetDouble() : 0,
-                p.TryGetProperty("light_error", out var le) && le.ValueKind == JsonValueKind.Number ? le.GetDouble() : null));
+                p.TryGetProperty("light_error", out var le) && le.ValueKind == JsonValueKind.Number ? le.GetDouble() : null,
+                p.TryGetProperty("methods", out var ms) ? MethodErrors(f, ms, at + ".methods") : null));
         }
         var breaks = new List<BreakingPoint>();
         var brs = f.Arr(stab, "breaking_points", "stability");
@@ -91,7 +105,9 @@ internal sealed class BenchReport
             var swept = f.Arr(b, "swept", at);
             double? value = b.GetProperty("breaking_value").ValueKind == JsonValueKind.Number ? b.GetProperty("breaking_value").GetDouble() : null;
             string? state = b.TryGetProperty("state_there", out var st) && st.ValueKind == JsonValueKind.String ? st.GetString() : null;
-            breaks.Add(new BreakingPoint(f.Str(b, "cause", at), f.Str(b, "unit", at), value, state, swept[0].GetDouble(), swept[1].GetDouble()));
+            string method = b.TryGetProperty("method", out var bm) && bm.ValueKind == JsonValueKind.String ? bm.GetString()! : BreakingPoint.LiveProbe;
+            breaks.Add(new BreakingPoint(f.Str(b, "cause", at), f.Str(b, "unit", at), value, state, swept[0].GetDouble(), swept[1].GetDouble(),
+                                         method));
         }
         return new BenchReport
         {
@@ -102,9 +118,17 @@ internal sealed class BenchReport
         };
     }
 
+    /// <summary>A point's other methods: {name: map error}, each a finite number.</summary>
+    private static Dictionary<string, double> MethodErrors(Fields f, JsonElement methods, string at)
+    {
+        if (methods.ValueKind != JsonValueKind.Object) throw new UserErrorException($"{f.File}: {at} must be an object");
+        return methods.EnumerateObject().ToDictionary(m => m.Name, m => f.Num(methods, m.Name, at));
+    }
+
     /// <summary>Typed field access whose errors name the file and the dotted field.</summary>
     private sealed class Fields(string file)
     {
+        public string File => file;
         private JsonElement Get(JsonElement e, string name, string? at, JsonValueKind kind, string what)
         {
             string field = at is null ? name : $"{at}.{name}";
@@ -159,7 +183,7 @@ internal static class BenchCharts
         foreach (var method in rows.Select(r => r.Method).Distinct())
         {
             var pts = rows.Where(r => r.Method == method).ToList();
-            double[] xs = pts.Select(p => Math.Log10(Math.Max(TimeFloorMs, p.CpuMedianMs))).ToArray();
+            double[] xs = pts.Select(p => Math.Log10(Math.Max(TimeFloorMs, p.ChartMs))).ToArray();
             double[] ys = pts.Select(p => Math.Log10(Math.Max(ErrorFloor, p.Error))).ToArray();
             bool baseline = pts[0].Baseline;
             var sc = plot.Add.Scatter(xs, ys);
@@ -181,7 +205,7 @@ internal static class BenchCharts
         }
         foreach (var d in rows.Where(r => r.Default))
         {
-            var ring = plot.Add.Marker(Math.Log10(Math.Max(TimeFloorMs, d.CpuMedianMs)), Math.Log10(Math.Max(ErrorFloor, d.Error)));
+            var ring = plot.Add.Marker(Math.Log10(Math.Max(TimeFloorMs, d.ChartMs)), Math.Log10(Math.Max(ErrorFloor, d.Error)));
             ring.Shape = ScottPlot.MarkerShape.OpenCircle;
             ring.Size = 26;
             ring.LineWidth = 2;
@@ -190,9 +214,11 @@ internal static class BenchCharts
         }
         var e0 = rows[0];
         plot.Title($"{stage}: speed against accuracy ({report.Frame}, {(report.Quick ? "quick" : "full")} run, {report.Commit})");
-        plot.XLabel("CPU time per call, ms (median, one thread; log)");
+        plot.XLabel(rows.All(r => r.WallClockOnly) ? "wall time per call, ms (median; only wall time measured, see bench.json time.note; log)"
+                    : rows.Any(r => r.WallClockOnly) ? "time per call, ms (median; CPU of one thread, wall where marked; log)"
+                    : "CPU time per call, ms (median, one thread; log)");
         plot.YLabel($"{e0.ErrorName} error, {e0.ErrorUnit} (log)");
-        var allX = rows.Select(r => Math.Log10(Math.Max(TimeFloorMs, r.CpuMedianMs))).ToList();
+        var allX = rows.Select(r => Math.Log10(Math.Max(TimeFloorMs, r.ChartMs))).ToList();
         var allY = rows.Select(r => Math.Log10(Math.Max(ErrorFloor, r.Error))).ToList();
         plot.Axes.Bottom.TickGenerator = LogTicks(allX.Min(), allX.Max());
         plot.Axes.Left.TickGenerator = LogTicks(allY.Min(), allY.Max());
@@ -225,6 +251,20 @@ internal static class BenchCharts
             light.MarkerShape = ScottPlot.MarkerShape.FilledDiamond;
             light.MarkerSize = 9;
         }
+        // A cause's other methods (the bracket's merges), one curve each, on the map error's axis.
+        var methodNames = pts.Where(p => p.Methods is not null).SelectMany(p => p.Methods!.Keys).Distinct().ToList();
+        var shapes = new[] { ScottPlot.MarkerShape.FilledSquare, ScottPlot.MarkerShape.OpenSquare, ScottPlot.MarkerShape.OpenDiamond,
+                             ScottPlot.MarkerShape.Cross };
+        for (int m = 0; m < methodNames.Count; m++)
+        {
+            var with = pts.Where(p => p.Methods is not null && p.Methods.ContainsKey(methodNames[m])).ToList();
+            var curve = plot.Add.Scatter(with.Select(p => p.Value).ToArray(), with.Select(p => p.Methods![methodNames[m]]).ToArray());
+            curve.LegendText = $"{methodNames[m]}: map error";
+            curve.MarkerShape = shapes[m % shapes.Length];
+            curve.MarkerSize = 8;
+            curve.LinePattern = ScottPlot.LinePattern.Dashed;
+        }
+        double highest = pts.Max(p => Math.Max(Math.Max(p.MapError, p.LightError ?? 0), p.Methods?.Values.DefaultIfEmpty(0).Max() ?? 0));
         var conf = plot.Add.Scatter(xs, pts.Select(p => p.Confidence).ToArray());
         conf.Axes.YAxis = plot.Axes.Right;
         conf.LegendText = "probe confidence (right axis)";
@@ -256,7 +296,7 @@ internal static class BenchCharts
         plot.Axes.AutoScale();
         double span = xs.Max() - xs.Min();
         plot.Axes.SetLimitsX(xs.Min() - 0.06 * span, xs.Max() + 0.1 * span);
-        plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * pts.Max(p => Math.Max(p.MapError, p.LightError ?? 0)))), plot.Axes.Left);
+        plot.Axes.SetLimitsY(0, Math.Max(1.2 * pts[0].MapBudget, Math.Min(2.0, 1.15 * highest)), plot.Axes.Left);
         plot.Axes.SetLimitsY(0, Math.Max(0.05, 1.15 * pts.Max(p => p.Confidence)), plot.Axes.Right);
         plot.ShowLegend(ScottPlot.Edge.Bottom);
         plot.Legend.FontSize = 11;
@@ -286,7 +326,9 @@ internal static class BenchCharts
             if (row.TryGetProperty("more", out var more)) pts.Add((more.GetProperty("value").GetDouble(), more.GetProperty("error").GetDouble()));
             var sc = plot.Add.Scatter(pts.Select(p => Math.Log2(p.H)).ToArray(), pts.Select(p => p.E).ToArray());
             sc.Color = palette.GetColor(k++);
-            sc.LegendText = row.GetProperty("hdri").GetString()!;
+            sc.LegendText = row.GetProperty("hdri").GetString()! +
+                            (row.TryGetProperty("world", out var world) && world.ValueKind == JsonValueKind.String ? $" ({world.GetString()} studio)" : "");
+            if (row.TryGetProperty("world", out var w) && w.GetString() == "ideal") sc.LinePattern = ScottPlot.LinePattern.Dashed;
             sc.MarkerSize = 8;
             var ring = plot.Add.Marker(Math.Log2(row.GetProperty("picked").GetDouble()), row.GetProperty("error_picked").GetDouble());
             ring.Shape = ScottPlot.MarkerShape.OpenCircle;
@@ -338,7 +380,8 @@ internal static class BenchCharts
             md.AppendLine("|---|---|---|---|---|");
             foreach (var r in rows)
                 md.AppendLine($"| {(r.Default ? "**" + r.Method + "** (default)" : r.Method)}{(r.Baseline ? " (baseline)" : "")} | {r.Config} | " +
-                              $"{F(r.CpuMedianMs)} [{F(r.CpuP25Ms)}-{F(r.CpuP75Ms)}] | {F(r.WallMedianMs)} | {F(r.Error)} |");
+                              $"{(r.WallClockOnly ? "- (wall only)" : $"{F(r.CpuMedianMs)} [{F(r.CpuP25Ms)}-{F(r.CpuP75Ms)}]")} | " +
+                              $"{F(r.WallMedianMs)}{(r.WallClockOnly ? $" [{F(r.WallP25Ms)}-{F(r.WallP75Ms)}]" : "")} | {F(r.Error)} |");
             md.AppendLine();
         }
         if (report.Stability.Count > 0)
@@ -355,9 +398,11 @@ internal static class BenchCharts
             md.AppendLine("|---|---|---|---|---|");
             foreach (var b in report.Breaks)
             {
+                bool probe = b.Method == BreakingPoint.LiveProbe;
                 int silent = report.Stability.Count(p => p.Cause == b.Cause && p.SilentFailure);
-                md.AppendLine($"| {b.Cause} | {F(b.From)} .. {F(b.To)} {b.Unit} | {(b.Value is double v ? F(v) : "never (within the range)")} | " +
-                              $"{b.State ?? "-"} | {(silent == 0 ? "none" : $"**{silent}**")} |");
+                md.AppendLine($"| {b.Cause}{(probe ? "" : $" ({b.Method})")} | {F(b.From)} .. {F(b.To)} {b.Unit} | " +
+                              $"{(b.Value is double v ? F(v) : "never (within the range)")} | " +
+                              $"{b.State ?? "-"} | {(!probe ? "-" : silent == 0 ? "none" : $"**{silent}**")} |");
             }
             md.AppendLine();
             foreach (string cause in report.Stability.Select(p => p.Cause).Distinct())

@@ -35,17 +35,24 @@ public class BenchCliTests
             var rows = report.Records.Where(r => r.Stage == stage).ToList();
             Assert.That(rows.Count(r => r.Default), Is.GreaterThanOrEqualTo(1), $"{stage}: a default is marked");
             Assert.That(rows.Any(r => r.Baseline), $"{stage}: a baseline is measured in the same run");
-            Assert.That(rows.All(r => r.CpuMedianMs > 0 && r.Runs >= 1 && r.CpuP25Ms <= r.CpuP75Ms), $"{stage}: timings");
+            Assert.That(rows.All(r => r.Runs >= 1 && (r.WallClockOnly ? r.WallMedianMs > 0 && r.WallP25Ms <= r.WallP75Ms
+                                                                      : r.CpuMedianMs > 0 && r.CpuP25Ms <= r.CpuP75Ms)), $"{stage}: timings");
             Assert.That(File.Exists(Path.Combine(dir, $"stage_{stage}.png")), $"stage_{stage}.png");
         }
+        // The renderer's shadow passes run on llvmpipe's own threads: wall time only, so charted and labelled as wall time.
+        Assert.That(report.Records.Where(r => r.Stage == "shadows").All(r => r.WallClockOnly && double.IsNaN(r.CpuMedianMs)));
         foreach (string cause in new[] { "sensor noise", "motion blur", "exposure", "JPEG quality", "marker occlusion", "sphere size", "marker size",
                                          "sphere offset error in the rig", "grazing view of the marker", "too few calibration views",
-                                         "a light moving fast", "a light switched off" })
+                                         "a light moving fast", "a light switched off", "bracket misalignment" })
         {
             Assert.That(report.Stability.Count(p => p.Cause == cause), Is.GreaterThanOrEqualTo(3), cause);
             Assert.That(report.Breaks.Any(b => b.Cause == cause), cause);
             Assert.That(File.Exists(Path.Combine(dir, $"stability_{BenchCharts.Slug(cause)}.png")), cause);
         }
+        // The bracket's sweep charts its three merges beside the live probe, each with its breaking point.
+        var bracket = report.Stability.Where(p => p.Cause == "bracket misalignment").ToList();
+        Assert.That(bracket.All(p => p.Methods is { Count: 3 }), "bracket misalignment: the three merges at every value");
+        Assert.That(report.Breaks.Count(b => b.Cause == "bracket misalignment"), Is.EqualTo(4));
         // The clean first value of each cause is within budget: the sweep measures from a working probe.
         foreach (var first in report.Stability.GroupBy(p => p.Cause).Select(g => g.First()))
             Assert.That(first.OverBudget, Is.False, $"{first.Cause} at {first.Value}: map error {first.MapError}");
