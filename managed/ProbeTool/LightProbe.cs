@@ -159,7 +159,21 @@ public sealed record ProbeSnapshot
     public long MapSequence { get; init; }
     /// <summary>The worker's counters when the snapshot was published.</summary>
     public LightProbeStatistics Statistics { get; init; }
+    /// <summary>
+    /// Two cameras (<see cref="LightProbe.OpenTwoCameras"/>): the newest scene camera frame, its pose for rendering and the
+    /// environment frame whose map it renders with; the rest of the snapshot is the environment camera's. Null for one
+    /// camera and before the first scene frame.
+    /// </summary>
+    public SceneSnapshot? Scene { get; init; }
 }
+
+/// <summary>The newest scene camera frame of a two-camera <see cref="ProbeSnapshot"/> (<c>pt_snapshot_scene</c>).</summary>
+/// <param name="FrameIndex">The scene source's index of the frame (pushed: the scene push count, from 0).</param>
+/// <param name="TimestampS">Its capture time, seconds.</param>
+/// <param name="IsNewest">The snapshot was published for this frame; false: for an environment frame after it (<see cref="SceneFrame.Match"/> then names an older one than the snapshot's map).</param>
+/// <param name="TruthPose">The studio's true pose of the frame, when the source knows it.</param>
+/// <param name="Frame">Its tracked pose and match.</param>
+public sealed record SceneSnapshot(long FrameIndex, double TimestampS, bool IsNewest, Pose? TruthPose, SceneFrame Frame);
 
 /// <summary>
 /// The embedding API: the native probe on a native worker thread, on frames of a source the plugin opens
@@ -184,9 +198,10 @@ public sealed class LightProbe : IDisposable
     private ProbeSnapshot? _latest;
     private Exception? _pumpError;
 
-    private LightProbe(LiveProbeHandle handle, bool pushMode, string? source, Vec3? firstBallOfTwo = null)
+    private LightProbe(LiveProbeHandle handle, bool pushMode, string? source, Vec3? firstBallOfTwo = null, bool twoCameras = false)
     {
         _handle = handle;
+        IsTwoCameras = twoCameras;
         _firstBallOfTwo = firstBallOfTwo; // before the pump's first snapshot
         IsPushMode = pushMode;
         Source = source;
@@ -197,8 +212,11 @@ public sealed class LightProbe : IDisposable
     /// <summary>True for a probe made by <see cref="ForPushedFrames"/>.</summary>
     public bool IsPushMode { get; }
 
-    /// <summary>The source spec given to <see cref="Open"/>, null in push mode.</summary>
+    /// <summary>The source spec given to <see cref="Open"/> (two cameras: the environment camera's), null in push mode.</summary>
     public string? Source { get; }
+
+    /// <summary>True for a probe made by <see cref="OpenTwoCameras"/> or <see cref="ForPushedTwoCameras"/>: its snapshots carry <see cref="ProbeSnapshot.Scene"/>.</summary>
+    public bool IsTwoCameras { get; }
 
     /// <summary>
     /// Opens <paramref name="source"/> natively and starts the probe on it: a folder with frames.json, a
@@ -222,7 +240,56 @@ public sealed class LightProbe : IDisposable
     public static LightProbe OpenFixedCamera(string source, CameraModel camera, Rig rig, Pose cameraPose, LightProbeOptions? options = null) =>
         OpenCore(source, camera, rig, cameraPose, options);
 
-    private static unsafe LightProbe OpenCore(string source, CameraModel camera, Rig rig, Pose? fixedPose, LightProbeOptions? options)
+    /// <summary>
+    /// Two cameras as two sources of one probe: the native worker reads <paramref name="environmentSource"/> (the
+    /// environment camera fixed near the ball at <paramref name="environmentPose"/>, which alone feeds the map, as
+    /// <see cref="OpenFixedCamera"/>) and <paramref name="sceneSource"/> (the scene camera, tracked for the rendering
+    /// pose) and takes their frames in time order, an environment frame first on a tie. Every snapshot carries the
+    /// environment camera's map and lights and, in <see cref="ProbeSnapshot.Scene"/>, the newest scene frame matched to
+    /// the map after every environment frame at or before it (stale beyond <paramref name="maxEnvironmentAgeS"/>).
+    /// <see cref="LightProbeOptions.Source"/> opens both; <see cref="LightProbeOptions.MaxFrames"/> counts both cameras' frames.
+    /// </summary>
+    /// <exception cref="NotFoundException">No such device, folder or file.</exception>
+    /// <exception cref="ProbeToolArgumentException">The tag's place is outside the environment camera's image, or an option is out of range.</exception>
+    public static LightProbe OpenTwoCameras(string sceneSource, string environmentSource, CameraModel sceneCamera, CameraModel environmentCamera,
+                                            Rig rig, Pose environmentPose, LightProbeOptions? options = null, double maxEnvironmentAgeS = 0.5)
+    {
+        ArgumentNullException.ThrowIfNull(sceneSource);
+        ArgumentNullException.ThrowIfNull(sceneCamera);
+        return OpenCore(environmentSource, environmentCamera, rig, environmentPose, options, new SceneSource(sceneSource, sceneCamera, maxEnvironmentAgeS));
+    }
+
+    /// <summary>
+    /// Two cameras in push mode: <see cref="Push"/> gives the environment camera's frames (at <paramref name="environmentPose"/>),
+    /// <see cref="PushScene"/> the scene camera's; snapshots as <see cref="OpenTwoCameras"/>'s. Push both in time order;
+    /// when both wait, the worker takes the older first.
+    /// </summary>
+    public static unsafe LightProbe ForPushedTwoCameras(CameraModel sceneCamera, CameraModel environmentCamera, Rig rig, Pose environmentPose,
+                                                        LightProbeOptions? options = null, double maxEnvironmentAgeS = 0.5)
+    {
+        ArgumentNullException.ThrowIfNull(sceneCamera);
+        RefuseSecondSphere(rig);
+        options ??= new LightProbeOptions();
+        using var strings = new NativeStrings();
+        var (r, p, l) = NativeArguments(environmentCamera, rig, options, strings);
+        var T = environmentPose.ToNative();
+        Status.Check(NativeMethods.pt_live_probe_create_two_cameras(sceneCamera.Handle, environmentCamera.Handle, &r, &T, maxEnvironmentAgeS,
+                                                                    &p, &l, out var h));
+        return new LightProbe(h, pushMode: true, null, twoCameras: true);
+    }
+
+    // Two cameras: the scene camera's source beside the environment camera's.
+    private sealed record SceneSource(string Spec, CameraModel Camera, double MaxAgeS);
+
+    private static void RefuseSecondSphere(Rig rig)
+    {
+        ArgumentNullException.ThrowIfNull(rig);
+        if (rig.SecondSphere is not null)
+            throw new ArgumentException("rig.SecondSphere: a fixed environment camera feeds one ball; a rig with a second sphere is not supported there", nameof(rig));
+    }
+
+    private static unsafe LightProbe OpenCore(string source, CameraModel camera, Rig rig, Pose? fixedPose, LightProbeOptions? options,
+                                              SceneSource? scene = null)
     {
         ArgumentNullException.ThrowIfNull(source);
         options ??= new LightProbeOptions();
@@ -245,10 +312,13 @@ public sealed class LightProbe : IDisposable
             LiveProbeHandle h;
             if (fixedPose is Pose pose)
             {
-                if (rig.SecondSphere is not null)
-                    throw new ArgumentException("rig.SecondSphere: a fixed environment camera feeds one ball; a rig with a second sphere is not supported there", nameof(rig));
+                RefuseSecondSphere(rig);
                 var T = pose.ToNative();
-                Status.Check(NativeMethods.pt_live_probe_open_fixed_camera(source, &so, camera.Handle, &r, &T, &p, &l, out h));
+                if (scene is null)
+                    Status.Check(NativeMethods.pt_live_probe_open_fixed_camera(source, &so, camera.Handle, &r, &T, &p, &l, out h));
+                else
+                    Status.Check(NativeMethods.pt_live_probe_open_two_cameras(scene.Spec, source, &so, scene.Camera.Handle, camera.Handle, &r, &T,
+                                                                             scene.MaxAgeS, &p, &l, out h));
             }
             else if (rig.SecondSphere is null)
                 Status.Check(NativeMethods.pt_live_probe_open(source, &so, camera.Handle, &r, &p, &l, out h));
@@ -257,7 +327,7 @@ public sealed class LightProbe : IDisposable
                 var second = rig.SecondSphere.ToNative();
                 Status.Check(NativeMethods.pt_live_probe_open_two_spheres(source, &so, camera.Handle, &r, &second, &p, &l, out h));
             }
-            return new LightProbe(h, pushMode: false, source, TwoSpheresOf(rig));
+            return new LightProbe(h, pushMode: false, source, TwoSpheresOf(rig), twoCameras: scene is not null);
         }
         finally
         {
@@ -304,14 +374,30 @@ public sealed class LightProbe : IDisposable
     public unsafe void Push(ReadOnlySpan<byte> pixels, int width, int height, int stride, PushPixelFormat format,
                             double exposureS, double gain, double timestampS)
     {
+        CheckPushBuffer(pixels, width, height, stride, format);
+        fixed (byte* p = pixels)
+            Status.Check(NativeMethods.pt_live_probe_push(Handle, p, width, height, (nuint)stride, (int)format, exposureS, gain, timestampS));
+    }
+
+    /// <summary>Two cameras in push mode (<see cref="ForPushedTwoCameras"/>): one scene camera frame, as <see cref="Push"/> (the scene camera model's size).</summary>
+    /// <exception cref="ProbeToolArgumentException">Wrong size, stride or format; or the probe has no scene camera, reads its own sources, or stopped.</exception>
+    public unsafe void PushScene(ReadOnlySpan<byte> pixels, int width, int height, int stride, PushPixelFormat format,
+                                 double exposureS, double gain, double timestampS)
+    {
+        CheckPushBuffer(pixels, width, height, stride, format);
+        fixed (byte* p = pixels)
+            Status.Check(NativeMethods.pt_live_probe_push_scene(Handle, p, width, height, (nuint)stride, (int)format, exposureS, gain, timestampS));
+    }
+
+    // The span holds a frame of that size, stride and format (the native side checks the size against the camera's).
+    private static void CheckPushBuffer(ReadOnlySpan<byte> pixels, int width, int height, int stride, PushPixelFormat format)
+    {
         ArgumentOutOfRangeException.ThrowIfNegativeOrZero(height);
         ArgumentOutOfRangeException.ThrowIfNegativeOrZero(stride);
         int channels = format switch { PushPixelFormat.Rgba8 or PushPixelFormat.Bgra8 => 4, PushPixelFormat.Gray8 => 1, _ => 3 };
         long needed = (long)stride * (height - 1) + (long)width * channels;
         if (pixels.Length < needed)
             throw new ArgumentException($"pixels: {pixels.Length} bytes, a {width}x{height} {format} frame with stride {stride} needs {needed}");
-        fixed (byte* p = pixels)
-            Status.Check(NativeMethods.pt_live_probe_push(Handle, p, width, height, (nuint)stride, (int)format, exposureS, gain, timestampS));
     }
 
     /// <summary>The newest snapshot, or null before the first. Any thread, no lock.</summary>
@@ -432,6 +518,7 @@ public sealed class LightProbe : IDisposable
             if (native.IsInvalid) return false;
             var snapshot = Convert(native, Volatile.Read(ref _latest));
             if (_firstBallOfTwo is { } firstBall) snapshot = snapshot with { Lights = WithNearField(native, snapshot.Lights, firstBall) };
+            if (IsTwoCameras) snapshot = snapshot with { Scene = SceneOf(native) };
             if (snapshot.Sequence <= seen) return false;
             seen = snapshot.Sequence;
             Volatile.Write(ref _latest, snapshot);
@@ -454,6 +541,15 @@ public sealed class LightProbe : IDisposable
         fixed (PtLightNearField* pn = near)
             Status.Check(NativeMethods.pt_snapshot_lights_near_field(h, pn, (nuint)near.Length, &count));
         return ProbeTool.Lighting.WithNearField(lights, near.AsSpan(0, Math.Min((int)count, near.Length)), firstBallCenterM).ToArray();
+    }
+
+    private static unsafe SceneSnapshot? SceneOf(SnapshotHandle h)
+    {
+        var s = new PtSnapshotScene { struct_size = (uint)sizeof(PtSnapshotScene) };
+        Status.Check(NativeMethods.pt_snapshot_scene_get(h, &s));
+        if (s.has_scene == 0) return null;
+        return new SceneSnapshot(s.scene_index, s.scene_timestamp_s, s.newest_is_scene != 0, s.has_truth != 0 ? Pose.FromNative(s.truth_T_cm) : null,
+                                 SceneCamera.FromNative(s.frame));
     }
 
     private static unsafe ProbeSnapshot Convert(SnapshotHandle h, ProbeSnapshot? previous)
@@ -531,24 +627,5 @@ public sealed class LightProbe : IDisposable
             Environment = env, Confidence = conf, EnvWidth = w, EnvHeight = ht, ShOrder = i.sh_order, Sh = sh,
             GgxLevels = levels, Irradiance = irradiance,
         };
-    }
-
-    // UTF-8 copies of optional strings for one native call.
-    private sealed class NativeStrings : IDisposable
-    {
-        private readonly List<nint> _owned = [];
-
-        public nint Add(string? s)
-        {
-            if (s is null) return 0;
-            nint p = System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(s);
-            _owned.Add(p);
-            return p;
-        }
-
-        public void Dispose()
-        {
-            foreach (nint p in _owned) System.Runtime.InteropServices.Marshal.FreeCoTaskMem(p);
-        }
     }
 }

@@ -286,25 +286,17 @@ public sealed class Probe : IDisposable
         options ??= new ProbeOptions();
         var r = rig.ToNative();
         var o = options.ToNative();
-        nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
-        try
+        using var strings = new NativeStrings();
+        o.response_path = (byte*)strings.Add(options.ResponsePath);
+        Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
+        if (rig.SecondSphere is not null)
         {
-            o.response_path = (byte*)path;
-            Status.Check(NativeMethods.pt_probe_create(camera.Handle, &r, &o, out var h));
-            if (rig.SecondSphere is not null)
-            {
-                var second = rig.SecondSphere.ToNative();
-                var status = NativeMethods.pt_probe_set_second_sphere(h, &second);
-                if (status != PtStatus.Ok) h.Dispose();
-                Status.Check(status);
-            }
-            return new Probe(h, options, rig.SphereCenterM);
+            var second = rig.SecondSphere.ToNative();
+            var status = NativeMethods.pt_probe_set_second_sphere(h, &second);
+            if (status != PtStatus.Ok) h.Dispose();
+            Status.Check(status);
         }
-        finally
-        {
-            if (path != 0)
-                System.Runtime.InteropServices.Marshal.FreeCoTaskMem(path);
-        }
+        return new Probe(h, options, rig.SphereCenterM);
     }
 
     /// <summary>
@@ -323,18 +315,10 @@ public sealed class Probe : IDisposable
         var r = rig.ToNative();
         var o = options.ToNative();
         var pose = cameraPose.ToNative();
-        nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
-        try
-        {
-            o.response_path = (byte*)path;
-            Status.Check(NativeMethods.pt_probe_create_fixed_camera(camera.Handle, &r, &pose, &o, out var h));
-            return new Probe(h, options, rig.SphereCenterM);
-        }
-        finally
-        {
-            if (path != 0)
-                System.Runtime.InteropServices.Marshal.FreeCoTaskMem(path);
-        }
+        using var strings = new NativeStrings();
+        o.response_path = (byte*)strings.Add(options.ResponsePath);
+        Status.Check(NativeMethods.pt_probe_create_fixed_camera(camera.Handle, &r, &pose, &o, out var h));
+        return new Probe(h, options, rig.SphereCenterM);
     }
 
     /// <summary>

@@ -23,18 +23,10 @@ public sealed class SceneCamera : IDisposable
         options ??= new ProbeOptions();
         var r = rig.ToNative();
         var o = options.ToNative();
-        nint path = options.ResponsePath is null ? 0 : System.Runtime.InteropServices.Marshal.StringToCoTaskMemUTF8(options.ResponsePath);
-        try
-        {
-            o.response_path = (byte*)path; // the tracker's edge refinement linearises the frame
-            Status.Check(NativeMethods.pt_scene_camera_create(camera.Handle, &r, &o, out var h));
-            return new SceneCamera(h);
-        }
-        finally
-        {
-            if (path != 0)
-                System.Runtime.InteropServices.Marshal.FreeCoTaskMem(path);
-        }
+        using var strings = new NativeStrings();
+        o.response_path = (byte*)strings.Add(options.ResponsePath); // the tracker's edge refinement linearises the frame
+        Status.Check(NativeMethods.pt_scene_camera_create(camera.Handle, &r, &o, out var h));
+        return new SceneCamera(h);
     }
 
     /// <summary>
@@ -65,7 +57,7 @@ public sealed class SceneCamera : IDisposable
         return FromNative(f);
     }
 
-    private static SceneFrame FromNative(in PtSceneFrame f)
+    internal static SceneFrame FromNative(in PtSceneFrame f)
     {
         var m = f.match;
         return new SceneFrame(f.pose_valid != 0, Pose.FromNative(in f.pose), Pose.FromNative(in f.pose_raw), f.hamming, f.track_ms,

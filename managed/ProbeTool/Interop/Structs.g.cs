@@ -804,6 +804,20 @@ internal unsafe partial struct PtSceneFrame
     public PtSceneMatch match;
 }
 
+/// <summary><c>pt_snapshot_scene</c> of probetool.h.</summary>
+[StructLayout(LayoutKind.Sequential)]
+internal unsafe partial struct PtSnapshotScene
+{
+    public uint struct_size;
+    public int has_scene;
+    public int newest_is_scene;
+    public long scene_index;
+    public double scene_timestamp_s;
+    public int has_truth;
+    public PtPose truth_T_cm;
+    public PtSceneFrame frame;
+}
+
 /// <summary><c>pt_calibrate_rig_camera_options</c> of probetool.h.</summary>
 [StructLayout(LayoutKind.Sequential)]
 internal unsafe partial struct PtCalibrateRigCameraOptions

@@ -50,6 +50,24 @@ internal static unsafe partial class NativeMethods
                                                                   PtPose* T_cm, PtProbeOptions* probe_options, PtLiveOptions* live_options,
                                                                   out LiveProbeHandle probe);
 
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_live_probe_open_two_cameras(string scene_spec, string environment_spec, PtSourceOptions* source_options,
+                                                                 CameraHandle scene_camera, CameraHandle environment_camera, PtRig* rig,
+                                                                 PtPose* environment_T_cm, double max_age_s, PtProbeOptions* probe_options,
+                                                                 PtLiveOptions* live_options, out LiveProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_live_probe_create_two_cameras(CameraHandle scene_camera, CameraHandle environment_camera, PtRig* rig,
+                                                                   PtPose* environment_T_cm, double max_age_s, PtProbeOptions* probe_options,
+                                                                   PtLiveOptions* live_options, out LiveProbeHandle probe);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_live_probe_push_scene(LiveProbeHandle probe, void* pixels, int width, int height, nuint stride_bytes,
+                                                           int format, double exposure_s, double gain, double timestamp_s);
+
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_snapshot_scene_get(SnapshotHandle snapshot, PtSnapshotScene* scene);
+
     [LibraryImport(LibraryName)]
     public static partial PtStatus pt_scene_camera_process(SceneCameraHandle scene, ImageHandle frame, double timestamp_s, ProbeHandle environment_probe,
                                                           double max_age_s, PtSceneFrame* frame_out);

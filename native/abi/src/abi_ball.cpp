@@ -131,11 +131,7 @@ PT_API pt_status pt_rig_load_second_sphere(const char* path, pt_second_sphere* o
     return guarded([&] {
         need(path, "path");
         need_struct(out, "out");
-        const pt::Rig rig = pt::load_rig(path);
-        pt_second_sphere second{};
-        second.struct_size = sizeof second;
-        if (rig.second_sphere) second = second_sphere_of(*rig.second_sphere);
-        copy_out(second, out, "out");
+        copy_optional_out(pt::load_rig(path).second_sphere, second_sphere_of, out, "out");
     });
 }
 

@@ -37,6 +37,19 @@ void check_match_arguments(double scene_timestamp_s, double max_age_s) {
     if (!(max_age_s > 0)) pt::fail(pt::Status::InvalidArgument, "max_age_s: must be > 0 seconds");
 }
 
+// pt_scene_camera_process(_live): the checks, `process` of the frame (against the probe or the
+// live probe's newest snapshot), the copy-out.
+template <typename Environment, typename Process>
+void process_scene_frame(const pt_scene_camera* scene, const pt_image* frame, double timestamp_s, const Environment* environment_probe,
+                         double max_age_s, pt_scene_frame* out, Process process) {
+    need(scene, "scene");
+    need(frame, "frame");
+    need(environment_probe, "environment_probe");
+    need_struct(out, "out");
+    check_match_arguments(timestamp_s, max_age_s);
+    copy_out(scene_frame_of(process(frame->mat)), out, "out");
+}
+
 pt_environment_camera environment_camera_of(const pt::Rig::EnvironmentCamera& e) {
     pt_environment_camera out{};
     out.struct_size = sizeof out;
@@ -64,6 +77,30 @@ std::optional<pt::Rig::EnvironmentCamera> to_environment_camera(const pt_environ
     return e;
 }
 
+// pt_live_probe_open_two_cameras and _create_two_cameras: both sources, or neither (push mode).
+pt_live_probe* create_two_camera_probe(std::unique_ptr<pt::FrameSource> scene_source, std::unique_ptr<pt::FrameSource> environment_source,
+                                       const pt_camera* scene_camera, const pt_camera* environment_camera, const pt_rig* rig,
+                                       const pt_pose* environment_T_cm, double max_age_s, const pt_probe_options* probe_options,
+                                       const pt_live_options* live_options, pt_live_probe** out) {
+    need(scene_camera, "scene_camera");
+    need(environment_camera, "environment_camera");
+    need_struct(rig, "rig");
+    need(environment_T_cm, "environment_T_cm");
+    need(out, "out");
+    if (!(max_age_s > 0) || !std::isfinite(max_age_s)) pt::fail(pt::Status::InvalidArgument, "max_age_s: must be > 0 seconds");
+    bool response_given = false;
+    const pt::ProbeOptions p = to_probe_options(probe_options, &response_given);
+    pt::LiveProbeOptions l = to_live_options(live_options);
+    l.fixed_camera_pose = to_pose(environment_T_cm);
+    const pt::Rig r = to_rig(read_struct(rig, pt_rig_defaults));
+    r.validate("rig");
+    pt::SceneStream scene{scene_camera->model, max_age_s, std::move(scene_source)};
+    auto handle = std::make_unique<pt_live_probe>();
+    handle->live = std::make_unique<pt::LiveProbe>(std::move(environment_source), std::move(scene), environment_camera->model, r, p, l,
+                                                   response_given);
+    return handle.release();
+}
+
 }  // namespace
 
 extern "C" {
@@ -74,11 +111,7 @@ PT_API pt_status pt_rig_load_environment_camera(const char* path, pt_environment
     return guarded([&] {
         need(path, "path");
         need_struct(out, "out");
-        const pt::Rig rig = pt::load_rig(path);
-        pt_environment_camera c{};
-        c.struct_size = sizeof c;
-        if (rig.environment_camera) c = environment_camera_of(*rig.environment_camera);
-        copy_out(c, out, "out");
+        copy_optional_out(pt::load_rig(path).environment_camera, environment_camera_of, out, "out");
     });
 }
 
@@ -128,25 +161,19 @@ PT_API void pt_scene_camera_destroy(pt_scene_camera* scene) { delete scene; }
 PT_API pt_status pt_scene_camera_process(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
                                          const pt_probe* environment_probe, double max_age_s, pt_scene_frame* out) {
     return guarded([&] {
-        need(scene, "scene");
-        need(frame, "frame");
-        need(environment_probe, "environment_probe");
-        need_struct(out, "out");
-        check_match_arguments(timestamp_s, max_age_s);
-        copy_out(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, environment_probe->probe, max_age_s)), out, "out");
+        process_scene_frame(scene, frame, timestamp_s, environment_probe, max_age_s, out, [&](const cv::Mat& rgb) {
+            return scene->scene.process(rgb, timestamp_s, environment_probe->probe, max_age_s);
+        });
     });
 }
 
 PT_API pt_status pt_scene_camera_process_live(pt_scene_camera* scene, const pt_image* frame, double timestamp_s,
                                               const pt_live_probe* environment_probe, double max_age_s, pt_scene_frame* out) {
     return guarded([&] {
-        need(scene, "scene");
-        need(frame, "frame");
-        need(environment_probe, "environment_probe");
-        need_struct(out, "out");
-        check_match_arguments(timestamp_s, max_age_s);
-        const std::shared_ptr<const pt::LiveSnapshot> newest = environment_probe->live->latest();
-        copy_out(scene_frame_of(scene->scene.process(frame->mat, timestamp_s, newest.get(), max_age_s)), out, "out");
+        process_scene_frame(scene, frame, timestamp_s, environment_probe, max_age_s, out, [&](const cv::Mat& rgb) {
+            const std::shared_ptr<const pt::LiveSnapshot> newest = environment_probe->live->latest();
+            return scene->scene.process(rgb, timestamp_s, newest.get(), max_age_s);
+        });
     });
 }
 
@@ -156,6 +183,60 @@ PT_API pt_status pt_live_probe_open_fixed_camera(const char* spec, const pt_sour
     return guarded([&] {
         need(T_cm, "T_cm");
         *out = open_live_probe(spec, source_options, camera, rig, nullptr, T_cm, probe_options, live_options, out);
+    });
+}
+
+PT_API pt_status pt_live_probe_open_two_cameras(const char* scene_spec, const char* environment_spec,
+                                                const pt_source_options* source_options, const pt_camera* scene_camera,
+                                                const pt_camera* environment_camera, const pt_rig* rig,
+                                                const pt_pose* environment_T_cm, double max_age_s,
+                                                const pt_probe_options* probe_options, const pt_live_options* live_options,
+                                                pt_live_probe** out) {
+    return guarded([&] {
+        need(scene_camera, "scene_camera");
+        need(environment_camera, "environment_camera");
+        *out = create_two_camera_probe(open_source_spec(scene_spec, source_options, scene_camera, nullptr),
+                                       open_source_spec(environment_spec, source_options, environment_camera, nullptr), scene_camera,
+                                       environment_camera, rig, environment_T_cm, max_age_s, probe_options, live_options, out);
+    });
+}
+
+PT_API pt_status pt_live_probe_create_two_cameras(const pt_camera* scene_camera, const pt_camera* environment_camera,
+                                                  const pt_rig* rig, const pt_pose* environment_T_cm, double max_age_s,
+                                                  const pt_probe_options* probe_options, const pt_live_options* live_options,
+                                                  pt_live_probe** out) {
+    return guarded([&] {
+        *out = create_two_camera_probe(nullptr, nullptr, scene_camera, environment_camera, rig, environment_T_cm, max_age_s,
+                                       probe_options, live_options, out);
+    });
+}
+
+PT_API pt_status pt_live_probe_push_scene(pt_live_probe* probe, const void* pixels, int32_t width, int32_t height,
+                                          size_t stride_bytes, pt_push_format format, double exposure_s, double gain,
+                                          double timestamp_s) {
+    return guarded([&] {
+        need(probe, "probe");
+        probe->live->push_scene(static_cast<const uint8_t*>(pixels), width, height, stride_bytes,
+                                static_cast<pt::PushFormat>(enum_value(format)), exposure_s, gain, timestamp_s);
+    });
+}
+
+PT_API pt_status pt_snapshot_scene_get(const pt_snapshot* snapshot, pt_snapshot_scene* out) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need_struct(out, "out");
+        pt_snapshot_scene r{};
+        r.struct_size = sizeof r;
+        if (s.has_scene) {
+            r.has_scene = 1;
+            r.newest_is_scene = s.newest_is_scene;
+            r.scene_index = s.scene_info.index;
+            r.scene_timestamp_s = s.scene_info.timestamp_s;
+            r.has_truth = s.scene_info.truth_T_cm.has_value();
+            if (s.scene_info.truth_T_cm) from_pose(*s.scene_info.truth_T_cm, &r.truth_T_cm);
+            r.frame = scene_frame_of(s.scene);
+        }
+        copy_out(r, out, "out");
     });
 }
 

@@ -1524,6 +1524,47 @@ PT_API pt_status pt_live_probe_open_fixed_camera(const char* spec, const pt_sour
                                                  const pt_rig* rig, const pt_pose* T_cm, const pt_probe_options* probe_options,
                                                  const pt_live_options* live_options, pt_live_probe** out);
 
+/* Both cameras as two sources of one live probe: the worker takes the environment camera's
+ * frames (`environment_spec`, unwrapped at `environment_T_cm`) and the scene camera's
+ * (`scene_spec`, tracked) in time order, an environment frame first on a tie, and publishes a
+ * snapshot after each: its map, lights and result the environment camera's, its scene frame
+ * (pt_snapshot_scene) the newest scene frame matched to the map after every environment frame at
+ * or before it (stale beyond max_age_s). `source_options` open both sources; live max_frames
+ * counts both cameras' frames, frames.jsonl gets the environment camera's. Either source may
+ * declare the response (use_source_response): the environment's sets the probe's, the scene's
+ * the tracker's. The pt_live_probe_* functions work on it (pt_live_probe_push feeds the
+ * environment camera in push mode). */
+PT_API pt_status pt_live_probe_open_two_cameras(const char* scene_spec, const char* environment_spec,
+                                                const pt_source_options* source_options, const pt_camera* scene_camera,
+                                                const pt_camera* environment_camera, const pt_rig* rig,
+                                                const pt_pose* environment_T_cm, double max_age_s,
+                                                const pt_probe_options* probe_options, const pt_live_options* live_options,
+                                                pt_live_probe** out);
+/* As above in push mode: pt_live_probe_push gives environment camera frames,
+ * pt_live_probe_push_scene scene camera frames; with both slots full the older goes first. */
+PT_API pt_status pt_live_probe_create_two_cameras(const pt_camera* scene_camera, const pt_camera* environment_camera,
+                                                  const pt_rig* rig, const pt_pose* environment_T_cm, double max_age_s,
+                                                  const pt_probe_options* probe_options, const pt_live_options* live_options,
+                                                  pt_live_probe** out);
+/* A scene camera frame (its camera's size), as pt_live_probe_push. PT_ERROR_INVALID_ARGUMENT on
+ * a probe without a scene camera or one that reads its own sources. */
+PT_API pt_status pt_live_probe_push_scene(pt_live_probe* probe, const void* pixels, int32_t width, int32_t height,
+                                          size_t stride_bytes, pt_push_format format, double exposure_s, double gain,
+                                          double timestamp_s);
+typedef struct pt_snapshot_scene {
+    uint32_t struct_size;
+    int32_t has_scene;             /* a scene frame was processed (else the fields below are zero) */
+    int32_t newest_is_scene;       /* the snapshot was published for this scene frame (0: for an
+                                      environment frame after it; the match is then the older one) */
+    int64_t scene_index;           /* the scene source's index of the frame (pushed: the scene push count) */
+    double scene_timestamp_s;
+    int32_t has_truth;             /* the studio's true pose of the scene frame is known */
+    pt_pose truth_T_cm;
+    pt_scene_frame frame;          /* its pose for rendering and the environment frame it renders with */
+} pt_snapshot_scene;
+/* The snapshot's newest scene frame (has_scene = 0 for a one-camera probe or before the first). */
+PT_API pt_status pt_snapshot_scene_get(const pt_snapshot* snapshot, pt_snapshot_scene* out);
+
 /* `calibrate rig-camera`: the environment camera's pose in M from its own frames of the tag
  * (one Ceres problem over the one pose, every frame's corners; frames that disagree are refused). */
 typedef struct pt_calibrate_rig_camera_options {

@@ -175,6 +175,24 @@ LiveProbe::LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& cam
     start(probe.env_height);
 }
 
+LiveProbe::LiveProbe(std::unique_ptr<FrameSource> source, SceneStream scene, const CameraModel& camera, const Rig& rig,
+                     ProbeOptions probe, const LiveProbeOptions& live, bool response_given)
+    : source_(std::move(source)),
+      probe_(live_probe_of(camera, rig, validated(source_ ? with_source_response(probe, *source_, live, response_given) : probe), live)),
+      options_(live) {
+    options_.validate();
+    require(live.fixed_camera_pose.has_value(), "two cameras: the environment camera's pose is needed");
+    require(scene.max_age_s > 0 && std::isfinite(scene.max_age_s), "max_age_s: must be > 0 seconds");
+    require(!source_ == !scene.source, "two cameras: give both cameras' sources, or neither (push mode)");
+    threaded_ = dynamic_cast<ThreadedSource*>(source_.get());
+    scene_source_ = std::move(scene.source);
+    scene_threaded_ = dynamic_cast<ThreadedSource*>(scene_source_.get());
+    scene_max_age_s_ = scene.max_age_s;
+    const ProbeOptions scene_options = scene_source_ ? with_source_response(probe, *scene_source_, live, response_given) : probe;
+    scene_camera_ = std::make_unique<SceneCamera>(scene.camera, rig, scene_options);
+    start(probe.env_height);
+}
+
 void LiveProbe::start(int env_height) {
     if (!options_.ggx_roughness.empty()) {
         std::vector<Lobe> lobes;
@@ -195,6 +213,7 @@ void LiveProbe::stop() {
     }
     changed_.notify_all();
     if (threaded_) threaded_->stop();  // unblocks a read waiting on a live capture
+    if (scene_threaded_) scene_threaded_->stop();
     if (worker_.joinable()) worker_.join();
     std::lock_guard<std::mutex> lock(mutex_);
     if (state_ == LiveState::Running) state_ = LiveState::Stopped;
@@ -203,8 +222,21 @@ void LiveProbe::stop() {
 void LiveProbe::push(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
                      double gain, double timestamp_s) {
     require(!source_, "push: this probe reads its own source");
+    copy_into_slot(slot_, slot_full_, probe_.camera(), pixels, width, height, stride, format, exposure_s, gain, timestamp_s);
+}
+
+void LiveProbe::push_scene(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
+                           double gain, double timestamp_s) {
+    require(scene_camera_ != nullptr, "push_scene: this probe has no scene camera (two cameras)");
+    require(!scene_source_, "push_scene: this probe reads its own scene source");
+    copy_into_slot(scene_slot_, scene_slot_full_, scene_camera_->camera(), pixels, width, height, stride, format, exposure_s, gain,
+                   timestamp_s);
+}
+
+void LiveProbe::copy_into_slot(Frame& slot, bool& full, const CameraModel& camera, const uint8_t* pixels, int width, int height,
+                               size_t stride, PushFormat format, double exposure_s, double gain, double timestamp_s) {
     if (!pixels) fail(Status::InvalidArgument, "pixels: NULL");
-    const cv::Size size(probe_.camera().width(), probe_.camera().height());
+    const cv::Size size(camera.width(), camera.height());
     if (width != size.width || height != size.height)
         fail(Status::InvalidArgument, "push: the frame is " + std::to_string(width) + "x" + std::to_string(height) +
                                           ", the camera model's is " + std::to_string(size.width) + "x" + std::to_string(size.height));
@@ -227,19 +259,23 @@ void LiveProbe::push(const uint8_t* pixels, int width, int height, size_t stride
     std::unique_lock<std::mutex> lock(mutex_);
     require(!stopping_ && state_ == LiveState::Running, "push: the probe has stopped" + (error_.empty() ? "" : ": " + error_));
     // Into the slot's own buffer (reused: same size every time), so memory stays flat.
-    if (code < 0) in.copyTo(slot_.image);
-    else cv::cvtColor(in, slot_.image, code);
-    slot_.timestamp_s = timestamp_s;
-    slot_.exposure_s = exposure_s;
-    slot_.gain = gain;
-    slot_.index = counters_.received++;
-    if (slot_full_) ++counters_.dropped;
-    slot_full_ = true;
+    if (code < 0) in.copyTo(slot.image);
+    else cv::cvtColor(in, slot.image, code);
+    slot.timestamp_s = timestamp_s;
+    slot.exposure_s = exposure_s;
+    slot.gain = gain;
+    slot.index = (&slot == &slot_ ? pushed_[0] : pushed_[1])++;  // each camera's own push count
+    ++counters_.received;
+    if (full) ++counters_.dropped;
+    full = true;
     lock.unlock();
     changed_.notify_all();
 }
 
-bool LiveProbe::next_frame(Frame& f) {
+bool LiveProbe::next_frame(Frame* frames, int& stream) {
+    stream = 0;
+    if (source_ && scene_source_) return next_source_frame(frames, stream);
+    Frame& f = frames[0];
     if (source_) {
         {
             std::lock_guard<std::mutex> lock(mutex_);
@@ -252,22 +288,55 @@ bool LiveProbe::next_frame(Frame& f) {
         return !stopping_;
     }
     std::unique_lock<std::mutex> lock(mutex_);
-    changed_.wait(lock, [&] { return slot_full_ || stopping_; });
+    changed_.wait(lock, [&] { return slot_full_ || scene_slot_full_ || stopping_; });
     if (stopping_) return false;
-    std::swap(f, slot_);  // the worker's buffer becomes the next slot
-    slot_full_ = false;
+    // Two cameras with both slots full: the older first, the environment frame on a tie.
+    stream = slot_full_ && (!scene_slot_full_ || slot_.timestamp_s <= scene_slot_.timestamp_s) ? 0 : 1;
+    std::swap(frames[stream], stream == 0 ? slot_ : scene_slot_);  // the worker's buffer becomes the next slot
+    (stream == 0 ? slot_full_ : scene_slot_full_) = false;
+    return true;
+}
+
+bool LiveProbe::next_source_frame(Frame* frames, int& stream) {
+    FrameSource* sources[2] = {source_.get(), scene_source_.get()};
+    for (int k = 0; k < 2; ++k) {
+        if (ahead_full_[k] || ended_[k]) continue;
+        {
+            std::lock_guard<std::mutex> lock(mutex_);
+            if (stopping_) return false;
+            ended_[k] = options_.max_frames > 0 && counters_.received >= options_.max_frames;
+            if (ended_[k]) continue;
+        }
+        ended_[k] = !sources[k]->read(ahead_[k]);
+        if (ended_[k]) continue;
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++counters_.received;
+        if (stopping_) return false;
+        ahead_full_[k] = true;
+    }
+    if (!ahead_full_[0] && !ahead_full_[1]) return false;
+    // The older frame first, the environment frame on a tie (two_camera_order's rule).
+    stream = ahead_full_[0] && (!ahead_full_[1] || ahead_[0].timestamp_s <= ahead_[1].timestamp_s) ? 0 : 1;
+    std::swap(frames[stream], ahead_[stream]);
+    ahead_full_[stream] = false;
     return true;
 }
 
 void LiveProbe::run() {
-    Frame f;
-    bool have_frame = false;  // f is the frame that failed (else the source failed reading the next one)
+    Frame frames[2];  // the environment camera's, the scene camera's (two cameras)
+    int stream = 0;
+    bool have_frame = false;  // frames[stream] is the frame that failed (else the source failed reading the next one)
     try {
         ProbeResult last;
-        while (next_frame(f)) {
+        while (next_frame(frames, stream)) {
             have_frame = true;
-            last = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
-            publish(last, f);
+            const Frame& f = frames[stream];
+            if (stream == 1) {
+                publish_scene(f);
+            } else {
+                last = probe_.process(f.image, f.timestamp_s, f.exposure_s, f.gain);
+                publish(last, f);
+            }
             have_frame = false;
         }
         // The end of a finite source (a recording): frames kept for their bracket's tracked member
@@ -282,7 +351,7 @@ void LiveProbe::run() {
             const int merged = probe_.flush();
             if (merged > 0) {
                 last.deferred_merged += merged;
-                publish(last, f, false);
+                publish(last, frames[0], false);
             }
         }
         std::lock_guard<std::mutex> lock(mutex_);
@@ -291,8 +360,10 @@ void LiveProbe::run() {
         std::lock_guard<std::mutex> lock(mutex_);
         state_ = LiveState::Faulted;
         // The frame's 0-based index, as pt_frame_info and the snapshots give it.
-        const int64_t index = have_frame ? f.index : counters_.received;
-        error_ = (source_ ? source_->describe() + ": " : std::string()) + "frame " + std::to_string(index) + ": " + e.what();
+        const int64_t index = have_frame ? frames[stream].index : counters_.received;
+        FrameSource* source = stream == 1 && scene_source_ ? scene_source_.get() : source_.get();
+        error_ = (source ? source->describe() + ": " : std::string()) + (stream == 1 ? "scene frame " : "frame ") +
+                 std::to_string(index) + ": " + e.what();
     }
     changed_.notify_all();
 }
@@ -333,13 +404,43 @@ void LiveProbe::publish(const ProbeResult& r, const Frame& f, bool frame_line) {
     }
     s->has_lighting = probe_.has_lighting();
     if (s->has_lighting) s->lighting = probe_.lighting();
+    if (previous) {  // two cameras: the newest scene frame stays with the newer map
+        s->has_scene = previous->has_scene;
+        s->scene_info = previous->scene_info;
+        s->scene = previous->scene;
+    }
     if (frame_line && !options_.frames_jsonl.empty()) append_frame_line(r, f, s->has_lighting ? &s->lighting : nullptr, options_.frames_jsonl);
+    store(std::move(s));
+}
+
+void LiveProbe::publish_scene(const Frame& f) {
+    std::shared_ptr<const LiveSnapshot> previous = latest();
+    // The scene frame matched to the newest environment frame processed: with both streams in time
+    // order, every environment frame at or before it (the latest rule).
+    const SceneFrame scene = scene_camera_->process(f.image, f.timestamp_s, previous.get(), scene_max_age_s_);
+    // Everything else is the environment camera's, as it was (its maps shared).
+    auto s = previous ? std::make_shared<LiveSnapshot>(*previous) : std::make_shared<LiveSnapshot>();
+    s->sequence = previous ? previous->sequence + 1 : 1;
+    if (!previous) s->reason = "no environment camera frame yet";
+    s->derive_ms = 0;
+    s->has_scene = s->newest_is_scene = true;
+    s->scene_info.timestamp_s = f.timestamp_s;
+    s->scene_info.exposure_s = f.exposure_s;
+    s->scene_info.gain = f.gain;
+    s->scene_info.index = f.index;
+    s->scene_info.truth_T_cm = f.truth_T_cm;
+    s->scene = scene;
+    store(std::move(s));
+}
+
+void LiveProbe::store(std::shared_ptr<LiveSnapshot> s) {
     {
         std::lock_guard<std::mutex> lock(mutex_);
         ++counters_.processed;
         s->counters = counters_;
         if (threaded_) s->counters.dropped += threaded_->dropped();
-        latest_ = s;
+        if (scene_threaded_) s->counters.dropped += scene_threaded_->dropped();
+        latest_ = std::move(s);
     }
     changed_.notify_all();
 }
@@ -371,6 +472,7 @@ LiveCounters LiveProbe::counters() const {
     std::lock_guard<std::mutex> lock(mutex_);
     LiveCounters c = counters_;
     if (threaded_) c.dropped += threaded_->dropped();
+    if (scene_threaded_) c.dropped += scene_threaded_->dropped();
     return c;
 }
 

@@ -215,3 +215,171 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
     EXPECT_LT(sun_one, 5.6);
     EXPECT_LT(sun_two, 5.6);
 }
+
+namespace {
+
+// Frames in memory as a finite source (a recording: each frame's time and, for the scene, its truth).
+class MemorySource : public FrameSource {
+public:
+    explicit MemorySource(std::vector<Frame> frames) : frames_(std::move(frames)) {}
+    bool read(Frame& out) override {
+        if (next_ >= frames_.size()) return false;
+        const Frame& f = frames_[next_++];
+        out.image = f.image.clone();
+        out.timestamp_s = f.timestamp_s, out.exposure_s = f.exposure_s, out.gain = f.gain, out.index = f.index;
+        out.truth_T_cm = f.truth_T_cm;
+        return true;
+    }
+    std::string describe() const override { return "memory"; }
+
+private:
+    std::vector<Frame> frames_;
+    size_t next_ = 0;
+};
+
+// Both cameras' recordings: the environment camera's 6 frames at 15 fps from 13 ms, the scene
+// camera's 12 frames at 30 fps in close-up on the tag (the ball out of its view).
+struct TwoRecordings {
+    std::vector<Frame> env, scene;
+    explicit TwoRecordings(const TwoCameras& c) {
+        for (int j = 0; j < 6; ++j) {
+            Frame f;
+            f.image = c.env->render(c.env_pose, c.exposure, 500 + j);
+            f.timestamp_s = 0.013 + j / 15.0, f.exposure_s = c.exposure, f.index = j;
+            env.push_back(f);
+        }
+        for (int i = 0; i < 12; ++i) {
+            Frame f;
+            f.truth_T_cm = c.tag_only_pose(i);
+            f.image = c.close_up->render(*f.truth_T_cm, c.exposure, 900 + i);
+            f.timestamp_s = i / 30.0, f.exposure_s = c.exposure, f.index = i;
+            scene.push_back(f);
+        }
+    }
+    std::vector<double> times(const std::vector<Frame>& frames) const {
+        std::vector<double> t;
+        for (const Frame& f : frames) t.push_back(f.timestamp_s);
+        return t;
+    }
+};
+
+LiveProbeOptions two_camera_live_options(const TwoCameras& c) {
+    LiveProbeOptions live;
+    live.fixed_camera_pose = c.env_pose;
+    live.ggx_roughness = {0.5};
+    live.irradiance_height = 8;
+    return live;
+}
+
+// A scene snapshot against the latest rule: tracked within 1 deg and 5 mm of the truth (a
+// ~250 px tag), matched to the newest environment frame at or before it, under one environment
+// frame interval (1/15 s) old, or to none before the first (13 ms).
+void expect_scene_matched(const LiveSnapshot& s) {
+    ASSERT_TRUE(s.has_scene && s.newest_is_scene);
+    const double t = s.scene_info.timestamp_s;
+    ASSERT_TRUE(s.scene.pose_valid) << "scene frame " << s.scene_info.index;
+    ASSERT_TRUE(s.scene_info.truth_T_cm.has_value());
+    cv::Vec3d w;
+    cv::Rodrigues(s.scene.pose_raw.R * s.scene_info.truth_T_cm->R.t(), w);
+    EXPECT_LT(rad2deg(cv::norm(w)), 1.0);
+    EXPECT_LT(cv::norm(s.scene.pose_raw.t - s.scene_info.truth_T_cm->t), 0.005);
+    if (t < 0.013) {
+        EXPECT_FALSE(s.scene.match.has_map);
+        EXPECT_TRUE(s.scene.match.stale);
+        return;
+    }
+    ASSERT_TRUE(s.scene.match.has_map) << "scene frame " << s.scene_info.index;
+    EXPECT_EQ(s.scene.match.environment_index, static_cast<int64_t>(std::floor((t - 0.013) * 15 + 1e-9)))
+        << "scene frame " << s.scene_info.index;
+    EXPECT_GE(s.scene.match.age_s, 0);
+    EXPECT_LT(s.scene.match.age_s, 1 / 15.0 + 1e-9);
+    EXPECT_FALSE(s.scene.match.stale);
+    // The map it carries is the matched frame's: that environment frame is the snapshot's newest.
+    EXPECT_EQ(s.frame_info.index, s.scene.match.environment_index);
+}
+
+}  // namespace
+
+// Both cameras as two sources of one live probe: the worker takes them in time order, so
+// every scene snapshot is matched by the latest rule, and its map is the frame-by-frame
+// environment probe's (the same frames through the same code: equal to 1e-6).
+TEST(TwoCamera, LiveProbeOverBothSourcesMatchesTheSceneFramesByTime) {
+    TwoCameras c;
+    const TwoRecordings rec(c);
+    SceneStream scene{c.close_up->camera(), 0.1, std::make_unique<MemorySource>(rec.scene)};
+    LiveProbe live(std::make_unique<MemorySource>(rec.env), std::move(scene), c.env->camera(), c.options.rig, c.probe_options,
+                   two_camera_live_options(c), false);
+    ASSERT_TRUE(live.two_cameras());
+    ASSERT_FALSE(live.push_mode());
+    std::shared_ptr<const LiveSnapshot> s;
+    int64_t seen = 0, scene_snapshots = 0;
+    while (live.state() == LiveState::Running || (live.latest() && live.latest()->sequence > seen)) {
+        s = live.wait_newer(seen, 5.0);
+        if (!s || s->sequence <= seen) continue;
+        seen = s->sequence;
+        if (s->newest_is_scene) {
+            ++scene_snapshots;
+            expect_scene_matched(*s);
+        }
+    }
+    ASSERT_EQ(live.state(), LiveState::Finished) << live.error();
+    s = live.latest();
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->counters.processed, 18);
+    EXPECT_EQ(s->counters.received, 18);
+    EXPECT_GT(scene_snapshots, 0);
+    // The last frame in time is the scene's 12th (0.367 s after the environment's 6th at 0.346 s).
+    ASSERT_TRUE(s->has_scene);
+    EXPECT_EQ(s->scene_info.index, 11);
+    expect_scene_matched(*s);
+    EXPECT_EQ(s->scene.match.environment_index, 5);
+
+    Probe env = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
+    for (const Frame& f : rec.env) ASSERT_TRUE(env.process(f.image, f.timestamp_s, f.exposure_s).updated);
+    ASSERT_TRUE(s->has_map);
+    EXPECT_LE(cv::norm(s->environment, env.environment(), cv::NORM_INF), 1e-6);
+}
+
+// Push mode: environment and scene frames pushed in time order, one at a time, each snapshot
+// read before the next push, so every scene frame is checked; a snapshot after an environment
+// frame keeps the newest scene frame.
+TEST(TwoCamera, PushedFramesOfBothCamerasAreMatchedFrameByFrame) {
+    TwoCameras c;
+    const TwoRecordings rec(c);
+    LiveProbe live(nullptr, SceneStream{c.close_up->camera(), 0.1, nullptr}, c.env->camera(), c.options.rig, c.probe_options,
+                   two_camera_live_options(c), false);
+    ASSERT_TRUE(live.push_mode());
+    int64_t seen = 0, scenes = 0, last_scene = -1;
+    for (const auto& [which, k] : two_camera_order(rec.times(rec.scene), rec.times(rec.env))) {
+        const Frame& f = which == 1 ? rec.env[k] : rec.scene[k];
+        if (which == 1)
+            live.push(f.image.data, f.image.cols, f.image.rows, f.image.step, PushFormat::Rgb8, f.exposure_s, 1, f.timestamp_s);
+        else
+            live.push_scene(f.image.data, f.image.cols, f.image.rows, f.image.step, PushFormat::Rgb8, f.exposure_s, 1, f.timestamp_s);
+        std::shared_ptr<const LiveSnapshot> s;
+        for (int tries = 0; tries < 600 && !(s && s->sequence > seen); ++tries) s = live.wait_newer(seen, 1.0);
+        ASSERT_TRUE(s && s->sequence == seen + 1) << live.error();
+        seen = s->sequence;
+        if (which == 0) {
+            // The pushed frame's truth is not pushed: check the pose against the recording's.
+            LiveSnapshot checked = *s;
+            checked.scene_info.truth_T_cm = f.truth_T_cm;
+            EXPECT_EQ(checked.scene_info.index, k);
+            expect_scene_matched(checked);
+            ++scenes, last_scene = k;
+        } else {
+            EXPECT_EQ(s->frame_info.index, k);
+            EXPECT_TRUE(s->result.updated);
+            EXPECT_EQ(s->has_scene, last_scene >= 0);
+            EXPECT_FALSE(s->newest_is_scene);
+            if (last_scene >= 0) EXPECT_EQ(s->scene_info.index, last_scene);
+        }
+    }
+    EXPECT_EQ(scenes, 12);
+    EXPECT_EQ(live.counters().dropped, 0);
+    // A scene frame of the wrong size, and push_scene on a one-camera probe, are refused.
+    const cv::Mat small(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
+    EXPECT_THROW(live.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
+    LiveProbe one(c.env->camera(), c.options.rig, c.probe_options, two_camera_live_options(c));
+    EXPECT_THROW(one.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
+}

@@ -14,6 +14,7 @@
 #include "capture/capture.hpp"
 #include "lighting/prefilter.hpp"
 #include "probe/probe.hpp"
+#include "probe/scene_frame.hpp"
 
 #include <condition_variable>
 #include <memory>
@@ -65,6 +66,25 @@ struct LiveSnapshot {
     double derive_ms = 0;         // SH, chain and irradiance of this map (0 when shared)
     int64_t map_sequence = 0;     // the snapshot that derived the maps above (this one's when new)
     LiveCounters counters;        // when it was published
+    // Two cameras (a LiveProbe with a SceneStream): the newest scene frame at publication, its
+    // pose for rendering and the environment frame it renders with. The fields above stay the
+    // environment camera's (its newest frame's result and map).
+    bool has_scene = false;
+    bool newest_is_scene = false; // published for that scene frame (else for an environment frame after it)
+    Frame scene_info;             // its index, timestamp, exposure, gain, truth (no image)
+    SceneFrame scene;
+};
+
+class SceneCamera;
+
+// Two cameras: the scene camera's stream beside the live probe's own frames (the environment
+// camera's, at LiveProbeOptions::fixed_camera_pose). The worker takes both in time order (an
+// environment frame before a scene frame of the same time: two_camera_order's rule), so each
+// scene frame is matched to the map after every environment frame at or before it.
+struct SceneStream {
+    CameraModel camera;
+    double max_age_s = 0.5;               // its match is stale beyond this age
+    std::unique_ptr<FrameSource> source;  // source mode (null in push mode: push_scene)
 };
 
 class LiveProbe {
@@ -77,6 +97,11 @@ public:
     // `response_given`: probe.response came from a file and wins over the source's.
     LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& camera, const Rig& rig, ProbeOptions probe,
               const LiveProbeOptions& live, bool response_given);
+    // Two cameras, push or source mode as `scene.source` (then `source` too) is null or not; needs
+    // live.fixed_camera_pose. The scene camera linearises with the probe's response (its source's
+    // if it declares one and none was given, as for the environment source).
+    LiveProbe(std::unique_ptr<FrameSource> source, SceneStream scene, const CameraModel& camera, const Rig& rig,
+              ProbeOptions probe, const LiveProbeOptions& live, bool response_given);
     ~LiveProbe();
     LiveProbe(const LiveProbe&) = delete;
     LiveProbe& operator=(const LiveProbe&) = delete;
@@ -85,6 +110,10 @@ public:
     // probe. Throws pt::Error for a wrong size or format, in source mode, or after stop().
     void push(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
               double gain, double timestamp_s);
+    // Two cameras, push mode: a scene camera frame (its camera's size), as push().
+    void push_scene(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
+                    double gain, double timestamp_s);
+    bool two_cameras() const { return scene_camera_ != nullptr; }
     std::shared_ptr<const LiveSnapshot> latest() const;
     // The newest snapshot once its sequence exceeds `after` (or the worker ended), else after
     // `timeout_s` whatever is newest (may be null).
@@ -92,13 +121,19 @@ public:
     LiveState state() const;
     std::string error() const;  // the worker's failure (Faulted)
     LiveCounters counters() const;
-    bool push_mode() const { return !source_; }
+    bool push_mode() const { return !source_ && !scene_source_; }
     void stop();  // joins the worker; the last snapshot stays readable
 
 private:
     void start(int env_height);  // the chain, the frames.jsonl file, the worker
     void run();
-    bool next_frame(Frame& f);
+    // The next frame and its stream (0 environment, 1 scene), false at the end or on stop().
+    bool next_frame(Frame* frames, int& stream);  // into frames[stream]
+    bool next_source_frame(Frame* frames, int& stream);
+    void copy_into_slot(Frame& slot, bool& full, const CameraModel& camera, const uint8_t* pixels, int width, int height,
+                        size_t stride, PushFormat format, double exposure_s, double gain, double timestamp_s);
+    void publish_scene(const Frame& f);
+    void store(std::shared_ptr<LiveSnapshot> s);  // counts it processed and makes it the latest
     // frame_line: append r's frames.jsonl line (false for the end-of-source flush, which read no frame).
     void publish(const ProbeResult& r, const Frame& f, bool frame_line = true);
     std::unique_ptr<FrameSource> source_;
@@ -110,10 +145,21 @@ private:
     mutable std::condition_variable changed_;
     Frame slot_;
     bool slot_full_ = false, stopping_ = false;
+    int64_t pushed_[2] = {0, 0};  // frames pushed per camera (environment, scene)
     LiveState state_ = LiveState::Running;
     std::string error_;
     LiveCounters counters_;
     std::shared_ptr<const LiveSnapshot> latest_;
+    // Two cameras: the scene camera, its source (source mode) or slot (push mode), and each
+    // source's frame read ahead for the time order.
+    std::unique_ptr<SceneCamera> scene_camera_;
+    std::unique_ptr<FrameSource> scene_source_;
+    ThreadedSource* scene_threaded_ = nullptr;
+    double scene_max_age_s_ = 0.5;
+    Frame scene_slot_;
+    bool scene_slot_full_ = false;
+    Frame ahead_[2];
+    bool ahead_full_[2] = {false, false}, ended_[2] = {false, false};
     std::thread worker_;
 };
 

@@ -11,6 +11,7 @@
 // rule: causal, what a live host has); its match says which environment frame last went
 // into the map and how old it is, stale beyond max_environment_age_s.
 #include "probe/live_probe.hpp"
+#include "probe/scene_frame.hpp"
 #include "probe/probe.hpp"
 
 namespace pt {
@@ -28,13 +29,6 @@ MarkerFn fixed_pose_marker_stage(const CameraModel& camera, const Rig& rig, cons
 // (the environment camera must see the tag's place: it is calibrated from that view).
 Probe make_fixed_camera_probe(const CameraModel& camera, const Rig& rig, const Pose& T_cm, ProbeOptions options);
 
-struct SceneMatch {
-    bool has_map = false;            // an environment frame went into the map at or before t
-    int64_t environment_index = -1;  // the newest such frame's index in the environment stream
-    double environment_timestamp_s = 0;
-    double age_s = 0;                // t - its timestamp
-    bool stale = false;              // age_s > max_age_s, or no map yet
-};
 // The match of a scene frame at `scene_timestamp_s` against the environment probe's state
 // (the newest frame that went into its map).
 SceneMatch match_scene_frame(const Probe& environment_probe, double scene_timestamp_s, double max_age_s);
@@ -42,16 +36,6 @@ SceneMatch match_scene_frame(const Probe& environment_probe, double scene_timest
 // own: the newest map is taken (the latest rule), its age may be negative when the environment
 // frame is newer than the scene frame.
 SceneMatch match_scene_frame(const LiveSnapshot* environment, double scene_timestamp_s, double max_age_s);
-
-// A scene camera frame: the tag's pose for rendering and the environment frame it renders with.
-struct SceneFrame {
-    bool pose_valid = false;  // the tag was found (hamming may be > 0: partly hidden)
-    Pose pose;                // smoothed, for rendering
-    Pose pose_raw;            // unsmoothed, for measuring
-    int hamming = 0;
-    double track_ms = 0;
-    SceneMatch match;
-};
 
 // The scene camera: tracks the rig's tag (the marker stage's tracker, its smoothing on) and
 // matches each frame to the environment probe. It never unwraps: the map is the environment
