@@ -180,19 +180,9 @@ public static class Calibration
         fixed (byte* pb = Utf8(board), pl = Utf8(options.LensModel), pc = Utf8(cameraOutPath), pr = Utf8(reportPath))
         {
             o.lensmodel = pl;
-            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
-            var gch = GCHandle.Alloc(ctx);
-            PtStatus status;
-            try
-            {
-                status = NativeMethods.pt_calibrate_camera(paths.Pointers, (nuint)images.Count, pb, &o, pc, pr,
-                                                           &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &r);
-            }
-            finally
-            {
-                gch.Free();
-            }
-            Check(status, ctx, cancellationToken);
+            using var np = new NativeProgress(progress, cancellationToken);
+            np.Check(NativeMethods.pt_calibrate_camera(paths.Pointers, (nuint)images.Count, pb, &o, pc, pr,
+                &Studio.OnProgress, np.User, &r));
         }
         return new CameraCalibrationResult(
             NativeMethods.ReadFixedString(r.lensmodel, PtCameraDesc.LensmodelNameCapacity), r.views_used, r.views_rejected,
@@ -222,19 +212,9 @@ public static class Calibration
         using var paths = new Utf8Array(images);
         fixed (byte* pr = Utf8(reportPath))
         {
-            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
-            var gch = GCHandle.Alloc(ctx);
-            PtStatus status;
-            try
-            {
-                status = NativeMethods.pt_calibrate_sphere(paths.Pointers, (nuint)images.Count, camera.Handle, &rig, &o, pr,
-                                                           &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &outRig, &r);
-            }
-            finally
-            {
-                gch.Free();
-            }
-            Check(status, ctx, cancellationToken);
+            using var np = new NativeProgress(progress, cancellationToken);
+            np.Check(NativeMethods.pt_calibrate_sphere(paths.Pointers, (nuint)images.Count, camera.Handle, &rig, &o, pr,
+                &Studio.OnProgress, np.User, &outRig, &r));
         }
         return SphereResultFromNative(Rig.FromNative(outRig), r);
     }
@@ -288,20 +268,10 @@ public static class Calibration
         using var paths = new Utf8Array(images);
         fixed (byte* pr = Utf8(reportPath), pr2 = Utf8(secondReportPath))
         {
-            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
-            var gch = GCHandle.Alloc(ctx);
-            PtStatus status;
-            try
-            {
-                status = NativeMethods.pt_calibrate_two_spheres(paths.Pointers, (nuint)images.Count, camera.Handle, &rig, &second,
-                                                                &o, secondRadiusM, pr, pr2, &Studio.OnProgress,
-                                                                (void*)GCHandle.ToIntPtr(gch), &outRig, &outSecond, &r1, &r2);
-            }
-            finally
-            {
-                gch.Free();
-            }
-            Check(status, ctx, cancellationToken);
+            using var np = new NativeProgress(progress, cancellationToken);
+            np.Check(NativeMethods.pt_calibrate_two_spheres(paths.Pointers, (nuint)images.Count, camera.Handle, &rig, &second,
+                &o, secondRadiusM, pr, pr2, &Studio.OnProgress,
+                np.User, &outRig, &outSecond, &r1, &r2));
         }
         var solved = Rig.FromNative(outRig) with { SecondSphere = SecondSphere.FromNative(outSecond) };
         return new TwoSphereCalibrationResult(solved, SphereResultFromNative(solved, r1), SphereResultFromNative(solved, r2));
@@ -335,19 +305,9 @@ public static class Calibration
         using var paths = new Utf8Array(images);
         fixed (byte* pr = Utf8(reportPath))
         {
-            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
-            var gch = GCHandle.Alloc(ctx);
-            PtStatus status;
-            try
-            {
-                status = NativeMethods.pt_calibrate_rig_camera(paths.Pointers, (nuint)images.Count, camera.Handle, &r, &o, pr,
-                                                               &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &result);
-            }
-            finally
-            {
-                gch.Free();
-            }
-            Check(status, ctx, cancellationToken);
+            using var np = new NativeProgress(progress, cancellationToken);
+            np.Check(NativeMethods.pt_calibrate_rig_camera(paths.Pointers, (nuint)images.Count, camera.Handle, &r, &o, pr,
+                &Studio.OnProgress, np.User, &result));
         }
         return new RigCameraCalibrationResult(
             EnvironmentCamera.FromNative(result.camera)!, result.corner_rms_px, result.noise_sigma_px, result.time_s, result.frames_used,
@@ -385,19 +345,9 @@ public static class Calibration
         var r = new PtCalibrateReflectanceResult { struct_size = (uint)sizeof(PtCalibrateReflectanceResult) };
         fixed (byte* pd = Utf8(framesDir), pp = Utf8(responsePath), pr = Utf8(reportPath))
         {
-            var ctx = new Studio.ProgressContext(progress, null, cancellationToken);
-            var gch = GCHandle.Alloc(ctx);
-            PtStatus status;
-            try
-            {
-                status = NativeMethods.pt_calibrate_reflectance(pd, pp, camera.Handle, &nativeRig, &o, pr,
-                                                                &Studio.OnProgress, (void*)GCHandle.ToIntPtr(gch), &outRig, &r);
-            }
-            finally
-            {
-                gch.Free();
-            }
-            Check(status, ctx, cancellationToken);
+            using var np = new NativeProgress(progress, cancellationToken);
+            np.Check(NativeMethods.pt_calibrate_reflectance(pd, pp, camera.Handle, &nativeRig, &o, pr,
+                &Studio.OnProgress, np.User, &outRig, &r));
         }
         return new ReflectanceCalibrationResult(
             Rig.FromNative(outRig), Rgb.From(r.reflectance), Rgb.From(r.direct_rgb), Rgb.From(r.mirror_rgb),
@@ -432,6 +382,31 @@ public static class Calibration
         if (status == PtStatus.Cancelled && ctx.CancelledByToken)
             throw new OperationCanceledException("calibration was cancelled", error, token);
         throw error;
+    }
+
+    /// <summary>A native call's progress callback (<see cref="Studio.OnProgress"/>): the context it reports to, pinned for the call; <see cref="Check"/> its status (a callback's exception or the token's cancellation first).</summary>
+    internal sealed unsafe class NativeProgress : IDisposable
+    {
+        private readonly Studio.ProgressContext _context;
+        private readonly CancellationToken _token;
+        private GCHandle _handle;
+
+        public NativeProgress(IProgress<(double Fraction, string Stage)>? progress, CancellationToken token)
+        {
+            _context = new Studio.ProgressContext(progress, null, token);
+            _token = token;
+            _handle = GCHandle.Alloc(_context);
+        }
+
+        /// <summary>The callback's user pointer.</summary>
+        public void* User => (void*)GCHandle.ToIntPtr(_handle);
+
+        public void Check(PtStatus status) => Calibration.Check(status, _context, _token);
+
+        public void Dispose()
+        {
+            if (_handle.IsAllocated) _handle.Free();
+        }
     }
 
     /// <summary>NUL-terminated UTF-8 copies of strings in native memory, as a char** array.</summary>

@@ -38,14 +38,9 @@ internal sealed class CalibrateCameraCommand : ICliCommand
         Description = "Fit every corner (no mrcal outlier rejection): the same problem as OpenCV's calibrateCamera.",
     };
 
-    public Command Build()
-    {
-        var command = new Command("camera", "Calibrate the camera's intrinsics from chessboard or AprilTag-grid photos (mrcal; OpenCV as the baseline).");
-        foreach (Option o in new Option[] { _images, _board, _out, _lensmodel, _report, _keepOutliers })
-            command.Options.Add(o);
-        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
-        return command;
-    }
+    public Command Build() =>
+        CalibrateCommand.Subcommand("camera", "Calibrate the camera's intrinsics from chessboard or AprilTag-grid photos (mrcal; OpenCV as the baseline).", Execute,
+                                    _images, _board, _out, _lensmodel, _report, _keepOutliers);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {

@@ -26,6 +26,16 @@ internal sealed class CalibrateCommand : ICliCommand
         return command;
     }
 
+    /// <summary>A calibrate subcommand: its options, its action run through <see cref="CommandRunner"/>.</summary>
+    internal static Command Subcommand(string name, string description, Func<ParseResult, CancellationToken, int> execute, params Option[] options)
+    {
+        var command = new Command(name, description);
+        foreach (Option o in options)
+            command.Options.Add(o);
+        command.SetAction(parse => CommandRunner.Run(parse, token => execute(parse, token)));
+        return command;
+    }
+
     /// <summary>The files a list of paths and globs ("dir/*.png", "dir/left[0-9]*.jpg", "{a,b}*.png") names, sorted, or a user error naming the option.</summary>
     internal static List<string> ExpandFiles(string option, IEnumerable<string> items)
     {

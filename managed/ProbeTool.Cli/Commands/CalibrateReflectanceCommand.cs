@@ -21,14 +21,9 @@ internal sealed class CalibrateReflectanceCommand : ICliCommand
     private readonly Option<string?> _response = new("--response") { Description = "response.json [default: frames.json's response, else sRGB].", HelpName = "response.json" };
     private readonly Option<string?> _report = new("--report") { Description = "Folder for report.json and report.md.", HelpName = "DIR" };
 
-    public Command Build()
-    {
-        var command = new Command("reflectance", "Measure the sphere's RGB reflectance from the tag's reflection in it.");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _response, _report })
-            command.Options.Add(o);
-        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
-        return command;
-    }
+    public Command Build() =>
+        CalibrateCommand.Subcommand("reflectance", "Measure the sphere's RGB reflectance from the tag's reflection in it.", Execute,
+                                    _input, _camera, _rig, _out, _response, _report);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {

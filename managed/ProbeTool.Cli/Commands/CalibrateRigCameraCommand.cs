@@ -30,14 +30,9 @@ internal sealed class CalibrateRigCameraCommand : ICliCommand
         HelpName = "PX",
     };
 
-    public Command Build()
-    {
-        var command = new Command("rig-camera", "Calibrate the environment camera's pose relative to the tag (two cameras; Ceres, with its uncertainty).");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _report, _bias })
-            command.Options.Add(o);
-        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
-        return command;
-    }
+    public Command Build() =>
+        CalibrateCommand.Subcommand("rig-camera", "Calibrate the environment camera's pose relative to the tag (two cameras; Ceres, with its uncertainty).", Execute,
+                                    _input, _camera, _rig, _out, _report, _bias);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {

@@ -29,14 +29,9 @@ internal sealed class CalibrateSphereCommand : ICliCommand
         HelpName = "M",
     };
 
-    public Command Build()
-    {
-        var command = new Command("sphere", "Calibrate the sphere's offset from the tag and its radius (Ceres).");
-        foreach (Option o in new Option[] { _input, _camera, _rig, _out, _report, _radius, _secondRadius, _holdout, _tolerance })
-            command.Options.Add(o);
-        command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
-        return command;
-    }
+    public Command Build() =>
+        CalibrateCommand.Subcommand("sphere", "Calibrate the sphere's offset from the tag and its radius (Ceres).", Execute,
+                                    _input, _camera, _rig, _out, _report, _radius, _secondRadius, _holdout, _tolerance);
 
     private int Execute(ParseResult parse, CancellationToken token)
     {
