@@ -222,24 +222,25 @@ void LiveProbe::stop() {
 void LiveProbe::push(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
                      double gain, double timestamp_s) {
     require(!source_, "push: this probe reads its own source");
-    copy_into_slot(slot_, slot_full_, probe_.camera(), pixels, width, height, stride, format, exposure_s, gain, timestamp_s);
+    copy_into_slot(slot_, slot_full_, "push", "the camera model's", probe_.camera(), pixels, width, height, stride, format, exposure_s,
+                   gain, timestamp_s);
 }
 
 void LiveProbe::push_scene(const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s,
                            double gain, double timestamp_s) {
     require(scene_camera_ != nullptr, "push_scene: this probe has no scene camera (two cameras)");
     require(!scene_source_, "push_scene: this probe reads its own scene source");
-    copy_into_slot(scene_slot_, scene_slot_full_, scene_camera_->camera(), pixels, width, height, stride, format, exposure_s, gain,
-                   timestamp_s);
+    copy_into_slot(scene_slot_, scene_slot_full_, "push_scene", "the scene camera model's", scene_camera_->camera(), pixels, width,
+                   height, stride, format, exposure_s, gain, timestamp_s);
 }
 
-void LiveProbe::copy_into_slot(Frame& slot, bool& full, const CameraModel& camera, const uint8_t* pixels, int width, int height,
-                               size_t stride, PushFormat format, double exposure_s, double gain, double timestamp_s) {
+void LiveProbe::copy_into_slot(Frame& slot, bool& full, const char* call, const char* whose, const CameraModel& camera,
+                               const uint8_t* pixels, int width, int height, size_t stride, PushFormat format, double exposure_s, double gain, double timestamp_s) {
     if (!pixels) fail(Status::InvalidArgument, "pixels: NULL");
     const cv::Size size(camera.width(), camera.height());
     if (width != size.width || height != size.height)
-        fail(Status::InvalidArgument, "push: the frame is " + std::to_string(width) + "x" + std::to_string(height) +
-                                          ", the camera model's is " + std::to_string(size.width) + "x" + std::to_string(size.height));
+        fail(Status::InvalidArgument, std::string(call) + ": the frame is " + std::to_string(width) + "x" + std::to_string(height) +
+                                          ", " + whose + " is " + std::to_string(size.width) + "x" + std::to_string(size.height));
     int channels = 0, code = -1;
     switch (format) {
         case PushFormat::Rgb8: channels = 3; break;
@@ -257,7 +258,7 @@ void LiveProbe::copy_into_slot(Frame& slot, bool& full, const CameraModel& camer
     require(std::isfinite(timestamp_s), "timestamp_s: must be finite");
     const cv::Mat in(height, width, CV_MAKETYPE(CV_8U, channels), const_cast<uint8_t*>(pixels), stride);
     std::unique_lock<std::mutex> lock(mutex_);
-    require(!stopping_ && state_ == LiveState::Running, "push: the probe has stopped" + (error_.empty() ? "" : ": " + error_));
+    require(!stopping_ && state_ == LiveState::Running, std::string(call) + ": the probe has stopped" + (error_.empty() ? "" : ": " + error_));
     // Into the slot's own buffer (reused: same size every time), so memory stays flat.
     if (code < 0) in.copyTo(slot.image);
     else cv::cvtColor(in, slot.image, code);

@@ -1,11 +1,13 @@
 #include "core/envmap.hpp"
 #include "core/error.hpp"
 #include "fixtures.hpp"
+#include "marker/marker.hpp"
 #include "probe/two_camera.hpp"
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 
 using namespace pt;
@@ -382,4 +384,87 @@ TEST(TwoCamera, PushedFramesOfBothCamerasAreMatchedFrameByFrame) {
     EXPECT_THROW(live.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
     LiveProbe one(c.env->camera(), c.options.rig, c.probe_options, two_camera_live_options(c));
     EXPECT_THROW(one.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
+}
+
+namespace {
+
+// A hand over the ball: a skin-coloured ellipse (with a knuckle's shading) covering the ball's
+// disc and 40 % around it in the scene camera's frame, the tag left clear.
+cv::Mat cover_ball(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T_cm, cv::Rect* cover_out) {
+    const Vec3 ball_c = T_cm.to_camera(rig.sphere_center_m);
+    const cv::Point2d centre = camera.project(ball_c);
+    const double r = 1.4 * camera.focal_length_px() * rig.sphere_radius_m / ball_c[2];
+    cv::Mat covered = frame.clone();
+    const cv::Point c(cvRound(centre.x), cvRound(centre.y));
+    cv::ellipse(covered, c, cv::Size(cvRound(r), cvRound(1.2 * r)), 20, 0, 360, cv::Scalar(205, 150, 120), cv::FILLED, cv::LINE_AA);
+    cv::ellipse(covered, c + cv::Point(cvRound(0.3 * r), 0), cv::Size(cvRound(0.4 * r), cvRound(0.8 * r)), 20, 0, 360,
+                cv::Scalar(170, 120, 95), cv::FILLED, cv::LINE_AA);
+    *cover_out = cv::Rect(c.x - cvRound(1.2 * r), c.y - cvRound(1.2 * r), cvRound(2.4 * r), cvRound(2.4 * r));
+    return covered;
+}
+
+}  // namespace
+
+// The ball covered in the scene camera's view (a virtual object's user's hand over it) rather
+// than out of view: the scene camera still tracks the tag on every frame, the environment
+// camera's map updates on every one of its frames (one live probe over both sources) and
+// matches the truth within the ball-out-of-view test's tolerances; the single camera on the
+// same covered frames cannot measure the ball.
+TEST(TwoCamera, BallCoveredInTheSceneCamerasViewMapStillUpdates) {
+    TwoCameras c;
+    SequenceOptions seq;
+    seq.frame_count = 12;
+    const std::vector<Pose> orbit = orbit_poses(c.options.rig, seq);
+    const auto corners_m = marker_corners_m(c.options.rig.marker_size_m);
+    std::vector<Frame> scene, env;
+    std::vector<double> env_ms;
+    Probe single(c.scene->camera(), c.options.rig, c.probe_options);
+    int single_updates = 0;
+    for (int i = 0; i < 12; ++i) {
+        Frame f;
+        f.truth_T_cm = orbit[i];
+        cv::Rect cover;
+        f.image = cover_ball(c.scene->render(orbit[i], c.exposure, 300 + i), c.scene->camera(), c.options.rig, orbit[i], &cover);
+        for (const Vec3& corner : corners_m)  // the hand leaves the tag clear
+            ASSERT_FALSE(cover.contains(c.scene->camera().project(orbit[i].to_camera(corner)))) << "scene frame " << i;
+        f.timestamp_s = i / 30.0, f.exposure_s = c.exposure, f.index = i;
+        const ProbeResult r = single.process(f.image, f.timestamp_s, c.exposure);
+        single_updates += r.updated;
+        if (i < 3) std::printf("single camera, covered frame %d: %s\n", i, probe_state_name(r.state));
+        scene.push_back(f);
+    }
+    for (int j = 0; j < 6; ++j) {
+        Frame f;
+        f.image = c.env->render(c.env_pose, c.exposure, 700 + j);
+        f.timestamp_s = 0.013 + j / 15.0, f.exposure_s = c.exposure, f.index = j;
+        env.push_back(f);
+    }
+    LiveProbe live(std::make_unique<MemorySource>(env), SceneStream{c.scene->camera(), 0.1, std::make_unique<MemorySource>(scene)},
+                   c.env->camera(), c.options.rig, c.probe_options, two_camera_live_options(c), false);
+    int64_t seen = 0, env_updates = 0, scene_tracked = 0;
+    while (live.state() == LiveState::Running || (live.latest() && live.latest()->sequence > seen)) {
+        const std::shared_ptr<const LiveSnapshot> s = live.wait_newer(seen, 5.0);
+        if (!s || s->sequence <= seen) continue;
+        // Every snapshot is counted once by what it was published for (skipped ones are not).
+        seen = s->sequence;
+        if (s->newest_is_scene) scene_tracked += s->scene.pose_valid;
+        else env_updates += s->result.updated;
+        if (s->newest_is_scene) expect_scene_matched(*s);
+    }
+    ASSERT_EQ(live.state(), LiveState::Finished) << live.error();
+    const std::shared_ptr<const LiveSnapshot> last = live.latest();
+    EXPECT_EQ(last->counters.processed, 18);
+    expect_scene_matched(*last);
+    // The frame-by-frame fixed-camera probe on the same environment frames: what the live map must equal.
+    Probe reference = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
+    for (const Frame& f : env) EXPECT_TRUE(reference.process(f.image, f.timestamp_s, c.exposure).updated);
+    EXPECT_LE(cv::norm(last->environment, reference.environment(), cv::NORM_INF), 1e-6);
+    const MapScore two = score(reference, *c.scene, c.exposure);
+    std::printf("ball covered: two cameras coverage %.1f %%, median error %.3f; snapshots seen: %lld scene tracked, %lld env updates; "
+                "single camera took %d of 12 covered frames\n",
+                100 * two.coverage, two.median_error, static_cast<long long>(scene_tracked), static_cast<long long>(env_updates),
+                single_updates);
+    // As the ball-out-of-view test: coverage above 88 % (measured 93.5 % there), error within 8 %.
+    EXPECT_GT(two.coverage, 0.88);
+    EXPECT_LT(two.median_error, 0.08);
 }

@@ -154,4 +154,115 @@ public class TwoCamerasTests
         var e = Assert.Throws<ProbeToolArgumentException>(() => Probe.CreateFixedCamera(envCamera, new Rig(), away))!;
         Assert.That(e.Message, Does.Contain("environment_camera"));
     }
+
+    // A scene snapshot published for its frame, against the latest rule (as the frame-by-frame test above):
+    // tracked, matched to the newest environment frame at or before it, under 1/15 s old; none before 0.013 s.
+    private static void AssertMatched(SceneSnapshot scene, ProbeSnapshot snapshot)
+    {
+        Assert.That(scene.IsNewest);
+        Assert.That(scene.Frame.PoseValid, $"scene frame {scene.FrameIndex}");
+        if (scene.TimestampS < 0.013)
+        {
+            Assert.That(scene.Frame.Match.HasMap, Is.False);
+            Assert.That(scene.Frame.Match.Stale);
+            return;
+        }
+        Assert.That(scene.Frame.Match.HasMap, $"scene frame {scene.FrameIndex}");
+        Assert.That(scene.Frame.Match.EnvironmentIndex, Is.EqualTo((long)Math.Floor((scene.TimestampS - 0.013) * 15 + 1e-9)));
+        Assert.That(scene.Frame.Match.AgeS, Is.InRange(0, 1 / 15.0 + 1e-9));
+        Assert.That(scene.Frame.Match.Stale, Is.False);
+        Assert.That(snapshot.FrameIndex, Is.EqualTo(scene.Frame.Match.EnvironmentIndex), "the snapshot's map is the matched frame's");
+    }
+
+    [Test]
+    public void OneLightProbeOverBothCamerasMatchesTheSceneFramesByTime()
+    {
+        using var envCamera = CameraModel.Load(Path.Combine(EnvDir, "camera.cameramodel"));
+        var rig = Rig.Load(Path.Combine(_dir.Path, "rig.json"));
+        var options = new LightProbeOptions { Probe = new ProbeOptions { EnvHeight = 32 } };
+        using var probe = LightProbe.OpenTwoCameras(_dir.Path, EnvDir, _sceneCamera, envCamera, rig, _truth, options, maxEnvironmentAgeS: 0.5);
+        Assert.That(probe.IsTwoCameras);
+        var scenes = new List<(SceneSnapshot Scene, ProbeSnapshot Snapshot)>();
+        probe.Updated += s =>
+        {
+            if (s.Scene is { IsNewest: true } scene)
+                lock (scenes) scenes.Add((scene, s));
+        };
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Finished), probe.Error);
+        var last = probe.Latest!;
+        // 6 scene frames and 3 environment frames, in time order: the last is the scene's (1/6 s, after 0.146 s).
+        Assert.That(last.Statistics.Processed, Is.EqualTo(9));
+        Assert.That(last.Scene, Is.Not.Null);
+        Assert.That(last.Scene!.FrameIndex, Is.EqualTo(5));
+        Assert.That(last.Scene.TruthPose, Is.Not.Null, "the folder's truth/poses.json");
+        AssertMatched(last.Scene, last);
+        Assert.That(last.Scene.Frame.Match.EnvironmentIndex, Is.EqualTo(2));
+        lock (scenes)
+        {
+            Assert.That(scenes, Is.Not.Empty);
+            foreach (var (scene, snapshot) in scenes) AssertMatched(scene, snapshot);
+        }
+
+        // Its map is the frame-by-frame fixed-camera probe's on the same frames (the same code).
+        using var env = FrameSource.Open(EnvDir);
+        using var frameByFrame = Probe.CreateFixedCamera(envCamera, rig, _truth, new ProbeOptions { EnvHeight = 32, Response = env.Response!.Value });
+        while (env.Read(out var info) is { } frame)
+            using (frame)
+                frameByFrame.Process(frame, info.TimestampS, info.ExposureS, info.Gain);
+        using var map = frameByFrame.Environment();
+        Assert.That(last.Environment.ToArray(), Is.EqualTo(map.ReadFloats()).Within(1e-6f));
+    }
+
+    [Test]
+    public void PushedFramesOfBothCamerasGoThroughOneLightProbe()
+    {
+        using var envCamera = CameraModel.Load(Path.Combine(EnvDir, "camera.cameramodel"));
+        var rig = Rig.Load(Path.Combine(_dir.Path, "rig.json"));
+        using var env = FrameSource.Open(EnvDir);
+        using var sceneSource = FrameSource.Open(_dir.Path);
+        var options = new LightProbeOptions { Probe = new ProbeOptions { EnvHeight = 32, Response = env.Response!.Value } };
+        using var probe = LightProbe.ForPushedTwoCameras(_sceneCamera, envCamera, rig, _truth, options);
+        Assert.That(probe.IsPushMode && probe.IsTwoCameras);
+        var envFrame = env.Read(out var envInfo);
+        var sceneFrame = sceneSource.Read(out var sceneInfo);
+        long seen = 0;
+        int scenes = 0;
+        while (envFrame is not null || sceneFrame is not null)
+        {
+            bool environment = envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS);
+            var frame = environment ? envFrame! : sceneFrame!;
+            using (frame)
+            {
+                byte[] rgb = frame.ReadBytes();
+                if (environment)
+                    probe.Push(rgb, frame.Width, frame.Height, 3 * frame.Width, PushPixelFormat.Rgb8, envInfo.ExposureS, envInfo.Gain, envInfo.TimestampS);
+                else
+                    probe.PushScene(rgb, frame.Width, frame.Height, 3 * frame.Width, PushPixelFormat.Rgb8, sceneInfo.ExposureS, sceneInfo.Gain, sceneInfo.TimestampS);
+            }
+            // One frame at a time: each snapshot is read before the next push (none dropped).
+            var s = probe.WaitForNewer(seen, TimeSpan.FromMinutes(1));
+            Assert.That(s, Is.Not.Null, probe.Error);
+            Assert.That(s!.Sequence, Is.EqualTo(seen + 1));
+            seen = s.Sequence;
+            if (environment)
+            {
+                Assert.That(s.FrameIndex, Is.EqualTo(envInfo.Index));
+                Assert.That(s.Scene?.IsNewest ?? false, Is.False);
+                envFrame = env.Read(out envInfo);
+            }
+            else
+            {
+                Assert.That(s.Scene, Is.Not.Null);
+                Assert.That(s.Scene!.FrameIndex, Is.EqualTo(sceneInfo.Index));
+                AssertMatched(s.Scene, s);
+                scenes++;
+                sceneFrame = sceneSource.Read(out sceneInfo);
+            }
+        }
+        Assert.That(scenes, Is.EqualTo(6));
+        Assert.That(probe.Statistics.Dropped, Is.Zero);
+        var e = Assert.Throws<ProbeToolArgumentException>(() => probe.PushScene(new byte[320 * 240 * 3], 320, 240, 960, PushPixelFormat.Rgb8, 0, 1, 1));
+        Assert.That(e!.Message, Does.Contain("scene camera"));
+    }
 }

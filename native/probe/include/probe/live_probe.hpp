@@ -130,7 +130,8 @@ private:
     // The next frame and its stream (0 environment, 1 scene), false at the end or on stop().
     bool next_frame(Frame* frames, int& stream);  // into frames[stream]
     bool next_source_frame(Frame* frames, int& stream);
-    void copy_into_slot(Frame& slot, bool& full, const CameraModel& camera, const uint8_t* pixels, int width, int height,
+    // `call` and `whose` name the call and the camera in its errors ("push", "the camera model's").
+    void copy_into_slot(Frame& slot, bool& full, const char* call, const char* whose, const CameraModel& camera, const uint8_t* pixels, int width, int height,
                         size_t stride, PushFormat format, double exposure_s, double gain, double timestamp_s);
     void publish_scene(const Frame& f);
     void store(std::shared_ptr<LiveSnapshot> s);  // counts it processed and makes it the latest
