@@ -468,3 +468,36 @@ TEST(TwoCamera, BallCoveredInTheSceneCamerasViewMapStillUpdates) {
     EXPECT_GT(two.coverage, 0.88);
     EXPECT_LT(two.median_error, 0.08);
 }
+
+// A fisheye environment camera (1280x960 stereographic, 170 deg, low beside the ball): the
+// probe unwraps through its lens model. Its map against the truth, beside the webcam's and the
+// single camera's on the same world (the ball-out-of-view test's figures), and the sun's
+// direction from frames 6 stops under.
+TEST(TwoCamera, FisheyeEnvironmentCameraMapAgainstTheTruth) {
+    TwoCameras c;
+    const Studio fish(c.options, fisheye_environment_camera_model());
+    const Pose pose = fisheye_environment_camera_pose(c.options.rig);
+    Probe env = make_fixed_camera_probe(fish.camera(), c.options.rig, pose, c.probe_options);
+    std::vector<double> ms;
+    for (int j = 0; j < 3; ++j) {
+        const ProbeResult r = env.process(fish.render(pose, c.exposure, 600 + j), j / 15.0, c.exposure);
+        ASSERT_EQ(r.state, ProbeState::Tracking) << "fisheye frame " << j << ": " << probe_state_name(r.state);
+        EXPECT_TRUE(r.updated);
+        ms.push_back(r.timings.total_ms);
+        if (j == 0) std::printf("fisheye: ball radius %.0f px\n", r.sphere_radius_px);
+    }
+    const MapScore s = score(env, *c.scene, c.exposure);
+    ProbeOptions short_options = c.probe_options;
+    short_options.check_exposure = false;  // the ball is mostly near black at 6 stops under
+    Probe env_short = make_fixed_camera_probe(fish.camera(), c.options.rig, pose, short_options);
+    for (int i = 0; i < 2; ++i) env_short.process(fish.render(pose, c.exposure / 64, 80 + i), i / 15.0, c.exposure / 64);
+    ASSERT_TRUE(env_short.has_map());
+    const double sun = rad2deg(angle_between(find_dominant_light(env_short.environment(), 12.0).direction, c.scene->dominant_light().direction));
+    std::printf("fisheye environment camera: coverage %.1f %%, median error %.3f, sun %.2f deg off, %.1f ms/frame\n", 100 * s.coverage,
+                s.median_error, sun, median(ms));
+    // Coverage above 88 % and the error within 8 % (the webcam's tolerances; measured: see the
+    // README's two-cameras table), the sun within a texel of the 32-row map (5.6 deg).
+    EXPECT_GT(s.coverage, 0.88);
+    EXPECT_LT(s.median_error, 0.08);
+    EXPECT_LT(sun, 5.6);
+}

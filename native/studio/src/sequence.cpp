@@ -178,6 +178,20 @@ Pose default_environment_camera_pose(const Rig& rig) {
     return look_at(eye, target, Vec3(0, 0, 1));
 }
 
+CameraModel fisheye_environment_camera_model() {
+    constexpr int w = 1280, h = 960;
+    const double f = 0.5 * w / (2 * std::tan(deg2rad(170) / 4));  // 170 deg across the width
+    return CameraModel("LENSMODEL_STEREOGRAPHIC", {f, f, (w - 1) * 0.5, (h - 1) * 0.5}, w, h);
+}
+
+Pose fisheye_environment_camera_pose(const Rig& rig, double height_m) {
+    const Vec3 ball = rig.sphere_center_m;
+    const double a = deg2rad(100);  // the webcam's side, away from the default orbit
+    const Vec3 eye(ball[0] + 0.16 * std::cos(a), ball[1] + 0.16 * std::sin(a), height_m);
+    const Vec3 target = 0.5 * (Vec3(0, 0, 0) + Vec3(ball[0], ball[1], 0)) + Vec3(0, 0, 0.02);
+    return look_at(eye, target, Vec3(0, 0, 1));
+}
+
 void write_environment_camera(const Studio& env_studio, const EnvironmentCameraOptions& c, const SequenceOptions& o,
                               const std::string& out_dir, const std::function<bool(double, const char*)>& progress) {
     namespace fs = std::filesystem;

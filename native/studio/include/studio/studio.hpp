@@ -224,6 +224,13 @@ struct EnvironmentCameraOptions {
 // above the table, looking at the point between the ball and the tag (it sees both).
 CameraModel default_environment_camera_model();
 Pose default_environment_camera_pose(const Rig& rig);
+// The fisheye environment camera (the paper's fisheye at the ball): a 1280x960 mrcal
+// LENSMODEL_STEREOGRAPHIC lens (r = 2 f tan(theta/2)), 170 deg across, low beside the ball (its
+// centre `height_m` above the table, 0.16 m from the ball on the webcam's side), looking at the
+// point between the ball and the tag. Lower than the webcam: the ball fills more of its view
+// and the tag is seen at a shallower angle (the fisheye's width keeps both in view).
+CameraModel fisheye_environment_camera_model();
+Pose fisheye_environment_camera_pose(const Rig& rig, double height_m = 0.08);
 // Writes out_dir/env/: frames, frames.json, camera.cameramodel, and out_dir/truth/env_camera.json
 // (its true pose) (docs/formats.md). The scene sequence's options give the exposures, the
 // seed, the JPEG quality and (with frame_count 0) the duration.
