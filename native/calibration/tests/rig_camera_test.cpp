@@ -79,6 +79,15 @@ TEST(RigCamera, PoseErrorWithinReportedSigma) {
 // its sigmas per axis as the webcam's.
 TEST(RigCamera, FisheyePoseErrorWithinReportedSigma) {
     EnvironmentCameraFrames scene(4, 1, "interior", true);
+    for (double bias : {0.15, 0.3, 0.5}) {
+        RigCameraOptions o;
+        o.corner_bias_px = bias;
+        const RigCameraResult r = calibrate_rig_camera(scene.frames, scene.names, scene.studio->camera(), scene.studio->options().rig, o);
+        const Vec3 dc = 1e3 * (r.T_cm.camera_center_m() - scene.truth.camera_center_m());
+        std::printf("bias %.2f: centre (%.2f %.2f %.2f; sigma %.2f %.2f %.2f) mm, rotation %.3f deg (sigma %.3f %.3f %.3f)\n", bias, dc[0], dc[1],
+                    dc[2], r.position_sigma_mm[0], r.position_sigma_mm[1], r.position_sigma_mm[2], rotation_error_deg(r.T_cm, scene.truth),
+                    r.rotation_sigma_deg[0], r.rotation_sigma_deg[1], r.rotation_sigma_deg[2]);
+    }
     const RigCameraResult r = calibrate_rig_camera(scene.frames, scene.names, scene.studio->camera(), scene.studio->options().rig);
     ASSERT_EQ(r.files.size(), 4u);
     cv::Vec3d w;

@@ -188,8 +188,7 @@ Pose fisheye_environment_camera_pose(const Rig& rig, double height_m) {
     const Vec3 ball = rig.sphere_center_m;
     const double a = deg2rad(100);  // the webcam's side, away from the default orbit
     const Vec3 eye(ball[0] + 0.16 * std::cos(a), ball[1] + 0.16 * std::sin(a), height_m);
-    const Vec3 target = 0.5 * (Vec3(0, 0, 0) + Vec3(ball[0], ball[1], 0)) + Vec3(0, 0, 0.02);
-    return look_at(eye, target, Vec3(0, 0, 1));
+    return look_at(eye, ball, Vec3(0, 0, 1));  // the ball on the lens's axis (least vignetting), the tag ~40 deg off it
 }
 
 void write_environment_camera(const Studio& env_studio, const EnvironmentCameraOptions& c, const SequenceOptions& o,

@@ -227,8 +227,8 @@ Pose default_environment_camera_pose(const Rig& rig);
 // The fisheye environment camera (the paper's fisheye at the ball): a 1280x960 mrcal
 // LENSMODEL_STEREOGRAPHIC lens (r = 2 f tan(theta/2)), 170 deg across, low beside the ball (its
 // centre `height_m` above the table, 0.16 m from the ball on the webcam's side), looking at the
-// point between the ball and the tag. Lower than the webcam: the ball fills more of its view
-// and the tag is seen at a shallower angle (the fisheye's width keeps both in view).
+// ball (on its axis, where the lens vignettes least; the tag ~40 deg off the axis). Lower than
+// the webcam: the ball fills more of its view, the tag is seen at a shallower angle.
 CameraModel fisheye_environment_camera_model();
 Pose fisheye_environment_camera_pose(const Rig& rig, double height_m = 0.08);
 // Writes out_dir/env/: frames, frames.json, camera.cameramodel, and out_dir/truth/env_camera.json
