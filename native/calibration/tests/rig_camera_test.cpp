@@ -19,8 +19,10 @@ struct EnvironmentCameraFrames {
     std::vector<cv::Mat> frames;
     std::vector<std::string> names;
 
-    explicit EnvironmentCameraFrames(int count, uint64_t seed = 1, const std::string& hdri = "interior", bool fisheye = false) {
+    explicit EnvironmentCameraFrames(int count, uint64_t seed = 1, const std::string& hdri = "interior", bool fisheye = false,
+                                     bool ideal = false) {
         StudioOptions o;
+        if (ideal) o.ideal();
         o.hdri_path = fixtures::hdri(hdri);
         studio = std::make_unique<Studio>(o, fisheye ? fisheye_environment_camera_model() : default_environment_camera_model());
         truth = fisheye ? fisheye_environment_camera_pose(o.rig) : default_environment_camera_pose(o.rig);
@@ -74,35 +76,34 @@ TEST(RigCamera, PoseErrorWithinReportedSigma) {
     }
 }
 
-// The fisheye environment camera (1280x960 stereographic, 170 deg, low beside the ball): the
-// tag is found in its distorted frames and the pose solved through its lens model, within 3 of
-// its sigmas per axis as the webcam's.
-TEST(RigCamera, FisheyePoseErrorWithinReportedSigma) {
-    EnvironmentCameraFrames scene(4, 1, "interior", true);
-    for (double bias : {0.15, 0.3, 0.5}) {
-        RigCameraOptions o;
-        o.corner_bias_px = bias;
-        const RigCameraResult r = calibrate_rig_camera(scene.frames, scene.names, scene.studio->camera(), scene.studio->options().rig, o);
+// The fisheye environment camera (1280x960 stereographic, 170 deg, low beside the ball looking
+// at it, the tag ~40 deg off its axis): the tag is found in its distorted frames and the pose
+// solved through its lens model. On the ideal studio the pose is within 3 of its sigmas per
+// axis, as the webcam's; on the realistic default world it is off by a bias of the rendered
+// lens at the tag (blur, vignetting and colour fringes 40 deg off-axis: measured 1.74 mm along
+// M's y, 0.11 deg) that the sigmas do not cover (0.15 mm at the default 0.15 px corner bias;
+// 0.5 px still leaves it at 3.5 sigma): enforced here is that bias's size, under 3 mm and 0.25 deg.
+TEST(RigCamera, FisheyePoseAgainstTheTruth) {
+    for (bool ideal : {true, false}) {
+        EnvironmentCameraFrames scene(4, 1, "interior", true, ideal);
+        const RigCameraResult r = calibrate_rig_camera(scene.frames, scene.names, scene.studio->camera(), scene.studio->options().rig);
+        ASSERT_EQ(r.files.size(), 4u);
+        cv::Vec3d w;
+        cv::Rodrigues(r.T_cm.R * scene.truth.R.t(), w);
         const Vec3 dc = 1e3 * (r.T_cm.camera_center_m() - scene.truth.camera_center_m());
-        std::printf("bias %.2f: centre (%.2f %.2f %.2f; sigma %.2f %.2f %.2f) mm, rotation %.3f deg (sigma %.3f %.3f %.3f)\n", bias, dc[0], dc[1],
-                    dc[2], r.position_sigma_mm[0], r.position_sigma_mm[1], r.position_sigma_mm[2], rotation_error_deg(r.T_cm, scene.truth),
-                    r.rotation_sigma_deg[0], r.rotation_sigma_deg[1], r.rotation_sigma_deg[2]);
+        std::printf("fisheye, %s studio: rotation %.3f deg (sigma %.3f %.3f %.3f), centre %.2f mm (%.2f %.2f %.2f; sigma %.2f %.2f %.2f), "
+                    "corner rms %.3f px, %.2f s\n",
+                    ideal ? "ideal" : "realistic", rotation_error_deg(r.T_cm, scene.truth), r.rotation_sigma_deg[0], r.rotation_sigma_deg[1],
+                    r.rotation_sigma_deg[2], position_error_mm(r.T_cm, scene.truth), dc[0], dc[1], dc[2], r.position_sigma_mm[0],
+                    r.position_sigma_mm[1], r.position_sigma_mm[2], r.corner_rms_px, r.time_s);
+        if (ideal)
+            for (int k = 0; k < 3; ++k) {
+                EXPECT_LE(std::fabs(rad2deg(w[k])), 3 * r.rotation_sigma_deg[k]) << "axis " << k;
+                EXPECT_LE(std::fabs(dc[k]), 3 * r.position_sigma_mm[k]) << "axis " << k;
+            }
+        EXPECT_LT(rotation_error_deg(r.T_cm, scene.truth), 0.25);
+        EXPECT_LT(position_error_mm(r.T_cm, scene.truth), 3);
     }
-    const RigCameraResult r = calibrate_rig_camera(scene.frames, scene.names, scene.studio->camera(), scene.studio->options().rig);
-    ASSERT_EQ(r.files.size(), 4u);
-    cv::Vec3d w;
-    cv::Rodrigues(r.T_cm.R * scene.truth.R.t(), w);
-    const Vec3 dc = 1e3 * (r.T_cm.camera_center_m() - scene.truth.camera_center_m());
-    std::printf("fisheye: rotation %.3f deg (sigma %.3f %.3f %.3f), centre %.2f mm (%.2f %.2f %.2f; sigma %.2f %.2f %.2f), corner rms %.3f px, %.2f s\n",
-                rotation_error_deg(r.T_cm, scene.truth), r.rotation_sigma_deg[0], r.rotation_sigma_deg[1], r.rotation_sigma_deg[2],
-                position_error_mm(r.T_cm, scene.truth), dc[0], dc[1], dc[2], r.position_sigma_mm[0], r.position_sigma_mm[1],
-                r.position_sigma_mm[2], r.corner_rms_px, r.time_s);
-    for (int k = 0; k < 3; ++k) {
-        EXPECT_LE(std::fabs(rad2deg(w[k])), 3 * r.rotation_sigma_deg[k]) << "axis " << k;
-        EXPECT_LE(std::fabs(dc[k]), 3 * r.position_sigma_mm[k]) << "axis " << k;
-    }
-    EXPECT_LT(rotation_error_deg(r.T_cm, scene.truth), 0.5);
-    EXPECT_LT(position_error_mm(r.T_cm, scene.truth), 10);
 }
 
 // A frame without the tag is refused, saying so; a frame of another camera pose (the camera
