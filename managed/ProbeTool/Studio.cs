@@ -185,14 +185,18 @@ public sealed class Studio : IDisposable
     /// <summary>
     /// Two cameras: the studio's default environment camera for <paramref name="rig"/>, a 640x480
     /// pinhole webcam (60 deg) 0.30 m from the ball, seeing ball and tag; its pose, 15 fps from 13 ms on.
+    /// <paramref name="fisheye"/>: the fisheye environment camera instead, a 1280x960 stereographic lens (170 deg)
+    /// 0.16 m from the ball and 8 cm above the table, looking at the ball (the tag ~40 deg off its axis).
     /// Create a <see cref="Studio"/> with that camera to film it (<see cref="WriteEnvironmentCamera"/>).
     /// </summary>
-    public static unsafe (CameraModel Camera, EnvironmentCameraOptions Options) DefaultEnvironmentCamera(Rig rig)
+    public static unsafe (CameraModel Camera, EnvironmentCameraOptions Options) DefaultEnvironmentCamera(Rig rig, bool fisheye = false)
     {
         ArgumentNullException.ThrowIfNull(rig);
         var r = rig.ToNative();
         var o = new PtEnvironmentCameraOptions { struct_size = (uint)sizeof(PtEnvironmentCameraOptions) };
-        Status.Check(NativeMethods.pt_studio_environment_camera_defaults(&r, &o, out var camera));
+        CameraHandle camera;
+        Status.Check(fisheye ? NativeMethods.pt_studio_fisheye_environment_camera_defaults(&r, &o, out camera)
+                             : NativeMethods.pt_studio_environment_camera_defaults(&r, &o, out camera));
         return (new CameraModel(camera), new EnvironmentCameraOptions(Pose.FromNative(in o.T_cm), o.fps, o.time_offset_s, o.frame_count));
     }
 

@@ -73,6 +73,13 @@ internal sealed class SimulateCommand : ICliCommand
                       "seeing ball and tag; 15 fps from 0.013 s on the scene's clock), into OUT/env/ (frames, frames.json, camera.cameramodel), " +
                       "its true pose into truth/env_camera.json. Then: calibrate rig-camera --input OUT/env, probe --env-input OUT/env.",
     };
+    private readonly Option<string> _envCameraLens = new("--env-camera-lens")
+    {
+        Description = "The --env-camera's lens: webcam (the 640x480 pinhole above) or fisheye (1280x960 stereographic, 170 deg across, " +
+                      "0.16 m from the ball and 0.08 m above the table, looking at the ball; the tag ~40 deg off its axis).",
+        HelpName = "webcam|fisheye",
+        DefaultValueFactory = _ => "webcam",
+    };
 
     public Command Build()
     {
@@ -81,7 +88,7 @@ internal sealed class SimulateCommand : ICliCommand
                                             _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable,
                                             _ideal, _support, _supportRadius, _cameraBody, _vignetting, _chromatic, _whiteBalance,
                                             _motionBlur, _jpegQuality, _rig, _pointLight, _envCamera,
-                                            _board, _views })
+                                            _envCameraLens, _board, _views })
             command.Options.Add(o);
         command.SetAction(parse => CommandRunner.Run(parse, token => Execute(parse, token)));
         return command;
@@ -196,7 +203,10 @@ internal sealed class SimulateCommand : ICliCommand
             Inputs.Native("sequence (--frames, --exposure-s, --orbit-*, --jpeg-quality, --out)",
                           () => { studio.WriteSequence(seq, outDir, progress, token); return 0; }));
         watch.Stop();
-        int envFrames = parse.GetValue(_envCamera) ? SimulateEnvironmentCamera(studioOptions, seq, outDir, token) : 0;
+        string lens = parse.GetValue(_envCameraLens)!;
+        Inputs.Require(lens is "webcam" or "fisheye", $"--env-camera-lens {lens}: must be webcam or fisheye");
+        Inputs.Require(parse.GetResult(_envCameraLens) is null or { Implicit: true } || parse.GetValue(_envCamera), "--env-camera-lens: needs --env-camera");
+        int envFrames = parse.GetValue(_envCamera) ? SimulateEnvironmentCamera(studioOptions, seq, outDir, lens == "fisheye", token) : 0;
 
         Console.WriteLine($"frames:      {seq.FrameCount} ({width}x{height}, {cameraDesc.LensModel}, h-fov {Inputs.F(fov, "0.##")} deg)");
         if (envFrames > 0)
@@ -216,9 +226,9 @@ internal sealed class SimulateCommand : ICliCommand
     }
 
     /// <summary>The studio's default environment camera beside the sequence; the number of its frames.</summary>
-    private static int SimulateEnvironmentCamera(StudioOptions studioOptions, SequenceOptions seq, string outDir, CancellationToken token)
+    private static int SimulateEnvironmentCamera(StudioOptions studioOptions, SequenceOptions seq, string outDir, bool fisheye, CancellationToken token)
     {
-        var (envCamera, envOptions) = Inputs.Native("--env-camera", () => Studio.DefaultEnvironmentCamera(studioOptions.Rig ?? new Rig()));
+        var (envCamera, envOptions) = Inputs.Native("--env-camera", () => Studio.DefaultEnvironmentCamera(studioOptions.Rig ?? new Rig(), fisheye));
         using (envCamera)
         {
             using var envStudio = Inputs.Native("--env-camera: studio", () => Studio.Create(studioOptions, envCamera));

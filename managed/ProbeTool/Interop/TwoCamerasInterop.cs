@@ -96,6 +96,9 @@ internal static unsafe partial class NativeMethods
     [LibraryImport(LibraryName)]
     public static partial PtStatus pt_studio_environment_camera_defaults(PtRig* rig, PtEnvironmentCameraOptions* options, out CameraHandle camera);
 
+    [LibraryImport(LibraryName)]
+    public static partial PtStatus pt_studio_fisheye_environment_camera_defaults(PtRig* rig, PtEnvironmentCameraOptions* options, out CameraHandle camera);
+
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
     public static partial PtStatus pt_studio_write_environment_camera(
         StudioHandle studio, PtEnvironmentCameraOptions* options, PtSequenceOptions* scene, string out_dir,

@@ -50,6 +50,23 @@ void process_scene_frame(const pt_scene_camera* scene, const pt_image* frame, do
     copy_out(scene_frame_of(process(frame->mat)), out, "out");
 }
 
+// pt_studio_(fisheye_)environment_camera_defaults: that camera's pose for the rig and its model.
+template <typename PoseOf, typename ModelOf>
+void environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options, pt_camera** camera_out, PoseOf pose_of,
+                                 ModelOf model_of) {
+    need_struct(rig, "rig");
+    need_struct(options, "options");
+    pt_environment_camera_options o{};
+    o.struct_size = sizeof o;
+    const pt::EnvironmentCameraOptions d;
+    from_pose(pose_of(to_rig(read_struct(rig, pt_rig_defaults))), &o.T_cm);
+    o.fps = d.fps;
+    o.time_offset_s = d.time_offset_s;
+    o.frame_count = d.frame_count;
+    copy_out(o, options, "options");
+    if (camera_out) *camera_out = new pt_camera{model_of()};
+}
+
 pt_environment_camera environment_camera_of(const pt::Rig::EnvironmentCamera& e) {
     pt_environment_camera out{};
     out.struct_size = sizeof out;
@@ -297,17 +314,16 @@ PT_API pt_status pt_calibrate_rig_camera(const char* const* image_paths, size_t 
 PT_API pt_status pt_studio_environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options,
                                                        pt_camera** camera_out) {
     return guarded([&] {
-        need_struct(rig, "rig");
-        need_struct(options, "options");
-        pt_environment_camera_options o{};
-        o.struct_size = sizeof o;
-        const pt::EnvironmentCameraOptions d;
-        from_pose(pt::default_environment_camera_pose(to_rig(read_struct(rig, pt_rig_defaults))), &o.T_cm);
-        o.fps = d.fps;
-        o.time_offset_s = d.time_offset_s;
-        o.frame_count = d.frame_count;
-        copy_out(o, options, "options");
-        if (camera_out) *camera_out = new pt_camera{pt::default_environment_camera_model()};
+        environment_camera_defaults(rig, options, camera_out, pt::default_environment_camera_pose, pt::default_environment_camera_model);
+    });
+}
+
+PT_API pt_status pt_studio_fisheye_environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options,
+                                                               pt_camera** camera_out) {
+    return guarded([&] {
+        environment_camera_defaults(
+            rig, options, camera_out, [](const pt::Rig& r) { return pt::fisheye_environment_camera_pose(r); },
+            pt::fisheye_environment_camera_model);
     });
 }
 

@@ -1605,6 +1605,10 @@ typedef struct pt_environment_camera_options {
 /* The default: a 640x480 pinhole webcam (60 deg), 0.30 m from the rig's ball, seeing ball and tag. */
 PT_API pt_status pt_studio_environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options,
                                                        pt_camera** camera_out);
+/* The fisheye environment camera: a 1280x960 stereographic lens (170 deg), 0.16 m from the
+ * rig's ball and 8 cm above the table, looking at the ball (the tag ~40 deg off its axis). */
+PT_API pt_status pt_studio_fisheye_environment_camera_defaults(const pt_rig* rig, pt_environment_camera_options* options,
+                                                               pt_camera** camera_out);
 PT_API pt_status pt_studio_write_environment_camera(const pt_studio* studio, const pt_environment_camera_options* options,
                                                     const pt_sequence_options* scene, const char* out_dir,
                                                     pt_progress_fn progress, void* progress_user);
