@@ -5,6 +5,7 @@
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "imageio/imageio.hpp"
+#include "marker/marker.hpp"
 
 #include <ceres/ceres.h>
 #include <opencv2/calib3d.hpp>
@@ -14,6 +15,21 @@
 
 namespace pt {
 namespace {
+
+// libapriltag fits the tag's edges as straight lines, so through a lens that bends them (any
+// model but the pinhole: a fisheye most) its corners are biased (1.75 mm along the view on the
+// studio's fisheye environment camera, ideal studio, within 0.15 mm sigma). There the corners
+// are taken where the tracker's pose, refined on the tag's edges through the lens model,
+// projects them; false when the tracker finds no edges to refine on (the detection's corners stay).
+bool model_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, std::vector<cv::Point2d>& pixels) {
+    if (camera.lensmodel() == "LENSMODEL_PINHOLE") return false;
+    MarkerTracker tracker(camera, rig);  // one per frame: no smoothing or tracking crop across frames
+    const MarkerObservation o = tracker.track(frame);
+    if (!o.found || o.edge_points == 0) return false;
+    pixels.clear();
+    for (const Vec3& c : tag_corners_m(rig.marker_size_m)) pixels.push_back(camera.project(o.pose_raw.to_camera(c)));
+    return true;
+}
 
 struct FrameCorners {
     std::string name;
@@ -188,10 +204,12 @@ RigCameraResult calibrate_rig_camera(const std::vector<cv::Mat>& frames, const s
             continue;
         }
         FrameCorners f{names[i], {}};
-        if (detect_tag_corners(frames[i], rig, &f.pixels))
+        if (detect_tag_corners(frames[i], rig, &f.pixels)) {
+            model_corners(frames[i], camera, rig, f.pixels);
             seen.push_back(f);
-        else
+        } else {
             rejected.push_back(names[i] + ": the rig's tag is not seen");
+        }
     }
     RigCameraResult r = calibrate(seen, rejected, camera, rig, o, t0);
     if (progress) progress(1.0, "done");

@@ -50,4 +50,56 @@ public class TwoCamerasCliTests
             Assert.That(r.GetProperty("environment_index").GetInt64(), Is.EqualTo(i == 0 ? -1 : (long)Math.Floor((i / 30.0 - 0.013) * 15 + 1e-9)));
         }
     }
+
+    // The fisheye environment camera (simulate --env-camera-lens fisheye): calibrate rig-camera finds the
+    // tag in its distorted frames, the probe unwraps through its lens model on every frame.
+    [Test]
+    public void FisheyeEnvironmentCamera()
+    {
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "two-cameras-fisheye");
+        if (Directory.Exists(root)) Directory.Delete(root, true);
+        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), probe = Path.Combine(root, "probe");
+        Assert.That(new Commands.SimulateCommand().Build().Parse(
+            ["--out", frames, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "1", "--env-camera-lens", "fisheye"]).Invoke(),
+            Is.Not.EqualTo(0), "--env-camera-lens needs --env-camera");
+        Assert.That(new Commands.SimulateCommand().Build().Parse(
+            ["--out", frames, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "1", "--env-camera",
+             "--env-camera-lens", "fisheye"]).Invoke(), Is.EqualTo(0));
+        string env = Path.Combine(frames, "env");
+        using (var model = CameraModel.Load(Path.Combine(env, "camera.cameramodel")))
+        {
+            Assert.That(model.Describe().LensModel, Is.EqualTo("LENSMODEL_STEREOGRAPHIC"));
+            Assert.That((model.Width, model.Height), Is.EqualTo((1280, 960)));
+        }
+        Assert.That(new Commands.CalibrateCommand().Build().Parse(
+            ["rig-camera", "--input", env, "--camera", Path.Combine(env, "camera.cameramodel"), "--rig", Path.Combine(frames, "rig.json"),
+             "--out", rig]).Invoke(), Is.EqualTo(0));
+        var calibrated = Rig.Load(rig).EnvironmentCamera!;
+        using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "env_camera.json"))))
+        {
+            var c = truth.RootElement.GetProperty("camera_center_m").EnumerateArray().Select(e => e.GetDouble()).ToArray();
+            var got = calibrated.Pose.CameraCenter;
+            double offMm = 1e3 * Math.Sqrt(Math.Pow(got.X - c[0], 2) + Math.Pow(got.Y - c[1], 2) + Math.Pow(got.Z - c[2], 2));
+            TestContext.Out.WriteLine($"fisheye environment camera's centre {offMm:F2} mm off the truth");
+            // Within 3 mm: the realistic lens's bias at the tag, 1.76 mm in pt_calibration_tests RigCamera.FisheyePoseAgainstTheTruth.
+            Assert.That(offMm, Is.LessThan(3));
+        }
+        Assert.That(new Commands.ProbeCommand().Build().Parse(
+            ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", rig, "--env-input", env, "--out", probe]).Invoke(),
+            Is.EqualTo(0));
+        var envLines = File.ReadAllLines(Path.Combine(probe, "frames.jsonl"));
+        Assert.That(envLines, Has.Length.EqualTo(3));
+        foreach (string l in envLines)
+        {
+            using var line = JsonDocument.Parse(l);
+            Assert.That(line.RootElement.GetProperty("updated").GetBoolean(), l);
+        }
+        var scene = File.ReadAllLines(Path.Combine(probe, "scene.jsonl"));
+        Assert.That(scene, Has.Length.EqualTo(6));
+        foreach (string l in scene)
+        {
+            using var line = JsonDocument.Parse(l);
+            Assert.That(line.RootElement.GetProperty("pose_valid").GetBoolean(), l);
+        }
+    }
 }
