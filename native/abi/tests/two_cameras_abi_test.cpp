@@ -51,7 +51,7 @@ TEST(TwoCamerasAbi, RefusedArgumentsAreNamed) {
     EXPECT_NE(std::string(pt_last_error()).find("scene_camera"), std::string::npos) << pt_last_error();
     EXPECT_EQ(pt_live_probe_open_two_cameras("/nonexistent/scene", "/nonexistent/env", nullptr, c.scene, c.env, &c.rig,
                                              &c.env_options.T_cm, 0.5, &c.probe, &c.live, &probe),
-              PT_ERROR_IO);
+              PT_ERROR_NOT_FOUND);
     EXPECT_NE(std::string(pt_last_error()).find("/nonexistent/"), std::string::npos) << pt_last_error();
     EXPECT_EQ(probe, nullptr);
 
