@@ -17,8 +17,8 @@ namespace pt {
 namespace {
 
 // libapriltag fits the tag's edges as straight lines, so through a lens that bends them (any
-// model but the pinhole: a fisheye most) its corners are biased (1.75 mm along the view on the
-// studio's fisheye environment camera, ideal studio, within 0.15 mm sigma). There the corners
+// model but the pinhole: a fisheye most) its corners are biased (the studio's fisheye
+// environment camera 1.76 mm off, sigma 0.15 mm; 0.21 mm with these corners). There the corners
 // are taken where the tracker's pose, refined on the tag's edges through the lens model,
 // projects them; false when the tracker finds no edges to refine on (the detection's corners stay).
 bool model_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, std::vector<cv::Point2d>& pixels) {

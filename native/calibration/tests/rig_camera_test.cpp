@@ -78,11 +78,9 @@ TEST(RigCamera, PoseErrorWithinReportedSigma) {
 
 // The fisheye environment camera (1280x960 stereographic, 170 deg, low beside the ball looking
 // at it, the tag ~40 deg off its axis): the tag is found in its distorted frames and the pose
-// solved through its lens model. On the ideal studio the pose is within 3 of its sigmas per
-// axis, as the webcam's; on the realistic default world it is off by a bias of the rendered
-// lens at the tag (blur, vignetting and colour fringes 40 deg off-axis: measured 1.74 mm along
-// M's y, 0.11 deg) that the sigmas do not cover (0.15 mm at the default 0.15 px corner bias;
-// 0.5 px still leaves it at 3.5 sigma): enforced here is that bias's size, under 3 mm and 0.25 deg.
+// solved through its lens model, within 3 of its sigmas per axis as the webcam's, on the ideal
+// studio and the realistic default world (measured 0.21 and 0.29 mm, 0.05 and 0.06 deg off;
+// with libapriltag's straight-line corners it was 1.76 mm off on both: model_corners).
 TEST(RigCamera, FisheyePoseAgainstTheTruth) {
     for (bool ideal : {true, false}) {
         EnvironmentCameraFrames scene(4, 1, "interior", true, ideal);
@@ -96,13 +94,12 @@ TEST(RigCamera, FisheyePoseAgainstTheTruth) {
                     ideal ? "ideal" : "realistic", rotation_error_deg(r.T_cm, scene.truth), r.rotation_sigma_deg[0], r.rotation_sigma_deg[1],
                     r.rotation_sigma_deg[2], position_error_mm(r.T_cm, scene.truth), dc[0], dc[1], dc[2], r.position_sigma_mm[0],
                     r.position_sigma_mm[1], r.position_sigma_mm[2], r.corner_rms_px, r.time_s);
-        if (ideal)
-            for (int k = 0; k < 3; ++k) {
-                EXPECT_LE(std::fabs(rad2deg(w[k])), 3 * r.rotation_sigma_deg[k]) << "axis " << k;
-                EXPECT_LE(std::fabs(dc[k]), 3 * r.position_sigma_mm[k]) << "axis " << k;
-            }
-        EXPECT_LT(rotation_error_deg(r.T_cm, scene.truth), 0.25);
-        EXPECT_LT(position_error_mm(r.T_cm, scene.truth), 3);
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_LE(std::fabs(rad2deg(w[k])), 3 * r.rotation_sigma_deg[k]) << "axis " << k;
+            EXPECT_LE(std::fabs(dc[k]), 3 * r.position_sigma_mm[k]) << "axis " << k;
+        }
+        EXPECT_LT(rotation_error_deg(r.T_cm, scene.truth), 0.2);
+        EXPECT_LT(position_error_mm(r.T_cm, scene.truth), 1);
     }
 }
 
