@@ -98,6 +98,9 @@ internal sealed class SimulateCommand : ICliCommand
     {
         string hdri = Inputs.ExistingFile("--hdri", parse.GetValue(_hdri)!);
         string outDir = Path.GetFullPath(parse.GetValue(_out)!);
+        string lens = parse.GetValue(_envCameraLens)!;
+        Inputs.Require(lens is "webcam" or "fisheye", $"--env-camera-lens {lens}: must be webcam or fisheye");
+        Inputs.Require(parse.GetResult(_envCameraLens) is null or { Implicit: true } || parse.GetValue(_envCamera), "--env-camera-lens: needs --env-camera");
 
         // Camera: pinhole from the field of view, with distortion if given.
         var defaults = CameraDescription.Defaults();
@@ -203,9 +206,6 @@ internal sealed class SimulateCommand : ICliCommand
             Inputs.Native("sequence (--frames, --exposure-s, --orbit-*, --jpeg-quality, --out)",
                           () => { studio.WriteSequence(seq, outDir, progress, token); return 0; }));
         watch.Stop();
-        string lens = parse.GetValue(_envCameraLens)!;
-        Inputs.Require(lens is "webcam" or "fisheye", $"--env-camera-lens {lens}: must be webcam or fisheye");
-        Inputs.Require(parse.GetResult(_envCameraLens) is null or { Implicit: true } || parse.GetValue(_envCamera), "--env-camera-lens: needs --env-camera");
         int envFrames = parse.GetValue(_envCamera) ? SimulateEnvironmentCamera(studioOptions, seq, outDir, lens == "fisheye", token) : 0;
 
         Console.WriteLine($"frames:      {seq.FrameCount} ({width}x{height}, {cameraDesc.LensModel}, h-fov {Inputs.F(fov, "0.##")} deg)");

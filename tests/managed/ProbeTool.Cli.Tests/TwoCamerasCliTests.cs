@@ -10,18 +10,24 @@ namespace ProbeTool.Cli.Tests;
 [TestFixture]
 public class TwoCamerasCliTests
 {
-    [Test]
-    public void SimulateCalibrateAndProbe()
+    // simulate --env-camera (6 scene frames, `extra` options) and calibrate rig-camera on its frames, in a fresh folder.
+    private static (string Frames, string Env, string Rig, string Probe) SimulateAndCalibrate(string name, params string[] extra)
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "two-cameras");
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", name);
         if (Directory.Exists(root)) Directory.Delete(root, true);
-        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), probe = Path.Combine(root, "probe");
+        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), env = Path.Combine(frames, "env");
         Assert.That(new Commands.SimulateCommand().Build().Parse(
-            ["--out", frames, "--frames", "6", "--supersampling", "1", "--env-camera"]).Invoke(), Is.EqualTo(0));
-        string env = Path.Combine(frames, "env");
+            ["--out", frames, "--frames", "6", "--supersampling", "1", "--env-camera", .. extra]).Invoke(), Is.EqualTo(0));
         Assert.That(new Commands.CalibrateCommand().Build().Parse(
             ["rig-camera", "--input", env, "--camera", Path.Combine(env, "camera.cameramodel"), "--rig", Path.Combine(frames, "rig.json"),
              "--out", rig]).Invoke(), Is.EqualTo(0));
+        return (frames, env, rig, Path.Combine(root, "probe"));
+    }
+
+    [Test]
+    public void SimulateCalibrateAndProbe()
+    {
+        var (frames, env, rig, probe) = SimulateAndCalibrate("two-cameras");
         var calibrated = Rig.Load(rig).EnvironmentCamera!;
         Assert.That(calibrated.CameraModel, Is.EqualTo(Path.Combine("frames", "env", "camera.cameramodel")));
         using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "env_camera.json"))))
@@ -56,24 +62,15 @@ public class TwoCamerasCliTests
     [Test]
     public void FisheyeEnvironmentCamera()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "two-cameras-fisheye");
-        if (Directory.Exists(root)) Directory.Delete(root, true);
-        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), probe = Path.Combine(root, "probe");
         Assert.That(new Commands.SimulateCommand().Build().Parse(
-            ["--out", frames, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "1", "--env-camera-lens", "fisheye"]).Invoke(),
+            ["--out", Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "no-env-camera"), "--frames", "1", "--env-camera-lens", "fisheye"]).Invoke(),
             Is.Not.EqualTo(0), "--env-camera-lens needs --env-camera");
-        Assert.That(new Commands.SimulateCommand().Build().Parse(
-            ["--out", frames, "--frames", "6", "--width", "640", "--height", "480", "--supersampling", "1", "--env-camera",
-             "--env-camera-lens", "fisheye"]).Invoke(), Is.EqualTo(0));
-        string env = Path.Combine(frames, "env");
+        var (frames, env, rig, probe) = SimulateAndCalibrate("two-cameras-fisheye", "--width", "640", "--height", "480", "--env-camera-lens", "fisheye");
         using (var model = CameraModel.Load(Path.Combine(env, "camera.cameramodel")))
         {
             Assert.That(model.Describe().LensModel, Is.EqualTo("LENSMODEL_STEREOGRAPHIC"));
             Assert.That((model.Width, model.Height), Is.EqualTo((1280, 960)));
         }
-        Assert.That(new Commands.CalibrateCommand().Build().Parse(
-            ["rig-camera", "--input", env, "--camera", Path.Combine(env, "camera.cameramodel"), "--rig", Path.Combine(frames, "rig.json"),
-             "--out", rig]).Invoke(), Is.EqualTo(0));
         var calibrated = Rig.Load(rig).EnvironmentCamera!;
         using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "env_camera.json"))))
         {

@@ -86,37 +86,30 @@ public class TwoCamerasTests
         var options = new ProbeOptions { EnvHeight = 32, Response = env.Response!.Value };
         using var probe = Probe.CreateFixedCamera(envCamera, rig, _truth, options);
         using var tracker = SceneCamera.Create(_sceneCamera, rig, options);
-        var envFrame = env.Read(out var envInfo);
-        var sceneFrame = scene.Read(out var sceneInfo);
         int updates = 0, matched = 0;
-        while (envFrame is not null || sceneFrame is not null)
+        InTimeOrder(env, scene, (environment, frame, info) =>
         {
-            if (envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS))
+            if (environment)
             {
-                using (envFrame)
-                    updates += probe.Process(envFrame, envInfo.TimestampS, envInfo.ExposureS, envInfo.Gain).Updated ? 1 : 0;
-                envFrame = env.Read(out envInfo);
-                continue;
+                updates += probe.Process(frame, info.TimestampS, info.ExposureS, info.Gain).Updated ? 1 : 0;
+                return;
             }
-            SceneFrame f;
-            using (sceneFrame)
-                f = tracker.Process(sceneFrame!, sceneInfo.TimestampS, probe, 0.5);
-            TestContext.Out.WriteLine($"scene frame {sceneInfo.Index} at {sceneInfo.TimestampS:F4} s: environment frame {f.Match.EnvironmentIndex} " +
+            var f = tracker.Process(frame, info.TimestampS, probe, 0.5);
+            TestContext.Out.WriteLine($"scene frame {info.Index} at {info.TimestampS:F4} s: environment frame {f.Match.EnvironmentIndex} " +
                                       $"at {f.Match.EnvironmentTimestampS:F4} s, map {f.Match.HasMap}, age {f.Match.AgeS:F4} s");
-            Assert.That(f.PoseValid, $"scene frame {sceneInfo.Index}");
+            Assert.That(f.PoseValid, $"scene frame {info.Index}");
             // The scene frames at 0 and 1/30 s come before the environment camera's first (0.013 s
             // is after 0: only the first), the rest see the newest environment frame at or before them.
-            if (sceneInfo.TimestampS < 0.013)
+            if (info.TimestampS < 0.013)
                 Assert.That(f.Match.HasMap, Is.False);
             else
             {
                 Assert.That(f.Match.HasMap);
-                Assert.That(f.Match.EnvironmentIndex, Is.EqualTo((long)Math.Floor((sceneInfo.TimestampS - 0.013) * 15 + 1e-9)));
+                Assert.That(f.Match.EnvironmentIndex, Is.EqualTo((long)Math.Floor((info.TimestampS - 0.013) * 15 + 1e-9)));
                 Assert.That(f.Match.AgeS, Is.InRange(0, 1 / 15.0 + 1e-9));
                 matched++;
             }
-            sceneFrame = scene.Read(out sceneInfo);
-        }
+        });
         Assert.That(updates, Is.EqualTo(3));
         Assert.That(matched, Is.EqualTo(5));
 
@@ -153,6 +146,22 @@ public class TwoCamerasTests
         var away = Pose.LookAt(new Vec3(0.12, 0.3, 0.05), new Vec3(0.12, 0.6, 0.05), new Vec3(0, 0, 1));
         var e = Assert.Throws<ProbeToolArgumentException>(() => Probe.CreateFixedCamera(envCamera, new Rig(), away))!;
         Assert.That(e.Message, Does.Contain("environment_camera"));
+    }
+
+    // Both cameras' frames in time order, an environment frame first on a tie (the two-camera rule); each
+    // frame disposed after `each` (environment?, frame, its info).
+    private static void InTimeOrder(FrameSource env, FrameSource scene, Action<bool, NativeImage, FrameInfo> each)
+    {
+        var envFrame = env.Read(out var envInfo);
+        var sceneFrame = scene.Read(out var sceneInfo);
+        while (envFrame is not null || sceneFrame is not null)
+        {
+            bool environment = envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS);
+            using (var frame = environment ? envFrame! : sceneFrame!)
+                each(environment, frame, environment ? envInfo : sceneInfo);
+            if (environment) envFrame = env.Read(out envInfo);
+            else sceneFrame = scene.Read(out sceneInfo);
+        }
     }
 
     // A scene snapshot published for its frame, against the latest rule (as the frame-by-frame test above):
@@ -224,22 +233,15 @@ public class TwoCamerasTests
         var options = new LightProbeOptions { Probe = new ProbeOptions { EnvHeight = 32, Response = env.Response!.Value } };
         using var probe = LightProbe.ForPushedTwoCameras(_sceneCamera, envCamera, rig, _truth, options);
         Assert.That(probe.IsPushMode && probe.IsTwoCameras);
-        var envFrame = env.Read(out var envInfo);
-        var sceneFrame = sceneSource.Read(out var sceneInfo);
         long seen = 0;
         int scenes = 0;
-        while (envFrame is not null || sceneFrame is not null)
+        InTimeOrder(env, sceneSource, (environment, frame, info) =>
         {
-            bool environment = envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS);
-            var frame = environment ? envFrame! : sceneFrame!;
-            using (frame)
-            {
-                byte[] rgb = frame.ReadBytes();
-                if (environment)
-                    probe.Push(rgb, frame.Width, frame.Height, 3 * frame.Width, PushPixelFormat.Rgb8, envInfo.ExposureS, envInfo.Gain, envInfo.TimestampS);
-                else
-                    probe.PushScene(rgb, frame.Width, frame.Height, 3 * frame.Width, PushPixelFormat.Rgb8, sceneInfo.ExposureS, sceneInfo.Gain, sceneInfo.TimestampS);
-            }
+            byte[] rgb = frame.ReadBytes();
+            if (environment)
+                probe.Push(rgb, frame.Width, frame.Height, 3 * frame.Width, PushPixelFormat.Rgb8, info.ExposureS, info.Gain, info.TimestampS);
+            else
+                probe.PushScene(rgb, frame.Width, frame.Height, 3 * frame.Width, PushPixelFormat.Rgb8, info.ExposureS, info.Gain, info.TimestampS);
             // One frame at a time: each snapshot is read before the next push (none dropped).
             var s = probe.WaitForNewer(seen, TimeSpan.FromMinutes(1));
             Assert.That(s, Is.Not.Null, probe.Error);
@@ -247,19 +249,15 @@ public class TwoCamerasTests
             seen = s.Sequence;
             if (environment)
             {
-                Assert.That(s.FrameIndex, Is.EqualTo(envInfo.Index));
+                Assert.That(s.FrameIndex, Is.EqualTo(info.Index));
                 Assert.That(s.Scene?.IsNewest ?? false, Is.False);
-                envFrame = env.Read(out envInfo);
+                return;
             }
-            else
-            {
-                Assert.That(s.Scene, Is.Not.Null);
-                Assert.That(s.Scene!.FrameIndex, Is.EqualTo(sceneInfo.Index));
-                AssertMatched(s.Scene, s);
-                scenes++;
-                sceneFrame = sceneSource.Read(out sceneInfo);
-            }
-        }
+            Assert.That(s.Scene, Is.Not.Null);
+            Assert.That(s.Scene!.FrameIndex, Is.EqualTo(info.Index));
+            AssertMatched(s.Scene, s);
+            scenes++;
+        });
         Assert.That(scenes, Is.EqualTo(6));
         Assert.That(probe.Statistics.Dropped, Is.Zero);
         var e = Assert.Throws<ProbeToolArgumentException>(() => probe.PushScene(new byte[320 * 240 * 3], 320, 240, 960, PushPixelFormat.Rgb8, 0, 1, 1));
