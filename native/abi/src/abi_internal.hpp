@@ -150,14 +150,9 @@ void copy_out(const T& value, T* out, const char* name) {
     }
 }
 
-// Copy-out of an optional part of rig.json (environment_camera, second_sphere): `of` it when
-// present, else the zeroed struct (present = 0).
-template <typename T, typename Part, typename Of>
-void copy_optional_out(const std::optional<Part>& part, Of of, T* out, const char* name) {
-    T value{};
-    value.struct_size = sizeof value;
-    if (part) value = of(*part);
-    copy_out(value, out, name);
+// Copy-out of an optional part of rig.json (environment_camera, second_sphere): `of` it, else the zeroed struct (present = 0).
+template <typename T, typename Part, typename Of> void copy_optional_out(const std::optional<Part>& part, Of of, T* out, const char* name) {
+    copy_out(part ? of(*part) : T{static_cast<uint32_t>(sizeof(T))}, out, name);
 }
 
 // The one capacity check of a caller's buffer: PT_ERROR_BUFFER_TOO_SMALL naming the buffer and
