@@ -1,11 +1,13 @@
 #include "core/envmap.hpp"
 #include "core/error.hpp"
 #include "fixtures.hpp"
+#include "marker/marker.hpp"
 #include "probe/two_camera.hpp"
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 
 using namespace pt;
@@ -214,4 +216,293 @@ TEST(TwoCamera, BallOutOfTheSceneCamerasViewMapStillUpdates) {
     // Within a texel of the 32-row map (5.6 deg).
     EXPECT_LT(sun_one, 5.6);
     EXPECT_LT(sun_two, 5.6);
+}
+
+namespace {
+
+// Frames in memory as a finite source (a recording: each frame's time and, for the scene, its truth).
+class MemorySource : public FrameSource {
+public:
+    explicit MemorySource(std::vector<Frame> frames) : frames_(std::move(frames)) {}
+    bool read(Frame& out) override {
+        if (next_ >= frames_.size()) return false;
+        const Frame& f = frames_[next_++];
+        out.image = f.image.clone();
+        out.timestamp_s = f.timestamp_s, out.exposure_s = f.exposure_s, out.gain = f.gain, out.index = f.index;
+        out.truth_T_cm = f.truth_T_cm;
+        return true;
+    }
+    std::string describe() const override { return "memory"; }
+
+private:
+    std::vector<Frame> frames_;
+    size_t next_ = 0;
+};
+
+// Both cameras' recordings: the environment camera's 6 frames at 15 fps from 13 ms, the scene
+// camera's 12 frames at 30 fps in close-up on the tag (the ball out of its view).
+struct TwoRecordings {
+    std::vector<Frame> env, scene;
+    explicit TwoRecordings(const TwoCameras& c) {
+        for (int j = 0; j < 6; ++j) {
+            Frame f;
+            f.image = c.env->render(c.env_pose, c.exposure, 500 + j);
+            f.timestamp_s = 0.013 + j / 15.0, f.exposure_s = c.exposure, f.index = j;
+            env.push_back(f);
+        }
+        for (int i = 0; i < 12; ++i) {
+            Frame f;
+            f.truth_T_cm = c.tag_only_pose(i);
+            f.image = c.close_up->render(*f.truth_T_cm, c.exposure, 900 + i);
+            f.timestamp_s = i / 30.0, f.exposure_s = c.exposure, f.index = i;
+            scene.push_back(f);
+        }
+    }
+    std::vector<double> times(const std::vector<Frame>& frames) const {
+        std::vector<double> t;
+        for (const Frame& f : frames) t.push_back(f.timestamp_s);
+        return t;
+    }
+};
+
+LiveProbeOptions two_camera_live_options(const TwoCameras& c) {
+    LiveProbeOptions live;
+    live.fixed_camera_pose = c.env_pose;
+    live.ggx_roughness = {0.5};
+    live.irradiance_height = 8;
+    return live;
+}
+
+// A scene snapshot against the latest rule: tracked within 1 deg and 5 mm of the truth (a
+// ~250 px tag), matched to the newest environment frame at or before it, under one environment
+// frame interval (1/15 s) old, or to none before the first (13 ms).
+void expect_scene_matched(const LiveSnapshot& s) {
+    ASSERT_TRUE(s.has_scene && s.newest_is_scene);
+    const double t = s.scene_info.timestamp_s;
+    ASSERT_TRUE(s.scene.pose_valid) << "scene frame " << s.scene_info.index;
+    ASSERT_TRUE(s.scene_info.truth_T_cm.has_value());
+    cv::Vec3d w;
+    cv::Rodrigues(s.scene.pose_raw.R * s.scene_info.truth_T_cm->R.t(), w);
+    EXPECT_LT(rad2deg(cv::norm(w)), 1.0);
+    EXPECT_LT(cv::norm(s.scene.pose_raw.t - s.scene_info.truth_T_cm->t), 0.005);
+    if (t < 0.013) {
+        EXPECT_FALSE(s.scene.match.has_map);
+        EXPECT_TRUE(s.scene.match.stale);
+        return;
+    }
+    ASSERT_TRUE(s.scene.match.has_map) << "scene frame " << s.scene_info.index;
+    EXPECT_EQ(s.scene.match.environment_index, static_cast<int64_t>(std::floor((t - 0.013) * 15 + 1e-9)))
+        << "scene frame " << s.scene_info.index;
+    EXPECT_GE(s.scene.match.age_s, 0);
+    EXPECT_LT(s.scene.match.age_s, 1 / 15.0 + 1e-9);
+    EXPECT_FALSE(s.scene.match.stale);
+    // The map it carries is the matched frame's: that environment frame is the snapshot's newest.
+    EXPECT_EQ(s.frame_info.index, s.scene.match.environment_index);
+}
+
+}  // namespace
+
+// Both cameras as two sources of one live probe: the worker takes them in time order, so
+// every scene snapshot is matched by the latest rule, and its map is the frame-by-frame
+// environment probe's (the same frames through the same code: equal to 1e-6).
+TEST(TwoCamera, LiveProbeOverBothSourcesMatchesTheSceneFramesByTime) {
+    TwoCameras c;
+    const TwoRecordings rec(c);
+    SceneStream scene{c.close_up->camera(), 0.1, std::make_unique<MemorySource>(rec.scene)};
+    LiveProbe live(std::make_unique<MemorySource>(rec.env), std::move(scene), c.env->camera(), c.options.rig, c.probe_options,
+                   two_camera_live_options(c), false);
+    ASSERT_TRUE(live.two_cameras());
+    ASSERT_FALSE(live.push_mode());
+    std::shared_ptr<const LiveSnapshot> s;
+    int64_t seen = 0, scene_snapshots = 0;
+    while (live.state() == LiveState::Running || (live.latest() && live.latest()->sequence > seen)) {
+        s = live.wait_newer(seen, 5.0);
+        if (!s || s->sequence <= seen) continue;
+        seen = s->sequence;
+        if (s->newest_is_scene) {
+            ++scene_snapshots;
+            expect_scene_matched(*s);
+        }
+    }
+    ASSERT_EQ(live.state(), LiveState::Finished) << live.error();
+    s = live.latest();
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->counters.processed, 18);
+    EXPECT_EQ(s->counters.received, 18);
+    EXPECT_GT(scene_snapshots, 0);
+    // The last frame in time is the scene's 12th (0.367 s after the environment's 6th at 0.346 s).
+    ASSERT_TRUE(s->has_scene);
+    EXPECT_EQ(s->scene_info.index, 11);
+    expect_scene_matched(*s);
+    EXPECT_EQ(s->scene.match.environment_index, 5);
+
+    Probe env = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
+    for (const Frame& f : rec.env) ASSERT_TRUE(env.process(f.image, f.timestamp_s, f.exposure_s).updated);
+    ASSERT_TRUE(s->has_map);
+    EXPECT_LE(cv::norm(s->environment, env.environment(), cv::NORM_INF), 1e-6);
+}
+
+// Push mode: environment and scene frames pushed in time order, one at a time, each snapshot
+// read before the next push, so every scene frame is checked; a snapshot after an environment
+// frame keeps the newest scene frame.
+TEST(TwoCamera, PushedFramesOfBothCamerasAreMatchedFrameByFrame) {
+    TwoCameras c;
+    const TwoRecordings rec(c);
+    LiveProbe live(nullptr, SceneStream{c.close_up->camera(), 0.1, nullptr}, c.env->camera(), c.options.rig, c.probe_options,
+                   two_camera_live_options(c), false);
+    ASSERT_TRUE(live.push_mode());
+    int64_t seen = 0, scenes = 0, last_scene = -1;
+    for (const auto& [which, k] : two_camera_order(rec.times(rec.scene), rec.times(rec.env))) {
+        const Frame& f = which == 1 ? rec.env[k] : rec.scene[k];
+        if (which == 1)
+            live.push(f.image.data, f.image.cols, f.image.rows, f.image.step, PushFormat::Rgb8, f.exposure_s, 1, f.timestamp_s);
+        else
+            live.push_scene(f.image.data, f.image.cols, f.image.rows, f.image.step, PushFormat::Rgb8, f.exposure_s, 1, f.timestamp_s);
+        std::shared_ptr<const LiveSnapshot> s;
+        for (int tries = 0; tries < 600 && !(s && s->sequence > seen); ++tries) s = live.wait_newer(seen, 1.0);
+        ASSERT_TRUE(s && s->sequence == seen + 1) << live.error();
+        seen = s->sequence;
+        if (which == 0) {
+            // The pushed frame's truth is not pushed: check the pose against the recording's.
+            LiveSnapshot checked = *s;
+            checked.scene_info.truth_T_cm = f.truth_T_cm;
+            EXPECT_EQ(checked.scene_info.index, k);
+            expect_scene_matched(checked);
+            ++scenes, last_scene = k;
+        } else {
+            EXPECT_EQ(s->frame_info.index, k);
+            EXPECT_TRUE(s->result.updated);
+            EXPECT_EQ(s->has_scene, last_scene >= 0);
+            EXPECT_FALSE(s->newest_is_scene);
+            if (last_scene >= 0) EXPECT_EQ(s->scene_info.index, last_scene);
+        }
+    }
+    EXPECT_EQ(scenes, 12);
+    EXPECT_EQ(live.counters().dropped, 0);
+    // A scene frame of the wrong size, and push_scene on a one-camera probe, are refused.
+    const cv::Mat small(240, 320, CV_8UC3, cv::Scalar(0, 0, 0));
+    EXPECT_THROW(live.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
+    LiveProbe one(c.env->camera(), c.options.rig, c.probe_options, two_camera_live_options(c));
+    EXPECT_THROW(one.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
+}
+
+namespace {
+
+// A hand over the ball: a skin-coloured ellipse (with a knuckle's shading) covering the ball's
+// disc and 40 % around it in the scene camera's frame, the tag left clear.
+cv::Mat cover_ball(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T_cm, cv::Rect* cover_out) {
+    const Vec3 ball_c = T_cm.to_camera(rig.sphere_center_m);
+    const cv::Point2d centre = camera.project(ball_c);
+    const double r = 1.4 * camera.focal_length_px() * rig.sphere_radius_m / ball_c[2];
+    cv::Mat covered = frame.clone();
+    const cv::Point c(cvRound(centre.x), cvRound(centre.y));
+    cv::ellipse(covered, c, cv::Size(cvRound(r), cvRound(1.2 * r)), 20, 0, 360, cv::Scalar(205, 150, 120), cv::FILLED, cv::LINE_AA);
+    cv::ellipse(covered, c + cv::Point(cvRound(0.3 * r), 0), cv::Size(cvRound(0.4 * r), cvRound(0.8 * r)), 20, 0, 360,
+                cv::Scalar(170, 120, 95), cv::FILLED, cv::LINE_AA);
+    *cover_out = cv::Rect(c.x - cvRound(1.2 * r), c.y - cvRound(1.2 * r), cvRound(2.4 * r), cvRound(2.4 * r));
+    return covered;
+}
+
+}  // namespace
+
+// The ball covered in the scene camera's view (a virtual object's user's hand over it) rather
+// than out of view: the scene camera still tracks the tag on every frame, the environment
+// camera's map updates on every one of its frames (one live probe over both sources) and
+// matches the truth within the ball-out-of-view test's tolerances; the single camera on the
+// same covered frames cannot measure the ball.
+TEST(TwoCamera, BallCoveredInTheSceneCamerasViewMapStillUpdates) {
+    TwoCameras c;
+    SequenceOptions seq;
+    seq.frame_count = 12;
+    const std::vector<Pose> orbit = orbit_poses(c.options.rig, seq);
+    const auto corners_m = marker_corners_m(c.options.rig.marker_size_m);
+    std::vector<Frame> scene, env;
+    std::vector<double> env_ms;
+    Probe single(c.scene->camera(), c.options.rig, c.probe_options);
+    int single_updates = 0;
+    for (int i = 0; i < 12; ++i) {
+        Frame f;
+        f.truth_T_cm = orbit[i];
+        cv::Rect cover;
+        f.image = cover_ball(c.scene->render(orbit[i], c.exposure, 300 + i), c.scene->camera(), c.options.rig, orbit[i], &cover);
+        bool tag_clear = true;  // the hand leaves the tag clear (at the orbit's end the ball stands in front of a corner)
+        for (const Vec3& corner : corners_m) tag_clear &= !cover.contains(c.scene->camera().project(orbit[i].to_camera(corner)));
+        if (!tag_clear) continue;
+        f.timestamp_s = i / 30.0, f.exposure_s = c.exposure, f.index = i;
+        const ProbeResult r = single.process(f.image, f.timestamp_s, c.exposure);
+        single_updates += r.updated;
+        if (i < 3) std::printf("single camera, covered frame %d: %s\n", i, probe_state_name(r.state));
+        scene.push_back(f);
+    }
+    for (int j = 0; j < 6; ++j) {
+        Frame f;
+        f.image = c.env->render(c.env_pose, c.exposure, 700 + j);
+        f.timestamp_s = 0.013 + j / 15.0, f.exposure_s = c.exposure, f.index = j;
+        env.push_back(f);
+    }
+    ASSERT_GE(scene.size(), 8u);
+    EXPECT_EQ(single_updates, 0) << "the single camera cannot measure the covered ball";
+    const size_t scene_frames = scene.size();
+    LiveProbe live(std::make_unique<MemorySource>(env), SceneStream{c.scene->camera(), 0.1, std::make_unique<MemorySource>(scene)},
+                   c.env->camera(), c.options.rig, c.probe_options, two_camera_live_options(c), false);
+    int64_t seen = 0, env_updates = 0, scene_tracked = 0;
+    while (live.state() == LiveState::Running || (live.latest() && live.latest()->sequence > seen)) {
+        const std::shared_ptr<const LiveSnapshot> s = live.wait_newer(seen, 5.0);
+        if (!s || s->sequence <= seen) continue;
+        // Every snapshot is counted once by what it was published for (skipped ones are not).
+        seen = s->sequence;
+        if (s->newest_is_scene) scene_tracked += s->scene.pose_valid;
+        else env_updates += s->result.updated;
+        if (s->newest_is_scene) expect_scene_matched(*s);
+    }
+    ASSERT_EQ(live.state(), LiveState::Finished) << live.error();
+    const std::shared_ptr<const LiveSnapshot> last = live.latest();
+    EXPECT_EQ(last->counters.processed, static_cast<int64_t>(scene_frames + 6));
+    EXPECT_TRUE(last->has_scene);
+    if (last->newest_is_scene) expect_scene_matched(*last);
+    // The frame-by-frame fixed-camera probe on the same environment frames: what the live map must equal.
+    Probe reference = make_fixed_camera_probe(c.env->camera(), c.options.rig, c.env_pose, c.probe_options);
+    for (const Frame& f : env) EXPECT_TRUE(reference.process(f.image, f.timestamp_s, c.exposure).updated);
+    EXPECT_LE(cv::norm(last->environment, reference.environment(), cv::NORM_INF), 1e-6);
+    const MapScore two = score(reference, *c.scene, c.exposure);
+    std::printf("ball covered: two cameras coverage %.1f %%, median error %.3f; snapshots seen: %lld scene tracked, %lld env updates; "
+                "single camera took %d of %zu covered frames\n",
+                100 * two.coverage, two.median_error, static_cast<long long>(scene_tracked), static_cast<long long>(env_updates),
+                single_updates, scene_frames);
+    // As the ball-out-of-view test: coverage above 88 % (measured 93.5 % there), error within 8 %.
+    EXPECT_GT(two.coverage, 0.88);
+    EXPECT_LT(two.median_error, 0.08);
+}
+
+// A fisheye environment camera (1280x960 stereographic, 170 deg, low beside the ball): the
+// probe unwraps through its lens model. Its map against the truth, beside the webcam's and the
+// single camera's on the same world (the ball-out-of-view test's figures), and the sun's
+// direction from frames 6 stops under.
+TEST(TwoCamera, FisheyeEnvironmentCameraMapAgainstTheTruth) {
+    TwoCameras c;
+    const Studio fish(c.options, fisheye_environment_camera_model());
+    const Pose pose = fisheye_environment_camera_pose(c.options.rig);
+    Probe env = make_fixed_camera_probe(fish.camera(), c.options.rig, pose, c.probe_options);
+    std::vector<double> ms;
+    for (int j = 0; j < 3; ++j) {
+        const ProbeResult r = env.process(fish.render(pose, c.exposure, 600 + j), j / 15.0, c.exposure);
+        ASSERT_EQ(r.state, ProbeState::Tracking) << "fisheye frame " << j << ": " << probe_state_name(r.state);
+        EXPECT_TRUE(r.updated);
+        ms.push_back(r.timings.total_ms);
+        if (j == 0) std::printf("fisheye: ball radius %.0f px\n", r.sphere_radius_px);
+    }
+    const MapScore s = score(env, *c.scene, c.exposure);
+    ProbeOptions short_options = c.probe_options;
+    short_options.check_exposure = false;  // the ball is mostly near black at 6 stops under
+    Probe env_short = make_fixed_camera_probe(fish.camera(), c.options.rig, pose, short_options);
+    for (int i = 0; i < 2; ++i) env_short.process(fish.render(pose, c.exposure / 64, 80 + i), i / 15.0, c.exposure / 64);
+    ASSERT_TRUE(env_short.has_map());
+    const double sun = rad2deg(angle_between(find_dominant_light(env_short.environment(), 12.0).direction, c.scene->dominant_light().direction));
+    std::printf("fisheye environment camera: coverage %.1f %%, median error %.3f, sun %.2f deg off, %.1f ms/frame\n", 100 * s.coverage,
+                s.median_error, sun, median(ms));
+    // Coverage above 88 % and the error within 8 % (the webcam's tolerances; measured: see the
+    // README's two-cameras table), the sun within a texel of the 32-row map (5.6 deg).
+    EXPECT_GT(s.coverage, 0.88);
+    EXPECT_LT(s.median_error, 0.08);
+    EXPECT_LT(sun, 5.6);
 }

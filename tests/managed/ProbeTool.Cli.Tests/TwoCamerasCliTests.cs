@@ -10,18 +10,24 @@ namespace ProbeTool.Cli.Tests;
 [TestFixture]
 public class TwoCamerasCliTests
 {
-    [Test]
-    public void SimulateCalibrateAndProbe()
+    // simulate --env-camera (6 scene frames, `extra` options) and calibrate rig-camera on its frames, in a fresh folder.
+    private static (string Frames, string Env, string Rig, string Probe) SimulateAndCalibrate(string name, params string[] extra)
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "two-cameras");
+        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", name);
         if (Directory.Exists(root)) Directory.Delete(root, true);
-        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), probe = Path.Combine(root, "probe");
+        string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), env = Path.Combine(frames, "env");
         Assert.That(new Commands.SimulateCommand().Build().Parse(
-            ["--out", frames, "--frames", "6", "--supersampling", "1", "--env-camera"]).Invoke(), Is.EqualTo(0));
-        string env = Path.Combine(frames, "env");
+            ["--out", frames, "--frames", "6", "--supersampling", "1", "--env-camera", .. extra]).Invoke(), Is.EqualTo(0));
         Assert.That(new Commands.CalibrateCommand().Build().Parse(
             ["rig-camera", "--input", env, "--camera", Path.Combine(env, "camera.cameramodel"), "--rig", Path.Combine(frames, "rig.json"),
              "--out", rig]).Invoke(), Is.EqualTo(0));
+        return (frames, env, rig, Path.Combine(root, "probe"));
+    }
+
+    [Test]
+    public void SimulateCalibrateAndProbe()
+    {
+        var (frames, env, rig, probe) = SimulateAndCalibrate("two-cameras");
         var calibrated = Rig.Load(rig).EnvironmentCamera!;
         Assert.That(calibrated.CameraModel, Is.EqualTo(Path.Combine("frames", "env", "camera.cameramodel")));
         using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "env_camera.json"))))
@@ -48,6 +54,56 @@ public class TwoCamerasCliTests
             // The environment camera's first frame is at 0.013 s: scene frame 0 (0 s) has no map yet.
             Assert.That(r.GetProperty("stale").GetBoolean(), Is.EqualTo(i == 0), $"scene frame {i}");
             Assert.That(r.GetProperty("environment_index").GetInt64(), Is.EqualTo(i == 0 ? -1 : (long)Math.Floor((i / 30.0 - 0.013) * 15 + 1e-9)));
+        }
+    }
+
+    // The fisheye environment camera (simulate --env-camera-lens fisheye): calibrate rig-camera finds the
+    // tag in its distorted frames, the probe unwraps through its lens model on every frame.
+    [Test]
+    public void FisheyeEnvironmentCamera()
+    {
+        Assert.That(new Commands.SimulateCommand().Build().Parse(
+            ["--out", Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "no-env-camera"), "--frames", "1", "--env-camera-lens", "fisheye"]).Invoke(),
+            Is.Not.EqualTo(0), "--env-camera-lens needs --env-camera");
+        var (frames, env, rig, probe) = SimulateAndCalibrate("two-cameras-fisheye", "--width", "640", "--height", "480", "--env-camera-lens", "fisheye");
+        using (var model = CameraModel.Load(Path.Combine(env, "camera.cameramodel")))
+        {
+            Assert.That(model.Describe().LensModel, Is.EqualTo("LENSMODEL_STEREOGRAPHIC"));
+            Assert.That((model.Width, model.Height), Is.EqualTo((1280, 960)));
+        }
+        var calibrated = Rig.Load(rig).EnvironmentCamera!;
+        using (var truth = JsonDocument.Parse(File.ReadAllText(Path.Combine(frames, "truth", "env_camera.json"))))
+        {
+            var c = truth.RootElement.GetProperty("camera_center_m").EnumerateArray().Select(e => e.GetDouble()).ToArray();
+            var got = calibrated.Pose.CameraCenter;
+            double offMm = 1e3 * Math.Sqrt(Math.Pow(got.X - c[0], 2) + Math.Pow(got.Y - c[1], 2) + Math.Pow(got.Z - c[2], 2));
+            TestContext.Out.WriteLine($"fisheye environment camera's centre {offMm:F2} mm off the truth");
+            // Within 3 of its sigma per axis, as the webcam's (measured 0.3 mm off in pt_calibration_tests RigCamera.FisheyePoseAgainstTheTruth).
+            Assert.That(Math.Abs(1e3 * (got.X - c[0])), Is.LessThan(3 * calibrated.PositionSigmaMm.X));
+            Assert.That(Math.Abs(1e3 * (got.Y - c[1])), Is.LessThan(3 * calibrated.PositionSigmaMm.Y));
+            Assert.That(Math.Abs(1e3 * (got.Z - c[2])), Is.LessThan(3 * calibrated.PositionSigmaMm.Z));
+        }
+        Assert.That(new Commands.ProbeCommand().Build().Parse(
+            ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", rig, "--env-input", env, "--out", probe]).Invoke(),
+            Is.EqualTo(0));
+        var envLines = File.ReadAllLines(Path.Combine(probe, "frames.jsonl"));
+        Assert.That(envLines, Has.Length.EqualTo(3));
+        int updated = 0;
+        foreach (string l in envLines)
+        {
+            using var line = JsonDocument.Parse(l);
+            TestContext.Out.WriteLine($"environment frame {line.RootElement.GetProperty("index").GetInt64()}: {line.RootElement.GetProperty("state").GetString()}");
+            updated += line.RootElement.GetProperty("updated").GetBoolean() ? 1 : 0;
+        }
+        // At least 2 of the 3 JPEG frames (measured: the third reads sphere_misplaced, its rim not refined;
+        // the in-memory frames of pt_probe_tests TwoCamera.Fisheye* all go into the map).
+        Assert.That(updated, Is.GreaterThanOrEqualTo(2));
+        var scene = File.ReadAllLines(Path.Combine(probe, "scene.jsonl"));
+        Assert.That(scene, Has.Length.EqualTo(6));
+        foreach (string l in scene)
+        {
+            using var line = JsonDocument.Parse(l);
+            Assert.That(line.RootElement.GetProperty("pose_valid").GetBoolean(), l);
         }
     }
 }
