@@ -34,6 +34,15 @@ if(PROBETOOL_SANITIZE)
   endif()
 endif()
 
+# The shared objects (libprobetool.so, libprobetool_cvio.so) are linked with every symbol
+# resolved (-Wl,--no-undefined), except under Clang's TSan: Clang links the TSan runtime into
+# executables only (its shared runtime crashes at start with Clang 14), so the libraries' __tsan_*
+# calls are left for the test program's runtime to resolve when they are loaded.
+set(PROBETOOL_SHARED_LINK_CHECK -Wl,--no-undefined)
+if(PROBETOOL_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(PROBETOOL_SHARED_LINK_CHECK "")
+endif()
+
 if(PROBETOOL_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "PROBETOOL_FUZZ needs Clang (CC=clang CXX=clang++): libFuzzer is part of it")

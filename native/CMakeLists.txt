@@ -33,7 +33,7 @@ probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/
 add_library(probetool_cvio MODULE core/src/opencv_io_module.cpp)
 target_include_directories(probetool_cvio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_link_libraries(probetool_cvio PRIVATE probetool_opencv_io)
-target_link_options(probetool_cvio PRIVATE -Wl,--no-undefined)
+target_link_options(probetool_cvio PRIVATE ${PROBETOOL_SHARED_LINK_CHECK})
 set_target_properties(probetool_cvio PROPERTIES PREFIX "lib" OUTPUT_NAME probetool_cvio
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native CXX_VISIBILITY_PRESET hidden)
 add_dependencies(pt_core probetool_cvio)
@@ -85,7 +85,7 @@ target_include_directories(probetool PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SO
 target_compile_definitions(probetool PRIVATE PROBETOOL_BUILDING)
 list(TRANSFORM PROBETOOL_STAGES PREPEND pt_ OUTPUT_VARIABLE stage_libraries)
 target_link_libraries(probetool PRIVATE ${stage_libraries})
-target_link_options(probetool PRIVATE -Wl,--no-undefined -Wl,--exclude-libs,ALL)
+target_link_options(probetool PRIVATE ${PROBETOOL_SHARED_LINK_CHECK} -Wl,--exclude-libs,ALL)
 set_target_properties(probetool PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/native
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
