@@ -154,6 +154,10 @@ TEST(Threads, LiveProbeOnTheThreadedStudioSourceFinishes) {
         pt_snapshot_release(snap);
     }
     EXPECT_EQ(stats.state, PT_LIVE_FINISHED) << stats.error;
-    EXPECT_EQ(stats.received, 6);
+    // The studio source is live: when the worker lags (it does under ASan), the threaded source
+    // overwrites the unread frame and counts it dropped, by design (capture.hpp). So every one of
+    // the 6 frames is either received or dropped.
+    EXPECT_EQ(stats.received + stats.dropped, 6) << stats.received << " received, " << stats.dropped << " dropped";
+    EXPECT_GE(stats.received, 1);
     pt_live_probe_destroy(probe);  // without stop: destroy stops and joins
 }
