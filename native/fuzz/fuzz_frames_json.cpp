@@ -21,6 +21,14 @@ const std::string& folder() {
 }
 }  // namespace
 
+// The folder and its two frames (whose PNG writer loads libprobetool_cvio.so, seconds of wall
+// time under ASan) are made before the first input, so libFuzzer's per-input timeout (wall time)
+// measures the inputs only.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+    folder();
+    return 0;
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string& dir = folder();
     pt::fuzz::write_input(data, size, "frames/frames.json");
