@@ -11,7 +11,7 @@ ctest_log=$(mktemp)
 
 dotnet_log=$(mktemp)
 xvfb-run -a -s "-screen 0 1920x1080x24" \
-  dotnet test ProbeTool.sln -c Release --no-build --nologo -v q 2>&1 | tee "$dotnet_log"
+  dotnet test ProbeTool.sln -c Release --no-build --nologo -v q --logger "console;verbosity=minimal" 2>&1 | tee "$dotnet_log"
 [ "${PIPESTATUS[0]}" -eq 0 ] || status=1
 
 # ctest: "100% tests passed, 0 tests failed out of 41"

@@ -509,9 +509,11 @@ struct LiveLoop {
     std::vector<double> exposures;
     std::vector<Pose> truths;
 
-    LiveLoop(const std::string& hdri, double start_scale, int frames, int width = 640, double start_deg = -110) {
+    LiveLoop(const std::string& hdri, double start_scale, int frames, int width = 640, double start_deg = -110,
+             int supersampling = 1) {
         StudioOptions o = sunset_options();
         o.hdri_path = fixtures::hdri(hdri);
+        o.supersampling = supersampling;
         studio = std::make_shared<Studio>(o, CameraModel::pinhole_from_fov(width, width * 9 / 16, 60));
         StudioSourceOptions so;
         so.orbit.frame_count = frames;
@@ -564,17 +566,16 @@ TEST(ExposureLoop, BracketsTheSunsetAndKeepsTheSun) {
     // the loop finds the ball's range beyond one exposure (the sun clips at mid-grey) and
     // brackets 4 stops apart until the shortest no longer clips. The realistic default.
     // Tolerances: a bracket of at least 3 exposures within 24 frames; the map's sun within 1 deg
-    // of one frame's at the bracket's shortest exposure and the true pose (measured 0.29; before
-    // the carried frames took the best-exposed member's sphere, 4.7: the middle exposure's dim
-    // ball fitted 2.6 px low); the sun's energy, against the truth (that one frame is no
-    // reference for it: the sun is a pixel or two, hit or missed by the studio's single ray per
-    // pixel, 1.43 of the truth), above 0.5 and below 1.15 as for the recorded bracket (measured
-    // 0.70; issue 11's 15 % is not met at this ball size, see KeepsTheSunInEitherOrder).
+    // of one frame's at the bracket's shortest exposure and the true pose (measured 0.24); the
+    // sun's energy within issue 11's 15 % of the truth (measured 1.044, sun 0.38 deg from the
+    // HDRI's). The studio renders 3 x 3 rays a pixel here: at one ray a pixel the sun, a pixel or
+    // two, is hit or missed (one frame at the true pose 1.43 of the truth, the loop 1.26); at 3 x 3
+    // that frame is 1.14.
     const Vec3 sun = Studio(sunset_options(), CameraModel::pinhole_from_fov(64, 36, 60)).dominant_light().direction;
     // 1280x720 (at 640 px the ball is 25 px across the radius and one frame's sun alone is
     // 30 % off), the camera 90 deg round the orbit from the sun (from the sun's side the
     // photographer's mirrored body hides it).
-    LiveLoop loop("sunset", 1.0, 24, 1280, rad2deg(std::atan2(sun[1], sun[0])) + 90);
+    LiveLoop loop("sunset", 1.0, 24, 1280, rad2deg(std::atan2(sun[1], sun[0])) + 90, 3);
     int longest_cycle = 1;
     for (size_t i = 0; i < loop.results.size(); ++i) {
         const ProbeResult& r = loop.results[i];
@@ -606,7 +607,7 @@ TEST(ExposureLoop, BracketsTheSunsetAndKeepsTheSun) {
     std::printf("live auto bracket: sun energy / one ideal frame's %.3f (/ truth %.3f; the ideal frame's / truth %.3f), sun %.2f deg from "
                 "the ideal frame's (%.2f deg from the HDRI's)\n",
                 ratio, truth_ratio, truth_ratio / ratio, off, rad2deg(angle_between(find_dominant_light(env).direction, truth.direction)));
-    EXPECT_GT(truth_ratio, 0.5);
+    EXPECT_GT(truth_ratio, 0.85);
     EXPECT_LT(truth_ratio, 1.15);
     EXPECT_LT(off, 1.0);
 }
