@@ -740,3 +740,20 @@ TEST(RecordedBracket, PngBracketKeepsTheSunAtTheTagsSphere) {
     EXPECT_LT(ratio, 1.5);
     EXPECT_LT(off, 1.5);
 }
+
+TEST(RecordedBracket, PngBracketAtThreeRaysAPixelKeepsTheSunWithinFifteenPercent) {
+    // Issue 11's target through the whole probe (real tracker, carried poses, the one sphere
+    // estimate, longest first): a static 5-exposure PNG bracket 4 stops apart, 1280x720, sunset,
+    // the realistic default, rendered at 3 x 3 rays a pixel so that the one-pixel sun is
+    // integrated over the pixel as a camera does, not hit or missed by one ray (at one ray a
+    // pixel the same bracket gives 1.311, SunEnergyPerJpegQuality's PNG row). Tolerances: the
+    // issue's, energy within 15 % of the truth and the sun within 1 deg.
+    StaticBracket b("png_three_rays", 0, 3);
+    const cv::Mat env = b.run({0, 1, 2, 3, 4}, BracketMode::Auto);
+    const double ratio = sun_energy(env, b.truth.direction) / b.truth_energy;
+    const double off = rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction));
+    std::printf("PNG bracket, 3 x 3 rays a pixel: sun energy / truth %.3f, %.2f deg off\n", ratio, off);
+    EXPECT_GT(ratio, 0.85);
+    EXPECT_LT(ratio, 1.15);
+    EXPECT_LT(off, 1.0);
+}
