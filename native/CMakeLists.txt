@@ -117,6 +117,7 @@ if(PROBETOOL_TESTS)
   target_link_libraries(pt_imageio_tests PRIVATE probetool_opencv_io)
   target_link_libraries(pt_capture_tests PRIVATE probetool_opencv_io)
   target_link_libraries(pt_ball_tests PRIVATE probetool_opencv_io)
+  target_link_libraries(pt_probe_tests PRIVATE probetool_opencv_io)  # map_change_test: JPEG in memory
   # The ABI suite links the shipped library only, as a user would.
   file(GLOB abi_test_sources ${CMAKE_CURRENT_SOURCE_DIR}/abi/tests/*_test.cpp)
   add_executable(pt_abi_tests ${abi_test_sources})

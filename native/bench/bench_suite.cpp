@@ -667,6 +667,8 @@ struct Outcome {
     std::map<std::string, int> states;
     int updated = 0;
     int lights_moving = 0;          // frames whose lighting flagged a light moving (ProbeResult::lights_moving)
+    int map_changing = 0;           // frames whose unwrap changed a part of the map (ProbeResult::map_changing)
+    double map_change = 0;          // the largest changed fraction of those frames (MapChange::changed_fraction)
     size_t frames = 0;
     std::string note;               // what else said so (a stage outside the probe), or empty
     // Other methods measured at the same value (the bracket's merges): their map error.
@@ -677,6 +679,8 @@ void note_frame(Outcome& o, const ProbeResult& r, const Pose* truth) {
     ++o.states[probe_state_name(r.state)];
     o.updated += r.updated;
     o.lights_moving += r.lights_moving > 0;
+    o.map_changing += r.map_changing;
+    o.map_change = std::max(o.map_change, r.change.changed_fraction);
     o.conf.push_back(r.confidence);
     if (truth && r.pose_valid) o.pos.push_back(1000 * cv::norm(r.pose.t - truth->t));
     ++o.frames;
@@ -761,11 +765,13 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
         const bool over = o.map_err > kMapBudget || (!o.pos.empty() && pose_err > kPoseBudgetMm && o.updated > 0) ||
                           (!std::isnan(o.light_err) && o.light_err > kLightBudget);
         const bool said = state != "tracking" || confidence < kConfidenceDrop * clean_confidence || !o.note.empty() ||
-                          o.lights_moving > 0;
+                          o.lights_moving > 0 || o.map_changing > 0;
         const bool silent = over && !said;
         std::string there = o.note.empty() ? state : state + "; " + o.note;
         if (o.lights_moving > 0)
             there += "; light moving (" + std::to_string(o.lights_moving) + " of " + std::to_string(o.frames) + " frames)";
+        if (o.map_changing > 0)
+            there += "; map changing (" + std::to_string(o.map_changing) + " of " + std::to_string(o.frames) + " frames)";
         if (std::isnan(breaking) && over) breaking = x, breaking_state = there;
         json p = {{"cause", cause.name}, {"unit", cause.unit}, {"value", x}, {"method", "live probe (defaults)"},
                   {"map_error", o.map_err}, {"map_budget", kMapBudget}, {"bound_share", o.bound_share},
@@ -773,7 +779,8 @@ void sweep(const Cause& cause, const std::function<Outcome(double)>& run = {}) {
                   {"light_budget", kLightBudget},
                   {"pose_error_mm", o.pos.empty() ? json(nullptr) : json(pose_err)}, {"pose_budget_mm", kPoseBudgetMm},
                   {"state", state}, {"states", o.states}, {"confidence", confidence}, {"frames_taken", o.updated},
-                  {"frames", o.frames}, {"lights_moving_frames", o.lights_moving}, {"over_budget", over}, {"reported", said},
+                  {"frames", o.frames}, {"lights_moving_frames", o.lights_moving},
+                  {"map_changing_frames", o.map_changing}, {"map_change", o.map_change}, {"over_budget", over}, {"reported", said},
                   {"silent_failure", silent}};
         if (there != state) p["note"] = there.substr(state.size() + 2);
         if (!o.methods.empty()) p["methods"] = o.methods;

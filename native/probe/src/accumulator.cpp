@@ -3,6 +3,7 @@
 #include "core/error.hpp"
 #include "hdr/hdr.hpp"
 
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
 
@@ -16,6 +17,7 @@ float luma(const cv::Vec3f& c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722
 void AccumulatorOptions::validate() const {
     require(half_life_frames > 0 && std::isfinite(half_life_frames), "accumulator.half_life_frames: must be > 0");
     require(compare_min_confidence > 0 && compare_min_confidence <= 1, "accumulator.compare_min_confidence: must be in (0, 1]");
+    require(change_min_confidence > 0 && change_min_confidence <= 1, "accumulator.change_min_confidence: must be in (0, 1]");
     require(min_compare_texels >= 1, "accumulator.min_compare_texels: must be >= 1");
     require(refresh_median_change > 0, "accumulator.refresh_median_change: must be > 0");
     require(refresh_energy_change > 0, "accumulator.refresh_energy_change: must be > 0");
@@ -24,6 +26,11 @@ void AccumulatorOptions::validate() const {
             "accumulator.hdr_low_code, hdr_high_code: need 0 <= low < high - 2 <= 253");
     require(hdr_fallback_weight > 0 && hdr_fallback_weight < 1, "accumulator.hdr_fallback_weight: must be in (0, 1)");
     require(compare_low_code >= 0 && compare_low_code < hdr_high_code, "accumulator.compare_low_code: must be in [0, hdr_high_code)");
+    require(change_sigmas > 0 && std::isfinite(change_sigmas), "accumulator.change_sigmas: must be > 0");
+    require(change_min_log >= 0 && std::isfinite(change_min_log), "accumulator.change_min_log: must be >= 0");
+    require(change_code_noise >= 0 && std::isfinite(change_code_noise), "accumulator.change_code_noise: must be >= 0");
+    require(min_changed_sr > 0 && min_changed_sr <= 4 * kPi, "accumulator.min_changed_sr: must be in (0, 4 pi]");
+    require(stale_weight > 0 && std::isfinite(stale_weight), "accumulator.stale_weight: must be > 0");
 }
 
 double AccumulatorOptions::frames_to_fade(double fraction) const {
@@ -111,15 +118,21 @@ static void code_bounds(const UnwrapResult& f, const AccumulatorOptions& o, cv::
 }
 
 MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const cv::Mat& dim_a,
-                                         const UnwrapResult& b, double dark_bound) const {
+                                         const UnwrapResult& b, double dark_bound, const cv::Mat& exclude, cv::Mat* changed) const {
     const cv::Mat& env_b = b.env;
     const cv::Mat& conf_b = b.confidence;
     const bool codes = !b.code_min.empty() && !b.code_max.empty();
     // env_a/conf_a: the reference (W for the map); env_b/conf_b: the newcomer.
     MapChange out;
+    if (changed) *changed = cv::Mat(env_a.size(), CV_8U, cv::Scalar(0));
+    require(exclude.empty() || (exclude.size() == env_a.size() && exclude.type() == CV_8U),
+            "accumulator: the exclude mask is not 8-bit of the map's size");
     std::vector<float> la, lb;
     std::vector<double> omega;
+    std::vector<int> where, code;  // texel index v * cols + u; the newcomer's top code (-1: none)
+    std::vector<uint8_t> strong;   // both confident enough for the refresh's figures
     const float cmin = static_cast<float>(options_.compare_min_confidence);
+    const float lmin = std::min(cmin, static_cast<float>(options_.change_min_confidence));
     for (int v = 0; v < env_a.rows; ++v) {
         const cv::Vec3f* ea = env_a.ptr<cv::Vec3f>(v);
         const cv::Vec3f* eb = env_b.ptr<cv::Vec3f>(v);
@@ -129,7 +142,7 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
         const uint8_t* dark_a = dim_a.empty() ? nullptr : dim_a.ptr<uint8_t>(v);
         const cv::Vec3b* hi = codes ? b.code_max.ptr<cv::Vec3b>(v) : nullptr;
         for (int u = 0; u < env_a.cols; ++u) {
-            if (ca[u] < cmin || cb[u] < cmin) continue;
+            if (ca[u] < lmin || cb[u] < lmin) continue;
             // Only dim samples in the reference (a short exposure's shadows): its 8-bit steps and
             // JPEG's near-black errors exceed the thresholds, so it says nothing about change.
             if (dark_a && dark_a[u] && !(clip_a && clip_a[u])) continue;
@@ -144,39 +157,124 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
             la.push_back(static_cast<float>(a_l));
             lb.push_back(static_cast<float>(b_l));
             omega.push_back(row_omega_[v]);
+            where.push_back(v * env_a.cols + u);
+            strong.push_back(ca[u] >= cmin && cb[u] >= cmin);
+            code.push_back(hi ? std::max({hi[u][0], hi[u][1], hi[u][2]}) : -1);
         }
     }
-    out.texels = static_cast<int>(la.size());
+    // The refresh's figures over the texels both hold with compare_min_confidence; the local
+    // test below over every texel both hold with change_min_confidence.
+    std::vector<float> strong_a, strong_b;
+    std::vector<double> strong_omega;
+    for (size_t i = 0; i < la.size(); ++i)
+        if (strong[i]) strong_a.push_back(la[i]), strong_b.push_back(lb[i]), strong_omega.push_back(omega[i]);
+    out.texels = static_cast<int>(strong_a.size());
     out.comparable = out.texels >= options_.min_compare_texels;
-    if (!out.comparable) return out;
+    if (static_cast<int>(la.size()) < options_.min_compare_texels) return out;
     // Relative change against the old value, floored at 5 % of the old median so that
     // noise in black texels does not count as change.
-    std::vector<float> sorted = la;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double floor = 0.05 * sorted[sorted.size() / 2] + 1e-9;
-    std::vector<float> rel(la.size());
-    double ea_sum = 0, eb_sum = 0;
-    for (size_t i = 0; i < la.size(); ++i) {
-        rel[i] = static_cast<float>(std::fabs(lb[i] - la[i]) / std::max<double>(la[i], floor));
-        ea_sum += la[i] * omega[i];
-        eb_sum += lb[i] * omega[i];
+    auto floor_of = [](std::vector<float> values) {
+        std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+        return 0.05 * values[values.size() / 2] + 1e-9;
+    };
+    if (out.comparable) {
+        const double floor = floor_of(strong_a);
+        std::vector<float> rel(strong_a.size());
+        double ea_sum = 0, eb_sum = 0;
+        for (size_t i = 0; i < strong_a.size(); ++i) {
+            rel[i] = static_cast<float>(std::fabs(strong_b[i] - strong_a[i]) / std::max<double>(strong_a[i], floor));
+            ea_sum += strong_a[i] * strong_omega[i];
+            eb_sum += strong_b[i] * strong_omega[i];
+        }
+        std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
+        out.median_change = rel[rel.size() / 2];
+        out.energy_change = std::fabs(eb_sum - ea_sum) / std::max({ea_sum, eb_sum, 1e-12});
+        out.large = out.median_change > options_.refresh_median_change || out.energy_change > options_.refresh_energy_change;
     }
-    std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
-    out.median_change = rel[rel.size() / 2];
-    out.energy_change = std::fabs(eb_sum - ea_sum) / std::max({ea_sum, eb_sum, 1e-12});
-    out.large = out.median_change > options_.refresh_median_change || out.energy_change > options_.refresh_energy_change;
+    const double floor = floor_of(la);
+
+    // The local test (accumulator.hpp): log ratios against their median, over their own noise.
+    std::vector<float> r(la.size());
+    for (size_t i = 0; i < la.size(); ++i)
+        r[i] = static_cast<float>(std::log(std::max<double>(lb[i], floor) / std::max<double>(la[i], floor)));
+    std::vector<float> dev = r;
+    std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+    const double m = dev[dev.size() / 2];
+    for (size_t i = 0; i < r.size(); ++i) dev[i] = static_cast<float>(std::fabs(r[i] - m));
+    std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+    out.noise = 1.4826 * dev[dev.size() / 2];
+    // A texel's deviation is its distance to the other map's 3 x 3 range (log, median removed),
+    // the smaller of both ways: an edge the pose's jitter moves by a texel is no change.
+    const float big = 1e30f;
+    cv::Mat a_lo(env_a.size(), CV_32F, cv::Scalar(big)), a_hi(env_a.size(), CV_32F, cv::Scalar(-big));
+    cv::Mat b_lo = a_lo.clone(), b_hi = a_hi.clone();
+    for (size_t i = 0; i < r.size(); ++i) {
+        const float la_log = static_cast<float>(std::log(std::max<double>(la[i], floor)) + m);
+        const float lb_log = static_cast<float>(std::log(std::max<double>(lb[i], floor)));
+        reinterpret_cast<float*>(a_lo.data)[where[i]] = reinterpret_cast<float*>(a_hi.data)[where[i]] = la_log;
+        reinterpret_cast<float*>(b_lo.data)[where[i]] = reinterpret_cast<float*>(b_hi.data)[where[i]] = lb_log;
+    }
+    const cv::Mat box = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+    for (cv::Mat* lo : {&a_lo, &b_lo}) cv::erode(*lo, *lo, box);
+    for (cv::Mat* hi : {&a_hi, &b_hi}) cv::dilate(*hi, *hi, box);
+    auto outside = [](float x, float lo, float hi) { return x < lo ? lo - x : (x > hi ? x - hi : 0.0f); };
+    cv::Mat inconsistent(env_a.size(), CV_8U, cv::Scalar(0));
+    for (size_t i = 0; i < r.size(); ++i) {
+        const int k = where[i];
+        const float la_log = static_cast<float>(std::log(std::max<double>(la[i], floor)) + m);
+        const float lb_log = static_cast<float>(std::log(std::max<double>(lb[i], floor)));
+        const float dev_i = std::min(outside(lb_log, reinterpret_cast<float*>(a_lo.data)[k], reinterpret_cast<float*>(a_hi.data)[k]),
+                                     outside(la_log, reinterpret_cast<float*>(b_lo.data)[k], reinterpret_cast<float*>(b_hi.data)[k]));
+        const double step = code[i] >= 0 ? options_.change_code_noise * 2.2 / std::max(1, code[i]) : 0.0;
+        const double limit = std::max(options_.change_min_log, options_.change_sigmas * std::hypot(out.noise, step));
+        if (dev_i > limit) inconsistent.data[k] = 1;
+    }
+    cv::Mat opened;
+    cv::morphologyEx(inconsistent, opened, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+    double compared_sr = 0, compared_energy = 0, changed_energy = 0;
+    for (size_t i = 0; i < r.size(); ++i) {
+        if (!exclude.empty() && exclude.data[where[i]]) continue;
+        compared_sr += omega[i];
+        compared_energy += omega[i] * std::max(la[i], lb[i]);
+        if (!opened.data[where[i]]) continue;
+        out.changed_sr += omega[i];
+        changed_energy += omega[i] * std::fabs(lb[i] - la[i]);
+    }
+    out.changed_fraction = compared_sr > 0 ? out.changed_sr / compared_sr : 0;
+    out.changed_energy = compared_energy > 0 ? changed_energy / compared_energy : 0;
+    out.local = out.changed_sr >= options_.min_changed_sr;
+    if (changed) {
+        if (!exclude.empty()) opened.setTo(0, exclude);
+        *changed = opened;
+    }
     return out;
 }
 
-MapChange WorldAccumulator::compare(const UnwrapResult& f, double dark_bound) const {
-    return compare_maps(environment(), confidence(), clipped(), dim(), f, dark_bound);
+void WorldAccumulator::forget(const cv::Mat& changed) {
+    const float cap = static_cast<float>(options_.stale_weight);
+    for (int v = 0; v < weight_.rows; ++v) {
+        const uint8_t* c = changed.ptr<uint8_t>(v);
+        float* w = weight_.ptr<float>(v);
+        for (int u = 0; u < weight_.cols; ++u) {
+            if (!c[u] || w[u] <= cap) continue;
+            const float f = cap / w[u];
+            w[u] *= f;
+            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_}) m->at<cv::Vec3f>(v, u) *= f;
+        }
+    }
 }
 
-AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change, double dark_bound) {
-    const MapChange c = compare(f, dark_bound);
+MapChange WorldAccumulator::compare(const UnwrapResult& f, double dark_bound, const cv::Mat& exclude, cv::Mat* changed) const {
+    return compare_maps(environment(), confidence(), clipped(), dim(), f, dark_bound, exclude, changed);
+}
+
+AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change, double dark_bound, const cv::Mat& exclude) {
+    cv::Mat changed;
+    const MapChange c = compare(f, dark_bound, exclude, &changed);
     if (change) *change = c;
     if (!c.comparable || !c.large) {
         held_.clear();
+        if (c.local) forget(changed);
         blend(f);
         return AccumulateOutcome::Blended;
     }

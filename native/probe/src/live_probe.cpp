@@ -89,6 +89,8 @@ nlohmann::ordered_json frame_line(const ProbeResult& r, const Frame& info, const
     j["age_s"] = r.age_s;
     j["confidence"] = r.confidence;
     j["lights_moving"] = r.lights_moving;
+    j["map_change"] = r.change.changed_fraction;
+    j["map_changing"] = r.map_changing;
     if (r.pose_valid) {
         nlohmann::ordered_json p;
         p["R_cm"] = std::vector<double>(r.pose.R.val, r.pose.R.val + 9);

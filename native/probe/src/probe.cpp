@@ -1,5 +1,6 @@
 #include "probe/probe.hpp"
 #include "core/error.hpp"
+#include "core/envmap.hpp"
 #include "lighting/sh.hpp"
 #include "marker/marker.hpp"
 #include "probe/sphere_map.hpp"
@@ -80,6 +81,10 @@ void ProbeOptions::validate() const {
             "probe.bracket: must be auto (0), on (1) or off (2)");
     exposure_control.validate();
     require(lights.weights.empty() && lights.clip_mask.empty(), "probe.lights: weights and clip_mask are the probe's own");
+    require(self_cone_deg >= 0 && self_cone_deg < 180, "probe.self_cone_deg: must be in [0, 180)");
+    require(change_min_elevation_deg >= -90 && change_min_elevation_deg <= 90, "probe.change_min_elevation_deg: must be in [-90, 90]");
+    require(self_trail_frames >= 1 && self_trail_frames <= 1024, "probe.self_trail_frames: must be 1..1024");
+    require(changing_confidence >= 0 && changing_confidence <= 1, "probe.changing_confidence: must be in [0, 1]");
 }
 
 double tag_edge_width_px(const cv::Mat& grey, const std::array<cv::Point2d, 4>& c, double cell_px) {
@@ -151,7 +156,42 @@ Probe::Probe(const CameraModel& camera, const Rig& rig, const ProbeOptions& opti
     if (rig_.second_sphere) second_accumulator_ = std::make_unique<WorldAccumulator>(options_.env_height, options_.accumulator);
 }
 
+cv::Mat Probe::self_mask(const Pose& T_cm) {
+    if (texel_dirs_.empty()) {
+        const int h = options_.env_height;
+        texel_dirs_ = cv::Mat(h, 2 * h, CV_32FC3);
+        for (int v = 0; v < h; ++v)
+            for (int u = 0; u < 2 * h; ++u) {
+                const Vec3 d = envmap_direction(u, v, 2 * h, h);
+                texel_dirs_.at<cv::Vec3f>(v, u) = cv::Vec3f(float(d[0]), float(d[1]), float(d[2]));
+            }
+    }
+    const Vec3 camera_m = T_cm.R.t() * (-T_cm.t);
+    camera_trail_.push_back(normalized(camera_m - rig_.sphere_center_m));
+    if (static_cast<int>(camera_trail_.size()) > options_.self_trail_frames) camera_trail_.erase(camera_trail_.begin());
+    const float cos_cone = static_cast<float>(std::cos(deg2rad(options_.self_cone_deg)));
+    const float sin_horizon = static_cast<float>(std::sin(deg2rad(options_.change_min_elevation_deg)));
+    cv::Mat mask(texel_dirs_.size(), CV_8U, cv::Scalar(0));
+    for (int v = 0; v < mask.rows; ++v) {
+        const cv::Vec3f* d = texel_dirs_.ptr<cv::Vec3f>(v);
+        uint8_t* m = mask.ptr<uint8_t>(v);
+        for (int u = 0; u < mask.cols; ++u) {
+            if (d[u][2] < sin_horizon) {
+                m[u] = 1;
+                continue;
+            }
+            for (const Vec3& c : camera_trail_)
+                if (d[u][0] * c[0] + d[u][1] * c[1] + d[u][2] * c[2] > cos_cone) {
+                    m[u] = 1;
+                    break;
+                }
+        }
+    }
+    return mask;
+}
+
 void Probe::reset() {
+    camera_trail_.clear();
     accumulator_.reset();
     if (second_accumulator_) second_accumulator_->reset();
     tracker_.reset();
@@ -365,10 +405,11 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
     r.timings.unwrap_ms = ms_since(t);
 
     t = Clock::now();
-    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change, dark_bound);
+    const AccumulateOutcome outcome = accumulator_.submit(un, &r.change, dark_bound, self_mask(mk.pose));
     r.timings.accumulate_ms = ms_since(t);
     if (outcome == AccumulateOutcome::Held) return ProbeState::SphereHidden;
     r.updated = true;
+    r.map_changing = outcome == AccumulateOutcome::Blended && r.change.local;
     r.refreshed = outcome == AccumulateOutcome::Refreshed;
     return ProbeState::Tracking;
 }
@@ -433,6 +474,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
             r.age_frames = r.updated ? 0 : r.index - last_good_.index;
             r.age_s = r.updated ? 0 : timestamp_s - last_good_.timestamp_s;
             r.confidence = accumulator_.mean_confidence() * std::pow(0.5, r.age_frames / options_.accumulator.half_life_frames);
+            if (r.map_changing) r.confidence *= options_.changing_confidence;
         }
         if (have_lighting_)
             r.lights_moving = static_cast<int>(std::count_if(lighting_.lights.begin(), lighting_.lights.end(), [](const Light& l) { return l.moving; }));

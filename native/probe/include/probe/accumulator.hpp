@@ -35,6 +35,23 @@
 // value clamped into what the frame allows; a texel clipped in the map likewise; a texel the map
 // holds only from dim samples (dim(): a short exposure's shadows, whose 8-bit steps and JPEG
 // errors are tens of per cent) is left out, so a longer exposure that measures it is no change.
+//
+// The local change test (a light that moved, switched off or on, a door opened: a part of the
+// ball too small to move the median or the energy), over the texels both hold with at least
+// change_min_confidence (a small ball's texels stay below compare_min_confidence, most of them
+// interpolated between its pixels): per texel the log ratio
+// r = ln(L_new / L_map) (both floored at 5 % of the map's median), its median m removed (a
+// global shift is the refresh's business) and its noise from the frame itself: the robust
+// spread s = 1.4826 MAD(r) over the compared texels, with the relative step of the texel's
+// 8-bit code, change_code_noise x 2.2 / code (a gamma-2.2-like response), added in quadrature.
+// A texel is inconsistent when |r - m| > max(change_min_log, change_sigmas x that noise);
+// isolated ones (noise, JPEG's edges) are dropped by a 3 x 3 opening. The remaining texels are
+// the change: its solid angle (`changed_sr`) at or above min_changed_sr makes the frame
+// `local` (a changed part of the scene), and its texels forget their history: their old
+// weight is capped at stale_weight (frames of confidence 1), so the frame's value takes
+// ~1 / (1 + stale_weight) of the texel at once instead of 1 / (weight + 1). Texels `exclude`
+// marks (the probe's: around the camera's recent directions, where the photographer's own
+// reflection moves with the camera) count neither for the test nor forget.
 #include "unwrap/unwrap.hpp"
 
 #include <opencv2/core.hpp>
@@ -53,6 +70,13 @@ struct AccumulatorOptions {
     int hdr_low_code = 5, hdr_high_code = 250;
     double hdr_fallback_weight = 1e-3;    // < the hat's smallest (1 / 122.5)
     int compare_low_code = 24;            // 8-bit steps below this exceed ~5 % of the value
+    // The local change test (see above).
+    double change_min_confidence = 0.05;  // texels it compares: both at least this sure (a small ball's are ~0.1-0.3)
+    double change_sigmas = 3;             // a texel is inconsistent beyond this many noise sigmas
+    double change_min_log = 0.15;         // ... and beyond this |log ratio| (16 %)
+    double change_code_noise = 2;         // codes of noise in a sample (sensor and JPEG)
+    double min_changed_sr = 0.006;        // a changed part this large (sr, a disc of ~2.5 deg) is a change
+    double stale_weight = 0.25;           // a changed texel's old weight is capped at this
 
     void validate() const;
     // Frames after which a texel keeps `fraction` of an old value: log(fraction) / log(a).
@@ -66,6 +90,12 @@ struct MapChange {
     double median_change = 0;    // median relative luminance change
     double energy_change = 0;    // relative change of the solid-angle weighted luminance sum
     bool large = false;          // above either refresh threshold
+    // The local change test (see above), over the compared texels `exclude` leaves.
+    double noise = 0;            // the robust spread of the log ratio, s
+    double changed_sr = 0;       // solid angle of the changed texels
+    double changed_fraction = 0; // ... of the compared solid angle
+    double changed_energy = 0;   // their |L_new - L_map| over the compared max(L_new, L_map), solid-angle weighted
+    bool local = false;          // changed_sr >= min_changed_sr: a part of the scene changed
 };
 
 enum class AccumulateOutcome {
@@ -80,10 +110,15 @@ public:
 
     // Compares, then blends, holds or refreshes (see AccumulateOutcome).
     // `dark_bound` (radiance, 0: none) as above, for frames with codes.
-    AccumulateOutcome submit(const UnwrapResult& frame, MapChange* change = nullptr, double dark_bound = 0);
+    // `exclude` (CV_8U of the map's size, may be empty): texels the local change test leaves out.
+    // A blended frame whose change is `local` makes its changed texels forget (see above).
+    AccumulateOutcome submit(const UnwrapResult& frame, MapChange* change = nullptr, double dark_bound = 0,
+                             const cv::Mat& exclude = cv::Mat());
     // The plain blend (no change test).
     void blend(const UnwrapResult& frame);
-    MapChange compare(const UnwrapResult& frame, double dark_bound = 0) const;
+    // `changed` (may be null): CV_8U, 1 on the changed texels of the local test.
+    MapChange compare(const UnwrapResult& frame, double dark_bound = 0, const cv::Mat& exclude = cv::Mat(),
+                      cv::Mat* changed = nullptr) const;
     void reset();
 
     cv::Mat environment() const;  // CV_32FC3, 0 where nothing was seen
@@ -105,7 +140,10 @@ private:
     // a: the reference (clipped_a: its clip bits, may be empty); b: the newcomer, whose codes
     // (if any) and dark_bound bound its values.
     MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const cv::Mat& dim_a,
-                           const UnwrapResult& b, double dark_bound) const;
+                           const UnwrapResult& b, double dark_bound, const cv::Mat& exclude = cv::Mat(),
+                           cv::Mat* changed = nullptr) const;
+    // Caps the old weight of the `changed` texels at stale_weight.
+    void forget(const cv::Mat& changed);
     AccumulatorOptions options_;
     double decay_;
     cv::Mat sum_;     // CV_32FC3, sum of w L per channel (w = c, x hat with codes)

@@ -44,6 +44,16 @@
 //               Limitations: an occluder held still in front of the ball for that long is
 //               taken for the scene; before the map holds a frame there is nothing to compare
 //               with, so the first good frame is taken as it is.
+//   map change  a frame that goes into the map but disagrees with it beyond its noise over a
+//               part of the ball (accumulator.hpp's local test: a light moved, switched off or
+//               on, a door opened) keeps `tracking`, sets `map_changing` and makes the changed
+//               texels forget their history; while the map follows, the confidence is scaled
+//               by changing_confidence. The directions within self_cone_deg of the camera's
+//               last self_trail_frames positions (seen from the ball) are left out: the
+//               photographer's and the camera's own reflection moves with the camera. So are
+//               the directions below change_min_elevation_deg over the tag's plane: the table the
+//               rig stands on, near the ball, which the distant-environment unwrap places by
+//               parallax differently from each view, and its edge against the horizon.
 //
 // HDR: every unwrap carries its codes, so the accumulator weights each channel by the hat of
 // its codes (accumulator.hpp): frames of different exposures (a bracket, cycled live or
@@ -163,6 +173,11 @@ struct ProbeOptions {
     LightOptions lights;             // weights and clip_mask are the probe's
     NearFieldOptions near_field;     // two spheres: the pairing and the significance test
     TrackerOptions tracker;
+    // The map change test (see above).
+    double self_cone_deg = 35;       // the camera body and the person behind it, seen from the ball
+    int self_trail_frames = 24;      // the camera's recent directions whose cone is left out
+    double changing_confidence = 0.25;  // the confidence's factor on a frame whose map changed
+    double change_min_elevation_deg = 5;  // below (the table the rig stands on, its edge at the horizon): left out
 
     void validate() const;
 };
@@ -205,6 +220,9 @@ struct ProbeResult {
     // The newest lighting's lights flagged moving (Light::moving): the map lags a light moving
     // faster than it settles, so its lights (and the map over them) are not to be trusted.
     int lights_moving = 0;
+    // This frame's unwrap disagreed with the map beyond its noise over a part of the ball
+    // (change.local, change.changed_fraction): the map is following a change of the scene.
+    bool map_changing = false;
     ProbeTimings timings;
 };
 
@@ -290,6 +308,10 @@ private:
     };
     std::vector<Deferred> deferred_;
     std::vector<double> recent_exposures_;  // the last kBracketWindow frames' exposure x gain
+    // The map change test's left-out texels: around the camera's recent directions from the ball.
+    cv::Mat self_mask(const Pose& T_cm);
+    std::vector<Vec3> camera_trail_;        // unit, in M, newest last (self_trail_frames)
+    cv::Mat texel_dirs_;                    // CV_32FC3, each map texel's direction
     bool bracket_ = false;
     int bracket_length_ = 1;
     std::unique_ptr<ExposureController> exposure_controller_;
