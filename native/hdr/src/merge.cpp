@@ -111,6 +111,10 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
     DirectionMergeResult r{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0)),
                            cv::Mat(H, W, CV_8UC1, cv::Scalar(0))};
     const MergeOptions& m = o.merge;
+    // Every frame first: a texel's brightest tap in any frame tells the longer ones where they
+    // clipped (clipped_sample).
+    std::vector<UnwrapResult> unwrapped;
+    cv::Mat brightest(H, W, CV_32F, cv::Scalar(0));
     for (size_t j = 0; j < bracket.size(); ++j) {
         UnwrapOptions u;
         u.env_height = H;
@@ -120,14 +124,19 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
         u.min_cos_incidence = o.min_cos_incidence;
         u.threads = m.threads;
         u.want_codes = true;
-        const UnwrapResult f = bracket[j].linear16.empty() ? unwrap(bracket[j].frame, cameras[j], rig, poses[j], u)
-                                                           : unwrap_linear16(bracket[j].linear16, bracket[j].frame, cameras[j], rig, poses[j], u);
+        unwrapped.push_back(bracket[j].linear16.empty() ? unwrap(bracket[j].frame, cameras[j], rig, poses[j], u)
+                                                        : unwrap_linear16(bracket[j].linear16, bracket[j].frame, cameras[j], rig, poses[j], u));
+        cv::max(brightest, unwrapped.back().tap_max, brightest);
+    }
+    for (size_t j = 0; j < bracket.size(); ++j) {
+        const UnwrapResult& f = unwrapped[j];
         const float tw = static_cast<float>(m.exposure_weighting ? bracket[j].exposure_s * bracket[j].gain : 1.0);
         for (int v = 0; v < H; ++v) {
             const float* conf = f.confidence.ptr<float>(v);
             const cv::Vec3f* env = f.env.ptr<cv::Vec3f>(v);
             const cv::Vec3b* lo = f.code_min.ptr<cv::Vec3b>(v);
             const cv::Vec3b* hi = f.code_max.ptr<cv::Vec3b>(v);
+            const float* top = brightest.ptr<float>(v);
             cv::Vec3f* s = sum.ptr<cv::Vec3f>(v);
             cv::Vec3f* ws = wsum.ptr<cv::Vec3f>(v);
             cv::Vec3f* b = bound.ptr<cv::Vec3f>(v);
@@ -136,13 +145,14 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
             for (int x = 0; x < W; ++x) {
                 if (conf[x] <= 0) continue;
                 best[x] = std::max(best[x], conf[x]);
+                const bool clipped = clipped_sample(hi[x], m.high_code, top[x], f.full_scale_radiance);
                 for (int c = 0; c < 3; ++c) {
-                    // A clipped tap excludes it; a black one too, unless beside a bright tap (sample_weight).
-                    const float w = sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
+                    // A clipped sample leaves a bound; a black tap excludes it too, unless beside a bright tap (sample_weight).
+                    const float w = clipped ? 0.0f : sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
                     if (w > 0) {
                         s[x][c] += conf[x] * w * env[x][c];
                         ws[x][c] += conf[x] * w;
-                    } else if (hi[x][c] >= m.high_code) {
+                    } else if (clipped) {
                         seen[x] |= static_cast<uint8_t>(1u << c);
                         b[x][c] = std::max(b[x][c], env[x][c]);  // clipped taps read low: a bound
                     }

@@ -188,6 +188,7 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
     if (codes) {
         res.code_min = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
         res.code_max = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
+        res.tap_max = cv::Mat(H, W, CV_32F, cv::Scalar(0));
     }
     // Directions: the azimuth's cos/sin once per column, the polar angle's once per row.
     std::vector<double> cos_az(W), sin_az(W);
@@ -285,6 +286,7 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
             std::fill(wsum.begin(), wsum.end(), 0.0f);
             cv::Vec3b* lo_row = codes ? res.code_min.ptr<cv::Vec3b>(v) : nullptr;
             cv::Vec3b* hi_row = codes ? res.code_max.ptr<cv::Vec3b>(v) : nullptr;
+            float* top_row = codes ? res.tap_max.ptr<float>(v) : nullptr;
             if (codes) std::fill(lo_row, lo_row + W, cv::Vec3b(255, 255, 255));
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
             float* conf_row = res.confidence.ptr<float>(v);
@@ -310,10 +312,12 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                     const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + origin.y + 1) + origin.x;
                     cv::Vec3b& lo = lo_row[u];
                     cv::Vec3b& hi = hi_row[u];
+                    float& top = top_row[u];
                     for (int c = 0; c < 3; ++c) {
                         const uint8_t a = c0[x0][c], b = c0[x0 + 1][c], e = c1[x0][c], g = c1[x0 + 1][c];
                         lo[c] = std::min(lo[c], std::min(std::min(a, b), std::min(e, g)));
                         hi[c] = std::max(hi[c], std::max(std::max(a, b), std::max(e, g)));
+                        top = std::max({top, r0[x0][c], r0[x0 + 1][c], r1[x0][c], r1[x0 + 1][c]});
                     }
                 }
             }
@@ -358,7 +362,9 @@ UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& 
         for (int x = 0; x < roi.width; ++x)
             for (int c = 0; c < 3; ++c) d[x][c] = lut[c][s[x][c]];
     }
-    return sample_sphere(linear, roi.tl(), o.want_codes ? &frame : nullptr, camera, rig, T, o);
+    UnwrapResult res = sample_sphere(linear, roi.tl(), o.want_codes ? &frame : nullptr, camera, rig, T, o);
+    res.full_scale_radiance = 1.0 / (o.exposure_s * o.gain);
+    return res;
 }
 
 UnwrapResult unwrap_linear16(const cv::Mat& linear16, const cv::Mat& codes_rgb8, const CameraModel& camera, const Rig& rig,
@@ -369,7 +375,9 @@ UnwrapResult unwrap_linear16(const cv::Mat& linear16, const cv::Mat& codes_rgb8,
     const cv::Rect roi = sphere_roi(camera, rig, T, linear16.size());
     cv::Mat linear;
     linear16(roi).convertTo(linear, CV_32FC3, 1.0 / (65535.0 * o.exposure_s * o.gain));
-    return sample_sphere(linear, roi.tl(), o.want_codes ? &codes_rgb8 : nullptr, camera, rig, T, o);
+    UnwrapResult res = sample_sphere(linear, roi.tl(), o.want_codes ? &codes_rgb8 : nullptr, camera, rig, T, o);
+    res.full_scale_radiance = 1.0 / (o.exposure_s * o.gain);
+    return res;
 }
 
 UnwrapResult unwrap_radiance(const cv::Mat& radiance, const CameraModel& camera, const Rig& rig, const Pose& T,

@@ -46,6 +46,17 @@ inline float sample_weight(int code_min, int code_max, int low, int high, int di
     if (code_min <= low && code_max >= dim && h_max > 0) return h_max;
     return std::min(hat_weight(code_min, low, high), h_max);
 }
+// Whether a frame's sample of a texel is clipped although its codes may read in range: a tap at
+// or above `high` in any channel (a camera's colour matrix, and JPEG's 4:2:0 chroma, mix the
+// channels, so a channel clipped before them leaves the others wrong: measured on a JPEG
+// bracket's sun, a clipped red pulled green from 255 to 222), or a brighter exposure's evidence:
+// `brightest_seen` (the largest UnwrapResult::tap_max of the texel in any frame) at or above
+// this frame's `full_scale_radiance` says its pixels there were above full scale, and JPEG's
+// ringing pulled them below `high` (measured: a clipped sun read 249, 219, 183 at q85).
+inline bool clipped_sample(const cv::Vec3b& code_max, int high, float brightest_seen, double full_scale_radiance) {
+    return std::max({code_max[0], code_max[1], code_max[2]}) >= high ||
+           (full_scale_radiance > 0 && brightest_seen >= full_scale_radiance);
+}
 constexpr int kDimCode = 64;  // a bright tap: well above the noise (reads up to ~24) and its steps (< 2 % of the value)
 
 // ---------------------------------------------------------------- calibration

@@ -48,6 +48,13 @@ struct UnwrapResult {
     // With want_codes: per channel, the smallest and largest of the four 8-bit codes the
     // bilinear sample mixed (CV_8UC3, 0 where confidence is 0).
     cv::Mat code_min, code_max;
+    // With want_codes: the brightest linear value among those taps in any channel, in radiance
+    // units before the reflectance division (CV_32F), and the radiance that reads full scale
+    // (code 255) in this frame, 1 / (exposure_s gain) (0 for unwrap_radiance). A texel whose
+    // tap_max in a shorter exposure reaches a longer one's full_scale_radiance must have clipped
+    // there, whatever its codes say (hdr.hpp, clipped_by_brighter).
+    cv::Mat tap_max;
+    double full_scale_radiance = 0;
 };
 
 // The frame's pixels that the sphere (plus a margin for the lens and the bilinear taps)
