@@ -126,7 +126,12 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
         u.want_codes = true;
         unwrapped.push_back(bracket[j].linear16.empty() ? unwrap(bracket[j].frame, cameras[j], rig, poses[j], u)
                                                         : unwrap_linear16(bracket[j].linear16, bracket[j].frame, cameras[j], rig, poses[j], u));
-        cv::max(brightest, unwrapped.back().tap_max, brightest);
+        const UnwrapResult& f = unwrapped.back();
+        for (int v = 0; v < H; ++v)
+            for (int x = 0; x < W; ++x) {
+                float& b = brightest.at<float>(v, x);
+                b = std::max(b, clip_evidence(f.code_max.at<cv::Vec3b>(v, x), f.tap_max.at<float>(v, x)));
+            }
     }
     for (size_t j = 0; j < bracket.size(); ++j) {
         const UnwrapResult& f = unwrapped[j];

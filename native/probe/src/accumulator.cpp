@@ -88,11 +88,12 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
                     // This frame's brightest tap says an earlier in-range sample of a longer
                     // exposure (full scale vfs) was above full scale there: that history is
                     // wrong (clipped_sample), the texel starts again from this frame.
-                    if (vfs[u] > 0 && top[u] >= vfs[u]) {
+                    const float evidence = clip_evidence(hi[u], top[u]);
+                    if (vfs[u] > 0 && evidence > vfs[u]) {
                         s[u] = rw[u] = vw[u] = cw[u] = cv::Vec3f(0, 0, 0);
                         vfs[u] = 0;
                     }
-                    seen[u] = std::max(seen[u], top[u]);
+                    seen[u] = std::max(seen[u], evidence);
                 }
                 clipped = clipped_sample(hi[u], hi_code, seen[u], tops ? f.full_scale_radiance : 0.0);
             }

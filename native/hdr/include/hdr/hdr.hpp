@@ -50,7 +50,7 @@ inline float sample_weight(int code_min, int code_max, int low, int high, int di
 // or above `high` in any channel (a camera's colour matrix, and JPEG's 4:2:0 chroma, mix the
 // channels, so a channel clipped before them leaves the others wrong: measured on a JPEG
 // bracket's sun, a clipped red pulled green from 255 to 222), or a brighter exposure's evidence:
-// `brightest_seen` (the largest UnwrapResult::tap_max of the texel in any frame) at or above
+// `brightest_seen` (the largest clip_evidence of the texel in any frame) at or above
 // this frame's `full_scale_radiance` says its pixels there were above full scale, and JPEG's
 // ringing pulled them below `high` (measured: a clipped sun read 249, 219, 183 at q85).
 inline bool clipped_sample(const cv::Vec3b& code_max, int high, float brightest_seen, double full_scale_radiance) {
@@ -58,6 +58,11 @@ inline bool clipped_sample(const cv::Vec3b& code_max, int high, float brightest_
            (full_scale_radiance > 0 && brightest_seen >= full_scale_radiance);
 }
 constexpr int kDimCode = 64;  // a bright tap: well above the noise (reads up to ~24) and its steps (< 2 % of the value)
+// A frame's brightest tap as evidence for clipped_sample's brightest_seen: only a bright one
+// (>= kDimCode); a near-black tap's noise, scaled to a far longer exposure, would "clip" it everywhere.
+inline float clip_evidence(const cv::Vec3b& code_max, float tap_max) {
+    return std::max({code_max[0], code_max[1], code_max[2]}) >= kDimCode ? tap_max : 0.0f;
+}
 
 // ---------------------------------------------------------------- calibration
 struct CalibrationOptions {
