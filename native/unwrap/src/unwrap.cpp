@@ -205,16 +205,25 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
     // product decides, the exact angle is taken only near the rim.
     const double inner = apparent_radius - 2.5 / f;
     const double cos_inner = inner > 0 ? std::cos(inner) : 2.0;
+    // Area weighting (ray_spacing_px > 0) alone casts several rays a texel and keeps per-texel
+    // sums; without it each texel's one ray is stored as it is sampled.
+    const bool area = o.ray_spacing_px > 0;
     parallel_for(H, o.threads, [&](int v0, int v1) {
-        // One entry per ray: a texel's centre, or one of its n x n sub-rays where it spans more
-        // than a pixel of the ball (area weighting: the texel then averages every pixel it covers).
+        // One entry per ray: a texel's centre, or (area weighting) one of its n x n sub-rays where
+        // it spans more than a pixel of the ball (the texel then averages every pixel it covers).
         std::vector<Vec3> pts;
         std::vector<cv::Point2d> q;
-        std::vector<float> weight;       // grazing x edge of the ray
+        std::vector<float> weight;       // grazing x edge of the ray (x the texel's density for its one ray)
         std::vector<cv::Vec3f> inv_rho;  // 1 / reflectance at each point's incidence
         std::vector<int> at;             // the texel of each ray
-        std::vector<cv::Vec3f> sum(W);   // per texel: sum of weight x radiance, sum of weight
-        std::vector<float> wsum(W), density(W), rays(W);
+        pts.reserve(W), weight.reserve(W), inv_rho.reserve(W), at.reserve(W);
+        // Area weighting, per texel: sum of weight x radiance, sum of weight, density, rays cast,
+        // and (with codes) the sum of the sampled rays' smallest codes and their count.
+        const int per_texel = area ? W : 0;
+        std::vector<cv::Vec3f> sum(per_texel);
+        std::vector<float> wsum(per_texel), density(per_texel), rays(per_texel);
+        std::vector<cv::Vec3i> min_sum(codes ? per_texel : 0);
+        std::vector<int> sampled(codes ? per_texel : 0);
         MirrorSolver solver = prototype;
         for (int v = v0; v < v1; ++v) {
             const double texel_omega = envmap_texel_solid_angle(v, W, H);
@@ -226,9 +235,9 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
             const double polar_rad = kPi / H;
             const double azimuth_rad = 2 * kPi / W * std::max(std::sin(kPi * v / H), std::sin(kPi * (v + 1) / H));
             // A ray of texel u toward the sphere normal ns (incidence cos ci): kept with its
-            // grazing and edge weight, or dropped (counted in rays[u] either way).
+            // grazing and edge weight times `scale`, or dropped (counted in rays[u] either way).
             // P: the sphere point, toward = P - C, t = |toward|.
-            auto add_ray = [&](int u, double ci, const Vec3& P, const Vec3& toward, double t) {
+            auto add_ray = [&](int u, double ci, const Vec3& P, const Vec3& toward, double t, double scale) {
                 if (ci <= o.min_cos_incidence) return;
                 const Vec3 Pc = T.to_camera(P);
                 if (Pc[2] <= 0) return;
@@ -238,14 +247,14 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                     const double rim_px = f * (apparent_radius - angle_between(toward, S - C));
                     edge = std::clamp(rim_px - 1.5, 0.0, 1.0);
                 }
-                const float w = static_cast<float>(grazing * edge);
+                const float w = static_cast<float>(scale * grazing * edge);
                 if (w <= 0) return;
                 const Vec3 rho = rig.reflectance_at(ci);
                 pts.push_back(Pc), weight.push_back(w), at.push_back(u);
                 inv_rho.emplace_back(static_cast<float>(1 / rho[0]), static_cast<float>(1 / rho[1]), static_cast<float>(1 / rho[2]));
             };
             for (int u = 0; u < W; ++u) {
-                rays[u] = 0;
+                if (area) rays[u] = 0;
                 const Vec3 d(sin_pol * cos_az[u], sin_pol * sin_az[u], cos_pol);
                 if (d.dot(axis) < cos_gamma_min) continue;
                 Vec3 n;
@@ -254,17 +263,22 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const Vec3 P = S + n * r, toward = P - C;
                 const double t = cv::norm(toward);
                 const double pixel_omega = (2 * t / (f * r)) * (2 * t / (f * r));
-                density[u] = static_cast<float>(std::min(1.0, texel_omega / pixel_omega));
+                const double texel_density = std::min(1.0, texel_omega / pixel_omega);
+                if (!area) {
+                    add_ray(u, cos_i, P, toward, t, texel_density);
+                    continue;
+                }
+                density[u] = static_cast<float>(texel_density);
                 // Sub-rays along each side: as many as the texel spans pixels there, judged at its
                 // centre (a texel near a pole is far longer in the polar angle than in azimuth).
                 const double pixel_rad = std::sqrt(pixel_omega) * o.ray_spacing_px;
                 const auto rays_along = [&](double extent_rad) {
                     return std::clamp(static_cast<int>(std::ceil(extent_rad / pixel_rad - 1e-6)), 1, kMaxSubRays);
                 };
-                const int sub_v = o.ray_spacing_px > 0 ? rays_along(polar_rad) : 1, sub_u = o.ray_spacing_px > 0 ? rays_along(azimuth_rad) : 1;
+                const int sub_v = rays_along(polar_rad), sub_u = rays_along(azimuth_rad);
                 if (sub_u * sub_v == 1) {
                     rays[u] = 1;
-                    add_ray(u, cos_i, P, toward, t);
+                    add_ray(u, cos_i, P, toward, t, texel_density);
                     continue;
                 }
                 rays[u] = static_cast<float>(sub_u * sub_v);
@@ -275,19 +289,22 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                         double ci = 0;
                         if (ds.dot(axis) < cos_gamma_min || !solver.solve(ds, ns, ci)) continue;
                         const Vec3 Ps = S + ns * r, toward_s = Ps - C;
-                        add_ray(u, ci, Ps, toward_s, cv::norm(toward_s));
+                        add_ray(u, ci, Ps, toward_s, cv::norm(toward_s), 1.0);
                     }
             }
             const int count = static_cast<int>(pts.size());
             if (count == 0 || linear.cols < 2 || linear.rows < 2) continue;  // nothing to sample
             q.resize(count);
             camera.project(pts.data(), count, q.data());
-            std::fill(sum.begin(), sum.end(), cv::Vec3f(0, 0, 0));
-            std::fill(wsum.begin(), wsum.end(), 0.0f);
             cv::Vec3b* lo_row = codes ? res.code_min.ptr<cv::Vec3b>(v) : nullptr;
             cv::Vec3b* hi_row = codes ? res.code_max.ptr<cv::Vec3b>(v) : nullptr;
             float* top_row = codes ? res.tap_max.ptr<float>(v) : nullptr;
-            if (codes) std::fill(lo_row, lo_row + W, cv::Vec3b(255, 255, 255));
+            if (area) {
+                std::fill(sum.begin(), sum.end(), cv::Vec3f(0, 0, 0));
+                std::fill(wsum.begin(), wsum.end(), 0.0f);
+                std::fill(min_sum.begin(), min_sum.end(), cv::Vec3i(0, 0, 0));
+                std::fill(sampled.begin(), sampled.end(), 0);
+            }
             cv::Vec3f* env_row = res.env.ptr<cv::Vec3f>(v);
             float* conf_row = res.confidence.ptr<float>(v);
             for (int j = 0; j < count; ++j) {
@@ -299,33 +316,47 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
                 const cv::Vec3f* r0 = linear.ptr<cv::Vec3f>(y0);
                 const cv::Vec3f* r1 = linear.ptr<cv::Vec3f>(y0 + 1);
                 const cv::Vec3f L = ((r0[x0] * (1 - fx) + r0[x0 + 1] * fx) * (1 - fy) + (r1[x0] * (1 - fx) + r1[x0 + 1] * fx) * fy).mul(inv_rho[j]);
-                if (rays[u] == 1) {  // the texel's one ray: its sample as it is
+                const bool single = !area || rays[u] == 1;  // the texel's one ray: its sample as it is
+                if (single) {
                     env_row[u] = L;
-                    conf_row[u] = density[u] * weight[j];
+                    conf_row[u] = weight[j];
                 } else {
                     sum[u] += L * weight[j];
                     wsum[u] += weight[j];
                 }
                 if (codes) {
-                    // The codes the bilinear samples mixed: a clipped or black tap taints the texel.
+                    // The codes the bilinear sample mixed: a clipped or black tap taints the texel.
                     const cv::Vec3b* c0 = codes->ptr<cv::Vec3b>(y0 + origin.y) + origin.x;
                     const cv::Vec3b* c1 = codes->ptr<cv::Vec3b>(y0 + origin.y + 1) + origin.x;
                     cv::Vec3b& lo = lo_row[u];
                     cv::Vec3b& hi = hi_row[u];
-                    float& top = top_row[u];
+                    float top = 0;
+                    cv::Vec3b lo4, hi4;
                     for (int c = 0; c < 3; ++c) {
                         const uint8_t a = c0[x0][c], b = c0[x0 + 1][c], e = c1[x0][c], g = c1[x0 + 1][c];
-                        lo[c] = std::min(lo[c], std::min(std::min(a, b), std::min(e, g)));
-                        hi[c] = std::max(hi[c], std::max(std::max(a, b), std::max(e, g)));
+                        lo4[c] = std::min(std::min(a, b), std::min(e, g));
+                        hi4[c] = std::max(std::max(a, b), std::max(e, g));
                         top = std::max({top, r0[x0][c], r0[x0 + 1][c], r1[x0][c], r1[x0 + 1][c]});
+                    }
+                    if (single) {
+                        lo = lo4, hi = hi4, top_row[u] = top;
+                    } else {
+                        // Over the texel's area: any clipped tap clips it (code_max, tap_max); its
+                        // darkness is its rays' mean smallest code, not the darkest pixel it covers
+                        // (a dim texel over a few black pixels is measured, not near-black).
+                        for (int c = 0; c < 3; ++c) hi[c] = std::max(hi[c], hi4[c]), min_sum[u][c] += lo4[c];
+                        top_row[u] = std::max(top_row[u], top);
+                        ++sampled[u];
                     }
                 }
             }
+            if (!area) continue;
             for (int u = 0; u < W; ++u) {
-                if (codes && conf_row[u] == 0 && wsum[u] == 0) lo_row[u] = cv::Vec3b(0, 0, 0);  // not sampled
                 if (rays[u] <= 1 || !(wsum[u] > 0)) continue;
                 env_row[u] = sum[u] / wsum[u];
                 conf_row[u] = density[u] * wsum[u] / rays[u];
+                if (codes && sampled[u] > 0)
+                    for (int c = 0; c < 3; ++c) lo_row[u][c] = static_cast<uint8_t>(min_sum[u][c] / sampled[u]);
             }
         }
     });

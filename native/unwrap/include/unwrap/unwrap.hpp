@@ -35,9 +35,12 @@ struct UnwrapOptions {
     // sun one pixel wide) keeps its energy on a map coarser than the ball. 1: one ray a pixel
     // (a map at env_height_for_sphere's size or finer: one ray a texel); 0.5 halves the sampling
     // error of one pixel's energy (AreaWeightingKeepsAOnePixelSourcesEnergy) at up to 4x the rays.
-    // 0 (the default for now): one ray a texel everywhere, as before. Not yet the default:
-    // with 1, BallFormats.DngIsMergedAtSixteenBits (a 64-row map of a ball that asks 256) measured
-    // median errors 0.589 / 0.578 against 0.071 / 0.078 at one ray a texel, not yet diagnosed.
+    // 0 (the default for now): one ray a texel everywhere, as before, on the lean path (no
+    // per-texel sums). Not yet the default: with 1, BallFormats.DngIsMergedAtSixteenBits (a
+    // 64-row map of a ball that asks 256) measured median errors 0.589 / 0.578 against 0.071 /
+    // 0.078 at one ray a texel. Most of it was code_min: the darkest of the ~16 pixels a texel
+    // covered, so a dim texel over one black pixel weighed 0 in the merge and read 0; with
+    // code_min the rays' mean smallest code, 0.245 / 0.250. The rest is not yet diagnosed.
     double ray_spacing_px = 0;
     bool want_codes = false;  // also give the codes each texel's sample mixed (for HDR merging)
 };
@@ -46,7 +49,8 @@ struct UnwrapResult {
     cv::Mat env;         // CV_32FC3 radiance, 0 where confidence is 0
     cv::Mat confidence;  // CV_32F in [0,1]
     // With want_codes: per channel, the smallest and largest of the four 8-bit codes the
-    // bilinear sample mixed (CV_8UC3, 0 where confidence is 0).
+    // bilinear sample mixed (CV_8UC3, 0 where confidence is 0). A texel of several rays (area
+    // weighting) has the largest over all its rays, and the mean over its rays of each one's smallest.
     cv::Mat code_min, code_max;
     // With want_codes: the brightest linear value among those taps in any channel, in radiance
     // units before the reflectance division (CV_32F), and the radiance that reads full scale
