@@ -6,6 +6,7 @@ extern "C" {
 #include <mrcal.h>
 }
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +17,40 @@ namespace {
 
 const mrcal_lensmodel_t& as_model(const std::shared_ptr<const void>& p) {
     return *static_cast<const mrcal_lensmodel_t*>(p.get());
+}
+
+// mrcal 2.2's parser (Debian 12) reads past the end of its text when a quoted string or a
+// '#' comment is still open there: its string class [^"']* and comment class [^\n]* do not
+// stop at the NUL that ends the buffer (upstream's now exclude it), so it runs on through
+// memory until some quote or newline, and a memcpy of that length crashed (fuzz_cameramodel).
+// This refuses exactly those two constructs, tokenised as mrcal does (a string runs from a
+// quote to the next ' or ", a comment from '#' to the newline); everything else is mrcal's.
+void refuse_what_mrcal_reads_past_the_end(const std::string& text, const std::string& path) {
+    int line = 1;
+    std::string last_string;  // the key before a ':', for the message
+    for (size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+        } else if (c == '#') {
+            const size_t end = text.find('\n', i);
+            if (end == std::string::npos)
+                fail(Status::Format, path + ": line " + std::to_string(line) +
+                                         ": the last comment has no newline after it (mrcal 2.2's parser would read past the end of the file)");
+            i = end - 1;  // the newline is counted by the next pass
+        } else if (c == '\'' || c == '"') {
+            const size_t end = text.find_first_of("'\"", i + 1);
+            const size_t before = text.find_last_not_of(" \t\r\n", i == 0 ? 0 : i - 1);
+            const bool value = i > 0 && before != std::string::npos && text[before] == ':';
+            if (end == std::string::npos)
+                fail(Status::Format, path + ": line " + std::to_string(line) + ": " +
+                                         (value ? "the value after '" + last_string + "'" : std::string("a key")) +
+                                         ": the string opened with " + c + " is not closed (mrcal 2.2's parser would read past the end of the file)");
+            last_string = text.substr(i + 1, end - i - 1);
+            line += static_cast<int>(std::count(text.begin() + static_cast<std::ptrdiff_t>(i), text.begin() + static_cast<std::ptrdiff_t>(end), '\n'));
+            i = end;
+        }
+    }
 }
 
 }  // namespace
@@ -44,8 +79,20 @@ CameraModel CameraModel::pinhole_from_fov(int width, int height, double horizont
 }
 
 CameraModel CameraModel::load(const std::string& path) {
-    if (!std::ifstream(path).good()) fail(Status::IO, path + ": cannot open camera model");
-    mrcal_cameramodel_t* m = mrcal_read_cameramodel_file(path.c_str());
+    std::ifstream in(path, std::ios::binary);
+    if (!in.good()) fail(Status::IO, path + ": cannot open camera model");
+    // mrcal's mrcal_read_cameramodel_string takes an int length; models with optimization
+    // inputs are megabytes, never this.
+    constexpr std::streamoff max_bytes = 256 << 20;
+    in.seekg(0, std::ios::end);
+    const std::streamoff size = in.tellg();
+    if (size < 0 || size > max_bytes) fail(Status::Format, path + ": " + std::to_string(size) + " bytes, more than a .cameramodel's " + std::to_string(max_bytes >> 20) + " MiB");
+    in.seekg(0);
+    std::string text(static_cast<size_t>(size), '\0');
+    if (!in.read(text.data(), size)) fail(Status::IO, path + ": cannot read camera model");
+    refuse_what_mrcal_reads_past_the_end(text, path);
+    // The text read once and parsed from memory: the file checked is the file parsed.
+    mrcal_cameramodel_t* m = mrcal_read_cameramodel_string(text.c_str(), static_cast<int>(text.size()));
     if (!m) fail(Status::Format, path + ": not a valid mrcal .cameramodel (mrcal's parser refused it; see its message on stderr)");
     char name[256];
     if (!mrcal_lensmodel_name(name, sizeof name, &m->lensmodel)) {

@@ -78,3 +78,44 @@ TEST(CameraModel, BadInputIsAClearError) {
     }
     EXPECT_THROW(CameraModel::load(dir + "/missing.cameramodel"), Error);
 }
+
+// fuzz_cameramodel's finding (native/fuzz/regressions/fuzz_cameramodel/): mrcal 2.2's parser reads
+// past the end of the text when a string or a comment is still open there, and crashed in a memcpy
+// on this 75-byte file. CameraModel::load refuses it before mrcal sees it, naming file and field.
+TEST(CameraModel, TextThatMrcal22ReadsPastTheEndOfIsRefusedNamingFileAndField) {
+    const std::string dir = fixtures::scratch("cameramodel-open-string");
+    const auto refusal = [&](const std::string& name, const std::string& text) {
+        std::ofstream(dir + "/" + name, std::ios::binary) << text;
+        try {
+            CameraModel::load(dir + "/" + name);
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), Status::Format) << e.what();
+            return std::string(e.what());
+        }
+        return std::string("loaded");
+    };
+    const std::string found = refusal("found.cameramodel",
+                                      "# written by ProbeTool 0.1\n{\n    'lensmodel':  'LENSOODEL_# written by OPEP");
+    EXPECT_NE(found.find("found.cameramodel: line 3: the value after 'lensmodel': the string opened with ' is not closed"),
+              std::string::npos) << found;
+    // The fuzzer's own 75 bytes, replayed from the regression folder.
+    const std::string input = "native/fuzz/regressions/fuzz_cameramodel/unclosed-string-at-the-end.cameramodel";
+    try {
+        CameraModel::load(input);
+        ADD_FAILURE() << input << " loaded";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(input + ": line 3: the value after 'lensmodel'"), std::string::npos) << e.what();
+    }
+    const std::string key = refusal("key.cameramodel", "{\n 'lensmodel': 'LENSMODEL_PINHOLE',\n 'intrin");
+    EXPECT_NE(key.find("key.cameramodel: line 3: a key"), std::string::npos) << key;
+    const std::string comment = refusal("comment.cameramodel", "{ 'lensmodel': 'LENSMODEL_PINHOLE', # no newline");
+    EXPECT_NE(comment.find("comment.cameramodel: line 1: the last comment has no newline"), std::string::npos) << comment;
+
+    // Quotes inside comments and '#' inside strings are what mrcal reads too: this model loads.
+    std::ofstream(dir + "/fine.cameramodel") << "# it's a comment with a quote\n{\n 'lensmodel': \"LENSMODEL_PINHOLE\", # 'x\n"
+                                                " 'intrinsics': [ 500, 500, 319.5, 239.5 ], 'imagersize': [ 640, 480 ],\n"
+                                                " 'extrinsics': [ 0, 0, 0, 0, 0, 0 ]\n}\n";
+    const CameraModel fine = CameraModel::load(dir + "/fine.cameramodel");
+    EXPECT_EQ(fine.width(), 640);
+    EXPECT_DOUBLE_EQ(fine.intrinsics()[2], 319.5);
+}

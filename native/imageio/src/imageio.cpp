@@ -82,7 +82,7 @@ cv::Mat load_exr(const std::string& path) {
         const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
         // A forged data window must not allocate: the photos' limit (PhotoReadOptions::max_pixels).
         if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
-            fail(Status::IO, path + ": the EXR's data window is " + std::to_string(width) + "x" + std::to_string(height) +
+            fail(Status::IO, path + ": the EXR's dataWindow is " + std::to_string(width) + "x" + std::to_string(height) +
                                      " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
         const Imf::ChannelList& channels = file.header().channels();
         const bool rgb = channels.findChannel("R") || channels.findChannel("G") || channels.findChannel("B");
@@ -91,14 +91,17 @@ cv::Mat load_exr(const std::string& path) {
         cv::Mat out(static_cast<int>(height), static_cast<int>(width), grey ? CV_32FC1 : CV_32FC3, cv::Scalar::all(0));
         const int nc = out.channels();
         const size_t xs = sizeof(float) * nc, ys = xs * static_cast<size_t>(width);
-        // The frame buffer's origin is shifted so that the data window lands at (0,0).
-        char* base = reinterpret_cast<char*>(out.ptr<float>()) - (dw.min.x * xs + dw.min.y * ys);
+        // The data window's first pixel lands at out(0,0): OpenEXR's Slice::Make shifts the
+        // origin in signed arithmetic (shifting it by hand converted a negative dw.min to
+        // size_t: fuzz_exr's pointer overflow). OpenEXR refuses windows beyond +-2^30, so
+        // its offsets fit in 64 bits at the 400 Mpx limit.
+        char* first = reinterpret_cast<char*>(out.ptr<float>());
         Imf::FrameBuffer fb;
         if (grey) {
-            fb.insert("Y", Imf::Slice(Imf::FLOAT, base, xs, ys, 1, 1, 0.0));
+            fb.insert("Y", Imf::Slice::Make(Imf::FLOAT, first, dw, xs, ys));
         } else {
             const char* names[3] = {"R", "G", "B"};
-            for (int c = 0; c < 3; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys, 1, 1, 0.0));
+            for (int c = 0; c < 3; ++c) fb.insert(names[c], Imf::Slice::Make(Imf::FLOAT, first + c * sizeof(float), dw, xs, ys));
         }
         file.setFrameBuffer(fb);
         file.readPixels(dw.min.y, dw.max.y);

@@ -1,3 +1,5 @@
+using System.Runtime.InteropServices;
+
 namespace ProbeTool.Tests;
 
 /// <summary>
@@ -6,11 +8,23 @@ namespace ProbeTool.Tests;
 /// Resident memory and the managed heap stay flat after warm-up, the process holds as many open files and threads
 /// after <see cref="LightProbe.Dispose"/> as before, and the map equals a short run's over the same views.
 /// PROBETOOL_SOAK_FRAMES sets the length (default 400; the documented run 10000); PROBETOOL_SOAK_CSV=PREFIX writes
-/// PREFIX-managed.csv with frame,rss_kib,fds,threads,managed_kib every 50 frames.
+/// PREFIX-managed.csv with frame,rss_kib,fds,threads,managed_kib,gc_committed_kib,malloc_in_use_kib,malloc_held_kib every
+/// 50 frames: the last three split resident memory into the GC's committed heaps and glibc's malloc (the native library's
+/// and the runtime's own native allocations), so a rise can be told apart.
 /// </summary>
 [NonParallelizable]
-public class SoakTests
+public partial class SoakTests
 {
+    // glibc's struct mallinfo2 (glibc 2.33+): every field a size_t, summed over all arenas.
+    [StructLayout(LayoutKind.Sequential)]
+    private struct MallInfo2
+    {
+        public nuint Arena, OrdBlks, SmBlks, HBlks, HBlkHd, UsmBlks, FsmBlks, UordBlks, FordBlks, KeepCost;
+    }
+
+    [LibraryImport("libc", EntryPoint = "mallinfo2")]
+    private static partial MallInfo2 MallInfo();
+
     private const int W = 320, H = 240, Views = 8;
 
     [Test]
@@ -35,8 +49,9 @@ public class SoakTests
 
         ProbeSnapshot shortRun = Run(camera, rig, views, Views, null);
         string? csvPrefix = Environment.GetEnvironmentVariable("PROBETOOL_SOAK_CSV");
-        using var csv = csvPrefix is null ? null : new StreamWriter(csvPrefix + "-managed.csv");
-        csv?.WriteLine("frame,rss_kib,fds,threads,managed_kib");
+        // Flushed at every row, so a long run stopped early still leaves its curve.
+        using var csv = csvPrefix is null ? null : new StreamWriter(csvPrefix + "-managed.csv") { AutoFlush = true };
+        csv?.WriteLine("frame,rss_kib,fds,threads,managed_kib,gc_committed_kib,malloc_in_use_kib,malloc_held_kib");
         // Warm-up: the first fifth, at least 100 frames, ending at a sample.
         int warmUp = Math.Max(100, frames / 5 / 50 * 50);
         long rssAfterWarmUp = 0, rssPeak = 0, managedAfterWarmUp = 0, managedPeak = 0;
@@ -47,7 +62,11 @@ public class SoakTests
             GC.Collect();
             GC.WaitForPendingFinalizers();
             long rss = RssKib(), managed = GC.GetTotalMemory(true) / 1024;
-            csv?.WriteLine($"{processed},{rss},{Count("/proc/self/fd")},{Count("/proc/self/task")},{managed}");
+            MallInfo2 heap = MallInfo();
+            // In use: chunks handed out plus mmapped blocks; held: the arenas' size from the system plus mmapped blocks.
+            ulong inUse = (heap.UordBlks + heap.HBlkHd) / 1024, held = (heap.Arena + heap.HBlkHd) / 1024;
+            long gcCommitted = GC.GetGCMemoryInfo().TotalCommittedBytes / 1024;
+            csv?.WriteLine($"{processed},{rss},{Count("/proc/self/fd")},{Count("/proc/self/task")},{managed},{gcCommitted},{inUse},{held}");
             if (processed <= warmUp) (rssAfterWarmUp, managedAfterWarmUp) = (rss, managed);
             else (rssPeak, managedPeak) = (Math.Max(rssPeak, rss), Math.Max(managedPeak, managed));
         });
