@@ -30,9 +30,56 @@ bool has_extension(const std::string& path, const std::string& ext) {
     return tail == ext;
 }
 
+// How many bytes OpenEXR 3.1's reader takes for an attribute value of this type, whatever
+// size the file declares (it reads these types by their content and does not skip to the
+// declared end, so a mismatch makes it read the next attribute from the wrong place: found by
+// fuzz_exr, a chlist declared 55 bytes long that ended after 19 made it read a size of
+// 1.77 GB); more than value.size() if the value runs past it; -1 for types read by their
+// declared size (string, floatvector, opaque ones).
+int64_t exr_attribute_value_size(const std::string& type, const std::string& value) {
+    static const std::map<std::string, int64_t> fixed = {
+        {"box2i", 16}, {"box2f", 16}, {"chromaticities", 32}, {"compression", 1}, {"deepImageState", 1}, {"double", 8},
+        {"envmap", 1}, {"float", 4}, {"int", 4}, {"keycode", 28}, {"lineOrder", 1}, {"m33f", 36}, {"m33d", 72},
+        {"m44f", 64}, {"m44d", 128}, {"rational", 8}, {"tiledesc", 9}, {"timecode", 8}, {"v2i", 8}, {"v2f", 8},
+        {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24}};
+    if (const auto it = fixed.find(type); it != fixed.end()) return it->second;
+    const auto int32_at = [&](size_t at) {
+        uint32_t v = 0;
+        for (int k = 0; k < 4; ++k) v |= uint32_t(static_cast<unsigned char>(value[at + k])) << (8 * k);
+        return static_cast<int64_t>(static_cast<int32_t>(v));
+    };
+    const int64_t beyond = static_cast<int64_t>(value.size()) + 1;
+    if (type == "chlist") {  // channels: a NUL-terminated name and 16 bytes each, then a NUL
+        size_t at = 0;
+        while (at < value.size() && value[at] != '\0') {
+            const size_t end = value.find('\0', at);
+            if (end == std::string::npos) return beyond;
+            at = end + 1 + 16;
+        }
+        return at < value.size() ? static_cast<int64_t>(at + 1) : beyond;
+    }
+    if (type == "stringvector") {  // strings of an int32 length each, up to the declared size
+        size_t at = 0;
+        while (at < value.size()) {
+            if (at + 4 > value.size()) return beyond;
+            const int64_t n = int32_at(at);
+            if (n < 0 || at + 4 + static_cast<uint64_t>(n) > value.size()) return beyond;
+            at += 4 + static_cast<size_t>(n);
+        }
+        return static_cast<int64_t>(at);
+    }
+    if (type == "preview") {  // width, height, then 4 bytes a pixel
+        if (value.size() < 8) return beyond;
+        const uint64_t w = static_cast<uint32_t>(int32_at(0)), h = static_cast<uint32_t>(int32_at(4));
+        return w * h * 4 > value.size() ? beyond : static_cast<int64_t>(8 + w * h * 4);
+    }
+    return -1;
+}
+
 // Walks the EXR header(s) before OpenEXR reads them: OpenEXR 3.1 allocates each attribute at
 // the size the file claims, so a forged size asked for gigabytes (found by fuzz_exr). Every
-// attribute must fit in the file; names and type names are NUL-terminated within 256 bytes.
+// attribute must fit in the file and be as long as OpenEXR will read it; names and type names
+// are NUL-terminated within 256 bytes.
 // PT_ERROR_IO, as every EXR this library cannot read (pt_image_load's contract).
 void check_exr_header(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
@@ -66,7 +113,12 @@ void check_exr_header(const std::string& path) {
             if (size < 0 || size > left)
                 fail(Status::IO, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") claims " + std::to_string(size) +
                                          " bytes, the file has " + std::to_string(left) + " left");
-            in.seekg(size, std::ios::cur);
+            std::string value(static_cast<size_t>(size), '\0');
+            if (!in.read(value.data(), size)) fail(Status::IO, path + ": truncated EXR header (attribute '" + name + "')");
+            const int64_t taken = exr_attribute_value_size(type, value);
+            if (taken >= 0 && taken != size)
+                fail(Status::IO, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") declares " + std::to_string(size) +
+                                         " bytes, but its value takes " + (taken > size ? "more" : std::to_string(taken)));
             ++attributes;
         }
         // Multi-part files: headers follow one another up to an empty one.

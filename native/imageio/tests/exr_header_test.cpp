@@ -50,11 +50,31 @@ TEST(ExrHeader, AttributeClaimingMoreThanTheFileIsAFormatError) {
     EXPECT_NO_THROW(load_image(dir + "/good.exr"));
 }
 
+// fuzz_exr's third finding: a channel list declared 55 bytes long that ends after 19. OpenEXR
+// reads a chlist to its end marker, not to the declared size, so it read the next attribute
+// from inside this one and took 0x69700000 for a size: 1.77 GB allocated for a 219-byte file.
+TEST(ExrHeader, AttributeShorterThanItsDeclaredSizeIsRefusedBeforeOpenExrReadsIt) {
+    const std::string input = "native/fuzz/regressions/fuzz_exr/chlist-shorter-than-declared.exr";
+    try {
+        load_image(input);
+        FAIL() << input << " loaded";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::IO);
+        EXPECT_NE(std::string(e.what()).find(input + ": corrupt EXR header: attribute 'channels' (chlist) declares 55 bytes, but its value takes 19"),
+                  std::string::npos) << e.what();
+    }
+    // A well-formed file with every kind of attribute this check measures still loads.
+    const std::string dir = fixtures::scratch("exr-attribute-sizes");
+    save_image(cv::Mat(4, 6, CV_32FC3, cv::Scalar(0.5, 1, 2)), dir + "/good.exr", true, {{"comment", "a string attribute"}});
+    EXPECT_EQ(load_image(dir + "/good.exr").size(), cv::Size(6, 4));
+}
+
 TEST(ExrHeader, TheFuzzersRegressionInputsAreRefused) {
     // negative-data-window.exr: a window from (-1,-1) to (255,0) with truncated pixel data;
     // it once overflowed a pointer (below), now OpenEXR reads up to the missing bytes.
     for (const char* input : {"native/fuzz/regressions/fuzz_exr/forged-attribute-size.exr",
-                              "native/fuzz/regressions/fuzz_exr/negative-data-window.exr"}) {
+                              "native/fuzz/regressions/fuzz_exr/negative-data-window.exr",
+                              "native/fuzz/regressions/fuzz_exr/chlist-shorter-than-declared.exr"}) {
         try {
             load_image(input);
             FAIL() << input << " loaded";
