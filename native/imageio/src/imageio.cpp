@@ -18,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace pt {
@@ -76,6 +77,18 @@ int64_t exr_attribute_value_size(const std::string& type, const std::string& val
     return -1;
 }
 
+// A forged data window must not allocate: OpenEXR's InputFile allocates its line buffers
+// for the window's width before a caller sees the header (fuzz_exr: a 4,161,537 x 322 window
+// in a 350-byte file), so the photos' limit (PhotoReadOptions::max_pixels) is applied here.
+void check_exr_data_window(const std::string& box2i, const std::string& path) {
+    int32_t v[4];
+    std::memcpy(v, box2i.data(), sizeof v);  // min.x, min.y, max.x, max.y, little-endian as x86 and ARM
+    const int64_t width = int64_t(v[2]) - v[0] + 1, height = int64_t(v[3]) - v[1] + 1;
+    if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
+        fail(Status::IO, path + ": the EXR's dataWindow is " + std::to_string(width) + "x" + std::to_string(height) +
+                                 " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
+}
+
 // Walks the EXR header(s) before OpenEXR reads them: OpenEXR 3.1 allocates each attribute at
 // the size the file claims, so a forged size asked for gigabytes (found by fuzz_exr). Every
 // attribute must fit in the file and be as long as OpenEXR will read it; names and type names
@@ -119,6 +132,7 @@ void check_exr_header(const std::string& path) {
             if (taken >= 0 && taken != size)
                 fail(Status::IO, path + ": corrupt EXR header: attribute '" + name + "' (" + type + ") declares " + std::to_string(size) +
                                          " bytes, but its value takes " + (taken > size ? "more" : std::to_string(taken)));
+            if (name == "dataWindow" && type == "box2i") check_exr_data_window(value, path);
             ++attributes;
         }
         // Multi-part files: headers follow one another up to an empty one.
@@ -132,10 +146,7 @@ cv::Mat load_exr(const std::string& path) {
         Imf::InputFile file(path.c_str());
         const Imath::Box2i dw = file.header().dataWindow();
         const int64_t width = int64_t(dw.max.x) - dw.min.x + 1, height = int64_t(dw.max.y) - dw.min.y + 1;
-        // A forged data window must not allocate: the photos' limit (PhotoReadOptions::max_pixels).
-        if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
-            fail(Status::IO, path + ": the EXR's dataWindow is " + std::to_string(width) + "x" + std::to_string(height) +
-                                     " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
+        // check_exr_header has bounded the window (PhotoReadOptions::max_pixels).
         const Imf::ChannelList& channels = file.header().channels();
         const bool rgb = channels.findChannel("R") || channels.findChannel("G") || channels.findChannel("B");
         const bool grey = !rgb && channels.findChannel("Y");

@@ -69,12 +69,26 @@ TEST(ExrHeader, AttributeShorterThanItsDeclaredSizeIsRefusedBeforeOpenExrReadsIt
     EXPECT_EQ(load_image(dir + "/good.exr").size(), cv::Size(6, 4));
 }
 
+// fuzz_exr's fourth finding: a 4,161,537 x 322 data window (1.3 Gpx) in a 350-byte file made
+// OpenEXR's InputFile allocate its line buffers (hundreds of MB) before the window was checked.
+TEST(ExrHeader, DataWindowBeyondThePhotoLimitIsRefusedBeforeOpenExrAllocates) {
+    const std::string input = "native/fuzz/regressions/fuzz_exr/data-window-beyond-the-limit.exr";
+    try {
+        load_image(input);
+        FAIL() << input << " loaded";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::IO);
+        EXPECT_NE(std::string(e.what()).find(input + ": the EXR's dataWindow is 4161537x322 pixels"), std::string::npos) << e.what();
+    }
+}
+
 TEST(ExrHeader, TheFuzzersRegressionInputsAreRefused) {
     // negative-data-window.exr: a window from (-1,-1) to (255,0) with truncated pixel data;
     // it once overflowed a pointer (below), now OpenEXR reads up to the missing bytes.
     for (const char* input : {"native/fuzz/regressions/fuzz_exr/forged-attribute-size.exr",
                               "native/fuzz/regressions/fuzz_exr/negative-data-window.exr",
-                              "native/fuzz/regressions/fuzz_exr/chlist-shorter-than-declared.exr"}) {
+                              "native/fuzz/regressions/fuzz_exr/chlist-shorter-than-declared.exr",
+                              "native/fuzz/regressions/fuzz_exr/data-window-beyond-the-limit.exr"}) {
         try {
             load_image(input);
             FAIL() << input << " loaded";
