@@ -71,7 +71,8 @@ if has asan && [ $status -eq 0 ]; then
         done
     else
         step "ASan + UBSan: ctest"
-        (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS") || status=1
+        # Without the soaks, as in scope ci: they bound resident memory, which ASan inflates.
+        (cd "$ASAN_BUILD" && ctest --output-on-failure -j"$JOBS" -E '^Soak\.') || status=1
     fi
 fi
 if has managed && [ ! -f "$ASAN_BUILD/native/libprobetool.so" ]; then
