@@ -62,11 +62,15 @@ public partial class SoakTests
             GC.Collect();
             GC.WaitForPendingFinalizers();
             long rss = RssKib(), managed = GC.GetTotalMemory(true) / 1024;
-            MallInfo2 heap = MallInfo();
-            // In use: chunks handed out plus mmapped blocks; held: the arenas' size from the system plus mmapped blocks.
-            ulong inUse = (heap.UordBlks + heap.HBlkHd) / 1024, held = (heap.Arena + heap.HBlkHd) / 1024;
-            long gcCommitted = GC.GetGCMemoryInfo().TotalCommittedBytes / 1024;
-            csv?.WriteLine($"{processed},{rss},{Count("/proc/self/fd")},{Count("/proc/self/task")},{managed},{gcCommitted},{inUse},{held}");
+            if (csv is not null)
+            {
+                // Only when charting: the suite's run measures exactly what it did before these columns.
+                MallInfo2 heap = MallInfo();
+                // In use: chunks handed out plus mmapped blocks; held: the arenas' size from the system plus mmapped blocks.
+                ulong inUse = (heap.UordBlks + heap.HBlkHd) / 1024, held = (heap.Arena + heap.HBlkHd) / 1024;
+                long gcCommitted = GC.GetGCMemoryInfo().TotalCommittedBytes / 1024;
+                csv.WriteLine($"{processed},{rss},{Count("/proc/self/fd")},{Count("/proc/self/task")},{managed},{gcCommitted},{inUse},{held}");
+            }
             if (processed <= warmUp) (rssAfterWarmUp, managedAfterWarmUp) = (rss, managed);
             else (rssPeak, managedPeak) = (Math.Max(rssPeak, rss), Math.Max(managedPeak, managed));
         });
