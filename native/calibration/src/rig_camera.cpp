@@ -20,15 +20,28 @@ namespace {
 // model but the pinhole: a fisheye most) its corners are biased (the studio's fisheye
 // environment camera 1.76 mm off, sigma 0.15 mm; 0.21 mm with these corners). There the corners
 // are taken where the tracker's pose, refined on the tag's edges through the lens model,
-// projects them; false when the tracker finds no edges to refine on (the detection's corners stay).
-bool model_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, std::vector<cv::Point2d>& pixels) {
-    if (camera.lensmodel() == "LENSMODEL_PINHOLE") return false;
+// projects them. When the tracker finds no edges to refine on, libapriltag's corners stay only
+// if the lens's bias on them (straight_edge_corner_bias_px) is within the shared corner error
+// the sigmas allow; else false, `why` saying so: the frame would bias the pose past its sigma.
+bool lens_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, double corner_bias_px,
+                  std::vector<cv::Point2d>& pixels, std::string& why) {
+    if (camera.lensmodel() == "LENSMODEL_PINHOLE") return true;
     MarkerTracker tracker(camera, rig);  // one per frame: no smoothing or tracking crop across frames
     const MarkerObservation o = tracker.track(frame);
-    if (!o.found || o.edge_points == 0) return false;
-    pixels.clear();
-    for (const Vec3& c : tag_corners_m(rig.marker_size_m)) pixels.push_back(camera.project(o.pose_raw.to_camera(c)));
-    return true;
+    if (o.found && o.edge_points > 0) {
+        pixels.clear();
+        for (const Vec3& c : tag_corners_m(rig.marker_size_m)) pixels.push_back(camera.project(o.pose_raw.to_camera(c)));
+        return true;
+    }
+    if (!o.found) return true;  // the tracker's own detection missed where detect_tag_corners' did not: nothing to gauge
+    const std::array<double, 4> bias = straight_edge_corner_bias_px(camera, o.pose_raw, rig.marker_size_m);
+    const double worst = *std::max_element(bias.begin(), bias.end());
+    if (worst <= corner_bias_px) return true;
+    char m[240];
+    std::snprintf(m, sizeof m, ": the tag's edges did not refine through the lens model, and libapriltag's straight-line corners "
+                               "are up to %.2f px off through this lens there (the sigmas allow %.2f)", worst, corner_bias_px);
+    why = m;
+    return false;
 }
 
 struct FrameCorners {
@@ -204,11 +217,13 @@ RigCameraResult calibrate_rig_camera(const std::vector<cv::Mat>& frames, const s
             continue;
         }
         FrameCorners f{names[i], {}};
-        if (detect_tag_corners(frames[i], rig, &f.pixels)) {
-            model_corners(frames[i], camera, rig, f.pixels);
-            seen.push_back(f);
-        } else {
+        std::string why;
+        if (!detect_tag_corners(frames[i], rig, &f.pixels)) {
             rejected.push_back(names[i] + ": the rig's tag is not seen");
+        } else if (!lens_corners(frames[i], camera, rig, o.corner_bias_px, f.pixels, why)) {
+            rejected.push_back(names[i] + why);
+        } else {
+            seen.push_back(f);
         }
     }
     RigCameraResult r = calibrate(seen, rejected, camera, rig, o, t0);

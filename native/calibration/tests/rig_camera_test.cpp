@@ -1,10 +1,12 @@
 #include "calibration/rig_camera.hpp"
 #include "core/error.hpp"
 #include "fixtures.hpp"
+#include "imageio/imageio.hpp"
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -103,6 +105,57 @@ TEST(RigCamera, FisheyePoseAgainstTheTruth) {
     }
 }
 
+// The fisheye through the CLI's path (`simulate --env-camera --env-camera-lens fisheye
+// --supersampling 1`, then `calibrate rig-camera` on its files): write_environment_camera's
+// three JPEG q85 frames at one ray a pixel under the default sunset, read back from disk, over
+// three seeds and, at the first, two other heights of the camera (other views of the tag).
+// Every axis within 3 of its sigma, the centre under 0.8 mm, the rotation under 0.2 deg
+// (measured 0.33-0.38 mm, up to 1.8 sigma, over the seeds; 0.59 mm, 2.6 sigma, 6 cm high;
+// 0.43 mm, 2.0 sigma, 10 cm high; 0.08-0.14 deg).
+// Before the edge refinement's guard allowed for the lens's bias on libapriltag's corners
+// (straight_edge_corner_bias_px), the refinement was refused at one ray a pixel and these
+// corners used: 2.26 mm off, 4.0 / 13.8 / 3.2 sigma per axis, on every seed alike.
+TEST(RigCamera, FisheyeCliFramesWithinSigmaOverSeedsAndViews) {
+    struct View { uint64_t seed; double height_m; };
+    for (const View v : {View{1, 0.08}, View{2, 0.08}, View{3, 0.08}, View{1, 0.06}, View{1, 0.10}}) {
+        StudioOptions o;
+        o.hdri_path = fixtures::hdri("sunset");
+        o.supersampling = 1;
+        const Studio studio(o, fisheye_environment_camera_model());
+        SequenceOptions scene;
+        scene.frame_count = 6;  // the CLI test's: 3 environment frames at 15 fps
+        scene.seed = v.seed;
+        EnvironmentCameraOptions c;
+        c.T_cm = fisheye_environment_camera_pose(o.rig, v.height_m);
+        char name[64];
+        std::snprintf(name, sizeof name, "rig_camera_fisheye_%d_%.0f", static_cast<int>(v.seed), 1e3 * v.height_m);
+        const std::string dir = fixtures::scratch(name);
+        write_environment_camera(studio, c, scene, dir);
+        std::vector<std::string> files;
+        for (const auto& e : std::filesystem::directory_iterator(dir + "/env"))
+            if (e.path().extension() == ".jpg") files.push_back(e.path().string());
+        std::sort(files.begin(), files.end());
+        ASSERT_EQ(files.size(), 3u);
+        const RigCameraResult r = calibrate_rig_camera(files, CameraModel::load(dir + "/env/camera.cameramodel"), o.rig);
+        ASSERT_EQ(r.files.size(), 3u) << (r.rejected.empty() ? "" : r.rejected[0]);
+        cv::Vec3d w;
+        cv::Rodrigues(r.T_cm.R * c.T_cm.R.t(), w);
+        const Vec3 dc = 1e3 * (r.T_cm.camera_center_m() - c.T_cm.camera_center_m());
+        std::printf("fisheye, CLI frames, seed %d, %.0f mm high: rotation %.3f deg, centre %.2f mm (%.2f %.2f %.2f; sigma %.2f %.2f %.2f; "
+                    "%.1f %.1f %.1f sigma), corner rms %.3f px\n",
+                    static_cast<int>(v.seed), 1e3 * v.height_m, rotation_error_deg(r.T_cm, c.T_cm), position_error_mm(r.T_cm, c.T_cm), dc[0],
+                    dc[1], dc[2], r.position_sigma_mm[0], r.position_sigma_mm[1], r.position_sigma_mm[2],
+                    std::fabs(dc[0]) / r.position_sigma_mm[0], std::fabs(dc[1]) / r.position_sigma_mm[1],
+                    std::fabs(dc[2]) / r.position_sigma_mm[2], r.corner_rms_px);
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_LE(std::fabs(rad2deg(w[k])), 3 * r.rotation_sigma_deg[k]) << "seed " << v.seed << " height " << v.height_m << " axis " << k;
+            EXPECT_LE(std::fabs(dc[k]), 3 * r.position_sigma_mm[k]) << "seed " << v.seed << " height " << v.height_m << " axis " << k;
+        }
+        EXPECT_LT(rotation_error_deg(r.T_cm, c.T_cm), 0.2);
+        EXPECT_LT(position_error_mm(r.T_cm, c.T_cm), 0.8);
+    }
+}
+
 // A frame without the tag is refused, saying so; a frame of another camera pose (the camera
 // knocked) is refused as disagreeing with the others.
 TEST(RigCamera, RefusesFramesWithoutTheTagOrFromAnotherPose) {
@@ -154,3 +207,4 @@ TEST(RigCamera, RigJsonRoundTrip) {
     EXPECT_EQ(back.environment_camera->covariance, r.covariance);
     EXPECT_EQ(back.environment_camera->camera_model, "env/camera.cameramodel");
 }
+

@@ -155,6 +155,47 @@ double refine_pose(const CameraModel& camera, const Vec3* X, const cv::Point2d* 
     return std::sqrt(cost / static_cast<double>(n));
 }
 
+std::array<double, 4> straight_edge_corner_bias_px(const CameraModel& camera, const Pose& pose, double size_m) {
+    std::array<double, 4> bias{0, 0, 0, 0};
+    if (camera.lensmodel() == "LENSMODEL_PINHOLE") return bias;
+    const std::array<Vec3, 4> X = marker_corners_m(size_m);
+    // Each edge's total-least-squares line through its projected points (libapriltag fits
+    // the boundary's pixels so), as a point on it and its direction.
+    constexpr int kSamples = 33;
+    std::array<cv::Point2d, 4> point, direction, corner;
+    for (int j = 0; j < 4; ++j) {
+        std::array<Vec3, kSamples> P;
+        for (int k = 0; k < kSamples; ++k) {
+            P[k] = pose.to_camera(X[j] + (X[(j + 1) % 4] - X[j]) * (k / (kSamples - 1.0)));
+            if (!(P[k][2] > 0)) return bias;
+        }
+        std::array<cv::Point2d, kSamples> q;
+        camera.project(P.data(), kSamples, q.data());
+        corner[j] = q[0];
+        cv::Point2d mean(0, 0);
+        for (const cv::Point2d& p : q) mean += p * (1.0 / kSamples);
+        double sxx = 0, sxy = 0, syy = 0;
+        for (const cv::Point2d& p : q) {
+            const cv::Point2d d = p - mean;
+            sxx += d.x * d.x, sxy += d.x * d.y, syy += d.y * d.y;
+        }
+        const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);  // the principal axis
+        point[j] = mean;
+        direction[j] = cv::Point2d(std::cos(angle), std::sin(angle));
+    }
+    // Corner j is where edge j-1 (from corner j-1 to j) meets edge j (from j to j+1).
+    for (int j = 0; j < 4; ++j) {
+        const int i = (j + 3) % 4;
+        const cv::Point2d a = point[i], u = direction[i], b = point[j], v = direction[j];
+        const double det = u.x * (-v.y) - u.y * (-v.x);
+        if (std::fabs(det) < 1e-12) continue;  // parallel: degenerate view, no estimate
+        const cv::Point2d d = b - a;
+        const double s = (d.x * (-v.y) - d.y * (-v.x)) / det;
+        bias[j] = cv::norm(a + u * s - corner[j]);
+    }
+    return bias;
+}
+
 int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double size_m, const Response& response,
                          int samples_per_edge, double search_px, int iterations, Pose& pose, double* rms_px) {
     require(samples_per_edge >= 2 && samples_per_edge <= 64, "marker.edge_samples: must be 2..64");
@@ -222,9 +263,12 @@ int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double
             m, refined, iterations);
     }
     // Guard: the edges correct the corners' bias, not their detection: no corner may move by
-    // 2 px or 2.5% of the tag's mean edge in pixels, whichever is more. Through a fisheye far
-    // off-axis libapriltag's straight-line fit to the curved edges leaves its corners 2-3 px
-    // out on a ~160-200 px tag (fisheye_test.cpp), which the edges do correct.
+    // 2 px or 2.5% of the tag's mean edge in pixels, whichever is more, plus the bias the
+    // lens's curvature gives libapriltag's straight-line fit there. Through a fisheye far
+    // off-axis its corners are 2-4 px out on a ~150-200 px tag (fisheye_test.cpp; the studio's
+    // fisheye environment camera 4.0 px at one corner, past the 3.9 px the first term allows),
+    // which the edges do correct.
+    const std::array<double, 4> lens_bias = straight_edge_corner_bias_px(camera, pose, size_m);
     std::array<Vec3, 4> c0, c1;
     for (int i = 0; i < 4; ++i) c0[i] = pose.to_camera(X[i]), c1[i] = refined.to_camera(X[i]);
     std::array<cv::Point2d, 4> q0, q1;
@@ -234,7 +278,7 @@ int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double
     for (int i = 0; i < 4; ++i) perimeter += cv::norm(q0[(i + 1) % 4] - q0[i]);
     const double guard_px = std::max(2.0, 0.025 * perimeter / 4);
     for (int i = 0; i < 4; ++i)
-        if (!(cv::norm(q0[i] - q1[i]) < guard_px)) return 0;
+        if (!(cv::norm(q0[i] - q1[i]) < guard_px + lens_bias[i])) return 0;
     distances(refined, r.data());
     double ss = 0;
     for (double v : r) ss += v * v;

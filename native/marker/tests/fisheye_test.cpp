@@ -122,3 +122,40 @@ TEST(FisheyeMarker, WhereTrackingDegradesNearTheEdge) {
         if (r.found) EXPECT_TRUE((r.rot_deg < 0.5 && r.trans_mm < 2.5) || r.rms_px > 1.0) << off_axis;
     }
 }
+
+TEST(FisheyeMarker, StraightLineCornersBiasedAsPredictedAndRefined) {
+    // libapriltag fits the tag's edges as straight lines: through the fisheye its corners are
+    // where the lines fitted to the curved edges meet, which straight_edge_corner_bias_px
+    // predicts from the pose. The studio's fisheye environment camera (the tag ~40 deg off its
+    // axis, 0.16 m from the ball) at 1 and 2 rays a pixel: each corner's distance from the truth
+    // within 0.9 px of the prediction (measured 1.9-3.9 px off, predicted 0.7-4.0 px, 0.0-0.8 px
+    // apart: the rest is libapriltag's own pixel-level error, larger at 1 ray a pixel). The
+    // edge refinement takes the frame at both (at 1 ray a pixel the old guard, 2 px or 2.5 % of
+    // the edge, refused the 4.0 px move one corner needs, and calibrate rig-camera fell back to
+    // these corners: 2.3 mm off), its corners within 0.5 px of the truth. Through the pinhole
+    // the prediction is 0.
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("interior");
+    const Pose truth = fisheye_environment_camera_pose(o.rig);
+    const std::array<Vec3, 4> X = marker_corners_m(o.rig.marker_size_m);
+    for (int rays : {1, 2}) {
+        o.supersampling = rays;
+        const Studio studio(o, fisheye_environment_camera_model());
+        MarkerTracker tracker(studio.camera(), o.rig);
+        const MarkerObservation obs = tracker.track(studio.render(truth, studio.suggested_exposure(), 50 + rays));
+        ASSERT_TRUE(obs.found) << rays;
+        EXPECT_EQ(obs.edge_points, 40) << rays;
+        const std::array<double, 4> predicted = straight_edge_corner_bias_px(studio.camera(), truth, o.rig.marker_size_m);
+        for (int k = 0; k < 4; ++k) {
+            const cv::Point2d t = studio.camera().project(truth.to_camera(X[k]));
+            const double measured = cv::norm(obs.corners_px[k] - t);
+            const double refined = cv::norm(studio.camera().project(obs.pose_raw.to_camera(X[k])) - t);
+            std::printf("%d ray(s) a pixel, corner %d: libapriltag %.2f px off the truth, predicted %.2f px; refined %.2f px off\n", rays, k,
+                        measured, predicted[k], refined);
+            EXPECT_NEAR(measured, predicted[k], 0.9) << rays << " corner " << k;
+            EXPECT_LT(refined, 0.5) << rays << " corner " << k;
+        }
+    }
+    const CameraModel pinhole = CameraModel::pinhole_from_fov(1280, 960, 60);
+    for (double b : straight_edge_corner_bias_px(pinhole, truth, o.rig.marker_size_m)) EXPECT_EQ(b, 0);
+}

@@ -131,9 +131,17 @@ private:
 // then Gauss-Newton with Huber weights on their distances to the projected edges through
 // the lens model. Returns the number of edge points used, 0 if fewer than 3 edges had 3
 // points or the result moved a corner by 2 px or 2.5% of the tag's mean edge (whichever is
-// more) or further (then `pose` is left untouched).
+// more) plus that corner's straight_edge_corner_bias_px, or further (then `pose` is left
+// untouched).
 int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double size_m, const Response& response,
                          int samples_per_edge, double search_px, int iterations, Pose& pose, double* rms_px = nullptr);
+
+// How far libapriltag's corners fall from the true ones through a lens that bends the tag's
+// edges: it fits each edge as a straight line, so its corners are where the lines fitted to
+// the curved projected edges meet. Per corner (order above), the distance in pixels from that
+// meeting point to the corner's projection at `pose`; 0 through the pinhole, and for a tag
+// partly behind the camera.
+std::array<double, 4> straight_edge_corner_bias_px(const CameraModel& camera, const Pose& pose, double size_m);
 
 // Rotation angle between two rotations (degrees) and translation distance (metres).
 double rotation_error_deg(const Mat3& a, const Mat3& b);
