@@ -78,13 +78,16 @@ public class TwoCamerasCliTests
             var got = calibrated.Pose.CameraCenter;
             double offMm = 1e3 * Math.Sqrt(Math.Pow(got.X - c[0], 2) + Math.Pow(got.Y - c[1], 2) + Math.Pow(got.Z - c[2], 2));
             TestContext.Out.WriteLine($"fisheye environment camera's centre {offMm:F2} mm off the truth");
-            // An open fault, asserted as it stands: from these three realistic JPEG frames the
-            // centre is 2.32 mm off the truth and its reported sigma is far too small (3.9, 13.6
-            // and 3.5 sigma off per axis), where the native RigCamera.FisheyePoseAgainstTheTruth is
-            // 0.29 mm off and within 3 sigma. Tolerance 3 mm until the CLI path's fault is found.
-            TestContext.Out.WriteLine($"  per axis in sigma: {Math.Abs(1e3 * (got.X - c[0])) / calibrated.PositionSigmaMm.X:F1}, " +
-                $"{Math.Abs(1e3 * (got.Y - c[1])) / calibrated.PositionSigmaMm.Y:F1}, {Math.Abs(1e3 * (got.Z - c[2])) / calibrated.PositionSigmaMm.Z:F1}");
-            Assert.That(offMm, Is.LessThan(3.0));
+            // Within 3 of its sigma per axis and under 0.8 mm (measured 0.33 mm, 0.7 / 0.7 / 1.5 sigma;
+            // the native RigCamera.FisheyeCliFramesWithinSigmaOverSeedsAndViews holds the same over
+            // seeds and heights). It was 2.32 mm, 13.6 sigma on Y: at one ray a pixel the edge
+            // refinement was refused and libapriltag's straight-line corners used.
+            double[] offSigma = [Math.Abs(1e3 * (got.X - c[0])) / calibrated.PositionSigmaMm.X,
+                                 Math.Abs(1e3 * (got.Y - c[1])) / calibrated.PositionSigmaMm.Y,
+                                 Math.Abs(1e3 * (got.Z - c[2])) / calibrated.PositionSigmaMm.Z];
+            TestContext.Out.WriteLine($"  per axis in sigma: {offSigma[0]:F1}, {offSigma[1]:F1}, {offSigma[2]:F1}");
+            Assert.That(offSigma, Has.All.LessThan(3.0));
+            Assert.That(offMm, Is.LessThan(0.8));
         }
         Assert.That(new Commands.ProbeCommand().Build().Parse(
             ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", rig, "--env-input", env, "--out", probe]).Invoke(),
@@ -98,9 +101,9 @@ public class TwoCamerasCliTests
             TestContext.Out.WriteLine($"environment frame {line.RootElement.GetProperty("index").GetInt64()}: {line.RootElement.GetProperty("state").GetString()}");
             updated += line.RootElement.GetProperty("updated").GetBoolean() ? 1 : 0;
         }
-        // At least 2 of the 3 JPEG frames (measured: the third reads sphere_misplaced, its rim not refined;
-        // the in-memory frames of pt_probe_tests TwoCamera.Fisheye* all go into the map).
-        Assert.That(updated, Is.GreaterThanOrEqualTo(2));
+        // Every frame (one read sphere_misplaced with the 2.32 mm pose: its rim, projected through the
+        // lens model, rightly contradicted the prediction from the biased pose).
+        Assert.That(updated, Is.EqualTo(3));
         var scene = File.ReadAllLines(Path.Combine(probe, "scene.jsonl"));
         Assert.That(scene, Has.Length.EqualTo(6));
         foreach (string l in scene)
