@@ -54,6 +54,12 @@ public sealed record LightProbeOptions
     public long MaxFrames { get; init; }
     /// <summary>If set, the worker writes one line per frame there (docs/formats.md#framesjsonl); the file is truncated at start.</summary>
     public string? FramesJsonlPath { get; init; }
+    /// <summary>
+    /// Two cameras (<see cref="LightProbe.OpenTwoCameras"/>, <see cref="LightProbe.ForPushedTwoCameras"/>): if set, the worker
+    /// writes one line per scene camera frame there (docs/formats.md#scenejsonl; frames.jsonl gets the environment camera's);
+    /// the file is truncated at start. A one-camera probe refuses it.
+    /// </summary>
+    public string? SceneJsonlPath { get; init; }
 
     private static unsafe PtLiveOptions Defaults()
     {
@@ -70,7 +76,7 @@ public sealed record LightProbeOptions
         return r;
     }
 
-    internal unsafe PtLiveOptions ToNative(nint framesJsonl)
+    internal unsafe PtLiveOptions ToNative(nint framesJsonl, nint sceneJsonl)
     {
         if (GgxRoughness.Count > PtLiveOptions.MaxGgxLevels)
             throw new ArgumentException($"GgxRoughness: at most {PtLiveOptions.MaxGgxLevels} levels, got {GgxRoughness.Count}");
@@ -83,6 +89,7 @@ public sealed record LightProbeOptions
         o.use_source_response = UseSourceResponse ? 1 : 0;
         o.max_frames = MaxFrames;
         o.frames_jsonl_path = (byte*)framesJsonl;
+        o.scene_jsonl_path = (byte*)sceneJsonl;
         return o;
     }
 }
@@ -361,7 +368,7 @@ public sealed class LightProbe : IDisposable
         ArgumentNullException.ThrowIfNull(rig);
         var p = options.Probe.ToNative();
         p.response_path = (byte*)strings.Add(options.Probe.ResponsePath);
-        return (rig.ToNative(), p, options.ToNative(strings.Add(options.FramesJsonlPath)));
+        return (rig.ToNative(), p, options.ToNative(strings.Add(options.FramesJsonlPath), strings.Add(options.SceneJsonlPath)));
     }
 
     /// <summary>
@@ -398,6 +405,22 @@ public sealed class LightProbe : IDisposable
         long needed = (long)stride * (height - 1) + (long)width * channels;
         if (pixels.Length < needed)
             throw new ArgumentException($"pixels: {pixels.Length} bytes, a {width}x{height} {format} frame with stride {stride} needs {needed}");
+    }
+
+    /// <summary>
+    /// Writes the newest snapshot's lighting as lighting.json (docs/formats.md#lightingjson), as
+    /// <see cref="ProbeTool.Probe.WriteLightingJson"/> does for a probe's.
+    /// </summary>
+    /// <exception cref="NotFoundException">No frame went into the map yet (or lighting is off).</exception>
+    public void WriteLightingJson(string path)
+    {
+        ArgumentNullException.ThrowIfNull(path);
+        Status.Check(NativeMethods.pt_live_probe_wait(Handle, 0, 0, out var snapshot));
+        using (snapshot)
+        {
+            if (snapshot.IsInvalid) throw new NotFoundException("light probe: no snapshot yet");
+            Status.Check(NativeMethods.pt_snapshot_write_lighting_json(snapshot, path));
+        }
     }
 
     /// <summary>The newest snapshot, or null before the first. Any thread, no lock.</summary>

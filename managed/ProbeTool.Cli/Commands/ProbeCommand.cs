@@ -30,7 +30,11 @@ internal sealed class ProbeCommand : ICliCommand
         Description = "Studio or camera: cycle these exposures (s, comma separated) frame by frame; video: label its frames so. The probe merges them (HDR), a bracket.",
         HelpName = "T1,T2,...",
     };
-    private readonly Option<int> _maxFrames = new("--max-frames") { Description = "Stop after N frames [default: the source's end; studio: 12].", HelpName = "N" };
+    private readonly Option<int> _maxFrames = new("--max-frames")
+    {
+        Description = "Stop after N frames [default: the source's end; studio: 12]; with --env-input, N frames of both cameras together.",
+        HelpName = "N",
+    };
     private readonly Option<int> _height = new("--height") { Description = "Rows of the world map (width 2 x height) [default: the plugin's].", HelpName = "H" };
     private readonly Option<double> _halfLife = new("--half-life") { Description = "Frames in which a texel's weight halves [default: the plugin's].", HelpName = "FRAMES" };
     private readonly Option<double> _exposure = new("--exposure-s") { Description = "Video: the frames' exposure; camera, studio: set it (the probe's exposure loop then off, unless --auto-exposure on: where it starts).", HelpName = "T" };
@@ -273,9 +277,11 @@ internal sealed class ProbeCommand : ICliCommand
     }
 
     /// <summary>
-    /// Two cameras: the environment camera's frames into the map (fixed pose, rig.json's
-    /// environment_camera), the scene camera's frames tracked for the rendering pose, in time order
-    /// (an environment frame before a scene frame of the same time).
+    /// Two cameras: both sources through one live probe over two cameras (the native worker of
+    /// <see cref="LightProbe.OpenTwoCameras"/>, which takes the frames in time order, an environment
+    /// frame before a scene frame of the same time): the environment camera's frames into the map at
+    /// rig.json's environment_camera pose, the scene camera's tracked for the rendering pose. The
+    /// worker writes frames.jsonl and scene.jsonl; the maps and lighting.json are its last snapshot's.
     /// </summary>
     private int ExecuteTwoCameras(ParseResult parse, string envInput, CancellationToken token)
     {
@@ -296,126 +302,141 @@ internal sealed class ProbeCommand : ICliCommand
         int? maxFrames = Inputs.Given(parse, _maxFrames);
         Inputs.Require(maxFrames is null or > 0, $"--max-frames {maxFrames}: must be > 0");
         string? responsePath = parse.GetValue(_response) is string rp ? Inputs.ResponseArgument("--response", rp, keywords: false) : null;
-
-        using var scene = OpenSource(input, new SourceOptions { StudioCamera = camera, StudioRig = rig });
-        using var env = OpenSource(envInput, new SourceOptions { StudioCamera = envCamera, StudioRig = rig }, "--env-input");
-        var options = new ProbeOptions { Response = env.Response ?? Response.Srgb, ResponsePath = responsePath, Threads = 0 };
+        var probeOptions = new ProbeOptions { ResponsePath = responsePath, Threads = 0 };
         if (Inputs.Given(parse, _height) is int height)
         {
             Inputs.Require(height >= 2, $"--height {height}: must be at least 2 rows");
-            options = options with { EnvHeight = height };
+            probeOptions = probeOptions with { EnvHeight = height };
         }
         if (Inputs.Given(parse, _halfLife) is double halfLife)
         {
             Inputs.Require(halfLife > 0, $"--half-life {Inputs.F(halfLife)}: must be > 0 frames");
-            options = options with { HalfLifeFrames = halfLife };
+            probeOptions = probeOptions with { HalfLifeFrames = halfLife };
         }
-        using var probe = Inputs.Native("probe (--env-camera, --rig's environment_camera, --height, --half-life)",
-                                        () => Probe.CreateFixedCamera(envCamera, rig, environment.Pose, options));
-        using var tracker = Inputs.Native("scene camera (--camera, --rig)",
-                                          () => SceneCamera.Create(camera, rig, options with { Response = scene.Response ?? Response.Srgb }));
 
         string outDir = Path.GetFullPath(parse.GetValue(_out)!);
         Directory.CreateDirectory(outDir);
         string jsonl = Path.Combine(outDir, "frames.jsonl"), sceneJsonl = Path.Combine(outDir, "scene.jsonl");
-        File.Delete(jsonl); // the native writer appends
+        var options = new LightProbeOptions
+        {
+            Probe = probeOptions,
+            Source = new SourceOptions { StudioRig = rig },
+            // The CLI writes the map, not what a renderer uploads.
+            GgxRoughness = [],
+            IrradianceHeight = 0,
+            MaxFrames = maxFrames ?? 0,
+            FramesJsonlPath = jsonl,
+            SceneJsonlPath = sceneJsonl,
+        };
+        var watch = Stopwatch.StartNew();
+        LightProbe probe;
+        try
+        {
+            probe = LightProbe.OpenTwoCameras(input, envInput, camera, envCamera, rig, environment.Pose, options, maxAge);
+        }
+        catch (ProbeToolException e) when (e is not ProbeToolInternalException)
+        {
+            throw new UserErrorException($"--input {input}, --env-input {envInput}: {e.Message}", e);
+        }
+        ProbeSnapshot? last;
+        using (probe)
+        {
+            ProgressDisplay.Run("probe (two cameras)", progress =>
+            {
+                long seen = 0;
+                while (!token.IsCancellationRequested)
+                {
+                    // Null once the worker ended and its last snapshot was copied (or on the timeout while it runs).
+                    if (probe.WaitForNewer(seen, TimeSpan.FromMilliseconds(200)) is not { } now)
+                    {
+                        if (probe.State != LightProbeState.Running) break;
+                        continue;
+                    }
+                    seen = now.Sequence;
+                    progress.Report((maxFrames is int t && t > 0 ? Math.Min(1.0, (double)now.Statistics.Processed / t) : 0,
+                                     now.Scene is { IsNewest: true } scene ? (scene.Frame.PoseValid ? "tracking" : "tag not found") : now.Result.StateName));
+                }
+                // Ctrl+C ends the run like the end of the sources: the map so far is still written.
+                if (token.IsCancellationRequested) probe.Stop();
+                probe.WaitUntilDone(Timeout.InfiniteTimeSpan);
+            });
+            if (probe.State == LightProbeState.Faulted)
+                throw new UserErrorException($"--input {input}, --env-input {envInput}: {probe.Error}");
+            last = probe.Latest;
+            watch.Stop();
+            var envLines = File.Exists(jsonl) ? File.ReadAllLines(jsonl) : [];
+            var sceneLines = File.Exists(sceneJsonl) ? File.ReadAllLines(sceneJsonl) : [];
+            Inputs.Require(envLines.Length > 0, $"--env-input {envInput}: no frames");
+            Inputs.Require(sceneLines.Length > 0, $"--input {input}: no frames");
+            var weights = WriteOutputs(probe, last!, probeOptions.EnvHeight, outDir);
+            PrintTwoCameras(input, envInput, envLines, sceneLines, maxAge, last!, weights, outDir, watch.Elapsed.TotalSeconds);
+        }
+        return token.IsCancellationRequested ? ExitCodes.Cancelled : ExitCodes.Ok;
+    }
+
+    /// <summary>Two cameras: env.exr, confidence.exr and lighting.json of the live probe's last snapshot; the confidence's texels.</summary>
+    private static float[] WriteOutputs(LightProbe probe, ProbeSnapshot last, int envHeight, string outDir)
+    {
+        // Before any environment frame went into the map the maps are empty: written as zeros of the map's size, as a probe's.
+        int h = last.HasMap ? last.EnvHeight : envHeight, w = 2 * h;
+        float[] weights = last.HasMap ? last.Confidence.ToArray() : new float[w * h];
+        using (var env = NativeImage.Create(w, h, 3, PixelType.F32))
+        using (var conf = NativeImage.Create(w, h, 1, PixelType.F32))
+        {
+            env.WriteFloats(last.HasMap ? last.Environment.Span : new float[w * h * 3]);
+            conf.WriteFloats(weights);
+            Inputs.Native($"--out {outDir}", () => { env.Save(Path.Combine(outDir, "env.exr")); conf.Save(Path.Combine(outDir, "confidence.exr")); return 0; });
+        }
+        string lightingJson = Path.Combine(outDir, "lighting.json");
+        if (last.HasMap && last.Sh9.Length > 0)
+            Inputs.Native($"--out {outDir}", () => { probe.WriteLightingJson(lightingJson); return 0; });
+        else if (File.Exists(lightingJson))
+            File.Delete(lightingJson); // a stale one from an earlier run would mislead
+        return weights;
+    }
+
+    /// <summary>Two cameras: the summary, from the worker's frames.jsonl and scene.jsonl lines.</summary>
+    private static void PrintTwoCameras(string input, string envInput, string[] envLines, string[] sceneLines, double maxAge, ProbeSnapshot last,
+                                        float[] weights, string outDir, double seconds)
+    {
         var states = new Dictionary<string, int>();
         var envMs = new List<double>();
+        foreach (string l in envLines)
+        {
+            using var line = System.Text.Json.JsonDocument.Parse(l);
+            string state = line.RootElement.GetProperty("state").GetString()!;
+            states[state] = states.GetValueOrDefault(state) + 1;
+            envMs.Add(line.RootElement.GetProperty("timings_ms").GetProperty("total").GetDouble());
+        }
         var sceneMs = new List<double>();
         var ages = new List<double>();
-        int envFrames = 0, sceneFrames = 0, sceneTracked = 0, stale = 0;
-        var watch = Stopwatch.StartNew();
-        using (var sceneOut = new StreamWriter(sceneJsonl))
+        int tracked = 0, stale = 0;
+        foreach (string l in sceneLines)
         {
-            NativeImage? Read(FrameSource source, string option, string spec, int n, out FrameInfo info)
-            {
-                try
-                {
-                    return source.Read(out info);
-                }
-                catch (ProbeToolException e) when (e is not ProbeToolInternalException)
-                {
-                    throw new UserErrorException($"{option} {spec}: frame {n}: {e.Message}", e);
-                }
-            }
-            NativeImage? envFrame = Read(env, "--env-input", envInput, 0, out var envInfo);
-            NativeImage? sceneFrame = Read(scene, "--input", input, 0, out var sceneInfo);
-            try
-            {
-                ProgressDisplay.Run("probe (two cameras)", progress =>
-                {
-                    while ((envFrame is not null || sceneFrame is not null) && (maxFrames is null || sceneFrames < maxFrames) &&
-                           !token.IsCancellationRequested)
-                    {
-                        if (envFrame is not null && (sceneFrame is null || envInfo.TimestampS <= sceneInfo.TimestampS))
-                        {
-                            ProbeResult r;
-                            using (envFrame)
-                                r = Inputs.Native($"--env-input {envInput}: frame {envFrames}",
-                                                  () => probe.Process(envFrame, envInfo.TimestampS, envInfo.ExposureS, envInfo.Gain));
-                            Inputs.Native($"--out {outDir}", () => { probe.AppendFrameJsonl(jsonl, envInfo.Index); return 0; });
-                            states[r.StateName] = states.GetValueOrDefault(r.StateName) + 1;
-                            envMs.Add(r.Timings.TotalMs);
-                            envFrames++;
-                            envFrame = Read(env, "--env-input", envInput, envFrames, out envInfo);
-                            continue;
-                        }
-                        SceneFrame f;
-                        using (sceneFrame)
-                            f = Inputs.Native($"--input {input}: frame {sceneFrames}", () => tracker.Process(sceneFrame!, sceneInfo.TimestampS, probe, maxAge));
-                        sceneOut.WriteLine(System.Text.Json.JsonSerializer.Serialize(new
-                        {
-                            index = sceneInfo.Index,
-                            timestamp_s = sceneInfo.TimestampS,
-                            pose_valid = f.PoseValid,
-                            R_cm = f.PoseValid ? f.Pose.Rotation : null,
-                            t_cm_m = f.PoseValid ? f.Pose.Translation : null,
-                            hamming = f.Hamming,
-                            environment_index = f.Match.EnvironmentIndex,
-                            environment_age_s = f.Match.HasMap ? f.Match.AgeS : (double?)null,
-                            stale = f.Match.Stale,
-                            track_ms = f.TrackMs,
-                        }));
-                        sceneTracked += f.PoseValid ? 1 : 0;
-                        stale += f.Match.Stale ? 1 : 0;
-                        if (f.Match.HasMap)
-                            ages.Add(f.Match.AgeS);
-                        sceneMs.Add(f.TrackMs);
-                        sceneFrames++;
-                        double fraction = maxFrames is int t && t > 0 ? (double)sceneFrames / t
-                                        : scene.FrameCount is long c && c > 0 ? (double)sceneFrames / c : 0;
-                        progress.Report((fraction, f.PoseValid ? "tracking" : "tag not found"));
-                        sceneFrame = Read(scene, "--input", input, sceneFrames, out sceneInfo);
-                    }
-                });
-            }
-            finally
-            {
-                envFrame?.Dispose();
-                sceneFrame?.Dispose();
-            }
+            using var line = System.Text.Json.JsonDocument.Parse(l);
+            var r = line.RootElement;
+            tracked += r.GetProperty("pose_valid").GetBoolean() ? 1 : 0;
+            stale += r.GetProperty("stale").GetBoolean() ? 1 : 0;
+            if (r.GetProperty("environment_age_s").ValueKind == System.Text.Json.JsonValueKind.Number)
+                ages.Add(r.GetProperty("environment_age_s").GetDouble());
+            sceneMs.Add(r.GetProperty("track_ms").GetDouble());
         }
-        watch.Stop();
-        Inputs.Require(envFrames > 0, $"--env-input {envInput}: no frames");
-        Inputs.Require(sceneFrames > 0, $"--input {input}: no frames");
-
-        var (weights, lighting) = WriteOutputs(probe, outDir);
-
         static double Median(List<double> v) => v.Count == 0 ? 0 : v.Order().ElementAt(v.Count / 2);
         double covered = weights.Count(w => w > 0) / (double)Math.Max(1, weights.Length);
-        Console.WriteLine($"env camera:  {envInput} ({envFrames} frames at the rig's environment_camera pose); states: " +
+        bool lighting = File.Exists(Path.Combine(outDir, "lighting.json"));
+        Console.WriteLine($"env camera:  {envInput} ({envLines.Length} frames at the rig's environment_camera pose); states: " +
                           string.Join(", ", states.OrderByDescending(kv => kv.Value).Select(kv => $"{kv.Key} {kv.Value}")));
-        Console.WriteLine($"scene:       {input} ({sceneFrames} frames, {sceneTracked} with the tag's pose; the map {Inputs.F(Median(ages), "0.000")} s old " +
+        Console.WriteLine($"scene:       {input} ({sceneLines.Length} frames, {tracked} with the tag's pose; the map {Inputs.F(Median(ages), "0.000")} s old " +
                           $"at the median, {stale} stale over {Inputs.F(maxAge)} s or before the first environment frame)");
         Console.WriteLine($"outputs:     {Path.Combine(outDir, "env.exr")}, confidence.exr, frames.jsonl (environment frames), scene.jsonl (scene poses)" +
-                          (lighting is not null ? ", lighting.json" : " (no lighting.json: no environment frame went into the map)"));
-        if (lighting is not null && lighting.Lights.Count > 0)
+                          (lighting ? ", lighting.json" : " (no lighting.json: no environment frame went into the map)"));
+        if (lighting && last.Lights.Count > 0)
         {
-            var top = lighting.Lights[0];
-            Console.WriteLine($"lights:      {lighting.Lights.Count}; brightest id {top.Id}, direction {Inputs.Direction(top.Direction)}");
+            var top = last.Lights[0];
+            Console.WriteLine($"lights:      {last.Lights.Count}; brightest id {top.Id}, direction {Inputs.Direction(top.Direction)}");
         }
-        Console.WriteLine($"probe: two cameras, {envFrames} environment frames ({Inputs.F(Median(envMs), "0.0")} ms median), {sceneFrames} scene frames " +
-                          $"({Inputs.F(Median(sceneMs), "0.0")} ms median), map coverage {Inputs.F(100 * covered, "0.0")} %, {Inputs.F(watch.Elapsed.TotalSeconds, "0.0")} s");
-        return token.IsCancellationRequested ? ExitCodes.Cancelled : ExitCodes.Ok;
+        Console.WriteLine($"probe: two cameras, one live probe; {envLines.Length} environment frames ({Inputs.F(Median(envMs), "0.0")} ms median), " +
+                          $"{sceneLines.Length} scene frames ({Inputs.F(Median(sceneMs), "0.0")} ms median), map coverage {Inputs.F(100 * covered, "0.0")} %, " +
+                          $"{Inputs.F(seconds, "0.0")} s");
     }
 }

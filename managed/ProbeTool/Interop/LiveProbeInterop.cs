@@ -75,6 +75,9 @@ internal static unsafe partial class NativeMethods
     public static partial PtStatus pt_snapshot_ggx_level(SnapshotHandle snapshot, nuint level, double* roughness_out, int* height_out,
                                                          float* rgb, nuint capacity);
 
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_snapshot_write_lighting_json(SnapshotHandle snapshot, string path);
+
     [LibraryImport(LibraryName)]
     public static partial void pt_snapshot_release(nint snapshot);
 }

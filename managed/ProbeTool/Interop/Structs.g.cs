@@ -715,6 +715,7 @@ internal unsafe partial struct PtLiveOptions
     public int use_source_response;
     public long max_frames;
     public byte* frames_jsonl_path;
+    public byte* scene_jsonl_path;
 }
 
 /// <summary><c>pt_live_stats</c> of probetool.h.</summary>

@@ -63,7 +63,6 @@ struct pt_prefilter_chain { pt::PrefilterChain chain; };
 struct pt_live_probe { std::unique_ptr<pt::LiveProbe> live; };
 struct pt_snapshot { std::shared_ptr<const pt::LiveSnapshot> s; };
 
-
 namespace {
 
 template <typename F>
@@ -558,6 +557,7 @@ pt::LiveProbeOptions to_live_options(const pt_live_options* options) {
     l.source_response = o.use_source_response != 0;
     l.max_frames = o.max_frames;
     if (o.frames_jsonl_path) l.frames_jsonl = o.frames_jsonl_path;
+    if (o.scene_jsonl_path) l.scene_jsonl = o.scene_jsonl_path;
     l.validate();
     return l;
 }

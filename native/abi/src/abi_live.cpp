@@ -16,6 +16,7 @@ PT_API void pt_live_options_defaults(pt_live_options* o) {
     o->use_source_response = d.source_response ? 1 : 0;
     o->max_frames = d.max_frames;
     o->frames_jsonl_path = nullptr;
+    o->scene_jsonl_path = nullptr;
 }
 
 }  // extern "C"
@@ -185,6 +186,15 @@ PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level
         if (rgb) copy_floats(s.ggx_levels[level], rgb, capacity, "rgb");
         if (roughness_out) *roughness_out = s.ggx_roughness[level];
         if (height_out) *height_out = s.ggx_levels[level].rows;
+    });
+}
+
+PT_API pt_status pt_snapshot_write_lighting_json(const pt_snapshot* snapshot, const char* path) {
+    return guarded([&] {
+        const pt::LiveSnapshot& s = snapshot_of(snapshot);
+        need(path, "path");
+        if (!s.has_lighting) pt::fail(pt::Status::NotFound, "snapshot: no lighting yet (no frame went into the map, or lighting is off)");
+        pt::write_lighting_json(s.lighting, path);
     });
 }
 

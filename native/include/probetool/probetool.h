@@ -1299,6 +1299,8 @@ typedef struct pt_live_options {
                                       unless pt_probe_options.response_path is given (1) */
     int64_t max_frames;            /* source: stop after this many frames, 0: its end (0) */
     const char* frames_jsonl_path; /* non-NULL: one line per frame (docs/formats.md#framesjsonl), file truncated at create; copied */
+    const char* scene_jsonl_path;  /* two cameras, non-NULL: one line per scene camera frame (docs/formats.md#scenejsonl),
+                                      file truncated at create; copied. Refused by a one-camera probe */
 } pt_live_options;
 
 PT_API void pt_live_options_defaults(pt_live_options* options);
@@ -1386,6 +1388,9 @@ PT_API pt_status pt_snapshot_irradiance(const pt_snapshot* snapshot, float* rgb,
  * NULL, its 2 rows x rows x 3 floats. */
 PT_API pt_status pt_snapshot_ggx_level(const pt_snapshot* snapshot, size_t level, double* roughness_out,
                                        int32_t* height_out, float* rgb, size_t capacity);
+/* The snapshot's lighting as lighting.json (docs/formats.md#lightingjson), as
+ * pt_probe_write_lighting_json. PT_ERROR_NOT_FOUND before the first frame into the map. */
+PT_API pt_status pt_snapshot_write_lighting_json(const pt_snapshot* snapshot, const char* path);
 PT_API void pt_snapshot_release(pt_snapshot* snapshot);
 
 /* ---- two spheres: the live probe (the second ball: pt_second_sphere; the evidence: pt_light_near_field) */

@@ -41,6 +41,14 @@ void LiveProbeOptions::validate() const {
     require(max_frames >= 0, "live.max_frames: must be >= 0");
 }
 
+namespace {
+// One camera: no scene camera frames to write.
+const LiveProbeOptions& one_camera(const LiveProbeOptions& live) {
+    require(live.scene_jsonl.empty(), "live.scene_jsonl: only for two cameras (pt_live_probe_open_two_cameras)");
+    return live;
+}
+}  // namespace
+
 std::string describe_probe_state(const ProbeResult& r, const ProbeOptions& o) {
     switch (r.state) {
         case ProbeState::Tracking:
@@ -143,6 +151,26 @@ void append_frame_line(const ProbeResult& r, const Frame& info, const LightingFr
     append_line(path, frame_line(r, info, lighting).dump());
 }
 
+nlohmann::ordered_json scene_frame_line(const SceneFrame& f, const Frame& info) {
+    nlohmann::ordered_json j;
+    j["index"] = info.index;
+    j["timestamp_s"] = info.timestamp_s;
+    j["pose_valid"] = f.pose_valid;
+    if (f.pose_valid) {
+        j["R_cm"] = std::vector<double>(f.pose.R.val, f.pose.R.val + 9);
+        j["t_cm_m"] = {f.pose.t[0], f.pose.t[1], f.pose.t[2]};
+    } else {
+        j["R_cm"] = j["t_cm_m"] = nullptr;
+    }
+    j["hamming"] = f.hamming;
+    j["environment_index"] = f.match.environment_index;
+    if (f.match.has_map) j["environment_age_s"] = f.match.age_s;
+    else j["environment_age_s"] = nullptr;
+    j["stale"] = f.match.stale;
+    j["track_ms"] = f.track_ms;
+    return j;
+}
+
 double clipped_fraction(const WorldAccumulator& accumulator) {
     const cv::Mat seen = accumulator.confidence() > 0;
     const int n = cv::countNonZero(seen);
@@ -153,7 +181,7 @@ double clipped_fraction(const WorldAccumulator& accumulator) {
 }
 
 LiveProbe::LiveProbe(const CameraModel& camera, const Rig& rig, const ProbeOptions& probe, const LiveProbeOptions& live)
-    : probe_(live_probe_of(camera, rig, validated(probe), live)), options_(live) {
+    : probe_(live_probe_of(camera, rig, validated(probe), live)), options_(one_camera(live)) {
     options_.validate();
     start(probe.env_height);
 }
@@ -170,7 +198,7 @@ LiveProbe::LiveProbe(std::unique_ptr<FrameSource> source, const CameraModel& cam
                      const LiveProbeOptions& live, bool response_given)
     : source_(std::move(source)),
       probe_(live_probe_of(camera, rig, validated(with_source_response(probe, *source_, live, response_given)), live)),
-      options_(live) {
+      options_(one_camera(live)) {
     options_.validate();
     threaded_ = dynamic_cast<ThreadedSource*>(source_.get());
     start(probe.env_height);
@@ -200,8 +228,8 @@ void LiveProbe::start(int env_height) {
         for (double r : options_.ggx_roughness) lobes.push_back(ggx_lobe(r));
         chain_ = std::make_unique<PrefilterChain>(env_height, lobes);
     }
-    if (!options_.frames_jsonl.empty() && !std::ofstream(options_.frames_jsonl, std::ios::trunc))
-        fail(Status::IO, options_.frames_jsonl + ": cannot be created");
+    for (const std::string& path : {options_.frames_jsonl, options_.scene_jsonl})
+        if (!path.empty() && !std::ofstream(path, std::ios::trunc)) fail(Status::IO, path + ": cannot be created");
     worker_ = std::thread([this] { run(); });
 }
 
@@ -432,6 +460,7 @@ void LiveProbe::publish_scene(const Frame& f) {
     s->scene_info.index = f.index;
     s->scene_info.truth_T_cm = f.truth_T_cm;
     s->scene = scene;
+    if (!options_.scene_jsonl.empty()) append_line(options_.scene_jsonl, scene_frame_line(scene, s->scene_info).dump());
     store(std::move(s));
 }
 

@@ -1,5 +1,6 @@
 #include "core/envmap.hpp"
 #include "core/error.hpp"
+#include "core/json.hpp"
 #include "fixtures.hpp"
 #include "marker/marker.hpp"
 #include "probe/two_camera.hpp"
@@ -9,6 +10,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <algorithm>
+#include <fstream>
 
 using namespace pt;
 
@@ -304,13 +306,16 @@ void expect_scene_matched(const LiveSnapshot& s) {
 
 // Both cameras as two sources of one live probe: the worker takes them in time order, so
 // every scene snapshot is matched by the latest rule, and its map is the frame-by-frame
-// environment probe's (the same frames through the same code: equal to 1e-6).
+// environment probe's (the same frames through the same code: equal to 1e-6). Its scene.jsonl
+// has every scene frame (what `probe --env-input` writes), whichever snapshots a reader saw.
 TEST(TwoCamera, LiveProbeOverBothSourcesMatchesTheSceneFramesByTime) {
     TwoCameras c;
     const TwoRecordings rec(c);
     SceneStream scene{c.close_up->camera(), 0.1, std::make_unique<MemorySource>(rec.scene)};
+    LiveProbeOptions options = two_camera_live_options(c);
+    options.scene_jsonl = fixtures::scratch("two_camera_scene_jsonl") + "/scene.jsonl";
     LiveProbe live(std::make_unique<MemorySource>(rec.env), std::move(scene), c.env->camera(), c.options.rig, c.probe_options,
-                   two_camera_live_options(c), false);
+                   options, false);
     ASSERT_TRUE(live.two_cameras());
     ASSERT_FALSE(live.push_mode());
     std::shared_ptr<const LiveSnapshot> s;
@@ -340,6 +345,20 @@ TEST(TwoCamera, LiveProbeOverBothSourcesMatchesTheSceneFramesByTime) {
     for (const Frame& f : rec.env) ASSERT_TRUE(env.process(f.image, f.timestamp_s, f.exposure_s).updated);
     ASSERT_TRUE(s->has_map);
     EXPECT_LE(cv::norm(s->environment, env.environment(), cv::NORM_INF), 1e-6);
+
+    std::ifstream lines(options.scene_jsonl);
+    std::string line;
+    int64_t k = 0;
+    for (; std::getline(lines, line); ++k) {
+        const nlohmann::json j = nlohmann::json::parse(line);
+        EXPECT_EQ(j["index"].get<int64_t>(), k);
+        EXPECT_TRUE(j["pose_valid"].get<bool>()) << line;
+        EXPECT_EQ(j["R_cm"].size(), 9u);
+        const double t = j["timestamp_s"].get<double>();
+        EXPECT_EQ(j["environment_index"].get<int64_t>(), t < 0.013 ? -1 : static_cast<int64_t>(std::floor((t - 0.013) * 15 + 1e-9))) << line;
+        EXPECT_EQ(j["environment_age_s"].is_null(), t < 0.013) << line;
+    }
+    EXPECT_EQ(k, 12);
 }
 
 // Push mode: environment and scene frames pushed in time order, one at a time, each snapshot
@@ -384,6 +403,10 @@ TEST(TwoCamera, PushedFramesOfBothCamerasAreMatchedFrameByFrame) {
     EXPECT_THROW(live.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
     LiveProbe one(c.env->camera(), c.options.rig, c.probe_options, two_camera_live_options(c));
     EXPECT_THROW(one.push_scene(small.data, small.cols, small.rows, small.step, PushFormat::Rgb8, c.exposure, 1, 1.0), Error);
+    // A one-camera probe has no scene frames for a scene.jsonl: refused.
+    LiveProbeOptions with_scene_jsonl = two_camera_live_options(c);
+    with_scene_jsonl.scene_jsonl = fixtures::scratch("two_camera_one_camera") + "/scene.jsonl";
+    EXPECT_THROW(LiveProbe(c.env->camera(), c.options.rig, c.probe_options, with_scene_jsonl), Error);
 }
 
 namespace {

@@ -55,6 +55,22 @@ public class TwoCamerasCliTests
             Assert.That(r.GetProperty("stale").GetBoolean(), Is.EqualTo(i == 0), $"scene frame {i}");
             Assert.That(r.GetProperty("environment_index").GetInt64(), Is.EqualTo(i == 0 ? -1 : (long)Math.Floor((i / 30.0 - 0.013) * 15 + 1e-9)));
         }
+
+        // The CLI runs the embedding's live probe over two cameras: LightProbe.OpenTwoCameras on the same
+        // folders, rig and cameras gives its map (env.exr holds half floats: within their 2^-11 rounding).
+        using var sceneCamera = CameraModel.Load(Path.Combine(frames, "camera.cameramodel"));
+        using var envCamera = CameraModel.Load(Path.Combine(env, "camera.cameramodel"));
+        using var live = LightProbe.OpenTwoCameras(frames, env, sceneCamera, envCamera, Rig.Load(rig), calibrated.Pose,
+                                                   new LightProbeOptions { Probe = new ProbeOptions { Threads = 0 } });
+        Assert.That(live.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(live.State, Is.EqualTo(LightProbeState.Finished), live.Error);
+        var embedded = live.Latest!.Environment.ToArray();
+        using var written = NativeImage.Load(Path.Combine(probe, "env.exr"));
+        var cli = written.ReadFloats();
+        Assert.That(cli, Has.Length.EqualTo(embedded.Length));
+        Assert.That(embedded.Count(v => v > 0), Is.GreaterThan(embedded.Length / 2), "a map, not an empty one");
+        for (int k = 0; k < cli.Length; k++)
+            Assert.That(cli[k], Is.EqualTo(embedded[k]).Within(1e-3 * Math.Abs(embedded[k]) + 1e-7), $"texel value {k}");
     }
 
     // The fisheye environment camera (simulate --env-camera-lens fisheye): calibrate rig-camera finds the

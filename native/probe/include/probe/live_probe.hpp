@@ -35,6 +35,7 @@ struct LiveProbeOptions {
     bool source_response = true;   // a source that declares its response sets the probe's (unless a response file was given)
     int64_t max_frames = 0;        // source: stop after this many frames (0: the source's end)
     std::string frames_jsonl;      // non-empty: one line per frame (docs/formats.md#framesjsonl)
+    std::string scene_jsonl;       // two cameras, non-empty: one line per scene frame (docs/formats.md#scenejsonl)
     // Two cameras: the frames are a fixed camera's (the environment camera) at this pose; the
     // tag is not searched (make_fixed_camera_probe, probe/two_camera.hpp). Empty: tracked.
     std::optional<Pose> fixed_camera_pose;
@@ -171,6 +172,9 @@ std::string describe_probe_state(const ProbeResult& r, const ProbeOptions& optio
 // probe's lighting after it (null before the first update).
 nlohmann::ordered_json frame_line(const ProbeResult& r, const Frame& info, const LightingFrame* lighting);
 void append_frame_line(const ProbeResult& r, const Frame& info, const LightingFrame* lighting, const std::string& path);
+
+// One line of scene.jsonl (docs/formats.md#scenejsonl) for a scene camera frame.
+nlohmann::ordered_json scene_frame_line(const SceneFrame& f, const Frame& info);
 
 // The share of the seen texels (confidence > 0) whose only samples were clipped.
 double clipped_fraction(const WorldAccumulator& accumulator);
