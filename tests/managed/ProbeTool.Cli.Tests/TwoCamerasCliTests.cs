@@ -71,6 +71,10 @@ public class TwoCamerasCliTests
         Assert.That(embedded.Count(v => v > 0), Is.GreaterThan(embedded.Length / 2), "a map, not an empty one");
         for (int k = 0; k < cli.Length; k++)
             Assert.That(cli[k], Is.EqualTo(embedded[k]).Within(1e-3 * Math.Abs(embedded[k]) + 1e-7), $"texel value {k}");
+        // lighting.json is the last snapshot's lighting (SH9 as written by the native writer, 1e-9 for its text).
+        using var lighting = JsonDocument.Parse(File.ReadAllText(Path.Combine(probe, "lighting.json")));
+        var sh9 = lighting.RootElement.GetProperty("sh9").EnumerateArray().SelectMany(c => c.EnumerateArray().Select(v => v.GetDouble())).ToArray();
+        Assert.That(sh9, Is.EqualTo(live.Latest.Sh9.ToArray()).Within(1e-9));
     }
 
     // The fisheye environment camera (simulate --env-camera-lens fisheye): calibrate rig-camera finds the
