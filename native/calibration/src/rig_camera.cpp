@@ -1,4 +1,5 @@
 #include "calibration/rig_camera.hpp"
+#include "calibration/solver.hpp"
 #include "calibration/sphere.hpp"
 #include "calibration/sphere_costs.hpp"
 #include "calibration/sphere_frames.hpp"
@@ -74,12 +75,7 @@ Solve solve_pose(const CameraModel& camera, const std::vector<FrameCorners>& fra
             for (size_t k = 0; k < corners_m.size(); ++k)
                 blocks.push_back(problem.AddResidualBlock(sphere_costs::tag(camera, s.T.R * corners_m[k], f.pixels[k]),
                                                           new ceres::HuberLoss(loss_px), p));
-        ceres::Solver::Options so;
-        so.linear_solver_type = ceres::DENSE_QR;
-        so.max_num_iterations = 100;
-        so.function_tolerance = 1e-14;
-        so.parameter_tolerance = 1e-14;
-        so.num_threads = 1;
+        const ceres::Solver::Options so = calibration_solver_options(ceres::DENSE_QR, 1e-14);
         ceres::Solver::Summary summary;
         ceres::Solve(so, &problem, &summary);
         s.summary = summary.BriefReport();

@@ -1,4 +1,5 @@
 #include "calibration/sphere.hpp"
+#include "calibration/solver.hpp"
 #include "calibration/sphere_costs.hpp"
 #include "core/error.hpp"
 #include "sphere/sphere.hpp"
@@ -296,12 +297,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         problem.SetParameterBlockConstant(&radius);
     else
         problem.SetParameterLowerBound(&radius, 0, 1e-4);
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_SCHUR;
-    so.max_num_iterations = 100;
-    so.function_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-12;
-    so.num_threads = 1;
+    const ceres::Solver::Options so = calibration_solver_options(ceres::DENSE_SCHUR, 1e-12);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     // Plain residuals (no loss) of a set of blocks; per_view sums their squares by view.
