@@ -24,7 +24,7 @@ namespace {
 // projects them. When the tracker finds no edges to refine on, libapriltag's corners stay only
 // if the lens's bias on them (straight_edge_corner_bias_px) is within the shared corner error
 // the sigmas allow; else false, `why` saying so: the frame would bias the pose past its sigma.
-bool lens_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, double corner_bias_px,
+bool lens_corners(const cv::Mat& frame, const std::string& name, const CameraModel& camera, const Rig& rig, double corner_bias_px,
                   std::vector<cv::Point2d>& pixels, std::string& why) {
     if (camera.lensmodel() == "LENSMODEL_PINHOLE") return true;
     MarkerTracker tracker(camera, rig);  // one per frame: no smoothing or tracking crop across frames
@@ -34,8 +34,9 @@ bool lens_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& ri
         for (const Vec3& c : tag_corners_m(rig.marker_size_m)) pixels.push_back(camera.project(o.pose_raw.to_camera(c)));
         return true;
     }
-    if (!o.found) return true;  // the tracker's own detection missed where detect_tag_corners' did not: nothing to gauge
-    const std::array<double, 4> bias = straight_edge_corner_bias_px(camera, o.pose_raw, rig.marker_size_m);
+    // The tracker's own detection may miss where detect_tag_corners' did not: then gauged at these corners' pose.
+    const Pose pose = o.found ? o.pose_raw : pose_from_points(camera, tag_corners_m(rig.marker_size_m), pixels, name);
+    const std::array<double, 4> bias = straight_edge_corner_bias_px(camera, pose, rig.marker_size_m);
     const double worst = *std::max_element(bias.begin(), bias.end());
     if (worst <= corner_bias_px) return true;
     char m[240];
@@ -216,7 +217,7 @@ RigCameraResult calibrate_rig_camera(const std::vector<cv::Mat>& frames, const s
         std::string why;
         if (!detect_tag_corners(frames[i], rig, &f.pixels)) {
             rejected.push_back(names[i] + ": the rig's tag is not seen");
-        } else if (!lens_corners(frames[i], camera, rig, o.corner_bias_px, f.pixels, why)) {
+        } else if (!lens_corners(frames[i], names[i], camera, rig, o.corner_bias_px, f.pixels, why)) {
             rejected.push_back(names[i] + why);
         } else {
             seen.push_back(f);
