@@ -55,6 +55,26 @@ public class TwoCamerasCliTests
             Assert.That(r.GetProperty("stale").GetBoolean(), Is.EqualTo(i == 0), $"scene frame {i}");
             Assert.That(r.GetProperty("environment_index").GetInt64(), Is.EqualTo(i == 0 ? -1 : (long)Math.Floor((i / 30.0 - 0.013) * 15 + 1e-9)));
         }
+
+        // The CLI runs the embedding's live probe over two cameras: LightProbe.OpenTwoCameras on the same
+        // folders, rig and cameras gives its map (env.exr holds half floats: within their 2^-11 rounding).
+        using var sceneCamera = CameraModel.Load(Path.Combine(frames, "camera.cameramodel"));
+        using var envCamera = CameraModel.Load(Path.Combine(env, "camera.cameramodel"));
+        using var live = LightProbe.OpenTwoCameras(frames, env, sceneCamera, envCamera, Rig.Load(rig), calibrated.Pose,
+                                                   new LightProbeOptions { Probe = new ProbeOptions { Threads = 0 } });
+        Assert.That(live.WaitUntilDone(TimeSpan.FromMinutes(2)), Is.True);
+        Assert.That(live.State, Is.EqualTo(LightProbeState.Finished), live.Error);
+        var embedded = live.Latest!.Environment.ToArray();
+        using var written = NativeImage.Load(Path.Combine(probe, "env.exr"));
+        var cli = written.ReadFloats();
+        Assert.That(cli, Has.Length.EqualTo(embedded.Length));
+        Assert.That(embedded.Count(v => v > 0), Is.GreaterThan(embedded.Length / 2), "a map, not an empty one");
+        for (int k = 0; k < cli.Length; k++)
+            Assert.That(cli[k], Is.EqualTo(embedded[k]).Within(1e-3 * Math.Abs(embedded[k]) + 1e-7), $"texel value {k}");
+        // lighting.json is the last snapshot's lighting (SH9 as written by the native writer, 1e-9 for its text).
+        using var lighting = JsonDocument.Parse(File.ReadAllText(Path.Combine(probe, "lighting.json")));
+        var sh9 = lighting.RootElement.GetProperty("sh9").EnumerateArray().SelectMany(c => c.EnumerateArray().Select(v => v.GetDouble())).ToArray();
+        Assert.That(sh9, Is.EqualTo(live.Latest.Sh9.ToArray()).Within(1e-9));
     }
 
     // The fisheye environment camera (simulate --env-camera-lens fisheye): calibrate rig-camera finds the
@@ -78,13 +98,16 @@ public class TwoCamerasCliTests
             var got = calibrated.Pose.CameraCenter;
             double offMm = 1e3 * Math.Sqrt(Math.Pow(got.X - c[0], 2) + Math.Pow(got.Y - c[1], 2) + Math.Pow(got.Z - c[2], 2));
             TestContext.Out.WriteLine($"fisheye environment camera's centre {offMm:F2} mm off the truth");
-            // An open fault, asserted as it stands: from these three realistic JPEG frames the
-            // centre is 2.32 mm off the truth and its reported sigma is far too small (3.9, 13.6
-            // and 3.5 sigma off per axis), where the native RigCamera.FisheyePoseAgainstTheTruth is
-            // 0.29 mm off and within 3 sigma. Tolerance 3 mm until the CLI path's fault is found.
-            TestContext.Out.WriteLine($"  per axis in sigma: {Math.Abs(1e3 * (got.X - c[0])) / calibrated.PositionSigmaMm.X:F1}, " +
-                $"{Math.Abs(1e3 * (got.Y - c[1])) / calibrated.PositionSigmaMm.Y:F1}, {Math.Abs(1e3 * (got.Z - c[2])) / calibrated.PositionSigmaMm.Z:F1}");
-            Assert.That(offMm, Is.LessThan(3.0));
+            // Within 3 of its sigma per axis and under 0.8 mm (measured 0.33 mm, 0.7 / 0.7 / 1.5 sigma;
+            // the native RigCamera.FisheyeCliFramesWithinSigmaOverSeedsAndViews holds the same over
+            // seeds and heights). It was 2.32 mm, 13.6 sigma on Y: at one ray a pixel the edge
+            // refinement was refused and libapriltag's straight-line corners used.
+            double[] offSigma = [Math.Abs(1e3 * (got.X - c[0])) / calibrated.PositionSigmaMm.X,
+                                 Math.Abs(1e3 * (got.Y - c[1])) / calibrated.PositionSigmaMm.Y,
+                                 Math.Abs(1e3 * (got.Z - c[2])) / calibrated.PositionSigmaMm.Z];
+            TestContext.Out.WriteLine($"  per axis in sigma: {offSigma[0]:F1}, {offSigma[1]:F1}, {offSigma[2]:F1}");
+            Assert.That(offSigma, Has.All.LessThan(3.0));
+            Assert.That(offMm, Is.LessThan(0.8));
         }
         Assert.That(new Commands.ProbeCommand().Build().Parse(
             ["--input", frames, "--camera", Path.Combine(frames, "camera.cameramodel"), "--rig", rig, "--env-input", env, "--out", probe]).Invoke(),
@@ -98,9 +121,9 @@ public class TwoCamerasCliTests
             TestContext.Out.WriteLine($"environment frame {line.RootElement.GetProperty("index").GetInt64()}: {line.RootElement.GetProperty("state").GetString()}");
             updated += line.RootElement.GetProperty("updated").GetBoolean() ? 1 : 0;
         }
-        // At least 2 of the 3 JPEG frames (measured: the third reads sphere_misplaced, its rim not refined;
-        // the in-memory frames of pt_probe_tests TwoCamera.Fisheye* all go into the map).
-        Assert.That(updated, Is.GreaterThanOrEqualTo(2));
+        // Every frame (one read sphere_misplaced with the 2.32 mm pose: its rim, projected through the
+        // lens model, rightly contradicted the prediction from the biased pose).
+        Assert.That(updated, Is.EqualTo(3));
         var scene = File.ReadAllLines(Path.Combine(probe, "scene.jsonl"));
         Assert.That(scene, Has.Length.EqualTo(6));
         foreach (string l in scene)
