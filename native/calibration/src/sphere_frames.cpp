@@ -67,6 +67,11 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     RimOptions rim;
     rim.samples = options.edge_points;
     if (options.outer_edge_model) rim.rim_reflectance = nominal.reflectance_at(0);  // the outer edge only (measure_rim)
+    // The first search, in the wide band of a rough guess, only seeds the first guess: a blurred
+    // view scatters more there than around the guess (measured: 1.16 px, then 0.27 px), so it
+    // is held to first_pass_max_rms_px; the search around the first guess and the views'
+    // agreement below refuse views.
+    rim.max_rms_px = options.first_pass_max_rms_px;
     for (size_t i = 0; i < paths.size(); ++i) {
         step(0.6 * i / paths.size(), "detecting tag and silhouette");
         const cv::Mat img = load_image(paths[i]);
@@ -106,6 +111,7 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     const SphereFirstGuess g = guess_sphere(camera, out.views, out.views.size() >= 2 ? r0 : nominal.sphere_radius_m);
     rim.band_px = options.search_px;
     rim.radius_band_px = 2;
+    rim.max_rms_px = RimOptions().max_rms_px;
     auto keep = [&](const std::vector<uint8_t>& keep_view) {
         SphereFramesResult k;
         std::vector<cv::Mat> kept_images;

@@ -30,8 +30,9 @@ struct MirrorCase {
 // Seed s: an HDRI, 8 views around the ball at varied heights and distances, and a guess 2 cm
 // off in a random direction with the radius 2 mm too large or too small. The studio's
 // default world (the mirror shows the table, the camera and person are mirrored, the lens
-// vignettes), the ball held by `support`.
-MirrorCase mirror_case(uint64_t seed, Support support, int views = 8) {
+// vignettes), the ball held by `support`, or resting on the table (`on_table`: no support,
+// the centre one radius above the table).
+MirrorCase mirror_case(uint64_t seed, Support support, bool on_table = false, int views = 8) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
     MirrorCase c;
@@ -40,6 +41,7 @@ MirrorCase mirror_case(uint64_t seed, Support support, int views = 8) {
     c.studio.mirror_reflects_table = true;
     c.studio.support = support;
     c.studio.supersampling = 2;
+    if (on_table) c.studio.support = Support::None, c.studio.rig.sphere_center_m[2] = c.studio.rig.sphere_radius_m;
     const Rig& rig = c.studio.rig;
     const Vec3 target = 0.5 * Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0);
     const double start = -170 + 40 * u(rng);
@@ -166,7 +168,7 @@ double quantile(std::vector<double> v, double q) {
 // reported 1-sigma is honest, i.e. each seed's error is inside 3 sigma (every centre axis,
 // and the radius). The studio's default world, the ball on a post. PROBETOOL_SPHERE_SEEDS sets
 // the count (ctest: 8; the README's figures: 25), PROBETOOL_SPHERE_SUPPORT the support (post,
-// ring or none; the figures for each).
+// ring, none, or table: resting on it; the figures for each).
 TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
     const int seeds = env ? std::max(1, std::atoi(env)) : 8;
@@ -174,13 +176,15 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     Support support = Support::Post;
     for (const Support s : {Support::None, Support::Post, Support::Ring})
         if (support_env && std::string(support_env) == support_name(s)) support = s;
-    std::printf("support: %s\n", support_name(support));
+    const bool on_table = support_env && std::string(support_env) == "table";
+    const std::string holder = on_table ? "table" : support_name(support);
+    std::printf("support: %s\n", holder.c_str());
     std::vector<double> centre, radius;
     int centre_inside = 0, radius_inside = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
-        const MirrorCase c = mirror_case(seed, support);
-        const std::string dir = fixtures::scratch(std::string("sphere-mirror-seed-") + support_name(support));
+        const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
+        const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder);
         const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
         const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
         const double er = (r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
@@ -208,4 +212,48 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     EXPECT_LT(quantile(radius, 0.5), 0.5);
     EXPECT_GE(centre_inside, (7 * seeds + 7) / 8);
     EXPECT_GE(radius_inside, (7 * seeds + 7) / 8);
+}
+
+// The ABI's motion-blurred JPEG orbit (AbiCalibration.SphereFromStudioFramesUpdatesTheRig: 6
+// frames over 100 deg at 30 fps, so each frame is blurred over 5 deg of the orbit, the ball's
+// image over 3-4 px) with the outer-edge model on. Its first view used to be refused in the
+// first search (1.16 px RMS in the wide band of the guess, against 1 px allowed) although
+// around the first guess it fits at 0.27 px: the first search now only seeds the guess
+// (SphereFramesOptions::first_pass_max_rms_px). Every view whose tag is found is kept (5; the
+// last one's tag is hidden by the ball), and the error is inside the reported 3 sigma (on
+// these 5 blurred views the sigma itself is 1.5-1.8 mm per axis: this orbit does not
+// determine the centre to 1 mm, whichever rim model; measured 2.7 mm with the model, 0.8 mm
+// without).
+TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    so.supersampling = 2;
+    const Studio studio(so, kCamera);
+    SequenceOptions seq;
+    seq.frame_count = 6;
+    seq.orbit_radius_m = 0.4;
+    seq.orbit_height_m = 0.3;
+    seq.orbit_start_deg = -140;
+    seq.orbit_sweep_deg = 100;
+    seq.truth_env_height = 16;
+    const std::string dir = fixtures::scratch("sphere-mirror-blurred-orbit");
+    write_sequence(studio, seq, dir, {});
+    std::vector<std::string> files;
+    for (int i = 0; i < seq.frame_count; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".jpg");
+    Rig nominal = so.rig;  // the ABI test's hand guess, 5 mm and 3 mm off
+    nominal.sphere_center_m[0] += 0.005;
+    nominal.sphere_center_m[2] -= 0.003;
+    SphereFramesOptions o;
+    o.outer_edge_model = true;
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, nominal, o);
+    const Vec3 e = (r.sphere.center_m - so.rig.sphere_center_m) * 1e3;
+    std::printf("centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f), %zu views\n", cv::norm(e), e[0],
+                e[1], e[2], r.sphere.center_sigma_mm[0], r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2],
+                (r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3, r.sphere.radius_sigma_mm, r.views.size());
+    for (const std::string& why : r.rejected) std::printf("  rejected %s\n", why.c_str());
+    EXPECT_EQ(r.views.size(), 5u);
+    ASSERT_EQ(r.rejected.size(), 1u);
+    EXPECT_NE(r.rejected[0].find("frame_00005.jpg: tag"), std::string::npos) << r.rejected[0];
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]), 3 * r.sphere.center_sigma_mm[k]) << k;
+    EXPECT_LT(std::abs(r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3, 3 * r.sphere.radius_sigma_mm);
 }

@@ -26,12 +26,23 @@ struct SphereFramesOptions {
     // A view whose rim RMS against the sphere all views agree on exceeds
     // max(max_view_rms_px, 4 x the median view's) contradicts it and is refused.
     double max_view_rms_px = 1.0;
+    // The first search (band: the guess's tolerance) only seeds the first guess, so a view is
+    // refused there only past this rim RMS; around the first guess RimOptions::max_rms_px holds.
+    double first_pass_max_rms_px = 2.0;
     // The rim at the grazing reflectance step (RimOptions::rim_reflectance from the nominal
-    // rig: the outer edge only). Off by default: measured on the studio's realistic default it
+    // rig: the outer edge only). Off by default. Measured on the studio's realistic default it
     // is better on still views of a ball mirroring the table (SphereMirror, post: centre 0.29
-    // mm / radius 0.05 mm against 1.15 / 0.25 without) but worse on a JPEG orbit with motion
-    // blur (AbiCalibration.SphereFromStudioFrames: 2.2 mm, and a view refused at 1.16 px RMS
-    // in the first pass, against 0.82 mm without): not yet robust enough to be the default.
+    // mm / radius 0.05 mm against 1.15 / 0.25 without), but it has a vertical bias: against
+    // the truth outline (the ABI's orbit, 640x480, ball ~36-42 px) its top rim lies +0.1-0.2 px
+    // outside on still PNG frames, +0.3-0.6 px with JPEG and motion blur (the faint step's
+    // half-way point read on a blurred ramp into the darker mirrored world), its lower rim (the
+    // table mirrored over the table, the post) 0.5-1.3 px inside; without it the rim is
+    // 0.5-0.7 px inside all round (a radius bias, no centre shift). Each view's outline so
+    // rises and the centre with it: +0.6 mm in Z over 21 views of that orbit (3.9 sigma; 0.37
+    // mm without); on the ABI's 6 blurred frames 2.7 mm, inside its own 1-sigma of 1.5-1.8 mm
+    // per axis (0.82 mm without, sigma 1.8-3.5 mm: that orbit does not determine 1 mm either
+    // way). (The view it refused there was the first search's strict RMS, now
+    // first_pass_max_rms_px.)
     bool outer_edge_model = false;
 };
 
