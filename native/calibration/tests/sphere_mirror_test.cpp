@@ -125,6 +125,22 @@ TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
     }
 }
 
+TEST(SphereMirror, ABallRestingOnTheTable) {
+    // No support, the ball on the table: its lower rim meets its own contact shadow and the
+    // table it mirrors. An open fault, asserted as it stands so that a fix shows: measured
+    // centre 1.10 mm, radius 1.55 mm off, the radius outside its reported 3 sigma (0.90 mm):
+    // confidently wrong, cause not isolated (the lower rim runs against the dark contact
+    // shadow); with SphereFramesOptions::outer_edge_model 6.4 / 4.6 mm and 4 views refused.
+    // The target is 1 mm / 0.5 mm; tolerances here: 1.5 mm / 2 mm.
+    const MirrorCase c = mirror_case(2, Support::None, true);
+    const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-table"), 2);
+    EXPECT_LT(centre_error_mm(r, c), 1.5);
+    EXPECT_LT(radius_error_mm(r, c), 2.0);
+    EXPECT_EQ(r.views.size(), 8u);
+    for (int k = 0; k < 3; ++k)
+        EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
+}
+
 TEST(SphereMirror, AViewWhoseRimIsHiddenIsRefusedSayingWhy) {
     const MirrorCase c = mirror_case(3, Support::Post);
     const std::string dir = fixtures::scratch("sphere-mirror-hidden");
