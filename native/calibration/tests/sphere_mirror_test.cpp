@@ -273,3 +273,71 @@ TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
     for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]), 3 * r.sphere.center_sigma_mm[k]) << k;
     EXPECT_LT(std::abs(r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3, 3 * r.sphere.radius_sigma_mm);
 }
+// Why the outer-edge model is off in the calibration: the rim points of each frame of the ABI's
+// blurred JPEG orbit against the truth outline (the truth pose, the middle of the blur), by
+// octant of the ball (image x right, y down; 0: from -x, turning toward -y). Without the model
+// the rim is inside the outline all round (a radius bias); with it the top half lies outside
+// and the lower half (the table mirrored over the table, the post) inside, so the outline rises.
+TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    so.supersampling = 2;
+    const Studio studio(so, kCamera);
+    SequenceOptions seq;
+    seq.frame_count = 6;
+    seq.orbit_radius_m = 0.4;
+    seq.orbit_height_m = 0.3;
+    seq.orbit_start_deg = -140;
+    seq.orbit_sweep_deg = 100;
+    const std::string dir = fixtures::scratch("sphere-mirror-rim-truth");
+    const Rig& rig = so.rig;
+    for (int f = 0; f < 6; ++f) {
+        cv::Mat img;
+        FrameSpec fs = sequence_frame(studio, seq, f, f, 1, studio.suggested_exposure());
+        const Pose T = orbit_pose(rig, seq, f);
+        img = studio.render_frame(fs);
+        const std::string jpg = dir + "/rim_frame.jpg";
+        save_image(img, jpg);
+        img = load_image(jpg);
+        const Vec3 Sc = T.to_camera(rig.sphere_center_m);
+        const SphereOutline truth = sphere_outline(kCamera, Sc, rig.sphere_radius_m, 720);
+        const SphereOutline first = sphere_outline(kCamera, fs.poses.front().to_camera(rig.sphere_center_m), rig.sphere_radius_m, 8);
+        const SphereOutline last = sphere_outline(kCamera, fs.poses.back().to_camera(rig.sphere_center_m), rig.sphere_radius_m, 8);
+        std::printf("frame %d radius %.1f px, blur %.2f px (%+.2f %+.2f)\n", f, truth.radius_px,
+                    cv::norm(last.center_px - first.center_px), (last.center_px - first.center_px).x, (last.center_px - first.center_px).y);
+        for (int model = 0; model < 2; ++model) {
+            RimOptions ro;
+            ro.samples = 90;
+            ro.band_px = 4;
+            ro.radius_band_px = 2;
+            if (model) ro.rim_reflectance = rig.reflectance_at(0);
+            const RimMeasurement m = measure_sphere_rim(img, kCamera, T, rig.sphere_center_m, rig.sphere_radius_m, ro);
+            double sum[8] = {0}, cnt[8] = {0};
+            for (size_t k = 0; k < m.edges.size(); ++k) {
+                const cv::Point2d p = m.edges[k].point;
+                double best = 1e9;
+                size_t bi = 0;
+                for (size_t j = 0; j < truth.outline_px.size(); ++j) {
+                    const double d = cv::norm(truth.outline_px[j] - p);
+                    if (d < best) best = d, bi = j;
+                }
+                const double sgn = cv::norm(p - truth.outline_center_px) > cv::norm(truth.outline_px[bi] - truth.outline_center_px) ? 1 : -1;
+                const cv::Point2d d = p - truth.outline_center_px;
+                int oct = static_cast<int>(std::floor((std::atan2(d.y, d.x) + kPi) / (2 * kPi) * 8)) % 8;
+                if (k < m.inlier.size() && m.inlier[k]) sum[oct] += sgn * best, cnt[oct] += 1;
+            }
+            std::printf("  model %d ok %d rms %.2f inliers %d shift %.2f | mean residual px (count) by octant:", model, m.ok,
+                        m.rms_px, m.inliers, m.edge_model_shift_px);
+            for (int o = 0; o < 8; ++o) std::printf(" %+.2f(%d)", cnt[o] ? sum[o] / cnt[o] : 0.0, static_cast<int>(cnt[o]));
+            std::printf("\n");
+            double top = 0, n_top = 0, bottom = 0, n_bottom = 0;
+            for (int o = 0; o < 8; ++o) (o < 4 ? top : bottom) += sum[o], (o < 4 ? n_top : n_bottom) += cnt[o];
+            ASSERT_GT(n_top, 0);
+            ASSERT_GT(n_bottom, 0);
+            // Tolerances: the measured means, 0.2-0.9 px (no model) and 0.6-1.4 px (model, the
+            // first three frames, the most blurred against the table), with room.
+            if (model == 0) EXPECT_LT((top + bottom) / (n_top + n_bottom), -0.1) << "frame " << f;
+            if (model == 1 && f < 3) EXPECT_GT(top / n_top - bottom / n_bottom, 0.4) << "frame " << f;
+        }
+    }
+}
