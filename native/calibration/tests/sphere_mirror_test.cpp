@@ -230,6 +230,31 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     EXPECT_GE(radius_inside, (7 * seeds + 7) / 8);
 }
 
+namespace {
+
+// The ABI test's studio and orbit (AbiCalibration.SphereFromStudioFramesUpdatesTheRig): the
+// realistic default under the courtyard, 6 frames over 100 deg at 30 fps, each blurred over 5
+// deg of it.
+StudioOptions abi_orbit_studio() {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    so.supersampling = 2;
+    return so;
+}
+
+SequenceOptions abi_blurred_orbit() {
+    SequenceOptions seq;
+    seq.frame_count = 6;
+    seq.orbit_radius_m = 0.4;
+    seq.orbit_height_m = 0.3;
+    seq.orbit_start_deg = -140;
+    seq.orbit_sweep_deg = 100;
+    seq.truth_env_height = 16;
+    return seq;
+}
+
+}  // namespace
+
 // The ABI's motion-blurred JPEG orbit (AbiCalibration.SphereFromStudioFramesUpdatesTheRig: 6
 // frames over 100 deg at 30 fps, so each frame is blurred over 5 deg of the orbit, the ball's
 // image over 3-4 px) with the outer-edge model on. Its first view used to be refused in the
@@ -241,17 +266,9 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
 // determine the centre to 1 mm, whichever rim model; measured 2.7 mm with the model, 0.8 mm
 // without).
 TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
-    StudioOptions so;
-    so.hdri_path = fixtures::hdri("courtyard");
-    so.supersampling = 2;
+    const StudioOptions so = abi_orbit_studio();
     const Studio studio(so, kCamera);
-    SequenceOptions seq;
-    seq.frame_count = 6;
-    seq.orbit_radius_m = 0.4;
-    seq.orbit_height_m = 0.3;
-    seq.orbit_start_deg = -140;
-    seq.orbit_sweep_deg = 100;
-    seq.truth_env_height = 16;
+    const SequenceOptions seq = abi_blurred_orbit();
     const std::string dir = fixtures::scratch("sphere-mirror-blurred-orbit");
     write_sequence(studio, seq, dir, {});
     std::vector<std::string> files;
@@ -279,16 +296,9 @@ TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
 // the rim is inside the outline all round (a radius bias); with it the top half lies outside
 // and the lower half (the table mirrored over the table, the post) inside, so the outline rises.
 TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
-    StudioOptions so;
-    so.hdri_path = fixtures::hdri("courtyard");
-    so.supersampling = 2;
+    const StudioOptions so = abi_orbit_studio();
     const Studio studio(so, kCamera);
-    SequenceOptions seq;
-    seq.frame_count = 6;
-    seq.orbit_radius_m = 0.4;
-    seq.orbit_height_m = 0.3;
-    seq.orbit_start_deg = -140;
-    seq.orbit_sweep_deg = 100;
+    const SequenceOptions seq = abi_blurred_orbit();
     const std::string dir = fixtures::scratch("sphere-mirror-rim-truth");
     const Rig& rig = so.rig;
     for (int f = 0; f < 6; ++f) {
