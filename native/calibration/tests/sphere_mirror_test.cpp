@@ -30,8 +30,9 @@ struct MirrorCase {
 // Seed s: an HDRI, 8 views around the ball at varied heights and distances, and a guess 2 cm
 // off in a random direction with the radius 2 mm too large or too small. The studio's
 // default world (the mirror shows the table, the camera and person are mirrored, the lens
-// vignettes), the ball held by `support`.
-MirrorCase mirror_case(uint64_t seed, Support support, int views = 8) {
+// vignettes), the ball held by `support`, or resting on the table (`on_table`: no support,
+// the centre one radius above the table).
+MirrorCase mirror_case(uint64_t seed, Support support, bool on_table = false, int views = 8) {
     std::mt19937_64 rng(seed);
     std::uniform_real_distribution<double> u(0, 1);
     MirrorCase c;
@@ -40,6 +41,7 @@ MirrorCase mirror_case(uint64_t seed, Support support, int views = 8) {
     c.studio.mirror_reflects_table = true;
     c.studio.support = support;
     c.studio.supersampling = 2;
+    if (on_table) c.studio.support = Support::None, c.studio.rig.sphere_center_m[2] = c.studio.rig.sphere_radius_m;
     const Rig& rig = c.studio.rig;
     const Vec3 target = 0.5 * Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0);
     const double start = -170 + 40 * u(rng);
@@ -123,6 +125,22 @@ TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
     }
 }
 
+TEST(SphereMirror, ABallRestingOnTheTable) {
+    // No support, the ball on the table: its lower rim meets its own contact shadow and the
+    // table it mirrors. An open fault, asserted as it stands so that a fix shows: measured
+    // centre 1.10 mm, radius 1.55 mm off, the radius outside its reported 3 sigma (0.90 mm):
+    // confidently wrong, cause not isolated (the lower rim runs against the dark contact
+    // shadow); with SphereFramesOptions::outer_edge_model 6.4 / 4.6 mm and 4 views refused.
+    // The target is 1 mm / 0.5 mm; tolerances here: 1.5 mm / 2 mm.
+    const MirrorCase c = mirror_case(2, Support::None, true);
+    const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-table"), 2);
+    EXPECT_LT(centre_error_mm(r, c), 1.5);
+    EXPECT_LT(radius_error_mm(r, c), 2.0);
+    EXPECT_EQ(r.views.size(), 8u);
+    for (int k = 0; k < 3; ++k)
+        EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
+}
+
 TEST(SphereMirror, AViewWhoseRimIsHiddenIsRefusedSayingWhy) {
     const MirrorCase c = mirror_case(3, Support::Post);
     const std::string dir = fixtures::scratch("sphere-mirror-hidden");
@@ -166,7 +184,7 @@ double quantile(std::vector<double> v, double q) {
 // reported 1-sigma is honest, i.e. each seed's error is inside 3 sigma (every centre axis,
 // and the radius). The studio's default world, the ball on a post. PROBETOOL_SPHERE_SEEDS sets
 // the count (ctest: 8; the README's figures: 25), PROBETOOL_SPHERE_SUPPORT the support (post,
-// ring or none; the figures for each).
+// ring, none, or table: resting on it; the figures for each).
 TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
     const int seeds = env ? std::max(1, std::atoi(env)) : 8;
@@ -174,13 +192,15 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     Support support = Support::Post;
     for (const Support s : {Support::None, Support::Post, Support::Ring})
         if (support_env && std::string(support_env) == support_name(s)) support = s;
-    std::printf("support: %s\n", support_name(support));
+    const bool on_table = support_env && std::string(support_env) == "table";
+    const std::string holder = on_table ? "table" : support_name(support);
+    std::printf("support: %s\n", holder.c_str());
     std::vector<double> centre, radius;
     int centre_inside = 0, radius_inside = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
-        const MirrorCase c = mirror_case(seed, support);
-        const std::string dir = fixtures::scratch(std::string("sphere-mirror-seed-") + support_name(support));
+        const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
+        const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder);
         const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
         const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
         const double er = (r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
@@ -208,4 +228,126 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     EXPECT_LT(quantile(radius, 0.5), 0.5);
     EXPECT_GE(centre_inside, (7 * seeds + 7) / 8);
     EXPECT_GE(radius_inside, (7 * seeds + 7) / 8);
+}
+
+namespace {
+
+// The ABI test's studio and orbit (AbiCalibration.SphereFromStudioFramesUpdatesTheRig): the
+// realistic default under the courtyard, 6 frames over 100 deg at 30 fps, each blurred over 5
+// deg of it.
+StudioOptions abi_orbit_studio() {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    so.supersampling = 2;
+    return so;
+}
+
+SequenceOptions abi_blurred_orbit() {
+    SequenceOptions seq;
+    seq.frame_count = 6;
+    seq.orbit_radius_m = 0.4;
+    seq.orbit_height_m = 0.3;
+    seq.orbit_start_deg = -140;
+    seq.orbit_sweep_deg = 100;
+    seq.truth_env_height = 16;
+    return seq;
+}
+
+}  // namespace
+
+// The ABI's motion-blurred JPEG orbit (AbiCalibration.SphereFromStudioFramesUpdatesTheRig: 6
+// frames over 100 deg at 30 fps, so each frame is blurred over 5 deg of the orbit, the ball's
+// image over 3-4 px) with the outer-edge model on. Its first view used to be refused in the
+// first search (1.16 px RMS in the wide band of the guess, against 1 px allowed) although
+// around the first guess it fits at 0.27 px: the first search now only seeds the guess
+// (SphereFramesOptions::first_pass_max_rms_px). Every view whose tag is found is kept (5; the
+// last one's tag is hidden by the ball), and the error is inside the reported 3 sigma (on
+// these 5 blurred views the sigma itself is 1.5-1.8 mm per axis: this orbit does not
+// determine the centre to 1 mm, whichever rim model; measured 2.7 mm with the model, 0.8 mm
+// without).
+TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
+    const StudioOptions so = abi_orbit_studio();
+    const Studio studio(so, kCamera);
+    const SequenceOptions seq = abi_blurred_orbit();
+    const std::string dir = fixtures::scratch("sphere-mirror-blurred-orbit");
+    write_sequence(studio, seq, dir, {});
+    std::vector<std::string> files;
+    for (int i = 0; i < seq.frame_count; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".jpg");
+    Rig nominal = so.rig;  // the ABI test's hand guess, 5 mm and 3 mm off
+    nominal.sphere_center_m[0] += 0.005;
+    nominal.sphere_center_m[2] -= 0.003;
+    SphereFramesOptions o;
+    o.outer_edge_model = true;
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, nominal, o);
+    const Vec3 e = (r.sphere.center_m - so.rig.sphere_center_m) * 1e3;
+    std::printf("centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f), %zu views\n", cv::norm(e), e[0],
+                e[1], e[2], r.sphere.center_sigma_mm[0], r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2],
+                (r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3, r.sphere.radius_sigma_mm, r.views.size());
+    for (const std::string& why : r.rejected) std::printf("  rejected %s\n", why.c_str());
+    EXPECT_EQ(r.views.size(), 5u);
+    ASSERT_EQ(r.rejected.size(), 1u);
+    EXPECT_NE(r.rejected[0].find("frame_00005.jpg: tag"), std::string::npos) << r.rejected[0];
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]), 3 * r.sphere.center_sigma_mm[k]) << k;
+    EXPECT_LT(std::abs(r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3, 3 * r.sphere.radius_sigma_mm);
+}
+// Why the outer-edge model is off in the calibration: the rim points of each frame of the ABI's
+// blurred JPEG orbit against the truth outline (the truth pose, the middle of the blur), by
+// octant of the ball (image x right, y down; 0: from -x, turning toward -y). Without the model
+// the rim is inside the outline all round (a radius bias); with it the top half lies outside
+// and the lower half (the table mirrored over the table, the post) inside, so the outline rises.
+TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
+    const StudioOptions so = abi_orbit_studio();
+    const Studio studio(so, kCamera);
+    const SequenceOptions seq = abi_blurred_orbit();
+    const std::string dir = fixtures::scratch("sphere-mirror-rim-truth");
+    const Rig& rig = so.rig;
+    for (int f = 0; f < 6; ++f) {
+        cv::Mat img;
+        FrameSpec fs = sequence_frame(studio, seq, f, f, 1, studio.suggested_exposure());
+        const Pose T = orbit_pose(rig, seq, f);
+        img = studio.render_frame(fs);
+        const std::string jpg = dir + "/rim_frame.jpg";
+        save_image(img, jpg);
+        img = load_image(jpg);
+        const Vec3 Sc = T.to_camera(rig.sphere_center_m);
+        const SphereOutline truth = sphere_outline(kCamera, Sc, rig.sphere_radius_m, 720);
+        const SphereOutline first = sphere_outline(kCamera, fs.poses.front().to_camera(rig.sphere_center_m), rig.sphere_radius_m, 8);
+        const SphereOutline last = sphere_outline(kCamera, fs.poses.back().to_camera(rig.sphere_center_m), rig.sphere_radius_m, 8);
+        std::printf("frame %d radius %.1f px, blur %.2f px (%+.2f %+.2f)\n", f, truth.radius_px,
+                    cv::norm(last.center_px - first.center_px), (last.center_px - first.center_px).x, (last.center_px - first.center_px).y);
+        for (int model = 0; model < 2; ++model) {
+            RimOptions ro;
+            ro.samples = 90;
+            ro.band_px = 4;
+            ro.radius_band_px = 2;
+            if (model) ro.rim_reflectance = rig.reflectance_at(0);
+            const RimMeasurement m = measure_sphere_rim(img, kCamera, T, rig.sphere_center_m, rig.sphere_radius_m, ro);
+            double sum[8] = {0}, cnt[8] = {0};
+            for (size_t k = 0; k < m.edges.size(); ++k) {
+                const cv::Point2d p = m.edges[k].point;
+                double best = 1e9;
+                size_t bi = 0;
+                for (size_t j = 0; j < truth.outline_px.size(); ++j) {
+                    const double d = cv::norm(truth.outline_px[j] - p);
+                    if (d < best) best = d, bi = j;
+                }
+                const double sgn = cv::norm(p - truth.outline_center_px) > cv::norm(truth.outline_px[bi] - truth.outline_center_px) ? 1 : -1;
+                const cv::Point2d d = p - truth.outline_center_px;
+                int oct = static_cast<int>(std::floor((std::atan2(d.y, d.x) + kPi) / (2 * kPi) * 8)) % 8;
+                if (k < m.inlier.size() && m.inlier[k]) sum[oct] += sgn * best, cnt[oct] += 1;
+            }
+            std::printf("  model %d ok %d rms %.2f inliers %d shift %.2f | mean residual px (count) by octant:", model, m.ok,
+                        m.rms_px, m.inliers, m.edge_model_shift_px);
+            for (int o = 0; o < 8; ++o) std::printf(" %+.2f(%d)", cnt[o] ? sum[o] / cnt[o] : 0.0, static_cast<int>(cnt[o]));
+            std::printf("\n");
+            double top = 0, n_top = 0, bottom = 0, n_bottom = 0;
+            for (int o = 0; o < 8; ++o) (o < 4 ? top : bottom) += sum[o], (o < 4 ? n_top : n_bottom) += cnt[o];
+            ASSERT_GT(n_top, 0);
+            ASSERT_GT(n_bottom, 0);
+            // Tolerances: the measured means, 0.2-0.9 px (no model) and 0.6-1.4 px (model, the
+            // first three frames, the most blurred against the table), with room.
+            if (model == 0) EXPECT_LT((top + bottom) / (n_top + n_bottom), -0.1) << "frame " << f;
+            if (model == 1 && f < 3) EXPECT_GT(top / n_top - bottom / n_bottom, 0.4) << "frame " << f;
+        }
+    }
 }
