@@ -2,6 +2,7 @@
 #include "core/error.hpp"
 #include "core/opencv_io.hpp"
 #include "core/json.hpp"
+#include "core/parallel.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
 
@@ -311,7 +312,10 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceSp
 ThreadedSource::ThreadedSource(std::unique_ptr<FrameSource> source)
     : source_(std::move(source)), response_(source_->response()), live_(source_->live()), description_(source_->describe()),
       frame_count_(source_->frame_count()) {
-    thread_ = std::thread([this] { run(); });
+    thread_ = std::thread([this] {
+        name_this_thread("pt source");
+        run();
+    });
 }
 
 ThreadedSource::~ThreadedSource() { stop(); }

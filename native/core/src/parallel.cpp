@@ -1,5 +1,7 @@
 #include "core/parallel.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -40,6 +42,12 @@ void parallel_for(int count, int threads, const std::function<void(int, int)>& b
     worker();
     for (auto& t : pool) t.join();
     if (error) std::rethrow_exception(error);
+}
+
+void name_this_thread(const char* name) {
+    char cut[16] = {};
+    for (int i = 0; i < 15 && name[i]; ++i) cut[i] = name[i];
+    pthread_setname_np(pthread_self(), cut);  // a name is a courtesy: its failure changes nothing
 }
 
 }  // namespace pt

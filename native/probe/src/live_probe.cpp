@@ -2,6 +2,7 @@
 #include "probe/two_camera.hpp"
 #include "core/error.hpp"
 #include "core/atomic_file.hpp"
+#include "core/parallel.hpp"
 
 #include <opencv2/imgproc.hpp>
 #include <chrono>
@@ -232,7 +233,10 @@ void LiveProbe::start(int env_height) {
     }
     for (const std::string& path : {options_.frames_jsonl, options_.scene_jsonl})
         if (!path.empty() && !std::ofstream(path, std::ios::trunc)) fail(Status::IO, path + ": cannot be created");
-    worker_ = std::thread([this] { run(); });
+    worker_ = std::thread([this] {
+        name_this_thread("pt live probe");
+        run();
+    });
 }
 
 LiveProbe::~LiveProbe() { stop(); }

@@ -45,7 +45,7 @@ public partial class SoakTests
                 using var frame = studio.Render(Pose.LookAt(eye, new Vec3(0.06, 0, 0.02), new Vec3(0, 0, 1)), 0.85, (ulong)(1 + i));
                 views.Add(frame.ReadBytes());
             }
-        int fdsBefore = Count("/proc/self/fd"), threadsBefore = Count("/proc/self/task");
+        int fdsBefore = Count("/proc/self/fd");
 
         ProbeSnapshot shortRun = Run(camera, rig, views, Views, null);
         string? csvPrefix = Environment.GetEnvironmentVariable("PROBETOOL_SOAK_CSV");
@@ -55,6 +55,7 @@ public partial class SoakTests
         // Warm-up: the first fifth, at least 100 frames, ending at a sample.
         int warmUp = Math.Max(100, frames / 5 / 50 * 50);
         long rssAfterWarmUp = 0, rssPeak = 0, managedAfterWarmUp = 0, managedPeak = 0;
+        int ourThreadsRunning = 0;
         ProbeSnapshot longRun = Run(camera, rig, views, frames, processed =>
         {
             if (processed % 50 != 0) return;
@@ -62,6 +63,7 @@ public partial class SoakTests
             GC.Collect();
             GC.WaitForPendingFinalizers();
             long rss = RssKib(), managed = GC.GetTotalMemory(true) / 1024;
+            ourThreadsRunning = Math.Max(ourThreadsRunning, OurThreads().Count);
             if (csv is not null)
             {
                 // Only when charting: the suite's run measures exactly what it did before these columns.
@@ -88,7 +90,11 @@ public partial class SoakTests
         // After a full collection the heap holds the latest snapshot and the views, not a growing list of snapshots.
         Assert.That(managedPeak - managedAfterWarmUp, Is.LessThan(8 * 1024), "managed heap KiB growth after warm-up");
         Assert.That(Count("/proc/self/fd"), Is.EqualTo(fdsBefore), "open files after Dispose");
-        Assert.That(Count("/proc/self/task"), Is.LessThanOrEqualTo(threadsBefore), "threads after Dispose (the pump and the native worker joined)");
+        // While running, the native worker and the pump are there under their names: the check after Dispose sees them.
+        Assert.That(ourThreadsRunning, Is.GreaterThanOrEqualTo(2), "named threads while running (the worker, the pump)");
+        // Our threads by name (the native worker, the snapshot pump): the runtime's own pool grows and shrinks as it likes
+        // (one more thread-pool worker after a loaded run), so the process's total is no measure of a leak.
+        Assert.That(OurThreads(), Is.Empty, "threads after Dispose (the pump and the native worker joined)");
         AssertSameMap(shortRun, longRun);
     }
 
@@ -130,6 +136,14 @@ public partial class SoakTests
     }
 
     private static int Count(string dir) => Directory.EnumerateFileSystemEntries(dir).Count();
+
+    // The names the library gives its threads: "pt live probe", "pt source" (native) and the pump's
+    // "ProbeTool light probe snapshots", which Linux cuts to 15 characters.
+    private static List<string> OurThreads() =>
+        Directory.EnumerateDirectories("/proc/self/task")
+                 .Select(task => { try { return File.ReadAllText(Path.Combine(task, "comm")).Trim(); } catch (IOException) { return ""; } })
+                 .Where(name => name.StartsWith("pt ") || name.StartsWith("ProbeTool light"))
+                 .ToList();
 
     private static long RssKib()
     {
