@@ -108,6 +108,10 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
     const int H = o.env_height, W = 2 * H;
     cv::Mat sum(H, W, CV_32FC3, cv::Scalar::all(0)), wsum(H, W, CV_32FC3, cv::Scalar::all(0));
     cv::Mat bound(H, W, CV_32FC3, cv::Scalar::all(0)), clipped_seen(H, W, CV_8UC1, cv::Scalar(0));
+    // The same merge channel by channel (a channel is excluded only where it clipped itself): the
+    // fallback for a texel no frame measured unclipped in all channels (a sun clipped in red in
+    // even the shortest frame keeps its green and blue rather than becoming a bound).
+    cv::Mat sum_ch(H, W, CV_32FC3, cv::Scalar::all(0)), wsum_ch(H, W, CV_32FC3, cv::Scalar::all(0));
     DirectionMergeResult r{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0)),
                            cv::Mat(H, W, CV_8UC1, cv::Scalar(0))};
     const MergeOptions& m = o.merge;
@@ -144,6 +148,8 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
             const float* top = brightest.ptr<float>(v);
             cv::Vec3f* s = sum.ptr<cv::Vec3f>(v);
             cv::Vec3f* ws = wsum.ptr<cv::Vec3f>(v);
+            cv::Vec3f* s_ch = sum_ch.ptr<cv::Vec3f>(v);
+            cv::Vec3f* ws_ch = wsum_ch.ptr<cv::Vec3f>(v);
             cv::Vec3f* b = bound.ptr<cv::Vec3f>(v);
             uint8_t* seen = clipped_seen.ptr<uint8_t>(v);
             float* best = r.confidence.ptr<float>(v);
@@ -161,6 +167,11 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
                         seen[x] |= static_cast<uint8_t>(1u << c);
                         b[x][c] = std::max(b[x][c], env[x][c]);  // clipped taps read low: a bound
                     }
+                    const float w_ch = hi[x][c] >= m.high_code ? 0.0f : sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
+                    if (w_ch > 0) {
+                        s_ch[x][c] += conf[x] * w_ch * env[x][c];
+                        ws_ch[x][c] += conf[x] * w_ch;
+                    }
                 }
             }
         }
@@ -171,8 +182,12 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
             const cv::Vec3f& ws = wsum.at<cv::Vec3f>(v, x);
             cv::Vec3f& e = r.env.at<cv::Vec3f>(v, x);
             uint8_t bits = 0;
+            const cv::Vec3f& s_ch = sum_ch.at<cv::Vec3f>(v, x);
+            const cv::Vec3f& ws_ch = wsum_ch.at<cv::Vec3f>(v, x);
             for (int c = 0; c < 3; ++c) {
                 if (ws[c] > 0) e[c] = s[c] / ws[c];
+                else if (ws_ch[c] > 0)  // measured only where another channel clipped: never below the bound
+                    e[c] = std::max(s_ch[c] / ws_ch[c], bound.at<cv::Vec3f>(v, x)[c]);
                 else if (clipped_seen.at<uint8_t>(v, x) & (1u << c)) {
                     e[c] = bound.at<cv::Vec3f>(v, x)[c];
                     bits |= static_cast<uint8_t>(1u << c);

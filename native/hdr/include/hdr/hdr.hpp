@@ -53,9 +53,13 @@ inline float sample_weight(int code_min, int code_max, int low, int high, int di
 // `brightest_seen` (the largest clip_evidence of the texel in any frame) at or above
 // this frame's `full_scale_radiance` says its pixels there were above full scale, and JPEG's
 // ringing pulled them below `high` (measured: a clipped sun read 249, 219, 183 at q85).
+// The evidence counts only where this frame reads bright itself (>= kRingingFloor): ringing pulls
+// a clipped area down by tens of codes, not to mid-grey, and a hand-held bracket's shake (a
+// shorter frame's bright tap beside, not on, this texel) must not turn good samples into bounds.
+constexpr int kRingingFloor = 128;
 inline bool clipped_sample(const cv::Vec3b& code_max, int high, float brightest_seen, double full_scale_radiance) {
-    return std::max({code_max[0], code_max[1], code_max[2]}) >= high ||
-           (full_scale_radiance > 0 && brightest_seen >= full_scale_radiance);
+    const int top = std::max({code_max[0], code_max[1], code_max[2]});
+    return top >= high || (full_scale_radiance > 0 && brightest_seen >= full_scale_radiance && top >= kRingingFloor);
 }
 constexpr int kDimCode = 64;  // a bright tap: well above the noise (reads up to ~24) and its steps (< 2 % of the value)
 // A frame's brightest tap as evidence for clipped_sample's brightest_seen: only a bright one
