@@ -46,16 +46,12 @@ WorldAccumulator::WorldAccumulator(int env_height, const AccumulatorOptions& opt
     valid_ = sum_.clone();
     clipw_ = sum_.clone();
     weight_ = cv::Mat(env_height, 2 * env_height, CV_32F, cv::Scalar(0));
-    brightest_ = weight_.clone();
-    valid_full_scale_ = weight_.clone();
     for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, 2 * env_height, env_height));
 }
 
 void WorldAccumulator::reset() {
     for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_}) m->setTo(cv::Scalar::all(0));
     weight_.setTo(cv::Scalar(0));
-    brightest_.setTo(cv::Scalar(0));
-    valid_full_scale_.setTo(cv::Scalar(0));
     held_.clear();
     frames_ = 0;
 }
@@ -73,8 +69,6 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
     const float peak = hat_weight((lo_code + hi_code) / 2, lo_code, hi_code);
     const float fallback = static_cast<float>(options_.hdr_fallback_weight);
     const int dim_code = kDimCode;
-    const bool tops = codes && f.tap_max.size() == sum_.size() && f.tap_max.type() == CV_32F && f.full_scale_radiance > 0;
-    const float full_scale = static_cast<float>(f.full_scale_radiance);
     for (int v = 0; v < sum_.rows; ++v) {
         cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
         cv::Vec3f* rw = rweight_.ptr<cv::Vec3f>(v);
@@ -85,45 +79,21 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
         const float* c = f.confidence.ptr<float>(v);
         const cv::Vec3b* lo = codes ? f.code_min.ptr<cv::Vec3b>(v) : nullptr;
         const cv::Vec3b* hi = codes ? f.code_max.ptr<cv::Vec3b>(v) : nullptr;
-        const float* top = tops ? f.tap_max.ptr<float>(v) : nullptr;
-        float* seen = brightest_.ptr<float>(v);
-        float* vfs = valid_full_scale_.ptr<float>(v);
         for (int u = 0; u < sum_.cols; ++u) {
-            bool clipped = false;
-            if (codes && c[u] > 0) {
-                if (tops) {
-                    // This frame's brightest tap says an earlier in-range sample of a longer
-                    // exposure (full scale vfs) was above full scale there: that history is
-                    // wrong (clipped_sample), the texel starts again from this frame.
-                    const float evidence = clip_evidence(hi[u], top[u]);
-                    if (vfs[u] > 0 && evidence > vfs[u]) {
-                        s[u] = rw[u] = vw[u] = cw[u] = cv::Vec3f(0, 0, 0);
-                        vfs[u] = 0;
-                    }
-                    seen[u] = std::max(seen[u], evidence);
-                }
-                clipped = clipped_sample(hi[u], hi_code, seen[u], tops ? f.full_scale_radiance : 0.0);
-            }
             w[u] = w[u] * a + c[u];
-            bool measured = false;
             for (int k = 0; k < 3; ++k) {
                 float wk = c[u], valid = c[u], clip = 0;
                 if (codes) {
-                    // hdr's sample weight: a clipped sample leaves a bound, a black tap beside a bright one counts.
-                    const float h = clipped ? 0.0f : sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
+                    // hdr's sample weight: a clipped tap leaves a bound, a black one beside a bright one counts.
+                    const float h = sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
                     valid = c[u] * h;
                     wk = h > 0 ? valid : c[u] * fallback;
-                    clip = clipped ? c[u] * fallback : 0.0f;
-                    measured = measured || h > 0;
+                    clip = h > 0 || hi[u][k] < hi_code ? 0.0f : c[u] * fallback;
                 }
                 s[u][k] = s[u][k] * a + e[u][k] * wk;
                 rw[u][k] = rw[u][k] * a + wk;
                 vw[u][k] = vw[u][k] * a + valid;
                 cw[u][k] = cw[u][k] * a + clip;
-            }
-            if (tops) {
-                seen[u] *= a;  // forgotten as the samples are (a scene that changes)
-                if (measured && c[u] > 0) vfs[u] = vfs[u] > 0 ? std::min(vfs[u], full_scale) : full_scale;
             }
         }
     }

@@ -239,6 +239,7 @@ TEST(ProbeHdr, MovingCameraBracketKeepsTheSun) {
         EXPECT_EQ(r.state, ProbeState::Tracking) << "frame " << i;
         EXPECT_EQ(r.pose_held, i % 3 != 0) << "frame " << i;
         const double err = rad2deg(angle_between(find_dominant_light(probe.environment()).direction, sun));
+        std::printf("frame %zu (%.5f s): sun %.2f deg off\n", i, e, err);
         EXPECT_LT(err, 2.5) << "frame " << i;
         if (i >= 6) {
             ASSERT_FALSE(probe.lighting().lights.empty()) << "frame " << i;

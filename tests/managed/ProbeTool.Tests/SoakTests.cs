@@ -45,7 +45,7 @@ public partial class SoakTests
                 using var frame = studio.Render(Pose.LookAt(eye, new Vec3(0.06, 0, 0.02), new Vec3(0, 0, 1)), 0.85, (ulong)(1 + i));
                 views.Add(frame.ReadBytes());
             }
-        int fdsBefore = Count("/proc/self/fd");
+        List<string> filesBefore = OpenFiles();
 
         ProbeSnapshot shortRun = Run(camera, rig, views, Views, null);
         string? csvPrefix = Environment.GetEnvironmentVariable("PROBETOOL_SOAK_CSV");
@@ -76,7 +76,7 @@ public partial class SoakTests
             if (processed <= warmUp) (rssAfterWarmUp, managedAfterWarmUp) = (rss, managed);
             else (rssPeak, managedPeak) = (Math.Max(rssPeak, rss), Math.Max(managedPeak, managed));
         });
-        csv?.Dispose();  // opened after fdsBefore was counted
+        csv?.Dispose();  // opened after filesBefore was listed
 
         long rssGrowth = Math.Max(0, rssPeak - rssAfterWarmUp);
         double growth = 1000.0 * rssGrowth / (frames - warmUp);
@@ -89,7 +89,8 @@ public partial class SoakTests
         Assert.That(rssGrowth, Is.LessThan(4096 + 1024.0 * (frames - warmUp) / 1000), "resident KiB growth after warm-up");
         // After a full collection the heap holds the latest snapshot and the views, not a growing list of snapshots.
         Assert.That(managedPeak - managedAfterWarmUp, Is.LessThan(8 * 1024), "managed heap KiB growth after warm-up");
-        Assert.That(Count("/proc/self/fd"), Is.EqualTo(fdsBefore), "open files after Dispose");
+        // Files, not the runtime's own descriptors (two assemblies more, loaded on first use, in a run alone).
+        Assert.That(OpenFiles(), Is.EqualTo(filesBefore), "open files after Dispose");
         // While running, the native worker and the pump are there under their names: the check after Dispose sees them.
         Assert.That(ourThreadsRunning, Is.GreaterThanOrEqualTo(2), "named threads while running (the worker, the pump)");
         // Our threads by name (the native worker, the snapshot pump): the runtime's own pool grows and shrinks as it likes
@@ -136,6 +137,15 @@ public partial class SoakTests
     }
 
     private static int Count(string dir) => Directory.EnumerateFileSystemEntries(dir).Count();
+
+    // What the process's descriptors point at, files only (sorted): the runtime's anon_inode, pipe and socket
+    // descriptors come and go with its own machinery, and it keeps each managed assembly it loads on first use open.
+    private static List<string> OpenFiles() =>
+        Directory.EnumerateFileSystemEntries("/proc/self/fd")
+                 .Select(fd => { try { return new FileInfo(fd).LinkTarget ?? ""; } catch (IOException) { return ""; } })
+                 .Where(target => target.StartsWith('/') && !target.StartsWith("/proc/") && !target.EndsWith(".dll"))
+                 .Order()
+                 .ToList();
 
     // The names the library gives its threads: "pt live probe", "pt source" (native) and the pump's
     // "ProbeTool light probe snapshots", which Linux cuts to 15 characters.

@@ -20,11 +20,7 @@
 // Both figures are tested against the studio (accumulator_test.cpp).
 //
 // HDR (frames of different exposures, e.g. a cycled bracket): when the frame carries its
-// codes (UnwrapResult::code_min/max), a sample clipped in any channel, or where a shorter
-// exposure's brightest tap (tap_max) reaches this frame's full scale, is a bound in every channel
-// (hdr's clipped_sample: JPEG's chroma and ringing pull a clipped sun's codes into range); a
-// shorter frame that shows an earlier longer one's in-range sample so drops that texel's
-// history. Otherwise each channel is weighted additionally by hdr's
+// codes (UnwrapResult::code_min/max), each channel is weighted additionally by hdr's
 // sample_weight of its four taps (the hat of the worst, or of the brightest where a near-black
 // tap sits beside a bright in-range one: the edge of a sun), normalised to 1 at mid-scale, so
 // the exposure that sees a texel in range dominates it. A tap at or above hdr_high_code (clipped) or at or below
@@ -155,10 +151,6 @@ private:
     cv::Mat valid_;   // CV_32FC3, the part of rweight_ from in-range samples
     cv::Mat clipw_;   // CV_32FC3, the part from clipped samples
     cv::Mat weight_;  // CV_32F, sum of c (coverage)
-    // CV_32F per texel: the brightest tap seen (UnwrapResult::tap_max, decayed with the
-    // samples), and the smallest full-scale radiance among the in-range samples kept (0: none).
-    // A sample is clipped where the brightest seen reaches its full scale (hdr's clipped_sample).
-    cv::Mat brightest_, valid_full_scale_;
     std::vector<double> row_omega_;
     std::vector<UnwrapResult> held_;
     int64_t frames_ = 0;
