@@ -158,8 +158,10 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
                 best[x] = std::max(best[x], conf[x]);
                 const bool clipped = clipped_sample(hi[x], m.high_code, top[x], f.full_scale_radiance);
                 for (int c = 0; c < 3; ++c) {
-                    // A clipped sample leaves a bound; a black tap excludes it too, unless beside a bright tap (sample_weight).
-                    const float w = clipped ? 0.0f : sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
+                    // The channel's own weight (0 where it clipped itself; a black tap excludes it too, unless beside
+                    // a bright tap: sample_weight); a clipped sample leaves a bound in every channel.
+                    const float w_ch = sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
+                    const float w = clipped ? 0.0f : w_ch;
                     if (w > 0) {
                         s[x][c] += conf[x] * w * env[x][c];
                         ws[x][c] += conf[x] * w;
@@ -167,7 +169,6 @@ DirectionMergeResult merge_directions(const std::vector<Exposure>& bracket, cons
                         seen[x] |= static_cast<uint8_t>(1u << c);
                         b[x][c] = std::max(b[x][c], env[x][c]);  // clipped taps read low: a bound
                     }
-                    const float w_ch = hi[x][c] >= m.high_code ? 0.0f : sample_weight(lo[x][c], hi[x][c], m.low_code, m.high_code, kDimCode) * tw;
                     if (w_ch > 0) {
                         s_ch[x][c] += conf[x] * w_ch * env[x][c];
                         ws_ch[x][c] += conf[x] * w_ch;
