@@ -184,7 +184,9 @@ UnwrapResult sample_sphere(const cv::Mat& linear, cv::Point origin, const cv::Ma
     // and the bilinear sample): none within 1.5 px of the silhouette, full from 2.5 px in.
     const double apparent_radius = std::asin(r / dist);
 
-    UnwrapResult res{cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0)), cv::Mat(H, W, CV_32F, cv::Scalar(0)), {}, {}};
+    UnwrapResult res;
+    res.env = cv::Mat(H, W, CV_32FC3, cv::Scalar::all(0));
+    res.confidence = cv::Mat(H, W, CV_32F, cv::Scalar(0));
     if (codes) {
         res.code_min = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
         res.code_max = cv::Mat(H, W, CV_8UC3, cv::Scalar::all(0));
