@@ -45,13 +45,20 @@ WorldAccumulator::WorldAccumulator(int env_height, const AccumulatorOptions& opt
     rweight_ = sum_.clone();
     valid_ = sum_.clone();
     clipw_ = sum_.clone();
+    valid_sum_ = sum_.clone();
+    clip_sum_ = sum_.clone();
     weight_ = cv::Mat(env_height, 2 * env_height, CV_32F, cv::Scalar(0));
+    brightest_ = weight_.clone();
+    suspect_sum_ = sum_.clone();
+    suspect_weight_ = sum_.clone();
+    valid_full_scale_ = weight_.clone();
     for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, 2 * env_height, env_height));
 }
 
 void WorldAccumulator::reset() {
-    for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_}) m->setTo(cv::Scalar::all(0));
-    weight_.setTo(cv::Scalar(0));
+    for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &weight_, &brightest_, &valid_full_scale_,
+                         &suspect_sum_, &suspect_weight_})
+        m->setTo(cv::Scalar::all(0));
     held_.clear();
     frames_ = 0;
 }
@@ -69,6 +76,8 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
     const float peak = hat_weight((lo_code + hi_code) / 2, lo_code, hi_code);
     const float fallback = static_cast<float>(options_.hdr_fallback_weight);
     const int dim_code = kDimCode;
+    const bool tops = codes && f.tap_max.size() == sum_.size() && f.tap_max.type() == CV_32F && f.full_scale_radiance > 0;
+    const float full_scale = static_cast<float>(f.full_scale_radiance);
     for (int v = 0; v < sum_.rows; ++v) {
         cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
         cv::Vec3f* rw = rweight_.ptr<cv::Vec3f>(v);
@@ -79,21 +88,73 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
         const float* c = f.confidence.ptr<float>(v);
         const cv::Vec3b* lo = codes ? f.code_min.ptr<cv::Vec3b>(v) : nullptr;
         const cv::Vec3b* hi = codes ? f.code_max.ptr<cv::Vec3b>(v) : nullptr;
+        const float* top = tops ? f.tap_max.ptr<float>(v) : nullptr;
+        cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
+        float* seen = brightest_.ptr<float>(v);
+        float* vfs = valid_full_scale_.ptr<float>(v);
+        cv::Vec3f* ss = suspect_sum_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* sw = suspect_weight_.ptr<cv::Vec3f>(v);
         for (int u = 0; u < sum_.cols; ++u) {
+            bool clipped = false;
+            if (codes && c[u] > 0) {
+                if (tops) {
+                    // This frame's brightest tap says the suspect samples (an earlier longer
+                    // exposure's, full scale vfs, read bright) were above full scale there
+                    // (clipped_sample): they leave the texel; its other samples stay (a shorter
+                    // member's measurement of the sun it already holds).
+                    const float evidence = clip_evidence(hi[u], top[u]);
+                    if (vfs[u] > 0 && evidence >= vfs[u]) {
+                        for (int k = 0; k < 3; ++k) {
+                            s[u][k] = std::max(0.0f, s[u][k] - ss[u][k]);
+                            vs[u][k] = std::max(0.0f, vs[u][k] - ss[u][k]);
+                            rw[u][k] = std::max(0.0f, rw[u][k] - sw[u][k]);
+                            vw[u][k] = std::max(0.0f, vw[u][k] - sw[u][k]);
+                        }
+                        ss[u] = sw[u] = cv::Vec3f(0, 0, 0);
+                        vfs[u] = 0;
+                    }
+                    seen[u] = std::max(seen[u], evidence);
+                }
+                clipped = clipped_sample(hi[u], hi_code, seen[u], tops ? f.full_scale_radiance : 0.0);
+            }
             w[u] = w[u] * a + c[u];
+            bool measured = false;
+            cv::Vec3f sample_valid(0, 0, 0);
             for (int k = 0; k < 3; ++k) {
                 float wk = c[u], valid = c[u], clip = 0;
                 if (codes) {
-                    // hdr's sample weight: a clipped tap leaves a bound, a black one beside a bright one counts.
-                    const float h = sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
+                    // hdr's sample weight: a clipped sample leaves a bound, a black tap beside a bright one counts.
+                    const float h = clipped ? 0.0f : sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
                     valid = c[u] * h;
                     wk = h > 0 ? valid : c[u] * fallback;
-                    clip = h > 0 || hi[u][k] < hi_code ? 0.0f : c[u] * fallback;
+                    clip = clipped ? c[u] * fallback : 0.0f;
+                    measured = measured || h > 0;
                 }
                 s[u][k] = s[u][k] * a + e[u][k] * wk;
                 rw[u][k] = rw[u][k] * a + wk;
                 vw[u][k] = vw[u][k] * a + valid;
                 cw[u][k] = cw[u][k] * a + clip;
+                vs[u][k] = vs[u][k] * a + e[u][k] * valid;
+                cs[u][k] = cs[u][k] * a + e[u][k] * clip;
+                ss[u][k] *= a, sw[u][k] *= a;
+                sample_valid[k] = codes ? valid : 0.0f;
+            }
+            if (tops) {
+                seen[u] *= a;  // forgotten as the samples are (a scene that changes)
+                // Only a sample that read bright can be a clip JPEG's ringing hid (clipped_sample's
+                // kRingingFloor): a dim one is a measurement, whatever a shorter frame shows beside it
+                // (a moving camera's carried pose puts the short frame's sun a texel or two off).
+                const bool bright = std::max({hi[u][0], hi[u][1], hi[u][2]}) >= kRingingFloor;
+                // The suspects are the bright samples of the shortest full scale (the longest
+                // exposure) so far: a shorter member's evidence can call them clipped. A shorter
+                // one's own bright sample stays a measurement (a moving camera's middle member must
+                // not take the shortest one's sun out of the map).
+                if (measured && bright && (vfs[u] <= 0 || full_scale <= vfs[u])) {
+                    if (full_scale < vfs[u] || vfs[u] <= 0) ss[u] = sw[u] = cv::Vec3f(0, 0, 0), vfs[u] = full_scale;
+                    ss[u] += e[u].mul(sample_valid);
+                    sw[u] += sample_valid;
+                }
             }
         }
     }
@@ -259,7 +320,7 @@ void WorldAccumulator::forget(const cv::Mat& changed) {
             if (!c[u] || w[u] <= cap) continue;
             const float f = cap / w[u];
             w[u] *= f;
-            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_}) m->at<cv::Vec3f>(v, u) *= f;
+            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &suspect_sum_, &suspect_weight_}) m->at<cv::Vec3f>(v, u) *= f;
         }
     }
 }
@@ -290,6 +351,8 @@ AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* cha
     held.confidence = f.confidence.clone();
     held.code_min = f.code_min.clone();
     held.code_max = f.code_max.clone();
+    held.tap_max = f.tap_max.clone();  // clipped_sample's evidence, when the refresh blends it
+    held.full_scale_radiance = f.full_scale_radiance;
     held_.push_back(std::move(held));
     if (static_cast<int>(held_.size()) < options_.refresh_frames) return AccumulateOutcome::Held;
     std::vector<UnwrapResult> frames = std::move(held_);
@@ -318,10 +381,16 @@ cv::Mat WorldAccumulator::clipped() const {
     for (int v = 0; v < sum_.rows; ++v) {
         const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
         uint8_t* o = out.ptr<uint8_t>(v);
         for (int u = 0; u < sum_.cols; ++u)
-            for (int k = 0; k < 3; ++k)
-                if (cw[u][k] > 0 && vw[u][k] < cw[u][k]) o[u] |= static_cast<uint8_t>(1u << k);
+            for (int k = 0; k < 3; ++k) {
+                if (!(cw[u][k] > 0)) continue;
+                // Measured at or above the bound (means compared: bound / measured, cross-multiplied): no clip.
+                const bool measured = vw[u][k] > 0 && cs[u][k] * vw[u][k] <= vs[u][k] * cw[u][k];
+                if (!measured) o[u] |= static_cast<uint8_t>(1u << k);
+            }
     }
     return out;
 }

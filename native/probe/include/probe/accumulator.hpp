@@ -20,7 +20,11 @@
 // Both figures are tested against the studio (accumulator_test.cpp).
 //
 // HDR (frames of different exposures, e.g. a cycled bracket): when the frame carries its
-// codes (UnwrapResult::code_min/max), each channel is weighted additionally by hdr's
+// codes (UnwrapResult::code_min/max), a sample clipped in any channel, or where a shorter
+// exposure's brightest tap (tap_max) reaches this frame's full scale, is a bound in every channel
+// (hdr's clipped_sample, the rule merge_directions applies: JPEG's chroma and ringing pull a
+// clipped sun's codes into range); a shorter frame that shows an earlier longer one's bright
+// in-range sample so takes that sample out of the texel. Otherwise each channel is weighted additionally by hdr's
 // sample_weight of its four taps (the hat of the worst, or of the brightest where a near-black
 // tap sits beside a bright in-range one: the edge of a sun), normalised to 1 at mid-scale, so
 // the exposure that sees a texel in range dominates it. A tap at or above hdr_high_code (clipped) or at or below
@@ -123,8 +127,11 @@ public:
 
     cv::Mat environment() const;  // CV_32FC3, 0 where nothing was seen
     cv::Mat confidence() const;   // CV_32F, min(1, W)
-    // CV_8U, bit c set where channel c has only clipped samples left (beyond a negligible
-    // decayed rest): the radiance there is a lower bound.
+    // CV_8U, bit c set where channel c's clipped samples say more than its measured ones: none
+    // measured, or the mean of its bounds above the mean of its measured values (a measurement
+    // at or above its bounds satisfies them, however many frames clipped there: in a bracket
+    // most members are bounds at the sun that the short one measures). The radiance there is a
+    // lower bound.
     cv::Mat clipped() const;
     // CV_8U, 1 where the texel's samples were all dim (their mean HDR weight below that of
     // compare_low_code: a short exposure's shadows): the change test leaves it out.
@@ -151,6 +158,15 @@ private:
     cv::Mat valid_;   // CV_32FC3, the part of rweight_ from in-range samples
     cv::Mat clipw_;   // CV_32FC3, the part from clipped samples
     cv::Mat weight_;  // CV_32F, sum of c (coverage)
+    cv::Mat valid_sum_;  // CV_32FC3, the part of sum_ from in-range samples (their mean: what was measured)
+    cv::Mat clip_sum_;   // CV_32FC3, sum of clip weight x value of the clipped samples (their mean: the bound)
+    // CV_32F per texel: the brightest tap seen (UnwrapResult::tap_max, decayed with the
+    // samples), and the full-scale radiance of the suspect samples (0: none): the in-range ones
+    // that read bright (>= kRingingFloor) at the smallest full scale so far. A sample is clipped
+    // where the brightest seen reaches its full scale (hdr's clipped_sample); the suspects leave
+    // the texel when a later shorter frame's evidence reaches theirs.
+    cv::Mat brightest_, valid_full_scale_;
+    cv::Mat suspect_sum_, suspect_weight_;  // CV_32FC3: the suspects' part of sum_ / valid_sum_ and of rweight_ / valid_
     std::vector<double> row_omega_;
     std::vector<UnwrapResult> held_;
     int64_t frames_ = 0;
