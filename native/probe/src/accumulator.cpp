@@ -51,13 +51,15 @@ WorldAccumulator::WorldAccumulator(int env_height, const AccumulatorOptions& opt
     brightest_ = weight_.clone();
     suspect_sum_ = sum_.clone();
     suspect_weight_ = sum_.clone();
+    channel_sum_ = sum_.clone();
+    channel_weight_ = sum_.clone();
     valid_full_scale_ = weight_.clone();
     for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, 2 * env_height, env_height));
 }
 
 void WorldAccumulator::reset() {
     for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &weight_, &brightest_, &valid_full_scale_,
-                         &suspect_sum_, &suspect_weight_})
+                         &suspect_sum_, &suspect_weight_, &channel_sum_, &channel_weight_})
         m->setTo(cv::Scalar::all(0));
     held_.clear();
     frames_ = 0;
@@ -95,6 +97,8 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
         float* vfs = valid_full_scale_.ptr<float>(v);
         cv::Vec3f* ss = suspect_sum_.ptr<cv::Vec3f>(v);
         cv::Vec3f* sw = suspect_weight_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* chs = channel_sum_.ptr<cv::Vec3f>(v);
+        cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
         for (int u = 0; u < sum_.cols; ++u) {
             bool clipped = false;
             if (codes && c[u] > 0) {
@@ -105,11 +109,15 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
                     // member's measurement of the sun it already holds).
                     const float evidence = clip_evidence(hi[u], top[u]);
                     if (vfs[u] > 0 && evidence >= vfs[u]) {
+                        // A weight left at rounding's level is none (its mean would be noise).
+                        const auto take_out = [](float& sum, float& weight, float suspect_sum, float suspect_weight) {
+                            weight -= suspect_weight, sum -= suspect_sum;
+                            if (weight <= 1e-5f * suspect_weight || sum < 0) weight = sum = 0;
+                        };
                         for (int k = 0; k < 3; ++k) {
-                            s[u][k] = std::max(0.0f, s[u][k] - ss[u][k]);
-                            vs[u][k] = std::max(0.0f, vs[u][k] - ss[u][k]);
-                            rw[u][k] = std::max(0.0f, rw[u][k] - sw[u][k]);
-                            vw[u][k] = std::max(0.0f, vw[u][k] - sw[u][k]);
+                            take_out(s[u][k], rw[u][k], ss[u][k], sw[u][k]);
+                            take_out(vs[u][k], vw[u][k], ss[u][k], sw[u][k]);
+                            take_out(chs[u][k], chw[u][k], ss[u][k], sw[u][k]);
                         }
                         ss[u] = sw[u] = cv::Vec3f(0, 0, 0);
                         vfs[u] = 0;
@@ -122,10 +130,12 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
             bool measured = false;
             cv::Vec3f sample_valid(0, 0, 0);
             for (int k = 0; k < 3; ++k) {
-                float wk = c[u], valid = c[u], clip = 0;
+                float wk = c[u], valid = c[u], clip = 0, own = c[u];
                 if (codes) {
                     // hdr's sample weight: a clipped sample leaves a bound, a black tap beside a bright one counts.
-                    const float h = clipped ? 0.0f : sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
+                    const float h_channel = sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
+                    const float h = clipped ? 0.0f : h_channel;
+                    own = c[u] * h_channel;
                     valid = c[u] * h;
                     wk = h > 0 ? valid : c[u] * fallback;
                     clip = clipped ? c[u] * fallback : 0.0f;
@@ -138,6 +148,8 @@ void WorldAccumulator::blend(const UnwrapResult& f) {
                 vs[u][k] = vs[u][k] * a + e[u][k] * valid;
                 cs[u][k] = cs[u][k] * a + e[u][k] * clip;
                 ss[u][k] *= a, sw[u][k] *= a;
+                chs[u][k] = chs[u][k] * a + e[u][k] * own;
+                chw[u][k] = chw[u][k] * a + own;
                 sample_valid[k] = codes ? valid : 0.0f;
             }
             if (tops) {
@@ -320,7 +332,7 @@ void WorldAccumulator::forget(const cv::Mat& changed) {
             if (!c[u] || w[u] <= cap) continue;
             const float f = cap / w[u];
             w[u] *= f;
-            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &suspect_sum_, &suspect_weight_}) m->at<cv::Vec3f>(v, u) *= f;
+            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &suspect_sum_, &suspect_weight_, &channel_sum_, &channel_weight_}) m->at<cv::Vec3f>(v, u) *= f;
         }
     }
 }
@@ -367,11 +379,21 @@ cv::Mat WorldAccumulator::environment() const {
         const cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* w = rweight_.ptr<cv::Vec3f>(v);
         const float* c = weight_.ptr<float>(v);
+        const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* chs = channel_sum_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
         cv::Vec3f* e = env.ptr<cv::Vec3f>(v);
         for (int u = 0; u < sum_.cols; ++u)
             if (c[u] > 1e-6f)
-                for (int k = 0; k < 3; ++k)
+                for (int k = 0; k < 3; ++k) {
                     if (w[u][k] > 0) e[u][k] = s[u][k] / w[u][k];
+                    // No sample measured the texel in every channel, this channel was in range in some
+                    // (another one clipped there): the channel-wise mean, never below the bound.
+                    if (!(vw[u][k] > 0) && chw[u][k] > 0 && cw[u][k] > 0)
+                        e[u][k] = std::max(chs[u][k] / chw[u][k], cs[u][k] / cw[u][k]);
+                }
     }
     return env;
 }
@@ -383,12 +405,15 @@ cv::Mat WorldAccumulator::clipped() const {
         const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
         uint8_t* o = out.ptr<uint8_t>(v);
         for (int u = 0; u < sum_.cols; ++u)
             for (int k = 0; k < 3; ++k) {
                 if (!(cw[u][k] > 0)) continue;
-                // Measured at or above the bound (means compared: bound / measured, cross-multiplied): no clip.
-                const bool measured = vw[u][k] > 0 && cs[u][k] * vw[u][k] <= vs[u][k] * cw[u][k];
+                // Measured at or above the bound (means compared: bound / measured, cross-multiplied): no
+                // clip; measured only where another channel clipped: the channel-wise value, never
+                // below the bound (environment()), as merge_directions' fallback.
+                const bool measured = vw[u][k] > 0 ? cs[u][k] * vw[u][k] <= vs[u][k] * cw[u][k] : chw[u][k] > 0;
                 if (!measured) o[u] |= static_cast<uint8_t>(1u << k);
             }
     }

@@ -769,36 +769,40 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
     // alone kept 0.55) and its ringing (at q85 the clipped sun read 249, 219, 183, under the clip
     // code 250) put it back in range, too dark, with that frame's larger weight. The frames
     // themselves hold the sun: the x16 member alone at the true pose 0.95 (q95), 0.89 (q85).
-    // Measured (longest first / shortest first): q95 0.919 / 0.870, 0.38 / 0.72 deg; q85 0.842 /
-    // 0.813, 0.49 / 0.62 deg; at the true pose q95 0.944, q85 0.884 (PNG 1.109, q70 0.689). What
-    // q85 misses of issue 11's 15 % is JPEG's: the member that measures the sun keeps 0.89 of it,
-    // and the tracked pose and sphere cost the probe a further ~5 %.
-    // Through the probe the live accumulator does not take that rule yet: its version (a texel's
-    // history dropped when a shorter frame shows it had clipped, the any-channel rule) reached the
-    // figures above but, in integration, flagged the CLI bracket's sun as clipped
-    // (BracketCliTests: the short exposures hold it) and moved the moving-camera bracket's sun
-    // 2.52 deg off (ProbeHdr.MovingCameraBracketKeepsTheSun, < 2.5), so it was left out. Measured
-    // through the probe without it: q95 0.599 / 0.661, q85 0.549 / 0.575, 0.31-0.74 deg.
-    // Asserted: at the true pose (merge_directions, the recorded bracket's merge) within issue
-    // 11's 15 % at q95 and q85; through the probe the sun kept (above 0.5, below 1.15) within 1 deg.
-    for (const int q : {95, 85}) {
+    // The live accumulator takes the same rule (clipped_sample, clip_evidence: one owner, hdr.hpp),
+    // and a later shorter frame takes the suspect samples (the longest exposure's bright in-range
+    // ones) out of the texel. Its first version (the texel's whole history dropped, a texel called
+    // clipped when its clip weight exceeded its valid weight) flagged the CLI bracket's sun as
+    // clipped (BracketCliTests: 4 of 5 members bounds at the sun against the 1 that measures it)
+    // and moved the moving-camera bracket's sun 2.52 deg off (ProbeHdr.MovingCameraBracketKeepsTheSun).
+    // Measured through the probe (longest first / shortest first): q95 0.884 / 0.897, 0.32 / 0.60
+    // deg; q85 0.823 / 0.811, 0.38 / 0.59 deg (without the rule q95 0.599 / 0.661, q85 0.549 /
+    // 0.575); at the true pose q95 0.944, q85 0.884 (PNG 1.109, q70 0.689). What q85 misses of
+    // issue 11's 15 % is JPEG's: the member that measures the sun keeps 0.89 of it alone, and the
+    // tracked pose and sphere cost the probe a few per cent more.
+    // Asserted: q95 within issue 11's 15 % and 1 deg in both orders; q85 within 1 deg, its energy
+    // above 0.75 (0.06 under the measured) and below 1.15, and within 15 % at the true pose; PNG
+    // within 1 deg and below 1.15 (within 15 % at the true pose); q70 below 1.15, its direction printed.
+    for (const int q : {95, 85, 70, 0}) {
         StaticBracket b("jpeg_three_rays", q, 3);
         for (const bool longest_first : {true, false}) {
             const cv::Mat env = b.run(longest_first ? std::vector<int>{0, 1, 2, 3, 4} : std::vector<int>{4, 3, 2, 1, 0}, BracketMode::Auto);
             const double ratio = sun_energy(env, b.truth.direction) / b.truth_energy;
             const double off = rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction));
-            std::printf("JPEG q%d bracket, 3 x 3 rays a pixel, %s first: sun energy / truth %.3f, %.2f deg off\n", q,
+            std::printf("JPEG q%d (0: PNG) bracket, 3 x 3 rays a pixel, %s first: sun energy / truth %.3f, %.2f deg off\n", q,
                         longest_first ? "longest" : "shortest", ratio, off);
-            EXPECT_GT(ratio, 0.5) << "q" << q;
+            if (q == 95) EXPECT_GT(ratio, 0.85) << "q" << q;
+            if (q == 85) EXPECT_GT(ratio, 0.75) << "q" << q;
             EXPECT_LT(ratio, 1.15) << "q" << q;
-            EXPECT_LT(off, 1.0) << "q" << q;
+            if (q != 70) EXPECT_LT(off, 1.0) << "q" << q;
         }
         std::vector<Exposure> bracket;
         std::vector<Pose> poses;
         for (size_t k = 0; k < b.frames.size(); ++k) bracket.push_back({b.frames[k], b.exposures[k], 1}), poses.push_back(b.pose);
         const DirectionMergeResult m = merge_directions(bracket, poses, b.studio.camera(), b.studio.options().rig, b.studio.options().response);
         const double ratio = sun_energy(m.env, b.truth.direction) / b.truth_energy;
-        std::printf("JPEG q%d bracket, 3 x 3 rays a pixel, at the true pose: sun energy / truth %.3f\n", q, ratio);
+        std::printf("JPEG q%d (0: PNG) bracket, 3 x 3 rays a pixel, at the true pose: sun energy / truth %.3f\n", q, ratio);
+        if (q == 70) continue;  // printed: q70's smear is beyond the rule (0.689)
         EXPECT_GT(ratio, 0.85) << "q" << q;
         EXPECT_LT(ratio, 1.15) << "q" << q;
     }

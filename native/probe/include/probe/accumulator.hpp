@@ -130,8 +130,9 @@ public:
     // CV_8U, bit c set where channel c's clipped samples say more than its measured ones: none
     // measured, or the mean of its bounds above the mean of its measured values (a measurement
     // at or above its bounds satisfies them, however many frames clipped there: in a bracket
-    // most members are bounds at the sun that the short one measures). The radiance there is a
-    // lower bound.
+    // most members are bounds at the sun that the short one measures). A channel measured only
+    // where another one clipped takes the channel-wise mean, never below the bound, and is not
+    // clipped (merge_directions' fallback). The radiance there is a lower bound.
     cv::Mat clipped() const;
     // CV_8U, 1 where the texel's samples were all dim (their mean HDR weight below that of
     // compare_low_code: a short exposure's shadows): the change test leaves it out.
@@ -166,7 +167,10 @@ private:
     // where the brightest seen reaches its full scale (hdr's clipped_sample); the suspects leave
     // the texel when a later shorter frame's evidence reaches theirs.
     cv::Mat brightest_, valid_full_scale_;
-    cv::Mat suspect_sum_, suspect_weight_;  // CV_32FC3: the suspects' part of sum_ / valid_sum_ and of rweight_ / valid_
+    cv::Mat suspect_sum_, suspect_weight_;
+    // CV_32FC3: the channel-wise merge (a channel excluded only where it clipped itself), for a
+    // texel no sample measured in every channel (merge_directions' fallback).
+    cv::Mat channel_sum_, channel_weight_;  // CV_32FC3: the suspects' part of sum_ / valid_sum_ and of rweight_ / valid_
     std::vector<double> row_omega_;
     std::vector<UnwrapResult> held_;
     int64_t frames_ = 0;
