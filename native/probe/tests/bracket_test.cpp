@@ -122,11 +122,10 @@ TEST(RecordedBracket, KeepsTheSunInEitherOrder) {
     // shortest and middle first, 1.24 longest first: issue 11's 1 deg missed by that order, whose
     // carried frames take the best-exposed member's sphere, 0.3 px from the shortest tracked
     // member's, which moves a sun of a pixel or two by half a degree). The sun's energy (sun_energy: 3 deg cone minus its ring):
-    // measured 0.63-0.65 of the truth in the three orders, short of issue 11's 15 %: the sun is
-    // a pixel or two on this 56 px ball and JPEG, which quantises in gamma space, smears that
-    // pixel, whose linear energy then drops (convexity; JpegSmearsTheSunsPixel measures it at
-    // the true pose). Asserted: above 0.5 (the bracket keeps the sun: without it, off, 0.34)
-    // and below 1.15.
+    // measured 0.917, 0.942, 0.975 of the truth longest, shortest and middle first (0.63-0.65
+    // before the accumulator took hdr's clipped_sample, which keeps JPEG's clipped-but-in-range
+    // codes of the longer members out of the sun: JpegBracketAtThreeRaysAPixelKeepsTheSun).
+    // Asserted: above 0.5 (the bracket keeps the sun: without it, off, 0.33) and below 1.15.
     StaticBracket b("keeps_the_sun");
     struct Case {
         const char* name;
@@ -196,12 +195,14 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // energy of a one- or two-pixel sun that JPEG smears in gamma space is gone from the linear
     // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
-    // 0.816 (0.25 deg), q85 0.641 (1.24 deg), q70 0.318 (3.25 deg). Asserted: the energy falls
+    // 1.148 (0.67 deg), q85 0.917 (1.30 deg), q70 0.341 (3.03 deg) (0.816, 0.641, 0.318 before
+    // the accumulator took hdr's clipped_sample; one ray a pixel, so the studio hits or misses
+    // the one-pixel sun and these run high). Asserted: the energy falls
     // with the quality (q95 > q85 > q70, each step at least 0.1) and stays within 0.1 of each
     // measured figure from below; the sun's
     // direction within 1.5 deg at q95 and q85 (q70's printed). Re-measured with the area-weighted
     // unwrap: the same figures (the 128-row map is at env_height_for_sphere's size for this
-    // 56 px ball, one ray a texel, as before). PNG, printed only: 0.004, 4.46 deg off; diagnosed
+    // 56 px ball, one ray a texel, as before). PNG, printed only: 1.310, 0.98 deg off (once 0.004, 4.46 deg off); diagnosed
     // in PngBracketKeepsTheSunAtTheTagsSphere: not the unwrap nor the merge but the sphere the
     // short members carry (the middle exposure's refinement, 2.4 px off); at the tag's sphere
     // the PNG bracket keeps it (1.31, 0.97 deg).
@@ -220,8 +221,8 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
         EXPECT_EQ(merged, 5) << "q" << q;
         if (q == 0) continue;
         EXPECT_LT(ratio, previous - 0.1) << "q" << q;
-        // Each quality's floor 0.1 below its measured figure (0.816, 0.641, 0.318).
-        EXPECT_GT(ratio, q == 95 ? 0.716 : q == 85 ? 0.541 : 0.218) << "q" << q;
+        // Each quality's floor 0.1 below its measured figure (1.148, 0.917, 0.341).
+        EXPECT_GT(ratio, q == 95 ? 1.048 : q == 85 ? 0.817 : 0.241) << "q" << q;
         if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
         previous = ratio;
     }
@@ -338,8 +339,8 @@ TEST(ClippedFrame, MostlyClippedBallFillsTheMap) {
     // (median relative difference, measured 2.2 %), clipped texels as lower bounds (at most 10 %
     // above in 95 % of them, measured 0.96: bounds), the map's coverage the same (clipped texels
     // count, as bounds). With the old rule (refuse above 60 % saturated) the map stays empty.
-    // Each frame at its own sphere fit instead: median 16 %, p95 1.46 (printed), all of it the
-    // fit's 0.7 px move on the clipped ball moving the mirrored table's edges.
+    // Each frame at its own sphere fit instead: median 4.2 %, p95 0.97 (printed; the fit on the
+    // clipped ball 0.15 px from the well-exposed one's, moving the mirrored table's edges).
     const OneView view("courtyard");
     const Studio& studio = view.studio;
     const StudioOptions& o = studio.options();
