@@ -10,6 +10,11 @@
 namespace pt {
 namespace {
 
+// A channel is clipped over its measurement when its bound exceeds it beyond the measurement's
+// noise: a bright sample the evidence made a bound (read >= kRingingFloor) measures the texel as
+// well as the short member's few codes do, and JPEG's error on those is tens of per cent.
+constexpr float kBoundOverMeasured = 1.25f;
+
 float luma(const cv::Vec3f& c) { return 0.2126f * c[0] + 0.7152f * c[1] + 0.0722f * c[2]; }
 
 }  // namespace
@@ -382,6 +387,7 @@ cv::Mat WorldAccumulator::environment() const {
         const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
+        const cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* chs = channel_sum_.ptr<cv::Vec3f>(v);
         const cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
         cv::Vec3f* e = env.ptr<cv::Vec3f>(v);
@@ -393,6 +399,10 @@ cv::Mat WorldAccumulator::environment() const {
                     // (another one clipped there): the channel-wise mean, never below the bound.
                     if (!(vw[u][k] > 0) && chw[u][k] > 0 && cw[u][k] > 0)
                         e[u][k] = std::max(chs[u][k] / chw[u][k], cs[u][k] / cw[u][k]);
+                    // Clipped over a measurement (clipped(): a light moved in, brighter than what
+                    // was measured): at least the bound, not the old value its small weight leaves.
+                    else if (vw[u][k] > 0 && cw[u][k] > 0 && cs[u][k] * vw[u][k] > kBoundOverMeasured * vs[u][k] * cw[u][k])
+                        e[u][k] = std::max(e[u][k], cs[u][k] / cw[u][k]);
                 }
     }
     return env;
@@ -413,7 +423,7 @@ cv::Mat WorldAccumulator::clipped() const {
                 // Measured at or above the bound (means compared: bound / measured, cross-multiplied): no
                 // clip; measured only where another channel clipped: the channel-wise value, never
                 // below the bound (environment()), as merge_directions' fallback.
-                const bool measured = vw[u][k] > 0 ? cs[u][k] * vw[u][k] <= vs[u][k] * cw[u][k] : chw[u][k] > 0;
+                const bool measured = vw[u][k] > 0 ? cs[u][k] * vw[u][k] <= kBoundOverMeasured * vs[u][k] * cw[u][k] : chw[u][k] > 0;
                 if (!measured) o[u] |= static_cast<uint8_t>(1u << k);
             }
     }
