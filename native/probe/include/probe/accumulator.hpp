@@ -128,7 +128,7 @@ public:
     cv::Mat environment() const;  // CV_32FC3, 0 where nothing was seen
     cv::Mat confidence() const;   // CV_32F, min(1, W)
     // CV_8U, bit c set where channel c's clipped samples say more than its measured ones: none
-    // measured, or the mean of its bounds above the mean of its measured values (a measurement
+    // measured, or the mean of its bounds 25 % above the mean of its measured values (a measurement
     // at or above its bounds satisfies them, however many frames clipped there: in a bracket
     // most members are bounds at the sun that the short one measures). A channel measured only
     // where another one clipped takes the channel-wise mean, never below the bound, and is not
