@@ -122,7 +122,7 @@ TEST(RecordedBracket, KeepsTheSunInEitherOrder) {
     // shortest and middle first, 1.24 longest first: issue 11's 1 deg missed by that order, whose
     // carried frames take the best-exposed member's sphere, 0.3 px from the shortest tracked
     // member's, which moves a sun of a pixel or two by half a degree). The sun's energy (sun_energy: 3 deg cone minus its ring):
-    // measured 0.917, 0.942, 0.975 of the truth longest, shortest and middle first (0.63-0.65
+    // measured 0.918, 0.942, 0.975 of the truth longest, shortest and middle first (0.63-0.65
     // before the accumulator took hdr's clipped_sample, which keeps JPEG's clipped-but-in-range
     // codes of the longer members out of the sun: JpegBracketAtThreeRaysAPixelKeepsTheSun).
     // Asserted: above 0.5 (the bracket keeps the sun: without it, off, 0.33) and below 1.15.
@@ -195,7 +195,7 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // energy of a one- or two-pixel sun that JPEG smears in gamma space is gone from the linear
     // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
-    // 1.148 (0.67 deg), q85 0.917 (1.30 deg), q70 0.341 (3.03 deg) (0.816, 0.641, 0.318 before
+    // 1.148 (0.67 deg), q85 0.918 (1.30 deg), q70 0.353 (3.00 deg) (0.816, 0.641, 0.318 before
     // the accumulator took hdr's clipped_sample; one ray a pixel, so the studio hits or misses
     // the one-pixel sun and these run high). Asserted: the energy falls
     // with the quality (q95 > q85 > q70, each step at least 0.1) and stays within 0.1 of each
@@ -221,8 +221,8 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
         EXPECT_EQ(merged, 5) << "q" << q;
         if (q == 0) continue;
         EXPECT_LT(ratio, previous - 0.1) << "q" << q;
-        // Each quality's floor 0.1 below its measured figure (1.148, 0.917, 0.341).
-        EXPECT_GT(ratio, q == 95 ? 1.048 : q == 85 ? 0.817 : 0.241) << "q" << q;
+        // Each quality's floor 0.1 below its measured figure (1.148, 0.918, 0.353).
+        EXPECT_GT(ratio, q == 95 ? 1.048 : q == 85 ? 0.818 : 0.253) << "q" << q;
         if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
         previous = ratio;
     }
@@ -776,8 +776,8 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
     // clipped when its clip weight exceeded its valid weight) flagged the CLI bracket's sun as
     // clipped (BracketCliTests: 4 of 5 members bounds at the sun against the 1 that measures it)
     // and moved the moving-camera bracket's sun 2.52 deg off (ProbeHdr.MovingCameraBracketKeepsTheSun).
-    // Measured through the probe (longest first / shortest first): q95 0.884 / 0.897, 0.32 / 0.60
-    // deg; q85 0.823 / 0.811, 0.38 / 0.59 deg (without the rule q95 0.599 / 0.661, q85 0.549 /
+    // Measured through the probe (longest first / shortest first): q95 0.869 / 0.869, 0.34 / 0.72
+    // deg; q85 0.823 / 0.811, 0.38 / 0.59 deg; q70 0.354 / 0.628, 2.38 / 1.25 deg; PNG 1.045 / 1.040, 0.54 / 0.53 deg (without the rule q95 0.599 / 0.661, q85 0.549 /
     // 0.575); at the true pose q95 0.944, q85 0.884 (PNG 1.109, q70 0.689). What q85 misses of
     // issue 11's 15 % is JPEG's: the member that measures the sun keeps 0.89 of it alone, and the
     // tracked pose and sphere cost the probe a few per cent more.
