@@ -4,13 +4,16 @@
 # FUZZ_SECONDS each (default 10: the CI's short run), starting from the seed corpus in
 # native/fuzz/corpus/<target> plus what earlier runs found (build-asan/fuzz/corpus/<target>),
 # and the regression inputs in native/fuzz/regressions/<target> (every crash found, fixed).
-# A crash, a leak, a timeout (> 10 s on one input) or more than 2 GiB for one input fails the
+# A crash, a leak, a timeout (> FUZZ_TIMEOUT s on one input) or more than 2 GiB for one input fails the
 # run; the input is saved under build-asan/fuzz/findings/<target>/.
-# FUZZ_TARGETS="fuzz_png fuzz_exr" runs a subset.
+# FUZZ_TARGETS="fuzz_png fuzz_exr" runs a subset. FUZZ_TIMEOUT (default 10 s) is libFuzzer's
+# per-input limit, which is wall time: a run at nice 19 on a machine loaded beyond its cores
+# raises it so that waiting for CPU is not reported as a slow input (docs/reliability.md).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 ASAN_BUILD=${ASAN_BUILD:-build-asan}
 FUZZ_SECONDS=${FUZZ_SECONDS:-10}
+FUZZ_TIMEOUT=${FUZZ_TIMEOUT:-10}
 bin="$ASAN_BUILD/fuzz"
 [ -d "$bin" ] || { echo "fuzz: $bin is missing: run make check-sanitizers (or scripts/check-sanitizers.sh) first" >&2; exit 1; }
 targets=${FUZZ_TARGETS:-$(cd "$bin" && ls fuzz_* 2>/dev/null)}
@@ -30,7 +33,7 @@ for t in $targets; do
         "$bin/$t" -runs=1 "$regressions"/* > "$findings/regressions.log" 2>&1 || { echo "fuzz: $t: a regression input fails again"; tail -30 "$findings/regressions.log"; status=1; }
     fi
     log="$findings/run.log"
-    TMPDIR=$(mktemp -d) "$bin/$t" -max_total_time="$FUZZ_SECONDS" -timeout=10 -rss_limit_mb=2048 -max_len=65536 \
+    TMPDIR=$(mktemp -d) "$bin/$t" -max_total_time="$FUZZ_SECONDS" -timeout="$FUZZ_TIMEOUT" -rss_limit_mb=2048 -max_len=65536 \
         -artifact_prefix="$findings/" -print_final_stats=1 "${dirs[@]}" > "$log" 2>&1
     rc=$?
     execs=$(grep -oE 'stat::number_of_executed_units: *[0-9]+' "$log" | grep -oE '[0-9]+$')

@@ -111,7 +111,8 @@ TEST(Faults, WrongSizeFrameInTheMiddleOfAFolderKeepsTheLastGoodMapAndSaysWhy) {
 }
 
 // A child process saves a large EXR and a JSON file over and over; the parent kills it at
-// varying moments (SIGTERM, whose default action ends the process mid-call, then SIGKILL).
+// varying moments (SIGTERM and SIGINT, Ctrl+C, whose default actions end the process mid-call,
+// and SIGKILL).
 // After each kill the files load as a whole: the old version or the new one.
 TEST(Faults, KilledWhileWritingLeavesReadableOutputs) {
     const std::string dir = pt::fixtures::scratch("abi-fault-kill");
@@ -136,7 +137,8 @@ TEST(Faults, KilledWhileWritingLeavesReadableOutputs) {
         // Let it write a few times (the first save must have landed), then kill it mid-stream.
         while (!fs::exists(exr) || !fs::exists(json)) usleep(2000);
         usleep(static_cast<useconds_t>(20000 + 37000 * round));
-        kill(child, round % 2 ? SIGKILL : SIGTERM);
+        const int signals[] = {SIGTERM, SIGKILL, SIGINT};
+        kill(child, signals[round % 3]);
         int wstatus = 0;
         ASSERT_EQ(waitpid(child, &wstatus, 0), child);
         ASSERT_TRUE(WIFSIGNALED(wstatus)) << "the writer exited by itself with " << WEXITSTATUS(wstatus);

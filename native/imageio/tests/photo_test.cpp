@@ -453,6 +453,31 @@ TEST(PhotoRefusal, TruncatedDng) {
     }
 }
 
+// fuzz_dng's input from a long run at nice 19 (native/fuzz/regressions/fuzz_dng/): libFuzzer
+// stopped it as a timeout inside LibRaw's OpenMP barrier, but it replays in the CPU time of the
+// seed bayer.dng: the fuzzer was starved of CPU (docs/reliability.md#fuzzing). A 22 x 22
+// uncompressed CFA DNG with odd tags that LibRaw reads; kept so that what it reads stays whole:
+// the image is the size the header says, linear 16-bit RGB; load_image (8-bit frames only) refuses
+// it by name.
+TEST(Photo, FuzzDngInputFromAStarvedRunReadsAtTheSizeItsHeaderSays) {
+    const std::string input = "native/fuzz/regressions/fuzz_dng/openmp-barrier-starved-under-load.dng";
+    const PhotoInfo info = read_photo_info(input);
+    const Photo photo = read_photo(input);
+    EXPECT_EQ(photo.info.format, PhotoFormat::Raw);
+    EXPECT_EQ(info.width, 22);  // ImageWidth and ImageLength
+    EXPECT_EQ(info.height, 22);
+    EXPECT_EQ(photo.image.cols, info.width);
+    EXPECT_EQ(photo.image.rows, info.height);
+    EXPECT_EQ(photo.image.type(), CV_16UC3);
+    EXPECT_TRUE(info.linear);
+    try {
+        load_image(input);
+        ADD_FAILURE() << "load_image read a 16-bit RAW";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find(input + ": only 8-bit images are read here"), std::string::npos) << e.what();
+    }
+}
+
 TEST(PhotoRefusal, ContentThatIsNotWhatTheExtensionSays) {
     const std::string dir = fixtures::scratch("photo-wrong-ext");
     write_raw_bytes(dir + "/notes.jpg", {'h', 'e', 'l', 'l', 'o', ' ', 'w', 'o', 'r', 'l', 'd', '\n'});
