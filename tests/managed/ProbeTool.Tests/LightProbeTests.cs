@@ -197,6 +197,60 @@ public class LightProbeTests
         Assert.That(managedEnd - managedAt200, Is.LessThan(10_000_000), "managed heap growth, bytes");
     }
 
+    [Test]
+    public void PushedFromTwoThreadsWhileThreeThreadsReadEveryReaderSeesWholeSnapshots()
+    {
+        // The header's promise from .NET: pushes from any thread, and snapshots, statistics and state read on others
+        // while the pump replaces the latest snapshot (the native side runs under TSan in Threads.*; the CLR cannot).
+        var frames = Poses().Select(pose => { using var img = _studio.Render(pose, Cycle[0], 1); return img.ReadBytes(); }).ToList();
+        using var probe = LightProbe.ForPushedFrames(_camera, _rig, new LightProbeOptions { Probe = Options with { Response = Response.Srgb } });
+        const int perPusher = 30;
+        var failures = new System.Collections.Concurrent.ConcurrentQueue<string>();
+        using var stop = new CancellationTokenSource();
+        var readers = Enumerable.Range(0, 3).Select(r => new Thread(() =>
+        {
+            long seen = 0;
+            while (!stop.IsCancellationRequested)
+            {
+                var stats = probe.Statistics;
+                if (stats.Processed + stats.Dropped > stats.Received) failures.Enqueue($"reader {r}: counters {stats}");
+                _ = probe.State;
+                var s = r == 0 ? probe.Latest : probe.WaitForNewer(seen, TimeSpan.FromMilliseconds(50));
+                if (s is null) continue;
+                if (s.Sequence < seen) failures.Enqueue($"reader {r}: sequence {s.Sequence} after {seen}");
+                seen = s.Sequence;
+                if (!s.HasMap) continue;
+                var env = s.Environment.Span;
+                if (env.Length != s.EnvWidth * s.EnvHeight * 3) failures.Enqueue($"reader {r}: map of {env.Length} floats");
+                foreach (float v in env)
+                    if (!float.IsFinite(v) || v < 0) { failures.Enqueue($"reader {r}: texel value {v}"); break; }
+            }
+        })).ToList();
+        readers.ForEach(t => t.Start());
+        var pushers = Enumerable.Range(0, 2).Select(p => new Thread(() =>
+        {
+            try
+            {
+                for (int i = 0; i < perPusher; i++)
+                    probe.Push(frames[(i + p) % frames.Count], W, H, 3 * W, PushPixelFormat.Rgb8, Cycle[0], 1, i / 30.0);
+            }
+            catch (Exception e) { failures.Enqueue($"pusher {p}: {e.Message}"); }
+        })).ToList();
+        pushers.ForEach(t => t.Start());
+        pushers.ForEach(t => t.Join());
+        // Drained when every pushed frame was processed or replaced by a newer one (the slot keeps the newest).
+        var deadline = DateTime.UtcNow + TimeSpan.FromMinutes(2);
+        while (probe.Statistics is var st && st.Processed + st.Dropped < st.Received && DateTime.UtcNow < deadline) Thread.Sleep(20);
+        stop.Cancel();
+        readers.ForEach(t => t.Join());
+        var end = probe.Statistics;
+        Assert.That(failures, Is.Empty);
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Running), probe.Error);
+        Assert.That(end.Received, Is.EqualTo(2 * perPusher));
+        Assert.That(end.Processed + end.Dropped, Is.EqualTo(end.Received), "every pushed frame is processed or counted as dropped");
+        Assert.That(end.Processed, Is.GreaterThan(0));
+    }
+
     private List<Pose> Poses()
     {
         var seq = new SequenceOptions { OrbitSweepDeg = 40 };
