@@ -95,7 +95,7 @@ if has tsan; then
         step "TSan: tests"
         if [ "$SANITIZE_SCOPE" != ci ]; then
             "$TSAN_BUILD/native/pt_capture_tests" --gtest_filter='*Thread*' || status=1
-            "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='LiveProbe*:*Push*:*Worker*' || status=1
+            "$TSAN_BUILD/native/pt_probe_tests" --gtest_filter='*LiveProbe*:*Push*:*Worker*' || status=1
         fi
         "$TSAN_BUILD/native/pt_abi_tests" --gtest_filter='*Thread*:*Live*:*Push*:*Concurrent*:*Snapshot*:-Soak.*' || status=1
     fi
