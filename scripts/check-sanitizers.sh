@@ -31,6 +31,12 @@ supp="$PWD/scripts/sanitizers"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$supp/ubsan.supp"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:verify_asan_link_order=0:strict_string_checks=1:detect_stack_use_after_return=1:suppressions=$supp/asan.supp"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
+# OpenCV's gPhoto2 backend, which VideoCapture tries on a file FFmpeg and GStreamer refuse
+# (Capture.SpecErrorsAreClear's junk.mp4), leaks libusb's device list in libgphoto2's USB port
+# module (22,542 B in 5,007 blocks; cv::VideoCapture(97) alone in a 3-line program leaks the
+# same). The module is unloaded before LSan reports, so no suppression can match its frames:
+# the backend is switched off here instead (ProbeTool reads cameras through V4L2 only).
+export OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
 
 configure() {  # build-folder, sanitizer list, extra cmake arguments
