@@ -20,7 +20,7 @@ public sealed record SourceOptions
     public double Fps { get; init; } = D.fps;
     /// <summary>Studio: the camera filming (null: 640x480, 60 deg).</summary>
     public CameraModel? StudioCamera { get; init; }
-    /// <summary>Studio: the rig filmed.</summary>
+    /// <summary>Studio: the rig filmed, with its <see cref="Rig.SecondSphere"/> on its own post when it has one (near-field lamps: the spec's <c>?point-light=X,Y,Z,R,L</c>).</summary>
     public Rig StudioRig { get; init; } = new();
     /// <summary>Studio: frames along the orbit.</summary>
     public int StudioFrameCount { get; init; } = D.studio_frame_count;
@@ -49,6 +49,8 @@ public sealed record SourceOptions
         o.height = Height;
         o.fps = Fps;
         o.studio_rig = StudioRig.ToNative();
+        if (StudioRig.SecondSphere is not null)
+            o.studio_second_sphere = StudioRig.SecondSphere.ToNative();
         o.studio_frame_count = StudioFrameCount;
         o.studio_loop = StudioLoop ? 1 : 0;
         o.studio_ideal = StudioIdeal ? 1 : 0;

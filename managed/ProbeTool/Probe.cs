@@ -113,6 +113,10 @@ public sealed record ProbeResult
     public int BallMedianCode { get; init; }
     /// <summary><see cref="ProbeOptions.AutoExposure"/>: the exposure proposed for the next frame, seconds (0: none).</summary>
     public double NextExposureS { get; init; }
+    /// <summary>Share of the compared map where this frame's unwrap disagrees with it beyond its noise (frames.jsonl <c>map_change</c>; 0: none compared).</summary>
+    public double MapChange { get; init; }
+    /// <summary>The changed part is a change of the scene (a light moved or switched, frames.jsonl <c>map_changing</c>): its texels forgot their history, <see cref="Confidence"/> is scaled by 0.25 for this frame.</summary>
+    public bool MapChanging { get; init; }
 
     internal static unsafe ProbeResult FromNative(in PtProbeResult r) => new()
     {
@@ -146,6 +150,8 @@ public sealed record ProbeResult
         BracketLength = r.bracket_length,
         BallMedianCode = r.ball_median_code,
         NextExposureS = r.next_exposure_s,
+        MapChange = r.map_change,
+        MapChanging = r.map_changing != 0,
     };
 }
 

@@ -13,7 +13,8 @@ internal sealed class ProbeCommand : ICliCommand
 {
     private readonly Option<string> _input = new("--input")
     {
-        Description = "Frames: a folder with frames.json, a video file, camera:N, or studio:HDRI (a Blender studiolight name or an .exr).",
+        Description = "Frames: a folder with frames.json, a video file, camera:N, or studio:HDRI (a Blender studiolight name or an .exr; " +
+                      "studio:HDRI?point-light=X,Y,Z,R,L adds a near-field lamp, repeat with &; the studio films --rig, with its second_sphere).",
         HelpName = "SRC",
         Required = true,
     };

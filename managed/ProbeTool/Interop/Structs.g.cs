@@ -372,6 +372,8 @@ internal unsafe partial struct PtProbeResult
     public int bracket_length;
     public int ball_median_code;
     public double next_exposure_s;
+    public double map_change;
+    public int map_changing;
 }
 
 /// <summary><c>pt_source_options</c> of probetool.h.</summary>
@@ -392,6 +394,7 @@ internal unsafe partial struct PtSourceOptions
     public double* exposure_cycle_s;
     public int exposure_cycle_count;
     public int studio_ideal;
+    public PtSecondSphere studio_second_sphere;
 }
 
 /// <summary><c>pt_frame_info</c> of probetool.h.</summary>

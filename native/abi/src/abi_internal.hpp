@@ -489,6 +489,8 @@ pt_probe_result to_probe_result(const pt::ProbeResult& res) {
     r.bracket_length = res.bracket_length;
     r.ball_median_code = res.ball_median_code;
     r.next_exposure_s = res.next_exposure_s;
+    r.map_change = res.change.changed_fraction;
+    r.map_changing = res.map_changing ? 1 : 0;
     return r;
 }
 
@@ -515,6 +517,11 @@ std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_sou
     if (o.studio_camera) studio.camera = o.studio_camera->model;
     else if (default_camera) studio.camera = default_camera->model;
     studio.rig = to_rig(o.studio_rig);
+    if (o.studio_second_sphere.present) {
+        need_struct(&o.studio_second_sphere, "options.studio_second_sphere");
+        studio.rig.second_sphere = to_second_sphere(&o.studio_second_sphere);
+        studio.rig.validate("options.studio_rig, options.studio_second_sphere");
+    }
     studio.studio.orbit.frame_count = o.studio_frame_count;
     studio.studio.orbit.fps = o.fps;
     studio.studio.loop = o.studio_loop != 0;

@@ -112,6 +112,7 @@ PT_API void pt_source_options_defaults(pt_source_options* o) {
     o->studio_frame_count = pt::SequenceOptions().frame_count;
     o->studio_loop = 0;
     o->threaded = 1;
+    o->studio_second_sphere.struct_size = sizeof o->studio_second_sphere;  // present 0: one ball
 }
 
 PT_API pt_status pt_source_open(const char* spec, const pt_source_options* options, pt_source** out) {

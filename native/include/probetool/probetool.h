@@ -650,6 +650,10 @@ typedef struct pt_probe_result {
     int32_t bracket_length;        /* its distinct exposures; 1 without */
     int32_t ball_median_code;      /* median max-channel code of the sphere's pixels; 0: not located */
     double next_exposure_s;        /* auto_exposure: the exposure proposed for the next frame; 0: none */
+    /* Appended: the map's own change signal (frames.jsonl's map_change, map_changing). */
+    double map_change;             /* share of the compared map where this frame's unwrap disagrees beyond its noise; 0: none compared */
+    int32_t map_changing;          /* the changed part is a change of the scene (>= 0.006 sr): its texels forgot their history,
+                                      the confidence is scaled by 0.25 for this frame */
 } pt_probe_result;
 
 /* `camera` and `rig` are copied; `options` may be NULL (defaults). The tag is tracked with
@@ -672,8 +676,9 @@ PT_API pt_status pt_probe_sphere_map(const pt_probe* probe, int32_t size, pt_ima
 /* Drops the map and the last good state (the tracker keeps running). */
 PT_API pt_status pt_probe_reset(pt_probe* probe);
 
-/* Frame sources: "camera:N" (V4L2), "studio:<HDRI name or .exr path>" (the synthetic studio
- * filmed along an orbit), a folder holding frames.json, or a video file. */
+/* Frame sources: "camera:N" (V4L2), "studio:<HDRI name or .exr path>[?point-light=X,Y,Z,R,L&...]"
+ * (the synthetic studio filmed along an orbit, with near-field lamps), a folder holding
+ * frames.json, or a video file. */
 typedef struct pt_source pt_source;
 
 typedef struct pt_source_options {
@@ -699,6 +704,10 @@ typedef struct pt_source_options {
     /* Appended: studio: film the idealised world (StudioOptions::ideal(): no table in the
      * mirror, no support, no camera body, a perfect lens, no drift, no blur); 0: realistic. */
     int32_t studio_ideal;
+    /* Appended: studio: the rig's second ball, filmed beside studio_rig's on its own post
+     * (present = 0, the default: one ball). Near-field lamps come with the spec:
+     * "studio:<HDRI>?point-light=X,Y,Z,R,L" (docs/formats.md, "The studio source"). */
+    pt_second_sphere studio_second_sphere;
 } pt_source_options;
 
 PT_API void pt_source_options_defaults(pt_source_options* options);
@@ -1396,8 +1405,9 @@ PT_API void pt_snapshot_release(pt_snapshot* snapshot);
 /* ---- two spheres: the live probe (the second ball: pt_second_sphere; the evidence: pt_light_near_field) */
 /* As pt_live_probe_open and pt_live_probe_create, with the rig's second ball (`second` may be
  * NULL or present = 0: one ball). The worker keeps a map of each ball from the same frames and
- * poses, and its snapshots' lights carry their near-field evidence. A studio: source films the
- * one-ball studio_rig; film two balls into a folder (pt_studio_create_two_spheres) instead. */
+ * poses, and its snapshots' lights carry their near-field evidence. A studio: source films
+ * both balls when source_options->studio_second_sphere is present (its lamps: the spec's
+ * point-light options). */
 PT_API pt_status pt_live_probe_open_two_spheres(const char* spec, const pt_source_options* source_options,
                                                 const pt_camera* camera, const pt_rig* rig,
                                                 const pt_second_sphere* second, const pt_probe_options* probe_options,

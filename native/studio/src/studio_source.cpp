@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 
@@ -60,12 +61,30 @@ private:
     int64_t index_ = 0;
 };
 
+// "X,Y,Z,R,L" (a grey lamp) or "X,Y,Z,R,LR,LG,LB": simulate --point-light's numbers.
+PointLight parse_point_light(const std::string& where, const std::string& value) {
+    const std::string form = where + ": \"" + value + "\" is not X,Y,Z,R,L or X,Y,Z,R,LR,LG,LB (metres, linear radiance)";
+    std::vector<double> v;
+    size_t at = 0;
+    while (at <= value.size()) {
+        const size_t comma = std::min(value.find(',', at), value.size());
+        const std::string item = value.substr(at, comma - at);
+        char* end = nullptr;
+        const double x = std::strtod(item.c_str(), &end);
+        require(!item.empty() && end == item.c_str() + item.size() && std::isfinite(x), form + " ('" + item + "' is not a number)");
+        v.push_back(x);
+        at = comma + 1;
+    }
+    require(v.size() == 5 || v.size() == 7, form + " (" + std::to_string(v.size()) + " numbers)");
+    PointLight l;
+    l.position_m = Vec3(v[0], v[1], v[2]);
+    l.radius_m = v[3];
+    l.radiance = v.size() == 5 ? Vec3(v[4], v[4], v[4]) : Vec3(v[4], v[5], v[6]);
+    return l;
+}
+
 std::unique_ptr<FrameSource> open_studio_spec(const std::string& spec, const std::string& argument, const SourceSpecOptions& o) {
-    std::string hdri = argument;
-    if (hdri.empty()) fail(Status::InvalidArgument, "source \"" + spec + "\": studio: needs an HDRI name or an .exr path");
-    if (hdri.find('/') == std::string::npos && hdri.find('.') == std::string::npos)
-        hdri = "/usr/share/blender/datafiles/studiolights/world/" + hdri + ".exr";
-    if (!fs::exists(hdri)) fail(Status::NotFound, "source \"" + spec + "\": " + hdri + ": no such HDRI");
+    const StudioUri uri = parse_studio_uri(spec, argument);
     StudioSourceSpec studio_spec;
     if (const auto it = o.scheme_options.find("studio"); it != o.scheme_options.end()) {
         const auto* given = std::any_cast<StudioSourceSpec>(&it->second);
@@ -74,10 +93,19 @@ std::unique_ptr<FrameSource> open_studio_spec(const std::string& spec, const std
     }
     StudioOptions so;
     if (studio_spec.ideal) so.ideal();
-    so.hdri_path = hdri;
+    so.hdri_path = uri.hdri;
     so.rig = studio_spec.rig;
+    so.point_lights = studio_spec.point_lights;
+    so.point_lights.insert(so.point_lights.end(), uri.point_lights.begin(), uri.point_lights.end());
     const CameraModel camera = studio_spec.camera ? *studio_spec.camera : CameraModel::pinhole_from_fov(640, 480, 60);
-    return open_studio(std::make_shared<Studio>(so, camera), studio_spec.studio);
+    std::shared_ptr<const Studio> studio;
+    try {
+        studio = std::make_shared<Studio>(so, camera);
+    } catch (const Error& e) {
+        // A lamp inside a ball, a second ball in the table: say which source asked for it.
+        fail(e.status(), "source \"" + spec + "\": " + e.what());
+    }
+    return open_studio(std::move(studio), studio_spec.studio);
 }
 
 }  // namespace
@@ -85,6 +113,34 @@ std::unique_ptr<FrameSource> open_studio_spec(const std::string& spec, const std
 std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& o) {
     require(studio != nullptr, "studio source: no studio");
     return std::make_unique<StudioSource>(std::move(studio), o);
+}
+
+StudioUri parse_studio_uri(const std::string& spec, const std::string& argument) {
+    const size_t query = argument.find('?');
+    StudioUri uri;
+    uri.hdri = argument.substr(0, query);
+    if (uri.hdri.empty()) fail(Status::InvalidArgument, "source \"" + spec + "\": studio: needs an HDRI name or an .exr path");
+    if (uri.hdri.find('/') == std::string::npos && uri.hdri.find('.') == std::string::npos)
+        uri.hdri = "/usr/share/blender/datafiles/studiolights/world/" + uri.hdri + ".exr";
+    if (query != std::string::npos) {
+        const std::string options = argument.substr(query + 1);
+        size_t at = 0;
+        while (at <= options.size()) {
+            const size_t amp = std::min(options.find('&', at), options.size());
+            const std::string option = options.substr(at, amp - at);
+            const size_t eq = option.find('=');
+            const std::string key = option.substr(0, eq);
+            const std::string where = "source \"" + spec + "\": " + key;
+            if (key == "point-light" && eq != std::string::npos)
+                uri.point_lights.push_back(parse_point_light(where, option.substr(eq + 1)));
+            else
+                fail(Status::InvalidArgument, "source \"" + spec + "\": option \"" + option +
+                                                  "\" is not point-light=X,Y,Z,R,L (the only option of studio:)");
+            at = amp + 1;
+        }
+    }
+    if (!fs::exists(uri.hdri)) fail(Status::NotFound, "source \"" + spec + "\": " + uri.hdri + ": no such HDRI");
+    return uri;
 }
 
 void register_studio_source() {

@@ -9,6 +9,8 @@
 
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace pt {
 
@@ -19,14 +21,24 @@ struct StudioSourceOptions {
 // The studio filmed along an orbit; each frame carries its true pose.
 std::unique_ptr<FrameSource> open_studio(std::shared_ptr<const Studio> studio, const StudioSourceOptions& options);
 
-// What "studio:<hdri>" films: SourceSpecOptions::scheme_options["studio"] holds one (absent:
-// these defaults). <hdri> is a name in Blender's studiolights or an .exr path.
+// What "studio:<hdri>[?point-light=X,Y,Z,R,L&...]" films: SourceSpecOptions::scheme_options["studio"]
+// holds one (absent: these defaults). <hdri> is a name in Blender's studiolights or an .exr path;
+// each point-light option adds a near-field lamp to the scene (docs/formats.md, "The studio source").
 struct StudioSourceSpec {
     std::optional<CameraModel> camera;  // default: 640x480 pinhole, 60 deg
-    Rig rig;
+    Rig rig;                            // with its second_sphere, if any, filmed on its own post
+    std::vector<PointLight> point_lights;  // beside the URI's point-light options
     StudioSourceOptions studio;
     bool ideal = false;  // film StudioOptions::ideal() instead of the realistic world
 };
+
+// The URI's part after "studio:": the HDRI and the point lights its options add. Throws
+// pt::Error naming `spec` and the option.
+struct StudioUri {
+    std::string hdri;
+    std::vector<PointLight> point_lights;
+};
+StudioUri parse_studio_uri(const std::string& spec, const std::string& argument);
 
 // Registers "studio:" with open_source (capture/capture.hpp); idempotent, thread-safe.
 void register_studio_source();
