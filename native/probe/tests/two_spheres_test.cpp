@@ -4,8 +4,11 @@
 #include "core/envmap.hpp"
 #include "fixtures.hpp"
 #include "lighting/lighting_json.hpp"
+#include "lighting/near_field.hpp"
+#include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
 #include "studio/studio.hpp"
+#include "studio/studio_source.hpp"
 
 #include <gtest/gtest.h>
 #include <algorithm>
@@ -200,4 +203,89 @@ TEST(TwoSpheres, AgainstTheSingleBallOnTheSameFrames) {
         }
     }
     EXPECT_LT(3 * shadow_error[1], shadow_error[0]);
+}
+
+// A two-ball rig live from the studio: the "studio:" source films the rig's second ball and the
+// URI's lamp (samples/two_spheres: two chrome balls 24 cm apart, the sunset as the HDRI has it, a
+// 2.5 cm bulb at (0.24, -0.18, 0.31) m), through the live probe worker as a camera runs. 6 frames
+// 1280x720 on the sample's orbit, an exposure cycle 0.01 / 0.04 s. Against the studio's truth:
+// the lamp positioned within 3 cm (as the folder tests above) and 3.5 of its sigma (norm), its
+// parallax within 3.5 sigma of the parallax its true directions from both centres give (and
+// above the 3 sigma that positions it); the sun seen by both, directional, its parallax within
+// 3.5 sigma of 0.
+TEST(TwoSpheres, LiveStudioSourceTriangulatesTheLampAndKeepsTheSunDirectional) {
+    register_studio_source();
+    Rig rig;
+    rig.sphere_center_m = Vec3(0.12, 0, 0.05);
+    Rig::Sphere second;
+    second.center_m = Vec3(-0.12, 0, 0.05);
+    rig.second_sphere = second;
+    const Vec3 lamp(0.24, -0.18, 0.31);
+    const std::string spec = "studio:" + fixtures::hdri("sunset") + "?point-light=0.24,-0.18,0.31,0.025,23";
+    const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
+    StudioSourceSpec studio;
+    studio.camera = camera;
+    studio.rig = rig;
+    SequenceOptions& orbit = studio.studio.orbit;
+    orbit.frame_count = 6;
+    orbit.orbit_radius_m = 0.6, orbit.orbit_height_m = 0.35, orbit.orbit_start_deg = -100, orbit.orbit_sweep_deg = 10;
+    orbit.exposures_s = {0.01, 0.04};
+    SourceSpecOptions so;
+    so.scheme_options["studio"] = studio;
+    auto source = open_source(spec, so);
+    // The sun of the same world without the lamp (the brightest light there).
+    StudioOptions world;
+    world.hdri_path = fixtures::hdri("sunset");
+    world.rig = rig;
+    const DominantLight sun = Studio(world, CameraModel::pinhole_from_fov(64, 32, 60)).dominant_light();
+
+    ProbeOptions po;
+    po.env_height = 256;
+    po.response = world.response;
+    po.check_exposure = false;  // an exposure cycle
+    po.tracker.appear_frames = 2;
+    LiveProbeOptions lo;
+    lo.ggx_roughness.clear();
+    lo.irradiance_height = 0;
+    LiveProbe live(std::move(source), camera, rig, po, lo, true);
+    int64_t seen = 0;
+    int truths = 0;
+    while (live.state() == LiveState::Running)
+        if (const auto s = live.wait_newer(seen, 5.0)) {
+            if (s->sequence > seen) truths += s->frame_info.truth_T_cm.has_value();
+            seen = s->sequence;
+        }
+    ASSERT_EQ(live.state(), LiveState::Finished) << live.error();
+    EXPECT_GT(truths, 0) << "the studio's frames carry their true pose";
+    const auto last = live.latest();
+    ASSERT_TRUE(last && last->has_lighting);
+
+    const Light* near = nullptr;
+    const Light* far = nullptr;
+    for (const Light& l : last->lighting.lights) {
+        std::printf("live light %d dir (%.3f %.3f %.3f) both %d positioned %d parallax %.2f +- %.2f pos (%.3f %.3f %.3f) +- (%.3f %.3f %.3f)\n",
+                    l.id, l.direction[0], l.direction[1], l.direction[2], l.seen_by_both, l.positioned, l.parallax_deg,
+                    l.parallax_sigma_deg, l.position_m[0], l.position_m[1], l.position_m[2], l.position_sigma_m[0],
+                    l.position_sigma_m[1], l.position_sigma_m[2]);
+        if (l.positioned && (!near || cv::norm(l.position_m - lamp) < cv::norm(near->position_m - lamp))) near = &l;
+        if (!far || angle_between(l.direction, sun.direction) < angle_between(far->direction, sun.direction)) far = &l;
+    }
+    ASSERT_NE(near, nullptr) << "the lamp 40 cm from the balls is positioned";
+    const double error = cv::norm(near->position_m - lamp);
+    const Triangulation truth = triangulate(rig.sphere_center_m, normalized(lamp - rig.sphere_center_m), 0, second.center_m,
+                                            normalized(lamp - second.center_m), 0);
+    std::printf("live lamp: %.1f cm off (sigma %.1f cm), parallax %.2f +- %.2f deg (true %.2f); sun %.2f deg off, parallax %.2f +- %.2f\n",
+                100 * error, 100 * cv::norm(near->position_sigma_m), near->parallax_deg, near->parallax_sigma_deg,
+                rad2deg(truth.parallax_rad), far ? rad2deg(angle_between(far->direction, sun.direction)) : -1.0,
+                far ? far->parallax_deg : 0.0, far ? far->parallax_sigma_deg : 0.0);
+    EXPECT_LT(error, 0.03);
+    EXPECT_LT(error, 3.5 * cv::norm(near->position_sigma_m));
+    EXPECT_GT(near->parallax_deg, 3 * near->parallax_sigma_deg);
+    EXPECT_LT(std::abs(near->parallax_deg - rad2deg(truth.parallax_rad)), 3.5 * near->parallax_sigma_deg);
+    ASSERT_NE(far, nullptr);
+    // The adaptive light's centroid takes in the glow above the sunset's sun (as above: 6 deg).
+    EXPECT_LT(rad2deg(angle_between(far->direction, sun.direction)), 6.0);
+    EXPECT_TRUE(far->seen_by_both);
+    EXPECT_FALSE(far->positioned);
+    EXPECT_LT(std::abs(far->parallax_deg), 3.5 * far->parallax_sigma_deg);
 }
