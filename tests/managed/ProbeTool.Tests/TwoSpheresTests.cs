@@ -105,6 +105,54 @@ public class TwoSpheresTests
         Assert.That(oneBall.Latest!.Lights.All(l => l.Model == LightModel.Unpaired && l.PositionM is null));
     }
 
+    // A two-ball rig live from the studio: LightProbe.Open on "studio:sunset?point-light=..." with the rig's second
+    // ball in SourceOptions.StudioRig, the frames rendered as they are read (the default orbit, 12 frames 960x540,
+    // an exposure cycle 0.01 / 0.04 s). Against the studio's truth: the lamp positioned within 4 cm (as the folder
+    // test above) and 3.5 of its sigma, its parallax within 3.5 sigma of the angle between its true directions from
+    // the two centres (coplanar with the baseline, so all in-plane); the sun directional, its parallax within 3.5
+    // sigma of 0 (the accuracy itself: pt_probe_tests TwoSpheres.LiveStudioSource*).
+    [Test]
+    public void TheLightProbeOnTheStudiosLiveSourceFilmsBothBallsAndPositionsTheLamp()
+    {
+        string hdri = TestSupport.RequireHdri("sunset.exr");
+        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
+        using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
+        var p = Lamp.PositionM;
+        string spec = FormattableString.Invariant($"studio:{hdri}?point-light={p.X},{p.Y},{p.Z},{Lamp.RadiusM},{Lamp.Radiance.R}");
+        var options = new LightProbeOptions
+        {
+            Probe = new ProbeOptions { EnvHeight = 128, CheckExposure = false },
+            Source = new SourceOptions { StudioRig = rig, StudioFrameCount = 12, ExposureCycleS = [0.01, 0.04], Threaded = false },
+            GgxRoughness = [],
+            IrradianceHeight = 0,
+        };
+        using var probe = LightProbe.Open(spec, camera, rig, options);
+        Assert.That(probe.WaitUntilDone(TimeSpan.FromMinutes(5)), Is.True);
+        Assert.That(probe.State, Is.EqualTo(LightProbeState.Finished), probe.Error);
+        var lights = probe.Latest!.Lights;
+        foreach (var l in lights)
+            TestContext.Out.WriteLine($"live light {l.Id}: {l.Model} parallax {l.ParallaxDeg:F2} +- {l.ParallaxSigmaDeg:F2} deg at {l.PositionM} +- {l.PositionSigmaM}");
+        var point = lights.Where(l => l.Model == LightModel.Point).OrderBy(l => (l.PositionM!.Value - p).Length).ToList();
+        Assert.That(point, Is.Not.Empty, "the lamp 40 cm from the balls is positioned");
+        var lamp = point[0];
+        double error = (lamp.PositionM!.Value - p).Length, sigma = lamp.PositionSigmaM!.Value.Length;
+        double trueParallax = Math.Acos(Math.Clamp((p - rig.SphereCenterM).Normalized().Dot((p - rig.SecondSphere!.CenterM).Normalized()), -1, 1)) * 180 / Math.PI;
+        TestContext.Out.WriteLine($"lamp {error * 100:F1} cm off (sigma {sigma * 100:F1} cm), parallax {lamp.ParallaxDeg:F2} +- {lamp.ParallaxSigmaDeg:F2} deg (true {trueParallax:F2})");
+        Assert.That(error, Is.LessThan(0.04));
+        Assert.That(error, Is.LessThan(3.5 * sigma));
+        Assert.That(Math.Abs(lamp.ParallaxDeg - trueParallax), Is.LessThan(3.5 * lamp.ParallaxSigmaDeg));
+
+        using var world = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig }, camera);
+        var sunDirection = world.DominantLight().Direction;
+        var sun = lights.MaxBy(l => l.Direction.Dot(sunDirection));
+        double sunOff = Math.Acos(Math.Clamp(sun.Direction.Dot(sunDirection), -1, 1)) * 180 / Math.PI;
+        TestContext.Out.WriteLine($"sun {sunOff:F2} deg off: {sun.Model}, parallax {sun.ParallaxDeg:F2} +- {sun.ParallaxSigmaDeg:F2} deg");
+        // The adaptive light's centroid takes in the glow above the sunset's sun (pt_probe_tests TwoSpheres.*: 6 deg).
+        Assert.That(sunOff, Is.LessThan(6));
+        Assert.That(sun.Model, Is.EqualTo(LightModel.Directional));
+        Assert.That(Math.Abs(sun.ParallaxDeg), Is.LessThan(3.5 * sun.ParallaxSigmaDeg));
+    }
+
     [Test]
     public void CalibrateTwoSpheresGivesBothBallsFromTheSameViews()
     {
