@@ -232,8 +232,8 @@ pt::Rig to_rig(const pt_rig& r) {
 }
 
 // A caller's second ball (present or not) as the rig holds it.
-std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second) {
-    need_struct(second, "second");
+std::optional<pt::Rig::Sphere> to_second_sphere(const pt_second_sphere* second, const char* name = "second") {
+    need_struct(second, name);
     if (!second->present) return std::nullopt;
     // Filled here and moved in, not emplace()d: Clang evaluates optional<Rig::Sphere>'s
     // default-constructible check inside Rig, before the nested struct's member initialisers
@@ -494,10 +494,6 @@ pt_probe_result to_probe_result(const pt::ProbeResult& res) {
     return r;
 }
 
-}  // namespace
-
-namespace {
-
 // Opens a source as pt_source_open does; `threaded` (may be NULL) receives the capture thread.
 std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_source_options* options, const pt_camera* default_camera,
                                                   pt::ThreadedSource** threaded_out) {
@@ -517,11 +513,8 @@ std::unique_ptr<pt::FrameSource> open_source_spec(const char* spec, const pt_sou
     if (o.studio_camera) studio.camera = o.studio_camera->model;
     else if (default_camera) studio.camera = default_camera->model;
     studio.rig = to_rig(o.studio_rig);
-    if (o.studio_second_sphere.present) {
-        need_struct(&o.studio_second_sphere, "options.studio_second_sphere");
-        studio.rig.second_sphere = to_second_sphere(&o.studio_second_sphere);
-        studio.rig.validate("options.studio_rig, options.studio_second_sphere");
-    }
+    // The rig's second ball, filmed beside the first (the studio validates the two).
+    if (o.studio_second_sphere.present) studio.rig.second_sphere = to_second_sphere(&o.studio_second_sphere, "options.studio_second_sphere");
     studio.studio.orbit.frame_count = o.studio_frame_count;
     studio.studio.orbit.fps = o.fps;
     studio.studio.loop = o.studio_loop != 0;
