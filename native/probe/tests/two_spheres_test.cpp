@@ -239,11 +239,7 @@ TEST(TwoSpheres, LiveStudioSourceTriangulatesTheLampAndKeepsTheSunDirectional) {
     world.rig = rig;
     const DominantLight sun = Studio(world, CameraModel::pinhole_from_fov(64, 32, 60)).dominant_light();
 
-    ProbeOptions po;
-    po.env_height = 256;
-    po.response = world.response;
-    po.check_exposure = false;  // an exposure cycle
-    po.tracker.appear_frames = 2;
+    const ProbeOptions po = two_ball_probe_options(world);
     LiveProbeOptions lo;
     lo.ggx_roughness.clear();
     lo.irradiance_height = 0;
