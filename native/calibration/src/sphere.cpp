@@ -134,6 +134,46 @@ double rms(const std::vector<double>& r) {
     return r.empty() ? 0 : std::sqrt(s / r.size());
 }
 
+// The ball touching the tag's plane: its centre one radius above it (z = radius in M).
+struct PlaneContactCost {
+    template <typename T>
+    bool operator()(const T* center, const T* radius, T* residual) const {
+        residual[0] = T(1e6) * (center[2] - radius[0]);
+        return true;
+    }
+};
+
+// Per edge block: 1 when it is on a stretch of its view's rim (one of 12 arcs about the
+// outline's centre, >= 3 points) whose mean residual lies off the outline, inside or outside,
+// by more than `limit` px (SphereCalibrationOptions::off_arc_px).
+std::vector<uint8_t> arcs_inside_outline(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses,
+                                         const double* center, const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
+                                         const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit) {
+    constexpr int arcs = 12;
+    std::vector<cv::Point2d> mid(views);
+    for (size_t i = 0; i < views; ++i) {
+        double S[3];
+        ceres::AngleAxisRotatePoint(poses[i].v, center, S);
+        mid[i] = camera.project(Vec3(S[0] + poses[i].v[3], S[1] + poses[i].v[4], S[2] + poses[i].v[5]));
+    }
+    auto arc_of = [&](size_t k) {
+        const cv::Point2d d = pixels[k] - mid[blocks[k].first];
+        return std::min(arcs - 1, static_cast<int>((std::atan2(d.y, d.x) + kPi) / (2 * kPi) * arcs));
+    };
+    std::vector<double> sum(views * arcs, 0.0);
+    std::vector<int> count(views * arcs, 0);
+    for (size_t k = 0; k < blocks.size(); ++k) {
+        const size_t a = blocks[k].first * arcs + arc_of(k);
+        sum[a] += residuals[k], ++count[a];
+    }
+    std::vector<uint8_t> out(blocks.size(), 0);
+    for (size_t k = 0; k < blocks.size(); ++k) {
+        const size_t a = blocks[k].first * arcs + arc_of(k);
+        out[k] = count[a] >= 3 && std::fabs(sum[a] / count[a]) > limit;
+    }
+    return out;
+}
+
 }  // namespace
 
 namespace sphere_costs {
@@ -285,18 +325,28 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     ceres::Problem problem;
     const double loss = options.loss_px;
     std::vector<std::pair<int, ceres::ResidualBlockId>> tag_blocks, edge_blocks;
+    std::vector<cv::Point2d> edge_px;  // the pixel of each edge block, in order
     for (size_t i = 0; i < fit.size(); ++i) {
         for (size_t k = 0; k < fit[i].tag_pixels.size(); ++k)
             tag_blocks.push_back({static_cast<int>(i), problem.AddResidualBlock(sphere_costs::tag(camera, fit[i].tag_points_m[k], fit[i].tag_pixels[k]),
                                                                                new ceres::HuberLoss(loss), poses[i].v)});
-        for (const cv::Point2d& q : fit[i].edge_pixels)
+        for (const cv::Point2d& q : fit[i].edge_pixels) {
             edge_blocks.push_back({static_cast<int>(i), problem.AddResidualBlock(sphere_costs::edge(camera, q), new ceres::HuberLoss(loss),
                                                                                 poses[i].v, center, &radius)});
+            edge_px.push_back(q);
+        }
     }
     if (known > 0)
         problem.SetParameterBlockConstant(&radius);
     else
         problem.SetParameterLowerBound(&radius, 0, 1e-4);
+    ceres::ResidualBlockId contact = nullptr;
+    if (options.rests_on_tag_plane) {
+        // Touching the plane: z - radius = 0, held to a micrometre (residual 1 per micrometre).
+        contact = problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneContactCost, 1, 3, 1>(new PlaneContactCost), nullptr,
+                                           center, &radius);
+        center[2] = radius;
+    }
     const ceres::Solver::Options so = calibration_solver_options(ceres::DENSE_SCHUR, 1e-12);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
@@ -315,21 +365,26 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         }
         return out;
     };
-    // Rim points that contradict the sphere all views agree on (beyond 3 robust sigma) are
-    // dropped and the rest solved again.
+    // Rim points that contradict the sphere all views agree on (beyond 3 robust sigma), and
+    // stretches of a view's rim that lie off its outline, are dropped and the rest solved again.
+    std::vector<std::vector<cv::Point2d>> dropped(fit.size());
     for (int round = 0; round < 3 && summary.IsSolutionUsable(); ++round) {
         const std::vector<double> re = residuals_of(edge_blocks, nullptr);
         std::vector<double> a(re.size());
         for (size_t k = 0; k < re.size(); ++k) a[k] = std::fabs(re[k]);
         std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
         const double limit = 3 * std::max(0.05, 1.4826 * a[a.size() / 2]);
+        const std::vector<uint8_t> inside = arcs_inside_outline(camera, fit.size(), poses, center, edge_blocks, edge_px, re,
+                                                                std::max(options.off_arc_px, limit));
         std::vector<std::pair<int, ceres::ResidualBlockId>> kept;
+        std::vector<cv::Point2d> kept_px;
         for (size_t k = 0; k < re.size(); ++k) {
-            if (std::fabs(re[k]) <= limit) kept.push_back(edge_blocks[k]);
-            else problem.RemoveResidualBlock(edge_blocks[k].second), ++result.edge_outliers;
+            if (std::fabs(re[k]) <= limit && !inside[k]) kept.push_back(edge_blocks[k]), kept_px.push_back(edge_px[k]);
+            else problem.RemoveResidualBlock(edge_blocks[k].second), ++result.edge_outliers, dropped[edge_blocks[k].first].push_back(edge_px[k]);
         }
         if (kept.size() == edge_blocks.size()) break;
         edge_blocks.swap(kept);
+        edge_px.swap(kept_px);
         ceres::Solve(so, &problem, &summary);
     }
     result.summary = summary.BriefReport();
@@ -365,6 +420,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         std::vector<int> view_of, kind_of;  // per residual row
         for (const auto& b : tag_blocks) eo.residual_blocks.push_back(b.second), view_of.insert(view_of.end(), 2, b.first), kind_of.insert(kind_of.end(), 2, 0);
         for (const auto& b : edge_blocks) eo.residual_blocks.push_back(b.second), view_of.push_back(b.first), kind_of.push_back(1);
+        if (contact) eo.residual_blocks.push_back(contact), view_of.push_back(-1), kind_of.push_back(2);  // already scaled
         eo.apply_loss_function = false;
         double cost = 0;
         std::vector<double> res;
@@ -374,10 +430,10 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         cv::Mat H = cv::Mat::zeros(np, np, CV_64F), G = cv::Mat::zeros(static_cast<int>(fit.size()), np, CV_64F);
         cv::Mat B = cv::Mat::zeros(np, 1, CV_64F);
         for (int row = 0; row < J.num_rows; ++row) {
-            const double w = 1.0 / std::pow(kind_of[row] ? sigma_edge : sigma_tag, 2);
+            const double w = kind_of[row] == 2 ? 1.0 : 1.0 / std::pow(kind_of[row] ? sigma_edge : sigma_tag, 2);
             for (int a = J.rows[row]; a < J.rows[row + 1]; ++a) {
-                G.at<double>(view_of[row], J.cols[a]) += w * J.values[a] * res[row];
-                if (kind_of[row]) B.at<double>(J.cols[a]) += w * J.values[a];
+                if (view_of[row] >= 0) G.at<double>(view_of[row], J.cols[a]) += w * J.values[a] * res[row];
+                if (kind_of[row] == 1) B.at<double>(J.cols[a]) += w * J.values[a];
                 for (int b = J.rows[row]; b < J.rows[row + 1]; ++b) H.at<double>(J.cols[a], J.cols[b]) += w * J.values[a] * J.values[b];
             }
         }
@@ -405,7 +461,9 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     result.view_edge_rms_px.assign(all.size(), 0.0);
     result.view_tag_rms_px.assign(all.size(), 0.0);
     result.view_heldout.assign(all.size(), 0);
+    result.view_dropped_edge_px.assign(all.size(), {});
     for (size_t i = 0; i < fit.size(); ++i) {
+        result.view_dropped_edge_px[fit_index[i]] = dropped[i];
         result.poses[fit_index[i]] = pose_of(poses[i]);
         result.view_edge_rms_px[fit_index[i]] = std::sqrt(per_view[i] / std::max(1, per_view_edges[i]));
         result.view_tag_rms_px[fit_index[i]] = std::sqrt(per_view_tag[i] / fit[i].tag_pixels.size());

@@ -55,10 +55,13 @@ void rim_bands(const CameraModel& camera, const Pose& T, const Vec3& center_m, d
 }  // namespace
 
 SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths, const CameraModel& camera,
-                                           const Rig& nominal, const SphereFramesOptions& options,
+                                           const Rig& nominal_rig, const SphereFramesOptions& options,
                                            const std::function<bool(double, const char*)>& progress) {
-    nominal.validate("rig");
+    nominal_rig.validate("rig");
     require(options.guess_tolerance_m > 0 && options.radius_tolerance_m >= 0, "sphere: guess_tolerance_m must be > 0, radius_tolerance_m >= 0");
+    // A ball resting on the tag's plane is one radius above it: the guess's height is known.
+    Rig nominal = nominal_rig;
+    if (options.solve.rests_on_tag_plane) nominal.sphere_center_m[2] = nominal.sphere_radius_m;
     SphereFramesResult out;
     std::vector<cv::Mat> images;
     auto step = [&](double f, const char* stage) {
@@ -157,6 +160,20 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
             if (h != static_cast<int>(worst)) held.push_back(h > static_cast<int>(worst) ? h - 1 : h);
         solve.holdout = held;
     }
+    // Measured again around the sphere all views agree on (its outline a tighter prior than the
+    // first guess's: the rim within search_px / 2, the size within 1 px), and solved again; a
+    // view whose rim is not found there keeps its points.
+    if (options.remeasure) {
+        rim.band_px = std::max(1.0, options.search_px / 2);
+        rim.radius_band_px = 1;
+        for (size_t i = 0; i < out.views.size(); ++i) {
+            SphereView v = out.views[i];
+            std::string why;
+            if (measure_view_rim(images[i], camera, out.sphere.poses[i], out.sphere.center_m, out.sphere.radius_m, rim, v, why))
+                out.views[i] = v;
+        }
+        out.sphere = calibrate_sphere(camera, out.views, solve);
+    }
     step(1.0, "done");
     return out;
 }
@@ -165,7 +182,8 @@ namespace {
 
 // The outline (red), the rim points used (green) and rejected (orange) drawn over `img`, whose
 // pixel (0, 0) shows the frame's `origin`, `zoom` pixels of it per frame pixel.
-void draw_rim(cv::Mat& img, const SphereOutline& o, const SphereView& v, const cv::Point2d& origin, double zoom) {
+void draw_rim(cv::Mat& img, const SphereOutline& o, const SphereView& v, const std::vector<cv::Point2d>& dropped,
+              const cv::Point2d& origin, double zoom) {
     auto at = [&](const cv::Point2d& q) { return (q - origin) * zoom + cv::Point2d(0.5, 0.5) * (zoom - 1); };
     std::vector<cv::Point> poly;
     for (const auto& q : o.outline_px) {
@@ -176,6 +194,7 @@ void draw_rim(cv::Mat& img, const SphereOutline& o, const SphereView& v, const c
     const int dot = zoom > 1 ? 2 : 1;
     for (const auto& q : v.edge_pixels) cv::circle(img, at(q), dot, cv::Scalar(40, 220, 40), cv::FILLED, cv::LINE_AA);
     for (const auto& q : v.rejected_edge_pixels) cv::circle(img, at(q), dot, cv::Scalar(255, 150, 0), cv::FILLED, cv::LINE_AA);
+    for (const auto& q : dropped) cv::circle(img, at(q), dot, cv::Scalar(255, 150, 0), cv::FILLED, cv::LINE_AA);
 }
 
 }  // namespace
@@ -188,7 +207,9 @@ std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const C
         if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
         const cv::Mat frame = img.clone();
         const SphereOutline o = sphere_outline(camera, r.sphere.poses[i].to_camera(r.sphere.center_m), r.sphere.radius_m, 180);
-        draw_rim(img, o, r.views[i], cv::Point2d(0, 0), 1);
+        static const std::vector<cv::Point2d> none;
+        const std::vector<cv::Point2d>& dropped = i < r.sphere.view_dropped_edge_px.size() ? r.sphere.view_dropped_edge_px[i] : none;
+        draw_rim(img, o, r.views[i], dropped, cv::Point2d(0, 0), 1);
         for (const auto& q : r.views[i].tag_pixels) cv::drawMarker(img, q, cv::Scalar(40, 80, 255), cv::MARKER_CROSS, 9, 1, cv::LINE_AA);
         // The ball enlarged in the top-left corner (nearest pixels): a faint rim is judged there.
         if (o.valid) {
@@ -200,15 +221,15 @@ std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const C
             if (zoom >= 2 && crop.area() > 0) {
                 cv::Mat inset;
                 cv::resize(frame(crop), inset, cv::Size(), zoom, zoom, cv::INTER_NEAREST);
-                draw_rim(inset, o, r.views[i], cv::Point2d(crop.x, crop.y), zoom);
+                draw_rim(inset, o, r.views[i], dropped, cv::Point2d(crop.x, crop.y), zoom);
                 cv::rectangle(inset, cv::Rect(0, 0, inset.cols, inset.rows), cv::Scalar(255, 255, 255), 1);
                 inset.copyTo(img(cv::Rect(0, 0, inset.cols, inset.rows)));
             }
         }
         char caption[200];
         std::snprintf(caption, sizeof caption, "%s: silhouette rms %.3f px, %zu rim points, %zu rejected", r.views[i].name.c_str(),
-                      i < r.sphere.view_edge_rms_px.size() ? r.sphere.view_edge_rms_px[i] : -1.0, r.views[i].edge_pixels.size(),
-                      r.views[i].rejected_edge_pixels.size());
+                      i < r.sphere.view_edge_rms_px.size() ? r.sphere.view_edge_rms_px[i] : -1.0,
+                      r.views[i].edge_pixels.size() - dropped.size(), r.views[i].rejected_edge_pixels.size() + dropped.size());
         cv::putText(img, caption, cv::Point(8, img.rows - 10), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
         files.push_back(dir + "/outline_" + std::filesystem::path(r.files[i]).stem().string() + ".png");
         save_image(img, files.back());

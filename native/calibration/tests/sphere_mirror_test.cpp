@@ -3,6 +3,7 @@
 // strongest circular edge is inside the ball (where the mirrored room meets the mirrored
 // table). From a rig guess 2 cm off, 8 views, against the studio's truth.
 #include "calibration/sphere_frames.hpp"
+#include "core/error.hpp"
 #include "core/json.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <random>
 
 using namespace pt;
@@ -197,11 +199,29 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     std::printf("support: %s\n", holder.c_str());
     std::vector<double> centre, radius;
     int centre_inside = 0, radius_inside = 0;
+    // PROBETOOL_SPHERE_CONTACT=1: the calibration is told the ball rests on the tag's plane.
+    SphereFramesOptions options;
+    options.solve.rests_on_tag_plane = std::getenv("PROBETOOL_SPHERE_CONTACT") && std::string(std::getenv("PROBETOOL_SPHERE_CONTACT")) == "1";
+    if (const char* v = std::getenv("PROBETOOL_SPHERE_REMEASURE")) options.remeasure = std::string(v) != "0";
+    if (const char* v = std::getenv("PROBETOOL_SPHERE_ARC_PX")) options.solve.off_arc_px = std::atof(v);
+    std::printf("rests on the tag's plane (told): %d, remeasure %d, off_arc_px %.2f\n", options.solve.rests_on_tag_plane,
+                options.remeasure, options.solve.off_arc_px);
+    int refused = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
         const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
-        const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder);
-        const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
+        const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder + (options.solve.rests_on_tag_plane ? "-contact" : "") +
+                                            "-" + std::to_string(options.remeasure) + "-" + std::to_string(options.solve.off_arc_px));
+        SphereFramesResult r;
+        try {
+            r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, options);
+        } catch (const Error& e) {
+            // A refusal is not a wrong answer, but the seed gave none: counted outside 3 sigma.
+            std::printf("seed %3d %-9s refused: %s\n", static_cast<int>(seed), fixtures::kHdris[seed % 8], e.what());
+            ++refused;
+            centre.push_back(1e9), radius.push_back(1e9);
+            continue;
+        }
         const Vec3 e = (r.sphere.center_m - c.studio.rig.sphere_center_m) * 1e3;
         const double er = (r.sphere.radius_m - c.studio.rig.sphere_radius_m) * 1e3;
         bool in = true;
@@ -217,6 +237,7 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
                     r.rejected.size(), r.sphere.edge_rms_px, r.sphere.edge_outliers);
         for (const std::string& why : r.rejected) std::printf("    rejected %s\n", why.c_str());
     }
+    std::printf("%d seeds refused\n", refused);
     std::printf("%d seeds: centre error median %.3f mm, p95 %.3f mm; radius error median %.3f mm, p95 %.3f mm; inside 3 sigma: "
                 "centre %.2f, radius %.2f\n",
                 seeds, quantile(centre, 0.5), quantile(centre, 0.95), quantile(radius, 0.5), quantile(radius, 0.95),
@@ -348,6 +369,75 @@ TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
             // first three frames, the most blurred against the table), with room.
             if (model == 0) EXPECT_LT((top + bottom) / (n_top + n_bottom), -0.1) << "frame " << f;
             if (model == 1 && f < 3) EXPECT_GT(top / n_top - bottom / n_bottom, 0.4) << "frame " << f;
+        }
+    }
+}
+
+// The rim points each view kept, against the truth outline (the true pose and sphere), by
+// octant of the ball (image x right, y down; 0: from -x, turning toward -y; 4-7 the lower
+// half): where a ball resting on the table loses its rim. PROBETOOL_SPHERE_SEEDS seeds from
+// 100, PROBETOOL_SPHERE_SUPPORT as above (default: table). Diagnostic: prints, asserts that
+// every view's points were compared.
+TEST(SphereMirror, DISABLED_TheKeptRimAgainstTheTruthOutlineByOctant) {
+    const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
+    const int seeds = env ? std::max(1, std::atoi(env)) : 3;
+    const char* support_env = std::getenv("PROBETOOL_SPHERE_SUPPORT");
+    const std::string holder = support_env ? support_env : "table";
+    Support support = Support::None;
+    for (const Support s : {Support::None, Support::Post, Support::Ring})
+        if (holder == support_name(s)) support = s;
+    for (int s = 0; s < seeds; ++s) {
+        const uint64_t seed = 100 + s;
+        const MirrorCase c = mirror_case(seed, support, holder == "table");
+        const std::string dir = fixtures::scratch("sphere-mirror-octants-" + holder + "-" + std::to_string(seed));
+        const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
+        write_sphere_plots(r, kCamera, dir);
+        const Rig& rig = c.studio.rig;
+        std::printf("seed %d: centre %+.2f %+.2f %+.2f mm, radius %+.3f mm\n", static_cast<int>(seed),
+                    (r.sphere.center_m[0] - rig.sphere_center_m[0]) * 1e3, (r.sphere.center_m[1] - rig.sphere_center_m[1]) * 1e3,
+                    (r.sphere.center_m[2] - rig.sphere_center_m[2]) * 1e3, (r.sphere.radius_m - rig.sphere_radius_m) * 1e3);
+        for (size_t v = 0; v < r.views.size(); ++v) {
+            const int i = std::atoi(r.views[v].name.substr(5, 2).c_str());
+            const Vec3 S = c.poses[i].to_camera(rig.sphere_center_m);
+            const double alpha = std::asin(rig.sphere_radius_m / cv::norm(S));
+            const cv::Point2d mid = kCamera.project(S);
+            double sum[8] = {0}, cnt[8] = {0}, rsum[8] = {0}, rcnt[8] = {0};
+            for (int kept = 0; kept < 2; ++kept)
+                for (const cv::Point2d& q : kept ? r.views[v].edge_pixels : r.views[v].rejected_edge_pixels) {
+                    const double res = kCamera.focal_length_px() * (angle_between(normalized(kCamera.unproject(q)), normalized(S)) - alpha);
+                    const cv::Point2d d = q - mid;
+                    const int oct = static_cast<int>(std::floor((std::atan2(d.y, d.x) + kPi) / (2 * kPi) * 8)) % 8;
+                    (kept ? sum : rsum)[oct] += res, (kept ? cnt : rcnt)[oct] += 1;
+                }
+            std::printf("  %s kept:", r.views[v].name.c_str());
+            for (int o = 0; o < 8; ++o) std::printf(" %+.2f(%d)", cnt[o] ? sum[o] / cnt[o] : 0.0, static_cast<int>(cnt[o]));
+            std::printf(" | rejected:");
+            for (int o = 0; o < 8; ++o) std::printf(" %+.2f(%d)", rcnt[o] ? rsum[o] / rcnt[o] : 0.0, static_cast<int>(rcnt[o]));
+            std::printf("\n");
+            EXPECT_FALSE(r.views[v].edge_pixels.empty());
+        }
+        for (const std::string& why : r.rejected) std::printf("  rejected %s\n", why.c_str());
+        // The same points over the truth outline, and one view's profile across the truth rim.
+        SphereFramesResult truth = r;
+        truth.sphere.center_m = rig.sphere_center_m;
+        truth.sphere.radius_m = rig.sphere_radius_m;
+        for (size_t v = 0; v < r.views.size(); ++v) truth.sphere.poses[v] = c.poses[std::atoi(r.views[v].name.substr(5, 2).c_str())];
+        std::filesystem::create_directories(dir + "/truth");
+        write_sphere_plots(truth, kCamera, dir + "/truth");
+        if (r.views.empty()) continue;
+        const cv::Mat img = load_image(r.files[0]);
+        const Pose& T = truth.sphere.poses[0];
+        const SphereOutline o = sphere_outline(kCamera, T.to_camera(rig.sphere_center_m), rig.sphere_radius_m, 16);
+        std::printf("  %s radius %.1f px; grey along the outward normal at -8..+4 px of the truth rim:\n", r.views[0].name.c_str(), o.radius_px);
+        for (size_t k = 0; k < o.outline_px.size(); ++k) {
+            const cv::Point2d n = (o.outline_px[k] - o.outline_center_px) * (1.0 / cv::norm(o.outline_px[k] - o.outline_center_px));
+            std::printf("   dir %+5.0f deg:", rad2deg(std::atan2(n.y, n.x)));
+            for (double s = -8; s <= 4; s += 1) {
+                const cv::Point2d q = o.outline_px[k] + n * s;
+                const cv::Vec3b px = img.at<cv::Vec3b>(cvRound(q.y), cvRound(q.x));
+                std::printf(" %3d", (px[0] + px[1] + px[2]) / 3);
+            }
+            std::printf("\n");
         }
     }
 }

@@ -48,6 +48,17 @@ struct SphereCalibrationOptions {
     // skewed by what the mirror shows just inside the rim: 0.1-0.15 px measured on rendered
     // mirror-ball frames, SphereMirror.ErrorsOverSeedsStayWithinThreeSigma); the sigmas include it.
     double rim_bias_px = 0.15;
+    // The ball rests on the plane the tag lies on (a ball on the table beside a tag printed on
+    // it): it touches the plane, so its centre is one radius above it (z = radius in M, whose
+    // z leaves the tag's face). Off: the centre and radius are free.
+    bool rests_on_tag_plane = false;
+    // A stretch of one view's rim (one of 12 arcs of its outline, >= 3 points) whose points lie
+    // off the outline all views agree on by more than this (px, their mean) and by 3 of the
+    // rim's robust sigmas is not the rim, and is dropped: inside, an occluder's edge (a ring, a
+    // post) or the mirrored world's edge where the rim itself shows no step (a ball on the
+    // table mirrors the table right down to its rim); outside, the background's (the ball's
+    // shadow on the table it rests on).
+    double off_arc_px = 0.5;
 };
 
 struct SphereFirstGuess {
@@ -76,6 +87,7 @@ struct SphereCalibrationResult {
     std::vector<double> view_edge_rms_px;
     std::vector<double> view_tag_rms_px;  // per 2D corner; held-out views: against their own pose
     std::vector<uint8_t> view_heldout;    // 1 for a view left out of the fit
+    std::vector<std::vector<cv::Point2d>> view_dropped_edge_px;  // rim points the joint fit dropped, per view
     double spread_deg = 0;
     double time_s = 0;
     std::string summary;       // Ceres' brief report
