@@ -160,20 +160,6 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
             if (h != static_cast<int>(worst)) held.push_back(h > static_cast<int>(worst) ? h - 1 : h);
         solve.holdout = held;
     }
-    // Measured again around the sphere all views agree on (its outline a tighter prior than the
-    // first guess's: the rim within search_px / 2, the size within 1 px), and solved again; a
-    // view whose rim is not found there keeps its points.
-    if (options.remeasure) {
-        rim.band_px = std::max(1.0, options.search_px / 2);
-        rim.radius_band_px = 1;
-        for (size_t i = 0; i < out.views.size(); ++i) {
-            SphereView v = out.views[i];
-            std::string why;
-            if (measure_view_rim(images[i], camera, out.sphere.poses[i], out.sphere.center_m, out.sphere.radius_m, rim, v, why))
-                out.views[i] = v;
-        }
-        out.sphere = calibrate_sphere(camera, out.views, solve);
-    }
     step(1.0, "done");
     return out;
 }

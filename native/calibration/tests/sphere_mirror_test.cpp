@@ -202,16 +202,12 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     // PROBETOOL_SPHERE_CONTACT=1: the calibration is told the ball rests on the tag's plane.
     SphereFramesOptions options;
     options.solve.rests_on_tag_plane = std::getenv("PROBETOOL_SPHERE_CONTACT") && std::string(std::getenv("PROBETOOL_SPHERE_CONTACT")) == "1";
-    if (const char* v = std::getenv("PROBETOOL_SPHERE_REMEASURE")) options.remeasure = std::string(v) != "0";
-    if (const char* v = std::getenv("PROBETOOL_SPHERE_ARC_PX")) options.solve.off_arc_px = std::atof(v);
-    std::printf("rests on the tag's plane (told): %d, remeasure %d, off_arc_px %.2f\n", options.solve.rests_on_tag_plane,
-                options.remeasure, options.solve.off_arc_px);
+    std::printf("rests on the tag's plane (told): %d\n", options.solve.rests_on_tag_plane);
     int refused = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
         const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
-        const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder + (options.solve.rests_on_tag_plane ? "-contact" : "") +
-                                            "-" + std::to_string(options.remeasure) + "-" + std::to_string(options.solve.off_arc_px));
+        const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder + (options.solve.rests_on_tag_plane ? "-contact" : ""));
         SphereFramesResult r;
         try {
             r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, options);

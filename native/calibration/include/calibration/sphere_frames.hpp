@@ -44,8 +44,6 @@ struct SphereFramesOptions {
     // way). (The view it refused there was the first search's strict RMS, now
     // first_pass_max_rms_px.)
     bool outer_edge_model = false;
-    // The rim measured once more around the solved sphere's outline, then solved again.
-    bool remeasure = true;
 };
 
 struct SphereFramesResult {
