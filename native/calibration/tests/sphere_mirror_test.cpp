@@ -128,12 +128,13 @@ TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
 }
 
 TEST(SphereMirror, ABallRestingOnTheTable) {
-    // No support, the ball on the table: its lower rim meets its own contact shadow and the
-    // table it mirrors. An open fault, asserted as it stands so that a fix shows: measured
-    // centre 1.10 mm, radius 1.55 mm off, the radius outside its reported 3 sigma (0.90 mm):
-    // confidently wrong, cause not isolated (the lower rim runs against the dark contact
-    // shadow); with SphereFramesOptions::outer_edge_model 6.4 / 4.6 mm and 4 views refused.
-    // The target is 1 mm / 0.5 mm; tolerances here: 1.5 mm / 2 mm.
+    // No support, the ball on the table. An open fault, asserted as it stands so that a fix
+    // shows: the table is behind the whole outline and the ball mirrors it down to its rim, so
+    // the top's first edge is the mirrored horizon ~2 px inside, the bottom's the ball's shadow
+    // outside (SphereMirror.DISABLED_TheKeptRimAgainstTheTruthOutlineByOctant; README).
+    // Measured: centre 1.40 mm, radius 1.57 mm off (short), the radius outside its reported 3
+    // sigma (0.63 mm): confidently wrong (main: 1.10 / 1.55 mm). The target is 1 mm /
+    // 0.5 mm; tolerances here: 1.5 mm / 2 mm, and the centre inside 3 sigma per axis.
     const MirrorCase c = mirror_case(2, Support::None, true);
     const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-table"), 2);
     EXPECT_LT(centre_error_mm(r, c), 1.5);
