@@ -145,12 +145,10 @@ struct PlaneContactCost {
 
 // Per edge block: 1 when it is on a stretch of its view's rim (one of 12 arcs about the
 // outline's centre, >= 3 points) whose mean residual lies off the outline, inside or outside,
-// by more than `limit` px (SphereCalibrationOptions::off_arc_px) and 3 standard errors of
-// that mean (`sigma`: one point's robust sigma).
+// by more than `limit` px (SphereCalibrationOptions::off_arc_px).
 std::vector<uint8_t> arcs_inside_outline(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses,
                                          const double* center, const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
-                                         const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit,
-                                         double sigma) {
+                                         const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit) {
     constexpr int arcs = 12;
     std::vector<cv::Point2d> mid(views);
     for (size_t i = 0; i < views; ++i) {
@@ -171,7 +169,7 @@ std::vector<uint8_t> arcs_inside_outline(const CameraModel& camera, size_t views
     std::vector<uint8_t> out(blocks.size(), 0);
     for (size_t k = 0; k < blocks.size(); ++k) {
         const size_t a = blocks[k].first * arcs + arc_of(k);
-        out[k] = count[a] >= 3 && std::fabs(sum[a] / count[a]) > std::max(limit, 3 * sigma / std::sqrt(count[a]));
+        out[k] = count[a] >= 3 && std::fabs(sum[a] / count[a]) > limit;
     }
     return out;
 }
@@ -377,7 +375,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
         const double limit = 3 * std::max(0.05, 1.4826 * a[a.size() / 2]);
         const std::vector<uint8_t> inside = arcs_inside_outline(camera, fit.size(), poses, center, edge_blocks, edge_px, re,
-                                                                options.off_arc_px, limit / 3);
+                                                                std::max(options.off_arc_px, limit));
         std::vector<std::pair<int, ceres::ResidualBlockId>> kept;
         std::vector<cv::Point2d> kept_px;
         for (size_t k = 0; k < re.size(); ++k) {

@@ -53,8 +53,8 @@ struct SphereCalibrationOptions {
     // z leaves the tag's face). Off: the centre and radius are free.
     bool rests_on_tag_plane = false;
     // A stretch of one view's rim (one of 12 arcs of its outline, >= 3 points) whose points lie
-    // off the outline all views agree on by more than this (px, their mean) and by 3 standard
-    // errors of that mean (from the rim's robust sigma) is not the rim, and is dropped: inside, an occluder's edge (a ring, a
+    // off the outline all views agree on by more than this (px, their mean) and by 3 of the
+    // rim's robust sigmas is not the rim, and is dropped: inside, an occluder's edge (a ring, a
     // post) or the mirrored world's edge where the rim itself shows no step (a ball on the
     // table mirrors the table right down to its rim); outside, the background's (the ball's
     // shadow on the table it rests on).
