@@ -109,7 +109,7 @@ TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresO
 
 TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
     // Tolerances: post 1.5 mm / 0.5 mm, ring 2 mm / 0.75 mm (the ring hides a third of the rim;
-    // measured 1.15 / 0.25 and 1.34 / 0.51 mm on this seed; with SphereFramesOptions::
+    // measured 1.18 / 0.24 and 1.34 / 0.51 mm on this seed; with SphereFramesOptions::
     // outer_edge_model, off by default, 0.29 / 0.05 and 0.35 / 0.01 mm, one view fewer); the
     // seeds test holds the 1 mm target's median with the post. Either way the error is inside
     // the reported 3 sigma. At least 6 of 8 views: one tag is not found, and a view's rim may be
