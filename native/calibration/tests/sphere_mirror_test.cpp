@@ -373,11 +373,11 @@ TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
 // The rim points each view kept, against the truth outline (the true pose and sphere), by
 // octant of the ball (image x right, y down; 0: from -x, turning toward -y; 4-7 the lower
 // half): where a ball resting on the table loses its rim. PROBETOOL_SPHERE_SEEDS seeds from
-// 100, PROBETOOL_SPHERE_SUPPORT as above (default: table). Diagnostic: prints, asserts that
-// every view's points were compared.
-TEST(SphereMirror, DISABLED_TheKeptRimAgainstTheTruthOutlineByOctant) {
+// 100 (default 1), PROBETOOL_SPHERE_SUPPORT as above (default: table). Diagnostic: prints,
+// asserts that every view kept rim points to compare.
+TEST(SphereMirror, TheKeptRimAgainstTheTruthOutlineByOctant) {
     const char* env = std::getenv("PROBETOOL_SPHERE_SEEDS");
-    const int seeds = env ? std::max(1, std::atoi(env)) : 3;
+    const int seeds = env ? std::max(1, std::atoi(env)) : 1;
     const char* support_env = std::getenv("PROBETOOL_SPHERE_SUPPORT");
     const std::string holder = support_env ? support_env : "table";
     Support support = Support::None;
