@@ -131,7 +131,7 @@ TEST(SphereMirror, ABallRestingOnTheTable) {
     // No support, the ball on the table. An open fault, asserted as it stands so that a fix
     // shows: the table is behind the whole outline and the ball mirrors it down to its rim, so
     // the top's first edge is the mirrored horizon ~2 px inside, the bottom's the ball's shadow
-    // outside (SphereMirror.DISABLED_TheKeptRimAgainstTheTruthOutlineByOctant; README).
+    // outside (SphereMirror.TheKeptRimAgainstTheTruthOutlineByOctant; README).
     // Measured: centre 1.21 mm, radius 1.54 mm off (short), the radius outside its reported 3
     // sigma (0.85 mm): confidently wrong (main: 1.10 / 1.55 mm). The target is 1 mm /
     // 0.5 mm; tolerances here: 1.5 mm / 2 mm, and the centre inside 3 sigma per axis.
