@@ -334,10 +334,15 @@ void WorldAccumulator::forget(const cv::Mat& changed) {
         const uint8_t* c = changed.ptr<uint8_t>(v);
         float* w = weight_.ptr<float>(v);
         for (int u = 0; u < weight_.cols; ++u) {
-            if (!c[u] || w[u] <= cap) continue;
+            if (!c[u]) continue;
+            // A bound is the old world's evidence, not the new one's: a clipped lamp switched off
+            // would otherwise stay in the map at its bound (environment() reads at least the bound).
+            clipw_.at<cv::Vec3f>(v, u) = clip_sum_.at<cv::Vec3f>(v, u) = cv::Vec3f(0, 0, 0);
+            brightest_.at<float>(v, u) = 0;  // and so is a shorter frame's clip evidence
+            if (w[u] <= cap) continue;
             const float f = cap / w[u];
             w[u] *= f;
-            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &suspect_sum_, &suspect_weight_, &channel_sum_, &channel_weight_}) m->at<cv::Vec3f>(v, u) *= f;
+            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &valid_sum_, &suspect_sum_, &suspect_weight_, &channel_sum_, &channel_weight_}) m->at<cv::Vec3f>(v, u) *= f;
         }
     }
 }

@@ -165,6 +165,27 @@ TEST(MapChange, ALampSwitchedOffIsFlaggedAndTheMapFollows) {
     EXPECT_NEAR(still / sky, 1.0, 0.15);
 }
 
+TEST(MapChange, AClippedLampSwitchedOffLeavesNoBoundBehind) {
+    // The bench's main light (its "a light switched off"): 8x the frame's full scale, so every
+    // frame clips it and the map holds it as a lower bound. On for 2 frames, then off: one off
+    // frame later, what the map still shows over the lamp's disc above the sky is within the
+    // bench's light budget, 25 % of what it showed while on. A bound is the old world's evidence:
+    // kept through the change (environment() reads at least the bound), the lamp stayed at ~100 %.
+    LampScene s(3);
+    s.lamp = 8 * 1.125 / s.exposure;
+    const Vec3 where = s.lamp_at(90);
+    const Studio on = s.world(true, where), off = s.world(false, where);
+    for (size_t i = 0; i < 2; ++i) ASSERT_EQ(s.feed(on, i).state, ProbeState::Tracking) << i;
+    const double shown = s.over_lamp(s.probe->environment(), where), sky = s.over_lamp(off.truth_environment(128), where);
+    ASSERT_GT(shown, 1.2 * sky);
+    const ProbeResult r = s.feed(off, 2);
+    EXPECT_TRUE(r.map_changing);
+    const double still = s.over_lamp(s.probe->environment(), where);
+    std::printf("clipped lamp: map %.3g over it while on, %.3g one off frame later, sky %.3g: %.3f of the excess left\n", shown,
+                still, sky, (still - sky) / (shown - sky));
+    EXPECT_LT((still - sky) / (shown - sky), 0.25);
+}
+
 TEST(MapChange, ALampMovingFastIsFlaggedAndTheMapFollows) {
     // The lamp circles the ball at 10 degrees a frame (twice its radius) after 3 still frames:
     // every moving frame is flagged; 3 frames after it stops the map over its disc is within

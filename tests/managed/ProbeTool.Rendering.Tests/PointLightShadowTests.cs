@@ -33,8 +33,12 @@ public class PointLightShadowTests
         Vector3 z = -Vector3.UnitZ, x = Vector3.Normalize(Vector3.Cross(z, Vector3.UnitY)), y = Vector3.Cross(z, x);
         r.SetCamera(Focal, Focal, (Size - 1) / 2.0, (Size - 1) / 2.0, Size, Size, 0.01, 10);
         r.SetPose([x.X, x.Y, x.Z, y.X, y.Y, y.Z, z.X, z.Y, z.Z], [-Vector3.Dot(x, Eye), -Vector3.Dot(y, Eye), -Vector3.Dot(z, Eye)]);
+        // E(up): the light's cos alone, as the probe measured it (along its direction): the renderer moves that share
+        // to the light's position, so an SH without it would take from the table more light than it held.
+        float up = (float)(light.Direction.Z / Math.Sqrt(light.Direction.X * light.Direction.X + light.Direction.Y * light.Direction.Y +
+                                                         light.Direction.Z * light.Direction.Z));
         var sh = new float[27];
-        sh[0] = sh[1] = sh[2] = SeenFromBall.Z / MathF.PI * 2 * MathF.Sqrt(MathF.PI); // E(up): the light's cos alone
+        sh[0] = sh[1] = sh[2] = up / MathF.PI * 2 * MathF.Sqrt(MathF.PI);
         r.SetIrradianceSH(sh);
         r.SetLights([light]);
         r.Shadows = new ShadowSettings(ShadowMethod.Pcf, 1, 2048);
@@ -143,9 +147,7 @@ public class PointLightShadowTests
         float[] pointRatio = GroundRatio(point, left, right), directionalRatio = GroundRatio(directional, left, right);
         foreach (var (caster, side) in new[] { (left, -1), (right, 1) })
         {
-            // Each ball's shadows within 12 cm of where they fall: with the lamp above the middle of two casters the table
-            // far from it reads 0 (shadowed) in the ground ratio, the corners of this view too (1 with one caster); not
-            // diagnosed (the point light's perspective map spans the casters' bounding sphere, ~53 deg off its axis here).
+            // Each ball's shadows within 12 cm of where they fall.
             Vector2 reference = ReferenceCentroid(lamp, caster, out _), directionalFoot = Where(caster + seen, caster);
             bool NearThePoint(Vector2 p) => Math.Sign(p.X) == side && Vector2.Distance(p, reference) < 0.12f;
             bool NearTheDirectional(Vector2 p) => Math.Sign(p.X) == side && Vector2.Distance(p, directionalFoot) < 0.12f;
@@ -155,12 +157,28 @@ public class PointLightShadowTests
                                       $"as directional {(along.X - caster.X) * 100:F1} cm ({alongPixels} px)");
             Assert.That(pixels, Is.GreaterThan(200));
             Assert.That(alongPixels, Is.GreaterThan(200));
-            // Within 5 mm of the ray-traced centroid (3 % of the ~16 cm long shadow; measured 3.3 mm left, 4.0 mm right).
-            Assert.That(Vector2.Distance(shadow, reference), Is.LessThan(0.005));
+            // Within 2 mm of the ray-traced centroid (about a PCF kernel here; measured 0.6 mm left, 0.3 mm right).
+            Assert.That(Vector2.Distance(shadow, reference), Is.LessThan(0.002));
             // Away from the lamp: the ray from (0, 0, 0.40) through a ball 15 cm off the middle meets the table 24 cm off.
             Assert.That(side * (shadow.X - caster.X), Is.GreaterThan(0.05));
             // Directional: the same offset for both balls, 5 cm toward +x (the lamp is toward -x from the rig's first ball).
             Assert.That(along.X - caster.X, Is.GreaterThan(0.02));
         }
+        // The rest of the table is lit: every pixel more than 12 cm from both ray-traced shadows reads 1 (within 1 %;
+        // the penumbra of the 2-degree lamp is ~1 cm wide, the shadows ~16 cm long), the corners of the view too.
+        Vector2 leftShadow = ReferenceCentroid(lamp, left, out _), rightShadow = ReferenceCentroid(lamp, right, out _);
+        float darkest = 1;
+        int far = 0;
+        for (int v = 0; v < Size; v++)
+            for (int u = 0; u < Size; u++)
+            {
+                Vector2 p = TableAt(u, v);
+                if (Vector2.Distance(p, leftShadow) < 0.12f || Vector2.Distance(p, rightShadow) < 0.12f || pointRatio[v * Size + u] < 0) continue;
+                darkest = Math.Min(darkest, pointRatio[v * Size + u]);
+                far++;
+            }
+        TestContext.Out.WriteLine($"the table away from the shadows: {far} px, the darkest {darkest:F4}");
+        Assert.That(far, Is.GreaterThan(Size * Size / 2));
+        Assert.That(darkest, Is.GreaterThan(0.99f));
     }
 }
