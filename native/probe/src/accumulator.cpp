@@ -46,140 +46,101 @@ WorldAccumulator::WorldAccumulator(int env_height, const AccumulatorOptions& opt
     : options_(options), decay_(std::pow(0.5, 1.0 / options.half_life_frames)) {
     options_.validate();
     require(env_height >= 2 && env_height <= 4096, "env_height: must be 2..4096");
-    sum_ = cv::Mat(env_height, 2 * env_height, CV_32FC3, cv::Scalar::all(0));
-    rweight_ = sum_.clone();
-    valid_ = sum_.clone();
-    clipw_ = sum_.clone();
-    valid_sum_ = sum_.clone();
-    clip_sum_ = sum_.clone();
-    weight_ = cv::Mat(env_height, 2 * env_height, CV_32F, cv::Scalar(0));
-    brightest_ = weight_.clone();
-    suspect_sum_ = sum_.clone();
-    suspect_weight_ = sum_.clone();
-    channel_sum_ = sum_.clone();
-    channel_weight_ = sum_.clone();
-    valid_full_scale_ = weight_.clone();
-    for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, 2 * env_height, env_height));
+    rows_ = env_height, cols_ = 2 * env_height;
+    texels_.assign(static_cast<size_t>(rows_) * cols_, Texel());
+    for (int v = 0; v < env_height; ++v) row_omega_.push_back(envmap_texel_solid_angle(v, cols_, rows_));
 }
 
 void WorldAccumulator::reset() {
-    for (cv::Mat* m : {&sum_, &rweight_, &valid_, &clipw_, &valid_sum_, &clip_sum_, &weight_, &brightest_, &valid_full_scale_,
-                         &suspect_sum_, &suspect_weight_, &channel_sum_, &channel_weight_})
-        m->setTo(cv::Scalar::all(0));
+    std::fill(texels_.begin(), texels_.end(), Texel());
     held_.clear();
     frames_ = 0;
 }
 
 void WorldAccumulator::blend(const UnwrapResult& f) {
-    require(f.env.size() == sum_.size() && f.env.type() == CV_32FC3 && f.confidence.size() == weight_.size() &&
-                f.confidence.type() == CV_32F,
-            "accumulator: the frame's map is not " + std::to_string(sum_.cols) + "x" + std::to_string(sum_.rows));
+    const cv::Size size(cols_, rows_);
+    require(f.env.size() == size && f.env.type() == CV_32FC3 && f.confidence.size() == size && f.confidence.type() == CV_32F,
+            "accumulator: the frame's map is not " + std::to_string(cols_) + "x" + std::to_string(rows_));
     const bool codes = !f.code_min.empty() && !f.code_max.empty();
-    require(!codes || (f.code_min.size() == sum_.size() && f.code_min.type() == CV_8UC3 && f.code_max.size() == sum_.size() &&
+    require(!codes || (f.code_min.size() == size && f.code_min.type() == CV_8UC3 && f.code_max.size() == size &&
                        f.code_max.type() == CV_8UC3),
             "accumulator: the frame's codes are not 8-bit RGB of the map's size");
     const float a = static_cast<float>(decay_);
     const int lo_code = options_.hdr_low_code, hi_code = options_.hdr_high_code;
     const float peak = hat_weight((lo_code + hi_code) / 2, lo_code, hi_code);
     const float fallback = static_cast<float>(options_.hdr_fallback_weight);
-    const int dim_code = kDimCode;
-    const bool tops = codes && f.tap_max.size() == sum_.size() && f.tap_max.type() == CV_32F && f.full_scale_radiance > 0;
+    const bool tops = codes && f.tap_max.size() == size && f.tap_max.type() == CV_32F && f.full_scale_radiance > 0;
     const float full_scale = static_cast<float>(f.full_scale_radiance);
-    for (int v = 0; v < sum_.rows; ++v) {
-        cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* rw = rweight_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
-        float* w = weight_.ptr<float>(v);
+    for (int v = 0; v < rows_; ++v) {
         const cv::Vec3f* e = f.env.ptr<cv::Vec3f>(v);
         const float* c = f.confidence.ptr<float>(v);
         const cv::Vec3b* lo = codes ? f.code_min.ptr<cv::Vec3b>(v) : nullptr;
         const cv::Vec3b* hi = codes ? f.code_max.ptr<cv::Vec3b>(v) : nullptr;
         const float* top = tops ? f.tap_max.ptr<float>(v) : nullptr;
-        cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
-        float* seen = brightest_.ptr<float>(v);
-        float* vfs = valid_full_scale_.ptr<float>(v);
-        cv::Vec3f* ss = suspect_sum_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* sw = suspect_weight_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* chs = channel_sum_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
-        for (int u = 0; u < sum_.cols; ++u) {
-            bool clipped = false;
-            if (codes && c[u] > 0) {
-                if (tops) {
-                    // This frame's brightest tap says the suspect samples (an earlier longer
-                    // exposure's, full scale vfs, read bright) were above full scale there
-                    // (clipped_sample): they leave the texel; its other samples stay (a shorter
-                    // member's measurement of the sun it already holds).
-                    const float evidence = clip_evidence(hi[u], top[u]);
-                    if (vfs[u] > 0 && evidence >= vfs[u]) {
-                        // A weight left at rounding's level is none (its mean would be noise).
-                        const auto take_out = [](float& sum, float& weight, float suspect_sum, float suspect_weight) {
-                            weight -= suspect_weight, sum -= suspect_sum;
-                            if (weight <= 1e-5f * suspect_weight || sum < 0) weight = sum = 0;
-                        };
-                        for (int k = 0; k < 3; ++k) {
-                            take_out(s[u][k], rw[u][k], ss[u][k], sw[u][k]);
-                            take_out(vs[u][k], vw[u][k], ss[u][k], sw[u][k]);
-                            take_out(chs[u][k], chw[u][k], ss[u][k], sw[u][k]);
-                        }
-                        ss[u] = sw[u] = cv::Vec3f(0, 0, 0);
-                        vfs[u] = 0;
-                    }
-                    seen[u] = std::max(seen[u], evidence);
-                }
-                clipped = clipped_sample(hi[u], hi_code, seen[u], tops ? f.full_scale_radiance : 0.0);
+        Texel* row = &texels_[static_cast<size_t>(v) * cols_];
+        for (int u = 0; u < cols_; ++u) {
+            Texel& t = row[u];
+            t.coverage = t.coverage * a + c[u];
+            for (int k = 0; k < 3; ++k) t.measured[k].decay(a), t.suspect[k].decay(a), t.bound[k].decay(a);
+            if (!(c[u] > 0)) {
+                if (tops) t.brightest *= a;
+                continue;
             }
-            w[u] = w[u] * a + c[u];
-            bool measured = false;
-            cv::Vec3f sample_valid(0, 0, 0);
-            for (int k = 0; k < 3; ++k) {
-                float wk = c[u], valid = c[u], clip = 0, own = c[u];
-                if (codes) {
-                    // hdr's sample weight: a clipped sample leaves a bound, a black tap beside a bright one counts.
-                    const float h_channel = sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, dim_code) / peak;
-                    const float h = clipped ? 0.0f : h_channel;
-                    own = c[u] * h_channel;
-                    valid = c[u] * h;
-                    wk = h > 0 ? valid : c[u] * fallback;
-                    clip = clipped ? c[u] * fallback : 0.0f;
-                    measured = measured || h > 0;
-                }
-                s[u][k] = s[u][k] * a + e[u][k] * wk;
-                rw[u][k] = rw[u][k] * a + wk;
-                vw[u][k] = vw[u][k] * a + valid;
-                cw[u][k] = cw[u][k] * a + clip;
-                vs[u][k] = vs[u][k] * a + e[u][k] * valid;
-                cs[u][k] = cs[u][k] * a + e[u][k] * clip;
-                ss[u][k] *= a, sw[u][k] *= a;
-                chs[u][k] = chs[u][k] * a + e[u][k] * own;
-                chw[u][k] = chw[u][k] * a + own;
-                sample_valid[k] = codes ? valid : 0.0f;
+            if (!codes) {
+                for (int k = 0; k < 3; ++k) t.measured[k].add(e[u][k], c[u]);
+                continue;
             }
             if (tops) {
-                seen[u] *= a;  // forgotten as the samples are (a scene that changes)
-                // Only a sample that read bright can be a clip JPEG's ringing hid (clipped_sample's
-                // kRingingFloor): a dim one is a measurement, whatever a shorter frame shows beside it
-                // (a moving camera's carried pose puts the short frame's sun a texel or two off).
-                const bool bright = std::max({hi[u][0], hi[u][1], hi[u][2]}) >= kRingingFloor;
-                // The suspects are the bright samples of the shortest full scale (the longest
-                // exposure) so far: a shorter member's evidence can call them clipped. A shorter
-                // one's own bright sample stays a measurement (a moving camera's middle member must
-                // not take the shortest one's sun out of the map).
-                if (measured && bright && (vfs[u] <= 0 || full_scale <= vfs[u])) {
-                    if (full_scale < vfs[u] || vfs[u] <= 0) ss[u] = sw[u] = cv::Vec3f(0, 0, 0), vfs[u] = full_scale;
-                    ss[u] += e[u].mul(sample_valid);
-                    sw[u] += sample_valid;
+                // This frame's brightest tap says the suspect samples (an earlier longer exposure's,
+                // read bright) were above full scale there (clipped_sample): they leave the texel; its
+                // other samples stay (a shorter member's measurement of the sun it already holds).
+                const float evidence = clip_evidence(hi[u], top[u]);
+                if (t.suspect_full_scale > 0 && evidence >= t.suspect_full_scale) {
+                    for (RunningMean& s : t.suspect) s = RunningMean();
+                    t.suspect_full_scale = 0;
+                }
+                t.brightest = std::max(t.brightest, evidence);
+            }
+            const bool clipped = clipped_sample(hi[u], hi_code, t.brightest, tops ? f.full_scale_radiance : 0.0);
+            // Only a sample that read bright can be a clip JPEG's ringing hid (clipped_sample's
+            // kRingingFloor): a dim one is a measurement, whatever a shorter frame shows beside it
+            // (a moving camera's carried pose puts the short frame's sun a texel or two off).
+            // The suspects are the bright samples of the shortest full scale (the longest exposure)
+            // so far: a shorter member's evidence can call them clipped. A shorter one's own bright
+            // sample stays a measurement (a moving camera's middle member must not take the
+            // shortest one's sun out of the map).
+            float h[3];
+            bool measured = false;
+            for (int k = 0; k < 3; ++k) {
+                // hdr's sample weight: a black tap beside a bright one counts.
+                h[k] = sample_weight(lo[u][k], hi[u][k], lo_code, hi_code, kDimCode) / peak;
+                measured = measured || (!clipped && h[k] > 0);
+            }
+            const bool bright = std::max({hi[u][0], hi[u][1], hi[u][2]}) >= kRingingFloor;
+            const bool suspect = tops && measured && bright && (t.suspect_full_scale <= 0 || full_scale <= t.suspect_full_scale);
+            if (suspect && full_scale != t.suspect_full_scale) {
+                // A longer exposure than the suspects': they are measurements now, it is the suspect.
+                for (int k = 0; k < 3; ++k) t.measured[k].add(t.suspect[k]), t.suspect[k] = RunningMean();
+                t.suspect_full_scale = full_scale;
+            }
+            for (int k = 0; k < 3; ++k) {
+                if (clipped) {
+                    // A clipped sample leaves a bound in every channel.
+                    t.bound[k].add(e[u][k], c[u]);
+                    if (h[k] > 0) t.bound_in_range |= static_cast<uint8_t>(1u << k);
+                } else if (h[k] > 0) {
+                    (suspect ? t.suspect[k] : t.measured[k]).add(e[u][k], c[u] * h[k]);
+                } else {
+                    // Near black: a texel dark in every frame shows its dark value instead of a hole.
+                    t.measured[k].add(e[u][k], c[u] * fallback);
                 }
             }
+            if (tops) t.brightest *= a;  // forgotten as the samples are (a scene that changes)
         }
     }
     ++frames_;
 }
 
-// A held frame's own bounds, from its codes: clipped (bit per channel at or above high_code) and
-// dim (every channel at or below compare_low_code), as the map's clipped() and dim() say them.
 static void code_bounds(const UnwrapResult& f, const AccumulatorOptions& o, cv::Mat& clipped, cv::Mat& dim) {
     clipped.release(), dim.release();
     if (f.code_max.empty()) return;
@@ -330,25 +291,29 @@ MapChange WorldAccumulator::compare_maps(const cv::Mat& env_a, const cv::Mat& co
 
 void WorldAccumulator::forget(const cv::Mat& changed) {
     const float cap = static_cast<float>(options_.stale_weight);
-    for (int v = 0; v < weight_.rows; ++v) {
+    for (int v = 0; v < rows_; ++v) {
         const uint8_t* c = changed.ptr<uint8_t>(v);
-        float* w = weight_.ptr<float>(v);
-        for (int u = 0; u < weight_.cols; ++u) {
+        Texel* row = &texels_[static_cast<size_t>(v) * cols_];
+        for (int u = 0; u < cols_; ++u) {
             if (!c[u]) continue;
+            Texel& t = row[u];
             // A bound is the old world's evidence, not the new one's: a clipped lamp switched off
             // would otherwise stay in the map at its bound (environment() reads at least the bound).
-            clipw_.at<cv::Vec3f>(v, u) = clip_sum_.at<cv::Vec3f>(v, u) = cv::Vec3f(0, 0, 0);
-            brightest_.at<float>(v, u) = 0;  // and so is a shorter frame's clip evidence
-            if (w[u] <= cap) continue;
-            const float f = cap / w[u];
-            w[u] *= f;
-            for (cv::Mat* m : {&sum_, &rweight_, &valid_, &valid_sum_, &suspect_sum_, &suspect_weight_, &channel_sum_, &channel_weight_}) m->at<cv::Vec3f>(v, u) *= f;
+            for (RunningMean& b : t.bound) b = RunningMean();
+            t.bound_in_range = 0;
+            t.brightest = 0;  // and so is a shorter frame's clip evidence
+            if (t.coverage <= cap) continue;
+            const float f = cap / t.coverage;
+            t.coverage *= f;
+            for (int k = 0; k < 3; ++k) t.measured[k].weight *= f, t.suspect[k].weight *= f;
         }
     }
 }
 
 MapChange WorldAccumulator::compare(const UnwrapResult& f, double dark_bound, const cv::Mat& exclude, cv::Mat* changed) const {
-    return compare_maps(environment(), confidence(), clipped(), dim(), f, dark_bound, exclude, changed);
+    cv::Mat env, clipped_map, dim_map;
+    read_maps(&env, &clipped_map, &dim_map);
+    return compare_maps(env, confidence(), clipped_map, dim_map, f, dark_bound, exclude, changed);
 }
 
 AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* change, double dark_bound, const cv::Mat& exclude) {
@@ -383,81 +348,84 @@ AccumulateOutcome WorldAccumulator::submit(const UnwrapResult& f, MapChange* cha
     return AccumulateOutcome::Refreshed;
 }
 
-cv::Mat WorldAccumulator::environment() const {
-    cv::Mat env(sum_.size(), CV_32FC3, cv::Scalar::all(0));
-    for (int v = 0; v < sum_.rows; ++v) {
-        const cv::Vec3f* s = sum_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* w = rweight_.ptr<cv::Vec3f>(v);
-        const float* c = weight_.ptr<float>(v);
-        const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* chs = channel_sum_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
-        cv::Vec3f* e = env.ptr<cv::Vec3f>(v);
-        for (int u = 0; u < sum_.cols; ++u)
-            if (c[u] > 1e-6f)
-                for (int k = 0; k < 3; ++k) {
-                    if (w[u][k] > 0) e[u][k] = s[u][k] / w[u][k];
-                    // No sample measured the texel in every channel, this channel was in range in some
-                    // (another one clipped there): the channel-wise mean, never below the bound.
-                    if (!(vw[u][k] > 0) && chw[u][k] > 0 && cw[u][k] > 0)
-                        e[u][k] = std::max(chs[u][k] / chw[u][k], cs[u][k] / cw[u][k]);
-                    // Clipped over a measurement (clipped(): a light moved in, brighter than what
-                    // was measured): at least the bound, not the old value its small weight leaves.
-                    else if (vw[u][k] > 0 && cw[u][k] > 0 && cs[u][k] * vw[u][k] > kBoundOverMeasured * vs[u][k] * cw[u][k])
-                        e[u][k] = std::max(e[u][k], cs[u][k] / cw[u][k]);
+bool WorldAccumulator::bound_over_measured(const RunningMean& measured, const RunningMean& bound) {
+    if (!(bound.weight > 0)) return false;
+    return !(measured.weight > 0) || bound.mean > kBoundOverMeasured * measured.mean;
+}
+
+WorldAccumulator::RunningMean WorldAccumulator::measurement(const Texel& t, int k) {
+    RunningMean m = t.measured[k];
+    m.add(t.suspect[k]);
+    return m;
+}
+
+void WorldAccumulator::read_maps(cv::Mat* env, cv::Mat* clipped, cv::Mat* dim) const {
+    const cv::Size size(cols_, rows_);
+    if (env) *env = cv::Mat(size, CV_32FC3, cv::Scalar::all(0));
+    if (clipped) *clipped = cv::Mat(size, CV_8U, cv::Scalar(0));
+    if (dim) *dim = cv::Mat(size, CV_8U, cv::Scalar(0));
+    // dim(): the texel's mean normalised hat (its in-range weight over its coverage) below that of compare_low_code.
+    const int lo = options_.hdr_low_code, hi = options_.hdr_high_code;
+    const float dim_limit = hat_weight(options_.compare_low_code, lo, hi) / hat_weight((lo + hi) / 2, lo, hi);
+    for (int v = 0; v < rows_; ++v) {
+        const Texel* row = &texels_[static_cast<size_t>(v) * cols_];
+        cv::Vec3f* e = env ? env->ptr<cv::Vec3f>(v) : nullptr;
+        uint8_t* cl = clipped ? clipped->ptr<uint8_t>(v) : nullptr;
+        uint8_t* dm = dim ? dim->ptr<uint8_t>(v) : nullptr;
+        for (int u = 0; u < cols_; ++u) {
+            const Texel& t = row[u];
+            if (!(t.coverage > 1e-6f)) continue;
+            float in_range = 0;
+            for (int k = 0; k < 3; ++k) {
+                const RunningMean m = measurement(t, k);
+                in_range = std::max(in_range, m.weight);
+                if (!bound_over_measured(m, t.bound[k])) {
+                    if (e) e[u][k] = m.mean;
+                    continue;
                 }
+                // Clipped over its measurement (a light moved in, brighter than what was measured),
+                // or never measured: the bound. A channel in range only where another clipped is
+                // merge_directions' channel-wise value, not clipped.
+                if (e) e[u][k] = t.bound[k].mean;
+                const bool channel_wise = !(m.weight > 0) && (t.bound_in_range & (1u << k));
+                if (cl && !channel_wise) cl[u] |= static_cast<uint8_t>(1u << k);
+            }
+            if (dm) dm[u] = in_range < dim_limit * t.coverage;
+        }
     }
+}
+
+cv::Mat WorldAccumulator::environment() const {
+    cv::Mat env;
+    read_maps(&env, nullptr, nullptr);
     return env;
 }
 
 cv::Mat WorldAccumulator::clipped() const {
-    cv::Mat out(sum_.size(), CV_8U, cv::Scalar(0));
-    for (int v = 0; v < sum_.rows; ++v) {
-        const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* cw = clipw_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* vs = valid_sum_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* cs = clip_sum_.ptr<cv::Vec3f>(v);
-        const cv::Vec3f* chw = channel_weight_.ptr<cv::Vec3f>(v);
-        uint8_t* o = out.ptr<uint8_t>(v);
-        for (int u = 0; u < sum_.cols; ++u)
-            for (int k = 0; k < 3; ++k) {
-                if (!(cw[u][k] > 0)) continue;
-                // Measured at or above the bound (means compared: bound / measured, cross-multiplied): no
-                // clip; measured only where another channel clipped: the channel-wise value, never
-                // below the bound (environment()), as merge_directions' fallback.
-                const bool measured = vw[u][k] > 0 ? cs[u][k] * vw[u][k] <= kBoundOverMeasured * vs[u][k] * cw[u][k] : chw[u][k] > 0;
-                if (!measured) o[u] |= static_cast<uint8_t>(1u << k);
-            }
-    }
+    cv::Mat out;
+    read_maps(nullptr, &out, nullptr);
     return out;
 }
 
 cv::Mat WorldAccumulator::dim() const {
-    // The mean normalised hat of a texel's samples (valid / coverage) below that of compare_low_code.
-    const int lo = options_.hdr_low_code, hi = options_.hdr_high_code;
-    const float limit = hat_weight(options_.compare_low_code, lo, hi) / hat_weight((lo + hi) / 2, lo, hi);
-    cv::Mat out(sum_.size(), CV_8U, cv::Scalar(0));
-    for (int v = 0; v < sum_.rows; ++v) {
-        const cv::Vec3f* vw = valid_.ptr<cv::Vec3f>(v);
-        const float* w = weight_.ptr<float>(v);
-        uint8_t* o = out.ptr<uint8_t>(v);
-        for (int u = 0; u < sum_.cols; ++u)
-            o[u] = w[u] > 1e-6f && std::max({vw[u][0], vw[u][1], vw[u][2]}) < limit * w[u];
+    cv::Mat out;
+    read_maps(nullptr, nullptr, &out);
+    return out;
+}
+
+cv::Mat WorldAccumulator::confidence() const {
+    cv::Mat out(rows_, cols_, CV_32F);
+    for (int v = 0; v < rows_; ++v) {
+        float* o = out.ptr<float>(v);
+        for (int u = 0; u < cols_; ++u) o[u] = std::min(1.0f, texels_[static_cast<size_t>(v) * cols_ + u].coverage);
     }
     return out;
 }
 
-cv::Mat WorldAccumulator::confidence() const { return cv::min(weight_, 1.0); }
-
 double WorldAccumulator::mean_confidence() const {
     double sum = 0;
-    for (int v = 0; v < weight_.rows; ++v) {
-        const float* w = weight_.ptr<float>(v);
-        for (int u = 0; u < weight_.cols; ++u) sum += std::min(1.0f, w[u]) * row_omega_[v];
-    }
+    for (int v = 0; v < rows_; ++v)
+        for (int u = 0; u < cols_; ++u) sum += std::min(1.0f, texels_[static_cast<size_t>(v) * cols_ + u].coverage) * row_omega_[v];
     return sum / (4 * kPi);
 }
 

@@ -19,18 +19,21 @@
 //   30 Hz), for texels seen at steady confidence.
 // Both figures are tested against the studio (accumulator_test.cpp).
 //
-// HDR (frames of different exposures, e.g. a cycled bracket): when the frame carries its
-// codes (UnwrapResult::code_min/max), a sample clipped in any channel, or where a shorter
-// exposure's brightest tap (tap_max) reaches this frame's full scale, is a bound in every channel
-// (hdr's clipped_sample, the rule merge_directions applies: JPEG's chroma and ringing pull a
-// clipped sun's codes into range); a shorter frame that shows an earlier longer one's bright
-// in-range sample so takes that sample out of the texel. Otherwise each channel is weighted additionally by hdr's
-// sample_weight of its four taps (the hat of the worst, or of the brightest where a near-black
-// tap sits beside a bright in-range one: the edge of a sun), normalised to 1 at mid-scale, so
-// the exposure that sees a texel in range dominates it. A tap at or above hdr_high_code (clipped) or at or below
-// hdr_low_code (near black) gets only hdr_fallback_weight x its confidence: a sun clipped in
-// the long exposures takes its value from the short one (>= 125x the weight at mid-scale),
-// and a texel out of range in every frame still shows its bound instead of a hole. Latency:
+// HDR (frames of different exposures, e.g. a cycled bracket): per texel and channel the
+// accumulator keeps two running weighted means, decayed alike: what its in-range samples measured
+// and what its clipped samples bound. When the frame carries its codes (UnwrapResult::code_min/max),
+// a sample clipped in any channel, or where a shorter exposure's brightest tap (tap_max) reaches
+// this frame's full scale, is a bound in every channel (hdr's clipped_sample, the rule
+// merge_directions applies: JPEG's chroma and ringing pull a clipped sun's codes into range); a
+// shorter frame that shows an earlier longer one's bright in-range samples so takes them out of the
+// measurement (they are kept apart for it, the suspects). An in-range sample is weighted by hdr's
+// sample_weight of its four taps (the hat of the worst, or of the brightest where a near-black tap
+// sits beside a bright in-range one: the edge of a sun), normalised to 1 at mid-scale, so the
+// exposure that sees a texel in range dominates it; a near-black one (at or below hdr_low_code)
+// by hdr_fallback_weight only, so that a texel dark in every frame still reads its dark value.
+// The map reads the measurement, or the bound where the bound says more (none measured, or the
+// bound's mean 25 % above the measured mean: a light that moved in); that channel is then clipped,
+// a lower bound (clipped()). Latency:
 // a full bracket of N exposures is merged N frames after its first frame; its short
 // exposure's weight then decays with the half-life until the cycle brings it again.
 // The change test takes the bounds into account, so exposures of one scene agree: a texel
@@ -130,9 +133,9 @@ public:
     // CV_8U, bit c set where channel c's clipped samples say more than its measured ones: none
     // measured, or the mean of its bounds 25 % above the mean of its measured values (a measurement
     // at or above its bounds satisfies them, however many frames clipped there: in a bracket
-    // most members are bounds at the sun that the short one measures). A channel measured only
-    // where another one clipped takes the channel-wise mean, never below the bound, and is not
-    // clipped (merge_directions' fallback). The radiance there is a lower bound.
+    // most members are bounds at the sun that the short one measures). A channel in range only
+    // in samples another channel clipped reads its bound and is not clipped (merge_directions'
+    // channel-wise fallback). The radiance where clipped is a lower bound.
     cv::Mat clipped() const;
     // CV_8U, 1 where the texel's samples were all dim (their mean HDR weight below that of
     // compare_low_code: a short exposure's shadows): the change test leaves it out.
@@ -141,10 +144,45 @@ public:
     double mean_confidence() const;
     int64_t frames_blended() const { return frames_; }
     int held_frames() const { return static_cast<int>(held_.size()); }
-    int height() const { return weight_.rows; }
+    int height() const { return rows_; }
     const AccumulatorOptions& options() const { return options_; }
 
 private:
+    // A running weighted mean, kept as its mean and weight: decay scales the weight only.
+    struct RunningMean {
+        float mean = 0, weight = 0;
+        void add(float value, float w) {
+            if (!(w > 0)) return;
+            weight += w;
+            mean += (value - mean) * (w / weight);
+        }
+        void add(const RunningMean& other) { add(other.mean, other.weight); }
+        // A weight at float's floor is none (its texel unseen for ~800 half-lives): no denormals.
+        void decay(float a) { weight = weight * a >= 1e-30f ? weight * a : 0.0f; }
+    };
+    // One texel's state, per channel: what its in-range samples measured (`measured`: weight c x
+    // hat; a near-black sample only hdr_fallback_weight x c, so that a texel dark in every frame
+    // shows its dark value), the part of that measurement from the suspect samples (`suspect`,
+    // held apart so that a shorter frame's evidence drops them whole), and what its clipped
+    // samples bound (`bound`: weight c). The brightest evidence seen (UnwrapResult::tap_max, decayed
+    // with the samples) makes a sample clipped where it reaches the sample's full scale (hdr's
+    // clipped_sample); the suspects are the in-range samples that read bright (>= kRingingFloor) at
+    // the smallest full scale so far (suspect_full_scale, 0: none), and leave the texel when a later
+    // shorter frame's evidence reaches it. `bound_in_range`: bit c set where a clipped sample read
+    // channel c in range (another channel or the evidence clipped it): an unmeasured channel there
+    // takes its bound as its value and is not clipped (merge_directions' channel-wise fallback).
+    struct Texel {
+        float coverage = 0;  // sum of c
+        RunningMean measured[3], suspect[3], bound[3];
+        float brightest = 0, suspect_full_scale = 0;
+        uint8_t bound_in_range = 0;
+    };
+    // The one decision environment() and clipped() share: channel k's bound says more than its
+    // measurement (none, or the bound's mean above kBoundOverMeasured x the measured mean).
+    static bool bound_over_measured(const RunningMean& measured, const RunningMean& bound);
+    static RunningMean measurement(const Texel& t, int k);  // measured and suspect together
+    // environment(), clipped(), dim() in one pass (each may be null).
+    void read_maps(cv::Mat* env, cv::Mat* clipped, cv::Mat* dim) const;
     // a: the reference (clipped_a: its clip bits, may be empty); b: the newcomer, whose codes
     // (if any) and dark_bound bound its values.
     MapChange compare_maps(const cv::Mat& env_a, const cv::Mat& conf_a, const cv::Mat& clipped_a, const cv::Mat& dim_a,
@@ -154,23 +192,8 @@ private:
     void forget(const cv::Mat& changed);
     AccumulatorOptions options_;
     double decay_;
-    cv::Mat sum_;     // CV_32FC3, sum of w L per channel (w = c, x hat with codes)
-    cv::Mat rweight_; // CV_32FC3, sum of w
-    cv::Mat valid_;   // CV_32FC3, the part of rweight_ from in-range samples
-    cv::Mat clipw_;   // CV_32FC3, the part from clipped samples
-    cv::Mat weight_;  // CV_32F, sum of c (coverage)
-    cv::Mat valid_sum_;  // CV_32FC3, the part of sum_ from in-range samples (their mean: what was measured)
-    cv::Mat clip_sum_;   // CV_32FC3, sum of clip weight x value of the clipped samples (their mean: the bound)
-    // CV_32F per texel: the brightest tap seen (UnwrapResult::tap_max, decayed with the
-    // samples), and the full-scale radiance of the suspect samples (0: none): the in-range ones
-    // that read bright (>= kRingingFloor) at the smallest full scale so far. A sample is clipped
-    // where the brightest seen reaches its full scale (hdr's clipped_sample); the suspects leave
-    // the texel when a later shorter frame's evidence reaches theirs.
-    cv::Mat brightest_, valid_full_scale_;
-    cv::Mat suspect_sum_, suspect_weight_;
-    // CV_32FC3: the channel-wise merge (a channel excluded only where it clipped itself), for a
-    // texel no sample measured in every channel (merge_directions' fallback).
-    cv::Mat channel_sum_, channel_weight_;  // CV_32FC3: the suspects' part of sum_ / valid_sum_ and of rweight_ / valid_
+    int rows_, cols_;
+    std::vector<Texel> texels_;  // row-major, rows_ x cols_
     std::vector<double> row_omega_;
     std::vector<UnwrapResult> held_;
     int64_t frames_ = 0;
