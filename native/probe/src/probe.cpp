@@ -418,17 +418,27 @@ const Probe::Tracked& Probe::sphere_reference(const Tracked& member) const {
     return metered_.index >= 0 && std::abs(member.index - metered_.index) <= 4 * std::max(1, hold_window()) ? metered_ : member;
 }
 
+Pose Probe::carried_pose(const Tracked& ref, const Tracked& member) const {
+    // A camera that stands still between them: the reference's own pose. Its tag read as well-exposed
+    // as its ball (a shorter member's darker tag is noisier: measured on a JPEG q85 bracket, the x256
+    // member's pose 0.8 mm off against the x4096 one's 0.1 mm, the carried sun's energy 0.833 against
+    // 0.858 of the truth at the reference's pose).
+    return moved(ref.marker.pose, member.marker.pose) ? member.marker.pose : ref.marker.pose;
+}
+
 void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
     const int window = hold_window();
     // Two tracked frames, moving: each kept frame's pose on the path through them.
     const bool along = previous_.index >= 0 && previous_.index != member.index && moved(previous_.marker.pose, member.marker.pose);
     for (const Deferred& d : deferred_) {
         if (std::abs(member.index - d.index) > window || !(d.exposure < member.exposure / 1.05)) continue;
+        const Tracked& ref = sphere_reference(member);
+        // Still: the reference's pose with its sphere (carried_pose).
         const Pose pose = along ? pose_along(previous_.marker.pose, previous_.index, member.marker.pose, member.index, d.index)
-                                : member.marker.pose;
+                                : carried_pose(ref, member);
         MarkerReading mk;
         SphereReading sp;
-        carry(sphere_reference(member), pose, mk, sp);
+        carry(ref, pose, mk, sp);
         ProbeResult scratch;
         merge_frame(d.rgb, cv::Mat(), d.exposure_s, d.gain, mk, sp, true, scratch);
         r.deferred_merged += scratch.updated;
@@ -513,10 +523,11 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
                       exposure < tracked_.exposure / 1.05;
     SphereReading held_sphere;
     if (hold) {
+        const Tracked& ref = sphere_reference(tracked_);
         const Pose pose = moved(previous_.marker.pose, tracked_.marker.pose)
                               ? pose_along(previous_.marker.pose, previous_.index, tracked_.marker.pose, tracked_.index, r.index)
-                              : tracked_.marker.pose;
-        carry(sphere_reference(tracked_), pose, mk, held_sphere);
+                              : carried_pose(ref, tracked_);
+        carry(ref, pose, mk, held_sphere);
         r.pose_held = true;
     }
     const double marker_ms = ms_since(t);

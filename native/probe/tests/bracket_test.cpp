@@ -10,6 +10,7 @@
 #include "fixtures.hpp"
 #include "lighting/lights.hpp"
 #include "probe/exposure_control.hpp"
+#include "probe/accumulator.hpp"
 #include "probe/bracket_merge.hpp"
 #include "probe/live_probe.hpp"
 #include "probe/probe.hpp"
@@ -122,7 +123,10 @@ TEST(RecordedBracket, KeepsTheSunInEitherOrder) {
     // shortest and middle first, 1.24 longest first: issue 11's 1 deg missed by that order, whose
     // carried frames take the best-exposed member's sphere, 0.3 px from the shortest tracked
     // member's, which moves a sun of a pixel or two by half a degree). The sun's energy (sun_energy: 3 deg cone minus its ring):
-    // measured 0.918, 0.942, 0.975 of the truth longest, shortest and middle first (0.63-0.65
+    // measured 1.017, 0.973, 1.016 of the truth longest, shortest and middle first, the sun 0.91,
+    // 0.91, 0.93 deg off (with the accumulator's bounds kept apart from its measured mean and a
+    // still camera's carried frames at the best-metered member's pose; 0.918, 0.942, 0.975 before;
+    // 0.63-0.65
     // before the accumulator took hdr's clipped_sample, which keeps JPEG's clipped-but-in-range
     // codes of the longer members out of the sun: JpegBracketAtThreeRaysAPixelKeepsTheSun).
     // Asserted: above 0.5 (the bracket keeps the sun: without it, off, 0.33) and below 1.15.
@@ -195,17 +199,18 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // energy of a one- or two-pixel sun that JPEG smears in gamma space is gone from the linear
     // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
-    // 1.148 (0.67 deg), q85 0.918 (1.30 deg), q70 0.353 (3.00 deg) (0.816, 0.641, 0.318 before
+    // 1.221 (0.76 deg), q85 1.017 (0.91 deg), q70 0.357 (3.01 deg) (1.148, 0.918, 0.353 before the
+    // accumulator kept its bounds apart from its measured mean; 0.816, 0.641, 0.318 before
     // the accumulator took hdr's clipped_sample; one ray a pixel, so the studio hits or misses
     // the one-pixel sun and these run high). Asserted: the energy falls
     // with the quality (q95 > q85 > q70, each step at least 0.1) and stays within 0.1 of each
     // measured figure from below; the sun's
     // direction within 1.5 deg at q95 and q85 (q70's printed). Re-measured with the area-weighted
     // unwrap: the same figures (the 128-row map is at env_height_for_sphere's size for this
-    // 56 px ball, one ray a texel, as before). PNG, printed only: 1.310, 0.98 deg off (once 0.004, 4.46 deg off); diagnosed
+    // 56 px ball, one ray a texel, as before). PNG, printed only: 1.377, 0.86 deg off (1.310, 0.98 before) (once 0.004, 4.46 deg off); diagnosed
     // in PngBracketKeepsTheSunAtTheTagsSphere: not the unwrap nor the merge but the sphere the
     // short members carry (the middle exposure's refinement, 2.4 px off); at the tag's sphere
-    // the PNG bracket keeps it (1.31, 0.97 deg).
+    // the PNG bracket keeps it (1.376, 0.84 deg; 1.31, 0.97 before the accumulator kept its bounds apart).
     double previous = 2;
     for (const int q : {95, 85, 70, 0}) {
         StaticBracket b("per_quality", q);
@@ -221,7 +226,8 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
         EXPECT_EQ(merged, 5) << "q" << q;
         if (q == 0) continue;
         EXPECT_LT(ratio, previous - 0.1) << "q" << q;
-        // Each quality's floor 0.1 below its measured figure (1.148, 0.918, 0.353).
+        // Each quality's floor 0.1 below its figure measured before the accumulator kept its bounds
+        // apart (1.148, 0.918, 0.353; now 1.221, 1.017, 0.357).
         EXPECT_GT(ratio, q == 95 ? 1.048 : q == 85 ? 0.818 : 0.253) << "q" << q;
         if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
         previous = ratio;
@@ -568,8 +574,8 @@ TEST(ExposureLoop, BracketsTheSunsetAndKeepsTheSun) {
     // brackets 4 stops apart until the shortest no longer clips. The realistic default.
     // Tolerances: a bracket of at least 3 exposures within 24 frames; the map's sun within 1 deg
     // of one frame's at the bracket's shortest exposure and the true pose (measured 0.24); the
-    // sun's energy within issue 11's 15 % of the truth (measured 1.044, sun 0.38 deg from the
-    // HDRI's). The studio renders 3 x 3 rays a pixel here: at one ray a pixel the sun, a pixel or
+    // sun's energy within issue 11's 15 % of the truth (measured 1.038, sun 0.37 deg from the
+    // HDRI's; 1.044, 0.38 deg before the accumulator kept its bounds apart). The studio renders 3 x 3 rays a pixel here: at one ray a pixel the sun, a pixel or
     // two, is hit or missed (one frame at the true pose 1.43 of the truth, the loop 1.26); at 3 x 3
     // that frame is 1.14.
     const Vec3 sun = Studio(sunset_options(), CameraModel::pinhole_from_fov(64, 36, 60)).dominant_light().direction;
@@ -704,8 +710,8 @@ TEST(RecordedBracket, PngBracketKeepsTheSunAtTheTagsSphere) {
     // (metered_, here the middle exposure), whose rim refinement lands 2.4 px below the truth
     // (measured (730.24, 318.56) against the true (729.95, 316.16); the two longer members 0.1 px
     // off), which turns the sun's pixel by ~4.5 deg. With the tag's sphere (refine_sphere off)
-    // the same bracket keeps it: measured 1.311 longest first, 1.317 shortest first, 0.91-0.97
-    // deg off. That is above the truth because the studio renders this test at one ray a pixel
+    // the same bracket keeps it: measured 1.376, 0.84 deg off (1.311 longest first, 1.317 shortest
+    // first, 0.91-0.97 deg before the accumulator kept its bounds apart from its measured mean). That is above the truth because the studio renders this test at one ray a pixel
     // (supersampling 1), so a sun of a fraction of a pixel is hit whole or missed: the frames
     // themselves hold 1.2-1.4x its energy (above; at 2x2 supersampling, 0.86: JpegSmearsTheSunsPixel).
     // Asserted: each of the two shortest members alone within 0.85-1.5 of the truth at the
@@ -747,8 +753,9 @@ TEST(RecordedBracket, PngBracketAtThreeRaysAPixelKeepsTheSunWithinFifteenPercent
     // estimate, longest first): a static 5-exposure PNG bracket 4 stops apart, 1280x720, sunset,
     // the realistic default, rendered at 3 x 3 rays a pixel so that the one-pixel sun is
     // integrated over the pixel as a camera does, not hit or missed by one ray (at one ray a
-    // pixel the same bracket gives 1.311, SunEnergyPerJpegQuality's PNG row). Tolerances: the
-    // issue's, energy within 15 % of the truth and the sun within 1 deg.
+    // pixel the same bracket gives 1.377, SunEnergyPerJpegQuality's PNG row). Tolerances: the
+    // issue's, energy within 15 % of the truth and the sun within 1 deg (measured 1.094, 0.43 deg;
+    // 1.044, 0.54 deg before the accumulator kept its bounds apart from the measured mean).
     StaticBracket b("png_three_rays", 0, 3);
     const cv::Mat env = b.run({0, 1, 2, 3, 4}, BracketMode::Auto);
     const double ratio = sun_energy(env, b.truth.direction) / b.truth_energy;
@@ -776,14 +783,20 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
     // clipped when its clip weight exceeded its valid weight) flagged the CLI bracket's sun as
     // clipped (BracketCliTests: 4 of 5 members bounds at the sun against the 1 that measures it)
     // and moved the moving-camera bracket's sun 2.52 deg off (ProbeHdr.MovingCameraBracketKeepsTheSun).
-    // Measured through the probe (longest first / shortest first): q95 0.869 / 0.869, 0.34 / 0.72
-    // deg; q85 0.823 / 0.811, 0.38 / 0.59 deg; q70 0.354 / 0.628, 2.38 / 1.25 deg; PNG 1.045 / 1.040, 0.54 / 0.53 deg (without the rule q95 0.599 / 0.661, q85 0.549 /
-    // 0.575); at the true pose q95 0.944, q85 0.884 (PNG 1.109, q70 0.689). What q85 misses of
-    // issue 11's 15 % is JPEG's: the member that measures the sun keeps 0.89 of it alone, and the
-    // tracked pose and sphere cost the probe a few per cent more.
-    // Asserted: q95 within issue 11's 15 % and 1 deg in both orders; q85 within 1 deg, its energy
-    // above 0.75 (0.06 under the measured) and below 1.15, and within 15 % at the true pose; PNG
-    // within 1 deg and below 1.15 (within 15 % at the true pose); q70 below 1.15, its direction printed.
+    // Measured through the probe (longest first / shortest first): q95 0.972 / 0.971, 0.42 / 0.48
+    // deg; q85 0.858 / 0.834, 0.43 / 0.59 deg; q70 0.357 / 0.638, 2.38 / 1.25 deg; PNG 1.094 / 1.096,
+    // 0.43 / 0.42 deg (the accumulator with bounds kept apart from the measured mean, and a still
+    // camera's carried frames at the best-metered member's pose; before: q95 0.869 / 0.869, q85
+    // 0.823 / 0.811, q70 0.354 / 0.628, PNG 1.045 / 1.040; without the rule q95 0.599 / 0.661, q85
+    // 0.549 / 0.575); at the true pose q95 0.944, q85 0.884 (PNG 1.109, q70 0.689), and the
+    // accumulator alone there 0.881 (AccumulatorAtTheTruePoseAgreesWithMergeDirections). What q85
+    // misses of 0.884 is the pose: the carried members take the x4096 member's (0.12 mm, 0.03 deg
+    // off; its sphere 0.17 mm), 0.858; shortest first they go in with the first tracked member's,
+    // the x256 one (0.8 mm off), 0.834, as no better one has come yet.
+    // Asserted: q95 within issue 11's 15 % and 1 deg in both orders and above 0.92 (0.05 under the
+    // measured); q85 within 1 deg, its energy above 0.80 (0.03 under the lower) and below 1.15, and
+    // within 15 % at the true pose; PNG within 1 deg and below 1.15 (within 15 % at the true pose);
+    // q70 below 1.15, its direction printed.
     for (const int q : {95, 85, 70, 0}) {
         StaticBracket b("jpeg_three_rays", q, 3);
         for (const bool longest_first : {true, false}) {
@@ -792,8 +805,8 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
             const double off = rad2deg(angle_between(find_dominant_light(env).direction, b.truth.direction));
             std::printf("JPEG q%d (0: PNG) bracket, 3 x 3 rays a pixel, %s first: sun energy / truth %.3f, %.2f deg off\n", q,
                         longest_first ? "longest" : "shortest", ratio, off);
-            if (q == 95) EXPECT_GT(ratio, 0.85) << "q" << q;
-            if (q == 85) EXPECT_GT(ratio, 0.75) << "q" << q;
+            if (q == 95) EXPECT_GT(ratio, 0.92) << "q" << q;
+            if (q == 85) EXPECT_GT(ratio, 0.80) << "q" << q;
             EXPECT_LT(ratio, 1.15) << "q" << q;
             if (q != 70) EXPECT_LT(off, 1.0) << "q" << q;
         }
@@ -806,5 +819,37 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
         if (q == 70) continue;  // printed: q70's smear is beyond the rule (0.689)
         EXPECT_GT(ratio, 0.85) << "q" << q;
         EXPECT_LT(ratio, 1.15) << "q" << q;
+    }
+}
+
+TEST(RecordedBracket, AccumulatorAtTheTruePoseAgreesWithMergeDirections) {
+    // Where the probe's q85 loses against merge_directions: JpegBracketAtThreeRaysAPixelKeepsTheSun's
+    // q85 frames blended by the live accumulator at the true pose and the studio's sphere (no
+    // tracker, no sphere fit), in both orders, against merge_directions on the same frames.
+    // Measured: 0.881 in both orders against merge_directions' 0.884: the accumulator's merge is not
+    // where the probe loses (the carried pose is: Probe::carried_pose). Asserted: within 0.03 of
+    // merge_directions.
+    StaticBracket b("accumulator_true_pose", 85, 3);
+    std::vector<Exposure> bracket;
+    std::vector<Pose> poses;
+    for (size_t k = 0; k < b.frames.size(); ++k) bracket.push_back({b.frames[k], b.exposures[k], 1}), poses.push_back(b.pose);
+    const Rig& rig = b.studio.options().rig;
+    const DirectionMergeResult m = merge_directions(bracket, poses, b.studio.camera(), rig, b.studio.options().response);
+    const double merged = sun_energy(m.env, b.truth.direction) / b.truth_energy;
+    for (const bool longest_first : {true, false}) {
+        WorldAccumulator acc(128);
+        for (int i = 0; i < 5; ++i) {
+            const int k = longest_first ? i : 4 - i;
+            UnwrapOptions u;
+            u.env_height = 128;
+            u.response = b.studio.options().response;
+            u.exposure_s = b.exposures[k];
+            u.want_codes = true;
+            acc.blend(unwrap(b.frames[k], b.studio.camera(), rig, b.pose, u));
+        }
+        const double ratio = sun_energy(acc.environment(), b.truth.direction) / b.truth_energy;
+        std::printf("q85 bracket at the true pose, %s first: accumulator %.3f, merge_directions %.3f of the truth\n",
+                    longest_first ? "longest" : "shortest", ratio, merged);
+        EXPECT_NEAR(ratio, merged, 0.03) << (longest_first ? "longest" : "shortest") << " first";
     }
 }

@@ -272,6 +272,8 @@ private:
     int hold_window() const;
     // The tracked frame whose sphere a frame carried from `member` takes: metered_ when recent.
     const Tracked& sphere_reference(const Tracked& member) const;
+    // The pose a still camera's frame carried from `member` takes: `ref`'s (sphere_reference), unless it moved.
+    Pose carried_pose(const Tracked& ref, const Tracked& member) const;
     // `ref`'s reading moved to `pose` (the sphere fixed in M).
     void carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, SphereReading& sp) const;
     void merge_deferred(const Tracked& member, ProbeResult& r);
