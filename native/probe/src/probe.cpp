@@ -273,15 +273,20 @@ void Probe::carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, Spher
 namespace {
 
 // The pose at frame i on the constant-velocity path through a (frame ia) and b (frame ib),
-// ia != ib: interpolated between them, extrapolated beyond.
-Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i) {
+// ia != ib: interpolated between them, extrapolated beyond. The rotation at constant angular
+// velocity, the camera-frame position of `pivot_m` (a point in M) along a straight line: about
+// the ball, a camera orbiting it keeps it nearly still in view, so the ball lands where it is
+// (pivoting at the tag's origin put a fast orbit's carried sphere 1.2-1.5 mm off, the ball's
+// offset from the tag turned by the second-order term: ProbeHdr.MovingCameraBracketKeepsTheSun).
+Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i, const Vec3& pivot_m) {
     const double k = static_cast<double>(i - ib) / static_cast<double>(ib - ia);
     cv::Mat rvec, step;
     cv::Rodrigues(cv::Mat(b.R * a.R.t()), rvec);
     cv::Rodrigues(rvec * k, step);
     Pose out;
     out.R = Mat3(step) * b.R;
-    out.t = b.t + (b.t - a.t) * k;
+    const Vec3 pa = a.to_camera(pivot_m), pb = b.to_camera(pivot_m);
+    out.t = pb + (pb - pa) * k - out.R * pivot_m;
     return out;
 }
 
@@ -434,7 +439,7 @@ void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
         if (std::abs(member.index - d.index) > window || !(d.exposure < member.exposure / 1.05)) continue;
         const Tracked& ref = sphere_reference(member);
         // Still: the reference's pose with its sphere (carried_pose).
-        const Pose pose = along ? pose_along(previous_.marker.pose, previous_.index, member.marker.pose, member.index, d.index)
+        const Pose pose = along ? pose_along(previous_.marker.pose, previous_.index, member.marker.pose, member.index, d.index, rig_.sphere_center_m)
                                 : carried_pose(ref, member);
         MarkerReading mk;
         SphereReading sp;
@@ -525,7 +530,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     if (hold) {
         const Tracked& ref = sphere_reference(tracked_);
         const Pose pose = moved(previous_.marker.pose, tracked_.marker.pose)
-                              ? pose_along(previous_.marker.pose, previous_.index, tracked_.marker.pose, tracked_.index, r.index)
+                              ? pose_along(previous_.marker.pose, previous_.index, tracked_.marker.pose, tracked_.index, r.index, rig_.sphere_center_m)
                               : carried_pose(ref, tracked_);
         carry(ref, pose, mk, held_sphere);
         r.pose_held = true;
@@ -605,7 +610,7 @@ std::vector<Pose> bracket_poses_from_tag(const std::vector<cv::Mat>& frames, con
         else if (next == found.end()) out[i] = *seen[static_cast<size_t>(found.back())];
         else {
             const int64_t a = *(next - 1), b = *next;
-            out[i] = moved(*seen[a], *seen[b]) ? pose_along(*seen[a], a, *seen[b], b, static_cast<int64_t>(i)) : *seen[b];
+            out[i] = moved(*seen[a], *seen[b]) ? pose_along(*seen[a], a, *seen[b], b, static_cast<int64_t>(i), rig.sphere_center_m) : *seen[b];
         }
     }
     if (tracked) {

@@ -212,9 +212,11 @@ TEST(ProbeHdr, MovingCameraBracketKeepsTheSun) {
     // 0.042, 0.0026, 0.00016 s (x1/20, /320, /5000 of the studio's suggestion: the tag reads
     // only in the first, the sun clips in the first two). The short frames take the pose
     // carried on at the camera's velocity (bracket_hold_frames = 2). From the second bracket
-    // on the map's sun stays within 2.5 deg of the HDRI's (measured 1.5..1.8; holding the
-    // last pose without the velocity put the sun 100+ deg off: the ball had moved ~100 px),
-    // and the tracker reports it as one light with one id.
+    // on the map's sun stays within 2.5 deg of the HDRI's (measured 0.75..1.41, 1.32 at the last
+    // frame, with the velocity path pivoting about the ball; 0.46..2.41, growing frame by frame,
+    // when it pivoted about the tag's origin; holding the last pose without the velocity put the
+    // sun 100+ deg off: the ball had moved ~100 px), and the tracker reports it as one light with
+    // one id.
     StudioOptions o;
     o.hdri_path = fixtures::hdri("sunset");
     o.supersampling = 1;
