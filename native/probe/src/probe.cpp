@@ -275,9 +275,10 @@ namespace {
 // The pose at frame i on the constant-velocity path through a (frame ia) and b (frame ib),
 // ia != ib: interpolated between them, extrapolated beyond. The rotation at constant angular
 // velocity, the camera-frame position of `pivot_m` (a point in M) along a straight line: about
-// the ball, a camera orbiting it keeps it nearly still in view, so the ball lands where it is
-// (pivoting at the tag's origin put a fast orbit's carried sphere 1.2-1.5 mm off, the ball's
-// offset from the tag turned by the second-order term: ProbeHdr.MovingCameraBracketKeepsTheSun).
+// the ball, which a camera orbiting it keeps nearly still in view. Measured on a fast orbit
+// (ProbeHdr.MovingCameraBracketKeepsTheSun): the map's sun 0.75-1.41 deg off against 0.46-2.41,
+// growing frame by frame, pivoting at the tag's origin; the carried sphere's own error about the
+// same either way (1.2-1.3 mm at the shortest member: the tracked poses' noise, extrapolated).
 Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i, const Vec3& pivot_m) {
     const double k = static_cast<double>(i - ib) / static_cast<double>(ib - ia);
     cv::Mat rvec, step;
