@@ -47,11 +47,19 @@ std::vector<Pose> board_poses(const CameraModel& camera, const Chessboard& board
     std::vector<Pose> poses;
     for (int attempt = 0; static_cast<int>(poses.size()) < count; ++attempt) {
         require(attempt < 20000, "board_poses: the board does not fit the image at any sampled pose");
+        // One draw per statement: the order in which a call's arguments are evaluated is
+        // unspecified (GCC goes right to left, Clang left to right), and the poses must not
+        // depend on the compiler. This is the order GCC builds have always drawn in.
+        const double spin = uni(rng);
+        const double tilt_y = uni(rng);
+        const double tilt_x = uni(rng);
         Pose T;
-        T.R = rotation_xyz(deg2rad(max_tilt_deg * uni(rng)), deg2rad(max_tilt_deg * uni(rng)), deg2rad(15 * uni(rng)));
+        T.R = rotation_xyz(deg2rad(max_tilt_deg * tilt_x), deg2rad(max_tilt_deg * tilt_y), deg2rad(15 * spin));
         const double z = dist * (1.0 + 0.25 * uni(rng));
         // Put the board's middle at a random place of the central 70% of the image.
-        const cv::Point2d q(camera.width() * (0.5 + 0.35 * uni(rng)), camera.height() * (0.5 + 0.35 * uni(rng)));
+        const double down = uni(rng);
+        const double across = uni(rng);
+        const cv::Point2d q(camera.width() * (0.5 + 0.35 * across), camera.height() * (0.5 + 0.35 * down));
         const Vec3 ray = camera.unproject(q);
         const Vec3 mid = ray * (z / ray[2]);
         T.t = mid - T.R * Vec3(0.5 * (w - board.square_m), 0.5 * (h - board.square_m), 0);
@@ -69,7 +77,10 @@ std::vector<cv::Point2d> project_board(const CameraModel& camera, const Chessboa
     if (noise_px > 0) {
         std::mt19937_64 rng(seed);
         std::normal_distribution<double> n(0, noise_px);
-        for (auto& x : q) x += cv::Point2d(n(rng), n(rng));
+        for (auto& x : q) {
+            const double dy = n(rng);  // drawn in GCC's order, on every compiler (board_poses)
+            x += cv::Point2d(n(rng), dy);
+        }
     }
     return q;
 }
