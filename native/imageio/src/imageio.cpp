@@ -72,7 +72,9 @@ int64_t exr_attribute_value_size(const std::string& type, const std::string& val
     if (type == "preview") {  // width, height, then 4 bytes a pixel
         if (value.size() < 8) return beyond;
         const uint64_t w = static_cast<uint32_t>(int32_at(0)), h = static_cast<uint32_t>(int32_at(4));
-        return w * h * 4 > value.size() ? beyond : static_cast<int64_t>(8 + w * h * 4);
+        // Divided, not multiplied: w * h * 4 wraps past 2^64 (2^31 x 2^31 gives 0, which fitted).
+        if (h != 0 && w > (value.size() - 8) / 4 / h) return beyond;
+        return static_cast<int64_t>(8 + w * h * 4);
     }
     return -1;
 }
@@ -84,7 +86,8 @@ void check_exr_data_window(const std::string& box2i, const std::string& path) {
     int32_t v[4];
     std::memcpy(v, box2i.data(), sizeof v);  // min.x, min.y, max.x, max.y, little-endian as x86 and ARM
     const int64_t width = int64_t(v[2]) - v[0] + 1, height = int64_t(v[3]) - v[1] + 1;
-    if (width <= 0 || height <= 0 || width * height > PhotoReadOptions{}.max_pixels)
+    // Divided, not multiplied: each side reaches 2^32, and their product overflows int64 (fuzz_exr).
+    if (width <= 0 || height <= 0 || width > PhotoReadOptions{}.max_pixels / height)
         fail(Status::IO, path + ": the EXR's dataWindow is " + std::to_string(width) + "x" + std::to_string(height) +
                                  " pixels (corrupt, or more than " + std::to_string(PhotoReadOptions{}.max_pixels / 1000000) + " Mpx)");
 }

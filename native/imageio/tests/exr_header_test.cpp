@@ -88,7 +88,8 @@ TEST(ExrHeader, TheFuzzersRegressionInputsAreRefused) {
     for (const char* input : {"native/fuzz/regressions/fuzz_exr/forged-attribute-size.exr",
                               "native/fuzz/regressions/fuzz_exr/negative-data-window.exr",
                               "native/fuzz/regressions/fuzz_exr/chlist-shorter-than-declared.exr",
-                              "native/fuzz/regressions/fuzz_exr/data-window-beyond-the-limit.exr"}) {
+                              "native/fuzz/regressions/fuzz_exr/data-window-beyond-the-limit.exr",
+                              "native/fuzz/regressions/fuzz_exr/data-window-area-overflows-int64.exr"}) {
         try {
             load_image(input);
             FAIL() << input << " loaded";
@@ -140,6 +141,39 @@ TEST(ExrHeader, NegativeDataWindowReadsBackPixelExact) {
 // OpenEXR's own header check refuses a data window beyond +-2^30 (which keeps Slice::Make's
 // signed offsets from overflowing at the 400 Mpx limit); the file is patched, since OpenEXR
 // will not write one.
+// fuzz_exr's fifth finding (UBSan): a data window whose sides are both near 2^32 pixels; their
+// product, the window's area, overflowed int64 in the check that bounds it.
+TEST(ExrHeader, DataWindowWhoseAreaOverflowsIsRefusedNamingTheWindow) {
+    const std::string input = "native/fuzz/regressions/fuzz_exr/data-window-area-overflows-int64.exr";
+    try {
+        load_image(input);
+        FAIL() << input << " loaded";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::IO);
+        EXPECT_NE(std::string(e.what()).find(input + ": the EXR's dataWindow is "), std::string::npos) << e.what();
+    }
+}
+
+// The same overflow in the preview's size, unsigned: 2^31 x 2^31 x 4 bytes wraps to 0, so an
+// 8-byte preview declaring it passed as exactly its size and OpenEXR allocated 2^62 pixels.
+TEST(ExrHeader, PreviewWhoseSizeWrapsIsRefusedBeforeOpenExrAllocates) {
+    const std::string dir = fixtures::scratch("exr-preview-wraps");
+    save_image(cv::Mat(4, 6, CV_32FC3, cv::Scalar(0.5, 1, 2)), dir + "/good.exr");
+    std::vector<char> b = bytes_of(dir + "/good.exr");
+    // A first attribute after the magic and version: "preview", type "preview", 8 bytes: width, height.
+    const std::string preview("preview\0preview\0\x08\0\0\0\0\0\0\x80\0\0\0\x80", 28);
+    b.insert(b.begin() + 8, preview.begin(), preview.end());
+    std::ofstream(dir + "/wraps.exr", std::ios::binary).write(b.data(), static_cast<std::streamsize>(b.size()));
+    try {
+        load_image(dir + "/wraps.exr");
+        FAIL() << "a 2^31 x 2^31 preview in 8 bytes was accepted";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::IO);
+        EXPECT_NE(std::string(e.what()).find(dir + "/wraps.exr: corrupt EXR header: attribute 'preview' (preview) declares 8 bytes, but its value takes more"),
+                  std::string::npos) << e.what();
+    }
+}
+
 TEST(ExrHeader, DataWindowFarFromTheOriginIsAnErrorNamingFileAndField) {
     const std::string dir = fixtures::scratch("exr-far-window");
     write_windowed_exr(dir + "/near.exr", Imath::Box2i(Imath::V2i(-3, -2), Imath::V2i(1, 1)));
