@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <iterator>
+#include <utility>
 #include <vector>
 
 using namespace pt;
@@ -71,14 +72,20 @@ TEST(ExrHeader, AttributeShorterThanItsDeclaredSizeIsRefusedBeforeOpenExrReadsIt
 
 // fuzz_exr's fourth finding: a 4,161,537 x 322 data window (1.3 Gpx) in a 350-byte file made
 // OpenEXR's InputFile allocate its line buffers (hundreds of MB) before the window was checked.
+// Its fifth (UBSan): a window whose sides are both near 2^32 pixels; their product, the area,
+// overflowed int64 in that check.
 TEST(ExrHeader, DataWindowBeyondThePhotoLimitIsRefusedBeforeOpenExrAllocates) {
-    const std::string input = "native/fuzz/regressions/fuzz_exr/data-window-beyond-the-limit.exr";
-    try {
-        load_image(input);
-        FAIL() << input << " loaded";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), Status::IO);
-        EXPECT_NE(std::string(e.what()).find(input + ": the EXR's dataWindow is 4161537x322 pixels"), std::string::npos) << e.what();
+    const std::pair<std::string, std::string> inputs[] = {
+        {"native/fuzz/regressions/fuzz_exr/data-window-beyond-the-limit.exr", ": the EXR's dataWindow is 4161537x322 pixels"},
+        {"native/fuzz/regressions/fuzz_exr/data-window-area-overflows-int64.exr", ": the EXR's dataWindow is "}};
+    for (const auto& [input, message] : inputs) {
+        try {
+            load_image(input);
+            FAIL() << input << " loaded";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.status(), Status::IO);
+            EXPECT_NE(std::string(e.what()).find(input + message), std::string::npos) << e.what();
+        }
     }
 }
 
@@ -141,19 +148,6 @@ TEST(ExrHeader, NegativeDataWindowReadsBackPixelExact) {
 // OpenEXR's own header check refuses a data window beyond +-2^30 (which keeps Slice::Make's
 // signed offsets from overflowing at the 400 Mpx limit); the file is patched, since OpenEXR
 // will not write one.
-// fuzz_exr's fifth finding (UBSan): a data window whose sides are both near 2^32 pixels; their
-// product, the window's area, overflowed int64 in the check that bounds it.
-TEST(ExrHeader, DataWindowWhoseAreaOverflowsIsRefusedNamingTheWindow) {
-    const std::string input = "native/fuzz/regressions/fuzz_exr/data-window-area-overflows-int64.exr";
-    try {
-        load_image(input);
-        FAIL() << input << " loaded";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.status(), Status::IO);
-        EXPECT_NE(std::string(e.what()).find(input + ": the EXR's dataWindow is "), std::string::npos) << e.what();
-    }
-}
-
 // The same overflow in the preview's size, unsigned: 2^31 x 2^31 x 4 bytes wraps to 0, so an
 // 8-byte preview declaring it passed as exactly its size and OpenEXR allocated 2^62 pixels.
 TEST(ExrHeader, PreviewWhoseSizeWrapsIsRefusedBeforeOpenExrAllocates) {
