@@ -108,7 +108,12 @@ inline Shot shoot(const Studio& studio, const Pose& T, double exposure_s, uint64
         std::uniform_int_distribution<int> j(0, std::max(0, jitter_px));
         auto jit = [&] { return rng ? j(*rng) : 0; };
         const cv::Rect2d b = s.outline.bounds_px;
-        cv::Rect roi(static_cast<int>(b.x) - crop_margin_px - jit(), static_cast<int>(b.y) - crop_margin_px - jit(), 0, 0);
+        // One draw per statement, top before left: a call's arguments are evaluated in an
+        // unspecified order (GCC right to left, Clang left to right), and the crops must not
+        // depend on the compiler (docs/reliability.md); this is the order GCC builds drew in.
+        const int top_jitter = jit();
+        const int left_jitter = jit();
+        cv::Rect roi(static_cast<int>(b.x) - crop_margin_px - left_jitter, static_cast<int>(b.y) - crop_margin_px - top_jitter, 0, 0);
         roi.width = static_cast<int>(b.x + b.width) + crop_margin_px + jit() - roi.x;
         roi.height = static_cast<int>(b.y + b.height) + crop_margin_px + jit() - roi.y;
         roi &= cv::Rect(0, 0, s.rgb8.cols, s.rgb8.rows);
