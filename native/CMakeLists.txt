@@ -135,6 +135,8 @@ if(PROBETOOL_BENCHMARKS)
   function(probetool_bench name source)
     add_executable(${name} bench/${source})
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/native)
+    # Scratch files under the build tree, as the tests' (never a fixed folder under /tmp).
+    target_compile_definitions(${name} PRIVATE PROBETOOL_TEST_SCRATCH="${PROJECT_BINARY_DIR}/bench-scratch")
     target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark)
   endfunction()
   probetool_bench(pt_bench studio_unwrap_bench.cpp pt_studio pt_unwrap)

@@ -16,6 +16,9 @@ packages=(
   clang libclang-rt-14-dev libfuzzer-14-dev libomp-14-dev
   blender-data opencv-doc
   graphviz  # scripts/dependency-graph.sh draws docs/images/dependencies-*.png
+  # CliProcessTests: setpriv runs the CLI as root without capabilities (a folder's mode bits then
+  # hold); env --default-signal starts it with SIGINT not ignored.
+  util-linux coreutils
 )
 
 missing=()

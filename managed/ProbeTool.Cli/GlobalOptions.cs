@@ -21,8 +21,10 @@ internal static class ExitCodes
     public const int Failure = 1;
     /// <summary>Bad input: a missing file, a wrong field, a bad option value.</summary>
     public const int UserError = 2;
-    /// <summary>Interrupted (Ctrl+C).</summary>
+    /// <summary>Interrupted (Ctrl+C, SIGINT): 128 + 2, as a shell reports it.</summary>
     public const int Cancelled = 130;
+    /// <summary>Stopped by SIGTERM: 128 + 15.</summary>
+    public const int Terminated = 143;
 }
 
 /// <summary>One command of the tool; <see cref="Build"/> returns it with its options and action.</summary>

@@ -12,7 +12,7 @@ public class BadInputCliTests
     [OneTimeSetUp]
     public void SetUp()
     {
-        _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "bad-input");
+        _root = TestRunFolder.Path("bad-input");
         if (Directory.Exists(_root)) Directory.Delete(_root, true);
         Directory.CreateDirectory(_root);
         _camera = Path.Combine(_root, "camera.cameramodel");

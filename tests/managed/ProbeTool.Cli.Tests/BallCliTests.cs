@@ -13,7 +13,7 @@ public class BallCliTests
     [Test]
     public void SimulatedBracketGivesEveryOutput()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "ball");
+        string root = TestRunFolder.Path("ball");
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), outDir = Path.Combine(root, "out");
         int code = new Commands.SimulateCommand().Build().Parse(
@@ -58,7 +58,7 @@ public class BallCliTests
     [TestCase("--exposure-s", "x", "--exposure-s \"x\"")]
     public void BadOptionsAreUserErrors(string option, string value, string message)
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "ball-bad");
+        string root = TestRunFolder.Path("ball-bad");
         Directory.CreateDirectory(root);
         string image = Path.Combine(root, "any.png");
         File.WriteAllBytes(image, [0]);

@@ -15,7 +15,7 @@ public class BenchCliTests
 {
     private static string Root(string name)
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "bench", name);
+        string root = TestRunFolder.Path("bench", name);
         if (Directory.Exists(root)) Directory.Delete(root, true);
         Directory.CreateDirectory(root);
         return root;

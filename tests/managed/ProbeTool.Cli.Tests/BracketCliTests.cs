@@ -21,7 +21,7 @@ public class BracketCliTests
     [OneTimeSetUp]
     public void Simulate()
     {
-        _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "bracket");
+        _root = TestRunFolder.Path("bracket");
         if (Directory.Exists(_root)) Directory.Delete(_root, true);
         _frames = Path.Combine(_root, "frames");
         // The studio's realistic default (JPEG q85 with EXIF, the table and the photographer in the mirror, the post, blur,

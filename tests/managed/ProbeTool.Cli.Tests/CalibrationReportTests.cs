@@ -18,7 +18,7 @@ public partial class CalibrationReportTests
     [SetUp]
     public void SetUp()
     {
-        _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibration-report", TestContext.CurrentContext.Test.Name);
+        _root = TestRunFolder.Path("calibration-report", TestContext.CurrentContext.Test.Name);
         if (Directory.Exists(_root)) Directory.Delete(_root, true);
         Directory.CreateDirectory(_root);
     }
@@ -296,7 +296,7 @@ public class CalibrateSphereReportTests
     [Test]
     public void SphereCommandWritesTheReportFromTheNativeJson()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibrate-sphere-report");
+        string root = TestRunFolder.Path("calibrate-sphere-report");
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), report = Path.Combine(root, "report");
         int code = new Commands.SimulateCommand().Build().Parse(
@@ -327,7 +327,7 @@ public class CalibrateSphereReportTests
     [Test]
     public void TwoSpheresGetBothBallsAndAReportEach()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibrate-two-spheres");
+        string root = TestRunFolder.Path("calibrate-two-spheres");
         if (Directory.Exists(root)) Directory.Delete(root, true);
         Directory.CreateDirectory(root);
         string frames = Path.Combine(root, "frames"), report = Path.Combine(root, "report");
@@ -414,7 +414,7 @@ public class CalibrateCameraReportTests
     [Test]
     public void CameraCommandWritesTheReportFromTheNativeJson()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "calibrate-camera-report");
+        string root = TestRunFolder.Path("calibrate-camera-report");
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string shots = Path.Combine(root, "shots"), report = Path.Combine(root, "report");
         Directory.CreateDirectory(shots);

@@ -11,7 +11,7 @@ public class FileGlobTests
     [SetUp]
     public void MakeFiles()
     {
-        _dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "globs");
+        _dir = TestRunFolder.Path("globs");
         if (Directory.Exists(_dir)) Directory.Delete(_dir, true);
         Directory.CreateDirectory(_dir);
         foreach (string f in new[] { "left.jpg", "left01.jpg", "left02.jpg", "left1.jpg", "Left03.jpg", "left04.png", "leftx.jpg",

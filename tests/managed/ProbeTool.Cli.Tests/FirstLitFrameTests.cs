@@ -19,7 +19,7 @@ public class FirstLitFrameTests
     [OneTimeSetUp]
     public void RunTheJob()
     {
-        _dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "first-lit-frame");
+        _dir = TestRunFolder.Path("first-lit-frame");
         if (Directory.Exists(_dir)) Directory.Delete(_dir, true);
         _result = FirstLitFrame.Run(Small, _dir, new Progress<(double, string)>(), CancellationToken.None);
     }
@@ -126,7 +126,7 @@ public class FirstLitFrameRealisticTests
     [Test]
     public void UnwrapAndBracketOnTheRealisticWorld()
     {
-        string dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "first-lit-frame-realistic");
+        string dir = TestRunFolder.Path("first-lit-frame-realistic");
         if (Directory.Exists(dir)) Directory.Delete(dir, true);
         var result = FirstLitFrame.Run(Medium, dir, new Progress<(double, string)>(), CancellationToken.None);
         var b = result.Bracket!;

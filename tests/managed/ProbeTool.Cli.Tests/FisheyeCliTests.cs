@@ -13,7 +13,7 @@ public class FisheyeCliTests
     [Test]
     public void SimulatedStereographicSequenceIsProbed()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "fisheye");
+        string root = TestRunFolder.Path("fisheye");
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), probe = Path.Combine(root, "probe");
         int code = new Commands.SimulateCommand().Build().Parse(

@@ -9,7 +9,7 @@ public class FramesFileTests
     [SetUp]
     public void MakeFolder()
     {
-        _dir = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "frames-exif");
+        _dir = TestRunFolder.Path("frames-exif");
         if (Directory.Exists(_dir)) Directory.Delete(_dir, true);
         Directory.CreateDirectory(_dir);
         using var img = NativeImage.Create(16, 16, 3, PixelType.U8);

@@ -15,7 +15,7 @@ public class ProbeCliVsLightProbeTests
     [Test]
     public void TheLightProbeMatchesTheProbeCommand()
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "cli-vs-lightprobe");
+        string root = TestRunFolder.Path("cli-vs-lightprobe");
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), cli = Path.Combine(root, "cli");
         const string cycle = "0.1,0.003,0.0001"; // a bracket cycled frame by frame: the sun keeps its energy

@@ -13,7 +13,7 @@ public class TwoCamerasCliTests
     // simulate --env-camera (6 scene frames, `extra` options) and calibrate rig-camera on its frames, in a fresh folder.
     private static (string Frames, string Env, string Rig, string Probe) SimulateAndCalibrate(string name, params string[] extra)
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", name);
+        string root = TestRunFolder.Path(name);
         if (Directory.Exists(root)) Directory.Delete(root, true);
         string frames = Path.Combine(root, "frames"), rig = Path.Combine(root, "rig.json"), env = Path.Combine(frames, "env");
         Assert.That(new Commands.SimulateCommand().Build().Parse(
@@ -83,7 +83,7 @@ public class TwoCamerasCliTests
     public void FisheyeEnvironmentCamera()
     {
         Assert.That(new Commands.SimulateCommand().Build().Parse(
-            ["--out", Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "no-env-camera"), "--frames", "1", "--env-camera-lens", "fisheye"]).Invoke(),
+            ["--out", TestRunFolder.Path("no-env-camera"), "--frames", "1", "--env-camera-lens", "fisheye"]).Invoke(),
             Is.Not.EqualTo(0), "--env-camera-lens needs --env-camera");
         var (frames, env, rig, probe) = SimulateAndCalibrate("two-cameras-fisheye", "--width", "640", "--height", "480", "--env-camera-lens", "fisheye");
         using (var model = CameraModel.Load(Path.Combine(env, "camera.cameramodel")))

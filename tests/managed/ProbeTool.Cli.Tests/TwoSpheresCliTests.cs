@@ -14,7 +14,7 @@ public class TwoSpheresCliTests
     // The sample's rig (two chrome balls 24 cm apart) and a 1280x720 pinhole of 60 deg in a fresh folder.
     private static (string Root, string Camera, string Rig) Setup(string name)
     {
-        string root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", name);
+        string root = TestRunFolder.Path(name);
         if (Directory.Exists(root)) Directory.Delete(root, true);
         Directory.CreateDirectory(root);
         string camera = Path.Combine(root, "camera.cameramodel"), rig = Path.Combine(root, "rig.json");

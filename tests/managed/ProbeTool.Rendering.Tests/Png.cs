@@ -6,15 +6,8 @@ namespace ProbeTool.Rendering.Tests;
 /// <summary>Tiny RGB8 PNG writer, only for looking at test renders.</summary>
 internal static class Png
 {
-    public static string OutputDir
-    {
-        get
-        {
-            string dir = Path.Combine(Path.GetTempPath(), "probetool-rendering-tests");
-            Directory.CreateDirectory(dir);
-            return dir;
-        }
-    }
+    /// <summary>The run's own folder (kept when a test failed).</summary>
+    public static string OutputDir => ProbeTool.TestSupport.TestRunFolder.Root;
 
     /// <summary>Writes rows top to bottom, 3 bytes per pixel, to OutputDir/name and returns the path.</summary>
     public static string Save(string name, byte[] rgb, int width, int height)

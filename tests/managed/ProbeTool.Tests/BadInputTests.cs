@@ -13,9 +13,7 @@ public class BadInputTests
     [SetUp]
     public void SetUp()
     {
-        _dir = Path.Combine(Path.GetTempPath(), "probetool-tests", "bad-input-" + TestContext.CurrentContext.Test.Name);
-        if (Directory.Exists(_dir)) Directory.Delete(_dir, true);
-        Directory.CreateDirectory(_dir);
+        _dir = ProbeTool.TestSupport.TestRunFolder.Fresh("bad-input-" + TestContext.CurrentContext.Test.Name);
     }
 
     private string Write(string name, byte[] bytes)
