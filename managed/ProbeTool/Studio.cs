@@ -17,6 +17,22 @@ public readonly record struct DirectionalLight(Vec3 Direction, Rgb Irradiance);
 /// <param name="Radiance">Linear RGB radiance (docs/conventions.md's unit).</param>
 public readonly record struct PointLight(Vec3 PositionM, double RadiusM, Rgb Radiance)
 {
+    /// <summary>
+    /// A point light from its text, "X,Y,Z,R,L" (a grey lamp) or "X,Y,Z,R,LR,LG,LB" (metres in M, linear radiance), as
+    /// <c>studio:HDRI?point-light=</c> takes it; parsed natively (<c>pt_point_light_parse</c>), the numbers only.
+    /// </summary>
+    /// <param name="text">The numbers, comma separated.</param>
+    /// <param name="name">Where the text came from (an option, "--point-light"): the error message starts with it.</param>
+    /// <exception cref="ProbeToolArgumentException">Not 5 or 7 finite numbers.</exception>
+    public static unsafe PointLight Parse(string text, string name)
+    {
+        ArgumentNullException.ThrowIfNull(text);
+        ArgumentNullException.ThrowIfNull(name);
+        PtPointLight p;
+        Status.Check(NativeMethods.pt_point_light_parse(text, name, &p));
+        return new PointLight(Vec3.From(p.position_m), p.radius_m, Rgb.From(p.radiance));
+    }
+
     internal unsafe PtPointLight ToNative()
     {
         var p = new PtPointLight { radius_m = RadiusM };

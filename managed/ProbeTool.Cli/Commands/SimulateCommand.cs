@@ -62,8 +62,8 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<int> _views = new("--views") { Description = "Board views with --board.", HelpName = "N", DefaultValueFactory = _ => 12 };
     private readonly Option<string[]> _pointLight = new("--point-light")
     {
-        Description = "A near-field light (repeatable): an emitting sphere at X,Y,Z in the marker frame (metres, above the table), of radius R metres and grey radiance L (docs/conventions.md's unit); truth in truth/point_lights.json. With a rig.json that has a second_sphere (--rig), both balls are filmed: the two-sphere setup.",
-        HelpName = "X,Y,Z,R,L",
+        Description = "A near-field light (repeatable): an emitting sphere at X,Y,Z in the marker frame (metres, above the table), of radius R metres and grey radiance L, or RGB radiance LR,LG,LB (docs/conventions.md's unit); truth in truth/point_lights.json. With a rig.json that has a second_sphere (--rig), both balls are filmed: the two-sphere setup.",
+        HelpName = "X,Y,Z,R,L[G,B]",
         AllowMultipleArgumentsPerToken = false,
     };
 
@@ -162,9 +162,9 @@ internal sealed class SimulateCommand : ICliCommand
             var lights = new List<PointLight>();
             foreach (string text in pointLights)
             {
-                var v = Inputs.NumberList("--point-light", text);
-                Inputs.Require(v.Length == 5, $"--point-light {text}: needs X,Y,Z,R,L (5 numbers), got {v.Length}");
-                lights.Add(new PointLight(new Vec3(v[0], v[1], v[2]), v[3], Rgb.Gray(v[4])));
+                // The native parser, the studio: URI's (its message names the option already).
+                try { lights.Add(PointLight.Parse(text, "--point-light")); }
+                catch (ProbeToolArgumentException e) { throw new UserErrorException(e.Message, e); }
             }
             studioOptions = studioOptions with { PointLights = lights };
         }

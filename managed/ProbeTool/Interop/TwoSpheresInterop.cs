@@ -12,6 +12,9 @@ internal static unsafe partial class NativeMethods
                                                                PtPointLight* lights, nuint count, out StudioHandle studio);
 
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
+    public static partial PtStatus pt_point_light_parse(string text, string name, PtPointLight* light);
+
+    [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]
     public static partial PtStatus pt_rig_load_second_sphere(string path, PtSecondSphere* second);
 
     [LibraryImport(LibraryName, StringMarshalling = StringMarshalling.Utf8)]

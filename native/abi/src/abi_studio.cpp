@@ -122,6 +122,22 @@ PT_API pt_status pt_studio_create_two_spheres(const pt_studio_options* options, 
     });
 }
 
+PT_API pt_status pt_point_light_parse(const char* text, const char* name, pt_point_light* out) {
+    return guarded([&] {
+        need(text, "text");
+        need(name, "name");
+        need(out, "out");
+        const pt::PointLight l = pt::parse_point_light(name, text);
+        pt_point_light p{};
+        for (int i = 0; i < 3; ++i) {
+            p.position_m[i] = l.position_m[i];
+            p.radiance[i] = l.radiance[i];
+        }
+        p.radius_m = l.radius_m;
+        *out = p;
+    });
+}
+
 PT_API void pt_sequence_options_defaults(pt_sequence_options* o) {
     if (!o) return;
     std::memset(o, 0, sizeof *o);

@@ -365,6 +365,12 @@ typedef struct pt_point_light {
 PT_API pt_status pt_studio_create_two_spheres(const pt_studio_options* options, const pt_camera* camera,
                                               const pt_second_sphere* second_sphere, const pt_point_light* lights,
                                               size_t light_count, pt_studio** out);
+/* A point light from its text, as `simulate --point-light` and the studio: source's point-light
+ * option take it: "X,Y,Z,R,L" (a grey lamp) or "X,Y,Z,R,LR,LG,LB" (metres in M, linear radiance).
+ * Only the numbers are checked (5 or 7, each finite); pt_studio_create_two_spheres checks where
+ * the light may be. PT_ERROR_INVALID_ARGUMENT with a message that starts with `name` (the option
+ * the text came from, e.g. "--point-light"); `out` is untouched on error. */
+PT_API pt_status pt_point_light_parse(const char* text, const char* name, pt_point_light* out);
 
 typedef struct pt_sequence_options {
     uint32_t struct_size;

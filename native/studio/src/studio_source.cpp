@@ -61,7 +61,9 @@ private:
     int64_t index_ = 0;
 };
 
-// "X,Y,Z,R,L" (a grey lamp) or "X,Y,Z,R,LR,LG,LB": simulate --point-light's numbers.
+}  // namespace
+
+// "X,Y,Z,R,L" (a grey lamp) or "X,Y,Z,R,LR,LG,LB": simulate --point-light's numbers (studio_source.hpp).
 PointLight parse_point_light(const std::string& where, const std::string& value) {
     const std::string form = where + ": \"" + value + "\" is not X,Y,Z,R,L or X,Y,Z,R,LR,LG,LB (metres, linear radiance)";
     std::vector<double> v;
@@ -82,6 +84,8 @@ PointLight parse_point_light(const std::string& where, const std::string& value)
     l.radiance = v.size() == 5 ? Vec3(v[4], v[4], v[4]) : Vec3(v[4], v[5], v[6]);
     return l;
 }
+
+namespace {
 
 std::unique_ptr<FrameSource> open_studio_spec(const std::string& spec, const std::string& argument, const SourceSpecOptions& o) {
     const StudioUri uri = parse_studio_uri(spec, argument);

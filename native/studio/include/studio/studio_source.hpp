@@ -40,6 +40,12 @@ struct StudioUri {
 };
 StudioUri parse_studio_uri(const std::string& spec, const std::string& argument);
 
+// One point light as text, "X,Y,Z,R,L" (a grey lamp) or "X,Y,Z,R,LR,LG,LB" (metres in M, linear
+// radiance): the URI's point-light option and simulate's --point-light (through the ABI). Only
+// the numbers; Studio checks where a light may be. Throws pt::Error (InvalidArgument) whose
+// message starts with `where`.
+PointLight parse_point_light(const std::string& where, const std::string& value);
+
 // Registers "studio:" with open_source (capture/capture.hpp); idempotent, thread-safe.
 void register_studio_source();
 
