@@ -37,19 +37,8 @@ public class BadInputCliTests
     // Runs `probetool probe` and returns its exit code and what it printed on stderr.
     private (int code, string error) Probe(string input, string camera, string rig)
     {
-        var error = new StringWriter();
-        var saved = Console.Error;
-        Console.SetError(error);
-        try
-        {
-            int code = new Commands.ProbeCommand().Build().Parse(
-                ["--input", input, "--camera", camera, "--rig", rig, "--out", Path.Combine(_root, "out")]).Invoke();
-            return (code, error.ToString());
-        }
-        finally
-        {
-            Console.SetError(saved);
-        }
+        var r = CliRun.Invoke(new Commands.ProbeCommand(), "--input", input, "--camera", camera, "--rig", rig, "--out", Path.Combine(_root, "out"));
+        return (r.Code, r.Stderr);
     }
 
     [Test]

@@ -20,22 +20,12 @@ public class BallCliTests
             ["--ideal", "--out", frames, "--width", "960", "--height", "540", "--frames", "3", "--orbit-radius-m", "0.3",
              "--orbit-sweep-deg", "0", "--exposure-s", "0.002,0.008,0.032", "--supersampling", "1"]).Invoke();
         Assert.That(code, Is.EqualTo(0));
-        var stdout = new StringWriter();
-        var saved = Console.Out;
-        Console.SetOut(stdout);
-        try
-        {
-            code = new Commands.BallCommand().Build().Parse(
-                ["--images", Path.Combine(frames, "frame_*.*"), "--out", outDir, "--exposure-s", "0.002,0.008,0.032",
-                 "--camera", Path.Combine(frames, "camera.cameramodel"), "--env-height", "64", "--rotate-deg", "30"]).Invoke();
-        }
-        finally
-        {
-            Console.SetOut(saved);
-        }
-        Assert.That(code, Is.EqualTo(0), stdout.ToString());
+        var ball = CliRun.Invoke(new Commands.BallCommand(),
+            "--images", Path.Combine(frames, "frame_*.*"), "--out", outDir, "--exposure-s", "0.002,0.008,0.032",
+            "--camera", Path.Combine(frames, "camera.cameramodel"), "--env-height", "64", "--rotate-deg", "30");
+        Assert.That(ball.Code, Is.EqualTo(0), ball.Stdout + ball.Stderr);
         // A summary line per image, and the blind spot said (one set: left empty).
-        string summary = stdout.ToString();
+        string summary = ball.Stdout;
         for (int k = 0; k < 3; ++k)
             Assert.That(summary, Does.Contain($"frame_{k:D5}."), summary);
         Assert.That(summary, Does.Contain("blind spot empty (zero confidence)").And.Contain("mapping:     perspective"), summary);
@@ -62,19 +52,8 @@ public class BallCliTests
         Directory.CreateDirectory(root);
         string image = Path.Combine(root, "any.png");
         File.WriteAllBytes(image, [0]);
-        var error = new StringWriter();
-        var saved = Console.Error;
-        Console.SetError(error);
-        int code;
-        try
-        {
-            code = new Commands.BallCommand().Build().Parse(["--images", image, "--out", Path.Combine(root, "out"), option, value]).Invoke();
-        }
-        finally
-        {
-            Console.SetError(saved);
-        }
-        Assert.That(code, Is.EqualTo(2));
-        Assert.That(error.ToString(), Does.Contain(message));
+        var r = CliRun.Invoke(new Commands.BallCommand(), "--images", image, "--out", Path.Combine(root, "out"), option, value);
+        Assert.That(r.Code, Is.EqualTo(2));
+        Assert.That(r.Stderr, Does.Contain(message));
     }
 }

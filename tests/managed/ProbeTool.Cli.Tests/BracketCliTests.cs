@@ -105,18 +105,8 @@ public class BracketCliTests
     // merge --directions without --pose on a folder: its exit code and what it printed.
     private (int Code, string Stdout) MergeDirections(string frames, string env)
     {
-        var stdout = new StringWriter();
-        var saved = Console.Out;
-        Console.SetOut(stdout);
-        try
-        {
-            int code = new Commands.MergeCommand().Build().Parse(["--directions", "--input", frames, "--out", env, "--env-height", "64"]).Invoke();
-            return (code, stdout.ToString());
-        }
-        finally
-        {
-            Console.SetOut(saved);
-        }
+        var r = CliRun.Invoke(new Commands.MergeCommand(), "--directions", "--input", frames, "--out", env, "--env-height", "64");
+        return (r.Code, r.Stdout);
     }
 
     [Test]

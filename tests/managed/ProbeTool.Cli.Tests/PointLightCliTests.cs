@@ -11,19 +11,9 @@ public class PointLightCliTests
 {
     private static (int Code, string Error) Simulate(string outDir, params string[] extra)
     {
-        var error = new StringWriter();
-        var saved = Console.Error;
-        Console.SetError(error);
-        try
-        {
-            int code = new Commands.SimulateCommand().Build().Parse(
-                ["--out", outDir, "--frames", "1", "--width", "160", "--height", "120", "--supersampling", "1", .. extra]).Invoke();
-            return (code, error.ToString());
-        }
-        finally
-        {
-            Console.SetError(saved);
-        }
+        var r = CliRun.Invoke(new Commands.SimulateCommand(),
+            ["--out", outDir, "--frames", "1", "--width", "160", "--height", "120", "--supersampling", "1", .. extra]);
+        return (r.Code, r.Stderr);
     }
 
     [Test]

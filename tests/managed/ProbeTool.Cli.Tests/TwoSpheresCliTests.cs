@@ -31,17 +31,8 @@ public class TwoSpheresCliTests
 
     private static (int Code, string Error) Probe(params string[] args)
     {
-        var error = new StringWriter();
-        var saved = Console.Error;
-        Console.SetError(error);
-        try
-        {
-            return (new Commands.ProbeCommand().Build().Parse(args).Invoke(), error.ToString());
-        }
-        finally
-        {
-            Console.SetError(saved);
-        }
+        var r = CliRun.Invoke(new Commands.ProbeCommand(), args);
+        return (r.Code, r.Stderr);
     }
 
     [Test]
