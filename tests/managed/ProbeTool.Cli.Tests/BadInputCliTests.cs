@@ -12,14 +12,8 @@ public class BadInputCliTests
     [OneTimeSetUp]
     public void SetUp()
     {
-        _root = TestRunFolder.Path("bad-input");
-        if (Directory.Exists(_root)) Directory.Delete(_root, true);
-        Directory.CreateDirectory(_root);
-        _camera = Path.Combine(_root, "camera.cameramodel");
-        using (var camera = CameraModel.Create(CameraDescription.FromFov(320, 240, 60)))
-            camera.Save(_camera);
-        _rig = Path.Combine(_root, "rig.json");
-        Rig.Defaults().Save(_rig);
+        _root = TestRunFolder.Fresh("bad-input");
+        (_camera, _rig) = CliInputs.WriteCameraAndRig(_root);
         _emptyFolder = Path.Combine(_root, "no-frames");
         Directory.CreateDirectory(_emptyFolder);
     }

@@ -21,11 +21,7 @@ public class CliProcessTests
     public void SetUp()
     {
         _root = TestRunFolder.Fresh("cli-process");
-        _camera = Path.Combine(_root, "camera.cameramodel");
-        using (var camera = CameraModel.Create(CameraDescription.FromFov(320, 240, 60)))
-            camera.Save(_camera);
-        _rig = Path.Combine(_root, "rig.json");
-        Rig.Defaults().Save(_rig);
+        (_camera, _rig) = CliInputs.WriteCameraAndRig(_root);
         // A short recording (the realistic studio) for the runs that read a folder.
         _recording = Path.Combine(_root, "recording");
         Assert.That(new Commands.SimulateCommand().Build().Parse(

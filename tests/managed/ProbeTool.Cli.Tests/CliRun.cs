@@ -23,3 +23,18 @@ internal static class CliRun
         }
     }
 }
+
+/// <summary>Valid inputs the CLI tests share, written into a test's folder.</summary>
+internal static class CliInputs
+{
+    /// <summary>A 320x240, 60 deg camera model and the default rig, written into <paramref name="root"/>; their paths.</summary>
+    public static (string Camera, string Rig) WriteCameraAndRig(string root)
+    {
+        string camera = Path.Combine(root, "camera.cameramodel");
+        using (var model = CameraModel.Create(CameraDescription.FromFov(320, 240, 60)))
+            model.Save(camera);
+        string rig = Path.Combine(root, "rig.json");
+        Rig.Defaults().Save(rig);
+        return (camera, rig);
+    }
+}
