@@ -21,7 +21,7 @@ public class BracketCliTests
     [OneTimeSetUp]
     public void Simulate()
     {
-        _root = Path.Combine(Path.GetTempPath(), "probetool-cli-tests", "bracket");
+        _root = TestRunFolder.Path("bracket");
         if (Directory.Exists(_root)) Directory.Delete(_root, true);
         _frames = Path.Combine(_root, "frames");
         // The studio's realistic default (JPEG q85 with EXIF, the table and the photographer in the mirror, the post, blur,
@@ -105,18 +105,8 @@ public class BracketCliTests
     // merge --directions without --pose on a folder: its exit code and what it printed.
     private (int Code, string Stdout) MergeDirections(string frames, string env)
     {
-        var stdout = new StringWriter();
-        var saved = Console.Out;
-        Console.SetOut(stdout);
-        try
-        {
-            int code = new Commands.MergeCommand().Build().Parse(["--directions", "--input", frames, "--out", env, "--env-height", "64"]).Invoke();
-            return (code, stdout.ToString());
-        }
-        finally
-        {
-            Console.SetOut(saved);
-        }
+        var r = CliRun.Invoke(new Commands.MergeCommand(), "--directions", "--input", frames, "--out", env, "--env-height", "64");
+        return (r.Code, r.Stdout);
     }
 
     [Test]
