@@ -146,9 +146,9 @@ struct PlaneContactCost {
 // Per edge block: 1 when it is on a stretch of its view's rim (one of 12 arcs about the
 // outline's centre, >= 3 points) whose mean residual lies off the outline, inside or outside,
 // by more than `limit` px (SphereCalibrationOptions::off_arc_px).
-std::vector<uint8_t> arcs_inside_outline(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses,
-                                         const double* center, const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
-                                         const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit) {
+std::vector<uint8_t> arcs_off_outline(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses,
+                                      const double* center, const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
+                                      const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit) {
     constexpr int arcs = 12;
     std::vector<cv::Point2d> mid(views);
     for (size_t i = 0; i < views; ++i) {
@@ -374,12 +374,12 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         for (size_t k = 0; k < re.size(); ++k) a[k] = std::fabs(re[k]);
         std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
         const double limit = 3 * std::max(0.05, 1.4826 * a[a.size() / 2]);
-        const std::vector<uint8_t> inside = arcs_inside_outline(camera, fit.size(), poses, center, edge_blocks, edge_px, re,
-                                                                std::max(options.off_arc_px, limit));
+        const std::vector<uint8_t> off_arc = arcs_off_outline(camera, fit.size(), poses, center, edge_blocks, edge_px, re,
+                                                              std::max(options.off_arc_px, limit));
         std::vector<std::pair<int, ceres::ResidualBlockId>> kept;
         std::vector<cv::Point2d> kept_px;
         for (size_t k = 0; k < re.size(); ++k) {
-            if (std::fabs(re[k]) <= limit && !inside[k]) kept.push_back(edge_blocks[k]), kept_px.push_back(edge_px[k]);
+            if (std::fabs(re[k]) <= limit && !off_arc[k]) kept.push_back(edge_blocks[k]), kept_px.push_back(edge_px[k]);
             else problem.RemoveResidualBlock(edge_blocks[k].second), ++result.edge_outliers, dropped[edge_blocks[k].first].push_back(edge_px[k]);
         }
         if (kept.size() == edge_blocks.size()) break;

@@ -204,6 +204,9 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     SphereFramesOptions options;
     options.solve.rests_on_tag_plane = std::getenv("PROBETOOL_SPHERE_CONTACT") && std::string(std::getenv("PROBETOOL_SPHERE_CONTACT")) == "1";
     std::printf("rests on the tag's plane (told): %d\n", options.solve.rests_on_tag_plane);
+    // PROBETOOL_SPHERE_CONSENSUS=0: each view's rim without the consensus over arcs (the figures' "before").
+    options.arc_consensus = !(std::getenv("PROBETOOL_SPHERE_CONSENSUS") && std::string(std::getenv("PROBETOOL_SPHERE_CONSENSUS")) == "0");
+    std::printf("consensus over arcs: %d\n", options.arc_consensus);
     int refused = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;

@@ -183,7 +183,13 @@ bool outer_step(const LinearImage& img, const cv::Point2d& p, const cv::Point2d&
     return false;
 }
 
-// The global step: the circle (in the predicted outline's shape) that most rays support.
+// The global step: the circle (in the predicted outline's shape) that most rays support and
+// fewest contradict. A ray supports a circle with an edge on it (+-1.5 px) and contradicts it
+// with an edge 2 .. outside_px px outside it: the silhouette is the outermost boundary, so
+// just outside it lies the world itself, smooth on a table, while a circle inside the ball
+// (the mirrored horizon, where the ball mirrors the table down to its rim) or through it (the
+// ball's shadow below, crossing its mirrored interior) has the ball's own edges outside it.
+// Without the contradictions the dense mirrored interior outvoted a faint rim.
 struct CircleHypothesis {
     cv::Point2d center;
     double scale = 1;  // of the predicted outline about its centre
@@ -192,7 +198,7 @@ struct CircleHypothesis {
 
 CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::vector<cv::Point2d>& dirs,
                                const std::vector<double>& rho_pred, const std::vector<std::vector<cv::Point2d>>& points,
-                               double band_px, double radius_band_px) {
+                               double band_px, double radius_band_px, double outside_px) {
     const int n = static_cast<int>(dirs.size());
     // The predicted outline's radius against angle about its centre, 360 bins, to normalise a
     // candidate's distance by the shape (an off-axis ball is an ellipse, 10% at 25 deg).
@@ -210,8 +216,10 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
     const int nb = 2 * static_cast<int>(std::ceil(radius_band_px)) + 1;  // 1 px bins of the radius
     const double rb0 = rho0 - std::ceil(radius_band_px);
     const int steps = static_cast<int>(std::ceil(band_px));
-    std::vector<uint64_t> bits((nb + 63) / 64);
+    std::vector<uint64_t> bits((nb + 63) / 64), outside((nb + 63) / 64);
     std::vector<int> counts(nb);
+    // At most a quarter of the radius: a small ball's own mirrored detail is that close.
+    const int outside_bins = static_cast<int>(std::floor(std::min(outside_px, 0.25 * rho0)));
     CircleHypothesis best;
     struct Cell { int dx, dy, bin, support; };
     std::vector<Cell> cells;
@@ -222,7 +230,8 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
             std::fill(counts.begin(), counts.end(), 0);
             for (int i = 0; i < n; ++i) {
                 std::fill(bits.begin(), bits.end(), 0);
-                bool any = false;
+                std::fill(outside.begin(), outside.end(), 0);
+                bool any = false, any_outside = false;
                 for (const cv::Point2d& q : points[i]) {
                     const cv::Point2d d = q - c;
                     double a = std::atan2(d.y, d.x);
@@ -231,10 +240,15 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
                     const int b = static_cast<int>(std::lround(rho - rb0));
                     // One vote per ray for each bin within +-1 px (1.5 px of tolerance).
                     for (int k = std::max(0, b - 1); k <= std::min(nb - 1, b + 1); ++k) bits[k >> 6] |= uint64_t(1) << (k & 63), any = true;
+                    // A circle this edge lies 2 .. outside_px px outside: the ray contradicts it.
+                    for (int k = std::max(0, b - outside_bins); k <= std::min(nb - 1, b - 2); ++k)
+                        outside[k >> 6] |= uint64_t(1) << (k & 63), any_outside = true;
                 }
-                if (!any) continue;
-                for (int k = 0; k < nb; ++k)
+                if (!any && !any_outside) continue;
+                for (int k = 0; k < nb; ++k) {
                     if (bits[k >> 6] >> (k & 63) & 1) ++counts[k];
+                    if (outside[k >> 6] >> (k & 63) & 1) --counts[k];
+                }
             }
             for (int k = 0; k < nb; ++k)
                 if (counts[k] > 0) cells.push_back({dx, dy, k, counts[k]});
@@ -254,6 +268,71 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
             outer = {c, rho / rho0, cl.support};
     }
     return outer;
+}
+
+constexpr int kRimArcs = 12;
+
+std::vector<int> arc_of_all(const std::vector<RimEdge>& edges, int samples) {
+    std::vector<int> arc(edges.size());
+    for (size_t k = 0; k < edges.size(); ++k) arc[k] = edges[k].index * kRimArcs / samples;
+    return arc;
+}
+
+// Consensus over the 12 arcs of one view's rim (RimOptions::arc_consensus). A sphere's
+// silhouette is its outermost boundary, so where an arc shows no rim step its first edge is
+// something inside (the mirrored horizon where the ball mirrors the table down to its rim,
+// the shadow's end below it, a ring's contact): such arcs lie inside the true outline, never
+// outside it. Every outline through three arcs spread around the ball (no half of the outline
+// without one, the size within radius_band_px of the current fit's) is scored by its points
+// within 0.75 px less twice those more than 1.5 px outside it; the best one's arcs (mean
+// residual within 0.75 px) are kept and fitted again, the others dropped (active = 0).
+void consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& arc, double focal, double alpha0,
+                         const RimOptions& options, ConeFit& fit, std::vector<uint8_t>& active) {
+    std::array<std::vector<int>, kRimArcs> members;
+    for (size_t k = 0; k < rays.size(); ++k) members[arc[k]].push_back(static_cast<int>(k));
+    const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + options.band_px / 4;
+    auto residual = [&](const ConeFit& f, size_t k) {
+        return focal * (std::acos(std::clamp(rays[k].dot(f.axis), -1.0, 1.0)) - f.half_angle);
+    };
+    auto score = [&](const ConeFit& f) {
+        int s = 0;
+        for (size_t k = 0; k < rays.size(); ++k) {
+            const double r = residual(f, k);
+            s += std::fabs(r) < 0.75 ? 1 : r > 1.5 ? -2 : 0;
+        }
+        return s;
+    };
+    int best_score = score(fit);
+    ConeFit best = fit;
+    std::vector<Vec3> subset;
+    for (int a = 0; a < kRimArcs; ++a)
+        for (int b = a + 1; b < kRimArcs; ++b)
+            for (int c = b + 1; c < kRimArcs; ++c) {
+                if (members[a].size() < 2 || members[b].size() < 2 || members[c].size() < 2) continue;
+                // Spread: no gap between consecutive chosen arcs of more than half the outline.
+                if (std::max({b - a, c - b, a + kRimArcs - c}) > kRimArcs / 2) continue;
+                subset.clear();
+                for (int m : {a, b, c})
+                    for (int k : members[m]) subset.push_back(rays[k]);
+                const ConeFit f = fit_rim_cone(subset, focal, fit.axis, fit.half_angle, options.fit_depth, 4);
+                if (!f.ok || focal * std::fabs(std::tan(f.half_angle) - std::tan(alpha0)) > radius_band) continue;
+                const int sc = score(f);
+                if (sc > best_score) best_score = sc, best = f;
+            }
+    std::vector<Vec3> kept;
+    std::vector<uint8_t> keep(rays.size(), 0);
+    for (int m = 0; m < kRimArcs; ++m) {
+        if (members[m].empty()) continue;
+        double sum = 0;
+        for (int k : members[m]) sum += residual(best, k);
+        if (std::fabs(sum / members[m].size()) > 0.75) continue;
+        for (int k : members[m]) keep[k] = 1, kept.push_back(rays[k]);
+    }
+    if (kept.size() < 8) return;
+    const ConeFit f = fit_rim_cone(kept, focal, best.axis, best.half_angle, options.fit_depth, options.iterations);
+    if (!f.ok) return;
+    fit = f;
+    active = keep;
 }
 
 }  // namespace
@@ -321,6 +400,7 @@ void RimOptions::validate() const {
     require(samples >= 16 && samples <= 4096, "rim.samples: must be 16..4096");
     require(band_px >= 1 && band_px <= 400, "rim.band_px: must be in [1, 400]");
     require(min_contrast > 0 && min_contrast < 1, "rim.min_contrast: must be in (0, 1)");
+    require(outside_px >= 0 && outside_px <= 50, "rim.outside_px: must be in [0, 50]");
     require(fine_px >= 0.5 && fine_px <= 50, "rim.fine_px: must be in [0.5, 50]");
     require(min_inlier_fraction >= 0 && min_inlier_fraction <= 1, "rim.min_inlier_fraction: must be in [0, 1]");
     require(max_rms_px > 0, "rim.max_rms_px: must be > 0");
@@ -379,7 +459,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
     }
     // 2. The circle most directions support (the outermost of nearly equal ones).
     const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + band / 4;
-    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, band, radius_band);
+    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, band, radius_band, options.outside_px);
     out.support = static_cast<double>(h.support) / n;
     if (h.support < need) {
         std::snprintf(why, sizeof why, "no circle of the sphere's size (%.1f +- %.1f px) fits the edges: the best is on %d of %d "
@@ -471,6 +551,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
                 const int close = count_close(f);
                 if (close > best_close) best_close = close, fit = f, active = subset;
             }
+        if (options.arc_consensus && fit.ok) consensus_over_arcs(rays, arc_of_all(out.edges, n), focal, alpha, options, fit, active);
         // Points of the left-out stretch that lie on the outline are the rim all the same.
         for (size_t k = 0; k < rays.size(); ++k)
             if (std::fabs(focal * (std::acos(std::clamp(rays[k].dot(fit.axis), -1.0, 1.0)) - fit.half_angle)) < 0.75) active[k] = 1;

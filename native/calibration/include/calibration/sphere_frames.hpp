@@ -44,6 +44,10 @@ struct SphereFramesOptions {
     // way). (The view it refused there was the first search's strict RMS, now
     // first_pass_max_rms_px.)
     bool outer_edge_model = false;
+    // Each view's rim keeps the arcs that agree on one outline (RimOptions::arc_consensus):
+    // where the ball rests on the table it mirrors the table down to its rim, and the arcs
+    // without a rim step (its top, its shadowed bottom) show edges inside it.
+    bool arc_consensus = true;
 };
 
 struct SphereFramesResult {
