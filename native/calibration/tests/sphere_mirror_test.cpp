@@ -109,10 +109,10 @@ TEST(SphereMirror, EightViewsOfABallThatMirrorsTheTableFromAGuessTwoCentimetresO
 
 TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
     // Tolerances: post 1.5 mm / 0.5 mm, ring 2 mm / 0.75 mm (the ring hides a third of the rim;
-    // measured 1.18 / 0.24 and 1.34 / 0.51 mm on this seed; with SphereFramesOptions::
-    // outer_edge_model, off by default, 0.29 / 0.05 and 0.35 / 0.01 mm, one view fewer); the
-    // seeds test holds the 1 mm target's median with the post. Either way the error is inside
-    // the reported 3 sigma. At least 6 of 8 views: one tag is not found, and a view's rim may be
+    // measured 0.34 / 0.004 and 0.40 / 0.04 mm on this seed with the consensus over arcs, which
+    // drops the ring's contact; before it 1.18 / 0.24 and 1.34 / 0.51 mm); the seeds test holds
+    // the 1 mm target's median with the post. Either way the error is inside the reported 3
+    // sigma. At least 6 of 8 views: one tag is not found, and a view's rim may be
     // refused, saying why (measured: 7 views with either support).
     for (const Support support : {Support::Post, Support::Ring}) {
         const MirrorCase c = mirror_case(2, support);
@@ -128,18 +128,21 @@ TEST(SphereMirror, APostOrARingHidingPartOfTheLowerRim) {
 }
 
 TEST(SphereMirror, ABallRestingOnTheTable) {
-    // No support, the ball on the table. An open fault, asserted as it stands so that a fix
-    // shows: the table is behind the whole outline and the ball mirrors it down to its rim, so
-    // the top's first edge is the mirrored horizon ~2 px inside, the bottom's the ball's shadow
-    // outside (SphereMirror.TheKeptRimAgainstTheTruthOutlineByOctant; README).
-    // Measured: centre 1.21 mm, radius 1.54 mm off (short), the radius outside its reported 3
-    // sigma (0.85 mm): confidently wrong (main: 1.10 / 1.55 mm). The target is 1 mm /
-    // 0.5 mm; tolerances here: 1.5 mm / 2 mm, and the centre inside 3 sigma per axis.
+    // No support, the ball on the table: the table is behind the whole outline and the ball
+    // mirrors it down to its rim, so the top's first edge is the mirrored horizon ~2 px inside,
+    // the bottom's the ball's shadow (SphereMirror.TheKeptRimAgainstTheTruthOutlineByOctant;
+    // README). The global search's contradictions (an edge just outside a circle) and the
+    // consensus over arcs keep each view on its rim. Measured: centre 0.74 mm, radius 0.54 mm
+    // off (short), 7 views, one refused saying why (before: 1.21 / 1.54 mm, the radius outside
+    // its 3 sigma). Tolerances: the 1 mm for the centre, 0.75 mm for the radius (its
+    // 0.5 mm target is met over seeds, median 0.21 mm, not on this one), at least 7 views, the
+    // centre inside 3 sigma per axis.
     const MirrorCase c = mirror_case(2, Support::None, true);
     const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-table"), 2);
-    EXPECT_LT(centre_error_mm(r, c), 1.5);
-    EXPECT_LT(radius_error_mm(r, c), 2.0);
-    EXPECT_EQ(r.views.size(), 8u);
+    EXPECT_LT(centre_error_mm(r, c), 1.0);
+    EXPECT_LT(radius_error_mm(r, c), 0.75);
+    EXPECT_GE(r.views.size(), 7u);
+    for (const std::string& why : r.rejected) EXPECT_NE(why.find("rim"), std::string::npos) << why;
     for (int k = 0; k < 3; ++k)
         EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
 }

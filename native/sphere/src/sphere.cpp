@@ -286,8 +286,9 @@ std::vector<int> arc_of_all(const std::vector<RimEdge>& edges, int samples) {
 // without one, the size within radius_band_px of the current fit's) is scored by its points
 // within 0.75 px less twice those more than 1.5 px outside it; the best one's arcs (mean
 // residual within 0.75 px) are kept and fitted again, the others dropped (active = 0).
-void consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& arc, double focal, double alpha0,
-                         const RimOptions& options, ConeFit& fit, std::vector<uint8_t>& active) {
+// Returns the number of arcs dropped.
+int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& arc, double focal, double alpha0,
+                        const RimOptions& options, ConeFit& fit, std::vector<uint8_t>& active) {
     std::array<std::vector<int>, kRimArcs> members;
     for (size_t k = 0; k < rays.size(); ++k) members[arc[k]].push_back(static_cast<int>(k));
     const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + options.band_px / 4;
@@ -321,18 +322,23 @@ void consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& 
             }
     std::vector<Vec3> kept;
     std::vector<uint8_t> keep(rays.size(), 0);
+    int dropped = 0;
     for (int m = 0; m < kRimArcs; ++m) {
         if (members[m].empty()) continue;
         double sum = 0;
         for (int k : members[m]) sum += residual(best, k);
-        if (std::fabs(sum / members[m].size()) > 0.75) continue;
+        if (std::fabs(sum / members[m].size()) > 0.75) {
+            ++dropped;
+            continue;
+        }
         for (int k : members[m]) keep[k] = 1, kept.push_back(rays[k]);
     }
-    if (kept.size() < 8) return;
+    if (kept.size() < 8) return 0;
     const ConeFit f = fit_rim_cone(kept, focal, best.axis, best.half_angle, options.fit_depth, options.iterations);
-    if (!f.ok) return;
+    if (!f.ok) return 0;
     fit = f;
     active = keep;
+    return dropped;
 }
 
 }  // namespace
@@ -551,7 +557,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
                 const int close = count_close(f);
                 if (close > best_close) best_close = close, fit = f, active = subset;
             }
-        if (options.arc_consensus && fit.ok) consensus_over_arcs(rays, arc_of_all(out.edges, n), focal, alpha, options, fit, active);
+        out.arcs_dropped = options.arc_consensus && fit.ok ? consensus_over_arcs(rays, arc_of_all(out.edges, n), focal, alpha, options, fit, active) : 0;
         // Points of the left-out stretch that lie on the outline are the rim all the same.
         for (size_t k = 0; k < rays.size(); ++k)
             if (std::fabs(focal * (std::acos(std::clamp(rays[k].dot(fit.axis), -1.0, 1.0)) - fit.half_angle)) < 0.75) active[k] = 1;
@@ -574,8 +580,9 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
     out.rms_px = out.inliers ? std::sqrt(ss / out.inliers) : 0;
     rim_uncertainty(last_rays, out.inlier, axis, alpha, focal, options.fit_depth, out);
     if (out.inliers < need) {
-        std::snprintf(why, sizeof why, "only %d of %d rim points fit a sphere outline (need %d): the rim is hidden or cluttered",
-                      out.inliers, n, need);
+        std::snprintf(why, sizeof why, "only %d of %d rim points fit a sphere outline (need %d; %d of 12 arcs dropped as inside the "
+                      "outline the others agree on): the rim is hidden, cluttered or shows no step against its background",
+                      out.inliers, n, need, out.arcs_dropped);
         out.fit = SphereFit::TooFewEdges;
         out.why = why;
         return out;

@@ -131,6 +131,7 @@ struct RimMeasurement {
     double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
     double support = 0;              // fraction of the directions on the global search's circle
     double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band (reported)
+    int arcs_dropped = 0;            // of the 12 arcs, dropped by RimOptions::arc_consensus in the last search
     // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
     // axis_covariance: of the fitted centre's direction (unit vector, camera frame, rad^2) from
     // the inliers' scatter, rms^2 (J^T J)^-1; it shrinks with the point count, a systematic
