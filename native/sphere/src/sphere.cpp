@@ -469,7 +469,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
     out.support = static_cast<double>(h.support) / n;
     if (h.support < need) {
         std::snprintf(why, sizeof why, "no circle of the sphere's size (%.1f +- %.1f px) fits the edges: the best is on %d of %d "
-                      "directions", rho0, radius_band, h.support, n);
+                      "directions, less those with an edge just outside it", rho0, radius_band, h.support, n);
         out.fit = SphereFit::PoorFit;
         out.why = why;
         return out;

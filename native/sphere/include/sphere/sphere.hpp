@@ -129,7 +129,7 @@ struct RimMeasurement {
     std::vector<uint8_t> inlier;     // 1: kept by the robust fit
     int inliers = 0;
     double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
-    double support = 0;              // fraction of the directions on the global search's circle
+    double support = 0;              // fraction of the directions on the global search's circle, less those contradicting it
     double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band (reported)
     int arcs_dropped = 0;            // of the 12 arcs, dropped by RimOptions::arc_consensus in the last search
     // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
