@@ -754,6 +754,10 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     ro.min_inlier_fraction = options.min_edge_fraction;
     ro.max_rms_px = options.max_rms_px;
     ro.iterations = options.iterations;
+    // The live refinement starts from the tag's prediction, a few px off: no contradictions
+    // (with them a dim member of an exposure cycle was called misplaced,
+    // ProbeHdr.ExposureCycleRecoversTheClippedSun).
+    ro.outside_px = 0;
     if (options.outer_edge_model) ro.rim_reflectance = rig.reflectance_at(0);
     const RimMeasurement rim = measure_rim(camera, LinearImage(frame, options.response), res.center_c, r, ro);
     res.edge_points = static_cast<int>(rim.edges.size());
