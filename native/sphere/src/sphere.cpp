@@ -292,6 +292,9 @@ int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& a
     std::array<std::vector<int>, kRimArcs> members;
     for (size_t k = 0; k < rays.size(); ++k) members[arc[k]].push_back(static_cast<int>(k));
     const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + options.band_px / 4;
+    // Agreement within the rim's own spread (a blurred or compressed view's edges scatter
+    // more), never tighter than 0.75 px.
+    const double tol = std::max(0.75, 2 * fit.scale_px);
     auto residual = [&](const ConeFit& f, size_t k) {
         return focal * (std::acos(std::clamp(rays[k].dot(f.axis), -1.0, 1.0)) - f.half_angle);
     };
@@ -299,7 +302,7 @@ int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& a
         int s = 0;
         for (size_t k = 0; k < rays.size(); ++k) {
             const double r = residual(f, k);
-            s += std::fabs(r) < 0.75 ? 1 : r > 1.5 ? -2 : 0;
+            s += std::fabs(r) < tol ? 1 : r > 2 * tol ? -2 : 0;
         }
         return s;
     };
@@ -327,7 +330,7 @@ int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& a
         if (members[m].empty()) continue;
         double sum = 0;
         for (int k : members[m]) sum += residual(best, k);
-        if (std::fabs(sum / members[m].size()) > 0.75) {
+        if (std::fabs(sum / members[m].size()) > tol) {
             ++dropped;
             continue;
         }
