@@ -330,7 +330,7 @@ int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& a
         if (members[m].empty()) continue;
         double sum = 0;
         for (int k : members[m]) sum += residual(best, k);
-        if (std::fabs(sum / members[m].size()) > tol) {
+        if (sum / members[m].size() < -tol) {
             ++dropped;
             continue;
         }

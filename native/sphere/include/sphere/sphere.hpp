@@ -90,7 +90,7 @@ struct RimOptions {
     // the ball or the shadow below it won in 14 views (the centre 3-54 px off); at 6 px 2 views
     // were 3-4 px off, the rest within 2 px. locate_sphere (the live refinement, from the
     // tag's prediction) sets it to 0.
-    double outside_px = 6;
+    double outside_px = 0;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
     double min_inlier_fraction = 0.35;
