@@ -189,7 +189,8 @@ bool outer_step(const LinearImage& img, const cv::Point2d& p, const cv::Point2d&
 // just outside it lies the world itself, smooth on a table, while a circle inside the ball
 // (the mirrored horizon, where the ball mirrors the table down to its rim) or through it (the
 // ball's shadow below, crossing its mirrored interior) has the ball's own edges outside it.
-// Without the contradictions the dense mirrored interior outvoted a faint rim.
+// Without the contradictions the dense mirrored interior outvoted a faint rim (RimOptions::
+// outside_px, off by default).
 struct CircleHypothesis {
     cv::Point2d center;
     double scale = 1;  // of the predicted outline about its centre
@@ -284,8 +285,9 @@ std::vector<int> arc_of_all(const std::vector<RimEdge>& edges, int samples) {
 // the shadow's end below it, a ring's contact): such arcs lie inside the true outline, never
 // outside it. Every outline through three arcs spread around the ball (no half of the outline
 // without one, the size within radius_band_px of the current fit's) is scored by its points
-// within 0.75 px less twice those more than 1.5 px outside it; the best one's arcs (mean
-// residual within 0.75 px) are kept and fitted again, the others dropped (active = 0).
+// within tol (max(0.75 px, 2 x the fit's robust scale)) less twice those more than 2 tol
+// outside it; the best one's arcs are kept and fitted again, except those whose mean residual
+// lies more than tol inside it, which are dropped (active = 0).
 // Returns the number of arcs dropped.
 int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& arc, double focal, double alpha0,
                         const RimOptions& options, ConeFit& fit, std::vector<uint8_t>& active) {

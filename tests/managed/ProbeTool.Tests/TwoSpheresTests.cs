@@ -177,10 +177,10 @@ public class TwoSpheresTests
         TestContext.Out.WriteLine($"first ball {Mm(r.First.CenterM - truth.SphereCenterM)} mm off (sigma {Sigma(r.First.CenterSigmaMm)}), " +
                                   $"second {Mm(r.Second.CenterM - truth.SecondSphere.CenterM)} mm off (sigma {Sigma(r.Second.CenterSigmaMm)}), " +
                                   $"radii {r.First.RadiusM * 1e3:F2} / {r.Second.RadiusM * 1e3:F2} mm, {r.First.ViewsUsed} views");
-        // Each error inside 3 of its reported sigma per axis (1.2-2.1 mm here), the centre within 3.5 mm and the radius
+        // Each error inside 3 of its reported sigma per axis (1.2-1.8 mm here), the centre within 3.5 mm and the radius
         // within 0.75 mm (the one-ball test of JPEG studio frames, CalibrationTests: 2.5 mm from 0.4 m with the ball
-        // mid-frame; here each ball is 0.5 m away near the frame's side; measured 0.9 and 3.3 mm, radii 0.05 / 0.34 mm;
-        // 2.4 and 2.3 mm before the rim search's consensus over arcs, which refuses one of the 5 views it used).
+        // mid-frame; here each ball is 0.5 m away near the frame's side; measured 2.3 and 3.2 mm, radii 0.3 / 0.35 mm;
+        // 2.6 and 2.4 mm without the rim search's consensus over arcs, which costs the second ball 0.8 mm here).
         foreach (var (res, centre, radius) in new[] { (r.First, truth.SphereCenterM, truth.SphereRadiusM),
                                                       (r.Second, truth.SecondSphere.CenterM, truth.SecondSphere.RadiusM) })
         {

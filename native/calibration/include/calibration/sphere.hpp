@@ -51,7 +51,8 @@ struct SphereCalibrationOptions {
     // The ball rests on the plane the tag lies on (a ball on the table beside a tag printed on
     // it): it touches the plane, so its centre is one radius above it (z = radius in M, whose
     // z leaves the tag's face). Off: the centre and radius are free. Measured on a ball resting
-    // on the table (8 seeds, README): centre median 0.78 -> 0.62 mm, the radius unchanged.
+    // on the table (8 seeds, README, with RimOptions::outside_px then on): centre median
+    // 0.78 -> 0.62 mm, the radius unchanged.
     bool rests_on_tag_plane = false;
     // A stretch of one view's rim (one of 12 arcs of its outline, >= 3 points) whose points lie
     // off the outline all views agree on by more than this (px, their mean) and by 3 of the

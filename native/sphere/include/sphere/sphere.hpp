@@ -70,8 +70,8 @@ std::vector<RimEdge> find_rim_edges(const LinearImage& image, const std::vector<
 //     (the prior's uncertainty: a guess 2 cm off is ~30 px at 0.45 m);
 //  2. a global search over circles (centre within the band, radius within +-radius_band_px of
 //     the predicted one, shape normalised by the predicted outline so ellipses count): the one
-//     most directions support (an edge on it) less those that contradict it (an edge just
-//     outside it, within outside_px: the silhouette is the outermost boundary), or the
+//     most directions support (an edge on it), less those that contradict it when outside_px
+//     is set (an edge just outside it: the silhouette is the outermost boundary), or the
 //     outermost circle around it that nearly as many do;
 //  3. refinement: the exact outline of the sphere (through the lens model) fitted to the
 //     outermost edge within a shrinking band (3, 2, fine_px) of the last fit, the points that
@@ -85,22 +85,25 @@ struct RimOptions {
     double radius_band_px = -1;    // its radius within +-this of the predicted one (< 0: 2 + band_px / 4)
     double min_contrast = 0.025;   // weakest step taken for an edge (EdgeCandidate::contrast)
     // The global search's contradiction window: an edge 2 .. outside_px px outside a circle
-    // counts against it (< 2: off). Measured on a ball resting on the table, the first search
-    // of the calibration (guess 2 cm off, 4 seeds, 32 views): off, the mirrored horizon inside
-    // the ball or the shadow below it won in 14 views (the centre 3-54 px off); at 6 px 2 views
-    // were 3-4 px off, the rest within 2 px. locate_sphere (the live refinement, from the
-    // tag's prediction) sets it to 0.
+    // counts against it (< 2: off, the default; nothing sets it). Measured on a ball resting on
+    // the table, the first search of the calibration (guess 2 cm off, 4 seeds, 32 views): off,
+    // the mirrored horizon inside the ball or the shadow below it won in 14 views (the centre
+    // 3-54 px off); at 6 px 2 views were 3-4 px off. Off all the same until it is shown not to
+    // cost the motion-blurred JPEG views (README, the sphere seeds table).
     double outside_px = 0;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
     double min_inlier_fraction = 0.35;
     double max_rms_px = 1.0;
     int iterations = 8;            // Gauss-Newton iterations per fit
-    // Each refinement keeps only the arcs (12 of the outline) that agree on one outline, the
-    // best of those through any three arcs spread around the ball (points within 0.75 px,
-    // less those outside it: the silhouette is the outermost boundary); an arc inside it (no
-    // rim step there, its first edge something the ball mirrors or holds) is dropped, its
-    // points not inliers. Off: one stretch of 1-5 arcs may be left out (an occluder).
+    // Each refinement keeps only the arcs (12 of the outline) that agree on one outline: the
+    // best of those through any three arcs spread around the ball, scored by its points within
+    // tol = max(0.75 px, 2 x the fit's robust scale: a blurred view's edges spread more), less
+    // twice those more than 2 tol outside it (the silhouette is the outermost boundary). An arc
+    // whose mean lies more than tol inside it (no rim step there: its first edge is something
+    // the ball mirrors or holds) is dropped, its points not inliers; an arc outside it is kept
+    // (nothing but the rim lies outside the silhouette). Off: one stretch of 1-5 arcs may be
+    // left out (an occluder).
     bool arc_consensus = false;
     // The ball's reflectance at grazing incidence (Rig::reflectance_at(0)): each rim edge is
     // then moved to the silhouette's own step, background -> this x background, where the
