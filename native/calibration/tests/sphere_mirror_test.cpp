@@ -256,6 +256,12 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     // PROBETOOL_SPHERE_CONSENSUS=0: each view's rim without the consensus over arcs (the figures' "before").
     options.arc_consensus = !(std::getenv("PROBETOOL_SPHERE_CONSENSUS") && std::string(std::getenv("PROBETOOL_SPHERE_CONSENSUS")) == "0");
     std::printf("consensus over arcs: %d\n", options.arc_consensus);
+    // PROBETOOL_SPHERE_OUTSIDE_PX=<px>: the rim search's contradictions; PROBETOOL_SPHERE_SILHOUETTE=1:
+    // only silhouette-like steps contradict (RimOptions::contradict_silhouette_steps_only).
+    if (const char* o = std::getenv("PROBETOOL_SPHERE_OUTSIDE_PX")) options.rim_outside_px = std::atof(o);
+    options.contradict_silhouette_steps_only = std::getenv("PROBETOOL_SPHERE_SILHOUETTE") && std::string(std::getenv("PROBETOOL_SPHERE_SILHOUETTE")) == "1";
+    std::printf("contradictions within %.1f px, silhouette-like steps only: %d\n", options.rim_outside_px,
+                options.contradict_silhouette_steps_only);
     const ViewEncoding enc = view_encoding();
     std::printf("views: %s, blurred over %.1f deg\n", enc.jpeg_quality > 0 ? ("JPEG q" + std::to_string(enc.jpeg_quality)).c_str() : "PNG",
                 enc.blur_deg);
@@ -265,7 +271,9 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
         const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
         const std::string dir = fixtures::scratch("sphere-mirror-seed-" + holder + (options.solve.rests_on_tag_plane ? "-contact" : "") +
                                                   (enc.jpeg_quality > 0 ? "-jpeg" + std::to_string(enc.jpeg_quality) : "") +
-                                                  (enc.blur_deg > 0 ? "-blur" : "") + (options.arc_consensus ? "" : "-noconsensus"));
+                                                  (enc.blur_deg > 0 ? "-blur" : "") + (options.arc_consensus ? "" : "-noconsensus") +
+                                                  (options.rim_outside_px > 0 ? "-outside" : "") +
+                                                  (options.contradict_silhouette_steps_only ? "-silhouette" : ""));
         SphereFramesResult r;
         try {
             r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, options);

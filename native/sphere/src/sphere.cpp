@@ -147,6 +147,21 @@ bool is_edge(const EdgeCandidate& e, double min_contrast, double noise_strength)
     return e.contrast >= min_contrast && e.strength > noise_strength;
 }
 
+// Whether the edge at offset s along the unit ray n from p looks like a sphere's silhouette
+// seen from outside (RimOptions::contradict_silhouette_steps_only): at its rim a mirror ball
+// reflects what lies right behind it, so 2 px inside is a dimmed copy of 2 px outside, the
+// same colour (cosine >= 0.98) at 0.4-0.97 of its level. Texture, the tag, a support and JPEG
+// ringing make steps of other colours or ratios, either polarity.
+bool silhouette_like_step(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double s) {
+    double in[3], out[3];
+    if (!profile_sample(img, p, n, s - 2, in) || !profile_sample(img, p, n, s + 2, out)) return false;
+    double dot = 0, in2 = 0, out2 = 0;
+    for (int c = 0; c < 3; ++c) dot += in[c] * out[c], in2 += in[c] * in[c], out2 += out[c] * out[c];
+    if (!(in2 > 0 && out2 > 0)) return false;
+    const double cosine = dot / std::sqrt(in2 * out2), ratio = std::sqrt(in2 / out2);
+    return cosine >= 0.98 && ratio >= 0.4 && ratio <= 0.97;
+}
+
 // The silhouette's own step along the unit normal n at p, near a gradient edge at offset e.
 // At its rim a mirror ball reflects, at grazing incidence, what lies right behind it: just
 // inside the silhouette the image is rho x the background just outside (rho: the reflectance
@@ -199,7 +214,8 @@ struct CircleHypothesis {
 
 CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::vector<cv::Point2d>& dirs,
                                const std::vector<double>& rho_pred, const std::vector<std::vector<cv::Point2d>>& points,
-                               double band_px, double radius_band_px, double outside_px) {
+                               const std::vector<std::vector<uint8_t>>& may_contradict, double band_px, double radius_band_px,
+                               double outside_px) {
     const int n = static_cast<int>(dirs.size());
     // The predicted outline's radius against angle about its centre, 360 bins, to normalise a
     // candidate's distance by the shape (an off-axis ball is an ellipse, 10% at 25 deg).
@@ -233,8 +249,8 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
                 std::fill(bits.begin(), bits.end(), 0);
                 std::fill(outside.begin(), outside.end(), 0);
                 bool any = false, any_outside = false;
-                for (const cv::Point2d& q : points[i]) {
-                    const cv::Point2d d = q - c;
+                for (size_t j = 0; j < points[i].size(); ++j) {
+                    const cv::Point2d d = points[i][j] - c;
                     double a = std::atan2(d.y, d.x);
                     if (a < 0) a += 2 * kPi;
                     const double rho = std::hypot(d.x, d.y) * rho0 / shape[std::min(359, static_cast<int>(a * 360 / (2 * kPi)))];
@@ -242,8 +258,9 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
                     // One vote per ray for each bin within +-1 px (1.5 px of tolerance).
                     for (int k = std::max(0, b - 1); k <= std::min(nb - 1, b + 1); ++k) bits[k >> 6] |= uint64_t(1) << (k & 63), any = true;
                     // A circle this edge lies 2 .. outside_px px outside: the ray contradicts it.
-                    for (int k = std::max(0, b - outside_bins); k <= std::min(nb - 1, b - 2); ++k)
-                        outside[k >> 6] |= uint64_t(1) << (k & 63), any_outside = true;
+                    if (may_contradict[i][j])
+                        for (int k = std::max(0, b - outside_bins); k <= std::min(nb - 1, b - 2); ++k)
+                            outside[k >> 6] |= uint64_t(1) << (k & 63), any_outside = true;
                 }
                 if (!any && !any_outside) continue;
                 for (int k = 0; k < nb; ++k) {
@@ -453,10 +470,14 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         noise = 4 * gradients[gradients.size() / 4];
     }
     std::vector<std::vector<cv::Point2d>> points(n);
+    std::vector<std::vector<uint8_t>> may_contradict(n);
     int with_edges = 0;
     for (int i = 0; i < n; ++i) {
         for (const EdgeCandidate& e : found[i])
-            if (is_edge(e, options.min_contrast, noise)) points[i].push_back(c0 + dirs[i] * e.offset);
+            if (is_edge(e, options.min_contrast, noise)) {
+                points[i].push_back(c0 + dirs[i] * e.offset);
+                may_contradict[i].push_back(!options.contradict_silhouette_steps_only || silhouette_like_step(img, c0, dirs[i], e.offset));
+            }
         with_edges += !points[i].empty();
     }
     const int need = std::max(8, static_cast<int>(std::ceil(options.min_inlier_fraction * n)));
@@ -470,7 +491,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
     }
     // 2. The circle most directions support (the outermost of nearly equal ones).
     const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + band / 4;
-    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, band, radius_band, options.outside_px);
+    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, may_contradict, band, radius_band, options.outside_px);
     out.support = static_cast<double>(h.support) / n;
     if (h.support < need) {
         std::snprintf(why, sizeof why, "no circle of the sphere's size (%.1f +- %.1f px) fits the edges: the best is on %d of %d "

@@ -91,6 +91,10 @@ struct RimOptions {
     // 3-54 px off); at 6 px 2 views were 3-4 px off. Off all the same until it is shown not to
     // cost the motion-blurred JPEG views (README, the sphere seeds table).
     double outside_px = 0;
+    // Only edges that look like the silhouette from outside contradict a circle: 2 px inside
+    // them a dimmed copy of 2 px outside (same colour, 0.4-0.97 of the level), as at a mirror
+    // ball's rim; not texture, the tag, a support, JPEG ringing. Experiment (README).
+    bool contradict_silhouette_steps_only = false;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
     double min_inlier_fraction = 0.35;
