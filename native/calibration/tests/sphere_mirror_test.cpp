@@ -373,6 +373,35 @@ TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
     for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]), 3 * r.sphere.center_sigma_mm[k]) << k;
     EXPECT_LT(std::abs(r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3, 3 * r.sphere.radius_sigma_mm);
 }
+// The ABI's blurred JPEG orbit and hand guess (AbiCalibration.SphereFromStudioFramesUpdatesTheRig)
+// with the calibration's default options, or with the rim search's contradictions
+// (PROBETOOL_SPHERE_OUTSIDE_PX=<px>, PROBETOOL_SPHERE_SILHOUETTE=1, as the seeds test): the
+// error inside the reported 3 sigma per axis, at least 5 views. Measured: 0.87 mm (default),
+// 1.23 mm (contradictions within 6 px), 1.55 mm (silhouette-like steps only), 5 views each.
+TEST(SphereMirror, TheAbisBlurredOrbitWithTheRimSearchsOptions) {
+    const StudioOptions so = abi_orbit_studio();
+    const Studio studio(so, kCamera);
+    const SequenceOptions seq = abi_blurred_orbit();
+    const std::string dir = fixtures::scratch("sphere-mirror-abi-orbit");
+    write_sequence(studio, seq, dir, {});
+    std::vector<std::string> files;
+    for (int i = 0; i < seq.frame_count; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".jpg");
+    Rig nominal = so.rig;
+    nominal.sphere_center_m[0] += 0.005;
+    nominal.sphere_center_m[2] -= 0.003;
+    SphereFramesOptions o;
+    if (const char* px = std::getenv("PROBETOOL_SPHERE_OUTSIDE_PX")) o.rim_outside_px = std::atof(px);
+    o.contradict_silhouette_steps_only = std::getenv("PROBETOOL_SPHERE_SILHOUETTE") && std::string(std::getenv("PROBETOOL_SPHERE_SILHOUETTE")) == "1";
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, nominal, o);
+    const Vec3 e = (r.sphere.center_m - so.rig.sphere_center_m) * 1e3;
+    std::printf("contradictions within %.1f px (silhouette-like only: %d): centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) "
+                "radius %+.3f mm (sigma %.3f), %zu views\n",
+                o.rim_outside_px, o.contradict_silhouette_steps_only, cv::norm(e), e[0], e[1], e[2], r.sphere.center_sigma_mm[0],
+                r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2], (r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3,
+                r.sphere.radius_sigma_mm, r.views.size());
+    EXPECT_GE(r.views.size(), 5u);
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(e[k]), 3 * r.sphere.center_sigma_mm[k]) << k;
+}
 // Why the outer-edge model is off in the calibration: the rim points of each frame of the ABI's
 // blurred JPEG orbit against the truth outline (the truth pose, the middle of the blur), by
 // octant of the ball (image x right, y down; 0: from -x, turning toward -y). Without the model

@@ -88,12 +88,14 @@ struct RimOptions {
     // counts against it (< 2: off, the default; nothing sets it). Measured on a ball resting on
     // the table, the first search of the calibration (guess 2 cm off, 4 seeds, 32 views): off,
     // the mirrored horizon inside the ball or the shadow below it won in 14 views (the centre
-    // 3-54 px off); at 6 px 2 views were 3-4 px off. Off all the same until it is shown not to
-    // cost the motion-blurred JPEG views (README, the sphere seeds table).
+    // 3-54 px off); at 6 px 2 views were 3-4 px off. Off: at 6 px it takes a ball resting on
+    // the table from 1.30 to 0.82 mm (25 PNG seeds, median) but the ABI's motion-blurred JPEG
+    // orbit from 0.87 to 1.23 mm (README).
     double outside_px = 0;
     // Only edges that look like the silhouette from outside contradict a circle: 2 px inside
     // them a dimmed copy of 2 px outside (same colour, 0.4-0.97 of the level), as at a mirror
-    // ball's rim; not texture, the tag, a support, JPEG ringing. Experiment (README).
+    // ball's rim. Measured worse than all edges on both (README: the table 0.91 mm median, the
+    // ABI orbit 1.55 mm): a blurred rim's own outer ghosts are such steps. Off.
     bool contradict_silhouette_steps_only = false;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
