@@ -95,7 +95,7 @@ struct RimOptions {
     // Only edges that look like the silhouette from outside contradict a circle: 2 px inside
     // them a dimmed copy of 2 px outside (same colour, 0.4-0.97 of the level), as at a mirror
     // ball's rim. Measured worse than all edges on both (README: the table 0.91 mm median, the
-    // ABI orbit 1.55 mm): a blurred rim's own outer ghosts are such steps. Off.
+    // ABI orbit 1.55 mm; likely because a blurred rim's own outer ghosts are such steps). Off.
     bool contradict_silhouette_steps_only = false;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
