@@ -85,7 +85,7 @@ struct RimOptions {
     double radius_band_px = -1;    // its radius within +-this of the predicted one (< 0: 2 + band_px / 4)
     double min_contrast = 0.025;   // weakest step taken for an edge (EdgeCandidate::contrast)
     // The global search's contradiction window: an edge 2 .. outside_px px outside a circle
-    // counts against it (< 2: off, the default; nothing sets it). Measured on a ball resting on
+    // counts against it (< 2: off, the default; SphereFramesOptions::rim_outside_px). Measured on a ball resting on
     // the table, the first search of the calibration (guess 2 cm off, 4 seeds, 32 views): off,
     // the mirrored horizon inside the ball or the shadow below it won in 14 views (the centre
     // 3-54 px off); at 6 px 2 views were 3-4 px off. Off: at 6 px it takes a ball resting on
