@@ -78,6 +78,13 @@ ViewEncoding view_encoding() {
     return e;
 }
 
+// PROBETOOL_SPHERE_OUTSIDE_PX=<px>: the rim search's contradictions; PROBETOOL_SPHERE_SILHOUETTE=1:
+// only silhouette-like steps contradict (RimOptions::contradict_silhouette_steps_only).
+void contradictions_from_env(SphereFramesOptions& options) {
+    if (const char* o = std::getenv("PROBETOOL_SPHERE_OUTSIDE_PX")) options.rim_outside_px = std::atof(o);
+    options.contradict_silhouette_steps_only = std::getenv("PROBETOOL_SPHERE_SILHOUETTE") && std::string(std::getenv("PROBETOOL_SPHERE_SILHOUETTE")) == "1";
+}
+
 // The poses over a view's exposure: the camera turned about the vertical through `target` by
 // -span/2 .. +span/2, evenly, one per supersample (Studio::render_radiance spreads them).
 std::vector<Pose> blurred_poses(const Pose& T_cm, const Vec3& target, double span_deg, int count) {
@@ -256,10 +263,7 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     // PROBETOOL_SPHERE_CONSENSUS=0: each view's rim without the consensus over arcs (the figures' "before").
     options.arc_consensus = !(std::getenv("PROBETOOL_SPHERE_CONSENSUS") && std::string(std::getenv("PROBETOOL_SPHERE_CONSENSUS")) == "0");
     std::printf("consensus over arcs: %d\n", options.arc_consensus);
-    // PROBETOOL_SPHERE_OUTSIDE_PX=<px>: the rim search's contradictions; PROBETOOL_SPHERE_SILHOUETTE=1:
-    // only silhouette-like steps contradict (RimOptions::contradict_silhouette_steps_only).
-    if (const char* o = std::getenv("PROBETOOL_SPHERE_OUTSIDE_PX")) options.rim_outside_px = std::atof(o);
-    options.contradict_silhouette_steps_only = std::getenv("PROBETOOL_SPHERE_SILHOUETTE") && std::string(std::getenv("PROBETOOL_SPHERE_SILHOUETTE")) == "1";
+    contradictions_from_env(options);
     std::printf("contradictions within %.1f px, silhouette-like steps only: %d\n", options.rim_outside_px,
                 options.contradict_silhouette_steps_only);
     const ViewEncoding enc = view_encoding();
@@ -336,6 +340,23 @@ SequenceOptions abi_blurred_orbit() {
     return seq;
 }
 
+// Writes the ABI test's orbit to `dir`; its frames.
+std::vector<std::string> write_abi_orbit(const StudioOptions& so, const std::string& dir) {
+    const SequenceOptions seq = abi_blurred_orbit();
+    write_sequence(Studio(so, kCamera), seq, dir, {});
+    std::vector<std::string> files;
+    for (int i = 0; i < seq.frame_count; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".jpg");
+    return files;
+}
+
+// The ABI test's hand guess of the rig: the centre 5 mm and 3 mm off.
+Rig abi_hand_guess(const Rig& truth) {
+    Rig nominal = truth;
+    nominal.sphere_center_m[0] += 0.005;
+    nominal.sphere_center_m[2] -= 0.003;
+    return nominal;
+}
+
 }  // namespace
 
 // The ABI's motion-blurred JPEG orbit (AbiCalibration.SphereFromStudioFramesUpdatesTheRig: 6
@@ -350,18 +371,10 @@ SequenceOptions abi_blurred_orbit() {
 // without).
 TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
     const StudioOptions so = abi_orbit_studio();
-    const Studio studio(so, kCamera);
-    const SequenceOptions seq = abi_blurred_orbit();
-    const std::string dir = fixtures::scratch("sphere-mirror-blurred-orbit");
-    write_sequence(studio, seq, dir, {});
-    std::vector<std::string> files;
-    for (int i = 0; i < seq.frame_count; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".jpg");
-    Rig nominal = so.rig;  // the ABI test's hand guess, 5 mm and 3 mm off
-    nominal.sphere_center_m[0] += 0.005;
-    nominal.sphere_center_m[2] -= 0.003;
+    const std::vector<std::string> files = write_abi_orbit(so, fixtures::scratch("sphere-mirror-blurred-orbit"));
     SphereFramesOptions o;
     o.outer_edge_model = true;
-    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, nominal, o);
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, abi_hand_guess(so.rig), o);
     const Vec3 e = (r.sphere.center_m - so.rig.sphere_center_m) * 1e3;
     std::printf("centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f), %zu views\n", cv::norm(e), e[0],
                 e[1], e[2], r.sphere.center_sigma_mm[0], r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2],
@@ -380,19 +393,10 @@ TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
 // 1.23 mm (contradictions within 6 px), 1.55 mm (silhouette-like steps only), 5 views each.
 TEST(SphereMirror, TheAbisBlurredOrbitWithTheRimSearchsOptions) {
     const StudioOptions so = abi_orbit_studio();
-    const Studio studio(so, kCamera);
-    const SequenceOptions seq = abi_blurred_orbit();
-    const std::string dir = fixtures::scratch("sphere-mirror-abi-orbit");
-    write_sequence(studio, seq, dir, {});
-    std::vector<std::string> files;
-    for (int i = 0; i < seq.frame_count; ++i) files.push_back(dir + "/frame_0000" + std::to_string(i) + ".jpg");
-    Rig nominal = so.rig;
-    nominal.sphere_center_m[0] += 0.005;
-    nominal.sphere_center_m[2] -= 0.003;
+    const std::vector<std::string> files = write_abi_orbit(so, fixtures::scratch("sphere-mirror-abi-orbit"));
     SphereFramesOptions o;
-    if (const char* px = std::getenv("PROBETOOL_SPHERE_OUTSIDE_PX")) o.rim_outside_px = std::atof(px);
-    o.contradict_silhouette_steps_only = std::getenv("PROBETOOL_SPHERE_SILHOUETTE") && std::string(std::getenv("PROBETOOL_SPHERE_SILHOUETTE")) == "1";
-    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, nominal, o);
+    contradictions_from_env(o);
+    const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, abi_hand_guess(so.rig), o);
     const Vec3 e = (r.sphere.center_m - so.rig.sphere_center_m) * 1e3;
     std::printf("contradictions within %.1f px (silhouette-like only: %d): centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) "
                 "radius %+.3f mm (sigma %.3f), %zu views\n",
