@@ -19,6 +19,8 @@ packages=(
   # CliProcessTests: setpriv runs the CLI as root without capabilities (a folder's mode bits then
   # hold); env --default-signal starts it with SIGINT not ignored.
   util-linux coreutils
+  # The native suites' *UnderACommaLocale tests run as a host app with a decimal comma would.
+  locales
 )
 
 missing=()
@@ -37,6 +39,14 @@ if [ ${#missing[@]} -gt 0 ]; then
     tail -20 /tmp/probetool-apt.log >&2
     exit 1
   }
+fi
+
+# de_DE.UTF-8 for those tests (Debian's locales package generates none by itself).
+if ! locale -a 2>/dev/null | grep -qix 'de_DE.utf8'; then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  echo "install-deps: generating the de_DE.UTF-8 locale"
+  $sudo localedef -i de_DE -f UTF-8 de_DE.UTF-8
 fi
 
 command -v dotnet > /dev/null || { echo "install-deps: the .NET SDK (dotnet) is not on PATH; install it first" >&2; exit 1; }

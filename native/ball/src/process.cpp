@@ -4,6 +4,7 @@
 #include "core/envmap.hpp"
 #include "core/error.hpp"
 #include "core/json.hpp"
+#include "core/number.hpp"
 #include "core/rig.hpp"
 #include "hdr/hdr.hpp"
 #include "imageio/imageio.hpp"
@@ -155,11 +156,9 @@ Response parse_response(const std::string& s, bool& recover) {
     else if (l == "linear") r.kind = Response::Kind::Linear;
     else if (l.rfind("gamma:", 0) == 0) {
         r.kind = Response::Kind::Gamma;
-        try {
-            r.gamma = std::stod(l.substr(6));
-        } catch (...) {
-            fail(Status::InvalidArgument, "--response: " + s + " is not gamma:G with a number G");
-        }
+        const auto gamma = parse_number(l.substr(6));
+        if (!gamma) fail(Status::InvalidArgument, "--response: " + s + " is not gamma:G with a number G");
+        r.gamma = *gamma;
         require(r.gamma > 0.1 && r.gamma < 10, "--response: gamma must be in (0.1, 10)");
     } else if (l == "recover") recover = true;
     else r = load_response(s);

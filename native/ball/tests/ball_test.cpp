@@ -1,6 +1,7 @@
 // Mirror-ball photographs without a tag, scored against the studio's truth.
 #include "ball/ball.hpp"
 #include "ball_scene.hpp"
+#include "comma_locale.hpp"
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "fixtures.hpp"
@@ -634,6 +635,36 @@ TEST(BallRefusals, EachNamesTheFileOrOption) {
     o.images = {dir + "/blank.png"};
     o.exposures_s.clear();
     refuse(o, "blank.png", Status::NotFound);
+}
+
+// A host's decimal comma (de_DE): std::stod read "gamma:0.5" as 0 there (refused as out of
+// range; "gamma:2.5" silently became 2) and took "gamma:2,5". The same map under both locales.
+TEST(BallRefusals, GammaUnderACommaLocale) {
+    const std::string dir = fixtures::scratch("ball_gamma_locale");
+    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("city")), cam);
+    const Rig& rig = studio.options().rig;
+    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.12), 0, 15, 0), studio.suggested_exposure(), 9, Realism{});
+    BallOptions o;
+    o.images = {write_png(s.rgb8, dir + "/ball.png")};
+    o.exposures_s = {s.exposure_s};
+    o.env_height = 64;
+    o.response = "gamma:0.5";
+    process_ball(o, dir + "/c");
+    {
+        ASSERT_COMMA_LOCALE(locale);
+        process_ball(o, dir + "/comma");
+        o.response = "gamma:2,5";
+        try {
+            process_ball(o, dir + "/refused");
+            ADD_FAILURE() << "gamma:2,5 accepted";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find("--response: gamma:2,5 is not gamma:G with a number G"), std::string::npos) << e.what();
+        }
+    }
+    const cv::Mat c = load_image(dir + "/c/env.exr"), comma = load_image(dir + "/comma/env.exr");
+    ASSERT_EQ(c.size(), comma.size());
+    EXPECT_EQ(cv::norm(c, comma, cv::NORM_INF), 0.0);
 }
 
 TEST(BallFrame, UpAndAzimuthTurnW) {

@@ -1,6 +1,7 @@
 #include "calibration/targets.hpp"
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/number.hpp"
 #include "imageio/imageio.hpp"
 #include "marker/tag_pattern.hpp"
 
@@ -23,21 +24,21 @@ struct Page {
     std::string caption;
 
     void save(const std::string& svg, const std::string& png, double dpi) const {
+        // Numbers through format_number/format_fixed: a host's locale would write "210,000mm".
+        const auto n = [](double v) { return format_number(v, 6); };
+        const std::string w = format_fixed(width_mm, 3), h = format_fixed(height_mm, 3);
         std::ostringstream f;
-        char head[300];
-        std::snprintf(head, sizeof head,
-                      "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.3fmm\" height=\"%.3fmm\" viewBox=\"0 0 %.3f %.3f\">\n",
-                      width_mm, height_mm, width_mm, height_mm);
-        f << head << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+        f << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "mm\" height=\"" << h << "mm\" viewBox=\"0 0 " << w << " " << h
+          << "\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
         for (const auto& b : boxes)
-            f << "<rect x=\"" << b.x << "\" y=\"" << b.y << "\" width=\"" << b.width << "\" height=\"" << b.height << "\" fill=\"black\"/>\n";
+            f << "<rect x=\"" << n(b.x) << "\" y=\"" << n(b.y) << "\" width=\"" << n(b.width) << "\" height=\"" << n(b.height) << "\" fill=\"black\"/>\n";
         for (const auto& c : circles)
-            f << "<circle cx=\"" << c.first.x << "\" cy=\"" << c.first.y << "\" r=\"" << c.second
+            f << "<circle cx=\"" << n(c.first.x) << "\" cy=\"" << n(c.first.y) << "\" r=\"" << n(c.second)
               << "\" fill=\"none\" stroke=\"black\" stroke-width=\"0.3\"/>\n";
         for (const auto& l : lines)
-            f << "<line x1=\"" << l.first.x << "\" y1=\"" << l.first.y << "\" x2=\"" << l.second.x << "\" y2=\"" << l.second.y
+            f << "<line x1=\"" << n(l.first.x) << "\" y1=\"" << n(l.first.y) << "\" x2=\"" << n(l.second.x) << "\" y2=\"" << n(l.second.y)
               << "\" stroke=\"black\" stroke-width=\"0.3\"/>\n";
-        f << "<text x=\"2\" y=\"" << height_mm - 2 << "\" font-size=\"3\" font-family=\"sans-serif\">" << caption << "</text>\n</svg>\n";
+        f << "<text x=\"2\" y=\"" << n(height_mm - 2) << "\" font-size=\"3\" font-family=\"sans-serif\">" << caption << "</text>\n</svg>\n";
         const std::string text = f.str();
         write_file_atomically(svg, text.data(), text.size());
         const double px = dpi / 25.4;
@@ -93,10 +94,7 @@ std::vector<std::string> write_targets(const std::string& out_dir, const Chessbo
         for (int r = 0; r <= board.rows; ++r)
             for (int c = 0; c <= board.cols; ++c)
                 if ((r + c) % 2 == 0) p.boxes.emplace_back((c + 1) * s, (r + 1) * s, s, s);
-        char cap[160];
-        std::snprintf(cap, sizeof cap, "chessboard:%dx%d:%g (inner corners; square %.2f mm) - print at 100%%", board.cols, board.rows,
-                      board.square_m, s);
-        p.caption = cap;
+        p.caption = board.spec() + " (inner corners; square " + format_fixed(s, 2) + " mm) - print at 100%";
         files.push_back(out_dir + "/chessboard.svg");
         files.push_back(out_dir + "/chessboard_" + d + "dpi.png");
         p.save(files[0], files[1], dpi);
@@ -124,10 +122,8 @@ std::vector<std::string> write_targets(const std::string& out_dir, const Chessbo
         p.circles.push_back({at(sx, sy), r});
         p.lines.push_back({at(sx - 3, sy), at(sx + 3, sy)});
         p.lines.push_back({at(sx, sy - 3), at(sx, sy + 3)});
-        char cap[200];
-        std::snprintf(cap, sizeof cap, "%s #%d, black square %.1f mm; sphere r %.1f mm at (%.1f, %.1f) mm - print at 100%%",
-                      rig.marker_family.c_str(), rig.marker_id, rig.marker_size_m * 1e3, r, sx, sy);
-        p.caption = cap;
+        p.caption = rig.marker_family + " #" + std::to_string(rig.marker_id) + ", black square " + format_fixed(rig.marker_size_m * 1e3, 1) +
+                    " mm; sphere r " + format_fixed(r, 1) + " mm at (" + format_fixed(sx, 1) + ", " + format_fixed(sy, 1) + ") mm - print at 100%";
         files.push_back(out_dir + "/marker.svg");
         files.push_back(out_dir + "/marker_" + d + "dpi.png");
         p.save(files[2], files[3], dpi);

@@ -2,6 +2,7 @@
 #include "calibration/intrinsics.hpp"
 #include "calibration/sphere_frames.hpp"
 #include "calibration/targets.hpp"
+#include "comma_locale.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
 
@@ -58,4 +59,26 @@ TEST(Targets, AprilTagGridAtExactSizeAndDetectable) {
     EXPECT_NEAR(cv::norm(v.corners[grid.cols - 1] - v.corners[0]), 0.14 / 0.0254 * 150, 1.5);
     EXPECT_GT(v.corners[1].x, v.corners[0].x);          // x to the right on the page
     EXPECT_GT(v.corners[grid.cols].y, v.corners[0].y);  // y down the page
+}
+
+// A host's decimal comma (de_DE): printf and the stream wrote width="300,000mm" and x="25,5".
+TEST(Targets, SvgUnderACommaLocaleIsTheSame) {
+    const std::string dir = fixtures::scratch("calibration-targets-locale");
+    const Chessboard board{9, 6, 0.0255};
+    const Rig rig;
+    const auto read = [](const std::string& path) {
+        std::ifstream in(path);
+        return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    };
+    const std::vector<std::string> c = write_targets(dir + "/c", board, rig, 75);
+    std::vector<std::string> comma;
+    {
+        ASSERT_COMMA_LOCALE(locale);
+        comma = write_targets(dir + "/comma", board, rig, 75);
+    }
+    ASSERT_EQ(comma.size(), c.size());
+    EXPECT_EQ(read(comma[0]), read(c[0]));  // chessboard.svg
+    EXPECT_EQ(read(comma[2]), read(c[2]));  // marker.svg
+    EXPECT_NE(read(c[0]).find("width=\"306.000mm\""), std::string::npos) << read(c[0]).substr(0, 200);
+    EXPECT_NE(read(c[0]).find("chessboard:9x6:0.0255 (inner corners; square 25.50 mm)"), std::string::npos);
 }

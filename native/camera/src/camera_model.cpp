@@ -1,6 +1,7 @@
 #include "camera/camera_model.hpp"
 #include "core/atomic_file.hpp"
 #include "core/error.hpp"
+#include "core/number.hpp"
 
 extern "C" {
 #include <mrcal.h>
@@ -58,6 +59,7 @@ void refuse_what_mrcal_reads_past_the_end(const std::string& text, const std::st
 CameraModel::CameraModel(const std::string& lensmodel, std::vector<double> intrinsics, int width, int height)
     : lensmodel_name_(lensmodel), intrinsics_(std::move(intrinsics)), width_(width), height_(height) {
     auto model = std::make_shared<mrcal_lensmodel_t>();
+    const ClassicNumbersInThisThread classic;  // a name may hold a number (LENSMODEL_CAHVORE_linearity=0.34)
     if (!mrcal_lensmodel_from_name(model.get(), lensmodel.c_str()))
         fail(Status::InvalidArgument, "lensmodel: '" + lensmodel + "' is not an mrcal lens model name (e.g. LENSMODEL_OPENCV8)");
     const int n = mrcal_lensmodel_num_params(model.get());
@@ -92,6 +94,7 @@ CameraModel CameraModel::load(const std::string& path) {
     if (!in.read(text.data(), size)) fail(Status::IO, path + ": cannot read camera model");
     refuse_what_mrcal_reads_past_the_end(text, path);
     // The text read once and parsed from memory: the file checked is the file parsed.
+    const ClassicNumbersInThisThread classic;  // mrcal reads numbers with strtod
     mrcal_cameramodel_t* m = mrcal_read_cameramodel_string(text.c_str(), static_cast<int>(text.size()));
     if (!m) fail(Status::Format, path + ": not a valid mrcal .cameramodel (mrcal's parser refused it; see its message on stderr)");
     char name[256];
@@ -118,7 +121,7 @@ void CameraModel::save(const std::string& path) const {
         if (!f) fail(Status::IO, path + ": cannot write camera model");
         std::fprintf(f, "# written by ProbeTool %s\n{\n    'lensmodel':  '%s',\n", "0.1", lensmodel_name_.c_str());
         std::fprintf(f, "    # intrinsics are fx,fy,cx,cy,distortion0,distortion1,....\n    'intrinsics': [");
-        for (size_t i = 0; i < intrinsics_.size(); ++i) std::fprintf(f, "%s%.17g", i ? ", " : " ", intrinsics_[i]);
+        for (size_t i = 0; i < intrinsics_.size(); ++i) std::fprintf(f, "%s%s", i ? ", " : " ", format_number(intrinsics_[i]).c_str());
         std::fprintf(f, " ],\n    'imagersize': [ %d, %d ],\n    'extrinsics': [ 0, 0, 0, 0, 0, 0 ],\n}\n", width_, height_);
         const bool ok = std::ferror(f) == 0;
         if (std::fclose(f) != 0 || !ok) fail(Status::IO, path + ": write failed");

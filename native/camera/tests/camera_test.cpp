@@ -1,5 +1,6 @@
 #include "camera/camera_model.hpp"
 #include "core/error.hpp"
+#include "comma_locale.hpp"
 #include "fixtures.hpp"
 
 #include <opencv2/calib3d.hpp>
@@ -20,7 +21,10 @@ TEST(CameraModel, ProjectionAgreesWithOpenCv) {
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> u(-0.5, 0.5);
     std::vector<cv::Point3d> pts;
-    for (int i = 0; i < 200; ++i) pts.emplace_back(u(rng), u(rng) * 0.6, 1.0);
+    for (int i = 0; i < 200; ++i) {
+        const double y = u(rng), x = u(rng);  // one draw per declarator, GCC's order of a call's arguments
+        pts.emplace_back(x, y * 0.6, 1.0);
+    }
     std::vector<cv::Point2d> ocv;
     const auto& k = cam.intrinsics();
     const cv::Matx33d K(k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1);
@@ -118,4 +122,27 @@ TEST(CameraModel, TextThatMrcal22ReadsPastTheEndOfIsRefusedNamingFileAndField) {
     const CameraModel fine = CameraModel::load(dir + "/fine.cameramodel");
     EXPECT_EQ(fine.width(), 640);
     EXPECT_DOUBLE_EQ(fine.intrinsics()[2], 319.5);
+}
+
+// A host's decimal comma (de_DE): printf("%.17g") wrote "1050,5" and mrcal's parser (strtod)
+// refused "1050.5" there; the file is the same and reads back the same under any locale.
+TEST(CameraModel, SaveLoadUnderACommaLocale) {
+    const std::string dir = fixtures::scratch("cameramodel-locale");
+    const CameraModel cam = opencv8_camera();
+    cam.save(dir + "/c.cameramodel");  // in the C locale
+    std::string text_c, text_comma;
+    {
+        ASSERT_COMMA_LOCALE(locale);
+        cam.save(dir + "/comma.cameramodel");
+        const CameraModel back = CameraModel::load(dir + "/c.cameramodel");
+        ASSERT_EQ(back.intrinsics().size(), cam.intrinsics().size());
+        for (size_t i = 0; i < cam.intrinsics().size(); ++i) EXPECT_EQ(back.intrinsics()[i], cam.intrinsics()[i]) << i;
+        EXPECT_EQ(CameraModel::load(dir + "/comma.cameramodel").intrinsics(), cam.intrinsics());
+    }
+    for (auto [file, text] : {std::pair{"/c.cameramodel", &text_c}, std::pair{"/comma.cameramodel", &text_comma}}) {
+        std::ifstream in(dir + file);
+        *text = std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    }
+    EXPECT_EQ(text_comma, text_c);
+    EXPECT_NE(text_c.find("641.5"), std::string::npos) << text_c;
 }

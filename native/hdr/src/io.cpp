@@ -1,12 +1,12 @@
 // response.json, frames.json folders and the EXR header of merged images.
 #include "hdr/hdr.hpp"
 #include "core/error.hpp"
+#include "core/number.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
 
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 
 namespace pt {
 
@@ -136,14 +136,13 @@ FrameFolder load_frame_folder(const std::string& dir) {
 }
 
 std::map<std::string, std::string> hdr_attributes(const std::vector<Exposure>& bracket, const Response& response) {
-    std::ostringstream t, g;
-    t.precision(9), g.precision(9);
+    std::string t, g;
     for (size_t i = 0; i < bracket.size(); ++i) {
-        t << (i ? "," : "") << bracket[i].exposure_s;
-        g << (i ? "," : "") << bracket[i].gain;
+        t += (i ? "," : "") + format_number(bracket[i].exposure_s, 9);
+        g += (i ? "," : "") + format_number(bracket[i].gain, 9);
     }
-    return {{"probetool.exposures_s", t.str()},
-            {"probetool.gains", g.str()},
+    return {{"probetool.exposures_s", t},
+            {"probetool.gains", g},
             {"probetool.response", response_json(response, nullptr).dump()},
             {"probetool.radiance_unit", "linear sensor value per (second x gain); full scale = 1 (docs/conventions.md#radiance)"}};
 }

@@ -2,6 +2,7 @@
 // the clipped sun and its recovery from the sphere's shadow, response.json and EXR metadata.
 #include "hdr/hdr.hpp"
 #include "core/envmap.hpp"
+#include "comma_locale.hpp"
 #include "core/error.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
@@ -471,4 +472,14 @@ TEST(HdrIo, MergedExrCarriesExposuresAndResponse) {
     std::ofstream(rpath) << attrs.at("probetool.response");
     const Response back = load_response(rpath);
     EXPECT_NEAR(back.to_linear(0.5), srgb.to_linear(0.5), 1e-5);  // float32 table
+}
+
+// A host's std::locale::global with a decimal comma: the stream wrote "0,01,0,04".
+TEST(HdrIo, ExrAttributesUnderACommaLocale) {
+    ASSERT_COMMA_LOCALE(locale);
+    const std::vector<Exposure> bracket = {{cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(60)), 0.01, 1},
+                                           {cv::Mat(8, 8, CV_8UC3, cv::Scalar::all(120)), 1.0 / 3.0, 2.5}};
+    const auto attrs = hdr_attributes(bracket, kind(Response::Kind::Srgb));
+    EXPECT_EQ(attrs.at("probetool.exposures_s"), "0.01,0.333333333");
+    EXPECT_EQ(attrs.at("probetool.gains"), "1,2.5");
 }

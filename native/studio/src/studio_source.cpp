@@ -1,5 +1,6 @@
 #include "studio/studio_source.hpp"
 #include "core/error.hpp"
+#include "core/number.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -71,10 +72,9 @@ PointLight parse_point_light(const std::string& where, const std::string& value)
     while (at <= value.size()) {
         const size_t comma = std::min(value.find(',', at), value.size());
         const std::string item = value.substr(at, comma - at);
-        char* end = nullptr;
-        const double x = std::strtod(item.c_str(), &end);
-        require(!item.empty() && end == item.c_str() + item.size() && std::isfinite(x), form + " ('" + item + "' is not a number)");
-        v.push_back(x);
+        const auto x = parse_number(item);
+        require(x.has_value(), form + " ('" + item + "' is not a number)");
+        v.push_back(*x);
         at = comma + 1;
     }
     require(v.size() == 5 || v.size() == 7, form + " (" + std::to_string(v.size()) + " numbers)");

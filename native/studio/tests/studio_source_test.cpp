@@ -2,6 +2,7 @@
 // URI's lamps are filmed, frame for frame the studio's own sequence frames; bad options are
 // refused naming the source and the option.
 #include "core/error.hpp"
+#include "comma_locale.hpp"
 #include "fixtures.hpp"
 #include "studio/studio_source.hpp"
 
@@ -104,4 +105,14 @@ TEST(StudioSource, BadOptionsNameTheSourceAndTheOption) {
     EXPECT_NE(open("?point-light=0.3,0.3,0.01,0.02,5").find("above the table"), std::string::npos);
     EXPECT_NE(error_of([] { open_source("studio:?point-light=0,0,1,0.1,1", {}); }).find("needs an HDRI"), std::string::npos);
     EXPECT_NE(error_of([] { open_source("studio:nosuch?point-light=0,0,1,0.1,1", {}); }).find("no such HDRI"), std::string::npos);
+}
+
+// A host's decimal comma (de_DE): strtod read "0.24" as 0 there and refused the lamp.
+TEST(StudioSource, PointLightUnderACommaLocale) {
+    ASSERT_COMMA_LOCALE(locale);
+    const PointLight l = parse_point_light("--point-light", "0.24,-0.18,0.31,0.025,2.5");
+    EXPECT_EQ(l.position_m, Vec3(0.24, -0.18, 0.31));
+    EXPECT_EQ(l.radius_m, 0.025);
+    EXPECT_EQ(l.radiance, Vec3(2.5, 2.5, 2.5));
+    EXPECT_NE(error_of([] { parse_point_light("--point-light", "0.2,0.1,0.3,0.02,1x"); }).find("'1x' is not a number"), std::string::npos);
 }

@@ -9,11 +9,14 @@
 //   top-left corner at point (2r, 2c). Points of tags not seen are missing (NaN) in a view.
 #include "core/error.hpp"
 #include "core/math.hpp"
+#include "core/number.hpp"
 #include <array>
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
+#include <optional>
 #include <string>
+#include <string_view>
 
 namespace pt {
 
@@ -52,9 +55,9 @@ struct Chessboard {
     std::string spec() const {
         char s[160];
         if (is_apriltag())
-            std::snprintf(s, sizeof s, "apriltag:%dx%d:%g:%s", tag_cols(), tag_rows(), square_m, family.c_str());
+            std::snprintf(s, sizeof s, "apriltag:%dx%d:%s:%s", tag_cols(), tag_rows(), format_number(square_m, 6).c_str(), family.c_str());
         else
-            std::snprintf(s, sizeof s, "chessboard:%dx%d:%g", cols, rows, square_m);
+            std::snprintf(s, sizeof s, "chessboard:%dx%d:%s", cols, rows, format_number(square_m, 6).c_str());
         return s;
     }
 };
@@ -62,9 +65,12 @@ struct Chessboard {
 // "chessboard:COLSxROWS:SQUARE_M" (inner corners), e.g. "chessboard:9x6:0.025".
 inline Chessboard parse_chessboard(const std::string& spec) {
     Chessboard b;
-    char tail = 0;
-    const bool ok = std::sscanf(spec.c_str(), "chessboard:%dx%d:%lf%c", &b.cols, &b.rows, &b.square_m, &tail) == 3;
-    require(ok, "board: '" + spec + "' is not chessboard:COLSxROWS:SQUARE_M (inner corners, metres), e.g. chessboard:9x6:0.025");
+    int used = 0;
+    std::optional<double> square;
+    if (std::sscanf(spec.c_str(), "chessboard:%dx%d:%n", &b.cols, &b.rows, &used) == 2 && used > 0)
+        square = parse_number(std::string_view(spec).substr(static_cast<size_t>(used)));
+    if (square) b.square_m = *square;
+    require(square.has_value(), "board: '" + spec + "' is not chessboard:COLSxROWS:SQUARE_M (inner corners, metres), e.g. chessboard:9x6:0.025");
     b.validate("board '" + spec + "'");
     return b;
 }
@@ -83,9 +89,8 @@ inline Chessboard parse_apriltag_grid(const std::string& spec) {
     rest = rest.substr(1);
     const size_t colon = rest.find(':');
     const std::string size = rest.substr(0, colon);
-    char* end = nullptr;
-    b.square_m = std::strtod(size.c_str(), &end);
-    require(!size.empty() && end == size.c_str() + size.size() && b.square_m > 0 && std::isfinite(b.square_m),
+    b.square_m = parse_number(size).value_or(0);
+    require(b.square_m > 0,
             form + " (TAG_M: '" + size + "' is not a positive size in metres)");
     if (colon != std::string::npos) {
         b.family = rest.substr(colon + 1);
