@@ -123,9 +123,15 @@ void sphere_table(int seeds) {
                     SphereView v;
                     v.name = "v" + std::to_string(i);
                     v.tag_points_m = tag_corners_m(0.10);
-                    for (const Vec3& p : v.tag_points_m) v.tag_pixels.push_back(cam.project(T.to_camera(p)) + cv::Point2d(n(rng), n(rng)));
-                    for (const cv::Point2d& q : sphere_outline(cam, T.to_camera(center), radius, 60).outline_px)
-                        v.edge_pixels.push_back(q + cv::Point2d(n(rng), n(rng)));
+                    // One draw per declarator, dy before dx: GCC's order of a call's arguments (unspecified; Clang's differs).
+                    for (const Vec3& p : v.tag_points_m) {
+                        const double dy = n(rng), dx = n(rng);
+                        v.tag_pixels.push_back(cam.project(T.to_camera(p)) + cv::Point2d(dx, dy));
+                    }
+                    for (const cv::Point2d& q : sphere_outline(cam, T.to_camera(center), radius, 60).outline_px) {
+                        const double dy = n(rng), dx = n(rng);
+                        v.edge_pixels.push_back(q + cv::Point2d(dx, dy));
+                    }
                     obs.push_back(v);
                 }
                 const SphereCalibrationResult r = calibrate_sphere(cam, obs);

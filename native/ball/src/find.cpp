@@ -336,7 +336,11 @@ double clutter_strength(const LinearImage& lin, int width, int height, double ra
     std::vector<double> s;
     for (int k = 0; k < 400; ++k) {
         const double a = rng.uniform(0.0, 2 * kPi);
-        const cv::Point2d p(rng.uniform(range + 2, width - range - 2), rng.uniform(range + 2, height - range - 2));
+        // One draw per statement, y before x (GCC's order of a call's arguments, kept): the
+        // order of a call's arguments is unspecified (Clang draws x first).
+        const double y = rng.uniform(range + 2, height - range - 2);
+        const double x = rng.uniform(range + 2, width - range - 2);
+        const cv::Point2d p(x, y);
         EdgeHit hit;
         if (find_edge(lin, p, cv::Point2d(std::cos(a), std::sin(a)), range, EdgePick::Strongest, hit)) s.push_back(hit.strength);
     }

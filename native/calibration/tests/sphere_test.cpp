@@ -36,7 +36,11 @@ SphereView observe(const Pose& T, double noise_px, uint64_t seed, int edges = 60
     SphereView v;
     v.name = "view" + std::to_string(seed);
     v.tag_points_m = tag_corners_m(kMarker);
-    for (const Vec3& p : v.tag_points_m) v.tag_pixels.push_back(kCamera.project(T.to_camera(p)) + cv::Point2d(n(rng), n(rng)));
+    // One draw per declarator, dy before dx: GCC's order of a call's arguments (unspecified; Clang's differs).
+    for (const Vec3& p : v.tag_points_m) {
+        const double dy = n(rng), dx = n(rng);
+        v.tag_pixels.push_back(kCamera.project(T.to_camera(p)) + cv::Point2d(dx, dy));
+    }
     const Vec3 S = T.to_camera(kCenter);
     const Vec3 a = normalized(S);
     const Vec3 u = normalized(a.cross(Vec3(0, 1, 0))), w = a.cross(u);
@@ -44,7 +48,8 @@ SphereView observe(const Pose& T, double noise_px, uint64_t seed, int edges = 60
     for (int k = 0; k < edges; ++k) {
         const double phi = 2 * kPi * (k + 0.3) / edges;
         const Vec3 ray = std::cos(alpha) * a + std::sin(alpha) * (std::cos(phi) * u + std::sin(phi) * w);
-        v.edge_pixels.push_back(kCamera.project(ray) + cv::Point2d(n(rng), n(rng)));
+        const double dy = n(rng), dx = n(rng);
+        v.edge_pixels.push_back(kCamera.project(ray) + cv::Point2d(dx, dy));
     }
     return v;
 }

@@ -58,7 +58,8 @@ TEST(EnvMap, FootprintSamplingIsAConstantForAConstantMap) {
     std::mt19937 rng(3);
     std::normal_distribution<double> g;
     for (int i = 0; i < 200; ++i) {
-        const Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        const double z = g(rng), y = g(rng), x = g(rng);  // one draw per declarator, GCC's order of a call's arguments
+        const Vec3 d = normalized(Vec3(x, y, z));
         const cv::Vec3f s = pyr.sample(d, std::pow(10.0, -3 + 3.0 * i / 200));
         EXPECT_NEAR(s[0], 2.5, 1e-5);
     }

@@ -164,7 +164,11 @@ cv::Mat noisy(const cv::Mat& truth, std::mt19937& rng) {
     const float read = 0.002f * float(cv::mean(truth)[1]);
     cv::Mat out = truth.clone();
     for (auto it = out.begin<cv::Vec3f>(); it != out.end<cv::Vec3f>(); ++it)
-        for (int c = 0; c < 3; ++c) (*it)[c] = std::max(0.0f, (*it)[c] * (1 + 0.02f * n(rng)) + read * n(rng));
+        for (int c = 0; c < 3; ++c) {
+            // One draw per declarator (the operands of + are unsequenced; GCC drew the gain first).
+            const float gain = n(rng), read_noise = n(rng);
+            (*it)[c] = std::max(0.0f, (*it)[c] * (1 + 0.02f * gain) + read * read_noise);
+        }
     return out;
 }
 }  // namespace

@@ -135,7 +135,10 @@ TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
     int lower_error_wrong = 0, trials = 0;
     for (int trial = 0; trial < 60; ++trial) {
         Corners q;
-        for (int i = 0; i < 4; ++i) q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(noise(rng), noise(rng));
+        for (int i = 0; i < 4; ++i) {
+            const double dy = noise(rng), dx = noise(rng);  // one draw per declarator, GCC's order of a call's arguments
+            q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
+        }
         const PoseSolution blind = solve_marker_pose(cam, q, size);
         if (!std::isfinite(blind.alternative_rms_px)) continue;  // IPPE kept one solution only
         ++trials;

@@ -18,10 +18,13 @@ TEST(Unwrap, MirrorNormalObeysTheLawOfReflection) {
     std::normal_distribution<double> g;
     int solved = 0;
     for (int i = 0; i < 2000; ++i) {
-        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double sy = g(rng), sx = g(rng);  // one draw per declarator: GCC's order of a call's arguments kept
+        const Vec3 S(sx * 0.1, sy * 0.1, 0.05);
         const double r = 0.02 + 0.02 * std::abs(g(rng));
-        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * (r * 1.5 + std::abs(g(rng)));
-        const Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        const double distance = g(rng), cz = g(rng), cy = g(rng), cx = g(rng);
+        const Vec3 C = S + normalized(Vec3(cx, cy, cz)) * (r * 1.5 + std::abs(distance));
+        const double dz = g(rng), dy = g(rng), dx = g(rng);
+        const Vec3 d = normalized(Vec3(dx, dy, dz));
         Vec3 n;
         double cos_i;
         if (!mirror_normal(C, S, r, d, n, cos_i)) continue;
@@ -50,15 +53,18 @@ TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
     int compared = 0, near_rim = 0;
     double worst = 0;
     for (int cfg = 0; cfg < 300; ++cfg) {
-        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double sy = g(rng), sx = g(rng);  // one draw per declarator: GCC's order of a call's arguments kept
+        const Vec3 S(sx * 0.1, sy * 0.1, 0.05);
         const double r = 0.02 + 0.02 * std::abs(g(rng));
         const double D = r * (cfg % 3 == 0 ? 1.0011 + 0.2 * uni(rng) : 1.5 + 40 * uni(rng));
-        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * D;
+        const double cz = g(rng), cy = g(rng), cx = g(rng);
+        const Vec3 C = S + normalized(Vec3(cx, cy, cz)) * D;
         const Vec3 ah = normalized(C - S);
         const double rim = kPi - std::asin(r / D);  // gamma of the rim
         MirrorSolver solver(C, S, r, 1e-7);
         // A random walk of directions (neighbours, as in a row), with jumps to the rim.
-        Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        const double dz = g(rng), dy = g(rng), dx = g(rng);
+        Vec3 d = normalized(Vec3(dx, dy, dz));
         for (int j = 0; j < 200; ++j) {
             if (j % 50 == 49) {
                 // Just inside the rim: gamma = rim - eps, eps down to 1e-6 rad.
@@ -67,7 +73,8 @@ TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
                 d = ah * std::cos(gam) + e * std::sin(gam);
                 ++near_rim;
             } else {
-                d = normalized(d + Vec3(g(rng), g(rng), g(rng)) * 0.02);
+                const double sz = g(rng), sy = g(rng), sx = g(rng);
+                d = normalized(d + Vec3(sx, sy, sz) * 0.02);
             }
             Vec3 nf, nr;
             double cf = 0, cr = 0;
