@@ -18,18 +18,7 @@ namespace pt {
 namespace fs = std::filesystem;
 namespace {
 
-// Every source hands out 8-bit RGB.
-cv::Mat to_rgb8(const cv::Mat& m, const std::string& where) {
-    if (m.empty()) fail(Status::Format, where + ": empty image");
-    if (m.depth() != CV_8U) fail(Status::Format, where + ": must be an 8-bit image");
-    cv::Mat out;
-    if (m.channels() == 3) return m;
-    if (m.channels() == 1) cv::cvtColor(m, out, cv::COLOR_GRAY2RGB);
-    else if (m.channels() == 4) cv::cvtColor(m, out, cv::COLOR_RGBA2RGB);
-    else fail(Status::Format, where + ": must have 1, 3 or 4 channels");
-    return out;
-}
-
+// Every source hands out 8-bit RGB (imageio's to_rgb8).
 Response parse_response(const JsonReader& r) {
     Response out;
     const std::string kind = r.string("response.kind");

@@ -121,8 +121,8 @@ FrameFolder load_frame_folder(const std::string& dir) {
         Exposure e;
         e.exposure_s = exposure.exposure_s;
         e.gain = exposure.gain;
-        e.frame = std::move(photo.image);
-        if (e.frame.type() != CV_8UC3) fail(Status::Format, file + ": must be an 8-bit RGB image (" + at + "file)");
+        // A grey JPEG or a PNG with alpha is a frame too (imageio's to_rgb8); 16 bits are refused.
+        e.frame = to_rgb8(photo.image, file + " (" + at + "file)");
         if (!out.frames.empty() && e.frame.size() != out.frames[0].frame.size())
             fail(Status::Format, file + ": size differs from the first frame's (" + at + "file)");
         out.files.push_back(file);

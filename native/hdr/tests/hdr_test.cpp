@@ -4,6 +4,7 @@
 #include "core/envmap.hpp"
 #include "comma_locale.hpp"
 #include "core/error.hpp"
+#include "core/opencv_io.hpp"
 #include "fixtures.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
@@ -11,6 +12,7 @@
 #include "studio/studio.hpp"
 #include "unwrap/unwrap.hpp"
 
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/photo.hpp>
 #include <gtest/gtest.h>
 #include <algorithm>
@@ -482,4 +484,50 @@ TEST(HdrIo, ExrAttributesUnderACommaLocale) {
     const auto attrs = hdr_attributes(bracket, kind(Response::Kind::Srgb));
     EXPECT_EQ(attrs.at("probetool.exposures_s"), "0.01,0.333333333");
     EXPECT_EQ(attrs.at("probetool.gains"), "1,2.5");
+}
+
+// What phones and editors write, in frames.json: a grey JPEG (channels made equal), a PNG with
+// alpha (dropped), a portrait JPEG (EXIF Orientation 6: read as the sensor stored it, never
+// turned, as the calibrated camera's pixel grid is); a 16-bit PNG is refused naming the file.
+TEST(HdrIo, FrameFolderReadsGreyAlphaAndPortraitFramesAsTheSensorStoredThem) {
+    const std::string dir = fixtures::scratch("hdr-folder-real-files");
+    cv::Mat grey(12, 20, CV_8UC1);
+    for (int y = 0; y < grey.rows; ++y)
+        for (int x = 0; x < grey.cols; ++x) grey.at<uint8_t>(y, x) = static_cast<uint8_t>(20 + 10 * x);
+    ASSERT_TRUE(cvio::imwrite(dir + "/grey.jpg", grey, {cv::IMWRITE_JPEG_QUALITY, 100}));
+    cv::Mat bgra(12, 20, CV_8UC4, cv::Scalar(30, 90, 200, 0));  // fully transparent: alpha must not matter
+    ASSERT_TRUE(cvio::imwrite(dir + "/alpha.png", bgra));
+    cv::Mat portrait(12, 20, CV_8UC3, cv::Scalar::all(0));
+    portrait(cv::Rect(0, 0, 6, 6)).setTo(cv::Scalar::all(255));  // a white block at the sensor's top-left
+    PhotoMetadata m;
+    m.exposure_s = 0.01;
+    m.orientation = 6;
+    write_jpeg(dir + "/portrait.jpg", portrait, 95, m);
+    std::ofstream(dir + "/frames.json") << R"({"frames": [{"file": "grey.jpg", "exposure_s": 0.01}, {"file": "alpha.png", "exposure_s": 0.02},
+                                                          {"file": "portrait.jpg"}]})";
+    const FrameFolder f = load_frame_folder(dir);
+    ASSERT_EQ(f.frames.size(), 3u);
+    for (const Exposure& e : f.frames) {
+        EXPECT_EQ(e.frame.type(), CV_8UC3);
+        EXPECT_EQ(e.frame.size(), cv::Size(20, 12));
+    }
+    const cv::Vec3b g = f.frames[0].frame.at<cv::Vec3b>(6, 10);
+    EXPECT_NEAR(g[0], 120, 2);  // JPEG q100 of a grey ramp: within 2 codes
+    EXPECT_EQ(g[0], g[1]);
+    EXPECT_EQ(g[1], g[2]);
+    EXPECT_EQ(f.frames[1].frame.at<cv::Vec3b>(6, 10), cv::Vec3b(200, 90, 30));  // RGB of the BGRA written
+    EXPECT_GT(f.frames[2].frame.at<cv::Vec3b>(2, 2)[0], 200);                  // still top-left: not turned
+    EXPECT_LT(f.frames[2].frame.at<cv::Vec3b>(2, 17)[0], 50);
+    EXPECT_DOUBLE_EQ(f.frames[2].exposure_s, 0.01);
+    cv::Mat deep(12, 20, CV_16UC3, cv::Scalar::all(30000));
+    ASSERT_TRUE(cvio::imwrite(dir + "/deep.png", deep));
+    std::ofstream(dir + "/frames.json") << R"({"frames": [{"file": "deep.png", "exposure_s": 0.01}]})";
+    try {
+        load_frame_folder(dir);
+        ADD_FAILURE() << "a 16-bit PNG was read as a frame";
+    } catch (const Error& e) {
+        const std::string msg = e.what();
+        EXPECT_EQ(e.status(), Status::Format) << msg;
+        EXPECT_NE(msg.find("deep.png (frames[0].file): must be an 8-bit image"), std::string::npos) << msg;
+    }
 }

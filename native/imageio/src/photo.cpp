@@ -205,6 +205,10 @@ PhotoMetadata metadata_from_exif(const Exiv2::ExifData& exif, int width, int hei
     PhotoMetadata m;
     m.exposure_s = number(exif, Exiv2::exposureTime(exif));
     m.iso = number(exif, Exiv2::isoSpeed(exif));
+    // exiv2 reads the EXIF 2.3 sensitivity tags only when SensitivityType names one; writers
+    // that leave SensitivityType out still mean ISO by them.
+    for (const char* key : {"Exif.Photo.ISOSpeed", "Exif.Photo.RecommendedExposureIndex", "Exif.Photo.StandardOutputSensitivity"})
+        if (!m.iso) m.iso = number(exif, key);
     m.f_number = number(exif, Exiv2::fNumber(exif));
     m.focal_length_mm = number(exif, Exiv2::focalLength(exif));
     m.focal_length_35mm = number(exif, "Exif.Photo.FocalLengthIn35mmFilm");

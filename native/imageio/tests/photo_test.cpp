@@ -11,8 +11,12 @@
 #include <tiffio.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <jpeglib.h>
 
 using namespace pt;
 namespace fs = std::filesystem;
@@ -548,4 +552,126 @@ TEST(PhotoRefusal, WriterRefusesWhatEXIFCannotHold) {
     EXPECT_THROW(write_dng(dir + "/a.dng", test_rgb8(32, 32)), Error);                          // 8-bit
     EXPECT_THROW(write_dng(dir + "/a.dng", cv::Mat(16, 16, CV_16UC3, cv::Scalar::all(1))), Error);  // under 22 px
     EXPECT_THROW(write_dng(dir + "/a.dng", cv::Mat(33, 32, CV_16UC3, cv::Scalar::all(1)), {}, DngLayout::BayerRggb), Error);  // odd
+}
+
+// ------------------------------------------------------------------ what phones and cameras write
+
+namespace {
+
+// A JPEG as OpenCV writes it (no EXIF), then the EXIF fields `fill` sets, through exiv2.
+std::string jpeg_with_exif(const std::string& path, const std::function<void(Exiv2::ExifData&)>& fill) {
+    cv::Mat bgr;
+    cv::cvtColor(test_rgb8(16, 12), bgr, cv::COLOR_RGB2BGR);
+    cv::imwrite(path, bgr);
+    auto image = Exiv2::ImageFactory::open(path);
+    image->readMetadata();
+    Exiv2::ExifData exif;
+    fill(exif);
+    image->setExifData(exif);
+    image->writeMetadata();
+    return path;
+}
+
+}  // namespace
+
+// ExposureTime is a rational: 1/250 and 4/1000 (how some phones write 0.004 s) both read as the
+// double nearest the fraction.
+TEST(Photo, ExposureTimeAsAShutterFractionOrADecimalFraction) {
+    const std::string dir = fixtures::scratch("photo-exposure-fraction");
+    for (auto [num, den] : {std::pair{1u, 250u}, std::pair{4u, 1000u}, std::pair{10u, 2500u}}) {
+        const std::string path = jpeg_with_exif(dir + "/t.jpg", [&](Exiv2::ExifData& e) { e["Exif.Photo.ExposureTime"] = Exiv2::URational(num, den); });
+        EXPECT_EQ(read_photo_info(path).metadata.exposure_s.value_or(0), static_cast<double>(num) / den) << num << "/" << den;
+    }
+    // A zero denominator is no exposure time, never infinity.
+    const std::string zero = jpeg_with_exif(dir + "/zero.jpg", [](Exiv2::ExifData& e) { e["Exif.Photo.ExposureTime"] = Exiv2::URational(1, 0); });
+    EXPECT_FALSE(read_photo_info(zero).metadata.exposure_s);
+}
+
+// EXIF 2.3 phones: PhotographicSensitivity (ISOSpeedRatings, 0x8827) 65535 for "more than that"
+// and the real value in the tag SensitivityType names; or only ISOSpeed (0x8833), with or without
+// SensitivityType (writers leave it out).
+TEST(Photo, IsoFromTheSensitivityTagsPhonesWrite) {
+    const std::string dir = fixtures::scratch("photo-iso-tags");
+    struct Case {
+        const char* what;
+        std::function<void(Exiv2::ExifData&)> fill;
+        double iso;
+    };
+    const std::vector<Case> cases = {
+        {"ISOSpeedRatings", [](Exiv2::ExifData& e) { e["Exif.Photo.ISOSpeedRatings"] = uint16_t(320); }, 320},
+        {"ISOSpeed with SensitivityType 3",
+         [](Exiv2::ExifData& e) {
+             e["Exif.Photo.SensitivityType"] = uint16_t(3);
+             e["Exif.Photo.ISOSpeed"] = uint32_t(800);
+         },
+         800},
+        {"ISOSpeed alone", [](Exiv2::ExifData& e) { e["Exif.Photo.ISOSpeed"] = uint32_t(1250); }, 1250},
+        {"65535 and RecommendedExposureIndex",
+         [](Exiv2::ExifData& e) {
+             e["Exif.Photo.ISOSpeedRatings"] = uint16_t(65535);
+             e["Exif.Photo.SensitivityType"] = uint16_t(2);
+             e["Exif.Photo.RecommendedExposureIndex"] = uint32_t(102400);
+         },
+         102400},
+        {"StandardOutputSensitivity alone", [](Exiv2::ExifData& e) { e["Exif.Photo.StandardOutputSensitivity"] = uint32_t(640); }, 640},
+    };
+    for (const Case& c : cases) {
+        const std::string path = jpeg_with_exif(dir + "/iso.jpg", [&](Exiv2::ExifData& e) {
+            e["Exif.Photo.ExposureTime"] = Exiv2::URational(1, 100);
+            c.fill(e);
+        });
+        const PhotoMetadata m = read_photo_info(path).metadata;
+        EXPECT_EQ(m.iso.value_or(0), c.iso) << c.what;
+        EXPECT_EQ(m.gain.value_or(0), c.iso / 100) << c.what;
+    }
+}
+
+// Progressive JPEG (what many phones and web exports write): the same pixels as OpenCV's decode,
+// and cut short it is refused like a baseline one, never decoded half-grey.
+TEST(Photo, ProgressiveJpegDecodesAndTruncatedIsRefused) {
+    const std::string dir = fixtures::scratch("photo-progressive");
+    cv::Mat bgr;
+    cv::cvtColor(test_rgb8(96, 64), bgr, cv::COLOR_RGB2BGR);
+    const std::string path = dir + "/progressive.jpg";
+    ASSERT_TRUE(cv::imwrite(path, bgr, {cv::IMWRITE_JPEG_PROGRESSIVE, 1, cv::IMWRITE_JPEG_QUALITY, 90}));
+    const Photo p = read_photo(path);
+    cv::Mat ref = cv::imread(path, cv::IMREAD_COLOR);
+    cv::cvtColor(ref, ref, cv::COLOR_BGR2RGB);
+    ASSERT_EQ(p.image.size(), ref.size());
+    EXPECT_LE(cv::norm(p.image, ref, cv::NORM_INF), 1.0);  // libjpeg-turbo's IDCT choice: 1 code at most
+    // Cut anywhere: in a scan ("truncated JPEG") or in the Huffman tables between scans ("corrupt JPEG").
+    const std::vector<char> whole = bytes_of(path);
+    for (double part : {0.3, 0.5, 0.67, 0.9, 0.98}) {
+        const std::string cut = dir + "/cut" + std::to_string(static_cast<int>(100 * part)) + ".jpg";
+        write_raw_bytes(cut, std::vector<char>(whole.begin(), whole.begin() + static_cast<long>(whole.size() * part)));
+        expect_refused(cut, " JPEG");
+    }
+}
+
+// A CMYK JPEG (print workflows, some scanners) is refused naming the file, not read as RGB.
+TEST(PhotoRefusal, CmykJpeg) {
+    const std::string path = fixtures::scratch("photo-cmyk") + "/cmyk.jpg";
+    jpeg_compress_struct cinfo;
+    jpeg_error_mgr jerr;
+    cinfo.err = jpeg_std_error(&jerr);
+    jpeg_create_compress(&cinfo);
+    unsigned char* buffer = nullptr;
+    unsigned long size = 0;
+    jpeg_mem_dest(&cinfo, &buffer, &size);
+    cinfo.image_width = 16;
+    cinfo.image_height = 8;
+    cinfo.input_components = 4;
+    cinfo.in_color_space = JCS_CMYK;
+    jpeg_set_defaults(&cinfo);
+    jpeg_start_compress(&cinfo, TRUE);
+    std::vector<unsigned char> row(16 * 4, 90);
+    while (cinfo.next_scanline < cinfo.image_height) {
+        JSAMPROW r = row.data();
+        jpeg_write_scanlines(&cinfo, &r, 1);
+    }
+    jpeg_finish_compress(&cinfo);
+    jpeg_destroy_compress(&cinfo);
+    write_raw_bytes(path, std::vector<char>(buffer, buffer + size));
+    std::free(buffer);
+    expect_refused(path, "4 colour components (CMYK?)");
 }
