@@ -62,6 +62,14 @@ std::vector<double> relative_errors(const cv::Mat& env, const cv::Mat& conf, con
     return rel;
 }
 
+// One still of the city HDRI's ball from 15 deg up, its radius `radius_frac` of the width.
+Shot city_shot(int width, int height, double radius_frac, int seed) {
+    const CameraModel cam = CameraModel::pinhole_from_fov(width, height, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("city")), cam);
+    const Rig& rig = studio.options().rig;
+    return shoot(studio, camera_pose(rig, distance_for(cam, rig, radius_frac), 0, 15, 0), studio.suggested_exposure(), seed, Realism{});
+}
+
 std::string write_png(const cv::Mat& rgb8, const std::string& path) {
     save_image(rgb8, path);
     return path;
@@ -449,10 +457,7 @@ TEST(BallBack, SecondSideFillsTheBlindSpot) {
 
 TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
     const std::string dir = fixtures::scratch("ball_formats");
-    const CameraModel cam = CameraModel::pinhole_from_fov(800, 600, kFovDeg);
-    const Studio studio(studio_options(fixtures::hdri("city")), cam);
-    const Rig& rig = studio.options().rig;
-    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.1), 0, 15, 0), studio.suggested_exposure(), 8, Realism{});
+    const Shot s = city_shot(800, 600, 0.1, 8);
     cv::Mat bgr;
     cv::cvtColor(s.rgb8, bgr, cv::COLOR_RGB2BGR);
     cv::imwrite(dir + "/b.jpg", bgr, {cv::IMWRITE_JPEG_QUALITY, 92});
@@ -587,10 +592,7 @@ TEST(BallFormats, DngIsMergedAtSixteenBits) {
 
 TEST(BallRefusals, EachNamesTheFileOrOption) {
     const std::string dir = fixtures::scratch("ball_refusals");
-    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, kFovDeg);
-    const Studio studio(studio_options(fixtures::hdri("city")), cam);
-    const Rig& rig = studio.options().rig;
-    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.12), 0, 15, 0), studio.suggested_exposure(), 9, Realism{});
+    const Shot s = city_shot(640, 480, 0.12, 9);
     const std::string png = write_png(s.rgb8, dir + "/ok.png");
     const std::string png2 = write_png(s.rgb8, dir + "/ok2.png");
     {
@@ -641,10 +643,7 @@ TEST(BallRefusals, EachNamesTheFileOrOption) {
 // range; "gamma:2.5" silently became 2) and took "gamma:2,5". The same map under both locales.
 TEST(BallRefusals, GammaUnderACommaLocale) {
     const std::string dir = fixtures::scratch("ball_gamma_locale");
-    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, kFovDeg);
-    const Studio studio(studio_options(fixtures::hdri("city")), cam);
-    const Rig& rig = studio.options().rig;
-    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.12), 0, 15, 0), studio.suggested_exposure(), 9, Realism{});
+    const Shot s = city_shot(640, 480, 0.12, 9);
     BallOptions o;
     o.images = {write_png(s.rgb8, dir + "/ball.png")};
     o.exposures_s = {s.exposure_s};
