@@ -26,7 +26,7 @@ endfunction()
 
 probetool_stage(core SOURCES core/src/envmap.cpp core/src/parallel.cpp core/src/response.cpp
   core/src/json.cpp core/src/rig.cpp core/src/pose.cpp core/src/edge_search.cpp core/src/atomic_file.cpp
-  core/src/opencv_io.cpp core/src/number.cpp
+  core/src/opencv_io.cpp core/src/number.cpp core/src/rgb8.cpp
   DEPS probetool_opencv Threads::Threads nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 # OpenCV's image codecs and video I/O as a module core loads on first use (core/opencv_io.hpp),
 # beside libprobetool.so and the test programs; built with anything that links core.

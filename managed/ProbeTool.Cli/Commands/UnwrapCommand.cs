@@ -9,7 +9,7 @@ namespace ProbeTool.Cli.Commands;
 /// </summary>
 internal sealed class UnwrapCommand : ICliCommand
 {
-    private readonly Option<string> _frame = new("--frame") { Description = "The camera frame: an 8-bit RGB PNG, JPEG or TIFF (docs/formats.md#photographs).", HelpName = "IMAGE", Required = true };
+    private readonly Option<string> _frame = new("--frame") { Description = "The camera frame: an 8-bit PNG, JPEG or TIFF, RGB, grey (taken as RGB) or RGBA (alpha ignored) (docs/formats.md#photographs).", HelpName = "IMAGE", Required = true };
     private readonly Option<string> _camera = new("--camera") { Description = "mrcal camera model of the frame.", HelpName = "FILE.cameramodel", Required = true };
     private readonly Option<string> _rig = new("--rig") { Description = "rig.json of the tag and sphere.", HelpName = "rig.json", Required = true };
     private readonly Option<string> _pose = new("--pose")

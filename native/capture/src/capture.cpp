@@ -3,6 +3,7 @@
 #include "core/opencv_io.hpp"
 #include "core/json.hpp"
 #include "core/parallel.hpp"
+#include "core/rgb8.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
 
@@ -18,7 +19,7 @@ namespace pt {
 namespace fs = std::filesystem;
 namespace {
 
-// Every source hands out 8-bit RGB (imageio's to_rgb8).
+// Every source hands out 8-bit RGB (core/rgb8.hpp).
 Response parse_response(const JsonReader& r) {
     Response out;
     const std::string kind = r.string("response.kind");

@@ -2,6 +2,7 @@
 #include "hdr/hdr.hpp"
 #include "core/error.hpp"
 #include "core/number.hpp"
+#include "core/rgb8.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
 
@@ -121,7 +122,7 @@ FrameFolder load_frame_folder(const std::string& dir) {
         Exposure e;
         e.exposure_s = exposure.exposure_s;
         e.gain = exposure.gain;
-        // A grey JPEG or a PNG with alpha is a frame too (imageio's to_rgb8); 16 bits are refused.
+        // A grey JPEG or a PNG with alpha is a frame too (core/rgb8.hpp); 16 bits are refused.
         e.frame = to_rgb8(photo.image, file + " (" + at + "file)");
         if (!out.frames.empty() && e.frame.size() != out.frames[0].frame.size())
             fail(Status::Format, file + ": size differs from the first frame's (" + at + "file)");

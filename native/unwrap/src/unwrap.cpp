@@ -2,6 +2,7 @@
 #include "core/envmap.hpp"
 #include "core/error.hpp"
 #include "core/parallel.hpp"
+#include "core/rgb8.hpp"
 
 #include <algorithm>
 #include <array>
@@ -375,9 +376,10 @@ int env_height_for_sphere(double radius_px) {
     return h;
 }
 
-UnwrapResult unwrap(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, const Pose& T,
+UnwrapResult unwrap(const cv::Mat& frame_as_read, const CameraModel& camera, const Rig& rig, const Pose& T,
                     const UnwrapOptions& o) {
-    require(frame.type() == CV_8UC3, "frame: must be 8-bit RGB");
+    // A grey JPEG or an RGBA PNG (unwrap --frame) is a frame too; RGB is not copied.
+    const cv::Mat frame = to_rgb8(frame_as_read, "frame");
     check_inputs(frame, camera, rig, T, o);
     // Linearise before interpolating: small bright sources would be lost otherwise.
     // Only the sphere's bounding box of the frame is read, so only it is linearised.

@@ -8,6 +8,7 @@
 #include "unwrap/unwrap.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <random>
 
@@ -439,5 +440,38 @@ TEST(Unwrap, AreaWeightedUniformBallGivesAUniformMap) {
         std::printf("%d rows: %d texels filled, worst %.2g off the ball's radiance\n", height, filled, worst);
         EXPECT_GT(filled, height * height);  // more than half of the map: the ball shows ~3/4 of the sphere
         EXPECT_LT(worst, 1e-4) << height << " rows";
+    }
+}
+
+// unwrap --frame of a grey JPEG or an RGBA PNG: the map of the same pixels as RGB, exactly; a
+// 16-bit frame is refused naming the frame. The studio's realistic default world.
+TEST(Unwrap, GreyAndRgbaFramesUnwrapAsTheirRgb) {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("sunset");
+    const Studio studio(so, CameraModel::pinhole_from_fov(640, 360, 60));
+    const Pose pose = orbit_poses(studio.options().rig, SequenceOptions())[0];
+    const double exposure = studio.suggested_exposure();
+    const cv::Mat rgb = studio.render(pose, exposure, 3);
+    UnwrapOptions u;
+    u.env_height = 32;
+    u.exposure_s = exposure;
+    u.response = studio.options().response;
+    cv::Mat grey, grey_as_rgb, rgba;
+    cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+    cv::cvtColor(grey, grey_as_rgb, cv::COLOR_GRAY2RGB);
+    cv::cvtColor(rgb, rgba, cv::COLOR_RGB2RGBA);
+    const auto map = [&](const cv::Mat& frame) { return unwrap(frame, studio.camera(), studio.options().rig, pose, u).env; };
+    const cv::Mat from_rgb = map(rgb);
+    EXPECT_EQ(cv::norm(map(grey), map(grey_as_rgb), cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(map(rgba), from_rgb, cv::NORM_INF), 0.0);
+    EXPECT_GT(cv::norm(from_rgb, cv::NORM_INF), 0.0);
+    cv::Mat deep;
+    rgb.convertTo(deep, CV_16UC3, 257);
+    try {
+        map(deep);
+        ADD_FAILURE() << "a 16-bit frame was unwrapped";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::Format);
+        EXPECT_NE(std::string(e.what()).find("frame: must be an 8-bit image"), std::string::npos) << e.what();
     }
 }

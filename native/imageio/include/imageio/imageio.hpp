@@ -21,11 +21,6 @@ struct LoadReport {
 // CV_8UC1/3/4. Throws pt::Error naming the file.
 cv::Mat load_image(const std::string& path, LoadReport* report = nullptr);
 
-// A frame as the stages take it, CV_8UC3: grey (a grey JPEG) made RGB, alpha (a PNG with
-// transparency) dropped, RGB as it is. Anything else (16-bit, float) is pt::Error(Format)
-// "WHERE: must be an 8-bit image ...".
-cv::Mat to_rgb8(const cv::Mat& image, const std::string& where);
-
 // Makes an HDR image finite and non-negative in place, counting what it changed.
 void sanitize_hdr(cv::Mat& image, LoadReport& report);
 

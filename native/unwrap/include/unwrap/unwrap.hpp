@@ -111,6 +111,7 @@ bool mirror_normal_reference(const Vec3& camera_m, const Vec3& center_m, double 
 // a smaller one throws resolved detail away. Throws InvalidArgument for radius_px <= 0.
 int env_height_for_sphere(double radius_px);
 
+// `frame_rgb8`: 8-bit RGB; grey and RGBA are taken as core/rgb8.hpp's to_rgb8 makes them RGB.
 UnwrapResult unwrap(const cv::Mat& frame_rgb8, const CameraModel& camera, const Rig& rig, const Pose& T_cm,
                     const UnwrapOptions& options);
 // The same for a linear radiance image (CV_32FC3, already divided by exposure and gain, as an
