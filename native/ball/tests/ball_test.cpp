@@ -1,6 +1,7 @@
 // Mirror-ball photographs without a tag, scored against the studio's truth.
 #include "ball/ball.hpp"
 #include "ball_scene.hpp"
+#include "comma_locale.hpp"
 #include "core/error.hpp"
 #include "core/json.hpp"
 #include "fixtures.hpp"
@@ -59,6 +60,14 @@ std::vector<double> relative_errors(const cv::Mat& env, const cv::Mat& conf, con
             if (lt > 0) rel.push_back(std::fabs(le - lt) / lt);
         }
     return rel;
+}
+
+// One still of the city HDRI's ball from 15 deg up, its radius `radius_frac` of the width.
+Shot city_shot(int width, int height, double radius_frac, int seed) {
+    const CameraModel cam = CameraModel::pinhole_from_fov(width, height, kFovDeg);
+    const Studio studio(studio_options(fixtures::hdri("city")), cam);
+    const Rig& rig = studio.options().rig;
+    return shoot(studio, camera_pose(rig, distance_for(cam, rig, radius_frac), 0, 15, 0), studio.suggested_exposure(), seed, Realism{});
 }
 
 std::string write_png(const cv::Mat& rgb8, const std::string& path) {
@@ -448,10 +457,7 @@ TEST(BallBack, SecondSideFillsTheBlindSpot) {
 
 TEST(BallFormats, JpegPngAndTiffDecodeToTheSameBall) {
     const std::string dir = fixtures::scratch("ball_formats");
-    const CameraModel cam = CameraModel::pinhole_from_fov(800, 600, kFovDeg);
-    const Studio studio(studio_options(fixtures::hdri("city")), cam);
-    const Rig& rig = studio.options().rig;
-    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.1), 0, 15, 0), studio.suggested_exposure(), 8, Realism{});
+    const Shot s = city_shot(800, 600, 0.1, 8);
     cv::Mat bgr;
     cv::cvtColor(s.rgb8, bgr, cv::COLOR_RGB2BGR);
     cv::imwrite(dir + "/b.jpg", bgr, {cv::IMWRITE_JPEG_QUALITY, 92});
@@ -586,10 +592,7 @@ TEST(BallFormats, DngIsMergedAtSixteenBits) {
 
 TEST(BallRefusals, EachNamesTheFileOrOption) {
     const std::string dir = fixtures::scratch("ball_refusals");
-    const CameraModel cam = CameraModel::pinhole_from_fov(640, 480, kFovDeg);
-    const Studio studio(studio_options(fixtures::hdri("city")), cam);
-    const Rig& rig = studio.options().rig;
-    const Shot s = shoot(studio, camera_pose(rig, distance_for(cam, rig, 0.12), 0, 15, 0), studio.suggested_exposure(), 9, Realism{});
+    const Shot s = city_shot(640, 480, 0.12, 9);
     const std::string png = write_png(s.rgb8, dir + "/ok.png");
     const std::string png2 = write_png(s.rgb8, dir + "/ok2.png");
     {
@@ -634,6 +637,33 @@ TEST(BallRefusals, EachNamesTheFileOrOption) {
     o.images = {dir + "/blank.png"};
     o.exposures_s.clear();
     refuse(o, "blank.png", Status::NotFound);
+}
+
+// A host's decimal comma (de_DE): std::stod read "gamma:0.5" as 0 there (refused as out of
+// range; "gamma:2.5" silently became 2) and took "gamma:2,5". The same map under both locales.
+TEST(BallRefusals, GammaUnderACommaLocale) {
+    const std::string dir = fixtures::scratch("ball_gamma_locale");
+    const Shot s = city_shot(640, 480, 0.12, 9);
+    BallOptions o;
+    o.images = {write_png(s.rgb8, dir + "/ball.png")};
+    o.exposures_s = {s.exposure_s};
+    o.env_height = 64;
+    o.response = "gamma:0.5";
+    process_ball(o, dir + "/c");
+    {
+        ASSERT_COMMA_LOCALE(locale);
+        process_ball(o, dir + "/comma");
+        o.response = "gamma:2,5";
+        try {
+            process_ball(o, dir + "/refused");
+            ADD_FAILURE() << "gamma:2,5 accepted";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find("--response: gamma:2,5 is not gamma:G with a number G"), std::string::npos) << e.what();
+        }
+    }
+    const cv::Mat c = load_image(dir + "/c/env.exr"), comma = load_image(dir + "/comma/env.exr");
+    ASSERT_EQ(c.size(), comma.size());
+    EXPECT_EQ(cv::norm(c, comma, cv::NORM_INF), 0.0);
 }
 
 TEST(BallFrame, UpAndAzimuthTurnW) {

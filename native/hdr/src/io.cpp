@@ -1,12 +1,13 @@
 // response.json, frames.json folders and the EXR header of merged images.
 #include "hdr/hdr.hpp"
 #include "core/error.hpp"
+#include "core/number.hpp"
+#include "core/rgb8.hpp"
 #include "imageio/imageio.hpp"
 #include "imageio/photo.hpp"
 
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 
 namespace pt {
 
@@ -121,8 +122,8 @@ FrameFolder load_frame_folder(const std::string& dir) {
         Exposure e;
         e.exposure_s = exposure.exposure_s;
         e.gain = exposure.gain;
-        e.frame = std::move(photo.image);
-        if (e.frame.type() != CV_8UC3) fail(Status::Format, file + ": must be an 8-bit RGB image (" + at + "file)");
+        // A grey JPEG or a PNG with alpha is a frame too (core/rgb8.hpp); 16 bits are refused.
+        e.frame = to_rgb8(photo.image, file + " (" + at + "file)");
         if (!out.frames.empty() && e.frame.size() != out.frames[0].frame.size())
             fail(Status::Format, file + ": size differs from the first frame's (" + at + "file)");
         out.files.push_back(file);
@@ -136,14 +137,13 @@ FrameFolder load_frame_folder(const std::string& dir) {
 }
 
 std::map<std::string, std::string> hdr_attributes(const std::vector<Exposure>& bracket, const Response& response) {
-    std::ostringstream t, g;
-    t.precision(9), g.precision(9);
+    std::string t, g;
     for (size_t i = 0; i < bracket.size(); ++i) {
-        t << (i ? "," : "") << bracket[i].exposure_s;
-        g << (i ? "," : "") << bracket[i].gain;
+        t += (i ? "," : "") + format_number(bracket[i].exposure_s, 9);
+        g += (i ? "," : "") + format_number(bracket[i].gain, 9);
     }
-    return {{"probetool.exposures_s", t.str()},
-            {"probetool.gains", g.str()},
+    return {{"probetool.exposures_s", t},
+            {"probetool.gains", g},
             {"probetool.response", response_json(response, nullptr).dump()},
             {"probetool.radiance_unit", "linear sensor value per (second x gain); full scale = 1 (docs/conventions.md#radiance)"}};
 }

@@ -8,6 +8,7 @@
 #include "unwrap/unwrap.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <random>
 
@@ -18,10 +19,13 @@ TEST(Unwrap, MirrorNormalObeysTheLawOfReflection) {
     std::normal_distribution<double> g;
     int solved = 0;
     for (int i = 0; i < 2000; ++i) {
-        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double sy = g(rng), sx = g(rng);  // one draw per declarator: GCC's order of a call's arguments kept
+        const Vec3 S(sx * 0.1, sy * 0.1, 0.05);
         const double r = 0.02 + 0.02 * std::abs(g(rng));
-        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * (r * 1.5 + std::abs(g(rng)));
-        const Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        const double distance = g(rng), cz = g(rng), cy = g(rng), cx = g(rng);
+        const Vec3 C = S + normalized(Vec3(cx, cy, cz)) * (r * 1.5 + std::abs(distance));
+        const double dz = g(rng), dy = g(rng), dx = g(rng);
+        const Vec3 d = normalized(Vec3(dx, dy, dz));
         Vec3 n;
         double cos_i;
         if (!mirror_normal(C, S, r, d, n, cos_i)) continue;
@@ -50,15 +54,18 @@ TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
     int compared = 0, near_rim = 0;
     double worst = 0;
     for (int cfg = 0; cfg < 300; ++cfg) {
-        const Vec3 S(g(rng) * 0.1, g(rng) * 0.1, 0.05);
+        const double sy = g(rng), sx = g(rng);  // one draw per declarator: GCC's order of a call's arguments kept
+        const Vec3 S(sx * 0.1, sy * 0.1, 0.05);
         const double r = 0.02 + 0.02 * std::abs(g(rng));
         const double D = r * (cfg % 3 == 0 ? 1.0011 + 0.2 * uni(rng) : 1.5 + 40 * uni(rng));
-        const Vec3 C = S + normalized(Vec3(g(rng), g(rng), g(rng))) * D;
+        const double cz = g(rng), cy = g(rng), cx = g(rng);
+        const Vec3 C = S + normalized(Vec3(cx, cy, cz)) * D;
         const Vec3 ah = normalized(C - S);
         const double rim = kPi - std::asin(r / D);  // gamma of the rim
         MirrorSolver solver(C, S, r, 1e-7);
         // A random walk of directions (neighbours, as in a row), with jumps to the rim.
-        Vec3 d = normalized(Vec3(g(rng), g(rng), g(rng)));
+        const double dz = g(rng), dy = g(rng), dx = g(rng);
+        Vec3 d = normalized(Vec3(dx, dy, dz));
         for (int j = 0; j < 200; ++j) {
             if (j % 50 == 49) {
                 // Just inside the rim: gamma = rim - eps, eps down to 1e-6 rad.
@@ -67,7 +74,8 @@ TEST(Unwrap, FastMirrorSolverAgreesWithTheReference) {
                 d = ah * std::cos(gam) + e * std::sin(gam);
                 ++near_rim;
             } else {
-                d = normalized(d + Vec3(g(rng), g(rng), g(rng)) * 0.02);
+                const double sz = g(rng), sy = g(rng), sx = g(rng);
+                d = normalized(d + Vec3(sx, sy, sz) * 0.02);
             }
             Vec3 nf, nr;
             double cf = 0, cr = 0;
@@ -432,5 +440,38 @@ TEST(Unwrap, AreaWeightedUniformBallGivesAUniformMap) {
         std::printf("%d rows: %d texels filled, worst %.2g off the ball's radiance\n", height, filled, worst);
         EXPECT_GT(filled, height * height);  // more than half of the map: the ball shows ~3/4 of the sphere
         EXPECT_LT(worst, 1e-4) << height << " rows";
+    }
+}
+
+// unwrap --frame of a grey JPEG or an RGBA PNG: the map of the same pixels as RGB, exactly; a
+// 16-bit frame is refused naming the frame. The studio's realistic default world.
+TEST(Unwrap, GreyAndRgbaFramesUnwrapAsTheirRgb) {
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("sunset");
+    const Studio studio(so, CameraModel::pinhole_from_fov(640, 360, 60));
+    const Pose pose = orbit_poses(studio.options().rig, SequenceOptions())[0];
+    const double exposure = studio.suggested_exposure();
+    const cv::Mat rgb = studio.render(pose, exposure, 3);
+    UnwrapOptions u;
+    u.env_height = 32;
+    u.exposure_s = exposure;
+    u.response = studio.options().response;
+    cv::Mat grey, grey_as_rgb, rgba;
+    cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+    cv::cvtColor(grey, grey_as_rgb, cv::COLOR_GRAY2RGB);
+    cv::cvtColor(rgb, rgba, cv::COLOR_RGB2RGBA);
+    const auto map = [&](const cv::Mat& frame) { return unwrap(frame, studio.camera(), studio.options().rig, pose, u).env; };
+    const cv::Mat from_rgb = map(rgb);
+    EXPECT_EQ(cv::norm(map(grey), map(grey_as_rgb), cv::NORM_INF), 0.0);
+    EXPECT_EQ(cv::norm(map(rgba), from_rgb, cv::NORM_INF), 0.0);
+    EXPECT_GT(cv::norm(from_rgb, cv::NORM_INF), 0.0);
+    cv::Mat deep;
+    rgb.convertTo(deep, CV_16UC3, 257);
+    try {
+        map(deep);
+        ADD_FAILURE() << "a 16-bit frame was unwrapped";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.status(), Status::Format);
+        EXPECT_NE(std::string(e.what()).find("frame: must be an 8-bit image"), std::string::npos) << e.what();
     }
 }
