@@ -1,4 +1,5 @@
 #include "probe/probe.hpp"
+#include "probe/bracket_merge.hpp"  // kStaticShiftPx
 #include "core/error.hpp"
 #include "core/envmap.hpp"
 #include "lighting/sh.hpp"
@@ -197,6 +198,7 @@ void Probe::reset() {
     tracker_.reset();
     tracked_ = previous_ = metered_ = Tracked();
     deferred_.clear();
+    provisional_ = Provisional();
     lighting_ = LightingFrame();
     have_lighting_ = false;
     last_good_ = ProbeResult();
@@ -291,8 +293,6 @@ Pose pose_along(const Pose& a, int64_t ia, const Pose& b, int64_t ib, int64_t i,
     return out;
 }
 
-bool moved(const Pose& a, const Pose& b) { return camera_moved(a, b); }
-
 }  // namespace
 
 bool camera_moved(const Pose& a, const Pose& b) {
@@ -309,6 +309,51 @@ double tag_image_shift_px(const CameraModel& camera, const Rig& rig, const Pose&
         widest = std::max(widest, cv::norm(camera.project(pa) - camera.project(pb)));
     }
     return widest;
+}
+
+namespace {
+
+// Between two tracked poses (probe.hpp: the tag's corners in the image, not camera_moved).
+bool moved(const CameraModel& camera, const Rig& rig, const Pose& a, const Pose& b) {
+    return tag_image_shift_px(camera, rig, a, b) > kStaticShiftPx;
+}
+
+}  // namespace
+
+Probe::BallCodes Probe::ball_codes(const cv::Mat& rgb, const SphereReading& sp, ProbeResult& r) const {
+    BallCodes b;
+    for (const auto& p : sp.outline_px)
+        if (!inside(p, rgb.size(), options_.edge_margin_px)) return b;
+    if (!sp.valid || sp.outline_px.empty()) return b;
+    const cv::Rect box = bounds(sp.outline_px, rgb.size(), 0);
+    cv::Mat mask(box.size(), CV_8U, cv::Scalar(0));
+    std::vector<cv::Point> poly;
+    for (const auto& p : sp.outline_px) poly.emplace_back(static_cast<int>(std::lround(p.x)) - box.x, static_cast<int>(std::lround(p.y)) - box.y);
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255));
+    for (int y = 0; y < box.height; ++y) {
+        const cv::Vec3b* px = rgb.ptr<cv::Vec3b>(box.y + y) + box.x;
+        const uint8_t* m = mask.ptr<uint8_t>(y);
+        for (int x = 0; x < box.width; ++x) {
+            if (!m[x]) continue;
+            const int v = std::max({px[x][0], px[x][1], px[x][2]});
+            ++b.count;
+            ++b.histogram[v];
+            b.dark += v <= options_.dark_code;
+            b.bright += v >= options_.bright_code;
+        }
+    }
+    const int64_t count = b.count;
+    r.ball_pixels = count;
+    r.dark_fraction = count ? static_cast<double>(b.dark) / count : 0;
+    r.bright_fraction = count ? static_cast<double>(b.bright) / count : 0;
+    for (int64_t seen = 0, v = 0; v < 256 && count > 0; ++v) {
+        const int64_t before = seen;
+        seen += b.histogram[v];
+        if (before * 2 < count && seen * 2 >= count) r.ball_median_code = static_cast<int>(v);
+        if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
+        if (b.histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
+    }
+    return b;
 }
 
 ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
@@ -330,35 +375,9 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         return ProbeState::SpherePartlyOutOfFrame;
     }
     // Exposure over the silhouette's pixels.
-    const cv::Rect box = bounds(sp.outline_px, size, 0);
-    cv::Mat mask(box.size(), CV_8U, cv::Scalar(0));
-    std::vector<cv::Point> poly;
-    for (const auto& p : sp.outline_px) poly.emplace_back(static_cast<int>(std::lround(p.x)) - box.x, static_cast<int>(std::lround(p.y)) - box.y);
-    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(255));
-    int64_t count = 0, dark = 0, bright = 0;
-    std::array<int64_t, 256> histogram{};
-    for (int y = 0; y < box.height; ++y) {
-        const cv::Vec3b* px = rgb.ptr<cv::Vec3b>(box.y + y) + box.x;
-        const uint8_t* m = mask.ptr<uint8_t>(y);
-        for (int x = 0; x < box.width; ++x) {
-            if (!m[x]) continue;
-            const int v = std::max({px[x][0], px[x][1], px[x][2]});
-            ++count;
-            ++histogram[v];
-            dark += v <= options_.dark_code;
-            bright += v >= options_.bright_code;
-        }
-    }
-    r.ball_pixels = count;
-    r.dark_fraction = count ? static_cast<double>(dark) / count : 0;
-    r.bright_fraction = count ? static_cast<double>(bright) / count : 0;
-    for (int64_t seen = 0, v = 0; v < 256 && count > 0; ++v) {
-        const int64_t before = seen;
-        seen += histogram[v];
-        if (before * 2 < count && seen * 2 >= count) r.ball_median_code = static_cast<int>(v);
-        if (before * 100 < count * 99 && seen * 100 >= count * 99) r.ball_p99_code = static_cast<int>(v);
-        if (histogram[v] > 0) r.ball_max_code = static_cast<int>(v);
-    }
+    const BallCodes ball = ball_codes(rgb, sp, r);
+    const int64_t count = ball.count, dark = ball.dark, bright = ball.bright;
+    const std::array<int64_t, 256>& histogram = ball.histogram;
     // The sphere stage decides from the rim's own sufficiency (SphereResult::misplaced: a dim or
     // clipped rim is no evidence); a carried sphere (a held pose) was not located on this frame.
     if (sp.misplaced) {
@@ -429,33 +448,59 @@ Pose Probe::carried_pose(const Tracked& ref, const Tracked& member) const {
     // as its ball (a shorter member's darker tag is noisier: measured on a JPEG q85 bracket, the x256
     // member's pose 0.8 mm off against the x4096 one's 0.1 mm, the carried sun's energy 0.833 against
     // 0.858 of the truth at the reference's pose).
-    return moved(ref.marker.pose, member.marker.pose) ? member.marker.pose : ref.marker.pose;
+    return moved(camera_, rig_, ref.marker.pose, member.marker.pose) ? member.marker.pose : ref.marker.pose;
 }
 
 void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
     const int window = hold_window();
     // Two tracked frames, moving: each kept frame's pose on the path through them.
-    const bool along = previous_.index >= 0 && previous_.index != member.index && moved(previous_.marker.pose, member.marker.pose);
+    const bool along = previous_.index >= 0 && previous_.index != member.index && moved(camera_, rig_, previous_.marker.pose, member.marker.pose);
+    const Tracked& ref = sphere_reference(member);
+    // Still: the reference's pose with its sphere (carried_pose), provisionally (remerge_provisional).
+    Provisional provisional;
+    if (!along) {
+        provisional.before = std::make_unique<WorldAccumulator>(accumulator_);
+        if (second_accumulator_) provisional.second_before = std::make_unique<WorldAccumulator>(*second_accumulator_);
+        provisional.ref_pose = carried_pose(ref, member);
+    }
     for (const Deferred& d : deferred_) {
         if (std::abs(member.index - d.index) > window || !(d.exposure < member.exposure / 1.05)) continue;
-        const Tracked& ref = sphere_reference(member);
-        // Still: the reference's pose with its sphere (carried_pose).
         const Pose pose = along ? pose_along(previous_.marker.pose, previous_.index, member.marker.pose, member.index, d.index, rig_.sphere_center_m)
-                                : carried_pose(ref, member);
+                                : provisional.ref_pose;
         MarkerReading mk;
         SphereReading sp;
         carry(ref, pose, mk, sp);
         ProbeResult scratch;
         merge_frame(d.rgb, cv::Mat(), d.exposure_s, d.gain, mk, sp, true, scratch);
         r.deferred_merged += scratch.updated;
+        if (!along) provisional.frames.push_back(d);
     }
     deferred_.clear();
+    if (!provisional.frames.empty()) provisional_ = std::move(provisional);
+}
+
+void Probe::remerge_provisional() {
+    Provisional p = std::move(provisional_);
+    provisional_ = Provisional();
+    // A better-metered member of the same still camera: the maps as they were before the
+    // provisional frames, and those frames again at its pose and sphere.
+    if (!p.before || metered_.index != tracked_.index || moved(camera_, rig_, p.ref_pose, metered_.marker.pose)) return;
+    accumulator_ = std::move(*p.before);
+    if (second_accumulator_ && p.second_before) *second_accumulator_ = std::move(*p.second_before);
+    for (const Deferred& d : p.frames) {
+        MarkerReading mk;
+        SphereReading sp;
+        carry(metered_, metered_.marker.pose, mk, sp);
+        ProbeResult scratch;
+        merge_frame(d.rgb, cv::Mat(), d.exposure_s, d.gain, mk, sp, true, scratch);
+    }
 }
 
 int Probe::flush() {
     ProbeResult r;
     if (tracked_.index >= 0 && !deferred_.empty()) merge_deferred(tracked_, r);
     deferred_.clear();
+    provisional_ = Provisional();  // no later member: final
     if (r.deferred_merged > 0) {
         if (options_.lighting) update_lighting();
         have_good_ = true;
@@ -530,7 +575,7 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     SphereReading held_sphere;
     if (hold) {
         const Tracked& ref = sphere_reference(tracked_);
-        const Pose pose = moved(previous_.marker.pose, tracked_.marker.pose)
+        const Pose pose = moved(camera_, rig_, previous_.marker.pose, tracked_.marker.pose)
                               ? pose_along(previous_.marker.pose, previous_.index, tracked_.marker.pose, tracked_.index, r.index, rig_.sphere_center_m)
                               : carried_pose(ref, tracked_);
         carry(ref, pose, mk, held_sphere);
@@ -569,13 +614,16 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     if (!hold && sp.valid) {
         previous_ = tracked_;
         tracked_ = {mk, sp, r.index, exposure};
+        const BallCodes ball = ball_codes(rgb, sp, r);
+        if (ball.count > 0) {
+            tracked_.in_range = 1 - static_cast<double>(ball.dark + ball.bright) / ball.count;
+            const bool stale = metered_.index < 0 || r.index - metered_.index > 4 * std::max(1, hold_window());
+            if (stale || tracked_.in_range >= metered_.in_range - 0.02) metered_ = tracked_;
+        }
+        if (provisional_.before) remerge_provisional();
     }
+    provisional_ = Provisional();  // this frame goes into the map after them: they are final
     const ProbeState state = merge_frame(rgb, grey, exposure_s, gain, mk, sp, hold, r);
-    if (!hold && sp.valid && r.ball_pixels > 0) {
-        tracked_.in_range = 1 - r.dark_fraction - r.bright_fraction;
-        const bool stale = metered_.index < 0 || r.index - metered_.index > 4 * std::max(1, hold_window());
-        if (stale || tracked_.in_range >= metered_.in_range - 0.02) metered_ = tracked_;
-    }
     if (state == ProbeState::Tracking && !hold && !deferred_.empty()) merge_deferred(tracked_, r);
     if ((r.updated || r.deferred_merged > 0) && options_.lighting) {
         t = Clock::now();
@@ -611,7 +659,7 @@ std::vector<Pose> bracket_poses_from_tag(const std::vector<cv::Mat>& frames, con
         else if (next == found.end()) out[i] = *seen[static_cast<size_t>(found.back())];
         else {
             const int64_t a = *(next - 1), b = *next;
-            out[i] = moved(*seen[a], *seen[b]) ? pose_along(*seen[a], a, *seen[b], b, static_cast<int64_t>(i), rig.sphere_center_m) : *seen[b];
+            out[i] = moved(camera, rig, *seen[a], *seen[b]) ? pose_along(*seen[a], a, *seen[b], b, static_cast<int64_t>(i), rig.sphere_center_m) : *seen[b];
         }
     }
     if (tracked) {

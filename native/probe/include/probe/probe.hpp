@@ -67,7 +67,7 @@
 // tracked frame it is carried from) takes a carried pose:
 //   - held: two tracked frames at most 2 windows apart show how the camera moves, the last at
 //     most `window` frames before: its pose carried on at that velocity (constant velocity;
-//     held still when the two differ by less than the tracker's noise, camera_moved),
+//     held still when the two differ by less than the tracker's noise: see below),
 //     the sphere where that pose puts it (pose_held in the result);
 //   - deferred: else (one tracked frame, or none yet: a recording's first bracket, shortest or
 //     longest first) the frame is kept (state marker_lost, `deferred`) and merged when a frame
@@ -76,6 +76,14 @@
 //     result counting them in `deferred_merged`. flush() (the end of a recording) merges what
 //     is still kept with the last tracked pose. Kept frames out of every window are dropped.
 //     Auto keeps a lost frame before a bracket is recognised (a recording's first frames).
+//     A still camera's kept frames go in provisionally: when the next frame is a better-metered
+//     member (shortest first, the first tracked member is a dim one whose tag reads noisier),
+//     the map from before them is restored and they go in again at its pose and sphere (not
+//     counted again in deferred_merged); any other frame into the map makes them final.
+// The camera moved between two tracked frames when the tag's corners moved in the image by more
+// than kStaticShiftPx (bracket_merge.hpp), as merge --directions decides: not camera_moved's
+// 0.5 deg / 2 mm, which a dim JPEG tag's depth noise exceeds (q70: 2.6 mm at the x256 member,
+// 0.47 px in the image) and a slow pan's rotation undercuts (0.5 deg is ~10 px at 1280x720, 60 deg).
 // The blur check is skipped for carried poses. Exact for a static camera or a steady motion;
 // a camera that changes its motion within a bracket ghosts by the change.
 //
@@ -277,6 +285,14 @@ private:
     // `ref`'s reading moved to `pose` (the sphere fixed in M).
     void carry(const Tracked& ref, const Pose& pose, MarkerReading& mk, SphereReading& sp) const;
     void merge_deferred(const Tracked& member, ProbeResult& r);
+    // The provisional kept frames (see above) again at metered_'s pose, when it is this frame's.
+    void remerge_provisional();
+    struct BallCodes {  // the max channel codes of the sphere's pixels
+        int64_t count = 0, dark = 0, bright = 0;
+        std::array<int64_t, 256> histogram{};
+    };
+    // Over the silhouette (none when part of it leaves the frame); fills r's ball_* measures.
+    BallCodes ball_codes(const cv::Mat& rgb, const SphereReading& sp, ProbeResult& r) const;
     void update_lighting();
     // The second ball of this frame into its own map; the first ball's unwrap loses the
     // directions where it sees the second.
@@ -309,6 +325,11 @@ private:
         int64_t index = 0;
     };
     std::vector<Deferred> deferred_;
+    struct Provisional {  // kept frames merged at a tracked member's pose, until a better one comes
+        std::vector<Deferred> frames;
+        std::unique_ptr<WorldAccumulator> before, second_before;  // the maps before them
+        Pose ref_pose;                                            // the pose they took
+    } provisional_;
     std::vector<double> recent_exposures_;  // the last kBracketWindow frames' exposure x gain
     // The map change test's left-out texels: around the camera's recent directions from the ball.
     cv::Mat self_mask(const Pose& T_cm);
