@@ -783,20 +783,29 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
     // clipped when its clip weight exceeded its valid weight) flagged the CLI bracket's sun as
     // clipped (BracketCliTests: 4 of 5 members bounds at the sun against the 1 that measures it)
     // and moved the moving-camera bracket's sun 2.52 deg off (ProbeHdr.MovingCameraBracketKeepsTheSun).
-    // Measured through the probe (longest first / shortest first): q95 0.972 / 0.971, 0.42 / 0.48
-    // deg; q85 0.858 / 0.834, 0.43 / 0.59 deg; q70 0.357 / 0.638, 2.38 / 1.25 deg; PNG 1.094 / 1.096,
-    // 0.43 / 0.42 deg (the accumulator with bounds kept apart from the measured mean, and a still
-    // camera's carried frames at the best-metered member's pose; before: q95 0.869 / 0.869, q85
+    // Measured through the probe (longest first / shortest first): q95 0.972 / 0.966, 0.42 / 0.44
+    // deg; q85 0.858 / 0.859, 0.43 / 0.43 deg; q70 0.661 / 0.653, 0.47 / 0.61 deg; PNG 1.094 / 1.097,
+    // 0.43 / 0.36 deg (shortest first, the kept frames merged again at the better-metered x4096
+    // member's pose when it comes: 0.834 before at q85, when they kept the first tracked x256
+    // member's, 0.73 mm off against 0.16; a still camera told by the tag's corners in the image:
+    // q70 0.357 longest first before, when camera_moved called the tripod moving from the x256
+    // member's 2.6 mm depth noise, 0.47 px in the image, and carried the short frames on that
+    // "velocity", 4.8 and 7.1 mm off). Before that: q95 0.972 / 0.971, q85 0.858 / 0.834, q70
+    // 0.357 / 0.638, PNG 1.094 / 1.096; before the accumulator kept its bounds apart from the
+    // measured mean and a still camera's carried frames took the best-metered member's pose: q95 0.869 / 0.869, q85
     // 0.823 / 0.811, q70 0.354 / 0.628, PNG 1.045 / 1.040; without the rule q95 0.599 / 0.661, q85
     // 0.549 / 0.575); at the true pose q95 0.944, q85 0.884 (PNG 1.109, q70 0.689), and the
     // accumulator alone there 0.881 (AccumulatorAtTheTruePoseAgreesWithMergeDirections). What q85
-    // misses of 0.884 is the pose: the carried members take the x4096 member's (0.12 mm, 0.03 deg
-    // off; its sphere 0.17 mm), 0.858; shortest first they go in with the first tracked member's,
-    // the x256 one (0.8 mm off), 0.834, as no better one has come yet.
+    // misses of 0.884 is the pose: the carried members take the x4096 member's (0.16 mm, 0.03 deg
+    // off; its sphere 0.17 mm) in either order. q70's 0.689 at the true pose is JPEG's: the x16
+    // member that measures the sun keeps 0.750 alone (its peak code 96 against 204 in the PNG), and
+    // the x256 member lowers the 1-3 deg ring round the sun's core where it reads in range (the
+    // 3 deg cone 0.1356 -> 0.1252; at PNG and q95 it agrees, +0.0006 and -0.0001).
     // Asserted: q95 within issue 11's 15 % and 1 deg in both orders and above 0.92 (0.05 under the
-    // measured); q85 within 1 deg, its energy above 0.80 (0.03 under the lower) and below 1.15, and
-    // within 15 % at the true pose; PNG within 1 deg and below 1.15 (within 15 % at the true pose);
-    // q70 below 1.15, its direction printed.
+    // measured); q85 within issue 11's 15 % and 1 deg in both orders (0.008 over its 0.85) and within
+    // 15 % at the true pose; PNG within 1 deg and below 1.15 (within 15 % at the true pose); q70
+    // within 1 deg and above 0.60 in both orders (0.05 under the lower; 0.357 longest first with
+    // camera_moved as the still test), below 1.15.
     for (const int q : {95, 85, 70, 0}) {
         StaticBracket b("jpeg_three_rays", q, 3);
         for (const bool longest_first : {true, false}) {
@@ -806,9 +815,10 @@ TEST(RecordedBracket, JpegBracketAtThreeRaysAPixelKeepsTheSun) {
             std::printf("JPEG q%d (0: PNG) bracket, 3 x 3 rays a pixel, %s first: sun energy / truth %.3f, %.2f deg off\n", q,
                         longest_first ? "longest" : "shortest", ratio, off);
             if (q == 95) EXPECT_GT(ratio, 0.92) << "q" << q;
-            if (q == 85) EXPECT_GT(ratio, 0.80) << "q" << q;
+            if (q == 85) EXPECT_GT(ratio, 0.85) << "q" << q;
+            if (q == 70) EXPECT_GT(ratio, 0.60) << "q" << q;
             EXPECT_LT(ratio, 1.15) << "q" << q;
-            if (q != 70) EXPECT_LT(off, 1.0) << "q" << q;
+            EXPECT_LT(off, 1.0) << "q" << q;
         }
         std::vector<Exposure> bracket;
         std::vector<Pose> poses;
