@@ -199,13 +199,14 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
     // energy of a one- or two-pixel sun that JPEG smears in gamma space is gone from the linear
     // merge, JpegSmearsTheSunsPixel), measured through the whole probe (real tracker, carried
     // poses, longest first) on the realistic default at JPEG q95/85/70, and PNG. Measured: q95
-    // 1.221 (0.76 deg), q85 1.017 (0.91 deg), q70 0.357 (3.01 deg) (1.148, 0.918, 0.353 before the
+    // 1.221 (0.76 deg), q85 1.017 (0.91 deg), q70 1.059 (0.95 deg) (q70 0.357, 3.01 deg, while the
+    // probe told a still camera by camera_moved: the x256 member's noisy tag called the tripod
+    // moving, JpegBracketAtThreeRaysAPixelKeepsTheSun; 1.148, 0.918, 0.353 before the
     // accumulator kept its bounds apart from its measured mean; 0.816, 0.641, 0.318 before
     // the accumulator took hdr's clipped_sample; one ray a pixel, so the studio hits or misses
-    // the one-pixel sun and these run high). Asserted: the energy falls
-    // with the quality (q95 > q85 > q70, each step at least 0.1) and stays within 0.1 of each
-    // measured figure from below; the sun's
-    // direction within 1.5 deg at q95 and q85 (q70's printed). Re-measured with the area-weighted
+    // the one-pixel sun and these run high: q70 above q85 here, below it at 3 x 3 rays a pixel).
+    // Asserted: q95 above q85 by at least 0.1, each quality within 0.1 of its measured figure from
+    // below; the sun's direction within 1.5 deg at each quality. Re-measured with the area-weighted
     // unwrap: the same figures (the 128-row map is at env_height_for_sphere's size for this
     // 56 px ball, one ray a texel, as before). PNG, printed only: 1.377, 0.86 deg off (1.310, 0.98 before) (once 0.004, 4.46 deg off); diagnosed
     // in PngBracketKeepsTheSunAtTheTagsSphere: not the unwrap nor the merge but the sphere the
@@ -225,11 +226,11 @@ TEST(RecordedBracket, SunEnergyPerJpegQuality) {
                     q ? std::to_string(q).c_str() : "", merged, ratio, off);
         EXPECT_EQ(merged, 5) << "q" << q;
         if (q == 0) continue;
-        EXPECT_LT(ratio, previous - 0.1) << "q" << q;
+        if (q == 85) EXPECT_LT(ratio, previous - 0.1) << "q" << q;
         // Each quality's floor 0.1 below its figure measured before the accumulator kept its bounds
-        // apart (1.148, 0.918, 0.353; now 1.221, 1.017, 0.357).
-        EXPECT_GT(ratio, q == 95 ? 1.048 : q == 85 ? 0.818 : 0.253) << "q" << q;
-        if (q >= 85) EXPECT_LT(off, 1.5) << "q" << q;
+        // apart (1.148, 0.918; now 1.221, 1.017), q70's 0.1 below its 1.059.
+        EXPECT_GT(ratio, q == 95 ? 1.048 : q == 85 ? 0.818 : 0.959) << "q" << q;
+        EXPECT_LT(off, 1.5) << "q" << q;
         previous = ratio;
     }
 }
