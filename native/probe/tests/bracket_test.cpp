@@ -123,13 +123,14 @@ TEST(RecordedBracket, KeepsTheSunInEitherOrder) {
     // shortest and middle first, 1.24 longest first: issue 11's 1 deg missed by that order, whose
     // carried frames take the best-exposed member's sphere, 0.3 px from the shortest tracked
     // member's, which moves a sun of a pixel or two by half a degree). The sun's energy (sun_energy: 3 deg cone minus its ring):
-    // measured 1.017, 0.973, 1.016 of the truth longest, shortest and middle first, the sun 0.91,
-    // 0.91, 0.93 deg off (with the accumulator's bounds kept apart from its measured mean and a
+    // measured 1.017, 1.021, 1.016 of the truth longest, shortest and middle first, the sun 0.91,
+    // 0.91, 0.93 deg off (shortest first 0.973 before its kept frames went in again at the
+    // better-metered member's pose; with the accumulator's bounds kept apart from its measured mean and a
     // still camera's carried frames at the best-metered member's pose; 0.918, 0.942, 0.975 before;
     // 0.63-0.65
     // before the accumulator took hdr's clipped_sample, which keeps JPEG's clipped-but-in-range
     // codes of the longer members out of the sun: JpegBracketAtThreeRaysAPixelKeepsTheSun).
-    // Asserted: above 0.5 (the bracket keeps the sun: without it, off, 0.33) and below 1.15.
+    // Asserted: above 0.5 (the bracket keeps the sun: without it, off, 0.21) and below 1.15.
     StaticBracket b("keeps_the_sun");
     struct Case {
         const char* name;
