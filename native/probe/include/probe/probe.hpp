@@ -83,7 +83,8 @@
 // The camera moved between two tracked frames when the tag's corners moved in the image by more
 // than kStaticShiftPx (bracket_merge.hpp), as merge --directions decides: not camera_moved's
 // 0.5 deg / 2 mm, which a dim JPEG tag's depth noise exceeds (q70: 2.6 mm at the x256 member,
-// 0.47 px in the image) and a slow pan's rotation undercuts (0.5 deg is ~10 px at 1280x720, 60 deg).
+// 0.47 px in the image), while a pan under 0.5 deg, ~10 px at 1280x720 and 60 deg, passes it as
+// still. A motion under 1 px between two tracked members is taken as still.
 // The blur check is skipped for carried poses. Exact for a static camera or a steady motion;
 // a camera that changes its motion within a bracket ghosts by the change.
 //
