@@ -71,7 +71,7 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     rim.samples = options.edge_points;
     rim.arc_consensus = options.arc_consensus;
     rim.outside_px = options.rim_outside_px;
-    rim.contradict_silhouette_steps_only = options.contradict_silhouette_steps_only;
+    rim.outside_beyond_spread = options.rim_outside_beyond_spread;
     if (options.outer_edge_model) rim.rim_reflectance = nominal.reflectance_at(0);  // the outer edge only (measure_rim)
     // The first search, in the wide band of a rough guess, only seeds the first guess: a blurred
     // view scatters more there than around the guess (measured: 1.16 px, then 0.27 px), so it

@@ -78,11 +78,11 @@ ViewEncoding view_encoding() {
     return e;
 }
 
-// PROBETOOL_SPHERE_OUTSIDE_PX=<px>: the rim search's contradictions; PROBETOOL_SPHERE_SILHOUETTE=1:
-// only silhouette-like steps contradict (RimOptions::contradict_silhouette_steps_only).
+// PROBETOOL_SPHERE_OUTSIDE_PX=<px>: the rim search's contradictions; PROBETOOL_SPHERE_BEYOND_SPREAD=<k>:
+// their window starts at max(2, k x the view's edge spread) (RimOptions::outside_beyond_spread).
 void contradictions_from_env(SphereFramesOptions& options) {
     if (const char* o = std::getenv("PROBETOOL_SPHERE_OUTSIDE_PX")) options.rim_outside_px = std::atof(o);
-    options.contradict_silhouette_steps_only = std::getenv("PROBETOOL_SPHERE_SILHOUETTE") && std::string(std::getenv("PROBETOOL_SPHERE_SILHOUETTE")) == "1";
+    if (const char* k = std::getenv("PROBETOOL_SPHERE_BEYOND_SPREAD")) options.rim_outside_beyond_spread = std::atof(k);
 }
 
 // The poses over a view's exposure: the camera turned about the vertical through `target` by
@@ -264,8 +264,8 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     options.arc_consensus = !(std::getenv("PROBETOOL_SPHERE_CONSENSUS") && std::string(std::getenv("PROBETOOL_SPHERE_CONSENSUS")) == "0");
     std::printf("consensus over arcs: %d\n", options.arc_consensus);
     contradictions_from_env(options);
-    std::printf("contradictions within %.1f px, silhouette-like steps only: %d\n", options.rim_outside_px,
-                options.contradict_silhouette_steps_only);
+    std::printf("contradictions within %.1f px, beyond %.1f x the edge spread\n", options.rim_outside_px,
+                options.rim_outside_beyond_spread);
     const ViewEncoding enc = view_encoding();
     std::printf("views: %s, blurred over %.1f deg\n", enc.jpeg_quality > 0 ? ("JPEG q" + std::to_string(enc.jpeg_quality)).c_str() : "PNG",
                 enc.blur_deg);
@@ -277,7 +277,7 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
                                                   (enc.jpeg_quality > 0 ? "-jpeg" + std::to_string(enc.jpeg_quality) : "") +
                                                   (enc.blur_deg > 0 ? "-blur" : "") + (options.arc_consensus ? "" : "-noconsensus") +
                                                   (options.rim_outside_px > 0 ? "-outside" : "") +
-                                                  (options.contradict_silhouette_steps_only ? "-silhouette" : ""));
+                                                  (options.rim_outside_beyond_spread > 0 ? "-spread" : ""));
         SphereFramesResult r;
         try {
             r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, options);
@@ -388,9 +388,10 @@ TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
 }
 // The ABI's blurred JPEG orbit and hand guess (AbiCalibration.SphereFromStudioFramesUpdatesTheRig)
 // with the calibration's default options, or with the rim search's contradictions
-// (PROBETOOL_SPHERE_OUTSIDE_PX=<px>, PROBETOOL_SPHERE_SILHOUETTE=1, as the seeds test): the
+// (PROBETOOL_SPHERE_OUTSIDE_PX=<px>, PROBETOOL_SPHERE_BEYOND_SPREAD=<k>, as the seeds test): the
 // error inside the reported 3 sigma per axis, at least 5 views. Measured: 0.87 mm (default),
-// 1.23 mm (contradictions within 6 px), 1.55 mm (silhouette-like steps only), 5 views each.
+// 1.23 mm (contradictions within 6 px); beyond the edge spread (2.5-3.25 px here) x 1, 1.5, 2,
+// 2.5: 2.35, 1.31, 1.50, 2.39 mm; 5 views each.
 TEST(SphereMirror, TheAbisBlurredOrbitWithTheRimSearchsOptions) {
     const StudioOptions so = abi_orbit_studio();
     const std::vector<std::string> files = write_abi_orbit(so, fixtures::scratch("sphere-mirror-abi-orbit"));
@@ -398,9 +399,9 @@ TEST(SphereMirror, TheAbisBlurredOrbitWithTheRimSearchsOptions) {
     contradictions_from_env(o);
     const SphereFramesResult r = calibrate_sphere_frames(files, kCamera, abi_hand_guess(so.rig), o);
     const Vec3 e = (r.sphere.center_m - so.rig.sphere_center_m) * 1e3;
-    std::printf("contradictions within %.1f px (silhouette-like only: %d): centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) "
+    std::printf("contradictions within %.1f px (beyond %.1f x the edge spread): centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) "
                 "radius %+.3f mm (sigma %.3f), %zu views\n",
-                o.rim_outside_px, o.contradict_silhouette_steps_only, cv::norm(e), e[0], e[1], e[2], r.sphere.center_sigma_mm[0],
+                o.rim_outside_px, o.rim_outside_beyond_spread, cv::norm(e), e[0], e[1], e[2], r.sphere.center_sigma_mm[0],
                 r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2], (r.sphere.radius_m - so.rig.sphere_radius_m) * 1e3,
                 r.sphere.radius_sigma_mm, r.views.size());
     EXPECT_GE(r.views.size(), 5u);

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -147,19 +149,27 @@ bool is_edge(const EdgeCandidate& e, double min_contrast, double noise_strength)
     return e.contrast >= min_contrast && e.strength > noise_strength;
 }
 
-// Whether the edge at offset s along the unit ray n from p looks like a sphere's silhouette
-// seen from outside (RimOptions::contradict_silhouette_steps_only): at its rim a mirror ball
-// reflects what lies right behind it, so 2 px inside is a dimmed copy of 2 px outside, the
-// same colour (cosine >= 0.98) at 0.4-0.97 of its level. Texture, the tag, a support and JPEG
-// ringing make steps of other colours or ratios, either polarity.
-bool silhouette_like_step(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double s) {
-    double in[3], out[3];
-    if (!profile_sample(img, p, n, s - 2, in) || !profile_sample(img, p, n, s + 2, out)) return false;
-    double dot = 0, in2 = 0, out2 = 0;
-    for (int c = 0; c < 3; ++c) dot += in[c] * out[c], in2 += in[c] * in[c], out2 += out[c] * out[c];
-    if (!(in2 > 0 && out2 > 0)) return false;
-    const double cosine = dot / std::sqrt(in2 * out2), ratio = std::sqrt(in2 / out2);
-    return cosine >= 0.98 && ratio >= 0.4 && ratio <= 0.97;
+// The spread of the edge at offset s along the unit ray n from p: the width of its gradient
+// peak at half its height (px; the colour gradient over 2 px, as find_edge_candidates). A sharp
+// step reads ~2 px; a blurred view's edges, its rim's included, spread wider (at most 24 px).
+double gradient_peak_width(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double s) {
+    auto gradient = [&](double t) {
+        double a[3], b[3];
+        if (!profile_sample(img, p, n, t - 1, a) || !profile_sample(img, p, n, t + 1, b)) return -1.0;
+        return std::sqrt((b[0] - a[0]) * (b[0] - a[0]) + (b[1] - a[1]) * (b[1] - a[1]) + (b[2] - a[2]) * (b[2] - a[2]));
+    };
+    const double peak = gradient(s);
+    if (!(peak > 0)) return 0;
+    double width = 0;
+    for (double side : {-1.0, 1.0}) {
+        double t = 0.25;
+        for (; t < 12; t += 0.25) {
+            const double g = gradient(s + side * t);
+            if (g < 0 || g < 0.5 * peak) break;
+        }
+        width += t;
+    }
+    return width;
 }
 
 // The silhouette's own step along the unit normal n at p, near a gradient edge at offset e.
@@ -200,7 +210,7 @@ bool outer_step(const LinearImage& img, const cv::Point2d& p, const cv::Point2d&
 
 // The global step: the circle (in the predicted outline's shape) that most rays support and
 // fewest contradict. A ray supports a circle with an edge on it (+-1.5 px) and contradicts it
-// with an edge 2 .. outside_px px outside it: the silhouette is the outermost boundary, so
+// with an edge outside_from_px .. outside_to_px px outside it: the silhouette is the outermost boundary, so
 // just outside it lies the world itself, smooth on a table, while a circle inside the ball
 // (the mirrored horizon, where the ball mirrors the table down to its rim) or through it (the
 // ball's shadow below, crossing its mirrored interior) has the ball's own edges outside it.
@@ -214,8 +224,8 @@ struct CircleHypothesis {
 
 CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::vector<cv::Point2d>& dirs,
                                const std::vector<double>& rho_pred, const std::vector<std::vector<cv::Point2d>>& points,
-                               const std::vector<std::vector<uint8_t>>& may_contradict, double band_px, double radius_band_px,
-                               double outside_px) {
+                               double band_px, double radius_band_px,
+                               double outside_from_px, double outside_to_px) {
     const int n = static_cast<int>(dirs.size());
     // The predicted outline's radius against angle about its centre, 360 bins, to normalise a
     // candidate's distance by the shape (an off-axis ball is an ellipse, 10% at 25 deg).
@@ -236,7 +246,8 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
     std::vector<uint64_t> bits((nb + 63) / 64), outside((nb + 63) / 64);
     std::vector<int> counts(nb);
     // At most a quarter of the radius: a small ball's own mirrored detail is that close.
-    const int outside_bins = static_cast<int>(std::floor(std::min(outside_px, 0.25 * rho0)));
+    const int outside_bins = static_cast<int>(std::floor(std::min(outside_to_px, 0.25 * rho0)));
+    const int outside_first = static_cast<int>(std::ceil(outside_from_px));
     CircleHypothesis best;
     struct Cell { int dx, dy, bin, support; };
     std::vector<Cell> cells;
@@ -257,9 +268,8 @@ CircleHypothesis search_circle(const cv::Point2d& c0, double rho0, const std::ve
                     const int b = static_cast<int>(std::lround(rho - rb0));
                     // One vote per ray for each bin within +-1 px (1.5 px of tolerance).
                     for (int k = std::max(0, b - 1); k <= std::min(nb - 1, b + 1); ++k) bits[k >> 6] |= uint64_t(1) << (k & 63), any = true;
-                    // A circle this edge lies 2 .. outside_px px outside: the ray contradicts it.
-                    if (may_contradict[i][j])
-                        for (int k = std::max(0, b - outside_bins); k <= std::min(nb - 1, b - 2); ++k)
+                    // A circle this edge lies outside_from .. outside_to px outside: the ray contradicts it.
+                    for (int k = std::max(0, b - outside_bins); k <= std::min(nb - 1, b - outside_first); ++k)
                             outside[k >> 6] |= uint64_t(1) << (k & 63), any_outside = true;
                 }
                 if (!any && !any_outside) continue;
@@ -429,6 +439,7 @@ void RimOptions::validate() const {
     require(band_px >= 1 && band_px <= 400, "rim.band_px: must be in [1, 400]");
     require(min_contrast > 0 && min_contrast < 1, "rim.min_contrast: must be in (0, 1)");
     require(outside_px >= 0 && outside_px <= 50, "rim.outside_px: must be in [0, 50]");
+    require(outside_beyond_spread >= 0 && outside_beyond_spread <= 10, "rim.outside_beyond_spread: must be in [0, 10]");
     require(fine_px >= 0.5 && fine_px <= 50, "rim.fine_px: must be in [0.5, 50]");
     require(min_inlier_fraction >= 0 && min_inlier_fraction <= 1, "rim.min_inlier_fraction: must be in [0, 1]");
     require(max_rms_px > 0, "rim.max_rms_px: must be > 0");
@@ -470,14 +481,10 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         noise = 4 * gradients[gradients.size() / 4];
     }
     std::vector<std::vector<cv::Point2d>> points(n);
-    std::vector<std::vector<uint8_t>> may_contradict(n);
     int with_edges = 0;
     for (int i = 0; i < n; ++i) {
         for (const EdgeCandidate& e : found[i])
-            if (is_edge(e, options.min_contrast, noise)) {
-                points[i].push_back(c0 + dirs[i] * e.offset);
-                may_contradict[i].push_back(!options.contradict_silhouette_steps_only || silhouette_like_step(img, c0, dirs[i], e.offset));
-            }
+            if (is_edge(e, options.min_contrast, noise)) points[i].push_back(c0 + dirs[i] * e.offset);
         with_edges += !points[i].empty();
     }
     const int need = std::max(8, static_cast<int>(std::ceil(options.min_inlier_fraction * n)));
@@ -491,7 +498,19 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
     }
     // 2. The circle most directions support (the outermost of nearly equal ones).
     const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + band / 4;
-    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, may_contradict, band, radius_band, options.outside_px);
+    // The contradiction window starts beyond the view's own edge spread (outside_beyond_spread):
+    // a blurred rim's outer spread and ghost copies lie that far outside it.
+    double outside_from = 2, outside_to = options.outside_px;
+    if (options.outside_px >= 2 && options.outside_beyond_spread > 0) {
+        std::vector<double> widths;
+        for (int i = 0; i < n; ++i)
+            for (const cv::Point2d& q : points[i]) widths.push_back(gradient_peak_width(img, c0, dirs[i], (q - c0).dot(dirs[i])));
+        out.edge_spread_px = median_of(widths);
+        outside_from = std::max(2.0, options.outside_beyond_spread * out.edge_spread_px);
+        outside_to = outside_from + options.outside_px - 2;
+        if (std::getenv("PT_DEBUG_SPREAD")) std::fprintf(stderr, "spread %.2f from %.1f to %.1f\n", out.edge_spread_px, outside_from, outside_to);
+    }
+    const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, band, radius_band, outside_from, outside_to);
     out.support = static_cast<double>(h.support) / n;
     if (h.support < need) {
         std::snprintf(why, sizeof why, "no circle of the sphere's size (%.1f +- %.1f px) fits the edges: the best is on %d of %d "

@@ -48,10 +48,10 @@ struct SphereFramesOptions {
     // where the ball rests on the table it mirrors the table down to its rim, and the arcs
     // without a rim step (its top, its shadowed bottom) show edges inside it.
     bool arc_consensus = true;
-    // The rim search's contradictions (RimOptions::outside_px, contradict_silhouette_steps_only),
+    // The rim search's contradictions (RimOptions::outside_px, outside_beyond_spread),
     // off by default; the seeds test measures them (README).
     double rim_outside_px = 0;
-    bool contradict_silhouette_steps_only = false;
+    double rim_outside_beyond_spread = 0;  // RimOptions::outside_beyond_spread
 };
 
 struct SphereFramesResult {

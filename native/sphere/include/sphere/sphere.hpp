@@ -92,11 +92,10 @@ struct RimOptions {
     // the table from 1.30 to 0.82 mm (25 PNG seeds, median) but the ABI's motion-blurred JPEG
     // orbit from 0.87 to 1.23 mm (README).
     double outside_px = 0;
-    // Only edges that look like the silhouette from outside contradict a circle: 2 px inside
-    // them a dimmed copy of 2 px outside (same colour, 0.4-0.97 of the level), as at a mirror
-    // ball's rim. Measured worse than all edges on both (README: the table 0.91 mm median, the
-    // ABI orbit 1.55 mm; likely because a blurred rim's own outer ghosts are such steps). Off.
-    bool contradict_silhouette_steps_only = false;
+    // With outside_px: the window starts at max(2, this x the view's edge spread) instead of 2
+    // px, the same length (RimMeasurement::edge_spread_px: the median width at half height of
+    // the gradient peaks the first search found). 0: off.
+    double outside_beyond_spread = 0;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
     double min_inlier_fraction = 0.35;
@@ -141,6 +140,7 @@ struct RimMeasurement {
     double rms_px = 0;               // inlier RMS distance edge - outline (px, f x angle)
     double support = 0;              // fraction of the directions on the global search's circle, less those contradicting it
     double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band (reported)
+    double edge_spread_px = 0;       // the view's edge spread (RimOptions::outside_beyond_spread), when measured
     int arcs_dropped = 0;            // of the 12 arcs, dropped by RimOptions::arc_consensus in the last search
     // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
     // axis_covariance: of the fitted centre's direction (unit vector, camera frame, rad^2) from
