@@ -7,8 +7,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 
 namespace pt {
 namespace {
@@ -508,7 +506,6 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
         out.edge_spread_px = median_of(widths);
         outside_from = std::max(2.0, options.outside_beyond_spread * out.edge_spread_px);
         outside_to = outside_from + options.outside_px - 2;
-        if (std::getenv("PT_DEBUG_SPREAD")) std::fprintf(stderr, "spread %.2f from %.1f to %.1f\n", out.edge_spread_px, outside_from, outside_to);
     }
     const CircleHypothesis h = search_circle(c0, rho0, dirs, rho_pred, points, band, radius_band, outside_from, outside_to);
     out.support = static_cast<double>(h.support) / n;

@@ -94,7 +94,10 @@ struct RimOptions {
     double outside_px = 0;
     // With outside_px: the window starts at max(2, this x the view's edge spread) instead of 2
     // px, the same length (RimMeasurement::edge_spread_px: the median width at half height of
-    // the gradient peaks the first search found). 0: off.
+    // the gradient peaks the first search found), so a blurred rim's outer spread would not
+    // contradict it. 0: off. Measured at 1.5 with outside_px 6 (README): the table 0.72 mm
+    // (median, against 0.82 at 2 px), the ABI orbit 1.31 mm (1.23): the spread reads 2.5-3.25 px
+    // on the blurred views as on sharp ones (the studio's blur is 4 sharp ghosts, not one wide edge).
     double outside_beyond_spread = 0;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
