@@ -346,3 +346,34 @@ TEST(Sphere, OneEstimateOnASmallBall) {
         ++k;
     }
 }
+
+TEST(Sphere, TheEdgeSpreadGrowsWithBlur) {
+    // RimMeasurement::edge_spread_px, the start of the contradiction window with
+    // RimOptions::outside_beyond_spread: the median width at half height of the gradient peaks.
+    // A sharp frame's edges read ~2-3 px (the gradient spans 2 px); a Gaussian blur of sigma
+    // 2.5 px widens a step's gradient peak to 2.355 sigma ~ 5.9 px, so the blurred frame must
+    // read at least 2 px wider (tolerance: the interior's own smooth gradients widen both).
+    // Measured: 2.50 and 6.00 px.
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    const CameraModel cam = lens("PINHOLE");
+    const Studio studio(so, cam);
+    const Rig& rig = studio.options().rig;
+    const Pose truth = view(-60, 35, 0.45);
+    const cv::Mat sharp = studio.render(truth, studio.suggested_exposure(), 60);
+    cv::Mat blurred;
+    cv::GaussianBlur(sharp, blurred, cv::Size(0, 0), 2.5);
+    RimOptions ro;
+    ro.outside_px = 6;
+    ro.outside_beyond_spread = 1.5;
+    const Vec3 S = truth.to_camera(rig.sphere_center_m);
+    const Response response = SphereOptions().response;
+    const RimMeasurement a = measure_rim(cam, LinearImage(sharp, response), S, rig.sphere_radius_m, ro);
+    const RimMeasurement b = measure_rim(cam, LinearImage(blurred, response), S, rig.sphere_radius_m, ro);
+    std::printf("edge spread: sharp %.2f px, blurred %.2f px\n", a.edge_spread_px, b.edge_spread_px);
+    EXPECT_GT(a.edge_spread_px, 1.5);
+    EXPECT_LT(a.edge_spread_px, 4.0);
+    EXPECT_GT(b.edge_spread_px, a.edge_spread_px + 2.0);
+    // Off (the default): not measured.
+    EXPECT_EQ(measure_rim(cam, LinearImage(sharp, response), S, rig.sphere_radius_m, RimOptions()).edge_spread_px, 0.0);
+}
