@@ -578,7 +578,9 @@ std::string jpeg_with_exif(const std::string& path, const std::function<void(Exi
 // double nearest the fraction.
 TEST(Photo, ExposureTimeAsAShutterFractionOrADecimalFraction) {
     const std::string dir = fixtures::scratch("photo-exposure-fraction");
-    for (auto [num, den] : {std::pair{1u, 250u}, std::pair{4u, 1000u}, std::pair{10u, 2500u}}) {
+    for (const std::pair<unsigned, unsigned> fraction : {std::pair{1u, 250u}, std::pair{4u, 1000u}, std::pair{10u, 2500u}}) {
+        // Named copies, not a structured binding: Clang before 16 cannot capture those in a lambda.
+        const unsigned num = fraction.first, den = fraction.second;
         const std::string path = jpeg_with_exif(dir + "/t.jpg", [&](Exiv2::ExifData& e) { e["Exif.Photo.ExposureTime"] = Exiv2::URational(num, den); });
         EXPECT_EQ(read_photo_info(path).metadata.exposure_s.value_or(0), static_cast<double>(num) / den) << num << "/" << den;
     }
