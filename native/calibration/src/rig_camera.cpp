@@ -5,6 +5,7 @@
 #include "calibration/sphere_frames.hpp"
 #include "core/error.hpp"
 #include "core/json.hpp"
+#include "core/rgb8.hpp"
 #include "imageio/imageio.hpp"
 #include "marker/marker.hpp"
 
@@ -232,7 +233,7 @@ RigCameraResult calibrate_rig_camera(const std::vector<std::string>& image_paths
                                      const RigCameraOptions& o, const std::function<bool(double, const char*)>& progress) {
     require(!image_paths.empty(), "image_paths: no images given");
     std::vector<cv::Mat> frames;
-    for (const std::string& p : image_paths) frames.push_back(load_image(p));
+    for (const std::string& p : image_paths) frames.push_back(to_rgb8(load_image(p), p));
     return calibrate_rig_camera(frames, image_paths, camera, rig, o, progress);
 }
 

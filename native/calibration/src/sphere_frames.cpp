@@ -1,5 +1,6 @@
 #include "calibration/sphere_frames.hpp"
 #include "core/error.hpp"
+#include "core/rgb8.hpp"
 #include "imageio/imageio.hpp"
 #include "marker/marker.hpp"
 #include "sphere/sphere.hpp"
@@ -15,10 +16,10 @@ namespace pt {
 bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Point2d>* corners) {
     require(image.depth() == CV_8U, "detect_tag_corners: 8-bit image required");
     cv::Mat grey;
-    if (image.channels() == 3)
-        cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
-    else
+    if (image.channels() == 1)
         grey = image;
+    else
+        cv::cvtColor(to_rgb8(image, "detect_tag_corners"), grey, cv::COLOR_RGB2GRAY);
     // The marker stage's detector at full resolution (sub-pixel corners, mrcal's pixel
     // centres); detection alone does not use the camera model, any model of the size will do.
     MarkerOptions o;
@@ -80,11 +81,12 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     rim.max_rms_px = options.first_pass_max_rms_px;
     for (size_t i = 0; i < paths.size(); ++i) {
         step(0.6 * i / paths.size(), "detecting tag and silhouette");
-        const cv::Mat img = load_image(paths[i]);
-        if (img.depth() != CV_8U) {
+        const cv::Mat as_read = load_image(paths[i]);
+        if (as_read.depth() != CV_8U) {
             out.rejected.push_back(paths[i] + ": not an 8-bit image");
             continue;
         }
+        const cv::Mat img = to_rgb8(as_read, paths[i]);  // grey and RGBA views as RGB
         if (img.cols != camera.width() || img.rows != camera.height()) {
             out.rejected.push_back(paths[i] + ": " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                                    ", the camera model is " + std::to_string(camera.width()) + "x" + std::to_string(camera.height()));
@@ -191,9 +193,7 @@ void draw_rim(cv::Mat& img, const SphereOutline& o, const SphereView& v, const s
 std::vector<std::string> write_sphere_plots(const SphereFramesResult& r, const CameraModel& camera, const std::string& dir) {
     std::vector<std::string> files;
     for (size_t i = 0; i < r.views.size() && i < r.files.size(); ++i) {
-        const cv::Mat photo = load_image(r.files[i]);
-        cv::Mat img = photo.clone();
-        if (img.channels() == 1) cv::cvtColor(img, img, cv::COLOR_GRAY2RGB);
+        cv::Mat img = to_rgb8(load_image(r.files[i]), r.files[i]).clone();
         const cv::Mat frame = img.clone();
         const SphereOutline o = sphere_outline(camera, r.sphere.poses[i].to_camera(r.sphere.center_m), r.sphere.radius_m, 180);
         static const std::vector<cv::Point2d> none;

@@ -7,6 +7,7 @@
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 #include <cstdio>
 
 using namespace pt;
@@ -69,6 +70,34 @@ TEST(SphereFrames, StudioFramesGiveTheSphereFromARoughNominalRig) {
     EXPECT_LT(r.sphere.edge_rms_px, 1.0);
     const std::vector<std::string> plots = write_sphere_plots(r, cam, dir);
     EXPECT_EQ(plots.size(), r.views.size());  // edge points of an 8-bit render, within a pixel
+
+    // The same views as a grey camera and an RGBA writer save them. RGBA (opaque) holds the same
+    // pixels: the very same sphere. Grey: the rim in luminance, the same tolerances.
+    std::vector<std::string> rgba_files, grey_files;
+    for (size_t i = 0; i < files.size(); ++i) {
+        const cv::Mat rgb = load_image(files[i]);
+        cv::Mat rgba, grey;
+        cv::cvtColor(rgb, rgba, cv::COLOR_RGB2RGBA);
+        cv::cvtColor(rgb, grey, cv::COLOR_RGB2GRAY);
+        rgba_files.push_back(dir + "/rgba_" + std::to_string(i) + ".png");
+        grey_files.push_back(dir + "/grey_" + std::to_string(i) + ".png");
+        save_image(rgba, rgba_files.back());
+        save_image(grey, grey_files.back());
+    }
+    const SphereFramesResult rgba = calibrate_sphere_frames(rgba_files, cam, nominal, so);
+    EXPECT_TRUE(rgba.rejected.empty()) << rgba.rejected.front();
+    EXPECT_EQ(rgba.views.size(), r.views.size());
+    EXPECT_LT(cv::norm(rgba.sphere.center_m - r.sphere.center_m), 1e-9);
+    EXPECT_NEAR(rgba.sphere.radius_m, r.sphere.radius_m, 1e-9);
+    EXPECT_EQ(write_sphere_plots(rgba, cam, dir).size(), rgba.views.size());
+    const SphereFramesResult grey = calibrate_sphere_frames(grey_files, cam, nominal, so);
+    EXPECT_TRUE(grey.rejected.empty()) << grey.rejected.front();
+    std::printf("grey views: centre error %.3f mm, radius error %.3f mm, %zu views\n",
+                cv::norm(grey.sphere.center_m - o.rig.sphere_center_m) * 1e3, (grey.sphere.radius_m - o.rig.sphere_radius_m) * 1e3,
+                grey.views.size());
+    EXPECT_LT(cv::norm(grey.sphere.center_m - o.rig.sphere_center_m) * 1e3, 1.0) << grey.sphere.center_m;
+    EXPECT_NEAR(grey.sphere.radius_m, o.rig.sphere_radius_m, 0.0005);
+    EXPECT_EQ(write_sphere_plots(grey, cam, dir).size(), grey.views.size());
 }
 
 // Two spheres: both balls from the same studio frames (the realistic default: each ball on its

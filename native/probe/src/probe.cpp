@@ -357,7 +357,7 @@ Probe::BallCodes Probe::ball_codes(const cv::Mat& rgb, const SphereReading& sp, 
 }
 
 ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
-                              const SphereReading& sp, bool carried, ProbeResult& r) {
+                              const SphereReading& sp, bool carried, ProbeResult& r, const BallCodes* known) {
     r.sphere_center_px = sp.center_px;
     r.sphere_radius_px = sp.radius_px;
     r.sphere_center_c = sp.center_c;
@@ -375,7 +375,7 @@ ProbeState Probe::merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double ex
         return ProbeState::SpherePartlyOutOfFrame;
     }
     // Exposure over the silhouette's pixels.
-    const BallCodes ball = ball_codes(rgb, sp, r);
+    const BallCodes ball = known ? *known : ball_codes(rgb, sp, r);
     const int64_t count = ball.count, dark = ball.dark, bright = ball.bright;
     const std::array<int64_t, 256>& histogram = ball.histogram;
     // The sphere stage decides from the rim's own sufficiency (SphereResult::misplaced: a dim or
@@ -458,13 +458,13 @@ void Probe::merge_deferred(const Tracked& member, ProbeResult& r) {
     const Tracked& ref = sphere_reference(member);
     // Still: the reference's pose with its sphere (carried_pose), provisionally (remerge_provisional).
     Provisional provisional;
-    if (!along) {
-        provisional.before = std::make_unique<WorldAccumulator>(accumulator_);
-        if (second_accumulator_) provisional.second_before = std::make_unique<WorldAccumulator>(*second_accumulator_);
-        provisional.ref_pose = carried_pose(ref, member);
-    }
+    if (!along) provisional.ref_pose = carried_pose(ref, member);
     for (const Deferred& d : deferred_) {
         if (std::abs(member.index - d.index) > window || !(d.exposure < member.exposure / 1.05)) continue;
+        if (!along && !provisional.before) {  // the maps as they were, copied only when a frame goes in
+            provisional.before = std::make_unique<WorldAccumulator>(accumulator_);
+            if (second_accumulator_) provisional.second_before = std::make_unique<WorldAccumulator>(*second_accumulator_);
+        }
         const Pose pose = along ? pose_along(previous_.marker.pose, previous_.index, member.marker.pose, member.index, d.index, rig_.sphere_center_m)
                                 : provisional.ref_pose;
         MarkerReading mk;
@@ -611,19 +611,20 @@ ProbeResult Probe::process(const cv::Mat& rgb, double timestamp_s, double exposu
     t = Clock::now();
     const SphereReading sp = hold ? held_sphere : sphere_(rgb, mk.pose);
     r.timings.sphere_ms = ms_since(t);
+    std::optional<BallCodes> ball;  // measured once: for metering here, for exposure in merge_frame
     if (!hold && sp.valid) {
         previous_ = tracked_;
         tracked_ = {mk, sp, r.index, exposure};
-        const BallCodes ball = ball_codes(rgb, sp, r);
-        if (ball.count > 0) {
-            tracked_.in_range = 1 - static_cast<double>(ball.dark + ball.bright) / ball.count;
+        ball = ball_codes(rgb, sp, r);
+        if (ball->count > 0) {
+            tracked_.in_range = 1 - static_cast<double>(ball->dark + ball->bright) / ball->count;
             const bool stale = metered_.index < 0 || r.index - metered_.index > 4 * std::max(1, hold_window());
             if (stale || tracked_.in_range >= metered_.in_range - 0.02) metered_ = tracked_;
         }
         if (provisional_.before) remerge_provisional();
     }
     provisional_ = Provisional();  // this frame goes into the map after them: they are final
-    const ProbeState state = merge_frame(rgb, grey, exposure_s, gain, mk, sp, hold, r);
+    const ProbeState state = merge_frame(rgb, grey, exposure_s, gain, mk, sp, hold, r, ball ? &*ball : nullptr);
     if (state == ProbeState::Tracking && !hold && !deferred_.empty()) merge_deferred(tracked_, r);
     if ((r.updated || r.deferred_merged > 0) && options_.lighting) {
         t = Clock::now();

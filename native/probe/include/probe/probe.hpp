@@ -273,9 +273,11 @@ public:
 private:
     struct Tracked;
     ProbeState marker_failure(const cv::Mat& grey, ProbeResult& r) const;
-    // The checks from the sphere on, the unwrap and the blend of one frame at a pose.
+    struct BallCodes;
+    // The checks from the sphere on, the unwrap and the blend of one frame at a pose. `ball`:
+    // this frame's ball_codes when the caller has them already (else computed here).
     ProbeState merge_frame(const cv::Mat& rgb, const cv::Mat& grey, double exposure_s, double gain, const MarkerReading& mk,
-                           const SphereReading& sp, bool carried, ProbeResult& r);
+                           const SphereReading& sp, bool carried, ProbeResult& r, const BallCodes* ball = nullptr);
     // Bracket recognition over the recent exposures; the hold window.
     void note_exposure(double exposure);
     int hold_window() const;
