@@ -86,16 +86,14 @@ void contradictions_from_env(SphereFramesOptions& options) {
 }
 
 // The poses over a view's exposure: the camera turned about the vertical through `target` by
-// -span/2 .. +span/2, evenly, one per supersample (Studio::render_radiance spreads them).
-std::vector<Pose> blurred_poses(const Pose& T_cm, const Vec3& target, double span_deg, int count) {
-    std::vector<Pose> poses;
+// -span/2 .. +span/2, sampled as any frame's blur is (Studio::exposure_poses).
+std::vector<Pose> blurred_poses(const Studio& studio, const Pose& T_cm, const Vec3& target, double span_deg) {
     const Vec3 arm = T_cm.camera_center_m() - target;
-    for (int j = 0; j < count; ++j) {
-        const double a = deg2rad(span_deg * ((j + 0.5) / count - 0.5));
+    return studio.exposure_poses([&](double s) {
+        const double a = deg2rad(span_deg * s);
         const Vec3 turned(std::cos(a) * arm[0] - std::sin(a) * arm[1], std::sin(a) * arm[0] + std::cos(a) * arm[1], arm[2]);
-        poses.push_back(look_at(target + turned, target, Vec3(0, 0, 1)));
-    }
-    return poses;
+        return look_at(target + turned, target, Vec3(0, 0, 1));
+    });
 }
 
 std::vector<std::string> render_case(const MirrorCase& c, const std::string& dir, uint64_t seed) {
@@ -110,8 +108,7 @@ std::vector<std::string> render_case(const MirrorCase& c, const std::string& dir
         FrameSpec spec;
         spec.exposure_s = studio.suggested_exposure();
         spec.seed = seed * 100 + i;
-        spec.poses = enc.blur_deg > 0 ? blurred_poses(c.poses[i], target, enc.blur_deg, c.studio.supersampling * c.studio.supersampling)
-                                      : std::vector<Pose>{c.poses[i]};
+        spec.poses = enc.blur_deg > 0 ? blurred_poses(studio, c.poses[i], target, enc.blur_deg) : std::vector<Pose>{c.poses[i]};
         const cv::Mat frame = studio.render_frame(spec);
         if (enc.jpeg_quality > 0) {
             PhotoMetadata exif;

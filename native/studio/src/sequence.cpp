@@ -40,16 +40,10 @@ FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& o, int64_t
     f.seed = o.seed * 1000003ull + static_cast<uint64_t>(index);
     f.white_balance = studio.white_balance_gains(index, o.seed);
     const StudioOptions& so = studio.options();
-    const int n = so.motion_blur ? so.supersampling * so.supersampling : 1;
-    if (n == 1) {
-        f.poses.push_back(orbit_pose(so.rig, o, position));
-        return f;
-    }
     // The exposure centred on the frame's time (the truth pose is the middle of the blur), at
     // most a quarter of the frame interval: a 90-degree shutter, as video in daylight.
     const double span_frames = motion_blur_span_frames(exposure_s, o.fps);
-    for (int j = 0; j < n; ++j)
-        f.poses.push_back(orbit_pose(so.rig, o, position + direction * span_frames * ((j + 0.5) / n - 0.5)));
+    f.poses = studio.exposure_poses([&](double s) { return orbit_pose(so.rig, o, position + direction * span_frames * s); });
     return f;
 }
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 namespace pt {
@@ -359,6 +360,55 @@ cv::Vec3f Studio::reflected_radiance(const Vec3& p, const Vec3& d, double footpr
 
 cv::Mat Studio::render_radiance(const Pose& T) const { return render_radiance(std::vector<Pose>{T}); }
 
+double Studio::blur_extent_px(const Pose& a, const Pose& mid, const Pose& b) const {
+    // Scene points seen at 9 pixels from the middle pose: where the ray meets the table, else
+    // a direction (the distant background, which only the camera's turn moves).
+    std::vector<Vec3> points, directions;
+    const double w = camera_.width() - 1, h = camera_.height() - 1;
+    const Vec3 C = mid.camera_center_m();
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) {
+            const Vec3 d = mid.R.t() * rays_.ray(0.5 * i * w, 0.5 * j * h);
+            Vec3 X;
+            if (table_hit(C, d, &X))
+                points.push_back(X);
+            else
+                directions.push_back(d);
+        }
+    // A point's image path a -> mid -> b, if it is in front of each camera and its image from
+    // the middle pose is within `margin` px of the frame.
+    const auto path_px = [this](const Vec3& pa, const Vec3& pm, const Vec3& pb, double margin) {
+        if (pa[2] <= 0 || pm[2] <= 0 || pb[2] <= 0) return 0.0;
+        const cv::Point2d qa = camera_.project(pa), qm = camera_.project(pm), qb = camera_.project(pb);
+        if (qm.x < -margin || qm.y < -margin || qm.x > camera_.width() + margin || qm.y > camera_.height() + margin) return 0.0;
+        return cv::norm(qm - qa) + cv::norm(qb - qm);
+    };
+    double most = 0;
+    for (const Vec3& X : points) most = std::max(most, path_px(a.to_camera(X), mid.to_camera(X), b.to_camera(X), 0.5));
+    for (const Vec3& d : directions) most = std::max(most, path_px(a.R * d, mid.R * d, b.R * d, 0.5));
+    // A ball's centre, while any of the ball can be in the frame (its image radius as margin).
+    for (const Ball& ball : balls_) {
+        const Vec3 X = ball.rig.sphere_center_m, pm = mid.to_camera(X);
+        const double margin = pm[2] > 0 ? camera_.focal_length_px() * ball.rig.sphere_radius_m / pm[2] : 0.0;
+        most = std::max(most, path_px(a.to_camera(X), pm, b.to_camera(X), margin));
+    }
+    return most;
+}
+
+std::vector<Pose> Studio::exposure_poses(const std::function<Pose(double)>& pose_at) const {
+    const Pose mid = pose_at(0);
+    if (!options_.motion_blur) return {mid};
+    const double extent = blur_extent_px(pose_at(-0.5), mid, pose_at(0.5));
+    // Neighbours at most 0.25 px apart, so that a ray's pose is at most 0.125 px from where
+    // its time would put the camera; odd, so that the middle pose is the frame's time.
+    int n = std::min(kMaxExposurePoses, static_cast<int>(std::ceil(4 * extent)));
+    if (n % 2 == 0) ++n;
+    if (n <= 1) return {mid};
+    std::vector<Pose> poses;
+    for (int j = 0; j < n; ++j) poses.push_back(pose_at((j + 0.5) / n - 0.5));
+    return poses;
+}
+
 cv::Mat Studio::render_radiance(const std::vector<Pose>& poses) const {
     require(!poses.empty(), "render_radiance: no pose");
     const int W = camera_.width(), H = camera_.height(), ss = options_.supersampling;
@@ -379,19 +429,36 @@ cv::Mat Studio::render_radiance(const std::vector<Pose>& poses) const {
         const Vec3 C = T.camera_center_m(), oc = C - S;
         views.push_back({T, C, oc, T.R.t(), oc.dot(oc) - r2});
     }
+    // Motion blur: ray k of a pixel's n rays looks at time frac(v + k / n) of the exposure, one
+    // in each of n strata, v the pixel's offset; the pose is the one whose interval holds that
+    // time. v is the R2 low-discrepancy sequence over the pixel grid (M. Roberts, 2018) shifted
+    // per frame (seeded by the first pose): neighbouring pixels' times interleave, so the
+    // sampling's noise is of high spatial frequency and a few pixels average it out.
+    const int rays = ss * ss;
+    uint64_t pose_seed = 0;
+    for (int i = 0; i < 3; ++i) {
+        uint64_t bits = 0;
+        std::memcpy(&bits, &poses.front().t[i], sizeof bits);
+        pose_seed = splitmix64(pose_seed ^ bits);
+    }
+    const double frame_offset = uniform01(pose_seed);
+    constexpr double kR2x = 0.7548776662466927, kR2y = 0.5698402909980532;  // 1 / g, 1 / g^2, g^3 = g + 1
     cv::Mat out(H, W, CV_32FC3);
     parallel_for(H, options_.threads, [&](int y0, int y1) {
         for (int y = y0; y < y1; ++y) {
             cv::Vec3f* row = out.ptr<cv::Vec3f>(y);
             for (int x = 0; x < W; ++x) {
                 cv::Vec3f acc(0, 0, 0);
+                const double v = frame_offset + kR2x * x + kR2y * y;
+                const double pixel_time = v - std::floor(v);
                 // The table's irradiance varies slowly: once per pixel, the albedo per ray.
                 bool have_irradiance = false;
                 cv::Vec3d table_e;
                 for (int sy = 0; sy < ss; ++sy)
                     for (int sx = 0; sx < ss; ++sx) {
-                        // Motion blur: the supersamples spread over the poses of the exposure.
-                        const View& view = views[(sy * ss + sx) % views.size()];
+                        const double t = pixel_time + static_cast<double>(sy * ss + sx) / rays;
+                        const double time = t - std::floor(t);
+                        const View& view = views[std::min(views.size() - 1, static_cast<size_t>(time * views.size()))];
                         const Vec3& C = view.C;
                         const double qx = x + (sx + 0.5) / ss - 0.5, qy = y + (sy + 0.5) / ss - 0.5;
                         const Vec3 dir = view.Rt * rays_.ray(qx, qy);

@@ -426,17 +426,28 @@ TEST(StudioWorld, MotionBlurAveragesTheOrbitOverTheExposure) {
     EXPECT_DOUBLE_EQ(motion_blur_span_frames(exposure, s.fps), 0.25);
     EXPECT_DOUBLE_EQ(motion_blur_span_frames(0.001, s.fps), 0.001 * s.fps);
     const FrameSpec blurred = sequence_frame(studio, s, 5, 5, 1, exposure);
-    ASSERT_EQ(blurred.poses.size(), 4u);  // supersampling 2: 4 poses
+    // As many poses as keep neighbours' images within 0.25 px, an odd count, the middle one the
+    // frame's time.
+    const size_t n = blurred.poses.size();
+    ASSERT_GE(n, 5u);
+    EXPECT_EQ(n % 2, 1u);
     const Pose still = orbit_poses(o.rig, s)[5];
+    EXPECT_LT(cv::norm(blurred.poses[n / 2].camera_center_m() - still.camera_center_m()), 1e-12);
+    EXPECT_LE(studio.blur_extent_px(blurred.poses.front(), blurred.poses[n / 2], blurred.poses.back()) / (n - 1), 0.25);
     // Centred: the first and last poses are symmetric about the still's camera centre.
     const Vec3 mid = 0.5 * (blurred.poses.front().camera_center_m() + blurred.poses.back().camera_center_m());
     EXPECT_LT(cv::norm(mid - still.camera_center_m()), 1e-4);  // the chord's sagitta over a 0.55 m orbit
     EXPECT_NEAR(cv::norm(blurred.poses.front().camera_center_m() - blurred.poses.back().camera_center_m()),
-                0.55 * deg2rad(60.0 / 11 * 0.25 * 0.75), 1e-4);  // 4 samples at the centres of quarters of the span
-    // Over the distant background at the top of the frame, which moves most (~6 px here).
+                0.55 * deg2rad(60.0 / 11 * 0.25 * (n - 1.0) / n), 1e-4);  // n samples at the centres of n intervals
+    // Over the distant background at the top of the frame, which moves most (~9 px here),
+    // smoothed over 1 px first: the blur's stochastic times leave per-pixel noise on a moving
+    // texture (StudioOptions::motion_blur), which a 3 x 3 Sobel alone reads as gradient.
+    // Measured 0.82 of the still's (the 4 discrete poses of before: 0.85 smoothed, 0.77 not).
     const auto gradient_energy = [](const cv::Mat& rgb) {
         cv::Mat grey, gx;
         cv::cvtColor(rgb.rowRange(0, 40), grey, cv::COLOR_RGB2GRAY);
+        grey.convertTo(grey, CV_32F);
+        cv::GaussianBlur(grey, grey, cv::Size(0, 0), 1.0);
         cv::Sobel(grey, gx, CV_32F, 1, 0);
         return cv::norm(gx, cv::NORM_L2SQR);
     };
@@ -444,7 +455,7 @@ TEST(StudioWorld, MotionBlurAveragesTheOrbitOverTheExposure) {
     FrameSpec spec = blurred;
     spec.exposure_s = e;
     const cv::Mat a = studio.render_frame(spec), b = studio.render(still, e, spec.seed);
-    EXPECT_LT(gradient_energy(a), 0.8 * gradient_energy(b));
+    EXPECT_LT(gradient_energy(a), 0.9 * gradient_energy(b));
     StudioOptions off = o;
     off.motion_blur = false;
     const Studio still_studio(off, studio.camera());
@@ -452,6 +463,101 @@ TEST(StudioWorld, MotionBlurAveragesTheOrbitOverTheExposure) {
     EXPECT_EQ(still_spec.poses.size(), 1u);
     still_spec.exposure_s = e;
     EXPECT_EQ(cv::norm(still_studio.render_frame(still_spec), b, cv::NORM_INF), 0.0);
+}
+
+// The blur is continuous: a straight edge moving w px during the exposure reads as a linear ramp
+// w px wide (the step convolved with the motion's box, sampled at the pixel's 2 sub-pixel
+// columns), not as n x n sharp copies; a flat region keeps its mean. The truth is geometry: the
+// camera looks straight down from 0.15 m and slides 5 mm along the image's x, so the tag's
+// outer edge (white print, the table beyond) moves f x 5 mm / 0.15 m = 9.2 px.
+TEST(StudioWorld, MotionBlurIsALinearRampNotCopies) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.ideal();
+    o.motion_blur = true;
+    o.supersampling = 2;
+    const Studio studio(o, CameraModel::pinhole_from_fov(320, 240, 60));
+    const CameraModel& cam = studio.camera();
+    const TagPattern tag = make_tag_pattern(o.rig.marker_family, o.rig.marker_id);
+    const double half = 0.5 * o.rig.marker_size_m / tag.black_cells * tag.cells.cols;  // the print's outer edge
+    const double height = 0.15, slide = 0.005;
+    // Over the print's left edge: the ball (x >= 0.09 m) is out of view.
+    const Vec3 over(-half, 0, 0);
+    const auto pose_at = [&](double s) {
+        const Vec3 shift(slide * s, 0, 0);
+        return look_at(over + shift + Vec3(0, 0, height), over + shift, Vec3(0, 1, 0));
+    };
+    const std::vector<Pose> poses = studio.exposure_poses(pose_at);
+    const Pose still = pose_at(0);
+    const double w = cam.focal_length_px() * slide / height;
+    EXPECT_NEAR(studio.blur_extent_px(pose_at(-0.5), still, pose_at(0.5)), w, 1e-6);
+    EXPECT_EQ(poses.size(), 37u);  // 4 x 9.24 px, rounded up to odd
+    const cv::Mat blurred = studio.render_radiance(poses), sharp = studio.render_radiance(still);
+    // The edge's column at the frame's time, and which side the print is on.
+    const double xe = cam.project(still.to_camera(over)).x;
+    const double side = cam.project(still.to_camera(over + Vec3(0.005, 0, 0))).x > xe ? 1 : -1;
+    // The profile: the green radiance, averaged over 160 rows along the edge.
+    const int y0 = 40, y1 = 200;
+    std::vector<double> profile(static_cast<size_t>(cam.width()), 0.0);
+    for (int y = y0; y < y1; ++y)
+        for (int x = 0; x < cam.width(); ++x) profile[static_cast<size_t>(x)] += blurred.at<cv::Vec3f>(y, x)[1] / (y1 - y0);
+    const auto level = [&](double from, double to) {  // the mean over columns xe + side x [from, to]
+        double sum = 0;
+        int count = 0;
+        for (int x = 0; x < cam.width(); ++x) {
+            const double d = side * (x - xe);
+            if (d >= from && d <= to) sum += profile[static_cast<size_t>(x)], ++count;
+        }
+        return sum / count;
+    };
+    // The print's white band is 23 px wide: its level from 6-9 px inside, the table's beyond.
+    const double print = level(0.5 * w + 1.5, 0.5 * w + 4.5), table = level(-0.5 * w - 12, -0.5 * w - 2);
+    ASSERT_GT(print, 1.5 * table);
+    // A ray at sub-pixel column u sees the print for the fraction of the exposure its point is
+    // past the moving edge: clamp(1/2 + side (u - xe) / w, 0, 1).
+    const auto ramp = [&](double u) { return std::clamp(0.5 + side * (u - xe) / w, 0.0, 1.0); };
+    double worst = 0, least_step = 1;
+    double prev = -1;
+    for (int x = static_cast<int>(xe - 0.5 * w - 3); x <= static_cast<int>(xe + 0.5 * w + 3); ++x) {
+        const double v = (profile[static_cast<size_t>(x)] - table) / (print - table);
+        worst = std::max(worst, std::abs(v - 0.5 * (ramp(x - 0.25) + ramp(x + 0.25))));
+        // Inside the ramp (both sub-columns at least 1 px from its ends) every column climbs.
+        const double into = side * (x - xe) + 0.5 * w;
+        if (prev >= 0 && into > 1.5 && into < w - 1.5) least_step = std::min(least_step, side * (v - prev) * w);
+        prev = v;
+    }
+    // The noise the stochastic times add, per pixel (one row, not averaged): RMS over the ramp.
+    double sum2 = 0;
+    int count = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = static_cast<int>(xe - 0.5 * w + 1); x <= static_cast<int>(xe + 0.5 * w - 1); ++x) {
+            const double v = (blurred.at<cv::Vec3f>(y, x)[1] - table) / (print - table);
+            sum2 += std::pow(v - 0.5 * (ramp(x - 0.25) + ramp(x + 0.25)), 2), ++count;
+        }
+    std::printf("blur %.2f px over %zu poses: worst deviation from the ramp %.4f of the contrast (per pixel RMS %.4f), "
+                "least step %.2f of the slope\n",
+                w, poses.size(), worst, std::sqrt(sum2 / count), least_step);
+    // Within 0.06 of the contrast (measured 0.017): the stratified times' noise over 160 rows
+    // (per pixel 0.11 RMS), the poses' 0.25 px spacing (at most 1/74) and the table's shading
+    // across the band; the 4 sharp copies of before (4 poses 2.3 px apart) deviate by 0.088.
+    EXPECT_LT(worst, 0.06);
+    // No plateau: each column inside the ramp climbs at least half the ramp's slope (measured
+    // 0.97; the 4 copies' plateaus climb 0.00).
+    EXPECT_GT(least_step, 0.5);
+    // A flat region (the table, 20-60 px beyond the edge, rows 40-200) keeps its mean within
+    // 0.5% (the table's irradiance over the 5 mm slide changes less) and the blur adds no noise.
+    double sum_blurred = 0, sum_sharp = 0, worst_pixel = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = 0; x < cam.width(); ++x) {
+            const double d = -side * (x - xe);
+            if (d < 0.5 * w + 20 || d > 0.5 * w + 60) continue;
+            const double b = blurred.at<cv::Vec3f>(y, x)[1], a = sharp.at<cv::Vec3f>(y, x)[1];
+            sum_blurred += b, sum_sharp += a;
+            worst_pixel = std::max(worst_pixel, std::abs(b / a - 1));
+        }
+    std::printf("flat region: blurred mean / still mean %.5f, worst pixel %.5f\n", sum_blurred / sum_sharp, worst_pixel);
+    EXPECT_NEAR(sum_blurred / sum_sharp, 1.0, 0.005);
+    EXPECT_LT(worst_pixel, 0.005);
 }
 
 // The sun's energy survives the realistic world: in a frame of the default studio, the sun's

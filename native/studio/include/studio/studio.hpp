@@ -80,10 +80,15 @@ struct StudioOptions {
     // sequence's seed (white_balance_gains). Applied by render_frame; render() is neutral.
     double white_balance_drift = 0.03;
     double white_balance_period_frames = 150;
-    // Motion blur: a frame averages the camera's poses over its exposure, at most a quarter
-    // of the frame interval (render_frame's pose list); the supersampling's n x n rays of a
-    // pixel are spread over n x n poses, so it needs supersampling >= 2. Off: the pose at the
-    // frame's time only.
+    // Motion blur, continuous (distribution ray tracing): a frame averages the camera's
+    // motion over its exposure, at most a quarter of the frame interval. exposure_poses
+    // samples the motion at evenly spaced times, as many as keep neighbouring poses' images
+    // within 0.25 px; each of a pixel's n x n rays then looks from the pose at its own time,
+    // stratified over the exposure with a per-pixel random offset (render_radiance), so an
+    // edge moving w px reads as a linear ramp w px wide, not as n x n sharp copies. No extra
+    // rays: the cost is a still frame's; the price is noise on a moving edge's ramp (at most
+    // 1/(n x n) of the edge's contrast in a pixel, none on a flat region). Off: the pose at
+    // the frame's time only.
     bool motion_blur = true;
 
     // Scene content, not an effect (ideal() keeps them): near-field lights, and the rig's
@@ -98,7 +103,8 @@ struct StudioOptions {
 };
 
 // One frame of a sequence: the camera's poses over the exposure (evenly spaced in time, one
-// for a still frame), the exposure, the noise's seed and the white balance's RGB gains.
+// for a still frame: Studio::exposure_poses), the exposure, the noise's seed and the white
+// balance's RGB gains.
 struct FrameSpec {
     std::vector<Pose> poses;
     double exposure_s = 0;
@@ -111,9 +117,23 @@ public:
     Studio(const StudioOptions& options, const CameraModel& camera);
 
     // Linear radiance (RGB float) reaching each pixel through an ideal lens, before exposure
-    // and film. Several poses: the supersamples are spread over them (motion blur).
+    // and film. Several poses (evenly spaced over the exposure): each ray of a pixel takes the
+    // pose at its own stratified, per-pixel jittered time (motion blur).
     cv::Mat render_radiance(const Pose& T_cm) const;
     cv::Mat render_radiance(const std::vector<Pose>& T_cm_over_exposure) const;
+    // The one place a frame's motion blur is sampled: the camera's poses over an exposure,
+    // pose_at(s) for s in [-1/2, 1/2] the time across it (0: the frame's time), at n evenly
+    // spaced times (the centres of n equal intervals), n odd (the middle pose is pose_at(0))
+    // and large enough that neighbouring poses' images are at most 0.25 px apart
+    // (blur_extent_px / n <= 0.25; up to 63 px of blur, kMaxExposurePoses). Motion blur off,
+    // or under 0.25 px of motion: {pose_at(0)}.
+    std::vector<Pose> exposure_poses(const std::function<Pose(double)>& pose_at) const;
+    static constexpr int kMaxExposurePoses = 255;
+    // How far the image moves from pose a through `mid` to pose b, in px: the most that any
+    // of 9 sample pixels' scene points (the table where their ray meets it, else the distant
+    // background) or a ball's centre (while the ball can be in the frame) moves, as the camera
+    // model projects them.
+    double blur_extent_px(const Pose& a, const Pose& mid, const Pose& b) const;
     // Vignetting and lateral chromatic aberration applied to a radiance image.
     cv::Mat apply_lens(const cv::Mat& radiance) const;
     // The filmed frame: 8-bit RGB after the lens, exposure, gain, noise, white balance,
@@ -204,7 +224,8 @@ Pose orbit_pose(const Rig& rig, const SequenceOptions& options, double frame_pos
 // What frame `index` of the sequence films: at orbit position `position` (index itself, or
 // where a looping source is), moving `direction` (+1 or -1) frames per frame, exposure
 // `exposure_s`. With motion blur, the poses span the exposure centred on the frame's time,
-// at most a quarter of the frame interval (motion_blur_span_frames).
+// at most a quarter of the frame interval (motion_blur_span_frames), sampled by
+// Studio::exposure_poses.
 double motion_blur_span_frames(double exposure_s, double fps);  // min(exposure_s, 0.25 / fps) x fps
 FrameSpec sequence_frame(const Studio& studio, const SequenceOptions& options, int64_t index, double position,
                          double direction, double exposure_s);
