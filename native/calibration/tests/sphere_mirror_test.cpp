@@ -363,9 +363,9 @@ Rig abi_hand_guess(const Rig& truth) {
 // around the first guess it fits at 0.27 px: the first search now only seeds the guess
 // (SphereFramesOptions::first_pass_max_rms_px). Every view whose tag is found is kept (5; the
 // last one's tag is hidden by the ball), and the error is inside the reported 3 sigma (on
-// these 5 blurred views the sigma itself is 1.5-1.8 mm per axis: this orbit does not
-// determine the centre to 1 mm, whichever rim model; measured 2.7 mm with the model, 0.8 mm
-// without).
+// these 5 blurred views the sigma itself is 1.1-1.4 mm per axis: this orbit does not
+// determine the centre to 1 mm, whichever rim model; measured on the continuous blur 1.72 mm
+// with the model, 1.97 mm without, contradictions off; 2.7 and 0.8 mm on the 4 copies of before).
 TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
     const StudioOptions so = abi_orbit_studio();
     const std::vector<std::string> files = write_abi_orbit(so, fixtures::scratch("sphere-mirror-blurred-orbit"));
@@ -386,9 +386,10 @@ TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
 // The ABI's blurred JPEG orbit and hand guess (AbiCalibration.SphereFromStudioFramesUpdatesTheRig)
 // with the calibration's default options, or with the rim search's contradictions
 // (PROBETOOL_SPHERE_OUTSIDE_PX=<px>, PROBETOOL_SPHERE_BEYOND_SPREAD=<k>, as the seeds test): the
-// error inside the reported 3 sigma per axis, at least 5 views. Measured: 0.87 mm (default),
-// 1.23 mm (contradictions within 6 px); beyond the edge spread (2.5-3.25 px here) x 1, 1.5, 2,
-// 2.5: 2.35, 1.31, 1.50, 2.39 mm; 5 views each.
+// error inside the reported 3 sigma per axis, at least 5 views. Measured on the continuous
+// blur: 1.98 mm (the default, beyond 1.5 x the edge spread), 1.97 mm (contradictions off:
+// PROBETOOL_SPHERE_OUTSIDE_PX=0), 2.22 mm (within 6 px); 5 views each. On the 4 sharp copies of
+// before: 0.87 mm off, 1.31 mm beyond 1.5 x the spread.
 TEST(SphereMirror, TheAbisBlurredOrbitWithTheRimSearchsOptions) {
     const StudioOptions so = abi_orbit_studio();
     const std::vector<std::string> files = write_abi_orbit(so, fixtures::scratch("sphere-mirror-abi-orbit"));

@@ -41,18 +41,19 @@ public class CalibrationTests
         string report = _dir.File("sphere-report.json");
         var r = Calibration.CalibrateSphere(_frames, _camera, nominal, report,
                                             progress: new TestSupport.SyncProgress<(double Fraction, string Stage)>(p => stages.Add(p.Stage)));
-        // 2.5 mm for the centre (measured 2.27 mm, 5 views, sigma 1.5-1.8 mm per axis; 1.27 mm
-        // without the rim search's consensus over arcs, SphereFramesOptions::arc_consensus, which
-        // drops arcs lying inside the outline the others agree on: it costs this blurred JPEG
-        // orbit 1 mm, an open fault, README), 0.75 mm for the radius, each inside the reported
-        // 3 sigma: 6 JPEG, blurred views of one orbit, the rim found up to a pixel inside the
-        // silhouette where the ball mirrors the table behind it (the ABI's test of the same
-        // frames from another guess: 0.87 mm, radius 0.49 mm short); the issue's 1 mm / 0.5 mm
-        // from 8 views are the native SphereMirror tests'.
+        // 3 mm for the centre (measured 2.67 mm, 5 views, sigma 1.1-1.4 mm per axis; 2.27 mm when
+        // the studio's blur was 4 sharp copies, 2.31 mm on the continuous blur with the rim
+        // search's contradictions off, which are on by default now: README, "The continuous
+        // motion blur"; 1.27 mm on the copies without the consensus over arcs), 0.75 mm for the
+        // radius, each inside the reported 3 sigma: 6 JPEG views of one orbit, each blurred over
+        // 5 deg of it, the rim found up to a pixel inside the silhouette where the ball mirrors
+        // the table behind it (the ABI's test of the same frames from another guess: 1.98 mm,
+        // radius 0.25 mm short); the issue's 1 mm / 0.5 mm from 8 views are the native
+        // SphereMirror tests'.
         var error = r.CenterM - truth.SphereCenterM;
         TestContext.Out.WriteLine($"centre {error.Length * 1e3:F3} mm off (sigma {r.CenterSigmaMm.X:F2} {r.CenterSigmaMm.Y:F2} {r.CenterSigmaMm.Z:F2} mm), " +
                                   $"radius {(r.RadiusM - truth.SphereRadiusM) * 1e3:F3} mm (sigma {r.RadiusSigmaMm:F2}), {r.ViewsUsed} views");
-        Assert.That(error.Length, Is.LessThan(0.0025));
+        Assert.That(error.Length, Is.LessThan(0.003));
         Assert.That(Math.Abs(error.X) * 1e3, Is.LessThan(3 * r.CenterSigmaMm.X));
         Assert.That(Math.Abs(error.Y) * 1e3, Is.LessThan(3 * r.CenterSigmaMm.Y));
         Assert.That(Math.Abs(error.Z) * 1e3, Is.LessThan(3 * r.CenterSigmaMm.Z));

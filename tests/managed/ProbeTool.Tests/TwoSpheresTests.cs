@@ -177,15 +177,17 @@ public class TwoSpheresTests
         TestContext.Out.WriteLine($"first ball {Mm(r.First.CenterM - truth.SphereCenterM)} mm off (sigma {Sigma(r.First.CenterSigmaMm)}), " +
                                   $"second {Mm(r.Second.CenterM - truth.SecondSphere.CenterM)} mm off (sigma {Sigma(r.Second.CenterSigmaMm)}), " +
                                   $"radii {r.First.RadiusM * 1e3:F2} / {r.Second.RadiusM * 1e3:F2} mm, {r.First.ViewsUsed} views");
-        // Each error inside 3 of its reported sigma per axis (1.2-1.8 mm here), the centre within 3.5 mm and the radius
-        // within 0.75 mm (the one-ball test of JPEG studio frames, CalibrationTests: 2.5 mm from 0.4 m with the ball
-        // mid-frame; here each ball is 0.5 m away near the frame's side; measured 2.3 and 3.2 mm, radii 0.3 / 0.35 mm;
-        // 2.6 and 2.4 mm without the rim search's consensus over arcs, which costs the second ball 0.8 mm here).
+        // Each error inside 3 of its reported sigma per axis (0.9-2.4 mm here), the centre within 4.5 mm and the radius
+        // within 0.75 mm (the one-ball test of JPEG studio frames, CalibrationTests: 3 mm from 0.4 m with the ball
+        // mid-frame; here each ball is 0.5 m away near the frame's side, where the orbit's continuous blur smears it
+        // most; measured 2.66 and 3.93 mm, radii 0.39 / 0.08 mm, 4 views; with the rim search's contradictions off
+        // 1.86 and 8.99 mm, the second radius 1.8 mm short; 2.3 and 3.2 mm when the studio's blur was 4 sharp copies:
+        // README, "The continuous motion blur").
         foreach (var (res, centre, radius) in new[] { (r.First, truth.SphereCenterM, truth.SphereRadiusM),
                                                       (r.Second, truth.SecondSphere.CenterM, truth.SecondSphere.RadiusM) })
         {
             var e = res.CenterM - centre;
-            Assert.That(e.Length, Is.LessThan(0.0035));
+            Assert.That(e.Length, Is.LessThan(0.0045));
             Assert.That(Math.Abs(e.X) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.X));
             Assert.That(Math.Abs(e.Y) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Y));
             Assert.That(Math.Abs(e.Z) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Z));

@@ -48,10 +48,13 @@ struct SphereFramesOptions {
     // where the ball rests on the table it mirrors the table down to its rim, and the arcs
     // without a rim step (its top, its shadowed bottom) show edges inside it.
     bool arc_consensus = true;
-    // The rim search's contradictions (RimOptions::outside_px, outside_beyond_spread),
-    // off by default; the seeds test measures them (README).
-    double rim_outside_px = 0;
-    double rim_outside_beyond_spread = 0;  // RimOptions::outside_beyond_spread
+    // The rim search's contradictions (RimOptions::outside_px, outside_beyond_spread): an edge
+    // outside a circle, beyond 1.5 x the view's edge spread over 6 px, counts against it. On by
+    // default since the studio's blur is continuous (README, "The continuous motion blur": it
+    // wins on the ball resting on the table and on the blurred JPEG seeds, ties elsewhere);
+    // 0 turns it off. The seeds test measures them (PROBETOOL_SPHERE_OUTSIDE_PX=0: off).
+    double rim_outside_px = 6;
+    double rim_outside_beyond_spread = 1.5;  // RimOptions::outside_beyond_spread
 };
 
 struct SphereFramesResult {

@@ -88,16 +88,16 @@ struct RimOptions {
     // counts against it (< 2: off, the default; SphereFramesOptions::rim_outside_px). Measured on a ball resting on
     // the table, the first search of the calibration (guess 2 cm off, 4 seeds, 32 views): off,
     // the mirrored horizon inside the ball or the shadow below it won in 14 views (the centre
-    // 3-54 px off); at 6 px 2 views were 3-4 px off. Off: at 6 px it takes a ball resting on
-    // the table from 1.30 to 0.82 mm (25 PNG seeds, median) but the ABI's motion-blurred JPEG
-    // orbit from 0.87 to 1.23 mm (README).
+    // 3-54 px off); at 6 px 2 views were 3-4 px off. Off here; the calibration turns it on
+    // with outside_beyond_spread (SphereFramesOptions: 6 px beyond 1.5 x the spread, README,
+    // "The continuous motion blur").
     double outside_px = 0;
     // With outside_px: the window starts at max(2, this x the view's edge spread) instead of 2
     // px, the same length (RimMeasurement::edge_spread_px: the median width at half height of
     // the gradient peaks the first search found), so a blurred rim's outer spread would not
     // contradict it. 0: off. Measured at 1.5 with outside_px 6 (README): the table 0.72 mm
-    // (median, against 0.82 at 2 px), the ABI orbit 1.31 mm (1.23): the spread reads 2.5-3.25 px
-    // on the blurred views as on sharp ones (the studio's blur is 4 sharp ghosts, not one wide edge).
+    // (median, against 0.82 at 2 px); on the studio's continuous blur the blurred JPEG seeds
+    // 1.55 / 2.0 mm (median / p95, against 1.95 / 5.5 off) and the ABI orbit 1.98 mm (1.97 off).
     double outside_beyond_spread = 0;
     double fine_px = 1.5;          // the last search, around the fitted outline
     bool fit_depth = true;         // the outline's size is solved; false: the predicted distance is kept
