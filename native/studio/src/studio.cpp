@@ -397,7 +397,8 @@ double Studio::blur_extent_px(const Pose& a, const Pose& mid, const Pose& b) con
 
 std::vector<Pose> Studio::exposure_poses(const std::function<Pose(double)>& pose_at) const {
     const Pose mid = pose_at(0);
-    if (!options_.motion_blur) return {mid};
+    // One ray per pixel cannot average a motion (it would film a dithered copy): still, as before.
+    if (!options_.motion_blur || options_.supersampling < 2) return {mid};
     const double extent = blur_extent_px(pose_at(-0.5), mid, pose_at(0.5));
     // Neighbours at most 0.25 px apart, so that a ray's pose is at most 0.125 px from where
     // its time would put the camera; odd, so that the middle pose is the frame's time.

@@ -87,8 +87,8 @@ struct StudioOptions {
     // stratified over the exposure with a per-pixel random offset (render_radiance), so an
     // edge moving w px reads as a linear ramp w px wide, not as n x n sharp copies. No extra
     // rays: the cost is a still frame's; the price is noise on a moving edge's ramp (at most
-    // 1/(n x n) of the edge's contrast in a pixel, none on a flat region). Off: the pose at
-    // the frame's time only.
+    // 1/(n x n) of the edge's contrast in a pixel, none on a flat region). Supersampling 1
+    // films no blur (one ray cannot average a motion). Off: the pose at the frame's time only.
     bool motion_blur = true;
 
     // Scene content, not an effect (ideal() keeps them): near-field lights, and the rig's
@@ -126,7 +126,7 @@ public:
     // spaced times (the centres of n equal intervals), n odd (the middle pose is pose_at(0))
     // and large enough that neighbouring poses' images are at most 0.25 px apart
     // (blur_extent_px / n <= 0.25; up to 63 px of blur, kMaxExposurePoses). Motion blur off,
-    // or under 0.25 px of motion: {pose_at(0)}.
+    // supersampling 1, or under 0.25 px of motion: {pose_at(0)}.
     std::vector<Pose> exposure_poses(const std::function<Pose(double)>& pose_at) const;
     static constexpr int kMaxExposurePoses = 255;
     // How far the image moves from pose a through `mid` to pose b, in px: the most that any
