@@ -84,10 +84,11 @@ struct StudioOptions {
     // motion over its exposure, at most a quarter of the frame interval. exposure_poses
     // samples the motion at evenly spaced times, as many as keep neighbouring poses' images
     // within 0.25 px; each of a pixel's n x n rays then looks from the pose at its own time,
-    // stratified over the exposure with a per-pixel random offset (render_radiance), so an
+    // stratified over the exposure with a per-pixel offset (R2, render_radiance), so an
     // edge moving w px reads as a linear ramp w px wide, not as n x n sharp copies. No extra
-    // rays: the cost is a still frame's; the price is noise on a moving edge's ramp (at most
-    // 1/(n x n) of the edge's contrast in a pixel, none on a flat region). Supersampling 1
+    // rays: the cost is a still frame's; the price is noise on a moving edge's ramp (0.11 of
+    // the edge's contrast RMS per pixel at supersampling 2, measured; none on a flat region,
+    // StudioWorld.MotionBlurIsALinearRampNotCopies). Supersampling 1
     // films no blur (one ray cannot average a motion). Off: the pose at the frame's time only.
     bool motion_blur = true;
 
