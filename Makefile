@@ -5,7 +5,7 @@ CONFIG     ?= Release
 DEMO_OUT   ?= out/demo
 STAMP      := $(BUILD)/.deps-installed
 
-.PHONY: all deps native managed mirrors test demo bench bench-quick bench-programs clean check-sanitizers fuzz check-full-disk soak
+.PHONY: all deps native managed mirrors test demo bench bench-quick bench-programs clean check-sanitizers fuzz check-full-disk soak check-blender
 
 all: native managed
 
@@ -39,6 +39,12 @@ check-sanitizers: deps managed
 # namespaces to mount; says so and passes where it cannot).
 check-full-disk: native managed
 	@scripts/check-full-disk.sh
+
+# Blender Cycles frames of a chrome ball on a post beside the tag (an independent renderer),
+# the tag pose and `calibrate sphere` checked against the scene (tests/renderers/blender; not in
+# `make test`; installs blender when missing).
+check-blender: native managed
+	@tests/renderers/blender/check.sh
 
 # The long soaks (SOAK_FRAMES, default 10000, frames each; not in CI) and their chart.
 soak: native managed

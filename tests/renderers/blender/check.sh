@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# make check-blender: frames of the rig rendered by Blender Cycles (an independent renderer, a
+# real chrome ball on a post mirroring the table), then the tracker's tag pose and
+# `calibrate sphere` from a rig guess 2 cm and 3 mm off, checked against the Blender scene's
+# truth (compare.py). Installs blender when missing. Not part of `make test`.
+#   BLENDER_OUT (default build/blender), BLENDER_SAMPLES (24), BLENDER_HDRI (city),
+#   BLENDER_REUSE=1 keeps frames already rendered there.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
+here="$root/tests/renderers/blender"
+out="${BLENDER_OUT:-$root/build/blender}"
+samples="${BLENDER_SAMPLES:-24}"
+hdri="/usr/share/blender/datafiles/studiolights/world/${BLENDER_HDRI:-city}.exr"
+start=$(date +%s)
+
+if ! command -v blender > /dev/null; then
+  echo "check-blender: installing blender (Debian)"
+  sudo=""; [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq blender > /tmp/probetool-blender-apt.log 2>&1 \
+    || { tail -20 /tmp/probetool-blender-apt.log >&2; exit 1; }
+fi
+
+mkdir -p "$out"
+# The true rig: the default tag and a 30 mm chrome ball (reflectance 0.63) 12 cm beside it.
+cat > "$out/rig_true.json" <<'EOF'
+{"marker": {"family": "tag36h11", "id": 0, "size_m": 0.10},
+ "sphere": {"center_m": [0.12, 0.0, 0.05], "radius_m": 0.03, "reflectance": [0.63, 0.63, 0.63]}}
+EOF
+# The guess: the centre 20 mm off (12, 16, 0 mm), the radius 3 mm too large.
+cat > "$out/rig_guess.json" <<'EOF'
+{"marker": {"family": "tag36h11", "id": 0, "size_m": 0.10},
+ "sphere": {"center_m": [0.132, 0.016, 0.05], "radius_m": 0.033, "reflectance": [0.63, 0.63, 0.63]}}
+EOF
+
+if [ "${BLENDER_REUSE:-0}" != 1 ] || [ ! -f "$out/truth/scene.json" ]; then
+  t0=$(date +%s)
+  blender -b --factory-startup -P "$here/render_rig.py" -- --rig "$out/rig_true.json" \
+    --marker-svg "$root/calibration/targets/marker.svg" \
+    --marker-png "$root/calibration/targets/marker_300dpi.png" \
+    --hdri "$hdri" --out "$out" --views 8 --samples "$samples" --distance-m 0.4 --exposure -0.5 \
+    > "$out/blender.log" 2>&1 || { tail -20 "$out/blender.log" >&2; exit 1; }
+  echo "check-blender: rendered 8 views in $(( $(date +%s) - t0 )) s ($(grep -o '"render_s_per_frame": [0-9.]*' "$out/truth/scene.json"))"
+fi
+
+# frames.json for the probe (still frames, one exposure): the tracker's pose on each view.
+python3 - "$out/png" <<'EOF'
+import json, os, sys
+d = sys.argv[1]
+files = sorted(f for f in os.listdir(d) if f.endswith(".png"))
+json.dump({"frames": [{"file": f, "exposure_s": 1.0, "gain": 1.0, "timestamp_s": float(i)}
+                      for i, f in enumerate(files)], "response": {"kind": "srgb"}},
+          open(os.path.join(d, "frames.json"), "w"), indent=1)
+EOF
+rm -rf "$out/probe" "$out/report"
+"$root/probetool" probe --input "$out/png" --camera "$out/camera.cameramodel" --rig "$out/rig_true.json" \
+  --out "$out/probe" > "$out/probe.log" 2>&1 || { cat "$out/probe.log" >&2; exit 1; }
+"$root/probetool" calibrate sphere --input "$out/png" --camera "$out/camera.cameramodel" \
+  --rig "$out/rig_guess.json" --out "$out/rig_calibrated.json" --report "$out/report" \
+  > "$out/calibrate.log" 2>&1 || { cat "$out/calibrate.log" >&2; exit 1; }
+status=0
+python3 "$here/compare.py" "$out" || status=$?
+echo "check-blender: wall time $(( $(date +%s) - start )) s (outlines: $out/report/outline_*.png)"
+exit $status
