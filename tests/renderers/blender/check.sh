@@ -42,18 +42,20 @@ if [ "${BLENDER_REUSE:-0}" != 1 ] || [ ! -f "$out/truth/scene.json" ]; then
   echo "check-blender: rendered 8 views in $(( $(date +%s) - t0 )) s ($(grep -o '"render_s_per_frame": [0-9.]*' "$out/truth/scene.json"))"
 fi
 
-# frames.json for the probe (still frames, one exposure): the tracker's pose on each view.
-python3 - "$out/png" <<'EOF'
-import json, os, sys
-d = sys.argv[1]
-files = sorted(f for f in os.listdir(d) if f.endswith(".png"))
-json.dump({"frames": [{"file": f, "exposure_s": 1.0, "gain": 1.0, "timestamp_s": float(i)}
-                      for i, f in enumerate(files)], "response": {"kind": "srgb"}},
-          open(os.path.join(d, "frames.json"), "w"), indent=1)
-EOF
+# The tracker's pose on each view: the probe on a folder of that frame alone (in one folder of
+# all 8 the tracker would pick each frame's pose among the tag's two planar solutions by its
+# nearness to the previous frame's, an unrelated view here).
 rm -rf "$out/probe" "$out/report"
-"$root/probetool" probe --input "$out/png" --camera "$out/camera.cameramodel" --rig "$out/rig_true.json" \
-  --out "$out/probe" > "$out/probe.log" 2>&1 || { cat "$out/probe.log" >&2; exit 1; }
+for png in "$out"/png/view_*.png; do
+  name="$(basename "$png" .png)"
+  mkdir -p "$out/probe/$name/frames"
+  ln -sf "$png" "$out/probe/$name/frames/$name.png"
+  printf '{"frames": [{"file": "%s.png", "exposure_s": 1.0, "gain": 1.0, "timestamp_s": 0.0}], "response": {"kind": "srgb"}}\n' \
+    "$name" > "$out/probe/$name/frames/frames.json"
+  "$root/probetool" probe --input "$out/probe/$name/frames" --camera "$out/camera.cameramodel" \
+    --rig "$out/rig_true.json" --out "$out/probe/$name" > "$out/probe/$name/probe.log" 2>&1 \
+    || { cat "$out/probe/$name/probe.log" >&2; exit 1; }
+done
 "$root/probetool" calibrate sphere --input "$out/png" --camera "$out/camera.cameramodel" \
   --rig "$out/rig_guess.json" --out "$out/rig_calibrated.json" --report "$out/report" \
   > "$out/calibrate.log" 2>&1 || { cat "$out/calibrate.log" >&2; exit 1; }

@@ -3,8 +3,8 @@
 
     compare.py DIR [--centre-mm 1.0] [--radius-mm 0.5] [--pose-mm 1.0] [--pose-deg 0.2]
 
-DIR holds render_rig.py's truth/ (poses.json, scene.json), the probe's probe/frames.jsonl (poses
-from our tracker on each frame, the true rig) and the calibration's report/report.json. Prints
+DIR holds render_rig.py's truth/ (poses.json, scene.json), the probe's probe/<view>/frames.jsonl (the
+pose from our tracker on that frame alone, the true rig) and the calibration's report/report.json. Prints
 each figure; exits 1 when one is outside its tolerance (the calibration's error must also lie
 within 3 reported sigma on each axis), 2 when an input is missing.
 """
@@ -45,19 +45,19 @@ def main():
 
     truth = {e["file"]: e for e in load(os.path.join(a.dir, "truth", "poses.json"))["poses"]}
     scene = load(os.path.join(a.dir, "truth", "scene.json"))
-    frames = load(os.path.join(a.dir, "png", "frames.json"))["frames"]
     failures = []
 
     # 1. Conventions: the tracker's tag pose on each frame against Blender's camera.
-    jsonl = os.path.join(a.dir, "probe", "frames.jsonl")
-    try:
-        lines = [json.loads(l) for l in open(jsonl) if l.strip()]
-    except (OSError, ValueError) as e:
-        print(f"compare.py: {jsonl}: {e}", file=sys.stderr)
-        sys.exit(2)
+    lines = []
     worst_mm, worst_deg = 0.0, 0.0
-    for line in lines:
-        name = frames[line["index"]]["file"]
+    for name in sorted(truth):
+        jsonl = os.path.join(a.dir, "probe", os.path.splitext(name)[0], "frames.jsonl")
+        try:
+            line = json.loads(open(jsonl).readline())
+        except (OSError, ValueError) as e:
+            print(f"compare.py: {jsonl}: {e}", file=sys.stderr)
+            sys.exit(2)
+        lines.append(line)
         if "pose" not in line:
             failures.append(f"{name}: no tag pose ({line['state']})")
             continue

@@ -39,6 +39,10 @@ def parse_args():
     p.add_argument("--exposure", type=float, default=0.0, help="Cycles film exposure, stops")
     p.add_argument("--post-radius-m", type=float, default=0.004, help="0: the ball floats")
     p.add_argument("--reflectance", type=float, default=0.63, help="chrome at normal incidence")
+    p.add_argument("--mirror", choices=["principled", "glossy"], default="principled",
+                   help="principled: metallic, reflectance rising to 1 at grazing (chrome); "
+                        "glossy: constant reflectance (as the studio's fresnel 0)")
+    p.add_argument("--filter-px", type=float, default=1.5, help="Cycles pixel filter width")
     p.add_argument("--jpeg-quality", type=int, default=85, help="0: PNG only")
     p.add_argument("--threads", type=int, default=2)
     return p.parse_args(argv)
@@ -130,10 +134,18 @@ def table_material():
     return mat
 
 
-def chrome_material(reflectance):
+def chrome_material(reflectance, model):
     mat = bpy.data.materials.new("chrome")
     mat.use_nodes = True
-    bsdf = mat.node_tree.nodes["Principled BSDF"]
+    nt = mat.node_tree
+    if model == "glossy":
+        nt.nodes.remove(nt.nodes["Principled BSDF"])
+        glossy = nt.nodes.new("ShaderNodeBsdfGlossy")
+        glossy.inputs["Color"].default_value = (reflectance, reflectance, reflectance, 1.0)
+        glossy.inputs["Roughness"].default_value = 0.0
+        nt.links.new(glossy.outputs["BSDF"], nt.nodes["Material Output"].inputs["Surface"])
+        return mat
+    bsdf = nt.nodes["Principled BSDF"]
     bsdf.inputs["Base Color"].default_value = (reflectance, reflectance, reflectance, 1.0)
     bsdf.inputs["Metallic"].default_value = 1.0
     bsdf.inputs["Roughness"].default_value = 0.0
@@ -176,6 +188,7 @@ def main():
     scene.cycles.samples = a.samples
     scene.cycles.use_denoising = False
     scene.cycles.seed = 0
+    scene.cycles.filter_width = a.filter_px
     scene.render.threads_mode = "FIXED"
     scene.render.threads = a.threads
     scene.render.resolution_x = a.width
@@ -212,7 +225,7 @@ def main():
     ball = bpy.context.active_object
     ball.name = "ball"
     bpy.ops.object.shade_smooth()
-    ball.data.materials.append(chrome_material(a.reflectance))
+    ball.data.materials.append(chrome_material(a.reflectance, a.mirror))
     if a.post_radius_m > 0:
         rp = a.post_radius_m
         top = centre.z - math.sqrt(max(radius * radius - rp * rp, 0.0)) + 0.001  # into the ball
@@ -287,6 +300,7 @@ def main():
                    "marker": rig["marker"], "post_radius_m": a.post_radius_m,
                    "hdri": a.hdri, "width": a.width, "height": a.height, "focal_px": fx,
                    "samples": a.samples, "threads": a.threads,
+                   "mirror": a.mirror, "filter_px": a.filter_px,
                    "render_s_per_frame": sum(times) / len(times)}, f, indent=1)
 
 
