@@ -95,43 +95,41 @@ def diffuse_material(name, rgb):
     return mat
 
 
-def paper_material(png_path):
-    """The printed marker: white paper 0.8, ink 0.03 (linear albedo), matte."""
-    mat = bpy.data.materials.new("paper")
+def ramped_material(name, roughness, specular, make_source, dark, light):
+    """A matte material whose albedo runs from dark to light along a texture's value."""
+    mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     nt = mat.node_tree
     bsdf = nt.nodes["Principled BSDF"]
-    bsdf.inputs["Roughness"].default_value = 0.9
-    bsdf.inputs["Specular"].default_value = 0.1
-    tex = nt.nodes.new("ShaderNodeTexImage")
-    tex.image = bpy.data.images.load(png_path)
-    tex.image.colorspace_settings.name = "sRGB"
-    tex.interpolation = "Linear"
+    bsdf.inputs["Roughness"].default_value = roughness
+    bsdf.inputs["Specular"].default_value = specular
     ramp = nt.nodes.new("ShaderNodeValToRGB")
-    ramp.color_ramp.elements[0].color = (0.03, 0.03, 0.03, 1)
-    ramp.color_ramp.elements[1].color = (0.8, 0.8, 0.8, 1)
-    nt.links.new(tex.outputs["Color"], ramp.inputs["Fac"])
+    ramp.color_ramp.elements[0].color = (*dark, 1)
+    ramp.color_ramp.elements[1].color = (*light, 1)
+    nt.links.new(make_source(nt), ramp.inputs["Fac"])
     nt.links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
     return mat
+
+
+def paper_material(png_path):
+    """The printed marker: white paper 0.8, ink 0.03 (linear albedo), matte."""
+    def page(nt):
+        tex = nt.nodes.new("ShaderNodeTexImage")
+        tex.image = bpy.data.images.load(png_path)
+        tex.image.colorspace_settings.name = "sRGB"
+        tex.interpolation = "Linear"
+        return tex.outputs["Color"]
+    return ramped_material("paper", 0.9, 0.1, page, (0.03, 0.03, 0.03), (0.8, 0.8, 0.8))
 
 
 def table_material():
     """A wooden-looking table: brown albedo with a noise texture (edges a rim search can meet)."""
-    mat = bpy.data.materials.new("table")
-    mat.use_nodes = True
-    nt = mat.node_tree
-    bsdf = nt.nodes["Principled BSDF"]
-    bsdf.inputs["Roughness"].default_value = 0.6
-    bsdf.inputs["Specular"].default_value = 0.3
-    noise = nt.nodes.new("ShaderNodeTexNoise")
-    noise.inputs["Scale"].default_value = 40.0
-    noise.inputs["Detail"].default_value = 4.0
-    ramp = nt.nodes.new("ShaderNodeValToRGB")
-    ramp.color_ramp.elements[0].color = (0.12, 0.06, 0.03, 1)
-    ramp.color_ramp.elements[1].color = (0.35, 0.2, 0.1, 1)
-    nt.links.new(noise.outputs["Fac"], ramp.inputs["Fac"])
-    nt.links.new(ramp.outputs["Color"], bsdf.inputs["Base Color"])
-    return mat
+    def grain(nt):
+        noise = nt.nodes.new("ShaderNodeTexNoise")
+        noise.inputs["Scale"].default_value = 40.0
+        noise.inputs["Detail"].default_value = 4.0
+        return noise.outputs["Fac"]
+    return ramped_material("table", 0.6, 0.3, grain, (0.12, 0.06, 0.03), (0.35, 0.2, 0.1))
 
 
 def chrome_material(reflectance, model):
