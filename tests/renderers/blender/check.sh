@@ -59,6 +59,14 @@ done
 "$root/probetool" calibrate sphere --input "$out/png" --camera "$out/camera.cameramodel" \
   --rig "$out/rig_guess.json" --out "$out/rig_calibrated.json" --report "$out/report" \
   > "$out/calibrate.log" 2>&1 || { cat "$out/calibrate.log" >&2; exit 1; }
+# The map: view_2 unwrapped at its true pose against the HDRI (film exposure -0.5 stops).
+"$root/probetool" unwrap --frame "$out/png/view_2.png" --camera "$out/camera.cameramodel" \
+  --rig "$out/rig_true.json" --pose "$out/truth/poses.json" --exposure-s 1 --height 64 \
+  --out "$out/unwrap_view_2.exr" --confidence "$out/unwrap_view_2_confidence.exr" > "$out/unwrap.log" 2>&1 \
+  || { cat "$out/unwrap.log" >&2; exit 1; }
+blender -b --factory-startup -P "$here/map_vs_hdri.py" -- "$out/unwrap_view_2.exr" \
+  "$out/unwrap_view_2_confidence.exr" "$hdri" 0.70710678 "$out/map.json" > "$out/map.log" 2>&1 \
+  || { tail -20 "$out/map.log" >&2; exit 1; }
 status=0
 python3 "$here/compare.py" "$out" || status=$?
 echo "check-blender: wall time $(( $(date +%s) - start )) s (outlines: $out/report/outline_*.png)"

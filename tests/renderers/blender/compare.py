@@ -3,7 +3,7 @@
 
     compare.py DIR [--centre-mm 1.0] [--radius-mm 0.5] [--pose-mm 1.0] [--pose-deg 0.2]
 
-DIR holds render_rig.py's truth/ (poses.json, scene.json), the probe's probe/<view>/frames.jsonl (the
+DIR holds render_rig.py's truth/, map_vs_hdri.py's map.json, (poses.json, scene.json), the probe's probe/<view>/frames.jsonl (the
 pose from our tracker on that frame alone, the true rig) and the calibration's report/report.json. Prints
 each figure; exits 1 when one is outside its tolerance (the calibration's error must also lie
 within 3 reported sigma on each axis), 2 when an input is missing.
@@ -95,6 +95,19 @@ def main():
             failures.append(f"centre {axis} error {e:+.2f} mm outside 3 sigma ({3 * s:.2f} mm)")
     if rsig > 0 and abs(rerr) > 3.0 * rsig:
         failures.append(f"radius error {rerr:+.2f} mm outside 3 sigma ({3 * rsig:.2f} mm)")
+
+    # 3. The unwrapped map against the HDRI (map_vs_hdri.py): scale and orientation.
+    m = load(os.path.join(a.dir, "map.json"))
+    mapped, best = m["as_mapped"], m["best"]
+    print(f"map vs HDRI over {m['texels']} sky texels: median ratio {mapped['median_ratio']:.3f}, "
+          f"median relative error {mapped['median_rel_err']:.3f}; best turn {best['turn_deg']} deg"
+          f"{' mirrored' if best['mirrored'] else ''}")
+    # Tolerance: the radiance scale within 5 %, texels within 15 % at the median (the sky's
+    # texture against a 64-row map), and no other turn or mirror fitting better.
+    if abs(mapped["median_ratio"] - 1) > 0.05 or mapped["median_rel_err"] > 0.15:
+        failures.append(f"map vs HDRI: ratio {mapped['median_ratio']:.3f}, error {mapped['median_rel_err']:.3f}")
+    if best["turn_deg"] != 0 or best["mirrored"]:
+        failures.append(f"map vs HDRI: fits best turned {best['turn_deg']} deg (mirrored {best['mirrored']})")
 
     for f in failures:
         print("FAIL: " + f)
