@@ -72,7 +72,7 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
     rim.arc_consensus = options.arc_consensus;
     rim.outside_px = options.rim_outside_px;
     rim.outside_beyond_spread = options.rim_outside_beyond_spread;
-    if (options.outer_edge_model) rim.rim_reflectance = nominal.reflectance_at(0);  // the outer edge only (measure_rim)
+    set_rim_model(rim, nominal, options.outer_edge_model);  // the Fresnel rim; the outer edge only (measure_rim)
     // The first search, in the wide band of a rough guess, only seeds the first guess: a blurred
     // view scatters more there than around the guess (measured: 1.16 px, then 0.27 px), so it
     // is held to first_pass_max_rms_px; the search around the first guess and the views'

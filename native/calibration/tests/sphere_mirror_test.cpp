@@ -30,6 +30,19 @@ struct MirrorCase {
     Rig nominal;  // the user's guess of the rig: the centre 2 cm off, the radius 2 mm off
 };
 
+// PROBETOOL_SPHERE_FRESNEL=<w>: the ball's Fresnel weight (Rig::sphere_fresnel; 1: a real
+// metal, whose reflectance rises to 1 at grazing incidence), filmed by the studio and given
+// in the guess; PROBETOOL_SPHERE_FRESNEL_MODEL=0 gives the guess 0 instead (the calibration
+// without the Fresnel rim model: the figures' "before"). Unset: 0, the studio's default.
+double fresnel_from_env() {
+    const char* w = std::getenv("PROBETOOL_SPHERE_FRESNEL");
+    return w ? std::clamp(std::atof(w), 0.0, 1.0) : 0.0;
+}
+bool fresnel_model_from_env() {
+    const char* m = std::getenv("PROBETOOL_SPHERE_FRESNEL_MODEL");
+    return !(m && std::string(m) == "0");
+}
+
 // Seed s: an HDRI, 8 views around the ball at varied heights and distances, and a guess 2 cm
 // off in a random direction with the radius 2 mm too large or too small. The studio's
 // default world (the mirror shows the table, the camera and person are mirrored, the lens
@@ -45,6 +58,7 @@ MirrorCase mirror_case(uint64_t seed, Support support, bool on_table = false, in
     c.studio.support = support;
     c.studio.supersampling = 2;
     if (on_table) c.studio.support = Support::None, c.studio.rig.sphere_center_m[2] = c.studio.rig.sphere_radius_m;
+    c.studio.rig.sphere_fresnel = fresnel_from_env();
     const Rig& rig = c.studio.rig;
     const Vec3 target = 0.5 * Vec3(rig.sphere_center_m[0], rig.sphere_center_m[1], 0);
     const double start = -170 + 40 * u(rng);
@@ -59,6 +73,7 @@ MirrorCase mirror_case(uint64_t seed, Support support, bool on_table = false, in
     const Vec3 dir(std::sqrt(1 - z * z) * std::cos(a), std::sqrt(1 - z * z) * std::sin(a), z);
     c.nominal.sphere_center_m += 0.020 * dir;
     c.nominal.sphere_radius_m += u(rng) < 0.5 ? -0.002 : 0.002;
+    if (!fresnel_model_from_env()) c.nominal.sphere_fresnel = 0;
     return c;
 }
 
@@ -267,6 +282,7 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     std::printf("contradictions within %.1f px, beyond %.1f x the edge spread\n", options.rim_outside_px,
                 options.rim_outside_beyond_spread);
     const ViewEncoding enc = view_encoding();
+    std::printf("fresnel %.2f (the guess: %s)\n", fresnel_from_env(), fresnel_model_from_env() ? "the same" : "0");
     std::printf("views: %s, blurred over %.1f deg\n", enc.jpeg_quality > 0 ? ("JPEG q" + std::to_string(enc.jpeg_quality)).c_str() : "PNG",
                 enc.blur_deg);
     int refused = 0;
@@ -277,7 +293,8 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
                                                   (enc.jpeg_quality > 0 ? "-jpeg" + std::to_string(enc.jpeg_quality) : "") +
                                                   (enc.blur_deg > 0 ? "-blur" : "") + (options.arc_consensus ? "" : "-noconsensus") +
                                                   (options.rim_outside_px > 0 ? "-outside" : "") +
-                                                  (options.rim_outside_beyond_spread > 0 ? "-spread" : ""));
+                                                  (options.rim_outside_beyond_spread > 0 ? "-spread" : "") +
+                                                  (c.studio.rig.sphere_fresnel > 0 ? "-fresnel" : ""));
         SphereFramesResult r;
         try {
             r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, options);
@@ -437,7 +454,7 @@ TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
             ro.samples = 90;
             ro.band_px = 4;
             ro.radius_band_px = 2;
-            if (model) ro.rim_reflectance = rig.reflectance_at(0);
+            if (model) set_rim_model(ro, rig, true);
             const RimMeasurement m = measure_sphere_rim(img, kCamera, T, rig.sphere_center_m, rig.sphere_radius_m, ro);
             double sum[8] = {0}, cnt[8] = {0};
             for (size_t k = 0; k < m.edges.size(); ++k) {

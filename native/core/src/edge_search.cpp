@@ -38,15 +38,10 @@ bool profile_sample(const LinearImage& img, const cv::Point2d& p, const cv::Poin
     return true;
 }
 
-namespace {
-
-// Sub-pixel offset of the maximum at `best` from the parabola through its neighbours.
 double parabola_offset(double a, double b, double c) {
     const double den = a - 2 * b + c;
     return den < 0 ? std::clamp(0.5 * (a - c) / den, -0.5, 0.5) : 0.0;
 }
-
-}  // namespace
 
 bool find_edge(const LinearImage& img, const cv::Point2d& p, const cv::Point2d& n, double range, EdgePick pick, EdgeHit& hit) {
     const int half = static_cast<int>(std::ceil(range)) + 1, len = 2 * half + 1, nc = img.channels();

@@ -173,7 +173,8 @@ double gradient_peak_width(const LinearImage& img, const cv::Point2d& p, const c
 // The silhouette's own step along the unit normal n at p, near a gradient edge at offset e.
 // At its rim a mirror ball reflects, at grazing incidence, what lies right behind it: just
 // inside the silhouette the image is rho x the background just outside (rho: the reflectance
-// at grazing incidence, per channel). Further in the compressed mirrored world brings steps
+// R0, per channel; a Fresnel ball's rises back to 1 at the silhouette itself, so its half-way
+// crossing lies fresnel_rim_shift().half inside, added by the caller). Further in the compressed mirrored world brings steps
 // of its own (where the ball stands over the table, the mirrored table's far edge 0.6-2 px
 // inside), which pull a gradient maximum inward when they merge with the faint rim step. So
 // the silhouette is taken where the profile, coming in from outside, has made half of the
@@ -432,6 +433,65 @@ static void rim_uncertainty(const std::vector<Vec3>& rays, const std::vector<uin
     out.axis_covariance = E * c * E.t();
 }
 
+FresnelRimShift fresnel_rim_shift(double radius_px, double fresnel) {
+    FresnelRimShift out;
+    if (!(fresnel > 0) || !(radius_px > 2)) return out;
+    // t(u) on a fine grid; the kernel (box x tent) on the same grid, support +-1.5 px.
+    const double h = 0.01;
+    auto share = [&](double u) {
+        if (u <= 0) return 0.0;
+        const double a = 1 - std::min(u / radius_px, 1.0), m = 1 - std::sqrt(1 - a * a);
+        return 1 - fresnel * (m * m) * (m * m) * m;
+    };
+    const int kh = 150;
+    std::vector<double> kernel(2 * kh + 1);
+    double ksum = 0;
+    for (int j = -kh; j <= kh; ++j) {
+        double k = 0;  // the tent integrated over the pixel's box
+        for (double z = -0.5 + h / 2; z < 0.5; z += h) k += std::max(0.0, 1 - std::fabs(j * h - z));
+        kernel[j + kh] = k;
+        ksum += k;
+    }
+    // The blurred profile P(u) for u in [-4, 8] px.
+    const int u0 = -400, u1 = 800;
+    std::vector<double> blurred(u1 - u0 + 1);
+    for (int i = u0; i <= u1; ++i) {
+        double v = 0;
+        for (int j = -kh; j <= kh; ++j) v += kernel[j + kh] * share((i - j + 0.5) * h);
+        blurred[i - u0] = v / ksum;
+    }
+    auto at = [&](double u) {  // linear interpolation, u in [-4, 8]
+        const double x = std::clamp(u / h - u0, 0.0, static_cast<double>(u1 - u0) - 1e-9);
+        const int i = static_cast<int>(x);
+        return blurred[i] + (blurred[i + 1] - blurred[i]) * (x - i);
+    };
+    for (int i = u0; i < u1; ++i)
+        if (blurred[i + 1 - u0] >= 0.5) {
+            const double a = blurred[i - u0], b = blurred[i + 1 - u0];
+            out.half = (i + (b > a ? (0.5 - a) / (b - a) : 0)) * h;
+            break;
+        }
+    // The gradient over 2 px sampled at u = phase + k, its largest sample refined by a parabola.
+    const int phases = 50;
+    double sum = 0;
+    for (int q = 0; q < phases; ++q) {
+        const double phase = (q + 0.5) / phases;
+        double best = -1, where = 0, g[3];
+        for (int k = -2; k <= 5; ++k) {
+            for (int d = -1; d <= 1; ++d) g[d + 1] = at(phase + k + d + 1) - at(phase + k + d - 1);
+            if (g[1] > best && g[1] >= g[0] && g[1] > g[2]) best = g[1], where = phase + k + parabola_offset(g[0], g[1], g[2]);
+        }
+        sum += where;
+    }
+    out.peak = sum / phases;
+    return out;
+}
+
+void set_rim_model(RimOptions& options, const Rig& rig, bool outer_edge_model) {
+    options.rim_fresnel = rig.sphere_fresnel;
+    if (outer_edge_model) options.rim_reflectance = rig.sphere_reflectance;
+}
+
 void RimOptions::validate() const {
     require(samples >= 16 && samples <= 4096, "rim.samples: must be 16..4096");
     require(band_px >= 1 && band_px <= 400, "rim.band_px: must be in [1, 400]");
@@ -442,6 +502,7 @@ void RimOptions::validate() const {
     require(min_inlier_fraction >= 0 && min_inlier_fraction <= 1, "rim.min_inlier_fraction: must be in [0, 1]");
     require(max_rms_px > 0, "rim.max_rms_px: must be > 0");
     require(iterations >= 1 && iterations <= 100, "rim.iterations: must be 1..100");
+    require(rim_fresnel >= 0 && rim_fresnel <= 1, "rim.rim_fresnel: must be in [0, 1]");
 }
 
 RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, const Vec3& predicted, double r,
@@ -539,6 +600,16 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
             return out;
         }
         const std::vector<cv::Point2d> normals = outward_normals(outline);
+        // The Fresnel rim's edges read inside the silhouette by an amount that grows with the
+        // ball's image radius: this outline's mean radius.
+        FresnelRimShift fresnel;
+        if (options.rim_fresnel > 0) {
+            cv::Point2d mid(0, 0);
+            for (const cv::Point2d& q : outline) mid += q * (1.0 / n);
+            double radius = 0;
+            for (const cv::Point2d& q : outline) radius += cv::norm(q - mid) / n;
+            fresnel = fresnel_rim_shift(radius, options.rim_fresnel);
+        }
         out.edges.clear();
         cv::Point2d model_shift(0, 0);  // first harmonic of (outer step - gradient maximum)
         std::vector<EdgeCandidate> cands;
@@ -546,11 +617,11 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
             find_edge_candidates(img, outline[i], normals[i], -w, w, cands);
             for (auto e = cands.rbegin(); e != cands.rend(); ++e)
                 if (is_edge(*e, options.min_contrast, noise)) {
-                    double offset = e->offset, outer = 0;
+                    double offset = e->offset + fresnel.peak, outer = 0;
                     if (options.rim_reflectance[0] >= 0 &&
                         outer_step(img, outline[i], normals[i], e->offset, options.rim_reflectance, outer)) {
-                        offset = outer;
-                        model_shift += normals[i] * (outer - e->offset);
+                        offset = outer + fresnel.half;
+                        model_shift += normals[i] * (offset - e->offset);
                     }
                     out.edges.push_back({i, outline[i] + normals[i] * offset});
                     break;
@@ -800,7 +871,7 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     // (with them a dim member of an exposure cycle was called misplaced,
     // ProbeHdr.ExposureCycleRecoversTheClippedSun).
     ro.outside_px = 0;
-    if (options.outer_edge_model) ro.rim_reflectance = rig.reflectance_at(0);
+    set_rim_model(ro, rig, options.outer_edge_model);
     const RimMeasurement rim = measure_rim(camera, LinearImage(frame, options.response), res.center_c, r, ro);
     res.edge_points = static_cast<int>(rim.edges.size());
     for (const RimEdge& e : rim.edges) res.edges_px.push_back(e.point);

@@ -377,3 +377,81 @@ TEST(Sphere, TheEdgeSpreadGrowsWithBlur) {
     // Off (the default): not measured.
     EXPECT_EQ(measure_rim(cam, LinearImage(sharp, response), S, rig.sphere_radius_m, RimOptions()).edge_spread_px, 0.0);
 }
+
+TEST(Sphere, FresnelRimShiftMatchesTheProfile) {
+    // A constant reflectance's rim is a step: no shift (the studio's default stays as it was).
+    const FresnelRimShift none = fresnel_rim_shift(80, 0);
+    EXPECT_EQ(none.half, 0.0);
+    EXPECT_EQ(none.peak, 0.0);
+    // On a ball of radius 600 px the profile's half-way point lies well beyond the 1.5 px blur:
+    // t(u) = 0.5 where (1 - cos i)^5 = 0.5, cos i = 0.1294, u = (1 - sqrt(1 - cos^2 i)) x
+    // 600 = 5.05 px. Tolerance 0.1 px (the blur moves it a little on the curved profile).
+    EXPECT_NEAR(fresnel_rim_shift(600, 1).half, 5.05, 0.1);
+    // At the rig's size (radius ~50 px) it reads ~0.5-1 px inside and grows with the radius.
+    const FresnelRimShift a = fresnel_rim_shift(50, 1), b = fresnel_rim_shift(100, 1);
+    std::printf("fresnel rim shift: radius 50 px half %.3f peak %.3f px; 100 px half %.3f peak %.3f px\n", a.half, a.peak, b.half,
+                b.peak);
+    EXPECT_GT(a.half, 0.2);
+    EXPECT_LT(a.half, 1.5);
+    EXPECT_GT(b.half, a.half);
+    EXPECT_GT(a.peak, 0.0);
+}
+
+TEST(Sphere, AFresnelBallsRimIsItsSilhouette) {
+    // A real chrome ball (R0 0.6, fresnel 1: the reflectance rises to 1 at grazing incidence)
+    // in the studio's default world: its rim's edges read inside the silhouette, the fitted
+    // radius short. The same views of a constant-reflectance ball (fresnel 0) are the reference:
+    // the rim search's own bias on this world (the mirrored table's edge merging with the rim)
+    // is theirs too. For the gradient maxima (calibrate's default) and the outer step (the live
+    // refinement's), over three views: without the rig's fresnel the Fresnel ball's radius comes
+    // out shorter than the reference's by more than 0.2 px on average (measured 0.34 px both);
+    // with it (set_rim_model) within 0.1 px of it on average (measured 0.03 and 0.07 px) and
+    // 0.2 px in each view (measured at most 0.14 px), and within 0.35 px of the truth silhouette.
+    StudioOptions so;
+    so.hdri_path = fixtures::hdri("courtyard");
+    so.rig.sphere_reflectance = Vec3(0.6, 0.6, 0.6);
+    so.rig.sphere_fresnel = 1;
+    const CameraModel cam = lens("OPENCV5");
+    const Studio studio(so, cam);
+    StudioOptions so0 = so;
+    so0.rig.sphere_fresnel = 0;
+    const Studio studio0(so0, cam);
+    const Rig& rig = studio.options().rig;
+    const Rig& rig0 = studio0.options().rig;
+    const Response response = SphereOptions().response;
+    int k = 0;
+    double gap_without[2] = {0, 0}, gap_with[2] = {0, 0};  // mean (Fresnel ball - reference), px
+    for (const Pose& truth : {view(-80, 45, 0.45), view(-110, 35, 0.4), view(-55, 30, 0.5)}) {
+        const LinearImage frame(studio.render(truth, studio.suggested_exposure(), 90 + k), response);
+        const LinearImage frame0(studio0.render(truth, studio0.suggested_exposure(), 90 + k), response);
+        ++k;
+        const Vec3 S = truth.to_camera(rig.sphere_center_m);
+        const double truth_px = sphere_outline(cam, S, rig.sphere_radius_m).radius_px;
+        auto radius_error = [&](const LinearImage& img, const RimOptions& ro) {
+            const RimMeasurement m = measure_rim(cam, img, S, rig.sphere_radius_m, ro);
+            EXPECT_TRUE(m.ok) << m.why;
+            return sphere_outline(cam, m.center_c, rig.sphere_radius_m).radius_px - truth_px;
+        };
+        for (const bool outer : {false, true}) {
+            RimOptions without, with, reference;
+            if (outer) without.rim_reflectance = rig.sphere_reflectance;
+            set_rim_model(with, rig, outer);
+            set_rim_model(reference, rig0, outer);
+            const double e_without = radius_error(frame, without), e_with = radius_error(frame, with);
+            const double e_reference = radius_error(frame0, reference);
+            std::printf("fresnel ball, radius %.1f px, %s: fitted radius %+.3f px without the model, %+.3f px with it "
+                        "(constant reflectance: %+.3f px)\n", truth_px, outer ? "outer step" : "gradient maxima", e_without, e_with,
+                        e_reference);
+            gap_without[outer] += (e_without - e_reference) / 3;
+            gap_with[outer] += (e_with - e_reference) / 3;
+            EXPECT_NEAR(e_with, e_reference, 0.2);
+            EXPECT_NEAR(e_with, 0.0, 0.35);
+        }
+    }
+    for (int outer = 0; outer < 2; ++outer) {
+        std::printf("%s: mean gap to the reference %+.3f px without the model, %+.3f px with it\n",
+                    outer ? "outer step" : "gradient maxima", gap_without[outer], gap_with[outer]);
+        EXPECT_LT(gap_without[outer], -0.2);
+        EXPECT_LT(std::fabs(gap_with[outer]), 0.1);
+    }
+}

@@ -4,12 +4,15 @@
 # `calibrate sphere` from a rig guess 2 cm and 3 mm off, checked against the Blender scene's
 # truth (compare.py). Installs blender when missing. Not part of `make test`.
 #   BLENDER_OUT (default build/blender), BLENDER_SAMPLES (24), BLENDER_HDRI (city),
-#   BLENDER_REUSE=1 keeps frames already rendered there.
+#   BLENDER_REUSE=1 keeps frames already rendered there, BLENDER_FRESNEL the rigs' sphere.fresnel
+#   (1, the default: the Principled metallic ball's reflectance rises to 1 at grazing, as real
+#   chrome's does; 0 for frames rendered with render_rig.py --mirror glossy).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../../.." && pwd)"
 here="$root/tests/renderers/blender"
 out="${BLENDER_OUT:-$root/build/blender}"
 samples="${BLENDER_SAMPLES:-24}"
+fresnel="${BLENDER_FRESNEL:-1}"
 hdri="/usr/share/blender/datafiles/studiolights/world/${BLENDER_HDRI:-city}.exr"
 start=$(date +%s)
 
@@ -21,15 +24,15 @@ if ! command -v blender > /dev/null; then
 fi
 
 mkdir -p "$out"
-# The true rig: the default tag and a 30 mm chrome ball (reflectance 0.63) 12 cm beside it.
-cat > "$out/rig_true.json" <<'EOF'
+# The true rig: the default tag and a 30 mm chrome ball (reflectance 0.63, fresnel 1) 12 cm beside it.
+cat > "$out/rig_true.json" <<EOF
 {"marker": {"family": "tag36h11", "id": 0, "size_m": 0.10},
- "sphere": {"center_m": [0.12, 0.0, 0.05], "radius_m": 0.03, "reflectance": [0.63, 0.63, 0.63]}}
+ "sphere": {"center_m": [0.12, 0.0, 0.05], "radius_m": 0.03, "reflectance": [0.63, 0.63, 0.63], "fresnel": $fresnel}}
 EOF
 # The guess: the centre 20 mm off (12, 16, 0 mm), the radius 3 mm too large.
-cat > "$out/rig_guess.json" <<'EOF'
+cat > "$out/rig_guess.json" <<EOF
 {"marker": {"family": "tag36h11", "id": 0, "size_m": 0.10},
- "sphere": {"center_m": [0.132, 0.016, 0.05], "radius_m": 0.033, "reflectance": [0.63, 0.63, 0.63]}}
+ "sphere": {"center_m": [0.132, 0.016, 0.05], "radius_m": 0.033, "reflectance": [0.63, 0.63, 0.63], "fresnel": $fresnel}}
 EOF
 
 if [ "${BLENDER_REUSE:-0}" != 1 ] || [ ! -f "$out/truth/scene.json" ]; then

@@ -32,6 +32,10 @@ private:
 // False when a sample leaves the image.
 bool profile_sample(const LinearImage& image, const cv::Point2d& p, const cv::Point2d& n, double s, double* v);
 
+// Sub-pixel offset (within +-0.5) of a sampled maximum b from the parabola through it and its
+// neighbours a, c; 0 when they do not bracket a maximum.
+double parabola_offset(double a, double b, double c);
+
 enum class EdgePick {
     Strongest,  // the largest gradient in the window
     Outermost,  // the farthest along +normal of the local maxima reaching 1/3 of the largest

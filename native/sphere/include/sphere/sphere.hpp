@@ -113,14 +113,38 @@ struct RimOptions {
     // (nothing but the rim lies outside the silhouette). Off: one stretch of 1-5 arcs may be
     // left out (an occluder).
     bool arc_consensus = false;
-    // The ball's reflectance at grazing incidence (Rig::reflectance_at(0)): each rim edge is
-    // then moved to the silhouette's own step, background -> this x background, where the
+    // The ball's reflectance at normal incidence (R0, Rig::sphere_reflectance): each rim edge
+    // is then moved to the silhouette's own step, background -> this x background, where the
     // profile makes half of it coming in from outside (the outer edge, not a merge with the
     // mirrored world's edges just inside). < 0: off, the gradient maximum is the rim.
     Vec3 rim_reflectance = Vec3(-1, -1, -1);
+    // The ball's Fresnel weight w (Rig::sphere_fresnel): a real metal's reflectance rises to 1
+    // at grazing incidence, so just inside the silhouette the ball shows the background at
+    // nearly its own brightness and the rim's edge (gradient maximum or outer step) reads
+    // inside the silhouette, by fresnel_rim_shift: each edge is moved out by that much.
+    // 0 (a constant reflectance, the studio's default): no shift.
+    double rim_fresnel = 0;
 
     void validate() const;
 };
+
+// The rim model of a rig's ball in `options`: rim_fresnel from the rig, and with
+// outer_edge_model rim_reflectance (R0) too. The live refinement and the calibration both set it here.
+void set_rim_model(RimOptions& options, const Rig& rig, bool outer_edge_model);
+
+// How far inside the silhouette (px) the rim's edges read on a ball of image radius radius_px
+// whose reflectance rises as R(i) = R0 + (1 - R0) w (1 - cos i)^5: the point u px inside the
+// silhouette has cos i = sqrt(1 - (1 - u / radius_px)^2), so the profile, as a share of the step
+// background -> R0 x background, is t(u) = 1 - w (1 - cos i)^5 (the same for any R0 and colour),
+// 0 outside. Blurred by the pixel (a 1 px box) and the bilinear sampling (a 2 px tent), it
+// crosses one half `half` px inside (RimOptions::rim_reflectance's outer step), and its 2 px
+// gradient, sampled at integer steps and refined by a parabola as find_edge_candidates does,
+// peaks `peak` px inside (the mean over the sampling phase). Both 0 for w = 0 (a step: symmetric).
+struct FresnelRimShift {
+    double half = 0;
+    double peak = 0;
+};
+FresnelRimShift fresnel_rim_shift(double radius_px, double fresnel);
 
 enum class SphereFit {
     NotRequested = 0,      // refine = false
