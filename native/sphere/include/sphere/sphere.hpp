@@ -219,7 +219,7 @@ struct SphereOptions {
     // has the mirrored table's edge just inside it: the two edge models then disagree, and
     // by how much is the doubt). Where the two disagree by more than prior_gate sigma
     // (combined) the prediction is taken for wrong (a bad pose) and the rim is used alone.
-    bool outer_edge_model = true;  // RimOptions::rim_reflectance from the rig (false: off)
+    bool outer_edge_model = true;  // RimOptions::rim_reflectance from the rig (set_rim_model; false: off)
     bool fuse_prior = true;
     double tag_corner_sigma_px = 0.2;
     double offset_sigma_m = 0.0001;
