@@ -14,6 +14,7 @@ extern "C" {
 #include <mrcal.h>
 }
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -143,34 +144,57 @@ struct PlaneContactCost {
     }
 };
 
-// Per edge block: 1 when it is on a stretch of its view's rim (one of 12 arcs about the
-// outline's centre, >= 3 points) whose mean residual lies off the outline, inside or outside,
-// by more than `limit` px (SphereCalibrationOptions::off_arc_px).
-std::vector<uint8_t> arcs_off_outline(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses,
-                                      const double* center, const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
-                                      const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit) {
-    constexpr int arcs = 12;
+constexpr int kArcs = 12;
+
+// The arc (of 12 about each view's projected centre) each edge block's pixel lies on.
+std::vector<int> arcs_of_blocks(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses, const double* center,
+                                const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
+                                const std::vector<cv::Point2d>& pixels) {
     std::vector<cv::Point2d> mid(views);
     for (size_t i = 0; i < views; ++i) {
         double S[3];
         ceres::AngleAxisRotatePoint(poses[i].v, center, S);
         mid[i] = camera.project(Vec3(S[0] + poses[i].v[3], S[1] + poses[i].v[4], S[2] + poses[i].v[5]));
     }
-    auto arc_of = [&](size_t k) {
-        const cv::Point2d d = pixels[k] - mid[blocks[k].first];
-        return std::min(arcs - 1, static_cast<int>((std::atan2(d.y, d.x) + kPi) / (2 * kPi) * arcs));
-    };
-    std::vector<double> sum(views * arcs, 0.0);
-    std::vector<int> count(views * arcs, 0);
+    std::vector<int> arc(blocks.size());
     for (size_t k = 0; k < blocks.size(); ++k) {
-        const size_t a = blocks[k].first * arcs + arc_of(k);
+        const cv::Point2d d = pixels[k] - mid[blocks[k].first];
+        arc[k] = std::min(kArcs - 1, static_cast<int>((std::atan2(d.y, d.x) + kPi) / (2 * kPi) * kArcs));
+    }
+    return arc;
+}
+
+// Per edge block: 1 when it is on a stretch of its view's rim (one of 12 arcs about the
+// outline's centre, >= 3 points) whose mean residual lies off the outline, inside or outside,
+// by more than `limit` px (SphereCalibrationOptions::off_arc_px).
+std::vector<uint8_t> arcs_off_outline(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses,
+                                      const double* center, const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
+                                      const std::vector<cv::Point2d>& pixels, const std::vector<double>& residuals, double limit) {
+    const std::vector<int> arc = arcs_of_blocks(camera, views, poses, center, blocks, pixels);
+    std::vector<double> sum(views * kArcs, 0.0);
+    std::vector<int> count(views * kArcs, 0);
+    for (size_t k = 0; k < blocks.size(); ++k) {
+        const size_t a = blocks[k].first * kArcs + arc[k];
         sum[a] += residuals[k], ++count[a];
     }
     std::vector<uint8_t> out(blocks.size(), 0);
     for (size_t k = 0; k < blocks.size(); ++k) {
-        const size_t a = blocks[k].first * arcs + arc_of(k);
+        const size_t a = blocks[k].first * kArcs + arc[k];
         out[k] = count[a] >= 3 && std::fabs(sum[a] / count[a]) > limit;
     }
+    return out;
+}
+
+// Per view: the fraction of its 12 arcs holding >= 3 of the kept rim points.
+std::vector<double> rim_coverage(const CameraModel& camera, size_t views, const std::vector<PoseParams>& poses, const double* center,
+                                 const std::vector<std::pair<int, ceres::ResidualBlockId>>& blocks,
+                                 const std::vector<cv::Point2d>& pixels) {
+    const std::vector<int> arc = arcs_of_blocks(camera, views, poses, center, blocks, pixels);
+    std::vector<int> count(views * kArcs, 0);
+    for (size_t k = 0; k < blocks.size(); ++k) ++count[blocks[k].first * kArcs + arc[k]];
+    std::vector<double> out(views, 0.0);
+    for (size_t i = 0; i < views; ++i)
+        for (int a = 0; a < kArcs; ++a) out[i] += count[i * kArcs + a] >= 3 ? 1.0 / kArcs : 0.0;
     return out;
 }
 
@@ -426,6 +450,17 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         std::vector<double> res;
         ceres::CRSMatrix J;
         problem.Evaluate(eo, &cost, &res, nullptr, &J);
+        // Each view's rim bias: the common one, plus the depth within which the mirror shows
+        // the world below the horizon behind it, R (1 - cos(e / 2)), times the fraction of its
+        // arcs with no rim kept (SphereCalibrationOptions::coverage_bias).
+        const std::vector<double> coverage = rim_coverage(camera, fit.size(), poses, center, edge_blocks, edge_px);
+        std::vector<double> view_bias(fit.size(), options.rim_bias_px);
+        for (size_t i = 0; i < fit.size() && options.coverage_bias; ++i) {
+            const Vec3 to_camera = pose_of(poses[i]).camera_center_m() - result.center_m;
+            const double d = cv::norm(to_camera), elevation = std::asin(std::clamp(to_camera[2] / d, 0.0, 1.0));
+            const double radius_px = camera.focal_length_px() * std::asin(std::min(1.0, radius / d));
+            view_bias[i] += (1 - coverage[i]) * radius_px * (1 - std::cos(elevation / 2));
+        }
         const int np = J.num_cols, shared = known <= 0 ? 4 : 3;
         cv::Mat H = cv::Mat::zeros(np, np, CV_64F), G = cv::Mat::zeros(static_cast<int>(fit.size()), np, CV_64F);
         cv::Mat B = cv::Mat::zeros(np, 1, CV_64F);
@@ -433,7 +468,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
             const double w = kind_of[row] == 2 ? 1.0 : 1.0 / std::pow(kind_of[row] ? sigma_edge : sigma_tag, 2);
             for (int a = J.rows[row]; a < J.rows[row + 1]; ++a) {
                 if (view_of[row] >= 0) G.at<double>(view_of[row], J.cols[a]) += w * J.values[a] * res[row];
-                if (kind_of[row] == 1) B.at<double>(J.cols[a]) += w * J.values[a];
+                if (kind_of[row] == 1) B.at<double>(J.cols[a]) += w * J.values[a] * view_bias[view_of[row]];
                 for (int b = J.rows[row]; b < J.rows[row + 1]; ++b) H.at<double>(J.cols[a], J.cols[b]) += w * J.values[a] * J.values[b];
             }
         }
@@ -441,10 +476,10 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         const bool invertible = cv::invert(H, Hi, cv::DECOMP_SVD) > 1e-14;
         const double views = static_cast<double>(fit.size());
         const cv::Mat cluster = Hi * (G.t() * G) * Hi * (views / std::max(1.0, views - 1));
-        // A rim located rim_bias_px outward in every view at once (an edge's profile skewed by
-        // what the mirror shows just inside it) moves the solution by Hi J^T W 1 x bias: no
-        // number of views averages it out.
-        const cv::Mat bias = Hi * B * options.rim_bias_px;
+        // A rim located each view's bias outward in every view at once (an edge's profile skewed
+        // by what the mirror shows just inside it; the edge found is inside the silhouette in
+        // every view alike) moves the solution by Hi J^T W b: no number of views averages it out.
+        const cv::Mat bias = Hi * B;
         for (int k = 0; k < shared && invertible; ++k) {
             const int c = np - shared + k;
             const double sd = 1e3 * std::sqrt(std::max({0.0, Hi.at<double>(c, c), cluster.at<double>(c, c)}) +
@@ -453,6 +488,10 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
             else result.radius_sigma_mm = sd;
         }
         if (!invertible) result.center_sigma_mm = Vec3(-1, -1, -1), result.radius_sigma_mm = -1;
+        result.view_rim_coverage.assign(all.size(), 0.0);
+        result.view_rim_bias_px.assign(all.size(), 0.0);
+        for (size_t i = 0; i < fit.size(); ++i)
+            result.view_rim_coverage[fit_index[i]] = coverage[i], result.view_rim_bias_px[fit_index[i]] = view_bias[i];
     }
 
     // Every view's pose, and the held-out views scored against the fitted sphere: each pose

@@ -270,6 +270,10 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     std::printf("views: %s, blurred over %.1f deg\n", enc.jpeg_quality > 0 ? ("JPEG q" + std::to_string(enc.jpeg_quality)).c_str() : "PNG",
                 enc.blur_deg);
     int refused = 0;
+    // The same views solved without the coverage term (SphereCalibrationOptions::coverage_bias):
+    // the sigma before it, and whether the error was inside that.
+    std::vector<double> sigma_centre, sigma_radius, sigma_centre_common, sigma_radius_common;
+    int centre_inside_common = 0, radius_inside_common = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
         const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
@@ -294,6 +298,20 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
         for (int k = 0; k < 3; ++k) in = in && std::abs(e[k]) <= 3 * r.sphere.center_sigma_mm[k];
         centre_inside += in;
         radius_inside += std::abs(er) <= 3 * r.sphere.radius_sigma_mm;
+        SphereCalibrationOptions common = options.solve;
+        common.coverage_bias = false;
+        const SphereCalibrationResult rc = calibrate_sphere(kCamera, r.views, common);
+        bool in_common = true;
+        for (int k = 0; k < 3; ++k) in_common = in_common && std::abs(e[k]) <= 3 * rc.center_sigma_mm[k];
+        centre_inside_common += in_common;
+        radius_inside_common += std::abs(er) <= 3 * rc.radius_sigma_mm;
+        auto mean_axis = [](const Vec3& v) { return (v[0] + v[1] + v[2]) / 3; };
+        sigma_centre.push_back(mean_axis(r.sphere.center_sigma_mm)), sigma_radius.push_back(r.sphere.radius_sigma_mm);
+        sigma_centre_common.push_back(mean_axis(rc.center_sigma_mm)), sigma_radius_common.push_back(rc.radius_sigma_mm);
+        double least = 1;
+        for (double c : r.sphere.view_rim_coverage) least = std::min(least, c);
+        std::printf("seed %3d without the coverage term: sigma %.2f %.2f %.2f, radius %.3f; least rim coverage %.2f\n",
+                    static_cast<int>(seed), rc.center_sigma_mm[0], rc.center_sigma_mm[1], rc.center_sigma_mm[2], rc.radius_sigma_mm, least);
         centre.push_back(cv::norm(e));
         radius.push_back(std::abs(er));
         std::printf("seed %3d %-9s centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f) views %zu "
@@ -308,6 +326,11 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
                 "centre %.2f, radius %.2f\n",
                 seeds, quantile(centre, 0.5), quantile(centre, 0.95), quantile(radius, 0.5), quantile(radius, 0.95),
                 static_cast<double>(centre_inside) / seeds, static_cast<double>(radius_inside) / seeds);
+    if (!sigma_centre.empty())
+        std::printf("median sigma (mean of the centre's axes / radius): %.3f / %.3f mm; without the coverage term %.3f / %.3f mm, "
+                    "inside its 3 sigma: centre %d, radius %d of %d\n",
+                    quantile(sigma_centre, 0.5), quantile(sigma_radius, 0.5), quantile(sigma_centre_common, 0.5),
+                    quantile(sigma_radius_common, 0.5), centre_inside_common, radius_inside_common, seeds);
     // The target holds typically (median centre within 1 mm, radius within 0.5 mm), and the
     // sigma is honest: at least 7 seeds in 8 inside 3 sigma (a Gaussian error would leave
     // 0.3% outside; the rendering's systematic rim bias is what is left).

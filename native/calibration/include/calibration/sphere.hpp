@@ -48,6 +48,15 @@ struct SphereCalibrationOptions {
     // skewed by what the mirror shows just inside the rim: 0.1-0.15 px measured on rendered
     // mirror-ball frames, SphereMirror.ErrorsOverSeedsStayWithinThreeSigma); the sigmas include it.
     double rim_bias_px = 0.15;
+    // Where a view's rim was not measured all round (arcs with no step, dropped as lying inside
+    // the outline), the first edge found beside them may be what the mirror shows just inside
+    // the rim (the mirrored horizon), not the rim; the kept arcs then lie on one side, so their
+    // common bias moves the centre as well as the radius. A mirror ball seen from elevation e
+    // above the tag's plane mirrors the world below the horizon behind it within
+    // R (1 - cos(e / 2)) of its rim (R its radius in px), so the view's bias grows by that
+    // depth x the fraction of its 12 arcs with no rim point kept (calibrate_sphere). Off: the
+    // common rim_bias_px alone.
+    bool coverage_bias = true;
     // The ball rests on the plane the tag lies on (a ball on the table beside a tag printed on
     // it): it touches the plane, so its centre is one radius above it (z = radius in M, whose
     // z leaves the tag's face). Off: the centre and radius are free. Measured on a ball resting
@@ -90,6 +99,8 @@ struct SphereCalibrationResult {
     std::vector<double> view_tag_rms_px;  // per 2D corner; held-out views: against their own pose
     std::vector<uint8_t> view_heldout;    // 1 for a view left out of the fit
     std::vector<std::vector<cv::Point2d>> view_dropped_edge_px;  // rim points the joint fit dropped, per view
+    std::vector<double> view_rim_coverage;  // fraction of the 12 arcs of the outline with rim points kept (held out: 0)
+    std::vector<double> view_rim_bias_px;   // the rim bias the sigmas assume per view (coverage_bias)
     double spread_deg = 0;
     double time_s = 0;
     std::string summary;       // Ceres' brief report
