@@ -459,7 +459,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
             const Vec3 to_camera = pose_of(poses[i]).camera_center_m() - result.center_m;
             const double d = cv::norm(to_camera), elevation = std::asin(std::clamp(to_camera[2] / d, 0.0, 1.0));
             const double radius_px = camera.focal_length_px() * std::asin(std::min(1.0, radius / d));
-            view_bias[i] += (1 - coverage[i]) * radius_px * (1 - std::cos(elevation / 2));
+            view_bias[i] += (fit[i].rim_arcs_inside > 0 ? 1 - coverage[i] : 0.0) * radius_px * (1 - std::cos(elevation / 2));
         }
         const int np = J.num_cols, shared = known <= 0 ? 4 : 3;
         cv::Mat H = cv::Mat::zeros(np, np, CV_64F), G = cv::Mat::zeros(static_cast<int>(fit.size()), np, CV_64F);

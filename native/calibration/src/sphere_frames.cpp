@@ -40,6 +40,7 @@ bool measure_view_rim(const cv::Mat& image, const CameraModel& camera, const Pos
     view.rejected_edge_pixels.clear();
     for (size_t k = 0; k < m.edges.size(); ++k)
         (k < m.inlier.size() && m.inlier[k] ? view.edge_pixels : view.rejected_edge_pixels).push_back(m.edges[k].point);
+    view.rim_arcs_inside = m.arcs_dropped;
     why = m.why;
     return m.ok;
 }

@@ -27,6 +27,7 @@ struct SphereView {
     std::vector<cv::Point2d> tag_pixels;  // ... and where they are seen
     std::vector<cv::Point2d> edge_pixels; // points of the sphere's silhouette, sub-pixel
     std::vector<cv::Point2d> rejected_edge_pixels;  // found but contradicting a sphere (not fitted; for display)
+    int rim_arcs_inside = 0;  // of the rim's 12 arcs, dropped as lying inside the outline the others agree on (measure_rim)
 };
 
 // The sphere's rim in an 8-bit image (grey, RGB or RGBA, codes through `response`): the
