@@ -450,9 +450,9 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         std::vector<double> res;
         ceres::CRSMatrix J;
         problem.Evaluate(eo, &cost, &res, nullptr, &J);
-        // Each view's rim bias: the common one, plus the depth within which the mirror shows
-        // the world below the horizon behind it, R (1 - cos(e / 2)), times the fraction of its
-        // arcs with no rim kept (SphereCalibrationOptions::coverage_bias).
+        // Each view's rim bias: the common one, plus, where its rim search found arcs inside the
+        // outline, the depth of the mirrored horizon at the rim's top, R (1 - cos(e / 2)), times
+        // the fraction of its arcs with no rim kept (SphereCalibrationOptions::coverage_bias).
         const std::vector<double> coverage = rim_coverage(camera, fit.size(), poses, center, edge_blocks, edge_px);
         std::vector<double> view_bias(fit.size(), options.rim_bias_px);
         for (size_t i = 0; i < fit.size() && options.coverage_bias; ++i) {

@@ -49,14 +49,16 @@ struct SphereCalibrationOptions {
     // skewed by what the mirror shows just inside the rim: 0.1-0.15 px measured on rendered
     // mirror-ball frames, SphereMirror.ErrorsOverSeedsStayWithinThreeSigma); the sigmas include it.
     double rim_bias_px = 0.15;
-    // Where a view's rim was not measured all round (arcs with no step, dropped as lying inside
-    // the outline), the first edge found beside them may be what the mirror shows just inside
-    // the rim (the mirrored horizon), not the rim; the kept arcs then lie on one side, so their
-    // common bias moves the centre as well as the radius. A mirror ball seen from elevation e
-    // above the tag's plane mirrors the world below the horizon behind it within
-    // R (1 - cos(e / 2)) of its rim (R its radius in px), so the view's bias grows by that
-    // depth x the fraction of its 12 arcs with no rim point kept (calibrate_sphere). Off: the
-    // common rim_bias_px alone.
+    // Where a view's rim shows no step (the ball mirrors the table right down to its rim), the
+    // first edge found is what the mirror shows just inside it; the kept arcs then lie on one
+    // side, so their common bias moves the centre as well as the radius. Seen from elevation e
+    // above the tag's plane, a mirror ball shows the horizon behind it R (1 - cos(e / 2)) inside
+    // the top of its rim (R its radius in px; reflection doubles the angle): the shallowest
+    // stand-in, which no consensus tells from the rim. In a view whose rim search dropped arcs
+    // as lying inside the outline (SphereView::rim_arcs_inside, the evidence of such stand-ins),
+    // the bias grows by that depth x the fraction of its 12 arcs with no rim point kept, inward
+    // in every view alike (calibrate_sphere). Off: the common rim_bias_px alone. Measured over
+    // 25 seeds per support (README).
     bool coverage_bias = true;
     // The ball rests on the plane the tag lies on (a ball on the table beside a tag printed on
     // it): it touches the plane, so its centre is one radius above it (z = radius in M, whose
