@@ -195,12 +195,14 @@ TEST(SphereMirror, ABallRestingOnTheTable) {
     // No support, the ball on the table: the table is behind the whole outline and the ball
     // mirrors it down to its rim, so the top's first edge is the mirrored horizon ~2 px inside,
     // the bottom's the ball's shadow (SphereMirror.TheKeptRimAgainstTheTruthOutlineByOctant;
-    // README). An open fault on this seed, asserted as it stands so that a fix shows: measured
-    // centre 0.90 mm, radius 1.00 mm off (short), the radius outside its reported 3 sigma
-    // (0.92 mm), 6 views, two refused saying why (too few rim points left). Main: 1.21 / 1.54 mm,
-    // 8 views. The target is 1 mm / 0.5 mm (met over seeds at the median, README's
-    // table); tolerances here: 1.25 mm / 1.25 mm, at least 6 views, the centre inside 3 sigma
-    // per axis, every refusal naming the rim.
+    // README). Measured on this seed: centre 0.90 mm, radius 1.00 mm off (short), 6 views, two
+    // refused saying why (too few rim points left); main: 1.21 / 1.54 mm, 8 views. The radius's
+    // reported sigma is 0.45 mm with the coverage term (SphereCalibrationOptions::coverage_bias:
+    // views whose rim search dropped arcs as inside the outline may keep the mirrored horizon
+    // for their rim), 0.31 mm without it, which left the error outside its 3 sigma. The issue's
+    // target is 1 mm / 0.5 mm (met at the median over seeds for the other supports, README's
+    // table); tolerances here: 1.25 mm / 1.25 mm, at least 6 views, the centre (per axis) and
+    // the radius inside their reported 3 sigma, every refusal naming the rim.
     const MirrorCase c = mirror_case(2, Support::None, true);
     const SphereFramesResult r = calibrate_case(c, fixtures::scratch("sphere-mirror-table"), 2);
     EXPECT_LT(centre_error_mm(r, c), 1.25);
@@ -209,6 +211,7 @@ TEST(SphereMirror, ABallRestingOnTheTable) {
     for (const std::string& why : r.rejected) EXPECT_NE(why.find("rim"), std::string::npos) << why;
     for (int k = 0; k < 3; ++k)
         EXPECT_LT(std::abs(r.sphere.center_m[k] - c.studio.rig.sphere_center_m[k]) * 1e3, 3 * r.sphere.center_sigma_mm[k]) << k;
+    EXPECT_LT(radius_error_mm(r, c), 3 * r.sphere.radius_sigma_mm);
 }
 
 TEST(SphereMirror, AViewWhoseRimIsHiddenIsRefusedSayingWhy) {
@@ -283,6 +286,10 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
     std::printf("views: %s, blurred over %.1f deg\n", enc.jpeg_quality > 0 ? ("JPEG q" + std::to_string(enc.jpeg_quality)).c_str() : "PNG",
                 enc.blur_deg);
     int refused = 0;
+    // The same views solved without the coverage term (SphereCalibrationOptions::coverage_bias):
+    // the sigma before it, and whether the error was inside that.
+    std::vector<double> sigma_centre, sigma_radius, sigma_centre_common, sigma_radius_common;
+    int centre_inside_common = 0, radius_inside_common = 0;
     for (int s = 0; s < seeds; ++s) {
         const uint64_t seed = 100 + s;
         const MirrorCase c = mirror_case(seed, on_table ? Support::None : support, on_table);
@@ -308,6 +315,20 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
         for (int k = 0; k < 3; ++k) in = in && std::abs(e[k]) <= 3 * r.sphere.center_sigma_mm[k];
         centre_inside += in;
         radius_inside += std::abs(er) <= 3 * r.sphere.radius_sigma_mm;
+        SphereCalibrationOptions common = options.solve;
+        common.coverage_bias = false;
+        const SphereCalibrationResult rc = calibrate_sphere(kCamera, r.views, common);
+        bool in_common = true;
+        for (int k = 0; k < 3; ++k) in_common = in_common && std::abs(e[k]) <= 3 * rc.center_sigma_mm[k];
+        centre_inside_common += in_common;
+        radius_inside_common += std::abs(er) <= 3 * rc.radius_sigma_mm;
+        auto mean_axis = [](const Vec3& v) { return (v[0] + v[1] + v[2]) / 3; };
+        sigma_centre.push_back(mean_axis(r.sphere.center_sigma_mm)), sigma_radius.push_back(r.sphere.radius_sigma_mm);
+        sigma_centre_common.push_back(mean_axis(rc.center_sigma_mm)), sigma_radius_common.push_back(rc.radius_sigma_mm);
+        double least = 1;
+        for (double c : r.sphere.view_rim_coverage) least = std::min(least, c);
+        std::printf("seed %3d without the coverage term: sigma %.2f %.2f %.2f, radius %.3f; least rim coverage %.2f\n",
+                    static_cast<int>(seed), rc.center_sigma_mm[0], rc.center_sigma_mm[1], rc.center_sigma_mm[2], rc.radius_sigma_mm, least);
         centre.push_back(cv::norm(e));
         radius.push_back(std::abs(er));
         std::printf("seed %3d %-9s centre %.3f mm (%+.2f %+.2f %+.2f; sigma %.2f %.2f %.2f) radius %+.3f mm (sigma %.3f) views %zu "
@@ -322,6 +343,15 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
                 "centre %.2f, radius %.2f\n",
                 seeds, quantile(centre, 0.5), quantile(centre, 0.95), quantile(radius, 0.5), quantile(radius, 0.95),
                 static_cast<double>(centre_inside) / seeds, static_cast<double>(radius_inside) / seeds);
+    if (!sigma_centre.empty())
+        std::printf("median sigma (mean of the centre's axes / radius): %.3f / %.3f mm; without the coverage term %.3f / %.3f mm, "
+                    "inside its 3 sigma: centre %d, radius %d of %d\n",
+                    quantile(sigma_centre, 0.5), quantile(sigma_radius, 0.5), quantile(sigma_centre_common, 0.5),
+                    quantile(sigma_radius_common, 0.5), centre_inside_common, radius_inside_common, seeds);
+    // The coverage term leaves the sigma meaningful: its median within 1.5x the one without it
+    // (measured over 25 seeds: 1.00-1.44x on none, post, ring and the table; README).
+    EXPECT_LT(quantile(sigma_centre, 0.5), 1.5 * quantile(sigma_centre_common, 0.5));
+    EXPECT_LT(quantile(sigma_radius, 0.5), 1.5 * quantile(sigma_radius_common, 0.5));
     // The target holds typically (median centre within 1 mm, radius within 0.5 mm), and the
     // sigma is honest: at least 7 seeds in 8 inside 3 sigma (a Gaussian error would leave
     // 0.3% outside; the rendering's systematic rim bias is what is left).

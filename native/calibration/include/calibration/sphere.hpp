@@ -27,6 +27,7 @@ struct SphereView {
     std::vector<cv::Point2d> tag_pixels;  // ... and where they are seen
     std::vector<cv::Point2d> edge_pixels; // points of the sphere's silhouette, sub-pixel
     std::vector<cv::Point2d> rejected_edge_pixels;  // found but contradicting a sphere (not fitted; for display)
+    int rim_arcs_inside = 0;  // of the rim's 12 arcs, dropped as lying inside the outline the others agree on (measure_rim)
 };
 
 // The sphere's rim in an 8-bit image (grey, RGB or RGBA, codes through `response`): the
@@ -48,6 +49,17 @@ struct SphereCalibrationOptions {
     // skewed by what the mirror shows just inside the rim: 0.1-0.15 px measured on rendered
     // mirror-ball frames, SphereMirror.ErrorsOverSeedsStayWithinThreeSigma); the sigmas include it.
     double rim_bias_px = 0.15;
+    // Where a view's rim shows no step (the ball mirrors the table right down to its rim), the
+    // first edge found is what the mirror shows just inside it; the kept arcs then lie on one
+    // side, so their common bias moves the centre as well as the radius. Seen from elevation e
+    // above the tag's plane, a mirror ball shows the horizon behind it R (1 - cos(e / 2)) inside
+    // the top of its rim (R its radius in px; reflection doubles the angle): the shallowest
+    // stand-in, which no consensus tells from the rim. In a view whose rim search dropped arcs
+    // as lying inside the outline (SphereView::rim_arcs_inside, the evidence of such stand-ins),
+    // the bias grows by that depth x the fraction of its 12 arcs with no rim point kept, inward
+    // in every view alike (calibrate_sphere). Off: the common rim_bias_px alone. Measured over
+    // 25 seeds per support (README).
+    bool coverage_bias = true;
     // The ball rests on the plane the tag lies on (a ball on the table beside a tag printed on
     // it): it touches the plane, so its centre is one radius above it (z = radius in M, whose
     // z leaves the tag's face). Off: the centre and radius are free. Measured on a ball resting
@@ -90,6 +102,8 @@ struct SphereCalibrationResult {
     std::vector<double> view_tag_rms_px;  // per 2D corner; held-out views: against their own pose
     std::vector<uint8_t> view_heldout;    // 1 for a view left out of the fit
     std::vector<std::vector<cv::Point2d>> view_dropped_edge_px;  // rim points the joint fit dropped, per view
+    std::vector<double> view_rim_coverage;  // fraction of the 12 arcs of the outline with rim points kept (held out: 0)
+    std::vector<double> view_rim_bias_px;   // the rim bias the sigmas assume per view (coverage_bias)
     double spread_deg = 0;
     double time_s = 0;
     std::string summary;       // Ceres' brief report
