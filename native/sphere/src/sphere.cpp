@@ -452,12 +452,15 @@ FresnelRimShift fresnel_rim_shift(double radius_px, double fresnel) {
         kernel[j + kh] = k;
         ksum += k;
     }
-    // The blurred profile P(u) for u in [-4, 8] px.
+    // The blurred profile P(u) for u in [-4, 8] px; t(u) tabulated once on the grid the
+    // convolution reads (grid index m = i - j), not once per kernel tap.
     const int u0 = -400, u1 = 800;
+    std::vector<double> shares(u1 - u0 + 2 * kh + 1);
+    for (int m = u0 - kh; m <= u1 + kh; ++m) shares[m - (u0 - kh)] = share((m + 0.5) * h);
     std::vector<double> blurred(u1 - u0 + 1);
     for (int i = u0; i <= u1; ++i) {
         double v = 0;
-        for (int j = -kh; j <= kh; ++j) v += kernel[j + kh] * share((i - j + 0.5) * h);
+        for (int j = -kh; j <= kh; ++j) v += kernel[j + kh] * shares[i - j - (u0 - kh)];
         blurred[i - u0] = v / ksum;
     }
     auto at = [&](double u) {  // linear interpolation, u in [-4, 8]
