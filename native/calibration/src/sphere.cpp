@@ -414,16 +414,21 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     result.summary = summary.BriefReport();
     if (!summary.IsSolutionUsable()) fail(Status::Internal, "sphere: Ceres found no solution: " + result.summary);
 
-    result.center_m = Vec3(center[0], center[1], center[2]);
-    result.radius_m = radius;
-    std::vector<double> per_view_tag(fit.size(), 0.0);
-    const std::vector<double> rt = residuals_of(tag_blocks, &per_view_tag);
-    std::vector<double> per_view(fit.size(), 0.0);
-    const std::vector<double> re = residuals_of(edge_blocks, &per_view);
-    std::vector<int> per_view_edges(fit.size(), 0);
-    for (const auto& b : edge_blocks) ++per_view_edges[b.first];
-    result.tag_rms_px = std::sqrt(2.0) * rms(rt);  // per 2D point
-    result.edge_rms_px = rms(re);
+    // The residuals' statistics at the solution: per view, and the RMS over all.
+    std::vector<double> per_view_tag, per_view, per_view_sum, rt, re;
+    std::vector<int> per_view_edges;
+    auto measure_residuals = [&]() {
+        result.center_m = Vec3(center[0], center[1], center[2]);
+        result.radius_m = radius;
+        per_view_tag.assign(fit.size(), 0.0), per_view.assign(fit.size(), 0.0), per_view_sum.assign(fit.size(), 0.0);
+        per_view_edges.assign(fit.size(), 0);
+        rt = residuals_of(tag_blocks, &per_view_tag);
+        re = residuals_of(edge_blocks, &per_view);
+        for (size_t k = 0; k < edge_blocks.size(); ++k) ++per_view_edges[edge_blocks[k].first], per_view_sum[edge_blocks[k].first] += re[k];
+        result.tag_rms_px = std::sqrt(2.0) * rms(rt);  // per 2D point
+        result.edge_rms_px = rms(re);
+    };
+    measure_residuals();
 
     // 1-sigma. Each kind of observation weighted by its own noise: the rim's from its
     // residuals, the tag corners' from theirs over the 2 degrees of freedom a view's 8
@@ -436,6 +441,7 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     const double sigma_tag = std::max(0.05, std::sqrt(std::pow(rms(rt), 2) * rt.size() / std::max(1.0, 2.0 * fit.size())));
     result.edge_sigma_px = sigma_edge;
     result.tag_sigma_px = sigma_tag;
+    cv::Mat shift;  // of every parameter, the stand-in half-shift of a resting ball (below)
     {
         ceres::Problem::EvaluateOptions eo;
         for (PoseParams& p : poses) eo.parameter_blocks.push_back(p.v);
@@ -455,20 +461,25 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         // the fraction of its arcs with no rim kept (SphereCalibrationOptions::coverage_bias).
         const std::vector<double> coverage = rim_coverage(camera, fit.size(), poses, center, edge_blocks, edge_px);
         std::vector<double> view_bias(fit.size(), options.rim_bias_px);
+        // Resting on the tag's plane, the ball mirrors the table down to its rim in every view.
+        result.resting = options.coverage_bias && (options.rests_on_tag_plane ||
+                                                   (options.resting_gap_m > 0 && center[2] - radius < options.resting_gap_m));
         for (size_t i = 0; i < fit.size() && options.coverage_bias; ++i) {
             const Vec3 to_camera = pose_of(poses[i]).camera_center_m() - result.center_m;
             const double d = cv::norm(to_camera), elevation = std::asin(std::clamp(to_camera[2] / d, 0.0, 1.0));
             const double radius_px = camera.focal_length_px() * std::asin(std::min(1.0, radius / d));
-            view_bias[i] += (fit[i].rim_arcs_inside > 0 ? 1 - coverage[i] : 0.0) * radius_px * (1 - std::cos(elevation / 2));
+            view_bias[i] += (fit[i].rim_arcs_inside > 0 || result.resting ? 1 - coverage[i] : 0.0) * radius_px * (1 - std::cos(elevation / 2));
         }
         const int np = J.num_cols, shared = known <= 0 ? 4 : 3;
         cv::Mat H = cv::Mat::zeros(np, np, CV_64F), G = cv::Mat::zeros(static_cast<int>(fit.size()), np, CV_64F);
-        cv::Mat B = cv::Mat::zeros(np, 1, CV_64F);
+        // B: J^T W b of the common rim bias; B_stand of the stand-in term alone.
+        cv::Mat B = cv::Mat::zeros(np, 1, CV_64F), B_stand = cv::Mat::zeros(np, 1, CV_64F);
         for (int row = 0; row < J.num_rows; ++row) {
             const double w = kind_of[row] == 2 ? 1.0 : 1.0 / std::pow(kind_of[row] ? sigma_edge : sigma_tag, 2);
             for (int a = J.rows[row]; a < J.rows[row + 1]; ++a) {
                 if (view_of[row] >= 0) G.at<double>(view_of[row], J.cols[a]) += w * J.values[a] * res[row];
-                if (kind_of[row] == 1) B.at<double>(J.cols[a]) += w * J.values[a] * view_bias[view_of[row]];
+                if (kind_of[row] == 1) B.at<double>(J.cols[a]) += w * J.values[a] * options.rim_bias_px,
+                                       B_stand.at<double>(J.cols[a]) += w * J.values[a] * (view_bias[view_of[row]] - options.rim_bias_px);
                 for (int b = J.rows[row]; b < J.rows[row + 1]; ++b) H.at<double>(J.cols[a], J.cols[b]) += w * J.values[a] * J.values[b];
             }
         }
@@ -479,7 +490,13 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         // A rim located each view's bias outward in every view at once (an edge's profile skewed
         // by what the mirror shows just inside it; the edge found is inside the silhouette in
         // every view alike) moves the solution by Hi J^T W b: no number of views averages it out.
-        const cv::Mat bias = Hi * B;
+        // Resting on the tag's plane every view's rim is taken as a stand-in lying 0 .. b inside
+        // the silhouette (one-sided: nothing but the rim lies outside it): the solution moves
+        // by half the shift that b causes, and the other half stays in the sigma. Elsewhere the
+        // stand-in term is a sigma only (it applies to the views with arcs dropped).
+        const double moved = result.resting && invertible ? 0.5 : 0.0;
+        const cv::Mat bias = Hi * (B + (1 - moved) * B_stand);
+        shift = moved * (Hi * B_stand);
         for (int k = 0; k < shared && invertible; ++k) {
             const int c = np - shared + k;
             const double sd = 1e3 * std::sqrt(std::max({0.0, Hi.at<double>(c, c), cluster.at<double>(c, c)}) +
@@ -493,6 +510,16 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
         for (size_t i = 0; i < fit.size(); ++i)
             result.view_rim_coverage[fit_index[i]] = coverage[i], result.view_rim_bias_px[fit_index[i]] = view_bias[i];
     }
+    if (!shift.empty() && cv::norm(shift) > 0) {
+        // The stand-in half-shift (above): the estimate was truth + Hi J^T W b, so it moves back.
+        // The parameters in the Jacobian's order: the poses, the centre, the radius when solved.
+        for (size_t i = 0; i < fit.size(); ++i)
+            for (int k = 0; k < 6; ++k) poses[i].v[k] -= shift.at<double>(static_cast<int>(6 * i) + k);
+        const int c = static_cast<int>(6 * fit.size());
+        for (int k = 0; k < 3; ++k) center[k] -= shift.at<double>(c + k);
+        if (known <= 0) radius -= shift.at<double>(c + 3);
+        measure_residuals();
+    }
 
     // Every view's pose, and the held-out views scored against the fitted sphere: each pose
     // from its own tag only, so the sphere had no say in it.
@@ -500,11 +527,13 @@ SphereCalibrationResult calibrate_sphere(const CameraModel& camera, const std::v
     result.view_edge_rms_px.assign(all.size(), 0.0);
     result.view_tag_rms_px.assign(all.size(), 0.0);
     result.view_heldout.assign(all.size(), 0);
+    result.view_edge_mean_px.assign(all.size(), 0.0);
     result.view_dropped_edge_px.assign(all.size(), {});
     for (size_t i = 0; i < fit.size(); ++i) {
         result.view_dropped_edge_px[fit_index[i]] = dropped[i];
         result.poses[fit_index[i]] = pose_of(poses[i]);
         result.view_edge_rms_px[fit_index[i]] = std::sqrt(per_view[i] / std::max(1, per_view_edges[i]));
+        result.view_edge_mean_px[fit_index[i]] = per_view_sum[i] / std::max(1, per_view_edges[i]);
         result.view_tag_rms_px[fit_index[i]] = std::sqrt(per_view_tag[i] / fit[i].tag_pixels.size());
     }
     if (!held.empty()) {

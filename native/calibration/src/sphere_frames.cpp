@@ -42,6 +42,7 @@ bool measure_view_rim(const cv::Mat& image, const CameraModel& camera, const Pos
     for (size_t k = 0; k < m.edges.size(); ++k)
         (k < m.inlier.size() && m.inlier[k] ? view.edge_pixels : view.rejected_edge_pixels).push_back(m.edges[k].point);
     view.rim_arcs_inside = m.arcs_dropped;
+    view.rim_rival_score = m.rival_score, view.rim_rival_mean_px = m.rival_mean_px, view.rim_rival_max_px = m.rival_max_px;
     why = m.why;
     return m.ok;
 }
@@ -113,7 +114,12 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
         out.files.push_back(paths[i]);
         images.push_back(img);
     }
-    require(!out.views.empty(), "sphere: no image shows both the tag and the sphere's rim");
+    if (out.views.empty()) {
+        // Each file's reason, so the refusal says what to change.
+        std::string why = "sphere: no image shows both the tag and the sphere's rim";
+        for (const std::string& r : out.rejected) why += "; " + r;
+        fail(Status::InvalidArgument, why);
+    }
     // Search again, close to the outline of the first guess (the views' cones intersected).
     step(0.7, "first guess");
     const double r0 = options.solve.radius_m > 0 ? options.solve.radius_m : options.solve.radius_guess_m;

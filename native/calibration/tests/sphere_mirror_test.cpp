@@ -337,6 +337,12 @@ TEST(SphereMirror, ErrorsOverSeedsStayWithinThreeSigma) {
                     r.sphere.center_sigma_mm[1], r.sphere.center_sigma_mm[2], er, r.sphere.radius_sigma_mm, r.views.size(),
                     r.rejected.size(), r.sphere.edge_rms_px, r.sphere.edge_outliers);
         for (const std::string& why : r.rejected) std::printf("    rejected %s\n", why.c_str());
+        std::printf("    resting %d, views:", r.sphere.resting);
+        for (size_t v = 0; v < r.views.size(); ++v)
+            std::printf(" [%+.2f rms %.2f cov %.2f arcs %d rival %.2f %+.2f]", r.sphere.view_edge_mean_px[v],
+                        r.sphere.view_edge_rms_px[v], r.sphere.view_rim_coverage[v], r.views[v].rim_arcs_inside, r.views[v].rim_rival_score,
+                        r.views[v].rim_rival_mean_px);
+        std::printf("\n");
     }
     std::printf("%d seeds refused\n", refused);
     std::printf("%d seeds: centre error median %.3f mm, p95 %.3f mm; radius error median %.3f mm, p95 %.3f mm; inside 3 sigma: "
@@ -528,8 +534,10 @@ TEST(SphereMirror, TheKeptRimAgainstTheTruthOutlineByOctant) {
     Support support = Support::None;
     for (const Support s : {Support::None, Support::Post, Support::Ring})
         if (holder == support_name(s)) support = s;
+    const char* first_env = std::getenv("PROBETOOL_SPHERE_FIRST_SEED");
+    const int first = first_env ? std::atoi(first_env) : 100;
     for (int s = 0; s < seeds; ++s) {
-        const uint64_t seed = 100 + s;
+        const uint64_t seed = first + s;
         const MirrorCase c = mirror_case(seed, support, holder == "table");
         const std::string dir = fixtures::scratch("sphere-mirror-octants-" + holder + "-" + std::to_string(seed));
         const SphereFramesResult r = calibrate_sphere_frames(render_case(c, dir, seed), kCamera, c.nominal, SphereFramesOptions());
@@ -553,6 +561,7 @@ TEST(SphereMirror, TheKeptRimAgainstTheTruthOutlineByOctant) {
                 }
             std::printf("  %s kept:", r.views[v].name.c_str());
             for (int o = 0; o < 8; ++o) std::printf(" %+.2f(%d)", cnt[o] ? sum[o] / cnt[o] : 0.0, static_cast<int>(cnt[o]));
+            std::printf(" | rival %.2f %+.2f %+.2f px", r.views[v].rim_rival_score, r.views[v].rim_rival_mean_px, r.views[v].rim_rival_max_px);
             std::printf(" | rejected:");
             for (int o = 0; o < 8; ++o) std::printf(" %+.2f(%d)", rcnt[o] ? rsum[o] / rcnt[o] : 0.0, static_cast<int>(rcnt[o]));
             std::printf("\n");

@@ -316,7 +316,7 @@ std::vector<int> arc_of_all(const std::vector<RimEdge>& edges, int samples) {
 // lies more than tol inside it, which are dropped (active = 0).
 // Returns the number of arcs dropped.
 int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& arc, double focal, double alpha0,
-                        const RimOptions& options, ConeFit& fit, std::vector<uint8_t>& active) {
+                        const RimOptions& options, ConeFit& fit, std::vector<uint8_t>& active, RimMeasurement& out) {
     std::array<std::vector<int>, kRimArcs> members;
     for (size_t k = 0; k < rays.size(); ++k) members[arc[k]].push_back(static_cast<int>(k));
     const double radius_band = options.radius_band_px >= 0 ? options.radius_band_px : 2 + options.band_px / 4;
@@ -336,6 +336,7 @@ int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& a
     };
     int best_score = score(fit);
     ConeFit best = fit;
+    std::vector<std::pair<ConeFit, int>> tried{{fit, best_score}};
     std::vector<Vec3> subset;
     for (int a = 0; a < kRimArcs; ++a)
         for (int b = a + 1; b < kRimArcs; ++b)
@@ -349,8 +350,21 @@ int consensus_over_arcs(const std::vector<Vec3>& rays, const std::vector<int>& a
                 const ConeFit f = fit_rim_cone(subset, focal, fit.axis, fit.half_angle, options.fit_depth, 4);
                 if (!f.ok || focal * std::fabs(std::tan(f.half_angle) - std::tan(alpha0)) > radius_band) continue;
                 const int sc = score(f);
+                tried.push_back({f, sc});
                 if (sc > best_score) best_score = sc, best = f;
             }
+    // The rival: the best outline more than 1.5 px off the kept one somewhere on the rim.
+    out.rival_score = out.rival_mean_px = out.rival_max_px = 0;
+    for (const auto& t : tried) {
+        double mean = 0, most = 0;
+        for (size_t k = 0; k < rays.size(); ++k) {
+            const double d = residual(best, k) - residual(t.first, k);  // > 0: the rival outside
+            mean += d / rays.size();
+            if (std::fabs(d) > std::fabs(most)) most = d;
+        }
+        const double ratio = best_score > 0 ? static_cast<double>(t.second) / best_score : 0;
+        if (std::fabs(most) > 1.5 && ratio > out.rival_score) out.rival_score = ratio, out.rival_mean_px = mean, out.rival_max_px = most;
+    }
     std::vector<Vec3> kept;
     std::vector<uint8_t> keep(rays.size(), 0);
     int dropped = 0;
@@ -673,7 +687,7 @@ RimMeasurement measure_rim(const CameraModel& camera, const LinearImage& img, co
                 const int close = count_close(f);
                 if (close > best_close) best_close = close, fit = f, active = subset;
             }
-        out.arcs_dropped = options.arc_consensus && fit.ok ? consensus_over_arcs(rays, arc_of_all(out.edges, n), focal, alpha, options, fit, active) : 0;
+        out.arcs_dropped = options.arc_consensus && fit.ok ? consensus_over_arcs(rays, arc_of_all(out.edges, n), focal, alpha, options, fit, active, out) : 0;
         // Points of the left-out stretch that lie on the outline are the rim all the same.
         for (size_t k = 0; k < rays.size(); ++k)
             if (std::fabs(focal * (std::acos(std::clamp(rays[k].dot(fit.axis), -1.0, 1.0)) - fit.half_angle)) < 0.75) active[k] = 1;

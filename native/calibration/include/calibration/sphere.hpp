@@ -28,6 +28,7 @@ struct SphereView {
     std::vector<cv::Point2d> edge_pixels; // points of the sphere's silhouette, sub-pixel
     std::vector<cv::Point2d> rejected_edge_pixels;  // found but contradicting a sphere (not fitted; for display)
     int rim_arcs_inside = 0;  // of the rim's 12 arcs, dropped as lying inside the outline the others agree on (measure_rim)
+    double rim_rival_score = 0, rim_rival_mean_px = 0, rim_rival_max_px = 0;  // RimMeasurement::rival_*
 };
 
 // The sphere's rim in an 8-bit image (grey, RGB or RGBA, codes through `response`): the
@@ -60,6 +61,14 @@ struct SphereCalibrationOptions {
     // in every view alike (calibrate_sphere). Off: the common rim_bias_px alone. Measured over
     // 25 seeds per support (README).
     bool coverage_bias = true;
+    // A ball resting on the tag's plane (the solved centre less than resting_gap_m above one
+    // radius over it, or rests_on_tag_plane) mirrors the table right down to its rim all round,
+    // so no view's rim step can be taken for shown: with coverage_bias, every view gets the
+    // stand-in term, not only those whose rim search dropped arcs. Measured over 25 seeds of a
+    // ball resting on the table (README): the kept outline of the views of the seeds outside
+    // 3 sigma lies 1-2 px inside the true rim all round, in agreement across views, with no
+    // arc dropped (the mirrored table's far edge taken for the rim). 0: off.
+    double resting_gap_m = 0.003;
     // The ball rests on the plane the tag lies on (a ball on the table beside a tag printed on
     // it): it touches the plane, so its centre is one radius above it (z = radius in M, whose
     // z leaves the tag's face). Off: the centre and radius are free. Measured on a ball resting
@@ -99,11 +108,13 @@ struct SphereCalibrationResult {
     double tag_rms_px = 0, edge_rms_px = 0;  // fitted views
     double heldout_edge_rms_px = -1;         // views left out (< 0: none)
     std::vector<double> view_edge_rms_px;
+    std::vector<double> view_edge_mean_px;  // kept rim points' mean signed distance to the outline (< 0: inside)
     std::vector<double> view_tag_rms_px;  // per 2D corner; held-out views: against their own pose
     std::vector<uint8_t> view_heldout;    // 1 for a view left out of the fit
     std::vector<std::vector<cv::Point2d>> view_dropped_edge_px;  // rim points the joint fit dropped, per view
     std::vector<double> view_rim_coverage;  // fraction of the 12 arcs of the outline with rim points kept (held out: 0)
     std::vector<double> view_rim_bias_px;   // the rim bias the sigmas assume per view (coverage_bias)
+    bool resting = false;  // the stand-in term applied to every view: the ball rests on the tag's plane (resting_gap_m)
     double spread_deg = 0;
     double time_s = 0;
     std::string summary;       // Ceres' brief report

@@ -169,6 +169,13 @@ struct RimMeasurement {
     double edge_fraction = 0;        // fraction of the directions with any edge in the first search's band (reported)
     double edge_spread_px = 0;       // the view's edge spread (RimOptions::outside_beyond_spread), when measured
     int arcs_dropped = 0;            // of the 12 arcs, dropped by RimOptions::arc_consensus in the last search
+    // The consensus's rival (RimOptions::arc_consensus, the last search): the best-scoring
+    // outline through three arcs that differs from the one kept by more than 1.5 px somewhere
+    // on the rim, its score as a fraction of the kept one's (0: none), and how far it lies
+    // outside the kept outline, mean and largest over the rim points (px; < 0: inside).
+    double rival_score = 0;
+    double rival_mean_px = 0;
+    double rival_max_px = 0;
     // The fit's own uncertainty, for weighing it against a prior (locate_sphere):
     // axis_covariance: of the fitted centre's direction (unit vector, camera frame, rad^2) from
     // the inliers' scatter, rms^2 (J^T J)^-1; it shrinks with the point count, a systematic
