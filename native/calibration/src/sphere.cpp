@@ -586,6 +586,7 @@ void write_sphere_report(const SphereCalibrationResult& r, const std::vector<Sph
     j["edge_sigma_px"] = r.edge_sigma_px;
     j["tag_sigma_px"] = r.tag_sigma_px;
     j["edge_outliers"] = r.edge_outliers;
+    j["resting_on_tag_plane"] = r.resting;
     j["tag_rms_px"] = r.tag_rms_px;
     j["edge_rms_px"] = r.edge_rms_px;
     j["heldout_edge_rms_px"] = r.heldout_edge_rms_px;

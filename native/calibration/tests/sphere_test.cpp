@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
+#include <cstdio>
 #include <random>
 
 using namespace pt;
@@ -30,7 +31,10 @@ std::vector<Pose> arc(int n, double sweep_deg, double distance = 0.45) {
 
 // The truth's observations: projected tag corners and points of the exact silhouette (the
 // tangent cone, built here independently of the solver's code), each with noise.
-SphereView observe(const Pose& T, double noise_px, uint64_t seed, int edges = 60) {
+// `inside_px` moves every silhouette point that far inside (f x angle), `arc_fraction` keeps
+// them on that share of the outline (a stand-in for the rim where it shows no step).
+SphereView observe(const Pose& T, double noise_px, uint64_t seed, int edges = 60, const Vec3& center = kCenter, double inside_px = 0,
+                   double arc_fraction = 1) {
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> n(0, noise_px);
     SphereView v;
@@ -41,12 +45,12 @@ SphereView observe(const Pose& T, double noise_px, uint64_t seed, int edges = 60
         const double dy = n(rng), dx = n(rng);
         v.tag_pixels.push_back(kCamera.project(T.to_camera(p)) + cv::Point2d(dx, dy));
     }
-    const Vec3 S = T.to_camera(kCenter);
+    const Vec3 S = T.to_camera(center);
     const Vec3 a = normalized(S);
     const Vec3 u = normalized(a.cross(Vec3(0, 1, 0))), w = a.cross(u);
-    const double alpha = std::asin(kRadius / cv::norm(S));
+    const double alpha = std::asin(kRadius / cv::norm(S)) - inside_px / kCamera.focal_length_px();
     for (int k = 0; k < edges; ++k) {
-        const double phi = 2 * kPi * (k + 0.3) / edges;
+        const double phi = 2 * kPi * arc_fraction * (k + 0.3) / edges;
         const Vec3 ray = std::cos(alpha) * a + std::sin(alpha) * (std::cos(phi) * u + std::sin(phi) * w);
         const double dy = n(rng), dx = n(rng);
         v.edge_pixels.push_back(kCamera.project(ray) + cv::Point2d(dx, dy));
@@ -187,3 +191,38 @@ TEST(Sphere, DegenerateDataIsRefusedWithWhatToCapture) {
     EXPECT_NE(message(views).find("view9001"), std::string::npos);
 }
 
+
+// A ball resting on the tag's plane whose every view shows a stand-in for its rim 1 px inside
+// it on 7 of its 12 arcs (as the mirrored table's far edge is where the ball mirrors the table
+// down to its rim): the solved centre lies on the plane within resting_gap_m, so every view
+// gets the stand-in term (SphereCalibrationOptions::resting_gap_m) and the solution moves
+// out by half of it. Off (resting_gap_m = 0) no view has arcs dropped, so nothing covers the
+// bias: measured, the radius 0.75 mm short against a 3 sigma of 0.35 mm; on, 0.50 mm against
+// 1.11 mm.
+TEST(Sphere, ABallRestingOnTheTagsPlaneTakesEveryViewsRimForAStandIn) {
+    const Vec3 resting(0.12, 0.01, kRadius);
+    std::vector<SphereView> views;
+    const std::vector<Pose> poses = arc(8, 100);
+    for (size_t i = 0; i < poses.size(); ++i) views.push_back(observe(poses[i], 0.1, 11000 + i, 60, resting, 1.0, 7.0 / 12));
+    SphereCalibrationOptions off;
+    off.resting_gap_m = 0;
+    const SphereCalibrationResult r0 = calibrate_sphere(kCamera, views, off), r = calibrate_sphere(kCamera, views);
+    EXPECT_FALSE(r0.resting);
+    EXPECT_TRUE(r.resting);
+    const double short0 = (kRadius - r0.radius_m) * 1e3, short1 = (kRadius - r.radius_m) * 1e3;
+    std::printf("radius short by %.3f mm (3 sigma %.3f) off, %.3f mm (3 sigma %.3f) on\n", short0, 3 * r0.radius_sigma_mm, short1,
+                3 * r.radius_sigma_mm);
+    // Without the term the error is outside its 3 sigma (the fault); with it, inside, the centre
+    // per axis too, and the half-shift brings the radius closer: by at least a quarter.
+    EXPECT_GT(short0, 3 * r0.radius_sigma_mm);
+    EXPECT_LT(std::abs(short1), 3 * r.radius_sigma_mm);
+    EXPECT_LT(std::abs(short1), 0.75 * short0);
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(r.center_m[k] - resting[k]) * 1e3, 3 * r.center_sigma_mm[k]) << k;
+    // A ball 2 cm above the plane (a post) is not resting: the same views solve as with it off.
+    std::vector<SphereView> high;
+    for (size_t i = 0; i < poses.size(); ++i) high.push_back(observe(poses[i], 0.1, 11000 + i, 60, kCenter, 1.0, 7.0 / 12));
+    const SphereCalibrationResult h = calibrate_sphere(kCamera, high), h0 = calibrate_sphere(kCamera, high, off);
+    EXPECT_FALSE(h.resting);
+    EXPECT_EQ(h.radius_m, h0.radius_m);
+    EXPECT_EQ(h.radius_sigma_mm, h0.radius_sigma_mm);
+}
