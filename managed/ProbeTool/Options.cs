@@ -94,6 +94,9 @@ public sealed record StudioOptions
     /// <summary>A sequence's frame averages the orbit's poses over its exposure (needs <see cref="Supersampling"/> &gt;= 2).</summary>
     public bool MotionBlur { get; init; } = D.motion_blur != 0;
 
+    /// <summary>Optical blur: a Gaussian PSF of this sigma in pixels, in linear light before encoding, in [0, 5] (default 0: none).</summary>
+    public double LensBlurPx { get; init; } = D.lens_blur_px;
+
     /// <summary>
     /// Near-field lights (scene content, which <see cref="Ideal"/> keeps): emitting spheres at known places
     /// (<c>pt_point_light</c>). The rig's <see cref="ProbeTool.Rig.SecondSphere"/> is filmed too.
@@ -107,7 +110,7 @@ public sealed record StudioOptions
     public StudioOptions Ideal() => this with
     {
         MirrorReflectsTable = false, Support = StudioSupport.None, CameraBody = false, Vignetting = 0,
-        ChromaticAberration = 0, WhiteBalanceDrift = 0, MotionBlur = false,
+        ChromaticAberration = 0, WhiteBalanceDrift = 0, MotionBlur = false, LensBlurPx = 0,
     };
 
     private static unsafe string? HdriOf(PtStudioOptions o) => o.hdri_path == null ? null : NativeMethods.FromUtf8(o.hdri_path);
@@ -141,6 +144,7 @@ public sealed record StudioOptions
         o.white_balance_drift = WhiteBalanceDrift;
         o.white_balance_period_frames = WhiteBalancePeriodFrames;
         o.motion_blur = MotionBlur ? 1 : 0;
+        o.lens_blur_px = LensBlurPx;
         return o;
     }
 }

@@ -47,6 +47,10 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<bool> _cameraBody = OnByDefault("--camera-body", "The camera and the person behind it are mirrored near the ball's centre");
     private readonly Option<double> _vignetting = new("--vignetting") { Description = "Vignetting strength s in [0, 1]: radiance x (1 - s (1 - cos^4 a)) [default: 0.4].", HelpName = "S" };
     private readonly Option<double> _chromatic = new("--chromatic-aberration") { Description = "Lateral chromatic aberration k: red magnified by 1 + k, blue by 1 - k [default: 0.0008].", HelpName = "K" };
+    private readonly Option<double> _lensBlur = new("--lens-blur-px")
+    {
+        Description = "Optical blur: a Gaussian PSF of this sigma in pixels, in linear light before encoding, in [0, 5] [default: 0].", HelpName = "SIGMA",
+    };
     private readonly Option<double> _whiteBalance = new("--white-balance-drift") { Description = "Amplitude of the frames' red and blue white balance drift, in [0, 0.5] [default: 0.03].", HelpName = "A" };
     private readonly Option<bool> _motionBlur = OnByDefault("--motion-blur",
         "Each frame averages the orbit's poses over its exposure, at most a quarter frame (needs --supersampling >= 2)");
@@ -86,7 +90,7 @@ internal sealed class SimulateCommand : ICliCommand
         var command = new Command("simulate", "Render a synthetic sequence of the rig under an HDRI, with its ground truth.");
         foreach (Option o in new Option[] { _hdri, _out, _frames, _width, _height, _fov, _lensmodel, _distortion, _exposure,
                                             _noise, _supersampling, _seed, _orbitRadius, _orbitHeight, _orbitStart, _orbitSweep, _mirrorTable,
-                                            _ideal, _support, _supportRadius, _cameraBody, _vignetting, _chromatic, _whiteBalance,
+                                            _ideal, _support, _supportRadius, _cameraBody, _vignetting, _chromatic, _lensBlur, _whiteBalance,
                                             _motionBlur, _jpegQuality, _rig, _pointLight, _envCamera,
                                             _envCameraLens, _board, _views })
             command.Options.Add(o);
@@ -153,6 +157,8 @@ internal sealed class SimulateCommand : ICliCommand
             studioOptions = studioOptions with { Vignetting = vignetting };
         if (Inputs.Given(parse, _chromatic) is double chromatic)
             studioOptions = studioOptions with { ChromaticAberration = chromatic };
+        if (Inputs.Given(parse, _lensBlur) is double lensBlur)
+            studioOptions = studioOptions with { LensBlurPx = lensBlur };
         if (Inputs.Given(parse, _whiteBalance) is double drift)
             studioOptions = studioOptions with { WhiteBalanceDrift = drift };
         if (Inputs.Given(parse, _motionBlur) is bool blur)
@@ -169,7 +175,7 @@ internal sealed class SimulateCommand : ICliCommand
             studioOptions = studioOptions with { PointLights = lights };
         }
         var createWatch = Stopwatch.StartNew();
-        using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig, --support*, --vignetting, --chromatic-aberration, --white-balance-drift)",
+        using var studio = Inputs.Native($"studio (--hdri {hdri}, --noise-sigma, --supersampling, --rig, --support*, --vignetting, --chromatic-aberration, --lens-blur-px, --white-balance-drift)",
                                          () => Studio.Create(studioOptions, camera));
         createWatch.Stop();
 
@@ -213,7 +219,7 @@ internal sealed class SimulateCommand : ICliCommand
             Console.WriteLine($"env camera:  {envFrames} frames in {Path.Combine(outDir, "env")} (its true pose: truth/env_camera.json)");
         Console.WriteLine($"hdri:        {hdri}");
         Console.WriteLine($"world:       {(ideal ? "ideal, " : "")}table in the mirror {OnOff(studioOptions.MirrorReflectsTable)}, support {studioOptions.Support.ToString().ToLowerInvariant()}, " +
-                          $"camera body {OnOff(studioOptions.CameraBody)}, vignetting {Inputs.F(studioOptions.Vignetting)}, chromatic aberration {Inputs.F(studioOptions.ChromaticAberration)}, " +
+                          $"camera body {OnOff(studioOptions.CameraBody)}, vignetting {Inputs.F(studioOptions.Vignetting)}, chromatic aberration {Inputs.F(studioOptions.ChromaticAberration)}, lens blur {Inputs.F(studioOptions.LensBlurPx)} px, " +
                           $"white balance drift {Inputs.F(studioOptions.WhiteBalanceDrift)}, motion blur {OnOff(studioOptions.MotionBlur)}, " +
                           (seq.JpegQuality > 0 ? $"JPEG q{seq.JpegQuality}" : "PNG") + " (truth/effects.json)");
         Console.WriteLine(seq.ExposuresS.Count == 0

@@ -166,6 +166,7 @@ internal unsafe partial struct PtStudioOptions
     public double white_balance_drift;
     public double white_balance_period_frames;
     public int motion_blur;
+    public double lens_blur_px;
 }
 
 /// <summary><c>pt_point_light</c> of probetool.h.</summary>

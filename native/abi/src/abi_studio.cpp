@@ -31,6 +31,7 @@ PT_API void pt_studio_options_defaults(pt_studio_options* o) {
     o->white_balance_drift = d.white_balance_drift;
     o->white_balance_period_frames = d.white_balance_period_frames;
     o->motion_blur = d.motion_blur ? 1 : 0;
+    o->lens_blur_px = d.lens_blur_px;
 }
 
 PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_camera* camera, pt_studio** out) {
@@ -64,6 +65,7 @@ PT_API pt_status pt_studio_create(const pt_studio_options* options, const pt_cam
         s.white_balance_drift = o.white_balance_drift;
         s.white_balance_period_frames = o.white_balance_period_frames;
         s.motion_blur = o.motion_blur != 0;
+        s.lens_blur_px = o.lens_blur_px;
         *out = new pt_studio{pt::Studio(s, camera->model)};
     });
 }

@@ -28,15 +28,9 @@ namespace {
 bool lens_corners(const cv::Mat& frame, const std::string& name, const CameraModel& camera, const Rig& rig, double corner_bias_px,
                   std::vector<cv::Point2d>& pixels, std::string& why) {
     if (camera.lensmodel() == "LENSMODEL_PINHOLE") return true;
-    MarkerTracker tracker(camera, rig);  // one per frame: no smoothing or tracking crop across frames
-    const MarkerObservation o = tracker.track(frame);
-    if (o.found && o.edge_points > 0) {
-        pixels.clear();
-        for (const Vec3& c : tag_corners_m(rig.marker_size_m)) pixels.push_back(camera.project(o.pose_raw.to_camera(c)));
-        return true;
-    }
+    if (edge_refined_tag_corners(frame, camera, rig, pixels)) return true;
     // The tracker's own detection may miss where detect_tag_corners' did not: then gauged at these corners' pose.
-    const Pose pose = o.found ? o.pose_raw : pose_from_points(camera, tag_corners_m(rig.marker_size_m), pixels, name);
+    const Pose pose = pose_from_points(camera, tag_corners_m(rig.marker_size_m), pixels, name);
     const std::array<double, 4> bias = straight_edge_corner_bias_px(camera, pose, rig.marker_size_m);
     const double worst = *std::max_element(bias.begin(), bias.end());
     if (worst <= corner_bias_px) return true;

@@ -31,6 +31,15 @@ bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Po
     return true;
 }
 
+bool edge_refined_tag_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, std::vector<cv::Point2d>& corners) {
+    MarkerTracker tracker(camera, rig);  // one per frame: no smoothing or tracking crop across frames
+    const MarkerObservation o = tracker.track(frame);
+    if (!o.found || o.edge_points == 0) return false;
+    corners.clear();
+    for (const Vec3& c : tag_corners_m(rig.marker_size_m)) corners.push_back(camera.project(o.pose_raw.to_camera(c)));
+    return true;
+}
+
 namespace {
 
 // The rim's inlier points into the view; false (and why) when the rim cannot be measured.
@@ -98,6 +107,10 @@ SphereFramesResult calibrate_sphere_frames(const std::vector<std::string>& paths
             out.rejected.push_back(paths[i] + ": tag " + nominal.marker_family + " #" + std::to_string(nominal.marker_id) + " not found");
             continue;
         }
+        // The tag's edges in linear light, not libapriltag's corners (issue 11: on Blender frames
+        // their inward bias put the ball's centre 0.45 mm off along the views' mean direction).
+        // Where the edges do not refine, libapriltag's corners stay.
+        edge_refined_tag_corners(img, camera, nominal, corners);
         SphereView v;
         v.name = std::filesystem::path(paths[i]).filename().string();
         v.tag_points_m = tag_corners_m(nominal.marker_size_m);

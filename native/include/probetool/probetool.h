@@ -324,6 +324,8 @@ typedef struct pt_studio_options {
     double white_balance_period_frames; /* P; 150 */
     int32_t motion_blur;           /* nonzero (default): a sequence's frame averages the orbit's
                                       poses over its exposure (needs supersampling >= 2) */
+    double lens_blur_px;           /* optical blur: a Gaussian PSF of this sigma (px) in linear
+                                      light before encoding, in [0, 5]; 0 (default): none */
 } pt_studio_options;
 
 typedef enum pt_support {
@@ -453,7 +455,9 @@ typedef struct pt_marker_options {
     double roi_max_fraction;
     int32_t refine_iterations; /* Gauss-Newton on the corner reprojection error, 0..100 */
     /* exponential pose smoothing, alpha in (0,1]: lag (1 - alpha) / alpha frames at constant
-     * velocity (1: off); jumps above these reset the filter */
+     * velocity (1: off); jumps above these reset the filter; the previous frame's pose picks
+     * between the tag's two planar solutions only when the nearer is within
+     * reset_rotation_deg of it (else the lower corner error decides) */
     double smoothing_alpha;
     double reset_translation_m;
     double reset_rotation_deg;

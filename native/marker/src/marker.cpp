@@ -202,66 +202,80 @@ int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double
     const LinearImage img(frame, response);
     const std::array<Vec3, 4> X = marker_corners_m(size_m);
     // Points along each edge (clear of the corners, where two edges blur together), their
-    // projections and outward image normals, and the edge found along each normal.
+    // projections and outward image normals, and the edge found along each normal, searched
+    // about the edges projected at `at`.
     std::vector<Vec3> P;
     std::vector<cv::Point2d> normals, edges;
-    int edges_used = 0;
-    for (int j = 0; j < 4; ++j) {
-        const Vec3 a = X[j], b = X[(j + 1) % 4];
-        const Vec3 out = normalized((a + b) * 0.5);  // in the tag's plane, away from its centre
-        int found = 0;
-        for (int k = 0; k < samples_per_edge; ++k) {
-            const Vec3 Pm = a + (b - a) * (0.15 + 0.7 * (k + 0.5) / samples_per_edge);
-            const Vec3 pts[3] = {pose.to_camera(Pm), pose.to_camera(Pm + (b - a) * 1e-3), pose.to_camera(Pm + out * 1e-3 * size_m)};
-            if (pts[0][2] <= 0) continue;
-            cv::Point2d q[3];
-            camera.project(pts, 3, q);
-            cv::Point2d t = q[1] - q[0];
-            const double tl = std::hypot(t.x, t.y);
-            if (!(tl > 0)) continue;
-            t *= 1.0 / tl;
-            cv::Point2d n(-t.y, t.x);
-            if (n.dot(q[2] - q[0]) < 0) n = -n;
-            EdgeHit hit;
-            if (!find_edge(img, q[0], n, search_px, EdgePick::Strongest, hit)) continue;
-            P.push_back(Pm);
-            normals.push_back(n);
-            edges.push_back(q[0] + n * hit.offset);
-            ++found;
+    auto search = [&](const Pose& at) {
+        P.clear(), normals.clear(), edges.clear();
+        int edges_used = 0;
+        for (int j = 0; j < 4; ++j) {
+            const Vec3 a = X[j], b = X[(j + 1) % 4];
+            const Vec3 out = normalized((a + b) * 0.5);  // in the tag's plane, away from its centre
+            int found = 0;
+            for (int k = 0; k < samples_per_edge; ++k) {
+                const Vec3 Pm = a + (b - a) * (0.15 + 0.7 * (k + 0.5) / samples_per_edge);
+                const Vec3 pts[3] = {at.to_camera(Pm), at.to_camera(Pm + (b - a) * 1e-3), at.to_camera(Pm + out * 1e-3 * size_m)};
+                if (pts[0][2] <= 0) continue;
+                cv::Point2d q[3];
+                camera.project(pts, 3, q);
+                cv::Point2d t = q[1] - q[0];
+                const double tl = std::hypot(t.x, t.y);
+                if (!(tl > 0)) continue;
+                t *= 1.0 / tl;
+                cv::Point2d n(-t.y, t.x);
+                if (n.dot(q[2] - q[0]) < 0) n = -n;
+                EdgeHit hit;
+                if (!find_edge(img, q[0], n, search_px, EdgePick::Strongest, hit)) continue;
+                P.push_back(Pm);
+                normals.push_back(n);
+                edges.push_back(q[0] + n * hit.offset);
+                ++found;
+            }
+            if (found >= 3) ++edges_used;
         }
-        if (found >= 3) ++edges_used;
-    }
-    if (edges_used < 3) return 0;
-    const size_t m = P.size();
-    std::vector<double> w(m, 1.0);
-    std::vector<Vec3> Pc(m);
-    std::vector<cv::Point2d> q(m);
+        return edges_used >= 3;
+    };
+    std::vector<double> w;
+    std::vector<Vec3> Pc;
+    std::vector<cv::Point2d> q;
     auto distances = [&](const Pose& p, double* r) {
-        for (size_t k = 0; k < m; ++k) Pc[k] = p.to_camera(P[k]);
-        camera.project(Pc.data(), m, q.data());
-        for (size_t k = 0; k < m; ++k) r[k] = normals[k].dot(q[k] - edges[k]);
+        for (size_t k = 0; k < P.size(); ++k) Pc[k] = p.to_camera(P[k]);
+        camera.project(Pc.data(), P.size(), q.data());
+        for (size_t k = 0; k < P.size(); ++k) r[k] = normals[k].dot(q[k] - edges[k]);
         return true;
     };
-    // Huber weights (scale from the MAD) against edge samples spoiled by an occluder or a
-    // highlight; each round re-weights and refines.
+    // Three passes, each searching about the edges the last one found, so that the searches
+    // end up starting on their edges: a sub-pixel peak read from samples a fraction of a pixel
+    // off it is pulled toward the samples, so one pass kept part of the corners' bias (on the
+    // studio, sigma 0.7 px of lens blur: the tag +0.060 % too far in one pass, +0.012 % in
+    // three; Marker.EdgeRefinementHoldsTheDepthUnderLensBlur).
+    constexpr int kEdgePasses = 3;
     Pose refined = pose;
-    std::vector<double> r(m);
-    double sigma = 0.05;
-    for (int round = 0; round < 3; ++round) {
-        distances(refined, r.data());
-        std::vector<double> a(m);
-        for (size_t k = 0; k < m; ++k) a[k] = std::fabs(r[k]);
-        std::nth_element(a.begin(), a.begin() + m / 2, a.end());
-        sigma = std::max(0.05, 1.4826 * a[m / 2]);
-        for (size_t k = 0; k < m; ++k) w[k] = std::fabs(r[k]) <= 1.345 * sigma ? 1.0 : 1.345 * sigma / std::fabs(r[k]);
-        minimise_pose(
-            [&](const Pose& p, double* res) {
-                distances(p, res);
-                for (size_t k = 0; k < m; ++k) res[k] *= std::sqrt(w[k]);
-                return true;
-            },
-            m, refined, iterations);
+    std::vector<double> r;
+    for (int pass = 0; pass < kEdgePasses; ++pass) {
+        if (!search(refined)) return 0;
+        const size_t m = P.size();
+        w.assign(m, 1.0), Pc.resize(m), q.resize(m), r.resize(m);
+        // Huber weights (scale from the MAD) against edge samples spoiled by an occluder or a
+        // highlight; each round re-weights and refines.
+        for (int round = 0; round < 3; ++round) {
+            distances(refined, r.data());
+            std::vector<double> a(m);
+            for (size_t k = 0; k < m; ++k) a[k] = std::fabs(r[k]);
+            std::nth_element(a.begin(), a.begin() + m / 2, a.end());
+            const double sigma = std::max(0.05, 1.4826 * a[m / 2]);
+            for (size_t k = 0; k < m; ++k) w[k] = std::fabs(r[k]) <= 1.345 * sigma ? 1.0 : 1.345 * sigma / std::fabs(r[k]);
+            minimise_pose(
+                [&](const Pose& p, double* res) {
+                    distances(p, res);
+                    for (size_t k = 0; k < m; ++k) res[k] *= std::sqrt(w[k]);
+                    return true;
+                },
+                m, refined, iterations);
+        }
     }
+    const size_t m = P.size();
     // Guard: the edges correct the corners' bias, not their detection: no corner may move by
     // 2 px or 2.5% of the tag's mean edge in pixels, whichever is more, plus the bias the
     // lens's curvature gives libapriltag's straight-line fit there. Through a fisheye far
@@ -288,7 +302,7 @@ int refine_pose_on_edges(const CameraModel& camera, const cv::Mat& frame, double
 }
 
 PoseSolution solve_marker_pose(const CameraModel& camera, const Corners& corners, double size_m, const Pose* previous,
-                               int refine_iterations) {
+                               int refine_iterations, double same_motion_deg) {
     require(size_m > 0, "marker.size_m: must be > 0");
     const std::array<Vec3, 4> X = marker_corners_m(size_m);
     // Distortion removed through the model: normalized coordinates x/z, y/z of each ray.
@@ -329,10 +343,13 @@ PoseSolution solve_marker_pose(const CameraModel& camera, const Corners& corners
     if (c.size() == 2 && c[1].rms < c[0].rms) best = 1;
     PoseSolution out;
     if (c.size() == 2 && previous) {
-        // The solution nearer the previous rotation, unless it fits the corners clearly worse
-        // (then the previous pose is stale: the image decides).
-        const size_t near = rotation_error_deg(c[0].pose.R, previous->R) <= rotation_error_deg(c[1].pose.R, previous->R) ? 0 : 1;
-        if (c[near].rms <= 2 * c[1 - near].rms + 0.5) {
+        // The previous pose decides only when this is plausibly the same motion (the nearer
+        // solution within same_motion_deg of it) and the nearer one does not fit the corners
+        // clearly worse; otherwise the previous pose belongs to another view (a folder of
+        // unrelated frames, a cut) or is stale, and the image decides.
+        const double d0 = rotation_error_deg(c[0].pose.R, previous->R), d1 = rotation_error_deg(c[1].pose.R, previous->R);
+        const size_t near = d0 <= d1 ? 0 : 1;
+        if (std::min(d0, d1) <= same_motion_deg && c[near].rms <= 2 * c[1 - near].rms + 0.5) {
             out.chosen_by_previous = true;
             best = near;
         }
@@ -501,7 +518,7 @@ MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
     PoseSolution s;
     try {
         s = solve_marker_pose(camera_, obs.corners_px, rig_.marker_size_m, have_last_ ? &last_pose_ : nullptr,
-                              options_.refine_iterations);
+                              options_.refine_iterations, options_.reset_rotation_deg);
     } catch (const Error& e) {
         if (e.status() != Status::NotFound) throw;
         obs.found = false;

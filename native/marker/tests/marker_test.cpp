@@ -5,6 +5,7 @@
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 #include <random>
 
 using namespace pt;
@@ -121,6 +122,44 @@ TEST(Marker, EdgeRefinementRemovesTheResponseBias) {
     }
 }
 
+TEST(Marker, EdgeRefinementHoldsTheDepthUnderLensBlur) {
+    // A lens blurs (its PSF, demosaicing): here a Gaussian of sigma 0.7 px in linear light
+    // (StudioOptions::lens_blur_px) on the ideal studio, the tag 0.4-0.5 m away (~150-200 px),
+    // as on the Blender frames of issue 11. libapriltag's corners, found in sRGB codes, put the
+    // tag ~0.75 % too far along the ray (the blur widens the code-space shift of each edge
+    // toward the dark side); the edges found in linear light remove it, if each search starts
+    // on its edge: in one pass the sub-pixel peak kept part of the corners' bias (+0.060 %
+    // mean, measured), in three +0.012 % (sigma 0: +0.011 %, one pass +0.051 %).
+    const CameraModel cam = lens("PINHOLE");
+    StudioOptions so = studio_options();
+    so.ideal();
+    so.lens_blur_px = 0.7;
+    const Studio studio(so, cam);
+    MarkerOptions corners_only;
+    corners_only.edge_refine = false;
+    MarkerTracker a(cam, so.rig, corners_only), b(cam, so.rig);
+    double mean_corners = 0, mean_edges = 0;
+    int k = 0;
+    const Pose views[] = {view(-100, 40, 0.45), view(-70, 30, 0.5), view(-120, 55, 0.4), view(-85, 50, 0.42)};
+    for (const Pose& truth : views) {
+        const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 70 + k++);
+        const MarkerObservation oa = a.track(frame), ob = b.track(frame);
+        a.reset();
+        b.reset();
+        ASSERT_TRUE(oa.found && ob.found);
+        ASSERT_GT(ob.edge_points, 0);
+        const double d = cv::norm(truth.t);
+        const double depth_corners = 100 * (cv::norm(oa.pose_raw.t) - d) / d, depth_edges = 100 * (cv::norm(ob.pose_raw.t) - d) / d;
+        mean_corners += depth_corners / 4;
+        mean_edges += depth_edges / 4;
+        // Each view: within 0.05 % (0.2 mm at 0.45 m; measured -0.00..+0.03 %).
+        EXPECT_LT(std::fabs(depth_edges), 0.05) << k << " corners only " << depth_corners << " %";
+        EXPECT_LT(rotation_error_deg(ob.pose_raw.R, truth.R), 0.1) << k;  // measured 0.02-0.08 deg
+    }
+    EXPECT_GT(mean_corners, 0.4);               // the bias is real (measured +0.75 %)
+    EXPECT_LT(std::fabs(mean_edges), 0.025);    // measured +0.012 % (one pass: +0.060 %)
+}
+
 TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
     // A tag seen almost face-on from far (~50 px wide): the two planar solutions fit 0.3 px
     // noisy corners about equally, so the lower error alone sometimes keeps the mirrored
@@ -149,6 +188,50 @@ TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
     }
     EXPECT_GT(trials, 40);
     EXPECT_GT(lower_error_wrong, 0) << "the case is not ambiguous: the test proves nothing";
+}
+
+TEST(Marker, APreviousPoseFromAnUnrelatedViewDoesNotDecide) {
+    // Issue 11: a folder of unrelated views, each one's tag pose picked between the two planar
+    // solutions by its nearness to the view before. Here the previous pose is another view's:
+    // turned about the axis from the truth toward the mirrored solution, 10 deg past the
+    // mirrored one (so that one is the nearer, and 10 deg away: not the same motion). The
+    // second view's pose must be the one it gets alone (the same solution, exactly), in every
+    // trial; and the old rule (the nearer solution) would have been wrong in most of them.
+    const CameraModel cam = lens("OPENCV5");
+    const double size = 0.1;
+    const Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
+    const auto X = marker_corners_m(size);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> noise(0, 0.3);
+    int trials = 0, nearer_was_wrong = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+        Corners q;
+        for (int i = 0; i < 4; ++i) {
+            const double dy = noise(rng), dx = noise(rng);  // one draw per declarator
+            q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
+        }
+        const PoseSolution alone = solve_marker_pose(cam, q, size);
+        if (!std::isfinite(alone.alternative_rms_px)) continue;  // IPPE kept one solution only
+        // The mirrored solution is the one farther from the truth.
+        const bool alone_right = rotation_error_deg(alone.pose.R, truth.R) < rotation_error_deg(alone.alternative.R, truth.R);
+        const Pose& mirrored = alone_right ? alone.alternative : alone.pose;
+        Vec3 w;
+        cv::Rodrigues(Mat3(truth.R.t() * mirrored.R), w);
+        const double angle = cv::norm(w);
+        if (!(angle > 1e-6)) continue;
+        Pose previous = truth;
+        Mat3 turn;
+        cv::Rodrigues(Vec3(w * ((angle + deg2rad(10.0)) / angle)), turn);
+        previous.R = truth.R * turn;
+        ++trials;
+        if (alone_right) ++nearer_was_wrong;  // the nearer solution is the mirrored one
+        const PoseSolution after = solve_marker_pose(cam, q, size, &previous);
+        EXPECT_FALSE(after.chosen_by_previous) << trial;
+        EXPECT_EQ(rotation_error_deg(after.pose.R, alone.pose.R), 0.0) << trial;
+        EXPECT_EQ(cv::norm(after.pose.t - alone.pose.t), 0.0) << trial;
+    }
+    EXPECT_GT(trials, 40);
+    EXPECT_GT(nearer_was_wrong, trials / 2) << "the old rule would not have failed: the test proves nothing";
 }
 
 TEST(Marker, TrackingFollowsTheTagAndFallsBackToTheFullFrame) {

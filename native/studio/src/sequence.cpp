@@ -145,6 +145,7 @@ void write_sequence(const Studio& studio, const SequenceOptions& o, const std::s
         {"camera_body", so.camera_body},
         {"vignetting", so.vignetting},
         {"chromatic_aberration", so.chromatic_aberration},
+        {"lens_blur_px", so.lens_blur_px},
         {"white_balance_drift", so.white_balance_drift},
         {"white_balance_period_frames", so.white_balance_period_frames},
         {"motion_blur", so.motion_blur},

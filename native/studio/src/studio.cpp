@@ -113,6 +113,7 @@ StudioOptions& StudioOptions::ideal() {
     camera_body = false;
     vignetting = 0;
     chromatic_aberration = 0;
+    lens_blur_px = 0;
     white_balance_drift = 0;
     motion_blur = false;
     return *this;
@@ -139,6 +140,7 @@ Studio::Studio(const StudioOptions& options, const CameraModel& camera)
     for (int c = 0; c < 3; ++c) require(options_.support_albedo[c] >= 0 && options_.support_albedo[c] <= 1, "support_albedo: must be in [0, 1]");
     require(options_.vignetting >= 0 && options_.vignetting <= 1, "vignetting: must be in [0, 1]");
     require(std::fabs(options_.chromatic_aberration) <= 0.02, "chromatic_aberration: must be in [-0.02, 0.02]");
+    require(options_.lens_blur_px >= 0 && options_.lens_blur_px <= 5, "lens_blur_px: must be in [0, 5] pixels");
     require(options_.white_balance_drift >= 0 && options_.white_balance_drift <= 0.5, "white_balance_drift: must be in [0, 0.5]");
     require(options_.white_balance_period_frames > 0, "white_balance_period_frames: must be > 0");
     const Rig& rig = options_.rig;
@@ -529,14 +531,17 @@ cv::Mat Studio::apply_lens(const cv::Mat& radiance) const {
     require(radiance.type() == CV_32FC3 && radiance.cols == camera_.width() && radiance.rows == camera_.height(),
             "apply_lens: the radiance must be the camera's size, float RGB");
     const double k = options_.chromatic_aberration;
-    if (k == 0 && vignetting_.empty()) return radiance;
+    if (k == 0 && vignetting_.empty() && options_.lens_blur_px == 0) return radiance;
     cv::Mat out = radiance.clone();
+    // The PSF first, in linear light: it blurs the scene before the lens's colour shifts.
+    if (options_.lens_blur_px > 0)
+        cv::GaussianBlur(radiance, out, cv::Size(), options_.lens_blur_px, options_.lens_blur_px, cv::BORDER_REPLICATE);
     if (k != 0) {
         // The red image magnified by 1 + k, the blue by 1 - k, about the principal point:
         // output pixel p takes the channel at c + (p - c) / scale.
         const double cx = camera_.intrinsics()[2], cy = camera_.intrinsics()[3];
         cv::Mat channels[3];
-        cv::split(radiance, channels);
+        cv::split(out, channels);
         for (int c : {0, 2}) {
             const double scale = c == 0 ? 1 + k : 1 - k;
             cv::Mat mx(radiance.size(), CV_32F), my(radiance.size(), CV_32F);

@@ -15,6 +15,15 @@ namespace pt {
 // Returns false when the rig's tag is not seen.
 bool detect_tag_corners(const cv::Mat& image, const Rig& rig, std::vector<cv::Point2d>* corners);
 
+// The tag's four corners (tag_corners_m order) where the marker tracker's pose, refined on the
+// tag's edges in linear light (the frame's response: the tracker's default, sRGB) through the
+// lens model, projects them: libapriltag's corners, found in 8-bit codes, sit 0.1-0.3 px inside
+// the black square on an sRGB frame (more on a blurred one), and through a lens that bends
+// straight lines its straight-line corners are off too. `frame` is 8-bit, the camera's size.
+// Returns false (corners untouched) when the tracker does not find the tag or its edges do
+// not refine.
+bool edge_refined_tag_corners(const cv::Mat& frame, const CameraModel& camera, const Rig& rig, std::vector<cv::Point2d>& corners);
+
 struct SphereFramesOptions {
     SphereCalibrationOptions solve;
     int edge_points = 90;

@@ -81,7 +81,8 @@ struct MarkerOptions {
     // cut or a re-detection).
     double smoothing_alpha = 0.6;
     double reset_translation_m = 0.03;
-    double reset_rotation_deg = 8.0;
+    double reset_rotation_deg = 8.0;  // also the most the previous pose may be from a planar
+                                      // solution to pick it (solve_marker_pose)
 
     void validate() const;  // throws pt::Error naming the field
 };
@@ -98,11 +99,14 @@ struct PoseSolution {
 // Pose of a tag of edge `size_m` from its corners (pixels, order above), any lens model:
 // corners are unprojected through the model, OpenCV's IPPE gives both planar solutions on
 // the normalized points, each is refined by Gauss-Newton through CameraModel::project, and
-// the one whose rotation is nearer `previous` (if given) is kept, else the one of lower
-// reprojection error. Throws pt::Error(NotFound) if no solution puts the tag in front of
-// the camera.
+// the one of lower reprojection error is kept, unless `previous` (if given) is plausibly the
+// same motion: the solution nearer its rotation is within `same_motion_deg` of it (the
+// tracker passes MarkerOptions::reset_rotation_deg, the jump that also restarts its filter)
+// and fits the corners no worse than 2 x the other's error + 0.5 px; then that one is kept.
+// A previous pose from an unrelated view (a folder of frames, a cut) never decides. Throws
+// pt::Error(NotFound) if no solution puts the tag in front of the camera.
 PoseSolution solve_marker_pose(const CameraModel& camera, const Corners& corners_px, double size_m,
-                               const Pose* previous = nullptr, int refine_iterations = 10);
+                               const Pose* previous = nullptr, int refine_iterations = 10, double same_motion_deg = 8.0);
 
 // Refines a pose by Gauss-Newton so that the marker points project onto `pixels` through
 // the camera model (distortion included). Returns the RMS reprojection error, pixels.

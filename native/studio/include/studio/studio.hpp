@@ -75,6 +75,10 @@ struct StudioOptions {
     // Lateral chromatic aberration: the red image magnified by (1 + k), the blue by (1 - k),
     // about the principal point; k this value, |k| <= 0.02.
     double chromatic_aberration = 0.0008;
+    // Optical blur (the lens's PSF, demosaicing): the radiance image convolved with a Gaussian
+    // of this sigma in pixels, in linear light before exposure and encoding, as a real lens
+    // blurs; in [0, 5]; 0: none (the default for now).
+    double lens_blur_px = 0;
     // Auto white balance drift: frame i's red and blue gains are 1 + a sin(2 pi i / P + phase),
     // a this amplitude in [0, 0.5], P white_balance_period_frames, the phases from the
     // sequence's seed (white_balance_gains). Applied by render_frame; render() is neutral.
@@ -135,7 +139,7 @@ public:
     // background) or a ball's centre (while the ball can be in the frame) moves, as the camera
     // model projects them.
     double blur_extent_px(const Pose& a, const Pose& mid, const Pose& b) const;
-    // Vignetting and lateral chromatic aberration applied to a radiance image.
+    // Optical blur, vignetting and lateral chromatic aberration applied to a radiance image.
     cv::Mat apply_lens(const cv::Mat& radiance) const;
     // The filmed frame: 8-bit RGB after the lens, exposure, gain, noise, white balance,
     // clipping and response. render() is a still frame at neutral white balance.
