@@ -467,6 +467,10 @@ bool MarkerTracker::detect(const cv::Mat& grey, const cv::Rect& region_in, Corne
     return best != nullptr;
 }
 
+// The least distance from a crop's border at which a tag's corner found in the crop is
+// believed (libapriltag's quads need a pixel or two of the border cell's outside).
+constexpr double kCropBorderPx = 3;
+
 MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
     require(frame.depth() == CV_8U && (frame.channels() == 1 || frame.channels() == 3 || frame.channels() == 4),
             "frame: must be 8-bit grey, RGB or RGBA");
@@ -501,6 +505,14 @@ MarkerObservation MarkerTracker::track(const cv::Mat& frame) {
             searched_crop = true;
             obs.search_region = crop;
             obs.found = obs.tracked = detect_in(crop, obs);
+            // A tag the crop cuts can still decode, its quad closed along the crop's border
+            // (issue 11: a folder of unrelated views, the next tag 7 px past the last one's
+            // crop, its corners 3 px RMS off the square): only corners clear of the border
+            // count, else the full frame is searched.
+            const cv::Rect2d inner(crop.x + kCropBorderPx, crop.y + kCropBorderPx, crop.width - 1 - 2 * kCropBorderPx,
+                                   crop.height - 1 - 2 * kCropBorderPx);
+            for (const cv::Point2d& c : obs.corners_px)
+                if (obs.found && !inner.contains(c)) obs.found = obs.tracked = false;
         }
     }
     if (!obs.found) {
