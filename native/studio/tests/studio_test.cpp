@@ -355,6 +355,30 @@ TEST(StudioWorld, LensVignettesAndShiftsRedAndBlue) {
     EXPECT_NEAR(cv::sum(ch[0])[0], cv::sum(ch[1])[0] * (1.01 * 1.01), 0.01 * cv::sum(ch[1])[0]);  // magnified: same radiance, larger
 }
 
+// The optical blur is a Gaussian PSF in linear light: a step of radiance becomes its CDF
+// (half-way on the edge, 84 % one sigma past it) and no radiance is lost or made; off (0) it
+// leaves the radiance as it is.
+TEST(StudioWorld, LensBlurIsAGaussianInLinearLight) {
+    StudioOptions o;
+    o.hdri_path = fixtures::hdri("courtyard");
+    o.ideal();
+    const CameraModel cam = CameraModel::pinhole_from_fov(160, 120, 60);
+    cv::Mat step(120, 160, CV_32FC3, cv::Scalar::all(0.05));
+    step.colRange(80, 160).setTo(cv::Scalar::all(0.85));  // the edge at x = 79.5
+    EXPECT_EQ(cv::norm(Studio(o, cam).apply_lens(step), step, cv::NORM_INF), 0.0);
+    o.lens_blur_px = 1.5;
+    const cv::Mat b = Studio(o, cam).apply_lens(step);
+    const auto at = [&](int x) { return (b.at<cv::Vec3f>(60, x)[1] - 0.05) / 0.8; };
+    // OpenCV's sampled kernel at integer offsets: within 0.01 of the continuous CDF.
+    EXPECT_NEAR(at(79) + at(80), 1.0, 1e-5);          // symmetric about the edge
+    EXPECT_NEAR(at(81), 0.5 * std::erfc(-1.0 / std::sqrt(2.0)), 0.01);  // 1.5 px = 1 sigma past it: 0.841
+    EXPECT_NEAR(at(72), 0.0, 1e-3);                    // 5 sigma off: the plateaus
+    EXPECT_NEAR(at(87), 1.0, 1e-3);
+    EXPECT_NEAR(cv::sum(b)[1], cv::sum(step)[1], 1e-4 * cv::sum(step)[1]);  // radiance kept (replicated borders)
+    o.lens_blur_px = 5.5;
+    EXPECT_THROW(Studio(o, cam), Error);
+}
+
 // White balance drifts slowly, seeded, within its amplitude; the frame's red and blue follow
 // it; effects.json records every frame's gains.
 TEST(StudioWorld, WhiteBalanceDriftsSlowlyAndIsRecorded) {

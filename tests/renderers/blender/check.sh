@@ -45,9 +45,9 @@ if [ "${BLENDER_REUSE:-0}" != 1 ] || [ ! -f "$out/truth/scene.json" ]; then
   echo "check-blender: rendered 8 views in $(( $(date +%s) - t0 )) s ($(grep -o '"render_s_per_frame": [0-9.]*' "$out/truth/scene.json"))"
 fi
 
-# The tracker's pose on each view: the probe on a folder of that frame alone (in one folder of
-# all 8 the tracker would pick each frame's pose among the tag's two planar solutions by its
-# nearness to the previous frame's, an unrelated view here).
+# The tracker's pose on each view: the probe on a folder of that frame alone (each view's own
+# reading; one folder of all 8 gives the same poses since the tracker searches the full frame
+# for a tag its crop cuts, README "The tag on blurred frames").
 rm -rf "$out/probe" "$out/report"
 for png in "$out"/png/view_*.png; do
   name="$(basename "$png" .png)"

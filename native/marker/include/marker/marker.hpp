@@ -67,7 +67,8 @@ struct MarkerOptions {
     // found in linear values (the response inverted, core/edge_search.hpp). libapriltag
     // works on 8-bit codes, where a gamma curve moves an antialiased edge toward the dark
     // side: with sRGB its corners sit 0.1-0.2 px inside the square, the tag looks smaller
-    // and farther, 2-3 mm of depth at 0.65 m (640x480). The edges remove that bias.
+    // and farther, 2-3 mm of depth at 0.65 m (640x480). The edges remove that bias (three
+    // passes, each searching about the edges the last found: refine_pose_on_edges).
     bool edge_refine = true;
     Response response;           // the frame's response curve (sRGB by default)
     int edge_samples = 10;       // points per edge
