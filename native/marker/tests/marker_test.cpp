@@ -35,6 +35,26 @@ Pose view(double azimuth_deg, double elevation_deg, double distance_m, const Vec
 
 double translation_error_mm(const Pose& a, const Pose& b) { return 1000 * cv::norm(a.t - b.t); }
 
+// A tag seen almost face-on from far (~50 px wide) and `trials` sets of its corners, each
+// coordinate with 0.3 px of Gaussian noise: the two planar solutions fit about equally.
+struct FaceOnTag {
+    CameraModel cam = lens("OPENCV5");
+    double size = 0.1;
+    Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
+    std::vector<Corners> noisy_corners(uint32_t seed, int trials) const {
+        std::mt19937 rng(seed);
+        std::normal_distribution<double> noise(0, 0.3);
+        const auto X = marker_corners_m(size);
+        std::vector<Corners> out(trials);
+        for (Corners& q : out)
+            for (int i = 0; i < 4; ++i) {
+                const double dy = noise(rng), dx = noise(rng);  // one draw per declarator, GCC's order of a call's arguments
+                q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
+            }
+        return out;
+    }
+};
+
 }  // namespace
 
 TEST(Marker, CornerOrderIsTheMarkerFramesAndMatchesTheStudio) {
@@ -165,19 +185,13 @@ TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
     // noisy corners about equally, so the lower error alone sometimes keeps the mirrored
     // pose. With the previous pose (here the last frame's truth) the kept solution must be
     // the one nearer the truth every time.
-    const CameraModel cam = lens("OPENCV5");
-    const double size = 0.1;
-    const Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
-    const auto X = marker_corners_m(size);
-    std::mt19937 rng(3);
-    std::normal_distribution<double> noise(0, 0.3);
-    int lower_error_wrong = 0, trials = 0;
-    for (int trial = 0; trial < 60; ++trial) {
-        Corners q;
-        for (int i = 0; i < 4; ++i) {
-            const double dy = noise(rng), dx = noise(rng);  // one draw per declarator, GCC's order of a call's arguments
-            q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
-        }
+    const FaceOnTag tag;
+    const CameraModel& cam = tag.cam;
+    const Pose& truth = tag.truth;
+    const double size = tag.size;
+    int lower_error_wrong = 0, trials = 0, trial = 0;
+    for (const Corners& q : tag.noisy_corners(3, 60)) {
+        ++trial;
         const PoseSolution blind = solve_marker_pose(cam, q, size);
         if (!std::isfinite(blind.alternative_rms_px)) continue;  // IPPE kept one solution only
         ++trials;
@@ -197,19 +211,13 @@ TEST(Marker, APreviousPoseFromAnUnrelatedViewDoesNotDecide) {
     // mirrored one (so that one is the nearer, and 10 deg away: not the same motion). The
     // second view's pose must be the one it gets alone (the same solution, exactly), in every
     // trial; and the old rule (the nearer solution) would have been wrong in most of them.
-    const CameraModel cam = lens("OPENCV5");
-    const double size = 0.1;
-    const Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
-    const auto X = marker_corners_m(size);
-    std::mt19937 rng(5);
-    std::normal_distribution<double> noise(0, 0.3);
-    int trials = 0, nearer_was_wrong = 0;
-    for (int trial = 0; trial < 60; ++trial) {
-        Corners q;
-        for (int i = 0; i < 4; ++i) {
-            const double dy = noise(rng), dx = noise(rng);  // one draw per declarator
-            q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
-        }
+    const FaceOnTag tag;
+    const CameraModel& cam = tag.cam;
+    const Pose& truth = tag.truth;
+    const double size = tag.size;
+    int trials = 0, nearer_was_wrong = 0, trial = 0;
+    for (const Corners& q : tag.noisy_corners(5, 60)) {
+        ++trial;
         const PoseSolution alone = solve_marker_pose(cam, q, size);
         if (!std::isfinite(alone.alternative_rms_px)) continue;  // IPPE kept one solution only
         // The mirrored solution is the one farther from the truth.
