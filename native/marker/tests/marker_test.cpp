@@ -53,6 +53,20 @@ struct FaceOnTag {
             }
         return out;
     }
+    // Those of `trials` noisy corner sets for which IPPE gives two solutions, each with the
+    // pose solved alone (no previous pose).
+    struct Trial {
+        Corners corners;
+        PoseSolution alone;
+    };
+    std::vector<Trial> ambiguous(uint32_t seed, int trials) const {
+        std::vector<Trial> out;
+        for (const Corners& q : noisy_corners(seed, trials)) {
+            const PoseSolution s = solve_marker_pose(cam, q, size);
+            if (std::isfinite(s.alternative_rms_px)) out.push_back({q, s});
+        }
+        return out;
+    }
 };
 
 }  // namespace
@@ -186,19 +200,15 @@ TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
     // pose. With the previous pose (here the last frame's truth) the kept solution must be
     // the one nearer the truth every time.
     const FaceOnTag tag;
-    const CameraModel& cam = tag.cam;
-    const Pose& truth = tag.truth;
-    const double size = tag.size;
-    int lower_error_wrong = 0, trials = 0, trial = 0;
-    for (const Corners& q : tag.noisy_corners(3, 60)) {
-        ++trial;
-        const PoseSolution blind = solve_marker_pose(cam, q, size);
-        if (!std::isfinite(blind.alternative_rms_px)) continue;  // IPPE kept one solution only
-        ++trials;
-        if (rotation_error_deg(blind.pose.R, truth.R) > rotation_error_deg(blind.alternative.R, truth.R)) ++lower_error_wrong;
-        const PoseSolution guided = solve_marker_pose(cam, q, size, &truth);
+    int lower_error_wrong = 0, trials = 0;
+    for (const FaceOnTag::Trial& t : tag.ambiguous(3, 60)) {
+        const int trial = trials++;
+        const Corners& q = t.corners;
+        const PoseSolution& blind = t.alone;
+        if (rotation_error_deg(blind.pose.R, tag.truth.R) > rotation_error_deg(blind.alternative.R, tag.truth.R)) ++lower_error_wrong;
+        const PoseSolution guided = solve_marker_pose(tag.cam, q, tag.size, &tag.truth);
         EXPECT_TRUE(guided.chosen_by_previous);
-        EXPECT_LT(rotation_error_deg(guided.pose.R, truth.R), rotation_error_deg(guided.alternative.R, truth.R)) << trial;
+        EXPECT_LT(rotation_error_deg(guided.pose.R, tag.truth.R), rotation_error_deg(guided.alternative.R, tag.truth.R)) << trial;
     }
     EXPECT_GT(trials, 40);
     EXPECT_GT(lower_error_wrong, 0) << "the case is not ambiguous: the test proves nothing";
@@ -212,28 +222,24 @@ TEST(Marker, APreviousPoseFromAnUnrelatedViewDoesNotDecide) {
     // second view's pose must be the one it gets alone (the same solution, exactly), in every
     // trial; and the old rule (the nearer solution) would have been wrong in most of them.
     const FaceOnTag tag;
-    const CameraModel& cam = tag.cam;
-    const Pose& truth = tag.truth;
-    const double size = tag.size;
     int trials = 0, nearer_was_wrong = 0, trial = 0;
-    for (const Corners& q : tag.noisy_corners(5, 60)) {
+    for (const FaceOnTag::Trial& t : tag.ambiguous(5, 60)) {
         ++trial;
-        const PoseSolution alone = solve_marker_pose(cam, q, size);
-        if (!std::isfinite(alone.alternative_rms_px)) continue;  // IPPE kept one solution only
+        const PoseSolution& alone = t.alone;
         // The mirrored solution is the one farther from the truth.
-        const bool alone_right = rotation_error_deg(alone.pose.R, truth.R) < rotation_error_deg(alone.alternative.R, truth.R);
+        const bool alone_right = rotation_error_deg(alone.pose.R, tag.truth.R) < rotation_error_deg(alone.alternative.R, tag.truth.R);
         const Pose& mirrored = alone_right ? alone.alternative : alone.pose;
         Vec3 w;
-        cv::Rodrigues(Mat3(truth.R.t() * mirrored.R), w);
+        cv::Rodrigues(Mat3(tag.truth.R.t() * mirrored.R), w);
         const double angle = cv::norm(w);
         if (!(angle > 1e-6)) continue;
-        Pose previous = truth;
+        Pose previous = tag.truth;
         Mat3 turn;
         cv::Rodrigues(Vec3(w * ((angle + deg2rad(10.0)) / angle)), turn);
-        previous.R = truth.R * turn;
+        previous.R = tag.truth.R * turn;
         ++trials;
         if (alone_right) ++nearer_was_wrong;  // the nearer solution is the mirrored one
-        const PoseSolution after = solve_marker_pose(cam, q, size, &previous);
+        const PoseSolution after = solve_marker_pose(tag.cam, t.corners, tag.size, &previous);
         EXPECT_FALSE(after.chosen_by_previous) << trial;
         EXPECT_EQ(rotation_error_deg(after.pose.R, alone.pose.R), 0.0) << trial;
         EXPECT_EQ(cv::norm(after.pose.t - alone.pose.t), 0.0) << trial;
