@@ -22,6 +22,12 @@
 //   1280x720      30.7 ms    2.1 ms         39.6 ms        0.04 deg 0.09 mm
 //   1920x1080     74.1 ms    5.7 ms         86.3 ms        0.01 deg 0.09 mm
 // (track(): grey conversion, detection, corner pose 0.10 ms, edge refinement 0.18 ms).
+// Re-measured on branch tag (c50c072) against its base (77a2eae) on the same machine, single
+// runs, `pt_marker_bench --benchmark_filter='BM_EdgeRefine|BM_Track/.*/2/1'` (the studio's
+// realistic default now): the edge refinement's three passes 0.30 ms (one pass 0.10 ms);
+// tracked 640x480 0.75 ms, 0.068 deg 0.26 mm (one pass 0.57 ms, 0.067 deg 0.59 mm); 1280x720
+// 1.94 ms, 0.048 deg 0.13 mm (1.81 ms, 0.044 deg 0.20 mm); 1920x1080 4.04 ms, 0.018 deg
+// 0.17 mm (3.81 ms, 0.015 deg 0.24 mm).
 // Corners alone (edge_refine = false) leave 2.5 / 0.8 / 0.7 mm of depth error from the sRGB
 // corner bias. Decimation 1 / 4 at 1280x720, tracked: 8.5 / 0.66 ms, 0.05 deg 0.07 / 0.12 mm.
 #include "camera/camera_model.hpp"
