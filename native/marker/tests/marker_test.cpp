@@ -5,6 +5,7 @@
 #include "studio/studio.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 #include <random>
 
 using namespace pt;
@@ -33,6 +34,40 @@ Pose view(double azimuth_deg, double elevation_deg, double distance_m, const Vec
 }
 
 double translation_error_mm(const Pose& a, const Pose& b) { return 1000 * cv::norm(a.t - b.t); }
+
+// A tag seen almost face-on from far (~50 px wide) and `trials` sets of its corners, each
+// coordinate with 0.3 px of Gaussian noise: the two planar solutions fit about equally.
+struct FaceOnTag {
+    CameraModel cam = lens("OPENCV5");
+    double size = 0.1;
+    Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
+    std::vector<Corners> noisy_corners(uint32_t seed, int trials) const {
+        std::mt19937 rng(seed);
+        std::normal_distribution<double> noise(0, 0.3);
+        const auto X = marker_corners_m(size);
+        std::vector<Corners> out(trials);
+        for (Corners& q : out)
+            for (int i = 0; i < 4; ++i) {
+                const double dy = noise(rng), dx = noise(rng);  // one draw per declarator, GCC's order of a call's arguments
+                q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
+            }
+        return out;
+    }
+    // Those of `trials` noisy corner sets for which IPPE gives two solutions, each with the
+    // pose solved alone (no previous pose).
+    struct Trial {
+        Corners corners;
+        PoseSolution alone;
+    };
+    std::vector<Trial> ambiguous(uint32_t seed, int trials) const {
+        std::vector<Trial> out;
+        for (const Corners& q : noisy_corners(seed, trials)) {
+            const PoseSolution s = solve_marker_pose(cam, q, size);
+            if (std::isfinite(s.alternative_rms_px)) out.push_back({q, s});
+        }
+        return out;
+    }
+};
 
 }  // namespace
 
@@ -121,34 +156,96 @@ TEST(Marker, EdgeRefinementRemovesTheResponseBias) {
     }
 }
 
+TEST(Marker, EdgeRefinementHoldsTheDepthUnderLensBlur) {
+    // A lens blurs (its PSF, demosaicing): here a Gaussian of sigma 0.7 px in linear light
+    // (StudioOptions::lens_blur_px) on the ideal studio, the tag 0.4-0.5 m away (~150-200 px),
+    // as on the Blender frames of issue 11. libapriltag's corners, found in sRGB codes, put the
+    // tag ~0.75 % too far along the ray (the blur widens the code-space shift of each edge
+    // toward the dark side); the edges found in linear light remove it, if each search starts
+    // on its edge: in one pass the sub-pixel peak kept part of the corners' bias (+0.060 %
+    // mean, measured), in three +0.012 % (sigma 0: +0.011 %, one pass +0.051 %).
+    const CameraModel cam = lens("PINHOLE");
+    StudioOptions so = studio_options();
+    so.ideal();
+    so.lens_blur_px = 0.7;
+    const Studio studio(so, cam);
+    MarkerOptions corners_only;
+    corners_only.edge_refine = false;
+    MarkerTracker a(cam, so.rig, corners_only), b(cam, so.rig);
+    double mean_corners = 0, mean_edges = 0;
+    int k = 0;
+    const Pose views[] = {view(-100, 40, 0.45), view(-70, 30, 0.5), view(-120, 55, 0.4), view(-85, 50, 0.42)};
+    for (const Pose& truth : views) {
+        const cv::Mat frame = studio.render(truth, studio.suggested_exposure(), 70 + k++);
+        const MarkerObservation oa = a.track(frame), ob = b.track(frame);
+        a.reset();
+        b.reset();
+        ASSERT_TRUE(oa.found && ob.found);
+        ASSERT_GT(ob.edge_points, 0);
+        const double d = cv::norm(truth.t);
+        const double depth_corners = 100 * (cv::norm(oa.pose_raw.t) - d) / d, depth_edges = 100 * (cv::norm(ob.pose_raw.t) - d) / d;
+        mean_corners += depth_corners / 4;
+        mean_edges += depth_edges / 4;
+        // Each view: within 0.05 % (0.2 mm at 0.45 m; measured -0.00..+0.03 %).
+        EXPECT_LT(std::fabs(depth_edges), 0.05) << k << " corners only " << depth_corners << " %";
+        EXPECT_LT(rotation_error_deg(ob.pose_raw.R, truth.R), 0.1) << k;  // measured 0.02-0.08 deg
+    }
+    EXPECT_GT(mean_corners, 0.4);               // the bias is real (measured +0.75 %)
+    EXPECT_LT(std::fabs(mean_edges), 0.025);    // measured +0.012 % (one pass: +0.060 %)
+}
+
 TEST(Marker, PreviousPoseResolvesThePlanarAmbiguity) {
     // A tag seen almost face-on from far (~50 px wide): the two planar solutions fit 0.3 px
     // noisy corners about equally, so the lower error alone sometimes keeps the mirrored
     // pose. With the previous pose (here the last frame's truth) the kept solution must be
     // the one nearer the truth every time.
-    const CameraModel cam = lens("OPENCV5");
-    const double size = 0.1;
-    const Pose truth = view(-90, 78, 1.0, Vec3(0, 0, 0));
-    const auto X = marker_corners_m(size);
-    std::mt19937 rng(3);
-    std::normal_distribution<double> noise(0, 0.3);
+    const FaceOnTag tag;
     int lower_error_wrong = 0, trials = 0;
-    for (int trial = 0; trial < 60; ++trial) {
-        Corners q;
-        for (int i = 0; i < 4; ++i) {
-            const double dy = noise(rng), dx = noise(rng);  // one draw per declarator, GCC's order of a call's arguments
-            q[i] = cam.project(truth.to_camera(X[i])) + cv::Point2d(dx, dy);
-        }
-        const PoseSolution blind = solve_marker_pose(cam, q, size);
-        if (!std::isfinite(blind.alternative_rms_px)) continue;  // IPPE kept one solution only
-        ++trials;
-        if (rotation_error_deg(blind.pose.R, truth.R) > rotation_error_deg(blind.alternative.R, truth.R)) ++lower_error_wrong;
-        const PoseSolution guided = solve_marker_pose(cam, q, size, &truth);
+    for (const FaceOnTag::Trial& t : tag.ambiguous(3, 60)) {
+        const int trial = trials++;
+        const Corners& q = t.corners;
+        const PoseSolution& blind = t.alone;
+        if (rotation_error_deg(blind.pose.R, tag.truth.R) > rotation_error_deg(blind.alternative.R, tag.truth.R)) ++lower_error_wrong;
+        const PoseSolution guided = solve_marker_pose(tag.cam, q, tag.size, &tag.truth);
         EXPECT_TRUE(guided.chosen_by_previous);
-        EXPECT_LT(rotation_error_deg(guided.pose.R, truth.R), rotation_error_deg(guided.alternative.R, truth.R)) << trial;
+        EXPECT_LT(rotation_error_deg(guided.pose.R, tag.truth.R), rotation_error_deg(guided.alternative.R, tag.truth.R)) << trial;
     }
     EXPECT_GT(trials, 40);
     EXPECT_GT(lower_error_wrong, 0) << "the case is not ambiguous: the test proves nothing";
+}
+
+TEST(Marker, APreviousPoseFromAnUnrelatedViewDoesNotDecide) {
+    // Issue 11: a folder of unrelated views, each one's tag pose picked between the two planar
+    // solutions by its nearness to the view before. Here the previous pose is another view's:
+    // turned about the axis from the truth toward the mirrored solution, 10 deg past the
+    // mirrored one (so that one is the nearer, and 10 deg away: not the same motion). The
+    // second view's pose must be the one it gets alone (the same solution, exactly), in every
+    // trial; and the old rule (the nearer solution) would have been wrong in most of them.
+    const FaceOnTag tag;
+    int trials = 0, nearer_was_wrong = 0, trial = 0;
+    for (const FaceOnTag::Trial& t : tag.ambiguous(5, 60)) {
+        ++trial;
+        const PoseSolution& alone = t.alone;
+        // The mirrored solution is the one farther from the truth.
+        const bool alone_right = rotation_error_deg(alone.pose.R, tag.truth.R) < rotation_error_deg(alone.alternative.R, tag.truth.R);
+        const Pose& mirrored = alone_right ? alone.alternative : alone.pose;
+        Vec3 w;
+        cv::Rodrigues(Mat3(tag.truth.R.t() * mirrored.R), w);
+        const double angle = cv::norm(w);
+        if (!(angle > 1e-6)) continue;
+        Pose previous = tag.truth;
+        Mat3 turn;
+        cv::Rodrigues(Vec3(w * ((angle + deg2rad(10.0)) / angle)), turn);
+        previous.R = tag.truth.R * turn;
+        ++trials;
+        if (alone_right) ++nearer_was_wrong;  // the nearer solution is the mirrored one
+        const PoseSolution after = solve_marker_pose(tag.cam, t.corners, tag.size, &previous);
+        EXPECT_FALSE(after.chosen_by_previous) << trial;
+        EXPECT_EQ(rotation_error_deg(after.pose.R, alone.pose.R), 0.0) << trial;
+        EXPECT_EQ(cv::norm(after.pose.t - alone.pose.t), 0.0) << trial;
+    }
+    EXPECT_GT(trials, 40);
+    EXPECT_GT(nearer_was_wrong, trials / 2) << "the old rule would not have failed: the test proves nothing";
 }
 
 TEST(Marker, TrackingFollowsTheTagAndFallsBackToTheFullFrame) {
@@ -183,6 +280,28 @@ TEST(Marker, TrackingFollowsTheTagAndFallsBackToTheFullFrame) {
     EXPECT_LT(translation_error_mm(c.pose_raw, p2), 0.8);
     EXPECT_TRUE(c.filter_reset);  // a jump: the filter restarts at the measurement
     EXPECT_LT(translation_error_mm(c.pose, p2), 0.8);
+}
+
+TEST(Marker, ATagTheCropCutsIsSearchedInTheFullFrame) {
+    // Issue 11: in a folder of unrelated views the next view's tag lay partly outside the last
+    // one's crop; libapriltag still decoded it, its quad closed along the crop's border, and
+    // those corners were 3 px RMS off the square. Here the tag moves 5 cm, past the crop's
+    // left side: the crop's detection (corners 0.64 px RMS off, measured without the check) is
+    // not taken; the full frame is searched, and its corners and pose are the ones a fresh
+    // tracker reads.
+    const CameraModel cam = lens("OPENCV5");
+    const Studio studio(studio_options(), cam);
+    const double ex = studio.suggested_exposure();
+    MarkerTracker tracker(cam, studio.options().rig), alone(cam, studio.options().rig);
+    ASSERT_TRUE(tracker.track(studio.render(view(-90, 50, 0.5), ex, 1)).found);
+    const cv::Mat frame = studio.render(view(-90, 50, 0.5, Vec3(-0.02, 0, 0)), ex, 2);
+    const MarkerObservation o = tracker.track(frame), a = alone.track(frame);
+    ASSERT_TRUE(o.found && a.found);
+    EXPECT_TRUE(o.fell_back);
+    EXPECT_FALSE(o.tracked);
+    EXPECT_LT(o.reprojection_rms_px, 0.3);  // measured 0.044 px (the cut crop's: 0.64 px)
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(cv::norm(o.corners_px[i] - a.corners_px[i]), 0.0) << i;
+    EXPECT_LT(rotation_error_deg(o.pose_raw.R, a.pose_raw.R), 1e-9);
 }
 
 TEST(Marker, NoTagIsNotFoundNotAnError) {
@@ -239,3 +358,4 @@ TEST(Marker, SmoothingLagIsWhatTheHeaderStates) {
     EXPECT_TRUE(reset);
     EXPECT_LT(cv::norm(out.t - b.t), 1e-12);
 }
+

@@ -22,6 +22,12 @@
 //   1280x720      30.7 ms    2.1 ms         39.6 ms        0.04 deg 0.09 mm
 //   1920x1080     74.1 ms    5.7 ms         86.3 ms        0.01 deg 0.09 mm
 // (track(): grey conversion, detection, corner pose 0.10 ms, edge refinement 0.18 ms).
+// Re-measured on branch tag (c50c072) against its base (77a2eae) on the same machine, single
+// runs, `pt_marker_bench --benchmark_filter='BM_EdgeRefine|BM_Track/.*/2/1'` (the studio's
+// realistic default now): the edge refinement's three passes 0.30 ms (one pass 0.10 ms);
+// tracked 640x480 0.75 ms, 0.068 deg 0.26 mm (one pass 0.57 ms, 0.067 deg 0.59 mm); 1280x720
+// 1.94 ms, 0.048 deg 0.13 mm (1.81 ms, 0.044 deg 0.20 mm); 1920x1080 4.04 ms, 0.018 deg
+// 0.17 mm (3.81 ms, 0.015 deg 0.24 mm).
 // Corners alone (edge_refine = false) leave 2.5 / 0.8 / 0.7 mm of depth error from the sRGB
 // corner bias. Decimation 1 / 4 at 1280x720, tracked: 8.5 / 0.66 ms, 0.05 deg 0.07 / 0.12 mm.
 #include "camera/camera_model.hpp"
@@ -67,7 +73,8 @@ struct MarkerOptions {
     // found in linear values (the response inverted, core/edge_search.hpp). libapriltag
     // works on 8-bit codes, where a gamma curve moves an antialiased edge toward the dark
     // side: with sRGB its corners sit 0.1-0.2 px inside the square, the tag looks smaller
-    // and farther, 2-3 mm of depth at 0.65 m (640x480). The edges remove that bias.
+    // and farther, 2-3 mm of depth at 0.65 m (640x480). The edges remove that bias (three
+    // passes, each searching about the edges the last found: refine_pose_on_edges).
     bool edge_refine = true;
     Response response;           // the frame's response curve (sRGB by default)
     int edge_samples = 10;       // points per edge
@@ -81,7 +88,8 @@ struct MarkerOptions {
     // cut or a re-detection).
     double smoothing_alpha = 0.6;
     double reset_translation_m = 0.03;
-    double reset_rotation_deg = 8.0;
+    double reset_rotation_deg = 8.0;  // also the most the previous pose may be from a planar
+                                      // solution to pick it (solve_marker_pose)
 
     void validate() const;  // throws pt::Error naming the field
 };
@@ -98,11 +106,14 @@ struct PoseSolution {
 // Pose of a tag of edge `size_m` from its corners (pixels, order above), any lens model:
 // corners are unprojected through the model, OpenCV's IPPE gives both planar solutions on
 // the normalized points, each is refined by Gauss-Newton through CameraModel::project, and
-// the one whose rotation is nearer `previous` (if given) is kept, else the one of lower
-// reprojection error. Throws pt::Error(NotFound) if no solution puts the tag in front of
-// the camera.
+// the one of lower reprojection error is kept, unless `previous` (if given) is plausibly the
+// same motion: the solution nearer its rotation is within `same_motion_deg` of it (the
+// tracker passes MarkerOptions::reset_rotation_deg, the jump that also restarts its filter)
+// and fits the corners no worse than 2 x the other's error + 0.5 px; then that one is kept.
+// A previous pose from an unrelated view (a folder of frames, a cut) never decides. Throws
+// pt::Error(NotFound) if no solution puts the tag in front of the camera.
 PoseSolution solve_marker_pose(const CameraModel& camera, const Corners& corners_px, double size_m,
-                               const Pose* previous = nullptr, int refine_iterations = 10);
+                               const Pose* previous = nullptr, int refine_iterations = 10, double same_motion_deg = 8.0);
 
 // Refines a pose by Gauss-Newton so that the marker points project onto `pixels` through
 // the camera model (distortion included). Returns the RMS reprojection error, pixels.
