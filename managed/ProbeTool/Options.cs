@@ -103,12 +103,20 @@ public sealed record StudioOptions
     /// <summary>
     /// These options with every effect of the realistic world off: the HDRI alone in the mirror,
     /// nothing holding the ball, no camera body, a perfect lens, neutral white balance, no blur.
+    /// The rig is the scene's, not an effect, and is kept (a black glossy ball keeps its Fresnel);
+    /// with <see cref="IdealRig"/> (a constant mirror) it films the idealised studio of before, bit for bit.
     /// </summary>
     public StudioOptions Ideal() => this with
     {
         MirrorReflectsTable = false, Support = StudioSupport.None, CameraBody = false, Vignetting = 0,
         ChromaticAberration = 0, WhiteBalanceDrift = 0, MotionBlur = false,
     };
+
+    /// <summary>
+    /// The idealised studio's ball: the default rig with a constant reflectance (<see cref="Rig.SphereFresnel"/> 0)
+    /// instead of a real ball's Fresnel rise; <c>simulate --ideal</c> and <c>demo --ideal</c> film it when no rig is given.
+    /// </summary>
+    public static Rig IdealRig() => Rig.Defaults() with { SphereFresnel = 0 };
 
     private static unsafe string? HdriOf(PtStudioOptions o) => o.hdri_path == null ? null : NativeMethods.FromUtf8(o.hdri_path);
     private static unsafe Rgb AlbedoOf(PtStudioOptions o) => Rgb.From(o.table_albedo);

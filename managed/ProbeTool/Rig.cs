@@ -36,8 +36,9 @@ public sealed record Rig
 
     /// <summary>
     /// The reflectance's rise toward grazing incidence, in [0, 1]: R(i) = R0 + (1 - R0) w (1 - cos i)^5
-    /// with w this value and R0 <see cref="SphereReflectance"/>. 0 (default): constant, a chrome ball;
-    /// 1: Schlick's Fresnel, a black glossy ball (R0 ~ 0.04).
+    /// with w this value and R0 <see cref="SphereReflectance"/>. 1 (default, as rig.json without "fresnel"):
+    /// Schlick's Fresnel, a real ball (chrome rises from R0 toward 1 at the rim; black glossy from R0 ~ 0.04);
+    /// 0: constant, an idealised mirror.
     /// </summary>
     public double SphereFresnel { get; init; } = D.sphere_fresnel;
 
@@ -133,8 +134,8 @@ public sealed record Rig
 /// <param name="CenterM">Its centre in the marker frame M, metres.</param>
 /// <param name="RadiusM">Its radius, metres.</param>
 /// <param name="Reflectance">Linear RGB reflectance at normal incidence (chrome 0.8, black glossy 0.04).</param>
-/// <param name="Fresnel">As <see cref="Rig.SphereFresnel"/>: 0 chrome, 1 black glossy.</param>
-public sealed record SecondSphere(Vec3 CenterM, double RadiusM, Rgb Reflectance, double Fresnel = 0)
+/// <param name="Fresnel">As <see cref="Rig.SphereFresnel"/> (its default, 1: a real ball; 0 a constant mirror).</param>
+public sealed record SecondSphere(Vec3 CenterM, double RadiusM, Rgb Reflectance, double Fresnel = 1)
 {
     internal unsafe PtSecondSphere ToNative()
     {

@@ -30,7 +30,8 @@ internal sealed class DemoCommand : ICliCommand
 
     private readonly Option<bool> _ideal = new("--ideal")
     {
-        Description = "Film the idealised studio (no table in the mirror, no support, no camera body, perfect lens, no white balance drift or motion blur, PNG frames) instead of the realistic default.",
+        Description = "Film the idealised studio (no table in the mirror, no support, no camera body, perfect lens, no white balance drift or motion blur, PNG frames, " +
+                      "the ball a constant mirror instead of real chrome) instead of the realistic default.",
     };
 
     private readonly Option<int?> _jpegQuality = new("--jpeg-quality")

@@ -40,7 +40,8 @@ internal sealed class SimulateCommand : ICliCommand
     private readonly Option<bool> _ideal = new("--ideal")
     {
         Description = "The idealised studio: every effect of the realistic world off (no table in the mirror, no support, no camera body, " +
-                      "perfect lens, neutral white balance, no motion blur) and PNG frames; an effect's own option still applies on top.",
+                      "perfect lens, neutral white balance, no motion blur) and PNG frames; an effect's own option still applies on top. " +
+                      "Without --rig the ball is a constant mirror (fresnel 0; the default rig's is real chrome, fresnel 1): the studio of before, bit for bit.",
     };
     private readonly Option<string?> _support = new("--support") { Description = "What holds the ball: post, ring or none [default: post].", HelpName = "post|ring|none" };
     private readonly Option<double> _supportRadius = new("--support-radius-m") { Description = "Radius of the support, metres [default: post 0.004, ring 0.8 x the sphere's radius].", HelpName = "R" };
@@ -121,7 +122,8 @@ internal sealed class SimulateCommand : ICliCommand
             return SimulateBoard(parse, board, camera, cameraDesc, outDir, token);
 
         // Studio.
-        var studioOptions = new StudioOptions { HdriPath = hdri };
+        bool ideal = parse.GetValue(_ideal);
+        var studioOptions = new StudioOptions { HdriPath = hdri, Rig = ideal ? StudioOptions.IdealRig() : Rig.Defaults() };
         string? rigPath = parse.GetValue(_rig);
         if (rigPath is not null)
             studioOptions = studioOptions with { Rig = Inputs.Load("--rig", rigPath, Rig.Load) };
@@ -129,7 +131,6 @@ internal sealed class SimulateCommand : ICliCommand
             studioOptions = studioOptions with { NoiseSigma = noise };
         if (Inputs.Given(parse, _supersampling) is int ss)
             studioOptions = studioOptions with { Supersampling = ss };
-        bool ideal = parse.GetValue(_ideal);
         if (ideal)
             studioOptions = studioOptions.Ideal();
         if (Inputs.Given(parse, _mirrorTable) is bool mirror)

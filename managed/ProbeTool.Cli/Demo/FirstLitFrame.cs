@@ -64,7 +64,7 @@ internal static class FirstLitFrame
         using var camera = CameraModel.Create(cameraDesc);
         var studioOptions = new StudioOptions { HdriPath = s.Hdri };
         if (s.Ideal)
-            studioOptions = studioOptions.Ideal();
+            studioOptions = studioOptions.Ideal() with { Rig = StudioOptions.IdealRig() };
         using var studio = Studio.Create(studioOptions, camera);
         int jpegQuality = s.JpegQuality ?? (s.Ideal ? 0 : new SequenceOptions().JpegQuality);
         var sequence = new SequenceOptions { FrameCount = s.Frames, Seed = s.Seed, JpegQuality = jpegQuality };

@@ -495,13 +495,14 @@ TEST(AbiLighting, GlossyChainAndIrradianceMapPassTheWhiteFurnace) {
 }
 
 // The appended pt_rig.sphere_fresnel: saved to and loaded from rig.json ("sphere.fresnel"); a
-// caller struct that ends before it (an older pt_rig) gets the constant reflectance; out of
-// [0, 1] is refused naming the field.
+// caller struct that ends before it (an older pt_rig) gets the constant reflectance it was
+// written for, not today's default (a real ball's Fresnel, 1); out of [0, 1] is refused naming
+// the field.
 TEST(Abi, RigFresnelRoundTripsAndOldStructsGetTheConstant) {
     const std::string dir = pt::fixtures::scratch("abi-rig-fresnel");
     pt_rig rig;
     pt_rig_defaults(&rig);
-    EXPECT_EQ(rig.sphere_fresnel, 0.0);  // the default stays a chrome ball
+    EXPECT_EQ(rig.sphere_fresnel, 1.0);  // the default: a real chrome ball
     for (double& r : rig.sphere_reflectance) r = 0.04;
     rig.sphere_fresnel = 1;
     ASSERT_EQ(pt_rig_save(&rig, (dir + "/rig.json").c_str()), PT_OK) << pt_last_error();

@@ -34,10 +34,12 @@ struct Ring {
 // Half the width of the footprint that must lie in the border: the pixel itself.
 constexpr double kFootprintPx = 0.5;
 
+// A cell's pixels: their sum and count, and for the mirror's the sum of each pixel's Fresnel
+// rise f (R(i) = R0 (1 - f) + f, Rig::reflectance_at) at its incidence.
 struct Sum {
-    cv::Vec3d rgb = cv::Vec3d(0, 0, 0);
+    cv::Vec3d rgb = cv::Vec3d(0, 0, 0), rise = cv::Vec3d(0, 0, 0);
     int n = 0;
-    void add(const cv::Vec3f& v) { rgb += cv::Vec3d(v[0], v[1], v[2]), ++n; }
+    void add(const cv::Vec3f& v, const Vec3& f = Vec3(0, 0, 0)) { rgb += cv::Vec3d(v[0], v[1], v[2]), rise += cv::Vec3d(f[0], f[1], f[2]), ++n; }
 };
 
 }  // namespace
@@ -62,6 +64,9 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
     require(ring.outer > ring.inner + 2 * ring.margin, "reflectance: the tag family has no white border to measure");
     const int cells = tag.cells.cols * tag.cells.cols;
     const RayGrid rays(camera, 2);
+    // The rise f alone is the reflectance of the same ball with R0 = 0.
+    Rig rise_only = rig;
+    rise_only.sphere_reflectance = Vec3(0, 0, 0);
     // Per cell: the direct view pooled over the frames (the scene is static), the mirror per frame.
     std::vector<Sum> direct(cells);
     std::vector<std::vector<Sum>> mirror(linear.size(), std::vector<Sum>(cells));
@@ -73,13 +78,15 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
                 "reflectance: frames must be linear float RGB of the camera's size");
         const Pose& T = poses[f];
         const Vec3 C = T.camera_center_m();
-        // The border cell a pixel position sees, and whether through the mirror; -1: none.
-        auto seen = [&](double x, double y, bool* in_mirror) {
+        // The border cell a pixel position sees, and whether through the mirror (and then the
+        // Fresnel rise at its incidence); -1: none.
+        auto seen = [&](double x, double y, bool* in_mirror, Vec3* rise = nullptr) {
             const Vec3 d = T.direction_to_marker(rays.ray(x, y));
             Vec3 hit;
             *in_mirror = ray_sphere(C, d, rig.sphere_center_m, rig.sphere_radius_m, &hit);
             if (*in_mirror) {
                 const Vec3 n = (hit - rig.sphere_center_m) / rig.sphere_radius_m;
+                if (rise) *rise = rise_only.reflectance_at(-d.dot(n));
                 const Vec3 o = d - 2 * d.dot(n) * n;  // the mirrored ray
                 if (o[2] >= -1e-6) return -1;         // goes up: does not see the table
                 const Vec3 p = hit + (-hit[2] / o[2]) * o;
@@ -94,7 +101,8 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
                 const cv::Vec3f v = img.at<cv::Vec3f>(y, x);
                 if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) continue;
                 bool in_mirror;
-                const int k = seen(x, y, &in_mirror);
+                Vec3 rise;
+                const int k = seen(x, y, &in_mirror, &rise);
                 if (k < 0) continue;
                 // A pixel's footprint grows in the mirror to a good part of a cell: the whole
                 // footprint (corners kFootprintPx out) must see the ring the same way, else it
@@ -107,20 +115,25 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
                 }
                 if (!inside) continue;
                 if (in_mirror)
-                    mirror[f][k].add(v), ++r.views[f].mirror_pixels;
+                    mirror[f][k].add(v, rise), ++r.views[f].mirror_pixels;
                 else
                     direct[k].add(v), ++r.views[f].direct_pixels;
             }
     }
     // mirror / direct with the direct cells weighted as the mirror saw them: where the
-    // border's light varies, both sides average the same places.
-    auto matched = [&](const std::vector<Sum>& m, cv::Vec3d* mirror_sum, cv::Vec3d* direct_sum, int* mirror_n, int* direct_n, int* used) {
-        *mirror_sum = *direct_sum = cv::Vec3d(0, 0, 0);
+    // border's light varies, both sides average the same places. A cell of direct radiance L
+    // mirrored in n pixels sums L (n R0 + (1 - R0) F), F its pixels' Fresnel rises summed, so
+    // R0 = (mirror - rise) / (direct - rise) with rise the sum of L F (0 for a constant mirror).
+    auto matched = [&](const std::vector<Sum>& m, cv::Vec3d* mirror_sum, cv::Vec3d* direct_sum, cv::Vec3d* rise_sum, int* mirror_n,
+                       int* direct_n, int* used) {
+        *mirror_sum = *direct_sum = *rise_sum = cv::Vec3d(0, 0, 0);
         *mirror_n = *direct_n = *used = 0;
         for (int k = 0; k < cells; ++k) {
             if (m[k].n == 0 || direct[k].n < 3) continue;
+            const cv::Vec3d L = direct[k].rgb / direct[k].n;
             *mirror_sum += m[k].rgb;
             *direct_sum += direct[k].rgb * (static_cast<double>(m[k].n) / direct[k].n);
+            *rise_sum += L.mul(m[k].rise);
             *mirror_n += m[k].n;
             *direct_n += direct[k].n;
             ++*used;
@@ -128,10 +141,10 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
     };
     std::vector<Sum> all(cells);
     for (const auto& m : mirror)
-        for (int k = 0; k < cells; ++k) all[k].rgb += m[k].rgb, all[k].n += m[k].n;
-    cv::Vec3d ms, ds;
+        for (int k = 0; k < cells; ++k) all[k].rgb += m[k].rgb, all[k].rise += m[k].rise, all[k].n += m[k].n;
+    cv::Vec3d ms, ds, rs;
     int mn, dn;
-    matched(all, &ms, &ds, &mn, &dn, &r.cells);
+    matched(all, &ms, &ds, &rs, &mn, &dn, &r.cells);
     r.mirror_pixels = mn;
     r.direct_pixels = dn;
     if (r.direct_pixels < min_pixels || r.mirror_pixels < min_pixels)
@@ -142,13 +155,13 @@ ReflectanceResult estimate_reflectance(const std::vector<cv::Mat>& linear, const
     r.mirror_rgb = Vec3(ms[0], ms[1], ms[2]) / mn;
     for (int c = 0; c < 3; ++c) {
         if (!(r.direct_rgb[c] > 0)) fail(Status::InvalidArgument, "reflectance: the tag's white border reads 0 (under-exposed)");
-        r.reflectance[c] = r.mirror_rgb[c] / r.direct_rgb[c];
+        r.reflectance[c] = (ms[c] - rs[c]) / (ds[c] - rs[c]);
     }
     for (size_t f = 0; f < mirror.size(); ++f) {
         int used;
-        matched(mirror[f], &ms, &ds, &mn, &dn, &used);
-        if (mn < min_pixels || !(ds[0] > 0 && ds[1] > 0 && ds[2] > 0)) continue;
-        for (int c = 0; c < 3; ++c) r.views[f].reflectance[c] = ms[c] / ds[c];
+        matched(mirror[f], &ms, &ds, &rs, &mn, &dn, &used);
+        if (mn < min_pixels || !(ds[0] > rs[0] && ds[1] > rs[1] && ds[2] > rs[2])) continue;
+        for (int c = 0; c < 3; ++c) r.views[f].reflectance[c] = (ms[c] - rs[c]) / (ds[c] - rs[c]);
         ++r.views_measured;
     }
     // How much the views that measured alone agree.

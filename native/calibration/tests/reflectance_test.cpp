@@ -16,8 +16,9 @@ using namespace pt;
 namespace {
 
 // Table at z = 0 with the printed tag (white 0.85, black 0.03 times `paper` radiance), an
-// environment of constant radiance above, and the sphere mirroring them with `rho`.
-cv::Mat trace(const CameraModel& cam, const Pose& T, const Rig& rig, const Vec3& rho, const Vec3& paper) {
+// environment of constant radiance above, and the sphere mirroring them with the rig's
+// reflectance at each pixel's incidence (Rig::reflectance_at: R0 rising toward the rim).
+cv::Mat trace(const CameraModel& cam, const Pose& T, const Rig& rig, const Vec3& paper) {
     const TagPattern tag = make_tag_pattern(rig.marker_family, rig.marker_id);
     const double cell = rig.marker_size_m / tag.black_cells, half = 0.5 * cell * tag.cells.cols;
     auto table = [&](const Vec3& p) -> Vec3 {
@@ -35,9 +36,9 @@ cv::Mat trace(const CameraModel& cam, const Pose& T, const Rig& rig, const Vec3&
             Vec3 weight(1, 1, 1), hit;
             if (ray_sphere(C, d, rig.sphere_center_m, rig.sphere_radius_m, &hit)) {
                 const Vec3 n = normalized(hit - rig.sphere_center_m);
+                weight = rig.reflectance_at(-d.dot(n));
                 d = d - 2 * d.dot(n) * n;
                 o = hit;
-                weight = rho;
             }
             L = d[2] < 0 ? table(o + (-o[2] / d[2]) * d) : sky;
             img.at<cv::Vec3f>(y, x) = cv::Vec3f(weight[0] * L[0], weight[1] * L[1], weight[2] * L[2]);
@@ -47,11 +48,14 @@ cv::Mat trace(const CameraModel& cam, const Pose& T, const Rig& rig, const Vec3&
 
 }  // namespace
 
+// A real chrome ball (the rig's default Fresnel 1): R0 comes back, the rise toward the rim
+// taken out at each mirrored pixel's incidence.
 TEST(Reflectance, FromTheTagsWhiteBorderDirectAndMirrored) {
     const CameraModel cam("LENSMODEL_OPENCV4", {600, 600, 319.5, 239.5, -0.1, 0.02, 0, 0}, 640, 480);
     Rig rig;
     rig.sphere_center_m = Vec3(0.12, 0, 0.03);  // resting on the table
     const Vec3 rho(0.62, 0.58, 0.55), paper(1.0, 0.9, 0.8);
+    rig.sphere_reflectance = rho;
     std::vector<cv::Mat> frames;
     std::vector<Pose> poses;
     for (double az : {-160.0, -130.0}) {
@@ -59,16 +63,24 @@ TEST(Reflectance, FromTheTagsWhiteBorderDirectAndMirrored) {
         const double a = deg2rad(az);
         const Vec3 eye = rig.sphere_center_m + 0.3 * Vec3(std::cos(a) * 0.9, std::sin(a) * 0.9, 0.45);
         poses.push_back(look_at(eye, Vec3(0.06, 0, 0.02), Vec3(0, 0, 1)));
-        frames.push_back(trace(cam, poses.back(), rig, rho, paper));
+        frames.push_back(trace(cam, poses.back(), rig, paper));
     }
     const ReflectanceResult r = estimate_reflectance(frames, cam, poses, rig);
     EXPECT_GT(r.mirror_pixels, 20);
     // Within 2% per channel: only pixels whose footprint is inside the border count, so the
     // rest is the 2-pixel ray grid's interpolation at the ring's edges.
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(r.reflectance[c], rho[c], 0.02 * rho[c]) << c;
+    // Read as a constant mirror (fresnel 0, what the estimator took every ball for), the same
+    // frames give the mean R(i) over the mirrored border, well above R0.
+    Rig constant = rig;
+    constant.sphere_fresnel = 0;
+    const ReflectanceResult k = estimate_reflectance(frames, cam, poses, constant);
+    std::printf("fresnel ball: R0 %.4f %.4f %.4f (truth %.2f %.2f %.2f); read as constant %.4f %.4f %.4f\n", r.reflectance[0],
+                r.reflectance[1], r.reflectance[2], rho[0], rho[1], rho[2], k.reflectance[0], k.reflectance[1], k.reflectance[2]);
+    for (int c = 0; c < 3; ++c) EXPECT_GT(k.reflectance[c], 1.03 * rho[c]) << c;
     // Seen from high above, the reflection of the border is too small: refused, with advice.
     const Pose top = look_at(Vec3(0.06, -0.05, 0.8), Vec3(0.06, 0, 0), Vec3(0, 1, 0));
-    EXPECT_THROW(estimate_reflectance({trace(cam, top, rig, rho, paper)}, cam, {top}, rig), Error);
+    EXPECT_THROW(estimate_reflectance({trace(cam, top, rig, paper)}, cam, {top}, rig), Error);
 }
 
 namespace {

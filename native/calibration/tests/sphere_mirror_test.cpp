@@ -33,10 +33,11 @@ struct MirrorCase {
 // PROBETOOL_SPHERE_FRESNEL=<w>: the ball's Fresnel weight (Rig::sphere_fresnel; 1: a real
 // metal, whose reflectance rises to 1 at grazing incidence), filmed by the studio and given
 // in the guess; PROBETOOL_SPHERE_FRESNEL_MODEL=0 gives the guess 0 instead (the calibration
-// without the Fresnel rim model: the figures' "before"). Unset: 0, the studio's default.
+// without the Fresnel rim model: the figures' "before"). Unset: the rig's default, 1 (real
+// chrome, the studio's default ball); 0 films the constant mirror of before.
 double fresnel_from_env() {
     const char* w = std::getenv("PROBETOOL_SPHERE_FRESNEL");
-    return w ? std::clamp(std::atof(w), 0.0, 1.0) : 0.0;
+    return w ? std::clamp(std::atof(w), 0.0, 1.0) : Rig().sphere_fresnel;
 }
 bool fresnel_model_from_env() {
     const char* m = std::getenv("PROBETOOL_SPHERE_FRESNEL_MODEL");

@@ -76,3 +76,27 @@ TEST(Rig, SecondSphereRoundTripAndOverlapRefused) {
         EXPECT_NE(std::string(e.what()).find("second_sphere.center_m"), std::string::npos) << e.what();
     }
 }
+
+// A real ball's reflectance rises toward grazing incidence: the default (Rig's, the second
+// ball's too) is Schlick's Fresnel at full weight, and a rig.json that leaves "fresnel" out
+// (either ball) reads as that default, not as a constant mirror.
+TEST(Rig, FresnelDefaultsToARealBallAlsoWhenRigJsonLeavesItOut) {
+    EXPECT_EQ(Rig().sphere_fresnel, 1.0);
+    EXPECT_EQ(Rig::Sphere().fresnel, Rig().sphere_fresnel);
+    const std::string path = fixtures::scratch("rig-no-fresnel") + "/rig.json";
+    std::ofstream(path) << R"({"marker":{"family":"tag36h11","id":0,"size_m":0.1},)"
+                        << R"("sphere":{"center_m":[0.12,0,0.05],"radius_m":0.03,"reflectance":[0.6,0.6,0.6]},)"
+                        << R"("second_sphere":{"center_m":[-0.12,0,0.05],"radius_m":0.03}})";
+    const Rig back = load_rig(path);
+    EXPECT_EQ(back.sphere_fresnel, 1.0);
+    ASSERT_TRUE(back.second_sphere.has_value());
+    EXPECT_EQ(back.second_sphere->fresnel, 1.0);
+    // R0 at normal incidence, 1 at grazing, Schlick's (1 - cos)^5 between (exact arithmetic).
+    EXPECT_DOUBLE_EQ(back.reflectance_at(1)[0], 0.6);
+    EXPECT_DOUBLE_EQ(back.reflectance_at(0)[0], 1.0);
+    EXPECT_DOUBLE_EQ(back.reflectance_at(0.5)[0], 0.6 + 0.4 / 32);
+    // An explicit 0 is kept: the idealised constant mirror.
+    std::ofstream(path) << R"({"marker":{"family":"tag36h11","id":0,"size_m":0.1},)"
+                        << R"("sphere":{"center_m":[0.12,0,0.05],"radius_m":0.03,"fresnel":0}})";
+    EXPECT_EQ(load_rig(path).sphere_fresnel, 0.0);
+}

@@ -246,9 +246,10 @@ typedef struct pt_rig {
     double sphere_radius_m;
     double sphere_reflectance[3]; /* RGB, linear, at normal incidence */
     /* Appended: the reflectance's rise toward grazing incidence, in [0, 1]: R(i) = R0 + (1 - R0)
-     * w (1 - cos i)^5 per channel, w this value. 0 (default): constant (a chrome ball); 1:
-     * Schlick's Fresnel (a black glossy ball, R0 ~ 0.04). The studio films with R(i), the unwrap
-     * divides by it. A caller struct too small to hold it gets 0. */
+     * w (1 - cos i)^5 per channel, w this value. 1 (default, as rig.json without "fresnel"):
+     * Schlick's Fresnel, a real ball (chrome rises from R0 toward 1 at the rim; black glossy
+     * from R0 ~ 0.04); 0: constant, an idealised mirror. The studio films with R(i), the unwrap
+     * divides by it. A caller struct too small to hold it gets 0 (the constant it was written for). */
     double sphere_fresnel;
 } pt_rig;
 

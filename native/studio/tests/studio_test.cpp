@@ -195,10 +195,12 @@ static double mean_luminance(const cv::Mat& L, const cv::Rect& r) {
 
 // Every effect off films the studio of before (issue 11) bit for bit: the golden frame was
 // rendered by the studio before the effects existed (`probetool simulate --width 160 --height
-// 120 --frames 2 --seed 3`, frame 1).
+// 120 --frames 2 --seed 3`, frame 1), whose ball was a constant mirror: the rig's fresnel is
+// the ball's, not an effect, so ideal() keeps it and the golden frame takes the rig of then.
 TEST(StudioWorld, IdealStudioFilmsThePreviousStudioBitForBit) {
     StudioOptions o;
     o.hdri_path = fixtures::hdri("sunset");
+    o.rig.sphere_fresnel = 0;
     o.ideal();
     const Studio studio(o, CameraModel::pinhole_from_fov(160, 120, 60));
     SequenceOptions s;
@@ -216,6 +218,55 @@ TEST(StudioWorld, IdealStudioFilmsThePreviousStudioBitForBit) {
     // And the still render is the sequence's frame when nothing drifts or blurs.
     const Pose pose = orbit_poses(o.rig, s)[1];
     EXPECT_EQ(cv::norm(studio.render(pose, studio.suggested_exposure(), s.seed * 1000003ull + 1), frame, cv::NORM_INF), 0.0);
+}
+
+// The studio's default ball is real chrome (Rig::sphere_fresnel 1): in a uniform world of
+// radiance 1 each ball pixel reads the rig's reflectance at its incidence, R0 = 0.8 at the
+// centre rising toward 1 at the rim, and ideal() keeps it (the ball is the rig's, not an effect);
+// the same rig at fresnel 0 films the flat mirror of before. One ray per pixel, at its centre,
+// so each pixel's incidence is exact; tolerance 1e-4 relative (float radiance, a constant map).
+TEST(StudioWorld, DefaultBallFilmsFresnelChrome) {
+    const std::string dir = fixtures::scratch("uniform-world");
+    save_image(cv::Mat(64, 128, CV_32FC3, cv::Scalar(1, 1, 1)), dir + "/uniform.exr", true);
+    StudioOptions o;
+    EXPECT_EQ(o.rig.sphere_fresnel, 1.0);
+    o.hdri_path = dir + "/uniform.exr";
+    o.supersampling = 1;
+    o.ideal();
+    StudioOptions flat = o;
+    flat.rig.sphere_fresnel = 0;
+    const RigView v = view_of_the_ball(o.rig);
+    const cv::Mat L = Studio(o, v.cam).render_radiance(v.pose), L0 = Studio(flat, v.cam).render_radiance(v.pose);
+    const RayGrid rays(v.cam);  // the studio's own rays (its default grid)
+    const Vec3 C = v.pose.camera_center_m(), S = o.rig.sphere_center_m;
+    const double r = o.rig.sphere_radius_m;
+    int checked = 0, grazing = 0;
+    double centre_g = 0, rim_g = 0;  // green at the most frontal pixel, the brightest at cos_i < 0.2
+    double most_frontal = 0;
+    for (int y = 0; y < L.rows; ++y)
+        for (int x = 0; x < L.cols; ++x) {
+            const Vec3 d = v.pose.R.t() * rays.ray(x, y);
+            const Vec3 oc = C - S;
+            const double b = oc.dot(d), disc = b * b - (oc.dot(oc) - r * r);
+            if (disc <= 0) continue;
+            const Vec3 n = (C + d * (-b - std::sqrt(disc)) - S) / r;
+            const double cos_i = -d.dot(n);
+            const Vec3 R = o.rig.reflectance_at(cos_i);
+            const cv::Vec3f got = L.at<cv::Vec3f>(y, x), flat_got = L0.at<cv::Vec3f>(y, x);
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_NEAR(got[c], R[c], 1e-4 * R[c]) << x << "," << y << " cos_i " << cos_i;
+                EXPECT_NEAR(flat_got[c], o.rig.sphere_reflectance[c], 1e-4) << x << "," << y;
+            }
+            ++checked;
+            if (cos_i > most_frontal) most_frontal = cos_i, centre_g = got[1];
+            if (cos_i < 0.2) ++grazing, rim_g = std::max(rim_g, static_cast<double>(got[1]));
+        }
+    std::printf("fresnel chrome: %d ball pixels, %d at cos_i < 0.2; centre %.4f, brightest rim pixel %.4f\n", checked, grazing,
+                centre_g, rim_g);
+    ASSERT_GT(checked, 1000);
+    ASSERT_GT(grazing, 20);
+    EXPECT_NEAR(centre_g, 0.8, 1e-3);
+    EXPECT_GT(rim_g, 1.05 * centre_g);  // Schlick: at cos_i 0.2, 0.8 + 0.2 x 0.8^5 = 0.866
 }
 
 TEST(StudioWorld, EveryEffectIsOnByDefault) {

@@ -18,7 +18,13 @@ using namespace pt;
 
 namespace {
 
-Rig chrome_rig() { return Rig(); }  // constant 0.8
+// The reference ball: constant 0.8, an idealised mirror (the rig's default is real chrome,
+// Fresnel 1; these figures compare the black ball's model with the constant one).
+Rig chrome_rig() {
+    Rig r;
+    r.sphere_fresnel = 0;
+    return r;
+}
 
 Rig black_rig() {
     Rig r;

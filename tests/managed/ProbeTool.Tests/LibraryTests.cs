@@ -103,7 +103,10 @@ public class LibraryTests
         Assert.That(rig.MarkerSizeM, Is.EqualTo(0.10));
         Assert.That(rig.SphereRadiusM, Is.EqualTo(0.03));
         Assert.That(rig.SphereCenterM, Is.EqualTo(new Vec3(0.12, 0, 0.05)));
-        Assert.That(rig.SphereFresnel, Is.EqualTo(0));  // a chrome ball: constant reflectance
+        Assert.That(rig.SphereFresnel, Is.EqualTo(1));  // a real chrome ball: Schlick's rise toward the rim
+        // The second ball's default (a C# constant: a record's optional parameter) is the native one.
+        Assert.That(new SecondSphere(new Vec3(-0.12, 0, 0.05), 0.03, Rgb.Gray(0.8)).Fresnel, Is.EqualTo(rig.SphereFresnel));
+        Assert.That(StudioOptions.IdealRig(), Is.EqualTo(rig with { SphereFresnel = 0 }));  // the studio of before: a constant mirror
         Assert.That(new Rig(), Is.EqualTo(rig));
         Assert.That(new StudioOptions().Rig, Is.EqualTo(rig));
         Assert.That(new StudioOptions().HdriPath, Is.Null);

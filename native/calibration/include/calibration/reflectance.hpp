@@ -21,7 +21,7 @@ struct ReflectanceView {
 };
 
 struct ReflectanceResult {
-    Vec3 reflectance;             // mirror / direct, per channel, cell-matched
+    Vec3 reflectance;             // R0: mirror / direct, per channel, cell-matched, the rig's Fresnel rise at each mirrored pixel's incidence taken out
     Vec3 direct_rgb, mirror_rgb;  // mean linear values (direct: weighted as the mirror sees the cells)
     int direct_pixels = 0, mirror_pixels = 0;
     int cells = 0;                // border cells seen both ways

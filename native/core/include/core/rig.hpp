@@ -15,9 +15,12 @@ struct Rig {
     Vec3 sphere_center_m = Vec3(0.12, 0.0, 0.05);
     double sphere_radius_m = 0.03;
     Vec3 sphere_reflectance = Vec3(0.8, 0.8, 0.8);  // linear RGB at normal incidence
-    // How the reflectance grows toward grazing incidence: 0 a constant (a chrome ball's metal
-    // is nearly flat), 1 Schlick's Fresnel (a black glossy dielectric ball, R0 ~ 0.04).
-    double sphere_fresnel = 0;
+    // How the reflectance grows toward grazing incidence (reflectance_at): 1 Schlick's Fresnel,
+    // as a real ball's does (a chrome ball's metal rises from R0 toward 1 at the rim, a black
+    // glossy dielectric's from R0 ~ 0.04), 0 a constant (an idealised mirror). The default (also
+    // the second ball's, and rig.json's when "fresnel" is left out) is a real ball's.
+    static constexpr double kDefaultFresnel = 1;
+    double sphere_fresnel = kDefaultFresnel;
 
     // Two spheres (rig.json "second_sphere"): a second ball at a known place, chrome or black
     // glossy, so that a light both balls see is triangulated (lighting/near_field.hpp).
@@ -25,7 +28,7 @@ struct Rig {
         Vec3 center_m;
         double radius_m = 0.03;
         Vec3 reflectance = Vec3(0.8, 0.8, 0.8);
-        double fresnel = 0;
+        double fresnel = kDefaultFresnel;
     };
     std::optional<Sphere> second_sphere;
     // The rig with the second ball in the first one's place (and no second ball): what films,

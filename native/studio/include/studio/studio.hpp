@@ -6,8 +6,10 @@
 // shows the table, the tag and its own shadow; a post holds the ball; the camera and the
 // person behind it are mirrored near the ball's centre; the lens vignettes and shows lateral
 // chromatic aberration; white balance drifts from frame to frame; frames of a sequence are
-// motion-blurred along the orbit (and written as JPEG, SequenceOptions). StudioOptions::ideal()
-// turns every effect off: the idealised studio of before, bit for bit.
+// motion-blurred along the orbit (and written as JPEG, SequenceOptions); the rig's default ball
+// is real chrome (Rig::sphere_fresnel 1: its reflectance rises toward the rim). StudioOptions::
+// ideal() turns every effect off; the rig is the scene's, not an effect, and stays as given: with
+// a rig at fresnel 0 (a constant mirror) it films the idealised studio of before, bit for bit.
 //
 // Simplifications, stated: the environment is infinitely distant. The truth environment is
 // what the sphere's centre sees: the HDRI, the table (with the tag and the sphere's shadow)
@@ -97,7 +99,9 @@ struct StudioOptions {
     std::vector<PointLight> point_lights;
 
     // Every effect above off: the idealised studio (the HDRI alone in the mirror, nothing
-    // holding the ball, no camera body, a perfect lens, neutral white balance, no blur).
+    // holding the ball, no camera body, a perfect lens, neutral white balance, no blur). The
+    // rig is left as it is (a black glossy ball keeps its Fresnel); the studio of before is
+    // ideal() with rig.sphere_fresnel = 0.
     StudioOptions& ideal();
     // The support's radius, its default resolved; 0 when there is none.
     double support_radius() const;
