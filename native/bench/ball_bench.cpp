@@ -42,6 +42,7 @@ const Bench& bench() {
     b = std::make_unique<Bench>();
     StudioOptions o;
     o.ideal();  // ball_scene.hpp paints its own post, photographer and vignetting
+    o.rig.sphere_fresnel = 0;  // the constant mirror the `ball` command models (ball_test.cpp's studio_options)
     o.hdri_path = fixtures::hdri("sunset");
     o.supersampling = 1;
     o.threads = 0;

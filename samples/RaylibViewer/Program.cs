@@ -126,7 +126,8 @@ static class Viewer
         bool studio = o.Source.StartsWith("studio:", StringComparison.Ordinal);
         using var camera = studio ? CameraModel.Create(CameraDescription.FromFov(o.Width, o.Height, 60))
                                   : CameraModel.Load(Path.Combine(o.Source, "camera.cameramodel"));
-        var rig = studio ? new Rig() : Rig.Load(Path.Combine(o.Source, "rig.json"));
+        // The idealised studio's ball is a constant mirror (StudioOptions.IdealRig), as `simulate --ideal` films it.
+        var rig = studio ? (o.Ideal ? StudioOptions.IdealRig() : new Rig()) : Rig.Load(Path.Combine(o.Source, "rig.json"));
         using var source = FrameSource.Open(o.Source, new SourceOptions
         {
             StudioCamera = camera, StudioRig = rig, StudioFrameCount = o.Frames * (o.ExposureCycle?.Length ?? 1), Threaded = false,

@@ -225,10 +225,8 @@ pt::Rig to_rig(const pt_rig& r) {
     rig.sphere_center_m = pt::Vec3(r.sphere_center_m[0], r.sphere_center_m[1], r.sphere_center_m[2]);
     rig.sphere_radius_m = r.sphere_radius_m;
     rig.sphere_reflectance = pt::Vec3(r.sphere_reflectance[0], r.sphere_reflectance[1], r.sphere_reflectance[2]);
-    // An older caller's struct ends before the appended field: its ball is the constant mirror it
-    // was written for (0, probetool.h's promise), not today's default.
-    const bool has_fresnel = r.struct_size >= offsetof(pt_rig, sphere_fresnel) + sizeof r.sphere_fresnel;
-    rig.sphere_fresnel = has_fresnel ? r.sphere_fresnel : 0;
+    // An older caller's struct ends before the appended field: the constant it was written for (0), not Rig's default.
+    rig.sphere_fresnel = r.struct_size >= offsetof(pt_rig, sphere_fresnel) + sizeof r.sphere_fresnel ? r.sphere_fresnel : 0;
     rig.validate("rig");
     return rig;
 }

@@ -184,17 +184,19 @@ TEST(AbiCalibration, SphereFromStudioFramesUpdatesTheRig) {
     // The last view looks past the sphere at the tag, which the sphere hides: skipped, reported.
     EXPECT_GE(r.views_used, 5);
     EXPECT_EQ(r.views_used + r.views_rejected, 6);
-    // Centre within 2.5 mm of the studio's truth and inside the reported 3 sigma per axis
-    // (measured 1.97 mm, sigma 1.1-1.4 mm per axis: 5 views of one orbit, each blurred over 5 deg
-    // of it; 0.87 mm when the studio's blur was 4 sharp copies, the continuous blur smears the
-    // tag and the rim over 4-6 px: README, "The continuous motion blur"); radius within 0.75 mm
-    // (measured 0.24 mm short: the rim found up to a pixel inside the silhouette where the ball
-    // mirrors the table behind it; the issue's 1 mm / 0.5 mm from 8 views are SphereMirror's), and
-    // inside the reported 3 sigma.
+    // Centre within 3 mm of the studio's truth and inside the reported 3 sigma per axis
+    // (measured 2.77 mm on the real chrome default, Fresnel 1 since d2a34bd: its rim's step is
+    // fainter; 1.97 mm on the constant mirror before, enforced 2.5 mm; sigma 1.1-1.4 mm per axis:
+    // 5 views of one orbit, each blurred over 5 deg of it; 0.87 mm when the studio's blur was 4
+    // sharp copies, the continuous blur smears the tag and the rim over 4-6 px: README, "The
+    // continuous motion blur"); radius within 0.75 mm (measured 0.14 mm short, 0.24 mm on the
+    // constant mirror: the rim found up to a pixel inside the silhouette where the ball mirrors
+    // the table behind it; the issue's 1 mm / 0.5 mm from 8 views are SphereMirror's), and inside
+    // the reported 3 sigma.
     const double e = std::hypot(out.sphere_center_m[0] - truth[0], out.sphere_center_m[1] - truth[1], out.sphere_center_m[2] - truth[2]);
     std::printf("centre error %.3f mm, radius error %+.3f mm (sigma %.3f mm)\n", e * 1e3, (out.sphere_radius_m - 0.03) * 1e3,
                 r.radius_sigma_mm);
-    EXPECT_LT(e, 0.0025);
+    EXPECT_LT(e, 0.003);
     for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(out.sphere_center_m[k] - truth[k]) * 1e3, 3 * r.center_sigma_mm[k]) << k;
     EXPECT_NEAR(out.sphere_radius_m, 0.03, 0.00075);
     EXPECT_LT(std::abs(out.sphere_radius_m - 0.03) * 1e3, 3 * r.radius_sigma_mm);

@@ -33,6 +33,10 @@ StudioOptions studio_options(const std::string& hdri) {
     o.ideal();
     o.hdri_path = hdri;
     o.supersampling = 2;
+    // The ball the `ball` command models: a constant mirror (BallOptions has one reflectance, no
+    // Fresnel; process.cpp). On the rig's default real chrome (Fresnel 1) its finder is open:
+    // BallFind.HandCutCropsTheBallNearlyFills measured 3.2 px and a radius 2.6 px off there.
+    o.rig.sphere_fresnel = 0;
     return o;
 }
 

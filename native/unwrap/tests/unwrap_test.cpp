@@ -275,7 +275,8 @@ TEST(Unwrap, DirectionCodedEnvironmentGivesPerTexelDirectionError) {
 // thresholds is left out; the result is the same on any split of the rows between threads.
 TEST(Unwrap, SamplesWhereTheReferenceSolverSays) {
     const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
-    const Rig rig;
+    Rig rig;
+    rig.sphere_fresnel = 0;  // the constant 0.8 the coordinates are multiplied by, so they divide out exactly
     const Pose T = orbit_poses(rig, SequenceOptions())[0];
     cv::Mat coords(720, 1280, CV_32FC3);
     for (int y = 0; y < coords.rows; ++y)
@@ -417,9 +418,11 @@ TEST(Unwrap, AreaWeightingKeepsAOnePixelSourcesEnergy) {
 TEST(Unwrap, AreaWeightedUniformBallGivesAUniformMap) {
     // A ball of one radiance everywhere: every texel the unwrap fills, at any map size (16 rows:
     // up to 8 x 8 sub-rays a texel; 256: one), reads that radiance / reflectance, exactly up to
-    // float rounding (tolerance 1e-4 relative), with confidence in (0, 1].
+    // float rounding (tolerance 1e-4 relative), with confidence in (0, 1]. The ball a constant
+    // mirror (fresnel 0): a Fresnel ball's uniform image would not be a uniform world.
     const CameraModel camera = CameraModel::pinhole_from_fov(1280, 720, 60);
-    const Rig rig;
+    Rig rig;
+    rig.sphere_fresnel = 0;
     const Pose T = orbit_poses(rig, SequenceOptions())[0];
     const cv::Mat radiance(720, 1280, CV_32FC3, cv::Scalar::all(0.8 * 3.0));  // 3.0 after the chrome's 0.8
     for (const int height : {16, 32, 128, 256}) {

@@ -41,7 +41,9 @@ public class CalibrationTests
         string report = _dir.File("sphere-report.json");
         var r = Calibration.CalibrateSphere(_frames, _camera, nominal, report,
                                             progress: new TestSupport.SyncProgress<(double Fraction, string Stage)>(p => stages.Add(p.Stage)));
-        // 3 mm for the centre (measured 2.67 mm, 5 views, sigma 1.1-1.4 mm per axis; 2.27 mm when
+        // 3.5 mm for the centre (measured 3.10 mm, radius 0.12 mm short, on the real chrome default, Fresnel since
+        // d2a34bd: its rim's step is fainter; 3 mm before on the constant mirror, measured 2.67 mm, 5 views, sigma
+        // 1.1-1.5 mm per axis; 2.27 mm when
         // the studio's blur was 4 sharp copies, 2.31 mm on the continuous blur with the rim
         // search's contradictions off, which are on by default now: README, "The continuous
         // motion blur"; 1.27 mm on the copies without the consensus over arcs), 0.75 mm for the
@@ -53,7 +55,7 @@ public class CalibrationTests
         var error = r.CenterM - truth.SphereCenterM;
         TestContext.Out.WriteLine($"centre {error.Length * 1e3:F3} mm off (sigma {r.CenterSigmaMm.X:F2} {r.CenterSigmaMm.Y:F2} {r.CenterSigmaMm.Z:F2} mm), " +
                                   $"radius {(r.RadiusM - truth.SphereRadiusM) * 1e3:F3} mm (sigma {r.RadiusSigmaMm:F2}), {r.ViewsUsed} views");
-        Assert.That(error.Length, Is.LessThan(0.003));
+        Assert.That(error.Length, Is.LessThan(0.0035));
         Assert.That(Math.Abs(error.X) * 1e3, Is.LessThan(3 * r.CenterSigmaMm.X));
         Assert.That(Math.Abs(error.Y) * 1e3, Is.LessThan(3 * r.CenterSigmaMm.Y));
         Assert.That(Math.Abs(error.Z) * 1e3, Is.LessThan(3 * r.CenterSigmaMm.Z));

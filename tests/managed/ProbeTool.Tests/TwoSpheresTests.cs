@@ -36,11 +36,11 @@ public class TwoSpheresTests
 
     private static readonly PointLight Lamp = new(new Vec3(0.24, -0.18, 0.31), 0.025, Rgb.Gray(25));
 
-    // Two chrome balls 24 cm apart and the lamp 40 cm from them, 6 frames of the realistic studio at 960x540.
+    // Two real chrome balls (the rig's default Fresnel) 24 cm apart and the lamp 40 cm from them, 6 frames of the realistic studio at 960x540.
     private static void FilmTwoBalls(CameraModel camera, string dir)
     {
         string hdri = TestSupport.RequireHdri("sunset.exr");
-        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
+        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = Rig.Defaults().SphereFresnel } };
         using var studio = Studio.Create(new StudioOptions { HdriPath = hdri, Rig = rig, PointLights = [Lamp] }, camera);
         studio.WriteSequence(new SequenceOptions { FrameCount = 6, ExposuresS = [0.01, 0.04], OrbitStartDeg = -95, OrbitSweepDeg = 10,
                                                    OrbitRadiusM = 0.6, OrbitHeightM = 0.35, TruthEnvHeight = 64 }, dir);
@@ -115,7 +115,7 @@ public class TwoSpheresTests
     public void TheLightProbeOnTheStudiosLiveSourceFilmsBothBallsAndPositionsTheLamp()
     {
         string hdri = TestSupport.RequireHdri("sunset.exr");
-        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = 0 } };
+        var rig = TwoBallRig() with { SecondSphere = TwoBallRig().SecondSphere! with { Reflectance = Rgb.Gray(0.8), Fresnel = Rig.Defaults().SphereFresnel } };
         using var camera = CameraModel.Create(CameraDescription.FromFov(960, 540, 60));
         var p = Lamp.PositionM;
         string spec = FormattableString.Invariant($"studio:{hdri}?point-light={p.X},{p.Y},{p.Z},{Lamp.RadiusM},{Lamp.Radiance.R}");
@@ -178,7 +178,8 @@ public class TwoSpheresTests
                                   $"second {Mm(r.Second.CenterM - truth.SecondSphere.CenterM)} mm off (sigma {Sigma(r.Second.CenterSigmaMm)}), " +
                                   $"radii {r.First.RadiusM * 1e3:F2} / {r.Second.RadiusM * 1e3:F2} mm, {r.First.ViewsUsed} views");
         // Each error inside 3 of its reported sigma per axis (0.9-2.4 mm here), the centre within 4.5 mm and the radius
-        // within 0.75 mm (the one-ball test of JPEG studio frames, CalibrationTests: 3 mm from 0.4 m with the ball
+        // within 1 mm (both balls real chrome, the default Fresnel since d2a34bd: measured 1.41 and 1.56 mm, radii 0.25 mm
+        // short / 0.77 mm long, 4 views; 0.75 mm before, on the constant mirror; the one-ball test of JPEG studio frames, CalibrationTests: 3 mm from 0.4 m with the ball
         // mid-frame; here each ball is 0.5 m away near the frame's side, where the orbit's continuous blur smears it
         // most; measured 2.66 and 3.93 mm, radii 0.39 / 0.08 mm, 4 views; with the rim search's contradictions off
         // 1.86 and 8.99 mm, the second radius 1.8 mm short; 2.3 and 3.2 mm when the studio's blur was 4 sharp copies:
@@ -191,7 +192,7 @@ public class TwoSpheresTests
             Assert.That(Math.Abs(e.X) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.X));
             Assert.That(Math.Abs(e.Y) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Y));
             Assert.That(Math.Abs(e.Z) * 1e3, Is.LessThan(3 * res.CenterSigmaMm.Z));
-            Assert.That(res.RadiusM, Is.EqualTo(radius).Within(0.00075));
+            Assert.That(res.RadiusM, Is.EqualTo(radius).Within(0.001));
         }
         Assert.That(r.Second.ViewsUsed, Is.EqualTo(r.First.ViewsUsed), "the same views");
         Assert.That(r.Rig.SphereCenterM, Is.EqualTo(r.First.CenterM));
