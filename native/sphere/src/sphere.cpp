@@ -905,7 +905,11 @@ SphereResult locate_sphere(const CameraModel& camera, const Pose& T_cm, const Ri
     const bool readable = res.rim_readable_fraction >= options.conclusive_readable;
     const bool fitted = res.rim_inlier_fraction >= options.conclusive_inliers && rim.rms_px <= options.conclusive_rms_px;
     res.rim_conclusive = readable && (rim.ok ? fitted : res.fit == SphereFit::PoorFit);
-    res.misplaced = res.rim_conclusive && (res.fit == SphereFit::CorrectionTooLarge || res.fit == SphereFit::PoorFit);
+    // A PoorFit whose outline was fitted (its points scatter past max_rms_px about it) near the
+    // prediction is a noisy rim, not a ball elsewhere: only a rim that fits no outline, or one
+    // fitted far off, contradicts the tag.
+    const bool noisy_near = rim.inliers > 0 && res.correction_m <= options.max_correction_radii * r;
+    res.misplaced = res.rim_conclusive && (res.fit == SphereFit::CorrectionTooLarge || (res.fit == SphereFit::PoorFit && !noisy_near));
     if (res.fit != SphereFit::Refined) return res;
     res.rim_center_c = S;
     if (options.fuse_prior) {

@@ -226,6 +226,17 @@ TEST(Sphere, GuardsKeepThePredictionAndSayWhy) {
     EXPECT_TRUE(good.refined);
     EXPECT_TRUE(good.rim_conclusive) << good.rim_readable_fraction << " readable, " << good.rim_inlier_fraction << " inliers";
     EXPECT_FALSE(good.misplaced);
+    // A rim fitted where the tag puts the ball but scattering past max_rms_px (a dim bracket
+    // member's faint rim on real chrome scattered 1.64 px against 1.5 allowed) is a noisy rim,
+    // not a ball elsewhere: kept as predicted, not misplaced (a ball 16 mm off still is:
+    // Probe.SphereFarFromTheRigIsMisplacedNotTaken).
+    SphereOptions picky;
+    picky.max_rms_px = 0.3 * good.fit_rms_px;
+    const SphereResult noisy = locate_sphere(cam, truth, rig, frame, picky);
+    EXPECT_EQ(noisy.fit, SphereFit::PoorFit) << noisy.why;
+    EXPECT_NE(noisy.why.find("scatter"), std::string::npos) << noisy.why;
+    EXPECT_TRUE(noisy.rim_conclusive);
+    EXPECT_FALSE(noisy.misplaced);
     // The ball painted black past its rim (3 px): no rim step to read, so whatever edges the
     // paint's own border gives are no evidence: the prediction is kept and nothing is misplaced.
     cv::Mat painted = frame.clone();
@@ -464,3 +475,4 @@ TEST(Sphere, AFresnelBallsRimIsItsSilhouette) {
         EXPECT_LT(std::fabs(gap_with[outer]), 0.1);
     }
 }
+

@@ -30,14 +30,8 @@ public class BracketCliTests
         // mirrored body hides the sun, and the brightest light is the glow 17 deg above it, measured), as the native
         // RecordedBracket tests. 5 exposures 4 stops apart, the shortest keeping the sun in range (its brightest texel ~0.64 of
         // full scale).
-        // The ball a constant mirror (fresnel 0): on the rig's default real chrome (Fresnel, since d2a34bd) the 0.03125 s
-        // member is held out as sphere_misplaced (its refined outline 0.44 px and 0.08 px in radius from the 0.5 s member's)
-        // and lighting.json then holds no light at all: open (README, "The studio's world").
-        Directory.CreateDirectory(_root);
-        string rig = Path.Combine(_root, "rig_constant_mirror.json");
-        StudioOptions.IdealRig().Save(rig);
         int code = new Commands.SimulateCommand().Build().Parse(
-            ["--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0", "--rig", rig,
+            ["--out", _frames, "--frames", "5", "--width", "1280", "--height", "720", "--orbit-sweep-deg", "0",
              "--orbit-start-deg", SunSideDeg, "--supersampling", "1", "--exposure-s", Exposures]).Invoke();
         Assert.That(code, Is.EqualTo(0));
     }
