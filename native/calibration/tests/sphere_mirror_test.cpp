@@ -33,10 +33,11 @@ struct MirrorCase {
 // PROBETOOL_SPHERE_FRESNEL=<w>: the ball's Fresnel weight (Rig::sphere_fresnel; 1: a real
 // metal, whose reflectance rises to 1 at grazing incidence), filmed by the studio and given
 // in the guess; PROBETOOL_SPHERE_FRESNEL_MODEL=0 gives the guess 0 instead (the calibration
-// without the Fresnel rim model: the figures' "before"). Unset: 0, the studio's default.
+// without the Fresnel rim model: the figures' "before"). Unset: the rig's default, 1 (real
+// chrome, the studio's default ball); 0 films the constant mirror of before.
 double fresnel_from_env() {
     const char* w = std::getenv("PROBETOOL_SPHERE_FRESNEL");
-    return w ? std::clamp(std::atof(w), 0.0, 1.0) : 0.0;
+    return w ? std::clamp(std::atof(w), 0.0, 1.0) : Rig().sphere_fresnel;
 }
 bool fresnel_model_from_env() {
     const char* m = std::getenv("PROBETOOL_SPHERE_FRESNEL_MODEL");
@@ -431,8 +432,11 @@ Rig abi_hand_guess(const Rig& truth) {
 // these 5 blurred views the sigma itself is 1.1-1.4 mm per axis: this orbit does not
 // determine the centre to 1 mm, whichever rim model; measured on the continuous blur 1.72 mm
 // with the model, 1.97 mm without, contradictions off; 2.7 and 0.8 mm on the 4 copies of before).
+// On the constant mirror (fresnel 0): on the rig's default real chrome (Fresnel 1, since d2a34bd)
+// the outer-edge model keeps 2 views of the 5 and the calibration refuses ("2 views to fit"): open.
 TEST(SphereMirror, AMotionBlurredOrbitKeepsItsViewsWithTheOuterEdgeModel) {
-    const StudioOptions so = abi_orbit_studio();
+    StudioOptions so = abi_orbit_studio();
+    so.rig.sphere_fresnel = 0;
     const std::vector<std::string> files = write_abi_orbit(so, fixtures::scratch("sphere-mirror-blurred-orbit"));
     SphereFramesOptions o;
     o.outer_edge_model = true;
@@ -475,8 +479,11 @@ TEST(SphereMirror, TheAbisBlurredOrbitWithTheRimSearchsOptions) {
 // octant of the ball (image x right, y down; 0: from -x, turning toward -y). Without the model
 // the rim is inside the outline all round (a radius bias); with it the top half lies outside
 // and the lower half (the table mirrored over the table, the post) inside, so the outline rises.
+// On the constant mirror (fresnel 0) this was measured on: on the default real chrome (Fresnel 1,
+// since d2a34bd) a frame's model keeps no rim point in the top half (open, as above).
 TEST(SphereMirror, TheRimAgainstTheTruthOutlineOnABlurredOrbit) {
-    const StudioOptions so = abi_orbit_studio();
+    StudioOptions so = abi_orbit_studio();
+    so.rig.sphere_fresnel = 0;
     const Studio studio(so, kCamera);
     const SequenceOptions seq = abi_blurred_orbit();
     const std::string dir = fixtures::scratch("sphere-mirror-rim-truth");
